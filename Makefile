@@ -1,0 +1,134 @@
+# luxpaint build. One tree of sources, three builds side by side:
+#   build/host  native, -O2        build/asan  native, ASan+UBSan        build/arm  aarch64 (runtime only)
+# Sources are found by wildcard, so a new module is a new .c file and nothing else:
+#   core/ hal/ config/  -> the runtime library (every program and test links it)
+#   render/             -> OSMesa + libpng (luxpaint and tests/test_render*.c)
+#   bake/               -> Embree + assimp, host only (luxbake and tests/test_bake*.c)
+#   cli/luxpaint.c cli/lp_*.c -> luxpaint;  cli/luxbake.c cli/lb_*.c -> luxbake
+#   tests/test_*.c      -> one test binary each;  tests/it_*.sh -> integration scripts
+
+VERSION := 0.1.0
+MODE ?= host
+B := build/$(MODE)
+
+ifeq ($(MODE),arm)
+  CC := aarch64-linux-gnu-gcc
+  OPT := -O2 -g
+  DEPSET := arm
+else ifeq ($(MODE),asan)
+  CC := gcc
+  OPT := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
+  DEPSET := host
+else
+  CC := gcc
+  OPT := -O2 -g
+  DEPSET := host
+endif
+
+WARN := -std=c11 -Wall -Wextra -Wshadow -Wconversion -Werror
+CPPFLAGS := -D_POSIX_C_SOURCE=200809L -DLUX_VERSION='"$(VERSION)"' -I. -I/usr/include/modbus
+CFLAGS := $(WARN) $(OPT) -pthread
+LDFLAGS := $(filter -fsanitize=%,$(OPT)) -pthread
+
+RT_LIBS := -lmodbus -linih -lzstd -lz -lm
+RENDER_LIBS := -lOSMesa -lpng
+BAKE_LIBS := -lembree3 -lassimp
+
+RT_SRC := $(wildcard core/*.c hal/*.c config/*.c)
+RENDER_SRC := $(wildcard render/*.c)
+BAKE_SRC := $(wildcard bake/*.c)
+LP_SRC := cli/luxpaint.c $(wildcard cli/lp_*.c)
+LB_SRC := cli/luxbake.c $(wildcard cli/lb_*.c)
+TEST_SRC := $(wildcard tests/test_*.c)
+ifeq ($(MODE),arm)
+  TEST_SRC := $(filter-out tests/test_bake%,$(TEST_SRC))
+endif
+
+obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
+RT_OBJ := $(call obj,$(RT_SRC))
+RENDER_OBJ := $(call obj,$(RENDER_SRC))
+BAKE_OBJ := $(call obj,$(BAKE_SRC))
+TESTS := $(patsubst tests/%.c,$(B)/tests/%,$(TEST_SRC))
+
+PROGS := $(B)/bin/luxpaint
+ifneq ($(MODE),arm)
+  PROGS += $(B)/bin/luxbake
+endif
+
+.SECONDARY:
+.PHONY: all deps test test-host test-asan test-arm check demo bench clean help
+all: $(PROGS)
+
+# Installs missing Debian packages; a no-op (a few dpkg queries) when all are present.
+deps:
+	@tools/deps.sh $(DEPSET)
+
+$(B)/obj/%.o: %.c | deps
+	@mkdir -p $(dir $@)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
+
+$(B)/lib/libluxrt.a: $(RT_OBJ)
+	@mkdir -p $(dir $@)
+	rm -f $@ && ar rcs $@ $^
+
+$(B)/bin/luxpaint: $(call obj,$(LP_SRC)) $(RENDER_OBJ) $(B)/lib/libluxrt.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(RT_LIBS)
+
+$(B)/bin/luxbake: $(call obj,$(LB_SRC)) $(BAKE_OBJ) $(B)/lib/libluxrt.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(BAKE_LIBS) $(RT_LIBS)
+
+# Tests: test_render* link the renderer, test_bake* the baker, the rest only the runtime.
+$(B)/tests/test_render%: $(B)/obj/tests/test_render%.o $(RENDER_OBJ) $(B)/lib/libluxrt.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(RT_LIBS)
+
+$(B)/tests/test_bake%: $(B)/obj/tests/test_bake%.o $(BAKE_OBJ) $(B)/lib/libluxrt.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(BAKE_LIBS) $(RT_LIBS)
+
+$(B)/tests/%: $(B)/obj/tests/%.o $(B)/lib/libluxrt.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)
+
+-include $(shell find build/$(MODE)/obj -name '*.d' 2>/dev/null)
+
+# Build and run this MODE's tests (unit binaries and integration scripts).
+check: $(PROGS) $(TESTS)
+	@MODE=$(MODE) tests/run.sh $(B)
+
+test-host:
+	@$(MAKE) --no-print-directory MODE=host check
+test-asan:
+	@$(MAKE) --no-print-directory MODE=host all
+	@$(MAKE) --no-print-directory MODE=asan check
+test-arm:
+	@$(MAKE) --no-print-directory MODE=host all
+	@$(MAKE) --no-print-directory MODE=arm check
+
+# The README's test command: native, sanitizers, then aarch64 under qemu.
+test:
+	@tools/deps.sh host
+	@tools/deps.sh arm
+	@$(MAKE) --no-print-directory test-host
+	@$(MAKE) --no-print-directory test-asan
+	@$(MAKE) --no-print-directory test-arm
+	@echo "make test: host, asan and arm suites all passed"
+
+# The README's main-job command: bake the sample venue and run the runtime half on it.
+demo:
+	@tools/deps.sh demo
+	@$(MAKE) --no-print-directory MODE=host all
+	@tools/demo.sh build/host
+
+bench:
+	@tools/deps.sh bench
+	@$(MAKE) --no-print-directory MODE=host all
+	@bench/run.sh build/host
+
+clean:
+	rm -rf build
+
+help:
+	@echo "targets: all test test-host test-asan test-arm demo bench clean"

@@ -1,0 +1,49 @@
+/* The venue file (.lpv): versioned little-endian binary written by luxbake and loaded by
+ * the runtime. A fixed header states every section's stored and loaded size, so the
+ * runtime knows the arena bytes it needs before it reads anything else; each section has
+ * a CRC-32. The loader validates magic, version, sizes against the file size, CRCs, and
+ * every count and index before use: a corrupt or hostile file is LUX_EFORMAT/LUX_ECRC/
+ * LUX_ERANGE with the section named in the diag, never a crash or an out-of-bounds read.
+ * S is stored compressed (drop negligible entries, per-column quantisation, zstd); the
+ * worst-case relative error is recorded in lux_bake_info.s_error. */
+#ifndef LUX_LPV_H
+#define LUX_LPV_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "arena.h"
+#include "status.h"
+#include "venue.h"
+
+#define LPV_VERSION 1
+
+typedef struct lpv_info {       /* what the header says, before loading */
+    uint32_t version;
+    uint32_t nsurfaces, ncaches, nlum, nviews, nverts, ntris, nchannels;
+    uint64_t memory_budget;     /* from venue.ini, bytes; 0 = none given */
+    uint64_t file_bytes;        /* size of the file on disk */
+    uint64_t load_bytes;        /* arena bytes lpv_load needs, scratch included */
+    uint64_t s_stored_bytes;    /* compressed S section as stored */
+} lpv_info;
+
+/* Read and check the header only. Errors: LUX_ENOENT, LUX_EIO, LUX_EFORMAT (with diag). */
+lux_status lpv_probe(const char *path, lpv_info *info, lux_diag *d);
+
+/* Load the whole venue into the arena (at most info.load_bytes). v's pointers point into
+ * the arena. Errors as lpv_probe plus LUX_ECRC, LUX_ERANGE, LUX_ENOMEM. */
+lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d);
+
+typedef struct lpv_write_opts {
+    double drop;       /* drop S_ij below drop * max_i S_ij of its column (0: keep all) */
+    int quant_bits;    /* bits per kept entry, 8..24 (0: default 16) */
+    int zstd_level;    /* 1..19 (0: default 9) */
+} lpv_write_opts;
+
+/* Write v to path atomically (temporary name, then rename); never leaves a partial file.
+ * The compression error actually achieved is what the file records as bake.s_error, and
+ * is returned in *out_error (may be NULL). Host side only: uses malloc. */
+lux_status lpv_write(const char *path, const lux_venue *v, const lpv_write_opts *opt,
+                     double *out_error, lux_diag *d);
+
+#endif

@@ -1,0 +1,106 @@
+/* The venue as the runtime holds it: everything luxbake computes and luxpaint needs.
+ * One struct owns counts and pointers into the arena (or, in luxbake, into heap blocks
+ * the baker owns). Units: metres, lux (lm/m^2), candela, lumens, cd/m^2.
+ * Invariants: every index (cache -> surface, triangle -> vertex/surface) is < its count;
+ * normals are unit length; S is dense, float, column-major with m = channels * ncaches
+ * rows and nlum columns: E(channel c, cache i) = sum_j S[j*m + c*ncaches + i] * level_j.
+ * Extend structs only by appending fields (the .lpv layout is versioned by lpv.c). */
+#ifndef LUX_VENUE_H
+#define LUX_VENUE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define LUX_NAME_MAX 64   /* names incl. terminating NUL */
+#define LUX_TEXT_MAX 256  /* free text: output address, reasons */
+
+typedef enum lux_lum_type {
+    LUX_LUM_ISOTROPIC = 0,
+    LUX_LUM_LAMBERTIAN = 1,
+    LUX_LUM_SPOT = 2,
+    LUX_LUM_AREA = 3,
+    LUX_LUM_IES = 4
+} lux_lum_type;
+
+/* Dimmer laws: control value from light output. More lookup laws are appended. */
+typedef enum lux_curve {
+    LUX_CURVE_LINEAR = 0, /* control = output */
+    LUX_CURVE_SQUARE = 1  /* output = control^2, control = sqrt(output) */
+} lux_curve;
+
+typedef struct lux_surface {   /* one named material (targets select by these names) */
+    char material[LUX_NAME_MAX];
+    char group[LUX_NAME_MAX];  /* model group / object name, "" when none */
+    float rho[3];              /* diffuse reflectance, linear RGB, each in [0, 0.99] */
+    float area;                /* total area, m^2 */
+    float emit;                /* emitted luminance, cd/m^2 (0: not emissive) */
+} lux_surface;
+
+typedef struct lux_cache {
+    float p[3];                /* position, m */
+    float n[3];                /* unit normal */
+    float r;                   /* interpolation radius, m */
+    float rho[3];              /* reflectance at the cache (copy of its surface's) */
+    uint32_t surface;          /* index into surfaces */
+} lux_cache;
+
+typedef struct lux_luminaire {
+    char name[LUX_NAME_MAX];   /* "FOH1", or "SET.017" for a candidate */
+    uint32_t type;             /* lux_lum_type */
+    float pos[3];              /* m */
+    float aim[3];              /* unit direction of the beam axis */
+    float across[3];           /* unit direction of C0 / panel width */
+    float color[3];            /* linear RGB, luminance 1 */
+    float peak_cd;             /* peak intensity at full output, cd */
+    float flux_lm;             /* total flux at full output, lm */
+    float watts;               /* electrical power at full, 0 when unknown */
+    float beam_deg, field_deg; /* spot: full angles at 50 % and 10 % of peak */
+    float size[2];             /* area: width, height, m */
+    uint32_t unit_id;          /* patch: Modbus unit id (1..247) */
+    uint32_t reg;              /* patch: 0-based holding register */
+    uint32_t curve;            /* patch: lux_curve */
+    uint32_t scale;            /* patch: register value at full (default 10000) */
+    int32_t candidate_set;     /* -1: hung luminaire; else index of its candidate set */
+} lux_luminaire;
+
+typedef struct lux_view {
+    char name[LUX_NAME_MAX];
+    float eye[3], target[3];   /* m */
+    float fov_deg;             /* vertical field of view, degrees */
+    uint32_t width, height;    /* pixels (0: use the default 1280x720) */
+    float exposure_ev;         /* fixed exposure when has_exposure */
+    uint32_t has_exposure;
+} lux_view;
+
+typedef struct lux_bake_info { /* what luxbake simulated, and why (luxpaint info) */
+    uint32_t channels;         /* 1 (all grey) or 3 */
+    uint32_t bounces;          /* bounces used */
+    float last_bounce_energy;  /* fraction of the total added by the last bounce */
+    float spacing;             /* cache spacing, m */
+    uint32_t rays;             /* gather rays per cache */
+    uint32_t seed;
+    float s_error;             /* compression error: max_i sum_j |dS_ij| / sum_j S_ij */
+    float s_drop;              /* relative threshold below which S entries were dropped */
+    float bake_seconds;
+    char reasons[LUX_TEXT_MAX];/* e.g. "1 channel: all materials and luminaires grey; ..." */
+} lux_bake_info;
+
+typedef struct lux_venue {
+    char name[LUX_NAME_MAX];
+    char output_to[LUX_TEXT_MAX]; /* default Modbus address, "" when none */
+    uint64_t memory_budget;       /* bytes (venue.ini memory =), 0 = default */
+    uint32_t up;                  /* vertical axis: 0 x, 1 y, 2 z */
+    lux_bake_info bake;
+
+    uint32_t nsurfaces;  lux_surface *surfaces;    /* (size nsurfaces) */
+    uint32_t ncaches;    lux_cache *caches;        /* (size ncaches) */
+    uint32_t nlum;       lux_luminaire *lum;       /* (size nlum) */
+    uint32_t nviews;     lux_view *views;          /* (size nviews) */
+    uint32_t nverts;     float *verts;             /* preview geometry (size 3*nverts) */
+    uint32_t ntris;      uint32_t *tris;           /* vertex indices (size 3*ntris) */
+    uint32_t *tri_surface;                         /* surface of each triangle (size ntris) */
+    uint32_t nchannels;                            /* rows of S = nchannels * ncaches */
+    float *S;                                      /* (size nchannels*ncaches*nlum) */
+} lux_venue;
+
+#endif

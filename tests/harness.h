@@ -1,0 +1,106 @@
+/* A small test runner. Each test file defines tests with TEST(name) and lists them in
+ * main() via RUN(name); the binary prints one line per failed check and closes with
+ * "N passed, N failed, N skipped", exiting non-zero when anything failed.
+ * Checks never abort the process: a failed check marks the test failed and goes on. */
+#ifndef LUX_HARNESS_H
+#define LUX_HARNESS_H
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int th_failed_checks; /* checks failed in the current test */
+static int th_skipped;       /* current test asked to be skipped */
+static int th_pass, th_fail, th_skip;
+static const char *th_name;
+
+#define TEST(name) static void name(void)
+
+#define CHECK(cond)                                                                  \
+    do {                                                                             \
+        if (!(cond)) {                                                               \
+            th_failed_checks++;                                                      \
+            fprintf(stderr, "%s:%d: %s: check failed: %s\n", __FILE__, __LINE__,    \
+                    th_name, #cond);                                                 \
+        }                                                                            \
+    } while (0)
+
+/* |a - b| <= tol, with both values printed on failure. */
+#define CHECK_NEAR(a, b, tol)                                                        \
+    do {                                                                             \
+        double th_a_ = (double)(a), th_b_ = (double)(b), th_t_ = (double)(tol);      \
+        if (!(fabs(th_a_ - th_b_) <= th_t_)) {                                       \
+            th_failed_checks++;                                                      \
+            fprintf(stderr, "%s:%d: %s: %s = %.9g, %s = %.9g, |diff| %.3g > %.3g\n", \
+                    __FILE__, __LINE__, th_name, #a, th_a_, #b, th_b_,               \
+                    fabs(th_a_ - th_b_), th_t_);                                     \
+        }                                                                            \
+    } while (0)
+
+/* Relative closeness: |a - b| <= rel * |b|. */
+#define CHECK_REL(a, b, rel)                                                         \
+    do {                                                                             \
+        double th_a_ = (double)(a), th_b_ = (double)(b), th_r_ = (double)(rel);      \
+        if (!(fabs(th_a_ - th_b_) <= th_r_ * fabs(th_b_))) {                         \
+            th_failed_checks++;                                                      \
+            fprintf(stderr, "%s:%d: %s: %s = %.9g, %s = %.9g, rel diff %.3g > %.3g\n", \
+                    __FILE__, __LINE__, th_name, #a, th_a_, #b, th_b_,               \
+                    th_b_ != 0 ? fabs(th_a_ - th_b_) / fabs(th_b_) : INFINITY, th_r_); \
+        }                                                                            \
+    } while (0)
+
+#define CHECK_EQ_INT(a, b)                                                           \
+    do {                                                                             \
+        long long th_a_ = (long long)(a), th_b_ = (long long)(b);                    \
+        if (th_a_ != th_b_) {                                                        \
+            th_failed_checks++;                                                      \
+            fprintf(stderr, "%s:%d: %s: %s = %lld, expected %s = %lld\n", __FILE__,  \
+                    __LINE__, th_name, #a, th_a_, #b, th_b_);                        \
+        }                                                                            \
+    } while (0)
+
+/* Skip the current test with a reason (e.g. ../shared absent); returns from the test. */
+#define SKIP(reason)                                                                 \
+    do {                                                                             \
+        th_skipped = 1;                                                              \
+        fprintf(stderr, "%s: skipped: %s\n", th_name, reason);                       \
+        return;                                                                      \
+    } while (0)
+
+#define RUN(name)                                                                    \
+    do {                                                                             \
+        th_name = #name;                                                             \
+        th_failed_checks = 0;                                                        \
+        th_skipped = 0;                                                              \
+        name();                                                                      \
+        if (th_skipped && th_failed_checks == 0) {                                   \
+            th_skip++;                                                               \
+        } else if (th_failed_checks == 0) {                                          \
+            th_pass++;                                                               \
+        } else {                                                                     \
+            th_fail++;                                                               \
+            fprintf(stderr, "FAIL %s\n", #name);                                     \
+        }                                                                            \
+    } while (0)
+
+#define TEST_DONE()                                                                  \
+    (printf("%d passed, %d failed, %d skipped\n", th_pass, th_fail, th_skip),        \
+     th_fail == 0 ? 0 : 1)
+
+/* Path of ../shared relative to the project root, or NULL with a message when absent. */
+static inline const char *th_shared(void)
+{
+    const char *s = getenv("LUX_SHARED");
+    if (s == NULL)
+        s = "../shared";
+    char probe[4096];
+    snprintf(probe, sizeof probe, "%s/DESIGN.md", s);
+    FILE *f = fopen(probe, "r");
+    if (f == NULL)
+        return NULL;
+    fclose(f);
+    return s;
+}
+
+#endif
