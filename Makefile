@@ -50,13 +50,16 @@ RENDER_OBJ := $(call obj,$(RENDER_SRC))
 BAKE_OBJ := $(call obj,$(BAKE_SRC))
 TESTS := $(patsubst tests/%.c,$(B)/tests/%,$(TEST_SRC))
 
+BENCH_SRC := $(wildcard bench/bench_*.c)
+BENCH_PROGS := $(patsubst bench/%.c,$(B)/bench/%,$(BENCH_SRC))
+
 PROGS := $(B)/bin/luxpaint
 ifneq ($(MODE),arm)
   PROGS += $(B)/bin/luxbake
 endif
 
 .SECONDARY:
-.PHONY: all deps test test-host test-asan test-arm check demo bench clean help
+.PHONY: bench-progs all deps test test-host test-asan test-arm check demo bench clean help
 all: $(PROGS)
 
 # Installs missing Debian packages; a no-op (a few dpkg queries) when all are present.
@@ -92,6 +95,11 @@ $(B)/tests/%: $(B)/obj/tests/%.o $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)
 
+# Benchmark programs (host only) may use every part of the code.
+$(B)/bench/%: $(B)/obj/bench/%.o $(RENDER_OBJ) $(BAKE_OBJ) $(B)/lib/libluxrt.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(BAKE_LIBS) $(RT_LIBS)
+
 -include $(shell find build/$(MODE)/obj -name '*.d' 2>/dev/null)
 
 # Build and run this MODE's tests (unit binaries and integration scripts).
@@ -122,9 +130,11 @@ demo:
 	@$(MAKE) --no-print-directory MODE=host all
 	@tools/demo.sh build/host
 
+bench-progs: $(BENCH_PROGS)
+
 bench:
 	@tools/deps.sh bench
-	@$(MAKE) --no-print-directory MODE=host all
+	@$(MAKE) --no-print-directory MODE=host all bench-progs
 	@bench/run.sh build/host
 
 clean:
