@@ -1,0 +1,48 @@
+/* Interpolation of per-cache values at surface points, with the thesis' weights
+ * (eq. 2.15-2.18): w(x, c) = K(dist(x, c) / r_c) * max(0, n_c . n_x)^2, K(t) = 2t^3 -
+ * 3t^2 + 1 for t <= 1 else 0, dist(x, c) = |(x - c) + sigma ((x - c) . n_c) n_c|, sigma =
+ * 2; value(x) = sum_c w v_c / sum_c w. A uniform grid over the caches answers "which
+ * caches can reach x" in O(1) cells; its memory is caller-owned (arena at runtime). */
+#ifndef LUX_INTERP_H
+#define LUX_INTERP_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "status.h"
+#include "venue.h"
+
+#define INTERP_SIGMA 2.0
+
+/* The weight of cache c at point x with unit normal nx (0 when out of reach). */
+double interp_weight(const lux_cache *c, const float x[3], const float nx[3]);
+
+typedef struct interp_grid {
+    float lo[3];             /* grid origin, m */
+    float cell;              /* cell edge, m (>= the largest cache radius) */
+    uint32_t dim[3];         /* cells per axis */
+    uint32_t *start;         /* (size ncells+1) first item of each cell */
+    uint32_t *items;         /* (size ncaches) cache indices grouped by cell */
+    const lux_cache *caches; /* not owned */
+    uint32_t ncaches;
+} interp_grid;
+
+/* Bytes interp_grid_build needs for these caches. */
+size_t interp_grid_bytes(const lux_cache *caches, uint32_t ncaches);
+
+/* Build the grid in mem[0..bytes). Errors: LUX_ENOMEM (bytes too small), LUX_EINVAL. */
+lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t ncaches,
+                             void *mem, size_t bytes);
+
+/* Interpolate values (value of cache i, channel k at values[i*stride + k], k < nvals) at
+ * x with normal nx into out[0..nvals). Returns the weight sum (0: no cache reaches x,
+ * out left 0). */
+double interp_at(const interp_grid *g, const float x[3], const float nx[3],
+                 const float *values, int stride, int nvals, double *out);
+
+/* Distance from x to the nearest cache centre, and that cache's index (for "farther than
+ * one cache radius from every cache" checks). Returns UINT32_MAX when there are none
+ * within one cell. */
+uint32_t interp_nearest(const interp_grid *g, const float x[3], double *dist);
+
+#endif
