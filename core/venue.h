@@ -25,7 +25,9 @@ typedef enum lux_lum_type {
 /* Dimmer laws: control value from light output. More lookup laws are appended. */
 typedef enum lux_curve {
     LUX_CURVE_LINEAR = 0, /* control = output */
-    LUX_CURVE_SQUARE = 1  /* output = control^2, control = sqrt(output) */
+    LUX_CURVE_SQUARE = 1, /* output = control^2, control = sqrt(output) */
+    LUX_CURVE_SCURVE = 2, /* lookup table: analogue-style S law (core/dimmer.c) */
+    LUX_CURVE_INVSQUARE = 3 /* lookup table: "inverse square" law, output ~ sqrt(control) */
 } lux_curve;
 
 typedef struct lux_surface {   /* one named material (targets select by these names) */
