@@ -253,15 +253,18 @@ static void make_frame(push_engine *e, const double *levels, uint32_t k, uint32_
     }
 }
 
-/* Read every register back and compare with the target, within the retry budget. */
+/* Read every register back and compare with the target. One retry budget for the whole
+ * pass: once it is spent, the registers not yet read stay unverified. */
 static void verify(push_engine *e, hal_mb *mb, const hal_clock *clk, const push_opts *o,
                    push_result *r)
 {
+    uint32_t attempt = 0;
+    int gave_up = 0;
     for (uint32_t i = 0; i < e->n;) {
         uint32_t k = run_len(e, i, HAL_MB_MAX_READ);
         const push_chan *c = &e->ch[i];
         int got = 0;
-        for (uint32_t attempt = 0; !got; attempt++) {
+        while (!got && !gave_up) {
             lux_status s = ensure_connected(e, mb, r);
             if (s == LUX_OK)
                 s = hal_mb_read(mb, (int)c->unit, (int)c->reg, (int)k, e->buf);
@@ -271,16 +274,19 @@ static void verify(push_engine *e, hal_mb *mb, const hal_clock *clk, const push_
             }
             keep_error(r, mb);
             drop_link(e, mb, r);
-            if (attempt >= o->retries || permanent_exception(mb->exception))
+            if (permanent_exception(mb->exception))
                 break;
+            if (attempt >= o->retries) {
+                gave_up = 1;
+                break;
+            }
             r->retries++;
-            hal_clock_sleep_ms(clk, backoff_ms(o, attempt));
+            hal_clock_sleep_ms(clk, backoff_ms(o, attempt++));
         }
         for (uint32_t j = 0; j < k; j++) {
-            int ok = got && e->buf[j] == e->target[i + j];
-            if (ok)
+            if (got && e->buf[j] == e->target[i + j])
                 r->verified++;
-            if (!ok)
+            else
                 e->confirmed[i + j] = 0;
         }
         i += k;

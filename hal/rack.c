@@ -94,7 +94,7 @@ static lux_status start_listening(rack *r, lux_diag *d)
                                 modbus_strerror(errno));
         return LUX_OK;
     }
-    int fd = modbus_tcp_listen(r->ctx, 4);
+    int fd = modbus_tcp_listen(r->ctx, 64); /* room for a client's quick reconnects */
     if (fd < 0)
         return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "cannot listen on %s:%d: %s",
                             r->c.addr.host, r->port, modbus_strerror(errno));
