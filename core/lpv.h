@@ -23,7 +23,9 @@ typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t nsurfaces, ncaches, nlum, nviews, nverts, ntris, nchannels;
     uint64_t memory_budget;     /* from venue.ini, bytes; 0 = none given */
     uint64_t file_bytes;        /* size of the file on disk */
-    uint64_t load_bytes;        /* arena bytes lpv_load needs, scratch included */
+    uint64_t persist_bytes;     /* arena bytes the loaded venue keeps */
+    uint64_t load_bytes;        /* arena bytes lpv_load needs: persist + its largest
+                                   scratch, given back before it returns */
     uint64_t s_stored_bytes;    /* compressed S section as stored */
 } lpv_info;
 

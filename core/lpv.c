@@ -1,0 +1,854 @@
+/* The .lpv venue file: see lpv.h for the contract.
+ * Layout (little-endian): a fixed header (magic, version, counts, memory budget, a table
+ * of LPV_NSECT sections with offset, stored size, loaded size and CRC-32, then the CRC-32
+ * of the header itself), followed by the sections in table order. Every record is coded
+ * by one function used both to write and to read (lpv_io), so the two cannot drift apart.
+ * Loading takes all persistent arrays from the arena first, then uses the top of the
+ * arena as scratch for each section (raw bytes, and for S the zstd context and the
+ * decompressed codes) and gives it back, so load_bytes = persistent + largest scratch. */
+#define ZSTD_STATIC_LINKING_ONLY
+#include "lpv.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include <zlib.h>
+#include <zstd.h>
+
+#define LPV_MAGIC "LUXPVEN"  /* 8 bytes with the NUL */
+#define LPV_NSECT 8
+#define LPV_HEADER_BYTES (8 + 4 + 4 + 7 * 4 + 8 + LPV_NSECT * 32 + 4)
+
+/* Bounds that keep every product below 2^62 and every index in uint32_t. */
+#define LPV_MAX_CACHES (1u << 24)
+#define LPV_MAX_LUM (1u << 16)
+#define LPV_MAX_SURF (1u << 20)
+#define LPV_MAX_VIEWS 1024u
+#define LPV_MAX_VERTS (1u << 26)
+#define LPV_MAX_TRIS (1u << 26)
+
+enum { SEC_META, SEC_SURF, SEC_CACHE, SEC_LUM, SEC_VIEW, SEC_VERT, SEC_TRI, SEC_S };
+static const char *const sec_name[LPV_NSECT] = {"meta", "surfaces", "caches", "luminaires",
+                                                "views", "vertices", "triangles", "S"};
+
+/* --- record codec ------------------------------------------------------------------- */
+
+typedef struct lpv_io {
+    unsigned char *p; /* buffer (NULL when only measuring) */
+    size_t len, pos;  /* capacity and cursor */
+    int writing;      /* 1: encode into p, 0: decode from p */
+    int bad;          /* set on overrun or a non-finite / unterminated value */
+} lpv_io;
+
+static void io_bytes(lpv_io *c, void *v, size_t n)
+{
+    if (c->bad || n > c->len - c->pos) {
+        c->bad = 1;
+        return;
+    }
+    if (c->p != NULL) {
+        if (c->writing)
+            memcpy(c->p + c->pos, v, n);
+        else
+            memcpy(v, c->p + c->pos, n);
+    }
+    c->pos += n;
+}
+
+static void io_u32(lpv_io *c, uint32_t *v)
+{
+    unsigned char b[4];
+    if (c->writing)
+        for (int i = 0; i < 4; i++)
+            b[i] = (unsigned char)(*v >> (8 * i));
+    io_bytes(c, b, 4);
+    if (!c->writing && !c->bad && c->p != NULL)
+        *v = (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
+}
+
+static void io_u64(lpv_io *c, uint64_t *v)
+{
+    uint32_t lo = (uint32_t)*v, hi = (uint32_t)(*v >> 32);
+    io_u32(c, &lo);
+    io_u32(c, &hi);
+    if (!c->writing)
+        *v = (uint64_t)hi << 32 | lo;
+}
+
+static void io_f32(lpv_io *c, float *v)
+{
+    uint32_t u;
+    memcpy(&u, v, 4);
+    io_u32(c, &u);
+    if (!c->writing) {
+        memcpy(v, &u, 4);
+        if (!isfinite(*v))
+            c->bad = 1;
+    }
+}
+
+static void io_f32v(lpv_io *c, float *v, int n)
+{
+    for (int i = 0; i < n; i++)
+        io_f32(c, &v[i]);
+}
+
+static void io_str(lpv_io *c, char *s, size_t n)
+{
+    io_bytes(c, s, n);
+    if (!c->writing && !c->bad && c->p != NULL && memchr(s, '\0', n) == NULL)
+        c->bad = 1;
+}
+
+static void io_meta(lpv_io *c, lux_venue *v)
+{
+    lux_bake_info *b = &v->bake;
+    io_str(c, v->name, sizeof v->name);
+    io_str(c, v->output_to, sizeof v->output_to);
+    io_u32(c, &v->up);
+    io_u32(c, &b->channels);
+    io_u32(c, &b->bounces);
+    io_f32(c, &b->last_bounce_energy);
+    io_f32(c, &b->spacing);
+    io_u32(c, &b->rays);
+    io_u32(c, &b->seed);
+    io_f32(c, &b->s_error);
+    io_f32(c, &b->s_drop);
+    io_f32(c, &b->bake_seconds);
+    io_str(c, b->reasons, sizeof b->reasons);
+}
+
+static void io_surface(lpv_io *c, lux_surface *s)
+{
+    io_str(c, s->material, sizeof s->material);
+    io_str(c, s->group, sizeof s->group);
+    io_f32v(c, s->rho, 3);
+    io_f32(c, &s->area);
+    io_f32(c, &s->emit);
+}
+
+static void io_cache(lpv_io *c, lux_cache *k)
+{
+    io_f32v(c, k->p, 3);
+    io_f32v(c, k->n, 3);
+    io_f32(c, &k->r);
+    io_f32v(c, k->rho, 3);
+    io_u32(c, &k->surface);
+}
+
+static void io_lum(lpv_io *c, lux_luminaire *l)
+{
+    uint32_t cs = (uint32_t)l->candidate_set;
+    io_str(c, l->name, sizeof l->name);
+    io_u32(c, &l->type);
+    io_f32v(c, l->pos, 3);
+    io_f32v(c, l->aim, 3);
+    io_f32v(c, l->across, 3);
+    io_f32v(c, l->color, 3);
+    io_f32(c, &l->peak_cd);
+    io_f32(c, &l->flux_lm);
+    io_f32(c, &l->watts);
+    io_f32(c, &l->beam_deg);
+    io_f32(c, &l->field_deg);
+    io_f32v(c, l->size, 2);
+    io_u32(c, &l->unit_id);
+    io_u32(c, &l->reg);
+    io_u32(c, &l->curve);
+    io_u32(c, &l->scale);
+    io_u32(c, &cs);
+    l->candidate_set = (int32_t)cs;
+}
+
+static void io_view(lpv_io *c, lux_view *w)
+{
+    io_str(c, w->name, sizeof w->name);
+    io_f32v(c, w->eye, 3);
+    io_f32v(c, w->target, 3);
+    io_f32(c, &w->fov_deg);
+    io_u32(c, &w->width);
+    io_u32(c, &w->height);
+    io_f32(c, &w->exposure_ev);
+    io_u32(c, &w->has_exposure);
+}
+
+static void io_tri(lpv_io *c, uint32_t *idx, uint32_t *surface)
+{
+    for (int i = 0; i < 3; i++)
+        io_u32(c, &idx[i]);
+    io_u32(c, surface);
+}
+
+/* Stored bytes of one record of each kind, measured by running its codec. */
+static size_t rec_bytes(int sec)
+{
+    lpv_io c = {NULL, SIZE_MAX, 0, 1, 0};
+    lux_venue v;
+    lux_surface s;
+    lux_cache k;
+    lux_luminaire l;
+    lux_view w;
+    uint32_t t[4];
+    float f[3];
+    memset(&v, 0, sizeof v);
+    memset(&s, 0, sizeof s);
+    memset(&k, 0, sizeof k);
+    memset(&l, 0, sizeof l);
+    memset(&w, 0, sizeof w);
+    memset(t, 0, sizeof t);
+    memset(f, 0, sizeof f);
+    switch (sec) {
+    case SEC_META: io_meta(&c, &v); break;
+    case SEC_SURF: io_surface(&c, &s); break;
+    case SEC_CACHE: io_cache(&c, &k); break;
+    case SEC_LUM: io_lum(&c, &l); break;
+    case SEC_VIEW: io_view(&c, &w); break;
+    case SEC_VERT: io_f32v(&c, f, 3); break;
+    case SEC_TRI: io_tri(&c, t, &t[3]); break;
+    default: break;
+    }
+    return c.pos;
+}
+
+/* --- S codes: per-column scale, then a 16-bit small float per entry ------------------
+ * An entry s of a column with maximum smax is stored as 0 when s < drop * smax (or s <=
+ * 0), else as a code with 5 exponent bits e (s/smax in [2^-(e+1), 2^-e)) and `mbits`
+ * mantissa bits: relative error <= 2^-(mbits+1), independent of the entry's magnitude. */
+
+#define S_EBITS 5
+
+static uint32_t s_encode(double v, int mbits)
+{
+    if (!(v > 0))
+        return 0;
+    int e = 0;
+    double f = frexp(v, &e); /* v = f 2^e, f in [0.5, 1) */
+    int ex = -e;             /* v in [2^-(ex+1), 2^-ex) */
+    if (v >= 1.0)
+        return ((uint32_t)1 << mbits) - 1; /* the maximum itself: ex 0, mantissa all ones */
+    if (ex >= (1 << S_EBITS) - 1)
+        return 0;
+    double frac = f * 2.0 - 1.0; /* [0, 1) */
+    uint32_t m = (uint32_t)lround(frac * (double)(1u << mbits));
+    if (m == (1u << mbits)) { /* rounding carried into the next binade */
+        m = 0;
+        ex -= 1;
+        if (ex < 0)
+            return ((uint32_t)1 << mbits) - 1;
+    }
+    return (uint32_t)(ex + 1) << mbits | m;
+}
+
+static double s_decode(uint32_t code, int mbits)
+{
+    if (code == 0)
+        return 0.0;
+    uint32_t ex1 = code >> mbits, m = code & ((1u << mbits) - 1);
+    if (ex1 == 0) /* codes below 1<<mbits other than 0: the column maximum */
+        return 1.0;
+    double f = 0.5 * (1.0 + (double)m / (double)(1u << mbits));
+    return ldexp(f, -(int)(ex1 - 1));
+}
+
+/* --- header ------------------------------------------------------------------------- */
+
+typedef struct lpv_sect {
+    uint32_t crc;
+    uint64_t offset, stored, loaded;
+} lpv_sect;
+
+typedef struct lpv_head {
+    uint32_t version, header_bytes;
+    uint32_t counts[7]; /* nsurfaces ncaches nlum nviews nverts ntris nchannels */
+    uint64_t memory_budget;
+    lpv_sect sect[LPV_NSECT];
+    uint32_t crc;
+} lpv_head;
+
+static void io_head(lpv_io *c, lpv_head *h)
+{
+    char magic[8];
+    memcpy(magic, LPV_MAGIC, 8);
+    io_bytes(c, magic, 8);
+    if (!c->writing && memcmp(magic, LPV_MAGIC, 8) != 0)
+        c->bad = 2;
+    io_u32(c, &h->version);
+    io_u32(c, &h->header_bytes);
+    for (int i = 0; i < 7; i++)
+        io_u32(c, &h->counts[i]);
+    io_u64(c, &h->memory_budget);
+    for (int i = 0; i < LPV_NSECT; i++) {
+        uint32_t id = (uint32_t)i;
+        io_u32(c, &id);
+        if (!c->writing && id != (uint32_t)i)
+            c->bad = 1;
+        io_u32(c, &h->sect[i].crc);
+        io_u64(c, &h->sect[i].offset);
+        io_u64(c, &h->sect[i].stored);
+        io_u64(c, &h->sect[i].loaded);
+    }
+}
+
+static uint32_t crc_of(const void *p, size_t n)
+{
+    uLong c = crc32(0L, Z_NULL, 0);
+    const unsigned char *b = p;
+    while (n > 0) { /* zlib takes uInt lengths */
+        uInt k = n > (1u << 30) ? (1u << 30) : (uInt)n;
+        c = crc32(c, b, k);
+        b += k;
+        n -= k;
+    }
+    return (uint32_t)c;
+}
+
+/* Persistent arena bytes for the venue arrays with these counts. */
+static uint64_t persist_bytes(const uint32_t *n)
+{
+    uint64_t m = (uint64_t)n[6] * n[1];
+    return arena_need((size_t)n[0] * sizeof(lux_surface), 0) +
+           arena_need((size_t)n[1] * sizeof(lux_cache), 0) +
+           arena_need((size_t)n[2] * sizeof(lux_luminaire), 0) +
+           arena_need((size_t)n[3] * sizeof(lux_view), 0) +
+           arena_need((size_t)n[4] * 3 * sizeof(float), 0) +
+           arena_need((size_t)n[5] * 3 * sizeof(uint32_t), 0) +
+           arena_need((size_t)n[5] * sizeof(uint32_t), 0) +
+           arena_need((size_t)(m * n[2]) * sizeof(float), 0);
+}
+
+/* Scratch the loader needs for the section: its raw bytes, and for S the decoder too. */
+static uint64_t scratch_bytes(int sec, const lpv_sect *s)
+{
+    uint64_t b = arena_need((size_t)s->stored, 0);
+    if (sec == SEC_S)
+        b += arena_need((size_t)s->loaded, 0) + arena_need(ZSTD_estimateDCtxSize(), 64);
+    return b;
+}
+
+static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *info,
+                            lux_diag *d)
+{
+    unsigned char buf[LPV_HEADER_BYTES];
+    (void)path;
+    if (fseek(f, 0, SEEK_END) != 0)
+        return lux_diag_set(d, LUX_EIO, 0, "header", "cannot seek: %s", strerror(errno));
+    long fsz = ftell(f);
+    if (fsz < 0 || fseek(f, 0, SEEK_SET) != 0)
+        return lux_diag_set(d, LUX_EIO, 0, "header", "cannot tell size: %s", strerror(errno));
+    if ((size_t)fsz < sizeof buf || fread(buf, 1, sizeof buf, f) != sizeof buf)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header",
+                            "file is %ld bytes, shorter than the %d-byte header", fsz,
+                            LPV_HEADER_BYTES);
+    lpv_io c = {buf, sizeof buf, 0, 0, 0};
+    memset(h, 0, sizeof *h);
+    io_head(&c, h);
+    if (c.bad == 2)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header", "not a luxpaint venue file (bad magic)");
+    io_u32(&c, &h->crc);
+    if (c.bad)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header", "malformed header");
+    if (h->version != LPV_VERSION)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header",
+                            "version %u, this luxpaint reads version %u (re-bake the venue)",
+                            h->version, LPV_VERSION);
+    if (h->header_bytes != LPV_HEADER_BYTES)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header", "header size %u, expected %d",
+                            h->header_bytes, LPV_HEADER_BYTES);
+    if (crc_of(buf, LPV_HEADER_BYTES - 4) != h->crc)
+        return lux_diag_set(d, LUX_ECRC, 0, "header", "header checksum mismatch");
+
+    const uint32_t *n = h->counts;
+    static const uint32_t maxc[7] = {LPV_MAX_SURF, LPV_MAX_CACHES, LPV_MAX_LUM,
+                                     LPV_MAX_VIEWS, LPV_MAX_VERTS, LPV_MAX_TRIS, 3};
+    static const char *const cname[7] = {"surfaces", "caches", "luminaires", "views",
+                                         "vertices", "triangles", "channels"};
+    for (int i = 0; i < 7; i++)
+        if (n[i] > maxc[i])
+            return lux_diag_set(d, LUX_ERANGE, 0, "header", "%s count %u exceeds the limit %u",
+                                cname[i], n[i], maxc[i]);
+    if (n[6] != 1 && n[6] != 3)
+        return lux_diag_set(d, LUX_ERANGE, 0, "header", "channel count %u (must be 1 or 3)", n[6]);
+    if ((uint64_t)n[1] * n[6] * n[2] > ((uint64_t)1 << 32))
+        return lux_diag_set(d, LUX_ERANGE, 0, "header", "S of %u x %u is too large",
+                            n[1] * n[6], n[2]);
+
+    /* Expected sizes: fixed-record sections must match count x record size exactly. */
+    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1};
+    uint64_t end = LPV_HEADER_BYTES, scratch = 0;
+    for (int i = 0; i < LPV_NSECT; i++) {
+        const lpv_sect *s = &h->sect[i];
+        uint64_t want = (i == SEC_META) ? rec_bytes(i)
+                        : (i == SEC_S)  ? 0
+                                        : (uint64_t)n[cidx[i]] * rec_bytes(i);
+        if (i != SEC_S && s->stored != want)
+            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+                                "stored size %llu, expected %llu for the counts in the header",
+                                (unsigned long long)s->stored, (unsigned long long)want);
+        if (i == SEC_S && s->loaded != (uint64_t)n[1] * n[6] * n[2] * 2)
+            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+                                "decoded size %llu does not match %u x %u entries",
+                                (unsigned long long)s->loaded, n[1] * n[6], n[2]);
+        if (s->offset != end || s->stored > (uint64_t)fsz - end)
+            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+                                "section at %llu + %llu bytes lies outside the %ld-byte file",
+                                (unsigned long long)s->offset, (unsigned long long)s->stored,
+                                fsz);
+        end += s->stored;
+        uint64_t sb = scratch_bytes(i, s);
+        if (sb > scratch)
+            scratch = sb;
+    }
+    if (end != (uint64_t)fsz)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header",
+                            "%llu bytes of trailing data after the last section",
+                            (unsigned long long)((uint64_t)fsz - end));
+    if (info != NULL) {
+        memset(info, 0, sizeof *info);
+        info->version = h->version;
+        info->nsurfaces = n[0];
+        info->ncaches = n[1];
+        info->nlum = n[2];
+        info->nviews = n[3];
+        info->nverts = n[4];
+        info->ntris = n[5];
+        info->nchannels = n[6];
+        info->memory_budget = h->memory_budget;
+        info->file_bytes = (uint64_t)fsz;
+        info->persist_bytes = persist_bytes(n);
+        info->load_bytes = info->persist_bytes + scratch;
+        info->s_stored_bytes = h->sect[SEC_S].stored;
+    }
+    return LUX_OK;
+}
+
+static lux_status open_file(const char *path, FILE **f, lux_diag *d)
+{
+    *f = fopen(path, "rb");
+    if (*f != NULL)
+        return LUX_OK;
+    return lux_diag_set(d, errno == ENOENT ? LUX_ENOENT : LUX_EIO, 0, NULL, "cannot open: %s",
+                        strerror(errno));
+}
+
+lux_status lpv_probe(const char *path, lpv_info *info, lux_diag *d)
+{
+    FILE *f;
+    lux_status s = open_file(path, &f, d);
+    if (s != LUX_OK)
+        return s;
+    lpv_head h;
+    s = read_head(f, path, &h, info, d);
+    fclose(f);
+    return s;
+}
+
+/* --- load --------------------------------------------------------------------------- */
+
+static lux_status read_section(FILE *f, lux_arena *a, const lpv_head *h, int i,
+                               unsigned char **buf, lux_diag *d)
+{
+    const lpv_sect *s = &h->sect[i];
+    lux_status st = arena_alloc(a, (size_t)s->stored, 0, (void **)buf);
+    if (st != LUX_OK)
+        return lux_diag_set(d, st, 0, sec_name[i], "no arena memory for %llu bytes",
+                            (unsigned long long)s->stored);
+    if (fseek(f, (long)s->offset, SEEK_SET) != 0 ||
+        fread(*buf, 1, (size_t)s->stored, f) != (size_t)s->stored)
+        return lux_diag_set(d, LUX_EIO, 0, sec_name[i], "read failed");
+    if (crc_of(*buf, (size_t)s->stored) != s->crc)
+        return lux_diag_set(d, LUX_ECRC, 0, sec_name[i], "checksum mismatch (file corrupt)");
+    return LUX_OK;
+}
+
+static lux_status check_unit(const float *n, const char *sec, uint32_t i, lux_diag *d)
+{
+    double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
+    if (fabs(len - 1.0) > 1e-3)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sec, "entry %u: direction of length %g, not unit",
+                            i, len);
+    return LUX_OK;
+}
+
+static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t len,
+                                 lux_diag *d)
+{
+    lpv_io c = {buf, len, 0, 0, 0};
+    const char *sn = sec_name[i];
+    switch (i) {
+    case SEC_META:
+        io_meta(&c, v);
+        if (!c.bad && v->up > 2)
+            return lux_diag_set(d, LUX_ERANGE, 0, sn, "up axis %u (must be 0, 1 or 2)", v->up);
+        if (!c.bad && v->bake.channels != v->nchannels)
+            return lux_diag_set(d, LUX_EFORMAT, 0, sn, "bake channels %u but header says %u",
+                                v->bake.channels, v->nchannels);
+        break;
+    case SEC_SURF:
+        for (uint32_t k = 0; k < v->nsurfaces && !c.bad; k++) {
+            io_surface(&c, &v->surfaces[k]);
+            for (int j = 0; j < 3 && !c.bad; j++)
+                if (v->surfaces[k].rho[j] < 0 || v->surfaces[k].rho[j] > 1)
+                    return lux_diag_set(d, LUX_ERANGE, 0, sn, "surface %u: reflectance %g", k,
+                                        (double)v->surfaces[k].rho[j]);
+        }
+        break;
+    case SEC_CACHE:
+        for (uint32_t k = 0; k < v->ncaches && !c.bad; k++) {
+            lux_cache *ca = &v->caches[k];
+            io_cache(&c, ca);
+            if (c.bad)
+                break;
+            if (ca->surface >= v->nsurfaces)
+                return lux_diag_set(d, LUX_ERANGE, 0, sn, "cache %u: surface %u of %u", k,
+                                    ca->surface, v->nsurfaces);
+            if (!(ca->r > 0))
+                return lux_diag_set(d, LUX_ERANGE, 0, sn, "cache %u: radius %g", k,
+                                    (double)ca->r);
+            lux_status st = check_unit(ca->n, sn, k, d);
+            if (st != LUX_OK)
+                return st;
+        }
+        break;
+    case SEC_LUM:
+        for (uint32_t k = 0; k < v->nlum && !c.bad; k++) {
+            lux_luminaire *l = &v->lum[k];
+            io_lum(&c, l);
+            if (c.bad)
+                break;
+            if (l->type > LUX_LUM_IES)
+                return lux_diag_set(d, LUX_ERANGE, 0, sn, "luminaire %u: type %u", k, l->type);
+            if (l->scale == 0 || l->scale > 65535 || l->reg > 65535 || l->unit_id > 255)
+                return lux_diag_set(d, LUX_ERANGE, 0, sn,
+                                    "luminaire %u: patch unit %u register %u scale %u", k,
+                                    l->unit_id, l->reg, l->scale);
+            if (l->candidate_set < -1)
+                return lux_diag_set(d, LUX_ERANGE, 0, sn, "luminaire %u: candidate set %d", k,
+                                    (int)l->candidate_set);
+        }
+        break;
+    case SEC_VIEW:
+        for (uint32_t k = 0; k < v->nviews && !c.bad; k++) {
+            io_view(&c, &v->views[k]);
+            if (!c.bad && !(v->views[k].fov_deg > 0 && v->views[k].fov_deg < 180))
+                return lux_diag_set(d, LUX_ERANGE, 0, sn, "view %u: fov %g", k,
+                                    (double)v->views[k].fov_deg);
+        }
+        break;
+    case SEC_VERT:
+        io_f32v(&c, v->verts, (int)(3 * v->nverts));
+        break;
+    case SEC_TRI:
+        for (uint32_t k = 0; k < v->ntris && !c.bad; k++) {
+            uint32_t *t = &v->tris[3 * k];
+            io_tri(&c, t, &v->tri_surface[k]);
+            if (c.bad)
+                break;
+            if (t[0] >= v->nverts || t[1] >= v->nverts || t[2] >= v->nverts ||
+                v->tri_surface[k] >= v->nsurfaces)
+                return lux_diag_set(d, LUX_ERANGE, 0, sn,
+                                    "triangle %u: index out of range (%u %u %u, surface %u)", k,
+                                    t[0], t[1], t[2], v->tri_surface[k]);
+        }
+        break;
+    default: break;
+    }
+    if (c.bad || c.pos != len)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "malformed record (non-finite or "
+                                                   "unterminated value)");
+    return LUX_OK;
+}
+
+/* S section: u32 mbits, u32 rows, u32 cols, f32 scale[cols], zstd frame of the codes as
+ * two byte planes (all low bytes, then all high bytes). */
+static lux_status decode_s(lux_venue *v, lux_arena *a, unsigned char *buf, size_t len,
+                           uint64_t loaded, lux_diag *d)
+{
+    const char *sn = sec_name[SEC_S];
+    size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum;
+    lpv_io c = {buf, len, 0, 0, 0};
+    uint32_t mbits = 0, rows = 0, cols = 0;
+    io_u32(&c, &mbits);
+    io_u32(&c, &rows);
+    io_u32(&c, &cols);
+    if (c.bad || mbits < 3 || mbits > 11 || rows != m || cols != n)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "bad S header (%u bits, %u x %u)", mbits,
+                            rows, cols);
+    size_t scale_pos = c.pos;
+    if (n * 4 > len - c.pos)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "truncated column scales");
+    c.pos += n * 4;
+    const unsigned char *z = buf + c.pos;
+    size_t zlen = len - c.pos;
+    unsigned long long fcs = ZSTD_getFrameContentSize(z, zlen);
+    if (fcs != (unsigned long long)loaded)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "compressed frame holds %llu bytes, "
+                            "expected %llu", fcs, (unsigned long long)loaded);
+    unsigned char *codes, *wk;
+    size_t wsz = ZSTD_estimateDCtxSize();
+    lux_status st = arena_alloc(a, (size_t)loaded, 0, (void **)&codes);
+    if (st == LUX_OK)
+        st = arena_alloc(a, wsz, 64, (void **)&wk);
+    if (st != LUX_OK)
+        return lux_diag_set(d, st, 0, sn, "no arena memory to decode S");
+    ZSTD_DCtx *dc = ZSTD_initStaticDCtx(wk, wsz);
+    if (dc == NULL)
+        return lux_diag_set(d, LUX_ENOMEM, 0, sn, "zstd context does not fit");
+    size_t got = ZSTD_decompressDCtx(dc, codes, (size_t)loaded, z, zlen);
+    if (ZSTD_isError(got) || got != loaded)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "zstd: %s",
+                            ZSTD_isError(got) ? ZSTD_getErrorName(got) : "short frame");
+    size_t mn = m * n;
+    for (size_t j = 0; j < n; j++) {
+        float scale = 0;
+        lpv_io sc = {buf, len, scale_pos + 4 * j, 0, 0};
+        io_f32(&sc, &scale);
+        if (sc.bad || scale < 0)
+            return lux_diag_set(d, LUX_EFORMAT, 0, sn, "column %zu: bad scale", j);
+        for (size_t i = 0; i < m; i++) {
+            size_t k = j * m + i;
+            uint32_t code = (uint32_t)codes[k] | (uint32_t)codes[mn + k] << 8;
+            if ((code >> mbits) >= (1u << S_EBITS))
+                return lux_diag_set(d, LUX_EFORMAT, 0, sn, "entry (%zu, %zu): bad code", i, j);
+            v->S[k] = (float)(s_decode(code, (int)mbits) * scale);
+        }
+    }
+    return LUX_OK;
+}
+
+lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
+{
+    FILE *f;
+    memset(v, 0, sizeof *v);
+    lux_status s = open_file(path, &f, d);
+    if (s != LUX_OK)
+        return s;
+    lpv_head h;
+    s = read_head(f, path, &h, NULL, d);
+    const uint32_t *n = h.counts;
+    if (s == LUX_OK) {
+        v->nsurfaces = n[0];
+        v->ncaches = n[1];
+        v->nlum = n[2];
+        v->nviews = n[3];
+        v->nverts = n[4];
+        v->ntris = n[5];
+        v->nchannels = n[6];
+        v->memory_budget = h.memory_budget;
+        size_t m = (size_t)n[6] * n[1];
+        void *p[8];
+        size_t sz[8] = {n[0] * sizeof(lux_surface), n[1] * sizeof(lux_cache),
+                        n[2] * sizeof(lux_luminaire), n[3] * sizeof(lux_view),
+                        (size_t)n[4] * 3 * sizeof(float), (size_t)n[5] * 3 * sizeof(uint32_t),
+                        (size_t)n[5] * sizeof(uint32_t), m * n[2] * sizeof(float)};
+        for (int i = 0; i < 8 && s == LUX_OK; i++)
+            if ((s = arena_alloc(a, sz[i], 0, &p[i])) != LUX_OK)
+                lux_diag_set(d, s, 0, "header", "no arena memory for the venue arrays");
+        if (s == LUX_OK) {
+            v->surfaces = p[0];
+            v->caches = p[1];
+            v->lum = p[2];
+            v->views = p[3];
+            v->verts = p[4];
+            v->tris = p[5];
+            v->tri_surface = p[6];
+            v->S = p[7];
+        }
+    }
+    for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++) {
+        size_t mark = arena_mark(a);
+        unsigned char *buf = NULL;
+        s = read_section(f, a, &h, i, &buf, d);
+        if (s == LUX_OK)
+            s = (i == SEC_S) ? decode_s(v, a, buf, (size_t)h.sect[i].stored, h.sect[i].loaded, d)
+                             : decode_records(v, i, buf, (size_t)h.sect[i].stored, d);
+        arena_reset_to(a, mark);
+    }
+    fclose(f);
+    if (s != LUX_OK)
+        memset(v, 0, sizeof *v);
+    return s;
+}
+
+/* --- write -------------------------------------------------------------------------- */
+
+/* Encode S into a malloc'd section; returns its size in *len and the achieved error. */
+static lux_status encode_s(const lux_venue *v, const lpv_write_opts *o, unsigned char **out,
+                           size_t *len, uint64_t *loaded, double *err)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum, mn = m * n;
+    int bits = (o && o->quant_bits) ? o->quant_bits : 16;
+    int mbits = bits - S_EBITS;
+    if (mbits < 3)
+        mbits = 3;
+    if (mbits > 11)
+        mbits = 11;
+    double drop = o ? o->drop : 0.0;
+    int level = (o && o->zstd_level) ? o->zstd_level : 9;
+    size_t codes_len = 2 * mn;
+    unsigned char *codes = malloc(codes_len ? codes_len : 1);
+    double *rowsum = calloc(m ? m : 1, sizeof *rowsum);
+    double *rowerr = calloc(m ? m : 1, sizeof *rowerr);
+    float *scale = malloc((n ? n : 1) * sizeof *scale);
+    size_t zcap = ZSTD_compressBound(codes_len);
+    size_t head = 12 + 4 * n;
+    unsigned char *sec = malloc(head + zcap);
+    lux_status st = LUX_OK;
+    if (!codes || !rowsum || !rowerr || !scale || !sec) {
+        st = LUX_ENOMEM;
+        goto done;
+    }
+    for (size_t j = 0; j < n; j++) {
+        const float *col = v->S + j * m;
+        double smax = 0;
+        for (size_t i = 0; i < m; i++) {
+            if (!isfinite(col[i]) || col[i] < 0) {
+                st = LUX_EINVAL;
+                goto done;
+            }
+            if (col[i] > smax)
+                smax = col[i];
+        }
+        scale[j] = (float)smax;
+        for (size_t i = 0; i < m; i++) {
+            double x = col[i];
+            uint32_t code = (smax > 0 && x >= drop * smax) ? s_encode(x / (double)scale[j], mbits) : 0;
+            double back = s_decode(code, mbits) * (double)scale[j];
+            rowsum[i] += x;
+            rowerr[i] += fabs(back - x);
+            codes[j * m + i] = (unsigned char)(code & 0xff);
+            codes[mn + j * m + i] = (unsigned char)(code >> 8);
+        }
+    }
+    double worst = 0;
+    for (size_t i = 0; i < m; i++)
+        if (rowsum[i] > 0 && rowerr[i] / rowsum[i] > worst)
+            worst = rowerr[i] / rowsum[i];
+    *err = worst;
+    lpv_io c = {sec, head, 0, 1, 0};
+    uint32_t u = (uint32_t)mbits, r = (uint32_t)m, k = (uint32_t)n;
+    io_u32(&c, &u);
+    io_u32(&c, &r);
+    io_u32(&c, &k);
+    for (size_t j = 0; j < n; j++)
+        io_f32(&c, &scale[j]);
+    size_t zl = ZSTD_compress(sec + head, zcap, codes, codes_len, level);
+    if (ZSTD_isError(zl)) {
+        st = LUX_EIO;
+        goto done;
+    }
+    *out = sec;
+    sec = NULL;
+    *len = head + zl;
+    *loaded = codes_len;
+done:
+    free(codes);
+    free(rowsum);
+    free(rowerr);
+    free(scale);
+    free(sec);
+    return st;
+}
+
+/* Encode the fixed-record section i of v into a malloc'd buffer. */
+static lux_status encode_records(lux_venue *v, int i, unsigned char **out, size_t *len)
+{
+    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1};
+    uint32_t counts[6] = {v->nsurfaces, v->ncaches, v->nlum, v->nviews, v->nverts, v->ntris};
+    size_t cnt = i == SEC_META ? 1 : counts[cidx[i]];
+    size_t n = cnt * rec_bytes(i);
+    unsigned char *b = malloc(n ? n : 1);
+    if (b == NULL)
+        return LUX_ENOMEM;
+    lpv_io c = {b, n, 0, 1, 0};
+    for (size_t k = 0; k < cnt; k++) {
+        switch (i) {
+        case SEC_META: io_meta(&c, v); break;
+        case SEC_SURF: io_surface(&c, &v->surfaces[k]); break;
+        case SEC_CACHE: io_cache(&c, &v->caches[k]); break;
+        case SEC_LUM: io_lum(&c, &v->lum[k]); break;
+        case SEC_VIEW: io_view(&c, &v->views[k]); break;
+        case SEC_VERT: io_f32v(&c, &v->verts[3 * k], 3); break;
+        case SEC_TRI: io_tri(&c, &v->tris[3 * k], &v->tri_surface[k]); break;
+        default: break;
+        }
+    }
+    *out = b;
+    *len = n;
+    return LUX_OK;
+}
+
+lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opts *opt,
+                     double *out_error, lux_diag *d)
+{
+    lux_venue v = *vin; /* a shallow copy: the codec needs non-const pointers; nothing is
+                           written through them */
+    if (v.nchannels != 1 && v.nchannels != 3)
+        return lux_diag_set(d, LUX_EINVAL, 0, "header", "channel count %u", v.nchannels);
+    if (v.ncaches > LPV_MAX_CACHES || v.nlum > LPV_MAX_LUM || v.nsurfaces > LPV_MAX_SURF ||
+        v.nviews > LPV_MAX_VIEWS || v.nverts > LPV_MAX_VERTS || v.ntris > LPV_MAX_TRIS)
+        return lux_diag_set(d, LUX_ERANGE, 0, "header", "a count exceeds the format's limits");
+    unsigned char *sec[LPV_NSECT] = {0};
+    size_t len[LPV_NSECT] = {0};
+    uint64_t loaded[LPV_NSECT] = {0};
+    double err = 0;
+    lux_status s = encode_s(&v, opt, &sec[SEC_S], &len[SEC_S], &loaded[SEC_S], &err);
+    if (s == LUX_EINVAL)
+        lux_diag_set(d, s, 0, "S", "S holds a negative or non-finite entry");
+    v.bake.s_error = (float)err;
+    v.bake.s_drop = opt ? (float)opt->drop : 0.0f;
+    v.bake.channels = v.nchannels;
+    for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++)
+        if (i != SEC_S)
+            s = encode_records(&v, i, &sec[i], &len[i]);
+
+    lpv_head h;
+    memset(&h, 0, sizeof h);
+    h.version = LPV_VERSION;
+    h.header_bytes = LPV_HEADER_BYTES;
+    uint32_t cn[7] = {v.nsurfaces, v.ncaches, v.nlum, v.nviews, v.nverts, v.ntris, v.nchannels};
+    memcpy(h.counts, cn, sizeof cn);
+    h.memory_budget = v.memory_budget;
+    uint64_t off = LPV_HEADER_BYTES;
+    for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++) {
+        h.sect[i].offset = off;
+        h.sect[i].stored = len[i];
+        h.sect[i].loaded = i == SEC_S ? loaded[i] : len[i];
+        h.sect[i].crc = crc_of(sec[i], len[i]);
+        off += len[i];
+    }
+    unsigned char hb[LPV_HEADER_BYTES];
+    lpv_io c = {hb, sizeof hb, 0, 1, 0};
+    io_head(&c, &h);
+    h.crc = crc_of(hb, LPV_HEADER_BYTES - 4);
+    io_u32(&c, &h.crc);
+
+    char tmp[4096];
+    FILE *f = NULL;
+    if (s == LUX_OK) {
+        snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+        f = fopen(tmp, "wb");
+        if (f == NULL)
+            s = lux_diag_set(d, LUX_EIO, 0, NULL, "cannot create %s: %s", tmp, strerror(errno));
+    } else if (s == LUX_ENOMEM) {
+        lux_diag_set(d, s, 0, NULL, "out of memory while encoding");
+    }
+    if (f != NULL) {
+        int ok = fwrite(hb, 1, sizeof hb, f) == sizeof hb;
+        for (int i = 0; i < LPV_NSECT && ok; i++)
+            ok = fwrite(sec[i], 1, len[i], f) == len[i];
+        ok = (fflush(f) == 0) && ok;
+        ok = (fsync(fileno(f)) == 0) && ok;
+        ok = (fclose(f) == 0) && ok;
+        if (!ok || rename(tmp, path) != 0) {
+            s = lux_diag_set(d, LUX_EIO, 0, NULL, "write failed: %s", strerror(errno));
+            unlink(tmp);
+        }
+    }
+    for (int i = 0; i < LPV_NSECT; i++)
+        free(sec[i]);
+    if (s == LUX_OK && out_error != NULL)
+        *out_error = err;
+    return s;
+}
