@@ -304,18 +304,28 @@ static uint32_t crc_of(const void *p, size_t n)
     return (uint32_t)c;
 }
 
-/* Persistent arena bytes for the venue arrays with these counts. */
+/* Bytes of the eight persistent venue arrays, in load order, for these counts. */
+static void array_sizes(const uint32_t *n, size_t sz[8])
+{
+    size_t m = (size_t)n[6] * n[1];
+    sz[0] = n[0] * sizeof(lux_surface);
+    sz[1] = n[1] * sizeof(lux_cache);
+    sz[2] = n[2] * sizeof(lux_luminaire);
+    sz[3] = n[3] * sizeof(lux_view);
+    sz[4] = (size_t)n[4] * 3 * sizeof(float);
+    sz[5] = (size_t)n[5] * 3 * sizeof(uint32_t);
+    sz[6] = (size_t)n[5] * sizeof(uint32_t);
+    sz[7] = m * n[2] * sizeof(float);
+}
+
 static uint64_t persist_bytes(const uint32_t *n)
 {
-    uint64_t m = (uint64_t)n[6] * n[1];
-    return arena_need((size_t)n[0] * sizeof(lux_surface), 0) +
-           arena_need((size_t)n[1] * sizeof(lux_cache), 0) +
-           arena_need((size_t)n[2] * sizeof(lux_luminaire), 0) +
-           arena_need((size_t)n[3] * sizeof(lux_view), 0) +
-           arena_need((size_t)n[4] * 3 * sizeof(float), 0) +
-           arena_need((size_t)n[5] * 3 * sizeof(uint32_t), 0) +
-           arena_need((size_t)n[5] * sizeof(uint32_t), 0) +
-           arena_need((size_t)(m * n[2]) * sizeof(float), 0);
+    size_t sz[8];
+    uint64_t b = 0;
+    array_sizes(n, sz);
+    for (int i = 0; i < 8; i++)
+        b += arena_need(sz[i], 0);
+    return b;
 }
 
 /* Scratch the loader needs for the section: its raw bytes, and for S the decoder too. */
@@ -636,12 +646,9 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
         v->ntris = n[5];
         v->nchannels = n[6];
         v->memory_budget = h.memory_budget;
-        size_t m = (size_t)n[6] * n[1];
         void *p[8];
-        size_t sz[8] = {n[0] * sizeof(lux_surface), n[1] * sizeof(lux_cache),
-                        n[2] * sizeof(lux_luminaire), n[3] * sizeof(lux_view),
-                        (size_t)n[4] * 3 * sizeof(float), (size_t)n[5] * 3 * sizeof(uint32_t),
-                        (size_t)n[5] * sizeof(uint32_t), m * n[2] * sizeof(float)};
+        size_t sz[8];
+        array_sizes(n, sz);
         for (int i = 0; i < 8 && s == LUX_OK; i++)
             if ((s = arena_alloc(a, sz[i], 0, &p[i])) != LUX_OK)
                 lux_diag_set(d, s, 0, "header", "no arena memory for the venue arrays");
