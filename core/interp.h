@@ -27,10 +27,13 @@ typedef struct interp_grid {
     uint32_t ncaches;
 } interp_grid;
 
-/* Bytes interp_grid_build needs for these caches. */
+/* Bytes interp_grid_build needs for these caches (0 when a cache has a non-finite
+ * position or a radius that is not positive and finite: the build refuses them). The grid
+ * has at most 4 ncaches + 64 cells: scattered caches get a cell larger than any radius. */
 size_t interp_grid_bytes(const lux_cache *caches, uint32_t ncaches);
 
-/* Build the grid in mem[0..bytes). Errors: LUX_ENOMEM (bytes too small), LUX_EINVAL. */
+/* Build the grid in mem[0..bytes) (mem aligned to 4 bytes; caches must outlive g).
+ * Errors: LUX_ENOMEM (bytes too small), LUX_EINVAL (bad cache, NULL or misaligned mem). */
 lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t ncaches,
                              void *mem, size_t bytes);
 
@@ -40,9 +43,13 @@ lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t n
 double interp_at(const interp_grid *g, const float x[3], const float nx[3],
                  const float *values, int stride, int nvals, double *out);
 
-/* Distance from x to the nearest cache centre, and that cache's index (for "farther than
- * one cache radius from every cache" checks). Returns UINT32_MAX when there are none
- * within one cell. */
+/* Distance from x to the nearest cache centre, and that cache's index (lowest index on a
+ * tie). Only caches within g->cell of x are considered: returns UINT32_MAX (and *dist =
+ * INFINITY) when there are none that close. */
 uint32_t interp_nearest(const interp_grid *g, const float x[3], double *dist);
+
+/* 1 when some cache c has |x - c| <= r_c (DESIGN.md: `measure` at a point farther than
+ * one cache radius from every cache is bad input), else 0. */
+int interp_covered(const interp_grid *g, const float x[3]);
 
 #endif
