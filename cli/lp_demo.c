@@ -1,0 +1,281 @@
+/* luxpaint demo VENUE.lpv: the runtime half of the demo job, run as the user would run it.
+ * Starts the simulated rack on 127.0.0.1, paints strokes into a copy of the targets,
+ * solves, renders before/after/error previews, pushes the look with a fade, reads the
+ * registers back with a libmodbus client and prints luminaire, level, register, value.
+ * Each step is this same program run as a child with the documented command line, so the
+ * demo exercises exactly the commands DESIGN.md promises. */
+#include <errno.h>
+#include <modbus.h>
+#include <signal.h>
+#include <spawn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../config/look.h"
+#include "../config/parse.h"
+#include "../core/lpv.h"
+
+extern char **environ;
+
+static char self[4096];
+
+/* Run this program with args (NULL-terminated, without argv[0]); return its exit status. */
+static int run(const char *const *args)
+{
+    const char *argv[32];
+    int n = 0;
+    argv[n++] = "luxpaint";
+    for (; args[n - 1] != NULL && n < 31; n++)
+        argv[n] = args[n - 1];
+    argv[n] = NULL;
+    printf("demo: luxpaint");
+    for (int i = 1; argv[i] != NULL; i++)
+        printf(" %s", argv[i]);
+    printf("\n");
+    fflush(stdout);
+    pid_t pid;
+    if (posix_spawn(&pid, self, NULL, NULL, (char *const *)argv, environ) != 0)
+        return 127;
+    int st = 0;
+    while (waitpid(pid, &st, 0) < 0 && errno == EINTR)
+        ;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+}
+
+static void sleep_ms(long ms)
+{
+    struct timespec t = {ms / 1000, (ms % 1000) * 1000000L};
+    nanosleep(&t, NULL);
+}
+
+/* Wait until a Modbus TCP peer accepts connections (bounded). */
+static int wait_for_rack(const char *host, int port)
+{
+    for (int i = 0; i < 100; i++) {
+        modbus_t *c = modbus_new_tcp(host, port);
+        if (c != NULL && modbus_connect(c) == 0) {
+            modbus_close(c);
+            modbus_free(c);
+            return 0;
+        }
+        if (c != NULL)
+            modbus_free(c);
+        sleep_ms(50);
+    }
+    return -1;
+}
+
+static int copy_file(const char *from, const char *to)
+{
+    FILE *a = fopen(from, "rb"), *b = a ? fopen(to, "wb") : NULL;
+    int ok = a != NULL && b != NULL;
+    char buf[8192];
+    size_t n;
+    while (ok && (n = fread(buf, 1, sizeof buf, a)) > 0)
+        ok = fwrite(buf, 1, n, b) == n;
+    if (a)
+        fclose(a);
+    if (b)
+        ok = (fclose(b) == 0) && ok;
+    return ok ? 0 : -1;
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: luxpaint demo VENUE.lpv --targets TARGETS.ini [--out DIR] [--port N]\n"
+               "  [--stroke X,Y,R,L ...] [--view NAME] [--fade SECONDS]\n"
+               "Starts a simulated rack on 127.0.0.1:PORT (default 1502), paints the strokes "
+               "into a copy of the targets, solves, renders before/after/error PNGs into DIR "
+               "(default: the folder of VENUE.lpv), pushes the look and reads it back.\n");
+}
+
+int lp_cmd_demo(int argc, char **argv)
+{
+    const char *venue = NULL, *targets = NULL, *out = NULL, *view = "stage", *fade = "2";
+    const char *strokes[8];
+    int nstrokes = 0;
+    long port = 1502;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(a, "--help") == 0) {
+            usage(stdout);
+            return 0;
+        } else if (strcmp(a, "--targets") == 0 && v) {
+            targets = v;
+            i++;
+        } else if (strcmp(a, "--out") == 0 && v) {
+            out = v;
+            i++;
+        } else if (strcmp(a, "--view") == 0 && v) {
+            view = v;
+            i++;
+        } else if (strcmp(a, "--fade") == 0 && v) {
+            fade = v;
+            i++;
+        } else if (strcmp(a, "--stroke") == 0 && v && nstrokes < 8) {
+            strokes[nstrokes++] = v;
+            i++;
+        } else if (strcmp(a, "--port") == 0 && v) {
+            if (parse_long(v, 1, 65535, &port) != LUX_OK) {
+                fprintf(stderr, "luxpaint demo: --port: '%s' is not a port number\n", v);
+                return LUX_EXIT_USAGE;
+            }
+            i++;
+        } else if (a[0] != '-' && venue == NULL) {
+            venue = a;
+        } else {
+            usage(stderr);
+            return LUX_EXIT_USAGE;
+        }
+    }
+    if (venue == NULL || targets == NULL) {
+        usage(stderr);
+        return LUX_EXIT_USAGE;
+    }
+    ssize_t sn = readlink("/proc/self/exe", self, sizeof self - 1);
+    if (sn <= 0) {
+        fprintf(stderr, "luxpaint demo: cannot find its own executable\n");
+        return LUX_EXIT_DEVICE;
+    }
+    self[sn] = '\0';
+    char dir[2048];
+    if (out != NULL) {
+        snprintf(dir, sizeof dir, "%s", out);
+    } else {
+        snprintf(dir, sizeof dir, "%s", venue);
+        char *slash = strrchr(dir, '/');
+        if (slash)
+            *slash = '\0';
+        else
+            snprintf(dir, sizeof dir, ".");
+    }
+    char t_copy[2300], look[2300], before[2300], after[2300], err[2300], zero[2300], to[64],
+        listen[64];
+    snprintf(t_copy, sizeof t_copy, "%s/demo-targets.ini", dir);
+    snprintf(look, sizeof look, "%s/demo-look.ini", dir);
+    snprintf(zero, sizeof zero, "%s/demo-before.ini", dir);
+    snprintf(before, sizeof before, "%s/before.png", dir);
+    snprintf(after, sizeof after, "%s/after.png", dir);
+    snprintf(err, sizeof err, "%s/error.png", dir);
+    snprintf(to, sizeof to, "tcp://127.0.0.1:%ld", port);
+    snprintf(listen, sizeof listen, "127.0.0.1:%ld", port);
+
+    /* the venue itself, for the patch table at the end (the demo is not the fixed-memory
+     * runtime path: a plain heap block sized from the header is fine here) */
+    lpv_info info;
+    lux_diag d = {0};
+    lux_status s = lpv_probe(venue, &info, &d);
+    void *block = s == LUX_OK ? malloc((size_t)info.load_bytes) : NULL;
+    lux_arena arena;
+    lux_venue v;
+    if (s == LUX_OK && block == NULL)
+        s = LUX_ENOMEM;
+    if (s == LUX_OK) {
+        arena_init(&arena, block, (size_t)info.load_bytes, 0);
+        s = lpv_load(venue, &arena, &v, &d);
+    }
+    if (s != LUX_OK) {
+        fprintf(stderr, "%s: %s%s%s%s\n", venue, d.section[0] ? "section " : "", d.section,
+                d.section[0] ? ": " : "", d.msg[0] ? d.msg : lux_strerror(s));
+        free(block);
+        return lux_exit_code(s);
+    }
+    double *levels = calloc(v.nlum ? v.nlum : 1, sizeof *levels);
+    if (levels == NULL || look_write(zero, &v, levels, &d) != LUX_OK) {
+        fprintf(stderr, "luxpaint demo: cannot write %s\n", zero);
+        free(levels);
+        free(block);
+        return LUX_EXIT_DEVICE;
+    }
+    if (copy_file(targets, t_copy) != 0) {
+        fprintf(stderr, "%s: cannot copy to %s\n", targets, t_copy);
+        free(levels);
+        free(block);
+        return LUX_EXIT_INPUT;
+    }
+
+    char regs[16];
+    snprintf(regs, sizeof regs, "%u", 64u);
+    const char *rack_argv[] = {"luxpaint", "rack", "--listen", listen, "--registers", regs, NULL};
+    pid_t rack;
+    if (posix_spawn(&rack, self, NULL, NULL, (char *const *)rack_argv, environ) != 0 ||
+        wait_for_rack("127.0.0.1", (int)port) != 0) {
+        fprintf(stderr, "luxpaint demo: the simulated rack did not start on %s\n", listen);
+        free(levels);
+        free(block);
+        return LUX_EXIT_DEVICE;
+    }
+    printf("demo: simulated rack listening on %s (pid %ld)\n", listen, (long)rack);
+
+    int rc = 0;
+    for (int k = 0; k < nstrokes && rc == 0; k++) {
+        const char *a[] = {"paint", venue, "--view", view, "--stroke", strokes[k], "--targets",
+                           t_copy, "--look", zero, NULL};
+        rc = run(a);
+    }
+    if (rc == 0) {
+        const char *a[] = {"solve", venue, "--targets", t_copy, "-o", look, NULL};
+        rc = run(a);
+        if (rc == 4) /* best result written and said so: carry on with it */
+            rc = 0;
+    }
+    const char *r1[] = {"render", venue, "--look", zero, "--view", view, "-o", before, NULL};
+    const char *r2[] = {"render", venue, "--look", look, "--view", view, "-o", after, NULL};
+    const char *r3[] = {"render",   venue, "--look", look, "--targets", t_copy, "--view",
+                        view,       "--mode", "error", "-o", err, NULL};
+    const char *p[] = {"push", look, "--venue", venue, "--to", to, "--fade", fade, NULL};
+    if (rc == 0)
+        rc = run(r1);
+    if (rc == 0)
+        rc = run(r2);
+    if (rc == 0)
+        rc = run(r3);
+    if (rc == 0)
+        rc = run(p);
+
+    /* read back every patched register and print the table */
+    if (rc == 0 && (s = look_read(look, &v, levels, &d)) != LUX_OK) {
+        fprintf(stderr, "%s:%d: %s\n", look, d.line, d.msg);
+        rc = lux_exit_code(s);
+    }
+    if (rc == 0) {
+        modbus_t *c = modbus_new_tcp("127.0.0.1", (int)port);
+        if (c == NULL || modbus_connect(c) != 0) {
+            fprintf(stderr, "luxpaint demo: cannot reconnect to the rack: %s\n",
+                    modbus_strerror(errno));
+            rc = LUX_EXIT_DEVICE;
+        } else {
+            modbus_set_response_timeout(c, 1, 0);
+            printf("\n%-12s %8s %5s %9s %10s\n", "luminaire", "level", "unit", "register",
+                   "read_back");
+            for (uint32_t j = 0; j < v.nlum; j++) {
+                uint16_t val = 0;
+                modbus_set_slave(c, (int)v.lum[j].unit_id);
+                int ok = modbus_read_registers(c, (int)v.lum[j].reg, 1, &val) == 1;
+                char back[16];
+                snprintf(back, sizeof back, ok ? "%u" : "unread", (unsigned)val);
+                printf("%-12s %8.4f %5u %9u %10s\n", v.lum[j].name, levels[j], v.lum[j].unit_id,
+                       v.lum[j].reg, back);
+                if (!ok)
+                    rc = LUX_EXIT_DEVICE;
+            }
+            modbus_close(c);
+        }
+        if (c)
+            modbus_free(c);
+    }
+    kill(rack, SIGTERM);
+    waitpid(rack, NULL, 0);
+    if (rc == 0)
+        printf("\ndemo: pictures: %s (before), %s (after), %s (error view)\n", before, after, err);
+    else
+        fprintf(stderr, "luxpaint demo: a step failed (exit %d); see the messages above\n", rc);
+    free(levels);
+    free(block);
+    return rc;
+}
