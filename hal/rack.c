@@ -242,20 +242,21 @@ static int handle(rack *r, const uint8_t *q, int len, volatile sig_atomic_t *sto
         modbus_reply_exception(r->ctx, q, (unsigned)f->exc_code);
         return 0;
     }
+    /* Log the changes a write will make before answering it, so that whoever got the
+     * answer can rely on the log already holding them. */
     modbus_mapping_t *m = r->map[u];
-    uint16_t old[MODBUS_MAX_WRITE_REGISTERS];
-    int watch = fn == 16 && cnt >= 1 && cnt <= MODBUS_MAX_WRITE_REGISTERS && addr + cnt <= r->c.nregs;
-    if (watch)
-        memcpy(old, m->tab_registers + addr, cnt * sizeof *old);
+    if (fn == 16 && cnt >= 1 && cnt <= MODBUS_MAX_WRITE_REGISTERS && addr + cnt <= r->c.nregs &&
+        len >= hl + 6 + 2 * (int)cnt) {
+        const uint8_t *val = q + hl + 6;
+        for (uint32_t i = 0; i < cnt; i++) {
+            uint16_t nv = (uint16_t)(val[2 * i] << 8 | val[2 * i + 1]);
+            if (nv != m->tab_registers[addr + i])
+                logf_(r, "unit %u reg %u: %u -> %u", unit, addr + i, m->tab_registers[addr + i], nv);
+        }
+    }
     if (modbus_reply(r->ctx, q, len, m) < 0) {
         logf_(r, "reply failed: %s", modbus_strerror(errno));
         return 1;
-    }
-    if (watch) {
-        for (uint32_t i = 0; i < cnt; i++)
-            if (old[i] != m->tab_registers[addr + i])
-                logf_(r, "unit %u reg %u: %u -> %u", unit, addr + i, old[i],
-                      m->tab_registers[addr + i]);
     }
     return 0;
 }
