@@ -219,6 +219,7 @@ TEST(fade_from_rack_levels)
         start[i] = reg_of(&chans[i]);
         afrom[i] = law_out(chans[i].curve, (double)start[i] / chans[i].scale);
     }
+    fx_sync(&f);
     size_t mark = f.loglen;
     s2.o.fade_s = 0.4;
     s2.o.tick_hz = 25;
@@ -231,6 +232,7 @@ TEST(fade_from_rack_levels)
     CHECK_EQ_INT(t - t0, 400000000); /* the last frame is due at the fade's end */
     CHECK(read_all(&f) == 0);
     check_all_at(lev_b);
+    fx_sync(&f);
     check_fade_log(&f, mark, start, afrom, lev_b, 10);
     session_close(&s2);
     session_close(&s);
@@ -267,12 +269,14 @@ TEST(fade_from_last_sent_when_reads_fail)
     }
     s.fault.ops_mask = HAL_MB_FAULT_READ;
     s.fault.fail_from = 0;
+    fx_sync(&f);
     size_t mark = f.loglen;
     s.o.fade_s = 0.2;
     CHECK(session_push(&s, lev_b, &clk) == LUX_OK);
     CHECK_EQ_INT(s.r.start_read, 0);
     CHECK_EQ_INT(s.r.frames_sent, 5);
     /* the first value of each register (after the stranger's 1) lies on the path from A */
+    fx_sync(&f);
     for (const char *p = f.log + mark; *p;) {
         unsigned u, reg, o, n;
         if (sscanf(p, "unit %u reg %u: %u -> %u", &u, &reg, &o, &n) == 4)
@@ -294,6 +298,7 @@ TEST(fade_from_last_sent_when_reads_fail)
     s2.fault.ops_mask = HAL_MB_FAULT_READ;
     s2.fault.fail_from = 0;
     s2.o.fade_s = 0.2;
+    fx_sync(&f);
     mark = f.loglen;
     CHECK(session_push(&s2, lev_a, &clk) == LUX_OK);
     fx_stop(&f);
