@@ -1,16 +1,20 @@
-/* A simulated rack (hal/rack.c) on 127.0.0.1 with a port the kernel picks, served by a
- * child process (qemu-user here cannot start threads; a fork works in every build), and an
- * independent reader: a plain libmodbus client, not the hal_mb link under test. The rack's
- * log lines go to a file; fx_sync() loads what it holds so far (the rack logs a write's
- * changes before answering it, so after an answered write the log is complete). */
+/* A simulated rack on 127.0.0.1 for tests: the real `luxpaint rack` command ($LUXPAINT,
+ * which carries the qemu prefix on arm), started through /bin/sh with the fault switches
+ * of a rack_config, on a port the kernel picks (read from its "listening on" line).
+ * A process, not a thread or a fork: qemu-user here cannot start threads or run forked
+ * children, but it can spawn. The reader is a plain libmodbus client, independent of the
+ * hal_mb link under test. The rack logs a write's changes before answering it, so after
+ * an answered write fx_sync() sees them. */
 #ifndef LUX_TEST_RACK_FIXTURE_H
 #define LUX_TEST_RACK_FIXTURE_H
 
-#include <fcntl.h>
 #include <signal.h>
+#include <spawn.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <modbus.h>
@@ -19,11 +23,11 @@
 
 #define FX_LOG_MAX (1 << 20)
 
+extern char **environ;
+
 typedef struct fixture {
-    rack r;
     pid_t pid;
     int running;
-    int logfd;       /* the child's log file, appended line by line */
     char logpath[256];
     char *log;       /* log text loaded by fx_sync (size FX_LOG_MAX) */
     size_t loglen;
@@ -31,22 +35,6 @@ typedef struct fixture {
 } fixture;
 
 static char fx_logbuf[FX_LOG_MAX];
-static volatile sig_atomic_t fx_child_stop;
-
-static void fx_on_term(int sig)
-{
-    (void)sig;
-    fx_child_stop = 1;
-}
-
-static void fx_log(void *user, const char *line)
-{
-    fixture *f = user;
-    char buf[300];
-    int n = snprintf(buf, sizeof buf, "%s\n", line);
-    if (n > 0 && write(f->logfd, buf, (size_t)n) < 0)
-        return;
-}
 
 /* A config for 127.0.0.1, any port, nregs registers, units 1 and 2. */
 static inline rack_config fx_config(uint32_t nregs)
@@ -59,6 +47,30 @@ static inline rack_config fx_config(uint32_t nregs)
     c.units[1] = 2;
     c.nunits = 2;
     return c;
+}
+
+/* The luxpaint command line: $LUXPAINT, else the host build. */
+static inline const char *fx_luxpaint(void)
+{
+    const char *lp = getenv("LUXPAINT");
+    return lp ? lp : "build/host/bin/luxpaint";
+}
+
+/* Run cmd through /bin/sh -c; the child's pid (exec makes it the command's). */
+static inline pid_t fx_spawn(const char *cmd)
+{
+    pid_t pid;
+    char *argv[] = {"sh", "-c", (char *)cmd, NULL};
+    fflush(NULL);
+    if (posix_spawn(&pid, "/bin/sh", NULL, NULL, argv, environ) != 0)
+        return -1;
+    return pid;
+}
+
+static inline void fx_nap_ms(long ms)
+{
+    struct timespec ts = {ms / 1000, (ms % 1000) * 1000000L};
+    nanosleep(&ts, NULL);
 }
 
 /* Load the log written so far. */
@@ -74,7 +86,8 @@ static inline void fx_sync(fixture *f)
     fclose(fp);
 }
 
-static inline int fx_start(fixture *f, rack_config c)
+/* Start the rack with extra command-line text and wait (up to 60 s: qemu) until it listens. */
+static inline int fx_start_args(fixture *f, const char *args, const char *listening)
 {
     static int seq;
     memset(f, 0, sizeof *f);
@@ -83,38 +96,58 @@ static inline int fx_start(fixture *f, rack_config c)
     const char *tmp = getenv("LUX_TMP");
     snprintf(f->logpath, sizeof f->logpath, "%s/rack.%ld.%d.log", tmp ? tmp : "/tmp",
              (long)getpid(), seq++);
-    f->logfd = open(f->logpath, O_WRONLY | O_CREAT | O_TRUNC | O_APPEND, 0600);
-    if (f->logfd < 0)
-        return -1;
-    c.log = fx_log;
-    c.log_user = f;
-    lux_diag d;
-    if (rack_open(&f->r, &c, &d) != LUX_OK) {
-        fprintf(stderr, "rack_open: %s\n", d.msg);
-        close(f->logfd);
-        return -1;
-    }
-    f->port = f->r.port;
-    fflush(NULL);
-    f->pid = fork();
-    if (f->pid == 0) {
-        struct sigaction sa;
-        memset(&sa, 0, sizeof sa);
-        sa.sa_handler = fx_on_term;
-        sigaction(SIGTERM, &sa, NULL);
-        signal(SIGPIPE, SIG_IGN);
-        rack_serve(&f->r, &fx_child_stop);
-        rack_close(&f->r);
-        _exit(0);
-    }
-    rack_close(&f->r); /* the child owns the sockets now (a reboot must really close them) */
-    close(f->logfd);
+    char cmd[2048];
+    snprintf(cmd, sizeof cmd, "exec %s rack %s > '%s' 2>&1", fx_luxpaint(), args, f->logpath);
+    f->pid = fx_spawn(cmd);
     if (f->pid < 0)
         return -1;
     f->running = 1;
-    return 0;
+    for (int i = 0; i < 1200; i++) {
+        fx_sync(f);
+        const char *l = strstr(f->log, listening);
+        if (l != NULL && strchr(l, '\n') != NULL) {
+            const char *t = strstr(f->log, "listening on tcp://");
+            const char *colon = t ? strchr(t + 19, ':') : NULL;
+            f->port = colon ? atoi(colon + 1) : 0;
+            return 0;
+        }
+        int st;
+        if (waitpid(f->pid, &st, WNOHANG) == f->pid) { /* it gave up */
+            f->running = 0;
+            fprintf(stderr, "rack did not start: %s\n", f->log);
+            return -1;
+        }
+        fx_nap_ms(50);
+    }
+    return -1;
 }
 
+/* Start a TCP rack as c says (faults included). */
+static inline int fx_start(fixture *f, rack_config c)
+{
+    char a[1024];
+    size_t n = (size_t)snprintf(a, sizeof a, "--listen 127.0.0.1:0 --registers %u --unit ",
+                                c.nregs ? c.nregs : 512);
+    for (uint32_t u = 0; u < (c.nunits ? c.nunits : 1); u++)
+        n += (size_t)snprintf(a + n, sizeof a - n, "%s%u", u ? "," : "",
+                              c.nunits ? c.units[u] : 1);
+#define FX_FLAG(cond, ...)                                                                 \
+    if (cond)                                                                              \
+    n += (size_t)snprintf(a + n, sizeof a - n, __VA_ARGS__)
+    FX_FLAG(c.f.drop_after, " --drop-after %ld", c.f.drop_after);
+    FX_FLAG(c.f.delay_ms, " --delay %ld", c.f.delay_ms);
+    FX_FLAG(c.f.delay_first, " --delay-first %ld", c.f.delay_first);
+    FX_FLAG(c.f.exc_code, " --exception %d --exception-range %u-%u", c.f.exc_code, c.f.exc_lo,
+            c.f.exc_hi);
+    FX_FLAG(c.f.exc_times, " --exception-times %ld", c.f.exc_times);
+    FX_FLAG(c.f.refuse, " --refuse %ld", c.f.refuse);
+    FX_FLAG(c.f.reboot_after, " --reboot-after %ld --down %ld", c.f.reboot_after,
+            c.f.down_ms);
+#undef FX_FLAG
+    return fx_start_args(f, a, "listening on tcp://");
+}
+
+/* SIGTERM, wait, load the whole log. */
 static inline void fx_stop(fixture *f)
 {
     if (!f->running)

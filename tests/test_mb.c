@@ -77,7 +77,10 @@ TEST(write_read_units)
     uint16_t v[HAL_MB_MAX_WRITE + 1], back[HAL_MB_MAX_READ];
     for (int i = 0; i <= HAL_MB_MAX_WRITE; i++)
         v[i] = (uint16_t)(1000 + 7 * i);
-    CHECK(hal_mb_write(&m, 2, 100, HAL_MB_MAX_WRITE, v) == LUX_OK); /* the protocol maximum */
+    lux_status s0 = hal_mb_write(&m, 2, 100, HAL_MB_MAX_WRITE, v); /* the protocol maximum */
+    if (s0 != LUX_OK)
+        fprintf(stderr, "write: %s\n", m.what);
+    CHECK(s0 == LUX_OK);
     CHECK(hal_mb_write(&m, 2, 0, HAL_MB_MAX_WRITE + 1, v) == LUX_EINVAL); /* never sent */
     CHECK(hal_mb_read(&m, 2, 100, HAL_MB_MAX_WRITE, back) == LUX_OK);
     CHECK(memcmp(back, v, HAL_MB_MAX_WRITE * sizeof *v) == 0);

@@ -1,8 +1,9 @@
 /* Modbus RTU through libmodbus' serial backend, end to end without hardware: two
- * pseudo-terminals joined by a relay process (what `socat pty,raw pty,raw` would do), the
- * simulated rack serving RTU on one (another process), the hal_mb RTU link and the push
- * engine on the other. Registers are read back over the same serial line by a plain
- * libmodbus RTU client. Processes, not threads: qemu-user here cannot start threads. */
+ * pseudo-terminals joined by a relay (this binary run again with --relay: what
+ * `socat pty,raw pty,raw` would do), `luxpaint rack --rtu` serving on one, the hal_mb RTU
+ * link and the push engine on the other. Registers are read back over the same serial
+ * line by a plain libmodbus RTU client. Spawned processes, not threads or forks: qemu-user
+ * here cannot start threads or run forked children. */
 #define _XOPEN_SOURCE 700
 #include "harness.h"
 
@@ -18,8 +19,8 @@
 
 #include "../core/dimmer.h"
 #include "../core/push.h"
-#include "../hal/rack.h"
 #include "laws.h"
+#include "rack_fixture.h"
 
 static int m1 = -1, m2 = -1;             /* pty masters */
 static char dev1[128], dev2[128];        /* their slave devices */
@@ -63,21 +64,7 @@ static void relay(void)
     }
 }
 
-/* Run f in a child that stops on SIGTERM. */
-static pid_t child(void (*f)(void *), void *arg)
-{
-    fflush(NULL);
-    pid_t pid = fork();
-    if (pid == 0) {
-        struct sigaction sa;
-        memset(&sa, 0, sizeof sa);
-        sa.sa_handler = on_term;
-        sigaction(SIGTERM, &sa, NULL);
-        f(arg);
-        _exit(0);
-    }
-    return pid;
-}
+static const char *self_path;
 
 static void stop_child(pid_t pid)
 {
@@ -85,29 +72,6 @@ static void stop_child(pid_t pid)
         kill(pid, SIGTERM);
         waitpid(pid, NULL, 0);
     }
-}
-
-static void relay_main(void *arg)
-{
-    (void)arg;
-    relay();
-}
-
-static int ready[2]; /* the rack child writes one byte once it serves, or 'x' */
-
-static void rack_main(void *arg)
-{
-    rack rk;
-    lux_diag d;
-    char ok = 'y';
-    if (rack_open(&rk, arg, &d) != LUX_OK) {
-        fprintf(stderr, "rack_open: %s\n", d.msg);
-        ok = 'x';
-    }
-    if (write(ready[1], &ok, 1) != 1 || ok != 'y')
-        return;
-    rack_serve(&rk, &child_stop);
-    rack_close(&rk);
 }
 
 static unsigned char block[1 << 16];
@@ -121,28 +85,23 @@ TEST(rtu_push_and_read_back)
     /* the slave ends must stay open on our side too, or a master reads EIO when the last
      * user of its slave closes it (the link closes and reopens on errors) */
     int keep1 = open(dev1, O_RDWR | O_NOCTTY), keep2 = open(dev2, O_RDWR | O_NOCTTY);
-    pid_t rp = child(relay_main, NULL);
-    if (rp < 0 || pipe(ready) != 0)
-        SKIP("cannot fork");
+    char cmd[1024];
+    const char *runner = getenv("RUNNER");
+    snprintf(cmd, sizeof cmd, "exec %s %s --relay %d %d", runner ? runner : "", self_path, m1, m2);
+    pid_t rp = fx_spawn(cmd);
+    if (rp < 0)
+        SKIP("cannot spawn the relay");
 
-    rack_config c;
-    memset(&c, 0, sizeof c);
-    char a1[200], a2[200];
-    snprintf(a1, sizeof a1, "rtu:%s?baud=19200&parity=E", dev1);
+    char a1[200], a2[200], rargs[400];
+    snprintf(a1, sizeof a1, "%s?baud=19200&parity=E", dev1);
     snprintf(a2, sizeof a2, "rtu:%s?baud=19200&parity=E", dev2);
-    lux_diag d;
-    CHECK(hal_mb_parse_addr(a1, &c.addr, &d) == LUX_OK);
-    c.nregs = 32;
-    c.units[0] = 3;
-    c.nunits = 1;
-    pid_t sp = child(rack_main, &c);
-    char ok = 'x';
-    if (sp < 0 || read(ready[0], &ok, 1) != 1 || ok != 'y') {
-        stop_child(sp);
+    snprintf(rargs, sizeof rargs, "--rtu '%s' --unit 3 --registers 32", a1);
+    fixture f;
+    if (fx_start_args(&f, rargs, "listening on rtu:") != 0) {
         stop_child(rp);
         SKIP("cannot serve RTU on a pseudo-terminal here");
     }
-
+    lux_diag d;
     push_chan ch[5] = {{0, 3, 0, LUX_CURVE_LINEAR, 10000}, {1, 3, 1, LUX_CURVE_SQUARE, 10000},
                        {2, 3, 2, LUX_CURVE_SCURVE, 255}, {3, 3, 7, LUX_CURVE_INVSQUARE, 1000},
                        {4, 3, 8, LUX_CURVE_LINEAR, 65535}};
@@ -202,8 +161,9 @@ TEST(rtu_push_and_read_back)
     if (cl != NULL)
         modbus_free(cl);
 
-    stop_child(sp);
+    fx_stop(&f);
     stop_child(rp);
+    CHECK(strstr(f.log, "unit 3 reg 0: 0 -> ") != NULL); /* the rack logged the fade */
     if (keep1 >= 0)
         close(keep1);
     if (keep2 >= 0)
@@ -212,8 +172,19 @@ TEST(rtu_push_and_read_back)
     close(m2);
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
+    if (argc == 4 && strcmp(argv[1], "--relay") == 0) {
+        struct sigaction sa;
+        memset(&sa, 0, sizeof sa);
+        sa.sa_handler = on_term;
+        sigaction(SIGTERM, &sa, NULL);
+        m1 = atoi(argv[2]);
+        m2 = atoi(argv[3]);
+        relay();
+        return 0;
+    }
+    self_path = argv[0];
     RUN(rtu_push_and_read_back);
     return TEST_DONE();
 }
