@@ -7,7 +7,7 @@ set -eu
 what=${1:-all}
 
 host_pkgs="build-essential pkg-config libembree-dev libassimp-dev libosmesa6-dev libmodbus-dev \
-libinih-dev libpng-dev libzstd-dev zlib1g-dev"
+libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll"   # mbpoll: tests/it_rack.sh reads the rack
 arm_pkgs="gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user libmodbus-dev:arm64 \
 libinih-dev:arm64 libpng-dev:arm64 libzstd-dev:arm64 zlib1g-dev:arm64 libosmesa6-dev:arm64 \
 libc6:arm64"
