@@ -140,48 +140,40 @@ static void lm_close(hal_mb *m)
     st->connected = 0;
 }
 
-static lux_status lm_write(hal_mb *m, int unit, int addr, int n, const uint16_t *src)
+/* One request: function 16 (write, src) or 3 (read, dst) of n registers from addr. */
+static lux_status lm_request(hal_mb *m, int write, int unit, int addr, int n, const uint16_t *src,
+                             uint16_t *dst)
 {
     hal_mb_lm *st = m->self;
+    const char *op = write ? "write registers" : "read registers";
     m->exception = 0;
     if (!st->connected) {
-        snprintf(m->what, sizeof m->what, "write: not connected");
+        snprintf(m->what, sizeof m->what, "%s: not connected", op);
         return LUX_EDEVICE;
     }
-    if (n < 1 || n > HAL_MB_MAX_WRITE || addr < 0 || addr + n > 65536)
+    if (n < 1 || n > (write ? HAL_MB_MAX_WRITE : HAL_MB_MAX_READ) || addr < 0 || addr + n > 65536)
         return LUX_EINVAL;
     if (modbus_set_slave(st->ctx, unit) != 0)
         return lm_fail(m, "set unit id");
-    int rc = modbus_write_registers(st->ctx, addr, n, src);
+    int rc = write ? modbus_write_registers(st->ctx, addr, n, src)
+                   : modbus_read_registers(st->ctx, addr, n, dst);
     if (rc < 0)
-        return lm_fail(m, "write registers");
+        return lm_fail(m, op);
     if (rc != n) {
-        snprintf(m->what, sizeof m->what, "write registers: slave confirmed %d of %d", rc, n);
+        snprintf(m->what, sizeof m->what, "%s: the slave handled %d of %d", op, rc, n);
         return LUX_EDEVICE;
     }
     return LUX_OK;
 }
 
+static lux_status lm_write(hal_mb *m, int unit, int addr, int n, const uint16_t *src)
+{
+    return lm_request(m, 1, unit, addr, n, src, NULL);
+}
+
 static lux_status lm_read(hal_mb *m, int unit, int addr, int n, uint16_t *dst)
 {
-    hal_mb_lm *st = m->self;
-    m->exception = 0;
-    if (!st->connected) {
-        snprintf(m->what, sizeof m->what, "read: not connected");
-        return LUX_EDEVICE;
-    }
-    if (n < 1 || n > HAL_MB_MAX_READ || addr < 0 || addr + n > 65536)
-        return LUX_EINVAL;
-    if (modbus_set_slave(st->ctx, unit) != 0)
-        return lm_fail(m, "set unit id");
-    int rc = modbus_read_registers(st->ctx, addr, n, dst);
-    if (rc < 0)
-        return lm_fail(m, "read registers");
-    if (rc != n) {
-        snprintf(m->what, sizeof m->what, "read registers: got %d of %d", rc, n);
-        return LUX_EDEVICE;
-    }
-    return LUX_OK;
+    return lm_request(m, 0, unit, addr, n, NULL, dst);
 }
 
 static void lm_destroy(hal_mb *m)

@@ -17,6 +17,9 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <netinet/in.h>
+#include <sys/socket.h>
+
 #include <modbus.h>
 
 #include "../hal/rack.h"
@@ -147,16 +150,18 @@ static inline int fx_start(fixture *f, rack_config c)
     return fx_start_args(f, a, "listening on tcp://");
 }
 
-/* SIGTERM, wait, load the whole log. */
-static inline void fx_stop(fixture *f)
+/* SIGTERM, wait, load the whole log; the rack's exit status (-1: not running or killed). */
+static inline int fx_stop(fixture *f)
 {
     if (!f->running)
-        return;
+        return -1;
+    int st = 0;
     kill(f->pid, SIGTERM);
-    waitpid(f->pid, NULL, 0);
+    waitpid(f->pid, &st, 0);
     f->running = 0;
     fx_sync(f);
     unlink(f->logpath);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
 /* Read n registers of unit from addr with a fresh libmodbus client; 0 on success. */
@@ -179,6 +184,22 @@ static inline int fx_read(const fixture *f, int unit, int addr, int n, uint16_t 
     }
     modbus_free(ctx);
     return rc;
+}
+
+/* A port on 127.0.0.1 that refuses connections: a bound socket that does not listen,
+ * held open (so nobody else takes the port) until the caller closes *fd. 0 on failure. */
+static inline int fx_refusing_port(int *fd)
+{
+    struct sockaddr_in sin;
+    memset(&sin, 0, sizeof sin);
+    sin.sin_family = AF_INET;
+    sin.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof sin;
+    *fd = socket(AF_INET, SOCK_STREAM, 0);
+    if (*fd < 0 || bind(*fd, (struct sockaddr *)&sin, sizeof sin) != 0 ||
+        getsockname(*fd, (struct sockaddr *)&sin, &len) != 0)
+        return 0;
+    return ntohs(sin.sin_port);
 }
 
 /* Count of occurrences of s in the log as last loaded. */

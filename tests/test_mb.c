@@ -162,18 +162,13 @@ TEST(timeout_then_fresh_connection)
 TEST(refused_and_dropped)
 {
     /* a bound socket that does not listen refuses connections */
-    int s = socket(AF_INET, SOCK_STREAM, 0);
-    struct sockaddr_in sin;
-    memset(&sin, 0, sizeof sin);
-    sin.sin_family = AF_INET;
-    sin.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof sin;
-    if (s < 0 || bind(s, (struct sockaddr *)&sin, sizeof sin) != 0 ||
-        getsockname(s, (struct sockaddr *)&sin, &len) != 0)
+    int s;
+    int port = fx_refusing_port(&s);
+    if (port == 0)
         SKIP("cannot bind on 127.0.0.1");
     hal_mb m;
     hal_mb_lm st;
-    CHECK(open_link(&m, &st, ntohs(sin.sin_port), 500) == LUX_OK);
+    CHECK(open_link(&m, &st, port, 500) == LUX_OK);
     CHECK(hal_mb_connect(&m) == LUX_EDEVICE);
     CHECK(strstr(m.what, "connect") != NULL);
     uint16_t v = 1;

@@ -106,6 +106,23 @@ static lux_status session_push(session *s, const double *lev, const hal_clock *c
 
 static void session_close(session *s) { hal_mb_destroy(&s->lm); }
 
+/* A rack as c says and an engine talking to it. */
+static int start(fixture *f, session *s, rack_config c, uint32_t timeout_ms, int wrap)
+{
+    return fx_start(f, c) != 0 || session_open(s, f->port, timeout_ms, wrap) != 0 ? -1 : 0;
+}
+
+/* A rack answering exception code for registers lo..hi (times: 0 always). */
+static rack_config exc_config(int code, uint32_t lo, uint32_t hi, long times)
+{
+    rack_config c = fx_config(512);
+    c.f.exc_code = code;
+    c.f.exc_lo = lo;
+    c.f.exc_hi = hi;
+    c.f.exc_times = times;
+    return c;
+}
+
 /* Every patched register read back independently; unpatched ones in the span stay 0. */
 static uint16_t regs1[512], regs2[512];
 static int read_all(const fixture *f)
@@ -132,7 +149,7 @@ TEST(cut_every_law_and_scale)
 {
     fixture f;
     session s;
-    if (fx_start(&f, fx_config(512)) != 0 || session_open(&s, f.port, 2000, 0) != 0)
+    if (start(&f, &s, fx_config(512), 2000, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
@@ -204,7 +221,7 @@ TEST(fade_from_rack_levels)
 {
     fixture f;
     session s;
-    if (fx_start(&f, fx_config(512)) != 0 || session_open(&s, f.port, 2000, 0) != 0)
+    if (start(&f, &s, fx_config(512), 2000, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
@@ -243,7 +260,7 @@ TEST(fade_from_last_sent_when_reads_fail)
 {
     fixture f;
     session s;
-    if (fx_start(&f, fx_config(512)) != 0 || session_open(&s, f.port, 2000, 1) != 0)
+    if (start(&f, &s, fx_config(512), 2000, 1) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
@@ -321,7 +338,7 @@ TEST(drop_mid_fade)
     c.f.drop_after = 3 * REQS_PER_FRAME + 5; /* inside the fade's 2nd frame (after reads) */
     fixture f;
     session s;
-    if (fx_start(&f, c) != 0 || session_open(&s, f.port, 2000, 0) != 0)
+    if (start(&f, &s, c, 2000, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
@@ -339,13 +356,10 @@ TEST(drop_mid_fade)
 
 TEST(exception_range_is_named)
 {
-    rack_config c = fx_config(512);
-    c.f.exc_code = HAL_MB_EXC_ILLEGAL_ADDRESS;
-    c.f.exc_lo = 50;
-    c.f.exc_hi = 52;
+    rack_config c = exc_config(HAL_MB_EXC_ILLEGAL_ADDRESS, 50, 52, 0);
     fixture f;
     session s;
-    if (fx_start(&f, c) != 0 || session_open(&s, f.port, 2000, 0) != 0)
+    if (start(&f, &s, c, 2000, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
@@ -374,14 +388,10 @@ TEST(exception_range_is_named)
 
 TEST(busy_then_success)
 {
-    rack_config c = fx_config(512);
-    c.f.exc_code = HAL_MB_EXC_BUSY;
-    c.f.exc_lo = 10;
-    c.f.exc_hi = 12;
-    c.f.exc_times = 2;
+    rack_config c = exc_config(HAL_MB_EXC_BUSY, 10, 12, 2);
     fixture f;
     session s;
-    if (fx_start(&f, c) != 0 || session_open(&s, f.port, 2000, 0) != 0)
+    if (start(&f, &s, c, 2000, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
@@ -403,7 +413,7 @@ TEST(slow_slave)
     c.f.delay_first = 1;
     fixture f;
     session s;
-    if (fx_start(&f, c) != 0 || session_open(&s, f.port, 100, 0) != 0)
+    if (start(&f, &s, c, 100, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     hal_clock clk = hal_clock_monotonic();
     s.o.retries = 10;
@@ -418,7 +428,7 @@ TEST(slow_slave)
     /* slow but within the timeout: no retry at all */
     c.f.delay_ms = 5;
     c.f.delay_first = 0;
-    if (fx_start(&f, c) != 0 || session_open(&s, f.port, 5000, 0) != 0)
+    if (start(&f, &s, c, 5000, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     CHECK(session_push(&s, lev_b, &clk) == LUX_OK);
     CHECK_EQ_INT(s.r.retries, 0);
@@ -430,17 +440,12 @@ TEST(slow_slave)
 
 TEST(connection_refused)
 {
-    int sk = socket(AF_INET, SOCK_STREAM, 0);
-    struct sockaddr_in sin;
-    memset(&sin, 0, sizeof sin);
-    sin.sin_family = AF_INET;
-    sin.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof sin;
-    if (sk < 0 || bind(sk, (struct sockaddr *)&sin, sizeof sin) != 0 ||
-        getsockname(sk, (struct sockaddr *)&sin, &len) != 0)
+    int sk;
+    int port = fx_refusing_port(&sk);
+    if (port == 0)
         SKIP("cannot bind on 127.0.0.1");
     session s;
-    CHECK(session_open(&s, ntohs(sin.sin_port), 500, 0) == 0);
+    CHECK(session_open(&s, port, 500, 0) == 0);
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     s.o.retries = 3;
@@ -461,7 +466,7 @@ TEST(refused_first_connections)
     c.f.refuse = 2;
     fixture f;
     session s;
-    if (fx_start(&f, c) != 0 || session_open(&s, f.port, 2000, 0) != 0)
+    if (start(&f, &s, c, 2000, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
@@ -481,7 +486,7 @@ TEST(rebooting_rack)
     c.f.down_ms = 300;
     fixture f;
     session s;
-    if (fx_start(&f, c) != 0 || session_open(&s, f.port, 1000, 0) != 0)
+    if (start(&f, &s, c, 1000, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     hal_clock clk = hal_clock_monotonic();
     s.o.retries = 10; /* 20+40+...+200 ms caps: far more than the 300 ms away */
@@ -521,7 +526,7 @@ TEST(stop_finishes_the_frame)
 {
     fixture f;
     session s;
-    if (fx_start(&f, fx_config(512)) != 0 || session_open(&s, f.port, 2000, 0) != 0)
+    if (start(&f, &s, fx_config(512), 2000, 0) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     volatile sig_atomic_t stop = 0;
     stop_clock sc = {0, 0, 4, &stop};
@@ -549,7 +554,7 @@ TEST(verify_reads_back)
 {
     fixture f;
     session s;
-    if (fx_start(&f, fx_config(512)) != 0 || session_open(&s, f.port, 2000, 1) != 0)
+    if (start(&f, &s, fx_config(512), 2000, 1) != 0)
         SKIP("cannot start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);

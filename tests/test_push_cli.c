@@ -20,8 +20,7 @@
 
 #include "../core/lpv.h"
 #include "laws.h"
-
-extern char **environ;
+#include "rack_fixture.h"
 
 #define NL 8
 static const char *LP;      /* the luxpaint command line prefix */
@@ -142,55 +141,24 @@ static void slurp(const char *p, char *buf, size_t cap)
 
 /* ---- processes --------------------------------------------------------------------- */
 
-static pid_t spawn_sh(const char *cmd)
-{
-    pid_t pid;
-    char *argv[] = {"sh", "-c", (char *)cmd, NULL};
-    if (posix_spawn(&pid, "/bin/sh", NULL, NULL, argv, environ) != 0)
-        return -1;
-    return pid;
-}
+typedef fixture rackp;
 
-static void nap_ms(long ms)
-{
-    struct timespec ts = {ms / 1000, (ms % 1000) * 1000000L};
-    nanosleep(&ts, NULL);
-}
-
-typedef struct rackp { pid_t pid; int port; char log[512]; } rackp;
-static int nrack;
-
-/* Start "luxpaint rack" with extra flags; wait (up to 60 s: qemu) for its listening line. */
+/* Start "luxpaint rack" on units 1 and 2 with extra flags, and point the venue at it. */
 static int rack_start(rackp *r, const char *flags)
 {
-    snprintf(r->log, sizeof r->log, "%s/rack%d.log", dir, nrack++);
-    char cmd[2048];
-    snprintf(cmd, sizeof cmd,
-             "exec %s rack --listen 127.0.0.1:0 --unit 1,2 --registers 64 %s > %s 2>&1", LP,
-             flags, r->log);
-    r->pid = spawn_sh(cmd);
-    if (r->pid < 0)
+    char a[1024];
+    snprintf(a, sizeof a, "--listen 127.0.0.1:0 --unit 1,2 --registers 64 %s", flags);
+    if (fx_start_args(r, a, "listening on tcp://") != 0)
         return -1;
-    for (int i = 0; i < 1200; i++) {
-        slurp(r->log, rlog, sizeof rlog);
-        const char *l = strstr(rlog, "listening on tcp://127.0.0.1:");
-        if (l != NULL && strchr(l, '\n') != NULL) {
-            r->port = atoi(l + strlen("listening on tcp://127.0.0.1:"));
-            return write_venue(r->port);
-        }
-        nap_ms(50);
-    }
-    return -1;
+    return write_venue(r->port);
 }
 
 /* SIGTERM, wait, and keep the log in rlog; returns the rack's exit status. */
 static int rack_stop(rackp *r)
 {
-    int st = 0;
-    kill(r->pid, SIGTERM);
-    waitpid(r->pid, &st, 0);
-    slurp(r->log, rlog, sizeof rlog);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    int st = fx_stop(r);
+    snprintf(rlog, sizeof rlog, "%s", r->log);
+    return st;
 }
 
 static int status_of(int st) { return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st); }
@@ -304,8 +272,8 @@ TEST(fade_monotonic_to_target)
     char to[64];
     snprintf(to, sizeof to, "--to tcp://127.0.0.1:%d", r.port);
     CHECK_EQ_INT(push("dim.ini", to), 0);
-    slurp(r.log, rlog, sizeof rlog);
-    size_t mark = strlen(rlog);
+    fx_sync(&r);
+    size_t mark = r.loglen;
     char args[128];
     snprintf(args, sizeof args, "%s --fade 0.3 --tick 25", to);
     CHECK_EQ_INT(push("look.ini", args), 0);
@@ -318,14 +286,9 @@ TEST(fade_monotonic_to_target)
 
 TEST(refused_names_every_register)
 {
-    int sk = socket(AF_INET, SOCK_STREAM, 0);
-    struct sockaddr_in sin;
-    memset(&sin, 0, sizeof sin);
-    sin.sin_family = AF_INET;
-    sin.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof sin;
-    if (sk < 0 || bind(sk, (struct sockaddr *)&sin, sizeof sin) != 0 ||
-        getsockname(sk, (struct sockaddr *)&sin, &len) != 0 || write_venue(ntohs(sin.sin_port)))
+    int sk;
+    int port = fx_refusing_port(&sk);
+    if (port == 0 || write_venue(port) != 0)
         SKIP("cannot bind on 127.0.0.1");
     CHECK_EQ_INT(push("look.ini", "--retries 2 --timeout 300"), 3);
     CHECK(has(out, "unconfirmed 7\n") && has(out, "retries 2\n"));
@@ -400,14 +363,14 @@ TEST(interrupt_stops_between_frames)
     snprintf(cmd, sizeof cmd,
              "exec %s push %s/look.ini --venue %s/venue.lpv --fade 3 > %s/out 2> %s/err", LP,
              dir, dir, dir, dir);
-    pid_t pid = spawn_sh(cmd);
+    pid_t pid = fx_spawn(cmd);
     CHECK(pid > 0);
     /* once the rack has seen a frame, press Ctrl-C */
     for (int i = 0; i < 1200; i++) {
-        slurp(r.log, rlog, sizeof rlog);
-        if (has(rlog, "unit 1 reg 0: 0 -> "))
+        fx_sync(&r);
+        if (has(r.log, "unit 1 reg 0: 0 -> "))
             break;
-        nap_ms(20);
+        fx_nap_ms(20);
     }
     kill(pid, SIGINT);
     int st = 0;
