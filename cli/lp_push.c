@@ -250,6 +250,7 @@ int lp_cmd_push(int argc, char **argv)
     printf("registers %u\n", e.n);
     printf("frames %u\n", r.frames_sent);
     printf("frames_planned %u\n", r.frames_planned);
+    printf("frames_skipped %u\n", r.frames_skipped);
     printf("requests %u\n", r.requests);
     printf("retries %u\n", r.retries);
     printf("reconnects %u\n", r.reconnects);

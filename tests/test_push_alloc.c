@@ -43,6 +43,7 @@ void *realloc(void *p, size_t n)
 #define N 300
 static unsigned char block[1 << 18];
 
+#ifndef NO_COUNT
 /* Allocations during one push of a fade of fade_s seconds (virtual clock), optionally with
  * the rack dropping the connection mid-fade. */
 static long allocs_for(double fade_s, int drop, uint32_t *frames)
@@ -80,15 +81,11 @@ static long allocs_for(double fade_s, int drop, uint32_t *frames)
         int64_t t = 0;
         hal_clock clk = hal_clock_virtual(&t);
         push_result r;
-#ifndef NO_COUNT
         nallocs = 0;
         counting = 1;
-#endif
         lux_status s = push_run(&e, lev, &link, &clk, &o, &r);
-#ifndef NO_COUNT
         counting = 0;
         n = nallocs;
-#endif
         CHECK(s == LUX_OK);
         CHECK(!drop || r.reconnects == 1);
         *frames = r.frames_sent;
@@ -97,6 +94,7 @@ static long allocs_for(double fade_s, int drop, uint32_t *frames)
     fx_stop(&f);
     return n;
 }
+#endif
 
 TEST(allocations_do_not_grow_with_frames)
 {
