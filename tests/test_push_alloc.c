@@ -40,10 +40,10 @@ void *realloc(void *p, size_t n)
 }
 #endif
 
+#ifndef NO_COUNT
 #define N 300
 static unsigned char block[1 << 18];
 
-#ifndef NO_COUNT
 /* Allocations during one push of a fade of fade_s seconds (virtual clock), optionally with
  * the rack dropping the connection mid-fade. */
 static long allocs_for(double fade_s, int drop, uint32_t *frames)
