@@ -1,11 +1,31 @@
 /* Bounded, weighted, regularised non-negative least squares:
  *     minimise ||W (A x - b)||^2 + mu ||x||^2   subject to  0 <= x <= u
- * A is m x n, dense, double, column-major (lda >= m); W = diag(w), w >= 0 (NULL: all 1);
- * u_j in (0, +inf] (NULL: all +inf); mu >= 0, handled as n appended rows sqrt(mu) I.
- * Method: Lawson-Hanson active set with an incrementally updated Householder QR of the
- * free columns, extended to upper bounds as in Stark-Parker BVLS. Works on A, never AᵀA.
- * Tolerances scale with the data. No allocation: all workspace comes from the caller,
- * sized by nnls_workspace_bytes(m, n). */
+ * A is m x n, dense, double, column-major (lda >= m); W = diag(w), w >= 0 (NULL: all 1),
+ * so a larger weight makes a row count more; u_j in [0, +inf] (NULL: all +inf; u_j = 0
+ * fixes x_j = 0); mu >= 0 is absolute and handled as n appended rows sqrt(mu) I, so the
+ * solver (and every KKT statement below) works on the stacked system
+ *     At = [W A; sqrt(mu) I],  bt = [W b; 0].
+ * Colour: a luminaire has one level and a fixed colour, so a c-channel problem is ONE
+ * problem whose rows are the channels stacked (m = c * ncaches); the caller stacks them.
+ *
+ * Method: Lawson-Hanson active set with bounds as in Stark-Parker BVLS. The free columns
+ * carry a Householder QR of At_F kept left-looking: a column entering the free set gets
+ * the stored reflections (and the Givens rotations of earlier removals) applied and one
+ * new reflection; a column leaving is deleted from R by Givens rotations. The QR is only
+ * rebuilt from A when the stored history fills its buffer. Several columns may enter at
+ * once (the largest scaled gradients); a failed batch falls back to one column, which is
+ * Lawson-Hanson's step with its monotone decrease. Never forms AᵀA.
+ * The residual r = bt - At x and the gradient g = Atᵀ r are always recomputed from x
+ * and A; each subproblem is solved as a correction z = x_F + R⁻¹ (Qᵀ r)_F.
+ *
+ * Tolerances scale with the data: with g as above, the KKT conditions are
+ *     g_j <= tau_j at x_j = 0,  g_j >= -tau_j at x_j = u_j,  |g_j| <= tau_j in between,
+ *     tau_j = NNLS_KKT_TOL * eps * ||at_j|| * (||bt|| + ||At||_F * ||x||)
+ * (at_j: column j of At; eps: DBL_EPSILON). A column enters only if it violates its
+ * condition; a column whose new diagonal in R is below NNLS_DEP_TOL * ||at_j|| is
+ * numerically dependent on the free ones and does not enter.
+ *
+ * No allocation: all workspace comes from the arena, sized by nnls_workspace_bytes. */
 #ifndef LUX_NNLS_H
 #define LUX_NNLS_H
 
@@ -14,46 +34,55 @@
 #include "arena.h"
 #include "status.h"
 
+#define NNLS_KKT_TOL 1000.0 /* tau_j in units of eps * ||at_j|| * (||bt|| + ||At|| ||x||) */
+#define NNLS_DEP_TOL 64.0   /* dependence cut, in units of eps * ||at_j|| */
+#define NNLS_BLOCK 64       /* most columns entering the free set in one step */
+
 typedef struct nnls_problem {
-    int m, n;            /* rows, columns */
+    int m, n;            /* rows, columns (1 <= m, n; within the workspace's sizes) */
     const double *A;     /* (size lda*n) column-major */
     int lda;             /* >= m */
     const double *b;     /* (size m) */
     const double *w;     /* (size m) row weights >= 0, or NULL */
-    const double *u;     /* (size n) upper bounds > 0, may be +inf, or NULL */
+    const double *u;     /* (size n) upper bounds >= 0, may be +inf, or NULL */
     double mu;           /* Tikhonov weight >= 0 */
 } nnls_problem;
 
 typedef struct nnls_options {
-    int max_iter;        /* cap on active-set changes; 0 = default (at least 10 n) */
+    int max_iter;        /* cap on active-set changes; 0 = default 10 n + 10 */
     const double *x0;    /* (size n) warm start, or NULL (clipped into [0, u]) */
 } nnls_options;
 
 typedef struct nnls_result {
-    int iterations;      /* active-set changes made */
+    int iterations;      /* active-set changes made (columns entering plus leaving) */
+    int refactorizations;/* times the QR was rebuilt because its history buffer was full */
     double objective;    /* ||W(Ax-b)||^2 + mu||x||^2, recomputed from x */
     double residual_norm;/* ||W(Ax-b)||, recomputed from x */
-    double kkt_max;      /* worst KKT violation, relative to its scale-aware tolerance */
+    double kkt_max;      /* worst KKT violation / tau_j (<= 1: optimal to tolerance) */
     int nfree;           /* columns strictly between their bounds */
-    int nupper;          /* columns at their upper bound */
+    int nupper;          /* columns at their upper bound (u_j > 0) */
 } nnls_result;
 
 typedef struct nnls_workspace nnls_workspace; /* opaque, lives in the arena */
 
-/* Bytes of arena the workspace for an m x n problem needs (alignment included). */
+/* Bytes of arena the workspace for problems up to m x n needs (alignment included). */
 size_t nnls_workspace_bytes(int m, int n);
 
-/* Take the workspace from the arena (at start-up). Errors: LUX_ENOMEM, LUX_EINVAL. */
+/* Take the workspace for problems up to m x n from the arena (at start-up).
+ * Errors: LUX_ENOMEM (arena too small or test-mode failure), LUX_EINVAL (m, n < 1). */
 lux_status nnls_workspace_init(nnls_workspace **ws, lux_arena *a, int m, int n);
 
 /* Solve; x (size n) receives the solution. Returns LUX_OK, LUX_ENOCONV (iteration cap:
  * x is the best feasible iterate and res says how good it is), or LUX_EINVAL (bad sizes,
- * NaN/Inf, negative weights or bounds). Never allocates. */
+ * NaN/Inf in A, b or x0, negative or non-finite weights, negative or NaN bounds, bad mu).
+ * res may be NULL. Never allocates. */
 lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_options *opt,
                       double *x, nnls_result *res);
 
-/* Hager-Higham estimate of the 1-norm condition number of A (m x n, m >= n, full column
- * rank assumed; rank-deficient A gives +inf), using the workspace. */
+/* Hager-Higham estimate of the 1-norm condition number ||A||_1 ||A⁺||_1 of A (m x n,
+ * m >= n, within the workspace's sizes), with A⁺ = R⁻¹Qᵀ from a Householder QR in the
+ * workspace. A with a zero (or, relative to the largest, below n eps) diagonal in R, or
+ * m < n, gives +inf. Errors: LUX_EINVAL (bad sizes, NaN/Inf). */
 lux_status nnls_condest(nnls_workspace *ws, const double *A, int m, int n, int lda,
                         double *cond);
 

@@ -1,0 +1,956 @@
+/* Bounded weighted NNLS (see nnls.h): Lawson-Hanson / Stark-Parker BVLS on a left-looking
+ * Householder QR of the free columns. Invariants while solving: x is feasible
+ * (0 <= x <= u) after every step; the stored history (Householder reflections and Givens
+ * chains, applied in order) is Qᵀ with Qᵀ At_F = [R; 0] for the free columns in position
+ * order perm[0..k); the objective never increases. */
+#include "nnls.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+enum { ST_LOWER = 0, ST_FREE = 1, ST_UPPER = 2 };
+enum { OP_HH = 0, OP_GV = 1 };
+#define GROUP 16 /* panel columns kept hot while the whole history is applied */
+
+typedef struct nnls_op {
+    int kind;  /* OP_HH: reflection on rows [row, M); OP_GV: rotations (row+t, row+t+1) */
+    int row;   /* pivot row (OP_HH) or first row of the chain (OP_GV) */
+    int count; /* rotations in the chain (OP_GV) */
+    int idx;   /* slot of the reflection (OP_HH) or offset into gc/gs (OP_GV) */
+} nnls_op;
+
+struct nnls_workspace {
+    int mcap, ncap;        /* largest problem sizes */
+    int slots_max;         /* bookkeeping capacity for reflections */
+    int gcap, opcap;       /* rotations and history entries that fit */
+    size_t vlen;           /* doubles in vbuf */
+    double *vbuf;          /* (vlen) reflection vectors, slot s at vbuf + s*ld */
+    double *tau;           /* (slots_max) reflection scalars */
+    double *R;             /* (ncap*ncap) column-major, column p = position p */
+    double *panel;         /* ((mcap+ncap)*NNLS_BLOCK) columns being added */
+    double *gc, *gs;       /* (gcap) rotation cosines and sines */
+    nnls_op *ops;          /* (opcap) history */
+    double *r;             /* (mcap+ncap) stacked residual bt - At x */
+    double *s;             /* (mcap) w_i * r_i */
+    double *g;             /* (ncap) gradient Atᵀ r */
+    double *z;             /* (ncap) subproblem solution, by position */
+    double *cnorm;         /* (ncap) ||at_j|| */
+    double *score;         /* (ncap) scaled violations of candidates */
+    double *vec;           /* (mcap+ncap) scratch */
+    int *state;            /* (ncap) ST_* */
+    int *perm;             /* (ncap) column at each free position */
+    int *cand;             /* (ncap) candidate columns */
+    int *tmpi;             /* (ncap) free columns while refactorizing */
+    int *outl;             /* (ncap) columns leaving in one inner step */
+    unsigned char *banned; /* (ncap) columns not to try until progress is made */
+    unsigned char *isnew;  /* (ncap) columns added in this step */
+    unsigned char *acc;    /* (NNLS_BLOCK) accepted flags of a batch */
+    /* per solve */
+    const double *A, *b, *w, *u;
+    int m, n, lda, M, nslots, k, nops, nslot_used, ng, refacts;
+    double mu, smu;
+    double *x;
+};
+
+/* ---------- sizing ---------- */
+
+enum {
+    F_SELF, F_VBUF, F_TAU, F_R, F_PANEL, F_GC, F_GS, F_OPS, F_R_, F_S, F_G, F_Z, F_CNORM,
+    F_SCORE, F_VEC, F_STATE, F_PERM, F_CAND, F_TMPI, F_OUTL, F_BANNED, F_ISNEW, F_ACC, F_COUNT
+};
+
+/* Sizes of each arena block; 0 when m or n is unusable. */
+static int ws_sizes(int m, int n, size_t sz[F_COUNT])
+{
+    if (m < 1 || n < 1 || m > (1 << 28) || n > (1 << 20))
+        return 0;
+    size_t mm = (size_t)m, nn = (size_t)n, big = mm + nn, d = sizeof(double);
+    size_t slots = nn + NNLS_BLOCK + nn / 4 + 1;
+    if (big > SIZE_MAX / d / slots || nn > SIZE_MAX / d / nn)
+        return 0;
+    size_t slots_max = 2 * nn + 2 * NNLS_BLOCK, gcap = 64 * nn + 64;
+    sz[F_SELF] = sizeof(nnls_workspace);
+    sz[F_VBUF] = big * slots * d;
+    sz[F_TAU] = slots_max * d;
+    sz[F_R] = nn * nn * d;
+    sz[F_PANEL] = big * NNLS_BLOCK * d;
+    sz[F_GC] = sz[F_GS] = gcap * d;
+    sz[F_OPS] = (slots_max + gcap) * sizeof(nnls_op);
+    sz[F_R_] = sz[F_VEC] = big * d;
+    sz[F_S] = mm * d;
+    sz[F_G] = sz[F_Z] = sz[F_CNORM] = sz[F_SCORE] = nn * d;
+    sz[F_STATE] = sz[F_PERM] = sz[F_CAND] = sz[F_TMPI] = sz[F_OUTL] = nn * sizeof(int);
+    sz[F_BANNED] = sz[F_ISNEW] = nn;
+    sz[F_ACC] = NNLS_BLOCK;
+    return 1;
+}
+
+size_t nnls_workspace_bytes(int m, int n)
+{
+    size_t sz[F_COUNT];
+    if (!ws_sizes(m, n, sz))
+        return 0;
+    size_t total = 0;
+    for (int i = 0; i < F_COUNT; i++)
+        total += arena_need(sz[i], 64);
+    return total;
+}
+
+lux_status nnls_workspace_init(nnls_workspace **out, lux_arena *a, int m, int n)
+{
+    size_t sz[F_COUNT];
+    *out = NULL;
+    if (!ws_sizes(m, n, sz))
+        return LUX_EINVAL;
+    void *p[F_COUNT];
+    for (int i = 0; i < F_COUNT; i++) {
+        lux_status st = arena_alloc(a, sz[i], 64, &p[i]);
+        if (st != LUX_OK)
+            return st;
+    }
+    nnls_workspace *ws = p[F_SELF];
+    ws->mcap = m;
+    ws->ncap = n;
+    ws->slots_max = 2 * n + 2 * NNLS_BLOCK;
+    ws->gcap = 64 * n + 64;
+    ws->opcap = ws->slots_max + ws->gcap;
+    ws->vlen = sz[F_VBUF] / sizeof(double);
+    ws->vbuf = p[F_VBUF];
+    ws->tau = p[F_TAU];
+    ws->R = p[F_R];
+    ws->panel = p[F_PANEL];
+    ws->gc = p[F_GC];
+    ws->gs = p[F_GS];
+    ws->ops = p[F_OPS];
+    ws->r = p[F_R_];
+    ws->s = p[F_S];
+    ws->g = p[F_G];
+    ws->z = p[F_Z];
+    ws->cnorm = p[F_CNORM];
+    ws->score = p[F_SCORE];
+    ws->vec = p[F_VEC];
+    ws->state = p[F_STATE];
+    ws->perm = p[F_PERM];
+    ws->cand = p[F_CAND];
+    ws->tmpi = p[F_TMPI];
+    ws->outl = p[F_OUTL];
+    ws->banned = p[F_BANNED];
+    ws->isnew = p[F_ISNEW];
+    ws->acc = p[F_ACC];
+    *out = ws;
+    return LUX_OK;
+}
+
+/* ---------- kernels ---------- */
+
+typedef double v2d __attribute__((vector_size(16)));
+static inline v2d ld2(const double *p)
+{
+    v2d v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+static inline void st2(double *p, v2d v) { memcpy(p, &v, sizeof v); }
+static inline double hsum(v2d v) { return v[0] + v[1]; }
+
+/* 2-norm of x (len), scaled so squares neither overflow nor underflow. */
+static double norm2(const double *x, int len)
+{
+    double big = 0;
+    for (int i = 0; i < len; i++)
+        big = fmax(big, fabs(x[i]));
+    if (big == 0 || !isfinite(big))
+        return big;
+    double s = 1.0 / big, acc0 = 0, acc1 = 0;
+    int i = 0;
+    for (; i + 2 <= len; i += 2) {
+        double a = x[i] * s, c = x[i + 1] * s;
+        acc0 += a * a;
+        acc1 += c * c;
+    }
+    if (i < len)
+        acc0 += (x[i] * s) * (x[i] * s);
+    return big * sqrt(acc0 + acc1);
+}
+
+static double dot(const double *restrict a, const double *restrict b, int len)
+{
+    v2d s0 = {0, 0}, s1 = {0, 0};
+    int i = 0;
+    for (; i + 4 <= len; i += 4) {
+        s0 += ld2(a + i) * ld2(b + i);
+        s1 += ld2(a + i + 2) * ld2(b + i + 2);
+    }
+    double s = hsum(s0 + s1);
+    for (; i < len; i++)
+        s += a[i] * b[i];
+    return s;
+}
+
+/* Apply H = I - tau v vᵀ (v of length len) to nc columns of P (stride ldp). */
+static void hh_apply(const double *restrict v, int len, double tau, double *P, size_t ldp,
+                     int nc)
+{
+    int c = 0;
+    for (; c + 4 <= nc; c += 4) {
+        double *restrict p0 = P + (size_t)c * ldp, *restrict p1 = p0 + ldp;
+        double *restrict p2 = p1 + ldp, *restrict p3 = p2 + ldp;
+        v2d a0 = {0, 0}, a1 = {0, 0}, a2 = {0, 0}, a3 = {0, 0};
+        int i = 0;
+        for (; i + 2 <= len; i += 2) {
+            v2d vi = ld2(v + i);
+            a0 += vi * ld2(p0 + i);
+            a1 += vi * ld2(p1 + i);
+            a2 += vi * ld2(p2 + i);
+            a3 += vi * ld2(p3 + i);
+        }
+        double d0 = hsum(a0), d1 = hsum(a1), d2 = hsum(a2), d3 = hsum(a3);
+        if (i < len) {
+            d0 += v[i] * p0[i];
+            d1 += v[i] * p1[i];
+            d2 += v[i] * p2[i];
+            d3 += v[i] * p3[i];
+        }
+        d0 *= tau;
+        d1 *= tau;
+        d2 *= tau;
+        d3 *= tau;
+        v2d e0 = {d0, d0}, e1 = {d1, d1}, e2 = {d2, d2}, e3 = {d3, d3};
+        i = 0;
+        for (; i + 2 <= len; i += 2) {
+            v2d vi = ld2(v + i);
+            st2(p0 + i, ld2(p0 + i) - e0 * vi);
+            st2(p1 + i, ld2(p1 + i) - e1 * vi);
+            st2(p2 + i, ld2(p2 + i) - e2 * vi);
+            st2(p3 + i, ld2(p3 + i) - e3 * vi);
+        }
+        if (i < len) {
+            p0[i] -= d0 * v[i];
+            p1[i] -= d1 * v[i];
+            p2[i] -= d2 * v[i];
+            p3[i] -= d3 * v[i];
+        }
+    }
+    for (; c < nc; c++) {
+        double *restrict p0 = P + (size_t)c * ldp;
+        double d = tau * dot(v, p0, len);
+        v2d e = {d, d};
+        int i = 0;
+        for (; i + 2 <= len; i += 2)
+            st2(p0 + i, ld2(p0 + i) - e * ld2(v + i));
+        if (i < len)
+            p0[i] -= d * v[i];
+    }
+}
+
+/* Householder reflection for x (len): v[0] = 1, (I - tau v vᵀ) x = beta e1. */
+static double hh_make(const double *x, int len, double *v, double *tau)
+{
+    double alpha = x[0], xn = len > 1 ? norm2(x + 1, len - 1) : 0.0;
+    v[0] = 1.0;
+    if (xn == 0) {
+        *tau = 0;
+        for (int i = 1; i < len; i++)
+            v[i] = 0;
+        return alpha;
+    }
+    double beta = -copysign(hypot(alpha, xn), alpha);
+    *tau = (beta - alpha) / beta;
+    double sc = 1.0 / (alpha - beta);
+    for (int i = 1; i < len; i++)
+        v[i] = x[i] * sc;
+    return beta;
+}
+
+/* ---------- the stored history (Qᵀ) ---------- */
+
+static inline double *vcol(const nnls_workspace *ws, int slot)
+{
+    return ws->vbuf + (size_t)slot * (size_t)ws->M;
+}
+static inline double *rcol(const nnls_workspace *ws, int p)
+{
+    return ws->R + (size_t)p * (size_t)ws->ncap;
+}
+
+/* P <- Qᵀ P for nc columns of length M (stride ldp). */
+static void apply_history(const nnls_workspace *ws, double *P, size_t ldp, int nc)
+{
+    const int M = ws->M;
+    for (int c0 = 0; c0 < nc; c0 += GROUP) {
+        int cn = nc - c0 < GROUP ? nc - c0 : GROUP;
+        double *Pc = P + (size_t)c0 * ldp;
+        for (int o = 0; o < ws->nops; o++) {
+            const nnls_op *op = &ws->ops[o];
+            if (op->kind == OP_HH) {
+                double tau = ws->tau[op->idx];
+                if (tau != 0)
+                    hh_apply(vcol(ws, op->idx) + op->row, M - op->row, tau, Pc + op->row,
+                             ldp, cn);
+                continue;
+            }
+            const double *gc = ws->gc + op->idx, *gs = ws->gs + op->idx;
+            for (int c = 0; c < cn; c++) {
+                double *col = Pc + (size_t)c * ldp + op->row;
+                for (int t = 0; t < op->count; t++) {
+                    double a = col[t], b = col[t + 1];
+                    col[t] = gc[t] * a + gs[t] * b;
+                    col[t + 1] = gc[t] * b - gs[t] * a;
+                }
+            }
+        }
+    }
+}
+
+/* out (M) = column j of At = [W A; sqrt(mu) I]. */
+static void stacked_column(const nnls_workspace *ws, int j, double *out)
+{
+    const double *a = ws->A + (size_t)j * (size_t)ws->lda;
+    if (ws->w) {
+        for (int i = 0; i < ws->m; i++)
+            out[i] = ws->w[i] * a[i];
+    } else {
+        memcpy(out, a, (size_t)ws->m * sizeof(double));
+    }
+    if (ws->M > ws->m) {
+        memset(out + ws->m, 0, (size_t)ws->n * sizeof(double));
+        out[ws->m + j] = ws->smu;
+    }
+}
+
+static void refactorize(nnls_workspace *ws);
+
+/* Append columns cols[0..c) to the free set (positions k, k+1, ...). A column whose new
+ * diagonal would be <= dep * ||at_j|| is not added (acc[s] = 0). Returns how many were. */
+static int add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
+{
+    const int M = ws->M;
+    const size_t ldp = (size_t)M;
+    if (ws->nslot_used + c > ws->nslots || ws->nops + c > ws->opcap)
+        refactorize(ws);
+    for (int s = 0; s < c; s++)
+        stacked_column(ws, cols[s], ws->panel + (size_t)s * ldp);
+    apply_history(ws, ws->panel, ldp, c);
+    int nacc = 0;
+    for (int s = 0; s < c; s++) {
+        double *P = ws->panel + (size_t)s * ldp;
+        int j = cols[s], p = ws->k;
+        ws->acc[s] = 0;
+        if (p >= M)
+            continue; /* no rows left: dependent on the free columns */
+        double nrm = norm2(P + p, M - p);
+        if (!(nrm > dep * ws->cnorm[j]) || nrm == 0)
+            continue;
+        int slot = ws->nslot_used++;
+        double *v = vcol(ws, slot), tau;
+        double beta = hh_make(P + p, M - p, v + p, &tau);
+        ws->tau[slot] = tau;
+        double *Rp = rcol(ws, p);
+        memcpy(Rp, P, (size_t)p * sizeof(double));
+        Rp[p] = beta;
+        ws->ops[ws->nops++] = (nnls_op){OP_HH, p, 0, slot};
+        if (tau != 0 && s + 1 < c)
+            hh_apply(v + p, M - p, tau, P + ldp + p, ldp, c - s - 1);
+        ws->perm[p] = j;
+        ws->state[j] = ST_FREE;
+        ws->k++;
+        ws->acc[s] = 1;
+        nacc++;
+    }
+    return nacc;
+}
+
+/* Rebuild the QR of the free columns from A (the history buffer is full). */
+static void refactorize(nnls_workspace *ws)
+{
+    int k = ws->k;
+    memcpy(ws->tmpi, ws->perm, (size_t)k * sizeof(int));
+    ws->nops = ws->nslot_used = ws->ng = ws->k = 0;
+    ws->refacts++;
+    for (int off = 0; off < k; off += NNLS_BLOCK) {
+        int c = k - off < NNLS_BLOCK ? k - off : NNLS_BLOCK;
+        add_columns(ws, ws->tmpi + off, c, 0.0);
+        for (int s = 0; s < c; s++) {
+            if (!ws->acc[s]) { /* exactly dependent now: leave at the lower bound */
+                ws->state[ws->tmpi[off + s]] = ST_LOWER;
+                ws->x[ws->tmpi[off + s]] = 0;
+            }
+        }
+    }
+}
+
+/* Delete free position q: shift R left, restore triangular form by Givens rotations
+ * (column by column, so each column's rows stay contiguous) and record the chain. */
+static void remove_position(nnls_workspace *ws, int q)
+{
+    int k = ws->k;
+    for (int p = q; p + 1 < k; p++) {
+        memcpy(rcol(ws, p), rcol(ws, p + 1), (size_t)(p + 2) * sizeof(double));
+        ws->perm[p] = ws->perm[p + 1];
+    }
+    k = --ws->k;
+    int cnt = k - q;
+    if (cnt <= 0)
+        return;
+    if (ws->ng + cnt > ws->gcap || ws->nops >= ws->opcap) {
+        refactorize(ws);
+        return;
+    }
+    double *gc = ws->gc + ws->ng, *gs = ws->gs + ws->ng;
+    for (int p = q; p < k; p++) {
+        double *Rp = rcol(ws, p);
+        for (int t = 0; t < p - q; t++) { /* rotations q .. p-1 */
+            int i = q + t;
+            double a = Rp[i], b = Rp[i + 1];
+            Rp[i] = gc[t] * a + gs[t] * b;
+            Rp[i + 1] = gc[t] * b - gs[t] * a;
+        }
+        double a = Rp[p], b = Rp[p + 1], h = hypot(a, b);
+        double c = h > 0 ? a / h : 1.0, s = h > 0 ? b / h : 0.0;
+        Rp[p] = h;
+        Rp[p + 1] = 0;
+        gc[p - q] = c;
+        gs[p - q] = s;
+    }
+    ws->ops[ws->nops++] = (nnls_op){OP_GV, q, cnt, ws->ng};
+    ws->ng += cnt;
+}
+
+/* ---------- residual, gradient, subproblem ---------- */
+
+/* r = bt - At x (stacked, length M), recomputed from x and A. */
+static void residual(nnls_workspace *ws, const double *x)
+{
+    const int m = ws->m, n = ws->n;
+    double *r = ws->r;
+    memcpy(r, ws->b, (size_t)m * sizeof(double));
+    int nz[4], cnt = 0;
+    for (int j = 0; j <= n; j++) {
+        if (j < n && x[j] != 0)
+            nz[cnt++] = j;
+        if (cnt == 4 || (j == n && cnt > 0)) {
+            const double *a[4];
+            double xv[4] = {0, 0, 0, 0};
+            for (int t = 0; t < 4; t++) {
+                a[t] = ws->A + (size_t)nz[t < cnt ? t : 0] * (size_t)ws->lda;
+                xv[t] = t < cnt ? x[nz[t]] : 0.0;
+            }
+            v2d x0 = {xv[0], xv[0]}, x1 = {xv[1], xv[1]}, x2 = {xv[2], xv[2]},
+                x3 = {xv[3], xv[3]};
+            int i = 0;
+            for (; i + 2 <= m; i += 2)
+                st2(r + i, ld2(r + i) - (x0 * ld2(a[0] + i) + x1 * ld2(a[1] + i)) -
+                               (x2 * ld2(a[2] + i) + x3 * ld2(a[3] + i)));
+            for (; i < m; i++)
+                r[i] -= (xv[0] * a[0][i] + xv[1] * a[1][i]) + (xv[2] * a[2][i] + xv[3] * a[3][i]);
+            cnt = 0;
+        }
+    }
+    if (ws->w)
+        for (int i = 0; i < m; i++)
+            r[i] *= ws->w[i];
+    if (ws->M > m)
+        for (int j = 0; j < n; j++)
+            r[m + j] = -ws->smu * x[j];
+}
+
+/* g = Atᵀ r = Aᵀ (W r_data) - mu x, from the residual just computed. */
+static void gradient(nnls_workspace *ws, const double *x)
+{
+    const int m = ws->m;
+    const double *s = ws->r;
+    if (ws->w) {
+        for (int i = 0; i < m; i++)
+            ws->s[i] = ws->w[i] * ws->r[i];
+        s = ws->s;
+    }
+    int j = 0;
+    for (; j + 4 <= ws->n; j += 4) {
+        const double *a0 = ws->A + (size_t)j * (size_t)ws->lda, *a1 = a0 + ws->lda;
+        const double *a2 = a1 + ws->lda, *a3 = a2 + ws->lda;
+        v2d s0 = {0, 0}, s1 = {0, 0}, s2 = {0, 0}, s3 = {0, 0};
+        int i = 0;
+        for (; i + 2 <= m; i += 2) {
+            v2d si = ld2(s + i);
+            s0 += si * ld2(a0 + i);
+            s1 += si * ld2(a1 + i);
+            s2 += si * ld2(a2 + i);
+            s3 += si * ld2(a3 + i);
+        }
+        double d[4] = {hsum(s0), hsum(s1), hsum(s2), hsum(s3)};
+        if (i < m) {
+            d[0] += s[i] * a0[i];
+            d[1] += s[i] * a1[i];
+            d[2] += s[i] * a2[i];
+            d[3] += s[i] * a3[i];
+        }
+        for (int t = 0; t < 4; t++)
+            ws->g[j + t] = d[t] - ws->mu * x[j + t];
+    }
+    for (; j < ws->n; j++)
+        ws->g[j] = dot(ws->A + (size_t)j * (size_t)ws->lda, s, m) - ws->mu * x[j];
+}
+
+/* z (by position) = argmin ||At_F z - (bt - At_U u_U)||, as x_F + R⁻¹ (Qᵀ r)_F. */
+static void solve_free(nnls_workspace *ws, const double *x)
+{
+    const int k = ws->k;
+    residual(ws, x);
+    double *y = ws->vec;
+    memcpy(y, ws->r, (size_t)ws->M * sizeof(double));
+    apply_history(ws, y, (size_t)ws->M, 1);
+    for (int p = k - 1; p >= 0; p--) {
+        const double *Rp = rcol(ws, p);
+        double d = y[p] / Rp[p];
+        y[p] = d;
+        for (int i = 0; i < p; i++)
+            y[i] -= d * Rp[i];
+    }
+    for (int p = 0; p < k; p++)
+        ws->z[p] = x[ws->perm[p]] + y[p];
+}
+
+static double upper(const nnls_workspace *ws, int j) { return ws->u ? ws->u[j] : INFINITY; }
+
+/* Move free column j to a bound and out of the QR. */
+static void to_bound(nnls_workspace *ws, int j, int st)
+{
+    for (int p = 0; p < ws->k; p++) {
+        if (ws->perm[p] == j) {
+            remove_position(ws, p);
+            break;
+        }
+    }
+    ws->state[j] = st;
+    ws->x[j] = st == ST_UPPER ? upper(ws, j) : 0.0;
+}
+
+/* Lawson-Hanson inner loop: step from x towards the subproblem solution, moving columns
+ * that reach a bound out, until the solution is strictly feasible. Returns 1 if stopped by
+ * the iteration cap (x still feasible). */
+static int inner_loop(nnls_workspace *ws, int cap, int *iter)
+{
+    double *x = ws->x;
+    for (;;) {
+        if (ws->k == 0)
+            return 0;
+        solve_free(ws, x);
+        double alpha = 1.0;
+        int qmin = -1;
+        for (int p = 0; p < ws->k; p++) {
+            int j = ws->perm[p];
+            double zj = ws->z[p], xj = x[j], uj = upper(ws, j), a;
+            if (zj <= 0)
+                a = xj - zj > 0 ? xj / (xj - zj) : 0.0;
+            else if (zj >= uj)
+                a = zj - xj > 0 ? (uj - xj) / (zj - xj) : 0.0;
+            else
+                continue;
+            if (qmin < 0 || a < alpha) {
+                alpha = a;
+                qmin = p;
+            }
+        }
+        if (qmin < 0) {
+            for (int p = 0; p < ws->k; p++)
+                x[ws->perm[p]] = ws->z[p];
+            return 0;
+        }
+        /* Columns whose step ratio ties the minimum leave together. */
+        int nout = 0;
+        for (int p = 0; p < ws->k; p++) {
+            int j = ws->perm[p];
+            double zj = ws->z[p], xj = x[j], uj = upper(ws, j), a = 2.0;
+            if (zj <= 0)
+                a = xj - zj > 0 ? xj / (xj - zj) : 0.0;
+            else if (zj >= uj)
+                a = zj - xj > 0 ? (uj - xj) / (zj - xj) : 0.0;
+            if (p == qmin || a <= alpha)
+                ws->outl[nout++] = zj <= 0 ? j : -1 - j;
+            double xn = xj + alpha * (zj - xj);
+            x[j] = xn < 0 ? 0 : (xn > uj ? uj : xn);
+        }
+        for (int t = 0; t < nout; t++) {
+            int code = ws->outl[t];
+            if (code >= 0)
+                to_bound(ws, code, ST_LOWER);
+            else
+                to_bound(ws, -1 - code, ST_UPPER);
+            (*iter)++;
+        }
+        if (*iter >= cap)
+            return 1;
+    }
+}
+
+/* ---------- the solver ---------- */
+
+static int finite_all(const double *v, int len)
+{
+    for (int i = 0; i < len; i++)
+        if (!isfinite(v[i]))
+            return 0;
+    return 1;
+}
+
+static lux_status check_problem(const nnls_workspace *ws, const nnls_problem *p,
+                                const nnls_options *opt, const double *x)
+{
+    if (!ws || !p || !x || !p->A || !p->b || p->m < 1 || p->n < 1 || p->m > ws->mcap ||
+        p->n > ws->ncap || p->lda < p->m || !isfinite(p->mu) || p->mu < 0)
+        return LUX_EINVAL;
+    for (int j = 0; j < p->n; j++)
+        if (!finite_all(p->A + (size_t)j * (size_t)p->lda, p->m))
+            return LUX_EINVAL;
+    if (!finite_all(p->b, p->m))
+        return LUX_EINVAL;
+    if (p->w)
+        for (int i = 0; i < p->m; i++)
+            if (!isfinite(p->w[i]) || p->w[i] < 0)
+                return LUX_EINVAL;
+    if (p->u)
+        for (int j = 0; j < p->n; j++)
+            if (!(p->u[j] >= 0))
+                return LUX_EINVAL;
+    if (opt && opt->x0 && !finite_all(opt->x0, p->n))
+        return LUX_EINVAL;
+    if (opt && opt->max_iter < 0)
+        return LUX_EINVAL;
+    return LUX_OK;
+}
+
+/* Scale of the KKT tolerance: eps * (||bt|| + ||At||_F ||x||); tau_j = TOL * this * cnorm_j */
+static double kkt_scale(const nnls_workspace *ws, double bnorm, double afro)
+{
+    double xn = norm2(ws->x, ws->n);
+    return NNLS_KKT_TOL * DBL_EPSILON * (bnorm + afro * xn);
+}
+
+/* KKT violation of column j given the gradient. */
+static double violation(const nnls_workspace *ws, int j)
+{
+    double g = ws->g[j];
+    switch (ws->state[j]) {
+    case ST_FREE: return fabs(g);
+    case ST_UPPER: return g < 0 ? -g : 0;
+    default: return (g > 0 && upper(ws, j) > 0) ? g : 0;
+    }
+}
+
+lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_options *opt,
+                      double *x, nnls_result *res)
+{
+    lux_status st = check_problem(ws, p, opt, x);
+    if (st != LUX_OK)
+        return st;
+    const int n = p->n;
+    ws->A = p->A;
+    ws->b = p->b;
+    ws->w = p->w;
+    ws->u = p->u;
+    ws->m = p->m;
+    ws->n = n;
+    ws->lda = p->lda;
+    ws->mu = p->mu;
+    ws->smu = sqrt(p->mu);
+    ws->M = p->m + (p->mu > 0 ? n : 0);
+    size_t ns = ws->vlen / (size_t)ws->M;
+    ws->nslots = ns > (size_t)ws->slots_max ? ws->slots_max : (int)ns;
+    ws->k = ws->nops = ws->nslot_used = ws->ng = ws->refacts = 0;
+    ws->x = x;
+    int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * n + 10;
+
+    /* Column norms of At, ||At||_F, ||bt||. */
+    double afro2 = 0;
+    for (int j = 0; j < n; j++) {
+        stacked_column(ws, j, ws->vec);
+        ws->cnorm[j] = norm2(ws->vec, ws->m);
+        ws->cnorm[j] = hypot(ws->cnorm[j], ws->smu);
+        afro2 += ws->cnorm[j] * ws->cnorm[j];
+    }
+    double afro = sqrt(afro2);
+    if (ws->w) {
+        for (int i = 0; i < ws->m; i++)
+            ws->vec[i] = ws->w[i] * p->b[i];
+    } else {
+        memcpy(ws->vec, p->b, (size_t)ws->m * sizeof(double));
+    }
+    double bnorm = norm2(ws->vec, ws->m);
+
+    /* Start: x0 clipped into the box (free where strictly inside), or 0. */
+    int nf = 0;
+    for (int j = 0; j < n; j++) {
+        double uj = upper(ws, j), v = (opt && opt->x0) ? opt->x0[j] : 0.0;
+        ws->banned[j] = ws->isnew[j] = 0;
+        if (v <= 0 || uj == 0) {
+            x[j] = 0;
+            ws->state[j] = ST_LOWER;
+        } else if (v >= uj) {
+            x[j] = uj;
+            ws->state[j] = ST_UPPER;
+        } else {
+            x[j] = v;
+            ws->state[j] = ST_LOWER; /* until added */
+            ws->cand[nf++] = j;
+        }
+    }
+    const double dep = NNLS_DEP_TOL * DBL_EPSILON;
+    int iter = 0, capped = 0;
+    for (int off = 0; off < nf; off += NNLS_BLOCK) {
+        int c = nf - off < NNLS_BLOCK ? nf - off : NNLS_BLOCK;
+        add_columns(ws, ws->cand + off, c, dep);
+        for (int s = 0; s < c; s++)
+            if (!ws->acc[s])
+                x[ws->cand[off + s]] = 0;
+    }
+    if (ws->k > 0)
+        capped = inner_loop(ws, cap + ws->k, &iter);
+    iter = 0; /* warm start does not count against the cap */
+
+    int batch = 1;
+    while (!capped) {
+        residual(ws, x);
+        gradient(ws, x);
+        double sc = kkt_scale(ws, bnorm, afro);
+        int ncand = 0;
+        for (int j = 0; j < n; j++) {
+            if (ws->state[j] == ST_FREE || ws->banned[j] || ws->cnorm[j] == 0)
+                continue;
+            double v = violation(ws, j);
+            if (v > sc * ws->cnorm[j]) {
+                ws->cand[ncand] = j;
+                ws->score[ncand++] = v / ws->cnorm[j];
+            }
+        }
+        if (ncand == 0)
+            break;
+        if (iter >= cap) {
+            capped = 1;
+            break;
+        }
+        int c = batch;
+        if (c > ncand)
+            c = ncand;
+        if (c > cap - iter)
+            c = cap - iter;
+        for (int t = 0; t < c; t++) { /* partial selection of the c largest scores */
+            int best = t;
+            for (int i = t + 1; i < ncand; i++)
+                if (ws->score[i] > ws->score[best])
+                    best = i;
+            double ts = ws->score[t];
+            int tj = ws->cand[t];
+            ws->score[t] = ws->score[best];
+            ws->cand[t] = ws->cand[best];
+            ws->score[best] = ts;
+            ws->cand[best] = tj;
+        }
+        int nacc = add_columns(ws, ws->cand, c, dep);
+        iter += nacc;
+        for (int s = 0; s < c; s++) {
+            int j = ws->cand[s];
+            if (ws->acc[s])
+                ws->isnew[j] = 1;
+            else
+                ws->banned[j] = 1; /* dependent on the free columns */
+        }
+        if (nacc == 0)
+            continue;
+        capped = inner_loop(ws, cap, &iter);
+        int surv = 0;
+        for (int s = 0; s < c; s++) {
+            int j = ws->cand[s];
+            if (ws->isnew[j] && ws->state[j] == ST_FREE)
+                surv++;
+            ws->isnew[j] = 0;
+        }
+        if (surv == 0) {
+            if (c > 1)
+                batch = 1; /* fall back to the single-column Lawson-Hanson step */
+            else
+                ws->banned[ws->cand[0]] = 1; /* numerically no descent */
+        } else {
+            memset(ws->banned, 0, (size_t)n);
+            if (surv == nacc)
+                batch = batch * 2 > NNLS_BLOCK ? NNLS_BLOCK : batch * 2;
+            else if (2 * surv < nacc)
+                batch = batch / 2 > 1 ? batch / 2 : 1;
+        }
+    }
+
+    /* Final figures, recomputed from x. */
+    residual(ws, x);
+    gradient(ws, x);
+    double sc = kkt_scale(ws, bnorm, afro), kmax = 0, r2 = 0;
+    int nfree = 0, nup = 0;
+    for (int j = 0; j < n; j++) {
+        double v = violation(ws, j), t = sc * ws->cnorm[j];
+        double rel = v == 0 ? 0 : (t > 0 ? v / t : INFINITY);
+        if (rel > kmax)
+            kmax = rel;
+        nfree += ws->state[j] == ST_FREE;
+        nup += ws->state[j] == ST_UPPER && upper(ws, j) > 0;
+    }
+    double rn = norm2(ws->r, ws->m);
+    r2 = rn * rn;
+    if (res) {
+        res->iterations = iter;
+        res->refactorizations = ws->refacts;
+        res->residual_norm = rn;
+        res->objective = r2 + p->mu * norm2(x, n) * norm2(x, n);
+        res->kkt_max = kmax;
+        res->nfree = nfree;
+        res->nupper = nup;
+    }
+    if (capped && kmax > 1)
+        return LUX_ENOCONV;
+    return LUX_OK;
+}
+
+/* ---------- condition estimate ---------- */
+
+/* out (n) = A⁺ xm (xm of length m) = R⁻¹ (Qᵀ xm)[0:n]. */
+static void pinv_apply(nnls_workspace *ws, const double *xm, double *out)
+{
+    double *y = ws->vec;
+    memcpy(y, xm, (size_t)ws->M * sizeof(double));
+    apply_history(ws, y, (size_t)ws->M, 1);
+    for (int p = ws->k - 1; p >= 0; p--) {
+        const double *Rp = rcol(ws, p);
+        double d = y[p] / Rp[p];
+        y[p] = d;
+        for (int i = 0; i < p; i++)
+            y[i] -= d * Rp[i];
+    }
+    memcpy(out, y, (size_t)ws->k * sizeof(double));
+}
+
+/* out (m) = A⁺ᵀ yn = Q [R⁻ᵀ yn; 0] (the history holds reflections only). */
+static void pinv_apply_t(nnls_workspace *ws, const double *yn, double *out)
+{
+    const int k = ws->k, M = ws->M;
+    memset(out, 0, (size_t)M * sizeof(double));
+    for (int p = 0; p < k; p++) {
+        const double *Rp = rcol(ws, p);
+        double s = yn[p];
+        for (int i = 0; i < p; i++)
+            s -= Rp[i] * out[i];
+        out[p] = s / Rp[p];
+    }
+    for (int o = ws->nops - 1; o >= 0; o--) {
+        const nnls_op *op = &ws->ops[o];
+        double tau = ws->tau[op->idx];
+        if (tau != 0)
+            hh_apply(vcol(ws, op->idx) + op->row, M - op->row, tau, out + op->row,
+                     (size_t)M, 1);
+    }
+}
+
+static double norm1(const double *v, int len)
+{
+    double s = 0;
+    for (int i = 0; i < len; i++)
+        s += fabs(v[i]);
+    return s;
+}
+
+lux_status nnls_condest(nnls_workspace *ws, const double *A, int m, int n, int lda,
+                        double *cond)
+{
+    if (!ws || !A || !cond || m < 1 || n < 1 || m > ws->mcap || n > ws->ncap || lda < m)
+        return LUX_EINVAL;
+    double anorm = 0;
+    for (int j = 0; j < n; j++) {
+        const double *a = A + (size_t)j * (size_t)lda;
+        if (!finite_all(a, m))
+            return LUX_EINVAL;
+        double s = norm1(a, m);
+        if (s > anorm)
+            anorm = s;
+    }
+    *cond = INFINITY;
+    if (m < n || anorm == 0)
+        return LUX_OK;
+    ws->A = A;
+    ws->b = NULL;
+    ws->w = NULL;
+    ws->u = NULL;
+    ws->m = ws->M = m;
+    ws->n = n;
+    ws->lda = lda;
+    ws->mu = ws->smu = 0;
+    ws->k = ws->nops = ws->nslot_used = ws->ng = ws->refacts = 0;
+    size_t ns = ws->vlen / (size_t)m;
+    ws->nslots = ns > (size_t)ws->slots_max ? ws->slots_max : (int)ns;
+    for (int j = 0; j < n; j++)
+        ws->cnorm[j] = 1;
+    for (int j = 0; j < n; j++)
+        ws->tmpi[j] = j;
+    for (int off = 0; off < n; off += NNLS_BLOCK) {
+        int c = n - off < NNLS_BLOCK ? n - off : NNLS_BLOCK;
+        int cols[NNLS_BLOCK];
+        memcpy(cols, ws->tmpi + off, (size_t)c * sizeof(int));
+        if (add_columns(ws, cols, c, 0.0) != c)
+            return LUX_OK; /* exactly dependent column */
+    }
+    double rmax = 0;
+    for (int p = 0; p < n; p++)
+        rmax = fmax(rmax, fabs(rcol(ws, p)[p]));
+    for (int p = 0; p < n; p++)
+        if (!(fabs(rcol(ws, p)[p]) > (double)n * DBL_EPSILON * rmax))
+            return LUX_OK;
+
+    /* Hager's method with Higham's refinements (LAPACK dlacn2), on B = A⁺ (n x m). */
+    double *xm = ws->r, *yn = ws->z, *zm = ws->panel, *sg = ws->g;
+    for (int i = 0; i < m; i++)
+        xm[i] = 1.0 / m;
+    pinv_apply(ws, xm, yn);
+    double est = norm1(yn, n);
+    if (m > 1) {
+        for (int i = 0; i < n; i++)
+            sg[i] = yn[i] >= 0 ? 1.0 : -1.0;
+        pinv_apply_t(ws, sg, zm);
+        int jmax = 0;
+        for (int i = 1; i < m; i++)
+            if (fabs(zm[i]) > fabs(zm[jmax]))
+                jmax = i;
+        for (int it = 0; it < 4; it++) {
+            memset(xm, 0, (size_t)m * sizeof(double));
+            xm[jmax] = 1.0;
+            pinv_apply(ws, xm, yn);
+            double e = norm1(yn, n);
+            int same = 1;
+            for (int i = 0; i < n; i++)
+                if ((yn[i] >= 0 ? 1.0 : -1.0) != sg[i])
+                    same = 0;
+            if (e <= est || same) {
+                est = fmax(est, e);
+                break;
+            }
+            est = e;
+            for (int i = 0; i < n; i++)
+                sg[i] = yn[i] >= 0 ? 1.0 : -1.0;
+            pinv_apply_t(ws, sg, zm);
+            int jnew = 0;
+            for (int i = 1; i < m; i++)
+                if (fabs(zm[i]) > fabs(zm[jnew]))
+                    jnew = i;
+            if (fabs(zm[jnew]) == fabs(zm[jmax]))
+                break;
+            jmax = jnew;
+        }
+        double sgn = 1.0;
+        for (int i = 0; i < m; i++) {
+            xm[i] = sgn * (1.0 + (double)i / (double)(m - 1));
+            sgn = -sgn;
+        }
+        pinv_apply(ws, xm, yn);
+        double alt = 2.0 * norm1(yn, n) / (3.0 * m);
+        if (alt > est)
+            est = alt;
+    }
+    *cond = anorm * est;
+    return LUX_OK;
+}
