@@ -52,6 +52,7 @@ struct nnls_workspace {
     int m, n, lda, M, nslots, k, nops, nslot_used, ng, refacts;
     double mu, smu;
     double *x;
+    int slots_limit, gcap_limit; /* test-only caps (0 = none), see nnls_debug_limit_history */
 };
 
 /* ---------- sizing ---------- */
@@ -658,6 +659,11 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
     ws->M = p->m + (p->mu > 0 ? n : 0);
     size_t ns = ws->vlen / (size_t)ws->M;
     ws->nslots = ns > (size_t)ws->slots_max ? ws->slots_max : (int)ns;
+    if (ws->slots_limit > 0 && ws->slots_limit < ws->nslots)
+        ws->nslots = ws->slots_limit < n + 1 ? n + 1 : ws->slots_limit;
+    ws->gcap = 64 * ws->ncap + 64;
+    if (ws->gcap_limit > 0 && ws->gcap_limit < ws->gcap)
+        ws->gcap = ws->gcap_limit;
     ws->k = ws->nops = ws->nslot_used = ws->ng = ws->refacts = 0;
     ws->x = x;
     int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * n + 10;
@@ -735,6 +741,8 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
             c = ncand;
         if (c > cap - iter)
             c = cap - iter;
+        if (c > ws->nslots - ws->k) /* a rebuild leaves nslots - k free slots */
+            c = ws->nslots - ws->k;
         for (int t = 0; t < c; t++) { /* partial selection of the c largest scores */
             int best = t;
             for (int i = t + 1; i < ncand; i++)
@@ -807,6 +815,12 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
     if (capped && kmax > 1)
         return LUX_ENOCONV;
     return LUX_OK;
+}
+
+void nnls_debug_limit_history(nnls_workspace *ws, int slots, int rotations)
+{
+    ws->slots_limit = slots;
+    ws->gcap_limit = rotations;
 }
 
 /* ---------- condition estimate ---------- */

@@ -79,6 +79,11 @@ lux_status nnls_workspace_init(nnls_workspace **ws, lux_arena *a, int m, int n);
 lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_options *opt,
                       double *x, nnls_result *res);
 
+/* Test-only fault injection: cap the stored history at `slots` reflections (at least
+ * n + 1) and `rotations` Givens rotations (0 = the normal capacity), so tests
+ * can force the QR to be rebuilt. */
+void nnls_debug_limit_history(nnls_workspace *ws, int slots, int rotations);
+
 /* Hager-Higham estimate of the 1-norm condition number ||A||_1 ||A⁺||_1 of A (m x n,
  * m >= n, within the workspace's sizes), with A⁺ = R⁻¹Qᵀ from a Householder QR in the
  * workspace. A with a zero (or, relative to the largest, below n eps) diagonal in R, or

@@ -1,0 +1,861 @@
+/* core/nnls against independent truth: KKT conditions recomputed here in long double on
+ * the stacked system [WA; sqrt(mu) I], brute force over every active set (each column
+ * free, at 0 or at u) solved by normal equations in long double (a different method
+ * from the solver's Householder QR), closed forms, and exact constructions. */
+#include "harness.h"
+
+#include <float.h>
+
+#include "../core/nnls.h"
+
+static unsigned long long rng_state = 0x9E3779B97F4A7C15ULL;
+static double rnd(void) /* uniform [0, 1) */
+{
+    rng_state ^= rng_state << 13;
+    rng_state ^= rng_state >> 7;
+    rng_state ^= rng_state << 17;
+    return (double)(rng_state >> 11) * (1.0 / 9007199254740992.0);
+}
+static double rndn(void) /* roughly normal */
+{
+    return (rnd() + rnd() + rnd() + rnd() - 2.0) * 1.7320508075688772;
+}
+
+#define MMAX 200
+#define NMAX 64
+static double gA[MMAX * NMAX], gb[MMAX], gw[MMAX], gu[NMAX], gx[NMAX], gx2[NMAX];
+static unsigned char gblock[1 << 23];
+static lux_arena garena;
+static nnls_workspace *gws;
+
+static nnls_workspace *workspace(void)
+{
+    if (gws == NULL) {
+        arena_init(&garena, gblock, sizeof gblock, 0);
+        if (nnls_workspace_init(&gws, &garena, MMAX, NMAX) != LUX_OK)
+            return NULL;
+    }
+    return gws;
+}
+
+/* Objective of the stacked system at x, in long double. */
+static long double objective_ld(const nnls_problem *p, const double *x)
+{
+    long double f = 0;
+    for (int i = 0; i < p->m; i++) {
+        long double r = -(long double)p->b[i];
+        for (int j = 0; j < p->n; j++)
+            r += (long double)p->A[(size_t)i + (size_t)j * (size_t)p->lda] * x[j];
+        long double wi = p->w ? p->w[i] : 1.0L;
+        f += wi * wi * r * r;
+    }
+    for (int j = 0; j < p->n; j++)
+        f += (long double)p->mu * x[j] * x[j];
+    return f;
+}
+
+/* Worst KKT violation / tau_j (tau_j = NNLS_KKT_TOL eps ||at_j|| (||bt|| + ||At||_F ||x||)),
+ * and feasibility (returns +inf if x leaves the box). */
+static double kkt_ratio(const nnls_problem *p, const double *x)
+{
+    long double bn = 0, af = 0, xn = 0, r[MMAX];
+    for (int i = 0; i < p->m; i++) {
+        long double wi = p->w ? p->w[i] : 1.0L, s = p->b[i];
+        for (int j = 0; j < p->n; j++)
+            s -= (long double)p->A[(size_t)i + (size_t)j * (size_t)p->lda] * x[j];
+        r[i] = wi * wi * s;
+        bn += wi * wi * (long double)p->b[i] * p->b[i];
+    }
+    for (int j = 0; j < p->n; j++) {
+        double uj = p->u ? p->u[j] : INFINITY;
+        if (!(x[j] >= 0 && x[j] <= uj))
+            return INFINITY;
+        xn += (long double)x[j] * x[j];
+    }
+    double worst = 0;
+    long double cn[NMAX];
+    for (int j = 0; j < p->n; j++) {
+        long double c = p->mu;
+        for (int i = 0; i < p->m; i++) {
+            long double wi = p->w ? p->w[i] : 1.0L, a = p->A[(size_t)i + (size_t)j * (size_t)p->lda];
+            c += wi * wi * a * a;
+        }
+        cn[j] = sqrtl(c);
+        af += c;
+    }
+    long double scale = NNLS_KKT_TOL * DBL_EPSILON * (sqrtl(bn) + sqrtl(af) * sqrtl(xn));
+    for (int j = 0; j < p->n; j++) {
+        long double g = -(long double)p->mu * x[j];
+        for (int i = 0; i < p->m; i++)
+            g += (long double)p->A[(size_t)i + (size_t)j * (size_t)p->lda] * r[i];
+        double uj = p->u ? p->u[j] : INFINITY;
+        long double v;
+        if (uj == 0)
+            v = 0;
+        else if (x[j] == 0)
+            v = g > 0 ? g : 0;
+        else if (x[j] == uj)
+            v = g < 0 ? -g : 0;
+        else
+            v = fabsl(g);
+        long double t = scale * cn[j];
+        double q = v == 0 ? 0.0 : (t > 0 ? (double)(v / t) : INFINITY);
+        if (q > worst)
+            worst = q;
+    }
+    return worst;
+}
+
+static long double bt_norm2(const nnls_problem *p)
+{
+    long double s = 0;
+    for (int i = 0; i < p->m; i++) {
+        long double wi = p->w ? p->w[i] : 1.0L;
+        s += wi * wi * (long double)p->b[i] * p->b[i];
+    }
+    return s;
+}
+
+/* Solve (A, b, ...) with the shared workspace; checks the result's own figures against
+ * a recomputation. */
+static lux_status solve(const nnls_problem *p, const double *x0, double *x, nnls_result *res)
+{
+    nnls_options o = {0, x0};
+    lux_status st = nnls_solve(workspace(), p, &o, x, res);
+    if (st == LUX_OK || st == LUX_ENOCONV) { /* figures recomputed from x, to rounding */
+        long double f = objective_ld(p, x), af = 0, xn = 0;
+        for (int j = 0; j < p->n; j++) {
+            xn += (long double)x[j] * x[j];
+            af += p->mu;
+            for (int i = 0; i < p->m; i++) {
+                long double wi = p->w ? p->w[i] : 1.0L, a = p->A[(size_t)i + (size_t)j * (size_t)p->lda];
+                af += wi * wi * a * a;
+            }
+        }
+        double slack = 64 * DBL_EPSILON * (double)(sqrtl(bt_norm2(p)) + sqrtl(af) * sqrtl(xn));
+        CHECK_NEAR(sqrt(res->objective), sqrt((double)f), 1e-12 * sqrt((double)f) + slack);
+    }
+    return st;
+}
+
+/* Brute force: every assignment of free / at 0 / at u, the free part by normal equations
+ * with Cholesky in long double; the best objective over the feasible ones. */
+static double brute_force(const nnls_problem *p)
+{
+    int n = p->n, m = p->m, base = p->u ? 3 : 2;
+    long total = 1;
+    for (int j = 0; j < n; j++)
+        total *= base;
+    long double best = INFINITY;
+    for (long code = 0; code < total; code++) {
+        int st[NMAX], fr[NMAX], nf = 0;
+        long c = code;
+        double x[NMAX];
+        for (int j = 0; j < n; j++) {
+            st[j] = (int)(c % base);
+            c /= base;
+            x[j] = st[j] == 2 ? p->u[j] : 0.0;
+            if (st[j] == 1)
+                fr[nf++] = j;
+        }
+        if (p->u) { /* a bound of +inf cannot be attained */
+            int skip = 0;
+            for (int j = 0; j < n; j++)
+                if (st[j] == 2 && !isfinite(p->u[j]))
+                    skip = 1;
+            if (skip)
+                continue;
+        }
+        if (nf > 0) {
+            long double G[NMAX][NMAX], h[NMAX], rhs[MMAX];
+            for (int i = 0; i < m; i++) {
+                long double s = p->b[i];
+                for (int j = 0; j < n; j++)
+                    if (st[j] == 2)
+                        s -= (long double)p->A[(size_t)i + (size_t)j * (size_t)p->lda] * x[j];
+                long double wi = p->w ? p->w[i] : 1.0L;
+                rhs[i] = wi * wi * s;
+            }
+            for (int a = 0; a < nf; a++) {
+                const double *ca = p->A + (size_t)fr[a] * (size_t)p->lda;
+                h[a] = 0;
+                for (int i = 0; i < m; i++)
+                    h[a] += (long double)ca[i] * rhs[i];
+                for (int bb = 0; bb <= a; bb++) {
+                    const double *cb = p->A + (size_t)fr[bb] * (size_t)p->lda;
+                    long double s = a == bb ? (long double)p->mu : 0.0L;
+                    for (int i = 0; i < m; i++) {
+                        long double wi = p->w ? p->w[i] : 1.0L;
+                        s += wi * wi * (long double)ca[i] * cb[i];
+                    }
+                    G[a][bb] = G[bb][a] = s;
+                }
+            }
+            int ok = 1; /* Cholesky, refusing (near-)singular free sets */
+            for (int a = 0; a < nf && ok; a++) {
+                long double d = G[a][a], d0 = G[a][a];
+                for (int t = 0; t < a; t++)
+                    d -= G[a][t] * G[a][t];
+                if (!(d > 1e-14L * d0)) {
+                    ok = 0;
+                    break;
+                }
+                G[a][a] = sqrtl(d);
+                for (int bb = a + 1; bb < nf; bb++) {
+                    long double s = G[bb][a];
+                    for (int t = 0; t < a; t++)
+                        s -= G[bb][t] * G[a][t];
+                    G[bb][a] = s / G[a][a];
+                }
+            }
+            if (!ok)
+                continue;
+            for (int a = 0; a < nf; a++) {
+                for (int t = 0; t < a; t++)
+                    h[a] -= G[a][t] * h[t];
+                h[a] /= G[a][a];
+            }
+            for (int a = nf - 1; a >= 0; a--) {
+                for (int t = a + 1; t < nf; t++)
+                    h[a] -= G[t][a] * h[t];
+                h[a] /= G[a][a];
+            }
+            int feas = 1;
+            for (int a = 0; a < nf; a++) {
+                double uj = p->u ? p->u[fr[a]] : INFINITY;
+                long double slack = 1e-12L * (1.0L + fabsl(h[a]));
+                if (h[a] < -slack || h[a] > uj + slack)
+                    feas = 0;
+                double v = (double)h[a];
+                x[fr[a]] = v < 0 ? 0 : (v > uj ? uj : v);
+            }
+            if (!feas)
+                continue;
+        }
+        long double f = objective_ld(p, x);
+        if (f < best)
+            best = f;
+    }
+    return (double)best;
+}
+
+/* Random problem in the globals. kind: 0 plain, 1 weights, 2 bounds, 3 weights+bounds+mu */
+static nnls_problem random_problem(int m, int n, int kind)
+{
+    for (int i = 0; i < m * n; i++)
+        gA[i] = rnd() < 0.8 ? rndn() : 0.0;
+    for (int i = 0; i < m; i++) {
+        gb[i] = rndn() * 2.0;
+        gw[i] = 0.2 + 2.0 * rnd();
+    }
+    for (int j = 0; j < n; j++)
+        gu[j] = rnd() < 0.2 ? INFINITY : 0.05 + rnd();
+    nnls_problem p = {m, n, gA, m, gb, NULL, NULL, 0.0};
+    if (kind == 1 || kind == 3)
+        p.w = gw;
+    if (kind >= 2)
+        p.u = gu;
+    if (kind == 3)
+        p.mu = rnd() < 0.5 ? 0.0 : rnd();
+    return p;
+}
+
+static void check_against_brute_force(const nnls_problem *p)
+{
+    nnls_result res;
+    lux_status st = solve(p, NULL, gx, &res);
+    CHECK_EQ_INT(st, LUX_OK);
+    double bf = brute_force(p), scale = (double)bt_norm2(p) + 1e-300;
+    CHECK_NEAR(res.objective, bf, 1e-10 * scale);
+    CHECK(kkt_ratio(p, gx) <= 1.0);
+    CHECK(res.kkt_max <= 1.0);
+}
+
+TEST(brute_force_nonneg)
+{
+    for (int t = 0; t < 40; t++) {
+        int n = 1 + (int)(rnd() * 10), m = n + (int)(rnd() * 12);
+        nnls_problem p = random_problem(m, n, t % 2);
+        check_against_brute_force(&p);
+    }
+    nnls_problem p = random_problem(30, 12, 0);
+    check_against_brute_force(&p);
+}
+
+TEST(brute_force_bounded)
+{
+    for (int t = 0; t < 40; t++) {
+        int n = 1 + (int)(rnd() * 7), m = n + (int)(rnd() * 10);
+        nnls_problem p = random_problem(m, n, 2 + t % 2);
+        check_against_brute_force(&p);
+    }
+}
+
+TEST(brute_force_wide) /* m < n */
+{
+    for (int t = 0; t < 20; t++) {
+        int n = 4 + (int)(rnd() * 6), m = 1 + (int)(rnd() * (n - 1));
+        nnls_problem p = random_problem(m, n, t % 4);
+        check_against_brute_force(&p);
+    }
+}
+
+/* History capacity forced down: the QR is rebuilt from A while solving. */
+TEST(brute_force_with_rebuilds)
+{
+    int rebuilt = 0;
+    for (int t = 0; t < 30; t++) {
+        int n = 8 + (int)(rnd() * 4), m = n + 1;
+        nnls_problem p = random_problem(m, n, t % 2);
+        nnls_debug_limit_history(workspace(), 1, 1);
+        nnls_result res;
+        lux_status st = solve(&p, NULL, gx, &res);
+        nnls_debug_limit_history(workspace(), 0, 0);
+        CHECK_EQ_INT(st, LUX_OK);
+        rebuilt += res.refactorizations > 0;
+        double bf = brute_force(&p);
+        CHECK_NEAR(res.objective, bf, 1e-10 * (double)bt_norm2(&p));
+        CHECK(kkt_ratio(&p, gx) <= 1.0);
+    }
+    CHECK(rebuilt > 0);
+}
+
+/* Larger random problems: KKT only (several columns enter at once here). */
+TEST(kkt_random_larger)
+{
+    for (int t = 0; t < 24; t++) {
+        int n = 20 + (int)(rnd() * 44), m = (t % 3 == 0) ? n / 2 : n + (int)(rnd() * 100);
+        nnls_problem p = random_problem(m, n, t % 4);
+        if (t % 3 == 0 && p.mu == 0 && t % 2)
+            p.mu = 0.01;
+        nnls_result res;
+        lux_status st = solve(&p, NULL, gx, &res);
+        CHECK_EQ_INT(st, LUX_OK);
+        CHECK(kkt_ratio(&p, gx) <= 1.0);
+    }
+}
+
+/* A = U diag(s) Vᵀ with random orthogonal U (m x n) and V (n x n) from Householder
+ * products; s log-spaced from 1 to 1/cond. Also returns A⁺ = V diag(1/s) Uᵀ in pinv. */
+static void conditioned(int m, int n, double cond, double *A, double *pinv)
+{
+    static double U[MMAX * MMAX], V[NMAX * NMAX], v[MMAX];
+    for (int pass = 0; pass < 2; pass++) {
+        int d = pass == 0 ? m : n;
+        double *Q = pass == 0 ? U : V;
+        for (int i = 0; i < d * d; i++)
+            Q[i] = (i % (d + 1)) == 0 ? 1.0 : 0.0;
+        for (int h = 0; h < 4; h++) { /* Q <- Q (I - 2 v vᵀ / vᵀv) */
+            double vv = 0;
+            for (int i = 0; i < d; i++) {
+                v[i] = rndn();
+                vv += v[i] * v[i];
+            }
+            for (int i = 0; i < d; i++) {
+                double s = 0;
+                for (int k = 0; k < d; k++)
+                    s += Q[i + k * d] * v[k];
+                for (int k = 0; k < d; k++)
+                    Q[i + k * d] -= 2.0 * s * v[k] / vv;
+            }
+        }
+    }
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < m; i++) {
+            double s = 0;
+            for (int k = 0; k < n; k++) {
+                double sk = pow(cond, -(double)k / (n - 1));
+                s += U[i + k * m] * sk * V[j + k * n];
+            }
+            A[i + j * m] = s;
+        }
+    if (pinv)
+        for (int i = 0; i < m; i++)
+            for (int j = 0; j < n; j++) {
+                double s = 0;
+                for (int k = 0; k < n; k++)
+                    s += V[j + k * n] * U[i + k * m] / pow(cond, -(double)k / (n - 1));
+                pinv[j + i * n] = s;
+            }
+}
+
+TEST(ill_conditioned)
+{
+    const double conds[] = {1e8, 1e10, 1e12};
+    for (int c = 0; c < 3; c++) {
+        for (int t = 0; t < 3; t++) {
+            int m = 40, n = 12 + 8 * t;
+            conditioned(m, n, conds[c], gA, NULL);
+            for (int i = 0; i < m; i++)
+                gb[i] = rndn();
+            nnls_problem p = {m, n, gA, m, gb, t == 1 ? gw : NULL, t == 2 ? gu : NULL, 0.0};
+            nnls_result res;
+            CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+            double q = kkt_ratio(&p, gx);
+            CHECK(q <= 1.0);
+            if (q > 1.0)
+                fprintf(stderr, "  cond %g t %d: kkt ratio %g\n", conds[c], t, q);
+        }
+    }
+}
+
+TEST(duplicate_zero_and_near_columns)
+{
+    int m = 30, n = 10;
+    for (int t = 0; t < 12; t++) {
+        nnls_problem p = random_problem(m, n, t % 4);
+        for (int i = 0; i < m; i++) {
+            gA[i + 1 * m] = gA[i + 0 * m];                        /* duplicate */
+            gA[i + 3 * m] = 0.0;                                  /* zero */
+            gA[i + 5 * m] = gA[i + 4 * m] * (1.0 + 1e-9 * rndn()); /* nearly identical */
+            gA[i + 7 * m] = 2.0 * gA[i + 6 * m];                  /* parallel */
+        }
+        nnls_result res;
+        CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+        CHECK(kkt_ratio(&p, gx) <= 1.0);
+        CHECK(gx[3] == 0.0 || p.mu > 0);
+        if (n <= 10 && !p.u) { /* 2^10 sets: affordable */
+            double bf = brute_force(&p);
+            CHECK_NEAR(res.objective, bf, 1e-9 * (double)bt_norm2(&p));
+        }
+    }
+}
+
+TEST(rank_deficient)
+{
+    int m = 40, n = 16, r = 5;
+    static double B[MMAX * 8], C[8 * NMAX];
+    for (int t = 0; t < 6; t++) {
+        for (int i = 0; i < m * r; i++)
+            B[i] = rndn();
+        for (int i = 0; i < r * n; i++)
+            C[i] = rnd();
+        for (int j = 0; j < n; j++)
+            for (int i = 0; i < m; i++) {
+                double s = 0;
+                for (int k = 0; k < r; k++)
+                    s += B[i + k * m] * C[k + j * r];
+                gA[i + j * m] = s;
+            }
+        for (int i = 0; i < m; i++)
+            gb[i] = rndn();
+        nnls_problem p = {m, n, gA, m, gb, NULL, t % 2 ? gu : NULL, 0.0};
+        nnls_result res;
+        CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+        CHECK(kkt_ratio(&p, gx) <= 1.0);
+        CHECK(res.nfree <= r);
+    }
+}
+
+TEST(ties_at_zero)
+{
+    /* A = [I; I; 1ᵀ-blocks]: b zero on most coordinates, so most gradients are exactly 0
+     * at the optimum; a few coordinates pull negative, a few positive. */
+    int n = 24, m = 2 * n;
+    memset(gA, 0, sizeof gA);
+    for (int j = 0; j < n; j++) {
+        gA[j + j * m] = 1.0;
+        gA[n + j + j * m] = 1.0;
+    }
+    for (int i = 0; i < m; i++)
+        gb[i] = 0.0;
+    gb[2] = 1.0;
+    gb[n + 2] = 1.0;
+    gb[5] = -1.0;
+    gb[7] = 0.5;
+    nnls_problem p = {m, n, gA, m, gb, NULL, NULL, 0.0};
+    nnls_result res;
+    CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+    CHECK(kkt_ratio(&p, gx) <= 1.0);
+    CHECK_NEAR(gx[2], 1.0, 1e-14);
+    CHECK_NEAR(gx[7], 0.25, 1e-14);
+    CHECK(gx[5] == 0.0);
+    /* Many equal columns tie for entry. */
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < m; i++)
+            gA[i + j * m] = (i % 3 == 0) ? 1.0 : 0.0;
+    for (int i = 0; i < m; i++)
+        gb[i] = (i % 3 == 0) ? 2.0 : -1.0;
+    CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+    CHECK(kkt_ratio(&p, gx) <= 1.0);
+    double sum = 0;
+    for (int j = 0; j < n; j++)
+        sum += gx[j];
+    CHECK_NEAR(sum, 2.0, 1e-12); /* any split of the level among the equal columns */
+}
+
+TEST(scaling)
+{
+    const double s[] = {1e-20, 1e20};
+    for (int t = 0; t < 4; t++) {
+        int m = 30, n = 12;
+        nnls_problem p = random_problem(m, n, t);
+        nnls_result r0, r1;
+        CHECK_EQ_INT(solve(&p, NULL, gx, &r0), LUX_OK);
+        static double A2[MMAX * NMAX], b2[MMAX], u2[NMAX];
+        for (int k = 0; k < 2; k++) {
+            for (int i = 0; i < m * n; i++)
+                A2[i] = gA[i] * s[k];
+            for (int i = 0; i < m; i++)
+                b2[i] = gb[i] * s[k];
+            for (int j = 0; j < n; j++)
+                u2[j] = gu[j];
+            /* (sA, sb, mu s^2) has the same minimiser */
+            nnls_problem q = {m, n, A2, m, b2, p.w, p.u ? u2 : NULL, p.mu * s[k] * s[k]};
+            CHECK_EQ_INT(solve(&q, NULL, gx2, &r1), LUX_OK);
+            CHECK(kkt_ratio(&q, gx2) <= 1.0);
+            for (int j = 0; j < n; j++)
+                CHECK_NEAR(gx2[j], gx[j], 1e-8 * (1.0 + fabs(gx[j])));
+            CHECK_REL(r1.objective, r0.objective * s[k] * s[k], 1e-9);
+        }
+    }
+}
+
+TEST(b_in_span)
+{
+    int m = 50, n = 20;
+    nnls_problem p = random_problem(m, n, 0);
+    for (int j = 0; j < n; j++)
+        gx2[j] = j % 3 == 0 ? 0.0 : 0.5 + rnd();
+    for (int i = 0; i < m; i++) {
+        double s = 0;
+        for (int j = 0; j < n; j++)
+            s += gA[i + j * m] * gx2[j];
+        gb[i] = s;
+    }
+    nnls_result res;
+    CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+    CHECK(kkt_ratio(&p, gx) <= 1.0);
+    CHECK(res.residual_norm <= 1e-12 * sqrt((double)bt_norm2(&p)));
+    for (int j = 0; j < n; j++)
+        CHECK_NEAR(gx[j], gx2[j], 1e-10);
+}
+
+TEST(all_negative_optimum)
+{
+    int m = 40, n = 15;
+    for (int i = 0; i < m * n; i++)
+        gA[i] = rnd();
+    for (int i = 0; i < m; i++) { /* b = -A y, y > 0: Aᵀb < 0 componentwise */
+        double s = 0;
+        for (int j = 0; j < n; j++)
+            s += gA[i + j * m] * (0.5 + rnd());
+        gb[i] = -s;
+    }
+    nnls_problem p = {m, n, gA, m, gb, NULL, NULL, 0.0};
+    nnls_result res;
+    CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+    for (int j = 0; j < n; j++)
+        CHECK(gx[j] == 0.0);
+    CHECK_EQ_INT(res.iterations, 0);
+    CHECK_NEAR(res.objective, (double)bt_norm2(&p), 1e-12 * (double)bt_norm2(&p));
+}
+
+TEST(single_column)
+{
+    for (int t = 0; t < 20; t++) {
+        int m = 1 + (int)(rnd() * 20);
+        nnls_problem p = random_problem(m, 1, t % 4);
+        if (t % 5 == 0)
+            p.mu = 3.0;
+        long double num = 0, den = p.mu;
+        for (int i = 0; i < m; i++) {
+            long double wi = p.w ? p.w[i] : 1.0L;
+            num += wi * wi * gA[i] * gb[i];
+            den += wi * wi * gA[i] * gA[i];
+        }
+        double x = den > 0 ? (double)(num / den) : 0.0;
+        double u = p.u ? p.u[0] : INFINITY;
+        x = x < 0 ? 0 : (x > u ? u : x);
+        nnls_result res;
+        CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+        CHECK_NEAR(gx[0], x, 1e-13 * (1 + fabs(x)));
+    }
+}
+
+TEST(upper_bounds_mostly_active)
+{
+    for (int t = 0; t < 10; t++) {
+        int m = 40, n = t < 5 ? 8 : 30;
+        nnls_problem p = random_problem(m, n, 2);
+        for (int i = 0; i < m * n; i++)
+            gA[i] = rnd();
+        for (int i = 0; i < m; i++) { /* wants levels near 5, bounds near 1 */
+            double s = 0;
+            for (int j = 0; j < n; j++)
+                s += gA[i + j * m] * 5.0;
+            gb[i] = s * (1.0 + 0.1 * rndn());
+        }
+        for (int j = 0; j < n; j++)
+            gu[j] = 0.5 + rnd();
+        nnls_result res;
+        CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+        CHECK(kkt_ratio(&p, gx) <= 1.0);
+        CHECK(res.nupper >= n * 2 / 3);
+        if (n <= 8) {
+            double bf = brute_force(&p);
+            CHECK_NEAR(res.objective, bf, 1e-10 * (double)bt_norm2(&p));
+        }
+    }
+    /* u = 0 fixes a column at 0 even with a strongly positive gradient. */
+    nnls_problem p = random_problem(20, 5, 2);
+    for (int i = 0; i < 100; i++)
+        gA[i] = 1.0;
+    for (int i = 0; i < 20; i++)
+        gb[i] = 10.0;
+    gu[0] = 0.0;
+    nnls_result res;
+    CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+    CHECK(gx[0] == 0.0);
+    CHECK(kkt_ratio(&p, gx) <= 1.0);
+}
+
+/* mu = 0 and large mu, against the closed form (AᵀW²A + mu I)⁻¹ AᵀW²b when all free. */
+TEST(tikhonov_closed_form)
+{
+    const double mus[] = {0.0, 1e-3, 1.0, 1e3, 1e8};
+    int m = 30, n = 10;
+    for (int k = 0; k < 5; k++) {
+        for (int i = 0; i < m * n; i++)
+            gA[i] = rnd();
+        for (int i = 0; i < m; i++) {
+            double s = 0;
+            for (int j = 0; j < n; j++)
+                s += gA[i + j * m] * (1.0 + rnd());
+            gb[i] = s;
+            gw[i] = 0.5 + rnd();
+        }
+        nnls_problem p = {m, n, gA, m, gb, gw, NULL, mus[k]};
+        long double G[NMAX][NMAX + 1];
+        for (int a = 0; a < n; a++) {
+            G[a][n] = 0;
+            for (int i = 0; i < m; i++)
+                G[a][n] += (long double)gw[i] * gw[i] * gA[i + a * m] * gb[i];
+            for (int c = 0; c < n; c++) {
+                long double s = a == c ? (long double)mus[k] : 0.0L;
+                for (int i = 0; i < m; i++)
+                    s += (long double)gw[i] * gw[i] * gA[i + a * m] * gA[i + c * m];
+                G[a][c] = s;
+            }
+        }
+        for (int a = 0; a < n; a++) /* Gauss-Jordan with partial pivoting */ {
+            int piv = a;
+            for (int r = a + 1; r < n; r++)
+                if (fabsl(G[r][a]) > fabsl(G[piv][a]))
+                    piv = r;
+            for (int c = 0; c <= n; c++) {
+                long double t = G[a][c];
+                G[a][c] = G[piv][c];
+                G[piv][c] = t;
+            }
+            for (int r = 0; r < n; r++) {
+                if (r == a)
+                    continue;
+                long double f = G[r][a] / G[a][a];
+                for (int c = a; c <= n; c++)
+                    G[r][c] -= f * G[a][c];
+            }
+        }
+        nnls_result res;
+        CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+        CHECK(kkt_ratio(&p, gx) <= 1.0);
+        for (int j = 0; j < n; j++) {
+            double xc = (double)(G[j][n] / G[j][j]);
+            CHECK(xc > 0); /* the construction keeps every column free */
+            CHECK_NEAR(gx[j], xc, 1e-8 * (fabs(xc) + 1e-300) + 1e-14);
+        }
+    }
+}
+
+TEST(warm_start)
+{
+    for (int t = 0; t < 12; t++) {
+        int n = 10 + (int)(rnd() * 40), m = n + 20;
+        nnls_problem p = random_problem(m, n, t % 4);
+        nnls_result rc, rw;
+        CHECK_EQ_INT(solve(&p, NULL, gx, &rc), LUX_OK);
+        /* re-solve from the answer: same point, nothing to change */
+        static double x0[NMAX];
+        memcpy(x0, gx, sizeof(double) * (size_t)n);
+        CHECK_EQ_INT(solve(&p, x0, gx2, &rw), LUX_OK);
+        CHECK_EQ_INT(rw.iterations, 0);
+        for (int j = 0; j < n; j++)
+            CHECK_NEAR(gx2[j], gx[j], 1e-10 * (1 + fabs(gx[j])));
+        /* a stroke later: b changes, warm and cold agree */
+        for (int i = 0; i < m; i++)
+            gb[i] += 0.3 * rndn();
+        CHECK_EQ_INT(solve(&p, NULL, gx, &rc), LUX_OK);
+        CHECK_EQ_INT(solve(&p, x0, gx2, &rw), LUX_OK);
+        CHECK(kkt_ratio(&p, gx2) <= 1.0);
+        CHECK_NEAR(rw.objective, rc.objective, 1e-10 * (double)bt_norm2(&p));
+        /* a warm start outside the box is clipped into it */
+        for (int j = 0; j < n; j++)
+            x0[j] = 10.0 * rndn();
+        CHECK_EQ_INT(solve(&p, x0, gx2, &rw), LUX_OK);
+        CHECK_NEAR(rw.objective, rc.objective, 1e-10 * (double)bt_norm2(&p));
+    }
+}
+
+TEST(iteration_cap)
+{
+    int m = 60, n = 40;
+    for (int i = 0; i < m * n; i++)
+        gA[i] = rnd();
+    for (int i = 0; i < m; i++)
+        gb[i] = rnd();
+    nnls_problem p = {m, n, gA, m, gb, NULL, NULL, 0.0};
+    nnls_options o = {1, NULL};
+    nnls_result res;
+    lux_status st = nnls_solve(workspace(), &p, &o, gx, &res);
+    CHECK_EQ_INT(st, LUX_ENOCONV);
+    CHECK(res.iterations <= 1);
+    CHECK(res.kkt_max > 1.0);
+    CHECK(kkt_ratio(&p, gx) < INFINITY); /* feasible */
+    CHECK(res.objective < (double)bt_norm2(&p)); /* better than x = 0 */
+    CHECK_NEAR(res.objective, (double)objective_ld(&p, gx), 1e-12 * res.objective);
+    o.max_iter = 0; /* default cap: converges */
+    CHECK_EQ_INT(nnls_solve(workspace(), &p, &o, gx, &res), LUX_OK);
+    CHECK(res.iterations <= 10 * n + 10);
+}
+
+TEST(invalid_input)
+{
+    nnls_problem p = random_problem(10, 4, 3);
+    nnls_result res;
+    nnls_workspace *ws = workspace();
+    nnls_problem q = p;
+    q.m = MMAX + 1;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    q = p;
+    q.lda = 5;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    q = p;
+    q.mu = -1;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    q.mu = NAN;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    q = p;
+    double keep = gA[7];
+    gA[7] = NAN;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    gA[7] = INFINITY;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    gA[7] = keep;
+    gw[3] = -0.5;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    gw[3] = 1.0;
+    gu[2] = -1.0;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    gu[2] = NAN;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    gu[2] = INFINITY;
+    gb[0] = NAN;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_EINVAL);
+    gb[0] = 1.0;
+    CHECK_EQ_INT(nnls_solve(ws, &q, NULL, gx, &res), LUX_OK);
+}
+
+TEST(workspace_out_of_memory)
+{
+    static unsigned char block[1 << 20];
+    int m = 50, n = 20;
+    size_t need = nnls_workspace_bytes(m, n);
+    CHECK(need > 0 && need <= sizeof block);
+    lux_arena a;
+    nnls_workspace *ws = NULL;
+    int ok_at = -1;
+    for (long k = 0; k < 100 && ok_at < 0; k++) {
+        arena_init(&a, block, sizeof block, 0);
+        arena_fail_at(&a, k);
+        lux_status st = nnls_workspace_init(&ws, &a, m, n);
+        if (st == LUX_OK)
+            ok_at = (int)k;
+        else {
+            CHECK_EQ_INT(st, LUX_ENOMEM);
+            CHECK(ws == NULL);
+        }
+    }
+    CHECK(ok_at > 0);
+    /* exactly the advertised size is enough, one byte less of budget is not */
+    arena_init(&a, block, sizeof block, need);
+    CHECK_EQ_INT(nnls_workspace_init(&ws, &a, m, n), LUX_OK);
+    CHECK(a.used <= need);
+    arena_seal(&a); /* solving allocates nothing */
+    nnls_problem p = random_problem(m, n, 3);
+    nnls_result res;
+    CHECK_EQ_INT(nnls_solve(ws, &p, NULL, gx, &res), LUX_OK);
+    CHECK(kkt_ratio(&p, gx) <= 1.0);
+    arena_init(&a, block, sizeof block, 1000);
+    CHECK_EQ_INT(nnls_workspace_init(&ws, &a, m, n), LUX_ENOMEM);
+    CHECK_EQ_INT(nnls_workspace_init(&ws, &a, 0, n), LUX_EINVAL);
+}
+
+TEST(condition_estimate)
+{
+    static double pinv[NMAX * MMAX];
+    const double conds[] = {10.0, 1e4, 1e8, 1e12};
+    for (int c = 0; c < 4; c++) {
+        for (int t = 0; t < 2; t++) {
+            int m = t ? 20 : 35, n = 20;
+            conditioned(m, n, conds[c], gA, pinv);
+            double a1 = 0, p1 = 0;
+            for (int j = 0; j < n; j++) {
+                double s = 0;
+                for (int i = 0; i < m; i++)
+                    s += fabs(gA[i + j * m]);
+                a1 = fmax(a1, s);
+            }
+            for (int i = 0; i < m; i++) {
+                double s = 0;
+                for (int j = 0; j < n; j++)
+                    s += fabs(pinv[j + i * n]);
+                p1 = fmax(p1, s);
+            }
+            double truth = a1 * p1, est;
+            CHECK_EQ_INT(nnls_condest(workspace(), gA, m, n, m, &est), LUX_OK);
+            /* Hager's estimate is a lower bound, in practice within a small factor */
+            CHECK(est <= truth * (1 + 1e-6 * (conds[c] / 1e4 + 1)));
+            CHECK(est >= truth / 3.0);
+        }
+    }
+    double est;
+    for (int i = 0; i < 20 * 5; i++)
+        gA[i] = rnd();
+    for (int i = 0; i < 20; i++)
+        gA[i + 4 * 20] = gA[i + 1 * 20] + gA[i + 2 * 20]; /* rank 4 */
+    CHECK_EQ_INT(nnls_condest(workspace(), gA, 20, 5, 20, &est), LUX_OK);
+    CHECK(est == INFINITY || est > 1e13);
+    CHECK_EQ_INT(nnls_condest(workspace(), gA, 3, 5, 20, &est), LUX_OK);
+    CHECK(est == INFINITY);
+    gA[0] = NAN;
+    CHECK_EQ_INT(nnls_condest(workspace(), gA, 20, 5, 20, &est), LUX_EINVAL);
+}
+
+int main(void)
+{
+    if (workspace() == NULL) {
+        fprintf(stderr, "workspace: cannot initialise\n");
+        return 1;
+    }
+    RUN(brute_force_nonneg);
+    RUN(brute_force_bounded);
+    RUN(brute_force_wide);
+    RUN(brute_force_with_rebuilds);
+    RUN(kkt_random_larger);
+    RUN(ill_conditioned);
+    RUN(duplicate_zero_and_near_columns);
+    RUN(rank_deficient);
+    RUN(ties_at_zero);
+    RUN(scaling);
+    RUN(b_in_span);
+    RUN(all_negative_optimum);
+    RUN(single_column);
+    RUN(upper_bounds_mostly_active);
+    RUN(tikhonov_closed_form);
+    RUN(warm_start);
+    RUN(iteration_cap);
+    RUN(invalid_input);
+    RUN(workspace_out_of_memory);
+    RUN(condition_estimate);
+    return TEST_DONE();
+}
