@@ -1,0 +1,252 @@
+/* luxpaint nnls: bounded weighted NNLS on Matrix Market files. All memory is one block
+ * taken at start-up from the sizes in the file headers; the data are read into it after
+ * the arena is sealed. x is written to a temporary name and renamed, so a failed run
+ * leaves no partial output. */
+#include <errno.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../core/arena.h"
+#include "../core/mtx.h"
+#include "../core/nnls.h"
+#include "../core/status.h"
+
+#define USAGE "usage: luxpaint nnls A.mtx b.mtx [--weights w.mtx] [--mu X] [--upper u.mtx] " \
+              "[--max-iter N] -o x.mtx\n"
+
+typedef struct input {
+    const char *path;
+    FILE *f;
+    mtx_info info;
+} input;
+
+static int fail_input(const char *path, lux_status st, const lux_diag *d)
+{
+    if (d->line > 0)
+        fprintf(stderr, "%s:%d: %s\n", path, d->line, d->msg);
+    else
+        fprintf(stderr, "%s: %s\n", path, d->msg[0] ? d->msg : lux_strerror(st));
+    return lux_exit_code(st);
+}
+
+static int open_input(input *in, const char *path)
+{
+    in->path = path;
+    in->f = NULL;
+    if (path == NULL)
+        return 0;
+    in->f = fopen(path, "r");
+    if (in->f == NULL) {
+        fprintf(stderr, "%s: cannot open: %s\n", path, strerror(errno));
+        return LUX_EXIT_INPUT;
+    }
+    lux_diag d = {0};
+    lux_status st = mtx_read_header(in->f, &in->info, &d);
+    if (st != LUX_OK)
+        return fail_input(path, st, &d);
+    return 0;
+}
+
+/* A vector file must be len x 1 or 1 x len. */
+static int check_vector(const input *in, int len, const char *what)
+{
+    if (in->f == NULL)
+        return 0;
+    const mtx_info *i = &in->info;
+    if ((i->rows == len && i->cols == 1) || (i->rows == 1 && i->cols == len))
+        return 0;
+    fprintf(stderr, "%s:%d: is %d x %d, expected %d x 1 (%s)\n", in->path, i->line, i->rows,
+            i->cols, len, what);
+    return LUX_EXIT_INPUT;
+}
+
+static int read_data(input *in, double *a, int lda, unsigned flags)
+{
+    if (in->f == NULL)
+        return 0;
+    lux_diag d = {0};
+    lux_status st = mtx_read_dense(in->f, &in->info, a, in->info.rows == 1 ? 1 : lda, flags, &d);
+    if (st != LUX_OK)
+        return fail_input(in->path, st, &d);
+    return 0;
+}
+
+static int write_x(const char *path, const double *x, int n)
+{
+    char tmp[4096];
+    if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof tmp) {
+        fprintf(stderr, "%s: path too long\n", path);
+        return LUX_EXIT_INPUT;
+    }
+    FILE *f = fopen(tmp, "w");
+    if (f == NULL) {
+        fprintf(stderr, "%s: cannot write: %s\n", path, strerror(errno));
+        return LUX_EXIT_DEVICE;
+    }
+    lux_status st = mtx_write_dense(f, x, n, 1, n);
+    if (fclose(f) != 0 || st != LUX_OK || rename(tmp, path) != 0) {
+        fprintf(stderr, "%s: cannot write: %s\n", path, strerror(errno));
+        remove(tmp);
+        return LUX_EXIT_DEVICE;
+    }
+    return 0;
+}
+
+int lp_cmd_nnls(int argc, char **argv)
+{
+    const char *pos[2] = {NULL, NULL}, *wpath = NULL, *upath = NULL, *out = NULL;
+    double mu = 0;
+    long max_iter = 0;
+    int npos = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            fputs(USAGE, stdout);
+            printf("  minimises ||W(Ax-b)||^2 + mu ||x||^2 subject to 0 <= x <= u; prints\n"
+                   "  iterations, objective, residual_norm, kkt_max, time_ms, status.\n"
+                   "  exit 4 when the iteration cap is reached (the best x is written).\n");
+            return LUX_EXIT_OK;
+        }
+        int has_val = strcmp(a, "--weights") == 0 || strcmp(a, "--upper") == 0 ||
+                      strcmp(a, "--mu") == 0 || strcmp(a, "--max-iter") == 0 ||
+                      strcmp(a, "-o") == 0;
+        if (has_val && i + 1 >= argc) {
+            fprintf(stderr, "luxpaint nnls: %s needs a value\n" USAGE, a);
+            return LUX_EXIT_USAGE;
+        }
+        if (strcmp(a, "--weights") == 0) {
+            wpath = argv[++i];
+        } else if (strcmp(a, "--upper") == 0) {
+            upath = argv[++i];
+        } else if (strcmp(a, "-o") == 0) {
+            out = argv[++i];
+        } else if (strcmp(a, "--mu") == 0) {
+            char *end;
+            const char *v = argv[++i];
+            mu = strtod(v, &end);
+            if (end == v || *end != '\0' || !isfinite(mu) || mu < 0) {
+                fprintf(stderr, "luxpaint nnls: --mu '%s': expected a finite number >= 0\n", v);
+                return LUX_EXIT_INPUT;
+            }
+        } else if (strcmp(a, "--max-iter") == 0) {
+            char *end;
+            const char *v = argv[++i];
+            errno = 0;
+            max_iter = strtol(v, &end, 10);
+            if (end == v || *end != '\0' || errno != 0 || max_iter < 1 || max_iter > 1000000000L) {
+                fprintf(stderr, "luxpaint nnls: --max-iter '%s': expected a positive integer\n", v);
+                return LUX_EXIT_INPUT;
+            }
+        } else if (a[0] == '-' && a[1] != '\0') {
+            fprintf(stderr, "luxpaint nnls: unknown option '%s'\n" USAGE, a);
+            return LUX_EXIT_USAGE;
+        } else if (npos < 2) {
+            pos[npos++] = a;
+        } else {
+            fprintf(stderr, "luxpaint nnls: unexpected argument '%s'\n" USAGE, a);
+            return LUX_EXIT_USAGE;
+        }
+    }
+    if (npos != 2 || out == NULL) {
+        fputs("luxpaint nnls: need A.mtx, b.mtx and -o x.mtx\n" USAGE, stderr);
+        return LUX_EXIT_USAGE;
+    }
+
+    input in[4] = {{0}};
+    const char *paths[4] = {pos[0], pos[1], wpath, upath};
+    int rc = 0;
+    for (int k = 0; k < 4 && rc == 0; k++)
+        rc = open_input(&in[k], paths[k]);
+    const int m = in[0].info.rows, n = in[0].info.cols;
+    if (rc == 0)
+        rc = check_vector(&in[1], m, "one value per row of A");
+    if (rc == 0)
+        rc = check_vector(&in[2], m, "one weight per row of A");
+    if (rc == 0)
+        rc = check_vector(&in[3], n, "one bound per column of A");
+
+    /* Start-up: one block for the data and the solver, sized from the headers. */
+    void *block = NULL;
+    lux_arena arena;
+    double *A = NULL, *b = NULL, *w = NULL, *u = NULL, *x = NULL;
+    nnls_workspace *ws = NULL;
+    if (rc == 0) {
+        size_t mm = (size_t)m, nn = (size_t)n, d = sizeof(double), wsb = nnls_workspace_bytes(m, n);
+        size_t need = wsb;
+        int ok = wsb > 0 && mm <= SIZE_MAX / d / nn;
+        if (ok)
+            need += arena_need(mm * nn * d, 0) + 2 * arena_need(mm * d, 0) + 2 * arena_need(nn * d, 0);
+        block = ok ? malloc(need) : NULL;
+        if (block == NULL) {
+            fprintf(stderr, "luxpaint nnls: cannot allocate memory for a %d x %d problem\n", m, n);
+            rc = LUX_EXIT_BUDGET;
+        } else {
+            arena_init(&arena, block, need, 0);
+            lux_status st = arena_array(&arena, mm * nn, d, (void **)&A);
+            if (st == LUX_OK)
+                st = arena_array(&arena, mm, d, (void **)&b);
+            if (st == LUX_OK && wpath)
+                st = arena_array(&arena, mm, d, (void **)&w);
+            if (st == LUX_OK && upath)
+                st = arena_array(&arena, nn, d, (void **)&u);
+            if (st == LUX_OK)
+                st = arena_array(&arena, nn, d, (void **)&x);
+            if (st == LUX_OK)
+                st = nnls_workspace_init(&ws, &arena, m, n);
+            arena_seal(&arena);
+            if (st != LUX_OK) {
+                fprintf(stderr, "luxpaint nnls: %s\n", lux_strerror(st));
+                rc = lux_exit_code(st);
+            }
+        }
+    }
+    if (rc == 0)
+        rc = read_data(&in[0], A, m, 0);
+    if (rc == 0)
+        rc = read_data(&in[1], b, m, 0);
+    if (rc == 0)
+        rc = read_data(&in[2], w, m, MTX_NONNEG);
+    if (rc == 0)
+        rc = read_data(&in[3], u, n, MTX_NONNEG | MTX_ALLOW_INF);
+    for (int k = 0; k < 4; k++)
+        if (in[k].f)
+            fclose(in[k].f);
+
+    if (rc == 0) {
+        nnls_problem p = {m, n, A, m, b, w, u, mu};
+        nnls_options o = {(int)max_iter, NULL};
+        nnls_result res;
+        struct timespec t0, t1;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        lux_status st = nnls_solve(ws, &p, &o, x, &res);
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        double ms = (double)(t1.tv_sec - t0.tv_sec) * 1e3 + (double)(t1.tv_nsec - t0.tv_nsec) * 1e-6;
+        if (st != LUX_OK && st != LUX_ENOCONV) {
+            fprintf(stderr, "luxpaint nnls: %s\n", lux_strerror(st));
+            rc = lux_exit_code(st);
+        } else {
+            rc = write_x(out, x, n);
+            if (rc == 0) {
+                printf("iterations %d\nobjective %.12g\nresidual_norm %.12g\nkkt_max %.3g\n"
+                       "time_ms %.3f\nstatus %s\n",
+                       res.iterations, res.objective, res.residual_norm, res.kkt_max, ms,
+                       st == LUX_OK ? "converged" : "not_converged");
+                printf("free %d\nat_upper %d\nat_zero %d\nrows %d\ncolumns %d\nmu %g\n",
+                       res.nfree, res.nupper, n - res.nfree - res.nupper, m, n, mu);
+                if (st == LUX_ENOCONV) {
+                    fprintf(stderr, "luxpaint nnls: iteration cap %ld reached; the best "
+                                    "feasible x is in %s (kkt_max %.3g)\n",
+                            max_iter > 0 ? max_iter : 10L * n + 10, out, res.kkt_max);
+                    rc = lux_exit_code(st);
+                }
+            }
+        }
+    }
+    free(block);
+    return rc;
+}
