@@ -246,6 +246,81 @@ static void hh_apply(const double *restrict v, int len, double tau, double *P, s
     }
 }
 
+/* Apply two reflections in turn, H2 H1 (v1 from row p1, v2 from row p2, absolute row
+ * indices, rows below M), to nc columns of P (stride ldp) in one pass for the products and
+ * one for the update: with c12 = v2ᵀv1, H2 H1 t = t - d1 v1 - d2 v2 where d1 = tau1 v1ᵀt
+ * and d2 = tau2 (v2ᵀt - d1 c12). Halves the sweeps over the panel against two hh_apply. */
+static void hh_apply2(const double *v1, int p1, double tau1, const double *v2, int p2,
+                      double tau2, int M, double *P, size_t ldp, int nc)
+{
+    const int hi = p1 > p2 ? p1 : p2, len = M - hi;
+    const double *w1 = v1 + hi, *w2 = v2 + hi;
+    double c12 = dot(w1, w2, len);
+    for (int c = 0; c < nc; c += 2) {
+        const int two = c + 1 < nc;
+        double *restrict t0 = P + (size_t)c * ldp, *restrict t1 = two ? t0 + ldp : t0;
+        double a10 = 0, a20 = 0, a11 = 0, a21 = 0;
+        for (int i = p1; i < hi; i++) { /* rows only one vector reaches */
+            a10 += v1[i] * t0[i];
+            a11 += v1[i] * t1[i];
+        }
+        for (int i = p2; i < hi; i++) {
+            a20 += v2[i] * t0[i];
+            a21 += v2[i] * t1[i];
+        }
+        double *u0 = t0 + hi, *u1 = t1 + hi;
+        v2d s10 = {0, 0}, s20 = {0, 0}, s11 = {0, 0}, s21 = {0, 0};
+        int i = 0;
+        for (; i + 2 <= len; i += 2) {
+            v2d x1 = ld2(w1 + i), x2 = ld2(w2 + i), y0 = ld2(u0 + i), y1 = ld2(u1 + i);
+            s10 += x1 * y0;
+            s20 += x2 * y0;
+            s11 += x1 * y1;
+            s21 += x2 * y1;
+        }
+        a10 += hsum(s10);
+        a20 += hsum(s20);
+        a11 += hsum(s11);
+        a21 += hsum(s21);
+        if (i < len) {
+            a10 += w1[i] * u0[i];
+            a20 += w2[i] * u0[i];
+            a11 += w1[i] * u1[i];
+            a21 += w2[i] * u1[i];
+        }
+        double d10 = tau1 * a10, d20 = tau2 * (a20 - d10 * c12);
+        double d11 = tau1 * a11, d21 = tau2 * (a21 - d11 * c12);
+        if (!two)
+            d11 = d21 = 0;
+        for (int r = p1; r < hi; r++) {
+            t0[r] -= d10 * v1[r];
+            t1[r] -= d11 * v1[r];
+        }
+        for (int r = p2; r < hi; r++) {
+            t0[r] -= d20 * v2[r];
+            t1[r] -= d21 * v2[r];
+        }
+        v2d e10 = {d10, d10}, e20 = {d20, d20}, e11 = {d11, d11}, e21 = {d21, d21};
+        i = 0;
+        if (two) {
+            for (; i + 2 <= len; i += 2) {
+                v2d x1 = ld2(w1 + i), x2 = ld2(w2 + i);
+                st2(u0 + i, ld2(u0 + i) - (e10 * x1 + e20 * x2));
+                st2(u1 + i, ld2(u1 + i) - (e11 * x1 + e21 * x2));
+            }
+            if (i < len) {
+                u0[i] -= d10 * w1[i] + d20 * w2[i];
+                u1[i] -= d11 * w1[i] + d21 * w2[i];
+            }
+        } else {
+            for (; i + 2 <= len; i += 2)
+                st2(u0 + i, ld2(u0 + i) - (e10 * ld2(w1 + i) + e20 * ld2(w2 + i)));
+            if (i < len)
+                u0[i] -= d10 * w1[i] + d20 * w2[i];
+        }
+    }
+}
+
 /* Householder reflection for x (len): v[0] = 1, (I - tau v vᵀ) x = beta e1. */
 static double hh_make(const double *x, int len, double *v, double *tau)
 {
@@ -287,9 +362,15 @@ static void apply_history(const nnls_workspace *ws, double *P, size_t ldp, int n
             const nnls_op *op = &ws->ops[o];
             if (op->kind == OP_HH) {
                 double tau = ws->tau[op->idx];
-                if (tau != 0)
+                const nnls_op *nx = o + 1 < ws->nops ? op + 1 : NULL;
+                if (nx && nx->kind == OP_HH && tau != 0 && ws->tau[nx->idx] != 0) {
+                    hh_apply2(vcol(ws, op->idx), op->row, tau, vcol(ws, nx->idx), nx->row,
+                              ws->tau[nx->idx], M, Pc, ldp, cn);
+                    o++;
+                } else if (tau != 0) {
                     hh_apply(vcol(ws, op->idx) + op->row, M - op->row, tau, Pc + op->row,
                              ldp, cn);
+                }
                 continue;
             }
             const double *gc = ws->gc + op->idx, *gs = ws->gs + op->idx;
@@ -494,30 +575,38 @@ static void gradient(nnls_workspace *ws, const double *x)
         ws->g[j] = dot(ws->A + (size_t)j * (size_t)ws->lda, s, m) - ws->mu * x[j];
 }
 
-/* z (by position) = argmin ||At_F z - (bt - At_U u_U)||, as x_F + R⁻¹ (Qᵀ r)_F. */
-static void solve_free(nnls_workspace *ws, const double *x)
+/* y (M) = Qᵀ r with r = bt - At x recomputed from x and A. */
+static void fresh_qtr(nnls_workspace *ws, const double *x, double *y)
 {
-    const int k = ws->k;
     residual(ws, x);
-    double *y = ws->vec;
     memcpy(y, ws->r, (size_t)ws->M * sizeof(double));
     apply_history(ws, y, (size_t)ws->M, 1);
+}
+
+/* z (by position) = argmin ||At_F z - (bt - At_U u_U)|| = x_F + R⁻¹ y[0:k], y = Qᵀ r. */
+static void solve_free(nnls_workspace *ws, const double *x, const double *y)
+{
+    const int k = ws->k;
+    double *z = ws->z;
+    memcpy(z, y, (size_t)k * sizeof(double));
     for (int p = k - 1; p >= 0; p--) {
         const double *Rp = rcol(ws, p);
-        double d = y[p] / Rp[p];
-        y[p] = d;
+        double d = z[p] / Rp[p];
+        z[p] = d;
         for (int i = 0; i < p; i++)
-            y[i] -= d * Rp[i];
+            z[i] -= d * Rp[i];
     }
     for (int p = 0; p < k; p++)
-        ws->z[p] = x[ws->perm[p]] + y[p];
+        z[p] += x[ws->perm[p]];
 }
 
 static double upper(const nnls_workspace *ws, int j) { return ws->u ? ws->u[j] : INFINITY; }
 
-/* Move free column j to a bound and out of the QR. */
-static void to_bound(nnls_workspace *ws, int j, int st)
+/* Move free column j to a bound and out of the QR; y (= Qᵀ r) follows the rotations.
+ * Returns 0 if the QR was rebuilt instead (y must then be recomputed). */
+static int to_bound(nnls_workspace *ws, int j, int st, double *y)
 {
+    int refacts = ws->refacts, nops = ws->nops;
     for (int p = 0; p < ws->k; p++) {
         if (ws->perm[p] == j) {
             remove_position(ws, p);
@@ -526,59 +615,90 @@ static void to_bound(nnls_workspace *ws, int j, int st)
     }
     ws->state[j] = st;
     ws->x[j] = st == ST_UPPER ? upper(ws, j) : 0.0;
+    if (ws->refacts != refacts)
+        return 0;
+    if (ws->nops > nops) {
+        const nnls_op *op = &ws->ops[ws->nops - 1];
+        const double *gc = ws->gc + op->idx, *gs = ws->gs + op->idx;
+        double *col = y + op->row;
+        for (int t = 0; t < op->count; t++) {
+            double a = col[t], b = col[t + 1];
+            col[t] = gc[t] * a + gs[t] * b;
+            col[t + 1] = gc[t] * b - gs[t] * a;
+        }
+    }
+    return 1;
+}
+
+/* Step ratio towards z for a free column: how far x_j may move before a bound, or 2 if z_j
+ * is strictly inside. */
+static double step_ratio(double xj, double zj, double uj)
+{
+    if (zj <= 0)
+        return xj - zj > 0 ? xj / (xj - zj) : 0.0;
+    if (zj >= uj)
+        return zj - xj > 0 ? (uj - xj) / (zj - xj) : 0.0;
+    return 2.0;
 }
 
 /* Lawson-Hanson inner loop: step from x towards the subproblem solution, moving columns
- * that reach a bound out, until the solution is strictly feasible. Returns 1 if stopped by
- * the iteration cap (x still feasible). */
+ * that reach a bound out, until the solution is strictly feasible. Qᵀ r is recomputed
+ * from x on entry and then carried along exactly (the step changes its top k rows by
+ * -R dx, a removal rotates it). Returns 1 if stopped by the iteration cap (x feasible). */
 static int inner_loop(nnls_workspace *ws, int cap, int *iter)
 {
-    double *x = ws->x;
+    double *x = ws->x, *y = ws->vec, *dx = ws->g;
+    int fresh = 1;
     for (;;) {
-        if (ws->k == 0)
+        const int k = ws->k;
+        if (k == 0)
             return 0;
-        solve_free(ws, x);
+        if (fresh)
+            fresh_qtr(ws, x, y);
+        fresh = 0;
+        solve_free(ws, x, y);
         double alpha = 1.0;
         int qmin = -1;
-        for (int p = 0; p < ws->k; p++) {
+        for (int p = 0; p < k; p++) {
             int j = ws->perm[p];
-            double zj = ws->z[p], xj = x[j], uj = upper(ws, j), a;
-            if (zj <= 0)
-                a = xj - zj > 0 ? xj / (xj - zj) : 0.0;
-            else if (zj >= uj)
-                a = zj - xj > 0 ? (uj - xj) / (zj - xj) : 0.0;
-            else
-                continue;
-            if (qmin < 0 || a < alpha) {
+            double a = step_ratio(x[j], ws->z[p], upper(ws, j));
+            if (a <= 1.0 && (qmin < 0 || a < alpha)) {
                 alpha = a;
                 qmin = p;
             }
         }
         if (qmin < 0) {
-            for (int p = 0; p < ws->k; p++)
+            for (int p = 0; p < k; p++)
                 x[ws->perm[p]] = ws->z[p];
             return 0;
         }
-        /* Columns whose step ratio ties the minimum leave together. */
+        /* Columns whose step ratio ties the minimum leave together, exactly at the bound. */
         int nout = 0;
-        for (int p = 0; p < ws->k; p++) {
+        for (int p = 0; p < k; p++) {
             int j = ws->perm[p];
-            double zj = ws->z[p], xj = x[j], uj = upper(ws, j), a = 2.0;
-            if (zj <= 0)
-                a = xj - zj > 0 ? xj / (xj - zj) : 0.0;
-            else if (zj >= uj)
-                a = zj - xj > 0 ? (uj - xj) / (zj - xj) : 0.0;
-            if (p == qmin || a <= alpha)
-                ws->outl[nout++] = zj <= 0 ? j : -1 - j;
+            double zj = ws->z[p], xj = x[j], uj = upper(ws, j);
             double xn = xj + alpha * (zj - xj);
-            x[j] = xn < 0 ? 0 : (xn > uj ? uj : xn);
+            xn = xn < 0 ? 0 : (xn > uj ? uj : xn);
+            if (p == qmin || step_ratio(xj, zj, uj) <= alpha) {
+                ws->outl[nout++] = zj <= 0 ? j : -1 - j;
+                xn = zj <= 0 ? 0.0 : uj;
+            }
+            dx[p] = xn - xj;
+            x[j] = xn;
+        }
+        for (int p = 0; p < k; p++) { /* y[0:k] -= R dx */
+            const double *Rp = rcol(ws, p);
+            double d = dx[p];
+            if (d != 0)
+                for (int i = 0; i <= p; i++)
+                    y[i] -= d * Rp[i];
         }
         for (int t = 0; t < nout; t++) {
             int code = ws->outl[t];
-            if (code >= 0)
-                to_bound(ws, code, ST_LOWER);
-            else
-                to_bound(ws, -1 - code, ST_UPPER);
+            int still = code >= 0 ? to_bound(ws, code, ST_LOWER, y)
+                                  : to_bound(ws, -1 - code, ST_UPPER, y);
+            if (!still)
+                fresh = 1;
             (*iter)++;
         }
         if (*iter >= cap)
