@@ -258,7 +258,7 @@ static void hh_apply2(const double *v1, int p1, double tau1, const double *v2, i
     double c12 = dot(w1, w2, len);
     for (int c = 0; c < nc; c += 2) {
         const int two = c + 1 < nc;
-        double *restrict t0 = P + (size_t)c * ldp, *restrict t1 = two ? t0 + ldp : t0;
+        double *t0 = P + (size_t)c * ldp, *t1 = two ? t0 + ldp : t0; /* t1 may alias t0 */
         double a10 = 0, a20 = 0, a11 = 0, a21 = 0;
         for (int i = p1; i < hi; i++) { /* rows only one vector reaches */
             a10 += v1[i] * t0[i];
