@@ -37,6 +37,11 @@ def problems():
     out.append(("2284x2067 few free", A, b, "2% of columns planted, 1% noise"))
     A, b = planted(2284, 2067, 1.0, 1e-4, lo=0.5)
     out.append(("2284x2067 most free", A, b, "all columns planted, 0.01% noise"))
+    m, n = 3000, 500
+    t, c = np.arange(m) / m, np.arange(n) / n
+    A = np.exp(-(((t[:, None] - c[None, :]) / 0.02) ** 2))
+    b = np.sin(6 * t) + 1 + 0.1 * rng.standard_normal(m)
+    out.append(("3000x500 bumps", A, b, "overlapping Gaussian columns, smooth b: ill-conditioned"))
     return out
 
 
@@ -110,11 +115,11 @@ def main():
         fs = float(np.sum((A @ xs - b) ** 2)) if xs is not None else float("nan")
         rows.append((name, note, A.shape, tl, kv, fl, ts, fs, capped, int(np.sum(xl > 0))))
     print("## NNLS solver vs SciPy\n")
-    print("Dense non-negative A (uniform [0,1)), b = A x* + noise, seed %d; problems in %s/."
+    print("Dense non-negative A (uniform [0,1) unless said), b = A x* + noise, seed %d; problems in %s/."
           % (SEED, outdir))
     print("luxpaint: `luxpaint nnls A.mtx b.mtx -o x.mtx`, solve time as printed (`time_ms`), "
           "best of 7 (3 for n > 1000). SciPy %s `scipy.optimize.nnls` (Fortran Lawson-Hanson, "
-          "default cap 3n), best of 5 (1 for n > 1000), same process reads nothing from disk. "
+          "default cap 3n), best of 5 (1 for n > 1000), timed around the call on in-memory arrays. "
           "Both objectives ||Ax-b||^2 recomputed by numpy from each x.\n" % scipy.__version__)
     print("| problem | free at solution | luxpaint s | SciPy s | speed-up | luxpaint objective "
           "| SciPy objective | lux iterations | lux kkt_max | SciPy cap |")

@@ -156,24 +156,33 @@ static inline v2d ld2(const double *p)
 static inline void st2(double *p, v2d v) { memcpy(p, &v, sizeof v); }
 static inline double hsum(v2d v) { return v[0] + v[1]; }
 
-/* 2-norm of x (len), scaled so squares neither overflow nor underflow. */
+/* 2-norm of x (len): one pass of squares, redone with scaling only when the sum could
+ * have overflowed or underflowed. */
 static double norm2(const double *x, int len)
 {
+    v2d s0 = {0, 0}, s1 = {0, 0};
+    int i = 0;
+    for (; i + 4 <= len; i += 4) {
+        v2d a = ld2(x + i), c = ld2(x + i + 2);
+        s0 += a * a;
+        s1 += c * c;
+    }
+    double ss = hsum(s0 + s1);
+    for (; i < len; i++)
+        ss += x[i] * x[i];
+    if (ss > 1e-280 && ss < 1e280)
+        return sqrt(ss);
     double big = 0;
-    for (int i = 0; i < len; i++)
-        big = fmax(big, fabs(x[i]));
+    for (i = 0; i < len; i++) {
+        double a = fabs(x[i]);
+        big = a > big ? a : big;
+    }
     if (big == 0 || !isfinite(big))
         return big;
-    double s = 1.0 / big, acc0 = 0, acc1 = 0;
-    int i = 0;
-    for (; i + 2 <= len; i += 2) {
-        double a = x[i] * s, c = x[i + 1] * s;
-        acc0 += a * a;
-        acc1 += c * c;
-    }
-    if (i < len)
-        acc0 += (x[i] * s) * (x[i] * s);
-    return big * sqrt(acc0 + acc1);
+    double sc = 1.0 / big, acc = 0;
+    for (i = 0; i < len; i++)
+        acc += (x[i] * sc) * (x[i] * sc);
+    return big * sqrt(acc);
 }
 
 static double dot(const double *restrict a, const double *restrict b, int len)
@@ -321,10 +330,11 @@ static void hh_apply2(const double *v1, int p1, double tau1, const double *v2, i
     }
 }
 
-/* Householder reflection for x (len): v[0] = 1, (I - tau v vᵀ) x = beta e1. */
-static double hh_make(const double *x, int len, double *v, double *tau)
+/* Householder reflection for x (len), given xn = ||x[1:]||: v[0] = 1 and
+ * (I - tau v vᵀ) x = beta e1. */
+static double hh_make(const double *x, int len, double xn, double *v, double *tau)
 {
-    double alpha = x[0], xn = len > 1 ? norm2(x + 1, len - 1) : 0.0;
+    double alpha = x[0]; /* xn = ||x[1:len]|| */
     v[0] = 1.0;
     if (xn == 0) {
         *tau = 0;
@@ -363,7 +373,7 @@ static void apply_history(const nnls_workspace *ws, double *P, size_t ldp, int n
             if (op->kind == OP_HH) {
                 double tau = ws->tau[op->idx];
                 const nnls_op *nx = o + 1 < ws->nops ? op + 1 : NULL;
-                if (nx && nx->kind == OP_HH && tau != 0 && ws->tau[nx->idx] != 0) {
+                if (cn > 1 && nx && nx->kind == OP_HH && tau != 0 && ws->tau[nx->idx] != 0) {
                     hh_apply2(vcol(ws, op->idx), op->row, tau, vcol(ws, nx->idx), nx->row,
                               ws->tau[nx->idx], M, Pc, ldp, cn);
                     o++;
@@ -410,7 +420,10 @@ static int add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
 {
     const int M = ws->M;
     const size_t ldp = (size_t)M;
-    if (ws->nslot_used + c > ws->nslots || ws->nops + c > ws->opcap)
+    /* Rebuild when the buffer is full, or when churn has left the history holding far more
+     * reflections than free columns (every later column and residual pays for its length). */
+    if (ws->nslot_used + c > ws->nslots || ws->nops + c > ws->opcap ||
+        (ws->k > 0 && ws->nops > 2 * ws->k + 32))
         refactorize(ws);
     for (int s = 0; s < c; s++)
         stacked_column(ws, cols[s], ws->panel + (size_t)s * ldp);
@@ -422,12 +435,13 @@ static int add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
         ws->acc[s] = 0;
         if (p >= M)
             continue; /* no rows left: dependent on the free columns */
-        double nrm = norm2(P + p, M - p);
+        double tail = p + 1 < M ? norm2(P + p + 1, M - p - 1) : 0.0;
+        double nrm = hypot(P[p], tail);
         if (!(nrm > dep * ws->cnorm[j]) || nrm == 0)
             continue;
         int slot = ws->nslot_used++;
         double *v = vcol(ws, slot), tau;
-        double beta = hh_make(P + p, M - p, v + p, &tau);
+        double beta = hh_make(P + p, M - p, tail, v + p, &tau);
         ws->tau[slot] = tau;
         double *Rp = rcol(ws, p);
         memcpy(Rp, P, (size_t)p * sizeof(double));
