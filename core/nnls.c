@@ -265,7 +265,70 @@ static void hh_apply2(const double *v1, int p1, double tau1, const double *v2, i
     const int hi = p1 > p2 ? p1 : p2, len = M - hi;
     const double *w1 = v1 + hi, *w2 = v2 + hi;
     double c12 = dot(w1, w2, len);
-    for (int c = 0; c < nc; c += 2) {
+    int c = 0;
+    for (; c + 4 <= nc; c += 4) { /* four columns: 6 loads feed 8 products per row pair */
+        double *t[4], a1[4], a2[4], d1[4], d2[4];
+        for (int q = 0; q < 4; q++) {
+            t[q] = P + (size_t)(c + q) * ldp;
+            a1[q] = a2[q] = 0;
+            for (int r = p1; r < hi; r++)
+                a1[q] += v1[r] * t[q][r];
+            for (int r = p2; r < hi; r++)
+                a2[q] += v2[r] * t[q][r];
+        }
+        double *u0 = t[0] + hi, *u1 = t[1] + hi, *u2 = t[2] + hi, *u3 = t[3] + hi;
+        v2d s10 = {0, 0}, s20 = {0, 0}, s11 = {0, 0}, s21 = {0, 0};
+        v2d s12 = {0, 0}, s22 = {0, 0}, s13 = {0, 0}, s23 = {0, 0};
+        int i = 0;
+        for (; i + 2 <= len; i += 2) {
+            v2d x1 = ld2(w1 + i), x2 = ld2(w2 + i), y;
+            y = ld2(u0 + i);
+            s10 += x1 * y;
+            s20 += x2 * y;
+            y = ld2(u1 + i);
+            s11 += x1 * y;
+            s21 += x2 * y;
+            y = ld2(u2 + i);
+            s12 += x1 * y;
+            s22 += x2 * y;
+            y = ld2(u3 + i);
+            s13 += x1 * y;
+            s23 += x2 * y;
+        }
+        a1[0] += hsum(s10);
+        a2[0] += hsum(s20);
+        a1[1] += hsum(s11);
+        a2[1] += hsum(s21);
+        a1[2] += hsum(s12);
+        a2[2] += hsum(s22);
+        a1[3] += hsum(s13);
+        a2[3] += hsum(s23);
+        for (int q = 0; q < 4; q++) {
+            if (i < len) {
+                a1[q] += w1[i] * t[q][hi + i];
+                a2[q] += w2[i] * t[q][hi + i];
+            }
+            d1[q] = tau1 * a1[q];
+            d2[q] = tau2 * (a2[q] - d1[q] * c12);
+            for (int r = p1; r < hi; r++)
+                t[q][r] -= d1[q] * v1[r];
+            for (int r = p2; r < hi; r++)
+                t[q][r] -= d2[q] * v2[r];
+            if (i < len)
+                t[q][hi + i] -= d1[q] * w1[i] + d2[q] * w2[i];
+        }
+        v2d e10 = {d1[0], d1[0]}, e20 = {d2[0], d2[0]}, e11 = {d1[1], d1[1]};
+        v2d e21 = {d2[1], d2[1]}, e12 = {d1[2], d1[2]}, e22 = {d2[2], d2[2]};
+        v2d e13 = {d1[3], d1[3]}, e23 = {d2[3], d2[3]};
+        for (int r = 0; r + 2 <= len; r += 2) {
+            v2d x1 = ld2(w1 + r), x2 = ld2(w2 + r);
+            st2(u0 + r, ld2(u0 + r) - (e10 * x1 + e20 * x2));
+            st2(u1 + r, ld2(u1 + r) - (e11 * x1 + e21 * x2));
+            st2(u2 + r, ld2(u2 + r) - (e12 * x1 + e22 * x2));
+            st2(u3 + r, ld2(u3 + r) - (e13 * x1 + e23 * x2));
+        }
+    }
+    for (; c < nc; c += 2) {
         const int two = c + 1 < nc;
         double *t0 = P + (size_t)c * ldp, *t1 = two ? t0 + ldp : t0; /* t1 may alias t0 */
         double a10 = 0, a20 = 0, a11 = 0, a21 = 0;

@@ -12,11 +12,14 @@
  * carry a Householder QR of At_F kept left-looking: a column entering the free set gets
  * the stored reflections (and the Givens rotations of earlier removals) applied and one
  * new reflection; a column leaving is deleted from R by Givens rotations. The QR is only
- * rebuilt from A when the stored history fills its buffer. Several columns may enter at
+ * rebuilt from A when the stored history fills its buffer or, after much churn, holds
+ * more than 2k + 32 entries for k free columns. Several columns may enter at
  * once (the largest scaled gradients); a failed batch falls back to one column, which is
  * Lawson-Hanson's step with its monotone decrease. Never forms AᵀA.
- * The residual r = bt - At x and the gradient g = Atᵀ r are always recomputed from x
- * and A; each subproblem is solved as a correction z = x_F + R⁻¹ (Qᵀ r)_F.
+ * The residual r = bt - At x and the gradient g = Atᵀ r are recomputed from x and A at
+ * every step that picks entering columns, and for every figure reported; each subproblem
+ * is solved as a correction z = x_F + R⁻¹ (Qᵀ r)_F, Qᵀ r being carried exactly through
+ * the steps and rotations of one inner loop.
  *
  * Tolerances scale with the data: with g as above, the KKT conditions are
  *     g_j <= tau_j at x_j = 0,  g_j >= -tau_j at x_j = u_j,  |g_j| <= tau_j in between,
