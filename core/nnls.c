@@ -912,14 +912,18 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
         capped = inner_loop(ws, cap + ws->k, &iter);
     iter = 0; /* warm start does not count against the cap */
 
-    int batch = 1;
+    int batch = 1, refined = 0;
     while (!capped) {
         residual(ws, x);
         gradient(ws, x);
         double sc = kkt_scale(ws, bnorm, afro);
-        int ncand = 0;
+        int ncand = 0, loose = 0;
         for (int j = 0; j < n; j++) {
-            if (ws->state[j] == ST_FREE || ws->banned[j] || ws->cnorm[j] == 0)
+            if (ws->state[j] == ST_FREE) {
+                loose |= violation(ws, j) > sc * ws->cnorm[j];
+                continue;
+            }
+            if (ws->banned[j] || ws->cnorm[j] == 0)
                 continue;
             double v = violation(ws, j);
             if (v > sc * ws->cnorm[j]) {
@@ -927,6 +931,14 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
                 ws->score[ncand++] = v / ws->cnorm[j];
             }
         }
+        if (loose && !refined) {
+            /* The free part is off its least-squares point by more than rounding: one more
+             * correction from a freshly computed Qᵀ r (once per step, so it cannot spin). */
+            refined = 1;
+            capped = inner_loop(ws, cap, &iter);
+            continue;
+        }
+        refined = 0;
         if (ncand == 0)
             break;
         if (iter >= cap) {
