@@ -5,7 +5,11 @@
  * linearly back to plane 0 at 360); cd[] holds nv*nh finite values >= 0, scaled. */
 #include "ies.h"
 
+#include <errno.h>
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 #define PI 3.14159265358979323846
 
@@ -130,4 +134,368 @@ double ies_flux(const lux_ies *ies)
         prev = next;
     }
     return flux;
+}
+
+/* ---- Parsing ---------------------------------------------------------------------- */
+
+#define IES_MAX_FILE (16u << 20) /* bigger than any real photometric file */
+
+typedef struct cursor {
+    const char *p, *end;
+    int line;      /* 1-based line of p */
+    int last_line; /* line of the last token read (for "file ends" errors) */
+} cursor;
+
+static int is_space(char c)
+{
+    /* LM-63 delimiters are blanks, commas and line ends; ^Z ends some DOS files. */
+    return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == ',' || c == '\f' ||
+           c == '\v' || c == '\x1a';
+}
+
+static void skip_space(cursor *c)
+{
+    while (c->p < c->end && is_space(*c->p)) {
+        if (*c->p == '\n')
+            c->line++;
+        c->p++;
+    }
+}
+
+/* A decimal number: [+-] digits [. digits] [e [+-] digits], at least one mantissa digit
+ * (".292" and "5." are fine). Anything else - nan, inf, hex, stray letters - is not. */
+static int valid_number(const char *s, size_t n)
+{
+    size_t i = 0, digits = 0;
+    if (i < n && (s[i] == '+' || s[i] == '-'))
+        i++;
+    while (i < n && s[i] >= '0' && s[i] <= '9')
+        i++, digits++;
+    if (i < n && s[i] == '.') {
+        i++;
+        while (i < n && s[i] >= '0' && s[i] <= '9')
+            i++, digits++;
+    }
+    if (digits == 0)
+        return 0;
+    if (i < n && (s[i] == 'e' || s[i] == 'E')) {
+        i++;
+        if (i < n && (s[i] == '+' || s[i] == '-'))
+            i++;
+        size_t ed = 0;
+        while (i < n && s[i] >= '0' && s[i] <= '9')
+            i++, ed++;
+        if (ed == 0)
+            return 0;
+    }
+    return i == n;
+}
+
+/* The next number, described as `what` in errors. */
+static lux_status next_number(cursor *c, double *out, lux_diag *d, const char *what)
+{
+    skip_space(c);
+    if (c->p >= c->end)
+        return lux_diag_set(d, LUX_EFORMAT, c->last_line ? c->last_line : c->line, NULL,
+                            "file ends before %s", what);
+    const char *s = c->p;
+    c->last_line = c->line;
+    while (c->p < c->end && !is_space(*c->p))
+        c->p++;
+    size_t n = (size_t)(c->p - s);
+    char buf[64];
+    if (n >= sizeof buf || !valid_number(s, n))
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "%s: '%.*s' is not a number", what,
+                            (int)(n < 24 ? n : 24), s);
+    memcpy(buf, s, n);
+    buf[n] = '\0';
+    double v = strtod(buf, NULL);
+    if (!isfinite(v))
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "%s: '%s' is out of range", what,
+                            buf);
+    *out = v;
+    return LUX_OK;
+}
+
+static lux_status next_count(cursor *c, int *out, int max, lux_diag *d, const char *what)
+{
+    double v;
+    lux_status s = next_number(c, &v, d, what);
+    if (s != LUX_OK)
+        return s;
+    if (v != floor(v) || v < 1)
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "%s must be a whole number >= 1, "
+                            "not %g", what, v);
+    if (v > max)
+        return lux_diag_set(d, LUX_ERANGE, c->line, NULL, "%s %g is more than %d", what, v, max);
+    *out = (int)v;
+    return LUX_OK;
+}
+
+static int contains(const char *s, size_t n, const char *word)
+{
+    size_t w = strlen(word);
+    for (size_t i = 0; i + w <= n; i++)
+        if (memcmp(s + i, word, w) == 0)
+            return 1;
+    return 0;
+}
+
+/* Header: the version line (if any), keyword and free-text lines, up to TILT=. Leaves c
+ * after the TILT line; *v2019 when the file says LM-63-2019. */
+static lux_status parse_header(cursor *c, int *v2019, lux_diag *d)
+{
+    *v2019 = 0;
+    for (int first = 1; c->p < c->end; first = 0) {
+        const char *s = c->p, *e = memchr(s, '\n', (size_t)(c->end - s));
+        int has_nl = e != NULL;
+        const char *next = has_nl ? e + 1 : c->end;
+        if (!has_nl)
+            e = c->end;
+        while (s < e && (*s == ' ' || *s == '\t'))
+            s++;
+        while (e > s && (e[-1] == '\r' || e[-1] == ' ' || e[-1] == '\t'))
+            e--;
+        size_t n = (size_t)(e - s);
+        if (first && contains(s, n, "LM-63-2019"))
+            *v2019 = 1;
+        if (n >= 4 && memcmp(s, "TILT", 4) == 0) {
+            const char *q = s + 4;
+            while (q < e && (*q == ' ' || *q == '\t'))
+                q++;
+            if (q < e && *q == '=') {
+                q++;
+                while (q < e && (*q == ' ' || *q == '\t'))
+                    q++;
+                size_t vn = (size_t)(e - q);
+                if (vn == 4 && memcmp(q, "NONE", 4) == 0) {
+                    c->p = next;
+                    c->line += has_nl;
+                    return LUX_OK;
+                }
+                if (vn == 7 && memcmp(q, "INCLUDE", 7) == 0)
+                    return lux_diag_set(d, LUX_EFORMAT, c->line, NULL,
+                                        "TILT=INCLUDE is not supported (only TILT=NONE)");
+                return lux_diag_set(d, LUX_EFORMAT, c->line, NULL,
+                                    "TILT=%.*s: tilt files are not supported (only "
+                                    "TILT=NONE)", (int)(vn < 64 ? vn : 64), q);
+            }
+        }
+        c->p = next;
+        c->line += has_nl;
+    }
+    return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "no TILT= line: not an LM-63 file");
+}
+
+/* n strictly increasing angles in [lo, hi]. */
+static lux_status read_angles(cursor *c, double *a, int n, double lo, double hi,
+                              const char *what, lux_diag *d)
+{
+    for (int i = 0; i < n; i++) {
+        lux_status s = next_number(c, &a[i], d, what);
+        if (s != LUX_OK)
+            return s;
+        if (a[i] < lo || a[i] > hi)
+            return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "%s %g is outside %g..%g",
+                                what, a[i], lo, hi);
+        if (i > 0 && !(a[i] > a[i - 1]))
+            return lux_diag_set(d, LUX_EFORMAT, c->line, NULL,
+                                "%s do not increase (%g after %g)", what, a[i], a[i - 1]);
+    }
+    return LUX_OK;
+}
+
+/* The C-plane ranges LM-63 type C knows (see the file comment). */
+static int valid_c_range(const double *h, int nh)
+{
+    double first = h[0], last = h[nh - 1];
+    if (nh == 1)
+        return first == 0.0;
+    if (first == 90.0)
+        return last == 270.0;
+    return first == 0.0 && (last == 90.0 || last == 180.0 || (last > 180.0 && last <= 360.0));
+}
+
+/* Shared by ies_parse and ies_table_size: everything up to the angle lists. */
+typedef struct ies_head {
+    int nv, nh, v2019;
+    double lamps, lumens, mult, ptype, units, w, l, h, ballast, blf, watts;
+} ies_head;
+
+static lux_status parse_head(cursor *c, ies_head *hd, lux_diag *d)
+{
+    lux_status s = parse_header(c, &hd->v2019, d);
+    if (s != LUX_OK)
+        return s;
+    /* Each value is checked as soon as it is read, so the diag names its line. */
+    if ((s = next_number(c, &hd->lamps, d, "number of lamps")) != LUX_OK)
+        return s;
+    if (!(hd->lamps > 0) || hd->lamps != floor(hd->lamps))
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "number of lamps %g is not a whole "
+                            "number >= 1", hd->lamps);
+    if ((s = next_number(c, &hd->lumens, d, "lumens per lamp")) != LUX_OK)
+        return s;
+    if (!(hd->lumens > 0) && hd->lumens != -1.0)
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "lumens per lamp %g is neither "
+                            "positive nor -1 (absolute)", hd->lumens);
+    if ((s = next_number(c, &hd->mult, d, "candela multiplier")) != LUX_OK)
+        return s;
+    if (!(hd->mult > 0))
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "candela multiplier %g is not "
+                            "positive", hd->mult);
+    if ((s = next_count(c, &hd->nv, IES_MAX_ANGLES, d, "number of vertical angles")) !=
+            LUX_OK ||
+        (s = next_count(c, &hd->nh, IES_MAX_ANGLES, d, "number of horizontal angles")) !=
+            LUX_OK)
+        return s;
+    if (hd->nv < 2)
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "only %d vertical angle: a "
+                            "distribution needs at least 2", hd->nv);
+    if ((s = next_number(c, &hd->ptype, d, "photometric type")) != LUX_OK)
+        return s;
+    if (hd->ptype == 2.0 || hd->ptype == 3.0)
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL,
+                            "photometric type %s (%g) is not supported (only type C, 1)",
+                            hd->ptype == 2.0 ? "B" : "A", hd->ptype);
+    if (hd->ptype != 1.0)
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "photometric type %g is not 1, 2 "
+                            "or 3", hd->ptype);
+    if ((s = next_number(c, &hd->units, d, "units type")) != LUX_OK)
+        return s;
+    if (hd->units != 1.0 && hd->units != 2.0)
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "units type %g is not 1 (feet) or 2 "
+                            "(metres)", hd->units);
+    if ((s = next_number(c, &hd->w, d, "luminous width")) != LUX_OK ||
+        (s = next_number(c, &hd->l, d, "luminous length")) != LUX_OK ||
+        (s = next_number(c, &hd->h, d, "luminous height")) != LUX_OK)
+        return s;
+    if ((s = next_number(c, &hd->ballast, d, "ballast factor")) != LUX_OK)
+        return s;
+    if (!(hd->ballast > 0))
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "ballast factor %g is not positive",
+                            hd->ballast);
+    if ((s = next_number(c, &hd->blf, d, "ballast-lamp factor")) != LUX_OK)
+        return s;
+    if (!hd->v2019 && !(hd->blf > 0))
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "ballast-lamp factor %g is not "
+                            "positive", hd->blf);
+    if ((s = next_number(c, &hd->watts, d, "input watts")) != LUX_OK)
+        return s;
+    if (hd->watts < 0)
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "input watts %g is negative",
+                            hd->watts);
+    return LUX_OK;
+}
+
+lux_status ies_table_size(const char *text, size_t len, size_t *ncd, lux_diag *d)
+{
+    cursor c = {text, text + len, 1, 0};
+    ies_head hd;
+    lux_status s = parse_head(&c, &hd, d);
+    if (s == LUX_OK)
+        *ncd = (size_t)hd.nv * (size_t)hd.nh;
+    return s;
+}
+
+lux_status ies_parse(const char *text, size_t len, lux_ies *ies, lux_diag *d)
+{
+    if (text == NULL || ies == NULL)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "no text or no table");
+    cursor c = {text, text + len, 1, 0};
+    ies_head hd;
+    lux_status s = parse_head(&c, &hd, d);
+    if (s != LUX_OK)
+        return s;
+    size_t ncd = (size_t)hd.nv * (size_t)hd.nh;
+    if (ies->cd == NULL || ncd > ies->cd_cap)
+        return lux_diag_set(d, LUX_ERANGE, c.line, NULL, "table of %d x %d values does not "
+                            "fit in %zu", hd.nv, hd.nh, ies->cd_cap);
+    if ((s = read_angles(&c, ies->v, hd.nv, 0.0, 180.0, "vertical angles", d)) != LUX_OK)
+        return s;
+    skip_space(&c);
+    int hline = c.line;
+    if ((s = read_angles(&c, ies->h, hd.nh, 0.0, 360.0, "horizontal angles", d)) != LUX_OK)
+        return s;
+    if (!valid_c_range(ies->h, hd.nh))
+        return lux_diag_set(d, LUX_EFORMAT, hline, NULL,
+                            "horizontal angles %g..%g: type C needs one plane at 0, or 0-90, "
+                            "0-180, 90-270, 0-360 (or 0 to more than 180)",
+                            ies->h[0], ies->h[hd.nh - 1]);
+    double scale = hd.mult * hd.ballast * (hd.v2019 ? 1.0 : hd.blf);
+    char what[64];
+    for (size_t i = 0; i < ncd; i++) {
+        snprintf(what, sizeof what, "candela value %zu of %zu", i + 1, ncd);
+        double v;
+        if ((s = next_number(&c, &v, d, what)) != LUX_OK)
+            return s;
+        if (v < 0)
+            return lux_diag_set(d, LUX_EFORMAT, c.line, NULL, "%s is negative (%g)", what, v);
+        ies->cd[i] = v * scale;
+    }
+    skip_space(&c);
+    if (c.p < c.end)
+        return lux_diag_set(d, LUX_EFORMAT, c.line, NULL,
+                            "trailing data after the %d x %d candela table", hd.nv, hd.nh);
+    double unit = hd.units == 1.0 ? 0.3048 : 1.0;
+    ies->nv = hd.nv;
+    ies->nh = hd.nh;
+    ies->lumens_lamp = hd.lumens < 0 ? -1.0 : hd.lamps * hd.lumens;
+    ies->watts = hd.watts;
+    ies->width = hd.w * unit;
+    ies->length = hd.l * unit;
+    ies->height = hd.h * unit;
+    return LUX_OK;
+}
+
+lux_status ies_load(const char *path, lux_ies *ies, lux_diag *d)
+{
+    ies->cd = NULL;
+    ies->cd_cap = 0;
+    FILE *f = fopen(path, "rb");
+    if (f == NULL)
+        return lux_diag_set(d, errno == ENOENT ? LUX_ENOENT : LUX_EIO, 0, NULL,
+                            "cannot open: %s", strerror(errno));
+    long size = -1;
+    if (fseek(f, 0, SEEK_END) == 0)
+        size = ftell(f);
+    if (size < 0 || fseek(f, 0, SEEK_SET) != 0) {
+        fclose(f);
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot read (not a regular file?)");
+    }
+    if ((unsigned long)size > IES_MAX_FILE) {
+        fclose(f);
+        return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "larger than %u bytes: not a "
+                            "photometric file", IES_MAX_FILE);
+    }
+    char *text = malloc((size_t)size + 1);
+    if (text == NULL) {
+        fclose(f);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    size_t len = fread(text, 1, (size_t)size, f);
+    int err = ferror(f) || len != (size_t)size;
+    fclose(f);
+    lux_status s = LUX_OK;
+    size_t ncd = 0;
+    if (err)
+        s = lux_diag_set(d, LUX_EIO, 0, NULL, "read error");
+    else
+        s = ies_table_size(text, len, &ncd, d);
+    if (s == LUX_OK) {
+        ies->cd = malloc(ncd * sizeof *ies->cd);
+        ies->cd_cap = ies->cd ? ncd : 0;
+        s = ies->cd ? ies_parse(text, len, ies, d)
+                    : lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    free(text);
+    if (s != LUX_OK)
+        ies_free(ies);
+    return s;
+}
+
+void ies_free(lux_ies *ies)
+{
+    free(ies->cd);
+    ies->cd = NULL;
+    ies->cd_cap = 0;
 }

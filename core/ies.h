@@ -2,7 +2,12 @@
  * the "IESNA95" spelling are accepted as read-compatible), photometric type C, TILT=NONE.
  * Anything else (type A/B, TILT=INCLUDE or a TILT file, malformed tables, non-increasing
  * angles, trailing data, NaN) is refused with the line and the reason in the diag.
- * Candela values are stored multiplied by the candela multiplier and ballast factors. */
+ * Candela values are stored multiplied by the candela multiplier, the ballast factor and
+ * the ballast-lamp factor (in LM-63-2019 that field is the file generation type and is not
+ * applied). Tokens are separated by blanks, commas or line ends (CRLF or LF) and may wrap
+ * anywhere; header lines before TILT= (keywords, [MORE], free text) are skipped. Valid C
+ * ranges: one plane at 0, 0-90, 0-180, 90-270, 0-360, 0-x with 180 < x < 360 (wrapping
+ * linearly back to plane 0); gamma within 0-180; candela finite and >= 0. */
 #ifndef LUX_IES_H
 #define LUX_IES_H
 
@@ -23,11 +28,19 @@ typedef struct lux_ies {
     double width, length, height;  /* luminous opening, metres */
 } lux_ies;
 
-/* Parse text[0..len). ies->cd/cd_cap must be set by the caller. Errors: LUX_EFORMAT
- * (diag.line set), LUX_ERANGE (table larger than cd_cap or IES_MAX_ANGLES). */
+/* Parse text[0..len) (need not be NUL-terminated). ies->cd/cd_cap must be set by the
+ * caller; on error *ies may be partly written. Errors: LUX_EFORMAT (diag.line set),
+ * LUX_ERANGE (table larger than cd_cap or IES_MAX_ANGLES). Dimensions are converted to
+ * metres (units type 1 = feet). */
 lux_status ies_parse(const char *text, size_t len, lux_ies *ies, lux_diag *d);
 
-/* Read and parse a file (host side; allocates ies->cd with malloc, free with ies_free). */
+/* The number of candela values (nv * nh) the file's header declares, for sizing cd
+ * before ies_parse; the same errors as ies_parse for everything up to the counts. */
+lux_status ies_table_size(const char *text, size_t len, size_t *ncd, lux_diag *d);
+
+/* Read and parse a file (host side; allocates ies->cd with malloc, free with ies_free;
+ * on error nothing stays allocated). Errors as ies_parse, plus LUX_ENOENT / LUX_EIO
+ * (diag.line 0). */
 lux_status ies_load(const char *path, lux_ies *ies, lux_diag *d);
 void ies_free(lux_ies *ies);
 
