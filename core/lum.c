@@ -70,18 +70,15 @@ void lum_default_across(const double axis[3], uint32_t up, double c0[3])
  * half-angle hf, 0 beyond hf; theta in radians. */
 static double spot_shape(const lum_model *m, double theta)
 {
-    double hf = acos(m->field_cos);
-    if (theta > hf + 1e-9) /* the tolerance keeps exactly field/2 inside despite rounding */
+    if (theta > m->spot_tf + 1e-9) /* the tolerance keeps exactly field/2 inside */
         return 0.0;
-    double hb = acos(m->beam_cos);
-    double p = log(log(10.0) / log(2.0)) / log(hf / hb);
-    return exp(-log(2.0) * pow(theta / hb, p));
+    return exp(-log(2.0) * pow(theta / m->spot_tb, m->spot_p));
 }
 
 /* Solid-angle integral of the spot shape (sr): flux = peak * this. */
 static double spot_solid_angle(const lum_model *m)
 {
-    double hf = acos(m->field_cos), h = hf / SPOT_STEPS, s = 0.0;
+    double hf = m->spot_tf, h = hf / SPOT_STEPS, s = 0.0;
     for (int i = 0; i <= SPOT_STEPS; i++) {
         double t = i * h;
         double w = (i == 0 || i == SPOT_STEPS) ? 1.0 : (i % 2 ? 4.0 : 2.0);
@@ -134,8 +131,11 @@ lux_status lum_model_init_up(lum_model *m, lux_luminaire *l, const lux_ies *ies,
         if (!isfinite(beam) || !isfinite(field) || !(beam > 0) || !(field > beam) ||
             field > 360.0)
             return LUX_EINVAL;
-        m->beam_cos = cos(0.5 * beam * DEG);
-        m->field_cos = cos(0.5 * field * DEG);
+        m->spot_tb = 0.5 * beam * DEG;
+        m->spot_tf = 0.5 * field * DEG;
+        m->spot_p = log(log(10.0) / log(2.0)) / log(m->spot_tf / m->spot_tb);
+        m->beam_cos = cos(m->spot_tb);
+        m->field_cos = cos(m->spot_tf);
         double sr = spot_solid_angle(m);
         if (peak <= 0)
             peak = flux / sr;

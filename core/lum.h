@@ -29,6 +29,7 @@ typedef struct lum_model {
     double luminance;    /* area: cd/m^2 */
     double width, height;/* area: m (width along c0, height along c90) */
     const lux_ies *ies;  /* ies type only; not owned, must outlive the model */
+    double spot_tb, spot_tf, spot_p; /* spot: half angles (rad) and fall-off exponent */
 } lum_model;
 
 /* Build the model of a venue luminaire (l->type, pos, aim, across, peak/flux as given by

@@ -386,7 +386,7 @@ static double keyword(const char *text, const char *key)
 TEST(sample_files)
 {
     const char *root = getenv("LUX_ROOT");
-    char dir[4096], path[4200];
+    char dir[4096], path[4096 + 260];
     snprintf(dir, sizeof dir, "%s/scenes/ies", root ? root : ".");
     DIR *dp = opendir(dir);
     CHECK(dp != NULL);
