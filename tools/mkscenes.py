@@ -149,13 +149,13 @@ def blackbox():
     for i in range(8):
         x = -5.25 + 1.5 * i
         ini += lum_block("FOH%d" % (i + 1), "ies", (x, 6.5, 6.0),
-                         (0.7 * x, 1.0, -2.0 + 2.0 * (i % 2)), reg, ies="../ies/profile-26.ies",
+                         (0.7 * x, 1.0, -2.0 + 2.0 * (i % 2)), reg, ies="../ies/profile-26deg.ies",
                          color=lum_norm(1.0, 0.93, 0.84))
         reg += 1
     # top-light wash: 12 fresnels on the overhead grid, straight down
     for i, (x, z) in enumerate((x, z) for z in (-5.5, -2.0, 1.5) for x in (-4.5, -1.5, 1.5, 4.5)):
         ini += lum_block("TOP%d" % (i + 1), "ies", (x, 6.5, z), (x, 0.0, z), reg,
-                         ies="../ies/wash-50.ies", color=lum_norm(1.0, 0.95, 0.88), curve="square")
+                         ies="../ies/fresnel-50deg.ies", color=lum_norm(1.0, 0.95, 0.88), curve="square")
         reg += 1
     # side booms: two per side, two heights, aimed across the stage
     for i, (x, z, y) in enumerate((x, z, y) for x in (-7.2, 7.2) for z in (-4.0, -0.5)
@@ -168,7 +168,8 @@ def blackbox():
         for cname, col in (("R", (1.0, 0.05, 0.02)), ("G", (0.05, 1.0, 0.1)),
                            ("B", (0.03, 0.1, 1.0))):
             ini += lum_block("CYC%d%s" % (i + 1, cname), "ies", (x, 6.3, -6.6), (x, 2.5, -7.5),
-                             reg, ies="../ies/cyc-flood.ies", color=lum_norm(*col))
+                             reg, ies="../ies/cyc-flood-asym.ies", across=(0, -1, 0),
+                             color=lum_norm(*col))
             reg += 1
     ini += ("[view stage]\neye = 0, 2.6, 7.6\ntarget = 0, 1.2, -3\nfov = 50\nsize = 1280x720\n\n"
             "[view plan]\neye = 0, 6.9, 0.5\ntarget = 0, 0, 0\nfov = 90\nsize = 720x720\n\n"
@@ -237,7 +238,7 @@ def gallery():
         tz = z + 1.2 if wall < 0 else z - 1.2  # the track 1.2 m out from the painting's wall
         for k, dx in enumerate((-0.45, 0.45)):
             ini += lum_block("%s_%d" % (name.split("_")[1].upper(), k + 1), "ies",
-                             (x + dx, 3.3, tz), (x, 1.6, z), reg, ies="../ies/track-15.ies",
+                             (x + dx, 3.3, tz), (x, 1.6, z), reg, ies="../ies/gallery-spot-15deg.ies",
                              color=lum_norm(1.0, 0.92, 0.80))
             reg += 1
     for i, x in enumerate((-4.0, 0.0, 4.0)):
