@@ -3,7 +3,8 @@
 in the same run. Problems come from a fixed seed; they are written once as Matrix Market
 files under bench/out/ (17 significant digits: the C side reads the exact same doubles).
 Both objectives ||Ax - b||^2 are computed here, by the same numpy code, from each x.
-Usage: nnls_bench.py LUXPAINT OUTDIR    (prints a Markdown section)"""
+Usage: nnls_bench.py LUXPAINT OUTDIR SWEEP.dat   (prints a Markdown section; writes the
+time-against-size sweep, columns n, luxpaint s, SciPy s, to SWEEP.dat)"""
 import os
 import subprocess
 import sys
@@ -14,6 +15,7 @@ import scipy
 import scipy.optimize as so
 
 SEED = 20260101
+VERSION = 2  # part of every file name: change it when the problems change
 
 
 def problems():
@@ -99,13 +101,33 @@ def run_scipy(A, b, reps):
     return best, x, capped
 
 
+def sweep(lux, outdir, datfile):
+    """All columns free at the solution (the dearest case), n = 100 .. 1600, m = 1.1 n."""
+    rng = np.random.default_rng(SEED + 1)
+    with open(datfile, "w") as f:
+        f.write("# n luxpaint_s scipy_s\n")
+        for n in (100, 200, 400, 800, 1600):
+            m = n + n // 10
+            A = rng.random((m, n))
+            b = A @ (0.5 + rng.random(n))
+            b += 1e-4 * np.linalg.norm(b) / np.sqrt(m) * rng.standard_normal(m)
+            pa, pb, px = (os.path.join(outdir, "nnls%d_sweep%d_%s.mtx" % (VERSION, n, k))
+                          for k in ("A", "b", "x"))
+            write_mtx(pa, A)
+            write_mtx(pb, b)
+            tl, _, _ = run_lux(lux, pa, pb, px, 3)
+            ts, _, _ = run_scipy(A, b, 1 if n > 500 else 3)
+            f.write("%d %.6g %.6g\n" % (n, tl, ts if ts else float("nan")))
+
+
 def main():
-    lux, outdir = sys.argv[1], sys.argv[2]
+    lux, outdir, datfile = sys.argv[1], sys.argv[2], sys.argv[3]
     os.makedirs(outdir, exist_ok=True)
     rows = []
     for name, A, b, note in problems():
         tag = name.replace(" ", "_")
-        pa, pb, px = (os.path.join(outdir, "nnls_%s_%s.mtx" % (tag, k)) for k in ("A", "b", "x"))
+        pa, pb, px = (os.path.join(outdir, "nnls%d_%s_%s.mtx" % (VERSION, tag, k))
+                      for k in ("A", "b", "x"))
         write_mtx(pa, A)
         write_mtx(pb, b)
         big = A.shape[1] > 1000
@@ -134,6 +156,7 @@ def main():
     eq = all(r[5] <= r[7] * (1 + 1e-9) + 1e-12 for r in rows if r[7] == r[7])
     print("\nSmallest speed-up %.1fx (goal >= 3x); luxpaint objective <= SciPy's (to 1e-9 "
           "relative) on every problem: %s.\n" % (worst, "yes" if eq else "NO"))
+    sweep(lux, outdir, datfile)
 
 
 if __name__ == "__main__":
