@@ -108,7 +108,9 @@ int lp_cmd_nnls(int argc, char **argv)
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             fputs(USAGE, stdout);
             printf("  minimises ||W(Ax-b)||^2 + mu ||x||^2 subject to 0 <= x <= u; prints\n"
-                   "  iterations, objective, residual_norm, kkt_max, time_ms, status.\n"
+                   "  iterations, objective, residual_norm, kkt_max, time_ms, status\n"
+                   "  (converged; stalled: columns still violating KKT are numerically\n"
+                   "  dependent on the free ones; not_converged).\n"
                    "  exit 4 when the iteration cap is reached (the best x is written).\n");
             return LUX_EXIT_OK;
         }
@@ -235,7 +237,7 @@ int lp_cmd_nnls(int argc, char **argv)
                 printf("iterations %d\nobjective %.12g\nresidual_norm %.12g\nkkt_max %.3g\n"
                        "time_ms %.3f\nstatus %s\n",
                        res.iterations, res.objective, res.residual_norm, res.kkt_max, ms,
-                       st == LUX_OK ? "converged" : "not_converged");
+                       st != LUX_OK ? "not_converged" : (res.kkt_max <= 1 ? "converged" : "stalled"));
                 printf("free %d\nat_upper %d\nat_zero %d\nrows %d\ncolumns %d\nmu %g\n",
                        res.nfree, res.nupper, n - res.nfree - res.nupper, m, n, mu);
                 if (st == LUX_ENOCONV) {

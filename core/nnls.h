@@ -78,7 +78,9 @@ lux_status nnls_workspace_init(nnls_workspace **ws, lux_arena *a, int m, int n);
 /* Solve; x (size n) receives the solution. Returns LUX_OK, LUX_ENOCONV (iteration cap:
  * x is the best feasible iterate and res says how good it is), or LUX_EINVAL (bad sizes,
  * NaN/Inf in A, b or x0, negative or non-finite weights, negative or NaN bounds, bad mu).
- * res may be NULL. Never allocates. */
+ * LUX_OK with res->kkt_max > 1 means the columns still violating their condition are
+ * numerically dependent on the free ones (they cannot enter). Settling a warm start's
+ * free set does not count against the cap. res may be NULL. Never allocates. */
 lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_options *opt,
                       double *x, nnls_result *res);
 

@@ -58,7 +58,8 @@ static long double objective_ld(const nnls_problem *p, const double *x)
  * and feasibility (returns +inf if x leaves the box). */
 static double kkt_ratio(const nnls_problem *p, const double *x)
 {
-    long double bn = 0, af = 0, xn = 0, r[MMAX];
+    static long double r[400], cn[200]; /* up to the largest test problem */
+    long double bn = 0, af = 0, xn = 0;
     for (int i = 0; i < p->m; i++) {
         long double wi = p->w ? p->w[i] : 1.0L, s = p->b[i];
         for (int j = 0; j < p->n; j++)
@@ -73,7 +74,7 @@ static double kkt_ratio(const nnls_problem *p, const double *x)
         xn += (long double)x[j] * x[j];
     }
     double worst = 0;
-    long double cn[NMAX];
+
     for (int j = 0; j < p->n; j++) {
         long double c = p->mu;
         for (int i = 0; i < p->m; i++) {
@@ -139,59 +140,64 @@ static lux_status solve(const nnls_problem *p, const double *x0, double *x, nnls
 }
 
 /* Brute force: every assignment of free / at 0 / at u, the free part by normal equations
- * with Cholesky in long double; the best objective over the feasible ones. */
+ * with Cholesky in long double (Gram matrix G = AᵀW²A + mu I and h = AᵀW²b formed once),
+ * objective xᵀGx - 2hᵀx + bᵀW²b; the best over the feasible assignments. */
 static double brute_force(const nnls_problem *p)
 {
     int n = p->n, m = p->m, base = p->u ? 3 : 2;
+    static long double Gf[NMAX][NMAX], hf[NMAX];
+    long double bb = 0;
+    for (int i = 0; i < m; i++) {
+        long double wi = p->w ? p->w[i] : 1.0L;
+        bb += wi * wi * (long double)p->b[i] * p->b[i];
+    }
+    for (int a = 0; a < n; a++) {
+        const double *ca = p->A + (size_t)a * (size_t)p->lda;
+        hf[a] = 0;
+        for (int i = 0; i < m; i++) {
+            long double wi = p->w ? p->w[i] : 1.0L;
+            hf[a] += wi * wi * (long double)ca[i] * p->b[i];
+        }
+        for (int c = 0; c <= a; c++) {
+            const double *cc = p->A + (size_t)c * (size_t)p->lda;
+            long double sum = a == c ? (long double)p->mu : 0.0L;
+            for (int i = 0; i < m; i++) {
+                long double wi = p->w ? p->w[i] : 1.0L;
+                sum += wi * wi * (long double)ca[i] * cc[i];
+            }
+            Gf[a][c] = Gf[c][a] = sum;
+        }
+    }
     long total = 1;
     for (int j = 0; j < n; j++)
         total *= base;
     long double best = INFINITY;
     for (long code = 0; code < total; code++) {
-        int st[NMAX], fr[NMAX], nf = 0;
+        int st[NMAX], fr[NMAX], nf = 0, skip = 0;
         long c = code;
-        double x[NMAX];
+        long double x[NMAX];
         for (int j = 0; j < n; j++) {
             st[j] = (int)(c % base);
             c /= base;
             x[j] = st[j] == 2 ? p->u[j] : 0.0;
             if (st[j] == 1)
                 fr[nf++] = j;
+            if (st[j] == 2 && !isfinite(p->u[j]))
+                skip = 1; /* a bound of +inf cannot be attained */
         }
-        if (p->u) { /* a bound of +inf cannot be attained */
-            int skip = 0;
-            for (int j = 0; j < n; j++)
-                if (st[j] == 2 && !isfinite(p->u[j]))
-                    skip = 1;
-            if (skip)
-                continue;
-        }
+        if (skip)
+            continue;
         if (nf > 0) {
-            long double G[NMAX][NMAX], h[NMAX], rhs[MMAX];
-            for (int i = 0; i < m; i++) {
-                long double s = p->b[i];
+            long double G[NMAX][NMAX], h[NMAX];
+            for (int a = 0; a < nf; a++) {
+                h[a] = hf[fr[a]];
                 for (int j = 0; j < n; j++)
                     if (st[j] == 2)
-                        s -= (long double)p->A[(size_t)i + (size_t)j * (size_t)p->lda] * x[j];
-                long double wi = p->w ? p->w[i] : 1.0L;
-                rhs[i] = wi * wi * s;
+                        h[a] -= Gf[fr[a]][j] * x[j];
+                for (int bq = 0; bq <= a; bq++)
+                    G[a][bq] = Gf[fr[a]][fr[bq]];
             }
-            for (int a = 0; a < nf; a++) {
-                const double *ca = p->A + (size_t)fr[a] * (size_t)p->lda;
-                h[a] = 0;
-                for (int i = 0; i < m; i++)
-                    h[a] += (long double)ca[i] * rhs[i];
-                for (int bb = 0; bb <= a; bb++) {
-                    const double *cb = p->A + (size_t)fr[bb] * (size_t)p->lda;
-                    long double s = a == bb ? (long double)p->mu : 0.0L;
-                    for (int i = 0; i < m; i++) {
-                        long double wi = p->w ? p->w[i] : 1.0L;
-                        s += wi * wi * (long double)ca[i] * cb[i];
-                    }
-                    G[a][bb] = G[bb][a] = s;
-                }
-            }
-            int ok = 1; /* Cholesky, refusing (near-)singular free sets */
+            int ok = 1; /* Cholesky (lower), refusing (near-)singular free sets */
             for (int a = 0; a < nf && ok; a++) {
                 long double d = G[a][a], d0 = G[a][a];
                 for (int t = 0; t < a; t++)
@@ -201,11 +207,11 @@ static double brute_force(const nnls_problem *p)
                     break;
                 }
                 G[a][a] = sqrtl(d);
-                for (int bb = a + 1; bb < nf; bb++) {
-                    long double s = G[bb][a];
+                for (int bq = a + 1; bq < nf; bq++) {
+                    long double sum = Gf[fr[bq]][fr[a]];
                     for (int t = 0; t < a; t++)
-                        s -= G[bb][t] * G[a][t];
-                    G[bb][a] = s / G[a][a];
+                        sum -= G[bq][t] * G[a][t];
+                    G[bq][a] = sum / G[a][a];
                 }
             }
             if (!ok)
@@ -226,13 +232,19 @@ static double brute_force(const nnls_problem *p)
                 long double slack = 1e-12L * (1.0L + fabsl(h[a]));
                 if (h[a] < -slack || h[a] > uj + slack)
                     feas = 0;
-                double v = (double)h[a];
-                x[fr[a]] = v < 0 ? 0 : (v > uj ? uj : v);
+                x[fr[a]] = h[a] < 0 ? 0 : (h[a] > uj ? uj : h[a]);
             }
             if (!feas)
                 continue;
         }
-        long double f = objective_ld(p, x);
+        long double f = bb;
+        for (int a = 0; a < n; a++) {
+            if (x[a] == 0)
+                continue;
+            f -= 2 * hf[a] * x[a];
+            for (int c2 = 0; c2 < n; c2++)
+                f += x[a] * Gf[a][c2] * x[c2];
+        }
         if (f < best)
             best = f;
     }
@@ -696,6 +708,47 @@ TEST(warm_start)
     }
 }
 
+/* Larger problems, where many columns enter in batches of up to NNLS_BLOCK: KKT, and a
+ * warm start from a perturbed answer agreeing with the cold start. Own buffers. */
+TEST(kkt_large_batches)
+{
+    enum { LM = 300, LN = 160 };
+    static double A[LM * LN], b[LM], w[LM], u[LN], x[LN], x2[LN];
+    static unsigned char blk[1 << 23];
+    lux_arena a;
+    nnls_workspace *ws;
+    arena_init(&a, blk, sizeof blk, 0);
+    CHECK_EQ_INT(nnls_workspace_init(&ws, &a, LM, LN), LUX_OK);
+    if (ws == NULL)
+        return;
+    for (int t = 0; t < 6; t++) {
+        int m = t == 5 ? 100 : LM, n = LN;
+        for (int i = 0; i < m * n; i++)
+            A[i] = rnd();
+        for (int j = 0; j < n; j++) {
+            x2[j] = rnd() < 0.7 ? 0.5 + rnd() : 0.0;
+            u[j] = t % 2 ? 0.6 + rnd() : INFINITY;
+        }
+        for (int i = 0; i < m; i++) {
+            double sum = 0;
+            for (int j = 0; j < n; j++)
+                sum += A[i + j * m] * x2[j];
+            b[i] = sum * (1.0 + 0.05 * rndn());
+            w[i] = 0.5 + rnd();
+        }
+        nnls_problem p = {m, n, A, m, b, t >= 2 ? w : NULL, u, t >= 4 ? 0.1 : 0.0};
+        nnls_result rc, rw;
+        CHECK_EQ_INT(nnls_solve(ws, &p, NULL, x, &rc), LUX_OK);
+        CHECK(kkt_ratio(&p, x) <= 1.0);
+        for (int j = 0; j < n; j++)
+            x2[j] = x[j] * (1.0 + 0.2 * rndn());
+        nnls_options o = {0, x2};
+        CHECK_EQ_INT(nnls_solve(ws, &p, &o, x2, &rw), LUX_OK);
+        CHECK(kkt_ratio(&p, x2) <= 1.0);
+        CHECK_NEAR(rw.objective, rc.objective, 1e-10 * (double)bt_norm2(&p));
+    }
+}
+
 TEST(iteration_cap)
 {
     int m = 60, n = 40;
@@ -853,6 +906,7 @@ int main(void)
     RUN(upper_bounds_mostly_active);
     RUN(tikhonov_closed_form);
     RUN(warm_start);
+    RUN(kkt_large_batches);
     RUN(iteration_cap);
     RUN(invalid_input);
     RUN(workspace_out_of_memory);
