@@ -16,6 +16,7 @@
 #include "../core/nnls.h"
 #include "../core/status.h"
 
+#define OUT_BUF 65536 /* stdio buffer of the output file, in the arena */
 #define USAGE "usage: luxpaint nnls A.mtx b.mtx [--weights w.mtx] [--mu X] [--upper u.mtx] " \
               "[--max-iter N] -o x.mtx\n"
 
@@ -76,22 +77,47 @@ static int read_data(input *in, double *a, int lda, unsigned flags)
     return 0;
 }
 
-static int write_x(const char *path, const double *x, int n)
-{
+/* The output goes to a temporary name opened at start-up (with its stdio buffer in the
+ * arena, so writing allocates nothing) and is renamed over the target only when complete. */
+typedef struct output {
+    const char *path;
     char tmp[4096];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof tmp) {
+    FILE *f;
+} output;
+
+static int open_output(output *o, const char *path)
+{
+    o->path = path;
+    o->f = NULL;
+    if (snprintf(o->tmp, sizeof o->tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof o->tmp) {
         fprintf(stderr, "%s: path too long\n", path);
         return LUX_EXIT_INPUT;
     }
-    FILE *f = fopen(tmp, "w");
-    if (f == NULL) {
+    o->f = fopen(o->tmp, "w");
+    if (o->f == NULL) {
         fprintf(stderr, "%s: cannot write: %s\n", path, strerror(errno));
         return LUX_EXIT_DEVICE;
     }
-    lux_status st = mtx_write_dense(f, x, n, 1, n);
-    if (fclose(f) != 0 || st != LUX_OK || rename(tmp, path) != 0) {
-        fprintf(stderr, "%s: cannot write: %s\n", path, strerror(errno));
-        remove(tmp);
+    return 0;
+}
+
+static void discard_output(output *o)
+{
+    if (o->f) {
+        fclose(o->f);
+        remove(o->tmp);
+        o->f = NULL;
+    }
+}
+
+static int finish_output(output *o, const double *x, int n)
+{
+    lux_status st = mtx_write_dense(o->f, x, n, 1, n);
+    int closed = fclose(o->f);
+    o->f = NULL;
+    if (st != LUX_OK || closed != 0 || rename(o->tmp, o->path) != 0) {
+        fprintf(stderr, "%s: cannot write: %s\n", o->path, strerror(errno));
+        remove(o->tmp);
         return LUX_EXIT_DEVICE;
     }
     return 0;
@@ -171,6 +197,9 @@ int lp_cmd_nnls(int argc, char **argv)
         rc = check_vector(&in[2], m, "one weight per row of A");
     if (rc == 0)
         rc = check_vector(&in[3], n, "one bound per column of A");
+    output ot = {0};
+    if (rc == 0)
+        rc = open_output(&ot, out);
 
     /* Start-up: one block for the data and the solver, sized from the headers. */
     void *block = NULL;
@@ -182,7 +211,8 @@ int lp_cmd_nnls(int argc, char **argv)
         size_t need = wsb;
         int ok = wsb > 0 && mm <= SIZE_MAX / d / nn;
         if (ok)
-            need += arena_need(mm * nn * d, 0) + 2 * arena_need(mm * d, 0) + 2 * arena_need(nn * d, 0);
+            need += arena_need(mm * nn * d, 0) + 2 * arena_need(mm * d, 0) +
+                    2 * arena_need(nn * d, 0) + arena_need(OUT_BUF, 0);
         block = ok ? malloc(need) : NULL;
         if (block == NULL) {
             fprintf(stderr, "luxpaint nnls: cannot allocate memory for a %d x %d problem\n", m, n);
@@ -200,6 +230,11 @@ int lp_cmd_nnls(int argc, char **argv)
                 st = arena_array(&arena, nn, d, (void **)&x);
             if (st == LUX_OK)
                 st = nnls_workspace_init(&ws, &arena, m, n);
+            void *obuf = NULL;
+            if (st == LUX_OK)
+                st = arena_alloc(&arena, OUT_BUF, 0, &obuf);
+            if (st == LUX_OK && setvbuf(ot.f, obuf, _IOFBF, OUT_BUF) != 0)
+                st = LUX_EIO;
             arena_seal(&arena);
             if (st != LUX_OK) {
                 fprintf(stderr, "luxpaint nnls: %s\n", lux_strerror(st));
@@ -232,7 +267,7 @@ int lp_cmd_nnls(int argc, char **argv)
             fprintf(stderr, "luxpaint nnls: %s\n", lux_strerror(st));
             rc = lux_exit_code(st);
         } else {
-            rc = write_x(out, x, n);
+            rc = finish_output(&ot, x, n);
             if (rc == 0) {
                 printf("iterations %d\nobjective %.12g\nresidual_norm %.12g\nkkt_max %.3g\n"
                        "time_ms %.3f\nstatus %s\n",
@@ -249,6 +284,8 @@ int lp_cmd_nnls(int argc, char **argv)
             }
         }
     }
+    discard_output(&ot); /* any failure: no partial output */
+    fflush(stdout);
     free(block);
     return rc;
 }

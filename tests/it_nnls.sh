@@ -59,6 +59,7 @@ bad_case() { # name file-content args... ; expects exit 2 and "name:line:"
   expect_exit 2 $LUXPAINT nnls "$@" -o "$d/o.mtx"
   expect_grep "$pat" "$out"
   [ ! -e "$d/o.mtx" ] && ok || bad "partial output for $pat"
+  for t in "$d"/o.mtx.tmp.*; do [ -e "$t" ] && bad "temporary $t left for $pat"; done
 }
 printf '%s\n3 2\n1\n0\nnan\n0\n1\n0\n' "$H" >"$d/Anan.mtx"
 bad_case 'Anan.mtx:5: .*NaN' "$d/Anan.mtx" "$d/b.mtx"
@@ -84,6 +85,10 @@ printf '%s\n3 1\n1\n2\n' "$H" >"$d/u3.mtx"
 bad_case 'u3.mtx:2: is 3 x 1, expected 2 x 1' "$d/A.mtx" "$d/b.mtx" --upper "$d/u3.mtx"
 bad_case 'missing.mtx: cannot open' "$d/missing.mtx" "$d/b.mtx"
 bad_case "--mu '-1'" "$d/A.mtx" "$d/b.mtx" --mu -1
+
+# An output that cannot be written is an I/O failure: exit 3.
+expect_exit 3 $LUXPAINT nnls "$d/A.mtx" "$d/b.mtx" -o "$d/no/such/dir/x.mtx"
+expect_grep 'x.mtx: cannot write' "$out"
 
 # Usage errors: exit 1.
 expect_exit 1 $LUXPAINT nnls "$d/A.mtx" "$d/b.mtx"
