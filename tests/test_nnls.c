@@ -771,6 +771,27 @@ TEST(iteration_cap)
     CHECK(res.iterations <= 10 * n + 10);
 }
 
+/* A stored with lda > m (padding rows hold NaN, which must never be read) gives the
+ * same answer as the packed layout. */
+TEST(leading_dimension)
+{
+    int m = 30, n = 12, lda = 33;
+    static double Ap[33 * 12];
+    nnls_problem p = random_problem(m, n, 3);
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < lda; i++)
+            Ap[i + j * lda] = i < m ? gA[i + j * m] : NAN;
+    nnls_result r1, r2;
+    CHECK_EQ_INT(solve(&p, NULL, gx, &r1), LUX_OK);
+    nnls_problem q = p;
+    q.A = Ap;
+    q.lda = lda;
+    CHECK_EQ_INT(solve(&q, NULL, gx2, &r2), LUX_OK);
+    for (int j = 0; j < n; j++)
+        CHECK_NEAR(gx2[j], gx[j], 1e-14 * (1 + fabs(gx[j])));
+    CHECK(kkt_ratio(&q, gx2) <= 1.0);
+}
+
 TEST(invalid_input)
 {
     nnls_problem p = random_problem(10, 4, 3);
@@ -908,6 +929,7 @@ int main(void)
     RUN(warm_start);
     RUN(kkt_large_batches);
     RUN(iteration_cap);
+    RUN(leading_dimension);
     RUN(invalid_input);
     RUN(workspace_out_of_memory);
     RUN(condition_estimate);
