@@ -273,8 +273,10 @@ int lp_cmd_nnls(int argc, char **argv)
                        "time_ms %.3f\nstatus %s\n",
                        res.iterations, res.objective, res.residual_norm, res.kkt_max, ms,
                        st != LUX_OK ? "not_converged" : (res.kkt_max <= 1 ? "converged" : "stalled"));
-                printf("free %d\nat_upper %d\nat_zero %d\nrows %d\ncolumns %d\nmu %g\n",
-                       res.nfree, res.nupper, n - res.nfree - res.nupper, m, n, mu);
+                printf("free %d\nat_upper %d\nat_zero %d\nrows %d\ncolumns %d\nmu %g\n"
+                       "qr_rebuilds %d\n",
+                       res.nfree, res.nupper, n - res.nfree - res.nupper, m, n, mu,
+                       res.refactorizations);
                 if (st == LUX_ENOCONV) {
                     fprintf(stderr, "luxpaint nnls: iteration cap %ld reached; the best "
                                     "feasible x is in %s (kkt_max %.3g)\n",
