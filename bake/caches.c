@@ -1,0 +1,380 @@
+/* Cache placement: see caches.h. Candidates are drawn area-proportionally over the kept
+ * triangle sides, then accepted in draw order unless an accepted cache lies closer than
+ * the spacing under D (eq. 2.19) -- dart throwing over a finite candidate pool. Each
+ * candidate's area then goes to the cache that interpolates it most strongly, so a
+ * cache's area is the surface it stands for (used for energy sums). */
+#include "caches.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../core/interp.h"
+#include "rng.h"
+
+#define MAX_CANDIDATES 20000000u
+#define SIDE_PROBES 8
+
+lux_status cache_hash_init(cache_hash *h, float cell, uint32_t cap)
+{
+    memset(h, 0, sizeof *h);
+    uint32_t nb = 1024;
+    while (nb < 2 * cap && nb < (1u << 26))
+        nb *= 2;
+    h->cell = cell;
+    h->mask = nb - 1;
+    h->cap = cap;
+    h->head = malloc((size_t)nb * sizeof *h->head);
+    h->next = malloc((size_t)(cap ? cap : 1) * sizeof *h->next);
+    if (h->head == NULL || h->next == NULL) {
+        cache_hash_free(h);
+        return LUX_ENOMEM;
+    }
+    memset(h->head, 0xff, (size_t)nb * sizeof *h->head);
+    return LUX_OK;
+}
+
+void cache_hash_free(cache_hash *h)
+{
+    free(h->head);
+    free(h->next);
+    memset(h, 0, sizeof *h);
+}
+
+void cache_hash_cell(const cache_hash *h, const float p[3], int32_t c[3])
+{
+    for (int k = 0; k < 3; k++)
+        c[k] = (int32_t)floorf(p[k] / h->cell);
+}
+
+static uint32_t bucket(const cache_hash *h, const int32_t c[3])
+{
+    uint32_t x = (uint32_t)c[0] * 73856093u ^ (uint32_t)c[1] * 19349663u ^
+                 (uint32_t)c[2] * 83492791u;
+    return x & h->mask;
+}
+
+void cache_hash_insert(cache_hash *h, uint32_t i, const float p[3])
+{
+    int32_t c[3];
+    cache_hash_cell(h, p, c);
+    uint32_t b = bucket(h, c);
+    h->next[i] = h->head[b];
+    h->head[b] = (int32_t)i;
+}
+
+int32_t cache_hash_first(const cache_hash *h, const int32_t c[3])
+{
+    return h->head[bucket(h, c)];
+}
+
+/* dist(x, c) of eq. 2.18 with the squash factor of interp.h. */
+static double squash_dist(const float x[3], const float c[3], const float nc[3])
+{
+    double v[3] = {(double)x[0] - c[0], (double)x[1] - c[1], (double)x[2] - c[2]};
+    double dn = v[0] * nc[0] + v[1] * nc[1] + v[2] * nc[2];
+    double s = 0;
+    for (int k = 0; k < 3; k++) {
+        double w = v[k] + INTERP_SIGMA * dn * nc[k];
+        s += w * w;
+    }
+    return sqrt(s);
+}
+
+double cache_sym_dist(const float p[3], const float np[3], const float q[3],
+                      const float nq[3])
+{
+    double cs = (double)np[0] * nq[0] + (double)np[1] * nq[1] + (double)np[2] * nq[2];
+    if (!(cs > 0))
+        return INFINITY;
+    double a = squash_dist(p, q, nq), b = squash_dist(q, p, np);
+    return (a < b ? a : b) / (cs * cs);
+}
+
+typedef struct cand {
+    float p[3], n[3];
+    uint32_t tri;
+} cand;
+
+static void tri_geom(const bake_mesh *m, uint32_t t, const float **v0, const float **v1,
+                     const float **v2, double n[3], double *area)
+{
+    *v0 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
+    *v1 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
+    *v2 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
+    double e1[3], e2[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)(*v1)[k] - (*v0)[k];
+        e2[k] = (double)(*v2)[k] - (*v0)[k];
+    }
+    n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    *area = 0.5 * len;
+    for (int k = 0; k < 3; k++)
+        n[k] = len > 0 ? n[k] / len : 0;
+}
+
+static void tri_point(const float *v0, const float *v1, const float *v2, double u, double v,
+                      float out[3])
+{
+    double su = sqrt(u), a = 1 - su, b = su * (1 - v), c = su * v;
+    for (int k = 0; k < 3; k++)
+        out[k] = (float)(a * v0[k] + b * v1[k] + c * v2[k]);
+}
+
+/* Orthonormal basis around unit n (Frisvad / Duff et al.). */
+static void basis(const double n[3], double t[3], double b[3])
+{
+    double s = n[2] >= 0 ? 1.0 : -1.0;
+    double a = -1.0 / (s + n[2]), bb = n[0] * n[1] * a;
+    t[0] = 1 + s * n[0] * n[0] * a; t[1] = s * bb; t[2] = -s * n[0];
+    b[0] = bb; b[1] = s + n[1] * n[1] * a; b[2] = -n[1];
+}
+
+/* Can light reach side sgn of triangle t? A luminaire in front of its plane, or a probe
+ * ray from it that hits geometry (something that could reflect light onto it). */
+static int side_kept(const bake_mesh *m, const lux_rt *rt, const cache_opts *o, uint32_t t,
+                     double sgn, double eps, bake_rng *rng)
+{
+    const float *v0, *v1, *v2;
+    double n[3], area;
+    tri_geom(m, t, &v0, &v1, &v2, n, &area);
+    for (int k = 0; k < 3; k++)
+        n[k] *= sgn;
+    for (uint32_t i = 0; i < o->nlights; i++) {
+        const float *q = &o->lights[3 * (size_t)i];
+        for (int vi = 0; vi < 3; vi++) {
+            const float *v = vi == 0 ? v0 : vi == 1 ? v1 : v2;
+            double d = (q[0] - v[0]) * n[0] + (q[1] - v[1]) * n[1] + (q[2] - v[2]) * n[2];
+            if (d > eps)
+                return 1;
+        }
+    }
+    double tx[3], bx[3];
+    basis(n, tx, bx);
+    for (int r = 0; r < SIDE_PROBES; r++) {
+        float p[3], dir[3];
+        tri_point(v0, v1, v2, rng_uniform(rng), rng_uniform(rng), p);
+        double u1 = rng_uniform(rng), u2 = rng_uniform(rng);
+        double rr = sqrt(u1), ph = 2 * 3.14159265358979323846 * u2, z = sqrt(1 - u1);
+        for (int k = 0; k < 3; k++) {
+            dir[k] = (float)(rr * cos(ph) * tx[k] + rr * sin(ph) * bx[k] + z * n[k]);
+            p[k] = (float)(p[k] + eps * n[k]);
+        }
+        float th;
+        uint32_t hit;
+        if (rt_intersect(rt, p, dir, INFINITY, &th, &hit))
+            return 1;
+    }
+    return 0;
+}
+
+void caches_free(cache_set *s)
+{
+    free(s->c);
+    free(s->area);
+    memset(s, 0, sizeof *s);
+}
+
+lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
+                        cache_set *out, lux_diag *d)
+{
+    memset(out, 0, sizeof *out);
+    if (!(o->spacing > 0))
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "cache spacing must be positive");
+    const double sp = o->spacing;
+    const double rf = o->radius_factor > 0 ? o->radius_factor : 1.5;
+    const double over = o->oversample > 0 ? o->oversample : 8.0;
+    double diag = 0;
+    for (int k = 0; k < 3; k++)
+        diag += ((double)m->hi[k] - m->lo[k]) * ((double)m->hi[k] - m->lo[k]);
+    const double eps = fmax(1e-6, 1e-5 * sqrt(diag));
+
+    /* 1. which sides of which triangles get caches; cumulative area over kept sides */
+    const uint32_t nside = 2 * m->ntris;
+    double *cdf = malloc((size_t)nside * sizeof *cdf);
+    if (cdf == NULL)
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    bake_rng rng = rng_stream(o->seed, 0x5151);
+    double total = 0;
+    for (uint32_t s = 0; s < nside; s++) {
+        const float *v0, *v1, *v2;
+        double n[3], area;
+        tri_geom(m, s / 2, &v0, &v1, &v2, n, &area);
+        if (side_kept(m, rt, o, s / 2, (s & 1) ? -1.0 : 1.0, eps, &rng)) {
+            total += area;
+            out->sides_kept++;
+        } else {
+            out->sides_dropped++;
+        }
+        cdf[s] = total;
+    }
+    if (!(total > 0)) {
+        free(cdf);
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL,
+                            "no surface can receive light: no luminaire in front of any "
+                            "triangle and nothing to reflect from");
+    }
+
+    /* 2. candidates, area-proportional (stratified in the cdf) */
+    double want = ceil(over * total / (sp * sp));
+    uint32_t nc = want > MAX_CANDIDATES ? MAX_CANDIDATES : (uint32_t)want;
+    if (nc < 64)
+        nc = 64;
+    cand *cs = malloc((size_t)nc * sizeof *cs);
+    if (cs == NULL) {
+        free(cdf);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for %u candidates", nc);
+    }
+    for (uint32_t i = 0; i < nc; i++) {
+        double target = (i + rng_uniform(&rng)) / nc * total;
+        uint32_t lo = 0, hi = nside - 1;
+        while (lo < hi) {
+            uint32_t mid = lo + (hi - lo) / 2;
+            if (cdf[mid] > target)
+                hi = mid;
+            else
+                lo = mid + 1;
+        }
+        const float *v0, *v1, *v2;
+        double n[3], area;
+        tri_geom(m, lo / 2, &v0, &v1, &v2, n, &area);
+        double sg = (lo & 1) ? -1.0 : 1.0;
+        tri_point(v0, v1, v2, rng_uniform(&rng), rng_uniform(&rng), cs[i].p);
+        for (int k = 0; k < 3; k++)
+            cs[i].n[k] = (float)(sg * n[k]);
+        cs[i].tri = lo;
+    }
+    /* stratified order follows the cdf; shuffle so acceptance is not biased along it */
+    for (uint32_t i = nc - 1; i > 0; i--) {
+        uint32_t j = (uint32_t)(rng_next(&rng) % (i + 1));
+        cand t = cs[i];
+        cs[i] = cs[j];
+        cs[j] = t;
+    }
+
+    /* 3. dart throwing under D; at most nc caches plus one per surface */
+    uint32_t cap = nc + m->nsurfaces;
+    lux_cache *c = calloc(cap, sizeof *c);
+    float *area = calloc(cap, sizeof *area);
+    cache_hash h;
+    lux_status st = cache_hash_init(&h, (float)sp, cap);
+    if (c == NULL || area == NULL || st != LUX_OK) {
+        free(cdf); free(cs); free(c); free(area); cache_hash_free(&h);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    uint32_t n = 0;
+    uint8_t *has = calloc(m->nsurfaces ? m->nsurfaces : 1, 1);
+    for (uint32_t i = 0; i < nc && has; i++) {
+        int32_t cc[3];
+        cache_hash_cell(&h, cs[i].p, cc);
+        int ok = 1;
+        for (int dz = -1; dz <= 1 && ok; dz++)
+            for (int dy = -1; dy <= 1 && ok; dy++)
+                for (int dx = -1; dx <= 1 && ok; dx++) {
+                    int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
+                    for (int32_t j = cache_hash_first(&h, q); j >= 0; j = h.next[j])
+                        if (cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n) < sp) {
+                            ok = 0;
+                            break;
+                        }
+                }
+        if (!ok)
+            continue;
+        uint32_t tri = cs[i].tri / 2, surf = m->tri_surface[tri];
+        memcpy(c[n].p, cs[i].p, sizeof c[n].p);
+        memcpy(c[n].n, cs[i].n, sizeof c[n].n);
+        c[n].surface = surf;
+        has[surf] = 1;
+        cache_hash_insert(&h, n, c[n].p);
+        n++;
+    }
+    /* 4. every surface with area above a small threshold gets one cache: at the centroid
+     * of its largest kept triangle side */
+    const double min_area = fmin(1e-4, 1e-2 * sp * sp);
+    for (uint32_t s = 0; s < m->nsurfaces && has; s++) {
+        if (has[s] || !(m->surfaces[s].area > min_area))
+            continue;
+        double best = 0;
+        uint32_t bs = UINT32_MAX;
+        for (uint32_t side = 0; side < nside; side++) {
+            if (m->tri_surface[side / 2] != s)
+                continue;
+            double a = cdf[side] - (side ? cdf[side - 1] : 0);
+            if (a > best) {
+                best = a;
+                bs = side;
+            }
+        }
+        if (bs == UINT32_MAX)
+            continue; /* no side of it can receive light */
+        const float *v0, *v1, *v2;
+        double nn[3], ar;
+        tri_geom(m, bs / 2, &v0, &v1, &v2, nn, &ar);
+        double sg = (bs & 1) ? -1.0 : 1.0;
+        for (int k = 0; k < 3; k++) {
+            c[n].p[k] = (v0[k] + v1[k] + v2[k]) / 3.0f;
+            c[n].n[k] = (float)(sg * nn[k]);
+        }
+        c[n].surface = s;
+        cache_hash_insert(&h, n, c[n].p);
+        n++;
+        out->forced++;
+    }
+    free(cdf);
+    free(has);
+    for (uint32_t i = 0; i < n; i++) {
+        c[i].r = (float)(rf * sp);
+        for (int k = 0; k < 3; k++)
+            c[i].rho[k] = m->surfaces[c[i].surface].rho[k];
+    }
+    /* 5. each candidate's area to the cache that interpolates it most (nearest under D
+     * when no kernel reaches it) */
+    cache_hash_free(&h);
+    st = cache_hash_init(&h, (float)(rf * sp), n);
+    if (st != LUX_OK) {
+        free(cs); free(c); free(area);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    for (uint32_t i = 0; i < n; i++)
+        cache_hash_insert(&h, i, c[i].p);
+    const double per = total / nc;
+    for (uint32_t i = 0; i < nc; i++) {
+        int32_t cc[3];
+        cache_hash_cell(&h, cs[i].p, cc);
+        double bw = 0, bd = INFINITY;
+        int32_t bi = -1, bdi = -1;
+        for (int dz = -1; dz <= 1; dz++)
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++) {
+                    int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz}, qc[3];
+                    for (int32_t j = cache_hash_first(&h, q); j >= 0; j = h.next[j]) {
+                        cache_hash_cell(&h, c[j].p, qc);
+                        if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
+                            continue;
+                        double w = interp_weight(&c[j], cs[i].p, cs[i].n);
+                        if (w > bw) {
+                            bw = w;
+                            bi = j;
+                        }
+                        double ds = cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n);
+                        if (ds < bd) {
+                            bd = ds;
+                            bdi = j;
+                        }
+                    }
+                }
+        if (bi < 0)
+            bi = bdi;
+        if (bi >= 0)
+            area[bi] += (float)per;
+    }
+    cache_hash_free(&h);
+    free(cs);
+    out->n = n;
+    out->c = c;
+    out->area = area;
+    return LUX_OK;
+}

@@ -1,0 +1,65 @@
+/* Cache placement, independent of any viewpoint: area-proportional random samples over
+ * every triangle side that light can reach, thinned to a Poisson-disk set under the
+ * thesis' symmetric normal-aware distance (eq. 2.18-2.19), so creased and curved regions
+ * keep more caches; every surface above a small area gets at least one. A hash grid over
+ * cache positions answers neighbour queries for placement and for interpolation.
+ * Triangles are two-sided: a side gets caches when a luminaire lies in front of it or a
+ * few probe rays from it hit geometry (an outer face of a closed room gets none). */
+#ifndef LUX_CACHES_H
+#define LUX_CACHES_H
+
+#include <stdint.h>
+
+#include "../core/status.h"
+#include "../core/venue.h"
+#include "import.h"
+#include "rt.h"
+
+/* Hash grid over points: chains through head/next; cells of edge `cell`. */
+typedef struct cache_hash {
+    float cell;
+    uint32_t mask;         /* buckets - 1 (a power of two minus one) */
+    int32_t *head;         /* (size mask+1) first item of each bucket, -1 empty */
+    int32_t *next;         /* (size cap) next item in the same bucket, -1 end */
+    uint32_t cap;
+} cache_hash;
+
+lux_status cache_hash_init(cache_hash *h, float cell, uint32_t cap);
+void cache_hash_free(cache_hash *h);
+/* Insert item i at position p (i < cap). */
+void cache_hash_insert(cache_hash *h, uint32_t i, const float p[3]);
+/* Cell coordinates of p. */
+void cache_hash_cell(const cache_hash *h, const float p[3], int32_t c[3]);
+/* First item of the bucket of cell c (-1 when empty); follow h->next. Items of other cells
+ * may share a bucket: callers compare cells (cache_hash_cell) to skip them. */
+int32_t cache_hash_first(const cache_hash *h, const int32_t c[3]);
+
+/* The symmetric placement distance D(p, q) of eq. 2.19 (INFINITY for normals facing
+ * apart). */
+double cache_sym_dist(const float p[3], const float np[3], const float q[3],
+                      const float nq[3]);
+
+typedef struct cache_opts {
+    double spacing;        /* m: minimum symmetric distance between caches */
+    double radius_factor;  /* interpolation radius = radius_factor * spacing (0: 1.5) */
+    double oversample;     /* candidates per spacing^2 of area (0: 8) */
+    uint32_t seed;
+    const float *lights;   /* (size 3*nlights) luminaire points for the side test */
+    uint32_t nlights;
+} cache_opts;
+
+typedef struct cache_set {
+    uint32_t n;
+    lux_cache *c;          /* (size n) */
+    float *area;           /* (size n) surface area each cache stands for, m^2 */
+    uint32_t sides_kept, sides_dropped; /* triangle sides with / without caches */
+    uint32_t forced;       /* caches added so a small surface has one */
+} cache_set;
+
+/* Place caches over mesh m (surfaces' rho copied into each cache). Errors: LUX_ENOMEM,
+ * LUX_EINVAL (spacing not positive, nothing to place on). */
+lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
+                        cache_set *out, lux_diag *d);
+void caches_free(cache_set *s);
+
+#endif

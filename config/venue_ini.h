@@ -1,0 +1,63 @@
+/* venue.ini (DESIGN.md "File contracts"): the venue, bake parameters, material overrides,
+ * luminaires with their patch, the default output and views. Parsed with inih; every value
+ * strictly (config/parse.h). Unknown sections or keys, duplicates, missing required keys and
+ * out-of-range values are errors with the line in the diag. [candidates NAME] is refused
+ * ("not supported yet") rather than skipped, so a bake never silently drops fixtures.
+ * The caller owns all storage: the section arrays and their capacities are handed in. */
+#ifndef LUX_VENUE_INI_H
+#define LUX_VENUE_INI_H
+
+#include <stdint.h>
+
+#include "../core/status.h"
+#include "../core/venue.h"
+
+typedef struct vcfg_material {    /* [material NAME] */
+    char name[LUX_NAME_MAX];
+    float rho[3];                 /* linear RGB, each in [0, 0.99] */
+    int line;                     /* line of the section header */
+} vcfg_material;
+
+typedef struct vcfg_luminaire {   /* [luminaire NAME] */
+    lux_luminaire l;              /* name, type, pos, aim (unit), across (unit, orthogonal
+                                     to aim), color (luminance 1), beam/field, size, patch;
+                                     peak_cd / flux_lm as given (0 when not given) */
+    double luminance;             /* area: cd/m^2 (0 when not given) */
+    char ies[LUX_TEXT_MAX];       /* ies: file path as written (relative to the venue file) */
+    int line;                     /* line of the section header */
+    /* parse state (private to the parser) */
+    unsigned given;               /* keys given, as bits */
+    int aim_kind;                 /* 0 default (down), 1 a point, 2 down */
+    double aim_pt[3];
+} vcfg_luminaire;
+
+typedef struct venue_cfg {
+    char name[LUX_NAME_MAX];      /* [venue] name (default: the section-less file name) */
+    char model[LUX_TEXT_MAX];     /* [venue] model, as written (relative to the venue file) */
+    int model_line;
+    double unit_m;                /* metres per model unit (m 1, cm 0.01, ...) */
+    uint32_t up;                  /* 0 x, 1 y, 2 z (default y) */
+    uint64_t memory;              /* bytes (default 64 MiB) */
+    double spacing;               /* [bake] m (default 0.25) */
+    int rays;                     /* [bake] gather rays per cache (default 1000) */
+    int bounces;                  /* [bake] count, or -1 for auto (default) */
+    char output_to[LUX_TEXT_MAX]; /* [output] to, "" when absent */
+
+    vcfg_material *mats;  int nmats,  mats_cap;   /* caller-owned (size mats_cap) */
+    vcfg_luminaire *lums; int nlums,  lums_cap;   /* caller-owned (size lums_cap) */
+    lux_view *views;      int nviews, views_cap;  /* caller-owned (size views_cap) */
+} venue_cfg;
+
+/* Point cfg at the caller's arrays and zero the counts. */
+void venue_cfg_init(venue_cfg *cfg, vcfg_material *mats, int mats_cap, vcfg_luminaire *lums,
+                    int lums_cap, lux_view *views, int views_cap);
+
+/* Parse path into cfg. Errors: LUX_ENOENT / LUX_EIO (cannot open or read), LUX_EINVAL /
+ * LUX_EFORMAT (bad content; diag.line is the line), LUX_ERANGE (more sections than the
+ * capacities). Never prints. */
+lux_status venue_ini_load(const char *path, venue_cfg *cfg, lux_diag *d);
+
+/* The same, from text in memory (tests, patch files). */
+lux_status venue_ini_parse(const char *text, venue_cfg *cfg, lux_diag *d);
+
+#endif
