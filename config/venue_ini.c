@@ -552,40 +552,10 @@ static lux_status finish_luminaire(parser *p, vcfg_luminaire *v)
         l->aim[0] = l->aim[1] = l->aim[2] = 0.0f;
         l->aim[up] = -1.0f;
     }
-    /* across: given (made orthogonal to aim), or the DESIGN.md default */
-    double a[3] = {l->aim[0], l->aim[1], l->aim[2]}, c[3];
-    if (g & K_ACROSS) {
-        for (int i = 0; i < 3; i++)
-            c[i] = l->across[i];
-    } else if (l->type == LUX_LUM_AREA) {
-        double u[3] = {0, 0, 0};
-        u[up] = 1.0; /* height along up projected on the panel: width = up x aim */
-        c[0] = u[1] * a[2] - u[2] * a[1];
-        c[1] = u[2] * a[0] - u[0] * a[2];
-        c[2] = u[0] * a[1] - u[1] * a[0];
-        if (c[0] * c[0] + c[1] * c[1] + c[2] * c[2] < 1e-6) {
-            c[0] = 1; c[1] = 0; c[2] = 0;
-        }
-    } else {
-        c[0] = 1; c[1] = 0; c[2] = 0;
-    }
-    double dot = c[0] * a[0] + c[1] * a[1] + c[2] * a[2];
-    for (int i = 0; i < 3; i++)
-        c[i] -= dot * a[i];
-    double cn = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-    if (!(cn > 1e-6)) {
-        if (g & K_ACROSS)
-            return at_line(p, ln, "luminaire %s: across is parallel to the aim%s", nm, "");
-        /* default x along the axis: use y (or z) instead */
-        double e[3] = {0, 0, 0};
-        e[fabs(a[1]) < 0.9 ? 1 : 2] = 1.0;
-        dot = e[0] * a[0] + e[1] * a[1] + e[2] * a[2];
-        for (int i = 0; i < 3; i++)
-            c[i] = e[i] - dot * a[i];
-        cn = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-    }
-    for (int i = 0; i < 3; i++)
-        l->across[i] = (float)(c[i] / cn);
+    /* across: kept as given (lum_model_init_up makes it orthogonal to the aim) or left
+     * zero, which selects DESIGN.md's default from the up axis there */
+    if (!(g & K_ACROSS))
+        l->across[0] = l->across[1] = l->across[2] = 0.0f;
     /* colour: linear RGB normalised to luminance 1 (Rec. 709 weights) */
     double y = 0.2126 * l->color[0] + 0.7152 * l->color[1] + 0.0722 * l->color[2];
     if (!(y > 0))

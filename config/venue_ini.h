@@ -19,9 +19,10 @@ typedef struct vcfg_material {    /* [material NAME] */
 } vcfg_material;
 
 typedef struct vcfg_luminaire {   /* [luminaire NAME] */
-    lux_luminaire l;              /* name, type, pos, aim (unit), across (unit, orthogonal
-                                     to aim), color (luminance 1), beam/field, size, patch;
-                                     peak_cd / flux_lm as given (0 when not given) */
+    lux_luminaire l;              /* name, type, pos, aim (unit), across (as given, or 0
+                                     for the default), color (luminance 1), beam/field,
+                                     size, patch; peak_cd / flux_lm as given (0 when not
+                                     given; area: peak_cd = luminance * width * height) */
     double luminance;             /* area: cd/m^2 (0 when not given) */
     char ies[LUX_TEXT_MAX];       /* ies: file path as written (relative to the venue file) */
     int line;                     /* line of the section header */

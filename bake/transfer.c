@@ -1,0 +1,655 @@
+/* Direct light, bounce transfer and the Neumann series: see transfer.h.
+ * Decisions on what to simulate (recorded in info->reasons):
+ *  - channels: 1 when every surface reflectance and every luminaire colour is grey, else 3;
+ *  - bounces: none when every surface is black; otherwise auto or the requested count;
+ *  - visibility: occlusion rays are skipped when nothing can occlude -- the model is a
+ *    convex shell (every triangle has all vertices on one side of its plane) and every
+ *    luminaire point lies on that inner side of every plane; otherwise every sample of
+ *    every luminaire at every cache gets a ray. */
+#include "transfer.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "../core/interp.h"
+#include "rng.h"
+
+#define PI_D 3.14159265358979323846
+#define AUTO_STOP 1e-3
+#define BOUNCE_CAP 200
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- a parallel for over [0, n) in chunks, with progress from the calling thread ---- */
+
+typedef void (*work_fn)(void *ctx, int tid, uint32_t begin, uint32_t end);
+
+typedef struct pool {
+    work_fn fn;
+    void *ctx;
+    uint32_t n, chunk;
+    atomic_uint next;
+    atomic_uint done;
+} pool;
+
+typedef struct worker {
+    pool *p;
+    int tid;
+} worker;
+
+static void *work_loop(void *arg)
+{
+    worker *w = arg;
+    pool *p = w->p;
+    for (;;) {
+        uint32_t b = atomic_fetch_add(&p->next, p->chunk);
+        if (b >= p->n)
+            break;
+        uint32_t e = b + p->chunk < p->n ? b + p->chunk : p->n;
+        p->fn(p->ctx, w->tid, b, e);
+        atomic_fetch_add(&p->done, e - b);
+    }
+    return NULL;
+}
+
+static void par_for(int nthreads, uint32_t n, uint32_t chunk, work_fn fn, void *ctx,
+                    const xfer_opts *o, const char *stage)
+{
+    pool p;
+    p.fn = fn;
+    p.ctx = ctx;
+    p.n = n;
+    p.chunk = chunk ? chunk : 1;
+    atomic_init(&p.next, 0);
+    atomic_init(&p.done, 0);
+    enum { MAXT = 256 };
+    pthread_t th[MAXT];
+    worker w[MAXT];
+    int nt = nthreads < 1 ? 1 : nthreads > MAXT ? MAXT : nthreads;
+    int started = 0;
+    for (int t = 0; t < nt; t++) {
+        w[t].p = &p;
+        w[t].tid = t;
+        if (pthread_create(&th[t], NULL, work_loop, &w[t]) != 0)
+            break;
+        started++;
+    }
+    if (started == 0) { /* no threads available: do it here */
+        w[0].p = &p;
+        w[0].tid = 0;
+        work_loop(&w[0]);
+    }
+    while (started > 0 && atomic_load(&p.done) < n) {
+        if (o->progress)
+            o->progress(o->progress_ctx, stage, atomic_load(&p.done), n);
+        struct timespec ts = {0, 50 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    for (int t = 0; t < started; t++)
+        pthread_join(th[t], NULL);
+    if (o->progress)
+        o->progress(o->progress_ctx, stage, n, n);
+}
+
+/* ---- shared state ---- */
+
+typedef struct tctx {
+    const bake_mesh *m;
+    const lux_rt *rt;
+    const cache_set *cs;
+    const lum_model *lm;
+    uint32_t nlum, nch, nc;
+    int vis, rays, area_samples;
+    uint32_t seed;
+    float eps;
+    const lux_luminaire *desc;
+    float *S0;          /* [ch][i][j]: (size nch*nc*nlum) */
+    double *unocc;      /* [tid][j] unoccluded direct sums */
+    double *seen;       /* [tid][j] visible direct sums */
+    atomic_ullong occl_rays, gather_rays, lost;
+    /* gather */
+    float *tri_n;       /* (size 3*ntris) unit geometric normals */
+    cache_hash grid;
+    float **acc;        /* [tid] (size nch*nc) row accumulator */
+    uint32_t **touched; /* [tid] (size nc) */
+    uint8_t **mark;     /* [tid] (size nc) */
+    uint32_t *row_n;    /* (size nc) entries per T row */
+    uint32_t **row_c;   /* (size nc) cache indices of each row */
+    float **row_v;      /* (size nc) nch values per entry */
+    atomic_int oom;
+    /* bounce */
+    const float *cur;
+    float *nxt;
+} tctx;
+
+static void direct_work(void *vctx, int tid, uint32_t b, uint32_t e)
+{
+    tctx *x = vctx;
+    const uint32_t nc = x->nc, nl = x->nlum;
+    double *unocc = &x->unocc[(size_t)tid * nl], *seen = &x->seen[(size_t)tid * nl];
+    uint64_t rays = 0;
+    for (uint32_t i = b; i < e; i++) {
+        const lux_cache *c = &x->cs->c[i];
+        double p[3] = {c->p[0], c->p[1], c->p[2]}, n[3] = {c->n[0], c->n[1], c->n[2]};
+        float org[3] = {c->p[0] + x->eps * c->n[0], c->p[1] + x->eps * c->n[1],
+                        c->p[2] + x->eps * c->n[2]};
+        for (uint32_t j = 0; j < nl; j++) {
+            int cnt = lum_sample_count(&x->lm[j], x->area_samples);
+            double sum = 0, all = 0;
+            for (int k = 0; k < cnt; k++) {
+                double from[3], lux = 0;
+                lum_sample(&x->lm[j], k, cnt, p, n, from, &lux);
+                if (!(lux > 0))
+                    continue;
+                all += lux;
+                if (x->vis) {
+                    float to[3] = {(float)from[0], (float)from[1], (float)from[2]};
+                    rays++;
+                    if (rt_occluded(x->rt, org, to))
+                        continue;
+                }
+                sum += lux;
+            }
+            unocc[j] += all;
+            seen[j] += sum;
+            for (uint32_t ch = 0; ch < x->nch; ch++)
+                x->S0[((size_t)ch * nc + i) * nl + j] =
+                    (float)(sum * (x->nch == 1 ? 1.0 : (double)x->desc[j].color[ch]));
+        }
+    }
+    atomic_fetch_add(&x->occl_rays, rays);
+}
+
+static void basis(const double n[3], double t[3], double b[3])
+{
+    double s = n[2] >= 0 ? 1.0 : -1.0;
+    double a = -1.0 / (s + n[2]), bb = n[0] * n[1] * a;
+    t[0] = 1 + s * n[0] * n[0] * a; t[1] = s * bb; t[2] = -s * n[0];
+    b[0] = bb; b[1] = s + n[1] * n[1] * a; b[2] = -n[1];
+}
+
+static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
+{
+    tctx *x = vctx;
+    const uint32_t nc = x->nc, nch = x->nch;
+    const cache_hash *g = &x->grid;
+    const lux_cache *caches = x->cs->c;
+    float *acc = x->acc[tid];
+    uint32_t *touched = x->touched[tid];
+    uint8_t *mark = x->mark[tid];
+    uint64_t lost = 0;
+    const double invn = 1.0 / x->rays;
+    for (uint32_t i = b; i < e; i++) {
+        const lux_cache *ci = &caches[i];
+        double n[3] = {ci->n[0], ci->n[1], ci->n[2]}, t[3], bt[3];
+        basis(n, t, bt);
+        float org[3];
+        for (int k = 0; k < 3; k++)
+            org[k] = ci->p[k] + x->eps * ci->n[k];
+        bake_rng rng = rng_stream(x->seed, i);
+        double off1 = rng_uniform(&rng), off2 = rng_uniform(&rng);
+        uint32_t ntouched = 0;
+        for (int r = 0; r < x->rays; r++) {
+            /* a randomly shifted Fibonacci lattice: stratified and deterministic */
+            double u1 = (r + 0.5) * invn + off1, u2 = r * 0.6180339887498949 + off2;
+            u1 -= floor(u1);
+            u2 -= floor(u2);
+            double rr = sqrt(u1), ph = 2 * PI_D * u2, z = sqrt(1 - u1);
+            double cp = rr * cos(ph), sp = rr * sin(ph);
+            float dir[3];
+            for (int k = 0; k < 3; k++)
+                dir[k] = (float)(cp * t[k] + sp * bt[k] + z * n[k]);
+            float th;
+            uint32_t tri;
+            if (!rt_intersect(x->rt, org, dir, INFINITY, &th, &tri))
+                continue;
+            const float *rho = x->m->surfaces[x->m->tri_surface[tri]].rho;
+            if (rho[0] <= 0 && rho[1] <= 0 && rho[2] <= 0)
+                continue; /* a black surface reflects nothing */
+            float hx[3], hn[3];
+            const float *tn = &x->tri_n[3 * (size_t)tri];
+            float side = tn[0] * dir[0] + tn[1] * dir[1] + tn[2] * dir[2] > 0 ? -1.0f : 1.0f;
+            for (int k = 0; k < 3; k++) {
+                hx[k] = org[k] + th * dir[k];
+                hn[k] = side * tn[k];
+            }
+            /* the caches around the hit, with their interpolation weights */
+            int32_t cc[3];
+            cache_hash_cell(g, hx, cc);
+            double wsum = 0;
+            int32_t near = -1;
+            double near_d = INFINITY;
+            enum { MAXW = 256 };
+            uint32_t wi[MAXW];
+            double wv[MAXW];
+            int nw = 0;
+            for (int dz = -1; dz <= 1; dz++)
+                for (int dy = -1; dy <= 1; dy++)
+                    for (int dx = -1; dx <= 1; dx++) {
+                        int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz}, qc[3];
+                        for (int32_t j = cache_hash_first(g, q); j >= 0; j = g->next[j]) {
+                            cache_hash_cell(g, caches[j].p, qc);
+                            if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
+                                continue;
+                            double w = interp_weight(&caches[j], hx, hn);
+                            if (w > 0 && nw < MAXW) {
+                                wi[nw] = (uint32_t)j;
+                                wv[nw++] = w;
+                                wsum += w;
+                            } else if (w <= 0) {
+                                const float *cn = caches[j].n;
+                                if (cn[0] * hn[0] + cn[1] * hn[1] + cn[2] * hn[2] > 0) {
+                                    double dd = 0;
+                                    for (int k = 0; k < 3; k++)
+                                        dd += (double)(caches[j].p[k] - hx[k]) *
+                                              (caches[j].p[k] - hx[k]);
+                                    if (dd < near_d) {
+                                        near_d = dd;
+                                        near = j;
+                                    }
+                                }
+                            }
+                        }
+                    }
+            if (!(wsum > 0)) {
+                if (near < 0) {
+                    lost++;
+                    continue;
+                }
+                wi[0] = (uint32_t)near; /* outside every kernel: the nearest facing cache */
+                wv[0] = 1;
+                wsum = 1;
+                nw = 1;
+            }
+            for (int q = 0; q < nw; q++) {
+                uint32_t c = wi[q];
+                if (!mark[c]) {
+                    mark[c] = 1;
+                    touched[ntouched++] = c;
+                }
+                double f = wv[q] / wsum * invn;
+                for (uint32_t ch = 0; ch < nch; ch++)
+                    acc[(size_t)c * nch + ch] += (float)(f * rho[ch]);
+            }
+        }
+        uint32_t *rc = malloc((size_t)(ntouched ? ntouched : 1) * sizeof *rc);
+        float *rv = malloc((size_t)(ntouched ? ntouched : 1) * nch * sizeof *rv);
+        if (rc == NULL || rv == NULL) {
+            free(rc);
+            free(rv);
+            atomic_store(&x->oom, 1);
+            ntouched = 0;
+        }
+        for (uint32_t q = 0; q < ntouched; q++) {
+            uint32_t c = touched[q];
+            rc[q] = c;
+            for (uint32_t ch = 0; ch < nch; ch++)
+                rv[(size_t)q * nch + ch] = acc[(size_t)c * nch + ch];
+        }
+        for (uint32_t q = 0; q < ntouched; q++) { /* leave the scratch clean */
+            uint32_t c = touched[q];
+            mark[c] = 0;
+            for (uint32_t ch = 0; ch < nch; ch++)
+                acc[(size_t)c * nch + ch] = 0;
+        }
+        x->row_c[i] = rc;
+        x->row_v[i] = rv;
+        x->row_n[i] = ntouched;
+    }
+    (void)nc;
+    atomic_fetch_add(&x->gather_rays, (unsigned long long)(e - b) * (unsigned)x->rays);
+    atomic_fetch_add(&x->lost, lost);
+}
+
+static void bounce_work(void *vctx, int tid, uint32_t b, uint32_t e)
+{
+    (void)tid;
+    tctx *x = vctx;
+    const uint32_t nc = x->nc, nl = x->nlum, nch = x->nch;
+    for (uint32_t i = b; i < e; i++) {
+        for (uint32_t ch = 0; ch < nch; ch++) {
+            float *out = &x->nxt[((size_t)ch * nc + i) * nl];
+            memset(out, 0, nl * sizeof *out);
+            const uint32_t *rc = x->row_c[i];
+            const float *rv = x->row_v[i];
+            for (uint32_t q = 0; q < x->row_n[i]; q++) {
+                const float tv = rv[(size_t)q * nch + ch];
+                const float *src = &x->cur[((size_t)ch * nc + rc[q]) * nl];
+                for (uint32_t j = 0; j < nl; j++)
+                    out[j] += tv * src[j];
+            }
+        }
+    }
+}
+
+/* Can anything occlude a luminaire point from a cache? Not when the model is a convex
+ * shell and every luminaire point lies on the inner side of every triangle plane. */
+static int needs_visibility(const bake_mesh *m, const lum_model *lm, uint32_t nlum, double eps)
+{
+    if ((double)m->ntris * m->nverts > 5e7)
+        return 1; /* too big to check cheaply: trace */
+    for (uint32_t t = 0; t < m->ntris; t++) {
+        const float *a = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
+        const float *b = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
+        const float *c = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
+        double e1[3], e2[3], n[3];
+        for (int k = 0; k < 3; k++) {
+            e1[k] = (double)b[k] - a[k];
+            e2[k] = (double)c[k] - a[k];
+        }
+        n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+        n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+        n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (!(len > 0))
+            continue;
+        double lo = 0, hi = 0;
+        for (uint32_t v = 0; v < m->nverts; v++) {
+            const float *p = &m->verts[3 * (size_t)v];
+            double dd = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1] + (p[2] - a[2]) * n[2]) / len;
+            lo = fmin(lo, dd);
+            hi = fmax(hi, dd);
+        }
+        if (lo < -eps && hi > eps)
+            return 1; /* not convex */
+        double side = hi > eps ? 1.0 : lo < -eps ? -1.0 : 0.0;
+        if (side == 0.0)
+            continue; /* everything lies in this plane: it cannot come between */
+        for (uint32_t j = 0; j < nlum; j++) {
+            const lum_model *l = &lm[j];
+            int np = l->type == LUX_LUM_AREA ? 4 : 1;
+            for (int q = 0; q < np; q++) {
+                double p[3];
+                double sw = (q & 1) ? 0.5 : -0.5, sh = (q & 2) ? 0.5 : -0.5;
+                for (int k = 0; k < 3; k++)
+                    p[k] = l->pos[k] + (np == 4 ? sw * l->width * l->c0[k] +
+                                                      sh * l->height * l->c90[k]
+                                                : 0.0);
+                double dd = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1] + (p[2] - a[2]) * n[2]) / len;
+                if (side * dd < -eps)
+                    return 1; /* a luminaire outside the shell */
+            }
+        }
+    }
+    return 0;
+}
+
+static void free_rows(tctx *x)
+{
+    if (x->row_c)
+        for (uint32_t i = 0; i < x->nc; i++) {
+            free(x->row_c[i]);
+            free(x->row_v[i]);
+        }
+    free(x->row_c);
+    free(x->row_v);
+    free(x->row_n);
+}
+
+static void cat_reason(lux_bake_info *info, const char *s)
+{
+    size_t n = strlen(info->reasons);
+    if (n > 0 && n + 2 < sizeof info->reasons) {
+        info->reasons[n++] = ';';
+        info->reasons[n++] = ' ';
+        info->reasons[n] = '\0';
+    }
+    size_t k = strlen(s);
+    if (n + k >= sizeof info->reasons)
+        k = sizeof info->reasons - 1 - n;
+    memcpy(info->reasons + n, s, k);
+    info->reasons[n + k] = '\0';
+}
+
+lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
+                         const lum_model *lm, const lux_luminaire *desc, uint32_t nlum,
+                         const xfer_opts *o, float **S_out, uint32_t *nch_out,
+                         lux_bake_info *info, xfer_stats *st, lux_diag *d)
+{
+    memset(st, 0, sizeof *st);
+    *S_out = NULL;
+    if (cs->n == 0 || nlum == 0)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, cs->n ? "no luminaires" : "no caches");
+    if (o->rays < 1 || o->threads < 1)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "rays and threads must be at least 1");
+    const int nt = o->threads;
+    tctx x;
+    memset(&x, 0, sizeof x);
+    x.m = m;
+    x.rt = rt;
+    x.cs = cs;
+    x.lm = lm;
+    x.desc = desc;
+    x.nlum = nlum;
+    x.nc = cs->n;
+    x.rays = o->rays;
+    x.seed = o->seed;
+    x.area_samples = o->area_samples > 0 ? o->area_samples : 256;
+    double diag = 0;
+    for (int k = 0; k < 3; k++)
+        diag += ((double)m->hi[k] - m->lo[k]) * ((double)m->hi[k] - m->lo[k]);
+    diag = sqrt(diag);
+    x.eps = (float)fmax(1e-5, 1e-4 * diag);
+    info->reasons[0] = '\0';
+
+    /* what the scene calls for */
+    int grey = 1, black = 1;
+    for (uint32_t s = 0; s < m->nsurfaces; s++) {
+        const float *r = m->surfaces[s].rho;
+        if (r[0] != r[1] || r[1] != r[2])
+            grey = 0;
+        if (r[0] > 0 || r[1] > 0 || r[2] > 0)
+            black = 0;
+    }
+    int grey_lum = 1;
+    for (uint32_t j = 0; j < nlum; j++)
+        if (desc[j].color[0] != desc[j].color[1] || desc[j].color[1] != desc[j].color[2])
+            grey_lum = 0;
+    x.nch = grey && grey_lum ? 1 : 3;
+    cat_reason(info, x.nch == 1 ? "1 channel: all materials and luminaires grey"
+                     : !grey ? "3 channels: coloured materials"
+                             : "3 channels: coloured luminaires");
+    x.vis = needs_visibility(m, lm, nlum, 1e-6 * diag + 1e-7);
+    cat_reason(info, x.vis ? "visibility traced: geometry can occlude"
+                           : "no visibility rays: convex shell with every luminaire inside");
+    st->visibility = x.vis;
+
+    const uint32_t nc = x.nc, nch = x.nch;
+    const size_t mS = (size_t)nch * nc * nlum;
+    float *S0 = calloc(mS, sizeof *S0);
+    x.unocc = calloc((size_t)nt * nlum, sizeof *x.unocc);
+    x.seen = calloc((size_t)nt * nlum, sizeof *x.seen);
+    if (S0 == NULL || x.unocc == NULL || x.seen == NULL) {
+        free(S0); free(x.unocc); free(x.seen);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
+    }
+    x.S0 = S0;
+    double t0 = now_s();
+    par_for(nt, nc, 16, direct_work, &x, o, "direct");
+    st->direct_s = now_s() - t0;
+    st->occlusion_rays = atomic_load(&x.occl_rays);
+    for (uint32_t j = 0; j < nlum; j++) {
+        double all = 0, seen = 0;
+        for (int t = 0; t < nt; t++) {
+            all += x.unocc[(size_t)t * nlum + j];
+            seen += x.seen[(size_t)t * nlum + j];
+        }
+        if (!(all > 0))
+            bake_warn(o->log, "luminaire %s: its light reaches no cache (aimed away from "
+                              "every surface?)", desc[j].name);
+        else if (!(seen > 0))
+            bake_warn(o->log, "luminaire %s: its light is blocked at every cache",
+                      desc[j].name);
+    }
+    free(x.unocc);
+    free(x.seen);
+
+    /* the Neumann series in [ch][i][j] layout */
+    float *Sacc = malloc(mS * sizeof *Sacc);
+    if (Sacc == NULL) {
+        free(S0);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
+    }
+    memcpy(Sacc, S0, mS * sizeof *Sacc);
+    const float *area = cs->area;
+    double total[3] = {0, 0, 0};
+    for (uint32_t ch = 0; ch < nch; ch++)
+        for (uint32_t i = 0; i < nc; i++)
+            for (uint32_t j = 0; j < nlum; j++)
+                total[ch] += (double)area[i] * Sacc[((size_t)ch * nc + i) * nlum + j];
+    int bounces = 0;
+    double last = 0;
+    lux_status rc = LUX_OK;
+    if (black) {
+        cat_reason(info, "0 bounces: every surface is black");
+    } else if (o->bounces == 0) {
+        cat_reason(info, "0 bounces: as requested");
+    } else {
+        /* T by gathering */
+        x.tri_n = malloc((size_t)m->ntris * 3 * sizeof *x.tri_n);
+        x.row_n = calloc(nc, sizeof *x.row_n);
+        x.row_c = calloc(nc, sizeof *x.row_c);
+        x.row_v = calloc(nc, sizeof *x.row_v);
+        x.acc = calloc((size_t)nt, sizeof *x.acc);
+        x.touched = calloc((size_t)nt, sizeof *x.touched);
+        x.mark = calloc((size_t)nt, sizeof *x.mark);
+        float rmax = 0;
+        for (uint32_t i = 0; i < nc; i++)
+            rmax = fmaxf(rmax, cs->c[i].r);
+        int ok = x.tri_n && x.row_n && x.row_c && x.row_v && x.acc && x.touched && x.mark &&
+                 cache_hash_init(&x.grid, rmax, nc) == LUX_OK;
+        for (int t = 0; ok && t < nt; t++) {
+            x.acc[t] = calloc((size_t)nc * nch, sizeof(float));
+            x.touched[t] = malloc((size_t)nc * sizeof(uint32_t));
+            x.mark[t] = calloc(nc, 1);
+            ok = x.acc[t] && x.touched[t] && x.mark[t];
+        }
+        if (ok) {
+            for (uint32_t t = 0; t < m->ntris; t++) {
+                const float *a = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
+                const float *b = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
+                const float *c = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
+                double e1[3], e2[3], n[3];
+                for (int k = 0; k < 3; k++) {
+                    e1[k] = (double)b[k] - a[k];
+                    e2[k] = (double)c[k] - a[k];
+                }
+                n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+                n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+                n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+                double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                for (int k = 0; k < 3; k++)
+                    x.tri_n[3 * (size_t)t + (size_t)k] = (float)(len > 0 ? n[k] / len : 0);
+            }
+            for (uint32_t i = 0; i < nc; i++)
+                cache_hash_insert(&x.grid, i, cs->c[i].p);
+            t0 = now_s();
+            par_for(nt, nc, 8, gather_work, &x, o, "gather");
+            st->gather_s = now_s() - t0;
+            st->gather_rays = atomic_load(&x.gather_rays);
+            st->lost_hits = atomic_load(&x.lost);
+            ok = !atomic_load(&x.oom);
+        }
+        for (int t = 0; x.acc && t < nt; t++) {
+            free(x.acc[t]);
+            free(x.touched[t]);
+            free(x.mark[t]);
+        }
+        free(x.acc);
+        free(x.touched);
+        free(x.mark);
+        free(x.tri_n);
+        cache_hash_free(&x.grid);
+        float *cur = ok ? malloc(mS * sizeof *cur) : NULL;
+        float *nxt = ok ? malloc(mS * sizeof *nxt) : NULL;
+        if (!ok || cur == NULL || nxt == NULL) {
+            free(cur); free(nxt); free_rows(&x); free(S0); free(Sacc);
+            return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
+        }
+        for (uint32_t i = 0; i < nc; i++)
+            st->t_nnz += x.row_n[i];
+        memcpy(cur, S0, mS * sizeof *cur);
+        const int cap = o->bounces < 0 ? BOUNCE_CAP : o->bounces;
+        t0 = now_s();
+        for (int k = 0; k < cap; k++) {
+            x.cur = cur;
+            x.nxt = nxt;
+            par_for(nt, nc, 32, bounce_work, &x, o, "bounces");
+            double add[3] = {0, 0, 0};
+            for (uint32_t ch = 0; ch < nch; ch++)
+                for (uint32_t i = 0; i < nc; i++) {
+                    const float *row = &nxt[((size_t)ch * nc + i) * nlum];
+                    float *acc = &Sacc[((size_t)ch * nc + i) * nlum];
+                    double s = 0;
+                    for (uint32_t j = 0; j < nlum; j++) {
+                        s += row[j];
+                        acc[j] += row[j];
+                    }
+                    add[ch] += (double)area[i] * s;
+                }
+            bounces++;
+            int small = 1;
+            last = 0;
+            for (uint32_t ch = 0; ch < nch; ch++) {
+                total[ch] += add[ch];
+                double f = total[ch] > 0 ? add[ch] / total[ch] : 0;
+                last = fmax(last, f);
+                if (f >= AUTO_STOP)
+                    small = 0;
+            }
+            float *tmp = cur;
+            cur = nxt;
+            nxt = tmp;
+            if (o->bounces < 0 && small)
+                break;
+        }
+        st->bounce_s = now_s() - t0;
+        free(cur);
+        free(nxt);
+        free_rows(&x);
+        char why[160];
+        if (o->bounces < 0 && last >= AUTO_STOP) {
+            bake_warn(o->log, "bounces: the cap of %d was reached with the last bounce still "
+                              "adding %.2g %% of the total", BOUNCE_CAP, 100 * last);
+            snprintf(why, sizeof why, "%d bounces: auto, stopped at the cap (last added %.2g %%)",
+                     bounces, 100 * last);
+        } else if (o->bounces < 0) {
+            snprintf(why, sizeof why, "%d bounces: auto, the last added %.2g %% < 0.1 %%",
+                     bounces, 100 * last);
+        } else {
+            snprintf(why, sizeof why, "%d bounces: as requested (the last added %.2g %%)",
+                     bounces, 100 * last);
+        }
+        cat_reason(info, why);
+    }
+    free(S0);
+    /* to the venue layout: column-major, row = ch * nc + i */
+    float *S = malloc(mS * sizeof *S);
+    if (S == NULL) {
+        free(Sacc);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
+    }
+    const size_t m_rows = (size_t)nch * nc;
+    for (size_t r = 0; r < m_rows; r++)
+        for (uint32_t j = 0; j < nlum; j++)
+            S[(size_t)j * m_rows + r] = Sacc[r * nlum + j];
+    free(Sacc);
+    info->channels = nch;
+    info->bounces = (uint32_t)bounces;
+    info->last_bounce_energy = (float)last;
+    info->rays = (uint32_t)o->rays;
+    info->seed = o->seed;
+    *S_out = S;
+    *nch_out = nch;
+    return rc;
+}
