@@ -133,42 +133,83 @@ static void basis(const double n[3], double t[3], double b[3])
     b[0] = bb; b[1] = s + n[1] * n[1] * a; b[2] = -n[1];
 }
 
-/* Can light reach side sgn of triangle t? A luminaire in front of its plane, or a probe
- * ray from it that hits geometry (something that could reflect light onto it). */
-static int side_kept(const bake_mesh *m, const lux_rt *rt, const cache_opts *o, uint32_t t,
-                     double sgn, double eps, bake_rng *rng)
+/* Which triangle sides can light reach? Seeds: sides with a luminaire point in front of
+ * them and a clear line from one of a few probe points on them. Then a flood: probe rays
+ * from every reached side mark the side they hit (the one facing the ray). Sides never
+ * reached (outer faces of a closed room, the inside of a closed slab) get no caches. */
+static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
+                              double eps, bake_rng *rng, uint8_t *kept)
 {
-    const float *v0, *v1, *v2;
-    double n[3], area;
-    tri_geom(m, t, &v0, &v1, &v2, n, &area);
-    for (int k = 0; k < 3; k++)
-        n[k] *= sgn;
-    for (uint32_t i = 0; i < o->nlights; i++) {
-        const float *q = &o->lights[3 * (size_t)i];
-        for (int vi = 0; vi < 3; vi++) {
-            const float *v = vi == 0 ? v0 : vi == 1 ? v1 : v2;
-            double d = (q[0] - v[0]) * n[0] + (q[1] - v[1]) * n[1] + (q[2] - v[2]) * n[2];
-            if (d > eps)
-                return 1;
+    const uint32_t nside = 2 * m->ntris;
+    uint32_t *queue = malloc((size_t)nside * sizeof *queue);
+    if (queue == NULL)
+        return LUX_ENOMEM;
+    uint32_t qn = 0;
+    const double sp2 = o->spacing * o->spacing;
+    for (uint32_t s = 0; s < nside; s++) {
+        const float *v0, *v1, *v2;
+        double n[3], area;
+        tri_geom(m, s / 2, &v0, &v1, &v2, n, &area);
+        const double sg = (s & 1) ? -1.0 : 1.0;
+        int lit = 0;
+        for (int pr = 0; pr < SIDE_PROBES && !lit; pr++) {
+            float p[3];
+            if (pr == 0)
+                tri_point(v0, v1, v2, 4.0 / 9.0, 0.5, p); /* the centroid */
+            else
+                tri_point(v0, v1, v2, rng_uniform(rng), rng_uniform(rng), p);
+            for (int k = 0; k < 3; k++)
+                p[k] = (float)(p[k] + sg * eps * n[k]);
+            for (uint32_t i = 0; i < o->nlights && !lit; i++) {
+                const float *q = &o->lights[3 * (size_t)i];
+                double dd = sg * ((q[0] - p[0]) * n[0] + (q[1] - p[1]) * n[1] +
+                                  (q[2] - p[2]) * n[2]);
+                if (dd > eps && !rt_occluded(rt, p, q))
+                    lit = 1;
+            }
+        }
+        if (lit) {
+            kept[s] = 1;
+            queue[qn++] = s;
         }
     }
-    double tx[3], bx[3];
-    basis(n, tx, bx);
-    for (int r = 0; r < SIDE_PROBES; r++) {
-        float p[3], dir[3];
-        tri_point(v0, v1, v2, rng_uniform(rng), rng_uniform(rng), p);
-        double u1 = rng_uniform(rng), u2 = rng_uniform(rng);
-        double rr = sqrt(u1), ph = 2 * 3.14159265358979323846 * u2, z = sqrt(1 - u1);
-        for (int k = 0; k < 3; k++) {
-            dir[k] = (float)(rr * cos(ph) * tx[k] + rr * sin(ph) * bx[k] + z * n[k]);
-            p[k] = (float)(p[k] + eps * n[k]);
+    for (uint32_t qi = 0; qi < qn; qi++) {
+        const uint32_t s = queue[qi];
+        const float *v0, *v1, *v2;
+        double n[3], area, tx[3], bx[3];
+        tri_geom(m, s / 2, &v0, &v1, &v2, n, &area);
+        const double sg = (s & 1) ? -1.0 : 1.0;
+        for (int k = 0; k < 3; k++)
+            n[k] *= sg;
+        basis(n, tx, bx);
+        double want = 64.0 * area / sp2;
+        int nr = want < 16 ? 16 : want > 512 ? 512 : (int)want;
+        for (int r = 0; r < nr; r++) {
+            float p[3], dir[3];
+            tri_point(v0, v1, v2, rng_uniform(rng), rng_uniform(rng), p);
+            double u1 = rng_uniform(rng), u2 = rng_uniform(rng);
+            double rr = sqrt(u1), ph = 2 * 3.14159265358979323846 * u2, z = sqrt(1 - u1);
+            for (int k = 0; k < 3; k++) {
+                dir[k] = (float)(rr * cos(ph) * tx[k] + rr * sin(ph) * bx[k] + z * n[k]);
+                p[k] = (float)(p[k] + eps * n[k]);
+            }
+            float th;
+            uint32_t hit;
+            if (!rt_intersect(rt, p, dir, INFINITY, &th, &hit))
+                continue;
+            const float *w0, *w1, *w2;
+            double hn[3], ha;
+            tri_geom(m, hit, &w0, &w1, &w2, hn, &ha);
+            double dn = hn[0] * dir[0] + hn[1] * dir[1] + hn[2] * dir[2];
+            uint32_t hs = 2 * hit + (dn > 0 ? 1u : 0u); /* the side facing the ray */
+            if (!kept[hs]) {
+                kept[hs] = 1;
+                queue[qn++] = hs;
+            }
         }
-        float th;
-        uint32_t hit;
-        if (rt_intersect(rt, p, dir, INFINITY, &th, &hit))
-            return 1;
     }
-    return 0;
+    free(queue);
+    return LUX_OK;
 }
 
 void caches_free(cache_set *s)
@@ -190,7 +231,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     double diag = 0;
     for (int k = 0; k < 3; k++)
         diag += ((double)m->hi[k] - m->lo[k]) * ((double)m->hi[k] - m->lo[k]);
-    const double eps = fmax(1e-6, 1e-5 * sqrt(diag));
+    const double eps = fmax(1e-5, 1e-4 * sqrt(diag)); /* as transfer.c */
 
     /* 1. which sides of which triangles get caches; cumulative area over kept sides */
     const uint32_t nside = 2 * m->ntris;
@@ -198,12 +239,18 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     if (cdf == NULL)
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     bake_rng rng = rng_stream(o->seed, 0x5151);
+    uint8_t *kept = calloc(nside, 1);
+    if (kept == NULL || reach_sides(m, rt, o, eps, &rng, kept) != LUX_OK) {
+        free(kept);
+        free(cdf);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
     double total = 0;
     for (uint32_t s = 0; s < nside; s++) {
         const float *v0, *v1, *v2;
         double n[3], area;
         tri_geom(m, s / 2, &v0, &v1, &v2, n, &area);
-        if (side_kept(m, rt, o, s / 2, (s & 1) ? -1.0 : 1.0, eps, &rng)) {
+        if (kept[s]) {
             total += area;
             out->sides_kept++;
         } else {
@@ -211,6 +258,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         }
         cdf[s] = total;
     }
+    free(kept);
     if (!(total > 0)) {
         free(cdf);
         return lux_diag_set(d, LUX_EINVAL, 0, NULL,

@@ -3,8 +3,9 @@
  * thesis' symmetric normal-aware distance (eq. 2.18-2.19), so creased and curved regions
  * keep more caches; every surface above a small area gets at least one. A hash grid over
  * cache positions answers neighbour queries for placement and for interpolation.
- * Triangles are two-sided: a side gets caches when a luminaire lies in front of it or a
- * few probe rays from it hit geometry (an outer face of a closed room gets none). */
+ * Triangles are two-sided: a side gets caches when light can reach it -- a luminaire sees
+ * it directly, or probe rays from a side already reached hit it (a flood from the lit
+ * sides); the outer faces of a closed room or the inside of a closed slab get none. */
 #ifndef LUX_CACHES_H
 #define LUX_CACHES_H
 

@@ -40,6 +40,8 @@ typedef struct pool {
     uint32_t n, chunk;
     atomic_uint next;
     atomic_uint done;
+    pthread_mutex_t mu;   /* with cv: wakes the caller when the last item is done */
+    pthread_cond_t cv;
 } pool;
 
 typedef struct worker {
@@ -57,7 +59,11 @@ static void *work_loop(void *arg)
             break;
         uint32_t e = b + p->chunk < p->n ? b + p->chunk : p->n;
         p->fn(p->ctx, w->tid, b, e);
-        atomic_fetch_add(&p->done, e - b);
+        if (atomic_fetch_add(&p->done, e - b) + (e - b) >= p->n) {
+            pthread_mutex_lock(&p->mu);
+            pthread_cond_signal(&p->cv);
+            pthread_mutex_unlock(&p->mu);
+        }
     }
     return NULL;
 }
@@ -72,6 +78,8 @@ static void par_for(int nthreads, uint32_t n, uint32_t chunk, work_fn fn, void *
     p.chunk = chunk ? chunk : 1;
     atomic_init(&p.next, 0);
     atomic_init(&p.done, 0);
+    pthread_mutex_init(&p.mu, NULL);
+    pthread_cond_init(&p.cv, NULL);
     enum { MAXT = 256 };
     pthread_t th[MAXT];
     worker w[MAXT];
@@ -89,14 +97,24 @@ static void par_for(int nthreads, uint32_t n, uint32_t chunk, work_fn fn, void *
         w[0].tid = 0;
         work_loop(&w[0]);
     }
+    pthread_mutex_lock(&p.mu);
     while (started > 0 && atomic_load(&p.done) < n) {
-        if (o->progress)
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        ts.tv_nsec += 100 * 1000 * 1000;
+        if (ts.tv_nsec >= 1000000000L) {
+            ts.tv_sec++;
+            ts.tv_nsec -= 1000000000L;
+        }
+        pthread_cond_timedwait(&p.cv, &p.mu, &ts);
+        if (o->progress && atomic_load(&p.done) < n)
             o->progress(o->progress_ctx, stage, atomic_load(&p.done), n);
-        struct timespec ts = {0, 50 * 1000 * 1000};
-        nanosleep(&ts, NULL);
     }
+    pthread_mutex_unlock(&p.mu);
     for (int t = 0; t < started; t++)
         pthread_join(th[t], NULL);
+    pthread_mutex_destroy(&p.mu);
+    pthread_cond_destroy(&p.cv);
     if (o->progress)
         o->progress(o->progress_ctx, stage, n, n);
 }

@@ -1,7 +1,13 @@
-/* luxbake: the host half. VENUE.ini + model -> caches, S0, T, S -> VENUE.lpv. */
+/* luxbake: the host half. VENUE.ini + model -> caches, S0, T, S -> VENUE.lpv.
+ * stdout carries `key value` result lines; warnings, progress and errors go to stderr. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
+#include "../bake/bake.h"
+#include "../config/parse.h"
+#include "../core/lpv.h"
 #include "../core/status.h"
 
 static void usage(FILE *f)
@@ -10,6 +16,54 @@ static void usage(FILE *f)
                "[--bounces N|auto] [--threads N] [--seed N]\n"
                "       luxbake --version\n\n"
                "exit status: 0 ok, 1 usage, 2 bad input, 3 I/O failure, 4 out of budget\n");
+}
+
+static void warn(void *ctx, const char *msg)
+{
+    (void)ctx;
+    fprintf(stderr, "luxbake: warning: %s\n", msg);
+}
+
+typedef struct progress_state {
+    double start;
+    int shown;
+} progress_state;
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* One line on stderr, rewritten in place, once the bake has run for a second. */
+static void progress(void *ctx, const char *stage, uint64_t done, uint64_t total)
+{
+    progress_state *p = ctx;
+    double t = now_s() - p->start;
+    if (t < 1.0)
+        return;
+    fprintf(stderr, "\rluxbake: %-8s %3.0f %%  %6.1f s", stage,
+            total ? 100.0 * (double)done / (double)total : 100.0, t);
+    fflush(stderr);
+    p->shown = 1;
+}
+
+static void report_error(const char *file, const lux_diag *d, lux_status s)
+{
+    if (d->line > 0)
+        fprintf(stderr, "%s:%d: %s\n", file, d->line, d->msg[0] ? d->msg : lux_strerror(s));
+    else if (d->section[0])
+        fprintf(stderr, "%s: section %s: %s\n", file, d->section,
+                d->msg[0] ? d->msg : lux_strerror(s));
+    else
+        fprintf(stderr, "%s: %s\n", file, d->msg[0] ? d->msg : lux_strerror(s));
+}
+
+static int bad_flag(const char *flag, const char *val)
+{
+    fprintf(stderr, "luxbake: %s: bad value '%s'\n", flag, val ? val : "");
+    return LUX_EXIT_USAGE;
 }
 
 int main(int argc, char **argv)
@@ -22,8 +76,101 @@ int main(int argc, char **argv)
         printf("luxbake %s\n", LUX_VERSION);
         return LUX_EXIT_OK;
     }
-    usage(stderr);
-    if (argc >= 2)
-        fprintf(stderr, "luxbake: baking is not built yet (issue 3)\n");
-    return LUX_EXIT_USAGE;
+    const char *ini = NULL, *out = NULL;
+    bake_params bp;
+    memset(&bp, 0, sizeof bp);
+    bp.bounces = -2;
+    bp.threads = 2;
+    bp.seed = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        long n;
+        double x;
+        if (a[0] != '-' && ini == NULL) {
+            ini = a;
+            continue;
+        }
+        if (v == NULL) {
+            usage(stderr);
+            return LUX_EXIT_USAGE;
+        }
+        i++;
+        if (strcmp(a, "-o") == 0) {
+            out = v;
+        } else if (strcmp(a, "--spacing") == 0) {
+            if (parse_double(v, &x) != LUX_OK || !(x > 0))
+                return bad_flag(a, v);
+            bp.spacing = x;
+        } else if (strcmp(a, "--rays") == 0) {
+            if (parse_long(v, 1, 1000000, &n) != LUX_OK)
+                return bad_flag(a, v);
+            bp.rays = (int)n;
+        } else if (strcmp(a, "--bounces") == 0) {
+            if (strcmp(v, "auto") == 0)
+                bp.bounces = -1;
+            else if (parse_long(v, 0, 200, &n) == LUX_OK)
+                bp.bounces = (int)n;
+            else
+                return bad_flag(a, v);
+        } else if (strcmp(a, "--threads") == 0) {
+            if (parse_long(v, 1, 256, &n) != LUX_OK)
+                return bad_flag(a, v);
+            bp.threads = (int)n;
+        } else if (strcmp(a, "--seed") == 0) {
+            if (parse_long(v, 0, 4294967295L, &n) != LUX_OK)
+                return bad_flag(a, v);
+            bp.seed = (uint32_t)n;
+        } else {
+            fprintf(stderr, "luxbake: unknown option '%s'\n", a);
+            usage(stderr);
+            return LUX_EXIT_USAGE;
+        }
+    }
+    if (ini == NULL || out == NULL) {
+        usage(stderr);
+        return LUX_EXIT_USAGE;
+    }
+    bake_log log = {warn, NULL};
+    progress_state ps = {now_s(), 0};
+    bp.log = &log;
+    bp.progress = progress;
+    bp.progress_ctx = &ps;
+
+    bake_result r;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    lux_status s = bake_venue(ini, &bp, &r, &d);
+    if (ps.shown)
+        fputc('\n', stderr);
+    if (s != LUX_OK) {
+        report_error(r.errfile, &d, s);
+        bake_result_free(&r);
+        return lux_exit_code(s);
+    }
+    lpv_write_opts wo = {0.0, 16, 9};
+    double err = 0;
+    memset(&d, 0, sizeof d);
+    s = lpv_write(out, &r.v, &wo, &err, &d);
+    if (s != LUX_OK) {
+        report_error(out, &d, s);
+        bake_result_free(&r);
+        return lux_exit_code(s);
+    }
+    const xfer_stats *st = &r.st;
+    printf("caches %u\n", r.v.ncaches);
+    printf("luminaires %u\n", r.v.nlum);
+    printf("triangles %u\n", r.v.ntris);
+    printf("channels %u\n", r.v.nchannels);
+    printf("bounces %u\n", r.v.bake.bounces);
+    printf("last_bounce_energy %.3g\n", (double)r.v.bake.last_bounce_energy);
+    printf("rays %u\n", r.v.bake.rays);
+    printf("spacing %g\n", (double)r.v.bake.spacing);
+    printf("occlusion_rays %llu\n", (unsigned long long)st->occlusion_rays);
+    printf("gather_rays %llu\n", (unsigned long long)st->gather_rays);
+    printf("t_entries %llu\n", (unsigned long long)st->t_nnz);
+    printf("s_error %.3g\n", err);
+    printf("time_ms %.0f\n", 1000.0 * r.seconds);
+    printf("reasons %s\n", r.v.bake.reasons);
+    bake_result_free(&r);
+    return LUX_EXIT_OK;
 }

@@ -1,0 +1,43 @@
+/* The whole bake as one call: venue.ini -> import -> caches -> S0, T, S -> a lux_venue in
+ * heap memory, ready for lpv_write. Errors name the file they come from (the venue file,
+ * the model or an IES file) in bake_result.errfile, with the line in the diag. */
+#ifndef LUX_BAKE_H
+#define LUX_BAKE_H
+
+#include <stdint.h>
+
+#include "../config/venue_ini.h"
+#include "../core/lum.h"
+#include "../core/status.h"
+#include "../core/venue.h"
+#include "caches.h"
+#include "import.h"
+#include "transfer.h"
+
+typedef struct bake_params {
+    double spacing;        /* m; <= 0: venue.ini [bake] spacing */
+    int rays;              /* <= 0: venue.ini [bake] rays */
+    int bounces;           /* -1 auto, >= 0 a count, -2: venue.ini [bake] bounces */
+    int threads;           /* <= 0: 2 */
+    uint32_t seed;
+    const bake_log *log;
+    void (*progress)(void *ctx, const char *stage, uint64_t done, uint64_t total);
+    void *progress_ctx;
+} bake_params;
+
+typedef struct bake_result {
+    lux_venue v;           /* every array heap-owned by the result */
+    cache_set cs;          /* v.caches points into cs.c; cs.area per cache */
+    bake_mesh mesh;        /* v.verts/tris/tri_surface/surfaces point into it */
+    lum_model *lm;         /* (size v.nlum) */
+    lux_ies *ies;          /* (size v.nlum) tables of ies luminaires */
+    xfer_stats st;
+    double seconds;        /* wall clock of the whole bake */
+    char errfile[1024];    /* the file an error is about */
+} bake_result;
+
+/* Bake the venue file at ini_path. r is filled (and must be freed) even on error. */
+lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r, lux_diag *d);
+void bake_result_free(bake_result *r);
+
+#endif

@@ -1,0 +1,355 @@
+/* The bake against closed-form photometry. Every scene is written by the test itself (an
+ * OBJ and a venue.ini in a scratch folder) and baked through bake_venue, the same call
+ * luxbake makes; E at each cache is read from S at full output. */
+#include "harness.h"
+
+#include <stdint.h>
+#include <unistd.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#include "../bake/bake.h"
+
+static char dir[512];
+
+static void scratch(void)
+{
+    const char *t = getenv("LUX_TMP");
+    snprintf(dir, sizeof dir, "%s/bakeXXXXXX", t ? t : "/tmp");
+    if (mkdtemp(dir) == NULL)
+        snprintf(dir, sizeof dir, "/tmp");
+}
+
+static void put(const char *name, const char *text)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    FILE *f = fopen(p, "w");
+    if (f) {
+        fputs(text, f);
+        fclose(f);
+    }
+}
+
+typedef struct capture {
+    char text[4096];
+} capture;
+
+static void on_warn(void *ctx, const char *msg)
+{
+    capture *c = ctx;
+    size_t n = strlen(c->text);
+    snprintf(c->text + n, sizeof c->text - n, "%s\n", msg);
+}
+
+static lux_status bake(const char *ini, double spacing, int rays, bake_result *r, capture *cap)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/%s", dir, ini);
+    static capture none;
+    bake_log log = {on_warn, cap ? cap : &none};
+    bake_params bp;
+    memset(&bp, 0, sizeof bp);
+    bp.spacing = spacing;
+    bp.rays = rays;
+    bp.bounces = -2;
+    bp.threads = 2;
+    bp.seed = 7;
+    bp.log = &log;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    lux_status s = bake_venue(p, &bp, r, &d);
+    if (s != LUX_OK)
+        fprintf(stderr, "bake %s: %s:%d: %s\n", ini, r->errfile, d.line, d.msg);
+    return s;
+}
+
+/* An axis-aligned box x in [-a, a], y in [0, h], z in [-b, b] as 12 triangles. */
+static void box_obj(char *out, size_t cap, double a, double h, double b, const char *mtl)
+{
+    snprintf(out, cap,
+             "mtllib scene.mtl\nusemtl %s\n"
+             "v %g 0 %g\nv %g 0 %g\nv %g 0 %g\nv %g 0 %g\n"
+             "v %g %g %g\nv %g %g %g\nv %g %g %g\nv %g %g %g\n"
+             "f 1 2 3\nf 1 3 4\nf 5 7 6\nf 5 8 7\n"
+             "f 1 5 6\nf 1 6 2\nf 2 6 7\nf 2 7 3\nf 3 7 8\nf 3 8 4\nf 4 8 5\nf 4 5 1\n",
+             mtl, -a, -b, a, -b, a, b, -a, b, -a, h, -b, a, h, -b, a, h, b, -a, h, b);
+}
+
+/* Lambertian point source I0 = 1000 cd, 3 m above the centre of a black 4 x 4 m plane:
+ * E = I0 cos^2 / d^2 = I0 h^2 / d^4. */
+TEST(lambertian_over_black_plane)
+{
+    put("scene.mtl", "newmtl black\nKd 0 0 0\n");
+    put("plane.obj", "mtllib scene.mtl\nusemtl black\n"
+                     "v -2 0 -2\nv 2 0 -2\nv 2 0 2\nv -2 0 2\nf 1 3 2\nf 1 4 3\n");
+    put("plane.ini", "[venue]\nmodel = plane.obj\n[luminaire L]\ntype = lambertian\n"
+                     "position = 0, 3, 0\nintensity = 1000\n");
+    bake_result r;
+    if (bake("plane.ini", 0.25, 64, &r, NULL) != LUX_OK) {
+        CHECK(0);
+        bake_result_free(&r);
+        return;
+    }
+    CHECK_EQ_INT(r.v.nchannels, 1);
+    CHECK_EQ_INT(r.v.bake.bounces, 0);
+    CHECK(strstr(r.v.bake.reasons, "black") != NULL);
+    CHECK(r.v.ncaches > 100);
+    int up = 0;
+    double worst = 0;
+    for (uint32_t i = 0; i < r.v.ncaches; i++) {
+        const lux_cache *c = &r.v.caches[i];
+        if (c->n[1] < 0.99f)
+            continue; /* the underside sees no luminaire and gets no caches */
+        up++;
+        double dx = c->p[0], dy = 3.0 - c->p[1], dz = c->p[2];
+        double d2 = dx * dx + dy * dy + dz * dz;
+        double want = 1000.0 * dy * dy / (d2 * d2);
+        double rel = fabs(r.v.S[i] - want) / want;
+        if (rel > worst)
+            worst = rel;
+    }
+    CHECK_EQ_INT(up, r.v.ncaches);
+    CHECK(worst <= 0.005);
+    if (worst > 0.005)
+        fprintf(stderr, "worst relative error %.4g\n", worst);
+    bake_result_free(&r);
+}
+
+/* Area-weighted mean of E over the caches (channel ch, luminaire 0). */
+static double area_mean(const bake_result *r, uint32_t ch)
+{
+    double s = 0, a = 0;
+    for (uint32_t i = 0; i < r->v.ncaches; i++) {
+        s += (double)r->cs.area[i] * r->v.S[(size_t)ch * r->v.ncaches + i];
+        a += r->cs.area[i];
+    }
+    return s / a;
+}
+
+/* Isotropic 10 000 lm at the centre of a closed 4 m cube, reflectance 0.5: the area mean
+ * of the total illuminance is Phi/A + rho Phi / (A (1 - rho)) = 208.33 lx. */
+TEST(isotropic_in_grey_cube)
+{
+    char obj[2048];
+    put("scene.mtl", "newmtl grey\nKd 0.8 0.8 0.8\n");
+    box_obj(obj, sizeof obj, 2, 4, 2, "grey");
+    put("cube.obj", obj);
+    put("cube.ini", "[venue]\nmodel = cube.obj\n[material grey]\nreflectance = 0.5\n"
+                    "[luminaire bulb]\ntype = isotropic\nposition = 0, 2, 0\nflux = 10000\n");
+    bake_result r;
+    if (bake("cube.ini", 0.4, 256, &r, NULL) != LUX_OK) {
+        CHECK(0);
+        bake_result_free(&r);
+        return;
+    }
+    double A = 96.0, phi = 10000.0, rho = 0.5;
+    CHECK_EQ_INT(r.v.nchannels, 1);
+    CHECK(r.v.bake.bounces >= 8);
+    CHECK(strstr(r.v.bake.reasons, "no visibility rays") != NULL); /* convex shell */
+    double sa = 0;
+    for (uint32_t i = 0; i < r.v.ncaches; i++)
+        sa += r.cs.area[i];
+    CHECK_REL(sa, A, 1e-3); /* cache areas tile the inner faces */
+    CHECK_REL(area_mean(&r, 0), phi / A + rho * phi / (A * (1 - rho)), 0.01);
+    bake_result_free(&r);
+}
+
+/* The same cube with coloured walls: three channels, each channel's mean by its own rho. */
+TEST(coloured_cube_three_channels)
+{
+    char obj[2048];
+    put("scene.mtl", "newmtl paint\nKd 0.6 0.3 0.1\n");
+    box_obj(obj, sizeof obj, 2, 4, 2, "paint");
+    put("ccube.obj", obj);
+    put("ccube.ini", "[venue]\nmodel = ccube.obj\n"
+                     "[luminaire bulb]\ntype = isotropic\nposition = 0, 2, 0\nflux = 10000\n");
+    bake_result r;
+    if (bake("ccube.ini", 0.5, 128, &r, NULL) != LUX_OK) {
+        CHECK(0);
+        bake_result_free(&r);
+        return;
+    }
+    CHECK_EQ_INT(r.v.nchannels, 3);
+    CHECK(strstr(r.v.bake.reasons, "3 channels") != NULL);
+    const double A = 96.0, phi = 10000.0, rho[3] = {0.6, 0.3, 0.1};
+    for (uint32_t ch = 0; ch < 3; ch++)
+        CHECK_REL(area_mean(&r, ch), phi / A + rho[ch] * phi / (A * (1 - rho[ch])), 0.015);
+    bake_result_free(&r);
+}
+
+/* Form factor from a point to a parallel rectangle [0,a] x [0,b] at height h, the point
+ * below the corner: F = 1/(2 pi) (A/sqrt(1+A^2) atan(B/sqrt(1+A^2)) + B/sqrt(1+B^2)
+ * atan(A/sqrt(1+B^2))), A = a/h, B = b/h; signed corner sums give any offset. */
+static double ff_corner(double a, double b, double h)
+{
+    double sg = (a < 0 ? -1 : 1) * (b < 0 ? -1 : 1);
+    double A = fabs(a) / h, B = fabs(b) / h;
+    double sa = sqrt(1 + A * A), sb = sqrt(1 + B * B);
+    return sg * (A / sa * atan(B / sa) + B / sb * atan(A / sb)) / (2 * M_PI);
+}
+
+static double ff_rect(double x0, double x1, double z0, double z1, double h)
+{
+    return ff_corner(x1, z1, h) - ff_corner(x0, z1, h) - ff_corner(x1, z0, h) +
+           ff_corner(x0, z0, h);
+}
+
+/* A 1 x 1 m panel of 1000 cd/m^2 centred on the ceiling of a black 4 x 4 x 3 m room:
+ * floor E = pi L F. */
+TEST(area_source_black_room)
+{
+    char obj[2048];
+    put("scene.mtl", "newmtl black\nKd 0 0 0\n");
+    box_obj(obj, sizeof obj, 2, 3, 2, "black");
+    put("room.obj", obj);
+    put("room.ini", "[venue]\nmodel = room.obj\n[luminaire panel]\ntype = area\n"
+                    "position = 0, 2.999, 0\naim = 0, 0, 0\nsize = 1, 1\nluminance = 1000\n");
+    bake_result r;
+    if (bake("room.ini", 0.3, 16, &r, NULL) != LUX_OK) {
+        CHECK(0);
+        bake_result_free(&r);
+        return;
+    }
+    CHECK_EQ_INT(r.v.bake.bounces, 0);
+    int nfloor = 0;
+    double worst = 0;
+    for (uint32_t i = 0; i < r.v.ncaches; i++) {
+        const lux_cache *c = &r.v.caches[i];
+        if (c->n[1] < 0.99f)
+            continue;
+        nfloor++;
+        double h = 2.999 - c->p[1];
+        double F = ff_rect(-0.5 - c->p[0], 0.5 - c->p[0], -0.5 - c->p[2], 0.5 - c->p[2], h);
+        double want = M_PI * 1000.0 * F;
+        double rel = fabs(r.v.S[i] - want) / want;
+        if (rel > worst)
+            worst = rel;
+    }
+    CHECK(nfloor > 50);
+    CHECK(worst <= 0.01);
+    if (worst > 0.01)
+        fprintf(stderr, "worst relative error %.4g\n", worst);
+    bake_result_free(&r);
+}
+
+/* A closed tessellated sphere, rho = 0.8, isotropic source at the centre: the indirect
+ * illuminance is Phi rho / (A (1 - rho)) everywhere; bounces = auto must get there. */
+TEST(sphere_indirect_uniform)
+{
+    enum { NU = 48, NV = 24 };
+    const double R = 2.0;
+    static char obj[NU * NV * 80 + 4096];
+    size_t n = (size_t)snprintf(obj, sizeof obj, "mtllib scene.mtl\nusemtl wall\n");
+    double pv[(NV + 1) * NU][3];
+    for (int j = 0; j <= NV; j++)
+        for (int i = 0; i < NU; i++) {
+            double th = M_PI * j / NV, ph = 2 * M_PI * i / NU;
+            double *v = pv[j * NU + i];
+            v[0] = R * sin(th) * cos(ph);
+            v[1] = R * cos(th);
+            v[2] = R * sin(th) * sin(ph);
+            n += (size_t)snprintf(obj + n, sizeof obj - n, "v %.9f %.9f %.9f\n", v[0], v[1], v[2]);
+        }
+    double area = 0;
+    for (int j = 0; j < NV; j++)
+        for (int i = 0; i < NU; i++) {
+            int a = j * NU + i, b = j * NU + (i + 1) % NU, c = a + NU, d = b + NU;
+            int tri[2][3] = {{a, c, b}, {b, c, d}};
+            for (int t = 0; t < 2; t++) {
+                if ((j == 0 && t == 0) || (j == NV - 1 && t == 1))
+                    continue; /* the pole rows are fans */
+                const double *p0 = pv[tri[t][0]], *p1 = pv[tri[t][1]], *p2 = pv[tri[t][2]];
+                double e1[3], e2[3];
+                for (int k = 0; k < 3; k++) {
+                    e1[k] = p1[k] - p0[k];
+                    e2[k] = p2[k] - p0[k];
+                }
+                double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2],
+                       cz = e1[0] * e2[1] - e1[1] * e2[0];
+                area += 0.5 * sqrt(cx * cx + cy * cy + cz * cz);
+                n += (size_t)snprintf(obj + n, sizeof obj - n, "f %d %d %d\n", tri[t][0] + 1,
+                                      tri[t][1] + 1, tri[t][2] + 1);
+            }
+        }
+    put("scene.mtl", "newmtl wall\nKd 0.8 0.8 0.8\n");
+    put("sphere.obj", obj);
+    put("sphere.ini", "[venue]\nmodel = sphere.obj\n[bake]\nbounces = auto\n"
+                      "[luminaire bulb]\ntype = isotropic\nposition = 0, 0, 0\nflux = 10000\n");
+    bake_result r;
+    if (bake("sphere.ini", 0.35, 256, &r, NULL) != LUX_OK) {
+        CHECK(0);
+        bake_result_free(&r);
+        return;
+    }
+    const double phi = 10000.0, rho = 0.8;
+    const double want = phi * rho / (area * (1 - rho));
+    /* direct light from the isotropic source, I cos / d^2, computed here */
+    double worst = 0;
+    for (uint32_t i = 0; i < r.v.ncaches; i++) {
+        const lux_cache *c = &r.v.caches[i];
+        double d2 = 0, dot = 0;
+        for (int k = 0; k < 3; k++) {
+            d2 += (double)c->p[k] * c->p[k];
+            dot += -(double)c->p[k] * c->n[k];
+        }
+        double direct = phi / (4 * M_PI) * dot / (sqrt(d2) * d2);
+        double rel = fabs(r.v.S[i] - direct - want) / want;
+        if (rel > worst)
+            worst = rel;
+    }
+    CHECK(r.v.bake.bounces >= 20);
+    CHECK(r.v.bake.last_bounce_energy < 1e-3);
+    CHECK(worst <= 0.02);
+    fprintf(stderr, "sphere: %u caches, %u bounces, worst indirect error %.4g\n",
+            r.v.ncaches, r.v.bake.bounces, worst);
+    bake_result_free(&r);
+}
+
+/* A narrow spot aimed at a wall through a small plate right in front of it: every cache
+ * inside its beam is on the wall behind the plate, so none sees it and the bake says so. */
+TEST(blocked_luminaire_warns)
+{
+    char obj[4096];
+    put("scene.mtl", "newmtl grey\nKd 0.5 0.5 0.5\n");
+    box_obj(obj, sizeof obj, 2, 3, 2, "grey");
+    size_t n = strlen(obj);
+    snprintf(obj + n, sizeof obj - n, "g plate\nv 0.1 1.2 -0.3\nv 0.1 1.8 -0.3\n"
+             "v 0.1 1.8 0.3\nv 0.1 1.2 0.3\nf 9 10 11\nf 9 11 12\n");
+    put("shut.obj", obj);
+    put("shut.ini", "[venue]\nmodel = shut.obj\n[bake]\nbounces = 2\n"
+                    "[luminaire hidden]\ntype = spot\nposition = 0, 1.5, 0\naim = 2, 1.5, 0\n"
+                    "intensity = 1000\nbeam = 30\nfield = 40\n"
+                    "[luminaire open]\ntype = isotropic\nposition = 1, 2, 1\nintensity = 100\n");
+    bake_result r;
+    capture cap = {""};
+    if (bake("shut.ini", 0.4, 32, &r, &cap) != LUX_OK) {
+        CHECK(0);
+        bake_result_free(&r);
+        return;
+    }
+    CHECK(strstr(cap.text, "luminaire hidden: its light is blocked at every cache") != NULL);
+    CHECK(strstr(cap.text, "luminaire open") == NULL);
+    CHECK(strstr(r.v.bake.reasons, "visibility traced") != NULL);
+    CHECK_EQ_INT(r.v.bake.bounces, 2);
+    /* direct light of the hidden spot is zero everywhere, bounced light too */
+    double sum = 0;
+    for (uint32_t i = 0; i < r.v.ncaches; i++)
+        sum += r.v.S[i];
+    CHECK(sum == 0.0);
+    bake_result_free(&r);
+}
+
+int main(void)
+{
+    scratch();
+    RUN(lambertian_over_black_plane);
+    RUN(isotropic_in_grey_cube);
+    RUN(coloured_cube_three_channels);
+    RUN(area_source_black_room);
+    RUN(sphere_indirect_uniform);
+    RUN(blocked_luminaire_warns);
+    return TEST_DONE();
+}
