@@ -70,6 +70,12 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     char path[1024];
     join_path(path, sizeof path, ini_path, cfg.model);
     s = import_model(path, cfg.unit_m, &r->mesh, d);
+    if (s == LUX_ENOENT || s == LUX_EIO) { /* point at the line that names it */
+        char why[sizeof d->msg];
+        snprintf(why, sizeof why, "%s", d ? d->msg : "");
+        s = lux_diag_set(d, s, cfg.model_line, NULL, "model %.60s: %.150s", cfg.model, why);
+        goto out;
+    }
     if (s != LUX_OK) {
         snprintf(r->errfile, sizeof r->errfile, "%s", path);
         goto out;

@@ -250,7 +250,7 @@ lux_status import_model(const char *path, double unit_m, bake_mesh *m, lux_diag 
     FILE *f = fopen(path, "rb");
     if (f == NULL)
         return lux_diag_set(d, errno == ENOENT ? LUX_ENOENT : LUX_EIO, 0, NULL,
-                            "cannot open the model: %s", strerror(errno));
+                            "cannot open: %s", strerror(errno));
     fclose(f);
     lux_status s = obj_prescan(path, d);
     if (s != LUX_OK)

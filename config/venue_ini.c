@@ -432,7 +432,11 @@ static int handler(void *user, const char *section, const char *key, const char 
     if (section[0] == '\0')
         return fail(p, LUX_EINVAL, "key '%s' before any section", key, NULL);
     if (p->nkeys == 0 || strcmp(section, p->section) != 0) {
-        if (!begin_section(p, section))
+        int line = p->line; /* a section's own errors name its header line */
+        p->line = p->last_header;
+        int ok = begin_section(p, section);
+        p->line = line;
+        if (!ok)
             return 0;
     }
     for (int i = 0; i < p->nkeys; i++)
