@@ -38,6 +38,7 @@ typedef struct parser {
     int nkeys;
     int seen_venue, seen_bake, seen_output;
     int last_header;              /* line of the last [section] header read */
+    int header_pending;           /* a header was read since the last key */
     /* reader state */
     FILE *f;
     const char *text;
@@ -64,8 +65,10 @@ static char *note_chunk(parser *p, char *s)
         const char *q = s;
         while (*q == ' ' || *q == '\t')
             q++;
-        if (*q == '[')
+        if (*q == '[') {
             p->last_header = p->line;
+            p->header_pending = 1;
+        }
     }
     size_t n = strlen(s);
     p->at_line_start = n > 0 && s[n - 1] == '\n';
@@ -431,7 +434,8 @@ static int handler(void *user, const char *section, const char *key, const char 
         return fail(p, LUX_EFORMAT, "line longer than %s bytes", "199", NULL);
     if (section[0] == '\0')
         return fail(p, LUX_EINVAL, "key '%s' before any section", key, NULL);
-    if (p->nkeys == 0 || strcmp(section, p->section) != 0) {
+    if (p->header_pending || p->nkeys == 0 || strcmp(section, p->section) != 0) {
+        p->header_pending = 0;
         int line = p->line; /* a section's own errors name its header line */
         p->line = p->last_header;
         int ok = begin_section(p, section);

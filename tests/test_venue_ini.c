@@ -1,0 +1,128 @@
+/* venue.ini parsing: defaults, derived values (aim point -> unit direction, colour
+ * normalised to luminance 1, area panel photometry), patch defaults, and refusals with the
+ * line of the problem. */
+#include "harness.h"
+
+#include "../config/venue_ini.h"
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+static vcfg_material mats[8];
+static vcfg_luminaire lums[8];
+static lux_view views[4];
+
+static lux_status parse(const char *text, venue_cfg *c, lux_diag *d)
+{
+    venue_cfg_init(c, mats, 8, lums, 8, views, 4);
+    memset(d, 0, sizeof *d);
+    return venue_ini_parse(text, c, d);
+}
+
+TEST(defaults_and_derived_values)
+{
+    venue_cfg c;
+    lux_diag d;
+    lux_status s = parse("[venue]\nmodel = m.obj\nunit = cm\nup = z\n"
+                         "[luminaire A]\ntype = spot\nposition = 0, 0, 3\naim = 3, 4, 3\n"
+                         "intensity = 500\nbeam = 20\ncolor = 2, 1, 0.5\n"
+                         "[luminaire B]\ntype = area\nposition = 0, 0, 2.9\nsize = 0.5, 2\n"
+                         "luminance = 100 ; cd/m2\n"
+                         "[view v]\neye = 0, -5, 1.7\ntarget = 0, 0, 1\n",
+                         &c, &d);
+    CHECK_EQ_INT(s, LUX_OK);
+    if (s != LUX_OK) {
+        fprintf(stderr, "line %d: %s\n", d.line, d.msg);
+        return;
+    }
+    CHECK_NEAR(c.unit_m, 0.01, 1e-12);
+    CHECK_EQ_INT(c.up, 2);
+    CHECK_EQ_INT(c.memory, 64u << 20);
+    CHECK_NEAR(c.spacing, 0.25, 0);
+    CHECK_EQ_INT(c.rays, 1000);
+    CHECK_EQ_INT(c.bounces, -1);
+    CHECK_EQ_INT(c.nlums, 2);
+    const lux_luminaire *a = &c.lums[0].l, *b = &c.lums[1].l;
+    CHECK_NEAR(a->aim[0], 0.6, 1e-6); /* (3, 4, 0) / 5 */
+    CHECK_NEAR(a->aim[1], 0.8, 1e-6);
+    CHECK_NEAR(a->aim[2], 0.0, 1e-6);
+    CHECK_NEAR(a->field_deg, 30.0, 1e-5); /* 1.5 beam */
+    double y = 0.2126 * a->color[0] + 0.7152 * a->color[1] + 0.0722 * a->color[2];
+    CHECK_NEAR(y, 1.0, 1e-6);
+    CHECK_NEAR(a->color[0] / a->color[1], 2.0, 1e-6);
+    /* patch defaults: unit 1, register = index, linear, 10000 */
+    CHECK_EQ_INT(a->unit_id, 1);
+    CHECK_EQ_INT(a->reg, 0);
+    CHECK_EQ_INT(b->reg, 1);
+    CHECK_EQ_INT(b->curve, LUX_CURVE_LINEAR);
+    CHECK_EQ_INT(b->scale, 10000);
+    CHECK_EQ_INT(a->candidate_set, -1);
+    /* area: default aim is down the up axis; peak = L A, flux = pi L A */
+    CHECK_NEAR(b->aim[2], -1.0, 0);
+    CHECK_NEAR(b->peak_cd, 100.0, 1e-4);
+    CHECK_NEAR(b->flux_lm, M_PI * 100.0, 1e-3);
+    CHECK_EQ_INT(b->color[0] == 1.0f && b->color[1] == 1.0f && b->color[2] == 1.0f, 1);
+    CHECK_EQ_INT(c.nviews, 1);
+    CHECK_NEAR(c.views[0].fov_deg, 50.0, 0);
+}
+
+/* Each bad file gives its status and the line of the problem. */
+TEST(refusals_name_the_line)
+{
+    static const struct {
+        const char *text;
+        int line;
+        const char *msg;
+    } cases[] = {
+        {"[venue]\nmodel = m.obj\n[material x]\nreflectance = 0.995\n", 4, "outside [0, 0.99]"},
+        {"[venue]\nmodel = m.obj\n[material x]\nreflectance = -0.1, 0.2, 0.3\n", 4, "outside"},
+        {"[venue]\nmodel = m.obj\ncolour = 1\n", 3, "unknown key 'colour'"},
+        {"[venue]\nmodel = m.obj\n\n[stage]\nx = 1\n", 4, "unknown section [stage]"},
+        {"[venue]\nmodel = m.obj\n[candidates c]\nspacing = 1\n", 3, "not supported yet"},
+        {"[venue]\nmodel = m.obj\nunit = furlong\n", 3, "expected m, cm"},
+        {"[venue]\nmodel = m.obj\n[bake]\nrays = 10x\n", 4, "rays"},
+        {"[venue]\nmodel = m.obj\n[bake]\nspacing = nan\n", 4, "spacing"},
+        {"[venue]\nmodel = m.obj\n[luminaire a]\ntype = spot\nposition = 0,0,0\n"
+         "intensity = 1\n", 3, "spot needs beam"},
+        {"[venue]\nmodel = m.obj\n[luminaire a]\ntype = isotropic\nposition = 0,0,0\n"
+         "intensity = 1\nbeam = 20\n", 3, "beam does not apply"},
+        {"[venue]\nmodel = m.obj\n[luminaire a]\ntype = lambertian\nposition = 0,0,0\n"
+         "intensity = 1\naim = 0,0,0\n", 3, "aim point equals"},
+        {"[venue]\nmodel = m.obj\n[luminaire a]\ntype = isotropic\nposition = 0,0,0\n"
+         "intensity = 1\n[luminaire a]\ntype = isotropic\n", 7, "given twice"},
+        {"[venue]\nmodel = m.obj\n[luminaire a]\ntype = isotropic\nposition = 0,0,0\n"
+         "intensity = 1\nregister = 70000\n", 7, "register"},
+        {"[venue]\nmodel = m.obj\nmodel = n.obj\n", 3, "given twice"},
+        {"[venue]\nname = x\n", 0, "model = is required"},
+        {"[venue]\nmodel = m.obj\nthis line has no equals sign\n", 3, "key = value"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        venue_cfg c;
+        lux_diag d;
+        lux_status s = parse(cases[i].text, &c, &d);
+        CHECK(s == LUX_EINVAL || s == LUX_EFORMAT);
+        if (cases[i].line > 0)
+            CHECK_EQ_INT(d.line, cases[i].line);
+        if (strstr(d.msg, cases[i].msg) == NULL) {
+            th_failed_checks++;
+            fprintf(stderr, "case %zu: message '%s' lacks '%s'\n", i, d.msg, cases[i].msg);
+        }
+    }
+}
+
+TEST(missing_file)
+{
+    venue_cfg c;
+    lux_diag d;
+    venue_cfg_init(&c, mats, 8, lums, 8, views, 4);
+    CHECK_EQ_INT(venue_ini_load("/nonexistent/venue.ini", &c, &d), LUX_ENOENT);
+}
+
+int main(void)
+{
+    RUN(defaults_and_derived_values);
+    RUN(refusals_name_the_line);
+    RUN(missing_file);
+    return TEST_DONE();
+}
