@@ -602,7 +602,9 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
         for (int k = 0; k < cap; k++) {
             x.cur = cur;
             x.nxt = nxt;
-            par_for(nt, nc, 32, bounce_work, &x, o, "bounces");
+            xfer_opts quiet = *o;
+            quiet.progress = NULL;
+            par_for(nt, nc, 32, bounce_work, &x, &quiet, "bounces");
             double add[3] = {0, 0, 0};
             for (uint32_t ch = 0; ch < nch; ch++)
                 for (uint32_t i = 0; i < nc; i++) {
@@ -628,6 +630,8 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
             float *tmp = cur;
             cur = nxt;
             nxt = tmp;
+            if (o->progress) /* total 0: a count, the end is not known in advance */
+                o->progress(o->progress_ctx, "bounce", (uint64_t)bounces, 0);
             if (o->bounces < 0 && small)
                 break;
         }
@@ -661,6 +665,17 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
     for (size_t r = 0; r < m_rows; r++)
         for (uint32_t j = 0; j < nlum; j++)
             S[(size_t)j * m_rows + r] = Sacc[r * nlum + j];
+    /* Entries below 1e-9 of their column's peak are float noise of the series (light
+     * leaking through a crack at 1e-12 lux); zero them so no cache's row consists only of
+     * values the .lpv cannot represent, which would make its recorded error meaningless. */
+    for (uint32_t j = 0; j < nlum; j++) {
+        float *col = &S[(size_t)j * m_rows], mx = 0;
+        for (size_t r = 0; r < m_rows; r++)
+            mx = fmaxf(mx, col[r]);
+        for (size_t r = 0; r < m_rows; r++)
+            if (col[r] < 1e-9f * mx)
+                col[r] = 0;
+    }
     free(Sacc);
     info->channels = nch;
     info->bounces = (uint32_t)bounces;

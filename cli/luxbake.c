@@ -43,8 +43,11 @@ static void progress(void *ctx, const char *stage, uint64_t done, uint64_t total
     double t = now_s() - p->start;
     if (t < 1.0)
         return;
-    fprintf(stderr, "\rluxbake: %-8s %3.0f %%  %6.1f s", stage,
-            total ? 100.0 * (double)done / (double)total : 100.0, t);
+    if (total)
+        fprintf(stderr, "\rluxbake: %-8s %3.0f %%  %6.1f s", stage,
+                100.0 * (double)done / (double)total, t);
+    else
+        fprintf(stderr, "\rluxbake: %-8s %5llu  %6.1f s", stage, (unsigned long long)done, t);
     fflush(stderr);
     p->shown = 1;
 }
