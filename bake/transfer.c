@@ -127,11 +127,13 @@ typedef struct tctx {
     const cache_set *cs;
     const lum_model *lm;
     uint32_t nlum, nch, nc;
+    uint32_t nlp;       /* nlum padded to a multiple of 8: the row stride below */
     int vis, rays, area_samples;
     uint32_t seed;
     float eps;
     const lux_luminaire *desc;
-    float *S0;          /* [ch][i][j]: (size nch*nc*nlum) */
+    float *S0;          /* [ch][i][j]: (size nch*nc*nlp) */
+    int32_t *cellc;     /* (size 3*nc) grid cell of each cache */
     double *unocc;      /* [tid][j] unoccluded direct sums */
     double *seen;       /* [tid][j] visible direct sums */
     atomic_ullong occl_rays, gather_rays, lost;
@@ -181,7 +183,7 @@ static void direct_work(void *vctx, int tid, uint32_t b, uint32_t e)
             unocc[j] += all;
             seen[j] += sum;
             for (uint32_t ch = 0; ch < x->nch; ch++)
-                x->S0[((size_t)ch * nc + i) * nl + j] =
+                x->S0[((size_t)ch * nc + i) * x->nlp + j] =
                     (float)(sum * (x->nch == 1 ? 1.0 : (double)x->desc[j].color[ch]));
         }
     }
@@ -254,27 +256,31 @@ static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
             for (int dz = -1; dz <= 1; dz++)
                 for (int dy = -1; dy <= 1; dy++)
                     for (int dx = -1; dx <= 1; dx++) {
-                        int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz}, qc[3];
+                        int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
                         for (int32_t j = cache_hash_first(g, q); j >= 0; j = g->next[j]) {
-                            cache_hash_cell(g, caches[j].p, qc);
+                            const int32_t *qc = &x->cellc[3 * (size_t)j];
                             if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
                                 continue;
-                            double w = interp_weight(&caches[j], hx, hn);
+                            /* cheap rejections first: dist >= |x - c| and the normal
+                             * term; interp_weight is the reference for what passes */
+                            const lux_cache *cj = &caches[j];
+                            float ex = hx[0] - cj->p[0], ey = hx[1] - cj->p[1],
+                                  ez = hx[2] - cj->p[2];
+                            float nd = cj->n[0] * hn[0] + cj->n[1] * hn[1] + cj->n[2] * hn[2];
+                            if (!(nd > 0))
+                                continue;
+                            double w = ex * ex + ey * ey + ez * ez < cj->r * cj->r
+                                           ? interp_weight(cj, hx, hn)
+                                           : 0.0;
                             if (w > 0 && nw < MAXW) {
                                 wi[nw] = (uint32_t)j;
                                 wv[nw++] = w;
                                 wsum += w;
-                            } else if (w <= 0) {
-                                const float *cn = caches[j].n;
-                                if (cn[0] * hn[0] + cn[1] * hn[1] + cn[2] * hn[2] > 0) {
-                                    double dd = 0;
-                                    for (int k = 0; k < 3; k++)
-                                        dd += (double)(caches[j].p[k] - hx[k]) *
-                                              (caches[j].p[k] - hx[k]);
-                                    if (dd < near_d) {
-                                        near_d = dd;
-                                        near = j;
-                                    }
+                            } else if (w <= 0) { /* facing, out of reach: the fallback */
+                                double dd = (double)ex * ex + (double)ey * ey + (double)ez * ez;
+                                if (dd < near_d) {
+                                    near_d = dd;
+                                    near = j;
                                 }
                             }
                         }
@@ -329,25 +335,34 @@ static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
     atomic_fetch_add(&x->lost, lost);
 }
 
+typedef float v8f __attribute__((vector_size(32), aligned(4)));
+
+/* out[0..8 n8) = sum_q t[q] src_q[0..8 n8): one row of T times the current bounce. Built
+ * for AVX2 and for the baseline, picked at load time. */
+__attribute__((target_clones("avx2", "default")))
+static void row_gather(float *out, const float *base, const uint32_t *rc, const float *rv,
+                       uint32_t nent, uint32_t nch, uint32_t ch, size_t stride, uint32_t n8)
+{
+    v8f *o = (v8f *)out;
+    for (uint32_t k = 0; k < n8; k++)
+        o[k] = (v8f){0, 0, 0, 0, 0, 0, 0, 0};
+    for (uint32_t q = 0; q < nent; q++) {
+        const float tv = rv[(size_t)q * nch + ch];
+        const v8f *src = (const v8f *)(base + rc[q] * stride);
+        for (uint32_t k = 0; k < n8; k++)
+            o[k] += tv * src[k];
+    }
+}
+
 static void bounce_work(void *vctx, int tid, uint32_t b, uint32_t e)
 {
     (void)tid;
     tctx *x = vctx;
-    const uint32_t nc = x->nc, nl = x->nlum, nch = x->nch;
-    for (uint32_t i = b; i < e; i++) {
-        for (uint32_t ch = 0; ch < nch; ch++) {
-            float *out = &x->nxt[((size_t)ch * nc + i) * nl];
-            memset(out, 0, nl * sizeof *out);
-            const uint32_t *rc = x->row_c[i];
-            const float *rv = x->row_v[i];
-            for (uint32_t q = 0; q < x->row_n[i]; q++) {
-                const float tv = rv[(size_t)q * nch + ch];
-                const float *src = &x->cur[((size_t)ch * nc + rc[q]) * nl];
-                for (uint32_t j = 0; j < nl; j++)
-                    out[j] += tv * src[j];
-            }
-        }
-    }
+    const uint32_t nc = x->nc, nlp = x->nlp, nch = x->nch;
+    for (uint32_t i = b; i < e; i++)
+        for (uint32_t ch = 0; ch < nch; ch++)
+            row_gather(&x->nxt[((size_t)ch * nc + i) * nlp], &x->cur[(size_t)ch * nc * nlp],
+                       x->row_c[i], x->row_v[i], x->row_n[i], nch, ch, nlp, nlp / 8);
 }
 
 /* Can anything occlude a luminaire point from a cache? Not when the model is a convex
@@ -483,7 +498,9 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
     st->visibility = x.vis;
 
     const uint32_t nc = x.nc, nch = x.nch;
-    const size_t mS = (size_t)nch * nc * nlum;
+    x.nlp = (nlum + 7) / 8 * 8;
+    const uint32_t nlp = x.nlp;
+    const size_t mS = (size_t)nch * nc * nlp; /* padded working layout */
     float *S0 = calloc(mS, sizeof *S0);
     x.unocc = calloc((size_t)nt * nlum, sizeof *x.unocc);
     x.seen = calloc((size_t)nt * nlum, sizeof *x.seen);
@@ -524,7 +541,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
     for (uint32_t ch = 0; ch < nch; ch++)
         for (uint32_t i = 0; i < nc; i++)
             for (uint32_t j = 0; j < nlum; j++)
-                total[ch] += (double)area[i] * Sacc[((size_t)ch * nc + i) * nlum + j];
+                total[ch] += (double)area[i] * Sacc[((size_t)ch * nc + i) * nlp + j];
     int bounces = 0;
     double last = 0;
     lux_status rc = LUX_OK;
@@ -569,15 +586,21 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
                 for (int k = 0; k < 3; k++)
                     x.tri_n[3 * (size_t)t + (size_t)k] = (float)(len > 0 ? n[k] / len : 0);
             }
-            for (uint32_t i = 0; i < nc; i++)
+            x.cellc = malloc((size_t)nc * 3 * sizeof *x.cellc);
+            ok = x.cellc != NULL;
+            for (uint32_t i = 0; ok && i < nc; i++) {
                 cache_hash_insert(&x.grid, i, cs->c[i].p);
+                cache_hash_cell(&x.grid, cs->c[i].p, &x.cellc[3 * (size_t)i]);
+            }
             t0 = now_s();
-            par_for(nt, nc, 8, gather_work, &x, o, "gather");
+            if (ok)
+                par_for(nt, nc, 8, gather_work, &x, o, "gather");
             st->gather_s = now_s() - t0;
             st->gather_rays = atomic_load(&x.gather_rays);
             st->lost_hits = atomic_load(&x.lost);
-            ok = !atomic_load(&x.oom);
+            ok = ok && !atomic_load(&x.oom);
         }
+        free(x.cellc);
         for (int t = 0; x.acc && t < nt; t++) {
             free(x.acc[t]);
             free(x.touched[t]);
@@ -608,8 +631,8 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
             double add[3] = {0, 0, 0};
             for (uint32_t ch = 0; ch < nch; ch++)
                 for (uint32_t i = 0; i < nc; i++) {
-                    const float *row = &nxt[((size_t)ch * nc + i) * nlum];
-                    float *acc = &Sacc[((size_t)ch * nc + i) * nlum];
+                    const float *row = &nxt[((size_t)ch * nc + i) * nlp];
+                    float *acc = &Sacc[((size_t)ch * nc + i) * nlp];
                     double s = 0;
                     for (uint32_t j = 0; j < nlum; j++) {
                         s += row[j];
@@ -656,7 +679,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
     }
     free(S0);
     /* to the venue layout: column-major, row = ch * nc + i */
-    float *S = malloc(mS * sizeof *S);
+    float *S = malloc((size_t)nch * nc * nlum * sizeof *S);
     if (S == NULL) {
         free(Sacc);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
@@ -664,7 +687,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
     const size_t m_rows = (size_t)nch * nc;
     for (size_t r = 0; r < m_rows; r++)
         for (uint32_t j = 0; j < nlum; j++)
-            S[(size_t)j * m_rows + r] = Sacc[r * nlum + j];
+            S[(size_t)j * m_rows + r] = Sacc[r * nlp + j];
     /* Entries below 1e-9 of their column's peak are float noise of the series (light
      * leaking through a crack at 1e-12 lux); zero them so no cache's row consists only of
      * values the .lpv cannot represent, which would make its recorded error meaningless. */
