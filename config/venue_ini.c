@@ -39,6 +39,7 @@ typedef struct parser {
     int seen_venue, seen_bake, seen_output;
     int last_header;              /* line of the last [section] header read */
     int header_pending;           /* a header was read since the last key */
+    int view_line[256];           /* header line of each [view] (0 past 256) */
     /* reader state */
     FILE *f;
     const char *text;
@@ -52,6 +53,26 @@ static int fail(parser *p, lux_status s, const char *fmt, const char *a, const c
         p->st = lux_diag_set(p->d, s, p->line, NULL, "%s", msg);
     }
     return 0;
+}
+
+/* A header names a known kind of section; caught here so an empty unknown section (one
+ * without keys, which inih never reports) is an error too. */
+static void check_header(parser *p, const char *h)
+{
+    static const char *kinds[] = {"venue", "bake", "output", "material", "luminaire", "view"};
+    while (*h == ' ' || *h == '\t')
+        h++;
+    size_t n = strcspn(h, " \t]");
+    for (size_t i = 0; i < sizeof kinds / sizeof kinds[0]; i++)
+        if (strlen(kinds[i]) == n && strncmp(h, kinds[i], n) == 0)
+            return;
+    char name[64];
+    size_t k = strcspn(h, "]\r\n");
+    snprintf(name, sizeof name, "%.*s", (int)(k < 60 ? k : 60), h);
+    if (n == 10 && strncmp(h, "candidates", n) == 0)
+        fail(p, LUX_EINVAL, "[%s]: candidate sets are not supported yet", name, NULL);
+    else
+        fail(p, LUX_EINVAL, "unknown section [%s]", name, NULL);
 }
 
 /* Line readers: inih asks for at most num bytes; a chunk that does not end the line means
@@ -68,6 +89,7 @@ static char *note_chunk(parser *p, char *s)
         if (*q == '[') {
             p->last_header = p->line;
             p->header_pending = 1;
+            check_header(p, q + 1);
         }
     }
     size_t n = strlen(s);
@@ -193,6 +215,8 @@ static int begin_section(parser *p, const char *section)
         memset(v, 0, sizeof *v);
         memcpy(v->name, name, sizeof name);
         v->fov_deg = -1.0f; /* eye, target required; fov defaults below */
+        if (c->nviews < 256)
+            p->view_line[c->nviews] = p->header_line;
         v->eye[0] = NAN;
         v->target[0] = NAN;
         p->index = c->nviews++;
@@ -595,8 +619,8 @@ static lux_status finish(parser *p)
     for (int i = 0; i < c->nviews; i++) {
         lux_view *v = &c->views[i];
         if (isnan(v->eye[0]) || isnan(v->target[0]))
-            return lux_diag_set(p->d, LUX_EINVAL, 0, NULL, "view %s: needs eye and target",
-                                v->name);
+            return lux_diag_set(p->d, LUX_EINVAL, i < 256 ? p->view_line[i] : 0, NULL,
+                                "view %s: needs eye and target", v->name);
         if (v->fov_deg < 0)
             v->fov_deg = 50.0f;
     }

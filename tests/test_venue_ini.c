@@ -96,6 +96,9 @@ TEST(refusals_name_the_line)
         {"[venue]\nmodel = m.obj\nmodel = n.obj\n", 3, "given twice"},
         {"[venue]\nname = x\n", 0, "model = is required"},
         {"[venue]\nmodel = m.obj\nthis line has no equals sign\n", 3, "key = value"},
+        {"[venue]\nmodel = m.obj\n[lights]\n", 3, "unknown section [lights]"},
+        {"[venue]\nmodel = m.obj\n[candidates c]\n", 3, "not supported yet"},
+        {"[venue]\nmodel = m.obj\n[view v]\neye = 0,0,0\n", 3, "needs eye and target"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         venue_cfg c;
