@@ -263,6 +263,13 @@ int main(int argc, char **argv)
         printf("| rays | %d | %.2f | %.4f | %.4f |\n", rayset[k], t, ea, ep);
         bake_result_free(&r);
     }
+    /* spacing needs its own reference: finer caches (same rays and bounce rule) */
+    bake_result fine;
+    const double fine_sp = 0.11;
+    t0 = now_s();
+    if (!run(ini, fine_sp, 0, -2, &fine))
+        return 1;
+    double tfine = now_s() - t0;
     static const double spset[] = {0.35, 0.25, 0.2, 0.165, 0.14};
     for (size_t k = 0; k < sizeof spset / sizeof spset[0]; k++) {
         bake_result r;
@@ -270,11 +277,14 @@ int main(int argc, char **argv)
         if (!run(ini, spset[k], 0, -2, &r))
             return 1;
         double t = now_s() - t0, ea, ep;
-        error_vs(&ref, &r.v, r.v.S, &ea, &ep);
-        printf("| spacing m (%u caches) | %g | %.2f | %.4f | %.4f |\n", r.v.ncaches, spset[k], t,
-               ea, ep);
+        error_vs(&fine, &r.v, r.v.S, &ea, &ep);
+        printf("| spacing m (%u caches) * | %g | %.2f | %.4f | %.4f |\n", r.v.ncaches, spset[k],
+               t, ea, ep);
         bake_result_free(&r);
     }
+    printf("| spacing reference * | %g (%u caches) | %.2f | 0 | 0 |\n", fine_sp, fine.v.ncaches,
+           tfine);
+    bake_result_free(&fine);
     static const int bset[] = {0, 1, 2, 4, 8, -1};
     for (size_t k = 0; k < sizeof bset / sizeof bset[0]; k++) {
         bake_result r;
@@ -321,8 +331,11 @@ int main(int argc, char **argv)
                cset[k].bits, t, ea, ba, ep, bpl);
         free(block);
     }
-    printf("\nCompression rows: time is write + load; the first error is against the same "
-           "bake uncompressed.\n\n");
+    printf("\n\\* spacing rows are measured against the finer reference bake at %g m, the "
+           "others against the same caches with 4000 rays. Compression rows: time is write + "
+           "load; the first error is against the same bake uncompressed; 'recorded' is the "
+           ".lpv's worst-cache error max_i sum_j |dS_ij| / sum_j S_ij, which is 1 as soon as "
+           "dropping empties a dim cache's row.\n\n", fine_sp);
     bake_result_free(&ref);
     bake_result_free(&base);
 
