@@ -246,6 +246,13 @@ static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
             /* the caches around the hit, with their interpolation weights */
             int32_t cc[3];
             cache_hash_cell(g, hx, cc);
+            /* cells are 2 r_max wide, so the ball of reach around hx meets at most two
+             * cells per axis: this one and the neighbour on the nearer side */
+            int32_t lo3[3];
+            for (int k = 0; k < 3; k++) {
+                float f = hx[k] / g->cell - (float)cc[k];
+                lo3[k] = f < 0.5f ? cc[k] - 1 : cc[k];
+            }
             double wsum = 0;
             int32_t near = -1;
             double near_d = INFINITY;
@@ -253,10 +260,10 @@ static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
             uint32_t wi[MAXW];
             double wv[MAXW];
             int nw = 0;
-            for (int dz = -1; dz <= 1; dz++)
-                for (int dy = -1; dy <= 1; dy++)
-                    for (int dx = -1; dx <= 1; dx++) {
-                        int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
+            for (int dz = 0; dz <= 1; dz++)
+                for (int dy = 0; dy <= 1; dy++)
+                    for (int dx = 0; dx <= 1; dx++) {
+                        int32_t q[3] = {lo3[0] + dx, lo3[1] + dy, lo3[2] + dz};
                         for (int32_t j = cache_hash_first(g, q); j >= 0; j = g->next[j]) {
                             const int32_t *qc = &x->cellc[3 * (size_t)j];
                             if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
@@ -562,7 +569,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
         for (uint32_t i = 0; i < nc; i++)
             rmax = fmaxf(rmax, cs->c[i].r);
         int ok = x.tri_n && x.row_n && x.row_c && x.row_v && x.acc && x.touched && x.mark &&
-                 cache_hash_init(&x.grid, rmax, nc) == LUX_OK;
+                 cache_hash_init(&x.grid, 2 * rmax, nc) == LUX_OK;
         for (int t = 0; ok && t < nt; t++) {
             x.acc[t] = calloc((size_t)nc * nch, sizeof(float));
             x.touched[t] = malloc((size_t)nc * sizeof(uint32_t));
