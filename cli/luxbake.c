@@ -170,6 +170,7 @@ int main(int argc, char **argv)
     printf("spacing %g\n", (double)r.v.bake.spacing);
     printf("occlusion_rays %llu\n", (unsigned long long)st->occlusion_rays);
     printf("gather_rays %llu\n", (unsigned long long)st->gather_rays);
+    printf("gather_lost %llu\n", (unsigned long long)st->lost_hits);
     printf("t_entries %llu\n", (unsigned long long)st->t_nnz);
     printf("s_error %.3g\n", err);
     printf("time_ms %.0f\n", 1000.0 * r.seconds);
