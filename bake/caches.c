@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "../core/interp.h"
+#include "geom.h"
 #include "rng.h"
 
 #define MAX_CANDIDATES 20000000u
@@ -102,18 +103,7 @@ static void tri_geom(const bake_mesh *m, uint32_t t, const float **v0, const flo
     *v0 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
     *v1 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
     *v2 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
-    double e1[3], e2[3];
-    for (int k = 0; k < 3; k++) {
-        e1[k] = (double)(*v1)[k] - (*v0)[k];
-        e2[k] = (double)(*v2)[k] - (*v0)[k];
-    }
-    n[0] = e1[1] * e2[2] - e1[2] * e2[1];
-    n[1] = e1[2] * e2[0] - e1[0] * e2[2];
-    n[2] = e1[0] * e2[1] - e1[1] * e2[0];
-    double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    *area = 0.5 * len;
-    for (int k = 0; k < 3; k++)
-        n[k] = len > 0 ? n[k] / len : 0;
+    *area = geom_tri_normal(*v0, *v1, *v2, n);
 }
 
 static void tri_point(const float *v0, const float *v1, const float *v2, double u, double v,
@@ -122,15 +112,6 @@ static void tri_point(const float *v0, const float *v1, const float *v2, double 
     double su = sqrt(u), a = 1 - su, b = su * (1 - v), c = su * v;
     for (int k = 0; k < 3; k++)
         out[k] = (float)(a * v0[k] + b * v1[k] + c * v2[k]);
-}
-
-/* Orthonormal basis around unit n (Frisvad / Duff et al.). */
-static void basis(const double n[3], double t[3], double b[3])
-{
-    double s = n[2] >= 0 ? 1.0 : -1.0;
-    double a = -1.0 / (s + n[2]), bb = n[0] * n[1] * a;
-    t[0] = 1 + s * n[0] * n[0] * a; t[1] = s * bb; t[2] = -s * n[0];
-    b[0] = bb; b[1] = s + n[1] * n[1] * a; b[2] = -n[1];
 }
 
 /* Which triangle sides can light reach? Seeds: sides with a luminaire point in front of
@@ -181,18 +162,16 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
         const double sg = (s & 1) ? -1.0 : 1.0;
         for (int k = 0; k < 3; k++)
             n[k] *= sg;
-        basis(n, tx, bx);
+        geom_basis(n, tx, bx);
         double want = 64.0 * area / sp2;
         int nr = want < 16 ? 16 : want > 512 ? 512 : (int)want;
         for (int r = 0; r < nr; r++) {
             float p[3], dir[3];
             tri_point(v0, v1, v2, rng_uniform(rng), rng_uniform(rng), p);
             double u1 = rng_uniform(rng), u2 = rng_uniform(rng);
-            double rr = sqrt(u1), ph = 2 * 3.14159265358979323846 * u2, z = sqrt(1 - u1);
-            for (int k = 0; k < 3; k++) {
-                dir[k] = (float)(rr * cos(ph) * tx[k] + rr * sin(ph) * bx[k] + z * n[k]);
+            geom_cosine_dir(n, tx, bx, u1, u2, dir);
+            for (int k = 0; k < 3; k++)
                 p[k] = (float)(p[k] + eps * n[k]);
-            }
             float th;
             uint32_t hit;
             if (!rt_intersect(rt, p, dir, INFINITY, &th, &hit))

@@ -2,6 +2,8 @@
  * targets can select either name; triangles keep the index of their surface. */
 #include "import.h"
 
+#include "geom.h"
+
 #include <assimp/cimport.h>
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
@@ -136,14 +138,8 @@ static void add_mesh(builder *b, const struct aiMesh *me, const struct aiMatrix4
         const float *p0 = &m->verts[3 * (size_t)(base + fa->mIndices[0])];
         const float *p1 = &m->verts[3 * (size_t)(base + fa->mIndices[1])];
         const float *p2 = &m->verts[3 * (size_t)(base + fa->mIndices[2])];
-        double e1[3], e2[3];
-        for (int k = 0; k < 3; k++) {
-            e1[k] = (double)p1[k] - p0[k];
-            e2[k] = (double)p2[k] - p0[k];
-        }
-        double cx = e1[1] * e2[2] - e1[2] * e2[1], cy = e1[2] * e2[0] - e1[0] * e2[2],
-               cz = e1[0] * e2[1] - e1[1] * e2[0];
-        double area = 0.5 * sqrt(cx * cx + cy * cy + cz * cz);
+        double nrm[3];
+        double area = geom_tri_normal(p0, p1, p2, nrm);
         if (!(area > 1e-12))
             continue;
         if (!grow((void **)&m->tris, &b->tcap, m->ntris + 1, 3 * sizeof(uint32_t)) ||

@@ -17,9 +17,9 @@
 #include <time.h>
 
 #include "../core/interp.h"
+#include "geom.h"
 #include "rng.h"
 
-#define PI_D 3.14159265358979323846
 #define AUTO_STOP 1e-3
 #define BOUNCE_CAP 200
 
@@ -190,14 +190,6 @@ static void direct_work(void *vctx, int tid, uint32_t b, uint32_t e)
     atomic_fetch_add(&x->occl_rays, rays);
 }
 
-static void basis(const double n[3], double t[3], double b[3])
-{
-    double s = n[2] >= 0 ? 1.0 : -1.0;
-    double a = -1.0 / (s + n[2]), bb = n[0] * n[1] * a;
-    t[0] = 1 + s * n[0] * n[0] * a; t[1] = s * bb; t[2] = -s * n[0];
-    b[0] = bb; b[1] = s + n[1] * n[1] * a; b[2] = -n[1];
-}
-
 static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
 {
     tctx *x = vctx;
@@ -212,7 +204,7 @@ static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
     for (uint32_t i = b; i < e; i++) {
         const lux_cache *ci = &caches[i];
         double n[3] = {ci->n[0], ci->n[1], ci->n[2]}, t[3], bt[3];
-        basis(n, t, bt);
+        geom_basis(n, t, bt);
         float org[3];
         for (int k = 0; k < 3; k++)
             org[k] = ci->p[k] + x->eps * ci->n[k];
@@ -224,11 +216,8 @@ static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
             double u1 = (r + 0.5) * invn + off1, u2 = r * 0.6180339887498949 + off2;
             u1 -= floor(u1);
             u2 -= floor(u2);
-            double rr = sqrt(u1), ph = 2 * PI_D * u2, z = sqrt(1 - u1);
-            double cp = rr * cos(ph), sp = rr * sin(ph);
             float dir[3];
-            for (int k = 0; k < 3; k++)
-                dir[k] = (float)(cp * t[k] + sp * bt[k] + z * n[k]);
+            geom_cosine_dir(n, t, bt, u1, u2, dir);
             float th;
             uint32_t tri;
             if (!rt_intersect(x->rt, org, dir, INFINITY, &th, &tri))
@@ -382,21 +371,13 @@ static int needs_visibility(const bake_mesh *m, const lum_model *lm, uint32_t nl
         const float *a = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
         const float *b = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
         const float *c = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
-        double e1[3], e2[3], n[3];
-        for (int k = 0; k < 3; k++) {
-            e1[k] = (double)b[k] - a[k];
-            e2[k] = (double)c[k] - a[k];
-        }
-        n[0] = e1[1] * e2[2] - e1[2] * e2[1];
-        n[1] = e1[2] * e2[0] - e1[0] * e2[2];
-        n[2] = e1[0] * e2[1] - e1[1] * e2[0];
-        double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        if (!(len > 0))
+        double n[3];
+        if (!(geom_tri_normal(a, b, c, n) > 0))
             continue;
         double lo = 0, hi = 0;
         for (uint32_t v = 0; v < m->nverts; v++) {
             const float *p = &m->verts[3 * (size_t)v];
-            double dd = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1] + (p[2] - a[2]) * n[2]) / len;
+            double dd = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1] + (p[2] - a[2]) * n[2]);
             lo = fmin(lo, dd);
             hi = fmax(hi, dd);
         }
@@ -415,7 +396,7 @@ static int needs_visibility(const bake_mesh *m, const lum_model *lm, uint32_t nl
                     p[k] = l->pos[k] + (np == 4 ? sw * l->width * l->c0[k] +
                                                       sh * l->height * l->c90[k]
                                                 : 0.0);
-                double dd = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1] + (p[2] - a[2]) * n[2]) / len;
+                double dd = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1] + (p[2] - a[2]) * n[2]);
                 if (side * dd < -eps)
                     return 1; /* a luminaire outside the shell */
             }
@@ -581,17 +562,10 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
                 const float *a = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
                 const float *b = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
                 const float *c = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
-                double e1[3], e2[3], n[3];
-                for (int k = 0; k < 3; k++) {
-                    e1[k] = (double)b[k] - a[k];
-                    e2[k] = (double)c[k] - a[k];
-                }
-                n[0] = e1[1] * e2[2] - e1[2] * e2[1];
-                n[1] = e1[2] * e2[0] - e1[0] * e2[2];
-                n[2] = e1[0] * e2[1] - e1[1] * e2[0];
-                double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                double n[3];
+                geom_tri_normal(a, b, c, n);
                 for (int k = 0; k < 3; k++)
-                    x.tri_n[3 * (size_t)t + (size_t)k] = (float)(len > 0 ? n[k] / len : 0);
+                    x.tri_n[3 * (size_t)t + (size_t)k] = (float)n[k];
             }
             x.cellc = malloc((size_t)nc * 3 * sizeof *x.cellc);
             ok = x.cellc != NULL;
