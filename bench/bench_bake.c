@@ -270,7 +270,7 @@ int main(int argc, char **argv)
     if (!run(ini, fine_sp, 0, -2, &fine))
         return 1;
     double tfine = now_s() - t0;
-    static const double spset[] = {0.35, 0.25, 0.2, 0.165, 0.14};
+    static const double spset[] = {0.35, 0.25, 0.2, 0.178, 0.14};
     for (size_t k = 0; k < sizeof spset / sizeof spset[0]; k++) {
         bake_result r;
         t0 = now_s();

@@ -12,7 +12,7 @@ shared=$1; out=$2
   echo "unit = m"
   echo "up = z"
   echo "[bake]"
-  echo "spacing = 0.165"
+  echo "spacing = 0.178"
   echo "rays = 1000"
   echo "bounces = auto"
   n=0
