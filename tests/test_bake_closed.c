@@ -118,6 +118,46 @@ TEST(lambertian_over_black_plane)
     bake_result_free(&r);
 }
 
+/* The same plane lit by an IES file (written here) whose table is I0 cos(gamma), 5 degree
+ * steps, aimed down: the table path through the bake gives I0 h^2 / d^4 too, to within the
+ * table's linear interpolation of cos (under 0.1 % for these angles). */
+TEST(ies_table_over_black_plane)
+{
+    char ies[4096];
+    size_t n = (size_t)snprintf(ies, sizeof ies, "IESNA:LM-63-2002\nTILT=NONE\n"
+                                "1 -1 1 19 1 1 2 0 0 0\n1 1 0\n");
+    for (int k = 0; k <= 18; k++)
+        n += (size_t)snprintf(ies + n, sizeof ies - n, "%d%s", 5 * k, k < 18 ? " " : "\n0\n");
+    for (int k = 0; k <= 18; k++)
+        n += (size_t)snprintf(ies + n, sizeof ies - n, "%.4f%s", 1000.0 * cos(5 * k * M_PI / 180),
+                              k < 18 ? " " : "\n");
+    put("cos.ies", ies);
+    put("scene.mtl", "newmtl black\nKd 0 0 0\n");
+    put("plane.obj", "mtllib scene.mtl\nusemtl black\n"
+                     "v -2 0 -2\nv 2 0 -2\nv 2 0 2\nv -2 0 2\nf 1 3 2\nf 1 4 3\n");
+    put("iesplane.ini", "[venue]\nmodel = plane.obj\n[luminaire T]\ntype = ies\n"
+                        "position = 0, 3, 0\naim = 0, 0, 0\nies = cos.ies\n");
+    bake_result r;
+    if (bake("iesplane.ini", 0.3, 16, &r, NULL) != LUX_OK) {
+        CHECK(0);
+        bake_result_free(&r);
+        return;
+    }
+    double worst = 0;
+    for (uint32_t i = 0; i < r.v.ncaches; i++) {
+        const lux_cache *c = &r.v.caches[i];
+        double dx = c->p[0], dy = 3.0 - c->p[1], dz = c->p[2];
+        double d2 = dx * dx + dy * dy + dz * dz;
+        double want = 1000.0 * dy * dy / (d2 * d2);
+        worst = fmax(worst, fabs(r.v.S[i] - want) / want);
+    }
+    CHECK(r.v.ncaches > 50);
+    CHECK(worst <= 0.005);
+    if (worst > 0.005)
+        fprintf(stderr, "worst relative error %.4g\n", worst);
+    bake_result_free(&r);
+}
+
 /* Area-weighted mean of E over the caches (channel ch, luminaire 0). */
 static double area_mean(const bake_result *r, uint32_t ch)
 {
@@ -346,6 +386,7 @@ int main(void)
 {
     scratch();
     RUN(lambertian_over_black_plane);
+    RUN(ies_table_over_black_plane);
     RUN(isotropic_in_grey_cube);
     RUN(coloured_cube_three_channels);
     RUN(area_source_black_room);
