@@ -140,7 +140,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     }
     const double spacing = p->spacing > 0 ? p->spacing : cfg.spacing;
     cache_opts co = {spacing, 0, 0, p->seed, lights, nlights};
+    double tp = now_s();
+    r->import_s = tp - t0;
     s = caches_place(&r->mesh, &rt, &co, &r->cs, d);
+    r->place_s = now_s() - tp;
     free(lights);
     if (s == LUX_OK) {
         xfer_opts xo;

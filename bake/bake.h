@@ -33,6 +33,7 @@ typedef struct bake_result {
     lux_ies *ies;          /* (size v.nlum) tables of ies luminaires */
     xfer_stats st;
     double seconds;        /* wall clock of the whole bake */
+    double import_s, place_s; /* wall clock of import (+ scene build) and cache placement */
     char errfile[1024];    /* the file an error is about */
 } bake_result;
 

@@ -174,6 +174,10 @@ int main(int argc, char **argv)
     printf("t_entries %llu\n", (unsigned long long)st->t_nnz);
     printf("s_error %.3g\n", err);
     printf("time_ms %.0f\n", 1000.0 * r.seconds);
+    printf("time_place_ms %.0f\n", 1000.0 * r.place_s);
+    printf("time_direct_ms %.0f\n", 1000.0 * st->direct_s);
+    printf("time_gather_ms %.0f\n", 1000.0 * st->gather_s);
+    printf("time_bounces_ms %.0f\n", 1000.0 * st->bounce_s);
     printf("reasons %s\n", r.v.bake.reasons);
     bake_result_free(&r);
     return LUX_EXIT_OK;
