@@ -160,6 +160,41 @@ TEST(threads_do_not_change_results)
     bake_result_free(&r2);
 }
 
+/* Other formats arrive through the same importer: an ASCII STL cube (no materials: the
+ * importer's default one, named by assimp's AI_DEFAULT_MATERIAL_NAME). */
+TEST(stl_cube)
+{
+    static const float v[8][3] = {{-2, 0, -2}, {2, 0, -2}, {2, 0, 2}, {-2, 0, 2},
+                                  {-2, 4, -2}, {2, 4, -2}, {2, 4, 2}, {-2, 4, 2}};
+    static const int f[12][3] = {{0, 1, 2}, {0, 2, 3}, {4, 6, 5}, {4, 7, 6}, {0, 4, 5}, {0, 5, 1},
+                                 {1, 5, 6}, {1, 6, 2}, {2, 6, 7}, {2, 7, 3}, {3, 7, 4}, {3, 4, 0}};
+    char text[8192];
+    size_t n = (size_t)snprintf(text, sizeof text, "solid box\n");
+    for (int t = 0; t < 12; t++) {
+        n += (size_t)snprintf(text + n, sizeof text - n, "facet normal 0 0 0\nouter loop\n");
+        for (int k = 0; k < 3; k++)
+            n += (size_t)snprintf(text + n, sizeof text - n, "vertex %g %g %g\n",
+                                  (double)v[f[t][k]][0], (double)v[f[t][k]][1],
+                                  (double)v[f[t][k]][2]);
+        n += (size_t)snprintf(text + n, sizeof text - n, "endloop\nendfacet\n");
+    }
+    snprintf(text + n, sizeof text - n, "endsolid box\n");
+    put("box.stl", text);
+    char p[1024];
+    snprintf(p, sizeof p, "%s/box.stl", dir);
+    bake_mesh m;
+    lux_diag d;
+    CHECK_EQ_INT(import_model(p, 1.0, &m, &d), LUX_OK);
+    CHECK_EQ_INT(m.ntris, 12);
+    CHECK_EQ_INT(m.nverts >= 8, 1);
+    double area = 0;
+    for (uint32_t s = 0; s < m.nsurfaces; s++)
+        area += m.surfaces[s].area;
+    CHECK_NEAR(area, 96.0, 1e-4);
+    CHECK(m.nsurfaces == 1 && strcmp(m.surfaces[0].material, "DefaultMaterial") == 0);
+    import_free(&m);
+}
+
 int main(void)
 {
     const char *t = getenv("LUX_TMP");
@@ -169,5 +204,6 @@ int main(void)
     RUN(units_names_and_reflectance);
     RUN(placement_covers_reachable_sides);
     RUN(threads_do_not_change_results);
+    RUN(stl_cube);
     return TEST_DONE();
 }
