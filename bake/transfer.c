@@ -602,6 +602,14 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
             st->t_nnz += x.row_n[i];
         memcpy(cur, S0, mS * sizeof *cur);
         const int cap = o->bounces < 0 ? BOUNCE_CAP : o->bounces;
+        /* area-weighted energy of the last two bounces per (channel, luminaire), for the
+         * tail estimate when auto reaches the cap */
+        double *ecol = calloc((size_t)2 * nch * nlum, sizeof *ecol);
+        if (ecol == NULL) {
+            free(cur); free(nxt); free_rows(&x); free(S0); free(Sacc);
+            return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
+        }
+        double *eprev = ecol + (size_t)nch * nlum;
         t0 = now_s();
         for (int k = 0; k < cap; k++) {
             x.cur = cur;
@@ -610,6 +618,8 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
             quiet.progress = NULL;
             par_for(nt, nc, 32, bounce_work, &x, &quiet, "bounces");
             double add[3] = {0, 0, 0};
+            memcpy(eprev, ecol, (size_t)nch * nlum * sizeof *ecol);
+            memset(ecol, 0, (size_t)nch * nlum * sizeof *ecol);
             for (uint32_t ch = 0; ch < nch; ch++)
                 for (uint32_t i = 0; i < nc; i++) {
                     const float *row = &nxt[((size_t)ch * nc + i) * nlp];
@@ -618,6 +628,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
                     for (uint32_t j = 0; j < nlum; j++) {
                         s += row[j];
                         acc[j] += row[j];
+                        ecol[(size_t)ch * nlum + j] += (double)area[i] * row[j];
                     }
                     add[ch] += (double)area[i] * s;
                 }
@@ -639,16 +650,36 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
             if (o->bounces < 0 && small)
                 break;
         }
+        /* At the cap (very bright closed rooms: rho 0.99 needs ~230 bounces) the series is
+         * a power iteration that has settled: each further bounce is the last one scaled by
+         * q = e_K / e_(K-1), so the rest of the series is that bounce times q / (1 - q). */
+        double qmax = 0;
+        const int capped = o->bounces < 0 && last >= AUTO_STOP;
+        for (uint32_t ch = 0; capped && ch < nch; ch++)
+            for (uint32_t j = 0; j < nlum; j++) {
+                double e1 = ecol[(size_t)ch * nlum + j], e0 = eprev[(size_t)ch * nlum + j];
+                if (!(e0 > 0) || !(e1 > 0) || !(e1 < e0))
+                    continue;
+                double q = e1 / e0, f = q / (1 - q);
+                qmax = fmax(qmax, q);
+                for (uint32_t i = 0; i < nc; i++) {
+                    size_t at = ((size_t)ch * nc + i) * nlp + j;
+                    Sacc[at] += (float)(f * cur[at]);
+                }
+            }
+        free(ecol);
         st->bounce_s = now_s() - t0;
         free(cur);
         free(nxt);
         free_rows(&x);
-        char why[160];
-        if (o->bounces < 0 && last >= AUTO_STOP) {
+        char why[192];
+        if (capped) {
             bake_warn(o->log, "bounces: the cap of %d was reached with the last bounce still "
-                              "adding %.2g %% of the total", BOUNCE_CAP, 100 * last);
-            snprintf(why, sizeof why, "%d bounces: auto, stopped at the cap (last added %.2g %%)",
-                     bounces, 100 * last);
+                              "adding %.2g %% of the total; the rest of the series is "
+                              "extrapolated (ratio per bounce up to %.4f)",
+                      BOUNCE_CAP, 100 * last, qmax);
+            snprintf(why, sizeof why, "%d bounces: auto, stopped at the cap (last added %.2g %%), "
+                     "tail extrapolated with ratio %.4f", bounces, 100 * last, qmax);
         } else if (o->bounces < 0) {
             snprintf(why, sizeof why, "%d bounces: auto, the last added %.2g %% < 0.1 %%",
                      bounces, 100 * last);

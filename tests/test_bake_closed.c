@@ -277,7 +277,7 @@ TEST(area_source_black_room)
 
 /* A closed tessellated sphere, rho = 0.8, isotropic source at the centre: the indirect
  * illuminance is Phi rho / (A (1 - rho)) everywhere; bounces = auto must get there. */
-TEST(sphere_indirect_uniform)
+static void sphere_case(double rho, const char *mtl, int want_cap)
 {
     enum { NU = 48, NV = 24 };
     const double R = 2.0;
@@ -314,17 +314,18 @@ TEST(sphere_indirect_uniform)
                                       tri[t][1] + 1, tri[t][2] + 1);
             }
         }
-    put("scene.mtl", "newmtl wall\nKd 0.8 0.8 0.8\n");
+    put("scene.mtl", mtl);
     put("sphere.obj", obj);
     put("sphere.ini", "[venue]\nmodel = sphere.obj\n[bake]\nbounces = auto\n"
                       "[luminaire bulb]\ntype = isotropic\nposition = 0, 0, 0\nflux = 10000\n");
     bake_result r;
-    if (bake("sphere.ini", 0.35, 256, &r, NULL) != LUX_OK) {
+    capture cap = {""};
+    if (bake("sphere.ini", 0.35, 256, &r, &cap) != LUX_OK) {
         CHECK(0);
         bake_result_free(&r);
         return;
     }
-    const double phi = 10000.0, rho = 0.8;
+    const double phi = 10000.0;
     const double want = phi * rho / (area * (1 - rho));
     /* direct light from the isotropic source, I cos / d^2, computed here */
     double worst = 0;
@@ -340,12 +341,30 @@ TEST(sphere_indirect_uniform)
         if (rel > worst)
             worst = rel;
     }
-    CHECK(r.v.bake.bounces >= 20);
-    CHECK(r.v.bake.last_bounce_energy < 1e-3);
+    if (want_cap) { /* 0.99^200 of the light is still bouncing: the tail is extrapolated */
+        CHECK_EQ_INT(r.v.bake.bounces, 200);
+        CHECK(strstr(cap.text, "cap of 200") != NULL);
+        CHECK(strstr(r.v.bake.reasons, "extrapolated") != NULL);
+    } else {
+        CHECK(r.v.bake.bounces >= 20);
+        CHECK(r.v.bake.last_bounce_energy < 1e-3);
+    }
     CHECK(worst <= 0.02);
-    fprintf(stderr, "sphere: %u caches, %u bounces, worst indirect error %.4g\n",
-            r.v.ncaches, r.v.bake.bounces, worst);
+    fprintf(stderr, "sphere rho %.2f: %u caches, %u bounces, worst indirect error %.4g\n",
+            rho, r.v.ncaches, r.v.bake.bounces, worst);
     bake_result_free(&r);
+}
+
+TEST(sphere_indirect_uniform)
+{
+    sphere_case(0.8, "newmtl wall\nKd 0.8 0.8 0.8\n", 0);
+}
+
+/* Kd = 1 from the model is clamped to 0.99: auto reaches the bounce cap, and the
+ * extrapolated tail still gives Phi rho / (A (1 - rho)) = 99 times the direct light. */
+TEST(sphere_white_reaches_cap)
+{
+    sphere_case(0.99, "newmtl wall\nKd 1 1 1\n", 1);
 }
 
 /* A narrow spot aimed at a wall through a small plate right in front of it: every cache
@@ -391,6 +410,7 @@ int main(void)
     RUN(coloured_cube_three_channels);
     RUN(area_source_black_room);
     RUN(sphere_indirect_uniform);
+    RUN(sphere_white_reaches_cap);
     RUN(blocked_luminaire_warns);
     return TEST_DONE();
 }
