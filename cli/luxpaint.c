@@ -17,16 +17,20 @@ typedef int (*lp_cmd_fn)(int argc, char **argv);
       "levels that best give the painted targets")                                     \
     X(render, "VENUE.lpv [--look LOOK.ini] [--view NAME] [--mode M] -o OUT.png",       \
       "software preview through OSMesa")                                               \
-    X(push, "LOOK.ini --venue VENUE.lpv [--to tcp://HOST:PORT] [--fade SECONDS]",      \
+    X(push, "LOOK.ini --venue VENUE.lpv [--to tcp://HOST:PORT|rtu:DEV?baud=B&parity=P] "  \
+            "[--fade S] [--tick HZ] [--patch PATCH.ini] [--timeout MS] [--retries N] "  \
+            "[--verify]",                                                               \
       "send levels to the dimmer racks over Modbus")                                   \
     X(nnls, "A.mtx b.mtx [--weights w.mtx] [--mu X] [--upper u.mtx] -o x.mtx",         \
       "bounded weighted NNLS on Matrix Market files")                                  \
     X(paint, "VENUE.lpv --view NAME --stroke X,Y,R,L [...] --targets TARGETS.ini",     \
       "append painted strokes to a targets file")                                      \
-    X(rack, "--listen HOST:PORT [--registers N]", "a simulated Modbus dimmer rack")    \
+    X(rack, "--listen HOST:PORT [--registers N] [fault switches: see rack --help]",     \
+      "a simulated Modbus dimmer rack")                                                 \
     X(plan, "VENUE.lpv --look LOOK.ini -o PLAN.csv [--png PLAN.png]",                  \
       "the fixtures a look uses")                                                      \
-    X(demo, "VENUE.lpv", "the runtime half of the demo job")
+    X(demo, "VENUE.lpv --targets TARGETS.ini [--out DIR] [--stroke X,Y,R,L ...]",       \
+      "the runtime half of the demo job (make demo bakes first)")
 
 #define DECLARE(name, args, what) int lp_cmd_##name(int argc, char **argv) __attribute__((weak));
 LP_COMMANDS(DECLARE)

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "parse.h"
+#include "../core/dimmer.h"
 
 enum { SEC_NONE, SEC_VENUE, SEC_BAKE, SEC_MATERIAL, SEC_LUMINAIRE, SEC_OUTPUT, SEC_VIEW };
 
@@ -406,12 +407,8 @@ static int key_luminaire(parser *p, const char *key, const char *val)
         l->reg = (uint32_t)n;
     } else if (name_eq(key, "curve")) {
         x->given |= K_CURVE;
-        if (name_eq(val, "linear"))
-            l->curve = LUX_CURVE_LINEAR;
-        else if (name_eq(val, "square"))
-            l->curve = LUX_CURVE_SQUARE;
-        else
-            return bad_value(p, key, "expected linear or square");
+        if (dimmer_curve_parse(val, &l->curve) != LUX_OK)
+            return bad_value(p, key, "expected linear, square, scurve or invsquare");
     } else if (name_eq(key, "scale")) {
         x->given |= K_SCALE;
         if (parse_long(val, 1, 65535, &n) != LUX_OK)

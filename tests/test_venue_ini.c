@@ -67,6 +67,30 @@ TEST(defaults_and_derived_values)
     CHECK_NEAR(c.views[0].fov_deg, 50.0, 0);
 }
 
+/* Every dimmer law the push engine knows can be named in venue.ini. */
+TEST(dimmer_laws_by_name)
+{
+    static const char *const names[] = {"linear", "square", "scurve", "invsquare"};
+    static const uint32_t ids[] = {LUX_CURVE_LINEAR, LUX_CURVE_SQUARE, LUX_CURVE_SCURVE,
+                                   LUX_CURVE_INVSQUARE};
+    for (int k = 0; k < 4; k++) {
+        char text[256];
+        snprintf(text, sizeof text,
+                 "[venue]\nmodel = m.obj\n[luminaire A]\ntype = isotropic\n"
+                 "position = 0, 1, 0\nintensity = 10\ncurve = %s\n", names[k]);
+        venue_cfg c;
+        lux_diag d;
+        CHECK_EQ_INT(parse(text, &c, &d), LUX_OK);
+        CHECK_EQ_INT(c.lums[0].l.curve, ids[k]);
+    }
+    venue_cfg c;
+    lux_diag d;
+    lux_status s = parse("[venue]\nmodel = m.obj\n[luminaire A]\ntype = isotropic\n"
+                         "position = 0, 1, 0\nintensity = 10\ncurve = cubic\n", &c, &d);
+    CHECK_EQ_INT(lux_exit_code(s), LUX_EXIT_INPUT);
+    CHECK_EQ_INT(d.line, 7);
+}
+
 /* Each bad file gives its status and the line of the problem. */
 TEST(refusals_name_the_line)
 {
@@ -125,6 +149,7 @@ TEST(missing_file)
 int main(void)
 {
     RUN(defaults_and_derived_values);
+    RUN(dimmer_laws_by_name);
     RUN(refusals_name_the_line);
     RUN(missing_file);
     return TEST_DONE();
