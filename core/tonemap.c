@@ -1,0 +1,96 @@
+/* Tone mapping: Reinhard global (log-average key) or fixed exposure; see tonemap.h. */
+#include "tonemap.h"
+
+#include <math.h>
+
+double tm_luminance(const float rgb[3])
+{
+    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+}
+
+double tm_log_average(const float *L, size_t n, size_t stride, const uint8_t *mask)
+{
+    double sum = 0;
+    size_t count = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (mask != NULL && mask[i] == 0)
+            continue;
+        double v = L[i * stride];
+        sum += log(TM_DELTA + (v > 0 ? v : 0));
+        count++;
+    }
+    return count ? exp(sum / (double)count) : TM_DELTA;
+}
+
+double tm_ev_saturation(double ev)
+{
+    return 1.2 * pow(2.0, ev);
+}
+
+double tm_display(const tm_params *p, double L)
+{
+    if (!(L > 0))
+        return 0;
+    if (p->op == TM_IDENTITY)
+        return L < 1 ? L : 1;
+    if (p->op == TM_FIXED) {
+        double v = L / tm_ev_saturation(p->ev);
+        return v < 1 ? v : 1;
+    }
+    double a = p->key > 0 ? p->key : TM_KEY;
+    double ls = a * L / p->log_avg;
+    return ls / (1 + ls);
+}
+
+double tm_srgb_encode(double v)
+{
+    if (v <= 0)
+        return 0;
+    if (v >= 1)
+        return 1;
+    return v <= 0.0031308 ? 12.92 * v : 1.055 * pow(v, 1 / 2.4) - 0.055;
+}
+
+double tm_srgb_decode(double v)
+{
+    if (v <= 0)
+        return 0;
+    if (v >= 1)
+        return 1;
+    return v <= 0.04045 ? v / 12.92 : pow((v + 0.055) / 1.055, 2.4);
+}
+
+static uint8_t to8(double v)
+{
+    double e = tm_srgb_encode(v < 1 ? v : 1) * 255.0 + 0.5;
+    return (uint8_t)(e >= 255 ? 255 : e);
+}
+
+void tm_map(const tm_params *p, const float *rgb, size_t stride, const uint8_t *mask,
+            size_t n, const uint8_t bg[3], uint8_t *out)
+{
+    for (size_t i = 0; i < n; i++) {
+        uint8_t *o = out + 3 * i;
+        if (mask != NULL && mask[i] == 0) {
+            o[0] = bg[0];
+            o[1] = bg[1];
+            o[2] = bg[2];
+            continue;
+        }
+        const float *c = rgb + stride * i;
+        double s = 1;
+        if (p->op != TM_IDENTITY) { /* scale colour by the luminance's display ratio */
+            double L = tm_luminance(c);
+            s = L > 0 ? tm_display(p, L) / L : 0;
+        }
+        for (int k = 0; k < 3; k++)
+            o[k] = to8(s * c[k]);
+    }
+}
+
+double tm_grey_to_luminance(double ev, unsigned g)
+{
+    if (g > 255)
+        g = 255;
+    return tm_srgb_decode((double)g / 255.0) * tm_ev_saturation(ev);
+}

@@ -1,0 +1,800 @@
+/* Deferred cache splatting through OSMesa; see rnd.h for the passes. GL state is set fully
+ * by each pass, so passes can run in any order. */
+#define GL_GLEXT_PROTOTYPES 1
+#include "rnd.h"
+
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "../core/arena.h"
+#include "../core/interp.h"
+
+#define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
+#define RND_TRI_FLOATS 27u   /* 3 vertices x (position, normal, reflectance) */
+#define RND_PI 3.14159265358979323846
+
+enum { RESOLVE_LIT = 0, RESOLVE_RAW = 1, RESOLVE_ALBEDO = 2, RESOLVE_NORMALS = 3 };
+
+static const char *vs_g =
+    "#version 330 core\n"
+    "layout(location=0) in vec3 a_p; layout(location=1) in vec3 a_n;\n"
+    "layout(location=2) in vec3 a_rho;\n"
+    "uniform mat4 u_vp;\n"
+    "out vec3 v_p; flat out vec3 v_n; flat out vec3 v_rho;\n"
+    "void main() { v_p = a_p; v_n = a_n; v_rho = a_rho; gl_Position = u_vp * vec4(a_p, 1.0); }\n";
+static const char *fs_g =
+    "#version 330 core\n"
+    "in vec3 v_p; flat in vec3 v_n; flat in vec3 v_rho;\n"
+    "layout(location=0) out vec4 o_pos; layout(location=1) out vec4 o_nrm;\n"
+    "layout(location=2) out vec4 o_rho;\n"
+    "void main() { o_pos = vec4(v_p, 1.0); o_nrm = vec4(v_n, 0.0); o_rho = vec4(v_rho, 1.0); }\n";
+
+/* A cache's quad: a square of half-size r facing the eye, pulled r towards it, contains the
+ * silhouette of the sphere of radius r (which holds the squashed kernel's support). With
+ * the eye inside (or almost) the sphere the quad is the whole screen. */
+static const char *vs_splat =
+    "#version 330 core\n"
+    "layout(location=0) in vec2 a_corner; layout(location=1) in vec4 a_pr;\n"
+    "layout(location=2) in vec4 a_n; layout(location=3) in vec4 a_val;\n"
+    "uniform mat4 u_vp; uniform vec3 u_eye; uniform float u_near;\n"
+    "flat out vec4 v_pr; flat out vec3 v_n; flat out vec3 v_val;\n"
+    "void main() {\n"
+    "  v_pr = a_pr; v_n = a_n.xyz; v_val = a_val.rgb;\n"
+    "  vec3 toc = a_pr.xyz - u_eye; float D = length(toc); float r = a_pr.w;\n"
+    "  if (D <= 1.01 * r + 2.0 * u_near) { gl_Position = vec4(a_corner, 0.0, 1.0); return; }\n"
+    "  vec3 u = toc / D;\n"
+    "  vec3 a = normalize(cross(u, abs(u.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));\n"
+    "  vec3 b = cross(u, a);\n"
+    "  vec3 p = a_pr.xyz - r * u + r * (a_corner.x * a + a_corner.y * b);\n"
+    "  gl_Position = u_vp * vec4(p, 1.0);\n"
+    "}\n";
+static const char *fs_splat =
+    "#version 330 core\n"
+    "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform float u_sigma;\n"
+    "flat in vec4 v_pr; flat in vec3 v_n; flat in vec3 v_val;\n"
+    "out vec4 o;\n"
+    "void main() {\n"
+    "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
+    "  vec4 x = texelFetch(u_pos, ij, 0);\n"
+    "  if (x.w == 0.0) discard;\n"
+    "  vec3 dd = x.xyz - v_pr.xyz;\n"
+    "  vec3 q = dd + u_sigma * dot(dd, v_n) * v_n;\n"
+    "  float t = length(q) / v_pr.w;\n"
+    "  if (t >= 1.0) discard;\n"
+    "  float c = max(0.0, dot(v_n, texelFetch(u_nrm, ij, 0).xyz));\n"
+    "  float w = (2.0 * t * t * t - 3.0 * t * t + 1.0) * c * c;\n"
+    "  if (w <= 0.0) discard;\n"
+    "  o = vec4(w * v_val, w);\n"
+    "}\n";
+static const char *vs_full =
+    "#version 330 core\n"
+    "void main() { vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));\n"
+    "  gl_Position = vec4(2.0 * p - 1.0, 0.0, 1.0); }\n";
+static const char *fs_resolve =
+    "#version 330 core\n"
+    "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
+    "uniform sampler2D u_acc; uniform int u_kind;\n"
+    "out vec4 o;\n"
+    "void main() {\n"
+    "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
+    "  if (texelFetch(u_pos, ij, 0).w == 0.0) { o = vec4(0.0); return; }\n"
+    "  vec4 a = texelFetch(u_acc, ij, 0);\n"
+    "  vec3 e = a.w > 0.0 ? a.rgb / a.w : vec3(0.0);\n"
+    "  vec3 rho = texelFetch(u_rho, ij, 0).rgb;\n"
+    "  if (u_kind == 0) o = vec4(rho * e * 0.31830988618379067, 1.0);\n"
+    "  else if (u_kind == 1) o = vec4(e, 1.0);\n"
+    "  else if (u_kind == 2) o = vec4(rho, 1.0);\n"
+    "  else o = vec4(0.15 + 0.5 * (0.5 * texelFetch(u_nrm, ij, 0).xyz + 0.5), 1.0);\n"
+    "}\n";
+static const char *vs_dots =
+    "#version 330 core\n"
+    "layout(location=1) in vec4 a_pr;\n"
+    "uniform mat4 u_vp; uniform vec3 u_eye;\n"
+    "void main() { vec3 u = normalize(u_eye - a_pr.xyz);\n"
+    "  gl_Position = u_vp * vec4(a_pr.xyz + 0.5 * a_pr.w * u, 1.0); gl_PointSize = 3.0; }\n";
+static const char *fs_dots =
+    "#version 330 core\n"
+    "out vec4 o; void main() { o = vec4(1.0, 0.92, 0.25, 1.0); }\n";
+
+lux_status rnd_mode_parse(const char *s, rnd_mode *m, lux_diag *d)
+{
+    static const char *names[] = {"lit", "error", "importance", "caches", "albedo"};
+    for (int i = 0; i < 5; i++) {
+        if (strcmp(s, names[i]) == 0) {
+            *m = (rnd_mode)i;
+            return LUX_OK;
+        }
+    }
+    return lux_diag_set(d, LUX_EINVAL, 0, NULL,
+                        "unknown mode '%s' (lit, error, importance, caches, albedo)", s);
+}
+
+static size_t stage_floats_for(uint32_t ncaches)
+{
+    size_t a = (size_t)RND_STAGE_TRIS * RND_TRI_FLOATS, b = (size_t)ncaches * 8;
+    return a > b ? a : b;
+}
+
+size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches)
+{
+    size_t px = (size_t)w * h;
+    return arena_need(px * 4 * sizeof(float), 16) + arena_need(px * sizeof(float), 16) +
+           arena_need(px, 16) + arena_need(px * 3, 16) +
+           arena_need(stage_floats_for(ncaches) * sizeof(float), 16) +
+           arena_need(png_scratch_bytes(w), 16);
+}
+
+static lux_status gl_check(const char *pass, lux_diag *d)
+{
+    GLenum e = glGetError();
+    if (e == GL_NO_ERROR)
+        return LUX_OK;
+    while (glGetError() != GL_NO_ERROR) {
+    }
+    return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "GL error 0x%04x in %s", (unsigned)e, pass);
+}
+
+static lux_status compile(GLenum kind, const char *src, GLuint *out, lux_diag *d)
+{
+    GLuint s = glCreateShader(kind);
+    glShaderSource(s, 1, &src, NULL);
+    glCompileShader(s);
+    GLint ok = 0;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[200] = "";
+        glGetShaderInfoLog(s, (GLsizei)sizeof log, NULL, log);
+        glDeleteShader(s);
+        for (char *c = log; *c; c++)
+            if (*c == '\n')
+                *c = ' ';
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "GL shader does not compile: %s", log);
+    }
+    *out = s;
+    return LUX_OK;
+}
+
+static lux_status program(const char *vs, const char *fs, GLuint *out, lux_diag *d)
+{
+    GLuint v, f;
+    lux_status st = compile(GL_VERTEX_SHADER, vs, &v, d);
+    if (st != LUX_OK)
+        return st;
+    st = compile(GL_FRAGMENT_SHADER, fs, &f, d);
+    if (st != LUX_OK) {
+        glDeleteShader(v);
+        return st;
+    }
+    GLuint p = glCreateProgram();
+    glAttachShader(p, v);
+    glAttachShader(p, f);
+    glLinkProgram(p);
+    glDeleteShader(v);
+    glDeleteShader(f);
+    GLint ok = 0;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        glDeleteProgram(p);
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "GL program does not link");
+    }
+    *out = p;
+    return LUX_OK;
+}
+
+static GLuint float_tex(uint32_t w, uint32_t h)
+{
+    GLuint t;
+    glGenTextures(1, &t);
+    glBindTexture(GL_TEXTURE_2D, t);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA32F, (GLsizei)w, (GLsizei)h, 0, GL_RGBA, GL_FLOAT,
+                 NULL);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    return t;
+}
+
+static lux_status fbo_complete(const char *what, lux_diag *d)
+{
+    GLenum s = glCheckFramebufferStatus(GL_FRAMEBUFFER);
+    if (s != GL_FRAMEBUFFER_COMPLETE)
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL,
+                            "float render targets (GL_RGBA32F) unsupported: %s framebuffer "
+                            "status 0x%04x",
+                            what, (unsigned)s);
+    return LUX_OK;
+}
+
+static lux_status make_targets(rnd_ctx *r, lux_diag *d)
+{
+    GLsizei w = (GLsizei)r->w, h = (GLsizei)r->h;
+    r->tex_pos = float_tex(r->w, r->h);
+    r->tex_nrm = float_tex(r->w, r->h);
+    r->tex_rho = float_tex(r->w, r->h);
+    r->tex_acc = float_tex(r->w, r->h);
+    r->tex_out = float_tex(r->w, r->h);
+    glGenRenderbuffers(1, &r->rb_depth);
+    glBindRenderbuffer(GL_RENDERBUFFER, r->rb_depth);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+
+    glGenFramebuffers(1, &r->fbo_g);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_g);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, r->tex_pos, 0);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, r->tex_nrm, 0);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT2, GL_TEXTURE_2D, r->tex_rho, 0);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                              r->rb_depth);
+    static const GLenum three[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1,
+                                    GL_COLOR_ATTACHMENT2};
+    glDrawBuffers(3, three);
+    lux_status st = fbo_complete("G-buffer", d);
+    if (st != LUX_OK)
+        return st;
+
+    glGenFramebuffers(1, &r->fbo_acc);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_acc);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, r->tex_acc, 0);
+    if ((st = fbo_complete("accumulation", d)) != LUX_OK)
+        return st;
+
+    glGenFramebuffers(1, &r->fbo_out);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_out);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, r->tex_out, 0);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                              r->rb_depth);
+    if ((st = fbo_complete("output", d)) != LUX_OK)
+        return st;
+    return gl_check("render target set-up", d);
+}
+
+static lux_status make_geometry(rnd_ctx *r, lux_diag *d)
+{
+    glGenVertexArrays(1, &r->vao_empty);
+    glGenVertexArrays(1, &r->vao_tri);
+    glGenBuffers(1, &r->vbo_tri);
+    glBindVertexArray(r->vao_tri);
+    glBindBuffer(GL_ARRAY_BUFFER, r->vbo_tri);
+    GLsizei stride = 9 * sizeof(float);
+    for (GLuint k = 0; k < 3; k++) {
+        glEnableVertexAttribArray(k);
+        glVertexAttribPointer(k, 3, GL_FLOAT, GL_FALSE, stride,
+                              (const void *)(uintptr_t)(k * 3 * sizeof(float)));
+    }
+
+    static const float quad[8] = {-1, -1, 1, -1, -1, 1, 1, 1};
+    glGenVertexArrays(1, &r->vao_splat);
+    glGenBuffers(1, &r->vbo_quad);
+    glGenBuffers(1, &r->vbo_inst);
+    glGenBuffers(1, &r->vbo_val);
+    glBindVertexArray(r->vao_splat);
+    glBindBuffer(GL_ARRAY_BUFFER, r->vbo_quad);
+    glBufferData(GL_ARRAY_BUFFER, sizeof quad, quad, GL_STATIC_DRAW);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, NULL);
+    glBindBuffer(GL_ARRAY_BUFFER, r->vbo_inst);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)r->ncaches_cap * 8 * sizeof(float) + 32),
+                 NULL, GL_STATIC_DRAW);
+    for (GLuint k = 1; k <= 2; k++) {
+        glEnableVertexAttribArray(k);
+        glVertexAttribPointer(k, 4, GL_FLOAT, GL_FALSE, 8 * sizeof(float),
+                              (const void *)(uintptr_t)((k - 1) * 4 * sizeof(float)));
+        glVertexAttribDivisor(k, 1);
+    }
+    glBindBuffer(GL_ARRAY_BUFFER, r->vbo_val);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)r->ncaches_cap * 4 * sizeof(float) + 16),
+                 NULL, GL_DYNAMIC_DRAW);
+    glEnableVertexAttribArray(3);
+    glVertexAttribPointer(3, 4, GL_FLOAT, GL_FALSE, 0, NULL);
+    glVertexAttribDivisor(3, 1);
+    glBindVertexArray(0);
+    return gl_check("buffer set-up", d);
+}
+
+static void set_sampler(GLuint prog, const char *name, GLint unit)
+{
+    glUniform1i(glGetUniformLocation(prog, name), unit);
+}
+
+lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
+                    size_t bytes, lux_diag *d)
+{
+    memset(r, 0, sizeof *r);
+    if (w == 0 || h == 0 || w > VIEW_MAX_SIDE || h > VIEW_MAX_SIDE)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "image size %ux%u must be 1..%u per side",
+                            w, h, VIEW_MAX_SIDE);
+    lux_arena a;
+    arena_init(&a, mem, bytes, 0);
+    size_t px = (size_t)w * h;
+    r->stage_floats = stage_floats_for(ncaches);
+    void *p[6];
+    size_t sz[6] = {px * 4 * sizeof(float), px * sizeof(float), px, px * 3,
+                    r->stage_floats * sizeof(float), png_scratch_bytes(w)};
+    for (int i = 0; i < 6; i++) {
+        if (arena_alloc(&a, sz[i], 16, &p[i]) != LUX_OK)
+            return lux_diag_set(d, LUX_ENOMEM, 0, NULL,
+                                "render workspace: %zu bytes given, %zu needed", bytes,
+                                rnd_workspace_bytes(w, h, ncaches));
+    }
+    r->out = p[0];
+    r->lum = p[1];
+    r->mask = p[2];
+    r->rgb = p[3];
+    r->stage = p[4];
+    r->png.base = p[5];
+    r->png.cap = sz[5];
+    r->w = w;
+    r->h = h;
+    r->ncaches_cap = ncaches;
+
+    static const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0,
+                                  OSMESA_PROFILE, OSMESA_CORE_PROFILE,
+                                  OSMESA_CONTEXT_MAJOR_VERSION, 3,
+                                  OSMESA_CONTEXT_MINOR_VERSION, 3, 0};
+    OSMesaContext ctx = OSMesaCreateContextAttribs(attribs, NULL);
+    if (ctx == NULL)
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL,
+                            "OSMesa cannot create an OpenGL 3.3 core context");
+    r->gl = ctx;
+    if (!OSMesaMakeCurrent(ctx, r->osbuf, GL_UNSIGNED_BYTE, 1, 1)) {
+        rnd_close(r);
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "OSMesa cannot make the context current");
+    }
+    const char *ver = (const char *)glGetString(GL_VERSION);
+    const char *ren = (const char *)glGetString(GL_RENDERER);
+    snprintf(r->gl_version, sizeof r->gl_version, "%s; %s", ver ? ver : "?", ren ? ren : "?");
+    int major = 0, minor = 0;
+    if (ver == NULL || sscanf(ver, "%d.%d", &major, &minor) != 2 ||
+        major * 10 + minor < 33) {
+        rnd_close(r);
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "OpenGL 3.3 needed, the driver offers %s",
+                            r->gl_version);
+    }
+    GLint maxtex = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxtex);
+    if ((GLint)w > maxtex || (GLint)h > maxtex) {
+        rnd_close(r);
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "image size %ux%u exceeds the driver's %d",
+                            w, h, (int)maxtex);
+    }
+    lux_status st = make_targets(r, d);
+    if (st == LUX_OK)
+        st = make_geometry(r, d);
+    if (st == LUX_OK)
+        st = program(vs_g, fs_g, &r->prog_g, d);
+    if (st == LUX_OK)
+        st = program(vs_splat, fs_splat, &r->prog_splat, d);
+    if (st == LUX_OK)
+        st = program(vs_full, fs_resolve, &r->prog_resolve, d);
+    if (st == LUX_OK)
+        st = program(vs_dots, fs_dots, &r->prog_dots, d);
+    if (st != LUX_OK) {
+        rnd_close(r);
+        return st;
+    }
+    glUseProgram(r->prog_splat);
+    set_sampler(r->prog_splat, "u_pos", 0);
+    set_sampler(r->prog_splat, "u_nrm", 1);
+    glUniform1f(glGetUniformLocation(r->prog_splat, "u_sigma"), (float)INTERP_SIGMA);
+    glUseProgram(r->prog_resolve);
+    set_sampler(r->prog_resolve, "u_pos", 0);
+    set_sampler(r->prog_resolve, "u_nrm", 1);
+    set_sampler(r->prog_resolve, "u_rho", 2);
+    set_sampler(r->prog_resolve, "u_acc", 3);
+    glUseProgram(0);
+    st = gl_check("program set-up", d);
+    if (st != LUX_OK)
+        rnd_close(r);
+    return st;
+}
+
+void rnd_close(rnd_ctx *r)
+{
+    if (r->gl != NULL) {
+        OSMesaDestroyContext((OSMesaContext)r->gl);
+        r->gl = NULL;
+    }
+}
+
+static void grow_box(rnd_ctx *r, const float p[3], double pad)
+{
+    for (int k = 0; k < 3; k++) {
+        if (p[k] - pad < r->lo[k])
+            r->lo[k] = p[k] - pad;
+        if (p[k] + pad > r->hi[k])
+            r->hi[k] = p[k] + pad;
+    }
+}
+
+lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
+{
+    if (v->ncaches > r->ncaches_cap)
+        return lux_diag_set(d, LUX_ERANGE, 0, NULL,
+                            "venue has %u caches, the renderer was sized for %u", v->ncaches,
+                            r->ncaches_cap);
+    r->venue = v;
+    for (int k = 0; k < 3; k++) {
+        r->lo[k] = INFINITY;
+        r->hi[k] = -INFINITY;
+    }
+    /* Triangles, expanded to flat-shaded vertices, uploaded in chunks of the stage. */
+    glBindVertexArray(0);
+    glBindBuffer(GL_ARRAY_BUFFER, r->vbo_tri);
+    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)v->ntris * RND_TRI_FLOATS * sizeof(float)),
+                 NULL, GL_STATIC_DRAW);
+    size_t done = 0, fill = 0;
+    uint32_t kept = 0;
+    for (uint32_t t = 0; t < v->ntris; t++) {
+        const float *q[3];
+        for (int k = 0; k < 3; k++)
+            q[k] = v->verts + 3 * (size_t)v->tris[3 * (size_t)t + (size_t)k];
+        double e1[3], e2[3], n[3];
+        for (int k = 0; k < 3; k++) {
+            e1[k] = (double)q[1][k] - q[0][k];
+            e2[k] = (double)q[2][k] - q[0][k];
+        }
+        n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+        n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+        n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        if (!(len > 0))
+            continue; /* degenerate: covers no pixel */
+        const float *rho = v->surfaces[v->tri_surface[t]].rho;
+        float *o = r->stage + fill;
+        for (int k = 0; k < 3; k++) {
+            for (int c = 0; c < 3; c++) {
+                o[9 * k + c] = q[k][c];
+                o[9 * k + 3 + c] = (float)(n[c] / len);
+                o[9 * k + 6 + c] = rho[c];
+            }
+            grow_box(r, q[k], 0);
+        }
+        fill += RND_TRI_FLOATS;
+        kept++;
+        if (fill + RND_TRI_FLOATS > r->stage_floats || t + 1 == v->ntris) {
+            glBufferSubData(GL_ARRAY_BUFFER, (GLintptr)(done * sizeof(float)),
+                            (GLsizeiptr)(fill * sizeof(float)), r->stage);
+            done += fill;
+            fill = 0;
+        }
+    }
+    if (fill > 0)
+        glBufferSubData(GL_ARRAY_BUFFER, (GLintptr)(done * sizeof(float)),
+                        (GLsizeiptr)(fill * sizeof(float)), r->stage);
+    r->ntri_verts = 3 * kept;
+
+    /* Caches: centre and radius, normal. */
+    for (uint32_t i = 0; i < v->ncaches; i++) {
+        const lux_cache *c = &v->caches[i];
+        float *o = r->stage + 8 * (size_t)i;
+        o[0] = c->p[0];
+        o[1] = c->p[1];
+        o[2] = c->p[2];
+        o[3] = c->r;
+        o[4] = c->n[0];
+        o[5] = c->n[1];
+        o[6] = c->n[2];
+        o[7] = 0;
+        grow_box(r, c->p, (double)c->r);
+    }
+    glBindBuffer(GL_ARRAY_BUFFER, r->vbo_inst);
+    if (v->ncaches > 0)
+        glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)((size_t)v->ncaches * 8 * sizeof(float)),
+                        r->stage);
+    r->ncaches = v->ncaches;
+    if (!(r->lo[0] <= r->hi[0])) {
+        for (int k = 0; k < 3; k++) {
+            r->lo[k] = -1;
+            r->hi[k] = 1;
+        }
+    }
+    return gl_check("venue upload", d);
+}
+
+/* Near and far planes that hold the whole venue box as seen from the eye. */
+static void depth_range(const rnd_ctx *r, const view_cam *cam, double *nearp, double *farp)
+{
+    double far = 0;
+    for (int i = 0; i < 8; i++) {
+        double z = 0;
+        for (int k = 0; k < 3; k++) {
+            double c = (i >> k & 1) ? r->hi[k] : r->lo[k];
+            z += (c - cam->eye[k]) * cam->fwd[k];
+        }
+        if (z > far)
+            far = z;
+    }
+    far = far * 1.01 + 1e-3;
+    double near = far * 1e-4;
+    if (near < 1e-3)
+        near = 1e-3;
+    if (far <= near * 2)
+        far = near * 2;
+    *nearp = near;
+    *farp = far;
+}
+
+static void pass_gbuffer(rnd_ctx *r, const float vp[16])
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_g);
+    glViewport(0, 0, (GLsizei)r->w, (GLsizei)r->h);
+    glDisable(GL_BLEND);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+    glDisable(GL_CULL_FACE);
+    static const float zero[4] = {0, 0, 0, 0};
+    for (int i = 0; i < 3; i++)
+        glClearBufferfv(GL_COLOR, i, zero);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    glUseProgram(r->prog_g);
+    glUniformMatrix4fv(glGetUniformLocation(r->prog_g, "u_vp"), 1, GL_FALSE, vp);
+    glBindVertexArray(r->vao_tri);
+    if (r->ntri_verts > 0)
+        glDrawArrays(GL_TRIANGLES, 0, (GLsizei)r->ntri_verts);
+}
+
+static void bind_gtex(rnd_ctx *r)
+{
+    GLuint tex[4] = {r->tex_pos, r->tex_nrm, r->tex_rho, r->tex_acc};
+    for (int i = 0; i < 4; i++) {
+        glActiveTexture((GLenum)(GL_TEXTURE0 + i));
+        glBindTexture(GL_TEXTURE_2D, tex[i]);
+    }
+    glActiveTexture(GL_TEXTURE0);
+}
+
+/* Splat every cache with per-cache values vals[4*i..] (rgb used). */
+static void pass_splat(rnd_ctx *r, const view_cam *cam, const float vp[16], double near)
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_acc);
+    glViewport(0, 0, (GLsizei)r->w, (GLsizei)r->h);
+    static const float zero[4] = {0, 0, 0, 0};
+    glClearBufferfv(GL_COLOR, 0, zero);
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE);
+    glBlendEquation(GL_FUNC_ADD);
+    glUseProgram(r->prog_splat);
+    glUniformMatrix4fv(glGetUniformLocation(r->prog_splat, "u_vp"), 1, GL_FALSE, vp);
+    glUniform3f(glGetUniformLocation(r->prog_splat, "u_eye"), (float)cam->eye[0],
+                (float)cam->eye[1], (float)cam->eye[2]);
+    glUniform1f(glGetUniformLocation(r->prog_splat, "u_near"), (float)near);
+    bind_gtex(r);
+    glBindVertexArray(r->vao_splat);
+    glBindBuffer(GL_ARRAY_BUFFER, r->vbo_val);
+    glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)((size_t)r->ncaches * 4 * sizeof(float)),
+                    r->stage);
+    if (r->ncaches > 0)
+        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, (GLsizei)r->ncaches);
+    glDisable(GL_BLEND);
+}
+
+static void pass_resolve(rnd_ctx *r, int kind)
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_out);
+    glViewport(0, 0, (GLsizei)r->w, (GLsizei)r->h);
+    glDisable(GL_BLEND);
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    glUseProgram(r->prog_resolve);
+    glUniform1i(glGetUniformLocation(r->prog_resolve, "u_kind"), kind);
+    bind_gtex(r);
+    glBindVertexArray(r->vao_empty);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+}
+
+static void pass_dots(rnd_ctx *r, const view_cam *cam, const float vp[16])
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_out);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LEQUAL);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_PROGRAM_POINT_SIZE);
+    glUseProgram(r->prog_dots);
+    glUniformMatrix4fv(glGetUniformLocation(r->prog_dots, "u_vp"), 1, GL_FALSE, vp);
+    glUniform3f(glGetUniformLocation(r->prog_dots, "u_eye"), (float)cam->eye[0],
+                (float)cam->eye[1], (float)cam->eye[2]);
+    glBindVertexArray(r->vao_splat);
+    glVertexAttribDivisor(1, 0);
+    if (r->ncaches > 0)
+        glDrawArrays(GL_POINTS, 0, (GLsizei)r->ncaches);
+    glVertexAttribDivisor(1, 1);
+    glDisable(GL_DEPTH_TEST);
+}
+
+static lux_status read_rgba(rnd_ctx *r, GLuint fbo, GLenum attachment, float *dst,
+                            lux_diag *d)
+{
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
+    glReadBuffer(attachment);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glReadPixels(0, 0, (GLsizei)r->w, (GLsizei)r->h, GL_RGBA, GL_FLOAT, dst);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+    return gl_check("read-back", d);
+}
+
+/* Stage per-cache values: rgb from channel-major E (1 or 3 channels) or a scalar array. */
+static void stage_values(rnd_ctx *r, const float *E, uint32_t nch, const float *scalar)
+{
+    uint32_t n = r->ncaches;
+    for (uint32_t i = 0; i < n; i++) {
+        float *o = r->stage + 4 * (size_t)i;
+        for (uint32_t c = 0; c < 3; c++) {
+            if (scalar != NULL)
+                o[c] = scalar[i];
+            else
+                o[c] = E[(size_t)(nch == 3 ? c : 0) * n + i];
+        }
+        o[3] = 0;
+    }
+}
+
+static lux_status splat_and_resolve(rnd_ctx *r, const view_cam *cam, const float vp[16],
+                                    double near, int kind, lux_diag *d)
+{
+    pass_splat(r, cam, vp, near);
+    lux_status st = gl_check("pass 2 (cache splatting)", d);
+    if (st != LUX_OK)
+        return st;
+    pass_resolve(r, kind);
+    st = gl_check("pass 3 (normalisation)", d);
+    if (st != LUX_OK)
+        return st;
+    return read_rgba(r, r->fbo_out, GL_COLOR_ATTACHMENT0, r->out, d);
+}
+
+/* Luminance and coverage of r->out; returns the log-average over covered pixels. */
+static double luminance_of_out(rnd_ctx *r)
+{
+    size_t n = (size_t)r->w * r->h;
+    for (size_t i = 0; i < n; i++) {
+        const float *o = r->out + 4 * i;
+        r->mask[i] = o[3] > 0.5f;
+        r->lum[i] = r->mask[i] ? (float)tm_luminance(o) : 0.0f;
+    }
+    return tm_log_average(r->lum, n, 1, r->mask);
+}
+
+static void marker(rnd_ctx *r, double cx, double cy, double level)
+{
+    const int rad = 5;
+    double t = level < 0 ? 0 : level > 1 ? 1 : level;
+    uint8_t col[3] = {(uint8_t)(60 + 195 * t), (uint8_t)(60 + 170 * t), (uint8_t)(160 - 120 * t)};
+    int x0 = (int)floor(cx), y0 = (int)floor(cy);
+    for (int dy = -rad - 1; dy <= rad + 1; dy++) {
+        for (int dx = -rad - 1; dx <= rad + 1; dx++) {
+            int x = x0 + dx, y = y0 + dy;
+            if (x < 0 || y < 0 || x >= (int)r->w || y >= (int)r->h)
+                continue;
+            double dd = sqrt((double)(dx * dx + dy * dy));
+            if (dd > rad + 1)
+                continue;
+            uint8_t *o = r->rgb + 3 * ((size_t)y * r->w + (size_t)x);
+            if (dd > rad)
+                o[0] = o[1] = o[2] = 0;
+            else
+                memcpy(o, col, 3);
+        }
+    }
+}
+
+lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_diag *d)
+{
+    const lux_venue *v = r->venue;
+    if (v == NULL)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer has no venue");
+    if (cam->w != r->w || cam->h != r->h)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "view is %ux%u, the renderer %ux%u",
+                            cam->w, cam->h, r->w, r->h);
+    if ((f->mode == RND_LIT || f->mode == RND_ERROR) && f->E == NULL)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "mode needs the illuminance of the look");
+    if (f->mode == RND_ERROR && f->err == NULL)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "error mode needs targets");
+    if (f->mode == RND_IMPORTANCE && f->importance == NULL)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "importance mode needs targets");
+    if (!OSMesaMakeCurrent((OSMesaContext)r->gl, r->osbuf, GL_UNSIGNED_BYTE, 1, 1))
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "OSMesa cannot make the context current");
+    double near, far;
+    depth_range(r, cam, &near, &far);
+    float vp[16];
+    view_gl_matrix(cam, near, far, vp);
+    pass_gbuffer(r, vp);
+    lux_status st = gl_check("pass 1 (G-buffer)", d);
+    if (st != LUX_OK)
+        return st;
+
+    size_t n = (size_t)r->w * r->h;
+    memset(&r->tm, 0, sizeof r->tm);
+    r->tm.op = f->fixed_exposure ? TM_FIXED : TM_REINHARD;
+    r->tm.ev = f->ev;
+    r->tm.key = TM_KEY;
+    int tonemap = 1;
+    switch (f->mode) {
+    case RND_LIT:
+    case RND_ERROR:
+        stage_values(r, f->E, v->nchannels, NULL);
+        st = splat_and_resolve(r, cam, vp, near, RESOLVE_LIT, d);
+        if (st != LUX_OK)
+            return st;
+        r->tm.log_avg = luminance_of_out(r);
+        if (f->mode == RND_ERROR) { /* the error in the lit image's tone mapping */
+            stage_values(r, NULL, 1, f->err);
+            st = splat_and_resolve(r, cam, vp, near, RESOLVE_RAW, d);
+            if (st != LUX_OK)
+                return st;
+            (void)luminance_of_out(r);
+        }
+        break;
+    case RND_IMPORTANCE:
+        stage_values(r, NULL, 1, f->importance);
+        st = splat_and_resolve(r, cam, vp, near, RESOLVE_RAW, d);
+        tonemap = 0;
+        break;
+    case RND_CACHES:
+    case RND_ALBEDO:
+        pass_resolve(r, f->mode == RND_CACHES ? RESOLVE_NORMALS : RESOLVE_ALBEDO);
+        st = gl_check("pass 3 (resolve)", d);
+        if (st == LUX_OK && f->mode == RND_CACHES) {
+            pass_dots(r, cam, vp);
+            st = gl_check("cache dots", d);
+        }
+        if (st == LUX_OK)
+            st = read_rgba(r, r->fbo_out, GL_COLOR_ATTACHMENT0, r->out, d);
+        tonemap = 0;
+        break;
+    default:
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "unknown render mode %d", (int)f->mode);
+    }
+    if (st != LUX_OK)
+        return st;
+    if (!tonemap)
+        (void)luminance_of_out(r);
+
+    static const uint8_t bg[3] = {20, 20, 24};
+    if (!tonemap)
+        r->tm.op = TM_IDENTITY;
+    tm_map(&r->tm, r->out, 4, r->mask, n, bg, r->rgb);
+    if (f->levels != NULL) {
+        for (uint32_t j = 0; j < v->nlum; j++) {
+            double p[3] = {v->lum[j].pos[0], v->lum[j].pos[1], v->lum[j].pos[2]}, px, py, z;
+            if (view_project(cam, p, &px, &py, &z))
+                marker(r, px, py, f->levels[j]);
+        }
+    }
+    return LUX_OK;
+}
+
+lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, float *pos, float *nrm, float *rho,
+                       lux_diag *d)
+{
+    if (r->venue == NULL)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer has no venue");
+    if (cam->w != r->w || cam->h != r->h)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "view is %ux%u, the renderer %ux%u",
+                            cam->w, cam->h, r->w, r->h);
+    if (!OSMesaMakeCurrent((OSMesaContext)r->gl, r->osbuf, GL_UNSIGNED_BYTE, 1, 1))
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "OSMesa cannot make the context current");
+    double near, far;
+    depth_range(r, cam, &near, &far);
+    float vp[16];
+    view_gl_matrix(cam, near, far, vp);
+    pass_gbuffer(r, vp);
+    lux_status st = gl_check("pass 1 (G-buffer)", d);
+    float *dst[3] = {pos, nrm, rho};
+    for (int i = 0; i < 3 && st == LUX_OK; i++)
+        if (dst[i] != NULL)
+            st = read_rgba(r, r->fbo_g, (GLenum)(GL_COLOR_ATTACHMENT0 + i), dst[i], d);
+    return st;
+}
+
+lux_status rnd_write(rnd_ctx *r, const char *path, lux_diag *d)
+{
+    size_t len = strlen(path);
+    if (len >= 4 && strcmp(path + len - 4, ".pfm") == 0)
+        return pfm_write(path, r->w, r->h, r->lum, d);
+    return png_write_rgb(path, r->w, r->h, r->rgb, &r->png, d);
+}

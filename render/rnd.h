@@ -1,0 +1,104 @@
+/* The preview renderer: deferred shading of the venue's caches through OSMesa (GL 3.3
+ * core, float render targets), as in the thesis' section 4.2.
+ *   pass 1  G-buffer: world position (w = 1 where a surface is hit), normal, reflectance
+ *           from the preview triangles (flat, geometric normals from the winding);
+ *   pass 2  every cache as a screen-space quad covering its radius; a fragment's weight is
+ *           interp_weight (cubic kernel, max(0, n_c . n_x)^2, squash sigma = 2), blended
+ *           additively as (w * value, w) into an RGBA32F buffer;
+ *   pass 3  normalise: lit L = rho * E / pi (cd/m^2, per RGB channel), error and importance
+ *           value / w, albedo rho, caches normals (+ cache centres as dots, depth-tested).
+ * Then read back, tone map (core/tonemap.h), luminaire markers coloured by level.
+ * The OSMesa context is created once by rnd_open and kept (Mesa allocates internally); all
+ * of our buffers come from the caller's block of rnd_workspace_bytes(). Image rows: row 0
+ * is the top (core/view.h conventions). Not thread-safe: one rnd_ctx per thread. */
+#ifndef LUX_RND_H
+#define LUX_RND_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../core/status.h"
+#include "../core/tonemap.h"
+#include "../core/venue.h"
+#include "../core/view.h"
+#include "png.h"
+
+typedef enum rnd_mode {
+    RND_LIT = 0,        /* luminance rho E / pi, tone mapped */
+    RND_ERROR = 1,      /* per-cache weighted target miss (cd/m^2), lit's tone mapping */
+    RND_IMPORTANCE = 2, /* per-cache importance in [0, 1] as grey */
+    RND_CACHES = 3,     /* surface normals as colour, cache centres as dots */
+    RND_ALBEDO = 4      /* reflectance */
+} rnd_mode;
+
+/* Parse "lit" | "error" | "importance" | "caches" | "albedo". Errors: LUX_EINVAL. */
+lux_status rnd_mode_parse(const char *s, rnd_mode *m, lux_diag *d);
+
+typedef struct rnd_frame {
+    rnd_mode mode;
+    const float *E;          /* (size nchannels*ncaches) illuminance, lux, laid out like
+                                the rows of S: E[c*ncaches + i]; lit and error modes */
+    const float *err;        /* (size ncaches) error mode: weighted miss, cd/m^2 */
+    const float *importance; /* (size ncaches) importance mode */
+    const double *levels;    /* (size nlum) luminaire levels for markers; NULL: none */
+    int fixed_exposure;      /* 1: exposure ev; 0: Reinhard log-average key */
+    double ev;
+} rnd_frame;
+
+typedef struct rnd_ctx {
+    void *gl;                 /* OSMesaContext */
+    uint32_t w, h, ncaches_cap;
+    char gl_version[96];      /* GL_VERSION and GL_RENDERER, for info lines */
+    /* GL objects */
+    unsigned fbo_g, tex_pos, tex_nrm, tex_rho, rb_depth;
+    unsigned fbo_acc, tex_acc, fbo_out, tex_out;
+    unsigned prog_g, prog_splat, prog_resolve, prog_dots;
+    unsigned vao_tri, vbo_tri, vao_splat, vbo_quad, vbo_inst, vbo_val, vao_empty;
+    uint32_t ntri_verts, ncaches;
+    const lux_venue *venue;   /* set by rnd_set_venue, not owned */
+    double lo[3], hi[3];      /* bounding box of triangles and caches, m */
+    /* our buffers (carved from the caller's block) */
+    float *out;               /* (size 4*w*h) last frame: lit/error linear RGB cd/m^2, other
+                                 modes display values in [0,1]; alpha 1 where a surface is */
+    float *lum;               /* (size w*h) luminance of out (lit/error), 0 off-surface */
+    uint8_t *mask;            /* (size w*h) 1 where a surface is */
+    uint8_t *rgb;             /* (size 3*w*h) the tone-mapped 8-bit image */
+    float *stage;             /* (size stage_floats) upload staging */
+    size_t stage_floats;
+    png_scratch png;          /* libpng/zlib memory */
+    tm_params tm;             /* tone mapping the last frame used */
+    unsigned char osbuf[64];  /* OSMesa's own (unused) colour buffer, 1x1 */
+} rnd_ctx;
+
+/* Bytes of the block rnd_open needs for a w x h image and up to ncaches caches. */
+size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches);
+
+/* Create the GL context (3.3 core, RGBA32F colour targets checked) and the buffers.
+ * Errors: LUX_EDEVICE (no suitable GL: the diag says what is missing), LUX_ENOMEM (block
+ * too small), LUX_EINVAL (zero or too large a size). */
+lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
+                    size_t bytes, lux_diag *d);
+
+/* Upload v's preview triangles and caches (v must outlive the context's use of it).
+ * Errors: LUX_ERANGE (more caches than rnd_open was sized for), LUX_EDEVICE (GL error). */
+lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d);
+
+/* Render one frame from cam (its size must be the context's) into r->out, r->lum, r->mask
+ * and r->rgb. glGetError is checked after every pass. Errors: LUX_EINVAL (missing input
+ * array for the mode, size mismatch), LUX_EDEVICE (a GL error, pass named in the diag). */
+lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_diag *d);
+
+/* Run pass 1 only for cam and read the G-buffer back (each 4*w*h floats, row 0 at the top;
+ * any pointer may be NULL): pos.xyz world position, pos.w 1 on a surface; nrm.xyz unit
+ * normal; rho.rgb reflectance. For painting (core/paint.h). Errors: as rnd_render. */
+lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, float *pos, float *nrm, float *rho,
+                       lux_diag *d);
+
+/* Write the last frame: a PNG of r->rgb, or, when path ends in ".pfm", r->lum as linear
+ * luminance in cd/m^2. Atomic. Errors: LUX_EIO. */
+lux_status rnd_write(rnd_ctx *r, const char *path, lux_diag *d);
+
+/* Destroy the GL context. The block stays the caller's. */
+void rnd_close(rnd_ctx *r);
+
+#endif

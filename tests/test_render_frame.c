@@ -1,0 +1,361 @@
+/* The preview renderer against a second method: the luminance in the float image at a
+ * pixel equals the CPU interpolation (core/interp) at the surface point a CPU ray cast
+ * through that pixel hits, and the closed-form point-source luminance where caches are
+ * dense; tone mapping against its formula; every mode free of GL errors. */
+#include <malloc.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "../core/interp.h"
+#include "../core/view.h"
+#include "../render/png.h"
+#include "../render/rnd.h"
+#include "harness.h"
+#include "venue_fixture.h"
+
+#define W 160u
+#define H 120u
+#define PI 3.14159265358979323846
+
+static lux_venue V;
+static rnd_ctx R;
+static void *R_mem;
+static int R_ok;
+static float *E;
+static interp_grid G;
+static void *G_mem;
+static const float LPOS[6] = {2.0f, 2.6f, 2.4f, 2.6f, 3.2f, 1.6f};
+static const char *tmpdir;
+
+static void setup(void)
+{
+    fx_build(&V, 16, 1.6f, 2, LPOS, 400.0f);
+    E = calloc(V.ncaches, sizeof(float));
+    for (uint32_t i = 0; i < V.ncaches; i++) /* levels 1 and 0.5 */
+        E[i] = V.S[i] + 0.5f * V.S[V.ncaches + i];
+    size_t gb = interp_grid_bytes(V.caches, V.ncaches);
+    G_mem = malloc(gb);
+    if (interp_grid_build(&G, V.caches, V.ncaches, G_mem, gb) != LUX_OK)
+        fprintf(stderr, "interp grid build failed\n");
+    size_t rb = rnd_workspace_bytes(W, H, V.ncaches);
+    R_mem = malloc(rb);
+    lux_diag d = {0};
+    lux_status st = rnd_open(&R, W, H, V.ncaches, R_mem, rb, &d);
+    if (st == LUX_OK)
+        st = rnd_set_venue(&R, &V, &d);
+    if (st != LUX_OK)
+        fprintf(stderr, "renderer: %s: %s\n", lux_strerror(st), d.msg);
+    R_ok = st == LUX_OK;
+    tmpdir = getenv("LUX_TMP") ? getenv("LUX_TMP") : "/tmp";
+}
+
+static lux_status cam_of(view_cam *c)
+{
+    static const float eye[3] = {2.0f, 2.2f, 7.0f}, target[3] = {1.8f, 1.2f, 0.5f};
+    return view_setup(c, eye, target, 55.0f, 1, W, H, NULL);
+}
+
+static lux_status render_lit(view_cam *cam, int fixed, double ev)
+{
+    rnd_frame f = {.mode = RND_LIT, .E = E, .fixed_exposure = fixed, .ev = ev};
+    lux_diag d = {0};
+    lux_status st = cam_of(cam);
+    if (st == LUX_OK)
+        st = rnd_render(&R, cam, &f, &d);
+    if (st != LUX_OK)
+        fprintf(stderr, "render: %s\n", d.msg);
+    return st;
+}
+
+TEST(lit_matches_cpu_interpolation_and_closed_form)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    view_cam cam;
+    CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    int compared = 0, closed = 0, edge = 0;
+    double worst = 0, worst_closed = 0;
+    for (uint32_t y = 1; y < H; y += 3) {
+        for (uint32_t x = 2; x < W; x += 3) {
+            double dir[3];
+            view_ray(&cam, x + 0.5, y + 0.5, dir);
+            double t;
+            float hit[3];
+            int f = fx_raycast(cam.eye, dir, &t, hit);
+            size_t i = (size_t)y * W + x;
+            if (f < 0) {
+                CHECK(R.mask[i] == 0);
+                continue;
+            }
+            float n[3];
+            fx_normal(&fx_faces[f], n);
+            /* near a face edge the rasteriser may pick the other face: skip those */
+            double mind = 1e9;
+            for (int k = 0; k < 3; k++) {
+                if (n[k] != 0)
+                    continue;
+                double a = hit[k], b = FX_L - hit[k];
+                mind = fmin(mind, fmin(a, b));
+            }
+            if (mind < 0.02) {
+                edge++;
+                continue;
+            }
+            CHECK(R.mask[i] == 1);
+            double e = 0;
+            double wsum = interp_at(&G, hit, n, E, 1, 1, &e);
+            if (!(wsum > 0))
+                continue;
+            double Lcpu = fx_faces[f].rho * e / PI;
+            double rel = fabs(R.lum[i] - Lcpu) / Lcpu;
+            worst = fmax(worst, rel);
+            compared++;
+            if (mind > 0.6) { /* well inside a face: caches dense on every side */
+                double Ec = fx_closed_E(&V.lum[0], hit, n) + 0.5 * fx_closed_E(&V.lum[1], hit, n);
+                double Lc = fx_faces[f].rho * Ec / PI;
+                worst_closed = fmax(worst_closed, fabs(R.lum[i] - Lc) / Lc);
+                closed++;
+            }
+        }
+    }
+    CHECK(compared > 800);
+    CHECK(closed > 300);
+    CHECK(worst <= 2e-3);
+    CHECK(worst_closed <= 0.03);
+    fprintf(stderr, "lit: %d pixels vs interp_at, worst rel %.2e; %d vs closed form, worst "
+                    "%.2e; %d edge pixels skipped\n",
+            compared, worst, closed, worst_closed, edge);
+}
+
+TEST(gbuffer_holds_the_surface_point_of_each_pixel)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    view_cam cam;
+    CHECK_EQ_INT(cam_of(&cam), LUX_OK);
+    size_t n = (size_t)W * H;
+    float *pos = malloc(n * 4 * sizeof(float)), *nrm = malloc(n * 4 * sizeof(float)),
+          *rho = malloc(n * 4 * sizeof(float));
+    CHECK_EQ_INT(rnd_gbuffer(&R, &cam, pos, nrm, rho, NULL), LUX_OK);
+    /* each cache centre in view lands on the pixel whose G-buffer point is nearest it */
+    int checked = 0;
+    for (uint32_t c = 0; c < V.ncaches; c += 7) {
+        double p[3] = {V.caches[c].p[0], V.caches[c].p[1], V.caches[c].p[2]}, px, py, z;
+        if (!view_project(&cam, p, &px, &py, &z) || px < 0 || py < 0 || px >= W || py >= H)
+            continue;
+        size_t i = (size_t)py * W + (size_t)px;
+        if (pos[4 * i + 3] != 1.0f)
+            continue;
+        double nd = 0, off = 0, q[3];
+        for (size_t k = 0; k < 3; k++) {
+            q[k] = pos[4 * i + k];
+            off += (q[k] - p[k]) * V.caches[c].n[k];
+            nd += nrm[4 * i + k] * V.caches[c].n[k];
+        }
+        if (nd < 0.999)
+            continue; /* on an edge, another face won the pixel */
+        /* the stored point lies on the cache's plane and projects into this very pixel */
+        CHECK(fabs(off) < 1e-4);
+        double qx, qy, qz;
+        CHECK(view_project(&cam, q, &qx, &qy, &qz));
+        CHECK(fabs(qx - (floor(px) + 0.5)) < 1e-2 && fabs(qy - (floor(py) + 0.5)) < 1e-2);
+        CHECK_NEAR(rho[4 * i], V.caches[c].rho[0], 1e-6);
+        checked++;
+    }
+    CHECK(checked > 30);
+    free(pos);
+    free(nrm);
+    free(rho);
+}
+
+TEST(tone_mapping_follows_reinhard_and_fixed_exposure)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    view_cam cam;
+    CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    size_t n = (size_t)W * H;
+    double s = 0;
+    size_t cnt = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (R.mask[i]) {
+            s += log(1e-4 + R.lum[i]);
+            cnt++;
+        }
+    }
+    double lavg = exp(s / (double)cnt);
+    CHECK_REL(R.tm.log_avg, lavg, 1e-9);
+    int bad = 0;
+    for (size_t i = 0; i < n; i += 5) {
+        if (!R.mask[i])
+            continue;
+        double Ls = 0.18 * R.lum[i] / lavg, Ld = Ls / (1 + Ls); /* grey surfaces */
+        double enc = Ld <= 0.0031308 ? 12.92 * Ld : 1.055 * pow(Ld, 1 / 2.4) - 0.055;
+        int want = (int)floor(enc * 255 + 0.5);
+        if (abs((int)R.rgb[3 * i + 1] - want) > 1)
+            bad++;
+    }
+    CHECK_EQ_INT(bad, 0);
+    /* fixed exposure: Ld = L / (1.2 * 2^EV) */
+    CHECK_EQ_INT(render_lit(&cam, 1, 3.0), LUX_OK);
+    bad = 0;
+    for (size_t i = 0; i < n; i += 5) {
+        if (!R.mask[i])
+            continue;
+        double Ld = fmin(1.0, R.lum[i] / (1.2 * 8.0));
+        double enc = Ld <= 0.0031308 ? 12.92 * Ld : 1.055 * pow(Ld, 1 / 2.4) - 0.055;
+        if (abs((int)R.rgb[3 * i] - (int)floor(enc * 255 + 0.5)) > 1)
+            bad++;
+    }
+    CHECK_EQ_INT(bad, 0);
+}
+
+TEST(every_mode_renders_without_gl_error)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    view_cam cam;
+    CHECK_EQ_INT(cam_of(&cam), LUX_OK);
+    float *err = calloc(V.ncaches, sizeof(float)), *imp = calloc(V.ncaches, sizeof(float));
+    for (uint32_t i = 0; i < V.ncaches; i++) {
+        err[i] = 0.25f * E[i];
+        imp[i] = (float)(i % 10) / 10.0f;
+    }
+    static const double levels[2] = {1.0, 0.0};
+    for (int m = RND_LIT; m <= RND_ALBEDO; m++) {
+        rnd_frame f = {.mode = (rnd_mode)m, .E = E, .err = err, .importance = imp,
+                       .levels = levels};
+        lux_diag d = {0};
+        lux_status st = rnd_render(&R, &cam, &f, &d);
+        if (st != LUX_OK)
+            fprintf(stderr, "mode %d: %s\n", m, d.msg);
+        CHECK_EQ_INT(st, LUX_OK);
+        size_t lit = 0;
+        for (size_t i = 0; i < (size_t)W * H; i++)
+            lit += R.mask[i];
+        CHECK(lit > (size_t)W * H / 2);
+        if (m == RND_ALBEDO) { /* the back wall (rho 0.7) is at the centre of the view */
+            size_t c = (size_t)(H / 2) * W + W / 2;
+            CHECK_NEAR(R.out[4 * c], 0.7, 1e-6);
+        }
+        if (m == RND_LIT) { /* luminaire P1 (level 1) marker at its projected pixel */
+            double p[3] = {LPOS[0], LPOS[1], LPOS[2]}, px, py, z;
+            CHECK(view_project(&cam, p, &px, &py, &z));
+            size_t c = (size_t)py * W + (size_t)px;
+            CHECK_EQ_INT(R.rgb[3 * c], 255);
+            CHECK_EQ_INT(R.rgb[3 * c + 2], 40);
+        }
+    }
+    rnd_frame bad = {.mode = RND_ERROR, .E = E};
+    CHECK_EQ_INT(rnd_render(&R, &cam, &bad, NULL), LUX_EINVAL);
+    free(err);
+    free(imp);
+}
+
+TEST(error_mode_shows_interpolated_miss_in_cdm2)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    view_cam cam;
+    CHECK_EQ_INT(cam_of(&cam), LUX_OK);
+    float *err = calloc(V.ncaches, sizeof(float));
+    for (uint32_t i = 0; i < V.ncaches; i++)
+        err[i] = (float)(1.0 + V.caches[i].p[0]); /* a linear field of "misses" */
+    rnd_frame f = {.mode = RND_ERROR, .E = E, .err = err};
+    CHECK_EQ_INT(rnd_render(&R, &cam, &f, NULL), LUX_OK);
+    int compared = 0;
+    double worst = 0;
+    for (uint32_t y = 2; y < H; y += 5) {
+        for (uint32_t x = 2; x < W; x += 5) {
+            double dir[3], t;
+            float hit[3], n[3];
+            view_ray(&cam, x + 0.5, y + 0.5, dir);
+            int fc = fx_raycast(cam.eye, dir, &t, hit);
+            size_t i = (size_t)y * W + x;
+            if (fc < 0 || !R.mask[i])
+                continue;
+            fx_normal(&fx_faces[fc], n);
+            double e = 0;
+            if (!(interp_at(&G, hit, n, err, 1, 1, &e) > 0))
+                continue;
+            double lcpu = e; /* grey: luminance of (e, e, e) is e */
+            double rel = fabs(R.lum[i] - lcpu) / lcpu;
+            if (rel > 0.05)
+                continue; /* an edge pixel won by the other face */
+            worst = fmax(worst, rel);
+            compared++;
+        }
+    }
+    CHECK(compared > 200);
+    CHECK(worst <= 2e-3);
+    free(err);
+}
+
+TEST(pfm_and_png_read_back_what_was_rendered)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    view_cam cam;
+    CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    char p1[512], p2[512];
+    snprintf(p1, sizeof p1, "%s/test_render.pfm", tmpdir);
+    snprintf(p2, sizeof p2, "%s/test_render.png", tmpdir);
+    CHECK_EQ_INT(rnd_write(&R, p1, NULL), LUX_OK);
+    CHECK_EQ_INT(rnd_write(&R, p2, NULL), LUX_OK);
+    size_t n = (size_t)W * H;
+    float *v = malloc(n * sizeof(float));
+    uint8_t *rgba = malloc(n * 4);
+    CHECK_EQ_INT(pfm_read(p1, W, H, v, NULL), LUX_OK);
+    CHECK(memcmp(v, R.lum, n * sizeof(float)) == 0);
+    unsigned char *scratch = malloc(png_scratch_bytes(W));
+    png_scratch s = {scratch, png_scratch_bytes(W), 0};
+    CHECK_EQ_INT(png_read_rgba(p2, W, H, rgba, &s, NULL), LUX_OK);
+    int diff = 0;
+    for (size_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++)
+            diff += rgba[4 * i + (size_t)k] != R.rgb[3 * i + (size_t)k];
+    CHECK_EQ_INT(diff, 0);
+    lux_diag d = {0};
+    CHECK_EQ_INT(png_read_rgba(p2, W + 1, H, rgba, &s, &d), LUX_EFORMAT);
+    CHECK(strstr(d.msg, "160x120") != NULL);
+    free(v);
+    free(rgba);
+    free(scratch);
+}
+
+TEST(frames_do_not_grow_the_heap)
+{
+#if defined(__SANITIZE_ADDRESS__)
+    SKIP("heap accounting is not meaningful under ASan");
+#else
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    view_cam cam;
+    for (int i = 0; i < 3; i++)
+        CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    size_t before = mallinfo2().uordblks;
+    for (int i = 0; i < 12; i++)
+        CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    size_t after = mallinfo2().uordblks;
+    fprintf(stderr, "heap in use: %zu before, %zu after 12 frames\n", before, after);
+    CHECK(after <= before + 4096);
+#endif
+}
+
+int main(void)
+{
+    setup();
+    RUN(lit_matches_cpu_interpolation_and_closed_form);
+    RUN(gbuffer_holds_the_surface_point_of_each_pixel);
+    RUN(tone_mapping_follows_reinhard_and_fixed_exposure);
+    RUN(every_mode_renders_without_gl_error);
+    RUN(error_mode_shows_interpolated_miss_in_cdm2);
+    RUN(pfm_and_png_read_back_what_was_rendered);
+    RUN(frames_do_not_grow_the_heap);
+    rnd_close(&R);
+    free(R_mem);
+    free(G_mem);
+    free(E);
+    fx_free(&V);
+    return TEST_DONE();
+}
