@@ -2,6 +2,7 @@
 #include "view.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -64,6 +65,27 @@ lux_status view_setup(view_cam *c, const float eye[3], const float target[3], fl
     c->h = h;
     c->aspect = (double)w / (double)h;
     return LUX_OK;
+}
+
+void view_size(const lux_view *view, uint32_t *w, uint32_t *h)
+{
+    int given = view != NULL && view->width > 0 && view->height > 0;
+    *w = given ? view->width : VIEW_DEFAULT_W;
+    *h = given ? view->height : VIEW_DEFAULT_H;
+}
+
+lux_status view_of(view_cam *c, const lux_venue *v, const lux_view *view, uint32_t w,
+                   uint32_t h, lux_diag *d)
+{
+    if (w == 0 || h == 0)
+        view_size(view, &w, &h);
+    lux_status st = view_setup(c, view->eye, view->target, view->fov_deg, v->up, w, h, d);
+    if (st != LUX_OK && d != NULL) {
+        char msg[sizeof d->msg];
+        snprintf(msg, sizeof msg, "%s", d->msg);
+        lux_diag_set(d, st, 0, NULL, "view '%s': %s", view->name, msg);
+    }
+    return st;
 }
 
 lux_status view_find(const lux_venue *v, const char *name, const lux_view **out,

@@ -28,6 +28,14 @@ typedef struct view_cam {
 lux_status view_setup(view_cam *c, const float eye[3], const float target[3], float fov_deg,
                       uint32_t up_axis, uint32_t w, uint32_t h, lux_diag *d);
 
+/* The camera of a venue view at size w x h (0, 0: the view's own size, else 1280x720).
+ * Errors: as view_setup, with the view named in the diag. */
+lux_status view_of(view_cam *c, const lux_venue *v, const lux_view *view, uint32_t w,
+                   uint32_t h, lux_diag *d);
+
+/* The image size of a view: its size = WxH, or the default 1280x720. */
+void view_size(const lux_view *view, uint32_t *w, uint32_t *h);
+
 /* Find [view NAME] in v. Errors: LUX_EINVAL ("unknown view NAME"). */
 lux_status view_find(const lux_venue *v, const char *name, const lux_view **out,
                      lux_diag *d);

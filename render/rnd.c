@@ -210,12 +210,12 @@ static lux_status fbo_complete(const char *what, lux_diag *d)
 
 static lux_status make_targets(rnd_ctx *r, lux_diag *d)
 {
-    GLsizei w = (GLsizei)r->w, h = (GLsizei)r->h;
-    r->tex_pos = float_tex(r->w, r->h);
-    r->tex_nrm = float_tex(r->w, r->h);
-    r->tex_rho = float_tex(r->w, r->h);
-    r->tex_acc = float_tex(r->w, r->h);
-    r->tex_out = float_tex(r->w, r->h);
+    GLsizei w = (GLsizei)r->cap_w, h = (GLsizei)r->cap_h;
+    r->tex_pos = float_tex(r->cap_w, r->cap_h);
+    r->tex_nrm = float_tex(r->cap_w, r->cap_h);
+    r->tex_rho = float_tex(r->cap_w, r->cap_h);
+    r->tex_acc = float_tex(r->cap_w, r->cap_h);
+    r->tex_out = float_tex(r->cap_w, r->cap_h);
     glGenRenderbuffers(1, &r->rb_depth);
     glBindRenderbuffer(GL_RENDERBUFFER, r->rb_depth);
     glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
@@ -325,8 +325,8 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
     r->stage = p[4];
     r->png.base = p[5];
     r->png.cap = sz[5];
-    r->w = w;
-    r->h = h;
+    r->w = r->cap_w = w;
+    r->h = r->cap_h = h;
     r->ncaches_cap = ncaches;
 
     static const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 0,
@@ -687,9 +687,12 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     const lux_venue *v = r->venue;
     if (v == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer has no venue");
-    if (cam->w != r->w || cam->h != r->h)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "view is %ux%u, the renderer %ux%u",
-                            cam->w, cam->h, r->w, r->h);
+    if (cam->w > r->cap_w || cam->h > r->cap_h)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL,
+                            "view is %ux%u, the renderer was sized for %ux%u", cam->w, cam->h,
+                            r->cap_w, r->cap_h);
+    r->w = cam->w;
+    r->h = cam->h;
     if ((f->mode == RND_LIT || f->mode == RND_ERROR) && f->E == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "mode needs the illuminance of the look");
     if (f->mode == RND_ERROR && f->err == NULL)
@@ -773,9 +776,12 @@ lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, float *pos, float *nrm, 
 {
     if (r->venue == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer has no venue");
-    if (cam->w != r->w || cam->h != r->h)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "view is %ux%u, the renderer %ux%u",
-                            cam->w, cam->h, r->w, r->h);
+    if (cam->w > r->cap_w || cam->h > r->cap_h)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL,
+                            "view is %ux%u, the renderer was sized for %ux%u", cam->w, cam->h,
+                            r->cap_w, r->cap_h);
+    r->w = cam->w;
+    r->h = cam->h;
     if (!OSMesaMakeCurrent((OSMesaContext)r->gl, r->osbuf, GL_UNSIGNED_BYTE, 1, 1))
         return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "OSMesa cannot make the context current");
     double near, far;

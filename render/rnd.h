@@ -68,6 +68,8 @@ typedef struct rnd_ctx {
     png_scratch png;          /* libpng/zlib memory */
     tm_params tm;             /* tone mapping the last frame used */
     unsigned char osbuf[64];  /* OSMesa's own (unused) colour buffer, 1x1 */
+    uint32_t cap_w, cap_h;    /* largest frame: the size rnd_open was given; w, h above
+                                 are the last frame's (a view may be smaller) */
 } rnd_ctx;
 
 /* Bytes of the block rnd_open needs for a w x h image and up to ncaches caches. */
@@ -83,7 +85,7 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
  * Errors: LUX_ERANGE (more caches than rnd_open was sized for), LUX_EDEVICE (GL error). */
 lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d);
 
-/* Render one frame from cam (its size must be the context's) into r->out, r->lum, r->mask
+/* Render one frame from cam (at most the size rnd_open was given) into r->out, r->lum, r->mask
  * and r->rgb. glGetError is checked after every pass. Errors: LUX_EINVAL (missing input
  * array for the mode, size mismatch), LUX_EDEVICE (a GL error, pass named in the diag). */
 lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_diag *d);

@@ -1,0 +1,148 @@
+/* Painting light onto a view: the thesis' illumination brush (section 3.3), stroke
+ * relighting with a similarity term on outgoing radiance (3.3.3, eq. 3.18-3.27).
+ *
+ * Painted pixels are carried to 3-D through the view's G-buffer (world position, normal,
+ * reflectance per pixel, as render/rnd.h's rnd_gbuffer reads it back). Each painted pixel s
+ * with reflectance rho_s > 0 is a sample with target luminance t_s (cd/m^2); the caches C
+ * whose weight reaches some sample (interp_weight > 0) are the caches "under" the stroke.
+ * Their new illuminances p (lux) minimise
+ *     sum_s ( sum_c phi_sc p_c - t_s )^2 + lambda sum_{c in C} (rho_c/pi)^2 (p_c - p_old_c)^2
+ * subject to p >= 0, with phi_sc = (rho_s / pi) w_sc / sum_c' w_sc' (normalised weights),
+ * i.e. the painted luminance is fitted while each touched cache's own outgoing radiance
+ * rho_c p_c / pi stays close to what it was (the thesis' similarity rows phi'_{c'c'} =
+ * rho_c'). lambda = 1 weighs one cache's old radiance like one painted pixel.
+ * p_old is the current light (state->E, from the look the painter starts from, then from
+ * earlier strokes); the solution replaces it for the caches in C, which also get
+ * importance 1; every other cache's importance decays as w := (1 - delta) v + delta w
+ * (the thesis' importance history, once per stroke).
+ * Illuminance here is photometric (lux): in a three-channel venue the caller passes the
+ * luminance of the channels (0.2126 R + 0.7152 G + 0.0722 B) and rho is the luminance of
+ * the reflectance. The solve is a Jacobi-preconditioned conjugate gradient on the normal
+ * equations, with an active set for p >= 0 (bounded iterations). No allocation: the
+ * caller hands in a block of paint_workspace_bytes(). */
+#ifndef LUX_PAINT_H
+#define LUX_PAINT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "interp.h"
+#include "status.h"
+#include "venue.h"
+
+#define PAINT_MAX_SAMPLES 4096u /* painted pixels used per stroke (evenly thinned beyond) */
+#define PAINT_MAX_REACH 128u    /* caches that may reach one surface point */
+
+typedef struct paint_stroke {   /* one dab of the brush in a view */
+    float x, y;                 /* disc centre, pixels (origin top-left, y down) */
+    float r;                    /* radius, pixels: pixels whose centre lies within r */
+    float L;                    /* target luminance, cd/m^2 (>= 0) */
+} paint_stroke;
+
+typedef struct paint_gbuf {     /* a view's G-buffer, row 0 at the top */
+    uint32_t w, h;
+    const float *pos;           /* (size 4*w*h) world xyz; .w = 1 where a surface is */
+    const float *nrm;           /* (size 4*w*h) unit normal */
+    const float *rho;           /* (size 4*w*h) reflectance rgb */
+} paint_gbuf;
+
+typedef struct paint_opts {
+    double lambda;              /* similarity weight (default 1) */
+    double base_importance;     /* v: importance of never-painted caches (default 0.1) */
+    double history;             /* delta in [0, 1] (default 0.5; 1 = no decay) */
+    uint32_t max_samples;       /* 0: PAINT_MAX_SAMPLES; at most what the work was sized for */
+} paint_opts;
+
+/* Defaults above. */
+paint_opts paint_default_opts(void);
+
+typedef struct paint_state {    /* the painter's running state, caller-owned */
+    uint32_t ncaches;
+    float *E;                   /* (size ncaches) current photometric illuminance, lux */
+    float *importance;          /* (size ncaches) */
+    uint8_t *painted;           /* (size ncaches) 1 once a stroke set the cache's target */
+} paint_state;
+
+typedef struct paint_result {
+    uint32_t samples;           /* painted pixels used */
+    uint32_t caches;            /* caches under the stroke (|C|) */
+    uint32_t iterations;        /* CG iterations, all active-set rounds */
+    double rms_before, rms_after; /* RMS of (painted luminance - target) over samples, cd/m^2 */
+} paint_result;
+
+typedef struct paint_work {     /* scratch, carved from the caller's block */
+    uint32_t ncaches, max_samples;
+    int32_t *local;             /* (size ncaches) cache -> column in C, or -1 */
+    uint32_t *cols;             /* (size ncaches) column -> cache */
+    uint32_t *spix;             /* (size max_samples) pixel of each sample */
+    float *st, *srho;           /* (size max_samples) target and rho_s/pi of each sample */
+    uint32_t *rowp;             /* (size max_samples+1) CSR row pointers of phi */
+    uint32_t *ci;               /* (size max_samples*PAINT_MAX_REACH) column indices */
+    float *cv;                  /* (size max_samples*PAINT_MAX_REACH) phi values */
+    double *vec;                /* (size 9*ncaches) CG vectors */
+    uint8_t *fixed;             /* (size ncaches) active set: 1 = held at 0 */
+} paint_work;
+
+/* Bytes of the block paint_work_init needs. */
+size_t paint_workspace_bytes(uint32_t ncaches, uint32_t max_samples);
+
+/* Carve the work arrays. Errors: LUX_ENOMEM (block too small). */
+lux_status paint_work_init(paint_work *wk, uint32_t ncaches, uint32_t max_samples, void *mem,
+                           size_t bytes);
+
+/* Relight under one stroke. g indexes the venue's caches. Errors (state unchanged):
+ * LUX_EINVAL (stroke outside the view, negative or non-finite values, a stroke that
+ * covers no lit-able surface), LUX_ERANGE (more than PAINT_MAX_REACH caches reach a
+ * point). */
+lux_status paint_stroke_apply(paint_work *wk, const interp_grid *g, const paint_gbuf *gb,
+                              const paint_stroke *s, const paint_opts *o, paint_state *st,
+                              paint_result *res, lux_diag *d);
+
+/* Relight under a painted image over the view (rgba, size 4*w*h, row 0 at the top):
+ * pixels with alpha >= 128 are painted; their grey level (Rec. 709 luma of the sRGB
+ * values) is luminance through the fixed exposure ev (core/tonemap.h,
+ * tm_grey_to_luminance). One stroke for the purpose of importance history. Errors as
+ * paint_stroke_apply. */
+lux_status paint_image_apply(paint_work *wk, const interp_grid *g, const paint_gbuf *gb,
+                             const uint8_t *rgba, double ev, const paint_opts *o,
+                             paint_state *st, paint_result *res, lux_diag *d);
+
+/* ---- For the targets parser (config/targets.c): one [paint NAME] section. ----
+ * The parser collects the section into a paint_section and calls paint_apply with an
+ * environment the command supplies: the G-buffer and PNG reading live in render/ (which
+ * the runtime library does not link), so they come in as callbacks. render/rpaint.h
+ * provides both (rpaint_env()). Importance history advances once per stroke. */
+typedef lux_status (*paint_gbuf_fn)(void *ctx, const lux_venue *v, const lux_view *view,
+                                    paint_gbuf *out, lux_diag *d);
+typedef lux_status (*paint_image_fn)(void *ctx, const char *path, uint32_t w, uint32_t h,
+                                     const uint8_t **rgba, lux_diag *d);
+
+typedef struct paint_env {
+    paint_gbuf_fn gbuf;         /* G-buffer of a view at its size (default 1280x720) */
+    paint_image_fn image;       /* read a w x h PNG as RGBA; wrong size is LUX_EFORMAT */
+    void *ctx;                  /* passed to both */
+    paint_work *work;
+    const interp_grid *grid;    /* over v->caches */
+    paint_opts opts;
+} paint_env;
+
+typedef struct paint_section {
+    const char *view;           /* [paint] view = NAME */
+    const paint_stroke *strokes;/* (size nstrokes) stroke = X, Y, R, L lines, in order */
+    uint32_t nstrokes;
+    const char *image;          /* image = PATH (already resolved), or NULL */
+    int has_exposure;           /* exposure = EV in the section (else the view's) */
+    double exposure_ev;
+} paint_section;
+
+/* Apply a section's strokes, then its image. Errors: LUX_EINVAL (unknown view, a painted
+ * image with no exposure in the section or the view, bad stroke), LUX_EFORMAT (image of
+ * the wrong size or unreadable), and the callbacks' errors. */
+lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_section *sec,
+                       paint_state *st, lux_diag *d);
+
+/* Parse "X,Y,R,L" into a stroke. Errors: LUX_EINVAL (malformed, non-finite, R <= 0,
+ * L < 0). */
+lux_status paint_parse_stroke(const char *s, paint_stroke *out, lux_diag *d);
+
+#endif

@@ -1,0 +1,80 @@
+/* paint_env callbacks backed by the preview renderer and libpng; see rpaint.h. */
+#include "rpaint.h"
+
+#include <string.h>
+
+#include "../core/arena.h"
+
+size_t rpaint_bytes(uint32_t w, uint32_t h)
+{
+    size_t px = (size_t)w * h;
+    return 3 * arena_need(px * 4 * sizeof(float), 16) + arena_need(px * 4, 16);
+}
+
+lux_status rpaint_init(rpaint_ctx *p, rnd_ctx *rnd, uint32_t w, uint32_t h, void *mem,
+                       size_t bytes, lux_diag *d)
+{
+    memset(p, 0, sizeof *p);
+    lux_arena a;
+    arena_init(&a, mem, bytes, 0);
+    size_t px = (size_t)w * h;
+    void *q[4];
+    size_t sz[4] = {px * 16, px * 16, px * 16, px * 4};
+    for (int i = 0; i < 4; i++)
+        if (arena_alloc(&a, sz[i], 16, &q[i]) != LUX_OK)
+            return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "paint buffers: %zu bytes given, %zu "
+                                "needed", bytes, rpaint_bytes(w, h));
+    p->rnd = rnd;
+    p->cap_w = w;
+    p->cap_h = h;
+    p->pos = q[0];
+    p->nrm = q[1];
+    p->rho = q[2];
+    p->rgba = q[3];
+    return LUX_OK;
+}
+
+lux_status rpaint_gbuf(void *ctx, const lux_venue *v, const lux_view *view, paint_gbuf *out,
+                       lux_diag *d)
+{
+    rpaint_ctx *p = ctx;
+    view_cam cam;
+    lux_status st = view_of(&cam, v, view, 0, 0, d);
+    if (st != LUX_OK)
+        return st;
+    if (cam.w > p->cap_w || cam.h > p->cap_h)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "view '%s' is %ux%u, painting was sized "
+                            "for %ux%u", view->name, cam.w, cam.h, p->cap_w, p->cap_h);
+    if (p->rnd->venue != v && (st = rnd_set_venue(p->rnd, v, d)) != LUX_OK)
+        return st;
+    st = rnd_gbuffer(p->rnd, &cam, p->pos, p->nrm, p->rho, d);
+    if (st != LUX_OK)
+        return st;
+    out->w = cam.w;
+    out->h = cam.h;
+    out->pos = p->pos;
+    out->nrm = p->nrm;
+    out->rho = p->rho;
+    return LUX_OK;
+}
+
+lux_status rpaint_image(void *ctx, const char *path, uint32_t w, uint32_t h,
+                        const uint8_t **rgba, lux_diag *d)
+{
+    rpaint_ctx *p = ctx;
+    if (w > p->cap_w || h > p->cap_h)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "painted image of %ux%u is larger than "
+                            "%ux%u", w, h, p->cap_w, p->cap_h);
+    lux_status st = png_read_rgba(path, w, h, p->rgba, &p->rnd->png, d);
+    if (st == LUX_OK)
+        *rgba = p->rgba;
+    return st;
+}
+
+paint_env rpaint_env(rpaint_ctx *p, paint_work *work, const interp_grid *grid,
+                     const paint_opts *opts)
+{
+    paint_env e = {.gbuf = rpaint_gbuf, .image = rpaint_image, .ctx = p, .work = work,
+                   .grid = grid, .opts = opts ? *opts : paint_default_opts()};
+    return e;
+}

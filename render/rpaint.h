@@ -1,0 +1,36 @@
+/* The render half of painting: paint_env callbacks (core/paint.h) that read a view's
+ * G-buffer through the preview renderer and a painted PNG through libpng, into buffers
+ * carved from a caller block at start-up. */
+#ifndef LUX_RPAINT_H
+#define LUX_RPAINT_H
+
+#include "../core/paint.h"
+#include "rnd.h"
+
+typedef struct rpaint_ctx {
+    rnd_ctx *rnd;              /* not owned; must be opened for the largest view painted */
+    uint32_t cap_w, cap_h;
+    float *pos, *nrm, *rho;    /* (size 4*cap_w*cap_h each) the last G-buffer */
+    uint8_t *rgba;             /* (size 4*cap_w*cap_h) the last painted image */
+} rpaint_ctx;
+
+/* Bytes rpaint_init needs for views up to w x h. */
+size_t rpaint_bytes(uint32_t w, uint32_t h);
+
+/* Errors: LUX_ENOMEM (block too small). */
+lux_status rpaint_init(rpaint_ctx *p, rnd_ctx *rnd, uint32_t w, uint32_t h, void *mem,
+                       size_t bytes, lux_diag *d);
+
+/* paint_gbuf_fn: the G-buffer of view (at its own size) in venue v; ctx is an rpaint_ctx. */
+lux_status rpaint_gbuf(void *ctx, const lux_venue *v, const lux_view *view, paint_gbuf *out,
+                       lux_diag *d);
+
+/* paint_image_fn: read the PNG at path, which must be w x h (LUX_EFORMAT otherwise). */
+lux_status rpaint_image(void *ctx, const char *path, uint32_t w, uint32_t h,
+                        const uint8_t **rgba, lux_diag *d);
+
+/* A paint_env using the two callbacks above. */
+paint_env rpaint_env(rpaint_ctx *p, paint_work *work, const interp_grid *grid,
+                     const paint_opts *opts);
+
+#endif
