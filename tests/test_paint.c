@@ -12,7 +12,7 @@
 #include "../core/tonemap.h"
 #include "../core/view.h"
 #include "harness.h"
-#include "venue_fixture.h"
+#include "box_fixture.h"
 
 #define W 160u
 #define H 120u

@@ -11,7 +11,7 @@
 #include "../render/png.h"
 #include "../render/rnd.h"
 #include "harness.h"
-#include "venue_fixture.h"
+#include "box_fixture.h"
 
 #define W 160u
 #define H 120u

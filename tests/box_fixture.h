@@ -3,8 +3,8 @@
  * a square grid over each face, and S from closed-form isotropic point sources:
  * E = I cos(theta) / d^2 at full output (no occlusion: every face sees every source).
  * Heap-allocated (tests only); fx_free releases it. */
-#ifndef LUX_VENUE_FIXTURE_H
-#define LUX_VENUE_FIXTURE_H
+#ifndef LUX_BOX_FIXTURE_H
+#define LUX_BOX_FIXTURE_H
 
 #include <math.h>
 #include <stdio.h>
