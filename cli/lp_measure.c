@@ -1,0 +1,143 @@
+/* luxpaint measure VENUE.lpv --look LOOK.ini --at X,Y,Z --normal NX,NY,NZ: the light of a
+ * look at one surface point, interpolated from the caches with the thesis' weights
+ * (core/interp.h) exactly as the preview shows it:
+ *   illuminance_lux <E>      photometric illuminance
+ *   luminance_cdm2 <L>       rho E / pi with the interpolated reflectance
+ *   illuminance_rgb R G B    (three-channel venues)
+ * A point farther than one cache radius from every cache is bad input (exit 2). */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "../core/interp.h"
+#include "lp_rt.h"
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: luxpaint measure VENUE.lpv --look LOOK.ini --at X,Y,Z --normal NX,NY,NZ\n"
+               "Prints illuminance_lux and luminance_cdm2 (and illuminance_rgb in a colour\n"
+               "venue) at a surface point, interpolated from the caches.\n");
+}
+
+static size_t measure_extra(const lpv_info *in, void *u)
+{
+    (void)u;
+    size_t n = in->ncaches, m = (size_t)in->nchannels * n;
+    return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
+           arena_need(n * 6 * sizeof(float), 16) + arena_need((5 * n + 65) * 4, 16);
+}
+
+int lp_cmd_measure(int argc, char **argv)
+{
+    const char *venue = NULL, *look = NULL, *at = NULL, *normal = NULL;
+    for (int i = 1; i < argc; i++) {
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(argv[i], "--help") == 0) {
+            usage(stdout);
+            return 0;
+        } else if (strcmp(argv[i], "--look") == 0 && v) {
+            look = argv[++i];
+        } else if (strcmp(argv[i], "--at") == 0 && v) {
+            at = argv[++i];
+        } else if (strcmp(argv[i], "--normal") == 0 && v) {
+            normal = argv[++i];
+        } else if (argv[i][0] != '-' && venue == NULL) {
+            venue = argv[i];
+        } else {
+            usage(stderr);
+            return LUX_EXIT_USAGE;
+        }
+    }
+    if (venue == NULL || look == NULL || at == NULL || normal == NULL) {
+        usage(stderr);
+        return LUX_EXIT_USAGE;
+    }
+    float x[3], n[3];
+    if (lprt_vec3(at, x) != 0) {
+        fprintf(stderr, "luxpaint measure: --at '%s' is not X,Y,Z\n", at);
+        return LUX_EXIT_INPUT;
+    }
+    if (lprt_vec3(normal, n) != 0) {
+        fprintf(stderr, "luxpaint measure: --normal '%s' is not NX,NY,NZ\n", normal);
+        return LUX_EXIT_INPUT;
+    }
+    double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
+    if (!(len > 1e-12)) {
+        fprintf(stderr, "luxpaint measure: --normal must not be zero\n");
+        return LUX_EXIT_INPUT;
+    }
+    for (int k = 0; k < 3; k++)
+        n[k] = (float)(n[k] / len);
+
+    lprt r;
+    int rc = lprt_open(&r, venue, measure_extra, NULL);
+    if (rc != 0)
+        return rc;
+    const lux_venue *v = &r.v;
+    uint32_t nc = v->ncaches, ch = v->nchannels;
+    double *levels;
+    float *E, *vals;
+    size_t gbytes = interp_grid_bytes(v->caches, nc);
+    void *gmem;
+    interp_grid g;
+    lux_diag d = {0};
+    if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
+        arena_array(&r.a, (size_t)ch * nc + 1, sizeof *E, (void **)&E) != LUX_OK ||
+        arena_array(&r.a, (size_t)nc * 2 * ch + 1, sizeof *vals, (void **)&vals) != LUX_OK ||
+        gbytes == 0 || arena_alloc(&r.a, gbytes, 16, &gmem) != LUX_OK ||
+        interp_grid_build(&g, v->caches, nc, gmem, gbytes) != LUX_OK) {
+        fprintf(stderr, "%s: no memory for the cache grid\n", venue);
+        lprt_close(&r);
+        return LUX_EXIT_BUDGET;
+    }
+    arena_seal(&r.a);
+    if ((rc = lprt_levels(&r, look, 0.0, levels)) != 0) {
+        lprt_close(&r);
+        return rc;
+    }
+    lprt_light(v, levels, E);
+    /* per cache: E of each channel, then reflectance of each channel */
+    for (uint32_t i = 0; i < nc; i++) {
+        float *o = vals + (size_t)i * 2 * ch;
+        for (uint32_t c = 0; c < ch; c++) {
+            o[c] = E[(size_t)c * nc + i];
+            o[ch + c] = ch == 3 ? v->caches[i].rho[c]
+                                : (float)(0.2126 * v->caches[i].rho[0] +
+                                          0.7152 * v->caches[i].rho[1] +
+                                          0.0722 * v->caches[i].rho[2]);
+        }
+    }
+    if (!interp_covered(&g, x)) {
+        fprintf(stderr, "luxpaint measure: point %g,%g,%g is farther than one cache radius "
+                        "from every cache\n",
+                (double)x[0], (double)x[1], (double)x[2]);
+        lprt_close(&r);
+        return LUX_EXIT_INPUT;
+    }
+    double out[6] = {0};
+    double ws = interp_at(&g, x, n, vals, (int)(2 * ch), (int)(2 * ch), out);
+    if (!(ws > 0)) {
+        fprintf(stderr, "luxpaint measure: no cache near %g,%g,%g faces the normal %g,%g,%g\n",
+                (double)x[0], (double)x[1], (double)x[2], (double)n[0], (double)n[1],
+                (double)n[2]);
+        lprt_close(&r);
+        return LUX_EXIT_INPUT;
+    }
+    (void)d;
+    static const double luma[3] = {0.2126, 0.7152, 0.0722};
+    double Ey = 0, L = 0;
+    if (ch == 3) {
+        for (int c = 0; c < 3; c++) {
+            Ey += luma[c] * out[c];
+            L += luma[c] * out[3 + c] * out[c] / 3.14159265358979323846;
+        }
+    } else {
+        Ey = out[0];
+        L = out[1] * out[0] / 3.14159265358979323846;
+    }
+    printf("illuminance_lux %.6g\nluminance_cdm2 %.6g\n", Ey, L);
+    if (ch == 3)
+        printf("illuminance_rgb %.6g %.6g %.6g\n", out[0], out[1], out[2]);
+    lprt_close(&r);
+    return 0;
+}

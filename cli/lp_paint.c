@@ -1,0 +1,266 @@
+/* luxpaint paint VENUE.lpv --view NAME (--stroke X,Y,R,L [...] | --png FILE)
+ *     --targets TARGETS.ini [--look LOOK.ini] [--name NAME]
+ * Paints onto a view: relights the caches under the strokes (core/paint.h, starting from
+ * the light of --look, default dark) to check that they land on surfaces, then appends a
+ * [paint NAME] section with them to the targets file, atomically (temporary name, then
+ * rename), so a front end or a script can paint step by step. */
+#define _XOPEN_SOURCE 700 /* realpath */
+#include <errno.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../core/interp.h"
+#include "../core/paint.h"
+#include "../core/view.h"
+#include "../render/rnd.h"
+#include "../render/rpaint.h"
+#include "lp_rt.h"
+
+#define LP_PAINT_MAX_STROKES 64
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: luxpaint paint VENUE.lpv --view NAME (--stroke X,Y,R,L [...] | --png FILE)\n"
+            "         --targets TARGETS.ini [--look LOOK.ini] [--name NAME]\n"
+            "Relights the caches under the strokes (pixel x, y, radius in pixels, luminance\n"
+            "in cd/m2) in the view, starting from the light of --look (default: all off),\n"
+            "and appends them to the targets file as a [paint NAME] section.\n");
+}
+
+typedef struct paint_sizes {
+    uint32_t w, h;
+} paint_sizes;
+
+static size_t paint_extra(const lpv_info *in, void *u)
+{
+    (void)u;
+    size_t n = in->ncaches, m = (size_t)in->nchannels * n;
+    return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
+           3 * arena_need(n * sizeof(float), 16) + arena_need((5 * n + 65) * 4, 16) +
+           paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES) + 64;
+}
+
+static int count_paint_sections(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return 0;
+    char line[512];
+    int n = 0;
+    while (fgets(line, sizeof line, f) != NULL) {
+        const char *p = line;
+        while (*p == ' ' || *p == '\t')
+            p++;
+        if (strncmp(p, "[paint ", 7) == 0)
+            n++;
+    }
+    fclose(f);
+    return n;
+}
+
+/* Copy path (if it exists) to a temporary file, append the section, rename over path. */
+static int append_section(const char *path, const char *name, const char *view,
+                          char *const *strokes, int nstrokes, const char *png)
+{
+    char tmp[PATH_MAX + 32];
+    snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
+    FILE *out = fopen(tmp, "w");
+    if (out == NULL) {
+        fprintf(stderr, "%s: cannot write: %s\n", tmp, strerror(errno));
+        return LUX_EXIT_DEVICE;
+    }
+    int ok = 1, last = '\n';
+    FILE *in = fopen(path, "r");
+    if (in != NULL) {
+        char buf[8192];
+        size_t k;
+        while ((k = fread(buf, 1, sizeof buf, in)) > 0) {
+            ok &= fwrite(buf, 1, k, out) == k;
+            last = (unsigned char)buf[k - 1];
+        }
+        ok &= !ferror(in);
+        fclose(in);
+    } else if (errno != ENOENT) {
+        fprintf(stderr, "%s: cannot read: %s\n", path, strerror(errno));
+        fclose(out);
+        remove(tmp);
+        return LUX_EXIT_DEVICE;
+    }
+    if (last != '\n')
+        ok &= fputc('\n', out) != EOF;
+    ok &= fprintf(out, "\n[paint %s]\nview = %s\n", name, view) > 0;
+    for (int i = 0; i < nstrokes; i++)
+        ok &= fprintf(out, "stroke = %s\n", strokes[i]) > 0;
+    if (png != NULL)
+        ok &= fprintf(out, "png = %s\n", png) > 0;
+    ok &= fflush(out) == 0;
+    ok &= fclose(out) == 0;
+    if (!ok || rename(tmp, path) != 0) {
+        fprintf(stderr, "%s: cannot write the targets file: %s\n", path, strerror(errno));
+        remove(tmp);
+        return LUX_EXIT_DEVICE;
+    }
+    return 0;
+}
+
+int lp_cmd_paint(int argc, char **argv)
+{
+    const char *venue = NULL, *viewn = NULL, *targets = NULL, *look = NULL, *png = NULL,
+               *name = NULL;
+    char *strokes_txt[LP_PAINT_MAX_STROKES];
+    int nstrokes = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (strcmp(argv[i], "--help") == 0) {
+            usage(stdout);
+            return 0;
+        } else if (strcmp(argv[i], "--view") == 0 && v) {
+            viewn = argv[++i];
+        } else if (strcmp(argv[i], "--targets") == 0 && v) {
+            targets = argv[++i];
+        } else if (strcmp(argv[i], "--look") == 0 && v) {
+            look = argv[++i];
+        } else if (strcmp(argv[i], "--png") == 0 && v) {
+            png = argv[++i];
+        } else if (strcmp(argv[i], "--name") == 0 && v) {
+            name = argv[++i];
+        } else if (strcmp(argv[i], "--stroke") == 0 && v) {
+            if (nstrokes == LP_PAINT_MAX_STROKES) {
+                fprintf(stderr, "luxpaint paint: at most %d strokes per call\n",
+                        LP_PAINT_MAX_STROKES);
+                return LUX_EXIT_USAGE;
+            }
+            strokes_txt[nstrokes++] = argv[++i];
+        } else if (argv[i][0] != '-' && venue == NULL) {
+            venue = argv[i];
+        } else {
+            usage(stderr);
+            return LUX_EXIT_USAGE;
+        }
+    }
+    if (venue == NULL || viewn == NULL || targets == NULL || (nstrokes == 0) == (png == NULL)) {
+        usage(stderr);
+        return LUX_EXIT_USAGE;
+    }
+    paint_stroke strokes[LP_PAINT_MAX_STROKES];
+    lux_diag d = {0};
+    for (int i = 0; i < nstrokes; i++) {
+        if (paint_parse_stroke(strokes_txt[i], &strokes[i], &d) != LUX_OK) {
+            fprintf(stderr, "luxpaint paint: --stroke: %s\n", d.msg);
+            return LUX_EXIT_INPUT;
+        }
+    }
+    if (name != NULL && (strchr(name, ']') || strchr(name, '\n') || !name[0])) {
+        fprintf(stderr, "luxpaint paint: --name '%s' cannot be a section name\n", name);
+        return LUX_EXIT_INPUT;
+    }
+    char png_abs[PATH_MAX];
+    if (png != NULL) {
+        if (realpath(png, png_abs) == NULL) {
+            fprintf(stderr, "%s: cannot open: %s\n", png, strerror(errno));
+            return LUX_EXIT_INPUT;
+        }
+    }
+
+    lprt r;
+    int rc = lprt_open(&r, venue, paint_extra, NULL);
+    if (rc != 0)
+        return rc;
+    const lux_venue *v = &r.v;
+    const lux_view *view;
+    lux_status s = view_find(v, viewn, &view, &d);
+    if (s != LUX_OK) {
+        lprt_close(&r);
+        return lprt_fail(venue, &d, s);
+    }
+    uint32_t w, h, n = v->ncaches;
+    view_size(view, &w, &h);
+    double *levels;
+    float *E, *Ey, *imp;
+    uint8_t *painted;
+    void *gmem, *wmem;
+    size_t gbytes = interp_grid_bytes(v->caches, n);
+    size_t wbytes = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
+    interp_grid g;
+    paint_work work;
+    if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
+        arena_array(&r.a, (size_t)v->nchannels * n + 1, sizeof *E, (void **)&E) != LUX_OK ||
+        arena_array(&r.a, n + 1, sizeof *Ey, (void **)&Ey) != LUX_OK ||
+        arena_array(&r.a, n + 1, sizeof *imp, (void **)&imp) != LUX_OK ||
+        arena_array(&r.a, n + 1, 1, (void **)&painted) != LUX_OK || gbytes == 0 ||
+        arena_alloc(&r.a, gbytes, 16, &gmem) != LUX_OK ||
+        interp_grid_build(&g, v->caches, n, gmem, gbytes) != LUX_OK ||
+        arena_alloc(&r.a, wbytes, 16, &wmem) != LUX_OK ||
+        paint_work_init(&work, n, PAINT_MAX_SAMPLES, wmem, wbytes) != LUX_OK) {
+        lprt_close(&r);
+        fprintf(stderr, "%s: arena too small for painting\n", venue);
+        return LUX_EXIT_BUDGET;
+    }
+    arena_seal(&r.a);
+    size_t rbytes = rnd_workspace_bytes(w, h, n), pbytes = rpaint_bytes(w, h);
+    void *rmem;
+    if ((rc = lprt_block(&r, rbytes + pbytes, &rmem)) != 0) {
+        lprt_close(&r);
+        return rc;
+    }
+    rnd_ctx R;
+    rpaint_ctx P;
+    s = rnd_open(&R, w, h, n, rmem, rbytes, &d);
+    if (s == LUX_OK)
+        s = rpaint_init(&P, &R, w, h, (char *)rmem + rbytes, pbytes, &d);
+    if (s != LUX_OK) {
+        fprintf(stderr, "luxpaint paint: %s\n", d.msg);
+        rnd_close(&R);
+        free(rmem);
+        lprt_close(&r);
+        return lux_exit_code(s);
+    }
+    rc = lprt_levels(&r, look, 0.0, levels);
+    if (rc == 0) {
+        lprt_light(v, levels, E);
+        lprt_photometric(v, E, Ey);
+        paint_opts o = paint_default_opts();
+        for (uint32_t i = 0; i < n; i++) {
+            imp[i] = (float)o.base_importance;
+            painted[i] = 0;
+        }
+        paint_state st = {n, Ey, imp, painted};
+        paint_env env = rpaint_env(&P, &work, &g, &o);
+        paint_section sec = {.view = viewn, .strokes = strokes, .nstrokes = (uint32_t)nstrokes,
+                             .image = png ? png_abs : NULL};
+        struct timespec t0, t1;
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        s = paint_apply(&env, v, &sec, &st, &d);
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        if (s != LUX_OK) {
+            fprintf(stderr, "luxpaint paint: view %s: %s\n", viewn, d.msg);
+            rc = lux_exit_code(s);
+        } else {
+            uint32_t touched = 0;
+            for (uint32_t i = 0; i < n; i++)
+                touched += painted[i];
+            char auto_name[LUX_NAME_MAX + 16];
+            if (name == NULL) {
+                snprintf(auto_name, sizeof auto_name, "%s.%03d", viewn,
+                         count_paint_sections(targets) + 1);
+                name = auto_name;
+            }
+            rc = append_section(targets, name, viewn, strokes_txt, nstrokes,
+                                png ? png_abs : NULL);
+            if (rc == 0)
+                printf("section %s\nstrokes %d\ncaches %u\ntime_ms %.1f\n", name,
+                       png ? 1 : nstrokes, touched,
+                       (double)(t1.tv_sec - t0.tv_sec) * 1e3 +
+                           (double)(t1.tv_nsec - t0.tv_nsec) / 1e6);
+        }
+    }
+    rnd_close(&R);
+    free(rmem);
+    lprt_close(&r);
+    return rc;
+}

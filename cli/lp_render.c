@@ -1,0 +1,308 @@
+/* luxpaint render VENUE.lpv [--look LOOK.ini] [--targets TARGETS.ini]
+ *     [--view NAME | --eye X,Y,Z --target X,Y,Z [--fov DEG]] [--size WxH]
+ *     [--mode lit|error|importance|caches|albedo] [--exposure EV] -o OUT.png|OUT.pfm
+ * A software preview through OSMesa (render/rnd.h). Without --look every luminaire is at
+ * full. A .pfm output holds linear luminance in cd/m^2 (before tone mapping). */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../core/tonemap.h"
+#include "../core/view.h"
+#include "../render/rnd.h"
+#include "lp_rt.h"
+
+#if defined(__has_include)
+#if __has_include("../config/targets.h") && __has_include("../core/targets.h")
+#include "../config/targets.h"
+#define LP_HAVE_TARGETS 1
+#endif
+#endif
+#ifndef LP_HAVE_TARGETS
+#define LP_HAVE_TARGETS 0
+#endif
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: luxpaint render VENUE.lpv [--look LOOK.ini] [--targets TARGETS.ini]\n"
+            "         [--view NAME | --eye X,Y,Z --target X,Y,Z [--fov DEG]] [--size WxH]\n"
+            "         [--mode lit|error|importance|caches|albedo] [--exposure EV]\n"
+            "         -o OUT.png|OUT.pfm\n"
+            "Renders a preview of the look (default: every luminaire at full) from a view of\n"
+            "the venue (default: its first view), 1280x720 unless the view or --size says\n"
+            "otherwise. Tone mapping: Reinhard's global operator with the log-average key,\n"
+            "or a fixed exposure (--exposure EV, or the view's exposure =). OUT.pfm holds\n"
+            "linear luminance in cd/m2. error and importance need --targets.\n");
+}
+
+typedef struct render_args {
+    const char *venue, *look, *targets, *view, *out, *size, *mode, *exposure;
+    const char *eye, *target, *fov;
+} render_args;
+
+static int parse_args(int argc, char **argv, render_args *a)
+{
+    memset(a, 0, sizeof *a);
+    for (int i = 1; i < argc; i++) {
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        const char **slot = NULL;
+        if (strcmp(argv[i], "--help") == 0) {
+            usage(stdout);
+            return -1;
+        }
+        static const char *const names[] = {"--look", "--targets", "--view", "-o", "--size",
+                                            "--mode", "--exposure", "--eye", "--target",
+                                            "--fov"};
+        const char **slots[] = {&a->look, &a->targets, &a->view, &a->out, &a->size,
+                                &a->mode, &a->exposure, &a->eye, &a->target, &a->fov};
+        for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
+            if (strcmp(argv[i], names[k]) == 0)
+                slot = slots[k];
+        if (slot != NULL && v != NULL) {
+            *slot = v;
+            i++;
+        } else if (slot == NULL && argv[i][0] != '-' && a->venue == NULL) {
+            a->venue = argv[i];
+        } else {
+            return 1;
+        }
+    }
+    if (a->venue == NULL || a->out == NULL)
+        return 1;
+    if (a->view != NULL && (a->eye != NULL || a->target != NULL))
+        return 1;
+    if ((a->eye == NULL) != (a->target == NULL))
+        return 1;
+    if (a->fov != NULL && a->eye == NULL)
+        return 1;
+    return 0;
+}
+
+typedef struct render_size {
+    uint32_t w, h;
+} render_size;
+
+static size_t render_extra(const lpv_info *in, void *u)
+{
+    (void)u;
+    size_t m = (size_t)in->nchannels * in->ncaches;
+    return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
+           2 * arena_need(in->ncaches * sizeof(float), 16);
+}
+
+#if LP_HAVE_TARGETS
+/* Per-cache error (weighted miss as luminance) and importance from a targets file. */
+static int read_targets(lprt *r, const char *path, const float *E, float *err, float *imp)
+{
+    const lux_venue *v = &r->v;
+    size_t m = (size_t)v->nchannels * v->ncaches, tb = tgt_text_bytes(v->ncaches);
+    size_t need = tgt_set_bytes(v->ncaches, v->nchannels) + tb + 3 * m * sizeof(double) + 256;
+    void *blk;
+    int rc = lprt_block(r, need, &blk);
+    if (rc != 0)
+        return rc;
+    lux_arena a;
+    arena_init(&a, blk, need, 0);
+    tgt_set t;
+    char *buf;
+    double *base, *b, *w;
+    lux_diag d = {0};
+    lux_status s = tgt_set_init(&t, &a, v->ncaches, v->nchannels);
+    if (s == LUX_OK)
+        s = arena_array(&a, tb, 1, (void **)&buf);
+    if (s == LUX_OK)
+        s = arena_array(&a, m, sizeof(double), (void **)&base);
+    if (s == LUX_OK)
+        s = arena_array(&a, m, sizeof(double), (void **)&b);
+    if (s == LUX_OK)
+        s = arena_array(&a, m, sizeof(double), (void **)&w);
+    if (s != LUX_OK) {
+        free(blk);
+        return lprt_fail(path, NULL, s);
+    }
+    cfg_targets_result res;
+    s = cfg_targets_read(path, v, &t, &res, buf, tb, &d);
+    if (s != LUX_OK) {
+        free(blk);
+        return lprt_fail(path, &d, s);
+    }
+    for (size_t i = 0; i < m; i++)
+        base[i] = E[i];
+    tgt_build_rows(&t, NULL, base, b, w);
+    uint32_t n = v->ncaches;
+    for (uint32_t c = 0; c < n; c++) {
+        double e = 0, rho = 0.2126 * v->caches[c].rho[0] + 0.7152 * v->caches[c].rho[1] +
+                            0.0722 * v->caches[c].rho[2];
+        static const double luma[3] = {0.2126, 0.7152, 0.0722};
+        for (uint32_t k = 0; k < v->nchannels; k++) {
+            size_t row = (size_t)k * n + c;
+            double miss = w[row] * ((double)E[row] - b[row]);
+            e += (v->nchannels == 3 ? luma[k] : 1.0) * miss;
+        }
+        err[c] = (float)(e < 0 ? -e : e) * (float)(rho / 3.14159265358979323846);
+        imp[c] = (float)w[c];
+    }
+    free(blk);
+    return 0;
+}
+#endif
+
+int lp_cmd_render(int argc, char **argv)
+{
+    render_args a;
+    int pa = parse_args(argc, argv, &a);
+    if (pa < 0)
+        return 0;
+    if (pa > 0) {
+        usage(stderr);
+        return LUX_EXIT_USAGE;
+    }
+    lux_diag d = {0};
+    rnd_mode mode = RND_LIT;
+    if (a.mode != NULL && rnd_mode_parse(a.mode, &mode, &d) != LUX_OK) {
+        fprintf(stderr, "luxpaint render: %s\n", d.msg);
+        return LUX_EXIT_USAGE;
+    }
+    if ((mode == RND_ERROR || mode == RND_IMPORTANCE) && a.targets == NULL) {
+        fprintf(stderr, "luxpaint render: --mode %s needs --targets\n", a.mode);
+        return LUX_EXIT_USAGE;
+    }
+#if !LP_HAVE_TARGETS
+    if (a.targets != NULL) {
+        fprintf(stderr, "luxpaint render: --targets is not available in this build\n");
+        return LUX_EXIT_USAGE;
+    }
+#endif
+    uint32_t w = 0, h = 0;
+    if (a.size != NULL && view_parse_size(a.size, &w, &h, &d) != LUX_OK) {
+        fprintf(stderr, "luxpaint render: --size: %s\n", d.msg);
+        return LUX_EXIT_INPUT;
+    }
+    char *end;
+    double ev = 0;
+    if (a.exposure != NULL) {
+        ev = strtod(a.exposure, &end);
+        if (end == a.exposure || *end != '\0' || !(ev > -60 && ev < 60)) {
+            fprintf(stderr, "luxpaint render: --exposure '%s' is not an EV in (-60, 60)\n",
+                    a.exposure);
+            return LUX_EXIT_INPUT;
+        }
+    }
+    float eye[3], target[3], fov = 50.0f;
+    if (a.eye != NULL) {
+        if (lprt_vec3(a.eye, eye) != 0 || lprt_vec3(a.target, target) != 0) {
+            fprintf(stderr, "luxpaint render: --eye and --target take X,Y,Z\n");
+            return LUX_EXIT_INPUT;
+        }
+        if (a.fov != NULL) {
+            fov = strtof(a.fov, &end);
+            if (end == a.fov || *end != '\0') {
+                fprintf(stderr, "luxpaint render: --fov '%s' is not a number\n", a.fov);
+                return LUX_EXIT_INPUT;
+            }
+        }
+    }
+
+    /* start-up: the venue, then the camera (now that views are known), then the renderer */
+    lprt r;
+    int rc = lprt_open(&r, a.venue, render_extra, NULL);
+    if (rc != 0)
+        return rc;
+    const lux_venue *v = &r.v;
+    view_cam cam;
+    lux_status s;
+    int fixed = a.exposure != NULL;
+    if (a.eye != NULL) {
+        if (w == 0)
+            w = VIEW_DEFAULT_W, h = VIEW_DEFAULT_H;
+        s = view_setup(&cam, eye, target, fov, v->up, w, h, &d);
+    } else {
+        const lux_view *view = NULL;
+        if (a.view != NULL)
+            s = view_find(v, a.view, &view, &d);
+        else if (v->nviews > 0) {
+            view = &v->views[0];
+            s = LUX_OK;
+        } else
+            s = lux_diag_set(&d, LUX_EINVAL, 0, NULL,
+                             "the venue has no views: give --view or --eye/--target");
+        if (s == LUX_OK)
+            s = view_of(&cam, v, view, w, h, &d);
+        if (s == LUX_OK && !fixed && view->has_exposure) {
+            fixed = 1;
+            ev = view->exposure_ev;
+        }
+    }
+    if (s != LUX_OK) {
+        lprt_close(&r);
+        return lprt_fail(a.venue, &d, s);
+    }
+    double *levels;
+    float *E, *err, *imp;
+    size_t m = (size_t)v->nchannels * v->ncaches;
+    if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
+        arena_array(&r.a, m ? m : 1, sizeof *E, (void **)&E) != LUX_OK ||
+        arena_array(&r.a, v->ncaches + 1, sizeof *err, (void **)&err) != LUX_OK ||
+        arena_array(&r.a, v->ncaches + 1, sizeof *imp, (void **)&imp) != LUX_OK) {
+        lprt_close(&r);
+        fprintf(stderr, "%s: arena too small\n", a.venue);
+        return LUX_EXIT_BUDGET;
+    }
+    arena_seal(&r.a);
+    void *rmem;
+    size_t rbytes = rnd_workspace_bytes(cam.w, cam.h, v->ncaches);
+    if ((rc = lprt_block(&r, rbytes, &rmem)) != 0) {
+        lprt_close(&r);
+        return rc;
+    }
+    rnd_ctx R;
+    s = rnd_open(&R, cam.w, cam.h, v->ncaches, rmem, rbytes, &d);
+    if (s == LUX_OK)
+        s = rnd_set_venue(&R, v, &d);
+    if (s != LUX_OK) {
+        rnd_close(&R);
+        free(rmem);
+        lprt_close(&r);
+        fprintf(stderr, "luxpaint render: %s\n", d.msg);
+        return lux_exit_code(s);
+    }
+    rc = lprt_levels(&r, a.look, 1.0, levels);
+#if LP_HAVE_TARGETS
+    if (rc == 0)
+        lprt_light(v, levels, E);
+    if (rc == 0 && a.targets != NULL)
+        rc = read_targets(&r, a.targets, E, err, imp);
+#else
+    if (rc == 0)
+        lprt_light(v, levels, E);
+#endif
+    if (rc == 0) {
+        rnd_frame f = {.mode = mode, .E = E, .err = err, .importance = imp, .levels = levels,
+                       .fixed_exposure = fixed, .ev = ev};
+        s = rnd_render(&R, &cam, &f, &d);
+        if (s == LUX_OK)
+            s = rnd_write(&R, a.out, &d);
+        if (s != LUX_OK) {
+            fprintf(stderr, "luxpaint render: %s\n", d.msg);
+            rc = lux_exit_code(s);
+        } else {
+            size_t lit = 0;
+            for (size_t i = 0; i < (size_t)cam.w * cam.h; i++)
+                lit += R.mask[i];
+            printf("width %u\nheight %u\nmode %s\nsurface_pixels %zu\n", cam.w, cam.h,
+                   a.mode ? a.mode : "lit", lit);
+            if (mode == RND_LIT || mode == RND_ERROR) {
+                if (R.tm.op == TM_FIXED)
+                    printf("exposure_ev %g\n", R.tm.ev);
+                else
+                    printf("log_average_cdm2 %.6g\n", R.tm.log_avg);
+            }
+            printf("renderer %s\n", R.gl_version);
+        }
+    }
+    rnd_close(&R);
+    free(rmem);
+    lprt_close(&r);
+    return rc;
+}

@@ -1,0 +1,133 @@
+/* Start-up helpers for the render, paint and measure commands; see lp_rt.h. */
+#include "lp_rt.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../config/look.h"
+
+int lprt_fail(const char *file, const lux_diag *d, lux_status s)
+{
+    if (d != NULL && d->line > 0)
+        fprintf(stderr, "%s:%d: %s\n", file, d->line, d->msg);
+    else if (d != NULL && d->section[0])
+        fprintf(stderr, "%s: section %s: %s\n", file, d->section, d->msg);
+    else
+        fprintf(stderr, "%s: %s\n", file, d != NULL && d->msg[0] ? d->msg : lux_strerror(s));
+    return lux_exit_code(s);
+}
+
+static int over_budget(const lprt *r, size_t need)
+{
+    if (r->budget == 0 || need <= r->budget)
+        return 0;
+    fprintf(stderr, "%s: needs %.1f MiB, budget is %.1f MiB\n", r->path,
+            (double)need / 1048576.0, (double)r->budget / 1048576.0);
+    return 1;
+}
+
+int lprt_open(lprt *r, const char *path, size_t (*extra)(const lpv_info *info, void *u),
+              void *u)
+{
+    memset(r, 0, sizeof *r);
+    r->path = path;
+    lux_diag d = {0};
+    lux_status s = lpv_probe(path, &r->info, &d);
+    if (s != LUX_OK)
+        return lprt_fail(path, &d, s);
+    r->budget = (size_t)r->info.memory_budget;
+    size_t need = (size_t)r->info.load_bytes + (extra ? extra(&r->info, u) : 0) + 4096;
+    if (over_budget(r, need))
+        return LUX_EXIT_BUDGET;
+    r->block = malloc(need);
+    if (r->block == NULL) {
+        fprintf(stderr, "%s: cannot allocate %zu bytes\n", path, need);
+        return LUX_EXIT_BUDGET;
+    }
+    arena_init(&r->a, r->block, need, 0);
+    s = lpv_load(path, &r->a, &r->v, &d);
+    if (s != LUX_OK) {
+        lprt_close(r);
+        return lprt_fail(path, &d, s);
+    }
+    r->used_before = need;
+    return 0;
+}
+
+int lprt_block(lprt *r, size_t n, void **out)
+{
+    *out = NULL;
+    if (over_budget(r, r->used_before + n))
+        return LUX_EXIT_BUDGET;
+    *out = malloc(n ? n : 1);
+    if (*out == NULL) {
+        fprintf(stderr, "%s: cannot allocate %zu bytes\n", r->path, n);
+        return LUX_EXIT_BUDGET;
+    }
+    r->used_before += n;
+    return 0;
+}
+
+void lprt_close(lprt *r)
+{
+    free(r->block);
+    r->block = NULL;
+}
+
+int lprt_vec3(const char *s, float out[3])
+{
+    const char *p = s;
+    for (int k = 0; k < 3; k++) {
+        char *end;
+        double x = strtod(p, &end);
+        if (end == p || !isfinite(x))
+            return -1;
+        out[k] = (float)x;
+        p = end;
+        while (*p == ' ')
+            p++;
+        if (k < 2) {
+            if (*p != ',')
+                return -1;
+            p++;
+        }
+    }
+    return *p == '\0' ? 0 : -1;
+}
+
+int lprt_levels(const lprt *r, const char *look, double fallback, double *levels)
+{
+    for (uint32_t j = 0; j < r->v.nlum; j++)
+        levels[j] = fallback;
+    if (look == NULL)
+        return 0;
+    lux_diag d = {0};
+    lux_status s = look_read(look, &r->v, levels, &d);
+    return s == LUX_OK ? 0 : lprt_fail(look, &d, s);
+}
+
+void lprt_light(const lux_venue *v, const double *levels, float *E)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches;
+    for (size_t i = 0; i < m; i++)
+        E[i] = 0;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        if (levels[j] == 0)
+            continue;
+        const float *col = v->S + (size_t)j * m;
+        float lv = (float)levels[j];
+        for (size_t i = 0; i < m; i++)
+            E[i] += lv * col[i];
+    }
+}
+
+void lprt_photometric(const lux_venue *v, const float *E, float *Ey)
+{
+    uint32_t n = v->ncaches;
+    for (uint32_t i = 0; i < n; i++)
+        Ey[i] = v->nchannels == 3
+                    ? (float)(0.2126 * E[i] + 0.7152 * E[n + i] + 0.0722 * E[2 * (size_t)n + i])
+                    : E[i];
+}

@@ -1,0 +1,53 @@
+/* Start-up helpers shared by render, paint and measure: load a venue into an arena sized
+ * from the .lpv header (checked against the venue's memory budget), print library errors
+ * as "FILE:LINE: msg" / "FILE: section S: msg", parse vectors, and compute the light of a
+ * look, E = S * levels. */
+#ifndef LUX_LP_RT_H
+#define LUX_LP_RT_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../core/arena.h"
+#include "../core/lpv.h"
+#include "../core/status.h"
+#include "../core/venue.h"
+
+typedef struct lprt {
+    const char *path;
+    lpv_info info;
+    lux_venue v;
+    lux_arena a;           /* the venue, then the command's own arrays */
+    void *block;
+    size_t budget;         /* venue memory budget, bytes (0: none) */
+    size_t used_before;    /* bytes taken by earlier blocks (for the budget) */
+} lprt;
+
+/* Print a library error about file and return the exit status for s. */
+int lprt_fail(const char *file, const lux_diag *d, lux_status s);
+
+/* Probe and load path into an arena with extra(info) more bytes for the command.
+ * extra may be NULL (no extra). Prints errors; returns an exit status (0 ok). */
+int lprt_open(lprt *r, const char *path, size_t (*extra)(const lpv_info *info, void *u),
+              void *u);
+
+/* A block of n more bytes at start-up (render workspaces sized after the venue is known),
+ * counted against the same budget. Prints errors; returns an exit status, *out the block. */
+int lprt_block(lprt *r, size_t n, void **out);
+
+void lprt_close(lprt *r);
+
+/* "X,Y,Z" into out. Returns 0 on success, -1 when malformed or not finite. */
+int lprt_vec3(const char *s, float out[3]);
+
+/* Levels from LOOK.ini (path NULL: every luminaire at `fallback`). Prints errors; returns
+ * an exit status. levels has v->nlum entries. */
+int lprt_levels(const lprt *r, const char *look, double fallback, double *levels);
+
+/* E = S * levels (size nchannels*ncaches, rows as S). */
+void lprt_light(const lux_venue *v, const double *levels, float *E);
+
+/* Photometric illuminance per cache from E (one channel: itself; three: Rec. 709 luma). */
+void lprt_photometric(const lux_venue *v, const float *E, float *Ey);
+
+#endif
