@@ -33,23 +33,24 @@ static const char *fs_g =
     "layout(location=2) out vec4 o_rho;\n"
     "void main() { o_pos = vec4(v_p, 1.0); o_nrm = vec4(v_n, 0.0); o_rho = vec4(v_rho, 1.0); }\n";
 
-/* A cache's quad: a square of half-size r facing the eye, pulled r towards it, contains the
- * silhouette of the sphere of radius r (which holds the squashed kernel's support). With
- * the eye inside (or almost) the sphere the quad is the whole screen. */
+/* A cache's splat: the box that holds its kernel's support, half-extents r along two
+ * tangents and r / (1 + sigma) along the normal (|d . n| (1 + sigma) <= |d + sigma (d . n) n|
+ * < r inside the support). Only the box's far faces are drawn (front faces culled): they
+ * cover the box's whole projection, also with the eye inside the box or a near face
+ * clipped by the near plane, and each pixel once. */
 static const char *vs_splat =
     "#version 330 core\n"
-    "layout(location=0) in vec2 a_corner; layout(location=1) in vec4 a_pr;\n"
+    "layout(location=0) in vec3 a_corner; layout(location=1) in vec4 a_pr;\n"
     "layout(location=2) in vec4 a_n; layout(location=3) in vec4 a_val;\n"
-    "uniform mat4 u_vp; uniform vec3 u_eye; uniform float u_near;\n"
+    "uniform mat4 u_vp; uniform float u_sigma;\n"
     "flat out vec4 v_pr; flat out vec3 v_n; flat out vec3 v_val;\n"
     "void main() {\n"
     "  v_pr = a_pr; v_n = a_n.xyz; v_val = a_val.rgb;\n"
-    "  vec3 toc = a_pr.xyz - u_eye; float D = length(toc); float r = a_pr.w;\n"
-    "  if (D <= 1.01 * r + 2.0 * u_near) { gl_Position = vec4(a_corner, 0.0, 1.0); return; }\n"
-    "  vec3 u = toc / D;\n"
-    "  vec3 a = normalize(cross(u, abs(u.y) < 0.9 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0)));\n"
-    "  vec3 b = cross(u, a);\n"
-    "  vec3 p = a_pr.xyz - r * u + r * (a_corner.x * a + a_corner.y * b);\n"
+    "  vec3 n = a_n.xyz; float r = a_pr.w;\n"
+    "  vec3 t1 = normalize(cross(n, abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));\n"
+    "  vec3 t2 = cross(n, t1);\n"
+    "  vec3 p = a_pr.xyz + 1.001 * r * (a_corner.x * t1 + a_corner.y * t2 +\n"
+    "                                   a_corner.z / (1.0 + u_sigma) * n);\n"
     "  gl_Position = u_vp * vec4(p, 1.0);\n"
     "}\n";
 static const char *fs_splat =
@@ -264,16 +265,24 @@ static lux_status make_geometry(rnd_ctx *r, lux_diag *d)
                               (const void *)(uintptr_t)(k * 3 * sizeof(float)));
     }
 
-    static const float quad[8] = {-1, -1, 1, -1, -1, 1, 1, 1};
+    /* the unit cube, 12 triangles counter-clockwise seen from outside */
+    static const float cube[36 * 3] = {
+        -1, -1, 1,  1, -1, 1,  1, 1, 1,    -1, -1, 1,  1, 1, 1,  -1, 1, 1,    /* +z */
+        1, -1, -1,  -1, -1, -1,  -1, 1, -1,  1, -1, -1,  -1, 1, -1,  1, 1, -1, /* -z */
+        1, -1, 1,  1, -1, -1,  1, 1, -1,    1, -1, 1,  1, 1, -1,  1, 1, 1,     /* +x */
+        -1, -1, -1,  -1, -1, 1,  -1, 1, 1,  -1, -1, -1,  -1, 1, 1,  -1, 1, -1, /* -x */
+        -1, 1, 1,  1, 1, 1,  1, 1, -1,      -1, 1, 1,  1, 1, -1,  -1, 1, -1,   /* +y */
+        -1, -1, -1,  1, -1, -1,  1, -1, 1,  -1, -1, -1,  1, -1, 1,  -1, -1, 1, /* -y */
+    };
     glGenVertexArrays(1, &r->vao_splat);
     glGenBuffers(1, &r->vbo_quad);
     glGenBuffers(1, &r->vbo_inst);
     glGenBuffers(1, &r->vbo_val);
     glBindVertexArray(r->vao_splat);
     glBindBuffer(GL_ARRAY_BUFFER, r->vbo_quad);
-    glBufferData(GL_ARRAY_BUFFER, sizeof quad, quad, GL_STATIC_DRAW);
+    glBufferData(GL_ARRAY_BUFFER, sizeof cube, cube, GL_STATIC_DRAW);
     glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, NULL);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, NULL);
     glBindBuffer(GL_ARRAY_BUFFER, r->vbo_inst);
     glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)r->ncaches_cap * 8 * sizeof(float) + 32),
                  NULL, GL_STATIC_DRAW);
@@ -547,7 +556,7 @@ static void bind_gtex(rnd_ctx *r)
 }
 
 /* Splat every cache with per-cache values vals[4*i..] (rgb used). */
-static void pass_splat(rnd_ctx *r, const view_cam *cam, const float vp[16], double near)
+static void pass_splat(rnd_ctx *r, const float vp[16])
 {
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_acc);
     glViewport(0, 0, (GLsizei)r->w, (GLsizei)r->h);
@@ -560,17 +569,20 @@ static void pass_splat(rnd_ctx *r, const view_cam *cam, const float vp[16], doub
     glBlendEquation(GL_FUNC_ADD);
     glUseProgram(r->prog_splat);
     glUniformMatrix4fv(glGetUniformLocation(r->prog_splat, "u_vp"), 1, GL_FALSE, vp);
-    glUniform3f(glGetUniformLocation(r->prog_splat, "u_eye"), (float)cam->eye[0],
-                (float)cam->eye[1], (float)cam->eye[2]);
-    glUniform1f(glGetUniformLocation(r->prog_splat, "u_near"), (float)near);
     bind_gtex(r);
+    /* The y-flipped projection turns outside-CCW faces clockwise on screen, so GL calls
+     * them back faces: culling GL's back faces keeps the box's far faces. */
+    glEnable(GL_CULL_FACE);
+    glFrontFace(GL_CCW);
+    glCullFace(GL_BACK);
     glBindVertexArray(r->vao_splat);
     glBindBuffer(GL_ARRAY_BUFFER, r->vbo_val);
     glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)((size_t)r->ncaches * 4 * sizeof(float)),
                     r->stage);
     if (r->ncaches > 0)
-        glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, (GLsizei)r->ncaches);
+        glDrawArraysInstanced(GL_TRIANGLES, 0, 36, (GLsizei)r->ncaches);
     glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
 }
 
 static void pass_resolve(rnd_ctx *r, int kind)
@@ -633,10 +645,9 @@ static void stage_values(rnd_ctx *r, const float *E, uint32_t nch, const float *
     }
 }
 
-static lux_status splat_and_resolve(rnd_ctx *r, const view_cam *cam, const float vp[16],
-                                    double near, int kind, lux_diag *d)
+static lux_status splat_and_resolve(rnd_ctx *r, const float vp[16], int kind, lux_diag *d)
 {
-    pass_splat(r, cam, vp, near);
+    pass_splat(r, vp);
     lux_status st = gl_check("pass 2 (cache splatting)", d);
     if (st != LUX_OK)
         return st;
@@ -720,13 +731,13 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     case RND_LIT:
     case RND_ERROR:
         stage_values(r, f->E, v->nchannels, NULL);
-        st = splat_and_resolve(r, cam, vp, near, RESOLVE_LIT, d);
+        st = splat_and_resolve(r, vp, RESOLVE_LIT, d);
         if (st != LUX_OK)
             return st;
         r->tm.log_avg = luminance_of_out(r);
         if (f->mode == RND_ERROR) { /* the error in the lit image's tone mapping */
             stage_values(r, NULL, 1, f->err);
-            st = splat_and_resolve(r, cam, vp, near, RESOLVE_RAW, d);
+            st = splat_and_resolve(r, vp, RESOLVE_RAW, d);
             if (st != LUX_OK)
                 return st;
             (void)luminance_of_out(r);
@@ -734,7 +745,7 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
         break;
     case RND_IMPORTANCE:
         stage_values(r, NULL, 1, f->importance);
-        st = splat_and_resolve(r, cam, vp, near, RESOLVE_RAW, d);
+        st = splat_and_resolve(r, vp, RESOLVE_RAW, d);
         tonemap = 0;
         break;
     case RND_CACHES:
