@@ -60,15 +60,33 @@ double tm_srgb_decode(double v)
     return v <= 0.04045 ? v / 12.92 : pow((v + 0.055) / 1.055, 2.4);
 }
 
-static uint8_t to8(double v)
+/* 8-bit sRGB code of linear v: the number of code boundaries at or below v, where code k
+ * and k + 1 meet at the linear value whose encoding is (k + 0.5) / 255 (round to nearest).
+ * A binary search over the 255 boundaries replaces a pow per channel. */
+static void code_bounds(double b[255])
 {
-    double e = tm_srgb_encode(v < 1 ? v : 1) * 255.0 + 0.5;
-    return (uint8_t)(e >= 255 ? 255 : e);
+    for (int k = 0; k < 255; k++)
+        b[k] = tm_srgb_decode((k + 0.5) / 255.0);
+}
+
+static uint8_t to8(double v, const double b[255])
+{
+    int lo = 0, hi = 255; /* answer in [lo, hi]: b[0..lo) <= v < b[hi..) */
+    while (lo < hi) {
+        int mid = (lo + hi) / 2;
+        if (v >= b[mid])
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return (uint8_t)lo;
 }
 
 void tm_map(const tm_params *p, const float *rgb, size_t stride, const uint8_t *mask,
             size_t n, const uint8_t bg[3], uint8_t *out)
 {
+    double b[255];
+    code_bounds(b);
     for (size_t i = 0; i < n; i++) {
         uint8_t *o = out + 3 * i;
         if (mask != NULL && mask[i] == 0) {
@@ -84,7 +102,7 @@ void tm_map(const tm_params *p, const float *rgb, size_t stride, const uint8_t *
             s = L > 0 ? tm_display(p, L) / L : 0;
         }
         for (int k = 0; k < 3; k++)
-            o[k] = to8(s * c[k]);
+            o[k] = to8(s * c[k], b);
     }
 }
 

@@ -9,6 +9,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 
 #include "../core/arena.h"
 #include "../core/interp.h"
@@ -71,6 +72,40 @@ static const char *fs_splat =
     "  if (w <= 0.0) discard;\n"
     "  o = vec4(w * v_val, w);\n"
     "}\n";
+/* Tiled shading: the weights of the caches binned to this pixel's tile, normalised, then
+ * the resolve of fs_resolve. Caches are texels 2c (centre, radius) and 2c+1 (normal). */
+static const char *fs_tiled =
+    "#version 330 core\n"
+    "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
+    "uniform usamplerBuffer u_tiles; uniform samplerBuffer u_list;\n"
+    "uniform int u_tiles_x; uniform int u_tile; uniform int u_kind; uniform int u_stride;\n"
+    "uniform float u_sigma;\n"
+    "out vec4 o;\n"
+    "void main() {\n"
+    "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
+    "  vec4 x = texelFetch(u_pos, ij, 0);\n"
+    "  if (x.w == 0.0) { o = vec4(0.0); return; }\n"
+    "  vec3 nx = texelFetch(u_nrm, ij, 0).xyz;\n"
+    "  uvec2 oc = texelFetch(u_tiles, (ij.y / u_tile) * u_tiles_x + ij.x / u_tile).xy;\n"
+    "  vec4 acc = vec4(0.0);\n"
+    "  int base = u_stride * int(oc.x), end = base + u_stride * int(oc.y);\n"
+    "  for (; base < end; base += u_stride) {\n"
+    "    vec4 b = texelFetch(u_list, base + 1);\n"
+    "    float cs = dot(b.xyz, nx);\n"
+    "    if (cs <= 0.0) continue;\n"
+    "    vec4 a = texelFetch(u_list, base);\n"
+    "    vec3 dd = x.xyz - a.xyz;\n"
+    "    vec3 q = dd + u_sigma * dot(dd, b.xyz) * b.xyz;\n"
+    "    float tt = length(q) / a.w;\n"
+    "    if (tt >= 1.0) continue;\n"
+    "    float w = (2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0) * cs * cs;\n"
+    "    vec3 v = u_stride == 3 ? vec3(b.w, texelFetch(u_list, base + 2).xy) : vec3(b.w);\n"
+    "    acc += vec4(w * v, w);\n"
+    "  }\n"
+    "  vec3 e = acc.w > 0.0 ? acc.rgb / acc.w : vec3(0.0);\n"
+    "  vec3 rho = texelFetch(u_rho, ij, 0).rgb;\n"
+    "  o = u_kind == 0 ? vec4(rho * e * 0.31830988618379067, 1.0) : vec4(e, 1.0);\n"
+    "}\n";
 static const char *vs_full =
     "#version 330 core\n"
     "void main() { vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));\n"
@@ -120,13 +155,35 @@ static size_t stage_floats_for(uint32_t ncaches)
     return a > b ? a : b;
 }
 
+static size_t tiles_for(uint32_t w, uint32_t h)
+{
+    return (size_t)((w + RND_TILE - 1) / RND_TILE) * ((h + RND_TILE - 1) / RND_TILE);
+}
+
+/* Room for the tile lists: 64 entries per tile plus 16 per cache covers views where a
+ * cache's support spans a few tiles; closer views fall back to splatting. */
+static size_t list_cap_for(uint32_t w, uint32_t h, uint32_t ncaches)
+{
+    return 64 * tiles_for(w, h) + 16 * (size_t)ncaches + 64;
+}
+
 size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches)
 {
     size_t px = (size_t)w * h;
     return arena_need(px * 4 * sizeof(float), 16) + arena_need(px * sizeof(float), 16) +
            arena_need(px, 16) + arena_need(px * 3, 16) +
            arena_need(stage_floats_for(ncaches) * sizeof(float), 16) +
-           arena_need(png_scratch_bytes(w), 16);
+           arena_need(png_scratch_bytes(w), 16) +
+           arena_need(2 * tiles_for(w, h) * sizeof(uint32_t), 16) +
+           arena_need(list_cap_for(w, h, ncaches) * sizeof(uint32_t), 16) +
+           arena_need(4 * (size_t)ncaches * sizeof(int32_t) + 16, 16);
+}
+
+static double now_ms(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec * 1e-6;
 }
 
 static lux_status gl_check(const char *pass, lux_diag *d)
@@ -299,6 +356,40 @@ static lux_status make_geometry(rnd_ctx *r, lux_diag *d)
     glVertexAttribPointer(3, 4, GL_FLOAT, GL_FALSE, 0, NULL);
     glVertexAttribDivisor(3, 1);
     glBindVertexArray(0);
+
+    /* texture buffers for tiled shading: the tile table, and the lists with each entry's
+       cache data inline (3 RGBA32F texels: centre and radius, normal and value 0,
+       values 1 and 2), written through a mapping each frame */
+    GLint maxtb = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &maxtb);
+    /* softpipe (Mesa 22) reports 65536 texels but reads those from 32768 on as zero
+       (found by test_render_frame); stay below that there */
+    const char *ren = (const char *)glGetString(GL_RENDERER);
+    if (ren != NULL && strstr(ren, "softpipe") != NULL && maxtb > 32768)
+        maxtb = 32768;
+    if ((size_t)r->list_cap * 3 > (size_t)maxtb)
+        r->list_cap = (uint32_t)(maxtb / 3);
+    /* Small tiles shade fewer candidates per pixel but need longer lists: with a small
+       texel limit, double the tile side (a quarter of the tiles, about a third of the
+       entries). */
+    r->tile = maxtb < (1 << 20) ? 2 * RND_TILE : RND_TILE;
+    size_t ntiles = tiles_for(r->cap_w, r->cap_h);
+    glGenBuffers(1, &r->buf_tiles);
+    glBindBuffer(GL_TEXTURE_BUFFER, r->buf_tiles);
+    glBufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)(2 * ntiles * sizeof(uint32_t) + 16), NULL,
+                 GL_DYNAMIC_DRAW);
+    glGenTextures(1, &r->tex_tiles);
+    glBindTexture(GL_TEXTURE_BUFFER, r->tex_tiles);
+    glTexBuffer(GL_TEXTURE_BUFFER, GL_RG32UI, r->buf_tiles);
+    glGenBuffers(1, &r->buf_list);
+    glBindBuffer(GL_TEXTURE_BUFFER, r->buf_list);
+    glBufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)((size_t)r->list_cap * 12 * sizeof(float) + 64),
+                 NULL, GL_STREAM_DRAW);
+    glGenTextures(1, &r->tex_list);
+    glBindTexture(GL_TEXTURE_BUFFER, r->tex_list);
+    glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA32F, r->buf_list);
+    glBindTexture(GL_TEXTURE_BUFFER, 0);
+    glBindBuffer(GL_TEXTURE_BUFFER, 0);
     return gl_check("buffer set-up", d);
 }
 
@@ -318,10 +409,13 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
     arena_init(&a, mem, bytes, 0);
     size_t px = (size_t)w * h;
     r->stage_floats = stage_floats_for(ncaches);
-    void *p[6];
-    size_t sz[6] = {px * 4 * sizeof(float), px * sizeof(float), px, px * 3,
-                    r->stage_floats * sizeof(float), png_scratch_bytes(w)};
-    for (int i = 0; i < 6; i++) {
+    void *p[9];
+    size_t list_cap = list_cap_for(w, h, ncaches);
+    size_t sz[9] = {px * 4 * sizeof(float), px * sizeof(float), px, px * 3,
+                    r->stage_floats * sizeof(float), png_scratch_bytes(w),
+                    2 * tiles_for(w, h) * sizeof(uint32_t), list_cap * sizeof(uint32_t),
+                    4 * (size_t)ncaches * sizeof(int32_t) + 16};
+    for (int i = 0; i < 9; i++) {
         if (arena_alloc(&a, sz[i], 16, &p[i]) != LUX_OK)
             return lux_diag_set(d, LUX_ENOMEM, 0, NULL,
                                 "render workspace: %zu bytes given, %zu needed", bytes,
@@ -334,6 +428,10 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
     r->stage = p[4];
     r->png.base = p[5];
     r->png.cap = sz[5];
+    r->tile_tab = p[6];
+    r->list = p[7];
+    r->crect = p[8];
+    r->list_cap = (uint32_t)list_cap;
     r->w = r->cap_w = w;
     r->h = r->cap_h = h;
     r->ncaches_cap = ncaches;
@@ -379,6 +477,8 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
         st = program(vs_full, fs_resolve, &r->prog_resolve, d);
     if (st == LUX_OK)
         st = program(vs_dots, fs_dots, &r->prog_dots, d);
+    if (st == LUX_OK)
+        st = program(vs_full, fs_tiled, &r->prog_tiled, d);
     if (st != LUX_OK) {
         rnd_close(r);
         return st;
@@ -392,6 +492,14 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
     set_sampler(r->prog_resolve, "u_nrm", 1);
     set_sampler(r->prog_resolve, "u_rho", 2);
     set_sampler(r->prog_resolve, "u_acc", 3);
+    glUseProgram(r->prog_tiled);
+    set_sampler(r->prog_tiled, "u_pos", 0);
+    set_sampler(r->prog_tiled, "u_nrm", 1);
+    set_sampler(r->prog_tiled, "u_rho", 2);
+    set_sampler(r->prog_tiled, "u_tiles", 4);
+    set_sampler(r->prog_tiled, "u_list", 5);
+    glUniform1f(glGetUniformLocation(r->prog_tiled, "u_sigma"), (float)INTERP_SIGMA);
+    glUniform1i(glGetUniformLocation(r->prog_tiled, "u_tile"), (GLint)r->tile);
     glUseProgram(0);
     st = gl_check("program set-up", d);
     if (st != LUX_OK)
@@ -576,9 +684,6 @@ static void pass_splat(rnd_ctx *r, const float vp[16])
     glFrontFace(GL_CCW);
     glCullFace(GL_BACK);
     glBindVertexArray(r->vao_splat);
-    glBindBuffer(GL_ARRAY_BUFFER, r->vbo_val);
-    glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)((size_t)r->ncaches * 4 * sizeof(float)),
-                    r->stage);
     if (r->ncaches > 0)
         glDrawArraysInstanced(GL_TRIANGLES, 0, 36, (GLsizei)r->ncaches);
     glDisable(GL_BLEND);
@@ -645,14 +750,175 @@ static void stage_values(rnd_ctx *r, const float *E, uint32_t nch, const float *
     }
 }
 
-static lux_status splat_and_resolve(rnd_ctx *r, const float vp[16], int kind, lux_diag *d)
+/* Tile rectangle [x0, x1] x [y0, y1] of cache c's support box seen from cam, or 0 when it
+ * is off screen. A box reaching in front of the near plane takes the whole screen. */
+static int cache_tiles(const rnd_ctx *r, const view_cam *cam, double near, const lux_cache *c,
+                       int32_t rect[4])
 {
-    pass_splat(r, vp);
-    lux_status st = gl_check("pass 2 (cache splatting)", d);
-    if (st != LUX_OK)
-        return st;
-    pass_resolve(r, kind);
-    st = gl_check("pass 3 (normalisation)", d);
+    double n[3] = {c->n[0], c->n[1], c->n[2]}, a[3], t1[3], t2[3];
+    if (fabs(n[0]) < 0.9) {
+        a[0] = 1, a[1] = 0, a[2] = 0;
+    } else {
+        a[0] = 0, a[1] = 1, a[2] = 0;
+    }
+    t1[0] = n[1] * a[2] - n[2] * a[1];
+    t1[1] = n[2] * a[0] - n[0] * a[2];
+    t1[2] = n[0] * a[1] - n[1] * a[0];
+    double l = sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2]);
+    for (int k = 0; k < 3; k++)
+        t1[k] /= l;
+    t2[0] = n[1] * t1[2] - n[2] * t1[1];
+    t2[1] = n[2] * t1[0] - n[0] * t1[2];
+    t2[2] = n[0] * t1[1] - n[1] * t1[0];
+    double rr = 1.01 * c->r, rn = rr / (1.0 + INTERP_SIGMA);
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    int full = 0;
+    for (int i = 0; i < 8 && !full; i++) {
+        double sa = (i & 1) ? 1 : -1, sb = (i & 2) ? 1 : -1, sc = (i & 4) ? 1 : -1, p[3];
+        for (int k = 0; k < 3; k++)
+            p[k] = c->p[k] + rr * (sa * t1[k] + sb * t2[k]) + rn * sc * n[k];
+        double px, py, z;
+        view_project(cam, p, &px, &py, &z);
+        if (!(z > 2 * near)) {
+            full = 1;
+            break;
+        }
+        x0 = fmin(x0, px), x1 = fmax(x1, px), y0 = fmin(y0, py), y1 = fmax(y1, py);
+    }
+    double W = cam->w, H = cam->h;
+    if (full) {
+        x0 = 0, y0 = 0, x1 = W - 1, y1 = H - 1;
+    } else {
+        x0 -= 1, y0 -= 1, x1 += 1, y1 += 1; /* a pixel of margin for rounding */
+        if (x1 < 0 || y1 < 0 || x0 >= W || y0 >= H)
+            return 0;
+        x0 = fmax(x0, 0), y0 = fmax(y0, 0), x1 = fmin(x1, W - 1), y1 = fmin(y1, H - 1);
+    }
+    rect[0] = (int32_t)x0 / (int32_t)r->tile;
+    rect[1] = (int32_t)y0 / (int32_t)r->tile;
+    rect[2] = (int32_t)x1 / (int32_t)r->tile;
+    rect[3] = (int32_t)y1 / (int32_t)r->tile;
+    return 1;
+}
+
+/* Bin the caches into tile lists and upload them. Returns 1 when they fit list_cap. */
+static int bin_caches(rnd_ctx *r, const view_cam *cam, double near)
+{
+    if (r->force_splat || r->list_cap == 0)
+        return 0;
+    uint32_t tx = (r->w + r->tile - 1) / r->tile, ty = (r->h + r->tile - 1) / r->tile;
+    size_t ntiles = (size_t)tx * ty, total = 0;
+    uint32_t *tab = r->tile_tab;
+    memset(tab, 0, 2 * ntiles * sizeof(uint32_t));
+    for (uint32_t i = 0; i < r->ncaches; i++) {
+        int32_t *q = r->crect + 4 * (size_t)i;
+        if (!cache_tiles(r, cam, near, &r->venue->caches[i], q)) {
+            q[0] = 1, q[2] = 0; /* empty */
+            continue;
+        }
+        total += (size_t)(q[2] - q[0] + 1) * (size_t)(q[3] - q[1] + 1);
+        if (total > r->list_cap)
+            return 0;
+        for (int32_t y = q[1]; y <= q[3]; y++)
+            for (int32_t x = q[0]; x <= q[2]; x++)
+                tab[2 * ((size_t)y * tx + (size_t)x) + 1]++;
+    }
+    uint32_t run = 0;
+    for (size_t t = 0; t < ntiles; t++) {
+        tab[2 * t] = run;
+        run += tab[2 * t + 1];
+        tab[2 * t + 1] = 0;
+    }
+    for (uint32_t i = 0; i < r->ncaches; i++) {
+        const int32_t *q = r->crect + 4 * (size_t)i;
+        for (int32_t y = q[1]; y <= q[3]; y++)
+            for (int32_t x = q[0]; x <= q[2]; x++) {
+                uint32_t *e = tab + 2 * ((size_t)y * tx + (size_t)x);
+                r->list[e[0] + e[1]++] = i;
+            }
+    }
+    r->tiles_x = tx;
+    r->tiles_y = ty;
+    r->list_used = run;
+    glBindBuffer(GL_TEXTURE_BUFFER, r->buf_tiles);
+    glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)(2 * ntiles * sizeof(uint32_t)), tab);
+    glBindBuffer(GL_TEXTURE_BUFFER, 0);
+    return 1;
+}
+
+/* Write the list entries with the staged values: stride texels of 4 floats each. */
+static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
+{
+    size_t bytes = (size_t)r->list_used * (size_t)stride * 4 * sizeof(float);
+    if (bytes == 0)
+        return LUX_OK;
+    glBindBuffer(GL_TEXTURE_BUFFER, r->buf_list);
+    float *m = glMapBufferRange(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)bytes,
+                                GL_MAP_WRITE_BIT | GL_MAP_INVALIDATE_BUFFER_BIT);
+    if (m == NULL) {
+        glBindBuffer(GL_TEXTURE_BUFFER, 0);
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "GL cannot map the tile lists");
+    }
+    const lux_cache *cs = r->venue->caches;
+    for (uint32_t k = 0; k < r->list_used; k++) {
+        uint32_t c = r->list[k];
+        const float *v = r->stage + 4 * (size_t)c;
+        float *o = m + (size_t)k * (size_t)stride * 4;
+        o[0] = cs[c].p[0], o[1] = cs[c].p[1], o[2] = cs[c].p[2], o[3] = cs[c].r;
+        o[4] = cs[c].n[0], o[5] = cs[c].n[1], o[6] = cs[c].n[2], o[7] = v[0];
+        if (stride == 3)
+            o[8] = v[1], o[9] = v[2], o[10] = 0, o[11] = 0;
+    }
+    glUnmapBuffer(GL_TEXTURE_BUFFER);
+    glBindBuffer(GL_TEXTURE_BUFFER, 0);
+    return gl_check("tile list upload", d);
+}
+
+static void pass_tiled(rnd_ctx *r, int kind, int stride)
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_out);
+    glViewport(0, 0, (GLsizei)r->w, (GLsizei)r->h);
+    glDisable(GL_BLEND);
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    glUseProgram(r->prog_tiled);
+    glUniform1i(glGetUniformLocation(r->prog_tiled, "u_kind"), kind == RESOLVE_LIT ? 0 : 1);
+    glUniform1i(glGetUniformLocation(r->prog_tiled, "u_tiles_x"), (GLint)r->tiles_x);
+    glUniform1i(glGetUniformLocation(r->prog_tiled, "u_stride"), stride);
+    bind_gtex(r);
+    GLuint tb[2] = {r->tex_tiles, r->tex_list};
+    for (int i = 0; i < 2; i++) {
+        glActiveTexture((GLenum)(GL_TEXTURE4 + i));
+        glBindTexture(GL_TEXTURE_BUFFER, tb[i]);
+    }
+    glActiveTexture(GL_TEXTURE0);
+    glBindVertexArray(r->vao_empty);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+}
+
+/* Weights and normalisation for the staged values: by tiles when the frame was binned,
+ * else splatting then the resolve pass; then read the result back. */
+static lux_status shade(rnd_ctx *r, const float vp[16], int kind, int stride, lux_diag *d)
+{
+    lux_status st;
+    if (r->last_tiled) {
+        st = write_entries(r, stride, d);
+        if (st == LUX_OK) {
+            pass_tiled(r, kind, stride);
+            st = gl_check("pass 2 (tiled cache shading)", d);
+        }
+    } else {
+        glBindBuffer(GL_ARRAY_BUFFER, r->vbo_val);
+        glBufferSubData(GL_ARRAY_BUFFER, 0,
+                        (GLsizeiptr)((size_t)r->ncaches * 4 * sizeof(float)), r->stage);
+        glBindBuffer(GL_ARRAY_BUFFER, 0);
+        pass_splat(r, vp);
+        st = gl_check("pass 2 (cache splatting)", d);
+        if (st == LUX_OK) {
+            pass_resolve(r, kind);
+            st = gl_check("pass 3 (normalisation)", d);
+        }
+    }
     if (st != LUX_OK)
         return st;
     return read_rgba(r, r->fbo_out, GL_COLOR_ATTACHMENT0, r->out, d);
@@ -716,10 +982,16 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     depth_range(r, cam, &near, &far);
     float vp[16];
     view_gl_matrix(cam, near, far, vp);
+    double t0 = now_ms();
     pass_gbuffer(r, vp);
+    glFinish();
+    double t1 = now_ms();
+    r->ms_gbuffer = t1 - t0;
     lux_status st = gl_check("pass 1 (G-buffer)", d);
     if (st != LUX_OK)
         return st;
+    r->last_tiled = (f->mode == RND_LIT || f->mode == RND_ERROR || f->mode == RND_IMPORTANCE) &&
+                    bin_caches(r, cam, near);
 
     size_t n = (size_t)r->w * r->h;
     memset(&r->tm, 0, sizeof r->tm);
@@ -731,13 +1003,13 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     case RND_LIT:
     case RND_ERROR:
         stage_values(r, f->E, v->nchannels, NULL);
-        st = splat_and_resolve(r, vp, RESOLVE_LIT, d);
+        st = shade(r, vp, RESOLVE_LIT, v->nchannels == 3 ? 3 : 2, d);
         if (st != LUX_OK)
             return st;
         r->tm.log_avg = luminance_of_out(r);
         if (f->mode == RND_ERROR) { /* the error in the lit image's tone mapping */
             stage_values(r, NULL, 1, f->err);
-            st = splat_and_resolve(r, vp, RESOLVE_RAW, d);
+            st = shade(r, vp, RESOLVE_RAW, 2, d);
             if (st != LUX_OK)
                 return st;
             (void)luminance_of_out(r);
@@ -745,7 +1017,7 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
         break;
     case RND_IMPORTANCE:
         stage_values(r, NULL, 1, f->importance);
-        st = splat_and_resolve(r, vp, RESOLVE_RAW, d);
+        st = shade(r, vp, RESOLVE_RAW, 2, d);
         tonemap = 0;
         break;
     case RND_CACHES:
@@ -765,6 +1037,8 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     }
     if (st != LUX_OK)
         return st;
+    double t2 = now_ms();
+    r->ms_shade = t2 - t1;
     if (!tonemap)
         (void)luminance_of_out(r);
 
@@ -779,6 +1053,7 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
                 marker(r, px, py, f->levels[j]);
         }
     }
+    r->ms_post = now_ms() - t2;
     return LUX_OK;
 }
 

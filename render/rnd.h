@@ -14,6 +14,8 @@
 #ifndef LUX_RND_H
 #define LUX_RND_H
 
+#define RND_TILE 8 /* pixels per side of a shading tile */
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -70,6 +72,20 @@ typedef struct rnd_ctx {
     unsigned char osbuf[64];  /* OSMesa's own (unused) colour buffer, 1x1 */
     uint32_t cap_w, cap_h;    /* largest frame: the size rnd_open was given; w, h above
                                  are the last frame's (a view may be smaller) */
+    /* Tiled shading (the fast path): caches binned per RND_TILE x RND_TILE screen tile by
+       the projection of their support box, each pixel sums the weights of its tile's list.
+       When the lists overflow list_cap, the frame falls back to splatting (pass 2). */
+    unsigned prog_tiled, buf_tiles, tex_tiles, buf_list, tex_list;
+    uint32_t tiles_x, tiles_y, list_cap, list_used;
+    uint32_t *tile_tab;       /* (size 2*tiles) offset and count of each tile's list */
+    uint32_t *list;           /* (size list_cap) cache indices */
+    int32_t *crect;           /* (size 4*ncaches) tile rectangle of each cache, x0 y0 x1 y1 */
+    int force_splat;          /* tests: always take the splatting path */
+    int last_tiled;           /* 1 when the last frame was shaded by tiles */
+    uint32_t tile;            /* tile side in use: RND_TILE, or 2 RND_TILE when the driver's
+                                 buffer textures are small */
+    double ms_gbuffer, ms_shade, ms_post; /* last frame: pass 1; passes 2-3 with read-back;
+                                             tone mapping and markers (wall clock) */
 } rnd_ctx;
 
 /* Bytes of the block rnd_open needs for a w x h image and up to ncaches caches. */

@@ -67,12 +67,14 @@ static lux_status render_lit(view_cam *cam, int fixed, double ev)
     return st;
 }
 
-TEST(lit_matches_cpu_interpolation_and_closed_form)
+/* Both shading paths (tiles, and splatting as the fallback) against the CPU. */
+static void lit_check(int force_splat)
 {
-    if (!R_ok)
-        SKIP("no OSMesa context");
     view_cam cam;
+    R.force_splat = force_splat;
     CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    CHECK_EQ_INT(R.last_tiled, !force_splat);
+    R.force_splat = 0;
     int compared = 0, closed = 0, edge = 0;
     double worst = 0, worst_closed = 0;
     for (uint32_t y = 1; y < H; y += 3) {
@@ -122,9 +124,85 @@ TEST(lit_matches_cpu_interpolation_and_closed_form)
     CHECK(closed > 300);
     CHECK(worst <= 2e-3);
     CHECK(worst_closed <= 0.03);
-    fprintf(stderr, "lit: %d pixels vs interp_at, worst rel %.2e; %d vs closed form, worst "
-                    "%.2e; %d edge pixels skipped\n",
-            compared, worst, closed, worst_closed, edge);
+    fprintf(stderr, "lit (%s): %d pixels vs interp_at, worst rel %.2e; %d vs closed form, "
+                    "worst %.2e; %d edge pixels skipped\n",
+            force_splat ? "splatted" : "tiled", compared, worst, closed, worst_closed, edge);
+}
+
+TEST(lit_matches_cpu_interpolation_and_closed_form)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    lit_check(0);
+    size_t n = (size_t)W * H;
+    float *tiled = malloc(n * sizeof(float));
+    memcpy(tiled, R.lum, n * sizeof(float));
+    lit_check(1);
+    /* the two GPU paths agree on every pixel */
+    double worst = 0;
+    size_t wi = 0;
+    for (size_t i = 0; i < n; i++) {
+        double a = tiled[i], b = R.lum[i];
+        double rel = fabs(a - b) / fmax(fabs(b), 1e-6);
+        if (rel > worst)
+            worst = rel, wi = i;
+    }
+    if (worst > 1e-4)
+        fprintf(stderr, "tiled vs splatted: worst %.3g at pixel %zu,%zu (%g vs %g)\n", worst,
+                wi % W, wi / W, (double)tiled[wi], (double)R.lum[wi]);
+    CHECK(worst <= 1e-4);
+    free(tiled);
+}
+
+TEST(colour_venue_shades_each_channel)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    static const float col[3] = {1.3f, 0.9f, 0.4f};
+    lux_venue v3 = V;
+    v3.nchannels = 3;
+    float *E3 = malloc(3 * (size_t)V.ncaches * sizeof(float));
+    for (int c = 0; c < 3; c++)
+        for (uint32_t i = 0; i < V.ncaches; i++)
+            E3[(size_t)c * V.ncaches + i] = col[c] * E[i] * (1.0f + 0.1f * (float)c * V.caches[i].p[0]);
+    CHECK_EQ_INT(rnd_set_venue(&R, &v3, NULL), LUX_OK);
+    view_cam cam;
+    CHECK_EQ_INT(cam_of(&cam), LUX_OK);
+    rnd_frame f = {.mode = RND_LIT, .E = E3};
+    CHECK_EQ_INT(rnd_render(&R, &cam, &f, NULL), LUX_OK);
+    CHECK_EQ_INT(R.last_tiled, 1);
+    int compared = 0;
+    double worst = 0;
+    for (uint32_t y = 3; y < H; y += 6)
+        for (uint32_t x = 3; x < W; x += 6) {
+            double dir[3], t, e[3];
+            float hit[3], n[3];
+            view_ray(&cam, x + 0.5, y + 0.5, dir);
+            int fc = fx_raycast(cam.eye, dir, &t, hit);
+            size_t i = (size_t)y * W + x;
+            if (fc < 0 || !R.mask[i])
+                continue;
+            fx_normal(&fx_faces[fc], n);
+            int ok = 1;
+            for (int c = 0; c < 3 && ok; c++) {
+                ok = interp_at(&G, hit, n, E3 + (size_t)c * V.ncaches, 1, 1, &e[c]) > 0;
+                double Lc = fx_faces[fc].rho * e[c] / PI;
+                double rel = fabs(R.out[4 * i + (size_t)c] - Lc) / Lc;
+                if (rel > 0.05)
+                    ok = 0; /* an edge pixel won by the other face */
+                else if (rel > worst) {
+                    worst = rel;
+                    if (rel > 2e-3)
+                        fprintf(stderr, "colour: pixel %u,%u channel %d: %g vs %g\n", x, y, c,
+                                (double)R.out[4 * i + (size_t)c], Lc);
+                }
+            }
+            compared += ok;
+        }
+    CHECK(compared > 200);
+    CHECK(worst <= 2e-3);
+    CHECK_EQ_INT(rnd_set_venue(&R, &V, NULL), LUX_OK);
+    free(E3);
 }
 
 TEST(gbuffer_holds_the_surface_point_of_each_pixel)
@@ -262,7 +340,10 @@ TEST(error_mode_shows_interpolated_miss_in_cdm2)
     for (uint32_t i = 0; i < V.ncaches; i++)
         err[i] = (float)(1.0 + V.caches[i].p[0]); /* a linear field of "misses" */
     rnd_frame f = {.mode = RND_ERROR, .E = E, .err = err};
+    R.force_splat = 1; /* the tiled path is checked in lit mode; here the fallback */
     CHECK_EQ_INT(rnd_render(&R, &cam, &f, NULL), LUX_OK);
+    R.force_splat = 0;
+    CHECK_EQ_INT(R.last_tiled, 0);
     int compared = 0;
     double worst = 0;
     for (uint32_t y = 2; y < H; y += 5) {
@@ -346,6 +427,7 @@ int main(void)
 {
     setup();
     RUN(lit_matches_cpu_interpolation_and_closed_form);
+    RUN(colour_venue_shades_each_channel);
     RUN(gbuffer_holds_the_surface_point_of_each_pixel);
     RUN(tone_mapping_follows_reinhard_and_fixed_exposure);
     RUN(every_mode_renders_without_gl_error);
