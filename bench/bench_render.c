@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
 #include "../core/arena.h"
@@ -23,6 +24,16 @@ static double now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+static double cpu_seconds(void)
+{
+    struct rusage u;
+    getrusage(RUSAGE_SELF, &u);
+    return (double)u.ru_utime.tv_sec + 1e-6 * (double)u.ru_utime.tv_usec +
+           (double)u.ru_stime.tv_sec + 1e-6 * (double)u.ru_stime.tv_usec;
+}
+
+static double last_cpu_per_frame; /* CPU seconds (all threads) per frame of the last fps() */
+
 /* Frames per second of mode m from cam over `frames` frames (after one warm-up). */
 static double fps(rnd_ctx *R, const view_cam *cam, rnd_mode m, const float *E, const float *x,
                   int frames)
@@ -33,9 +44,10 @@ static double fps(rnd_ctx *R, const view_cam *cam, rnd_mode m, const float *E, c
         fprintf(stderr, "bench_render: %s\n", d.msg);
         return 0;
     }
-    double t0 = now();
+    double t0 = now(), c0 = cpu_seconds();
     for (int i = 0; i < frames; i++)
         rnd_render(R, cam, &f, NULL);
+    last_cpu_per_frame = (cpu_seconds() - c0) / frames;
     return frames / (now() - t0);
 }
 
@@ -106,14 +118,17 @@ static void bench_venue(const char *label, const lux_venue *v, const view_cam *c
     paint_work_init(&wk, v->ncaches, PAINT_MAX_SAMPLES, wm, wb);
     for (int c = 0; c < ncams; c++) {
         double lit = fps(&R, &cams[c], RND_LIT, E, x, frames);
+        double lit_cpu = last_cpu_per_frame;
         fprintf(stderr, "%s view %d: %s, %u list entries for %u tiles; last frame: G-buffer "
                 "%.1f ms, shading %.1f ms, tone mapping %.1f ms\n", label, c,
                 R.last_tiled ? "tiled" : "splatted", R.list_used, R.tiles_x * R.tiles_y,
                 R.ms_gbuffer, R.ms_shade, R.ms_post);
         double alb = fps(&R, &cams[c], RND_ALBEDO, E, x, frames);
         double err = fps(&R, &cams[c], RND_ERROR, E, x, frames / 2 > 0 ? frames / 2 : 1);
-        printf("| %s view %d | %ux%u | %u | %.1f | %.1f | %.1f |\n", label, c, cams[c].w,
-               cams[c].h, v->ncaches, lit, err, alb);
+        printf("| %s view %d | %ux%u | %u | %.1f | %.0f ms (%.1f fps on 2 idle cores) | "
+               "%.1f | %.1f |\n",
+               label, c, cams[c].w, cams[c].h, v->ncaches, lit, lit_cpu * 1e3,
+               2.0 / lit_cpu, err, alb);
     }
     if (strokes && v->nchannels == 1) {
         static const float radii[3] = {10, 40, 120};

@@ -28,17 +28,18 @@ static void usage(FILE *f)
             "usage: luxpaint render VENUE.lpv [--look LOOK.ini] [--targets TARGETS.ini]\n"
             "         [--view NAME | --eye X,Y,Z --target X,Y,Z [--fov DEG]] [--size WxH]\n"
             "         [--mode lit|error|importance|caches|albedo] [--exposure EV]\n"
-            "         -o OUT.png|OUT.pfm\n"
+            "         [--probe X,Y] -o OUT.png|OUT.pfm\n"
             "Renders a preview of the look (default: every luminaire at full) from a view of\n"
             "the venue (default: its first view), 1280x720 unless the view or --size says\n"
             "otherwise. Tone mapping: Reinhard's global operator with the log-average key,\n"
             "or a fixed exposure (--exposure EV, or the view's exposure =). OUT.pfm holds\n"
-            "linear luminance in cd/m2. error and importance need --targets.\n");
+            "linear luminance in cd/m2. error and importance need --targets. --probe X,Y\n"
+            "prints the surface point, normal and luminance seen at pixel (X, Y).\n");
 }
 
 typedef struct render_args {
     const char *venue, *look, *targets, *view, *out, *size, *mode, *exposure;
-    const char *eye, *target, *fov;
+    const char *eye, *target, *fov, *probe;
 } render_args;
 
 static int parse_args(int argc, char **argv, render_args *a)
@@ -53,9 +54,10 @@ static int parse_args(int argc, char **argv, render_args *a)
         }
         static const char *const names[] = {"--look", "--targets", "--view", "-o", "--size",
                                             "--mode", "--exposure", "--eye", "--target",
-                                            "--fov"};
+                                            "--fov", "--probe"};
         const char **slots[] = {&a->look, &a->targets, &a->view, &a->out, &a->size,
-                                &a->mode, &a->exposure, &a->eye, &a->target, &a->fov};
+                                &a->mode, &a->exposure, &a->eye, &a->target, &a->fov,
+                                &a->probe};
         for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
             if (strcmp(argv[i], names[k]) == 0)
                 slot = slots[k];
@@ -189,6 +191,14 @@ int lp_cmd_render(int argc, char **argv)
             return LUX_EXIT_INPUT;
         }
     }
+    long probe[2] = {-1, -1};
+    if (a.probe != NULL) {
+        if (sscanf(a.probe, "%ld,%ld", &probe[0], &probe[1]) != 2 || probe[0] < 0 ||
+            probe[1] < 0) {
+            fprintf(stderr, "luxpaint render: --probe '%s' is not X,Y pixels\n", a.probe);
+            return LUX_EXIT_INPUT;
+        }
+    }
     float eye[3], target[3], fov = 50.0f;
     if (a.eye != NULL) {
         if (lprt_vec3(a.eye, eye) != 0 || lprt_vec3(a.target, target) != 0) {
@@ -299,6 +309,23 @@ int lp_cmd_render(int argc, char **argv)
                     printf("log_average_cdm2 %.6g\n", R.tm.log_avg);
             }
             printf("renderer %s\n", R.gl_version);
+            float pp[3], pn[3];
+            if (a.probe != NULL) {
+                uint32_t px = (uint32_t)probe[0], py = (uint32_t)probe[1];
+                if (px >= cam.w || py >= cam.h) {
+                    fprintf(stderr, "luxpaint render: --probe %s is outside the %ux%u image\n",
+                            a.probe, cam.w, cam.h);
+                    rc = LUX_EXIT_INPUT;
+                } else if (rnd_probe(&R, px, py, pp, pn)) {
+                    printf("probe_point %.7g,%.7g,%.7g\nprobe_normal %.7g,%.7g,%.7g\n"
+                           "probe_luminance_cdm2 %.6g\n",
+                           (double)pp[0], (double)pp[1], (double)pp[2], (double)pn[0],
+                           (double)pn[1], (double)pn[2],
+                           (double)R.lum[(size_t)py * cam.w + px]);
+                } else {
+                    printf("probe_point none\n");
+                }
+            }
         }
     }
     rnd_close(&R);

@@ -164,13 +164,20 @@ static size_t tiles_for(uint32_t w, uint32_t h)
  * cache's support spans a few tiles; closer views fall back to splatting. */
 static size_t list_cap_for(uint32_t w, uint32_t h, uint32_t ncaches)
 {
-    return 64 * tiles_for(w, h) + 16 * (size_t)ncaches + 64;
+    return 32 * tiles_for(w, h) + 16 * (size_t)ncaches + 64;
+}
+
+/* Rows read back at a time: the float image is never held whole. */
+static uint32_t strip_rows(uint32_t h)
+{
+    return h < RND_STRIP ? h : RND_STRIP;
 }
 
 size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches)
 {
     size_t px = (size_t)w * h;
-    return arena_need(px * 4 * sizeof(float), 16) + arena_need(px * sizeof(float), 16) +
+    return arena_need((size_t)w * strip_rows(h) * 4 * sizeof(float), 16) +
+           arena_need(px * sizeof(float), 16) +
            arena_need(px, 16) + arena_need(px * 3, 16) +
            arena_need(stage_floats_for(ncaches) * sizeof(float), 16) +
            arena_need(png_scratch_bytes(w), 16) +
@@ -411,7 +418,8 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
     r->stage_floats = stage_floats_for(ncaches);
     void *p[9];
     size_t list_cap = list_cap_for(w, h, ncaches);
-    size_t sz[9] = {px * 4 * sizeof(float), px * sizeof(float), px, px * 3,
+    size_t sz[9] = {(size_t)w * strip_rows(h) * 4 * sizeof(float), px * sizeof(float), px,
+                    px * 3,
                     r->stage_floats * sizeof(float), png_scratch_bytes(w),
                     2 * tiles_for(w, h) * sizeof(uint32_t), list_cap * sizeof(uint32_t),
                     4 * (size_t)ncaches * sizeof(int32_t) + 16};
@@ -421,7 +429,7 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
                                 "render workspace: %zu bytes given, %zu needed", bytes,
                                 rnd_workspace_bytes(w, h, ncaches));
     }
-    r->out = p[0];
+    r->strip = p[0];
     r->lum = p[1];
     r->mask = p[2];
     r->rgb = p[3];
@@ -919,21 +927,63 @@ static lux_status shade(rnd_ctx *r, const float vp[16], int kind, int stride, lu
             st = gl_check("pass 3 (normalisation)", d);
         }
     }
-    if (st != LUX_OK)
-        return st;
-    return read_rgba(r, r->fbo_out, GL_COLOR_ATTACHMENT0, r->out, d);
+    return st;
 }
 
-/* Luminance and coverage of r->out; returns the log-average over covered pixels. */
-static double luminance_of_out(rnd_ctx *r)
+/* Read rows [y0, y0 + n) of the output image into the strip. */
+static void read_strip(rnd_ctx *r, uint32_t y0, uint32_t n)
 {
-    size_t n = (size_t)r->w * r->h;
-    for (size_t i = 0; i < n; i++) {
-        const float *o = r->out + 4 * i;
-        r->mask[i] = o[3] > 0.5f;
-        r->lum[i] = r->mask[i] ? (float)tm_luminance(o) : 0.0f;
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_out);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glReadPixels(0, (GLint)y0, (GLsizei)r->w, (GLsizei)n, GL_RGBA, GL_FLOAT, r->strip);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+}
+
+/* Luminance and coverage of the output image, strip by strip; returns the log-average
+ * over covered pixels. */
+static lux_status luminance_pass(rnd_ctx *r, double *log_avg, lux_diag *d)
+{
+    uint32_t rows = strip_rows(r->h);
+    for (uint32_t y0 = 0; y0 < r->h; y0 += rows) {
+        uint32_t k = r->h - y0 < rows ? r->h - y0 : rows;
+        read_strip(r, y0, k);
+        size_t base = (size_t)y0 * r->w, n = (size_t)k * r->w;
+        for (size_t i = 0; i < n; i++) {
+            const float *o = r->strip + 4 * i;
+            uint8_t m = o[3] > 0.5f;
+            r->mask[base + i] = m;
+            r->lum[base + i] = m ? (float)tm_luminance(o) : 0.0f;
+        }
     }
-    return tm_log_average(r->lum, n, 1, r->mask);
+    if (log_avg != NULL)
+        *log_avg = tm_log_average(r->lum, (size_t)r->w * r->h, 1, r->mask);
+    return gl_check("read-back", d);
+}
+
+/* Tone map the output image into r->rgb, strip by strip. */
+static lux_status map_pass(rnd_ctx *r, lux_diag *d)
+{
+    static const uint8_t bg[3] = {20, 20, 24};
+    uint32_t rows = strip_rows(r->h);
+    for (uint32_t y0 = 0; y0 < r->h; y0 += rows) {
+        uint32_t k = r->h - y0 < rows ? r->h - y0 : rows;
+        read_strip(r, y0, k);
+        size_t base = (size_t)y0 * r->w;
+        tm_map(&r->tm, r->strip, 4, r->mask + base, (size_t)k * r->w, bg, r->rgb + 3 * base);
+    }
+    return gl_check("read-back", d);
+}
+
+int rnd_pixel(rnd_ctx *r, uint32_t x, uint32_t y, float rgba[4])
+{
+    if (x >= r->w || y >= r->h)
+        return 0;
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_out);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels((GLint)x, (GLint)y, 1, 1, GL_RGBA, GL_FLOAT, rgba);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+    return glGetError() == GL_NO_ERROR && rgba[3] > 0.5f;
 }
 
 static void marker(rnd_ctx *r, double cx, double cy, double level)
@@ -993,7 +1043,6 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     r->last_tiled = (f->mode == RND_LIT || f->mode == RND_ERROR || f->mode == RND_IMPORTANCE) &&
                     bin_caches(r, cam, near);
 
-    size_t n = (size_t)r->w * r->h;
     memset(&r->tm, 0, sizeof r->tm);
     r->tm.op = f->fixed_exposure ? TM_FIXED : TM_REINHARD;
     r->tm.ev = f->ev;
@@ -1006,13 +1055,12 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
         st = shade(r, vp, RESOLVE_LIT, v->nchannels == 3 ? 3 : 2, d);
         if (st != LUX_OK)
             return st;
-        r->tm.log_avg = luminance_of_out(r);
-        if (f->mode == RND_ERROR) { /* the error in the lit image's tone mapping */
+        st = luminance_pass(r, &r->tm.log_avg, d);
+        if (st == LUX_OK && f->mode == RND_ERROR) { /* the error, in the lit tone mapping */
             stage_values(r, NULL, 1, f->err);
             st = shade(r, vp, RESOLVE_RAW, 2, d);
-            if (st != LUX_OK)
-                return st;
-            (void)luminance_of_out(r);
+            if (st == LUX_OK)
+                st = luminance_pass(r, NULL, d);
         }
         break;
     case RND_IMPORTANCE:
@@ -1028,8 +1076,6 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
             pass_dots(r, cam, vp);
             st = gl_check("cache dots", d);
         }
-        if (st == LUX_OK)
-            st = read_rgba(r, r->fbo_out, GL_COLOR_ATTACHMENT0, r->out, d);
         tonemap = 0;
         break;
     default:
@@ -1037,15 +1083,17 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     }
     if (st != LUX_OK)
         return st;
+    if (!tonemap) {
+        r->tm.op = TM_IDENTITY;
+        st = luminance_pass(r, NULL, d);
+        if (st != LUX_OK)
+            return st;
+    }
     double t2 = now_ms();
     r->ms_shade = t2 - t1;
-    if (!tonemap)
-        (void)luminance_of_out(r);
-
-    static const uint8_t bg[3] = {20, 20, 24};
-    if (!tonemap)
-        r->tm.op = TM_IDENTITY;
-    tm_map(&r->tm, r->out, 4, r->mask, n, bg, r->rgb);
+    st = map_pass(r, d);
+    if (st != LUX_OK)
+        return st;
     if (f->levels != NULL) {
         for (uint32_t j = 0; j < v->nlum; j++) {
             double p[3] = {v->lum[j].pos[0], v->lum[j].pos[1], v->lum[j].pos[2]}, px, py, z;
@@ -1081,6 +1129,24 @@ lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, float *pos, float *nrm, 
         if (dst[i] != NULL)
             st = read_rgba(r, r->fbo_g, (GLenum)(GL_COLOR_ATTACHMENT0 + i), dst[i], d);
     return st;
+}
+
+int rnd_probe(rnd_ctx *r, uint32_t x, uint32_t y, float pos[3], float nrm[3])
+{
+    if (x >= r->w || y >= r->h)
+        return 0;
+    float p[4] = {0, 0, 0, 0}, n[4] = {0, 0, 0, 0};
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_g);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels((GLint)x, (GLint)y, 1, 1, GL_RGBA, GL_FLOAT, p);
+    glReadBuffer(GL_COLOR_ATTACHMENT1);
+    glReadPixels((GLint)x, (GLint)y, 1, 1, GL_RGBA, GL_FLOAT, n);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+    for (int k = 0; k < 3; k++) {
+        pos[k] = p[k];
+        nrm[k] = n[k];
+    }
+    return glGetError() == GL_NO_ERROR && p[3] == 1.0f;
 }
 
 lux_status rnd_write(rnd_ctx *r, const char *path, lux_diag *d)

@@ -14,7 +14,8 @@
 #ifndef LUX_RND_H
 #define LUX_RND_H
 
-#define RND_TILE 8 /* pixels per side of a shading tile */
+#define RND_TILE 8   /* pixels per side of a shading tile */
+#define RND_STRIP 64 /* image rows read back at a time */
 
 #include <stddef.h>
 #include <stdint.h>
@@ -60,8 +61,9 @@ typedef struct rnd_ctx {
     const lux_venue *venue;   /* set by rnd_set_venue, not owned */
     double lo[3], hi[3];      /* bounding box of triangles and caches, m */
     /* our buffers (carved from the caller's block) */
-    float *out;               /* (size 4*w*h) last frame: lit/error linear RGB cd/m^2, other
-                                 modes display values in [0,1]; alpha 1 where a surface is */
+    float *strip;             /* (size 4*w*RND_STRIP) read-back rows of the output image:
+                                 lit/error linear RGB cd/m^2, other modes display values in
+                                 [0,1]; alpha 1 where a surface is (rnd_pixel reads one) */
     float *lum;               /* (size w*h) luminance of out (lit/error), 0 off-surface */
     uint8_t *mask;            /* (size w*h) 1 where a surface is */
     uint8_t *rgb;             /* (size 3*w*h) the tone-mapped 8-bit image */
@@ -111,6 +113,14 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
  * normal; rho.rgb reflectance. For painting (core/paint.h). Errors: as rnd_render. */
 lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, float *pos, float *nrm, float *rho,
                        lux_diag *d);
+
+/* The output image of the last frame at pixel (x, y): linear RGB (cd/m^2 in lit and error
+ * modes), alpha 1 on a surface. Returns 1 on a surface, 0 off it or out of the image. */
+int rnd_pixel(rnd_ctx *r, uint32_t x, uint32_t y, float rgba[4]);
+
+/* The G-buffer at pixel (x, y) of the last frame or G-buffer pass: world position and
+ * normal. Returns 1 when a surface is there, 0 when not (or out of the image). */
+int rnd_probe(rnd_ctx *r, uint32_t x, uint32_t y, float pos[3], float nrm[3]);
 
 /* Write the last frame: a PNG of r->rgb, or, when path ends in ".pfm", r->lum as linear
  * luminance in cd/m^2. Atomic. Errors: LUX_EIO. */

@@ -119,6 +119,19 @@ TEST(pfm_luminance_agrees_with_measure_and_the_closed_form)
         compared++;
     }
     CHECK_EQ_INT(compared, 6);
+    /* --probe reports the G-buffer point of a pixel: the ray-cast point */
+    double dir[3], t;
+    float hit[3];
+    view_ray(&cam, 40.5, 30.5, dir);
+    CHECK(fx_raycast(cam.eye, dir, &t, hit) >= 0);
+    CHECK_EQ_INT(run(out, sizeof out, "render %s --look %s --view front --probe 40,30 -o %s",
+                     VENUE, LOOK, pfm), 0);
+    const char *pp = strstr(out, "probe_point ");
+    float q[3] = {0, 0, 0};
+    CHECK(pp != NULL && sscanf(pp, "probe_point %f,%f,%f", &q[0], &q[1], &q[2]) == 3);
+    for (int k = 0; k < 3; k++)
+        CHECK_NEAR(q[k], hit[k], 1e-4);
+    CHECK_REL(value_of(out, "probe_luminance_cdm2 "), L[(size_t)30 * W + 40], 1e-5);
     free(L);
 }
 
@@ -141,6 +154,7 @@ TEST(bad_views_sizes_and_modes_exit_as_designed)
         SKIP("LUXPAINT or LUX_TMP not set, or no venue");
     char out[4096], png[600];
     snprintf(png, sizeof png, "%s/box-bad.png", TMP);
+    remove(png);
     CHECK_EQ_INT(run(out, sizeof out, "render %s --view balcony -o %s", VENUE, png), 2);
     CHECK(strstr(out, "balcony") != NULL);
     CHECK_EQ_INT(run(out, sizeof out, "render %s --size 0x72 -o %s", VENUE, png), 2);

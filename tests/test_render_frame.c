@@ -183,18 +183,19 @@ TEST(colour_venue_shades_each_channel)
             if (fc < 0 || !R.mask[i])
                 continue;
             fx_normal(&fx_faces[fc], n);
-            int ok = 1;
+            float px4[4];
+            int ok = rnd_pixel(&R, x, y, px4);
             for (int c = 0; c < 3 && ok; c++) {
                 ok = interp_at(&G, hit, n, E3 + (size_t)c * V.ncaches, 1, 1, &e[c]) > 0;
                 double Lc = fx_faces[fc].rho * e[c] / PI;
-                double rel = fabs(R.out[4 * i + (size_t)c] - Lc) / Lc;
+                double rel = fabs(px4[c] - Lc) / Lc;
                 if (rel > 0.05)
                     ok = 0; /* an edge pixel won by the other face */
                 else if (rel > worst) {
                     worst = rel;
                     if (rel > 2e-3)
                         fprintf(stderr, "colour: pixel %u,%u channel %d: %g vs %g\n", x, y, c,
-                                (double)R.out[4 * i + (size_t)c], Lc);
+                                (double)px4[c], Lc);
                 }
             }
             compared += ok;
@@ -313,8 +314,9 @@ TEST(every_mode_renders_without_gl_error)
             lit += R.mask[i];
         CHECK(lit > (size_t)W * H / 2);
         if (m == RND_ALBEDO) { /* the back wall (rho 0.7) is at the centre of the view */
-            size_t c = (size_t)(H / 2) * W + W / 2;
-            CHECK_NEAR(R.out[4 * c], 0.7, 1e-6);
+            float px4[4];
+            CHECK(rnd_pixel(&R, W / 2, H / 2, px4));
+            CHECK_NEAR(px4[0], 0.7, 1e-6);
         }
         if (m == RND_LIT) { /* luminaire P1 (level 1) marker at its projected pixel */
             double p[3] = {LPOS[0], LPOS[1], LPOS[2]}, px, py, z;
