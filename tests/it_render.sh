@@ -1,0 +1,64 @@
+# render, paint and measure on a shipped venue baked by luxbake (skipped while luxbake
+# cannot bake): exit statuses for bad input, a preview of every mode, and the paint ->
+# solve -> measure loop (the painted spot's luminance moves to the painted value; skipped
+# when this build has no solve). The fixture-based checks against closed forms are in
+# tests/test_render_cli.c.
+. "$LUX_ROOT/tests/lib.sh"
+T=$LUX_TMP/it_render
+mkdir -p "$T"
+venue=$T/meeting.lpv
+if ! "$LUXBAKE" "$LUX_ROOT/scenes/meeting/venue.ini" -o "$venue" --rays 64 >"$T/bake.out" 2>&1; then
+  skip it_render "luxbake cannot bake the meeting room yet: $(tail -n 1 "$T/bake.out")"
+  it_done
+  exit $?
+fi
+
+# bad input
+expect_exit 2 $LUXPAINT render "$venue" --view nowhere -o "$T/x.png"
+expect_grep "nowhere" "$out"
+expect_exit 2 $LUXPAINT render "$venue" --view door --size 0x100 -o "$T/x.png"
+expect_exit 1 $LUXPAINT render "$venue" --view door --mode error -o "$T/x.png"
+[ ! -e "$T/x.png" ] && ok || bad "a failed render left $T/x.png"
+
+# every mode that needs no targets, small
+for m in lit caches albedo; do
+  expect_exit 0 $LUXPAINT render "$venue" --view door --size 160x90 --mode $m -o "$T/$m.png"
+done
+expect_exit 0 $LUXPAINT render "$venue" --view door --size 160x90 -o "$T/lit.pfm"
+expect_grep "^surface_pixels [1-9]" "$out"
+
+# a painted image of the wrong size
+expect_exit 0 $LUXPAINT render "$venue" --view door --size 40x30 --mode albedo -o "$T/small.png"
+cp "$LUX_ROOT/scenes/meeting/targets.ini" "$T/targets.ini"
+expect_exit 2 $LUXPAINT paint "$venue" --view door --png "$T/small.png" --targets "$T/targets.ini"
+
+# paint -> solve -> measure at the painted spot
+expect_exit 0 $LUXPAINT render "$venue" --view door --probe 600,420 -o "$T/before.png"
+pt=$(printf '%s\n' "$out" | sed -n 's/^probe_point //p')
+nm=$(printf '%s\n' "$out" | sed -n 's/^probe_normal //p')
+before=$(printf '%s\n' "$out" | sed -n 's/^probe_luminance_cdm2 //p')
+if [ -z "$pt" ] || [ "$pt" = none ]; then
+  bad "no surface at pixel 600,420 of view door"
+else
+  want=$(awk -v b="$before" 'BEGIN { printf "%g", (b > 1 ? 2 * b : 60) }')
+  expect_exit 0 $LUXPAINT paint "$venue" --view door --stroke "600,420,60,$want" \
+    --targets "$T/targets.ini"
+  expect_grep "^caches [1-9]" "$out"
+  $LUXPAINT solve "$venue" --targets "$T/targets.ini" -o "$T/look.ini" >"$T/solve.out" 2>&1
+  rc=$?
+  if grep -q "not available in this build" "$T/solve.out"; then
+    skip it_render_solve "luxpaint solve is not in this build"
+  elif [ "$rc" -ne 0 ] && [ "$rc" -ne 4 ]; then
+    bad "solve exited $rc: $(tail -n 2 "$T/solve.out")"
+  else
+    expect_exit 0 $LUXPAINT measure "$venue" --look "$T/look.ini" --at "$pt" --normal "$nm"
+    after=$(printf '%s\n' "$out" | sed -n 's/^luminance_cdm2 //p')
+    # the painted spot moved at least half way from where it was towards the painted value
+    if awk -v a="$after" -v b="$before" -v w="$want" \
+        'BEGIN { d0 = w - b; d1 = w - a; if (d0 < 0) d0 = -d0; if (d1 < 0) d1 = -d1;
+                 exit !(d1 <= 0.5 * d0) }'; then ok; else
+      bad "painted $want cd/m2 at $pt: before $before, after solve $after"
+    fi
+  fi
+fi
+it_done
