@@ -67,13 +67,13 @@ static double stroke_ms(rnd_ctx *R, const view_cam *cam, const lux_venue *v,
         painted[i] = 0;
     }
     paint_state st = {v->ncaches, E, imp, painted};
-    paint_gbuf gb = {cam->w, cam->h, pos, nrm, rho};
+    paint_gbuf gb = {.w = cam->w, .h = cam->h, .pos = pos, .nrm = nrm, .rho = rho};
     paint_stroke s = {(float)cam->w * 0.5f, (float)cam->h * 0.6f, r, 40.0f};
     paint_result res = {0};
     double t0 = now();
     int ok = 1;
     for (int i = 0; i < reps && ok; i++) {
-        ok = rnd_gbuffer(R, cam, pos, nrm, rho, NULL) == LUX_OK &&
+        ok = rnd_gbuffer(R, cam, 0, 0, pos, nrm, rho, NULL) == LUX_OK &&
              paint_stroke_apply(wk, g, &gb, &s, NULL, &st, &res, NULL) == LUX_OK;
     }
     double ms = ok ? (now() - t0) * 1e3 / reps : -1;

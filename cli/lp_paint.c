@@ -202,7 +202,15 @@ int lp_cmd_paint(int argc, char **argv)
         return LUX_EXIT_BUDGET;
     }
     arena_seal(&r.a);
-    size_t rbytes = rnd_workspace_bytes(w, h, n), pbytes = rpaint_bytes(w, h);
+    /* G-buffer rows held at once: the tallest stroke, or the whole view for an image */
+    uint32_t rows = h;
+    if (png == NULL) {
+        double rmax = 0;
+        for (int i = 0; i < nstrokes; i++)
+            rmax = strokes[i].r > rmax ? strokes[i].r : rmax;
+        rows = 2 * rmax + 3 < (double)h ? (uint32_t)(2 * rmax + 3) : h;
+    }
+    size_t rbytes = rnd_workspace_bytes(w, h, n), pbytes = rpaint_bytes(w, rows, png != NULL);
     void *rmem;
     if ((rc = lprt_block(&r, rbytes + pbytes, &rmem)) != 0) {
         lprt_close(&r);
@@ -212,7 +220,7 @@ int lp_cmd_paint(int argc, char **argv)
     rpaint_ctx P;
     s = rnd_open(&R, w, h, n, rmem, rbytes, &d);
     if (s == LUX_OK)
-        s = rpaint_init(&P, &R, w, h, (char *)rmem + rbytes, pbytes, &d);
+        s = rpaint_init(&P, &R, w, rows, png != NULL, (char *)rmem + rbytes, pbytes, &d);
     if (s != LUX_OK) {
         fprintf(stderr, "luxpaint paint: %s\n", d.msg);
         rnd_close(&R);

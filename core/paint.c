@@ -70,10 +70,26 @@ typedef struct painter {
     uint32_t x0, y0, x1, y1;    /* pixel box to scan, [x0, x1) x [y0, y1) */
 } painter;
 
+static uint32_t first_row(const paint_gbuf *gb)
+{
+    return gb->rows ? gb->y0 : 0;
+}
+
+static uint32_t end_row(const paint_gbuf *gb)
+{
+    return gb->rows ? gb->y0 + gb->rows : gb->h;
+}
+
+/* Index of pixel (x, y) in the held rows (y must be held). */
+static size_t held(const paint_gbuf *gb, uint32_t x, uint32_t y)
+{
+    return (size_t)(y - first_row(gb)) * gb->w + x;
+}
+
 static int painted_at(const painter *p, const paint_gbuf *gb, uint32_t x, uint32_t y,
                       float *t)
 {
-    size_t i = (size_t)y * gb->w + x;
+    size_t i = (size_t)y * gb->w + x, j = held(gb, x, y);
     if (p->s != NULL) {
         double dx = x + 0.5 - p->s->x, dy = y + 0.5 - p->s->y;
         if (dx * dx + dy * dy > (double)p->s->r * p->s->r)
@@ -86,7 +102,7 @@ static int painted_at(const painter *p, const paint_gbuf *gb, uint32_t x, uint32
         double g = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
         *t = (float)tm_grey_to_luminance(p->ev, (unsigned)(g + 0.5));
     }
-    return gb->pos[4 * i + 3] == 1.0f && rho_lum(gb->rho + 4 * i) > 0;
+    return gb->pos[4 * j + 3] == 1.0f && rho_lum(gb->rho + 4 * j) > 0;
 }
 
 /* Collect at most max samples, thinning the pixel grid evenly by a stride when more. */
@@ -108,7 +124,7 @@ static uint32_t gather(paint_work *wk, const painter *p, const paint_gbuf *gb, u
             for (uint32_t x = p->x0; x < p->x1 && n < max; x += stride) {
                 if (!painted_at(p, gb, x, y, &t))
                     continue;
-                size_t i = (size_t)y * gb->w + x;
+                size_t i = held(gb, x, y);
                 wk->spix[n] = (uint32_t)i;
                 wk->st[n] = t;
                 wk->srho[n] = (float)(rho_lum(gb->rho + 4 * i) / PAINT_PI);
@@ -316,7 +332,7 @@ static lux_status relight(paint_work *wk, const interp_grid *g, const paint_gbuf
             status = lux_diag_set(d, LUX_ERANGE, 0, NULL,
                                   "more than %u caches reach the point painted at pixel "
                                   "(%u, %u)", PAINT_MAX_REACH, (unsigned)(i % gb->w),
-                                  (unsigned)(i / gb->w));
+                                  (unsigned)(i / gb->w + first_row(gb)));
             break;
         }
         double ws = 0;
@@ -374,7 +390,7 @@ static lux_status relight(paint_work *wk, const interp_grid *g, const paint_gbuf
 static lux_status check_gbuf(const paint_gbuf *gb, lux_diag *d)
 {
     if (gb == NULL || gb->w == 0 || gb->h == 0 || gb->pos == NULL || gb->nrm == NULL ||
-        gb->rho == NULL)
+        gb->rho == NULL || end_row(gb) > gb->h)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "no G-buffer for the view");
     return LUX_OK;
 }
@@ -398,9 +414,11 @@ lux_status paint_stroke_apply(paint_work *wk, const interp_grid *g, const paint_
                             (double)s->x, (double)s->y, gb->w, gb->h);
     painter p = {.s = s};
     p.x0 = x0 < 0 ? 0 : (uint32_t)x0;
-    p.y0 = y0 < 0 ? 0 : (uint32_t)y0;
+    p.y0 = y0 < first_row(gb) ? first_row(gb) : (uint32_t)y0;
     p.x1 = x1 > gb->w ? gb->w : (uint32_t)x1;
-    p.y1 = y1 > gb->h ? gb->h : (uint32_t)y1;
+    p.y1 = y1 > end_row(gb) ? end_row(gb) : (uint32_t)y1;
+    if (p.y0 >= p.y1)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "the G-buffer holds no row of the stroke");
     return relight(wk, g, gb, &p, o, st, res, d);
 }
 
@@ -413,7 +431,8 @@ lux_status paint_image_apply(paint_work *wk, const interp_grid *g, const paint_g
         return e;
     if (!isfinite(ev))
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "exposure must be finite");
-    painter p = {.rgba = rgba, .ev = ev, .x0 = 0, .y0 = 0, .x1 = gb->w, .y1 = gb->h};
+    painter p = {.rgba = rgba, .ev = ev, .x0 = 0, .y0 = first_row(gb), .x1 = gb->w,
+                 .y1 = end_row(gb)};
     return relight(wk, g, gb, &p, o, st, res, d);
 }
 
@@ -431,18 +450,30 @@ lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_sec
                             "the section or the view '%s'",
                             view->name);
     paint_gbuf gb;
-    e = env->gbuf(env->ctx, v, view, &gb, d);
-    if (e != LUX_OK)
-        return e;
+    uint32_t vw, vh;
+    view_size(view, &vw, &vh);
+    (void)vw;
     for (uint32_t k = 0; k < sec->nstrokes; k++) {
-        e = paint_stroke_apply(env->work, env->grid, &gb, &sec->strokes[k], &env->opts, st,
-                               NULL, d);
+        const paint_stroke *s = &sec->strokes[k];
+        /* the rows the disc spans (clamped to the image; an off-image stroke still gets a
+           row so that paint_stroke_apply reports it) */
+        double a = floor((double)s->y - (double)s->r), b = ceil((double)s->y + (double)s->r);
+        a = a < 0 ? 0 : a > vh - 1 ? vh - 1 : a;
+        b = b > vh ? vh : b < a + 1 ? a + 1 : b;
+        if (!isfinite(a) || !isfinite(b))
+            a = 0, b = 1;
+        e = env->gbuf(env->ctx, v, view, (uint32_t)a, (uint32_t)(b - a), &gb, d);
+        if (e != LUX_OK)
+            return e;
+        e = paint_stroke_apply(env->work, env->grid, &gb, s, &env->opts, st, NULL, d);
         if (e != LUX_OK)
             return e;
     }
     if (sec->image != NULL) {
         const uint8_t *rgba;
-        e = env->image(env->ctx, sec->image, gb.w, gb.h, &rgba, d);
+        e = env->gbuf(env->ctx, v, view, 0, vh, &gb, d);
+        if (e == LUX_OK)
+            e = env->image(env->ctx, sec->image, gb.w, gb.h, &rgba, d);
         if (e == LUX_OK)
             e = paint_image_apply(env->work, env->grid, &gb, rgba, ev, &env->opts, st, NULL, d);
     }

@@ -39,11 +39,14 @@ typedef struct paint_stroke {   /* one dab of the brush in a view */
     float L;                    /* target luminance, cd/m^2 (>= 0) */
 } paint_stroke;
 
-typedef struct paint_gbuf {     /* a view's G-buffer, row 0 at the top */
-    uint32_t w, h;
-    const float *pos;           /* (size 4*w*h) world xyz; .w = 1 where a surface is */
-    const float *nrm;           /* (size 4*w*h) unit normal */
-    const float *rho;           /* (size 4*w*h) reflectance rgb */
+typedef struct paint_gbuf {     /* rows [y0, y0 + rows) of a view's G-buffer, row 0 at the top */
+    uint32_t w, h;              /* the view's size, pixels */
+    const float *pos;           /* (size 4*w*rows) world xyz; .w = 1 where a surface is;
+                                   pixel (x, y) at 4*((y - y0)*w + x) */
+    const float *nrm;           /* (size 4*w*rows) unit normal */
+    const float *rho;           /* (size 4*w*rows) reflectance rgb */
+    uint32_t y0, rows;          /* rows held (rows 0: all h rows, y0 0); pixels outside them
+                                   count as not painted */
 } paint_gbuf;
 
 typedef struct paint_opts {
@@ -113,12 +116,14 @@ lux_status paint_image_apply(paint_work *wk, const interp_grid *g, const paint_g
  * the runtime library does not link), so they come in as callbacks. render/rpaint.h
  * provides both (rpaint_env()). Importance history advances once per stroke. */
 typedef lux_status (*paint_gbuf_fn)(void *ctx, const lux_venue *v, const lux_view *view,
-                                    paint_gbuf *out, lux_diag *d);
+                                    uint32_t y0, uint32_t rows, paint_gbuf *out,
+                                    lux_diag *d);
 typedef lux_status (*paint_image_fn)(void *ctx, const char *path, uint32_t w, uint32_t h,
                                      const uint8_t **rgba, lux_diag *d);
 
 typedef struct paint_env {
-    paint_gbuf_fn gbuf;         /* G-buffer of a view at its size (default 1280x720) */
+    paint_gbuf_fn gbuf;         /* G-buffer rows [y0, y0+rows) of a view at its size
+                                   (default 1280x720); may hold more rows than asked */
     paint_image_fn image;       /* read a w x h PNG as RGBA; wrong size is LUX_EFORMAT */
     void *ctx;                  /* passed to both */
     paint_work *work;
@@ -135,7 +140,8 @@ typedef struct paint_section {
     double exposure_ev;
 } paint_section;
 
-/* Apply a section's strokes, then its image. Errors: LUX_EINVAL (unknown view, a painted
+/* Apply a section's strokes (each with the G-buffer rows its disc spans), then its image
+ * (all rows). Errors: LUX_EINVAL (unknown view, a painted
  * image with no exposure in the section or the view, bad stroke), LUX_EFORMAT (image of
  * the wrong size or unreadable), and the callbacks' errors. */
 lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_section *sec,

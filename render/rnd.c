@@ -731,13 +731,13 @@ static void pass_dots(rnd_ctx *r, const view_cam *cam, const float vp[16])
     glDisable(GL_DEPTH_TEST);
 }
 
-static lux_status read_rgba(rnd_ctx *r, GLuint fbo, GLenum attachment, float *dst,
-                            lux_diag *d)
+static lux_status read_rows(rnd_ctx *r, GLuint fbo, GLenum attachment, uint32_t y0,
+                            uint32_t rows, float *dst, lux_diag *d)
 {
     glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
     glReadBuffer(attachment);
     glPixelStorei(GL_PACK_ALIGNMENT, 4);
-    glReadPixels(0, 0, (GLsizei)r->w, (GLsizei)r->h, GL_RGBA, GL_FLOAT, dst);
+    glReadPixels(0, (GLint)y0, (GLsizei)r->w, (GLsizei)rows, GL_RGBA, GL_FLOAT, dst);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
     return gl_check("read-back", d);
 }
@@ -1105,8 +1105,8 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     return LUX_OK;
 }
 
-lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, float *pos, float *nrm, float *rho,
-                       lux_diag *d)
+lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, uint32_t y0, uint32_t rows,
+                       float *pos, float *nrm, float *rho, lux_diag *d)
 {
     if (r->venue == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer has no venue");
@@ -1124,10 +1124,15 @@ lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, float *pos, float *nrm, 
     view_gl_matrix(cam, near, far, vp);
     pass_gbuffer(r, vp);
     lux_status st = gl_check("pass 1 (G-buffer)", d);
+    if (rows == 0)
+        y0 = 0, rows = r->h;
+    if (y0 >= r->h || rows > r->h - y0)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "G-buffer rows %u..%u beyond the %u-row image",
+                            y0, y0 + rows, r->h);
     float *dst[3] = {pos, nrm, rho};
     for (int i = 0; i < 3 && st == LUX_OK; i++)
         if (dst[i] != NULL)
-            st = read_rgba(r, r->fbo_g, (GLenum)(GL_COLOR_ATTACHMENT0 + i), dst[i], d);
+            st = read_rows(r, r->fbo_g, (GLenum)(GL_COLOR_ATTACHMENT0 + i), y0, rows, dst[i], d);
     return st;
 }
 

@@ -108,11 +108,12 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d);
  * array for the mode, size mismatch), LUX_EDEVICE (a GL error, pass named in the diag). */
 lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_diag *d);
 
-/* Run pass 1 only for cam and read the G-buffer back (each 4*w*h floats, row 0 at the top;
- * any pointer may be NULL): pos.xyz world position, pos.w 1 on a surface; nrm.xyz unit
- * normal; rho.rgb reflectance. For painting (core/paint.h). Errors: as rnd_render. */
-lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, float *pos, float *nrm, float *rho,
-                       lux_diag *d);
+/* Run pass 1 only for cam and read rows [y0, y0 + rows) of the G-buffer back (rows 0: all;
+ * each array 4*w*rows floats, row y0 first; any pointer may be NULL): pos.xyz world
+ * position, pos.w 1 on a surface; nrm.xyz unit normal; rho.rgb reflectance. For painting
+ * (core/paint.h). Errors: as rnd_render, LUX_EINVAL for rows beyond the image. */
+lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, uint32_t y0, uint32_t rows,
+                       float *pos, float *nrm, float *rho, lux_diag *d);
 
 /* The output image of the last frame at pixel (x, y): linear RGB (cd/m^2 in lit and error
  * modes), alpha 1 on a surface. Returns 1 on a surface, 0 off it or out of the image. */

@@ -5,28 +5,29 @@
 
 #include "../core/arena.h"
 
-size_t rpaint_bytes(uint32_t w, uint32_t h)
+size_t rpaint_bytes(uint32_t w, uint32_t rows, int image)
 {
-    size_t px = (size_t)w * h;
-    return 3 * arena_need(px * 4 * sizeof(float), 16) + arena_need(px * 4, 16);
+    size_t px = (size_t)w * rows;
+    return 3 * arena_need(px * 4 * sizeof(float), 16) + arena_need(image ? px * 4 : 1, 16);
 }
 
-lux_status rpaint_init(rpaint_ctx *p, rnd_ctx *rnd, uint32_t w, uint32_t h, void *mem,
-                       size_t bytes, lux_diag *d)
+lux_status rpaint_init(rpaint_ctx *p, rnd_ctx *rnd, uint32_t w, uint32_t rows, int image,
+                       void *mem, size_t bytes, lux_diag *d)
 {
     memset(p, 0, sizeof *p);
     lux_arena a;
     arena_init(&a, mem, bytes, 0);
-    size_t px = (size_t)w * h;
+    size_t px = (size_t)w * rows;
     void *q[4];
-    size_t sz[4] = {px * 16, px * 16, px * 16, px * 4};
+    size_t sz[4] = {px * 16, px * 16, px * 16, image ? px * 4 : 1};
     for (int i = 0; i < 4; i++)
         if (arena_alloc(&a, sz[i], 16, &q[i]) != LUX_OK)
             return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "paint buffers: %zu bytes given, %zu "
-                                "needed", bytes, rpaint_bytes(w, h));
+                                "needed", bytes, rpaint_bytes(w, rows, image));
     p->rnd = rnd;
     p->cap_w = w;
-    p->cap_h = h;
+    p->cap_rows = rows;
+    p->image = image;
     p->pos = q[0];
     p->nrm = q[1];
     p->rho = q[2];
@@ -34,24 +35,29 @@ lux_status rpaint_init(rpaint_ctx *p, rnd_ctx *rnd, uint32_t w, uint32_t h, void
     return LUX_OK;
 }
 
-lux_status rpaint_gbuf(void *ctx, const lux_venue *v, const lux_view *view, paint_gbuf *out,
-                       lux_diag *d)
+lux_status rpaint_gbuf(void *ctx, const lux_venue *v, const lux_view *view, uint32_t y0,
+                       uint32_t rows, paint_gbuf *out, lux_diag *d)
 {
     rpaint_ctx *p = ctx;
     view_cam cam;
     lux_status st = view_of(&cam, v, view, 0, 0, d);
     if (st != LUX_OK)
         return st;
-    if (cam.w > p->cap_w || cam.h > p->cap_h)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "view '%s' is %ux%u, painting was sized "
-                            "for %ux%u", view->name, cam.w, cam.h, p->cap_w, p->cap_h);
+    if (rows == 0)
+        y0 = 0, rows = cam.h;
+    if (cam.w > p->cap_w || rows > p->cap_rows)
+        return lux_diag_set(d, LUX_ERANGE, 0, NULL,
+                            "view '%s': painting needs %u rows of %u pixels, it was sized for "
+                            "%u of %u", view->name, rows, cam.w, p->cap_rows, p->cap_w);
     if (p->rnd->venue != v && (st = rnd_set_venue(p->rnd, v, d)) != LUX_OK)
         return st;
-    st = rnd_gbuffer(p->rnd, &cam, p->pos, p->nrm, p->rho, d);
+    st = rnd_gbuffer(p->rnd, &cam, y0, rows, p->pos, p->nrm, p->rho, d);
     if (st != LUX_OK)
         return st;
     out->w = cam.w;
     out->h = cam.h;
+    out->y0 = y0;
+    out->rows = rows;
     out->pos = p->pos;
     out->nrm = p->nrm;
     out->rho = p->rho;
@@ -62,9 +68,9 @@ lux_status rpaint_image(void *ctx, const char *path, uint32_t w, uint32_t h,
                         const uint8_t **rgba, lux_diag *d)
 {
     rpaint_ctx *p = ctx;
-    if (w > p->cap_w || h > p->cap_h)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "painted image of %ux%u is larger than "
-                            "%ux%u", w, h, p->cap_w, p->cap_h);
+    if (!p->image || w > p->cap_w || h > p->cap_rows)
+        return lux_diag_set(d, LUX_ERANGE, 0, NULL, "painting was not sized for a %ux%u image",
+                            w, h);
     lux_status st = png_read_rgba(path, w, h, p->rgba, &p->rnd->png, d);
     if (st == LUX_OK)
         *rgba = p->rgba;

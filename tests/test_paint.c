@@ -54,7 +54,7 @@ static void setup(void)
             fx_normal(&fx_faces[f], NRM + 4 * i);
             RHO[4 * i] = RHO[4 * i + 1] = RHO[4 * i + 2] = fx_faces[f].rho;
         }
-    GB = (paint_gbuf){W, H, POS, NRM, RHO};
+    GB = (paint_gbuf){.w = W, .h = H, .pos = POS, .nrm = NRM, .rho = RHO};
     size_t wb = paint_workspace_bytes(V.ncaches, PAINT_MAX_SAMPLES);
     WK_mem = malloc(wb);
     paint_work_init(&WK, V.ncaches, PAINT_MAX_SAMPLES, WK_mem, wb);
@@ -270,14 +270,22 @@ TEST(painted_image_sets_targets_from_grey_through_exposure)
 }
 
 /* A second G-buffer source for paint_apply: the CPU ray cast above. */
-static lux_status cpu_gbuf(void *ctx, const lux_venue *v, const lux_view *view,
-                           paint_gbuf *out, lux_diag *d)
+static lux_status cpu_gbuf(void *ctx, const lux_venue *v, const lux_view *view, uint32_t y0,
+                           uint32_t rows, paint_gbuf *out, lux_diag *d)
 {
     (void)ctx;
     (void)v;
     (void)view;
     (void)d;
+    /* hand out just the rows asked for, as the renderer's callback does */
     *out = GB;
+    if (rows > 0 && y0 < H) {
+        out->y0 = y0;
+        out->rows = y0 + rows > H ? H - y0 : rows;
+        out->pos = POS + 4 * (size_t)y0 * W;
+        out->nrm = NRM + 4 * (size_t)y0 * W;
+        out->rho = RHO + 4 * (size_t)y0 * W;
+    }
     return LUX_OK;
 }
 
@@ -309,6 +317,16 @@ TEST(paint_apply_runs_a_section_and_refuses_bad_ones)
     for (uint32_t c = 0; c < V.ncaches; c++)
         painted += p.painted[c];
     CHECK(painted > 0);
+    /* the section, run on G-buffer bands, equals its strokes run on the whole buffer */
+    pstate q;
+    state_init(&q, 0.1f);
+    for (int k = 0; k < 2; k++)
+        CHECK_EQ_INT(paint_stroke_apply(&WK, &G, &GB, &strokes[k], NULL, &q.st, NULL, NULL),
+                     LUX_OK);
+    int differ = 0;
+    for (uint32_t c = 0; c < V.ncaches; c++)
+        differ += p.E[c] != q.E[c] || p.imp[c] != q.imp[c] || p.painted[c] != q.painted[c];
+    CHECK_EQ_INT(differ, 0);
     sec.view = "balcony";
     CHECK_EQ_INT(paint_apply(&env, &V, &sec, &p.st, &d), LUX_EINVAL);
     CHECK(strstr(d.msg, "balcony") != NULL);

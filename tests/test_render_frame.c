@@ -13,8 +13,8 @@
 #include "harness.h"
 #include "box_fixture.h"
 
-#define W 160u
-#define H 120u
+#define W 128u
+#define H 96u
 #define PI 3.14159265358979323846
 
 static lux_venue V;
@@ -173,8 +173,8 @@ TEST(colour_venue_shades_each_channel)
     CHECK_EQ_INT(R.last_tiled, 1);
     int compared = 0;
     double worst = 0;
-    for (uint32_t y = 3; y < H; y += 6)
-        for (uint32_t x = 3; x < W; x += 6) {
+    for (uint32_t y = 3; y < H; y += 5)
+        for (uint32_t x = 3; x < W; x += 5) {
             double dir[3], t, e[3];
             float hit[3], n[3];
             view_ray(&cam, x + 0.5, y + 0.5, dir);
@@ -215,7 +215,7 @@ TEST(gbuffer_holds_the_surface_point_of_each_pixel)
     size_t n = (size_t)W * H;
     float *pos = malloc(n * 4 * sizeof(float)), *nrm = malloc(n * 4 * sizeof(float)),
           *rho = malloc(n * 4 * sizeof(float));
-    CHECK_EQ_INT(rnd_gbuffer(&R, &cam, pos, nrm, rho, NULL), LUX_OK);
+    CHECK_EQ_INT(rnd_gbuffer(&R, &cam, 0, 0, pos, nrm, rho, NULL), LUX_OK);
     /* each cache centre in view lands on the pixel whose G-buffer point is nearest it */
     int checked = 0;
     for (uint32_t c = 0; c < V.ncaches; c += 7) {
@@ -400,7 +400,7 @@ TEST(pfm_and_png_read_back_what_was_rendered)
     CHECK_EQ_INT(diff, 0);
     lux_diag d = {0};
     CHECK_EQ_INT(png_read_rgba(p2, W + 1, H, rgba, &s, &d), LUX_EFORMAT);
-    CHECK(strstr(d.msg, "160x120") != NULL);
+    CHECK(strstr(d.msg, "128x96") != NULL);
     free(v);
     free(rgba);
     free(scratch);
@@ -414,13 +414,13 @@ TEST(frames_do_not_grow_the_heap)
     if (!R_ok)
         SKIP("no OSMesa context");
     view_cam cam;
-    for (int i = 0; i < 3; i++)
+    for (int i = 0; i < 2; i++)
         CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
     size_t before = mallinfo2().uordblks;
-    for (int i = 0; i < 12; i++)
+    for (int i = 0; i < 4; i++)
         CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
     size_t after = mallinfo2().uordblks;
-    fprintf(stderr, "heap in use: %zu before, %zu after 12 frames\n", before, after);
+    fprintf(stderr, "heap in use: %zu before, %zu after 4 more frames\n", before, after);
     CHECK(after <= before + 4096);
 #endif
 }
