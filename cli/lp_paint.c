@@ -180,6 +180,21 @@ int lp_cmd_paint(int argc, char **argv)
     }
     uint32_t w, h, n = v->ncaches;
     view_size(view, &w, &h);
+    if (png != NULL) { /* a wrong-size image is bad input, whatever the budget */
+        size_t sb = png_scratch_bytes(w);
+        png_scratch sc = {malloc(sb), sb, 0};
+        uint32_t iw = 0, ih = 0;
+        s = sc.base ? png_read_size(png_abs, &iw, &ih, &sc, &d) : LUX_ENOMEM;
+        free(sc.base);
+        if (s == LUX_OK && (iw != w || ih != h))
+            s = lux_diag_set(&d, LUX_EFORMAT, 0, NULL, "%s: image is %ux%u, view %s is %ux%u",
+                             png, iw, ih, viewn, w, h);
+        if (s != LUX_OK) {
+            fprintf(stderr, "luxpaint paint: %s\n", d.msg);
+            lprt_close(&r);
+            return lux_exit_code(s);
+        }
+    }
     double *levels;
     float *E, *Ey, *imp;
     uint8_t *painted;
@@ -210,7 +225,8 @@ int lp_cmd_paint(int argc, char **argv)
             rmax = strokes[i].r > rmax ? strokes[i].r : rmax;
         rows = 2 * rmax + 3 < (double)h ? (uint32_t)(2 * rmax + 3) : h;
     }
-    size_t rbytes = rnd_workspace_bytes(w, h, n), pbytes = rpaint_bytes(w, rows, png != NULL);
+    size_t rbytes = rnd_gbuffer_workspace_bytes(w, h, n);
+    size_t pbytes = rpaint_bytes(w, rows, png != NULL);
     void *rmem;
     if ((rc = lprt_block(&r, rbytes + pbytes, &rmem)) != 0) {
         lprt_close(&r);
@@ -218,7 +234,7 @@ int lp_cmd_paint(int argc, char **argv)
     }
     rnd_ctx R;
     rpaint_ctx P;
-    s = rnd_open(&R, w, h, n, rmem, rbytes, &d);
+    s = rnd_open_gbuffer(&R, w, h, n, rmem, rbytes, &d);
     if (s == LUX_OK)
         s = rpaint_init(&P, &R, w, rows, png != NULL, (char *)rmem + rbytes, pbytes, &d);
     if (s != LUX_OK) {

@@ -31,7 +31,7 @@
 #include "venue.h"
 
 #define PAINT_MAX_SAMPLES 4096u /* painted pixels used per stroke (evenly thinned beyond) */
-#define PAINT_MAX_REACH 128u    /* caches that may reach one surface point */
+#define PAINT_MAX_REACH 64u     /* caches that may reach one surface point */
 
 typedef struct paint_stroke {   /* one dab of the brush in a view */
     float x, y;                 /* disc centre, pixels (origin top-left, y down) */

@@ -173,17 +173,41 @@ static uint32_t strip_rows(uint32_t h)
     return h < RND_STRIP ? h : RND_STRIP;
 }
 
+/* The pieces of the workspace, in carving order; a G-buffer-only context (for painting)
+ * keeps no frame buffers. */
+#define RND_PIECES 9
+static void pieces(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only,
+                   size_t sz[RND_PIECES])
+{
+    size_t px = (size_t)w * h, f = gbuffer_only ? 0 : 1;
+    sz[0] = f * (size_t)w * strip_rows(h) * 4 * sizeof(float); /* strip */
+    sz[1] = f * px * sizeof(float);                             /* lum */
+    sz[2] = f * px;                                             /* mask */
+    sz[3] = f * px * 3;                                         /* rgb */
+    sz[4] = stage_floats_for(ncaches) * sizeof(float);          /* stage */
+    sz[5] = png_scratch_bytes(w);                               /* png */
+    sz[6] = f * 2 * tiles_for(w, h) * sizeof(uint32_t);         /* tile table */
+    sz[7] = f * list_cap_for(w, h, ncaches) * sizeof(uint32_t); /* tile lists */
+    sz[8] = f * 4 * (size_t)ncaches * sizeof(int32_t) + 16;     /* cache rectangles */
+}
+
+static size_t pieces_bytes(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only)
+{
+    size_t sz[RND_PIECES], n = 0;
+    pieces(w, h, ncaches, gbuffer_only, sz);
+    for (int i = 0; i < RND_PIECES; i++)
+        n += arena_need(sz[i] ? sz[i] : 1, 16);
+    return n;
+}
+
 size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches)
 {
-    size_t px = (size_t)w * h;
-    return arena_need((size_t)w * strip_rows(h) * 4 * sizeof(float), 16) +
-           arena_need(px * sizeof(float), 16) +
-           arena_need(px, 16) + arena_need(px * 3, 16) +
-           arena_need(stage_floats_for(ncaches) * sizeof(float), 16) +
-           arena_need(png_scratch_bytes(w), 16) +
-           arena_need(2 * tiles_for(w, h) * sizeof(uint32_t), 16) +
-           arena_need(list_cap_for(w, h, ncaches) * sizeof(uint32_t), 16) +
-           arena_need(4 * (size_t)ncaches * sizeof(int32_t) + 16, 16);
+    return pieces_bytes(w, h, ncaches, 0);
+}
+
+size_t rnd_gbuffer_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches)
+{
+    return pieces_bytes(w, h, ncaches, 1);
 }
 
 static double now_ms(void)
@@ -405,8 +429,8 @@ static void set_sampler(GLuint prog, const char *name, GLint unit)
     glUniform1i(glGetUniformLocation(prog, name), unit);
 }
 
-lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
-                    size_t bytes, lux_diag *d)
+static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
+                           size_t bytes, int gbuffer_only, lux_diag *d)
 {
     memset(r, 0, sizeof *r);
     if (w == 0 || h == 0 || w > VIEW_MAX_SIDE || h > VIEW_MAX_SIDE)
@@ -414,21 +438,18 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
                             w, h, VIEW_MAX_SIDE);
     lux_arena a;
     arena_init(&a, mem, bytes, 0);
-    size_t px = (size_t)w * h;
     r->stage_floats = stage_floats_for(ncaches);
-    void *p[9];
-    size_t list_cap = list_cap_for(w, h, ncaches);
-    size_t sz[9] = {(size_t)w * strip_rows(h) * 4 * sizeof(float), px * sizeof(float), px,
-                    px * 3,
-                    r->stage_floats * sizeof(float), png_scratch_bytes(w),
-                    2 * tiles_for(w, h) * sizeof(uint32_t), list_cap * sizeof(uint32_t),
-                    4 * (size_t)ncaches * sizeof(int32_t) + 16};
-    for (int i = 0; i < 9; i++) {
-        if (arena_alloc(&a, sz[i], 16, &p[i]) != LUX_OK)
+    void *p[RND_PIECES];
+    size_t sz[RND_PIECES];
+    pieces(w, h, ncaches, gbuffer_only, sz);
+    size_t list_cap = gbuffer_only ? 0 : list_cap_for(w, h, ncaches);
+    for (int i = 0; i < RND_PIECES; i++) {
+        if (arena_alloc(&a, sz[i] ? sz[i] : 1, 16, &p[i]) != LUX_OK)
             return lux_diag_set(d, LUX_ENOMEM, 0, NULL,
                                 "render workspace: %zu bytes given, %zu needed", bytes,
-                                rnd_workspace_bytes(w, h, ncaches));
+                                pieces_bytes(w, h, ncaches, gbuffer_only));
     }
+    r->gbuffer_only = gbuffer_only;
     r->strip = p[0];
     r->lum = p[1];
     r->mask = p[2];
@@ -513,6 +534,18 @@ lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *
     if (st != LUX_OK)
         rnd_close(r);
     return st;
+}
+
+lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
+                    size_t bytes, lux_diag *d)
+{
+    return open_ctx(r, w, h, ncaches, mem, bytes, 0, d);
+}
+
+lux_status rnd_open_gbuffer(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
+                            size_t bytes, lux_diag *d)
+{
+    return open_ctx(r, w, h, ncaches, mem, bytes, 1, d);
 }
 
 void rnd_close(rnd_ctx *r)
@@ -1014,6 +1047,8 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     const lux_venue *v = r->venue;
     if (v == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer has no venue");
+    if (r->gbuffer_only)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer was opened for G-buffers only");
     if (cam->w > r->cap_w || cam->h > r->cap_h)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL,
                             "view is %ux%u, the renderer was sized for %ux%u", cam->w, cam->h,

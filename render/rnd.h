@@ -86,6 +86,7 @@ typedef struct rnd_ctx {
     int last_tiled;           /* 1 when the last frame was shaded by tiles */
     uint32_t tile;            /* tile side in use: RND_TILE, or 2 RND_TILE when the driver's
                                  buffer textures are small */
+    int gbuffer_only;         /* opened by rnd_open_gbuffer */
     double ms_gbuffer, ms_shade, ms_post; /* last frame: pass 1; passes 2-3 with read-back;
                                              tone mapping and markers (wall clock) */
 } rnd_ctx;
@@ -93,11 +94,18 @@ typedef struct rnd_ctx {
 /* Bytes of the block rnd_open needs for a w x h image and up to ncaches caches. */
 size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches);
 
+/* Bytes of the block rnd_open_gbuffer needs (no frame buffers: for painting). */
+size_t rnd_gbuffer_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches);
+
 /* Create the GL context (3.3 core, RGBA32F colour targets checked) and the buffers.
  * Errors: LUX_EDEVICE (no suitable GL: the diag says what is missing), LUX_ENOMEM (block
  * too small), LUX_EINVAL (zero or too large a size). */
 lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
                     size_t bytes, lux_diag *d);
+
+/* The same for G-buffer read-back only (rnd_gbuffer, rnd_probe; rnd_render refuses). */
+lux_status rnd_open_gbuffer(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
+                            size_t bytes, lux_diag *d);
 
 /* Upload v's preview triangles and caches (v must outlive the context's use of it).
  * Errors: LUX_ERANGE (more caches than rnd_open was sized for), LUX_EDEVICE (GL error). */
