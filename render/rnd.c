@@ -528,7 +528,6 @@ static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches,
     set_sampler(r->prog_tiled, "u_tiles", 4);
     set_sampler(r->prog_tiled, "u_list", 5);
     glUniform1f(glGetUniformLocation(r->prog_tiled, "u_sigma"), (float)INTERP_SIGMA);
-    glUniform1i(glGetUniformLocation(r->prog_tiled, "u_tile"), (GLint)r->tile);
     glUseProgram(0);
     st = gl_check("program set-up", d);
     if (st != LUX_OK)
@@ -813,19 +812,40 @@ static int cache_tiles(const rnd_ctx *r, const view_cam *cam, double near, const
     t2[2] = n[0] * t1[1] - n[1] * t1[0];
     double rr = 1.01 * c->r, rn = rr / (1.0 + INTERP_SIGMA);
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
-    int full = 0;
-    for (int i = 0; i < 8 && !full; i++) {
-        double sa = (i & 1) ? 1 : -1, sb = (i & 2) ? 1 : -1, sc = (i & 4) ? 1 : -1, p[3];
-        for (int k = 0; k < 3; k++)
-            p[k] = c->p[k] + rr * (sa * t1[k] + sb * t2[k]) + rn * sc * n[k];
-        double px, py, z;
-        view_project(cam, p, &px, &py, &z);
-        if (!(z > 2 * near)) {
-            full = 1;
-            break;
+    /* Only the part of the box in front of the near plane can be seen: project its corners
+       there and the points where its edges cross the plane z = zn. */
+    double q[8][3], z[8], zn = near;
+    for (int i = 0; i < 8; i++) {
+        double sa = (i & 1) ? 1 : -1, sb = (i & 2) ? 1 : -1, sc = (i & 4) ? 1 : -1;
+        z[i] = 0;
+        for (int k = 0; k < 3; k++) {
+            q[i][k] = c->p[k] + rr * (sa * t1[k] + sb * t2[k]) + rn * sc * n[k];
+            z[i] += (q[i][k] - cam->eye[k]) * cam->fwd[k];
         }
-        x0 = fmin(x0, px), x1 = fmax(x1, px), y0 = fmin(y0, py), y1 = fmax(y1, py);
     }
+    int seen = 0;
+    for (int i = 0; i < 8; i++) {
+        double px, py, zz;
+        if (z[i] >= zn && view_project(cam, q[i], &px, &py, &zz)) {
+            x0 = fmin(x0, px), x1 = fmax(x1, px), y0 = fmin(y0, py), y1 = fmax(y1, py);
+            seen = 1;
+        }
+        for (int b = 1; b < 8; b <<= 1) { /* edges i -> i ^ b, each once */
+            int j = i ^ b;
+            if (j < i || (z[i] >= zn) == (z[j] >= zn))
+                continue;
+            double t = (zn - z[i]) / (z[j] - z[i]), e[3];
+            for (int k = 0; k < 3; k++)
+                e[k] = q[i][k] + t * (q[j][k] - q[i][k]);
+            if (view_project(cam, e, &px, &py, &zz)) {
+                x0 = fmin(x0, px), x1 = fmax(x1, px), y0 = fmin(y0, py), y1 = fmax(y1, py);
+                seen = 1;
+            }
+        }
+    }
+    if (!seen)
+        return 0; /* wholly behind the near plane */
+    int full = !(isfinite(x0) && isfinite(x1) && isfinite(y0) && isfinite(y1));
     double W = cam->w, H = cam->h;
     if (full) {
         x0 = 0, y0 = 0, x1 = W - 1, y1 = H - 1;
@@ -835,19 +855,18 @@ static int cache_tiles(const rnd_ctx *r, const view_cam *cam, double near, const
             return 0;
         x0 = fmax(x0, 0), y0 = fmax(y0, 0), x1 = fmin(x1, W - 1), y1 = fmin(y1, H - 1);
     }
-    rect[0] = (int32_t)x0 / (int32_t)r->tile;
-    rect[1] = (int32_t)y0 / (int32_t)r->tile;
-    rect[2] = (int32_t)x1 / (int32_t)r->tile;
-    rect[3] = (int32_t)y1 / (int32_t)r->tile;
+    rect[0] = (int32_t)x0 / (int32_t)r->frame_tile;
+    rect[1] = (int32_t)y0 / (int32_t)r->frame_tile;
+    rect[2] = (int32_t)x1 / (int32_t)r->frame_tile;
+    rect[3] = (int32_t)y1 / (int32_t)r->frame_tile;
     return 1;
 }
 
 /* Bin the caches into tile lists and upload them. Returns 1 when they fit list_cap. */
-static int bin_caches(rnd_ctx *r, const view_cam *cam, double near)
+static int bin_once(rnd_ctx *r, const view_cam *cam, double near)
 {
-    if (r->force_splat || r->list_cap == 0)
-        return 0;
-    uint32_t tx = (r->w + r->tile - 1) / r->tile, ty = (r->h + r->tile - 1) / r->tile;
+    uint32_t ts = r->frame_tile;
+    uint32_t tx = (r->w + ts - 1) / ts, ty = (r->h + ts - 1) / ts;
     size_t ntiles = (size_t)tx * ty, total = 0;
     uint32_t *tab = r->tile_tab;
     memset(tab, 0, 2 * ntiles * sizeof(uint32_t));
@@ -885,6 +904,18 @@ static int bin_caches(rnd_ctx *r, const view_cam *cam, double near)
     glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)(2 * ntiles * sizeof(uint32_t)), tab);
     glBindBuffer(GL_TEXTURE_BUFFER, 0);
     return 1;
+}
+
+/* Bin with the context's tile side; when the lists overflow, with tiles twice and four
+ * times as large (fewer tiles, fewer entries); 0 when none fits (splat instead). */
+static int bin_caches(rnd_ctx *r, const view_cam *cam, double near)
+{
+    if (r->force_splat || r->list_cap == 0)
+        return 0;
+    for (r->frame_tile = r->tile; r->frame_tile <= 4 * r->tile; r->frame_tile *= 2)
+        if (bin_once(r, cam, near))
+            return 1;
+    return 0;
 }
 
 /* Write the list entries with the staged values: stride texels of 4 floats each. */
@@ -926,6 +957,7 @@ static void pass_tiled(rnd_ctx *r, int kind, int stride)
     glUniform1i(glGetUniformLocation(r->prog_tiled, "u_kind"), kind == RESOLVE_LIT ? 0 : 1);
     glUniform1i(glGetUniformLocation(r->prog_tiled, "u_tiles_x"), (GLint)r->tiles_x);
     glUniform1i(glGetUniformLocation(r->prog_tiled, "u_stride"), stride);
+    glUniform1i(glGetUniformLocation(r->prog_tiled, "u_tile"), (GLint)r->frame_tile);
     bind_gtex(r);
     GLuint tb[2] = {r->tex_tiles, r->tex_list};
     for (int i = 0; i < 2; i++) {

@@ -87,6 +87,7 @@ typedef struct rnd_ctx {
     uint32_t tile;            /* tile side in use: RND_TILE, or 2 RND_TILE when the driver's
                                  buffer textures are small */
     int gbuffer_only;         /* opened by rnd_open_gbuffer */
+    uint32_t frame_tile;      /* tile side the last frame was binned with (tile, 2x, 4x) */
     double ms_gbuffer, ms_shade, ms_post; /* last frame: pass 1; passes 2-3 with read-back;
                                              tone mapping and markers (wall clock) */
 } rnd_ctx;

@@ -151,6 +151,18 @@ TEST(lit_matches_cpu_interpolation_and_closed_form)
         fprintf(stderr, "tiled vs splatted: worst %.3g at pixel %zu,%zu (%g vs %g)\n", worst,
                 wi % W, wi / W, (double)tiled[wi], (double)R.lum[wi]);
     CHECK(worst <= 1e-4);
+    /* lists that overflow at the base tile side are binned with larger tiles: same image */
+    uint32_t cap = R.list_cap;
+    view_cam cam;
+    CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    R.list_cap = R.list_used * 2 / 3;
+    CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    CHECK(R.last_tiled && R.frame_tile > R.tile);
+    R.list_cap = cap;
+    worst = 0;
+    for (size_t i = 0; i < n; i++)
+        worst = fmax(worst, fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6));
+    CHECK(worst <= 1e-4);
     free(tiled);
 }
 
