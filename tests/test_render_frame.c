@@ -160,8 +160,13 @@ TEST(lit_matches_cpu_interpolation_and_closed_form)
     CHECK(R.last_tiled && R.frame_tile > R.tile);
     R.list_cap = cap;
     worst = 0;
-    for (size_t i = 0; i < n; i++)
-        worst = fmax(worst, fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6));
+    for (size_t i = 0; i < n; i++) { /* (an fmax reduction here crashes aarch64 gcc 12) */
+        double rel = fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6);
+        if (rel > worst)
+            worst = rel, wi = i;
+    }
+    if (worst > 1e-4)
+        fprintf(stderr, "larger tiles: worst %.3g at pixel %zu\n", worst, wi);
     CHECK(worst <= 1e-4);
     free(tiled);
 }
