@@ -9,6 +9,11 @@
  *                   | png = FILE; handed to paint_apply (core/paint.h) when the build has
  *                   it, refused otherwise
  *   [meta]          venue = NAME (checked against the venue)
+ * The painting hook (owned by render/): when core/paint.h exists it must declare
+ *     lux_status paint_apply(const lux_venue *v, const struct cfg_paint *p, tgt_set *t,
+ *                            lux_diag *d);
+ * which back-projects the section's strokes or PNG through view p->view and sets the
+ * painted caches' targets in t (tgt_set_cache*). Without it, [paint] is refused.
  * Later sections override earlier ones on the caches they share; [caches] lines override
  * [target] sections. Every error names the line: unknown sections, keys or surface names,
  * negative, NaN or Inf values, a target with no value or no surface, an empty target set.
@@ -40,7 +45,7 @@ typedef struct cfg_stroke {
     double l;              /* painted luminance, cd/m^2 */
 } cfg_stroke;
 
-typedef struct cfg_paint {
+typedef struct cfg_paint { /* one [paint NAME] section */
     char name[LUX_NAME_MAX];
     int line;                            /* line of the section header */
     char view[LUX_NAME_MAX];

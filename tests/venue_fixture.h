@@ -30,7 +30,7 @@ typedef struct fx_venue {
     float *S; /* malloc'd (size nchannels*ncaches*nlum) */
 } fx_venue;
 
-static void fx_surface(lux_surface *s, const char *mat, const char *grp, float rho)
+static inline void fx_surface(lux_surface *s, const char *mat, const char *grp, float rho)
 {
     memset(s, 0, sizeof *s);
     snprintf(s->material, sizeof s->material, "%s", mat);
@@ -39,7 +39,7 @@ static void fx_surface(lux_surface *s, const char *mat, const char *grp, float r
     s->area = 1;
 }
 
-static void fx_cache(fx_venue *f, float x, float y, float z, float nx, float ny, float nz,
+static inline void fx_cache(fx_venue *f, float x, float y, float z, float nx, float ny, float nz,
                      uint32_t surface)
 {
     lux_cache *c = &f->caches[f->v.ncaches++];
@@ -53,7 +53,7 @@ static void fx_cache(fx_venue *f, float x, float y, float z, float nx, float ny,
 }
 
 /* Closed-form direct illuminance of an isotropic point of intensity I at a cache. */
-static double fx_direct(const lux_luminaire *l, const lux_cache *c)
+static inline double fx_direct(const lux_luminaire *l, const lux_cache *c)
 {
     double d[3], d2 = 0, cosn = 0;
     for (int k = 0; k < 3; k++) {
@@ -68,7 +68,7 @@ static double fx_direct(const lux_luminaire *l, const lux_cache *c)
 
 /* Build the venue: grid g x g floor caches, a 4 x 3 wall, 3 masking caches, nlum lights
  * on a ring (so S has full column rank), nchannels 1 or 3. */
-static void fx_build(fx_venue *f, int g, int nlum, uint32_t nchannels)
+static inline void fx_build(fx_venue *f, int g, int nlum, uint32_t nchannels)
 {
     memset(f, 0, sizeof *f);
     lux_venue *v = &f->v;
@@ -142,14 +142,14 @@ static void fx_build(fx_venue *f, int g, int nlum, uint32_t nchannels)
     v->up = 2;
 }
 
-static void fx_free(fx_venue *f)
+static inline void fx_free(fx_venue *f)
 {
     free(f->S);
     f->S = NULL;
 }
 
 /* Write text to path (tests' scratch files). */
-static int fx_write_text(const char *path, const char *text)
+static inline int fx_write_text(const char *path, const char *text)
 {
     FILE *fp = fopen(path, "w");
     if (fp == NULL)
@@ -159,7 +159,7 @@ static int fx_write_text(const char *path, const char *text)
 }
 
 /* A scratch path under $LUX_TMP (or /tmp) unique to this process. */
-static const char *fx_tmp(const char *name)
+static inline const char *fx_tmp(const char *name)
 {
     static char buf[8][512];
     static int k;

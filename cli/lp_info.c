@@ -1,0 +1,67 @@
+/* luxpaint info: what a venue holds, what its bake simulated and why, and what memory
+ * the runtime needs for it against its budget. key value lines. */
+#include <stdio.h>
+#include <string.h>
+
+#include "../core/engine.h"
+#include "lp_util.h"
+
+/* The condition estimate comes with the solver (core/nnls.c), when the build has it. */
+#pragma weak nnls_condest
+
+int lp_cmd_info(int argc, char **argv)
+{
+    if (argc == 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+        printf("usage: luxpaint info VENUE.lpv\n"
+               "prints key value lines: counts, what the bake simulated, memory\n");
+        return LUX_EXIT_OK;
+    }
+    if (argc != 2 || argv[1][0] == '-') {
+        fprintf(stderr, "usage: luxpaint info VENUE.lpv\n");
+        return LUX_EXIT_USAGE;
+    }
+    const char *path = argv[1];
+    lux_engine e;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    /* load even when over budget: info is where the designer finds out */
+    engine_opts opt = {0, 1, -1};
+    lux_status s = engine_start(&e, path, &opt, &d);
+    if (s != LUX_OK) {
+        lp_report_diag(path, &d, s);
+        return lux_exit_code(s);
+    }
+    const lux_venue *v = &e.venue;
+    const lux_bake_info *b = &v->bake;
+    printf("name %s\n", v->name);
+    printf("caches %u\n", v->ncaches);
+    printf("surfaces %u\n", v->nsurfaces);
+    printf("luminaires %u\n", v->nlum);
+    printf("views %u\n", v->nviews);
+    printf("triangles %u\n", v->ntris);
+    printf("channels %u\n", v->nchannels);
+    printf("bounces %u\n", b->bounces);
+    printf("last_bounce_energy %.6g\n", (double)b->last_bounce_energy);
+    printf("spacing %.6g\n", (double)b->spacing);
+    printf("rays %u\n", b->rays);
+    printf("s_error %.6g\n", (double)b->s_error);
+    printf("file_bytes %llu\n", (unsigned long long)e.info.file_bytes);
+    printf("load_bytes %llu\n", (unsigned long long)e.info.load_bytes);
+    printf("arena_bytes %llu\n", (unsigned long long)e.need.total);
+    printf("memory_budget %llu\n", (unsigned long long)e.budget);
+    printf("budget_ok %s\n", e.need.total <= e.budget ? "yes" : "no");
+    printf("reasons %s\n", b->reasons[0] != '\0' ? b->reasons : "(none recorded)");
+    double cond = 0;
+    if (nnls_condest != NULL && e.ws != NULL && e.m >= e.n &&
+        nnls_condest(e.ws, e.A, e.m, e.n, e.m, &cond) == LUX_OK)
+        printf("cond_estimate %.6g\n", cond);
+    else
+        printf("cond_estimate n/a\n");
+    char a[32], m[32];
+    engine_fmt_mib(e.need.total, a, sizeof a);
+    engine_fmt_mib(e.budget, m, sizeof m);
+    printf("# the runtime needs %s MiB of its %s MiB budget%s\n", a, m,
+           e.need.total <= e.budget ? "" : ": solve and render will refuse this venue");
+    engine_stop(&e);
+    return LUX_EXIT_OK;
+}

@@ -1,0 +1,232 @@
+/* luxpaint solve: from TARGETS.ini to a LOOK.ini whose levels the dimmers can give, with
+ * a report of how good the answer is. All memory is taken at start-up (core/engine). */
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "../config/look.h"
+#include "../config/parse.h"
+#include "../config/targets.h"
+#include "../core/engine.h"
+#include "lp_util.h"
+
+#define SWEEP_POINTS 21 /* two per decade over ten decades */
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+            "usage: luxpaint solve VENUE.lpv --targets TARGETS.ini -o LOOK.ini [--mu X]\n"
+            "         [--mu-sweep] [--memory SIZE] [--state FILE|none] [--look LOOK.ini]\n"
+            "  --mu X        Tikhonov weight (absolute; default: [solve] mu, else 0)\n"
+            "  --mu-sweep    print the mu trade-off table and mark the knee; without --mu,\n"
+            "                solve at the knee\n"
+            "  --memory SIZE arena budget (64M = 64 MiB), overriding the venue's\n"
+            "  --state FILE  importance history (default TARGETS.ini.state; none: off)\n"
+            "  --look FILE   the current light: the starting point, and what caches no\n"
+            "                target names aim at (default: darkness)\n"
+            "prints key value lines; residuals and E_SNR are of the quantised look written.\n");
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+static void print_quality(const lux_engine *e, const engine_result *r, double ms)
+{
+    const tgt_quality *q = &r->q;
+    printf("luminaires_used %u\n", r->used);
+    printf("iterations %d\n", r->nn.iterations);
+    printf("time_ms %.3f\n", ms);
+    printf("objective %.9g\n", r->nn.objective);
+    printf("residual_weighted %.9g\n", q->residual_weighted);
+    printf("residual_unweighted %.9g\n", q->residual_unweighted);
+    if (q->snr_rows > 0)
+        printf("e_snr %.6g\n", q->e_snr);
+    else
+        printf("e_snr n/a\n");
+    uint32_t nc = e->venue.ncaches;
+    uint32_t c = q->worst_row % nc, ch = q->worst_row / nc;
+    const lux_cache *ca = &e->venue.caches[c];
+    printf("worst_miss_lux %.6g\n", q->worst_miss);
+    printf("worst_miss_cache %u\n", c);
+    printf("worst_miss_surface %s\n", e->venue.surfaces[ca->surface].material);
+    printf("worst_miss_position %.4g,%.4g,%.4g\n", (double)ca->p[0], (double)ca->p[1],
+           (double)ca->p[2]);
+    if (e->venue.nchannels == 3)
+        printf("worst_miss_channel %c\n", "rgb"[ch]);
+    printf("quantisation_extra_error %.6g\n", r->quant_extra);
+    printf("quantisation_max_lux %.6g\n", r->quant_max_lux);
+    printf("solution_norm %.9g\n", r->solution_norm);
+    printf("kkt_max %.3g\n", r->nn.kkt_max);
+    printf("mu %.9g\n", r->mu);
+}
+
+int lp_cmd_solve(int argc, char **argv)
+{
+    const char *venue = NULL, *targets = NULL, *out = NULL, *state = NULL, *look = NULL;
+    double mu = 0;
+    int has_mu = 0, sweep = 0;
+    engine_opts opt = {0, 0, -1};
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        int more = i + 1 < argc;
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return LUX_EXIT_OK;
+        } else if (strcmp(a, "--targets") == 0 && more) {
+            targets = argv[++i];
+        } else if (strcmp(a, "-o") == 0 && more) {
+            out = argv[++i];
+        } else if (strcmp(a, "--state") == 0 && more) {
+            state = argv[++i];
+        } else if (strcmp(a, "--look") == 0 && more) {
+            look = argv[++i];
+        } else if (strcmp(a, "--mu") == 0 && more) {
+            if (parse_double(argv[++i], &mu) != LUX_OK || mu < 0) {
+                fprintf(stderr, "luxpaint solve: --mu must be a finite number >= 0\n");
+                return LUX_EXIT_USAGE;
+            }
+            has_mu = 1;
+        } else if (strcmp(a, "--memory") == 0 && more) {
+            if (parse_bytes(argv[++i], &opt.budget) != LUX_OK || opt.budget == 0) {
+                fprintf(stderr, "luxpaint solve: --memory wants a size like 64M\n");
+                return LUX_EXIT_USAGE;
+            }
+        } else if (strcmp(a, "--mu-sweep") == 0) {
+            sweep = 1;
+        } else if (a[0] != '-' && venue == NULL) {
+            venue = a;
+        } else {
+            fprintf(stderr, "luxpaint solve: unexpected argument '%s'\n", a);
+            usage(stderr);
+            return LUX_EXIT_USAGE;
+        }
+    }
+    if (venue == NULL || targets == NULL || out == NULL) {
+        usage(stderr);
+        return LUX_EXIT_USAGE;
+    }
+    char state_buf[4096];
+    if (state == NULL) {
+        snprintf(state_buf, sizeof state_buf, "%s.state", targets);
+        state = state_buf;
+    }
+    int use_history = strcmp(state, "none") != 0;
+
+    lux_engine e;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    lux_status s = engine_start(&e, venue, &opt, &d);
+    if (s != LUX_OK) {
+        lp_report_diag(venue, &d, s);
+        return lux_exit_code(s);
+    }
+    int rc = LUX_EXIT_OK;
+    if (!engine_has_solver()) {
+        fprintf(stderr, "luxpaint solve: this build has no solver (core/nnls.c)\n");
+        rc = LUX_EXIT_USAGE;
+        goto done;
+    }
+    int use_base = 0;
+    if (look != NULL) {
+        if ((s = look_read(look, &e.venue, e.x0, &d)) != LUX_OK) {
+            lp_report_diag(look, &d, s);
+            rc = lux_exit_code(s);
+            goto done;
+        }
+        engine_light(&e, e.x0, e.base);
+        use_base = 1;
+    }
+    cfg_targets_result tr;
+    if ((s = cfg_targets_read(targets, &e.venue, &e.targets, &tr, e.text, e.text_cap, &d)) !=
+        LUX_OK) {
+        lp_report_diag(targets, &d, s);
+        rc = lux_exit_code(s);
+        goto done;
+    }
+    int stroke = 0;
+    if (use_history) {
+        s = tgt_history_read(state, e.venue.name, &e.history, &d);
+        if (s == LUX_ENOENT) {
+            tgt_history_reset(&e.history, e.targets.v);
+        } else if (s != LUX_OK) {
+            lp_report_diag(state, &d, s);
+            fprintf(stderr, "luxpaint solve: remove it or pass --state none\n");
+            rc = lux_exit_code(s);
+            goto done;
+        }
+        stroke = tgt_history_update(&e.history, &e.targets, TGT_DELTA_DEFAULT);
+    }
+    if (!has_mu && tr.solve.has_mu) {
+        mu = tr.solve.mu;
+    }
+    const char *mu_from = has_mu ? "command line" : tr.solve.has_mu ? "targets file" : "default";
+
+    if (sweep) {
+        engine_sweep_row rows[SWEEP_POINTS];
+        double scale = engine_mu_scale(&e, use_history);
+        int knee = -1;
+        if (!(scale > 0)) {
+            fprintf(stderr, "luxpaint solve: the targets weigh no light at all; no sweep\n");
+        } else {
+            s = engine_mu_sweep(&e, scale * 1e-9, scale * 10, SWEEP_POINTS, use_history,
+                                use_base, rows, &knee);
+            if (s != LUX_OK && s != LUX_ENOCONV) {
+                fprintf(stderr, "luxpaint solve: sweep failed: %s\n", lux_strerror(s));
+                rc = lux_exit_code(s);
+                goto done;
+            }
+            printf("# mu residual_weighted solution_norm\n");
+            for (int i = 0; i < SWEEP_POINTS; i++)
+                printf("sweep %.6g %.9g %.9g%s\n", rows[i].mu, rows[i].residual_weighted,
+                       rows[i].solution_norm, i == knee ? " knee" : "");
+            if (knee >= 0)
+                printf("knee_mu %.6g\n", rows[knee].mu);
+            else
+                printf("knee_mu n/a\n");
+            if (!has_mu && knee >= 0) {
+                mu = rows[knee].mu;
+                mu_from = "knee of the sweep";
+            }
+        }
+    }
+    engine_result r;
+    double t1 = now_ms();
+    s = engine_solve(&e, mu, use_history, use_base, use_base, &r);
+    double ms = now_ms() - t1;
+    if (s != LUX_OK && s != LUX_ENOCONV) {
+        fprintf(stderr, "luxpaint solve: solver failed: %s\n", lux_strerror(s));
+        rc = lux_exit_code(s);
+        goto done;
+    }
+    lux_status sw = look_write(out, &e.venue, e.xq, &d);
+    if (sw != LUX_OK) {
+        lp_report_diag(out, &d, sw);
+        rc = lux_exit_code(sw);
+        goto done;
+    }
+    print_quality(&e, &r, ms);
+    printf("mu_source %s\n", mu_from);
+    printf("targeted_caches %u\n", e.targets.npainted);
+    if (use_history)
+        printf("strokes %u\n", e.history.strokes);
+    if (use_history && stroke) {
+        lux_status sh = tgt_history_write(state, e.venue.name, &e.history, &d);
+        if (sh != LUX_OK) {
+            lp_report_diag(state, &d, sh);
+            rc = lux_exit_code(sh);
+            goto done;
+        }
+    }
+    if (s == LUX_ENOCONV) {
+        fprintf(stderr, "luxpaint solve: the solver hit its iteration cap; the best levels "
+                        "found are written to %s\n", out);
+        rc = LUX_EXIT_BUDGET;
+    }
+done:
+    engine_stop(&e);
+    return rc;
+}

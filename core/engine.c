@@ -1,0 +1,311 @@
+/* Runtime start-up and the solve: see engine.h. The only malloc of the runtime is the
+ * block in engine_start; everything else is carved from the arena over it. */
+#include "engine.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The renderer fills this hook when render/ is linked (see engine.h). */
+size_t rnd_workspace_bytes(uint32_t width, uint32_t height, uint32_t ncaches)
+    __attribute__((weak));
+
+/* The solver lives in core/nnls.c. Until that module is part of every build, the engine
+ * refers to it weakly and says "no solver in this build" instead of failing to link. */
+#ifndef ENGINE_NNLS_STRONG
+#pragma weak nnls_workspace_bytes
+#pragma weak nnls_workspace_init
+#pragma weak nnls_solve
+#endif
+
+int engine_has_solver(void)
+{
+    return nnls_workspace_bytes != NULL && nnls_workspace_init != NULL && nnls_solve != NULL;
+}
+
+static uint64_t need(uint64_t bytes) { return bytes + 15; } /* arena_need at align 16 */
+
+lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz)
+{
+    memset(sz, 0, sizeof *sz);
+    uint64_t m = (uint64_t)info->nchannels * info->ncaches, n = info->nlum;
+    if (info->ncaches == 0 || info->nlum == 0 || m > 0x7fffffff || n > 0x7fffffff ||
+        m * n > (1ull << 40))
+        return LUX_ERANGE;
+    sz->load = info->load_bytes;
+    if (engine_has_solver())
+        sz->solver = nnls_workspace_bytes((int)m, (int)n);
+    sz->problem = need(m * n * sizeof(double)) + 4 * need(m * sizeof(double)) +
+                  4 * need(n * sizeof(double));
+    sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
+                  tgt_history_bytes(info->ncaches, info->nchannels) +
+                  need(tgt_text_bytes(info->ncaches));
+    if (rnd_workspace_bytes != NULL)
+        sz->render = need(rnd_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, info->ncaches));
+    /* lpv_load gives its scratch back, so what follows it reuses that space: the peak
+     * is the larger of loading and of the venue plus everything else */
+    uint64_t rest = sz->solver + sz->problem + sz->targets + sz->render;
+    uint64_t after = info->persist_bytes + rest;
+    sz->total = after > sz->load ? after : sz->load;
+    if (sz->total > (uint64_t)SIZE_MAX / 2)
+        return LUX_ERANGE;
+    return LUX_OK;
+}
+
+void engine_fmt_mib(uint64_t bytes, char *buf, size_t cap)
+{
+    double mib = (double)bytes / (1024.0 * 1024.0);
+    snprintf(buf, cap, mib >= 100 ? "%.0f" : "%.3g", mib);
+}
+
+static lux_status take(lux_arena *a, size_t count, size_t size, void *out)
+{
+    return arena_array(a, count, size, (void **)out);
+}
+
+/* Everything after the block exists: load, workspaces, seal. */
+static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
+{
+    lux_status s = lpv_load(path, &e->arena, &e->venue, d);
+    if (s != LUX_OK)
+        return s;
+    lux_venue *v = &e->venue;
+    if (v->ncaches != e->info.ncaches || v->nlum != e->info.nlum ||
+        v->nchannels != e->info.nchannels || v->S == NULL)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header",
+                            "counts in the header do not match the loaded venue");
+    size_t m = (size_t)e->m, n = (size_t)e->n;
+    if ((s = take(&e->arena, m * n, sizeof(double), &e->A)) != LUX_OK ||
+        (s = take(&e->arena, m, sizeof(double), &e->b)) != LUX_OK ||
+        (s = take(&e->arena, m, sizeof(double), &e->w)) != LUX_OK ||
+        (s = take(&e->arena, m, sizeof(double), &e->light)) != LUX_OK ||
+        (s = take(&e->arena, m, sizeof(double), &e->base)) != LUX_OK ||
+        (s = take(&e->arena, n, sizeof(double), &e->u)) != LUX_OK ||
+        (s = take(&e->arena, n, sizeof(double), &e->x)) != LUX_OK ||
+        (s = take(&e->arena, n, sizeof(double), &e->xq)) != LUX_OK ||
+        (s = take(&e->arena, n, sizeof(double), &e->x0)) != LUX_OK)
+        goto oom;
+    for (size_t i = 0; i < m * n; i++)
+        e->A[i] = (double)v->S[i];
+    for (size_t j = 0; j < n; j++)
+        e->u[j] = 1.0;
+    if (engine_has_solver() && (s = nnls_workspace_init(&e->ws, &e->arena, e->m, e->n)) != LUX_OK)
+        goto oom;
+    if ((s = tgt_set_init(&e->targets, &e->arena, v->ncaches, v->nchannels)) != LUX_OK ||
+        (s = tgt_history_init(&e->history, &e->arena, v->ncaches, v->nchannels)) != LUX_OK)
+        goto oom;
+    e->text_cap = tgt_text_bytes(v->ncaches);
+    if ((s = take(&e->arena, e->text_cap, 1, &e->text)) != LUX_OK)
+        goto oom;
+    if (e->need.render > 0) {
+        e->render_bytes = (size_t)e->need.render - 15;
+        if ((s = arena_alloc(&e->arena, e->render_bytes, 16, &e->render_ws)) != LUX_OK)
+            goto oom;
+    }
+    arena_seal(&e->arena);
+    return LUX_OK;
+oom:
+    return lux_diag_set(d, s, 0, NULL, "arena exhausted during start-up (%s)", lux_strerror(s));
+}
+
+lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *opt,
+                        lux_diag *d)
+{
+    memset(e, 0, sizeof *e);
+    lux_status s = lpv_probe(lpv_path, &e->info, d);
+    if (s != LUX_OK)
+        return s;
+    if ((s = engine_sizes_for(&e->info, &e->need)) != LUX_OK)
+        return lux_diag_set(d, s, 0, "header", "venue too large for this runtime (%u caches x "
+                            "%u channels x %u luminaires)",
+                            e->info.ncaches, e->info.nchannels, e->info.nlum);
+    e->m = (int)(e->info.nchannels * e->info.ncaches);
+    e->n = (int)e->info.nlum;
+    e->budget = opt != NULL && opt->budget != 0 ? opt->budget
+              : e->info.memory_budget != 0      ? e->info.memory_budget
+                                                : ENGINE_BUDGET_DEFAULT;
+    if (e->need.total > e->budget && !(opt != NULL && opt->over_budget_ok)) {
+        char a[32], b[32], lv[32], sv[32];
+        engine_fmt_mib(e->need.total, a, sizeof a);
+        engine_fmt_mib(e->budget, b, sizeof b);
+        engine_fmt_mib(e->need.load, lv, sizeof lv);
+        engine_fmt_mib(e->need.solver, sv, sizeof sv);
+        return lux_diag_set(d, LUX_EBUDGET, 0, NULL,
+                            "needs %s MiB, budget is %s MiB (venue %s MiB, solver %s MiB; "
+                            "raise memory = in venue.ini or pass --memory)",
+                            a, b, lv, sv);
+    }
+    e->block = malloc((size_t)e->need.total);
+    if (e->block == NULL)
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "cannot allocate the %llu-byte arena",
+                            (unsigned long long)e->need.total);
+    arena_init(&e->arena, e->block, (size_t)e->need.total, 0);
+    if (opt != NULL && opt->fail_at >= 0)
+        arena_fail_at(&e->arena, opt->fail_at);
+    s = start_in_block(e, lpv_path, d);
+    if (s != LUX_OK) {
+        engine_stop(e);
+        return s;
+    }
+    return LUX_OK;
+}
+
+void engine_stop(lux_engine *e)
+{
+    free(e->block);
+    e->block = NULL;
+    e->ws = NULL;
+}
+
+void engine_light(const lux_engine *e, const double *x, double *out)
+{
+    size_t m = (size_t)e->m;
+    for (size_t i = 0; i < m; i++)
+        out[i] = 0;
+    for (size_t j = 0; j < (size_t)e->n; j++) {
+        double xj = x[j];
+        if (xj == 0)
+            continue;
+        const double *col = e->A + j * m;
+        for (size_t i = 0; i < m; i++)
+            out[i] += col[i] * xj;
+    }
+}
+
+double engine_quantise(const lux_luminaire *l, double level, uint32_t *reg)
+{
+    double scale = l->scale != 0 ? (double)l->scale : 10000.0;
+    if (!(level > 0))
+        level = 0;
+    if (level > 1)
+        level = 1;
+    double control = l->curve == LUX_CURVE_SQUARE ? sqrt(level) : level;
+    double r = floor(control * scale + 0.5);
+    if (r > scale)
+        r = scale;
+    if (reg != NULL)
+        *reg = (uint32_t)r;
+    double c = r / scale;
+    return l->curve == LUX_CURVE_SQUARE ? c * c : c;
+}
+
+double engine_mu_scale(const lux_engine *e, int use_history)
+{
+    tgt_build_rows(&e->targets, use_history ? &e->history : NULL, NULL, e->b, e->w);
+    size_t m = (size_t)e->m;
+    double f = 0;
+    for (size_t j = 0; j < (size_t)e->n; j++)
+        for (size_t i = 0; i < m; i++) {
+            double a = e->w[i] * e->A[j * m + i];
+            f += a * a;
+        }
+    return f / e->n;
+}
+
+lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base, int warm,
+                        engine_result *r)
+{
+    memset(r, 0, sizeof *r);
+    r->mu = mu;
+    if (e->ws == NULL)
+        return LUX_EINVAL;
+    if (!isfinite(mu) || mu < 0)
+        return LUX_EINVAL;
+    tgt_build_rows(&e->targets, use_history ? &e->history : NULL, use_base ? e->base : NULL,
+                   e->b, e->w);
+    nnls_problem p = {e->m, e->n, e->A, e->m, e->b, e->w, e->u, mu};
+    nnls_options o = {0, warm ? e->x0 : NULL};
+    lux_status s = nnls_solve(e->ws, &p, &o, e->x, &r->nn);
+    if (s != LUX_OK && s != LUX_ENOCONV)
+        return s;
+    /* Quality of the solver's levels, then of the levels the dimmers can give. */
+    engine_light(e, e->x, e->light);
+    tgt_quality_eval(&e->targets, e->light, e->b, e->w, &r->q_exact);
+    double norm = 0;
+    for (int j = 0; j < e->n; j++) {
+        uint32_t reg;
+        e->xq[j] = engine_quantise(&e->venue.lum[j], e->x[j], &reg);
+        norm += e->xq[j] * e->xq[j];
+        r->used += reg > 0;
+    }
+    r->solution_norm = sqrt(norm);
+    /* light of the quantised look; the difference from the exact light is the
+     * quantisation error in lux */
+    size_t m = (size_t)e->m;
+    double qmax = 0;
+    for (size_t i = 0; i < m; i++) {
+        double dl = 0;
+        for (size_t j = 0; j < (size_t)e->n; j++)
+            dl += e->A[j * m + i] * (e->xq[j] - e->x[j]);
+        if (fabs(dl) > qmax)
+            qmax = fabs(dl);
+        e->light[i] += dl;
+    }
+    r->quant_max_lux = qmax;
+    tgt_quality_eval(&e->targets, e->light, e->b, e->w, &r->q);
+    r->quant_extra = r->q.residual_weighted - r->q_exact.residual_weighted;
+    return s;
+}
+
+int engine_lcurve_knee(const double *rho, const double *eta, int n)
+{
+    /* a straight line has curvature 0 up to rounding; a knee must really bend */
+    int best = -1;
+    double kbest = 1e-3;
+    for (int i = 1; i + 1 < n; i++) {
+        if (!(rho[i - 1] > 0 && rho[i] > 0 && rho[i + 1] > 0 && eta[i - 1] > 0 && eta[i] > 0 &&
+              eta[i + 1] > 0))
+            continue;
+        /* central differences in the (uniform) log-mu parameter */
+        double x0 = log(rho[i - 1]), x1 = log(rho[i]), x2 = log(rho[i + 1]);
+        double y0 = log(eta[i - 1]), y1 = log(eta[i]), y2 = log(eta[i + 1]);
+        double dx = (x2 - x0) / 2, dy = (y2 - y0) / 2;
+        double ddx = x2 - 2 * x1 + x0, ddy = y2 - 2 * y1 + y0;
+        double den = pow(dx * dx + dy * dy, 1.5);
+        if (!(den > 0))
+            continue;
+        /* turning from "norm falls" to "residual grows" is counter-clockwise: k > 0 */
+        double k = (dx * ddy - dy * ddx) / den;
+        if (k > kbest) {
+            kbest = k;
+            best = i;
+        }
+    }
+    return best;
+}
+
+lux_status engine_mu_sweep(lux_engine *e, double lo, double hi, int count, int use_history,
+                           int use_base, engine_sweep_row *rows, int *knee)
+{
+    *knee = -1;
+    if (count < 3 || count > 256 || !(lo > 0) || !(hi > lo) || !isfinite(hi))
+        return LUX_EINVAL;
+    double rho[256], eta[256];
+    lux_status worst = LUX_OK;
+    /* from large mu (tiny levels) down, each warm-started from the previous */
+    for (int k = 0; k < count; k++) {
+        double t = (double)k / (count - 1);
+        double mu = hi * pow(lo / hi, t);
+        engine_result r;
+        lux_status s = engine_solve(e, mu, use_history, use_base, k > 0, &r);
+        if (s != LUX_OK && s != LUX_ENOCONV)
+            return s;
+        if (s != LUX_OK)
+            worst = s;
+        memcpy(e->x0, e->x, (size_t)e->n * sizeof(double));
+        /* the curve of the solver's own levels (quantisation would make it jagged) */
+        double nx = 0;
+        for (int j = 0; j < e->n; j++)
+            nx += e->x[j] * e->x[j];
+        int row = count - 1 - k; /* rows in rising mu */
+        rows[row] = (engine_sweep_row){mu, r.q_exact.residual_weighted, sqrt(nx),
+                                       r.nn.iterations, s};
+    }
+    for (int i = 0; i < count; i++) {
+        rho[i] = rows[i].residual_weighted;
+        eta[i] = rows[i].solution_norm;
+    }
+    *knee = engine_lcurve_knee(rho, eta, count);
+    return worst;
+}

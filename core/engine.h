@@ -1,0 +1,135 @@
+/* The runtime engine: everything luxpaint holds for one venue, in one struct over one
+ * arena. Start-up reads the .lpv header, sizes the arena (venue + solver workspace +
+ * problem arrays + targets + renderer workspace), checks that against the memory budget
+ * BEFORE loading anything, takes one block with malloc, loads the venue into it, takes
+ * every workspace, and seals the arena: after engine_start returns, nothing allocates.
+ * The solve: minimise ||W (A x - b)||^2 + mu ||x||^2 with 0 <= x <= 1, A = S (all
+ * channels stacked as rows), b and W from the targets (core/targets.h). */
+#ifndef LUX_ENGINE_H
+#define LUX_ENGINE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "arena.h"
+#include "lpv.h"
+#include "nnls.h"
+#include "status.h"
+#include "targets.h"
+#include "venue.h"
+
+#define ENGINE_BUDGET_DEFAULT (64ull << 20) /* when neither venue.ini nor --memory says */
+
+/* Renderer hook. When the linked program defines
+ *     size_t rnd_workspace_bytes(uint32_t width, uint32_t height, uint32_t ncaches);
+ * (render/), the engine reserves that many arena bytes at e->render_ws for a preview of
+ * ENGINE_RENDER_W x ENGINE_RENDER_H (the header does not carry view sizes, and the budget
+ * is checked before the views are read); programs without the renderer reserve nothing. */
+#define ENGINE_RENDER_W 1280u
+#define ENGINE_RENDER_H 720u
+
+typedef struct engine_opts {
+    uint64_t budget;       /* bytes (--memory); 0: the venue's memory =, else the default */
+    int over_budget_ok;    /* load even when over budget (luxpaint info reports it) */
+    long fail_at;          /* test mode: fail the k-th arena allocation (-1: off) */
+} engine_opts;
+
+typedef struct engine_sizes { /* arena bytes of each part, alignment included */
+    uint64_t load;         /* lpv_load's peak (from the header; it keeps persist_bytes) */
+    uint64_t solver;       /* nnls workspace */
+    uint64_t problem;      /* A as double, b, w, light, bounds, levels */
+    uint64_t targets;      /* target set, history, targets-file text */
+    uint64_t render;       /* renderer workspace (0 without render/) */
+    uint64_t total;        /* max(load, persist + solver + problem + targets + render) */
+} engine_sizes;
+
+typedef struct lux_engine {
+    lpv_info info;         /* the header */
+    lux_venue venue;       /* pointers into the arena */
+    engine_sizes need;
+    uint64_t budget;       /* bytes in force */
+    void *block;           /* the one malloc (size need.total) */
+    lux_arena arena;
+    int m, n;              /* rows (nchannels * ncaches), columns (luminaires) */
+    double *A;             /* (size m*n) S as double, column-major */
+    double *b, *w;         /* (size m) targets and row weights of the current solve */
+    double *light;         /* (size m) A x of the latest solution */
+    double *base;          /* (size m) light of a starting look (unpainted caches' target) */
+    double *u;             /* (size n) upper bounds: 1 */
+    double *x, *xq;        /* (size n) levels: solver's and quantised to the dimmers */
+    double *x0;            /* (size n) warm start / starting look */
+    nnls_workspace *ws;    /* NULL when the build has no solver */
+    tgt_set targets;
+    tgt_history history;
+    char *text;            /* (size text_cap) targets-file text */
+    size_t text_cap;
+    void *render_ws;       /* (size render_bytes) for the renderer, or NULL */
+    size_t render_bytes;
+} lux_engine;
+
+/* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE
+ * (counts too large for the solver's int sizes or for size_t). */
+lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz);
+
+/* Start: probe, size, check the budget ("needs X MiB, budget is Y MiB": LUX_EBUDGET,
+ * before anything is loaded), allocate, load, take workspaces, seal. On failure nothing
+ * is left allocated. Errors: lpv's, LUX_EBUDGET, LUX_ENOMEM, LUX_ERANGE. */
+lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *opt,
+                        lux_diag *d);
+
+/* Release the block (end of the program). Safe on a zeroed or stopped engine. */
+void engine_stop(lux_engine *e);
+
+/* Non-zero when the build links the solver (core/nnls.c). */
+int engine_has_solver(void);
+
+typedef struct engine_result {
+    nnls_result nn;        /* the solver's own report (on the unquantised levels) */
+    double mu;
+    tgt_quality q;         /* quality of the quantised levels (what the look gives) */
+    tgt_quality q_exact;   /* quality of the solver's levels */
+    double quant_extra;    /* q.residual_weighted - q_exact.residual_weighted */
+    double quant_max_lux;  /* max_i |A (xq - x)|_i, lux */
+    double solution_norm;  /* ||xq|| */
+    uint32_t used;         /* luminaires with a non-zero register value */
+} engine_result;
+
+/* Solve for the current targets (e->targets, with e->history when use_history) at mu:
+ * fills e->b, e->w, e->x, e->xq, e->light. Unpainted caches aim at e->base when
+ * use_base, else 0. warm: start from e->x0. Returns LUX_OK, LUX_ENOCONV (best levels and
+ * result still filled), LUX_EINVAL (no solver, bad mu). Never allocates. */
+lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base, int warm,
+                        engine_result *r);
+
+/* out (size m) := A x, the light levels x (size n) give, lux per row. */
+void engine_light(const lux_engine *e, const double *x, double *out);
+
+/* The level a dimmer can actually give: control = curve(level), register = round half
+ * up of control * scale, back to light output. *reg (may be NULL) gets the register. */
+double engine_quantise(const lux_luminaire *l, double level, uint32_t *reg);
+
+/* One point of the mu trade-off curve. */
+typedef struct engine_sweep_row {
+    double mu, residual_weighted, solution_norm;
+    int iterations;
+    lux_status status;
+} engine_sweep_row;
+
+/* Solve at count values of mu from hi down to lo (log-spaced, warm-started from the
+ * previous); rows (size count) get the trade-off. Returns the index of the knee (the
+ * point of maximum curvature of the log-log curve) in *knee. count in [3, 256]. */
+lux_status engine_mu_sweep(lux_engine *e, double lo, double hi, int count, int use_history,
+                           int use_base, engine_sweep_row *rows, int *knee);
+
+/* The knee of an L-curve given as points (rho_i, eta_i), i = 0..n-1, ordered by rising
+ * mu (rising residual, falling norm): the interior point of maximum signed curvature of
+ * (log rho, log eta). Returns -1 when n < 3 or no point bends the right way. */
+int engine_lcurve_knee(const double *rho, const double *eta, int n);
+
+/* A mu scale for this problem: ||W A||_F^2 / n, so that the sweep spans the curve. */
+double engine_mu_scale(const lux_engine *e, int use_history);
+
+/* bytes as MiB for messages: three significant digits ("37.2", "32", "0.00391"). */
+void engine_fmt_mib(uint64_t bytes, char *buf, size_t cap);
+
+#endif

@@ -1,0 +1,230 @@
+/* core/engine: start-up sizes the arena from the header, refuses an over-budget venue
+ * before reading anything past the header, survives every arena failure during start-up
+ * (fail the k-th allocation, k = 0, 1, ... until start-up succeeds), seals the arena;
+ * quantisation to dimmer registers against exact binary fractions; the L-curve knee on
+ * a curve whose maximum curvature is known in closed form. */
+#include "harness.h"
+#include "venue_fixture.h"
+#include "../core/engine.h"
+#include "../core/lpv.h"
+
+static fx_venue F;
+
+/* Write the fixture (budget bytes, 0 = none) with S kept to 24 bits. */
+static const char *write_fixture(const char *name, int g, int nlum, uint32_t ch,
+                                 uint64_t budget, double *err)
+{
+    fx_free(&F);
+    fx_build(&F, g, nlum, ch);
+    F.v.memory_budget = budget;
+    const char *p = fx_tmp(name);
+    lpv_write_opts o = {0, 24, 3};
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    double e = 0;
+    if (lpv_write(p, &F.v, &o, &e, &d) != LUX_OK)
+        fprintf(stderr, "lpv_write: %s\n", d.msg);
+    if (err != NULL)
+        *err = e;
+    return p;
+}
+
+TEST(start_loads_converts_and_seals)
+{
+    double serr = 0;
+    const char *p = write_fixture("e1.lpv", 6, 5, 1, 0, &serr);
+    lux_engine e;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    engine_opts o = {0, 0, -1};
+    lux_status s = engine_start(&e, p, &o, &d);
+    CHECK(s == LUX_OK);
+    if (s != LUX_OK) {
+        fprintf(stderr, "engine_start: %s\n", d.msg);
+        return;
+    }
+    CHECK_EQ_INT(e.m, 51);
+    CHECK_EQ_INT(e.n, 5);
+    CHECK(e.budget == ENGINE_BUDGET_DEFAULT);
+    uint64_t rest = e.need.solver + e.need.problem + e.need.targets + e.need.render;
+    CHECK(e.need.total == (e.info.persist_bytes + rest > e.need.load
+                               ? e.info.persist_bytes + rest : e.need.load));
+    CHECK(e.info.persist_bytes <= e.need.load);
+    CHECK(e.arena.used <= e.arena.cap && e.arena.cap == e.need.total);
+    /* A is the closed-form direct light, within the compression error the file records
+     * (max over rows of sum_j |dS_ij| / sum_j S_ij, DESIGN.md) */
+    CHECK(serr > 0 && serr < 1e-3);
+    CHECK_NEAR(e.venue.bake.s_error, serr, 1e-7);
+    double worst = 0;
+    for (int i = 0; i < e.m; i++) {
+        double err = 0, sum = 0;
+        for (int j = 0; j < e.n; j++) {
+            double truth = fx_direct(&F.lum[j], &F.caches[i]);
+            err += fabs(e.A[(size_t)j * (size_t)e.m + (size_t)i] - truth);
+            sum += truth;
+        }
+        if (sum > 0)
+            worst = fmax(worst, err / sum);
+    }
+    CHECK(worst <= serr * (1 + 1e-3) + 1e-7);
+    for (int j = 0; j < e.n; j++)
+        CHECK(e.u[j] == 1.0);
+    CHECK(e.text != NULL && e.text_cap == tgt_text_bytes(51));
+    /* sealed: nothing more can be taken */
+    void *q = NULL;
+    CHECK(arena_alloc(&e.arena, 8, 0, &q) == LUX_ESEALED);
+    CHECK(engine_has_solver() ? e.ws != NULL : e.ws == NULL);
+    engine_stop(&e);
+    CHECK(e.block == NULL);
+    engine_stop(&e); /* twice is harmless */
+}
+
+TEST(over_budget_refused_before_loading)
+{
+    const char *p = write_fixture("e2.lpv", 6, 5, 1, 4096, NULL);
+    lux_engine e;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    engine_opts o = {0, 0, -1};
+    CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET);
+    CHECK(lux_exit_code(LUX_EBUDGET) == LUX_EXIT_BUDGET);
+    CHECK(strstr(d.msg, "needs ") != NULL && strstr(d.msg, "MiB, budget is 0 MiB") == NULL);
+    CHECK(strstr(d.msg, "budget is 0.") != NULL); /* 4096 B = 0.00390625 MiB */
+    CHECK(e.block == NULL);
+    /* "before loading": damage everything after the first 256 bytes; the budget check
+     * still answers (it reads only the header), a real load would fail */
+    FILE *fp = fopen(p, "r+b");
+    CHECK(fp != NULL);
+    if (fp != NULL) {
+        fseek(fp, 0, SEEK_END);
+        long size = ftell(fp);
+        for (long off = size - 64; off < size; off++) {
+            fseek(fp, off, SEEK_SET);
+            fputc(0xA5, fp);
+        }
+        fclose(fp);
+    }
+    CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET);
+    /* with the budget raised, the damage is found: the file really was not read before */
+    engine_opts big = {64ull << 20, 0, -1};
+    lux_status s = engine_start(&e, p, &big, &d);
+    CHECK(s != LUX_OK && s != LUX_EBUDGET);
+    if (s == LUX_OK)
+        engine_stop(&e);
+}
+
+TEST(memory_override_and_exact_budget)
+{
+    const char *p = write_fixture("e3.lpv", 6, 5, 1, 4096, NULL);
+    lux_engine e;
+    lux_diag d;
+    engine_opts o = {64ull << 20, 0, -1};
+    CHECK(engine_start(&e, p, &o, &d) == LUX_OK);
+    uint64_t need = e.need.total;
+    engine_stop(&e);
+    /* exactly the need is enough; one byte less is not */
+    o.budget = need;
+    CHECK(engine_start(&e, p, &o, &d) == LUX_OK);
+    engine_stop(&e);
+    o.budget = need - 1;
+    CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET);
+    /* the venue's own budget is used when no override is given */
+    p = write_fixture("e4.lpv", 6, 5, 1, need, NULL);
+    engine_opts none = {0, 0, -1};
+    CHECK(engine_start(&e, p, &none, &d) == LUX_OK);
+    CHECK(e.budget == need);
+    engine_stop(&e);
+}
+
+TEST(arena_failure_sweep_over_start_up)
+{
+    const char *p = write_fixture("e5.lpv", 6, 5, 3, 0, NULL);
+    lux_engine e;
+    lux_diag d;
+    long k = 0;
+    lux_status s = LUX_ENOMEM;
+    for (; k < 10000; k++) {
+        engine_opts o = {0, 0, k};
+        memset(&d, 0, sizeof d);
+        s = engine_start(&e, p, &o, &d);
+        if (s == LUX_OK)
+            break;
+        if (s != LUX_ENOMEM) {
+            fprintf(stderr, "fail_at %ld: status %d (%s)\n", k, (int)s, d.msg);
+            CHECK(0);
+            break;
+        }
+        CHECK(e.block == NULL); /* nothing left allocated */
+    }
+    CHECK(s == LUX_OK);
+    /* success only once k passes every allocation start-up makes */
+    CHECK(k > 0 && (size_t)k == e.arena.count);
+    engine_stop(&e);
+}
+
+TEST(quantise_round_half_up)
+{
+    lux_luminaire l;
+    memset(&l, 0, sizeof l);
+    l.scale = 4; /* register steps of 1/4: every case below is exact in binary */
+    l.curve = LUX_CURVE_LINEAR;
+    uint32_t reg = 99;
+    CHECK(engine_quantise(&l, 0.125, &reg) == 0.25 && reg == 1);   /* 0.5 -> 1 */
+    CHECK(engine_quantise(&l, 0.375, &reg) == 0.5 && reg == 2);    /* 1.5 -> 2 */
+    CHECK(engine_quantise(&l, 0.124, &reg) == 0 && reg == 0);
+    CHECK(engine_quantise(&l, 1.0, &reg) == 1.0 && reg == 4);
+    CHECK(engine_quantise(&l, -0.1, &reg) == 0 && reg == 0);
+    l.curve = LUX_CURVE_SQUARE; /* output = control^2 */
+    CHECK(engine_quantise(&l, 0.25, &reg) == 0.25 && reg == 2);    /* control 0.5 */
+    CHECK(engine_quantise(&l, 0.140625, &reg) == 0.25 && reg == 2); /* control 0.375 -> 1.5 */
+    l.scale = 0; /* unset: the venue default 10000 */
+    l.curve = LUX_CURVE_LINEAR;
+    CHECK_NEAR(engine_quantise(&l, 0.12345, &reg), 0.1235, 1e-15);
+    CHECK(reg == 1235);
+}
+
+TEST(lcurve_knee_of_a_hyperbola)
+{
+    /* (rho, eta) = (e^s, e^-s): in log-log a straight line, no knee */
+    double rho[41], eta[41];
+    for (int i = 0; i < 41; i++) {
+        double s = -2 + 0.1 * i;
+        rho[i] = exp(s);
+        eta[i] = exp(-s);
+    }
+    CHECK(engine_lcurve_knee(rho, eta, 41) == -1);
+    /* log rho = s, log eta = 1/s-like corner: log eta = log(1 + e^-4s), log rho =
+     * log(1 + e^4s); in log space (x, y) = (log(1+e^4s), log(1+e^-4s)) is symmetric
+     * under s -> -s with x <-> y, so the maximum curvature is at s = 0 (i = 20) */
+    for (int i = 0; i < 41; i++) {
+        double s = -2 + 0.1 * i;
+        rho[i] = exp(log1p(exp(4 * s)));
+        eta[i] = exp(log1p(exp(-4 * s)));
+    }
+    CHECK_EQ_INT(engine_lcurve_knee(rho, eta, 41), 20);
+    CHECK(engine_lcurve_knee(rho, eta, 2) == -1);
+}
+
+TEST(mib_format)
+{
+    char b[32];
+    engine_fmt_mib(32ull << 20, b, sizeof b);
+    CHECK(strcmp(b, "32") == 0);
+    engine_fmt_mib((uint64_t)(37.2 * 1048576), b, sizeof b);
+    CHECK(strcmp(b, "37.2") == 0);
+    engine_fmt_mib(3ull << 19, b, sizeof b);
+    CHECK(strcmp(b, "1.5") == 0);
+}
+
+int main(void)
+{
+    RUN(start_loads_converts_and_seals);
+    RUN(over_budget_refused_before_loading);
+    RUN(memory_override_and_exact_budget);
+    RUN(arena_failure_sweep_over_start_up);
+    RUN(quantise_round_half_up);
+    RUN(lcurve_knee_of_a_hyperbola);
+    RUN(mib_format);
+    fx_free(&F);
+    return TEST_DONE();
+}
