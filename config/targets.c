@@ -14,15 +14,6 @@
 
 #include "parse.h"
 
-#if defined(__has_include)
-#if __has_include("../core/paint.h")
-#include "../core/paint.h"
-#define CFG_HAVE_PAINT 1
-#endif
-#endif
-#ifndef CFG_HAVE_PAINT
-#define CFG_HAVE_PAINT 0
-#endif
 
 #define NAMES_MAX 16  /* surface names per [target] section */
 
@@ -43,6 +34,7 @@ typedef struct parser {
     const lux_venue *v;
     tgt_set *t;
     cfg_targets_result *res;
+    const cfg_paint_hook *paint_hook;
     lux_diag *d;
     lux_status err;      /* first error; parsing stops there */
     const char *pos;     /* reader position in the text */
@@ -144,16 +136,15 @@ static void finish_section(parser *p)
                  "paint '%s': needs either stroke(s) = or png =, not both", p->sec_name);
             return;
         }
-#if CFG_HAVE_PAINT
         lux_diag pd;
         memset(&pd, 0, sizeof pd);
-        lux_status s = paint_apply(p->v, pa, p->t, &pd);
+        lux_status s = p->paint_hook->apply(p->paint_hook->ctx, p->v, pa, p->t, &pd);
         if (s != LUX_OK) {
-            fail(p, s, p->sec_line, "paint '%s': %s", p->sec_name, pd.msg);
+            fail(p, s, pd.line > 0 ? pd.line : p->sec_line, "paint '%s': %s", p->sec_name,
+                 pd.msg[0] != '\0' ? pd.msg : lux_strerror(s));
             return;
         }
         p->res->npaint++;
-#endif
     }
 }
 
@@ -187,12 +178,11 @@ static void begin_section(parser *p, const char *text, int line)
         memset(&p->paint, 0, sizeof p->paint);
         snprintf(p->paint.name, sizeof p->paint.name, "%s", p->sec_name);
         p->paint.line = line;
-#if !CFG_HAVE_PAINT
-        fail(p, LUX_EINVAL, line,
-             "[paint %s]: painted targets are not supported in this build (use [target] "
-             "or [caches])",
-             p->sec_name);
-#endif
+        if (p->paint_hook == NULL || p->paint_hook->apply == NULL)
+            fail(p, LUX_EINVAL, line,
+                 "[paint %s]: painted targets are not supported in this build (use "
+                 "[target] or [caches])",
+                 p->sec_name);
     } else if (strcmp(kind, "caches") == 0 && !named) {
         p->kind = SEC_CACHES;
     } else if (strcmp(kind, "solve") == 0 && !named) {
@@ -348,6 +338,12 @@ static int on_paint(parser *p, const char *name, const char *value)
             return fail(p, LUX_EINVAL, p->line, "bad png file name");
         return 1;
     }
+    if (strcmp(name, "exposure") == 0) {
+        if (parse_double(value, &pa->exposure_ev) != LUX_OK)
+            return bad_number(p, name, "a finite number (EV)");
+        pa->has_exposure = 1;
+        return 1;
+    }
     if (strcmp(name, "stroke") == 0 || strcmp(name, "strokes") == 0) {
         const char *s = value;
         while (1) {
@@ -420,7 +416,8 @@ static int handler(void *user, const char *section, const char *name, const char
 }
 
 lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
-                             cfg_targets_result *res, lux_diag *d)
+                             cfg_targets_result *res, const cfg_paint_hook *paint,
+                             lux_diag *d)
 {
     parser p;
     memset(&p, 0, sizeof p);
@@ -430,6 +427,7 @@ lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
     p.res = res;
     p.d = d;
     p.pos = text;
+    p.paint_hook = paint;
     tgt_set_clear(t, TGT_V_DEFAULT);
     int rc = ini_parse_stream(reader, &p, handler, &p);
     finish_section(&p);
@@ -445,7 +443,8 @@ lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
 }
 
 lux_status cfg_targets_read(const char *path, const lux_venue *v, tgt_set *t,
-                            cfg_targets_result *res, char *buf, size_t cap, lux_diag *d)
+                            cfg_targets_result *res, char *buf, size_t cap,
+                            const cfg_paint_hook *paint, lux_diag *d)
 {
     int fd = open(path, O_RDONLY);
     if (fd < 0)
@@ -477,5 +476,5 @@ lux_status cfg_targets_read(const char *path, const lux_venue *v, tgt_set *t,
     buf[n] = '\0';
     if (memchr(buf, '\0', n) != NULL)
         return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "not a text file (NUL byte)");
-    return cfg_targets_parse(buf, v, t, res, d);
+    return cfg_targets_parse(buf, v, t, res, paint, d);
 }

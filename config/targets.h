@@ -6,14 +6,13 @@
  *                   ends write this form)
  *   [solve]         mu = X; max_fixtures = N (parsed and stored)
  *   [paint NAME]    view = NAME; stroke = X, Y, R, L (repeatable) | strokes = X,Y,R,L; ...
- *                   | png = FILE; handed to paint_apply (core/paint.h) when the build has
- *                   it, refused otherwise
+ *                   | png = FILE; exposure = EV (optional); handed to the caller's paint
+ *                   hook (cfg_paint_hook), refused when the caller has none
  *   [meta]          venue = NAME (checked against the venue)
- * The painting hook (owned by render/): when core/paint.h exists it must declare
- *     lux_status paint_apply(const lux_venue *v, const struct cfg_paint *p, tgt_set *t,
- *                            lux_diag *d);
- * which back-projects the section's strokes or PNG through view p->view and sets the
- * painted caches' targets in t (tgt_set_cache*). Without it, [paint] is refused.
+ * Painting lives in render/ and core/paint (the G-buffer needs the renderer), which this
+ * parser must not depend on; the command that links them passes a hook that turns one
+ * parsed section into cache targets (paint_apply of core/paint.h, importance 1 for the
+ * painted caches). Without a hook, [paint] is refused as not supported in this build.
  * Later sections override earlier ones on the caches they share; [caches] lines override
  * [target] sections. Every error names the line: unknown sections, keys or surface names,
  * negative, NaN or Inf values, a target with no value or no surface, an empty target set.
@@ -49,10 +48,23 @@ typedef struct cfg_paint { /* one [paint NAME] section */
     char name[LUX_NAME_MAX];
     int line;                            /* line of the section header */
     char view[LUX_NAME_MAX];
-    char png[LUX_TEXT_MAX];              /* "" when strokes are given */
+    char png[LUX_TEXT_MAX];              /* "" when strokes are given (as written) */
+    int has_exposure;                    /* exposure = EV given in the section */
+    double exposure_ev;
     uint32_t nstrokes;
     cfg_stroke strokes[CFG_PAINT_STROKES_MAX];
 } cfg_paint;
+
+/* Turns one [paint] section into targets in t (tgt_set_cache*): caches under the strokes
+ * get the painted illuminance and their importance. d->line may be left 0 (the section's
+ * header line is used). */
+typedef lux_status (*cfg_paint_fn)(void *ctx, const lux_venue *v, const cfg_paint *p,
+                                   tgt_set *t, lux_diag *d);
+
+typedef struct cfg_paint_hook {
+    cfg_paint_fn apply;
+    void *ctx;
+} cfg_paint_hook;
 
 typedef struct cfg_targets_result {
     cfg_solve solve;
@@ -65,10 +77,12 @@ typedef struct cfg_targets_result {
  * tgt_text_bytes) holds the file text; a larger file is LUX_ERANGE. Errors: LUX_ENOENT,
  * LUX_EIO, LUX_EFORMAT / LUX_EINVAL / LUX_ERANGE with the line in d. */
 lux_status cfg_targets_read(const char *path, const lux_venue *v, tgt_set *t,
-                            cfg_targets_result *res, char *buf, size_t cap, lux_diag *d);
+                            cfg_targets_result *res, char *buf, size_t cap,
+                            const cfg_paint_hook *paint, lux_diag *d);
 
 /* The same on text already in memory. */
 lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
-                             cfg_targets_result *res, lux_diag *d);
+                             cfg_targets_result *res, const cfg_paint_hook *paint,
+                             lux_diag *d);
 
 #endif

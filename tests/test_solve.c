@@ -51,7 +51,7 @@ static lux_status targets(const char *text)
     memset(&d, 0, sizeof d);
     cfg_targets_result r;
     snprintf(E.text, E.text_cap, "%s", text);
-    lux_status s = cfg_targets_parse(E.text, &E.venue, &E.targets, &r, &d);
+    lux_status s = cfg_targets_parse(E.text, &E.venue, &E.targets, &r, NULL, &d);
     if (s != LUX_OK)
         fprintf(stderr, "targets: line %d: %s\n", d.line, d.msg);
     return s;

@@ -33,7 +33,7 @@ static void setup(uint32_t nchannels)
 static lux_status parse(const char *text)
 {
     memset(&C.d, 0, sizeof C.d);
-    return cfg_targets_parse(text, &C.f.v, &C.t, &C.res, &C.d);
+    return cfg_targets_parse(text, &C.f.v, &C.t, &C.res, NULL, &C.d);
 }
 
 static uint32_t surface_of(uint32_t c) { return C.f.caches[c].surface; }
@@ -184,6 +184,72 @@ TEST(errors_name_their_line)
     }
 }
 
+/* The paint hook receives each [paint] section as parsed; what it sets becomes targets,
+ * and its errors come back with the section's line. (The real hook, paint_apply, needs
+ * the renderer; this one records the section and can fail on request.) */
+typedef struct hook_log {
+    int calls;
+    cfg_paint last;
+    lux_status fail_with;
+} hook_log;
+
+static lux_status record_hook(void *user, const lux_venue *v, const cfg_paint *p, tgt_set *t,
+                              lux_diag *d)
+{
+    hook_log *h = user;
+    (void)v;
+    h->calls++;
+    h->last = *p;
+    if (h->fail_with != LUX_OK)
+        return lux_diag_set(d, h->fail_with, 0, NULL, "stroke outside the view");
+    return tgt_set_cache(t, 7, 42, NULL, 1);
+}
+
+TEST(paint_sections_reach_the_hook)
+{
+    setup(1);
+    hook_log log;
+    memset(&log, 0, sizeof log);
+    cfg_paint_hook hook = {record_hook, &log};
+    const char *text = "[paint front.001]\nview = front\nstroke = 640, 360, 120, 45\n"
+                       "stroke = 10,20,5,0; 11,21,6,1.5\nexposure = -1.5\n";
+    memset(&C.d, 0, sizeof C.d);
+    CHECK(cfg_targets_parse(text, &C.f.v, &C.t, &C.res, &hook, &C.d) == LUX_OK);
+    CHECK_EQ_INT(log.calls, 1);
+    CHECK(strcmp(log.last.name, "front.001") == 0 && strcmp(log.last.view, "front") == 0);
+    CHECK_EQ_INT(log.last.nstrokes, 3);
+    CHECK(log.last.strokes[0].x == 640 && log.last.strokes[0].r == 120 &&
+          log.last.strokes[0].l == 45);
+    CHECK(log.last.strokes[2].y == 21 && log.last.strokes[2].l == 1.5);
+    CHECK(log.last.has_exposure && log.last.exposure_ev == -1.5);
+    CHECK(log.last.png[0] == '\0');
+    CHECK(C.t.painted[7] && C.t.lux[7] == 42 && C.res.npaint == 1);
+    /* a png instead; a later [target] overrides what the paint set */
+    CHECK(cfg_targets_parse("[paint p]\nview = front\npng = p.png\n[target s]\n"
+                            "surface = floor\nilluminance = 5\n",
+                            &C.f.v, &C.t, &C.res, &hook, &C.d) == LUX_OK);
+    CHECK(strcmp(log.last.png, "p.png") == 0 && log.last.nstrokes == 0);
+    CHECK(C.t.lux[7] == 5);
+    /* the hook's error names the section's line */
+    log.fail_with = LUX_EINVAL;
+    CHECK(cfg_targets_parse("[target s]\nsurface = cyc\nilluminance = 1\n[paint p]\n"
+                            "view = front\nstroke = 1, 2, 3, 4\n",
+                            &C.f.v, &C.t, &C.res, &hook, &C.d) == LUX_EINVAL);
+    CHECK_EQ_INT(C.d.line, 4);
+    CHECK(strstr(C.d.msg, "stroke outside the view") != NULL);
+    /* both strokes and a png, or neither, or no view: refused before the hook */
+    log.fail_with = LUX_OK;
+    log.calls = 0;
+    CHECK(cfg_targets_parse("[paint p]\nview = front\npng = a.png\nstroke = 1,2,3,4\n",
+                            &C.f.v, &C.t, &C.res, &hook, &C.d) == LUX_EFORMAT);
+    CHECK(cfg_targets_parse("[paint p]\nstroke = 1,2,3,4\n", &C.f.v, &C.t, &C.res, &hook,
+                            &C.d) == LUX_EFORMAT);
+    CHECK(cfg_targets_parse("[paint p]\nview = front\nstroke = 1,2,0,4\n", &C.f.v, &C.t,
+                            &C.res, &hook, &C.d) == LUX_EINVAL);
+    CHECK_EQ_INT(C.d.line, 3);
+    CHECK_EQ_INT(log.calls, 0);
+}
+
 TEST(read_from_file_and_size_limit)
 {
     setup(1);
@@ -191,10 +257,10 @@ TEST(read_from_file_and_size_limit)
     CHECK(fx_write_text(p, "[target s]\nsurface = stage_floor\nilluminance = 80\n") == 0);
     static char buf[4096];
     memset(&C.d, 0, sizeof C.d);
-    CHECK(cfg_targets_read(p, &C.f.v, &C.t, &C.res, buf, sizeof buf, &C.d) == LUX_OK);
+    CHECK(cfg_targets_read(p, &C.f.v, &C.t, &C.res, buf, sizeof buf, NULL, &C.d) == LUX_OK);
     CHECK_EQ_INT(C.t.npainted, 18);
-    CHECK(cfg_targets_read(p, &C.f.v, &C.t, &C.res, buf, 20, &C.d) == LUX_ERANGE);
-    CHECK(cfg_targets_read(fx_tmp("none.ini"), &C.f.v, &C.t, &C.res, buf, sizeof buf, &C.d) ==
+    CHECK(cfg_targets_read(p, &C.f.v, &C.t, &C.res, buf, 20, NULL, &C.d) == LUX_ERANGE);
+    CHECK(cfg_targets_read(fx_tmp("none.ini"), &C.f.v, &C.t, &C.res, buf, sizeof buf, NULL, &C.d) ==
           LUX_ENOENT);
     remove(p);
 }
@@ -306,6 +372,7 @@ int main(void)
     RUN(colour_targets_per_channel);
     RUN(solve_and_meta_sections);
     RUN(errors_name_their_line);
+    RUN(paint_sections_reach_the_hook);
     RUN(read_from_file_and_size_limit);
     RUN(history_follows_the_thesis_recurrence);
     RUN(state_file_round_trip_and_corruption);
