@@ -11,18 +11,21 @@
 size_t rnd_workspace_bytes(uint32_t width, uint32_t height, uint32_t ncaches)
     __attribute__((weak));
 
-/* The solver lives in core/nnls.c. Until that module is part of every build, the engine
- * refers to it weakly and says "no solver in this build" instead of failing to link. */
-#ifndef ENGINE_NNLS_STRONG
+/* The solver lives in core/nnls.c. Until that module is part of every build
+ * (ENGINE_NNLS_WEAK, engine.h), the engine refers to it weakly and says "no solver in
+ * this build" instead of failing to link. */
+#if ENGINE_NNLS_WEAK
 #pragma weak nnls_workspace_bytes
 #pragma weak nnls_workspace_init
 #pragma weak nnls_solve
-#endif
 
 int engine_has_solver(void)
 {
     return nnls_workspace_bytes != NULL && nnls_workspace_init != NULL && nnls_solve != NULL;
 }
+#else
+int engine_has_solver(void) { return 1; }
+#endif
 
 static uint64_t need(uint64_t bytes) { return bytes + 15; } /* arena_need at align 16 */
 
@@ -250,23 +253,36 @@ lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base,
 
 int engine_lcurve_knee(const double *rho, const double *eta, int n)
 {
-    /* a straight line has curvature 0 up to rounding; a knee must really bend */
+    if (n < 3)
+        return -1;
+    /* (log rho, log eta) scaled to the unit box, so both axes count alike */
+    double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
+    for (int i = 0; i < n; i++) {
+        if (!(rho[i] > 0 && eta[i] > 0 && isfinite(rho[i]) && isfinite(eta[i])))
+            return -1;
+        x0 = fmin(x0, log(rho[i])), x1 = fmax(x1, log(rho[i]));
+        y0 = fmin(y0, log(eta[i])), y1 = fmax(y1, log(eta[i]));
+    }
+    if (!(x1 - x0 > 1e-12) || !(y1 - y0 > 1e-12))
+        return -1; /* the curve does not move along both axes: no corner */
+    /* Menger curvature 4 area / (a b c) of each interior point with its neighbours.
+     * Segments shorter than KNEE_MIN_STEP (1 %) of the box are where rho and eta have stopped
+     * moving (tiny mu): their directions are rounding noise, so they are skipped. */
+    const double KNEE_MIN_STEP = 1e-2, KNEE_MIN_CURVATURE = 1e-2;
     int best = -1;
-    double kbest = 1e-3;
+    double kbest = KNEE_MIN_CURVATURE;
     for (int i = 1; i + 1 < n; i++) {
-        if (!(rho[i - 1] > 0 && rho[i] > 0 && rho[i + 1] > 0 && eta[i - 1] > 0 && eta[i] > 0 &&
-              eta[i + 1] > 0))
-            continue;
-        /* central differences in the (uniform) log-mu parameter */
-        double x0 = log(rho[i - 1]), x1 = log(rho[i]), x2 = log(rho[i + 1]);
-        double y0 = log(eta[i - 1]), y1 = log(eta[i]), y2 = log(eta[i + 1]);
-        double dx = (x2 - x0) / 2, dy = (y2 - y0) / 2;
-        double ddx = x2 - 2 * x1 + x0, ddy = y2 - 2 * y1 + y0;
-        double den = pow(dx * dx + dy * dy, 1.5);
-        if (!(den > 0))
+        double px[3], py[3];
+        for (int k = 0; k < 3; k++) {
+            px[k] = (log(rho[i - 1 + k]) - x0) / (x1 - x0);
+            py[k] = (log(eta[i - 1 + k]) - y0) / (y1 - y0);
+        }
+        double ax = px[1] - px[0], ay = py[1] - py[0], bx = px[2] - px[1], by = py[2] - py[1];
+        double la = hypot(ax, ay), lb = hypot(bx, by), lc = hypot(px[2] - px[0], py[2] - py[0]);
+        if (la < KNEE_MIN_STEP || lb < KNEE_MIN_STEP || !(lc > 0))
             continue;
         /* turning from "norm falls" to "residual grows" is counter-clockwise: k > 0 */
-        double k = (dx * ddy - dy * ddx) / den;
+        double k = 2 * (ax * by - ay * bx) / (la * lb * lc);
         if (k > kbest) {
             kbest = k;
             best = i;

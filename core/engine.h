@@ -18,6 +18,12 @@
 #include "targets.h"
 #include "venue.h"
 
+/* 1 while core/nnls.c is not yet in every build: the solver is linked weakly (and
+ * engine_has_solver says whether it is there); 0 once it is. */
+#ifndef ENGINE_NNLS_WEAK
+#define ENGINE_NNLS_WEAK 1
+#endif
+
 #define ENGINE_BUDGET_DEFAULT (64ull << 20) /* when neither venue.ini nor --memory says */
 
 /* Renderer hook. When the linked program defines
@@ -122,8 +128,10 @@ lux_status engine_mu_sweep(lux_engine *e, double lo, double hi, int count, int u
                            int use_base, engine_sweep_row *rows, int *knee);
 
 /* The knee of an L-curve given as points (rho_i, eta_i), i = 0..n-1, ordered by rising
- * mu (rising residual, falling norm): the interior point of maximum signed curvature of
- * (log rho, log eta). Returns -1 when n < 3 or no point bends the right way. */
+ * mu (rising residual, falling norm): the interior point of maximum signed (Menger)
+ * curvature of (log rho, log eta) scaled to the unit box, over points whose neighbours
+ * are at least 1 % of the box away (flat stretches are rounding noise). Returns -1 when
+ * n < 3, a value is not positive, or no point bends the right way. */
 int engine_lcurve_knee(const double *rho, const double *eta, int n);
 
 /* A mu scale for this problem: ||W A||_F^2 / n, so that the sweep spans the curve. */

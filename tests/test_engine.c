@@ -203,6 +203,16 @@ TEST(lcurve_knee_of_a_hyperbola)
     }
     CHECK_EQ_INT(engine_lcurve_knee(rho, eta, 41), 20);
     CHECK(engine_lcurve_knee(rho, eta, 2) == -1);
+    /* a flat start where nothing moves but rounding (tiny mu) does not steal the knee */
+    double r2[46], e2[46];
+    for (int i = 0; i < 5; i++) {
+        double jitter = 1 + 1e-13 * (i % 2 ? -i : i);
+        r2[i] = rho[0] * jitter;
+        e2[i] = eta[0] / jitter;
+    }
+    memcpy(r2 + 5, rho, sizeof rho);
+    memcpy(e2 + 5, eta, sizeof eta);
+    CHECK_EQ_INT(engine_lcurve_knee(r2, e2, 46), 25);
 }
 
 TEST(mib_format)
