@@ -141,7 +141,7 @@ int lp_cmd_solve(int argc, char **argv)
         use_base = 1;
     }
     cfg_targets_result tr;
-    if ((s = cfg_targets_read(targets, &e.venue, &e.targets, &tr, e.text, e.text_cap, NULL, &d)) !=
+    if ((s = cfg_targets_read(targets, &e.venue, &e.targets, &tr, e.text, e.text_cap, &d)) !=
         LUX_OK) {
         lp_report_diag(targets, &d, s);
         rc = lux_exit_code(s);

@@ -443,8 +443,14 @@ lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
 }
 
 lux_status cfg_targets_read(const char *path, const lux_venue *v, tgt_set *t,
-                            cfg_targets_result *res, char *buf, size_t cap,
-                            const cfg_paint_hook *paint, lux_diag *d)
+                            cfg_targets_result *res, char *buf, size_t cap, lux_diag *d)
+{
+    return cfg_targets_read_paint(path, v, t, res, buf, cap, NULL, d);
+}
+
+lux_status cfg_targets_read_paint(const char *path, const lux_venue *v, tgt_set *t,
+                                  cfg_targets_result *res, char *buf, size_t cap,
+                                  const cfg_paint_hook *paint, lux_diag *d)
 {
     int fd = open(path, O_RDONLY);
     if (fd < 0)

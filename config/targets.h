@@ -74,11 +74,16 @@ typedef struct cfg_targets_result {
 } cfg_targets_result;
 
 /* Read path and apply it to t (cleared first) for venue v. buf (size cap, from
- * tgt_text_bytes) holds the file text; a larger file is LUX_ERANGE. Errors: LUX_ENOENT,
- * LUX_EIO, LUX_EFORMAT / LUX_EINVAL / LUX_ERANGE with the line in d. */
+ * tgt_text_bytes) holds the file text; a larger file is LUX_ERANGE. [paint] sections are
+ * refused. Errors: LUX_ENOENT, LUX_EIO, LUX_EFORMAT / LUX_EINVAL / LUX_ERANGE with the
+ * line in d. */
 lux_status cfg_targets_read(const char *path, const lux_venue *v, tgt_set *t,
-                            cfg_targets_result *res, char *buf, size_t cap,
-                            const cfg_paint_hook *paint, lux_diag *d);
+                            cfg_targets_result *res, char *buf, size_t cap, lux_diag *d);
+
+/* The same, handing [paint] sections to paint (NULL: refused). */
+lux_status cfg_targets_read_paint(const char *path, const lux_venue *v, tgt_set *t,
+                                  cfg_targets_result *res, char *buf, size_t cap,
+                                  const cfg_paint_hook *paint, lux_diag *d);
 
 /* The same on text already in memory. */
 lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,

@@ -98,7 +98,7 @@ TEST(no_allocation_after_seal)
     counting = 1;
     calls = 0;
     cfg_targets_result tr;
-    lux_status s = cfg_targets_read(tpath, &e.venue, &e.targets, &tr, e.text, e.text_cap, NULL, &d);
+    lux_status s = cfg_targets_read(tpath, &e.venue, &e.targets, &tr, e.text, e.text_cap, &d);
     CHECK(s == LUX_OK);
     CHECK(tgt_history_read(spath, e.venue.name, &e.history, &d) == LUX_ENOENT);
     tgt_history_reset(&e.history, e.targets.v);

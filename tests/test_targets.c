@@ -257,10 +257,10 @@ TEST(read_from_file_and_size_limit)
     CHECK(fx_write_text(p, "[target s]\nsurface = stage_floor\nilluminance = 80\n") == 0);
     static char buf[4096];
     memset(&C.d, 0, sizeof C.d);
-    CHECK(cfg_targets_read(p, &C.f.v, &C.t, &C.res, buf, sizeof buf, NULL, &C.d) == LUX_OK);
+    CHECK(cfg_targets_read(p, &C.f.v, &C.t, &C.res, buf, sizeof buf, &C.d) == LUX_OK);
     CHECK_EQ_INT(C.t.npainted, 18);
-    CHECK(cfg_targets_read(p, &C.f.v, &C.t, &C.res, buf, 20, NULL, &C.d) == LUX_ERANGE);
-    CHECK(cfg_targets_read(fx_tmp("none.ini"), &C.f.v, &C.t, &C.res, buf, sizeof buf, NULL, &C.d) ==
+    CHECK(cfg_targets_read(p, &C.f.v, &C.t, &C.res, buf, 20, &C.d) == LUX_ERANGE);
+    CHECK(cfg_targets_read(fx_tmp("none.ini"), &C.f.v, &C.t, &C.res, buf, sizeof buf, &C.d) ==
           LUX_ENOENT);
     remove(p);
 }
