@@ -27,7 +27,7 @@ int lp_cmd_info(int argc, char **argv)
     lux_diag d;
     memset(&d, 0, sizeof d);
     /* load even when over budget: info is where the designer finds out */
-    engine_opts opt = {0, 1, -1};
+    engine_opts opt = {.over_budget_ok = 1, .fail_at = -1};
     lux_status s = engine_start(&e, path, &opt, &d);
     if (s != LUX_OK) {
         lp_report_diag(path, &d, s);

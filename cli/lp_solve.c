@@ -69,7 +69,7 @@ int lp_cmd_solve(int argc, char **argv)
     const char *venue = NULL, *targets = NULL, *out = NULL, *state = NULL, *look = NULL;
     double mu = 0;
     int has_mu = 0, sweep = 0;
-    engine_opts opt = {0, 0, -1};
+    engine_opts opt = {.fail_at = -1};
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int more = i + 1 < argc;

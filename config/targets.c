@@ -14,6 +14,16 @@
 
 #include "parse.h"
 
+#if defined(__has_include)
+#if __has_include("../core/paint.h")
+#include "../core/paint.h"
+#define CFG_HAVE_PAINT 1
+#endif
+#endif
+#ifndef CFG_HAVE_PAINT
+#define CFG_HAVE_PAINT 0
+#endif
+
 
 #define NAMES_MAX 16  /* surface names per [target] section */
 
@@ -483,4 +493,42 @@ lux_status cfg_targets_read_paint(const char *path, const lux_venue *v, tgt_set 
     if (memchr(buf, '\0', n) != NULL)
         return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "not a text file (NUL byte)");
     return cfg_targets_parse(buf, v, t, res, paint, d);
+}
+
+lux_status cfg_paint_env_apply(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
+                               lux_diag *d)
+{
+#if CFG_HAVE_PAINT
+    const cfg_paint_glue *g = ctx;
+    paint_stroke strokes[CFG_PAINT_STROKES_MAX];
+    for (uint32_t k = 0; k < p->nstrokes; k++)
+        strokes[k] = (paint_stroke){(float)p->strokes[k].x, (float)p->strokes[k].y,
+                                    (float)p->strokes[k].r, (float)p->strokes[k].l};
+    char image[2 * LUX_TEXT_MAX + 2];
+    const char *img = NULL;
+    if (p->png[0] != '\0') {
+        if (p->png[0] == '/' || g->dir == NULL || g->dir[0] == '\0')
+            snprintf(image, sizeof image, "%s", p->png);
+        else
+            snprintf(image, sizeof image, "%s/%s", g->dir, p->png);
+        img = image;
+    }
+    paint_section sec = {.view = p->view, .strokes = strokes, .nstrokes = p->nstrokes,
+                         .image = img, .has_exposure = p->has_exposure,
+                         .exposure_ev = p->exposure_ev};
+    lux_status s = paint_apply(g->env, v, &sec, g->state, d);
+    if (s != LUX_OK)
+        return s;
+    const paint_state *st = g->state;
+    for (uint32_t c = 0; c < st->ncaches && c < t->ncaches; c++)
+        if (st->painted[c] &&
+            (s = tgt_set_cache(t, c, (double)st->E[c], NULL, (double)st->importance[c])) !=
+                LUX_OK)
+            return lux_diag_set(d, s, 0, NULL, "painting gave cache %u a bad value", c);
+    return LUX_OK;
+#else
+    (void)ctx, (void)v, (void)p, (void)t;
+    return lux_diag_set(d, LUX_EINVAL, 0, NULL,
+                        "painted targets are not supported in this build (no core/paint)");
+#endif
 }

@@ -66,6 +66,25 @@ typedef struct cfg_paint_hook {
     void *ctx;
 } cfg_paint_hook;
 
+/* The glue to core/paint (render/ owns it): ctx of cfg_paint_env_apply. state holds the
+ * painter's running light (photometric lux), importance and painted flags per cache; the
+ * caller fills it with the current light, importance v and nothing painted, once per
+ * targets file, and env (render/rpaint.h's rpaint_env) reads G-buffers and PNGs. */
+struct paint_env;
+struct paint_state;
+typedef struct cfg_paint_glue {
+    const struct paint_env *env;
+    struct paint_state *state;
+    const char *dir;      /* where relative png = paths start ("" or NULL: as given) */
+} cfg_paint_glue;
+
+/* A cfg_paint_fn over paint_apply: the section's strokes (then its PNG) relight the
+ * caches under them in state; every painted cache becomes a (white) target of its new
+ * illuminance with its importance from state. In builds without core/paint.h:
+ * LUX_EINVAL "not supported in this build". */
+lux_status cfg_paint_env_apply(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
+                               lux_diag *d);
+
 typedef struct cfg_targets_result {
     cfg_solve solve;
     uint32_t ntargets;     /* [target] sections applied */

@@ -31,6 +31,11 @@ static uint64_t need(uint64_t bytes) { return bytes + 15; } /* arena_need at ali
 
 lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz)
 {
+    return engine_sizes_with(info, 0, sz);
+}
+
+lux_status engine_sizes_with(const lpv_info *info, uint64_t extra, engine_sizes *sz)
+{
     memset(sz, 0, sizeof *sz);
     uint64_t m = (uint64_t)info->nchannels * info->ncaches, n = info->nlum;
     if (info->ncaches == 0 || info->nlum == 0 || m > 0x7fffffff || n > 0x7fffffff ||
@@ -48,7 +53,10 @@ lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz)
         sz->render = need(rnd_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, info->ncaches));
     /* lpv_load gives its scratch back, so what follows it reuses that space: the peak
      * is the larger of loading and of the venue plus everything else */
-    uint64_t rest = sz->solver + sz->problem + sz->targets + sz->render;
+    sz->extra = extra > 0 ? need(extra) : 0;
+    if (extra > (1ull << 40))
+        return LUX_ERANGE;
+    uint64_t rest = sz->solver + sz->problem + sz->targets + sz->render + sz->extra;
     uint64_t after = info->persist_bytes + rest;
     sz->total = after > sz->load ? after : sz->load;
     if (sz->total > (uint64_t)SIZE_MAX / 2)
@@ -106,6 +114,11 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
         if ((s = arena_alloc(&e->arena, e->render_bytes, 16, &e->render_ws)) != LUX_OK)
             goto oom;
     }
+    if (e->need.extra > 0) {
+        e->extra_bytes = (size_t)e->need.extra - 15;
+        if ((s = arena_alloc(&e->arena, e->extra_bytes, 16, &e->extra)) != LUX_OK)
+            goto oom;
+    }
     arena_seal(&e->arena);
     return LUX_OK;
 oom:
@@ -119,7 +132,8 @@ lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *
     lux_status s = lpv_probe(lpv_path, &e->info, d);
     if (s != LUX_OK)
         return s;
-    if ((s = engine_sizes_for(&e->info, &e->need)) != LUX_OK)
+    uint64_t extra = opt != NULL && opt->extra != NULL ? opt->extra(&e->info, opt->extra_u) : 0;
+    if ((s = engine_sizes_with(&e->info, extra, &e->need)) != LUX_OK)
         return lux_diag_set(d, s, 0, "header", "venue too large for this runtime (%u caches x "
                             "%u channels x %u luminaires)",
                             e->info.ncaches, e->info.nchannels, e->info.nlum);

@@ -38,6 +38,10 @@ typedef struct engine_opts {
     uint64_t budget;       /* bytes (--memory); 0: the venue's memory =, else the default */
     int over_budget_ok;    /* load even when over budget (luxpaint info reports it) */
     long fail_at;          /* test mode: fail the k-th arena allocation (-1: off) */
+    /* more arena for the command (e.g. painting's buffers), sized from the header and
+     * counted in the budget; reserved at e->extra. NULL: none. */
+    uint64_t (*extra)(const lpv_info *info, void *u);
+    void *extra_u;
 } engine_opts;
 
 typedef struct engine_sizes { /* arena bytes of each part, alignment included */
@@ -46,7 +50,9 @@ typedef struct engine_sizes { /* arena bytes of each part, alignment included */
     uint64_t problem;      /* A as double, b, w, light, bounds, levels */
     uint64_t targets;      /* target set, history, targets-file text */
     uint64_t render;       /* renderer workspace (0 without render/) */
-    uint64_t total;        /* max(load, persist + solver + problem + targets + render) */
+    uint64_t extra;        /* the command's own (engine_opts.extra) */
+    uint64_t total;        /* max(load, persist + solver + problem + targets + render +
+                              extra) */
 } engine_sizes;
 
 typedef struct lux_engine {
@@ -71,11 +77,15 @@ typedef struct lux_engine {
     size_t text_cap;
     void *render_ws;       /* (size render_bytes) for the renderer, or NULL */
     size_t render_bytes;
+    void *extra;           /* (size extra_bytes) the command's reservation, or NULL */
+    size_t extra_bytes;
 } lux_engine;
 
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE
  * (counts too large for the solver's int sizes or for size_t). */
 lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz);
+/* The same with the command's extra bytes. */
+lux_status engine_sizes_with(const lpv_info *info, uint64_t extra, engine_sizes *sz);
 
 /* Start: probe, size, check the budget ("needs X MiB, budget is Y MiB": LUX_EBUDGET,
  * before anything is loaded), allocate, load, take workspaces, seal. On failure nothing

@@ -36,7 +36,7 @@ TEST(start_loads_converts_and_seals)
     lux_engine e;
     lux_diag d;
     memset(&d, 0, sizeof d);
-    engine_opts o = {0, 0, -1};
+    engine_opts o = {.fail_at = -1};
     lux_status s = engine_start(&e, p, &o, &d);
     CHECK(s == LUX_OK);
     if (s != LUX_OK) {
@@ -46,7 +46,8 @@ TEST(start_loads_converts_and_seals)
     CHECK_EQ_INT(e.m, 51);
     CHECK_EQ_INT(e.n, 5);
     CHECK(e.budget == ENGINE_BUDGET_DEFAULT);
-    uint64_t rest = e.need.solver + e.need.problem + e.need.targets + e.need.render;
+    uint64_t rest = e.need.solver + e.need.problem + e.need.targets + e.need.render +
+                    e.need.extra;
     CHECK(e.need.total == (e.info.persist_bytes + rest > e.need.load
                                ? e.info.persist_bytes + rest : e.need.load));
     CHECK(e.info.persist_bytes <= e.need.load);
@@ -85,7 +86,7 @@ TEST(over_budget_refused_before_loading)
     lux_engine e;
     lux_diag d;
     memset(&d, 0, sizeof d);
-    engine_opts o = {0, 0, -1};
+    engine_opts o = {.fail_at = -1};
     CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET);
     CHECK(lux_exit_code(LUX_EBUDGET) == LUX_EXIT_BUDGET);
     CHECK(strstr(d.msg, "needs ") != NULL && strstr(d.msg, "MiB, budget is 0 MiB") == NULL);
@@ -106,7 +107,7 @@ TEST(over_budget_refused_before_loading)
     }
     CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET);
     /* with the budget raised, the damage is found: the file really was not read before */
-    engine_opts big = {64ull << 20, 0, -1};
+    engine_opts big = {.budget = 64ull << 20, .fail_at = -1};
     lux_status s = engine_start(&e, p, &big, &d);
     CHECK(s != LUX_OK && s != LUX_EBUDGET);
     if (s == LUX_OK)
@@ -118,7 +119,7 @@ TEST(memory_override_and_exact_budget)
     const char *p = write_fixture("e3.lpv", 6, 5, 1, 4096, NULL);
     lux_engine e;
     lux_diag d;
-    engine_opts o = {64ull << 20, 0, -1};
+    engine_opts o = {.budget = 64ull << 20, .fail_at = -1};
     CHECK(engine_start(&e, p, &o, &d) == LUX_OK);
     uint64_t need = e.need.total;
     engine_stop(&e);
@@ -130,10 +131,35 @@ TEST(memory_override_and_exact_budget)
     CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET);
     /* the venue's own budget is used when no override is given */
     p = write_fixture("e4.lpv", 6, 5, 1, need, NULL);
-    engine_opts none = {0, 0, -1};
+    engine_opts none = {.fail_at = -1};
     CHECK(engine_start(&e, p, &none, &d) == LUX_OK);
     CHECK(e.budget == need);
     engine_stop(&e);
+}
+
+static uint64_t ask_extra(const lpv_info *info, void *u)
+{
+    (void)u;
+    return (1u << 20) + info->ncaches; /* large enough to decide the total */
+}
+
+TEST(extra_reservation_counts_in_the_budget)
+{
+    const char *p = write_fixture("e6.lpv", 6, 5, 1, 0, NULL);
+    lux_engine e;
+    lux_diag d;
+    engine_opts o = {.fail_at = -1, .extra = ask_extra};
+    CHECK(engine_start(&e, p, &o, &d) == LUX_OK);
+    CHECK(e.extra != NULL && e.extra_bytes == (1u << 20) + 51);
+    CHECK((unsigned char *)e.extra + e.extra_bytes <= e.arena.base + e.arena.cap);
+    uint64_t need = e.need.total;
+    engine_stop(&e);
+    engine_opts plain = {.fail_at = -1};
+    CHECK(engine_start(&e, p, &plain, &d) == LUX_OK);
+    CHECK(e.extra == NULL && e.need.extra == 0 && e.need.total < need);
+    engine_stop(&e);
+    o.budget = need - 1;
+    CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET);
 }
 
 TEST(arena_failure_sweep_over_start_up)
@@ -144,7 +170,7 @@ TEST(arena_failure_sweep_over_start_up)
     long k = 0;
     lux_status s = LUX_ENOMEM;
     for (; k < 10000; k++) {
-        engine_opts o = {0, 0, k};
+        engine_opts o = {.fail_at = k, .extra = ask_extra};
         memset(&d, 0, sizeof d);
         s = engine_start(&e, p, &o, &d);
         if (s == LUX_OK)
@@ -231,6 +257,7 @@ int main(void)
     RUN(start_loads_converts_and_seals);
     RUN(over_budget_refused_before_loading);
     RUN(memory_override_and_exact_budget);
+    RUN(extra_reservation_counts_in_the_budget);
     RUN(arena_failure_sweep_over_start_up);
     RUN(quantise_round_half_up);
     RUN(lcurve_knee_of_a_hyperbola);

@@ -91,7 +91,7 @@ TEST(no_allocation_after_seal)
                                "[caches]\n3 = 100\n") == 0);
     remove(spath);
     lux_engine e;
-    engine_opts o = {0, 0, -1};
+    engine_opts o = {.fail_at = -1};
     CHECK(engine_start(&e, venue, &o, &d) == LUX_OK);
     CHECK(e.arena.sealed);
 

@@ -36,7 +36,7 @@ static int start(uint32_t ch)
     const char *p = write_venue(fx_tmp(ch == 3 ? "s3.lpv" : "s1.lpv"), ch, 0);
     lux_diag d;
     memset(&d, 0, sizeof d);
-    engine_opts o = {0, 0, -1};
+    engine_opts o = {.fail_at = -1};
     if (engine_start(&E, p, &o, &d) != LUX_OK) {
         fprintf(stderr, "engine_start: %s\n", d.msg);
         return 0;
@@ -351,7 +351,7 @@ static int write_fixture_dir(const char *dir)
     /* the round trip: the light of XSTAR on every cache */
     snprintf(p, sizeof p, "%s/venue.lpv", dir);
     lux_diag d;
-    engine_opts o = {0, 0, -1};
+    engine_opts o = {.fail_at = -1};
     if (engine_start(&E, p, &o, &d) != LUX_OK)
         return 1;
     snprintf(p, sizeof p, "%s/roundtrip.ini", dir);

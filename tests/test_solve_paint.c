@@ -1,0 +1,144 @@
+/* [paint] sections through the real painter (core/paint's paint_apply) into targets:
+ * the glue cfg_paint_env_apply. The G-buffer comes from geometry instead of the GPU: the
+ * fixture's floor seen straight from above, pixel (x, y) at world (4 (x + .5) / 64,
+ * 4 (y + .5) / 64, 0). Truths: the painted caches lie under the stroke where it was put
+ * (x and y not swapped or scaled), are fresh (importance 1) and carry the painter's new
+ * light as their targets; a relative png path starts at the targets file's folder; the
+ * painter's errors come back naming the section's line. Skips in builds without
+ * core/paint.h. */
+#include "harness.h"
+#include "venue_fixture.h"
+#include "../config/targets.h"
+#include "../core/arena.h"
+#include "../core/targets.h"
+
+#if defined(__has_include)
+#if __has_include("../core/paint.h")
+#include "../core/interp.h"
+#include "../core/paint.h"
+#define HAVE_PAINT 1
+#endif
+#endif
+
+#ifdef HAVE_PAINT
+#define GW 64u
+
+static float gpos[4 * GW * GW], gnrm[4 * GW * GW], grho[4 * GW * GW];
+static uint8_t gimg[4 * GW * GW];
+static char last_image[1024];
+
+static lux_status top_down_gbuf(void *ctx, const lux_venue *v, const lux_view *view,
+                                paint_gbuf *out, lux_diag *d)
+{
+    (void)ctx, (void)view, (void)d;
+    for (uint32_t y = 0; y < GW; y++)
+        for (uint32_t x = 0; x < GW; x++) {
+            size_t i = 4 * ((size_t)y * GW + x);
+            float wx = 4.0f * ((float)x + 0.5f) / GW, wy = 4.0f * ((float)y + 0.5f) / GW;
+            float rho = v->surfaces[wx < 2 ? 0 : 1].rho[0];
+            gpos[i] = wx, gpos[i + 1] = wy, gpos[i + 2] = 0, gpos[i + 3] = 1;
+            gnrm[i] = 0, gnrm[i + 1] = 0, gnrm[i + 2] = 1, gnrm[i + 3] = 0;
+            grho[i] = grho[i + 1] = grho[i + 2] = rho, grho[i + 3] = 0;
+        }
+    *out = (paint_gbuf){GW, GW, gpos, gnrm, grho};
+    return LUX_OK;
+}
+
+static lux_status grey_image(void *ctx, const char *path, uint32_t w, uint32_t h,
+                             const uint8_t **rgba, lux_diag *d)
+{
+    (void)ctx, (void)d;
+    snprintf(last_image, sizeof last_image, "%s", path);
+    for (size_t i = 0; i < (size_t)w * h; i++) {
+        gimg[4 * i] = gimg[4 * i + 1] = gimg[4 * i + 2] = 128;
+        gimg[4 * i + 3] = (i % w) < 16 ? 255 : 0; /* the left quarter is painted */
+    }
+    *rgba = gimg;
+    return LUX_OK;
+}
+#endif
+
+TEST(paint_sections_become_targets)
+{
+#ifndef HAVE_PAINT
+    SKIP("this build has no core/paint.h (painting lands with render/)");
+#else
+    static fx_venue f;
+    fx_build(&f, 8, 6, 1);
+    uint32_t n = f.v.ncaches;
+    static unsigned char block[1 << 22];
+    lux_arena a;
+    arena_init(&a, block, sizeof block, 0);
+    tgt_set t;
+    CHECK(tgt_set_init(&t, &a, n, 1) == LUX_OK);
+    size_t gb = interp_grid_bytes(f.caches, n), wb = paint_workspace_bytes(n, 1024);
+    void *gmem, *wmem;
+    interp_grid grid;
+    paint_work work;
+    CHECK(arena_alloc(&a, gb, 16, &gmem) == LUX_OK);
+    CHECK(interp_grid_build(&grid, f.caches, n, gmem, gb) == LUX_OK);
+    CHECK(arena_alloc(&a, wb, 16, &wmem) == LUX_OK);
+    CHECK(paint_work_init(&work, n, 1024, wmem, wb) == LUX_OK);
+    static float E[FX_MAX_CACHES], imp[FX_MAX_CACHES];
+    static uint8_t painted[FX_MAX_CACHES];
+    for (uint32_t c = 0; c < n; c++)
+        E[c] = 0, imp[c] = (float)TGT_V_DEFAULT, painted[c] = 0;
+    paint_state st = {n, E, imp, painted};
+    paint_opts o = paint_default_opts();
+    o.base_importance = TGT_V_DEFAULT;
+    o.history = TGT_DELTA_DEFAULT;
+    o.max_samples = 1024;
+    paint_env env = {top_down_gbuf, grey_image, NULL, &work, &grid, o};
+    cfg_paint_glue glue = {&env, &st, "/some/dir"};
+    cfg_paint_hook hook = {cfg_paint_env_apply, &glue};
+    cfg_targets_result res;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+
+    /* a stroke at pixel (12, 48), radius 6: world (0.78, 3.03), radius 0.375 m */
+    lux_status s = cfg_targets_parse("[paint a]\nview = front\nstroke = 12, 48, 6, 20\n",
+                                     &f.v, &t, &res, &hook, &d);
+    CHECK(s == LUX_OK);
+    if (s != LUX_OK)
+        fprintf(stderr, "line %d: %s\n", d.line, d.msg);
+    CHECK(res.npaint == 1 && t.npainted > 0);
+    double cx = 4.0 * 12.5 / GW, cy = 4.0 * 48.5 / GW, rw = 4.0 * 6 / GW;
+    int near_centre = 0;
+    for (uint32_t c = 0; c < n; c++) {
+        if (!t.painted[c])
+            continue;
+        const lux_cache *ca = &f.caches[c];
+        double dist = hypot(ca->p[0] - cx, ca->p[1] - cy);
+        CHECK(ca->p[2] == 0 && dist <= rw + ca->r + 1e-6); /* reaches the stroke */
+        CHECK_NEAR(t.importance[c], 1, 1e-6);                /* fresh */
+        CHECK_NEAR(t.lux[c], E[c], 1e-3);                    /* the painter's new light */
+        if (dist < 0.3) {
+            near_centre++;
+            double lum = ca->rho[0] * t.lux[c] / 3.14159265358979;
+            CHECK(lum > 0 && lum <= 20 * 1.01); /* towards 20 cd/m2, held by similarity */
+        }
+    }
+    CHECK(near_centre > 0);
+
+    /* an image: its relative path starts at the targets' folder; it needs an exposure */
+    s = cfg_targets_parse("[target s]\nsurface = cyc\nilluminance = 1\n"
+                          "[paint b]\nview = front\npng = p.png\n",
+                          &f.v, &t, &res, &hook, &d);
+    CHECK(s == LUX_EINVAL && d.line == 4 && strstr(d.msg, "exposure") != NULL);
+    s = cfg_targets_parse("[paint b]\nview = front\npng = p.png\nexposure = 0\n", &f.v, &t,
+                          &res, &hook, &d);
+    CHECK(strcmp(last_image, "/some/dir/p.png") == 0);
+    CHECK(s == LUX_OK);
+    /* an unknown view is the painter's error, at the section */
+    s = cfg_targets_parse("\n[paint c]\nview = nowhere\nstroke = 1, 1, 2, 3\n", &f.v, &t, &res,
+                          &hook, &d);
+    CHECK(s != LUX_OK && d.line == 2);
+    fx_free(&f);
+#endif
+}
+
+int main(void)
+{
+    RUN(paint_sections_become_targets);
+    return TEST_DONE();
+}
