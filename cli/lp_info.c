@@ -50,6 +50,7 @@ int lp_cmd_info(int argc, char **argv)
     printf("file_bytes %llu\n", (unsigned long long)e.info.file_bytes);
     printf("load_bytes %llu\n", (unsigned long long)e.info.load_bytes);
     printf("arena_bytes %llu\n", (unsigned long long)e.need.total);
+    printf("render_bytes %llu\n", (unsigned long long)engine_render_bytes(&e.info));
     printf("memory_budget %llu\n", (unsigned long long)e.budget);
     printf("budget_ok %s\n", e.need.total <= e.budget ? "yes" : "no");
     printf("reasons %s\n", b->reasons[0] != '\0' ? b->reasons : "(none recorded)");
@@ -63,7 +64,7 @@ int lp_cmd_info(int argc, char **argv)
     engine_fmt_mib(e.need.total, a, sizeof a);
     engine_fmt_mib(e.budget, m, sizeof m);
     printf("# the runtime needs %s MiB of its %s MiB budget%s\n", a, m,
-           e.need.total <= e.budget ? "" : ": solve and render will refuse this venue");
+           e.need.total <= e.budget ? "" : ": solve will refuse this venue");
     engine_stop(&e);
     return LUX_EXIT_OK;
 }

@@ -8,6 +8,7 @@
 #include "../config/parse.h"
 #include "../config/targets.h"
 #include "../core/engine.h"
+#include "lp_solve_paint.h"
 #include "lp_util.h"
 
 #define SWEEP_POINTS 21 /* two per decade over ten decades */
@@ -116,6 +117,15 @@ int lp_cmd_solve(int argc, char **argv)
     }
     int use_history = strcmp(state, "none") != 0;
 
+    /* painting needs its buffers reserved with everything else, before loading */
+    int want_paint = lp_solve_can_paint() && lp_solve_targets_paint(targets);
+    if (want_paint) {
+        opt.extra = lp_solve_paint_bytes;
+        opt.render = 1;
+    }
+    solve_paint *painter = NULL;
+    cfg_paint_hook hook = {NULL, NULL};
+
     lux_engine e;
     lux_diag d;
     memset(&d, 0, sizeof d);
@@ -140,13 +150,20 @@ int lp_cmd_solve(int argc, char **argv)
         engine_light(&e, e.x0, e.base);
         use_base = 1;
     }
+    if (want_paint && (rc = lp_solve_paint_open(&painter, &e, use_base, targets, &hook)) != 0)
+        goto done;
     cfg_targets_result tr;
-    if ((s = cfg_targets_read(targets, &e.venue, &e.targets, &tr, e.text, e.text_cap, &d)) !=
-        LUX_OK) {
+    if ((s = cfg_targets_read_paint(targets, &e.venue, &e.targets, &tr, e.text, e.text_cap,
+                                    want_paint ? &hook : NULL, &d)) != LUX_OK) {
         lp_report_diag(targets, &d, s);
         rc = lux_exit_code(s);
         goto done;
     }
+    /* painted strokes carry their own importance history (once per stroke, in file order);
+     * the state file serves files of [target] and [caches] targets */
+    const char *history_from = !use_history ? "off" : tr.npaint > 0 ? "painter" : "state";
+    if (tr.npaint > 0)
+        use_history = 0;
     int stroke = 0;
     if (use_history) {
         s = tgt_history_read(state, e.venue.name, &e.history, &d);
@@ -211,6 +228,7 @@ int lp_cmd_solve(int argc, char **argv)
     print_quality(&e, &r, ms);
     printf("mu_source %s\n", mu_from);
     printf("targeted_caches %u\n", e.targets.npainted);
+    printf("importance_history %s\n", history_from);
     if (use_history)
         printf("strokes %u\n", e.history.strokes);
     if (use_history && stroke) {
@@ -227,6 +245,7 @@ int lp_cmd_solve(int argc, char **argv)
         rc = LUX_EXIT_BUDGET;
     }
 done:
+    lp_solve_paint_close(painter);
     engine_stop(&e);
     return rc;
 }

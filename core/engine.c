@@ -31,10 +31,18 @@ static uint64_t need(uint64_t bytes) { return bytes + 15; } /* arena_need at ali
 
 lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz)
 {
-    return engine_sizes_with(info, 0, sz);
+    return engine_sizes_with(info, 0, 0, sz);
 }
 
-lux_status engine_sizes_with(const lpv_info *info, uint64_t extra, engine_sizes *sz)
+uint64_t engine_render_bytes(const lpv_info *info)
+{
+    if (rnd_workspace_bytes == NULL)
+        return 0;
+    return need(rnd_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, info->ncaches));
+}
+
+lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
+                             engine_sizes *sz)
 {
     memset(sz, 0, sizeof *sz);
     uint64_t m = (uint64_t)info->nchannels * info->ncaches, n = info->nlum;
@@ -49,8 +57,8 @@ lux_status engine_sizes_with(const lpv_info *info, uint64_t extra, engine_sizes 
     sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
                   tgt_history_bytes(info->ncaches, info->nchannels) +
                   need(tgt_text_bytes(info->ncaches));
-    if (rnd_workspace_bytes != NULL)
-        sz->render = need(rnd_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, info->ncaches));
+    if (render)
+        sz->render = engine_render_bytes(info);
     /* lpv_load gives its scratch back, so what follows it reuses that space: the peak
      * is the larger of loading and of the venue plus everything else */
     sz->extra = extra > 0 ? need(extra) : 0;
@@ -133,7 +141,8 @@ lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *
     if (s != LUX_OK)
         return s;
     uint64_t extra = opt != NULL && opt->extra != NULL ? opt->extra(&e->info, opt->extra_u) : 0;
-    if ((s = engine_sizes_with(&e->info, extra, &e->need)) != LUX_OK)
+    int render = opt != NULL && opt->render;
+    if ((s = engine_sizes_with(&e->info, render, extra, &e->need)) != LUX_OK)
         return lux_diag_set(d, s, 0, "header", "venue too large for this runtime (%u caches x "
                             "%u channels x %u luminaires)",
                             e->info.ncaches, e->info.nchannels, e->info.nlum);

@@ -28,15 +28,17 @@
 
 /* Renderer hook. When the linked program defines
  *     size_t rnd_workspace_bytes(uint32_t width, uint32_t height, uint32_t ncaches);
- * (render/), the engine reserves that many arena bytes at e->render_ws for a preview of
- * ENGINE_RENDER_W x ENGINE_RENDER_H (the header does not carry view sizes, and the budget
- * is checked before the views are read); programs without the renderer reserve nothing. */
+ * (render/), a command that renders (engine_opts.render) gets that many arena bytes at
+ * e->render_ws for a preview of ENGINE_RENDER_W x ENGINE_RENDER_H (the header does not
+ * carry view sizes, and the budget is checked before the views are read). Commands that
+ * do not render, and programs without the renderer, reserve nothing. */
 #define ENGINE_RENDER_W 1280u
 #define ENGINE_RENDER_H 720u
 
 typedef struct engine_opts {
     uint64_t budget;       /* bytes (--memory); 0: the venue's memory =, else the default */
     int over_budget_ok;    /* load even when over budget (luxpaint info reports it) */
+    int render;            /* reserve the renderer's workspace (when render/ is linked) */
     long fail_at;          /* test mode: fail the k-th arena allocation (-1: off) */
     /* more arena for the command (e.g. painting's buffers), sized from the header and
      * counted in the budget; reserved at e->extra. NULL: none. */
@@ -49,7 +51,7 @@ typedef struct engine_sizes { /* arena bytes of each part, alignment included */
     uint64_t solver;       /* nnls workspace */
     uint64_t problem;      /* A as double, b, w, light, bounds, levels */
     uint64_t targets;      /* target set, history, targets-file text */
-    uint64_t render;       /* renderer workspace (0 without render/) */
+    uint64_t render;       /* renderer workspace (0 without render/ or not asked for) */
     uint64_t extra;        /* the command's own (engine_opts.extra) */
     uint64_t total;        /* max(load, persist + solver + problem + targets + render +
                               extra) */
@@ -84,8 +86,13 @@ typedef struct lux_engine {
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE
  * (counts too large for the solver's int sizes or for size_t). */
 lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz);
-/* The same with the command's extra bytes. */
-lux_status engine_sizes_with(const lpv_info *info, uint64_t extra, engine_sizes *sz);
+/* The same with the renderer's workspace (when render is non-zero and render/ is linked)
+ * and the command's extra bytes. */
+lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
+                             engine_sizes *sz);
+
+/* Bytes of the renderer's workspace for this venue, 0 without render/. */
+uint64_t engine_render_bytes(const lpv_info *info);
 
 /* Start: probe, size, check the budget ("needs X MiB, budget is Y MiB": LUX_EBUDGET,
  * before anything is loaded), allocate, load, take workspaces, seal. On failure nothing

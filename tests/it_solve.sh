@@ -90,6 +90,7 @@ EOF
   printf '[target a]\nsurface = cyc\nilluminance = -3\n' >bad2.ini
   printf '[target a]\nsurface = cyc\nilluminance = nan\n' >bad3.ini
   printf '; nothing asked for\n' >bad4.ini
+  printf '[paint p]\nview = front\nstroke = 1, 2, 3, 4\n' >bad5.ini
   expect_exit 2 $LUXPAINT solve venue.lpv --targets bad1.ini -o bad.ini
   expect_grep "^bad1.ini:3: unknown surface 'nosuch'" "$out"
   expect_exit 2 $LUXPAINT solve venue.lpv --targets bad2.ini -o bad.ini
@@ -106,6 +107,19 @@ EOF
   expect_exit 2 $LUXPAINT solve venue.lpv --targets stage.ini --look other.ini -o bad.ini
   expect_grep '^other.ini:[0-9]+: ' "$out"
   [ ! -e bad.ini ] && ok || bad "a failed solve wrote bad.ini"
+  # strokes painted by `luxpaint paint` ([paint] sections) are relit and solved for
+  if $LUXPAINT paint --help >/dev/null 2>&1; then
+    printf '[target cyc]\nsurface = cyc\nilluminance = 50\n' >painted.ini
+    expect_exit 0 $LUXPAINT paint venue.lpv --view front --stroke 640,500,120,20 --targets painted.ini
+    expect_exit 0 $LUXPAINT solve venue.lpv --targets painted.ini -o painted_look.ini --memory 256M
+    expect_grep '^importance_history painter$' "$out"
+    n=$(printf '%s\n' "$out" | sed -n 's/^targeted_caches //p')
+    [ "${n:-0}" -gt 12 ] && ok || bad "painting added no targets to the 12 cyc caches ($n)"
+  else
+    skip it_solve "no painting in this build: [paint] solve check skipped"
+    expect_exit 2 $LUXPAINT solve venue.lpv --targets bad5.ini -o bad.ini
+    expect_grep '^bad5.ini:1: .*not supported in this build' "$out"
+  fi
   # a look for this venue is accepted as the starting light
   expect_exit 0 $LUXPAINT solve venue.lpv --targets stage.ini --look look1.ini -o start.ini --state none
 fi

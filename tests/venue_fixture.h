@@ -27,8 +27,23 @@ typedef struct fx_venue {
     lux_cache caches[FX_MAX_CACHES];
     lux_luminaire lum[FX_MAX_LUM];
     lux_view view;
+    float verts[3 * 16];        /* preview geometry: four quads */
+    uint32_t tris[3 * 8], tri_surface[8];
     float *S; /* malloc'd (size nchannels*ncaches*nlum) */
 } fx_venue;
+
+/* Quad a b c d (counter-clockwise seen from its front) of surface s as two triangles. */
+static inline void fx_quad(fx_venue *f, const float q[12], uint32_t s)
+{
+    uint32_t v0 = f->v.nverts;
+    memcpy(f->verts + 3 * v0, q, 12 * sizeof(float));
+    f->v.nverts += 4;
+    uint32_t t = f->v.ntris;
+    uint32_t idx[6] = {v0, v0 + 1, v0 + 2, v0, v0 + 2, v0 + 3};
+    memcpy(f->tris + 3 * t, idx, sizeof idx);
+    f->tri_surface[t] = f->tri_surface[t + 1] = s;
+    f->v.ntris += 2;
+}
 
 static inline void fx_surface(lux_surface *s, const char *mat, const char *grp, float rho)
 {
@@ -140,6 +155,18 @@ static inline void fx_build(fx_venue *f, int g, int nlum, uint32_t nchannels)
     v->bake.rays = 0;
     snprintf(v->bake.reasons, sizeof v->bake.reasons, "test fixture: direct light only");
     v->up = 2;
+    /* preview triangles over the same surfaces the caches sample */
+    v->verts = f->verts;
+    v->tris = f->tris;
+    v->tri_surface = f->tri_surface;
+    const float stage[12] = {0, 0, 0, 2, 0, 0, 2, 4, 0, 0, 4, 0};
+    const float house[12] = {2, 0, 0, 4, 0, 0, 4, 4, 0, 2, 4, 0};
+    const float cyc[12] = {0, 4, 0, 4, 4, 0, 4, 4, 3, 0, 4, 3};
+    const float mask[12] = {4, 1.5f, 0, 4, 1.5f, 3, 4, 2.5f, 3, 4, 2.5f, 0};
+    fx_quad(f, stage, 0);
+    fx_quad(f, house, 1);
+    fx_quad(f, cyc, 2);
+    fx_quad(f, mask, 3);
 }
 
 static inline void fx_free(fx_venue *f)

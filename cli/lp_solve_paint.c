@@ -1,0 +1,168 @@
+/* Painting for luxpaint solve: see lp_solve_paint.h. Without render/ (no
+ * render/rpaint.h) every entry says "cannot paint" and solve refuses [paint]. */
+#include "lp_solve_paint.h"
+
+#include <stdio.h>
+#include <string.h>
+
+
+#if defined(__has_include)
+#if __has_include("../render/rpaint.h") && __has_include("../core/paint.h")
+#define LP_PAINT 1
+#endif
+#endif
+
+int lp_solve_targets_paint(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return 0;
+    char line[512];
+    int found = 0;
+    while (!found && fgets(line, sizeof line, f) != NULL) {
+        const char *s = line;
+        while (*s == ' ' || *s == '\t')
+            s++;
+        found = strncmp(s, "[paint", 6) == 0;
+    }
+    fclose(f);
+    return found;
+}
+
+#ifdef LP_PAINT
+#include "../core/interp.h"
+#include "../core/paint.h"
+#include "../render/rnd.h"
+#include "../render/rpaint.h"
+
+struct solve_paint {
+    rnd_ctx rnd;
+    int rnd_open;
+    rpaint_ctx rp;
+    paint_work work;
+    interp_grid grid;
+    paint_opts opts;
+    paint_state st;
+    paint_env env;
+    cfg_paint_glue glue;
+    char dir[4096];
+};
+
+static solve_paint the_painter; /* one per process: solve paints one targets file */
+
+int lp_solve_can_paint(void) { return 1; }
+
+/* The grid has at most 4 n + 64 cells (core/interp.h): start (cells + 1) and items (n). */
+static uint64_t grid_bound(uint32_t n) { return 4ull * (4ull * n + 65) + 4ull * n + 64; }
+
+uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
+{
+    (void)u;
+    uint64_t n = info->ncaches;
+    return arena_need((size_t)grid_bound(info->ncaches), 16) +
+           arena_need(paint_workspace_bytes(info->ncaches, PAINT_MAX_SAMPLES), 16) +
+           arena_need(rpaint_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H), 16) +
+           2 * arena_need((size_t)n * sizeof(float), 16) + arena_need((size_t)n, 16);
+}
+
+int lp_solve_paint_open(solve_paint **out, lux_engine *e, int use_base,
+                        const char *targets_path, cfg_paint_hook *hook)
+{
+    solve_paint *sp = &the_painter;
+    memset(sp, 0, sizeof *sp);
+    *out = sp;
+    const lux_venue *v = &e->venue;
+    uint32_t n = v->ncaches;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    if (e->extra == NULL || e->render_ws == NULL) {
+        fprintf(stderr, "luxpaint solve: painting memory was not reserved\n");
+        return LUX_EXIT_BUDGET;
+    }
+    lux_arena a;
+    arena_init(&a, e->extra, e->extra_bytes, 0);
+    size_t gb = interp_grid_bytes(v->caches, n), wb = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
+    size_t pb = rpaint_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H);
+    void *gmem, *wmem, *pmem;
+    lux_status s = LUX_OK;
+    if (gb == 0 || gb > grid_bound(n))
+        s = LUX_ERANGE;
+    if (s == LUX_OK && (s = arena_alloc(&a, gb, 16, &gmem)) == LUX_OK &&
+        (s = interp_grid_build(&sp->grid, v->caches, n, gmem, gb)) == LUX_OK &&
+        (s = arena_alloc(&a, wb, 16, &wmem)) == LUX_OK &&
+        (s = paint_work_init(&sp->work, n, PAINT_MAX_SAMPLES, wmem, wb)) == LUX_OK &&
+        (s = arena_alloc(&a, pb, 16, &pmem)) == LUX_OK &&
+        (s = arena_array(&a, n, sizeof(float), (void **)&sp->st.E)) == LUX_OK &&
+        (s = arena_array(&a, n, sizeof(float), (void **)&sp->st.importance)) == LUX_OK)
+        s = arena_array(&a, n, 1, (void **)&sp->st.painted);
+    if (s != LUX_OK) {
+        fprintf(stderr, "luxpaint solve: painting buffers: %s\n", lux_strerror(s));
+        return lux_exit_code(s);
+    }
+    if ((s = rnd_open(&sp->rnd, ENGINE_RENDER_W, ENGINE_RENDER_H, n, e->render_ws,
+                      e->render_bytes, &d)) != LUX_OK) {
+        fprintf(stderr, "luxpaint solve: cannot paint: %s\n", d.msg);
+        return lux_exit_code(s);
+    }
+    sp->rnd_open = 1;
+    if ((s = rpaint_init(&sp->rp, &sp->rnd, ENGINE_RENDER_W, ENGINE_RENDER_H, pmem, pb, &d)) !=
+        LUX_OK) {
+        fprintf(stderr, "luxpaint solve: cannot paint: %s\n", d.msg);
+        return lux_exit_code(s);
+    }
+    /* the painter starts from the current light (photometric), importance v everywhere */
+    static const double luma[3] = {0.2126, 0.7152, 0.0722};
+    for (uint32_t c = 0; c < n; c++) {
+        double y = 0;
+        for (uint32_t k = 0; use_base && k < v->nchannels; k++)
+            y += (v->nchannels == 3 ? luma[k] : 1.0) * e->base[(size_t)k * n + c];
+        sp->st.E[c] = (float)y;
+        sp->st.importance[c] = (float)TGT_V_DEFAULT;
+        sp->st.painted[c] = 0;
+    }
+    sp->st.ncaches = n;
+    sp->opts = paint_default_opts();
+    sp->opts.base_importance = TGT_V_DEFAULT;  /* the thesis' v and delta, as solve uses */
+    sp->opts.history = TGT_DELTA_DEFAULT;
+    sp->env = rpaint_env(&sp->rp, &sp->work, &sp->grid, &sp->opts);
+    snprintf(sp->dir, sizeof sp->dir, "%s", targets_path);
+    char *slash = strrchr(sp->dir, '/');
+    if (slash != NULL)
+        *slash = '\0';
+    else
+        sp->dir[0] = '\0';
+    sp->glue = (cfg_paint_glue){&sp->env, &sp->st, sp->dir};
+    *hook = (cfg_paint_hook){cfg_paint_env_apply, &sp->glue};
+    return 0;
+}
+
+void lp_solve_paint_close(solve_paint *sp)
+{
+    if (sp != NULL && sp->rnd_open) {
+        rnd_close(&sp->rnd);
+        sp->rnd_open = 0;
+    }
+}
+
+#else
+
+int lp_solve_can_paint(void) { return 0; }
+
+uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
+{
+    (void)info, (void)u;
+    return 0;
+}
+
+int lp_solve_paint_open(solve_paint **sp, lux_engine *e, int use_base,
+                        const char *targets_path, cfg_paint_hook *hook)
+{
+    (void)e, (void)use_base, (void)targets_path;
+    *sp = NULL;
+    *hook = (cfg_paint_hook){NULL, NULL};
+    return 0;
+}
+
+void lp_solve_paint_close(solve_paint *sp) { (void)sp; }
+
+#endif
