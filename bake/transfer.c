@@ -1,0 +1,723 @@
+/* Direct light, bounce transfer and the Neumann series: see transfer.h.
+ * Decisions on what to simulate (recorded in info->reasons):
+ *  - channels: 1 when every surface reflectance and every luminaire colour is grey, else 3;
+ *  - bounces: none when every surface is black; otherwise auto or the requested count;
+ *  - visibility: occlusion rays are skipped when nothing can occlude -- the model is a
+ *    convex shell (every triangle has all vertices on one side of its plane) and every
+ *    luminaire point lies on that inner side of every plane; otherwise every sample of
+ *    every luminaire at every cache gets a ray. */
+#include "transfer.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "../core/interp.h"
+#include "geom.h"
+#include "rng.h"
+
+#define AUTO_STOP 1e-3
+#define BOUNCE_CAP 200
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* ---- a parallel for over [0, n) in chunks, with progress from the calling thread ---- */
+
+typedef void (*work_fn)(void *ctx, int tid, uint32_t begin, uint32_t end);
+
+typedef struct pool {
+    work_fn fn;
+    void *ctx;
+    uint32_t n, chunk;
+    atomic_uint next;
+    atomic_uint done;
+    pthread_mutex_t mu;   /* with cv: wakes the caller when the last item is done */
+    pthread_cond_t cv;
+} pool;
+
+typedef struct worker {
+    pool *p;
+    int tid;
+} worker;
+
+static void *work_loop(void *arg)
+{
+    worker *w = arg;
+    pool *p = w->p;
+    for (;;) {
+        uint32_t b = atomic_fetch_add(&p->next, p->chunk);
+        if (b >= p->n)
+            break;
+        uint32_t e = b + p->chunk < p->n ? b + p->chunk : p->n;
+        p->fn(p->ctx, w->tid, b, e);
+        if (atomic_fetch_add(&p->done, e - b) + (e - b) >= p->n) {
+            pthread_mutex_lock(&p->mu);
+            pthread_cond_signal(&p->cv);
+            pthread_mutex_unlock(&p->mu);
+        }
+    }
+    return NULL;
+}
+
+static void par_for(int nthreads, uint32_t n, uint32_t chunk, work_fn fn, void *ctx,
+                    const xfer_opts *o, const char *stage)
+{
+    pool p;
+    p.fn = fn;
+    p.ctx = ctx;
+    p.n = n;
+    p.chunk = chunk ? chunk : 1;
+    atomic_init(&p.next, 0);
+    atomic_init(&p.done, 0);
+    pthread_mutex_init(&p.mu, NULL);
+    pthread_cond_init(&p.cv, NULL);
+    enum { MAXT = 256 };
+    pthread_t th[MAXT];
+    worker w[MAXT];
+    int nt = nthreads < 1 ? 1 : nthreads > MAXT ? MAXT : nthreads;
+    int started = 0;
+    for (int t = 0; t < nt; t++) {
+        w[t].p = &p;
+        w[t].tid = t;
+        if (pthread_create(&th[t], NULL, work_loop, &w[t]) != 0)
+            break;
+        started++;
+    }
+    if (started == 0) { /* no threads available: do it here */
+        w[0].p = &p;
+        w[0].tid = 0;
+        work_loop(&w[0]);
+    }
+    pthread_mutex_lock(&p.mu);
+    while (started > 0 && atomic_load(&p.done) < n) {
+        struct timespec ts;
+        clock_gettime(CLOCK_REALTIME, &ts);
+        ts.tv_nsec += 100 * 1000 * 1000;
+        if (ts.tv_nsec >= 1000000000L) {
+            ts.tv_sec++;
+            ts.tv_nsec -= 1000000000L;
+        }
+        pthread_cond_timedwait(&p.cv, &p.mu, &ts);
+        if (o->progress && atomic_load(&p.done) < n)
+            o->progress(o->progress_ctx, stage, atomic_load(&p.done), n);
+    }
+    pthread_mutex_unlock(&p.mu);
+    for (int t = 0; t < started; t++)
+        pthread_join(th[t], NULL);
+    pthread_mutex_destroy(&p.mu);
+    pthread_cond_destroy(&p.cv);
+    if (o->progress)
+        o->progress(o->progress_ctx, stage, n, n);
+}
+
+/* ---- shared state ---- */
+
+typedef struct tctx {
+    const bake_mesh *m;
+    const lux_rt *rt;
+    const cache_set *cs;
+    const lum_model *lm;
+    uint32_t nlum, nch, nc;
+    uint32_t nlp;       /* nlum padded to a multiple of 8: the row stride below */
+    int vis, rays, area_samples;
+    uint32_t seed;
+    float eps;
+    const lux_luminaire *desc;
+    float *S0;          /* [ch][i][j]: (size nch*nc*nlp) */
+    int32_t *cellc;     /* (size 3*nc) grid cell of each cache */
+    double *unocc;      /* [tid][j] unoccluded direct sums */
+    double *seen;       /* [tid][j] visible direct sums */
+    atomic_ullong occl_rays, gather_rays, lost;
+    /* gather */
+    float *tri_n;       /* (size 3*ntris) unit geometric normals */
+    cache_hash grid;
+    float **acc;        /* [tid] (size nch*nc) row accumulator */
+    uint32_t **touched; /* [tid] (size nc) */
+    uint8_t **mark;     /* [tid] (size nc) */
+    uint32_t *row_n;    /* (size nc) entries per T row */
+    uint32_t **row_c;   /* (size nc) cache indices of each row */
+    float **row_v;      /* (size nc) nch values per entry */
+    atomic_int oom;
+    /* bounce */
+    const float *cur;
+    float *nxt;
+} tctx;
+
+static void direct_work(void *vctx, int tid, uint32_t b, uint32_t e)
+{
+    tctx *x = vctx;
+    const uint32_t nc = x->nc, nl = x->nlum;
+    double *unocc = &x->unocc[(size_t)tid * nl], *seen = &x->seen[(size_t)tid * nl];
+    uint64_t rays = 0;
+    for (uint32_t i = b; i < e; i++) {
+        const lux_cache *c = &x->cs->c[i];
+        double p[3] = {c->p[0], c->p[1], c->p[2]}, n[3] = {c->n[0], c->n[1], c->n[2]};
+        float org[3] = {c->p[0] + x->eps * c->n[0], c->p[1] + x->eps * c->n[1],
+                        c->p[2] + x->eps * c->n[2]};
+        for (uint32_t j = 0; j < nl; j++) {
+            int cnt = lum_sample_count(&x->lm[j], x->area_samples);
+            double sum = 0, all = 0;
+            for (int k = 0; k < cnt; k++) {
+                double from[3], lux = 0;
+                lum_sample(&x->lm[j], k, cnt, p, n, from, &lux);
+                if (!(lux > 0))
+                    continue;
+                all += lux;
+                if (x->vis) {
+                    float to[3] = {(float)from[0], (float)from[1], (float)from[2]};
+                    rays++;
+                    if (rt_occluded(x->rt, org, to))
+                        continue;
+                }
+                sum += lux;
+            }
+            unocc[j] += all;
+            seen[j] += sum;
+            for (uint32_t ch = 0; ch < x->nch; ch++)
+                x->S0[((size_t)ch * nc + i) * x->nlp + j] =
+                    (float)(sum * (x->nch == 1 ? 1.0 : (double)x->desc[j].color[ch]));
+        }
+    }
+    atomic_fetch_add(&x->occl_rays, rays);
+}
+
+static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
+{
+    tctx *x = vctx;
+    const uint32_t nc = x->nc, nch = x->nch;
+    const cache_hash *g = &x->grid;
+    const lux_cache *caches = x->cs->c;
+    float *acc = x->acc[tid];
+    uint32_t *touched = x->touched[tid];
+    uint8_t *mark = x->mark[tid];
+    uint64_t lost = 0;
+    const double invn = 1.0 / x->rays;
+    for (uint32_t i = b; i < e; i++) {
+        const lux_cache *ci = &caches[i];
+        double n[3] = {ci->n[0], ci->n[1], ci->n[2]}, t[3], bt[3];
+        geom_basis(n, t, bt);
+        float org[3];
+        for (int k = 0; k < 3; k++)
+            org[k] = ci->p[k] + x->eps * ci->n[k];
+        bake_rng rng = rng_stream(x->seed, i);
+        double off1 = rng_uniform(&rng), off2 = rng_uniform(&rng);
+        uint32_t ntouched = 0;
+        for (int r = 0; r < x->rays; r++) {
+            /* a randomly shifted Fibonacci lattice: stratified and deterministic */
+            double u1 = (r + 0.5) * invn + off1, u2 = r * 0.6180339887498949 + off2;
+            u1 -= floor(u1);
+            u2 -= floor(u2);
+            float dir[3];
+            geom_cosine_dir(n, t, bt, u1, u2, dir);
+            float th;
+            uint32_t tri;
+            if (!rt_intersect(x->rt, org, dir, INFINITY, &th, &tri))
+                continue;
+            const float *rho = x->m->surfaces[x->m->tri_surface[tri]].rho;
+            if (rho[0] <= 0 && rho[1] <= 0 && rho[2] <= 0)
+                continue; /* a black surface reflects nothing */
+            float hx[3], hn[3];
+            const float *tn = &x->tri_n[3 * (size_t)tri];
+            float side = tn[0] * dir[0] + tn[1] * dir[1] + tn[2] * dir[2] > 0 ? -1.0f : 1.0f;
+            for (int k = 0; k < 3; k++) {
+                hx[k] = org[k] + th * dir[k];
+                hn[k] = side * tn[k];
+            }
+            /* the caches around the hit, with their interpolation weights */
+            int32_t cc[3];
+            cache_hash_cell(g, hx, cc);
+            /* cells are 2 r_max wide, so the ball of reach around hx meets at most two
+             * cells per axis: this one and the neighbour on the nearer side */
+            int32_t lo3[3];
+            for (int k = 0; k < 3; k++) {
+                float f = hx[k] / g->cell - (float)cc[k];
+                lo3[k] = f < 0.5f ? cc[k] - 1 : cc[k];
+            }
+            double wsum = 0;
+            int32_t near = -1;
+            double near_d = INFINITY;
+            enum { MAXW = 256 };
+            uint32_t wi[MAXW];
+            double wv[MAXW];
+            int nw = 0;
+            for (int dz = 0; dz <= 1; dz++)
+                for (int dy = 0; dy <= 1; dy++)
+                    for (int dx = 0; dx <= 1; dx++) {
+                        int32_t q[3] = {lo3[0] + dx, lo3[1] + dy, lo3[2] + dz};
+                        for (int32_t j = cache_hash_first(g, q); j >= 0; j = g->next[j]) {
+                            const int32_t *qc = &x->cellc[3 * (size_t)j];
+                            if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
+                                continue;
+                            /* cheap rejections first: dist >= |x - c| and the normal
+                             * term; interp_weight is the reference for what passes */
+                            const lux_cache *cj = &caches[j];
+                            float ex = hx[0] - cj->p[0], ey = hx[1] - cj->p[1],
+                                  ez = hx[2] - cj->p[2];
+                            float nd = cj->n[0] * hn[0] + cj->n[1] * hn[1] + cj->n[2] * hn[2];
+                            if (!(nd > 0))
+                                continue;
+                            double w = ex * ex + ey * ey + ez * ez < cj->r * cj->r
+                                           ? interp_weight(cj, hx, hn)
+                                           : 0.0;
+                            if (w > 0 && nw < MAXW) {
+                                wi[nw] = (uint32_t)j;
+                                wv[nw++] = w;
+                                wsum += w;
+                            } else if (w <= 0) { /* facing, out of reach: the fallback */
+                                double dd = (double)ex * ex + (double)ey * ey + (double)ez * ez;
+                                if (dd < near_d) {
+                                    near_d = dd;
+                                    near = j;
+                                }
+                            }
+                        }
+                    }
+            if (!(wsum > 0)) {
+                if (near < 0) {
+                    lost++;
+                    continue;
+                }
+                wi[0] = (uint32_t)near; /* outside every kernel: the nearest facing cache */
+                wv[0] = 1;
+                wsum = 1;
+                nw = 1;
+            }
+            for (int q = 0; q < nw; q++) {
+                uint32_t c = wi[q];
+                if (!mark[c]) {
+                    mark[c] = 1;
+                    touched[ntouched++] = c;
+                }
+                double f = wv[q] / wsum * invn;
+                for (uint32_t ch = 0; ch < nch; ch++)
+                    acc[(size_t)c * nch + ch] += (float)(f * rho[ch]);
+            }
+        }
+        uint32_t *rc = malloc((size_t)(ntouched ? ntouched : 1) * sizeof *rc);
+        float *rv = malloc((size_t)(ntouched ? ntouched : 1) * nch * sizeof *rv);
+        if (rc == NULL || rv == NULL) {
+            free(rc);
+            free(rv);
+            atomic_store(&x->oom, 1);
+            ntouched = 0;
+        }
+        for (uint32_t q = 0; q < ntouched; q++) {
+            uint32_t c = touched[q];
+            rc[q] = c;
+            for (uint32_t ch = 0; ch < nch; ch++)
+                rv[(size_t)q * nch + ch] = acc[(size_t)c * nch + ch];
+        }
+        for (uint32_t q = 0; q < ntouched; q++) { /* leave the scratch clean */
+            uint32_t c = touched[q];
+            mark[c] = 0;
+            for (uint32_t ch = 0; ch < nch; ch++)
+                acc[(size_t)c * nch + ch] = 0;
+        }
+        x->row_c[i] = rc;
+        x->row_v[i] = rv;
+        x->row_n[i] = ntouched;
+    }
+    (void)nc;
+    atomic_fetch_add(&x->gather_rays, (unsigned long long)(e - b) * (unsigned)x->rays);
+    atomic_fetch_add(&x->lost, lost);
+}
+
+typedef float v8f __attribute__((vector_size(32), aligned(4)));
+
+/* out[0..8 n8) = sum_q t[q] src_q[0..8 n8): one row of T times the current bounce. Built
+ * for AVX2 and for the baseline, picked at load time. */
+__attribute__((target_clones("avx2", "default")))
+static void row_gather(float *out, const float *base, const uint32_t *rc, const float *rv,
+                       uint32_t nent, uint32_t nch, uint32_t ch, size_t stride, uint32_t n8)
+{
+    v8f *o = (v8f *)out;
+    for (uint32_t k = 0; k < n8; k++)
+        o[k] = (v8f){0, 0, 0, 0, 0, 0, 0, 0};
+    for (uint32_t q = 0; q < nent; q++) {
+        const float tv = rv[(size_t)q * nch + ch];
+        const v8f *src = (const v8f *)(base + rc[q] * stride);
+        for (uint32_t k = 0; k < n8; k++)
+            o[k] += tv * src[k];
+    }
+}
+
+static void bounce_work(void *vctx, int tid, uint32_t b, uint32_t e)
+{
+    (void)tid;
+    tctx *x = vctx;
+    const uint32_t nc = x->nc, nlp = x->nlp, nch = x->nch;
+    for (uint32_t i = b; i < e; i++)
+        for (uint32_t ch = 0; ch < nch; ch++)
+            row_gather(&x->nxt[((size_t)ch * nc + i) * nlp], &x->cur[(size_t)ch * nc * nlp],
+                       x->row_c[i], x->row_v[i], x->row_n[i], nch, ch, nlp, nlp / 8);
+}
+
+/* Can anything occlude a luminaire point from a cache? Not when the model is a convex
+ * shell and every luminaire point lies on the inner side of every triangle plane. */
+static int needs_visibility(const bake_mesh *m, const lum_model *lm, uint32_t nlum, double eps)
+{
+    if ((double)m->ntris * m->nverts > 5e7)
+        return 1; /* too big to check cheaply: trace */
+    for (uint32_t t = 0; t < m->ntris; t++) {
+        const float *a = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
+        const float *b = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
+        const float *c = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
+        double n[3];
+        if (!(geom_tri_normal(a, b, c, n) > 0))
+            continue;
+        double lo = 0, hi = 0;
+        for (uint32_t v = 0; v < m->nverts; v++) {
+            const float *p = &m->verts[3 * (size_t)v];
+            double dd = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1] + (p[2] - a[2]) * n[2]);
+            lo = fmin(lo, dd);
+            hi = fmax(hi, dd);
+        }
+        if (lo < -eps && hi > eps)
+            return 1; /* not convex */
+        double side = hi > eps ? 1.0 : lo < -eps ? -1.0 : 0.0;
+        if (side == 0.0)
+            continue; /* everything lies in this plane: it cannot come between */
+        for (uint32_t j = 0; j < nlum; j++) {
+            const lum_model *l = &lm[j];
+            int np = l->type == LUX_LUM_AREA ? 4 : 1;
+            for (int q = 0; q < np; q++) {
+                double p[3];
+                double sw = (q & 1) ? 0.5 : -0.5, sh = (q & 2) ? 0.5 : -0.5;
+                for (int k = 0; k < 3; k++)
+                    p[k] = l->pos[k] + (np == 4 ? sw * l->width * l->c0[k] +
+                                                      sh * l->height * l->c90[k]
+                                                : 0.0);
+                double dd = ((p[0] - a[0]) * n[0] + (p[1] - a[1]) * n[1] + (p[2] - a[2]) * n[2]);
+                if (side * dd < -eps)
+                    return 1; /* a luminaire outside the shell */
+            }
+        }
+    }
+    return 0;
+}
+
+static void free_rows(tctx *x)
+{
+    if (x->row_c)
+        for (uint32_t i = 0; i < x->nc; i++) {
+            free(x->row_c[i]);
+            free(x->row_v[i]);
+        }
+    free(x->row_c);
+    free(x->row_v);
+    free(x->row_n);
+}
+
+static void cat_reason(lux_bake_info *info, const char *s)
+{
+    size_t n = strlen(info->reasons);
+    if (n > 0 && n + 2 < sizeof info->reasons) {
+        info->reasons[n++] = ';';
+        info->reasons[n++] = ' ';
+        info->reasons[n] = '\0';
+    }
+    size_t k = strlen(s);
+    if (n + k >= sizeof info->reasons)
+        k = sizeof info->reasons - 1 - n;
+    memcpy(info->reasons + n, s, k);
+    info->reasons[n + k] = '\0';
+}
+
+lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
+                         const lum_model *lm, const lux_luminaire *desc, uint32_t nlum,
+                         const xfer_opts *o, float **S_out, uint32_t *nch_out,
+                         lux_bake_info *info, xfer_stats *st, lux_diag *d)
+{
+    memset(st, 0, sizeof *st);
+    *S_out = NULL;
+    if (cs->n == 0 || nlum == 0)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, cs->n ? "no luminaires" : "no caches");
+    if (o->rays < 1 || o->threads < 1)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "rays and threads must be at least 1");
+    const int nt = o->threads;
+    tctx x;
+    memset(&x, 0, sizeof x);
+    x.m = m;
+    x.rt = rt;
+    x.cs = cs;
+    x.lm = lm;
+    x.desc = desc;
+    x.nlum = nlum;
+    x.nc = cs->n;
+    x.rays = o->rays;
+    x.seed = o->seed;
+    x.area_samples = o->area_samples > 0 ? o->area_samples : 256;
+    double diag = 0;
+    for (int k = 0; k < 3; k++)
+        diag += ((double)m->hi[k] - m->lo[k]) * ((double)m->hi[k] - m->lo[k]);
+    diag = sqrt(diag);
+    x.eps = (float)fmax(1e-5, 1e-4 * diag);
+    info->reasons[0] = '\0';
+
+    /* what the scene calls for */
+    int grey = 1, black = 1;
+    for (uint32_t s = 0; s < m->nsurfaces; s++) {
+        const float *r = m->surfaces[s].rho;
+        if (r[0] != r[1] || r[1] != r[2])
+            grey = 0;
+        if (r[0] > 0 || r[1] > 0 || r[2] > 0)
+            black = 0;
+    }
+    int grey_lum = 1;
+    for (uint32_t j = 0; j < nlum; j++)
+        if (desc[j].color[0] != desc[j].color[1] || desc[j].color[1] != desc[j].color[2])
+            grey_lum = 0;
+    x.nch = grey && grey_lum ? 1 : 3;
+    cat_reason(info, x.nch == 1 ? "1 channel: all materials and luminaires grey"
+                     : !grey ? "3 channels: coloured materials"
+                             : "3 channels: coloured luminaires");
+    x.vis = needs_visibility(m, lm, nlum, 1e-6 * diag + 1e-7);
+    cat_reason(info, x.vis ? "visibility traced: geometry can occlude"
+                           : "no visibility rays: convex shell with every luminaire inside");
+    st->visibility = x.vis;
+
+    const uint32_t nc = x.nc, nch = x.nch;
+    x.nlp = (nlum + 7) / 8 * 8;
+    const uint32_t nlp = x.nlp;
+    const size_t mS = (size_t)nch * nc * nlp; /* padded working layout */
+    float *S0 = calloc(mS, sizeof *S0);
+    x.unocc = calloc((size_t)nt * nlum, sizeof *x.unocc);
+    x.seen = calloc((size_t)nt * nlum, sizeof *x.seen);
+    if (S0 == NULL || x.unocc == NULL || x.seen == NULL) {
+        free(S0); free(x.unocc); free(x.seen);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
+    }
+    x.S0 = S0;
+    double t0 = now_s();
+    par_for(nt, nc, 16, direct_work, &x, o, "direct");
+    st->direct_s = now_s() - t0;
+    st->occlusion_rays = atomic_load(&x.occl_rays);
+    for (uint32_t j = 0; j < nlum; j++) {
+        double all = 0, seen = 0;
+        for (int t = 0; t < nt; t++) {
+            all += x.unocc[(size_t)t * nlum + j];
+            seen += x.seen[(size_t)t * nlum + j];
+        }
+        if (!(all > 0))
+            bake_warn(o->log, "luminaire %s: its light reaches no cache (aimed away from "
+                              "every surface?)", desc[j].name);
+        else if (!(seen > 0))
+            bake_warn(o->log, "luminaire %s: its light is blocked at every cache",
+                      desc[j].name);
+    }
+    free(x.unocc);
+    free(x.seen);
+
+    /* the Neumann series in [ch][i][j] layout */
+    float *Sacc = malloc(mS * sizeof *Sacc);
+    if (Sacc == NULL) {
+        free(S0);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
+    }
+    memcpy(Sacc, S0, mS * sizeof *Sacc);
+    const float *area = cs->area;
+    double total[3] = {0, 0, 0};
+    for (uint32_t ch = 0; ch < nch; ch++)
+        for (uint32_t i = 0; i < nc; i++)
+            for (uint32_t j = 0; j < nlum; j++)
+                total[ch] += (double)area[i] * Sacc[((size_t)ch * nc + i) * nlp + j];
+    int bounces = 0;
+    double last = 0;
+    lux_status rc = LUX_OK;
+    if (black) {
+        cat_reason(info, "0 bounces: every surface is black");
+    } else if (o->bounces == 0) {
+        cat_reason(info, "0 bounces: as requested");
+    } else {
+        /* T by gathering */
+        x.tri_n = malloc((size_t)m->ntris * 3 * sizeof *x.tri_n);
+        x.row_n = calloc(nc, sizeof *x.row_n);
+        x.row_c = calloc(nc, sizeof *x.row_c);
+        x.row_v = calloc(nc, sizeof *x.row_v);
+        x.acc = calloc((size_t)nt, sizeof *x.acc);
+        x.touched = calloc((size_t)nt, sizeof *x.touched);
+        x.mark = calloc((size_t)nt, sizeof *x.mark);
+        float rmax = 0;
+        for (uint32_t i = 0; i < nc; i++)
+            rmax = fmaxf(rmax, cs->c[i].r);
+        int ok = x.tri_n && x.row_n && x.row_c && x.row_v && x.acc && x.touched && x.mark &&
+                 cache_hash_init(&x.grid, 2 * rmax, nc) == LUX_OK;
+        for (int t = 0; ok && t < nt; t++) {
+            x.acc[t] = calloc((size_t)nc * nch, sizeof(float));
+            x.touched[t] = malloc((size_t)nc * sizeof(uint32_t));
+            x.mark[t] = calloc(nc, 1);
+            ok = x.acc[t] && x.touched[t] && x.mark[t];
+        }
+        if (ok) {
+            for (uint32_t t = 0; t < m->ntris; t++) {
+                const float *a = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
+                const float *b = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
+                const float *c = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
+                double n[3];
+                geom_tri_normal(a, b, c, n);
+                for (int k = 0; k < 3; k++)
+                    x.tri_n[3 * (size_t)t + (size_t)k] = (float)n[k];
+            }
+            x.cellc = malloc((size_t)nc * 3 * sizeof *x.cellc);
+            ok = x.cellc != NULL;
+            for (uint32_t i = 0; ok && i < nc; i++) {
+                cache_hash_insert(&x.grid, i, cs->c[i].p);
+                cache_hash_cell(&x.grid, cs->c[i].p, &x.cellc[3 * (size_t)i]);
+            }
+            t0 = now_s();
+            if (ok)
+                par_for(nt, nc, 8, gather_work, &x, o, "gather");
+            st->gather_s = now_s() - t0;
+            st->gather_rays = atomic_load(&x.gather_rays);
+            st->lost_hits = atomic_load(&x.lost);
+            ok = ok && !atomic_load(&x.oom);
+        }
+        free(x.cellc);
+        for (int t = 0; x.acc && t < nt; t++) {
+            free(x.acc[t]);
+            free(x.touched[t]);
+            free(x.mark[t]);
+        }
+        free(x.acc);
+        free(x.touched);
+        free(x.mark);
+        free(x.tri_n);
+        cache_hash_free(&x.grid);
+        float *cur = ok ? malloc(mS * sizeof *cur) : NULL;
+        float *nxt = ok ? malloc(mS * sizeof *nxt) : NULL;
+        if (!ok || cur == NULL || nxt == NULL) {
+            free(cur); free(nxt); free_rows(&x); free(S0); free(Sacc);
+            return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
+        }
+        for (uint32_t i = 0; i < nc; i++)
+            st->t_nnz += x.row_n[i];
+        memcpy(cur, S0, mS * sizeof *cur);
+        const int cap = o->bounces < 0 ? BOUNCE_CAP : o->bounces;
+        /* area-weighted energy of the last two bounces per (channel, luminaire), for the
+         * tail estimate when auto reaches the cap */
+        double *ecol = calloc((size_t)2 * nch * nlum, sizeof *ecol);
+        if (ecol == NULL) {
+            free(cur); free(nxt); free_rows(&x); free(S0); free(Sacc);
+            return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
+        }
+        double *eprev = ecol + (size_t)nch * nlum;
+        t0 = now_s();
+        for (int k = 0; k < cap; k++) {
+            x.cur = cur;
+            x.nxt = nxt;
+            xfer_opts quiet = *o;
+            quiet.progress = NULL;
+            par_for(nt, nc, 32, bounce_work, &x, &quiet, "bounces");
+            double add[3] = {0, 0, 0};
+            memcpy(eprev, ecol, (size_t)nch * nlum * sizeof *ecol);
+            memset(ecol, 0, (size_t)nch * nlum * sizeof *ecol);
+            for (uint32_t ch = 0; ch < nch; ch++)
+                for (uint32_t i = 0; i < nc; i++) {
+                    const float *row = &nxt[((size_t)ch * nc + i) * nlp];
+                    float *acc = &Sacc[((size_t)ch * nc + i) * nlp];
+                    double s = 0;
+                    for (uint32_t j = 0; j < nlum; j++) {
+                        s += row[j];
+                        acc[j] += row[j];
+                        ecol[(size_t)ch * nlum + j] += (double)area[i] * row[j];
+                    }
+                    add[ch] += (double)area[i] * s;
+                }
+            bounces++;
+            int small = 1;
+            last = 0;
+            for (uint32_t ch = 0; ch < nch; ch++) {
+                total[ch] += add[ch];
+                double f = total[ch] > 0 ? add[ch] / total[ch] : 0;
+                last = fmax(last, f);
+                if (f >= AUTO_STOP)
+                    small = 0;
+            }
+            float *tmp = cur;
+            cur = nxt;
+            nxt = tmp;
+            if (o->progress) /* total 0: a count, the end is not known in advance */
+                o->progress(o->progress_ctx, "bounce", (uint64_t)bounces, 0);
+            if (o->bounces < 0 && small)
+                break;
+        }
+        /* At the cap (very bright closed rooms: rho 0.99 needs ~230 bounces) the series is
+         * a power iteration that has settled: each further bounce is the last one scaled by
+         * q = e_K / e_(K-1), so the rest of the series is that bounce times q / (1 - q). */
+        double qmax = 0;
+        const int capped = o->bounces < 0 && last >= AUTO_STOP;
+        for (uint32_t ch = 0; capped && ch < nch; ch++)
+            for (uint32_t j = 0; j < nlum; j++) {
+                double e1 = ecol[(size_t)ch * nlum + j], e0 = eprev[(size_t)ch * nlum + j];
+                if (!(e0 > 0) || !(e1 > 0) || !(e1 < e0))
+                    continue;
+                double q = e1 / e0, f = q / (1 - q);
+                qmax = fmax(qmax, q);
+                for (uint32_t i = 0; i < nc; i++) {
+                    size_t at = ((size_t)ch * nc + i) * nlp + j;
+                    Sacc[at] += (float)(f * cur[at]);
+                }
+            }
+        free(ecol);
+        st->bounce_s = now_s() - t0;
+        free(cur);
+        free(nxt);
+        free_rows(&x);
+        char why[192];
+        if (capped) {
+            bake_warn(o->log, "bounces: the cap of %d was reached with the last bounce still "
+                              "adding %.2g %% of the total; the rest of the series is "
+                              "extrapolated (ratio per bounce up to %.4f)",
+                      BOUNCE_CAP, 100 * last, qmax);
+            snprintf(why, sizeof why, "%d bounces: auto, stopped at the cap (last added %.2g %%), "
+                     "tail extrapolated with ratio %.4f", bounces, 100 * last, qmax);
+        } else if (o->bounces < 0) {
+            snprintf(why, sizeof why, "%d bounces: auto, the last added %.2g %% < 0.1 %%",
+                     bounces, 100 * last);
+        } else {
+            snprintf(why, sizeof why, "%d bounces: as requested (the last added %.2g %%)",
+                     bounces, 100 * last);
+        }
+        cat_reason(info, why);
+    }
+    free(S0);
+    /* to the venue layout: column-major, row = ch * nc + i */
+    float *S = malloc((size_t)nch * nc * nlum * sizeof *S);
+    if (S == NULL) {
+        free(Sacc);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
+    }
+    const size_t m_rows = (size_t)nch * nc;
+    for (size_t r = 0; r < m_rows; r++)
+        for (uint32_t j = 0; j < nlum; j++)
+            S[(size_t)j * m_rows + r] = Sacc[r * nlp + j];
+    /* Entries below 1e-9 of their column's peak are float noise of the series (light
+     * leaking through a crack at 1e-12 lux); zero them so no cache's row consists only of
+     * values the .lpv cannot represent, which would make its recorded error meaningless. */
+    for (uint32_t j = 0; j < nlum; j++) {
+        float *col = &S[(size_t)j * m_rows], mx = 0;
+        for (size_t r = 0; r < m_rows; r++)
+            mx = fmaxf(mx, col[r]);
+        for (size_t r = 0; r < m_rows; r++)
+            if (col[r] < 1e-9f * mx)
+                col[r] = 0;
+    }
+    free(Sacc);
+    info->channels = nch;
+    info->bounces = (uint32_t)bounces;
+    info->last_bounce_energy = (float)last;
+    info->rays = (uint32_t)o->rays;
+    info->seed = o->seed;
+    *S_out = S;
+    *nch_out = nch;
+    return rc;
+}
