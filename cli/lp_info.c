@@ -6,10 +6,6 @@
 #include "../core/engine.h"
 #include "lp_util.h"
 
-/* The condition estimate comes with the solver (core/nnls.c), when the build has it. */
-#if ENGINE_NNLS_WEAK
-#pragma weak nnls_condest
-#endif
 
 int lp_cmd_info(int argc, char **argv)
 {
@@ -55,7 +51,7 @@ int lp_cmd_info(int argc, char **argv)
     printf("budget_ok %s\n", e.need.total <= e.budget ? "yes" : "no");
     printf("reasons %s\n", b->reasons[0] != '\0' ? b->reasons : "(none recorded)");
     double cond = 0;
-    if (engine_has_solver() && e.ws != NULL && e.m >= e.n &&
+    if (e.m >= e.n &&
         nnls_condest(e.ws, e.A, e.m, e.n, e.m, &cond) == LUX_OK)
         printf("cond_estimate %.6g\n", cond);
     else

@@ -135,11 +135,6 @@ int lp_cmd_solve(int argc, char **argv)
         return lux_exit_code(s);
     }
     int rc = LUX_EXIT_OK;
-    if (!engine_has_solver()) {
-        fprintf(stderr, "luxpaint solve: this build has no solver (core/nnls.c)\n");
-        rc = LUX_EXIT_USAGE;
-        goto done;
-    }
     int use_base = 0;
     if (look != NULL) {
         if ((s = look_read(look, &e.venue, e.x0, &d)) != LUX_OK) {

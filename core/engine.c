@@ -11,22 +11,6 @@
 size_t rnd_workspace_bytes(uint32_t width, uint32_t height, uint32_t ncaches)
     __attribute__((weak));
 
-/* The solver lives in core/nnls.c. Until that module is part of every build
- * (ENGINE_NNLS_WEAK, engine.h), the engine refers to it weakly and says "no solver in
- * this build" instead of failing to link. */
-#if ENGINE_NNLS_WEAK
-#pragma weak nnls_workspace_bytes
-#pragma weak nnls_workspace_init
-#pragma weak nnls_solve
-
-int engine_has_solver(void)
-{
-    return nnls_workspace_bytes != NULL && nnls_workspace_init != NULL && nnls_solve != NULL;
-}
-#else
-int engine_has_solver(void) { return 1; }
-#endif
-
 static uint64_t need(uint64_t bytes) { return bytes + 15; } /* arena_need at align 16 */
 
 lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz)
@@ -50,8 +34,7 @@ lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
         m * n > (1ull << 40))
         return LUX_ERANGE;
     sz->load = info->load_bytes;
-    if (engine_has_solver())
-        sz->solver = nnls_workspace_bytes((int)m, (int)n);
+    sz->solver = nnls_workspace_bytes((int)m, (int)n);
     sz->problem = need(m * n * sizeof(double)) + 4 * need(m * sizeof(double)) +
                   4 * need(n * sizeof(double));
     sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
@@ -109,7 +92,7 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
         e->A[i] = (double)v->S[i];
     for (size_t j = 0; j < n; j++)
         e->u[j] = 1.0;
-    if (engine_has_solver() && (s = nnls_workspace_init(&e->ws, &e->arena, e->m, e->n)) != LUX_OK)
+    if ((s = nnls_workspace_init(&e->ws, &e->arena, e->m, e->n)) != LUX_OK)
         goto oom;
     if ((s = tgt_set_init(&e->targets, &e->arena, v->ncaches, v->nchannels)) != LUX_OK ||
         (s = tgt_history_init(&e->history, &e->arena, v->ncaches, v->nchannels)) != LUX_OK)

@@ -18,12 +18,6 @@
 #include "targets.h"
 #include "venue.h"
 
-/* 1 while core/nnls.c is not yet in every build: the solver is linked weakly (and
- * engine_has_solver says whether it is there); 0 once it is. */
-#ifndef ENGINE_NNLS_WEAK
-#define ENGINE_NNLS_WEAK 1
-#endif
-
 #define ENGINE_BUDGET_DEFAULT (64ull << 20) /* when neither venue.ini nor --memory says */
 
 /* Renderer hook. When the linked program defines
@@ -72,7 +66,7 @@ typedef struct lux_engine {
     double *u;             /* (size n) upper bounds: 1 */
     double *x, *xq;        /* (size n) levels: solver's and quantised to the dimmers */
     double *x0;            /* (size n) warm start / starting look */
-    nnls_workspace *ws;    /* NULL when the build has no solver */
+    nnls_workspace *ws;    /* the solver's workspace */
     tgt_set targets;
     tgt_history history;
     char *text;            /* (size text_cap) targets-file text */
@@ -103,9 +97,6 @@ lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *
 /* Release the block (end of the program). Safe on a zeroed or stopped engine. */
 void engine_stop(lux_engine *e);
 
-/* Non-zero when the build links the solver (core/nnls.c). */
-int engine_has_solver(void);
-
 typedef struct engine_result {
     nnls_result nn;        /* the solver's own report (on the unquantised levels) */
     double mu;
@@ -120,7 +111,7 @@ typedef struct engine_result {
 /* Solve for the current targets (e->targets, with e->history when use_history) at mu:
  * fills e->b, e->w, e->x, e->xq, e->light. Unpainted caches aim at e->base when
  * use_base, else 0. warm: start from e->x0. Returns LUX_OK, LUX_ENOCONV (best levels and
- * result still filled), LUX_EINVAL (no solver, bad mu). Never allocates. */
+ * result still filled), LUX_EINVAL (bad mu). Never allocates. */
 lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base, int warm,
                         engine_result *r);
 

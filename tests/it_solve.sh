@@ -28,37 +28,30 @@ expect_grep '^budget_ok no$' "$out"
 expect_exit 1 $LUXPAINT info
 expect_exit 2 $LUXPAINT info missing.lpv
 
-solver=yes
-$LUXPAINT solve venue.lpv --targets roundtrip.ini -o probe.ini --state none >probe.out 2>&1
-if grep -q 'no solver' probe.out; then solver=no; fi
+# the round trip: levels within half a register step (square law: 1e-4) of the truth
+expect_exit 0 $LUXPAINT solve venue.lpv --targets roundtrip.ini -o look.ini
+for k in luminaires_used iterations time_ms objective residual_weighted \
+         residual_unweighted e_snr worst_miss_lux worst_miss_cache worst_miss_surface \
+         worst_miss_position quantisation_extra_error mu; do
+  expect_grep "^$k " "$out"
+done
+expect_grep '^luminaires_used 5$' "$out"
+expect_grep '^strokes 1$' "$out"
+worst=$(awk 'NR==FNR { t[$1] = $2; next }
+             /=/ && ($1 in t) { d = $3 - t[$1]; if (d < 0) d = -d; if (d > w) w = d }
+             END { printf "%.9f", w + 0 }' truth.txt look.ini)
+if awk "BEGIN { exit !($worst <= 0.000101) }"; then ok; else bad "round trip off by $worst"; fi
+n=$(grep -c ' = ' look.ini)
+[ "$n" -ge 6 ] && ok || bad "look.ini has $n level lines"
 
-if [ $solver = no ]; then
-  skip it_solve "no solver in this build (core/nnls.c): solve checks skipped"
-else
-  # the round trip: levels within half a register step (square law: 1e-4) of the truth
-  expect_exit 0 $LUXPAINT solve venue.lpv --targets roundtrip.ini -o look.ini
-  for k in luminaires_used iterations time_ms objective residual_weighted \
-           residual_unweighted e_snr worst_miss_lux worst_miss_cache worst_miss_surface \
-           worst_miss_position quantisation_extra_error mu; do
-    expect_grep "^$k " "$out"
-  done
-  expect_grep '^luminaires_used 5$' "$out"
-  expect_grep '^strokes 1$' "$out"
-  worst=$(awk 'NR==FNR { t[$1] = $2; next }
-               /=/ && ($1 in t) { d = $3 - t[$1]; if (d < 0) d = -d; if (d > w) w = d }
-               END { printf "%.9f", w + 0 }' truth.txt look.ini)
-  if awk "BEGIN { exit !($worst <= 0.000101) }"; then ok; else bad "round trip off by $worst"; fi
-  n=$(grep -c ' = ' look.ini)
-  [ "$n" -ge 6 ] && ok || bad "look.ini has $n level lines"
+# solve is repeatable: the same targets are no new stroke
+cp look.ini look1.ini
+expect_exit 0 $LUXPAINT solve venue.lpv --targets roundtrip.ini -o look.ini
+expect_grep '^strokes 1$' "$out"
+cmp -s look.ini look1.ini && ok || bad "a repeated solve changed the look"
 
-  # solve is repeatable: the same targets are no new stroke
-  cp look.ini look1.ini
-  expect_exit 0 $LUXPAINT solve venue.lpv --targets roundtrip.ini -o look.ini
-  expect_grep '^strokes 1$' "$out"
-  cmp -s look.ini look1.ini && ok || bad "a repeated solve changed the look"
-
-  # the mu sweep: 21 rows, one knee (or none said so), the look solved at it
-  cat >stage.ini <<'EOF'
+# the mu sweep: 21 rows, one knee (or none said so), the look solved at it
+cat >stage.ini <<'EOF'
 [target stage]
 surface = stage_floor
 illuminance = 300
@@ -67,62 +60,61 @@ surface = cyc
 luminance = 30
 importance = 2
 EOF
-  expect_exit 0 $LUXPAINT solve venue.lpv --targets stage.ini -o sweep.ini --mu-sweep --state none
-  rows=$(printf '%s\n' "$out" | grep -c '^sweep ')
-  [ "$rows" -eq 21 ] && ok || bad "sweep printed $rows rows"
-  knees=$(printf '%s\n' "$out" | grep -c '^sweep .* knee$')
-  if [ "$knees" -eq 1 ]; then
-    expect_grep '^mu_source knee of the sweep$' "$out"
-  else
-    expect_grep '^knee_mu n/a$' "$out"
-  fi
-  expect_exit 0 $LUXPAINT solve venue.lpv --targets stage.ini -o mu.ini --mu 0.5 --state none
-  expect_grep '^mu 0.5$' "$out"
-  expect_grep '^mu_source command line$' "$out"
-
-  # a colour target in the three-channel venue
-  printf '[target cyc]\nsurface = cyc\nilluminance = 80\ncolor = 1, 0.7, 0.5\n' >rgb.ini
-  expect_exit 0 $LUXPAINT solve venue3.lpv --targets rgb.ini -o rgb_look.ini --state none
-  expect_grep '^worst_miss_channel [rgb]$' "$out"
-
-  # bad targets: exit 2, FILE:LINE, nothing written
-  printf '[target a]\nilluminance = 10\nsurface = nosuch\n' >bad1.ini
-  printf '[target a]\nsurface = cyc\nilluminance = -3\n' >bad2.ini
-  printf '[target a]\nsurface = cyc\nilluminance = nan\n' >bad3.ini
-  printf '; nothing asked for\n' >bad4.ini
-  printf '[paint p]\nview = front\nstroke = 1, 2, 3, 4\n' >bad5.ini
-  expect_exit 2 $LUXPAINT solve venue.lpv --targets bad1.ini -o bad.ini
-  expect_grep "^bad1.ini:3: unknown surface 'nosuch'" "$out"
-  expect_exit 2 $LUXPAINT solve venue.lpv --targets bad2.ini -o bad.ini
-  expect_grep '^bad2.ini:3: illuminance must be zero or positive' "$out"
-  expect_exit 2 $LUXPAINT solve venue.lpv --targets bad3.ini -o bad.ini
-  expect_grep '^bad3.ini:3: illuminance must be a finite number' "$out"
-  expect_exit 2 $LUXPAINT solve venue.lpv --targets bad4.ini -o bad.ini
-  expect_grep '^bad4.ini:1: no targets' "$out"
-  [ ! -e bad.ini ] && ok || bad "a failed solve wrote bad.ini"
-  [ ! -e bad1.ini.state ] && ok || bad "a failed solve wrote a state file"
-
-  # a starting look made for another venue
-  printf '[meta]\nvenue = other\n[look]\nL00 = 0.5\n' >other.ini
-  expect_exit 2 $LUXPAINT solve venue.lpv --targets stage.ini --look other.ini -o bad.ini
-  expect_grep '^other.ini:[0-9]+: ' "$out"
-  [ ! -e bad.ini ] && ok || bad "a failed solve wrote bad.ini"
-  # strokes painted by `luxpaint paint` ([paint] sections) are relit and solved for
-  if $LUXPAINT paint --help >/dev/null 2>&1; then
-    printf '[target cyc]\nsurface = cyc\nilluminance = 50\n' >painted.ini
-    expect_exit 0 $LUXPAINT paint venue.lpv --view front --stroke 640,500,120,20 --targets painted.ini
-    expect_exit 0 $LUXPAINT solve venue.lpv --targets painted.ini -o painted_look.ini --memory 256M
-    expect_grep '^importance_history painter$' "$out"
-    n=$(printf '%s\n' "$out" | sed -n 's/^targeted_caches //p')
-    [ "${n:-0}" -gt 12 ] && ok || bad "painting added no targets to the 12 cyc caches ($n)"
-  else
-    skip it_solve "no painting in this build: [paint] solve check skipped"
-    expect_exit 2 $LUXPAINT solve venue.lpv --targets bad5.ini -o bad.ini
-    expect_grep '^bad5.ini:1: .*not supported in this build' "$out"
-  fi
-  # a look for this venue is accepted as the starting light
-  expect_exit 0 $LUXPAINT solve venue.lpv --targets stage.ini --look look1.ini -o start.ini --state none
+expect_exit 0 $LUXPAINT solve venue.lpv --targets stage.ini -o sweep.ini --mu-sweep --state none
+rows=$(printf '%s\n' "$out" | grep -c '^sweep ')
+[ "$rows" -eq 21 ] && ok || bad "sweep printed $rows rows"
+knees=$(printf '%s\n' "$out" | grep -c '^sweep .* knee$')
+if [ "$knees" -eq 1 ]; then
+  expect_grep '^mu_source knee of the sweep$' "$out"
+else
+  expect_grep '^knee_mu n/a$' "$out"
 fi
+expect_exit 0 $LUXPAINT solve venue.lpv --targets stage.ini -o mu.ini --mu 0.5 --state none
+expect_grep '^mu 0.5$' "$out"
+expect_grep '^mu_source command line$' "$out"
+
+# a colour target in the three-channel venue
+printf '[target cyc]\nsurface = cyc\nilluminance = 80\ncolor = 1, 0.7, 0.5\n' >rgb.ini
+expect_exit 0 $LUXPAINT solve venue3.lpv --targets rgb.ini -o rgb_look.ini --state none
+expect_grep '^worst_miss_channel [rgb]$' "$out"
+
+# bad targets: exit 2, FILE:LINE, nothing written
+printf '[target a]\nilluminance = 10\nsurface = nosuch\n' >bad1.ini
+printf '[target a]\nsurface = cyc\nilluminance = -3\n' >bad2.ini
+printf '[target a]\nsurface = cyc\nilluminance = nan\n' >bad3.ini
+printf '; nothing asked for\n' >bad4.ini
+printf '[paint p]\nview = front\nstroke = 1, 2, 3, 4\n' >bad5.ini
+expect_exit 2 $LUXPAINT solve venue.lpv --targets bad1.ini -o bad.ini
+expect_grep "^bad1.ini:3: unknown surface 'nosuch'" "$out"
+expect_exit 2 $LUXPAINT solve venue.lpv --targets bad2.ini -o bad.ini
+expect_grep '^bad2.ini:3: illuminance must be zero or positive' "$out"
+expect_exit 2 $LUXPAINT solve venue.lpv --targets bad3.ini -o bad.ini
+expect_grep '^bad3.ini:3: illuminance must be a finite number' "$out"
+expect_exit 2 $LUXPAINT solve venue.lpv --targets bad4.ini -o bad.ini
+expect_grep '^bad4.ini:1: no targets' "$out"
+[ ! -e bad.ini ] && ok || bad "a failed solve wrote bad.ini"
+[ ! -e bad1.ini.state ] && ok || bad "a failed solve wrote a state file"
+
+# a starting look made for another venue
+printf '[meta]\nvenue = other\n[look]\nL00 = 0.5\n' >other.ini
+expect_exit 2 $LUXPAINT solve venue.lpv --targets stage.ini --look other.ini -o bad.ini
+expect_grep '^other.ini:[0-9]+: ' "$out"
+[ ! -e bad.ini ] && ok || bad "a failed solve wrote bad.ini"
+# strokes painted by `luxpaint paint` ([paint] sections) are relit and solved for
+if $LUXPAINT paint --help >/dev/null 2>&1; then
+  printf '[target cyc]\nsurface = cyc\nilluminance = 50\n' >painted.ini
+  expect_exit 0 $LUXPAINT paint venue.lpv --view front --stroke 640,500,120,20 --targets painted.ini
+  expect_exit 0 $LUXPAINT solve venue.lpv --targets painted.ini -o painted_look.ini --memory 256M
+  expect_grep '^importance_history painter$' "$out"
+  n=$(printf '%s\n' "$out" | sed -n 's/^targeted_caches //p')
+  [ "${n:-0}" -gt 12 ] && ok || bad "painting added no targets to the 12 cyc caches ($n)"
+else
+  skip it_solve "no painting in this build: [paint] solve check skipped"
+  expect_exit 2 $LUXPAINT solve venue.lpv --targets bad5.ini -o bad.ini
+  expect_grep '^bad5.ini:1: .*not supported in this build' "$out"
+fi
+# a look for this venue is accepted as the starting light
+expect_exit 0 $LUXPAINT solve venue.lpv --targets stage.ini --look look1.ini -o start.ini --state none
 
 # over budget: refused before loading, exit 4, the message, nothing written
 expect_exit 4 $LUXPAINT solve small_budget.lpv --targets roundtrip.ini -o bad.ini
@@ -130,9 +122,7 @@ expect_grep '^small_budget.lpv: needs [0-9.]+ MiB, budget is [0-9.]+ MiB' "$out"
 [ ! -e bad.ini ] && ok || bad "an over-budget solve wrote bad.ini"
 expect_exit 4 $LUXPAINT solve venue.lpv --targets roundtrip.ini -o bad.ini --memory 1K
 expect_grep 'budget is 0.000977 MiB' "$out"
-if [ $solver = yes ]; then
-  expect_exit 0 $LUXPAINT solve small_budget.lpv --targets roundtrip.ini -o big.ini --memory 64M --state none
-fi
+expect_exit 0 $LUXPAINT solve small_budget.lpv --targets roundtrip.ini -o big.ini --memory 64M --state none
 
 # usage
 expect_exit 1 $LUXPAINT solve venue.lpv -o x.ini

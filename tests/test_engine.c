@@ -74,7 +74,7 @@ TEST(start_loads_converts_and_seals)
     /* sealed: nothing more can be taken */
     void *q = NULL;
     CHECK(arena_alloc(&e.arena, 8, 0, &q) == LUX_ESEALED);
-    CHECK(engine_has_solver() ? e.ws != NULL : e.ws == NULL);
+    CHECK(e.ws != NULL && e.need.solver == nnls_workspace_bytes(e.m, e.n));
     engine_stop(&e);
     CHECK(e.block == NULL);
     engine_stop(&e); /* twice is harmless */

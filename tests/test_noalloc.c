@@ -106,15 +106,14 @@ TEST(no_allocation_after_seal)
     CHECK(tgt_history_write(spath, e.venue.name, &e.history, &d) == LUX_OK);
     CHECK(tgt_history_read(spath, e.venue.name, &e.history, &d) == LUX_OK);
     long after_io = calls;
-    if (engine_has_solver()) {
-        engine_result r;
-        CHECK(engine_solve(&e, tr.solve.mu, 1, 0, 0, &r) == LUX_OK);
-        double sc = engine_mu_scale(&e, 1);
-        engine_sweep_row rows[9];
-        int knee;
-        CHECK(engine_mu_sweep(&e, sc * 1e-6, sc, 9, 1, 0, rows, &knee) == LUX_OK);
-        engine_light(&e, e.xq, e.light);
-    }
+    engine_result r;
+    CHECK(engine_solve(&e, tr.solve.mu, 1, 0, 0, &r) == LUX_OK);
+    CHECK(r.nn.iterations > 0); /* the solver really ran */
+    double sc = engine_mu_scale(&e, 1);
+    engine_sweep_row rows[9];
+    int knee;
+    CHECK(engine_mu_sweep(&e, sc * 1e-6, sc, 9, 1, 0, rows, &knee) == LUX_OK);
+    engine_light(&e, e.xq, e.light);
     long total = calls;
     counting = 0;
 
@@ -128,8 +127,6 @@ TEST(no_allocation_after_seal)
     remove(tpath);
     remove(spath);
     fx_free(&F);
-    if (!engine_has_solver())
-        fprintf(stderr, "note: no solver in this build; the solve part was not run\n");
 #endif
 }
 

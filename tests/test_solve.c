@@ -117,8 +117,6 @@ static double surface_rms(uint32_t s)
 
 TEST(round_trip_recovers_the_look)
 {
-    if (!engine_has_solver())
-        SKIP("no solver in this build (core/nnls.c)");
     if (!start(1)) {
         CHECK(0);
         return;
@@ -141,8 +139,6 @@ TEST(round_trip_recovers_the_look)
 
 TEST(round_trip_three_channels)
 {
-    if (!engine_has_solver())
-        SKIP("no solver in this build (core/nnls.c)");
     if (!start(3)) {
         CHECK(0);
         return;
@@ -166,8 +162,6 @@ TEST(round_trip_three_channels)
 
 TEST(importance_on_some_surfaces)
 {
-    if (!engine_has_solver())
-        SKIP("no solver in this build (core/nnls.c)");
     if (!start(1)) {
         CHECK(0);
         return;
@@ -198,8 +192,6 @@ TEST(importance_on_some_surfaces)
 
 TEST(raising_importance_lowers_that_surfaces_error)
 {
-    if (!engine_has_solver())
-        SKIP("no solver in this build (core/nnls.c)");
     if (!start(1)) {
         CHECK(0);
         return;
@@ -230,8 +222,6 @@ TEST(raising_importance_lowers_that_surfaces_error)
 
 TEST(raising_mu_lowers_the_solution_norm)
 {
-    if (!engine_has_solver())
-        SKIP("no solver in this build (core/nnls.c)");
     if (!start(1)) {
         CHECK(0);
         return;
@@ -274,8 +264,6 @@ TEST(raising_mu_lowers_the_solution_norm)
 
 TEST(history_equals_explicit_importance)
 {
-    if (!engine_has_solver())
-        SKIP("no solver in this build (core/nnls.c)");
     if (!start(1)) {
         CHECK(0);
         return;
@@ -306,8 +294,6 @@ TEST(history_equals_explicit_importance)
 
 TEST(quantisation_report)
 {
-    if (!engine_has_solver())
-        SKIP("no solver in this build (core/nnls.c)");
     if (!start(1)) {
         CHECK(0);
         return;
