@@ -53,7 +53,10 @@ static void print_quality(const lux_engine *e, const engine_result *r, double ms
     const lux_cache *ca = &e->venue.caches[c];
     printf("worst_miss_lux %.6g\n", q->worst_miss);
     printf("worst_miss_cache %u\n", c);
-    printf("worst_miss_surface %s\n", e->venue.surfaces[ca->surface].material);
+    const lux_surface *su = &e->venue.surfaces[ca->surface];
+    printf("worst_miss_surface %s\n", su->material);
+    if (su->group[0] != '\0')
+        printf("worst_miss_group %s\n", su->group);
     printf("worst_miss_position %.4g,%.4g,%.4g\n", (double)ca->p[0], (double)ca->p[1],
            (double)ca->p[2]);
     if (e->venue.nchannels == 3)
