@@ -124,6 +124,24 @@ expect_exit 4 $LUXPAINT solve venue.lpv --targets roundtrip.ini -o bad.ini --mem
 expect_grep 'budget is 0.000977 MiB' "$out"
 expect_exit 0 $LUXPAINT solve small_budget.lpv --targets roundtrip.ini -o big.ini --memory 64M --state none
 
+# the shipped sample venues: their targets files parse against their own bakes and solve
+if [ -x "$LUXBAKE" ] && [ -d "$LUX_ROOT/scenes" ]; then
+  for sc in meeting gallery; do
+    ini="$LUX_ROOT/scenes/$sc/venue.ini"
+    [ -f "$ini" ] || continue
+    if "$LUXBAKE" "$ini" -o "$sc.lpv" --rays 64 --threads 2 >/dev/null 2>&1; then
+      cp "$LUX_ROOT/scenes/$sc/targets.ini" "$sc-targets.ini"
+      expect_exit 0 $LUXPAINT solve "$sc.lpv" --targets "$sc-targets.ini" -o "$sc-look.ini"
+      expect_grep '^luminaires_used [1-9]' "$out"
+      expect_grep '^targeted_caches [1-9]' "$out"
+    else
+      bad "luxbake could not bake scenes/$sc"
+    fi
+  done
+else
+  skip it_solve "no luxbake or no scenes/: sample venues not solved"
+fi
+
 # usage
 expect_exit 1 $LUXPAINT solve venue.lpv -o x.ini
 expect_exit 1 $LUXPAINT solve venue.lpv --targets stage.ini -o x.ini --mu -1
