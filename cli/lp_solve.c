@@ -229,10 +229,15 @@ int lp_cmd_solve(int argc, char **argv)
     printf("importance_history %s\n", history_from);
     if (use_history)
         printf("strokes %u\n", e.history.strokes);
+    if (tr.solve.has_max_fixtures)
+        printf("# max_fixtures %ld is read but not applied yet (fixture caps: a later issue)\n",
+               tr.solve.max_fixtures);
     if (use_history && stroke) {
         lux_status sh = tgt_history_write(state, e.venue.name, &e.history, &d);
         if (sh != LUX_OK) {
             lp_report_diag(state, &d, sh);
+            fprintf(stderr, "luxpaint solve: %s is written; the importance history is not "
+                            "(pass --state FILE or --state none)\n", out);
             rc = lux_exit_code(sh);
             goto done;
         }
