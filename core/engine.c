@@ -42,11 +42,11 @@ lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
                   need(tgt_text_bytes(info->ncaches));
     if (render)
         sz->render = engine_render_bytes(info);
-    /* lpv_load gives its scratch back, so what follows it reuses that space: the peak
-     * is the larger of loading and of the venue plus everything else */
-    sz->extra = extra > 0 ? need(extra) : 0;
     if (extra > (1ull << 40))
         return LUX_ERANGE;
+    sz->extra = extra > 0 ? need(extra) : 0;
+    /* lpv_load gives its scratch back, so what follows it reuses that space: the peak
+     * is the larger of loading and of the venue plus everything else */
     uint64_t rest = sz->solver + sz->problem + sz->targets + sz->render + sz->extra;
     uint64_t after = info->persist_bytes + rest;
     sz->total = after > sz->load ? after : sz->load;
