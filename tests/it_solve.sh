@@ -49,6 +49,17 @@ cp look.ini look1.ini
 expect_exit 0 $LUXPAINT solve venue.lpv --targets roundtrip.ini -o look.ini
 expect_grep '^strokes 1$' "$out"
 cmp -s look.ini look1.ini && ok || bad "a repeated solve changed the look"
+[ -f roundtrip.ini.state ] && ok || bad "no state file next to the targets"
+# a changed target is the next stroke; a damaged state file is named, exit 2
+cp roundtrip.ini rt2.ini
+cp roundtrip.ini.state rt2.ini.state
+printf '[target cyc]\nsurface = cyc\nilluminance = 40\n' >>rt2.ini
+expect_exit 0 $LUXPAINT solve venue.lpv --targets rt2.ini -o rt2_look.ini
+expect_grep '^strokes 2$' "$out"
+printf 'garbage' >rt2.ini.state
+expect_exit 2 $LUXPAINT solve venue.lpv --targets rt2.ini -o rt3_look.ini
+expect_grep '^rt2.ini.state: ' "$out"
+[ ! -e rt3_look.ini ] && ok || bad "a failed solve wrote rt3_look.ini"
 
 # the mu sweep: 21 rows, one knee (or none said so), the look solved at it
 cat >stage.ini <<'EOF'
