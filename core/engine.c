@@ -2,6 +2,8 @@
  * block in engine_start; everything else is carved from the arena over it. */
 #include "engine.h"
 
+#include "dimmer.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -184,19 +186,13 @@ void engine_light(const lux_engine *e, const double *x, double *out)
 
 double engine_quantise(const lux_luminaire *l, double level, uint32_t *reg)
 {
-    double scale = l->scale != 0 ? (double)l->scale : 10000.0;
-    if (!(level > 0))
-        level = 0;
-    if (level > 1)
-        level = 1;
-    double control = l->curve == LUX_CURVE_SQUARE ? sqrt(level) : level;
-    double r = floor(control * scale + 0.5);
-    if (r > scale)
-        r = scale;
+    uint32_t scale = l->scale != 0 ? l->scale : DIMMER_DEFAULT_SCALE;
+    if (scale > 65535)
+        scale = 65535; /* a holding register's range, as dimmer_register clamps */
+    uint16_t r = dimmer_register(l->curve, scale, level);
     if (reg != NULL)
-        *reg = (uint32_t)r;
-    double c = r / scale;
-    return l->curve == LUX_CURVE_SQUARE ? c * c : c;
+        *reg = r;
+    return dimmer_output(l->curve, (double)r / scale);
 }
 
 double engine_mu_scale(const lux_engine *e, int use_history)

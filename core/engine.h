@@ -118,8 +118,9 @@ lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base,
 /* out (size m) := A x, the light levels x (size n) give, lux per row. */
 void engine_light(const lux_engine *e, const double *x, double *out);
 
-/* The level a dimmer can actually give: control = curve(level), register = round half
- * up of control * scale, back to light output. *reg (may be NULL) gets the register. */
+/* The level a dimmer can actually give: control = its law (core/dimmer) of level,
+ * register = round half up of control * scale (0: the default 10000), back to light
+ * output through the law's inverse. *reg (may be NULL) gets the register. */
 double engine_quantise(const lux_luminaire *l, double level, uint32_t *reg);
 
 /* One point of the mu trade-off curve. */

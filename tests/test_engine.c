@@ -5,6 +5,7 @@
  * a curve whose maximum curvature is known in closed form. */
 #include "harness.h"
 #include "venue_fixture.h"
+#include "../core/dimmer.h"
 #include "../core/engine.h"
 #include "../core/lpv.h"
 
@@ -207,6 +208,18 @@ TEST(quantise_round_half_up)
     l.curve = LUX_CURVE_LINEAR;
     CHECK_NEAR(engine_quantise(&l, 0.12345, &reg), 0.1235, 1e-15);
     CHECK(reg == 1235);
+    /* every law: the quantised level is a fixed point (it maps back to its register),
+     * and no level is further than half a register step of control from it */
+    for (uint32_t curve = 0; curve < DIMMER_NCURVES; curve++) {
+        l.curve = curve;
+        l.scale = 1000;
+        for (int k = 0; k <= 200; k++) {
+            double level = k / 200.0, q = engine_quantise(&l, level, &reg);
+            uint32_t again;
+            CHECK(engine_quantise(&l, q, &again) == q && again == reg);
+            CHECK(fabs(dimmer_control(curve, level) - reg / 1000.0) <= 0.5e-3 + 1e-12);
+        }
+    }
 }
 
 TEST(lcurve_knee_of_a_hyperbola)
