@@ -121,10 +121,11 @@ int lp_cmd_solve(int argc, char **argv)
     int use_history = strcmp(state, "none") != 0;
 
     /* painting needs its buffers reserved with everything else, before loading */
-    int want_paint = lp_solve_can_paint() && lp_solve_targets_paint(targets);
+    lp_paint_scan scan;
+    int want_paint = lp_solve_can_paint() && lp_solve_targets_paint(targets, &scan) > 0;
     if (want_paint) {
         opt.extra = lp_solve_paint_bytes;
-        opt.render = 1;
+        opt.extra_u = &scan;
     }
     solve_paint *painter = NULL;
     cfg_paint_hook hook = {NULL, NULL};
@@ -148,7 +149,7 @@ int lp_cmd_solve(int argc, char **argv)
         engine_light(&e, e.x0, e.base);
         use_base = 1;
     }
-    if (want_paint && (rc = lp_solve_paint_open(&painter, &e, use_base, targets, &hook)) != 0)
+    if (want_paint && (rc = lp_solve_paint_open(&painter, &e, &scan, use_base, targets, &hook)) != 0)
         goto done;
     cfg_targets_result tr;
     if ((s = cfg_targets_read_paint(targets, &e.venue, &e.targets, &tr, e.text, e.text_cap,

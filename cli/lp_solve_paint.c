@@ -12,21 +12,42 @@
 #endif
 #endif
 
-int lp_solve_targets_paint(const char *path)
+int lp_solve_targets_paint(const char *path, lp_paint_scan *sc)
 {
+    memset(sc, 0, sizeof *sc);
     FILE *f = fopen(path, "r");
     if (f == NULL)
         return 0;
-    char line[512];
-    int found = 0;
-    while (!found && fgets(line, sizeof line, f) != NULL) {
+    char line[1024];
+    int in_paint = 0;
+    while (fgets(line, sizeof line, f) != NULL) {
         const char *s = line;
         while (*s == ' ' || *s == '\t')
             s++;
-        found = strncmp(s, "[paint", 6) == 0;
+        if (*s == '[') {
+            in_paint = strncmp(s, "[paint", 6) == 0;
+            sc->sections += in_paint;
+            continue;
+        }
+        if (!in_paint)
+            continue;
+        if (strncmp(s, "png", 3) == 0) {
+            sc->image = 1;
+        } else if (strncmp(s, "stroke", 6) == 0 && (s = strchr(s, '=')) != NULL) {
+            /* X, Y, R, L groups separated by ';': the third number is the radius */
+            for (s++; *s != '\0';) {
+                double x, y, r;
+                if (sscanf(s, " %lf , %lf , %lf", &x, &y, &r) == 3 && r > sc->max_radius)
+                    sc->max_radius = r;
+                const char *semi = strchr(s, ';');
+                if (semi == NULL)
+                    break;
+                s = semi + 1;
+            }
+        }
     }
     fclose(f);
-    return found;
+    return sc->sections;
 }
 
 #ifdef LP_PAINT
@@ -55,39 +76,50 @@ int lp_solve_can_paint(void) { return 1; }
 /* The grid has at most 4 n + 64 cells (core/interp.h): start (cells + 1) and items (n). */
 static uint64_t grid_bound(uint32_t n) { return 4ull * (4ull * n + 65) + 4ull * n + 64; }
 
+/* G-buffer rows held at once: the widest stroke's span, the whole view for an image. */
+static uint32_t rows_for(const lp_paint_scan *sc)
+{
+    double rows = 2 * sc->max_radius + 3;
+    return sc->image || !(rows < ENGINE_RENDER_H) ? ENGINE_RENDER_H : (uint32_t)rows;
+}
+
 uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
 {
-    (void)u;
+    const lp_paint_scan *sc = u;
     uint64_t n = info->ncaches;
-    return arena_need((size_t)grid_bound(info->ncaches), 16) +
+    return arena_need(rnd_gbuffer_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H,
+                                                  info->ncaches), 16) +
+           arena_need(rpaint_bytes(ENGINE_RENDER_W, rows_for(sc), sc->image), 16) +
+           arena_need((size_t)grid_bound(info->ncaches), 16) +
            arena_need(paint_workspace_bytes(info->ncaches, PAINT_MAX_SAMPLES), 16) +
-           arena_need(rpaint_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H), 16) +
            2 * arena_need((size_t)n * sizeof(float), 16) + arena_need((size_t)n, 16);
 }
 
-int lp_solve_paint_open(solve_paint **out, lux_engine *e, int use_base,
-                        const char *targets_path, cfg_paint_hook *hook)
+int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *sc,
+                        int use_base, const char *targets_path, cfg_paint_hook *hook)
 {
     solve_paint *sp = &the_painter;
     memset(sp, 0, sizeof *sp);
     *out = sp;
     const lux_venue *v = &e->venue;
-    uint32_t n = v->ncaches;
+    uint32_t n = v->ncaches, rows = rows_for(sc);
     lux_diag d;
     memset(&d, 0, sizeof d);
-    if (e->extra == NULL || e->render_ws == NULL) {
+    if (e->extra == NULL) {
         fprintf(stderr, "luxpaint solve: painting memory was not reserved\n");
         return LUX_EXIT_BUDGET;
     }
     lux_arena a;
     arena_init(&a, e->extra, e->extra_bytes, 0);
     size_t gb = interp_grid_bytes(v->caches, n), wb = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
-    size_t pb = rpaint_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H);
-    void *gmem, *wmem, *pmem;
+    size_t pb = rpaint_bytes(ENGINE_RENDER_W, rows, sc->image);
+    size_t rb = rnd_gbuffer_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, n);
+    void *gmem, *wmem, *pmem, *rmem;
     lux_status s = LUX_OK;
     if (gb == 0 || gb > grid_bound(n))
         s = LUX_ERANGE;
-    if (s == LUX_OK && (s = arena_alloc(&a, gb, 16, &gmem)) == LUX_OK &&
+    if (s == LUX_OK && (s = arena_alloc(&a, rb, 16, &rmem)) == LUX_OK &&
+        (s = arena_alloc(&a, gb, 16, &gmem)) == LUX_OK &&
         (s = interp_grid_build(&sp->grid, v->caches, n, gmem, gb)) == LUX_OK &&
         (s = arena_alloc(&a, wb, 16, &wmem)) == LUX_OK &&
         (s = paint_work_init(&sp->work, n, PAINT_MAX_SAMPLES, wmem, wb)) == LUX_OK &&
@@ -99,13 +131,13 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, int use_base,
         fprintf(stderr, "luxpaint solve: painting buffers: %s\n", lux_strerror(s));
         return lux_exit_code(s);
     }
-    if ((s = rnd_open(&sp->rnd, ENGINE_RENDER_W, ENGINE_RENDER_H, n, e->render_ws,
-                      e->render_bytes, &d)) != LUX_OK) {
+    if ((s = rnd_open_gbuffer(&sp->rnd, ENGINE_RENDER_W, ENGINE_RENDER_H, n, rmem, rb, &d)) !=
+        LUX_OK) {
         fprintf(stderr, "luxpaint solve: cannot paint: %s\n", d.msg);
         return lux_exit_code(s);
     }
     sp->rnd_open = 1;
-    if ((s = rpaint_init(&sp->rp, &sp->rnd, ENGINE_RENDER_W, ENGINE_RENDER_H, pmem, pb, &d)) !=
+    if ((s = rpaint_init(&sp->rp, &sp->rnd, ENGINE_RENDER_W, rows, sc->image, pmem, pb, &d)) !=
         LUX_OK) {
         fprintf(stderr, "luxpaint solve: cannot paint: %s\n", d.msg);
         return lux_exit_code(s);
@@ -122,7 +154,7 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, int use_base,
     }
     sp->st.ncaches = n;
     sp->opts = paint_default_opts();
-    sp->opts.base_importance = TGT_V_DEFAULT;  /* the thesis' v and delta, as solve uses */
+    sp->opts.base_importance = TGT_V_DEFAULT; /* the thesis' v and delta, as solve uses */
     sp->opts.history = TGT_DELTA_DEFAULT;
     sp->env = rpaint_env(&sp->rp, &sp->work, &sp->grid, &sp->opts);
     snprintf(sp->dir, sizeof sp->dir, "%s", targets_path);
@@ -154,10 +186,10 @@ uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
     return 0;
 }
 
-int lp_solve_paint_open(solve_paint **sp, lux_engine *e, int use_base,
-                        const char *targets_path, cfg_paint_hook *hook)
+int lp_solve_paint_open(solve_paint **sp, lux_engine *e, const lp_paint_scan *sc,
+                        int use_base, const char *targets_path, cfg_paint_hook *hook)
 {
-    (void)e, (void)use_base, (void)targets_path;
+    (void)e, (void)sc, (void)use_base, (void)targets_path;
     *sp = NULL;
     *hook = (cfg_paint_hook){NULL, NULL};
     return 0;

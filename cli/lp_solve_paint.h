@@ -1,8 +1,10 @@
 /* Painting for luxpaint solve: [paint] sections in TARGETS.ini are relit through the
  * renderer's G-buffer (render/rpaint.h) and core/paint's stroke relighting, when this
- * build has the renderer. Memory: the renderer's workspace is the engine's render_ws;
- * the G-buffers, painter workspace, cache grid and painter state are one reservation in
- * the engine's arena (engine_opts.extra), sized from the header before loading. */
+ * build has the renderer. Memory: the G-buffer renderer, the rows of G-buffer the widest
+ * stroke spans (the whole view for a painted PNG), the painter's workspace, the cache
+ * grid and the painter's state are one reservation in the engine's arena
+ * (engine_opts.extra), sized from the header and a scan of the targets file before
+ * anything is loaded. Views are painted up to ENGINE_RENDER_W x ENGINE_RENDER_H. */
 #ifndef LUX_LP_SOLVE_PAINT_H
 #define LUX_LP_SOLVE_PAINT_H
 
@@ -14,18 +16,25 @@ typedef struct solve_paint solve_paint; /* opaque; lives in static storage */
 /* Non-zero when this build can paint (render/ linked). */
 int lp_solve_can_paint(void);
 
-/* Does the targets file hold a [paint] section? (a plain scan before start-up) */
-int lp_solve_targets_paint(const char *targets_path);
+typedef struct lp_paint_scan {
+    int sections;        /* [paint] sections */
+    double max_radius;   /* widest stroke, pixels */
+    int image;           /* some section paints a PNG */
+} lp_paint_scan;
 
-/* engine_opts.extra for painting (u unused). */
+/* What the targets file will paint (a plain scan before start-up; the parser checks the
+ * values later). Returns sc->sections. */
+int lp_solve_targets_paint(const char *targets_path, lp_paint_scan *sc);
+
+/* engine_opts.extra for painting; u is the lp_paint_scan. */
 uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u);
 
 /* After engine_start with that reservation: open the renderer, build the grid and the
  * painter's state (current light: e->base when use_base, else dark). *hook gets the
  * cfg_paint_hook to hand to cfg_targets_read_paint. Prints errors; returns an exit
  * status (0 ok). */
-int lp_solve_paint_open(solve_paint **sp, lux_engine *e, int use_base,
-                        const char *targets_path, cfg_paint_hook *hook);
+int lp_solve_paint_open(solve_paint **sp, lux_engine *e, const lp_paint_scan *sc,
+                        int use_base, const char *targets_path, cfg_paint_hook *hook);
 
 void lp_solve_paint_close(solve_paint *sp);
 

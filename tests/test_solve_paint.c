@@ -28,9 +28,9 @@ static uint8_t gimg[4 * GW * GW];
 static char last_image[1024];
 
 static lux_status top_down_gbuf(void *ctx, const lux_venue *v, const lux_view *view,
-                                paint_gbuf *out, lux_diag *d)
+                                uint32_t y0, uint32_t rows, paint_gbuf *out, lux_diag *d)
 {
-    (void)ctx, (void)view, (void)d;
+    (void)ctx, (void)view, (void)d, (void)y0, (void)rows; /* all rows, always */
     for (uint32_t y = 0; y < GW; y++)
         for (uint32_t x = 0; x < GW; x++) {
             size_t i = 4 * ((size_t)y * GW + x);
@@ -40,7 +40,8 @@ static lux_status top_down_gbuf(void *ctx, const lux_venue *v, const lux_view *v
             gnrm[i] = 0, gnrm[i + 1] = 0, gnrm[i + 2] = 1, gnrm[i + 3] = 0;
             grho[i] = grho[i + 1] = grho[i + 2] = rho, grho[i + 3] = 0;
         }
-    *out = (paint_gbuf){GW, GW, gpos, gnrm, grho};
+    *out = (paint_gbuf){.w = GW, .h = GW, .pos = gpos, .nrm = gnrm, .rho = grho, .y0 = 0,
+                        .rows = 0};
     return LUX_OK;
 }
 
