@@ -1,8 +1,10 @@
-/* LOOK.ini reading and writing: see look.h. Parsed with inih, whose return value is the
- * line of the first error; the handler keeps the first message. */
+/* LOOK.ini reading and writing: see look.h. Parsed with inih from a string (no FILE, no
+ * heap), whose return value is the line of the first error; the handler keeps the first
+ * message. */
 #include "look.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <ini.h>
 #include <math.h>
 #include <stdio.h>
@@ -57,6 +59,10 @@ static int on_entry(void *user, const char *section, const char *name, const cha
     return 1;
 }
 
+/* The text of one look file, in static storage: reading and writing a look makes no heap
+ * allocation (glibc's fopen would), so commands may do it after start-up. */
+static char look_text[LOOK_MAX_BYTES];
+
 lux_status look_read(const char *path, const lux_venue *v, double *levels, lux_diag *d)
 {
     unsigned char seen[(65536 + 7) / 8];
@@ -66,12 +72,32 @@ lux_status look_read(const char *path, const lux_venue *v, double *levels, lux_d
     for (uint32_t j = 0; j < v->nlum; j++)
         levels[j] = 0.0;
     look_ctx c = {v, levels, seen, (int)sizeof seen, 0, ""};
-    FILE *f = fopen(path, "r");
-    if (f == NULL)
+    int fd = open(path, O_RDONLY);
+    if (fd < 0)
         return lux_diag_set(d, errno == ENOENT ? LUX_ENOENT : LUX_EIO, 0, NULL,
                             "cannot open: %s", strerror(errno));
-    int line = ini_parse_file(f, on_entry, &c);
-    fclose(f);
+    size_t n = 0;
+    for (;;) {
+        ssize_t k = read(fd, look_text + n, sizeof look_text - 1 - n);
+        if (k < 0 && errno == EINTR)
+            continue;
+        if (k < 0) {
+            close(fd);
+            return lux_diag_set(d, LUX_EIO, 0, NULL, "read failed: %s", strerror(errno));
+        }
+        if (k == 0)
+            break;
+        n += (size_t)k;
+        if (n == sizeof look_text - 1) {
+            close(fd);
+            return lux_diag_set(d, LUX_ERANGE, 0, NULL, "larger than %d bytes", LOOK_MAX_BYTES - 1);
+        }
+    }
+    close(fd);
+    look_text[n] = '\0';
+    if (memchr(look_text, '\0', n) != NULL)
+        return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "not a text file (NUL byte)");
+    int line = ini_parse_string(look_text, on_entry, &c);
     if (line != 0)
         return lux_diag_set(d, LUX_EFORMAT, line, NULL, "%s",
                             c.msg[0] ? c.msg : "not an INI line");
@@ -97,21 +123,37 @@ lux_status look_write(const char *path, const lux_venue *v, const double *levels
         if (!(levels[j] >= 0 && levels[j] <= 1))
             return lux_diag_set(d, LUX_EINVAL, 0, NULL, "level %g of '%s' outside [0, 1]",
                                 levels[j], v->lum[j].name);
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "w");
-    if (f == NULL)
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot create %s: %s", tmp, strerror(errno));
-    int ok = fprintf(f, "[meta]\nvenue = %s\n\n[look]\n", v->name) > 0;
-    for (uint32_t j = 0; j < v->nlum && ok; j++) {
+    size_t n = 0, cap = sizeof look_text;
+    int k = snprintf(look_text, cap, "[meta]\nvenue = %s\n\n[look]\n", v->name);
+    n = (size_t)k;
+    for (uint32_t j = 0; j < v->nlum && n < cap; j++) {
         char num[40];
         fmt_level(num, sizeof num, levels[j]);
-        ok = fprintf(f, "%s = %s\n", v->lum[j].name, num) > 0;
+        k = snprintf(look_text + n, cap - n, "%s = %s\n", v->lum[j].name, num);
+        n += (size_t)k;
     }
-    ok = (fclose(f) == 0) && ok;
+    if (n >= cap)
+        return lux_diag_set(d, LUX_ERANGE, 0, NULL, "look larger than %d bytes", LOOK_MAX_BYTES);
+    char tmp[4096];
+    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
+    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0)
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot create %s: %s", tmp, strerror(errno));
+    size_t off = 0;
+    while (off < n) {
+        ssize_t w = write(fd, look_text + off, n - off);
+        if (w < 0 && errno == EINTR)
+            continue;
+        if (w <= 0)
+            break;
+        off += (size_t)w;
+    }
+    int ok = off == n && fsync(fd) == 0;
+    ok = (close(fd) == 0) && ok;
     if (!ok || rename(tmp, path) != 0) {
+        int e = errno;
         unlink(tmp);
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot write: %s", strerror(errno));
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot write: %s", strerror(e));
     }
     return LUX_OK;
 }

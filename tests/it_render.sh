@@ -32,19 +32,26 @@ expect_exit 0 $LUXPAINT render "$venue" --view door --size 40x30 --mode albedo -
 cp "$LUX_ROOT/scenes/meeting/targets.ini" "$T/targets.ini"
 expect_exit 2 $LUXPAINT paint "$venue" --view door --png "$T/small.png" --targets "$T/targets.ini"
 
-# paint -> solve -> measure at the painted spot
-expect_exit 0 $LUXPAINT render "$venue" --view door --probe 600,420 -o "$T/before.png"
+# paint -> solve -> measure at the painted spot: a spot on the table top under a dim look
+# (every panel at 0.3), painted twice as bright, with no other target competing for the
+# light; the panels can give it (at full they give more than 3x the dim light).
+printf '; only the painted stroke\n' >"$T/targets.ini"
+{ echo "[look]"; for k in 1 2 3 4 5 6; do echo "PANEL$k = 0.3"; done; } >"$T/dim.ini"
+expect_exit 0 $LUXPAINT render "$venue" --look "$T/dim.ini" --view door --probe 640,400 \
+  -o "$T/before.png"
 pt=$(printf '%s\n' "$out" | sed -n 's/^probe_point //p')
 nm=$(printf '%s\n' "$out" | sed -n 's/^probe_normal //p')
 before=$(printf '%s\n' "$out" | sed -n 's/^probe_luminance_cdm2 //p')
 if [ -z "$pt" ] || [ "$pt" = none ]; then
-  bad "no surface at pixel 600,420 of view door"
+  bad "no surface at pixel 640,400 of view door"
 else
   want=$(awk -v b="$before" 'BEGIN { printf "%g", (b > 1 ? 2 * b : 60) }')
-  expect_exit 0 $LUXPAINT paint "$venue" --view door --stroke "600,420,60,$want" \
-    --targets "$T/targets.ini"
+  expect_exit 0 $LUXPAINT paint "$venue" --view door --stroke "640,400,40,$want" \
+    --targets "$T/targets.ini" --look "$T/dim.ini"
   expect_grep "^caches [1-9]" "$out"
-  $LUXPAINT solve "$venue" --targets "$T/targets.ini" -o "$T/look.ini" >"$T/solve.out" 2>&1
+  # the dim look is the current light: what caches the stroke does not touch aim at
+  $LUXPAINT solve "$venue" --targets "$T/targets.ini" --look "$T/dim.ini" -o "$T/look.ini" \
+    >"$T/solve.out" 2>&1
   rc=$?
   if grep -q "not available in this build" "$T/solve.out"; then
     skip it_render_solve "luxpaint solve is not in this build"

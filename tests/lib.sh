@@ -5,10 +5,12 @@ ok()   { it_pass=$((it_pass + 1)); }
 bad()  { it_fail=$((it_fail + 1)); echo "check failed: $*" >&2; }
 skip() { it_skip=$((it_skip + 1)); echo "$1: skipped: $2" >&2; }
 # expect_exit CODE CMD...: run CMD, check its exit status; its output is in $out.
+# (helper variables start with _lib_ so they cannot clobber a script's own)
 expect_exit() {
-  want=$1; shift
-  out=$("$@" 2>&1); got=$?
-  if [ "$got" -eq "$want" ]; then ok; else bad "'$*' exited $got, expected $want: $out"; fi
+  _lib_want=$1; shift
+  out=$("$@" 2>&1); _lib_got=$?
+  if [ "$_lib_got" -eq "$_lib_want" ]; then ok; else
+    bad "'$*' exited $_lib_got, expected $_lib_want: $out"; fi
 }
 # expect_grep PATTERN TEXT: the text matches the extended regex.
 expect_grep() {
