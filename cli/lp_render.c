@@ -12,15 +12,7 @@
 #include "../render/rnd.h"
 #include "lp_rt.h"
 
-#if defined(__has_include)
-#if __has_include("../config/targets.h") && __has_include("../core/targets.h")
 #include "../config/targets.h"
-#define LP_HAVE_TARGETS 1
-#endif
-#endif
-#ifndef LP_HAVE_TARGETS
-#define LP_HAVE_TARGETS 0
-#endif
 
 static void usage(FILE *f)
 {
@@ -93,7 +85,6 @@ static size_t render_extra(const lpv_info *in, void *u)
            2 * arena_need(in->ncaches * sizeof(float), 16);
 }
 
-#if LP_HAVE_TARGETS
 /* Per-cache error (weighted miss as luminance) and importance from a targets file. */
 static int read_targets(lprt *r, const char *path, const float *E, float *err, float *imp)
 {
@@ -148,7 +139,6 @@ static int read_targets(lprt *r, const char *path, const float *E, float *err, f
     free(blk);
     return 0;
 }
-#endif
 
 int lp_cmd_render(int argc, char **argv)
 {
@@ -170,12 +160,6 @@ int lp_cmd_render(int argc, char **argv)
         fprintf(stderr, "luxpaint render: --mode %s needs --targets\n", a.mode);
         return LUX_EXIT_USAGE;
     }
-#if !LP_HAVE_TARGETS
-    if (a.targets != NULL) {
-        fprintf(stderr, "luxpaint render: --targets is not available in this build\n");
-        return LUX_EXIT_USAGE;
-    }
-#endif
     uint32_t w = 0, h = 0;
     if (a.size != NULL && view_parse_size(a.size, &w, &h, &d) != LUX_OK) {
         fprintf(stderr, "luxpaint render: --size: %s\n", d.msg);
@@ -278,15 +262,10 @@ int lp_cmd_render(int argc, char **argv)
         return lux_exit_code(s);
     }
     rc = lprt_levels(&r, a.look, 1.0, levels);
-#if LP_HAVE_TARGETS
     if (rc == 0)
         lprt_light(v, levels, E);
     if (rc == 0 && a.targets != NULL)
         rc = read_targets(&r, a.targets, E, err, imp);
-#else
-    if (rc == 0)
-        lprt_light(v, levels, E);
-#endif
     if (rc == 0) {
         rnd_frame f = {.mode = mode, .E = E, .err = err, .importance = imp, .levels = levels,
                        .fixed_exposure = fixed, .ev = ev};

@@ -1,16 +1,14 @@
-/* Painting for luxpaint solve: see lp_solve_paint.h. Without render/ (no
- * render/rpaint.h) every entry says "cannot paint" and solve refuses [paint]. */
+/* Painting for luxpaint solve: see lp_solve_paint.h. */
 #include "lp_solve_paint.h"
 
 #include <stdio.h>
 #include <string.h>
 
+#include "../core/interp.h"
+#include "../core/paint.h"
+#include "../render/rnd.h"
+#include "../render/rpaint.h"
 
-#if defined(__has_include)
-#if __has_include("../render/rpaint.h") && __has_include("../core/paint.h")
-#define LP_PAINT 1
-#endif
-#endif
 
 int lp_solve_targets_paint(const char *path, lp_paint_scan *sc)
 {
@@ -49,12 +47,6 @@ int lp_solve_targets_paint(const char *path, lp_paint_scan *sc)
     fclose(f);
     return sc->sections;
 }
-
-#ifdef LP_PAINT
-#include "../core/interp.h"
-#include "../core/paint.h"
-#include "../render/rnd.h"
-#include "../render/rpaint.h"
 
 struct solve_paint {
     rnd_ctx rnd;
@@ -176,25 +168,3 @@ void lp_solve_paint_close(solve_paint *sp)
     }
 }
 
-#else
-
-int lp_solve_can_paint(void) { return 0; }
-
-uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
-{
-    (void)info, (void)u;
-    return 0;
-}
-
-int lp_solve_paint_open(solve_paint **sp, lux_engine *e, const lp_paint_scan *sc,
-                        int use_base, const char *targets_path, cfg_paint_hook *hook)
-{
-    (void)e, (void)sc, (void)use_base, (void)targets_path;
-    *sp = NULL;
-    *hook = (cfg_paint_hook){NULL, NULL};
-    return 0;
-}
-
-void lp_solve_paint_close(solve_paint *sp) { (void)sp; }
-
-#endif

@@ -1,6 +1,6 @@
 /* Painting for luxpaint solve: [paint] sections in TARGETS.ini are relit through the
  * renderer's G-buffer (render/rpaint.h) and core/paint's stroke relighting, when this
- * build has the renderer. Memory: the G-buffer renderer, the rows of G-buffer the widest
+ * build has the renderer (every luxpaint build does). Memory: the G-buffer renderer, the rows of G-buffer the widest
  * stroke spans (the whole view for a painted PNG), the painter's workspace, the cache
  * grid and the painter's state are one reservation in the engine's arena
  * (engine_opts.extra), sized from the header and a scan of the targets file before

@@ -14,15 +14,7 @@
 
 #include "parse.h"
 
-#if defined(__has_include)
-#if __has_include("../core/paint.h")
 #include "../core/paint.h"
-#define CFG_HAVE_PAINT 1
-#endif
-#endif
-#ifndef CFG_HAVE_PAINT
-#define CFG_HAVE_PAINT 0
-#endif
 
 
 #define NAMES_MAX 16  /* surface names per [target] section */
@@ -498,7 +490,6 @@ lux_status cfg_targets_read_paint(const char *path, const lux_venue *v, tgt_set 
 lux_status cfg_paint_env_apply(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
                                lux_diag *d)
 {
-#if CFG_HAVE_PAINT
     const cfg_paint_glue *g = ctx;
     paint_stroke strokes[CFG_PAINT_STROKES_MAX];
     for (uint32_t k = 0; k < p->nstrokes; k++)
@@ -526,9 +517,4 @@ lux_status cfg_paint_env_apply(void *ctx, const lux_venue *v, const cfg_paint *p
                 LUX_OK)
             return lux_diag_set(d, s, 0, NULL, "painting gave cache %u a bad value", c);
     return LUX_OK;
-#else
-    (void)ctx, (void)v, (void)p, (void)t;
-    return lux_diag_set(d, LUX_EINVAL, 0, NULL,
-                        "painted targets are not supported in this build (no core/paint)");
-#endif
 }

@@ -12,15 +12,9 @@
 #include "../core/arena.h"
 #include "../core/targets.h"
 
-#if defined(__has_include)
-#if __has_include("../core/paint.h")
 #include "../core/interp.h"
 #include "../core/paint.h"
-#define HAVE_PAINT 1
-#endif
-#endif
 
-#ifdef HAVE_PAINT
 #define GW 64u
 
 static float gpos[4 * GW * GW], gnrm[4 * GW * GW], grho[4 * GW * GW];
@@ -57,13 +51,9 @@ static lux_status grey_image(void *ctx, const char *path, uint32_t w, uint32_t h
     *rgba = gimg;
     return LUX_OK;
 }
-#endif
 
 TEST(paint_sections_become_targets)
 {
-#ifndef HAVE_PAINT
-    SKIP("this build has no core/paint.h (painting lands with render/)");
-#else
     static fx_venue f;
     fx_build(&f, 8, 6, 1);
     uint32_t n = f.v.ncaches;
@@ -135,7 +125,6 @@ TEST(paint_sections_become_targets)
                           &hook, &d);
     CHECK(s != LUX_OK && d.line == 2);
     fx_free(&f);
-#endif
 }
 
 int main(void)
