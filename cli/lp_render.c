@@ -25,7 +25,8 @@ static void usage(FILE *f)
             "the venue (default: its first view), 1280x720 unless the view or --size says\n"
             "otherwise. Tone mapping: Reinhard's global operator with the log-average key,\n"
             "or a fixed exposure (--exposure EV, or the view's exposure =). OUT.pfm holds\n"
-            "linear luminance in cd/m2. error and importance need --targets. --probe X,Y\n"
+            "linear luminance in cd/m2. error and importance need --targets (its [target]\n"
+            "and [caches] parts; [paint] strokes are relit by solve). --probe X,Y\n"
             "prints the surface point, normal and luminance seen at pixel (X, Y).\n");
 }
 
@@ -85,6 +86,13 @@ static size_t render_extra(const lpv_info *in, void *u)
            2 * arena_need(in->ncaches * sizeof(float), 16);
 }
 
+static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
+                             lux_diag *d)
+{
+    (void)ctx, (void)v, (void)p, (void)t, (void)d;
+    return LUX_OK;
+}
+
 /* Per-cache error (weighted miss as luminance) and importance from a targets file. */
 static int read_targets(lprt *r, const char *path, const float *E, float *err, float *imp)
 {
@@ -114,8 +122,11 @@ static int read_targets(lprt *r, const char *path, const float *E, float *err, f
         free(blk);
         return lprt_fail(path, NULL, s);
     }
+    /* [paint] strokes are relit by solve from the light at the time they were painted;
+     * the error and importance views show the [target] and [caches] parts */
     cfg_targets_result res;
-    s = cfg_targets_read(path, v, &t, &res, buf, tb, &d);
+    cfg_paint_hook skip = {skip_paint, NULL};
+    s = cfg_targets_read_paint(path, v, &t, &res, buf, tb, &skip, &d);
     if (s != LUX_OK) {
         free(blk);
         return lprt_fail(path, &d, s);
