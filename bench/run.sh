@@ -21,6 +21,8 @@ for s in bench/bench_*.sh; do
   n=$((n + 1))
 done
 [ "$n" -gt 0 ] || echo "No benchmarks are built yet." >>"$tmp"
+sh bench/guide.sh "$tmp" >"$tmp.guide" && cat "$tmp.guide" >>"$tmp"
+rm -f "$tmp.guide"
 mv "$tmp" "$report"
 cat "$report"
 echo "bench: wrote $report" >&2
