@@ -8,9 +8,10 @@
 #include <time.h>
 
 #include "../core/ies.h"
+#include "candidates.h"
 #include "rt.h"
 
-enum { MAX_MATS = 1024, MAX_LUMS = 4096, MAX_VIEWS = 256 };
+enum { MAX_MATS = 1024, MAX_LUMS = 4096, MAX_VIEWS = 256, MAX_SETS = 256 };
 
 static double now_s(void)
 {
@@ -53,14 +54,17 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     vcfg_material *mats = calloc(MAX_MATS, sizeof *mats);
     vcfg_luminaire *lums = calloc(MAX_LUMS, sizeof *lums);
     lux_view *views = calloc(MAX_VIEWS, sizeof *views);
-    if (mats == NULL || lums == NULL || views == NULL) {
-        free(mats); free(lums); free(views);
+    vcfg_candidates *sets = calloc(MAX_SETS, sizeof *sets);
+    cand_gen gen = {0, NULL, NULL};
+    if (mats == NULL || lums == NULL || views == NULL || sets == NULL) {
+        free(mats); free(lums); free(views); free(sets);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     }
     venue_cfg_init(&cfg, mats, MAX_MATS, lums, MAX_LUMS, views, MAX_VIEWS);
+    venue_cfg_set_candidates(&cfg, sets, MAX_SETS);
     r->v.views = views;
     lux_status s = venue_ini_load(ini_path, &cfg, d);
-    if (s == LUX_OK && cfg.nlums == 0)
+    if (s == LUX_OK && cfg.nlums == 0 && cfg.ncands == 0 && !cfg.emissive)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no [luminaire] sections: nothing to bake");
     if (s != LUX_OK)
         goto out;
@@ -84,8 +88,24 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     if (s != LUX_OK)
         goto out;
 
+    /* candidate sets and emitters, and the memory they will take, before any ray */
+    const double spacing = p->spacing > 0 ? p->spacing : cfg.spacing;
+    s = cand_generate(&r->mesh, &cfg, spacing, p->seed, (uint32_t)cfg.nlums, &gen, d);
+    if (s == LUX_OK && (uint32_t)cfg.nlums + gen.n == 0)
+        s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no luminaires, candidates or emitters: "
+                                                 "nothing to bake");
+    if (s == LUX_OK && gen.n > 0) {
+        uint32_t ch = cand_channels(&r->mesh, gen.lum, gen.n);
+        for (int j = 0; j < cfg.nlums && ch == 1; j++)
+            ch = cand_channels(&r->mesh, &cfg.lums[j].l, 1);
+        s = cand_check_budget(ch, cand_estimate_caches(&r->mesh, spacing),
+                              (uint32_t)cfg.nlums + gen.n, gen.n, cfg.memory, 1, d);
+    }
+    if (s != LUX_OK)
+        goto out;
+
     /* luminaires */
-    const uint32_t nl = (uint32_t)cfg.nlums;
+    const uint32_t nl = (uint32_t)cfg.nlums + gen.n;
     r->v.lum = calloc(nl, sizeof *r->v.lum);
     r->lm = calloc(nl, sizeof *r->lm);
     r->ies = calloc(nl, sizeof *r->ies);
@@ -99,21 +119,31 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     uint32_t nlights = 0;
     for (uint32_t j = 0; j < nl; j++) {
         lux_luminaire *l = &r->v.lum[j];
-        *l = cfg.lums[j].l;
+        /* hung luminaires, then generated ones (their set gives the photometry source) */
+        const int32_t set = j < (uint32_t)cfg.nlums ? -1 : gen.set[j - (uint32_t)cfg.nlums];
+        const vcfg_luminaire *src = j < (uint32_t)cfg.nlums ? &cfg.lums[j]
+                                    : set >= 0 ? &cfg.cands[set].proto : NULL;
+        *l = j < (uint32_t)cfg.nlums ? cfg.lums[j].l : gen.lum[j - (uint32_t)cfg.nlums];
         const lux_ies *tab = NULL;
         if (l->type == LUX_LUM_IES) {
-            join_path(path, sizeof path, ini_path, cfg.lums[j].ies);
-            s = ies_load(path, &r->ies[j], d);
-            if (s != LUX_OK) {
-                snprintf(r->errfile, sizeof r->errfile, "%s", path);
-                free(lights);
-                goto out;
+            uint32_t first = j; /* a candidate set shares the table of its first member */
+            while (set >= 0 && first > (uint32_t)cfg.nlums &&
+                   gen.set[first - 1 - (uint32_t)cfg.nlums] == set)
+                first--;
+            if (first == j) {
+                join_path(path, sizeof path, ini_path, src->ies);
+                s = ies_load(path, &r->ies[j], d);
+                if (s != LUX_OK) {
+                    snprintf(r->errfile, sizeof r->errfile, "%s", path);
+                    free(lights);
+                    goto out;
+                }
             }
-            tab = &r->ies[j];
+            tab = &r->ies[first];
         }
         s = lum_model_init_up(&r->lm[j], l, tab, cfg.up);
         if (s != LUX_OK) {
-            s = lux_diag_set(d, LUX_EINVAL, cfg.lums[j].line, NULL,
+            s = lux_diag_set(d, LUX_EINVAL, src ? src->line : 0, NULL,
                              "luminaire %s: photometry refused (%s)", l->name,
                              lux_strerror(s));
             free(lights);
@@ -138,13 +168,15 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         free(lights);
         goto out;
     }
-    const double spacing = p->spacing > 0 ? p->spacing : cfg.spacing;
     cache_opts co = {spacing, 0, 0, p->seed, lights, nlights};
     double tp = now_s();
     r->import_s = tp - t0;
     s = caches_place(&r->mesh, &rt, &co, &r->cs, d);
     r->place_s = now_s() - tp;
     free(lights);
+    if (s == LUX_OK && gen.n > 0) /* the same check with the caches placed, before S0 */
+        s = cand_check_budget(cand_channels(&r->mesh, r->v.lum, nl), r->cs.n, nl, gen.n,
+                              cfg.memory, 0, d);
     if (s == LUX_OK) {
         xfer_opts xo;
         memset(&xo, 0, sizeof xo);
@@ -189,5 +221,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
 out:
     free(mats);
     free(lums);
+    free(sets);
+    cand_gen_free(&gen);
     return s;
 }

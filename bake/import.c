@@ -64,7 +64,8 @@ static void copy_name(char dst[LUX_NAME_MAX], const char *src)
     dst[n] = '\0';
 }
 
-static uint32_t surface_of(builder *b, const char *mat, const char *group, const float kd[3])
+static uint32_t surface_of(builder *b, const char *mat, const char *group, const float kd[3],
+                           const float ke[3])
 {
     bake_mesh *m = b->m;
     for (uint32_t i = 0; i < m->nsurfaces; i++)
@@ -80,11 +81,23 @@ static uint32_t surface_of(builder *b, const char *mat, const char *group, const
     copy_name(s->group, group);
     for (int k = 0; k < 3; k++)
         s->rho[k] = kd[k];
+    if (!grow((void **)&m->emit_rgb, &m->emit_cap, m->nsurfaces + 1, 3 * sizeof(float)))
+        return UINT32_MAX;
+    float *e = &m->emit_rgb[3 * (size_t)m->nsurfaces];
+    for (int k = 0; k < 3; k++)
+        e[k] = isfinite(ke[k]) && ke[k] > 0 ? ke[k] : 0.0f;
+    s->emit = 0.2126f * e[0] + 0.7152f * e[1] + 0.0722f * e[2]; /* Rec. 709 luminance */
     return m->nsurfaces++;
 }
 
-static void mat_info(const struct aiMaterial *am, char name[LUX_NAME_MAX], float kd[3])
+static void mat_info(const struct aiMaterial *am, char name[LUX_NAME_MAX], float kd[3],
+                     float ke[3])
 {
+    struct aiColor4D e;
+    ke[0] = ke[1] = ke[2] = 0.0f; /* emission: MTL Ke, glTF emissiveFactor */
+    if (aiGetMaterialColor(am, AI_MATKEY_COLOR_EMISSIVE, &e) == aiReturn_SUCCESS) {
+        ke[0] = e.r; ke[1] = e.g; ke[2] = e.b;
+    }
     struct aiString s;
     if (aiGetMaterialString(am, AI_MATKEY_NAME, &s) == aiReturn_SUCCESS && s.length > 0)
         copy_name(name, s.data);
@@ -103,10 +116,10 @@ static void add_mesh(builder *b, const struct aiMesh *me, const struct aiMatrix4
 {
     bake_mesh *m = b->m;
     char mname[LUX_NAME_MAX], gname[LUX_NAME_MAX];
-    float kd[3];
-    mat_info(b->sc->mMaterials[me->mMaterialIndex], mname, kd);
+    float kd[3], ke[3];
+    mat_info(b->sc->mMaterials[me->mMaterialIndex], mname, kd, ke);
     copy_name(gname, group);
-    uint32_t surf = surface_of(b, mname, gname, kd);
+    uint32_t surf = surface_of(b, mname, gname, kd, ke);
     if (surf == UINT32_MAX || !grow((void **)&m->verts, &b->vcap, m->nverts + me->mNumVertices,
                                     3 * sizeof(float))) {
         b->st = lux_diag_set(b->d, LUX_ENOMEM, 0, NULL, "out of memory");
@@ -336,5 +349,6 @@ void import_free(bake_mesh *m)
     free(m->tris);
     free(m->tri_surface);
     free(m->surfaces);
+    free(m->emit_rgb);
     memset(m, 0, sizeof *m);
 }

@@ -27,6 +27,10 @@ typedef struct bake_mesh {
     uint32_t *tri_surface;                   /* (size ntris) */
     uint32_t nsurfaces; lux_surface *surfaces; /* (size nsurfaces) rho as in the model */
     float lo[3], hi[3];                      /* bounding box, m */
+    /* appended: emitted colour per surface (MTL Ke, glTF emissive), linear RGB taken as
+     * cd/m^2; surfaces[s].emit is its luminance. */
+    float *emit_rgb;                         /* (size 3*nsurfaces) */
+    uint32_t emit_cap;
 } bake_mesh;
 
 /* Import path (any format assimp reads), scaling coordinates by unit_m. Degenerate

@@ -9,9 +9,11 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "candidates.h"
 #include "parse.h"
 
-enum { SEC_NONE, SEC_VENUE, SEC_BAKE, SEC_MATERIAL, SEC_LUMINAIRE, SEC_OUTPUT, SEC_VIEW };
+enum { SEC_NONE, SEC_VENUE, SEC_BAKE, SEC_MATERIAL, SEC_LUMINAIRE, SEC_OUTPUT, SEC_VIEW,
+       SEC_CANDIDATES };
 
 /* Bits of the luminaire keys given, for "required" and "does not apply" checks. */
 enum {
@@ -40,6 +42,8 @@ typedef struct parser {
     int last_header;              /* line of the last [section] header read */
     int header_pending;           /* a header was read since the last key */
     int view_line[256];           /* header line of each [view] (0 past 256) */
+    int finishing_set;            /* finish_luminaire runs on a [candidates] prototype */
+    int cand_hdr[256], ncand_hdr; /* header lines of [candidates] (empty ones get no keys) */
     /* reader state */
     FILE *f;
     const char *text;
@@ -59,20 +63,21 @@ static int fail(parser *p, lux_status s, const char *fmt, const char *a, const c
  * without keys, which inih never reports) is an error too. */
 static void check_header(parser *p, const char *h)
 {
-    static const char *kinds[] = {"venue", "bake", "output", "material", "luminaire", "view"};
+    static const char *kinds[] = {"venue", "bake", "output", "material", "luminaire", "view",
+                                  "candidates"};
     while (*h == ' ' || *h == '\t')
         h++;
     size_t n = strcspn(h, " \t]");
     for (size_t i = 0; i < sizeof kinds / sizeof kinds[0]; i++)
-        if (strlen(kinds[i]) == n && strncmp(h, kinds[i], n) == 0)
+        if (strlen(kinds[i]) == n && strncmp(h, kinds[i], n) == 0) {
+            if (i == 6 && p->ncand_hdr < 256)
+                p->cand_hdr[p->ncand_hdr++] = p->line;
             return;
+        }
     char name[64];
     size_t k = strcspn(h, "]\r\n");
     snprintf(name, sizeof name, "%.*s", (int)(k < 60 ? k : 60), h);
-    if (n == 10 && strncmp(h, "candidates", n) == 0)
-        fail(p, LUX_EINVAL, "[%s]: candidate sets are not supported yet", name, NULL);
-    else
-        fail(p, LUX_EINVAL, "unknown section [%s]", name, NULL);
+    fail(p, LUX_EINVAL, "unknown section [%s]", name, NULL);
 }
 
 /* Line readers: inih asks for at most num bytes; a chunk that does not end the line means
@@ -129,6 +134,41 @@ static char *read_text(char *str, int num, void *stream)
 
 static int name_eq(const char *a, const char *b) { return strcmp(a, b) == 0; }
 
+static void luminaire_defaults(vcfg_luminaire *v, const char *name, int line, uint32_t reg)
+{
+    memset(v, 0, sizeof *v);
+    snprintf(v->l.name, sizeof v->l.name, "%s", name);
+    v->line = line;
+    v->l.color[0] = v->l.color[1] = v->l.color[2] = 1.0f;
+    v->l.unit_id = 1;
+    v->l.reg = reg;
+    v->l.curve = LUX_CURVE_LINEAR;
+    v->l.scale = 10000;
+    v->l.candidate_set = -1;
+}
+
+/* [candidates NAME]: a new set; its photometry goes to proto like a [luminaire]. */
+static int begin_candidates(parser *p, const char *name)
+{
+    venue_cfg *c = p->cfg;
+    for (int i = 0; i < c->ncands; i++)
+        if (name_eq(c->cands[i].name, name))
+            return fail(p, LUX_EINVAL, "candidates %s given twice", name, NULL);
+    if (c->ncands >= c->cands_cap)
+        return fail(p, c->cands_cap ? LUX_ERANGE : LUX_EINVAL,
+                    c->cands_cap ? "too many [candidates] sections"
+                                                : "[candidates] sets are not read here", NULL,
+                    NULL);
+    vcfg_candidates *cs = &c->cands[c->ncands];
+    memset(cs, 0, sizeof *cs);
+    snprintf(cs->name, sizeof cs->name, "%s", name);
+    cs->line = p->header_line;
+    luminaire_defaults(&cs->proto, name, p->header_line, 0);
+    cs->proto.l.candidate_set = c->ncands;
+    p->index = c->ncands++;
+    return 1;
+}
+
 /* Start a new section: classify it and check for duplicates. */
 static int begin_section(parser *p, const char *section)
 {
@@ -162,8 +202,8 @@ static int begin_section(parser *p, const char *section)
         p->kind = SEC_LUMINAIRE;
     } else if (arg != NULL && *arg && name_eq(word, "view")) {
         p->kind = SEC_VIEW;
-    } else if (name_eq(word, "candidates")) {
-        return fail(p, LUX_EINVAL, "[%s]: candidate sets are not supported yet", section, NULL);
+    } else if (arg != NULL && *arg && name_eq(word, "candidates")) {
+        p->kind = SEC_CANDIDATES;
     } else {
         return fail(p, LUX_EINVAL, "unknown section [%s]", section, NULL);
     }
@@ -188,22 +228,15 @@ static int begin_section(parser *p, const char *section)
         m->rho[0] = -1.0f; /* required */
         m->line = p->header_line;
         p->index = c->nmats++;
+    } else if (p->kind == SEC_CANDIDATES) {
+        return begin_candidates(p, name);
     } else if (p->kind == SEC_LUMINAIRE) {
         for (int i = 0; i < c->nlums; i++)
             if (name_eq(c->lums[i].l.name, name))
                 return fail(p, LUX_EINVAL, "luminaire %s given twice", name, NULL);
         if (c->nlums >= c->lums_cap)
             return fail(p, LUX_ERANGE, "too many [luminaire] sections", NULL, NULL);
-        vcfg_luminaire *v = &c->lums[c->nlums];
-        memset(v, 0, sizeof *v);
-        memcpy(v->l.name, name, sizeof name);
-        v->line = p->header_line;
-        v->l.color[0] = v->l.color[1] = v->l.color[2] = 1.0f;
-        v->l.unit_id = 1;
-        v->l.reg = (uint32_t)c->nlums;
-        v->l.curve = LUX_CURVE_LINEAR;
-        v->l.scale = 10000;
-        v->l.candidate_set = -1;
+        luminaire_defaults(&c->lums[c->nlums], name, p->header_line, (uint32_t)c->nlums);
         p->index = c->nlums++;
     } else {
         for (int i = 0; i < c->nviews; i++)
@@ -292,6 +325,13 @@ static int key_venue(parser *p, const char *key, const char *val)
             c->up = 2;
         else
             return bad_value(p, key, "expected x, y or z");
+    } else if (name_eq(key, "emissive")) {
+        if (name_eq(val, "luminaires"))
+            c->emissive = 1;
+        else if (name_eq(val, "off"))
+            c->emissive = 0;
+        else
+            return bad_value(p, key, "expected luminaires or off");
     } else if (name_eq(key, "memory")) {
         if (parse_bytes(val, &c->memory) != LUX_OK || c->memory == 0)
             return bad_value(p, key, "expected a size such as 64M");
@@ -324,9 +364,8 @@ static int key_bake(parser *p, const char *key, const char *val)
     return 1;
 }
 
-static int key_luminaire(parser *p, const char *key, const char *val)
+static int key_luminaire(parser *p, vcfg_luminaire *v, const char *key, const char *val)
 {
-    vcfg_luminaire *v = &p->cfg->lums[p->index];
     vcfg_luminaire *x = v;
     lux_luminaire *l = &v->l;
     double t;
@@ -418,9 +457,21 @@ static int key_luminaire(parser *p, const char *key, const char *val)
             return bad_value(p, key, "expected a register value in 1..65535");
         l->scale = (uint32_t)n;
     } else {
-        return fail(p, LUX_EINVAL, "unknown key '%s' in [luminaire]", key, NULL);
+        return fail(p, LUX_EINVAL, "unknown key '%s' in [%s]", key,
+                    p->kind == SEC_CANDIDATES ? "candidates" : "luminaire");
     }
     return 1;
+}
+
+/* A [candidates] key: the set's own keys, else a photometry key of its prototype. */
+static int key_candidates(parser *p, const char *key, const char *val)
+{
+    char why[160];
+    vcfg_candidates *c = &p->cfg->cands[p->index];
+    int r = cand_key(c, key, val, why, sizeof why);
+    if (r < 0)
+        return fail(p, LUX_EINVAL, "%s%s", why, NULL);
+    return r > 0 ? 1 : key_luminaire(p, &c->proto, key, val);
 }
 
 static int key_view(parser *p, const char *key, const char *val)
@@ -486,7 +537,8 @@ static int handler(void *user, const char *section, const char *key, const char 
             return bad_value(p, key, "too long");
         return 1;
     case SEC_VIEW: return key_view(p, key, val);
-    case SEC_LUMINAIRE: return key_luminaire(p, key, val);
+    case SEC_LUMINAIRE: return key_luminaire(p, &p->cfg->lums[p->index], key, val);
+    case SEC_CANDIDATES: return key_candidates(p, key, val);
     default: return 0;
     }
 }
@@ -503,6 +555,10 @@ static lux_status at_line(parser *p, int line, const char *fmt, const char *name
 {
     char msg[256];
     snprintf(msg, sizeof msg, fmt, name, what);
+    const char *lead = "luminaire ";
+    if (p->finishing_set && strncmp(msg, lead, strlen(lead)) == 0) /* say what it is */
+        return lux_diag_set(p->d, LUX_EINVAL, line, NULL, "candidates %s",
+                            msg + strlen(lead));
     return lux_diag_set(p->d, LUX_EINVAL, line, NULL, "%s", msg);
 }
 
@@ -616,6 +672,27 @@ static lux_status finish(parser *p)
         if (s != LUX_OK)
             return s;
     }
+    for (int h = 0; h < p->ncand_hdr; h++) { /* a header inih never reported */
+        int seen = 0;
+        for (int i = 0; i < c->ncands; i++)
+            seen |= c->cands[i].line == p->cand_hdr[h];
+        if (!seen)
+            return lux_diag_set(p->d, LUX_EINVAL, p->cand_hdr[h], NULL,
+                                "[candidates] section without keys: give surface, points or "
+                                "line, spacing and a type");
+    }
+    for (int i = 0; i < c->ncands; i++) {
+        vcfg_candidates *cs = &c->cands[i];
+        cs->proto.given |= K_POS; /* positions come at bake time */
+        cs->proto.aim_kind = 2;   /* checked as down; the set's aim rule wins later */
+        lux_status s = cand_finish(cs, p->d);
+        p->finishing_set = 1;
+        if (s == LUX_OK)
+            s = finish_luminaire(p, &cs->proto);
+        p->finishing_set = 0;
+        if (s != LUX_OK)
+            return s;
+    }
     for (int i = 0; i < c->nviews; i++) {
         lux_view *v = &c->views[i];
         if (isnan(v->eye[0]) || isnan(v->target[0]))
@@ -642,7 +719,8 @@ void venue_cfg_init(venue_cfg *cfg, vcfg_material *mats, int mats_cap, vcfg_lumi
 static lux_status run(parser *p, ini_reader reader)
 {
     venue_cfg *c = p->cfg;
-    c->nmats = c->nlums = c->nviews = 0;
+    c->nmats = c->nlums = c->nviews = c->ncands = 0;
+    c->emissive = 0;
     c->name[0] = c->model[0] = c->output_to[0] = '\0';
     c->unit_m = 1.0;
     c->up = 1;

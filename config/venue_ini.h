@@ -1,8 +1,9 @@
 /* venue.ini (DESIGN.md "File contracts"): the venue, bake parameters, material overrides,
  * luminaires with their patch, the default output and views. Parsed with inih; every value
  * strictly (config/parse.h). Unknown sections or keys, duplicates, missing required keys and
- * out-of-range values are errors with the line in the diag. [candidates NAME] is refused
- * ("not supported yet") rather than skipped, so a bake never silently drops fixtures.
+ * out-of-range values are errors with the line in the diag. [candidates NAME] sets are
+ * parsed by config/candidates.h (refused unless the caller gave room for them, so a bake
+ * never silently drops fixtures).
  * The caller owns all storage: the section arrays and their capacities are handed in. */
 #ifndef LUX_VENUE_INI_H
 #define LUX_VENUE_INI_H
@@ -47,6 +48,9 @@ typedef struct venue_cfg {
     vcfg_material *mats;  int nmats,  mats_cap;   /* caller-owned (size mats_cap) */
     vcfg_luminaire *lums; int nlums,  lums_cap;   /* caller-owned (size lums_cap) */
     lux_view *views;      int nviews, views_cap;  /* caller-owned (size views_cap) */
+    /* appended for candidate sets and emissive materials (config/candidates.h) */
+    struct vcfg_candidates *cands; int ncands, cands_cap; /* caller-owned (size cands_cap) */
+    int emissive;                 /* [venue] emissive = luminaires: 1; off (default): 0 */
 } venue_cfg;
 
 /* Point cfg at the caller's arrays and zero the counts. */

@@ -99,7 +99,7 @@ bad_case key "key.ini:17: unknown key 'beem' in \[luminaire\]"
 bad_case sect "sect.ini:19: unknown section \[lights\]"
 
 { good; printf '[candidates grid]\nspacing = 1\n'; } >"$d/cand.ini"
-bad_case cand "cand.ini:19: .*not supported yet"
+bad_case cand "cand.ini:19: candidates grid: give surface, points or line"
 
 good | sed 's/^\[material wall\]/[material nosuch]/' >"$d/mat.ini"
 bad_case mat "mat.ini:10: material nosuch is not in the model"

@@ -79,7 +79,7 @@ TEST(refusals_name_the_line)
         {"[venue]\nmodel = m.obj\n[material x]\nreflectance = -0.1, 0.2, 0.3\n", 4, "outside"},
         {"[venue]\nmodel = m.obj\ncolour = 1\n", 3, "unknown key 'colour'"},
         {"[venue]\nmodel = m.obj\n\n[stage]\nx = 1\n", 4, "unknown section [stage]"},
-        {"[venue]\nmodel = m.obj\n[candidates c]\nspacing = 1\n", 3, "not supported yet"},
+        {"[venue]\nmodel = m.obj\n[candidates c]\nspacing = 1\n", 3, "not read here"},
         {"[venue]\nmodel = m.obj\nunit = furlong\n", 3, "expected m, cm"},
         {"[venue]\nmodel = m.obj\n[bake]\nrays = 10x\n", 4, "rays"},
         {"[venue]\nmodel = m.obj\n[bake]\nspacing = nan\n", 4, "spacing"},
@@ -97,7 +97,7 @@ TEST(refusals_name_the_line)
         {"[venue]\nname = x\n", 0, "model = is required"},
         {"[venue]\nmodel = m.obj\nthis line has no equals sign\n", 3, "key = value"},
         {"[venue]\nmodel = m.obj\n[lights]\n", 3, "unknown section [lights]"},
-        {"[venue]\nmodel = m.obj\n[candidates c]\n", 3, "not supported yet"},
+        {"[venue]\nmodel = m.obj\n[candidates c]\n", 3, "[candidates] section without keys"},
         {"[venue]\nmodel = m.obj\n[view v]\neye = 0,0,0\n", 3, "needs eye and target"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {

@@ -1,0 +1,56 @@
+/* Candidate luminaires made at bake time, before any ray is traced:
+ *  - [candidates NAME] sets (config/candidates.h): on surfaces by an area-proportional
+ *    Poisson-disk placement at the set's spacing (dart throwing over random points, so
+ *    no two candidates are closer than the spacing), lifted off the surface along the side
+ *    the aim rule faces; along a line at the spacing (centred between its ends); or at the
+ *    given points. Named SET.000, SET.001, ... in generation order, candidate_set = the
+ *    set's index, aim resolved (down, the side's normal, or towards a point).
+ *  - emissive materials ([venue] emissive = luminaires): every surface with emitted
+ *    luminance L (MTL Ke) is split into small Lambertian emitters over its front side
+ *    (triangle winding), one per patch of about the bake's cache spacing, each carrying
+ *    I0 = L * a for its share a of the area, so the flux sum is pi L A exactly. Named
+ *    emit.MATERIAL.000..., candidate_set -1 (preset lights, like hung ones).
+ * Also the memory check a bake makes before tracing: S takes channels x caches x
+ * luminaires x 4 bytes of the venue's `memory =` budget. */
+#ifndef LUX_BAKE_CANDIDATES_H
+#define LUX_BAKE_CANDIDATES_H
+
+#include <stdint.h>
+
+#include "../config/candidates.h"
+#include "../core/status.h"
+#include "../core/venue.h"
+#include "import.h"
+
+#define CAND_MAX_TOTAL 60000u /* generated luminaires per bake (the .lpv holds 65536) */
+
+typedef struct cand_gen {
+    uint32_t n;
+    lux_luminaire *lum;   /* (size n) heap; photometry as the set's prototype */
+    int32_t *set;         /* (size n) index of the candidate set, -1 for emitters */
+} cand_gen;
+
+/* Generate every set of cfg and, when cfg->emissive, the emitters of m. cache_spacing is
+ * the bake's (for emitter patches); seed makes placement reproducible; first_reg numbers
+ * the (unused) patch registers after the hung luminaires. Errors (LUX_EINVAL, with the
+ * set's header line): a surface name the model does not have, a set that makes no
+ * candidate, more than the set's max or than CAND_MAX_TOTAL, an aim point on a
+ * candidate; LUX_ENOMEM. */
+lux_status cand_generate(const bake_mesh *m, const venue_cfg *cfg, double cache_spacing,
+                         uint32_t seed, uint32_t first_reg, cand_gen *g, lux_diag *d);
+void cand_gen_free(cand_gen *g);
+
+/* Caches a placement at spacing gives over mesh m before it runs (no rays): the one-sided
+ * area over the area a Poisson-disk packing gives each cache (about 1.2 spacing^2 for
+ * dart throwing under the normal-aware distance, measured on the shipped venues). */
+uint32_t cand_estimate_caches(const bake_mesh *m, double spacing);
+
+/* Channels the bake will simulate: 3 when a surface or a luminaire is coloured. */
+uint32_t cand_channels(const bake_mesh *m, const lux_luminaire *lum, uint32_t nlum);
+
+/* S bytes = channels x ncaches x nlum x 4 against budget (bytes): LUX_EINVAL (exit 2)
+ * with "S needs N MiB ..., budget is M MiB" when over, naming what makes it large. */
+lux_status cand_check_budget(uint32_t channels, uint32_t ncaches, uint32_t nlum,
+                             uint32_t ncand, uint64_t budget, int estimated, lux_diag *d);
+
+#endif
