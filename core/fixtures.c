@@ -30,11 +30,12 @@ size_t fix_workspace_bytes(int m, int n)
     if (m < 1 || n < 1)
         return 0;
     size_t nn = (size_t)n, mm = (size_t)m;
-    return nnls_workspace_bytes(m, n) + arena_need(sizeof(fix_workspace), 64) +
+    return arena_need(sizeof(fix_workspace), 64) +
            5 * arr(nn, sizeof(double)) + arr(mm, sizeof(double)) + 2 * arr(nn, sizeof(int));
 }
 
-lux_status fix_workspace_init(fix_workspace **out, lux_arena *a, int m, int n)
+lux_status fix_workspace_init(fix_workspace **out, lux_arena *a, int m, int n,
+                              nnls_workspace *nnls)
 {
     *out = NULL;
     if (m < 1 || n < 1)
@@ -56,7 +57,8 @@ lux_status fix_workspace_init(fix_workspace **out, lux_arena *a, int m, int n)
         s = arena_alloc(a, nn * sizeof(int), 64, (void **)&ws->col);
     if (s == LUX_OK)
         s = arena_alloc(a, nn * sizeof(int), 64, (void **)&ws->pick);
-    if (s == LUX_OK)
+    ws->nnls = nnls;
+    if (s == LUX_OK && nnls == NULL)
         s = nnls_workspace_init(&ws->nnls, a, m, n);
     if (s == LUX_OK)
         *out = ws;

@@ -43,11 +43,14 @@ typedef struct fix_result {
 
 typedef struct fix_workspace fix_workspace; /* opaque, in the arena */
 
-/* Arena bytes for problems up to m x n (the NNLS workspace included). */
+/* Arena bytes for problems up to m x n, not counting the NNLS workspace (0 for bad sizes). */
 size_t fix_workspace_bytes(int m, int n);
 
-/* Take the workspace from the arena. Errors: LUX_ENOMEM, LUX_EINVAL. */
-lux_status fix_workspace_init(fix_workspace **ws, lux_arena *a, int m, int n);
+/* Take the workspace from the arena. nnls: a solver workspace for at least m x n to share
+ * (the engine's), or NULL to take one here as well (nnls_workspace_bytes(m, n) more).
+ * Errors: LUX_ENOMEM, LUX_EINVAL. */
+lux_status fix_workspace_init(fix_workspace **ws, lux_arena *a, int m, int n,
+                              nnls_workspace *nnls);
 
 /* Select and solve. p->A is taken as mutable (cast away) for the column permutation and is
  * bit-identical on return. x (size n) receives the levels; removed (size n) the columns

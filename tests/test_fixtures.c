@@ -63,9 +63,9 @@ static int setup(void)
         return 1;
     build();
     arena_init(&arena, block, sizeof block, 0);
-    if (fix_workspace_bytes(M, N) > sizeof block)
+    if (fix_workspace_bytes(M, N) + nnls_workspace_bytes(M, N) > sizeof block / 2)
         return 0;
-    return fix_workspace_init(&ws, &arena, M, N) == LUX_OK;
+    return fix_workspace_init(&ws, &arena, M, N, NULL) == LUX_OK;
 }
 
 /* The pool: 300 lx painted in a disc of radius R around (cx, cy), importance 1; the rest
