@@ -162,6 +162,12 @@ int main(int argc, char **argv)
     const xfer_stats *st = &r.st;
     printf("caches %u\n", r.v.ncaches);
     printf("luminaires %u\n", r.v.nlum);
+    uint32_t ncand = 0, nemit = 0; /* generated: candidate sets, emissive materials */
+    for (uint32_t j = 0; j < r.v.nlum; j++) {
+        ncand += r.v.lum[j].candidate_set >= 0;
+        nemit += r.v.lum[j].candidate_set < 0 && strncmp(r.v.lum[j].name, "emit.", 5) == 0;
+    }
+    printf("candidates %u\nemitters %u\n", ncand, nemit);
     printf("triangles %u\n", r.v.ntris);
     printf("channels %u\n", r.v.nchannels);
     printf("bounces %u\n", r.v.bake.bounces);
