@@ -83,8 +83,10 @@ cell() { # ROW NAME
     channels) key "$b" channels ;;
     cond) num "$(key "$i" cond_estimate)" "%.4g" ;;
     sparse) num "$(key "$i" s_density)" "%.3f" ;;
-    raw) c=$(key "$b" caches) l=$(key "$b" luminaires) ch=$(key "$b" channels)
-         [ "$c" = n/a ] && echo n/a || awk "BEGIN { printf \"%.2f MiB\", 4 * $ch * $c * $l / 1048576 }" ;;
+    raw) r=$(key "$i" s_raw_bytes) c=$(key "$b" caches) l=$(key "$b" luminaires) ch=$(key "$b" channels)
+         if [ "$r" != n/a ]; then awk "BEGIN { printf \"%.2f MiB\", $r / 1048576 }"
+         elif [ "$c" = n/a ]; then echo n/a
+         else awk "BEGIN { printf \"%.2f MiB\", 4 * $ch * $c * $l / 1048576 }"; fi ;;
     stored) num "$(key "$i" s_stored_bytes)" "%.0f" | awk '{ if ($1 == "n/a") print; else printf "%.2f MiB\n", $1 / 1048576 }' ;;
     bake) num "$(key "$b" time_ms)" "%.0f ms" ;;
     solve) num "$(key "$s" time_ms)" "%.1f ms" ;;
