@@ -116,7 +116,8 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         goto out;
     }
     r->v.nlum = nl;
-    uint32_t nlights = 0;
+    uint32_t nlights = 0, set_first = 0;
+    int32_t last_set = -2;
     for (uint32_t j = 0; j < nl; j++) {
         lux_luminaire *l = &r->v.lum[j];
         /* hung luminaires, then generated ones (their set gives the photometry source) */
@@ -124,12 +125,14 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         const vcfg_luminaire *src = j < (uint32_t)cfg.nlums ? &cfg.lums[j]
                                     : set >= 0 ? &cfg.cands[set].proto : NULL;
         *l = j < (uint32_t)cfg.nlums ? cfg.lums[j].l : gen.lum[j - (uint32_t)cfg.nlums];
+        if (set != last_set) { /* a set's members are contiguous */
+            last_set = set;
+            set_first = j;
+        }
         const lux_ies *tab = NULL;
         if (l->type == LUX_LUM_IES) {
-            uint32_t first = j; /* a candidate set shares the table of its first member */
-            while (set >= 0 && first > (uint32_t)cfg.nlums &&
-                   gen.set[first - 1 - (uint32_t)cfg.nlums] == set)
-                first--;
+            /* a candidate set shares the table of its first member */
+            const uint32_t first = set >= 0 ? set_first : j;
             if (first == j) {
                 join_path(path, sizeof path, ini_path, src->ies);
                 s = ies_load(path, &r->ies[j], d);

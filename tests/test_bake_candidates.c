@@ -152,6 +152,44 @@ TEST(ceiling_grid)
     bake_result_free(&r);
 }
 
+/* IES candidates share one table: an isotropic 100 cd LM-63 file at two points. */
+TEST(ies_points)
+{
+    room("");
+    put("room.obj", room_obj);
+    put("iso.ies", "IESNA:LM-63-2002\n[TEST] isotropic\nTILT=NONE\n"
+                   "1 -1 1 3 1 1 2 0 0 0\n1 1 0\n0 90 180\n0\n100 100 100\n");
+    put("ies.ini", "[venue]\nmodel = room.obj\n"
+                   "[candidates p]\npoints = 1.5,2.5,1; 4.5,2.5,3\ntype = ies\nies = iso.ies\n");
+    bake_result r;
+    lux_diag d;
+    if (bake("ies.ini", &r, &d, 0) != LUX_OK) {
+        CHECK(0);
+        bake_result_free(&r);
+        return;
+    }
+    const lux_venue *v = &r.v;
+    CHECK_EQ_INT(v->nlum, 2);
+    for (uint32_t j = 0; j < v->nlum && j < 2; j++)
+        CHECK_REL(v->lum[j].flux_lm, 4 * M_PI * 100, 1e-3);
+    int checked = 0;
+    for (uint32_t i = 0; i < v->ncaches; i++) {
+        const lux_cache *c = &v->caches[i];
+        if (c->n[1] < 0.99)
+            continue;
+        for (uint32_t j = 0; j < 2; j++) {
+            const lux_luminaire *l = &v->lum[j];
+            double dx = c->p[0] - l->pos[0], dy = c->p[1] - l->pos[1], dz = c->p[2] - l->pos[2];
+            double d2 = dx * dx + dy * dy + dz * dz;
+            CHECK_REL(v->S[(size_t)j * v->nchannels * v->ncaches + i],
+                      100.0 * (-dy / sqrt(d2)) / d2, 0.01); /* E = I cos / d^2 */
+        }
+        checked++;
+    }
+    CHECK(checked > 10);
+    bake_result_free(&r);
+}
+
 /* Illuminance at floor point (px, 0, pz) from a downward Lambertian square of luminance L
  * at height h spanning [x0, x1] x [z0, z1]: the integral of L cos_e cos_r / d^2 dA by the
  * midpoint rule on a 400 x 400 grid. */
@@ -276,6 +314,7 @@ int main(void)
     scratch();
     RUN(ceiling_grid);
     RUN(emissive_panel);
+    RUN(ies_points);
     RUN(bad_sets_refused_before_tracing);
     return TEST_DONE();
 }
