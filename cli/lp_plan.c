@@ -12,6 +12,7 @@
 
 #include "../config/look.h"
 #include "../core/lpv.h"
+#include "lp_plan_png.h"
 
 static const char *const type_name[] = {"isotropic", "lambertian", "spot", "area", "ies"};
 
@@ -91,10 +92,12 @@ int lp_cmd_plan(int argc, char **argv)
         usage(stderr);
         return LUX_EXIT_USAGE;
     }
+#if !LP_PLAN_HAVE_PNG
     if (png != NULL) {
         fprintf(stderr, "luxpaint plan: --png is not available in this build\n");
         return LUX_EXIT_USAGE;
     }
+#endif
     /* start-up: size everything from the header, then one block */
     lpv_info info;
     lux_diag d = {0};
@@ -102,6 +105,10 @@ int lp_cmd_plan(int argc, char **argv)
     if (s != LUX_OK)
         return fail(venue, &d, s);
     size_t need = (size_t)info.load_bytes + arena_need(info.nlum * (sizeof(double) + 4), 0) * 2;
+#if LP_PLAN_HAVE_PNG
+    const size_t png_bytes = png ? lp_plan_png_bytes(info.nchannels, info.ncaches, info.ntris) : 0;
+    need += png_bytes + 64;
+#endif
     void *block = malloc(need);
     if (block == NULL) {
         fprintf(stderr, "luxpaint plan: cannot allocate %zu bytes\n", need);
@@ -122,6 +129,14 @@ int lp_cmd_plan(int argc, char **argv)
         fprintf(stderr, "luxpaint plan: arena too small\n");
         return LUX_EXIT_BUDGET;
     }
+#if LP_PLAN_HAVE_PNG
+    void *png_mem = NULL; /* the plan view's block, taken at start-up too */
+    if (png != NULL && arena_alloc(&a, png_bytes, 64, &png_mem) != LUX_OK) {
+        free(block);
+        fprintf(stderr, "luxpaint plan: arena too small\n");
+        return LUX_EXIT_BUDGET;
+    }
+#endif
     arena_seal(&a);
     if ((s = look_read(lookp, &v, levels, &d)) != LUX_OK) {
         free(block);
@@ -133,6 +148,15 @@ int lp_cmd_plan(int argc, char **argv)
             order[used++] = j;
     sort_venue = &v;
     qsort(order, used, sizeof *order, by_position);
+#if LP_PLAN_HAVE_PNG
+    if (png != NULL) { /* the picture first: a failed render leaves no plan behind */
+        int rc = lp_plan_png(&v, levels, order, used, png, png_mem, png_bytes);
+        if (rc != 0) {
+            free(block);
+            return rc;
+        }
+    }
+#endif
 
     char tmp[4096];
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", out, (long)getpid());

@@ -93,6 +93,26 @@ printf '%s\n' "$rows" | awk -F, '
 # heights in the CSV are those the sets asked for
 printf '%s\n' "$rows" | awk -F, '$1 == "boom.001" && $4 == "2.500" { f = 1 } END { exit !f }' \
   && ok || bad "boom.001 height: $rows"
+# the plan view: a PNG with one marker per used fixture, inside the image
+rm -f "$d/plan.png"
+out=$($LUXPAINT plan "$d/venue.lpv" --look "$d/look.ini" -o "$d/plan2.csv" --png "$d/plan.png" 2>&1); rc=$?
+if [ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'not available in this build'; then
+  skip plan_png "this build has no renderer"
+else
+[ $rc -eq 0 ] && ok || bad "plan --png exited $rc: $out"
+[ "$(head -c 4 "$d/plan.png" | od -An -c | tr -d ' ')" = "211PNG" ] && ok || bad "no PNG written"
+w=$(printf '%s\n' "$out" | awk '$1 == "png_width" { print $2 }')
+h=$(printf '%s\n' "$out" | awk '$1 == "png_height" { print $2 }')
+markers=$(printf '%s\n' "$out" | awk -v w="$w" -v h="$h" '$1 == "marker" && $4 >= 0 && $4 < w && $5 >= 0 && $5 < h { n++ } END { print n + 0 }')
+[ "$markers" -eq 3 ] && ok || bad "markers inside the image: $markers of 3: $out"
+expect_grep '^marker 1 grid.003 ' "$out"
+# boom.001 and boom.002 hang at x = 0.2, grid.003 at x = 0.86: the two boom markers share
+# an image column or row (the plan is straight down), the grid one does not
+printf '%s\n' "$out" | awk '$1 == "marker" { x[$3] = $4; y[$3] = $5 }
+  END { bx = x["boom.001"] - x["boom.002"]; by = y["boom.001"] - y["boom.002"];
+        if (bx < 0) bx = -bx; if (by < 0) by = -by; exit !(bx < 1.5 || by < 1.5) }' \
+  && ok || bad "boom markers not aligned: $out"
+fi
 # a look naming a candidate the venue does not have is bad input, and nothing is written
 printf '[look]\ngrid.999 = 1\n' >"$d/bad.ini"
 rm -f "$d/bad.csv"

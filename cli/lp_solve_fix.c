@@ -1,0 +1,98 @@
+/* luxpaint solve's fixture cap and cost: see lp_solve_fix.h. Compiled when the build
+ * has the engine (core/engine.h), which arrives with luxpaint solve. */
+#if defined(__has_include)
+#if __has_include("../core/engine.h")
+#define LP_SOLVE_FIX_BUILD 1
+#endif
+#endif
+
+#ifdef LP_SOLVE_FIX_BUILD
+#include "lp_solve_fix.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#include "../core/fixtures.h"
+
+/* The chained reservation: the previous user's bytes first, ours after them. */
+static struct {
+    uint64_t (*prev)(const lpv_info *info, void *u);
+    void *prev_u;
+    uint64_t offset;   /* where our part starts in e->extra */
+    uint64_t bytes;    /* our part */
+} res;
+
+static uint64_t fix_extra(const lpv_info *info, void *u)
+{
+    (void)u;
+    uint64_t before = res.prev ? res.prev(info, res.prev_u) : 0;
+    res.offset = (before + 63) & ~(uint64_t)63;
+    uint64_t m = (uint64_t)info->nchannels * info->ncaches, n = info->nlum;
+    res.bytes = 0;
+    if (m >= 1 && n >= 1 && m < (1u << 30) && n < (1u << 30))
+        res.bytes = fix_workspace_bytes((int)m, (int)n) + arena_need(n * sizeof(double), 16) +
+                    arena_need(n * sizeof(int), 16) + 64;
+    return res.offset + res.bytes;
+}
+
+void lp_solve_fix_reserve(engine_opts *opt)
+{
+    res.prev = opt->extra;
+    res.prev_u = opt->extra_u;
+    opt->extra = fix_extra;
+    opt->extra_u = NULL;
+}
+
+lux_status lp_solve_fix_apply(lux_engine *e, double mu, int use_history, int use_base,
+                              long max_fixtures, double cost, engine_result *r)
+{
+    if (max_fixtures <= 0 && !(cost > 0)) {
+        printf("fixtures_used %u\n", r->used);
+        return LUX_OK;
+    }
+    if (e->extra == NULL || res.bytes == 0 || res.offset + res.bytes > e->extra_bytes) {
+        fprintf(stderr, "luxpaint solve: no room was reserved for fixture selection\n");
+        return LUX_EINVAL;
+    }
+    lux_arena a;
+    arena_init(&a, (unsigned char *)e->extra + res.offset, (size_t)res.bytes, 0);
+    fix_workspace *ws;
+    double *x, *inc;
+    int *removed;
+    const int m = e->m, n = e->n;
+    lux_status s = fix_workspace_init(&ws, &a, m, n, e->ws);
+    if (s == LUX_OK)
+        s = arena_array(&a, (size_t)n, sizeof *inc, (void **)&inc);
+    if (s == LUX_OK)
+        s = arena_array(&a, (size_t)n, sizeof *removed, (void **)&removed);
+    x = e->x0; /* the levels are the warm start of the final solve */
+    if (s != LUX_OK) {
+        fprintf(stderr, "luxpaint solve: fixture selection workspace: %s\n", lux_strerror(s));
+        return s;
+    }
+    nnls_problem p = {m, n, e->A, m, e->b, e->w, e->u, mu};
+    fix_options o = {max_fixtures > 0 ? (int)max_fixtures : 0, cost > 0 ? cost : 0, 0, NULL};
+    fix_result fr;
+    s = fix_select(ws, &p, &o, x, removed, inc, &fr);
+    if (s != LUX_OK && s != LUX_ENOCONV)
+        return s;
+    /* the report, before engine_solve reuses its buffers */
+    if (max_fixtures > 0)
+        printf("fixtures_cap %ld\n", max_fixtures);
+    else
+        printf("fixtures_cap none\n");
+    printf("fixture_cost %.9g\n", cost > 0 ? cost : 0.0);
+    printf("fixtures_uncapped %d\n", fr.used0);
+    printf("objective_uncapped %.9g\n", fr.objective0);
+    printf("objective_capped %.9g\n", fr.objective);
+    for (int k = 0; k < fr.nremoved; k++)
+        printf("removed %s %.9g\n", e->venue.lum[removed[k]].name, inc[k]);
+    for (int k = 0; k < fr.nremoved; k++)
+        e->u[removed[k]] = 0; /* held off in the final solve */
+    lux_status s2 = engine_solve(e, mu, use_history, use_base, 1, r);
+    printf("fixtures_used %u\n", r->used);
+    return s2 != LUX_OK ? s2 : s;
+}
+#else
+typedef int lp_solve_fix_absent; /* no engine in this build: nothing to compile */
+#endif
