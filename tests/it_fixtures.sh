@@ -5,37 +5,8 @@
 . "$LUX_ROOT/tests/lib.sh"
 d="$LUX_TMP/it_fixtures"
 mkdir -p "$d"
-cat >"$d/room.mtl" <<'EOF'
-newmtl floor
-Kd 0.3 0.3 0.3
-newmtl ceiling
-Kd 0.6 0.6 0.6
-EOF
-cat >"$d/room.obj" <<'EOF'
-mtllib room.mtl
-v 0 0 0
-v 5 0 0
-v 5 0 4
-v 0 0 4
-v 0 3 0
-v 5 3 0
-v 5 3 4
-v 0 3 4
-usemtl floor
-f 1 3 2
-f 1 4 3
-f 1 2 6
-f 1 6 5
-f 2 3 7
-f 2 7 6
-f 3 4 8
-f 3 8 7
-f 4 1 5
-f 4 5 8
-usemtl ceiling
-f 5 6 7
-f 5 7 8
-EOF
+. "$LUX_ROOT/tests/room.sh"
+write_room "$d" 5 3 4 0.3 0.6
 cat >"$d/venue.ini" <<'EOF'
 [venue]
 name = caproom

@@ -6,37 +6,8 @@
 d="$LUX_TMP/it_plan"
 mkdir -p "$d"
 
-cat >"$d/room.mtl" <<'EOF'
-newmtl floor
-Kd 0.2 0.2 0.2
-newmtl ceiling
-Kd 0.5 0.5 0.5
-EOF
-cat >"$d/room.obj" <<'EOF'
-mtllib room.mtl
-v 0 0 0
-v 4 0 0
-v 4 0 3
-v 0 0 3
-v 0 3 0
-v 4 3 0
-v 4 3 3
-v 0 3 3
-usemtl floor
-f 1 3 2
-f 1 4 3
-f 1 2 6
-f 1 6 5
-f 2 3 7
-f 2 7 6
-f 3 4 8
-f 3 8 7
-f 4 1 5
-f 4 5 8
-usemtl ceiling
-f 5 6 7
-f 5 7 8
-EOF
+. "$LUX_ROOT/tests/room.sh"
+write_room "$d" 4 3 3 0.2 0.5
 cat >"$d/venue.ini" <<'EOF'
 [venue]
 name = planroom
