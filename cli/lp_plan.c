@@ -2,7 +2,8 @@
  * look — every fixture it uses with type, position, aim, level, output and power, sorted
  * by hanging position (height, then front to back, then across) — as CSV and as a
  * Markdown table on stdout. Candidates (SET.NNN) carry their set's name, and each set
- * gets a line saying how many of its positions the look uses. */
+ * gets a line saying how many of its positions the look uses. --png adds the plan view
+ * from above with the used positions numbered as the rows (cli/lp_plan_png.h). */
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
@@ -92,12 +93,6 @@ int lp_cmd_plan(int argc, char **argv)
         usage(stderr);
         return LUX_EXIT_USAGE;
     }
-#if !LP_PLAN_HAVE_PNG
-    if (png != NULL) {
-        fprintf(stderr, "luxpaint plan: --png is not available in this build\n");
-        return LUX_EXIT_USAGE;
-    }
-#endif
     /* start-up: size everything from the header, then one block */
     lpv_info info;
     lux_diag d = {0};
@@ -105,10 +100,8 @@ int lp_cmd_plan(int argc, char **argv)
     if (s != LUX_OK)
         return fail(venue, &d, s);
     size_t need = (size_t)info.load_bytes + arena_need(info.nlum * (sizeof(double) + 4), 0) * 2;
-#if LP_PLAN_HAVE_PNG
     const size_t png_bytes = png ? lp_plan_png_bytes(info.nchannels, info.ncaches, info.ntris) : 0;
     need += png_bytes + 64;
-#endif
     void *block = malloc(need);
     if (block == NULL) {
         fprintf(stderr, "luxpaint plan: cannot allocate %zu bytes\n", need);
@@ -129,14 +122,12 @@ int lp_cmd_plan(int argc, char **argv)
         fprintf(stderr, "luxpaint plan: arena too small\n");
         return LUX_EXIT_BUDGET;
     }
-#if LP_PLAN_HAVE_PNG
     void *png_mem = NULL; /* the plan view's block, taken at start-up too */
     if (png != NULL && arena_alloc(&a, png_bytes, 64, &png_mem) != LUX_OK) {
         free(block);
         fprintf(stderr, "luxpaint plan: arena too small\n");
         return LUX_EXIT_BUDGET;
     }
-#endif
     arena_seal(&a);
     if ((s = look_read(lookp, &v, levels, &d)) != LUX_OK) {
         free(block);
@@ -148,7 +139,6 @@ int lp_cmd_plan(int argc, char **argv)
             order[used++] = j;
     sort_venue = &v;
     qsort(order, used, sizeof *order, by_position);
-#if LP_PLAN_HAVE_PNG
     if (png != NULL) { /* the picture first: a failed render leaves no plan behind */
         int rc = lp_plan_png(&v, levels, order, used, png, png_mem, png_bytes);
         if (rc != 0) {
@@ -156,7 +146,6 @@ int lp_cmd_plan(int argc, char **argv)
             return rc;
         }
     }
-#endif
 
     char tmp[4096];
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", out, (long)getpid());

@@ -1,8 +1,6 @@
 /* Plan view for luxpaint plan: see lp_plan_png.h. */
 #include "lp_plan_png.h"
 
-#if LP_PLAN_HAVE_PNG
-
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -187,4 +185,3 @@ int lp_plan_png(const lux_venue *v, const double *levels, const uint32_t *order,
     }
     return 0;
 }
-#endif

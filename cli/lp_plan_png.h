@@ -14,16 +14,6 @@
 
 #include "../core/venue.h"
 
-/* 1 when the build has the renderer and its start-up helpers (render/, cli/lp_rt.h). */
-#if defined(__has_include)
-#if __has_include("../render/rnd.h") && __has_include("lp_rt.h")
-#define LP_PLAN_HAVE_PNG 1
-#endif
-#endif
-#ifndef LP_PLAN_HAVE_PNG
-#define LP_PLAN_HAVE_PNG 0
-#endif
-
 #define PLAN_PNG_MAX 1024u /* longest image side, pixels */
 
 /* Bytes the plan view needs for a venue of these counts (the .lpv header's): renderer
