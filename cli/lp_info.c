@@ -50,6 +50,13 @@ int lp_cmd_info(int argc, char **argv)
     printf("memory_budget %llu\n", (unsigned long long)e.budget);
     printf("budget_ok %s\n", e.need.total <= e.budget ? "yes" : "no");
     printf("reasons %s\n", b->reasons[0] != '\0' ? b->reasons : "(none recorded)");
+    { /* S as stored and as held (bench_plan's Table 5.2 columns) */
+        size_t sn = (size_t)v->nchannels * v->ncaches * v->nlum, nz = 0;
+        for (size_t i = 0; i < sn; i++)
+            nz += v->S[i] != 0.0f;
+        printf("s_raw_bytes %zu\ns_stored_bytes %llu\ns_density %.6g\n", 4 * sn,
+               (unsigned long long)e.info.s_stored_bytes, sn ? (double)nz / (double)sn : 0.0);
+    }
     double cond = 0;
     if (e.m >= e.n &&
         nnls_condest(e.ws, e.A, e.m, e.n, e.m, &cond) == LUX_OK)

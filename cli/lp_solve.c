@@ -8,6 +8,7 @@
 #include "../config/parse.h"
 #include "../config/targets.h"
 #include "../core/engine.h"
+#include "lp_solve_fix.h"
 #include "lp_solve_paint.h"
 #include "lp_util.h"
 
@@ -127,6 +128,7 @@ int lp_cmd_solve(int argc, char **argv)
         opt.extra = lp_solve_paint_bytes;
         opt.extra_u = &scan;
     }
+    lp_solve_fix_reserve(&opt); /* [solve] max_fixtures / fixture_cost */
     solve_paint *painter = NULL;
     cfg_paint_hook hook = {NULL, NULL};
 
@@ -212,6 +214,13 @@ int lp_cmd_solve(int argc, char **argv)
     engine_result r;
     double t1 = now_ms();
     s = engine_solve(&e, mu, use_history, use_base, use_base, &r);
+    if (s == LUX_OK || s == LUX_ENOCONV) { /* fixture cap and cost (cli/lp_solve_fix.h) */
+        lux_status sf = lp_solve_fix_apply(&e, mu, use_history, use_base,
+                                           tr.solve.has_max_fixtures ? tr.solve.max_fixtures : 0,
+                                           tr.solve.has_fixture_cost ? tr.solve.fixture_cost : 0,
+                                           &r);
+        s = sf != LUX_OK ? sf : s;
+    }
     double ms = now_ms() - t1;
     if (s != LUX_OK && s != LUX_ENOCONV) {
         fprintf(stderr, "luxpaint solve: solver failed: %s\n", lux_strerror(s));

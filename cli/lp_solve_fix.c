@@ -1,12 +1,4 @@
-/* luxpaint solve's fixture cap and cost: see lp_solve_fix.h. Compiled when the build
- * has the engine (core/engine.h), which arrives with luxpaint solve. */
-#if defined(__has_include)
-#if __has_include("../core/engine.h")
-#define LP_SOLVE_FIX_BUILD 1
-#endif
-#endif
-
-#ifdef LP_SOLVE_FIX_BUILD
+/* luxpaint solve's fixture cap and cost: see lp_solve_fix.h. */
 #include "lp_solve_fix.h"
 
 #include <stdio.h>
@@ -93,6 +85,3 @@ lux_status lp_solve_fix_apply(lux_engine *e, double mu, int use_history, int use
     printf("fixtures_used %u\n", r->used);
     return s2 != LUX_OK ? s2 : s;
 }
-#else
-typedef int lp_solve_fix_absent; /* no engine in this build: nothing to compile */
-#endif

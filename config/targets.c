@@ -411,6 +411,14 @@ static int handler(void *user, const char *section, const char *name, const char
             p->res->solve.max_fixtures = n;
             return 1;
         }
+        if (strcmp(name, "fixture_cost") == 0) { /* core/fixtures.h: lambda per fixture */
+            double x;
+            if (parse_double(value, &x) != LUX_OK || x < 0)
+                return bad_number(p, "fixture_cost", "a finite number >= 0");
+            p->res->solve.has_fixture_cost = 1;
+            p->res->solve.fixture_cost = x;
+            return 1;
+        }
         return fail(p, LUX_EFORMAT, p->line, "unknown key '%s' in [solve]", name);
     case SEC_META:
         if (strcmp(name, "venue") == 0) {

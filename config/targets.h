@@ -35,7 +35,9 @@ typedef struct cfg_solve {
     int has_mu;
     double mu;             /* [solve] mu = (>= 0) */
     int has_max_fixtures;
-    long max_fixtures;     /* [solve] max_fixtures = (>= 1); applied by a later issue */
+    long max_fixtures;     /* [solve] max_fixtures = (>= 1): at most this many used */
+    int has_fixture_cost;
+    double fixture_cost;   /* [solve] fixture_cost = (>= 0), objective units per fixture */
 } cfg_solve;
 
 typedef struct cfg_stroke {
