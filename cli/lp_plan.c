@@ -13,6 +13,7 @@
 
 #include "../config/look.h"
 #include "../core/lpv.h"
+#include "lp_util.h"
 #include "lp_plan_png.h"
 
 static const char *const type_name[] = {"isotropic", "lambertian", "spot", "area", "ies"};
@@ -57,17 +58,6 @@ static void usage(FILE *f)
                "level, output (lm), power (W, when the venue gives watts), by hanging position.\n");
 }
 
-static int fail(const char *file, const lux_diag *d, lux_status s)
-{
-    if (d->line > 0)
-        fprintf(stderr, "%s:%d: %s\n", file, d->line, d->msg);
-    else if (d->section[0])
-        fprintf(stderr, "%s: section %s: %s\n", file, d->section, d->msg);
-    else
-        fprintf(stderr, "%s: %s\n", file, d->msg[0] ? d->msg : lux_strerror(s));
-    return lux_exit_code(s);
-}
-
 int lp_cmd_plan(int argc, char **argv)
 {
     const char *venue = NULL, *lookp = NULL, *out = NULL, *png = NULL;
@@ -98,7 +88,7 @@ int lp_cmd_plan(int argc, char **argv)
     lux_diag d = {0};
     lux_status s = lpv_probe(venue, &info, &d);
     if (s != LUX_OK)
-        return fail(venue, &d, s);
+        return lp_report_diag(venue, &d, s);
     size_t need = (size_t)info.load_bytes + arena_need(info.nlum * (sizeof(double) + 4), 0) * 2;
     const size_t png_bytes = png ? lp_plan_png_bytes(info.nchannels, info.ncaches, info.ntris) : 0;
     need += png_bytes + 64;
@@ -114,7 +104,7 @@ int lp_cmd_plan(int argc, char **argv)
     uint32_t *order = NULL;
     if ((s = lpv_load(venue, &a, &v, &d)) != LUX_OK) {
         free(block);
-        return fail(venue, &d, s);
+        return lp_report_diag(venue, &d, s);
     }
     if (arena_array(&a, v.nlum ? v.nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
         arena_array(&a, v.nlum ? v.nlum : 1, sizeof *order, (void **)&order) != LUX_OK) {
@@ -131,7 +121,7 @@ int lp_cmd_plan(int argc, char **argv)
     arena_seal(&a);
     if ((s = look_read(lookp, &v, levels, &d)) != LUX_OK) {
         free(block);
-        return fail(lookp, &d, s);
+        return lp_report_diag(lookp, &d, s);
     }
     uint32_t used = 0;
     for (uint32_t j = 0; j < v.nlum; j++)

@@ -1,5 +1,6 @@
 /* Start-up helpers for the render, paint and measure commands; see lp_rt.h. */
 #include "lp_rt.h"
+#include "lp_util.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -10,13 +11,7 @@
 
 int lprt_fail(const char *file, const lux_diag *d, lux_status s)
 {
-    if (d != NULL && d->line > 0)
-        fprintf(stderr, "%s:%d: %s\n", file, d->line, d->msg);
-    else if (d != NULL && d->section[0])
-        fprintf(stderr, "%s: section %s: %s\n", file, d->section, d->msg);
-    else
-        fprintf(stderr, "%s: %s\n", file, d != NULL && d->msg[0] ? d->msg : lux_strerror(s));
-    return lux_exit_code(s);
+    return lp_report_diag(file, d, s);
 }
 
 static int over_budget(const lprt *r, size_t need)

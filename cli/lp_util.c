@@ -3,13 +3,14 @@
 
 #include <stdio.h>
 
-void lp_report_diag(const char *file, const lux_diag *d, lux_status s)
+int lp_report_diag(const char *file, const lux_diag *d, lux_status s)
 {
-    const char *msg = d->msg[0] != '\0' ? d->msg : lux_strerror(s);
-    if (d->line > 0)
+    const char *msg = d != NULL && d->msg[0] != '\0' ? d->msg : lux_strerror(s);
+    if (d != NULL && d->line > 0)
         fprintf(stderr, "%s:%d: %s\n", file, d->line, msg);
-    else if (d->section[0] != '\0')
+    else if (d != NULL && d->section[0] != '\0')
         fprintf(stderr, "%s: section %s: %s\n", file, d->section, msg);
     else
         fprintf(stderr, "%s: %s\n", file, msg);
+    return lux_exit_code(s);
 }

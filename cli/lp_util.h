@@ -6,6 +6,6 @@
 
 /* Print d for file on stderr as "FILE:LINE: msg", "FILE: section S: msg" or "FILE: msg"
  * (the status' description when d has no message). */
-void lp_report_diag(const char *file, const lux_diag *d, lux_status s);
+int lp_report_diag(const char *file, const lux_diag *d, lux_status s);
 
 #endif
