@@ -136,88 +136,86 @@ static lux_status read_open(const char *path, png_scratch *s, png_err *err, FILE
     return LUX_OK;
 }
 
-lux_status png_read_size(const char *path, uint32_t *w, uint32_t *h, png_scratch *s,
-                         lux_diag *d)
+/* One reader for both entries: with rgba == NULL it only reports the size in *fw, *fh;
+ * otherwise the image must be w x h and is decoded into rgba. */
+static lux_status read_png(const char *path, uint32_t w, uint32_t h, uint8_t *rgba,
+                           uint32_t *fw_out, uint32_t *fh_out, png_scratch *s, lux_diag *d)
 {
     png_err err = {.msg = ""};
-    FILE *f0;
-    png_structp p0;
-    png_infop i0;
+    FILE *f0 = NULL;
+    png_structp p0 = NULL;
+    png_infop i0 = NULL;
     lux_status st = read_open(path, s, &err, &f0, &p0, &i0, d);
     if (st != LUX_OK)
         return st;
     FILE *volatile f = f0;
+    png_structp volatile p = p0; /* volatile: used after setjmp */
+    png_infop volatile ip = i0;
     if (setjmp(err.jb)) {
         fclose(f);
         s->used = 0;
         return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "%s: corrupt PNG: %s", path, err.msg);
     }
-    png_set_sig_bytes(p0, 8);
-    png_init_io(p0, f);
-    png_read_info(p0, i0);
-    *w = png_get_image_width(p0, i0);
-    *h = png_get_image_height(p0, i0);
-    fclose(f);
-    s->used = 0;
-    return LUX_OK;
-}
-
-lux_status png_read_rgba(const char *path, uint32_t w, uint32_t h, uint8_t *rgba,
-                         png_scratch *s, lux_diag *d)
-{
-    png_err err = {.msg = ""};
-    FILE *f0;
-    png_structp p0;
-    png_infop i0;
-    lux_status st = read_open(path, s, &err, &f0, &p0, &i0, d);
-    if (st != LUX_OK)
-        return st;
-    FILE *volatile f = f0;
-    if (setjmp(err.jb)) {
+    png_set_sig_bytes(p, 8);
+    png_init_io(p, f);
+    png_read_info(p, ip);
+    uint32_t fw = png_get_image_width(p, ip), fh = png_get_image_height(p, ip);
+    if (rgba == NULL) {
+        *fw_out = fw;
+        *fh_out = fh;
         fclose(f);
         s->used = 0;
-        return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "%s: corrupt PNG: %s", path, err.msg);
+        return LUX_OK;
     }
-    png_set_sig_bytes(p0, 8);
-    png_init_io(p0, f);
-    png_read_info(p0, i0);
-    uint32_t fw = png_get_image_width(p0, i0), fh = png_get_image_height(p0, i0);
     if (fw != w || fh != h) {
         fclose(f);
         s->used = 0;
         return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "%s: image is %ux%u, the view is %ux%u",
                             path, fw, fh, w, h);
     }
-    int ct = png_get_color_type(p0, i0), bd = png_get_bit_depth(p0, i0);
+    int ct = png_get_color_type(p, ip), bd = png_get_bit_depth(p, ip);
     if (bd == 16)
-        png_set_strip_16(p0);
+        png_set_strip_16(p);
     if (ct == PNG_COLOR_TYPE_PALETTE)
-        png_set_palette_to_rgb(p0);
+        png_set_palette_to_rgb(p);
     if (ct == PNG_COLOR_TYPE_GRAY && bd < 8)
-        png_set_expand_gray_1_2_4_to_8(p0);
-    if (png_get_valid(p0, i0, PNG_INFO_tRNS))
-        png_set_tRNS_to_alpha(p0);
+        png_set_expand_gray_1_2_4_to_8(p);
+    if (png_get_valid(p, ip, PNG_INFO_tRNS))
+        png_set_tRNS_to_alpha(p);
     if (ct == PNG_COLOR_TYPE_GRAY || ct == PNG_COLOR_TYPE_GRAY_ALPHA)
-        png_set_gray_to_rgb(p0);
-    if (!(ct & PNG_COLOR_MASK_ALPHA) && !png_get_valid(p0, i0, PNG_INFO_tRNS))
-        png_set_filler(p0, 0xff, PNG_FILLER_AFTER);
-    if (png_set_interlace_handling(p0) != 1) {
+        png_set_gray_to_rgb(p);
+    if (!(ct & PNG_COLOR_MASK_ALPHA) && !png_get_valid(p, ip, PNG_INFO_tRNS))
+        png_set_filler(p, 0xff, PNG_FILLER_AFTER);
+    if (png_set_interlace_handling(p) != 1) {
         fclose(f);
         s->used = 0;
         return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "%s: interlaced PNG not supported",
                             path);
     }
-    png_read_update_info(p0, i0);
-    if (png_get_rowbytes(p0, i0) != (size_t)4 * w) {
+    png_read_update_info(p, ip);
+    if (png_get_rowbytes(p, ip) != (size_t)4 * w) {
         fclose(f);
         s->used = 0;
         return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "%s: unexpected PNG layout", path);
     }
     for (uint32_t y = 0; y < h; y++)
-        png_read_row(p0, rgba + (size_t)4 * w * y, NULL);
+        png_read_row(p, rgba + (size_t)4 * w * y, NULL);
     fclose(f);
     s->used = 0;
     return LUX_OK;
+}
+
+lux_status png_read_size(const char *path, uint32_t *w, uint32_t *h, png_scratch *s,
+                         lux_diag *d)
+{
+    return read_png(path, 0, 0, NULL, w, h, s, d);
+}
+
+lux_status png_read_rgba(const char *path, uint32_t w, uint32_t h, uint8_t *rgba,
+                         png_scratch *s, lux_diag *d)
+{
+    uint32_t fw, fh;
+    return read_png(path, w, h, rgba, &fw, &fh, s, d);
 }
 
 lux_status pfm_write(const char *path, uint32_t w, uint32_t h, const float *v, lux_diag *d)
