@@ -103,4 +103,25 @@ static inline const char *th_shared(void)
     return s;
 }
 
+/* A fresh scratch folder under $LUX_TMP (or /tmp) named PREFIXXXXXXX, into dir. */
+static inline void th_scratch(char *dir, size_t cap, const char *prefix)
+{
+    const char *t = getenv("LUX_TMP");
+    snprintf(dir, cap, "%s/%sXXXXXX", t ? t : "/tmp", prefix);
+    if (mkdtemp(dir) == NULL)
+        snprintf(dir, cap, "/tmp");
+}
+
+/* Write text to dir/name (test input files). */
+static inline void th_put(const char *dir, const char *name, const char *text)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/%s", dir, name);
+    FILE *f = fopen(p, "w");
+    if (f) {
+        fputs(text, f);
+        fclose(f);
+    }
+}
+
 #endif

@@ -14,24 +14,9 @@
 
 static char dir[512];
 
-static void scratch(void)
-{
-    const char *t = getenv("LUX_TMP");
-    snprintf(dir, sizeof dir, "%s/bakeXXXXXX", t ? t : "/tmp");
-    if (mkdtemp(dir) == NULL)
-        snprintf(dir, sizeof dir, "/tmp");
-}
+static void scratch(void) { th_scratch(dir, sizeof dir, "bake"); }
 
-static void put(const char *name, const char *text)
-{
-    char p[1024];
-    snprintf(p, sizeof p, "%s/%s", dir, name);
-    FILE *f = fopen(p, "w");
-    if (f) {
-        fputs(text, f);
-        fclose(f);
-    }
-}
+static void put(const char *name, const char *text) { th_put(dir, name, text); }
 
 typedef struct capture {
     char text[4096];

@@ -9,16 +9,7 @@
 
 static char dir[512];
 
-static void put(const char *name, const char *text)
-{
-    char p[1024];
-    snprintf(p, sizeof p, "%s/%s", dir, name);
-    FILE *f = fopen(p, "w");
-    if (f) {
-        fputs(text, f);
-        fclose(f);
-    }
-}
+static void put(const char *name, const char *text) { th_put(dir, name, text); }
 
 static char warned[2048];
 static void on_warn(void *ctx, const char *msg)
