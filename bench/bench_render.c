@@ -119,9 +119,11 @@ static void bench_venue(const char *label, const lux_venue *v, const view_cam *c
     for (int c = 0; c < ncams; c++) {
         double lit = fps(&R, &cams[c], RND_LIT, E, x, frames);
         double lit_cpu = last_cpu_per_frame;
-        fprintf(stderr, "%s view %d: %s, %u list entries for %u tiles; last frame: G-buffer "
+        fprintf(stderr, "%s view %d: %s, %u list entries (%u before culling by tile bounds) for %u "
+                "tiles of %u px; last frame: G-buffer "
                 "%.1f ms, shading %.1f ms, tone mapping %.1f ms\n", label, c,
-                R.last_tiled ? "tiled" : "splatted", R.list_used, R.tiles_x * R.tiles_y,
+                R.last_tiled ? "tiled" : "splatted", R.list_used, R.list_raw,
+                R.tiles_x * R.tiles_y, R.frame_tile,
                 R.ms_gbuffer, R.ms_shade, R.ms_post);
         double alb = fps(&R, &cams[c], RND_ALBEDO, E, x, frames);
         double err = fps(&R, &cams[c], RND_ERROR, E, x, frames / 2 > 0 ? frames / 2 : 1);

@@ -62,31 +62,45 @@ double tm_srgb_decode(double v)
 
 /* 8-bit sRGB code of linear v: the number of code boundaries at or below v, where code k
  * and k + 1 meet at the linear value whose encoding is (k + 0.5) / 255 (round to nearest).
- * A binary search over the 255 boundaries replaces a pow per channel. */
-static void code_bounds(double b[255])
+ * No pow per channel: a table over TM_BUCKETS equal steps of v holds the code at each
+ * step's start, and a short walk up the boundaries finishes (a step spans under one code
+ * near black, where sRGB is steepest, so the walk is one or two compares). */
+#define TM_BUCKETS 4096
+typedef struct {
+    double b[255];                /* code boundaries, linear */
+    uint8_t start[TM_BUCKETS + 1]; /* code of v = k / TM_BUCKETS */
+} code_table;
+
+static void code_table_init(code_table *t)
 {
     for (int k = 0; k < 255; k++)
-        b[k] = tm_srgb_decode((k + 0.5) / 255.0);
+        t->b[k] = tm_srgb_decode((k + 0.5) / 255.0);
+    int c = 0;
+    for (int i = 0; i <= TM_BUCKETS; i++) {
+        double v = (double)i / TM_BUCKETS;
+        while (c < 255 && v >= t->b[c])
+            c++;
+        t->start[i] = (uint8_t)c;
+    }
 }
 
-static uint8_t to8(double v, const double b[255])
+static uint8_t to8(double v, const code_table *t)
 {
-    int lo = 0, hi = 255; /* answer in [lo, hi]: b[0..lo) <= v < b[hi..) */
-    while (lo < hi) {
-        int mid = (lo + hi) / 2;
-        if (v >= b[mid])
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    return (uint8_t)lo;
+    if (!(v > 0))
+        return 0;
+    if (v >= 1)
+        v = 1;
+    int c = t->start[(int)(v * TM_BUCKETS)];
+    while (c < 255 && v >= t->b[c])
+        c++;
+    return (uint8_t)c;
 }
 
 void tm_map(const tm_params *p, const float *rgb, size_t stride, const uint8_t *mask,
             size_t n, const uint8_t bg[3], uint8_t *out)
 {
-    double b[255];
-    code_bounds(b);
+    code_table t;
+    code_table_init(&t);
     for (size_t i = 0; i < n; i++) {
         uint8_t *o = out + 3 * i;
         if (mask != NULL && mask[i] == 0) {
@@ -102,7 +116,7 @@ void tm_map(const tm_params *p, const float *rgb, size_t stride, const uint8_t *
             s = L > 0 ? tm_display(p, L) / L : 0;
         }
         for (int k = 0; k < 3; k++)
-            o[k] = to8(s * c[k], b);
+            o[k] = to8(s * c[k], &t);
     }
 }
 

@@ -106,6 +106,33 @@ static const char *fs_tiled =
     "  vec3 rho = texelFetch(u_rho, ij, 0).rgb;\n"
     "  o = u_kind == 0 ? vec4(rho * e * 0.31830988618379067, 1.0) : vec4(e, 1.0);\n"
     "}\n";
+/* Tile bounds: one fragment per tile of side u_tile. Its surface points' world box (lo.w:
+ * how many) and the cone around their mean normal (w: the least cosine to the axis, -1 when
+ * the normals cancel). */
+static const char *fs_bounds =
+    "#version 330 core\n"
+    "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform int u_tile; uniform ivec2 u_size;\n"
+    "layout(location=0) out vec4 o_lo; layout(location=1) out vec4 o_hi;\n"
+    "layout(location=2) out vec4 o_cone;\n"
+    "void main() {\n"
+    "  ivec2 p0 = ivec2(gl_FragCoord.xy) * u_tile, p1 = min(p0 + u_tile, u_size);\n"
+    "  vec3 lo = vec3(3.0e38), hi = vec3(-3.0e38), ns = vec3(0.0); float k = 0.0;\n"
+    "  for (int y = p0.y; y < p1.y; y++) for (int x = p0.x; x < p1.x; x++) {\n"
+    "    vec4 q = texelFetch(u_pos, ivec2(x, y), 0);\n"
+    "    if (q.w == 0.0) continue;\n"
+    "    lo = min(lo, q.xyz); hi = max(hi, q.xyz); k += 1.0;\n"
+    "    ns += texelFetch(u_nrm, ivec2(x, y), 0).xyz;\n"
+    "  }\n"
+    "  float ln = length(ns), m = -1.0; vec3 ax = vec3(0.0);\n"
+    "  if (k > 0.0 && ln > 1e-3 * k) {\n"
+    "    ax = ns / ln; m = 1.0;\n"
+    "    for (int y = p0.y; y < p1.y; y++) for (int x = p0.x; x < p1.x; x++) {\n"
+    "      if (texelFetch(u_pos, ivec2(x, y), 0).w == 0.0) continue;\n"
+    "      m = min(m, dot(ax, texelFetch(u_nrm, ivec2(x, y), 0).xyz));\n"
+    "    }\n"
+    "  }\n"
+    "  o_lo = vec4(lo, k); o_hi = vec4(hi, 0.0); o_cone = vec4(ax, m);\n"
+    "}\n";
 static const char *vs_full =
     "#version 330 core\n"
     "void main() { vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));\n"
@@ -175,7 +202,7 @@ static uint32_t strip_rows(uint32_t h)
 
 /* The pieces of the workspace, in carving order; a G-buffer-only context (for painting)
  * keeps no frame buffers. */
-#define RND_PIECES 9
+#define RND_PIECES 10
 static void pieces(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only,
                    size_t sz[RND_PIECES])
 {
@@ -189,6 +216,7 @@ static void pieces(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only,
     sz[6] = f * 2 * tiles_for(w, h) * sizeof(uint32_t);         /* tile table */
     sz[7] = f * list_cap_for(w, h, ncaches) * sizeof(uint32_t); /* tile lists */
     sz[8] = f * 4 * (size_t)ncaches * sizeof(int32_t) + 16;     /* cache rectangles */
+    sz[9] = f * 12 * tiles_for(w, h) * sizeof(float);           /* tile bounds */
 }
 
 static size_t pieces_bytes(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only)
@@ -336,6 +364,18 @@ static lux_status make_targets(rnd_ctx *r, lux_diag *d)
                               r->rb_depth);
     if ((st = fbo_complete("output", d)) != LUX_OK)
         return st;
+
+    uint32_t tx = (r->cap_w + RND_TILE - 1) / RND_TILE, ty = (r->cap_h + RND_TILE - 1) / RND_TILE;
+    glGenFramebuffers(1, &r->fbo_bounds);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_bounds);
+    for (int i = 0; i < 3; i++) {
+        r->tex_bounds[i] = float_tex(tx, ty);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, (GLenum)(GL_COLOR_ATTACHMENT0 + i), GL_TEXTURE_2D,
+                               r->tex_bounds[i], 0);
+    }
+    glDrawBuffers(3, three);
+    if ((st = fbo_complete("tile bounds", d)) != LUX_OK)
+        return st;
     return gl_check("render target set-up", d);
 }
 
@@ -460,6 +500,7 @@ static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches,
     r->tile_tab = p[6];
     r->list = p[7];
     r->crect = p[8];
+    r->bounds = p[9];
     r->list_cap = (uint32_t)list_cap;
     r->w = r->cap_w = w;
     r->h = r->cap_h = h;
@@ -508,6 +549,8 @@ static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches,
         st = program(vs_dots, fs_dots, &r->prog_dots, d);
     if (st == LUX_OK)
         st = program(vs_full, fs_tiled, &r->prog_tiled, d);
+    if (st == LUX_OK)
+        st = program(vs_full, fs_bounds, &r->prog_bounds, d);
     if (st != LUX_OK) {
         rnd_close(r);
         return st;
@@ -528,6 +571,9 @@ static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches,
     set_sampler(r->prog_tiled, "u_tiles", 4);
     set_sampler(r->prog_tiled, "u_list", 5);
     glUniform1f(glGetUniformLocation(r->prog_tiled, "u_sigma"), (float)INTERP_SIGMA);
+    glUseProgram(r->prog_bounds);
+    set_sampler(r->prog_bounds, "u_pos", 0);
+    set_sampler(r->prog_bounds, "u_nrm", 1);
     glUseProgram(0);
     st = gl_check("program set-up", d);
     if (st != LUX_OK)
@@ -862,26 +908,84 @@ static int cache_tiles(const rnd_ctx *r, const view_cam *cam, double near, const
     return 1;
 }
 
+/* Run the tile-bounds pass for tiles of side ts (tx x ty of them) and read it back. */
+static void tile_bounds(rnd_ctx *r, uint32_t ts, uint32_t tx, uint32_t ty)
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_bounds);
+    glViewport(0, 0, (GLsizei)tx, (GLsizei)ty);
+    glDisable(GL_BLEND);
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    glUseProgram(r->prog_bounds);
+    glUniform1i(glGetUniformLocation(r->prog_bounds, "u_tile"), (GLint)ts);
+    glUniform2i(glGetUniformLocation(r->prog_bounds, "u_size"), (GLint)r->w, (GLint)r->h);
+    bind_gtex(r);
+    glBindVertexArray(r->vao_empty);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    size_t nt = (size_t)tx * ty;
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_bounds);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    for (int i = 0; i < 3; i++) {
+        glReadBuffer((GLenum)(GL_COLOR_ATTACHMENT0 + i));
+        glReadPixels(0, 0, (GLsizei)tx, (GLsizei)ty, GL_RGBA, GL_FLOAT,
+                     r->bounds + 4 * nt * (size_t)i);
+    }
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+}
+
+/* 1 when cache c can give weight to a point of tile t: some covered point lies in the
+ * support's sphere (radius r) and slab (|d . n| < r / (1 + sigma)), and some normal there
+ * faces the cache's (the cone test). A margin keeps float rounding on the safe side. */
+static int tile_keeps(const float *b, size_t nt, size_t t, const lux_cache *c)
+{
+    const float *lo = b + 4 * t, *hi = b + 4 * (nt + t), *cone = b + 4 * (2 * nt + t);
+    if (!(lo[3] > 0))
+        return 0; /* no surface in the tile */
+    double rr = 1.001 * c->r + 1e-6, rn = rr / (1.0 + INTERP_SIGMA), d2 = 0, pc = 0, ext = 0;
+    for (int k = 0; k < 3; k++) {
+        double p = c->p[k], e = p < lo[k] ? lo[k] - p : p > hi[k] ? p - hi[k] : 0;
+        d2 += e * e;
+        pc += ((double)lo[k] + hi[k]) * 0.5 * c->n[k] - p * c->n[k];
+        ext += ((double)hi[k] - lo[k]) * 0.5 * fabs((double)c->n[k]);
+    }
+    if (d2 >= rr * rr || fabs(pc) - ext >= rn)
+        return 0;
+    double m = cone[3];
+    if (m > 0) { /* every normal within acos(m) of the axis: cull when none faces c */
+        double dot = c->n[0] * cone[0] + c->n[1] * cone[1] + c->n[2] * cone[2];
+        if (dot < -sqrt(1 - m * m) - 1e-3)
+            return 0;
+    }
+    return 1;
+}
+
 /* Bin the caches into tile lists and upload them. Returns 1 when they fit list_cap. */
 static int bin_once(rnd_ctx *r, const view_cam *cam, double near)
 {
     uint32_t ts = r->frame_tile;
     uint32_t tx = (r->w + ts - 1) / ts, ty = (r->h + ts - 1) / ts;
-    size_t ntiles = (size_t)tx * ty, total = 0;
+    size_t ntiles = (size_t)tx * ty, total = 0, raw = 0;
     uint32_t *tab = r->tile_tab;
+    const lux_cache *cs = r->venue->caches;
+    tile_bounds(r, ts, tx, ty);
     memset(tab, 0, 2 * ntiles * sizeof(uint32_t));
     for (uint32_t i = 0; i < r->ncaches; i++) {
         int32_t *q = r->crect + 4 * (size_t)i;
-        if (!cache_tiles(r, cam, near, &r->venue->caches[i], q)) {
+        if (!cache_tiles(r, cam, near, &cs[i], q)) {
             q[0] = 1, q[2] = 0; /* empty */
             continue;
         }
-        total += (size_t)(q[2] - q[0] + 1) * (size_t)(q[3] - q[1] + 1);
+        raw += (size_t)(q[2] - q[0] + 1) * (size_t)(q[3] - q[1] + 1);
+        for (int32_t y = q[1]; y <= q[3]; y++)
+            for (int32_t x = q[0]; x <= q[2]; x++) {
+                size_t t = (size_t)y * tx + (size_t)x;
+                if (tile_keeps(r->bounds, ntiles, t, &cs[i])) {
+                    tab[2 * t + 1]++;
+                    total++;
+                }
+            }
         if (total > r->list_cap)
             return 0;
-        for (int32_t y = q[1]; y <= q[3]; y++)
-            for (int32_t x = q[0]; x <= q[2]; x++)
-                tab[2 * ((size_t)y * tx + (size_t)x) + 1]++;
     }
     uint32_t run = 0;
     for (size_t t = 0; t < ntiles; t++) {
@@ -893,13 +997,17 @@ static int bin_once(rnd_ctx *r, const view_cam *cam, double near)
         const int32_t *q = r->crect + 4 * (size_t)i;
         for (int32_t y = q[1]; y <= q[3]; y++)
             for (int32_t x = q[0]; x <= q[2]; x++) {
-                uint32_t *e = tab + 2 * ((size_t)y * tx + (size_t)x);
+                size_t t = (size_t)y * tx + (size_t)x;
+                if (!tile_keeps(r->bounds, ntiles, t, &cs[i]))
+                    continue;
+                uint32_t *e = tab + 2 * t;
                 r->list[e[0] + e[1]++] = i;
             }
     }
     r->tiles_x = tx;
     r->tiles_y = ty;
     r->list_used = run;
+    r->list_raw = (uint32_t)raw;
     glBindBuffer(GL_TEXTURE_BUFFER, r->buf_tiles);
     glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)(2 * ntiles * sizeof(uint32_t)), tab);
     glBindBuffer(GL_TEXTURE_BUFFER, 0);
@@ -925,8 +1033,9 @@ static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
     if (bytes == 0)
         return LUX_OK;
     glBindBuffer(GL_TEXTURE_BUFFER, r->buf_list);
-    float *m = glMapBufferRange(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)bytes,
-                                GL_MAP_WRITE_BIT | GL_MAP_INVALIDATE_BUFFER_BIT);
+    /* No invalidation: llvmpipe would give the buffer fresh storage (and page faults) each
+       frame; the map waits for the last frame's draw instead, which has finished. */
+    float *m = glMapBufferRange(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)bytes, GL_MAP_WRITE_BIT);
     if (m == NULL) {
         glBindBuffer(GL_TEXTURE_BUFFER, 0);
         return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "GL cannot map the tile lists");

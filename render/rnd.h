@@ -82,6 +82,13 @@ typedef struct rnd_ctx {
     uint32_t *tile_tab;       /* (size 2*tiles) offset and count of each tile's list */
     uint32_t *list;           /* (size list_cap) cache indices */
     int32_t *crect;           /* (size 4*ncaches) tile rectangle of each cache, x0 y0 x1 y1 */
+    /* Tile bounds, from a reduction pass over the G-buffer: per tile the world box of its
+       surface points (lo.w = covered pixels) and the cone of its normals (axis, cosine of
+       the half-angle); a cache joins a tile's list only when its support can reach one of
+       those points from the front. */
+    unsigned prog_bounds, fbo_bounds, tex_bounds[3];
+    float *bounds;            /* (size 12*tiles) lo[4 t], hi[4 t], cone[4 t] read back */
+    uint32_t list_raw;        /* list entries the last frame before culling by tile bounds */
     int force_splat;          /* tests: always take the splatting path */
     int last_tiled;           /* 1 when the last frame was shaded by tiles */
     uint32_t tile;            /* tile side in use: RND_TILE, or 2 RND_TILE when the driver's

@@ -74,6 +74,10 @@ static void lit_check(int force_splat)
     R.force_splat = force_splat;
     CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
     CHECK_EQ_INT(R.last_tiled, !force_splat);
+    /* the tile bounds cull entries (caches on the far walls of a corner tile, behind a
+       tile's surface): the comparisons below then also check the culling is safe */
+    if (!force_splat)
+        CHECK(R.list_used < R.list_raw);
     R.force_splat = 0;
     int compared = 0, closed = 0, edge = 0;
     double worst = 0, worst_closed = 0;
@@ -169,6 +173,59 @@ TEST(lit_matches_cpu_interpolation_and_closed_form)
         fprintf(stderr, "larger tiles: worst %.3g at pixel %zu\n", worst, wi);
     CHECK(worst <= 1e-4);
     free(tiled);
+}
+
+/* Caches that sit off their surface (pushed along the normal by up to 0.3 r) with tilted
+ * normals reach pixels through the whole depth of their support and at grazing cosines:
+ * the tile-bounds culling (sphere, normal slab, normal cone) must keep every cache that
+ * gives weight, so the tiled image equals the splatted one on every pixel. */
+TEST(tile_culling_keeps_every_cache_that_gives_weight)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    lux_venue V2 = V;
+    lux_cache *cs = malloc(V.ncaches * sizeof *cs);
+    for (uint32_t i = 0; i < V.ncaches; i++) {
+        lux_cache c = V.caches[i];
+        double off = 0.3 * c.r * ((int)(i % 5) - 2) / 2.0, tilt = 1.5 * ((int)(i % 3) - 1);
+        int a = fabsf(c.n[0]) > 0.5f ? 1 : 0; /* a tangent axis */
+        float n[3] = {c.n[0], c.n[1], c.n[2]};
+        n[a] += (float)tilt;
+        float len = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        for (int k = 0; k < 3; k++) {
+            c.p[k] += (float)(off * c.n[k]);
+            c.n[k] = n[k] / len;
+        }
+        cs[i] = c;
+    }
+    V2.caches = cs;
+    lux_diag d = {0};
+    CHECK_EQ_INT(rnd_set_venue(&R, &V2, &d), LUX_OK);
+    size_t n = (size_t)W * H;
+    float *tiled = malloc(n * sizeof(float));
+    view_cam cam;
+    CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    CHECK(R.last_tiled && R.list_used < R.list_raw);
+    memcpy(tiled, R.lum, n * sizeof(float));
+    R.force_splat = 1;
+    CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
+    R.force_splat = 0;
+    double worst = 0;
+    size_t lit = 0;
+    for (size_t i = 0; i < n; i++) {
+        double rel = fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6);
+        if (rel > worst)
+            worst = rel;
+        lit += R.lum[i] > 0;
+    }
+    fprintf(stderr, "off-surface caches: %u of %u list entries kept, %zu lit pixels, "
+                    "tiled vs splatted worst rel %.2e\n",
+            R.list_used, R.list_raw, lit, worst);
+    CHECK(lit > n / 2);
+    CHECK(worst <= 1e-4);
+    CHECK_EQ_INT(rnd_set_venue(&R, &V, &d), LUX_OK);
+    free(tiled);
+    free(cs);
 }
 
 TEST(colour_venue_shades_each_channel)
@@ -446,6 +503,7 @@ int main(void)
 {
     setup();
     RUN(lit_matches_cpu_interpolation_and_closed_form);
+    RUN(tile_culling_keeps_every_cache_that_gives_weight);
     RUN(colour_venue_shades_each_channel);
     RUN(gbuffer_holds_the_surface_point_of_each_pixel);
     RUN(tone_mapping_follows_reinhard_and_fixed_exposure);

@@ -54,6 +54,39 @@ TEST(tm_map_keeps_chromaticity_and_background)
     CHECK(out[3] == 1 && out[4] == 2 && out[5] == 3);
 }
 
+/* The 8-bit code tm_map writes is the nearest code to 255 * encode(v), for grey values
+ * swept densely near black (where sRGB is steepest) and across the range, and on both
+ * sides of every code boundary. */
+TEST(tm_map_codes_are_the_nearest_srgb_codes)
+{
+    enum { N = 3000 };
+    static float rgb[3 * N];
+    static uint8_t out[3 * N];
+    const uint8_t bg[3] = {0, 0, 0};
+    for (int i = 0; i < N; i++) {
+        double v;
+        if (i < 1000)
+            v = 0.01 * i / 1000.0;
+        else if (i < 2000)
+            v = (i - 1000) / 999.0;
+        else { /* just below / above the boundary between codes k and k + 1 */
+            int k = (i - 2000) / 4 % 255;
+            double b = tm_srgb_decode((k + 0.5) / 255.0);
+            v = b * (((i & 1) ? 1 + 1e-6 : 1 - 1e-6));
+        }
+        rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = (float)v;
+    }
+    tm_params p = {.op = TM_IDENTITY};
+    tm_map(&p, rgb, 3, NULL, N, bg, out);
+    int bad = 0;
+    for (int i = 0; i < N; i++) {
+        double want = floor(tm_srgb_encode(rgb[3 * i]) * 255 + 0.5);
+        if (fabs(out[3 * i] - want) > 0 || out[3 * i + 1] != out[3 * i])
+            bad++;
+    }
+    CHECK_EQ_INT(bad, 0);
+}
+
 TEST(grey_level_inverts_the_fixed_exposure)
 {
     for (unsigned g = 0; g <= 255; g += 15) {
@@ -72,6 +105,7 @@ int main(void)
     RUN(fixed_exposure_saturates_at_1_2_times_2_to_the_ev);
     RUN(srgb_encoding_and_inverse);
     RUN(tm_map_keeps_chromaticity_and_background);
+    RUN(tm_map_codes_are_the_nearest_srgb_codes);
     RUN(grey_level_inverts_the_fixed_exposure);
     return TEST_DONE();
 }
