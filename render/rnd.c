@@ -187,7 +187,7 @@ static size_t tiles_for(uint32_t w, uint32_t h)
     return (size_t)((w + RND_TILE - 1) / RND_TILE) * ((h + RND_TILE - 1) / RND_TILE);
 }
 
-/* Room for the tile lists: 64 entries per tile plus 16 per cache covers views where a
+/* Room for the tile lists: 32 entries per tile plus 16 per cache covers views where a
  * cache's support spans a few tiles; closer views fall back to splatting. */
 static size_t list_cap_for(uint32_t w, uint32_t h, uint32_t ncaches)
 {
@@ -215,7 +215,7 @@ static void pieces(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only,
     sz[5] = png_scratch_bytes(w);                               /* png */
     sz[6] = f * 2 * tiles_for(w, h) * sizeof(uint32_t);         /* tile table */
     sz[7] = f * list_cap_for(w, h, ncaches) * sizeof(uint32_t); /* tile lists */
-    sz[8] = f * 4 * (size_t)ncaches * sizeof(int32_t) + 16;     /* cache rectangles */
+    sz[8] = f * (size_t)ncaches * sizeof(uint32_t) + 16;        /* tiles per cache */
     sz[9] = f * 12 * tiles_for(w, h) * sizeof(float);           /* tile bounds */
 }
 
@@ -499,7 +499,7 @@ static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches,
     r->png.cap = sz[5];
     r->tile_tab = p[6];
     r->list = p[7];
-    r->crect = p[8];
+    r->ccount = p[8];
     r->bounds = p[9];
     r->list_cap = (uint32_t)list_cap;
     r->w = r->cap_w = w;
@@ -959,7 +959,9 @@ static int tile_keeps(const float *b, size_t nt, size_t t, const lux_cache *c)
     return 1;
 }
 
-/* Bin the caches into tile lists and upload them. Returns 1 when they fit list_cap. */
+/* Bin the caches into tile lists and upload the tile table: r->list gets, cache by cache,
+ * the tiles each cache reaches (r->ccount[i] of them); write_entries scatters them into
+ * tile order. Returns 1 when they fit list_cap. */
 static int bin_once(rnd_ctx *r, const view_cam *cam, double near)
 {
     uint32_t ts = r->frame_tile;
@@ -970,39 +972,27 @@ static int bin_once(rnd_ctx *r, const view_cam *cam, double near)
     tile_bounds(r, ts, tx, ty);
     memset(tab, 0, 2 * ntiles * sizeof(uint32_t));
     for (uint32_t i = 0; i < r->ncaches; i++) {
-        int32_t *q = r->crect + 4 * (size_t)i;
-        if (!cache_tiles(r, cam, near, &cs[i], q)) {
-            q[0] = 1, q[2] = 0; /* empty */
+        int32_t q[4];
+        r->ccount[i] = 0;
+        if (!cache_tiles(r, cam, near, &cs[i], q))
             continue;
-        }
         raw += (size_t)(q[2] - q[0] + 1) * (size_t)(q[3] - q[1] + 1);
-        for (int32_t y = q[1]; y <= q[3]; y++)
-            for (int32_t x = q[0]; x <= q[2]; x++) {
-                size_t t = (size_t)y * tx + (size_t)x;
-                if (tile_keeps(r->bounds, ntiles, t, &cs[i])) {
-                    tab[2 * t + 1]++;
-                    total++;
-                }
-            }
-        if (total > r->list_cap)
-            return 0;
-    }
-    uint32_t run = 0;
-    for (size_t t = 0; t < ntiles; t++) {
-        tab[2 * t] = run;
-        run += tab[2 * t + 1];
-        tab[2 * t + 1] = 0;
-    }
-    for (uint32_t i = 0; i < r->ncaches; i++) {
-        const int32_t *q = r->crect + 4 * (size_t)i;
         for (int32_t y = q[1]; y <= q[3]; y++)
             for (int32_t x = q[0]; x <= q[2]; x++) {
                 size_t t = (size_t)y * tx + (size_t)x;
                 if (!tile_keeps(r->bounds, ntiles, t, &cs[i]))
                     continue;
-                uint32_t *e = tab + 2 * t;
-                r->list[e[0] + e[1]++] = i;
+                if (total == r->list_cap)
+                    return 0;
+                r->list[total++] = (uint32_t)t;
+                r->ccount[i]++;
+                tab[2 * t + 1]++;
             }
+    }
+    uint32_t run = 0;
+    for (size_t t = 0; t < ntiles; t++) {
+        tab[2 * t] = run;
+        run += tab[2 * t + 1];
     }
     r->tiles_x = tx;
     r->tiles_y = ty;
@@ -1040,15 +1030,23 @@ static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
         glBindBuffer(GL_TEXTURE_BUFFER, 0);
         return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "GL cannot map the tile lists");
     }
+    /* each tile's count (uploaded already) serves as its fill cursor, back to the count
+       when done; within a tile, entries keep cache order */
+    uint32_t *tab = r->tile_tab;
+    size_t ntiles = (size_t)r->tiles_x * r->tiles_y, k = 0;
+    for (size_t t = 0; t < ntiles; t++)
+        tab[2 * t + 1] = 0;
     const lux_cache *cs = r->venue->caches;
-    for (uint32_t k = 0; k < r->list_used; k++) {
-        uint32_t c = r->list[k];
+    for (uint32_t c = 0; c < r->ncaches; c++) {
         const float *v = r->stage + 4 * (size_t)c;
-        float *o = m + (size_t)k * (size_t)stride * 4;
-        o[0] = cs[c].p[0], o[1] = cs[c].p[1], o[2] = cs[c].p[2], o[3] = cs[c].r;
-        o[4] = cs[c].n[0], o[5] = cs[c].n[1], o[6] = cs[c].n[2], o[7] = v[0];
-        if (stride == 3)
-            o[8] = v[1], o[9] = v[2], o[10] = 0, o[11] = 0;
+        for (uint32_t j = 0; j < r->ccount[c]; j++) {
+            uint32_t *e = tab + 2 * (size_t)r->list[k++];
+            float *o = m + (size_t)(e[0] + e[1]++) * (size_t)stride * 4;
+            o[0] = cs[c].p[0], o[1] = cs[c].p[1], o[2] = cs[c].p[2], o[3] = cs[c].r;
+            o[4] = cs[c].n[0], o[5] = cs[c].n[1], o[6] = cs[c].n[2], o[7] = v[0];
+            if (stride == 3)
+                o[8] = v[1], o[9] = v[2], o[10] = 0, o[11] = 0;
+        }
     }
     glUnmapBuffer(GL_TEXTURE_BUFFER);
     glBindBuffer(GL_TEXTURE_BUFFER, 0);

@@ -80,8 +80,8 @@ typedef struct rnd_ctx {
     unsigned prog_tiled, buf_tiles, tex_tiles, buf_list, tex_list;
     uint32_t tiles_x, tiles_y, list_cap, list_used;
     uint32_t *tile_tab;       /* (size 2*tiles) offset and count of each tile's list */
-    uint32_t *list;           /* (size list_cap) cache indices */
-    int32_t *crect;           /* (size 4*ncaches) tile rectangle of each cache, x0 y0 x1 y1 */
+    uint32_t *list;           /* (size list_cap) tiles each cache reaches, cache by cache */
+    uint32_t *ccount;         /* (size ncaches) how many of list each cache has */
     /* Tile bounds, from a reduction pass over the G-buffer: per tile the world box of its
        surface points (lo.w = covered pixels) and the cone of its normals (axis, cosine of
        the half-angle); a cache joins a tile's list only when its support can reach one of
