@@ -51,8 +51,9 @@ static double fps(rnd_ctx *R, const view_cam *cam, rnd_mode m, const float *E, c
     return frames / (now() - t0);
 }
 
-/* Mean milliseconds per stroke of radius r px at the image centre: G-buffer read-back plus
- * relighting (what `paint` does per stroke once the venue is loaded). */
+/* Mean milliseconds per stroke of radius r px at the image centre: read-back of the
+ * G-buffer rows the disc spans plus relighting (what `paint` does per stroke once the
+ * venue is loaded, core/paint.c paint_apply). */
 static double stroke_ms(rnd_ctx *R, const view_cam *cam, const lux_venue *v,
                         const interp_grid *g, paint_work *wk, float r, int reps,
                         unsigned *ncaches, unsigned *nsamples)
@@ -72,8 +73,12 @@ static double stroke_ms(rnd_ctx *R, const view_cam *cam, const lux_venue *v,
     paint_result res = {0};
     double t0 = now();
     int ok = 1;
+    uint32_t y0, rows;
+    paint_stroke_rows(&s, cam->h, &y0, &rows);
+    gb.y0 = y0;
+    gb.rows = rows;
     for (int i = 0; i < reps && ok; i++) {
-        ok = rnd_gbuffer(R, cam, 0, 0, pos, nrm, rho, NULL) == LUX_OK &&
+        ok = rnd_gbuffer(R, cam, y0, rows, pos, nrm, rho, NULL) == LUX_OK &&
              paint_stroke_apply(wk, g, &gb, &s, NULL, &st, &res, NULL) == LUX_OK;
     }
     double ms = ok ? (now() - t0) * 1e3 / reps : -1;

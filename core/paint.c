@@ -436,6 +436,17 @@ lux_status paint_image_apply(paint_work *wk, const interp_grid *g, const paint_g
     return relight(wk, g, gb, &p, o, st, res, d);
 }
 
+void paint_stroke_rows(const paint_stroke *s, uint32_t h, uint32_t *y0, uint32_t *rows)
+{
+    double a = floor((double)s->y - (double)s->r), b = ceil((double)s->y + (double)s->r);
+    a = a < 0 ? 0 : a > h - 1 ? h - 1 : a;
+    b = b > h ? h : b < a + 1 ? a + 1 : b;
+    if (!isfinite(a) || !isfinite(b))
+        a = 0, b = 1;
+    *y0 = (uint32_t)a;
+    *rows = (uint32_t)(b - a);
+}
+
 lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_section *sec,
                        paint_state *st, lux_diag *d)
 {
@@ -455,14 +466,9 @@ lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_sec
     (void)vw;
     for (uint32_t k = 0; k < sec->nstrokes; k++) {
         const paint_stroke *s = &sec->strokes[k];
-        /* the rows the disc spans (clamped to the image; an off-image stroke still gets a
-           row so that paint_stroke_apply reports it) */
-        double a = floor((double)s->y - (double)s->r), b = ceil((double)s->y + (double)s->r);
-        a = a < 0 ? 0 : a > vh - 1 ? vh - 1 : a;
-        b = b > vh ? vh : b < a + 1 ? a + 1 : b;
-        if (!isfinite(a) || !isfinite(b))
-            a = 0, b = 1;
-        e = env->gbuf(env->ctx, v, view, (uint32_t)a, (uint32_t)(b - a), &gb, d);
+        uint32_t y0, rows;
+        paint_stroke_rows(s, vh, &y0, &rows);
+        e = env->gbuf(env->ctx, v, view, y0, rows, &gb, d);
         if (e != LUX_OK)
             return e;
         e = paint_stroke_apply(env->work, env->grid, &gb, s, &env->opts, st, NULL, d);

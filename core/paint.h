@@ -101,6 +101,11 @@ lux_status paint_stroke_apply(paint_work *wk, const interp_grid *g, const paint_
                               const paint_stroke *s, const paint_opts *o, paint_state *st,
                               paint_result *res, lux_diag *d);
 
+/* The G-buffer rows [*y0, *y0 + *rows) stroke s's disc spans in an image h rows high,
+ * clamped to it; an off-image stroke still gets one row, so that paint_stroke_apply
+ * reports it. */
+void paint_stroke_rows(const paint_stroke *s, uint32_t h, uint32_t *y0, uint32_t *rows);
+
 /* Relight under a painted image over the view (rgba, size 4*w*h, row 0 at the top):
  * pixels with alpha >= 128 are painted; their grey level (Rec. 709 luma of the sRGB
  * values) is luminance through the fixed exposure ev (core/tonemap.h,
