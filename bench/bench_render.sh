@@ -97,7 +97,8 @@ echo "| scene | size | caches | lit fps | lit CPU per frame | error fps | albedo
 echo "|---|---|---|---|---|---|---|"
 grep -v '^STROKE' "$tmp/out"
 echo
-echo "Time per stroke (G-buffer read-back + relighting of the caches under the stroke):"
+echo "Time per stroke as \`paint\` spends it (G-buffer pass, read-back of the rows the disc spans,"
+echo "relighting of the caches under the stroke):"
 echo
 echo "| scene | size | radius | samples | caches | ms per stroke |"
 echo "|---|---|---|---|---|---|"
