@@ -1,6 +1,7 @@
 /* luxpaint demo VENUE.lpv: the runtime half of the demo job, run as the user would run it.
- * Starts the simulated rack on 127.0.0.1, paints strokes into a copy of the targets,
- * solves, renders before/after/error previews, pushes the look with a fade, reads the
+ * Starts the simulated rack on 127.0.0.1, paints strokes into a copy of the targets over
+ * the "before" look (a plain wash: every luminaire at DEMO_WASH), solves, renders
+ * before/after/error previews, pushes the look with a fade, reads the
  * registers back with a libmodbus client and prints luminaire, level, register, value.
  * Each step is this same program run as a child with the documented command line, so the
  * demo exercises exactly the commands DESIGN.md promises. */
@@ -11,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -22,6 +24,9 @@
 extern char **environ;
 
 static char self[4096];
+
+#define DEMO_WASH 0.15/* level of every luminaire in the before look */
+#define DEMO_EV "6"   /* exposure of the before and after pictures */
 
 /* Run this program with args (NULL-terminated, without argv[0]); return its exit status. */
 static int run(const char *const *args)
@@ -154,11 +159,15 @@ int lp_cmd_demo(int argc, char **argv)
         else
             snprintf(dir, sizeof dir, ".");
     }
-    char t_copy[2300], look[2300], before[2300], after[2300], err[2300], zero[2300], to[64],
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "luxpaint demo: cannot create %s: %s\n", dir, strerror(errno));
+        return LUX_EXIT_DEVICE;
+    }
+    char t_copy[2300], look[2300], before[2300], after[2300], err[2300], wash[2300], to[64],
         listen[64];
     snprintf(t_copy, sizeof t_copy, "%s/demo-targets.ini", dir);
     snprintf(look, sizeof look, "%s/demo-look.ini", dir);
-    snprintf(zero, sizeof zero, "%s/demo-before.ini", dir);
+    snprintf(wash, sizeof wash, "%s/demo-before.ini", dir);
     snprintf(before, sizeof before, "%s/before.png", dir);
     snprintf(after, sizeof after, "%s/after.png", dir);
     snprintf(err, sizeof err, "%s/error.png", dir);
@@ -186,8 +195,10 @@ int lp_cmd_demo(int argc, char **argv)
         return lux_exit_code(s);
     }
     double *levels = calloc(v.nlum ? v.nlum : 1, sizeof *levels);
-    if (levels == NULL || look_write(zero, &v, levels, &d) != LUX_OK) {
-        fprintf(stderr, "luxpaint demo: cannot write %s\n", zero);
+    for (uint32_t j = 0; levels != NULL && j < v.nlum; j++)
+        levels[j] = DEMO_WASH;
+    if (levels == NULL || look_write(wash, &v, levels, &d) != LUX_OK) {
+        fprintf(stderr, "luxpaint demo: cannot write %s\n", wash);
         free(levels);
         free(block);
         return LUX_EXIT_DEVICE;
@@ -215,7 +226,7 @@ int lp_cmd_demo(int argc, char **argv)
     int rc = 0;
     for (int k = 0; k < nstrokes && rc == 0; k++) {
         const char *a[] = {"paint", venue, "--view", view, "--stroke", strokes[k], "--targets",
-                           t_copy, "--look", zero, NULL};
+                           t_copy, "--look", wash, NULL};
         rc = run(a);
     }
     if (rc == 0) {
@@ -224,8 +235,12 @@ int lp_cmd_demo(int argc, char **argv)
         if (rc == 4) /* best result written and said so: carry on with it */
             rc = 0;
     }
-    const char *r1[] = {"render", venue, "--look", zero, "--view", view, "-o", before, NULL};
-    const char *r2[] = {"render", venue, "--look", look, "--view", view, "-o", after, NULL};
+    /* before and after through one fixed exposure, so that they compare (EV 6: 76.8 cd/m^2
+       is white; the 800 lx pool on the 0.25 stage floor is 64 cd/m^2) */
+    const char *r1[] = {"render", venue, "--look", wash, "--view", view, "--exposure", DEMO_EV,
+                        "-o", before, NULL};
+    const char *r2[] = {"render", venue, "--look", look, "--view", view, "--exposure", DEMO_EV,
+                        "-o", after, NULL};
     const char *r3[] = {"render",   venue, "--look", look, "--targets", t_copy, "--view",
                         view,       "--mode", "error", "-o", err, NULL};
     const char *p[] = {"push", look, "--venue", venue, "--to", to, "--fade", fade, NULL};
@@ -272,7 +287,9 @@ int lp_cmd_demo(int argc, char **argv)
     kill(rack, SIGTERM);
     waitpid(rack, NULL, 0);
     if (rc == 0)
-        printf("\ndemo: pictures: %s (before), %s (after), %s (error view)\n", before, after, err);
+        printf("\ndemo: pictures: %s (before: every luminaire at %.0f %%), %s (after), %s "
+               "(error view); before and after at exposure EV %s\n",
+               before, 100 * DEMO_WASH, after, err, DEMO_EV);
     else
         fprintf(stderr, "luxpaint demo: a step failed (exit %d); see the messages above\n", rc);
     free(levels);

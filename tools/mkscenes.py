@@ -180,13 +180,15 @@ def blackbox():
           + "".join("[luminaire CYC%d%s]\nunit_id = 2\nregister = %d\n\n" % (i + 1, c, 3 * i + k)
                     for i in range(4) for k, c in enumerate("RGB")))
     write(d, "targets.ini",
-          "; The demo look: a warm pool centre stage, a dim audience, the cyc blue.\n"
-          "[target pool]\nsurface = stage_centre\nilluminance = 900\ncolor = 1, 0.85, 0.6\n"
+          "; The demo look: a warm pool centre stage in a dim surround, a dim audience, the\n"
+          "; cyc blue, at levels this rig can reach: its wide fresnels spill from the pool onto\n"
+          "; the surround, so the surround asks for little and counts for less.\n"
+          "[target pool]\nsurface = stage_centre\nilluminance = 800\ncolor = 1, 0.85, 0.6\n"
           "importance = 1\n\n"
-          "[target stage]\nsurface = stage_left, stage_right, stage_down\nilluminance = 120\n"
-          "importance = 0.3\n\n"
-          "[target audience]\nsurface = audience\nilluminance = 15\nimportance = 0.5\n\n"
-          "[target cyc]\nsurface = cyc\nilluminance = 250\ncolor = 0.15, 0.3, 1\nimportance = 0.8\n\n"
+          "[target stage]\nsurface = stage_left, stage_right, stage_down\n"
+          "illuminance = 60\nimportance = 0.5\n\n"
+          "[target audience]\nsurface = audience\nilluminance = 10\nimportance = 0.5\n\n"
+          "[target cyc]\nsurface = cyc\nilluminance = 60\ncolor = 0.1, 0.25, 1\nimportance = 1\n\n"
           "[solve]\nmu = 1e-3\n")
     write(d, "paint.ini",
           "; Painted-stroke example: two strokes in the stage view (pixel x, y, radius,\n"
