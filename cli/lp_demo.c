@@ -20,6 +20,7 @@
 #include "../config/look.h"
 #include "../config/parse.h"
 #include "../core/lpv.h"
+#include "lp_util.h"
 
 extern char **environ;
 
@@ -101,45 +102,20 @@ static void usage(FILE *f)
 int lp_cmd_demo(int argc, char **argv)
 {
     const char *venue = NULL, *targets = NULL, *out = NULL, *view = "stage", *fade = "2";
-    const char *strokes[8];
+    const char *strokes[8], *port_s = NULL;
     int nstrokes = 0;
     long port = 1502;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(a, "--help") == 0) {
-            usage(stdout);
-            return 0;
-        } else if (strcmp(a, "--targets") == 0 && v) {
-            targets = v;
-            i++;
-        } else if (strcmp(a, "--out") == 0 && v) {
-            out = v;
-            i++;
-        } else if (strcmp(a, "--view") == 0 && v) {
-            view = v;
-            i++;
-        } else if (strcmp(a, "--fade") == 0 && v) {
-            fade = v;
-            i++;
-        } else if (strcmp(a, "--stroke") == 0 && v && nstrokes < 8) {
-            strokes[nstrokes++] = v;
-            i++;
-        } else if (strcmp(a, "--port") == 0 && v) {
-            if (parse_long(v, 1, 65535, &port) != LUX_OK) {
-                fprintf(stderr, "luxpaint demo: --port: '%s' is not a port number\n", v);
-                return LUX_EXIT_USAGE;
-            }
-            i++;
-        } else if (a[0] != '-' && venue == NULL) {
-            venue = a;
-        } else {
-            usage(stderr);
-            return LUX_EXIT_USAGE;
-        }
-    }
-    if (venue == NULL || targets == NULL) {
-        usage(stderr);
+    const lp_opt opts[] = {{"--targets", .value = &targets}, {"--out", .value = &out},
+                           {"--view", .value = &view},       {"--fade", .value = &fade},
+                           {"--port", .value = &port_s},
+                           {"--stroke", .list = strokes, .cap = 8, .count = &nstrokes}};
+    int rc = lp_args("demo", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
+    if (rc >= 0)
+        return rc;
+    if (venue == NULL || targets == NULL)
+        return lp_usage_error(usage);
+    if (port_s != NULL && parse_long(port_s, 1, 65535, &port) != LUX_OK) {
+        fprintf(stderr, "luxpaint demo: --port: '%s' is not a port number\n", port_s);
         return LUX_EXIT_USAGE;
     }
     ssize_t sn = readlink("/proc/self/exe", self, sizeof self - 1);
@@ -189,10 +165,8 @@ int lp_cmd_demo(int argc, char **argv)
         s = lpv_load(venue, &arena, &v, &d);
     }
     if (s != LUX_OK) {
-        fprintf(stderr, "%s: %s%s%s%s\n", venue, d.section[0] ? "section " : "", d.section,
-                d.section[0] ? ": " : "", d.msg[0] ? d.msg : lux_strerror(s));
         free(block);
-        return lux_exit_code(s);
+        return lp_report_diag(venue, &d, s);
     }
     double *levels = calloc(v.nlum ? v.nlum : 1, sizeof *levels);
     for (uint32_t j = 0; levels != NULL && j < v.nlum; j++)
@@ -223,7 +197,7 @@ int lp_cmd_demo(int argc, char **argv)
     }
     printf("demo: simulated rack listening on %s (pid %ld)\n", listen, (long)rack);
 
-    int rc = 0;
+    rc = 0;
     for (int k = 0; k < nstrokes && rc == 0; k++) {
         const char *a[] = {"paint", venue, "--view", view, "--stroke", strokes[k], "--targets",
                            t_copy, "--look", wash, NULL};

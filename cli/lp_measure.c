@@ -11,6 +11,7 @@
 
 #include "../core/interp.h"
 #include "lp_rt.h"
+#include "lp_util.h"
 
 static void usage(FILE *f)
 {
@@ -30,28 +31,13 @@ static size_t measure_extra(const lpv_info *in, void *u)
 int lp_cmd_measure(int argc, char **argv)
 {
     const char *venue = NULL, *look = NULL, *at = NULL, *normal = NULL;
-    for (int i = 1; i < argc; i++) {
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(argv[i], "--help") == 0) {
-            usage(stdout);
-            return 0;
-        } else if (strcmp(argv[i], "--look") == 0 && v) {
-            look = argv[++i];
-        } else if (strcmp(argv[i], "--at") == 0 && v) {
-            at = argv[++i];
-        } else if (strcmp(argv[i], "--normal") == 0 && v) {
-            normal = argv[++i];
-        } else if (argv[i][0] != '-' && venue == NULL) {
-            venue = argv[i];
-        } else {
-            usage(stderr);
-            return LUX_EXIT_USAGE;
-        }
-    }
-    if (venue == NULL || look == NULL || at == NULL || normal == NULL) {
-        usage(stderr);
-        return LUX_EXIT_USAGE;
-    }
+    const lp_opt opts[] = {{"--look", .value = &look}, {"--at", .value = &at},
+                           {"--normal", .value = &normal}};
+    int rc = lp_args("measure", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
+    if (rc >= 0)
+        return rc;
+    if (venue == NULL || look == NULL || at == NULL || normal == NULL)
+        return lp_usage_error(usage);
     float x[3], n[3];
     if (lprt_vec3(at, x) != 0) {
         fprintf(stderr, "luxpaint measure: --at '%s' is not X,Y,Z\n", at);
@@ -70,7 +56,7 @@ int lp_cmd_measure(int argc, char **argv)
         n[k] = (float)(n[k] / len);
 
     lprt r;
-    int rc = lprt_open(&r, venue, measure_extra, NULL);
+    rc = lprt_open(&r, venue, measure_extra, NULL);
     if (rc != 0)
         return rc;
     const lux_venue *v = &r.v;

@@ -14,7 +14,9 @@
 #include "../core/arena.h"
 #include "../core/mtx.h"
 #include "../core/nnls.h"
+#include "../config/parse.h"
 #include "../core/status.h"
+#include "lp_util.h"
 
 #define OUT_BUF 65536 /* stdio buffer of the output file, in the arena */
 #define USAGE "usage: luxpaint nnls A.mtx b.mtx [--weights w.mtx] [--mu X] [--upper u.mtx] " \
@@ -123,71 +125,45 @@ static int finish_output(output *o, const double *x, int n)
     return 0;
 }
 
+static void usage(FILE *f)
+{
+    fputs(USAGE, f);
+    if (f == stdout)
+        printf("  minimises ||W(Ax-b)||^2 + mu ||x||^2 subject to 0 <= x <= u; prints\n"
+               "  iterations, objective, residual_norm, kkt_max, time_ms, status\n"
+               "  (converged; stalled: columns still violating KKT are numerically\n"
+               "  dependent on the free ones; not_converged).\n"
+               "  exit 4 when the iteration cap is reached (the best x is written).\n");
+}
+
 int lp_cmd_nnls(int argc, char **argv)
 {
-    const char *pos[2] = {NULL, NULL}, *wpath = NULL, *upath = NULL, *out = NULL;
+    const char *pos[2], *wpath = NULL, *upath = NULL, *out = NULL;
+    const char *mu_s = NULL, *iter_s = NULL;
     double mu = 0;
     long max_iter = 0;
-    int npos = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            fputs(USAGE, stdout);
-            printf("  minimises ||W(Ax-b)||^2 + mu ||x||^2 subject to 0 <= x <= u; prints\n"
-                   "  iterations, objective, residual_norm, kkt_max, time_ms, status\n"
-                   "  (converged; stalled: columns still violating KKT are numerically\n"
-                   "  dependent on the free ones; not_converged).\n"
-                   "  exit 4 when the iteration cap is reached (the best x is written).\n");
-            return LUX_EXIT_OK;
-        }
-        int has_val = strcmp(a, "--weights") == 0 || strcmp(a, "--upper") == 0 ||
-                      strcmp(a, "--mu") == 0 || strcmp(a, "--max-iter") == 0 ||
-                      strcmp(a, "-o") == 0;
-        if (has_val && i + 1 >= argc) {
-            fprintf(stderr, "luxpaint nnls: %s needs a value\n" USAGE, a);
-            return LUX_EXIT_USAGE;
-        }
-        if (strcmp(a, "--weights") == 0) {
-            wpath = argv[++i];
-        } else if (strcmp(a, "--upper") == 0) {
-            upath = argv[++i];
-        } else if (strcmp(a, "-o") == 0) {
-            out = argv[++i];
-        } else if (strcmp(a, "--mu") == 0) {
-            char *end;
-            const char *v = argv[++i];
-            mu = strtod(v, &end);
-            if (end == v || *end != '\0' || !isfinite(mu) || mu < 0) {
-                fprintf(stderr, "luxpaint nnls: --mu '%s': expected a finite number >= 0\n", v);
-                return LUX_EXIT_INPUT;
-            }
-        } else if (strcmp(a, "--max-iter") == 0) {
-            char *end;
-            const char *v = argv[++i];
-            errno = 0;
-            max_iter = strtol(v, &end, 10);
-            if (end == v || *end != '\0' || errno != 0 || max_iter < 1 || max_iter > 1000000000L) {
-                fprintf(stderr, "luxpaint nnls: --max-iter '%s': expected a positive integer\n", v);
-                return LUX_EXIT_INPUT;
-            }
-        } else if (a[0] == '-' && a[1] != '\0') {
-            fprintf(stderr, "luxpaint nnls: unknown option '%s'\n" USAGE, a);
-            return LUX_EXIT_USAGE;
-        } else if (npos < 2) {
-            pos[npos++] = a;
-        } else {
-            fprintf(stderr, "luxpaint nnls: unexpected argument '%s'\n" USAGE, a);
-            return LUX_EXIT_USAGE;
-        }
-    }
-    if (npos != 2 || out == NULL) {
+    const lp_opt opts[] = {{"--weights", .value = &wpath}, {"--upper", .value = &upath},
+                           {"-o", .value = &out},          {"--mu", .value = &mu_s},
+                           {"--max-iter", .value = &iter_s}};
+    int rc = lp_args("nnls", argc, argv, opts, sizeof opts / sizeof opts[0], pos, 2, usage);
+    if (rc >= 0)
+        return rc;
+    if (pos[1] == NULL || out == NULL) {
         fputs("luxpaint nnls: need A.mtx, b.mtx and -o x.mtx\n" USAGE, stderr);
         return LUX_EXIT_USAGE;
+    }
+    if (mu_s != NULL && (parse_double(mu_s, &mu) != LUX_OK || mu < 0)) {
+        fprintf(stderr, "luxpaint nnls: --mu '%s': expected a finite number >= 0\n", mu_s);
+        return LUX_EXIT_INPUT;
+    }
+    if (iter_s != NULL && parse_long(iter_s, 1, 1000000000L, &max_iter) != LUX_OK) {
+        fprintf(stderr, "luxpaint nnls: --max-iter '%s': expected a positive integer\n", iter_s);
+        return LUX_EXIT_INPUT;
     }
 
     input in[4] = {{0}};
     const char *paths[4] = {pos[0], pos[1], wpath, upath};
-    int rc = 0;
+    rc = 0;
     for (int k = 0; k < 4 && rc == 0; k++)
         rc = open_input(&in[k], paths[k]);
     const int m = in[0].info.rows, n = in[0].info.cols;

@@ -19,6 +19,7 @@
 #include "../render/rnd.h"
 #include "../render/rpaint.h"
 #include "lp_rt.h"
+#include "lp_util.h"
 
 #define LP_PAINT_MAX_STROKES 64
 
@@ -65,7 +66,7 @@ static int count_paint_sections(const char *path)
 
 /* Copy path (if it exists) to a temporary file, append the section, rename over path. */
 static int append_section(const char *path, const char *name, const char *view,
-                          char *const *strokes, int nstrokes, const char *png)
+                          const char *const *strokes, int nstrokes, const char *png)
 {
     char tmp[PATH_MAX + 32];
     snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
@@ -112,41 +113,18 @@ int lp_cmd_paint(int argc, char **argv)
 {
     const char *venue = NULL, *viewn = NULL, *targets = NULL, *look = NULL, *png = NULL,
                *name = NULL;
-    char *strokes_txt[LP_PAINT_MAX_STROKES];
+    const char *strokes_txt[LP_PAINT_MAX_STROKES];
     int nstrokes = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(argv[i], "--help") == 0) {
-            usage(stdout);
-            return 0;
-        } else if (strcmp(argv[i], "--view") == 0 && v) {
-            viewn = argv[++i];
-        } else if (strcmp(argv[i], "--targets") == 0 && v) {
-            targets = argv[++i];
-        } else if (strcmp(argv[i], "--look") == 0 && v) {
-            look = argv[++i];
-        } else if (strcmp(argv[i], "--png") == 0 && v) {
-            png = argv[++i];
-        } else if (strcmp(argv[i], "--name") == 0 && v) {
-            name = argv[++i];
-        } else if (strcmp(argv[i], "--stroke") == 0 && v) {
-            if (nstrokes == LP_PAINT_MAX_STROKES) {
-                fprintf(stderr, "luxpaint paint: at most %d strokes per call\n",
-                        LP_PAINT_MAX_STROKES);
-                return LUX_EXIT_USAGE;
-            }
-            strokes_txt[nstrokes++] = argv[++i];
-        } else if (argv[i][0] != '-' && venue == NULL) {
-            venue = argv[i];
-        } else {
-            usage(stderr);
-            return LUX_EXIT_USAGE;
-        }
-    }
-    if (venue == NULL || viewn == NULL || targets == NULL || (nstrokes == 0) == (png == NULL)) {
-        usage(stderr);
-        return LUX_EXIT_USAGE;
-    }
+    const lp_opt opts[] = {{"--view", .value = &viewn}, {"--targets", .value = &targets},
+                           {"--look", .value = &look},  {"--png", .value = &png},
+                           {"--name", .value = &name},
+                           {"--stroke", .list = strokes_txt, .cap = LP_PAINT_MAX_STROKES,
+                            .count = &nstrokes}};
+    int rc = lp_args("paint", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
+    if (rc >= 0)
+        return rc;
+    if (venue == NULL || viewn == NULL || targets == NULL || (nstrokes == 0) == (png == NULL))
+        return lp_usage_error(usage);
     paint_stroke strokes[LP_PAINT_MAX_STROKES];
     lux_diag d = {0};
     for (int i = 0; i < nstrokes; i++) {
@@ -168,7 +146,7 @@ int lp_cmd_paint(int argc, char **argv)
     }
 
     lprt r;
-    int rc = lprt_open(&r, venue, paint_extra, NULL);
+    rc = lprt_open(&r, venue, paint_extra, NULL);
     if (rc != 0)
         return rc;
     const lux_venue *v = &r.v;

@@ -61,28 +61,13 @@ static void usage(FILE *f)
 int lp_cmd_plan(int argc, char **argv)
 {
     const char *venue = NULL, *lookp = NULL, *out = NULL, *png = NULL;
-    for (int i = 1; i < argc; i++) {
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (strcmp(argv[i], "--help") == 0) {
-            usage(stdout);
-            return 0;
-        } else if (strcmp(argv[i], "--look") == 0 && v) {
-            lookp = argv[++i];
-        } else if (strcmp(argv[i], "-o") == 0 && v) {
-            out = argv[++i];
-        } else if (strcmp(argv[i], "--png") == 0 && v) {
-            png = argv[++i];
-        } else if (argv[i][0] != '-' && venue == NULL) {
-            venue = argv[i];
-        } else {
-            usage(stderr);
-            return LUX_EXIT_USAGE;
-        }
-    }
-    if (venue == NULL || lookp == NULL || out == NULL) {
-        usage(stderr);
-        return LUX_EXIT_USAGE;
-    }
+    const lp_opt opts[] = {{"--look", .value = &lookp}, {"-o", .value = &out},
+                           {"--png", .value = &png}};
+    int rc = lp_args("plan", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
+    if (rc >= 0)
+        return rc;
+    if (venue == NULL || lookp == NULL || out == NULL)
+        return lp_usage_error(usage);
     /* start-up: size everything from the header, then one block */
     lpv_info info;
     lux_diag d = {0};
@@ -130,7 +115,7 @@ int lp_cmd_plan(int argc, char **argv)
     sort_venue = &v;
     qsort(order, used, sizeof *order, by_position);
     if (png != NULL) { /* the picture first: a failed render leaves no plan behind */
-        int rc = lp_plan_png(&v, levels, order, used, png, png_mem, png_bytes);
+        rc = lp_plan_png(&v, levels, order, used, png, png_mem, png_bytes);
         if (rc != 0) {
             free(block);
             return rc;

@@ -15,6 +15,7 @@
 #include "../core/push.h"
 #include "../hal/clock.h"
 #include "../hal/mb.h"
+#include "lp_util.h"
 
 static volatile sig_atomic_t push_stop;
 
@@ -43,18 +44,6 @@ static void usage(FILE *f)
 }
 
 /* "FILE:LINE: msg", "FILE: section S: msg" or "FILE: msg"; returns the exit status. */
-static int input_error(const char *file, const lux_diag *d, lux_status s)
-{
-    const char *msg = d->msg[0] ? d->msg : lux_strerror(s);
-    if (d->line > 0)
-        fprintf(stderr, "%s:%d: %s\n", file, d->line, msg);
-    else if (d->section[0] != '\0')
-        fprintf(stderr, "%s: section %s: %s\n", file, d->section, msg);
-    else
-        fprintf(stderr, "%s: %s\n", file, msg);
-    return lux_exit_code(s);
-}
-
 static int bad_value(const char *flag, const char *v)
 {
     fprintf(stderr, "luxpaint push: bad value '%s' for %s\n", v, flag);
@@ -72,55 +61,37 @@ static int parse_args(int argc, char **argv, push_args *a)
     memset(a, 0, sizeof *a);
     push_opts_default(&a->o);
     a->timeout_ms = 500;
-    for (int i = 1; i < argc; i++) {
-        const char *f = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        double x;
-        long n;
-        if (strcmp(f, "--help") == 0 || strcmp(f, "-h") == 0) {
-            usage(stdout);
-            return -1;
-        } else if (strcmp(f, "--verify") == 0) {
-            a->o.verify = 1;
-            continue;
-        } else if (f[0] != '-' && a->look == NULL) {
-            a->look = f;
-            continue;
-        } else if (v == NULL) {
-            fprintf(stderr, "luxpaint push: unknown or incomplete option '%s'\n", f);
-            return LUX_EXIT_USAGE;
-        }
-        i++;
-        if (strcmp(f, "--venue") == 0) {
-            a->venue = v;
-        } else if (strcmp(f, "--to") == 0) {
-            a->to = v;
-        } else if (strcmp(f, "--patch") == 0) {
-            a->patch = v;
-        } else if (strcmp(f, "--fade") == 0) {
-            if (parse_double(v, &x) != LUX_OK || x < 0 || x > 3600)
-                return bad_value(f, v);
-            a->o.fade_s = x;
-        } else if (strcmp(f, "--tick") == 0) {
-            if (parse_double(v, &x) != LUX_OK || x < 1 || x > 1000)
-                return bad_value(f, v);
-            a->o.tick_hz = x;
-        } else if (strcmp(f, "--timeout") == 0) {
-            if (parse_long(v, 1, 600000, &n) != LUX_OK)
-                return bad_value(f, v);
-            a->timeout_ms = (uint32_t)n;
-        } else if (strcmp(f, "--retries") == 0) {
-            if (parse_long(v, 0, 1000, &n) != LUX_OK)
-                return bad_value(f, v);
-            a->o.retries = (uint32_t)n;
-        } else {
-            fprintf(stderr, "luxpaint push: unknown option '%s'\n", f);
-            return LUX_EXIT_USAGE;
-        }
+    const char *fade = NULL, *tick = NULL, *timeout = NULL, *retries = NULL;
+    const lp_opt opts[] = {{"--venue", .value = &a->venue}, {"--to", .value = &a->to},
+                           {"--patch", .value = &a->patch}, {"--fade", .value = &fade},
+                           {"--tick", .value = &tick},      {"--timeout", .value = &timeout},
+                           {"--retries", .value = &retries}, {"--verify", .flag = &a->o.verify}};
+    int rc = lp_args("push", argc, argv, opts, sizeof opts / sizeof opts[0], &a->look, 1, usage);
+    if (rc >= 0)
+        return rc == 0 ? -1 : rc;
+    if (a->look == NULL || a->venue == NULL)
+        return lp_usage_error(usage);
+    double x;
+    long n;
+    if (fade != NULL) {
+        if (parse_double(fade, &x) != LUX_OK || x < 0 || x > 3600)
+            return bad_value("--fade", fade);
+        a->o.fade_s = x;
     }
-    if (a->look == NULL || a->venue == NULL) {
-        usage(stderr);
-        return LUX_EXIT_USAGE;
+    if (tick != NULL) {
+        if (parse_double(tick, &x) != LUX_OK || x < 1 || x > 1000)
+            return bad_value("--tick", tick);
+        a->o.tick_hz = x;
+    }
+    if (timeout != NULL) {
+        if (parse_long(timeout, 1, 600000, &n) != LUX_OK)
+            return bad_value("--timeout", timeout);
+        a->timeout_ms = (uint32_t)n;
+    }
+    if (retries != NULL) {
+        if (parse_long(retries, 0, 1000, &n) != LUX_OK)
+            return bad_value("--retries", retries);
+        a->o.retries = (uint32_t)n;
     }
     return 0;
 }
@@ -152,7 +123,7 @@ int lp_cmd_push(int argc, char **argv)
     lpv_info info;
     lux_status s = lpv_probe(a.venue, &info, &d);
     if (s != LUX_OK)
-        return input_error(a.venue, &d, s);
+        return lp_report_diag(a.venue, &d, s);
     size_t n = info.nlum ? info.nlum : 1;
     size_t need = (size_t)info.load_bytes + arena_need(n * sizeof(double), 0) +
                   arena_need(n * sizeof(patch_slot), 0) + arena_need(n * sizeof(push_chan), 0) +
@@ -184,7 +155,7 @@ int lp_cmd_push(int argc, char **argv)
         goto done;                                                                         \
     } while (0)
     if ((s = lpv_load(a.venue, &arena, &v, &d)) != LUX_OK)
-        FAIL(input_error(a.venue, &d, s));
+        FAIL(lp_report_diag(a.venue, &d, s));
     if (arena_array(&arena, n, sizeof *levels, (void **)&levels) != LUX_OK ||
         arena_array(&arena, n, sizeof *slots, (void **)&slots) != LUX_OK ||
         arena_array(&arena, n, sizeof *chans, (void **)&chans) != LUX_OK) {
@@ -192,19 +163,19 @@ int lp_cmd_push(int argc, char **argv)
         FAIL(LUX_EXIT_BUDGET);
     }
     if ((s = look_read(a.look, &v, levels, &d)) != LUX_OK)
-        FAIL(input_error(a.look, &d, s));
+        FAIL(lp_report_diag(a.look, &d, s));
     patch_init(&v, slots);
     if (a.patch != NULL && (s = patch_read(a.patch, &v, slots, &d)) != LUX_OK)
-        FAIL(input_error(a.patch, &d, s));
+        FAIL(lp_report_diag(a.patch, &d, s));
     if ((s = patch_check(&v, slots, &d)) != LUX_OK)
-        FAIL(input_error(d.line > 0 ? a.patch : a.venue, &d, s));
+        FAIL(lp_report_diag(d.line > 0 ? a.patch : a.venue, &d, s));
     uint32_t nch = patch_channels(&v, slots, chans);
     for (uint32_t j = 0; j < v.nlum; j++)
         if (slots[j].unit_id == 0 && levels[j] > 0)
             fprintf(stderr, "luxpaint push: warning: luminaire %s has level %g but no dimmer "
                             "(unit_id 0): not pushed\n", v.lum[j].name, levels[j]);
     if ((s = push_init(&e, &arena, chans, nch, &d)) != LUX_OK)
-        FAIL(input_error(a.venue, &d, s));
+        FAIL(lp_report_diag(a.venue, &d, s));
 
     const char *to = a.to ? a.to : v.output_to;
     if (to[0] == '\0') {
@@ -219,7 +190,7 @@ int lp_cmd_push(int argc, char **argv)
             FAIL(LUX_EXIT_USAGE);
         }
         snprintf(d.section, sizeof d.section, "output");
-        FAIL(input_error(a.venue, &d, LUX_EFORMAT));
+        FAIL(lp_report_diag(a.venue, &d, LUX_EFORMAT));
     }
     hal_mb_timeouts tmo = {a.timeout_ms, a.timeout_ms < 100 ? a.timeout_ms : 100};
     if ((s = hal_mb_open(&link, &lm, &addr, &tmo, &d)) != LUX_OK) {

@@ -11,6 +11,7 @@
 #include "../core/view.h"
 #include "../render/rnd.h"
 #include "lp_rt.h"
+#include "lp_util.h"
 
 #include "../config/targets.h"
 
@@ -35,43 +36,36 @@ typedef struct render_args {
     const char *eye, *target, *fov, *probe;
 } render_args;
 
+/* The combinations render accepts. */
+static int parse_ok(const render_args *a)
+{
+    if (a->venue == NULL || a->out == NULL)
+        return 0;
+    if (a->view != NULL && (a->eye != NULL || a->target != NULL))
+        return 0;
+    if ((a->eye == NULL) != (a->target == NULL))
+        return 0;
+    return a->fov == NULL || a->eye != NULL;
+}
+
+/* -1: go on; else the exit status (0 after --help; usage errors print usage). */
 static int parse_args(int argc, char **argv, render_args *a)
 {
     memset(a, 0, sizeof *a);
-    for (int i = 1; i < argc; i++) {
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        const char **slot = NULL;
-        if (strcmp(argv[i], "--help") == 0) {
-            usage(stdout);
-            return -1;
-        }
-        static const char *const names[] = {"--look", "--targets", "--view", "-o", "--size",
-                                            "--mode", "--exposure", "--eye", "--target",
-                                            "--fov", "--probe"};
-        const char **slots[] = {&a->look, &a->targets, &a->view, &a->out, &a->size,
-                                &a->mode, &a->exposure, &a->eye, &a->target, &a->fov,
-                                &a->probe};
-        for (size_t k = 0; k < sizeof names / sizeof names[0]; k++)
-            if (strcmp(argv[i], names[k]) == 0)
-                slot = slots[k];
-        if (slot != NULL && v != NULL) {
-            *slot = v;
-            i++;
-        } else if (slot == NULL && argv[i][0] != '-' && a->venue == NULL) {
-            a->venue = argv[i];
-        } else {
-            return 1;
-        }
-    }
-    if (a->venue == NULL || a->out == NULL)
-        return 1;
-    if (a->view != NULL && (a->eye != NULL || a->target != NULL))
-        return 1;
-    if ((a->eye == NULL) != (a->target == NULL))
-        return 1;
-    if (a->fov != NULL && a->eye == NULL)
-        return 1;
-    return 0;
+    const lp_opt opts[] = {
+        {"--look", .value = &a->look},   {"--targets", .value = &a->targets},
+        {"--view", .value = &a->view},   {"-o", .value = &a->out},
+        {"--size", .value = &a->size},   {"--mode", .value = &a->mode},
+        {"--exposure", .value = &a->exposure}, {"--eye", .value = &a->eye},
+        {"--target", .value = &a->target}, {"--fov", .value = &a->fov},
+        {"--probe", .value = &a->probe}};
+    int rc = lp_args("render", argc, argv, opts, sizeof opts / sizeof opts[0], &a->venue, 1,
+                     usage);
+    if (rc >= 0)
+        return rc;
+    if (!parse_ok(a))
+        return lp_usage_error(usage);
+    return -1;
 }
 
 typedef struct render_size {
@@ -155,12 +149,8 @@ int lp_cmd_render(int argc, char **argv)
 {
     render_args a;
     int pa = parse_args(argc, argv, &a);
-    if (pa < 0)
-        return 0;
-    if (pa > 0) {
-        usage(stderr);
-        return LUX_EXIT_USAGE;
-    }
+    if (pa >= 0)
+        return pa;
     lux_diag d = {0};
     rnd_mode mode = RND_LIT;
     if (a.mode != NULL && rnd_mode_parse(a.mode, &mode, &d) != LUX_OK) {

@@ -72,46 +72,26 @@ static void print_quality(const lux_engine *e, const engine_result *r, double ms
 int lp_cmd_solve(int argc, char **argv)
 {
     const char *venue = NULL, *targets = NULL, *out = NULL, *state = NULL, *look = NULL;
+    const char *mu_s = NULL, *memory = NULL;
     double mu = 0;
-    int has_mu = 0, sweep = 0;
+    int sweep = 0;
     engine_opts opt = {.fail_at = -1};
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        int more = i + 1 < argc;
-        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
-            usage(stdout);
-            return LUX_EXIT_OK;
-        } else if (strcmp(a, "--targets") == 0 && more) {
-            targets = argv[++i];
-        } else if (strcmp(a, "-o") == 0 && more) {
-            out = argv[++i];
-        } else if (strcmp(a, "--state") == 0 && more) {
-            state = argv[++i];
-        } else if (strcmp(a, "--look") == 0 && more) {
-            look = argv[++i];
-        } else if (strcmp(a, "--mu") == 0 && more) {
-            if (parse_double(argv[++i], &mu) != LUX_OK || mu < 0) {
-                fprintf(stderr, "luxpaint solve: --mu must be a finite number >= 0\n");
-                return LUX_EXIT_USAGE;
-            }
-            has_mu = 1;
-        } else if (strcmp(a, "--memory") == 0 && more) {
-            if (parse_bytes(argv[++i], &opt.budget) != LUX_OK || opt.budget == 0) {
-                fprintf(stderr, "luxpaint solve: --memory wants a size like 64M\n");
-                return LUX_EXIT_USAGE;
-            }
-        } else if (strcmp(a, "--mu-sweep") == 0) {
-            sweep = 1;
-        } else if (a[0] != '-' && venue == NULL) {
-            venue = a;
-        } else {
-            fprintf(stderr, "luxpaint solve: unexpected argument '%s'\n", a);
-            usage(stderr);
-            return LUX_EXIT_USAGE;
-        }
+    const lp_opt opts[] = {{"--targets", .value = &targets}, {"-o", .value = &out},
+                           {"--state", .value = &state},     {"--look", .value = &look},
+                           {"--mu", .value = &mu_s},         {"--memory", .value = &memory},
+                           {"--mu-sweep", .flag = &sweep}};
+    int rc = lp_args("solve", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
+    if (rc >= 0)
+        return rc;
+    if (venue == NULL || targets == NULL || out == NULL)
+        return lp_usage_error(usage);
+    int has_mu = mu_s != NULL;
+    if (has_mu && (parse_double(mu_s, &mu) != LUX_OK || mu < 0)) {
+        fprintf(stderr, "luxpaint solve: --mu must be a finite number >= 0\n");
+        return LUX_EXIT_USAGE;
     }
-    if (venue == NULL || targets == NULL || out == NULL) {
-        usage(stderr);
+    if (memory != NULL && (parse_bytes(memory, &opt.budget) != LUX_OK || opt.budget == 0)) {
+        fprintf(stderr, "luxpaint solve: --memory wants a size like 64M\n");
         return LUX_EXIT_USAGE;
     }
     char state_buf[4096];
@@ -140,7 +120,7 @@ int lp_cmd_solve(int argc, char **argv)
         lp_report_diag(venue, &d, s);
         return lux_exit_code(s);
     }
-    int rc = LUX_EXIT_OK;
+    rc = LUX_EXIT_OK;
     int use_base = 0;
     if (look != NULL) {
         if ((s = look_read(look, &e.venue, e.x0, &d)) != LUX_OK) {

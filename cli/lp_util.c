@@ -2,6 +2,7 @@
 #include "lp_util.h"
 
 #include <stdio.h>
+#include <string.h>
 
 int lp_report_diag(const char *file, const lux_diag *d, lux_status s)
 {
@@ -13,4 +14,66 @@ int lp_report_diag(const char *file, const lux_diag *d, lux_status s)
     else
         fprintf(stderr, "%s: %s\n", file, msg);
     return lux_exit_code(s);
+}
+
+static const lp_opt *find_opt(const lp_opt *opts, size_t n, const char *name)
+{
+    for (size_t k = 0; k < n; k++)
+        if (strcmp(opts[k].name, name) == 0)
+            return &opts[k];
+    return NULL;
+}
+
+static int usage_error(const char *cmd, void (*usage)(FILE *), const char *what, const char *arg)
+{
+    fprintf(stderr, "luxpaint %s: %s '%s'\n", cmd, what, arg);
+    usage(stderr);
+    return LUX_EXIT_USAGE;
+}
+
+int lp_args(const char *cmd, int argc, char **argv, const lp_opt *opts, size_t nopts,
+            const char **pos, int npos, void (*usage)(FILE *))
+{
+    int got = 0;
+    for (int k = 0; k < npos; k++)
+        pos[k] = NULL;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
+            usage(stdout);
+            return LUX_EXIT_OK;
+        }
+        if (a[0] != '-' || a[1] == '\0') { /* "-" alone is a positional (stdin) */
+            if (got == npos)
+                return usage_error(cmd, usage, "unexpected argument", a);
+            pos[got++] = a;
+            continue;
+        }
+        const lp_opt *o = find_opt(opts, nopts, a);
+        if (o == NULL)
+            return usage_error(cmd, usage, "unknown option", a);
+        if (o->flag != NULL) {
+            *o->flag = 1;
+            continue;
+        }
+        if (i + 1 >= argc)
+            return usage_error(cmd, usage, "no value after", a);
+        const char *v = argv[++i];
+        if (o->list != NULL) {
+            if (*o->count == o->cap) {
+                fprintf(stderr, "luxpaint %s: at most %d %s options\n", cmd, o->cap, a);
+                return LUX_EXIT_USAGE;
+            }
+            o->list[(*o->count)++] = v;
+        } else {
+            *o->value = v;
+        }
+    }
+    return -1;
+}
+
+int lp_usage_error(void (*usage)(FILE *))
+{
+    usage(stderr);
+    return LUX_EXIT_USAGE;
 }

@@ -2,10 +2,35 @@
 #ifndef LUX_LP_UTIL_H
 #define LUX_LP_UTIL_H
 
+#include <stddef.h>
+#include <stdio.h>
+
 #include "../core/status.h"
 
 /* Print d for file on stderr as "FILE:LINE: msg", "FILE: section S: msg" or "FILE: msg"
  * (the status' description when d has no message). */
 int lp_report_diag(const char *file, const lux_diag *d, lux_status s);
+
+/* One command-line option. "NAME VALUE" stores VALUE in *value (the last one given wins)
+ * or, for a repeatable option, appends it to list (at most cap values, counted in
+ * *count); a flag (flag set, no value) sets *flag to 1. */
+typedef struct lp_opt {
+    const char *name;     /* "--look", "-o" */
+    const char **value;
+    int *flag;
+    const char **list;
+    int cap, *count;
+} lp_opt;
+
+/* Parse argv[1..argc) of `luxpaint CMD`: the options in opts[0..nopts) and the positional
+ * arguments (those not starting with '-', and "-") into pos[0..npos), in order, the rest NULL.
+ * --help or -h prints usage on stdout. Returns -1 when the command should go on, else its
+ * exit status: 0 after --help; LUX_EXIT_USAGE, with the reason and usage on stderr, for an
+ * unknown option, an option without its value, too many repeats or positionals. */
+int lp_args(const char *cmd, int argc, char **argv, const lp_opt *opts, size_t nopts,
+            const char **pos, int npos, void (*usage)(FILE *));
+
+/* Usage on stderr; returns LUX_EXIT_USAGE (a required argument is missing). */
+int lp_usage_error(void (*usage)(FILE *));
 
 #endif
