@@ -145,6 +145,13 @@ static void check_all_at(const double *lev)
     }
 }
 
+/* Read every register back from the rack: each holds its level through its law. */
+static void rack_holds(const fixture *f, const double *lev)
+{
+    CHECK(read_all(f) == 0);
+    check_all_at(lev);
+}
+
 TEST(cut_every_law_and_scale)
 {
     fixture f;
@@ -158,8 +165,7 @@ TEST(cut_every_law_and_scale)
     CHECK_EQ_INT(s.r.frames_planned, 1);
     CHECK_EQ_INT(s.r.requests, REQS_PER_FRAME);
     CHECK_EQ_INT(t, 0); /* a cut does not wait */
-    CHECK(read_all(&f) == 0);
-    check_all_at(lev_a);
+    rack_holds(&f, lev_a);
     for (int r = 40; r < 200; r++) /* between the patched registers of unit 2 */
         if (r < 100 || (r - 100) % 3 != 0)
             CHECK_EQ_INT(regs2[r], 0);
@@ -247,8 +253,7 @@ TEST(fade_from_rack_levels)
     CHECK_EQ_INT(s2.r.start_read, NCH);
     CHECK_EQ_INT(s2.r.requests, 10 * REQS_PER_FRAME);
     CHECK_EQ_INT(t - t0, 400000000); /* the last frame is due at the fade's end */
-    CHECK(read_all(&f) == 0);
-    check_all_at(lev_b);
+    rack_holds(&f, lev_b);
     fx_sync(&f);
     check_fade_log(&f, mark, start, afrom, lev_b, 10);
     session_close(&s2);
@@ -305,8 +310,7 @@ TEST(fade_from_last_sent_when_reads_fail)
             break;
         p = nl + 1;
     }
-    CHECK(read_all(&f) == 0);
-    check_all_at(lev_b);
+    rack_holds(&f, lev_b);
     session_close(&s);
 
     /* no last values and no read-back: a cut, one change per register */
@@ -347,8 +351,7 @@ TEST(drop_mid_fade)
     CHECK_EQ_INT(s.r.reconnects, 1);
     CHECK_EQ_INT(s.r.retries, 1);
     CHECK_EQ_INT(s.r.unconfirmed, 0);
-    CHECK(read_all(&f) == 0);
-    check_all_at(lev_b);
+    rack_holds(&f, lev_b);
     fx_stop(&f);
     CHECK_EQ_INT(fx_count(&f, "fault: dropping"), 1);
     session_close(&s);
@@ -399,8 +402,7 @@ TEST(busy_then_success)
     CHECK_EQ_INT(s.r.retries, 2);
     CHECK_EQ_INT(s.r.reconnects, 0); /* a busy answer is a good connection */
     CHECK_EQ_INT(t, (20 + 40) * 1000000); /* two back-offs, doubling */
-    CHECK(read_all(&f) == 0);
-    check_all_at(lev_a);
+    rack_holds(&f, lev_a);
     session_close(&s);
     fx_stop(&f);
 }
@@ -420,8 +422,7 @@ TEST(slow_slave)
     CHECK(session_push(&s, lev_a, &clk) == LUX_OK);
     CHECK(s.r.retries >= 1);
     CHECK(s.r.reconnects >= 1);
-    CHECK(read_all(&f) == 0);
-    check_all_at(lev_a);
+    rack_holds(&f, lev_a);
     session_close(&s);
     fx_stop(&f);
 
@@ -432,8 +433,7 @@ TEST(slow_slave)
         SKIP("cannot start a rack on 127.0.0.1");
     CHECK(session_push(&s, lev_b, &clk) == LUX_OK);
     CHECK_EQ_INT(s.r.retries, 0);
-    CHECK(read_all(&f) == 0);
-    check_all_at(lev_b);
+    rack_holds(&f, lev_b);
     session_close(&s);
     fx_stop(&f);
 }
@@ -472,8 +472,7 @@ TEST(refused_first_connections)
     hal_clock clk = hal_clock_virtual(&t);
     CHECK(session_push(&s, lev_a, &clk) == LUX_OK);
     CHECK_EQ_INT(s.r.retries, 2);
-    CHECK(read_all(&f) == 0);
-    check_all_at(lev_a);
+    rack_holds(&f, lev_a);
     session_close(&s);
     fx_stop(&f);
     CHECK_EQ_INT(fx_count(&f, "fault: refusing"), 2);
@@ -494,8 +493,7 @@ TEST(rebooting_rack)
     CHECK(session_push(&s, lev_b, &clk) == LUX_OK);
     CHECK(s.r.retries >= 2); /* dropped, then refused at least once while away */
     CHECK_EQ_INT(s.r.unconfirmed, 0);
-    CHECK(read_all(&f) == 0);
-    check_all_at(lev_b); /* the rack forgot everything: the whole frame was resent */
+    rack_holds(&f, lev_b); /* the rack forgot everything: the whole frame was resent */
     session_close(&s);
     fx_stop(&f);
     CHECK_EQ_INT(fx_count(&f, "rebooting"), 1);
