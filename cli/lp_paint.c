@@ -37,13 +37,33 @@ typedef struct paint_sizes {
     uint32_t w, h;
 } paint_sizes;
 
+typedef struct paint_need {
+    double rmax;           /* the largest stroke radius, px */
+    int image;             /* a painted image (all rows held) */
+    uint32_t iw, ih;       /* its size (the view must match it) */
+} paint_need;
+
+/* G-buffer rows held at once in an h-row view: the tallest stroke, or all for an image. */
+static uint32_t held_rows(const paint_need *q, uint32_t h)
+{
+    if (q->image)
+        return h;
+    return 2 * q->rmax + 3 < (double)h ? (uint32_t)(2 * q->rmax + 3) : h;
+}
+
+/* Everything paint takes beyond the venue, in the same arena; the G-buffer at the size of
+ * the painted image, or of the largest view of the venue. */
 static size_t paint_extra(const lpv_info *in, void *u)
 {
-    (void)u;
+    const paint_need *q = u;
+    uint32_t w = q->image ? q->iw : in->view_w, h = q->image ? q->ih : in->view_h;
     size_t n = in->ncaches, m = (size_t)in->nchannels * n;
     return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
            3 * arena_need(n * sizeof(float), 16) + arena_need((5 * n + 65) * 4, 16) +
-           paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES) + 64;
+           paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES) + 64 +
+           arena_need(rnd_gbuffer_workspace_bytes(w, h, in->ncaches) +
+                          rpaint_bytes(w, held_rows(q, h), q->image),
+                      16);
 }
 
 static int count_paint_sections(const char *path)
@@ -146,7 +166,22 @@ int lp_cmd_paint(int argc, char **argv)
     }
 
     lprt r;
-    rc = lprt_open(&r, venue, paint_extra, NULL);
+    paint_need need = {0, png != NULL, 0, 0};
+    for (int i = 0; i < nstrokes; i++)
+        need.rmax = strokes[i].r > need.rmax ? strokes[i].r : need.rmax;
+    if (png != NULL) { /* its size first: memory is sized by it, and a wrong size is bad
+                          input whatever the budget */
+        size_t sb = png_scratch_bytes(VIEW_MAX_SIDE);
+        png_scratch sc = {malloc(sb), sb, 0};
+        lux_status ps =
+            sc.base ? png_read_size(png_abs, &need.iw, &need.ih, &sc, &d) : LUX_ENOMEM;
+        free(sc.base);
+        if (ps != LUX_OK) {
+            fprintf(stderr, "luxpaint paint: %s\n", d.msg);
+            return lux_exit_code(ps);
+        }
+    }
+    rc = lprt_open(&r, venue, paint_extra, &need);
     if (rc != 0)
         return rc;
     const lux_venue *v = &r.v;
@@ -158,20 +193,11 @@ int lp_cmd_paint(int argc, char **argv)
     }
     uint32_t w, h, n = v->ncaches;
     view_size(view, &w, &h);
-    if (png != NULL) { /* a wrong-size image is bad input, whatever the budget */
-        size_t sb = png_scratch_bytes(w);
-        png_scratch sc = {malloc(sb), sb, 0};
-        uint32_t iw = 0, ih = 0;
-        s = sc.base ? png_read_size(png_abs, &iw, &ih, &sc, &d) : LUX_ENOMEM;
-        free(sc.base);
-        if (s == LUX_OK && (iw != w || ih != h))
-            s = lux_diag_set(&d, LUX_EFORMAT, 0, NULL, "%s: image is %ux%u, view %s is %ux%u",
-                             png, iw, ih, viewn, w, h);
-        if (s != LUX_OK) {
-            fprintf(stderr, "luxpaint paint: %s\n", d.msg);
-            lprt_close(&r);
-            return lux_exit_code(s);
-        }
+    if (png != NULL && (need.iw != w || need.ih != h)) {
+        fprintf(stderr, "luxpaint paint: %s: image is %ux%u, view %s is %ux%u\n", png,
+                need.iw, need.ih, viewn, w, h);
+        lprt_close(&r);
+        return LUX_EXIT_INPUT;
     }
     double *levels;
     float *E, *Ey, *imp;
@@ -194,15 +220,7 @@ int lp_cmd_paint(int argc, char **argv)
         fprintf(stderr, "%s: arena too small for painting\n", venue);
         return LUX_EXIT_BUDGET;
     }
-    arena_seal(&r.a);
-    /* G-buffer rows held at once: the tallest stroke, or the whole view for an image */
-    uint32_t rows = h;
-    if (png == NULL) {
-        double rmax = 0;
-        for (int i = 0; i < nstrokes; i++)
-            rmax = strokes[i].r > rmax ? strokes[i].r : rmax;
-        rows = 2 * rmax + 3 < (double)h ? (uint32_t)(2 * rmax + 3) : h;
-    }
+    uint32_t rows = held_rows(&need, h);
     size_t rbytes = rnd_gbuffer_workspace_bytes(w, h, n);
     size_t pbytes = rpaint_bytes(w, rows, png != NULL);
     void *rmem;
@@ -210,6 +228,7 @@ int lp_cmd_paint(int argc, char **argv)
         lprt_close(&r);
         return rc;
     }
+    arena_seal(&r.a); /* start-up is over */
     rnd_ctx R;
     rpaint_ctx P;
     s = rnd_open_gbuffer(&R, w, h, n, rmem, rbytes, &d);
@@ -218,7 +237,6 @@ int lp_cmd_paint(int argc, char **argv)
     if (s != LUX_OK) {
         fprintf(stderr, "luxpaint paint: %s\n", d.msg);
         rnd_close(&R);
-        free(rmem);
         lprt_close(&r);
         return lux_exit_code(s);
     }
@@ -262,7 +280,6 @@ int lp_cmd_paint(int argc, char **argv)
         }
     }
     rnd_close(&R);
-    free(rmem);
     lprt_close(&r);
     return rc;
 }

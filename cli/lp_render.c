@@ -68,16 +68,28 @@ static int parse_args(int argc, char **argv, render_args *a)
     return -1;
 }
 
-typedef struct render_size {
-    uint32_t w, h;
-} render_size;
+typedef struct render_need {
+    uint32_t w, h;         /* --size, or 0: the largest view or the default, whichever larger */
+    int targets;           /* --targets given */
+} render_need;
 
+static size_t targets_bytes(uint32_t ncaches, uint32_t nch);
+
+/* Everything render takes beyond the venue, in the same arena: levels, E, error and
+ * importance, the renderer at the largest image this call can ask for, the targets. */
 static size_t render_extra(const lpv_info *in, void *u)
 {
-    (void)u;
+    const render_need *q = u;
+    uint32_t w = q->w, h = q->h;
+    if (w == 0) {
+        w = in->view_w > VIEW_DEFAULT_W ? in->view_w : VIEW_DEFAULT_W;
+        h = in->view_h > VIEW_DEFAULT_H ? in->view_h : VIEW_DEFAULT_H;
+    }
     size_t m = (size_t)in->nchannels * in->ncaches;
     return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
-           2 * arena_need(in->ncaches * sizeof(float), 16);
+           2 * arena_need((in->ncaches + 1) * sizeof(float), 16) +
+           arena_need(rnd_workspace_bytes(w, h, in->ncaches), 16) +
+           (q->targets ? targets_bytes(in->ncaches, in->nchannels) : 0);
 }
 
 static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
@@ -88,32 +100,35 @@ static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, 
 }
 
 /* Per-cache error (weighted miss as luminance) and importance from a targets file. */
+/* Arena bytes read_targets takes for a while (given back when it returns). */
+static size_t targets_bytes(uint32_t ncaches, uint32_t nch)
+{
+    size_t m = (size_t)nch * ncaches;
+    return tgt_set_bytes(ncaches, nch) + arena_need(tgt_text_bytes(ncaches), 16) +
+           3 * arena_need(m * sizeof(double), 16) + 256;
+}
+
 static int read_targets(lprt *r, const char *path, const float *E, float *err, float *imp)
 {
     const lux_venue *v = &r->v;
     size_t m = (size_t)v->nchannels * v->ncaches, tb = tgt_text_bytes(v->ncaches);
-    size_t need = tgt_set_bytes(v->ncaches, v->nchannels) + tb + 3 * m * sizeof(double) + 256;
-    void *blk;
-    int rc = lprt_block(r, need, &blk);
-    if (rc != 0)
-        return rc;
-    lux_arena a;
-    arena_init(&a, blk, need, 0);
+    lux_arena *a = &r->a;
+    const size_t mark = arena_mark(a);
     tgt_set t;
     char *buf;
     double *base, *b, *w;
     lux_diag d = {0};
-    lux_status s = tgt_set_init(&t, &a, v->ncaches, v->nchannels);
+    lux_status s = tgt_set_init(&t, a, v->ncaches, v->nchannels);
     if (s == LUX_OK)
-        s = arena_array(&a, tb, 1, (void **)&buf);
+        s = arena_array(a, tb, 1, (void **)&buf);
     if (s == LUX_OK)
-        s = arena_array(&a, m, sizeof(double), (void **)&base);
+        s = arena_array(a, m, sizeof(double), (void **)&base);
     if (s == LUX_OK)
-        s = arena_array(&a, m, sizeof(double), (void **)&b);
+        s = arena_array(a, m, sizeof(double), (void **)&b);
     if (s == LUX_OK)
-        s = arena_array(&a, m, sizeof(double), (void **)&w);
+        s = arena_array(a, m, sizeof(double), (void **)&w);
     if (s != LUX_OK) {
-        free(blk);
+        arena_reset_to(a, mark);
         return lprt_fail(path, NULL, s);
     }
     /* [paint] strokes are relit by solve from the light at the time they were painted;
@@ -122,7 +137,7 @@ static int read_targets(lprt *r, const char *path, const float *E, float *err, f
     cfg_paint_hook skip = {skip_paint, NULL};
     s = cfg_targets_read_paint(path, v, &t, &res, buf, tb, &skip, &d);
     if (s != LUX_OK) {
-        free(blk);
+        arena_reset_to(a, mark);
         return lprt_fail(path, &d, s);
     }
     for (size_t i = 0; i < m; i++)
@@ -141,7 +156,7 @@ static int read_targets(lprt *r, const char *path, const float *E, float *err, f
         err[c] = (float)(e < 0 ? -e : e) * (float)(rho / 3.14159265358979323846);
         imp[c] = (float)w[c];
     }
-    free(blk);
+    arena_reset_to(a, mark);
     return 0;
 }
 
@@ -199,9 +214,11 @@ int lp_cmd_render(int argc, char **argv)
         }
     }
 
-    /* start-up: the venue, then the camera (now that views are known), then the renderer */
+    /* start-up, in one arena sized from the file before loading: the venue, then the
+       camera (now that views are known), the renderer, the targets */
     lprt r;
-    int rc = lprt_open(&r, a.venue, render_extra, NULL);
+    render_need need = {w, h, a.targets != NULL};
+    int rc = lprt_open(&r, a.venue, render_extra, &need);
     if (rc != 0)
         return rc;
     const lux_venue *v = &r.v;
@@ -244,7 +261,6 @@ int lp_cmd_render(int argc, char **argv)
         fprintf(stderr, "%s: arena too small\n", a.venue);
         return LUX_EXIT_BUDGET;
     }
-    arena_seal(&r.a);
     void *rmem;
     size_t rbytes = rnd_workspace_bytes(cam.w, cam.h, v->ncaches);
     if ((rc = lprt_block(&r, rbytes, &rmem)) != 0) {
@@ -257,7 +273,6 @@ int lp_cmd_render(int argc, char **argv)
         s = rnd_set_venue(&R, v, &d);
     if (s != LUX_OK) {
         rnd_close(&R);
-        free(rmem);
         lprt_close(&r);
         fprintf(stderr, "luxpaint render: %s\n", d.msg);
         return lux_exit_code(s);
@@ -267,6 +282,7 @@ int lp_cmd_render(int argc, char **argv)
         lprt_light(v, levels, E);
     if (rc == 0 && a.targets != NULL)
         rc = read_targets(&r, a.targets, E, err, imp);
+    arena_seal(&r.a); /* start-up is over */
     if (rc == 0) {
         rnd_frame f = {.mode = mode, .E = E, .err = err, .importance = imp, .levels = levels,
                        .fixed_exposure = fixed, .ev = ev};
@@ -309,7 +325,6 @@ int lp_cmd_render(int argc, char **argv)
         }
     }
     rnd_close(&R);
-    free(rmem);
     lprt_close(&r);
     return rc;
 }

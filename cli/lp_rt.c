@@ -47,21 +47,16 @@ int lprt_open(lprt *r, const char *path, size_t (*extra)(const lpv_info *info, v
         lprt_close(r);
         return lprt_fail(path, &d, s);
     }
-    r->used_before = need;
     return 0;
 }
 
 int lprt_block(lprt *r, size_t n, void **out)
 {
     *out = NULL;
-    if (over_budget(r, r->used_before + n))
-        return LUX_EXIT_BUDGET;
-    *out = malloc(n ? n : 1);
-    if (*out == NULL) {
-        fprintf(stderr, "%s: cannot allocate %zu bytes\n", r->path, n);
+    if (arena_alloc(&r->a, n ? n : 1, 16, out) != LUX_OK) {
+        fprintf(stderr, "%s: the start-up arena has no room for %zu more bytes\n", r->path, n);
         return LUX_EXIT_BUDGET;
     }
-    r->used_before += n;
     return 0;
 }
 

@@ -17,22 +17,22 @@ typedef struct lprt {
     const char *path;
     lpv_info info;
     lux_venue v;
-    lux_arena a;           /* the venue, then the command's own arrays */
-    void *block;
+    lux_arena a;           /* the venue, then the command's own arrays and workspaces */
+    void *block;           /* the one block under a */
     size_t budget;         /* venue memory budget, bytes (0: none) */
-    size_t used_before;    /* bytes taken by earlier blocks (for the budget) */
 } lprt;
 
 /* Print a library error about file and return the exit status for s. */
 int lprt_fail(const char *file, const lux_diag *d, lux_status s);
 
-/* Probe and load path into an arena with extra(info) more bytes for the command.
+/* Probe and load path into one arena with extra(info, u) more bytes for everything else
+ * the command takes at start-up (checked against the venue's budget before loading).
  * extra may be NULL (no extra). Prints errors; returns an exit status (0 ok). */
 int lprt_open(lprt *r, const char *path, size_t (*extra)(const lpv_info *info, void *u),
               void *u);
 
-/* A block of n more bytes at start-up (render workspaces sized after the venue is known),
- * counted against the same budget. Prints errors; returns an exit status, *out the block. */
+/* n bytes from the arena at start-up (a workspace sized once the venue is known; extra
+ * must have counted it). Prints errors; returns an exit status, *out the block. */
 int lprt_block(lprt *r, size_t n, void **out);
 
 void lprt_close(lprt *r);

@@ -8,6 +8,7 @@
  * decompressed codes) and gives it back, so load_bytes = persistent + largest scratch. */
 #define ZSTD_STATIC_LINKING_ONLY
 #include "lpv.h"
+#include "view.h"
 
 #include <errno.h>
 #include <math.h>
@@ -442,6 +443,37 @@ static lux_status open_file(const char *path, FILE **f, lux_diag *d)
                         strerror(errno));
 }
 
+/* The largest view image in the views section, record by record (its CRC checked). */
+static lux_status probe_views(FILE *f, const lpv_head *h, lpv_info *info, lux_diag *d)
+{
+    const lpv_sect *s = &h->sect[SEC_VIEW];
+    const size_t rec = rec_bytes(SEC_VIEW);
+    unsigned char buf[512];
+    if (rec > sizeof buf)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[SEC_VIEW], "view record too large");
+    if (fseek(f, (long)s->offset, SEEK_SET) != 0)
+        return lux_diag_set(d, LUX_EIO, 0, sec_name[SEC_VIEW], "cannot seek");
+    uLong crc = crc32(0L, Z_NULL, 0);
+    for (uint32_t k = 0; k < h->counts[3]; k++) {
+        if (fread(buf, 1, rec, f) != rec)
+            return lux_diag_set(d, LUX_EIO, 0, sec_name[SEC_VIEW], "read failed");
+        crc = crc32(crc, buf, (uInt)rec);
+        lpv_io c = {buf, rec, 0, 0, 0};
+        lux_view w;
+        memset(&w, 0, sizeof w);
+        io_view(&c, &w);
+        uint32_t vw, vh;
+        view_size(&w, &vw, &vh);
+        if (vw <= VIEW_MAX_SIDE && vh <= VIEW_MAX_SIDE) { /* others: refused by the load */
+            info->view_w = vw > info->view_w ? vw : info->view_w;
+            info->view_h = vh > info->view_h ? vh : info->view_h;
+        }
+    }
+    if ((uint32_t)crc != s->crc)
+        return lux_diag_set(d, LUX_ECRC, 0, sec_name[SEC_VIEW], "checksum mismatch (file corrupt)");
+    return LUX_OK;
+}
+
 lux_status lpv_probe(const char *path, lpv_info *info, lux_diag *d)
 {
     FILE *f;
@@ -449,7 +481,10 @@ lux_status lpv_probe(const char *path, lpv_info *info, lux_diag *d)
     if (s != LUX_OK)
         return s;
     lpv_head h;
-    s = read_head(f, path, &h, info, d);
+    lpv_info local;
+    s = read_head(f, path, &h, info ? info : &local, d);
+    if (s == LUX_OK)
+        s = probe_views(f, &h, info ? info : &local, d);
     fclose(f);
     return s;
 }

@@ -27,9 +27,13 @@ typedef struct lpv_info {       /* what the header says, before loading */
     uint64_t load_bytes;        /* arena bytes lpv_load needs: persist + its largest
                                    scratch, given back before it returns */
     uint64_t s_stored_bytes;    /* compressed S section as stored */
+    uint32_t view_w, view_h;    /* the largest image side of any view (view_size), read
+                                   from the views section; 0 when there are no views */
 } lpv_info;
 
-/* Read and check the header only. Errors: LUX_ENOENT, LUX_EIO, LUX_EFORMAT (with diag). */
+/* Read and check the header, and the views section for their image sizes (so that a
+ * caller can size a renderer before loading). Errors: LUX_ENOENT, LUX_EIO, LUX_EFORMAT,
+ * LUX_ECRC (with diag). */
 lux_status lpv_probe(const char *path, lpv_info *info, lux_diag *d);
 
 /* Load the whole venue into the arena (at most info.load_bytes). v's pointers point into
