@@ -13,6 +13,7 @@
 
 #include "../config/look.h"
 #include "../core/lpv.h"
+#include "lp_rt.h"
 #include "lp_util.h"
 #include "lp_plan_png.h"
 
@@ -58,6 +59,15 @@ static void usage(FILE *f)
                "level, output (lm), power (W, when the venue gives watts), by hanging position.\n");
 }
 
+/* What plan takes beyond the venue: levels, the order, the plan view (u: int, 1 with it). */
+static size_t plan_extra(const lpv_info *in, void *u)
+{
+    size_t n = in->nlum ? in->nlum : 1, png = 0;
+    if (*(const int *)u)
+        png = arena_need(lp_plan_png_bytes(in->nchannels, in->ncaches, in->ntris), 16);
+    return arena_need(n * sizeof(double), 16) + arena_need(n * sizeof(uint32_t), 16) + png;
+}
+
 int lp_cmd_plan(int argc, char **argv)
 {
     const char *venue = NULL, *lookp = NULL, *out = NULL, *png = NULL;
@@ -68,44 +78,27 @@ int lp_cmd_plan(int argc, char **argv)
         return rc;
     if (venue == NULL || lookp == NULL || out == NULL)
         return lp_usage_error(usage);
-    /* start-up: size everything from the header, then one block */
-    lpv_info info;
+    /* start-up: the venue, the plan's arrays and its picture, in one arena */
+    lprt r;
+    int with_png = png != NULL;
+    if ((rc = lprt_open(&r, venue, plan_extra, &with_png)) != 0)
+        return rc;
+    const lux_venue v = r.v;
     lux_diag d = {0};
-    lux_status s = lpv_probe(venue, &info, &d);
-    if (s != LUX_OK)
-        return lp_report_diag(venue, &d, s);
-    size_t need = (size_t)info.load_bytes + arena_need(info.nlum * (sizeof(double) + 4), 0) * 2;
-    const size_t png_bytes = png ? lp_plan_png_bytes(info.nchannels, info.ncaches, info.ntris) : 0;
-    need += png_bytes + 64;
-    void *block = malloc(need);
-    if (block == NULL) {
-        fprintf(stderr, "luxpaint plan: cannot allocate %zu bytes\n", need);
-        return LUX_EXIT_BUDGET;
-    }
-    lux_arena a;
-    arena_init(&a, block, need, 0);
-    lux_venue v;
+    lux_status s;
     double *levels = NULL;
     uint32_t *order = NULL;
-    if ((s = lpv_load(venue, &a, &v, &d)) != LUX_OK) {
-        free(block);
-        return lp_report_diag(venue, &d, s);
-    }
-    if (arena_array(&a, v.nlum ? v.nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
-        arena_array(&a, v.nlum ? v.nlum : 1, sizeof *order, (void **)&order) != LUX_OK) {
-        free(block);
-        fprintf(stderr, "luxpaint plan: arena too small\n");
-        return LUX_EXIT_BUDGET;
-    }
+    const size_t png_bytes = png ? lp_plan_png_bytes(v.nchannels, v.ncaches, v.ntris) : 0;
     void *png_mem = NULL; /* the plan view's block, taken at start-up too */
-    if (png != NULL && arena_alloc(&a, png_bytes, 64, &png_mem) != LUX_OK) {
-        free(block);
-        fprintf(stderr, "luxpaint plan: arena too small\n");
-        return LUX_EXIT_BUDGET;
+    if ((rc = lprt_block(&r, (v.nlum ? v.nlum : 1) * sizeof *levels, (void **)&levels)) != 0 ||
+        (rc = lprt_block(&r, (v.nlum ? v.nlum : 1) * sizeof *order, (void **)&order)) != 0 ||
+        (png != NULL && (rc = lprt_block(&r, png_bytes, &png_mem)) != 0)) {
+        lprt_close(&r);
+        return rc;
     }
-    arena_seal(&a);
+    arena_seal(&r.a);
     if ((s = look_read(lookp, &v, levels, &d)) != LUX_OK) {
-        free(block);
+        lprt_close(&r);
         return lp_report_diag(lookp, &d, s);
     }
     uint32_t used = 0;
@@ -117,7 +110,7 @@ int lp_cmd_plan(int argc, char **argv)
     if (png != NULL) { /* the picture first: a failed render leaves no plan behind */
         rc = lp_plan_png(&v, levels, order, used, png, png_mem, png_bytes);
         if (rc != 0) {
-            free(block);
+            lprt_close(&r);
             return rc;
         }
     }
@@ -127,7 +120,7 @@ int lp_cmd_plan(int argc, char **argv)
     FILE *f = fopen(tmp, "w");
     if (f == NULL) {
         fprintf(stderr, "%s: cannot create: %s\n", tmp, strerror(errno));
-        free(block);
+        lprt_close(&r);
         return LUX_EXIT_DEVICE;
     }
     double total_lm = 0, total_w = 0;
@@ -158,7 +151,7 @@ int lp_cmd_plan(int argc, char **argv)
     if (!ok || rename(tmp, out) != 0) {
         unlink(tmp);
         fprintf(stderr, "%s: cannot write: %s\n", out, strerror(errno));
-        free(block);
+        lprt_close(&r);
         return LUX_EXIT_DEVICE;
     }
     printf("\nfixtures_used %u\nfixtures_total %u\noutput_lm %.1f\n", used, v.nlum, total_lm);
@@ -179,6 +172,6 @@ int lp_cmd_plan(int argc, char **argv)
         set_name(&v.lum[first], set);
         printf("candidate_set %s %u of %u\n", set, chosen, offered);
     }
-    free(block);
+    lprt_close(&r);
     return 0;
 }

@@ -15,6 +15,7 @@
 #include "../core/push.h"
 #include "../hal/clock.h"
 #include "../hal/mb.h"
+#include "lp_rt.h"
 #include "lp_util.h"
 
 static volatile sig_atomic_t push_stop;
@@ -110,6 +111,15 @@ static const char *why(const push_engine *e, uint32_t i, char *buf, size_t cap)
     return buf;
 }
 
+/* What pushing takes beyond the venue: levels, the patch, the channels, the engine. */
+static size_t push_extra(const lpv_info *in, void *u)
+{
+    (void)u;
+    size_t n = in->nlum ? in->nlum : 1;
+    return arena_need(n * sizeof(double), 16) + arena_need(n * sizeof(patch_slot), 16) +
+           arena_need(n * sizeof(push_chan), 16) + push_bytes(in->nlum);
+}
+
 int lp_cmd_push(int argc, char **argv)
 {
     push_args a;
@@ -117,30 +127,16 @@ int lp_cmd_push(int argc, char **argv)
     if (rc != 0)
         return rc < 0 ? LUX_EXIT_OK : rc;
 
-    /* start-up: size everything from the venue header, then one block */
+    /* start-up: the venue and everything pushing takes, in one arena sized from the header */
+    lprt rt;
+    if ((rc = lprt_open(&rt, a.venue, push_extra, NULL)) != 0)
+        return rc;
     lux_diag d;
     memset(&d, 0, sizeof d);
-    lpv_info info;
-    lux_status s = lpv_probe(a.venue, &info, &d);
-    if (s != LUX_OK)
-        return lp_report_diag(a.venue, &d, s);
-    size_t n = info.nlum ? info.nlum : 1;
-    size_t need = (size_t)info.load_bytes + arena_need(n * sizeof(double), 0) +
-                  arena_need(n * sizeof(patch_slot), 0) + arena_need(n * sizeof(push_chan), 0) +
-                  push_bytes(info.nlum);
-    if (info.memory_budget > 0 && need > info.memory_budget) {
-        fprintf(stderr, "%s: pushing needs %.1f MiB, the budget is %.1f MiB\n", a.venue,
-                (double)need / 1048576.0, (double)info.memory_budget / 1048576.0);
-        return LUX_EXIT_BUDGET;
-    }
-    void *block = malloc(need);
-    if (block == NULL) {
-        fprintf(stderr, "luxpaint push: cannot allocate %zu bytes\n", need);
-        return LUX_EXIT_BUDGET;
-    }
-    lux_arena arena;
-    arena_init(&arena, block, need, 0);
-    lux_venue v;
+    lux_status s;
+    const lux_venue v = rt.v;
+    lux_arena *arena = &rt.a;
+    size_t n = v.nlum ? v.nlum : 1;
     double *levels = NULL;
     patch_slot *slots = NULL;
     push_chan *chans = NULL;
@@ -154,11 +150,9 @@ int lp_cmd_push(int argc, char **argv)
         rc = (expr);                                                                       \
         goto done;                                                                         \
     } while (0)
-    if ((s = lpv_load(a.venue, &arena, &v, &d)) != LUX_OK)
-        FAIL(lp_report_diag(a.venue, &d, s));
-    if (arena_array(&arena, n, sizeof *levels, (void **)&levels) != LUX_OK ||
-        arena_array(&arena, n, sizeof *slots, (void **)&slots) != LUX_OK ||
-        arena_array(&arena, n, sizeof *chans, (void **)&chans) != LUX_OK) {
+    if (arena_array(arena, n, sizeof *levels, (void **)&levels) != LUX_OK ||
+        arena_array(arena, n, sizeof *slots, (void **)&slots) != LUX_OK ||
+        arena_array(arena, n, sizeof *chans, (void **)&chans) != LUX_OK) {
         fprintf(stderr, "luxpaint push: arena too small\n");
         FAIL(LUX_EXIT_BUDGET);
     }
@@ -174,7 +168,7 @@ int lp_cmd_push(int argc, char **argv)
         if (slots[j].unit_id == 0 && levels[j] > 0)
             fprintf(stderr, "luxpaint push: warning: luminaire %s has level %g but no dimmer "
                             "(unit_id 0): not pushed\n", v.lum[j].name, levels[j]);
-    if ((s = push_init(&e, &arena, chans, nch, &d)) != LUX_OK)
+    if ((s = push_init(&e, arena, chans, nch, &d)) != LUX_OK)
         FAIL(lp_report_diag(a.venue, &d, s));
 
     const char *to = a.to ? a.to : v.output_to;
@@ -197,7 +191,7 @@ int lp_cmd_push(int argc, char **argv)
         fprintf(stderr, "luxpaint push: %s: %s\n", to, d.msg);
         FAIL(LUX_EXIT_DEVICE);
     }
-    arena_seal(&arena); /* start-up is over */
+    arena_seal(arena); /* start-up is over */
 
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -250,7 +244,7 @@ int lp_cmd_push(int argc, char **argv)
     rc = s == LUX_OK ? LUX_EXIT_OK : LUX_EXIT_DEVICE;
 done:
     hal_mb_destroy(&link);
-    free(block);
+    lprt_close(&rt);
     return rc;
 #undef FAIL
 }

@@ -1181,37 +1181,49 @@ static void marker(rnd_ctx *r, double cx, double cy, double level)
     }
 }
 
-lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_diag *d)
+/* What every pass needs first: a venue, a camera that fits, the context current, and the
+ * view-projection matrix with near and far planes that hold the venue. */
+static lux_status frame_begin(rnd_ctx *r, const view_cam *cam, float vp[16], double *nearp,
+                              lux_diag *d)
 {
-    const lux_venue *v = r->venue;
-    if (v == NULL)
+    if (r->venue == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer has no venue");
-    if (r->gbuffer_only)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer was opened for G-buffers only");
     if (cam->w > r->cap_w || cam->h > r->cap_h)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL,
                             "view is %ux%u, the renderer was sized for %ux%u", cam->w, cam->h,
                             r->cap_w, r->cap_h);
     r->w = cam->w;
     r->h = cam->h;
+    if (!OSMesaMakeCurrent((OSMesaContext)r->gl, r->osbuf, GL_UNSIGNED_BYTE, 1, 1))
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "OSMesa cannot make the context current");
+    double far;
+    depth_range(r, cam, nearp, &far);
+    view_gl_matrix(cam, *nearp, far, vp);
+    return LUX_OK;
+}
+
+lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_diag *d)
+{
+    const lux_venue *v = r->venue;
+    if (r->gbuffer_only)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer was opened for G-buffers only");
     if ((f->mode == RND_LIT || f->mode == RND_ERROR) && f->E == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "mode needs the illuminance of the look");
     if (f->mode == RND_ERROR && f->err == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "error mode needs targets");
     if (f->mode == RND_IMPORTANCE && f->importance == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "importance mode needs targets");
-    if (!OSMesaMakeCurrent((OSMesaContext)r->gl, r->osbuf, GL_UNSIGNED_BYTE, 1, 1))
-        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "OSMesa cannot make the context current");
-    double near, far;
-    depth_range(r, cam, &near, &far);
+    double near;
     float vp[16];
-    view_gl_matrix(cam, near, far, vp);
+    lux_status st = frame_begin(r, cam, vp, &near, d);
+    if (st != LUX_OK)
+        return st;
     double t0 = now_ms();
     pass_gbuffer(r, vp);
     glFinish();
     double t1 = now_ms();
     r->ms_gbuffer = t1 - t0;
-    lux_status st = gl_check("pass 1 (G-buffer)", d);
+    st = gl_check("pass 1 (G-buffer)", d);
     if (st != LUX_OK)
         return st;
     r->last_tiled = (f->mode == RND_LIT || f->mode == RND_ERROR || f->mode == RND_IMPORTANCE) &&
@@ -1282,22 +1294,13 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
 lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, uint32_t y0, uint32_t rows,
                        float *pos, float *nrm, float *rho, lux_diag *d)
 {
-    if (r->venue == NULL)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer has no venue");
-    if (cam->w > r->cap_w || cam->h > r->cap_h)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL,
-                            "view is %ux%u, the renderer was sized for %ux%u", cam->w, cam->h,
-                            r->cap_w, r->cap_h);
-    r->w = cam->w;
-    r->h = cam->h;
-    if (!OSMesaMakeCurrent((OSMesaContext)r->gl, r->osbuf, GL_UNSIGNED_BYTE, 1, 1))
-        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "OSMesa cannot make the context current");
-    double near, far;
-    depth_range(r, cam, &near, &far);
+    double near;
     float vp[16];
-    view_gl_matrix(cam, near, far, vp);
+    lux_status st = frame_begin(r, cam, vp, &near, d);
+    if (st != LUX_OK)
+        return st;
     pass_gbuffer(r, vp);
-    lux_status st = gl_check("pass 1 (G-buffer)", d);
+    st = gl_check("pass 1 (G-buffer)", d);
     if (rows == 0)
         y0 = 0, rows = r->h;
     if (y0 >= r->h || rows > r->h - y0)
