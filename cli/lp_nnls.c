@@ -11,6 +11,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../core/afile.h"
 #include "../core/arena.h"
 #include "../core/mtx.h"
 #include "../core/nnls.h"
@@ -83,7 +84,7 @@ static int read_data(input *in, double *a, int lda, unsigned flags)
  * arena, so writing allocates nothing) and is renamed over the target only when complete. */
 typedef struct output {
     const char *path;
-    char tmp[4096];
+    char tmp[AFILE_TMP_MAX];
     FILE *f;
 } output;
 
@@ -91,11 +92,7 @@ static int open_output(output *o, const char *path)
 {
     o->path = path;
     o->f = NULL;
-    if (snprintf(o->tmp, sizeof o->tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof o->tmp) {
-        fprintf(stderr, "%s: path too long\n", path);
-        return LUX_EXIT_INPUT;
-    }
-    o->f = fopen(o->tmp, "w");
+    o->f = afile_open(path, o->tmp);
     if (o->f == NULL) {
         fprintf(stderr, "%s: cannot write: %s\n", path, strerror(errno));
         return LUX_EXIT_DEVICE;
@@ -106,8 +103,7 @@ static int open_output(output *o, const char *path)
 static void discard_output(output *o)
 {
     if (o->f) {
-        fclose(o->f);
-        remove(o->tmp);
+        afile_discard(o->f, o->tmp);
         o->f = NULL;
     }
 }
@@ -115,11 +111,10 @@ static void discard_output(output *o)
 static int finish_output(output *o, const double *x, int n)
 {
     lux_status st = mtx_write_dense(o->f, x, n, 1, n);
-    int closed = fclose(o->f);
+    int failed = afile_commit(o->f, st == LUX_OK, o->tmp, o->path);
     o->f = NULL;
-    if (st != LUX_OK || closed != 0 || rename(o->tmp, o->path) != 0) {
+    if (failed) {
         fprintf(stderr, "%s: cannot write: %s\n", o->path, strerror(errno));
-        remove(o->tmp);
         return LUX_EXIT_DEVICE;
     }
     return 0;

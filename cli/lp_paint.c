@@ -13,6 +13,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../core/afile.h"
 #include "../core/interp.h"
 #include "../core/paint.h"
 #include "../core/view.h"
@@ -88,9 +89,8 @@ static int count_paint_sections(const char *path)
 static int append_section(const char *path, const char *name, const char *view,
                           const char *const *strokes, int nstrokes, const char *png)
 {
-    char tmp[PATH_MAX + 32];
-    snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
-    FILE *out = fopen(tmp, "w");
+    char tmp[AFILE_TMP_MAX];
+    FILE *out = afile_open(path, tmp);
     if (out == NULL) {
         fprintf(stderr, "%s: cannot write: %s\n", tmp, strerror(errno));
         return LUX_EXIT_DEVICE;
@@ -108,8 +108,7 @@ static int append_section(const char *path, const char *name, const char *view,
         fclose(in);
     } else if (errno != ENOENT) {
         fprintf(stderr, "%s: cannot read: %s\n", path, strerror(errno));
-        fclose(out);
-        remove(tmp);
+        afile_discard(out, tmp);
         return LUX_EXIT_DEVICE;
     }
     if (last != '\n')
@@ -119,11 +118,8 @@ static int append_section(const char *path, const char *name, const char *view,
         ok &= fprintf(out, "stroke = %s\n", strokes[i]) > 0;
     if (png != NULL)
         ok &= fprintf(out, "png = %s\n", png) > 0;
-    ok &= fflush(out) == 0;
-    ok &= fclose(out) == 0;
-    if (!ok || rename(tmp, path) != 0) {
+    if (afile_commit(out, ok, tmp, path) != 0) {
         fprintf(stderr, "%s: cannot write the targets file: %s\n", path, strerror(errno));
-        remove(tmp);
         return LUX_EXIT_DEVICE;
     }
     return 0;

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "../config/look.h"
+#include "../core/afile.h"
 #include "../core/lpv.h"
 #include "lp_rt.h"
 #include "lp_util.h"
@@ -115,9 +116,8 @@ int lp_cmd_plan(int argc, char **argv)
         }
     }
 
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", out, (long)getpid());
-    FILE *f = fopen(tmp, "w");
+    char tmp[AFILE_TMP_MAX];
+    FILE *f = afile_open(out, tmp);
     if (f == NULL) {
         fprintf(stderr, "%s: cannot create: %s\n", tmp, strerror(errno));
         lprt_close(&r);
@@ -147,9 +147,7 @@ int lp_cmd_plan(int argc, char **argv)
                (double)l->aim[0], (double)l->aim[1], (double)l->aim[2], lv, lm,
                pw[0] ? pw : "-", set[0] ? set : "-");
     }
-    ok = (fclose(f) == 0) && ok;
-    if (!ok || rename(tmp, out) != 0) {
-        unlink(tmp);
+    if (afile_commit(f, ok, tmp, out) != 0) {
         fprintf(stderr, "%s: cannot write: %s\n", out, strerror(errno));
         lprt_close(&r);
         return LUX_EXIT_DEVICE;

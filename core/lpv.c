@@ -8,7 +8,6 @@
  * decompressed codes) and gives it back, so load_bytes = persistent + largest scratch. */
 #define ZSTD_STATIC_LINKING_ONLY
 #include "lpv.h"
-#include "view.h"
 
 #include <errno.h>
 #include <math.h>
@@ -18,6 +17,9 @@
 #include <unistd.h>
 #include <zlib.h>
 #include <zstd.h>
+
+#include "afile.h"
+#include "view.h"
 
 #define LPV_MAGIC "LUXPVEN"  /* 8 bytes with the NUL */
 #define LPV_NSECT 8
@@ -866,11 +868,10 @@ lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opt
     h.crc = crc_of(hb, LPV_HEADER_BYTES - 4);
     io_u32(&c, &h.crc);
 
-    char tmp[4096];
+    char tmp[AFILE_TMP_MAX];
     FILE *f = NULL;
     if (s == LUX_OK) {
-        snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-        f = fopen(tmp, "wb");
+        f = afile_open(path, tmp);
         if (f == NULL)
             s = lux_diag_set(d, LUX_EIO, 0, NULL, "cannot create %s: %s", tmp, strerror(errno));
     } else if (s == LUX_ENOMEM) {
@@ -880,13 +881,8 @@ lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opt
         int ok = fwrite(hb, 1, sizeof hb, f) == sizeof hb;
         for (int i = 0; i < LPV_NSECT && ok; i++)
             ok = fwrite(sec[i], 1, len[i], f) == len[i];
-        ok = (fflush(f) == 0) && ok;
-        ok = (fsync(fileno(f)) == 0) && ok;
-        ok = (fclose(f) == 0) && ok;
-        if (!ok || rename(tmp, path) != 0) {
+        if (afile_commit(f, ok, tmp, path) != 0)
             s = lux_diag_set(d, LUX_EIO, 0, NULL, "write failed: %s", strerror(errno));
-            unlink(tmp);
-        }
     }
     for (int i = 0; i < LPV_NSECT; i++)
         free(sec[i]);

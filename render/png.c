@@ -9,6 +9,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "../core/afile.h"
+
 size_t png_scratch_bytes(uint32_t w)
 {
     /* zlib deflate: 256 KiB window + hash at the default level; inflate 40 KiB; libpng's
@@ -51,22 +53,11 @@ static void on_warning(png_structp p, png_const_charp msg)
     (void)msg;
 }
 
-static lux_status tmp_name(const char *path, char *out, size_t n, lux_diag *d)
-{
-    int k = snprintf(out, n, "%s.tmp%ld", path, (long)getpid());
-    if (k < 0 || (size_t)k >= n)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "%s: path too long", path);
-    return LUX_OK;
-}
-
 lux_status png_write_rgb(const char *path, uint32_t w, uint32_t h, const uint8_t *rgb,
                          png_scratch *s, lux_diag *d)
 {
-    char tmp[4096];
-    lux_status st = tmp_name(path, tmp, sizeof tmp, d);
-    if (st != LUX_OK)
-        return st;
-    FILE *volatile f = fopen(tmp, "wb");
+    char tmp[AFILE_TMP_MAX];
+    FILE *volatile f = afile_open(path, tmp);
     if (f == NULL)
         return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: cannot write: %s", path,
                             strerror(errno));
@@ -77,13 +68,11 @@ lux_status png_write_rgb(const char *path, uint32_t w, uint32_t h, const uint8_t
                                                        scratch_free);
     png_infop volatile info = p ? png_create_info_struct(p) : NULL;
     if (p == NULL || info == NULL) {
-        fclose(f);
-        remove(tmp);
+        afile_discard(f, tmp);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "%s: PNG scratch too small", path);
     }
     if (setjmp(err.jb)) {
-        fclose(f);
-        remove(tmp);
+        afile_discard(f, tmp);
         s->used = 0;
         return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: PNG write failed: %s", path, err.msg);
     }
@@ -96,16 +85,8 @@ lux_status png_write_rgb(const char *path, uint32_t w, uint32_t h, const uint8_t
         png_write_row(p, rgb + (size_t)3 * w * y);
     png_write_end(p, info);
     s->used = 0;
-    int bad = ferror(f);
-    if (fclose(f) != 0 || bad) {
-        remove(tmp);
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: write failed", path);
-    }
-    if (rename(tmp, path) != 0) {
-        remove(tmp);
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: cannot rename into place: %s", path,
-                            strerror(errno));
-    }
+    if (afile_commit(f, !ferror(f), tmp, path) != 0)
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: write failed: %s", path, strerror(errno));
     return LUX_OK;
 }
 
@@ -220,11 +201,8 @@ lux_status png_read_rgba(const char *path, uint32_t w, uint32_t h, uint8_t *rgba
 
 lux_status pfm_write(const char *path, uint32_t w, uint32_t h, const float *v, lux_diag *d)
 {
-    char tmp[4096];
-    lux_status st = tmp_name(path, tmp, sizeof tmp, d);
-    if (st != LUX_OK)
-        return st;
-    FILE *f = fopen(tmp, "wb");
+    char tmp[AFILE_TMP_MAX];
+    FILE *f = afile_open(path, tmp);
     if (f == NULL)
         return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: cannot write: %s", path,
                             strerror(errno));
@@ -244,15 +222,8 @@ lux_status pfm_write(const char *path, uint32_t w, uint32_t h, const float *v, l
             }
         }
     }
-    if (fclose(f) != 0 || bad) {
-        remove(tmp);
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: write failed", path);
-    }
-    if (rename(tmp, path) != 0) {
-        remove(tmp);
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: cannot rename into place: %s", path,
-                            strerror(errno));
-    }
+    if (afile_commit(f, !bad, tmp, path) != 0)
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: write failed: %s", path, strerror(errno));
     return LUX_OK;
 }
 
