@@ -73,21 +73,23 @@ static const char *fs_splat =
     "  o = vec4(w * v_val, w);\n"
     "}\n";
 /* Tiled shading: the weights of the caches binned to this pixel's tile, normalised, then
- * the resolve of fs_resolve. Caches are texels 2c (centre, radius) and 2c+1 (normal). */
+ * the resolve of fs_resolve. Each list entry is u_stride texels: centre and radius; normal
+ * and value 0; values 1 and 2 and (u_err) the cache's miss, interpolated with the same
+ * weights into the second output, so error mode shades once. */
 static const char *fs_tiled =
     "#version 330 core\n"
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
     "uniform usamplerBuffer u_tiles; uniform samplerBuffer u_list;\n"
     "uniform int u_tiles_x; uniform int u_tile; uniform int u_kind; uniform int u_stride;\n"
-    "uniform float u_sigma;\n"
-    "out vec4 o;\n"
+    "uniform int u_err; uniform float u_sigma;\n"
+    "layout(location=0) out vec4 o; layout(location=1) out vec4 o_err;\n"
     "void main() {\n"
     "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
     "  vec4 x = texelFetch(u_pos, ij, 0);\n"
-    "  if (x.w == 0.0) { o = vec4(0.0); return; }\n"
+    "  if (x.w == 0.0) { o = vec4(0.0); o_err = vec4(0.0); return; }\n"
     "  vec3 nx = texelFetch(u_nrm, ij, 0).xyz;\n"
     "  uvec2 oc = texelFetch(u_tiles, (ij.y / u_tile) * u_tiles_x + ij.x / u_tile).xy;\n"
-    "  vec4 acc = vec4(0.0);\n"
+    "  vec4 acc = vec4(0.0); float eacc = 0.0;\n"
     "  int base = u_stride * int(oc.x), end = base + u_stride * int(oc.y);\n"
     "  for (; base < end; base += u_stride) {\n"
     "    vec4 b = texelFetch(u_list, base + 1);\n"
@@ -99,10 +101,14 @@ static const char *fs_tiled =
     "    float tt = length(q) / a.w;\n"
     "    if (tt >= 1.0) continue;\n"
     "    float w = (2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0) * cs * cs;\n"
-    "    vec3 v = u_stride == 3 ? vec3(b.w, texelFetch(u_list, base + 2).xy) : vec3(b.w);\n"
+    "    vec4 c = u_stride == 3 ? texelFetch(u_list, base + 2) : vec4(b.w);\n"
+    "    vec3 v = u_stride == 3 ? vec3(b.w, c.xy) : vec3(b.w);\n"
     "    acc += vec4(w * v, w);\n"
+    "    eacc += w * c.z;\n"
     "  }\n"
     "  vec3 e = acc.w > 0.0 ? acc.rgb / acc.w : vec3(0.0);\n"
+    "  float ee = u_err == 1 && acc.w > 0.0 ? eacc / acc.w : 0.0;\n"
+    "  o_err = vec4(vec3(ee), 1.0);\n"
     "  vec3 rho = texelFetch(u_rho, ij, 0).rgb;\n"
     "  o = u_kind == 0 ? vec4(rho * e * 0.31830988618379067, 1.0) : vec4(e, 1.0);\n"
     "}\n";
@@ -360,6 +366,8 @@ static lux_status make_targets(rnd_ctx *r, lux_diag *d)
     glGenFramebuffers(1, &r->fbo_out);
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_out);
     glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, r->tex_out, 0);
+    /* the error image of one-pass error mode (tiled) goes to the second attachment */
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_TEXTURE_2D, r->tex_acc, 0);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
                               r->rb_depth);
     if ((st = fbo_complete("output", d)) != LUX_OK)
@@ -820,8 +828,10 @@ static lux_status read_rows(rnd_ctx *r, GLuint fbo, GLenum attachment, uint32_t 
     return gl_check("read-back", d);
 }
 
-/* Stage per-cache values: rgb from channel-major E (1 or 3 channels) or a scalar array. */
-static void stage_values(rnd_ctx *r, const float *E, uint32_t nch, const float *scalar)
+/* Stage per-cache values: rgb from channel-major E (1 or 3 channels) or a scalar array,
+ * and in the fourth slot err (NULL: 0). */
+static void stage_values(rnd_ctx *r, const float *E, uint32_t nch, const float *scalar,
+                         const float *err)
 {
     uint32_t n = r->ncaches;
     for (uint32_t i = 0; i < n; i++) {
@@ -832,7 +842,7 @@ static void stage_values(rnd_ctx *r, const float *E, uint32_t nch, const float *
             else
                 o[c] = E[(size_t)(nch == 3 ? c : 0) * n + i];
         }
-        o[3] = 0;
+        o[3] = err != NULL ? err[i] : 0.0f;
     }
 }
 
@@ -1045,7 +1055,7 @@ static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
             o[0] = cs[c].p[0], o[1] = cs[c].p[1], o[2] = cs[c].p[2], o[3] = cs[c].r;
             o[4] = cs[c].n[0], o[5] = cs[c].n[1], o[6] = cs[c].n[2], o[7] = v[0];
             if (stride == 3)
-                o[8] = v[1], o[9] = v[2], o[10] = 0, o[11] = 0;
+                o[8] = v[1], o[9] = v[2], o[10] = v[3], o[11] = 0;
         }
     }
     glUnmapBuffer(GL_TEXTURE_BUFFER);
@@ -1053,7 +1063,7 @@ static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
     return gl_check("tile list upload", d);
 }
 
-static void pass_tiled(rnd_ctx *r, int kind, int stride)
+static void pass_tiled(rnd_ctx *r, int kind, int stride, int with_err)
 {
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_out);
     glViewport(0, 0, (GLsizei)r->w, (GLsizei)r->h);
@@ -1065,6 +1075,9 @@ static void pass_tiled(rnd_ctx *r, int kind, int stride)
     glUniform1i(glGetUniformLocation(r->prog_tiled, "u_tiles_x"), (GLint)r->tiles_x);
     glUniform1i(glGetUniformLocation(r->prog_tiled, "u_stride"), stride);
     glUniform1i(glGetUniformLocation(r->prog_tiled, "u_tile"), (GLint)r->frame_tile);
+    glUniform1i(glGetUniformLocation(r->prog_tiled, "u_err"), with_err);
+    static const GLenum both[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    glDrawBuffers(with_err ? 2 : 1, both);
     bind_gtex(r);
     GLuint tb[2] = {r->tex_tiles, r->tex_list};
     for (int i = 0; i < 2; i++) {
@@ -1074,17 +1087,20 @@ static void pass_tiled(rnd_ctx *r, int kind, int stride)
     glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(r->vao_empty);
     glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDrawBuffers(1, both);
 }
 
-/* Weights and normalisation for the staged values: by tiles when the frame was binned,
- * else splatting then the resolve pass; then read the result back. */
-static lux_status shade(rnd_ctx *r, const float vp[16], int kind, int stride, lux_diag *d)
+/* Weights and normalisation for the staged values: by tiles when the frame was binned
+ * (with_err: the staged misses too, into the second output), else splatting then the
+ * resolve pass. */
+static lux_status shade(rnd_ctx *r, const float vp[16], int kind, int stride, int with_err,
+                        lux_diag *d)
 {
     lux_status st;
     if (r->last_tiled) {
         st = write_entries(r, stride, d);
         if (st == LUX_OK) {
-            pass_tiled(r, kind, stride);
+            pass_tiled(r, kind, stride, with_err);
             st = gl_check("pass 2 (tiled cache shading)", d);
         }
     } else {
@@ -1106,7 +1122,7 @@ static lux_status shade(rnd_ctx *r, const float vp[16], int kind, int stride, lu
 static void read_strip(rnd_ctx *r, uint32_t y0, uint32_t n)
 {
     glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_out);
-    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadBuffer((GLenum)(GL_COLOR_ATTACHMENT0 + r->out_att));
     glPixelStorei(GL_PACK_ALIGNMENT, 4);
     glReadPixels(0, (GLint)y0, (GLsizei)r->w, (GLsizei)n, GL_RGBA, GL_FLOAT, r->strip);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
@@ -1152,7 +1168,7 @@ int rnd_pixel(rnd_ctx *r, uint32_t x, uint32_t y, float rgba[4])
     if (x >= r->w || y >= r->h)
         return 0;
     glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_out);
-    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadBuffer((GLenum)(GL_COLOR_ATTACHMENT0 + r->out_att));
     glReadPixels((GLint)x, (GLint)y, 1, 1, GL_RGBA, GL_FLOAT, rgba);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
     return glGetError() == GL_NO_ERROR && rgba[3] > 0.5f;
@@ -1226,6 +1242,7 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     st = gl_check("pass 1 (G-buffer)", d);
     if (st != LUX_OK)
         return st;
+    r->out_att = 0;
     r->last_tiled = (f->mode == RND_LIT || f->mode == RND_ERROR || f->mode == RND_IMPORTANCE) &&
                     bin_caches(r, cam, near);
 
@@ -1236,22 +1253,29 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     int tonemap = 1;
     switch (f->mode) {
     case RND_LIT:
-    case RND_ERROR:
-        stage_values(r, f->E, v->nchannels, NULL);
-        st = shade(r, vp, RESOLVE_LIT, v->nchannels == 3 ? 3 : 2, d);
+    case RND_ERROR: {
+        /* tiled error mode shades the look and its miss in one pass */
+        int both = f->mode == RND_ERROR && r->last_tiled;
+        stage_values(r, f->E, v->nchannels, NULL, both ? f->err : NULL);
+        st = shade(r, vp, RESOLVE_LIT, both || v->nchannels == 3 ? 3 : 2, both, d);
         if (st != LUX_OK)
             return st;
         st = luminance_pass(r, &r->tm.log_avg, d);
         if (st == LUX_OK && f->mode == RND_ERROR) { /* the error, in the lit tone mapping */
-            stage_values(r, NULL, 1, f->err);
-            st = shade(r, vp, RESOLVE_RAW, 2, d);
+            if (both) {
+                r->out_att = 1;
+            } else {
+                stage_values(r, NULL, 1, f->err, NULL);
+                st = shade(r, vp, RESOLVE_RAW, 2, 0, d);
+            }
             if (st == LUX_OK)
                 st = luminance_pass(r, NULL, d);
         }
         break;
+    }
     case RND_IMPORTANCE:
-        stage_values(r, NULL, 1, f->importance);
-        st = shade(r, vp, RESOLVE_RAW, 2, d);
+        stage_values(r, NULL, 1, f->importance, NULL);
+        st = shade(r, vp, RESOLVE_RAW, 2, 0, d);
         tonemap = 0;
         break;
     case RND_CACHES:

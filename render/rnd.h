@@ -91,6 +91,8 @@ typedef struct rnd_ctx {
     uint32_t list_raw;        /* list entries the last frame before culling by tile bounds */
     int force_splat;          /* tests: always take the splatting path */
     int last_tiled;           /* 1 when the last frame was shaded by tiles */
+    unsigned out_att;         /* colour attachment of fbo_out holding the last image: 0, or
+                                 1 (tex_acc) for error mode shaded by tiles */
     uint32_t tile;            /* tile side in use: RND_TILE, or 2 RND_TILE when the driver's
                                  buffer textures are small */
     int gbuffer_only;         /* opened by rnd_open_gbuffer */

@@ -276,6 +276,28 @@ TEST(colour_venue_shades_each_channel)
         }
     CHECK(compared > 200);
     CHECK(worst <= 2e-3);
+    /* error mode in colour: one tiled pass (three channels and the miss per entry) gives
+       the splatted two-pass image, in the colour look's tone mapping */
+    float *err = malloc(V.ncaches * sizeof(float)), *tiled = malloc(W * H * sizeof(float));
+    for (uint32_t i = 0; i < V.ncaches; i++)
+        err[i] = 0.5f + V.caches[i].p[1];
+    rnd_frame fe = {.mode = RND_ERROR, .E = E3, .err = err};
+    CHECK_EQ_INT(rnd_render(&R, &cam, &fe, NULL), LUX_OK);
+    CHECK_EQ_INT(R.last_tiled, 1);
+    double key = R.tm.log_avg;
+    memcpy(tiled, R.lum, W * H * sizeof(float));
+    R.force_splat = 1;
+    CHECK_EQ_INT(rnd_render(&R, &cam, &fe, NULL), LUX_OK);
+    R.force_splat = 0;
+    CHECK_NEAR(R.tm.log_avg, key, 1e-5 * key);
+    worst = 0;
+    for (size_t i = 0; i < (size_t)W * H; i++) {
+        double rel = fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6);
+        worst = rel > worst ? rel : worst;
+    }
+    CHECK(worst <= 1e-4);
+    free(err);
+    free(tiled);
     CHECK_EQ_INT(rnd_set_venue(&R, &V, NULL), LUX_OK);
     free(E3);
 }
@@ -406,28 +428,23 @@ TEST(every_mode_renders_without_gl_error)
     free(imp);
 }
 
-TEST(error_mode_shows_interpolated_miss_in_cdm2)
+/* The miss image of error mode against interp_at of the misses, on the path chosen by
+ * force_splat; returns how many pixels were compared. */
+static int error_check(const view_cam *cam, const float *err, int force_splat)
 {
-    if (!R_ok)
-        SKIP("no OSMesa context");
-    view_cam cam;
-    CHECK_EQ_INT(cam_of(&cam), LUX_OK);
-    float *err = calloc(V.ncaches, sizeof(float));
-    for (uint32_t i = 0; i < V.ncaches; i++)
-        err[i] = (float)(1.0 + V.caches[i].p[0]); /* a linear field of "misses" */
     rnd_frame f = {.mode = RND_ERROR, .E = E, .err = err};
-    R.force_splat = 1; /* the tiled path is checked in lit mode; here the fallback */
-    CHECK_EQ_INT(rnd_render(&R, &cam, &f, NULL), LUX_OK);
+    R.force_splat = force_splat;
+    CHECK_EQ_INT(rnd_render(&R, cam, &f, NULL), LUX_OK);
     R.force_splat = 0;
-    CHECK_EQ_INT(R.last_tiled, 0);
+    CHECK_EQ_INT(R.last_tiled, !force_splat);
     int compared = 0;
     double worst = 0;
     for (uint32_t y = 2; y < H; y += 5) {
         for (uint32_t x = 2; x < W; x += 5) {
             double dir[3], t;
             float hit[3], n[3];
-            view_ray(&cam, x + 0.5, y + 0.5, dir);
-            int fc = fx_raycast(cam.eye, dir, &t, hit);
+            view_ray(cam, x + 0.5, y + 0.5, dir);
+            int fc = fx_raycast(cam->eye, dir, &t, hit);
             size_t i = (size_t)y * W + x;
             if (fc < 0 || !R.mask[i])
                 continue;
@@ -445,6 +462,45 @@ TEST(error_mode_shows_interpolated_miss_in_cdm2)
     }
     CHECK(compared > 200);
     CHECK(worst <= 2e-3);
+    return compared;
+}
+
+/* Error mode: the miss, interpolated like the light, in the lit frame's tone mapping; by
+ * tiles in one pass with the light, and by splatting in two, to the same image. */
+TEST(error_mode_shows_interpolated_miss_in_cdm2)
+{
+    if (!R_ok)
+        SKIP("no OSMesa context");
+    view_cam cam;
+    CHECK_EQ_INT(cam_of(&cam), LUX_OK);
+    float *err = calloc(V.ncaches, sizeof(float));
+    for (uint32_t i = 0; i < V.ncaches; i++)
+        err[i] = (float)(1.0 + V.caches[i].p[0]); /* a linear field of "misses" */
+    size_t n = (size_t)W * H;
+    float *tiled = malloc(n * sizeof(float));
+    uint8_t *trgb = malloc(3 * n);
+    error_check(&cam, err, 0);
+    double key_tiled = R.tm.log_avg;
+    float px[4];
+    CHECK(rnd_pixel(&R, W / 2, H / 2, px)); /* the pixel read is the miss image's */
+    CHECK_NEAR(px[0], R.lum[(size_t)(H / 2) * W + W / 2], 1e-5 * fabs(px[0]) + 1e-9);
+    memcpy(tiled, R.lum, n * sizeof(float));
+    memcpy(trgb, R.rgb, 3 * n);
+    error_check(&cam, err, 1);
+    CHECK_NEAR(R.tm.log_avg, key_tiled, 1e-5 * key_tiled); /* the key comes from the light */
+    double worst = 0;
+    int rgb_off = 0;
+    for (size_t i = 0; i < n; i++) {
+        double rel = fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6);
+        worst = rel > worst ? rel : worst;
+        for (int k = 0; k < 3; k++)
+            rgb_off += abs((int)trgb[3 * i + (size_t)k] - (int)R.rgb[3 * i + (size_t)k]) > 1;
+    }
+    fprintf(stderr, "error mode: tiled (one pass) vs splatted (two), worst rel %.2e\n", worst);
+    CHECK(worst <= 1e-4);
+    CHECK_EQ_INT(rgb_off, 0);
+    free(tiled);
+    free(trgb);
     free(err);
 }
 
