@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/vec3.h"
 #include "caches.h"
 #include "geom.h"
 #include "rng.h"
@@ -53,11 +54,6 @@ static lux_status push(gen *G, const lux_luminaire *l, int32_t set)
     g->set[g->n] = set;
     g->n++;
     return LUX_OK;
-}
-
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
 /* A random point on the surface triangles selected by sel (cdf over their areas). */

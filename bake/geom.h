@@ -6,6 +6,8 @@
 #include <math.h>
 #include <stdint.h>
 
+#include "../core/vec3.h"
+
 /* Unit normal (right-handed winding) of triangle a, b, c into n; returns its area. A
  * degenerate triangle gives n = 0 and area 0. */
 static inline double geom_tri_normal(const float *a, const float *b, const float *c,
@@ -16,12 +18,10 @@ static inline double geom_tri_normal(const float *a, const float *b, const float
         e1[k] = (double)b[k] - a[k];
         e2[k] = (double)c[k] - a[k];
     }
-    n[0] = e1[1] * e2[2] - e1[2] * e2[1];
-    n[1] = e1[2] * e2[0] - e1[0] * e2[2];
-    n[2] = e1[0] * e2[1] - e1[1] * e2[0];
-    double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    for (int k = 0; k < 3; k++)
-        n[k] = len > 0 ? n[k] / len : 0;
+    cross3(e1, e2, n);
+    double len = unit3(n);
+    if (!(len > 0 && isfinite(len)))
+        n[0] = n[1] = n[2] = 0, len = 0;
     return 0.5 * len;
 }
 

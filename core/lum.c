@@ -8,33 +8,19 @@
 #include <math.h>
 #include <string.h>
 
+#include "vec3.h"
+
 #define PI 3.14159265358979323846
 #define DEG (PI / 180.0)
 #define SPOT_STEPS 2048 /* Simpson intervals for the spot's flux integral */
 #define UP_MIN_SIN 0.01      /* aim within 0.57 deg of up/down counts as facing up/down */
 #define ACROSS_MIN_SIN 1e-3  /* across within 0.06 deg of the aim counts as parallel */
 
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void cross3(const double a[3], const double b[3], double out[3])
-{
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-}
-
 /* Normalise v in place; 0 when it is too short (or not finite) to have a direction. */
 static int normalize3(double v[3])
 {
-    double n = sqrt(dot3(v, v));
-    if (!(n > 1e-9) || !isfinite(n))
-        return 0;
-    for (int k = 0; k < 3; k++)
-        v[k] /= n;
-    return 1;
+    double n = unit3(v);
+    return n > 1e-9 && isfinite(n);
 }
 
 /* The component of v orthogonal to the unit axis, normalised; 0 when v is zero or within

@@ -6,28 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-static double dot3(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
+#include "vec3.h"
 
-static void cross3(const double a[3], const double b[3], double o[3])
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static double norm3(double a[3])
-{
-    double l = sqrt(dot3(a, a));
-    if (l > 0) {
-        a[0] /= l;
-        a[1] /= l;
-        a[2] /= l;
-    }
-    return l;
-}
 
 lux_status view_setup(view_cam *c, const float eye[3], const float target[3], float fov_deg,
                       uint32_t up_axis, uint32_t w, uint32_t h, lux_diag *d)
@@ -47,19 +27,19 @@ lux_status view_setup(view_cam *c, const float eye[3], const float target[3], fl
         c->eye[k] = eye[k];
         c->fwd[k] = (double)target[k] - (double)eye[k];
     }
-    if (norm3(c->fwd) <= 1e-9)
+    if (unit3(c->fwd) <= 1e-9)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "eye and target are the same point");
     double upv[3] = {0, 0, 0};
     upv[up_axis] = 1.0;
     cross3(c->fwd, upv, c->right);
-    if (norm3(c->right) < 1e-6) { /* looking along the vertical: take the next axis */
+    if (unit3(c->right) < 1e-6) { /* looking along the vertical: take the next axis */
         upv[up_axis] = 0.0;
         upv[(up_axis + 1) % 3] = 1.0;
         cross3(c->fwd, upv, c->right);
-        norm3(c->right);
+        unit3(c->right);
     }
     cross3(c->right, c->fwd, c->up);
-    norm3(c->up);
+    unit3(c->up);
     c->tan_half = tan((double)fov_deg * 3.14159265358979323846 / 360.0);
     c->w = w;
     c->h = h;
@@ -126,7 +106,7 @@ void view_ray(const view_cam *c, double px, double py, double dir[3])
     double a = nx * c->tan_half * c->aspect, b = ny * c->tan_half;
     for (int k = 0; k < 3; k++)
         dir[k] = c->fwd[k] + a * c->right[k] + b * c->up[k];
-    norm3(dir);
+    unit3(dir);
 }
 
 void view_gl_matrix(const view_cam *c, double near, double far, float m[16])

@@ -13,6 +13,7 @@
 
 #include "../core/arena.h"
 #include "../core/interp.h"
+#include "../core/vec3.h"
 
 #define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
 #define RND_TRI_FLOATS 27u   /* 3 vertices x (position, normal, reflectance) */
@@ -646,18 +647,15 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
             e1[k] = (double)q[1][k] - q[0][k];
             e2[k] = (double)q[2][k] - q[0][k];
         }
-        n[0] = e1[1] * e2[2] - e1[2] * e2[1];
-        n[1] = e1[2] * e2[0] - e1[0] * e2[2];
-        n[2] = e1[0] * e2[1] - e1[1] * e2[0];
-        double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-        if (!(len > 0))
+        cross3(e1, e2, n);
+        if (!(unit3(n) > 0))
             continue; /* degenerate: covers no pixel */
         const float *rho = v->surfaces[v->tri_surface[t]].rho;
         float *o = r->stage + fill;
         for (int k = 0; k < 3; k++) {
             for (int c = 0; c < 3; c++) {
                 o[9 * k + c] = q[k][c];
-                o[9 * k + 3 + c] = (float)(n[c] / len);
+                o[9 * k + 3 + c] = (float)n[c];
                 o[9 * k + 6 + c] = rho[c];
             }
             grow_box(r, q[k], 0);
@@ -857,15 +855,9 @@ static int cache_tiles(const rnd_ctx *r, const view_cam *cam, double near, const
     } else {
         a[0] = 0, a[1] = 1, a[2] = 0;
     }
-    t1[0] = n[1] * a[2] - n[2] * a[1];
-    t1[1] = n[2] * a[0] - n[0] * a[2];
-    t1[2] = n[0] * a[1] - n[1] * a[0];
-    double l = sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2]);
-    for (int k = 0; k < 3; k++)
-        t1[k] /= l;
-    t2[0] = n[1] * t1[2] - n[2] * t1[1];
-    t2[1] = n[2] * t1[0] - n[0] * t1[2];
-    t2[2] = n[0] * t1[1] - n[1] * t1[0];
+    cross3(n, a, t1); /* the tangents the splat shader uses */
+    unit3(t1);
+    cross3(n, t1, t2);
     double rr = 1.01 * c->r, rn = rr / (1.0 + INTERP_SIGMA);
     double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY;
     /* Only the part of the box in front of the near plane can be seen: project its corners
