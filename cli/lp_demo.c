@@ -20,6 +20,7 @@
 #include "../config/look.h"
 #include "../config/parse.h"
 #include "../core/lpv.h"
+#include "../core/view.h"
 #include "lp_util.h"
 
 extern char **environ;
@@ -27,6 +28,7 @@ extern char **environ;
 static char self[4096];
 
 #define DEMO_WASH 0.15/* level of every luminaire in the before look */
+#define DEMO_STROKE_CDM2 80.0 /* the default stroke's luminance when no targets are given */
 #define DEMO_EV "6"   /* exposure of the before and after pictures */
 
 /* Run this program with args (NULL-terminated, without argv[0]); return its exit status. */
@@ -92,16 +94,19 @@ static int copy_file(const char *from, const char *to)
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: luxpaint demo VENUE.lpv --targets TARGETS.ini [--out DIR] [--port N]\n"
+    fprintf(f, "usage: luxpaint demo VENUE.lpv [--targets TARGETS.ini] [--out DIR] [--port N]\n"
                "  [--stroke X,Y,R,L ...] [--view NAME] [--fade SECONDS]\n"
                "Starts a simulated rack on 127.0.0.1:PORT (default 1502), paints the strokes "
                "into a copy of the targets, solves, renders before/after/error PNGs into DIR "
-               "(default: the folder of VENUE.lpv), pushes the look and reads it back.\n");
+               "(default: the folder of VENUE.lpv), pushes the look and reads it back.\n"
+               "Defaults: the targets are targets.ini beside VENUE.lpv when there is one, "
+               "else none and one stroke of %g cd/m2 at the middle of the view; the view is "
+               "the venue's first.\n", DEMO_STROKE_CDM2);
 }
 
 int lp_cmd_demo(int argc, char **argv)
 {
-    const char *venue = NULL, *targets = NULL, *out = NULL, *view = "stage", *fade = "2";
+    const char *venue = NULL, *targets = NULL, *out = NULL, *view = NULL, *fade = "2";
     const char *strokes[8], *port_s = NULL;
     int nstrokes = 0;
     long port = 1502;
@@ -112,7 +117,7 @@ int lp_cmd_demo(int argc, char **argv)
     int rc = lp_args("demo", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
     if (rc >= 0)
         return rc;
-    if (venue == NULL || targets == NULL)
+    if (venue == NULL)
         return lp_usage_error(usage);
     if (port_s != NULL && parse_long(port_s, 1, 65535, &port) != LUX_OK) {
         fprintf(stderr, "luxpaint demo: --port: '%s' is not a port number\n", port_s);
@@ -177,12 +182,43 @@ int lp_cmd_demo(int argc, char **argv)
         free(block);
         return LUX_EXIT_DEVICE;
     }
-    if (copy_file(targets, t_copy) != 0) {
-        fprintf(stderr, "%s: cannot copy to %s\n", targets, t_copy);
+    /* the view (default: the venue's first) and the targets (default: targets.ini beside
+       the venue, else only a stroke in the middle of the view) */
+    char beside[2300], stroke_buf[96];
+    if (view == NULL && v.nviews > 0)
+        view = v.views[0].name;
+    if (view == NULL) {
+        fprintf(stderr, "%s: the venue has no views: give one with [view NAME] in its "
+                        "venue.ini\n", venue);
         free(levels);
         free(block);
         return LUX_EXIT_INPUT;
     }
+    if (targets == NULL) {
+        const char *slash = strrchr(venue, '/');
+        snprintf(beside, sizeof beside, "%.*stargets.ini", slash ? (int)(slash - venue + 1) : 0,
+                 venue);
+        if (access(beside, R_OK) == 0)
+            targets = beside;
+    }
+    int copied = targets != NULL ? copy_file(targets, t_copy) : copy_file("/dev/null", t_copy);
+    if (copied != 0) {
+        fprintf(stderr, "%s: cannot copy to %s\n", targets ? targets : "(no targets)", t_copy);
+        free(levels);
+        free(block);
+        return LUX_EXIT_INPUT;
+    }
+    if (targets == NULL && nstrokes == 0) {
+        uint32_t vw = 0, vh = 0;
+        for (uint32_t k = 0; k < v.nviews; k++)
+            if (strcmp(v.views[k].name, view) == 0)
+                view_size(&v.views[k], &vw, &vh);
+        snprintf(stroke_buf, sizeof stroke_buf, "%u,%u,%u,%g", vw / 2, vh * 3 / 5,
+                 vh / 12 > 0 ? vh / 12 : 1, DEMO_STROKE_CDM2);
+        strokes[nstrokes++] = stroke_buf;
+    }
+    printf("demo: view %s; targets %s; %d stroke%s\n", view,
+           targets ? targets : "none (the strokes only)", nstrokes, nstrokes == 1 ? "" : "s");
 
     char regs[16];
     snprintf(regs, sizeof regs, "%u", 64u);
@@ -222,7 +258,7 @@ int lp_cmd_demo(int argc, char **argv)
         rc = run(r1);
     if (rc == 0)
         rc = run(r2);
-    if (rc == 0)
+    if (rc == 0 && targets != NULL) /* the error view shows the [target] parts */
         rc = run(r3);
     if (rc == 0)
         rc = run(p);
@@ -261,9 +297,10 @@ int lp_cmd_demo(int argc, char **argv)
     kill(rack, SIGTERM);
     waitpid(rack, NULL, 0);
     if (rc == 0)
-        printf("\ndemo: pictures: %s (before: every luminaire at %.0f %%), %s (after), %s "
-               "(error view); before and after at exposure EV %s\n",
-               before, 100 * DEMO_WASH, after, err, DEMO_EV);
+        printf("\ndemo: pictures: %s (before: every luminaire at %.0f %%), %s (after), %s%s; "
+               "before and after at exposure EV %s\n",
+               before, 100 * DEMO_WASH, after, targets != NULL ? err : "no error view",
+               targets != NULL ? " (error view)" : " (no targets file)", DEMO_EV);
     else
         fprintf(stderr, "luxpaint demo: a step failed (exit %d); see the messages above\n", rc);
     free(levels);

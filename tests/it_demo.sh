@@ -69,4 +69,35 @@ printf '%s %s\n' "$pool" "$side" | awk '{exit !($1 > 3 * $5)}' && ok ||
   bad "the pool ($pool) does not stand out from its surround ($side)"
 printf '%s %s\n' "$cyc" "$pool" | awk '{exit !($4 / $2 > 1.3 * $8 / $6)}' && ok ||
   bad "the cyc ($cyc) is not bluer than the pool ($pool)"
+# the contract form, `luxpaint demo VENUE.lpv`: no targets file beside the venue, so one
+# stroke in the middle of the venue's first view; the painted spot gets brighter than the
+# wash it was painted over, and every register is confirmed
+D=$T/bare
+rm -rf "$D"
+mkdir -p "$D"
+cp "$venue" "$D/venue.lpv"
+port2=$((port + 1))
+expect_exit 0 $LUXPAINT demo "$D/venue.lpv" --port "$port2" --fade 0.2
+log2=$out
+expect_grep '^demo: view stage; targets none \(the strokes only\); 1 stroke$' "$log2"
+expect_grep '^confirmed 40$' "$log2"
+expect_grep 'no error view' "$log2"
+[ -s "$D/before.png" ] && [ -s "$D/after.png" ] && [ ! -e "$D/error.png" ] && ok ||
+  bad "bare demo pictures: $(ls "$D")"
+# the stroke (640,432, r 60, 80 cd/m2) in the stage view lands on the stage floor near
+# (0, 0, -1.3): its luminance moves at least a third of the way from the wash's to 80
+lum_at() { # LOOK X,Y,Z NX,NY,NZ -> cd/m2
+  $LUXPAINT measure "$D/venue.lpv" --look "$1" --at "$2" --normal "$3" |
+    awk '/^luminance_cdm2/{print $2}'
+}
+spot=$(lum_at "$D/demo-look.ini" 0,0,-1.3 0,1,0)
+spot0=$(lum_at "$D/demo-before.ini" 0,0,-1.3 0,1,0)
+echo "bare demo: painted spot $spot cd/m2, under the wash $spot0, painted 80" >&2
+printf '%s %s\n' "$spot" "$spot0" | awk '{exit !($1 > $2 + (80 - $2) / 3)}' && ok ||
+  bad "the painted spot ($spot cd/m2) did not move towards 80 from the wash ($spot0)"
+# and with targets.ini beside the venue, the demo takes it
+cp "$LUX_ROOT/scenes/blackbox/targets.ini" "$D/targets.ini"
+expect_exit 0 $LUXPAINT demo "$D/venue.lpv" --port "$((port + 2))" --fade 0.2
+expect_grep "^demo: view stage; targets $D/targets.ini; 0 strokes$" "$out"
+[ -s "$D/error.png" ] && ok || bad "no error view with targets beside the venue"
 it_done
