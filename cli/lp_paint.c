@@ -27,7 +27,8 @@
 static void usage(FILE *f)
 {
     fprintf(f,
-            "usage: luxpaint paint VENUE.lpv --view NAME (--stroke X,Y,R,L [...] | --png FILE)\n"
+            "usage: luxpaint paint VENUE.lpv --view NAME (--stroke X,Y,R,L [X,Y,R,L ...] | "
+            "--png FILE)\n"
             "         --targets TARGETS.ini [--look LOOK.ini] [--name NAME]\n"
             "Relights the caches under the strokes (pixel x, y, radius in pixels, luminance\n"
             "in cd/m2) in the view, starting from the light of --look (default: all off),\n"
@@ -136,9 +137,21 @@ int lp_cmd_paint(int argc, char **argv)
                            {"--name", .value = &name},
                            {"--stroke", .list = strokes_txt, .cap = LP_PAINT_MAX_STROKES,
                             .count = &nstrokes}};
-    int rc = lp_args("paint", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
+    /* strokes also as plain words after the first (--stroke A B C, as DESIGN.md writes it) */
+    const char *pos[1 + LP_PAINT_MAX_STROKES];
+    int rc = lp_args("paint", argc, argv, opts, sizeof opts / sizeof opts[0], pos,
+                     1 + LP_PAINT_MAX_STROKES, usage);
     if (rc >= 0)
         return rc;
+    venue = pos[0];
+    for (int k = 1; k <= LP_PAINT_MAX_STROKES && pos[k] != NULL; k++) {
+        if (nstrokes == LP_PAINT_MAX_STROKES) {
+            fprintf(stderr, "luxpaint paint: at most %d strokes per call\n",
+                    LP_PAINT_MAX_STROKES);
+            return LUX_EXIT_USAGE;
+        }
+        strokes_txt[nstrokes++] = pos[k];
+    }
     if (venue == NULL || viewn == NULL || targets == NULL || (nstrokes == 0) == (png == NULL))
         return lp_usage_error(usage);
     paint_stroke strokes[LP_PAINT_MAX_STROKES];

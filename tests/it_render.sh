@@ -74,4 +74,12 @@ else
     fi
   fi
 fi
+# several strokes after one --stroke (DESIGN.md's "--stroke X,Y,R,L [...]"): one section,
+# each stroke on its own line, in order
+printf '; strokes only\n' >"$T/multi.ini"
+expect_exit 0 $LUXPAINT paint "$venue" --view door --stroke 600,380,20,30 700,420,25,35 \
+  --targets "$T/multi.ini" --name two
+expect_grep '^strokes 2$' "$out"
+got=$(sed -n 's/^stroke = //p' "$T/multi.ini" | tr '\n' ' ')
+[ "$got" = "600,380,20,30 700,420,25,35 " ] && ok || bad "strokes written: '$got'"
 it_done
