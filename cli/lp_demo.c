@@ -21,6 +21,7 @@
 #include "../config/parse.h"
 #include "../core/lpv.h"
 #include "../core/view.h"
+#include "lp_rt.h"
 #include "lp_util.h"
 
 extern char **environ;
@@ -155,31 +156,20 @@ int lp_cmd_demo(int argc, char **argv)
     snprintf(to, sizeof to, "tcp://127.0.0.1:%ld", port);
     snprintf(listen, sizeof listen, "127.0.0.1:%ld", port);
 
-    /* the venue itself, for the patch table at the end (the demo is not the fixed-memory
-     * runtime path: a plain heap block sized from the header is fine here) */
-    lpv_info info;
+    /* the venue itself, for its views and the patch table at the end */
+    lprt rt;
+    if ((rc = lprt_open(&rt, venue, NULL, NULL)) != 0)
+        return rc;
+    const lux_venue v = rt.v;
     lux_diag d = {0};
-    lux_status s = lpv_probe(venue, &info, &d);
-    void *block = s == LUX_OK ? malloc((size_t)info.load_bytes) : NULL;
-    lux_arena arena;
-    lux_venue v;
-    if (s == LUX_OK && block == NULL)
-        s = LUX_ENOMEM;
-    if (s == LUX_OK) {
-        arena_init(&arena, block, (size_t)info.load_bytes, 0);
-        s = lpv_load(venue, &arena, &v, &d);
-    }
-    if (s != LUX_OK) {
-        free(block);
-        return lp_report_diag(venue, &d, s);
-    }
+    lux_status s;
     double *levels = calloc(v.nlum ? v.nlum : 1, sizeof *levels);
     for (uint32_t j = 0; levels != NULL && j < v.nlum; j++)
         levels[j] = DEMO_WASH;
     if (levels == NULL || look_write(wash, &v, levels, &d) != LUX_OK) {
         fprintf(stderr, "luxpaint demo: cannot write %s\n", wash);
         free(levels);
-        free(block);
+        lprt_close(&rt);
         return LUX_EXIT_DEVICE;
     }
     /* the view (default: the venue's first) and the targets (default: targets.ini beside
@@ -191,7 +181,7 @@ int lp_cmd_demo(int argc, char **argv)
         fprintf(stderr, "%s: the venue has no views: give one with [view NAME] in its "
                         "venue.ini\n", venue);
         free(levels);
-        free(block);
+        lprt_close(&rt);
         return LUX_EXIT_INPUT;
     }
     if (targets == NULL) {
@@ -205,7 +195,7 @@ int lp_cmd_demo(int argc, char **argv)
     if (copied != 0) {
         fprintf(stderr, "%s: cannot copy to %s\n", targets ? targets : "(no targets)", t_copy);
         free(levels);
-        free(block);
+        lprt_close(&rt);
         return LUX_EXIT_INPUT;
     }
     if (targets == NULL && nstrokes == 0) {
@@ -228,7 +218,7 @@ int lp_cmd_demo(int argc, char **argv)
         wait_for_rack("127.0.0.1", (int)port) != 0) {
         fprintf(stderr, "luxpaint demo: the simulated rack did not start on %s\n", listen);
         free(levels);
-        free(block);
+        lprt_close(&rt);
         return LUX_EXIT_DEVICE;
     }
     printf("demo: simulated rack listening on %s (pid %ld)\n", listen, (long)rack);
@@ -304,6 +294,6 @@ int lp_cmd_demo(int argc, char **argv)
     else
         fprintf(stderr, "luxpaint demo: a step failed (exit %d); see the messages above\n", rc);
     free(levels);
-    free(block);
+    lprt_close(&rt);
     return rc;
 }

@@ -73,7 +73,13 @@ typedef struct render_need {
     int targets;           /* --targets given */
 } render_need;
 
-static size_t targets_bytes(uint32_t ncaches, uint32_t nch);
+/* Arena bytes read_targets takes for a while (given back when it returns). */
+static size_t targets_bytes(uint32_t ncaches, uint32_t nch)
+{
+    size_t m = (size_t)nch * ncaches;
+    return tgt_set_bytes(ncaches, nch) + arena_need(tgt_text_bytes(ncaches), 16) +
+           3 * arena_need(m * sizeof(double), 16) + 256;
+}
 
 /* Everything render takes beyond the venue, in the same arena: levels, E, error and
  * importance, the renderer at the largest image this call can ask for, the targets. */
@@ -100,13 +106,6 @@ static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, 
 }
 
 /* Per-cache error (weighted miss as luminance) and importance from a targets file. */
-/* Arena bytes read_targets takes for a while (given back when it returns). */
-static size_t targets_bytes(uint32_t ncaches, uint32_t nch)
-{
-    size_t m = (size_t)nch * ncaches;
-    return tgt_set_bytes(ncaches, nch) + arena_need(tgt_text_bytes(ncaches), 16) +
-           3 * arena_need(m * sizeof(double), 16) + 256;
-}
 
 static int read_targets(lprt *r, const char *path, const float *E, float *err, float *imp)
 {
