@@ -87,6 +87,20 @@ typedef struct lux_bake_info { /* what luxbake simulated, and why (luxpaint info
     char reasons[LUX_TEXT_MAX];/* e.g. "1 channel: all materials and luminaires grey; ..." */
 } lux_bake_info;
 
+typedef enum lux_grid_kind {   /* [grid NAME] in venue.ini */
+    LUX_GRID_PLANE = 0,        /* horizontal plane at a height */
+    LUX_GRID_SURFACE = 1,      /* points on a named surface, its normal */
+    LUX_GRID_VERTICAL = 2      /* a vertical band facing a direction */
+} lux_grid_kind;
+
+typedef struct lux_grid {      /* a calculation grid: receivers, not surfaces */
+    char name[LUX_NAME_MAX];
+    uint32_t kind;             /* lux_grid_kind */
+    uint32_t first;            /* index of its first point in the venue's grid points */
+    uint32_t npoints;          /* points of this grid (consecutive from first) */
+    float spacing;             /* m */
+} lux_grid;
+
 typedef struct lux_venue {
     char name[LUX_NAME_MAX];
     char output_to[LUX_TEXT_MAX]; /* default Modbus address, "" when none */
@@ -103,6 +117,16 @@ typedef struct lux_venue {
     uint32_t *tri_surface;                         /* surface of each triangle (size ntris) */
     uint32_t nchannels;                            /* rows of S = nchannels * ncaches */
     float *S;                                      /* (size nchannels*ncaches*nlum) */
+    /* Calculation grids: rows of S for receiver points, the direct part exact at each
+       point and the bounced part gathered from the caches, laid out like S with
+       ngpoints in place of ncaches: E(c, point i) = sum_j (Gd + Gb)[j*mg + c*ngpoints + i]
+       * level_j, mg = nchannels * ngpoints. All NULL / 0 when the venue has no grids. */
+    uint32_t ngrids;     lux_grid *grids;          /* (size ngrids) */
+    uint32_t ngpoints;                             /* points of all grids */
+    float *gp_pos;                                 /* (size 3*ngpoints) position, m */
+    float *gp_nrm;                                 /* (size 3*ngpoints) unit receiver normal */
+    float *G_direct;                               /* (size nchannels*ngpoints*nlum) lux */
+    float *G_bounced;                              /* (size nchannels*ngpoints*nlum) lux */
 } lux_venue;
 
 #endif
