@@ -39,6 +39,7 @@ struct nnls_workspace {
     double *cnorm;         /* (ncap) ||at_j|| */
     double *score;         /* (ncap) scaled violations of candidates */
     double *vec;           /* (mcap+ncap) scratch */
+    double *xkeep;         /* (ncap) x before the polish pass */
     int *state;            /* (ncap) ST_* */
     int *perm;             /* (ncap) column at each free position */
     int *cand;             /* (ncap) candidate columns */
@@ -53,13 +54,14 @@ struct nnls_workspace {
     double mu, smu;
     double *x;
     int slots_limit, gcap_limit; /* test-only caps (0 = none), see nnls_debug_limit_history */
+    int precise;                 /* residual() compensated (the polish pass) */
 };
 
 /* ---------- sizing ---------- */
 
 enum {
     F_SELF, F_VBUF, F_TAU, F_R, F_PANEL, F_GC, F_GS, F_OPS, F_R_, F_S, F_G, F_Z, F_CNORM,
-    F_SCORE, F_VEC, F_STATE, F_PERM, F_CAND, F_TMPI, F_OUTL, F_BANNED, F_ISNEW, F_ACC, F_COUNT
+    F_SCORE, F_VEC, F_XKEEP, F_STATE, F_PERM, F_CAND, F_TMPI, F_OUTL, F_BANNED, F_ISNEW, F_ACC, F_COUNT
 };
 
 /* Sizes of each arena block; 0 when m or n is unusable. */
@@ -81,7 +83,7 @@ static int ws_sizes(int m, int n, size_t sz[F_COUNT])
     sz[F_OPS] = (slots_max + gcap) * sizeof(nnls_op);
     sz[F_R_] = sz[F_VEC] = big * d;
     sz[F_S] = mm * d;
-    sz[F_G] = sz[F_Z] = sz[F_CNORM] = sz[F_SCORE] = nn * d;
+    sz[F_G] = sz[F_Z] = sz[F_CNORM] = sz[F_SCORE] = sz[F_XKEEP] = nn * d;
     sz[F_STATE] = sz[F_PERM] = sz[F_CAND] = sz[F_TMPI] = sz[F_OUTL] = nn * sizeof(int);
     sz[F_BANNED] = sz[F_ISNEW] = nn;
     sz[F_ACC] = NNLS_BLOCK;
@@ -132,6 +134,7 @@ lux_status nnls_workspace_init(nnls_workspace **out, lux_arena *a, int m, int n)
     ws->cnorm = p[F_CNORM];
     ws->score = p[F_SCORE];
     ws->vec = p[F_VEC];
+    ws->xkeep = p[F_XKEEP];
     ws->state = p[F_STATE];
     ws->perm = p[F_PERM];
     ws->cand = p[F_CAND];
@@ -580,9 +583,14 @@ static void remove_position(nnls_workspace *ws, int q)
 /* ---------- residual, gradient, subproblem ---------- */
 
 /* r = bt - At x (stacked, length M), recomputed from x and A. */
+static void residual_acc(nnls_workspace *ws, const double *x);
 static void residual(nnls_workspace *ws, const double *x)
 {
     const int m = ws->m, n = ws->n;
+    if (ws->precise) {
+        residual_acc(ws, x);
+        return;
+    }
     double *r = ws->r;
     memcpy(r, ws->b, (size_t)m * sizeof(double));
     int nz[4], cnt = 0;
@@ -610,6 +618,54 @@ static void residual(nnls_workspace *ws, const double *x)
     if (ws->w)
         for (int i = 0; i < m; i++)
             r[i] *= ws->w[i];
+    if (ws->M > m)
+        for (int j = 0; j < n; j++)
+            r[m + j] = -ws->smu * x[j];
+}
+
+/* One step of the compensated residual on two rows: r - a x = s + (e - pe) exactly, with
+ * a x = p + pe (Dekker's split of a and x; no FMA, and -std=c11 contracts none) and
+ * r - p = s + e (Knuth's two-sum). */
+static inline void acc_step(v2d a, double xv, double xh, double xl, v2d *r, v2d *c)
+{
+    const v2d split = {134217729.0, 134217729.0}; /* 2^27 + 1 */
+    v2d vx = {xv, xv}, vh = {xh, xh}, vl = {xl, xl};
+    v2d t = split * a, ah = t - (t - a), al = a - ah, p = a * vx;
+    v2d pe = ((ah * vh - p) + ah * vl + al * vh) + al * vl;
+    v2d s = *r - p, bb = s - *r, e = (*r - (s - bb)) - (p + bb);
+    *r = s;
+    *c += e - pe;
+}
+
+/* r = bt - At x as residual(), but as if summed in twice the precision (Ogita, Rump and
+ * Oishi's Dot2): |error| <= eps |r_i| + n^2 eps^2 (|b_i| + |A_i| |x|). For the polish. */
+static void residual_acc(nnls_workspace *ws, const double *x)
+{
+    const int m = ws->m, n = ws->n;
+    double *r = ws->r, *c = ws->s;
+    memcpy(r, ws->b, (size_t)m * sizeof(double));
+    memset(c, 0, (size_t)m * sizeof(double));
+    for (int j = 0; j < n; j++) {
+        if (x[j] == 0)
+            continue;
+        const double *a = ws->A + (size_t)j * (size_t)ws->lda;
+        double t = 134217729.0 * x[j], xh = t - (t - x[j]), xl = x[j] - xh;
+        int i = 0;
+        for (; i + 2 <= m; i += 2) {
+            v2d ri = ld2(r + i), ci = ld2(c + i);
+            acc_step(ld2(a + i), x[j], xh, xl, &ri, &ci);
+            st2(r + i, ri);
+            st2(c + i, ci);
+        }
+        if (i < m) {
+            v2d ai = {a[i], 0}, ri = {r[i], 0}, ci = {c[i], 0};
+            acc_step(ai, x[j], xh, xl, &ri, &ci);
+            r[i] = ri[0];
+            c[i] = ci[0];
+        }
+    }
+    for (int i = 0; i < m; i++)
+        r[i] = ws->w ? ws->w[i] * (r[i] + c[i]) : r[i] + c[i];
     if (ws->M > m)
         for (int j = 0; j < n; j++)
             r[m + j] = -ws->smu * x[j];
@@ -837,6 +893,237 @@ static double violation(const nnls_workspace *ws, int j)
     }
 }
 
+/* Active-set steps from the current x until no column at a bound violates its condition
+ * (the main pass). Returns 1 if stopped by the iteration cap; on 0, ws->r and ws->g are
+ * those of x. */
+static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, int *iter)
+{
+    const int n = ws->n;
+    const double dep = NNLS_DEP_TOL * DBL_EPSILON;
+    int batch = 1, refined = 0, current = 0;
+    for (;;) {
+        if (!current) {
+            residual(ws, ws->x);
+            gradient(ws, ws->x);
+        }
+        current = 0;
+        double sc = kkt_scale(ws, bnorm, afro);
+        int ncand = 0, loose = 0;
+        for (int j = 0; j < n; j++) {
+            if (ws->state[j] == ST_FREE) {
+                loose |= violation(ws, j) > sc * ws->cnorm[j];
+                continue;
+            }
+            if (ws->banned[j] || ws->cnorm[j] == 0)
+                continue;
+            double v = violation(ws, j);
+            if (v > sc * ws->cnorm[j]) {
+                ws->cand[ncand] = j;
+                ws->score[ncand++] = v / ws->cnorm[j];
+            }
+        }
+        if (loose && !refined) {
+            /* The free part is off its least-squares point by more than rounding: one more
+             * correction from a freshly computed Qᵀ r (once per step, so it cannot spin). */
+            refined = 1;
+            if (inner_loop(ws, cap, iter))
+                return 1;
+            continue;
+        }
+        refined = 0;
+        if (ncand == 0)
+            return 0;
+        if (*iter >= cap)
+            return 1;
+        int c = batch;
+        if (c > ncand)
+            c = ncand;
+        if (c > cap - *iter)
+            c = cap - *iter;
+        if (c > ws->nslots - ws->k) /* a rebuild leaves nslots - k free slots */
+            c = ws->nslots - ws->k;
+        for (int t = 0; t < c; t++) { /* partial selection of the c largest scores */
+            int best = t;
+            for (int i = t + 1; i < ncand; i++)
+                if (ws->score[i] > ws->score[best])
+                    best = i;
+            double ts = ws->score[t];
+            int tj = ws->cand[t];
+            ws->score[t] = ws->score[best];
+            ws->cand[t] = ws->cand[best];
+            ws->score[best] = ts;
+            ws->cand[best] = tj;
+        }
+        int nacc = add_columns(ws, ws->cand, c, dep);
+        *iter += nacc;
+        for (int s = 0; s < c; s++) {
+            int j = ws->cand[s];
+            if (ws->acc[s])
+                ws->isnew[j] = 1;
+            else
+                ws->banned[j] = 1; /* dependent on the free columns */
+        }
+        if (nacc == 0) { /* x unchanged: the same r and g serve the next choice */
+            current = 1;
+            continue;
+        }
+        if (inner_loop(ws, cap, iter))
+            return 1;
+        int surv = 0;
+        for (int s = 0; s < c; s++) {
+            int j = ws->cand[s];
+            if (ws->isnew[j] && ws->state[j] == ST_FREE)
+                surv++;
+            ws->isnew[j] = 0;
+        }
+        if (surv == 0) {
+            if (c > 1)
+                batch = 1; /* fall back to the single-column Lawson-Hanson step */
+            else
+                ws->banned[ws->cand[0]] = 1; /* numerically no descent */
+        } else {
+            memset(ws->banned, 0, (size_t)n);
+            if (surv == nacc)
+                batch = batch * 2 > NNLS_BLOCK ? NNLS_BLOCK : batch * 2;
+            else if (2 * surv < nacc)
+                batch = batch / 2 > 1 ? batch / 2 : 1;
+        }
+    }
+}
+
+/* Signed violation of column j at a bound for a gradient gj: > 0 means moving off the
+ * bound lowers the objective. -INF for columns that cannot move. */
+static double off_bound(const nnls_workspace *ws, int j, double gj)
+{
+    if (ws->cnorm[j] == 0 || ws->state[j] == ST_FREE)
+        return -INFINITY;
+    if (ws->state[j] == ST_UPPER)
+        return -gj;
+    return upper(ws, j) > 0 ? gj : -INFINITY;
+}
+
+/* y (= Qᵀ r, in ws->vec) from the current r; returns ||y[0:k]||, how far r is from the
+ * free set's least-squares residual. */
+static double qtr_top(nnls_workspace *ws)
+{
+    double *y = ws->vec;
+    memcpy(y, ws->r, (size_t)ws->M * sizeof(double));
+    apply_history(ws, y, (size_t)ws->M, 1);
+    return norm2(y, ws->k);
+}
+
+/* After the main pass (r, g plain and current): can the polish change anything? A column
+ * at a bound is out of it only if g_j + ||at_j|| ||y_top|| <= -tau_j: its gradient, moved
+ * by all that an error in x_F can move it and by its own rounding, still points into the
+ * bound, so its projected gradient (see polish) cannot violate. y_top = Q_Fᵀ r = R⁻ᵀ g_F
+ * (At_F = Q [R; 0]) costs k^2 / 2 here; rounding can only make it larger, never skip. */
+static int polish_worthwhile(nnls_workspace *ws, double bnorm, double afro)
+{
+    double sc = kkt_scale(ws, bnorm, afro), top = -1, *t = ws->z;
+    for (int j = 0; j < ws->n; j++) {
+        double v = off_bound(ws, j, ws->g[j]);
+        if (v == -INFINITY)
+            continue;
+        for (int p = 0; top < 0 && p < ws->k; p++) {
+            const double *Rp = rcol(ws, p);
+            t[p] = (ws->g[ws->perm[p]] - dot(Rp, t, p)) / Rp[p];
+        }
+        if (top < 0)
+            top = norm2(t, ws->k);
+        if (!(v + ws->cnorm[j] * top <= -sc * ws->cnorm[j]))
+            return 1;
+    }
+    return 0;
+}
+
+/* Best column to enter by its projected gradient p_j = q_jᵀ y_tail (q_j: Qᵀ at_j below row
+ * k, the part of the column the free ones do not reach), against tau'_j; -1 if none. */
+static int polish_pick(nnls_workspace *ws, double tol)
+{
+    const int M = ws->M, k = ws->k;
+    const double *y = ws->vec, dep = NNLS_DEP_TOL * DBL_EPSILON;
+    double top = norm2(y, k), best = 0;
+    int nc = 0, pick = -1;
+    for (int j = 0; j < ws->n && k < M; j++)
+        if (!ws->banned[j] &&
+            off_bound(ws, j, ws->g[j]) + ws->cnorm[j] * top > -tol * ws->cnorm[j])
+            ws->cand[nc++] = j;
+    for (int off = 0; off < nc; off += NNLS_BLOCK) {
+        int c = nc - off < NNLS_BLOCK ? nc - off : NNLS_BLOCK;
+        for (int s = 0; s < c; s++)
+            stacked_column(ws, ws->cand[off + s], ws->panel + (size_t)s * (size_t)M);
+        apply_history(ws, ws->panel, (size_t)M, c);
+        for (int s = 0; s < c; s++) {
+            const double *q = ws->panel + (size_t)s * (size_t)M + k;
+            int j = ws->cand[off + s];
+            double d = norm2(q, M - k), pj = off_bound(ws, j, dot(q, y + k, M - k));
+            if (pj > tol * ws->cnorm[j] && d > dep * ws->cnorm[j] && pj / d > best) {
+                best = pj / d; /* the square root of the decrease j alone would give */
+                pick = j;
+            }
+        }
+    }
+    return pick;
+}
+
+/* The polish pass (nnls.h): residuals compensated, one column at a time entering by its
+ * projected gradient, at most 2n + 10 changes; kept only if the objective has not grown
+ * (else x is put back). Returns 1 if stopped by the cap; on 0, ws->r and ws->g are those
+ * of x. */
+static int polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *iter)
+{
+    const int n = ws->n, pcap = cap - *iter > 2 * n + 10 ? *iter + 2 * n + 10 : cap;
+    double *x = ws->x, f0 = -1, f = 0;
+    int capped = 0;
+    ws->precise = 1;
+    memcpy(ws->xkeep, x, (size_t)n * sizeof(double));
+    memset(ws->banned, 0, (size_t)n);
+    for (;;) {
+        residual(ws, x);
+        gradient(ws, x);
+        qtr_top(ws);
+        f = norm2(ws->r, ws->M);
+        if (f0 < 0)
+            f0 = f;
+        if (!(f < INFINITY)) /* the split overflowed (entries near DBL_MAX): no polish */
+            break;
+        double tol = NNLS_KKT_TOL * DBL_EPSILON * (f + kkt_scale(ws, bnorm, afro));
+        int j = polish_pick(ws, tol);
+        if (j < 0)
+            break;
+        if (*iter >= pcap) {
+            capped = 1;
+            break;
+        }
+        add_columns(ws, &j, 1, 0.0);
+        (*iter)++;
+        if (inner_loop(ws, pcap, iter)) {
+            capped = 1;
+            break;
+        }
+        if (ws->state[j] == ST_FREE)
+            memset(ws->banned, 0, (size_t)n);
+        else
+            ws->banned[j] = 1; /* numerically no descent */
+    }
+    ws->precise = 0;
+    if (capped) {
+        residual(ws, x);
+        f = norm2(ws->r, ws->M);
+    }
+    int undo = !(f <= f0);
+    if (undo) { /* rounding made it worse, or no figure: undo */
+        memcpy(x, ws->xkeep, (size_t)n * sizeof(double));
+        for (int j = 0; j < n; j++)
+            ws->state[j] = x[j] == 0 ? ST_LOWER : (x[j] == upper(ws, j) ? ST_UPPER : ST_FREE);
+        residual(ws, x);
+        capped = 0;
+    }
+    if (capped || undo)
+        gradient(ws, x);
+    return capped && *iter >= cap; /* the pass's own budget is no failure */
+}
+
 lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_options *opt,
                       double *x, nnls_result *res)
 {
@@ -861,7 +1148,7 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
     ws->gcap = 64 * ws->ncap + 64;
     if (ws->gcap_limit > 0 && ws->gcap_limit < ws->gcap)
         ws->gcap = ws->gcap_limit;
-    ws->k = ws->nops = ws->nslot_used = ws->ng = ws->refacts = 0;
+    ws->k = ws->nops = ws->nslot_used = ws->ng = ws->refacts = ws->precise = 0;
     ws->x = x;
     int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * n + 10;
 
@@ -912,94 +1199,21 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
         capped = inner_loop(ws, cap + ws->k, &iter);
     iter = 0; /* warm start does not count against the cap */
 
-    int batch = 1, refined = 0;
-    while (!capped) {
-        residual(ws, x);
-        gradient(ws, x);
-        double sc = kkt_scale(ws, bnorm, afro);
-        int ncand = 0, loose = 0;
-        for (int j = 0; j < n; j++) {
-            if (ws->state[j] == ST_FREE) {
-                loose |= violation(ws, j) > sc * ws->cnorm[j];
-                continue;
-            }
-            if (ws->banned[j] || ws->cnorm[j] == 0)
-                continue;
-            double v = violation(ws, j);
-            if (v > sc * ws->cnorm[j]) {
-                ws->cand[ncand] = j;
-                ws->score[ncand++] = v / ws->cnorm[j];
-            }
-        }
-        if (loose && !refined) {
-            /* The free part is off its least-squares point by more than rounding: one more
-             * correction from a freshly computed Qᵀ r (once per step, so it cannot spin). */
-            refined = 1;
-            capped = inner_loop(ws, cap, &iter);
-            continue;
-        }
-        refined = 0;
-        if (ncand == 0)
-            break;
-        if (iter >= cap) {
-            capped = 1;
-            break;
-        }
-        int c = batch;
-        if (c > ncand)
-            c = ncand;
-        if (c > cap - iter)
-            c = cap - iter;
-        if (c > ws->nslots - ws->k) /* a rebuild leaves nslots - k free slots */
-            c = ws->nslots - ws->k;
-        for (int t = 0; t < c; t++) { /* partial selection of the c largest scores */
-            int best = t;
-            for (int i = t + 1; i < ncand; i++)
-                if (ws->score[i] > ws->score[best])
-                    best = i;
-            double ts = ws->score[t];
-            int tj = ws->cand[t];
-            ws->score[t] = ws->score[best];
-            ws->cand[t] = ws->cand[best];
-            ws->score[best] = ts;
-            ws->cand[best] = tj;
-        }
-        int nacc = add_columns(ws, ws->cand, c, dep);
-        iter += nacc;
-        for (int s = 0; s < c; s++) {
-            int j = ws->cand[s];
-            if (ws->acc[s])
-                ws->isnew[j] = 1;
-            else
-                ws->banned[j] = 1; /* dependent on the free columns */
-        }
-        if (nacc == 0)
-            continue;
-        capped = inner_loop(ws, cap, &iter);
-        int surv = 0;
-        for (int s = 0; s < c; s++) {
-            int j = ws->cand[s];
-            if (ws->isnew[j] && ws->state[j] == ST_FREE)
-                surv++;
-            ws->isnew[j] = 0;
-        }
-        if (surv == 0) {
-            if (c > 1)
-                batch = 1; /* fall back to the single-column Lawson-Hanson step */
-            else
-                ws->banned[ws->cand[0]] = 1; /* numerically no descent */
-        } else {
-            memset(ws->banned, 0, (size_t)n);
-            if (surv == nacc)
-                batch = batch * 2 > NNLS_BLOCK ? NNLS_BLOCK : batch * 2;
-            else if (2 * surv < nacc)
-                batch = batch / 2 > 1 ? batch / 2 : 1;
-        }
+    int fresh = 0; /* ws->r and ws->g belong to the final x */
+    if (!capped) {
+        capped = active_set(ws, bnorm, afro, cap, &iter);
+        fresh = !capped;
+    }
+    if (!capped && polish_worthwhile(ws, bnorm, afro)) {
+        capped = polish(ws, bnorm, afro, cap, &iter);
+        fresh = !capped;
     }
 
-    /* Final figures, recomputed from x. */
-    residual(ws, x);
-    gradient(ws, x);
+    /* Final figures, from r and g recomputed from x. */
+    if (!fresh) {
+        residual(ws, x);
+        gradient(ws, x);
+    }
     double sc = kkt_scale(ws, bnorm, afro), kmax = 0, r2 = 0;
     int nfree = 0, nup = 0;
     for (int j = 0; j < n; j++) {

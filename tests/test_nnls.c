@@ -905,6 +905,285 @@ TEST(condition_estimate)
     CHECK_EQ_INT(nnls_condest(workspace(), gA, 20, 5, 20, &est), LUX_EINVAL);
 }
 
+/* ---------- the tight cluster (issue 17) ---------- */
+
+/* Luminaire j at height h over position s (j - (n-1)/2) lighting a line of m caches on
+ * [-4, 4]: A_ij = h / (h^2 + (t_i - c_j)^2)^1.5, direct transport (cos^3 / d^2). Tight
+ * clusters of these columns are nearly identical; h = 3 min(1, 10/n) so that wide clusters
+ * of many can still be well conditioned. tools/mkcluster.py writes the same family. */
+static void cluster_kernel(int m, int n, double s, double *A)
+{
+    double h = n > 10 ? 30.0 / n : 3.0;
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < m; i++) {
+            double d = -4.0 + 8.0 * i / (m - 1) - s * (j - 0.5 * (n - 1));
+            A[i + j * m] = h / pow(h * h + d * d, 1.5);
+        }
+}
+
+/* The spacing giving cond_1(A) = cond (bisection on log s; the condition falls as the
+ * cluster widens up to the length of the line). A in gA, planted x* in [0.5, 1.5] in gx2,
+ * b = A x* in gb. Returns the condition reached. */
+static double cluster_problem(int m, int n, double cond)
+{
+    double lo = 1e-9, hi = 8.0 / (n - 1), c = 0;
+    for (int it = 0; it < 60; it++) {
+        double s = sqrt(lo * hi);
+        cluster_kernel(m, n, s, gA);
+        CHECK_EQ_INT(nnls_condest(workspace(), gA, m, n, m, &c), LUX_OK);
+        if (c > cond)
+            lo = s;
+        else
+            hi = s;
+    }
+    cluster_kernel(m, n, hi, gA);
+    CHECK_EQ_INT(nnls_condest(workspace(), gA, m, n, m, &c), LUX_OK);
+    for (int j = 0; j < n; j++)
+        gx2[j] = 0.5 + rnd();
+    for (int i = 0; i < m; i++) {
+        double sum = 0;
+        for (int j = 0; j < n; j++)
+            sum += gA[i + j * m] * gx2[j];
+        gb[i] = sum;
+    }
+    return c;
+}
+
+/* Long-double QR of A (m x n) by modified Gram-Schmidt run twice (a method and precision
+ * apart from the solver's Householder QR in double): R (n x n upper), c = Qᵀb, and
+ * ||b - Q c||^2, the part of ||b||^2 no combination of the columns reaches. */
+static long double qr_mgs2_ld(const nnls_problem *p, long double R[NMAX][NMAX], long double *c)
+{
+    static long double Q[NMAX][MMAX];
+    long double v[MMAX];
+    const int m = p->m, n = p->n;
+    for (int j = 0; j <= n; j++) {
+        const double *a = j < n ? p->A + (size_t)j * (size_t)p->lda : p->b;
+        for (int i = 0; i < m; i++)
+            v[i] = a[i];
+        for (int i = 0; i < j; i++) {
+            long double *Rc = j < n ? &R[i][j] : &c[i];
+            *Rc = 0;
+            for (int pass = 0; pass < 2; pass++) {
+                long double d = 0;
+                for (int r = 0; r < m; r++)
+                    d += Q[i][r] * v[r];
+                for (int r = 0; r < m; r++)
+                    v[r] -= d * Q[i][r];
+                *Rc += d;
+            }
+        }
+        long double nv = 0;
+        for (int r = 0; r < m; r++)
+            nv += v[r] * v[r];
+        if (j == n)
+            return nv;
+        R[j][j] = sqrtl(nv);
+        for (int r = 0; r < m; r++)
+            Q[j][r] = nv > 0 ? v[r] / R[j][j] : 0.0L;
+    }
+    return 0;
+}
+
+/* min ||R_F z - c|| over the columns fr[0..k) of R (n x n) by Householder in long double:
+ * z (k), returns the squared residual, or -1 if R_F is (numerically) singular. */
+static long double subset_ls_ld(long double R[NMAX][NMAX], const long double *c, int n,
+                                const int *fr, int k, long double *z)
+{
+    long double M[NMAX][NMAX], y[NMAX];
+    for (int i = 0; i < n; i++) {
+        y[i] = c[i];
+        for (int a = 0; a < k; a++)
+            M[i][a] = R[i][fr[a]];
+    }
+    for (int a = 0; a < k; a++) {
+        long double nx = 0, cn = 0;
+        for (int i = a; i < n; i++)
+            nx += M[i][a] * M[i][a];
+        for (int i = 0; i < n; i++)
+            cn += M[i][a] * M[i][a];
+        if (!(nx > 1e-32L * cn))
+            return -1;
+        long double alpha = M[a][a], beta = alpha > 0 ? -sqrtl(nx) : sqrtl(nx);
+        M[a][a] = alpha - beta; /* v = (alpha - beta, M[a+1..][a]), H = I - v vᵀ/(beta (beta - alpha)) */
+        long double vv = -beta * M[a][a];
+        for (int b2 = a + 1; b2 <= k; b2++) {
+            long double d = 0;
+            for (int i = a; i < n; i++)
+                d += M[i][a] * (b2 < k ? M[i][b2] : y[i]);
+            d /= vv;
+            for (int i = a; i < n; i++) {
+                if (b2 < k)
+                    M[i][b2] -= d * M[i][a];
+                else
+                    y[i] -= d * M[i][a];
+            }
+        }
+        M[a][a] = beta;
+    }
+    for (int a = k - 1; a >= 0; a--) {
+        long double s = y[a];
+        for (int b2 = a + 1; b2 < k; b2++)
+            s -= M[a][b2] * z[b2];
+        z[a] = s / M[a][a];
+    }
+    long double res = 0;
+    for (int i = k; i < n; i++)
+        res += y[i] * y[i];
+    return res;
+}
+
+/* Brute force for plain NNLS (no weights, bounds or mu) that stays exact at conditions far
+ * past what normal equations bear: one long-double QR of A, then every free set's least
+ * squares on R's columns. Returns the best objective; x (n) its minimiser. */
+static double brute_force_qr(const nnls_problem *p, double *xbest)
+{
+    static long double R[NMAX][NMAX];
+    long double c[NMAX], z[NMAX], best = INFINITY;
+    const int n = p->n;
+    long double out = qr_mgs2_ld(p, R, c);
+    for (long code = 0; code < (1L << n); code++) {
+        int fr[NMAX] = {0}, k = 0, feas = 1;
+        for (int j = 0; j < n; j++)
+            if (code >> j & 1)
+                fr[k++] = j;
+        long double f = subset_ls_ld(R, c, n, fr, k, z);
+        if (f < 0)
+            continue;
+        for (int a = 0; a < k; a++)
+            feas &= z[a] >= -1e-12L * (1.0L + fabsl(z[a]));
+        if (!feas || out + f >= best)
+            continue;
+        best = out + f;
+        for (int j = 0; j < n; j++)
+            xbest[j] = 0;
+        for (int a = 0; a < k; a++)
+            xbest[fr[a]] = z[a] > 0 ? (double)z[a] : 0.0;
+    }
+    return (double)best;
+}
+
+/* ||b|| + ||A||_F ||x||: the scale of what rounding x and b to double can reach. */
+static double attainable(const nnls_problem *p, const double *x)
+{
+    long double af = 0, xn = 0;
+    for (int j = 0; j < p->n; j++) {
+        xn += (long double)x[j] * x[j];
+        for (int i = 0; i < p->m; i++)
+            af += (long double)p->A[i + j * p->lda] * p->A[i + j * p->lda];
+    }
+    return (double)(sqrtl(bt_norm2(p)) + sqrtl(af) * sqrtl(xn));
+}
+
+/* What every member of the family must give: converged, KKT in long double, every column
+ * free, the residual at rounding level, and x* back to the forward error cond eps allows. */
+static void check_cluster_answer(const nnls_problem *p, const double *x, lux_status st,
+                                 const nnls_result *res, double cond, double best)
+{
+    double floor = 32 * DBL_EPSILON * attainable(p, x), xs = 0, dx = 0;
+    double rx = sqrt((double)objective_ld(p, x));
+    CHECK_EQ_INT(st, LUX_OK);
+    CHECK(kkt_ratio(p, x) <= 1.0);
+    CHECK_EQ_INT(res->nfree, p->n);
+    CHECK(rx <= best + floor);
+    CHECK(best <= rx + floor); /* the oracle is no worse than what the solver reached */
+    for (int j = 0; j < p->n; j++) {
+        xs += gx2[j] * gx2[j];
+        dx += (x[j] - gx2[j]) * (x[j] - gx2[j]);
+    }
+    CHECK(sqrt(dx) <= 64 * cond * DBL_EPSILON * sqrt(xs));
+    if (rx > best + floor || res->nfree != p->n)
+        fprintf(stderr, "  cluster %d x %d cond %.2g: residual %.3g (optimum %.3g, floor %.3g), "
+                "%d free\n", p->m, p->n, cond, rx, best, floor, res->nfree);
+}
+
+/* The case from the issue: 60 x 10, condition about 4e7, b = A x* with x* > 0. The optimum
+ * has every column free and residual about 1e-15 ||b||; the tolerance scaled by ||b|| +
+ * ||A|| ||x|| alone stopped with columns at zero and residual about 1e-7 ||b||. */
+TEST(cluster_issue_case)
+{
+    static double xb[NMAX];
+    double cond = cluster_problem(60, 10, 4e7);
+    CHECK(cond > 2e7 && cond < 8e7);
+    nnls_problem p = {60, 10, gA, 60, gb, NULL, NULL, 0.0};
+    nnls_result res;
+    lux_status st = solve(&p, NULL, gx, &res);
+    double best = sqrt(brute_force_qr(&p, xb));
+    CHECK(best <= 1e-14 * sqrt((double)bt_norm2(&p)));
+    CHECK(res.residual_norm <= 1e-14 * sqrt((double)bt_norm2(&p)));
+    check_cluster_answer(&p, gx, st, &res, cond, best);
+}
+
+/* Clusters of 2 to 12 luminaires at conditions 1e5 to 1e10 against the brute force over
+ * every active set; then a warm start from the answer with a third of the columns zeroed
+ * (the point the loose tolerance stopped at) must come back to the same optimum. */
+TEST(cluster_brute_force)
+{
+    static const int ns[] = {2, 3, 5, 8, 10, 12};
+    static const double conds[] = {1e5, 1e7, 4e7, 1e9, 1e10};
+    static double xb[NMAX], x0[NMAX];
+    for (int a = 0; a < 6; a++)
+        for (int c = 0; c < 5; c++) {
+            int n = ns[a], m = 60;
+            double cond = cluster_problem(m, n, conds[c]);
+            CHECK(cond > conds[c] / 2 && cond < conds[c] * 2);
+            nnls_problem p = {m, n, gA, m, gb, NULL, NULL, 0.0};
+            nnls_result res;
+            lux_status st = solve(&p, NULL, gx, &res);
+            double best = sqrt(brute_force_qr(&p, xb));
+            for (int j = 0; j < n; j++)
+                CHECK(xb[j] > 0); /* the oracle's optimum: every column free */
+            check_cluster_answer(&p, gx, st, &res, cond, best);
+            for (int j = 0; j < n; j++)
+                x0[j] = j % 3 == 1 ? 0.0 : gx[j];
+            st = solve(&p, x0, gx, &res);
+            check_cluster_answer(&p, gx, st, &res, cond, best);
+        }
+}
+
+/* Clusters of 16 to 50 (m = 4 n rows): too many sets to enumerate, so the truth is the
+ * long-double least squares over all columns (the optimum: it is strictly positive, and
+ * the problem is convex), the planted x*, KKT in long double, and agreement of a cold
+ * start with warm starts from all ones and from x* with half its columns zeroed. */
+TEST(cluster_large)
+{
+    static const int ns[] = {16, 24, 35, 50};
+    static const double conds[] = {1e5, 1e7, 1e10};
+    static long double R[NMAX][NMAX];
+    static double x0[NMAX], xc[NMAX];
+    long double c[NMAX], z[NMAX];
+    int all[NMAX];
+    for (int j = 0; j < NMAX; j++)
+        all[j] = j;
+    for (int a = 0; a < 4; a++)
+        for (int k = 0; k < 3; k++) {
+            int n = ns[a], m = 4 * n > 60 ? 4 * n : 60;
+            double cond = cluster_problem(m, n, conds[k]);
+            CHECK(cond > conds[k] / 2 && cond < conds[k] * 2);
+            nnls_problem p = {m, n, gA, m, gb, NULL, NULL, 0.0};
+            long double out = qr_mgs2_ld(&p, R, c), f = subset_ls_ld(R, c, n, all, n, z);
+            CHECK(f >= 0);
+            for (int j = 0; j < n; j++)
+                CHECK(z[j] > 0);
+            double best = sqrt((double)(out + (f > 0 ? f : 0)));
+            nnls_result res;
+            lux_status st = solve(&p, NULL, xc, &res);
+            check_cluster_answer(&p, xc, st, &res, cond, best);
+            for (int start = 0; start < 2; start++) {
+                for (int j = 0; j < n; j++)
+                    x0[j] = start == 0 ? 1.0 : (j % 2 ? 0.0 : gx2[j]);
+                st = solve(&p, x0, gx, &res);
+                check_cluster_answer(&p, gx, st, &res, cond, best);
+                double d = 0, s = 0;
+                for (int j = 0; j < n; j++) {
+                    d += (gx[j] - xc[j]) * (gx[j] - xc[j]);
+                    s += xc[j] * xc[j];
+                }
+                CHECK(sqrt(d) <= 128 * cond * DBL_EPSILON * sqrt(s));
+            }
+        }
+}
+
 int main(void)
 {
     if (workspace() == NULL) {
@@ -933,5 +1212,8 @@ int main(void)
     RUN(invalid_input);
     RUN(workspace_out_of_memory);
     RUN(condition_estimate);
+    RUN(cluster_issue_case);
+    RUN(cluster_brute_force);
+    RUN(cluster_large);
     return TEST_DONE();
 }
