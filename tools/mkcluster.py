@@ -2,13 +2,15 @@
 """Write a consistent NNLS problem over a tight cluster of near-identical luminaires as
 Matrix Market files A.mtx, b.mtx, x.mtx (the planted levels), for `luxpaint nnls`.
 
-The kernel is direct transport from a point source to a line of caches on the floor:
+The kernel is direct transport from a point source to a line of caches on [-4, 4] m:
 luminaire j hangs at height h above position c_j, cache i sits at t_i, and
-    A[i, j] = h / (h^2 + (t_i - c_j)^2)^(3/2)          (cos^3 / h^2, peak 1 / h^2)
-The luminaires are spaced s apart around the centre; s is found by bisection so that the
+    A[i, j] = h / (h^2 + (t_i - c_j)^2)^(3/2)          (cos^3 / d^2, peak 1 / h^2)
+with h = 3 min(1, 10 / n) (so that wide clusters of many can be well conditioned). The
+luminaires are spaced s apart around the centre; s is found by bisection so that the
 2-norm condition number of A (numpy's SVD) is the one asked for. b = A x with planted
 levels x in [0.5, 1.5], so the optimum has every column free and residual at rounding
-level (about 1e-15 ||b||). tests/test_nnls.c builds the same family in C.
+level (about 1e-15 ||b||). tests/test_nnls.c builds the same family in C (there the
+condition is nnls_condest's 1-norm estimate).
 
 Usage: tools/mkcluster.py OUTDIR [N [COND [M [SEED]]]]   (defaults 10 4e7 60 1)
 Prints the spacing and the condition number reached. Needs numpy.
@@ -20,16 +22,18 @@ import sys
 import numpy as np
 
 
-def kernel(m, n, s, h=3.0, width=8.0):
+def kernel(m, n, s, width=8.0):
+    h = 3.0 * min(1.0, 10.0 / n)
     t = np.linspace(-width / 2, width / 2, m)
     c = s * (np.arange(n) - (n - 1) / 2.0)
     d = t[:, None] - c[None, :]
     return h / (h * h + d * d) ** 1.5
 
 
-def cluster(m, n, cond):
-    """Spacing s with cond(A) = cond (log-bisection; cond falls as s grows)."""
-    lo, hi = 1e-6, 4.0
+def cluster(m, n, cond, width_of_line=8.0):
+    """Spacing s with cond(A) = cond (log-bisection; cond falls as s grows while the
+    cluster is no longer than the line)."""
+    lo, hi = 1e-9, width_of_line / max(n - 1, 1)
     for _ in range(100):
         s = math.sqrt(lo * hi)
         if np.linalg.cond(kernel(m, n, s)) > cond:
