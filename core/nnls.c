@@ -1085,7 +1085,7 @@ static int polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *i
         f = norm2(ws->r, ws->M);
         if (f0 < 0)
             f0 = f;
-        if (!(f < INFINITY)) /* the split overflowed (entries near DBL_MAX): no polish */
+        if (!(f < INFINITY)) /* the split overflowed (|a x| near DBL_MAX / 2^27): stop */
             break;
         double tol = NNLS_KKT_TOL * DBL_EPSILON * (f + kkt_scale(ws, bnorm, afro));
         int j = polish_pick(ws, tol);
@@ -1111,7 +1111,7 @@ static int polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *i
         residual(ws, x);
         f = norm2(ws->r, ws->M);
     }
-    int undo = !(f <= f0);
+    int undo = !(f <= f0 && f < INFINITY);
     if (undo) { /* rounding made it worse, or no figure: undo */
         memcpy(x, ws->xkeep, (size_t)n * sizeof(double));
         for (int j = 0; j < n; j++)
