@@ -1033,30 +1033,45 @@ static long double subset_ls_ld(long double R[NMAX][NMAX], const long double *c,
     return res;
 }
 
-/* Brute force for plain NNLS (no weights, bounds or mu) that stays exact at conditions far
- * past what normal equations bear: one long-double QR of A, then every free set's least
- * squares on R's columns. Returns the best objective; x (n) its minimiser. */
+/* Brute force for NNLS with bounds (no weights or mu) that stays exact at conditions far
+ * past what normal equations bear: one long-double QR of A, then for every assignment of
+ * free / at 0 / at u the free part's least squares on R's columns against c - R_U u_U.
+ * Returns the best objective; x (n) its minimiser. */
 static double brute_force_qr(const nnls_problem *p, double *xbest)
 {
     static long double R[NMAX][NMAX];
-    long double c[NMAX], z[NMAX], best = INFINITY;
-    const int n = p->n;
+    long double c[NMAX], cu[NMAX], z[NMAX], best = INFINITY;
+    const int n = p->n, base = p->u ? 3 : 2;
     long double out = qr_mgs2_ld(p, R, c);
-    for (long code = 0; code < (1L << n); code++) {
-        int fr[NMAX] = {0}, k = 0, feas = 1;
-        for (int j = 0; j < n; j++)
-            if (code >> j & 1)
+    long total = 1;
+    for (int j = 0; j < n; j++)
+        total *= base;
+    for (long code = 0; code < total; code++) {
+        int fr[NMAX] = {0}, st[NMAX], k = 0, feas = 1;
+        long q = code;
+        for (int i = 0; i < n; i++)
+            cu[i] = c[i];
+        for (int j = 0; j < n; j++, q /= base) {
+            st[j] = (int)(q % base);
+            if (st[j] == 1)
                 fr[k++] = j;
-        long double f = subset_ls_ld(R, c, n, fr, k, z);
+            if (st[j] == 2 && !(p->u[j] < INFINITY))
+                feas = 0;
+            for (int i = 0; st[j] == 2 && feas && i <= j; i++)
+                cu[i] -= R[i][j] * p->u[j];
+        }
+        long double f = feas ? subset_ls_ld(R, cu, n, fr, k, z) : -1;
         if (f < 0)
             continue;
-        for (int a = 0; a < k; a++)
-            feas &= z[a] >= -1e-12L * (1.0L + fabsl(z[a]));
+        for (int a = 0; a < k; a++) {
+            double uj = p->u ? p->u[fr[a]] : INFINITY;
+            feas &= z[a] >= -1e-12L * (1.0L + fabsl(z[a])) && z[a] <= uj + 1e-12L * (1.0L + uj);
+        }
         if (!feas || out + f >= best)
             continue;
         best = out + f;
         for (int j = 0; j < n; j++)
-            xbest[j] = 0;
+            xbest[j] = st[j] == 2 ? p->u[j] : 0.0;
         for (int a = 0; a < k; a++)
             xbest[fr[a]] = z[a] > 0 ? (double)z[a] : 0.0;
     }
@@ -1141,6 +1156,36 @@ TEST(cluster_brute_force)
         }
 }
 
+/* Clusters with upper bounds below some planted levels (every third at 0.7 x*_j): the
+ * bounded columns sit at u and their near-twins make up nearly all of the difference, so
+ * the optimum's residual is small but not zero: the tolerance's hardest regime. Against
+ * the brute force over every free / at 0 / at u assignment. */
+TEST(cluster_bounded)
+{
+    static const int ns[] = {3, 5, 8};
+    static const double conds[] = {1e6, 1e9};
+    static double xb[NMAX];
+    for (int a = 0; a < 3; a++)
+        for (int c = 0; c < 2; c++) {
+            int n = ns[a], m = 60;
+            double cond = cluster_problem(m, n, conds[c]);
+            for (int j = 0; j < n; j++)
+                gu[j] = j % 3 == 1 ? 0.7 * gx2[j] : INFINITY;
+            nnls_problem p = {m, n, gA, m, gb, NULL, gu, 0.0};
+            nnls_result res;
+            CHECK_EQ_INT(solve(&p, NULL, gx, &res), LUX_OK);
+            double best = sqrt(brute_force_qr(&p, xb)), rx = sqrt((double)objective_ld(&p, gx));
+            double floor = 32 * DBL_EPSILON * attainable(&p, gx);
+            CHECK(kkt_ratio(&p, gx) <= 1.0);
+            CHECK(rx <= best + floor);
+            CHECK(best <= rx + floor);
+            CHECK(res.nupper >= 1);
+            if (!(rx <= best + floor))
+                fprintf(stderr, "  bounded cluster n %d cond %.2g: residual %.3g, optimum %.3g\n",
+                        n, cond, rx, best);
+        }
+}
+
 /* Clusters of 16 to 50 (m = 4 n rows): too many sets to enumerate, so the truth is the
  * long-double least squares over all columns (the optimum: it is strictly positive, and
  * the problem is convex), the planted x*, KKT in long double, and agreement of a cold
@@ -1214,6 +1259,7 @@ int main(void)
     RUN(condition_estimate);
     RUN(cluster_issue_case);
     RUN(cluster_brute_force);
+    RUN(cluster_bounded);
     RUN(cluster_large);
     return TEST_DONE();
 }
