@@ -61,7 +61,8 @@ struct nnls_workspace {
 
 enum {
     F_SELF, F_VBUF, F_TAU, F_R, F_PANEL, F_GC, F_GS, F_OPS, F_R_, F_S, F_G, F_Z, F_CNORM,
-    F_SCORE, F_VEC, F_XKEEP, F_STATE, F_PERM, F_CAND, F_TMPI, F_OUTL, F_BANNED, F_ISNEW, F_ACC, F_COUNT
+    F_SCORE, F_VEC, F_XKEEP, F_STATE, F_PERM, F_CAND, F_TMPI, F_OUTL, F_BANNED, F_ISNEW,
+    F_ACC, F_COUNT
 };
 
 /* Sizes of each arena block; 0 when m or n is unusable. */

@@ -28,7 +28,8 @@
  * computed from r = bt - At x in double (r's entries carry errors of eps (|bt| + |At||x|)),
  * so it is what res->kkt_max measures and what the main pass enforces: a column enters
  * only if it violates its condition; a column whose new diagonal in R is below
- * NNLS_DEP_TOL * eps * ||at_j|| is numerically dependent on the free ones and does not enter.
+ * NNLS_DEP_TOL * eps * ||at_j|| is numerically dependent on the free ones and does not
+ * enter.
  *
  * The polish pass. tau_j is loose once the residual is small: near-identical columns (a
  * tight cluster of luminaires, b nearly reachable) have gradients g_j ~ ||q_j|| ||r|| with
@@ -41,15 +42,17 @@
  * ||at_j|| ||e||, which for a nearly dependent column is far more than its true gradient.
  * So a column at a bound is judged by its projected gradient p_j = q_jᵀ r (from Qᵀ at_j
  * and Qᵀ r below row k), which no error in x_F changes, against
- *     tau'_j = NNLS_KKT_TOL * eps * ||at_j|| * (||rt|| + NNLS_KKT_TOL * eps * (||bt|| + ||At||_F ||x||))
+ *     tau'_j = NNLS_KKT_TOL * eps * ||at_j|| * (||rt|| + NNLS_KKT_TOL * eps * S),
+ *     S = ||bt|| + ||At||_F ||x||
  * (the second term: the compensated residual's own rounding). The column with the largest
  * p_j / ||q_j|| (the square root of the decrease it alone would give) enters, one at a
  * time, Lawson-Hanson steps follow with compensated residuals, and a column that falls
- * straight back is not tried again until another one succeeds. The pass keeps its result
- * only if the objective has not grown. It runs after the main pass only when it can
- * change something: some column at a bound with g_j + ||at_j|| ||(Qᵀ r)[0:k]|| > -tau_j
- * (otherwise p_j <= 0 for all of them), so problems whose columns at a bound have clearly
- * negative gradients, and problems with none at a bound, pay one Qᵀ r or nothing.
+ * straight back is not tried again until another one succeeds; at most 2n + 10 changes
+ * (counted in res->iterations and against max_iter). The pass keeps its result only if
+ * the objective has not grown. It runs after the main pass only when it can change
+ * something: some column at a bound with g_j + ||at_j|| ||(Qᵀ r)[0:k]|| > -tau_j
+ * (otherwise p_j <= 0 for all of them), so problems whose columns at a bound all point
+ * firmly into it pay one k x k triangular solve, and problems with none at a bound nothing.
  *
  * No allocation: all workspace comes from the arena, sized by nnls_workspace_bytes. */
 #ifndef LUX_NNLS_H

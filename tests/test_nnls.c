@@ -1005,7 +1005,8 @@ static long double subset_ls_ld(long double R[NMAX][NMAX], const long double *c,
         if (!(nx > 1e-32L * cn))
             return -1;
         long double alpha = M[a][a], beta = alpha > 0 ? -sqrtl(nx) : sqrtl(nx);
-        M[a][a] = alpha - beta; /* v = (alpha - beta, M[a+1..][a]), H = I - v vᵀ/(beta (beta - alpha)) */
+        /* v = (alpha - beta, M[a+1..][a]), H = I - v vᵀ / (beta (beta - alpha)) */
+        M[a][a] = alpha - beta;
         long double vv = -beta * M[a][a];
         for (int b2 = a + 1; b2 <= k; b2++) {
             long double d = 0;
@@ -1065,7 +1066,8 @@ static double brute_force_qr(const nnls_problem *p, double *xbest)
             continue;
         for (int a = 0; a < k; a++) {
             double uj = p->u ? p->u[fr[a]] : INFINITY;
-            feas &= z[a] >= -1e-12L * (1.0L + fabsl(z[a])) && z[a] <= uj + 1e-12L * (1.0L + uj);
+            feas &= z[a] >= -1e-12L * (1.0L + fabsl(z[a]));
+            feas &= z[a] <= uj + 1e-12L * (1.0L + uj);
         }
         if (!feas || out + f >= best)
             continue;
@@ -1181,8 +1183,8 @@ TEST(cluster_bounded)
             CHECK(best <= rx + floor);
             CHECK(res.nupper >= 1);
             if (!(rx <= best + floor))
-                fprintf(stderr, "  bounded cluster n %d cond %.2g: residual %.3g, optimum %.3g\n",
-                        n, cond, rx, best);
+                fprintf(stderr, "  bounded cluster n %d cond %.2g: residual %.3g, "
+                        "optimum %.3g\n", n, cond, rx, best);
         }
 }
 
