@@ -4,6 +4,7 @@
  * of: one plane at 0, 0-90, 0-180, 90-270, 0-360, or 0-x with 180 < x < 360 (wrapping
  * linearly back to plane 0 at 360); cd[] holds nv*nh finite values >= 0, scaled. */
 #include "ies.h"
+#include "ldt.h"
 
 #include <errno.h>
 #include <math.h>
@@ -67,10 +68,43 @@ static double fold_c(const lux_ies *ies, double c)
     return c; /* 0-360, or 0-x with wrap */
 }
 
+/* Types B and A: bilinear in (v, h), 0 outside the table; h mirrored when it starts at 0. */
+static double candela_ab(const lux_ies *ies, double gamma_deg, double c_deg)
+{
+    double g = gamma_deg * PI / 180.0, c = c_deg * PI / 180.0;
+    double x = sin(g) * cos(c), y = sin(g) * sin(c), z = cos(g); /* C0, C90, beam axis */
+    double v, h;
+    if (ies->ptype == IES_TYPE_B) { /* pole along C0 */
+        v = atan2(y, z) * 180.0 / PI;
+        h = asin(x < -1 ? -1 : x > 1 ? 1 : x) * 180.0 / PI;
+    } else { /* type A: pole along C90 */
+        v = asin(y < -1 ? -1 : y > 1 ? 1 : y) * 180.0 / PI;
+        h = atan2(x, z) * 180.0 / PI;
+    }
+    int nv = ies->nv, nh = ies->nh;
+    if (ies->h[0] == 0.0 && h < 0.0)
+        h = -h;
+    if (!(v >= ies->v[0] && v <= ies->v[nv - 1]))
+        return 0.0;
+    int i = bracket(ies->v, nv, v);
+    double t = (v - ies->v[i]) / (ies->v[i + 1] - ies->v[i]);
+    if (nh == 1)
+        return along_gamma(ies, 0, v);
+    if (!(h >= ies->h[0] && h <= ies->h[nh - 1]))
+        return 0.0;
+    int j = bracket(ies->h, nh, h);
+    double u = (h - ies->h[j]) / (ies->h[j + 1] - ies->h[j]);
+    const double *a = ies->cd + (size_t)j * (size_t)nv, *b = a + nv;
+    double ra = a[i] + t * (a[i + 1] - a[i]), rb = b[i] + t * (b[i + 1] - b[i]);
+    return ra + u * (rb - ra);
+}
+
 double ies_candela(const lux_ies *ies, double gamma_deg, double c_deg)
 {
     if (ies == NULL || ies->nv < 2 || ies->nh < 1 || ies->cd == NULL)
         return 0.0;
+    if (ies->ptype == IES_TYPE_B || ies->ptype == IES_TYPE_A)
+        return isfinite(gamma_deg) && isfinite(c_deg) ? candela_ab(ies, gamma_deg, c_deg) : 0.0;
     if (!(gamma_deg >= ies->v[0] && gamma_deg <= ies->v[ies->nv - 1]) || !isfinite(c_deg))
         return 0.0;
     if (ies->nh == 1)
@@ -124,8 +158,33 @@ static double ring(const lux_ies *ies, int iv)
     return s * PI / 180.0;
 }
 
+/* Types B and A: zones in the angle e from the polar plane (B: h, A: v), each ring the
+ * trapezoid over the other angle p; dOmega = cos e de dp, so the zone weight is
+ * sin e1 - sin e0. A table whose h starts at 0 is mirrored: twice the flux. */
+static double flux_ab(const lux_ies *ies)
+{
+    int nv = ies->nv, nh = ies->nh, b = ies->ptype == IES_TYPE_B;
+    int ne = b ? nh : nv, np = b ? nv : nh;
+    const double *e = b ? ies->h : ies->v, *pa = b ? ies->v : ies->h;
+    double flux = 0.0, prev = 0.0;
+    for (int i = 0; i < ne; i++) {
+        double r = 0.0;
+        for (int k = 0; k + 1 < np; k++) {
+            size_t i0 = b ? (size_t)i * (size_t)nv + (size_t)k : (size_t)k * (size_t)nv + (size_t)i;
+            size_t i1 = b ? i0 + 1 : i0 + (size_t)nv;
+            r += 0.5 * (ies->cd[i0] + ies->cd[i1]) * (pa[k + 1] - pa[k]) * PI / 180.0;
+        }
+        if (i > 0)
+            flux += (sin(e[i] * PI / 180.0) - sin(e[i - 1] * PI / 180.0)) * 0.5 * (prev + r);
+        prev = r;
+    }
+    return ies->h[0] == 0.0 && nh > 1 ? 2.0 * flux : flux;
+}
+
 double ies_flux(const lux_ies *ies)
 {
+    if (ies->ptype == IES_TYPE_B || ies->ptype == IES_TYPE_A)
+        return flux_ab(ies);
     double flux = 0.0, prev = ring(ies, 0);
     for (int i = 0; i + 1 < ies->nv; i++) {
         double next = ring(ies, i + 1);
@@ -153,9 +212,14 @@ static int is_space(char c)
            c == '\v' || c == '\x1a';
 }
 
+/* Blanks and line ends; a DOS end-of-file mark ends the text. */
 static void skip_space(cursor *c)
 {
     while (c->p < c->end && is_space(*c->p)) {
+        if (*c->p == '\x1a') {
+            c->p = c->end;
+            return;
+        }
         if (*c->p == '\n')
             c->line++;
         c->p++;
@@ -242,10 +306,11 @@ static int contains(const char *s, size_t n, const char *word)
 }
 
 /* Header: the version line (if any), keyword and free-text lines, up to TILT=. Leaves c
- * after the TILT line; *v2019 when the file says LM-63-2019. */
-static lux_status parse_header(cursor *c, int *v2019, lux_diag *d)
+ * after the TILT line; *v2019 when the file says LM-63-2019, *tilt 1 for TILT=INCLUDE. */
+static lux_status parse_header(cursor *c, int *v2019, int *tilt, lux_diag *d)
 {
     *v2019 = 0;
+    *tilt = 0;
     for (int first = 1; c->p < c->end; first = 0) {
         const char *s = c->p, *e = memchr(s, '\n', (size_t)(c->end - s));
         int has_nl = e != NULL;
@@ -268,23 +333,49 @@ static lux_status parse_header(cursor *c, int *v2019, lux_diag *d)
                 while (q < e && (*q == ' ' || *q == '\t'))
                     q++;
                 size_t vn = (size_t)(e - q);
-                if (vn == 4 && memcmp(q, "NONE", 4) == 0) {
-                    c->p = next;
-                    c->line += has_nl;
-                    return LUX_OK;
-                }
-                if (vn == 7 && memcmp(q, "INCLUDE", 7) == 0)
+                *tilt = vn == 7 && memcmp(q, "INCLUDE", 7) == 0;
+                if (!*tilt && !(vn == 4 && memcmp(q, "NONE", 4) == 0))
                     return lux_diag_set(d, LUX_EFORMAT, c->line, NULL,
-                                        "TILT=INCLUDE is not supported (only TILT=NONE)");
-                return lux_diag_set(d, LUX_EFORMAT, c->line, NULL,
-                                    "TILT=%.*s: tilt files are not supported (only "
-                                    "TILT=NONE)", (int)(vn < 64 ? vn : 64), q);
+                                        "TILT=%.*s: tilt factors in a separate file are not "
+                                        "supported (TILT=NONE, or TILT=INCLUDE with the table "
+                                        "in the file)", (int)(vn < 64 ? vn : 64), q);
+                c->p = next;
+                c->line += has_nl;
+                return LUX_OK;
             }
         }
         c->p = next;
         c->line += has_nl;
     }
     return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "no TILT= line: not an LM-63 file");
+}
+
+static lux_status read_angles(cursor *c, double *a, int n, double lo, double hi,
+                              const char *what, lux_diag *d);
+
+/* TILT=INCLUDE: lamp-to-luminaire geometry (1..3), the pair count, the angles and the
+ * multiplying factors. Read and checked, not applied. */
+static lux_status parse_tilt(cursor *c, int *npairs, lux_diag *d)
+{
+    double geom, a[IES_MAX_ANGLES];
+    lux_status s = next_number(c, &geom, d, "TILT lamp-to-luminaire geometry");
+    if (s != LUX_OK)
+        return s;
+    if (geom != 1.0 && geom != 2.0 && geom != 3.0)
+        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "TILT lamp-to-luminaire geometry "
+                            "%g is not 1, 2 or 3", geom);
+    if ((s = next_count(c, npairs, IES_MAX_ANGLES, d, "number of TILT angles")) != LUX_OK)
+        return s;
+    if ((s = read_angles(c, a, *npairs, 0.0, 180.0, "TILT angles", d)) != LUX_OK)
+        return s;
+    for (int i = 0; i < *npairs; i++) {
+        if ((s = next_number(c, &a[i], d, "TILT multiplying factor")) != LUX_OK)
+            return s;
+        if (a[i] < 0)
+            return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "TILT multiplying factor %g is "
+                                "negative", a[i]);
+    }
+    return LUX_OK;
 }
 
 /* n strictly increasing angles in [lo, hi]. */
@@ -318,14 +409,17 @@ static int valid_c_range(const double *h, int nh)
 
 /* Shared by ies_parse and ies_table_size: everything up to the angle lists. */
 typedef struct ies_head {
-    int nv, nh, v2019;
+    int nv, nh, v2019, tilt, tilt_n;
     double lamps, lumens, mult, ptype, units, w, l, h, ballast, blf, watts;
 } ies_head;
 
 static lux_status parse_head(cursor *c, ies_head *hd, lux_diag *d)
 {
-    lux_status s = parse_header(c, &hd->v2019, d);
+    lux_status s = parse_header(c, &hd->v2019, &hd->tilt, d);
     if (s != LUX_OK)
+        return s;
+    hd->tilt_n = 0;
+    if (hd->tilt && (s = parse_tilt(c, &hd->tilt_n, d)) != LUX_OK)
         return s;
     /* Each value is checked as soon as it is read, so the diag names its line. */
     if ((s = next_number(c, &hd->lamps, d, "number of lamps")) != LUX_OK)
@@ -353,11 +447,7 @@ static lux_status parse_head(cursor *c, ies_head *hd, lux_diag *d)
                             "distribution needs at least 2", hd->nv);
     if ((s = next_number(c, &hd->ptype, d, "photometric type")) != LUX_OK)
         return s;
-    if (hd->ptype == 2.0 || hd->ptype == 3.0)
-        return lux_diag_set(d, LUX_EFORMAT, c->line, NULL,
-                            "photometric type %s (%g) is not supported (only type C, 1)",
-                            hd->ptype == 2.0 ? "B" : "A", hd->ptype);
-    if (hd->ptype != 1.0)
+    if (hd->ptype != 1.0 && hd->ptype != 2.0 && hd->ptype != 3.0)
         return lux_diag_set(d, LUX_EFORMAT, c->line, NULL, "photometric type %g is not 1, 2 "
                             "or 3", hd->ptype);
     if ((s = next_number(c, &hd->units, d, "units type")) != LUX_OK)
@@ -387,6 +477,38 @@ static lux_status parse_head(cursor *c, ies_head *hd, lux_diag *d)
     return LUX_OK;
 }
 
+/* After the table. ^Z ends the file (DOS); nothing else: fine. Two or more numbers: the
+ * header's counts do not match the data (which numbers are the table is then a guess):
+ * refused. Otherwise (one stray token, text lines): accepted with a warning. */
+static lux_status check_trailing(cursor *c, lux_ies *ies, const ies_head *hd, lux_diag *d)
+{
+    skip_space(c);
+    int line = c->line, numbers = 0, tokens = 0;
+    const char *first = c->p;
+    size_t first_n = 0;
+    while (c->p < c->end) {
+        const char *t = c->p;
+        while (c->p < c->end && !is_space(*c->p))
+            c->p++;
+        size_t n = (size_t)(c->p - t);
+        if (tokens++ == 0)
+            first_n = n;
+        numbers += valid_number(t, n);
+        skip_space(c);
+    }
+    if (tokens == 0)
+        return LUX_OK;
+    if (numbers >= 2)
+        return lux_diag_set(d, LUX_EFORMAT, line, NULL,
+                            "%d more numbers after the %d x %d candela table: the header's "
+                            "counts do not match the data", numbers, hd->nv, hd->nh);
+    snprintf(ies->warning, sizeof ies->warning, "ignored %d token%s after the %d x %d candela "
+             "table, from '%.*s'", tokens, tokens == 1 ? "" : "s", hd->nv, hd->nh,
+             (int)(first_n < 24 ? first_n : 24), first);
+    ies->warning_line = line;
+    return LUX_OK;
+}
+
 lux_status ies_table_size(const char *text, size_t len, size_t *ncd, lux_diag *d)
 {
     cursor c = {text, text + len, 1, 0};
@@ -410,17 +532,24 @@ lux_status ies_parse(const char *text, size_t len, lux_ies *ies, lux_diag *d)
     if (ies->cd == NULL || ncd > ies->cd_cap)
         return lux_diag_set(d, LUX_ERANGE, c.line, NULL, "table of %d x %d values does not "
                             "fit in %zu", hd.nv, hd.nh, ies->cd_cap);
-    if ((s = read_angles(&c, ies->v, hd.nv, 0.0, 180.0, "vertical angles", d)) != LUX_OK)
+    const int ptype = (int)hd.ptype;
+    const double vlo = ptype == IES_TYPE_C ? 0.0 : -90.0, vhi = ptype == IES_TYPE_C ? 180.0 : 90.0;
+    const double hlo = ptype == IES_TYPE_C ? 0.0 : ptype == IES_TYPE_B ? -90.0 : -180.0;
+    const double hhi = ptype == IES_TYPE_C ? 360.0 : ptype == IES_TYPE_B ? 90.0 : 180.0;
+    if ((s = read_angles(&c, ies->v, hd.nv, vlo, vhi, "vertical angles", d)) != LUX_OK)
         return s;
     skip_space(&c);
     int hline = c.line;
-    if ((s = read_angles(&c, ies->h, hd.nh, 0.0, 360.0, "horizontal angles", d)) != LUX_OK)
+    if ((s = read_angles(&c, ies->h, hd.nh, hlo, hhi, "horizontal angles", d)) != LUX_OK)
         return s;
-    if (!valid_c_range(ies->h, hd.nh))
+    if (ptype == IES_TYPE_C && !valid_c_range(ies->h, hd.nh))
         return lux_diag_set(d, LUX_EFORMAT, hline, NULL,
                             "horizontal angles %g..%g: type C needs one plane at 0, or 0-90, "
                             "0-180, 90-270, 0-360 (or 0 to more than 180)",
                             ies->h[0], ies->h[hd.nh - 1]);
+    if (ptype == IES_TYPE_B && hd.nh > 1 && ies->h[0] != 0.0 && ies->h[0] != hlo)
+        return lux_diag_set(d, LUX_EFORMAT, hline, NULL, "horizontal angles start at %g: type "
+                            "B needs %g (full) or 0 (mirrored)", ies->h[0], hlo);
     double scale = hd.mult * hd.ballast * (hd.v2019 ? 1.0 : hd.blf);
     char what[64];
     for (size_t i = 0; i < ncd; i++) {
@@ -432,10 +561,10 @@ lux_status ies_parse(const char *text, size_t len, lux_ies *ies, lux_diag *d)
             return lux_diag_set(d, LUX_EFORMAT, c.line, NULL, "%s is negative (%g)", what, v);
         ies->cd[i] = v * scale;
     }
-    skip_space(&c);
-    if (c.p < c.end)
-        return lux_diag_set(d, LUX_EFORMAT, c.line, NULL,
-                            "trailing data after the %d x %d candela table", hd.nv, hd.nh);
+    ies->warning[0] = '\0';
+    ies->warning_line = 0;
+    if ((s = check_trailing(&c, ies, &hd, d)) != LUX_OK)
+        return s;
     double unit = hd.units == 1.0 ? 0.3048 : 1.0;
     ies->nv = hd.nv;
     ies->nh = hd.nh;
@@ -444,6 +573,12 @@ lux_status ies_parse(const char *text, size_t len, lux_ies *ies, lux_diag *d)
     ies->width = hd.w * unit;
     ies->length = hd.l * unit;
     ies->height = hd.h * unit;
+    ies->format = IES_FORMAT_LM63;
+    ies->ptype = ptype;
+    ies->tilt_n = hd.tilt_n;
+    ies->stated_lm = ies->lumens_lamp;
+    ies->lor = ies->dff = -1.0;
+    ies->nlampsets = 1;
     return LUX_OK;
 }
 
@@ -477,20 +612,30 @@ lux_status ies_load(const char *path, lux_ies *ies, lux_diag *d)
     fclose(f);
     lux_status s = LUX_OK;
     size_t ncd = 0;
+    int ldt = !err && ldt_sniff(text, len);
     if (err)
         s = lux_diag_set(d, LUX_EIO, 0, NULL, "read error");
     else
-        s = ies_table_size(text, len, &ncd, d);
+        s = ldt ? ldt_table_size(text, len, &ncd, d) : ies_table_size(text, len, &ncd, d);
     if (s == LUX_OK) {
-        ies->cd = malloc(ncd * sizeof *ies->cd);
+        ies->cd = malloc((ncd ? ncd : 1) * sizeof *ies->cd);
         ies->cd_cap = ies->cd ? ncd : 0;
-        s = ies->cd ? ies_parse(text, len, ies, d)
-                    : lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+        s = ies->cd == NULL ? lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory")
+            : ldt           ? ldt_parse(text, len, ies, d)
+                            : ies_parse(text, len, ies, d);
+    } else if (!ldt && strstr(d->msg, "no TILT= line") != NULL) {
+        s = lux_diag_set(d, LUX_EFORMAT, d->line, NULL, "neither LM-63 (no TILT= line) nor "
+                         "EULUMDAT (lines 2 and 3 are not Ityp 0-3 and Isym 0-4)");
     }
     free(text);
     if (s != LUX_OK)
         ies_free(ies);
     return s;
+}
+
+const char *ies_format_name(int format)
+{
+    return format == IES_FORMAT_LDT ? "EULUMDAT" : format == IES_FORMAT_LM63 ? "LM-63" : "none";
 }
 
 void ies_free(lux_ies *ies)

@@ -1,7 +1,9 @@
 /* core/ies: the LM-63 parser and table evaluation. Real files from ../shared/photometry
  * against the peak candela and zonal-constant flux in its SOURCE.md (computed there by an
- * independent tool; 3.IES matches Photometric Toolbox), refusal of type B, TILT=INCLUDE
- * and a malformed file, synthetic in-test files for every symmetry against closed-form
+ * independent tool; 3.IES matches Photometric Toolbox, 2.2.ies (type B) the repository's
+ * notebook), TILT=INCLUDE read, a malformed file refused, real files with trailing bytes
+ * accepted with a warning or refused when the data is ambiguous, types B and A against
+ * closed forms, synthetic in-test files for every symmetry against closed-form
  * flux and mirrored lookups, tokenising quirks, and a truncation / mutation fuzz loop
  * (run under ASan by make test) that must never crash, and the project's own sample
  * files against the flux their generator intended. */
@@ -49,6 +51,8 @@ static const struct {
     {"3.IES", 37, 25, 4917.019, 13359.57},
     {"display.ies", 73, 2, 56580, 4069.75},
     {"luxpy_test_lid_file.ies", 91, 37, 1536.42, 5280.71},
+    {"2.2.ies", 45, 45, 12718.04, 29972.58},           /* type B */
+    {"TILT_TEST_SYNTHETIC.ies", 5, 1, 1000, 3266.23},  /* TILT=INCLUDE */
 };
 
 TEST(real_files_peak_and_flux)
@@ -102,11 +106,9 @@ TEST(real_files_refused)
     const struct {
         const char *name, *says;
     } bad[] = {
-        {"2.2.ies", "type B"},
-        {"TILT_TEST_SYNTHETIC.ies", "TILT=INCLUDE"},
         {"lampsets.ies", "do not increase"},
     };
-    for (int i = 0; i < 3; i++) {
+    for (int i = 0; i < 1; i++) {
         lux_ies t;
         lux_diag d;
         memset(&d, 0, sizeof d);
@@ -272,15 +274,15 @@ TEST(malformed_inputs)
         {"1 -1 1 3 1 1 2 0 0 0\n1 1 0\n0 45 45\n0\n1 2 3\n", "do not increase", 6, LUX_EFORMAT},
         {"1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n10\n1 2\n", "horizontal angles", 7, LUX_EFORMAT},
         {"1 -1 1 2 2 1 2 0 0 0\n1 1 0\n0 90\n0 120\n1 2 3 4\n", "0-180", 7, LUX_EFORMAT},
-        {"1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 2 3\n", "trailing data", 8, LUX_EFORMAT},
+        {"1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 2 3 4\n", "do not match", 8, LUX_EFORMAT},
         {"1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 nan\n", "not a number", 8, LUX_EFORMAT},
         {"1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 inf\n", "not a number", 8, LUX_EFORMAT},
         {"1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 0x10\n", "not a number", 8, LUX_EFORMAT},
         {"1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 -2\n", "negative", 8, LUX_EFORMAT},
         {"1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1\n", "file ends", 8, LUX_EFORMAT},
         {"1 -1 1 2 1 1 2 0 0 0\n1 1 0\n0 190\n0\n1 2\n", "outside", 6, LUX_EFORMAT},
-        {"1 -1 1 2 1 3 2 0 0 0\n1 1 0\n0 90\n0\n1 2\n", "type A", 4, LUX_EFORMAT},
-        {"1 -1 1 2 1 2 2 0 0 0\n1 1 0\n0 90\n0\n1 2\n", "type B", 4, LUX_EFORMAT},
+        {"1 -1 1 2 1 4 2 0 0 0\n1 1 0\n0 90\n0\n1 2\n", "not 1, 2 or 3", 4, LUX_EFORMAT},
+        {"1 -1 1 2 2 2 2 0 0 0\n1 1 0\n0 90\n-45 90\n1 2 3 4\n", "start at", 7, LUX_EFORMAT},
         {"1 -1 1 2 1 1 3 0 0 0\n1 1 0\n0 90\n0\n1 2\n", "units type", 4, LUX_EFORMAT},
         {"1 -1 1 2.5 1 1 2 0 0 0\n1 1 0\n0 90\n0\n1 2\n", "whole number", 4, LUX_EFORMAT},
         {"1 -1 1 722 1 1 2 0 0 0\n1 1 0\n", "more than", 4, LUX_ERANGE},
@@ -304,6 +306,7 @@ TEST(malformed_inputs)
     lux_ies t;
     lux_diag d;
     CHECK(parse("IESNA:LM-63-2002\nTILT=lamp.tlt\n1 -1 1\n", &t, &d) == LUX_EFORMAT);
+    CHECK(strstr(d.msg, "separate file") != NULL);
     CHECK(strstr(d.msg, "not supported") != NULL && d.line == 2);
     CHECK(parse("IESNA:LM-63-2002\n[TEST] x\n", &t, &d) == LUX_EFORMAT);
     CHECK(strstr(d.msg, "TILT") != NULL);
@@ -438,6 +441,122 @@ TEST(sample_files)
     CHECK(files >= 5);
 }
 
+/* Real files as they are found: a 1986 file (display.ies) with trailing bytes, a DOS
+ * end-of-file mark, a stray line or one blank value after the table is the same table with
+ * a warning naming the line; two more numbers make the counts ambiguous: refused. */
+static lux_status load_with_tail(const char *path, const char *tail, lux_ies *t, lux_diag *d)
+{
+    FILE *f = fopen(path, "rb");
+    static char text[1 << 16];
+    size_t n = f ? fread(text, 1, sizeof text - 64, f) : 0;
+    if (f)
+        fclose(f);
+    size_t k = strlen(tail);
+    memcpy(text + n, tail, k);
+    memset(t, 0, sizeof *t);
+    memset(d, 0, sizeof *d);
+    t->cd = cdbuf;
+    t->cd_cap = sizeof cdbuf / sizeof cdbuf[0];
+    return ies_parse(text, n + k, t, d);
+}
+
+TEST(trailing_bytes_real_1986)
+{
+    char path[4096];
+    if (shared_file("display.ies", path, sizeof path) == NULL)
+        SKIP("../shared/photometry absent");
+    lux_ies t;
+    lux_diag d;
+    int lines = 1; /* the last line's number */
+    FILE *f = fopen(path, "rb");
+    for (int ch; (ch = fgetc(f)) != EOF;)
+        lines += ch == '\n';
+    fclose(f);
+    const struct {
+        const char *tail;
+        int warns, line; /* line of the warning (0: none), relative to the file's end */
+    } ok[] = {
+        {"\x1a", 0, 0},
+        {"\r\n\x1a garbage after the end-of-file mark 1 2 3", 0, 0},
+        {"\r\nEND OF FILE\r\n", 1, 1},
+        {"\r\n0\r\n", 1, 1},
+        {",\r\n\r\n", 0, 0},
+    };
+    for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
+        lux_status s = load_with_tail(path, ok[i].tail, &t, &d);
+        CHECK(s == LUX_OK);
+        if (s != LUX_OK) {
+            fprintf(stderr, "tail %zu: %d: %s\n", i, d.line, d.msg);
+            continue;
+        }
+        CHECK_REL(ies_flux(&t), 4069.75, 1e-5);
+        CHECK_REL(ies_peak(&t), 56580, 1e-9);
+        CHECK_EQ_INT(t.warning[0] != '\0', ok[i].warns);
+        if (ok[i].warns) {
+            CHECK_EQ_INT(t.warning_line, lines + ok[i].line);
+            fprintf(stderr, "  (expected) display.ies:%d: warning: %s\n", t.warning_line,
+                    t.warning);
+        }
+    }
+    CHECK(load_with_tail(path, "\r\n12 13\r\n", &t, &d) == LUX_EFORMAT);
+    CHECK(strstr(d.msg, "do not match") != NULL);
+    CHECK_EQ_INT(d.line, lines + 1);
+}
+
+/* Types B and A: a constant intensity over the front hemisphere (v, h in -90..90) is 2 pi I
+ * exactly under the sine-zone rule; a table mirrored from h = 0 is the same; lookups at a
+ * direction follow the axes of ies.h (B: pole along C0; A: pole along C90). */
+TEST(types_b_and_a)
+{
+    for (int type = 2; type <= 3; type++) {
+        char buf[4096];
+        int k = snprintf(buf, sizeof buf, "IESNA91\nTILT=NONE\n1 -1 1 5 5 %d 2 0 0 0\n1 1 0\n"
+                         "-90 -45 0 45 90\n-90 -45 0 45 90\n", type);
+        for (int i = 0; i < 25; i++)
+            k += snprintf(buf + k, sizeof buf - (size_t)k, "300 ");
+        lux_ies t;
+        lux_diag d;
+        CHECK(parse(buf, &t, &d) == LUX_OK);
+        CHECK_EQ_INT(t.ptype, type);
+        CHECK_REL(ies_flux(&t), 2 * PI * 300, 1e-12);
+        CHECK_NEAR(ies_candela(&t, 60, 33), 300, 1e-9);
+        CHECK(ies_candela(&t, 120, 33) == 0.0); /* behind the luminaire */
+        /* mirrored in h, and a ramp in v (B) / h (A) to check which axis is which */
+        k = snprintf(buf, sizeof buf, "IESNA:LM-63-1995\nTILT=NONE\n1 -1 1 3 2 %d 2 0 0 0\n"
+                     "1 1 0\n-90 0 90\n0 90\n100 200 300 100 200 300\n", type);
+        CHECK(parse(buf, &t, &d) == LUX_OK);
+        CHECK_REL(ies_flux(&t), 2 * PI * 200, 1e-12); /* mean of a linear ramp over v */
+        /* type B: v tilts towards C90, so (gamma 30, C 90) is v = 30: 200 + 100/3;
+         * type A: v is the elevation towards C90 too. At C 0 (towards the pole for B), v = 0. */
+        CHECK_NEAR(ies_candela(&t, 30, 90), 200 + 100.0 / 3, 1e-9);
+        CHECK_NEAR(ies_candela(&t, 30, 0), 200, 1e-9);
+        CHECK_NEAR(ies_candela(&t, 30, 180), 200, 1e-9); /* mirrored h */
+    }
+}
+
+/* TILT=INCLUDE: the table is read and checked; 1991 and 1986 headers; a truncated tilt
+ * table is refused on its line. */
+TEST(tilt_include_and_headers)
+{
+    lux_ies t;
+    lux_diag d;
+    const char *inc = "IESNA:LM-63-1991\n[TEST] x\nTILT=INCLUDE\n1\n4\n0 45 90 180\n"
+                      "1 .9 .8 1\n1 1000 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n100 50\n";
+    CHECK(parse(inc, &t, &d) == LUX_OK);
+    CHECK_EQ_INT(t.tilt_n, 4);
+    CHECK_NEAR(t.cd[1], 50, 1e-12);
+    const char *bad = "IESNA:LM-63-2002\nTILT=INCLUDE\n1\n4\n0 45 90 180\n1 .9\n";
+    CHECK(parse(bad, &t, &d) == LUX_EFORMAT);
+    CHECK(strstr(d.msg, "TILT multiplying factor") != NULL);
+    const char *geom = "IESNA:LM-63-2002\nTILT=INCLUDE\n7\n";
+    CHECK(parse(geom, &t, &d) == LUX_EFORMAT && d.line == 3);
+    const char *y86 = "ACME LIGHTING 1986\nTILT=NONE\n1 1000 1 2 1 1 2 0 0 0\n1 1 0\n0 90\n0\n"
+                      "100 50\n";
+    CHECK(parse(y86, &t, &d) == LUX_OK);
+    CHECK_EQ_INT(t.format, IES_FORMAT_LM63);
+    CHECK_NEAR(t.stated_lm, 1000, 1e-12);
+}
+
 int main(void)
 {
     RUN(real_files_peak_and_flux);
@@ -447,5 +566,8 @@ int main(void)
     RUN(malformed_inputs);
     RUN(fuzz_truncations_and_mutations);
     RUN(sample_files);
+    RUN(trailing_bytes_real_1986);
+    RUN(types_b_and_a);
+    RUN(tilt_include_and_headers);
     return TEST_DONE();
 }
