@@ -143,6 +143,20 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
                 }
             }
             tab = &r->ies[first];
+            if (first == j && tab->warning[0] != '\0')
+                bake_warn(p->log, "%s:%d: warning: %s", path, tab->warning_line, tab->warning);
+            const char *base = strrchr(src->ies, '/');
+            base = base ? base + 1 : src->ies;
+            size_t bn = strlen(base) < sizeof l->phot_file - 1 ? strlen(base)
+                                                                : sizeof l->phot_file - 1;
+            memcpy(l->phot_file, base, bn); /* a long name is cut: it is for display */
+            l->phot_file[bn] = '\0';
+            l->phot_format = (uint32_t)tab->format;
+            l->phot_stated_lm = (float)tab->stated_lm;
+        } else {
+            l->phot_file[0] = '\0';
+            l->phot_format = 0;
+            l->phot_stated_lm = -1.0f;
         }
         s = lum_model_init_up(&r->lm[j], l, tab, cfg.up);
         if (s != LUX_OK) {

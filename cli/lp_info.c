@@ -6,6 +6,25 @@
 #include "../core/engine.h"
 #include "lp_util.h"
 
+/* One line per luminaire that has a photometry file: name, file, format, the flux the file
+ * states (lamp lumens for LM-63, lamp lumens x LORL for EULUMDAT; "none" for absolute
+ * LM-63) and the flux integrated from its table. */
+static void print_photometry(const lux_venue *v)
+{
+    static const char *const fmt[3] = {"none", "LM-63", "EULUMDAT"};
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        const lux_luminaire *l = &v->lum[j];
+        if (l->phot_file[0] == '\0')
+            continue;
+        char stated[32];
+        if (l->phot_stated_lm >= 0)
+            snprintf(stated, sizeof stated, "%.6g", (double)l->phot_stated_lm);
+        else
+            snprintf(stated, sizeof stated, "none");
+        printf("photometry %s %s %s stated_lm %s integrated_lm %.6g\n", l->name, l->phot_file,
+               fmt[l->phot_format <= 2 ? l->phot_format : 0], stated, (double)l->flux_lm);
+    }
+}
 
 int lp_cmd_info(int argc, char **argv)
 {
@@ -63,6 +82,7 @@ int lp_cmd_info(int argc, char **argv)
         printf("cond_estimate %.6g\n", cond);
     else
         printf("cond_estimate n/a\n");
+    print_photometry(v);
     char a[32], m[32];
     engine_fmt_mib(e.need.total, a, sizeof a);
     engine_fmt_mib(e.budget, m, sizeof m);

@@ -122,7 +122,9 @@ int cand_key(vcfg_candidates *c, const char *key, const char *val, char *why, si
     if (strcmp(key, "position") == 0)
         return bad(why, cap, key, "candidates take surface, points or line, not position");
     if (strcmp(key, "unit_id") == 0 || strcmp(key, "register") == 0 ||
-        strcmp(key, "curve") == 0 || strcmp(key, "scale") == 0)
+        strcmp(key, "curve") == 0 || strcmp(key, "scale") == 0 ||
+        strcmp(key, "universe") == 0 || strcmp(key, "address") == 0 ||
+        strcmp(key, "address_fine") == 0)
         return bad(why, cap, key, "candidates have no patch (patch the fixtures you hang)");
     return 0;
 }

@@ -21,7 +21,8 @@ enum {
     K_TYPE = 1u << 0, K_POS = 1u << 1, K_AIM = 1u << 2, K_INT = 1u << 3, K_FLUX = 1u << 4,
     K_BEAM = 1u << 5, K_FIELD = 1u << 6, K_SIZE = 1u << 7, K_LUMI = 1u << 8,
     K_ACROSS = 1u << 9, K_IES = 1u << 10, K_COLOR = 1u << 11, K_UNIT = 1u << 12,
-    K_REG = 1u << 13, K_CURVE = 1u << 14, K_SCALE = 1u << 15, K_WATTS = 1u << 16
+    K_REG = 1u << 13, K_CURVE = 1u << 14, K_SCALE = 1u << 15, K_WATTS = 1u << 16,
+    K_UNIV = 1u << 17, K_ADDR = 1u << 18, K_FINE = 1u << 19, K_PHOT = 1u << 20
 };
 
 #define MAX_KEYS 32
@@ -422,10 +423,24 @@ static int key_luminaire(parser *p, vcfg_luminaire *v, const char *key, const ch
     } else if (name_eq(key, "across")) {
         x->given |= K_ACROSS;
         return vec3(p, key, val, l->across);
-    } else if (name_eq(key, "ies")) {
-        x->given |= K_IES;
+    } else if (name_eq(key, "ies") || name_eq(key, "photometry")) {
+        /* photometry = takes LM-63 or EULUMDAT by content; ies = is the same key */
+        unsigned bit = key[0] == 'i' ? K_IES : K_PHOT;
+        if (x->given & (K_IES | K_PHOT) & ~bit)
+            return bad_value(p, key, "give one of ies, photometry");
+        x->given |= bit | K_IES;
         if (parse_name(val, v->ies, sizeof v->ies) != LUX_OK || v->ies[0] == '\0')
             return bad_value(p, key, "empty or too long");
+    } else if (name_eq(key, "universe")) {
+        x->given |= K_UNIV;
+        if (parse_long(val, 1, 4294967294L, &n) != LUX_OK)
+            return bad_value(p, key, "expected a DMX universe number >= 1");
+        l->universe = (uint32_t)n;
+    } else if (name_eq(key, "address") || name_eq(key, "address_fine")) {
+        x->given |= key[7] == '\0' ? K_ADDR : K_FINE;
+        if (parse_long(val, 1, 512, &n) != LUX_OK)
+            return bad_value(p, key, "expected a DMX slot in 1..512");
+        *(key[7] == '\0' ? &l->address : &l->address_fine) = (uint32_t)n;
     } else if (name_eq(key, "color")) {
         x->given |= K_COLOR;
         return rgb(p, key, val, l->color, 1e6);
@@ -559,6 +574,31 @@ static lux_status at_line(parser *p, int line, const char *fmt, const char *name
     return lux_diag_set(p->d, LUX_EINVAL, line, NULL, "%s", msg);
 }
 
+/* The DMX patch keys: universe and address together, address_fine only with them and on
+ * another slot; a luminaire on DMX is not on Modbus (given both: an error naming it). */
+static lux_status dmx_patch(parser *p, vcfg_luminaire *x)
+{
+    lux_luminaire *l = &x->l;
+    unsigned g = x->given;
+    if (!(g & (K_UNIV | K_ADDR | K_FINE)))
+        return LUX_OK;
+    if (!(g & K_UNIV) || !(g & K_ADDR))
+        return at_line(p, x->line, "luminaire %s: %s", l->name,
+                       "a DMX patch needs both universe and address");
+    if ((g & K_FINE) && l->address_fine == l->address)
+        return at_line(p, x->line, "luminaire %s: %s", l->name,
+                       "address_fine must be another slot than address");
+    if (g & (K_UNIT | K_REG))
+        return at_line(p, x->line, "luminaire %s: %s", l->name,
+                       "patched to both a Modbus register and a DMX address: give one");
+    if (g & K_SCALE)
+        return at_line(p, x->line, "luminaire %s: %s", l->name,
+                       "scale is for Modbus registers; DMX slots are 0-255 (0-65535 fine)");
+    l->unit_id = 0; /* not on Modbus */
+    l->reg = 0;
+    return LUX_OK;
+}
+
 /* Whole-section checks for one luminaire: required keys per type, keys that do not apply,
  * aim resolved to a unit direction, across made orthogonal, colour normalised. */
 static lux_status finish_luminaire(parser *p, vcfg_luminaire *v)
@@ -577,14 +617,19 @@ static lux_status finish_luminaire(parser *p, vcfg_luminaire *v)
         [LUX_LUM_SPOT] = K_AIM | K_INT | K_FLUX | K_BEAM | K_FIELD | K_ACROSS,
         [LUX_LUM_AREA] = K_AIM | K_SIZE | K_LUMI | K_ACROSS,
         [LUX_LUM_IES] = K_AIM | K_ACROSS | K_IES};
-    static const char *keyname[17] = {"type", "position", "aim", "intensity", "flux", "beam",
+    static const char *keyname[21] = {"type", "position", "aim", "intensity", "flux", "beam",
                                       "field", "size", "luminance", "across", "ies", "color",
-                                      "unit_id", "register", "curve", "scale", "watts"};
+                                      "unit_id", "register", "curve", "scale", "watts",
+                                      "universe", "address", "address_fine", "photometry"};
     static const char *types[5] = {"isotropic", "lambertian", "spot", "area", "ies"};
     const unsigned always = K_TYPE | K_POS | K_COLOR | K_UNIT | K_REG | K_CURVE | K_SCALE |
-                            K_WATTS;
+                            K_WATTS | K_UNIV | K_ADDR | K_FINE;
     unsigned extra = x->given & ~(allowed[l->type] | always);
-    for (int b = 0; b < 17; b++)
+    if (l->type == LUX_LUM_IES)
+        extra &= ~(unsigned)K_PHOT;
+    else if (extra & K_PHOT)
+        extra = (extra & ~(unsigned)K_PHOT) | K_IES;
+    for (int b = 0; b < 20; b++)
         if (extra & (1u << b)) {
             char what[96];
             snprintf(what, sizeof what, "%s does not apply to type %s", keyname[b],
@@ -592,6 +637,9 @@ static lux_status finish_luminaire(parser *p, vcfg_luminaire *v)
             return at_line(p, ln, "luminaire %s: %s", nm, what);
         }
     unsigned g = x->given;
+    lux_status ds = dmx_patch(p, x);
+    if (ds != LUX_OK)
+        return ds;
     switch (l->type) {
     case LUX_LUM_ISOTROPIC:
     case LUX_LUM_LAMBERTIAN:

@@ -163,6 +163,12 @@ static void io_lum(lpv_io *c, lux_luminaire *l)
     io_u32(c, &l->scale);
     io_u32(c, &cs);
     l->candidate_set = (int32_t)cs;
+    io_u32(c, &l->universe); /* appended (issue 18) */
+    io_u32(c, &l->address);
+    io_u32(c, &l->address_fine);
+    io_str(c, l->phot_file, sizeof l->phot_file);
+    io_u32(c, &l->phot_format);
+    io_f32(c, &l->phot_stated_lm);
 }
 
 static void io_view(lpv_io *c, lux_view *w)
@@ -570,6 +576,10 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
                 return lux_diag_set(d, LUX_ERANGE, 0, sn,
                                     "luminaire %u: patch unit %u register %u scale %u", k,
                                     l->unit_id, l->reg, l->scale);
+            if (l->address > 512 || l->address_fine > 512 || l->phot_format > 2)
+                return lux_diag_set(d, LUX_ERANGE, 0, sn, "luminaire %u: DMX address %u/%u "
+                                    "photometry format %u", k, l->address, l->address_fine,
+                                    l->phot_format);
             if (l->candidate_set < -1)
                 return lux_diag_set(d, LUX_ERANGE, 0, sn, "luminaire %u: candidate set %d", k,
                                     (int)l->candidate_set);

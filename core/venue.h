@@ -63,6 +63,13 @@ typedef struct lux_luminaire {
     uint32_t curve;            /* patch: lux_curve */
     uint32_t scale;            /* patch: register value at full (default 10000) */
     int32_t candidate_set;     /* -1: hung luminaire; else index of its candidate set */
+    /* appended (issue 18): DMX patch (OLA) and where the photometry came from */
+    uint32_t universe;         /* patch: DMX universe, 0: not on DMX (then unit_id/reg) */
+    uint32_t address;          /* patch: DMX slot 1..512 (the coarse one of a 16-bit pair) */
+    uint32_t address_fine;     /* patch: fine slot of a 16-bit pair, 1..512; 0: 8-bit */
+    char phot_file[LUX_NAME_MAX]; /* ies / photometry file, base name; "" for none */
+    uint32_t phot_format;      /* 0 none, 1 LM-63, 2 EULUMDAT (IES_FORMAT_*) */
+    float phot_stated_lm;      /* luminaire flux the file states, lm; -1: states none */
 } lux_luminaire;
 
 typedef struct lux_view {
