@@ -25,6 +25,24 @@ else
   DEPSET := host
 endif
 
+# OLA (hal/ola.cc, C++ behind a C interface) is linked into luxpaint only. Its arm64 -dev
+# package cannot sit beside the amd64 ola, so MODE=arm takes it from build/sysroot-arm.
+ifeq ($(MODE),arm)
+  CXX := aarch64-linux-gnu-g++
+  ARM_SYSROOT := build/sysroot-arm
+  OLA_SYSROOT_PKGS := libola-dev libola1 libprotobuf-dev libprotobuf32
+  OLA_STAMP := $(ARM_SYSROOT)/.stamps/libprotobuf32
+  OLA_CPPFLAGS := -I$(ARM_SYSROOT)/usr/include
+  OLA_LIBDIR := $(ARM_SYSROOT)/usr/lib/aarch64-linux-gnu
+  OLA_LIBS := -L$(OLA_LIBDIR) -Wl,-rpath-link,$(OLA_LIBDIR) -lola -lolacommon -lprotobuf
+else
+  CXX := g++
+  OLA_STAMP :=
+  OLA_CPPFLAGS :=
+  OLA_LIBS := -lola -lolacommon -lprotobuf
+endif
+CXXFLAGS = -std=c++11 -Wall -Wextra -Wshadow -Wconversion -Werror $(OPT) -pthread
+
 WARN := -std=c11 -Wall -Wextra -Wshadow -Wconversion -Werror
 CPPFLAGS := -D_POSIX_C_SOURCE=200809L -DLUX_VERSION='"$(VERSION)"' -I. -I/usr/include/modbus
 CFLAGS := $(WARN) $(OPT) -pthread
@@ -46,6 +64,7 @@ endif
 
 obj = $(patsubst %.c,$(B)/obj/%.o,$(1))
 RT_OBJ := $(call obj,$(RT_SRC))
+OLA_OBJ := $(patsubst %.cc,$(B)/obj/%.o,$(wildcard hal/*.cc))
 RENDER_OBJ := $(call obj,$(RENDER_SRC))
 BAKE_OBJ := $(call obj,$(BAKE_SRC))
 TESTS := $(patsubst tests/%.c,$(B)/tests/%,$(TEST_SRC))
@@ -70,13 +89,22 @@ $(B)/obj/%.o: %.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
 
+$(B)/obj/%.o: %.cc | deps $(OLA_STAMP)
+	@mkdir -p $(dir $@)
+	$(CXX) $(CPPFLAGS) $(OLA_CPPFLAGS) $(CXXFLAGS) -MMD -MP -c $< -o $@
+
+ifeq ($(MODE),arm)
+$(OLA_STAMP):
+	tools/arm_sysroot.sh $(OLA_SYSROOT_PKGS)
+endif
+
 $(B)/lib/libluxrt.a: $(RT_OBJ)
 	@mkdir -p $(dir $@)
 	rm -f $@ && ar rcs $@ $^
 
-$(B)/bin/luxpaint: $(call obj,$(LP_SRC)) $(RENDER_OBJ) $(B)/lib/libluxrt.a
+$(B)/bin/luxpaint: $(call obj,$(LP_SRC)) $(RENDER_OBJ) $(OLA_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(RT_LIBS)
+	$(CXX) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(OLA_LIBS) $(RT_LIBS)
 
 $(B)/bin/luxbake: $(call obj,$(LB_SRC)) $(BAKE_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)

@@ -72,11 +72,23 @@ static int handler(void *user, const char *section, const char *name, const char
             return fail(c, "unit_id '%s' is not in 0..247%s", value, "");
         s->unit_id = (uint32_t)x;
         s->line = c->line;
+        s->mb_set = 1;
     } else if (strcmp(name, "register") == 0) {
         if (parse_long(value, 0, 65535, &x) != LUX_OK)
             return fail(c, "register '%s' is not in 0..65535%s", value, "");
         s->reg = (uint32_t)x;
         s->line = c->line;
+        s->mb_set = 1;
+    } else if (strcmp(name, "universe") == 0) {
+        if (parse_long(value, 1, 4294967294L, &x) != LUX_OK)
+            return fail(c, "universe '%s' is not a DMX universe >= 1%s", value, "");
+        s->universe = (uint32_t)x;
+        s->dmx_line = c->line;
+    } else if (strcmp(name, "address") == 0 || strcmp(name, "address_fine") == 0) {
+        if (parse_long(value, 1, 512, &x) != LUX_OK)
+            return fail(c, "%s '%s' is not a DMX slot in 1..512", name, value);
+        *(name[7] == '\0' ? &s->address : &s->fine) = (uint32_t)x;
+        s->dmx_line = c->line;
     } else if (strcmp(name, "scale") == 0) {
         if (parse_long(value, 1, 65535, &x) != LUX_OK)
             return fail(c, "scale '%s' is not in 1..65535%s", value, "");
@@ -87,7 +99,8 @@ static int handler(void *user, const char *section, const char *name, const char
             return fail(c, "unknown curve '%s' (linear, square, scurve, invsquare)%s", value, "");
         s->curve = cv;
     } else {
-        return fail(c, "unknown key '%s' (unit_id, register, curve, scale)%s", name, "");
+        return fail(c, "unknown key '%s' (unit_id, register, curve, scale, universe, address, "
+                       "address_fine)%s", name, "");
     }
     return 1;
 }
@@ -101,6 +114,11 @@ void patch_init(const lux_venue *v, patch_slot *p)
         p[i].curve = l->curve;
         p[i].scale = l->scale ? l->scale : DIMMER_DEFAULT_SCALE;
         p[i].line = 0;
+        p[i].universe = l->universe;
+        p[i].address = l->address;
+        p[i].fine = l->address_fine;
+        p[i].dmx_line = 0;
+        p[i].mb_set = 0;
     }
 }
 
@@ -119,10 +137,22 @@ lux_status patch_read(const char *path, const lux_venue *v, patch_slot *p, lux_d
     c.cur_lum = -1;
     c.cur[0] = '\x01'; /* no section matches: the first key sets it */
     c.cur[1] = '\0';
+    for (uint32_t i = 0; i < v->nlum; i++)
+        p[i].mb_set = 0;
     int rc = ini_parse_stream(reader, &c, handler, &c);
     fclose(c.f);
     if (c.err != LUX_OK)
         return c.err;
+    for (uint32_t i = 0; i < v->nlum; i++) { /* moved to DMX, unless it said both */
+        patch_slot *s = &p[i];
+        if (s->dmx_line == 0)
+            continue;
+        if (s->mb_set)
+            return lux_diag_set(d, LUX_EFORMAT, s->dmx_line, NULL, "luminaire %s: patched to "
+                                "both a Modbus register and a DMX address: give one",
+                                v->lum[i].name);
+        s->unit_id = 0;
+    }
     if (rc != 0)
         return lux_diag_set(d, LUX_EFORMAT, rc > 0 ? rc : 0, NULL, "not a valid INI line");
     return LUX_OK;
@@ -137,10 +167,45 @@ static const char *where(const patch_slot *s, char *buf, size_t cap)
     return buf;
 }
 
+/* The DMX half of patch_check: complete, in range, and no two on one slot. */
+static lux_status check_dmx(const lux_venue *v, const patch_slot *p, uint32_t i, lux_diag *d)
+{
+    const patch_slot *s = &p[i];
+    char sec[LUX_NAME_MAX + 16];
+    snprintf(sec, sizeof sec, "luminaire %s", v->lum[i].name);
+    const char *in = s->dmx_line ? NULL : sec;
+    if (s->unit_id != 0)
+        return lux_diag_set(d, LUX_EFORMAT, s->dmx_line, in, "luminaire %s: patched to both "
+                            "a Modbus register and a DMX address", v->lum[i].name);
+    if (s->address < 1 || s->address > 512 || s->fine > 512 || s->fine == s->address)
+        return lux_diag_set(d, LUX_EFORMAT, s->dmx_line, in, "luminaire %s: DMX universe %u "
+                            "needs an address in 1..512 (and address_fine another slot)",
+                            v->lum[i].name, s->universe);
+    for (uint32_t j = 0; j < i; j++) {
+        const patch_slot *t = &p[j];
+        if (t->universe != s->universe)
+            continue;
+        uint32_t a[2] = {s->address, s->fine}, b[2] = {t->address, t->fine};
+        for (int x = 0; x < 2; x++)
+            for (int y = 0; y < 2; y++)
+                if (a[x] != 0 && a[x] == b[y])
+                    return lux_diag_set(d, LUX_EFORMAT, s->dmx_line, in, "luminaire %s: "
+                                        "universe %u slot %u is already luminaire %s's",
+                                        v->lum[i].name, s->universe, a[x], v->lum[j].name);
+    }
+    return LUX_OK;
+}
+
 lux_status patch_check(const lux_venue *v, const patch_slot *p, lux_diag *d)
 {
     for (uint32_t i = 0; i < v->nlum; i++) {
         const patch_slot *s = &p[i];
+        if (s->universe != 0) {
+            lux_status st = check_dmx(v, p, i, d);
+            if (st != LUX_OK)
+                return st;
+            continue;
+        }
         if (s->unit_id == 0)
             continue;
         if (s->unit_id > 247 || s->reg > 65535 || s->curve >= DIMMER_NCURVES || s->scale < 1 ||
@@ -180,6 +245,18 @@ uint32_t patch_channels(const lux_venue *v, const patch_slot *p, push_chan *ch)
         if (p[i].unit_id == 0)
             continue;
         push_chan c = {i, p[i].unit_id, p[i].reg, p[i].curve, p[i].scale};
+        ch[n++] = c;
+    }
+    return n;
+}
+
+uint32_t patch_dmx_channels(const lux_venue *v, const patch_slot *p, push_dmx_chan *ch)
+{
+    uint32_t n = 0;
+    for (uint32_t i = 0; i < v->nlum; i++) {
+        if (p[i].universe == 0)
+            continue;
+        push_dmx_chan c = {i, p[i].universe, p[i].address, p[i].fine, p[i].curve};
         ch[n++] = c;
     }
     return n;

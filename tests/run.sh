@@ -13,6 +13,8 @@ if [ "$MODE" = arm ]; then
   export QEMU_LD_PREFIX=/usr/aarch64-linux-gnu
   # The :arm64 libraries live in the multiarch folders, outside the -L prefix.
   export LD_LIBRARY_PATH=/usr/lib/aarch64-linux-gnu:/lib/aarch64-linux-gnu
+  # libola and libprotobuf for arm64 are unpacked there (tools/arm_sysroot.sh, Makefile)
+  LD_LIBRARY_PATH=$LD_LIBRARY_PATH:$root/build/sysroot-arm/usr/lib/aarch64-linux-gnu
   export GALLIUM_DRIVER=softpipe
   LUXBAKE="$root/build/host/bin/luxbake"
 else

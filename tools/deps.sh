@@ -7,12 +7,12 @@ set -eu
 what=${1:-all}
 
 host_pkgs="build-essential pkg-config libembree-dev libassimp-dev libosmesa6-dev libmodbus-dev \
-libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll"   # mbpoll: tests/it_rack.sh reads the rack
+libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll g++ ola libola-dev curl"   # mbpoll: tests/it_rack.sh reads the rack; ola: olad for tests/it_ola.sh, curl reads it back
 arm_pkgs="gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user libmodbus-dev:arm64 \
 libinih-dev:arm64 libpng-dev:arm64 libzstd-dev:arm64 zlib1g-dev:arm64 libosmesa6-dev:arm64 \
-libc6:arm64"
+libc6:arm64 g++-aarch64-linux-gnu"   # libola-dev:arm64: tools/arm_sysroot.sh (Makefile)
 bench_pkgs="python3-scipy python3-numpy gnuplot-nox mbpoll"
-demo_pkgs="mbpoll"
+demo_pkgs="mbpoll ola curl"
 
 case "$what" in
   host) pkgs="$host_pkgs" ;;
