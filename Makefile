@@ -32,7 +32,7 @@ ifeq ($(MODE),arm)
   ARM_SYSROOT := build/sysroot-arm
   OLA_SYSROOT_PKGS := libola-dev libola1 libprotobuf-dev libprotobuf32
   OLA_STAMP := $(ARM_SYSROOT)/.stamps/libprotobuf32
-  OLA_CPPFLAGS := -I$(ARM_SYSROOT)/usr/include
+  OLA_CPPFLAGS := -isystem $(ARM_SYSROOT)/usr/include
   OLA_LIBDIR := $(ARM_SYSROOT)/usr/lib/aarch64-linux-gnu
   OLA_LIBS := -L$(OLA_LIBDIR) -Wl,-rpath-link,$(OLA_LIBDIR) -lola -lolacommon -lprotobuf
 else

@@ -153,6 +153,7 @@ PY
 
 # Modbus and DMX in one push: each luminaire to its own output
 if command -v mbpoll >/dev/null 2>&1; then
+  : >"$T/rack.log"
   $LUXPAINT rack --listen 127.0.0.1:0 --unit 1 --registers 8 >"$T/rack.log" 2>&1 &
   rack=$!; port=""; i=0
   while [ -z "$port" ] && [ $i -lt 300 ]; do

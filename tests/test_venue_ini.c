@@ -146,11 +146,57 @@ TEST(missing_file)
     CHECK_EQ_INT(venue_ini_load("/nonexistent/venue.ini", &c, &d), LUX_ENOENT);
 }
 
+/* Issue 18's keys: photometry = beside ies =, the DMX patch and its refusals. */
+TEST(photometry_and_dmx_keys)
+{
+    venue_cfg c;
+    lux_diag d;
+    const char *ok = "[venue]\nmodel = m.obj\n"
+                     "[luminaire P]\ntype = ies\nposition = 0,1,0\nphotometry = a.ldt\n"
+                     "universe = 3\naddress = 10\naddress_fine = 11\ncurve = square\n"
+                     "[luminaire Q]\ntype = ies\nposition = 0,1,0\nies = b.ies\n";
+    CHECK(parse(ok, &c, &d) == LUX_OK);
+    CHECK(strcmp(c.lums[0].ies, "a.ldt") == 0);
+    CHECK_EQ_INT(c.lums[0].l.universe, 3);
+    CHECK_EQ_INT(c.lums[0].l.address, 10);
+    CHECK_EQ_INT(c.lums[0].l.address_fine, 11);
+    CHECK_EQ_INT(c.lums[0].l.unit_id, 0); /* off Modbus */
+    CHECK_EQ_INT(c.lums[1].l.unit_id, 1); /* the Modbus default stays */
+    CHECK_EQ_INT(c.lums[1].l.universe, 0);
+    const struct {
+        const char *keys, *says;
+    } bad[] = {
+        {"type = ies\nies = a.ies\nphotometry = b.ldt\n", "give one of ies, photometry"},
+        {"type = spot\nintensity = 1\nbeam = 20\nphotometry = b.ldt\n", "ies does not apply"},
+        {"type = isotropic\nintensity = 1\nuniverse = 1\n", "needs both universe and address"},
+        {"type = isotropic\nintensity = 1\naddress = 5\n", "needs both universe and address"},
+        {"type = isotropic\nintensity = 1\nuniverse = 1\naddress = 5\naddress_fine = 5\n",
+         "another slot"},
+        {"type = isotropic\nintensity = 1\nuniverse = 1\naddress = 5\nregister = 2\n",
+         "luminaire L: patched to both a Modbus register and a DMX address"},
+        {"type = isotropic\nintensity = 1\nuniverse = 1\naddress = 513\n", "1..512"},
+        {"type = isotropic\nintensity = 1\nuniverse = 0\naddress = 1\n", "universe"},
+    };
+    char buf[512];
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        snprintf(buf, sizeof buf, "[venue]\nmodel = m.obj\n[luminaire L]\nposition = 0,1,0\n%s",
+                 bad[i].keys);
+        memset(&d, 0, sizeof d);
+        lux_status s = parse(buf, &c, &d);
+        if (s == LUX_OK || strstr(d.msg, bad[i].says) == NULL)
+            fprintf(stderr, "case %zu: %d: %s\n", i, d.line, d.msg);
+        CHECK(s != LUX_OK);
+        CHECK(strstr(d.msg, bad[i].says) != NULL);
+        CHECK(d.line > 0);
+    }
+}
+
 int main(void)
 {
     RUN(defaults_and_derived_values);
     RUN(dimmer_laws_by_name);
     RUN(refusals_name_the_line);
     RUN(missing_file);
+    RUN(photometry_and_dmx_keys);
     return TEST_DONE();
 }
