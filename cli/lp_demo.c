@@ -3,6 +3,9 @@
  * the "before" look (a plain wash: every luminaire at DEMO_WASH), solves, renders
  * before/after/error previews, pushes the look with a fade, reads the
  * registers back with a libmodbus client and prints luminaire, level, register, value.
+ * With --ola ola://HOST:PORT/U every other luminaire is patched to DMX universe U instead
+ * (the first of them 16-bit, the rest 8-bit), the look goes to the rack and to olad in
+ * one push (--to twice), and the universe is read back from olad as well.
  * Each step is this same program run as a child with the documented command line, so the
  * demo exercises exactly the commands DESIGN.md promises. */
 #include <errno.h>
@@ -20,7 +23,9 @@
 #include "../config/look.h"
 #include "../config/parse.h"
 #include "../core/lpv.h"
+#include "../core/push_dmx.h"
 #include "../core/view.h"
+#include "../hal/ola.h"
 #include "lp_rt.h"
 #include "lp_util.h"
 
@@ -93,10 +98,61 @@ static int copy_file(const char *from, const char *to)
     return ok ? 0 : -1;
 }
 
+/* --ola: every other luminaire (odd index) on DMX universe a->universes[0], the first of
+ * them as a 16-bit pair, in a PATCH.ini at path. */
+static int write_dmx_patch(const char *path, const lux_venue *v, const hal_dmx_addr *a)
+{
+    FILE *f = fopen(path, "w");
+    if (f == NULL)
+        return -1;
+    uint32_t slot = 1;
+    for (uint32_t j = 1; j < v->nlum && slot + 1 <= HAL_DMX_SLOTS; j += 2) {
+        fprintf(f, "[luminaire %s]\nuniverse = %u\naddress = %u\n", v->lum[j].name,
+                a->universes[0], slot);
+        if (j == 1)
+            fprintf(f, "address_fine = %u\n", ++slot);
+        slot++;
+    }
+    return fclose(f) == 0 ? 0 : -1;
+}
+
+/* Read the DMX luminaires back from olad and print them beside the dimmer law's value. */
+static int dmx_readback(const lux_venue *v, const double *levels, const hal_dmx_addr *a)
+{
+    hal_dmx x;
+    lux_diag d = {0};
+    static uint8_t slots[HAL_DMX_SLOTS];
+    if (hal_ola_open(&x, a, 2000, &d) != LUX_OK ||
+        hal_dmx_read(&x, a->universes[0], slots) != LUX_OK) {
+        fprintf(stderr, "luxpaint demo: cannot read universe %u back: %s\n", a->universes[0],
+                d.msg[0] ? d.msg : x.what);
+        hal_dmx_destroy(&x);
+        return LUX_EXIT_DEVICE;
+    }
+    hal_dmx_destroy(&x);
+    printf("\n%-12s %8s %8s %9s %10s %9s\n", "luminaire", "level", "universe", "slots",
+           "read_back", "law");
+    int rc = 0;
+    uint32_t slot = 1;
+    for (uint32_t j = 1; j < v->nlum && slot + 1 <= HAL_DMX_SLOTS; j += 2) {
+        push_dmx_chan c = {j, a->universes[0], slot, j == 1 ? slot + 1 : 0, v->lum[j].curve};
+        unsigned got = c.fine ? slots[c.address - 1] * 256u + slots[c.fine - 1]
+                              : slots[c.address - 1];
+        unsigned want = push_dmx_value(&c, levels[j]);
+        char where[16];
+        snprintf(where, sizeof where, c.fine ? "%u+%u" : "%u", c.address, c.fine);
+        printf("%-12s %8.4f %8u %9s %10u %9u\n", v->lum[j].name, levels[j], c.universe, where,
+               got, want);
+        rc |= got != want;
+        slot += c.fine ? 2 : 1;
+    }
+    return rc ? LUX_EXIT_DEVICE : 0;
+}
+
 static void usage(FILE *f)
 {
     fprintf(f, "usage: luxpaint demo VENUE.lpv [--targets TARGETS.ini] [--out DIR] [--port N]\n"
-               "  [--stroke X,Y,R,L ...] [--view NAME] [--fade SECONDS]\n"
+               "  [--stroke X,Y,R,L ...] [--view NAME] [--fade SECONDS] [--ola ola://HOST:PORT/U]\n"
                "Starts a simulated rack on 127.0.0.1:PORT (default 1502), paints the strokes "
                "into a copy of the targets, solves, renders before/after/error PNGs into DIR "
                "(default: the folder of VENUE.lpv), pushes the look and reads it back.\n"
@@ -108,12 +164,12 @@ static void usage(FILE *f)
 int lp_cmd_demo(int argc, char **argv)
 {
     const char *venue = NULL, *targets = NULL, *out = NULL, *view = NULL, *fade = "2";
-    const char *strokes[8], *port_s = NULL;
+    const char *strokes[8], *port_s = NULL, *ola = NULL;
     int nstrokes = 0;
     long port = 1502;
     const lp_opt opts[] = {{"--targets", .value = &targets}, {"--out", .value = &out},
                            {"--view", .value = &view},       {"--fade", .value = &fade},
-                           {"--port", .value = &port_s},
+                           {"--port", .value = &port_s},     {"--ola", .value = &ola},
                            {"--stroke", .list = strokes, .cap = 8, .count = &nstrokes}};
     int rc = lp_args("demo", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
     if (rc >= 0)
@@ -122,6 +178,12 @@ int lp_cmd_demo(int argc, char **argv)
         return lp_usage_error(usage);
     if (port_s != NULL && parse_long(port_s, 1, 65535, &port) != LUX_OK) {
         fprintf(stderr, "luxpaint demo: --port: '%s' is not a port number\n", port_s);
+        return LUX_EXIT_USAGE;
+    }
+    hal_dmx_addr dmx;
+    lux_diag dd = {0};
+    if (ola != NULL && hal_dmx_parse_addr(ola, &dmx, &dd) != LUX_OK) {
+        fprintf(stderr, "luxpaint demo: --ola: %s\n", dd.msg);
         return LUX_EXIT_USAGE;
     }
     ssize_t sn = readlink("/proc/self/exe", self, sizeof self - 1);
@@ -146,7 +208,8 @@ int lp_cmd_demo(int argc, char **argv)
         return LUX_EXIT_DEVICE;
     }
     char t_copy[2300], look[2300], before[2300], after[2300], err[2300], wash[2300], to[64],
-        listen[64];
+        listen[64], dpatch[2300];
+    snprintf(dpatch, sizeof dpatch, "%s/demo-patch.ini", dir);
     snprintf(t_copy, sizeof t_copy, "%s/demo-targets.ini", dir);
     snprintf(look, sizeof look, "%s/demo-look.ini", dir);
     snprintf(wash, sizeof wash, "%s/demo-before.ini", dir);
@@ -243,7 +306,15 @@ int lp_cmd_demo(int argc, char **argv)
                         "-o", after, NULL};
     const char *r3[] = {"render",   venue, "--look", look, "--targets", t_copy, "--view",
                         view,       "--mode", "error", "-o", err, NULL};
-    const char *p[] = {"push", look, "--venue", venue, "--to", to, "--fade", fade, NULL};
+    const char *p[] = {"push", look, "--venue", venue, "--to", to, "--fade", fade, NULL,
+                       NULL, NULL, NULL, NULL};
+    if (ola != NULL) { /* the same push to the rack and to olad */
+        if (write_dmx_patch(dpatch, &v, &dmx) != 0) {
+            fprintf(stderr, "luxpaint demo: cannot write %s\n", dpatch);
+            rc = LUX_EXIT_DEVICE;
+        }
+        p[8] = "--to", p[9] = ola, p[10] = "--patch", p[11] = dpatch;
+    }
     if (rc == 0)
         rc = run(r1);
     if (rc == 0)
@@ -269,6 +340,8 @@ int lp_cmd_demo(int argc, char **argv)
             printf("\n%-12s %8s %5s %9s %10s\n", "luminaire", "level", "unit", "register",
                    "read_back");
             for (uint32_t j = 0; j < v.nlum; j++) {
+                if (ola != NULL && j % 2 == 1)
+                    continue; /* on DMX: read back from olad below */
                 uint16_t val = 0;
                 modbus_set_slave(c, (int)v.lum[j].unit_id);
                 int ok = modbus_read_registers(c, (int)v.lum[j].reg, 1, &val) == 1;
@@ -284,6 +357,8 @@ int lp_cmd_demo(int argc, char **argv)
         if (c)
             modbus_free(c);
     }
+    if (rc == 0 && ola != NULL)
+        rc = dmx_readback(&v, levels, &dmx);
     kill(rack, SIGTERM);
     waitpid(rack, NULL, 0);
     if (rc == 0)

@@ -10,7 +10,7 @@
 # naming the universes; a luminaire patched to both a register and an address is refused
 # naming it.
 . "$LUX_ROOT/tests/lib.sh"
-. "$LUX_ROOT/tests/ola_lib.sh"
+. "$LUX_ROOT/tools/ola_dummy.sh"
 T=$LUX_TMP/it_ola.$$
 mkdir -p "$T"
 . "$LUX_ROOT/tests/room.sh"

@@ -2,8 +2,8 @@
 # refuses root) with its own config folder in which every plugin but Dummy is written
 # `enabled = false` before it starts (OLA's network plugins broadcast on every interface the
 # moment they start), no DNS-SD registration, the web server on 127.0.0.1, RPC and HTTP
-# ports found free on 127.0.0.1. The plugin list is checked once it runs: anything but
-# Dummy active stops it at once. Sourced; defines ola_start, ola_stop, ola_patch_dummy,
+# ports found free on 127.0.0.1 (tests/it_ola.sh, tools/demo.sh). The plugin list is
+# checked once it runs: anything but Dummy active stops it at once. Sourced; defines ola_start, ola_stop, ola_patch_dummy,
 # ola_get U (slots of universe U, comma-separated, in $dmx) and free_port.
 OLA_PLUGINS="artnet dmx4linux e131 espnet ftdidmx gpio karate kinet milinst nanoleaf
 openpixelcontrol osc opendmx pathport renard spidmx spi sandnet shownet stageprofi uartdmx
