@@ -17,10 +17,10 @@ typedef int (*lp_cmd_fn)(int argc, char **argv);
       "levels that best give the painted targets")                                     \
     X(render, "VENUE.lpv [--look LOOK.ini] [--view NAME] [--mode M] -o OUT.png",       \
       "software preview through OSMesa")                                               \
-    X(push, "LOOK.ini --venue VENUE.lpv [--to tcp://HOST:PORT|rtu:DEV?baud=B&parity=P] "  \
-            "[--fade S] [--tick HZ] [--patch PATCH.ini] [--timeout MS] [--retries N] "  \
-            "[--verify]",                                                               \
-      "send levels to the dimmer racks over Modbus")                                   \
+    X(push, "LOOK.ini --venue VENUE.lpv [--to tcp://HOST:PORT|rtu:DEV?baud=B&parity=P|"  \
+            "ola:U[,U]|ola://HOST:PORT/U ...] [--fade S] [--tick HZ] [--hold S] "       \
+            "[--patch PATCH.ini] [--timeout MS] [--retries N] [--verify]",              \
+      "send levels to the dimmer racks over Modbus and to DMX universes through OLA")  \
     X(nnls, "A.mtx b.mtx [--weights w.mtx] [--mu X] [--upper u.mtx] -o x.mtx",         \
       "bounded weighted NNLS on Matrix Market files")                                  \
     X(paint, "VENUE.lpv --view NAME --stroke X,Y,R,L [...] --targets TARGETS.ini",     \

@@ -29,7 +29,9 @@ struct OlaLink {
     ola::DmxBuffer buf;
     ola::network::IPV4SocketAddress where;
     uint32_t timeout_ms = 1000;
-    bool lost = false;     // olad closed the connection
+    bool lost = false;     // olad closed the connection (close_cb has run and freed itself)
+    // Ours until it runs: OLA frees only the wrapper it puts around it when the client goes
+    ola::SingleUseCallback0<void> *close_cb = nullptr;
     bool done = false;     // the request in flight was answered
     bool timed_out = false;
     std::string error;     // olad's answer when it failed
@@ -51,6 +53,9 @@ void drop(OlaLink *l)
         delete l->client;
         l->client = nullptr;
     }
+    if (!l->lost)
+        delete l->close_cb;
+    l->close_cb = nullptr;
     if (l->sock != nullptr) {
         l->ss.RemoveReadDescriptor(l->sock);
         l->sock->Close();
@@ -138,7 +143,8 @@ lux_status ola_connect(hal_dmx *x)
         drop(l);
         return LUX_EDEVICE;
     }
-    l->client->SetCloseHandler(ola::NewSingleCallback(on_close, l));
+    l->close_cb = ola::NewSingleCallback(on_close, l);
+    l->client->SetCloseHandler(l->close_cb);
     return LUX_OK;
 }
 

@@ -197,9 +197,13 @@ TEST(malformed)
     lux_diag d;
     const double p[4] = {10, 20, 30, 40};
     size_t n = synth(buf, sizeof buf, 0, p, 4, 0);
-    /* truncated anywhere: refused, never a crash (ASan in make test) */
+    /* truncated anywhere: refused, never a crash; an exact-size heap copy, so ASan (make
+       test) sees any read past the end */
     for (size_t cut = 0; cut < n; cut += 7) {
-        lux_status s = parse(buf, cut, &t, &d);
+        char *copy = malloc(cut ? cut : 1);
+        memcpy(copy, buf, cut);
+        lux_status s = parse(copy, cut, &t, &d);
+        free(copy);
         if (s == LUX_OK) /* only a cut inside the last value "40\r\n" still parses */
             CHECK(cut + 4 >= n);
         else
