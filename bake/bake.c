@@ -11,7 +11,7 @@
 #include "candidates.h"
 #include "rt.h"
 
-enum { MAX_MATS = 1024, MAX_LUMS = 4096, MAX_VIEWS = 256, MAX_SETS = 256 };
+enum { MAX_MATS = 1024, MAX_LUMS = 4096, MAX_VIEWS = 256, MAX_SETS = 256, MAX_GRIDS = 256 };
 
 static double now_s(void)
 {
@@ -40,6 +40,9 @@ void bake_result_free(bake_result *r)
     free(r->v.lum);
     free(r->v.views);
     free(r->v.S);
+    free(r->v.G_direct);
+    free(r->v.G_bounced);
+    grids_free(&r->gp);
     caches_free(&r->cs);
     import_free(&r->mesh);
     memset(r, 0, sizeof *r);
@@ -55,13 +58,15 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     vcfg_luminaire *lums = calloc(MAX_LUMS, sizeof *lums);
     lux_view *views = calloc(MAX_VIEWS, sizeof *views);
     vcfg_candidates *sets = calloc(MAX_SETS, sizeof *sets);
+    vcfg_grid *grids = calloc(MAX_GRIDS, sizeof *grids);
     cand_gen gen = {0, NULL, NULL};
-    if (mats == NULL || lums == NULL || views == NULL || sets == NULL) {
-        free(mats); free(lums); free(views); free(sets);
+    if (mats == NULL || lums == NULL || views == NULL || sets == NULL || grids == NULL) {
+        free(mats); free(lums); free(views); free(sets); free(grids);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     }
     venue_cfg_init(&cfg, mats, MAX_MATS, lums, MAX_LUMS, views, MAX_VIEWS);
     venue_cfg_set_candidates(&cfg, sets, MAX_SETS);
+    venue_cfg_set_grids(&cfg, grids, MAX_GRIDS);
     r->v.views = views;
     lux_status s = venue_ini_load(ini_path, &cfg, d);
     if (s == LUX_OK && cfg.nlums == 0 && cfg.ncands == 0 && !cfg.emissive)
@@ -85,6 +90,8 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         goto out;
     }
     s = import_materials(&r->mesh, &cfg, p->log, d);
+    if (s == LUX_OK) /* grid points now: a bad [grid] is reported before any ray */
+        s = grids_layout(&r->mesh, &cfg, &r->gp, d);
     if (s != LUX_OK)
         goto out;
 
@@ -192,6 +199,15 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         xo.progress_ctx = p->progress_ctx;
         s = transfer_bake(&r->mesh, &rt, &r->cs, r->lm, r->v.lum, nl, &xo, &r->v.S,
                           &r->v.nchannels, &r->v.bake, &r->st, d);
+        grid_opts go = {xo.rays, xo.threads, xo.seed, 0};
+        if (s == LUX_OK && r->gp.n > 0) {
+            if (p->progress)
+                p->progress(p->progress_ctx, "grids", 0, r->gp.n);
+            s = grids_bake(&r->mesh, &rt, &r->cs, r->v.S, r->v.nchannels, r->lm, r->v.lum, nl,
+                           &r->gp, &go, &r->v.G_direct, &r->v.G_bounced, &r->gst, d);
+            if (p->progress)
+                p->progress(p->progress_ctx, "grids", r->gp.n, r->gp.n);
+        }
     }
     rt_destroy(&rt);
     if (s != LUX_OK)
@@ -218,6 +234,11 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     v->ntris = r->mesh.ntris;
     v->tris = r->mesh.tris;
     v->tri_surface = r->mesh.tri_surface;
+    v->ngrids = r->gp.ngrids;
+    v->grids = r->gp.grids;
+    v->ngpoints = r->gp.n;
+    v->gp_pos = r->gp.pos;
+    v->gp_nrm = r->gp.nrm;
     v->bake.spacing = (float)spacing;
     r->seconds = now_s() - t0;
     v->bake.bake_seconds = (float)r->seconds;
@@ -225,6 +246,7 @@ out:
     free(mats);
     free(lums);
     free(sets);
+    free(grids);
     cand_gen_free(&gen);
     return s;
 }

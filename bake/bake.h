@@ -11,6 +11,7 @@
 #include "../core/status.h"
 #include "../core/venue.h"
 #include "caches.h"
+#include "grids.h"
 #include "import.h"
 #include "transfer.h"
 
@@ -35,6 +36,10 @@ typedef struct bake_result {
     double seconds;        /* wall clock of the whole bake */
     double import_s, place_s; /* wall clock of import (+ scene build) and cache placement */
     char errfile[1024];    /* the file an error is about */
+    /* appended: calculation grids; v.grids, gp_pos, gp_nrm point into gp, v.G_direct and
+       v.G_bounced are heap-owned by the result */
+    grid_points gp;
+    grid_stats gst;
 } bake_result;
 
 /* Bake the venue file at ini_path. r is filled (and must be freed) even on error. */

@@ -43,6 +43,7 @@ int lp_cmd_info(int argc, char **argv)
     printf("spacing %.6g\n", (double)b->spacing);
     printf("rays %u\n", b->rays);
     printf("s_error %.6g\n", (double)b->s_error);
+    printf("grids %u\ngrid_points %u\n", v->ngrids, v->ngpoints);
     printf("file_bytes %llu\n", (unsigned long long)e.info.file_bytes);
     printf("load_bytes %llu\n", (unsigned long long)e.info.load_bytes);
     printf("arena_bytes %llu\n", (unsigned long long)e.need.total);

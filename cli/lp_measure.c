@@ -10,12 +10,17 @@
 #include <string.h>
 
 #include "../core/interp.h"
+#include "lp_grid.h"
 #include "lp_rt.h"
 #include "lp_util.h"
 
 static void usage(FILE *f)
 {
     fprintf(f, "usage: luxpaint measure VENUE.lpv --look LOOK.ini --at X,Y,Z --normal NX,NY,NZ\n"
+               "       luxpaint measure VENUE.lpv --look LOOK.ini [--grid NAME] [-o GRID.csv]\n"
+               "The second form prints each calculation grid's figures (points, em_lux,\n"
+               "emin_lux, emax_lux, u0, ud; every grid when --grid is omitted) and writes the\n"
+               "grid's points to GRID.csv.\n"
                "Prints illuminance_lux and luminance_cdm2 (and illuminance_rgb in a colour\n"
                "venue) at a surface point, interpolated from the caches.\n");
 }
@@ -30,13 +35,17 @@ static size_t measure_extra(const lpv_info *in, void *u)
 
 int lp_cmd_measure(int argc, char **argv)
 {
-    const char *venue = NULL, *look = NULL, *at = NULL, *normal = NULL;
+    const char *venue = NULL, *look = NULL, *at = NULL, *normal = NULL, *grid = NULL,
+               *csv = NULL;
     const lp_opt opts[] = {{"--look", .value = &look}, {"--at", .value = &at},
-                           {"--normal", .value = &normal}};
+                           {"--normal", .value = &normal}, {"--grid", .value = &grid},
+                           {"-o", .value = &csv}};
     int rc = lp_args("measure", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
     if (rc >= 0)
         return rc;
-    if (venue == NULL || look == NULL || at == NULL || normal == NULL)
+    if (venue != NULL && look != NULL && at == NULL && normal == NULL)
+        return lp_measure_grids(venue, look, grid, csv); /* calculation grids */
+    if (venue == NULL || look == NULL || at == NULL || normal == NULL || grid || csv)
         return lp_usage_error(usage);
     float x[3], n[3];
     if (lprt_vec3(at, x) != 0) {

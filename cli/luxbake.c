@@ -185,6 +185,13 @@ int main(int argc, char **argv)
     printf("time_gather_ms %.0f\n", 1000.0 * st->gather_s);
     printf("time_bounces_ms %.0f\n", 1000.0 * st->bounce_s);
     printf("reasons %s\n", r.v.bake.reasons);
+    if (r.v.ngrids > 0) { /* calculation grids (bake/grids.h) */
+        printf("grids %u\ngrid_points %u\n", r.v.ngrids, r.v.ngpoints);
+        printf("grid_occlusion_rays %llu\ngrid_gather_rays %llu\ngrid_lost %llu\n",
+               (unsigned long long)r.gst.occlusion_rays, (unsigned long long)r.gst.gather_rays,
+               (unsigned long long)r.gst.lost_hits);
+        printf("time_grids_ms %.0f\n", 1000.0 * r.gst.seconds);
+    }
     bake_result_free(&r);
     return LUX_EXIT_OK;
 }

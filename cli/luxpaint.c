@@ -11,8 +11,9 @@ typedef int (*lp_cmd_fn)(int argc, char **argv);
 
 #define LP_COMMANDS(X)                                                                 \
     X(info, "VENUE.lpv", "counts, memory, effects simulated, bounces used")            \
-    X(measure, "VENUE.lpv --look LOOK.ini --at X,Y,Z --normal NX,NY,NZ",               \
-      "illuminance (lux) and luminance (cd/m2) at a surface point")                    \
+    X(measure, "VENUE.lpv --look LOOK.ini --at X,Y,Z --normal NX,NY,NZ | [--grid NAME] "  \
+               "[-o GRID.csv]",                                                        \
+      "illuminance (lux) and luminance (cd/m2) at a surface point, or on grids")       \
     X(solve, "VENUE.lpv --targets TARGETS.ini -o LOOK.ini [--mu X]",                   \
       "levels that best give the painted targets")                                     \
     X(render, "VENUE.lpv [--look LOOK.ini] [--view NAME] [--mode M] -o OUT.png",       \

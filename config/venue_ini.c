@@ -10,11 +10,12 @@
 #include <string.h>
 
 #include "candidates.h"
+#include "grid_ini.h"
 #include "parse.h"
 #include "../core/dimmer.h"
 
 enum { SEC_NONE, SEC_VENUE, SEC_BAKE, SEC_MATERIAL, SEC_LUMINAIRE, SEC_OUTPUT, SEC_VIEW,
-       SEC_CANDIDATES };
+       SEC_CANDIDATES, SEC_GRID };
 
 /* Bits of the luminaire keys given, for "required" and "does not apply" checks. */
 enum {
@@ -65,7 +66,7 @@ static int fail(parser *p, lux_status s, const char *fmt, const char *a, const c
 static void check_header(parser *p, const char *h)
 {
     static const char *kinds[] = {"venue", "bake", "output", "material", "luminaire", "view",
-                                  "candidates"};
+                                  "candidates", "grid"};
     while (*h == ' ' || *h == '\t')
         h++;
     size_t n = strcspn(h, " \t]");
@@ -170,6 +171,27 @@ static int begin_candidates(parser *p, const char *name)
     return 1;
 }
 
+/* [grid NAME]: a new calculation grid (config/grid_ini.h). */
+static int begin_grid(parser *p, const char *name)
+{
+    venue_cfg *c = p->cfg;
+    for (int i = 0; i < c->ngrids; i++)
+        if (name_eq(c->grids[i].name, name))
+            return fail(p, LUX_EINVAL, "grid %s given twice", name, NULL);
+    if (c->ngrids >= c->grids_cap)
+        return fail(p, c->grids_cap ? LUX_ERANGE : LUX_EINVAL,
+                    c->grids_cap ? "too many [grid] sections" : "[grid] sections are not read here",
+                    NULL, NULL);
+    vcfg_grid *g = &c->grids[c->ngrids];
+    memset(g, 0, sizeof *g);
+    snprintf(g->name, sizeof g->name, "%s", name);
+    g->line = p->header_line;
+    g->kind = -1;
+    g->h1 = NAN;
+    p->index = c->ngrids++;
+    return 1;
+}
+
 /* Start a new section: classify it and check for duplicates. */
 static int begin_section(parser *p, const char *section)
 {
@@ -205,6 +227,8 @@ static int begin_section(parser *p, const char *section)
         p->kind = SEC_VIEW;
     } else if (arg != NULL && *arg && name_eq(word, "candidates")) {
         p->kind = SEC_CANDIDATES;
+    } else if (arg != NULL && *arg && name_eq(word, "grid")) {
+        p->kind = SEC_GRID;
     } else {
         return fail(p, LUX_EINVAL, "unknown section [%s]", section, NULL);
     }
@@ -231,6 +255,8 @@ static int begin_section(parser *p, const char *section)
         p->index = c->nmats++;
     } else if (p->kind == SEC_CANDIDATES) {
         return begin_candidates(p, name);
+    } else if (p->kind == SEC_GRID) {
+        return begin_grid(p, name);
     } else if (p->kind == SEC_LUMINAIRE) {
         for (int i = 0; i < c->nlums; i++)
             if (name_eq(c->lums[i].l.name, name))
@@ -536,6 +562,12 @@ static int handler(void *user, const char *section, const char *key, const char 
     case SEC_VIEW: return key_view(p, key, val);
     case SEC_LUMINAIRE: return key_luminaire(p, &p->cfg->lums[p->index], key, val);
     case SEC_CANDIDATES: return key_candidates(p, key, val);
+    case SEC_GRID: {
+        char why[160];
+        if (grid_key(&p->cfg->grids[p->index], key, val, why, sizeof why) < 0)
+            return fail(p, LUX_EINVAL, "%s", why, NULL);
+        return 1;
+    }
     default: return 0;
     }
 }
@@ -690,6 +722,11 @@ static lux_status finish(parser *p)
         if (s != LUX_OK)
             return s;
     }
+    for (int i = 0; i < c->ngrids; i++) {
+        lux_status s = grid_finish(&c->grids[i], p->d);
+        if (s != LUX_OK)
+            return s;
+    }
     for (int i = 0; i < c->nviews; i++) {
         lux_view *v = &c->views[i];
         if (isnan(v->eye[0]) || isnan(v->target[0]))
@@ -716,7 +753,7 @@ void venue_cfg_init(venue_cfg *cfg, vcfg_material *mats, int mats_cap, vcfg_lumi
 static lux_status run(parser *p, ini_reader reader)
 {
     venue_cfg *c = p->cfg;
-    c->nmats = c->nlums = c->nviews = c->ncands = 0;
+    c->nmats = c->nlums = c->nviews = c->ncands = c->ngrids = 0;
     c->emissive = 0;
     c->name[0] = c->model[0] = c->output_to[0] = '\0';
     c->unit_m = 1.0;

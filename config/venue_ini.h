@@ -51,6 +51,8 @@ typedef struct venue_cfg {
     /* appended for candidate sets and emissive materials (config/candidates.h) */
     struct vcfg_candidates *cands; int ncands, cands_cap; /* caller-owned (size cands_cap) */
     int emissive;                 /* [venue] emissive = luminaires: 1; off (default): 0 */
+    /* appended for calculation grids (config/grid_ini.h) */
+    struct vcfg_grid *grids; int ngrids, grids_cap;       /* caller-owned (size grids_cap) */
 } venue_cfg;
 
 /* Point cfg at the caller's arrays and zero the counts. */

@@ -22,8 +22,9 @@
 #include "view.h"
 
 #define LPV_MAGIC "LUXPVEN"  /* 8 bytes with the NUL */
-#define LPV_NSECT 8
-#define LPV_HEADER_BYTES (8 + 4 + 4 + 7 * 4 + 8 + LPV_NSECT * 32 + 4)
+#define LPV_NSECT 9
+#define LPV_NCOUNTS 9
+#define LPV_HEADER_BYTES (8 + 4 + 4 + LPV_NCOUNTS * 4 + 8 + LPV_NSECT * 32 + 4)
 
 /* Bounds that keep every product below 2^62 and every index in uint32_t. */
 #define LPV_MAX_CACHES (1u << 24)
@@ -32,10 +33,13 @@
 #define LPV_MAX_VIEWS 1024u
 #define LPV_MAX_VERTS (1u << 26)
 #define LPV_MAX_TRIS (1u << 26)
+#define LPV_MAX_GRIDS 4096u
+#define LPV_MAX_GPOINTS (1u << 22)
 
-enum { SEC_META, SEC_SURF, SEC_CACHE, SEC_LUM, SEC_VIEW, SEC_VERT, SEC_TRI, SEC_S };
+enum { SEC_META, SEC_SURF, SEC_CACHE, SEC_LUM, SEC_VIEW, SEC_VERT, SEC_TRI, SEC_S, SEC_GRID };
 static const char *const sec_name[LPV_NSECT] = {"meta", "surfaces", "caches", "luminaires",
-                                                "views", "vertices", "triangles", "S"};
+                                                "views", "vertices", "triangles", "S",
+                                                "grids"};
 
 /* --- record codec ------------------------------------------------------------------- */
 
@@ -177,6 +181,18 @@ static void io_view(lpv_io *c, lux_view *w)
     io_u32(c, &w->has_exposure);
 }
 
+/* One calculation grid; the grids section holds ngrids of these, then ngpoints (position,
+ * normal) pairs, then G_direct and G_bounced as plain little-endian floats (exact: grid
+ * rows are few, and their numbers are the ones a designer signs off). */
+static void io_grid(lpv_io *c, lux_grid *g)
+{
+    io_str(c, g->name, sizeof g->name);
+    io_u32(c, &g->kind);
+    io_u32(c, &g->first);
+    io_u32(c, &g->npoints);
+    io_f32(c, &g->spacing);
+}
+
 static void io_tri(lpv_io *c, uint32_t *idx, uint32_t *surface)
 {
     for (int i = 0; i < 3; i++)
@@ -193,6 +209,7 @@ static size_t rec_bytes(int sec)
     lux_cache k;
     lux_luminaire l;
     lux_view w;
+    lux_grid g;
     uint32_t t[4];
     float f[3];
     memset(&v, 0, sizeof v);
@@ -200,6 +217,7 @@ static size_t rec_bytes(int sec)
     memset(&k, 0, sizeof k);
     memset(&l, 0, sizeof l);
     memset(&w, 0, sizeof w);
+    memset(&g, 0, sizeof g);
     memset(t, 0, sizeof t);
     memset(f, 0, sizeof f);
     switch (sec) {
@@ -210,6 +228,7 @@ static size_t rec_bytes(int sec)
     case SEC_VIEW: io_view(&c, &w); break;
     case SEC_VERT: io_f32v(&c, f, 3); break;
     case SEC_TRI: io_tri(&c, t, &t[3]); break;
+    case SEC_GRID: io_grid(&c, &g); break;
     default: break;
     }
     return c.pos;
@@ -264,7 +283,8 @@ typedef struct lpv_sect {
 
 typedef struct lpv_head {
     uint32_t version, header_bytes;
-    uint32_t counts[7]; /* nsurfaces ncaches nlum nviews nverts ntris nchannels */
+    uint32_t counts[LPV_NCOUNTS]; /* nsurfaces ncaches nlum nviews nverts ntris nchannels
+                                     ngrids ngpoints */
     uint64_t memory_budget;
     lpv_sect sect[LPV_NSECT];
     uint32_t crc;
@@ -279,7 +299,7 @@ static void io_head(lpv_io *c, lpv_head *h)
         c->bad = 2;
     io_u32(c, &h->version);
     io_u32(c, &h->header_bytes);
-    for (int i = 0; i < 7; i++)
+    for (int i = 0; i < LPV_NCOUNTS; i++)
         io_u32(c, &h->counts[i]);
     io_u64(c, &h->memory_budget);
     for (int i = 0; i < LPV_NSECT; i++) {
@@ -307,8 +327,10 @@ static uint32_t crc_of(const void *p, size_t n)
     return (uint32_t)c;
 }
 
-/* Bytes of the eight persistent venue arrays, in load order, for these counts. */
-static void array_sizes(const uint32_t *n, size_t sz[8])
+#define LPV_NARRAYS 13
+
+/* Bytes of the persistent venue arrays, in load order, for these counts. */
+static void array_sizes(const uint32_t *n, size_t sz[LPV_NARRAYS])
 {
     size_t m = (size_t)n[6] * n[1];
     sz[0] = n[0] * sizeof(lux_surface);
@@ -319,14 +341,24 @@ static void array_sizes(const uint32_t *n, size_t sz[8])
     sz[5] = (size_t)n[5] * 3 * sizeof(uint32_t);
     sz[6] = (size_t)n[5] * sizeof(uint32_t);
     sz[7] = m * n[2] * sizeof(float);
+    sz[8] = n[7] * sizeof(lux_grid);
+    sz[9] = sz[10] = (size_t)n[8] * 3 * sizeof(float);
+    sz[11] = sz[12] = (size_t)n[6] * n[8] * n[2] * sizeof(float);
+}
+
+/* Stored bytes of the grids section for these counts. */
+static uint64_t grid_section_bytes(const uint32_t *n)
+{
+    return (uint64_t)n[7] * rec_bytes(SEC_GRID) + (uint64_t)n[8] * 24 +
+           (uint64_t)n[6] * n[8] * n[2] * 8;
 }
 
 static uint64_t persist_bytes(const uint32_t *n)
 {
-    size_t sz[8];
+    size_t sz[LPV_NARRAYS];
     uint64_t b = 0;
     array_sizes(n, sz);
-    for (int i = 0; i < 8; i++)
+    for (int i = 0; i < LPV_NARRAYS; i++)
         b += arena_need(sz[i], 0);
     return b;
 }
@@ -373,11 +405,13 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
         return lux_diag_set(d, LUX_ECRC, 0, "header", "header checksum mismatch");
 
     const uint32_t *n = h->counts;
-    static const uint32_t maxc[7] = {LPV_MAX_SURF, LPV_MAX_CACHES, LPV_MAX_LUM,
-                                     LPV_MAX_VIEWS, LPV_MAX_VERTS, LPV_MAX_TRIS, 3};
-    static const char *const cname[7] = {"surfaces", "caches", "luminaires", "views",
-                                         "vertices", "triangles", "channels"};
-    for (int i = 0; i < 7; i++)
+    static const uint32_t maxc[LPV_NCOUNTS] = {LPV_MAX_SURF, LPV_MAX_CACHES, LPV_MAX_LUM,
+                                               LPV_MAX_VIEWS, LPV_MAX_VERTS, LPV_MAX_TRIS, 3,
+                                               LPV_MAX_GRIDS, LPV_MAX_GPOINTS};
+    static const char *const cname[LPV_NCOUNTS] = {"surfaces", "caches", "luminaires",
+                                                   "views", "vertices", "triangles",
+                                                   "channels", "grids", "grid points"};
+    for (int i = 0; i < LPV_NCOUNTS; i++)
         if (n[i] > maxc[i])
             return lux_diag_set(d, LUX_ERANGE, 0, "header", "%s count %u exceeds the limit %u",
                                 cname[i], n[i], maxc[i]);
@@ -386,15 +420,19 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
     if ((uint64_t)n[1] * n[6] * n[2] > ((uint64_t)1 << 32))
         return lux_diag_set(d, LUX_ERANGE, 0, "header", "S of %u x %u is too large",
                             n[1] * n[6], n[2]);
+    if ((uint64_t)n[8] * n[6] * n[2] > ((uint64_t)1 << 32) || (n[7] == 0) != (n[8] == 0))
+        return lux_diag_set(d, LUX_ERANGE, 0, "header", "%u grids of %u points: bad counts",
+                            n[7], n[8]);
 
     /* Expected sizes: fixed-record sections must match count x record size exactly. */
-    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1};
+    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, -1};
     uint64_t end = LPV_HEADER_BYTES, scratch = 0;
     for (int i = 0; i < LPV_NSECT; i++) {
         const lpv_sect *s = &h->sect[i];
-        uint64_t want = (i == SEC_META) ? rec_bytes(i)
-                        : (i == SEC_S)  ? 0
-                                        : (uint64_t)n[cidx[i]] * rec_bytes(i);
+        uint64_t want = (i == SEC_META)   ? rec_bytes(i)
+                        : (i == SEC_S)    ? 0
+                        : (i == SEC_GRID) ? grid_section_bytes(n)
+                                          : (uint64_t)n[cidx[i]] * rec_bytes(i);
         if (i != SEC_S && s->stored != want)
             return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
                                 "stored size %llu, expected %llu for the counts in the header",
@@ -432,6 +470,8 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
         info->persist_bytes = persist_bytes(n);
         info->load_bytes = info->persist_bytes + scratch;
         info->s_stored_bytes = h->sect[SEC_S].stored;
+        info->ngrids = n[7];
+        info->ngpoints = n[8];
     }
     return LUX_OK;
 }
@@ -518,6 +558,42 @@ static lux_status check_unit(const float *n, const char *sec, uint32_t i, lux_di
     return LUX_OK;
 }
 
+/* The grids section (see io_grid): records checked to tile the points in order, unit
+ * normals, finite non-negative rows. */
+static lux_status decode_grids(lux_venue *v, lpv_io *c, const char *sn, lux_diag *d)
+{
+    uint32_t next = 0;
+    for (uint32_t k = 0; k < v->ngrids && !c->bad; k++) {
+        lux_grid *g = &v->grids[k];
+        io_grid(c, g);
+        if (c->bad)
+            break;
+        if (g->kind > LUX_GRID_VERTICAL || g->first != next || g->npoints == 0 ||
+            g->npoints > v->ngpoints - next || !(g->spacing > 0))
+            return lux_diag_set(d, LUX_ERANGE, 0, sn, "grid %u: kind %u, points %u + %u of %u",
+                                k, g->kind, g->first, g->npoints, v->ngpoints);
+        next += g->npoints;
+    }
+    if (!c->bad && next != v->ngpoints)
+        return lux_diag_set(d, LUX_ERANGE, 0, sn, "grids hold %u of %u points", next,
+                            v->ngpoints);
+    for (uint32_t k = 0; k < v->ngpoints && !c->bad; k++) {
+        io_f32v(c, &v->gp_pos[3 * (size_t)k], 3);
+        io_f32v(c, &v->gp_nrm[3 * (size_t)k], 3);
+        if (!c->bad && check_unit(&v->gp_nrm[3 * (size_t)k], sn, k, d) != LUX_OK)
+            return LUX_EFORMAT;
+    }
+    size_t ng = (size_t)v->nchannels * v->ngpoints * v->nlum;
+    float *G[2] = {v->G_direct, v->G_bounced};
+    for (int h = 0; h < 2 && !c->bad; h++)
+        for (size_t k = 0; k < ng && !c->bad; k++) {
+            io_f32(c, &G[h][k]);
+            if (!c->bad && G[h][k] < 0)
+                return lux_diag_set(d, LUX_ERANGE, 0, sn, "negative grid entry");
+        }
+    return LUX_OK;
+}
+
 static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t len,
                                  lux_diag *d)
 {
@@ -599,6 +675,12 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
                                     t[0], t[1], t[2], v->tri_surface[k]);
         }
         break;
+    case SEC_GRID: {
+        lux_status st = decode_grids(v, &c, sn, d);
+        if (st != LUX_OK)
+            return st;
+        break;
+    }
     default: break;
     }
     if (c.bad || c.pos != len)
@@ -683,10 +765,12 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
         v->ntris = n[5];
         v->nchannels = n[6];
         v->memory_budget = h.memory_budget;
-        void *p[8];
-        size_t sz[8];
+        v->ngrids = n[7];
+        v->ngpoints = n[8];
+        void *p[LPV_NARRAYS];
+        size_t sz[LPV_NARRAYS];
         array_sizes(n, sz);
-        for (int i = 0; i < 8 && s == LUX_OK; i++)
+        for (int i = 0; i < LPV_NARRAYS && s == LUX_OK; i++)
             if ((s = arena_alloc(a, sz[i], 0, &p[i])) != LUX_OK)
                 lux_diag_set(d, s, 0, "header", "no arena memory for the venue arrays");
         if (s == LUX_OK) {
@@ -698,6 +782,11 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
             v->tris = p[5];
             v->tri_surface = p[6];
             v->S = p[7];
+            v->grids = v->ngrids ? p[8] : NULL;
+            v->gp_pos = v->ngrids ? p[9] : NULL;
+            v->gp_nrm = v->ngrids ? p[10] : NULL;
+            v->G_direct = v->ngrids ? p[11] : NULL;
+            v->G_bounced = v->ngrids ? p[12] : NULL;
         }
     }
     for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++) {
@@ -798,10 +887,13 @@ done:
 /* Encode the fixed-record section i of v into a malloc'd buffer. */
 static lux_status encode_records(lux_venue *v, int i, unsigned char **out, size_t *len)
 {
-    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1};
-    uint32_t counts[6] = {v->nsurfaces, v->ncaches, v->nlum, v->nviews, v->nverts, v->ntris};
+    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, 6};
+    uint32_t counts[7] = {v->nsurfaces, v->ncaches, v->nlum, v->nviews, v->nverts, v->ntris,
+                          v->ngrids};
     size_t cnt = i == SEC_META ? 1 : counts[cidx[i]];
     size_t n = cnt * rec_bytes(i);
+    if (i == SEC_GRID)
+        n += (size_t)v->ngpoints * 24 + (size_t)v->nchannels * v->ngpoints * v->nlum * 8;
     unsigned char *b = malloc(n ? n : 1);
     if (b == NULL)
         return LUX_ENOMEM;
@@ -815,8 +907,20 @@ static lux_status encode_records(lux_venue *v, int i, unsigned char **out, size_
         case SEC_VIEW: io_view(&c, &v->views[k]); break;
         case SEC_VERT: io_f32v(&c, &v->verts[3 * k], 3); break;
         case SEC_TRI: io_tri(&c, &v->tris[3 * k], &v->tri_surface[k]); break;
+        case SEC_GRID: io_grid(&c, &v->grids[k]); break;
         default: break;
         }
+    }
+    if (i == SEC_GRID) {
+        size_t ng = (size_t)v->nchannels * v->ngpoints * v->nlum;
+        for (size_t k = 0; k < v->ngpoints; k++) {
+            io_f32v(&c, &v->gp_pos[3 * k], 3);
+            io_f32v(&c, &v->gp_nrm[3 * k], 3);
+        }
+        for (size_t k = 0; k < ng; k++)
+            io_f32(&c, &v->G_direct[k]);
+        for (size_t k = 0; k < ng; k++)
+            io_f32(&c, &v->G_bounced[k]);
     }
     *out = b;
     *len = n;
@@ -831,7 +935,9 @@ lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opt
     if (v.nchannels != 1 && v.nchannels != 3)
         return lux_diag_set(d, LUX_EINVAL, 0, "header", "channel count %u", v.nchannels);
     if (v.ncaches > LPV_MAX_CACHES || v.nlum > LPV_MAX_LUM || v.nsurfaces > LPV_MAX_SURF ||
-        v.nviews > LPV_MAX_VIEWS || v.nverts > LPV_MAX_VERTS || v.ntris > LPV_MAX_TRIS)
+        v.nviews > LPV_MAX_VIEWS || v.nverts > LPV_MAX_VERTS || v.ntris > LPV_MAX_TRIS ||
+        v.ngrids > LPV_MAX_GRIDS || v.ngpoints > LPV_MAX_GPOINTS ||
+        (v.ngrids == 0) != (v.ngpoints == 0))
         return lux_diag_set(d, LUX_ERANGE, 0, "header", "a count exceeds the format's limits");
     unsigned char *sec[LPV_NSECT] = {0};
     size_t len[LPV_NSECT] = {0};
@@ -851,7 +957,8 @@ lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opt
     memset(&h, 0, sizeof h);
     h.version = LPV_VERSION;
     h.header_bytes = LPV_HEADER_BYTES;
-    uint32_t cn[7] = {v.nsurfaces, v.ncaches, v.nlum, v.nviews, v.nverts, v.ntris, v.nchannels};
+    uint32_t cn[LPV_NCOUNTS] = {v.nsurfaces, v.ncaches, v.nlum, v.nviews, v.nverts, v.ntris,
+                                v.nchannels, v.ngrids, v.ngpoints};
     memcpy(h.counts, cn, sizeof cn);
     h.memory_budget = v.memory_budget;
     uint64_t off = LPV_HEADER_BYTES;

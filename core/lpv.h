@@ -16,7 +16,7 @@
 #include "status.h"
 #include "venue.h"
 
-#define LPV_VERSION 1
+#define LPV_VERSION 2 /* 2: the grids section and its two header counts */
 
 typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t version;
@@ -29,6 +29,7 @@ typedef struct lpv_info {       /* what the header says, before loading */
     uint64_t s_stored_bytes;    /* compressed S section as stored */
     uint32_t view_w, view_h;    /* the largest image side of any view (view_size), read
                                    from the views section; 0 when there are no views */
+    uint32_t ngrids, ngpoints;  /* calculation grids and their points (0 when none) */
 } lpv_info;
 
 /* Read and check the header, and the views section for their image sizes (so that a

@@ -1,0 +1,29 @@
+/* The light of a look on the calculation grids (venue.h: G_direct, G_bounced) and the
+ * figures a designer signs off. Photometric illuminance per point: one channel as is,
+ * three channels by Rec. 709 luma (as measure does for caches). No allocation: callers
+ * hand in the arrays. */
+#ifndef LUX_GRIDLUX_H
+#define LUX_GRIDLUX_H
+
+#include <stdint.h>
+
+#include "venue.h"
+
+typedef struct gridlux_stats {
+    uint32_t points;
+    double em, emin, emax;     /* lux: mean, minimum, maximum over the points */
+    double u0, ud;             /* Emin / Em and Emin / Emax (0 when the divisor is 0) */
+} gridlux_stats;
+
+/* Index of the grid named name, or -1. */
+int gridlux_find(const lux_venue *v, const char *name);
+
+/* Direct and bounced photometric illuminance (lux) of grid g's points for levels (size
+ * v->nlum): ed[k], eb[k] for point g->first + k, k < g->npoints. */
+void gridlux_light(const lux_venue *v, const lux_grid *g, const double *levels, double *ed,
+                   double *eb);
+
+/* Figures of e[0..n) (the total illuminance of each point). */
+void gridlux_figures(const double *e, uint32_t n, gridlux_stats *st);
+
+#endif
