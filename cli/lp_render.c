@@ -1,6 +1,6 @@
 /* luxpaint render VENUE.lpv [--look LOOK.ini] [--targets TARGETS.ini]
  *     [--view NAME | --eye X,Y,Z --target X,Y,Z [--fov DEG]] [--size WxH]
- *     [--mode lit|error|importance|caches|albedo] [--exposure EV] -o OUT.png|OUT.pfm
+ *     [--mode lit|error|importance|caches|albedo|isolux] [--exposure EV] -o OUT.png|OUT.pfm
  * A software preview through OSMesa (render/rnd.h). Without --look every luminaire is at
  * full. A .pfm output holds linear luminance in cd/m^2 (before tone mapping). */
 #include <stdio.h>
@@ -10,6 +10,8 @@
 #include "../core/tonemap.h"
 #include "../core/view.h"
 #include "../render/rnd.h"
+#include "lp_grid.h"
+#include "lp_isolux.h"
 #include "lp_rt.h"
 #include "lp_util.h"
 
@@ -20,7 +22,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: luxpaint render VENUE.lpv [--look LOOK.ini] [--targets TARGETS.ini]\n"
             "         [--view NAME | --eye X,Y,Z --target X,Y,Z [--fov DEG]] [--size WxH]\n"
-            "         [--mode lit|error|importance|caches|albedo] [--exposure EV]\n"
+            "         [--mode lit|error|importance|caches|albedo|isolux] [--exposure EV]\n"
             "         [--probe X,Y] -o OUT.png|OUT.pfm\n"
             "Renders a preview of the look (default: every luminaire at full) from a view of\n"
             "the venue (default: its first view), 1280x720 unless the view or --size says\n"
@@ -28,7 +30,9 @@ static void usage(FILE *f)
             "or a fixed exposure (--exposure EV, or the view's exposure =). OUT.pfm holds\n"
             "linear luminance in cd/m2. error and importance need --targets (its [target]\n"
             "and [caches] parts; [paint] strokes are relit by solve). --probe X,Y\n"
-            "prints the surface point, normal and luminance seen at pixel (X, Y).\n");
+            "prints the surface point, normal and luminance seen at pixel (X, Y).\n"
+            "isolux: false colour in lux bands with iso-lines, the venue's grid points\n"
+            "as dots and a legend (bands, lx, step); --probe then gives lux.\n");
 }
 
 typedef struct render_args {
@@ -95,7 +99,7 @@ static size_t render_extra(const lpv_info *in, void *u)
     return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
            2 * arena_need((in->ncaches + 1) * sizeof(float), 16) +
            arena_need(rnd_workspace_bytes(w, h, in->ncaches), 16) +
-           (q->targets ? targets_bytes(in->ncaches, in->nchannels) : 0);
+           (q->targets ? targets_bytes(in->ncaches, in->nchannels) : 0) + lp_grid_extra(in);
 }
 
 static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
@@ -251,11 +255,13 @@ int lp_cmd_render(int argc, char **argv)
     }
     double *levels;
     float *E, *err, *imp;
+    double *gbuf;
     size_t m = (size_t)v->nchannels * v->ncaches;
     if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
         arena_array(&r.a, m ? m : 1, sizeof *E, (void **)&E) != LUX_OK ||
         arena_array(&r.a, v->ncaches + 1, sizeof *err, (void **)&err) != LUX_OK ||
-        arena_array(&r.a, v->ncaches + 1, sizeof *imp, (void **)&imp) != LUX_OK) {
+        arena_array(&r.a, v->ncaches + 1, sizeof *imp, (void **)&imp) != LUX_OK ||
+        arena_array(&r.a, 2 * ((size_t)v->ngpoints + 1), sizeof *gbuf, (void **)&gbuf) != LUX_OK) {
         lprt_close(&r);
         fprintf(stderr, "%s: arena too small\n", a.venue);
         return LUX_EXIT_BUDGET;
@@ -279,13 +285,19 @@ int lp_cmd_render(int argc, char **argv)
     rc = lprt_levels(&r, a.look, 1.0, levels);
     if (rc == 0)
         lprt_light(v, levels, E);
-    if (rc == 0 && a.targets != NULL)
+    if (rc == 0 && a.targets != NULL && mode != RND_ISOLUX)
         rc = read_targets(&r, a.targets, E, err, imp);
+    if (rc == 0 && mode == RND_ISOLUX)
+        lprt_photometric(v, E, imp); /* lux per cache, interpolated as is */
     arena_seal(&r.a); /* start-up is over */
     if (rc == 0) {
         rnd_frame f = {.mode = mode, .E = E, .err = err, .importance = imp, .levels = levels,
-                       .fixed_exposure = fixed, .ev = ev};
+                       .fixed_exposure = fixed, .ev = ev, .illum = imp};
+        if (mode == RND_ISOLUX)
+            f.levels = NULL; /* markers would hide the colours they sit on */
         s = rnd_render(&R, &cam, &f, &d);
+        if (s == LUX_OK && mode == RND_ISOLUX)
+            lp_isolux_paint(&R, &cam, v, levels, gbuf);
         if (s == LUX_OK)
             s = rnd_write(&R, a.out, &d);
         if (s != LUX_OK) {

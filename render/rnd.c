@@ -172,15 +172,15 @@ static const char *fs_dots =
 
 lux_status rnd_mode_parse(const char *s, rnd_mode *m, lux_diag *d)
 {
-    static const char *names[] = {"lit", "error", "importance", "caches", "albedo"};
-    for (int i = 0; i < 5; i++) {
+    static const char *names[] = {"lit", "error", "importance", "caches", "albedo", "isolux"};
+    for (int i = 0; i < 6; i++) {
         if (strcmp(s, names[i]) == 0) {
             *m = (rnd_mode)i;
             return LUX_OK;
         }
     }
     return lux_diag_set(d, LUX_EINVAL, 0, NULL,
-                        "unknown mode '%s' (lit, error, importance, caches, albedo)", s);
+                        "unknown mode '%s' (lit, error, importance, caches, albedo, isolux)", s);
 }
 
 static size_t stage_floats_for(uint32_t ncaches)
@@ -1221,6 +1221,8 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "error mode needs targets");
     if (f->mode == RND_IMPORTANCE && f->importance == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "importance mode needs targets");
+    if (f->mode == RND_ISOLUX && f->illum == NULL)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "isolux mode needs the illuminance");
     double near;
     float vp[16];
     lux_status st = frame_begin(r, cam, vp, &near, d);
@@ -1235,7 +1237,8 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     if (st != LUX_OK)
         return st;
     r->out_att = 0;
-    r->last_tiled = (f->mode == RND_LIT || f->mode == RND_ERROR || f->mode == RND_IMPORTANCE) &&
+    r->last_tiled = (f->mode == RND_LIT || f->mode == RND_ERROR || f->mode == RND_IMPORTANCE ||
+                     f->mode == RND_ISOLUX) &&
                     bin_caches(r, cam, near);
 
     memset(&r->tm, 0, sizeof r->tm);
@@ -1266,7 +1269,8 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
         break;
     }
     case RND_IMPORTANCE:
-        stage_values(r, NULL, 1, f->importance, NULL);
+    case RND_ISOLUX: /* a scalar per cache, interpolated as is (lum = the value) */
+        stage_values(r, NULL, 1, f->mode == RND_ISOLUX ? f->illum : f->importance, NULL);
         st = shade(r, vp, RESOLVE_RAW, 2, 0, d);
         tonemap = 0;
         break;

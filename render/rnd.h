@@ -31,10 +31,12 @@ typedef enum rnd_mode {
     RND_ERROR = 1,      /* per-cache weighted target miss (cd/m^2), lit's tone mapping */
     RND_IMPORTANCE = 2, /* per-cache importance in [0, 1] as grey */
     RND_CACHES = 3,     /* surface normals as colour, cache centres as dots */
-    RND_ALBEDO = 4      /* reflectance */
+    RND_ALBEDO = 4,     /* reflectance */
+    RND_ISOLUX = 5      /* per-cache illuminance interpolated: r->lum holds lux (untone-
+                           mapped); render/isolux.h paints the false colour */
 } rnd_mode;
 
-/* Parse "lit" | "error" | "importance" | "caches" | "albedo". Errors: LUX_EINVAL. */
+/* Parse "lit" | "error" | "importance" | "caches" | "albedo" | "isolux". Errors: LUX_EINVAL. */
 lux_status rnd_mode_parse(const char *s, rnd_mode *m, lux_diag *d);
 
 typedef struct rnd_frame {
@@ -46,6 +48,7 @@ typedef struct rnd_frame {
     const double *levels;    /* (size nlum) luminaire levels for markers; NULL: none */
     int fixed_exposure;      /* 1: exposure ev; 0: Reinhard log-average key */
     double ev;
+    const float *illum;      /* (size ncaches) isolux mode: photometric illuminance, lux */
 } rnd_frame;
 
 typedef struct rnd_ctx {
