@@ -25,7 +25,7 @@ static int visible(void *ctx, double px, double py, double depth)
 }
 
 void lp_isolux_paint(rnd_ctx *r, const view_cam *cam, const lux_venue *v,
-                     const double *levels, double *gbuf)
+                     const double *levels, double *gbuf, FILE *info)
 {
     double emax = 0;
     const size_t n = (size_t)r->w * r->h;
@@ -51,6 +51,7 @@ void lp_isolux_paint(rnd_ctx *r, const view_cam *cam, const lux_venue *v,
         dots += iso_points(r->rgb, cam, v, g, ed, &s, visible, &vc);
     }
     iso_legend(r->rgb, r->w, r->h, &s, "illuminance, lx");
-    printf("isolux_step_lux %g\nisolux_bands %d\nisolux_max_lux %.6g\ngrid_dots %u\n", s.step,
+    if (info != NULL)
+        fprintf(info, "isolux_step_lux %g\nisolux_bands %d\nisolux_max_lux %.6g\ngrid_dots %u\n", s.step,
            s.nbands, emax, dots);
 }

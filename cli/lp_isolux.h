@@ -4,11 +4,14 @@
 #ifndef LUX_LP_ISOLUX_H
 #define LUX_LP_ISOLUX_H
 
+#include <stdio.h>
+
 #include "../render/isolux.h"
 #include "../render/rnd.h"
 
-/* gbuf: 2 * (v->ngpoints + 1) doubles of scratch. Prints the scale's key lines. */
+/* gbuf: 2 * (v->ngpoints + 1) doubles of scratch. Prints the scale's key lines on info
+ * (NULL: silent). */
 void lp_isolux_paint(rnd_ctx *r, const view_cam *cam, const lux_venue *v,
-                     const double *levels, double *gbuf);
+                     const double *levels, double *gbuf, FILE *info);
 
 #endif

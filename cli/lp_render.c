@@ -297,7 +297,7 @@ int lp_cmd_render(int argc, char **argv)
             f.levels = NULL; /* markers would hide the colours they sit on */
         s = rnd_render(&R, &cam, &f, &d);
         if (s == LUX_OK && mode == RND_ISOLUX)
-            lp_isolux_paint(&R, &cam, v, levels, gbuf);
+            lp_isolux_paint(&R, &cam, v, levels, gbuf, stdout);
         if (s == LUX_OK)
             s = rnd_write(&R, a.out, &d);
         if (s != LUX_OK) {

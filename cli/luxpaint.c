@@ -30,6 +30,8 @@ typedef int (*lp_cmd_fn)(int argc, char **argv);
       "a simulated Modbus dimmer rack")                                                 \
     X(plan, "VENUE.lpv --look LOOK.ini -o PLAN.csv [--png PLAN.png]",                  \
       "the fixtures a look uses")                                                      \
+    X(report, "VENUE.lpv --look LOOK.ini -o DIR/ [--solve-out SOLVE.txt]",             \
+      "an HTML page with the schedule, grid figures and iso-lux plans")               \
     X(demo, "VENUE.lpv --targets TARGETS.ini [--out DIR] [--stroke X,Y,R,L ...]",       \
       "the runtime half of the demo job (make demo bakes first)")
 

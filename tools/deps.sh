@@ -8,6 +8,8 @@ what=${1:-all}
 
 host_pkgs="build-essential pkg-config libembree-dev libassimp-dev libosmesa6-dev libmodbus-dev \
 libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll"   # mbpoll: tests/it_rack.sh reads the rack
+# tests/it_report.sh opens the report in headless Chromium through Selenium
+host_pkgs="$host_pkgs chromium chromium-driver python3-selenium"
 arm_pkgs="gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user libmodbus-dev:arm64 \
 libinih-dev:arm64 libpng-dev:arm64 libzstd-dev:arm64 zlib1g-dev:arm64 libosmesa6-dev:arm64 \
 libc6:arm64"

@@ -1,0 +1,485 @@
+/* luxpaint report VENUE.lpv --look LOOK.ini -o DIR/ [--solve-out SOLVE.txt]: one
+ * self-contained HTML page (DIR/index.html: inline style, no script, nothing fetched from
+ * elsewhere) and its PNGs (an iso-lux view per venue view, an iso-lux plan per grid) for a
+ * client or a sign-off: the venue, the luminaire schedule, each grid's figures (written
+ * exactly as `measure --grid` prints them: cli/lp_grid.h), the targets met and missed as
+ * the solve reported them, and the bake's settings with its recorded errors. Every figure
+ * sits in an element with a data-key attribute so tools (and tests) can read it back. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "../core/afile.h"
+#include "../render/isolux.h"
+#include "../render/rnd.h"
+#include "lp_grid.h"
+#include "lp_isolux.h"
+#include "lp_rt.h"
+#include "lp_util.h"
+
+#define REPORT_W 960u   /* iso-lux views */
+#define REPORT_H 540u
+#define PLAN_W 720u     /* grid plans */
+#define PLAN_H 400u
+#define REPORT_VIEWS 8  /* views shown at most */
+#define SOLVE_LINE 512
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: luxpaint report VENUE.lpv --look LOOK.ini -o DIR/ [--solve-out SOLVE.txt]\n"
+               "Writes DIR/index.html, one self-contained page with its PNGs beside it: the\n"
+               "venue, the luminaire schedule, each calculation grid's figures (as measure\n"
+               "--grid prints them) and iso-lux plan, an iso-lux picture of each view, the\n"
+               "targets met and missed (the constraint lines of `luxpaint solve`'s output,\n"
+               "saved to SOLVE.txt) and the bake's settings with its recorded errors.\n");
+}
+
+static size_t report_extra(const lpv_info *in, void *u)
+{
+    (void)u;
+    size_t m = (size_t)in->nchannels * in->ncaches;
+    return lp_grid_extra(in) + arena_need(m * sizeof(float), 16) +
+           arena_need((in->ncaches + 1) * sizeof(float), 16) +
+           arena_need(rnd_workspace_bytes(REPORT_W, REPORT_H, in->ncaches), 16) +
+           arena_need((size_t)PLAN_W * PLAN_H * 8, 16) +
+           arena_need(png_scratch_bytes(PLAN_W) + 64, 16);
+}
+
+/* Text with HTML's five special characters escaped. */
+static void esc(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        switch (*s) {
+        case '<': fputs("&lt;", f); break;
+        case '>': fputs("&gt;", f); break;
+        case '&': fputs("&amp;", f); break;
+        case '"': fputs("&quot;", f); break;
+        case '\'': fputs("&#39;", f); break;
+        default: fputc(*s, f);
+        }
+    }
+}
+
+/* A file name for a grid or view: letters, digits, '-' and '_' kept, the rest '_'. */
+static void safe_name(char *out, size_t cap, const char *prefix, uint32_t k, const char *name)
+{
+    int n = snprintf(out, cap, "%s%u-", prefix, k);
+    for (const char *s = name; *s && n >= 0 && (size_t)n + 5 < cap; s++, n++) {
+        char c = *s;
+        int ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                 c == '-' || c == '_';
+        out[n] = ok ? c : '_';
+    }
+    snprintf(out + n, cap - (size_t)n, ".png");
+}
+
+static const char *type_name(uint32_t t)
+{
+    static const char *names[] = {"isotropic", "lambertian", "spot", "area", "ies"};
+    return t < 5 ? names[t] : "?";
+}
+
+/* The photometry file of a luminaire. The .lpv records of this build do not carry it
+ * (issue 18 appends lux_luminaire.phot_file): after that merge, return l->phot_file. */
+static const char *phot_file(const lux_luminaire *l)
+{
+    (void)l;
+    return "";
+}
+
+typedef struct report {
+    lprt *r;
+    const char *dir, *look, *solve_out;
+    double *levels, *ed, *eb, *e;
+    float *E, *illum;
+    uint8_t *rgb, *mask;
+    float *lux;
+    png_scratch png;
+    rnd_ctx R;
+    int have_gl;
+    char views[REPORT_VIEWS][96];
+    int nviews;
+} report;
+
+static void head(FILE *f, const lux_venue *v)
+{
+    fprintf(f, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>");
+    esc(f, v->name);
+    fprintf(f, " - lighting report</title>\n<style>\n"
+               "body{font:14px/1.4 sans-serif;margin:2em;color:#222;max-width:1100px}\n"
+               "h1{font-size:1.6em}h2{border-bottom:1px solid #999;margin-top:2em}\n"
+               "table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #bbb;"
+               "padding:3px 8px;text-align:left}td.n{text-align:right;font-variant-numeric:"
+               "tabular-nums}\nimg{max-width:100%%;border:1px solid #ccc}.hook{color:#a40;"
+               "font-style:italic}.miss{color:#b00;font-weight:bold}.met{color:#070}\n"
+               "</style></head><body>\n");
+}
+
+static void kv(FILE *f, const char *label, const char *key, const char *val)
+{
+    fprintf(f, "<tr><th>%s</th><td class=\"n\" data-key=\"%s\">", label, key);
+    esc(f, val);
+    fprintf(f, "</td></tr>\n");
+}
+
+static void venue_section(FILE *f, const report *rp)
+{
+    const lux_venue *v = &rp->r->v;
+    char b[64];
+    fprintf(f, "<h1 id=\"venue\">");
+    esc(f, v->name);
+    fprintf(f, "</h1>\n<p>Venue file <code>");
+    esc(f, rp->r->path);
+    fprintf(f, "</code>, look <code>");
+    esc(f, rp->look);
+    fprintf(f, "</code>; luxpaint %s. Illuminance in lux (lm/m&sup2;), lengths in metres."
+               "</p>\n<table id=\"venue-counts\">\n", LUX_VERSION);
+    static const char *axes = "xyz";
+    snprintf(b, sizeof b, "%c", axes[v->up < 3 ? v->up : 1]);
+    kv(f, "vertical axis", "up", b);
+    uint32_t c[7] = {v->nsurfaces, v->ncaches, v->nlum, v->nviews, v->ntris, v->ngrids,
+                     v->ngpoints};
+    static const char *lab[7] = {"surfaces", "caches", "luminaires", "views", "triangles",
+                                 "grids", "grid points"};
+    static const char *key[7] = {"surfaces", "caches", "luminaires", "views", "triangles",
+                                 "grids", "grid_points"};
+    for (int k = 0; k < 7; k++) {
+        snprintf(b, sizeof b, "%u", c[k]);
+        kv(f, lab[k], key[k], b);
+    }
+    fprintf(f, "</table>\n");
+    for (int k = 0; k < rp->nviews; k++) {
+        fprintf(f, "<figure><img src=\"%s\" alt=\"iso-lux view %d\" data-png=\"%s\">"
+                   "<figcaption>Iso-lux view %d of %u (surfaces in lux bands, grid points "
+                   "as dots)</figcaption></figure>\n", rp->views[k], k + 1, rp->views[k],
+                k + 1, v->nviews);
+    }
+}
+
+static void schedule_section(FILE *f, const report *rp)
+{
+    const lux_venue *v = &rp->r->v;
+    double watts = 0, watts_used = 0;
+    uint32_t used = 0;
+    fprintf(f, "<h2 id=\"schedule\">Luminaire schedule</h2>\n<table id=\"schedule-table\">\n"
+               "<tr><th>#</th><th>name</th><th>type</th><th>photometry</th><th>file</th>"
+               "<th>position x, y, z (m)</th><th>aim (unit direction)</th><th>level</th>"
+               "<th>unit / register</th><th>power (W)</th></tr>\n");
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        const lux_luminaire *l = &v->lum[j];
+        const double lv = rp->levels[j];
+        fprintf(f, "<tr data-luminaire=\"");
+        esc(f, l->name);
+        fprintf(f, "\"><td class=\"n\">%u</td><td>", j + 1);
+        esc(f, l->name);
+        fprintf(f, "</td><td>%s</td><td>%.6g cd peak, %.6g lm", type_name(l->type),
+                (double)l->peak_cd, (double)l->flux_lm);
+        if (l->type == LUX_LUM_SPOT)
+            fprintf(f, ", beam %.3g&deg; field %.3g&deg;", (double)l->beam_deg,
+                    (double)l->field_deg);
+        if (l->type == LUX_LUM_AREA)
+            fprintf(f, ", %.3g x %.3g m", (double)l->size[0], (double)l->size[1]);
+        fprintf(f, "</td><td>");
+        const char *pf = phot_file(l);
+        if (pf[0])
+            esc(f, pf);
+        else
+            fprintf(f, "%s", l->type == LUX_LUM_IES ? "<span class=\"hook\">not recorded in "
+                                                      "this .lpv</span>" : "&ndash;");
+        fprintf(f, "</td><td class=\"n\">%.4g, %.4g, %.4g</td><td class=\"n\">%.3f, %.3f, "
+                   "%.3f</td><td class=\"n\" data-key=\"level\">%.6g</td>",
+                (double)l->pos[0], (double)l->pos[1], (double)l->pos[2], (double)l->aim[0],
+                (double)l->aim[1], (double)l->aim[2], lv);
+        fprintf(f, "<td>unit %u, register %u (scale %u)%s</td>", l->unit_id, l->reg, l->scale,
+                l->candidate_set >= 0 ? ", candidate" : "");
+        if (l->watts > 0)
+            fprintf(f, "<td class=\"n\">%.6g</td></tr>\n", (double)l->watts);
+        else
+            fprintf(f, "<td>&ndash;</td></tr>\n");
+        watts += l->watts;
+        if (lv > 0) {
+            used++;
+            watts_used += l->watts;
+        }
+    }
+    fprintf(f, "</table>\n<p>%u of %u luminaires on in this look", used, v->nlum);
+    if (watts > 0)
+        fprintf(f, "; rated power of those on <span data-key=\"watts_on\">%.6g</span> W of "
+                   "%.6g W installed", watts_used, watts);
+    fprintf(f, ". Levels are light-output fractions of full.</p>\n");
+}
+
+/* Figures of grid k for the look into rp->ed/eb/e; returns them in st. */
+static void grid_light(report *rp, uint32_t k, gridlux_stats *st)
+{
+    const lux_venue *v = &rp->r->v;
+    const lux_grid *g = &v->grids[k];
+    gridlux_light(v, g, rp->levels, rp->ed, rp->eb);
+    for (uint32_t q = 0; q < g->npoints; q++)
+        rp->e[q] = rp->ed[q] + rp->eb[q];
+    gridlux_figures(rp->e, g->npoints, st);
+}
+
+static int grids_section(FILE *f, report *rp)
+{
+    const lux_venue *v = &rp->r->v;
+    static const char *kinds[] = {"horizontal plane", "surface", "vertical"};
+    fprintf(f, "<h2 id=\"grids\">Calculation grids</h2>\n");
+    if (v->ngrids == 0)
+        fprintf(f, "<p>The venue has no [grid] sections.</p>\n");
+    for (uint32_t k = 0; k < v->ngrids; k++) {
+        const lux_grid *g = &v->grids[k];
+        gridlux_stats st;
+        grid_light(rp, k, &st);
+        fprintf(f, "<section class=\"grid\" data-grid=\"");
+        esc(f, g->name);
+        fprintf(f, "\"><h3>Grid ");
+        esc(f, g->name);
+        fprintf(f, "</h3>\n<table>\n<tr><th>kind</th><td>%s</td></tr>\n"
+                   "<tr><th>spacing (m)</th><td class=\"n\">%.6g</td></tr>\n",
+                g->kind < 3 ? kinds[g->kind] : "?", (double)g->spacing);
+        fprintf(f, "<tr><th>points</th><td class=\"n\" data-key=\"points\">%u</td></tr>\n",
+                st.points);
+        const double val[5] = {st.em, st.emin, st.emax, st.u0, st.ud};
+        static const char *key[5] = {"em_lux", "emin_lux", "emax_lux", "u0", "ud"};
+        static const char *lab[5] = {"E<sub>m</sub> (lx)", "E<sub>min</sub> (lx)",
+                                     "E<sub>max</sub> (lx)", "U<sub>0</sub> = E<sub>min</sub>"
+                                     "/E<sub>m</sub>", "U<sub>d</sub> = E<sub>min</sub>/"
+                                     "E<sub>max</sub>"};
+        for (int q = 0; q < 5; q++)
+            fprintf(f, "<tr><th>%s</th><td class=\"n\" data-key=\"%s\">" LP_GRID_FMT
+                       "</td></tr>\n", lab[q], key[q], val[q]);
+        fprintf(f, "</table>\n");
+        char png[160], path[1200], title[160];
+        safe_name(png, sizeof png, "grid", k + 1, g->name);
+        snprintf(path, sizeof path, "%s/%s", rp->dir, png);
+        snprintf(title, sizeof title, "grid %.60s: Em %.4g lx, Emin %.4g lx, U0 %.3g", g->name,
+                 st.em, st.emin, st.u0);
+        iso_scale s;
+        iso_scale_auto(&s, st.emax);
+        iso_plan(rp->rgb, PLAN_W, PLAN_H, rp->lux, rp->mask, v, g, rp->e, &s, title);
+        lux_diag d = {0};
+        lux_status ps = png_write_rgb(path, PLAN_W, PLAN_H, rp->rgb, &rp->png, &d);
+        if (ps != LUX_OK)
+            return lprt_fail(path, &d, ps);
+        fprintf(f, "<figure><img src=\"%s\" alt=\"iso-lux plan of grid ", png);
+        esc(f, g->name);
+        fprintf(f, "\" data-png=\"%s\"><figcaption>Iso-lux plan (%s; bands of %g lx)"
+                   "</figcaption></figure>\n</section>\n", png,
+                g->kind == LUX_GRID_VERTICAL ? "along the band, up" : "seen from above",
+                s.step);
+    }
+    return 0;
+}
+
+/* The targets, as `luxpaint solve` reported them (its stdout saved to a file). */
+static int targets_section(FILE *f, const report *rp)
+{
+    fprintf(f, "<h2 id=\"targets\">Targets</h2>\n");
+    if (rp->solve_out == NULL) {
+        fprintf(f, "<p class=\"hook\" id=\"targets-hook\">Targets not evaluated here: give "
+                   "--solve-out SOLVE.txt (the output of <code>luxpaint solve</code> with the "
+                   "grid targets of TARGETS.ini) to list the targets met and missed.</p>\n");
+        return 0;
+    }
+    FILE *in = fopen(rp->solve_out, "r");
+    if (in == NULL) {
+        fprintf(stderr, "%s: cannot open: %s\n", rp->solve_out, strerror(errno));
+        return LUX_EXIT_INPUT;
+    }
+    char line[SOLVE_LINE];
+    int rows = 0, met_known = 0;
+    fprintf(f, "<table id=\"targets-table\">\n");
+    while (fgets(line, sizeof line, in) != NULL) {
+        line[strcspn(line, "\r\n")] = '\0';
+        static const char *keys[] = {"constraints ", "constraints_met ", "constraints_missed ",
+                                     "constraint_worst_miss_lux ", "objective ", "residual_norm "};
+        for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++) {
+            size_t n = strlen(keys[k]);
+            if (strncmp(line, keys[k], n) != 0)
+                continue;
+            char key[40];
+            snprintf(key, sizeof key, "%.*s", (int)(n - 1), keys[k]);
+            int met = k == 1;
+            met_known |= met;
+            fprintf(f, "<tr><th>%s</th><td class=\"n%s\" data-key=\"%s\">", key,
+                    met ? (strcmp(line + n, "yes") == 0 ? " met" : " miss") : "", key);
+            esc(f, line + n);
+            fprintf(f, "</td></tr>\n");
+            rows++;
+        }
+        if (strncmp(line, "constraint_missed ", 18) == 0) {
+            fprintf(f, "<tr><th class=\"miss\">missed</th><td data-key=\"constraint_missed\">");
+            esc(f, line + 18);
+            fprintf(f, "</td></tr>\n");
+            rows++;
+        }
+    }
+    fclose(in);
+    fprintf(f, "</table>\n");
+    if (rows == 0 || !met_known)
+        fprintf(f, "<p class=\"hook\">%s holds no grid-constraint lines (constraints_met): "
+                   "the solve had no grid targets, or this luxpaint's solve does not report "
+                   "them yet.</p>\n", rows == 0 ? "The solve output" : "It");
+    return 0;
+}
+
+static void bake_section(FILE *f, const lux_venue *v)
+{
+    const lux_bake_info *b = &v->bake;
+    char s[LUX_TEXT_MAX + 32];
+    fprintf(f, "<h2 id=\"bake\">Bake settings and recorded errors</h2>\n<table id=\"bake-table\">\n");
+    snprintf(s, sizeof s, "%u", b->channels), kv(f, "channels", "channels", s);
+    snprintf(s, sizeof s, "%u", b->bounces), kv(f, "bounces", "bounces", s);
+    snprintf(s, sizeof s, "%.6g", (double)b->last_bounce_energy);
+    kv(f, "energy of the last bounce (fraction)", "last_bounce_energy", s);
+    snprintf(s, sizeof s, "%.6g", (double)b->spacing), kv(f, "cache spacing (m)", "spacing", s);
+    snprintf(s, sizeof s, "%u", b->rays), kv(f, "gather rays per cache", "rays", s);
+    snprintf(s, sizeof s, "%u", b->seed), kv(f, "seed", "seed", s);
+    snprintf(s, sizeof s, "%.6g", (double)b->s_error);
+    kv(f, "compression error of S (worst cache)", "s_error", s);
+    snprintf(s, sizeof s, "%.6g", (double)b->s_drop), kv(f, "drop threshold", "s_drop", s);
+    snprintf(s, sizeof s, "%.6g", (double)b->bake_seconds), kv(f, "bake time (s)", "bake_seconds", s);
+    kv(f, "what was simulated, and why", "reasons", b->reasons[0] ? b->reasons : "(none recorded)");
+    fprintf(f, "</table>\n<p>Grid rows are stored exact (plain floats): their figures carry "
+               "no compression error; their bounced part carries the caches' interpolation "
+               "and the gather's sampling.</p>\n");
+}
+
+/* An iso-lux picture of each view (up to REPORT_VIEWS). */
+static int view_pngs(report *rp)
+{
+    const lux_venue *v = &rp->r->v;
+    if (!rp->have_gl)
+        return 0;
+    lprt_light(v, rp->levels, rp->E);
+    lprt_photometric(v, rp->E, rp->illum);
+    for (uint32_t k = 0; k < v->nviews && k < REPORT_VIEWS; k++) {
+        view_cam cam;
+        lux_diag d = {0};
+        lux_status s = view_of(&cam, v, &v->views[k], REPORT_W, REPORT_H, &d);
+        rnd_frame fr = {.mode = RND_ISOLUX, .illum = rp->illum};
+        if (s == LUX_OK)
+            s = rnd_render(&rp->R, &cam, &fr, &d);
+        if (s != LUX_OK) {
+            fprintf(stderr, "luxpaint report: view %s: %s\n", v->views[k].name, d.msg);
+            return lux_exit_code(s);
+        }
+        lp_isolux_paint(&rp->R, &cam, v, rp->levels, rp->ed, NULL);
+        char path[1200];
+        safe_name(rp->views[rp->nviews], sizeof rp->views[0], "view", k + 1, v->views[k].name);
+        snprintf(path, sizeof path, "%s/%s", rp->dir, rp->views[rp->nviews]);
+        s = rnd_write(&rp->R, path, &d);
+        if (s != LUX_OK)
+            return lprt_fail(path, &d, s);
+        rp->nviews++;
+    }
+    return 0;
+}
+
+static int write_page(report *rp)
+{
+    char path[1200], tmp[AFILE_TMP_MAX];
+    snprintf(path, sizeof path, "%s/index.html", rp->dir);
+    int rc = view_pngs(rp);
+    if (rc != 0)
+        return rc;
+    FILE *f = afile_open(path, tmp);
+    if (f == NULL) {
+        fprintf(stderr, "%s: cannot create: %s\n", path, strerror(errno));
+        return LUX_EXIT_DEVICE;
+    }
+    const lux_venue *v = &rp->r->v;
+    head(f, v);
+    venue_section(f, rp);
+    schedule_section(f, rp);
+    rc = grids_section(f, rp);
+    if (rc == 0)
+        rc = targets_section(f, rp);
+    if (rc == 0)
+        bake_section(f, v);
+    fprintf(f, "</body></html>\n");
+    if (rc != 0) {
+        afile_discard(f, tmp);
+        return rc;
+    }
+    if (afile_commit(f, !ferror(f), tmp, path) != 0) {
+        fprintf(stderr, "%s: write failed: %s\n", path, strerror(errno));
+        return LUX_EXIT_DEVICE;
+    }
+    printf("report %s\nviews %d\ngrids %u\nluminaires %u\npngs %d\n", path, rp->nviews,
+           v->ngrids, v->nlum, rp->nviews + (int)v->ngrids);
+    return 0;
+}
+
+int lp_cmd_report(int argc, char **argv)
+{
+    report rp;
+    memset(&rp, 0, sizeof rp);
+    const char *venue = NULL, *out = NULL;
+    const lp_opt opts[] = {{"--look", .value = &rp.look}, {"-o", .value = &out},
+                           {"--solve-out", .value = &rp.solve_out}};
+    int rc = lp_args("report", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
+    if (rc >= 0)
+        return rc;
+    if (venue == NULL || rp.look == NULL || out == NULL)
+        return lp_usage_error(usage);
+    char dir[1024];
+    snprintf(dir, sizeof dir, "%s", out);
+    for (size_t n = strlen(dir); n > 1 && dir[n - 1] == '/'; n--)
+        dir[n - 1] = '\0';
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "%s: cannot create the folder: %s\n", dir, strerror(errno));
+        return LUX_EXIT_DEVICE;
+    }
+    rp.dir = dir;
+    lprt r;
+    if ((rc = lprt_open(&r, venue, report_extra, NULL)) != 0)
+        return rc;
+    rp.r = &r;
+    const lux_venue *v = &r.v;
+    size_t np = (size_t)v->ngpoints + 1, m = (size_t)v->nchannels * v->ncaches;
+    void *rmem = NULL, *pmem = NULL;
+    size_t rb = rnd_workspace_bytes(REPORT_W, REPORT_H, v->ncaches);
+    size_t pb = png_scratch_bytes(PLAN_W) + 64;
+    if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof(double), (void **)&rp.levels) != LUX_OK ||
+        arena_array(&r.a, 3 * np, sizeof(double), (void **)&rp.ed) != LUX_OK ||
+        arena_array(&r.a, m ? m : 1, sizeof(float), (void **)&rp.E) != LUX_OK ||
+        arena_array(&r.a, v->ncaches + 1, sizeof(float), (void **)&rp.illum) != LUX_OK ||
+        arena_array(&r.a, (size_t)PLAN_W * PLAN_H, 8, (void **)&rp.lux) != LUX_OK ||
+        lprt_block(&r, pb, &pmem) != 0 || (v->nviews > 0 && lprt_block(&r, rb, &rmem) != 0)) {
+        fprintf(stderr, "%s: the arena has no room for the report\n", venue);
+        lprt_close(&r);
+        return LUX_EXIT_BUDGET;
+    }
+    rp.eb = rp.ed + np;
+    rp.e = rp.eb + np;
+    rp.rgb = (uint8_t *)(rp.lux + (size_t)PLAN_W * PLAN_H);
+    rp.mask = rp.rgb + 3 * (size_t)PLAN_W * PLAN_H;
+    lux_diag d = {0};
+    rp.png.base = pmem;
+    rp.png.cap = pb;
+    rp.png.used = 0;
+    if (v->nviews > 0) {
+        lux_status s = rnd_open(&rp.R, REPORT_W, REPORT_H, v->ncaches, rmem, rb, &d);
+        if (s == LUX_OK)
+            s = rnd_set_venue(&rp.R, v, &d);
+        if (s != LUX_OK) {
+            rnd_close(&rp.R);
+            lprt_close(&r);
+            fprintf(stderr, "luxpaint report: %s\n", d.msg);
+            return lux_exit_code(s);
+        }
+        rp.have_gl = 1;
+    }
+    rc = lprt_levels(&r, rp.look, 0.0, rp.levels);
+    arena_seal(&r.a); /* start-up is over */
+    if (rc == 0)
+        rc = write_page(&rp);
+    if (rp.have_gl)
+        rnd_close(&rp.R);
+    lprt_close(&r);
+    return rc;
+}
