@@ -173,7 +173,11 @@ def blackbox():
             reg += 1
     ini += ("[view stage]\neye = 0, 2.6, 7.6\ntarget = 0, 1.2, -3\nfov = 50\nsize = 1280x720\n\n"
             "[view plan]\neye = 0, 6.9, 0.5\ntarget = 0, 0, 0\nfov = 90\nsize = 720x720\n\n"
-            "[view cyc]\neye = 0, 1.7, 2\ntarget = 0, 3, -7.5\nfov = 60\n")
+            "[view cyc]\neye = 0, 1.7, 2\ntarget = 0, 3, -7.5\nfov = 60\n\n")
+    # calculation grids: the stage floor, and performers' faces seen from the house
+    ini += ("[grid stage]\nplane = -6,-7 6,3\nheight = 0\nspacing = 0.5\n\n"
+            "[grid performers]\nvertical = -4,-2 4,-2\nheight = 1.2..1.8\n"
+            "facing = 0, 1.7, 8\nspacing = 0.5\n")
     write(d, "venue.ini", ini)
     write(d, "patch.ini",
           "; Patch override example: the cyc cells moved to a second rack (unit 2).\n"
@@ -295,7 +299,9 @@ def meeting():
         ini += lum_block("PANEL%d" % (i + 1), "area", (x, 2.79, z), (x, 0.0, z), reg,
                          size=(0.6, 0.6), luminance=3000, across=(1, 0, 0))
         reg += 1
-    ini += "[view door]\neye = 3.2, 1.6, 2.2\ntarget = 0, 0.8, 0\nfov = 65\n"
+    ini += "[view door]\neye = 3.2, 1.6, 2.2\ntarget = 0, 0.8, 0\nfov = 65\n\n"
+    # EN 12464-1 work plane: 0.75 m above the floor, 0.5 m in from the walls
+    ini += "[grid workplane]\nplane = -3,-2 3,2\nheight = 0.75\nspacing = 0.25\n"
     write(d, "venue.ini", ini)
     write(d, "patch.ini", "; Patch override example: the panels on a DALI gateway (unit 3).\n" +
           "".join("[luminaire PANEL%d]\nunit_id = 3\nregister = %d\n\n" % (i + 1, 100 + i)
