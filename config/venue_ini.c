@@ -46,6 +46,7 @@ typedef struct parser {
     int view_line[256];           /* header line of each [view] (0 past 256) */
     int finishing_set;            /* finish_luminaire runs on a [candidates] prototype */
     int cand_hdr[256], ncand_hdr; /* header lines of [candidates] (empty ones get no keys) */
+    int grid_hdr[256], ngrid_hdr; /* header lines of [grid] (likewise) */
     /* reader state */
     FILE *f;
     const char *text;
@@ -74,6 +75,8 @@ static void check_header(parser *p, const char *h)
         if (strlen(kinds[i]) == n && strncmp(h, kinds[i], n) == 0) {
             if (i == 6 && p->ncand_hdr < 256)
                 p->cand_hdr[p->ncand_hdr++] = p->line;
+            if (i == 7 && p->ngrid_hdr < 256)
+                p->grid_hdr[p->ngrid_hdr++] = p->line;
             return;
         }
     char name[64];
@@ -721,6 +724,14 @@ static lux_status finish(parser *p)
         p->finishing_set = 0;
         if (s != LUX_OK)
             return s;
+    }
+    for (int h = 0; h < p->ngrid_hdr; h++) { /* a header inih never reported */
+        int seen = 0;
+        for (int i = 0; i < c->ngrids; i++)
+            seen |= c->grids[i].line == p->grid_hdr[h];
+        if (!seen)
+            return lux_diag_set(p->d, LUX_EINVAL, p->grid_hdr[h], NULL,
+                                "[grid] section without keys: give plane, surface or vertical");
     }
     for (int i = 0; i < c->ngrids; i++) {
         lux_status s = grid_finish(&c->grids[i], p->d);

@@ -76,6 +76,18 @@ TEST(isotropic_over_black_work_plane)
     CHECK_REL(st.em, sum / 48, 0.005);
     CHECK_REL(st.emin, lo, 0.005);
     CHECK_REL(st.u0, lo / (sum / 48), 0.005);
+
+    /* receivers cast no shadow and reflect nothing: the caches' S is the same without them */
+    put("nogrid.ini", "[venue]\nmodel = black.obj\n[luminaire L]\ntype = isotropic\n"
+                      "position = 0.3, 3, -0.2\nintensity = 1000\n");
+    bake_result r2;
+    if (bake("nogrid.ini", 0.5, 64, &r2, NULL) == LUX_OK && r2.v.ncaches == r.v.ncaches) {
+        CHECK_EQ_INT(r2.v.ngrids, 0);
+        CHECK(memcmp(r2.v.S, r.v.S, (size_t)r.v.ncaches * sizeof(float)) == 0);
+    } else {
+        CHECK(0);
+    }
+    bake_result_free(&r2);
     bake_result_free(&r);
 }
 
@@ -233,6 +245,9 @@ TEST(bad_grids_name_their_line)
         {"surface = nosuch\n", 7, "neither a material"},
         {"vertical = 0.5,0 1.5,0\nheight = 1..2\nfacing = 1, 5, 0\nspacing = 1\n", 7,
          "straight above"},
+        {"[material black]\nreflectance = 0\n", 7, "without keys"},
+        {"plane = 1,1 2,2\nheight = 1\n[grid g]\nplane = 1,1 2,2\nheight = 1\n", 10,
+         "given twice"},
     };
     char obj[2048];
     put("scene.mtl", "newmtl black\nKd 0 0 0\n");
