@@ -354,8 +354,8 @@ typedef struct gctx {
     const grid_points *gp;
     const float *tri_n;       /* (size 3*ntris) unit geometric normals */
     const interp_grid *ig;
-    const float *vals;        /* [cache][ch*nlum + j] final cache light */
-    uint32_t nlum, nch, np;
+    const float *S;           /* the caches' final light, venue layout */
+    uint32_t nlum, nch, np, nc;
     int rays, area_samples;
     uint32_t seed;
     float eps;
@@ -390,17 +390,28 @@ static void point_direct(gctx *x, uint32_t i, uint64_t *rays)
     }
 }
 
-/* acc (size nch*nlum) = mean over rays of rho_hit * E(hit). */
-static void point_bounced(gctx *x, uint32_t i, double *acc, double *tmp, uint64_t *lost)
+/* Per-thread scratch of the gather: a sparse row over the caches. */
+typedef struct gscratch {
+    float *acc;        /* (size nc*nch) weight of each cache, per channel */
+    uint32_t *touched; /* (size nc) caches with a weight */
+    uint8_t *mark;     /* (size nc) */
+    uint32_t ntouched;
+} gscratch;
+
+enum { GRID_MAXW = 256 }; /* caches one hit may interpolate */
+
+/* The row of the gather at point i: acc[c*nch + ch] = mean over rays of rho_hit[ch] *
+ * w_norm(hit, c), the same operator as a row of the caches' T; then Gb = row * S. */
+static void point_bounced(gctx *x, uint32_t i, gscratch *g, uint64_t *lost)
 {
     const float *pf = &x->gp->pos[3 * (size_t)i], *nf = &x->gp->nrm[3 * (size_t)i];
-    const uint32_t nv = x->nch * x->nlum;
+    const uint32_t nch = x->nch;
     double n[3] = {nf[0], nf[1], nf[2]}, t[3], bt[3];
     geom_basis(n, t, bt);
     float org[3] = {pf[0] + x->eps * nf[0], pf[1] + x->eps * nf[1], pf[2] + x->eps * nf[2]};
     bake_rng rng = rng_stream(x->seed ^ GRID_STREAM, i);
     double off1 = rng_uniform(&rng), off2 = rng_uniform(&rng), invn = 1.0 / x->rays;
-    memset(acc, 0, nv * sizeof *acc);
+    g->ntouched = 0;
     for (int r = 0; r < x->rays; r++) {
         /* the caches' stratification: a randomly shifted Fibonacci lattice */
         double u1 = (r + 0.5) * invn + off1, u2 = r * 0.6180339887498949 + off2;
@@ -420,35 +431,67 @@ static void point_bounced(gctx *x, uint32_t i, double *acc, double *tmp, uint64_
             hx[k] = org[k] + th * dir[k];
             hn[k] = side * tn[k];
         }
-        if (!(interp_at(x->ig, hx, hn, x->vals, (int)nv, (int)nv, tmp) > 0)) {
+        uint32_t wi[GRID_MAXW];
+        double wv[GRID_MAXW], wsum = 0;
+        uint32_t nw = interp_weights(x->ig, hx, hn, wi, wv, GRID_MAXW, &wsum);
+        if (nw > GRID_MAXW)
+            nw = GRID_MAXW;
+        if (!(wsum > 0)) {
             double dist;
-            uint32_t c = interp_nearest(x->ig, hx, &dist); /* outside every kernel */
-            if (c == UINT32_MAX) {
+            wi[0] = interp_nearest(x->ig, hx, &dist); /* outside every kernel */
+            if (wi[0] == UINT32_MAX) {
                 (*lost)++;
                 continue;
             }
-            for (uint32_t q = 0; q < nv; q++)
-                tmp[q] = x->vals[(size_t)c * nv + q];
+            wv[0] = wsum = 1;
+            nw = 1;
         }
-        for (uint32_t c = 0; c < x->nch; c++) {
-            const double f = (x->nch == 1 ? (double)rho[0] : (double)rho[c]) * invn;
-            for (uint32_t j = 0; j < x->nlum; j++)
-                acc[c * x->nlum + j] += f * tmp[c * x->nlum + j];
+        for (uint32_t q = 0; q < nw; q++) {
+            uint32_t c = wi[q];
+            if (!g->mark[c]) {
+                g->mark[c] = 1;
+                g->touched[g->ntouched++] = c;
+            }
+            double f = wv[q] / wsum * invn;
+            for (uint32_t ch = 0; ch < nch; ch++)
+                g->acc[(size_t)c * nch + ch] += (float)(f * (nch == 1 ? rho[0] : rho[ch]));
         }
+    }
+    /* Gb(ch, i, j) = sum over touched caches of the row times S(ch, c, j) */
+    const size_t mg = (size_t)nch * x->np, m = (size_t)nch * x->nc;
+    for (uint32_t j = 0; j < x->nlum; j++)
+        for (uint32_t ch = 0; ch < nch; ch++) {
+            const float *col = &x->S[j * m + (size_t)ch * x->nc];
+            double sum = 0;
+            for (uint32_t q = 0; q < g->ntouched; q++) {
+                uint32_t c = g->touched[q];
+                sum += (double)g->acc[(size_t)c * nch + ch] * col[c];
+            }
+            x->Gb[j * mg + (size_t)ch * x->np + i] = (float)sum;
+        }
+    for (uint32_t q = 0; q < g->ntouched; q++) { /* leave the scratch clean */
+        uint32_t c = g->touched[q];
+        g->mark[c] = 0;
+        for (uint32_t ch = 0; ch < nch; ch++)
+            g->acc[(size_t)c * nch + ch] = 0;
     }
 }
 
 static void *grid_worker(void *arg)
 {
     gctx *x = arg;
-    const uint32_t nv = x->nch * x->nlum;
-    double *acc = malloc(2 * (size_t)nv * sizeof *acc);
-    if (acc == NULL) {
-        atomic_store(&x->oom, 1);
-        return NULL;
+    gscratch g = {NULL, NULL, NULL, 0};
+    if (x->ig != NULL) {
+        g.acc = calloc((size_t)x->nc * x->nch + 1, sizeof *g.acc);
+        g.touched = malloc(((size_t)x->nc + 1) * sizeof *g.touched);
+        g.mark = calloc((size_t)x->nc + 1, 1);
+        if (g.acc == NULL || g.touched == NULL || g.mark == NULL) {
+            free(g.acc); free(g.touched); free(g.mark);
+            atomic_store(&x->oom, 1);
+            return NULL;
+        }
     }
     uint64_t rays = 0, lost = 0;
-    const size_t mg = (size_t)x->nch * x->np;
     for (;;) {
         uint32_t b = atomic_fetch_add(&x->next, 16);
         if (b >= x->np)
@@ -456,33 +499,16 @@ static void *grid_worker(void *arg)
         uint32_t e = b + 16 < x->np ? b + 16 : x->np;
         for (uint32_t i = b; i < e; i++) {
             point_direct(x, i, &rays);
-            if (x->ig == NULL)
-                continue;
-            point_bounced(x, i, acc, acc + nv, &lost);
-            for (uint32_t c = 0; c < x->nch; c++)
-                for (uint32_t j = 0; j < x->nlum; j++)
-                    x->Gb[j * mg + (size_t)c * x->np + i] = (float)acc[c * x->nlum + j];
+            if (x->ig != NULL)
+                point_bounced(x, i, &g, &lost);
         }
     }
-    free(acc);
+    free(g.acc);
+    free(g.touched);
+    free(g.mark);
     atomic_fetch_add(&x->occl, rays);
     atomic_fetch_add(&x->lost, lost);
     return NULL;
-}
-
-/* Per-cache rows of the final light: vals[i][c*nlum + j] = S(c*nc + i, j); the
- * reflectance-weighted gather needs every luminaire's value at one cache together. */
-static float *cache_rows(const float *S, uint32_t nc, uint32_t nch, uint32_t nlum)
-{
-    const size_t nv = (size_t)nch * nlum, m = (size_t)nch * nc;
-    float *v = malloc((size_t)nc * nv * sizeof *v + 1);
-    if (v == NULL)
-        return NULL;
-    for (uint32_t j = 0; j < nlum; j++)
-        for (uint32_t c = 0; c < nch; c++)
-            for (uint32_t i = 0; i < nc; i++)
-                v[(size_t)i * nv + (size_t)c * nlum + j] = S[j * m + (size_t)c * nc + i];
-    return v;
 }
 
 lux_status grids_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
@@ -513,7 +539,6 @@ lux_status grids_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
     *Gd = calloc(ng, sizeof **Gd);
     *Gb = calloc(ng, sizeof **Gb);
     float *tri_n = malloc((size_t)m->ntris * 3 * sizeof *tri_n + 1);
-    float *vals = cs->n ? cache_rows(S, cs->n, nch, nlum) : NULL;
     size_t gb = cs->n ? interp_grid_bytes(cs->c, cs->n) : 0;
     void *gmem = gb ? malloc(gb) : NULL;
     interp_grid ig;
@@ -522,7 +547,7 @@ lux_status grids_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
         for (int k = 0; k < 3; k++)
             black &= !(m->surfaces[s].rho[k] > 0);
     lux_status s = LUX_OK;
-    if (*Gd == NULL || *Gb == NULL || tri_n == NULL || (cs->n && (vals == NULL || gmem == NULL)))
+    if (*Gd == NULL || *Gb == NULL || tri_n == NULL || (cs->n && gmem == NULL))
         s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the grid rows");
     if (s == LUX_OK && gmem && interp_grid_build(&ig, cs->c, cs->n, gmem, gb) != LUX_OK)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "grids: cannot index the caches");
@@ -536,7 +561,8 @@ lux_status grids_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
                 tri_n[3 * (size_t)t + (size_t)k] = (float)n[k];
         }
         x.tri_n = tri_n;
-        x.vals = vals;
+        x.S = S;
+        x.nc = cs->n;
         x.ig = gmem && !black ? &ig : NULL; /* black room: nothing bounces */
         x.Gd = *Gd;
         x.Gb = *Gb;
@@ -555,7 +581,6 @@ lux_status grids_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
             s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the grid gather");
     }
     free(tri_n);
-    free(vals);
     free(gmem);
     st->occlusion_rays = atomic_load(&x.occl);
     st->gather_rays = x.ig ? (uint64_t)gp->n * (uint64_t)o->rays : 0;

@@ -268,3 +268,28 @@ int interp_covered(const interp_grid *g, const float x[3])
         }
     return 0;
 }
+
+uint32_t interp_weights(const interp_grid *g, const float x[3], const float nx[3],
+                        uint32_t *idx, double *w, uint32_t cap, double *wsum)
+{
+    uint32_t lo[3], hi[3], n = 0;
+    *wsum = 0.0;
+    if (!neighbourhood(g, x, lo, hi))
+        return 0;
+    for (uint32_t iz = lo[2]; iz <= hi[2]; iz++)
+        for (uint32_t iy = lo[1]; iy <= hi[1]; iy++) {
+            uint32_t row = (iz * g->dim[1] + iy) * g->dim[0];
+            for (uint32_t j = g->start[row + lo[0]]; j < g->start[row + hi[0] + 1]; j++) {
+                double wt = interp_weight(&g->caches[g->items[j]], x, nx);
+                if (wt <= 0.0)
+                    continue;
+                if (n < cap) {
+                    idx[n] = g->items[j];
+                    w[n] = wt;
+                    *wsum += wt;
+                }
+                n++;
+            }
+        }
+    return n;
+}

@@ -43,6 +43,13 @@ lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t n
 double interp_at(const interp_grid *g, const float x[3], const float nx[3],
                  const float *values, int stride, int nvals, double *out);
 
+/* The caches reaching x (normal nx) and their weights, not normalised: the first cap of
+ * them into idx and w (caller's arrays), their weight sum into *wsum. Returns how many
+ * reach x (more than cap means some were left out of idx, w and *wsum). For gathers that
+ * want the weights themselves (bake/grids.c), so one pass serves every luminaire. */
+uint32_t interp_weights(const interp_grid *g, const float x[3], const float nx[3],
+                        uint32_t *idx, double *w, uint32_t cap, double *wsum);
+
 /* Distance from x to the nearest cache centre, and that cache's index (lowest index on a
  * tie). Only caches within g->cell of x are considered: returns UINT32_MAX (and *dist =
  * INFINITY) when there are none that close. */
