@@ -86,6 +86,24 @@ set -- $w
 awk -v w="$1" 'BEGIN { exit !(w <= 0.005) }' && ok || bad "wall: worst row error $1 > 0.5 %"
 [ "$2" = 0 ] && ok || bad "wall: $2 points off the band"
 
+# CIE 171 test case through the command line: 10 000 lm at the centre of a closed 4 m
+# cube of reflectance 0.5; the floor grid's Em is the floor's mean, Phi/A / (1 - rho) =
+# 208.33 lx, within 1 %
+printf 'newmtl grey\nKd 0.5 0.5 0.5\n' >"$T/cube.mtl"
+{ echo "mtllib cube.mtl"; echo "usemtl grey"
+  for y in 0 4; do for p in "-2 -2" "2 -2" "2 2" "-2 2"; do
+    set -- $p; echo "v $1 $y $2"; done; done
+  printf 'f 1 2 3\nf 1 3 4\nf 5 7 6\nf 5 8 7\nf 1 5 6\nf 1 6 2\nf 2 6 7\nf 2 7 3\n'
+  printf 'f 3 7 8\nf 3 8 4\nf 4 8 5\nf 4 5 1\n'; } >"$T/cube.obj"
+printf '[venue]\nmodel = cube.obj\n[material grey]\nreflectance = 0.5\n[luminaire BULB]\ntype = isotropic\nposition = 0, 2, 0\nflux = 10000\n[grid floor]\nplane = -2,-2 2,2\nheight = 0\nspacing = 0.2\n' >"$T/cube.ini"
+if "$LUXBAKE" "$T/cube.ini" -o "$T/cube.lpv" --rays 256 --spacing 0.4 >"$T/cube.out" 2>&1; then
+  expect_exit 0 $LUXPAINT measure "$T/cube.lpv" --look "$T/full.ini" --grid floor
+  expect_grep "^points 400$" "$out"
+  near "CIE 171 floor em_lux" "$(printf '%s\n' "$out" | sed -n 's/^em_lux //p')" 208.3333 0.01
+else
+  bad "luxbake cube: $(tail -n 3 "$T/cube.out")"
+fi
+
 # bad input
 expect_exit 2 $LUXPAINT measure "$T/room.lpv" --look "$T/full.ini" --grid nosuch
 expect_grep "no grid named 'nosuch'" "$out"
