@@ -325,9 +325,10 @@ int lp_cmd_render(int argc, char **argv)
                     rc = LUX_EXIT_INPUT;
                 } else if (rnd_probe(&R, px, py, pp, pn)) {
                     printf("probe_point %.7g,%.7g,%.7g\nprobe_normal %.7g,%.7g,%.7g\n"
-                           "probe_luminance_cdm2 %.6g\n",
+                           "%s %.6g\n",
                            (double)pp[0], (double)pp[1], (double)pp[2], (double)pn[0],
                            (double)pn[1], (double)pn[2],
+                           mode == RND_ISOLUX ? "probe_illuminance_lux" : "probe_luminance_cdm2",
                            (double)R.lum[(size_t)py * cam.w + px]);
                 } else {
                     printf("probe_point none\n");

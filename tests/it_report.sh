@@ -68,6 +68,14 @@ if grep -q "skipped" "$T/check.out" && ! grep -q "^[1-9][0-9]* passed" "$T/check
   skip it_report "$(grep skipped: "$T/check.out")"
 fi
 
+# render --mode isolux on its own: the scale lines, the grid dots, lux at a probed pixel
+expect_exit 0 $LUXPAINT render "$T/room.lpv" --look "$T/look.ini" --mode isolux --probe 240,200 \
+  -o "$T/iso.png"
+expect_grep "^isolux_step_lux [0-9.]+$" "$out"
+expect_grep "^grid_dots [1-9][0-9]*$" "$out"
+expect_grep "^probe_illuminance_lux [0-9.e+-]+$" "$out"
+[ -s "$T/iso.png" ] && ok || bad "render --mode isolux wrote no PNG"
+
 # the targets from a solve's output
 printf 'objective 1.5\nconstraints 2\nconstraints_met no\nconstraints_missed 1\nconstraint_missed DESK point 3 min 300 got 250 miss_lux 50\n' >"$T/solve.txt"
 expect_exit 0 $LUXPAINT report "$T/room.lpv" --look "$T/look.ini" -o "$T/rep2" --solve-out "$T/solve.txt"
