@@ -89,6 +89,13 @@ static const char *phot_file(const lux_luminaire *l)
     return "";
 }
 
+/* The patch column: Modbus unit and register. Issue 18 appends DMX universe/address to
+ * lux_luminaire: after that merge, print "universe U, address A" when l->universe > 0. */
+static void patch_text(FILE *f, const lux_luminaire *l)
+{
+    fprintf(f, "unit %u, register %u (scale %u)", l->unit_id, l->reg, l->scale);
+}
+
 typedef struct report {
     lprt *r;
     const char *dir, *look, *solve_out;
@@ -192,8 +199,9 @@ static void schedule_section(FILE *f, const report *rp)
                    "%.3f</td><td class=\"n\" data-key=\"level\">%.6g</td>",
                 (double)l->pos[0], (double)l->pos[1], (double)l->pos[2], (double)l->aim[0],
                 (double)l->aim[1], (double)l->aim[2], lv);
-        fprintf(f, "<td>unit %u, register %u (scale %u)%s</td>", l->unit_id, l->reg, l->scale,
-                l->candidate_set >= 0 ? ", candidate" : "");
+        fprintf(f, "<td>");
+        patch_text(f, l);
+        fprintf(f, "%s</td>", l->candidate_set >= 0 ? ", candidate" : "");
         if (l->watts > 0)
             fprintf(f, "<td class=\"n\">%.6g</td></tr>\n", (double)l->watts);
         else

@@ -348,5 +348,26 @@ void iso_plan(uint8_t *rgb, uint32_t w, uint32_t h, float *lux, uint8_t *mask,
             memcpy(rgb + 3 * ((size_t)cy * w + (size_t)cx), line_rgb, 3);
     }
     iso_text(rgb, w, h, m, 8, title, fg, 1);
+    /* a scale bar of a round length and the axes, under the plan */
+    double bar = pow(10.0, floor(log10(0.25 * (hi[0] - lo[0]))));
+    if (bar * 5 <= 0.25 * (hi[0] - lo[0]))
+        bar *= 5;
+    else if (bar * 2 <= 0.25 * (hi[0] - lo[0]))
+        bar *= 2;
+    int by = py0 + ph + 8, bl = (int)(bar * sc);
+    if (by + 12 < (int)h && bl > 2) {
+        fill(rgb, w, h, px0, by, px0 + bl, by + 3, fg);
+        fill(rgb, w, h, px0, by - 3, px0 + 1, by + 6, fg);
+        fill(rgb, w, h, px0 + bl - 1, by - 3, px0 + bl, by + 6, fg);
+        char lab[96];
+        static const char axn[3] = {'x', 'y', 'z'};
+        if (g->kind == LUX_GRID_VERTICAL)
+            snprintf(lab, sizeof lab, "%g m   (along the band, %c up)", bar, axn[ax[2]]);
+        else if (ax[1] == ax[2])
+            snprintf(lab, sizeof lab, "%g m   (%c right, %c up)", bar, axn[ax[0]], axn[ax[1]]);
+        else
+            snprintf(lab, sizeof lab, "%g m   (%c right, %c down)", bar, axn[ax[0]], axn[ax[1]]);
+        iso_text(rgb, w, h, px0 + bl + 8, by - 2, lab, fg, 1);
+    }
     iso_legend(rgb, w, h, s, "illuminance, lx");
 }
