@@ -323,6 +323,68 @@ TEST(missing_file)
     CHECK(lpv_probe("/nonexistent/venue.lpv", &info, &d) == LUX_ENOENT);
 }
 
+/* The grids section: two grids round-trip exactly (plain floats); records that do not
+ * tile the points in order, a normal that is not unit and a negative row are refused
+ * with the section named. */
+TEST(grids_section)
+{
+    lux_venue v, w;
+    make_venue(&v);
+    enum { NP = 5 };
+    static lux_grid g[2];
+    static float pos[3 * NP], nrm[3 * NP], gd[NCH * NP * NL], gb[NCH * NP * NL];
+    memset(g, 0, sizeof g);
+    snprintf(g[0].name, sizeof g[0].name, "desk");
+    g[0].kind = LUX_GRID_PLANE, g[0].first = 0, g[0].npoints = 3, g[0].spacing = 0.5f;
+    snprintf(g[1].name, sizeof g[1].name, "faces");
+    g[1].kind = LUX_GRID_VERTICAL, g[1].first = 3, g[1].npoints = 2, g[1].spacing = 0.25f;
+    for (int k = 0; k < NP; k++) {
+        pos[3 * k] = 0.1f * (float)k, pos[3 * k + 1] = 0.75f, pos[3 * k + 2] = -0.3f;
+        nrm[3 * k + 1] = 1.0f;
+    }
+    for (int k = 0; k < NCH * NP * NL; k++) {
+        gd[k] = (float)(300.0 * urand());
+        gb[k] = (float)(40.0 * urand());
+    }
+    v.ngrids = 2, v.grids = g, v.ngpoints = NP, v.gp_pos = pos, v.gp_nrm = nrm;
+    v.G_direct = gd, v.G_bounced = gb;
+    tmp_path("grids");
+    lux_diag d = {0};
+    CHECK(lpv_write(path, &v, NULL, NULL, &d) == LUX_OK);
+    lux_arena a;
+    CHECK(load(path, &w, &d, &a) == LUX_OK);
+    CHECK_EQ_INT(w.ngrids, 2);
+    CHECK_EQ_INT(w.ngpoints, NP);
+    if (w.ngrids == 2) {
+        CHECK(memcmp(w.grids, g, sizeof g) == 0);
+        CHECK(memcmp(w.gp_pos, pos, sizeof pos) == 0);
+        CHECK(memcmp(w.gp_nrm, nrm, sizeof nrm) == 0);
+        CHECK(memcmp(w.G_direct, gd, sizeof gd) == 0);
+        CHECK(memcmp(w.G_bounced, gb, sizeof gb) == 0);
+    }
+    for (int bad = 0; bad < 3; bad++) {
+        lux_grid gg[2];
+        memcpy(gg, g, sizeof gg);
+        float n2[3 * NP], b2[NCH * NP * NL];
+        memcpy(n2, nrm, sizeof n2);
+        memcpy(b2, gb, sizeof b2);
+        if (bad == 0)
+            gg[1].first = 2; /* overlaps the first grid */
+        if (bad == 1)
+            n2[4] = 0.5f;
+        if (bad == 2)
+            b2[7] = -1.0f;
+        v.grids = gg, v.gp_nrm = n2, v.G_bounced = b2;
+        CHECK(lpv_write(path, &v, NULL, NULL, &d) == LUX_OK);
+        memset(&d, 0, sizeof d);
+        lux_status st = load(path, &w, &d, &a);
+        CHECK(st == (bad == 1 ? LUX_EFORMAT : LUX_ERANGE));
+        CHECK(strcmp(d.section, "grids") == 0);
+        CHECK_EQ_INT(w.ngrids, 0); /* a refused load leaves nothing */
+    }
+    unlink(path);
+}
+
 int main(void)
 {
     RUN(round_trip);
@@ -331,5 +393,6 @@ int main(void)
     RUN(hostile_counts_with_valid_header_crc);
     RUN(small_arena_fails_cleanly);
     RUN(missing_file);
+    RUN(grids_section);
     return TEST_DONE();
 }
