@@ -11,8 +11,9 @@ typedef int (*lp_cmd_fn)(int argc, char **argv);
 
 #define LP_COMMANDS(X)                                                                 \
     X(info, "VENUE.lpv", "counts, memory, effects simulated, bounces used")            \
-    X(measure, "VENUE.lpv --look LOOK.ini --at X,Y,Z --normal NX,NY,NZ",               \
-      "illuminance (lux) and luminance (cd/m2) at a surface point")                    \
+    X(measure, "VENUE.lpv --look LOOK.ini --at X,Y,Z --normal NX,NY,NZ | [--grid NAME] "  \
+               "[-o GRID.csv]",                                                        \
+      "illuminance (lux) and luminance (cd/m2) at a surface point, or on grids")       \
     X(solve, "VENUE.lpv --targets TARGETS.ini -o LOOK.ini [--mu X]",                   \
       "levels that best give the painted targets")                                     \
     X(render, "VENUE.lpv [--look LOOK.ini] [--view NAME] [--mode M] -o OUT.png",       \
@@ -29,6 +30,8 @@ typedef int (*lp_cmd_fn)(int argc, char **argv);
       "a simulated Modbus dimmer rack")                                                 \
     X(plan, "VENUE.lpv --look LOOK.ini -o PLAN.csv [--png PLAN.png]",                  \
       "the fixtures a look uses")                                                      \
+    X(report, "VENUE.lpv --look LOOK.ini -o DIR/ [--solve-out SOLVE.txt]",             \
+      "an HTML page with the schedule, grid figures and iso-lux plans")               \
     X(demo, "VENUE.lpv --targets TARGETS.ini [--out DIR] [--stroke X,Y,R,L ...]",       \
       "the runtime half of the demo job (make demo bakes first)")
 
