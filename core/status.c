@@ -36,6 +36,7 @@ const char *lux_strerror(lux_status s)
     case LUX_ETIMEOUT: return "device timed out";
     case LUX_ESEALED: return "allocation after start-up";
     case LUX_EINTR: return "interrupted";
+    case LUX_EINFEAS: return "the constraints cannot all hold";
     case LUX_STATUS_COUNT: break;
     }
     return "unknown status";
@@ -49,7 +50,7 @@ int lux_exit_code(lux_status s)
         return LUX_EXIT_INPUT;
     case LUX_EIO: case LUX_EDEVICE: case LUX_ETIMEOUT: case LUX_EINTR:
         return LUX_EXIT_DEVICE;
-    case LUX_ENOMEM: case LUX_EBUDGET: case LUX_ENOCONV: case LUX_ESEALED:
+    case LUX_ENOMEM: case LUX_EBUDGET: case LUX_ENOCONV: case LUX_ESEALED: case LUX_EINFEAS:
     case LUX_STATUS_COUNT:
         break;
     }

@@ -19,6 +19,7 @@ typedef enum lux_status {
     LUX_ETIMEOUT,   /* device did not answer in time (exit 3) */
     LUX_ESEALED,    /* allocation attempted after start-up (programmer error, exit 4) */
     LUX_EINTR,      /* interrupted by the user (exit 3) */
+    LUX_EINFEAS,    /* constraints cannot all hold; best result returned (exit 4) */
     LUX_STATUS_COUNT
 } lux_status;
 
