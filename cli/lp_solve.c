@@ -9,6 +9,7 @@
 #include "../config/targets.h"
 #include "../core/engine.h"
 #include "lp_solve_fix.h"
+#include "lp_solve_grid.h"
 #include "lp_solve_paint.h"
 #include "lp_util.h"
 
@@ -65,7 +66,10 @@ static void print_quality(const lux_engine *e, const engine_result *r, double ms
     printf("quantisation_extra_error %.6g\n", r->quant_extra);
     printf("quantisation_max_lux %.6g\n", r->quant_max_lux);
     printf("solution_norm %.9g\n", r->solution_norm);
-    printf("kkt_max %.3g\n", r->nn.kkt_max);
+    if (r->constrained)
+        printf("kkt_max n/a\n"); /* the constrained solve: tests/test_lsi.c checks its KKT */
+    else
+        printf("kkt_max %.3g\n", r->nn.kkt_max);
     printf("mu %.9g\n", r->mu);
 }
 
@@ -194,7 +198,7 @@ int lp_cmd_solve(int argc, char **argv)
     engine_result r;
     double t1 = now_ms();
     s = engine_solve(&e, mu, use_history, use_base, use_base, &r);
-    if (s == LUX_OK || s == LUX_ENOCONV) { /* fixture cap and cost (cli/lp_solve_fix.h) */
+    if (s == LUX_OK || s == LUX_ENOCONV || s == LUX_EINFEAS) { /* fixture cap and cost */
         lux_status sf = lp_solve_fix_apply(&e, mu, use_history, use_base,
                                            tr.solve.has_max_fixtures ? tr.solve.max_fixtures : 0,
                                            tr.solve.has_fixture_cost ? tr.solve.fixture_cost : 0,
@@ -202,7 +206,10 @@ int lp_cmd_solve(int argc, char **argv)
         s = sf != LUX_OK ? sf : s;
     }
     double ms = now_ms() - t1;
-    if (s != LUX_OK && s != LUX_ENOCONV) {
+    if (s != LUX_OK && s != LUX_ENOCONV && s != LUX_EINFEAS) {
+        if (s == LUX_EINVAL && e.targets.ngrid > 0 && !e.has_grid)
+            fprintf(stderr, "luxpaint solve: %s: grid targets, but %s carries no grid rows "
+                            "(bake it with [grid] sections)\n", targets, venue);
         fprintf(stderr, "luxpaint solve: solver failed: %s\n", lux_strerror(s));
         rc = lux_exit_code(s);
         goto done;
@@ -214,6 +221,7 @@ int lp_cmd_solve(int argc, char **argv)
         goto done;
     }
     print_quality(&e, &r, ms);
+    lp_solve_grid_print(&e, &r);
     printf("mu_source %s\n", mu_from);
     printf("targeted_caches %u\n", e.targets.npainted);
     printf("importance_history %s\n", history_from);
@@ -231,6 +239,12 @@ int lp_cmd_solve(int argc, char **argv)
             rc = lux_exit_code(sh);
             goto done;
         }
+    }
+    if (s == LUX_EINFEAS) {
+        fprintf(stderr, "luxpaint solve: the grid constraints cannot all hold; %s is the look "
+                        "that misses them by the least (constraint_missed lines say where)\n",
+                out);
+        rc = LUX_EXIT_BUDGET;
     }
     if (s == LUX_ENOCONV) {
         fprintf(stderr, "luxpaint solve: the solver hit its iteration cap; the best levels "

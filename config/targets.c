@@ -30,6 +30,8 @@ typedef struct target_sec {
     double importance;
     int has_color;
     double color[3];
+    int has_grid;        /* grid = NAME: a target on a calculation grid */
+    tgt_grid_req greq;   /* its level and ranges */
 } target_sec;
 
 typedef struct parser {
@@ -86,13 +88,66 @@ static int surface_selected(const target_sec *tg, const lux_surface *s)
     return 0;
 }
 
+/* A [target] with grid = NAME: its level and ranges, checked, into the set. */
+static void finish_grid_target(parser *p)
+{
+    target_sec *tg = &p->tg;
+    tgt_grid_req *g = &tg->greq;
+    const char *nm = p->sec_name;
+    if (tg->nnames > 0) {
+        fail(p, LUX_EFORMAT, p->sec_line, "target '%s': give surface = or grid =, not both", nm);
+        return;
+    }
+    if (tg->kind == 2) {
+        fail(p, LUX_EFORMAT, tg->value_line,
+             "target '%s': grid points are receivers with no reflectance: use illuminance =",
+             nm);
+        return;
+    }
+    if (tg->has_color) {
+        fail(p, LUX_EFORMAT, p->sec_line,
+             "target '%s': color = applies to surfaces; grid targets are photometric", nm);
+        return;
+    }
+    g->has_level = tg->kind == 1;
+    g->level = tg->value;
+    g->importance = tg->importance;
+    if (!g->has_level && !g->has_min && !g->has_max && !g->has_uniformity) {
+        fail(p, LUX_EFORMAT, p->sec_line,
+             "target '%s': needs illuminance =, min =, max = or uniformity =", nm);
+        return;
+    }
+    if (g->has_min && g->has_max && g->min > g->max) {
+        fail(p, LUX_EINVAL, p->sec_line, "target '%s': min = %g is above max = %g", nm,
+             g->min, g->max);
+        return;
+    }
+    snprintf(g->name, sizeof g->name, "%s", nm);
+    g->line = p->sec_line;
+    if (tgt_set_grid(p->t, g) != LUX_OK) {
+        fail(p, LUX_ERANGE, p->sec_line, "target '%s': more than %d grid targets", nm,
+             TGT_GRID_REQ_MAX);
+        return;
+    }
+    p->res->ntargets++;
+}
+
 /* Check and apply the section that just ended. */
 static void finish_section(parser *p)
 {
     if (p->err != LUX_OK)
         return;
-    if (p->kind == SEC_TARGET) {
+    if (p->kind == SEC_TARGET && p->tg.has_grid) {
+        finish_grid_target(p);
+    } else if (p->kind == SEC_TARGET) {
         target_sec *tg = &p->tg;
+        tgt_grid_req *g = &tg->greq;
+        if (g->has_min || g->has_max || g->has_uniformity) {
+            fail(p, LUX_EFORMAT, p->sec_line,
+                 "target '%s': min =, max = and uniformity = apply to calculation grids "
+                 "(give grid = NAME)", p->sec_name);
+            return;
+        }
         if (tg->nnames == 0) {
             fail(p, LUX_EFORMAT, p->sec_line, "target '%s': no surface =", p->sec_name);
             return;
@@ -289,6 +344,42 @@ static int on_target(parser *p, const char *name, const char *value)
         tg->value_line = p->line;
         return 1;
     }
+    if (strcmp(name, "grid") == 0) {
+        char one[LUX_NAME_MAX];
+        if (parse_name(value, one, sizeof one) != LUX_OK || one[0] == '\0')
+            return fail(p, LUX_EINVAL, p->line, "bad grid name");
+        uint32_t gi = 0;
+        while (gi < p->v->ngrids && strcmp(p->v->grids[gi].name, one) != 0)
+            gi++;
+        if (gi == p->v->ngrids)
+            return fail(p, LUX_EINVAL, p->line,
+                        "unknown grid '%s' (venue '%s' has %u calculation grids; they come "
+                        "from [grid NAME] in venue.ini)",
+                        one, p->v->name, p->v->ngrids);
+        if (tg->has_grid)
+            return fail(p, LUX_EFORMAT, p->line, "one grid = per target");
+        tg->has_grid = 1;
+        tg->greq.grid = gi;
+        return 1;
+    }
+    if (strcmp(name, "min") == 0 || strcmp(name, "max") == 0) {
+        double x;
+        if (parse_double(value, &x) != LUX_OK || x < 0)
+            return bad_number(p, name, "a finite illuminance >= 0 (lux)");
+        if (name[1] == 'i')
+            tg->greq.has_min = 1, tg->greq.min = x;
+        else
+            tg->greq.has_max = 1, tg->greq.max = x;
+        return 1;
+    }
+    if (strcmp(name, "uniformity") == 0) {
+        double x;
+        if (parse_double(value, &x) != LUX_OK || !(x > 0 && x <= 1))
+            return bad_number(p, name, "U0 = Emin/Em in (0, 1]");
+        tg->greq.has_uniformity = 1;
+        tg->greq.uniformity = x;
+        return 1;
+    }
     if (strcmp(name, "importance") == 0) {
         double x;
         if (parse_double(value, &x) != LUX_OK || x < 0)
@@ -446,7 +537,7 @@ lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
     if (rc != 0)
         return lux_diag_set(d, LUX_EFORMAT, rc > 0 ? rc : p.line, NULL,
                             "not an INI line (expected [section] or key = value)");
-    if (t->npainted == 0)
+    if (t->npainted == 0 && t->ngrid == 0)
         return lux_diag_set(d, LUX_EINVAL, p.line > 0 ? p.line : 1, NULL,
                             "no targets: give a [target NAME] section or [caches] lines");
     return LUX_OK;

@@ -2,6 +2,10 @@
  *   [target NAME]   surface = names (materials or groups, comma-separated; the key may
  *                   repeat); illuminance = lux | luminance = cd/m^2; importance = w
  *                   (default 1); color = r, g, b (optional, linear RGB)
+ *   [target NAME]   grid = NAME (a calculation grid of the venue) with illuminance = lux
+ *                   (least-squares rows, importance = w), min = / max = lux (every
+ *                   point's photometric illuminance) and uniformity = U0 (every point at
+ *                   least U0 times the grid's mean): hard constraints of the solve
  *   [caches]        INDEX = lux [, importance]   (0-based cache index; the painting front
  *                   ends write this form)
  *   [solve]         mu = X; max_fixtures = N (parsed and stored)

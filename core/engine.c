@@ -47,9 +47,14 @@ lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
     if (extra > (1ull << 40))
         return LUX_ERANGE;
     sz->extra = extra > 0 ? need(extra) : 0;
+    if (info->ngpoints > 0) {
+        sz->grid = gsolve_bytes(info->nchannels, info->ngpoints, info->nlum);
+        if (sz->grid == 0)
+            return LUX_ERANGE;
+    }
     /* lpv_load gives its scratch back, so what follows it reuses that space: the peak
      * is the larger of loading and of the venue plus everything else */
-    uint64_t rest = sz->solver + sz->problem + sz->targets + sz->render + sz->extra;
+    uint64_t rest = sz->solver + sz->problem + sz->targets + sz->render + sz->extra + sz->grid;
     uint64_t after = info->persist_bytes + rest;
     sz->total = after > sz->load ? after : sz->load;
     if (sz->total > (uint64_t)SIZE_MAX / 2)
@@ -111,6 +116,14 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
         e->extra_bytes = (size_t)e->need.extra - 15;
         if ((s = arena_alloc(&e->arena, e->extra_bytes, 16, &e->extra)) != LUX_OK)
             goto oom;
+    }
+    if (e->need.grid > 0 && v->ngpoints > 0) {
+        if (v->ngpoints != e->info.ngpoints)
+            return lux_diag_set(d, LUX_EFORMAT, 0, "header",
+                                "grid points in the header do not match the loaded venue");
+        if ((s = gsolve_init(&e->grid, &e->arena, v)) != LUX_OK)
+            goto oom;
+        e->has_grid = 1;
     }
     arena_seal(&e->arena);
     return LUX_OK;
@@ -208,6 +221,31 @@ double engine_mu_scale(const lux_engine *e, int use_history)
     return f / e->n;
 }
 
+/* The constrained solve (core/gsolve) on the rows tgt_build_rows made; r->nn gets the
+ * figures that carry over (iterations, objective, residual, bound counts). */
+static lux_status solve_grid(lux_engine *e, double mu, engine_result *r)
+{
+    if (!e->has_grid)
+        return LUX_EINVAL;
+    lux_status s = gsolve_run(&e->grid, &e->venue, &e->targets, e->A, e->m, e->b, e->w, e->u,
+                              mu, e->x, &r->gs);
+    if (s != LUX_OK && s != LUX_ENOCONV && s != LUX_EINFEAS)
+        return s;
+    r->constrained = 1;
+    const lsi_result *l = &r->gs.lsi;
+    double xx = 0;
+    for (int j = 0; j < e->n; j++) {
+        xx += e->x[j] * e->x[j];
+        r->nn.nfree += e->x[j] > 0 && e->x[j] < e->u[j];
+        r->nn.nupper += e->x[j] >= e->u[j] && e->u[j] > 0;
+    }
+    r->nn.iterations = l->iterations + l->phase1_iterations;
+    r->nn.objective = l->objective;
+    r->nn.residual_norm = sqrt(fmax(0, l->objective - mu * xx));
+    r->nn.kkt_max = NAN; /* the LSI's optimality is its own (tests/test_lsi.c) */
+    return s;
+}
+
 lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base, int warm,
                         engine_result *r)
 {
@@ -219,11 +257,17 @@ lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base,
         return LUX_EINVAL;
     tgt_build_rows(&e->targets, use_history ? &e->history : NULL, use_base ? e->base : NULL,
                    e->b, e->w);
-    nnls_problem p = {e->m, e->n, e->A, e->m, e->b, e->w, e->u, mu};
-    nnls_options o = {0, warm ? e->x0 : NULL};
-    lux_status s = nnls_solve(e->ws, &p, &o, e->x, &r->nn);
-    if (s != LUX_OK && s != LUX_ENOCONV)
-        return s;
+    lux_status s;
+    if (e->targets.ngrid > 0) {
+        if ((s = solve_grid(e, mu, r)) != LUX_OK && s != LUX_ENOCONV && s != LUX_EINFEAS)
+            return s;
+    } else {
+        nnls_problem p = {e->m, e->n, e->A, e->m, e->b, e->w, e->u, mu};
+        nnls_options o = {0, warm ? e->x0 : NULL};
+        s = nnls_solve(e->ws, &p, &o, e->x, &r->nn);
+        if (s != LUX_OK && s != LUX_ENOCONV)
+            return s;
+    }
     /* Quality of the solver's levels, then of the levels the dimmers can give. */
     engine_light(e, e->x, e->light);
     tgt_quality_eval(&e->targets, e->light, e->b, e->w, &r->q_exact);
@@ -307,7 +351,7 @@ lux_status engine_mu_sweep(lux_engine *e, double lo, double hi, int count, int u
         double mu = hi * pow(lo / hi, t);
         engine_result r;
         lux_status s = engine_solve(e, mu, use_history, use_base, k > 0, &r);
-        if (s != LUX_OK && s != LUX_ENOCONV)
+        if (s != LUX_OK && s != LUX_ENOCONV && s != LUX_EINFEAS)
             return s;
         if (s != LUX_OK)
             worst = s;

@@ -12,6 +12,7 @@
 #include <stdint.h>
 
 #include "arena.h"
+#include "gsolve.h"
 #include "lpv.h"
 #include "nnls.h"
 #include "status.h"
@@ -48,7 +49,9 @@ typedef struct engine_sizes { /* arena bytes of each part, alignment included */
     uint64_t render;       /* renderer workspace (0 without render/ or not asked for) */
     uint64_t extra;        /* the command's own (engine_opts.extra) */
     uint64_t total;        /* max(load, persist + solver + problem + targets + render +
-                              extra) */
+                              extra + grid) */
+    uint64_t grid;         /* grid rows, constraints and the LSI workspace (core/gsolve),
+                              0 for a venue without grid points */
 } engine_sizes;
 
 typedef struct lux_engine {
@@ -75,6 +78,8 @@ typedef struct lux_engine {
     size_t render_bytes;
     void *extra;           /* (size extra_bytes) the command's reservation, or NULL */
     size_t extra_bytes;
+    gsolve grid;           /* the solve with grid targets (when the venue has grid points) */
+    int has_grid;
 } lux_engine;
 
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE
@@ -106,12 +111,17 @@ typedef struct engine_result {
     double quant_max_lux;  /* max_i |A (xq - x)|_i, lux */
     double solution_norm;  /* ||xq|| */
     uint32_t used;         /* luminaires with a non-zero register value */
+    int constrained;       /* 1: the targets name grids and the solve was core/gsolve's
+                              (nn.kkt_max is then NAN; gs holds the LSI's report) */
+    gsolve_result gs;
 } engine_result;
 
 /* Solve for the current targets (e->targets, with e->history when use_history) at mu:
  * fills e->b, e->w, e->x, e->xq, e->light. Unpainted caches aim at e->base when
- * use_base, else 0. warm: start from e->x0. Returns LUX_OK, LUX_ENOCONV (best levels and
- * result still filled), LUX_EINVAL (bad mu). Never allocates. */
+ * use_base, else 0. warm: start from e->x0. Targets on grids make it the constrained
+ * solve of core/gsolve.h (warm is then ignored). Returns LUX_OK, LUX_ENOCONV or
+ * LUX_EINFEAS (best levels and result still filled), LUX_EINVAL (bad mu, or grid targets
+ * in a venue whose grids were not reserved). Never allocates. */
 lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base, int warm,
                         engine_result *r);
 

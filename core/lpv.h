@@ -29,6 +29,9 @@ typedef struct lpv_info {       /* what the header says, before loading */
     uint64_t s_stored_bytes;    /* compressed S section as stored */
     uint32_t view_w, view_h;    /* the largest image side of any view (view_size), read
                                    from the views section; 0 when there are no views */
+    uint32_t ngrids, ngpoints;  /* calculation grids and their points (the grid section);
+                                   0 without grids. The engine sizes the grid solve
+                                   (core/gsolve) from ngpoints before loading. */
 } lpv_info;
 
 /* Read and check the header, and the views section for their image sizes (so that a

@@ -669,7 +669,7 @@ lux_status lsi_solve(lsi_workspace *ws, const lsi_problem *p, const lsi_options 
         misses(ws, x, &rr.relax, &w);
         if (g == GI_OPTIMAL) {
             /* phase 2: the best fit among looks missing by no more than t */
-            double shift = rr.relax * (1 + 4 * LSI_FEAS_TOL);
+            double shift = rr.relax; /* phase 1's look meets d - shift exactly */
             gi_start(ws, 0, shift);
             int g2 = gi_run(ws, max_iter, &rr.iterations);
             lam_ok = g2 == GI_OPTIMAL;

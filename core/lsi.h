@@ -20,7 +20,7 @@
  * A violated constraint that no step can reach (its normal in the span of the active ones
  * with no multiplier left to give) proves the set infeasible (Farkas). Then phase 1 finds
  * the smallest uniform relaxation t* >= 0 with C x >= d - t* feasible (the same method on
- * [x; t] with the weight LSI_PHASE1_WEIGHT on t^2, so t* is minimal to ~1e-10 relative),
+ * [x; t] with the weight LSI_PHASE1_WEIGHT on t^2, so t* is minimal to ~1e-11 relative),
  * and phase 2 solves the problem with d - t*: the look that misses its worst constraint by
  * the least (t*, in the units of d: lux for grid constraints), and among those the best
  * fit. When R is numerically singular (mu = 0 and luminaires that light no weighted row,
@@ -44,7 +44,7 @@
 #define LSI_DEP_TOL 1e-11        /* relative size of a step direction counted as zero */
 #define LSI_RANK_TOL 1e-9        /* |R_jj| below this times max|R_jj|: singular */
 #define LSI_MU_FLOOR 1e-8        /* floor regularisation, relative to max|R_jj| */
-#define LSI_PHASE1_WEIGHT 1e10   /* phase 1 weight on t^2, in units of ||f||^2 / max|d|^2 */
+#define LSI_PHASE1_WEIGHT 1e12   /* phase 1 weight on t^2, in units of ||f||^2 / max|d|^2 */
 #define LSI_BLOCKS_MAX 4         /* objective row blocks */
 
 typedef struct lsi_block {

@@ -85,6 +85,23 @@ void tgt_set_clear(tgt_set *t, double v)
     }
     t->npainted = 0;
     t->v = v;
+    t->ngrid = 0;
+}
+
+lux_status tgt_set_grid(tgt_set *t, const tgt_grid_req *r)
+{
+    if (t->ngrid >= TGT_GRID_REQ_MAX)
+        return LUX_ERANGE;
+    int any = r->has_level || r->has_min || r->has_max || r->has_uniformity;
+    if (!any || (r->has_level && !(isfinite(r->level) && r->level >= 0 &&
+                                   isfinite(r->importance) && r->importance >= 0)) ||
+        (r->has_min && !(isfinite(r->min) && r->min >= 0)) ||
+        (r->has_max && !(isfinite(r->max) && r->max >= 0)) ||
+        (r->has_min && r->has_max && r->min > r->max) ||
+        (r->has_uniformity && !(r->uniformity > 0 && r->uniformity <= 1)))
+        return LUX_EINVAL;
+    t->grid[t->ngrid++] = *r;
+    return LUX_OK;
 }
 
 double tgt_luminance(const double rgb[3])

@@ -22,6 +22,22 @@
 #define TGT_SNR_MIN_IMPORTANCE 0.5 /* E_SNR counts rows above this importance (thesis 5.1) */
 #define TGT_SNR_CAP 1e6        /* per-row signal-to-noise cap, so an exact row stays finite */
 
+#define TGT_GRID_REQ_MAX 32   /* [target] sections naming a grid, per targets file */
+
+/* A target on a calculation grid ([target NAME] grid = G): a level for the least squares
+ * and/or hard ranges on every point's photometric illuminance (core/gsolve.h). */
+typedef struct tgt_grid_req {
+    char name[LUX_NAME_MAX];   /* the target's name, for reports */
+    uint32_t grid;             /* index into the venue's grids */
+    int has_level;             /* illuminance = (lux): rows of the least squares */
+    double level, importance;  /* lux; weight of those rows (>= 0) */
+    int has_min, has_max;      /* min = / max = (lux): E_i >= min, E_i <= max */
+    double min, max;
+    int has_uniformity;        /* uniformity = U0: E_i >= U0 * mean(E) for every point */
+    double uniformity;         /* in (0, 1] */
+    int line;                  /* line of the section header */
+} tgt_grid_req;
+
 typedef struct tgt_set {
     uint32_t ncaches, nchannels;
     double *lux;          /* (size nchannels*ncaches) target per row, lux */
@@ -29,6 +45,8 @@ typedef struct tgt_set {
     uint8_t *painted;     /* (size ncaches) 1 when a target names the cache */
     uint32_t npainted;    /* caches with painted = 1 */
     double v;             /* importance of caches no target names */
+    uint32_t ngrid;       /* grid targets in grid[] */
+    tgt_grid_req grid[TGT_GRID_REQ_MAX];
 } tgt_set;
 
 /* Importance history kept between solves (the state file). h[c] in [v, 1]: 1 for caches
@@ -58,6 +76,10 @@ lux_status tgt_history_init(tgt_history *h, lux_arena *a, uint32_t ncaches,
 
 /* Forget every target: rows 0 lux, importance v, nothing painted. */
 void tgt_set_clear(tgt_set *t, double v);
+
+/* Append a grid target. Errors: LUX_ERANGE (TGT_GRID_REQ_MAX reached), LUX_EINVAL
+ * (values negative or not finite, min > max, uniformity outside (0, 1], nothing asked). */
+lux_status tgt_set_grid(tgt_set *t, const tgt_grid_req *r);
 
 /* Set cache c's target: illuminance e (lux, photometric) with linear RGB colour col
  * (normalised here to luminance 1; NULL = white) and importance imp. In a one-channel

@@ -347,7 +347,8 @@ TEST(quality_by_hand)
     /* two caches, one channel: targets 100 (w 1) and 50 (w 0.05, unpainted) */
     static double lux[2], imp[2];
     static uint8_t painted[2];
-    tgt_set t = {2, 1, lux, imp, painted, 1, 0.05};
+    tgt_set t = {.ncaches = 2, .nchannels = 1, .lux = lux, .importance = imp, .painted = painted,
+                 .npainted = 1, .v = 0.05};
     lux[0] = 100, imp[0] = 1, painted[0] = 1;
     lux[1] = 0, imp[1] = 0.05, painted[1] = 0;
     double b[2] = {100, 0}, w[2] = {1, 0.05}, e[2] = {98, 20};
