@@ -9,6 +9,7 @@
 #include "venue_fixture.h"
 #include "../config/targets.h"
 #include "../core/engine.h"
+#include "../core/gsolve.h"
 #include "../core/lpv.h"
 
 #if defined(__SANITIZE_ADDRESS__)
@@ -130,9 +131,68 @@ TEST(no_allocation_after_seal)
 #endif
 }
 
+/* The constrained solve with grid targets (core/gsolve + core/lsi), feasible and
+ * infeasible, over a venue in memory: its grid rows are the first caches' rows of S. */
+TEST(no_allocation_in_grid_solve)
+{
+#ifdef NOALLOC_SKIP
+    SKIP("ASan replaces malloc; this test runs natively and on aarch64");
+#else
+    enum { NP = 6, NL = 6 };
+    fx_build(&F, 8, NL, 1);
+    static float gd[NP * NL], pos[3 * NP], nrm[3 * NP];
+    static lux_grid gr = {"desk", LUX_GRID_PLANE, 0, NP, 0.5f};
+    for (int j = 0; j < NL; j++)
+        for (int i = 0; i < NP; i++)
+            gd[j * NP + i] = F.S[(size_t)j * F.v.ncaches + (size_t)i];
+    F.v.ngrids = 1, F.v.grids = &gr, F.v.ngpoints = NP;
+    F.v.gp_pos = pos, F.v.gp_nrm = nrm, F.v.G_direct = gd, F.v.G_bounced = NULL;
+    static unsigned char blk[4 << 20];
+    static double A[FX_MAX_CACHES * NL], b[FX_MAX_CACHES], w[FX_MAX_CACHES], u[NL], x[NL];
+    static char text[] = "[target f]\nsurface = floor\nilluminance = 100\n"
+                         "[target desk]\ngrid = desk\nmin = 150\nuniformity = 0.7\n";
+    static char text2[] = "[target f]\nsurface = floor\nilluminance = 100\n"
+                          "[target desk]\ngrid = desk\nmin = 100000\n";
+    lux_arena a;
+    arena_init(&a, blk, sizeof blk, 0);
+    tgt_set t;
+    gsolve g;
+    CHECK(tgt_set_init(&t, &a, F.v.ncaches, 1) == LUX_OK);
+    CHECK(gsolve_init(&g, &a, &F.v) == LUX_OK);
+    arena_seal(&a);
+    int m = (int)F.v.ncaches;
+    for (size_t i = 0; i < (size_t)m * NL; i++)
+        A[i] = (double)F.S[i];
+    for (int j = 0; j < NL; j++)
+        u[j] = 1;
+    lux_diag d;
+    cfg_targets_result tr;
+    gsolve_result r;
+    gsolve_miss ms[4];
+    double worst;
+    counting = 1;
+    calls = 0;
+    CHECK(cfg_targets_parse(text, &F.v, &t, &tr, NULL, &d) == LUX_OK);
+    tgt_build_rows(&t, NULL, NULL, b, w);
+    CHECK(gsolve_run(&g, &F.v, &t, A, m, b, w, u, 0.001, x, &r) == LUX_OK);
+    CHECK(cfg_targets_parse(text2, &F.v, &t, &tr, NULL, &d) == LUX_OK);
+    tgt_build_rows(&t, NULL, NULL, b, w);
+    CHECK(gsolve_run(&g, &F.v, &t, A, m, b, w, u, 0.001, x, &r) == LUX_EINFEAS);
+    CHECK(gsolve_misses(&g, &F.v, x, 1e-6, ms, 4, &worst) == NP);
+    long total = calls;
+    counting = 0;
+    CHECK(r.lsi.phase1_iterations > 0); /* the infeasible path really ran */
+    if (total != 0)
+        fprintf(stderr, "grid solve made %ld heap calls\n", total);
+    CHECK(total == 0);
+    fx_free(&F);
+#endif
+}
+
 int main(void)
 {
     RUN(interposition_counts);
     RUN(no_allocation_after_seal);
+    RUN(no_allocation_in_grid_solve);
     return TEST_DONE();
 }
