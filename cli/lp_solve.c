@@ -27,7 +27,10 @@ static void usage(FILE *f)
             "  --state FILE  importance history (default TARGETS.ini.state; none: off)\n"
             "  --look FILE   the current light: the starting point, and what caches no\n"
             "                target names aim at (default: darkness)\n"
-            "prints key value lines; residuals and E_SNR are of the quantised look written.\n");
+            "prints key value lines; residuals and E_SNR are of the quantised look written.\n"
+            "grid targets (min =, max =, uniformity =) are hard constraints: exit 4 when they\n"
+            "cannot all hold, with the look that misses them least written and\n"
+            "constraint_missed lines saying where and by how many lux.\n");
 }
 
 static double now_ms(void)

@@ -8,7 +8,9 @@
 #include "harness.h"
 
 #include "../config/targets.h"
+#include "../core/engine.h"
 #include "../core/gsolve.h"
+#include "../core/lpv.h"
 #include "../core/nnls.h"
 #include "venue_fixture.h"
 
@@ -72,6 +74,7 @@ static int setup(uint32_t ch)
     grids[1].kind = LUX_GRID_SURFACE;
     grids[1].first = GW * GW;
     grids[1].npoints = 1;
+    grids[1].spacing = 1;
     size_t mg = (size_t)ch * NGP;
     free(Gd), free(Gb);
     Gd = calloc(mg * NLUM, sizeof(float));
@@ -450,6 +453,51 @@ TEST(bytes_cover_init)
     }
 }
 
+/* The same through the runtime: the venue (grids included) written to a .lpv, loaded by
+ * engine_start (the grid solve sized from the header, inside the budget), solved by
+ * engine_solve: the quantised look's darkest desk point within its quantisation of 300,
+ * the infeasible case LUX_EINFEAS with every level filled. */
+TEST(engine_solve_with_grid_targets)
+{
+    if (!setup(1))
+        SKIP("arena");
+    const char *path = fx_tmp("gs.lpv");
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    lpv_write_opts wo = {0, 24, 3};
+    CHECK(lpv_write(path, &F.v, &wo, NULL, &d) == LUX_OK);
+    lux_engine e;
+    engine_opts o = {.fail_at = -1};
+    CHECK(engine_start(&e, path, &o, &d) == LUX_OK);
+    CHECK(e.has_grid == 1);
+    CHECK(e.need.grid == gsolve_bytes(1, NGP, NLUM) && e.need.grid > 0);
+    cfg_targets_result tr;
+    CHECK(cfg_targets_parse("[target floor]\nsurface = floor\nilluminance = 150\n"
+                            "[target desk]\ngrid = work\nmin = 300\n",
+                            &e.venue, &e.targets, &tr, NULL, &d) == LUX_OK);
+    engine_result r;
+    CHECK(engine_solve(&e, 0, 0, 0, 0, &r) == LUX_OK);
+    CHECK(r.constrained == 1 && isnan(r.nn.kkt_max));
+    CHECK_EQ_INT(r.gs.nconstraints, GW * GW);
+    CHECK_NEAR(darkest(e.x, NULL), 300, 1e-3); /* S stored at 24 bits: ~1e-7 relative */
+    CHECK(fabs(darkest(e.xq, NULL) - 300) <= 300 * 1e-3);
+    CHECK(cfg_targets_parse("[target floor]\nsurface = floor\nilluminance = 150\n"
+                            "[target desk]\ngrid = spot\nmin = 1e6\n",
+                            &e.venue, &e.targets, &tr, NULL, &d) == LUX_OK);
+    CHECK(engine_solve(&e, 0, 0, 0, 0, &r) == LUX_EINFEAS);
+    for (int j = 0; j < NLUM; j++)
+        CHECK_NEAR(e.xq[j], 1, 1e-9);
+    CHECK(r.gs.lsi.max_miss > 1e6 - 1000);
+    /* the grid solve counts in the budget: just below the need is refused up front */
+    engine_opts tight = {.fail_at = -1, .budget = e.need.total - 1};
+    uint64_t grid = e.need.grid;
+    engine_stop(&e);
+    CHECK(engine_start(&e, path, &tight, &d) == LUX_EBUDGET);
+    CHECK(strstr(d.msg, "needs") != NULL);
+    CHECK(grid > 0);
+    remove(path);
+}
+
 int main(void)
 {
     RUN(min_300_binds);
@@ -461,6 +509,7 @@ int main(void)
     RUN(level_target_is_least_squares);
     RUN(parse_grid_targets);
     RUN(bytes_cover_init);
+    RUN(engine_solve_with_grid_targets);
     fx_free(&F);
     free(Gd), free(Gb);
     return TEST_DONE();
