@@ -14,6 +14,7 @@
 
 #include "parse.h"
 
+#include "../core/gridlux.h"
 #include "../core/paint.h"
 
 
@@ -348,10 +349,8 @@ static int on_target(parser *p, const char *name, const char *value)
         char one[LUX_NAME_MAX];
         if (parse_name(value, one, sizeof one) != LUX_OK || one[0] == '\0')
             return fail(p, LUX_EINVAL, p->line, "bad grid name");
-        uint32_t gi = 0;
-        while (gi < p->v->ngrids && strcmp(p->v->grids[gi].name, one) != 0)
-            gi++;
-        if (gi == p->v->ngrids)
+        int gi = gridlux_find(p->v, one);
+        if (gi < 0)
             return fail(p, LUX_EINVAL, p->line,
                         "unknown grid '%s' (venue '%s' has %u calculation grids; they come "
                         "from [grid NAME] in venue.ini)",
@@ -359,7 +358,7 @@ static int on_target(parser *p, const char *name, const char *value)
         if (tg->has_grid)
             return fail(p, LUX_EFORMAT, p->line, "one grid = per target");
         tg->has_grid = 1;
-        tg->greq.grid = gi;
+        tg->greq.grid = (uint32_t)gi;
         return 1;
     }
     if (strcmp(name, "min") == 0 || strcmp(name, "max") == 0) {

@@ -8,8 +8,6 @@
 
 #define NC_PER_POINT 3 /* min, max, uniformity */
 
-static const double LUMA[3] = {0.2126, 0.7152, 0.0722}; /* as tgt_luminance */
-
 size_t gsolve_bytes(uint32_t nch, uint32_t ngp, uint32_t n)
 {
     if (ngp == 0 || n == 0)
@@ -62,10 +60,10 @@ lux_status gsolve_init(gsolve *g, lux_arena *a, const lux_venue *v)
     if (g->nch != 1)
         for (size_t j = 0; j < n; j++)
             for (uint32_t i = 0; i < g->ngp; i++) {
-                double e = 0;
+                double rgb[3];
                 for (uint32_t k = 0; k < 3; k++)
-                    e += LUMA[k] * g->Ag[j * mg + (size_t)k * g->ngp + i];
-                g->Gp[j * g->ngp + i] = e;
+                    rgb[k] = g->Ag[j * mg + (size_t)k * g->ngp + i];
+                g->Gp[j * g->ngp + i] = tgt_luminance(rgb); /* Rec. 709, as measure */
             }
     return LUX_OK;
 }

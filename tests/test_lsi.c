@@ -398,6 +398,29 @@ TEST(agrees_with_nnls_when_only_bounds)
     }
 }
 
+/* Rows split over several blocks are the same problem as one block of all of them. */
+TEST(blocks_stack)
+{
+    for (int trial = 0; trial < 40; trial++) {
+        int n = 2 + (int)(rnd() * 10), m = 3 * n, nc = (int)(rnd() * 10);
+        prob q;
+        make_problem(&q, m, n, nc, 0.01, 1, 1);
+        random_data(&q, 0.4);
+        lsi_result r1, r2;
+        CHECK(solve(&q, &r1) == LUX_OK);
+        memcpy(gx2, gx, sizeof gx);
+        int m1 = (int)(rnd() * m);
+        lsi_block bl[3] = {{m1, gA, m, gb, gw}, {m - m1, gA + m1, m, gb + m1, gw + m1},
+                           {0, NULL, 0, NULL, NULL}};
+        q.p.nblocks = 3;
+        q.p.blocks = bl;
+        CHECK(solve(&q, &r2) == LUX_OK);
+        for (int j = 0; j < n; j++)
+            CHECK_NEAR(gx[j], gx2[j], 1e-9);
+        CHECK_NEAR(r2.objective, r1.objective, 1e-9 * (1 + r1.objective));
+    }
+}
+
 /* min ||x - (0.5, 0.5)||^2, 0 <= x <= 1, x1 + x2 >= 3: the least relaxation is 1, met
  * at x = (1, 1) only. */
 TEST(infeasible_box)
@@ -442,10 +465,10 @@ TEST(infeasible_min_above_max)
     CHECK_NEAR(gx[1], 100, 1e-4);
 }
 
-/* Random infeasible sets: a feasible problem plus one constraint beyond what the box can
- * give. The look returned misses by relax; no look in the box misses by less (checked
- * on a fine sample of the segment to phase 1's point from random box points, and by
- * the bound sum(c+) u < d for the impossible row). */
+/* Random infeasible sets: random constraints that all hold at x = u, plus sum x >= sum u + 1,
+ * which no point of the box meets. Its least miss is 1, reached at x = u only (any other
+ * point of the box has sum x < sum u), where the others hold: so relax = max_miss = 1 and
+ * x = u is the closed form. */
 TEST(infeasible_random_least_violation)
 {
     for (int trial = 0; trial < 100; trial++) {
@@ -618,6 +641,7 @@ int main(void)
     RUN(kkt_random);
     RUN(brute_force_small);
     RUN(agrees_with_nnls_when_only_bounds);
+    RUN(blocks_stack);
     RUN(infeasible_box);
     RUN(infeasible_min_above_max);
     RUN(infeasible_random_least_violation);
