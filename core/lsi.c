@@ -117,6 +117,19 @@ lux_status lsi_workspace_init(lsi_workspace **out, lux_arena *a, int n, int nc)
 
 /* ---------- the reduction E = Q R, f -> (c, f2) ---------- */
 
+/* Apply I - tau [1; v][1; v]^T to the column (*top; c[0..m)). */
+static void reflect(double *restrict c, const double *restrict v, int m, double tau,
+                    double *top)
+{
+    double sum = *top;
+    for (int i = 0; i < m; i++)
+        sum += v[i] * c[i];
+    sum *= tau;
+    *top -= sum;
+    for (int i = 0; i < m; i++)
+        c[i] -= sum * v[i];
+}
+
 /* Fold the chunk's rows into T by one Householder reflection per column; each
  * reflection touches row k of T and the chunk only (T is already triangular). */
 static void fold(lsi_workspace *ws)
@@ -136,22 +149,9 @@ static void fold(lsi_workspace *ws)
         for (int i = 0; i < m; i++)
             v[i] *= sc;
         T[IX(k, k, n)] = beta;
-        for (int j = k + 1; j < n; j++) {
-            double *cj = PX(ch, j, cb), sum = T[IX(k, j, n)];
-            for (int i = 0; i < m; i++)
-                sum += v[i] * cj[i];
-            sum *= tau;
-            T[IX(k, j, n)] -= sum;
-            for (int i = 0; i < m; i++)
-                cj[i] -= sum * v[i];
-        }
-        double sum = rhs[k];
-        for (int i = 0; i < m; i++)
-            sum += v[i] * f[i];
-        sum *= tau;
-        rhs[k] -= sum;
-        for (int i = 0; i < m; i++)
-            f[i] -= sum * v[i];
+        for (int j = k + 1; j < n; j++) /* the reduction's hot loop */
+            reflect(PX(ch, j, cb), v, m, tau, &T[IX(k, j, n)]);
+        reflect(f, v, m, tau, &rhs[k]);
     }
     for (int i = 0; i < m; i++)
         ws->f2 += f[i] * f[i];
@@ -296,22 +296,32 @@ static void values(lsi_workspace *ws, const double *x)
 {
     const lsi_problem *p = ws->p;
     int n = ws->n, nc = p->nc;
-    double *s = ws->s;
+    double *restrict s = ws->s;
+    double t = ws->phase1 ? x[n] : 0;
     for (int i = 0; i < nc; i++)
-        s[i] = 0;
-    for (int j = 0; j < n; j++) {
-        const double *cj = p->C + (size_t)j * (size_t)p->ldc;
+        s[i] = t - (p->d[i] - ws->dshift);
+    /* C x four columns at a time: this is the solver's hottest loop */
+    int j = 0;
+    for (; j + 4 <= n; j += 4) {
+        const double *restrict c0 = PX(p->C, j, p->ldc), *restrict c1 = PX(p->C, j + 1, p->ldc);
+        const double *restrict c2 = PX(p->C, j + 2, p->ldc), *restrict c3 = PX(p->C, j + 3, p->ldc);
+        double x0 = x[j], x1 = x[j + 1], x2 = x[j + 2], x3 = x[j + 3];
+        if (x0 == 0 && x1 == 0 && x2 == 0 && x3 == 0)
+            continue;
+        for (int i = 0; i < nc; i++)
+            s[i] += c0[i] * x0 + c1[i] * x1 + c2[i] * x2 + c3[i] * x3;
+    }
+    for (; j < n; j++) {
+        const double *restrict cj = PX(p->C, j, p->ldc);
         double xj = x[j];
         if (xj != 0)
             for (int i = 0; i < nc; i++)
                 s[i] += cj[i] * xj;
     }
-    for (int i = 0; i < nc; i++)
-        s[i] += (ws->phase1 ? x[n] : 0) - rhs_of(ws, i);
-    for (int j = 0; j < n; j++) {
-        s[nc + j] = x[j];
-        double u = upper(p, j);
-        s[nc + n + j] = isinf(u) ? INFINITY : u - x[j];
+    for (int k = 0; k < n; k++) {
+        s[nc + k] = x[k];
+        double u = upper(p, k);
+        s[nc + n + k] = isinf(u) ? INFINITY : u - x[k];
     }
     if (ws->phase1)
         s[nc + 2 * n] = x[n];
@@ -453,7 +463,7 @@ static int most_violated(lsi_workspace *ws)
     int p = -1;
     for (int i = 0; i < ws->ncons; i++) {
         double si = ws->s[i];
-        if (ws->on[i] || !(si < -tol_of(ws, i, xn)))
+        if (!(si < 0) || ws->on[i] || !(si < -tol_of(ws, i, xn)))
             continue;
         double sc = si / norm_of(ws, i);
         if (sc < worst) {

@@ -53,6 +53,7 @@ static double e_closed(int i, const double *lv)
 
 static int setup(uint32_t ch)
 {
+    fx_free(&F); /* the previous test's S */
     fx_build(&F, 8, NLUM, ch);
     lux_venue *v = &F.v;
     /* "work": a plane 0.75 m above the floor; "spot": one point in the corner */
