@@ -17,7 +17,7 @@
 static double now_ms(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts); /* CPU time: the machine is shared */
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
 }
 
@@ -108,7 +108,7 @@ int main(int argc, char **argv)
     }
     printf("Room: %d caches, %d luminaires, work plane of %d points; arena for the grid "
            "solve %.1f MiB.\n\n", B.m, N, B.np, (double)gsolve_bytes(1, (uint32_t)np, (uint32_t)N) / 1048576);
-    printf("| solve | best ms of %d | iterations | constraints | Emin lx | Emax lx | U0 | missed |\n", R);
+    printf("| solve | best CPU ms of %d | iterations | constraints | Emin lx | Emax lx | U0 | missed |\n", R);
     printf("|---|---|---|---|---|---|---|---|\n");
     /* without range targets: core/nnls */
     double best = INFINITY;

@@ -24,3 +24,8 @@ for args in "40 64 20 3" "60 144 30 1"; do
   "$prog" $args || echo "(bench_lsi $args failed)"
   echo
 done
+echo "What the range targets cost: reducing the weighted system to its triangle R (about"
+echo "2 m n^2 flops, once per solve) and one evaluation of every constraint per active-set"
+echo "change; an infeasible set runs twice (phase 1, the least uniform miss, then the best fit"
+echo "within it). Times are CPU time of the solve call (the machine is shared)."
+echo

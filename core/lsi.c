@@ -399,18 +399,25 @@ static void drop_active(lsi_workspace *ws, int l)
     ws->q = q - 1;
 }
 
-/* dv = J^T np, z = J[:, q:] dv[q:], r = Rg^-1 dv[0:q]; returns ||dv[q:]||^2. */
-static double directions(lsi_workspace *ws, double *dn2)
+/* dv = J^T np, z = J[:, q:] dv[q:], r = Rg^-1 dv[0:q] for constraint p (np its normal);
+ * returns ||dv[q:]||^2. A bound's normal is +-e_j: dv is then +-row j of J. */
+static double directions(lsi_workspace *ws, int p, double *dn2)
 {
-    int N = ws->N, q = ws->q;
+    int N = ws->N, q = ws->q, nc = ws->p->nc, n = ws->n;
     const double *J = ws->J, *Rg = ws->Rg;
     double *dv = ws->dv, *z = ws->z, *r = ws->r, *np = ws->np;
     *dn2 = 0;
+    int row = p < nc ? -1 : p < nc + n ? p - nc : p < nc + 2 * n ? p - nc - n : n;
+    double sign = p >= nc + n && p < nc + 2 * n ? -1.0 : 1.0;
     for (int k = 0; k < N; k++) {
         const double *jk = PX(J, k, N);
         double sum = 0;
-        for (int i = 0; i < N; i++)
-            sum += jk[i] * np[i];
+        if (row >= 0) {
+            sum = sign * jk[row];
+        } else {
+            for (int i = 0; i < N; i++)
+                sum += jk[i] * np[i];
+        }
         dv[k] = sum;
         *dn2 += sum * sum;
     }
@@ -487,7 +494,7 @@ static int gi_run(lsi_workspace *ws, int max_iter, int *iters)
         for (;;) {
             if (++*iters > max_iter)
                 return GI_CAP;
-            double dn2, zz = directions(ws, &dn2);
+            double dn2, zz = directions(ws, p, &dn2);
             int kdrop = -1;
             double t1 = INFINITY;
             for (int l = 0; l < ws->q; l++)
