@@ -81,6 +81,12 @@ lux_status lp_solve_fix_apply(lux_engine *e, double mu, int use_history, int use
         printf("removed %s %.9g\n", e->venue.lum[removed[k]].name, inc[k]);
     for (int k = 0; k < fr.nremoved; k++)
         e->u[removed[k]] = 0; /* held off in the final solve */
+    /* grid ranges (core/gsolve) could switch on a fixture the selection left dark: the
+     * cap holds, so every fixture outside the selection stays off */
+    if (e->targets.ngrid > 0 && max_fixtures > 0)
+        for (int j = 0; j < n; j++)
+            if (x[j] == 0)
+                e->u[j] = 0;
     lux_status s2 = engine_solve(e, mu, use_history, use_base, 1, r);
     printf("fixtures_used %u\n", r->used);
     return s2 != LUX_OK ? s2 : s;

@@ -85,6 +85,13 @@ for k in 1 2 3 4 5; do
   expect_grep "^L$k = 1$" "$(cat "$T/l2.ini")"
 done
 
+# a fixture cap is as hard as the ranges: three fixtures cannot give the desk 300 lx
+{ cat "$T/t1.ini"; printf '[solve]\nmax_fixtures = 3\n'; } >"$T/t3.ini"
+expect_exit 4 $LUXPAINT solve "$T/room.lpv" --targets "$T/t3.ini" -o "$T/l3.ini" --state none
+expect_grep "^fixtures_used 3$" "$out"
+expect_grep "^constraints_met no$" "$out"
+[ "$(grep -c ' = 0$' "$T/l3.ini")" = 2 ] && ok || bad "the capped look lights more than 3: $(cat "$T/l3.ini")"
+
 # bad grid targets
 printf '[target d]\ngrid = desk\nmin = 500\nmax = 300\n' >"$T/bad1.ini"
 expect_exit 2 $LUXPAINT solve "$T/room.lpv" --targets "$T/bad1.ini" -o "$T/bad.ini" --state none
