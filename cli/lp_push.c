@@ -2,7 +2,9 @@
  * universes through OLA (core/push_dmx.c), one output per --to (or the venue's [output] to,
  * which may list several, blank-separated): at most one Modbus address, any number of
  * ola:U[,U...] / ola://HOST:PORT/U outputs; each DMX luminaire goes to the output listing
- * its universe. Outputs are pushed one after another, Modbus first. Everything is sized and
+ * its universe. The DMX outputs fade in step with the Modbus one (frame k of each goes out
+ * after the rack confirmed its frame k), or on their own clock when there is no Modbus
+ * output; the hold (--hold) comes after the fade. Everything is sized and
  * allocated at start-up (one arena, one libmodbus context, one OLA client per output);
  * Ctrl-C finishes the frame in flight and stops. Prints "key value" lines, then every
  * luminaire not confirmed / not sent. Exit 0 only when every output took the whole look. */
@@ -331,6 +333,23 @@ static int open_dmx(dmx_out *o, lux_arena *arena, const push_dmx_chan *all, uint
     return LUX_EXIT_OK;
 }
 
+typedef struct dmx_step { /* what the Modbus engine's frame hook needs */
+    outputs *out;
+    const double *levels;
+    const hal_clock *clk;
+    const push_dmx_opts *o;
+} dmx_step;
+
+/* push_opts.on_frame: frame k of nf of every DMX output, right after the rack's. */
+static void on_modbus_frame(void *ctx, uint32_t k, uint32_t nf)
+{
+    dmx_step *ds = ctx;
+    for (int i = 0; i < ds->out->ndmx; i++) {
+        dmx_out *o = &ds->out->dmx[i];
+        push_dmx_frame(&o->e, ds->levels, &o->link, ds->clk, ds->o, k, nf, &o->r);
+    }
+}
+
 /* Luminaires with a level but nowhere to go: no patch, or no output for their patch. */
 static void warn_unrouted(const lux_venue *v, const patch_slot *slots, const double *levels,
                           const outputs *out)
@@ -448,8 +467,21 @@ int lp_cmd_push(int argc, char **argv)
     a.o.stop = &push_stop;
 
     hal_clock clk = hal_clock_monotonic();
+    push_dmx_opts dopt;
+    push_dmx_opts_default(&dopt);
+    dopt.fade_s = a.o.fade_s;
+    dopt.tick_hz = a.o.tick_hz;
+    dopt.hold_s = a.hold_s;
+    dopt.retries = a.o.retries;
+    dopt.stop = &push_stop;
+    int64_t t0 = hal_clock_now(&clk);
+    dmx_step ds = {&out, levels, &clk, &dopt};
     if (out.mb != NULL) {
-        int64_t t0 = hal_clock_now(&clk);
+        for (int k = 0; k < out.ndmx; k++) /* in step with the rack's frames */
+            push_dmx_start(&out.dmx[k].e, levels, &out.dmx[k].link, &dopt,
+                           push_dmx_frames(&dopt), &out.dmx[k].r);
+        a.o.on_frame = out.ndmx > 0 ? on_modbus_frame : NULL;
+        a.o.on_frame_ctx = &ds;
         push_result r;
         s = push_run(&e, levels, &link, &clk, &a.o, &r);
         int64_t t1 = hal_clock_now(&clk);
@@ -458,27 +490,16 @@ int lp_cmd_push(int argc, char **argv)
         if (s != LUX_OK)
             rc = LUX_EXIT_DEVICE;
     }
-    push_dmx_opts dopt;
-    push_dmx_opts_default(&dopt);
-    dopt.fade_s = a.o.fade_s;
-    dopt.tick_hz = a.o.tick_hz;
-    dopt.hold_s = a.hold_s;
-    dopt.retries = a.o.retries;
-    dopt.stop = &push_stop;
     for (int k = 0; k < out.ndmx; k++) {
         dmx_out *o = &out.dmx[k];
-        if (push_stop) { /* Ctrl-C during an earlier output: the rest are not started */
-            fprintf(stderr, "luxpaint push: interrupted: %s not started\n", o->text);
-            rc = LUX_EXIT_DEVICE;
-            continue;
-        }
-        int64_t t0 = hal_clock_now(&clk);
-        s = push_dmx_run(&o->e, levels, &o->link, &clk, &dopt, &o->r);
+        s = out.mb != NULL ? push_dmx_finish(&o->e, levels, &o->link, &clk, &dopt, &o->r)
+                           : push_dmx_run(&o->e, levels, &o->link, &clk, &dopt, &o->r);
         int64_t t1 = hal_clock_now(&clk);
         hal_dmx_close(&o->link);
         report_dmx(o, &v, (double)(t1 - t0) / 1e6);
         if (s != LUX_OK)
             rc = LUX_EXIT_DEVICE;
+        t0 = t1;
     }
 done:
     hal_mb_destroy(&link);

@@ -320,6 +320,8 @@ lux_status push_run(push_engine *e, const double *levels, hal_mb *mb, const hal_
         if (s != LUX_OK)
             break;
         r->frames_sent++;
+        if (o->on_frame != NULL)
+            o->on_frame(o->on_frame_ctx, k, nf);
         if (k == nf)
             break;
         if (o->stop != NULL && *o->stop) {

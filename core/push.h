@@ -37,6 +37,10 @@ typedef struct push_opts {
     uint32_t backoff_max_ms;   /* cap of one back-off */
     int verify;                /* read every register back after the last frame */
     volatile sig_atomic_t *stop; /* when set: finish the frame in flight, then stop */
+    /* appended: called after frame k of nf was confirmed (NULL: none), so other outputs
+       (DMX) fade in step with this one */
+    void (*on_frame)(void *ctx, uint32_t k, uint32_t nf);
+    void *on_frame_ctx;
 } push_opts;
 
 /* Defaults: no fade, 25 Hz, 5 retries, back-off 50 ms .. 1 s, no verify, no stop flag. */

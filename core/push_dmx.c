@@ -173,6 +173,7 @@ static void make_frame(push_dmx_engine *e, const double *levels, uint32_t k, uin
 
 static int stopped(const push_dmx_opts *o) { return o->stop != NULL && *o->stop; }
 
+
 /* Sleep until t, waking for the stop flag; 1 when stopped. */
 static int wait_until(const hal_clock *clk, int64_t t, const push_dmx_opts *o)
 {
@@ -182,30 +183,84 @@ static int wait_until(const hal_clock *clk, int64_t t, const push_dmx_opts *o)
     return stopped(o);
 }
 
-lux_status push_dmx_run(push_dmx_engine *e, const double *levels, hal_dmx *x,
-                        const hal_clock *clk, const push_dmx_opts *o, push_dmx_result *r)
+uint32_t push_dmx_frames(const push_dmx_opts *o)
+{
+    double tick = o->tick_hz > 0 ? o->tick_hz : 25.0;
+    double nfd = o->fade_s > 0 ? ceil(o->fade_s * tick - 1e-9) : 1.0;
+    return nfd < 1 ? 1u : (nfd > 1e6 ? 1000000u : (uint32_t)nfd);
+}
+
+lux_status push_dmx_start(push_dmx_engine *e, const double *levels, hal_dmx *x,
+                          const push_dmx_opts *o, uint32_t nf, push_dmx_result *r)
 {
     memset(r, 0, sizeof *r);
     memset(e->sent, 0, e->nu ? e->nu : 1);
-    double tick = o->tick_hz > 0 ? o->tick_hz : 25.0;
-    double nfd = o->fade_s > 0 ? ceil(o->fade_s * tick - 1e-9) : 1.0;
-    uint32_t nf = nfd < 1 ? 1u : (nfd > 1e6 ? 1000000u : (uint32_t)nfd);
     r->frames_planned = nf;
-    lux_status s = probe(e, x, levels, o->fade_s > 0, r);
-    if (s != LUX_OK) {
+    r->status = probe(e, x, levels, o->fade_s > 0, r);
+    if (r->status != LUX_OK)
         r->unsent = e->nu;
-        r->status = s;
-        return s;
-    }
-    int64_t period = (int64_t)(1e9 / tick);
-    int64_t t0 = hal_clock_now(clk);
-    uint32_t k = 1;
-    for (; k <= nf; k++) {
-        make_frame(e, levels, k, nf);
-        if ((s = send_frame(e, x, clk, o, r)) != LUX_OK)
-            break;
+    return r->status;
+}
+
+lux_status push_dmx_frame(push_dmx_engine *e, const double *levels, hal_dmx *x,
+                          const hal_clock *clk, const push_dmx_opts *o, uint32_t k, uint32_t nf,
+                          push_dmx_result *r)
+{
+    if (r->status != LUX_OK)
+        return r->status; /* a failed start or frame: nothing more goes out */
+    make_frame(e, levels, k, nf);
+    r->status = send_frame(e, x, clk, o, r);
+    if (r->status == LUX_OK) {
         r->frames_sent++;
-        if (k == nf)
+        r->last_k = k;
+    }
+    return r->status;
+}
+
+lux_status push_dmx_finish(push_dmx_engine *e, const double *levels, hal_dmx *x,
+                           const hal_clock *clk, const push_dmx_opts *o, push_dmx_result *r)
+{
+    lux_status s = r->status;
+    uint32_t nf = r->frames_planned;
+    if (s == LUX_OK && !r->interrupted && r->last_k != nf && !stopped(o))
+        s = push_dmx_frame(e, levels, x, clk, o, nf, nf, r); /* the other output gave up */
+    if (s == LUX_OK && stopped(o) && r->last_k != nf)
+        r->interrupted = 1;
+    /* hold: the final frame again at the tick, so receivers do not time out */
+    double tick = o->tick_hz > 0 ? o->tick_hz : 25.0;
+    int64_t period = (int64_t)(1e9 / tick);
+    uint32_t nh = s == LUX_OK && !r->interrupted ? (uint32_t)floor(o->hold_s * tick) : 0;
+    int64_t th = hal_clock_now(clk);
+    for (uint32_t h = 1; h <= nh && s == LUX_OK; h++) {
+        if (wait_until(clk, th + (int64_t)h * period, o)) {
+            r->interrupted = 1;
+            break;
+        }
+        if ((s = send_frame(e, x, clk, o, r)) == LUX_OK)
+            r->frames_held++;
+    }
+    for (uint32_t j = 0; j < e->nu; j++) {
+        e->sent[j] = (uint8_t)(e->usable[j] && s == LUX_OK && r->last_k == nf);
+        r->unsent += !e->sent[j] && !(r->interrupted && e->usable[j] && s == LUX_OK);
+    }
+    if (s == LUX_OK && r->interrupted)
+        s = LUX_EINTR;
+    else if (s == LUX_OK && r->unsent > 0)
+        s = LUX_EDEVICE;
+    r->status = s;
+    return s;
+}
+
+lux_status push_dmx_run(push_dmx_engine *e, const double *levels, hal_dmx *x,
+                        const hal_clock *clk, const push_dmx_opts *o, push_dmx_result *r)
+{
+    uint32_t nf = push_dmx_frames(o);
+    if (push_dmx_start(e, levels, x, o, nf, r) != LUX_OK)
+        return r->status;
+    int64_t period = (int64_t)(1e9 / (o->tick_hz > 0 ? o->tick_hz : 25.0));
+    int64_t t0 = hal_clock_now(clk);
+    for (uint32_t k = 1; k <= nf; k++) {
+        if (push_dmx_frame(e, levels, x, clk, o, k, nf, r) != LUX_OK || k == nf)
             break;
         uint32_t next = k + 1; /* the frame due now, if retries made us late */
         int64_t due = (hal_clock_now(clk) - t0) / period;
@@ -220,25 +275,5 @@ lux_status push_dmx_run(push_dmx_engine *e, const double *levels, hal_dmx *x,
         }
         k = next - 1;
     }
-    /* hold: the final frame again at the tick, so receivers do not time out */
-    uint32_t nh = s == LUX_OK && !r->interrupted ? (uint32_t)floor(o->hold_s * tick) : 0;
-    int64_t th = hal_clock_now(clk);
-    for (uint32_t h = 1; h <= nh && s == LUX_OK; h++) {
-        if (wait_until(clk, th + (int64_t)h * period, o)) {
-            r->interrupted = 1;
-            break;
-        }
-        if ((s = send_frame(e, x, clk, o, r)) == LUX_OK)
-            r->frames_held++;
-    }
-    for (uint32_t j = 0; j < e->nu; j++) {
-        e->sent[j] = (uint8_t)(e->usable[j] && s == LUX_OK && r->frames_sent == nf);
-        r->unsent += !e->sent[j] && !(r->interrupted && e->usable[j] && s == LUX_OK);
-    }
-    if (s == LUX_OK && r->interrupted)
-        s = LUX_EINTR;
-    else if (s == LUX_OK && r->unsent > 0)
-        s = LUX_EDEVICE;
-    r->status = s;
-    return s;
+    return push_dmx_finish(e, levels, x, clk, o, r);
 }

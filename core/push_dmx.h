@@ -54,6 +54,7 @@ typedef struct push_dmx_result {
     int no_olad;               /* olad could not be reached at all */
     int interrupted;
     char what[160];            /* the last link error, "" when none */
+    uint32_t last_k;           /* the last frame sent (frames_planned: the target) */
 } push_dmx_result;
 
 typedef struct push_dmx_engine {
@@ -88,5 +89,20 @@ uint16_t push_dmx_value(const push_dmx_chan *c, double level);
  * LUX_EINTR (stopped: every universe holds the last frame sent). */
 lux_status push_dmx_run(push_dmx_engine *e, const double *levels, hal_dmx *x,
                         const hal_clock *clk, const push_dmx_opts *o, push_dmx_result *r);
+
+/* Frames a fade takes: ceil(fade_s x tick), at least 1 (the same count as core/push.c). */
+uint32_t push_dmx_frames(const push_dmx_opts *o);
+
+/* push_dmx_run in steps, for fading in step with another output's frame loop (the Modbus
+ * engine's on_frame): start (the universes' ports and current values; r reset, nf the
+ * frames planned), frame k of nf (k = nf: the target), finish (the target if frame nf was
+ * not sent, then the hold; r->status). levels must stay the same throughout. */
+lux_status push_dmx_start(push_dmx_engine *e, const double *levels, hal_dmx *x,
+                          const push_dmx_opts *o, uint32_t nf, push_dmx_result *r);
+lux_status push_dmx_frame(push_dmx_engine *e, const double *levels, hal_dmx *x,
+                          const hal_clock *clk, const push_dmx_opts *o, uint32_t k, uint32_t nf,
+                          push_dmx_result *r);
+lux_status push_dmx_finish(push_dmx_engine *e, const double *levels, hal_dmx *x,
+                           const hal_clock *clk, const push_dmx_opts *o, push_dmx_result *r);
 
 #endif

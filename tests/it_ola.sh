@@ -5,8 +5,9 @@
 # independently (8-bit round(255 c), 16-bit round(65535 c) as coarse/fine, c = level for
 # linear and sqrt(level) for square), unpatched slots untouched. Universe 2 (no output
 # port) is exit 3 naming it and its luminaire while universe 1 is still sent; a fade read
-# from olad while it runs moves monotonically in about one step per tick; Modbus and DMX
-# luminaires of one venue each go to their own output in one push; no olad is exit 3
+# from olad while it runs moves monotonically in about one step per tick; Ctrl-C stops it
+# after the frame in flight, which the universe keeps; Modbus and DMX
+# luminaires of one venue each go to their own output in one push, fading in step; no olad is exit 3
 # naming the universes; a luminaire patched to both a register and an address is refused
 # naming it.
 . "$LUX_ROOT/tests/lib.sh"
@@ -151,6 +152,20 @@ if not (20 <= steps <= 51 and 1.2 <= span <= 2.6):
     sys.exit("steps %d span %.2f" % (steps, span))
 PY
 
+# Ctrl-C during a fade (look1 -> look2, A 128 -> 255): exit 3 saying so, and the universe
+# holds the frame in flight: A strictly between where it started and the target
+$LUXPAINT push "$T/look2.ini" --venue "$T/venue.lpv" --to "$OLA/1" --fade 4 >"$T/int.out" 2>&1 &
+pp=$!
+sleep 1.5
+kill -INT "$pp"
+wait "$pp"; rc=$?
+[ "$rc" -eq 3 ] && ok || bad "interrupted push exited $rc: $(cat "$T/int.out")"
+expect_grep "interrupted after frame [0-9]+ of 100" "$(cat "$T/int.out")"
+ola_get 1
+[ "$(slot 1)" -gt 128 ] && [ "$(slot 1)" -lt 255 ] && ok ||
+  bad "after Ctrl-C slot 1 = $(slot 1), expected a frame between 128 and 255"
+expect_exit 0 $LUXPAINT push "$T/look1.ini" --venue "$T/venue.lpv" --to "$OLA/1"
+
 # Modbus and DMX in one push: each luminaire to its own output
 if command -v mbpoll >/dev/null 2>&1; then
   : >"$T/rack.log"
@@ -160,8 +175,12 @@ if command -v mbpoll >/dev/null 2>&1; then
     port=$(sed -n 's/^listening on tcp:\/\/127\.0\.0\.1:\([0-9][0-9]*\)$/\1/p' "$T/rack.log")
     sleep 0.1; i=$((i + 1))
   done
-  expect_exit 0 $LUXPAINT push "$T/look2.ini" --venue "$T/venue.lpv" --to "tcp://127.0.0.1:$port" --to "$OLA/1"
+  # a fade: the DMX frames go out in step with the rack's, 25 of each
+  expect_exit 0 $LUXPAINT push "$T/look2.ini" --venue "$T/venue.lpv" --to "tcp://127.0.0.1:$port" \
+    --to "$OLA/1" --fade 1 --tick 25
   expect_grep '^confirmed 1$' "$out"
+  expect_grep '^frames 25$' "$out"
+  expect_grep '^dmx_frames 25$' "$out"
   expect_grep '^dmx_sent_universes 1$' "$out"
   val=$(timeout 20 mbpoll -m tcp -p "$port" -1 -0 -a 1 -r 3 -c 1 127.0.0.1 2>&1 |
         sed -n 's/^\[3\]:[[:space:]]*\([0-9]*\)$/\1/p')
