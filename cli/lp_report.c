@@ -434,6 +434,14 @@ int lp_cmd_report(int argc, char **argv)
         return rc;
     if (venue == NULL || rp.look == NULL || out == NULL)
         return lp_usage_error(usage);
+    if (rp.solve_out != NULL) { /* bad input is found before any picture is made */
+        FILE *so = fopen(rp.solve_out, "r");
+        if (so == NULL) {
+            fprintf(stderr, "%s: cannot open: %s\n", rp.solve_out, strerror(errno));
+            return LUX_EXIT_INPUT;
+        }
+        fclose(so);
+    }
     char dir[1024];
     snprintf(dir, sizeof dir, "%s", out);
     for (size_t n = strlen(dir); n > 1 && dir[n - 1] == '/'; n--)
