@@ -81,18 +81,15 @@ static const char *type_name(uint32_t t)
     return t < 5 ? names[t] : "?";
 }
 
-/* The photometry file of a luminaire. The .lpv records of this build do not carry it
- * (issue 18 appends lux_luminaire.phot_file): after that merge, return l->phot_file. */
-static const char *phot_file(const lux_luminaire *l)
-{
-    (void)l;
-    return "";
-}
-
-/* The patch column: Modbus unit and register. Issue 18 appends DMX universe/address to
- * lux_luminaire: after that merge, print "universe U, address A" when l->universe > 0. */
+/* The patch column: DMX universe and slot(s) when on DMX, else Modbus unit and register. */
 static void patch_text(FILE *f, const lux_luminaire *l)
 {
+    if (l->universe > 0) {
+        fprintf(f, "universe %u, address %u", l->universe, l->address);
+        if (l->address_fine > 0)
+            fprintf(f, " (fine %u)", l->address_fine);
+        return;
+    }
     fprintf(f, "unit %u, register %u (scale %u)", l->unit_id, l->reg, l->scale);
 }
 
@@ -189,9 +186,8 @@ static void schedule_section(FILE *f, const report *rp)
         if (l->type == LUX_LUM_AREA)
             fprintf(f, ", %.3g x %.3g m", (double)l->size[0], (double)l->size[1]);
         fprintf(f, "</td><td>");
-        const char *pf = phot_file(l);
-        if (pf[0])
-            esc(f, pf);
+        if (l->phot_file[0])
+            esc(f, l->phot_file);
         else
             fprintf(f, "%s", l->type == LUX_LUM_IES ? "<span class=\"hook\">not recorded in "
                                                       "this .lpv</span>" : "&ndash;");

@@ -33,6 +33,14 @@ aim = 2, 1.2, -2
 intensity = 5000
 beam = 30
 register = 1
+[luminaire WASH3]
+type = ies
+position = 0, 2.9, -1.5
+aim = 0, 0, -1.5
+photometry = @ROOT@/scenes/ies/fresnel-50deg.ies
+universe = 1
+address = 10
+address_fine = 11
 [grid desk]
 plane = -2.5,-1.5 2.5,1.5
 height = 0.75
@@ -48,6 +56,7 @@ target = -2, 0.8, -1.5
 fov = 70
 size = 480x270
 INI
+sed -i "s|@ROOT@|$LUX_ROOT|" "$T/room.ini"
 if ! "$LUXBAKE" "$T/room.ini" -o "$T/room.lpv" --rays 64 --spacing 0.4 >"$T/bake.out" 2>&1; then
   bad "luxbake: $(tail -n 3 "$T/bake.out")"; it_done; exit $?
 fi
@@ -62,6 +71,10 @@ printf '%s\n' "$out" >"$T/measure.txt"
 # names are escaped, not pasted: SPOT<2> appears as text
 grep -q 'SPOT&lt;2&gt;' "$T/rep/index.html" && ok || bad "SPOT<2> not escaped in the page"
 grep -q '<td class="n">36</td>' "$T/rep/index.html" && ok || bad "watts = 36 not in the schedule"
+# the schedule names the photometry file and the DMX patch as venue.ini gives them
+grep -q '<td>fresnel-50deg.ies</td>' "$T/rep/index.html" && ok || bad "no photometry file in the schedule"
+grep -q 'universe 1, address 10 (fine 11)' "$T/rep/index.html" && ok || bad "no DMX patch in the schedule"
+grep -q 'unit 1, register 1 (scale 10000)' "$T/rep/index.html" && ok || bad "no Modbus patch in the schedule"
 if /usr/bin/python3 "$LUX_ROOT/tests/report_check.py" "$T/rep" "$T/measure.txt" "$T/look.ini" \
     >"$T/check.out" 2>&1; then ok; else bad "report_check: $(cat "$T/check.out")"; fi
 if grep -q "skipped" "$T/check.out" && ! grep -q "^[1-9][0-9]* passed" "$T/check.out"; then
