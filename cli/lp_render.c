@@ -297,7 +297,7 @@ int lp_cmd_render(int argc, char **argv)
             f.levels = NULL; /* markers would hide the colours they sit on */
         s = rnd_render(&R, &cam, &f, &d);
         if (s == LUX_OK && mode == RND_ISOLUX)
-            lp_isolux_paint(&R, &cam, v, levels, gbuf);
+            lp_isolux_paint(&R, &cam, v, levels, gbuf, stdout);
         if (s == LUX_OK)
             s = rnd_write(&R, a.out, &d);
         if (s != LUX_OK) {
@@ -325,9 +325,10 @@ int lp_cmd_render(int argc, char **argv)
                     rc = LUX_EXIT_INPUT;
                 } else if (rnd_probe(&R, px, py, pp, pn)) {
                     printf("probe_point %.7g,%.7g,%.7g\nprobe_normal %.7g,%.7g,%.7g\n"
-                           "probe_luminance_cdm2 %.6g\n",
+                           "%s %.6g\n",
                            (double)pp[0], (double)pp[1], (double)pp[2], (double)pn[0],
                            (double)pn[1], (double)pn[2],
+                           mode == RND_ISOLUX ? "probe_illuminance_lux" : "probe_luminance_cdm2",
                            (double)R.lum[(size_t)py * cam.w + px]);
                 } else {
                     printf("probe_point none\n");
