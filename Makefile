@@ -32,6 +32,15 @@ LDFLAGS := $(filter -fsanitize=%,$(OPT)) -pthread
 
 RT_LIBS := -lmodbus -linih -lzstd -lz -lm
 RENDER_LIBS := -lOSMesa -lpng
+SERVE_LIBS := -lwebsockets   # luxpaint serve (cli/lp_serve*.c)
+ifeq ($(MODE),arm)
+  # libwebsockets-dev:arm64 cannot sit beside the amd64 one (lws_config.h differs): its
+  # headers and link library come from build/sysroot-arm (tools/arm_sysroot.sh)
+  ARM_SYSROOT := build/sysroot-arm
+  CPPFLAGS_SERVE := -I$(ARM_SYSROOT)/usr/include
+  SERVE_LIBS := -L$(ARM_SYSROOT)/usr/lib/aarch64-linux-gnu -lwebsockets \
+    -Wl,-rpath-link,/usr/lib/aarch64-linux-gnu
+endif
 BAKE_LIBS := -lembree3 -lassimp
 
 RT_SRC := $(wildcard core/*.c hal/*.c config/*.c)
@@ -70,13 +79,23 @@ $(B)/obj/%.o: %.c | deps
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -MMD -MP -c $< -o $@
 
+# serve: the page is built into the binary (.incbin), and the arm build reads the
+# libwebsockets headers from the sysroot
+$(B)/obj/cli/lp_serve_page.o: cli/serve_page.html
+$(B)/obj/cli/lp_serve%.o: CPPFLAGS += $(CPPFLAGS_SERVE)
+ifeq ($(MODE),arm)
+$(call obj,$(wildcard cli/lp_serve*.c)): $(ARM_SYSROOT)/.stamps/libwebsockets-dev
+$(ARM_SYSROOT)/.stamps/libwebsockets-dev:
+	tools/arm_sysroot.sh libwebsockets-dev
+endif
+
 $(B)/lib/libluxrt.a: $(RT_OBJ)
 	@mkdir -p $(dir $@)
 	rm -f $@ && ar rcs $@ $^
 
 $(B)/bin/luxpaint: $(call obj,$(LP_SRC)) $(RENDER_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(RT_LIBS)
+	$(CC) $(LDFLAGS) -o $@ $^ $(SERVE_LIBS) $(RENDER_LIBS) $(RT_LIBS)
 
 $(B)/bin/luxbake: $(call obj,$(LB_SRC)) $(BAKE_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)

@@ -30,7 +30,10 @@ typedef int (*lp_cmd_fn)(int argc, char **argv);
     X(plan, "VENUE.lpv --look LOOK.ini -o PLAN.csv [--png PLAN.png]",                  \
       "the fixtures a look uses")                                                      \
     X(demo, "VENUE.lpv --targets TARGETS.ini [--out DIR] [--stroke X,Y,R,L ...]",       \
-      "the runtime half of the demo job (make demo bakes first)")
+      "the runtime half of the demo job (make demo bakes first)")                      \
+    X(serve, "VENUE.lpv [--listen HOST:PORT] [--to URL] [--patch PATCH.ini] "             \
+             "[--targets T.ini] [--looks DIR] [--token-file FILE]",                     \
+      "the painting page and JSON API in a browser (token printed at start)")
 
 #define DECLARE(name, args, what) int lp_cmd_##name(int argc, char **argv) __attribute__((weak));
 LP_COMMANDS(DECLARE)

@@ -53,14 +53,11 @@ static void on_warning(png_structp p, png_const_charp msg)
     (void)msg;
 }
 
-lux_status png_write_rgb(const char *path, uint32_t w, uint32_t h, const uint8_t *rgb,
-                         png_scratch *s, lux_diag *d)
+/* Encode w x h RGB through libpng's write callbacks (io for write/flush): 0, or -1 with
+ * the reason in msg (size 128). One encoder for files and memory. */
+static int encode_rgb(uint32_t w, uint32_t h, const uint8_t *rgb, png_scratch *s, void *io,
+                      png_rw_ptr write, png_flush_ptr flush, char *msg)
 {
-    char tmp[AFILE_TMP_MAX];
-    FILE *volatile f = afile_open(path, tmp);
-    if (f == NULL)
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: cannot write: %s", path,
-                            strerror(errno));
     s->used = 0;
     png_err err = {.msg = ""};
     png_structp volatile p = png_create_write_struct_2(PNG_LIBPNG_VER_STRING, &err, on_error,
@@ -68,15 +65,15 @@ lux_status png_write_rgb(const char *path, uint32_t w, uint32_t h, const uint8_t
                                                        scratch_free);
     png_infop volatile info = p ? png_create_info_struct(p) : NULL;
     if (p == NULL || info == NULL) {
-        afile_discard(f, tmp);
-        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "%s: PNG scratch too small", path);
+        snprintf(msg, 128, "PNG scratch too small");
+        return -1;
     }
     if (setjmp(err.jb)) {
-        afile_discard(f, tmp);
         s->used = 0;
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: PNG write failed: %s", path, err.msg);
+        snprintf(msg, 128, "PNG write failed: %.100s", err.msg);
+        return -1;
     }
-    png_init_io(p, f);
+    png_set_write_fn(p, io, write, flush);
     png_set_IHDR(p, info, w, h, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     png_set_compression_level(p, 3);
@@ -85,8 +82,69 @@ lux_status png_write_rgb(const char *path, uint32_t w, uint32_t h, const uint8_t
         png_write_row(p, rgb + (size_t)3 * w * y);
     png_write_end(p, info);
     s->used = 0;
+    return 0;
+}
+
+static void file_write(png_structp p, png_bytep data, size_t n)
+{
+    FILE *f = (FILE *)png_get_io_ptr(p);
+    if (fwrite(data, 1, n, f) != n)
+        png_error(p, "short write");
+}
+
+static void file_flush(png_structp p) { fflush((FILE *)png_get_io_ptr(p)); }
+
+lux_status png_write_rgb(const char *path, uint32_t w, uint32_t h, const uint8_t *rgb,
+                         png_scratch *s, lux_diag *d)
+{
+    char tmp[AFILE_TMP_MAX];
+    FILE *f = afile_open(path, tmp);
+    if (f == NULL)
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: cannot write: %s", path,
+                            strerror(errno));
+    char msg[128];
+    if (encode_rgb(w, h, rgb, s, f, file_write, file_flush, msg) != 0) {
+        afile_discard(f, tmp);
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: %s", path, msg);
+    }
     if (afile_commit(f, !ferror(f), tmp, path) != 0)
         return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: write failed: %s", path, strerror(errno));
+    return LUX_OK;
+}
+
+size_t png_encoded_max(uint32_t w, uint32_t h)
+{
+    /* deflate's stored-block worst case on the filtered rows (a filter byte per row),
+     * 5 bytes per 16 KiB block, the chunk headers and CRCs of 8 KiB IDATs, and the rest */
+    size_t raw = ((size_t)3 * w + 1) * h;
+    return raw + 5 * (raw / 16384 + 1) + 12 * (raw / 8192 + 1) + 1024;
+}
+
+typedef struct mem_sink {
+    uint8_t *p;
+    size_t cap, len;
+} mem_sink;
+
+static void mem_write(png_structp p, png_bytep data, size_t n)
+{
+    mem_sink *m = (mem_sink *)png_get_io_ptr(p);
+    if (m->cap - m->len < n)
+        png_error(p, "encoded image larger than its buffer");
+    memcpy(m->p + m->len, data, n);
+    m->len += n;
+}
+
+static void mem_flush(png_structp p) { (void)p; }
+
+lux_status png_encode_rgb(uint32_t w, uint32_t h, const uint8_t *rgb, uint8_t *out,
+                          size_t cap, size_t *len, png_scratch *s, lux_diag *d)
+{
+    mem_sink m = {out, cap, 0};
+    char msg[128];
+    *len = 0;
+    if (encode_rgb(w, h, rgb, s, &m, mem_write, mem_flush, msg) != 0)
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "%s", msg);
+    *len = m.len;
     return LUX_OK;
 }
 

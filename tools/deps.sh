@@ -7,10 +7,14 @@ set -eu
 what=${1:-all}
 
 host_pkgs="build-essential pkg-config libembree-dev libassimp-dev libosmesa6-dev libmodbus-dev \
-libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll"   # mbpoll: tests/it_rack.sh reads the rack
+libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll libwebsockets-dev python3 \
+chromium chromium-driver python3-selenium"   # mbpoll: tests/it_rack.sh reads the rack;
+# libwebsockets-dev: luxpaint serve; chromium, chromium-driver, python3-selenium: the
+# browser test of serve's page (tests/browser_serve.py) and its latency bench
 arm_pkgs="gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user libmodbus-dev:arm64 \
 libinih-dev:arm64 libpng-dev:arm64 libzstd-dev:arm64 zlib1g-dev:arm64 libosmesa6-dev:arm64 \
-libc6:arm64"
+libc6:arm64 libwebsockets17:arm64"   # libwebsockets-dev:arm64 cannot sit beside the amd64
+# one: its headers come from tools/arm_sysroot.sh libwebsockets-dev (the Makefile's arm path)
 bench_pkgs="python3-scipy python3-numpy gnuplot-nox mbpoll"
 demo_pkgs="mbpoll"
 

@@ -1,0 +1,206 @@
+/* luxpaint serve: the browser front end on the box. One process, one engine: the venue,
+ * the solver, the painter, the renderer, the push engine and the web server's buffers are
+ * sized from the .lpv header, checked against the memory budget, taken from one arena and
+ * sealed before the first request; after that nothing of ours allocates (libwebsockets,
+ * Mesa and libmodbus keep their own allocations, made at start-up where they allow it).
+ * Single-threaded: libwebsockets' event loop calls the handlers; a solve or a frame runs
+ * to its end inside one callback, sockets never block it (slow readers are written to as
+ * they drain).
+ * Files: lp_serve.c (command, start-up, loop, signals), lp_serve_http.c (requests,
+ * token, routing, sending), lp_serve_api.c (the JSON endpoints), lp_serve_state.c
+ * (painting, undo, locks, solve, frames, push fades), lp_serve_page.c (the page). */
+#ifndef LUX_LP_SERVE_H
+#define LUX_LP_SERVE_H
+
+#include <signal.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../config/patch.h"
+#include "../core/engine.h"
+#include "../core/interp.h"
+#include "../core/paint.h"
+#include "../core/push.h"
+#include "../hal/clock.h"
+#include "../hal/mb.h"
+#include "../render/rnd.h"
+#include "../render/rpaint.h"
+#include "lp_json.h"
+
+/* Limits (all stated in `luxpaint serve --help` and the README). */
+#define SERVE_MAX_REQ 16         /* requests in flight at once; more wait or get 503 */
+#define SERVE_BODY_MAX 4096      /* request body, bytes (413 beyond) */
+#define SERVE_FRAMES 2           /* encoded frames held at once (being sent or cached) */
+#define SERVE_UNDO 32            /* painter states kept: undo goes back 31 strokes */
+#define SERVE_MAX_RADIUS 64      /* brush radius, pixels */
+#define SERVE_FD_LIMIT 64        /* sockets libwebsockets may hold */
+#define SERVE_SWEEP 21           /* points of GET /api/sweep */
+#define SERVE_LOOKS_MAX 256      /* looks GET /api/looks lists */
+#define SERVE_WASH 0.15          /* start look without --look: every luminaire at 15 % */
+#define SERVE_LIVE_FADE 0.5      /* s: live mode's fade onto the racks */
+#define SERVE_TICK_HZ 25.0       /* push frames per second while fading */
+#define SERVE_CHUNK 16384        /* bytes written to a socket per writable callback */
+#define SERVE_PATH_MAX 4096
+#define SERVE_XSTR(x) #x
+#define SERVE_STR(x) SERVE_XSTR(x)
+
+typedef struct serve_snap {      /* the painter's state after some number of strokes */
+    float *E;                    /* (size ncaches) photometric illuminance, lux */
+    float *imp;                  /* (size ncaches) importance */
+    uint8_t *painted;            /* (size ncaches) */
+    float *col;                  /* (size 3*ncaches) colour of the latest stroke there */
+} serve_snap;
+
+typedef struct serve_frame {     /* one encoded PNG, shared by the requests sending it */
+    uint8_t *png;                /* (size cap) */
+    size_t cap, len;
+    int refs;                    /* requests sending it */
+    int view, mode;              /* what it shows */
+    uint64_t gen;                /* the look generation it shows */
+    uint64_t stamp;              /* last use, for reuse of the oldest */
+} serve_frame;
+
+struct lws;
+typedef struct serve_req {       /* one request in flight */
+    int used;
+    struct lws *wsi;
+    int post;                    /* POST (else GET) */
+    char path[96];
+    char *body;                  /* (size SERVE_BODY_MAX) */
+    size_t body_len;
+    int too_big;
+    char *out;                   /* (size out_cap) JSON answer */
+    size_t out_cap;
+    const uint8_t *send;         /* what is being sent: out, the page or frame->png */
+    size_t send_len, sent;
+    serve_frame *frame;          /* held while sending */
+    int status;
+    const char *ctype;
+    int close_after;             /* body left unread: close the connection after */
+    int waiting_push;            /* the answer waits for the push's last frame */
+    int headers_done;
+    int set_cookie;              /* the page: hand the token over as a cookie */
+} serve_req;
+
+typedef struct serve {
+    lux_engine e;
+    const char *venue_path;
+    rnd_ctx rnd;
+    int rnd_open;
+    rpaint_ctx rp;
+    paint_work work;
+    interp_grid grid;
+    paint_opts popts;
+    serve_snap snap[SERVE_UNDO]; /* a ring: cur is the live state, undo/redo walk it */
+    int cur, nundo, nredo;
+    double *snap_levels[SERVE_UNDO]; /* (size nlum each) the look solved for that state */
+    engine_result snap_res[SERVE_UNDO];
+    double snap_ms[SERVE_UNDO];
+    uint64_t snap_settings[SERVE_UNDO]; /* settings in force when it was solved */
+    uint64_t settings;           /* bumped by every lock, mu and look change */
+    paint_result stroke_res;     /* the latest stroke's */
+    double *file_lux, *file_imp; /* (size m, n) the --targets file's targets */
+    uint8_t *file_painted;       /* (size ncaches) */
+    uint32_t file_npainted;
+    double *base0;               /* (size m) light of the start look */
+    double *lockl, *lockx;       /* (size m, nlum) locked luminaires' light and levels */
+    double *lock;                /* (size nlum) locked level, or NAN when free */
+    double *levels;              /* (size nlum) the current look (dimmer-quantised) */
+    float *E, *err, *imp, *ey;   /* (size m, ncaches x 3) frame and probe inputs */
+    float *row;                  /* (size 4*cap_w) one G-buffer row for probes */
+    uint32_t cap_w, cap_h;       /* the largest view */
+    double mu;
+    engine_result res;           /* the latest solve's report */
+    double res_ms;
+    int have_res;
+    uint64_t gen, stamp;         /* look generation (frames cache on it), use counter */
+    /* push */
+    patch_slot *slots;
+    push_chan *chans;
+    push_engine pe;
+    void *push_mem;              /* (size push_bytes(nlum)) */
+    hal_mb link;
+    hal_mb_lm lm;
+    hal_mb_addr addr;
+    int have_rack;
+    char to[256];
+    double *fade_from, *fade_to, *fade_cur, *pushed; /* (size nlum) */
+    int have_pushed, fading, live;
+    double fade_s;
+    int64_t fade_t0;
+    push_result pr;
+    hal_clock clk;
+    /* server */
+    serve_frame frames[SERVE_FRAMES];
+    png_scratch png;
+    serve_req reqs[SERVE_MAX_REQ];
+    char token[129];
+    size_t token_len;
+    char looks[SERVE_PATH_MAX];
+    void *lws_ctx;
+    volatile sig_atomic_t *stop;
+} serve;
+
+/* ---- lp_serve_state.c ---- */
+/* Arena bytes of everything serve takes beyond the engine (engine_opts.extra). */
+uint64_t serve_extra_bytes(const lpv_info *info, void *u);
+/* Carve the reservation, open the renderer and painter. Returns 0 or an exit status
+ * (message printed). */
+int serve_state_open(serve *s, const double *start_levels);
+/* Read the --targets file (NULL: none) as the fixed part of every solve; solves once when
+ * it names any cache. Returns 0 or an exit status (message printed). */
+int serve_read_targets(serve *s, const char *path);
+void serve_state_close(serve *s);
+/* Solve the current targets (file + strokes) with the locks and mu; s->levels, s->res. */
+lux_status serve_solve(serve *s);
+/* Paint one stroke (illum != 0: value is lux, else cd/m^2) in view vi, then solve.
+ * Errors: LUX_EINVAL with a message in d (nothing changed). */
+lux_status serve_stroke(serve *s, int vi, const paint_stroke *st, int illum,
+                        const double col[3], lux_diag *d);
+int serve_undo(serve *s);  /* 1 done, 0 nothing to undo */
+int serve_redo(serve *s);
+/* Replace the look (a loaded LOOK.ini): new start, strokes forgotten. */
+void serve_set_look(serve *s, const double *levels);
+/* Render view vi in mode into a frame (cached by view, mode and generation); NULL when
+ * every frame buffer is being sent (503) or on a renderer error (d). The frame is held
+ * (refs + 1) for the caller. *busy is set when every buffer is in use. */
+serve_frame *serve_frame_get(serve *s, int vi, rnd_mode mode, int *busy, lux_diag *d);
+/* Luminance, illuminance, surface and position at pixel (x, y) of view vi. */
+typedef struct serve_probe {
+    int hit;
+    double L, E, pos[3], nrm[3];
+    uint32_t cache;
+} serve_probe;
+lux_status serve_probe_at(serve *s, int vi, uint32_t x, uint32_t y, serve_probe *p,
+                          lux_diag *d);
+/* The size a view is served at. */
+void serve_view_size(const serve *s, int vi, uint32_t *w, uint32_t *h);
+/* Start a fade of the current look onto the racks over fade_s seconds. */
+void serve_push_start(serve *s, double fade_s);
+/* One fade tick (call at SERVE_TICK_HZ while s->fading); returns 1 when the fade ended
+ * (s->pr holds the last frame's result, verified). */
+int serve_push_tick(serve *s);
+
+/* ---- lp_serve_api.c ---- */
+/* Answer the request (r->status, r->out filled, or r->frame / the page). */
+void serve_api(serve *s, serve_req *r);
+/* The JSON answer of a finished push, for the requests waiting on it. */
+void serve_api_push_done(serve *s, serve_req *r);
+
+/* ---- lp_serve_http.c ---- */
+/* The libwebsockets protocol table (one HTTP protocol) over serve s. */
+const void *serve_http_protocols(serve *s);
+/* Complete the requests waiting for the push that just ended. */
+void serve_http_push_done(serve *s);
+/* Query argument name of r into out (size cap): 1 when present. */
+int serve_query(serve_req *r, const char *name, char *out, size_t cap);
+/* r's answer: {"error": msg, "status": status}. */
+void serve_error(serve_req *r, int status, const char *msg);
+/* Constant-time comparison of a presented token with s->token: 1 when equal. */
+int serve_token_ok(const serve *s, const char *t, size_t n);
+
+/* ---- lp_serve_page.c ---- */
+extern const char lp_serve_page[];     /* the page, NUL-terminated */
+size_t lp_serve_page_len(void);
+
+#endif

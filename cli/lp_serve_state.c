@@ -1,0 +1,594 @@
+/* serve's engine side: the painter and its undo ring, locks, mu, the solve, frames and
+ * probes, and push fades ticked by the event loop. Every array is carved at start-up from
+ * the engine's extra reservation (serve_extra_bytes sizes it from the header); nothing
+ * here allocates afterwards. */
+#include "lp_serve.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+#include "../config/targets.h"
+#include "lp_rt.h"
+#include "lp_util.h"
+
+static const double LUMA[3] = {0.2126, 0.7152, 0.0722};
+static const double PI = 3.14159265358979323846;
+
+/* The grid has at most 4 n + 64 cells (core/interp.h): start (cells + 1) and items (n). */
+static uint64_t grid_bound(uint32_t n) { return 4ull * (4ull * n + 65) + 4ull * n + 64; }
+
+static uint32_t paint_rows(void) { return 2u * SERVE_MAX_RADIUS + 3u; }
+
+static uint32_t side(uint32_t s) { return s ? s : 1; }
+
+/* Every piece of the reservation, in carving order; one table serves sizing and
+ * carving so that they cannot drift. */
+typedef struct piece {
+    void **out;
+    size_t bytes;
+} piece;
+
+static int pieces(serve *s, const lpv_info *in, piece *p)
+{
+    size_t n = side(in->ncaches), m = (size_t)side(in->nchannels) * n, L = side(in->nlum);
+    uint32_t w = side(in->view_w), h = side(in->view_h);
+    size_t snap = 2 * n * sizeof(float) + n + 3 * n * sizeof(float);
+    size_t fr = png_encoded_max(w, h);
+    size_t out = 16384 + L * 224 + (size_t)in->nsurfaces * 160 + (size_t)in->nviews * 96 +
+                 SERVE_LOOKS_MAX * 80;
+    int k = 0;
+    serve_req *r = s ? s->reqs : NULL;
+    serve_frame *f = s ? s->frames : NULL;
+#define P(field, b) p[k++] = (piece){s ? (void **)&(field) : NULL, (b)}
+    P(s->rnd.strip, rnd_workspace_bytes(w, h, in->ncaches)); /* the renderer's block */
+    P(s->rp.pos, rpaint_bytes(w, paint_rows(), 0));         /* G-buffer rows of a stroke */
+    P(s->grid.start, (size_t)grid_bound(in->ncaches));
+    P(s->work.local, paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES));
+    for (int u = 0; u < SERVE_UNDO; u++)
+        P(s->snap[u].E, snap);
+    P(s->file_lux, m * sizeof(double));
+    P(s->file_imp, n * sizeof(double));
+    P(s->file_painted, n);
+    P(s->base0, m * sizeof(double));
+    P(s->lockl, m * sizeof(double));
+    P(s->lockx, L * sizeof(double));
+    P(s->lock, L * sizeof(double));
+    P(s->levels, L * sizeof(double));
+    P(s->E, m * sizeof(float));
+    P(s->err, n * sizeof(float));
+    P(s->imp, n * sizeof(float));
+    P(s->ey, n * sizeof(float));
+    P(s->row, 4 * (size_t)w * sizeof(float));
+    P(s->slots, L * sizeof(patch_slot));
+    P(s->chans, L * sizeof(push_chan));
+    P(s->push_mem, push_bytes(in->nlum));
+    P(s->fade_from, L * sizeof(double));
+    P(s->fade_to, L * sizeof(double));
+    P(s->fade_cur, L * sizeof(double));
+    P(s->pushed, L * sizeof(double));
+    for (int u = 0; u < SERVE_UNDO; u++)
+        P(s->snap_levels[u], L * sizeof(double));
+    for (int q = 0; q < SERVE_FRAMES; q++)
+        P(f[q].png, fr);
+    for (int q = 0; q < SERVE_MAX_REQ; q++) {
+        P(r[q].body, SERVE_BODY_MAX + 1);
+        P(r[q].out, out);
+    }
+#undef P
+    if (s != NULL) {
+        for (int q = 0; q < SERVE_FRAMES; q++)
+            f[q].cap = fr;
+        for (int q = 0; q < SERVE_MAX_REQ; q++)
+            r[q].out_cap = out;
+    }
+    return k;
+}
+
+#define SERVE_PIECES (4 + 2 * SERVE_UNDO + 24 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
+
+uint64_t serve_extra_bytes(const lpv_info *info, void *u)
+{
+    (void)u;
+    piece p[SERVE_PIECES];
+    int k = pieces(NULL, info, p);
+    uint64_t total = 0;
+    for (int i = 0; i < k; i++)
+        total += arena_need(p[i].bytes, 16);
+    return total;
+}
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
+}
+
+void serve_view_size(const serve *s, int vi, uint32_t *w, uint32_t *h)
+{
+    view_size(&s->e.venue.views[vi], w, h);
+}
+
+/* Photometric light of the caches from rows (size m) into out (size n). */
+static void photometric(const lux_venue *v, const double *rows, float *out)
+{
+    uint32_t n = v->ncaches;
+    for (uint32_t c = 0; c < n; c++) {
+        double y = 0;
+        for (uint32_t k = 0; k < v->nchannels; k++)
+            y += (v->nchannels == 3 ? LUMA[k] : 1.0) * rows[(size_t)k * n + c];
+        out[c] = (float)y;
+    }
+}
+
+static void snap_copy(serve *s, int to, int from)
+{
+    size_t n = s->e.venue.ncaches;
+    serve_snap *a = &s->snap[to], *b = &s->snap[from];
+    memcpy(a->E, b->E, n * sizeof(float));
+    memcpy(a->imp, b->imp, n * sizeof(float));
+    memcpy(a->painted, b->painted, n);
+    memcpy(a->col, b->col, 3 * n * sizeof(float));
+}
+
+/* The painter from the light of the start look: nothing painted, importance v. */
+static void snap_reset(serve *s, int u)
+{
+    serve_snap *a = &s->snap[u];
+    uint32_t n = s->e.venue.ncaches;
+    photometric(&s->e.venue, s->base0, a->E);
+    for (uint32_t c = 0; c < n; c++) {
+        a->imp[c] = (float)TGT_V_DEFAULT;
+        a->painted[c] = 0;
+        a->col[3 * c] = a->col[3 * c + 1] = a->col[3 * c + 2] = 1;
+    }
+}
+
+/* e->targets := the file's targets, then every painted cache of the live painter state. */
+static void rebuild_targets(serve *s)
+{
+    tgt_set *t = &s->e.targets;
+    uint32_t n = s->e.venue.ncaches;
+    size_t m = (size_t)s->e.m;
+    memcpy(t->lux, s->file_lux, m * sizeof(double));
+    memcpy(t->importance, s->file_imp, n * sizeof(double));
+    memcpy(t->painted, s->file_painted, n);
+    t->npainted = s->file_npainted;
+    const serve_snap *a = &s->snap[s->cur];
+    for (uint32_t c = 0; c < n; c++) {
+        if (!a->painted[c])
+            continue;
+        double col[3] = {a->col[3 * c], a->col[3 * c + 1], a->col[3 * c + 2]};
+        tgt_set_cache(t, c, (double)a->E[c], col, (double)a->imp[c]);
+    }
+}
+
+/* Quality and figures of the look x (size n, already quantised) against the true targets. */
+static void evaluate(serve *s, engine_result *r)
+{
+    lux_engine *e = &s->e;
+    engine_light(e, e->xq, e->light);
+    tgt_build_rows(&e->targets, NULL, s->base0, e->b, e->w);
+    tgt_quality_eval(&e->targets, e->light, e->b, e->w, &r->q);
+    double norm = 0;
+    r->used = 0;
+    for (int j = 0; j < e->n; j++) {
+        uint32_t reg;
+        engine_quantise(&e->venue.lum[j], e->xq[j], &reg);
+        norm += e->xq[j] * e->xq[j];
+        r->used += reg > 0;
+    }
+    r->solution_norm = sqrt(norm);
+}
+
+/* Locked luminaires as a substitution: their light leaves the targets and the start
+ * light (b - A_L x_L), their columns get upper bound 0, and after the solve they take
+ * their locked level. sign +1 applies, -1 undoes. Returns the number locked. */
+static int substitute_locks(serve *s, int sign)
+{
+    lux_engine *e = &s->e;
+    int nl = 0;
+    for (int j = 0; j < e->n; j++) {
+        int locked = !isnan(s->lock[j]);
+        s->lockx[j] = locked ? s->lock[j] : 0;
+        e->u[j] = sign > 0 && locked ? 0 : 1;
+        nl += locked;
+    }
+    if (nl == 0)
+        return 0;
+    engine_light(e, s->lockx, s->lockl);
+    size_t m = (size_t)e->m;
+    for (size_t i = 0; i < m; i++) {
+        e->targets.lux[i] -= sign * s->lockl[i];
+        e->base[i] = sign > 0 ? s->base0[i] - s->lockl[i] : s->base0[i];
+    }
+    return nl;
+}
+
+lux_status serve_solve(serve *s)
+{
+    lux_engine *e = &s->e;
+    memcpy(e->base, s->base0, (size_t)e->m * sizeof(double));
+    for (int j = 0; j < e->n; j++) /* warm start: the current look, within the bounds */
+        e->x0[j] = isnan(s->lock[j]) ? s->levels[j] : 0;
+    int nl = substitute_locks(s, +1);
+    double t0 = now_ms();
+    engine_result r;
+    lux_status st = engine_solve(e, s->mu, 0, 1, 1, &r);
+    s->res_ms = now_ms() - t0;
+    if (nl > 0)
+        substitute_locks(s, -1);
+    if (st != LUX_OK && st != LUX_ENOCONV)
+        return st;
+    for (int j = 0; j < e->n; j++)
+        if (!isnan(s->lock[j]))
+            e->xq[j] = engine_quantise(&e->venue.lum[j], s->lock[j], NULL);
+    evaluate(s, &r);
+    memcpy(s->levels, e->xq, (size_t)e->n * sizeof(double));
+    memcpy(s->snap_levels[s->cur], s->levels, (size_t)e->n * sizeof(double));
+    s->snap_res[s->cur] = r;
+    s->snap_ms[s->cur] = s->res_ms;
+    s->snap_settings[s->cur] = s->settings;
+    s->res = r;
+    s->have_res = 1;
+    s->gen++;
+    if (s->live && s->have_rack)
+        serve_push_start(s, SERVE_LIVE_FADE);
+    return st;
+}
+
+int serve_state_open(serve *s, const double *start)
+{
+    lux_engine *e = &s->e;
+    const lux_venue *v = &e->venue;
+    piece p[SERVE_PIECES];
+    int k = pieces(s, &e->info, p);
+    lux_arena a;
+    arena_init(&a, e->extra, e->extra_bytes, 0);
+    for (int i = 0; i < k; i++)
+        if (arena_alloc(&a, p[i].bytes, 16, p[i].out) != LUX_OK) {
+            fprintf(stderr, "luxpaint serve: the reservation is short (piece %d)\n", i);
+            return LUX_EXIT_BUDGET;
+        }
+    size_t n = v->ncaches;
+    for (int u = 0; u < SERVE_UNDO; u++) { /* one piece per state, split here */
+        serve_snap *a2 = &s->snap[u];
+        a2->imp = a2->E + n;
+        a2->col = a2->imp + n;
+        a2->painted = (uint8_t *)(a2->col + 3 * n);
+    }
+    s->cap_w = side(e->info.view_w);
+    s->cap_h = side(e->info.view_h);
+    lux_diag d = {0};
+    void *rmem = s->rnd.strip, *pmem = s->rp.pos, *gmem = s->grid.start, *wmem = s->work.local;
+    memset(&s->rnd, 0, sizeof s->rnd);
+    size_t gb = interp_grid_bytes(v->caches, v->ncaches);
+    lux_status st = gb == 0 || gb > grid_bound(v->ncaches) ? LUX_ERANGE : LUX_OK;
+    if (st == LUX_OK)
+        st = interp_grid_build(&s->grid, v->caches, v->ncaches, gmem, gb);
+    if (st == LUX_OK)
+        st = paint_work_init(&s->work, v->ncaches, PAINT_MAX_SAMPLES, wmem,
+                             paint_workspace_bytes(v->ncaches, PAINT_MAX_SAMPLES));
+    if (st != LUX_OK) {
+        fprintf(stderr, "luxpaint serve: painting buffers: %s\n", lux_strerror(st));
+        return lux_exit_code(st);
+    }
+    size_t rb = rnd_workspace_bytes(s->cap_w, s->cap_h, v->ncaches);
+    st = rnd_open(&s->rnd, s->cap_w, s->cap_h, v->ncaches, rmem, rb, &d);
+    s->rnd_open = st == LUX_OK;
+    if (st == LUX_OK)
+        st = rnd_set_venue(&s->rnd, v, &d);
+    if (st == LUX_OK)
+        st = rpaint_init(&s->rp, &s->rnd, s->cap_w, paint_rows(), 0, pmem,
+                         rpaint_bytes(s->cap_w, paint_rows(), 0), &d);
+    if (st != LUX_OK) {
+        fprintf(stderr, "luxpaint serve: renderer: %s\n", d.msg);
+        return lux_exit_code(st);
+    }
+    s->popts = paint_default_opts();
+    s->popts.base_importance = TGT_V_DEFAULT; /* the thesis' v and delta, as solve uses */
+    s->popts.history = TGT_DELTA_DEFAULT;
+    for (int j = 0; j < e->n; j++) {
+        s->lock[j] = NAN;
+        s->levels[j] = engine_quantise(&v->lum[j], start[j], NULL);
+    }
+    engine_light(e, s->levels, s->base0);
+    s->cur = 0;
+    snap_reset(s, 0);
+    memcpy(s->snap_levels[0], s->levels, (size_t)e->n * sizeof(double));
+    return 0;
+}
+
+/* The --targets file, read once at start through the painter (its [paint] strokes relight
+ * from the start look), kept as the file's part of every later target set. */
+int serve_read_targets(serve *s, const char *path)
+{
+    lux_engine *e = &s->e;
+    lux_diag d = {0};
+    lux_status st = LUX_OK;
+    if (path != NULL) {
+        paint_env env = rpaint_env(&s->rp, &s->work, &s->grid, &s->popts);
+        paint_state ps = {e->venue.ncaches, s->snap[0].E, s->snap[0].imp, s->snap[0].painted};
+        cfg_paint_glue glue = {&env, &ps, ""};
+        cfg_paint_hook hook = {cfg_paint_env_apply, &glue};
+        cfg_targets_result tr;
+        st = cfg_targets_read_paint(path, &e->venue, &e->targets, &tr, e->text, e->text_cap,
+                                    &hook, &d);
+        if (st != LUX_OK)
+            return lp_report_diag(path, &d, st);
+        if (tr.solve.has_mu)
+            s->mu = tr.solve.mu;
+        memset(s->snap[0].painted, 0, e->venue.ncaches); /* the file holds those targets */
+    } else {
+        tgt_set_clear(&e->targets, TGT_V_DEFAULT);
+    }
+    memcpy(s->file_lux, e->targets.lux, (size_t)e->m * sizeof(double));
+    memcpy(s->file_imp, e->targets.importance, e->venue.ncaches * sizeof(double));
+    memcpy(s->file_painted, e->targets.painted, e->venue.ncaches);
+    s->file_npainted = e->targets.npainted;
+    if (path != NULL && e->targets.npainted > 0) {
+        st = serve_solve(s);
+        if (st != LUX_OK && st != LUX_ENOCONV) {
+            fprintf(stderr, "luxpaint serve: solve failed: %s\n", lux_strerror(st));
+            return lux_exit_code(st);
+        }
+    }
+    return 0;
+}
+
+void serve_state_close(serve *s)
+{
+    if (s->rnd_open)
+        rnd_close(&s->rnd);
+    s->rnd_open = 0;
+}
+
+lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
+                        const double col[3], lux_diag *d)
+{
+    lux_engine *e = &s->e;
+    const lux_view *view = &e->venue.views[vi];
+    uint32_t w, h, y0, rows;
+    serve_view_size(s, vi, &w, &h);
+    paint_stroke_rows(ps, h, &y0, &rows);
+    paint_gbuf gb;
+    lux_status st = rpaint_gbuf(&s->rp, &e->venue, view, y0, rows, &gb, d);
+    if (st != LUX_OK)
+        return st;
+    int next = (s->cur + 1) % SERVE_UNDO;
+    snap_copy(s, next, s->cur);
+    serve_snap *a = &s->snap[next];
+    paint_state pst = {e->venue.ncaches, a->E, a->imp, a->painted};
+    paint_stroke one = *ps;
+    if (illum)
+        one.L = 0; /* the caches under the disc get the illuminance itself, below */
+    paint_result pr;
+    st = paint_stroke_apply(&s->work, &s->grid, &gb, &one, &s->popts, &pst, &pr, d);
+    if (st != LUX_OK)
+        return st;
+    for (uint32_t k = 0; k < pr.caches; k++) {
+        uint32_t c = s->work.cols[k];
+        if (illum)
+            a->E[c] = ps->L;
+        for (uint32_t q = 0; q < 3; q++)
+            a->col[3 * c + q] = col ? (float)col[q] : 1.0f;
+    }
+    s->stroke_res = pr;
+    s->cur = next;
+    s->nundo = s->nundo + 1 < SERVE_UNDO ? s->nundo + 1 : SERVE_UNDO - 1;
+    s->nredo = 0;
+    rebuild_targets(s);
+    st = serve_solve(s);
+    return st == LUX_ENOCONV ? LUX_OK : st;
+}
+
+/* Move to state cur: its stored look when nothing else changed since, else a new solve. */
+static void restore(serve *s)
+{
+    rebuild_targets(s);
+    if (s->snap_settings[s->cur] == s->settings) {
+        memcpy(s->levels, s->snap_levels[s->cur], (size_t)s->e.n * sizeof(double));
+        memcpy(s->e.xq, s->levels, (size_t)s->e.n * sizeof(double));
+        s->res = s->snap_res[s->cur];
+        s->res_ms = s->snap_ms[s->cur];
+        evaluate(s, &s->res);
+        s->gen++;
+        if (s->live && s->have_rack)
+            serve_push_start(s, SERVE_LIVE_FADE);
+        return;
+    }
+    serve_solve(s);
+}
+
+int serve_undo(serve *s)
+{
+    if (s->nundo == 0)
+        return 0;
+    s->cur = (s->cur + SERVE_UNDO - 1) % SERVE_UNDO;
+    s->nundo--;
+    s->nredo++;
+    restore(s);
+    return 1;
+}
+
+int serve_redo(serve *s)
+{
+    if (s->nredo == 0)
+        return 0;
+    s->cur = (s->cur + 1) % SERVE_UNDO;
+    s->nredo--;
+    s->nundo++;
+    restore(s);
+    return 1;
+}
+
+void serve_set_look(serve *s, const double *levels)
+{
+    lux_engine *e = &s->e;
+    for (int j = 0; j < e->n; j++)
+        s->levels[j] = engine_quantise(&e->venue.lum[j], levels[j], NULL);
+    engine_light(e, s->levels, s->base0);
+    s->cur = 0;
+    s->nundo = s->nredo = 0;
+    snap_reset(s, 0);
+    memcpy(s->snap_levels[0], s->levels, (size_t)e->n * sizeof(double));
+    s->settings++;
+    s->snap_settings[0] = s->settings;
+    rebuild_targets(s);
+    memcpy(e->xq, s->levels, (size_t)e->n * sizeof(double));
+    memset(&s->res, 0, sizeof s->res);
+    evaluate(s, &s->res);
+    s->res_ms = 0;
+    s->gen++;
+    if (s->live && s->have_rack)
+        serve_push_start(s, SERVE_LIVE_FADE);
+}
+
+/* Frame inputs for the current look: light, weighted miss as luminance, importance. */
+static void frame_inputs(serve *s)
+{
+    lux_engine *e = &s->e;
+    const lux_venue *v = &e->venue;
+    lprt_light(v, s->levels, s->E);
+    uint32_t n = v->ncaches;
+    for (uint32_t c = 0; c < n; c++) {
+        double m = 0, rho = 0;
+        for (uint32_t k = 0; k < 3; k++)
+            rho += LUMA[k] * v->caches[c].rho[k];
+        for (uint32_t k = 0; k < v->nchannels; k++) {
+            size_t row = (size_t)k * n + c;
+            m += (v->nchannels == 3 ? LUMA[k] : 1.0) * e->w[row] * ((double)s->E[row] - e->b[row]);
+        }
+        s->err[c] = (float)(fabs(m) * rho / PI);
+        s->imp[c] = (float)e->w[c];
+    }
+}
+
+static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
+{
+    const lux_view *view = &s->e.venue.views[vi];
+    view_cam cam;
+    lux_status st = view_of(&cam, &s->e.venue, view, 0, 0, d);
+    if (st != LUX_OK)
+        return st;
+    frame_inputs(s);
+    rnd_frame f = {.mode = mode, .E = s->E, .err = s->err, .importance = s->imp,
+                   .levels = s->levels, .fixed_exposure = (int)view->has_exposure,
+                   .ev = view->exposure_ev};
+    return rnd_render(&s->rnd, &cam, &f, d);
+}
+
+serve_frame *serve_frame_get(serve *s, int vi, rnd_mode mode, int *busy, lux_diag *d)
+{
+    *busy = 0;
+    serve_frame *best = NULL;
+    for (int q = 0; q < SERVE_FRAMES; q++) {
+        serve_frame *f = &s->frames[q];
+        if (f->len > 0 && f->view == vi && f->mode == (int)mode && f->gen == s->gen) {
+            f->refs++;
+            f->stamp = ++s->stamp;
+            return f;
+        }
+        if (f->refs == 0 && (best == NULL || f->stamp < best->stamp))
+            best = f;
+    }
+    if (best == NULL) {
+        *busy = 1;
+        lux_diag_set(d, LUX_ENOMEM, 0, NULL, "every frame buffer is being sent; try again");
+        return NULL;
+    }
+    best->len = 0;
+    lux_status st = render(s, vi, mode, d);
+    if (st == LUX_OK)
+        st = png_encode_rgb(s->rnd.w, s->rnd.h, s->rnd.rgb, best->png, best->cap, &best->len,
+                            &s->rnd.png, d);
+    if (st != LUX_OK) {
+        best->len = 0;
+        return NULL;
+    }
+    best->view = vi;
+    best->mode = (int)mode;
+    best->gen = s->gen;
+    best->refs = 1;
+    best->stamp = ++s->stamp;
+    return best;
+}
+
+lux_status serve_probe_at(serve *s, int vi, uint32_t x, uint32_t y, serve_probe *p,
+                          lux_diag *d)
+{
+    memset(p, 0, sizeof *p);
+    const lux_view *view = &s->e.venue.views[vi];
+    view_cam cam;
+    lux_status st = view_of(&cam, &s->e.venue, view, 0, 0, d);
+    if (st == LUX_OK)
+        st = rnd_gbuffer(&s->rnd, &cam, y, 1, NULL, NULL, s->row, d);
+    if (st != LUX_OK)
+        return st;
+    double rho = 0;
+    for (int k = 0; k < 3; k++)
+        rho += LUMA[k] * s->row[4 * (size_t)x + (size_t)k];
+    if ((st = render(s, vi, RND_LIT, d)) != LUX_OK)
+        return st;
+    float pos[3], nrm[3];
+    if (!rnd_probe(&s->rnd, x, y, pos, nrm))
+        return LUX_OK;
+    p->hit = 1;
+    p->L = s->rnd.lum[(size_t)y * s->rnd.w + x];
+    for (int k = 0; k < 3; k++)
+        p->pos[k] = pos[k], p->nrm[k] = nrm[k];
+    double dist;
+    p->cache = interp_nearest(&s->grid, pos, &dist);
+    if (rho > 0) {
+        p->E = PI * p->L / rho; /* L = rho E / pi at the pixel */
+    } else { /* a black surface still has an illuminance: interpolate the caches' */
+        const lux_venue *v = &s->e.venue;
+        for (uint32_t c = 0; c < v->ncaches; c++) {
+            double yv = 0;
+            for (uint32_t k = 0; k < v->nchannels; k++)
+                yv += (v->nchannels == 3 ? LUMA[k] : 1.0) * s->E[(size_t)k * v->ncaches + c];
+            s->ey[c] = (float)yv;
+        }
+        double out = 0;
+        interp_at(&s->grid, pos, nrm, s->ey, 1, 1, &out);
+        p->E = out;
+    }
+    return LUX_OK;
+}
+
+void serve_push_start(serve *s, double fade_s)
+{
+    size_t L = (size_t)s->e.n;
+    memcpy(s->fade_to, s->levels, L * sizeof(double));
+    memcpy(s->fade_from, s->have_pushed ? s->pushed : s->levels, L * sizeof(double));
+    s->fade_s = fade_s;
+    s->fade_t0 = hal_clock_now(&s->clk);
+    s->fading = 1;
+}
+
+int serve_push_tick(serve *s)
+{
+    if (!s->fading)
+        return 0;
+    double t = s->fade_s > 0 ? (double)(hal_clock_now(&s->clk) - s->fade_t0) / 1e9 / s->fade_s
+                             : 1.0;
+    int last = t >= 1;
+    t = last ? 1 : t;
+    for (int j = 0; j < s->e.n; j++)
+        s->fade_cur[j] = s->fade_from[j] + (s->fade_to[j] - s->fade_from[j]) * t;
+    push_opts o;
+    push_opts_default(&o);
+    o.retries = 1;
+    o.backoff_max_ms = 100;
+    o.verify = last;
+    push_run(&s->pe, s->fade_cur, &s->link, &s->clk, &o, &s->pr);
+    memcpy(s->pushed, s->fade_cur, (size_t)s->e.n * sizeof(double));
+    s->have_pushed = 1;
+    if (last) { /* racks may serve one client at a time: let others in between pushes */
+        hal_mb_close(&s->link);
+        s->fading = 0;
+    }
+    return last;
+}

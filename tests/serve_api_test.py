@@ -1,0 +1,238 @@
+"""luxpaint serve's JSON API against the real server on loopback (tests/it_serve.sh runs
+this). Independent truths: the token rules by construction; a stroke's effect checked by
+`luxpaint render --look` of the saved looks to PFM at the painted pixel (a separate
+process and code path from the server's frames); undo against the levels seen before;
+locks against the level set; push and live against the simulated rack's registers read
+back with mbpoll; SIGTERM's autosave against the last levels answered."""
+import json, os, signal, subprocess, sys, time
+sys.path.insert(0, os.path.dirname(__file__))
+import serve_lib as L
+
+T = L.Counter("it_serve")
+tmp = os.environ["SERVE_TMP"]
+venue = os.path.join(tmp, "meeting.lpv")
+if not L.bake("meeting", venue):
+    T.skip("luxbake could not bake the meeting room")
+    T.done()
+have_mbpoll = subprocess.call(["sh", "-c", "command -v mbpoll"], stdout=subprocess.DEVNULL) == 0
+rack, rport = L.start_rack(tmp)
+looks = os.path.join(tmp, "looks")
+srv = L.Server(venue, tmp, ["--to", "tcp://127.0.0.1:%d" % rport, "--looks", looks,
+                            "--memory", "64M"])
+S = srv
+
+# ---- access: every path needs the token, compared whole ----
+for path in ["/", "/api/venue", "/api/frame?view=door", "/api/nope"]:
+    st, _, _ = S.request("GET", path, token=False)
+    T.check(st == 401, "GET %s without a token: %d, expected 401" % (path, st))
+wrong = ("0" if S.token[0] != "0" else "1") + S.token[1:]
+for tok in [wrong, S.token[:-1], S.token + "0", ""]:
+    st, _, _ = S.request("GET", "/api/venue", token=tok)
+    T.check(st == 401, "token %r: %d, expected 401" % (tok, st))
+st, _, _ = S.request("POST", "/api/stroke", {"view": "door"}, token=False)
+T.check(st == 401, "POST without a token: %d" % st)
+st, h, body = S.request("GET", "/?token=" + S.token, token=False)
+T.check(st == 200 and b'id="view"' in body and b'id="levels"' in body, "the page: %d" % st)
+T.check("lp_token=" + S.token in h.get("set-cookie", ""), "the page sets the token cookie")
+st, _, _ = S.request("GET", "/api/venue", token=False, headers={"Cookie": "a=b; lp_token=" + S.token})
+T.check(st == 200, "cookie token: %d" % st)
+st, _, _ = S.request("GET", "/api/venue?token=" + wrong, token=False, headers={"Cookie": "lp_token=" + S.token})
+T.check(st == 401, "a wrong ?token= is not rescued by the cookie: %d" % st)
+
+# ---- unknown paths, methods ----
+st, j = S.json("GET", "/api/nope")
+T.check(st == 404 and j and "error" in j, "unknown path: %d" % st)
+st, j = S.json("GET", "/api/stroke")
+T.check(st == 405, "GET on a POST path: %d" % st)
+st, j = S.json("GET", "/../../etc/passwd")
+T.check(st in (400, 403, 404), "dot-dot path: %d" % st)
+
+# ---- the venue ----
+st, v = S.json("GET", "/api/venue")
+T.check(st == 200 and v["name"] == "Meeting room", "venue: %d %r" % (st, v and v.get("name")))
+info = subprocess.run(L.LUXPAINT + ["info", venue], capture_output=True, text=True).stdout
+nlum = int([l.split()[1] for l in info.splitlines() if l.startswith("luminaires ")][0])
+T.check(len(v["luminaires"]) == nlum, "venue lists %d luminaires, info says %d" % (len(v["luminaires"]), nlum))
+T.check(v["views"][0]["name"] == "door" and v["views"][0]["width"] == 1280, "views: %r" % v["views"])
+T.check(all(abs(l["level"] - 0.15) < 1e-9 for l in v["luminaires"]), "start look is the 15 % wash")
+T.check(len(v["surfaces"]) > 0 and all("material" in s for s in v["surfaces"]), "surfaces listed")
+
+# ---- bad requests: 400 with a message, state untouched ----
+bad = [("/api/stroke", '{"view":'), ("/api/stroke", '[1,2]'), ("/api/stroke", '{"view":"door","x":1e999}'),
+       ("/api/stroke", '{"view":"door","x":10,"y":10,"r":5,"luminance":1,"colour":[1,1,1]}'),
+       ("/api/stroke", '{"view":"attic","x":10,"y":10,"r":5,"luminance":1}'),
+       ("/api/stroke", '{"view":"door","x":1281,"y":10,"r":5,"luminance":1}'),
+       ("/api/stroke", '{"view":"door","x":10,"y":10,"r":0,"luminance":1}'),
+       ("/api/stroke", '{"view":"door","x":10,"y":10,"r":500,"luminance":1}'),
+       ("/api/stroke", '{"view":"door","x":10,"y":10,"r":5}'),
+       ("/api/stroke", '{"view":"door","x":10,"y":10,"r":5,"luminance":1,"illuminance":3}'),
+       ("/api/stroke", '{"view":"door","x":10,"y":10,"r":5,"luminance":-1}'),
+       ("/api/stroke", '{"view":"door","x":10,"y":10,"r":5,"luminance":1,"color":[0,0,0]}'),
+       ("/api/stroke", '{"view":"door","x":10,"y":10,"r":5,"luminance":1,"color":"red"}'),
+       ("/api/stroke", '{"view":"door","view":"door"}'),
+       ("/api/lock", '{"luminaire":"NOPE","level":0.5}'), ("/api/lock", '{"luminaire":"PANEL1","level":2}'),
+       ("/api/lock", '{"luminaire":"PANEL1"}'), ("/api/mu", '{"mu":-1}'), ("/api/mu", '{"mu":"big"}'),
+       ("/api/look/save", '{"name":"../escape"}'), ("/api/look/save", '{"name":"a.b"}'),
+       ("/api/look/save", '{"name":""}'), ("/api/look/save", '{"name":"/tmp/x"}'),
+       ("/api/look/load", '{"name":"..%2fx"}'), ("/api/live", '{"on":1}'), ("/api/push", '{"fade":-1}'),
+       ("/api/push", '{"fade":1000}'), ("/api/undo", '{"steps":2}')]
+for path, raw in bad:
+    st, _, b = S.request("POST", path, raw=raw.encode())
+    ok = st == 400
+    try:
+        ok = ok and "error" in json.loads(b.decode())
+    except ValueError:
+        ok = False
+    T.check(ok, "POST %s %s: %d %s, expected 400 with a message" % (path, raw, st, b[:120]))
+for q in ["/api/frame?view=attic", "/api/frame?view=door&mode=sepia", "/api/probe?view=door&x=5000&y=1",
+          "/api/probe?view=door&x=a&y=1", "/api/probe?view=door"]:
+    st, j = S.json("GET", q)
+    T.check(st == 400 and j and "error" in j, "GET %s: %d, expected 400" % (q, st))
+st, _, _ = S.request("POST", "/api/stroke", raw=b"{" + b" " * 5000 + b"}")
+T.check(st == 413, "oversized body: %d, expected 413" % st)
+st, v2 = S.json("GET", "/api/venue")
+T.check(v2["undo"] == 0 and v2["levels"] == v["levels"], "bad requests changed nothing")
+T.check(not os.path.exists(os.path.join(tmp, "escape.ini")) and not os.path.exists("/tmp/x.ini"),
+        "nothing written outside the looks folder")
+
+# ---- a stroke moves the painted pixel toward the painted value ----
+X, Y = 640, 560
+st, p0 = S.json("GET", "/api/probe?view=door&x=%d&y=%d" % (X, Y))
+T.check(st == 200 and p0["surface"] is not None, "probe before: %d %r" % (st, p0))
+want = 2.5 * p0["luminance_cdm2"]
+st, _ = S.json("POST", "/api/look/save", {"name": "before"})
+T.check(st == 200, "save before: %d" % st)
+st, j = S.json("POST", "/api/stroke", {"view": "door", "x": X, "y": Y, "r": 20, "luminance": want})
+T.check(st == 200 and j["report"] and j["stroke"]["caches"] > 0, "stroke: %d %r" % (st, j))
+after_levels = j["levels"]
+T.check(j["undo"] == 1 and j["report"]["iterations"] >= 0 and "worst_miss_position" in j["report"], "report fields")
+st, _ = S.json("POST", "/api/look/save", {"name": "after"})
+rend = {}
+for name in ["before", "after"]:
+    out = os.path.join(tmp, name + ".pfm")
+    r = subprocess.run(L.LUXPAINT + ["render", venue, "--look", os.path.join(looks, name + ".ini"),
+                                     "--view", "door", "-o", out], capture_output=True, text=True)
+    T.check(r.returncode == 0, "render --look %s: %s" % (name, r.stderr))
+    rend[name] = L.pfm_at(L.pfm_read(out), X, Y)
+miss0, miss1 = abs(rend["before"] - want), abs(rend["after"] - want)
+T.check(miss1 < 0.5 * miss0, "painted pixel: before %.3f, after %.3f cd/m2, painted %.3f" %
+        (rend["before"], rend["after"], want))
+st, p1 = S.json("GET", "/api/probe?view=door&x=%d&y=%d" % (X, Y))
+T.check(abs(p1["luminance_cdm2"] - rend["after"]) <= 0.02 * rend["after"] + 1e-3,
+        "probe %.4f agrees with render --look %.4f" % (p1["luminance_cdm2"], rend["after"]))
+T.check(p1["illuminance_lux"] > 0 and len(p1["position"]) == 3, "probe illuminance and position")
+st, h, png = S.request("GET", "/api/frame?view=door&mode=lit")
+T.check(st == 200 and png[:8] == b"\x89PNG\r\n\x1a\n" and h.get("content-type") == "image/png", "frame is a PNG")
+for mode in ["error", "importance", "albedo"]:
+    st, _, png = S.request("GET", "/api/frame?view=door&mode=" + mode)
+    T.check(st == 200 and png[:4] == b"\x89PNG", "frame mode %s: %d" % (mode, st))
+
+# ---- undo, redo ----
+st, j = S.json("POST", "/api/undo", {})
+T.check(st == 200 and j["done"] and j["levels"] == v["levels"], "undo restores the levels before the stroke")
+st, j = S.json("POST", "/api/undo", {})
+T.check(st == 200 and not j["done"], "nothing more to undo")
+st, j = S.json("POST", "/api/redo", {})
+T.check(st == 200 and j["done"] and j["levels"] == after_levels, "redo restores the stroke's levels")
+
+# ---- lock: a bound held through solves ----
+st, j = S.json("POST", "/api/lock", {"luminaire": "PANEL1", "level": 0.3})
+T.check(st == 200 and abs(j["levels"]["PANEL1"] - 0.3) < 1e-9, "locked PANEL1 at 0.3: %r" % (j and j.get("levels")))
+st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 300, "y": 600, "r": 30, "luminance": 1.0})
+T.check(st == 200 and abs(j["levels"]["PANEL1"] - 0.3) < 1e-9, "PANEL1 keeps 0.3 through a stroke")
+st, v3 = S.json("GET", "/api/venue")
+T.check([l["lock"] for l in v3["luminaires"] if l["name"] == "PANEL1"] == [0.3], "venue shows the lock")
+st, j = S.json("POST", "/api/lock", {"luminaire": "PANEL1", "level": None})
+T.check(st == 200, "unlock: %d" % st)
+
+# ---- mu and the sweep ----
+norm0 = sum(x * x for x in j["levels"].values())
+st, j = S.json("POST", "/api/mu", {"mu": 1e9})
+norm1 = sum(x * x for x in j["levels"].values())
+T.check(st == 200 and norm1 < norm0, "large mu shrinks the levels: %.4g -> %.4g" % (norm0, norm1))
+S.json("POST", "/api/mu", {"mu": 0})
+st, sw = S.json("GET", "/api/sweep")
+T.check(st == 200 and len(sw["points"]) == 21, "sweep: %d" % st)
+if st == 200:
+    pts = sw["points"]
+    T.check(all(pts[i]["mu"] < pts[i + 1]["mu"] for i in range(20)), "sweep in rising mu")
+    T.check(all(pts[i]["residual_weighted"] <= pts[i + 1]["residual_weighted"] * (1 + 1e-6) + 1e-9
+                for i in range(20)), "residual does not fall as mu rises")
+st, j = S.json("GET", "/api/venue")
+T.check(j["levels"] == S.json("POST", "/api/mu", {"mu": 0})[1]["levels"], "the sweep leaves the look alone")
+
+# ---- looks ----
+st, j = S.json("GET", "/api/looks")
+T.check(st == 200 and "before" in j["looks"] and "after" in j["looks"], "looks listed: %r" % j)
+st, j = S.json("POST", "/api/look/load", {"name": "before"})
+T.check(st == 200 and j["levels"] == v["levels"], "loading 'before' gives its levels")
+st, j = S.json("POST", "/api/look/load", {"name": "missing"})
+T.check(st == 404, "missing look: %d" % st)
+with open(os.path.join(looks, "broken.ini"), "w") as f:
+    f.write("[look]\nPANEL1 = 7\n")
+st, j = S.json("POST", "/api/look/load", {"name": "broken"})
+T.check(st == 400 and "broken.ini:2" in j["error"], "a bad look names its line: %r" % j)
+S.json("POST", "/api/look/load", {"name": "after"})
+
+# ---- push and live reach the rack ----
+def regs_match(levels):
+    if not have_mbpoll:
+        return None
+    ok = True
+    for idx, name in enumerate(sorted(levels)):
+        lum = [l for l in v["luminaires"] if l["name"] == name][0]
+        want_reg = int(levels[name] * 10000 + 0.5)  # linear law, scale 10000 (venue.ini)
+        got = L.register(rport, lum["unit"], lum["register"])
+        if got != want_reg:
+            print("register %d of unit %d: %r, expected %d" % (lum["register"], lum["unit"], got, want_reg),
+                  file=sys.stderr)
+            ok = False
+    return ok
+st, j = S.json("POST", "/api/push", {"fade": 0.3})
+T.check(st == 200 and j["registers"] == nlum and j["confirmed"] == nlum and j["unconfirmed"] == 0,
+        "push confirms every register: %r" % j)
+m = regs_match(j["levels"])
+if m is None:
+    T.skip("mbpoll is not installed: registers not read back")
+else:
+    T.check(m, "pushed registers read back")
+st, j = S.json("POST", "/api/live", {"on": True})
+T.check(st == 200 and j["live"], "live on")
+st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 900, "y": 500, "r": 25, "luminance": 3.0})
+time.sleep(1.5)  # the live fade is 0.5 s
+m = regs_match(j["levels"])
+if m is not None:
+    T.check(m, "live: the new solve reached the rack")
+S.json("POST", "/api/live", {"on": False})
+last = S.json("GET", "/api/venue")[1]["levels"]
+
+# ---- SIGTERM: save the look, exit 0 ----
+rc = S.stop(signal.SIGTERM)
+T.check(rc == 0, "SIGTERM exit status %d" % rc)
+auto = os.path.join(looks, "autosave.ini")
+got = {}
+if os.path.exists(auto):
+    for line in open(auto):
+        if "=" in line and not line.startswith("venue"):
+            k, val = line.split("=")
+            got[k.strip()] = float(val)
+T.check(got and all(abs(got[k] - last[k]) < 1e-9 for k in last), "autosave.ini holds the last look")
+rack.terminate()
+rack.wait()
+
+# ---- start-up errors ----
+r = subprocess.run(L.LUXPAINT + ["serve", venue, "--listen", "127.0.0.1:0"], capture_output=True, text=True, timeout=60)
+T.check(r.returncode == 4 and "needs" in r.stderr and "budget is 32" in r.stderr, "over budget: exit 4 with both sizes: %r" % r.stderr)
+tf = os.path.join(tmp, "token")
+open(tf, "w").write("short\n")
+r = subprocess.run(L.LUXPAINT + ["serve", venue, "--token-file", tf, "--memory", "64M"], capture_output=True, text=True, timeout=60)
+T.check(r.returncode == 2 and tf + ":1:" in r.stderr, "a short token file: %r" % r.stderr)
+r = subprocess.run(L.LUXPAINT + ["serve", venue, "--listen", "nowhere"], capture_output=True, text=True, timeout=60)
+T.check(r.returncode == 1, "bad --listen: exit %d" % r.returncode)
+open(tf, "w").write("my-own-token-0123456789\n")
+s2 = L.Server(venue, tmp, ["--token-file", tf, "--memory", "64M", "--looks", looks], name="serve2")
+T.check(s2.token == "my-own-token-0123456789", "--token-file token printed")
+st, _, _ = s2.request("GET", "/api/venue")
+T.check(st == 200, "--token-file token accepted")
+T.check(s2.stop() == 0, "second server stops cleanly")
+T.done()

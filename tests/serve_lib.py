@@ -1,0 +1,136 @@
+"""Helpers for the serve tests and bench: start luxpaint serve / rack as the user would,
+read their printed addresses, speak HTTP with the standard library, read PFM and Modbus
+registers (mbpoll). No third-party module."""
+import http.client, json, os, re, shlex, signal, struct, subprocess, sys, time
+
+LUXPAINT = shlex.split(os.environ.get("LUXPAINT", "build/host/bin/luxpaint"))
+LUXBAKE = os.environ.get("LUXBAKE", "build/host/bin/luxbake")
+ROOT = os.environ.get("LUX_ROOT", ".")
+
+
+class Counter:
+    def __init__(self, name):
+        self.name, self.passed, self.failed, self.skipped = name, 0, 0, 0
+
+    def check(self, cond, what):
+        if cond:
+            self.passed += 1
+        else:
+            self.failed += 1
+            print("check failed: " + what, file=sys.stderr, flush=True)
+        return cond
+
+    def skip(self, why):
+        self.skipped += 1
+        print("%s: skipped: %s" % (self.name, why), file=sys.stderr, flush=True)
+
+    def done(self):
+        print("%d passed, %d failed, %d skipped" % (self.passed, self.failed, self.skipped))
+        sys.exit(1 if self.failed else 0)
+
+
+def wait_line(proc, log, pattern, timeout=120):
+    """Wait until the process' log has a line matching pattern; return the match."""
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        with open(log) as f:
+            m = re.search(pattern, f.read(), re.M)
+        if m:
+            return m
+        if proc.poll() is not None:
+            break
+        time.sleep(0.1)
+    with open(log) as f:
+        raise RuntimeError("no '%s' from %s: %s" % (pattern, log, f.read()[-2000:]))
+
+
+def bake(scene, out):
+    log = out + ".log"
+    with open(log, "w") as f:
+        rc = subprocess.call([LUXBAKE, os.path.join(ROOT, "scenes", scene, "venue.ini"), "-o", out],
+                             stdout=f, stderr=subprocess.STDOUT)
+    return rc == 0
+
+
+def start_rack(tmp, registers=16):
+    log = os.path.join(tmp, "rack.log")
+    p = subprocess.Popen(LUXPAINT + ["rack", "--listen", "127.0.0.1:0", "--unit", "1,2",
+                                     "--registers", str(registers)],
+                         stdout=open(log, "w"), stderr=subprocess.STDOUT)
+    m = wait_line(p, log, r"^listening on tcp://127\.0\.0\.1:(\d+)$")
+    return p, int(m.group(1))
+
+
+class Server:
+    def __init__(self, venue, tmp, args=(), env=None, name="serve"):
+        self.log = os.path.join(tmp, name + ".log")
+        e = dict(os.environ)
+        e.update(env or {})
+        self.proc = subprocess.Popen(LUXPAINT + ["serve", venue, "--listen", "127.0.0.1:0"] + list(args),
+                                     stdout=open(self.log, "w"), stderr=subprocess.STDOUT, env=e)
+        m = wait_line(self.proc, self.log, r"^open http://127\.0\.0\.1:(\d+)/\?token=(\S+)$", 300)
+        self.port, self.token = int(m.group(1)), m.group(2)
+        self.url = "http://127.0.0.1:%d/?token=%s" % (self.port, self.token)
+
+    def request(self, method, path, body=None, token=True, headers=None, raw=None, timeout=120):
+        """(status, headers dict, body bytes). token: True = Bearer, a string = that Bearer,
+        False = none."""
+        c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
+        h = dict(headers or {})
+        if token is True:
+            h["Authorization"] = "Bearer " + self.token
+        elif isinstance(token, str):
+            h["Authorization"] = "Bearer " + token
+        data = raw if raw is not None else (json.dumps(body).encode() if body is not None else None)
+        if data is not None:
+            h["Content-Type"] = "application/json"
+        c.request(method, path, body=data, headers=h)
+        r = c.getresponse()
+        out = (r.status, {k.lower(): v for k, v in r.getheaders()}, r.read())
+        c.close()
+        return out
+
+    def json(self, method, path, body=None, **kw):
+        st, h, b = self.request(method, path, body, **kw)
+        try:
+            return st, json.loads(b.decode())
+        except ValueError:
+            return st, None
+
+    def stop(self, sig=signal.SIGTERM, timeout=60):
+        self.proc.send_signal(sig)
+        try:
+            return self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            return -1
+
+    def rss_kib(self):
+        # the server itself (the last process of a qemu prefix is the same pid)
+        with open("/proc/%d/status" % self.proc.pid) as f:
+            return int(re.search(r"VmRSS:\s+(\d+)", f.read()).group(1))
+
+
+def pfm_read(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    parts = data.split(b"\n", 3)
+    assert parts[0] == b"Pf"
+    w, h = map(int, parts[1].split())
+    scale = float(parts[2])
+    fmt = "<" if scale < 0 else ">"
+    vals = struct.unpack(fmt + "%df" % (w * h), parts[3][: 4 * w * h])
+    return w, h, vals
+
+
+def pfm_at(img, x, y):
+    w, h, vals = img
+    return vals[(h - 1 - y) * w + x]  # PFM's first row is the bottom one
+
+
+def register(port, unit, reg):
+    out = subprocess.run(["mbpoll", "-m", "tcp", "-p", str(port), "-1", "-0", "-a", str(unit),
+                          "-r", str(reg), "-c", "1", "127.0.0.1"], capture_output=True, text=True,
+                         timeout=30).stdout
+    m = re.search(r"^\[%d\]:\s*(\d+)" % reg, out, re.M)
+    return int(m.group(1)) if m else None
