@@ -13,3 +13,6 @@ start=$(date +%s)
 "$B/bin/luxpaint" demo "$out/blackbox.lpv" --targets scenes/blackbox/targets.ini \
   --out "$out" --view stage --stroke 640,520,60,70 --fade 2
 echo "demo: runtime half took $(( $(date +%s) - start )) s"
+echo "demo: to paint the venue in a browser, run on the box"
+echo "  $B/bin/luxpaint serve $out/blackbox.lpv --listen 0.0.0.0:8080 --targets scenes/blackbox/targets.ini"
+echo "and open the http://...:8080/?token=... address it prints (with the box's own address for 0.0.0.0)"
