@@ -38,8 +38,9 @@ ifeq ($(MODE),arm)
   # headers and link library come from build/sysroot-arm (tools/arm_sysroot.sh)
   ARM_SYSROOT := build/sysroot-arm
   CPPFLAGS_SERVE := -I$(ARM_SYSROOT)/usr/include
-  SERVE_LIBS := -L$(ARM_SYSROOT)/usr/lib/aarch64-linux-gnu -lwebsockets \
-    -Wl,-rpath-link,/usr/lib/aarch64-linux-gnu
+  # the sysroot's libwebsockets.so points at a .so.17 that lives outside it (from
+  # libwebsockets17:arm64), so link that by name rather than the static archive beside it
+  SERVE_LIBS := -l:libwebsockets.so.17 -Wl,-rpath-link,/usr/lib/aarch64-linux-gnu
 endif
 BAKE_LIBS := -lembree3 -lassimp
 
@@ -82,7 +83,7 @@ $(B)/obj/%.o: %.c | deps
 # serve: the page is built into the binary (.incbin), and the arm build reads the
 # libwebsockets headers from the sysroot
 $(B)/obj/cli/lp_serve_page.o: cli/serve_page.html
-$(B)/obj/cli/lp_serve%.o: CPPFLAGS += $(CPPFLAGS_SERVE)
+$(call obj,$(wildcard cli/lp_serve*.c)): CPPFLAGS += $(CPPFLAGS_SERVE)
 ifeq ($(MODE),arm)
 $(call obj,$(wildcard cli/lp_serve*.c)): $(ARM_SYSROOT)/.stamps/libwebsockets-dev
 $(ARM_SYSROOT)/.stamps/libwebsockets-dev:
@@ -121,8 +122,16 @@ $(B)/bench/%: $(B)/obj/bench/%.o $(RENDER_OBJ) $(BAKE_OBJ) $(B)/lib/libluxrt.a
 
 -include $(shell find build/$(MODE)/obj -name '*.d' 2>/dev/null)
 
+# The heap-call counter serve's test preloads (host build only: ASan has its own malloc).
+ifeq ($(MODE),host)
+SHIMS := $(B)/tests/shim_alloc.so
+endif
+$(B)/tests/shim_alloc.so: tests/shim_alloc.c
+	@mkdir -p $(dir $@)
+	$(CC) -O2 -g -fPIC -shared -Wall -Wextra -Werror -o $@ $< -ldl
+
 # Build and run this MODE's tests (unit binaries and integration scripts).
-check: $(PROGS) $(TESTS)
+check: $(PROGS) $(TESTS) $(SHIMS)
 	@MODE=$(MODE) tests/run.sh $(B)
 
 test-host:

@@ -37,7 +37,7 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: luxpaint serve VENUE.lpv [--listen HOST:PORT] [--to URL] [--patch PATCH.ini]\n"
             "         [--targets TARGETS.ini] [--looks DIR] [--token-file FILE] [--look LOOK.ini]\n"
-            "         [--memory SIZE]\n"
+            "         [--memory SIZE] [--max-size WxH]\n"
             "Serves the painting page and its JSON API (/api/...) over HTTP.\n"
             "  --listen HOST:PORT  where to listen (default 127.0.0.1:8080; 0.0.0.0:8080 for\n"
             "                      the venue network; port 0: any free port, printed)\n"
@@ -50,6 +50,9 @@ static void usage(FILE *f)
             "                      token each start\n"
             "  --look LOOK.ini     the start look (default: every luminaire at %g %%)\n"
             "  --memory SIZE       arena budget (64M = 64 MiB), overriding the venue's\n"
+            "  --max-size WxH      largest preview served: bigger views are scaled down to\n"
+            "                      fit (default: each view at its own size); strokes and\n"
+            "                      probes are in the served image's pixels\n"
             "Every request needs the token: ?token=, the lp_token cookie the page sets, or\n"
             "Authorization: Bearer. Limits: %d requests in flight, bodies up to %d bytes,\n"
             "%d frames held (PNG of the largest view), %d undo steps, brush radius up to %d\n"
@@ -60,6 +63,7 @@ static void usage(FILE *f)
 
 typedef struct serve_args {
     const char *venue, *listen, *to, *patch, *targets, *looks, *token_file, *look, *memory;
+    const char *max_size;
     char host[256];
     long port;
 } serve_args;
@@ -173,12 +177,17 @@ static int open_push(serve *s, const serve_args *a)
 
 static int start_engine(serve *s, serve_args *a)
 {
-    engine_opts opt = {.fail_at = -1, .extra = serve_extra_bytes, .extra_u = NULL};
+    engine_opts opt = {.fail_at = -1, .extra = serve_extra_bytes, .extra_u = &s->lim};
+    lux_diag d = {0};
+    if (a->max_size != NULL &&
+        view_parse_size(a->max_size, &s->lim.max_w, &s->lim.max_h, &d) != LUX_OK) {
+        fprintf(stderr, "luxpaint serve: --max-size: %s\n", d.msg);
+        return LUX_EXIT_USAGE;
+    }
     if (a->memory != NULL && (parse_bytes(a->memory, &opt.budget) != LUX_OK || opt.budget == 0)) {
         fprintf(stderr, "luxpaint serve: --memory wants a size like 64M\n");
         return LUX_EXIT_USAGE;
     }
-    lux_diag d = {0};
     lux_status st = engine_start(&s->e, a->venue, &opt, &d);
     if (st != LUX_OK)
         return lp_report_diag(a->venue, &d, st);
@@ -248,7 +257,8 @@ int lp_cmd_serve(int argc, char **argv)
     const lp_opt opts[] = {{"--listen", .value = &a.listen},  {"--to", .value = &a.to},
                            {"--patch", .value = &a.patch},    {"--targets", .value = &a.targets},
                            {"--looks", .value = &a.looks},    {"--token-file", .value = &a.token_file},
-                           {"--look", .value = &a.look},      {"--memory", .value = &a.memory}};
+                           {"--look", .value = &a.look},      {"--memory", .value = &a.memory},
+                           {"--max-size", .value = &a.max_size}};
     int rc = lp_args("serve", argc, argv, opts, sizeof opts / sizeof opts[0], &a.venue, 1, usage);
     if (rc >= 0)
         return rc;

@@ -60,6 +60,10 @@ typedef struct serve_frame {     /* one encoded PNG, shared by the requests send
     uint64_t stamp;              /* last use, for reuse of the oldest */
 } serve_frame;
 
+typedef struct serve_limits {
+    uint32_t max_w, max_h;       /* --max-size: largest image served (0: each view's own) */
+} serve_limits;
+
 struct lws;
 typedef struct serve_req {       /* one request in flight */
     int used;
@@ -80,9 +84,11 @@ typedef struct serve_req {       /* one request in flight */
     int waiting_push;            /* the answer waits for the push's last frame */
     int headers_done;
     int set_cookie;              /* the page: hand the token over as a cookie */
+    int refused;                 /* answered from its headers (401, 413, ...): never run */
 } serve_req;
 
 typedef struct serve {
+    serve_limits lim;            /* set before start-up: the sizing reads it */
     lux_engine e;
     const char *venue_path;
     rnd_ctx rnd;
@@ -142,7 +148,8 @@ typedef struct serve {
 } serve;
 
 /* ---- lp_serve_state.c ---- */
-/* Arena bytes of everything serve takes beyond the engine (engine_opts.extra). */
+/* Arena bytes of everything serve takes beyond the engine (engine_opts.extra; u is the
+ * serve_limits, may be NULL). */
 uint64_t serve_extra_bytes(const lpv_info *info, void *u);
 /* Carve the reservation, open the renderer and painter. Returns 0 or an exit status
  * (message printed). */
@@ -173,7 +180,7 @@ typedef struct serve_probe {
 } serve_probe;
 lux_status serve_probe_at(serve *s, int vi, uint32_t x, uint32_t y, serve_probe *p,
                           lux_diag *d);
-/* The size a view is served at. */
+/* The size a view is served at: its own, or scaled down to fit --max-size. */
 void serve_view_size(const serve *s, int vi, uint32_t *w, uint32_t *h);
 /* Start a fade of the current look onto the racks over fade_s seconds. */
 void serve_push_start(serve *s, double fade_s);

@@ -113,6 +113,9 @@ static void arm_tick(serve *s);
 
 static void dispatch(serve *s, serve_req *r)
 {
+    /* the work below (a solve, a frame) is ours, not the client's slowness: no
+       libwebsockets timeout may expire on this request while it runs */
+    lws_set_timeout(r->wsi, NO_PENDING_TIMEOUT, 0);
     serve_api(s, r);
     if (s->fading)
         arm_tick(s);
@@ -226,7 +229,9 @@ static int on_http(struct lws *wsi, serve *s, pss *ps, const char *path)
     long len = -1;
     if (lws_hdr_copy(wsi, cl, (int)sizeof cl, WSI_TOKEN_HTTP_CONTENT_LENGTH) > 0)
         len = strtol(cl, NULL, 10);
-    int body_pending = r->post && len != 0;
+    /* a POST without Content-Length has no body (libwebsockets 4.1 closes the connection
+       on a chunked request body) */
+    int body_pending = r->post && len > 0;
     r->close_after = body_pending; /* until the body is read, the stream is not reusable */
     if (!r->post && !get) {
         serve_error(r, 405, "only GET and POST are served");
@@ -238,12 +243,13 @@ static int on_http(struct lws *wsi, serve *s, pss *ps, const char *path)
     } else if (r->post && len > SERVE_BODY_MAX) {
         serve_error(r, 413, "request body larger than " SERVE_STR(SERVE_BODY_MAX) " bytes");
     } else if (body_pending) {
-        r->close_after = len < 0; /* no length: chunked, read to the end, then close */
-        return 0;                 /* wait for the body */
+        r->close_after = 0;
+        return 0; /* wait for the body */
     } else {
         dispatch(s, r);
         return 0;
     }
+    r->refused = 1; /* answered from the headers: a body still arriving is read and dropped */
     ready(r);
     return 0;
 }
@@ -261,7 +267,9 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
         serve_req *r = ps->r;
         if (r == NULL || r->wsi != wsi)
             return -1;
-        if (len > SERVE_BODY_MAX - r->body_len) {
+        if (r->refused) {
+            return 0;
+        } else if (len > SERVE_BODY_MAX - r->body_len) {
             r->too_big = 1;
         } else {
             memcpy(r->body + r->body_len, in, len);
@@ -273,6 +281,8 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
         serve_req *r = ps->r;
         if (r == NULL || r->wsi != wsi)
             return -1;
+        if (r->refused)
+            return 0;
         r->close_after = r->close_after || r->too_big;
         r->body[r->body_len] = '\0';
         if (r->too_big) {

@@ -30,10 +30,22 @@ typedef struct piece {
     size_t bytes;
 } piece;
 
-static int pieces(serve *s, const lpv_info *in, piece *p)
+/* The largest image served: the header's largest view, within --max-size. */
+static void cap_size(const lpv_info *in, const serve_limits *lim, uint32_t *w, uint32_t *h)
+{
+    *w = side(in->view_w);
+    *h = side(in->view_h);
+    if (lim != NULL && lim->max_w > 0 && *w > lim->max_w)
+        *w = lim->max_w;
+    if (lim != NULL && lim->max_h > 0 && *h > lim->max_h)
+        *h = lim->max_h;
+}
+
+static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *p)
 {
     size_t n = side(in->ncaches), m = (size_t)side(in->nchannels) * n, L = side(in->nlum);
-    uint32_t w = side(in->view_w), h = side(in->view_h);
+    uint32_t w, h;
+    cap_size(in, lim, &w, &h);
     size_t snap = 2 * n * sizeof(float) + n + 3 * n * sizeof(float);
     size_t fr = png_encoded_max(w, h);
     size_t out = 16384 + L * 224 + (size_t)in->nsurfaces * 160 + (size_t)in->nviews * 96 +
@@ -90,9 +102,8 @@ static int pieces(serve *s, const lpv_info *in, piece *p)
 
 uint64_t serve_extra_bytes(const lpv_info *info, void *u)
 {
-    (void)u;
     piece p[SERVE_PIECES];
-    int k = pieces(NULL, info, p);
+    int k = pieces(NULL, info, u, p);
     uint64_t total = 0;
     for (int i = 0; i < k; i++)
         total += arena_need(p[i].bytes, 16);
@@ -109,6 +120,20 @@ static double now_ms(void)
 void serve_view_size(const serve *s, int vi, uint32_t *w, uint32_t *h)
 {
     view_size(&s->e.venue.views[vi], w, h);
+    uint32_t mw = s->lim.max_w, mh = s->lim.max_h;
+    if (mw == 0 || (*w <= mw && *h <= mh))
+        return;
+    double k = (double)mw / *w < (double)mh / *h ? (double)mw / *w : (double)mh / *h;
+    *w = (uint32_t)(*w * k + 0.5) ? (uint32_t)(*w * k + 0.5) : 1; /* same aspect, fits */
+    *h = (uint32_t)(*h * k + 0.5) ? (uint32_t)(*h * k + 0.5) : 1;
+}
+
+/* The camera of view vi at its served size. */
+static lux_status serve_cam(const serve *s, int vi, view_cam *cam, lux_diag *d)
+{
+    uint32_t w, h;
+    serve_view_size(s, vi, &w, &h);
+    return view_of(cam, &s->e.venue, &s->e.venue.views[vi], w, h, d);
 }
 
 /* Photometric light of the caches from rows (size m) into out (size n). */
@@ -244,7 +269,7 @@ int serve_state_open(serve *s, const double *start)
     lux_engine *e = &s->e;
     const lux_venue *v = &e->venue;
     piece p[SERVE_PIECES];
-    int k = pieces(s, &e->info, p);
+    int k = pieces(s, &e->info, &s->lim, p);
     lux_arena a;
     arena_init(&a, e->extra, e->extra_bytes, 0);
     for (int i = 0; i < k; i++)
@@ -259,8 +284,7 @@ int serve_state_open(serve *s, const double *start)
         a2->col = a2->imp + n;
         a2->painted = (uint8_t *)(a2->col + 3 * n);
     }
-    s->cap_w = side(e->info.view_w);
-    s->cap_h = side(e->info.view_h);
+    cap_size(&e->info, &s->lim, &s->cap_w, &s->cap_h);
     lux_diag d = {0};
     void *rmem = s->rnd.strip, *pmem = s->rp.pos, *gmem = s->grid.start, *wmem = s->work.local;
     memset(&s->rnd, 0, sizeof s->rnd);
@@ -349,14 +373,18 @@ lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
                         const double col[3], lux_diag *d)
 {
     lux_engine *e = &s->e;
-    const lux_view *view = &e->venue.views[vi];
-    uint32_t w, h, y0, rows;
-    serve_view_size(s, vi, &w, &h);
-    paint_stroke_rows(ps, h, &y0, &rows);
-    paint_gbuf gb;
-    lux_status st = rpaint_gbuf(&s->rp, &e->venue, view, y0, rows, &gb, d);
+    view_cam cam;
+    uint32_t y0, rows;
+    lux_status st = serve_cam(s, vi, &cam, d);
     if (st != LUX_OK)
         return st;
+    paint_stroke_rows(ps, cam.h, &y0, &rows);
+    if (rows > s->rp.cap_rows) /* cannot happen: radius is bounded by SERVE_MAX_RADIUS */
+        return lux_diag_set(d, LUX_ERANGE, 0, NULL, "the stroke spans too many rows");
+    st = rnd_gbuffer(&s->rnd, &cam, y0, rows, s->rp.pos, s->rp.nrm, s->rp.rho, d);
+    if (st != LUX_OK)
+        return st;
+    paint_gbuf gb = {cam.w, cam.h, s->rp.pos, s->rp.nrm, s->rp.rho, y0, rows};
     int next = (s->cur + 1) % SERVE_UNDO;
     snap_copy(s, next, s->cur);
     serve_snap *a = &s->snap[next];
@@ -470,7 +498,7 @@ static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
 {
     const lux_view *view = &s->e.venue.views[vi];
     view_cam cam;
-    lux_status st = view_of(&cam, &s->e.venue, view, 0, 0, d);
+    lux_status st = serve_cam(s, vi, &cam, d);
     if (st != LUX_OK)
         return st;
     frame_inputs(s);
@@ -520,9 +548,8 @@ lux_status serve_probe_at(serve *s, int vi, uint32_t x, uint32_t y, serve_probe 
                           lux_diag *d)
 {
     memset(p, 0, sizeof *p);
-    const lux_view *view = &s->e.venue.views[vi];
     view_cam cam;
-    lux_status st = view_of(&cam, &s->e.venue, view, 0, 0, d);
+    lux_status st = serve_cam(s, vi, &cam, d);
     if (st == LUX_OK)
         st = rnd_gbuffer(&s->rnd, &cam, y, 1, NULL, NULL, s->row, d);
     if (st != LUX_OK)

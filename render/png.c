@@ -53,10 +53,10 @@ static void on_warning(png_structp p, png_const_charp msg)
     (void)msg;
 }
 
-/* Encode w x h RGB through libpng's write callbacks (io for write/flush): 0, or -1 with
- * the reason in msg (size 128). One encoder for files and memory. */
-static int encode_rgb(uint32_t w, uint32_t h, const uint8_t *rgb, png_scratch *s, void *io,
-                      png_rw_ptr write, png_flush_ptr flush, char *msg)
+/* Encode w x h RGB through libpng's write callbacks (io for write/flush) at zlib level
+ * level: 0, or -1 with the reason in msg (size 128). One encoder for files and memory. */
+static int encode_rgb(uint32_t w, uint32_t h, const uint8_t *rgb, png_scratch *s, int level,
+                      void *io, png_rw_ptr write, png_flush_ptr flush, char *msg)
 {
     s->used = 0;
     png_err err = {.msg = ""};
@@ -76,7 +76,9 @@ static int encode_rgb(uint32_t w, uint32_t h, const uint8_t *rgb, png_scratch *s
     png_set_write_fn(p, io, write, flush);
     png_set_IHDR(p, info, w, h, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_set_compression_level(p, 3);
+    png_set_compression_level(p, level);
+    if (level <= 1) /* speed first: one cheap filter instead of trying all five per row */
+        png_set_filter(p, PNG_FILTER_TYPE_BASE, PNG_FILTER_SUB);
     png_write_info(p, info);
     for (uint32_t y = 0; y < h; y++)
         png_write_row(p, rgb + (size_t)3 * w * y);
@@ -103,7 +105,7 @@ lux_status png_write_rgb(const char *path, uint32_t w, uint32_t h, const uint8_t
         return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: cannot write: %s", path,
                             strerror(errno));
     char msg[128];
-    if (encode_rgb(w, h, rgb, s, f, file_write, file_flush, msg) != 0) {
+    if (encode_rgb(w, h, rgb, s, 3, f, file_write, file_flush, msg) != 0) {
         afile_discard(f, tmp);
         return lux_diag_set(d, LUX_EIO, 0, NULL, "%s: %s", path, msg);
     }
@@ -142,7 +144,7 @@ lux_status png_encode_rgb(uint32_t w, uint32_t h, const uint8_t *rgb, uint8_t *o
     mem_sink m = {out, cap, 0};
     char msg[128];
     *len = 0;
-    if (encode_rgb(w, h, rgb, s, &m, mem_write, mem_flush, msg) != 0)
+    if (encode_rgb(w, h, rgb, s, 1, &m, mem_write, mem_flush, msg) != 0)
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "%s", msg);
     *len = m.len;
     return LUX_OK;

@@ -26,7 +26,8 @@ lux_status png_write_rgb(const char *path, uint32_t w, uint32_t h, const uint8_t
 size_t png_encoded_max(uint32_t w, uint32_t h);
 
 /* Encode w x h 8-bit RGB as PNG into out (size cap, png_encoded_max is always enough);
- * *len gets the size. No allocation (scratch as png_write_rgb). Errors: LUX_ENOMEM
+ * *len gets the size. Made for speed (zlib level 1, the Sub filter): previews sent over
+ * a network. No allocation (scratch as png_write_rgb). Errors: LUX_ENOMEM
  * (out or scratch too small). */
 lux_status png_encode_rgb(uint32_t w, uint32_t h, const uint8_t *rgb, uint8_t *out,
                           size_t cap, size_t *len, png_scratch *s, lux_diag *d);

@@ -76,8 +76,10 @@ def drag(d, x0, y0, x1, y1):
 
 
 def run_test(venue, rack_port):
+    small = os.environ.get("MODE", "host") == "arm"  # qemu's softpipe: small frames
     S = L.Server(venue, tmp, ["--memory", "64M", "--to", "tcp://127.0.0.1:%d" % rack_port,
-                              "--looks", os.path.join(tmp, "looks-browser")], name="browser")
+                              "--looks", os.path.join(tmp, "looks-browser")] +
+                 (["--max-size", "160x90"] if small else []), name="browser")
     d = browser()
     try:
         d.get(S.url)

@@ -1,7 +1,8 @@
 # luxpaint serve end to end on loopback: the JSON API, token, bad requests, a stroke checked
 # by render --look, undo, locks, push and live against the simulated rack, SIGTERM
 # (tests/serve_api_test.py); the 8-client load (tests/serve_load.py); the page in headless
-# Chromium through Selenium (tests/browser_serve.py).
+# Chromium through Selenium (tests/browser_serve.py); no heap call of ours after start-up
+# (tests/serve_alloc_test.py with tests/shim_alloc.c preloaded).
 . "$LUX_ROOT/tests/lib.sh"
 T=$LUX_TMP/it_serve.$$
 mkdir -p "$T"
@@ -9,7 +10,7 @@ if ! command -v python3 >/dev/null 2>&1; then
   skip it_serve "python3 is not installed"; it_done; exit $?
 fi
 export SERVE_TMP="$T"
-for t in serve_api_test serve_load browser_serve; do
+for t in serve_api_test serve_load serve_alloc_test browser_serve; do
   out=$(/usr/bin/python3 "$LUX_ROOT/tests/$t.py" 2>&1); rc=$?
   printf '%s\n' "$out" | grep -v '^[0-9]* passed' >&2
   last=$(printf '%s\n' "$out" | grep -E '^[0-9]+ passed, [0-9]+ failed' | tail -n 1)

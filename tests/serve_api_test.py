@@ -4,7 +4,7 @@ this). Independent truths: the token rules by construction; a stroke's effect ch
 process and code path from the server's frames); undo against the levels seen before;
 locks against the level set; push and live against the simulated rack's registers read
 back with mbpoll; SIGTERM's autosave against the last levels answered."""
-import json, os, signal, subprocess, sys, time
+import http.client, json, os, signal, struct, subprocess, sys, time
 sys.path.insert(0, os.path.dirname(__file__))
 import serve_lib as L
 
@@ -15,10 +15,15 @@ if not L.bake("meeting", venue):
     T.skip("luxbake could not bake the meeting room")
     T.done()
 have_mbpoll = subprocess.call(["sh", "-c", "command -v mbpoll"], stdout=subprocess.DEVNULL) == 0
+# under qemu (softpipe) a 1280x720 frame takes minutes: serve and render small there
+small = os.environ.get("MODE", "host") == "arm"
+W, H = (160, 90) if small else (1280, 720)
+F = W / 1280.0
+size = ["--max-size", "%dx%d" % (W, H)] if small else []
 rack, rport = L.start_rack(tmp)
 looks = os.path.join(tmp, "looks")
 srv = L.Server(venue, tmp, ["--to", "tcp://127.0.0.1:%d" % rport, "--looks", looks,
-                            "--memory", "64M"])
+                            "--memory", "64M"] + size)
 S = srv
 
 # ---- access: every path needs the token, compared whole ----
@@ -29,8 +34,15 @@ wrong = ("0" if S.token[0] != "0" else "1") + S.token[1:]
 for tok in [wrong, S.token[:-1], S.token + "0", ""]:
     st, _, _ = S.request("GET", "/api/venue", token=tok)
     T.check(st == 401, "token %r: %d, expected 401" % (tok, st))
-st, _, _ = S.request("POST", "/api/stroke", {"view": "door"}, token=False)
-T.check(st == 401, "POST without a token: %d" % st)
+for k in range(3):  # the body arrives after the headers were refused: it must never run
+    st, _, _ = S.request("POST", "/api/stroke", {"view": "door", "x": 640 * F, "y": 560 * F, "r": 2, "luminance": 9},
+                         token=False)
+    T.check(st == 401, "POST without a token: %d" % st)
+    st, _, _ = S.request("POST", "/api/look/save", {"name": "intruder"}, token=wrong)
+    T.check(st == 401, "POST with a wrong token: %d" % st)
+st, j = S.json("GET", "/api/venue")
+T.check(j["undo"] == 0 and j["report"] is None, "refused strokes did not paint: undo %r" % j["undo"])
+T.check(not os.path.exists(os.path.join(looks, "intruder.ini")), "a refused save wrote nothing")
 st, h, body = S.request("GET", "/?token=" + S.token, token=False)
 T.check(st == 200 and b'id="view"' in body and b'id="levels"' in body, "the page: %d" % st)
 T.check("lp_token=" + S.token in h.get("set-cookie", ""), "the page sets the token cookie")
@@ -53,7 +65,8 @@ T.check(st == 200 and v["name"] == "Meeting room", "venue: %d %r" % (st, v and v
 info = subprocess.run(L.LUXPAINT + ["info", venue], capture_output=True, text=True).stdout
 nlum = int([l.split()[1] for l in info.splitlines() if l.startswith("luminaires ")][0])
 T.check(len(v["luminaires"]) == nlum, "venue lists %d luminaires, info says %d" % (len(v["luminaires"]), nlum))
-T.check(v["views"][0]["name"] == "door" and v["views"][0]["width"] == 1280, "views: %r" % v["views"])
+T.check(v["views"][0]["name"] == "door" and v["views"][0]["width"] == W and v["views"][0]["height"] == H,
+        "views: %r" % v["views"])
 T.check(all(abs(l["level"] - 0.15) < 1e-9 for l in v["luminaires"]), "start look is the 15 % wash")
 T.check(len(v["surfaces"]) > 0 and all("material" in s for s in v["surfaces"]), "surfaces listed")
 
@@ -61,7 +74,7 @@ T.check(len(v["surfaces"]) > 0 and all("material" in s for s in v["surfaces"]), 
 bad = [("/api/stroke", '{"view":'), ("/api/stroke", '[1,2]'), ("/api/stroke", '{"view":"door","x":1e999}'),
        ("/api/stroke", '{"view":"door","x":10,"y":10,"r":5,"luminance":1,"colour":[1,1,1]}'),
        ("/api/stroke", '{"view":"attic","x":10,"y":10,"r":5,"luminance":1}'),
-       ("/api/stroke", '{"view":"door","x":1281,"y":10,"r":5,"luminance":1}'),
+       ("/api/stroke", '{"view":"door","x":%d,"y":10,"r":5,"luminance":1}' % (W + 1)),
        ("/api/stroke", '{"view":"door","x":10,"y":10,"r":0,"luminance":1}'),
        ("/api/stroke", '{"view":"door","x":10,"y":10,"r":500,"luminance":1}'),
        ("/api/stroke", '{"view":"door","x":10,"y":10,"r":5}'),
@@ -90,19 +103,30 @@ for q in ["/api/frame?view=attic", "/api/frame?view=door&mode=sepia", "/api/prob
     T.check(st == 400 and j and "error" in j, "GET %s: %d, expected 400" % (q, st))
 st, _, _ = S.request("POST", "/api/stroke", raw=b"{" + b" " * 5000 + b"}")
 T.check(st == 413, "oversized body: %d, expected 413" % st)
+c = http.client.HTTPConnection("127.0.0.1", S.port, timeout=60)  # no length: chunked
+c.request("POST", "/api/stroke", body=iter([b'{"view":"door","x":9,', b'"y":9,"r":9,"luminance":9}']),
+          headers={"Authorization": "Bearer " + S.token}, encode_chunked=True)
+try:  # libwebsockets 4.1 refuses chunked request bodies by closing the connection
+    st = c.getresponse().status
+except (http.client.HTTPException, OSError):
+    st = None
+c.close()
+T.check(st in (None, 400, 411, 413), "a chunked body is refused: %r" % st)
+st, _, _ = S.request("POST", "/api/undo", raw=b"")
+T.check(st == 200, "a POST without a body is answered at once: %d" % st)
 st, v2 = S.json("GET", "/api/venue")
 T.check(v2["undo"] == 0 and v2["levels"] == v["levels"], "bad requests changed nothing")
 T.check(not os.path.exists(os.path.join(tmp, "escape.ini")) and not os.path.exists("/tmp/x.ini"),
         "nothing written outside the looks folder")
 
 # ---- a stroke moves the painted pixel toward the painted value ----
-X, Y = 640, 560
+X, Y = int(640 * F), int(560 * F)
 st, p0 = S.json("GET", "/api/probe?view=door&x=%d&y=%d" % (X, Y))
 T.check(st == 200 and p0["surface"] is not None, "probe before: %d %r" % (st, p0))
 want = 2.5 * p0["luminance_cdm2"]
 st, _ = S.json("POST", "/api/look/save", {"name": "before"})
 T.check(st == 200, "save before: %d" % st)
-st, j = S.json("POST", "/api/stroke", {"view": "door", "x": X, "y": Y, "r": 20, "luminance": want})
+st, j = S.json("POST", "/api/stroke", {"view": "door", "x": X, "y": Y, "r": max(2.0, 20 * F), "luminance": want})
 T.check(st == 200 and j["report"] and j["stroke"]["caches"] > 0, "stroke: %d %r" % (st, j))
 after_levels = j["levels"]
 T.check(j["undo"] == 1 and j["report"]["iterations"] >= 0 and "worst_miss_position" in j["report"], "report fields")
@@ -111,7 +135,8 @@ rend = {}
 for name in ["before", "after"]:
     out = os.path.join(tmp, name + ".pfm")
     r = subprocess.run(L.LUXPAINT + ["render", venue, "--look", os.path.join(looks, name + ".ini"),
-                                     "--view", "door", "-o", out], capture_output=True, text=True)
+                                     "--view", "door", "--size", "%dx%d" % (W, H), "-o", out],
+                       capture_output=True, text=True)
     T.check(r.returncode == 0, "render --look %s: %s" % (name, r.stderr))
     rend[name] = L.pfm_at(L.pfm_read(out), X, Y)
 miss0, miss1 = abs(rend["before"] - want), abs(rend["after"] - want)
@@ -127,6 +152,26 @@ for mode in ["error", "importance", "albedo"]:
     st, _, png = S.request("GET", "/api/frame?view=door&mode=" + mode)
     T.check(st == 200 and png[:4] == b"\x89PNG", "frame mode %s: %d" % (mode, st))
 
+# ---- a slow or vanished client stalls no one else ----
+import socket
+stall = socket.create_connection(("127.0.0.1", S.port))
+stall.sendall(b"GET /api/venue HTTP/1.1\r\nHost: x\r\n")  # headers never finished
+hog = socket.create_connection(("127.0.0.1", S.port))
+hog.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+req = ("GET /api/frame?view=door&mode=%s HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer %s\r\n\r\n")
+hog.sendall(b"".join((req % (m, S.token)).encode() for m in ["lit", "albedo", "error", "importance"]))
+gone = socket.create_connection(("127.0.0.1", S.port))
+gone.sendall((req % ("lit", S.token)).encode())
+gone.close()  # vanished before its answer
+time.sleep(0.5)
+t0 = time.time()
+st, j = S.json("GET", "/api/venue", timeout=30)
+st2, _, png = S.request("GET", "/api/frame?view=door&mode=lit", timeout=30)
+T.check(st == 200 and st2 in (200, 503) and time.time() - t0 < 20,
+        "others are served while one client stalls and one never reads: %d %d in %.1f s" % (st, st2, time.time() - t0))
+stall.close()
+hog.close()
+
 # ---- undo, redo ----
 st, j = S.json("POST", "/api/undo", {})
 T.check(st == 200 and j["done"] and j["levels"] == v["levels"], "undo restores the levels before the stroke")
@@ -138,7 +183,7 @@ T.check(st == 200 and j["done"] and j["levels"] == after_levels, "redo restores 
 # ---- lock: a bound held through solves ----
 st, j = S.json("POST", "/api/lock", {"luminaire": "PANEL1", "level": 0.3})
 T.check(st == 200 and abs(j["levels"]["PANEL1"] - 0.3) < 1e-9, "locked PANEL1 at 0.3: %r" % (j and j.get("levels")))
-st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 300, "y": 600, "r": 30, "luminance": 1.0})
+st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 300 * F, "y": 600 * F, "r": max(2.0, 30 * F), "luminance": 1.0})
 T.check(st == 200 and abs(j["levels"]["PANEL1"] - 0.3) < 1e-9, "PANEL1 keeps 0.3 through a stroke")
 st, v3 = S.json("GET", "/api/venue")
 T.check([l["lock"] for l in v3["luminaires"] if l["name"] == "PANEL1"] == [0.3], "venue shows the lock")
@@ -198,7 +243,7 @@ else:
     T.check(m, "pushed registers read back")
 st, j = S.json("POST", "/api/live", {"on": True})
 T.check(st == 200 and j["live"], "live on")
-st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 900, "y": 500, "r": 25, "luminance": 3.0})
+st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 900 * F, "y": 500 * F, "r": max(2.0, 25 * F), "luminance": 3.0})
 time.sleep(1.5)  # the live fade is 0.5 s
 m = regs_match(j["levels"])
 if m is not None:
@@ -225,14 +270,18 @@ r = subprocess.run(L.LUXPAINT + ["serve", venue, "--listen", "127.0.0.1:0"], cap
 T.check(r.returncode == 4 and "needs" in r.stderr and "budget is 32" in r.stderr, "over budget: exit 4 with both sizes: %r" % r.stderr)
 tf = os.path.join(tmp, "token")
 open(tf, "w").write("short\n")
-r = subprocess.run(L.LUXPAINT + ["serve", venue, "--token-file", tf, "--memory", "64M"], capture_output=True, text=True, timeout=60)
+r = subprocess.run(L.LUXPAINT + ["serve", venue, "--token-file", tf, "--memory", "64M"] + size, capture_output=True, text=True, timeout=60)
 T.check(r.returncode == 2 and tf + ":1:" in r.stderr, "a short token file: %r" % r.stderr)
 r = subprocess.run(L.LUXPAINT + ["serve", venue, "--listen", "nowhere"], capture_output=True, text=True, timeout=60)
 T.check(r.returncode == 1, "bad --listen: exit %d" % r.returncode)
 open(tf, "w").write("my-own-token-0123456789\n")
-s2 = L.Server(venue, tmp, ["--token-file", tf, "--memory", "64M", "--looks", looks], name="serve2")
+s2 = L.Server(venue, tmp, ["--token-file", tf, "--memory", "64M", "--looks", looks, "--max-size", "320x200"],
+              name="serve2")
 T.check(s2.token == "my-own-token-0123456789", "--token-file token printed")
-st, _, _ = s2.request("GET", "/api/venue")
+st, j = s2.json("GET", "/api/venue")
 T.check(st == 200, "--token-file token accepted")
+T.check(j["views"][0]["width"] == 320 and j["views"][0]["height"] == 180, "--max-size 320x200 serves 320x180: %r" % j["views"])
+st, _, png = s2.request("GET", "/api/frame?view=door")
+T.check(st == 200 and struct.unpack(">II", png[16:24]) == (320, 180), "a --max-size frame is 320x180")
 T.check(s2.stop() == 0, "second server stops cleanly")
 T.done()

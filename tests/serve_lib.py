@@ -1,11 +1,28 @@
 """Helpers for the serve tests and bench: start luxpaint serve / rack as the user would,
 read their printed addresses, speak HTTP with the standard library, read PFM and Modbus
 registers (mbpoll). No third-party module."""
-import http.client, json, os, re, shlex, signal, struct, subprocess, sys, time
+import atexit, http.client, json, os, re, shlex, signal, struct, subprocess, sys, time
 
 LUXPAINT = shlex.split(os.environ.get("LUXPAINT", "build/host/bin/luxpaint"))
 LUXBAKE = os.environ.get("LUXBAKE", "build/host/bin/luxbake")
 ROOT = os.environ.get("LUX_ROOT", ".")
+
+
+_started = []  # every process a test starts is killed when the test ends, however it ends
+
+
+@atexit.register
+def _cleanup():
+    for p in _started:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+
+
+def _spawn(*a, **kw):
+    p = subprocess.Popen(*a, **kw)
+    _started.append(p)
+    return p
 
 
 class Counter:
@@ -54,7 +71,7 @@ def bake(scene, out):
 
 def start_rack(tmp, registers=16):
     log = os.path.join(tmp, "rack.log")
-    p = subprocess.Popen(LUXPAINT + ["rack", "--listen", "127.0.0.1:0", "--unit", "1,2",
+    p = _spawn(LUXPAINT + ["rack", "--listen", "127.0.0.1:0", "--unit", "1,2",
                                      "--registers", str(registers)],
                          stdout=open(log, "w"), stderr=subprocess.STDOUT)
     m = wait_line(p, log, r"^listening on tcp://127\.0\.0\.1:(\d+)$")
@@ -66,7 +83,7 @@ class Server:
         self.log = os.path.join(tmp, name + ".log")
         e = dict(os.environ)
         e.update(env or {})
-        self.proc = subprocess.Popen(LUXPAINT + ["serve", venue, "--listen", "127.0.0.1:0"] + list(args),
+        self.proc = _spawn(LUXPAINT + ["serve", venue, "--listen", "127.0.0.1:0"] + list(args),
                                      stdout=open(self.log, "w"), stderr=subprocess.STDOUT, env=e)
         m = wait_line(self.proc, self.log, r"^open http://127\.0\.0\.1:(\d+)/\?token=(\S+)$", 300)
         self.port, self.token = int(m.group(1)), m.group(2)

@@ -17,7 +17,10 @@ if not os.path.exists(venue) and not L.bake("meeting", venue):
 env = {}
 if "ASAN_OPTIONS" in os.environ:  # keep freed blocks from counting as growth
     env["ASAN_OPTIONS"] = os.environ["ASAN_OPTIONS"] + ":quarantine_size_mb=1"
-S = L.Server(venue, tmp, ["--memory", "64M", "--looks", os.path.join(tmp, "looks-load")], env=env, name="load")
+small = os.environ.get("MODE", "host") == "arm"  # qemu's softpipe: small frames
+W, H = (160, 90) if small else (1280, 720)
+S = L.Server(venue, tmp, ["--memory", "64M", "--looks", os.path.join(tmp, "looks-load")] +
+             (["--max-size", "%dx%d" % (W, H)] if small else []), env=env, name="load")
 lock = threading.Lock()
 bad = []
 
@@ -30,13 +33,14 @@ def one(rng):
         st, h, b = S.request("GET", "/api/frame?view=door&mode=" + rng.choice(["lit", "error", "importance", "albedo"]))
         if st == 503:  # every frame buffer busy: a stated, well-formed answer
             return b.startswith(b"{")
-        return st == 200 and b[:8] == b"\x89PNG\r\n\x1a\n" and struct.unpack(">II", b[16:24]) == (1280, 720)
+        return st == 200 and b[:8] == b"\x89PNG\r\n\x1a\n" and struct.unpack(">II", b[16:24]) == (W, H)
     if k == 2:
-        st, j = S.json("GET", "/api/probe?view=door&x=%d&y=%d" % (rng.randrange(1280), rng.randrange(720)))
+        st, j = S.json("GET", "/api/probe?view=door&x=%d&y=%d" % (rng.randrange(W), rng.randrange(H)))
         return st == 200 and j is not None and "surface" in j
     if k == 3:
-        st, j = S.json("POST", "/api/stroke", {"view": "door", "x": rng.uniform(100, 1180), "y": rng.uniform(300, 700),
-                                               "r": rng.uniform(5, 40), "luminance": rng.uniform(0, 20)})
+        st, j = S.json("POST", "/api/stroke", {"view": "door", "x": rng.uniform(0.08, 0.92) * W,
+                                               "y": rng.uniform(0.4, 0.97) * H, "r": rng.uniform(1, 40 * W / 1280.0 + 1),
+                                               "luminance": rng.uniform(0, 20)})
         return (st == 200 and "levels" in j) or (st == 400 and "error" in j)  # a stroke on no surface is a 400
     if k == 4:
         st, j = S.json("POST", rng.choice(["/api/undo", "/api/redo"]), {})
