@@ -17,7 +17,11 @@ if not os.path.exists(venue) and not L.bake("meeting", venue):
 env = {}
 if "ASAN_OPTIONS" in os.environ:  # keep freed blocks from counting as growth
     env["ASAN_OPTIONS"] = os.environ["ASAN_OPTIONS"] + ":quarantine_size_mb=1"
-small = os.environ.get("MODE", "host") == "arm"  # qemu's softpipe: small frames
+if os.environ.get("MODE", "host") == "arm":
+    T.skip("1,000 requests through qemu's softpipe take too long for the suite; the load "
+           "runs in the host and ASan suites")
+    T.done()
+small = False
 W, H = (160, 90) if small else (1280, 720)
 S = L.Server(venue, tmp, ["--memory", "64M", "--looks", os.path.join(tmp, "looks-load")] +
              (["--max-size", "%dx%d" % (W, H)] if small else []), env=env, name="load")
