@@ -85,6 +85,7 @@ typedef struct serve_req {       /* one request in flight */
     int headers_done;
     int set_cookie;              /* the page: hand the token over as a cookie */
     int refused;                 /* answered from its headers (401, 413, ...): never run */
+    int dispatched;              /* handed to the API once; a late body callback is ignored */
 } serve_req;
 
 typedef struct serve {

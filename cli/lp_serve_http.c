@@ -116,6 +116,7 @@ static void dispatch(serve *s, serve_req *r)
     /* the work below (a solve, a frame) is ours, not the client's slowness: no
        libwebsockets timeout may expire on this request while it runs */
     lws_set_timeout(r->wsi, NO_PENDING_TIMEOUT, 0);
+    r->dispatched = 1;
     serve_api(s, r);
     if (s->fading)
         arm_tick(s);
@@ -267,7 +268,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
         serve_req *r = ps->r;
         if (r == NULL || r->wsi != wsi)
             return -1;
-        if (r->refused) {
+        if (r->refused || r->dispatched || len == 0) { /* lws may report an empty body */
             return 0;
         } else if (len > SERVE_BODY_MAX - r->body_len) {
             r->too_big = 1;
@@ -281,7 +282,7 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
         serve_req *r = ps->r;
         if (r == NULL || r->wsi != wsi)
             return -1;
-        if (r->refused)
+        if (r->refused || r->dispatched) /* answered already (no body was announced) */
             return 0;
         r->close_after = r->close_after || r->too_big;
         r->body[r->body_len] = '\0';

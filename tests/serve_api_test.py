@@ -112,8 +112,9 @@ except (http.client.HTTPException, OSError):
     st = None
 c.close()
 T.check(st in (None, 400, 411, 413), "a chunked body is refused: %r" % st)
-st, _, _ = S.request("POST", "/api/undo", raw=b"")
-T.check(st == 200, "a POST without a body is answered at once: %d" % st)
+st, j = S.json("POST", "/api/mu", {"mu": 0})
+st, j = S.json("POST", "/api/redo", raw=b"")
+T.check(st == 200 and j["done"] is False and j["redo"] == 0, "a POST with an empty body is answered once: %d %r" % (st, j))
 st, v2 = S.json("GET", "/api/venue")
 T.check(v2["undo"] == 0 and v2["levels"] == v["levels"], "bad requests changed nothing")
 T.check(not os.path.exists(os.path.join(tmp, "escape.ini")) and not os.path.exists("/tmp/x.ini"),
