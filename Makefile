@@ -147,6 +147,7 @@ test-arm:
 test:
 	@tools/deps.sh host
 	@tools/deps.sh arm
+	@tools/deps.sh test
 	@$(MAKE) --no-print-directory test-host
 	@$(MAKE) --no-print-directory test-asan
 	@$(MAKE) --no-print-directory test-arm

@@ -1,16 +1,16 @@
 #!/bin/sh
 # Install the Debian packages luxpaint needs; idempotent: does nothing when all are present.
-# Usage: tools/deps.sh [host|arm|bench|all]   (default: all)
+# Usage: tools/deps.sh [host|arm|test|bench|all]   (default: all; test = the browser set)
 # Works as root or through sudo. Called by make when a stamp or a header is missing.
 set -eu
 
 what=${1:-all}
 
 host_pkgs="build-essential pkg-config libembree-dev libassimp-dev libosmesa6-dev libmodbus-dev \
-libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll libwebsockets-dev python3 \
-chromium chromium-driver python3-selenium"   # mbpoll: tests/it_rack.sh reads the rack;
-# libwebsockets-dev: luxpaint serve; chromium, chromium-driver, python3-selenium: the
-# browser test of serve's page (tests/browser_serve.py) and its latency bench
+libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll libwebsockets-dev python3"
+# mbpoll: tests/it_rack.sh reads the rack; libwebsockets-dev: luxpaint serve
+# the browser that tests serve's page (tests/browser_serve.py) and times it (bench)
+browser_pkgs="chromium chromium-driver python3-selenium"
 arm_pkgs="gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user libmodbus-dev:arm64 \
 libinih-dev:arm64 libpng-dev:arm64 libzstd-dev:arm64 zlib1g-dev:arm64 libosmesa6-dev:arm64 \
 libc6:arm64 libwebsockets17:arm64"   # libwebsockets-dev:arm64 cannot sit beside the amd64
@@ -22,9 +22,10 @@ case "$what" in
   host) pkgs="$host_pkgs" ;;
   demo) pkgs="$host_pkgs $demo_pkgs" ;;
   arm) pkgs="$arm_pkgs" ;;
-  bench) pkgs="$host_pkgs $bench_pkgs" ;;
-  all) pkgs="$host_pkgs $arm_pkgs $bench_pkgs" ;;
-  *) echo "deps.sh: unknown set '$what' (host|demo|arm|bench|all)" >&2; exit 1 ;;
+  test) pkgs="$browser_pkgs" ;;
+  bench) pkgs="$host_pkgs $bench_pkgs $browser_pkgs" ;;
+  all) pkgs="$host_pkgs $arm_pkgs $bench_pkgs $browser_pkgs" ;;
+  *) echo "deps.sh: unknown set '$what' (host|demo|arm|test|bench|all)" >&2; exit 1 ;;
 esac
 
 native=$(dpkg --print-architecture)
