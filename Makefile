@@ -50,6 +50,16 @@ LDFLAGS := $(filter -fsanitize=%,$(OPT)) -pthread
 
 RT_LIBS := -lmodbus -linih -lzstd -lz -lm
 RENDER_LIBS := -lOSMesa -lpng
+SERVE_LIBS := -lwebsockets   # luxpaint serve (cli/lp_serve*.c)
+ifeq ($(MODE),arm)
+  # libwebsockets-dev:arm64 cannot sit beside the amd64 one (lws_config.h differs): its
+  # headers and link library come from build/sysroot-arm (tools/arm_sysroot.sh)
+  ARM_SYSROOT := build/sysroot-arm
+  CPPFLAGS_SERVE := -I$(ARM_SYSROOT)/usr/include
+  # the sysroot's libwebsockets.so points at a .so.17 that lives outside it (from
+  # libwebsockets17:arm64), so link that by name rather than the static archive beside it
+  SERVE_LIBS := -l:libwebsockets.so.17 -Wl,-rpath-link,/usr/lib/aarch64-linux-gnu
+endif
 BAKE_LIBS := -lembree3 -lassimp
 
 RT_SRC := $(wildcard core/*.c hal/*.c config/*.c)
@@ -98,13 +108,23 @@ $(OLA_STAMP):
 	tools/arm_sysroot.sh $(OLA_SYSROOT_PKGS)
 endif
 
+# serve: the page is built into the binary (.incbin), and the arm build reads the
+# libwebsockets headers from the sysroot
+$(B)/obj/cli/lp_serve_page.o: cli/serve_page.html
+$(call obj,$(wildcard cli/lp_serve*.c)): CPPFLAGS += $(CPPFLAGS_SERVE)
+ifeq ($(MODE),arm)
+$(call obj,$(wildcard cli/lp_serve*.c)): $(ARM_SYSROOT)/.stamps/libwebsockets-dev
+$(ARM_SYSROOT)/.stamps/libwebsockets-dev:
+	tools/arm_sysroot.sh libwebsockets-dev
+endif
+
 $(B)/lib/libluxrt.a: $(RT_OBJ)
 	@mkdir -p $(dir $@)
 	rm -f $@ && ar rcs $@ $^
 
 $(B)/bin/luxpaint: $(call obj,$(LP_SRC)) $(RENDER_OBJ) $(OLA_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
-	$(CXX) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(OLA_LIBS) $(RT_LIBS)
+	$(CXX) $(LDFLAGS) -o $@ $^ $(SERVE_LIBS) $(RENDER_LIBS) $(OLA_LIBS) $(RT_LIBS)
 
 $(B)/bin/luxbake: $(call obj,$(LB_SRC)) $(BAKE_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
@@ -130,8 +150,16 @@ $(B)/bench/%: $(B)/obj/bench/%.o $(RENDER_OBJ) $(BAKE_OBJ) $(B)/lib/libluxrt.a
 
 -include $(shell find build/$(MODE)/obj -name '*.d' 2>/dev/null)
 
+# The heap-call counter serve's test preloads (host build only: ASan has its own malloc).
+ifeq ($(MODE),host)
+SHIMS := $(B)/tests/shim_alloc.so
+endif
+$(B)/tests/shim_alloc.so: tests/shim_alloc.c
+	@mkdir -p $(dir $@)
+	$(CC) -O2 -g -fPIC -shared -Wall -Wextra -Werror -o $@ $< -ldl
+
 # Build and run this MODE's tests (unit binaries and integration scripts).
-check: $(PROGS) $(TESTS)
+check: $(PROGS) $(TESTS) $(SHIMS)
 	@MODE=$(MODE) tests/run.sh $(B)
 
 test-host:
@@ -147,6 +175,7 @@ test-arm:
 test:
 	@tools/deps.sh host
 	@tools/deps.sh arm
+	@tools/deps.sh test
 	@$(MAKE) --no-print-directory test-host
 	@$(MAKE) --no-print-directory test-asan
 	@$(MAKE) --no-print-directory test-arm

@@ -201,7 +201,7 @@ int lp_cmd_solve(int argc, char **argv)
     engine_result r;
     double t1 = now_ms();
     s = engine_solve(&e, mu, use_history, use_base, use_base, &r);
-    if (s == LUX_OK || s == LUX_ENOCONV || s == LUX_EINFEAS) { /* fixture cap and cost */
+    if (engine_filled(s)) { /* fixture cap and cost */
         lux_status sf = lp_solve_fix_apply(&e, mu, use_history, use_base,
                                            tr.solve.has_max_fixtures ? tr.solve.max_fixtures : 0,
                                            tr.solve.has_fixture_cost ? tr.solve.fixture_cost : 0,
@@ -209,7 +209,7 @@ int lp_cmd_solve(int argc, char **argv)
         s = sf != LUX_OK ? sf : s;
     }
     double ms = now_ms() - t1;
-    if (s != LUX_OK && s != LUX_ENOCONV && s != LUX_EINFEAS) {
+    if (!engine_filled(s)) {
         if (s == LUX_EINVAL && e.targets.ngrid > 0 && !e.has_grid)
             fprintf(stderr, "luxpaint solve: %s: grid targets, but %s carries no grid rows "
                             "(bake it with [grid] sections)\n", targets, venue);

@@ -125,6 +125,13 @@ typedef struct engine_result {
 lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base, int warm,
                         engine_result *r);
 
+/* 1 when a solve's status still left its levels and result filled (OK, not converged
+ * within the cap, or constraints that cannot all hold). */
+static inline int engine_filled(lux_status st)
+{
+    return st == LUX_OK || st == LUX_ENOCONV || st == LUX_EINFEAS;
+}
+
 /* out (size m) := A x, the light levels x (size n) give, lux per row. */
 void engine_light(const lux_engine *e, const double *x, double *out);
 
