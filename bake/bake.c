@@ -9,6 +9,7 @@
 
 #include "../core/ies.h"
 #include "candidates.h"
+#include "hygiene.h"
 #include "rt.h"
 
 enum { MAX_MATS = 1024, MAX_LUMS = 4096, MAX_VIEWS = 256, MAX_SETS = 256 };
@@ -28,6 +29,17 @@ static void join_path(char *out, size_t cap, const char *base, const char *rel)
         snprintf(out, cap, "%s", rel);
     else
         snprintf(out, cap, "%.*s/%s", (int)(slash - base), base, rel);
+}
+
+/* The name of a unit = value, for messages. */
+static const char *unit_name(double unit_m)
+{
+    static const struct { double m; const char *name; } u[] = {
+        {1.0, "m"}, {0.01, "cm"}, {0.001, "mm"}, {0.0254, "in"}, {0.3048, "ft"}};
+    for (size_t i = 0; i < sizeof u / sizeof u[0]; i++)
+        if (fabs(unit_m - u[i].m) < 1e-9)
+            return u[i].name;
+    return "?";
 }
 
 void bake_result_free(bake_result *r)
@@ -87,6 +99,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     s = import_materials(&r->mesh, &cfg, p->log, d);
     if (s != LUX_OK)
         goto out;
+    r->extent_warned = hyg_check_extent(&r->mesh, unit_name(cfg.unit_m), p->log);
 
     /* candidate sets and emitters, and the memory they will take, before any ray */
     const double spacing = p->spacing > 0 ? p->spacing : cfg.spacing;
@@ -171,12 +184,24 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         free(lights);
         goto out;
     }
-    cache_opts co = {spacing, 0, 0, p->seed, lights, nlights};
+    uint8_t *sides = calloc(r->mesh.nsurfaces ? r->mesh.nsurfaces : 1, 1);
+    if (sides == NULL) {
+        free(lights);
+        rt_destroy(&rt);
+        s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+        goto out;
+    }
+    for (int i = 0; i < cfg.nmats; i++)
+        for (uint32_t q = 0; q < r->mesh.nsurfaces; q++)
+            if (strcmp(r->mesh.surfaces[q].material, cfg.mats[i].name) == 0)
+                sides[q] = (uint8_t)cfg.mats[i].sides;
+    cache_opts co = {spacing, 0, 0, p->seed, lights, nlights, sides};
     double tp = now_s();
     r->import_s = tp - t0;
     s = caches_place(&r->mesh, &rt, &co, &r->cs, d);
     r->place_s = now_s() - tp;
     free(lights);
+    free(sides);
     if (s == LUX_OK && gen.n > 0) /* the same check with the caches placed, before S0 */
         s = cand_check_budget(cand_channels(&r->mesh, r->v.lum, nl), r->cs.n, nl, gen.n,
                               cfg.memory, 0, d);

@@ -35,6 +35,7 @@ typedef struct bake_result {
     double seconds;        /* wall clock of the whole bake */
     double import_s, place_s; /* wall clock of import (+ scene build) and cache placement */
     char errfile[1024];    /* the file an error is about */
+    int extent_warned;     /* 1: the model's extent is implausible for a venue (unit =?) */
 } bake_result;
 
 /* Bake the venue file at ini_path. r is filled (and must be freed) even on error. */

@@ -119,7 +119,7 @@ static void tri_point(const float *v0, const float *v1, const float *v2, double 
  * from every reached side mark the side they hit (the one facing the ray). Sides never
  * reached (outer faces of a closed room, the inside of a closed slab) get no caches. */
 static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
-                              double eps, bake_rng *rng, uint8_t *kept)
+                              double eps, double cover_h, bake_rng *rng, uint8_t *kept)
 {
     const uint32_t nside = 2 * m->ntris;
     uint32_t *queue = malloc((size_t)nside * sizeof *queue);
@@ -150,7 +150,7 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
             }
         }
         if (lit) {
-            kept[s] = 1;
+            kept[s] = 2; /* 2: a luminaire sees it; 1: reached by the flood */
             queue[qn++] = s;
         }
     }
@@ -172,8 +172,11 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
             geom_cosine_dir(n, tx, bx, u1, u2, dir);
             for (int k = 0; k < 3; k++)
                 p[k] = (float)(p[k] + eps * n[k]);
-            float th;
+            float th, nf[3] = {(float)n[0], (float)n[1], (float)n[2]};
             uint32_t hit;
+            /* a point right under something (a wall behind a painting) opens no side */
+            if (rt_intersect(rt, p, nf, (float)cover_h, &th, &hit))
+                continue;
             if (!rt_intersect(rt, p, dir, INFINITY, &th, &hit))
                 continue;
             const float *w0, *w1, *w2;
@@ -189,6 +192,51 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
     }
     free(queue);
     return LUX_OK;
+}
+
+/* [material] sides = overrides on the flood's decision (see cache_opts). */
+static void apply_sides(const bake_mesh *m, const uint8_t *sides, uint8_t *kept)
+{
+    if (sides == NULL)
+        return;
+    for (uint32_t t = 0; t < m->ntris; t++) {
+        uint8_t want = sides[m->tri_surface[t]], *f = &kept[2 * t], *b = &kept[2 * t + 1];
+        if (want == 2) {
+            *f = *f ? *f : 1;
+            *b = *b ? *b : 1;
+        } else if (want == 1) {
+            int back = *b > *f; /* the side a luminaire sees, else the one reached */
+            *f = back ? 0 : (*f ? *f : 1);
+            *b = back ? *b : 0;
+        }
+    }
+}
+
+/* Is candidate point p (normal n, on triangle tri) covered: the ray along n and at least 5
+ * of 8 cosine rays hit geometry within h? *parallel: the normal ray's hit lies on a
+ * surface parallel to this one (a coplanar layer, not a corner). */
+static int covered(const bake_mesh *m, const lux_rt *rt, const float p[3], const float n[3],
+                   double eps, double h, bake_rng *rng, int *parallel)
+{
+    float org[3], th;
+    uint32_t hit;
+    for (int k = 0; k < 3; k++)
+        org[k] = (float)(p[k] + eps * n[k]);
+    *parallel = 0;
+    if (!rt_intersect(rt, org, n, (float)h, &th, &hit))
+        return 0;
+    const float *w0, *w1, *w2;
+    double hn[3], ha, nd[3] = {n[0], n[1], n[2]}, tx[3], bx[3];
+    tri_geom(m, hit, &w0, &w1, &w2, hn, &ha);
+    *parallel = fabs(dot3(hn, nd)) > 0.985;
+    geom_basis(nd, tx, bx);
+    int hits = 0;
+    for (int r = 0; r < 8 && hits + (8 - r) >= 5 && hits < 5; r++) {
+        float dir[3];
+        geom_cosine_dir(nd, tx, bx, (r + rng_uniform(rng)) / 8.0, rng_uniform(rng), dir);
+        hits += rt_intersect(rt, org, dir, (float)h, &th, &hit);
+    }
+    return hits >= 5;
 }
 
 void caches_free(cache_set *s)
@@ -219,10 +267,15 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     bake_rng rng = rng_stream(o->seed, 0x5151);
     uint8_t *kept = calloc(nside, 1);
-    if (kept == NULL || reach_sides(m, rt, o, eps, &rng, kept) != LUX_OK) {
+    if (kept == NULL || reach_sides(m, rt, o, eps, fmin(0.1, CACHE_COVER_FRAC * sp), &rng, kept) != LUX_OK) {
         free(kept);
         free(cdf);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    apply_sides(m, o->sides, kept);
+    for (uint32_t t = 0; t < m->ntris; t++) {
+        out->faces_flipped += !kept[2 * t] && kept[2 * t + 1];
+        out->faces_two_sided += kept[2 * t] && kept[2 * t + 1];
     }
     double total = 0;
     for (uint32_t s = 0; s < nside; s++) {
@@ -282,7 +335,33 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         cs[j] = t;
     }
 
-    /* 3. dart throwing under D; at most nc caches plus one per surface */
+    /* 2b. drop covered candidates (under a rug, behind a poster) */
+    const double cover_h = fmin(0.1, CACHE_COVER_FRAC * sp);
+    uint8_t *copl = calloc(m->ntris ? m->ntris : 1, 1);
+    if (copl == NULL) {
+        free(cdf);
+        free(cs);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    uint32_t nkeep = 0;
+    const uint32_t nc_all = nc; /* each candidate stands for total / nc_all of the area */
+    for (uint32_t i = 0; i < nc; i++) {
+        int par;
+        if (covered(m, rt, cs[i].p, cs[i].n, eps, cover_h, &rng, &par)) {
+            out->covered++;
+            if (par && !copl[cs[i].tri / 2]) {
+                copl[cs[i].tri / 2] = 1;
+                out->coplanar_tris++;
+            }
+            continue;
+        }
+        cs[nkeep++] = cs[i];
+    }
+    free(copl);
+    nc = nkeep;
+
+    /* 3. dart throwing under D among the caches of one surface; at most nc caches plus
+     * one per surface */
     uint32_t cap = nc + m->nsurfaces;
     lux_cache *c = calloc(cap, sizeof *c);
     float *area = calloc(cap, sizeof *area);
@@ -303,7 +382,8 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
                 for (int dx = -1; dx <= 1 && ok; dx++) {
                     int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
                     for (int32_t j = cache_hash_first(&h, q); j >= 0; j = h.next[j])
-                        if (cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n) < sp) {
+                        if (c[j].surface == m->tri_surface[cs[i].tri / 2] &&
+                            cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n) < sp) {
                             ok = 0;
                             break;
                         }
@@ -367,7 +447,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     }
     for (uint32_t i = 0; i < n; i++)
         cache_hash_insert(&h, i, c[i].p);
-    const double per = total / nc;
+    const double per = total / nc_all;
     for (uint32_t i = 0; i < nc; i++) {
         int32_t cc[3];
         cache_hash_cell(&h, cs[i].p, cc);

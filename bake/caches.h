@@ -5,7 +5,12 @@
  * cache positions answers neighbour queries for placement and for interpolation.
  * Triangles are two-sided: a side gets caches when light can reach it -- a luminaire sees
  * it directly, or probe rays from a side already reached hit it (a flood from the lit
- * sides); the outer faces of a closed room or the inside of a closed slab get none. */
+ * sides); the outer faces of a closed room or the inside of a closed slab get none.
+ * Touching and lying-on surfaces: a candidate point from which the normal ray and most
+ * probe rays hit geometry within CACHE_COVER_FRAC of the spacing lies under a rug, behind
+ * a poster or a painting, inside a joint: it gets no cache (dark caches there would be
+ * blended into what covers them). Caches of one surface keep the spacing among themselves
+ * only, so a rug and the floor beside it are each covered up to their common edge. */
 #ifndef LUX_CACHES_H
 #define LUX_CACHES_H
 
@@ -47,6 +52,10 @@ typedef struct cache_opts {
     uint32_t seed;
     const float *lights;   /* (size 3*nlights) luminaire points for the side test */
     uint32_t nlights;
+    /* appended: [material] sides = per surface, 0 auto (the flood decides), 1 (one side:
+       the one a luminaire sees, else the one the flood reached, else the winding's
+       front), 2 (both); NULL: all auto */
+    const uint8_t *sides;  /* (size nsurfaces) */
 } cache_opts;
 
 typedef struct cache_set {
@@ -55,7 +64,15 @@ typedef struct cache_set {
     float *area;           /* (size n) surface area each cache stands for, m^2 */
     uint32_t sides_kept, sides_dropped; /* triangle sides with / without caches */
     uint32_t forced;       /* caches added so a small surface has one */
+    /* appended: what the geometry decided against or beside the model's winding */
+    uint32_t faces_flipped;   /* triangles with caches on their back side only */
+    uint32_t faces_two_sided; /* triangles with caches on both sides */
+    uint32_t covered;         /* candidate points dropped: covered by a surface lying on
+                                 or touching them (within CACHE_COVER_FRAC of the spacing) */
+    uint32_t coplanar_tris;   /* triangles with such a point under a parallel surface */
 } cache_set;
+
+#define CACHE_COVER_FRAC 0.25 /* covering surface nearer than this x spacing (<= 0.1 m) */
 
 /* Place caches over mesh m (surfaces' rho copied into each cache). Errors: LUX_ENOMEM,
  * LUX_EINVAL (spacing not positive, nothing to place on). */

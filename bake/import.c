@@ -1,6 +1,7 @@
 /* Model import with assimp: see import.h. Surfaces are keyed by (material, group) so
  * targets can select either name; triangles keep the index of their surface. */
 #include "import.h"
+#include "hygiene.h"
 
 #include "geom.h"
 
@@ -153,8 +154,10 @@ static void add_mesh(builder *b, const struct aiMesh *me, const struct aiMatrix4
         const float *p2 = &m->verts[3 * (size_t)(base + fa->mIndices[2])];
         double nrm[3];
         double area = geom_tri_normal(p0, p1, p2, nrm);
-        if (!(area > 1e-12))
+        if (!(area > 1e-12)) {
+            m->n_degenerate++;
             continue;
+        }
         if (!grow((void **)&m->tris, &b->tcap, m->ntris + 1, 3 * sizeof(uint32_t)) ||
             !grow((void **)&m->tri_surface, &b->tscap, m->ntris + 1, sizeof(uint32_t))) {
             b->st = lux_diag_set(b->d, LUX_ENOMEM, 0, NULL, "out of memory");
@@ -293,6 +296,10 @@ lux_status import_model(const char *path, double unit_m, bake_mesh *m, lux_diag 
         m->lo[k] = INFINITY;
         m->hi[k] = -INFINITY;
     }
+    if ((b.st = hyg_drop_duplicates(m, d)) != LUX_OK) {
+        import_free(m);
+        return b.st;
+    }
     for (uint32_t t = 0; t < 3 * m->ntris; t++) {
         const float *v = &m->verts[3 * (size_t)m->tris[t]];
         for (int k = 0; k < 3; k++) {
@@ -311,7 +318,7 @@ lux_status import_materials(bake_mesh *m, const venue_cfg *cfg, const bake_log *
         int found = 0;
         for (uint32_t s = 0; s < m->nsurfaces; s++)
             if (strcmp(m->surfaces[s].material, vm->name) == 0) {
-                for (int k = 0; k < 3; k++)
+                for (int k = 0; k < 3 && vm->rho[0] >= 0; k++)
                     m->surfaces[s].rho[k] = vm->rho[k];
                 found = 1;
             }

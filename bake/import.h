@@ -31,10 +31,16 @@ typedef struct bake_mesh {
      * cd/m^2; surfaces[s].emit is its luminance. */
     float *emit_rgb;                         /* (size 3*nsurfaces) */
     uint32_t emit_cap;
+    /* appended: import hygiene (bake/hygiene.h) */
+    uint32_t n_degenerate;                   /* zero-area triangles dropped */
+    uint32_t n_duplicate;                    /* triangles dropped as copies of another
+                                                (same corners, either winding) */
 } bake_mesh;
 
 /* Import path (any format assimp reads), scaling coordinates by unit_m. Degenerate
- * (zero-area) triangles are dropped. Errors: LUX_ENOENT (missing), LUX_EIO (unreadable),
+ * (zero-area) triangles and copies of a triangle (same three corners in any order, so
+ * also a face duplicated back to back) are dropped and counted (n_degenerate,
+ * n_duplicate). Errors: LUX_ENOENT (missing), LUX_EIO (unreadable),
  * LUX_EFORMAT (assimp refused it; NaN/Inf coordinates — line given for OBJ files; no
  * triangles). Keeps stdout clean while assimp runs. */
 lux_status import_model(const char *path, double unit_m, bake_mesh *m, lux_diag *d);

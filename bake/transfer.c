@@ -190,11 +190,70 @@ static void direct_work(void *vctx, int tid, uint32_t b, uint32_t e)
     atomic_fetch_add(&x->occl_rays, rays);
 }
 
+/* The caches whose kernels reach hit point hx (normal hn, facing the ray) and their
+ * weights into wi, wv (*nw of them, at most 256); only caches of `surface` unless it is
+ * UINT32_MAX. *near: the nearest facing cache out of reach (the fallback), -1 when none.
+ * Returns the weight sum. */
+static double around_hit(const tctx *x, const float hx[3], const float hn[3], uint32_t surface,
+                         uint32_t *wi, double *wv, int *nw_out, int32_t *near_out)
+{
+    const cache_hash *g = &x->grid;
+    const lux_cache *caches = x->cs->c;
+    int32_t cc[3];
+    cache_hash_cell(g, hx, cc);
+    /* cells are 2 r_max wide, so the ball of reach around hx meets at most two
+     * cells per axis: this one and the neighbour on the nearer side */
+    int32_t lo3[3];
+    for (int k = 0; k < 3; k++) {
+        float f = hx[k] / g->cell - (float)cc[k];
+        lo3[k] = f < 0.5f ? cc[k] - 1 : cc[k];
+    }
+    double wsum = 0, near_d = INFINITY;
+    int32_t near = -1;
+    int nw = 0;
+    for (int dz = 0; dz <= 1; dz++)
+        for (int dy = 0; dy <= 1; dy++)
+            for (int dx = 0; dx <= 1; dx++) {
+                int32_t q[3] = {lo3[0] + dx, lo3[1] + dy, lo3[2] + dz};
+                for (int32_t j = cache_hash_first(g, q); j >= 0; j = g->next[j]) {
+                    const int32_t *qc = &x->cellc[3 * (size_t)j];
+                    if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
+                        continue;
+                    const lux_cache *cj = &caches[j];
+                    if (surface != UINT32_MAX && cj->surface != surface)
+                        continue;
+                    /* cheap rejections first: dist >= |x - c| and the normal term;
+                     * interp_weight is the reference for what passes */
+                    float ex = hx[0] - cj->p[0], ey = hx[1] - cj->p[1], ez = hx[2] - cj->p[2];
+                    float nd = cj->n[0] * hn[0] + cj->n[1] * hn[1] + cj->n[2] * hn[2];
+                    if (!(nd > 0))
+                        continue;
+                    double w = !(ex * ex + ey * ey + ez * ez < cj->r * cj->r) ? 0.0
+                               : surface == UINT32_MAX ? interp_weight(cj, hx, hn)
+                                                       : interp_weight_on(cj, surface, hx, hn);
+                    if (w > 0 && nw < 256) {
+                        wi[nw] = (uint32_t)j;
+                        wv[nw++] = w;
+                        wsum += w;
+                    } else if (w <= 0) { /* facing, out of reach: the fallback */
+                        double dd = (double)ex * ex + (double)ey * ey + (double)ez * ez;
+                        if (dd < near_d) {
+                            near_d = dd;
+                            near = j;
+                        }
+                    }
+                }
+            }
+    *nw_out = nw;
+    if (near >= 0 && (*near_out < 0 || surface != UINT32_MAX))
+        *near_out = near;
+    return wsum;
+}
+
 static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
 {
     tctx *x = vctx;
     const uint32_t nc = x->nc, nch = x->nch;
-    const cache_hash *g = &x->grid;
     const lux_cache *caches = x->cs->c;
     float *acc = x->acc[tid];
     uint32_t *touched = x->touched[tid];
@@ -232,55 +291,17 @@ static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
                 hx[k] = org[k] + th * dir[k];
                 hn[k] = side * tn[k];
             }
-            /* the caches around the hit, with their interpolation weights */
-            int32_t cc[3];
-            cache_hash_cell(g, hx, cc);
-            /* cells are 2 r_max wide, so the ball of reach around hx meets at most two
-             * cells per axis: this one and the neighbour on the nearer side */
-            int32_t lo3[3];
-            for (int k = 0; k < 3; k++) {
-                float f = hx[k] / g->cell - (float)cc[k];
-                lo3[k] = f < 0.5f ? cc[k] - 1 : cc[k];
-            }
-            double wsum = 0;
-            int32_t near = -1;
-            double near_d = INFINITY;
+            /* the caches around the hit, with their interpolation weights: those of the
+             * hit surface on the side the ray meets (interp_weight_on), else any */
             enum { MAXW = 256 };
             uint32_t wi[MAXW];
             double wv[MAXW];
             int nw = 0;
-            for (int dz = 0; dz <= 1; dz++)
-                for (int dy = 0; dy <= 1; dy++)
-                    for (int dx = 0; dx <= 1; dx++) {
-                        int32_t q[3] = {lo3[0] + dx, lo3[1] + dy, lo3[2] + dz};
-                        for (int32_t j = cache_hash_first(g, q); j >= 0; j = g->next[j]) {
-                            const int32_t *qc = &x->cellc[3 * (size_t)j];
-                            if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
-                                continue;
-                            /* cheap rejections first: dist >= |x - c| and the normal
-                             * term; interp_weight is the reference for what passes */
-                            const lux_cache *cj = &caches[j];
-                            float ex = hx[0] - cj->p[0], ey = hx[1] - cj->p[1],
-                                  ez = hx[2] - cj->p[2];
-                            float nd = cj->n[0] * hn[0] + cj->n[1] * hn[1] + cj->n[2] * hn[2];
-                            if (!(nd > 0))
-                                continue;
-                            double w = ex * ex + ey * ey + ez * ez < cj->r * cj->r
-                                           ? interp_weight(cj, hx, hn)
-                                           : 0.0;
-                            if (w > 0 && nw < MAXW) {
-                                wi[nw] = (uint32_t)j;
-                                wv[nw++] = w;
-                                wsum += w;
-                            } else if (w <= 0) { /* facing, out of reach: the fallback */
-                                double dd = (double)ex * ex + (double)ey * ey + (double)ez * ez;
-                                if (dd < near_d) {
-                                    near_d = dd;
-                                    near = j;
-                                }
-                            }
-                        }
-                    }
+            int32_t near = -1;
+            const uint32_t hsurf = x->m->tri_surface[tri];
+            double wsum = around_hit(x, hx, hn, hsurf, wi, wv, &nw, &near);
+            if (!(wsum > 0))
+                wsum = around_hit(x, hx, hn, UINT32_MAX, wi, wv, &nw, &near);
             if (!(wsum > 0)) {
                 if (near < 0) {
                     lost++;

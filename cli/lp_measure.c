@@ -101,7 +101,9 @@ int lp_cmd_measure(int argc, char **argv)
         return LUX_EXIT_INPUT;
     }
     double out[6] = {0};
-    double ws = interp_at(&g, x, n, vals, (int)(2 * ch), (int)(2 * ch), out);
+    /* the surface under the point, lit from the side the normal names (interp.h's rule) */
+    uint32_t surf = interp_surface_at(v, x, n, NULL);
+    double ws = interp_at_on(&g, surf, x, n, vals, (int)(2 * ch), (int)(2 * ch), out);
     if (!(ws > 0)) {
         fprintf(stderr, "luxpaint measure: no cache near %g,%g,%g faces the normal %g,%g,%g\n",
                 (double)x[0], (double)x[1], (double)x[2], (double)n[0], (double)n[1],

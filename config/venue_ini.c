@@ -327,12 +327,14 @@ static int key_venue(parser *p, const char *key, const char *val)
         else
             return bad_value(p, key, "expected x, y or z");
     } else if (name_eq(key, "emissive")) {
-        if (name_eq(val, "luminaires"))
-            c->emissive = 1;
+        if (name_eq(val, "per_object") || name_eq(val, "luminaires"))
+            c->emissive = VCFG_EMIT_PER_OBJECT;
+        else if (name_eq(val, "per_material"))
+            c->emissive = VCFG_EMIT_PER_MATERIAL;
         else if (name_eq(val, "off"))
-            c->emissive = 0;
+            c->emissive = VCFG_EMIT_OFF;
         else
-            return bad_value(p, key, "expected luminaires or off");
+            return bad_value(p, key, "expected per_object, per_material or off");
     } else if (name_eq(key, "memory")) {
         if (parse_bytes(val, &c->memory) != LUX_OK || c->memory == 0)
             return bad_value(p, key, "expected a size such as 64M");
@@ -524,6 +526,17 @@ static int handler(void *user, const char *section, const char *key, const char 
     case SEC_VENUE: return key_venue(p, key, val);
     case SEC_BAKE: return key_bake(p, key, val);
     case SEC_MATERIAL:
+        if (name_eq(key, "sides")) {
+            vcfg_material *m = &p->cfg->mats[p->index];
+            if (name_eq(val, "auto"))
+                m->sides = 0;
+            else if (name_eq(val, "1") || name_eq(val, "2"))
+                m->sides = val[0] - '0';
+            else
+                return bad_value(p, key, "expected 1, 2 or auto");
+            m->sides_given = 1;
+            return 1;
+        }
         if (!name_eq(key, "reflectance"))
             return fail(p, LUX_EINVAL, "unknown key '%s' in [material]", key, NULL);
         return rgb(p, key, val, p->cfg->mats[p->index].rho, 0.99);
@@ -661,7 +674,7 @@ static lux_status finish(parser *p)
         return lux_diag_set(p->d, LUX_EINVAL, p->line > 0 ? 1 : 0, NULL,
                             "[venue] model = is required");
     for (int i = 0; i < c->nmats; i++)
-        if (c->mats[i].rho[0] < 0)
+        if (c->mats[i].rho[0] < 0 && !c->mats[i].sides_given)
             return lux_diag_set(p->d, LUX_EINVAL, c->mats[i].line, NULL,
                                 "material %s: missing reflectance", c->mats[i].name);
     for (int i = 0; i < c->nlums; i++) {

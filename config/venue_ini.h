@@ -17,6 +17,10 @@ typedef struct vcfg_material {    /* [material NAME] */
     char name[LUX_NAME_MAX];
     float rho[3];                 /* linear RGB, each in [0, 0.99] */
     int line;                     /* line of the section header */
+    int sides;                    /* sides = : 0 auto (from the geometry), 1 or 2; when
+                                     sides is given, reflectance may be left out (rho[0] < 0:
+                                     keep the model's) */
+    int sides_given;              /* 1 when the section has a sides = key */
 } vcfg_material;
 
 typedef struct vcfg_luminaire {   /* [luminaire NAME] */
@@ -50,8 +54,11 @@ typedef struct venue_cfg {
     lux_view *views;      int nviews, views_cap;  /* caller-owned (size views_cap) */
     /* appended for candidate sets and emissive materials (config/candidates.h) */
     struct vcfg_candidates *cands; int ncands, cands_cap; /* caller-owned (size cands_cap) */
-    int emissive;                 /* [venue] emissive = luminaires: 1; off (default): 0 */
+    int emissive;                 /* [venue] emissive = per_object (or luminaires): 1,
+                                     per_material: 2, off (default): 0 (VCFG_EMIT_*) */
 } venue_cfg;
+
+enum { VCFG_EMIT_OFF = 0, VCFG_EMIT_PER_OBJECT = 1, VCFG_EMIT_PER_MATERIAL = 2 };
 
 /* Point cfg at the caller's arrays and zero the counts. */
 void venue_cfg_init(venue_cfg *cfg, vcfg_material *mats, int mats_cap, vcfg_luminaire *lums,

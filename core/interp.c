@@ -29,6 +29,12 @@ double interp_weight(const lux_cache *c, const float x[3], const float nx[3])
     return kern * nd * nd;
 }
 
+double interp_weight_on(const lux_cache *c, uint32_t surface, const float x[3],
+                        const float nx[3])
+{
+    return c->surface == surface ? interp_weight(c, x, nx) : 0.0;
+}
+
 /* Grid layout shared by interp_grid_bytes and interp_grid_build. */
 typedef struct grid_layout {
     float lo[3];
@@ -197,7 +203,8 @@ static double dist2(const float a[3], const float b[3])
 
 /* Cells along x are consecutive in the index, so one row of the neighbourhood is one run
  * of items: items[start[row + lo[0]] .. start[row + hi[0] + 1]). */
-double interp_at(const interp_grid *g, const float x[3], const float nx[3],
+/* interp_at and interp_at_on in one walk: surface UINT32_MAX takes every cache. */
+static double at(const interp_grid *g, uint32_t surface, const float x[3], const float nx[3],
                  const float *values, int stride, int nvals, double *out)
 {
     for (int k = 0; k < nvals; k++)
@@ -211,7 +218,8 @@ double interp_at(const interp_grid *g, const float x[3], const float nx[3],
             uint32_t row = (iz * g->dim[1] + iy) * g->dim[0];
             for (uint32_t j = g->start[row + lo[0]]; j < g->start[row + hi[0] + 1]; j++) {
                 uint32_t i = g->items[j];
-                double w = interp_weight(&g->caches[i], x, nx);
+                double w = surface == UINT32_MAX ? interp_weight(&g->caches[i], x, nx)
+                                                 : interp_weight_on(&g->caches[i], surface, x, nx);
                 if (w <= 0.0)
                     continue;
                 wsum += w;
@@ -224,6 +232,89 @@ double interp_at(const interp_grid *g, const float x[3], const float nx[3],
         for (int k = 0; k < nvals; k++)
             out[k] /= wsum;
     return wsum;
+}
+
+double interp_at(const interp_grid *g, const float x[3], const float nx[3],
+                 const float *values, int stride, int nvals, double *out)
+{
+    return at(g, UINT32_MAX, x, nx, values, stride, nvals, out);
+}
+
+double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
+                    const float nx[3], const float *values, int stride, int nvals,
+                    double *out)
+{
+    double w = at(g, surface, x, nx, values, stride, nvals, out);
+    return w > 0.0 ? w : at(g, UINT32_MAX, x, nx, values, stride, nvals, out);
+}
+
+/* Squared distance from p to triangle a, b, c (Ericson, Real-Time Collision Detection
+ * 5.1.5, by Voronoi regions); the triangle's unit normal into n (0 when degenerate). */
+static double tri_dist2(const float p[3], const float *a, const float *b, const float *c,
+                        double n[3])
+{
+    double ab[3], ac[3], ap[3], bp[3], cp[3];
+    for (int k = 0; k < 3; k++) {
+        ab[k] = (double)b[k] - a[k], ac[k] = (double)c[k] - a[k];
+        ap[k] = (double)p[k] - a[k], bp[k] = (double)p[k] - b[k], cp[k] = (double)p[k] - c[k];
+    }
+    n[0] = ab[1] * ac[2] - ab[2] * ac[1];
+    n[1] = ab[2] * ac[0] - ab[0] * ac[2];
+    n[2] = ab[0] * ac[1] - ab[1] * ac[0];
+    double ln = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (int k = 0; k < 3; k++)
+        n[k] = ln > 0 ? n[k] / ln : 0.0;
+    double d1 = ab[0] * ap[0] + ab[1] * ap[1] + ab[2] * ap[2];
+    double d2 = ac[0] * ap[0] + ac[1] * ap[1] + ac[2] * ap[2];
+    double q[3];
+    if (d1 <= 0 && d2 <= 0)
+        return dist2(p, a);
+    double d3 = ab[0] * bp[0] + ab[1] * bp[1] + ab[2] * bp[2];
+    double d4 = ac[0] * bp[0] + ac[1] * bp[1] + ac[2] * bp[2];
+    if (d3 >= 0 && d4 <= d3)
+        return dist2(p, b);
+    double vc = d1 * d4 - d3 * d2, s = 0, t = 0;
+    double d5 = ab[0] * cp[0] + ab[1] * cp[1] + ab[2] * cp[2];
+    double d6 = ac[0] * cp[0] + ac[1] * cp[1] + ac[2] * cp[2];
+    double vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+        s = d1 / (d1 - d3);
+    } else if (d6 >= 0 && d5 <= d6) {
+        return dist2(p, c);
+    } else if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+        t = d2 / (d2 - d6);
+    } else if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+        s = 1 - (d4 - d3) / ((d4 - d3) + (d5 - d6)), t = 1 - s;
+    } else {
+        double den = 1.0 / (va + vb + vc);
+        s = vb * den, t = vc * den;
+    }
+    for (int k = 0; k < 3; k++)
+        q[k] = a[k] + s * ab[k] + t * ac[k] - p[k];
+    return q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+}
+
+uint32_t interp_surface_at(const lux_venue *v, const float x[3], const float nx[3],
+                           double *dist)
+{
+    double best = INFINITY, bestf = -1;
+    uint32_t bs = UINT32_MAX;
+    for (uint32_t t = 0; t < v->ntris; t++) {
+        const uint32_t *q = v->tris + 3 * (size_t)t;
+        double n[3];
+        double d2 = tri_dist2(x, v->verts + 3 * (size_t)q[0], v->verts + 3 * (size_t)q[1],
+                              v->verts + 3 * (size_t)q[2], n);
+        double d = sqrt(d2), f = fabs(n[0] * nx[0] + n[1] * nx[1] + n[2] * nx[2]);
+        if (d < best - 1e-6 || (d <= best + 1e-6 && f > bestf)) {
+            if (d < best)
+                best = d;
+            bestf = f;
+            bs = v->tri_surface[t];
+        }
+    }
+    if (dist != NULL)
+        *dist = best;
+    return bs;
 }
 
 uint32_t interp_nearest(const interp_grid *g, const float x[3], double *dist)

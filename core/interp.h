@@ -17,6 +17,16 @@
 /* The weight of cache c at point x with unit normal nx (0 when out of reach). */
 double interp_weight(const lux_cache *c, const float x[3], const float nx[3]);
 
+/* The one rule for "does cache c belong to this surface point seen from this side", shared
+ * by the bake's gather (bake/transfer.c), the renderer (its GLSL mirrors it: render/rnd.c),
+ * painting (core/paint.c) and measure: c belongs to point x of surface `surface` seen from
+ * the side of unit normal nx (the side facing the eye, or the side measure names) when it
+ * lies on that surface (same index) and on that side (n_c . nx > 0); then its weight is
+ * interp_weight, else 0. Caches of a rug never light the floor under it, nor the floor's
+ * the rug. The winding of the triangles plays no part. */
+double interp_weight_on(const lux_cache *c, uint32_t surface, const float x[3],
+                        const float nx[3]);
+
 typedef struct interp_grid {
     float lo[3];             /* grid origin, m */
     float cell;              /* cell edge, m (>= the largest cache radius) */
@@ -42,6 +52,20 @@ lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t n
  * out left 0). */
 double interp_at(const interp_grid *g, const float x[3], const float nx[3],
                  const float *values, int stride, int nvals, double *out);
+
+/* interp_at with interp_weight_on: only the caches of `surface` count; where none of them
+ * reaches x (a sliver thinner than the cache spacing), the caches of any surface do, so
+ * no visible point goes without light. Returns the weight sum used. */
+double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
+                    const float nx[3], const float *values, int stride, int nvals,
+                    double *out);
+
+/* The surface of the triangle of v nearest to x (point-triangle distance; of those within
+ * a micrometre of the nearest, the one whose plane best faces nx either way), its distance
+ * in *dist; UINT32_MAX when v has no triangles. Brute force over v's triangles: for single
+ * queries (measure), not per pixel. */
+uint32_t interp_surface_at(const lux_venue *v, const float x[3], const float nx[3],
+                           double *dist);
 
 /* Distance from x to the nearest cache centre, and that cache's index (lowest index on a
  * tie). Only caches within g->cell of x are considered: returns UINT32_MAX (and *dist =

@@ -139,8 +139,8 @@ static uint32_t gather(paint_work *wk, const painter *p, const paint_gbuf *gb, u
 
 /* The caches reaching x (weight > 0): indices and weights; returns their count, or
  * PAINT_MAX_REACH + 1 when there are more. Walks the grid's 3x3x3 cells around x. */
-static uint32_t reach(const interp_grid *g, const float x[3], const float nx[3], uint32_t *idx,
-                      double *w)
+static uint32_t reach_on(const interp_grid *g, uint32_t surface, const float x[3],
+                         const float nx[3], uint32_t *idx, double *w)
 {
     if (g->ncaches == 0)
         return 0;
@@ -163,7 +163,8 @@ static uint32_t reach(const interp_grid *g, const float x[3], const float nx[3],
             uint32_t row = (iz * g->dim[1] + iy) * g->dim[0];
             for (uint32_t j = g->start[row + lo[0]]; j < g->start[row + hi[0] + 1]; j++) {
                 uint32_t c = g->items[j];
-                double wc = interp_weight(&g->caches[c], x, nx);
+                double wc = surface == UINT32_MAX ? interp_weight(&g->caches[c], x, nx)
+                                                  : interp_weight_on(&g->caches[c], surface, x, nx);
                 if (wc <= 0.0)
                     continue;
                 if (n == PAINT_MAX_REACH)
@@ -174,6 +175,16 @@ static uint32_t reach(const interp_grid *g, const float x[3], const float nx[3],
             }
         }
     return n;
+}
+
+/* The caches of the pixel's own surface (interp_weight_on, the renderer's rule), or of any
+ * surface where none of its own reaches: the G-buffer normal faces the eye and its w
+ * holds the surface index. */
+static uint32_t reach(const interp_grid *g, const float x[3], const float nx[4], uint32_t *idx,
+                      double *w)
+{
+    uint32_t n = reach_on(g, (uint32_t)nx[3], x, nx, idx, w);
+    return n > 0 ? n : reach_on(g, UINT32_MAX, x, nx, idx, w);
 }
 
 /* y = M v = phi^T (phi v) + diag(reg) v over free columns (fixed ones give 0). */

@@ -16,7 +16,10 @@
 #include "../core/vec3.h"
 
 #define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
-#define RND_TRI_FLOATS 27u   /* 3 vertices x (position, normal, reflectance) */
+#define RND_TRI_FLOATS 30u   /* 3 vertices x (position, normal, reflectance, surface) */
+#define RND_STRANGER 1e-12   /* splatting: weight factor of another surface's cache (the
+                                tiled path sums those apart: a fallback where no own cache
+                                reaches; this factor makes splatting agree to ~1e-7) */
 #define RND_PI 3.14159265358979323846
 
 enum { RESOLVE_LIT = 0, RESOLVE_RAW = 1, RESOLVE_ALBEDO = 2, RESOLVE_NORMALS = 3 };
@@ -24,16 +27,20 @@ enum { RESOLVE_LIT = 0, RESOLVE_RAW = 1, RESOLVE_ALBEDO = 2, RESOLVE_NORMALS = 3
 static const char *vs_g =
     "#version 330 core\n"
     "layout(location=0) in vec3 a_p; layout(location=1) in vec3 a_n;\n"
-    "layout(location=2) in vec3 a_rho;\n"
+    "layout(location=2) in vec3 a_rho; layout(location=3) in float a_sid;\n"
     "uniform mat4 u_vp;\n"
-    "out vec3 v_p; flat out vec3 v_n; flat out vec3 v_rho;\n"
-    "void main() { v_p = a_p; v_n = a_n; v_rho = a_rho; gl_Position = u_vp * vec4(a_p, 1.0); }\n";
+    "out vec3 v_p; flat out vec3 v_n; flat out vec3 v_rho; flat out float v_sid;\n"
+    "void main() { v_p = a_p; v_n = a_n; v_rho = a_rho; v_sid = a_sid;\n"
+    "  gl_Position = u_vp * vec4(a_p, 1.0); }\n";
 static const char *fs_g =
     "#version 330 core\n"
-    "in vec3 v_p; flat in vec3 v_n; flat in vec3 v_rho;\n"
+    "in vec3 v_p; flat in vec3 v_n; flat in vec3 v_rho; flat in float v_sid;\n"
+    "uniform vec3 u_eye;\n"
     "layout(location=0) out vec4 o_pos; layout(location=1) out vec4 o_nrm;\n"
     "layout(location=2) out vec4 o_rho;\n"
-    "void main() { o_pos = vec4(v_p, 1.0); o_nrm = vec4(v_n, 0.0); o_rho = vec4(v_rho, 1.0); }\n";
+    "void main() { o_pos = vec4(v_p, 1.0);\n"
+    "  o_nrm = vec4(dot(v_n, u_eye - v_p) < 0.0 ? -v_n : v_n, v_sid);\n"
+    "  o_rho = vec4(v_rho, 1.0); }\n";
 
 /* A cache's splat: the box that holds its kernel's support, half-extents r along two
  * tangents and r / (1 + sigma) along the normal (|d . n| (1 + sigma) <= |d + sigma (d . n) n|
@@ -45,9 +52,9 @@ static const char *vs_splat =
     "layout(location=0) in vec3 a_corner; layout(location=1) in vec4 a_pr;\n"
     "layout(location=2) in vec4 a_n; layout(location=3) in vec4 a_val;\n"
     "uniform mat4 u_vp; uniform float u_sigma;\n"
-    "flat out vec4 v_pr; flat out vec3 v_n; flat out vec3 v_val;\n"
+    "flat out vec4 v_pr; flat out vec4 v_n; flat out vec3 v_val;\n"
     "void main() {\n"
-    "  v_pr = a_pr; v_n = a_n.xyz; v_val = a_val.rgb;\n"
+    "  v_pr = a_pr; v_n = a_n; v_val = a_val.rgb;\n"
     "  vec3 n = a_n.xyz; float r = a_pr.w;\n"
     "  vec3 t1 = normalize(cross(n, abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));\n"
     "  vec3 t2 = cross(n, t1);\n"
@@ -58,25 +65,30 @@ static const char *vs_splat =
 static const char *fs_splat =
     "#version 330 core\n"
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform float u_sigma;\n"
-    "flat in vec4 v_pr; flat in vec3 v_n; flat in vec3 v_val;\n"
+    "uniform float u_stranger;\n"
+    "flat in vec4 v_pr; flat in vec4 v_n; flat in vec3 v_val;\n"
     "out vec4 o;\n"
     "void main() {\n"
     "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
     "  vec4 x = texelFetch(u_pos, ij, 0);\n"
     "  if (x.w == 0.0) discard;\n"
     "  vec3 dd = x.xyz - v_pr.xyz;\n"
-    "  vec3 q = dd + u_sigma * dot(dd, v_n) * v_n;\n"
+    "  vec3 q = dd + u_sigma * dot(dd, v_n.xyz) * v_n.xyz;\n"
     "  float t = length(q) / v_pr.w;\n"
     "  if (t >= 1.0) discard;\n"
-    "  float c = max(0.0, dot(v_n, texelFetch(u_nrm, ij, 0).xyz));\n"
+    "  vec4 nx = texelFetch(u_nrm, ij, 0);\n"
+    "  float c = max(0.0, dot(v_n.xyz, nx.xyz));\n"
     "  float w = (2.0 * t * t * t - 3.0 * t * t + 1.0) * c * c;\n"
+    "  if (v_n.w != nx.w) w *= u_stranger;\n"
     "  if (w <= 0.0) discard;\n"
     "  o = vec4(w * v_val, w);\n"
     "}\n";
 /* Tiled shading: the weights of the caches binned to this pixel's tile, normalised, then
- * the resolve of fs_resolve. Each list entry is u_stride texels: centre and radius; normal
- * and value 0; values 1 and 2 and (u_err) the cache's miss, interpolated with the same
- * weights into the second output, so error mode shades once. */
+ * the resolve of fs_resolve. Each list entry is 3 texels: centre and radius; normal and
+ * value 0; values 1 and 2 (u_stride 3), (u_err) the cache's miss, interpolated with the
+ * same weights into the second output, so error mode shades once, and the cache's
+ * surface. interp_weight_on's rule: the caches of the pixel's surface (G-buffer normal w)
+ * and side (the normal faces the eye); the others only where none of those reaches. */
 static const char *fs_tiled =
     "#version 330 core\n"
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
@@ -88,11 +100,11 @@ static const char *fs_tiled =
     "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
     "  vec4 x = texelFetch(u_pos, ij, 0);\n"
     "  if (x.w == 0.0) { o = vec4(0.0); o_err = vec4(0.0); return; }\n"
-    "  vec3 nx = texelFetch(u_nrm, ij, 0).xyz;\n"
+    "  vec4 nw = texelFetch(u_nrm, ij, 0); vec3 nx = nw.xyz;\n"
     "  uvec2 oc = texelFetch(u_tiles, (ij.y / u_tile) * u_tiles_x + ij.x / u_tile).xy;\n"
-    "  vec4 acc = vec4(0.0); float eacc = 0.0;\n"
-    "  int base = u_stride * int(oc.x), end = base + u_stride * int(oc.y);\n"
-    "  for (; base < end; base += u_stride) {\n"
+    "  vec4 acc = vec4(0.0), acc2 = vec4(0.0); float eacc = 0.0, eacc2 = 0.0;\n"
+    "  int base = 3 * int(oc.x), end = base + 3 * int(oc.y);\n"
+    "  for (; base < end; base += 3) {\n"
     "    vec4 b = texelFetch(u_list, base + 1);\n"
     "    float cs = dot(b.xyz, nx);\n"
     "    if (cs <= 0.0) continue;\n"
@@ -102,11 +114,12 @@ static const char *fs_tiled =
     "    float tt = length(q) / a.w;\n"
     "    if (tt >= 1.0) continue;\n"
     "    float w = (2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0) * cs * cs;\n"
-    "    vec4 c = u_stride == 3 ? texelFetch(u_list, base + 2) : vec4(b.w);\n"
+    "    vec4 c = texelFetch(u_list, base + 2);\n"
     "    vec3 v = u_stride == 3 ? vec3(b.w, c.xy) : vec3(b.w);\n"
-    "    acc += vec4(w * v, w);\n"
-    "    eacc += w * c.z;\n"
+    "    if (c.w == nw.w) { acc += vec4(w * v, w); eacc += w * c.z; }\n"
+    "    else { acc2 += vec4(w * v, w); eacc2 += w * c.z; }\n"
     "  }\n"
+    "  if (acc.w <= 0.0) { acc = acc2; eacc = eacc2; }\n"
     "  vec3 e = acc.w > 0.0 ? acc.rgb / acc.w : vec3(0.0);\n"
     "  float ee = u_err == 1 && acc.w > 0.0 ? eacc / acc.w : 0.0;\n"
     "  o_err = vec4(vec3(ee), 1.0);\n"
@@ -160,15 +173,20 @@ static const char *fs_resolve =
     "  else if (u_kind == 2) o = vec4(rho, 1.0);\n"
     "  else o = vec4(0.15 + 0.5 * (0.5 * texelFetch(u_nrm, ij, 0).xyz + 0.5), 1.0);\n"
     "}\n";
+/* Cache centres as dots: yellow for a cache on the side facing the eye, cyan for one on
+ * the far side of its surface (seen through nothing: depth-tested), so the sides the bake
+ * decided can be checked by eye. */
 static const char *vs_dots =
     "#version 330 core\n"
-    "layout(location=1) in vec4 a_pr;\n"
-    "uniform mat4 u_vp; uniform vec3 u_eye;\n"
+    "layout(location=1) in vec4 a_pr; layout(location=2) in vec4 a_n;\n"
+    "uniform mat4 u_vp; uniform vec3 u_eye; flat out float v_front;\n"
     "void main() { vec3 u = normalize(u_eye - a_pr.xyz);\n"
+    "  v_front = dot(a_n.xyz, u) > 0.0 ? 1.0 : 0.0;\n"
     "  gl_Position = u_vp * vec4(a_pr.xyz + 0.5 * a_pr.w * u, 1.0); gl_PointSize = 3.0; }\n";
 static const char *fs_dots =
     "#version 330 core\n"
-    "out vec4 o; void main() { o = vec4(1.0, 0.92, 0.25, 1.0); }\n";
+    "flat in float v_front; out vec4 o;\n"
+    "void main() { o = v_front > 0.5 ? vec4(1.0, 0.92, 0.25, 1.0) : vec4(0.2, 0.85, 1.0, 1.0); }\n";
 
 lux_status rnd_mode_parse(const char *s, rnd_mode *m, lux_diag *d)
 {
@@ -395,10 +413,10 @@ static lux_status make_geometry(rnd_ctx *r, lux_diag *d)
     glGenBuffers(1, &r->vbo_tri);
     glBindVertexArray(r->vao_tri);
     glBindBuffer(GL_ARRAY_BUFFER, r->vbo_tri);
-    GLsizei stride = 9 * sizeof(float);
-    for (GLuint k = 0; k < 3; k++) {
+    GLsizei stride = 10 * sizeof(float);
+    for (GLuint k = 0; k < 4; k++) {
         glEnableVertexAttribArray(k);
-        glVertexAttribPointer(k, 3, GL_FLOAT, GL_FALSE, stride,
+        glVertexAttribPointer(k, k < 3 ? 3 : 1, GL_FLOAT, GL_FALSE, stride,
                               (const void *)(uintptr_t)(k * 3 * sizeof(float)));
     }
 
@@ -568,6 +586,7 @@ static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches,
     set_sampler(r->prog_splat, "u_pos", 0);
     set_sampler(r->prog_splat, "u_nrm", 1);
     glUniform1f(glGetUniformLocation(r->prog_splat, "u_sigma"), (float)INTERP_SIGMA);
+    glUniform1f(glGetUniformLocation(r->prog_splat, "u_stranger"), (float)RND_STRANGER);
     glUseProgram(r->prog_resolve);
     set_sampler(r->prog_resolve, "u_pos", 0);
     set_sampler(r->prog_resolve, "u_nrm", 1);
@@ -654,10 +673,11 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
         float *o = r->stage + fill;
         for (int k = 0; k < 3; k++) {
             for (int c = 0; c < 3; c++) {
-                o[9 * k + c] = q[k][c];
-                o[9 * k + 3 + c] = (float)n[c];
-                o[9 * k + 6 + c] = rho[c];
+                o[10 * k + c] = q[k][c];
+                o[10 * k + 3 + c] = (float)n[c];
+                o[10 * k + 6 + c] = rho[c];
             }
+            o[10 * k + 9] = (float)v->tri_surface[t];
             grow_box(r, q[k], 0);
         }
         fill += RND_TRI_FLOATS;
@@ -674,7 +694,7 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
                         (GLsizeiptr)(fill * sizeof(float)), r->stage);
     r->ntri_verts = 3 * kept;
 
-    /* Caches: centre and radius, normal. */
+    /* Caches: centre and radius, normal and surface. */
     for (uint32_t i = 0; i < v->ncaches; i++) {
         const lux_cache *c = &v->caches[i];
         float *o = r->stage + 8 * (size_t)i;
@@ -685,7 +705,7 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
         o[4] = c->n[0];
         o[5] = c->n[1];
         o[6] = c->n[2];
-        o[7] = 0;
+        o[7] = (float)c->surface;
         grow_box(r, c->p, (double)c->r);
     }
     glBindBuffer(GL_ARRAY_BUFFER, r->vbo_inst);
@@ -725,7 +745,8 @@ static void depth_range(const rnd_ctx *r, const view_cam *cam, double *nearp, do
     *farp = far;
 }
 
-static void pass_gbuffer(rnd_ctx *r, const float vp[16])
+/* Pass 1; the normal written is the side of the triangle that faces the eye. */
+static void pass_gbuffer(rnd_ctx *r, const view_cam *cam, const float vp[16])
 {
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_g);
     glViewport(0, 0, (GLsizei)r->w, (GLsizei)r->h);
@@ -740,6 +761,8 @@ static void pass_gbuffer(rnd_ctx *r, const float vp[16])
     glClear(GL_DEPTH_BUFFER_BIT);
     glUseProgram(r->prog_g);
     glUniformMatrix4fv(glGetUniformLocation(r->prog_g, "u_vp"), 1, GL_FALSE, vp);
+    glUniform3f(glGetUniformLocation(r->prog_g, "u_eye"), (float)cam->eye[0],
+                (float)cam->eye[1], (float)cam->eye[2]);
     glBindVertexArray(r->vao_tri);
     if (r->ntri_verts > 0)
         glDrawArrays(GL_TRIANGLES, 0, (GLsizei)r->ntri_verts);
@@ -809,9 +832,11 @@ static void pass_dots(rnd_ctx *r, const view_cam *cam, const float vp[16])
                 (float)cam->eye[1], (float)cam->eye[2]);
     glBindVertexArray(r->vao_splat);
     glVertexAttribDivisor(1, 0);
+    glVertexAttribDivisor(2, 0);
     if (r->ncaches > 0)
         glDrawArrays(GL_POINTS, 0, (GLsizei)r->ncaches);
     glVertexAttribDivisor(1, 1);
+    glVertexAttribDivisor(2, 1);
     glDisable(GL_DEPTH_TEST);
 }
 
@@ -1021,7 +1046,8 @@ static int bin_caches(rnd_ctx *r, const view_cam *cam, double near)
 /* Write the list entries with the staged values: stride texels of 4 floats each. */
 static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
 {
-    size_t bytes = (size_t)r->list_used * (size_t)stride * 4 * sizeof(float);
+    size_t bytes = (size_t)r->list_used * 12 * sizeof(float);
+    (void)stride; /* every entry is 3 texels: the third holds the cache's surface */
     if (bytes == 0)
         return LUX_OK;
     glBindBuffer(GL_TEXTURE_BUFFER, r->buf_list);
@@ -1043,11 +1069,10 @@ static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
         const float *v = r->stage + 4 * (size_t)c;
         for (uint32_t j = 0; j < r->ccount[c]; j++) {
             uint32_t *e = tab + 2 * (size_t)r->list[k++];
-            float *o = m + (size_t)(e[0] + e[1]++) * (size_t)stride * 4;
+            float *o = m + (size_t)(e[0] + e[1]++) * 12;
             o[0] = cs[c].p[0], o[1] = cs[c].p[1], o[2] = cs[c].p[2], o[3] = cs[c].r;
             o[4] = cs[c].n[0], o[5] = cs[c].n[1], o[6] = cs[c].n[2], o[7] = v[0];
-            if (stride == 3)
-                o[8] = v[1], o[9] = v[2], o[10] = v[3], o[11] = 0;
+            o[8] = v[1], o[9] = v[2], o[10] = v[3], o[11] = (float)cs[c].surface;
         }
     }
     glUnmapBuffer(GL_TEXTURE_BUFFER);
@@ -1227,7 +1252,7 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     if (st != LUX_OK)
         return st;
     double t0 = now_ms();
-    pass_gbuffer(r, vp);
+    pass_gbuffer(r, cam, vp);
     glFinish();
     double t1 = now_ms();
     r->ms_gbuffer = t1 - t0;
@@ -1315,7 +1340,7 @@ lux_status rnd_gbuffer(rnd_ctx *r, const view_cam *cam, uint32_t y0, uint32_t ro
     lux_status st = frame_begin(r, cam, vp, &near, d);
     if (st != LUX_OK)
         return st;
-    pass_gbuffer(r, vp);
+    pass_gbuffer(r, cam, vp);
     st = gl_check("pass 1 (G-buffer)", d);
     if (rows == 0)
         y0 = 0, rows = r->h;

@@ -1,9 +1,11 @@
 /* The preview renderer: deferred shading of the venue's caches through OSMesa (GL 3.3
  * core, float render targets), as in the thesis' section 4.2.
- *   pass 1  G-buffer: world position (w = 1 where a surface is hit), normal, reflectance
- *           from the preview triangles (flat, geometric normals from the winding);
+ *   pass 1  G-buffer: world position (w = 1 where a surface is hit), normal (the side of
+ *           the triangle that faces the eye, whatever its winding; w the surface index),
+ *           reflectance, from the preview triangles (flat);
  *   pass 2  every cache as a screen-space quad covering its radius; a fragment's weight is
- *           interp_weight (cubic kernel, max(0, n_c . n_x)^2, squash sigma = 2), blended
+ *           interp_weight_on (core/interp.h: only caches of the pixel's surface and side;
+ *           cubic kernel, max(0, n_c . n_x)^2, squash sigma = 2), blended
  *           additively as (w * value, w) into an RGBA32F buffer;
  *   pass 3  normalise: lit L = rho * E / pi (cd/m^2, per RGB channel), error and importance
  *           value / w, albedo rho, caches normals (+ cache centres as dots, depth-tested).
@@ -30,7 +32,8 @@ typedef enum rnd_mode {
     RND_LIT = 0,        /* luminance rho E / pi, tone mapped */
     RND_ERROR = 1,      /* per-cache weighted target miss (cd/m^2), lit's tone mapping */
     RND_IMPORTANCE = 2, /* per-cache importance in [0, 1] as grey */
-    RND_CACHES = 3,     /* surface normals as colour, cache centres as dots */
+    RND_CACHES = 3,     /* surface normals as colour, cache centres as dots: yellow on
+                           the side facing the eye, cyan on the far side */
     RND_ALBEDO = 4      /* reflectance */
 } rnd_mode;
 
