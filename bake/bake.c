@@ -9,6 +9,7 @@
 
 #include "../core/ies.h"
 #include "candidates.h"
+#include "emit.h"
 #include "hygiene.h"
 #include "rt.h"
 
@@ -57,6 +58,57 @@ void bake_result_free(bake_result *r)
     memset(r, 0, sizeof *r);
 }
 
+/* Emitter patches (the last luminaires, contiguous per fixture) become one luminaire per
+ * fixture: their columns of S summed (emit_merge), one record with the total flux at the
+ * area-weighted centre, aimed along the mean open normal, patched to the fixture's
+ * register. */
+static lux_status merge_fixtures(bake_result *r, const cand_gen *gen, uint32_t nhung,
+                                 uint32_t up, lux_diag *d)
+{
+    lux_venue *v = &r->v;
+    uint32_t first = UINT32_MAX;
+    for (uint32_t j = 0; j < gen->n && first == UINT32_MAX; j++)
+        if (gen->fix[j] != UINT32_MAX)
+            first = j;
+    if (first == UINT32_MAX)
+        return LUX_OK;
+    const uint32_t npatch = gen->n - first, nf = gen->emit.n, base = nhung + first;
+    emit_merge(v->S, (size_t)v->nchannels * r->cs.n, base, gen->fix + first, npatch);
+    for (uint32_t f = 0; f < nf; f++) {
+        const emit_fixture *fx = &gen->emit.fx[f];
+        lux_luminaire l;
+        memset(&l, 0, sizeof l);
+        double flux = 0, rgb[3] = {0, 0, 0};
+        for (uint32_t p = 0; p < npatch; p++) {
+            const lux_luminaire *pl = &v->lum[base + p];
+            if (gen->fix[first + p] != f)
+                continue;
+            flux += pl->flux_lm;
+            for (int k = 0; k < 3; k++)
+                rgb[k] += pl->flux_lm * pl->color[k];
+            l.reg = pl->reg;
+        }
+        memcpy(l.name, fx->name, sizeof l.name);
+        l.type = LUX_LUM_LAMBERTIAN;
+        for (int k = 0; k < 3; k++) {
+            l.pos[k] = (float)fx->centre[k];
+            l.aim[k] = (float)fx->normal[k];
+            l.color[k] = (float)(flux > 0 ? rgb[k] / flux : 1.0);
+        }
+        l.flux_lm = (float)flux;
+        l.peak_cd = 0; /* from the flux: a Lambertian of the fixture's total flux */
+        l.unit_id = 1;
+        l.scale = 10000;
+        l.candidate_set = -1;
+        v->lum[base + f] = l;
+        lux_status s = lum_model_init_up(&r->lm[base + f], &v->lum[base + f], NULL, up);
+        if (s != LUX_OK)
+            return lux_diag_set(d, s, 0, NULL, "fixture %s: photometry refused", l.name);
+    }
+    v->nlum = base + nf;
+    return LUX_OK;
+}
+
 lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r, lux_diag *d)
 {
     memset(r, 0, sizeof *r);
@@ -67,7 +119,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     vcfg_luminaire *lums = calloc(MAX_LUMS, sizeof *lums);
     lux_view *views = calloc(MAX_VIEWS, sizeof *views);
     vcfg_candidates *sets = calloc(MAX_SETS, sizeof *sets);
-    cand_gen gen = {0, NULL, NULL};
+    cand_gen gen;
+    memset(&gen, 0, sizeof gen);
+    lux_rt rt;
+    memset(&rt, 0, sizeof rt);
     if (mats == NULL || lums == NULL || views == NULL || sets == NULL) {
         free(mats); free(lums); free(views); free(sets);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
@@ -101,9 +156,14 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         goto out;
     r->extent_warned = hyg_check_extent(&r->mesh, unit_name(cfg.unit_m), p->log);
 
-    /* candidate sets and emitters, and the memory they will take, before any ray */
+    /* the scene (emitters and emissive candidates pick their open side with it) */
+    s = rt_embree_create(r->mesh.verts, r->mesh.nverts, r->mesh.tris, r->mesh.ntris, &rt, d);
+    if (s != LUX_OK)
+        goto out;
+
+    /* candidate sets and emitters, and the memory they will take, before the bake's rays */
     const double spacing = p->spacing > 0 ? p->spacing : cfg.spacing;
-    s = cand_generate(&r->mesh, &cfg, spacing, p->seed, (uint32_t)cfg.nlums, &gen, d);
+    s = cand_generate(&r->mesh, &rt, &cfg, spacing, p->seed, (uint32_t)cfg.nlums, &gen, d);
     if (s == LUX_OK && (uint32_t)cfg.nlums + gen.n == 0)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no luminaires, candidates or emitters: "
                                                  "nothing to bake");
@@ -177,17 +237,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
                                 ((q & 2) ? 0.5 : -0.5) * m->height * m->c90[k]);
     }
 
-    /* geometry, caches, light transport */
-    lux_rt rt;
-    s = rt_embree_create(r->mesh.verts, r->mesh.nverts, r->mesh.tris, r->mesh.ntris, &rt, d);
-    if (s != LUX_OK) {
-        free(lights);
-        goto out;
-    }
+    /* caches, light transport */
     uint8_t *sides = calloc(r->mesh.nsurfaces ? r->mesh.nsurfaces : 1, 1);
     if (sides == NULL) {
         free(lights);
-        rt_destroy(&rt);
         s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
         goto out;
     }
@@ -219,6 +272,8 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
                           &r->v.nchannels, &r->v.bake, &r->st, d);
     }
     rt_destroy(&rt);
+    if (s == LUX_OK && gen.emit.n > 0)
+        s = merge_fixtures(r, &gen, (uint32_t)cfg.nlums, cfg.up, d);
     if (s != LUX_OK)
         goto out;
 
@@ -247,6 +302,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     r->seconds = now_s() - t0;
     v->bake.bake_seconds = (float)r->seconds;
 out:
+    rt_destroy(&rt);
     free(mats);
     free(lums);
     free(sets);

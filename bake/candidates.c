@@ -19,17 +19,22 @@
 #define MAX_DRAWS 4000000u    /* random points per set */
 #define CACHE_AREA 1.2        /* spacing^2 of one-sided area per cache (estimate) */
 #define PI 3.14159265358979323846
+#define EMIT_LIFT 0.002       /* m: emitter patches off their surface (clears it for the
+                                 occlusion rays, biases the light by less than 0.2 %) */
 
 typedef struct gen {
     cand_gen *g;
     uint32_t cap;
     lux_diag *d;
+    const lux_rt *rt;     /* may be NULL */
 } gen;
 
 void cand_gen_free(cand_gen *g)
 {
     free(g->lum);
     free(g->set);
+    free(g->fix);
+    emit_free(&g->emit);
     memset(g, 0, sizeof *g);
 }
 
@@ -48,10 +53,15 @@ static lux_status push(gen *G, const lux_luminaire *l, int32_t set)
         if (b == NULL)
             return LUX_ENOMEM;
         g->set = b;
+        uint32_t *fx = realloc(g->fix, (size_t)nc * sizeof *fx);
+        if (fx == NULL)
+            return LUX_ENOMEM;
+        g->fix = fx;
         G->cap = nc;
     }
     g->lum[g->n] = *l;
     g->set[g->n] = set;
+    g->fix[g->n] = UINT32_MAX;
     g->n++;
     return LUX_OK;
 }
@@ -65,7 +75,10 @@ typedef struct tri_pick {
     double total;
 } tri_pick;
 
-static lux_status pick_init(tri_pick *tp, const bake_mesh *m, const uint8_t *sel)
+/* Selection by surface (sel, size nsurfaces) or, when sel is NULL, the triangles whose
+ * fixture (fix, size ntris) is f. */
+static lux_status pick_init_fix(tri_pick *tp, const bake_mesh *m, const uint8_t *sel,
+                                const uint32_t *fix, uint32_t f)
 {
     memset(tp, 0, sizeof *tp);
     tp->m = m;
@@ -74,7 +87,7 @@ static lux_status pick_init(tri_pick *tp, const bake_mesh *m, const uint8_t *sel
     if (tp->tri == NULL || tp->cdf == NULL)
         return LUX_ENOMEM;
     for (uint32_t t = 0; t < m->ntris; t++) {
-        if (!sel[m->tri_surface[t]])
+        if (sel ? !sel[m->tri_surface[t]] : fix[t] != f)
             continue;
         const uint32_t *ix = &m->tris[3 * (size_t)t];
         double n[3];
@@ -85,6 +98,11 @@ static lux_status pick_init(tri_pick *tp, const bake_mesh *m, const uint8_t *sel
         tp->cdf[tp->n++] = tp->total;
     }
     return LUX_OK;
+}
+
+static lux_status pick_init(tri_pick *tp, const bake_mesh *m, const uint8_t *sel)
+{
+    return pick_init_fix(tp, m, sel, NULL, 0);
 }
 
 static void pick_free(tri_pick *tp)
@@ -129,6 +147,7 @@ static double dist2(const float a[3], const float b[3])
 typedef struct dart {
     float p[3];
     double n[3];
+    uint32_t tri;         /* the triangle it lies on */
 } dart;
 
 /* Dart throwing: draws points over tp, keeps those at least spacing from every kept one.
@@ -153,7 +172,7 @@ static lux_status throw_darts(const tri_pick *tp, double spacing, uint32_t seed,
     }
     bake_rng r = rng_stream(seed, stream);
     for (uint32_t i = 0; i < nd; i++)
-        pick_point(tp, i, nd, &r, dr[i].p, dr[i].n);
+        dr[i].tri = pick_point(tp, i, nd, &r, dr[i].p, dr[i].n);
     for (uint32_t i = nd - 1; i > 0; i--) { /* acceptance order must not follow the cdf */
         uint32_t j = (uint32_t)(rng_next(&r) % (i + 1));
         dart t = dr[i];
@@ -267,6 +286,30 @@ static double lift(double spacing)
     return fmin(0.02, 0.1 * spacing);
 }
 
+/* A set on emissive surfaces only: one candidate per fixture (emit.h), lifted off its
+ * centroid along its open side. */
+static lux_status gen_fixtures(gen *G, const bake_mesh *m, const venue_cfg *cfg, int si,
+                               const uint8_t *sel, uint32_t *reg)
+{
+    const vcfg_candidates *c = &cfg->cands[si];
+    emit_set es;
+    lux_status s = emit_find(m, G->rt, sel, EMIT_PER_OBJECT, &es, G->d);
+    if (s == LUX_OK && c->max > 0 && es.n > (uint32_t)c->max)
+        s = lux_diag_set(G->d, LUX_EINVAL, c->line, NULL,
+                         "candidates %s: the emissive surfaces hold %u fixtures, more than "
+                         "max = %ld", c->name, es.n, c->max);
+    for (uint32_t f = 0; f < es.n && s == LUX_OK; f++) {
+        double q[3];
+        for (int k = 0; k < 3; k++)
+            q[k] = es.fx[f].centre[k] + lift(c->spacing > 0 ? c->spacing : 0.2) *
+                                            es.fx[f].normal[k];
+        s = emit_one(G, c, si, f, (*reg)++, q, es.fx[f].normal, cfg->up);
+    }
+    if (es.fx != NULL)
+        emit_free(&es);
+    return s;
+}
+
 static lux_status gen_surface(gen *G, const bake_mesh *m, const venue_cfg *cfg, int si,
                               uint32_t seed, uint32_t *reg)
 {
@@ -301,6 +344,14 @@ static lux_status gen_surface(gen *G, const bake_mesh *m, const venue_cfg *cfg, 
                                 c->name, one);
         }
         p = e;
+    }
+    int all_emit = 1;
+    for (uint32_t q = 0; q < m->nsurfaces; q++)
+        all_emit &= !sel[q] || m->surfaces[q].emit > 0;
+    if (all_emit) {
+        lux_status se = gen_fixtures(G, m, cfg, si, sel, reg);
+        free(sel);
+        return se;
     }
     tri_pick tp;
     lux_status s = pick_init(&tp, m, sel);
@@ -383,52 +434,39 @@ static lux_status gen_points(gen *G, const venue_cfg *cfg, int si, uint32_t *reg
     return LUX_OK;
 }
 
-/* Emitters of every emissive surface, numbered per material. */
-static lux_status gen_emitters(gen *G, const bake_mesh *m, double spacing, uint32_t seed,
-                               uint32_t *reg)
+/* The patches of every emissive fixture (emit.h): Lambertian emitters of about the cache
+ * spacing over its triangles, each on its triangle's open side with I0 = L a for its share
+ * a of the area (flux pi L a); g->fix names each patch's fixture, whose columns of S the
+ * bake sums (emit_merge). */
+static lux_status gen_emitters(gen *G, const bake_mesh *m, const lux_rt *rt, int mode,
+                               double spacing, uint32_t seed, uint32_t *reg)
 {
-    uint8_t *sel = calloc(m->nsurfaces ? m->nsurfaces : 1, 1);
-    uint32_t *made = calloc(m->nsurfaces ? m->nsurfaces : 1, sizeof *made);
-    if (sel == NULL || made == NULL) {
-        free(sel);
-        free(made);
-        return lux_diag_set(G->d, LUX_ENOMEM, 0, NULL, "out of memory");
-    }
-    lux_status s = LUX_OK;
-    for (uint32_t si = 0; si < m->nsurfaces && s == LUX_OK; si++) {
-        const lux_surface *su = &m->surfaces[si];
-        if (!(su->emit > 0) || m->emit_rgb == NULL)
-            continue;
-        uint32_t num = 0; /* emitters of this material (other groups) made so far */
-        for (uint32_t q = 0; q < si; q++)
-            if (strcmp(m->surfaces[q].material, su->material) == 0)
-                num += made[q];
-        memset(sel, 0, m->nsurfaces);
-        sel[si] = 1;
+    cand_gen *g = G->g;
+    lux_status s = emit_find(m, rt, NULL, mode, &g->emit, G->d);
+    for (uint32_t f = 0; f < g->emit.n && s == LUX_OK; f++) {
         tri_pick tp;
         dart *k = NULL;
         float *share = NULL;
         uint32_t nk = 0;
-        s = pick_init(&tp, m, sel);
+        s = pick_init_fix(&tp, m, NULL, g->emit.tri_fix, f);
         if (s == LUX_OK && tp.total > 0)
-            s = throw_darts(&tp, spacing, seed, 0xE1100u + si, &k, &nk, &share);
+            s = throw_darts(&tp, spacing, seed, 0xE1100u + f, &k, &nk, &share);
         pick_free(&tp);
         if (s != LUX_OK) {
             s = lux_diag_set(G->d, LUX_ENOMEM, 0, NULL, "out of memory");
             break;
         }
-        const float *e = &m->emit_rgb[3 * (size_t)si];
-        const double L = su->emit;
         for (uint32_t i = 0; i < nk && s == LUX_OK; i++) {
+            const uint32_t si = m->tri_surface[k[i].tri];
+            const float *e = &m->emit_rgb[3 * (size_t)si];
+            const double L = m->surfaces[si].emit, sg = g->emit.tri_side[k[i].tri];
             lux_luminaire l;
             memset(&l, 0, sizeof l);
-            int w = snprintf(l.name, sizeof l.name, "emit.%s.%03u", su->material, num + i);
-            if (w < 0 || w >= (int)sizeof l.name)
-                snprintf(l.name, sizeof l.name, "emit.%u.%03u", si, num + i);
+            snprintf(l.name, sizeof l.name, "%.50s.p%u", g->emit.fx[f].name, i);
             l.type = LUX_LUM_LAMBERTIAN;
             for (int q = 0; q < 3; q++) {
-                l.pos[q] = (float)(k[i].p[q] + lift(spacing) * k[i].n[q]);
-                l.aim[q] = (float)k[i].n[q];
+                l.pos[q] = (float)(k[i].p[q] + EMIT_LIFT * sg * k[i].n[q]);
+                l.aim[q] = (float)(sg * k[i].n[q]);
                 l.color[q] = (float)(e[q] / L);
             }
             if (e[0] == e[1] && e[1] == e[2])
@@ -436,29 +474,30 @@ static lux_status gen_emitters(gen *G, const bake_mesh *m, double spacing, uint3
             l.peak_cd = (float)(L * share[i]);       /* I0 = L a: flux pi L a */
             l.flux_lm = (float)(PI * L * share[i]);
             l.unit_id = 1;
-            l.reg = (*reg)++;
+            l.reg = *reg;
             l.scale = 10000;
             l.candidate_set = -1;
             s = push(G, &l, -1);
-            if (s != LUX_OK)
+            if (s == LUX_OK)
+                g->fix[g->n - 1] = f;
+            else
                 s = lux_diag_set(G->d, s == LUX_ERANGE ? LUX_EINVAL : s, 0, NULL,
                                  "emissive %s: more than %u generated luminaires",
-                                 su->material, CAND_MAX_TOTAL);
+                                 g->emit.fx[f].name, CAND_MAX_TOTAL);
         }
-        made[si] = nk;
+        (*reg)++;
         free(k);
         free(share);
     }
-    free(sel);
-    free(made);
     return s;
 }
 
-lux_status cand_generate(const bake_mesh *m, const venue_cfg *cfg, double cache_spacing,
-                         uint32_t seed, uint32_t first_reg, cand_gen *g, lux_diag *d)
+lux_status cand_generate(const bake_mesh *m, const lux_rt *rt, const venue_cfg *cfg,
+                         double cache_spacing, uint32_t seed, uint32_t first_reg, cand_gen *g,
+                         lux_diag *d)
 {
     memset(g, 0, sizeof *g);
-    gen G = {g, 0, d};
+    gen G = {g, 0, d, rt};
     uint32_t reg = first_reg;
     for (int i = 0; i < cfg->ncands; i++) {
         const vcfg_candidates *c = &cfg->cands[i];
@@ -474,7 +513,7 @@ lux_status cand_generate(const bake_mesh *m, const venue_cfg *cfg, double cache_
         }
     }
     if (cfg->emissive) {
-        lux_status s = gen_emitters(&G, m, cache_spacing, seed, &reg);
+        lux_status s = gen_emitters(&G, m, rt, cfg->emissive, cache_spacing, seed, &reg);
         if (s != LUX_OK) {
             cand_gen_free(g);
             return s;

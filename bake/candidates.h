@@ -5,11 +5,15 @@
  *    the aim rule faces; along a line at the spacing (centred between its ends); or at the
  *    given points. Named SET.000, SET.001, ... in generation order, candidate_set = the
  *    set's index, aim resolved (down, the side's normal, or towards a point).
- *  - emissive materials ([venue] emissive = luminaires): every surface with emitted
- *    luminance L (MTL Ke) is split into small Lambertian emitters over its front side
- *    (triangle winding), one per patch of about the bake's cache spacing, each carrying
- *    I0 = L * a for its share a of the area, so the flux sum is pi L A exactly. Named
- *    emit.MATERIAL.000..., candidate_set -1 (preset lights, like hung ones).
+ *  - emissive fixtures ([venue] emissive = per_object | per_material, bake/emit.h): the
+ *    emitting triangles grouped into fixtures, each split into small Lambertian patches
+ *    on its open side, one per patch of about the bake's cache spacing, each carrying
+ *    I0 = L * a for its share a of the area, so the flux sum is pi L A exactly. Patches
+ *    are named FIXTURE.pN with fix = their fixture; the bake sums a fixture's patch
+ *    columns of S into one luminaire named after the fixture (emit.light1), candidate_set
+ *    -1 (preset lights, like hung ones).
+ *  - a [candidates] set on emissive surfaces only: one candidate per fixture of those
+ *    surfaces (per_object grouping), at its centroid on its open side.
  * Also the memory check a bake makes before tracing: S takes channels x caches x
  * luminaires x 4 bytes of the venue's `memory =` budget. */
 #ifndef LUX_BAKE_CANDIDATES_H
@@ -20,6 +24,7 @@
 #include "../config/candidates.h"
 #include "../core/status.h"
 #include "../core/venue.h"
+#include "emit.h"
 #include "import.h"
 
 #define CAND_MAX_TOTAL 60000u /* generated luminaires per bake (the .lpv holds 65536) */
@@ -28,16 +33,20 @@ typedef struct cand_gen {
     uint32_t n;
     lux_luminaire *lum;   /* (size n) heap; photometry as the set's prototype */
     int32_t *set;         /* (size n) index of the candidate set, -1 for emitters */
+    uint32_t *fix;        /* (size n) emitter patches: index into emit.fx; else UINT32_MAX */
+    emit_set emit;        /* the emissive fixtures */
 } cand_gen;
 
-/* Generate every set of cfg and, when cfg->emissive, the emitters of m. cache_spacing is
+/* Generate every set of cfg and, when cfg->emissive, the emitters of m (rt: the scene,
+ * for the open side of emitters and emissive candidates; NULL: the winding). cache_spacing is
  * the bake's (for emitter patches); seed makes placement reproducible; first_reg numbers
  * the (unused) patch registers after the hung luminaires. Errors (LUX_EINVAL, with the
  * set's header line): a surface name the model does not have, a set that makes no
  * candidate, more than the set's max or than CAND_MAX_TOTAL, an aim point on a
  * candidate; LUX_ENOMEM. */
-lux_status cand_generate(const bake_mesh *m, const venue_cfg *cfg, double cache_spacing,
-                         uint32_t seed, uint32_t first_reg, cand_gen *g, lux_diag *d);
+lux_status cand_generate(const bake_mesh *m, const lux_rt *rt, const venue_cfg *cfg,
+                         double cache_spacing, uint32_t seed, uint32_t first_reg, cand_gen *g,
+                         lux_diag *d);
 void cand_gen_free(cand_gen *g);
 
 /* Caches a placement at spacing gives over mesh m before it runs (no rays): the one-sided

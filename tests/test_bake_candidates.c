@@ -214,18 +214,17 @@ TEST(emissive_panel)
         return;
     }
     const lux_venue *v = &r.v;
-    double flux = 0;
-    for (uint32_t j = 0; j < v->nlum; j++) {
-        const lux_luminaire *l = &v->lum[j];
-        CHECK(strncmp(l->name, "emit.panel.", 11) == 0);
-        CHECK_EQ_INT(l->type, LUX_LUM_LAMBERTIAN);
-        CHECK_EQ_INT(l->candidate_set, -1);
-        CHECK_NEAR(l->aim[1], -1.0, 1e-6);
-        CHECK(l->pos[1] < 2.99f && l->pos[0] >= 2.5f && l->pos[0] <= 3.5f);
-        flux += l->flux_lm;
-    }
-    CHECK(v->nlum >= 8); /* split at the cache spacing (0.25 m) over 1 m^2 */
-    CHECK_REL(flux, M_PI * 50.0 * 1.0, 1e-4);
+    /* one fixture: one luminaire named after it, with the panel's whole flux */
+    CHECK_EQ_INT(v->nlum, 1);
+    const lux_luminaire *l = &v->lum[0];
+    fprintf(stderr, "emissive panel: %s, flux %.2f lm\n", l->name, (double)l->flux_lm);
+    CHECK(strncmp(l->name, "emit.", 5) == 0);
+    CHECK_EQ_INT(l->type, LUX_LUM_LAMBERTIAN);
+    CHECK_EQ_INT(l->candidate_set, -1);
+    CHECK_NEAR(l->aim[1], -1.0, 1e-6);
+    CHECK_NEAR(l->pos[0], 3.0, 1e-4);
+    CHECK_NEAR(l->pos[2], 2.0, 1e-4);
+    CHECK_REL(l->flux_lm, M_PI * 50.0 * 1.0, 1e-4);
     /* the emitters together light the floor as the panel does */
     int checked = 0;
     for (uint32_t i = 0; i < v->ncaches; i++) {
@@ -245,6 +244,103 @@ TEST(emissive_panel)
     CHECK_EQ_INT(bake("noemit.ini", &r, &d, 1), LUX_EINVAL);
     CHECK(strstr(d.msg, "nothing to bake") != NULL);
     bake_result_free(&r);
+}
+
+/* Append to buf a w x h m panel at height y (x from x0, z from z0) of nx x nz quads, two
+ * triangles each, every other triangle wound the other way (as exports mix them); vertex
+ * numbering continues from *nv. */
+static void panel_obj(char *buf, size_t cap, int *nv, double x0, double z0, double w,
+                      double h, double y, int nx, int nz)
+{
+    size_t len = strlen(buf);
+    for (int j = 0; j <= nz; j++)
+        for (int i = 0; i <= nx; i++)
+            len += (size_t)snprintf(buf + len, cap - len, "v %g %g %g\n", x0 + w * i / nx, y,
+                                    z0 + h * j / nz);
+    int t = 0;
+    for (int j = 0; j < nz; j++)
+        for (int i = 0; i < nx; i++) {
+            int a = *nv + j * (nx + 1) + i + 1, b = a + 1, c = a + nx + 1, d = c + 1;
+            if (t++ % 2)
+                len += (size_t)snprintf(buf + len, cap - len, "f %d %d %d\nf %d %d %d\n", a, b, d,
+                                        a, d, c);
+            else
+                len += (size_t)snprintf(buf + len, cap - len, "f %d %d %d\nf %d %d %d\n", a, d, b,
+                                        a, c, d);
+        }
+    *nv += (nx + 1) * (nz + 1);
+}
+
+/* Truth: pi L A per fixture (the area-weighted flux), panel_lux on the floor per column. */
+TEST(emissive_fixtures_one_luminaire_each)
+{
+    room("newmtl tube\nKd 0 0 0\nKe 40 40 40\n");
+    static char obj[16384];
+    int nv = 8;
+    snprintf(obj, sizeof obj, "%sg lightA\nusemtl tube\n", room_obj);
+    panel_obj(obj, sizeof obj, &nv, 1.0, 1.0, 1.0, 0.5, 2.99, 4, 2);
+    size_t len = strlen(obj);
+    snprintf(obj + len, sizeof obj - len, "g lightB\nusemtl tube\n");
+    panel_obj(obj, sizeof obj, &nv, 4.0, 2.0, 0.6, 0.6, 2.99, 3, 3);
+    put("fix.obj", obj);
+    put("fix.ini", "[venue]\nmodel = fix.obj\nemissive = per_object\n");
+    put("fixm.ini", "[venue]\nmodel = fix.obj\nemissive = per_material\n");
+    put("fixc.ini", "[venue]\nmodel = fix.obj\n[candidates tubes]\nsurface = tube\n"
+                    "spacing = 0.5\ntype = lambertian\nintensity = 100\naim = down\n");
+    static const double pan[2][4] = {{1.0, 2.0, 1.0, 1.5}, {4.0, 4.6, 2.0, 2.6}};
+    bake_result r;
+    lux_diag d;
+    cache_spacing = 0.25;
+    lux_status st = bake("fix.ini", &r, &d, 0);
+    CHECK_EQ_INT(st, LUX_OK);
+    if (st == LUX_OK) {
+        const lux_venue *v = &r.v;
+        CHECK_EQ_INT(v->nlum, 2);
+        for (uint32_t j = 0; j < v->nlum && j < 2; j++) {
+            const lux_luminaire *l = &v->lum[j];
+            const double *q = pan[j], area = (q[1] - q[0]) * (q[3] - q[2]);
+            fprintf(stderr, "fixture %s: flux %.3f lm (pi L A %.3f), aim %.3f %.3f %.3f\n",
+                    l->name, (double)l->flux_lm, M_PI * 40 * area, (double)l->aim[0],
+                    (double)l->aim[1], (double)l->aim[2]);
+            CHECK(strcmp(l->name, j == 0 ? "emit.lightA" : "emit.lightB") == 0);
+            CHECK_REL(l->flux_lm, M_PI * 40.0 * area, 1e-4);
+            CHECK_NEAR(l->aim[1], -1.0, 1e-6); /* down, whatever the windings */
+            int checked = 0;
+            for (uint32_t i = 0; i < v->ncaches; i++) {
+                const lux_cache *c = &v->caches[i];
+                if (c->n[1] < 0.99 || c->p[1] > 0.01)
+                    continue;
+                double e = v->S[(size_t)j * v->nchannels * v->ncaches + i];
+                CHECK_REL(e, panel_lux(40.0, 2.99 - c->p[1], q[0], q[1], q[2], q[3], c->p[0],
+                                       c->p[2]), 0.02);
+                checked++;
+            }
+            CHECK(checked > 10);
+        }
+    }
+    bake_result_free(&r);
+    /* per_material: the two fixtures of one material as one luminaire */
+    st = bake("fixm.ini", &r, &d, 0);
+    CHECK_EQ_INT(st, LUX_OK);
+    if (st == LUX_OK) {
+        CHECK_EQ_INT(r.v.nlum, 1);
+        CHECK(strcmp(r.v.lum[0].name, "emit.tube") == 0);
+        CHECK_REL(r.v.lum[0].flux_lm, M_PI * 40.0 * (0.5 + 0.36), 1e-4);
+    }
+    bake_result_free(&r);
+    /* a candidate set on the emissive material: one candidate per fixture, at its centre */
+    st = bake("fixc.ini", &r, &d, 0);
+    CHECK_EQ_INT(st, LUX_OK);
+    if (st == LUX_OK) {
+        CHECK_EQ_INT(r.v.nlum, 2);
+        for (uint32_t j = 0; j < r.v.nlum && j < 2; j++) {
+            CHECK_NEAR(r.v.lum[j].pos[0], 0.5 * (pan[j][0] + pan[j][1]), 1e-4);
+            CHECK_NEAR(r.v.lum[j].pos[2], 0.5 * (pan[j][2] + pan[j][3]), 1e-4);
+            CHECK(r.v.lum[j].pos[1] < 2.99f);
+        }
+    }
+    bake_result_free(&r);
+    cache_spacing = 0.5;
 }
 
 TEST(bad_sets_refused_before_tracing)
@@ -299,6 +395,7 @@ int main(void)
     scratch();
     RUN(ceiling_grid);
     RUN(emissive_panel);
+    RUN(emissive_fixtures_one_luminaire_each);
     RUN(ies_points);
     RUN(bad_sets_refused_before_tracing);
     return TEST_DONE();
