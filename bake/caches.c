@@ -212,31 +212,34 @@ static void apply_sides(const bake_mesh *m, const uint8_t *sides, uint8_t *kept)
     }
 }
 
-/* Is candidate point p (normal n, on triangle tri) covered: the ray along n and at least 5
- * of 8 cosine rays hit geometry within h? *parallel: the normal ray's hit lies on a
- * surface parallel to this one (a coplanar layer, not a corner). */
+/* Is candidate point p (normal n) covered: does the ray along n hit geometry within h (a
+ * rug on it, a poster or a painting against it), or does that ray from a point h/2 beside
+ * it hit a parallel surface that close (the point lies at the edge of a layer, where the
+ * layer's rim would shadow it and smear a dark cache over the floor beside)? A point
+ * beside a wall or under a table is not: its normal ray runs free. *parallel: the layer
+ * found is parallel to this surface (a coplanar overlap, not a corner or a leg). */
 static int covered(const bake_mesh *m, const lux_rt *rt, const float p[3], const float n[3],
-                   double eps, double h, bake_rng *rng, int *parallel)
+                   double eps, double h, int *parallel)
 {
-    float org[3], th;
-    uint32_t hit;
-    for (int k = 0; k < 3; k++)
-        org[k] = (float)(p[k] + eps * n[k]);
-    *parallel = 0;
-    if (!rt_intersect(rt, org, n, (float)h, &th, &hit))
-        return 0;
-    const float *w0, *w1, *w2;
-    double hn[3], ha, nd[3] = {n[0], n[1], n[2]}, tx[3], bx[3];
-    tri_geom(m, hit, &w0, &w1, &w2, hn, &ha);
-    *parallel = fabs(dot3(hn, nd)) > 0.985;
+    double nd[3] = {n[0], n[1], n[2]}, tx[3], bx[3];
     geom_basis(nd, tx, bx);
-    int hits = 0;
-    for (int r = 0; r < 8 && hits + (8 - r) >= 5 && hits < 5; r++) {
-        float dir[3];
-        geom_cosine_dir(nd, tx, bx, (r + rng_uniform(rng)) / 8.0, rng_uniform(rng), dir);
-        hits += rt_intersect(rt, org, dir, (float)h, &th, &hit);
+    *parallel = 0;
+    for (int q = 0; q < 5; q++) {
+        static const double off[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+        float org[3], th;
+        uint32_t hit;
+        for (int k = 0; k < 3; k++)
+            org[k] = (float)(p[k] + eps * n[k] + 0.5 * h * (off[q][0] * tx[k] + off[q][1] * bx[k]));
+        if (!rt_intersect(rt, org, n, (float)h, &th, &hit))
+            continue;
+        const float *w0, *w1, *w2;
+        double hn[3], ha;
+        tri_geom(m, hit, &w0, &w1, &w2, hn, &ha);
+        *parallel = fabs(dot3(hn, nd)) > 0.985;
+        if (q == 0 || *parallel)
+            return 1;
     }
-    return hits >= 5;
+    return 0;
 }
 
 void caches_free(cache_set *s)
@@ -347,7 +350,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     const uint32_t nc_all = nc; /* each candidate stands for total / nc_all of the area */
     for (uint32_t i = 0; i < nc; i++) {
         int par;
-        if (covered(m, rt, cs[i].p, cs[i].n, eps, cover_h, &rng, &par)) {
+        if (covered(m, rt, cs[i].p, cs[i].n, eps, cover_h, &par)) {
             out->covered++;
             if (par && !copl[cs[i].tri / 2]) {
                 copl[cs[i].tri / 2] = 1;

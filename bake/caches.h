@@ -6,8 +6,8 @@
  * Triangles are two-sided: a side gets caches when light can reach it -- a luminaire sees
  * it directly, or probe rays from a side already reached hit it (a flood from the lit
  * sides); the outer faces of a closed room or the inside of a closed slab get none.
- * Touching and lying-on surfaces: a candidate point from which the normal ray and most
- * probe rays hit geometry within CACHE_COVER_FRAC of the spacing lies under a rug, behind
+ * Touching and lying-on surfaces: a candidate point whose normal ray hits geometry
+ * within CACHE_COVER_FRAC of the spacing lies under a rug, behind
  * a poster or a painting, inside a joint: it gets no cache (dark caches there would be
  * blended into what covers them). Caches of one surface keep the spacing among themselves
  * only, so a rug and the floor beside it are each covered up to their common edge. */

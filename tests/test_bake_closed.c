@@ -63,6 +63,35 @@ static void box_obj(char *out, size_t cap, double a, double h, double b, const c
              mtl, -a, -b, a, -b, a, b, -a, b, -a, h, -b, a, h, -b, a, h, b, -a, h, b);
 }
 
+/* Damage an OBJ the way exports are damaged: mode 1 flips every face, 2 flips half of them
+ * (a fixed pseudo-random half), 3 duplicates every face back to back (a reversed copy).
+ * Other lines are kept. */
+static void damage_obj(const char *in, char *out, size_t cap, int mode)
+{
+    size_t n = 0;
+    uint32_t x = 12345u, face = 0;
+    for (const char *l = in; *l && n + 1 < cap;) {
+        const char *e = strchr(l, '\n');
+        size_t len = e ? (size_t)(e - l) : strlen(l);
+        int a, b, c;
+        if (l[0] == 'f' && sscanf(l, "f %d %d %d", &a, &b, &c) == 3) {
+            x = x * 1103515245u + 12345u;
+            int flip = mode == 1 || (mode == 2 && ((x >> 16) & 1));
+            if (mode == 2 && face++ == 0)
+                flip = 1; /* at least one of each */
+            n += (size_t)snprintf(out + n, cap - n, "f %d %d %d\n", a, flip ? c : b, flip ? b : c);
+            if (mode == 3)
+                n += (size_t)snprintf(out + n, cap - n, "f %d %d %d\n", a, c, b);
+        } else {
+            n += (size_t)snprintf(out + n, cap - n, "%.*s\n", (int)len, l);
+        }
+        l += len + (e ? 1 : 0);
+    }
+}
+
+static const char *damage_name[4] = {"clean", "every face flipped", "half flipped",
+                                     "duplicated back to back"};
+
 /* Lambertian point source I0 = 1000 cd, 3 m above the centre of a black 4 x 4 m plane:
  * E = I0 cos^2 / d^2 = I0 h^2 / d^4. */
 TEST(lambertian_over_black_plane)
@@ -155,13 +184,17 @@ static double area_mean(const bake_result *r, uint32_t ch)
 }
 
 /* Isotropic 10 000 lm at the centre of a closed 4 m cube, reflectance 0.5: the area mean
- * of the total illuminance is Phi/A + rho Phi / (A (1 - rho)) = 208.33 lx. */
-TEST(isotropic_in_grey_cube)
+ * of the total illuminance is Phi/A + rho Phi / (A (1 - rho)) = 208.33 lx (CIE 171 style).
+ * The model's orientation cannot change it: the same with every face flipped, half
+ * flipped and every face duplicated back to back (damage_obj), each within the clean
+ * case's tolerance of the closed form. */
+static void grey_cube_case(int mode)
 {
-    char obj[2048];
+    char obj[2048], bad[4096];
     put("scene.mtl", "newmtl grey\nKd 0.8 0.8 0.8\n");
     box_obj(obj, sizeof obj, 2, 4, 2, "grey");
-    put("cube.obj", obj);
+    damage_obj(obj, bad, sizeof bad, mode);
+    put("cube.obj", bad);
     put("cube.ini", "[venue]\nmodel = cube.obj\n[material grey]\nreflectance = 0.5\n"
                     "[luminaire bulb]\ntype = isotropic\nposition = 0, 2, 0\nflux = 10000\n");
     bake_result r;
@@ -178,8 +211,26 @@ TEST(isotropic_in_grey_cube)
     for (uint32_t i = 0; i < r.v.ncaches; i++)
         sa += r.cs.area[i];
     CHECK_REL(sa, A, 1e-3); /* cache areas tile the inner faces */
-    CHECK_REL(area_mean(&r, 0), phi / A + rho * phi / (A * (1 - rho)), 0.01);
+    double want = phi / A + rho * phi / (A * (1 - rho)), got = area_mean(&r, 0);
+    fprintf(stderr, "grey cube, %s: mean E %.2f lx (closed form %.2f), faces flipped %u, "
+                    "duplicates dropped %u\n",
+            damage_name[mode], got, want, r.cs.faces_flipped, r.mesh.n_duplicate);
+    CHECK_REL(got, want, 0.01);
+    CHECK_EQ_INT(r.mesh.n_duplicate, mode == 3 ? 12 : 0);
+    /* box_obj winds its faces to face out of the cube: the clean cube has all 12 lit
+     * against their winding, the flipped one none */
+    if (mode != 2)
+        CHECK_EQ_INT(r.cs.faces_flipped, mode == 1 ? 0 : 12);
+    if (mode == 2)
+        CHECK(r.cs.faces_flipped > 0 && r.cs.faces_flipped < 12);
+    CHECK_EQ_INT(r.cs.faces_two_sided, 0);
     bake_result_free(&r);
+}
+
+TEST(isotropic_in_grey_cube)
+{
+    for (int mode = 0; mode < 4; mode++)
+        grey_cube_case(mode);
 }
 
 /* The same cube with coloured walls: three channels, each channel's mean by its own rho. */
@@ -223,13 +274,14 @@ static double ff_rect(double x0, double x1, double z0, double z1, double h)
 }
 
 /* A 1 x 1 m panel of 1000 cd/m^2 centred on the ceiling of a black 4 x 4 x 3 m room:
- * floor E = pi L F. */
-TEST(area_source_black_room)
+ * floor E = pi L F, whatever the faces' orientation (damage_obj). */
+static void black_room_case(int mode)
 {
-    char obj[2048];
+    char obj[2048], bad[4096];
     put("scene.mtl", "newmtl black\nKd 0 0 0\n");
     box_obj(obj, sizeof obj, 2, 3, 2, "black");
-    put("room.obj", obj);
+    damage_obj(obj, bad, sizeof bad, mode);
+    put("room.obj", bad);
     put("room.ini", "[venue]\nmodel = room.obj\n[luminaire panel]\ntype = area\n"
                     "position = 0, 2.999, 0\naim = 0, 0, 0\nsize = 1, 1\nluminance = 1000\n");
     bake_result r;
@@ -253,11 +305,19 @@ TEST(area_source_black_room)
         if (rel > worst)
             worst = rel;
     }
+    fprintf(stderr, "black room, %s: %d floor caches, worst relative error %.4g\n",
+            damage_name[mode], nfloor, worst);
     CHECK(nfloor > 50);
     CHECK(worst <= 0.01);
-    if (worst > 0.01)
-        fprintf(stderr, "worst relative error %.4g\n", worst);
+    CHECK_EQ_INT(r.mesh.n_duplicate, mode == 3 ? 12 : 0);
     bake_result_free(&r);
+}
+
+/* The room case under the same damage as the cube. */
+TEST(area_source_black_room)
+{
+    for (int mode = 0; mode < 4; mode++)
+        black_room_case(mode);
 }
 
 /* A closed tessellated sphere, rho = 0.8, isotropic source at the centre: the indirect

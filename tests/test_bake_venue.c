@@ -1,0 +1,407 @@
+/* Real venue models (issue 15), through the real bake (bake_venue + lpv_write, as luxbake)
+ * and the real runtime (luxpaint render to PFM, luxpaint measure as subprocesses).
+ * Truths: the closed form E = I0 cos_e cos_r / d^2 of a Lambertian point source over
+ * surfaces no bounce reaches (bounces = 0), the same model baked clean, and counts the
+ * test builds into its own models. */
+#include "harness.h"
+
+#include <stdarg.h>
+#include <stdint.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+#include "../bake/bake.h"
+#include "../bake/hygiene.h"
+#include "../core/lpv.h"
+#include "../core/view.h"
+
+static char dir[512];
+static const char *LP;
+
+static void put(const char *name, const char *text) { th_put(dir, name, text); }
+
+typedef struct capture {
+    char text[4096];
+} capture;
+
+static void on_warn(void *ctx, const char *msg)
+{
+    capture *c = ctx;
+    size_t n = strlen(c->text);
+    snprintf(c->text + n, sizeof c->text - n, "%s\n", msg);
+}
+
+/* Bake dir/ini into r (and dir/lpv when lpv is not NULL). */
+static lux_status bake(const char *ini, const char *lpv, double spacing, int rays,
+                       bake_result *r, capture *cap)
+{
+    char p[1024];
+    snprintf(p, sizeof p, "%s/%s", dir, ini);
+    static capture none;
+    bake_log log = {on_warn, cap ? cap : &none};
+    bake_params bp;
+    memset(&bp, 0, sizeof bp);
+    bp.spacing = spacing;
+    bp.rays = rays;
+    bp.bounces = -2;
+    bp.threads = 2;
+    bp.seed = 11;
+    bp.log = &log;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    lux_status s = bake_venue(p, &bp, r, &d);
+    if (s == LUX_OK && lpv != NULL) {
+        snprintf(p, sizeof p, "%s/%s", dir, lpv);
+        s = lpv_write(p, &r->v, NULL, NULL, &d);
+    }
+    if (s != LUX_OK)
+        fprintf(stderr, "bake %s: %s:%d: %s\n", ini, r->errfile, d.line, d.msg);
+    return s;
+}
+
+/* Run a luxpaint command line (arguments after the program), output into buf; exit code. */
+static int run(char *buf, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+static int run(char *buf, size_t cap, const char *fmt, ...)
+{
+    char args[3072], cmd[4096];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(args, sizeof args, fmt, ap);
+    va_end(ap);
+    snprintf(cmd, sizeof cmd, "%s %s 2>&1", LP, args);
+    FILE *p = popen(cmd, "r");
+    if (p == NULL)
+        return -1;
+    size_t n = fread(buf, 1, cap - 1, p);
+    buf[n] = '\0';
+    int st = pclose(p);
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* A PFM of w x h into v, top row first (the file stores the bottom row first). */
+static int pfm_load(const char *path, uint32_t w, uint32_t h, float *v)
+{
+    FILE *f = fopen(path, "rb");
+    if (f == NULL)
+        return 0;
+    unsigned fw = 0, fh = 0;
+    double sc = 0;
+    int ok = fscanf(f, "Pf %u %u %lf", &fw, &fh, &sc) == 3 && fw == w && fh == h && sc < 0 &&
+             fgetc(f) == '\n';
+    for (uint32_t r = 0; r < h && ok; r++)
+        ok = fread(v + (size_t)w * (h - 1 - r), sizeof(float), w, f) == w;
+    fclose(f);
+    return ok;
+}
+
+/* Illuminance at p (normal n) from a downward Lambertian point source I0 at s. */
+static double lamb_lux(const double s[3], double I0, const double p[3], const double n[3])
+{
+    double d[3] = {p[0] - s[0], p[1] - s[1], p[2] - s[2]};
+    double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    double ce = -d[1] / l, cr = -(d[0] * n[0] + d[1] * n[1] + d[2] * n[2]) / l;
+    return ce > 0 && cr > 0 ? I0 * ce * cr / (l * l) : 0.0;
+}
+
+static int cmp_f(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* ---- a rug on a floor, a poster on a wall ---- */
+
+/* A black 6 x 3 x 4 m room (y up), grey floor; rug: 1 mm above the floor over x 2..4,
+ * z 1.5..3, wound to face down (its back is the side seen); poster: 1 mm off the wall
+ * x = 0 over y 1..1.8, z 1.5..2.5. */
+static const double SRC[3] = {3.0, 2.8, 2.2}, I0 = 1000.0, RHO = 0.5;
+static const double RUG[4] = {2.0, 4.0, 1.5, 3.0}, POSTER[4] = {1.0, 1.8, 1.5, 2.5};
+
+static void write_room(int with_layers)
+{
+    char obj[4096];
+    int n = snprintf(obj, sizeof obj,
+                     "mtllib room.mtl\n"
+                     "v 0 0 0\nv 6 0 0\nv 6 0 4\nv 0 0 4\nv 0 3 0\nv 6 3 0\nv 6 3 4\nv 0 3 4\n"
+                     "usemtl floor\nf 1 3 2\nf 1 4 3\n"
+                     "usemtl black\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\n"
+                     "f 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n");
+    if (with_layers)
+        snprintf(obj + n, sizeof obj - (size_t)n,
+                 "v %g 0.001 %g\nv %g 0.001 %g\nv %g 0.001 %g\nv %g 0.001 %g\n"
+                 "usemtl rug\nf 9 10 11\nf 9 11 12\n"
+                 "v 0.001 %g %g\nv 0.001 %g %g\nv 0.001 %g %g\nv 0.001 %g %g\n"
+                 "usemtl poster\nf 13 14 15\nf 13 15 16\n",
+                 RUG[0], RUG[2], RUG[1], RUG[2], RUG[1], RUG[3], RUG[0], RUG[3],
+                 POSTER[0], POSTER[2], POSTER[1], POSTER[2], POSTER[1], POSTER[3],
+                 POSTER[0], POSTER[3]);
+    put(with_layers ? "rug.obj" : "norug.obj", obj);
+    put("room.mtl", "newmtl floor\nKd 0.5 0.5 0.5\nnewmtl rug\nKd 0.5 0.5 0.5\n"
+                    "newmtl poster\nKd 0.5 0.5 0.5\nnewmtl black\nKd 0 0 0\n");
+    char ini[2048];
+    snprintf(ini, sizeof ini,
+             "[venue]\nmodel = %s\n[bake]\nbounces = 0\n"
+             "[luminaire L]\ntype = lambertian\nposition = %g, %g, %g\nintensity = %g\n"
+             "[view top]\neye = 3, 2.6, 2.25\ntarget = 3, 0, 2.25\nfov = 70\nsize = 160x120\n"
+             "[view wall]\neye = 2.2, 1.4, 2.0\ntarget = 0, 1.4, 2.0\nfov = 40\nsize = 160x120\n",
+             with_layers ? "rug.obj" : "norug.obj", SRC[0], SRC[1], SRC[2], I0);
+    put(with_layers ? "rug.ini" : "norug.ini", ini);
+}
+
+typedef struct plane_px {  /* what a pixel sees on the plane k = c (axis k) */
+    double p[3];
+    int inside;            /* 1 in the layer's rectangle, 0 outside; -1 near its edge */
+} plane_px;
+
+/* The point pixel (x, y) of cam sees on the plane p[axis] = c, and where it lies against
+ * rectangle rc (the two other axes, lo/hi pairs: for the floor x then z, for the wall y
+ * then z), with a 3 cm band around the edge marked -1. 0 when the ray misses. */
+static int on_plane(const view_cam *cam, uint32_t x, uint32_t y, int axis, double c,
+                    const double rc[4], plane_px *o)
+{
+    double ray[3];
+    view_ray(cam, x + 0.5, y + 0.5, ray);
+    if (!(fabs(ray[axis]) > 1e-9))
+        return 0;
+    double t = (c - cam->eye[axis]) / ray[axis];
+    if (!(t > 0))
+        return 0;
+    for (int k = 0; k < 3; k++)
+        o->p[k] = cam->eye[k] + t * ray[k];
+    int a = axis == 1 ? 0 : 1, b = 2;
+    double u = o->p[a], v = o->p[b], m = 0.03;
+    int in = u > rc[0] + m && u < rc[1] - m && v > rc[2] + m && v < rc[3] - m;
+    int out = u < rc[0] - m || u > rc[1] + m || v < rc[2] - m || v > rc[3] + m;
+    o->inside = in ? 1 : out ? 0 : -1;
+    return 1;
+}
+
+/* Render view of dir/lpv with the look to PFM into L (w x h). */
+static int render_pfm(const char *lpv, const char *view, const char *tag, float *L, uint32_t w,
+                      uint32_t h)
+{
+    char out[8192], pfm[700];
+    snprintf(pfm, sizeof pfm, "%s/%s-%s.pfm", dir, tag, view);
+    int rc = run(out, sizeof out, "render %s/%s --look %s/all.ini --view %s -o %s", dir, lpv,
+                 dir, view, pfm);
+    if (rc != 0)
+        fprintf(stderr, "render %s: %s", view, out);
+    return rc == 0 && pfm_load(pfm, w, h, L);
+}
+
+/* Distance of point (u, v) from the border of rectangle rc (inside or out). */
+static double border_dist(double u, double v, const double rc[4])
+{
+    double du = fmax(rc[0] - u, u - rc[1]), dv = fmax(rc[2] - v, v - rc[3]);
+    if (du <= 0 && dv <= 0)
+        return fmin(-du, -dv);
+    return sqrt(fmax(du, 0) * fmax(du, 0) + fmax(dv, 0) * fmax(dv, 0));
+}
+
+/* Check the pixels of a layer (inside == want) against the closed form and for smoothness
+ * (none below half the median of its 7 x 7 neighbours of the same layer). Interpolation
+ * near a border can only lean on the caches on its own side, so the closed form holds to
+ * tol_in farther than INNER from every border (the layer's, the room's) and to tol_edge
+ * everywhere. The tolerances are those of the bare floor (no rug, same spacing: 5 % and
+ * 5.3 % worst when written), so a layer must render as well as a clean surface does.
+ * Returns how many pixels were checked. */
+#define INNER 0.15 /* m: 1.5 cache spacings */
+#define SPACING 0.1
+static int check_layer(const view_cam *cam, const float *L, int axis, double c, const double rc[4],
+                       const double n[3], int want, double tol_in, double tol_edge,
+                       const char *what)
+{
+    const uint32_t w = cam->w, h = cam->h;
+    int checked = 0, rough = 0, inner = 0;
+    double worst = 0, worst_in = 0;
+    const int a = axis == 1 ? 0 : 1, b = 2;
+    static const double room_lo[3] = {0, 0, 0}, room_hi[3] = {6, 3, 4};
+    for (uint32_t y = 3; y + 3 < h; y++)
+        for (uint32_t x = 3; x + 3 < w; x++) {
+            plane_px q;
+            if (!on_plane(cam, x, y, axis, c, rc, &q) || q.inside != want)
+                continue;
+            double wall = INFINITY;
+            for (int k = 0; k < 3; k++)
+                if (k != axis)
+                    wall = fmin(wall, fmin(q.p[k] - room_lo[k], room_hi[k] - q.p[k]));
+            if (wall < 0.03)
+                continue; /* the room's own corners */
+            double cf = RHO * lamb_lux(SRC, I0, q.p, n) / M_PI;
+            double rel = fabs(L[(size_t)y * w + x] - cf) / cf;
+            worst = fmax(worst, rel);
+            if (wall > INNER && border_dist(q.p[a], q.p[b], rc) > INNER) {
+                worst_in = fmax(worst_in, rel);
+                inner++;
+            }
+            float nb[49];
+            int k = 0;
+            for (int dy = -3; dy <= 3; dy++)
+                for (int dx = -3; dx <= 3; dx++) {
+                    plane_px r2;
+                    uint32_t xx = (uint32_t)((int)x + dx), yy = (uint32_t)((int)y + dy);
+                    if (on_plane(cam, xx, yy, axis, c, rc, &r2) && r2.inside == want)
+                        nb[k++] = L[(size_t)yy * w + xx];
+                }
+            qsort(nb, (size_t)k, sizeof nb[0], cmp_f);
+            rough += L[(size_t)y * w + x] < 0.5f * nb[k / 2];
+            checked++;
+        }
+    fprintf(stderr, "%s: %d pixels, worst relative error against the closed form %.4f "
+                    "(%d pixels %.2f m inside: %.4f), %d below half their neighbourhood's "
+                    "median\n", what, checked, worst, inner, INNER, worst_in, rough);
+    CHECK(worst <= tol_edge);
+    CHECK(worst_in <= tol_in);
+    CHECK(inner > 100);
+    CHECK_EQ_INT(rough, 0);
+    return checked;
+}
+
+TEST(rug_and_poster_show_no_blotch_and_leave_the_floor_alone)
+{
+    if (LP == NULL)
+        SKIP("LUXPAINT not set");
+    write_room(1);
+    write_room(0);
+    put("all.ini", "[look]\nL = 1\n");
+    bake_result r;
+    lux_status st = bake("rug.ini", "rug.lpv", SPACING, 16, &r, NULL);
+    CHECK_EQ_INT(st, LUX_OK);
+    if (st == LUX_OK)
+        fprintf(stderr, "rug room: %u caches, %u covered points dropped, %u coplanar "
+                        "overlaps\n", r.v.ncaches, r.cs.covered, r.cs.coplanar_tris);
+    CHECK(r.cs.coplanar_tris >= 2); /* the floor under the rug, the wall behind the poster */
+    bake_result_free(&r);
+    st = bake("norug.ini", "norug.lpv", SPACING, 16, &r, NULL);
+    CHECK_EQ_INT(st, LUX_OK);
+    bake_result_free(&r);
+    const uint32_t w = 160, h = 120;
+    float *A = malloc((size_t)w * h * sizeof *A), *B = malloc((size_t)w * h * sizeof *B);
+    lux_view top = {.name = "top", .eye = {3, 2.6f, 2.25f}, .target = {3, 0, 2.25f},
+                    .fov_deg = 70, .width = w, .height = h};
+    lux_view wall = {.name = "wall", .eye = {2.2f, 1.4f, 2.0f}, .target = {0, 1.4f, 2.0f},
+                     .fov_deg = 40, .width = w, .height = h};
+    view_cam ct, cw;
+    lux_venue vv;
+    memset(&vv, 0, sizeof vv);
+    vv.up = 1;
+    CHECK_EQ_INT(view_of(&ct, &vv, &top, 0, 0, NULL), LUX_OK);
+    CHECK_EQ_INT(view_of(&cw, &vv, &wall, 0, 0, NULL), LUX_OK);
+    static const double up[3] = {0, 1, 0}, east[3] = {1, 0, 0};
+    if (render_pfm("rug.lpv", "top", "rug", A, w, h) && render_pfm("norug.lpv", "top", "norug", B, w, h)) {
+        CHECK(check_layer(&ct, A, 1, 0.001, RUG, up, 1, 0.06, 0.12, "rug, from above") > 1000);
+        CHECK(check_layer(&ct, A, 1, 0.0, RUG, up, 0, 0.06, 0.12, "floor around the rug") > 1000);
+        CHECK(check_layer(&ct, B, 1, 0.0, RUG, up, 0, 0.06, 0.12, "the same floor, no rug") > 1000);
+        /* the floor around the rug is unchanged by the rug */
+        double worst = 0, sum = 0;
+        int cnt = 0;
+        for (uint32_t y = 0; y < h; y++)
+            for (uint32_t x = 0; x < w; x++) {
+                plane_px q;
+                if (on_plane(&ct, x, y, 1, 0.0, RUG, &q) && q.inside == 0 && B[y * w + x] > 0) {
+                    double rel = fabs(A[y * w + x] - B[y * w + x]) / B[y * w + x];
+                    worst = fmax(worst, rel);
+                    sum += rel;
+                    cnt++;
+                }
+            }
+        fprintf(stderr, "floor around the rug against the floor without it: %d pixels, mean "
+                        "%.4f, worst %.4f\n", cnt, sum / (cnt ? cnt : 1), worst);
+        CHECK(cnt > 1000);
+        CHECK(worst <= 0.12);
+        CHECK(sum / (cnt ? cnt : 1) <= 0.02);
+    } else {
+        CHECK(0);
+    }
+    if (render_pfm("rug.lpv", "wall", "rug", A, w, h))
+        CHECK(check_layer(&cw, A, 0, 0.001, POSTER, east, 1, 0.06, 0.12, "poster") > 1000);
+    else
+        CHECK(0);
+    free(A);
+    free(B);
+}
+
+/* ---- import hygiene: degenerate and duplicate triangles, units ---- */
+
+/* The black 4 x 4 m plane under a 1000 cd Lambertian at 3 m (E = I0 h^2 / d^4), written in
+ * unit u (metres times scale), with extra lines for damage. */
+static void write_plane(const char *name, double scale, const char *unit, const char *extra)
+{
+    char obj[2048], ini[1024], objname[256];
+    snprintf(obj, sizeof obj, "mtllib plane.mtl\nusemtl black\n"
+             "v %g 0 %g\nv %g 0 %g\nv %g 0 %g\nv %g 0 %g\nf 1 3 2\nf 1 4 3\n%s",
+             -2 * scale, -2 * scale, 2 * scale, -2 * scale, 2 * scale, 2 * scale, -2 * scale,
+             2 * scale, extra);
+    snprintf(objname, sizeof objname, "%s.obj", name);
+    put(objname, obj);
+    put("plane.mtl", "newmtl black\nKd 0 0 0\n");
+    snprintf(ini, sizeof ini, "[venue]\nmodel = %s\nunit = %s\n[luminaire L]\n"
+             "type = lambertian\nposition = 0, 3, 0\nintensity = 1000\n", objname, unit);
+    snprintf(objname, sizeof objname, "%s.ini", name);
+    put(objname, ini);
+}
+
+/* Worst relative error of E at the plane's caches against the closed form. */
+static double plane_worst(const bake_result *r)
+{
+    double worst = 0;
+    for (uint32_t i = 0; i < r->v.ncaches; i++) {
+        const lux_cache *c = &r->v.caches[i];
+        double dx = c->p[0], dy = 3.0 - c->p[1], dz = c->p[2];
+        double d2 = dx * dx + dy * dy + dz * dz, want = 1000.0 * dy * dy / (d2 * d2);
+        worst = fmax(worst, fabs(r->v.S[i] - want) / want);
+    }
+    return worst;
+}
+
+TEST(duplicates_degenerates_and_millimetres_change_nothing)
+{
+    /* 3 degenerate triangles (a repeated corner, a collinear one, a point), 2 copies of the
+       first face (same winding, and back to back) */
+    write_plane("clean", 1, "m", "");
+    write_plane("dirty", 1, "m", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 1 2\nf 5 6 7\nf 5 5 5\n"
+                                 "f 1 3 2\nf 2 3 1\nf 1 2 3\n");
+    write_plane("mm", 1000, "mm", "");
+    write_plane("mm_as_m", 1000, "m", "");
+    bake_result r;
+    capture cap;
+    const char *names[3] = {"clean.ini", "dirty.ini", "mm.ini"};
+    for (int k = 0; k < 3; k++) {
+        memset(&cap, 0, sizeof cap);
+        lux_status st = bake(names[k], NULL, 0.25, 16, &r, &cap);
+        CHECK_EQ_INT(st, LUX_OK);
+        if (st == LUX_OK) {
+            double w = plane_worst(&r);
+            fprintf(stderr, "%s: %u caches, worst %.4g, degenerate %u, duplicates %u, "
+                            "extent %.3g m\n", names[k], r.v.ncaches, w, r.mesh.n_degenerate,
+                    r.mesh.n_duplicate, hyg_extent(&r.mesh));
+            CHECK(r.v.ncaches > 100);
+            CHECK(w <= 0.005); /* the clean case's tolerance */
+            CHECK_EQ_INT(r.mesh.n_degenerate, k == 1 ? 3 : 0);
+            CHECK_EQ_INT(r.mesh.n_duplicate, k == 1 ? 3 : 0); /* a copy, and two back to back */
+            CHECK_NEAR(hyg_extent(&r.mesh), 4.0, 1e-4);
+            CHECK(strstr(cap.text, "unit =") == NULL);
+        }
+        bake_result_free(&r);
+    }
+    /* millimetres read as metres: a 4 km model, and the warning names unit = */
+    memset(&cap, 0, sizeof cap);
+    CHECK_EQ_INT(bake("mm_as_m.ini", NULL, 200.0, 4, &r, &cap), LUX_OK);
+    fprintf(stderr, "mm read as m: %s", cap.text);
+    CHECK(strstr(cap.text, "unit = (now m)") != NULL);
+    CHECK(strstr(cap.text, "4000 m across") != NULL);
+    bake_result_free(&r);
+}
+
+int main(void)
+{
+    LP = getenv("LUXPAINT");
+    th_scratch(dir, sizeof dir, "bakevenue");
+    RUN(rug_and_poster_show_no_blotch_and_leave_the_floor_alone);
+    RUN(duplicates_degenerates_and_millimetres_change_nothing);
+    return TEST_DONE();
+}
