@@ -97,13 +97,48 @@ typedef struct cand {
     uint32_t tri;
 } cand;
 
+/* 1 when corner a sorts after corner b (x, then y, then z). */
+static int corner_after(const float *a, const float *b)
+{
+    for (int k = 0; k < 3; k++)
+        if (a[k] != b[k])
+            return a[k] > b[k];
+    return 0;
+}
+
+/* Triangle t with its corners in a fixed order (by position), and the normal and area of
+ * that order. Side 0 of a triangle (s = 2 t) is the side this normal points to: it names
+ * a side of the geometry, never the model's winding or vertex numbering, so a face and its
+ * flipped twin get the same sides, probes and points. */
 static void tri_geom(const bake_mesh *m, uint32_t t, const float **v0, const float **v1,
                      const float **v2, double n[3], double *area)
 {
-    *v0 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
-    *v1 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
-    *v2 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
+    const float *q[3];
+    for (int k = 0; k < 3; k++)
+        q[k] = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + (size_t)k]];
+    for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2 - a; b++)
+            if (corner_after(q[b], q[b + 1])) {
+                const float *tmp = q[b];
+                q[b] = q[b + 1];
+                q[b + 1] = tmp;
+            }
+    *v0 = q[0];
+    *v1 = q[1];
+    *v2 = q[2];
     *area = geom_tri_normal(*v0, *v1, *v2, n);
+}
+
+/* 1 when the model's winding of t agrees with tri_geom's side 0. */
+static int winding_is_side0(const bake_mesh *m, uint32_t t)
+{
+    const float *v0, *v1, *v2;
+    double n[3], w[3], area;
+    tri_geom(m, t, &v0, &v1, &v2, n, &area);
+    geom_tri_normal(&m->verts[3 * (size_t)m->tris[3 * (size_t)t]],
+                    &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]],
+                    &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]], w);
+    return dot3(n, w) >= 0;
 }
 
 static void tri_point(const float *v0, const float *v1, const float *v2, double u, double v,
@@ -200,7 +235,9 @@ static void apply_sides(const bake_mesh *m, const uint8_t *sides, uint8_t *kept)
     if (sides == NULL)
         return;
     for (uint32_t t = 0; t < m->ntris; t++) {
-        uint8_t want = sides[m->tri_surface[t]], *f = &kept[2 * t], *b = &kept[2 * t + 1];
+        const uint32_t front = winding_is_side0(m, t) ? 0u : 1u; /* the winding's side */
+        uint8_t want = sides[m->tri_surface[t]], *f = &kept[2 * t + front],
+                *b = &kept[2 * t + 1 - front];
         if (want == 2) {
             *f = *f ? *f : 1;
             *b = *b ? *b : 1;
@@ -242,6 +279,70 @@ static int covered(const bake_mesh *m, const lux_rt *rt, const float p[3], const
     return 0;
 }
 
+/* 1 when some cache of surface surf in h reaches point x (normal nx) with radius r. */
+static int reached(const cache_hash *h, const lux_cache *c, uint32_t surf, const float x[3],
+                   const float nx[3], double r)
+{
+    int32_t cc[3];
+    cache_hash_cell(h, x, cc);
+    const int reach = (int)ceil(r / h->cell);
+    for (int dz = -reach; dz <= reach; dz++)
+        for (int dy = -reach; dy <= reach; dy++)
+            for (int dx = -reach; dx <= reach; dx++) {
+                int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
+                for (int32_t j = cache_hash_first(h, q); j >= 0; j = h->next[j]) {
+                    if (c[j].surface != surf)
+                        continue;
+                    lux_cache t = c[j];
+                    t.r = (float)r;
+                    if (interp_weight_on(&t, surf, x, nx) > 0)
+                        return 1;
+                }
+            }
+    return 0;
+}
+
+/* Every kept side must be lit where it shows: at its centroid and near its three corners
+ * some cache of its surface on that side must reach (the faces of a thin table leg, a
+ * sliver longer than the spacing). A point no cache reaches, and that nothing covers, gets
+ * a cache. Returns how many were added (c has room for 4 per side). */
+static uint32_t cover_sides(const bake_mesh *m, const lux_rt *rt, const double *cdf,
+                            lux_cache *c, uint32_t *n, cache_hash *h, double sp, double r,
+                            double eps)
+{
+    uint32_t added = 0;
+    const double cover_h = fmin(0.1, CACHE_COVER_FRAC * sp);
+    for (uint32_t side = 0; side < 2 * m->ntris; side++) {
+        if (!(cdf[side] - (side ? cdf[side - 1] : 0) > 0))
+            continue; /* not kept */
+        const float *v0, *v1, *v2;
+        double nn[3], ar;
+        tri_geom(m, side / 2, &v0, &v1, &v2, nn, &ar);
+        const double sg = (side & 1) ? -1.0 : 1.0;
+        const uint32_t surf = m->tri_surface[side / 2];
+        for (int q = 0; q < 4; q++) {
+            float x[3], nx[3];
+            for (int k = 0; k < 3; k++) {
+                double cen = (v0[k] + v1[k] + v2[k]) / 3.0;
+                double corner = q == 1 ? v0[k] : q == 2 ? v1[k] : v2[k];
+                x[k] = (float)(q == 0 ? cen : 0.8 * corner + 0.2 * cen);
+                nx[k] = (float)(sg * nn[k]);
+            }
+            int par;
+            if (reached(h, c, surf, x, nx, r) || covered(m, rt, x, nx, eps, cover_h, &par))
+                continue;
+            memset(&c[*n], 0, sizeof c[*n]);
+            memcpy(c[*n].p, x, sizeof x);
+            memcpy(c[*n].n, nx, sizeof nx);
+            c[*n].surface = surf;
+            cache_hash_insert(h, *n, x);
+            (*n)++;
+            added++;
+        }
+    }
+    return added;
+}
+
 void caches_free(cache_set *s)
 {
     free(s->c);
@@ -268,16 +369,18 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     double *cdf = malloc((size_t)nside * sizeof *cdf);
     if (cdf == NULL)
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-    bake_rng rng = rng_stream(o->seed, 0x5151);
+    bake_rng rng = rng_stream(o->seed, 0x5151), rng_reach = rng_stream(o->seed, 0x5152);
     uint8_t *kept = calloc(nside, 1);
-    if (kept == NULL || reach_sides(m, rt, o, eps, fmin(0.1, CACHE_COVER_FRAC * sp), &rng, kept) != LUX_OK) {
+    if (kept == NULL ||
+        reach_sides(m, rt, o, eps, fmin(0.1, CACHE_COVER_FRAC * sp), &rng_reach, kept) != LUX_OK) {
         free(kept);
         free(cdf);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     }
     apply_sides(m, o->sides, kept);
     for (uint32_t t = 0; t < m->ntris; t++) {
-        out->faces_flipped += !kept[2 * t] && kept[2 * t + 1];
+        const int front = winding_is_side0(m, t) ? 0 : 1; /* the winding's side */
+        out->faces_flipped += !kept[2 * t + (uint32_t)front] && kept[2 * t + 1 - (uint32_t)front];
         out->faces_two_sided += kept[2 * t] && kept[2 * t + 1];
     }
     double total = 0;
@@ -365,7 +468,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
 
     /* 3. dart throwing under D among the caches of one surface; at most nc caches plus
      * one per surface */
-    uint32_t cap = nc + m->nsurfaces;
+    uint32_t cap = nc + m->nsurfaces + 4 * nside;
     lux_cache *c = calloc(cap, sizeof *c);
     float *area = calloc(cap, sizeof *area);
     cache_hash h;
@@ -433,6 +536,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         n++;
         out->forced++;
     }
+    out->forced += cover_sides(m, rt, cdf, c, &n, &h, sp, rf * sp, eps);
     free(cdf);
     free(has);
     for (uint32_t i = 0; i < n; i++) {

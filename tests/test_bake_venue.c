@@ -397,11 +397,174 @@ TEST(duplicates_degenerates_and_millimetres_change_nothing)
     bake_result_free(&r);
 }
 
+/* ---- a shared interior damaged as exports are: every face flipped ---- */
+
+/* Copy src to dst, swapping two corners of every face line ("f a b c" -> "f a c b") when
+ * flip; 0 on failure. */
+static int copy_obj(const char *src, const char *dst, int flip)
+{
+    FILE *in = fopen(src, "r"), *out = fopen(dst, "w");
+    int ok = in != NULL && out != NULL;
+    char line[1024];
+    while (ok && fgets(line, sizeof line, in) != NULL) {
+        char a[64], b[64], c[64];
+        if (flip && line[0] == 'f' && sscanf(line, "f %63s %63s %63s", a, b, c) == 3)
+            fprintf(out, "f %s %s %s\n", a, c, b);
+        else
+            fputs(line, out);
+    }
+    if (in)
+        fclose(in);
+    if (out)
+        fclose(out);
+    return ok;
+}
+
+static const char *OFFICE_VIEWS =
+    "[view desk]\neye = 0.6, 0.6, 1.6\ntarget = 3, 4, 0.8\nfov = 60\nsize = 160x90\n"
+    "[view back]\neye = 3.4, 5.2, 1.7\ntarget = 1.5, 1.0, 0.5\nfov = 65\nsize = 160x90\n";
+
+static void office_ini(const char *name, const char *model)
+{
+    char ini[8192];
+    int n = snprintf(ini, sizeof ini, "[venue]\nmodel = %s\nunit = m\nup = z\n%s", model,
+                     OFFICE_VIEWS);
+    for (int i = 0; i < 12; i++)
+        n += snprintf(ini + n, sizeof ini - (size_t)n,
+                      "[luminaire L%d]\ntype = %s\nposition = %.2f, %.2f, 2.6\nintensity = %d\n"
+                      "%s",
+                      i, i % 3 == 2 ? "spot" : "lambertian", 0.6 + 1.0 * (i % 3),
+                      0.6 + 1.4 * (i / 3), i % 3 == 2 ? 4000 : 800,
+                      i % 3 == 2 ? "beam = 40\naim = 2, 3, 0\n" : "");
+    put(name, ini);
+}
+
+/* Render view of lpv in mode into L; 1 on success. */
+static int render_mode(const char *lpv, const char *view, const char *mode, float *L)
+{
+    char out[8192], pfm[700];
+    snprintf(pfm, sizeof pfm, "%s/%s-%s-%s.pfm", dir, lpv, view, mode);
+    int rc = run(out, sizeof out, "render %s/%s --look %s/office-all.ini --view %s --mode %s -o %s",
+                 dir, lpv, dir, view, mode, pfm);
+    if (rc != 0)
+        fprintf(stderr, "render %s %s: %s", lpv, view, out);
+    return rc == 0 && pfm_load(pfm, 160, 90, L);
+}
+
+TEST(flipped_shared_interior_renders_lit_and_measures_the_same)
+{
+    const char *sh = th_shared();
+    if (LP == NULL || sh == NULL)
+        SKIP("LUXPAINT not set or ../shared absent");
+    char src[1024], dst[1024];
+    snprintf(src, sizeof src, "%s/scenes/office-renderpark/office2.obj", sh);
+    FILE *probe = fopen(src, "r");
+    if (probe == NULL)
+        SKIP("office-renderpark not in ../shared/scenes");
+    fclose(probe);
+    snprintf(dst, sizeof dst, "%s/office2.obj", dir);
+    CHECK(copy_obj(src, dst, 0));
+    snprintf(dst, sizeof dst, "%s/flipped.obj", dir);
+    CHECK(copy_obj(src, dst, 1));
+    snprintf(src, sizeof src, "%s/scenes/office-renderpark/office2.mtl", sh);
+    snprintf(dst, sizeof dst, "%s/office2.mtl", dir);
+    CHECK(copy_obj(src, dst, 0));
+    office_ini("office.ini", "office2.obj");
+    office_ini("flipped.ini", "flipped.obj");
+    char look[1024] = "[look]\n";
+    for (int i = 0; i < 12; i++)
+        snprintf(look + strlen(look), sizeof look - strlen(look), "L%d = 1\n", i);
+    put("office-all.ini", look);
+    bake_result clean, flip;
+    lux_status a = bake("office.ini", "office.lpv", 0.25, 128, &clean, NULL);
+    lux_status b = bake("flipped.ini", "flipped.lpv", 0.25, 128, &flip, NULL);
+    CHECK_EQ_INT(a, LUX_OK);
+    CHECK_EQ_INT(b, LUX_OK);
+    if (a != LUX_OK || b != LUX_OK) {
+        bake_result_free(&clean);
+        bake_result_free(&flip);
+        return;
+    }
+    fprintf(stderr, "office: faces lit against their winding %u clean, %u flipped (of %u)\n",
+            clean.cs.faces_flipped, flip.cs.faces_flipped, flip.v.ntris);
+    CHECK(flip.cs.faces_flipped > flip.v.ntris / 2);
+    /* no black surfaces: every surface pixel that reflects above 1 % of the view's median.
+     * A few crevice pixels (a radiator top under its sill, a chair leg under its seat: no
+     * light reaches their caches) are that dark in the clean model too; orientation must
+     * add none: every dark pixel of the flipped model is dark in the clean one, and they
+     * are under 0.1 % of the surface. */
+    float *L = malloc(160 * 90 * sizeof *L), *R = malloc(160 * 90 * sizeof *R);
+    float *C = malloc(160 * 90 * sizeof *C), *srt = malloc(160 * 90 * sizeof *srt);
+    static const char *views[2] = {"desk", "back"};
+    for (int v = 0; v < 2; v++) {
+        if (!render_mode("flipped.lpv", views[v], "lit", L) ||
+            !render_mode("flipped.lpv", views[v], "albedo", R) ||
+            !render_mode("office.lpv", views[v], "lit", C)) {
+            CHECK(0);
+            continue;
+        }
+        size_t n = 0;
+        for (size_t i = 0; i < 160 * 90; i++)
+            if (R[i] > 0.005f) /* a surface that reflects (not a black window, not sky) */
+                srt[n++] = L[i];
+        qsort(srt, n, sizeof *srt, cmp_f);
+        double med = n ? srt[n / 2] : 0, medc = med;
+        size_t dark = 0, new_dark = 0;
+        for (size_t i = 0; i < 160 * 90; i++) {
+            if (!(R[i] > 0.005f) || !(L[i] <= 0.01 * med))
+                continue;
+            dark++;
+            new_dark += !(C[i] <= 0.01 * medc);
+        }
+        fprintf(stderr, "flipped office, view %s: %zu surface pixels, median %.1f cd/m2, "
+                        "%zu at or below 1 %% of it, %zu of them not dark in the clean "
+                        "model\n", views[v], n, med, dark, new_dark);
+        CHECK(n > 160 * 90 / 2);
+        CHECK(med > 0);
+        CHECK_EQ_INT(new_dark, 0);
+        CHECK(dark * 1000 <= n);
+    }
+    free(L);
+    free(R);
+    free(C);
+    free(srt);
+    /* measure agrees with the unflipped bake at 20 points spread over the caches */
+    int compared = 0;
+    double worst = 0;
+    for (uint32_t k = 0; k < 20; k++) {
+        const lux_cache *c = &clean.v.caches[(size_t)k * clean.v.ncaches / 20];
+        char out[2][4096];
+        double e[2];
+        for (int q = 0; q < 2; q++) {
+            int rc = run(out[q], sizeof out[q],
+                         "measure %s/%s --look %s/office-all.ini --at %.6f,%.6f,%.6f "
+                         "--normal %.6f,%.6f,%.6f", dir, q ? "flipped.lpv" : "office.lpv", dir,
+                         (double)c->p[0], (double)c->p[1], (double)c->p[2], (double)c->n[0],
+                         (double)c->n[1], (double)c->n[2]);
+            const char *p = strstr(out[q], "illuminance_lux ");
+            e[q] = rc == 0 && p ? strtod(p + 16, NULL) : NAN;
+        }
+        CHECK(isfinite(e[0]) && isfinite(e[1]));
+        if (!(isfinite(e[0]) && isfinite(e[1])))
+            continue;
+        double rel = fabs(e[1] - e[0]) / fmax(e[0], 1e-3);
+        worst = fmax(worst, rel);
+        compared++;
+    }
+    fprintf(stderr, "measure at %d points, flipped against clean: worst relative difference "
+                    "%.2e\n", compared, worst);
+    CHECK_EQ_INT(compared, 20);
+    CHECK(worst <= 0.02);
+    bake_result_free(&clean);
+    bake_result_free(&flip);
+}
+
 int main(void)
 {
     LP = getenv("LUXPAINT");
     th_scratch(dir, sizeof dir, "bakevenue");
     RUN(rug_and_poster_show_no_blotch_and_leave_the_floor_alone);
     RUN(duplicates_degenerates_and_millimetres_change_nothing);
+    RUN(flipped_shared_interior_renders_lit_and_measures_the_same);
     return TEST_DONE();
 }
