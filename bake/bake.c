@@ -299,6 +299,12 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     v->tris = r->mesh.tris;
     v->tri_surface = r->mesh.tri_surface;
     v->bake.spacing = (float)spacing;
+    v->bake.degenerate = r->mesh.n_degenerate;
+    v->bake.duplicates = r->mesh.n_duplicate;
+    v->bake.coplanar = r->cs.coplanar_tris;
+    v->bake.flipped = r->cs.faces_flipped;
+    v->bake.two_sided = r->cs.faces_two_sided;
+    v->bake.covered = r->cs.covered;
     r->seconds = now_s() - t0;
     v->bake.bake_seconds = (float)r->seconds;
 out:

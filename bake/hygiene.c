@@ -53,11 +53,8 @@ static uint64_t key_hash(const tri_key *k)
 
 double hyg_extent(const bake_mesh *m)
 {
-    double e = 0;
-    for (int k = 0; k < 3; k++)
-        if ((double)m->hi[k] - m->lo[k] > e)
-            e = (double)m->hi[k] - m->lo[k];
-    return e;
+    float box[6] = {m->lo[0], m->lo[1], m->lo[2], m->hi[0], m->hi[1], m->hi[2]};
+    return lux_extent(box, 2, NULL);
 }
 
 lux_status hyg_drop_duplicates(bake_mesh *m, lux_diag *d)
@@ -121,12 +118,12 @@ lux_status hyg_drop_duplicates(bake_mesh *m, lux_diag *d)
 int hyg_check_extent(const bake_mesh *m, const char *unit_name, const bake_log *log)
 {
     double e = hyg_extent(m);
-    if (e >= HYG_EXTENT_MIN && e <= HYG_EXTENT_MAX)
+    if (e >= LUX_EXTENT_MIN && e <= LUX_EXTENT_MAX)
         return 0;
     bake_warn(log, "the model is %.4g m across (%.4g x %.4g x %.4g m): %s for a venue; check "
                    "unit = (now %s) in [venue]",
               e, (double)m->hi[0] - m->lo[0], (double)m->hi[1] - m->lo[1],
-              (double)m->hi[2] - m->lo[2], e < HYG_EXTENT_MIN ? "too small" : "too large",
+              (double)m->hi[2] - m->lo[2], e < LUX_EXTENT_MIN ? "too small" : "too large",
               unit_name && unit_name[0] ? unit_name : "m");
     return 1;
 }

@@ -11,8 +11,7 @@
 #include "../core/status.h"
 #include "import.h"
 
-#define HYG_EXTENT_MIN 1.0    /* m: a venue smaller than this is a unit mistake */
-#define HYG_EXTENT_MAX 2000.0 /* m: ... and larger than this */
+#include "../core/hygiene.h"
 
 /* Drop every triangle whose three corners (quantised to 1e-7 of the model's diagonal, at
  * least 1 um) equal those of an earlier one, in any order; its area leaves its surface's.
@@ -22,7 +21,7 @@ lux_status hyg_drop_duplicates(bake_mesh *m, lux_diag *d);
 /* The largest side of the model's bounding box, m. */
 double hyg_extent(const bake_mesh *m);
 
-/* Warn (through log) when the extent is under HYG_EXTENT_MIN or over HYG_EXTENT_MAX,
+/* Warn (through log) when the extent is under LUX_EXTENT_MIN or over LUX_EXTENT_MAX,
  * naming the unit the venue file gave (unit_name, e.g. "mm"). Returns 1 when it warned. */
 int hyg_check_extent(const bake_mesh *m, const char *unit_name, const bake_log *log);
 

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "../core/engine.h"
+#include "../core/hygiene.h"
 #include "lp_util.h"
 
 
@@ -50,6 +51,9 @@ int lp_cmd_info(int argc, char **argv)
     printf("memory_budget %llu\n", (unsigned long long)e.budget);
     printf("budget_ok %s\n", e.need.total <= e.budget ? "yes" : "no");
     printf("reasons %s\n", b->reasons[0] != '\0' ? b->reasons : "(none recorded)");
+    char hy[8192];
+    lux_hygiene_text(v, hy, sizeof hy);
+    fputs(hy, stdout);
     { /* S as stored and as held (bench_plan's Table 5.2 columns) */
         size_t sn = (size_t)v->nchannels * v->ncaches * v->nlum, nz = 0;
         for (size_t i = 0; i < sn; i++)

@@ -6,7 +6,7 @@
 #include <time.h>
 
 #include "../bake/bake.h"
-#include "../bake/hygiene.h"
+#include "../core/hygiene.h"
 #include "../config/parse.h"
 #include "../core/lpv.h"
 #include "../core/status.h"
@@ -187,24 +187,9 @@ int main(int argc, char **argv)
     printf("time_bounces_ms %.0f\n", 1000.0 * st->bounce_s);
     printf("reasons %s\n", r.v.bake.reasons);
     /* import hygiene: what the model carried and what the geometry decided */
-    printf("degenerate_dropped %u\n", r.mesh.n_degenerate);
-    printf("duplicates_dropped %u\n", r.mesh.n_duplicate);
-    printf("coplanar_overlaps %u\n", r.cs.coplanar_tris);
-    printf("covered_dropped %u\n", r.cs.covered);
-    printf("faces_flipped %u\n", r.cs.faces_flipped);
-    printf("faces_two_sided %u\n", r.cs.faces_two_sided);
-    printf("extent_m %.4g\n", hyg_extent(&r.mesh));
-    for (uint32_t q = 0; q < r.v.nsurfaces; q++) { /* area per material */
-        int seen = 0;
-        double a = 0;
-        for (uint32_t k = 0; k < r.v.nsurfaces; k++)
-            if (strcmp(r.v.surfaces[k].material, r.v.surfaces[q].material) == 0) {
-                seen |= k < q;
-                a += r.v.surfaces[k].area;
-            }
-        if (!seen)
-            printf("area_m2 %s %.4g\n", r.v.surfaces[q].material, a);
-    }
+    static char hy[16384];
+    lux_hygiene_text(&r.v, hy, sizeof hy);
+    fputs(hy, stdout);
     bake_result_free(&r);
     return LUX_EXIT_OK;
 }

@@ -122,6 +122,12 @@ static void io_meta(lpv_io *c, lux_venue *v)
     io_f32(c, &b->s_drop);
     io_f32(c, &b->bake_seconds);
     io_str(c, b->reasons, sizeof b->reasons);
+    io_u32(c, &b->degenerate); /* version 2: import hygiene */
+    io_u32(c, &b->duplicates);
+    io_u32(c, &b->coplanar);
+    io_u32(c, &b->flipped);
+    io_u32(c, &b->two_sided);
+    io_u32(c, &b->covered);
 }
 
 static void io_surface(lpv_io *c, lux_surface *s)

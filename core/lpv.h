@@ -16,7 +16,7 @@
 #include "status.h"
 #include "venue.h"
 
-#define LPV_VERSION 1
+#define LPV_VERSION 2 /* 2: import hygiene counts in the meta record */
 
 typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t version;

@@ -85,6 +85,14 @@ typedef struct lux_bake_info { /* what luxbake simulated, and why (luxpaint info
     float s_drop;              /* relative threshold below which S entries were dropped */
     float bake_seconds;
     char reasons[LUX_TEXT_MAX];/* e.g. "1 channel: all materials and luminaires grey; ..." */
+    /* appended (.lpv version 2): import hygiene, what the model carried and what the
+       geometry decided (bake/hygiene.h, bake/caches.h) */
+    uint32_t degenerate;       /* zero-area triangles dropped */
+    uint32_t duplicates;       /* copies of a triangle dropped (either winding) */
+    uint32_t coplanar;         /* triangles lying under a parallel surface (rug, poster) */
+    uint32_t flipped;          /* triangles lit only on the back of their winding */
+    uint32_t two_sided;        /* triangles with caches on both sides */
+    uint32_t covered;          /* cache candidates dropped as covered */
 } lux_bake_info;
 
 typedef enum lux_grid_kind {   /* [grid NAME] in venue.ini */

@@ -233,6 +233,45 @@ TEST(isotropic_in_grey_cube)
         grey_cube_case(mode);
 }
 
+/* [material X] sides = overrides what the geometry decides: 2 puts caches on the outer
+ * faces of the closed cube too (their normals point out), 1 keeps the side the luminaire
+ * sees (inside, against box_obj's outward winding); the inner light is the same. */
+TEST(material_sides_override)
+{
+    char obj[2048], ini[512];
+    put("scene.mtl", "newmtl grey\nKd 0.5 0.5 0.5\n");
+    box_obj(obj, sizeof obj, 2, 4, 2, "grey");
+    put("cube.obj", obj);
+    for (int sides = 1; sides <= 2; sides++) {
+        snprintf(ini, sizeof ini, "[venue]\nmodel = cube.obj\n[material grey]\nsides = %d\n"
+                                  "[luminaire bulb]\ntype = isotropic\nposition = 0, 2, 0\n"
+                                  "flux = 10000\n", sides);
+        put("sides.ini", ini);
+        bake_result r;
+        if (bake("sides.ini", 0.5, 64, &r, NULL) != LUX_OK) {
+            CHECK(0);
+            bake_result_free(&r);
+            continue;
+        }
+        uint32_t out = 0, in = 0;
+        for (uint32_t i = 0; i < r.v.ncaches; i++) {
+            const lux_cache *c = &r.v.caches[i];
+            double d = c->p[0] * c->n[0] + (c->p[1] - 2.0) * c->n[1] + c->p[2] * c->n[2];
+            out += d > 0;
+            in += d < 0;
+        }
+        fprintf(stderr, "sides = %d: %u caches inside, %u outside, %u faces two-sided\n",
+                sides, in, out, r.cs.faces_two_sided);
+        CHECK(in > 100);
+        CHECK_EQ_INT(out, sides == 2 ? out : 0);
+        if (sides == 2)
+            CHECK(out > 100);
+        CHECK_EQ_INT(r.cs.faces_two_sided, sides == 2 ? 12 : 0);
+        CHECK_EQ_INT(r.cs.faces_flipped, sides == 2 ? 0 : 12);
+        bake_result_free(&r);
+    }
+}
+
 /* The same cube with coloured walls: three channels, each channel's mean by its own rho. */
 TEST(coloured_cube_three_channels)
 {
@@ -452,6 +491,7 @@ int main(void)
     RUN(lambertian_over_black_plane);
     RUN(ies_table_over_black_plane);
     RUN(isotropic_in_grey_cube);
+    RUN(material_sides_override);
     RUN(coloured_cube_three_channels);
     RUN(area_source_black_room);
     RUN(sphere_indirect_uniform);

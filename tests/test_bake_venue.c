@@ -372,7 +372,7 @@ TEST(duplicates_degenerates_and_millimetres_change_nothing)
     const char *names[3] = {"clean.ini", "dirty.ini", "mm.ini"};
     for (int k = 0; k < 3; k++) {
         memset(&cap, 0, sizeof cap);
-        lux_status st = bake(names[k], NULL, 0.25, 16, &r, &cap);
+        lux_status st = bake(names[k], k == 1 ? "dirty.lpv" : NULL, 0.25, 16, &r, &cap);
         CHECK_EQ_INT(st, LUX_OK);
         if (st == LUX_OK) {
             double w = plane_worst(&r);
@@ -390,11 +390,25 @@ TEST(duplicates_degenerates_and_millimetres_change_nothing)
     }
     /* millimetres read as metres: a 4 km model, and the warning names unit = */
     memset(&cap, 0, sizeof cap);
-    CHECK_EQ_INT(bake("mm_as_m.ini", NULL, 200.0, 4, &r, &cap), LUX_OK);
+    CHECK_EQ_INT(bake("mm_as_m.ini", "mm_as_m.lpv", 200.0, 4, &r, &cap), LUX_OK);
     fprintf(stderr, "mm read as m: %s", cap.text);
     CHECK(strstr(cap.text, "unit = (now m)") != NULL);
     CHECK(strstr(cap.text, "4000 m across") != NULL);
     bake_result_free(&r);
+    /* luxpaint info reports the same from the .lpv */
+    if (LP != NULL) {
+        char out[16384];
+        CHECK_EQ_INT(run(out, sizeof out, "info %s/dirty.lpv", dir), 0);
+        CHECK(strstr(out, "\ndegenerate_dropped 3\n") != NULL);
+        CHECK(strstr(out, "\nduplicates_dropped 3\n") != NULL);
+        CHECK(strstr(out, "\narea_m2 black 16\n") != NULL);
+        CHECK(strstr(out, "\nextent_m 4\n") != NULL);
+        CHECK(strstr(out, "# warning") == NULL);
+        CHECK_EQ_INT(run(out, sizeof out, "info %s/mm_as_m.lpv", dir), 0);
+        CHECK(strstr(out, "\nextent_m 4000\n") != NULL);
+        CHECK(strstr(out, "# warning: the model is 4000 m across") != NULL);
+        CHECK(strstr(out, "check unit = in [venue]") != NULL);
+    }
 }
 
 /* ---- a shared interior damaged as exports are: every face flipped ---- */
