@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "../core/interp.h"
 #include "geom.h"
@@ -15,6 +16,13 @@
 
 #define MAX_CANDIDATES 20000000u
 #define SIDE_PROBES 8
+
+static double wall_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 lux_status cache_hash_init(cache_hash *h, float cell, uint32_t cap)
 {
@@ -370,6 +378,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     if (cdf == NULL)
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     bake_rng rng = rng_stream(o->seed, 0x5151), rng_reach = rng_stream(o->seed, 0x5152);
+    double t0 = wall_s();
     uint8_t *kept = calloc(nside, 1);
     if (kept == NULL ||
         reach_sides(m, rt, o, eps, fmin(0.1, CACHE_COVER_FRAC * sp), &rng_reach, kept) != LUX_OK) {
@@ -378,6 +387,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     }
     apply_sides(m, o->sides, kept);
+    out->decide_s += wall_s() - t0;
     for (uint32_t t = 0; t < m->ntris; t++) {
         const int front = winding_is_side0(m, t) ? 0 : 1; /* the winding's side */
         out->faces_flipped += !kept[2 * t + (uint32_t)front] && kept[2 * t + 1 - (uint32_t)front];
@@ -442,6 +452,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     }
 
     /* 2b. drop covered candidates (under a rug, behind a poster) */
+    t0 = wall_s();
     const double cover_h = fmin(0.1, CACHE_COVER_FRAC * sp);
     uint8_t *copl = calloc(m->ntris ? m->ntris : 1, 1);
     if (copl == NULL) {
@@ -465,6 +476,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     }
     free(copl);
     nc = nkeep;
+    out->decide_s += wall_s() - t0;
 
     /* 3. dart throwing under D among the caches of one surface; at most nc caches plus
      * one per surface */
@@ -536,7 +548,9 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         n++;
         out->forced++;
     }
+    t0 = wall_s();
     out->forced += cover_sides(m, rt, cdf, c, &n, &h, sp, rf * sp, eps);
+    out->decide_s += wall_s() - t0;
     free(cdf);
     free(has);
     for (uint32_t i = 0; i < n; i++) {

@@ -70,6 +70,8 @@ typedef struct cache_set {
     uint32_t covered;         /* candidate points dropped: covered by a surface lying on
                                  or touching them (within CACHE_COVER_FRAC of the spacing) */
     uint32_t coplanar_tris;   /* triangles with such a point under a parallel surface */
+    double decide_s;          /* wall clock of the side flood, the covered tests and the
+                                 coverage pass (what issue 15's decisions cost) */
 } cache_set;
 
 #define CACHE_COVER_FRAC 0.25 /* covering surface nearer than this x spacing (<= 0.1 m) */

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "geom.h"
 
@@ -40,6 +41,8 @@ static void key_of(const bake_mesh *m, uint32_t t, double quantum, tri_key *k)
     memcpy(k->q, c, sizeof k->q);
 }
 
+static lux_status drop_duplicates(bake_mesh *m, lux_diag *d);
+
 static uint64_t key_hash(const tri_key *k)
 {
     uint64_t h = 1469598103934665603ull;
@@ -58,6 +61,16 @@ double hyg_extent(const bake_mesh *m)
 }
 
 lux_status hyg_drop_duplicates(bake_mesh *m, lux_diag *d)
+{
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    lux_status s = drop_duplicates(m, d);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    m->hygiene_s += (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    return s;
+}
+
+static lux_status drop_duplicates(bake_mesh *m, lux_diag *d)
 {
     if (m->ntris == 0)
         return LUX_OK;

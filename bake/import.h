@@ -35,6 +35,7 @@ typedef struct bake_mesh {
     uint32_t n_degenerate;                   /* zero-area triangles dropped */
     uint32_t n_duplicate;                    /* triangles dropped as copies of another
                                                 (same corners, either winding) */
+    double hygiene_s;                        /* wall clock of finding them */
 } bake_mesh;
 
 /* Import path (any format assimp reads), scaling coordinates by unit_m. Degenerate
