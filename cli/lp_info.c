@@ -52,7 +52,7 @@ int lp_cmd_info(int argc, char **argv)
     printf("budget_ok %s\n", e.need.total <= e.budget ? "yes" : "no");
     printf("reasons %s\n", b->reasons[0] != '\0' ? b->reasons : "(none recorded)");
     char hy[8192];
-    lux_hygiene_text(v, hy, sizeof hy);
+    lux_hygiene_text(v, 1, hy, sizeof hy);
     fputs(hy, stdout);
     { /* S as stored and as held (bench_plan's Table 5.2 columns) */
         size_t sn = (size_t)v->nchannels * v->ncaches * v->nlum, nz = 0;

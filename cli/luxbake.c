@@ -190,7 +190,7 @@ int main(int argc, char **argv)
     printf("reasons %s\n", r.v.bake.reasons);
     /* import hygiene: what the model carried and what the geometry decided */
     static char hy[16384];
-    lux_hygiene_text(&r.v, hy, sizeof hy);
+    lux_hygiene_text(&r.v, 0, hy, sizeof hy);
     fputs(hy, stdout);
     bake_result_free(&r);
     return LUX_EXIT_OK;

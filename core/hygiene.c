@@ -42,7 +42,7 @@ static void add(text *t, const char *fmt, ...)
         t->len += (size_t)n;
 }
 
-size_t lux_hygiene_text(const lux_venue *v, char *buf, size_t cap)
+size_t lux_hygiene_text(const lux_venue *v, int comments, char *buf, size_t cap)
 {
     text t = {buf, cap, 0};
     if (cap > 0)
@@ -65,11 +65,11 @@ size_t lux_hygiene_text(const lux_venue *v, char *buf, size_t cap)
         if (!seen)
             add(&t, "area_m2 %s %.4g\n", v->surfaces[q].material, a);
     }
-    if (v->nverts > 0 && (e < LUX_EXTENT_MIN || e > LUX_EXTENT_MAX))
+    if (comments && v->nverts > 0 && (e < LUX_EXTENT_MIN || e > LUX_EXTENT_MAX))
         add(&t, "# warning: the model is %.4g m across (%.4g x %.4g x %.4g m), %s for a "
                 "venue: check unit = in [venue] and bake again\n",
             e, side[0], side[1], side[2], e < LUX_EXTENT_MIN ? "too small" : "too large");
-    if (b->flipped > 0)
+    if (comments && b->flipped > 0)
         add(&t, "# %u faces are lit on the back of their winding (their normals point away "
                 "from the room); bake, preview and measure use the side open to the room\n",
             b->flipped);

@@ -20,7 +20,8 @@ double lux_extent(const float *verts, uint32_t n, double side[3]);
 /* Key value lines (degenerate_dropped, duplicates_dropped, coplanar_overlaps,
  * covered_dropped, faces_flipped, faces_two_sided, extent_m, area_m2 MATERIAL A per
  * material) and "# ..." lines for an implausible extent or faces lit against their
- * winding, into buf (NUL-terminated, cut at cap). Returns the length it needed. */
-size_t lux_hygiene_text(const lux_venue *v, char *buf, size_t cap);
+ * winding (only when comments: luxbake keeps its stdout to key value lines and warns on
+ * stderr), into buf (NUL-terminated, cut at cap). Returns the length it needed. */
+size_t lux_hygiene_text(const lux_venue *v, int comments, char *buf, size_t cap);
 
 #endif

@@ -17,9 +17,10 @@
 
 #define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
 #define RND_TRI_FLOATS 30u   /* 3 vertices x (position, normal, reflectance, surface) */
-#define RND_STRANGER 1e-12   /* splatting: weight factor of another surface's cache (the
-                                tiled path sums those apart: a fallback where no own cache
-                                reaches; this factor makes splatting agree to ~1e-7) */
+#define RND_STRANGER 1e-12   /* splatting: weight factor of another surface's cache, and
+                                its square for a cache facing away (the tiled path sums
+                                those apart, interp_at_on's fallbacks; the factors make
+                                splatting agree with it to ~1e-6) */
 #define RND_PI 3.14159265358979323846
 
 enum { RESOLVE_LIT = 0, RESOLVE_RAW = 1, RESOLVE_ALBEDO = 2, RESOLVE_NORMALS = 3 };
@@ -77,9 +78,9 @@ static const char *fs_splat =
     "  float t = length(q) / v_pr.w;\n"
     "  if (t >= 1.0) discard;\n"
     "  vec4 nx = texelFetch(u_nrm, ij, 0);\n"
-    "  float c = max(0.0, dot(v_n.xyz, nx.xyz));\n"
-    "  float w = (2.0 * t * t * t - 3.0 * t * t + 1.0) * c * c;\n"
-    "  if (v_n.w != nx.w) w *= u_stranger;\n"
+    "  float c = dot(v_n.xyz, nx.xyz), k = 2.0 * t * t * t - 3.0 * t * t + 1.0;\n"
+    "  float w = c > 0.0 ? k * c * c : k * u_stranger * u_stranger;\n"
+    "  if (c > 0.0 && v_n.w != nx.w) w *= u_stranger;\n"
     "  if (w <= 0.0) discard;\n"
     "  o = vec4(w * v_val, w);\n"
     "}\n";

@@ -64,7 +64,7 @@ expect_grep '^bounces [1-9][0-9]*$' "$out"
 expect_grep '^reasons .*no visibility rays' "$out"
 if [ -s "$d/good.lpv" ]; then ok; else bad "good.lpv not written"; fi
 # stdout is only key lines: nothing from the importer
-lines=$("$LUXBAKE" "$d/good.ini" -o "$d/good2.lpv" 2>/dev/null | grep -vcE '^[a-z_]+ ')
+lines=$("$LUXBAKE" "$d/good.ini" -o "$d/good2.lpv" 2>/dev/null | grep -vcE '^[a-z0-9_]+ ')
 if [ "$lines" -eq 0 ]; then ok; else bad "stdout carries $lines non key-value lines"; fi
 
 # bad_case NAME PATTERN: bake $d/NAME.ini, expect exit 2, one stderr line matching, no output

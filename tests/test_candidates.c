@@ -98,7 +98,7 @@ TEST(refusals_name_the_line)
          "more than max = 1"},
         {"[candidates a]\npoints = 1,1,1\ntype = isotropic\nintensity = 1\n"
          "[candidates a]\npoints = 1,1,1\n", 7, "given twice"},
-        {"emissive = maybe\n", 3, "luminaires or off"},
+        {"emissive = maybe\n", 3, "per_object, per_material or off"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char text[512];
