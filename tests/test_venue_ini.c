@@ -123,6 +123,8 @@ TEST(refusals_name_the_line)
         {"[venue]\nmodel = m.obj\n[lights]\n", 3, "unknown section [lights]"},
         {"[venue]\nmodel = m.obj\n[candidates c]\n", 3, "[candidates] section without keys"},
         {"[venue]\nmodel = m.obj\n[view v]\neye = 0,0,0\n", 3, "needs eye and target"},
+        {"[venue]\nmodel = m.obj\n[material x]\nsides = 3\n", 4, "expected 1, 2 or auto"},
+        {"[venue]\nmodel = m.obj\nemissive = yes\n", 3, "per_object, per_material or off"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         venue_cfg c;
@@ -138,6 +140,27 @@ TEST(refusals_name_the_line)
     }
 }
 
+/* sides = and emissive = as DESIGN.md's round 2 contracts name them */
+TEST(sides_and_emissive)
+{
+    venue_cfg c;
+    lux_diag d;
+    CHECK_EQ_INT(parse("[venue]\nmodel = m.obj\nemissive = per_material\n[material a]\n"
+                       "sides = 2\n[material b]\nreflectance = 0.5\nsides = auto\n"
+                       "[material c]\nsides = 1\nreflectance = 0.2\n", &c, &d), LUX_OK);
+    CHECK_EQ_INT(c.emissive, VCFG_EMIT_PER_MATERIAL);
+    CHECK_EQ_INT(c.nmats, 3);
+    CHECK_EQ_INT(c.mats[0].sides, 2);
+    CHECK(c.mats[0].rho[0] < 0); /* no reflectance: the model's stays */
+    CHECK_EQ_INT(c.mats[1].sides, 0);
+    CHECK_EQ_INT(c.mats[2].sides, 1);
+    CHECK_NEAR(c.mats[2].rho[1], 0.2, 1e-6);
+    CHECK_EQ_INT(parse("[venue]\nmodel = m.obj\nemissive = luminaires\n", &c, &d), LUX_OK);
+    CHECK_EQ_INT(c.emissive, VCFG_EMIT_PER_OBJECT);
+    CHECK_EQ_INT(parse("[venue]\nmodel = m.obj\n", &c, &d), LUX_OK);
+    CHECK_EQ_INT(c.emissive, VCFG_EMIT_OFF);
+}
+
 TEST(missing_file)
 {
     venue_cfg c;
@@ -151,6 +174,7 @@ int main(void)
     RUN(defaults_and_derived_values);
     RUN(dimmer_laws_by_name);
     RUN(refusals_name_the_line);
+    RUN(sides_and_emissive);
     RUN(missing_file);
     return TEST_DONE();
 }
