@@ -17,6 +17,12 @@
 #define MAX_CANDIDATES 20000000u
 #define SIDE_PROBES 8
 
+/* How close a covering surface must lie: a quarter of the spacing, at most 10 cm. */
+static double cover_height(double sp)
+{
+    return fmin(0.1, CACHE_COVER_FRAC * sp);
+}
+
 static double wall_s(void)
 {
     struct timespec ts;
@@ -319,7 +325,7 @@ static uint32_t cover_sides(const bake_mesh *m, const lux_rt *rt, const double *
                             double eps)
 {
     uint32_t added = 0;
-    const double cover_h = fmin(0.1, CACHE_COVER_FRAC * sp);
+    const double cover_h = cover_height(sp);
     for (uint32_t side = 0; side < 2 * m->ntris; side++) {
         if (!(cdf[side] - (side ? cdf[side - 1] : 0) > 0))
             continue; /* not kept */
@@ -349,6 +355,32 @@ static uint32_t cover_sides(const bake_mesh *m, const lux_rt *rt, const double *
         }
     }
     return added;
+}
+
+/* Keep the candidates of cs[0..*nc) that nothing covers (covered()), in order; count the
+ * dropped ones and the triangles where a parallel layer covers them into out. */
+static lux_status drop_covered(const bake_mesh *m, const lux_rt *rt, cand *cs, uint32_t *nc,
+                               double eps, double h, cache_set *out)
+{
+    uint8_t *copl = calloc(m->ntris ? m->ntris : 1, 1);
+    if (copl == NULL)
+        return LUX_ENOMEM;
+    uint32_t nkeep = 0;
+    for (uint32_t i = 0; i < *nc; i++) {
+        int par;
+        if (covered(m, rt, cs[i].p, cs[i].n, eps, h, &par)) {
+            out->covered++;
+            if (par && !copl[cs[i].tri / 2]) {
+                copl[cs[i].tri / 2] = 1;
+                out->coplanar_tris++;
+            }
+            continue;
+        }
+        cs[nkeep++] = cs[i];
+    }
+    free(copl);
+    *nc = nkeep;
+    return LUX_OK;
 }
 
 void caches_free(cache_set *s)
@@ -381,7 +413,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     double t0 = wall_s();
     uint8_t *kept = calloc(nside, 1);
     if (kept == NULL ||
-        reach_sides(m, rt, o, eps, fmin(0.1, CACHE_COVER_FRAC * sp), &rng_reach, kept) != LUX_OK) {
+        reach_sides(m, rt, o, eps, cover_height(sp), &rng_reach, kept) != LUX_OK) {
         free(kept);
         free(cdf);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
@@ -452,30 +484,13 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     }
 
     /* 2b. drop covered candidates (under a rug, behind a poster) */
+    const uint32_t nc_all = nc; /* each candidate stands for total / nc_all of the area */
     t0 = wall_s();
-    const double cover_h = fmin(0.1, CACHE_COVER_FRAC * sp);
-    uint8_t *copl = calloc(m->ntris ? m->ntris : 1, 1);
-    if (copl == NULL) {
+    if (drop_covered(m, rt, cs, &nc, eps, cover_height(sp), out) != LUX_OK) {
         free(cdf);
         free(cs);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     }
-    uint32_t nkeep = 0;
-    const uint32_t nc_all = nc; /* each candidate stands for total / nc_all of the area */
-    for (uint32_t i = 0; i < nc; i++) {
-        int par;
-        if (covered(m, rt, cs[i].p, cs[i].n, eps, cover_h, &par)) {
-            out->covered++;
-            if (par && !copl[cs[i].tri / 2]) {
-                copl[cs[i].tri / 2] = 1;
-                out->coplanar_tris++;
-            }
-            continue;
-        }
-        cs[nkeep++] = cs[i];
-    }
-    free(copl);
-    nc = nkeep;
     out->decide_s += wall_s() - t0;
 
     /* 3. dart throwing under D among the caches of one surface; at most nc caches plus
