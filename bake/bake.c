@@ -155,6 +155,13 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     if (s != LUX_OK)
         goto out;
     r->extent_warned = hyg_check_extent(&r->mesh, unit_name(cfg.unit_m), p->log);
+    for (uint32_t q = 0; q < r->mesh.nsurfaces; q++) { /* owner: first surface of its material */
+        lux_surface *su = &r->mesh.surfaces[q];
+        su->owner = q;
+        for (uint32_t k = 0; k < q && su->owner == q; k++)
+            if (strcmp(r->mesh.surfaces[k].material, su->material) == 0)
+                su->owner = k;
+    }
 
     /* the scene (emitters and emissive candidates pick their open side with it) */
     s = rt_embree_create(r->mesh.verts, r->mesh.nverts, r->mesh.tris, r->mesh.ntris, &rt, d);

@@ -293,9 +293,9 @@ static int covered(const bake_mesh *m, const lux_rt *rt, const float p[3], const
     return 0;
 }
 
-/* 1 when some cache of surface surf in h reaches point x (normal nx) with radius r. */
-static int reached(const cache_hash *h, const lux_cache *c, uint32_t surf, const float x[3],
-                   const float nx[3], double r)
+/* 1 when some cache of surface surf's owner in h reaches point x (normal nx) with radius r. */
+static int reached(const bake_mesh *m, const cache_hash *h, const lux_cache *c, uint32_t surf,
+                   const float x[3], const float nx[3], double r)
 {
     int32_t cc[3];
     cache_hash_cell(h, x, cc);
@@ -305,11 +305,11 @@ static int reached(const cache_hash *h, const lux_cache *c, uint32_t surf, const
             for (int dx = -reach; dx <= reach; dx++) {
                 int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
                 for (int32_t j = cache_hash_first(h, q); j >= 0; j = h->next[j]) {
-                    if (c[j].surface != surf)
+                    if (m->surfaces[c[j].surface].owner != m->surfaces[surf].owner)
                         continue;
                     lux_cache t = c[j];
                     t.r = (float)r;
-                    if (interp_weight_on(&t, surf, x, nx) > 0)
+                    if (interp_weight_on(&t, m->surfaces, surf, x, nx) > 0)
                         return 1;
                 }
             }
@@ -343,7 +343,7 @@ static uint32_t cover_sides(const bake_mesh *m, const lux_rt *rt, const double *
                 nx[k] = (float)(sg * nn[k]);
             }
             int par;
-            if (reached(h, c, surf, x, nx, r) || covered(m, rt, x, nx, eps, cover_h, &par))
+            if (reached(m, h, c, surf, x, nx, r) || covered(m, rt, x, nx, eps, cover_h, &par))
                 continue;
             memset(&c[*n], 0, sizeof c[*n]);
             memcpy(c[*n].p, x, sizeof x);
@@ -515,7 +515,8 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
                 for (int dx = -1; dx <= 1 && ok; dx++) {
                     int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
                     for (int32_t j = cache_hash_first(&h, q); j >= 0; j = h.next[j])
-                        if (c[j].surface == m->tri_surface[cs[i].tri / 2] &&
+                        if (m->surfaces[c[j].surface].owner ==
+                                m->surfaces[m->tri_surface[cs[i].tri / 2]].owner &&
                             cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n) < sp) {
                             ok = 0;
                             break;

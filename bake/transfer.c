@@ -220,7 +220,8 @@ static double around_hit(const tctx *x, const float hx[3], const float hn[3], ui
                     if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
                         continue;
                     const lux_cache *cj = &caches[j];
-                    if (surface != UINT32_MAX && cj->surface != surface)
+                    if (surface != UINT32_MAX && x->m->surfaces[cj->surface].owner !=
+                                                     x->m->surfaces[surface].owner)
                         continue;
                     /* cheap rejections first: dist >= |x - c| and the normal term;
                      * interp_weight is the reference for what passes */
@@ -230,7 +231,7 @@ static double around_hit(const tctx *x, const float hx[3], const float hn[3], ui
                         continue;
                     double w = !(ex * ex + ey * ey + ez * ez < cj->r * cj->r) ? 0.0
                                : surface == UINT32_MAX ? interp_weight(cj, hx, hn)
-                                                       : interp_weight_on(cj, surface, hx, hn);
+                                                       : interp_weight_on(cj, x->m->surfaces, surface, hx, hn);
                     if (w > 0 && nw < 256) {
                         wi[nw] = (uint32_t)j;
                         wv[nw++] = w;

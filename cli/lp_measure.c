@@ -103,6 +103,7 @@ int lp_cmd_measure(int argc, char **argv)
     double out[6] = {0};
     /* the surface under the point, lit from the side the normal names (interp.h's rule) */
     uint32_t surf = interp_surface_at(v, x, n, NULL);
+    interp_grid_owners(&g, v->surfaces);
     double ws = interp_at_on(&g, surf, x, n, vals, (int)(2 * ch), (int)(2 * ch), out);
     if (!(ws > 0)) {
         fprintf(stderr, "luxpaint measure: no cache near %g,%g,%g faces the normal %g,%g,%g\n",

@@ -29,10 +29,12 @@ double interp_weight(const lux_cache *c, const float x[3], const float nx[3])
     return kern * nd * nd;
 }
 
-double interp_weight_on(const lux_cache *c, uint32_t surface, const float x[3],
-                        const float nx[3])
+double interp_weight_on(const lux_cache *c, const lux_surface *surfaces, uint32_t surface,
+                        const float x[3], const float nx[3])
 {
-    return c->surface == surface ? interp_weight(c, x, nx) : 0.0;
+    return interp_owner(surfaces, c->surface) == interp_owner(surfaces, surface)
+               ? interp_weight(c, x, nx)
+               : 0.0;
 }
 
 /* Grid layout shared by interp_grid_bytes and interp_grid_build. */
@@ -146,6 +148,7 @@ lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t n
     g->items = g->start + L.ncells + 1;
     g->caches = caches;
     g->ncaches = ncaches;
+    g->surfaces = NULL;
 
     /* Counting sort by cell: counts, exclusive prefix, scatter (start[k] ends up at the
      * end of cell k), then shift right by one so start[k] is its beginning again. */
@@ -229,7 +232,7 @@ static double at(const interp_grid *g, uint32_t surface, const float x[3], const
                 uint32_t i = g->items[j];
                 double w = surface == UINT32_MAX      ? interp_weight(&g->caches[i], x, nx)
                            : surface == INTERP_ANY_SIDE ? kernel_only(&g->caches[i], x)
-                                                        : interp_weight_on(&g->caches[i], surface, x, nx);
+                                                        : interp_weight_on(&g->caches[i], g->surfaces, surface, x, nx);
                 if (w <= 0.0)
                     continue;
                 wsum += w;
@@ -242,6 +245,12 @@ static double at(const interp_grid *g, uint32_t surface, const float x[3], const
         for (int k = 0; k < nvals; k++)
             out[k] /= wsum;
     return wsum;
+}
+
+lux_status interp_grid_owners(interp_grid *g, const lux_surface *surfaces)
+{
+    g->surfaces = surfaces;
+    return LUX_OK;
 }
 
 double interp_at(const interp_grid *g, const float x[3], const float nx[3],

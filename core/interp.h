@@ -21,11 +21,18 @@ double interp_weight(const lux_cache *c, const float x[3], const float nx[3]);
  * by the bake's gather (bake/transfer.c), the renderer (its GLSL mirrors it: render/rnd.c),
  * painting (core/paint.c) and measure: c belongs to point x of surface `surface` seen from
  * the side of unit normal nx (the side facing the eye, or the side measure names) when it
- * lies on that surface (same index) and on that side (n_c . nx > 0); then its weight is
+ * lies on a surface of the same owner (lux_surface.owner: the same material; with
+ * surfaces NULL, the same index) and on that side (n_c . nx > 0); then its weight is
  * interp_weight, else 0. Caches of a rug never light the floor under it, nor the floor's
  * the rug. The winding of the triangles plays no part. */
-double interp_weight_on(const lux_cache *c, uint32_t surface, const float x[3],
-                        const float nx[3]);
+double interp_weight_on(const lux_cache *c, const lux_surface *surfaces, uint32_t surface,
+                        const float x[3], const float nx[3]);
+
+/* The owner of surface s (s itself when surfaces is NULL). */
+static inline uint32_t interp_owner(const lux_surface *surfaces, uint32_t s)
+{
+    return surfaces != NULL ? surfaces[s].owner : s;
+}
 
 typedef struct interp_grid {
     float lo[3];             /* grid origin, m */
@@ -35,6 +42,8 @@ typedef struct interp_grid {
     uint32_t *items;         /* (size ncaches) cache indices grouped by cell */
     const lux_cache *caches; /* not owned */
     uint32_t ncaches;
+    const lux_surface *surfaces; /* owners for interp_at_on (NULL after build: each surface
+                                    its own; callers set v->surfaces) */
 } interp_grid;
 
 /* Bytes interp_grid_build needs for these caches (0 when a cache has a non-finite
@@ -46,6 +55,10 @@ size_t interp_grid_bytes(const lux_cache *caches, uint32_t ncaches);
  * Errors: LUX_ENOMEM (bytes too small), LUX_EINVAL (bad cache, NULL or misaligned mem). */
 lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t ncaches,
                              void *mem, size_t bytes);
+
+/* Give g the venue's surfaces, whose owners interp_at_on compares (LUX_OK; chains in
+ * start-up expressions). */
+lux_status interp_grid_owners(interp_grid *g, const lux_surface *surfaces);
 
 /* Interpolate values (value of cache i, channel k at values[i*stride + k], k < nvals) at
  * x with normal nx into out[0..nvals). Returns the weight sum (0: no cache reaches x,

@@ -137,6 +137,7 @@ static void io_surface(lpv_io *c, lux_surface *s)
     io_f32v(c, s->rho, 3);
     io_f32(c, &s->area);
     io_f32(c, &s->emit);
+    io_u32(c, &s->owner); /* version 2 */
 }
 
 static void io_cache(lpv_io *c, lux_cache *k)

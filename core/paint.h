@@ -44,7 +44,7 @@ typedef struct paint_gbuf {     /* rows [y0, y0 + rows) of a view's G-buffer, ro
     const float *pos;           /* (size 4*w*rows) world xyz; .w = 1 where a surface is;
                                    pixel (x, y) at 4*((y - y0)*w + x) */
     const float *nrm;           /* (size 4*w*rows) unit normal of the side facing the eye,
-                                   w: the surface index (float) */
+                                   w: the surface's owner (lux_surface.owner, float) */
     const float *rho;           /* (size 4*w*rows) reflectance rgb */
     uint32_t y0, rows;          /* rows held (rows 0: all h rows, y0 0); pixels outside them
                                    count as not painted */

@@ -36,6 +36,10 @@ typedef struct lux_surface {   /* one named material (targets select by these na
     float rho[3];              /* diffuse reflectance, linear RGB, each in [0, 0.99] */
     float area;                /* total area, m^2 */
     float emit;                /* emitted luminance, cd/m^2 (0: not emissive) */
+    uint32_t owner;            /* appended (.lpv 2): the first surface of the same material;
+                                  caches blend only within one owner (core/interp.h), so
+                                  a rug never takes the floor's light, while the groups of
+                                  one stage floor blend without seams */
 } lux_surface;
 
 typedef struct lux_cache {

@@ -1,7 +1,7 @@
 /* The preview renderer: deferred shading of the venue's caches through OSMesa (GL 3.3
  * core, float render targets), as in the thesis' section 4.2.
  *   pass 1  G-buffer: world position (w = 1 where a surface is hit), normal (the side of
- *           the triangle that faces the eye, whatever its winding; w the surface index),
+ *           the triangle that faces the eye, whatever its winding; w the surface's owner),
  *           reflectance, from the preview triangles (flat);
  *   pass 2  every cache as a screen-space quad covering its radius; a fragment's weight is
  *           interp_weight_on (core/interp.h: only caches of the pixel's surface and side;
