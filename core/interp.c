@@ -206,16 +206,8 @@ static double dist2(const float a[3], const float b[3])
 
 /* Cells along x are consecutive in the index, so one row of the neighbourhood is one run
  * of items: items[start[row + lo[0]] .. start[row + hi[0] + 1]). */
-/* The kernel alone (any orientation): the last resort of interp_at_on. */
-static double kernel_only(const lux_cache *c, const float x[3])
-{
-    float up[3] = {c->n[0], c->n[1], c->n[2]};
-    return interp_weight(c, x, up);
-}
-
 /* interp_at and interp_at_on in one walk: surface UINT32_MAX takes every cache of the side
- * nx names, INTERP_ANY_SIDE every cache whose kernel reaches x. */
-#define INTERP_ANY_SIDE (UINT32_MAX - 1)
+ * nx names. */
 static double at(const interp_grid *g, uint32_t surface, const float x[3], const float nx[3],
                  const float *values, int stride, int nvals, double *out)
 {
@@ -230,9 +222,9 @@ static double at(const interp_grid *g, uint32_t surface, const float x[3], const
             uint32_t row = (iz * g->dim[1] + iy) * g->dim[0];
             for (uint32_t j = g->start[row + lo[0]]; j < g->start[row + hi[0] + 1]; j++) {
                 uint32_t i = g->items[j];
-                double w = surface == UINT32_MAX      ? interp_weight(&g->caches[i], x, nx)
-                           : surface == INTERP_ANY_SIDE ? kernel_only(&g->caches[i], x)
-                                                        : interp_weight_on(&g->caches[i], g->surfaces, surface, x, nx);
+                double w = surface == UINT32_MAX
+                               ? interp_weight(&g->caches[i], x, nx)
+                               : interp_weight_on(&g->caches[i], g->surfaces, surface, x, nx);
                 if (w <= 0.0)
                     continue;
                 wsum += w;
@@ -264,9 +256,7 @@ double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
                     double *out)
 {
     double w = at(g, surface, x, nx, values, stride, nvals, out);
-    if (!(w > 0.0))
-        w = at(g, UINT32_MAX, x, nx, values, stride, nvals, out);
-    return w > 0.0 ? w : at(g, INTERP_ANY_SIDE, x, nx, values, stride, nvals, out);
+    return w > 0.0 ? w : at(g, UINT32_MAX, x, nx, values, stride, nvals, out);
 }
 
 /* Squared distance from p to triangle a, b, c (Ericson, Real-Time Collision Detection

@@ -66,11 +66,11 @@ lux_status interp_grid_owners(interp_grid *g, const lux_surface *surfaces);
 double interp_at(const interp_grid *g, const float x[3], const float nx[3],
                  const float *values, int stride, int nvals, double *out);
 
-/* interp_at with interp_weight_on: only the caches of `surface` count; where none of them
- * reaches x (a sliver thinner than the cache spacing), the caches of any surface on that
- * side do; where none of those does either (a crevice), every cache whose kernel reaches
- * x, by the kernel alone -- so no visible point goes without light. The renderer's GLSL
- * applies the same three steps. Returns the weight sum used. */
+/* interp_at with interp_weight_on: only the caches of `surface`'s owner count; where none
+ * of them reaches x (a sliver thinner than the cache spacing), the caches of any surface
+ * on that side do. A side with no cache near at all (the back of a closed slab) stays
+ * dark: light is never borrowed from the other side. The renderer's GLSL applies the
+ * same two steps. Returns the weight sum used (0: none reaches). */
 double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
                     const float nx[3], const float *values, int stride, int nvals,
                     double *out);

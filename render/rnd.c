@@ -17,10 +17,9 @@
 
 #define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
 #define RND_TRI_FLOATS 30u   /* 3 vertices x (position, normal, reflectance, surface) */
-#define RND_STRANGER 1e-12   /* splatting: weight factor of another surface's cache, and
-                                its square for a cache facing away (the tiled path sums
-                                those apart, interp_at_on's fallbacks; the factors make
-                                splatting agree with it to ~1e-6) */
+#define RND_STRANGER 1e-12   /* splatting: weight factor of another owner's cache (the
+                                tiled path sums those apart: interp_at_on's fallback; the
+                                factor makes splatting agree with it to ~1e-6) */
 #define RND_PI 3.14159265358979323846
 
 enum { RESOLVE_LIT = 0, RESOLVE_RAW = 1, RESOLVE_ALBEDO = 2, RESOLVE_NORMALS = 3 };
@@ -78,9 +77,9 @@ static const char *fs_splat =
     "  float t = length(q) / v_pr.w;\n"
     "  if (t >= 1.0) discard;\n"
     "  vec4 nx = texelFetch(u_nrm, ij, 0);\n"
-    "  float c = dot(v_n.xyz, nx.xyz), k = 2.0 * t * t * t - 3.0 * t * t + 1.0;\n"
-    "  float w = c > 0.0 ? k * c * c : k * u_stranger * u_stranger;\n"
-    "  if (c > 0.0 && v_n.w != nx.w) w *= u_stranger;\n"
+    "  float c = max(0.0, dot(v_n.xyz, nx.xyz));\n"
+    "  float w = (2.0 * t * t * t - 3.0 * t * t + 1.0) * c * c;\n"
+    "  if (v_n.w != nx.w) w *= u_stranger;\n"
     "  if (w <= 0.0) discard;\n"
     "  o = vec4(w * v_val, w);\n"
     "}\n";
@@ -88,9 +87,8 @@ static const char *fs_splat =
  * the resolve of fs_resolve. Each list entry is 3 texels: centre and radius; normal and
  * value 0; values 1 and 2 (u_stride 3), (u_err) the cache's miss, interpolated with the
  * same weights into the second output, so error mode shades once, and the cache's
- * surface. interp_at_on's rule: the caches of the pixel's surface (G-buffer normal w)
- * and side (the normal faces the eye); else those of any surface on that side; else, in a
- * crevice no facing cache reaches, any cache whose kernel reaches (weight K alone). */
+ * surface's owner. interp_at_on's rule: the caches of the pixel's owner (G-buffer normal
+ * w) and side (the normal faces the eye); else those of any surface on that side. */
 static const char *fs_tiled =
     "#version 330 core\n"
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
@@ -104,26 +102,24 @@ static const char *fs_tiled =
     "  if (x.w == 0.0) { o = vec4(0.0); o_err = vec4(0.0); return; }\n"
     "  vec4 nw = texelFetch(u_nrm, ij, 0); vec3 nx = nw.xyz;\n"
     "  uvec2 oc = texelFetch(u_tiles, (ij.y / u_tile) * u_tiles_x + ij.x / u_tile).xy;\n"
-    "  vec4 acc = vec4(0.0), acc2 = vec4(0.0), acc3 = vec4(0.0);\n"
-    "  float eacc = 0.0, eacc2 = 0.0, eacc3 = 0.0;\n"
+    "  vec4 acc = vec4(0.0), acc2 = vec4(0.0); float eacc = 0.0, eacc2 = 0.0;\n"
     "  int base = 3 * int(oc.x), end = base + 3 * int(oc.y);\n"
     "  for (; base < end; base += 3) {\n"
     "    vec4 b = texelFetch(u_list, base + 1);\n"
     "    float cs = dot(b.xyz, nx);\n"
+    "    if (cs <= 0.0) continue;\n"
     "    vec4 a = texelFetch(u_list, base);\n"
     "    vec3 dd = x.xyz - a.xyz;\n"
     "    vec3 q = dd + u_sigma * dot(dd, b.xyz) * b.xyz;\n"
     "    float tt = length(q) / a.w;\n"
     "    if (tt >= 1.0) continue;\n"
-    "    float k = 2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0, w = k * cs * cs;\n"
+    "    float w = (2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0) * cs * cs;\n"
     "    vec4 c = texelFetch(u_list, base + 2);\n"
     "    vec3 v = u_stride == 3 ? vec3(b.w, c.xy) : vec3(b.w);\n"
-    "    if (cs <= 0.0) { acc3 += vec4(k * v, k); eacc3 += k * c.z; }\n"
-    "    else if (c.w == nw.w) { acc += vec4(w * v, w); eacc += w * c.z; }\n"
+    "    if (c.w == nw.w) { acc += vec4(w * v, w); eacc += w * c.z; }\n"
     "    else { acc2 += vec4(w * v, w); eacc2 += w * c.z; }\n"
     "  }\n"
     "  if (acc.w <= 0.0) { acc = acc2; eacc = eacc2; }\n"
-    "  if (acc.w <= 0.0) { acc = acc3; eacc = eacc3; }\n"
     "  vec3 e = acc.w > 0.0 ? acc.rgb / acc.w : vec3(0.0);\n"
     "  float ee = u_err == 1 && acc.w > 0.0 ? eacc / acc.w : 0.0;\n"
     "  o_err = vec4(vec3(ee), 1.0);\n"
