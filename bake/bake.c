@@ -9,6 +9,8 @@
 
 #include "../core/ies.h"
 #include "candidates.h"
+#include "emit.h"
+#include "hygiene.h"
 #include "rt.h"
 
 enum { MAX_MATS = 1024, MAX_LUMS = 4096, MAX_VIEWS = 256, MAX_SETS = 256, MAX_GRIDS = 256 };
@@ -30,6 +32,17 @@ static void join_path(char *out, size_t cap, const char *base, const char *rel)
         snprintf(out, cap, "%.*s/%s", (int)(slash - base), base, rel);
 }
 
+/* The name of a unit = value, for messages. */
+static const char *unit_name(double unit_m)
+{
+    static const struct { double m; const char *name; } u[] = {
+        {1.0, "m"}, {0.01, "cm"}, {0.001, "mm"}, {0.0254, "in"}, {0.3048, "ft"}};
+    for (size_t i = 0; i < sizeof u / sizeof u[0]; i++)
+        if (fabs(unit_m - u[i].m) < 1e-9)
+            return u[i].name;
+    return "?";
+}
+
 void bake_result_free(bake_result *r)
 {
     if (r->ies)
@@ -48,6 +61,62 @@ void bake_result_free(bake_result *r)
     memset(r, 0, sizeof *r);
 }
 
+/* Emitter patches (the last luminaires, contiguous per fixture) become one luminaire per
+ * fixture: their columns of S summed (emit_merge), one record with the total flux at the
+ * area-weighted centre, aimed along the mean open normal, patched to the fixture's
+ * register. */
+static lux_status merge_fixtures(bake_result *r, const cand_gen *gen, uint32_t nhung,
+                                 uint32_t up, lux_diag *d)
+{
+    lux_venue *v = &r->v;
+    uint32_t first = UINT32_MAX;
+    for (uint32_t j = 0; j < gen->n && first == UINT32_MAX; j++)
+        if (gen->fix[j] != UINT32_MAX)
+            first = j;
+    if (first == UINT32_MAX)
+        return LUX_OK;
+    const uint32_t npatch = gen->n - first, nf = gen->emit.n, base = nhung + first;
+    emit_merge(v->S, (size_t)v->nchannels * r->cs.n, base, gen->fix + first, npatch);
+    if (v->G_direct != NULL) { /* grid rows have the same columns */
+        const size_t gr = (size_t)v->nchannels * r->gp.n;
+        emit_merge(v->G_direct, gr, base, gen->fix + first, npatch);
+        emit_merge(v->G_bounced, gr, base, gen->fix + first, npatch);
+    }
+    for (uint32_t f = 0; f < nf; f++) {
+        const emit_fixture *fx = &gen->emit.fx[f];
+        lux_luminaire l;
+        memset(&l, 0, sizeof l);
+        double flux = 0, rgb[3] = {0, 0, 0};
+        for (uint32_t p = 0; p < npatch; p++) {
+            const lux_luminaire *pl = &v->lum[base + p];
+            if (gen->fix[first + p] != f)
+                continue;
+            flux += pl->flux_lm;
+            for (int k = 0; k < 3; k++)
+                rgb[k] += pl->flux_lm * pl->color[k];
+            l.reg = pl->reg;
+        }
+        memcpy(l.name, fx->name, sizeof l.name);
+        l.type = LUX_LUM_LAMBERTIAN;
+        for (int k = 0; k < 3; k++) {
+            l.pos[k] = (float)fx->centre[k];
+            l.aim[k] = (float)fx->normal[k];
+            l.color[k] = (float)(flux > 0 ? rgb[k] / flux : 1.0);
+        }
+        l.flux_lm = (float)flux;
+        l.peak_cd = 0; /* from the flux: a Lambertian of the fixture's total flux */
+        l.unit_id = 1;
+        l.scale = 10000;
+        l.candidate_set = -1;
+        v->lum[base + f] = l;
+        lux_status s = lum_model_init_up(&r->lm[base + f], &v->lum[base + f], NULL, up);
+        if (s != LUX_OK)
+            return lux_diag_set(d, s, 0, NULL, "fixture %s: photometry refused", l.name);
+    }
+    v->nlum = base + nf;
+    return LUX_OK;
+}
+
 lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r, lux_diag *d)
 {
     memset(r, 0, sizeof *r);
@@ -59,7 +128,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     lux_view *views = calloc(MAX_VIEWS, sizeof *views);
     vcfg_candidates *sets = calloc(MAX_SETS, sizeof *sets);
     vcfg_grid *grids = calloc(MAX_GRIDS, sizeof *grids);
-    cand_gen gen = {0, NULL, NULL};
+    cand_gen gen;
+    memset(&gen, 0, sizeof gen);
+    lux_rt rt;
+    memset(&rt, 0, sizeof rt);
     if (mats == NULL || lums == NULL || views == NULL || sets == NULL || grids == NULL) {
         free(mats); free(lums); free(views); free(sets); free(grids);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
@@ -94,10 +166,23 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         s = grids_layout(&r->mesh, &cfg, &r->gp, d);
     if (s != LUX_OK)
         goto out;
+    r->extent_warned = hyg_check_extent(&r->mesh, unit_name(cfg.unit_m), p->log);
+    for (uint32_t q = 0; q < r->mesh.nsurfaces; q++) { /* owner: first surface of its material */
+        lux_surface *su = &r->mesh.surfaces[q];
+        su->owner = q;
+        for (uint32_t k = 0; k < q && su->owner == q; k++)
+            if (strcmp(r->mesh.surfaces[k].material, su->material) == 0)
+                su->owner = k;
+    }
 
-    /* candidate sets and emitters, and the memory they will take, before any ray */
+    /* the scene (emitters and emissive candidates pick their open side with it) */
+    s = rt_embree_create(r->mesh.verts, r->mesh.nverts, r->mesh.tris, r->mesh.ntris, &rt, d);
+    if (s != LUX_OK)
+        goto out;
+
+    /* candidate sets and emitters, and the memory they will take, before the bake's rays */
     const double spacing = p->spacing > 0 ? p->spacing : cfg.spacing;
-    s = cand_generate(&r->mesh, &cfg, spacing, p->seed, (uint32_t)cfg.nlums, &gen, d);
+    s = cand_generate(&r->mesh, &rt, &cfg, spacing, p->seed, (uint32_t)cfg.nlums, &gen, d);
     if (s == LUX_OK && (uint32_t)cfg.nlums + gen.n == 0)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no luminaires, candidates or emitters: "
                                                  "nothing to bake");
@@ -185,19 +270,24 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
                                 ((q & 2) ? 0.5 : -0.5) * m->height * m->c90[k]);
     }
 
-    /* geometry, caches, light transport */
-    lux_rt rt;
-    s = rt_embree_create(r->mesh.verts, r->mesh.nverts, r->mesh.tris, r->mesh.ntris, &rt, d);
-    if (s != LUX_OK) {
+    /* caches, light transport */
+    uint8_t *sides = calloc(r->mesh.nsurfaces ? r->mesh.nsurfaces : 1, 1);
+    if (sides == NULL) {
         free(lights);
+        s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
         goto out;
     }
-    cache_opts co = {spacing, 0, 0, p->seed, lights, nlights};
+    for (int i = 0; i < cfg.nmats; i++)
+        for (uint32_t q = 0; q < r->mesh.nsurfaces; q++)
+            if (strcmp(r->mesh.surfaces[q].material, cfg.mats[i].name) == 0)
+                sides[q] = (uint8_t)cfg.mats[i].sides;
+    cache_opts co = {spacing, 0, 0, p->seed, lights, nlights, sides};
     double tp = now_s();
     r->import_s = tp - t0;
     s = caches_place(&r->mesh, &rt, &co, &r->cs, d);
     r->place_s = now_s() - tp;
     free(lights);
+    free(sides);
     if (s == LUX_OK && gen.n > 0) /* the same check with the caches placed, before S0 */
         s = cand_check_budget(cand_channels(&r->mesh, r->v.lum, nl), r->cs.n, nl, gen.n,
                               cfg.memory, 0, d);
@@ -224,6 +314,8 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         }
     }
     rt_destroy(&rt);
+    if (s == LUX_OK && gen.emit.n > 0)
+        s = merge_fixtures(r, &gen, (uint32_t)cfg.nlums, cfg.up, d);
     if (s != LUX_OK)
         goto out;
 
@@ -254,9 +346,16 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     v->gp_pos = r->gp.pos;
     v->gp_nrm = r->gp.nrm;
     v->bake.spacing = (float)spacing;
+    v->bake.degenerate = r->mesh.n_degenerate;
+    v->bake.duplicates = r->mesh.n_duplicate;
+    v->bake.coplanar = r->cs.coplanar_tris;
+    v->bake.flipped = r->cs.faces_flipped;
+    v->bake.two_sided = r->cs.faces_two_sided;
+    v->bake.covered = r->cs.covered;
     r->seconds = now_s() - t0;
     v->bake.bake_seconds = (float)r->seconds;
 out:
+    rt_destroy(&rt);
     free(mats);
     free(lums);
     free(sets);

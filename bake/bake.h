@@ -40,6 +40,7 @@ typedef struct bake_result {
        v.G_bounced are heap-owned by the result */
     grid_points gp;
     grid_stats gst;
+    int extent_warned;     /* 1: the model's extent is implausible for a venue (unit =?) */
 } bake_result;
 
 /* Bake the venue file at ini_path. r is filled (and must be freed) even on error. */

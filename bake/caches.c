@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "../core/interp.h"
 #include "geom.h"
@@ -15,6 +16,19 @@
 
 #define MAX_CANDIDATES 20000000u
 #define SIDE_PROBES 8
+
+/* How close a covering surface must lie: a quarter of the spacing, at most 10 cm. */
+static double cover_height(double sp)
+{
+    return fmin(0.1, CACHE_COVER_FRAC * sp);
+}
+
+static double wall_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
 
 lux_status cache_hash_init(cache_hash *h, float cell, uint32_t cap)
 {
@@ -97,13 +111,48 @@ typedef struct cand {
     uint32_t tri;
 } cand;
 
+/* 1 when corner a sorts after corner b (x, then y, then z). */
+static int corner_after(const float *a, const float *b)
+{
+    for (int k = 0; k < 3; k++)
+        if (a[k] != b[k])
+            return a[k] > b[k];
+    return 0;
+}
+
+/* Triangle t with its corners in a fixed order (by position), and the normal and area of
+ * that order. Side 0 of a triangle (s = 2 t) is the side this normal points to: it names
+ * a side of the geometry, never the model's winding or vertex numbering, so a face and its
+ * flipped twin get the same sides, probes and points. */
 static void tri_geom(const bake_mesh *m, uint32_t t, const float **v0, const float **v1,
                      const float **v2, double n[3], double *area)
 {
-    *v0 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
-    *v1 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
-    *v2 = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
+    const float *q[3];
+    for (int k = 0; k < 3; k++)
+        q[k] = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + (size_t)k]];
+    for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2 - a; b++)
+            if (corner_after(q[b], q[b + 1])) {
+                const float *tmp = q[b];
+                q[b] = q[b + 1];
+                q[b + 1] = tmp;
+            }
+    *v0 = q[0];
+    *v1 = q[1];
+    *v2 = q[2];
     *area = geom_tri_normal(*v0, *v1, *v2, n);
+}
+
+/* 1 when the model's winding of t agrees with tri_geom's side 0. */
+static int winding_is_side0(const bake_mesh *m, uint32_t t)
+{
+    const float *v0, *v1, *v2;
+    double n[3], w[3], area;
+    tri_geom(m, t, &v0, &v1, &v2, n, &area);
+    geom_tri_normal(&m->verts[3 * (size_t)m->tris[3 * (size_t)t]],
+                    &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]],
+                    &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]], w);
+    return dot3(n, w) >= 0;
 }
 
 static void tri_point(const float *v0, const float *v1, const float *v2, double u, double v,
@@ -119,7 +168,7 @@ static void tri_point(const float *v0, const float *v1, const float *v2, double 
  * from every reached side mark the side they hit (the one facing the ray). Sides never
  * reached (outer faces of a closed room, the inside of a closed slab) get no caches. */
 static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
-                              double eps, bake_rng *rng, uint8_t *kept)
+                              double eps, double cover_h, bake_rng *rng, uint8_t *kept)
 {
     const uint32_t nside = 2 * m->ntris;
     uint32_t *queue = malloc((size_t)nside * sizeof *queue);
@@ -150,7 +199,7 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
             }
         }
         if (lit) {
-            kept[s] = 1;
+            kept[s] = 2; /* 2: a luminaire sees it; 1: reached by the flood */
             queue[qn++] = s;
         }
     }
@@ -172,8 +221,11 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
             geom_cosine_dir(n, tx, bx, u1, u2, dir);
             for (int k = 0; k < 3; k++)
                 p[k] = (float)(p[k] + eps * n[k]);
-            float th;
+            float th, nf[3] = {(float)n[0], (float)n[1], (float)n[2]};
             uint32_t hit;
+            /* a point right under something (a wall behind a painting) opens no side */
+            if (rt_intersect(rt, p, nf, (float)cover_h, &th, &hit))
+                continue;
             if (!rt_intersect(rt, p, dir, INFINITY, &th, &hit))
                 continue;
             const float *w0, *w1, *w2;
@@ -188,6 +240,146 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
         }
     }
     free(queue);
+    return LUX_OK;
+}
+
+/* [material] sides = overrides on the flood's decision (see cache_opts). */
+static void apply_sides(const bake_mesh *m, const uint8_t *sides, uint8_t *kept)
+{
+    if (sides == NULL)
+        return;
+    for (uint32_t t = 0; t < m->ntris; t++) {
+        const uint32_t front = winding_is_side0(m, t) ? 0u : 1u; /* the winding's side */
+        uint8_t want = sides[m->tri_surface[t]], *f = &kept[2 * t + front],
+                *b = &kept[2 * t + 1 - front];
+        if (want == 2) {
+            *f = *f ? *f : 1;
+            *b = *b ? *b : 1;
+        } else if (want == 1) {
+            int back = *b > *f; /* the side a luminaire sees, else the one reached */
+            *f = back ? 0 : (*f ? *f : 1);
+            *b = back ? *b : 0;
+        }
+    }
+}
+
+/* Is candidate point p (normal n) covered: does the ray along n hit geometry within h (a
+ * rug on it, a poster or a painting against it), or does that ray from a point h/2 beside
+ * it hit a parallel surface that close (the point lies at the edge of a layer, where the
+ * layer's rim would shadow it and smear a dark cache over the floor beside)? A point
+ * beside a wall or under a table is not: its normal ray runs free. *parallel: the layer
+ * found is parallel to this surface (a coplanar overlap, not a corner or a leg). */
+static int covered(const bake_mesh *m, const lux_rt *rt, const float p[3], const float n[3],
+                   double eps, double h, int *parallel)
+{
+    double nd[3] = {n[0], n[1], n[2]}, tx[3], bx[3];
+    geom_basis(nd, tx, bx);
+    *parallel = 0;
+    for (int q = 0; q < 5; q++) {
+        static const double off[5][2] = {{0, 0}, {1, 0}, {-1, 0}, {0, 1}, {0, -1}};
+        float org[3], th;
+        uint32_t hit;
+        for (int k = 0; k < 3; k++)
+            org[k] = (float)(p[k] + eps * n[k] + 0.5 * h * (off[q][0] * tx[k] + off[q][1] * bx[k]));
+        if (!rt_intersect(rt, org, n, (float)h, &th, &hit))
+            continue;
+        const float *w0, *w1, *w2;
+        double hn[3], ha;
+        tri_geom(m, hit, &w0, &w1, &w2, hn, &ha);
+        *parallel = fabs(dot3(hn, nd)) > 0.985;
+        if (q == 0 || *parallel)
+            return 1;
+    }
+    return 0;
+}
+
+/* 1 when some cache of surface surf's owner in h reaches point x (normal nx) with radius r. */
+static int reached(const bake_mesh *m, const cache_hash *h, const lux_cache *c, uint32_t surf,
+                   const float x[3], const float nx[3], double r)
+{
+    int32_t cc[3];
+    cache_hash_cell(h, x, cc);
+    const int reach = (int)ceil(r / h->cell);
+    for (int dz = -reach; dz <= reach; dz++)
+        for (int dy = -reach; dy <= reach; dy++)
+            for (int dx = -reach; dx <= reach; dx++) {
+                int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
+                for (int32_t j = cache_hash_first(h, q); j >= 0; j = h->next[j]) {
+                    if (m->surfaces[c[j].surface].owner != m->surfaces[surf].owner)
+                        continue;
+                    lux_cache t = c[j];
+                    t.r = (float)r;
+                    if (interp_weight_on(&t, m->surfaces, surf, x, nx) > 0)
+                        return 1;
+                }
+            }
+    return 0;
+}
+
+/* Every kept side must be lit where it shows: at its centroid and near its three corners
+ * some cache of its surface on that side must reach (the faces of a thin table leg, a
+ * sliver longer than the spacing). A point no cache reaches, and that nothing covers, gets
+ * a cache. Returns how many were added (c has room for 4 per side). */
+static uint32_t cover_sides(const bake_mesh *m, const lux_rt *rt, const double *cdf,
+                            lux_cache *c, uint32_t *n, cache_hash *h, double sp, double r,
+                            double eps)
+{
+    uint32_t added = 0;
+    const double cover_h = cover_height(sp);
+    for (uint32_t side = 0; side < 2 * m->ntris; side++) {
+        if (!(cdf[side] - (side ? cdf[side - 1] : 0) > 0))
+            continue; /* not kept */
+        const float *v0, *v1, *v2;
+        double nn[3], ar;
+        tri_geom(m, side / 2, &v0, &v1, &v2, nn, &ar);
+        const double sg = (side & 1) ? -1.0 : 1.0;
+        const uint32_t surf = m->tri_surface[side / 2];
+        for (int q = 0; q < 4; q++) {
+            float x[3], nx[3];
+            for (int k = 0; k < 3; k++) {
+                double cen = (v0[k] + v1[k] + v2[k]) / 3.0;
+                double corner = q == 1 ? v0[k] : q == 2 ? v1[k] : v2[k];
+                x[k] = (float)(q == 0 ? cen : 0.8 * corner + 0.2 * cen);
+                nx[k] = (float)(sg * nn[k]);
+            }
+            int par;
+            if (reached(m, h, c, surf, x, nx, r) || covered(m, rt, x, nx, eps, cover_h, &par))
+                continue;
+            memset(&c[*n], 0, sizeof c[*n]);
+            memcpy(c[*n].p, x, sizeof x);
+            memcpy(c[*n].n, nx, sizeof nx);
+            c[*n].surface = surf;
+            cache_hash_insert(h, *n, x);
+            (*n)++;
+            added++;
+        }
+    }
+    return added;
+}
+
+/* Keep the candidates of cs[0..*nc) that nothing covers (covered()), in order; count the
+ * dropped ones and the triangles where a parallel layer covers them into out. */
+static lux_status drop_covered(const bake_mesh *m, const lux_rt *rt, cand *cs, uint32_t *nc,
+                               double eps, double h, cache_set *out)
+{
+    uint8_t *copl = calloc(m->ntris ? m->ntris : 1, 1);
+    if (copl == NULL)
+        return LUX_ENOMEM;
+    uint32_t nkeep = 0;
+    for (uint32_t i = 0; i < *nc; i++) {
+        int par;
+        if (covered(m, rt, cs[i].p, cs[i].n, eps, h, &par)) {
+            out->covered++;
+            if (par && !copl[cs[i].tri / 2]) {
+                copl[cs[i].tri / 2] = 1;
+                out->coplanar_tris++;
+            }
+            continue;
+        }
+        cs[nkeep++] = cs[i];
+    }
+    free(copl);
+    *nc = nkeep;
     return LUX_OK;
 }
 
@@ -217,12 +409,21 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     double *cdf = malloc((size_t)nside * sizeof *cdf);
     if (cdf == NULL)
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-    bake_rng rng = rng_stream(o->seed, 0x5151);
+    bake_rng rng = rng_stream(o->seed, 0x5151), rng_reach = rng_stream(o->seed, 0x5152);
+    double t0 = wall_s();
     uint8_t *kept = calloc(nside, 1);
-    if (kept == NULL || reach_sides(m, rt, o, eps, &rng, kept) != LUX_OK) {
+    if (kept == NULL ||
+        reach_sides(m, rt, o, eps, cover_height(sp), &rng_reach, kept) != LUX_OK) {
         free(kept);
         free(cdf);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    apply_sides(m, o->sides, kept);
+    out->decide_s += wall_s() - t0;
+    for (uint32_t t = 0; t < m->ntris; t++) {
+        const int front = winding_is_side0(m, t) ? 0 : 1; /* the winding's side */
+        out->faces_flipped += !kept[2 * t + (uint32_t)front] && kept[2 * t + 1 - (uint32_t)front];
+        out->faces_two_sided += kept[2 * t] && kept[2 * t + 1];
     }
     double total = 0;
     for (uint32_t s = 0; s < nside; s++) {
@@ -282,8 +483,19 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         cs[j] = t;
     }
 
-    /* 3. dart throwing under D; at most nc caches plus one per surface */
-    uint32_t cap = nc + m->nsurfaces;
+    /* 2b. drop covered candidates (under a rug, behind a poster) */
+    const uint32_t nc_all = nc; /* each candidate stands for total / nc_all of the area */
+    t0 = wall_s();
+    if (drop_covered(m, rt, cs, &nc, eps, cover_height(sp), out) != LUX_OK) {
+        free(cdf);
+        free(cs);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    out->decide_s += wall_s() - t0;
+
+    /* 3. dart throwing under D among the caches of one surface; at most nc caches plus
+     * one per surface */
+    uint32_t cap = nc + m->nsurfaces + 4 * nside;
     lux_cache *c = calloc(cap, sizeof *c);
     float *area = calloc(cap, sizeof *area);
     cache_hash h;
@@ -303,7 +515,9 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
                 for (int dx = -1; dx <= 1 && ok; dx++) {
                     int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
                     for (int32_t j = cache_hash_first(&h, q); j >= 0; j = h.next[j])
-                        if (cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n) < sp) {
+                        if (m->surfaces[c[j].surface].owner ==
+                                m->surfaces[m->tri_surface[cs[i].tri / 2]].owner &&
+                            cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n) < sp) {
                             ok = 0;
                             break;
                         }
@@ -350,6 +564,9 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         n++;
         out->forced++;
     }
+    t0 = wall_s();
+    out->forced += cover_sides(m, rt, cdf, c, &n, &h, sp, rf * sp, eps);
+    out->decide_s += wall_s() - t0;
     free(cdf);
     free(has);
     for (uint32_t i = 0; i < n; i++) {
@@ -367,7 +584,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     }
     for (uint32_t i = 0; i < n; i++)
         cache_hash_insert(&h, i, c[i].p);
-    const double per = total / nc;
+    const double per = total / nc_all;
     for (uint32_t i = 0; i < nc; i++) {
         int32_t cc[3];
         cache_hash_cell(&h, cs[i].p, cc);

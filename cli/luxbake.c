@@ -6,6 +6,7 @@
 #include <time.h>
 
 #include "../bake/bake.h"
+#include "../core/hygiene.h"
 #include "../config/parse.h"
 #include "../core/lpv.h"
 #include "../core/status.h"
@@ -184,6 +185,8 @@ int main(int argc, char **argv)
     printf("time_direct_ms %.0f\n", 1000.0 * st->direct_s);
     printf("time_gather_ms %.0f\n", 1000.0 * st->gather_s);
     printf("time_bounces_ms %.0f\n", 1000.0 * st->bounce_s);
+    /* issue 15's decisions: sides from the geometry, covered points, coverage, duplicates */
+    printf("time_venue_ms %.0f\n", 1000.0 * (r.cs.decide_s + r.mesh.hygiene_s));
     printf("reasons %s\n", r.v.bake.reasons);
     if (r.v.ngrids > 0) { /* calculation grids (bake/grids.h) */
         printf("grids %u\ngrid_points %u\n", r.v.ngrids, r.v.ngpoints);
@@ -192,6 +195,10 @@ int main(int argc, char **argv)
                (unsigned long long)r.gst.lost_hits);
         printf("time_grids_ms %.0f\n", 1000.0 * r.gst.seconds);
     }
+    /* import hygiene: what the model carried and what the geometry decided */
+    static char hy[16384];
+    lux_hygiene_text(&r.v, 0, hy, sizeof hy);
+    fputs(hy, stdout);
     bake_result_free(&r);
     return LUX_EXIT_OK;
 }

@@ -17,6 +17,23 @@
 /* The weight of cache c at point x with unit normal nx (0 when out of reach). */
 double interp_weight(const lux_cache *c, const float x[3], const float nx[3]);
 
+/* The one rule for "does cache c belong to this surface point seen from this side", shared
+ * by the bake's gather (bake/transfer.c), the renderer (its GLSL mirrors it: render/rnd.c),
+ * painting (core/paint.c) and measure: c belongs to point x of surface `surface` seen from
+ * the side of unit normal nx (the side facing the eye, or the side measure names) when it
+ * lies on a surface of the same owner (lux_surface.owner: the same material; with
+ * surfaces NULL, the same index) and on that side (n_c . nx > 0); then its weight is
+ * interp_weight, else 0. Caches of a rug never light the floor under it, nor the floor's
+ * the rug. The winding of the triangles plays no part. */
+double interp_weight_on(const lux_cache *c, const lux_surface *surfaces, uint32_t surface,
+                        const float x[3], const float nx[3]);
+
+/* The owner of surface s (s itself when surfaces is NULL). */
+static inline uint32_t interp_owner(const lux_surface *surfaces, uint32_t s)
+{
+    return surfaces != NULL ? surfaces[s].owner : s;
+}
+
 typedef struct interp_grid {
     float lo[3];             /* grid origin, m */
     float cell;              /* cell edge, m (>= the largest cache radius) */
@@ -25,6 +42,8 @@ typedef struct interp_grid {
     uint32_t *items;         /* (size ncaches) cache indices grouped by cell */
     const lux_cache *caches; /* not owned */
     uint32_t ncaches;
+    const lux_surface *surfaces; /* owners for interp_at_on (NULL after build: each surface
+                                    its own; callers set v->surfaces) */
 } interp_grid;
 
 /* Bytes interp_grid_build needs for these caches (0 when a cache has a non-finite
@@ -36,6 +55,10 @@ size_t interp_grid_bytes(const lux_cache *caches, uint32_t ncaches);
  * Errors: LUX_ENOMEM (bytes too small), LUX_EINVAL (bad cache, NULL or misaligned mem). */
 lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t ncaches,
                              void *mem, size_t bytes);
+
+/* Give g the venue's surfaces, whose owners interp_at_on compares (LUX_OK; chains in
+ * start-up expressions). */
+lux_status interp_grid_owners(interp_grid *g, const lux_surface *surfaces);
 
 /* Interpolate values (value of cache i, channel k at values[i*stride + k], k < nvals) at
  * x with normal nx into out[0..nvals). Returns the weight sum (0: no cache reaches x,
@@ -49,6 +72,22 @@ double interp_at(const interp_grid *g, const float x[3], const float nx[3],
  * want the weights themselves (bake/grids.c), so one pass serves every luminaire. */
 uint32_t interp_weights(const interp_grid *g, const float x[3], const float nx[3],
                         uint32_t *idx, double *w, uint32_t cap, double *wsum);
+
+/* interp_at with interp_weight_on: only the caches of `surface`'s owner count; where none
+ * of them reaches x (a sliver thinner than the cache spacing), the caches of any surface
+ * on that side do. A side with no cache near at all (the back of a closed slab) stays
+ * dark: light is never borrowed from the other side. The renderer's GLSL applies the
+ * same two steps. Returns the weight sum used (0: none reaches). */
+double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
+                    const float nx[3], const float *values, int stride, int nvals,
+                    double *out);
+
+/* The surface of the triangle of v nearest to x (point-triangle distance; of those within
+ * a micrometre of the nearest, the one whose plane best faces nx either way), its distance
+ * in *dist; UINT32_MAX when v has no triangles. Brute force over v's triangles: for single
+ * queries (measure), not per pixel. */
+uint32_t interp_surface_at(const lux_venue *v, const float x[3], const float nx[3],
+                           double *dist);
 
 /* Distance from x to the nearest cache centre, and that cache's index (lowest index on a
  * tie). Only caches within g->cell of x are considered: returns UINT32_MAX (and *dist =

@@ -126,6 +126,12 @@ static void io_meta(lpv_io *c, lux_venue *v)
     io_f32(c, &b->s_drop);
     io_f32(c, &b->bake_seconds);
     io_str(c, b->reasons, sizeof b->reasons);
+    io_u32(c, &b->degenerate); /* version 2: import hygiene */
+    io_u32(c, &b->duplicates);
+    io_u32(c, &b->coplanar);
+    io_u32(c, &b->flipped);
+    io_u32(c, &b->two_sided);
+    io_u32(c, &b->covered);
 }
 
 static void io_surface(lpv_io *c, lux_surface *s)
@@ -135,6 +141,7 @@ static void io_surface(lpv_io *c, lux_surface *s)
     io_f32v(c, s->rho, 3);
     io_f32(c, &s->area);
     io_f32(c, &s->emit);
+    io_u32(c, &s->owner); /* version 2 */
 }
 
 static void io_cache(lpv_io *c, lux_cache *k)

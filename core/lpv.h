@@ -16,7 +16,8 @@
 #include "status.h"
 #include "venue.h"
 
-#define LPV_VERSION 2 /* 2: the grids section and its two header counts */
+#define LPV_VERSION 2 /* 2: the grids section and its two header counts; import hygiene
+                         counts in the meta record */
 
 typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t version;
