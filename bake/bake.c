@@ -40,6 +40,8 @@ void bake_result_free(bake_result *r)
     free(r->v.lum);
     free(r->v.views);
     free(r->v.S);
+    free(r->v.S_direct);
+    free(r->v.ies);
     caches_free(&r->cs);
     import_free(&r->mesh);
     memset(r, 0, sizeof *r);
@@ -109,8 +111,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     r->v.lum = calloc(nl, sizeof *r->v.lum);
     r->lm = calloc(nl, sizeof *r->lm);
     r->ies = calloc(nl, sizeof *r->ies);
+    r->v.ies = calloc(nl ? nl : 1, sizeof *r->v.ies); /* shallow copies of r->ies' tables */
     float *lights = calloc((size_t)nl * 5 * 3, sizeof *lights);
-    if (r->v.lum == NULL || r->lm == NULL || r->ies == NULL || lights == NULL) {
+    if (r->v.lum == NULL || r->lm == NULL || r->ies == NULL || r->v.ies == NULL ||
+        lights == NULL) {
         free(lights);
         s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
         goto out;
@@ -141,8 +145,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
                     free(lights);
                     goto out;
                 }
+                r->v.ies[r->v.nies++] = r->ies[j];
             }
             tab = &r->ies[first];
+            l->ies_table = r->v.nies - 1; /* a set's members follow its first */
         }
         s = lum_model_init_up(&r->lm[j], l, tab, cfg.up);
         if (s != LUX_OK) {
@@ -190,6 +196,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         xo.log = p->log;
         xo.progress = p->progress;
         xo.progress_ctx = p->progress_ctx;
+        xo.S_direct = &r->v.S_direct;
         s = transfer_bake(&r->mesh, &rt, &r->cs, r->lm, r->v.lum, nl, &xo, &r->v.S,
                           &r->v.nchannels, &r->v.bake, &r->st, d);
     }

@@ -689,17 +689,21 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
         }
         cat_reason(info, why);
     }
-    free(S0);
     /* to the venue layout: column-major, row = ch * nc + i */
     float *S = malloc((size_t)nch * nc * nlum * sizeof *S);
-    if (S == NULL) {
-        free(Sacc);
+    float *Sd = o->S_direct ? malloc((size_t)nch * nc * nlum * sizeof *Sd) : NULL;
+    if (S == NULL || (o->S_direct && Sd == NULL)) {
+        free(S); free(Sd); free(S0); free(Sacc);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
     }
     const size_t m_rows = (size_t)nch * nc;
     for (size_t r = 0; r < m_rows; r++)
-        for (uint32_t j = 0; j < nlum; j++)
+        for (uint32_t j = 0; j < nlum; j++) {
             S[(size_t)j * m_rows + r] = Sacc[r * nlp + j];
+            if (Sd)
+                Sd[(size_t)j * m_rows + r] = S0[r * nlp + j];
+        }
+    free(S0);
     /* Entries below 1e-9 of their column's peak are float noise of the series (light
      * leaking through a crack at 1e-12 lux); zero them so no cache's row consists only of
      * values the .lpv cannot represent, which would make its recorded error meaningless. */
@@ -708,9 +712,14 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
         for (size_t r = 0; r < m_rows; r++)
             mx = fmaxf(mx, col[r]);
         for (size_t r = 0; r < m_rows; r++)
-            if (col[r] < 1e-9f * mx)
+            if (col[r] < 1e-9f * mx) {
                 col[r] = 0;
+                if (Sd)
+                    Sd[(size_t)j * m_rows + r] = 0;
+            }
     }
+    if (Sd)
+        *o->S_direct = Sd;
     free(Sacc);
     info->channels = nch;
     info->bounces = (uint32_t)bounces;

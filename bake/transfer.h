@@ -30,6 +30,8 @@ typedef struct xfer_opts {
     /* progress from the calling thread about every 0.1 s: stage name, done of total */
     void (*progress)(void *ctx, const char *stage, uint64_t done, uint64_t total);
     void *progress_ctx;
+    float **S_direct;      /* not NULL: receives the direct part S0 (heap, laid out as S;
+                              entries zeroed where S's are, so S - S0 >= 0) */
 } xfer_opts;
 
 typedef struct xfer_stats {

@@ -19,10 +19,11 @@
 #include <zstd.h>
 
 #include "afile.h"
+#include "ies.h"
 #include "view.h"
 
 #define LPV_MAGIC "LUXPVEN"  /* 8 bytes with the NUL */
-#define LPV_NSECT 8
+#define LPV_NSECT 10
 #define LPV_HEADER_BYTES (8 + 4 + 4 + 7 * 4 + 8 + LPV_NSECT * 32 + 4)
 
 /* Bounds that keep every product below 2^62 and every index in uint32_t. */
@@ -33,9 +34,14 @@
 #define LPV_MAX_VERTS (1u << 26)
 #define LPV_MAX_TRIS (1u << 26)
 
-enum { SEC_META, SEC_SURF, SEC_CACHE, SEC_LUM, SEC_VIEW, SEC_VERT, SEC_TRI, SEC_S };
+/* S holds the bounced part of the transfer (the whole of it when the venue has no split),
+ * S_direct its direct part (no columns when there is no split), photometry the LM-63
+ * tables of ies luminaires. The loader sums the two parts of S after both are read. */
+enum { SEC_META, SEC_SURF, SEC_CACHE, SEC_LUM, SEC_VIEW, SEC_VERT, SEC_TRI, SEC_S, SEC_SD,
+       SEC_PHOT };
 static const char *const sec_name[LPV_NSECT] = {"meta", "surfaces", "caches", "luminaires",
-                                                "views", "vertices", "triangles", "S"};
+                                                "views", "vertices", "triangles", "S",
+                                                "S_direct", "photometry"};
 
 /* --- record codec ------------------------------------------------------------------- */
 
@@ -163,6 +169,43 @@ static void io_lum(lpv_io *c, lux_luminaire *l)
     io_u32(c, &l->scale);
     io_u32(c, &cs);
     l->candidate_set = (int32_t)cs;
+    io_u32(c, &l->ies_table);
+}
+
+/* One LM-63 table: counts, summary, angles, candela (cd NULL: measure or skip the arrays). */
+static void io_ies(lpv_io *c, lux_ies *t)
+{
+    uint32_t nv = (uint32_t)t->nv, nh = (uint32_t)t->nh;
+    float f[5] = {(float)t->lumens_lamp, (float)t->watts, (float)t->width, (float)t->length,
+                  (float)t->height};
+    io_u32(c, &nv);
+    io_u32(c, &nh);
+    io_f32v(c, f, 5);
+    if (!c->writing) {
+        if (nv < 2 || nv > IES_MAX_ANGLES || nh < 1 || nh > IES_MAX_ANGLES)
+            c->bad = 1;
+        if (c->bad)
+            return;
+        t->nv = (int)nv, t->nh = (int)nh;
+        t->lumens_lamp = f[0], t->watts = f[1], t->width = f[2], t->length = f[3];
+        t->height = f[4];
+    }
+    double *arr[3] = {t->v, t->h, t->cd};
+    size_t len[3] = {nv, nh, (size_t)nv * nh};
+    for (int a = 0; a < 3 && !c->bad; a++) {
+        if (arr[a] == NULL) { /* skip: the loader's sizing pass */
+            if (len[a] * 4 > c->len - c->pos)
+                c->bad = 1;
+            else
+                c->pos += len[a] * 4;
+            continue;
+        }
+        for (size_t k = 0; k < len[a]; k++) {
+            float x = (float)arr[a][k];
+            io_f32(c, &x);
+            arr[a][k] = x;
+        }
+    }
 }
 
 static void io_view(lpv_io *c, lux_view *w)
@@ -307,8 +350,10 @@ static uint32_t crc_of(const void *p, size_t n)
     return (uint32_t)c;
 }
 
-/* Bytes of the eight persistent venue arrays, in load order, for these counts. */
-static void array_sizes(const uint32_t *n, size_t sz[8])
+/* Bytes of the persistent venue arrays, in load order, for these counts: the eight
+ * fixed ones, S_direct when split, and the photometry tables (their loaded size). */
+#define LPV_NARRAYS 10
+static void array_sizes(const uint32_t *n, int split, uint64_t phot, size_t sz[LPV_NARRAYS])
 {
     size_t m = (size_t)n[6] * n[1];
     sz[0] = n[0] * sizeof(lux_surface);
@@ -319,14 +364,23 @@ static void array_sizes(const uint32_t *n, size_t sz[8])
     sz[5] = (size_t)n[5] * 3 * sizeof(uint32_t);
     sz[6] = (size_t)n[5] * sizeof(uint32_t);
     sz[7] = m * n[2] * sizeof(float);
+    sz[8] = split ? sz[7] : 0;
+    sz[9] = (size_t)phot;
 }
 
-static uint64_t persist_bytes(const uint32_t *n)
+/* Arena bytes of ntables LM-63 tables holding ncd candela values in all. */
+static uint64_t phot_bytes(uint64_t ntables, uint64_t ncd)
 {
-    size_t sz[8];
+    return arena_need((size_t)ntables * sizeof(lux_ies), 16) +
+           arena_need((size_t)ncd * sizeof(double), 16);
+}
+
+static uint64_t persist_bytes(const lpv_head *h)
+{
+    size_t sz[LPV_NARRAYS];
     uint64_t b = 0;
-    array_sizes(n, sz);
-    for (int i = 0; i < 8; i++)
+    array_sizes(h->counts, h->sect[SEC_SD].loaded > 0, h->sect[SEC_PHOT].loaded, sz);
+    for (int i = 0; i < LPV_NARRAYS; i++)
         b += arena_need(sz[i], 0);
     return b;
 }
@@ -335,7 +389,7 @@ static uint64_t persist_bytes(const uint32_t *n)
 static uint64_t scratch_bytes(int sec, const lpv_sect *s)
 {
     uint64_t b = arena_need((size_t)s->stored, 0);
-    if (sec == SEC_S)
+    if (sec == SEC_S || sec == SEC_SD)
         b += arena_need((size_t)s->loaded, 0) + arena_need(ZSTD_estimateDCtxSize(), 64);
     return b;
 }
@@ -364,7 +418,7 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
         return lux_diag_set(d, LUX_EFORMAT, 0, "header", "malformed header");
     if (h->version != LPV_VERSION)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header",
-                            "version %u, this luxpaint reads version %u (re-bake the venue)",
+                            "version %u, this luxpaint reads version %u: bake the venue again with luxbake",
                             h->version, LPV_VERSION);
     if (h->header_bytes != LPV_HEADER_BYTES)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header", "header size %u, expected %d",
@@ -388,14 +442,15 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
                             n[1] * n[6], n[2]);
 
     /* Expected sizes: fixed-record sections must match count x record size exactly. */
-    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1};
+    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, -1, -1};
     uint64_t end = LPV_HEADER_BYTES, scratch = 0;
     for (int i = 0; i < LPV_NSECT; i++) {
         const lpv_sect *s = &h->sect[i];
+        int coded = i == SEC_S || i == SEC_SD || i == SEC_PHOT; /* sizes not from counts */
         uint64_t want = (i == SEC_META) ? rec_bytes(i)
-                        : (i == SEC_S)  ? 0
+                        : coded         ? 0
                                         : (uint64_t)n[cidx[i]] * rec_bytes(i);
-        if (i != SEC_S && s->stored != want)
+        if (!coded && s->stored != want)
             return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
                                 "stored size %llu, expected %llu for the counts in the header",
                                 (unsigned long long)s->stored, (unsigned long long)want);
@@ -403,6 +458,15 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
             return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
                                 "decoded size %llu does not match %u x %u entries",
                                 (unsigned long long)s->loaded, n[1] * n[6], n[2]);
+        if (i == SEC_SD && s->loaded != 0 && s->loaded != (uint64_t)n[1] * n[6] * n[2] * 2)
+            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+                                "decoded size %llu does not match %u x %u entries",
+                                (unsigned long long)s->loaded, n[1] * n[6], n[2]);
+        /* a table of nv x nh takes at least 28 + 4 (nv + nh + nv nh) stored bytes */
+        if (i == SEC_PHOT && s->loaded > phot_bytes(s->stored / 28 + 1, s->stored / 4))
+            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+                                "loaded size %llu is impossible for %llu stored bytes",
+                                (unsigned long long)s->loaded, (unsigned long long)s->stored);
         if (s->offset != end || s->stored > (uint64_t)fsz - end)
             return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
                                 "section at %llu + %llu bytes lies outside the %ld-byte file",
@@ -429,7 +493,7 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
         info->nchannels = n[6];
         info->memory_budget = h->memory_budget;
         info->file_bytes = (uint64_t)fsz;
-        info->persist_bytes = persist_bytes(n);
+        info->persist_bytes = persist_bytes(h);
         info->load_bytes = info->persist_bytes + scratch;
         info->s_stored_bytes = h->sect[SEC_S].stored;
     }
@@ -607,13 +671,18 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
     return LUX_OK;
 }
 
-/* S section: u32 mbits, u32 rows, u32 cols, f32 scale[cols], zstd frame of the codes as
- * two byte planes (all low bytes, then all high bytes). */
-static lux_status decode_s(lux_venue *v, lux_arena *a, unsigned char *buf, size_t len,
-                           uint64_t loaded, lux_diag *d)
+/* S and S_direct sections: u32 mbits, u32 rows, u32 cols, f32 scale[cols], zstd frame of
+ * the codes as two byte planes (all low bytes, then all high bytes). S_direct of a venue
+ * without a split is empty (loaded 0): nothing to decode. */
+static lux_status decode_s(lux_venue *v, lux_arena *a, int sec, unsigned char *buf,
+                           size_t len, uint64_t loaded, lux_diag *d)
 {
-    const char *sn = sec_name[SEC_S];
+    const char *sn = sec_name[sec];
     size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum;
+    float *S = sec == SEC_SD ? v->S_direct : v->S;
+    if (sec == SEC_SD && loaded == 0)
+        return len == 0 ? LUX_OK
+                        : lux_diag_set(d, LUX_EFORMAT, 0, sn, "data in an empty section");
     lpv_io c = {buf, len, 0, 0, 0};
     uint32_t mbits = 0, rows = 0, cols = 0;
     io_u32(&c, &mbits);
@@ -658,9 +727,79 @@ static lux_status decode_s(lux_venue *v, lux_arena *a, unsigned char *buf, size_
             uint32_t code = (uint32_t)codes[k] | (uint32_t)codes[mn + k] << 8;
             if ((code >> mbits) >= (1u << S_EBITS))
                 return lux_diag_set(d, LUX_EFORMAT, 0, sn, "entry (%zu, %zu): bad code", i, j);
-            v->S[k] = (float)(s_decode(code, (int)mbits) * scale);
+            S[k] = (float)(s_decode(code, (int)mbits) * scale);
         }
     }
+    if (sec == SEC_SD) /* S was read as the bounced part: make it the total */
+        for (size_t k = 0; k < mn; k++)
+            v->S[k] += S[k];
+    return LUX_OK;
+}
+
+/* Photometry section: u32 ntables, then each table (io_ies). A sizing pass finds the
+ * tables and candela counts, which must give the header's loaded size exactly; then the
+ * tables are read into the arena and every ies luminaire's table index is checked. */
+static lux_status decode_phot(lux_venue *v, void *mem, unsigned char *buf, size_t len,
+                              uint64_t loaded, lux_diag *d)
+{
+    const char *sn = sec_name[SEC_PHOT];
+    lpv_io c = {buf, len, 0, 0, 0};
+    uint32_t nt = 0;
+    uint64_t ncd = 0;
+    io_u32(&c, &nt);
+    if (c.bad || nt > LPV_MAX_LUM)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "bad table count");
+    for (uint32_t k = 0; k < nt && !c.bad; k++) {
+        lpv_io q = c;
+        uint32_t cnt[2] = {0, 0};
+        io_u32(&q, &cnt[0]);
+        io_u32(&q, &cnt[1]);
+        if (q.bad || cnt[0] < 2 || cnt[0] > IES_MAX_ANGLES || cnt[1] < 1 ||
+            cnt[1] > IES_MAX_ANGLES)
+            return lux_diag_set(d, LUX_EFORMAT, 0, sn, "table %u: bad angle counts", k);
+        uint64_t need = 4 * (7 + (uint64_t)cnt[0] + cnt[1] + (uint64_t)cnt[0] * cnt[1]);
+        if (need > c.len - c.pos)
+            return lux_diag_set(d, LUX_EFORMAT, 0, sn, "table %u: truncated", k);
+        c.pos += (size_t)need;
+        ncd += (uint64_t)cnt[0] * cnt[1];
+    }
+    if (c.pos != len || phot_bytes(nt, ncd) != loaded)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "tables do not match the header's size");
+    lux_ies *tabs = NULL;
+    double *cd = NULL;
+    lux_arena sub; /* the block lpv_load set aside: phot_bytes(nt, ncd) */
+    arena_init(&sub, mem, (size_t)loaded, 0);
+    lux_status st = arena_alloc(&sub, nt * sizeof(lux_ies), 16, (void **)&tabs);
+    if (st == LUX_OK)
+        st = arena_alloc(&sub, (size_t)ncd * sizeof(double), 16, (void **)&cd);
+    if (st != LUX_OK)
+        return lux_diag_set(d, st, 0, sn, "no arena memory for the tables");
+    c.pos = 4;
+    for (uint32_t k = 0; k < nt && !c.bad; k++) {
+        memset(&tabs[k], 0, sizeof tabs[k]);
+        tabs[k].cd = cd;
+        io_ies(&c, &tabs[k]);
+        tabs[k].cd_cap = (size_t)tabs[k].nv * (size_t)tabs[k].nh;
+        for (int i = 0; i < tabs[k].nv * tabs[k].nh && !c.bad; i++)
+            if (cd[i] < 0)
+                c.bad = 1;
+        for (int i = 1; i < tabs[k].nv && !c.bad; i++)
+            if (!(tabs[k].v[i] > tabs[k].v[i - 1]))
+                c.bad = 1;
+        for (int i = 1; i < tabs[k].nh && !c.bad; i++)
+            if (!(tabs[k].h[i] > tabs[k].h[i - 1]))
+                c.bad = 1;
+        cd += tabs[k].cd_cap;
+    }
+    if (c.bad)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "malformed table (angles not increasing, "
+                                                   "negative or non-finite candela)");
+    v->nies = nt;
+    v->ies = tabs;
+    for (uint32_t j = 0; j < v->nlum; j++)
+        if (v->lum[j].type == LUX_LUM_IES && v->lum[j].ies_table >= nt)
+            return lux_diag_set(d, LUX_ERANGE, 0, sn, "luminaire %u: table %u of %u", j,
+                                v->lum[j].ies_table, nt);
     return LUX_OK;
 }
 
@@ -674,6 +813,7 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
     lpv_head h;
     s = read_head(f, path, &h, NULL, d);
     const uint32_t *n = h.counts;
+    void *p9 = NULL; /* the photometry tables' block */
     if (s == LUX_OK) {
         v->nsurfaces = n[0];
         v->ncaches = n[1];
@@ -683,10 +823,10 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
         v->ntris = n[5];
         v->nchannels = n[6];
         v->memory_budget = h.memory_budget;
-        void *p[8];
-        size_t sz[8];
-        array_sizes(n, sz);
-        for (int i = 0; i < 8 && s == LUX_OK; i++)
+        void *p[LPV_NARRAYS];
+        size_t sz[LPV_NARRAYS];
+        array_sizes(n, h.sect[SEC_SD].loaded > 0, h.sect[SEC_PHOT].loaded, sz);
+        for (int i = 0; i < LPV_NARRAYS && s == LUX_OK; i++)
             if ((s = arena_alloc(a, sz[i], 0, &p[i])) != LUX_OK)
                 lux_diag_set(d, s, 0, "header", "no arena memory for the venue arrays");
         if (s == LUX_OK) {
@@ -698,6 +838,8 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
             v->tris = p[5];
             v->tri_surface = p[6];
             v->S = p[7];
+            v->S_direct = sz[8] > 0 ? p[8] : NULL;
+            p9 = p[9];
         }
     }
     for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++) {
@@ -705,8 +847,11 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
         unsigned char *buf = NULL;
         s = read_section(f, a, &h, i, &buf, d);
         if (s == LUX_OK)
-            s = (i == SEC_S) ? decode_s(v, a, buf, (size_t)h.sect[i].stored, h.sect[i].loaded, d)
-                             : decode_records(v, i, buf, (size_t)h.sect[i].stored, d);
+            s = (i == SEC_S || i == SEC_SD)
+                    ? decode_s(v, a, i, buf, (size_t)h.sect[i].stored, h.sect[i].loaded, d)
+                : i == SEC_PHOT
+                    ? decode_phot(v, p9, buf, (size_t)h.sect[i].stored, h.sect[i].loaded, d)
+                    : decode_records(v, i, buf, (size_t)h.sect[i].stored, d);
         arena_reset_to(a, mark);
     }
     fclose(f);
@@ -717,9 +862,12 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
 
 /* --- write -------------------------------------------------------------------------- */
 
-/* Encode S into a malloc'd section; returns its size in *len and the achieved error. */
-static lux_status encode_s(const lux_venue *v, const lpv_write_opts *o, unsigned char **out,
-                           size_t *len, uint64_t *loaded, double *err)
+/* Encode the matrix S (laid out as venue S) into a malloc'd section; returns its size in
+ * *len and adds each row's sum and absolute coding error into rowsum and rowerr (size m),
+ * so that the error of S = Sd + Sb is measured over both parts. */
+static lux_status encode_s(const lux_venue *v, const float *S, const lpv_write_opts *o,
+                           unsigned char **out, size_t *len, uint64_t *loaded, double *rowsum,
+                           double *rowerr)
 {
     size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum, mn = m * n;
     int bits = (o && o->quant_bits) ? o->quant_bits : 16;
@@ -732,19 +880,17 @@ static lux_status encode_s(const lux_venue *v, const lpv_write_opts *o, unsigned
     int level = (o && o->zstd_level) ? o->zstd_level : 9;
     size_t codes_len = 2 * mn;
     unsigned char *codes = malloc(codes_len ? codes_len : 1);
-    double *rowsum = calloc(m ? m : 1, sizeof *rowsum);
-    double *rowerr = calloc(m ? m : 1, sizeof *rowerr);
     float *scale = malloc((n ? n : 1) * sizeof *scale);
     size_t zcap = ZSTD_compressBound(codes_len);
     size_t head = 12 + 4 * n;
     unsigned char *sec = malloc(head + zcap);
     lux_status st = LUX_OK;
-    if (!codes || !rowsum || !rowerr || !scale || !sec) {
+    if (!codes || !scale || !sec) {
         st = LUX_ENOMEM;
         goto done;
     }
     for (size_t j = 0; j < n; j++) {
-        const float *col = v->S + j * m;
+        const float *col = S + j * m;
         double smax = 0;
         for (size_t i = 0; i < m; i++) {
             if (!isfinite(col[i]) || col[i] < 0) {
@@ -765,11 +911,6 @@ static lux_status encode_s(const lux_venue *v, const lpv_write_opts *o, unsigned
             codes[mn + j * m + i] = (unsigned char)(code >> 8);
         }
     }
-    double worst = 0;
-    for (size_t i = 0; i < m; i++)
-        if (rowsum[i] > 0 && rowerr[i] / rowsum[i] > worst)
-            worst = rowerr[i] / rowsum[i];
-    *err = worst;
     lpv_io c = {sec, head, 0, 1, 0};
     uint32_t u = (uint32_t)mbits, r = (uint32_t)m, k = (uint32_t)n;
     io_u32(&c, &u);
@@ -788,8 +929,6 @@ static lux_status encode_s(const lux_venue *v, const lpv_write_opts *o, unsigned
     *loaded = codes_len;
 done:
     free(codes);
-    free(rowsum);
-    free(rowerr);
     free(scale);
     free(sec);
     return st;
@@ -798,7 +937,7 @@ done:
 /* Encode the fixed-record section i of v into a malloc'd buffer. */
 static lux_status encode_records(lux_venue *v, int i, unsigned char **out, size_t *len)
 {
-    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1};
+    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, -1, -1};
     uint32_t counts[6] = {v->nsurfaces, v->ncaches, v->nlum, v->nviews, v->nverts, v->ntris};
     size_t cnt = i == SEC_META ? 1 : counts[cidx[i]];
     size_t n = cnt * rec_bytes(i);
@@ -823,6 +962,69 @@ static lux_status encode_records(lux_venue *v, int i, unsigned char **out, size_
     return LUX_OK;
 }
 
+/* Encode the photometry tables; *loaded = the arena bytes they take when loaded. */
+static lux_status encode_phot(const lux_venue *v, unsigned char **out, size_t *len,
+                              uint64_t *loaded)
+{
+    size_t n = 4;
+    uint64_t ncd = 0;
+    for (uint32_t k = 0; k < v->nies; k++) {
+        const lux_ies *t = &v->ies[k];
+        size_t c = (size_t)t->nv * (size_t)t->nh;
+        n += 4 * (7 + (size_t)t->nv + (size_t)t->nh + c);
+        ncd += c;
+    }
+    unsigned char *b = malloc(n);
+    if (b == NULL)
+        return LUX_ENOMEM;
+    lpv_io c = {b, n, 0, 1, 0};
+    uint32_t nt = v->nies;
+    io_u32(&c, &nt);
+    for (uint32_t k = 0; k < v->nies; k++) {
+        lux_ies t = v->ies[k]; /* the codec takes non-const tables; writing reads only */
+        io_ies(&c, &t);
+    }
+    *out = b;
+    *len = n;
+    *loaded = phot_bytes(nt, ncd);
+    return c.bad ? LUX_EINVAL : LUX_OK;
+}
+
+/* The S and S_direct sections: with a split, S holds max(0, S - S_direct) and S_direct
+ * the direct part; without one S is stored whole and S_direct is empty. *err: the
+ * recorded compression error of the total (DESIGN.md). */
+static lux_status encode_parts(const lux_venue *v, const lpv_write_opts *o,
+                               unsigned char **sec, size_t *len, uint64_t *loaded,
+                               double *err)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, mn = m * v->nlum;
+    double *rowsum = calloc(m ? m : 1, sizeof *rowsum);
+    double *rowerr = calloc(m ? m : 1, sizeof *rowerr);
+    float *Sb = v->S_direct ? malloc((mn ? mn : 1) * sizeof *Sb) : NULL;
+    lux_status st = LUX_OK;
+    if (!rowsum || !rowerr || (v->S_direct && !Sb))
+        st = LUX_ENOMEM;
+    for (size_t k = 0; st == LUX_OK && Sb && k < mn; k++) {
+        float b = v->S[k] - v->S_direct[k];
+        Sb[k] = b > 0 ? b : 0.0f;
+    }
+    if (st == LUX_OK)
+        st = encode_s(v, Sb ? Sb : v->S, o, &sec[SEC_S], &len[SEC_S], &loaded[SEC_S], rowsum,
+                      rowerr);
+    if (st == LUX_OK && v->S_direct)
+        st = encode_s(v, v->S_direct, o, &sec[SEC_SD], &len[SEC_SD], &loaded[SEC_SD], rowsum,
+                      rowerr);
+    double worst = 0;
+    for (size_t i = 0; st == LUX_OK && i < m; i++)
+        if (rowsum[i] > 0 && rowerr[i] / rowsum[i] > worst)
+            worst = rowerr[i] / rowsum[i];
+    *err = worst;
+    free(rowsum);
+    free(rowerr);
+    free(Sb);
+    return st;
+}
+
 lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opts *opt,
                      double *out_error, lux_diag *d)
 {
@@ -837,14 +1039,19 @@ lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opt
     size_t len[LPV_NSECT] = {0};
     uint64_t loaded[LPV_NSECT] = {0};
     double err = 0;
-    lux_status s = encode_s(&v, opt, &sec[SEC_S], &len[SEC_S], &loaded[SEC_S], &err);
+    lux_status s = encode_parts(&v, opt, sec, len, loaded, &err);
     if (s == LUX_EINVAL)
         lux_diag_set(d, s, 0, "S", "S holds a negative or non-finite entry");
+    if (s == LUX_OK) {
+        s = encode_phot(&v, &sec[SEC_PHOT], &len[SEC_PHOT], &loaded[SEC_PHOT]);
+        if (s == LUX_EINVAL)
+            lux_diag_set(d, s, 0, "photometry", "a table holds a non-finite value");
+    }
     v.bake.s_error = (float)err;
     v.bake.s_drop = opt ? (float)opt->drop : 0.0f;
     v.bake.channels = v.nchannels;
     for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++)
-        if (i != SEC_S)
+        if (i != SEC_S && i != SEC_SD && i != SEC_PHOT)
             s = encode_records(&v, i, &sec[i], &len[i]);
 
     lpv_head h;
@@ -858,7 +1065,8 @@ lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opt
     for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++) {
         h.sect[i].offset = off;
         h.sect[i].stored = len[i];
-        h.sect[i].loaded = i == SEC_S ? loaded[i] : len[i];
+        h.sect[i].loaded =
+            (i == SEC_S || i == SEC_SD || i == SEC_PHOT) ? loaded[i] : len[i];
         h.sect[i].crc = crc_of(sec[i], len[i]);
         off += len[i];
     }

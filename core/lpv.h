@@ -16,7 +16,8 @@
 #include "status.h"
 #include "venue.h"
 
-#define LPV_VERSION 1
+/* 2: S split into its bounced (section S) and direct (S_direct) parts; LM-63 tables. */
+#define LPV_VERSION 2
 
 typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t version;

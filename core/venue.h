@@ -63,6 +63,7 @@ typedef struct lux_luminaire {
     uint32_t curve;            /* patch: lux_curve */
     uint32_t scale;            /* patch: register value at full (default 10000) */
     int32_t candidate_set;     /* -1: hung luminaire; else index of its candidate set */
+    uint32_t ies_table;        /* type ies: index into the venue's ies tables */
 } lux_luminaire;
 
 typedef struct lux_view {
@@ -127,6 +128,12 @@ typedef struct lux_venue {
     float *gp_nrm;                                 /* (size 3*ngpoints) unit receiver normal */
     float *G_direct;                               /* (size nchannels*ngpoints*nlum) lux */
     float *G_bounced;                              /* (size nchannels*ngpoints*nlum) lux */
+    /* The direct part of S (first-bounce light, S0 of the bake), laid out like S; S itself
+       stays the total, so S - S_direct is the bounced part. NULL when the venue carries no
+       split (a venue written without one: its S is all "bounced"). */
+    float *S_direct;                               /* (size nchannels*ncaches*nlum) lux */
+    uint32_t nies;       struct lux_ies *ies;      /* LM-63 tables of ies luminaires
+                                                      (size nies; lux_luminaire.ies_table) */
 } lux_venue;
 
 #endif

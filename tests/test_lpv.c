@@ -2,6 +2,7 @@
  * recomputation, arena sizing from the header, and refusal of corrupt, truncated and
  * hostile files (every byte flipped, every length cut) without crashing. */
 #include "harness.h"
+#include "../core/ies.h"
 #include "../core/lpv.h"
 
 #include <stdint.h>
@@ -261,6 +262,79 @@ TEST(every_flip_and_cut_is_refused)
     unlink(good);
 }
 
+/* The direct/bounced split and the LM-63 tables survive the file: S loads as the total,
+ * S_direct as its direct part (each within the 16-bit code's 2^-12 of the entry), and an
+ * ies luminaire finds its table with every angle and candela value. */
+static float Sd[NCH * NC * NL];
+static double tab_cd[3 * 2];
+TEST(split_and_photometry_round_trip)
+{
+    lux_venue v, w;
+    make_venue(&v);
+    for (int k = 0; k < NCH * NC * NL; k++)
+        Sd[k] = (k % 5 == 0) ? S[k] : 0.37f * S[k];
+    v.S_direct = Sd;
+    static lux_ies t;
+    memset(&t, 0, sizeof t);
+    t.nv = 3;
+    t.nh = 2;
+    t.v[1] = 45;
+    t.v[2] = 90;
+    t.h[1] = 90;
+    for (int k = 0; k < 6; k++)
+        tab_cd[k] = 100.0 * (k + 1);
+    t.cd = tab_cd;
+    t.cd_cap = 6;
+    t.lumens_lamp = -1;
+    v.nies = 1;
+    v.ies = &t;
+    lum[NL - 1].type = LUX_LUM_IES; /* the last luminaire takes the table */
+    lum[NL - 1].ies_table = 0;
+    tmp_path("split");
+    lux_diag d = {0};
+    CHECK(lpv_write(path, &v, NULL, NULL, &d) == LUX_OK);
+    lpv_info info;
+    CHECK(lpv_probe(path, &info, &d) == LUX_OK);
+    lux_arena a;
+    CHECK(load(path, &w, &d, &a) == LUX_OK);
+    CHECK(a.high <= info.load_bytes && a.used <= info.persist_bytes);
+    CHECK(w.S_direct != NULL);
+    for (int k = 0; k < NCH * NC * NL; k++) {
+        CHECK(fabs(w.S[k] - S[k]) <= S[k] / 2048.0 + 1e-30);
+        CHECK(fabs(w.S_direct[k] - Sd[k]) <= Sd[k] / 4096.0 + 1e-30);
+    }
+    CHECK_EQ_INT(w.nies, 1);
+    CHECK_EQ_INT(w.ies[0].nv, 3);
+    CHECK_EQ_INT(w.ies[0].nh, 2);
+    CHECK(w.ies[0].v[1] == 45 && w.ies[0].h[1] == 90 && w.ies[0].lumens_lamp == -1);
+    for (int k = 0; k < 6; k++)
+        CHECK(w.ies[0].cd[k] == tab_cd[k]);
+    /* without a split the venue loads with no direct part */
+    lum[NL - 1].type = NL - 1;
+    make_venue(&v);
+    CHECK(lpv_write(path, &v, NULL, NULL, &d) == LUX_OK);
+    CHECK(load(path, &w, &d, &a) == LUX_OK);
+    CHECK(w.S_direct == NULL && w.nies == 0);
+    unlink(path);
+}
+
+/* A file of the previous version is refused with a message saying to bake again. */
+TEST(old_version_refused)
+{
+    lux_venue v, w;
+    make_venue(&v);
+    tmp_path("oldver");
+    lux_diag d = {0};
+    CHECK(lpv_write(path, &v, NULL, NULL, &d) == LUX_OK);
+    long n = file_bytes(path, orig, sizeof orig);
+    orig[8] = 1, orig[9] = orig[10] = orig[11] = 0; /* version 1, as before the split */
+    put_file(path, orig, n);
+    lux_arena a;
+    CHECK(load(path, &w, &d, &a) == LUX_EFORMAT);
+    CHECK(strstr(d.msg, "version 1") != NULL && strstr(d.msg, "bake") != NULL);
+    unlink(path);
+}
+
 TEST(hostile_counts_with_valid_header_crc)
 {
     /* A header claiming 2^24 + 1 caches, re-checksummed so only the bound can catch it. */
@@ -274,9 +348,9 @@ TEST(hostile_counts_with_valid_header_crc)
     for (int i = 0; i < 4; i++)
         orig[20 + i] = (unsigned char)(huge >> (8 * i)); /* counts[1] = ncaches at offset 20 */
     uLong c = crc32(0L, Z_NULL, 0);
-    c = crc32(c, orig, 8 + 4 + 4 + 28 + 8 + 8 * 32);
+    c = crc32(c, orig, 8 + 4 + 4 + 28 + 8 + 10 * 32);
     for (int i = 0; i < 4; i++)
-        orig[8 + 4 + 4 + 28 + 8 + 8 * 32 + i] = (unsigned char)(c >> (8 * i));
+        orig[8 + 4 + 4 + 28 + 8 + 10 * 32 + i] = (unsigned char)(c >> (8 * i));
     put_file(path, orig, n);
     lux_arena a;
     CHECK(load(path, &w, &d, &a) == LUX_ERANGE);
@@ -328,6 +402,8 @@ int main(void)
     RUN(round_trip);
     RUN(drop_and_coarse_quantisation);
     RUN(every_flip_and_cut_is_refused);
+    RUN(split_and_photometry_round_trip);
+    RUN(old_version_refused);
     RUN(hostile_counts_with_valid_header_crc);
     RUN(small_arena_fails_cleanly);
     RUN(missing_file);
