@@ -9,6 +9,7 @@
 
 #include "../core/tonemap.h"
 #include "../core/view.h"
+#include "../render/direct.h"
 #include "../render/rnd.h"
 #include "lp_rt.h"
 #include "lp_util.h"
@@ -21,19 +22,22 @@ static void usage(FILE *f)
             "usage: luxpaint render VENUE.lpv [--look LOOK.ini] [--targets TARGETS.ini]\n"
             "         [--view NAME | --eye X,Y,Z --target X,Y,Z [--fov DEG]] [--size WxH]\n"
             "         [--mode lit|error|importance|caches|albedo] [--exposure EV]\n"
-            "         [--probe X,Y] -o OUT.png|OUT.pfm\n"
+            "         [--probe X,Y] [--direct pixel|cache] -o OUT.png|OUT.pfm\n"
             "Renders a preview of the look (default: every luminaire at full) from a view of\n"
             "the venue (default: its first view), 1280x720 unless the view or --size says\n"
             "otherwise. Tone mapping: Reinhard's global operator with the log-average key,\n"
             "or a fixed exposure (--exposure EV, or the view's exposure =). OUT.pfm holds\n"
             "linear luminance in cd/m2. error and importance need --targets (its [target]\n"
             "and [caches] parts; [paint] strokes are relit by solve). --probe X,Y\n"
-            "prints the surface point, normal and luminance seen at pixel (X, Y).\n");
+            "prints the surface point, normal and luminance seen at pixel (X, Y).\n"
+            "--direct pixel (the default in lit mode) evaluates each lit luminaire's direct\n"
+            "light per pixel with shadow maps and adds the bounced light of the caches;\n"
+            "--direct cache shows all of the light from the caches, as the solve sees it.\n");
 }
 
 typedef struct render_args {
     const char *venue, *look, *targets, *view, *out, *size, *mode, *exposure;
-    const char *eye, *target, *fov, *probe;
+    const char *eye, *target, *fov, *probe, *direct;
 } render_args;
 
 /* The combinations render accepts. */
@@ -58,19 +62,24 @@ static int parse_args(int argc, char **argv, render_args *a)
         {"--size", .value = &a->size},   {"--mode", .value = &a->mode},
         {"--exposure", .value = &a->exposure}, {"--eye", .value = &a->eye},
         {"--target", .value = &a->target}, {"--fov", .value = &a->fov},
-        {"--probe", .value = &a->probe}};
+        {"--probe", .value = &a->probe}, {"--direct", .value = &a->direct}};
     int rc = lp_args("render", argc, argv, opts, sizeof opts / sizeof opts[0], &a->venue, 1,
                      usage);
     if (rc >= 0)
         return rc;
     if (!parse_ok(a))
         return lp_usage_error(usage);
+    if (a->direct != NULL && strcmp(a->direct, "pixel") != 0 && strcmp(a->direct, "cache") != 0) {
+        fprintf(stderr, "luxpaint render: --direct takes pixel or cache, not '%s'\n", a->direct);
+        return LUX_EXIT_USAGE;
+    }
     return -1;
 }
 
 typedef struct render_need {
     uint32_t w, h;         /* --size, or 0: the largest view or the default, whichever larger */
     int targets;           /* --targets given */
+    int direct;            /* per-pixel direct light wanted */
 } render_need;
 
 /* Arena bytes read_targets takes for a while (given back when it returns). */
@@ -92,10 +101,11 @@ static size_t render_extra(const lpv_info *in, void *u)
         h = in->view_h > VIEW_DEFAULT_H ? in->view_h : VIEW_DEFAULT_H;
     }
     size_t m = (size_t)in->nchannels * in->ncaches;
-    return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
-           2 * arena_need((in->ncaches + 1) * sizeof(float), 16) +
-           arena_need(rnd_workspace_bytes(w, h, in->ncaches), 16) +
-           (q->targets ? targets_bytes(in->ncaches, in->nchannels) : 0);
+    size_t b = arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
+               2 * arena_need((in->ncaches + 1) * sizeof(float), 16) +
+               arena_need(rnd_workspace_bytes(w, h, in->ncaches), 16) +
+               (q->targets ? targets_bytes(in->ncaches, in->nchannels) : 0);
+    return b + (q->direct ? arena_need(lprt_direct_bytes(in, w, h, b), 16) : 0);
 }
 
 static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
@@ -216,7 +226,8 @@ int lp_cmd_render(int argc, char **argv)
     /* start-up, in one arena sized from the file before loading: the venue, then the
        camera (now that views are known), the renderer, the targets */
     lprt r;
-    render_need need = {w, h, a.targets != NULL};
+    int direct = mode == RND_LIT && (a.direct == NULL || strcmp(a.direct, "pixel") == 0);
+    render_need need = {w, h, a.targets != NULL, direct};
     int rc = lprt_open(&r, a.venue, render_extra, &need);
     if (rc != 0)
         return rc;
@@ -277,14 +288,22 @@ int lp_cmd_render(int argc, char **argv)
         return lux_exit_code(s);
     }
     rc = lprt_levels(&r, a.look, 1.0, levels);
-    if (rc == 0)
+    rdir_ctx D;
+    memset(&D, 0, sizeof D);
+    if (rc == 0 && direct)
+        direct = lprt_direct_open(&r, &R, levels,
+                                  lprt_direct_bytes(&r.info, cam.w, cam.h, arena_mark(&r.a)),
+                                  &D) == 0;
+    if (rc == 0 && direct)
+        lprt_light_bounced(v, levels, E); /* the direct part comes per pixel */
+    else if (rc == 0)
         lprt_light(v, levels, E);
     if (rc == 0 && a.targets != NULL)
         rc = read_targets(&r, a.targets, E, err, imp);
     arena_seal(&r.a); /* start-up is over */
     if (rc == 0) {
         rnd_frame f = {.mode = mode, .E = E, .err = err, .importance = imp, .levels = levels,
-                       .fixed_exposure = fixed, .ev = ev};
+                       .fixed_exposure = fixed, .ev = ev, .direct_levels = direct ? levels : NULL};
         s = rnd_render(&R, &cam, &f, &d);
         if (s == LUX_OK)
             s = rnd_write(&R, a.out, &d);
@@ -304,6 +323,11 @@ int lp_cmd_render(int argc, char **argv)
                     printf("log_average_cdm2 %.6g\n", R.tm.log_avg);
             }
             printf("renderer %s\n", R.gl_version);
+            if (mode == RND_LIT)
+                printf("direct %s\n", direct ? "pixel" : "cache");
+            if (direct)
+                printf("shadow_maps %u\nshadow_res %u\nshadow_mib %.2f\nshadow_setup_ms %.1f\n",
+                       D.nlayers, D.res, (double)D.maps_bytes / 1048576.0, D.setup_ms);
             float pp[3], pn[3];
             if (a.probe != NULL) {
                 uint32_t px = (uint32_t)probe[0], py = (uint32_t)probe[1];
@@ -323,6 +347,7 @@ int lp_cmd_render(int argc, char **argv)
             }
         }
     }
+    rdir_close(&D);
     rnd_close(&R);
     lprt_close(&r);
     return rc;

@@ -8,6 +8,8 @@
 #include <string.h>
 
 #include "../config/look.h"
+#include "../render/direct.h"
+#include "../render/rnd.h"
 
 int lprt_fail(const char *file, const lux_diag *d, lux_status s)
 {
@@ -111,6 +113,54 @@ void lprt_light(const lux_venue *v, const double *levels, float *E)
         for (size_t i = 0; i < m; i++)
             E[i] += lv * col[i];
     }
+}
+
+void lprt_light_bounced(const lux_venue *v, const double *levels, float *E)
+{
+    lprt_light(v, levels, E);
+    if (v->S_direct == NULL)
+        return;
+    size_t m = (size_t)v->nchannels * v->ncaches;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        if (levels[j] == 0)
+            continue;
+        const float *col = v->S_direct + (size_t)j * m;
+        float lv = (float)levels[j];
+        for (size_t i = 0; i < m; i++)
+            E[i] -= lv * col[i];
+    }
+    for (size_t i = 0; i < m; i++)
+        E[i] = E[i] > 0 ? E[i] : 0.0f;
+}
+
+size_t lprt_direct_bytes(const lpv_info *in, uint32_t w, uint32_t h, size_t used)
+{
+    size_t fixed = rdir_fixed_bytes(in->nlum, w, h) + 64, b = (size_t)in->memory_budget;
+    if (b == 0)
+        return fixed + rdir_maps_bytes(in->nlum, 0);
+    size_t top = used + (size_t)in->load_bytes + fixed + 8192;
+    return b > top ? fixed + rdir_maps_bytes(in->nlum, b - top) : fixed;
+}
+
+int lprt_direct_open(lprt *r, struct rnd_ctx *R, const double *levels, size_t bytes,
+                     struct rdir_ctx *D)
+{
+    if (r->v.S_direct == NULL) {
+        fprintf(stderr, "%s: no direct part in this venue: light shown from the caches\n",
+                r->path);
+        return 1;
+    }
+    void *mem;
+    if (lprt_block(r, bytes, &mem) != 0)
+        return 1;
+    lux_diag d = {0};
+    lux_status s = rdir_open(D, R, levels, mem, bytes, &d);
+    if (s != LUX_OK) {
+        fprintf(stderr, "%s: per-pixel direct light off (%s): light shown from the caches\n",
+                r->path, d.msg);
+        return 1;
+    }
+    return 0;
 }
 
 void lprt_photometric(const lux_venue *v, const float *E, float *Ey)

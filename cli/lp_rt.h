@@ -47,6 +47,22 @@ int lprt_levels(const lprt *r, const char *look, double fallback, double *levels
 /* E = S * levels (size nchannels*ncaches, rows as S). */
 void lprt_light(const lux_venue *v, const double *levels, float *E);
 
+/* The bounced part of E = S * levels: (S - S_direct) * levels, clamped at 0 (S itself when
+ * the venue has no split). */
+void lprt_light_bounced(const lux_venue *v, const double *levels, float *E);
+
+struct rnd_ctx;
+struct rdir_ctx;
+/* Arena bytes for per-pixel direct light at w x h: render/direct.h's fixed part and the
+ * shadow maps, within the room the budget leaves after `used` bytes. */
+size_t lprt_direct_bytes(const lpv_info *in, uint32_t w, uint32_t h, size_t used);
+
+/* Attach per-pixel direct light for the luminaires lit at levels to R (rnd_set_venue
+ * done): 0 when on; 1 when off, with the reason on stderr (no split in the venue, maps
+ * that do not fit); the caller then shows the caches' light whole. */
+int lprt_direct_open(lprt *r, struct rnd_ctx *R, const double *levels, size_t bytes,
+                     struct rdir_ctx *D);
+
 /* Photometric illuminance per cache from E (one channel: itself; three: Rec. 709 luma). */
 void lprt_photometric(const lux_venue *v, const float *E, float *Ey);
 

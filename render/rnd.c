@@ -14,6 +14,7 @@
 #include "../core/arena.h"
 #include "../core/interp.h"
 #include "../core/vec3.h"
+#include "direct.h"
 
 #define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
 #define RND_TRI_FLOATS 27u   /* 3 vertices x (position, normal, reflectance) */
@@ -307,6 +308,16 @@ static lux_status program(const char *vs, const char *fs, GLuint *out, lux_diag 
     }
     *out = p;
     return LUX_OK;
+}
+
+lux_status rnd_gl_program(const char *vs, const char *fs, unsigned *out, lux_diag *d)
+{
+    return program(vs, fs, out, d);
+}
+
+lux_status rnd_gl_check(const char *pass, lux_diag *d)
+{
+    return gl_check(pass, d);
 }
 
 static GLuint float_tex(uint32_t w, uint32_t h)
@@ -1250,6 +1261,8 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
         int both = f->mode == RND_ERROR && r->last_tiled;
         stage_values(r, f->E, v->nchannels, NULL, both ? f->err : NULL);
         st = shade(r, vp, RESOLVE_LIT, both || v->nchannels == 3 ? 3 : 2, both, d);
+        if (st == LUX_OK && f->mode == RND_LIT && f->direct_levels != NULL && r->direct)
+            st = rdir_shade(r->direct, f->direct_levels, d); /* + rho/pi E_direct */
         if (st != LUX_OK)
             return st;
         st = luminance_pass(r, &r->tm.log_avg, d);

@@ -46,6 +46,9 @@ typedef struct rnd_frame {
     const double *levels;    /* (size nlum) luminaire levels for markers; NULL: none */
     int fixed_exposure;      /* 1: exposure ev; 0: Reinhard log-average key */
     double ev;
+    const double *direct_levels; /* lit mode with rnd_ctx.direct: levels whose direct light
+                                    is added per pixel (render/direct.h); E then holds the
+                                    bounced part only. NULL: E is all the light */
 } rnd_frame;
 
 typedef struct rnd_ctx {
@@ -99,7 +102,12 @@ typedef struct rnd_ctx {
     uint32_t frame_tile;      /* tile side the last frame was binned with (tile, 2x, 4x) */
     double ms_gbuffer, ms_shade, ms_post; /* last frame: pass 1; passes 2-3 with read-back;
                                              tone mapping and markers (wall clock) */
+    struct rdir_ctx *direct;  /* per-pixel direct light (rdir_open attaches), or NULL */
 } rnd_ctx;
+
+/* For render/direct.c: build a GL program, and check glGetError after a pass. */
+lux_status rnd_gl_program(const char *vs, const char *fs, unsigned *out, lux_diag *d);
+lux_status rnd_gl_check(const char *pass, lux_diag *d);
 
 /* Bytes of the block rnd_open needs for a w x h image and up to ncaches caches. */
 size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches);

@@ -1,0 +1,658 @@
+/* Per-pixel direct light with shadow maps; see direct.h. A map layer looks from the
+ * luminaire along F with up U and right R = F x U: a point at d = x - pos lies at
+ * (d.R, d.U) / (d.F tan(half)) in [-1, 1]^2 and the layer stores the distance of the
+ * nearest surface there. The shader and rdir_visible share that convention and the bias. */
+#define GL_GLEXT_PROTOTYPES 1
+#include "direct.h"
+
+#include <GL/osmesa.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
+#include <math.h>
+#include <string.h>
+#include <time.h>
+
+#include "../core/arena.h"
+#include "../core/ies.h"
+#include "../core/vec3.h"
+#include "rnd.h"
+
+#define PI 3.14159265358979323846
+#define FRUSTUM_MAX (70.0 * PI / 180.0) /* light within this of the axis: one frustum */
+#define SLOT_VEC4 6
+
+static const double face_f[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
+                                    {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+static const double face_u[6][3] = {{0, 1, 0}, {0, 1, 0}, {0, 0, 1},
+                                    {0, 0, 1}, {0, 1, 0}, {0, 1, 0}};
+
+static const char *vs_map =
+    "#version 330 core\n"
+    "layout(location=0) in vec3 a_p; uniform mat4 u_vp; out vec3 v_p;\n"
+    "void main() { v_p = a_p; gl_Position = u_vp * vec4(a_p, 1.0); }\n";
+static const char *fs_map =
+    "#version 330 core\n"
+    "in vec3 v_p; uniform vec3 u_lp; out vec4 o;\n"
+    "void main() { o = vec4(length(v_p - u_lp), 0.0, 0.0, 1.0); }\n";
+static const char *vs_full =
+    "#version 330 core\n"
+    "void main() { vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));\n"
+    "  gl_Position = vec4(2.0 * p - 1.0, 0.0, 1.0); }\n";
+/* Slot s: L[6s] pos, type; L[6s+1] axis, peak (cd; area: cd/m^2; ies: 1); L[6s+2] c0,
+ * first layer (-1: none); L[6s+3] c90, cube; L[6s+4] colour x level, ies table;
+ * L[6s+5] spot: tb, tf, p | area: width, height, side; w: tan(half) of the map. */
+static const char *fs_direct =
+    "#version 330 core\n"
+    "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
+    "uniform sampler2DArray u_shadow; uniform sampler2DArray u_ies;\n"
+    "uniform usamplerBuffer u_tiles; uniform usamplerBuffer u_list;\n"
+    "uniform int u_tiles_x; uniform int u_tile; uniform int u_res;\n"
+    "layout(std140) uniform Lums { vec4 L[6 * 256]; };\n"
+    "out vec4 o;\n"
+    "const vec3 FF[6] = vec3[6](vec3(1,0,0), vec3(-1,0,0), vec3(0,1,0), vec3(0,-1,0),\n"
+    "                           vec3(0,0,1), vec3(0,0,-1));\n"
+    "const vec3 UU[6] = vec3[6](vec3(0,1,0), vec3(0,1,0), vec3(0,0,1), vec3(0,0,1),\n"
+    "                           vec3(0,1,0), vec3(0,1,0));\n"
+    "float visible(int s, vec3 d, float dist, float cr) {\n"
+    "  int layer = int(L[6*s+2].w); if (layer < 0) return 1.0;\n"
+    "  vec3 F = L[6*s+1].xyz, U = L[6*s+3].xyz; float th = L[6*s+5].w;\n"
+    "  if (L[6*s+3].w > 0.5) {\n"
+    "    vec3 q = abs(d);\n"
+    "    int f = (q.x >= q.y && q.x >= q.z) ? (d.x > 0.0 ? 0 : 1)\n"
+    "          : (q.y >= q.z) ? (d.y > 0.0 ? 2 : 3) : (d.z > 0.0 ? 4 : 5);\n"
+    "    F = FF[f]; U = UU[f]; layer += f;\n"
+    "  }\n"
+    "  float z = dot(d, F); if (z <= 0.0) return 1.0;\n"
+    "  vec2 uv = vec2(dot(d, cross(F, U)), dot(d, U)) / (z * th) * 0.5 + 0.5;\n"
+    "  if (uv.x < 0.0 || uv.y < 0.0 || uv.x > 1.0 || uv.y > 1.0) return 1.0;\n"
+    "  ivec2 ij = min(ivec2(uv * float(u_res)), ivec2(u_res - 1));\n"
+    "  float stored = texelFetch(u_shadow, ivec3(ij, layer), 0).r;\n"
+    "  float tw = 2.0 * th * z / float(u_res), c = max(cr, 0.05);\n"
+    "  float bias = tw * (1.5 + 2.0 * min(sqrt(max(0.0, 1.0 - c * c)) / c, 20.0)) + 0.002;\n"
+    "  return dist - bias <= stored ? 1.0 : 0.0;\n"
+    "}\n"
+    "float ies(int t, vec3 dir, int s, float c) {\n"
+    "  float g = degrees(acos(clamp(c, -1.0, 1.0)));\n"
+    "  float y = dot(dir, L[6*s+3].xyz), x = dot(dir, L[6*s+2].xyz);\n"
+    "  float cc = (abs(x) + abs(y) > 1e-7) ? degrees(atan(y, x)) : 0.0;\n"
+    "  if (cc < 0.0) cc += 360.0;\n"
+    "  float gi = g * 2.0, ci = cc * 2.0;\n"
+    "  int g0 = min(int(gi), 359), c0 = min(int(ci), 719);\n"
+    "  float fg = gi - float(g0), fc = ci - float(c0);\n"
+    "  float a = texelFetch(u_ies, ivec3(c0, g0, t), 0).r;\n"
+    "  float b = texelFetch(u_ies, ivec3(c0 + 1, g0, t), 0).r;\n"
+    "  float e = texelFetch(u_ies, ivec3(c0, g0 + 1, t), 0).r;\n"
+    "  float f = texelFetch(u_ies, ivec3(c0 + 1, g0 + 1, t), 0).r;\n"
+    "  return mix(mix(a, b, fc), mix(e, f, fc), fg);\n"
+    "}\n"
+    "float irradiance(int s, vec3 x, vec3 n, vec3 d, float r2, float cr) {\n"
+    "  int type = int(L[6*s].w); vec4 p1 = L[6*s+1], p5 = L[6*s+5];\n"
+    "  if (type == 3) {\n"
+    "    int k = int(p5.z); float e = 0.0;\n"
+    "    for (int i = 0; i < k * k; i++) {\n"
+    "      float u = (float(i % k) + 0.5) / float(k) - 0.5, v = (float(i / k) + 0.5) / float(k) - 0.5;\n"
+    "      vec3 dd = x - (L[6*s].xyz + u * p5.x * L[6*s+2].xyz + v * p5.y * L[6*s+3].xyz);\n"
+    "      float q2 = dot(dd, dd), q = sqrt(q2);\n"
+    "      float cs = dot(dd, p1.xyz) / q, cn = -dot(dd, n) / q;\n"
+    "      if (cs > 0.0 && cn > 0.0) e += cs * cn / q2;\n"
+    "    }\n"
+    "    return p1.w * p5.x * p5.y / float(k * k) * e;\n"
+    "  }\n"
+    "  if (cr <= 0.0) return 0.0;\n"
+    "  vec3 dir = d / sqrt(r2); float c = dot(dir, p1.xyz), i = p1.w;\n"
+    "  if (type == 1) i = c > 0.0 ? p1.w * c : 0.0;\n"
+    "  else if (type == 2) {\n"
+    "    float t = acos(clamp(c, -1.0, 1.0));\n"
+    "    i = t > p5.y + 1e-6 ? 0.0 : p1.w * exp(-0.6931471805599453 * pow(t / p5.x, p5.z));\n"
+    "  } else if (type == 4) i = ies(int(L[6*s+4].w), dir, s, c);\n"
+    "  return i * cr / r2;\n"
+    "}\n"
+    "void main() {\n"
+    "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
+    "  vec4 xp = texelFetch(u_pos, ij, 0);\n"
+    "  if (xp.w == 0.0) { o = vec4(0.0); return; }\n"
+    "  vec3 x = xp.xyz, n = texelFetch(u_nrm, ij, 0).xyz, e = vec3(0.0);\n"
+    "  uvec2 oc = texelFetch(u_tiles, (ij.y / u_tile) * u_tiles_x + ij.x / u_tile).xy;\n"
+    "  for (uint k = oc.x; k < oc.x + oc.y; k++) {\n"
+    "    int s = int(texelFetch(u_list, int(k)).r);\n"
+    "    vec3 d = x - L[6*s].xyz; float r2 = dot(d, d);\n"
+    "    if (r2 < 1e-12) continue;\n"
+    "    float r = sqrt(r2), cr = -dot(d, n) / r;\n"
+    "    float E = irradiance(s, x, n, d, r2, cr);\n"
+    "    if (E <= 0.0) continue;\n"
+    "    e += E * visible(s, d, r, cr) * L[6*s+4].rgb;\n"
+    "  }\n"
+    "  o = vec4(texelFetch(u_rho, ij, 0).rgb * e * 0.3183098861837907, 0.0);\n"
+    "}\n";
+
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
+static size_t tiles_for(uint32_t w, uint32_t h)
+{
+    return (size_t)((w + RND_TILE - 1) / RND_TILE) * ((h + RND_TILE - 1) / RND_TILE) + 1;
+}
+
+size_t rdir_maps_bytes(uint32_t nlum, size_t cap)
+{
+    size_t half = RDIR_RES_MAX / 2, want = (size_t)nlum * 6 * half * half * sizeof(float);
+    if (cap == 0)
+        cap = (size_t)64 << 20;
+    return want < cap ? want : cap;
+}
+
+/* The pieces of the fixed block, in carving order. */
+#define RDIR_PIECES 11
+static void pieces(uint32_t nlum, uint32_t w, uint32_t h, size_t sz[RDIR_PIECES])
+{
+    size_t t = tiles_for(w, h);
+    sz[0] = nlum * sizeof(lum_model);
+    sz[1] = nlum * sizeof(int32_t);
+    sz[2] = RDIR_MAX_LIT * sizeof(uint32_t);
+    sz[3] = RDIR_MAX_LIT;
+    sz[4] = RDIR_MAX_LIT * sizeof(uint32_t);
+    sz[5] = RDIR_MAX_LIT * sizeof(float);
+    sz[6] = RDIR_MAX_LIT * sizeof(float);
+    sz[7] = 4 * SLOT_VEC4 * RDIR_MAX_LIT * sizeof(float);
+    sz[8] = 2 * t * sizeof(uint32_t);
+    sz[9] = t * RDIR_LIST_PER_TILE * sizeof(uint32_t);
+    sz[10] = (size_t)RDIR_IES_NG * RDIR_IES_NC * sizeof(float);
+}
+
+size_t rdir_fixed_bytes(uint32_t nlum, uint32_t w, uint32_t h)
+{
+    size_t sz[RDIR_PIECES], b = 0;
+    pieces(nlum, w, h, sz);
+    for (int i = 0; i < RDIR_PIECES; i++)
+        b += arena_need(sz[i] ? sz[i] : 1, 16);
+    return b + 64;
+}
+
+/* Largest angle from the axis at which the table gives light (rad); > pi/2: no cull. */
+static double ies_reach(const lux_ies *t)
+{
+    double g = 0;
+    for (int iv = 0; iv < t->nv; iv++)
+        for (int ih = 0; ih < t->nh; ih++)
+            if (t->cd[(size_t)ih * (size_t)t->nv + (size_t)iv] > 0 && t->v[iv] > g)
+                g = t->v[iv];
+    /* the next tabulated angle still gets interpolated light */
+    for (int iv = 0; iv + 1 < t->nv; iv++)
+        if (t->v[iv] == g) {
+            g = t->v[iv + 1];
+            break;
+        }
+    return g * PI / 180.0;
+}
+
+/* The view-projection of a map layer with forward F, up U, half angle tan th. */
+static void layer_matrix(const double pos[3], const double F[3], const double U[3], double th,
+                         double nr, double fr, float m[16])
+{
+    double R[3];
+    cross3(F, U, R);
+    double f = 1.0 / th, a = (fr + nr) / (nr - fr), b = 2.0 * fr * nr / (nr - fr);
+    double rows[3][3] = {{R[0], R[1], R[2]}, {U[0], U[1], U[2]}, {-F[0], -F[1], -F[2]}};
+    double t[3];
+    for (int i = 0; i < 3; i++)
+        t[i] = -dot3(rows[i], pos);
+    memset(m, 0, 16 * sizeof(float));
+    for (int c = 0; c < 3; c++) { /* column-major: m[col*4 + row] */
+        m[c * 4 + 0] = (float)(f * rows[0][c]);
+        m[c * 4 + 1] = (float)(f * rows[1][c]);
+        m[c * 4 + 2] = (float)(a * rows[2][c]);
+        m[c * 4 + 3] = (float)(-rows[2][c]);
+    }
+    m[12] = (float)(f * t[0]);
+    m[13] = (float)(f * t[1]);
+    m[14] = (float)(a * t[2] + b);
+    m[15] = (float)(-t[2]);
+}
+
+/* Choose a map per lit luminaire: kind, reach, layers. */
+static lux_status plan_slots(rdir_ctx *D, const double *levels, lux_diag *d)
+{
+    const lux_venue *v = D->v;
+    D->nlit = 0;
+    D->nlayers = 0;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        D->slot[j] = -1;
+        if (levels != NULL && !(levels[j] > 0))
+            continue;
+        if (D->nlit == RDIR_MAX_LIT)
+            return lux_diag_set(d, LUX_ERANGE, 0, NULL,
+                                "more than %u luminaires lit: per-pixel direct light takes "
+                                "at most %u (use --direct cache)", RDIR_MAX_LIT, RDIR_MAX_LIT);
+        const lum_model *m = &D->lm[j];
+        uint32_t s = D->nlit++;
+        double reach = 4.0; /* everywhere */
+        if (m->type == LUX_LUM_SPOT)
+            reach = m->spot_tf;
+        else if (m->type == LUX_LUM_IES)
+            reach = ies_reach(m->ies);
+        else if (m->type == LUX_LUM_LAMBERTIAN)
+            reach = PI / 2;
+        int frustum = (m->type == LUX_LUM_SPOT || m->type == LUX_LUM_IES) && reach <= FRUSTUM_MAX;
+        D->slot[j] = (int32_t)s;
+        D->lum_of[s] = j;
+        D->cube[s] = (uint8_t)!frustum;
+        D->reach[s] = (float)(reach > PI / 2 ? 4.0 : reach);
+        D->tanh_[s] = (float)(frustum ? tan(reach + 2.0 * PI / 180.0) : 1.0);
+        D->layer[s] = D->nlayers;
+        D->nlayers += frustum ? 1 : 6;
+    }
+    return LUX_OK;
+}
+
+/* The basis of layer f of slot s (f in 0..5 for cubes, 0 for a frustum). */
+static void layer_basis(const rdir_ctx *D, uint32_t s, int f, double F[3], double U[3])
+{
+    const lum_model *m = &D->lm[D->lum_of[s]];
+    for (int k = 0; k < 3; k++) {
+        F[k] = D->cube[s] ? face_f[f][k] : m->axis[k];
+        U[k] = D->cube[s] ? face_u[f][k] : m->c90[k];
+    }
+}
+
+static lux_status render_maps(rdir_ctx *D, lux_diag *d)
+{
+    rnd_ctx *r = D->r;
+    GLsizei res = (GLsizei)D->res;
+    glGenTextures(1, &D->tex_shadow);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, D->tex_shadow);
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_R32F, res, res, (GLsizei)D->nlayers, 0, GL_RED,
+                 GL_FLOAT, NULL);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glGenRenderbuffers(1, &D->rb);
+    glBindRenderbuffer(GL_RENDERBUFFER, D->rb);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, res, res);
+    glGenFramebuffers(1, &D->fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, D->fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, D->rb);
+    lux_status st = rnd_gl_check("shadow map storage", d);
+    if (st != LUX_OK)
+        return st;
+    glUseProgram(D->prog_map);
+    glViewport(0, 0, res, res);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDepthMask(GL_TRUE);
+    const float far4[4] = {D->far_, 0, 0, 1};
+    for (uint32_t s = 0; s < D->nlit; s++) {
+        const lum_model *m = &D->lm[D->lum_of[s]];
+        glUniform3f(glGetUniformLocation(D->prog_map, "u_lp"), (float)m->pos[0],
+                    (float)m->pos[1], (float)m->pos[2]);
+        for (int f = 0; f < (D->cube[s] ? 6 : 1); f++) {
+            uint32_t layer = D->layer[s] + (uint32_t)f;
+            double F[3], U[3];
+            float vp[16];
+            layer_basis(D, s, f, F, U);
+            layer_matrix(m->pos, F, U, D->tanh_[s], D->near_, D->far_, vp);
+            glFramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, D->tex_shadow, 0,
+                                      (GLint)layer);
+            if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+                return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "shadow map framebuffer incomplete");
+            glClearBufferfv(GL_COLOR, 0, far4);
+            glClear(GL_DEPTH_BUFFER_BIT);
+            glUniformMatrix4fv(glGetUniformLocation(D->prog_map, "u_vp"), 1, GL_FALSE, vp);
+            glBindVertexArray(r->vao_tri);
+            if (r->ntri_verts > 0)
+                glDrawArrays(GL_TRIANGLES, 0, (GLsizei)r->ntri_verts);
+            glReadBuffer(GL_COLOR_ATTACHMENT0);
+            glPixelStorei(GL_PACK_ALIGNMENT, 4);
+            glReadPixels(0, 0, res, res, GL_RED, GL_FLOAT,
+                         D->depth + (size_t)layer * D->res * D->res);
+        }
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    return rnd_gl_check("shadow maps", d);
+}
+
+/* The ies tables resampled on the shader's grid with ies_candela. */
+static lux_status upload_ies(rdir_ctx *D, lux_diag *d)
+{
+    const lux_venue *v = D->v;
+    GLsizei n = (GLsizei)(v->nies > 0 ? v->nies : 1);
+    glGenTextures(1, &D->tex_ies);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, D->tex_ies);
+    glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_R32F, RDIR_IES_NC, RDIR_IES_NG, n, 0, GL_RED,
+                 GL_FLOAT, NULL);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    for (uint32_t t = 0; t < v->nies; t++) {
+        for (int g = 0; g < RDIR_IES_NG; g++)
+            for (int c = 0; c < RDIR_IES_NC; c++)
+                D->ies_stage[(size_t)g * RDIR_IES_NC + (size_t)c] =
+                    (float)ies_candela(&v->ies[t], g * RDIR_IES_STEP, c * RDIR_IES_STEP);
+        glTexSubImage3D(GL_TEXTURE_2D_ARRAY, 0, 0, 0, (GLint)t, RDIR_IES_NC, RDIR_IES_NG, 1,
+                        GL_RED, GL_FLOAT, D->ies_stage);
+    }
+    return rnd_gl_check("ies tables", d);
+}
+
+static lux_status make_buffers(rdir_ctx *D, lux_diag *d)
+{
+    glGenBuffers(1, &D->ubo_buf);
+    glBindBuffer(GL_UNIFORM_BUFFER, D->ubo_buf);
+    glBufferData(GL_UNIFORM_BUFFER, (GLsizeiptr)(4 * SLOT_VEC4 * RDIR_MAX_LIT * sizeof(float)),
+                 NULL, GL_DYNAMIC_DRAW);
+    glBindBuffer(GL_UNIFORM_BUFFER, 0);
+    GLuint bi = glGetUniformBlockIndex(D->prog_shade, "Lums");
+    if (bi == GL_INVALID_INDEX)
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "direct shader has no uniform block");
+    glUniformBlockBinding(D->prog_shade, bi, 0);
+    GLuint *bufs[2] = {&D->buf_tiles, &D->buf_list}, *texs[2] = {&D->tex_tiles, &D->tex_list};
+    size_t bytes[2] = {2 * (size_t)D->tiles_cap * 4 + 16, (size_t)D->list_cap * 4 + 16};
+    GLenum fmt[2] = {GL_RG32UI, GL_R32UI};
+    for (int i = 0; i < 2; i++) {
+        glGenBuffers(1, bufs[i]);
+        glBindBuffer(GL_TEXTURE_BUFFER, *bufs[i]);
+        glBufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)bytes[i], NULL, GL_DYNAMIC_DRAW);
+        glGenTextures(1, texs[i]);
+        glBindTexture(GL_TEXTURE_BUFFER, *texs[i]);
+        glTexBuffer(GL_TEXTURE_BUFFER, fmt[i], *bufs[i]);
+    }
+    glBindTexture(GL_TEXTURE_BUFFER, 0);
+    glBindBuffer(GL_TEXTURE_BUFFER, 0);
+    glUseProgram(D->prog_shade);
+    static const char *const names[7] = {"u_pos", "u_nrm", "u_rho", "u_shadow", "u_ies",
+                                         "u_tiles", "u_list"};
+    for (int i = 0; i < 7; i++)
+        glUniform1i(glGetUniformLocation(D->prog_shade, names[i]), i);
+    return rnd_gl_check("direct light buffers", d);
+}
+
+lux_status rdir_open(rdir_ctx *D, struct rnd_ctx *r, const double *levels, void *mem,
+                     size_t bytes, lux_diag *d)
+{
+    memset(D, 0, sizeof *D);
+    const lux_venue *v = r->venue;
+    if (v == NULL)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "renderer has no venue");
+    double t0 = now_ms();
+    D->v = v;
+    D->r = r;
+    D->nlum = v->nlum;
+    D->nch3 = v->nchannels == 3;
+    lux_arena a;
+    arena_init(&a, mem, bytes, 0);
+    size_t sz[RDIR_PIECES];
+    void *p[RDIR_PIECES];
+    pieces(v->nlum, r->cap_w, r->cap_h, sz);
+    for (int i = 0; i < RDIR_PIECES; i++)
+        if (arena_alloc(&a, sz[i] ? sz[i] : 1, 16, &p[i]) != LUX_OK)
+            return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "direct light: block too small");
+    D->lm = p[0], D->slot = p[1], D->lum_of = p[2], D->cube = p[3], D->layer = p[4];
+    D->tanh_ = p[5], D->reach = p[6], D->ubo = p[7], D->tiles = p[8], D->list = p[9];
+    D->ies_stage = p[10];
+    D->tiles_cap = (uint32_t)tiles_for(r->cap_w, r->cap_h);
+    D->list_cap = D->tiles_cap * RDIR_LIST_PER_TILE;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        lux_luminaire l = v->lum[j]; /* lum_model_init writes its summary back */
+        const lux_ies *t = NULL;
+        if (l.type == LUX_LUM_IES && l.ies_table < v->nies)
+            t = &v->ies[l.ies_table];
+        if (lum_model_init_up(&D->lm[j], &l, t, v->up) != LUX_OK)
+            return lux_diag_set(d, LUX_EINVAL, 0, NULL, "luminaire %s: photometry refused",
+                                v->lum[j].name);
+    }
+    lux_status st = plan_slots(D, levels, d);
+    if (st != LUX_OK)
+        return st;
+    size_t room = bytes - a.used > 64 ? bytes - a.used - 64 : 0;
+    D->res = RDIR_RES_MAX;
+    while (D->res >= RDIR_RES_MIN &&
+           (size_t)D->nlayers * D->res * D->res * sizeof(float) > room)
+        D->res /= 2;
+    if (D->res < RDIR_RES_MIN)
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL,
+                            "shadow maps: %u layers do not fit %zu bytes at %u texels", D->nlayers,
+                            room, RDIR_RES_MIN);
+    D->maps_bytes = (size_t)D->nlayers * D->res * D->res * sizeof(float);
+    if (arena_alloc(&a, D->maps_bytes ? D->maps_bytes : 1, 16, (void **)&D->depth) != LUX_OK)
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "shadow maps do not fit");
+    double diag = 0;
+    for (int k = 0; k < 3; k++)
+        diag += (r->hi[k] - r->lo[k]) * (r->hi[k] - r->lo[k]);
+    D->near_ = 0.01f;
+    D->far_ = (float)(4.0 * sqrt(diag) + 1.0);
+    if (!OSMesaMakeCurrent((OSMesaContext)r->gl, r->osbuf, GL_UNSIGNED_BYTE, 1, 1))
+        return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "OSMesa cannot make the context current");
+    GLint maxl = 0;
+    glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &maxl);
+    if (D->nlayers > (uint32_t)maxl)
+        return lux_diag_set(d, LUX_ERANGE, 0, NULL, "%u shadow map layers, GL allows %d",
+                            D->nlayers, (int)maxl);
+    st = rnd_gl_program(vs_map, fs_map, &D->prog_map, d);
+    if (st == LUX_OK)
+        st = rnd_gl_program(vs_full, fs_direct, &D->prog_shade, d);
+    if (st == LUX_OK && D->nlayers > 0)
+        st = render_maps(D, d);
+    if (st == LUX_OK)
+        st = upload_ies(D, d);
+    if (st == LUX_OK)
+        st = make_buffers(D, d);
+    if (st != LUX_OK)
+        return st;
+    r->direct = D;
+    D->setup_ms = now_ms() - t0;
+    return LUX_OK;
+}
+
+/* 1 when slot s's light can reach the sphere (c, rad). */
+static int slot_reaches(const rdir_ctx *D, uint32_t s, const double c[3], double rad)
+{
+    if (D->reach[s] > PI / 2 + 1e-9)
+        return 1;
+    const lum_model *m = &D->lm[D->lum_of[s]];
+    double w[3] = {c[0] - m->pos[0], c[1] - m->pos[1], c[2] - m->pos[2]};
+    double dist = sqrt(dot3(w, w));
+    if (dist <= rad)
+        return 1;
+    double sd = rad / dist, cd = sqrt(1.0 - sd * sd), rc = cos(D->reach[s]), rs = sin(D->reach[s]);
+    return dot3(w, m->axis) / dist >= rc * cd - rs * sd - 1e-6;
+}
+
+/* Tile lists of the slots lit now, culled by the renderer's tile bounds when it has them;
+ * returns the tile side and count across (one tile for the whole image otherwise). */
+static void bin_slots(rdir_ctx *D, const uint32_t *act, uint32_t nact, uint32_t *ts,
+                      uint32_t *tx)
+{
+    const rnd_ctx *r = D->r;
+    size_t nt = (size_t)r->tiles_x * r->tiles_y;
+    D->pairs_kept = D->pairs_total = 0;
+    if (r->last_tiled && nt > 0 && nt <= D->tiles_cap) {
+        size_t k = 0;
+        int over = 0;
+        for (size_t t = 0; t < nt && !over; t++) {
+            const float *lo = r->bounds + 4 * t, *hi = r->bounds + 4 * (nt + t);
+            D->tiles[2 * t] = (uint32_t)k;
+            D->tiles[2 * t + 1] = 0;
+            if (!(lo[3] > 0))
+                continue;
+            double c[3], rad = 0;
+            for (int q = 0; q < 3; q++) {
+                c[q] = 0.5 * ((double)lo[q] + hi[q]);
+                rad += 0.25 * ((double)hi[q] - lo[q]) * ((double)hi[q] - lo[q]);
+            }
+            rad = sqrt(rad) + 1e-4;
+            for (uint32_t i = 0; i < nact; i++) {
+                D->pairs_total++;
+                if (!slot_reaches(D, act[i], c, rad))
+                    continue;
+                if (k == D->list_cap) {
+                    over = 1;
+                    break;
+                }
+                D->list[k++] = act[i];
+                D->tiles[2 * t + 1]++;
+            }
+        }
+        if (!over) {
+            D->pairs_kept = k;
+            D->ntiles_used = (uint32_t)nt;
+            *ts = r->frame_tile;
+            *tx = r->tiles_x;
+            return;
+        }
+    }
+    for (uint32_t i = 0; i < nact; i++)
+        D->list[i] = act[i];
+    D->tiles[0] = 0;
+    D->tiles[1] = nact;
+    D->ntiles_used = 1;
+    D->pairs_kept = D->pairs_total = nact;
+    *ts = 1u << 16;
+    *tx = 1;
+}
+
+lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
+{
+    const lux_venue *v = D->v;
+    rnd_ctx *r = D->r;
+    uint32_t act[RDIR_MAX_LIT], nact = 0;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        if (!(levels[j] > 0))
+            continue;
+        if (D->slot[j] < 0)
+            return lux_diag_set(d, LUX_EINVAL, 0, NULL,
+                                "luminaire %s is lit but has no shadow map", v->lum[j].name);
+        uint32_t s = (uint32_t)D->slot[j];
+        const lum_model *m = &D->lm[j];
+        float *o = D->ubo + 4 * SLOT_VEC4 * s;
+        double peak = m->type == LUX_LUM_AREA ? m->luminance
+                      : m->type == LUX_LUM_IES ? 1.0 : m->intensity;
+        float q[SLOT_VEC4][4] = {
+            {(float)m->pos[0], (float)m->pos[1], (float)m->pos[2], (float)m->type},
+            {(float)m->axis[0], (float)m->axis[1], (float)m->axis[2], (float)peak},
+            {(float)m->c0[0], (float)m->c0[1], (float)m->c0[2], (float)D->layer[s]},
+            {(float)m->c90[0], (float)m->c90[1], (float)m->c90[2], (float)D->cube[s]},
+            {0, 0, 0, (float)v->lum[j].ies_table},
+            {(float)m->spot_tb, (float)m->spot_tf, (float)m->spot_p, D->tanh_[s]}};
+        if (m->type == LUX_LUM_AREA)
+            q[5][0] = (float)m->width, q[5][1] = (float)m->height, q[5][2] = RDIR_AREA_SIDE;
+        for (int c = 0; c < 3; c++)
+            q[4][c] = (float)levels[j] * (D->nch3 ? v->lum[j].color[c] : 1.0f);
+        memcpy(o, q, sizeof q);
+        act[nact++] = s;
+    }
+    if (nact == 0)
+        return LUX_OK;
+    uint32_t ts, tx;
+    bin_slots(D, act, nact, &ts, &tx);
+    glBindBuffer(GL_UNIFORM_BUFFER, D->ubo_buf);
+    glBufferSubData(GL_UNIFORM_BUFFER, 0, (GLsizeiptr)(4 * SLOT_VEC4 * RDIR_MAX_LIT * sizeof(float)),
+                    D->ubo);
+    glBindBuffer(GL_UNIFORM_BUFFER, 0);
+    glBindBufferBase(GL_UNIFORM_BUFFER, 0, D->ubo_buf);
+    glBindBuffer(GL_TEXTURE_BUFFER, D->buf_tiles);
+    glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)(2 * (size_t)D->ntiles_used * 4), D->tiles);
+    glBindBuffer(GL_TEXTURE_BUFFER, D->buf_list);
+    glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)((size_t)D->pairs_kept * 4 + 4), D->list);
+    glBindBuffer(GL_TEXTURE_BUFFER, 0);
+
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_out);
+    static const GLenum att0 = GL_COLOR_ATTACHMENT0;
+    glDrawBuffers(1, &att0);
+    glViewport(0, 0, (GLsizei)r->w, (GLsizei)r->h);
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_BLEND);
+    glBlendFunc(GL_ONE, GL_ONE);
+    glBlendEquation(GL_FUNC_ADD);
+    glUseProgram(D->prog_shade);
+    glUniform1i(glGetUniformLocation(D->prog_shade, "u_tiles_x"), (GLint)tx);
+    glUniform1i(glGetUniformLocation(D->prog_shade, "u_tile"), (GLint)ts);
+    glUniform1i(glGetUniformLocation(D->prog_shade, "u_res"), (GLint)D->res);
+    const GLuint t2d[3] = {r->tex_pos, r->tex_nrm, r->tex_rho};
+    for (int i = 0; i < 3; i++) {
+        glActiveTexture((GLenum)(GL_TEXTURE0 + i));
+        glBindTexture(GL_TEXTURE_2D, t2d[i]);
+    }
+    glActiveTexture(GL_TEXTURE3);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, D->tex_shadow);
+    glActiveTexture(GL_TEXTURE4);
+    glBindTexture(GL_TEXTURE_2D_ARRAY, D->tex_ies);
+    glActiveTexture(GL_TEXTURE5);
+    glBindTexture(GL_TEXTURE_BUFFER, D->tex_tiles);
+    glActiveTexture(GL_TEXTURE6);
+    glBindTexture(GL_TEXTURE_BUFFER, D->tex_list);
+    glActiveTexture(GL_TEXTURE0);
+    glBindVertexArray(r->vao_empty);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glDisable(GL_BLEND);
+    return rnd_gl_check("direct light pass", d);
+}
+
+int rdir_visible(const rdir_ctx *D, uint32_t j, const double x[3], const double n[3])
+{
+    if (j >= D->nlum || D->slot[j] < 0)
+        return 1;
+    uint32_t s = (uint32_t)D->slot[j];
+    const lum_model *m = &D->lm[j];
+    double dv[3] = {x[0] - m->pos[0], x[1] - m->pos[1], x[2] - m->pos[2]};
+    double dist = sqrt(dot3(dv, dv));
+    if (!(dist > 1e-6))
+        return 1;
+    double cr = -dot3(dv, n) / dist, F[3], U[3], R[3];
+    int f = 0;
+    if (D->cube[s]) {
+        double q[3] = {fabs(dv[0]), fabs(dv[1]), fabs(dv[2])};
+        f = (q[0] >= q[1] && q[0] >= q[2]) ? (dv[0] > 0 ? 0 : 1)
+            : (q[1] >= q[2])               ? (dv[1] > 0 ? 2 : 3)
+                                           : (dv[2] > 0 ? 4 : 5);
+    }
+    layer_basis(D, s, f, F, U);
+    cross3(F, U, R);
+    double z = dot3(dv, F), th = D->tanh_[s];
+    if (z <= 0)
+        return 1;
+    double u = dot3(dv, R) / (z * th) * 0.5 + 0.5, w = dot3(dv, U) / (z * th) * 0.5 + 0.5;
+    if (u < 0 || w < 0 || u > 1 || w > 1)
+        return 1;
+    uint32_t iu = (uint32_t)(u * D->res), iw = (uint32_t)(w * D->res);
+    iu = iu < D->res ? iu : D->res - 1;
+    iw = iw < D->res ? iw : D->res - 1;
+    float stored = D->depth[((size_t)(D->layer[s] + (uint32_t)f) * D->res + iw) * D->res + iu];
+    double tw = 2.0 * th * z / D->res, c = cr > 0.05 ? cr : 0.05;
+    double t = sqrt(fmax(0.0, 1.0 - c * c)) / c;
+    double bias = tw * (1.5 + 2.0 * (t < 20.0 ? t : 20.0)) + 0.002;
+    return dist - bias <= (double)stored;
+}
+
+void rdir_point(const rdir_ctx *D, const double *levels, const double x[3], const double n[3],
+                double rgb[3])
+{
+    const lux_venue *v = D->v;
+    rgb[0] = rgb[1] = rgb[2] = 0;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        if (!(levels[j] > 0))
+            continue;
+        const lum_model *m = &D->lm[j];
+        int cnt = lum_sample_count(m, RDIR_AREA_SIDE * RDIR_AREA_SIDE);
+        double e = 0;
+        for (int k = 0; k < cnt; k++) {
+            double from[3], lux = 0;
+            lum_sample(m, k, cnt, x, n, from, &lux);
+            e += lux;
+        }
+        if (!(e > 0) || !rdir_visible(D, j, x, n))
+            continue;
+        for (int c = 0; c < 3; c++)
+            rgb[c] += levels[j] * e * (D->nch3 ? v->lum[j].color[c] : 1.0);
+    }
+}
+
+void rdir_close(rdir_ctx *D)
+{
+    if (D->r != NULL && D->r->direct == D)
+        D->r->direct = NULL;
+    memset(D, 0, sizeof *D);
+}
