@@ -4,12 +4,20 @@
  *   illuminance_lux <E>      photometric illuminance
  *   luminance_cdm2 <L>       rho E / pi with the interpolated reflectance
  *   illuminance_rgb R G B    (three-channel venues)
+ *   direct_lux <Ed>          the direct part, evaluated at the point from each lit
+ *                            luminaire's photometry with shadow-map visibility, as the
+ *                            preview's per-pixel direct light (render/direct.h)
+ *   bounced_lux <Eb>         the bounced part, interpolated from the caches
+ * illuminance_lux is their sum when the venue carries the split; otherwise all of the
+ * light comes from the caches and direct_lux is 0.
  * A point farther than one cache radius from every cache is bad input (exit 2). */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "../core/interp.h"
+#include "../render/direct.h"
+#include "../render/rnd.h"
 #include "lp_rt.h"
 #include "lp_util.h"
 
@@ -20,12 +28,53 @@ static void usage(FILE *f)
                "venue) at a surface point, interpolated from the caches.\n");
 }
 
+#define MEASURE_SIDE 16 /* the GL context's own frame: the shadow maps need no image */
+
 static size_t measure_extra(const lpv_info *in, void *u)
 {
     (void)u;
     size_t n = in->ncaches, m = (size_t)in->nchannels * n;
-    return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
-           arena_need(n * 6 * sizeof(float), 16) + arena_need((5 * n + 65) * 4, 16);
+    size_t b = arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
+               arena_need(n * 6 * sizeof(float), 16) + arena_need((5 * n + 65) * 4, 16) +
+               arena_need(rnd_gbuffer_workspace_bytes(MEASURE_SIDE, MEASURE_SIDE, in->ncaches),
+                          16);
+    return b + arena_need(lprt_direct_bytes(in, MEASURE_SIDE, MEASURE_SIDE, b), 16);
+}
+
+/* The direct part at x: shadow maps for the lit luminaires through a small G-buffer
+ * context, then rdir_point. 0 with rgb set; 1 when the venue has no split or the maps do
+ * not fit (rgb zero: all light from the caches); else an exit status. */
+static int direct_at(lprt *r, const double *levels, const float x[3], const float n[3],
+                     double rgb[3])
+{
+    rgb[0] = rgb[1] = rgb[2] = 0;
+    if (r->v.S_direct == NULL)
+        return 1;
+    void *rmem;
+    size_t rb = rnd_gbuffer_workspace_bytes(MEASURE_SIDE, MEASURE_SIDE, r->v.ncaches);
+    int rc = lprt_block(r, rb, &rmem);
+    if (rc != 0)
+        return rc;
+    rnd_ctx R;
+    rdir_ctx D;
+    lux_diag d = {0};
+    lux_status s = rnd_open_gbuffer(&R, MEASURE_SIDE, MEASURE_SIDE, r->v.ncaches, rmem, rb, &d);
+    if (s == LUX_OK)
+        s = rnd_set_venue(&R, &r->v, &d);
+    if (s != LUX_OK) {
+        rnd_close(&R);
+        fprintf(stderr, "luxpaint measure: %s\n", d.msg);
+        return lux_exit_code(s);
+    }
+    size_t db = lprt_direct_bytes(&r->info, MEASURE_SIDE, MEASURE_SIDE, arena_mark(&r->a));
+    rc = lprt_direct_open(r, &R, levels, db, &D);
+    if (rc == 0) {
+        double p[3] = {x[0], x[1], x[2]}, nn[3] = {n[0], n[1], n[2]};
+        rdir_point(&D, levels, p, nn, rgb);
+        rdir_close(&D);
+    }
+    rnd_close(&R);
+    return rc;
 }
 
 int lp_cmd_measure(int argc, char **argv)
@@ -76,12 +125,21 @@ int lp_cmd_measure(int argc, char **argv)
         lprt_close(&r);
         return LUX_EXIT_BUDGET;
     }
-    arena_seal(&r.a);
     if ((rc = lprt_levels(&r, look, 0.0, levels)) != 0) {
         lprt_close(&r);
         return rc;
     }
-    lprt_light(v, levels, E);
+    double Ed[3];
+    int split = direct_at(&r, levels, x, n, Ed);
+    if (split > 1) {
+        lprt_close(&r);
+        return split;
+    }
+    arena_seal(&r.a);
+    if (split == 0)
+        lprt_light_bounced(v, levels, E);
+    else
+        lprt_light(v, levels, E);
     /* per cache: E of each channel, then reflectance of each channel */
     for (uint32_t i = 0; i < nc; i++) {
         float *o = vals + (size_t)i * 2 * ch;
@@ -111,19 +169,26 @@ int lp_cmd_measure(int argc, char **argv)
     }
     (void)d;
     static const double luma[3] = {0.2126, 0.7152, 0.0722};
-    double Ey = 0, L = 0;
+    double Ey = 0, L = 0, Eb = 0, Edy = 0, tot[3];
     if (ch == 3) {
         for (int c = 0; c < 3; c++) {
-            Ey += luma[c] * out[c];
-            L += luma[c] * out[3 + c] * out[c] / 3.14159265358979323846;
+            tot[c] = out[c] + Ed[c];
+            Ey += luma[c] * tot[c];
+            Eb += luma[c] * out[c];
+            Edy += luma[c] * Ed[c];
+            L += luma[c] * out[3 + c] * tot[c] / 3.14159265358979323846;
         }
     } else {
-        Ey = out[0];
-        L = out[1] * out[0] / 3.14159265358979323846;
+        tot[0] = out[0] + Ed[0];
+        Ey = tot[0];
+        Eb = out[0];
+        Edy = Ed[0];
+        L = out[1] * tot[0] / 3.14159265358979323846;
     }
     printf("illuminance_lux %.6g\nluminance_cdm2 %.6g\n", Ey, L);
     if (ch == 3)
-        printf("illuminance_rgb %.6g %.6g %.6g\n", out[0], out[1], out[2]);
+        printf("illuminance_rgb %.6g %.6g %.6g\n", tot[0], tot[1], tot[2]);
+    printf("direct_lux %.6g\nbounced_lux %.6g\n", Edy, Eb);
     lprt_close(&r);
     return 0;
 }
