@@ -68,7 +68,7 @@ static const char *fs_direct =
     "  ivec2 ij = min(ivec2(uv * float(u_res)), ivec2(u_res - 1));\n"
     "  float stored = texelFetch(u_shadow, ivec3(ij, layer), 0).r;\n"
     "  float tw = 2.0 * th * z / float(u_res), c = max(cr, 0.05);\n"
-    "  float bias = tw * (1.5 + 2.0 * min(sqrt(max(0.0, 1.0 - c * c)) / c, 20.0)) + 0.002;\n"
+    "  float bias = tw * (1.5 + 2.0 * min(sqrt(max(0.0, 1.0 - c * c)) / c, 20.0)) + 0.0005;\n"
     "  return dist - bias <= stored ? 1.0 : 0.0;\n"
     "}\n"
     "float ies(int t, vec3 dir, int s, float c) {\n"
@@ -623,7 +623,7 @@ int rdir_visible(const rdir_ctx *D, uint32_t j, const double x[3], const double 
     float stored = D->depth[((size_t)(D->layer[s] + (uint32_t)f) * D->res + iw) * D->res + iu];
     double tw = 2.0 * th * z / D->res, c = cr > 0.05 ? cr : 0.05;
     double t = sqrt(fmax(0.0, 1.0 - c * c)) / c;
-    double bias = tw * (1.5 + 2.0 * (t < 20.0 ? t : 20.0)) + 0.002;
+    double bias = tw * (1.5 + 2.0 * (t < 20.0 ? t : 20.0)) + 0.0005;
     return dist - bias <= (double)stored;
 }
 
