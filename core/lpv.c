@@ -1088,7 +1088,7 @@ lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opt
     if (f != NULL) {
         int ok = fwrite(hb, 1, sizeof hb, f) == sizeof hb;
         for (int i = 0; i < LPV_NSECT && ok; i++)
-            ok = fwrite(sec[i], 1, len[i], f) == len[i];
+            ok = len[i] == 0 || fwrite(sec[i], 1, len[i], f) == len[i]; /* empty S_direct */
         if (afile_commit(f, ok, tmp, path) != 0)
             s = lux_diag_set(d, LUX_EIO, 0, NULL, "write failed: %s", strerror(errno));
     }
