@@ -45,8 +45,8 @@ static const char *fs_direct =
     "#version 330 core\n"
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
     "uniform sampler2DArray u_shadow; uniform sampler2DArray u_ies;\n"
-    "uniform usamplerBuffer u_tiles; uniform usamplerBuffer u_list;\n"
-    "uniform int u_tiles_x; uniform int u_tile; uniform int u_res;\n"
+    "uniform usamplerBuffer u_masks;\n"
+    "uniform int u_tiles_x; uniform int u_tile; uniform int u_res; uniform int u_nact;\n"
     "layout(std140) uniform Lums { vec4 L[6 * 256]; };\n"
     "out vec4 o;\n"
     "const vec3 FF[6] = vec3[6](vec3(1,0,0), vec3(-1,0,0), vec3(0,1,0), vec3(0,-1,0),\n"
@@ -112,9 +112,11 @@ static const char *fs_direct =
     "  vec4 xp = texelFetch(u_pos, ij, 0);\n"
     "  if (xp.w == 0.0) { o = vec4(0.0); return; }\n"
     "  vec3 x = xp.xyz, n = texelFetch(u_nrm, ij, 0).xyz, e = vec3(0.0);\n"
-    "  uvec2 oc = texelFetch(u_tiles, (ij.y / u_tile) * u_tiles_x + ij.x / u_tile).xy;\n"
-    "  for (uint k = oc.x; k < oc.x + oc.y; k++) {\n"
-    "    int s = int(texelFetch(u_list, int(k)).r);\n"
+    "  int tile = (ij.y / u_tile) * u_tiles_x + ij.x / u_tile;\n"
+    "  uvec4 m0 = texelFetch(u_masks, 2 * tile), m1 = texelFetch(u_masks, 2 * tile + 1);\n"
+    "  for (int s = 0; s < u_nact; s++) {\n" /* a uniform loop: the block reads stay scalar */
+    "    uint w = (s < 128 ? m0 : m1)[(s >> 5) & 3];\n"
+    "    if (((w >> uint(s & 31)) & 1u) == 0u) continue;\n"
     "    vec3 d = x - L[6*s].xyz; float r2 = dot(d, d);\n"
     "    if (r2 < 1e-12) continue;\n"
     "    float r = sqrt(r2), cr = -dot(d, n) / r;\n"
@@ -158,8 +160,8 @@ static void pieces(uint32_t nlum, uint32_t w, uint32_t h, size_t sz[RDIR_PIECES]
     sz[5] = RDIR_MAX_LIT * sizeof(float);
     sz[6] = RDIR_MAX_LIT * sizeof(float);
     sz[7] = 4 * SLOT_VEC4 * RDIR_MAX_LIT * sizeof(float);
-    sz[8] = 2 * t * sizeof(uint32_t);
-    sz[9] = t * RDIR_LIST_PER_TILE * sizeof(uint32_t);
+    sz[8] = RDIR_MASK_WORDS * t * sizeof(uint32_t);
+    sz[9] = 16;
     sz[10] = (size_t)RDIR_IES_NG * RDIR_IES_NC * sizeof(float);
 }
 
@@ -348,10 +350,10 @@ static lux_status make_buffers(rdir_ctx *D, lux_diag *d)
     if (bi == GL_INVALID_INDEX)
         return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "direct shader has no uniform block");
     glUniformBlockBinding(D->prog_shade, bi, 0);
-    GLuint *bufs[2] = {&D->buf_tiles, &D->buf_list}, *texs[2] = {&D->tex_tiles, &D->tex_list};
-    size_t bytes[2] = {2 * (size_t)D->tiles_cap * 4 + 16, (size_t)D->list_cap * 4 + 16};
-    GLenum fmt[2] = {GL_RG32UI, GL_R32UI};
-    for (int i = 0; i < 2; i++) {
+    GLuint *bufs[1] = {&D->buf_tiles}, *texs[1] = {&D->tex_tiles};
+    size_t bytes[1] = {RDIR_MASK_WORDS * (size_t)D->tiles_cap * 4 + 16};
+    GLenum fmt[1] = {GL_RGBA32UI};
+    for (int i = 0; i < 1; i++) {
         glGenBuffers(1, bufs[i]);
         glBindBuffer(GL_TEXTURE_BUFFER, *bufs[i]);
         glBufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)bytes[i], NULL, GL_DYNAMIC_DRAW);
@@ -362,9 +364,9 @@ static lux_status make_buffers(rdir_ctx *D, lux_diag *d)
     glBindTexture(GL_TEXTURE_BUFFER, 0);
     glBindBuffer(GL_TEXTURE_BUFFER, 0);
     glUseProgram(D->prog_shade);
-    static const char *const names[7] = {"u_pos", "u_nrm", "u_rho", "u_shadow", "u_ies",
-                                         "u_tiles", "u_list"};
-    for (int i = 0; i < 7; i++)
+    static const char *const names[6] = {"u_pos", "u_nrm", "u_rho", "u_shadow", "u_ies",
+                                         "u_masks"};
+    for (int i = 0; i < 6; i++)
         glUniform1i(glGetUniformLocation(D->prog_shade, names[i]), i);
     return rnd_gl_check("direct light buffers", d);
 }
@@ -390,10 +392,9 @@ lux_status rdir_open(rdir_ctx *D, struct rnd_ctx *r, const double *levels, void 
         if (arena_alloc(&a, sz[i] ? sz[i] : 1, 16, &p[i]) != LUX_OK)
             return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "direct light: block too small");
     D->lm = p[0], D->slot = p[1], D->lum_of = p[2], D->cube = p[3], D->layer = p[4];
-    D->tanh_ = p[5], D->reach = p[6], D->ubo = p[7], D->tiles = p[8], D->list = p[9];
+    D->tanh_ = p[5], D->reach = p[6], D->ubo = p[7], D->masks = p[8];
     D->ies_stage = p[10];
     D->tiles_cap = (uint32_t)tiles_for(r->cap_w, r->cap_h);
-    D->list_cap = D->tiles_cap * RDIR_LIST_PER_TILE;
     for (uint32_t j = 0; j < v->nlum; j++) {
         lux_luminaire l = v->lum[j]; /* lum_model_init writes its summary back */
         const lux_ies *t = NULL;
@@ -446,35 +447,58 @@ lux_status rdir_open(rdir_ctx *D, struct rnd_ctx *r, const double *levels, void 
     return LUX_OK;
 }
 
-/* 1 when slot s's light can reach the sphere (c, rad). */
-static int slot_reaches(const rdir_ctx *D, uint32_t s, const double c[3], double rad)
+/* 1 when the light of luminaire m, leaving within the cone of half angle with cosine rc and
+ * sine rs about its axis (rc < -1: everywhere), can reach the sphere (c, rad). */
+static int reaches(const lum_model *m, double rc, double rs, const double c[3], double rad)
 {
-    if (D->reach[s] > PI / 2 + 1e-9)
+    if (rc < -1)
         return 1;
-    const lum_model *m = &D->lm[D->lum_of[s]];
     double w[3] = {c[0] - m->pos[0], c[1] - m->pos[1], c[2] - m->pos[2]};
     double dist = sqrt(dot3(w, w));
     if (dist <= rad)
         return 1;
-    double sd = rad / dist, cd = sqrt(1.0 - sd * sd), rc = cos(D->reach[s]), rs = sin(D->reach[s]);
+    double sd = rad / dist, cd = sqrt(1.0 - sd * sd);
     return dot3(w, m->axis) / dist >= rc * cd - rs * sd - 1e-6;
 }
 
-/* Tile lists of the slots lit now, culled by the renderer's tile bounds when it has them;
- * returns the tile side and count across (one tile for the whole image otherwise). */
+/* 1 unless every surface point of a tile (within rad of c, normals within the cone
+ * axis cone[0..2], least cosine cone[3]; -1 when they cancel) turns its back on p. */
+static int faces(const double p[3], const float *cone, const double c[3], double rad)
+{
+    if (!(cone[3] > -1))
+        return 1;
+    double w[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]}, ax[3] = {cone[0], cone[1], cone[2]};
+    double dist = sqrt(dot3(w, w));
+    if (dist <= rad)
+        return 1;
+    /* the angle to p from the axis must exceed 90 deg + the cone's half angle + the
+       sphere's angular radius seen from p for every point to face away */
+    double a = acos(fmax(-1.0, fmin(1.0, dot3(w, ax) / dist)));
+    double lim = PI / 2 + acos(fmax(-1.0, fmin(1.0, (double)cone[3]))) + asin(rad / dist);
+    return a < lim + 1e-6;
+}
+
+/* Per tile the bit mask of the active slots (the i-th lit now) whose light can reach the
+ * tile's surface points, culled by the renderer's tile bounds when it has them; returns the
+ * tile side and count across (one tile for the whole image otherwise). */
 static void bin_slots(rdir_ctx *D, const uint32_t *act, uint32_t nact, uint32_t *ts,
                       uint32_t *tx)
 {
     const rnd_ctx *r = D->r;
     size_t nt = (size_t)r->tiles_x * r->tiles_y;
-    D->pairs_kept = D->pairs_total = 0;
+    double rc[RDIR_MAX_LIT], rs[RDIR_MAX_LIT];
+    for (uint32_t i = 0; i < nact; i++) {
+        double a = D->reach[act[i]];
+        rc[i] = a > PI / 2 + 1e-9 ? -2.0 : cos(a);
+        rs[i] = sin(a);
+    }
+    D->pairs_kept = 0;
+    D->pairs_total = 0;
     if (r->last_tiled && nt > 0 && nt <= D->tiles_cap) {
-        size_t k = 0;
-        int over = 0;
-        for (size_t t = 0; t < nt && !over; t++) {
+        for (size_t t = 0; t < nt; t++) {
             const float *lo = r->bounds + 4 * t, *hi = r->bounds + 4 * (nt + t);
-            D->tiles[2 * t] = (uint32_t)k;
-            D->tiles[2 * t + 1] = 0;
+            uint32_t *mk = D->masks + RDIR_MASK_WORDS * t;
+            memset(mk, 0, RDIR_MASK_WORDS * sizeof *mk);
             if (!(lo[3] > 0))
                 continue;
             double c[3], rad = 0;
@@ -483,30 +507,24 @@ static void bin_slots(rdir_ctx *D, const uint32_t *act, uint32_t nact, uint32_t 
                 rad += 0.25 * ((double)hi[q] - lo[q]) * ((double)hi[q] - lo[q]);
             }
             rad = sqrt(rad) + 1e-4;
+            const float *cone = r->bounds + 4 * (2 * nt + t);
             for (uint32_t i = 0; i < nact; i++) {
+                const lum_model *m = &D->lm[D->lum_of[act[i]]];
                 D->pairs_total++;
-                if (!slot_reaches(D, act[i], c, rad))
+                if (!reaches(m, rc[i], rs[i], c, rad) || !faces(m->pos, cone, c, rad))
                     continue;
-                if (k == D->list_cap) {
-                    over = 1;
-                    break;
-                }
-                D->list[k++] = act[i];
-                D->tiles[2 * t + 1]++;
+                mk[i >> 5] |= 1u << (i & 31);
+                D->pairs_kept++;
             }
         }
-        if (!over) {
-            D->pairs_kept = k;
-            D->ntiles_used = (uint32_t)nt;
-            *ts = r->frame_tile;
-            *tx = r->tiles_x;
-            return;
-        }
+        D->ntiles_used = (uint32_t)nt;
+        *ts = r->frame_tile;
+        *tx = r->tiles_x;
+        return;
     }
+    memset(D->masks, 0, RDIR_MASK_WORDS * sizeof *D->masks);
     for (uint32_t i = 0; i < nact; i++)
-        D->list[i] = act[i];
-    D->tiles[0] = 0;
-    D->tiles[1] = nact;
+        D->masks[i >> 5] |= 1u << (i & 31);
     D->ntiles_used = 1;
     D->pairs_kept = D->pairs_total = nact;
     *ts = 1u << 16;
@@ -526,7 +544,7 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
                                 "luminaire %s is lit but has no shadow map", v->lum[j].name);
         uint32_t s = (uint32_t)D->slot[j];
         const lum_model *m = &D->lm[j];
-        float *o = D->ubo + 4 * SLOT_VEC4 * s;
+        float *o = D->ubo + 4 * SLOT_VEC4 * nact; /* the block holds the active slots in order */
         double peak = m->type == LUX_LUM_AREA ? m->luminance
                       : m->type == LUX_LUM_IES ? 1.0 : m->intensity;
         float q[SLOT_VEC4][4] = {
@@ -553,9 +571,8 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
     glBindBuffer(GL_UNIFORM_BUFFER, 0);
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, D->ubo_buf);
     glBindBuffer(GL_TEXTURE_BUFFER, D->buf_tiles);
-    glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)(2 * (size_t)D->ntiles_used * 4), D->tiles);
-    glBindBuffer(GL_TEXTURE_BUFFER, D->buf_list);
-    glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)((size_t)D->pairs_kept * 4 + 4), D->list);
+    glBufferSubData(GL_TEXTURE_BUFFER, 0,
+                    (GLsizeiptr)(RDIR_MASK_WORDS * (size_t)D->ntiles_used * 4), D->masks);
     glBindBuffer(GL_TEXTURE_BUFFER, 0);
 
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_out);
@@ -571,6 +588,7 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
     glUniform1i(glGetUniformLocation(D->prog_shade, "u_tiles_x"), (GLint)tx);
     glUniform1i(glGetUniformLocation(D->prog_shade, "u_tile"), (GLint)ts);
     glUniform1i(glGetUniformLocation(D->prog_shade, "u_res"), (GLint)D->res);
+    glUniform1i(glGetUniformLocation(D->prog_shade, "u_nact"), (GLint)nact);
     const GLuint t2d[3] = {r->tex_pos, r->tex_nrm, r->tex_rho};
     for (int i = 0; i < 3; i++) {
         glActiveTexture((GLenum)(GL_TEXTURE0 + i));
@@ -582,8 +600,6 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
     glBindTexture(GL_TEXTURE_2D_ARRAY, D->tex_ies);
     glActiveTexture(GL_TEXTURE5);
     glBindTexture(GL_TEXTURE_BUFFER, D->tex_tiles);
-    glActiveTexture(GL_TEXTURE6);
-    glBindTexture(GL_TEXTURE_BUFFER, D->tex_list);
     glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(r->vao_empty);
     glDrawArrays(GL_TRIANGLES, 0, 3);

@@ -32,7 +32,7 @@
 #define RDIR_IES_STEP 0.5    /* degrees between resampled ies angles */
 #define RDIR_IES_NG 361      /* gamma 0..180 */
 #define RDIR_IES_NC 721      /* C 0..360 */
-#define RDIR_LIST_PER_TILE 48u /* tile list capacity per tile (else: no culling) */
+#define RDIR_MASK_WORDS 8u    /* per tile: a bit per slot, RDIR_MAX_LIT bits */
 
 struct rnd_ctx;
 
@@ -52,12 +52,12 @@ typedef struct rdir_ctx {
     float near_, far_;     /* map depth range, m */
     float *depth;          /* (size nlayers*res*res) distances, m; row 0 at the bottom */
     float *ubo;            /* (size 24*RDIR_MAX_LIT) per-slot data for the shader */
-    uint32_t *tiles;       /* (size 2*tiles_cap) offset and count per tile */
-    uint32_t *list;        /* (size list_cap) slots per tile */
-    uint32_t tiles_cap, list_cap, ntiles_used;
+    uint32_t *masks;       /* (size RDIR_MASK_WORDS*tiles_cap) per tile, bit i: the i-th
+                              luminaire lit this frame reaches the tile */
+    uint32_t tiles_cap, ntiles_used;
     float *ies_stage;      /* (size RDIR_IES_NG*RDIR_IES_NC) resampling of one table */
     unsigned tex_shadow, fbo, rb, prog_map, prog_shade, ubo_buf, tex_ies;
-    unsigned buf_tiles, tex_tiles, buf_list, tex_list;
+    unsigned buf_tiles, tex_tiles;
     int nch3;              /* venue has three channels: colours apply */
     double setup_ms;       /* wall clock of rdir_open: maps rendered and read back */
     size_t maps_bytes;     /* arena bytes of the map copies */
