@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
 #include "../config/look.h"
@@ -24,6 +25,16 @@ static double now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
+static double cpu_seconds(void)
+{
+    struct rusage u;
+    getrusage(RUSAGE_SELF, &u);
+    return (double)u.ru_utime.tv_sec + 1e-6 * (double)u.ru_utime.tv_usec +
+           (double)u.ru_stime.tv_sec + 1e-6 * (double)u.ru_stime.tv_usec;
+}
+
+static double last_cpu; /* CPU seconds (all threads) per frame of the last fps() */
+
 static double fps(rnd_ctx *R, const view_cam *cam, const rnd_frame *f, int frames)
 {
     lux_diag d = {0};
@@ -31,9 +42,10 @@ static double fps(rnd_ctx *R, const view_cam *cam, const rnd_frame *f, int frame
         fprintf(stderr, "bench_direct: %s\n", d.msg);
         return 0;
     }
-    double t0 = now();
+    double t0 = now(), c0 = cpu_seconds();
     for (int i = 0; i < frames; i++)
         rnd_render(R, cam, f, NULL);
+    last_cpu = (cpu_seconds() - c0) / frames;
     return frames / (now() - t0);
 }
 
@@ -95,12 +107,14 @@ static void bench_venue(const char *path, uint32_t w, uint32_t h, int frames, co
                 continue;
             rnd_frame fd = {.mode = RND_LIT, .E = Eb, .direct_levels = lv};
             rnd_frame fc = {.mode = RND_LIT, .E = Ea};
-            double f1 = fps(&R, &cam, &fd, frames);
+            double f1 = fps(&R, &cam, &fd, frames), c1 = last_cpu;
             double kept = D.pairs_total ? (double)D.pairs_kept / (double)D.pairs_total : 1.0;
-            double f0 = fps(&R, &cam, &fc, frames);
-            printf("| %s | %s | %u of %u | %u x %u px | %.1f | %.0f | %.1f | %.1f | %.0f %% |\n",
+            double f0 = fps(&R, &cam, &fc, frames), c0 = last_cpu;
+            printf("| %s | %s | %u of %u | %u x %u px | %.1f | %.0f | %.2f (%.1f) | %.2f (%.1f) "
+                   "| %.0f %% |\n",
                    v.name, v.views[k].name, lit, v.nlum, D.nlayers, D.res,
-                   (double)D.maps_bytes / 1048576.0, D.setup_ms, f1, f0, 100.0 * kept);
+                   (double)D.maps_bytes / 1048576.0, D.setup_ms, f1, 2.0 / c1, f0, 2.0 / c0,
+                   100.0 * kept);
         }
         rdir_close(&D);
         rnd_close(&R);

@@ -53,8 +53,9 @@ static const char *fs_direct =
     "                           vec3(0,0,1), vec3(0,0,-1));\n"
     "const vec3 UU[6] = vec3[6](vec3(0,1,0), vec3(0,1,0), vec3(0,0,1), vec3(0,0,1),\n"
     "                           vec3(0,1,0), vec3(0,1,0));\n"
-    "float visible(int s, vec3 d, float dist, float cr) {\n"
+    "float visible(int s, int sub, vec3 d, float dist, float cr) {\n"
     "  int layer = int(L[6*s+2].w); if (layer < 0) return 1.0;\n"
+    "  layer += 6 * sub;\n"
     "  vec3 F = L[6*s+1].xyz, U = L[6*s+3].xyz; float th = L[6*s+5].w;\n"
     "  if (L[6*s+3].w > 0.5) {\n"
     "    vec3 q = abs(d);\n"
@@ -87,14 +88,22 @@ static const char *fs_direct =
     "}\n"
     "float irradiance(int s, vec3 x, vec3 n, vec3 d, float r2, float cr) {\n"
     "  int type = int(L[6*s].w); vec4 p1 = L[6*s+1], p5 = L[6*s+5];\n"
-    "  if (type == 3) {\n"
-    "    int k = int(p5.z); float e = 0.0;\n"
+    "  if (type == 3) {\n" /* each quadrant's samples see through its own cube */
+    "    int k = int(p5.z); float e = 0.0, vq[4];\n"
+    "    for (int q = 0; q < 4; q++) {\n"
+    "      vec3 dq = x - (L[6*s].xyz + ((q & 1) == 1 ? 0.25 : -0.25) * p5.x * L[6*s+2].xyz\n"
+    "                     + (q >= 2 ? 0.25 : -0.25) * p5.y * L[6*s+3].xyz);\n"
+    "      float lq = length(dq);\n"
+    "      vq[q] = visible(s, q, dq, lq, -dot(dq, n) / lq);\n"
+    "    }\n"
     "    for (int i = 0; i < k * k; i++) {\n"
-    "      float u = (float(i % k) + 0.5) / float(k) - 0.5, v = (float(i / k) + 0.5) / float(k) - 0.5;\n"
+    "      int iu = i % k, iv = i / k;\n"
+    "      float u = (float(iu) + 0.5) / float(k) - 0.5, v = (float(iv) + 0.5) / float(k) - 0.5;\n"
     "      vec3 dd = x - (L[6*s].xyz + u * p5.x * L[6*s+2].xyz + v * p5.y * L[6*s+3].xyz);\n"
     "      float q2 = dot(dd, dd), q = sqrt(q2);\n"
     "      float cs = dot(dd, p1.xyz) / q, cn = -dot(dd, n) / q;\n"
-    "      if (cs > 0.0 && cn > 0.0) e += cs * cn / q2;\n"
+    "      if (cs > 0.0 && cn > 0.0)\n"
+    "        e += cs * cn / q2 * vq[(2 * iu >= k ? 1 : 0) + (2 * iv >= k ? 2 : 0)];\n"
     "    }\n"
     "    return p1.w * p5.x * p5.y / float(k * k) * e;\n"
     "  }\n"
@@ -122,7 +131,8 @@ static const char *fs_direct =
     "    float r = sqrt(r2), cr = -dot(d, n) / r;\n"
     "    float E = irradiance(s, x, n, d, r2, cr);\n"
     "    if (E <= 0.0) continue;\n"
-    "    e += E * visible(s, d, r, cr) * L[6*s+4].rgb;\n"
+    "    if (int(L[6*s].w) != 3) E *= visible(s, 0, d, r, cr);\n"
+    "    e += E * L[6*s+4].rgb;\n"
     "  }\n"
     "  o = vec4(texelFetch(u_rho, ij, 0).rgb * e * 0.3183098861837907, 0.0);\n"
     "}\n";
@@ -245,9 +255,23 @@ static lux_status plan_slots(rdir_ctx *D, const double *levels, lux_diag *d)
         D->reach[s] = (float)(reach > PI / 2 ? 4.0 : reach);
         D->tanh_[s] = (float)(frustum ? tan(reach + 2.0 * PI / 180.0) : 1.0);
         D->layer[s] = D->nlayers;
-        D->nlayers += frustum ? 1 : 6;
+        D->nlayers += frustum ? 1 : m->type == LUX_LUM_AREA ? 24 : 6; /* area: a cube per quadrant */
     }
     return LUX_OK;
+}
+
+/* Where map q of slot s looks from: the luminaire, or for an area source the centre of
+ * quadrant q (0..3: u = -+1/4 by bit 0, v = -+1/4 by bit 1 of the panel). */
+static void map_origin(const rdir_ctx *D, uint32_t s, int q, double o[3])
+{
+    const lum_model *m = &D->lm[D->lum_of[s]];
+    double u = 0, v = 0;
+    if (m->type == LUX_LUM_AREA) {
+        u = (q & 1) ? 0.25 : -0.25;
+        v = (q & 2) ? 0.25 : -0.25;
+    }
+    for (int k = 0; k < 3; k++)
+        o[k] = m->pos[k] + u * m->width * m->c0[k] + v * m->height * m->c90[k];
 }
 
 /* The basis of layer f of slot s (f in 0..5 for cubes, 0 for a frustum). */
@@ -289,14 +313,17 @@ static lux_status render_maps(rdir_ctx *D, lux_diag *d)
     const float far4[4] = {D->far_, 0, 0, 1};
     for (uint32_t s = 0; s < D->nlit; s++) {
         const lum_model *m = &D->lm[D->lum_of[s]];
-        glUniform3f(glGetUniformLocation(D->prog_map, "u_lp"), (float)m->pos[0],
-                    (float)m->pos[1], (float)m->pos[2]);
-        for (int f = 0; f < (D->cube[s] ? 6 : 1); f++) {
-            uint32_t layer = D->layer[s] + (uint32_t)f;
-            double F[3], U[3];
+        int nmaps = m->type == LUX_LUM_AREA ? 4 : 1;
+        for (int g = 0; g < nmaps * (D->cube[s] ? 6 : 1); g++) {
+            int f = D->cube[s] ? g % 6 : 0;
+            uint32_t layer = D->layer[s] + (uint32_t)g;
+            double F[3], U[3], o[3];
             float vp[16];
+            map_origin(D, s, g / 6, o);
+            glUniform3f(glGetUniformLocation(D->prog_map, "u_lp"), (float)o[0], (float)o[1],
+                        (float)o[2]);
             layer_basis(D, s, f, F, U);
-            layer_matrix(m->pos, F, U, D->tanh_[s], D->near_, D->far_, vp);
+            layer_matrix(o, F, U, D->tanh_[s], D->near_, D->far_, vp);
             glFramebufferTextureLayer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, D->tex_shadow, 0,
                                       (GLint)layer);
             if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
@@ -607,22 +634,21 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
     return rnd_gl_check("direct light pass", d);
 }
 
-int rdir_visible(const rdir_ctx *D, uint32_t j, const double x[3], const double n[3])
+/* Visibility of x (normal n) in map q of slot s (rdir_visible's lookup, the shader's). */
+static int visible_in(const rdir_ctx *D, uint32_t s, int q, const double x[3], const double n[3])
 {
-    if (j >= D->nlum || D->slot[j] < 0)
-        return 1;
-    uint32_t s = (uint32_t)D->slot[j];
-    const lum_model *m = &D->lm[j];
-    double dv[3] = {x[0] - m->pos[0], x[1] - m->pos[1], x[2] - m->pos[2]};
+    double o[3];
+    map_origin(D, s, q, o);
+    double dv[3] = {x[0] - o[0], x[1] - o[1], x[2] - o[2]};
     double dist = sqrt(dot3(dv, dv));
     if (!(dist > 1e-6))
         return 1;
     double cr = -dot3(dv, n) / dist, F[3], U[3], R[3];
     int f = 0;
     if (D->cube[s]) {
-        double q[3] = {fabs(dv[0]), fabs(dv[1]), fabs(dv[2])};
-        f = (q[0] >= q[1] && q[0] >= q[2]) ? (dv[0] > 0 ? 0 : 1)
-            : (q[1] >= q[2])               ? (dv[1] > 0 ? 2 : 3)
+        double a[3] = {fabs(dv[0]), fabs(dv[1]), fabs(dv[2])};
+        f = (a[0] >= a[1] && a[0] >= a[2]) ? (dv[0] > 0 ? 0 : 1)
+            : (a[1] >= a[2])               ? (dv[1] > 0 ? 2 : 3)
                                            : (dv[2] > 0 ? 4 : 5);
     }
     layer_basis(D, s, f, F, U);
@@ -636,11 +662,23 @@ int rdir_visible(const rdir_ctx *D, uint32_t j, const double x[3], const double 
     uint32_t iu = (uint32_t)(u * D->res), iw = (uint32_t)(w * D->res);
     iu = iu < D->res ? iu : D->res - 1;
     iw = iw < D->res ? iw : D->res - 1;
-    float stored = D->depth[((size_t)(D->layer[s] + (uint32_t)f) * D->res + iw) * D->res + iu];
+    size_t layer = D->layer[s] + 6u * (uint32_t)q + (uint32_t)f;
+    float stored = D->depth[(layer * D->res + iw) * D->res + iu];
     double tw = 2.0 * th * z / D->res, c = cr > 0.05 ? cr : 0.05;
     double t = sqrt(fmax(0.0, 1.0 - c * c)) / c;
     double bias = tw * (1.5 + 2.0 * (t < 20.0 ? t : 20.0)) + 0.0005;
     return dist - bias <= (double)stored;
+}
+
+int rdir_visible(const rdir_ctx *D, uint32_t j, const double x[3], const double n[3])
+{
+    if (j >= D->nlum || D->slot[j] < 0)
+        return 1;
+    uint32_t s = (uint32_t)D->slot[j];
+    int nq = D->lm[j].type == LUX_LUM_AREA ? 4 : 1, any = 0;
+    for (int q = 0; q < nq && !any; q++)
+        any = visible_in(D, s, q, x, n);
+    return any;
 }
 
 void rdir_point(const rdir_ctx *D, const double *levels, const double x[3], const double n[3],
@@ -652,14 +690,19 @@ void rdir_point(const rdir_ctx *D, const double *levels, const double x[3], cons
         if (!(levels[j] > 0))
             continue;
         const lum_model *m = &D->lm[j];
-        int cnt = lum_sample_count(m, RDIR_AREA_SIDE * RDIR_AREA_SIDE);
+        int cnt = lum_sample_count(m, RDIR_AREA_SIDE * RDIR_AREA_SIDE), vq[4] = {1, 1, 1, 1};
+        uint32_t s = D->slot[j] >= 0 ? (uint32_t)D->slot[j] : 0;
+        if (m->type == LUX_LUM_AREA && D->slot[j] >= 0)
+            for (int q = 0; q < 4; q++)
+                vq[q] = visible_in(D, s, q, x, n);
         double e = 0;
         for (int k = 0; k < cnt; k++) {
             double from[3], lux = 0;
             lum_sample(m, k, cnt, x, n, from, &lux);
-            e += lux;
+            int iu = k % RDIR_AREA_SIDE, iv = k / RDIR_AREA_SIDE; /* lum_sample's strata */
+            e += lux * vq[(2 * iu >= RDIR_AREA_SIDE) + 2 * (2 * iv >= RDIR_AREA_SIDE)];
         }
-        if (!(e > 0) || !rdir_visible(D, j, x, n))
+        if (!(e > 0) || (m->type != LUX_LUM_AREA && !rdir_visible(D, j, x, n)))
             continue;
         for (int c = 0; c < 3; c++)
             rgb[c] += levels[j] * e * (D->nch3 ? v->lum[j].color[c] : 1.0);
