@@ -45,8 +45,8 @@ static const char *fs_direct =
     "#version 330 core\n"
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
     "uniform sampler2DArray u_shadow; uniform sampler2DArray u_ies;\n"
-    "uniform usamplerBuffer u_masks;\n"
-    "uniform int u_tiles_x; uniform int u_tile; uniform int u_res; uniform int u_nact;\n"
+    "uniform usamplerBuffer u_tiles; uniform usamplerBuffer u_list;\n"
+    "uniform int u_tiles_x; uniform int u_tile; uniform int u_res;\n"
     "layout(std140) uniform Lums { vec4 L[6 * 256]; };\n"
     "out vec4 o;\n"
     "const vec3 FF[6] = vec3[6](vec3(1,0,0), vec3(-1,0,0), vec3(0,1,0), vec3(0,-1,0),\n"
@@ -86,53 +86,64 @@ static const char *fs_direct =
     "  float f = texelFetch(u_ies, ivec3(c0 + 1, g0 + 1, t), 0).r;\n"
     "  return mix(mix(a, b, fc), mix(e, f, fc), fg);\n"
     "}\n"
-    "float irradiance(int s, vec3 x, vec3 n, vec3 d, float r2, float cr) {\n"
-    "  int type = int(L[6*s].w); vec4 p1 = L[6*s+1], p5 = L[6*s+5];\n"
-    "  if (type == 3) {\n" /* each quadrant's samples see through its own cube */
-    "    int k = int(p5.z); float e = 0.0, vq[4];\n"
-    "    for (int q = 0; q < 4; q++) {\n"
-    "      vec3 dq = x - (L[6*s].xyz + ((q & 1) == 1 ? 0.25 : -0.25) * p5.x * L[6*s+2].xyz\n"
-    "                     + (q >= 2 ? 0.25 : -0.25) * p5.y * L[6*s+3].xyz);\n"
-    "      float lq = length(dq);\n"
-    "      vq[q] = visible(s, q, dq, lq, -dot(dq, n) / lq);\n"
-    "    }\n"
-    "    for (int i = 0; i < k * k; i++) {\n"
-    "      int iu = i % k, iv = i / k;\n"
-    "      float u = (float(iu) + 0.5) / float(k) - 0.5, v = (float(iv) + 0.5) / float(k) - 0.5;\n"
-    "      vec3 dd = x - (L[6*s].xyz + u * p5.x * L[6*s+2].xyz + v * p5.y * L[6*s+3].xyz);\n"
-    "      float q2 = dot(dd, dd), q = sqrt(q2);\n"
-    "      float cs = dot(dd, p1.xyz) / q, cn = -dot(dd, n) / q;\n"
-    "      if (cs > 0.0 && cn > 0.0)\n"
-    "        e += cs * cn / q2 * vq[(2 * iu >= k ? 1 : 0) + (2 * iv >= k ? 2 : 0)];\n"
-    "    }\n"
-    "    return p1.w * p5.x * p5.y / float(k * k) * e;\n"
+    "float area(int s, vec3 x, vec3 n) {\n" /* each quadrant's samples see through its cube */
+    "  vec4 p1 = L[6*s+1], p5 = L[6*s+5];\n"
+    "  int k = int(p5.z); float e = 0.0, vq[4];\n"
+    "  for (int q = 0; q < 4; q++) {\n"
+    "    vec3 dq = x - (L[6*s].xyz + ((q & 1) == 1 ? 0.25 : -0.25) * p5.x * L[6*s+2].xyz\n"
+    "                   + (q >= 2 ? 0.25 : -0.25) * p5.y * L[6*s+3].xyz);\n"
+    "    float lq = length(dq);\n"
+    "    vq[q] = visible(s, q, dq, lq, -dot(dq, n) / lq);\n"
     "  }\n"
-    "  if (cr <= 0.0) return 0.0;\n"
-    "  vec3 dir = d / sqrt(r2); float c = dot(dir, p1.xyz), i = p1.w;\n"
-    "  if (type == 1) i = c > 0.0 ? p1.w * c : 0.0;\n"
-    "  else if (type == 2) {\n"
-    "    float t = acos(clamp(c, -1.0, 1.0));\n"
-    "    i = t > p5.y + 1e-6 ? 0.0 : p1.w * exp(-0.6931471805599453 * pow(t / p5.x, p5.z));\n"
-    "  } else if (type == 4) i = ies(int(L[6*s+4].w), dir, s, c);\n"
-    "  return i * cr / r2;\n"
+    "  for (int i = 0; i < k * k; i++) {\n"
+    "    int iu = i % k, iv = i / k;\n"
+    "    float u = (float(iu) + 0.5) / float(k) - 0.5, v = (float(iv) + 0.5) / float(k) - 0.5;\n"
+    "    vec3 dd = x - (L[6*s].xyz + u * p5.x * L[6*s+2].xyz + v * p5.y * L[6*s+3].xyz);\n"
+    "    float q2 = dot(dd, dd), q = sqrt(q2);\n"
+    "    float cs = dot(dd, p1.xyz) / q, cn = -dot(dd, n) / q;\n"
+    "    if (cs > 0.0 && cn > 0.0)\n"
+    "      e += cs * cn / q2 * vq[(2 * iu >= k ? 1 : 0) + (2 * iv >= k ? 2 : 0)];\n"
+    "  }\n"
+    "  return p1.w * p5.x * p5.y / float(k * k) * e;\n"
     "}\n"
+    /* One loop per kind of luminaire: the shader runs every branch of an if for the whole
+       vector, so each loop body holds only its kind's code. Group 0 spots, 1 ies, 2
+       isotropic and lambertian, 3 area; u_tiles holds (offset, count) of each per tile. */
     "void main() {\n"
     "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
     "  vec4 xp = texelFetch(u_pos, ij, 0);\n"
     "  if (xp.w == 0.0) { o = vec4(0.0); return; }\n"
     "  vec3 x = xp.xyz, n = texelFetch(u_nrm, ij, 0).xyz, e = vec3(0.0);\n"
     "  int tile = (ij.y / u_tile) * u_tiles_x + ij.x / u_tile;\n"
-    "  uvec4 m0 = texelFetch(u_masks, 2 * tile), m1 = texelFetch(u_masks, 2 * tile + 1);\n"
-    "  for (int s = 0; s < u_nact; s++) {\n" /* a uniform loop: the block reads stay scalar */
-    "    uint w = (s < 128 ? m0 : m1)[(s >> 5) & 3];\n"
-    "    if (((w >> uint(s & 31)) & 1u) == 0u) continue;\n"
-    "    vec3 d = x - L[6*s].xyz; float r2 = dot(d, d);\n"
-    "    if (r2 < 1e-12) continue;\n"
-    "    float r = sqrt(r2), cr = -dot(d, n) / r;\n"
-    "    float E = irradiance(s, x, n, d, r2, cr);\n"
-    "    if (E <= 0.0) continue;\n"
-    "    if (int(L[6*s].w) != 3) E *= visible(s, 0, d, r, cr);\n"
-    "    e += E * L[6*s+4].rgb;\n"
+    "  uvec4 g01 = texelFetch(u_tiles, 2 * tile), g23 = texelFetch(u_tiles, 2 * tile + 1);\n"
+    "  for (uint k = g01.x; k < g01.x + g01.y; k++) {\n"
+    "    int s = int(texelFetch(u_list, int(k)).r);\n"
+    "    vec3 d = x - L[6*s].xyz; float r2 = dot(d, d), r = sqrt(r2), cr = -dot(d, n) / r;\n"
+    "    float c = dot(d, L[6*s+1].xyz) / r, t = acos(clamp(c, -1.0, 1.0));\n"
+    "    vec4 p5 = L[6*s+5];\n"
+    "    if (cr <= 0.0 || t > p5.y + 1e-6 || r2 < 1e-12) continue;\n"
+    "    float E = L[6*s+1].w * exp(-0.6931471805599453 * pow(t / p5.x, p5.z)) * cr / r2;\n"
+    "    e += E * visible(s, 0, d, r, cr) * L[6*s+4].rgb;\n"
+    "  }\n"
+    "  for (uint k = g01.z; k < g01.z + g01.w; k++) {\n"
+    "    int s = int(texelFetch(u_list, int(k)).r);\n"
+    "    vec3 d = x - L[6*s].xyz; float r2 = dot(d, d), r = sqrt(r2), cr = -dot(d, n) / r;\n"
+    "    if (cr <= 0.0 || r2 < 1e-12) continue;\n"
+    "    vec3 dir = d / r;\n"
+    "    float E = ies(int(L[6*s+4].w), dir, s, dot(dir, L[6*s+1].xyz)) * cr / r2;\n"
+    "    if (E > 0.0) e += E * visible(s, 0, d, r, cr) * L[6*s+4].rgb;\n"
+    "  }\n"
+    "  for (uint k = g23.x; k < g23.x + g23.y; k++) {\n"
+    "    int s = int(texelFetch(u_list, int(k)).r);\n"
+    "    vec3 d = x - L[6*s].xyz; float r2 = dot(d, d), r = sqrt(r2), cr = -dot(d, n) / r;\n"
+    "    if (cr <= 0.0 || r2 < 1e-12) continue;\n"
+    "    float c = dot(d, L[6*s+1].xyz) / r;\n"
+    "    float I = int(L[6*s].w) == 1 ? L[6*s+1].w * max(c, 0.0) : L[6*s+1].w;\n"
+    "    if (I > 0.0) e += I * cr / r2 * visible(s, 0, d, r, cr) * L[6*s+4].rgb;\n"
+    "  }\n"
+    "  for (uint k = g23.z; k < g23.z + g23.w; k++) {\n"
+    "    int s = int(texelFetch(u_list, int(k)).r);\n"
+    "    e += area(s, x, n) * L[6*s+4].rgb;\n"
     "  }\n"
     "  o = vec4(texelFetch(u_rho, ij, 0).rgb * e * 0.3183098861837907, 0.0);\n"
     "}\n";
@@ -170,8 +181,8 @@ static void pieces(uint32_t nlum, uint32_t w, uint32_t h, size_t sz[RDIR_PIECES]
     sz[5] = RDIR_MAX_LIT * sizeof(float);
     sz[6] = RDIR_MAX_LIT * sizeof(float);
     sz[7] = 4 * SLOT_VEC4 * RDIR_MAX_LIT * sizeof(float);
-    sz[8] = RDIR_MASK_WORDS * t * sizeof(uint32_t);
-    sz[9] = 16;
+    sz[8] = 8 * t * sizeof(uint32_t);
+    sz[9] = t * RDIR_LIST_PER_TILE * sizeof(uint32_t);
     sz[10] = (size_t)RDIR_IES_NG * RDIR_IES_NC * sizeof(float);
 }
 
@@ -377,10 +388,10 @@ static lux_status make_buffers(rdir_ctx *D, lux_diag *d)
     if (bi == GL_INVALID_INDEX)
         return lux_diag_set(d, LUX_EDEVICE, 0, NULL, "direct shader has no uniform block");
     glUniformBlockBinding(D->prog_shade, bi, 0);
-    GLuint *bufs[1] = {&D->buf_tiles}, *texs[1] = {&D->tex_tiles};
-    size_t bytes[1] = {RDIR_MASK_WORDS * (size_t)D->tiles_cap * 4 + 16};
-    GLenum fmt[1] = {GL_RGBA32UI};
-    for (int i = 0; i < 1; i++) {
+    GLuint *bufs[2] = {&D->buf_tiles, &D->buf_list}, *texs[2] = {&D->tex_tiles, &D->tex_list};
+    size_t bytes[2] = {8 * (size_t)D->tiles_cap * 4 + 16, (size_t)D->list_cap * 4 + 16};
+    GLenum fmt[2] = {GL_RGBA32UI, GL_R32UI};
+    for (int i = 0; i < 2; i++) {
         glGenBuffers(1, bufs[i]);
         glBindBuffer(GL_TEXTURE_BUFFER, *bufs[i]);
         glBufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)bytes[i], NULL, GL_DYNAMIC_DRAW);
@@ -391,9 +402,9 @@ static lux_status make_buffers(rdir_ctx *D, lux_diag *d)
     glBindTexture(GL_TEXTURE_BUFFER, 0);
     glBindBuffer(GL_TEXTURE_BUFFER, 0);
     glUseProgram(D->prog_shade);
-    static const char *const names[6] = {"u_pos", "u_nrm", "u_rho", "u_shadow", "u_ies",
-                                         "u_masks"};
-    for (int i = 0; i < 6; i++)
+    static const char *const names[7] = {"u_pos", "u_nrm", "u_rho", "u_shadow", "u_ies",
+                                         "u_tiles", "u_list"};
+    for (int i = 0; i < 7; i++)
         glUniform1i(glGetUniformLocation(D->prog_shade, names[i]), i);
     return rnd_gl_check("direct light buffers", d);
 }
@@ -419,9 +430,10 @@ lux_status rdir_open(rdir_ctx *D, struct rnd_ctx *r, const double *levels, void 
         if (arena_alloc(&a, sz[i] ? sz[i] : 1, 16, &p[i]) != LUX_OK)
             return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "direct light: block too small");
     D->lm = p[0], D->slot = p[1], D->lum_of = p[2], D->cube = p[3], D->layer = p[4];
-    D->tanh_ = p[5], D->reach = p[6], D->ubo = p[7], D->masks = p[8];
+    D->tanh_ = p[5], D->reach = p[6], D->ubo = p[7], D->tiles = p[8], D->list = p[9];
     D->ies_stage = p[10];
     D->tiles_cap = (uint32_t)tiles_for(r->cap_w, r->cap_h);
+    D->list_cap = D->tiles_cap * RDIR_LIST_PER_TILE;
     for (uint32_t j = 0; j < v->nlum; j++) {
         lux_luminaire l = v->lum[j]; /* lum_model_init writes its summary back */
         const lux_ies *t = NULL;
@@ -505,53 +517,79 @@ static int faces(const double p[3], const float *cone, const double c[3], double
     return a < lim + 1e-6;
 }
 
-/* Per tile the bit mask of the active slots (the i-th lit now) whose light can reach the
- * tile's surface points, culled by the renderer's tile bounds when it has them; returns the
- * tile side and count across (one tile for the whole image otherwise). */
+/* The shader's loop a luminaire type goes to. */
+static int group_of(const lum_model *m)
+{
+    return m->type == LUX_LUM_SPOT ? 0 : m->type == LUX_LUM_IES ? 1
+           : m->type == LUX_LUM_AREA ? 3 : 2;
+}
+
+/* Per tile and group, the list of active slots (indices into this frame's block) whose
+ * light can reach the tile's surface points, culled by the renderer's tile bounds when it
+ * has them; returns the tile side and count across (one tile for the whole image when
+ * there are no bounds or the lists overflow). */
 static void bin_slots(rdir_ctx *D, const uint32_t *act, uint32_t nact, uint32_t *ts,
                       uint32_t *tx)
 {
     const rnd_ctx *r = D->r;
-    size_t nt = (size_t)r->tiles_x * r->tiles_y;
+    size_t nt = (size_t)r->tiles_x * r->tiles_y, k = 0;
     double rc[RDIR_MAX_LIT], rs[RDIR_MAX_LIT];
+    int grp[RDIR_MAX_LIT];
     for (uint32_t i = 0; i < nact; i++) {
         double a = D->reach[act[i]];
         rc[i] = a > PI / 2 + 1e-9 ? -2.0 : cos(a);
         rs[i] = sin(a);
+        grp[i] = group_of(&D->lm[D->lum_of[act[i]]]);
     }
     D->pairs_kept = 0;
     D->pairs_total = 0;
-    if (r->last_tiled && nt > 0 && nt <= D->tiles_cap) {
-        for (size_t t = 0; t < nt; t++) {
-            const float *lo = r->bounds + 4 * t, *hi = r->bounds + 4 * (nt + t);
-            uint32_t *mk = D->masks + RDIR_MASK_WORDS * t;
-            memset(mk, 0, RDIR_MASK_WORDS * sizeof *mk);
-            if (!(lo[3] > 0))
-                continue;
-            double c[3], rad = 0;
-            for (int q = 0; q < 3; q++) {
-                c[q] = 0.5 * ((double)lo[q] + hi[q]);
-                rad += 0.25 * ((double)hi[q] - lo[q]) * ((double)hi[q] - lo[q]);
-            }
-            rad = sqrt(rad) + 1e-4;
-            const float *cone = r->bounds + 4 * (2 * nt + t);
-            for (uint32_t i = 0; i < nact; i++) {
+    int over = !(r->last_tiled && nt > 0 && nt <= D->tiles_cap);
+    for (size_t t = 0; t < nt && !over; t++) {
+        const float *lo = r->bounds + 4 * t, *hi = r->bounds + 4 * (nt + t);
+        const float *cone = r->bounds + 4 * (2 * nt + t);
+        uint32_t *tab = D->tiles + 8 * t;
+        double c[3], rad = 0;
+        for (int q = 0; q < 3; q++) {
+            c[q] = 0.5 * ((double)lo[q] + hi[q]);
+            rad += 0.25 * ((double)hi[q] - lo[q]) * ((double)hi[q] - lo[q]);
+        }
+        rad = sqrt(rad) + 1e-4;
+        for (int g = 0; g < 4 && !over; g++) {
+            tab[2 * g] = (uint32_t)k;
+            tab[2 * g + 1] = 0;
+            for (uint32_t i = 0; i < nact && lo[3] > 0; i++) {
                 const lum_model *m = &D->lm[D->lum_of[act[i]]];
+                if (grp[i] != g)
+                    continue;
                 D->pairs_total++;
                 if (!reaches(m, rc[i], rs[i], c, rad) || !faces(m->pos, cone, c, rad))
                     continue;
-                mk[i >> 5] |= 1u << (i & 31);
-                D->pairs_kept++;
+                if (k == D->list_cap) {
+                    over = 1;
+                    break;
+                }
+                D->list[k++] = i;
+                tab[2 * g + 1]++;
             }
         }
+    }
+    if (!over) {
+        D->pairs_kept = k;
         D->ntiles_used = (uint32_t)nt;
         *ts = r->frame_tile;
         *tx = r->tiles_x;
         return;
     }
-    memset(D->masks, 0, RDIR_MASK_WORDS * sizeof *D->masks);
-    for (uint32_t i = 0; i < nact; i++)
-        D->masks[i >> 5] |= 1u << (i & 31);
+    k = 0;
+    for (int g = 0; g < 4; g++) {
+        D->tiles[2 * g] = (uint32_t)k;
+        D->tiles[2 * g + 1] = 0;
+        for (uint32_t i = 0; i < nact; i++)
+            if (grp[i] == g) {
+                D->list[k++] = i;
+                D->tiles[2 * g + 1]++;
+            }
+    }
     D->ntiles_used = 1;
     D->pairs_kept = D->pairs_total = nact;
     *ts = 1u << 16;
@@ -598,8 +636,9 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
     glBindBuffer(GL_UNIFORM_BUFFER, 0);
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, D->ubo_buf);
     glBindBuffer(GL_TEXTURE_BUFFER, D->buf_tiles);
-    glBufferSubData(GL_TEXTURE_BUFFER, 0,
-                    (GLsizeiptr)(RDIR_MASK_WORDS * (size_t)D->ntiles_used * 4), D->masks);
+    glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)(8 * (size_t)D->ntiles_used * 4), D->tiles);
+    glBindBuffer(GL_TEXTURE_BUFFER, D->buf_list);
+    glBufferSubData(GL_TEXTURE_BUFFER, 0, (GLsizeiptr)((size_t)D->pairs_kept * 4 + 4), D->list);
     glBindBuffer(GL_TEXTURE_BUFFER, 0);
 
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo_out);
@@ -615,7 +654,6 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
     glUniform1i(glGetUniformLocation(D->prog_shade, "u_tiles_x"), (GLint)tx);
     glUniform1i(glGetUniformLocation(D->prog_shade, "u_tile"), (GLint)ts);
     glUniform1i(glGetUniformLocation(D->prog_shade, "u_res"), (GLint)D->res);
-    glUniform1i(glGetUniformLocation(D->prog_shade, "u_nact"), (GLint)nact);
     const GLuint t2d[3] = {r->tex_pos, r->tex_nrm, r->tex_rho};
     for (int i = 0; i < 3; i++) {
         glActiveTexture((GLenum)(GL_TEXTURE0 + i));
@@ -627,6 +665,8 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
     glBindTexture(GL_TEXTURE_2D_ARRAY, D->tex_ies);
     glActiveTexture(GL_TEXTURE5);
     glBindTexture(GL_TEXTURE_BUFFER, D->tex_tiles);
+    glActiveTexture(GL_TEXTURE6);
+    glBindTexture(GL_TEXTURE_BUFFER, D->tex_list);
     glActiveTexture(GL_TEXTURE0);
     glBindVertexArray(r->vao_empty);
     glDrawArrays(GL_TRIANGLES, 0, 3);

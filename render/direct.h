@@ -32,7 +32,7 @@
 #define RDIR_IES_STEP 0.5    /* degrees between resampled ies angles */
 #define RDIR_IES_NG 361      /* gamma 0..180 */
 #define RDIR_IES_NC 721      /* C 0..360 */
-#define RDIR_MASK_WORDS 8u    /* per tile: a bit per slot, RDIR_MAX_LIT bits */
+#define RDIR_LIST_PER_TILE 64u /* tile list capacity per tile (beyond: no culling) */
 
 struct rnd_ctx;
 
@@ -52,12 +52,13 @@ typedef struct rdir_ctx {
     float near_, far_;     /* map depth range, m */
     float *depth;          /* (size nlayers*res*res) distances, m; row 0 at the bottom */
     float *ubo;            /* (size 24*RDIR_MAX_LIT) per-slot data for the shader */
-    uint32_t *masks;       /* (size RDIR_MASK_WORDS*tiles_cap) per tile, bit i: the i-th
-                              luminaire lit this frame reaches the tile */
-    uint32_t tiles_cap, ntiles_used;
+    uint32_t *tiles;       /* (size 8*tiles_cap) per tile and group (spot, ies, point, area)
+                              offset and count in list */
+    uint32_t *list;        /* (size list_cap) indices into this frame's lit luminaires */
+    uint32_t tiles_cap, list_cap, ntiles_used;
     float *ies_stage;      /* (size RDIR_IES_NG*RDIR_IES_NC) resampling of one table */
     unsigned tex_shadow, fbo, rb, prog_map, prog_shade, ubo_buf, tex_ies;
-    unsigned buf_tiles, tex_tiles;
+    unsigned buf_tiles, tex_tiles, buf_list, tex_list;
     int nch3;              /* venue has three channels: colours apply */
     double setup_ms;       /* wall clock of rdir_open: maps rendered and read back */
     size_t maps_bytes;     /* arena bytes of the map copies */
