@@ -49,19 +49,19 @@ static const char *fs_direct =
     "uniform int u_tiles_x; uniform int u_tile; uniform int u_res;\n"
     "layout(std140) uniform Lums { vec4 L[6 * 256]; };\n"
     "out vec4 o;\n"
-    "const vec3 FF[6] = vec3[6](vec3(1,0,0), vec3(-1,0,0), vec3(0,1,0), vec3(0,-1,0),\n"
-    "                           vec3(0,0,1), vec3(0,0,-1));\n"
-    "const vec3 UU[6] = vec3[6](vec3(0,1,0), vec3(0,1,0), vec3(0,0,1), vec3(0,0,1),\n"
-    "                           vec3(0,1,0), vec3(0,1,0));\n"
+
     "float visible(int s, int sub, vec3 d, float dist, float cr) {\n"
     "  int layer = int(L[6*s+2].w); if (layer < 0) return 1.0;\n"
     "  layer += 6 * sub;\n"
     "  vec3 F = L[6*s+1].xyz, U = L[6*s+3].xyz; float th = L[6*s+5].w;\n"
-    "  if (L[6*s+3].w > 0.5) {\n"
+    "  if (L[6*s+3].w > 0.5) {\n" /* the face of the major axis, as face_f / face_u */
     "    vec3 q = abs(d);\n"
-    "    int f = (q.x >= q.y && q.x >= q.z) ? (d.x > 0.0 ? 0 : 1)\n"
-    "          : (q.y >= q.z) ? (d.y > 0.0 ? 2 : 3) : (d.z > 0.0 ? 4 : 5);\n"
-    "    F = FF[f]; U = UU[f]; layer += f;\n"
+    "    bool bx = q.x >= q.y && q.x >= q.z, by = !bx && q.y >= q.z;\n"
+    "    float sg = bx ? d.x : by ? d.y : d.z;\n"
+    "    F = (bx ? vec3(1.0, 0.0, 0.0) : by ? vec3(0.0, 1.0, 0.0) : vec3(0.0, 0.0, 1.0))\n"
+    "        * (sg > 0.0 ? 1.0 : -1.0);\n"
+    "    U = by ? vec3(0.0, 0.0, 1.0) : vec3(0.0, 1.0, 0.0);\n"
+    "    layer += (bx ? 0 : by ? 2 : 4) + (sg > 0.0 ? 0 : 1);\n"
     "  }\n"
     "  float z = dot(d, F); if (z <= 0.0) return 1.0;\n"
     "  vec2 uv = vec2(dot(d, cross(F, U)), dot(d, U)) / (z * th) * 0.5 + 0.5;\n"
@@ -77,14 +77,10 @@ static const char *fs_direct =
     "  float y = dot(dir, L[6*s+3].xyz), x = dot(dir, L[6*s+2].xyz);\n"
     "  float cc = (abs(x) + abs(y) > 1e-7) ? degrees(atan(y, x)) : 0.0;\n"
     "  if (cc < 0.0) cc += 360.0;\n"
-    "  float gi = g * 2.0, ci = cc * 2.0;\n"
-    "  int g0 = min(int(gi), 359), c0 = min(int(ci), 719);\n"
-    "  float fg = gi - float(g0), fc = ci - float(c0);\n"
-    "  float a = texelFetch(u_ies, ivec3(c0, g0, t), 0).r;\n"
-    "  float b = texelFetch(u_ies, ivec3(c0 + 1, g0, t), 0).r;\n"
-    "  float e = texelFetch(u_ies, ivec3(c0, g0 + 1, t), 0).r;\n"
-    "  float f = texelFetch(u_ies, ivec3(c0 + 1, g0 + 1, t), 0).r;\n"
-    "  return mix(mix(a, b, fc), mix(e, f, fc), fg);\n"
+    /* texel centres sit at the grid's angles: the sampler's bilinear filter interpolates
+       between the four around (g, C) */
+    "  vec2 uv = (vec2(cc, g) * 2.0 + 0.5) / vec2(721.0, 361.0);\n"
+    "  return texture(u_ies, vec3(uv, float(t))).r;\n"
     "}\n"
     "float area(int s, vec3 x, vec3 n) {\n" /* each quadrant's samples see through its cube */
     "  vec4 p1 = L[6*s+1], p5 = L[6*s+5];\n"
@@ -364,8 +360,10 @@ static lux_status upload_ies(rdir_ctx *D, lux_diag *d)
     glBindTexture(GL_TEXTURE_2D_ARRAY, D->tex_ies);
     glTexImage3D(GL_TEXTURE_2D_ARRAY, 0, GL_R32F, RDIR_IES_NC, RDIR_IES_NG, n, 0, GL_RED,
                  GL_FLOAT, NULL);
-    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D_ARRAY, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     for (uint32_t t = 0; t < v->nies; t++) {
         for (int g = 0; g < RDIR_IES_NG; g++)
             for (int c = 0; c < RDIR_IES_NC; c++)
