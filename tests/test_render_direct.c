@@ -20,8 +20,10 @@
 #include "../render/rnd.h"
 #include "harness.h"
 
-#define W 1280u
-#define H 720u
+/* 1280x720; 320x180 under softpipe (the aarch64 run under qemu), where a frame of the
+ * full size takes minutes: the tolerances are in pixels and hold at either size. */
+static uint32_t W = 1280u, H = 720u;
+static double SCALE = 1.0; /* pixel counts relative to 1280x720 */
 #define PI 3.14159265358979323846
 #define RHO 0.5f
 
@@ -190,7 +192,7 @@ TEST(spot_over_a_plane_matches_the_closed_form_and_its_edge)
             }
         }
     printf("spot: %zu pixels inside, %zu outside, worst %.4f\n", inside, outside, worst);
-    CHECK(inside > 20000 && outside > 20000);
+    CHECK(inside > 20000 * SCALE && outside > 20000 * SCALE);
     CHECK_EQ_INT(bad, 0);
 }
 
@@ -231,7 +233,7 @@ TEST(occluder_shadow_is_the_analytic_projection)
             }
         }
     printf("shadow: %zu shadowed, %zu lit pixels\n", shadow, lit);
-    CHECK(shadow > 5000 && lit > 100000);
+    CHECK(shadow > 5000 * SCALE && lit > 100000 * SCALE);
     CHECK_EQ_INT(bad, 0);
 }
 
@@ -258,7 +260,7 @@ TEST(cpu_twin_equals_the_shader)
             bad += fabs(L - Lg) > 0.02 * fmax(L, Lg) + 1e-9;
         }
     printf("twin: %zu pixels, %zu differ\n", n, bad);
-    CHECK(n > 5000);
+    CHECK(n > 5000 * SCALE);
     CHECK(bad <= n / 500); /* texel-boundary pixels of the shadow outline */
 }
 
@@ -309,7 +311,7 @@ TEST(asymmetric_ies_on_a_wall_follows_its_table)
             bad += e > 0.02;
         }
     printf("ies wall: %zu pixels, worst %.4f\n", n, worst);
-    CHECK(n > 100000);
+    CHECK(n > 100000 * SCALE);
     CHECK_EQ_INT(bad, 0);
     ies_free(&t);
 }
@@ -322,6 +324,12 @@ int main(void)
     D_mem = malloc(D_bytes);
     lux_diag d = {0};
     ok_gl = R_mem && D_mem && rnd_open(&R, W, H, 1, R_mem, rb, &d) == LUX_OK;
+    if (ok_gl && strstr(R.gl_version, "softpipe") != NULL) {
+        rnd_close(&R);
+        W = 320, H = 180, SCALE = (double)W * H / (1280.0 * 720.0);
+        ok_gl = rnd_open(&R, W, H, 1, R_mem, rb, &d) == LUX_OK;
+        printf("softpipe: %ux%u\n", W, H);
+    }
     if (!ok_gl)
         fprintf(stderr, "rnd_open: %s\n", d.msg);
     RUN(spot_over_a_plane_matches_the_closed_form_and_its_edge);
