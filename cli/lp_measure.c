@@ -30,22 +30,23 @@ static void usage(FILE *f)
 
 #define MEASURE_SIDE 16 /* the GL context's own frame: the shadow maps need no image */
 
+/* measure_extra stores what it reserved for the direct light in *(size_t *)u. */
 static size_t measure_extra(const lpv_info *in, void *u)
 {
-    (void)u;
     size_t n = in->ncaches, m = (size_t)in->nchannels * n;
     size_t b = arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
                arena_need(n * 6 * sizeof(float), 16) + arena_need((5 * n + 65) * 4, 16) +
                arena_need(rnd_gbuffer_workspace_bytes(MEASURE_SIDE, MEASURE_SIDE, in->ncaches),
                           16);
-    return b + arena_need(lprt_direct_bytes(in, MEASURE_SIDE, MEASURE_SIDE, b), 16);
+    *(size_t *)u = lprt_direct_bytes(in, MEASURE_SIDE, MEASURE_SIDE, b);
+    return b + arena_need(*(size_t *)u, 16);
 }
 
 /* The direct part at x: shadow maps for the lit luminaires through a small G-buffer
  * context, then rdir_point. 0 with rgb set; 1 when the venue has no split or the maps do
  * not fit (rgb zero: all light from the caches); else an exit status. */
-static int direct_at(lprt *r, const double *levels, const float x[3], const float n[3],
-                     double rgb[3])
+static int direct_at(lprt *r, size_t db, const double *levels, const float x[3],
+                     const float n[3], double rgb[3])
 {
     rgb[0] = rgb[1] = rgb[2] = 0;
     if (r->v.S_direct == NULL)
@@ -66,7 +67,6 @@ static int direct_at(lprt *r, const double *levels, const float x[3], const floa
         fprintf(stderr, "luxpaint measure: %s\n", d.msg);
         return lux_exit_code(s);
     }
-    size_t db = lprt_direct_bytes(&r->info, MEASURE_SIDE, MEASURE_SIDE, arena_mark(&r->a));
     rc = lprt_direct_open(r, &R, levels, db, &D);
     if (rc == 0) {
         double p[3] = {x[0], x[1], x[2]}, nn[3] = {n[0], n[1], n[2]};
@@ -105,7 +105,8 @@ int lp_cmd_measure(int argc, char **argv)
         n[k] = (float)(n[k] / len);
 
     lprt r;
-    rc = lprt_open(&r, venue, measure_extra, NULL);
+    size_t direct_bytes = 0;
+    rc = lprt_open(&r, venue, measure_extra, &direct_bytes);
     if (rc != 0)
         return rc;
     const lux_venue *v = &r.v;
@@ -130,7 +131,7 @@ int lp_cmd_measure(int argc, char **argv)
         return rc;
     }
     double Ed[3];
-    int split = direct_at(&r, levels, x, n, Ed);
+    int split = direct_at(&r, direct_bytes, levels, x, n, Ed);
     if (split > 1) {
         lprt_close(&r);
         return split;

@@ -80,6 +80,7 @@ typedef struct render_need {
     uint32_t w, h;         /* --size, or 0: the largest view or the default, whichever larger */
     int targets;           /* --targets given */
     int direct;            /* per-pixel direct light wanted */
+    size_t direct_bytes;   /* set by render_extra: what it reserved for the direct light */
 } render_need;
 
 /* Arena bytes read_targets takes for a while (given back when it returns). */
@@ -94,7 +95,7 @@ static size_t targets_bytes(uint32_t ncaches, uint32_t nch)
  * importance, the renderer at the largest image this call can ask for, the targets. */
 static size_t render_extra(const lpv_info *in, void *u)
 {
-    const render_need *q = u;
+    render_need *q = u;
     uint32_t w = q->w, h = q->h;
     if (w == 0) {
         w = in->view_w > VIEW_DEFAULT_W ? in->view_w : VIEW_DEFAULT_W;
@@ -105,7 +106,8 @@ static size_t render_extra(const lpv_info *in, void *u)
                2 * arena_need((in->ncaches + 1) * sizeof(float), 16) +
                arena_need(rnd_workspace_bytes(w, h, in->ncaches), 16) +
                (q->targets ? targets_bytes(in->ncaches, in->nchannels) : 0);
-    return b + (q->direct ? arena_need(lprt_direct_bytes(in, w, h, b), 16) : 0);
+    q->direct_bytes = q->direct ? lprt_direct_bytes(in, w, h, b) : 0;
+    return b + arena_need(q->direct_bytes, 16);
 }
 
 static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
@@ -227,7 +229,7 @@ int lp_cmd_render(int argc, char **argv)
        camera (now that views are known), the renderer, the targets */
     lprt r;
     int direct = mode == RND_LIT && (a.direct == NULL || strcmp(a.direct, "pixel") == 0);
-    render_need need = {w, h, a.targets != NULL, direct};
+    render_need need = {w, h, a.targets != NULL, direct, 0};
     int rc = lprt_open(&r, a.venue, render_extra, &need);
     if (rc != 0)
         return rc;
@@ -292,7 +294,7 @@ int lp_cmd_render(int argc, char **argv)
     memset(&D, 0, sizeof D);
     if (rc == 0 && direct)
         direct = lprt_direct_open(&r, &R, levels,
-                                  lprt_direct_bytes(&r.info, cam.w, cam.h, arena_mark(&r.a)),
+                                  need.direct_bytes,
                                   &D) == 0;
     if (rc == 0 && direct)
         lprt_light_bounced(v, levels, E); /* the direct part comes per pixel */

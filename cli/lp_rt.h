@@ -54,7 +54,9 @@ void lprt_light_bounced(const lux_venue *v, const double *levels, float *E);
 struct rnd_ctx;
 struct rdir_ctx;
 /* Arena bytes for per-pixel direct light at w x h: render/direct.h's fixed part and the
- * shadow maps, within the room the budget leaves after `used` bytes. */
+ * shadow maps, within the room the budget leaves after the venue (in->load_bytes) and
+ * `used` bytes of the command's other start-up arrays. For an extra() of lprt_open, which
+ * then hands the same figure to lprt_direct_open. */
 size_t lprt_direct_bytes(const lpv_info *in, uint32_t w, uint32_t h, size_t used);
 
 /* Attach per-pixel direct light for the luminaires lit at levels to R (rnd_set_venue
