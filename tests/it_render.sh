@@ -43,8 +43,10 @@ expect_exit 2 $LUXPAINT paint "$venue" --view door --png "$T/small.png" --target
 # light; the panels can give it (at full they give more than 3x the dim light).
 printf '; only the painted stroke\n' >"$T/targets.ini"
 { echo "[look]"; for k in 1 2 3 4 5 6; do echo "PANEL$k = 0.3"; done; } >"$T/dim.ini"
+# (--direct cache: the caches' light, as the solve sees it; per-pixel direct light at this
+# size takes many minutes under softpipe in the aarch64 run)
 expect_exit 0 $LUXPAINT render "$venue" --look "$T/dim.ini" --view door --probe 640,400 \
-  -o "$T/before.png"
+  --direct cache -o "$T/before.png"
 pt=$(printf '%s\n' "$out" | sed -n 's/^probe_point //p')
 nm=$(printf '%s\n' "$out" | sed -n 's/^probe_normal //p')
 before=$(printf '%s\n' "$out" | sed -n 's/^probe_luminance_cdm2 //p')
