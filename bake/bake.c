@@ -56,6 +56,8 @@ void bake_result_free(bake_result *r)
     free(r->v.G_direct);
     free(r->v.G_bounced);
     grids_free(&r->gp);
+    free(r->v.S_direct);
+    free(r->v.ies);
     caches_free(&r->cs);
     import_free(&r->mesh);
     memset(r, 0, sizeof *r);
@@ -77,6 +79,8 @@ static lux_status merge_fixtures(bake_result *r, const cand_gen *gen, uint32_t n
         return LUX_OK;
     const uint32_t npatch = gen->n - first, nf = gen->emit.n, base = nhung + first;
     emit_merge(v->S, (size_t)v->nchannels * r->cs.n, base, gen->fix + first, npatch);
+    if (v->S_direct != NULL) /* the direct part has the same columns */
+        emit_merge(v->S_direct, (size_t)v->nchannels * r->cs.n, base, gen->fix + first, npatch);
     if (v->G_direct != NULL) { /* grid rows have the same columns */
         const size_t gr = (size_t)v->nchannels * r->gp.n;
         emit_merge(v->G_direct, gr, base, gen->fix + first, npatch);
@@ -201,8 +205,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     r->v.lum = calloc(nl, sizeof *r->v.lum);
     r->lm = calloc(nl, sizeof *r->lm);
     r->ies = calloc(nl, sizeof *r->ies);
+    r->v.ies = calloc(nl ? nl : 1, sizeof *r->v.ies); /* shallow copies of r->ies' tables */
     float *lights = calloc((size_t)nl * 5 * 3, sizeof *lights);
-    if (r->v.lum == NULL || r->lm == NULL || r->ies == NULL || lights == NULL) {
+    if (r->v.lum == NULL || r->lm == NULL || r->ies == NULL || r->v.ies == NULL ||
+        lights == NULL) {
         free(lights);
         s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
         goto out;
@@ -233,6 +239,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
                     free(lights);
                     goto out;
                 }
+                r->v.ies[r->v.nies++] = r->ies[j];
             }
             tab = &r->ies[first];
             if (first == j && tab->warning[0] != '\0')
@@ -245,6 +252,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
             l->phot_file[bn] = '\0';
             l->phot_format = (uint32_t)tab->format;
             l->phot_stated_lm = (float)tab->stated_lm;
+            l->ies_table = r->v.nies - 1; /* a set's members follow its first */
         } else {
             l->phot_file[0] = '\0';
             l->phot_format = 0;
@@ -301,6 +309,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         xo.log = p->log;
         xo.progress = p->progress;
         xo.progress_ctx = p->progress_ctx;
+        xo.S_direct = &r->v.S_direct;
         s = transfer_bake(&r->mesh, &rt, &r->cs, r->lm, r->v.lum, nl, &xo, &r->v.S,
                           &r->v.nchannels, &r->v.bake, &r->st, d);
         grid_opts go = {xo.rays, xo.threads, xo.seed, 0};

@@ -9,6 +9,7 @@
 
 #include "../core/tonemap.h"
 #include "../core/view.h"
+#include "../render/direct.h"
 #include "../render/rnd.h"
 #include "lp_grid.h"
 #include "lp_isolux.h"
@@ -23,7 +24,7 @@ static void usage(FILE *f)
             "usage: luxpaint render VENUE.lpv [--look LOOK.ini] [--targets TARGETS.ini]\n"
             "         [--view NAME | --eye X,Y,Z --target X,Y,Z [--fov DEG]] [--size WxH]\n"
             "         [--mode lit|error|importance|caches|albedo|isolux] [--exposure EV]\n"
-            "         [--probe X,Y] -o OUT.png|OUT.pfm\n"
+            "         [--probe X,Y] [--direct pixel|cache] -o OUT.png|OUT.pfm\n"
             "Renders a preview of the look (default: every luminaire at full) from a view of\n"
             "the venue (default: its first view), 1280x720 unless the view or --size says\n"
             "otherwise. Tone mapping: Reinhard's global operator with the log-average key,\n"
@@ -32,12 +33,15 @@ static void usage(FILE *f)
             "and [caches] parts; [paint] strokes are relit by solve). --probe X,Y\n"
             "prints the surface point, normal and luminance seen at pixel (X, Y).\n"
             "isolux: false colour in lux bands with iso-lines, the venue's grid points\n"
-            "as dots and a legend (bands, lx, step); --probe then gives lux.\n");
+            "as dots and a legend (bands, lx, step); --probe then gives lux.\n"
+            "--direct pixel (the default in lit mode) evaluates each lit luminaire's direct\n"
+            "light per pixel with shadow maps and adds the bounced light of the caches;\n"
+            "--direct cache shows all of the light from the caches, as the solve sees it.\n");
 }
 
 typedef struct render_args {
     const char *venue, *look, *targets, *view, *out, *size, *mode, *exposure;
-    const char *eye, *target, *fov, *probe;
+    const char *eye, *target, *fov, *probe, *direct;
 } render_args;
 
 /* The combinations render accepts. */
@@ -62,19 +66,25 @@ static int parse_args(int argc, char **argv, render_args *a)
         {"--size", .value = &a->size},   {"--mode", .value = &a->mode},
         {"--exposure", .value = &a->exposure}, {"--eye", .value = &a->eye},
         {"--target", .value = &a->target}, {"--fov", .value = &a->fov},
-        {"--probe", .value = &a->probe}};
+        {"--probe", .value = &a->probe}, {"--direct", .value = &a->direct}};
     int rc = lp_args("render", argc, argv, opts, sizeof opts / sizeof opts[0], &a->venue, 1,
                      usage);
     if (rc >= 0)
         return rc;
     if (!parse_ok(a))
         return lp_usage_error(usage);
+    if (a->direct != NULL && strcmp(a->direct, "pixel") != 0 && strcmp(a->direct, "cache") != 0) {
+        fprintf(stderr, "luxpaint render: --direct takes pixel or cache, not '%s'\n", a->direct);
+        return LUX_EXIT_USAGE;
+    }
     return -1;
 }
 
 typedef struct render_need {
     uint32_t w, h;         /* --size, or 0: the largest view or the default, whichever larger */
     int targets;           /* --targets given */
+    int direct;            /* per-pixel direct light wanted */
+    size_t direct_bytes;   /* set by render_extra: what it reserved for the direct light */
 } render_need;
 
 /* Arena bytes read_targets takes for a while (given back when it returns). */
@@ -89,17 +99,19 @@ static size_t targets_bytes(uint32_t ncaches, uint32_t nch)
  * importance, the renderer at the largest image this call can ask for, the targets. */
 static size_t render_extra(const lpv_info *in, void *u)
 {
-    const render_need *q = u;
+    render_need *q = u;
     uint32_t w = q->w, h = q->h;
     if (w == 0) {
         w = in->view_w > VIEW_DEFAULT_W ? in->view_w : VIEW_DEFAULT_W;
         h = in->view_h > VIEW_DEFAULT_H ? in->view_h : VIEW_DEFAULT_H;
     }
     size_t m = (size_t)in->nchannels * in->ncaches;
-    return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
-           2 * arena_need((in->ncaches + 1) * sizeof(float), 16) +
-           arena_need(rnd_workspace_bytes(w, h, in->ncaches), 16) +
-           (q->targets ? targets_bytes(in->ncaches, in->nchannels) : 0) + lp_grid_extra(in);
+    size_t b = arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
+               2 * arena_need((in->ncaches + 1) * sizeof(float), 16) +
+               arena_need(rnd_workspace_bytes(w, h, in->ncaches), 16) +
+               (q->targets ? targets_bytes(in->ncaches, in->nchannels) : 0) + lp_grid_extra(in);
+    q->direct_bytes = q->direct ? lprt_direct_bytes(in, w, h, b) : 0;
+    return b + arena_need(q->direct_bytes, 16);
 }
 
 static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
@@ -220,7 +232,8 @@ int lp_cmd_render(int argc, char **argv)
     /* start-up, in one arena sized from the file before loading: the venue, then the
        camera (now that views are known), the renderer, the targets */
     lprt r;
-    render_need need = {w, h, a.targets != NULL};
+    int direct = mode == RND_LIT && (a.direct == NULL || strcmp(a.direct, "pixel") == 0);
+    render_need need = {w, h, a.targets != NULL, direct, 0};
     int rc = lprt_open(&r, a.venue, render_extra, &need);
     if (rc != 0)
         return rc;
@@ -283,7 +296,15 @@ int lp_cmd_render(int argc, char **argv)
         return lux_exit_code(s);
     }
     rc = lprt_levels(&r, a.look, 1.0, levels);
-    if (rc == 0)
+    rdir_ctx D;
+    memset(&D, 0, sizeof D);
+    if (rc == 0 && direct)
+        direct = lprt_direct_open(&r, &R, levels,
+                                  need.direct_bytes,
+                                  &D) == 0;
+    if (rc == 0 && direct)
+        lprt_light_bounced(v, levels, E); /* the direct part comes per pixel */
+    else if (rc == 0)
         lprt_light(v, levels, E);
     if (rc == 0 && a.targets != NULL && mode != RND_ISOLUX)
         rc = read_targets(&r, a.targets, E, err, imp);
@@ -292,7 +313,8 @@ int lp_cmd_render(int argc, char **argv)
     arena_seal(&r.a); /* start-up is over */
     if (rc == 0) {
         rnd_frame f = {.mode = mode, .E = E, .err = err, .importance = imp, .levels = levels,
-                       .fixed_exposure = fixed, .ev = ev, .illum = imp};
+                       .fixed_exposure = fixed, .ev = ev, .illum = imp,
+                       .direct_levels = direct ? levels : NULL};
         if (mode == RND_ISOLUX)
             f.levels = NULL; /* markers would hide the colours they sit on */
         s = rnd_render(&R, &cam, &f, &d);
@@ -316,6 +338,11 @@ int lp_cmd_render(int argc, char **argv)
                     printf("log_average_cdm2 %.6g\n", R.tm.log_avg);
             }
             printf("renderer %s\n", R.gl_version);
+            if (mode == RND_LIT)
+                printf("direct %s\n", direct ? "pixel" : "cache");
+            if (direct)
+                printf("shadow_maps %u\nshadow_res %u\nshadow_mib %.2f\nshadow_setup_ms %.1f\n",
+                       D.nlayers, D.res, (double)D.maps_bytes / 1048576.0, D.setup_ms);
             float pp[3], pn[3];
             if (a.probe != NULL) {
                 uint32_t px = (uint32_t)probe[0], py = (uint32_t)probe[1];
@@ -336,6 +363,7 @@ int lp_cmd_render(int argc, char **argv)
             }
         }
     }
+    rdir_close(&D);
     rnd_close(&R);
     lprt_close(&r);
     return rc;

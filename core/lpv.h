@@ -16,8 +16,10 @@
 #include "status.h"
 #include "venue.h"
 
-#define LPV_VERSION 2 /* 2: the grids section and its two header counts; import hygiene
-                         counts in the meta record */
+/* 2: the grids section and its two header counts; import hygiene counts in the meta
+ * record; S split into its bounced (section S) and direct (S_direct) parts; LM-63 tables;
+ * DMX patch and photometry source in the luminaire record. */
+#define LPV_VERSION 2
 
 typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t version;
