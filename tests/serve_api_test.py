@@ -136,7 +136,8 @@ rend = {}
 for name in ["before", "after"]:
     out = os.path.join(tmp, name + ".pfm")
     r = subprocess.run(L.LUXPAINT + ["render", venue, "--look", os.path.join(looks, name + ".ini"),
-                                     "--view", "door", "--size", "%dx%d" % (W, H), "-o", out],
+                                     "--view", "door", "--size", "%dx%d" % (W, H),
+                                     "--direct", "cache", "-o", out],  # the light the solve sees
                        capture_output=True, text=True)
     T.check(r.returncode == 0, "render --look %s: %s" % (name, r.stderr))
     rend[name] = L.pfm_at(L.pfm_read(out), X, Y)
