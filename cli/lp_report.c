@@ -1,9 +1,10 @@
-/* luxpaint report VENUE.lpv --look LOOK.ini -o DIR/ [--solve-out SOLVE.txt]: one
+/* luxpaint report VENUE.lpv --look LOOK.ini -o DIR/ [--targets T.ini] [--solve-out S.txt]: one
  * self-contained HTML page (DIR/index.html: inline style, no script, nothing fetched from
  * elsewhere) and its PNGs (an iso-lux view per venue view, an iso-lux plan per grid) for a
  * client or a sign-off: the venue, the luminaire schedule, each grid's figures (written
  * exactly as `measure --grid` prints them: cli/lp_grid.h), the targets met and missed as
- * the solve reported them, and the bake's settings with its recorded errors. Every figure
+ * evaluated here against TARGETS.ini (or as a saved solve output reported them), and the
+ * bake's settings with its recorded errors. Every figure
  * sits in an element with a data-key attribute so tools (and tests) can read it back. */
 #include <errno.h>
 #include <math.h>
@@ -11,7 +12,9 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "../config/targets.h"
 #include "../core/afile.h"
+#include "../core/gsolve.h"
 #include "../render/isolux.h"
 #include "../render/rnd.h"
 #include "lp_grid.h"
@@ -25,22 +28,37 @@
 #define PLAN_H 400u
 #define REPORT_VIEWS 8  /* views shown at most */
 #define SOLVE_LINE 512
+#define REPORT_PI 3.14159265358979323846
+#define LEVEL_TOL 0.01  /* a level (illuminance =) is met within 1 % of it */
+#define RANGE_TOL 1e-4  /* a range is met within 0.01 % of its bound (the dimmers' steps) */
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: luxpaint report VENUE.lpv --look LOOK.ini -o DIR/ [--solve-out SOLVE.txt]\n"
+    fprintf(f, "usage: luxpaint report VENUE.lpv --look LOOK.ini -o DIR/ [--targets TARGETS.ini]\n"
+               "         [--solve-out SOLVE.txt]\n"
                "Writes DIR/index.html, one self-contained page with its PNGs beside it: the\n"
                "venue, the luminaire schedule, each calculation grid's figures (as measure\n"
                "--grid prints them) and iso-lux plan, an iso-lux picture of each view, the\n"
-               "targets met and missed (the constraint lines of `luxpaint solve`'s output,\n"
-               "saved to SOLVE.txt) and the bake's settings with its recorded errors.\n");
+               "targets met and missed and the bake's settings with its recorded errors.\n"
+               "  --targets FILE    evaluate the look against every target of FILE: each grid\n"
+               "                    target's level, min, max and uniformity (U0) against the\n"
+               "                    grid's Em, Emin, Emax and U0 (ranges checked with luxpaint\n"
+               "                    solve's constraint rows, met within 0.01 %% of the bound),\n"
+               "                    each targeted surface's mean illuminance (and luminance)\n"
+               "                    over its caches (met within 1 %%), and solve's worst miss\n"
+               "  --solve-out FILE  also list the constraint lines of a saved `luxpaint solve`\n"
+               "                    output\n");
 }
 
 static size_t report_extra(const lpv_info *in, void *u)
 {
-    (void)u;
-    size_t m = (size_t)in->nchannels * in->ncaches;
-    return lp_grid_extra(in) + arena_need(m * sizeof(float), 16) +
+    const int *want_targets = u;
+    size_t m = (size_t)in->nchannels * in->ncaches, tb = 0;
+    if (*want_targets)
+        tb = arena_need(tgt_set_bytes(in->ncaches, in->nchannels), 64) +
+             arena_need(tgt_text_bytes(in->ncaches), 16) + 3 * arena_need(m * sizeof(double), 16) +
+             gsolve_bytes(in->nchannels, in->ngpoints, in->nlum) + 256;
+    return tb + lp_grid_extra(in) + arena_need(m * sizeof(float), 16) +
            arena_need((in->ncaches + 1) * sizeof(float), 16) +
            arena_need(rnd_workspace_bytes(REPORT_W, REPORT_H, in->ncaches), 16) +
            arena_need((size_t)PLAN_W * PLAN_H * 8, 16) +
@@ -95,7 +113,14 @@ static void patch_text(FILE *f, const lux_luminaire *l)
 
 typedef struct report {
     lprt *r;
-    const char *dir, *look, *solve_out;
+    const char *dir, *look, *solve_out, *targets;
+    int want_targets;
+    tgt_set t;             /* TARGETS.ini applied (--targets) */
+    gsolve g;              /* its grid constraints (when the venue has grid points) */
+    int have_g;
+    double *le, *lb, *lw;  /* (size m) the look's light at the caches, targets, weights */
+    char *text;            /* (size text_cap) TARGETS.ini's text */
+    size_t text_cap;
     double *levels, *ed, *eb, *e;
     float *E, *illum;
     uint8_t *rgb, *mask;
@@ -105,6 +130,7 @@ typedef struct report {
     int have_gl;
     char views[REPORT_VIEWS][96];
     int nviews;
+    int nmet, nmissed;     /* evaluated targets (--targets) */
 } report;
 
 static void head(FILE *f, const lux_venue *v)
@@ -278,14 +304,181 @@ static int grids_section(FILE *f, report *rp)
     return 0;
 }
 
+/* One row of the evaluated targets: what the target asks, what the look gives (in unit),
+ * met or missed, and by how much (miss, in miss_unit; > 0 on the wrong side). */
+static void target_row(FILE *f, const char *name, const char *on, const char *kind, double asks,
+                       double gives, const char *unit, int met, double miss,
+                       const char *miss_unit)
+{
+    fprintf(f, "<tr data-target=\"");
+    esc(f, name);
+    fprintf(f, "\" data-kind=\"%s\"><td>", kind);
+    esc(f, name);
+    fprintf(f, "</td><td>");
+    esc(f, on);
+    fprintf(f, "</td><td>%s</td><td class=\"n\" data-key=\"asks\">" LP_GRID_FMT "</td>"
+               "<td class=\"n\" data-key=\"gives\">" LP_GRID_FMT "</td><td>%s</td>"
+               "<td class=\"%s\" data-key=\"verdict\">%s</td><td class=\"n\" data-key=\"miss\">"
+               LP_GRID_FMT "</td><td>%s</td></tr>\n",
+            kind, asks, gives, unit, met ? "met" : "miss", met ? "met" : "missed",
+            miss > 0 ? miss : 0.0, miss_unit);
+}
+
+/* Range k (GS_MIN / GS_MAX / GS_UNIFORMITY) of grid target rq checked at the look's levels
+ * with gsolve's own constraint rows (those luxpaint solve imposes): the number of points
+ * missed by more than tol_lux, the worst miss (lux) in *worst. */
+static int range_missed(report *rp, const tgt_grid_req *rq, int k, double tol_lux, double *worst)
+{
+    const lux_venue *v = &rp->r->v;
+    static tgt_set one; /* big (TGT_GRID_REQ_MAX requests): off the stack */
+    one = rp->t;
+    one.ngrid = 1;
+    one.grid[0] = *rq;
+    one.grid[0].has_level = 0;
+    one.grid[0].has_min = k == GS_MIN;
+    one.grid[0].has_max = k == GS_MAX;
+    one.grid[0].has_uniformity = k == GS_UNIFORMITY;
+    gsolve_result gr;
+    *worst = 0;
+    if (gsolve_build(&rp->g, v, &one, &gr) != LUX_OK)
+        return -1;
+    return gsolve_misses(&rp->g, v, rp->levels, tol_lux, NULL, 0, worst);
+}
+
+/* Rows of grid target q; returns how many of them are missed (*nrows gets the rows). */
+static int grid_target_rows(FILE *f, report *rp, uint32_t q, int *nrows)
+{
+    const lux_venue *v = &rp->r->v;
+    const tgt_grid_req *rq = &rp->t.grid[q];
+    gridlux_stats st;
+    grid_light(rp, rq->grid, &st);
+    char on[LUX_NAME_MAX + 8];
+    snprintf(on, sizeof on, "grid %s", v->grids[rq->grid].name);
+    int missed = 0;
+    if (rq->has_level) {
+        double miss = fabs(st.em - rq->level);
+        int met = miss <= LEVEL_TOL * rq->level;
+        target_row(f, rq->name, on, "illuminance", rq->level, st.em, "lx (E<sub>m</sub>)", met,
+                   miss, "lx");
+        missed += !met, (*nrows)++;
+    }
+    static const char *kind[3] = {"min", "max", "uniformity"};
+    static const char *unit[3] = {"lx (E<sub>min</sub>)", "lx (E<sub>max</sub>)",
+                                  "U<sub>0</sub>"};
+    const int has[3] = {rq->has_min, rq->has_max, rq->has_uniformity};
+    const double bound[3] = {rq->min, rq->max, rq->uniformity};
+    const double gives[3] = {st.emin, st.emax, st.u0};
+    for (int k = 0; k < 3; k++) {
+        if (!has[k])
+            continue;
+        double bl = k == GS_UNIFORMITY ? bound[k] * st.em : bound[k], worst;
+        double tol = LSI_FEAS_TOL * 10 * (bl + 1) + RANGE_TOL * bl; /* solve's, + dimmer steps */
+        int n = range_missed(rp, rq, k, tol, &worst);
+        target_row(f, rq->name, on, kind[k], bound[k], gives[k], unit[k], n == 0,
+                   n == 0 ? 0 : worst, "lx");
+        missed += n != 0, (*nrows)++;
+    }
+    return missed;
+}
+
+/* Photometric value of row set r of cache c: the row itself, or Rec. 709 luma of three. */
+static double photometric(const lux_venue *v, const double *r, uint32_t c, const float *rho)
+{
+    if (v->nchannels != 3)
+        return r[c] * (rho != NULL ? (double)rho[0] : 1.0);
+    double rgb[3];
+    for (uint32_t k = 0; k < 3; k++)
+        rgb[k] = r[(size_t)k * v->ncaches + c] * (rho != NULL ? (double)rho[k] : 1.0);
+    return tgt_luminance(rgb);
+}
+
+/* Rows of the targeted surfaces: the mean over each surface's targeted caches of what the
+ * targets ask and the look gives, illuminance (lx) and luminance (cd/m^2, rho E / pi). */
+static int surface_target_rows(FILE *f, report *rp, int *nrows)
+{
+    const lux_venue *v = &rp->r->v;
+    int missed = 0;
+    for (uint32_t s = 0; s < v->nsurfaces; s++) {
+        double sum[4] = {0, 0, 0, 0};
+        uint32_t nc = 0;
+        for (uint32_t c = 0; c < v->ncaches; c++) {
+            if (v->caches[c].surface != s || !rp->t.painted[c])
+                continue;
+            const float *rho = v->caches[c].rho;
+            sum[0] += photometric(v, rp->t.lux, c, NULL);
+            sum[1] += photometric(v, rp->le, c, NULL);
+            sum[2] += photometric(v, rp->t.lux, c, rho) / REPORT_PI;
+            sum[3] += photometric(v, rp->le, c, rho) / REPORT_PI;
+            nc++;
+        }
+        if (nc == 0)
+            continue;
+        char on[LUX_NAME_MAX + 40];
+        snprintf(on, sizeof on, "surface %s (%u caches)", v->surfaces[s].material, nc);
+        for (int k = 0; k < 2; k++) {
+            double asks = sum[2 * k] / nc, gives = sum[2 * k + 1] / nc;
+            double miss = fabs(gives - asks);
+            int met = miss <= LEVEL_TOL * asks;
+            target_row(f, v->surfaces[s].material, on, k == 0 ? "illuminance" : "luminance",
+                       asks, gives, k == 0 ? "lx (mean)" : "cd/m&sup2; (mean)", met, miss,
+                       k == 0 ? "lx" : "cd/m&sup2;");
+            missed += !met && k == 0, (*nrows) += k == 0;
+        }
+    }
+    return missed;
+}
+
+/* The look against every target of TARGETS.ini (--targets). */
+static void targets_eval(FILE *f, report *rp)
+{
+    const lux_venue *v = &rp->r->v;
+    fprintf(f, "<p>The look against every target of <code>");
+    esc(f, rp->targets);
+    fprintf(f, "</code>: grid ranges with the constraint rows <code>luxpaint solve</code> "
+               "imposes (met within %g %% of the bound), levels and surfaces met within %g %% "
+               "of what they ask.</p>\n<table id=\"targets-eval\">\n<tr><th>target</th><th>on"
+               "</th><th>asks</th><th>value</th><th>the look gives</th><th>unit</th><th>"
+               "verdict</th><th>missed by</th><th></th></tr>\n", RANGE_TOL * 100,
+            LEVEL_TOL * 100);
+    int rows = 0, missed = 0;
+    for (uint32_t q = 0; q < rp->t.ngrid; q++)
+        missed += grid_target_rows(f, rp, q, &rows);
+    lprt_light(v, rp->levels, rp->E);
+    size_t m = (size_t)v->nchannels * v->ncaches;
+    for (size_t i = 0; i < m; i++)
+        rp->le[i] = (double)rp->E[i];
+    missed += surface_target_rows(f, rp, &rows);
+    fprintf(f, "</table>\n<p><span data-key=\"targets_met\">%d</span> of <span data-key="
+               "\"targets\">%d</span> targets met, <span data-key=\"targets_missed\">%d</span>"
+               " missed.", rows - missed, rows, missed);
+    if (rp->t.npainted > 0) { /* the worst miss over targeted caches, as solve prints it */
+        tgt_quality qy;
+        tgt_build_rows(&rp->t, NULL, NULL, rp->lb, rp->lw);
+        tgt_quality_eval(&rp->t, rp->le, rp->lb, rp->lw, &qy);
+        const lux_cache *ca = &v->caches[qy.worst_row % v->ncaches];
+        fprintf(f, " Worst miss at a targeted cache: <span data-key=\"worst_miss_lux\">%.6g"
+                   "</span> lx (cache %u on ", qy.worst_miss, qy.worst_row % v->ncaches);
+        esc(f, v->surfaces[ca->surface].material);
+        fprintf(f, " at %.4g, %.4g, %.4g m).", (double)ca->p[0], (double)ca->p[1],
+                (double)ca->p[2]);
+    }
+    fprintf(f, "</p>\n");
+    rp->nmet = rows - missed;
+    rp->nmissed = missed;
+}
+
 /* The targets, as `luxpaint solve` reported them (its stdout saved to a file). */
-static int targets_section(FILE *f, const report *rp)
+static int targets_section(FILE *f, report *rp)
 {
     fprintf(f, "<h2 id=\"targets\">Targets</h2>\n");
+    if (rp->targets != NULL)
+        targets_eval(f, rp);
     if (rp->solve_out == NULL) {
-        fprintf(f, "<p class=\"hook\" id=\"targets-hook\">Targets not evaluated here: give "
-                   "--solve-out SOLVE.txt (the output of <code>luxpaint solve</code> with the "
-                   "grid targets of TARGETS.ini) to list the targets met and missed.</p>\n");
+        if (rp->targets == NULL)
+            fprintf(f, "<p class=\"hook\" id=\"targets-hook\">Targets not evaluated here: "
+                       "give --targets TARGETS.ini (the look against every target) or "
+                       "--solve-out SOLVE.txt (the output of <code>luxpaint solve</code>) to "
+                       "list the targets met and missed.</p>\n");
         return 0;
     }
     FILE *in = fopen(rp->solve_out, "r");
@@ -415,6 +608,29 @@ static int write_page(report *rp)
     }
     printf("report %s\nviews %d\ngrids %u\nluminaires %u\npngs %d\n", path, rp->nviews,
            v->ngrids, v->nlum, rp->nviews + (int)v->ngrids);
+    if (rp->targets != NULL)
+        printf("targets_met %d\ntargets_missed %d\n", rp->nmet, rp->nmissed);
+    return 0;
+}
+
+/* The arrays --targets needs, from the arena at start-up. */
+static int targets_reserve(report *rp)
+{
+    lux_arena *a = &rp->r->a;
+    const lux_venue *v = &rp->r->v;
+    size_t m = (size_t)v->nchannels * v->ncaches;
+    rp->text_cap = tgt_text_bytes(v->ncaches);
+    if (tgt_set_init(&rp->t, a, v->ncaches, v->nchannels) != LUX_OK ||
+        arena_array(a, rp->text_cap, 1, (void **)&rp->text) != LUX_OK ||
+        arena_array(a, 3 * m, sizeof(double), (void **)&rp->le) != LUX_OK)
+        return -1;
+    rp->lb = rp->le + m;
+    rp->lw = rp->lb + m;
+    if (v->ngpoints > 0 && v->nlum > 0) {
+        if (gsolve_init(&rp->g, a, v) != LUX_OK)
+            return -1;
+        rp->have_g = 1;
+    }
     return 0;
 }
 
@@ -424,7 +640,8 @@ int lp_cmd_report(int argc, char **argv)
     memset(&rp, 0, sizeof rp);
     const char *venue = NULL, *out = NULL;
     const lp_opt opts[] = {{"--look", .value = &rp.look}, {"-o", .value = &out},
-                           {"--solve-out", .value = &rp.solve_out}};
+                           {"--solve-out", .value = &rp.solve_out},
+                           {"--targets", .value = &rp.targets}};
     int rc = lp_args("report", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
     if (rc >= 0)
         return rc;
@@ -448,7 +665,8 @@ int lp_cmd_report(int argc, char **argv)
     }
     rp.dir = dir;
     lprt r;
-    if ((rc = lprt_open(&r, venue, report_extra, NULL)) != 0)
+    rp.want_targets = rp.targets != NULL;
+    if ((rc = lprt_open(&r, venue, report_extra, &rp.want_targets)) != 0)
         return rc;
     rp.r = &r;
     const lux_venue *v = &r.v;
@@ -461,7 +679,8 @@ int lp_cmd_report(int argc, char **argv)
         arena_array(&r.a, m ? m : 1, sizeof(float), (void **)&rp.E) != LUX_OK ||
         arena_array(&r.a, v->ncaches + 1, sizeof(float), (void **)&rp.illum) != LUX_OK ||
         arena_array(&r.a, (size_t)PLAN_W * PLAN_H, 8, (void **)&rp.lux) != LUX_OK ||
-        lprt_block(&r, pb, &pmem) != 0 || (v->nviews > 0 && lprt_block(&r, rb, &rmem) != 0)) {
+        lprt_block(&r, pb, &pmem) != 0 || (v->nviews > 0 && lprt_block(&r, rb, &rmem) != 0) ||
+        (rp.targets != NULL && targets_reserve(&rp) != 0)) {
         fprintf(stderr, "%s: the arena has no room for the report\n", venue);
         lprt_close(&r);
         return LUX_EXIT_BUDGET;
@@ -488,6 +707,12 @@ int lp_cmd_report(int argc, char **argv)
     }
     rc = lprt_levels(&r, rp.look, 0.0, rp.levels);
     arena_seal(&r.a); /* start-up is over */
+    if (rc == 0 && rp.targets != NULL) { /* bad targets are found before any picture */
+        cfg_targets_result tr;
+        lux_status s = cfg_targets_read(rp.targets, v, &rp.t, &tr, rp.text, rp.text_cap, &d);
+        if (s != LUX_OK)
+            rc = lp_report_diag(rp.targets, &d, s);
+    }
     if (rc == 0)
         rc = write_page(&rp);
     if (rp.have_gl)

@@ -220,3 +220,15 @@ int gsolve_misses(const gsolve *g, const lux_venue *v, const double *x, double t
         *worst = wmax;
     return count;
 }
+
+lux_status gsolve_build(gsolve *g, const lux_venue *v, const tgt_set *t, gsolve_result *r)
+{
+    memset(r, 0, sizeof *r);
+    if (g->C == NULL || v->ngpoints != g->ngp || (int)v->nlum != g->n)
+        return LUX_EINVAL;
+    for (uint32_t q = 0; q < t->ngrid; q++)
+        if (t->grid[q].grid >= v->ngrids)
+            return LUX_ERANGE;
+    build(g, v, t, r);
+    return LUX_OK;
+}

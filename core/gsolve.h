@@ -84,4 +84,9 @@ void gsolve_light(const gsolve *g, const double *x, double *out);
 int gsolve_misses(const gsolve *g, const lux_venue *v, const double *x, double tol_lux,
                   gsolve_miss *out, int cap, double *worst);
 
+/* Build the constraint rows of t's grid targets (as gsolve_run does) without solving, so
+ * that gsolve_misses evaluates any levels against them (luxpaint report). Errors:
+ * LUX_EINVAL (g not initialised for v), LUX_ERANGE (a target names no grid of v). */
+lux_status gsolve_build(gsolve *g, const lux_venue *v, const tgt_set *t, gsolve_result *r);
+
 #endif

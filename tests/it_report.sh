@@ -2,7 +2,8 @@
 # vertical band and a view, baked by luxbake; the page opened in headless Chromium through
 # Selenium (tests/report_check.py: no missing resource, every grid figure equal to
 # measure --grid's, levels equal to the look's), the targets hook and the solve-output
-# table, and bad input leaving no page behind.
+# table, --targets (grid rows equal to measure --grid's figures, range verdicts and worst
+# misses equal to solve's for the look solve wrote), and bad input leaving no page behind.
 . "$LUX_ROOT/tests/lib.sh"
 T=$LUX_TMP/it_report
 rm -rf "$T"; mkdir -p "$T"
@@ -107,4 +108,81 @@ expect_exit 2 $LUXPAINT report "$T/room.lpv" --look "$T/look.ini" -o "$T/rep5" -
 [ ! -e "$T/rep5/index.html" ] && ok || bad "a refused report wrote index.html"
 : >"$T/file"
 expect_exit 3 $LUXPAINT report "$T/room.lpv" --look "$T/look.ini" -o "$T/file/sub"
+# --targets: the look evaluated against every target, each figure equal to an independent
+# computation: measure --grid's Em/Emin/U0 for the grid's rows, solve's constraint verdict
+# and worst miss for the look solve wrote
+cell() { # HTML TARGET KIND KEY -> the cell's text
+  grep "data-target=\"$2\" data-kind=\"$3\"" "$1" | head -n 1 |
+    sed "s/.*data-key=\"$4\"[^>]*>\([^<]*\)<.*/\1/"
+}
+mval() { printf '%s\n' "$1" | sed -n "s/^$2 //p" | head -n 1; }
+close() { awk -v a="$1" -v b="$2" -v r="$3" 'BEGIN { d = a - b; if (d < 0) d = -d;
+  s = b < 0 ? -b : b; exit !(a != "" && d <= r * s + 1e-9) }'; }
+{ printf '[target walls]\nsurface = grey\nilluminance = 120\n'
+  printf '[target desk]\ngrid = desk\nmin = 45\nuniformity = 0.15\n'
+  printf '[target wall]\ngrid = wall\nilluminance = 90\n'; } >"$T/t1.ini"
+# (min = 45 binds: the darkest desk point sits at 45 lx; U0 0.15 holds with room)
+expect_exit 0 $LUXPAINT solve "$T/room.lpv" --targets "$T/t1.ini" -o "$T/l1.ini" --state none
+s1=$out
+expect_grep "^constraints_met yes$" "$s1"
+expect_exit 0 $LUXPAINT report "$T/room.lpv" --look "$T/l1.ini" -o "$T/rep6" --targets "$T/t1.ini"
+r6=$out
+H="$T/rep6/index.html"
+m1=$($LUXPAINT measure "$T/room.lpv" --look "$T/l1.ini" --grid desk)
+m2=$($LUXPAINT measure "$T/room.lpv" --look "$T/l1.ini" --grid wall)
+[ "$(cell "$H" desk min gives)" = "$(mval "$m1" emin_lux)" ] && ok ||
+  bad "desk min gives $(cell "$H" desk min gives), measure --grid emin_lux $(mval "$m1" emin_lux)"
+[ "$(cell "$H" desk uniformity gives)" = "$(mval "$m1" u0)" ] && ok ||
+  bad "desk U0 gives $(cell "$H" desk uniformity gives), measure --grid u0 $(mval "$m1" u0)"
+[ "$(cell "$H" wall illuminance gives)" = "$(mval "$m2" em_lux)" ] && ok ||
+  bad "wall level gives $(cell "$H" wall illuminance gives), measure em_lux $(mval "$m2" em_lux)"
+[ "$(cell "$H" desk min asks)" = 45 ] && [ "$(cell "$H" desk uniformity asks)" = 0.15 ] && ok ||
+  bad "desk asks $(cell "$H" desk min asks) / $(cell "$H" desk uniformity asks)"
+# the verdict of the ranges is solve's (constraints_met) for the look it wrote
+v1=$(cell "$H" desk min verdict)/$(cell "$H" desk uniformity verdict)
+[ "$v1" = met/met ] && ok || bad "solve met the ranges, the report says $v1"
+# the worst miss at a targeted cache is solve's worst_miss_lux
+w=$(sed -n 's/.*data-key="worst_miss_lux">\([^<]*\)<.*/\1/p' "$H")
+close "$w" "$(mval "$s1" worst_miss_lux)" 1e-4 && ok ||
+  bad "report worst_miss_lux $w, solve's $(mval "$s1" worst_miss_lux)"
+# the surface row: the mean over the grey caches against 120 lx, its miss = |gives - asks|
+g=$(cell "$H" grey illuminance gives); mi=$(cell "$H" grey illuminance miss)
+[ "$(cell "$H" grey illuminance asks)" = 120 ] && ok ||
+  bad "grey asks $(cell "$H" grey illuminance asks)"
+awk -v g="$g" -v m="$mi" 'BEGIN { d = g - 120; if (d < 0) d = -d;
+  exit !(g != "" && (d - m) ^ 2 < 1e-6 * (1 + d * d)) }' &&
+  ok || bad "grey gives $g, missed by $mi"
+# luminance = rho E / pi for the grey (rho 0.5) surface
+lum=$(awk -v g="$g" 'BEGIN { printf "%.9g", 0.5 * g / 3.14159265358979 }')
+close "$(cell "$H" grey luminance gives)" "$lum" 1e-5 &&
+  ok || bad "grey luminance $(cell "$H" grey luminance gives) for $g lx"
+expect_grep "^targets_met [0-9]+$" "$r6"
+grep -q 'id="targets-hook"' "$H" && bad "hook shown with --targets" || ok
+
+# an impossible min: solve exits 4 and misses it; the report says missed, by 1e5 - Emin
+{ printf '[target desk]\ngrid = desk\nmin = 100000\n'; } >"$T/t2.ini"
+expect_exit 4 $LUXPAINT solve "$T/room.lpv" --targets "$T/t2.ini" -o "$T/l2.ini" --state none
+expect_grep "^constraints_met no$" "$out"
+q2=$(mval "$out" constraints_quantised_worst_miss_lux)
+expect_exit 0 $LUXPAINT report "$T/room.lpv" --look "$T/l2.ini" -o "$T/rep7" --targets "$T/t2.ini"
+expect_grep "^targets_missed 1$" "$out"
+H="$T/rep7/index.html"
+[ "$(cell "$H" desk min verdict)" = missed ] && ok ||
+  bad "impossible min not missed: $(cell "$H" desk min verdict)"
+e2=$($LUXPAINT measure "$T/room.lpv" --look "$T/l2.ini" --grid desk | sed -n 's/^emin_lux //p')
+close "$(cell "$H" desk min miss)" "$(awk -v e="$e2" 'BEGIN { printf "%.9g", 100000 - e }')" 1e-5 &&
+  ok || bad "min 100000 missed by $(cell "$H" desk min miss), measure gives Emin $e2"
+close "$(cell "$H" desk min miss)" "$q2" 1e-5 && ok ||
+  bad "min 100000 missed by $(cell "$H" desk min miss), solve's quantised worst miss $q2"
+
+# bad targets: FILE:LINE, exit 2, no page
+printf '[target d]\ngrid = nowhere\nmin = 5\n' >"$T/bad2.ini"
+expect_exit 2 $LUXPAINT report "$T/room.lpv" --look "$T/look.ini" -o "$T/rep8" \
+  --targets "$T/bad2.ini"
+expect_grep "bad2.ini:2: unknown grid 'nowhere'" "$out"
+[ ! -e "$T/rep8/index.html" ] && ok || bad "a refused report wrote index.html"
+expect_exit 2 $LUXPAINT report "$T/room.lpv" --look "$T/look.ini" -o "$T/rep9" \
+  --targets "$T/none.ini"
+expect_grep "none.ini" "$out"
+[ ! -e "$T/rep9/index.html" ] && ok || bad "a refused report wrote index.html"
 it_done
