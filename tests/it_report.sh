@@ -157,6 +157,10 @@ lum=$(awk -v g="$g" 'BEGIN { printf "%.9g", 0.5 * g / 3.14159265358979 }')
 close "$(cell "$H" grey luminance gives)" "$lum" 1e-5 &&
   ok || bad "grey luminance $(cell "$H" grey luminance gives) for $g lx"
 expect_grep "^targets_met [0-9]+$" "$r6"
+# the page with --targets in Chromium: it loads, and each grid target's figure is measure's
+$LUXPAINT measure "$T/room.lpv" --look "$T/l1.ini" >"$T/measure1.txt"
+if /usr/bin/python3 "$LUX_ROOT/tests/report_check.py" "$T/rep6" "$T/measure1.txt" "$T/l1.ini" \
+    >"$T/check6.out" 2>&1; then ok; else bad "report_check rep6: $(cat "$T/check6.out")"; fi
 grep -q 'id="targets-hook"' "$H" && bad "hook shown with --targets" || ok
 
 # an impossible min: solve exits 4 and misses it; the report says missed, by 1e5 - Emin

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Open a luxpaint report (DIR/index.html) in headless Chromium through Selenium and check
 it: every image loads (no missing resource, no console error), and every grid figure on
-the page equals, character for character, what `luxpaint measure --grid` printed.
+the page (each grid's table, and what the look gives to each grid target of --targets)
+equals, character for character, what `luxpaint measure --grid` printed.
 Usage: report_check.py DIR MEASURE.txt LOOK.ini
 Prints one line per failed check and closes with "N passed, N failed, N skipped"."""
 import os
@@ -83,17 +84,34 @@ def main():
                 got = s.find_element(By.CSS_SELECTOR, "[data-key='%s']" % k).text.strip()
                 check(got == v, "grid %s %s: page %r, measure %r" % (name, k, got, v))
         # levels in the schedule equal the look's
-        levels = {}
+        levels, sec = {}, "look"
         for line in open(look):
+            if line.strip().startswith("["):
+                sec = line.strip().strip("[]").strip()
+                continue
             k, eq, v = line.partition("=")
-            if eq and not k.strip().startswith("["):
+            if eq and sec == "look":
                 levels[k.strip()] = float(v)
         for row in drv.find_elements(By.CSS_SELECTOR, "tr[data-luminaire]"):
             n = row.get_attribute("data-luminaire")
             lv = float(row.find_element(By.CSS_SELECTOR, "[data-key='level']").text)
             check(abs(lv - levels.get(n, 0.0)) <= 1e-6, "luminaire %s level %g" % (n, lv))
         hook = drv.find_elements(By.ID, "targets-hook") + drv.find_elements(By.ID, "targets-table")
-        check(len(hook) == 1, "the targets section is neither a table nor the labelled hook")
+        evald = drv.find_elements(By.ID, "targets-eval")
+        check(len(hook) == 1 or len(evald) == 1,
+              "the targets section is neither a table nor the labelled hook")
+        # --targets: what the look gives on a grid equals measure --grid's figure
+        figure = {"illuminance": "em_lux", "min": "emin_lux", "max": "emax_lux",
+                  "uniformity": "u0"}
+        for row in drv.find_elements(By.CSS_SELECTOR, "#targets-eval tr[data-target]"):
+            on = row.find_elements(By.TAG_NAME, "td")[1].text.strip()
+            if not on.startswith("grid "):
+                continue
+            g, kind = on[5:], row.get_attribute("data-kind")
+            got = row.find_element(By.CSS_SELECTOR, "[data-key='gives']").text.strip()
+            v = want.get(g, {}).get(figure.get(kind, ""), None)
+            check(got == v, "target %s (%s on grid %s): page %r, measure %r" %
+                  (row.get_attribute("data-target"), kind, g, got, v))
     finally:
         drv.quit()
     print("%d passed, %d failed, 0 skipped" % (passed, failed))
