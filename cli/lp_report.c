@@ -14,6 +14,7 @@
 
 #include "../config/targets.h"
 #include "../core/afile.h"
+#include "../core/dimmer.h"
 #include "../core/gsolve.h"
 #include "../render/isolux.h"
 #include "../render/rnd.h"
@@ -30,7 +31,6 @@
 #define SOLVE_LINE 512
 #define REPORT_PI 3.14159265358979323846
 #define LEVEL_TOL 0.01  /* a level (illuminance =) is met within 1 % of it */
-#define RANGE_TOL 1e-4  /* a range is met within 0.01 % of its bound (the dimmers' steps) */
 
 static void usage(FILE *f)
 {
@@ -43,7 +43,8 @@ static void usage(FILE *f)
                "  --targets FILE    evaluate the look against every target of FILE: each grid\n"
                "                    target's level, min, max and uniformity (U0) against the\n"
                "                    grid's Em, Emin, Emax and U0 (ranges checked with luxpaint\n"
-               "                    solve's constraint rows, met within 0.01 %% of the bound),\n"
+               "                    solve's constraint rows, met within what half a register\n"
+               "                    step of the dimmers can move a point),\n"
                "                    each targeted surface's mean illuminance (and luminance)\n"
                "                    over its caches (met within 1 %%), and solve's worst miss\n"
                "  --solve-out FILE  also list the constraint lines of a saved `luxpaint solve`\n"
@@ -57,6 +58,7 @@ static size_t report_extra(const lpv_info *in, void *u)
     if (*want_targets)
         tb = arena_need(tgt_set_bytes(in->ncaches, in->nchannels), 64) +
              arena_need(tgt_text_bytes(in->ncaches), 16) + 3 * arena_need(m * sizeof(double), 16) +
+             arena_need((in->nlum + 1u) * sizeof(double), 16) +
              gsolve_bytes(in->nchannels, in->ngpoints, in->nlum) + 256;
     return tb + lp_grid_extra(in) + arena_need(m * sizeof(float), 16) +
            arena_need((in->ncaches + 1) * sizeof(float), 16) +
@@ -119,6 +121,7 @@ typedef struct report {
     gsolve g;              /* its grid constraints (when the venue has grid points) */
     int have_g;
     double *le, *lb, *lw;  /* (size m) the look's light at the caches, targets, weights */
+    double *half_step;     /* (size nlum) half a register step of light output at the look */
     char *text;            /* (size text_cap) TARGETS.ini's text */
     size_t text_cap;
     double *levels, *ed, *eb, *e;
@@ -307,7 +310,7 @@ static int grids_section(FILE *f, report *rp)
 /* One row of the evaluated targets: what the target asks, what the look gives (in unit),
  * met or missed, and by how much (miss, in miss_unit; > 0 on the wrong side). */
 static void target_row(FILE *f, const char *name, const char *on, const char *kind, double asks,
-                       double gives, const char *unit, int met, double miss,
+                       double gives, const char *unit, int met, double miss, double tol,
                        const char *miss_unit)
 {
     fprintf(f, "<tr data-target=\"");
@@ -319,9 +322,9 @@ static void target_row(FILE *f, const char *name, const char *on, const char *ki
     fprintf(f, "</td><td>%s</td><td class=\"n\" data-key=\"asks\">" LP_GRID_FMT "</td>"
                "<td class=\"n\" data-key=\"gives\">" LP_GRID_FMT "</td><td>%s</td>"
                "<td class=\"%s\" data-key=\"verdict\">%s</td><td class=\"n\" data-key=\"miss\">"
-               LP_GRID_FMT "</td><td>%s</td></tr>\n",
+               LP_GRID_FMT "</td><td class=\"n\" data-key=\"tol\">%.3g</td><td>%s</td></tr>\n",
             kind, asks, gives, unit, met ? "met" : "miss", met ? "met" : "missed",
-            miss > 0 ? miss : 0.0, miss_unit);
+            miss > 0 ? miss : 0.0, tol, miss_unit);
 }
 
 /* Range k (GS_MIN / GS_MAX / GS_UNIFORMITY) of grid target rq checked at the look's levels
@@ -345,6 +348,27 @@ static int range_missed(report *rp, const tgt_grid_req *rq, int k, double tol_lu
     return gsolve_misses(&rp->g, v, rp->levels, tol_lux, NULL, 0, worst);
 }
 
+/* Half a register step of each luminaire's light output at the look's level: the most its
+ * dimmer's rounding (core/dimmer) can have moved it from the solver's level. */
+static void half_steps(report *rp)
+{
+    const lux_venue *v = &rp->r->v;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        const lux_luminaire *l = &v->lum[j];
+        uint32_t scale = l->scale != 0 ? l->scale : DIMMER_DEFAULT_SCALE;
+        scale = scale > 65535 ? 65535 : scale;
+        uint32_t r = dimmer_register(l->curve, scale, rp->levels[j]);
+        double at = dimmer_output(l->curve, (double)r / scale), h = 0;
+        if (r < scale)
+            h = fabs(dimmer_output(l->curve, (double)(r + 1) / scale) - at);
+        if (r > 0) {
+            double dn = fabs(at - dimmer_output(l->curve, (double)(r - 1) / scale));
+            h = dn > h ? dn : h;
+        }
+        rp->half_step[j] = h / 2;
+    }
+}
+
 /* Rows of grid target q; returns how many of them are missed (*nrows gets the rows). */
 static int grid_target_rows(FILE *f, report *rp, uint32_t q, int *nrows)
 {
@@ -359,7 +383,7 @@ static int grid_target_rows(FILE *f, report *rp, uint32_t q, int *nrows)
         double miss = fabs(st.em - rq->level);
         int met = miss <= LEVEL_TOL * rq->level;
         target_row(f, rq->name, on, "illuminance", rq->level, st.em, "lx (E<sub>m</sub>)", met,
-                   miss, "lx");
+                   miss, LEVEL_TOL * rq->level, "lx");
         missed += !met, (*nrows)++;
     }
     static const char *kind[3] = {"min", "max", "uniformity"};
@@ -368,14 +392,22 @@ static int grid_target_rows(FILE *f, report *rp, uint32_t q, int *nrows)
     const int has[3] = {rq->has_min, rq->has_max, rq->has_uniformity};
     const double bound[3] = {rq->min, rq->max, rq->uniformity};
     const double gives[3] = {st.emin, st.emax, st.u0};
+    const lux_grid *gr = &v->grids[rq->grid];
+    double qmax = 0; /* how far the dimmers' steps may move a point of this grid, lux */
+    if (rp->have_g) {
+        gsolve_light(&rp->g, rp->half_step, rp->g.E);
+        for (uint32_t i = 0; i < gr->npoints; i++)
+            qmax = rp->g.E[gr->first + i] > qmax ? rp->g.E[gr->first + i] : qmax;
+    }
     for (int k = 0; k < 3; k++) {
         if (!has[k])
             continue;
         double bl = k == GS_UNIFORMITY ? bound[k] * st.em : bound[k], worst;
-        double tol = LSI_FEAS_TOL * 10 * (bl + 1) + RANGE_TOL * bl; /* solve's, + dimmer steps */
+        /* solve's own tolerance, and the quantisation of the look to the dimmers */
+        double tol = LSI_FEAS_TOL * 10 * (bl + 1) + qmax * (k == GS_UNIFORMITY ? 1 + bound[k] : 1);
         int n = range_missed(rp, rq, k, tol, &worst);
-        target_row(f, rq->name, on, kind[k], bound[k], gives[k], unit[k], n == 0,
-                   n == 0 ? 0 : worst, "lx");
+        target_row(f, rq->name, on, kind[k], bound[k], gives[k], unit[k], n == 0, worst, tol,
+                   "lx");
         missed += n != 0, (*nrows)++;
     }
     return missed;
@@ -392,8 +424,9 @@ static double photometric(const lux_venue *v, const double *r, uint32_t c, const
     return tgt_luminance(rgb);
 }
 
-/* Rows of the targeted surfaces: the mean over each surface's targeted caches of what the
- * targets ask and the look gives, illuminance (lx) and luminance (cd/m^2, rho E / pi). */
+/* Rows of the targeted surfaces (each material and model group of the venue): the mean
+ * over its targeted caches of what the targets ask and the look gives, illuminance (lx)
+ * and luminance (cd/m^2, rho E / pi). */
 static int surface_target_rows(FILE *f, report *rp, int *nrows)
 {
     const lux_venue *v = &rp->r->v;
@@ -413,15 +446,20 @@ static int surface_target_rows(FILE *f, report *rp, int *nrows)
         }
         if (nc == 0)
             continue;
-        char on[LUX_NAME_MAX + 40];
-        snprintf(on, sizeof on, "surface %s (%u caches)", v->surfaces[s].material, nc);
+        char on[2 * LUX_NAME_MAX + 48];
+        const lux_surface *su = &v->surfaces[s];
+        if (su->group[0] != '\0')
+            snprintf(on, sizeof on, "surface %s, group %s (%u caches)", su->material, su->group,
+                     nc);
+        else
+            snprintf(on, sizeof on, "surface %s (%u caches)", su->material, nc);
         for (int k = 0; k < 2; k++) {
             double asks = sum[2 * k] / nc, gives = sum[2 * k + 1] / nc;
             double miss = fabs(gives - asks);
             int met = miss <= LEVEL_TOL * asks;
             target_row(f, v->surfaces[s].material, on, k == 0 ? "illuminance" : "luminance",
                        asks, gives, k == 0 ? "lx (mean)" : "cd/m&sup2; (mean)", met, miss,
-                       k == 0 ? "lx" : "cd/m&sup2;");
+                       LEVEL_TOL * asks, k == 0 ? "lx" : "cd/m&sup2;");
             missed += !met && k == 0, (*nrows) += k == 0;
         }
     }
@@ -435,12 +473,13 @@ static void targets_eval(FILE *f, report *rp)
     fprintf(f, "<p>The look against every target of <code>");
     esc(f, rp->targets);
     fprintf(f, "</code>: grid ranges with the constraint rows <code>luxpaint solve</code> "
-               "imposes (met within %g %% of the bound), levels and surfaces met within %g %% "
-               "of what they ask.</p>\n<table id=\"targets-eval\">\n<tr><th>target</th><th>on"
-               "</th><th>asks</th><th>value</th><th>the look gives</th><th>unit</th><th>"
-               "verdict</th><th>missed by</th><th></th></tr>\n", RANGE_TOL * 100,
-            LEVEL_TOL * 100);
+               "imposes (met within how far half a register step of every dimmer can move a "
+               "point), levels and surfaces met within %g %% of what they ask.</p>\n"
+               "<table id=\"targets-eval\">\n<tr><th>target</th><th>on</th><th>asks</th><th>"
+               "value</th><th>the look gives</th><th>unit</th><th>verdict</th><th>missed by"
+               "</th><th>tolerance</th><th></th></tr>\n", LEVEL_TOL * 100);
     int rows = 0, missed = 0;
+    half_steps(rp);
     for (uint32_t q = 0; q < rp->t.ngrid; q++)
         missed += grid_target_rows(f, rp, q, &rows);
     lprt_light(v, rp->levels, rp->E);
@@ -622,7 +661,8 @@ static int targets_reserve(report *rp)
     rp->text_cap = tgt_text_bytes(v->ncaches);
     if (tgt_set_init(&rp->t, a, v->ncaches, v->nchannels) != LUX_OK ||
         arena_array(a, rp->text_cap, 1, (void **)&rp->text) != LUX_OK ||
-        arena_array(a, 3 * m, sizeof(double), (void **)&rp->le) != LUX_OK)
+        arena_array(a, 3 * m, sizeof(double), (void **)&rp->le) != LUX_OK ||
+        arena_array(a, v->nlum + 1u, sizeof(double), (void **)&rp->half_step) != LUX_OK)
         return -1;
     rp->lb = rp->le + m;
     rp->lw = rp->lb + m;

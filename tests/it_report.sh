@@ -179,6 +179,26 @@ close "$(cell "$H" desk min miss)" "$(awk -v e="$e2" 'BEGIN { printf "%.9g", 100
 close "$(cell "$H" desk min miss)" "$q2" 1e-5 && ok ||
   bad "min 100000 missed by $(cell "$H" desk min miss), solve's quantised worst miss $q2"
 
+# the shipped black box: solve meets min 150 / max 600 on the performers with its own
+# levels; the look it writes is rounded to the dimmers' registers and dips below 150 by a
+# fraction of a lux, which the report must still count as met (as solve does)
+if "$LUXBAKE" "$LUX_ROOT/scenes/blackbox/venue.ini" -o "$T/bb.lpv" --rays 64 >"$T/bbake.out" 2>&1
+then
+  { cat "$LUX_ROOT/scenes/blackbox/targets.ini"
+    printf '\n[target range]\ngrid = performers\nmin = 150\nmax = 600\n'; } >"$T/tb.ini"
+  expect_exit 0 $LUXPAINT solve "$T/bb.lpv" --targets "$T/tb.ini" -o "$T/lb.ini" --state none
+  expect_grep "^constraints_met yes$" "$out"
+  expect_exit 0 $LUXPAINT report "$T/bb.lpv" --look "$T/lb.ini" -o "$T/repb" --targets "$T/tb.ini"
+  H="$T/repb/index.html"
+  mb=$($LUXPAINT measure "$T/bb.lpv" --look "$T/lb.ini" --grid performers)
+  [ "$(cell "$H" range min gives)" = "$(mval "$mb" emin_lux)" ] && ok ||
+    bad "performers min gives $(cell "$H" range min gives), measure $(mval "$mb" emin_lux)"
+  vb=$(cell "$H" range min verdict)/$(cell "$H" range max verdict)
+  [ "$vb" = met/met ] && ok || bad "solve met the performers' range, the report says $vb"
+else
+  bad "luxbake blackbox: $(tail -n 3 "$T/bbake.out")"
+fi
+
 # bad targets: FILE:LINE, exit 2, no page
 printf '[target d]\ngrid = nowhere\nmin = 5\n' >"$T/bad2.ini"
 expect_exit 2 $LUXPAINT report "$T/room.lpv" --look "$T/look.ini" -o "$T/rep8" \
