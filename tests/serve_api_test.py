@@ -17,7 +17,7 @@ if not L.bake("meeting", venue):
 have_mbpoll = subprocess.call(["sh", "-c", "command -v mbpoll"], stdout=subprocess.DEVNULL) == 0
 # under qemu (softpipe) a 1280x720 frame takes minutes: serve and render small there
 small = os.environ.get("MODE", "host") == "arm"
-W, H = (160, 90) if small else (1280, 720)
+W, H = (320, 180) if small else (1280, 720)
 F = W / 1280.0
 size = ["--max-size", "%dx%d" % (W, H)] if small else []
 rack, rport = L.start_rack(tmp)
