@@ -153,6 +153,20 @@ typedef struct lux_venue {
     float *S_direct;                               /* (size nchannels*ncaches*nlum) lux */
     uint32_t nies;       struct lux_ies *ies;      /* LM-63 tables of ies luminaires
                                                       (size nies; lux_luminaire.ies_table) */
+    /* Form of S in memory (issue 17; core/sop.h says how E = S x reads each form). */
+    uint32_t s_form;                               /* lux_s_form */
+    uint32_t *sd_ptr;                              /* LOWRANK: (size nlum+1) */
+    uint32_t *sd_idx;                              /* LOWRANK: (size sd_ptr[nlum]) cache */
+    float *sd_val;                                 /* LOWRANK: (size sd_ptr[nlum]) lux */
+    uint32_t s_rank;                               /* LOWRANK: k */
+    float s_rank_error;                            /* LOWRANK: recorded relative error */
+    float *sb_U;                                   /* LOWRANK: (size m*k) column-major */
+    float *sb_C;                                   /* LOWRANK: (size k*nlum) column-major */
 } lux_venue;
+
+typedef enum lux_s_form {
+    LUX_S_DENSE = 0,     /* S (and S_direct) dense float m x n */
+    LUX_S_LOWRANK = 1    /* Sd sparse single-channel + Sb = U C */
+} lux_s_form;
 
 #endif
