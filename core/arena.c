@@ -69,3 +69,22 @@ size_t arena_need(size_t n, size_t align)
         align = 16;
     return n + align - 1;
 }
+
+size_t arena_table_bytes(const size_t *sz, int count, size_t align)
+{
+    size_t total = 0;
+    for (int i = 0; i < count; i++)
+        total += arena_need(sz[i], align);
+    return total;
+}
+
+lux_status arena_table_take(lux_arena *a, const size_t *sz, int count, size_t align,
+                            void **p)
+{
+    for (int i = 0; i < count; i++) {
+        lux_status st = arena_alloc(a, sz[i], align, &p[i]);
+        if (st != LUX_OK)
+            return st;
+    }
+    return LUX_OK;
+}

@@ -43,4 +43,11 @@ void arena_fail_at(lux_arena *a, long k);
 /* Bytes needed to hold n bytes at the given alignment in the worst case (for sizing). */
 size_t arena_need(size_t n, size_t align);
 
+/* A workspace laid out as a table of blocks: sz[0..count) bytes each, every one at
+ * align. arena_table_bytes: what arena_table_take needs (the sum of arena_need).
+ * arena_table_take: p[i] gets block i (zero-filled). Errors as arena_alloc. */
+size_t arena_table_bytes(const size_t *sz, int count, size_t align);
+lux_status arena_table_take(lux_arena *a, const size_t *sz, int count, size_t align,
+                            void **p);
+
 #endif

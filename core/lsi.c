@@ -67,12 +67,7 @@ static int ws_sizes(int n, int nc, size_t sz[F_COUNT])
 size_t lsi_workspace_bytes(int n, int nc)
 {
     size_t sz[F_COUNT];
-    if (!ws_sizes(n, nc, sz))
-        return 0;
-    size_t total = 0;
-    for (int i = 0; i < F_COUNT; i++)
-        total += arena_need(sz[i], 64);
-    return total;
+    return ws_sizes(n, nc, sz) ? arena_table_bytes(sz, F_COUNT, 64) : 0;
 }
 
 lux_status lsi_workspace_init(lsi_workspace **out, lux_arena *a, int n, int nc)
@@ -82,11 +77,9 @@ lux_status lsi_workspace_init(lsi_workspace **out, lux_arena *a, int n, int nc)
     if (!ws_sizes(n, nc, sz))
         return LUX_EINVAL;
     void *p[F_COUNT];
-    for (int i = 0; i < F_COUNT; i++) {
-        lux_status st = arena_alloc(a, sz[i], 64, &p[i]);
-        if (st != LUX_OK)
-            return st;
-    }
+    lux_status st = arena_table_take(a, sz, F_COUNT, 64, p);
+    if (st != LUX_OK)
+        return st;
     lsi_workspace *ws = p[F_SELF];
     memset(ws, 0, sizeof *ws);
     ws->ncap = n;

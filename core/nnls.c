@@ -23,13 +23,15 @@ typedef struct nnls_op {
 
 struct nnls_workspace {
     int mcap, ncap;        /* largest problem sizes */
+    int kcap;              /* most free columns (the QR's width; ncap: no bound) */
+    int blk;               /* most columns added in one panel (<= NNLS_BLOCK) */
     int slots_max;         /* bookkeeping capacity for reflections */
     int gcap, opcap;       /* rotations and history entries that fit */
     size_t vlen;           /* doubles in vbuf */
     double *vbuf;          /* (vlen) reflection vectors, slot s at vbuf + s*ld */
     double *tau;           /* (slots_max) reflection scalars */
     double *R;             /* (ncap*ncap) column-major, column p = position p */
-    double *panel;         /* ((mcap+ncap)*NNLS_BLOCK) columns being added */
+    double *panel;         /* ((mcap+ncap)*blk) columns being added */
     double *gc, *gs;       /* (gcap) rotation cosines and sines */
     nnls_op *ops;          /* (opcap) history */
     double *r;             /* (mcap+ncap) stacked residual bt - At x */
@@ -50,6 +52,8 @@ struct nnls_workspace {
     unsigned char *acc;    /* (NNLS_BLOCK) accepted flags of a batch */
     /* per solve */
     const double *A, *b, *w, *u;
+    const nnls_operator *op;     /* A as an operator, or NULL */
+    int free_capped;             /* a column was refused at the kcap bound */
     int m, n, lda, M, nslots, k, nops, nslot_used, ng, refacts;
     double mu, smu;
     double *x;
@@ -65,21 +69,33 @@ enum {
     F_ACC, F_COUNT
 };
 
-/* Sizes of each arena block; 0 when m or n is unusable. */
-static int ws_sizes(int m, int n, size_t sz[F_COUNT])
+/* Panel width for a bound of kk free columns out of n: the plain workspace's NNLS_BLOCK,
+ * narrower under a bound (the panel is blk columns of m + n doubles). */
+static int ws_blk(int kk, int n)
 {
-    if (m < 1 || n < 1 || m > (1 << 28) || n > (1 << 20))
+    if (kk >= n)
+        return NNLS_BLOCK;
+    int b = kk / 8;
+    return b < 4 ? 4 : (b > NNLS_BLOCK ? NNLS_BLOCK : b);
+}
+
+/* Sizes of each arena block for at most kmax free columns; 0 when m, n or kmax is
+ * unusable. */
+static int ws_sizes(int m, int n, int kmax, size_t sz[F_COUNT])
+{
+    if (m < 1 || n < 1 || kmax < 1 || m > (1 << 28) || n > (1 << 20))
         return 0;
-    size_t mm = (size_t)m, nn = (size_t)n, big = mm + nn, d = sizeof(double);
-    size_t slots = nn + NNLS_BLOCK + nn / 4 + 1;
+    int kk = kmax < n ? kmax : n;
+    size_t mm = (size_t)m, nn = (size_t)n, k2 = (size_t)kk, big = mm + nn, d = sizeof(double);
+    size_t blk = (size_t)ws_blk(kk, n), slots = k2 + blk + k2 / 4 + 1;
     if (big > SIZE_MAX / d / slots || nn > SIZE_MAX / d / nn)
         return 0;
-    size_t slots_max = 2 * nn + 2 * NNLS_BLOCK, gcap = 64 * nn + 64;
+    size_t slots_max = 2 * k2 + 2 * blk, gcap = 64 * k2 + 64;
     sz[F_SELF] = sizeof(nnls_workspace);
     sz[F_VBUF] = big * slots * d;
     sz[F_TAU] = slots_max * d;
-    sz[F_R] = nn * nn * d;
-    sz[F_PANEL] = big * NNLS_BLOCK * d;
+    sz[F_R] = k2 * k2 * d;
+    sz[F_PANEL] = big * blk * d;
     sz[F_GC] = sz[F_GS] = gcap * d;
     sz[F_OPS] = (slots_max + gcap) * sizeof(nnls_op);
     sz[F_R_] = sz[F_VEC] = big * d;
@@ -91,34 +107,37 @@ static int ws_sizes(int m, int n, size_t sz[F_COUNT])
     return 1;
 }
 
-size_t nnls_workspace_bytes(int m, int n)
+size_t nnls_workspace_bytes_free(int m, int n, int kmax)
 {
     size_t sz[F_COUNT];
-    if (!ws_sizes(m, n, sz))
-        return 0;
-    size_t total = 0;
-    for (int i = 0; i < F_COUNT; i++)
-        total += arena_need(sz[i], 64);
-    return total;
+    return ws_sizes(m, n, kmax, sz) ? arena_table_bytes(sz, F_COUNT, 64) : 0;
 }
+
+size_t nnls_workspace_bytes(int m, int n) { return nnls_workspace_bytes_free(m, n, n); }
 
 lux_status nnls_workspace_init(nnls_workspace **out, lux_arena *a, int m, int n)
 {
+    return nnls_workspace_init_free(out, a, m, n, n);
+}
+
+lux_status nnls_workspace_init_free(nnls_workspace **out, lux_arena *a, int m, int n,
+                                    int kmax)
+{
     size_t sz[F_COUNT];
     *out = NULL;
-    if (!ws_sizes(m, n, sz))
+    if (!ws_sizes(m, n, kmax, sz))
         return LUX_EINVAL;
     void *p[F_COUNT];
-    for (int i = 0; i < F_COUNT; i++) {
-        lux_status st = arena_alloc(a, sz[i], 64, &p[i]);
-        if (st != LUX_OK)
-            return st;
-    }
+    lux_status st = arena_table_take(a, sz, F_COUNT, 64, p);
+    if (st != LUX_OK)
+        return st;
     nnls_workspace *ws = p[F_SELF];
     ws->mcap = m;
     ws->ncap = n;
-    ws->slots_max = 2 * n + 2 * NNLS_BLOCK;
-    ws->gcap = 64 * n + 64;
+    ws->kcap = kmax < n ? kmax : n;
+    ws->blk = ws_blk(ws->kcap, n);
+    ws->slots_max = 2 * ws->kcap + 2 * ws->blk;
+    ws->gcap = 64 * ws->kcap + 64;
     ws->opcap = ws->slots_max + ws->gcap;
     ws->vlen = sz[F_VBUF] / sizeof(double);
     ws->vbuf = p[F_VBUF];
@@ -425,7 +444,7 @@ static inline double *vcol(const nnls_workspace *ws, int slot)
 }
 static inline double *rcol(const nnls_workspace *ws, int p)
 {
-    return ws->R + (size_t)p * (size_t)ws->ncap;
+    return ws->R + (size_t)p * (size_t)ws->kcap;
 }
 
 /* P <- Qᵀ P for nc columns of length M (stride ldp). */
@@ -466,12 +485,15 @@ static void apply_history(const nnls_workspace *ws, double *P, size_t ldp, int n
 /* out (M) = column j of At = [W A; sqrt(mu) I]. */
 static void stacked_column(const nnls_workspace *ws, int j, double *out)
 {
-    const double *a = ws->A + (size_t)j * (size_t)ws->lda;
+    const double *a = ws->A ? ws->A + (size_t)j * (size_t)ws->lda : out;
+    if (ws->op)
+        ws->op->column(ws->op->ctx, j, out);
     if (ws->w) {
         for (int i = 0; i < ws->m; i++)
             out[i] = ws->w[i] * a[i];
     } else {
-        memcpy(out, a, (size_t)ws->m * sizeof(double));
+        if (a != out)
+            memcpy(out, a, (size_t)ws->m * sizeof(double));
     }
     if (ws->M > ws->m) {
         memset(out + ws->m, 0, (size_t)ws->n * sizeof(double));
@@ -502,6 +524,10 @@ static int add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
         ws->acc[s] = 0;
         if (p >= M)
             continue; /* no rows left: dependent on the free columns */
+        if (p >= ws->kcap) {
+            ws->free_capped = 1; /* the workspace's free-set bound */
+            continue;
+        }
         double tail = p + 1 < M ? norm2(P + p + 1, M - p - 1) : 0.0;
         double nrm = hypot(P[p], tail);
         if (!(nrm > dep * ws->cnorm[j]) || nrm == 0)
@@ -532,8 +558,8 @@ static void refactorize(nnls_workspace *ws)
     memcpy(ws->tmpi, ws->perm, (size_t)k * sizeof(int));
     ws->nops = ws->nslot_used = ws->ng = ws->k = 0;
     ws->refacts++;
-    for (int off = 0; off < k; off += NNLS_BLOCK) {
-        int c = k - off < NNLS_BLOCK ? k - off : NNLS_BLOCK;
+    for (int off = 0; off < k; off += ws->blk) {
+        int c = k - off < ws->blk ? k - off : ws->blk;
         add_columns(ws, ws->tmpi + off, c, 0.0);
         for (int s = 0; s < c; s++) {
             if (!ws->acc[s]) { /* exactly dependent now: leave at the lower bound */
@@ -593,9 +619,15 @@ static void residual(nnls_workspace *ws, const double *x)
         return;
     }
     double *r = ws->r;
-    memcpy(r, ws->b, (size_t)m * sizeof(double));
+    if (ws->op) {
+        ws->op->apply(ws->op->ctx, x, r);
+        for (int i = 0; i < m; i++)
+            r[i] = ws->b[i] - r[i];
+    } else {
+        memcpy(r, ws->b, (size_t)m * sizeof(double));
+    }
     int nz[4], cnt = 0;
-    for (int j = 0; j <= n; j++) {
+    for (int j = 0; j <= n && !ws->op; j++) {
         if (j < n && x[j] != 0)
             nz[cnt++] = j;
         if (cnt == 4 || (j == n && cnt > 0)) {
@@ -649,7 +681,9 @@ static void residual_acc(nnls_workspace *ws, const double *x)
     for (int j = 0; j < n; j++) {
         if (x[j] == 0)
             continue;
-        const double *a = ws->A + (size_t)j * (size_t)ws->lda;
+        const double *a = ws->A ? ws->A + (size_t)j * (size_t)ws->lda : ws->panel;
+        if (ws->op) /* the formed column (the panel is free between additions) */
+            ws->op->column(ws->op->ctx, j, ws->panel);
         double t = 134217729.0 * x[j], xh = t - (t - x[j]), xl = x[j] - xh;
         int i = 0;
         for (; i + 2 <= m; i += 2) {
@@ -681,6 +715,12 @@ static void gradient(nnls_workspace *ws, const double *x)
         for (int i = 0; i < m; i++)
             ws->s[i] = ws->w[i] * ws->r[i];
         s = ws->s;
+    }
+    if (ws->op) {
+        ws->op->apply_t(ws->op->ctx, s, ws->g);
+        for (int j = 0; j < ws->n; j++)
+            ws->g[j] -= ws->mu * x[j];
+        return;
     }
     int j = 0;
     for (; j + 4 <= ws->n; j += 4) {
@@ -851,12 +891,16 @@ static int finite_all(const double *v, int len)
 }
 
 static lux_status check_problem(const nnls_workspace *ws, const nnls_problem *p,
-                                const nnls_options *opt, const double *x)
+                                const nnls_operator *op, const nnls_options *opt,
+                                const double *x)
 {
-    if (!ws || !p || !x || !p->A || !p->b || p->m < 1 || p->n < 1 || p->m > ws->mcap ||
-        p->n > ws->ncap || p->lda < p->m || !isfinite(p->mu) || p->mu < 0)
+    if (!ws || !p || !x || !(p->A || op) || (p->A && op) || !p->b || p->m < 1 ||
+        p->n < 1 || p->m > ws->mcap || p->n > ws->ncap || (p->A && p->lda < p->m) ||
+        !isfinite(p->mu) || p->mu < 0)
         return LUX_EINVAL;
-    for (int j = 0; j < p->n; j++)
+    if (op && !(op->apply && op->apply_t && op->column))
+        return LUX_EINVAL;
+    for (int j = 0; j < p->n && p->A; j++) /* an operator's columns: checked by norm */
         if (!finite_all(p->A + (size_t)j * (size_t)p->lda, p->m))
             return LUX_EINVAL;
     if (!finite_all(p->b, p->m))
@@ -943,6 +987,12 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
             c = cap - *iter;
         if (c > ws->nslots - ws->k) /* a rebuild leaves nslots - k free slots */
             c = ws->nslots - ws->k;
+        if (c > ws->kcap - ws->k)
+            c = ws->kcap - ws->k;
+        if (c <= 0) { /* the free-set bound: no column can enter */
+            ws->free_capped = 1;
+            return 1;
+        }
         for (int t = 0; t < c; t++) { /* partial selection of the c largest scores */
             int best = t;
             for (int i = t + 1; i < ncand; i++)
@@ -985,7 +1035,7 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
         } else {
             memset(ws->banned, 0, (size_t)n);
             if (surv == nacc)
-                batch = batch * 2 > NNLS_BLOCK ? NNLS_BLOCK : batch * 2;
+                batch = batch * 2 > ws->blk ? ws->blk : batch * 2;
             else if (2 * surv < nacc)
                 batch = batch / 2 > 1 ? batch / 2 : 1;
         }
@@ -1049,8 +1099,8 @@ static int polish_pick(nnls_workspace *ws, double tol)
         if (!ws->banned[j] &&
             off_bound(ws, j, ws->g[j]) + ws->cnorm[j] * top > -tol * ws->cnorm[j])
             ws->cand[nc++] = j;
-    for (int off = 0; off < nc; off += NNLS_BLOCK) {
-        int c = nc - off < NNLS_BLOCK ? nc - off : NNLS_BLOCK;
+    for (int off = 0; off < nc; off += ws->blk) {
+        int c = nc - off < ws->blk ? nc - off : ws->blk;
         for (int s = 0; s < c; s++)
             stacked_column(ws, ws->cand[off + s], ws->panel + (size_t)s * (size_t)M);
         apply_history(ws, ws->panel, (size_t)M, c);
@@ -1096,6 +1146,10 @@ static int polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *i
             capped = 1;
             break;
         }
+        if (ws->k >= ws->kcap) { /* the free-set bound: keep what the pass reached */
+            ws->free_capped = 1;
+            break;
+        }
         add_columns(ws, &j, 1, 0.0);
         (*iter)++;
         if (inner_loop(ws, pcap, iter)) {
@@ -1128,11 +1182,19 @@ static int polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *i
 lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_options *opt,
                       double *x, nnls_result *res)
 {
-    lux_status st = check_problem(ws, p, opt, x);
+    return nnls_solve_op(ws, p, NULL, opt, x, res);
+}
+
+lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                         const nnls_options *opt, double *x, nnls_result *res)
+{
+    lux_status st = check_problem(ws, p, op, opt, x);
     if (st != LUX_OK)
         return st;
     const int n = p->n;
     ws->A = p->A;
+    ws->op = op;
+    ws->free_capped = 0;
     ws->b = p->b;
     ws->w = p->w;
     ws->u = p->u;
@@ -1146,7 +1208,7 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
     ws->nslots = ns > (size_t)ws->slots_max ? ws->slots_max : (int)ns;
     if (ws->slots_limit > 0 && ws->slots_limit < ws->nslots)
         ws->nslots = ws->slots_limit < n + 1 ? n + 1 : ws->slots_limit;
-    ws->gcap = 64 * ws->ncap + 64;
+    ws->gcap = 64 * ws->kcap + 64;
     if (ws->gcap_limit > 0 && ws->gcap_limit < ws->gcap)
         ws->gcap = ws->gcap_limit;
     ws->k = ws->nops = ws->nslot_used = ws->ng = ws->refacts = ws->precise = 0;
@@ -1155,13 +1217,20 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
 
     /* Column norms of At, ||At||_F, ||bt||. */
     double afro2 = 0;
+    size_t plen = (size_t)ws->M * (size_t)ws->blk;
+    int have = ws->op && ws->op->colnorms &&
+               ws->op->colnorms(ws->op->ctx, ws->w, ws->cnorm, ws->panel, plen);
     for (int j = 0; j < n; j++) {
-        stacked_column(ws, j, ws->vec);
-        ws->cnorm[j] = norm2(ws->vec, ws->m);
+        if (!have) {
+            stacked_column(ws, j, ws->vec);
+            ws->cnorm[j] = norm2(ws->vec, ws->m);
+        }
         ws->cnorm[j] = hypot(ws->cnorm[j], ws->smu);
         afro2 += ws->cnorm[j] * ws->cnorm[j];
     }
     double afro = sqrt(afro2);
+    if (!(afro < INFINITY)) /* NaN or Inf in an operator's columns */
+        return LUX_EINVAL;
     if (ws->w) {
         for (int i = 0; i < ws->m; i++)
             ws->vec[i] = ws->w[i] * p->b[i];
@@ -1189,8 +1258,8 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
     }
     const double dep = NNLS_DEP_TOL * DBL_EPSILON;
     int iter = 0, capped = 0;
-    for (int off = 0; off < nf; off += NNLS_BLOCK) {
-        int c = nf - off < NNLS_BLOCK ? nf - off : NNLS_BLOCK;
+    for (int off = 0; off < nf; off += ws->blk) {
+        int c = nf - off < ws->blk ? nf - off : ws->blk;
         add_columns(ws, ws->cand + off, c, dep);
         for (int s = 0; s < c; s++)
             if (!ws->acc[s])
@@ -1235,6 +1304,7 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
         res->kkt_max = kmax;
         res->nfree = nfree;
         res->nupper = nup;
+        res->free_capped = ws->free_capped;
     }
     if (capped && kmax > 1)
         return LUX_ENOCONV;
@@ -1297,7 +1367,8 @@ static double norm1(const double *v, int len)
 lux_status nnls_condest(nnls_workspace *ws, const double *A, int m, int n, int lda,
                         double *cond)
 {
-    if (!ws || !A || !cond || m < 1 || n < 1 || m > ws->mcap || n > ws->ncap || lda < m)
+    if (!ws || !A || !cond || m < 1 || n < 1 || m > ws->mcap || n > ws->ncap || lda < m ||
+        n > ws->kcap)
         return LUX_EINVAL;
     double anorm = 0;
     for (int j = 0; j < n; j++) {
@@ -1312,6 +1383,7 @@ lux_status nnls_condest(nnls_workspace *ws, const double *A, int m, int n, int l
     if (m < n || anorm == 0)
         return LUX_OK;
     ws->A = A;
+    ws->op = NULL;
     ws->b = NULL;
     ws->w = NULL;
     ws->u = NULL;
@@ -1326,8 +1398,8 @@ lux_status nnls_condest(nnls_workspace *ws, const double *A, int m, int n, int l
         ws->cnorm[j] = 1;
     for (int j = 0; j < n; j++)
         ws->tmpi[j] = j;
-    for (int off = 0; off < n; off += NNLS_BLOCK) {
-        int c = n - off < NNLS_BLOCK ? n - off : NNLS_BLOCK;
+    for (int off = 0; off < n; off += ws->blk) {
+        int c = n - off < ws->blk ? n - off : ws->blk;
         int cols[NNLS_BLOCK];
         memcpy(cols, ws->tmpi + off, (size_t)c * sizeof(int));
         if (add_columns(ws, cols, c, 0.0) != c)

@@ -54,6 +54,18 @@
  * (otherwise p_j <= 0 for all of them), so problems whose columns at a bound all point
  * firmly into it pay one k x k triangular solve, and problems with none at a bound nothing.
  *
+ * A as an operator (nnls_solve_op, nnls_problem.A NULL): the solver never holds A. Residuals and
+ * gradients come from op->apply / op->apply_t; a column is formed (op->column) only to
+ * enter the QR, to be judged by the polish, or for the polish's compensated residual
+ * (each column with x_j != 0 formed in turn and summed in Dot2, as for a dense A); column
+ * norms come from op->colnorms when it can, else from formed columns. Every statement
+ * above then holds with A the operator's matrix (its columns as op->column forms them).
+ *
+ * A free-set bound (nnls_workspace_bytes_free): the QR of m x kmax doubles is the big
+ * part of the workspace, so a workspace may be taken for at most kmax free columns. At
+ * the bound no column enters: the solve stops with the best feasible x so far,
+ * res->free_capped = 1, and LUX_ENOCONV when a column still violates its condition.
+ *
  * No allocation: all workspace comes from the arena, sized by nnls_workspace_bytes. */
 #ifndef LUX_NNLS_H
 #define LUX_NNLS_H
@@ -66,6 +78,18 @@
 #define NNLS_KKT_TOL 1000.0 /* tau_j in units of eps * ||at_j|| * (||bt|| + ||At|| ||x||) */
 #define NNLS_DEP_TOL 64.0   /* dependence cut, in units of eps * ||at_j|| */
 #define NNLS_BLOCK 64       /* most columns entering the free set in one step */
+
+/* A given by its products (see above). ctx is the caller's; none of them may allocate.
+ * colnorms (may be NULL): c_j = ||W a_j|| (w NULL: all 1) using scratch (len doubles);
+ * returns 0 when scratch is too small (the solver then forms the columns). */
+typedef struct nnls_operator {
+    const void *ctx;
+    void (*apply)(const void *ctx, const double *x, double *y);   /* y (m) = A x */
+    void (*apply_t)(const void *ctx, const double *r, double *g); /* g (n) = Aᵀ r */
+    void (*column)(const void *ctx, int j, double *col);          /* col (m) = A e_j */
+    int (*colnorms)(const void *ctx, const double *w, double *c, double *scratch,
+                    size_t len);
+} nnls_operator;
 
 typedef struct nnls_problem {
     int m, n;            /* rows, columns (1 <= m, n; within the workspace's sizes) */
@@ -90,6 +114,7 @@ typedef struct nnls_result {
     double kkt_max;      /* worst KKT violation / tau_j (<= 1: optimal to tolerance) */
     int nfree;           /* columns strictly between their bounds */
     int nupper;          /* columns at their upper bound (u_j > 0) */
+    int free_capped;     /* 1: the workspace's free-set bound stopped a column entering */
 } nnls_result;
 
 typedef struct nnls_workspace nnls_workspace; /* opaque, lives in the arena */
@@ -101,6 +126,12 @@ size_t nnls_workspace_bytes(int m, int n);
  * Errors: LUX_ENOMEM (arena too small or test-mode failure), LUX_EINVAL (m, n < 1). */
 lux_status nnls_workspace_init(nnls_workspace **ws, lux_arena *a, int m, int n);
 
+/* The same for at most kmax free columns (1 <= kmax; kmax >= n is the plain workspace):
+ * the QR history holds about 1.25 kmax + a panel of columns of length m + n. */
+size_t nnls_workspace_bytes_free(int m, int n, int kmax);
+lux_status nnls_workspace_init_free(nnls_workspace **ws, lux_arena *a, int m, int n,
+                                    int kmax);
+
 /* Solve; x (size n) receives the solution. Returns LUX_OK, LUX_ENOCONV (iteration cap:
  * x is the best feasible iterate and res says how good it is), or LUX_EINVAL (bad sizes,
  * NaN/Inf in A, b or x0, negative or non-finite weights, negative or NaN bounds, bad mu).
@@ -109,6 +140,10 @@ lux_status nnls_workspace_init(nnls_workspace **ws, lux_arena *a, int m, int n);
  * free set does not count against the cap. res may be NULL. Never allocates. */
 lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_options *opt,
                       double *x, nnls_result *res);
+
+/* The same with A given by op (p->A must be NULL, p->lda is ignored). */
+lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                         const nnls_options *opt, double *x, nnls_result *res);
 
 /* Test-only fault injection: cap the stored history at `slots` reflections (at least
  * n + 1) and `rotations` Givens rotations (0 = the normal capacity), so tests

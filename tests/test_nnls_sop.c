@@ -1,0 +1,276 @@
+/* The solver on factored S (nnls_solve_op over core/sopn.h) against the solver on the
+ * same S expanded to a dense double A (columns formed once by sop_column, which
+ * test_sop checks against the contract): the same active set, objectives within 1e-9
+ * relative, and the KKT conditions of the operator's answer checked on the expansion in
+ * long double. Families, in factored form (sparse direct part + rank-k U C): random with
+ * a planted sparse solution, weights, bounds and mu; noisy targets (many columns at
+ * zero); tight clusters (direct part of near-identical luminaires, conditions 1e5..1e10,
+ * 2..50 luminaires) with a smooth low-rank bounce; and the free-set bound. */
+#include "harness.h"
+#include "sop_fixture.h"
+#include "../core/nnls.h"
+#include "../core/sop.h"
+#include "../core/sopn.h"
+
+#include <float.h>
+
+static unsigned char *gblock;
+static size_t gblock_size = 96u << 20;
+
+/* KKT violation / tau_j of x on the dense A (as test_nnls's kkt_ratio, long double). */
+static double kkt_ld(const nnls_problem *p, const double *x)
+{
+    int m = p->m, n = p->n;
+    long double *r = calloc((size_t)m, sizeof *r), bn = 0, af = 0, xn = 0;
+    long double *cn = calloc((size_t)n, sizeof *cn);
+    for (int i = 0; i < m; i++) {
+        long double wi = p->w ? p->w[i] : 1.0L, s = p->b[i];
+        for (int j = 0; j < n; j++)
+            s -= (long double)p->A[(size_t)i + (size_t)j * (size_t)m] * x[j];
+        r[i] = wi * wi * s;
+        bn += wi * wi * (long double)p->b[i] * p->b[i];
+    }
+    for (int j = 0; j < n; j++) {
+        long double c = p->mu;
+        for (int i = 0; i < m; i++) {
+            long double wi = p->w ? p->w[i] : 1.0L, a = p->A[(size_t)i + (size_t)j * (size_t)m];
+            c += wi * wi * a * a;
+        }
+        cn[j] = sqrtl(c);
+        af += c;
+        xn += (long double)x[j] * x[j];
+    }
+    long double scale = NNLS_KKT_TOL * DBL_EPSILON * (sqrtl(bn) + sqrtl(af) * sqrtl(xn));
+    double worst = 0;
+    for (int j = 0; j < n; j++) {
+        long double g = -(long double)p->mu * x[j];
+        for (int i = 0; i < m; i++)
+            g += (long double)p->A[(size_t)i + (size_t)j * (size_t)m] * r[i];
+        double uj = p->u ? p->u[j] : INFINITY;
+        long double v = uj == 0 ? 0 : x[j] == 0 ? (g > 0 ? g : 0)
+                                    : x[j] == uj ? (g < 0 ? -g : 0) : fabsl(g);
+        double q = v == 0 ? 0.0 : (double)(v / (scale * cn[j]));
+        worst = q > worst ? q : worst;
+    }
+    free(r);
+    free(cn);
+    return worst;
+}
+
+static int state_of(double xj, double uj) { return xj == 0 ? 0 : (xj == uj ? 2 : 1); }
+
+typedef struct pair_out {
+    nnls_result ro, rd;
+    lux_status so, sd;
+    double *xo, *xd;
+} pair_out;
+
+/* Solve venue v's problem (b, w, u, mu) on the operator and on its expansion; checks. */
+static void solve_pair(const lux_venue *v, const double *b, const double *w, const double *u,
+                       double mu, int kmax, pair_out *o)
+{
+    int m = (int)(v->nchannels * v->ncaches), n = (int)v->nlum;
+    double *A = calloc((size_t)m * (size_t)n, sizeof *A);
+    for (int j = 0; j < n; j++)
+        sop_column(v, SOP_ALL, (uint32_t)j, A + (size_t)j * (size_t)m);
+    o->xo = calloc((size_t)n, sizeof(double));
+    o->xd = calloc((size_t)n, sizeof(double));
+    lux_arena a;
+    arena_init(&a, gblock, gblock_size, 0);
+    nnls_workspace *wso, *wsd;
+    CHECK_EQ_INT(nnls_workspace_init_free(&wso, &a, m, n, kmax), LUX_OK);
+    CHECK_EQ_INT(nnls_workspace_init(&wsd, &a, m, n), LUX_OK);
+    nnls_operator op;
+    sopn_operator(v, &op);
+    nnls_problem po = {m, n, NULL, m, b, w, u, mu}, pd = {m, n, A, m, b, w, u, mu};
+    o->so = nnls_solve_op(wso, &po, &op, NULL, o->xo, &o->ro);
+    o->sd = nnls_solve(wsd, &pd, NULL, o->xd, &o->rd);
+    if (kmax >= n) {
+        CHECK_EQ_INT(o->so, o->sd);
+        /* 1e-9 relative, with a floor at the rounding level of a consistent problem's
+         * zero objective: (NNLS_KKT_TOL eps ||W b||)^2 */
+        double bb = 0;
+        for (int i = 0; i < m; i++)
+            bb += (w ? w[i] * w[i] : 1.0) * b[i] * b[i];
+        double fl = NNLS_KKT_TOL * DBL_EPSILON;
+        CHECK_NEAR(o->ro.objective, o->rd.objective, 1e-9 * o->rd.objective + fl * fl * bb);
+        int diff = 0;
+        for (int j = 0; j < n; j++)
+            diff += state_of(o->xo[j], u ? u[j] : INFINITY) !=
+                    state_of(o->xd[j], u ? u[j] : INFINITY);
+        CHECK_EQ_INT(diff, 0);
+        CHECK_EQ_INT(o->ro.nfree, o->rd.nfree);
+        double k = kkt_ld(&pd, o->xo);
+        if (!(k <= 1.0))
+            fprintf(stderr, "  kkt %.3g (m %d n %d mu %g)\n", k, m, n, mu);
+        CHECK(k <= 1.0);
+        CHECK_EQ_INT(o->ro.free_capped, 0);
+    }
+    free(A);
+}
+
+static void pair_free(pair_out *o) { free(o->xo), free(o->xd); }
+
+/* Planted problem on a random factored venue: b = S x* (+ noise), x* sparse in (0, 1). */
+static void random_family(uint32_t nch, uint32_t k, double fill, int kind, uint64_t seed)
+{
+    sopf f;
+    sopf_make(&f, 60, nch, 24, k, fill, seed);
+    lux_venue *v = &f.lo;
+    int m = (int)(nch * 60), n = 24;
+    double *x = calloc((size_t)n, sizeof *x), *b = calloc((size_t)m, sizeof *b);
+    double *w = calloc((size_t)m, sizeof *w), u[24];
+    for (int j = 0; j < n; j++) {
+        x[j] = sopf_u01(&f.rng) < 0.4 ? 0.1 + 0.8 * sopf_u01(&f.rng) : 0.0;
+        u[j] = kind & 1 ? 0.6 : 1.0;
+    }
+    sop_light(v, SOP_ALL, x, b);
+    for (int i = 0; i < m; i++) {
+        if (kind & 2) /* noisy: many columns pushed to zero */
+            b[i] *= 0.5 + sopf_u01(&f.rng);
+        w[i] = 0.2 + sopf_u01(&f.rng);
+    }
+    double mu = kind & 4 ? 0.05 : 0.0;
+    pair_out o;
+    solve_pair(v, b, (kind & 2) ? w : NULL, (kind & 1) ? u : NULL, mu, n, &o);
+    pair_free(&o);
+    free(x), free(b), free(w);
+    sopf_free(&f);
+}
+
+TEST(factored_random_families)
+{
+    for (int kind = 0; kind < 8; kind++) {
+        random_family(3, 4, 0.3, kind, 10 + (uint64_t)kind);
+        random_family(1, 2, 0.6, kind, 20 + (uint64_t)kind);
+    }
+}
+
+/* A tight cluster: n luminaires at spacing s over a line of m caches lighting it directly
+ * (h / (h^2 + d^2)^1.5, kept where >= 1e-4 of the column's peak: the sparse part), plus a
+ * smooth rank-2 bounce. Returns the condition of the expansion. */
+static double cluster_family(int m, int n, double s, uint64_t seed, int bounded)
+{
+    sopf f;
+    sopf_make(&f, (uint32_t)m, 1, (uint32_t)n, 2, 0.0, seed);
+    lux_venue *v = &f.lo;
+    double h = n > 10 ? 30.0 / n : 3.0;
+    uint32_t nz = 0;
+    for (int j = 0; j < n; j++) {
+        v->sd_ptr[j] = nz;
+        for (int i = 0; i < m; i++) {
+            double d = -4.0 + 8.0 * i / (m - 1) - s * (j - 0.5 * (n - 1));
+            double e = h / pow(h * h + d * d, 1.5), peak = 1.0 / (h * h);
+            if (e >= 1e-4 * peak) {
+                v->sd_idx[nz] = (uint32_t)i;
+                v->sd_val[nz++] = (float)e;
+            }
+        }
+    }
+    v->sd_ptr[n] = nz;
+    for (int i = 0; i < m; i++) { /* smooth bounce shapes, small */
+        v->sb_U[i] = (float)(0.01 * (1.0 + 0.5 * cos(3.0 * i / m)));
+        v->sb_U[m + i] = (float)(0.01 * (1.0 + 0.5 * sin(2.0 * i / m)));
+    }
+    double *x = calloc((size_t)n, sizeof *x), *b = calloc((size_t)m, sizeof *b);
+    double *u = calloc((size_t)n, sizeof *u), *A = calloc((size_t)m * (size_t)n, sizeof *A);
+    for (int j = 0; j < n; j++) {
+        x[j] = 0.5 + sopf_u01(&f.rng);
+        u[j] = 1.2;
+        sop_column(v, SOP_ALL, (uint32_t)j, A + (size_t)j * (size_t)m);
+    }
+    sop_light(v, SOP_ALL, x, b);
+    lux_arena a;
+    arena_init(&a, gblock, gblock_size, 0);
+    nnls_workspace *ws;
+    double cond = 0;
+    CHECK_EQ_INT(nnls_workspace_init(&ws, &a, m, n), LUX_OK);
+    CHECK_EQ_INT(nnls_condest(ws, A, m, n, m, &cond), LUX_OK);
+    pair_out o;
+    solve_pair(v, b, NULL, bounded ? u : NULL, 0.0, n, &o);
+    if (!bounded) /* consistent, every column free at the optimum (test_nnls's family) */
+        CHECK_EQ_INT(o.ro.nfree, n);
+    pair_free(&o);
+    free(x), free(b), free(u), free(A);
+    sopf_free(&f);
+    return cond;
+}
+
+TEST(factored_clusters)
+{
+    const int ns[] = {2, 5, 10, 20, 50};
+    const double sp[] = {3e-2, 3e-3, 1e-3};
+    double lo = INFINITY, hi = 0;
+    for (int a = 0; a < 5; a++)
+        for (int t = 0; t < 3; t++) {
+            int n = ns[a], m = n * 6 < 60 ? 60 : 4 * n;
+            double s = sp[t] * (n > 10 ? 10.0 / n : 1.0);
+            double c = cluster_family(m, n, s, 100 + (uint64_t)(a * 3 + t), t == 1);
+            lo = c < lo ? c : lo;
+            hi = c > hi ? c : hi;
+        }
+    printf("# cluster conditions %.3g .. %.3g\n", lo, hi);
+    CHECK(lo < 1e6 && hi > 1e9); /* the family spans the range */
+}
+
+/* The free-set bound: a problem whose optimum has more free columns than kmax stops at
+ * the bound, feasible, flagged, no worse than x = 0, and LUX_ENOCONV. */
+TEST(free_set_bound)
+{
+    sopf f;
+    sopf_make(&f, 80, 3, 30, 5, 0.5, 77);
+    int m = 240, n = 30;
+    double x[30], *b = calloc((size_t)m, sizeof *b);
+    for (int j = 0; j < n; j++)
+        x[j] = 0.2 + 0.5 * sopf_u01(&f.rng);
+    sop_light(&f.lo, SOP_ALL, x, b);
+    pair_out o;
+    solve_pair(&f.lo, b, NULL, NULL, 0.0, 8, &o);
+    CHECK_EQ_INT(o.ro.free_capped, 1);
+    CHECK_EQ_INT(o.so, LUX_ENOCONV);
+    CHECK(o.ro.nfree <= 8);
+    double bb = 0;
+    for (int i = 0; i < m; i++)
+        bb += b[i] * b[i];
+    CHECK(o.ro.objective < bb);
+    for (int j = 0; j < n; j++)
+        CHECK(o.xo[j] >= 0);
+    CHECK_EQ_INT(o.rd.free_capped, 0);
+    CHECK_EQ_INT(o.rd.nfree, n);
+    CHECK(nnls_workspace_bytes_free(m, n, 8) < nnls_workspace_bytes(m, n));
+    pair_free(&o);
+    free(b);
+    sopf_free(&f);
+}
+
+/* Column norms from the factors (Gram of U) equal the formed columns' norms. */
+TEST(colnorms_from_factors)
+{
+    sopf f;
+    sopf_make(&f, 50, 3, 12, 4, 0.4, 5);
+    double w[150], c[12], col[150], scratch[16];
+    for (int i = 0; i < 150; i++)
+        w[i] = 0.1 + sopf_u01(&f.rng);
+    CHECK_EQ_INT(sopn_colnorms(&f.lo, w, c, scratch, 16), 1);
+    for (uint32_t j = 0; j < 12; j++) {
+        sop_column(&f.lo, SOP_ALL, j, col);
+        double s = 0;
+        for (int i = 0; i < 150; i++)
+            s += w[i] * w[i] * col[i] * col[i];
+        CHECK_REL(c[j], sqrt(s), 1e-12);
+    }
+    CHECK_EQ_INT(sopn_colnorms(&f.lo, w, c, scratch, 15), 0); /* k^2 = 16 needed */
+    CHECK_EQ_INT(sopn_colnorms(&f.de, w, c, scratch, 16), 0); /* dense: formed instead */
+    sopf_free(&f);
+}
+
+int main(void)
+{
+    gblock = malloc(gblock_size);
+    RUN(colnorms_from_factors);
+    RUN(factored_random_families);
+    RUN(factored_clusters);
+    RUN(free_set_bound);
+    free(gblock);
+    return TEST_DONE();
+}
