@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "../core/engine.h"
+#include "../core/sop.h"
 #include "../core/hygiene.h"
 #include "lp_util.h"
 
@@ -75,14 +76,17 @@ int lp_cmd_info(int argc, char **argv)
     lux_hygiene_text(v, 1, hy, sizeof hy);
     fputs(hy, stdout);
     { /* S as stored and as held (bench_plan's Table 5.2 columns) */
-        size_t sn = (size_t)v->nchannels * v->ncaches * v->nlum, nz = 0;
-        for (size_t i = 0; i < sn; i++)
-            nz += v->S[i] != 0.0f;
+        size_t m = (size_t)v->nchannels * v->ncaches, sn = m * v->nlum, nz = 0;
+        for (uint32_t j = 0; j < v->nlum; j++) { /* S's columns, in either form */
+            sop_column(v, SOP_ALL, j, e.scr);
+            for (size_t i = 0; i < m; i++)
+                nz += e.scr[i] != 0.0;
+        }
         printf("s_raw_bytes %zu\ns_stored_bytes %llu\ns_density %.6g\n", 4 * sn,
                (unsigned long long)e.info.s_stored_bytes, sn ? (double)nz / (double)sn : 0.0);
     }
     double cond = 0;
-    if (e.m >= e.n &&
+    if (e.m >= e.n && e.A != NULL && /* a low-rank S is never formed whole */
         nnls_condest(e.ws, e.A, e.m, e.n, e.m, &cond) == LUX_OK)
         printf("cond_estimate %.6g\n", cond);
     else

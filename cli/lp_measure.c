@@ -54,7 +54,7 @@ static int direct_at(lprt *r, size_t db, const double *levels, const float x[3],
                      const float n[3], double rgb[3])
 {
     rgb[0] = rgb[1] = rgb[2] = 0;
-    if (r->v.S_direct == NULL)
+    if (!lprt_has_split(&r->v))
         return 1;
     void *rmem;
     size_t rb = rnd_gbuffer_workspace_bytes(MEASURE_SIDE, MEASURE_SIDE, r->v.ncaches);

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "../config/look.h"
+#include "../core/sop.h"
 #include "../render/direct.h"
 #include "../render/rnd.h"
 
@@ -102,35 +103,20 @@ int lprt_levels(const lprt *r, const char *look, double fallback, double *levels
 
 void lprt_light(const lux_venue *v, const double *levels, float *E)
 {
-    size_t m = (size_t)v->nchannels * v->ncaches;
-    for (size_t i = 0; i < m; i++)
-        E[i] = 0;
-    for (uint32_t j = 0; j < v->nlum; j++) {
-        if (levels[j] == 0)
-            continue;
-        const float *col = v->S + (size_t)j * m;
-        float lv = (float)levels[j];
-        for (size_t i = 0; i < m; i++)
-            E[i] += lv * col[i];
-    }
+    sop_light_f(v, SOP_ALL, levels, E);
 }
 
 void lprt_light_bounced(const lux_venue *v, const double *levels, float *E)
 {
-    lprt_light(v, levels, E);
-    if (v->S_direct == NULL)
-        return;
     size_t m = (size_t)v->nchannels * v->ncaches;
-    for (uint32_t j = 0; j < v->nlum; j++) {
-        if (levels[j] == 0)
-            continue;
-        const float *col = v->S_direct + (size_t)j * m;
-        float lv = (float)levels[j];
-        for (size_t i = 0; i < m; i++)
-            E[i] -= lv * col[i];
-    }
+    sop_light_f(v, lprt_has_split(v) ? SOP_BOUNCED : SOP_ALL, levels, E);
     for (size_t i = 0; i < m; i++)
         E[i] = E[i] > 0 ? E[i] : 0.0f;
+}
+
+int lprt_has_split(const lux_venue *v)
+{
+    return v->s_form == LUX_S_LOWRANK || v->S_direct != NULL;
 }
 
 size_t lprt_direct_bytes(const lpv_info *in, uint32_t w, uint32_t h, size_t used)
@@ -145,7 +131,7 @@ size_t lprt_direct_bytes(const lpv_info *in, uint32_t w, uint32_t h, size_t used
 int lprt_direct_open(lprt *r, struct rnd_ctx *R, const double *levels, size_t bytes,
                      struct rdir_ctx *D)
 {
-    if (r->v.S_direct == NULL) {
+    if (!lprt_has_split(&r->v)) {
         fprintf(stderr, "%s: no direct part in this venue: light shown from the caches\n",
                 r->path);
         return 1;

@@ -48,8 +48,12 @@ int lprt_levels(const lprt *r, const char *look, double fallback, double *levels
 void lprt_light(const lux_venue *v, const double *levels, float *E);
 
 /* The bounced part of E = S * levels: (S - S_direct) * levels, clamped at 0 (S itself when
- * the venue has no split). */
+ * the venue has no split). Both through core/sop.h, in either form of S. */
 void lprt_light_bounced(const lux_venue *v, const double *levels, float *E);
+
+/* 1 when the venue holds S as a direct and a bounced part (dense with S_direct, or the
+ * low-rank form). */
+int lprt_has_split(const lux_venue *v);
 
 struct rnd_ctx;
 struct rdir_ctx;

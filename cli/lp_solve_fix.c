@@ -46,6 +46,11 @@ lux_status lp_solve_fix_apply(lux_engine *e, double mu, int use_history, int use
         fprintf(stderr, "luxpaint solve: no room was reserved for fixture selection\n");
         return LUX_EINVAL;
     }
+    if (e->A == NULL) { /* core/fixtures works on a dense A */
+        fprintf(stderr, "luxpaint solve: fixture selection needs S in the dense form "
+                        "(bake with [bake] transfer = dense)\n");
+        return LUX_EINVAL;
+    }
     lux_arena a;
     arena_init(&a, (unsigned char *)e->extra + res.offset, (size_t)res.bytes, 0);
     fix_workspace *ws;

@@ -3,6 +3,8 @@
 #include "engine.h"
 
 #include "dimmer.h"
+#include "sop.h"
+#include "sopn.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -27,18 +29,26 @@ uint64_t engine_render_bytes(const lpv_info *info)
     return need(rnd_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, info->ncaches));
 }
 
-lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
-                             engine_sizes *sz)
+static int info_lowrank(const lpv_info *info) { return info->s_form == LUX_S_LOWRANK; }
+
+/* The sizes with a free-set bound of kmax (a low-rank venue; a dense one is unbounded). */
+static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint32_t kmax,
+                          engine_sizes *sz)
 {
     memset(sz, 0, sizeof *sz);
     uint64_t m = (uint64_t)info->nchannels * info->ncaches, n = info->nlum;
     if (info->ncaches == 0 || info->nlum == 0 || m > 0x7fffffff || n > 0x7fffffff ||
         m * n > (1ull << 40))
         return LUX_ERANGE;
+    int lr = info_lowrank(info);
+    sz->nfree_max = lr && kmax < n ? kmax : (uint32_t)n;
     sz->load = info->load_bytes;
-    sz->solver = nnls_workspace_bytes((int)m, (int)n);
-    sz->problem = need(m * n * sizeof(double)) + 4 * need(m * sizeof(double)) +
-                  4 * need(n * sizeof(double));
+    /* a low-rank venue: no A (S stays in its factors), the solver's QR bounded */
+    sz->solver = nnls_workspace_bytes_free((int)m, (int)n, (int)sz->nfree_max);
+    if (sz->solver == 0)
+        return LUX_ERANGE;
+    sz->problem = (lr ? 0 : need(m * n * sizeof(double))) + 5 * need(m * sizeof(double)) +
+                  5 * need(n * sizeof(double));
     sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
                   tgt_history_bytes(info->ncaches, info->nchannels) +
                   need(tgt_text_bytes(info->ncaches));
@@ -47,7 +57,7 @@ lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
     if (extra > (1ull << 40))
         return LUX_ERANGE;
     sz->extra = extra > 0 ? need(extra) : 0;
-    if (info->ngpoints > 0) {
+    if (info->ngpoints > 0 && !lr) { /* core/gsolve works on a dense A */
         sz->grid = gsolve_bytes(info->nchannels, info->ngpoints, info->nlum);
         if (sz->grid == 0)
             return LUX_ERANGE;
@@ -62,6 +72,42 @@ lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
     return LUX_OK;
 }
 
+/* Sizes for a budget: a low-rank venue gets the largest free-set bound (up to min(m, n,
+ * ENGINE_FREE_MAX)) whose total fits, at least ENGINE_FREE_MIN (then it may not fit: the
+ * caller says so). */
+static lux_status sizes_fit(const lpv_info *info, int render, uint64_t extra,
+                            uint64_t budget, engine_sizes *sz)
+{
+    uint32_t m = info->nchannels * info->ncaches, hi = info->nlum < m ? info->nlum : m;
+    if (info_lowrank(info) && hi > ENGINE_FREE_MAX)
+        hi = ENGINE_FREE_MAX;
+    lux_status s = sizes_k(info, render, extra, hi, sz);
+    if (s != LUX_OK || !info_lowrank(info) || sz->total <= budget || hi <= ENGINE_FREE_MIN)
+        return s;
+    uint32_t lo = ENGINE_FREE_MIN; /* lo fits or is the floor; hi does not fit */
+    while (hi - lo > 1) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if ((s = sizes_k(info, render, extra, mid, sz)) != LUX_OK)
+            return s;
+        if (sz->total <= budget)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return sizes_k(info, render, extra, lo, sz);
+}
+
+static uint64_t info_budget(const lpv_info *info)
+{
+    return info->memory_budget != 0 ? info->memory_budget : ENGINE_BUDGET_DEFAULT;
+}
+
+lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
+                             engine_sizes *sz)
+{
+    return sizes_fit(info, render, extra, info_budget(info), sz);
+}
+
 void engine_fmt_mib(uint64_t bytes, char *buf, size_t cap)
 {
     double mib = (double)bytes / (1024.0 * 1024.0);
@@ -73,33 +119,51 @@ static lux_status take(lux_arena *a, size_t count, size_t size, void *out)
     return arena_array(a, count, size, (void **)out);
 }
 
-/* Everything after the block exists: load, workspaces, seal. */
+/* S is there in the form the header said. */
+static int s_present(const lux_venue *v, uint32_t form)
+{
+    if (v->s_form != form)
+        return 0;
+    if (form != LUX_S_LOWRANK)
+        return v->S != NULL;
+    return v->sd_ptr != NULL && (v->s_rank == 0 || (v->sb_U != NULL && v->sb_C != NULL));
+}
+
+/* Everything after the block exists: load (path NULL: e->venue is the caller's),
+ * workspaces, seal. */
 static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
 {
-    lux_status s = lpv_load(path, &e->arena, &e->venue, d);
+    lux_status s = path ? lpv_load(path, &e->arena, &e->venue, d) : LUX_OK;
     if (s != LUX_OK)
         return s;
     lux_venue *v = &e->venue;
     if (v->ncaches != e->info.ncaches || v->nlum != e->info.nlum ||
-        v->nchannels != e->info.nchannels || v->S == NULL)
+        v->nchannels != e->info.nchannels || !s_present(v, e->info.s_form))
         return lux_diag_set(d, LUX_EFORMAT, 0, "header",
                             "counts in the header do not match the loaded venue");
     size_t m = (size_t)e->m, n = (size_t)e->n;
-    if ((s = take(&e->arena, m * n, sizeof(double), &e->A)) != LUX_OK ||
-        (s = take(&e->arena, m, sizeof(double), &e->b)) != LUX_OK ||
+    e->lowrank = v->s_form == LUX_S_LOWRANK;
+    if (e->lowrank)
+        sopn_operator(v, &e->op);
+    else if ((s = take(&e->arena, m * n, sizeof(double), &e->A)) != LUX_OK)
+        goto oom;
+    if ((s = take(&e->arena, m, sizeof(double), &e->b)) != LUX_OK ||
         (s = take(&e->arena, m, sizeof(double), &e->w)) != LUX_OK ||
         (s = take(&e->arena, m, sizeof(double), &e->light)) != LUX_OK ||
         (s = take(&e->arena, m, sizeof(double), &e->base)) != LUX_OK ||
         (s = take(&e->arena, n, sizeof(double), &e->u)) != LUX_OK ||
         (s = take(&e->arena, n, sizeof(double), &e->x)) != LUX_OK ||
         (s = take(&e->arena, n, sizeof(double), &e->xq)) != LUX_OK ||
-        (s = take(&e->arena, n, sizeof(double), &e->x0)) != LUX_OK)
+        (s = take(&e->arena, n, sizeof(double), &e->x0)) != LUX_OK ||
+        (s = take(&e->arena, m, sizeof(double), &e->scr)) != LUX_OK ||
+        (s = take(&e->arena, n, sizeof(double), &e->dx)) != LUX_OK)
         goto oom;
-    for (size_t i = 0; i < m * n; i++)
+    for (size_t i = 0; e->A != NULL && i < m * n; i++)
         e->A[i] = (double)v->S[i];
     for (size_t j = 0; j < n; j++)
         e->u[j] = 1.0;
-    if ((s = nnls_workspace_init(&e->ws, &e->arena, e->m, e->n)) != LUX_OK)
+    if ((s = nnls_workspace_init_free(&e->ws, &e->arena, e->m, e->n,
+                                      (int)e->need.nfree_max)) != LUX_OK)
         goto oom;
     if ((s = tgt_set_init(&e->targets, &e->arena, v->ncaches, v->nchannels)) != LUX_OK ||
         (s = tgt_history_init(&e->history, &e->arena, v->ncaches, v->nchannels)) != LUX_OK)
@@ -117,7 +181,7 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
         if ((s = arena_alloc(&e->arena, e->extra_bytes, 16, &e->extra)) != LUX_OK)
             goto oom;
     }
-    if (e->need.grid > 0 && v->ngpoints > 0) {
+    if (e->need.grid > 0 && v->ngpoints > 0 && !e->lowrank) {
         if (v->ngpoints != e->info.ngpoints)
             return lux_diag_set(d, LUX_EFORMAT, 0, "header",
                                 "grid points in the header do not match the loaded venue");
@@ -131,24 +195,21 @@ oom:
     return lux_diag_set(d, s, 0, NULL, "arena exhausted during start-up (%s)", lux_strerror(s));
 }
 
-lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *opt,
-                        lux_diag *d)
+/* Size for e->info within the budget, check, allocate, start (path NULL: e->venue is
+ * already the caller's). */
+static lux_status start_sized(lux_engine *e, const char *lpv_path, const engine_opts *opt,
+                              lux_diag *d)
 {
-    memset(e, 0, sizeof *e);
-    lux_status s = lpv_probe(lpv_path, &e->info, d);
-    if (s != LUX_OK)
-        return s;
+    lux_status s;
     uint64_t extra = opt != NULL && opt->extra != NULL ? opt->extra(&e->info, opt->extra_u) : 0;
     int render = opt != NULL && opt->render;
-    if ((s = engine_sizes_with(&e->info, render, extra, &e->need)) != LUX_OK)
+    e->budget = opt != NULL && opt->budget != 0 ? opt->budget : info_budget(&e->info);
+    if ((s = sizes_fit(&e->info, render, extra, e->budget, &e->need)) != LUX_OK)
         return lux_diag_set(d, s, 0, "header", "venue too large for this runtime (%u caches x "
                             "%u channels x %u luminaires)",
                             e->info.ncaches, e->info.nchannels, e->info.nlum);
     e->m = (int)(e->info.nchannels * e->info.ncaches);
     e->n = (int)e->info.nlum;
-    e->budget = opt != NULL && opt->budget != 0 ? opt->budget
-              : e->info.memory_budget != 0      ? e->info.memory_budget
-                                                : ENGINE_BUDGET_DEFAULT;
     if (e->need.total > e->budget && !(opt != NULL && opt->over_budget_ok)) {
         char a[32], b[32], lv[32], sv[32];
         engine_fmt_mib(e->need.total, a, sizeof a);
@@ -175,6 +236,32 @@ lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *
     return LUX_OK;
 }
 
+lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *opt,
+                        lux_diag *d)
+{
+    memset(e, 0, sizeof *e);
+    lux_status s = lpv_probe(lpv_path, &e->info, d);
+    if (s != LUX_OK)
+        return s;
+    return start_sized(e, lpv_path, opt, d);
+}
+
+lux_status engine_start_venue(lux_engine *e, const lux_venue *v, const engine_opts *opt,
+                              lux_diag *d)
+{
+    memset(e, 0, sizeof *e);
+    e->venue = *v;
+    e->venue.ngrids = e->venue.ngpoints = 0; /* grids come with a file's sections only */
+    lpv_info *in = &e->info;
+    in->version = LPV_VERSION;
+    in->nsurfaces = v->nsurfaces, in->ncaches = v->ncaches, in->nlum = v->nlum;
+    in->nviews = v->nviews, in->nverts = v->nverts, in->ntris = v->ntris;
+    in->nchannels = v->nchannels;
+    in->memory_budget = v->memory_budget;
+    in->s_form = v->s_form;
+    return start_sized(e, NULL, opt, d);
+}
+
 void engine_stop(lux_engine *e)
 {
     free(e->block);
@@ -184,17 +271,7 @@ void engine_stop(lux_engine *e)
 
 void engine_light(const lux_engine *e, const double *x, double *out)
 {
-    size_t m = (size_t)e->m;
-    for (size_t i = 0; i < m; i++)
-        out[i] = 0;
-    for (size_t j = 0; j < (size_t)e->n; j++) {
-        double xj = x[j];
-        if (xj == 0)
-            continue;
-        const double *col = e->A + j * m;
-        for (size_t i = 0; i < m; i++)
-            out[i] += col[i] * xj;
-    }
+    sop_light(&e->venue, SOP_ALL, x, out);
 }
 
 double engine_quantise(const lux_luminaire *l, double level, uint32_t *reg)
@@ -213,6 +290,19 @@ double engine_mu_scale(const lux_engine *e, int use_history)
     tgt_build_rows(&e->targets, use_history ? &e->history : NULL, NULL, e->b, e->w);
     size_t m = (size_t)e->m;
     double f = 0;
+    if (e->lowrank) { /* ||W s_j|| from the factors, or formed column by column */
+        if (sopn_colnorms(&e->venue, e->w, e->dx, e->scr, m)) {
+            for (size_t j = 0; j < (size_t)e->n; j++)
+                f += e->dx[j] * e->dx[j];
+            return f / e->n;
+        }
+        for (uint32_t j = 0; j < (uint32_t)e->n; j++) {
+            sop_column(&e->venue, SOP_ALL, j, e->scr);
+            for (size_t i = 0; i < m; i++)
+                f += e->w[i] * e->scr[i] * e->w[i] * e->scr[i];
+        }
+        return f / e->n;
+    }
     for (size_t j = 0; j < (size_t)e->n; j++)
         for (size_t i = 0; i < m; i++) {
             double a = e->w[i] * e->A[j * m + i];
@@ -225,7 +315,7 @@ double engine_mu_scale(const lux_engine *e, int use_history)
  * figures that carry over (iterations, objective, residual, bound counts). */
 static lux_status solve_grid(lux_engine *e, double mu, engine_result *r)
 {
-    if (!e->has_grid)
+    if (!e->has_grid) /* no grids reserved, or a low-rank S (core/gsolve needs A) */
         return LUX_EINVAL;
     lux_status s = gsolve_run(&e->grid, &e->venue, &e->targets, e->A, e->m, e->b, e->w, e->u,
                               mu, e->x, &r->gs);
@@ -264,7 +354,8 @@ lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base,
     } else {
         nnls_problem p = {e->m, e->n, e->A, e->m, e->b, e->w, e->u, mu};
         nnls_options o = {0, warm ? e->x0 : NULL};
-        s = nnls_solve(e->ws, &p, &o, e->x, &r->nn);
+        s = e->lowrank ? nnls_solve_op(e->ws, &p, &e->op, &o, e->x, &r->nn)
+                       : nnls_solve(e->ws, &p, &o, e->x, &r->nn);
         if (s != LUX_OK && s != LUX_ENOCONV)
             return s;
     }
@@ -283,13 +374,13 @@ lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base,
      * quantisation error in lux */
     size_t m = (size_t)e->m;
     double qmax = 0;
+    for (int j = 0; j < e->n; j++)
+        e->dx[j] = e->xq[j] - e->x[j];
+    sop_light(&e->venue, SOP_ALL, e->dx, e->scr);
     for (size_t i = 0; i < m; i++) {
-        double dl = 0;
-        for (size_t j = 0; j < (size_t)e->n; j++)
-            dl += e->A[j * m + i] * (e->xq[j] - e->x[j]);
-        if (fabs(dl) > qmax)
-            qmax = fabs(dl);
-        e->light[i] += dl;
+        if (fabs(e->scr[i]) > qmax)
+            qmax = fabs(e->scr[i]);
+        e->light[i] += e->scr[i];
     }
     r->quant_max_lux = qmax;
     tgt_quality_eval(&e->targets, e->light, e->b, e->w, &r->q);

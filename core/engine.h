@@ -52,7 +52,19 @@ typedef struct engine_sizes { /* arena bytes of each part, alignment included */
                               extra + grid) */
     uint64_t grid;         /* grid rows, constraints and the LSI workspace (core/gsolve),
                               0 for a venue without grid points */
+    /* appended (issue 17) */
+    uint32_t nfree_max;    /* the solver's free-set bound: n for a dense venue; for a
+                              low-rank one the most free columns whose QR (m x nfree_max
+                              doubles) fits the budget (engine_start), between
+                              ENGINE_FREE_MIN and ENGINE_FREE_MAX */
 } engine_sizes;
+
+#define ENGINE_FREE_MIN 16u /* a low-rank venue needs room for at least this many free
+                               luminaires, else it is over budget */
+#define ENGINE_FREE_MAX 192u /* and gets room for at most this many: a look holds a few
+                               dozen luminaires between off and full, and the QR of
+                               m x 192 doubles keeps the issue's venue (27,000 caches x 3,
+                               2,000 luminaires) at 1.4 bytes per S entry for S and solver */
 
 typedef struct lux_engine {
     lpv_info info;         /* the header */
@@ -80,6 +92,12 @@ typedef struct lux_engine {
     size_t extra_bytes;
     gsolve grid;           /* the solve with grid targets (when the venue has grid points) */
     int has_grid;
+    /* appended (issue 17): a low-rank venue is solved on S as an operator (core/sopn.h);
+       A is then NULL and never formed. */
+    int lowrank;
+    nnls_operator op;      /* S through core/sop.h (low-rank venues) */
+    double *scr;           /* (size m) scratch: the light of a level change, the Gram of U */
+    double *dx;            /* (size n) scratch: a level change */
 } lux_engine;
 
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE
@@ -98,6 +116,12 @@ uint64_t engine_render_bytes(const lpv_info *info);
  * is left allocated. Errors: lpv's, LUX_EBUDGET, LUX_ENOMEM, LUX_ERANGE. */
 lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *opt,
                         lux_diag *d);
+
+/* Start over a venue the caller holds in memory (tests, benches): the engine uses v's
+ * arrays in place (they must outlive it) and takes only its own parts from the arena,
+ * sized from v and checked against opt's budget as engine_start does. */
+lux_status engine_start_venue(lux_engine *e, const lux_venue *v, const engine_opts *opt,
+                              lux_diag *d);
 
 /* Release the block (end of the program). Safe on a zeroed or stopped engine. */
 void engine_stop(lux_engine *e);
@@ -132,7 +156,8 @@ static inline int engine_filled(lux_status st)
     return st == LUX_OK || st == LUX_ENOCONV || st == LUX_EINFEAS;
 }
 
-/* out (size m) := A x, the light levels x (size n) give, lux per row. */
+/* out (size m) := A x, the light levels x (size n) give, lux per row (core/sop.h, in
+ * either form of S). */
 void engine_light(const lux_engine *e, const double *x, double *out);
 
 /* The level a dimmer can actually give: control = its law (core/dimmer) of level,

@@ -35,6 +35,9 @@ typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t ngrids, ngpoints;  /* calculation grids and their points (0 when none); the
                                    engine sizes the grid solve (core/gsolve) from ngpoints
                                    before loading */
+    uint32_t s_form;            /* appended (issue 17): lux_s_form of the S sections, so
+                                   the engine sizes its solver before loading (lpv_probe
+                                   fills it; 0 = dense) */
 } lpv_info;
 
 /* Read and check the header, and the views section for their image sizes (so that a

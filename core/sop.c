@@ -15,16 +15,17 @@ static double sop_tint(const lux_venue *v, uint32_t j, uint32_t c)
 
 /* ---- dense form ---- */
 
-/* E (+)= sign * A x for a dense float column-major A. */
+/* Rows [i0, i1) of E (+)= sign * A x for a dense float column-major A (E indexed from
+ * i0). */
 static void dense_light(const float *A, size_t m, uint32_t n, double sign, const double *x,
-                        double *E)
+                        size_t i0, size_t i1, double *E)
 {
     for (uint32_t j = 0; j < n; j++) {
         if (x[j] == 0)
             continue;
-        const float *col = A + (size_t)j * m;
+        const float *col = A + (size_t)j * m + i0;
         double a = sign * x[j];
-        for (size_t i = 0; i < m; i++)
+        for (size_t i = 0; i < i1 - i0; i++)
             E[i] += a * (double)col[i];
     }
 }
@@ -44,19 +45,38 @@ static void dense_light_t(const float *A, size_t m, uint32_t n, double sign, con
 
 /* ---- low-rank form ---- */
 
-static void sd_light(const lux_venue *v, const double *x, double *E)
+/* First entry of column j's direct part at cache >= c0 (the indices ascend). */
+static uint32_t sd_from(const lux_venue *v, uint32_t j, size_t c0)
 {
-    uint32_t nc = v->ncaches;
-    for (uint32_t j = 0; j < v->nlum; j++) {
-        if (x[j] == 0)
+    uint32_t lo = v->sd_ptr[j], hi = v->sd_ptr[j + 1];
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (v->sd_idx[mid] < c0)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+/* Rows [i0, i1) of E += Sd x (E indexed from i0). */
+static void sd_light(const lux_venue *v, const double *x, size_t i0, size_t i1, double *E)
+{
+    size_t nc = v->ncaches;
+    for (uint32_t c = 0; c < v->nchannels; c++) {
+        size_t r0 = (size_t)c * nc, lo = i0 > r0 ? i0 - r0 : 0, hi = i1 - r0;
+        if (i1 <= r0 || i0 >= r0 + nc)
             continue;
-        for (uint32_t c = 0; c < v->nchannels; c++) {
+        hi = hi < nc ? hi : nc;
+        size_t off = r0 - i0 + lo; /* E[off + cache - lo] is row r0 + cache */
+        int whole = lo == 0 && hi == nc;
+        for (uint32_t j = 0; j < v->nlum; j++) {
             double a = x[j] * sop_tint(v, j, c);
             if (a == 0)
                 continue;
-            double *Ec = E + (size_t)c * nc;
-            for (uint32_t p = v->sd_ptr[j]; p < v->sd_ptr[j + 1]; p++)
-                Ec[v->sd_idx[p]] += a * (double)v->sd_val[p];
+            for (uint32_t p = whole ? v->sd_ptr[j] : sd_from(v, j, lo);
+                 p < v->sd_ptr[j + 1] && v->sd_idx[p] < hi; p++)
+                E[off + (v->sd_idx[p] - lo)] += a * (double)v->sd_val[p];
         }
     }
 }
@@ -79,7 +99,8 @@ static void sd_light_t(const lux_venue *v, const double *r, double *g)
     }
 }
 
-static void sb_light(const lux_venue *v, const double *x, double *E)
+/* Rows [i0, i1) of E += U (C x) (E indexed from i0). */
+static void sb_light(const lux_venue *v, const double *x, size_t i0, size_t i1, double *E)
 {
     size_t m = sop_m(v);
     uint32_t k = v->s_rank;
@@ -89,8 +110,8 @@ static void sb_light(const lux_venue *v, const double *x, double *E)
             t += (double)v->sb_C[(size_t)j * k + p] * x[j];
         if (t == 0)
             continue;
-        const float *u = v->sb_U + (size_t)p * m;
-        for (size_t i = 0; i < m; i++)
+        const float *u = v->sb_U + (size_t)p * m + i0;
+        for (size_t i = 0; i < i1 - i0; i++)
             E[i] += t * (double)u[i];
     }
 }
@@ -111,25 +132,45 @@ static void sb_light_t(const lux_venue *v, const double *r, double *g)
 
 /* ---- the contract ---- */
 
-void sop_light(const lux_venue *v, sop_part part, const double *x, double *E)
+/* Rows [i0, i1) of the part of S times x into E (indexed from i0). */
+static void light_rows(const lux_venue *v, sop_part part, const double *x, size_t i0,
+                       size_t i1, double *E)
 {
     size_t m = sop_m(v);
-    memset(E, 0, m * sizeof *E);
+    memset(E, 0, (i1 - i0) * sizeof *E);
     if (v->s_form == LUX_S_LOWRANK) {
         if (part != SOP_BOUNCED)
-            sd_light(v, x, E);
+            sd_light(v, x, i0, i1, E);
         if (part != SOP_DIRECT)
-            sb_light(v, x, E);
+            sb_light(v, x, i0, i1, E);
         return;
     }
     if (part == SOP_DIRECT) {
         if (v->S_direct)
-            dense_light(v->S_direct, m, v->nlum, 1.0, x, E);
+            dense_light(v->S_direct, m, v->nlum, 1.0, x, i0, i1, E);
         return;
     }
-    dense_light(v->S, m, v->nlum, 1.0, x, E);
+    dense_light(v->S, m, v->nlum, 1.0, x, i0, i1, E);
     if (part == SOP_BOUNCED && v->S_direct)
-        dense_light(v->S_direct, m, v->nlum, -1.0, x, E);
+        dense_light(v->S_direct, m, v->nlum, -1.0, x, i0, i1, E);
+}
+
+void sop_light(const lux_venue *v, sop_part part, const double *x, double *E)
+{
+    light_rows(v, part, x, 0, sop_m(v), E);
+}
+
+void sop_light_f(const lux_venue *v, sop_part part, const double *x, float *E)
+{
+    enum { CHUNK = 2048 };
+    double buf[CHUNK];
+    size_t m = sop_m(v);
+    for (size_t i0 = 0; i0 < m; i0 += CHUNK) {
+        size_t i1 = m - i0 < CHUNK ? m : i0 + CHUNK;
+        light_rows(v, part, x, i0, i1, buf);
+        for (size_t i = i0; i < i1; i++)
+            E[i] = (float)buf[i - i0];
+    }
 }
 
 void sop_light_t(const lux_venue *v, sop_part part, const double *r, double *g)

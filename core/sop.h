@@ -33,6 +33,10 @@ typedef enum sop_part {
 /* E (size m) = part of S times x (size n). x_j == 0 columns are skipped. With a dense
  * venue without a split, SOP_DIRECT gives 0 and SOP_BOUNCED gives S x. */
 void sop_light(const lux_venue *v, sop_part part, const double *x, double *E);
+/* The same into float E (each entry summed in double, rounded once; no scratch beyond a
+ * fixed stack chunk): for callers that hold the light as float. Appended to the
+ * contract by lowsolve (the runtime's float E buffers have no double twin). */
+void sop_light_f(const lux_venue *v, sop_part part, const double *x, float *E);
 /* g (size n) = part of S transposed times r (size m). */
 void sop_light_t(const lux_venue *v, sop_part part, const double *r, double *g);
 /* col (size m) = column j of the part of S. */

@@ -23,6 +23,38 @@ static double sopf_u01(uint64_t *s)
     return (double)(*s >> 11) * (1.0 / 9007199254740992.0);
 }
 
+/* (Re)build the dense expansion f->de (float) and f->xd / f->xb (double) from f->lo. */
+static void sopf_expand(sopf *f)
+{
+    lux_venue *v = &f->lo;
+    size_t nc = v->ncaches, nch = v->nchannels, m = nc * nch, n = v->nlum, k = v->s_rank;
+    free(f->de.S), free(f->de.S_direct), free(f->xd), free(f->xb);
+    f->de = *v;
+    f->de.s_form = LUX_S_DENSE;
+    f->de.sd_ptr = NULL, f->de.sd_idx = NULL, f->de.sd_val = NULL;
+    f->de.sb_U = NULL, f->de.sb_C = NULL, f->de.s_rank = 0;
+    float *S = calloc(m * n + 1, sizeof(float)), *Sd = calloc(m * n + 1, sizeof(float));
+    f->xd = calloc(m * n + 1, sizeof(double));
+    f->xb = calloc(m * n + 1, sizeof(double));
+    for (uint32_t j = 0; j < n; j++) {
+        for (uint32_t p = v->sd_ptr[j]; p < v->sd_ptr[j + 1]; p++)
+            for (uint32_t c = 0; c < nch; c++)
+                f->xd[(size_t)j * m + (size_t)c * nc + v->sd_idx[p]] =
+                    (nch == 1 ? 1.0 : (double)v->lum[j].color[c]) * (double)v->sd_val[p];
+        for (size_t i = 0; i < m; i++) {
+            size_t q = (size_t)j * m + i;
+            double b = 0;
+            for (uint32_t t = 0; t < k; t++)
+                b += (double)v->sb_U[(size_t)t * m + i] * (double)v->sb_C[(size_t)j * k + t];
+            f->xb[q] = b;
+            Sd[q] = (float)f->xd[q];
+            S[q] = (float)(f->xd[q] + b);
+        }
+    }
+    f->de.S = S;
+    f->de.S_direct = Sd;
+}
+
 /* nc caches, nch channels (1 or 3), n luminaires, rank k, each luminaire lighting about
  * `fill` of the caches directly. The bounced part is nonnegative (U, C >= 0). */
 static void sopf_make(sopf *f, uint32_t nc, uint32_t nch, uint32_t n, uint32_t k,
@@ -60,31 +92,7 @@ static void sopf_make(sopf *f, uint32_t nc, uint32_t nch, uint32_t n, uint32_t k
         v->sb_U[i] = (float)sopf_u01(&f->rng);
     for (size_t i = 0; i < (size_t)k * n; i++)
         v->sb_C[i] = (float)(5.0 * sopf_u01(&f->rng) / (k ? k : 1));
-    /* the dense expansion */
-    f->de = *v;
-    f->de.s_form = LUX_S_DENSE;
-    f->de.sd_ptr = NULL, f->de.sd_idx = NULL, f->de.sd_val = NULL;
-    f->de.sb_U = NULL, f->de.sb_C = NULL, f->de.s_rank = 0;
-    float *S = calloc(m * n + 1, sizeof(float)), *Sd = calloc(m * n + 1, sizeof(float));
-    f->xd = calloc(m * n + 1, sizeof(double));
-    f->xb = calloc(m * n + 1, sizeof(double));
-    for (uint32_t j = 0; j < n; j++) {
-        for (uint32_t p = v->sd_ptr[j]; p < v->sd_ptr[j + 1]; p++)
-            for (uint32_t c = 0; c < nch; c++)
-                f->xd[(size_t)j * m + (size_t)c * nc + v->sd_idx[p]] =
-                    (nch == 1 ? 1.0 : (double)v->lum[j].color[c]) * (double)v->sd_val[p];
-        for (size_t i = 0; i < m; i++) {
-            size_t q = (size_t)j * m + i;
-            double b = 0;
-            for (uint32_t t = 0; t < k; t++)
-                b += (double)v->sb_U[(size_t)t * m + i] * (double)v->sb_C[(size_t)j * k + t];
-            f->xb[q] = b;
-            Sd[q] = (float)f->xd[q];
-            S[q] = (float)(f->xd[q] + b);
-        }
-    }
-    f->de.S = S;
-    f->de.S_direct = Sd;
+    sopf_expand(f);
 }
 
 static void sopf_free(sopf *f)

@@ -101,6 +101,35 @@ TEST(dense_without_split)
     sopf_free(&f);
 }
 
+/* sop_light_f over several row chunks (m = 4,500 > its 2,048-row chunk, channel
+ * boundaries inside chunks): each entry the double product rounded once, and that
+ * product against the expansion. */
+TEST(float_output_in_chunks)
+{
+    sopf f;
+    sopf_make(&f, 1500, 3, 6, 3, 0.2, 8);
+    size_t m = 4500;
+    double x[6] = {0.5, 0, 1, 0.25, 0, 2}, *E = calloc(m, sizeof *E);
+    float *Ef = calloc(m, sizeof *Ef);
+    for (int form = 0; form < 2; form++) {
+        const lux_venue *v = form ? &f.de : &f.lo;
+        for (int p = 0; p < 3; p++) {
+            sop_light(v, (sop_part)p, x, E);
+            sop_light_f(v, (sop_part)p, x, Ef);
+            int bad = 0;
+            for (size_t i = 0; i < m; i++) {
+                double e = 0, a = 0;
+                for (uint32_t j = 0; j < 6; j++)
+                    e += ex(&f, (sop_part)p, i, j) * x[j], a += mag(&f, i, j) * x[j];
+                bad += Ef[i] != (float)E[i] || !(fabs(E[i] - e) <= 1e-6 * a + 1e-12);
+            }
+            CHECK_EQ_INT(bad, 0);
+        }
+    }
+    free(E), free(Ef);
+    sopf_free(&f);
+}
+
 TEST(bytes_are_the_arrays)
 {
     sopf f;
@@ -121,6 +150,7 @@ int main(void)
     RUN(lowrank_rank_zero_and_empty_columns);
     RUN(lowrank_full_direct);
     RUN(dense_without_split);
+    RUN(float_output_in_chunks);
     RUN(bytes_are_the_arrays);
     return TEST_DONE();
 }
