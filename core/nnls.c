@@ -1,65 +1,15 @@
 /* Bounded weighted NNLS (see nnls.h): Lawson-Hanson / Stark-Parker BVLS on a left-looking
- * Householder QR of the free columns. Invariants while solving: x is feasible
- * (0 <= x <= u) after every step; the stored history (Householder reflections and Givens
+ * Householder QR of the free columns. The polish pass is core/nnls_polish.c, the
+ * condition estimate core/nnls_cond.c (shared internals: core/nnls_int.h).
+ * Invariants while solving: x is feasible (0 <= x <= u) after every step; the stored history (Householder reflections and Givens
  * chains, applied in order) is Qᵀ with Qᵀ At_F = [R; 0] for the free columns in position
  * order perm[0..k); the objective never increases. */
-#include "nnls.h"
+#include "nnls_int.h"
 
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
-
-enum { ST_LOWER = 0, ST_FREE = 1, ST_UPPER = 2 };
-enum { OP_HH = 0, OP_GV = 1 };
-#define GROUP 16 /* panel columns kept hot while the whole history is applied */
-
-typedef struct nnls_op {
-    int kind;  /* OP_HH: reflection on rows [row, M); OP_GV: rotations (row+t, row+t+1) */
-    int row;   /* pivot row (OP_HH) or first row of the chain (OP_GV) */
-    int count; /* rotations in the chain (OP_GV) */
-    int idx;   /* slot of the reflection (OP_HH) or offset into gc/gs (OP_GV) */
-} nnls_op;
-
-struct nnls_workspace {
-    int mcap, ncap;        /* largest problem sizes */
-    int kcap;              /* most free columns (the QR's width; ncap: no bound) */
-    int blk;               /* most columns added in one panel (<= NNLS_BLOCK) */
-    int slots_max;         /* bookkeeping capacity for reflections */
-    int gcap, opcap;       /* rotations and history entries that fit */
-    size_t vlen;           /* doubles in vbuf */
-    double *vbuf;          /* (vlen) reflection vectors, slot s at vbuf + s*ld */
-    double *tau;           /* (slots_max) reflection scalars */
-    double *R;             /* (ncap*ncap) column-major, column p = position p */
-    double *panel;         /* ((mcap+ncap)*blk) columns being added */
-    double *gc, *gs;       /* (gcap) rotation cosines and sines */
-    nnls_op *ops;          /* (opcap) history */
-    double *r;             /* (mcap+ncap) stacked residual bt - At x */
-    double *s;             /* (mcap) w_i * r_i */
-    double *g;             /* (ncap) gradient Atᵀ r */
-    double *z;             /* (ncap) subproblem solution, by position */
-    double *cnorm;         /* (ncap) ||at_j|| */
-    double *score;         /* (ncap) scaled violations of candidates */
-    double *vec;           /* (mcap+ncap) scratch */
-    double *xkeep;         /* (ncap) x before the polish pass */
-    int *state;            /* (ncap) ST_* */
-    int *perm;             /* (ncap) column at each free position */
-    int *cand;             /* (ncap) candidate columns */
-    int *tmpi;             /* (ncap) free columns while refactorizing */
-    int *outl;             /* (ncap) columns leaving in one inner step */
-    unsigned char *banned; /* (ncap) columns not to try until progress is made */
-    unsigned char *isnew;  /* (ncap) columns added in this step */
-    unsigned char *acc;    /* (NNLS_BLOCK) accepted flags of a batch */
-    /* per solve */
-    const double *A, *b, *w, *u;
-    const nnls_operator *op;     /* A as an operator, or NULL */
-    int free_capped;             /* a column was refused at the kcap bound */
-    int m, n, lda, M, nslots, k, nops, nslot_used, ng, refacts;
-    double mu, smu;
-    double *x;
-    int slots_limit, gcap_limit; /* test-only caps (0 = none), see nnls_debug_limit_history */
-    int precise;                 /* residual() compensated (the polish pass) */
-};
 
 /* ---------- sizing ---------- */
 
@@ -169,19 +119,9 @@ lux_status nnls_workspace_init_free(nnls_workspace **out, lux_arena *a, int m, i
 
 /* ---------- kernels ---------- */
 
-typedef double v2d __attribute__((vector_size(16)));
-static inline v2d ld2(const double *p)
-{
-    v2d v;
-    memcpy(&v, p, sizeof v);
-    return v;
-}
-static inline void st2(double *p, v2d v) { memcpy(p, &v, sizeof v); }
-static inline double hsum(v2d v) { return v[0] + v[1]; }
-
 /* 2-norm of x (len): one pass of squares, redone with scaling only when the sum could
  * have overflowed or underflowed. */
-static double norm2(const double *x, int len)
+double nnls_norm2(const double *x, int len)
 {
     v2d s0 = {0, 0}, s1 = {0, 0};
     int i = 0;
@@ -208,7 +148,7 @@ static double norm2(const double *x, int len)
     return big * sqrt(acc);
 }
 
-static double dot(const double *restrict a, const double *restrict b, int len)
+double nnls_dot(const double *restrict a, const double *restrict b, int len)
 {
     v2d s0 = {0, 0}, s1 = {0, 0};
     int i = 0;
@@ -223,7 +163,7 @@ static double dot(const double *restrict a, const double *restrict b, int len)
 }
 
 /* Apply H = I - tau v vᵀ (v of length len) to nc columns of P (stride ldp). */
-static void hh_apply(const double *restrict v, int len, double tau, double *P, size_t ldp,
+void nnls_hh_apply(const double *restrict v, int len, double tau, double *P, size_t ldp,
                      int nc)
 {
     int c = 0;
@@ -268,7 +208,7 @@ static void hh_apply(const double *restrict v, int len, double tau, double *P, s
     }
     for (; c < nc; c++) {
         double *restrict p0 = P + (size_t)c * ldp;
-        double d = tau * dot(v, p0, len);
+        double d = tau * nnls_dot(v, p0, len);
         v2d e = {d, d};
         int i = 0;
         for (; i + 2 <= len; i += 2)
@@ -287,7 +227,7 @@ static void hh_apply2(const double *v1, int p1, double tau1, const double *v2, i
 {
     const int hi = p1 > p2 ? p1 : p2, len = M - hi;
     const double *w1 = v1 + hi, *w2 = v2 + hi;
-    double c12 = dot(w1, w2, len);
+    double c12 = nnls_dot(w1, w2, len);
     int c = 0;
     for (; c + 4 <= nc; c += 4) { /* four columns: 6 loads feed 8 products per row pair */
         double *t[4], a1[4], a2[4], d1[4], d2[4];
@@ -438,17 +378,8 @@ static double hh_make(const double *x, int len, double xn, double *v, double *ta
 
 /* ---------- the stored history (Qᵀ) ---------- */
 
-static inline double *vcol(const nnls_workspace *ws, int slot)
-{
-    return ws->vbuf + (size_t)slot * (size_t)ws->M;
-}
-static inline double *rcol(const nnls_workspace *ws, int p)
-{
-    return ws->R + (size_t)p * (size_t)ws->kcap;
-}
-
 /* P <- Qᵀ P for nc columns of length M (stride ldp). */
-static void apply_history(const nnls_workspace *ws, double *P, size_t ldp, int nc)
+void nnls_apply_history(const nnls_workspace *ws, double *P, size_t ldp, int nc)
 {
     const int M = ws->M;
     for (int c0 = 0; c0 < nc; c0 += GROUP) {
@@ -464,7 +395,7 @@ static void apply_history(const nnls_workspace *ws, double *P, size_t ldp, int n
                               ws->tau[nx->idx], M, Pc, ldp, cn);
                     o++;
                 } else if (tau != 0) {
-                    hh_apply(vcol(ws, op->idx) + op->row, M - op->row, tau, Pc + op->row,
+                    nnls_hh_apply(vcol(ws, op->idx) + op->row, M - op->row, tau, Pc + op->row,
                              ldp, cn);
                 }
                 continue;
@@ -483,7 +414,7 @@ static void apply_history(const nnls_workspace *ws, double *P, size_t ldp, int n
 }
 
 /* out (M) = column j of At = [W A; sqrt(mu) I]. */
-static void stacked_column(const nnls_workspace *ws, int j, double *out)
+void nnls_stacked_column(const nnls_workspace *ws, int j, double *out)
 {
     const double *a = ws->A ? ws->A + (size_t)j * (size_t)ws->lda : out;
     if (ws->op)
@@ -505,7 +436,7 @@ static void refactorize(nnls_workspace *ws);
 
 /* Append columns cols[0..c) to the free set (positions k, k+1, ...). A column whose new
  * diagonal would be <= dep * ||at_j|| is not added (acc[s] = 0). Returns how many were. */
-static int add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
+int nnls_add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
 {
     const int M = ws->M;
     const size_t ldp = (size_t)M;
@@ -515,8 +446,8 @@ static int add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
         (ws->k > 0 && ws->nops > 2 * ws->k + 32))
         refactorize(ws);
     for (int s = 0; s < c; s++)
-        stacked_column(ws, cols[s], ws->panel + (size_t)s * ldp);
-    apply_history(ws, ws->panel, ldp, c);
+        nnls_stacked_column(ws, cols[s], ws->panel + (size_t)s * ldp);
+    nnls_apply_history(ws, ws->panel, ldp, c);
     int nacc = 0;
     for (int s = 0; s < c; s++) {
         double *P = ws->panel + (size_t)s * ldp;
@@ -528,7 +459,7 @@ static int add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
             ws->free_capped = 1; /* the workspace's free-set bound */
             continue;
         }
-        double tail = p + 1 < M ? norm2(P + p + 1, M - p - 1) : 0.0;
+        double tail = p + 1 < M ? nnls_norm2(P + p + 1, M - p - 1) : 0.0;
         double nrm = hypot(P[p], tail);
         if (!(nrm > dep * ws->cnorm[j]) || nrm == 0)
             continue;
@@ -541,7 +472,7 @@ static int add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
         Rp[p] = beta;
         ws->ops[ws->nops++] = (nnls_op){OP_HH, p, 0, slot};
         if (tau != 0 && s + 1 < c)
-            hh_apply(v + p, M - p, tau, P + ldp + p, ldp, c - s - 1);
+            nnls_hh_apply(v + p, M - p, tau, P + ldp + p, ldp, c - s - 1);
         ws->perm[p] = j;
         ws->state[j] = ST_FREE;
         ws->k++;
@@ -560,7 +491,7 @@ static void refactorize(nnls_workspace *ws)
     ws->refacts++;
     for (int off = 0; off < k; off += ws->blk) {
         int c = k - off < ws->blk ? k - off : ws->blk;
-        add_columns(ws, ws->tmpi + off, c, 0.0);
+        nnls_add_columns(ws, ws->tmpi + off, c, 0.0);
         for (int s = 0; s < c; s++) {
             if (!ws->acc[s]) { /* exactly dependent now: leave at the lower bound */
                 ws->state[ws->tmpi[off + s]] = ST_LOWER;
@@ -610,12 +541,11 @@ static void remove_position(nnls_workspace *ws, int q)
 /* ---------- residual, gradient, subproblem ---------- */
 
 /* r = bt - At x (stacked, length M), recomputed from x and A. */
-static void residual_acc(nnls_workspace *ws, const double *x);
-static void residual(nnls_workspace *ws, const double *x)
+void nnls_residual(nnls_workspace *ws, const double *x)
 {
     const int m = ws->m, n = ws->n;
     if (ws->precise) {
-        residual_acc(ws, x);
+        nnls_residual_acc(ws, x);
         return;
     }
     double *r = ws->r;
@@ -656,58 +586,8 @@ static void residual(nnls_workspace *ws, const double *x)
             r[m + j] = -ws->smu * x[j];
 }
 
-/* One step of the compensated residual on two rows: r - a x = s + (e - pe) exactly, with
- * a x = p + pe (Dekker's split of a and x; no FMA, and -std=c11 contracts none) and
- * r - p = s + e (Knuth's two-sum). */
-static inline void acc_step(v2d a, double xv, double xh, double xl, v2d *r, v2d *c)
-{
-    const v2d split = {134217729.0, 134217729.0}; /* 2^27 + 1 */
-    v2d vx = {xv, xv}, vh = {xh, xh}, vl = {xl, xl};
-    v2d t = split * a, ah = t - (t - a), al = a - ah, p = a * vx;
-    v2d pe = ((ah * vh - p) + ah * vl + al * vh) + al * vl;
-    v2d s = *r - p, bb = s - *r, e = (*r - (s - bb)) - (p + bb);
-    *r = s;
-    *c += e - pe;
-}
-
-/* r = bt - At x as residual(), but as if summed in twice the precision (Ogita, Rump and
- * Oishi's Dot2): |error| <= eps |r_i| + n^2 eps^2 (|b_i| + |A_i| |x|). For the polish. */
-static void residual_acc(nnls_workspace *ws, const double *x)
-{
-    const int m = ws->m, n = ws->n;
-    double *r = ws->r, *c = ws->s;
-    memcpy(r, ws->b, (size_t)m * sizeof(double));
-    memset(c, 0, (size_t)m * sizeof(double));
-    for (int j = 0; j < n; j++) {
-        if (x[j] == 0)
-            continue;
-        const double *a = ws->A ? ws->A + (size_t)j * (size_t)ws->lda : ws->panel;
-        if (ws->op) /* the formed column (the panel is free between additions) */
-            ws->op->column(ws->op->ctx, j, ws->panel);
-        double t = 134217729.0 * x[j], xh = t - (t - x[j]), xl = x[j] - xh;
-        int i = 0;
-        for (; i + 2 <= m; i += 2) {
-            v2d ri = ld2(r + i), ci = ld2(c + i);
-            acc_step(ld2(a + i), x[j], xh, xl, &ri, &ci);
-            st2(r + i, ri);
-            st2(c + i, ci);
-        }
-        if (i < m) {
-            v2d ai = {a[i], 0}, ri = {r[i], 0}, ci = {c[i], 0};
-            acc_step(ai, x[j], xh, xl, &ri, &ci);
-            r[i] = ri[0];
-            c[i] = ci[0];
-        }
-    }
-    for (int i = 0; i < m; i++)
-        r[i] = ws->w ? ws->w[i] * (r[i] + c[i]) : r[i] + c[i];
-    if (ws->M > m)
-        for (int j = 0; j < n; j++)
-            r[m + j] = -ws->smu * x[j];
-}
-
 /* g = Atᵀ r = Aᵀ (W r_data) - mu x, from the residual just computed. */
-static void gradient(nnls_workspace *ws, const double *x)
+void nnls_gradient(nnls_workspace *ws, const double *x)
 {
     const int m = ws->m;
     const double *s = ws->r;
@@ -746,15 +626,15 @@ static void gradient(nnls_workspace *ws, const double *x)
             ws->g[j + t] = d[t] - ws->mu * x[j + t];
     }
     for (; j < ws->n; j++)
-        ws->g[j] = dot(ws->A + (size_t)j * (size_t)ws->lda, s, m) - ws->mu * x[j];
+        ws->g[j] = nnls_dot(ws->A + (size_t)j * (size_t)ws->lda, s, m) - ws->mu * x[j];
 }
 
 /* y (M) = Qᵀ r with r = bt - At x recomputed from x and A. */
 static void fresh_qtr(nnls_workspace *ws, const double *x, double *y)
 {
-    residual(ws, x);
+    nnls_residual(ws, x);
     memcpy(y, ws->r, (size_t)ws->M * sizeof(double));
-    apply_history(ws, y, (size_t)ws->M, 1);
+    nnls_apply_history(ws, y, (size_t)ws->M, 1);
 }
 
 /* z (by position) = argmin ||At_F z - (bt - At_U u_U)|| = x_F + R⁻¹ y[0:k], y = Qᵀ r. */
@@ -773,8 +653,6 @@ static void solve_free(nnls_workspace *ws, const double *x, const double *y)
     for (int p = 0; p < k; p++)
         z[p] += x[ws->perm[p]];
 }
-
-static double upper(const nnls_workspace *ws, int j) { return ws->u ? ws->u[j] : INFINITY; }
 
 /* Move free column j to a bound and out of the QR; y (= Qᵀ r) follows the rotations.
  * Returns 0 if the QR was rebuilt instead (y must then be recomputed). */
@@ -819,7 +697,7 @@ static double step_ratio(double xj, double zj, double uj)
  * that reach a bound out, until the solution is strictly feasible. Qᵀ r is recomputed
  * from x on entry and then carried along exactly (the step changes its top k rows by
  * -R dx, a removal rotates it). Returns 1 if stopped by the iteration cap (x feasible). */
-static int inner_loop(nnls_workspace *ws, int cap, int *iter)
+int nnls_inner_loop(nnls_workspace *ws, int cap, int *iter)
 {
     double *x = ws->x, *y = ws->vec, *dx = ws->g;
     int fresh = 1;
@@ -882,7 +760,7 @@ static int inner_loop(nnls_workspace *ws, int cap, int *iter)
 
 /* ---------- the solver ---------- */
 
-static int finite_all(const double *v, int len)
+int nnls_finite_all(const double *v, int len)
 {
     for (int i = 0; i < len; i++)
         if (!isfinite(v[i]))
@@ -901,9 +779,9 @@ static lux_status check_problem(const nnls_workspace *ws, const nnls_problem *p,
     if (op && !(op->apply && op->apply_t && op->column))
         return LUX_EINVAL;
     for (int j = 0; j < p->n && p->A; j++) /* an operator's columns: checked by norm */
-        if (!finite_all(p->A + (size_t)j * (size_t)p->lda, p->m))
+        if (!nnls_finite_all(p->A + (size_t)j * (size_t)p->lda, p->m))
             return LUX_EINVAL;
-    if (!finite_all(p->b, p->m))
+    if (!nnls_finite_all(p->b, p->m))
         return LUX_EINVAL;
     if (p->w)
         for (int i = 0; i < p->m; i++)
@@ -913,7 +791,7 @@ static lux_status check_problem(const nnls_workspace *ws, const nnls_problem *p,
         for (int j = 0; j < p->n; j++)
             if (!(p->u[j] >= 0))
                 return LUX_EINVAL;
-    if (opt && opt->x0 && !finite_all(opt->x0, p->n))
+    if (opt && opt->x0 && !nnls_finite_all(opt->x0, p->n))
         return LUX_EINVAL;
     if (opt && opt->max_iter < 0)
         return LUX_EINVAL;
@@ -921,9 +799,9 @@ static lux_status check_problem(const nnls_workspace *ws, const nnls_problem *p,
 }
 
 /* Scale of the KKT tolerance: eps * (||bt|| + ||At||_F ||x||); tau_j = TOL * this * cnorm_j */
-static double kkt_scale(const nnls_workspace *ws, double bnorm, double afro)
+double nnls_kkt_scale(const nnls_workspace *ws, double bnorm, double afro)
 {
-    double xn = norm2(ws->x, ws->n);
+    double xn = nnls_norm2(ws->x, ws->n);
     return NNLS_KKT_TOL * DBL_EPSILON * (bnorm + afro * xn);
 }
 
@@ -948,11 +826,11 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
     int batch = 1, refined = 0, current = 0;
     for (;;) {
         if (!current) {
-            residual(ws, ws->x);
-            gradient(ws, ws->x);
+            nnls_residual(ws, ws->x);
+            nnls_gradient(ws, ws->x);
         }
         current = 0;
-        double sc = kkt_scale(ws, bnorm, afro);
+        double sc = nnls_kkt_scale(ws, bnorm, afro);
         int ncand = 0, loose = 0;
         for (int j = 0; j < n; j++) {
             if (ws->state[j] == ST_FREE) {
@@ -971,7 +849,7 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
             /* The free part is off its least-squares point by more than rounding: one more
              * correction from a freshly computed Qᵀ r (once per step, so it cannot spin). */
             refined = 1;
-            if (inner_loop(ws, cap, iter))
+            if (nnls_inner_loop(ws, cap, iter))
                 return 1;
             continue;
         }
@@ -1005,7 +883,7 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
             ws->score[best] = ts;
             ws->cand[best] = tj;
         }
-        int nacc = add_columns(ws, ws->cand, c, dep);
+        int nacc = nnls_add_columns(ws, ws->cand, c, dep);
         *iter += nacc;
         for (int s = 0; s < c; s++) {
             int j = ws->cand[s];
@@ -1018,7 +896,7 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
             current = 1;
             continue;
         }
-        if (inner_loop(ws, cap, iter))
+        if (nnls_inner_loop(ws, cap, iter))
             return 1;
         int surv = 0;
         for (int s = 0; s < c; s++) {
@@ -1040,143 +918,6 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
                 batch = batch / 2 > 1 ? batch / 2 : 1;
         }
     }
-}
-
-/* Signed violation of column j at a bound for a gradient gj: > 0 means moving off the
- * bound lowers the objective. -INF for columns that cannot move. */
-static double off_bound(const nnls_workspace *ws, int j, double gj)
-{
-    if (ws->cnorm[j] == 0 || ws->state[j] == ST_FREE)
-        return -INFINITY;
-    if (ws->state[j] == ST_UPPER)
-        return -gj;
-    return upper(ws, j) > 0 ? gj : -INFINITY;
-}
-
-/* y (= Qᵀ r, in ws->vec) from the current r; returns ||y[0:k]||, how far r is from the
- * free set's least-squares residual. */
-static double qtr_top(nnls_workspace *ws)
-{
-    double *y = ws->vec;
-    memcpy(y, ws->r, (size_t)ws->M * sizeof(double));
-    apply_history(ws, y, (size_t)ws->M, 1);
-    return norm2(y, ws->k);
-}
-
-/* After the main pass (r, g plain and current): can the polish change anything? A column
- * at a bound is out of it only if g_j + ||at_j|| ||y_top|| <= -tau_j: its gradient, moved
- * by all that an error in x_F can move it and by its own rounding, still points into the
- * bound, so its projected gradient (see polish) cannot violate. y_top = Q_Fᵀ r = R⁻ᵀ g_F
- * (At_F = Q [R; 0]) costs k^2 / 2 here; rounding can only make it larger, never skip. */
-static int polish_worthwhile(nnls_workspace *ws, double bnorm, double afro)
-{
-    double sc = kkt_scale(ws, bnorm, afro), top = -1, *t = ws->z;
-    for (int j = 0; j < ws->n; j++) {
-        double v = off_bound(ws, j, ws->g[j]);
-        if (v == -INFINITY)
-            continue;
-        for (int p = 0; top < 0 && p < ws->k; p++) {
-            const double *Rp = rcol(ws, p);
-            t[p] = (ws->g[ws->perm[p]] - dot(Rp, t, p)) / Rp[p];
-        }
-        if (top < 0)
-            top = norm2(t, ws->k);
-        if (!(v + ws->cnorm[j] * top <= -sc * ws->cnorm[j]))
-            return 1;
-    }
-    return 0;
-}
-
-/* Best column to enter by its projected gradient p_j = q_jᵀ y_tail (q_j: Qᵀ at_j below row
- * k, the part of the column the free ones do not reach), against tau'_j; -1 if none. */
-static int polish_pick(nnls_workspace *ws, double tol)
-{
-    const int M = ws->M, k = ws->k;
-    const double *y = ws->vec, dep = NNLS_DEP_TOL * DBL_EPSILON;
-    double top = norm2(y, k), best = 0;
-    int nc = 0, pick = -1;
-    for (int j = 0; j < ws->n && k < M; j++)
-        if (!ws->banned[j] &&
-            off_bound(ws, j, ws->g[j]) + ws->cnorm[j] * top > -tol * ws->cnorm[j])
-            ws->cand[nc++] = j;
-    for (int off = 0; off < nc; off += ws->blk) {
-        int c = nc - off < ws->blk ? nc - off : ws->blk;
-        for (int s = 0; s < c; s++)
-            stacked_column(ws, ws->cand[off + s], ws->panel + (size_t)s * (size_t)M);
-        apply_history(ws, ws->panel, (size_t)M, c);
-        for (int s = 0; s < c; s++) {
-            const double *q = ws->panel + (size_t)s * (size_t)M + k;
-            int j = ws->cand[off + s];
-            double d = norm2(q, M - k), pj = off_bound(ws, j, dot(q, y + k, M - k));
-            if (pj > tol * ws->cnorm[j] && d > dep * ws->cnorm[j] && pj / d > best) {
-                best = pj / d; /* the square root of the decrease j alone would give */
-                pick = j;
-            }
-        }
-    }
-    return pick;
-}
-
-/* The polish pass (nnls.h): residuals compensated, one column at a time entering by its
- * projected gradient, at most 2n + 10 changes; kept only if the objective has not grown
- * (else x is put back). Returns 1 if stopped by the cap; on 0, ws->r and ws->g are those
- * of x. */
-static int polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *iter)
-{
-    const int n = ws->n, pcap = cap - *iter > 2 * n + 10 ? *iter + 2 * n + 10 : cap;
-    double *x = ws->x, f0 = -1, f = 0;
-    int capped = 0;
-    ws->precise = 1;
-    memcpy(ws->xkeep, x, (size_t)n * sizeof(double));
-    memset(ws->banned, 0, (size_t)n);
-    for (;;) {
-        residual(ws, x);
-        gradient(ws, x);
-        qtr_top(ws);
-        f = norm2(ws->r, ws->M);
-        if (f0 < 0)
-            f0 = f;
-        if (!(f < INFINITY)) /* the split overflowed (|a x| near DBL_MAX / 2^27): stop */
-            break;
-        double tol = NNLS_KKT_TOL * DBL_EPSILON * (f + kkt_scale(ws, bnorm, afro));
-        int j = polish_pick(ws, tol);
-        if (j < 0)
-            break;
-        if (*iter >= pcap) {
-            capped = 1;
-            break;
-        }
-        if (ws->k >= ws->kcap) { /* the free-set bound: keep what the pass reached */
-            ws->free_capped = 1;
-            break;
-        }
-        add_columns(ws, &j, 1, 0.0);
-        (*iter)++;
-        if (inner_loop(ws, pcap, iter)) {
-            capped = 1;
-            break;
-        }
-        if (ws->state[j] == ST_FREE)
-            memset(ws->banned, 0, (size_t)n);
-        else
-            ws->banned[j] = 1; /* numerically no descent */
-    }
-    ws->precise = 0;
-    if (capped) {
-        residual(ws, x);
-        f = norm2(ws->r, ws->M);
-    }
-    int undo = !(f <= f0 && f < INFINITY);
-    if (undo) { /* rounding made it worse, or no figure: undo */
-        memcpy(x, ws->xkeep, (size_t)n * sizeof(double));
-        for (int j = 0; j < n; j++)
-            ws->state[j] = x[j] == 0 ? ST_LOWER : (x[j] == upper(ws, j) ? ST_UPPER : ST_FREE);
-        residual(ws, x);
-        capped = 0;
-    }
-    if (capped || undo)
-        gradient(ws, x);
-    return capped && *iter >= cap; /* the pass's own budget is no failure */
 }
 
 lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_options *opt,
@@ -1222,8 +963,8 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
                ws->op->colnorms(ws->op->ctx, ws->w, ws->cnorm, ws->panel, plen);
     for (int j = 0; j < n; j++) {
         if (!have) {
-            stacked_column(ws, j, ws->vec);
-            ws->cnorm[j] = norm2(ws->vec, ws->m);
+            nnls_stacked_column(ws, j, ws->vec);
+            ws->cnorm[j] = nnls_norm2(ws->vec, ws->m);
         }
         ws->cnorm[j] = hypot(ws->cnorm[j], ws->smu);
         afro2 += ws->cnorm[j] * ws->cnorm[j];
@@ -1237,7 +978,7 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
     } else {
         memcpy(ws->vec, p->b, (size_t)ws->m * sizeof(double));
     }
-    double bnorm = norm2(ws->vec, ws->m);
+    double bnorm = nnls_norm2(ws->vec, ws->m);
 
     /* Start: x0 clipped into the box (free where strictly inside), or 0. */
     int nf = 0;
@@ -1260,13 +1001,13 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
     int iter = 0, capped = 0;
     for (int off = 0; off < nf; off += ws->blk) {
         int c = nf - off < ws->blk ? nf - off : ws->blk;
-        add_columns(ws, ws->cand + off, c, dep);
+        nnls_add_columns(ws, ws->cand + off, c, dep);
         for (int s = 0; s < c; s++)
             if (!ws->acc[s])
                 x[ws->cand[off + s]] = 0;
     }
     if (ws->k > 0)
-        capped = inner_loop(ws, cap + ws->k, &iter);
+        capped = nnls_inner_loop(ws, cap + ws->k, &iter);
     iter = 0; /* warm start does not count against the cap */
 
     int fresh = 0; /* ws->r and ws->g belong to the final x */
@@ -1274,17 +1015,17 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
         capped = active_set(ws, bnorm, afro, cap, &iter);
         fresh = !capped;
     }
-    if (!capped && polish_worthwhile(ws, bnorm, afro)) {
-        capped = polish(ws, bnorm, afro, cap, &iter);
+    if (!capped && nnls_polish_worthwhile(ws, bnorm, afro)) {
+        capped = nnls_polish(ws, bnorm, afro, cap, &iter);
         fresh = !capped;
     }
 
     /* Final figures, from r and g recomputed from x. */
     if (!fresh) {
-        residual(ws, x);
-        gradient(ws, x);
+        nnls_residual(ws, x);
+        nnls_gradient(ws, x);
     }
-    double sc = kkt_scale(ws, bnorm, afro), kmax = 0, r2 = 0;
+    double sc = nnls_kkt_scale(ws, bnorm, afro), kmax = 0, r2 = 0;
     int nfree = 0, nup = 0;
     for (int j = 0; j < n; j++) {
         double v = violation(ws, j), t = sc * ws->cnorm[j];
@@ -1294,13 +1035,13 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
         nfree += ws->state[j] == ST_FREE;
         nup += ws->state[j] == ST_UPPER && upper(ws, j) > 0;
     }
-    double rn = norm2(ws->r, ws->m);
+    double rn = nnls_norm2(ws->r, ws->m);
     r2 = rn * rn;
     if (res) {
         res->iterations = iter;
         res->refactorizations = ws->refacts;
         res->residual_norm = rn;
-        res->objective = r2 + p->mu * norm2(x, n) * norm2(x, n);
+        res->objective = r2 + p->mu * nnls_norm2(x, n) * nnls_norm2(x, n);
         res->kkt_max = kmax;
         res->nfree = nfree;
         res->nupper = nup;
@@ -1315,152 +1056,4 @@ void nnls_debug_limit_history(nnls_workspace *ws, int slots, int rotations)
 {
     ws->slots_limit = slots;
     ws->gcap_limit = rotations;
-}
-
-/* ---------- condition estimate ---------- */
-
-/* out (n) = A⁺ xm (xm of length m) = R⁻¹ (Qᵀ xm)[0:n]. */
-static void pinv_apply(nnls_workspace *ws, const double *xm, double *out)
-{
-    double *y = ws->vec;
-    memcpy(y, xm, (size_t)ws->M * sizeof(double));
-    apply_history(ws, y, (size_t)ws->M, 1);
-    for (int p = ws->k - 1; p >= 0; p--) {
-        const double *Rp = rcol(ws, p);
-        double d = y[p] / Rp[p];
-        y[p] = d;
-        for (int i = 0; i < p; i++)
-            y[i] -= d * Rp[i];
-    }
-    memcpy(out, y, (size_t)ws->k * sizeof(double));
-}
-
-/* out (m) = A⁺ᵀ yn = Q [R⁻ᵀ yn; 0] (the history holds reflections only). */
-static void pinv_apply_t(nnls_workspace *ws, const double *yn, double *out)
-{
-    const int k = ws->k, M = ws->M;
-    memset(out, 0, (size_t)M * sizeof(double));
-    for (int p = 0; p < k; p++) {
-        const double *Rp = rcol(ws, p);
-        double s = yn[p];
-        for (int i = 0; i < p; i++)
-            s -= Rp[i] * out[i];
-        out[p] = s / Rp[p];
-    }
-    for (int o = ws->nops - 1; o >= 0; o--) {
-        const nnls_op *op = &ws->ops[o];
-        double tau = ws->tau[op->idx];
-        if (tau != 0)
-            hh_apply(vcol(ws, op->idx) + op->row, M - op->row, tau, out + op->row,
-                     (size_t)M, 1);
-    }
-}
-
-static double norm1(const double *v, int len)
-{
-    double s = 0;
-    for (int i = 0; i < len; i++)
-        s += fabs(v[i]);
-    return s;
-}
-
-lux_status nnls_condest(nnls_workspace *ws, const double *A, int m, int n, int lda,
-                        double *cond)
-{
-    if (!ws || !A || !cond || m < 1 || n < 1 || m > ws->mcap || n > ws->ncap || lda < m ||
-        n > ws->kcap)
-        return LUX_EINVAL;
-    double anorm = 0;
-    for (int j = 0; j < n; j++) {
-        const double *a = A + (size_t)j * (size_t)lda;
-        if (!finite_all(a, m))
-            return LUX_EINVAL;
-        double s = norm1(a, m);
-        if (s > anorm)
-            anorm = s;
-    }
-    *cond = INFINITY;
-    if (m < n || anorm == 0)
-        return LUX_OK;
-    ws->A = A;
-    ws->op = NULL;
-    ws->b = NULL;
-    ws->w = NULL;
-    ws->u = NULL;
-    ws->m = ws->M = m;
-    ws->n = n;
-    ws->lda = lda;
-    ws->mu = ws->smu = 0;
-    ws->k = ws->nops = ws->nslot_used = ws->ng = ws->refacts = 0;
-    size_t ns = ws->vlen / (size_t)m;
-    ws->nslots = ns > (size_t)ws->slots_max ? ws->slots_max : (int)ns;
-    for (int j = 0; j < n; j++)
-        ws->cnorm[j] = 1;
-    for (int j = 0; j < n; j++)
-        ws->tmpi[j] = j;
-    for (int off = 0; off < n; off += ws->blk) {
-        int c = n - off < ws->blk ? n - off : ws->blk;
-        int cols[NNLS_BLOCK];
-        memcpy(cols, ws->tmpi + off, (size_t)c * sizeof(int));
-        if (add_columns(ws, cols, c, 0.0) != c)
-            return LUX_OK; /* exactly dependent column */
-    }
-    double rmax = 0;
-    for (int p = 0; p < n; p++)
-        rmax = fmax(rmax, fabs(rcol(ws, p)[p]));
-    for (int p = 0; p < n; p++)
-        if (!(fabs(rcol(ws, p)[p]) > (double)n * DBL_EPSILON * rmax))
-            return LUX_OK;
-
-    /* Hager's method with Higham's refinements (LAPACK dlacn2), on B = A⁺ (n x m). */
-    double *xm = ws->r, *yn = ws->z, *zm = ws->panel, *sg = ws->g;
-    for (int i = 0; i < m; i++)
-        xm[i] = 1.0 / m;
-    pinv_apply(ws, xm, yn);
-    double est = norm1(yn, n);
-    if (m > 1) {
-        for (int i = 0; i < n; i++)
-            sg[i] = yn[i] >= 0 ? 1.0 : -1.0;
-        pinv_apply_t(ws, sg, zm);
-        int jmax = 0;
-        for (int i = 1; i < m; i++)
-            if (fabs(zm[i]) > fabs(zm[jmax]))
-                jmax = i;
-        for (int it = 0; it < 4; it++) {
-            memset(xm, 0, (size_t)m * sizeof(double));
-            xm[jmax] = 1.0;
-            pinv_apply(ws, xm, yn);
-            double e = norm1(yn, n);
-            int same = 1;
-            for (int i = 0; i < n; i++)
-                if ((yn[i] >= 0 ? 1.0 : -1.0) != sg[i])
-                    same = 0;
-            if (e <= est || same) {
-                est = fmax(est, e);
-                break;
-            }
-            est = e;
-            for (int i = 0; i < n; i++)
-                sg[i] = yn[i] >= 0 ? 1.0 : -1.0;
-            pinv_apply_t(ws, sg, zm);
-            int jnew = 0;
-            for (int i = 1; i < m; i++)
-                if (fabs(zm[i]) > fabs(zm[jnew]))
-                    jnew = i;
-            if (fabs(zm[jnew]) == fabs(zm[jmax]))
-                break;
-            jmax = jnew;
-        }
-        double sgn = 1.0;
-        for (int i = 0; i < m; i++) {
-            xm[i] = sgn * (1.0 + (double)i / (double)(m - 1));
-            sgn = -sgn;
-        }
-        pinv_apply(ws, xm, yn);
-        double alt = 2.0 * norm1(yn, n) / (3.0 * m);
-        if (alt > est)
-            est = alt;
-    }
-    *cond = anorm * est;
-    return LUX_OK;
 }

@@ -1,0 +1,103 @@
+/* Internals of the NNLS solver shared by its files (core/nnls.c: workspace, kernels,
+ * the active-set pass; core/nnls_polish.c: the polish pass; core/nnls_cond.c: the
+ * condition estimate). Not an API: only those three include it. */
+#ifndef LUX_NNLS_INT_H
+#define LUX_NNLS_INT_H
+
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+#include "nnls.h"
+
+enum { ST_LOWER = 0, ST_FREE = 1, ST_UPPER = 2 };
+enum { OP_HH = 0, OP_GV = 1 };
+#define GROUP 16 /* panel columns kept hot while the whole history is applied */
+
+typedef struct nnls_op {
+    int kind;  /* OP_HH: reflection on rows [row, M); OP_GV: rotations (row+t, row+t+1) */
+    int row;   /* pivot row (OP_HH) or first row of the chain (OP_GV) */
+    int count; /* rotations in the chain (OP_GV) */
+    int idx;   /* slot of the reflection (OP_HH) or offset into gc/gs (OP_GV) */
+} nnls_op;
+
+struct nnls_workspace {
+    int mcap, ncap;        /* largest problem sizes */
+    int kcap;              /* most free columns (the QR's width; ncap: no bound) */
+    int blk;               /* most columns added in one panel (<= NNLS_BLOCK) */
+    int slots_max;         /* bookkeeping capacity for reflections */
+    int gcap, opcap;       /* rotations and history entries that fit */
+    size_t vlen;           /* doubles in vbuf */
+    double *vbuf;          /* (vlen) reflection vectors, slot s at vbuf + s*ld */
+    double *tau;           /* (slots_max) reflection scalars */
+    double *R;             /* (ncap*ncap) column-major, column p = position p */
+    double *panel;         /* ((mcap+ncap)*blk) columns being added */
+    double *gc, *gs;       /* (gcap) rotation cosines and sines */
+    nnls_op *ops;          /* (opcap) history */
+    double *r;             /* (mcap+ncap) stacked residual bt - At x */
+    double *s;             /* (mcap) w_i * r_i */
+    double *g;             /* (ncap) gradient Atᵀ r */
+    double *z;             /* (ncap) subproblem solution, by position */
+    double *cnorm;         /* (ncap) ||at_j|| */
+    double *score;         /* (ncap) scaled violations of candidates */
+    double *vec;           /* (mcap+ncap) scratch */
+    double *xkeep;         /* (ncap) x before the polish pass */
+    int *state;            /* (ncap) ST_* */
+    int *perm;             /* (ncap) column at each free position */
+    int *cand;             /* (ncap) candidate columns */
+    int *tmpi;             /* (ncap) free columns while refactorizing */
+    int *outl;             /* (ncap) columns leaving in one inner step */
+    unsigned char *banned; /* (ncap) columns not to try until progress is made */
+    unsigned char *isnew;  /* (ncap) columns added in this step */
+    unsigned char *acc;    /* (NNLS_BLOCK) accepted flags of a batch */
+    /* per solve */
+    const double *A, *b, *w, *u;
+    const nnls_operator *op;     /* A as an operator, or NULL */
+    int free_capped;             /* a column was refused at the kcap bound */
+    int m, n, lda, M, nslots, k, nops, nslot_used, ng, refacts;
+    double mu, smu;
+    double *x;
+    int slots_limit, gcap_limit; /* test-only caps (0 = none), see nnls_debug_limit_history */
+    int precise;                 /* residual() compensated (the polish pass) */
+};
+
+typedef double v2d __attribute__((vector_size(16)));
+static inline v2d ld2(const double *p)
+{
+    v2d v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+static inline void st2(double *p, v2d v) { memcpy(p, &v, sizeof v); }
+static inline double hsum(v2d v) { return v[0] + v[1]; }
+
+static inline double *vcol(const nnls_workspace *ws, int slot)
+{
+    return ws->vbuf + (size_t)slot * (size_t)ws->M;
+}
+static inline double *rcol(const nnls_workspace *ws, int p)
+{
+    return ws->R + (size_t)p * (size_t)ws->kcap;
+}
+
+static inline double upper(const nnls_workspace *ws, int j) { return ws->u ? ws->u[j] : INFINITY; }
+
+double nnls_norm2(const double *x, int len);
+double nnls_dot(const double *restrict a, const double *restrict b, int len);
+void nnls_hh_apply(const double *restrict v, int len, double tau, double *P, size_t ldp,
+                   int nc);
+void nnls_apply_history(const nnls_workspace *ws, double *P, size_t ldp, int nc);
+void nnls_stacked_column(const nnls_workspace *ws, int j, double *out);
+int nnls_add_columns(nnls_workspace *ws, const int *cols, int c, double dep);
+void nnls_residual(nnls_workspace *ws, const double *x);
+void nnls_residual_acc(nnls_workspace *ws, const double *x);
+void nnls_gradient(nnls_workspace *ws, const double *x);
+int nnls_inner_loop(nnls_workspace *ws, int cap, int *iter);
+double nnls_kkt_scale(const nnls_workspace *ws, double bnorm, double afro);
+int nnls_finite_all(const double *v, int len);
+/* The polish pass (nnls.h): whether it can change anything after the main pass, and
+ * the pass itself (1 if stopped by the cap; on 0, ws->r and ws->g are those of x). */
+int nnls_polish_worthwhile(nnls_workspace *ws, double bnorm, double afro);
+int nnls_polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *iter);
+
+#endif
