@@ -47,8 +47,8 @@ static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint
     sz->solver = nnls_workspace_bytes_free((int)m, (int)n, (int)sz->nfree_max);
     if (sz->solver == 0)
         return LUX_ERANGE;
-    sz->problem = (lr ? 0 : need(m * n * sizeof(double))) + 5 * need(m * sizeof(double)) +
-                  5 * need(n * sizeof(double));
+    sz->problem = (lr ? 0 : need(m * n * sizeof(double))) + 6 * need(m * sizeof(double)) +
+                  6 * need(n * sizeof(double));
     sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
                   tgt_history_bytes(info->ncaches, info->nchannels) +
                   need(tgt_text_bytes(info->ncaches));
@@ -156,7 +156,9 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
         (s = take(&e->arena, n, sizeof(double), &e->xq)) != LUX_OK ||
         (s = take(&e->arena, n, sizeof(double), &e->x0)) != LUX_OK ||
         (s = take(&e->arena, m, sizeof(double), &e->scr)) != LUX_OK ||
-        (s = take(&e->arena, n, sizeof(double), &e->dx)) != LUX_OK)
+        (s = take(&e->arena, n, sizeof(double), &e->dx)) != LUX_OK ||
+        (s = take(&e->arena, m, sizeof(double), &e->w_prev)) != LUX_OK ||
+        (s = take(&e->arena, n, sizeof(double), &e->u_prev)) != LUX_OK)
         goto oom;
     for (size_t i = 0; e->A != NULL && i < m * n; i++)
         e->A[i] = (double)v->S[i];
@@ -336,6 +338,28 @@ static lux_status solve_grid(lux_engine *e, double mu, engine_result *r)
     return s;
 }
 
+/* The solve without grid targets: from the last solve's free set when only b changed
+ * (a low-rank venue: nnls_resolve), else from e->x0 (warm) or cold. */
+static lux_status solve_plain(lux_engine *e, double mu, int warm, engine_result *r)
+{
+    size_t m = (size_t)e->m, n = (size_t)e->n;
+    nnls_problem p = {e->m, e->n, e->A, e->m, e->b, e->w, e->u, mu};
+    nnls_options o = {0, warm ? e->x0 : NULL};
+    int resume = e->lowrank && warm && e->solved && mu == e->mu_prev &&
+                 memcmp(e->w, e->w_prev, m * sizeof *e->w) == 0 &&
+                 memcmp(e->u, e->u_prev, n * sizeof *e->u) == 0 &&
+                 memcmp(e->x0, e->x, n * sizeof *e->x) == 0;
+    lux_status s = resume ? nnls_resolve(e->ws, &p, &e->op, &o, e->x, &r->nn) : LUX_EINVAL;
+    if (!resume || s == LUX_EINVAL)
+        s = e->lowrank ? nnls_solve_op(e->ws, &p, &e->op, &o, e->x, &r->nn)
+                       : nnls_solve(e->ws, &p, &o, e->x, &r->nn);
+    e->solved = s == LUX_OK || s == LUX_ENOCONV;
+    memcpy(e->w_prev, e->w, m * sizeof *e->w);
+    memcpy(e->u_prev, e->u, n * sizeof *e->u);
+    e->mu_prev = mu;
+    return s;
+}
+
 lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base, int warm,
                         engine_result *r)
 {
@@ -349,13 +373,11 @@ lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base,
                    e->b, e->w);
     lux_status s;
     if (e->targets.ngrid > 0) {
+        e->solved = 0; /* the LSI leaves nothing the solver could resume from */
         if ((s = solve_grid(e, mu, r)) != LUX_OK && s != LUX_ENOCONV && s != LUX_EINFEAS)
             return s;
     } else {
-        nnls_problem p = {e->m, e->n, e->A, e->m, e->b, e->w, e->u, mu};
-        nnls_options o = {0, warm ? e->x0 : NULL};
-        s = e->lowrank ? nnls_solve_op(e->ws, &p, &e->op, &o, e->x, &r->nn)
-                       : nnls_solve(e->ws, &p, &o, e->x, &r->nn);
+        s = solve_plain(e, mu, warm, r);
         if (s != LUX_OK && s != LUX_ENOCONV)
             return s;
     }

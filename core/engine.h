@@ -98,6 +98,9 @@ typedef struct lux_engine {
     nnls_operator op;      /* S through core/sop.h (low-rank venues) */
     double *scr;           /* (size m) scratch: the light of a level change, the Gram of U */
     double *dx;            /* (size n) scratch: a level change */
+    double *w_prev, *u_prev; /* (size m, n) weights and bounds of the last solve */
+    double mu_prev;
+    int solved;            /* the last solve left levels a re-solve may start from */
 } lux_engine;
 
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE
@@ -143,7 +146,10 @@ typedef struct engine_result {
 /* Solve for the current targets (e->targets, with e->history when use_history) at mu:
  * fills e->b, e->w, e->x, e->xq, e->light. Unpainted caches aim at e->base when
  * use_base, else 0. warm: start from e->x0. Targets on grids make it the constrained
- * solve of core/gsolve.h (warm is then ignored). Returns LUX_OK, LUX_ENOCONV or
+ * solve of core/gsolve.h (warm is then ignored). A warm solve of a low-rank venue whose
+ * weights, bounds and mu are those of the last solve, starting from its levels (a stroke
+ * that only retargets painted caches), re-solves from the solver's free set and QR
+ * (nnls_resolve) instead of rebuilding them. Returns LUX_OK, LUX_ENOCONV or
  * LUX_EINFEAS (best levels and result still filled), LUX_EINVAL (bad mu, or grid targets
  * in a venue whose grids were not reserved). Never allocates. */
 lux_status engine_solve(lux_engine *e, double mu, int use_history, int use_base, int warm,

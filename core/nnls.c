@@ -926,13 +926,93 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
     return nnls_solve_op(ws, p, NULL, opt, x, res);
 }
 
+/* The previous solve left a free set and QR a re-solve of p may start from. */
+static int can_resume(const nnls_workspace *ws, const nnls_problem *p,
+                      const nnls_operator *op, const double *x)
+{
+    return ws->resumable && ws->m == p->m && ws->n == p->n && ws->A == p->A &&
+           ws->op == op && ws->w == p->w && ws->u == p->u && ws->mu == p->mu && ws->x == x;
+}
+
+static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
+                             const nnls_operator *op, const nnls_options *opt, double *x,
+                             nnls_result *res, int resume);
+
 lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
                          const nnls_options *opt, double *x, nnls_result *res)
+{
+    return solve_main(ws, p, op, opt, x, res, 0);
+}
+
+lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                        const nnls_options *opt, double *x, nnls_result *res)
+{
+    lux_status st = check_problem(ws, p, op, opt, x);
+    if (st != LUX_OK)
+        return st;
+    if (!can_resume(ws, p, op, x))
+        return LUX_EINVAL;
+    return solve_main(ws, p, op, opt, x, res, 1);
+}
+
+/* Column norms of At and ||At||_F (ws->afro); LUX_EINVAL on NaN or Inf. */
+static lux_status column_norms(nnls_workspace *ws)
+{
+    double afro2 = 0;
+    size_t plen = (size_t)ws->M * (size_t)ws->blk;
+    int have = ws->op && ws->op->colnorms &&
+               ws->op->colnorms(ws->op->ctx, ws->w, ws->cnorm, ws->panel, plen);
+    for (int j = 0; j < ws->n; j++) {
+        if (!have) {
+            nnls_stacked_column(ws, j, ws->vec);
+            ws->cnorm[j] = nnls_norm2(ws->vec, ws->m);
+        }
+        ws->cnorm[j] = hypot(ws->cnorm[j], ws->smu);
+        afro2 += ws->cnorm[j] * ws->cnorm[j];
+    }
+    ws->afro = sqrt(afro2);
+    return ws->afro < INFINITY ? LUX_OK : LUX_EINVAL; /* NaN or Inf in an operator's columns */
+}
+
+/* Start: x0 clipped into the box (free where strictly inside), or 0; the free ones
+ * added and settled. Returns 1 if the settling hit the cap. */
+static int warm_start(nnls_workspace *ws, const nnls_options *opt, double *x, int cap)
+{
+    int nf = 0, iter = 0;
+    for (int j = 0; j < ws->n; j++) {
+        double uj = upper(ws, j), v = (opt && opt->x0) ? opt->x0[j] : 0.0;
+        if (v <= 0 || uj == 0) {
+            x[j] = 0;
+            ws->state[j] = ST_LOWER;
+        } else if (v >= uj) {
+            x[j] = uj;
+            ws->state[j] = ST_UPPER;
+        } else {
+            x[j] = v;
+            ws->state[j] = ST_LOWER; /* until added */
+            ws->cand[nf++] = j;
+        }
+    }
+    const double dep = NNLS_DEP_TOL * DBL_EPSILON;
+    for (int off = 0; off < nf; off += ws->blk) {
+        int c = nf - off < ws->blk ? nf - off : ws->blk;
+        nnls_add_columns(ws, ws->cand + off, c, dep);
+        for (int s = 0; s < c; s++)
+            if (!ws->acc[s])
+                x[ws->cand[off + s]] = 0;
+    }
+    return ws->k > 0 ? nnls_inner_loop(ws, cap + ws->k, &iter) : 0;
+}
+
+static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
+                             const nnls_operator *op, const nnls_options *opt, double *x,
+                             nnls_result *res, int resume)
 {
     lux_status st = check_problem(ws, p, op, opt, x);
     if (st != LUX_OK)
         return st;
     const int n = p->n;
+    ws->resumable = 0;
     ws->A = p->A;
     ws->op = op;
     ws->free_capped = 0;
@@ -952,26 +1032,14 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
     ws->gcap = 64 * ws->kcap + 64;
     if (ws->gcap_limit > 0 && ws->gcap_limit < ws->gcap)
         ws->gcap = ws->gcap_limit;
-    ws->k = ws->nops = ws->nslot_used = ws->ng = ws->refacts = ws->precise = 0;
+    ws->refacts = ws->precise = 0;
+    if (!resume) /* else the free set, its QR and x carry over from the last solve */
+        ws->k = ws->nops = ws->nslot_used = ws->ng = 0;
     ws->x = x;
     int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * n + 10;
-
-    /* Column norms of At, ||At||_F, ||bt||. */
-    double afro2 = 0;
-    size_t plen = (size_t)ws->M * (size_t)ws->blk;
-    int have = ws->op && ws->op->colnorms &&
-               ws->op->colnorms(ws->op->ctx, ws->w, ws->cnorm, ws->panel, plen);
-    for (int j = 0; j < n; j++) {
-        if (!have) {
-            nnls_stacked_column(ws, j, ws->vec);
-            ws->cnorm[j] = nnls_norm2(ws->vec, ws->m);
-        }
-        ws->cnorm[j] = hypot(ws->cnorm[j], ws->smu);
-        afro2 += ws->cnorm[j] * ws->cnorm[j];
-    }
-    double afro = sqrt(afro2);
-    if (!(afro < INFINITY)) /* NaN or Inf in an operator's columns */
-        return LUX_EINVAL;
+    if (!resume && (st = column_norms(ws)) != LUX_OK)
+        return st;
+    double afro = ws->afro;
     if (ws->w) {
         for (int i = 0; i < ws->m; i++)
             ws->vec[i] = ws->w[i] * p->b[i];
@@ -979,42 +1047,17 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
         memcpy(ws->vec, p->b, (size_t)ws->m * sizeof(double));
     }
     double bnorm = nnls_norm2(ws->vec, ws->m);
-
-    /* Start: x0 clipped into the box (free where strictly inside), or 0. */
-    int nf = 0;
-    for (int j = 0; j < n; j++) {
-        double uj = upper(ws, j), v = (opt && opt->x0) ? opt->x0[j] : 0.0;
-        ws->banned[j] = ws->isnew[j] = 0;
-        if (v <= 0 || uj == 0) {
-            x[j] = 0;
-            ws->state[j] = ST_LOWER;
-        } else if (v >= uj) {
-            x[j] = uj;
-            ws->state[j] = ST_UPPER;
-        } else {
-            x[j] = v;
-            ws->state[j] = ST_LOWER; /* until added */
-            ws->cand[nf++] = j;
-        }
-    }
-    const double dep = NNLS_DEP_TOL * DBL_EPSILON;
-    int iter = 0, capped = 0;
-    for (int off = 0; off < nf; off += ws->blk) {
-        int c = nf - off < ws->blk ? nf - off : ws->blk;
-        nnls_add_columns(ws, ws->cand + off, c, dep);
-        for (int s = 0; s < c; s++)
-            if (!ws->acc[s])
-                x[ws->cand[off + s]] = 0;
-    }
-    if (ws->k > 0)
-        capped = nnls_inner_loop(ws, cap + ws->k, &iter);
-    iter = 0; /* warm start does not count against the cap */
+    memset(ws->banned, 0, (size_t)n);
+    memset(ws->isnew, 0, (size_t)n);
+    int iter = 0; /* a warm start's settling does not count against the cap */
+    int capped = resume ? 0 : warm_start(ws, opt, x, cap);
 
     int fresh = 0; /* ws->r and ws->g belong to the final x */
     if (!capped) {
         capped = active_set(ws, bnorm, afro, cap, &iter);
         fresh = !capped;
     }
+    ws->resumable = !capped; /* the polish clears it if it puts x back */
     if (!capped && nnls_polish_worthwhile(ws, bnorm, afro)) {
         capped = nnls_polish(ws, bnorm, afro, cap, &iter);
         fresh = !capped;
@@ -1047,6 +1090,7 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
         res->nupper = nup;
         res->free_capped = ws->free_capped;
     }
+    ws->resumable &= !capped;
     if (capped && kmax > 1)
         return LUX_ENOCONV;
     return LUX_OK;

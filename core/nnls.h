@@ -145,6 +145,15 @@ lux_status nnls_solve(nnls_workspace *ws, const nnls_problem *p, const nnls_opti
 lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
                          const nnls_options *opt, double *x, nnls_result *res);
 
+/* Re-solve after only b changed (a stroke that retargets rows without changing their
+ * weights): the last nnls_solve / nnls_solve_op / nnls_resolve on ws had the same A (the
+ * same pointer and contents) or op, w, u and mu, and x is the same array, still holding
+ * its answer. Starts from that free set and its QR instead of rebuilding them: no column
+ * is formed unless one enters. opt->x0 is ignored. Returns as nnls_solve, and LUX_EINVAL
+ * when ws holds no such solve (then call nnls_solve_op). */
+lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                        const nnls_options *opt, double *x, nnls_result *res);
+
 /* Test-only fault injection: cap the stored history at `slots` reflections (at least
  * n + 1) and `rotations` Givens rotations (0 = the normal capacity), so tests
  * can force the QR to be rebuilt. */

@@ -59,6 +59,8 @@ struct nnls_workspace {
     double *x;
     int slots_limit, gcap_limit; /* test-only caps (0 = none), see nnls_debug_limit_history */
     int precise;                 /* residual() compensated (the polish pass) */
+    double afro;                 /* ||At||_F of the last full solve */
+    int resumable;               /* the free set and QR match x (nnls_resolve may start) */
 };
 
 typedef double v2d __attribute__((vector_size(16)));

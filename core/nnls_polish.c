@@ -184,6 +184,7 @@ int nnls_polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *ite
     int undo = !(f <= f0 && f < INFINITY);
     if (undo) { /* rounding made it worse, or no figure: undo */
         memcpy(x, ws->xkeep, (size_t)n * sizeof(double));
+        ws->resumable = 0; /* the states below no longer match the QR */
         for (int j = 0; j < n; j++)
             ws->state[j] = x[j] == 0 ? ST_LOWER : (x[j] == upper(ws, j) ? ST_UPPER : ST_FREE);
         nnls_residual(ws, x);

@@ -243,6 +243,52 @@ TEST(free_set_bound)
     sopf_free(&f);
 }
 
+/* nnls_resolve after a few rows' targets change: the same answer as a fresh solve of
+ * the new problem (active set, objective, KKT on the expansion); refused when the
+ * weights are not the last solve's. */
+TEST(resolve_after_retargeting)
+{
+    sopf f;
+    sopf_make(&f, 120, 3, 30, 4, 0.3, 9);
+    lux_venue *v = &f.lo;
+    int m = 360, n = 30;
+    double x0[30], *b = calloc((size_t)m, sizeof *b), *w = calloc((size_t)m, sizeof *w);
+    double u[30], *xr = calloc((size_t)n, sizeof *xr), *xf = calloc((size_t)n, sizeof *xf);
+    for (int j = 0; j < n; j++)
+        x0[j] = j % 3 == 0 ? 0.5 * sopf_u01(&f.rng) : 0.0, u[j] = 1.0;
+    sop_light(v, SOP_ALL, x0, b);
+    for (int i = 0; i < m; i++)
+        w[i] = i < 90 ? 1.0 : 0.05, b[i] = i < 90 ? 1.3 * b[i] : b[i];
+    lux_arena a;
+    arena_init(&a, gblock, gblock_size, 0);
+    nnls_workspace *ws1, *ws2;
+    CHECK_EQ_INT(nnls_workspace_init(&ws1, &a, m, n), LUX_OK);
+    CHECK_EQ_INT(nnls_workspace_init(&ws2, &a, m, n), LUX_OK);
+    nnls_operator op;
+    sopn_operator(v, &op);
+    nnls_problem p = {m, n, NULL, m, b, w, u, 1e-4};
+    nnls_result r1, r2;
+    CHECK_EQ_INT(nnls_solve_op(ws1, &p, &op, NULL, xr, &r1), LUX_OK);
+    for (int round = 0; round < 3; round++) {
+        for (int i = 10 + 7 * round; i < 20 + 7 * round; i++)
+            b[i] *= round == 1 ? 0.3 : 1.8; /* a stroke: rows retargeted, weights kept */
+        CHECK_EQ_INT(nnls_resolve(ws1, &p, &op, NULL, xr, &r1), LUX_OK);
+        CHECK_EQ_INT(nnls_solve_op(ws2, &p, &op, NULL, xf, &r2), LUX_OK);
+        int diff = 0;
+        for (int j = 0; j < n; j++)
+            diff += state_of(xr[j], 1.0) != state_of(xf[j], 1.0);
+        CHECK_EQ_INT(diff, 0);
+        CHECK_REL(r1.objective, r2.objective, 1e-9);
+        CHECK(r1.kkt_max <= 1.0);
+    }
+    nnls_problem q = p;
+    q.w = NULL; /* other weights: the QR is not theirs */
+    CHECK_EQ_INT(nnls_resolve(ws1, &q, &op, NULL, xr, &r1), LUX_EINVAL);
+    CHECK_EQ_INT(nnls_resolve(ws1, &p, &op, NULL, xf, &r1), LUX_EINVAL); /* another x */
+    free(b), free(w), free(xr), free(xf);
+    sopf_free(&f);
+}
+
 /* Column norms from the factors (Gram of U) equal the formed columns' norms. */
 TEST(colnorms_from_factors)
 {
@@ -271,6 +317,7 @@ int main(void)
     RUN(factored_random_families);
     RUN(factored_clusters);
     RUN(free_set_bound);
+    RUN(resolve_after_retargeting);
     free(gblock);
     return TEST_DONE();
 }
