@@ -1057,7 +1057,8 @@ static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
         capped = active_set(ws, bnorm, afro, cap, &iter);
         fresh = !capped;
     }
-    ws->resumable = !capped; /* the polish clears it if it puts x back */
+    ws->resumable = 1; /* states match the QR at any stop; the polish clears it if it
+                          puts x back */
     if (!capped && nnls_polish_worthwhile(ws, bnorm, afro)) {
         capped = nnls_polish(ws, bnorm, afro, cap, &iter);
         fresh = !capped;
@@ -1090,7 +1091,6 @@ static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
         res->nupper = nup;
         res->free_capped = ws->free_capped;
     }
-    ws->resumable &= !capped;
     if (capped && kmax > 1)
         return LUX_ENOCONV;
     return LUX_OK;
