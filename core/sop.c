@@ -130,6 +130,28 @@ static void sb_light_t(const lux_venue *v, const double *r, double *g)
     }
 }
 
+/* col += U c_j, four basis columns per pass over col (the solver forms a column for
+ * every luminaire entering its free set). */
+static void sb_column(const lux_venue *v, uint32_t j, double *col)
+{
+    size_t m = sop_m(v);
+    uint32_t k = v->s_rank, p = 0;
+    const float *c = v->sb_C + (size_t)j * k;
+    for (; p + 4 <= k; p += 4) {
+        const float *u0 = v->sb_U + (size_t)p * m, *u1 = u0 + m, *u2 = u1 + m, *u3 = u2 + m;
+        double t0 = c[p], t1 = c[p + 1], t2 = c[p + 2], t3 = c[p + 3];
+        for (size_t i = 0; i < m; i++)
+            col[i] += (t0 * (double)u0[i] + t1 * (double)u1[i]) +
+                      (t2 * (double)u2[i] + t3 * (double)u3[i]);
+    }
+    for (; p < k; p++) {
+        const float *u = v->sb_U + (size_t)p * m;
+        double t = c[p];
+        for (size_t i = 0; i < m; i++)
+            col[i] += t * (double)u[i];
+    }
+}
+
 /* ---- the contract ---- */
 
 /* Rows [i0, i1) of the part of S times x into E (indexed from i0). */
@@ -206,16 +228,8 @@ void sop_column(const lux_venue *v, sop_part part, uint32_t j, double *col)
                 for (uint32_t p = v->sd_ptr[j]; p < v->sd_ptr[j + 1]; p++)
                     cc[v->sd_idx[p]] += t * (double)v->sd_val[p];
             }
-        if (part != SOP_DIRECT) {
-            uint32_t k = v->s_rank;
-            for (uint32_t p = 0; p < k; p++) {
-                double t = (double)v->sb_C[(size_t)j * k + p];
-                const float *u = v->sb_U + (size_t)p * m;
-                if (t != 0)
-                    for (size_t i = 0; i < m; i++)
-                        col[i] += t * (double)u[i];
-            }
-        }
+        if (part != SOP_DIRECT)
+            sb_column(v, j, col);
         return;
     }
     const float *S = part == SOP_DIRECT ? v->S_direct : v->S;
