@@ -213,6 +213,67 @@ TEST(factored_clusters)
     CHECK(lo < 1e6 && hi > 1e9); /* the family spans the range */
 }
 
+/* Rank-deficient S in factored form: luminaire 1 an exact copy of luminaire 0 (same direct
+ * part, same C column), luminaire 3 luminaire 2 with its bounce scaled by 1 + 1e-9. The
+ * answer is not unique, so only the objective (1e-9) and the KKT conditions on the
+ * expansion are compared, not which twin carries the light. */
+TEST(factored_duplicates)
+{
+    for (int t = 0; t < 4; t++) {
+        sopf f;
+        sopf_make(&f, 50, 3, 12, 3, 0.0, 300 + (uint64_t)t);
+        lux_venue *v = &f.lo;
+        uint32_t nz = 0, k = v->s_rank;
+        for (uint32_t j = 0; j < 12; j++) { /* direct parts: j and its twin alike */
+            v->sd_ptr[j] = nz;
+            uint32_t src = j == 1 ? 0 : (j == 3 ? 2 : j);
+            for (uint32_t i = 0; i < 50; i++)
+                if ((i * 7 + src * 13) % 5 == 0) {
+                    v->sd_idx[nz] = i;
+                    v->sd_val[nz++] = (float)(20.0 + (double)((i + 3 * src) % 11));
+                }
+        }
+        v->sd_ptr[12] = nz;
+        v->lum[1] = v->lum[0], v->lum[3] = v->lum[2];
+        for (uint32_t q = 0; q < k; q++) {
+            v->sb_C[1 * k + q] = v->sb_C[q];
+            v->sb_C[3 * k + q] = (float)((double)v->sb_C[2 * k + q] * (1.0 + 1e-9));
+        }
+        double x[12], b[150], w[150];
+        for (int j = 0; j < 12; j++)
+            x[j] = j % 2 ? 0.0 : 0.3 + 0.05 * j;
+        sop_light(v, SOP_ALL, x, b);
+        for (int i = 0; i < 150; i++)
+            b[i] *= t & 1 ? 1.0 + 0.2 * sopf_u01(&f.rng) : 1.0, w[i] = 1.0 + (i % 3);
+        int m = 150, n = 12;
+        double *A = calloc((size_t)m * (size_t)n, sizeof *A);
+        for (int j = 0; j < n; j++)
+            sop_column(v, SOP_ALL, (uint32_t)j, A + (size_t)j * (size_t)m);
+        double xo[12], xd[12], u[12];
+        for (int j = 0; j < n; j++)
+            u[j] = 0.8;
+        lux_arena a;
+        arena_init(&a, gblock, gblock_size, 0);
+        nnls_workspace *wso, *wsd;
+        CHECK_EQ_INT(nnls_workspace_init(&wso, &a, m, n), LUX_OK);
+        CHECK_EQ_INT(nnls_workspace_init(&wsd, &a, m, n), LUX_OK);
+        nnls_operator op;
+        sopn_operator(v, &op);
+        nnls_problem po = {m, n, NULL, m, b, t & 2 ? w : NULL, u, 0.0};
+        nnls_problem pd = {m, n, A, m, b, t & 2 ? w : NULL, u, 0.0};
+        nnls_result ro, rd;
+        CHECK_EQ_INT(nnls_solve_op(wso, &po, &op, NULL, xo, &ro), LUX_OK);
+        CHECK_EQ_INT(nnls_solve(wsd, &pd, NULL, xd, &rd), LUX_OK);
+        double bb = 0, fl = NNLS_KKT_TOL * DBL_EPSILON;
+        for (int i = 0; i < m; i++)
+            bb += (t & 2 ? w[i] * w[i] : 1.0) * b[i] * b[i];
+        CHECK_NEAR(ro.objective, rd.objective, 1e-9 * rd.objective + fl * fl * bb);
+        CHECK(kkt_ld(&pd, xo) <= 1.0);
+        free(A);
+        sopf_free(&f);
+    }
+}
+
 /* The free-set bound: a problem whose optimum has more free columns than kmax stops at
  * the bound, feasible, flagged, no worse than x = 0, and LUX_ENOCONV. */
 TEST(free_set_bound)
@@ -316,6 +377,7 @@ int main(void)
     RUN(colnorms_from_factors);
     RUN(factored_random_families);
     RUN(factored_clusters);
+    RUN(factored_duplicates);
     RUN(free_set_bound);
     RUN(resolve_after_retargeting);
     free(gblock);
