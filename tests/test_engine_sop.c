@@ -187,6 +187,57 @@ TEST(memory_of_the_issue_venue)
     CHECK(sz.total > in.memory_budget);
 }
 
+/* The free-set bound at the engine: the smallest budget a low-rank venue starts in gives
+ * nfree_max = ENGINE_FREE_MIN; a look whose optimum frees every luminaire then stops at
+ * the bound: LUX_ENOCONV (levels still filled), free_capped, levels within [0, 1], and
+ * the weighted residual below the dark look's. The dense engine frees all. */
+TEST(engine_at_the_free_set_bound)
+{
+    sopf f;
+    dyadic_venue(&f, 300, 60, 4, 51);
+    lux_engine e, de;
+    lux_diag d = {0};
+    engine_opts o = {0, 0, 0, -1, NULL, NULL};
+    lux_status st = LUX_EBUDGET;
+    for (o.budget = 64u << 10; st == LUX_EBUDGET && o.budget < (64u << 20); o.budget += 8u << 10)
+        st = engine_start_venue(&e, &f.lo, &o, &d);
+    CHECK_EQ_INT(st, LUX_OK);
+    CHECK_EQ_INT(e.need.nfree_max, ENGINE_FREE_MIN);
+    CHECK_EQ_INT(engine_start_venue(&de, &f.de, NULL, &d), LUX_OK);
+    for (int j = 0; j < 60; j++)
+        e.x0[j] = 0.3 + 0.01 * j;
+    double *look = calloc((size_t)e.m, sizeof *look);
+    engine_light(&e, e.x0, look);
+    lux_engine *es[2] = {&e, &de};
+    engine_result r[2];
+    for (int t = 0; t < 2; t++) {
+        for (uint32_t c = 0; c < 300; c++) { /* every cache painted with the look's light */
+            es[t]->targets.painted[c] = 1;
+            es[t]->targets.importance[c] = 1.0;
+            for (uint32_t ch = 0; ch < 3; ch++)
+                es[t]->targets.lux[ch * 300 + c] = look[ch * 300 + c];
+        }
+        es[t]->targets.npainted = 300;
+        st = engine_solve(es[t], 0.0, 0, 0, 0, &r[t]);
+        CHECK(engine_filled(st));
+    }
+    CHECK_EQ_INT(engine_solve(&e, 0.0, 0, 0, 0, &r[0]), LUX_ENOCONV);
+    CHECK_EQ_INT(r[0].nn.free_capped, 1);
+    CHECK(r[0].nn.nfree <= (int)ENGINE_FREE_MIN);
+    CHECK_EQ_INT(r[1].nn.nfree, 60);
+    double dark = 0;
+    for (int i = 0; i < e.m; i++)
+        dark += look[i] * look[i];
+    CHECK(r[0].q_exact.residual_weighted < sqrt(dark));
+    for (int j = 0; j < 60; j++)
+        CHECK(e.x[j] >= 0 && e.x[j] <= 1);
+    free(look);
+    engine_stop(&e);
+    engine_stop(&de);
+    free(f.lo.caches);
+    sopf_free(&f);
+}
+
 TEST(no_heap_after_start_up)
 {
 #ifdef NOALLOC_SKIP
@@ -221,6 +272,7 @@ int main(void)
 {
     RUN(engine_factored_equals_dense);
     RUN(memory_of_the_issue_venue);
+    RUN(engine_at_the_free_set_bound);
     RUN(no_heap_after_start_up);
     return TEST_DONE();
 }
