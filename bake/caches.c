@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <stdio.h>
 
 #include "../core/interp.h"
 #include "geom.h"
@@ -163,17 +164,44 @@ static void tri_point(const float *v0, const float *v1, const float *v2, double 
         out[k] = (float)(a * v0[k] + b * v1[k] + c * v2[k]);
 }
 
+/* Trace a ray: 1 when it hits, with the distance in *th, the side facing the ray (2 t or
+ * 2 t + 1, as tri_geom names them) in *hs and that side's unit normal in sn. */
+static int trace_side(const bake_mesh *m, const lux_rt *rt, const float org[3],
+                      const float dir[3], float *th, uint32_t *hs, double sn[3])
+{
+    uint32_t hit;
+    if (!rt_intersect(rt, org, dir, INFINITY, th, &hit))
+        return 0;
+    const float *w0, *w1, *w2;
+    double hn[3], ha;
+    tri_geom(m, hit, &w0, &w1, &w2, hn, &ha);
+    const int back = hn[0] * dir[0] + hn[1] * dir[1] + hn[2] * dir[2] > 0;
+    *hs = 2 * hit + (back ? 1u : 0u);
+    for (int k = 0; k < 3; k++)
+        sn[k] = back ? -hn[k] : hn[k];
+    return 1;
+}
+
 /* Which triangle sides can light reach? Seeds: sides with a luminaire point in front of
  * them and a clear line from one of a few probe points on them. Then a flood: probe rays
  * from every reached side mark the side they hit (the one facing the ray). Sides never
- * reached (outer faces of a closed room, the inside of a closed slab) get no caches. */
+ * reached (outer faces of a closed room, the inside of a closed slab) get no caches. A
+ * side is entered at one point (the probe point that saw a luminaire, the point a flood
+ * ray hit) and floods only from the points of it reachable from there without crossing
+ * geometry: a ray slipping through a slot onto the part of a face that sticks out of a
+ * closed box (office-renderpark's window sill) opens the outside of that part, not the
+ * inside of the box. */
 static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
                               double eps, double cover_h, bake_rng *rng, uint8_t *kept)
 {
     const uint32_t nside = 2 * m->ntris;
     uint32_t *queue = malloc((size_t)nside * sizeof *queue);
-    if (queue == NULL)
+    float *entry = malloc((size_t)nside * 3 * sizeof *entry);
+    if (queue == NULL || entry == NULL) {
+        free(queue);
+        free(entry);
         return LUX_ENOMEM;
+    }
     uint32_t qn = 0;
     const double sp2 = o->spacing * o->spacing;
     for (uint32_t s = 0; s < nside; s++) {
@@ -197,6 +225,8 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
                 if (dd > eps && !rt_occluded(rt, p, q))
                     lit = 1;
             }
+            if (lit)
+                memcpy(&entry[3 * (size_t)s], p, sizeof p);
         }
         if (lit) {
             kept[s] = 2; /* 2: a luminaire sees it; 1: reached by the flood */
@@ -223,23 +253,26 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
                 p[k] = (float)(p[k] + eps * n[k]);
             float th, nf[3] = {(float)n[0], (float)n[1], (float)n[2]};
             uint32_t hit;
+            if (rt_occluded(rt, &entry[3 * (size_t)s], p))
+                continue; /* not reachable from where light entered this side */
             /* a point right under something (a wall behind a painting) opens no side */
             if (rt_intersect(rt, p, nf, (float)cover_h, &th, &hit))
                 continue;
-            if (!rt_intersect(rt, p, dir, INFINITY, &th, &hit))
+            uint32_t hs;
+            double sn[3];
+            if (!trace_side(m, rt, p, dir, &th, &hs, sn))
                 continue;
-            const float *w0, *w1, *w2;
-            double hn[3], ha;
-            tri_geom(m, hit, &w0, &w1, &w2, hn, &ha);
-            double dn = hn[0] * dir[0] + hn[1] * dir[1] + hn[2] * dir[2];
-            uint32_t hs = 2 * hit + (dn > 0 ? 1u : 0u); /* the side facing the ray */
             if (!kept[hs]) {
                 kept[hs] = 1;
+                for (int k = 0; k < 3; k++) /* entered here, just off the side hit */
+                    entry[3 * (size_t)hs + (size_t)k] =
+                        (float)(p[k] + (double)dir[k] * th + eps * sn[k]);
                 queue[qn++] = hs;
             }
         }
     }
     free(queue);
+    free(entry);
     return LUX_OK;
 }
 
@@ -293,6 +326,35 @@ static int covered(const bake_mesh *m, const lux_rt *rt, const float p[3], const
     return 0;
 }
 
+/* Is candidate point p (normal n) in a pocket the flood never entered: of 8 fixed rays
+ * over its hemisphere, do more hit sides no light reaches (kept[] 0) than sides it does,
+ * at least 3 of them? The foot of a chair leg below the floor it stands in, the inside of
+ * a box a slot lets one ray into: a cache there is dark and would darken the lit part of
+ * its face around it. Rays that leave the model count for neither. */
+static int enclosed(const bake_mesh *m, const lux_rt *rt, const uint8_t *kept, const float p[3],
+                    const float n[3], double eps)
+{
+    double nd[3] = {n[0], n[1], n[2]}, tx[3], bx[3];
+    geom_basis(nd, tx, bx);
+    int open = 0, shut = 0;
+    for (int q = 0; q < 8; q++) {
+        float org[3], dir[3], th;
+        uint32_t hs;
+        double sn[3], u2 = q * 0.618034 + 0.3;
+        geom_cosine_dir(nd, tx, bx, (q + 0.5) / 8.0, u2 - floor(u2), dir);
+        for (int k = 0; k < 3; k++)
+            org[k] = (float)(p[k] + eps * n[k]);
+        if (!trace_side(m, rt, org, dir, &th, &hs, sn))
+            continue;
+        if (kept[hs])
+            open++;
+        else
+            shut++;
+    }
+    if (getenv("LUX_DBG_ENC") && fabs(p[2]-1.15) < 1e-3 && p[0] > 3.94 && p[1] > 2.0 && p[1] < 2.8) fprintf(stderr, "enc p %g %g %g n %g %g %g open %d shut %d\n", p[0],p[1],p[2],n[0],n[1],n[2],open,shut);
+    return shut >= 3 && shut > open;
+}
+
 /* 1 when some cache of surface surf's owner in h reaches point x (normal nx) with radius r. */
 static int reached(const bake_mesh *m, const cache_hash *h, const lux_cache *c, uint32_t surf,
                    const float x[3], const float nx[3], double r)
@@ -316,51 +378,67 @@ static int reached(const bake_mesh *m, const cache_hash *h, const lux_cache *c, 
     return 0;
 }
 
-/* Every kept side must be lit where it shows: at its centroid and near its three corners
- * some cache of its surface on that side must reach (the faces of a thin table leg, a
- * sliver longer than the spacing). A point no cache reaches, and that nothing covers, gets
- * a cache. Returns how many were added (c has room for 4 per side). */
-static uint32_t cover_sides(const bake_mesh *m, const lux_rt *rt, const double *cdf,
-                            lux_cache *c, uint32_t *n, cache_hash *h, double sp, double r,
-                            double eps)
+/* Every kept side must be lit where it shows: at the points of a lattice over it (its
+ * corners pulled a tenth towards the centroid, points at most half a radius apart along
+ * its longest edge) some cache of its surface on that side must reach (the faces of a thin
+ * table leg, a window sill 5 cm deep and 4.5 m long). A point no cache reaches, that
+ * nothing covers and no pocket encloses, gets a cache. Returns how many were added, at
+ * most cap - *n. */
+static uint32_t cover_sides(const bake_mesh *m, const lux_rt *rt, const uint8_t *kept,
+                            const double *cdf, lux_cache *c, uint32_t *n, uint32_t cap,
+                            cache_hash *h, double sp, double r, double eps)
 {
     uint32_t added = 0;
     const double cover_h = cover_height(sp);
     for (uint32_t side = 0; side < 2 * m->ntris; side++) {
         if (!(cdf[side] - (side ? cdf[side - 1] : 0) > 0))
             continue; /* not kept */
-        const float *v0, *v1, *v2;
-        double nn[3], ar;
-        tri_geom(m, side / 2, &v0, &v1, &v2, nn, &ar);
+        const float *v[3];
+        double nn[3], ar, longest = 0;
+        tri_geom(m, side / 2, &v[0], &v[1], &v[2], nn, &ar);
+        for (int e = 0; e < 3; e++) {
+            const float *a = v[e], *b = v[(e + 1) % 3];
+            double l2 = 0;
+            for (int k = 0; k < 3; k++)
+                l2 += ((double)a[k] - b[k]) * ((double)a[k] - b[k]);
+            longest = fmax(longest, sqrt(l2));
+        }
+        const int N = (int)fmin(64.0, fmax(1.0, ceil(longest / (0.5 * r))));
         const double sg = (side & 1) ? -1.0 : 1.0;
         const uint32_t surf = m->tri_surface[side / 2];
-        for (int q = 0; q < 4; q++) {
-            float x[3], nx[3];
-            for (int k = 0; k < 3; k++) {
-                double cen = (v0[k] + v1[k] + v2[k]) / 3.0;
-                double corner = q == 1 ? v0[k] : q == 2 ? v1[k] : v2[k];
-                x[k] = (float)(q == 0 ? cen : 0.8 * corner + 0.2 * cen);
-                nx[k] = (float)(sg * nn[k]);
+        for (int i = 0; i <= N; i++)
+            for (int j = 0; i + j <= N; j++) {
+                if (*n >= cap)
+                    return added;
+                float x[3], nx[3];
+                const double b0 = (double)i / N, b1 = (double)j / N, b2 = 1.0 - b0 - b1;
+                for (int k = 0; k < 3; k++) {
+                    double cen = (v[0][k] + v[1][k] + v[2][k]) / 3.0;
+                    double pt = b0 * v[0][k] + b1 * v[1][k] + b2 * v[2][k];
+                    x[k] = (float)(0.9 * pt + 0.1 * cen);
+                    nx[k] = (float)(sg * nn[k]);
+                }
+                int par;
+                if (reached(m, h, c, surf, x, nx, r) ||
+                    covered(m, rt, x, nx, eps, cover_h, &par) || enclosed(m, rt, kept, x, nx, eps))
+                    continue;
+                memset(&c[*n], 0, sizeof c[*n]);
+                memcpy(c[*n].p, x, sizeof x);
+                memcpy(c[*n].n, nx, sizeof nx);
+                c[*n].surface = surf;
+                cache_hash_insert(h, *n, x);
+                (*n)++;
+                added++;
             }
-            int par;
-            if (reached(m, h, c, surf, x, nx, r) || covered(m, rt, x, nx, eps, cover_h, &par))
-                continue;
-            memset(&c[*n], 0, sizeof c[*n]);
-            memcpy(c[*n].p, x, sizeof x);
-            memcpy(c[*n].n, nx, sizeof nx);
-            c[*n].surface = surf;
-            cache_hash_insert(h, *n, x);
-            (*n)++;
-            added++;
-        }
     }
     return added;
 }
 
-/* Keep the candidates of cs[0..*nc) that nothing covers (covered()), in order; count the
- * dropped ones and the triangles where a parallel layer covers them into out. */
-static lux_status drop_covered(const bake_mesh *m, const lux_rt *rt, cand *cs, uint32_t *nc,
-                               double eps, double h, cache_set *out)
+/* Keep the candidates of cs[0..*nc) that nothing covers (covered()) and that no pocket
+ * encloses (enclosed()), in order; count the dropped ones and the triangles where a
+ * parallel layer covers them into out. */
+static lux_status drop_covered(const bake_mesh *m, const lux_rt *rt, const uint8_t *kept,
+                               cand *cs, uint32_t *nc, double eps, double h, cache_set *out)
 {
     uint8_t *copl = calloc(m->ntris ? m->ntris : 1, 1);
     if (copl == NULL)
@@ -374,6 +452,10 @@ static lux_status drop_covered(const bake_mesh *m, const lux_rt *rt, cand *cs, u
                 copl[cs[i].tri / 2] = 1;
                 out->coplanar_tris++;
             }
+            continue;
+        }
+        if (enclosed(m, rt, kept, cs[i].p, cs[i].n, eps)) {
+            out->covered++;
             continue;
         }
         cs[nkeep++] = cs[i];
@@ -438,8 +520,8 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         }
         cdf[s] = total;
     }
-    free(kept);
     if (!(total > 0)) {
+        free(kept);
         free(cdf);
         return lux_diag_set(d, LUX_EINVAL, 0, NULL,
                             "no surface can receive light: no luminaire in front of any "
@@ -453,6 +535,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         nc = 64;
     cand *cs = malloc((size_t)nc * sizeof *cs);
     if (cs == NULL) {
+        free(kept);
         free(cdf);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for %u candidates", nc);
     }
@@ -486,7 +569,8 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     /* 2b. drop covered candidates (under a rug, behind a poster) */
     const uint32_t nc_all = nc; /* each candidate stands for total / nc_all of the area */
     t0 = wall_s();
-    if (drop_covered(m, rt, cs, &nc, eps, cover_height(sp), out) != LUX_OK) {
+    if (drop_covered(m, rt, kept, cs, &nc, eps, cover_height(sp), out) != LUX_OK) {
+        free(kept);
         free(cdf);
         free(cs);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
@@ -501,7 +585,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     cache_hash h;
     lux_status st = cache_hash_init(&h, (float)sp, cap);
     if (c == NULL || area == NULL || st != LUX_OK) {
-        free(cdf); free(cs); free(c); free(area); cache_hash_free(&h);
+        free(kept); free(cdf); free(cs); free(c); free(area); cache_hash_free(&h);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     }
     uint32_t n = 0;
@@ -565,8 +649,9 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         out->forced++;
     }
     t0 = wall_s();
-    out->forced += cover_sides(m, rt, cdf, c, &n, &h, sp, rf * sp, eps);
+    out->forced += cover_sides(m, rt, kept, cdf, c, &n, cap, &h, sp, rf * sp, eps);
     out->decide_s += wall_s() - t0;
+    free(kept);
     free(cdf);
     free(has);
     for (uint32_t i = 0; i < n; i++) {

@@ -259,6 +259,24 @@ double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
     return w > 0.0 ? w : at(g, UINT32_MAX, x, nx, values, stride, nvals, out);
 }
 
+double interp_at_seen(const interp_grid *g, uint32_t surface, const float x[3],
+                      const float nx[3], const float eye[3], const float *values, int stride,
+                      int nvals, double *out)
+{
+    double w = interp_at_on(g, surface, x, nx, values, stride, nvals, out);
+    if (w > 0.0)
+        return w;
+    float ve[3];
+    double l = sqrt(dist2(eye, x));
+    if (!(l > 0.0))
+        return 0.0;
+    for (int k = 0; k < 3; k++)
+        ve[k] = (float)(((double)eye[k] - (double)x[k]) / l);
+    /* interp_weight with ve for the normal: K(t) (n_c . ve)^2 over the caches facing the
+       eye; those facing nx were all out of reach, so this counts only the others */
+    return at(g, UINT32_MAX, x, ve, values, stride, nvals, out);
+}
+
 /* Squared distance from p to triangle a, b, c (Ericson, Real-Time Collision Detection
  * 5.1.5, by Voronoi regions); the triangle's unit normal into n (0 when degenerate). */
 static double tri_dist2(const float p[3], const float *a, const float *b, const float *c,

@@ -82,6 +82,16 @@ double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
                     const float nx[3], const float *values, int stride, int nvals,
                     double *out);
 
+/* interp_at_on for a point seen from eye (the renderer's rule, its GLSL mirrors it):
+ * where no cache on nx's side reaches x (a pixel seeing into a closed pocket through a
+ * crack between two faces: a window sill's inside past its front face's edge), the caches
+ * in reach whose normal faces the eye, weighted K(t) (n_c . v)^2 with v the unit vector
+ * from x to eye. A surface seen from outside a closed room stays dark: the caches there
+ * face into the room. Returns the weight sum used (0: none). */
+double interp_at_seen(const interp_grid *g, uint32_t surface, const float x[3],
+                      const float nx[3], const float eye[3], const float *values, int stride,
+                      int nvals, double *out);
+
 /* The surface of the triangle of v nearest to x (point-triangle distance; of those within
  * a micrometre of the nearest, the one whose plane best faces nx either way), its distance
  * in *dist; UINT32_MAX when v has no triangles. Brute force over v's triangles: for single

@@ -18,8 +18,9 @@
 
 #define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
 #define RND_TRI_FLOATS 30u   /* 3 vertices x (position, normal, reflectance, surface) */
-#define RND_STRANGER 1e-12   /* splatting: weight factor of another owner's cache (the
-                                tiled path sums those apart: interp_at_on's fallback; the
+#define RND_STRANGER 1e-12   /* splatting: weight factor of another owner's cache, its
+                                square that of a cache facing the eye only (the
+                                tiled path sums those apart: interp_at_seen's steps; the
                                 factor makes splatting agree with it to ~1e-6) */
 #define RND_PI 3.14159265358979323846
 
@@ -66,7 +67,7 @@ static const char *vs_splat =
 static const char *fs_splat =
     "#version 330 core\n"
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform float u_sigma;\n"
-    "uniform float u_stranger;\n"
+    "uniform float u_stranger; uniform vec3 u_eye;\n"
     "flat in vec4 v_pr; flat in vec4 v_n; flat in vec3 v_val;\n"
     "out vec4 o;\n"
     "void main() {\n"
@@ -78,9 +79,10 @@ static const char *fs_splat =
     "  float t = length(q) / v_pr.w;\n"
     "  if (t >= 1.0) discard;\n"
     "  vec4 nx = texelFetch(u_nrm, ij, 0);\n"
-    "  float c = max(0.0, dot(v_n.xyz, nx.xyz));\n"
-    "  float w = (2.0 * t * t * t - 3.0 * t * t + 1.0) * c * c;\n"
-    "  if (v_n.w != nx.w) w *= u_stranger;\n"
+    "  float c = dot(v_n.xyz, nx.xyz), kk = 2.0 * t * t * t - 3.0 * t * t + 1.0;\n"
+    "  float ce = max(0.0, dot(v_n.xyz, normalize(u_eye - x.xyz)));\n"
+    "  float w = c > 0.0 ? kk * c * c : kk * ce * ce * u_stranger * u_stranger;\n"
+    "  if (c > 0.0 && v_n.w != nx.w) w *= u_stranger;\n"
     "  if (w <= 0.0) discard;\n"
     "  o = vec4(w * v_val, w);\n"
     "}\n";
@@ -88,14 +90,16 @@ static const char *fs_splat =
  * the resolve of fs_resolve. Each list entry is 3 texels: centre and radius; normal and
  * value 0; values 1 and 2 (u_stride 3), (u_err) the cache's miss, interpolated with the
  * same weights into the second output, so error mode shades once, and the cache's
- * surface's owner. interp_at_on's rule: the caches of the pixel's owner (G-buffer normal
- * w) and side (the normal faces the eye); else those of any surface on that side. */
+ * surface's owner. interp_at_seen's rule: the caches of the pixel's owner (G-buffer normal
+ * w) and side (the normal faces the eye); else those of any surface on that side; else
+ * (a pixel seeing into a closed pocket through a crack between faces) those in reach that
+ * face the eye, weighted by their cosine to it. */
 static const char *fs_tiled =
     "#version 330 core\n"
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
     "uniform usamplerBuffer u_tiles; uniform samplerBuffer u_list;\n"
     "uniform int u_tiles_x; uniform int u_tile; uniform int u_kind; uniform int u_stride;\n"
-    "uniform int u_err; uniform float u_sigma;\n"
+    "uniform int u_err; uniform float u_sigma; uniform vec3 u_eye;\n"
     "layout(location=0) out vec4 o; layout(location=1) out vec4 o_err;\n"
     "void main() {\n"
     "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
@@ -103,24 +107,27 @@ static const char *fs_tiled =
     "  if (x.w == 0.0) { o = vec4(0.0); o_err = vec4(0.0); return; }\n"
     "  vec4 nw = texelFetch(u_nrm, ij, 0); vec3 nx = nw.xyz;\n"
     "  uvec2 oc = texelFetch(u_tiles, (ij.y / u_tile) * u_tiles_x + ij.x / u_tile).xy;\n"
-    "  vec4 acc = vec4(0.0), acc2 = vec4(0.0); float eacc = 0.0, eacc2 = 0.0;\n"
+    "  vec4 acc = vec4(0.0), acc2 = vec4(0.0), acc3 = vec4(0.0);\n"
+    "  float eacc = 0.0, eacc2 = 0.0, eacc3 = 0.0; vec3 ve = normalize(u_eye - x.xyz);\n"
     "  int base = 3 * int(oc.x), end = base + 3 * int(oc.y);\n"
     "  for (; base < end; base += 3) {\n"
     "    vec4 b = texelFetch(u_list, base + 1);\n"
-    "    float cs = dot(b.xyz, nx);\n"
-    "    if (cs <= 0.0) continue;\n"
+    "    float cs = dot(b.xyz, nx), ce = dot(b.xyz, ve);\n"
+    "    if (cs <= 0.0 && ce <= 0.0) continue;\n"
     "    vec4 a = texelFetch(u_list, base);\n"
     "    vec3 dd = x.xyz - a.xyz;\n"
     "    vec3 q = dd + u_sigma * dot(dd, b.xyz) * b.xyz;\n"
     "    float tt = length(q) / a.w;\n"
     "    if (tt >= 1.0) continue;\n"
-    "    float w = (2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0) * cs * cs;\n"
+    "    float kk = 2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0, w = kk * cs * cs;\n"
     "    vec4 c = texelFetch(u_list, base + 2);\n"
     "    vec3 v = u_stride == 3 ? vec3(b.w, c.xy) : vec3(b.w);\n"
-    "    if (c.w == nw.w) { acc += vec4(w * v, w); eacc += w * c.z; }\n"
+    "    if (cs <= 0.0) { w = kk * ce * ce; acc3 += vec4(w * v, w); eacc3 += w * c.z; }\n"
+    "    else if (c.w == nw.w) { acc += vec4(w * v, w); eacc += w * c.z; }\n"
     "    else { acc2 += vec4(w * v, w); eacc2 += w * c.z; }\n"
     "  }\n"
     "  if (acc.w <= 0.0) { acc = acc2; eacc = eacc2; }\n"
+    "  if (acc.w <= 0.0) { acc = acc3; eacc = eacc3; }\n"
     "  vec3 e = acc.w > 0.0 ? acc.rgb / acc.w : vec3(0.0);\n"
     "  float ee = u_err == 1 && acc.w > 0.0 ? eacc / acc.w : 0.0;\n"
     "  o_err = vec4(vec3(ee), 1.0);\n"
@@ -774,6 +781,13 @@ static void pass_gbuffer(rnd_ctx *r, const view_cam *cam, const float vp[16])
     glUniformMatrix4fv(glGetUniformLocation(r->prog_g, "u_vp"), 1, GL_FALSE, vp);
     glUniform3f(glGetUniformLocation(r->prog_g, "u_eye"), (float)cam->eye[0],
                 (float)cam->eye[1], (float)cam->eye[2]);
+    const GLuint third[2] = {r->prog_tiled, r->prog_splat}; /* step 3: caches facing the eye */
+    for (int i = 0; i < 2; i++) {
+        glUseProgram(third[i]);
+        glUniform3f(glGetUniformLocation(third[i], "u_eye"), (float)cam->eye[0],
+                    (float)cam->eye[1], (float)cam->eye[2]);
+    }
+    glUseProgram(r->prog_g);
     glBindVertexArray(r->vao_tri);
     if (r->ntri_verts > 0)
         glDrawArrays(GL_TRIANGLES, 0, (GLsizei)r->ntri_verts);

@@ -180,14 +180,15 @@ static int on_plane(const view_cam *cam, uint32_t x, uint32_t y, int axis, doubl
     return 1;
 }
 
-/* Render view of dir/lpv with the look to PFM into L (w x h). */
-static int render_pfm(const char *lpv, const char *view, const char *tag, float *L, uint32_t w,
-                      uint32_t h)
+/* Render view of dir/lpv with the look to PFM into L (w x h), the direct light per pixel
+ * or from the caches (direct = "pixel" | "cache"). */
+static int render_pfm(const char *lpv, const char *view, const char *direct, float *L,
+                      uint32_t w, uint32_t h)
 {
     char out[8192], pfm[700];
-    snprintf(pfm, sizeof pfm, "%s/%s-%s.pfm", dir, tag, view);
-    int rc = run(out, sizeof out, "render %s/%s --look %s/all.ini --view %s -o %s", dir, lpv,
-                 dir, view, pfm);
+    snprintf(pfm, sizeof pfm, "%s/%s-%s-%s.pfm", dir, lpv, view, direct);
+    int rc = run(out, sizeof out, "render %s/%s --look %s/all.ini --view %s --direct %s -o %s",
+                 dir, lpv, dir, view, direct, pfm);
     if (rc != 0)
         fprintf(stderr, "render %s: %s", view, out);
     return rc == 0 && pfm_load(pfm, w, h, L);
@@ -251,8 +252,8 @@ static int check_layer(const view_cam *cam, const float *L, int axis, double c, 
             rough += L[(size_t)y * w + x] < 0.5f * nb[k / 2];
             checked++;
         }
-    fprintf(stderr, "%s: %d pixels, worst relative error against the closed form %.4f "
-                    "(%d pixels %.2f m inside: %.4f), %d below half their neighbourhood's "
+    fprintf(stderr, "%s: %d pixels, worst relative error against the closed form %.2e "
+                    "(%d pixels %.2f m inside: %.2e), %d below half their neighbourhood's "
                     "median\n", what, checked, worst, inner, INNER, worst_in, rough);
     CHECK(worst <= tol_edge);
     CHECK(worst_in <= tol_in);
@@ -279,6 +280,22 @@ TEST(rug_and_poster_show_no_blotch_and_leave_the_floor_alone)
     st = bake("norug.ini", "norug.lpv", SPACING, 16, &r, NULL);
     CHECK_EQ_INT(st, LUX_OK);
     bake_result_free(&r);
+    /* The tolerance the bake states for this case: with 0 bounces every figure is direct
+     * light; per pixel (render's default) it is evaluated from the luminaire's photometry
+     * at each pixel, and the bounced part added from the caches (S - S_direct, 0 here but
+     * for its quantisation) carries at most the compression error the .lpv records
+     * (s_error, `luxpaint info`), plus single-precision shading (1e-4). The cache path
+     * interpolates between caches and holds to the bare floor's own accuracy at this
+     * spacing (5 %, 5.3 % worst near borders when written): 6 % inside, 12 % at rims. */
+    char info[8192];
+    double s_err = NAN;
+    CHECK_EQ_INT(run(info, sizeof info, "info %s/rug.lpv", dir), 0);
+    const char *se = strstr(info, "\ns_error ");
+    if (se != NULL)
+        s_err = strtod(se + 9, NULL);
+    CHECK(s_err >= 0 && s_err < 0.01);
+    const double tol = s_err + 1e-4;
+    fprintf(stderr, "bake's stated error s_error %.3g: per-pixel tolerance %.3g\n", s_err, tol);
     const uint32_t w = 160, h = 120;
     float *A = malloc((size_t)w * h * sizeof *A), *B = malloc((size_t)w * h * sizeof *B);
     lux_view top = {.name = "top", .eye = {3, 2.6f, 2.25f}, .target = {3, 0, 2.25f},
@@ -292,35 +309,41 @@ TEST(rug_and_poster_show_no_blotch_and_leave_the_floor_alone)
     CHECK_EQ_INT(view_of(&ct, &vv, &top, 0, 0, NULL), LUX_OK);
     CHECK_EQ_INT(view_of(&cw, &vv, &wall, 0, 0, NULL), LUX_OK);
     static const double up[3] = {0, 1, 0}, east[3] = {1, 0, 0};
-    if (render_pfm("rug.lpv", "top", "rug", A, w, h) && render_pfm("norug.lpv", "top", "norug", B, w, h)) {
-        CHECK(check_layer(&ct, A, 1, 0.001, RUG, up, 1, 0.06, 0.12, "rug, from above") > 1000);
-        CHECK(check_layer(&ct, A, 1, 0.0, RUG, up, 0, 0.06, 0.12, "floor around the rug") > 1000);
-        CHECK(check_layer(&ct, B, 1, 0.0, RUG, up, 0, 0.06, 0.12, "the same floor, no rug") > 1000);
-        /* the floor around the rug is unchanged by the rug */
-        double worst = 0, sum = 0;
-        int cnt = 0;
-        for (uint32_t y = 0; y < h; y++)
-            for (uint32_t x = 0; x < w; x++) {
-                plane_px q;
-                if (on_plane(&ct, x, y, 1, 0.0, RUG, &q) && q.inside == 0 && B[y * w + x] > 0) {
-                    double rel = fabs(A[y * w + x] - B[y * w + x]) / B[y * w + x];
-                    worst = fmax(worst, rel);
-                    sum += rel;
-                    cnt++;
+    static const char *direct[2] = {"pixel", "cache"};
+    for (int md = 0; md < 2; md++) {
+        const double t_in = md == 0 ? tol : 0.06, t_edge = md == 0 ? tol : 0.12;
+        fprintf(stderr, "-- direct light %s\n", md == 0 ? "per pixel" : "from the caches");
+        if (render_pfm("rug.lpv", "top", direct[md], A, w, h) &&
+            render_pfm("norug.lpv", "top", direct[md], B, w, h)) {
+            CHECK(check_layer(&ct, A, 1, 0.001, RUG, up, 1, t_in, t_edge, "rug, from above") > 1000);
+            CHECK(check_layer(&ct, A, 1, 0.0, RUG, up, 0, t_in, t_edge, "floor around the rug") > 1000);
+            CHECK(check_layer(&ct, B, 1, 0.0, RUG, up, 0, t_in, t_edge, "the same floor, no rug") > 1000);
+            /* the floor around the rug is unchanged by the rug */
+            double worst = 0, sum = 0;
+            int cnt = 0;
+            for (uint32_t y = 0; y < h; y++)
+                for (uint32_t x = 0; x < w; x++) {
+                    plane_px q;
+                    if (on_plane(&ct, x, y, 1, 0.0, RUG, &q) && q.inside == 0 && B[y * w + x] > 0) {
+                        double rel = fabs(A[y * w + x] - B[y * w + x]) / B[y * w + x];
+                        worst = fmax(worst, rel);
+                        sum += rel;
+                        cnt++;
+                    }
                 }
-            }
-        fprintf(stderr, "floor around the rug against the floor without it: %d pixels, mean "
-                        "%.4f, worst %.4f\n", cnt, sum / (cnt ? cnt : 1), worst);
-        CHECK(cnt > 1000);
-        CHECK(worst <= 0.12);
-        CHECK(sum / (cnt ? cnt : 1) <= 0.02);
-    } else {
-        CHECK(0);
+            fprintf(stderr, "floor around the rug against the floor without it: %d pixels, mean "
+                            "%.2e, worst %.2e\n", cnt, sum / (cnt ? cnt : 1), worst);
+            CHECK(cnt > 1000);
+            CHECK(worst <= (md == 0 ? 2 * tol : 0.12));
+            CHECK(sum / (cnt ? cnt : 1) <= (md == 0 ? 2 * tol : 0.02));
+        } else {
+            CHECK(0);
+        }
+        if (render_pfm("rug.lpv", "wall", direct[md], A, w, h))
+            CHECK(check_layer(&cw, A, 0, 0.001, POSTER, east, 1, t_in, t_edge, "poster") > 1000);
+        else
+            CHECK(0);
     }
-    if (render_pfm("rug.lpv", "wall", "rug", A, w, h))
-        CHECK(check_layer(&cw, A, 0, 0.001, POSTER, east, 1, 0.06, 0.12, "poster") > 1000);
-    else
-        CHECK(0);
     free(A);
     free(B);
 }
@@ -453,13 +476,16 @@ static void office_ini(const char *name, const char *model)
     put(name, ini);
 }
 
-/* Render view of lpv in mode into L; 1 on success. */
-static int render_mode(const char *lpv, const char *view, const char *mode, float *L)
+/* Render view of lpv in mode, direct light per pixel or from the caches, into L; 1 on
+ * success. */
+static int render_mode(const char *lpv, const char *view, const char *mode, const char *direct,
+                       float *L)
 {
     char out[8192], pfm[700];
-    snprintf(pfm, sizeof pfm, "%s/%s-%s-%s.pfm", dir, lpv, view, mode);
-    int rc = run(out, sizeof out, "render %s/%s --look %s/office-all.ini --view %s --mode %s -o %s",
-                 dir, lpv, dir, view, mode, pfm);
+    snprintf(pfm, sizeof pfm, "%s/%s-%s-%s-%s.pfm", dir, lpv, view, mode, direct);
+    int rc = run(out, sizeof out,
+                 "render %s/%s --look %s/office-all.ini --view %s --mode %s --direct %s -o %s",
+                 dir, lpv, dir, view, mode, direct, pfm);
     if (rc != 0)
         fprintf(stderr, "render %s %s: %s", lpv, view, out);
     return rc == 0 && pfm_load(pfm, 160, 90, L);
@@ -502,45 +528,44 @@ TEST(flipped_shared_interior_renders_lit_and_measures_the_same)
     fprintf(stderr, "office: faces lit against their winding %u clean, %u flipped (of %u)\n",
             clean.cs.faces_flipped, flip.cs.faces_flipped, flip.v.ntris);
     CHECK(flip.cs.faces_flipped > flip.v.ntris / 2);
-    /* no black surfaces: every surface pixel that reflects above 1 % of the view's median.
-     * A few crevice pixels (a radiator top under its sill, a chair leg under its seat: no
-     * light reaches their caches) are that dark in the clean model too; orientation must
-     * add none: every dark pixel of the flipped model is dark in the clean one, and they
-     * are under 0.1 % of the surface. */
+    /* no black surfaces: every surface pixel (one that reflects: not a black window, not
+     * sky) above 1 % of the view's median luminance with all luminaires on, in every view,
+     * with the direct light per pixel (render's default) and from the caches alone, in
+     * the flipped model and the clean one. */
     float *L = malloc(160 * 90 * sizeof *L), *R = malloc(160 * 90 * sizeof *R);
-    float *C = malloc(160 * 90 * sizeof *C), *srt = malloc(160 * 90 * sizeof *srt);
-    static const char *views[2] = {"desk", "back"};
-    for (int v = 0; v < 2; v++) {
-        if (!render_mode("flipped.lpv", views[v], "lit", L) ||
-            !render_mode("flipped.lpv", views[v], "albedo", R) ||
-            !render_mode("office.lpv", views[v], "lit", C)) {
-            CHECK(0);
-            continue;
-        }
-        size_t n = 0;
-        for (size_t i = 0; i < 160 * 90; i++)
-            if (R[i] > 0.005f) /* a surface that reflects (not a black window, not sky) */
-                srt[n++] = L[i];
-        qsort(srt, n, sizeof *srt, cmp_f);
-        double med = n ? srt[n / 2] : 0, medc = med;
-        size_t dark = 0, new_dark = 0;
-        for (size_t i = 0; i < 160 * 90; i++) {
-            if (!(R[i] > 0.005f) || !(L[i] <= 0.01 * med))
-                continue;
-            dark++;
-            new_dark += !(C[i] <= 0.01 * medc);
-        }
-        fprintf(stderr, "flipped office, view %s: %zu surface pixels, median %.1f cd/m2, "
-                        "%zu at or below 1 %% of it, %zu of them not dark in the clean "
-                        "model\n", views[v], n, med, dark, new_dark);
-        CHECK(n > 160 * 90 / 2);
-        CHECK(med > 0);
-        CHECK_EQ_INT(new_dark, 0);
-        CHECK(dark * 1000 <= n);
-    }
+    float *srt = malloc(160 * 90 * sizeof *srt);
+    static const char *views[2] = {"desk", "back"}, *lpvs[2] = {"flipped.lpv", "office.lpv"};
+    static const char *modes[2] = {"pixel", "cache"};
+    for (int v = 0; v < 2; v++)
+        for (int f = 0; f < 2; f++)
+            for (int md = 0; md < 2; md++) {
+                if (!render_mode(lpvs[f], views[v], "albedo", modes[md], R) ||
+                    !render_mode(lpvs[f], views[v], "lit", modes[md], L)) {
+                    CHECK(0);
+                    continue;
+                }
+                size_t n = 0;
+                for (size_t i = 0; i < 160 * 90; i++)
+                    if (R[i] > 0.005f)
+                        srt[n++] = L[i];
+                qsort(srt, n, sizeof *srt, cmp_f);
+                double med = n ? srt[n / 2] : 0, least = n ? srt[0] : 0;
+                size_t dark = 0;
+                for (size_t i = 0; i < 160 * 90; i++)
+                    if (R[i] > 0.005f && !(L[i] > 0.01 * med)) {
+                        dark++;
+                        fprintf(stderr, "  dark pixel %zu,%zu: %.3g cd/m2\n", i % 160, i / 160,
+                                (double)L[i]);
+                    }
+                fprintf(stderr, "%s, view %s, direct %s: %zu surface pixels, median %.1f "
+                                "cd/m2, darkest %.2f (%.2f %% of it), %zu at or below 1 %%\n",
+                        lpvs[f], views[v], modes[md], n, med, least, 100 * least / med, dark);
+                CHECK(n > 160 * 90 / 2);
+                CHECK(med > 0);
+                CHECK_EQ_INT(dark, 0);
+            }
     free(L);
     free(R);
-    free(C);
     free(srt);
     /* measure agrees with the unflipped bake at 20 points spread over the caches */
     int compared = 0;

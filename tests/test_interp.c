@@ -282,6 +282,54 @@ TEST(partition_of_unity_and_reach)
     free(ones);
 }
 
+/* interp_at_seen: a pixel seeing a closed box's inside through the crack at its front
+ * face's bottom edge (front face x = 0 facing -x, its caches lit; the bottom z = 0 seen
+ * from above, no cache on that side) takes the front face's caches, weighted by hand as
+ * K(t) (n_c . v)^2; from outside a closed room (caches facing in, away from the eye) it
+ * stays dark; where a cache of the point's side reaches, the third step plays no part. */
+TEST(seen_through_a_crack)
+{
+    lux_cache c[4] = {mk(0, 0.1f, 0.05f, -1, 0, 0, 0.375f), mk(0, -0.2f, 0.1f, -1, 0, 0, 0.375f),
+                      mk(0, 0.3f, 0.12f, -1, 0, 0, 0.375f), mk(0.5f, 2, 0.15f, 0, 0, -1, 0.375f)};
+    const float vals[4] = {700, 600, 800, 5};
+    for (uint32_t i = 0; i < 4; i++)
+        c[i].surface = i == 3 ? 1u : 0u;
+    interp_grid g;
+    void *mem = grid_for(&g, c, 4);
+    CHECK(mem != NULL);
+    if (mem == NULL)
+        return;
+    const float x[3] = {0.0005f, 0.05f, 0}, up[3] = {0, 0, 1}, eye[3] = {-3, -0.6f, 0.6f};
+    double out = -1, want = 0, ws = 0;
+    CHECK(interp_at_on(&g, 1, x, up, vals, 1, 1, &out) == 0.0);
+    double l = sqrt((double)(eye[0] - x[0]) * (eye[0] - x[0]) + (double)(eye[1] - x[1]) * (eye[1] - x[1]) +
+                    (double)(eye[2] - x[2]) * (eye[2] - x[2]));
+    for (int i = 0; i < 3; i++) {
+        double ce = -(eye[0] - x[0]) / l; /* n_c = -x */
+        double d[3] = {x[0] - c[i].p[0], x[1] - c[i].p[1], x[2] - c[i].p[2]};
+        double dn = -d[0], q0 = d[0] + 2 * dn * -1.0;
+        double t = sqrt(q0 * q0 + d[1] * d[1] + d[2] * d[2]) / 0.375;
+        if (t >= 1)
+            continue;
+        double w = (2 * t * t * t - 3 * t * t + 1) * ce * ce;
+        want += w * vals[i];
+        ws += w;
+    }
+    CHECK(ws > 0);
+    double w = interp_at_seen(&g, 1, x, up, eye, vals, 1, 1, &out);
+    CHECK_NEAR(w, ws, 1e-6 * ws); /* v is a float unit vector */
+    CHECK_NEAR(out, want / ws, 1e-6 * want / ws);
+    /* from behind the face (the eye at +x, outside): nothing faces the eye, dark */
+    const float behind[3] = {3, 0, 0.5f};
+    CHECK(interp_at_seen(&g, 1, x, up, behind, vals, 1, 1, &out) == 0.0);
+    CHECK(out == 0.0);
+    /* a point the bottom's own side reaches: its own cache, the front face's play no part */
+    const float y[3] = {0.45f, 2, 0.1f}, down[3] = {0, 0, -1};
+    CHECK(interp_at_seen(&g, 1, y, down, eye, vals, 1, 1, &out) > 0);
+    CHECK_NEAR(out, 5.0, 1e-12);
+    free(mem);
+}
+
 TEST(grid_size_is_capped_and_errors)
 {
     /* Two tiny caches a kilometre apart would want 1e15 cells at cell = r. */
@@ -320,6 +368,7 @@ int main(void)
     RUN(grid_matches_brute_force);
     RUN(linear_field_on_plane);
     RUN(partition_of_unity_and_reach);
+    RUN(seen_through_a_crack);
     RUN(grid_size_is_capped_and_errors);
     return TEST_DONE();
 }
