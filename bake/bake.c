@@ -178,6 +178,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
             if (strcmp(r->mesh.surfaces[k].material, su->material) == 0)
                 su->owner = k;
     }
+    if ((s = caches_mesh_parts(&r->mesh)) != LUX_OK) { /* parts need the owners */
+        lux_diag_set(d, s, 0, NULL, "out of memory for the model's parts");
+        goto out;
+    }
 
     /* the scene (emitters and emissive candidates pick their open side with it) */
     s = rt_embree_create(r->mesh.verts, r->mesh.nverts, r->mesh.tris, r->mesh.ntris, &rt, d);
@@ -349,6 +353,8 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     v->ntris = r->mesh.ntris;
     v->tris = r->mesh.tris;
     v->tri_surface = r->mesh.tri_surface;
+    v->tri_part = r->mesh.tri_part; /* owned by mesh and cs, as the arrays above */
+    v->cache_part = r->cs.part;
     v->ngrids = r->gp.ngrids;
     v->grids = r->gp.grids;
     v->ngpoints = r->gp.n;

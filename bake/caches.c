@@ -12,6 +12,7 @@
 #include <stdio.h>
 
 #include "../core/interp.h"
+#include "../core/parts.h"
 #include "geom.h"
 #include "rng.h"
 
@@ -355,9 +356,10 @@ static int enclosed(const bake_mesh *m, const lux_rt *rt, const uint8_t *kept, c
     return shut >= 3 && shut > open;
 }
 
-/* 1 when some cache of surface surf's owner in h reaches point x (normal nx) with radius r. */
-static int reached(const bake_mesh *m, const cache_hash *h, const lux_cache *c, uint32_t surf,
-                   const float x[3], const float nx[3], double r)
+/* 1 when some cache of part `part` in h (cpart: the caches' parts) reaches point x (normal
+ * nx) with radius r. */
+static int reached(const cache_hash *h, const lux_cache *c, const uint32_t *cpart,
+                   uint32_t part, const float x[3], const float nx[3], double r)
 {
     int32_t cc[3];
     cache_hash_cell(h, x, cc);
@@ -367,11 +369,11 @@ static int reached(const bake_mesh *m, const cache_hash *h, const lux_cache *c, 
             for (int dx = -reach; dx <= reach; dx++) {
                 int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
                 for (int32_t j = cache_hash_first(h, q); j >= 0; j = h->next[j]) {
-                    if (m->surfaces[c[j].surface].owner != m->surfaces[surf].owner)
+                    if (cpart[j] != part)
                         continue;
                     lux_cache t = c[j];
                     t.r = (float)r;
-                    if (interp_weight_on(&t, m->surfaces, surf, x, nx) > 0)
+                    if (interp_weight_on(&t, cpart[j], part, x, nx) > 0)
                         return 1;
                 }
             }
@@ -385,8 +387,8 @@ static int reached(const bake_mesh *m, const cache_hash *h, const lux_cache *c, 
  * nothing covers and no pocket encloses, gets a cache. Returns how many were added, at
  * most cap - *n. */
 static uint32_t cover_sides(const bake_mesh *m, const lux_rt *rt, const uint8_t *kept,
-                            const double *cdf, lux_cache *c, uint32_t *n, uint32_t cap,
-                            cache_hash *h, double sp, double r, double eps)
+                            const double *cdf, lux_cache *c, uint32_t *cpart, uint32_t *n,
+                            uint32_t cap, cache_hash *h, double sp, double r, double eps)
 {
     uint32_t added = 0;
     const double cover_h = cover_height(sp);
@@ -419,13 +421,14 @@ static uint32_t cover_sides(const bake_mesh *m, const lux_rt *rt, const uint8_t 
                     nx[k] = (float)(sg * nn[k]);
                 }
                 int par;
-                if (reached(m, h, c, surf, x, nx, r) ||
+                if (reached(h, c, cpart, m->tri_part[side / 2], x, nx, r) ||
                     covered(m, rt, x, nx, eps, cover_h, &par) || enclosed(m, rt, kept, x, nx, eps))
                     continue;
                 memset(&c[*n], 0, sizeof c[*n]);
                 memcpy(c[*n].p, x, sizeof x);
                 memcpy(c[*n].n, nx, sizeof nx);
                 c[*n].surface = surf;
+                cpart[*n] = m->tri_part[side / 2];
                 cache_hash_insert(h, *n, x);
                 (*n)++;
                 added++;
@@ -465,10 +468,35 @@ static lux_status drop_covered(const bake_mesh *m, const lux_rt *rt, const uint8
     return LUX_OK;
 }
 
+/* The parts of m's triangles, and with caches c (n of them) theirs, through parts_build
+ * on a venue view of the mesh: the loader's computation, so bake and runtime agree. */
+static lux_status mesh_parts(const bake_mesh *m, const lux_cache *c, uint32_t n,
+                             uint32_t *tri_part, uint32_t *cache_part)
+{
+    lux_venue v;
+    memset(&v, 0, sizeof v);
+    v.nverts = m->nverts, v.verts = m->verts, v.ntris = m->ntris, v.tris = m->tris;
+    v.tri_surface = m->tri_surface, v.nsurfaces = m->nsurfaces, v.surfaces = m->surfaces;
+    v.ncaches = n, v.caches = (lux_cache *)(uintptr_t)c;
+    size_t b = parts_scratch_bytes(m->nverts, m->ntris, n);
+    void *mem = b ? malloc(b) : NULL;
+    lux_status s = mem ? parts_build(&v, tri_part, cache_part, mem, b) : LUX_ENOMEM;
+    free(mem);
+    return s;
+}
+
+lux_status caches_mesh_parts(bake_mesh *m)
+{
+    free(m->tri_part);
+    m->tri_part = malloc((m->ntris ? m->ntris : 1) * sizeof *m->tri_part);
+    return m->tri_part ? mesh_parts(m, NULL, 0, m->tri_part, NULL) : LUX_ENOMEM;
+}
+
 void caches_free(cache_set *s)
 {
     free(s->c);
     free(s->area);
+    free(s->part);
     memset(s, 0, sizeof *s);
 }
 
@@ -582,10 +610,11 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     uint32_t cap = nc + m->nsurfaces + 4 * nside;
     lux_cache *c = calloc(cap, sizeof *c);
     float *area = calloc(cap, sizeof *area);
+    uint32_t *cpart = calloc(cap, sizeof *cpart); /* each cache's part while placing */
     cache_hash h;
     lux_status st = cache_hash_init(&h, (float)sp, cap);
-    if (c == NULL || area == NULL || st != LUX_OK) {
-        free(kept); free(cdf); free(cs); free(c); free(area); cache_hash_free(&h);
+    if (c == NULL || area == NULL || cpart == NULL || st != LUX_OK) {
+        free(kept); free(cdf); free(cs); free(c); free(area); free(cpart); cache_hash_free(&h);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
     }
     uint32_t n = 0;
@@ -599,8 +628,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
                 for (int dx = -1; dx <= 1 && ok; dx++) {
                     int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
                     for (int32_t j = cache_hash_first(&h, q); j >= 0; j = h.next[j])
-                        if (m->surfaces[c[j].surface].owner ==
-                                m->surfaces[m->tri_surface[cs[i].tri / 2]].owner &&
+                        if (cpart[j] == m->tri_part[cs[i].tri / 2] &&
                             cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n) < sp) {
                             ok = 0;
                             break;
@@ -612,6 +640,7 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         memcpy(c[n].p, cs[i].p, sizeof c[n].p);
         memcpy(c[n].n, cs[i].n, sizeof c[n].n);
         c[n].surface = surf;
+        cpart[n] = m->tri_part[tri];
         has[surf] = 1;
         cache_hash_insert(&h, n, c[n].p);
         n++;
@@ -644,16 +673,18 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
             c[n].n[k] = (float)(sg * nn[k]);
         }
         c[n].surface = s;
+        cpart[n] = m->tri_part[bs / 2];
         cache_hash_insert(&h, n, c[n].p);
         n++;
         out->forced++;
     }
     t0 = wall_s();
-    out->forced += cover_sides(m, rt, kept, cdf, c, &n, cap, &h, sp, rf * sp, eps);
+    out->forced += cover_sides(m, rt, kept, cdf, c, cpart, &n, cap, &h, sp, rf * sp, eps);
     out->decide_s += wall_s() - t0;
     free(kept);
     free(cdf);
     free(has);
+    free(cpart);
     for (uint32_t i = 0; i < n; i++) {
         c[i].r = (float)(rf * sp);
         for (int k = 0; k < 3; k++)
@@ -705,5 +736,13 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     out->n = n;
     out->c = c;
     out->area = area;
+    uint32_t *tp = malloc((m->ntris ? m->ntris : 1) * sizeof *tp);
+    out->part = malloc((n ? n : 1) * sizeof *out->part);
+    st = tp && out->part ? mesh_parts(m, c, n, tp, out->part) : LUX_ENOMEM;
+    free(tp);
+    if (st != LUX_OK) {
+        caches_free(out);
+        return lux_diag_set(d, st, 0, NULL, "out of memory for the caches' parts");
+    }
     return LUX_OK;
 }

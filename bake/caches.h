@@ -72,12 +72,19 @@ typedef struct cache_set {
     uint32_t coplanar_tris;   /* triangles with such a point under a parallel surface */
     double decide_s;          /* wall clock of the side flood, the covered tests and the
                                  coverage pass (what issue 15's decisions cost) */
+    uint32_t *part;           /* (size n) the part each cache lies on (core/parts.h), as
+                                 the runtime finds it when it loads the venue */
 } cache_set;
 
 #define CACHE_COVER_FRAC 0.25 /* covering surface nearer than this x spacing (<= 0.1 m) */
 
-/* Place caches over mesh m (surfaces' rho copied into each cache). Errors: LUX_ENOMEM,
- * LUX_EINVAL (spacing not positive, nothing to place on). */
+/* m->tri_part from m's geometry and owners (core/parts.h); caches_place and the gather
+ * need it. Errors: LUX_ENOMEM. */
+lux_status caches_mesh_parts(bake_mesh *m);
+
+/* Place caches over mesh m (surfaces' rho copied into each cache; m->tri_part set), the
+ * dart throwing and the coverage pass within each part. Errors: LUX_ENOMEM, LUX_EINVAL
+ * (spacing not positive, nothing to place on). */
 lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
                         cache_set *out, lux_diag *d);
 void caches_free(cache_set *s);

@@ -357,5 +357,6 @@ void import_free(bake_mesh *m)
     free(m->tri_surface);
     free(m->surfaces);
     free(m->emit_rgb);
+    free(m->tri_part);
     memset(m, 0, sizeof *m);
 }

@@ -36,6 +36,8 @@ typedef struct bake_mesh {
     uint32_t n_duplicate;                    /* triangles dropped as copies of another
                                                 (same corners, either winding) */
     double hygiene_s;                        /* wall clock of finding them */
+    /* appended: connected parts (core/parts.h), set by caches_mesh_parts */
+    uint32_t *tri_part;                      /* (size ntris) */
 } bake_mesh;
 
 /* Import path (any format assimp reads), scaling coordinates by unit_m. Degenerate

@@ -191,10 +191,10 @@ static void direct_work(void *vctx, int tid, uint32_t b, uint32_t e)
 }
 
 /* The caches whose kernels reach hit point hx (normal hn, facing the ray) and their
- * weights into wi, wv (*nw of them, at most 256); only caches of `surface` unless it is
+ * weights into wi, wv (*nw of them, at most 256); only caches of part `key` unless it is
  * UINT32_MAX. *near: the nearest facing cache out of reach (the fallback), -1 when none.
  * Returns the weight sum. */
-static double around_hit(const tctx *x, const float hx[3], const float hn[3], uint32_t surface,
+static double around_hit(const tctx *x, const float hx[3], const float hn[3], uint32_t key,
                          uint32_t *wi, double *wv, int *nw_out, int32_t *near_out)
 {
     const cache_hash *g = &x->grid;
@@ -220,8 +220,7 @@ static double around_hit(const tctx *x, const float hx[3], const float hn[3], ui
                     if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
                         continue;
                     const lux_cache *cj = &caches[j];
-                    if (surface != UINT32_MAX && x->m->surfaces[cj->surface].owner !=
-                                                     x->m->surfaces[surface].owner)
+                    if (key != UINT32_MAX && x->cs->part[j] != key)
                         continue;
                     /* cheap rejections first: dist >= |x - c| and the normal term;
                      * interp_weight is the reference for what passes */
@@ -230,8 +229,8 @@ static double around_hit(const tctx *x, const float hx[3], const float hn[3], ui
                     if (!(nd > 0))
                         continue;
                     double w = !(ex * ex + ey * ey + ez * ez < cj->r * cj->r) ? 0.0
-                               : surface == UINT32_MAX ? interp_weight(cj, hx, hn)
-                                                       : interp_weight_on(cj, x->m->surfaces, surface, hx, hn);
+                               : key == UINT32_MAX ? interp_weight(cj, hx, hn)
+                                                   : interp_weight_on(cj, x->cs->part[j], key, hx, hn);
                     if (w > 0 && nw < 256) {
                         wi[nw] = (uint32_t)j;
                         wv[nw++] = w;
@@ -246,7 +245,7 @@ static double around_hit(const tctx *x, const float hx[3], const float hn[3], ui
                 }
             }
     *nw_out = nw;
-    if (near >= 0 && (*near_out < 0 || surface != UINT32_MAX))
+    if (near >= 0 && (*near_out < 0 || key != UINT32_MAX))
         *near_out = near;
     return wsum;
 }
@@ -293,14 +292,13 @@ static void gather_work(void *vctx, int tid, uint32_t b, uint32_t e)
                 hn[k] = side * tn[k];
             }
             /* the caches around the hit, with their interpolation weights: those of the
-             * hit surface on the side the ray meets (interp_weight_on), else any */
+             * hit part on the side the ray meets (interp_weight_on), else any */
             enum { MAXW = 256 };
             uint32_t wi[MAXW];
             double wv[MAXW];
             int nw = 0;
             int32_t near = -1;
-            const uint32_t hsurf = x->m->tri_surface[tri];
-            double wsum = around_hit(x, hx, hn, hsurf, wi, wv, &nw, &near);
+            double wsum = around_hit(x, hx, hn, x->m->tri_part[tri], wi, wv, &nw, &near);
             if (!(wsum > 0))
                 wsum = around_hit(x, hx, hn, UINT32_MAX, wi, wv, &nw, &near);
             if (!(wsum > 0)) {

@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "../core/interp.h"
+#include "../core/parts.h"
 #include "lp_grid.h"
 #include "../render/direct.h"
 #include "../render/rnd.h"
@@ -170,9 +171,10 @@ int lp_cmd_measure(int argc, char **argv)
     }
     double out[6] = {0};
     /* the surface under the point, lit from the side the normal names (interp.h's rule) */
-    uint32_t surf = interp_surface_at(v, x, n, NULL);
-    interp_grid_owners(&g, v->surfaces);
-    double ws = interp_at_on(&g, surf, x, n, vals, (int)(2 * ch), (int)(2 * ch), out);
+    uint32_t tri = interp_tri_at(v, x, n, NULL);
+    interp_grid_owners(&g, v);
+    double ws = interp_at_on(&g, tri == UINT32_MAX ? UINT32_MAX : parts_tri_key(v, tri), x, n,
+                             vals, (int)(2 * ch), (int)(2 * ch), out);
     if (!(ws > 0)) {
         fprintf(stderr, "luxpaint measure: no cache near %g,%g,%g faces the normal %g,%g,%g\n",
                 (double)x[0], (double)x[1], (double)x[2], (double)n[0], (double)n[1],

@@ -223,7 +223,7 @@ int lp_cmd_paint(int argc, char **argv)
         arena_array(&r.a, n + 1, 1, (void **)&painted) != LUX_OK || gbytes == 0 ||
         arena_alloc(&r.a, gbytes, 16, &gmem) != LUX_OK ||
         interp_grid_build(&g, v->caches, n, gmem, gbytes) != LUX_OK ||
-        interp_grid_owners(&g, v->surfaces) != LUX_OK ||
+        interp_grid_owners(&g, v) != LUX_OK ||
         arena_alloc(&r.a, wbytes, 16, &wmem) != LUX_OK ||
         paint_work_init(&work, n, PAINT_MAX_SAMPLES, wmem, wbytes) != LUX_OK) {
         lprt_close(&r);

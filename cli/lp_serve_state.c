@@ -292,6 +292,8 @@ int serve_state_open(serve *s, const double *start)
     lux_status st = gb == 0 || gb > grid_bound(v->ncaches) ? LUX_ERANGE : LUX_OK;
     if (st == LUX_OK)
         st = interp_grid_build(&s->grid, v->caches, v->ncaches, gmem, gb);
+    if (st == LUX_OK) /* the renderer's rule: the caches of the pixel's part */
+        st = interp_grid_owners(&s->grid, v);
     if (st == LUX_OK)
         st = paint_work_init(&s->work, v->ncaches, PAINT_MAX_SAMPLES, wmem,
                              paint_workspace_bytes(v->ncaches, PAINT_MAX_SAMPLES));

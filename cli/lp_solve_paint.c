@@ -113,7 +113,7 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
     if (s == LUX_OK && (s = arena_alloc(&a, rb, 16, &rmem)) == LUX_OK &&
         (s = arena_alloc(&a, gb, 16, &gmem)) == LUX_OK &&
         (s = interp_grid_build(&sp->grid, v->caches, n, gmem, gb)) == LUX_OK &&
-        (s = interp_grid_owners(&sp->grid, v->surfaces)) == LUX_OK &&
+        (s = interp_grid_owners(&sp->grid, v)) == LUX_OK &&
         (s = arena_alloc(&a, wb, 16, &wmem)) == LUX_OK &&
         (s = paint_work_init(&sp->work, n, PAINT_MAX_SAMPLES, wmem, wb)) == LUX_OK &&
         (s = arena_alloc(&a, pb, 16, &pmem)) == LUX_OK &&

@@ -29,12 +29,10 @@ double interp_weight(const lux_cache *c, const float x[3], const float nx[3])
     return kern * nd * nd;
 }
 
-double interp_weight_on(const lux_cache *c, const lux_surface *surfaces, uint32_t surface,
-                        const float x[3], const float nx[3])
+double interp_weight_on(const lux_cache *c, uint32_t ckey, uint32_t key, const float x[3],
+                        const float nx[3])
 {
-    return interp_owner(surfaces, c->surface) == interp_owner(surfaces, surface)
-               ? interp_weight(c, x, nx)
-               : 0.0;
+    return ckey == key ? interp_weight(c, x, nx) : 0.0;
 }
 
 /* Grid layout shared by interp_grid_bytes and interp_grid_build. */
@@ -149,6 +147,7 @@ lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t n
     g->caches = caches;
     g->ncaches = ncaches;
     g->surfaces = NULL;
+    g->cache_part = NULL;
 
     /* Counting sort by cell: counts, exclusive prefix, scatter (start[k] ends up at the
      * end of cell k), then shift right by one so start[k] is its beginning again. */
@@ -206,9 +205,9 @@ static double dist2(const float a[3], const float b[3])
 
 /* Cells along x are consecutive in the index, so one row of the neighbourhood is one run
  * of items: items[start[row + lo[0]] .. start[row + hi[0] + 1]). */
-/* interp_at and interp_at_on in one walk: surface UINT32_MAX takes every cache of the side
- * nx names. */
-static double at(const interp_grid *g, uint32_t surface, const float x[3], const float nx[3],
+/* interp_at and interp_at_on in one walk: key UINT32_MAX takes every cache of the side nx
+ * names. */
+static double at(const interp_grid *g, uint32_t key, const float x[3], const float nx[3],
                  const float *values, int stride, int nvals, double *out)
 {
     for (int k = 0; k < nvals; k++)
@@ -222,9 +221,9 @@ static double at(const interp_grid *g, uint32_t surface, const float x[3], const
             uint32_t row = (iz * g->dim[1] + iy) * g->dim[0];
             for (uint32_t j = g->start[row + lo[0]]; j < g->start[row + hi[0] + 1]; j++) {
                 uint32_t i = g->items[j];
-                double w = surface == UINT32_MAX
+                double w = key == UINT32_MAX
                                ? interp_weight(&g->caches[i], x, nx)
-                               : interp_weight_on(&g->caches[i], g->surfaces, surface, x, nx);
+                               : interp_weight_on(&g->caches[i], interp_cache_key(g, i), key, x, nx);
                 if (w <= 0.0)
                     continue;
                 wsum += w;
@@ -239,9 +238,10 @@ static double at(const interp_grid *g, uint32_t surface, const float x[3], const
     return wsum;
 }
 
-lux_status interp_grid_owners(interp_grid *g, const lux_surface *surfaces)
+lux_status interp_grid_owners(interp_grid *g, const lux_venue *v)
 {
-    g->surfaces = surfaces;
+    g->surfaces = v->surfaces;
+    g->cache_part = v->cache_part;
     return LUX_OK;
 }
 
@@ -251,19 +251,19 @@ double interp_at(const interp_grid *g, const float x[3], const float nx[3],
     return at(g, UINT32_MAX, x, nx, values, stride, nvals, out);
 }
 
-double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
+double interp_at_on(const interp_grid *g, uint32_t key, const float x[3],
                     const float nx[3], const float *values, int stride, int nvals,
                     double *out)
 {
-    double w = at(g, surface, x, nx, values, stride, nvals, out);
+    double w = at(g, key, x, nx, values, stride, nvals, out);
     return w > 0.0 ? w : at(g, UINT32_MAX, x, nx, values, stride, nvals, out);
 }
 
-double interp_at_seen(const interp_grid *g, uint32_t surface, const float x[3],
+double interp_at_seen(const interp_grid *g, uint32_t key, const float x[3],
                       const float nx[3], const float eye[3], const float *values, int stride,
                       int nvals, double *out)
 {
-    double w = interp_at_on(g, surface, x, nx, values, stride, nvals, out);
+    double w = interp_at_on(g, key, x, nx, values, stride, nvals, out);
     if (w > 0.0)
         return w;
     float ve[3];
@@ -279,7 +279,7 @@ double interp_at_seen(const interp_grid *g, uint32_t surface, const float x[3],
 
 /* Squared distance from p to triangle a, b, c (Ericson, Real-Time Collision Detection
  * 5.1.5, by Voronoi regions); the triangle's unit normal into n (0 when degenerate). */
-static double tri_dist2(const float p[3], const float *a, const float *b, const float *c,
+double interp_tri_dist2(const float p[3], const float *a, const float *b, const float *c,
                         double n[3])
 {
     double ab[3], ac[3], ap[3], bp[3], cp[3];
@@ -326,19 +326,25 @@ static double tri_dist2(const float p[3], const float *a, const float *b, const 
 uint32_t interp_surface_at(const lux_venue *v, const float x[3], const float nx[3],
                            double *dist)
 {
+    uint32_t t = interp_tri_at(v, x, nx, dist);
+    return t == UINT32_MAX ? UINT32_MAX : v->tri_surface[t];
+}
+
+uint32_t interp_tri_at(const lux_venue *v, const float x[3], const float nx[3], double *dist)
+{
     double best = INFINITY, bestf = -1;
     uint32_t bs = UINT32_MAX;
     for (uint32_t t = 0; t < v->ntris; t++) {
         const uint32_t *q = v->tris + 3 * (size_t)t;
         double n[3];
-        double d2 = tri_dist2(x, v->verts + 3 * (size_t)q[0], v->verts + 3 * (size_t)q[1],
+        double d2 = interp_tri_dist2(x, v->verts + 3 * (size_t)q[0], v->verts + 3 * (size_t)q[1],
                               v->verts + 3 * (size_t)q[2], n);
         double d = sqrt(d2), f = fabs(n[0] * nx[0] + n[1] * nx[1] + n[2] * nx[2]);
         if (d < best - 1e-6 || (d <= best + 1e-6 && f > bestf)) {
             if (d < best)
                 best = d;
             bestf = f;
-            bs = v->tri_surface[t];
+            bs = t;
         }
     }
     if (dist != NULL)

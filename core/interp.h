@@ -19,14 +19,14 @@ double interp_weight(const lux_cache *c, const float x[3], const float nx[3]);
 
 /* The one rule for "does cache c belong to this surface point seen from this side", shared
  * by the bake's gather (bake/transfer.c), the renderer (its GLSL mirrors it: render/rnd.c),
- * painting (core/paint.c) and measure: c belongs to point x of surface `surface` seen from
- * the side of unit normal nx (the side facing the eye, or the side measure names) when it
- * lies on a surface of the same owner (lux_surface.owner: the same material; with
- * surfaces NULL, the same index) and on that side (n_c . nx > 0); then its weight is
- * interp_weight, else 0. Caches of a rug never light the floor under it, nor the floor's
- * the rug. The winding of the triangles plays no part. */
-double interp_weight_on(const lux_cache *c, const lux_surface *surfaces, uint32_t surface,
-                        const float x[3], const float nx[3]);
+ * painting (core/paint.c) and measure: c (its part key ckey) belongs to point x (key key)
+ * seen from the side of unit normal nx (the side facing the eye, or the side measure
+ * names) when both lie on one part (core/parts.h: edge-connected triangles of one
+ * material; a venue without parts compares lux_surface.owner) and on that side (n_c . nx
+ * > 0); then its weight is interp_weight, else 0. Caches of a rug never light the floor
+ * under it, nor a desk's the chair pushed against it. The winding plays no part. */
+double interp_weight_on(const lux_cache *c, uint32_t ckey, uint32_t key, const float x[3],
+                        const float nx[3]);
 
 /* The owner of surface s (s itself when surfaces is NULL). */
 static inline uint32_t interp_owner(const lux_surface *surfaces, uint32_t s)
@@ -44,7 +44,15 @@ typedef struct interp_grid {
     uint32_t ncaches;
     const lux_surface *surfaces; /* owners for interp_at_on (NULL after build: each surface
                                     its own; callers set v->surfaces) */
+    const uint32_t *cache_part;  /* the caches' parts (lux_venue.cache_part; NULL: owners) */
 } interp_grid;
+
+/* The part key of cache i of g, as interp_weight_on compares it. */
+static inline uint32_t interp_cache_key(const interp_grid *g, uint32_t i)
+{
+    return g->cache_part != NULL ? g->cache_part[i]
+                                 : interp_owner(g->surfaces, g->caches[i].surface);
+}
 
 /* Bytes interp_grid_build needs for these caches (0 when a cache has a non-finite
  * position or a radius that is not positive and finite: the build refuses them). The grid
@@ -56,9 +64,9 @@ size_t interp_grid_bytes(const lux_cache *caches, uint32_t ncaches);
 lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t ncaches,
                              void *mem, size_t bytes);
 
-/* Give g the venue's surfaces, whose owners interp_at_on compares (LUX_OK; chains in
- * start-up expressions). */
-lux_status interp_grid_owners(interp_grid *g, const lux_surface *surfaces);
+/* Give g the venue's surfaces and parts (v->cache_part, may be NULL), whose keys
+ * interp_at_on compares (LUX_OK; chains in start-up expressions). */
+lux_status interp_grid_owners(interp_grid *g, const lux_venue *v);
 
 /* Interpolate values (value of cache i, channel k at values[i*stride + k], k < nvals) at
  * x with normal nx into out[0..nvals). Returns the weight sum (0: no cache reaches x,
@@ -73,12 +81,12 @@ double interp_at(const interp_grid *g, const float x[3], const float nx[3],
 uint32_t interp_weights(const interp_grid *g, const float x[3], const float nx[3],
                         uint32_t *idx, double *w, uint32_t cap, double *wsum);
 
-/* interp_at with interp_weight_on: only the caches of `surface`'s owner count; where none
- * of them reaches x (a sliver thinner than the cache spacing), the caches of any surface
- * on that side do. A side with no cache near at all (the back of a closed slab) stays
+/* interp_at with interp_weight_on: only the caches of part `key` (parts_tri_key of the
+ * point's triangle) count; where none of them reaches x (a sliver thinner than the cache
+ * spacing), the caches of any surface on that side do. A side with no cache near at all (the back of a closed slab) stays
  * dark: light is never borrowed from the other side. The renderer's GLSL applies the
  * same two steps. Returns the weight sum used (0: none reaches). */
-double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
+double interp_at_on(const interp_grid *g, uint32_t key, const float x[3],
                     const float nx[3], const float *values, int stride, int nvals,
                     double *out);
 
@@ -88,9 +96,17 @@ double interp_at_on(const interp_grid *g, uint32_t surface, const float x[3],
  * in reach whose normal faces the eye, weighted K(t) (n_c . v)^2 with v the unit vector
  * from x to eye. A surface seen from outside a closed room stays dark: the caches there
  * face into the room. Returns the weight sum used (0: none). */
-double interp_at_seen(const interp_grid *g, uint32_t surface, const float x[3],
+double interp_at_seen(const interp_grid *g, uint32_t key, const float x[3],
                       const float nx[3], const float eye[3], const float *values, int stride,
                       int nvals, double *out);
+
+/* Squared distance from p to triangle a, b, c; the triangle's unit normal (of that corner
+ * order) into n, 0 when degenerate. */
+double interp_tri_dist2(const float p[3], const float *a, const float *b, const float *c,
+                        double n[3]);
+
+/* The triangle of v nearest to x, as interp_surface_at chooses it (UINT32_MAX: none). */
+uint32_t interp_tri_at(const lux_venue *v, const float x[3], const float nx[3], double *dist);
 
 /* The surface of the triangle of v nearest to x (point-triangle distance; of those within
  * a micrometre of the nearest, the one whose plane best faces nx either way), its distance

@@ -20,6 +20,7 @@
 
 #include "afile.h"
 #include "ies.h"
+#include "parts.h"
 #include "view.h"
 
 #define LPV_MAGIC "LUXPVEN"  /* 8 bytes with the NUL */
@@ -543,12 +544,38 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
         info->nchannels = n[6];
         info->memory_budget = h->memory_budget;
         info->file_bytes = (uint64_t)fsz;
-        info->persist_bytes = persist_bytes(h);
-        info->load_bytes = info->persist_bytes + scratch;
+        /* the connected parts, computed from the geometry after the sections are read
+           (core/parts.h): two persistent arrays and their scratch */
+        uint64_t pb = parts_scratch_bytes(n[4], n[5], n[1]);
+        info->persist_bytes = persist_bytes(h) + arena_need((size_t)n[5] * 4, 0) +
+                              arena_need((size_t)n[1] * 4, 0);
+        info->load_bytes = info->persist_bytes + (pb > scratch ? pb : scratch) + 16;
         info->s_stored_bytes = h->sect[SEC_S].stored;
         info->ngrids = n[7];
         info->ngpoints = n[8];
     }
+    return LUX_OK;
+}
+
+/* v->tri_part and v->cache_part from the loaded geometry (core/parts.h), their scratch
+ * given back. */
+static lux_status load_parts(lux_venue *v, lux_arena *a, lux_diag *d)
+{
+    void *tp = NULL, *cp = NULL, *mem = NULL;
+    size_t pb = parts_scratch_bytes(v->nverts, v->ntris, v->ncaches);
+    lux_status s = pb ? arena_alloc(a, (size_t)v->ntris * 4, 0, &tp) : LUX_ERANGE;
+    if (s == LUX_OK)
+        s = arena_alloc(a, (size_t)v->ncaches * 4, 0, &cp);
+    size_t mark = arena_mark(a);
+    if (s == LUX_OK)
+        s = arena_alloc(a, pb, 8, &mem);
+    if (s == LUX_OK)
+        s = parts_build(v, tp, cp, mem, pb);
+    arena_reset_to(a, mark);
+    if (s != LUX_OK)
+        return lux_diag_set(d, s, 0, "caches", "cannot find the surfaces' parts");
+    v->tri_part = tp;
+    v->cache_part = cp;
     return LUX_OK;
 }
 
@@ -960,6 +987,8 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
         arena_reset_to(a, mark);
     }
     fclose(f);
+    if (s == LUX_OK)
+        s = load_parts(v, a, d);
     if (s != LUX_OK)
         memset(v, 0, sizeof *v);
     return s;

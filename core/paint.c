@@ -164,7 +164,7 @@ static uint32_t reach_on(const interp_grid *g, uint32_t surface, const float x[3
             for (uint32_t j = g->start[row + lo[0]]; j < g->start[row + hi[0] + 1]; j++) {
                 uint32_t c = g->items[j];
                 double wc = surface == UINT32_MAX ? interp_weight(&g->caches[c], x, nx)
-                                                  : interp_weight_on(&g->caches[c], g->surfaces, surface, x, nx);
+                                                  : interp_weight_on(&g->caches[c], interp_cache_key(g, c), surface, x, nx);
                 if (wc <= 0.0)
                     continue;
                 if (n == PAINT_MAX_REACH)
@@ -177,9 +177,9 @@ static uint32_t reach_on(const interp_grid *g, uint32_t surface, const float x[3
     return n;
 }
 
-/* The caches of the pixel's own surface (interp_weight_on, the renderer's rule), or of any
+/* The caches of the pixel's own part (interp_weight_on, the renderer's rule), or of any
  * surface where none of its own reaches: the G-buffer normal faces the eye and its w
- * holds the surface's owner (an owner is its own owner). */
+ * holds the part key (core/parts.h: parts_tri_key). */
 static uint32_t reach(const interp_grid *g, const float x[3], const float nx[4], uint32_t *idx,
                       double *w)
 {

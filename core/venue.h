@@ -153,6 +153,11 @@ typedef struct lux_venue {
     float *S_direct;                               /* (size nchannels*ncaches*nlum) lux */
     uint32_t nies;       struct lux_ies *ies;      /* LM-63 tables of ies luminaires
                                                       (size nies; lux_luminaire.ies_table) */
+    /* Connected parts (core/parts.h), computed from the geometry when the venue is loaded
+       or baked, not stored: caches blend only into the part they lie on. NULL: blend by
+       lux_surface.owner. */
+    uint32_t *tri_part;                            /* (size ntris) lowest triangle of the part */
+    uint32_t *cache_part;                          /* (size ncaches) part the cache lies on */
 } lux_venue;
 
 #endif

@@ -13,6 +13,7 @@
 
 #include "../core/arena.h"
 #include "../core/interp.h"
+#include "../core/parts.h"
 #include "../core/vec3.h"
 #include "direct.h"
 
@@ -695,7 +696,7 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
                 o[10 * k + 3 + c] = (float)n[c];
                 o[10 * k + 6 + c] = rho[c];
             }
-            o[10 * k + 9] = (float)v->surfaces[v->tri_surface[t]].owner;
+            o[10 * k + 9] = (float)parts_tri_key(v, t);
             grow_box(r, q[k], 0);
         }
         fill += RND_TRI_FLOATS;
@@ -723,7 +724,7 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
         o[4] = c->n[0];
         o[5] = c->n[1];
         o[6] = c->n[2];
-        o[7] = (float)v->surfaces[c->surface].owner;
+        o[7] = (float)parts_cache_key(v, i);
         grow_box(r, c->p, (double)c->r);
     }
     glBindBuffer(GL_ARRAY_BUFFER, r->vbo_inst);
@@ -1098,7 +1099,7 @@ static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
             o[0] = cs[c].p[0], o[1] = cs[c].p[1], o[2] = cs[c].p[2], o[3] = cs[c].r;
             o[4] = cs[c].n[0], o[5] = cs[c].n[1], o[6] = cs[c].n[2], o[7] = v[0];
             o[8] = v[1], o[9] = v[2], o[10] = v[3];
-            o[11] = (float)r->venue->surfaces[cs[c].surface].owner;
+            o[11] = (float)parts_cache_key(r->venue, c);
         }
     }
     glUnmapBuffer(GL_TEXTURE_BUFFER);

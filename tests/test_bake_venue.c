@@ -180,6 +180,18 @@ static int on_plane(const view_cam *cam, uint32_t x, uint32_t y, int axis, doubl
     return 1;
 }
 
+/* The camera of a 160 x 120 view (y up) from eye e to target t; 1 on success. */
+static int cam_of(view_cam *c, float ex, float ey, float ez, float tx, float ty, float tz,
+                  float fov)
+{
+    lux_view vw = {.name = "v", .eye = {ex, ey, ez}, .target = {tx, ty, tz}, .fov_deg = fov,
+                   .width = 160, .height = 120};
+    lux_venue vv;
+    memset(&vv, 0, sizeof vv);
+    vv.up = 1;
+    return view_of(c, &vv, &vw, 0, 0, NULL) == LUX_OK;
+}
+
 /* Render view of dir/lpv with the look to PFM into L (w x h), the direct light per pixel
  * or from the caches (direct = "pixel" | "cache"). */
 static int render_pfm(const char *lpv, const char *view, const char *direct, float *L,
@@ -298,16 +310,9 @@ TEST(rug_and_poster_show_no_blotch_and_leave_the_floor_alone)
     fprintf(stderr, "bake's stated error s_error %.3g: per-pixel tolerance %.3g\n", s_err, tol);
     const uint32_t w = 160, h = 120;
     float *A = malloc((size_t)w * h * sizeof *A), *B = malloc((size_t)w * h * sizeof *B);
-    lux_view top = {.name = "top", .eye = {3, 2.6f, 2.25f}, .target = {3, 0, 2.25f},
-                    .fov_deg = 70, .width = w, .height = h};
-    lux_view wall = {.name = "wall", .eye = {2.2f, 1.4f, 2.0f}, .target = {0, 1.4f, 2.0f},
-                     .fov_deg = 40, .width = w, .height = h};
-    view_cam ct, cw;
-    lux_venue vv;
-    memset(&vv, 0, sizeof vv);
-    vv.up = 1;
-    CHECK_EQ_INT(view_of(&ct, &vv, &top, 0, 0, NULL), LUX_OK);
-    CHECK_EQ_INT(view_of(&cw, &vv, &wall, 0, 0, NULL), LUX_OK);
+    view_cam ct, cw; /* the ini's views */
+    CHECK(cam_of(&ct, 3, 2.6f, 2.25f, 3, 0, 2.25f, 70));
+    CHECK(cam_of(&cw, 2.2f, 1.4f, 2.0f, 0, 1.4f, 2.0f, 40));
     static const double up[3] = {0, 1, 0}, east[3] = {1, 0, 0};
     static const char *direct[2] = {"pixel", "cache"};
     for (int md = 0; md < 2; md++) {
@@ -346,6 +351,160 @@ TEST(rug_and_poster_show_no_blotch_and_leave_the_floor_alone)
     }
     free(A);
     free(B);
+}
+
+/* ---- caches blend only within the part they lie on ---- */
+
+/* Two boxes of one material touching along a common edge of their tops (a desk and the
+ * chair pushed against it: A x 1..3, B x 3..3.6, both y 0..0.8, z 1..2, corners shared),
+ * a black panel standing on that edge (x = 3, y 0.8..1.6) so the Lambertian source over A
+ * lights A's top and leaves B's in shadow; and a 2 cm thick partition of the same
+ * material (x 4.5..4.52) lit on its -x face only. bounces = 0: A's top is I0 cos cos / d^2,
+ * B's top and the partition's far face 0. */
+static const double PSRC[3] = {2.0, 2.8, 1.5};
+static const double BOX_A[4] = {1.0, 3.0, 1.0, 2.0}, BOX_B[4] = {3.0, 3.6, 1.0, 2.0};
+static const double PART_FAR[4] = {0.2, 1.8, 0.7, 3.3}; /* the far face, y then z */
+
+/* Append an axis-aligned box lo..hi as 12 triangles of material mtl to obj (n bytes used),
+ * its corners numbered from *base (1-based OBJ indices). */
+static int obj_box(char *obj, int n, size_t cap, int *base, const char *mtl, const double lo[3],
+                   const double hi[3])
+{
+    for (int k = 0; k < 8; k++)
+        n += snprintf(obj + n, cap - (size_t)n, "v %g %g %g\n", k & 1 ? hi[0] : lo[0],
+                      k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]);
+    static const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    n += snprintf(obj + n, cap - (size_t)n, "usemtl %s\n", mtl);
+    for (int f = 0; f < 6; f++)
+        n += snprintf(obj + n, cap - (size_t)n, "f %d %d %d\nf %d %d %d\n", *base + q[f][0],
+                      *base + q[f][1], *base + q[f][2], *base + q[f][0], *base + q[f][2],
+                      *base + q[f][3]);
+    *base += 8;
+    return n;
+}
+
+static void write_parts_room(void)
+{
+    char obj[8192];
+    int base = 1;
+    int n = snprintf(obj, sizeof obj,
+                     "mtllib parts.mtl\n"
+                     "v 0 0 0\nv 6 0 0\nv 6 0 4\nv 0 0 4\nv 0 3 0\nv 6 3 0\nv 6 3 4\nv 0 3 4\n"
+                     "usemtl black\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+                     "f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n"
+                     "v 3 0.8 0.9\nv 3 0.8 2.1\nv 3 1.6 2.1\nv 3 1.6 0.9\nf 9 10 11\nf 9 11 12\n");
+    base = 13;
+    const double alo[3] = {BOX_A[0], 0, BOX_A[2]}, ahi[3] = {BOX_A[1], 0.8, BOX_A[3]};
+    const double blo[3] = {BOX_B[0], 0, BOX_B[2]}, bhi[3] = {BOX_B[1], 0.8, BOX_B[3]};
+    const double plo[3] = {4.5, 0, 0.5}, phi[3] = {4.52, 2.0, 3.5};
+    n = obj_box(obj, n, sizeof obj, &base, "wood", alo, ahi);
+    n = obj_box(obj, n, sizeof obj, &base, "wood", blo, bhi);
+    obj_box(obj, n, sizeof obj, &base, "wood", plo, phi);
+    put("parts.obj", obj);
+    put("parts.mtl", "newmtl wood\nKd 0.5 0.5 0.5\nnewmtl black\nKd 0 0 0\n");
+    char ini[2048];
+    snprintf(ini, sizeof ini,
+             "[venue]\nmodel = parts.obj\n[bake]\nbounces = 0\n"
+             "[luminaire L]\ntype = lambertian\nposition = %g, %g, %g\nintensity = %g\n"
+             "[view top]\neye = 3, 2.9, 1.5\ntarget = 3, 0, 1.5\nfov = 40\nsize = 160x120\n"
+             "[view far]\neye = 5.9, 1.0, 2.0\ntarget = 4.5, 1.0, 2.0\nfov = 70\nsize = 160x120\n",
+             PSRC[0], PSRC[1], PSRC[2], I0);
+    put("parts.ini", ini);
+}
+
+TEST(touching_objects_and_a_partition_of_one_material_do_not_blend)
+{
+    if (LP == NULL)
+        SKIP("LUXPAINT not set");
+    write_parts_room();
+    bake_result r;
+    lux_status st = bake("parts.ini", "parts.lpv", SPACING, 16, &r, NULL);
+    CHECK_EQ_INT(st, LUX_OK);
+    if (st != LUX_OK)
+        return;
+    /* the parts the bake found: A's top and B's top apart though they share an edge */
+    uint32_t ta = UINT32_MAX, tb = UINT32_MAX;
+    for (uint32_t t = 0; t < r.v.ntris; t++) {
+        const float *p0 = &r.v.verts[3 * (size_t)r.v.tris[3 * (size_t)t]];
+        const float *p1 = &r.v.verts[3 * (size_t)r.v.tris[3 * (size_t)t + 1]];
+        const float *p2 = &r.v.verts[3 * (size_t)r.v.tris[3 * (size_t)t + 2]];
+        if (p0[1] == 0.8f && p1[1] == 0.8f && p2[1] == 0.8f) {
+            double cx = ((double)p0[0] + p1[0] + p2[0]) / 3;
+            if (cx < 3 && cx > 1)
+                ta = r.v.tri_part[t];
+            else if (cx > 3 && cx < 3.6)
+                tb = r.v.tri_part[t];
+        }
+    }
+    fprintf(stderr, "parts room: %u caches; part of A's top %u, of B's top %u\n", r.v.ncaches,
+            ta, tb);
+    CHECK(ta != UINT32_MAX && tb != UINT32_MAX && ta != tb);
+    bake_result_free(&r);
+    const uint32_t w = 160, h = 120;
+    float *A = malloc((size_t)w * h * sizeof *A);
+    view_cam ct, cf; /* the ini's views */
+    CHECK(cam_of(&ct, 3, 2.9f, 1.5f, 3, 0, 1.5f, 40));
+    CHECK(cam_of(&cf, 5.9f, 1.0f, 2.0f, 4.5f, 1.0f, 2.0f, 70));
+    static const double up[3] = {0, 1, 0};
+    static const char *direct[2] = {"pixel", "cache"};
+    for (int md = 0; md < 2; md++) {
+        /* tolerances on A: per pixel the bake's s_error bound of the rug test (0.1 % is
+           well above it), from the caches the bare floor's 6 % / 12 % */
+        const double t_in = md == 0 ? 1e-3 : 0.06, t_edge = md == 0 ? 1e-3 : 0.12;
+        if (!render_pfm("parts.lpv", "top", direct[md], A, w, h)) {
+            CHECK(0);
+            continue;
+        }
+        double worst_a = 0, worst_a_in = 0, sum_a = 0, worst_b = 0;
+        int na = 0, nb = 0;
+        for (uint32_t y = 0; y < h; y++)
+            for (uint32_t x = 0; x < w; x++) {
+                plane_px q;
+                double Lp = A[(size_t)y * w + x];
+                if (on_plane(&ct, x, y, 1, 0.8, BOX_A, &q) && q.inside == 1) {
+                    double cf0 = RHO * lamb_lux(PSRC, I0, q.p, up) / M_PI;
+                    double rel = fabs(Lp - cf0) / cf0;
+                    worst_a = fmax(worst_a, rel);
+                    if (border_dist(q.p[0], q.p[2], BOX_A) > INNER)
+                        worst_a_in = fmax(worst_a_in, rel);
+                    sum_a += Lp;
+                    na++;
+                } else if (on_plane(&ct, x, y, 1, 0.8, BOX_B, &q) && q.inside == 1) {
+                    worst_b = fmax(worst_b, Lp);
+                    nb++;
+                }
+            }
+        double mean_a = sum_a / (na ? na : 1);
+        fprintf(stderr, "direct %s: A's top %d pixels, worst against the closed form %.2e "
+                        "(%.2f m inside: %.2e); B's top in shadow %d pixels, brightest %.3g "
+                        "cd/m2 (%.2e of A's mean %.1f)\n", direct[md], na, worst_a, INNER,
+                worst_a_in, nb, worst_b, worst_b / mean_a, mean_a);
+        CHECK(na > 1000 && nb > 300);
+        CHECK(worst_a <= t_edge);
+        CHECK(worst_a_in <= t_in);
+        CHECK(worst_b <= 1e-4 * mean_a); /* no smudge of A's light on B */
+        /* the partition's far face: dark as its closed form, whatever lights its near one */
+        if (!render_pfm("parts.lpv", "far", direct[md], A, w, h)) {
+            CHECK(0);
+            continue;
+        }
+        double worst_f = 0;
+        int nf = 0;
+        for (uint32_t y = 0; y < h; y++)
+            for (uint32_t x = 0; x < w; x++) {
+                plane_px q;
+                if (on_plane(&cf, x, y, 0, 4.52, PART_FAR, &q) && q.inside == 1) {
+                    worst_f = fmax(worst_f, A[(size_t)y * w + x]);
+                    nf++;
+                }
+            }
+        fprintf(stderr, "direct %s: partition's far face %d pixels, brightest %.3g cd/m2\n",
+                direct[md], nf, worst_f);
+        CHECK(nf > 1000);
+        CHECK(worst_f <= 1e-4 * mean_a);
+    }
+    free(A);
 }
 
 /* ---- import hygiene: degenerate and duplicate triangles, units ---- */
@@ -603,6 +762,7 @@ int main(void)
     LP = getenv("LUXPAINT");
     th_scratch(dir, sizeof dir, "bakevenue");
     RUN(rug_and_poster_show_no_blotch_and_leave_the_floor_alone);
+    RUN(touching_objects_and_a_partition_of_one_material_do_not_blend);
     RUN(duplicates_degenerates_and_millimetres_change_nothing);
     RUN(flipped_shared_interior_renders_lit_and_measures_the_same);
     return TEST_DONE();
