@@ -54,6 +54,57 @@ static int edge_less(const void *ctx, uint32_t a, uint32_t b)
     return 0;
 }
 
+/* Boundary edges sorted by owner, then by the lowest x of their corners. */
+typedef struct bnd_ctx {
+    const uint32_t *E;
+    const float *verts;
+} bnd_ctx;
+
+static double edge_lox(const bnd_ctx *c, uint32_t e)
+{
+    double a = c->verts[3 * (size_t)c->E[3 * (size_t)e]], b = c->verts[3 * (size_t)c->E[3 * (size_t)e + 1]];
+    return a < b ? a : b;
+}
+
+static int bnd_less(const void *ctx, uint32_t a, uint32_t b)
+{
+    const bnd_ctx *c = ctx;
+    if (c->E[3 * (size_t)a + 2] != c->E[3 * (size_t)b + 2])
+        return c->E[3 * (size_t)a + 2] < c->E[3 * (size_t)b + 2];
+    return edge_lox(c, a) < edge_lox(c, b);
+}
+
+/* 1 when edges a and b (rows of E) lie on one line and overlap over more than tol. */
+static int collinear_overlap(const bnd_ctx *c, uint32_t a, uint32_t b)
+{
+    const float *P = c->verts + 3 * (size_t)c->E[3 * (size_t)a];
+    const float *Q = c->verts + 3 * (size_t)c->E[3 * (size_t)a + 1];
+    double d[3], L2 = 0, t[2];
+    for (int k = 0; k < 3; k++) {
+        d[k] = (double)Q[k] - P[k];
+        L2 += d[k] * d[k];
+    }
+    const double L = sqrt(L2), tol = 1e-5 * (L > 1 ? L : 1);
+    if (!(L > tol))
+        return 0;
+    for (int e = 0; e < 2; e++) {
+        const float *R = c->verts + 3 * (size_t)c->E[3 * (size_t)b + (size_t)e];
+        double r[3], tr = 0, off2 = 0;
+        for (int k = 0; k < 3; k++) {
+            r[k] = (double)R[k] - P[k];
+            tr += r[k] * d[k];
+        }
+        tr /= L2;
+        for (int k = 0; k < 3; k++)
+            off2 += (r[k] - tr * d[k]) * (r[k] - tr * d[k]);
+        if (off2 > tol * tol)
+            return 0;
+        t[e] = tr;
+    }
+    double lo = fmax(0.0, fmin(t[0], t[1])), hi = fmin(1.0, fmax(t[0], t[1]));
+    return (hi - lo) * L > tol;
+}
+
 static uint32_t find(uint32_t *par, uint32_t x)
 {
     while (par[x] != x) {
@@ -65,9 +116,10 @@ static uint32_t find(uint32_t *par, uint32_t x)
 
 size_t parts_scratch_bytes(uint32_t nverts, uint32_t ntris, uint32_t ncaches)
 {
-    /* weld: canon + order + tmp (3 nverts); edges: table 9 ntris, order + tmp 6 ntris;
-       caches: best distance (doubles) and the grid (at most 4 n + 65 cells + n items) */
-    double b = 4.0 * (3.0 * nverts + 15.0 * ntris) + 8.0 * ncaches +
+    /* weld: canon, order and tmp (each up to nverts + 3 ntris); edges: table 9 ntris and
+       their order 3 ntris; caches: best distance (doubles) and the grid (at most 4 n + 65
+       cells + n items) */
+    double b = 4.0 * (3.0 * nverts + 18.0 * ntris) + 8.0 * ncaches +
                4.0 * (5.0 * ncaches + 65.0) + 64.0;
     return b < 9e15 ? (size_t)b : 0;
 }
@@ -88,7 +140,8 @@ static lux_status tri_parts(const lux_venue *v, uint32_t *tri_part, unsigned cha
                             unsigned char *end)
 {
     const uint32_t nv = v->nverts, nt = v->ntris;
-    uint32_t *canon = carve(cur, end, (size_t)nv * 4), *ord = carve(cur, end, (size_t)nv * 4);
+    uint32_t *canon = carve(cur, end, (size_t)nv * 4);
+    uint32_t *ord = carve(cur, end, (size_t)(nv > 3 * nt ? nv : 3 * nt) * 4);
     uint32_t *tmp = carve(cur, end, (size_t)(nv > 3 * nt ? nv : 3 * nt) * 4);
     uint32_t *E = carve(cur, end, (size_t)nt * 36), *eo = carve(cur, end, (size_t)nt * 12);
     if ((nv && (!canon || !ord)) || (nt && (!E || !eo)) || ((nv || nt) && !tmp))
@@ -125,6 +178,35 @@ static lux_status tri_parts(const lux_venue *v, uint32_t *tri_part, unsigned cha
                 tri_part[ra > rb ? ra : rb] = ra < rb ? ra : rb;
         }
         i = j;
+    }
+    /* Open surfaces that continue across a T-junction (stage panels of one floor, one
+       panel's edge along two of the others'): join triangles of one owner whose boundary
+       edges (used by one triangle only) overlap on one line. Closed objects have none, so
+       boxes that touch stay apart. */
+    uint32_t nb = 0, *bnd = tmp, *bt = ord; /* tmp is free after the edge sort */
+    for (size_t i = 0; i < 3 * (size_t)nt;) {
+        size_t j = i + 1;
+        while (j < 3 * (size_t)nt && !edge_less(E, eo[i], eo[j]))
+            j++;
+        if (j == i + 1 && E[3 * (size_t)eo[i]] != E[3 * (size_t)eo[i] + 1])
+            bnd[nb++] = eo[i];
+        i = j;
+    }
+    bnd_ctx bc = {E, v->verts};
+    msort(bnd, bt, nb, bnd_less, &bc); /* bt: nverts + 3 ntris entries, see parts_scratch */
+    for (uint32_t i = 0; i < nb; i++) {
+        const float *P = v->verts + 3 * (size_t)E[3 * (size_t)bnd[i]];
+        const float *Q = v->verts + 3 * (size_t)E[3 * (size_t)bnd[i] + 1];
+        double hix = P[0] > Q[0] ? P[0] : Q[0];
+        for (uint32_t j = i + 1; j < nb && E[3 * (size_t)bnd[j] + 2] == E[3 * (size_t)bnd[i] + 2] &&
+                                 edge_lox(&bc, bnd[j]) <= hix + 1e-5 * (1 + fabs(hix));
+             j++) {
+            if (!collinear_overlap(&bc, bnd[i], bnd[j]) && !collinear_overlap(&bc, bnd[j], bnd[i]))
+                continue;
+            uint32_t ra = find(tri_part, bnd[i] / 3), rb = find(tri_part, bnd[j] / 3);
+            if (ra != rb)
+                tri_part[ra > rb ? ra : rb] = ra < rb ? ra : rb;
+        }
     }
     for (uint32_t t = 0; t < nt; t++)
         tri_part[t] = find(tri_part, t);
