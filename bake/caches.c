@@ -9,7 +9,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
-#include <stdio.h>
 
 #include "../core/interp.h"
 #include "../core/parts.h"
@@ -351,8 +350,10 @@ static int enclosed(const bake_mesh *m, const lux_rt *rt, const uint8_t *kept, c
             open++;
         else
             shut++;
+        const int left = 7 - q; /* rays still to trace: stop once the answer is known */
+        if (shut + left < 3 || shut + left <= open)
+            return 0;
     }
-    if (getenv("LUX_DBG_ENC") && fabs(p[2]-1.15) < 1e-3 && p[0] > 3.94 && p[1] > 2.0 && p[1] < 2.8) fprintf(stderr, "enc p %g %g %g n %g %g %g open %d shut %d\n", p[0],p[1],p[2],n[0],n[1],n[2],open,shut);
     return shut >= 3 && shut > open;
 }
 
@@ -487,9 +488,12 @@ static lux_status mesh_parts(const bake_mesh *m, const lux_cache *c, uint32_t n,
 
 lux_status caches_mesh_parts(bake_mesh *m)
 {
+    double t0 = wall_s();
     free(m->tri_part);
     m->tri_part = malloc((m->ntris ? m->ntris : 1) * sizeof *m->tri_part);
-    return m->tri_part ? mesh_parts(m, NULL, 0, m->tri_part, NULL) : LUX_ENOMEM;
+    lux_status s = m->tri_part ? mesh_parts(m, NULL, 0, m->tri_part, NULL) : LUX_ENOMEM;
+    m->parts_s = wall_s() - t0;
+    return s;
 }
 
 void caches_free(cache_set *s)
@@ -736,10 +740,12 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     out->n = n;
     out->c = c;
     out->area = area;
+    t0 = wall_s();
     uint32_t *tp = malloc((m->ntris ? m->ntris : 1) * sizeof *tp);
     out->part = malloc((n ? n : 1) * sizeof *out->part);
     st = tp && out->part ? mesh_parts(m, c, n, tp, out->part) : LUX_ENOMEM;
     free(tp);
+    out->decide_s += wall_s() - t0;
     if (st != LUX_OK) {
         caches_free(out);
         return lux_diag_set(d, st, 0, NULL, "out of memory for the caches' parts");

@@ -70,8 +70,9 @@ typedef struct cache_set {
     uint32_t covered;         /* candidate points dropped: covered by a surface lying on
                                  or touching them (within CACHE_COVER_FRAC of the spacing) */
     uint32_t coplanar_tris;   /* triangles with such a point under a parallel surface */
-    double decide_s;          /* wall clock of the side flood, the covered tests and the
-                                 coverage pass (what issue 15's decisions cost) */
+    double decide_s;          /* wall clock of the side flood, the covered and enclosed
+                                 tests, the coverage pass and the caches' parts (what
+                                 issue 15's decisions cost) */
     uint32_t *part;           /* (size n) the part each cache lies on (core/parts.h), as
                                  the runtime finds it when it loads the venue */
 } cache_set;

@@ -38,6 +38,7 @@ typedef struct bake_mesh {
     double hygiene_s;                        /* wall clock of finding them */
     /* appended: connected parts (core/parts.h), set by caches_mesh_parts */
     uint32_t *tri_part;                      /* (size ntris) */
+    double parts_s;                          /* wall clock of finding them */
 } bake_mesh;
 
 /* Import path (any format assimp reads), scaling coordinates by unit_m. Degenerate

@@ -185,8 +185,9 @@ int main(int argc, char **argv)
     printf("time_direct_ms %.0f\n", 1000.0 * st->direct_s);
     printf("time_gather_ms %.0f\n", 1000.0 * st->gather_s);
     printf("time_bounces_ms %.0f\n", 1000.0 * st->bounce_s);
-    /* issue 15's decisions: sides from the geometry, covered points, coverage, duplicates */
-    printf("time_venue_ms %.0f\n", 1000.0 * (r.cs.decide_s + r.mesh.hygiene_s));
+    /* issue 15's decisions: sides from the geometry, covered and enclosed points, coverage,
+       duplicates, parts */
+    printf("time_venue_ms %.0f\n", 1000.0 * (r.cs.decide_s + r.mesh.hygiene_s + r.mesh.parts_s));
     printf("reasons %s\n", r.v.bake.reasons);
     if (r.v.ngrids > 0) { /* calculation grids (bake/grids.h) */
         printf("grids %u\ngrid_points %u\n", r.v.ngrids, r.v.ngpoints);
