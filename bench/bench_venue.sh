@@ -1,7 +1,8 @@
 #!/bin/sh
 # What issue 15's decisions cost the bake on ../shared/scenes/office-renderpark (50
 # luminaires, bench/office_venue.sh): sides from the geometry (the probe flood), covered
-# candidate points, the coverage pass and duplicate triangles, timed inside luxbake
+# and enclosed candidate points, the coverage pass, duplicate triangles and the connected
+# parts, timed inside luxbake
 # (time_venue_ms) against the whole bake (time_ms), median of 3 runs; and the same office
 # with every face flipped (a copy written here), which must give the same caches.
 # Prints one Markdown section; skips when ../shared is absent.
@@ -42,8 +43,9 @@ for v in office flipped; do
 done
 echo "## luxbake: cost of the venue decisions (office-renderpark, 741 triangles)"
 echo
-echo "Sides decided from the geometry, covered candidate points dropped, every kept side"
-echo "reached, duplicate triangles dropped: \`time_venue_ms\` (luxbake's own clock around"
+echo "Sides decided from the geometry, covered and enclosed candidate points dropped, every"
+echo "kept side reached, duplicate triangles dropped, connected parts found:"
+echo "\`time_venue_ms\` (luxbake's own clock around"
 echo "those stages) against \`time_ms\` (the whole bake), median of 3 runs each, 50"
 echo "luminaires, spacing 0.178 m, 1000 rays. The flipped copy has every face's winding"
 echo "reversed; its caches are the clean model's (same count, same side decisions)."
