@@ -386,7 +386,8 @@ lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
     st = rnd_gbuffer(&s->rnd, &cam, y0, rows, s->rp.pos, s->rp.nrm, s->rp.rho, d);
     if (st != LUX_OK)
         return st;
-    paint_gbuf gb = {cam.w, cam.h, s->rp.pos, s->rp.nrm, s->rp.rho, y0, rows};
+    paint_gbuf gb = {cam.w, cam.h, s->rp.pos, s->rp.nrm, s->rp.rho, y0, rows,
+                     {(float)cam.eye[0], (float)cam.eye[1], (float)cam.eye[2]}, 1};
     int next = (s->cur + 1) % SERVE_UNDO;
     snap_copy(s, next, s->cur);
     serve_snap *a = &s->snap[next];

@@ -178,13 +178,27 @@ static uint32_t reach_on(const interp_grid *g, uint32_t surface, const float x[3
 }
 
 /* The caches of the pixel's own part (interp_weight_on, the renderer's rule), or of any
- * surface where none of its own reaches: the G-buffer normal faces the eye and its w
- * holds the part key (core/parts.h: parts_tri_key). */
-static uint32_t reach(const interp_grid *g, const float x[3], const float nx[4], uint32_t *idx,
-                      double *w)
+ * surface where none of its own reaches, or (seen from eye, when given) those in reach
+ * facing the eye: interp_at_seen's three steps. The G-buffer normal faces the eye and its
+ * w holds the part key (core/parts.h: parts_tri_key). */
+static uint32_t reach(const interp_grid *g, const float x[3], const float nx[4],
+                      const float *eye, uint32_t *idx, double *w)
 {
     uint32_t n = reach_on(g, (uint32_t)nx[3], x, nx, idx, w);
-    return n > 0 ? n : reach_on(g, UINT32_MAX, x, nx, idx, w);
+    if (n == 0)
+        n = reach_on(g, UINT32_MAX, x, nx, idx, w);
+    if (n > 0 || eye == NULL)
+        return n;
+    float ve[3];
+    double l = 0;
+    for (int k = 0; k < 3; k++)
+        l += ((double)eye[k] - x[k]) * ((double)eye[k] - x[k]);
+    l = sqrt(l);
+    if (!(l > 0))
+        return 0;
+    for (int k = 0; k < 3; k++)
+        ve[k] = (float)(((double)eye[k] - x[k]) / l);
+    return reach_on(g, UINT32_MAX, x, ve, idx, w);
 }
 
 /* y = M v = phi^T (phi v) + diag(reg) v over free columns (fixed ones give 0). */
@@ -338,7 +352,8 @@ static lux_status relight(paint_work *wk, const interp_grid *g, const paint_gbuf
     wk->rowp[0] = 0;
     for (uint32_t s = 0; s < ns0; s++) {
         size_t i = wk->spix[s];
-        uint32_t n = reach(g, gb->pos + 4 * i, gb->nrm + 4 * i, idx, w);
+        uint32_t n = reach(g, gb->pos + 4 * i, gb->nrm + 4 * i, gb->has_eye ? gb->eye : NULL,
+                           idx, w);
         if (n > PAINT_MAX_REACH) {
             status = lux_diag_set(d, LUX_ERANGE, 0, NULL,
                                   "more than %u caches reach the point painted at pixel "

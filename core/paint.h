@@ -48,6 +48,10 @@ typedef struct paint_gbuf {     /* rows [y0, y0 + rows) of a view's G-buffer, ro
     const float *rho;           /* (size 4*w*rows) reflectance rgb */
     uint32_t y0, rows;          /* rows held (rows 0: all h rows, y0 0); pixels outside them
                                    count as not painted */
+    /* appended: the camera, for the renderer's third step (interp_at_seen): a pixel no
+       cache of its side reaches takes the caches facing the eye */
+    float eye[3];
+    uint32_t has_eye;           /* 0: no third step */
 } paint_gbuf;
 
 typedef struct paint_opts {

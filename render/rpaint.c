@@ -61,6 +61,9 @@ lux_status rpaint_gbuf(void *ctx, const lux_venue *v, const lux_view *view, uint
     out->pos = p->pos;
     out->nrm = p->nrm;
     out->rho = p->rho;
+    for (int k = 0; k < 3; k++) /* the renderer's third step sees from here */
+        out->eye[k] = (float)cam.eye[k];
+    out->has_eye = 1;
     return LUX_OK;
 }
 

@@ -147,6 +147,67 @@ TEST(stroke_changes_exactly_the_caches_under_it)
     CHECK(fabs(after - 60) < 0.5 * fabs(before - 60));
 }
 
+/* A pixel whose side no cache reaches (a crack into a closed box: here the normals of a
+ * few pixels turned away from the eye) paints, with the eye given, exactly the caches in
+ * reach that face the eye (interp_at_seen's third step, brute force over every cache);
+ * without the eye it paints none. */
+TEST(crack_pixels_paint_the_caches_facing_the_eye)
+{
+    float *flip = malloc(4 * (size_t)W * H * sizeof *flip);
+    memcpy(flip, NRM, 4 * (size_t)W * H * sizeof *flip);
+    paint_stroke s = {70.0f, 50.0f, 1.5f, 60.0f};
+    uint8_t *want = calloc(V.ncaches, 1);
+    int npix = 0;
+    for (uint32_t y = 48; y <= 52; y++)
+        for (uint32_t x = 68; x <= 72; x++) {
+            double dx = x + 0.5 - s.x, dy = y + 0.5 - s.y;
+            size_t i = (size_t)y * W + x;
+            if (dx * dx + dy * dy > (double)s.r * s.r || POS[4 * i + 3] == 0)
+                continue;
+            npix++;
+            for (int k = 0; k < 3; k++)
+                flip[4 * i + (size_t)k] = -NRM[4 * i + (size_t)k];
+            float ve[3];
+            double l = 0;
+            for (int k = 0; k < 3; k++)
+                l += ((double)CAM.eye[k] - POS[4 * i + (size_t)k]) *
+                     ((double)CAM.eye[k] - POS[4 * i + (size_t)k]);
+            for (int k = 0; k < 3; k++)
+                ve[k] = (float)(((double)CAM.eye[k] - POS[4 * i + (size_t)k]) / sqrt(l));
+            for (uint32_t c = 0; c < V.ncaches; c++) {
+                CHECK(interp_weight(&V.caches[c], POS + 4 * i, flip + 4 * i) == 0.0);
+                want[c] |= interp_weight(&V.caches[c], POS + 4 * i, ve) > 0;
+            }
+        }
+    int nwant = 0;
+    for (uint32_t c = 0; c < V.ncaches; c++)
+        nwant += want[c];
+    paint_gbuf gb = GB;
+    gb.nrm = flip;
+    pstate p;
+    state_init(&p, 0.1f);
+    paint_result res;
+    lux_diag d = {0};
+    lux_status st = paint_stroke_apply(&WK, &G, &gb, &s, NULL, &p.st, &res, &d);
+    fprintf(stderr, "crack: %d pixels, no eye: status %d; ", npix, (int)st);
+    CHECK(st != LUX_OK || res.caches == 0);
+    gb.has_eye = 1;
+    memcpy(gb.eye, (float[3]){(float)CAM.eye[0], (float)CAM.eye[1], (float)CAM.eye[2]},
+           sizeof gb.eye);
+    state_init(&p, 0.1f);
+    CHECK_EQ_INT(paint_stroke_apply(&WK, &G, &gb, &s, NULL, &p.st, &res, &d), LUX_OK);
+    int mismatch = 0;
+    for (uint32_t c = 0; c < V.ncaches; c++)
+        mismatch += (p.painted[c] != 0) != (want[c] != 0);
+    fprintf(stderr, "with the eye: %u caches painted, %d facing the eye in reach\n",
+            res.caches, nwant);
+    CHECK(npix >= 4 && nwant >= 1);
+    CHECK_EQ_INT(res.caches, nwant);
+    CHECK_EQ_INT(mismatch, 0);
+    free(want);
+    free(flip);
+}
+
 /* Returns the number of caches the solution holds at zero. */
 static int check_kkt(paint_stroke s, double lambda)
 {
@@ -358,6 +419,7 @@ int main(void)
 {
     setup();
     RUN(stroke_changes_exactly_the_caches_under_it);
+    RUN(crack_pixels_paint_the_caches_facing_the_eye);
     RUN(solution_satisfies_the_kkt_conditions_of_the_objective);
     RUN(importance_history_decays_earlier_strokes);
     RUN(painted_image_sets_targets_from_grey_through_exposure);
