@@ -292,6 +292,8 @@ int serve_state_open(serve *s, const double *start)
     lux_status st = gb == 0 || gb > grid_bound(v->ncaches) ? LUX_ERANGE : LUX_OK;
     if (st == LUX_OK)
         st = interp_grid_build(&s->grid, v->caches, v->ncaches, gmem, gb);
+    if (st == LUX_OK) /* the renderer's rule: the caches of the pixel's part */
+        st = interp_grid_owners(&s->grid, v);
     if (st == LUX_OK)
         st = paint_work_init(&s->work, v->ncaches, PAINT_MAX_SAMPLES, wmem,
                              paint_workspace_bytes(v->ncaches, PAINT_MAX_SAMPLES));
@@ -384,7 +386,8 @@ lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
     st = rnd_gbuffer(&s->rnd, &cam, y0, rows, s->rp.pos, s->rp.nrm, s->rp.rho, d);
     if (st != LUX_OK)
         return st;
-    paint_gbuf gb = {cam.w, cam.h, s->rp.pos, s->rp.nrm, s->rp.rho, y0, rows};
+    paint_gbuf gb = {cam.w, cam.h, s->rp.pos, s->rp.nrm, s->rp.rho, y0, rows,
+                     {(float)cam.eye[0], (float)cam.eye[1], (float)cam.eye[2]}, 1};
     int next = (s->cur + 1) % SERVE_UNDO;
     snap_copy(s, next, s->cur);
     serve_snap *a = &s->snap[next];

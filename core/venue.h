@@ -162,6 +162,11 @@ typedef struct lux_venue {
     float s_rank_error;                            /* LOWRANK: recorded relative error */
     float *sb_U;                                   /* LOWRANK: (size m*k) column-major */
     float *sb_C;                                   /* LOWRANK: (size k*nlum) column-major */
+    /* Connected parts (core/parts.h), computed from the geometry when the venue is loaded
+       or baked, not stored: caches blend only into the part they lie on. NULL: blend by
+       lux_surface.owner. */
+    uint32_t *tri_part;                            /* (size ntris) lowest triangle of the part */
+    uint32_t *cache_part;                          /* (size ncaches) part the cache lies on */
 } lux_venue;
 
 typedef enum lux_s_form {

@@ -180,14 +180,27 @@ static int on_plane(const view_cam *cam, uint32_t x, uint32_t y, int axis, doubl
     return 1;
 }
 
-/* Render view of dir/lpv with the look to PFM into L (w x h). */
-static int render_pfm(const char *lpv, const char *view, const char *tag, float *L, uint32_t w,
-                      uint32_t h)
+/* The camera of a 160 x 120 view (y up) from eye e to target t; 1 on success. */
+static int cam_of(view_cam *c, float ex, float ey, float ez, float tx, float ty, float tz,
+                  float fov)
+{
+    lux_view vw = {.name = "v", .eye = {ex, ey, ez}, .target = {tx, ty, tz}, .fov_deg = fov,
+                   .width = 160, .height = 120};
+    lux_venue vv;
+    memset(&vv, 0, sizeof vv);
+    vv.up = 1;
+    return view_of(c, &vv, &vw, 0, 0, NULL) == LUX_OK;
+}
+
+/* Render view of dir/lpv with the look to PFM into L (w x h), the direct light per pixel
+ * or from the caches (direct = "pixel" | "cache"). */
+static int render_pfm(const char *lpv, const char *view, const char *direct, float *L,
+                      uint32_t w, uint32_t h)
 {
     char out[8192], pfm[700];
-    snprintf(pfm, sizeof pfm, "%s/%s-%s.pfm", dir, tag, view);
-    int rc = run(out, sizeof out, "render %s/%s --look %s/all.ini --view %s -o %s", dir, lpv,
-                 dir, view, pfm);
+    snprintf(pfm, sizeof pfm, "%s/%s-%s-%s.pfm", dir, lpv, view, direct);
+    int rc = run(out, sizeof out, "render %s/%s --look %s/all.ini --view %s --direct %s -o %s",
+                 dir, lpv, dir, view, direct, pfm);
     if (rc != 0)
         fprintf(stderr, "render %s: %s", view, out);
     return rc == 0 && pfm_load(pfm, w, h, L);
@@ -251,8 +264,8 @@ static int check_layer(const view_cam *cam, const float *L, int axis, double c, 
             rough += L[(size_t)y * w + x] < 0.5f * nb[k / 2];
             checked++;
         }
-    fprintf(stderr, "%s: %d pixels, worst relative error against the closed form %.4f "
-                    "(%d pixels %.2f m inside: %.4f), %d below half their neighbourhood's "
+    fprintf(stderr, "%s: %d pixels, worst relative error against the closed form %.2e "
+                    "(%d pixels %.2f m inside: %.2e), %d below half their neighbourhood's "
                     "median\n", what, checked, worst, inner, INNER, worst_in, rough);
     CHECK(worst <= tol_edge);
     CHECK(worst_in <= tol_in);
@@ -279,50 +292,219 @@ TEST(rug_and_poster_show_no_blotch_and_leave_the_floor_alone)
     st = bake("norug.ini", "norug.lpv", SPACING, 16, &r, NULL);
     CHECK_EQ_INT(st, LUX_OK);
     bake_result_free(&r);
+    /* The tolerance the bake states for this case: with 0 bounces every figure is direct
+     * light; per pixel (render's default) it is evaluated from the luminaire's photometry
+     * at each pixel, and the bounced part added from the caches (S - S_direct, 0 here but
+     * for its quantisation) carries at most the compression error the .lpv records
+     * (s_error, `luxpaint info`), plus single-precision shading (1e-4). The cache path
+     * interpolates between caches and holds to the bare floor's own accuracy at this
+     * spacing (5 %, 5.3 % worst near borders when written): 6 % inside, 12 % at rims. */
+    char info[8192];
+    double s_err = NAN;
+    CHECK_EQ_INT(run(info, sizeof info, "info %s/rug.lpv", dir), 0);
+    const char *se = strstr(info, "\ns_error ");
+    if (se != NULL)
+        s_err = strtod(se + 9, NULL);
+    CHECK(s_err >= 0 && s_err < 0.01);
+    const double tol = s_err + 1e-4;
+    fprintf(stderr, "bake's stated error s_error %.3g: per-pixel tolerance %.3g\n", s_err, tol);
     const uint32_t w = 160, h = 120;
     float *A = malloc((size_t)w * h * sizeof *A), *B = malloc((size_t)w * h * sizeof *B);
-    lux_view top = {.name = "top", .eye = {3, 2.6f, 2.25f}, .target = {3, 0, 2.25f},
-                    .fov_deg = 70, .width = w, .height = h};
-    lux_view wall = {.name = "wall", .eye = {2.2f, 1.4f, 2.0f}, .target = {0, 1.4f, 2.0f},
-                     .fov_deg = 40, .width = w, .height = h};
-    view_cam ct, cw;
-    lux_venue vv;
-    memset(&vv, 0, sizeof vv);
-    vv.up = 1;
-    CHECK_EQ_INT(view_of(&ct, &vv, &top, 0, 0, NULL), LUX_OK);
-    CHECK_EQ_INT(view_of(&cw, &vv, &wall, 0, 0, NULL), LUX_OK);
+    view_cam ct, cw; /* the ini's views */
+    CHECK(cam_of(&ct, 3, 2.6f, 2.25f, 3, 0, 2.25f, 70));
+    CHECK(cam_of(&cw, 2.2f, 1.4f, 2.0f, 0, 1.4f, 2.0f, 40));
     static const double up[3] = {0, 1, 0}, east[3] = {1, 0, 0};
-    if (render_pfm("rug.lpv", "top", "rug", A, w, h) && render_pfm("norug.lpv", "top", "norug", B, w, h)) {
-        CHECK(check_layer(&ct, A, 1, 0.001, RUG, up, 1, 0.06, 0.12, "rug, from above") > 1000);
-        CHECK(check_layer(&ct, A, 1, 0.0, RUG, up, 0, 0.06, 0.12, "floor around the rug") > 1000);
-        CHECK(check_layer(&ct, B, 1, 0.0, RUG, up, 0, 0.06, 0.12, "the same floor, no rug") > 1000);
-        /* the floor around the rug is unchanged by the rug */
-        double worst = 0, sum = 0;
-        int cnt = 0;
+    static const char *direct[2] = {"pixel", "cache"};
+    for (int md = 0; md < 2; md++) {
+        const double t_in = md == 0 ? tol : 0.06, t_edge = md == 0 ? tol : 0.12;
+        fprintf(stderr, "-- direct light %s\n", md == 0 ? "per pixel" : "from the caches");
+        if (render_pfm("rug.lpv", "top", direct[md], A, w, h) &&
+            render_pfm("norug.lpv", "top", direct[md], B, w, h)) {
+            CHECK(check_layer(&ct, A, 1, 0.001, RUG, up, 1, t_in, t_edge, "rug, from above") > 1000);
+            CHECK(check_layer(&ct, A, 1, 0.0, RUG, up, 0, t_in, t_edge, "floor around the rug") > 1000);
+            CHECK(check_layer(&ct, B, 1, 0.0, RUG, up, 0, t_in, t_edge, "the same floor, no rug") > 1000);
+            /* the floor around the rug is unchanged by the rug */
+            double worst = 0, sum = 0;
+            int cnt = 0;
+            for (uint32_t y = 0; y < h; y++)
+                for (uint32_t x = 0; x < w; x++) {
+                    plane_px q;
+                    if (on_plane(&ct, x, y, 1, 0.0, RUG, &q) && q.inside == 0 && B[y * w + x] > 0) {
+                        double rel = fabs(A[y * w + x] - B[y * w + x]) / B[y * w + x];
+                        worst = fmax(worst, rel);
+                        sum += rel;
+                        cnt++;
+                    }
+                }
+            fprintf(stderr, "floor around the rug against the floor without it: %d pixels, mean "
+                            "%.2e, worst %.2e\n", cnt, sum / (cnt ? cnt : 1), worst);
+            CHECK(cnt > 1000);
+            CHECK(worst <= (md == 0 ? 2 * tol : 0.12));
+            CHECK(sum / (cnt ? cnt : 1) <= (md == 0 ? 2 * tol : 0.02));
+        } else {
+            CHECK(0);
+        }
+        if (render_pfm("rug.lpv", "wall", direct[md], A, w, h))
+            CHECK(check_layer(&cw, A, 0, 0.001, POSTER, east, 1, t_in, t_edge, "poster") > 1000);
+        else
+            CHECK(0);
+    }
+    free(A);
+    free(B);
+}
+
+/* ---- caches blend only within the part they lie on ---- */
+
+/* Two boxes of one material touching along a common edge of their tops (a desk and the
+ * chair pushed against it: A x 1..3, B x 3..3.6, both y 0..0.8, z 1..2, corners shared),
+ * a black panel standing on that edge (x = 3, y 0.8..1.6) so the Lambertian source over A
+ * lights A's top and leaves B's in shadow; and a 2 cm thick partition of the same
+ * material (x 4.5..4.52) lit on its -x face only. bounces = 0: A's top is I0 cos cos / d^2,
+ * B's top and the partition's far face 0. */
+static const double PSRC[3] = {2.0, 2.8, 1.5};
+static const double BOX_A[4] = {1.0, 3.0, 1.0, 2.0}, BOX_B[4] = {3.0, 3.6, 1.0, 2.0};
+static const double PART_FAR[4] = {0.2, 1.8, 0.7, 3.3}; /* the far face, y then z */
+
+/* Append an axis-aligned box lo..hi as 12 triangles of material mtl to obj (n bytes used),
+ * its corners numbered from *base (1-based OBJ indices). */
+static int obj_box(char *obj, int n, size_t cap, int *base, const char *mtl, const double lo[3],
+                   const double hi[3])
+{
+    for (int k = 0; k < 8; k++)
+        n += snprintf(obj + n, cap - (size_t)n, "v %g %g %g\n", k & 1 ? hi[0] : lo[0],
+                      k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]);
+    static const int q[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    n += snprintf(obj + n, cap - (size_t)n, "usemtl %s\n", mtl);
+    for (int f = 0; f < 6; f++)
+        n += snprintf(obj + n, cap - (size_t)n, "f %d %d %d\nf %d %d %d\n", *base + q[f][0],
+                      *base + q[f][1], *base + q[f][2], *base + q[f][0], *base + q[f][2],
+                      *base + q[f][3]);
+    *base += 8;
+    return n;
+}
+
+static void write_parts_room(void)
+{
+    char obj[8192];
+    int base = 1;
+    int n = snprintf(obj, sizeof obj,
+                     "mtllib parts.mtl\n"
+                     "v 0 0 0\nv 6 0 0\nv 6 0 4\nv 0 0 4\nv 0 3 0\nv 6 3 0\nv 6 3 4\nv 0 3 4\n"
+                     "usemtl black\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+                     "f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n"
+                     "v 3 0.8 0.9\nv 3 0.8 2.1\nv 3 1.6 2.1\nv 3 1.6 0.9\nf 9 10 11\nf 9 11 12\n");
+    base = 13;
+    const double alo[3] = {BOX_A[0], 0, BOX_A[2]}, ahi[3] = {BOX_A[1], 0.8, BOX_A[3]};
+    const double blo[3] = {BOX_B[0], 0, BOX_B[2]}, bhi[3] = {BOX_B[1], 0.8, BOX_B[3]};
+    const double plo[3] = {4.5, 0, 0.5}, phi[3] = {4.52, 2.0, 3.5};
+    n = obj_box(obj, n, sizeof obj, &base, "wood", alo, ahi);
+    n = obj_box(obj, n, sizeof obj, &base, "wood", blo, bhi);
+    obj_box(obj, n, sizeof obj, &base, "wood", plo, phi);
+    put("parts.obj", obj);
+    put("parts.mtl", "newmtl wood\nKd 0.5 0.5 0.5\nnewmtl black\nKd 0 0 0\n");
+    char ini[2048];
+    snprintf(ini, sizeof ini,
+             "[venue]\nmodel = parts.obj\n[bake]\nbounces = 0\n"
+             "[luminaire L]\ntype = lambertian\nposition = %g, %g, %g\nintensity = %g\n"
+             "[view top]\neye = 3, 2.9, 1.5\ntarget = 3, 0, 1.5\nfov = 40\nsize = 160x120\n"
+             "[view far]\neye = 5.9, 1.0, 2.0\ntarget = 4.5, 1.0, 2.0\nfov = 70\nsize = 160x120\n",
+             PSRC[0], PSRC[1], PSRC[2], I0);
+    put("parts.ini", ini);
+}
+
+TEST(touching_objects_and_a_partition_of_one_material_do_not_blend)
+{
+    if (LP == NULL)
+        SKIP("LUXPAINT not set");
+    write_parts_room();
+    bake_result r;
+    lux_status st = bake("parts.ini", "parts.lpv", SPACING, 16, &r, NULL);
+    CHECK_EQ_INT(st, LUX_OK);
+    if (st != LUX_OK)
+        return;
+    /* the parts the bake found: A's top and B's top apart though they share an edge */
+    uint32_t ta = UINT32_MAX, tb = UINT32_MAX;
+    for (uint32_t t = 0; t < r.v.ntris; t++) {
+        const float *p0 = &r.v.verts[3 * (size_t)r.v.tris[3 * (size_t)t]];
+        const float *p1 = &r.v.verts[3 * (size_t)r.v.tris[3 * (size_t)t + 1]];
+        const float *p2 = &r.v.verts[3 * (size_t)r.v.tris[3 * (size_t)t + 2]];
+        if (p0[1] == 0.8f && p1[1] == 0.8f && p2[1] == 0.8f) {
+            double cx = ((double)p0[0] + p1[0] + p2[0]) / 3;
+            if (cx < 3 && cx > 1)
+                ta = r.v.tri_part[t];
+            else if (cx > 3 && cx < 3.6)
+                tb = r.v.tri_part[t];
+        }
+    }
+    fprintf(stderr, "parts room: %u caches; part of A's top %u, of B's top %u\n", r.v.ncaches,
+            ta, tb);
+    CHECK(ta != UINT32_MAX && tb != UINT32_MAX && ta != tb);
+    bake_result_free(&r);
+    const uint32_t w = 160, h = 120;
+    float *A = malloc((size_t)w * h * sizeof *A);
+    view_cam ct, cf; /* the ini's views */
+    CHECK(cam_of(&ct, 3, 2.9f, 1.5f, 3, 0, 1.5f, 40));
+    CHECK(cam_of(&cf, 5.9f, 1.0f, 2.0f, 4.5f, 1.0f, 2.0f, 70));
+    static const double up[3] = {0, 1, 0};
+    static const char *direct[2] = {"pixel", "cache"};
+    for (int md = 0; md < 2; md++) {
+        /* tolerances on A: per pixel the bake's s_error bound of the rug test (0.1 % is
+           well above it), from the caches the bare floor's 6 % / 12 % */
+        const double t_in = md == 0 ? 1e-3 : 0.06, t_edge = md == 0 ? 1e-3 : 0.12;
+        if (!render_pfm("parts.lpv", "top", direct[md], A, w, h)) {
+            CHECK(0);
+            continue;
+        }
+        double worst_a = 0, worst_a_in = 0, sum_a = 0, worst_b = 0;
+        int na = 0, nb = 0;
         for (uint32_t y = 0; y < h; y++)
             for (uint32_t x = 0; x < w; x++) {
                 plane_px q;
-                if (on_plane(&ct, x, y, 1, 0.0, RUG, &q) && q.inside == 0 && B[y * w + x] > 0) {
-                    double rel = fabs(A[y * w + x] - B[y * w + x]) / B[y * w + x];
-                    worst = fmax(worst, rel);
-                    sum += rel;
-                    cnt++;
+                double Lp = A[(size_t)y * w + x];
+                if (on_plane(&ct, x, y, 1, 0.8, BOX_A, &q) && q.inside == 1) {
+                    double cf0 = RHO * lamb_lux(PSRC, I0, q.p, up) / M_PI;
+                    double rel = fabs(Lp - cf0) / cf0;
+                    worst_a = fmax(worst_a, rel);
+                    if (border_dist(q.p[0], q.p[2], BOX_A) > INNER)
+                        worst_a_in = fmax(worst_a_in, rel);
+                    sum_a += Lp;
+                    na++;
+                } else if (on_plane(&ct, x, y, 1, 0.8, BOX_B, &q) && q.inside == 1) {
+                    worst_b = fmax(worst_b, Lp);
+                    nb++;
                 }
             }
-        fprintf(stderr, "floor around the rug against the floor without it: %d pixels, mean "
-                        "%.4f, worst %.4f\n", cnt, sum / (cnt ? cnt : 1), worst);
-        CHECK(cnt > 1000);
-        CHECK(worst <= 0.12);
-        CHECK(sum / (cnt ? cnt : 1) <= 0.02);
-    } else {
-        CHECK(0);
+        double mean_a = sum_a / (na ? na : 1);
+        fprintf(stderr, "direct %s: A's top %d pixels, worst against the closed form %.2e "
+                        "(%.2f m inside: %.2e); B's top in shadow %d pixels, brightest %.3g "
+                        "cd/m2 (%.2e of A's mean %.1f)\n", direct[md], na, worst_a, INNER,
+                worst_a_in, nb, worst_b, worst_b / mean_a, mean_a);
+        CHECK(na > 1000 && nb > 300);
+        CHECK(worst_a <= t_edge);
+        CHECK(worst_a_in <= t_in);
+        CHECK(worst_b <= 1e-4 * mean_a); /* no smudge of A's light on B */
+        /* the partition's far face: dark as its closed form, whatever lights its near one */
+        if (!render_pfm("parts.lpv", "far", direct[md], A, w, h)) {
+            CHECK(0);
+            continue;
+        }
+        double worst_f = 0;
+        int nf = 0;
+        for (uint32_t y = 0; y < h; y++)
+            for (uint32_t x = 0; x < w; x++) {
+                plane_px q;
+                if (on_plane(&cf, x, y, 0, 4.52, PART_FAR, &q) && q.inside == 1) {
+                    worst_f = fmax(worst_f, A[(size_t)y * w + x]);
+                    nf++;
+                }
+            }
+        fprintf(stderr, "direct %s: partition's far face %d pixels, brightest %.3g cd/m2\n",
+                direct[md], nf, worst_f);
+        CHECK(nf > 1000);
+        CHECK(worst_f <= 1e-4 * mean_a);
     }
-    if (render_pfm("rug.lpv", "wall", "rug", A, w, h))
-        CHECK(check_layer(&cw, A, 0, 0.001, POSTER, east, 1, 0.06, 0.12, "poster") > 1000);
-    else
-        CHECK(0);
     free(A);
-    free(B);
 }
 
 /* ---- import hygiene: degenerate and duplicate triangles, units ---- */
@@ -453,13 +635,16 @@ static void office_ini(const char *name, const char *model)
     put(name, ini);
 }
 
-/* Render view of lpv in mode into L; 1 on success. */
-static int render_mode(const char *lpv, const char *view, const char *mode, float *L)
+/* Render view of lpv in mode, direct light per pixel or from the caches, into L; 1 on
+ * success. */
+static int render_mode(const char *lpv, const char *view, const char *mode, const char *direct,
+                       float *L)
 {
     char out[8192], pfm[700];
-    snprintf(pfm, sizeof pfm, "%s/%s-%s-%s.pfm", dir, lpv, view, mode);
-    int rc = run(out, sizeof out, "render %s/%s --look %s/office-all.ini --view %s --mode %s -o %s",
-                 dir, lpv, dir, view, mode, pfm);
+    snprintf(pfm, sizeof pfm, "%s/%s-%s-%s-%s.pfm", dir, lpv, view, mode, direct);
+    int rc = run(out, sizeof out,
+                 "render %s/%s --look %s/office-all.ini --view %s --mode %s --direct %s -o %s",
+                 dir, lpv, dir, view, mode, direct, pfm);
     if (rc != 0)
         fprintf(stderr, "render %s %s: %s", lpv, view, out);
     return rc == 0 && pfm_load(pfm, 160, 90, L);
@@ -502,45 +687,44 @@ TEST(flipped_shared_interior_renders_lit_and_measures_the_same)
     fprintf(stderr, "office: faces lit against their winding %u clean, %u flipped (of %u)\n",
             clean.cs.faces_flipped, flip.cs.faces_flipped, flip.v.ntris);
     CHECK(flip.cs.faces_flipped > flip.v.ntris / 2);
-    /* no black surfaces: every surface pixel that reflects above 1 % of the view's median.
-     * A few crevice pixels (a radiator top under its sill, a chair leg under its seat: no
-     * light reaches their caches) are that dark in the clean model too; orientation must
-     * add none: every dark pixel of the flipped model is dark in the clean one, and they
-     * are under 0.1 % of the surface. */
+    /* no black surfaces: every surface pixel (one that reflects: not a black window, not
+     * sky) above 1 % of the view's median luminance with all luminaires on, in every view,
+     * with the direct light per pixel (render's default) and from the caches alone, in
+     * the flipped model and the clean one. */
     float *L = malloc(160 * 90 * sizeof *L), *R = malloc(160 * 90 * sizeof *R);
-    float *C = malloc(160 * 90 * sizeof *C), *srt = malloc(160 * 90 * sizeof *srt);
-    static const char *views[2] = {"desk", "back"};
-    for (int v = 0; v < 2; v++) {
-        if (!render_mode("flipped.lpv", views[v], "lit", L) ||
-            !render_mode("flipped.lpv", views[v], "albedo", R) ||
-            !render_mode("office.lpv", views[v], "lit", C)) {
-            CHECK(0);
-            continue;
-        }
-        size_t n = 0;
-        for (size_t i = 0; i < 160 * 90; i++)
-            if (R[i] > 0.005f) /* a surface that reflects (not a black window, not sky) */
-                srt[n++] = L[i];
-        qsort(srt, n, sizeof *srt, cmp_f);
-        double med = n ? srt[n / 2] : 0, medc = med;
-        size_t dark = 0, new_dark = 0;
-        for (size_t i = 0; i < 160 * 90; i++) {
-            if (!(R[i] > 0.005f) || !(L[i] <= 0.01 * med))
-                continue;
-            dark++;
-            new_dark += !(C[i] <= 0.01 * medc);
-        }
-        fprintf(stderr, "flipped office, view %s: %zu surface pixels, median %.1f cd/m2, "
-                        "%zu at or below 1 %% of it, %zu of them not dark in the clean "
-                        "model\n", views[v], n, med, dark, new_dark);
-        CHECK(n > 160 * 90 / 2);
-        CHECK(med > 0);
-        CHECK_EQ_INT(new_dark, 0);
-        CHECK(dark * 1000 <= n);
-    }
+    float *srt = malloc(160 * 90 * sizeof *srt);
+    static const char *views[2] = {"desk", "back"}, *lpvs[2] = {"flipped.lpv", "office.lpv"};
+    static const char *modes[2] = {"pixel", "cache"};
+    for (int v = 0; v < 2; v++)
+        for (int f = 0; f < 2; f++)
+            for (int md = 0; md < 2; md++) {
+                if (!render_mode(lpvs[f], views[v], "albedo", modes[md], R) ||
+                    !render_mode(lpvs[f], views[v], "lit", modes[md], L)) {
+                    CHECK(0);
+                    continue;
+                }
+                size_t n = 0;
+                for (size_t i = 0; i < 160 * 90; i++)
+                    if (R[i] > 0.005f)
+                        srt[n++] = L[i];
+                qsort(srt, n, sizeof *srt, cmp_f);
+                double med = n ? srt[n / 2] : 0, least = n ? srt[0] : 0;
+                size_t dark = 0;
+                for (size_t i = 0; i < 160 * 90; i++)
+                    if (R[i] > 0.005f && !(L[i] > 0.01 * med)) {
+                        dark++;
+                        fprintf(stderr, "  dark pixel %zu,%zu: %.3g cd/m2\n", i % 160, i / 160,
+                                (double)L[i]);
+                    }
+                fprintf(stderr, "%s, view %s, direct %s: %zu surface pixels, median %.1f "
+                                "cd/m2, darkest %.2f (%.2f %% of it), %zu at or below 1 %%\n",
+                        lpvs[f], views[v], modes[md], n, med, least, 100 * least / med, dark);
+                CHECK(n > 160 * 90 / 2);
+                CHECK(med > 0);
+                CHECK_EQ_INT(dark, 0);
+            }
     free(L);
     free(R);
-    free(C);
     free(srt);
     /* measure agrees with the unflipped bake at 20 points spread over the caches */
     int compared = 0;
@@ -578,6 +762,7 @@ int main(void)
     LP = getenv("LUXPAINT");
     th_scratch(dir, sizeof dir, "bakevenue");
     RUN(rug_and_poster_show_no_blotch_and_leave_the_floor_alone);
+    RUN(touching_objects_and_a_partition_of_one_material_do_not_blend);
     RUN(duplicates_degenerates_and_millimetres_change_nothing);
     RUN(flipped_shared_interior_renders_lit_and_measures_the_same);
     return TEST_DONE();
