@@ -74,6 +74,7 @@ static const char *fs_direct =
     "}\n"
     "float ies(int t, vec3 dir, int s, float c) {\n"
     "  float g = degrees(acos(clamp(c, -1.0, 1.0)));\n"
+    "  if (g > L[6*s+5].y) return 0.0;\n" /* beyond the reach: below RDIR_IES_CUT */
     "  float y = dot(dir, L[6*s+3].xyz), x = dot(dir, L[6*s+2].xyz);\n"
     "  float cc = (abs(x) + abs(y) > 1e-7) ? degrees(atan(y, x)) : 0.0;\n"
     "  if (cc < 0.0) cc += 360.0;\n"
@@ -191,13 +192,18 @@ size_t rdir_fixed_bytes(uint32_t nlum, uint32_t w, uint32_t h)
     return b + 64;
 }
 
-/* Largest angle from the axis at which the table gives light (rad); > pi/2: no cull. */
-static double ies_reach(const lux_ies *t)
+/* Largest angle from the axis at which the table gives more than frac of its peak (rad;
+ * frac 0: any light); > pi/2: no cull. Beyond it every interpolated value is within frac
+ * of the peak. */
+static double ies_reach(const lux_ies *t, double frac)
 {
-    double g = 0;
+    double g = 0, peak = 0;
+    size_t ncd = (size_t)t->nh * (size_t)t->nv;
+    for (size_t i = 0; i < ncd; i++)
+        peak = t->cd[i] > peak ? t->cd[i] : peak;
     for (int iv = 0; iv < t->nv; iv++)
         for (int ih = 0; ih < t->nh; ih++)
-            if (t->cd[(size_t)ih * (size_t)t->nv + (size_t)iv] > 0 && t->v[iv] > g)
+            if (t->cd[(size_t)ih * (size_t)t->nv + (size_t)iv] > frac * peak && t->v[iv] > g)
                 g = t->v[iv];
     /* the next tabulated angle still gets interpolated light */
     for (int iv = 0; iv + 1 < t->nv; iv++)
@@ -248,19 +254,20 @@ static lux_status plan_slots(rdir_ctx *D, const double *levels, lux_diag *d)
                                 "at most %u (use --direct cache)", RDIR_MAX_LIT, RDIR_MAX_LIT);
         const lum_model *m = &D->lm[j];
         uint32_t s = D->nlit++;
-        double reach = 4.0; /* everywhere */
+        double reach = 4.0, light = 4.0; /* everywhere; light: where any light leaves */
         if (m->type == LUX_LUM_SPOT)
-            reach = m->spot_tf;
-        else if (m->type == LUX_LUM_IES)
-            reach = ies_reach(m->ies);
-        else if (m->type == LUX_LUM_LAMBERTIAN)
-            reach = PI / 2;
-        int frustum = (m->type == LUX_LUM_SPOT || m->type == LUX_LUM_IES) && reach <= FRUSTUM_MAX;
+            reach = light = m->spot_tf;
+        else if (m->type == LUX_LUM_IES) {
+            light = ies_reach(m->ies, 0);
+            reach = ies_reach(m->ies, RDIR_IES_CUT);
+        } else if (m->type == LUX_LUM_LAMBERTIAN)
+            reach = light = PI / 2;
+        int frustum = (m->type == LUX_LUM_SPOT || m->type == LUX_LUM_IES) && light <= FRUSTUM_MAX;
         D->slot[j] = (int32_t)s;
         D->lum_of[s] = j;
         D->cube[s] = (uint8_t)!frustum;
         D->reach[s] = (float)(reach > PI / 2 ? 4.0 : reach);
-        D->tanh_[s] = (float)(frustum ? tan(reach + 2.0 * PI / 180.0) : 1.0);
+        D->tanh_[s] = (float)(frustum ? tan(light + 2.0 * PI / 180.0) : 1.0);
         D->layer[s] = D->nlayers;
         D->nlayers += frustum ? 1 : m->type == LUX_LUM_AREA ? 24 : 6; /* area: a cube per quadrant */
     }
@@ -508,11 +515,15 @@ static int faces(const double p[3], const float *cone, const double c[3], double
     double dist = sqrt(dot3(w, w));
     if (dist <= rad)
         return 1;
-    /* the angle to p from the axis must exceed 90 deg + the cone's half angle + the
-       sphere's angular radius seen from p for every point to face away */
-    double a = acos(fmax(-1.0, fmin(1.0, dot3(w, ax) / dist)));
-    double lim = PI / 2 + acos(fmax(-1.0, fmin(1.0, (double)cone[3]))) + asin(rad / dist);
-    return a < lim + 1e-6;
+    /* the angle to p from the axis must exceed 90 deg + the cone's half angle al + the
+       sphere's angular radius be seen from p for every point to face away; in cosines
+       (no acos per pair: this runs for every tile and luminaire each frame): when
+       al + be >= 90 deg nothing faces away, else cos(angle) <= -sin(al + be) */
+    double ca = fmax(-1.0, fmin(1.0, (double)cone[3])), sa = sqrt(1.0 - ca * ca);
+    double sb = rad / dist, cb = sqrt(1.0 - sb * sb);
+    if (ca * cb - sa * sb <= 1e-9)
+        return 1;
+    return dot3(w, ax) / dist > -(sa * cb + ca * sb) - 1e-6;
 }
 
 /* The shader's loop a luminaire type goes to. */
@@ -594,6 +605,12 @@ static void bin_slots(rdir_ctx *D, const uint32_t *act, uint32_t nact, uint32_t 
     *tx = 1;
 }
 
+/* The angle from the axis (deg) beyond which slot s's ies light is dropped (> 180: none). */
+static float ies_cut_deg(const rdir_ctx *D, uint32_t s)
+{
+    return D->reach[s] > PI ? 360.0f : (float)((double)D->reach[s] * 180.0 / PI);
+}
+
 lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
 {
     const lux_venue *v = D->v;
@@ -619,6 +636,8 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
             {(float)m->spot_tb, (float)m->spot_tf, (float)m->spot_p, D->tanh_[s]}};
         if (m->type == LUX_LUM_AREA)
             q[5][0] = (float)m->width, q[5][1] = (float)m->height, q[5][2] = RDIR_AREA_SIDE;
+        if (m->type == LUX_LUM_IES)
+            q[5][1] = ies_cut_deg(D, s);
         for (int c = 0; c < 3; c++)
             q[4][c] = (float)levels[j] * (D->nch3 ? v->lum[j].color[c] : 1.0f);
         memcpy(o, q, sizeof q);
@@ -719,6 +738,17 @@ int rdir_visible(const rdir_ctx *D, uint32_t j, const double x[3], const double 
     return any;
 }
 
+/* 1 when x lies beyond slot s's ies cut (as the shader: float angle in degrees). */
+static int beyond_cut(const rdir_ctx *D, uint32_t s, const lum_model *m, const double x[3])
+{
+    double dv[3] = {x[0] - m->pos[0], x[1] - m->pos[1], x[2] - m->pos[2]};
+    double r = sqrt(dot3(dv, dv));
+    if (!(r > 0))
+        return 0;
+    double c = fmax(-1.0, fmin(1.0, dot3(dv, m->axis) / r));
+    return acos(c) * 180.0 / PI > (double)ies_cut_deg(D, s);
+}
+
 void rdir_point(const rdir_ctx *D, const double *levels, const double x[3], const double n[3],
                 double rgb[3])
 {
@@ -733,6 +763,8 @@ void rdir_point(const rdir_ctx *D, const double *levels, const double x[3], cons
         if (m->type == LUX_LUM_AREA && D->slot[j] >= 0)
             for (int q = 0; q < 4; q++)
                 vq[q] = visible_in(D, s, q, x, n);
+        if (m->type == LUX_LUM_IES && D->slot[j] >= 0 && beyond_cut(D, s, m, x))
+            continue; /* the shader's cut */
         double e = 0;
         for (int k = 0; k < cnt; k++) {
             double from[3], lux = 0;

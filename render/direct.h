@@ -33,6 +33,8 @@
 #define RDIR_IES_NG 361      /* gamma 0..180 */
 #define RDIR_IES_NC 721      /* C 0..360 */
 #define RDIR_LIST_PER_TILE 64u /* tile list capacity per tile (beyond: no culling) */
+#define RDIR_IES_CUT 1e-3    /* ies light below this fraction of the table's peak, beyond
+                                the angle from the axis where all of it is, is dropped */
 
 struct rnd_ctx;
 
