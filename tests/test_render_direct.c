@@ -9,7 +9,10 @@
  *  - an asymmetric LM-63 file on a wall: the candela table (ies_candela at the angles
  *    computed here) within 2 %;
  *  - the CPU twin (rdir_point, lum.c photometry + CPU shadow lookup, as measure uses)
- *    equals the shader's pixel at the G-buffer point. */
+ *    equals the shader's pixel at the G-buffer point;
+ *  - a profile's table with a faint tail: no light past the angle (found from the table)
+ *    beyond which it stays below RDIR_IES_CUT of its peak, the table within 2 % inside,
+ *    the twin cutting the same. */
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -148,6 +151,38 @@ static double spot_I(double peak, double beam, double field, double t)
     return peak * exp(-log(2.0) * pow(t / tb, p));
 }
 
+/* The CPU twin measure uses (rdir_point: lum.c photometry and the read-back maps) at the
+ * G-buffer point of sampled pixels of the last frame against the shader's luminance
+ * there: how many of the *n sampled differ by more than 2 %. */
+static size_t twin_differ(size_t *n)
+{
+    double lv[1] = {1.0};
+    size_t bad = 0;
+    *n = 0;
+    for (uint32_t y = 3; y < H; y += 7)
+        for (uint32_t x = 5; x < W; x += 11) {
+            float pp[3], pn[3];
+            if (!rnd_probe(&R, x, y, pp, pn))
+                continue;
+            double p[3] = {pp[0], pp[1], pp[2]}, nn[3] = {pn[0], pn[1], pn[2]}, e[3];
+            rdir_point(&D, lv, p, nn, e);
+            double L = RHO / PI * e[0], Lg = lum_at(x, y);
+            (*n)++;
+            bad += fabs(L - Lg) > 0.02 * fmax(L, Lg) + 1e-9;
+        }
+    return bad;
+}
+
+/* Load scenes/ies/NAME.ies of the repository (LUX_ROOT); 0 when it cannot be read. */
+static int load_ies(const char *name, lux_ies *t)
+{
+    const char *root = getenv("LUX_ROOT");
+    char path[1024];
+    lux_diag d = {0};
+    snprintf(path, sizeof path, "%s/scenes/ies/%s.ies", root ? root : ".", name);
+    return ies_load(path, t, &d) == LUX_OK;
+}
+
 TEST(spot_over_a_plane_matches_the_closed_form_and_its_edge)
 {
     lux_luminaire l = make_lum(LUX_LUM_SPOT, 0.3f, -0.2f, 4, 0, 0, -1, 20000);
@@ -246,19 +281,7 @@ TEST(cpu_twin_equals_the_shader)
     static const float eye[3] = {0.5f, -6, 8}, tg[3] = {0, 0, 0};
     if (!render_direct(eye, tg))
         SKIP("no GL context");
-    double lv[1] = {1.0};
-    size_t n = 0, bad = 0;
-    for (uint32_t y = 3; y < H; y += 7)
-        for (uint32_t x = 5; x < W; x += 11) {
-            float pp[3], pn[3];
-            if (!rnd_probe(&R, x, y, pp, pn))
-                continue;
-            double p[3] = {pp[0], pp[1], pp[2]}, nn[3] = {pn[0], pn[1], pn[2]}, e[3];
-            rdir_point(&D, lv, p, nn, e);
-            double L = RHO / PI * e[0], Lg = lum_at(x, y);
-            n++;
-            bad += fabs(L - Lg) > 0.02 * fmax(L, Lg) + 1e-9;
-        }
+    size_t n = 0, bad = twin_differ(&n);
     printf("twin: %zu pixels, %zu differ\n", n, bad);
     CHECK(n > 5000 * SCALE);
     CHECK(bad <= n / 500); /* texel-boundary pixels of the shadow outline */
@@ -266,12 +289,8 @@ TEST(cpu_twin_equals_the_shader)
 
 TEST(asymmetric_ies_on_a_wall_follows_its_table)
 {
-    const char *root = getenv("LUX_ROOT");
-    char path[1024];
-    snprintf(path, sizeof path, "%s/scenes/ies/cyc-flood-asym.ies", root ? root : ".");
     static lux_ies t;
-    lux_diag d = {0};
-    if (ies_load(path, &t, &d) != LUX_OK)
+    if (!load_ies("cyc-flood-asym", &t))
         SKIP("scenes/ies/cyc-flood-asym.ies not readable");
     lux_luminaire l = make_lum(LUX_LUM_IES, 0, 0, 0.5f, 0.3f, 1, 0.4f, 0);
     l.ies_table = 0;
@@ -316,6 +335,59 @@ TEST(asymmetric_ies_on_a_wall_follows_its_table)
     ies_free(&t);
 }
 
+/* An ies table with a faint tail (the profile's: a few cd out to 89.5 deg) is cut where
+ * the table stays below RDIR_IES_CUT of its peak: found here from the table itself, the
+ * floor beyond it gets no light, the tail dropped there is within that fraction of the
+ * peak, inside the beam the light follows the table, and the CPU twin cuts the same. */
+TEST(ies_tail_is_cut_below_a_fraction_of_the_peak)
+{
+    static lux_ies t;
+    if (!load_ies("profile-26deg", &t))
+        SKIP("scenes/ies/profile-26deg.ies not readable");
+    double peak = ies_peak(&t), cut = 0;
+    for (int iv = 0; iv < t.nv; iv++)
+        for (int ih = 0; ih < t.nh; ih++)
+            if (t.cd[(size_t)ih * (size_t)t.nv + (size_t)iv] > RDIR_IES_CUT * peak)
+                cut = iv + 1 < t.nv ? t.v[iv + 1] : t.v[iv];
+    CHECK(cut < 60); /* the tail itself reaches further */
+    lux_luminaire l = make_lum(LUX_LUM_IES, 0, 0, 4, 0, 0, -1, 0);
+    l.ies_table = 0;
+    scene(0, 0, &l);
+    V.nies = 1;
+    V.ies = &t;
+    static const float eye[3] = {0, -7, 7}, tg[3] = {0, 0, 0};
+    if (!render_direct(eye, tg)) {
+        ies_free(&t);
+        SKIP("no GL context");
+    }
+    size_t beyond = 0, inside = 0, bad = 0, tail = 0;
+    for (uint32_t y = 0; y < H; y++)
+        for (uint32_t x = 0; x < W; x++) {
+            double p[3];
+            if (!hit(x, y, 2, 0, p) || fabs(p[0]) > 9.5 || fabs(p[1]) > 9.5)
+                continue;
+            double dist = sqrt(p[0] * p[0] + p[1] * p[1] + 16), cg = 4 / dist;
+            double g = acos(cg) * 180 / PI, I = ies_candela(&t, g, 0), L = lum_at(x, y);
+            if (g > cut + 0.5) { /* well past the cut (1 px is < 0.5 deg here) */
+                beyond++;
+                bad += L != 0.0;
+                tail += I > 0 && I <= RDIR_IES_CUT * peak;
+                bad += I > RDIR_IES_CUT * peak;
+            } else if (g < cut - 0.5 && I >= 0.05 * peak) {
+                inside++;
+                double ref = RHO / PI * I * cg / (dist * dist);
+                bad += fabs(L - ref) > 0.02 * ref;
+            }
+        }
+    size_t n = 0, twin_bad = twin_differ(&n);
+    printf("ies cut at %.1f deg: %zu pixels beyond (%zu with a dropped tail), %zu inside, "
+           "twin %zu of %zu differ\n", cut, beyond, tail, inside, twin_bad, n);
+    CHECK(beyond > 100000 * SCALE && tail > 10000 * SCALE && inside > 5000 * SCALE);
+    CHECK_EQ_INT(bad, 0);
+    CHECK(n > 5000 * SCALE && twin_bad <= n / 500);
+    ies_free(&t);
+}
+
 int main(void)
 {
     size_t rb = rnd_workspace_bytes(W, H, 1);
@@ -336,6 +408,7 @@ int main(void)
     RUN(occluder_shadow_is_the_analytic_projection);
     RUN(cpu_twin_equals_the_shader);
     RUN(asymmetric_ies_on_a_wall_follows_its_table);
+    RUN(ies_tail_is_cut_below_a_fraction_of_the_peak);
     if (ok_gl)
         rnd_close(&R);
     free(R_mem);
