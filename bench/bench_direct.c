@@ -5,6 +5,7 @@
  * luminaire names; unknown names are skipped), else every luminaire at full.
  * Usage: bench_direct [--size WxH] [--frames N] [--look LOOK.ini] [--maps MiB] VENUE.lpv ...
  * Prints Markdown table rows (the .sh script adds the headers). */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -16,12 +17,15 @@
 #include "../core/lpv.h"
 #include "../core/view.h"
 #include "../render/direct.h"
+#include "../render/relight.h"
 #include "../render/rnd.h"
 #include "clock.h"
 
 
 
-static double last_cpu; /* CPU seconds (all threads) per frame of the last fps() */
+static double last_cpu;
+static int relight_only;         /* --relight: the relit fade table instead */
+static size_t relight_pool = (size_t)48 << 20; /* CPU seconds (all threads) per frame of the last fps() */
 
 static double fps(rnd_ctx *R, const view_cam *cam, const rnd_frame *f, int frames)
 {
@@ -49,6 +53,44 @@ static void light(const lux_venue *v, const double *lv, int bounced, float *E)
         }
         E[i] = (float)(e > 0 ? e : 0);
     }
+}
+
+/* Relit fade on one view: frame k has levels look x (0.55 + 0.45 cos(k/4)), the bounced
+ * part recomputed per cache each frame (as a caller does); the first frame builds the
+ * cache. fps of the frames after it, wall clock and 2 / CPU seconds. */
+static void relit(rnd_ctx *R, rlt_ctx *L, const lux_venue *v, const view_cam *cam,
+                  const double *look, double *lv, float *Eb, int frames, const char *vname)
+{
+    lux_diag d = {0};
+    rlt_invalidate(L);
+    double t0 = now(), c0 = cpu_seconds();
+    rnd_frame f = {.mode = RND_LIT, .E = Eb, .direct_levels = lv};
+    memcpy(lv, look, v->nlum * sizeof *lv);
+    light(v, lv, 1, Eb);
+    if (rnd_render(R, cam, &f, &d) != LUX_OK) {
+        fprintf(stderr, "bench_direct: %s\n", d.msg);
+        return;
+    }
+    double build = now() - t0;
+    const char *why = rlt_fallback(L);
+    t0 = now(), c0 = cpu_seconds();
+    int n = 4 * frames;
+    double comp = 0;
+    for (int k = 1; k <= n; k++) {
+        double s = 0.55 + 0.45 * cos(k / 4.0);
+        for (uint32_t j = 0; j < v->nlum; j++)
+            lv[j] = look[j] * s;
+        light(v, lv, 1, Eb);
+        rnd_render(R, cam, &f, NULL);
+        comp += R->ms_shade;
+    }
+    fprintf(stderr, "composite %.1f ms\n", comp / n);
+    double fw = n / (now() - t0), fc = 2.0 * n / (cpu_seconds() - c0);
+    printf("| %s | %s | %s | %.0f | %.1f | %u | %u | %.2f (%.1f) |\n", v->name, vname,
+           why ? "no (full path)" : "yes", 1e3 * build, (double)L->view_bytes / 1048576.0,
+           L->nblk, L->passes, fw, fc);
+    if (why)
+        fprintf(stderr, "%s\n", why);
 }
 
 static void bench_venue(const char *path, uint32_t w, uint32_t h, int frames, const char *look,
@@ -85,6 +127,11 @@ static void bench_venue(const char *path, uint32_t w, uint32_t h, int frames, co
     light(&v, lv, 0, Ea);
     rnd_ctx R;
     rdir_ctx D;
+    rlt_ctx L;
+    size_t lb = rlt_fixed_bytes(w, h, v.nlum) + relight_pool;
+    void *lm = malloc(lb);
+    double *look0 = malloc((v.nlum + 1) * sizeof *look0);
+    memcpy(look0, lv, v.nlum * sizeof *lv);
     if (rnd_open(&R, w, h, v.ncaches, rm, rb, &d) != LUX_OK || rnd_set_venue(&R, &v, &d) != LUX_OK ||
         rdir_open(&D, &R, lv, dm, db, &d) != LUX_OK) {
         fprintf(stderr, "%s: %s\n", path, d.msg);
@@ -95,20 +142,36 @@ static void bench_venue(const char *path, uint32_t w, uint32_t h, int frames, co
                 continue;
             rnd_frame fd = {.mode = RND_LIT, .E = Eb, .direct_levels = lv};
             rnd_frame fc = {.mode = RND_LIT, .E = Ea};
+            if (relight_only) {
+                if (lm != NULL && rlt_open(&L, &R, &D, lm, lb, &d) == LUX_OK) {
+                    relit(&R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name);
+                    rlt_close(&L);
+                }
+                memcpy(lv, look0, v.nlum * sizeof *lv);
+                light(&v, lv, 1, Eb);
+                continue;
+            }
             double f1 = fps(&R, &cam, &fd, frames), c1 = last_cpu;
             double kept = D.pairs_total ? (double)D.pairs_kept / (double)D.pairs_total : 1.0;
             double f0 = fps(&R, &cam, &fc, frames), c0 = last_cpu;
-            printf("| %s | %s | %u of %u | %u x %u px | %.1f | %.0f | %.2f (%.1f) | %.2f (%.1f) "
-                   "| %.0f %% |\n",
-                   v.name, v.views[k].name, lit, v.nlum, D.nlayers, D.res,
-                   (double)D.maps_bytes / 1048576.0, D.setup_ms, f1, 2.0 / c1, f0, 2.0 / c0,
-                   100.0 * kept);
+            if (relight_only == 0)
+                printf("| %s | %s | %u of %u | %u x %u px | %.1f | %.0f | %.2f (%.1f) | %.2f (%.1f) "
+                       "| %.0f %% |\n",
+                       v.name, v.views[k].name, lit, v.nlum, D.nlayers, D.res,
+                       (double)D.maps_bytes / 1048576.0, D.setup_ms, f1, 2.0 / c1, f0, 2.0 / c0,
+                       100.0 * kept);
+            else if (lm != NULL && rlt_open(&L, &R, &D, lm, lb, &d) == LUX_OK) {
+                relit(&R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name);
+                rlt_close(&L);
+            }
         }
         rdir_close(&D);
         rnd_close(&R);
     }
     free(rm);
     free(dm);
+    free(lm);
+    free(look0);
     free(lv);
     free(Eb);
     free(Ea);
@@ -129,6 +192,9 @@ int main(int argc, char **argv)
             frames = atoi(argv[++i]);
         } else if (strcmp(argv[i], "--look") == 0 && i + 1 < argc) {
             look = argv[++i];
+        } else if (strcmp(argv[i], "--relight") == 0 && i + 1 < argc) {
+            relight_only = 1;
+            relight_pool = (size_t)atoi(argv[++i]) << 20;
         } else if (strcmp(argv[i], "--maps") == 0 && i + 1 < argc) {
             maps = (size_t)atoi(argv[++i]) << 20;
         } else {

@@ -46,7 +46,7 @@ static const char *fs_direct =
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
     "uniform sampler2DArray u_shadow; uniform sampler2DArray u_ies;\n"
     "uniform usamplerBuffer u_tiles; uniform usamplerBuffer u_list;\n"
-    "uniform int u_tiles_x; uniform int u_tile; uniform int u_res;\n"
+    "uniform int u_tiles_x; uniform int u_tile; uniform int u_res; uniform int u_raw;\n"
     "layout(std140) uniform Lums { vec4 L[6 * 256]; };\n"
     "out vec4 o;\n"
 
@@ -142,7 +142,7 @@ static const char *fs_direct =
     "    int s = int(texelFetch(u_list, int(k)).r);\n"
     "    e += area(s, x, n) * L[6*s+4].rgb;\n"
     "  }\n"
-    "  o = vec4(texelFetch(u_rho, ij, 0).rgb * e * 0.3183098861837907, 0.0);\n"
+    "  o = u_raw == 1 ? vec4(e, 0.0) : vec4(texelFetch(u_rho, ij, 0).rgb * e * 0.3183098861837907, 0.0);\n"
     "}\n";
 
 static double now_ms(void)
@@ -611,40 +611,35 @@ static float ies_cut_deg(const rdir_ctx *D, uint32_t s)
     return D->reach[s] > PI ? 360.0f : (float)((double)D->reach[s] * 180.0 / PI);
 }
 
-lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
+/* Slot data of luminaire j (slot s) for the shader into entry k of the block: its light
+ * times mul (per channel). */
+static void fill_slot(rdir_ctx *D, uint32_t j, uint32_t k, const float mul[3])
 {
     const lux_venue *v = D->v;
+    uint32_t s = (uint32_t)D->slot[j];
+    const lum_model *m = &D->lm[j];
+    float *o = D->ubo + 4 * SLOT_VEC4 * k; /* the block holds the active slots in order */
+    double peak = m->type == LUX_LUM_AREA ? m->luminance
+                  : m->type == LUX_LUM_IES ? 1.0 : m->intensity;
+    float q[SLOT_VEC4][4] = {
+        {(float)m->pos[0], (float)m->pos[1], (float)m->pos[2], (float)m->type},
+        {(float)m->axis[0], (float)m->axis[1], (float)m->axis[2], (float)peak},
+        {(float)m->c0[0], (float)m->c0[1], (float)m->c0[2], (float)D->layer[s]},
+        {(float)m->c90[0], (float)m->c90[1], (float)m->c90[2], (float)D->cube[s]},
+        {mul[0], mul[1], mul[2], (float)v->lum[j].ies_table},
+        {(float)m->spot_tb, (float)m->spot_tf, (float)m->spot_p, D->tanh_[s]}};
+    if (m->type == LUX_LUM_AREA)
+        q[5][0] = (float)m->width, q[5][1] = (float)m->height, q[5][2] = RDIR_AREA_SIDE;
+    if (m->type == LUX_LUM_IES)
+        q[5][1] = ies_cut_deg(D, s);
+    memcpy(o, q, sizeof q);
+}
+
+/* The full-screen pass over the nact active slots filled in the block: added to the
+ * output image (raw 0: rho/pi E), or written over it (raw 1: E itself, lux). */
+static lux_status draw(rdir_ctx *D, const uint32_t *act, uint32_t nact, int raw, lux_diag *d)
+{
     rnd_ctx *r = D->r;
-    uint32_t act[RDIR_MAX_LIT], nact = 0;
-    for (uint32_t j = 0; j < v->nlum; j++) {
-        if (!(levels[j] > 0))
-            continue;
-        if (D->slot[j] < 0)
-            return lux_diag_set(d, LUX_EINVAL, 0, NULL,
-                                "luminaire %s is lit but has no shadow map", v->lum[j].name);
-        uint32_t s = (uint32_t)D->slot[j];
-        const lum_model *m = &D->lm[j];
-        float *o = D->ubo + 4 * SLOT_VEC4 * nact; /* the block holds the active slots in order */
-        double peak = m->type == LUX_LUM_AREA ? m->luminance
-                      : m->type == LUX_LUM_IES ? 1.0 : m->intensity;
-        float q[SLOT_VEC4][4] = {
-            {(float)m->pos[0], (float)m->pos[1], (float)m->pos[2], (float)m->type},
-            {(float)m->axis[0], (float)m->axis[1], (float)m->axis[2], (float)peak},
-            {(float)m->c0[0], (float)m->c0[1], (float)m->c0[2], (float)D->layer[s]},
-            {(float)m->c90[0], (float)m->c90[1], (float)m->c90[2], (float)D->cube[s]},
-            {0, 0, 0, (float)v->lum[j].ies_table},
-            {(float)m->spot_tb, (float)m->spot_tf, (float)m->spot_p, D->tanh_[s]}};
-        if (m->type == LUX_LUM_AREA)
-            q[5][0] = (float)m->width, q[5][1] = (float)m->height, q[5][2] = RDIR_AREA_SIDE;
-        if (m->type == LUX_LUM_IES)
-            q[5][1] = ies_cut_deg(D, s);
-        for (int c = 0; c < 3; c++)
-            q[4][c] = (float)levels[j] * (D->nch3 ? v->lum[j].color[c] : 1.0f);
-        memcpy(o, q, sizeof q);
-        act[nact++] = s;
-    }
-    if (nact == 0)
-        return LUX_OK;
     uint32_t ts, tx;
     bin_slots(D, act, nact, &ts, &tx);
     glBindBuffer(GL_UNIFORM_BUFFER, D->ubo_buf);
@@ -664,13 +659,18 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
     glViewport(0, 0, (GLsizei)r->w, (GLsizei)r->h);
     glDisable(GL_DEPTH_TEST);
     glDepthMask(GL_FALSE);
-    glEnable(GL_BLEND);
-    glBlendFunc(GL_ONE, GL_ONE);
-    glBlendEquation(GL_FUNC_ADD);
+    if (raw) {
+        glDisable(GL_BLEND);
+    } else {
+        glEnable(GL_BLEND);
+        glBlendFunc(GL_ONE, GL_ONE);
+        glBlendEquation(GL_FUNC_ADD);
+    }
     glUseProgram(D->prog_shade);
     glUniform1i(glGetUniformLocation(D->prog_shade, "u_tiles_x"), (GLint)tx);
     glUniform1i(glGetUniformLocation(D->prog_shade, "u_tile"), (GLint)ts);
     glUniform1i(glGetUniformLocation(D->prog_shade, "u_res"), (GLint)D->res);
+    glUniform1i(glGetUniformLocation(D->prog_shade, "u_raw"), raw);
     const GLuint t2d[3] = {r->tex_pos, r->tex_nrm, r->tex_rho};
     for (int i = 0; i < 3; i++) {
         glActiveTexture((GLenum)(GL_TEXTURE0 + i));
@@ -689,6 +689,44 @@ lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glDisable(GL_BLEND);
     return rnd_gl_check("direct light pass", d);
+}
+
+lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d)
+{
+    const lux_venue *v = D->v;
+    uint32_t act[RDIR_MAX_LIT], nact = 0;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        if (!(levels[j] > 0))
+            continue;
+        if (D->slot[j] < 0)
+            return lux_diag_set(d, LUX_EINVAL, 0, NULL,
+                                "luminaire %s is lit but has no shadow map", v->lum[j].name);
+        float mul[3];
+        for (int c = 0; c < 3; c++)
+            mul[c] = (float)levels[j] * (D->nch3 ? v->lum[j].color[c] : 1.0f);
+        fill_slot(D, j, nact, mul);
+        act[nact++] = (uint32_t)D->slot[j];
+    }
+    if (nact == 0)
+        return LUX_OK;
+    return draw(D, act, nact, 0, d);
+}
+
+lux_status rdir_shade_split(rdir_ctx *D, const uint32_t *lums, uint32_t n, lux_diag *d)
+{
+    uint32_t act[3];
+    if (n > 3)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "split pass: %u luminaires, at most 3", n);
+    for (uint32_t k = 0; k < n; k++) {
+        if (lums[k] >= D->nlum || D->slot[lums[k]] < 0)
+            return lux_diag_set(d, LUX_EINVAL, 0, NULL, "split pass: luminaire %u has no map",
+                                lums[k]);
+        float mul[3] = {0, 0, 0};
+        mul[k] = 1.0f;
+        fill_slot(D, lums[k], k, mul);
+        act[k] = (uint32_t)D->slot[lums[k]];
+    }
+    return draw(D, act, n, 1, d);
 }
 
 /* Visibility of x (normal n) in map q of slot s (rdir_visible's lookup, the shader's). */

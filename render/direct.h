@@ -87,6 +87,12 @@ lux_status rdir_open(rdir_ctx *D, struct rnd_ctx *r, const double *levels, void 
  * lit now but without a map is refused (LUX_EINVAL). */
 lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d);
 
+/* For render/relight.c: luminaire lums[k]'s direct illuminance (lux, at level 1, white,
+ * no reflectance) into channel k of the output image, k < n <= 3, written over it (the
+ * other channels 0), with rdir_shade's culling on the renderer's last frame. Errors:
+ * LUX_EINVAL (n > 3, a luminaire without a map), LUX_EDEVICE. */
+lux_status rdir_shade_split(rdir_ctx *D, const uint32_t *lums, uint32_t n, lux_diag *d);
+
 /* 1 when luminaire j's map sees point x (normal n) from the luminaire (no map: 1). */
 int rdir_visible(const rdir_ctx *D, uint32_t j, const double x[3], const double n[3]);
 

@@ -15,6 +15,7 @@
 #include "../core/interp.h"
 #include "../core/vec3.h"
 #include "direct.h"
+#include "relight.h"
 
 #define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
 #define RND_TRI_FLOATS 30u   /* 3 vertices x (position, normal, reflectance, surface) */
@@ -1194,6 +1195,8 @@ static lux_status map_pass(rnd_ctx *r, lux_diag *d)
 
 int rnd_pixel(rnd_ctx *r, uint32_t x, uint32_t y, float rgba[4])
 {
+    if (r->relit && r->relight)
+        return rlt_pixel(r->relight, x, y, rgba);
     if (x >= r->w || y >= r->h)
         return 0;
     glBindFramebuffer(GL_READ_FRAMEBUFFER, r->fbo_out);
@@ -1223,6 +1226,28 @@ static void marker(rnd_ctx *r, double cx, double cy, double level)
             else
                 memcpy(o, col, 3);
         }
+    }
+}
+
+/* Tone mapping of a frame, as f asks. */
+static void tm_setup(rnd_ctx *r, const rnd_frame *f)
+{
+    memset(&r->tm, 0, sizeof r->tm);
+    r->tm.op = f->fixed_exposure ? TM_FIXED : TM_REINHARD;
+    r->tm.ev = f->ev;
+    r->tm.key = TM_KEY;
+}
+
+/* Each luminaire's marker coloured by its level (f->levels NULL: none). */
+static void markers(rnd_ctx *r, const view_cam *cam, const rnd_frame *f)
+{
+    const lux_venue *v = r->venue;
+    if (f->levels == NULL)
+        return;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        double p[3] = {v->lum[j].pos[0], v->lum[j].pos[1], v->lum[j].pos[2]}, px, py, z;
+        if (view_project(cam, p, &px, &py, &z))
+            marker(r, px, py, f->levels[j]);
     }
 }
 
@@ -1260,9 +1285,24 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "importance mode needs targets");
     if (f->mode == RND_ISOLUX && f->illum == NULL)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "isolux mode needs the illuminance");
+    lux_status st;
+    if (f->mode == RND_LIT && f->direct_levels != NULL && r->direct && r->relight) {
+        int done = 0; /* a view the relighting cache holds: no GL pass */
+        if (cam->w > r->cap_w || cam->h > r->cap_h)
+            return lux_diag_set(d, LUX_EINVAL, 0, NULL, "view is %ux%u, the renderer was "
+                                "sized for %ux%u", cam->w, cam->h, r->cap_w, r->cap_h);
+        tm_setup(r, f);
+        st = rlt_frame(r->relight, cam, f, &done, d);
+        if (st != LUX_OK || done) {
+            if (st == LUX_OK)
+                markers(r, cam, f);
+            return st;
+        }
+    }
+    r->relit = 0;
     double near;
     float vp[16];
-    lux_status st = frame_begin(r, cam, vp, &near, d);
+    st = frame_begin(r, cam, vp, &near, d);
     if (st != LUX_OK)
         return st;
     double t0 = now_ms();
@@ -1278,10 +1318,7 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
                      f->mode == RND_ISOLUX) &&
                     bin_caches(r, cam, near);
 
-    memset(&r->tm, 0, sizeof r->tm);
-    r->tm.op = f->fixed_exposure ? TM_FIXED : TM_REINHARD;
-    r->tm.ev = f->ev;
-    r->tm.key = TM_KEY;
+    tm_setup(r, f);
     int tonemap = 1;
     switch (f->mode) {
     case RND_LIT:
@@ -1339,13 +1376,7 @@ lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_d
     st = map_pass(r, d);
     if (st != LUX_OK)
         return st;
-    if (f->levels != NULL) {
-        for (uint32_t j = 0; j < v->nlum; j++) {
-            double p[3] = {v->lum[j].pos[0], v->lum[j].pos[1], v->lum[j].pos[2]}, px, py, z;
-            if (view_project(cam, p, &px, &py, &z))
-                marker(r, px, py, f->levels[j]);
-        }
-    }
+    markers(r, cam, f);
     r->ms_post = now_ms() - t2;
     return LUX_OK;
 }

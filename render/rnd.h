@@ -109,6 +109,9 @@ typedef struct rnd_ctx {
     double ms_gbuffer, ms_shade, ms_post; /* last frame: pass 1; passes 2-3 with read-back;
                                              tone mapping and markers (wall clock) */
     struct rdir_ctx *direct;  /* per-pixel direct light (rdir_open attaches), or NULL */
+    struct rlt_ctx *relight;  /* relighting cache for a fixed view (render/relight.h:
+                                 rlt_open attaches), or NULL */
+    int relit;                /* 1 when the last frame came from the relighting cache */
 } rnd_ctx;
 
 /* For render/direct.c: build a GL program, and check glGetError after a pass. */

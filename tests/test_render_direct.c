@@ -12,7 +12,10 @@
  *    equals the shader's pixel at the G-buffer point;
  *  - a profile's table with a faint tail: no light past the angle (found from the table)
  *    beyond which it stays below RDIR_IES_CUT of its peak, the table within 2 % inside,
- *    the twin cutting the same. */
+ *    the twin cutting the same.
+ * Every test runs twice: through the full per-pixel path, then with a relighting cache
+ * attached (render/relight.h: the frame composited on the CPU from the cache the first
+ * frame of the view builds), against the same closed forms. */
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -20,6 +23,7 @@
 #include "../core/lum.h"
 #include "../core/view.h"
 #include "../render/direct.h"
+#include "../render/relight.h"
 #include "../render/rnd.h"
 #include "harness.h"
 
@@ -39,8 +43,10 @@ static uint32_t tris[3 * 6], tsurf[6];
 static float S[1];
 static rnd_ctx R;
 static rdir_ctx D;
-static void *R_mem, *D_mem;
-static size_t D_bytes;
+static void *R_mem, *D_mem, *L_mem;
+static size_t D_bytes, L_bytes;
+static rlt_ctx RL;
+static int RELIT; /* 1: frames through the relighting cache */
 static view_cam cam;
 static int ok_gl;
 
@@ -114,9 +120,17 @@ static int render_direct(const float eye[3], const float target[3])
         fprintf(stderr, "rdir_open: %s\n", d.msg);
         return 0;
     }
+    if (RELIT && rlt_open(&RL, &R, &D, L_mem, L_bytes, &d) != LUX_OK) {
+        fprintf(stderr, "rlt_open: %s\n", d.msg);
+        return 0;
+    }
     rnd_frame f = {.mode = RND_LIT, .E = E0, .fixed_exposure = 1, .ev = 6, .direct_levels = lv};
     if (rnd_render(&R, &cam, &f, &d) != LUX_OK) {
         fprintf(stderr, "rnd_render: %s\n", d.msg);
+        return 0;
+    }
+    if (RELIT && !R.relit) {
+        fprintf(stderr, "relight: the frame did not come from the cache (%s)\n", RL.why);
         return 0;
     }
     return 1;
@@ -404,11 +418,20 @@ int main(void)
     }
     if (!ok_gl)
         fprintf(stderr, "rnd_open: %s\n", d.msg);
-    RUN(spot_over_a_plane_matches_the_closed_form_and_its_edge);
-    RUN(occluder_shadow_is_the_analytic_projection);
-    RUN(cpu_twin_equals_the_shader);
-    RUN(asymmetric_ies_on_a_wall_follows_its_table);
-    RUN(ies_tail_is_cut_below_a_fraction_of_the_peak);
+    L_bytes = rlt_fixed_bytes(W, H, 1) + ((size_t)8 << 20);
+    L_mem = malloc(L_bytes);
+    for (RELIT = 0; RELIT < 2; RELIT++) {
+        if (RELIT)
+            printf("through the relighting cache:\n");
+        RUN(spot_over_a_plane_matches_the_closed_form_and_its_edge);
+        RUN(occluder_shadow_is_the_analytic_projection);
+        RUN(cpu_twin_equals_the_shader);
+        RUN(asymmetric_ies_on_a_wall_follows_its_table);
+        RUN(ies_tail_is_cut_below_a_fraction_of_the_peak);
+        if (RELIT)
+            rlt_close(&RL);
+    }
+    free(L_mem);
     if (ok_gl)
         rnd_close(&R);
     free(R_mem);
