@@ -149,11 +149,11 @@ void rlt_close(rlt_ctx *L)
     memset(L, 0, sizeof *L);
 }
 
-/* Carve n bytes of the pool (16-aligned); NULL when they do not fit (the need is still
- * counted in view_bytes). */
+/* Carve n bytes of the pool (16-aligned); NULL when they do not fit. The need is counted
+ * on (view_bytes) either way, so a view that does not fit still learns what it needs. */
 static void *take(rlt_ctx *L, size_t n)
 {
-    size_t at = (L->pool_used + 15u) & ~(size_t)15u;
+    size_t at = (L->view_bytes + 15u) & ~(size_t)15u;
     L->view_bytes = at + n;
     if (at + n > L->pool_bytes)
         return NULL;
@@ -308,7 +308,7 @@ static void keep_blocks(rlt_ctx *L, const uint32_t *lums, uint32_t n, size_t *mi
                         }
                     if (!(mx > 0))
                         continue;
-                    rlt_dblock *b = *missing == 0 ? take(L, sizeof *b) : NULL;
+                    rlt_dblock *b = take(L, sizeof *b);
                     if (b == NULL) {
                         ++*missing;
                         continue;
@@ -353,10 +353,8 @@ static lux_status direct_blocks(rlt_ctx *L, int *room, lux_diag *d)
             n = 0;
         }
     }
-    if (missing > 0) {
+    if (missing > 0)
         *room = 0;
-        L->view_bytes = L->pool_used + missing * sizeof(rlt_dblock);
-    }
     return LUX_OK;
 }
 
@@ -364,6 +362,7 @@ static lux_status build(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, lux
 {
     rnd_ctx *r = L->r;
     double t0 = now_ms();
+    L->builds++;
     L->valid = 0;
     L->failed = 0;
     L->pool_used = 0;
@@ -392,12 +391,11 @@ static lux_status build(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, lux
         fail(L, "relight: a tile blends more caches than the cache holds; full per-pixel path");
         return LUX_OK;
     }
-    int room = tile_caches(L) && blend_weights(L);
-    if (room) {
-        st = direct_blocks(L, &room, d);
-        if (st != LUX_OK)
-            return st;
-    }
+    int room = tile_caches(L);
+    room = room ? blend_weights(L) : (take(L, (size_t)r->list_used * L->ts * L->ts * 2 + 16), 0);
+    st = direct_blocks(L, &room, d); /* when out of room: only counting what it needs */
+    if (st != LUX_OK)
+        return st;
     st = rnd_gl_check("relight cache build", d);
     if (st != LUX_OK)
         return st;
@@ -411,7 +409,6 @@ static lux_status build(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, lux
         fail(L, why);
         return LUX_OK;
     }
-    L->view_bytes = L->pool_used;
     L->valid = 1;
     return LUX_OK;
 }

@@ -73,6 +73,7 @@ typedef struct rlt_ctx {
     double build_ms;       /* wall clock of the last build */
     size_t view_bytes;     /* pool bytes the view needs (also when it did not fit) */
     uint32_t passes;       /* direct passes of the last build */
+    uint32_t builds;       /* views built since rlt_open */
     char why[200];         /* why the last view fell back to the full path */
     int why_new;           /* why not yet reported by rlt_fallback */
 } rlt_ctx;
