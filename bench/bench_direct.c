@@ -55,40 +55,63 @@ static void light(const lux_venue *v, const double *lv, int bounced, float *E)
     }
 }
 
+/* The bounced part per cache, column by column as a caller does each frame (lp_rt's
+ * lprt_light_bounced): E = max(0, (S - S_direct) x). */
+static void light_cols(const lux_venue *v, const double *lv, float *E)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches;
+    memset(E, 0, m * sizeof *E);
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        if (lv[j] == 0)
+            continue;
+        const float *s = v->S + (size_t)j * m, *sd = v->S_direct + (size_t)j * m;
+        float l = (float)lv[j];
+        for (size_t i = 0; i < m; i++)
+            E[i] += l * (s[i] - sd[i]);
+    }
+    for (size_t i = 0; i < m; i++)
+        E[i] = E[i] > 0 ? E[i] : 0.0f;
+}
+
 /* Relit fade on one view: frame k has levels look x (0.55 + 0.45 cos(k/4)), the bounced
- * part recomputed per cache each frame (as a caller does); the first frame builds the
- * cache. fps of the frames after it, wall clock and 2 / CPU seconds. */
+ * part recomputed per cache each frame; the first frame builds the cache. Prints the
+ * build's wall time and the cache's bytes, then fps of the frames after it: wall clock,
+ * and 1 / (CPU seconds per frame) (relit frames run on one thread, no GL). */
 static void relit(rnd_ctx *R, rlt_ctx *L, const lux_venue *v, const view_cam *cam,
-                  const double *look, double *lv, float *Eb, int frames, const char *vname)
+                  const double *look, double *lv, float *Eb, int frames, const char *vname,
+                  size_t fixed)
 {
     lux_diag d = {0};
     rlt_invalidate(L);
-    double t0 = now(), c0 = cpu_seconds();
     rnd_frame f = {.mode = RND_LIT, .E = Eb, .direct_levels = lv};
     memcpy(lv, look, v->nlum * sizeof *lv);
-    light(v, lv, 1, Eb);
+    light_cols(v, lv, Eb);
+    double t0 = now();
     if (rnd_render(R, cam, &f, &d) != LUX_OK) {
         fprintf(stderr, "bench_direct: %s\n", d.msg);
         return;
     }
     double build = now() - t0;
     const char *why = rlt_fallback(L);
-    t0 = now(), c0 = cpu_seconds();
     int n = 4 * frames;
-    double comp = 0;
+    double comp = 0, c0 = cpu_seconds();
+    t0 = now();
     for (int k = 1; k <= n; k++) {
         double s = 0.55 + 0.45 * cos(k / 4.0);
         for (uint32_t j = 0; j < v->nlum; j++)
             lv[j] = look[j] * s;
-        light(v, lv, 1, Eb);
+        light_cols(v, lv, Eb);
         rnd_render(R, cam, &f, NULL);
         comp += R->ms_shade;
     }
-    fprintf(stderr, "composite %.1f ms\n", comp / n);
-    double fw = n / (now() - t0), fc = 2.0 * n / (cpu_seconds() - c0);
-    printf("| %s | %s | %s | %.0f | %.1f | %u | %u | %.2f (%.1f) |\n", v->name, vname,
-           why ? "no (full path)" : "yes", 1e3 * build, (double)L->view_bytes / 1048576.0,
-           L->nblk, L->passes, fw, fc);
+    double fw = n / (now() - t0), fc = n / (cpu_seconds() - c0);
+    uint32_t lit = 0;
+    for (uint32_t j = 0; j < v->nlum; j++)
+        lit += look[j] > 0;
+    printf("| %s | %s | %u of %u | %s | %.0f | %.1f + %.1f | %u | %.1f | %.2f (%.1f) |\n",
+           v->name, vname, lit, v->nlum, why ? "no: full path" : "yes", 1e3 * build,
+           (double)fixed / 1048576.0, (double)L->view_bytes / 1048576.0, L->nblk, comp / n, fw,
+           fc);
     if (why)
         fprintf(stderr, "%s\n", why);
 }
@@ -144,7 +167,8 @@ static void bench_venue(const char *path, uint32_t w, uint32_t h, int frames, co
             rnd_frame fc = {.mode = RND_LIT, .E = Ea};
             if (relight_only) {
                 if (lm != NULL && rlt_open(&L, &R, &D, lm, lb, &d) == LUX_OK) {
-                    relit(&R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name);
+                    relit(&R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name,
+                          rlt_fixed_bytes(w, h, v.nlum));
                     rlt_close(&L);
                 }
                 memcpy(lv, look0, v.nlum * sizeof *lv);
@@ -161,7 +185,8 @@ static void bench_venue(const char *path, uint32_t w, uint32_t h, int frames, co
                        (double)D.maps_bytes / 1048576.0, D.setup_ms, f1, 2.0 / c1, f0, 2.0 / c0,
                        100.0 * kept);
             else if (lm != NULL && rlt_open(&L, &R, &D, lm, lb, &d) == LUX_OK) {
-                relit(&R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name);
+                relit(&R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name,
+                          rlt_fixed_bytes(w, h, v.nlum));
                 rlt_close(&L);
             }
         }

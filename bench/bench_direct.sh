@@ -37,14 +37,35 @@ for ini in scenes/*/venue.ini; do
   fi
   look=
   t=$(dirname "$ini")/targets.ini
-  if [ -f "$t" ] && "$B/bin/luxpaint" solve "$lpv" --targets "$t" -o "$tmp/$name.look.ini" \
-      >/dev/null 2>&1; then
+  if [ -f "$t" ] && "$B/bin/luxpaint" solve "$lpv" --targets "$t" --state none \
+      -o "$tmp/$name.look.ini" >/dev/null 2>&1; then
     look="--look $tmp/$name.look.ini"
   fi
   # shellcheck disable=SC2086
   "$prog" --frames 5 $look "$lpv" 2>>"$tmp/err"
   [ "$name" = blackbox ] && "$prog" --frames 5 "$lpv" 2>>"$tmp/err"
+  echo "$name|$lpv|$look" >>"$tmp/venues"
 done
+echo
+echo "### Relit frames (render/relight.h: the relighting cache of a fixed view)"
+echo
+echo "Command per venue: \`LP_NUM_THREADS=2 $prog --frames 5 --relight 160 [--look LOOK.ini] VENUE.lpv\`."
+echo "A fade of the look on a fixed view: frame k at the look's levels x (0.55 + 0.45 cos(k/4)),"
+echo "the caches' bounced part (S - S_direct) x recomputed each frame, then rnd_render (the"
+echo "renderer's lit-frame call, per-pixel direct light on) from the cache; 20 frames after the"
+echo "first. fps: wall clock, in brackets 1 / (CPU seconds per frame) (relit frames run on one"
+echo "thread, no GL pass). Build: the first frame of the view (one cache-only frame, the blend"
+echo "weights, three luminaires per direct pass, read back). Cache: fixed part (rho, the linear"
+echo "frame, mask, scratch; 1280x720) + this view's part (weights, direct blocks), MiB."
+echo "Composite ms: the relit frame inside rnd_render (sums, tone mapping)."
+echo
+echo "| venue | view | lit | relit | build ms | cache MiB | blocks | composite ms | fade fps |"
+echo "|---|---|---|---|---|---|---|---|---|"
+while IFS='|' read -r name lpv look; do
+  # shellcheck disable=SC2086
+  "$prog" --frames 5 --relight 160 $look "$lpv" 2>>"$tmp/err"
+  [ "$name" = blackbox ] && "$prog" --frames 5 --relight 160 "$lpv" 2>>"$tmp/err"
+done <"$tmp/venues"
 echo
 echo "- load average while measuring: $(cut -d' ' -f1-3 /proc/loadavg) (other work on the machine slows llvmpipe)"
 [ -s "$tmp/err" ] && echo "- messages: $(tail -n 3 "$tmp/err" | tr '\n' ' ')"

@@ -55,12 +55,15 @@ static uint16_t to_half(float f)
     return (uint16_t)h;
 }
 
-static float from_half(uint16_t h)
+/* float of the fp16 h >= 0 (finite): its exponent and mantissa shifted into a float's
+ * place and the bias moved by 2^112 (exact for normal and subnormal h alike); no table,
+ * so the loops below vectorise. */
+static inline float from_half(uint16_t h)
 {
-    uint32_t e = (h >> 10) & 0x1fu, m = h & 0x3ffu;
-    double v = e == 0 ? ldexp((double)m, -24) : e == 31 ? (m ? NAN : INFINITY)
-                                                        : ldexp((double)(m | 0x400u), (int)e - 25);
-    return (float)((h & 0x8000u) ? -v : v);
+    uint32_t x = (uint32_t)h << 13;
+    float f;
+    memcpy(&f, &x, sizeof f);
+    return f * 0x1p112f;
 }
 
 _Static_assert(sizeof(rlt_dblock) % 16 == 0, "blocks are carved 16-aligned back to back");
@@ -78,7 +81,7 @@ static void pieces(uint32_t w, uint32_t h, uint32_t nlum, size_t sz[RLT_PIECES])
     sz[1] = 3 * px * sizeof(float);
     sz[2] = px;
     sz[3] = 4 * (size_t)w * RND_STRIP * sizeof(float);
-    sz[4] = 65536 * sizeof(float);
+    sz[4] = 16; /* (unused) */
     sz[5] = 3 * (size_t)(nlum ? nlum : 1) * sizeof(float);
     sz[6] = t * sizeof(uint32_t);
     sz[7] = 2 * t * sizeof(uint32_t);
@@ -114,10 +117,8 @@ lux_status rlt_open(rlt_ctx *L, struct rnd_ctx *r, struct rdir_ctx *D, void *mem
             return lux_diag_set(d, LUX_ENOMEM, 0, NULL,
                                 "relight cache: needs %zu bytes besides its pool, has %zu",
                                 rlt_fixed_bytes(L->cap_w, L->cap_h, L->nlum), bytes);
-    L->rho = p[0], L->lin = p[1], L->mask = p[2], L->nrm = p[3], L->half = p[4];
+    L->rho = p[0], L->lin = p[1], L->mask = p[2], L->nrm = p[3];
     L->lc = p[5], L->cursor = p[6], L->btab = p[7];
-    for (uint32_t i = 0; i < 65536; i++)
-        L->half[i] = from_half((uint16_t)i);
     L->pool = (unsigned char *)mem + a.used;
     L->pool = (unsigned char *)(((uintptr_t)L->pool + 15u) & ~(uintptr_t)15u);
     size_t off = (size_t)(L->pool - (unsigned char *)mem);
@@ -433,7 +434,7 @@ static void add_bounced(rlt_ctx *L, const float *E, uint32_t nch, uint32_t ncach
                 float v2 = nch == 3 ? E[2 * (size_t)ncaches + c] : v0;
                 const uint16_t *wp = L->bw + (size_t)(off + e) * tpx;
                 for (size_t i = 0; i < tpx; i++) {
-                    float wi = L->half[wp[i]];
+                    float wi = from_half(wp[i]);
                     acc[3 * i] += wi * v0;
                     acc[3 * i + 1] += wi * v1;
                     acc[3 * i + 2] += wi * v2;
@@ -465,7 +466,7 @@ static void add_direct(rlt_ctx *L)
             float *o = L->lin + 3 * ((size_t)(y0 + py) * w + x0);
             const uint16_t *vp = k->v + py * RLT_TILE;
             for (uint32_t i = 0; i < nx; i++) {
-                float f = L->half[vp[i]];
+                float f = from_half(vp[i]);
                 o[3 * i] += f * s0;
                 o[3 * i + 1] += f * s1;
                 o[3 * i + 2] += f * s2;
