@@ -55,6 +55,14 @@ static void light(const lux_venue *v, const double *lv, int bounced, float *E)
     }
 }
 
+/* CPU milliseconds of this thread. */
+static double thread_ms(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return (double)t.tv_sec * 1e3 + 1e-6 * (double)t.tv_nsec;
+}
+
 /* The bounced part per cache, column by column as a caller does each frame (lp_rt's
  * lprt_light_bounced): E = max(0, (S - S_direct) x). */
 static void light_cols(const lux_venue *v, const double *lv, float *E)
@@ -101,8 +109,9 @@ static void relit(rnd_ctx *R, rlt_ctx *L, const lux_venue *v, const view_cam *ca
         for (uint32_t j = 0; j < v->nlum; j++)
             lv[j] = look[j] * s;
         light_cols(v, lv, Eb);
+        double q0 = thread_ms();
         rnd_render(R, cam, &f, NULL);
-        comp += R->ms_shade;
+        comp += thread_ms() - q0;
     }
     double fw = n / (now() - t0), fc = n / (cpu_seconds() - c0);
     uint32_t lit = 0;

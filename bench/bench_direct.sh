@@ -57,9 +57,10 @@ echo "first. fps: wall clock, in brackets 1 / (CPU seconds per frame) (relit fra
 echo "thread, no GL pass). Build: the first frame of the view (one cache-only frame, the blend"
 echo "weights, three luminaires per direct pass, read back). Cache: fixed part (rho, the linear"
 echo "frame, mask, scratch; 1280x720) + this view's part (weights, direct blocks), MiB."
-echo "Composite ms: the relit frame inside rnd_render (sums, tone mapping)."
+echo "Frame CPU ms: CPU time of the calling thread in rnd_render per relit frame (the sums, tone"
+echo "mapping and markers; nothing else runs for it), the figure least disturbed by other load."
 echo
-echo "| venue | view | lit | relit | build ms | cache MiB | blocks | composite ms | fade fps |"
+echo "| venue | view | lit | relit | build ms | cache MiB | blocks | frame CPU ms | fade fps |"
 echo "|---|---|---|---|---|---|---|---|---|"
 while IFS='|' read -r name lpv look; do
   # shellcheck disable=SC2086

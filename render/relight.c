@@ -73,7 +73,7 @@ static size_t rtiles(uint32_t w, uint32_t h)
     return (size_t)((w + RND_TILE - 1) / RND_TILE) * ((h + RND_TILE - 1) / RND_TILE) + 1;
 }
 
-#define RLT_PIECES 8
+#define RLT_PIECES 9
 static void pieces(uint32_t w, uint32_t h, uint32_t nlum, size_t sz[RLT_PIECES])
 {
     size_t px = (size_t)w * h, t = rtiles(w, h);
@@ -85,6 +85,7 @@ static void pieces(uint32_t w, uint32_t h, uint32_t nlum, size_t sz[RLT_PIECES])
     sz[5] = 3 * (size_t)(nlum ? nlum : 1) * sizeof(float);
     sz[6] = t * sizeof(uint32_t);
     sz[7] = 2 * t * sizeof(uint32_t);
+    sz[8] = (t + 1) * sizeof(uint32_t);
 }
 
 size_t rlt_fixed_bytes(uint32_t w, uint32_t h, uint32_t nlum)
@@ -118,7 +119,7 @@ lux_status rlt_open(rlt_ctx *L, struct rnd_ctx *r, struct rdir_ctx *D, void *mem
                                 "relight cache: needs %zu bytes besides its pool, has %zu",
                                 rlt_fixed_bytes(L->cap_w, L->cap_h, L->nlum), bytes);
     L->rho = p[0], L->lin = p[1], L->mask = p[2], L->nrm = p[3];
-    L->lc = p[5], L->cursor = p[6], L->btab = p[7];
+    L->lc = p[5], L->cursor = p[6], L->btab = p[7], L->bstart = p[8];
     L->pool = (unsigned char *)mem + a.used;
     L->pool = (unsigned char *)(((uintptr_t)L->pool + 15u) & ~(uintptr_t)15u);
     size_t off = (size_t)(L->pool - (unsigned char *)mem);
@@ -240,6 +241,15 @@ static void pixel_weights(const lux_venue *v, const float x[4], const float nw[4
     }
 }
 
+/* Where pixel (px, py) of a renderer tile of side ts sits in its accumulators and weights:
+ * the tile's 8 x 8 subtiles one after another, each row-major. */
+static size_t sub_index(uint32_t ts, uint32_t px, uint32_t py)
+{
+    uint32_t ns = ts / RLT_TILE;
+    return ((size_t)(py / RLT_TILE) * ns + px / RLT_TILE) * RLT_TILE * RLT_TILE +
+           (py % RLT_TILE) * RLT_TILE + px % RLT_TILE;
+}
+
 /* Blend weights per renderer tile and pixel, rho/pi and the mask, from the G-buffer read
  * back strip by strip (positions into the renderer's strip, normals into ours). */
 static int blend_weights(rlt_ctx *L)
@@ -269,9 +279,9 @@ static int blend_weights(rlt_ctx *L)
                         if (in)
                             pixel_weights(v, r->strip + 4 * i, L->nrm + 4 * i, L->bidx + off,
                                           n, wt);
+                        size_t sub = sub_index(ts, px, py);
                         for (uint32_t e = 0; e < n; e++)
-                            L->bw[(size_t)(off + e) * tpx + py * ts + px] =
-                                in ? to_half(wt[e]) : 0;
+                            L->bw[(size_t)(off + e) * tpx + sub] = in ? to_half(wt[e]) : 0;
                     }
             }
         for (uint32_t i = 0; i < k * w; i++)
@@ -359,6 +369,26 @@ static lux_status direct_blocks(rlt_ctx *L, int *room, lux_diag *d)
     return LUX_OK;
 }
 
+/* The blocks in order of their tile: bstart[t] .. bstart[t + 1] in bord. 0: no room. */
+static int sort_blocks(rlt_ctx *L)
+{
+    uint32_t bx = (L->w + RLT_TILE - 1) / RLT_TILE, by = (L->h + RLT_TILE - 1) / RLT_TILE;
+    size_t nt = (size_t)bx * by;
+    L->bord = take(L, (size_t)L->nblk * sizeof(uint32_t) + 4);
+    if (L->bord == NULL)
+        return 0;
+    memset(L->bstart, 0, (nt + 1) * sizeof(uint32_t));
+    for (uint32_t b = 0; b < L->nblk; b++)
+        L->bstart[L->blk[b].tile + 1]++;
+    for (size_t t = 0; t < nt; t++) {
+        L->bstart[t + 1] += L->bstart[t];
+        L->cursor[t] = L->bstart[t];
+    }
+    for (uint32_t b = 0; b < L->nblk; b++)
+        L->bord[L->cursor[L->blk[b].tile]++] = b;
+    return 1;
+}
+
 static lux_status build(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, lux_diag *d)
 {
     rnd_ctx *r = L->r;
@@ -397,6 +427,7 @@ static lux_status build(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, lux
     st = direct_blocks(L, &room, d); /* when out of room: only counting what it needs */
     if (st != LUX_OK)
         return st;
+    room = room && sort_blocks(L);
     st = rnd_gl_check("relight cache build", d);
     if (st != LUX_OK)
         return st;
@@ -414,65 +445,69 @@ static lux_status build(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, lux
     return LUX_OK;
 }
 
-/* lin += the caches' bounced light at every pixel: per renderer tile, each cache's value
- * times its fp16 weights. */
-static void add_bounced(rlt_ctx *L, const float *E, uint32_t nch, uint32_t ncaches)
+/* a += s x f over 64 pixels, f the fp16 values h >= 0 (from_half's shift, whole arrays at
+ * a time and a fixed count: the loops vectorise). */
+static inline void axpy64(float *restrict a0, float *restrict a1, float *restrict a2,
+                          const uint16_t *restrict h, float s0, float s1, float s2)
 {
-    uint32_t ts = L->ts, w = L->w, h = L->h;
-    size_t tpx = (size_t)ts * ts;
-    float acc[3 * RLT_MAXTPX];
-    for (uint32_t ty = 0; ty < L->ty; ty++)
-        for (uint32_t tx = 0; tx < L->tx; tx++) {
-            size_t t = (size_t)ty * L->tx + tx;
-            uint32_t off = L->btab[2 * t], n = L->btab[2 * t + 1];
-            if (n == 0)
-                continue;
-            memset(acc, 0, 3 * tpx * sizeof(float));
-            for (uint32_t e = 0; e < n; e++) {
-                uint32_t c = L->bidx[off + e];
-                float v0 = E[c], v1 = nch == 3 ? E[ncaches + c] : v0;
-                float v2 = nch == 3 ? E[2 * (size_t)ncaches + c] : v0;
-                const uint16_t *wp = L->bw + (size_t)(off + e) * tpx;
-                for (size_t i = 0; i < tpx; i++) {
-                    float wi = from_half(wp[i]);
-                    acc[3 * i] += wi * v0;
-                    acc[3 * i + 1] += wi * v1;
-                    acc[3 * i + 2] += wi * v2;
-                }
-            }
-            for (uint32_t py = 0; py < ts && ty * ts + py < h; py++) {
-                uint32_t y = ty * ts + py, x0 = tx * ts, nx = x0 + ts <= w ? ts : w - x0;
-                float *o = L->lin + 3 * ((size_t)y * w + x0);
-                const float *s = acc + 3 * (size_t)py * ts;
-                for (uint32_t i = 0; i < 3 * nx; i++)
-                    o[i] += s[i];
-            }
-        }
+    uint32_t u[RLT_TILE * RLT_TILE];
+    float f[RLT_TILE * RLT_TILE];
+    for (uint32_t i = 0; i < RLT_TILE * RLT_TILE; i++)
+        u[i] = (uint32_t)h[i] << 13;
+    memcpy(f, u, sizeof f);
+    for (uint32_t i = 0; i < RLT_TILE * RLT_TILE; i++) {
+        float x = f[i] * 0x1p112f;
+        a0[i] += x * s0;
+        a1[i] += x * s1;
+        a2[i] += x * s2;
+    }
 }
 
-/* lin += each lit luminaire's level x colour x f_j over its blocks. */
-static void add_direct(rlt_ctx *L)
+/* One renderer tile (TX, TY) of the frame: the caches' blend of E and each lit
+ * luminaire's blocks into planar accumulators, then x rho/pi into lin, with the mask and
+ * luminance of its pixels. acc: 3 x RLT_MAXTPX floats. */
+static void shade_tile(rlt_ctx *L, const float *E, uint32_t nch, uint32_t ncaches,
+                       uint32_t TX, uint32_t TY, float *acc)
 {
-    uint32_t w = L->w, h = L->h, bx = (w + RLT_TILE - 1) / RLT_TILE;
-    for (uint32_t b = 0; b < L->nblk; b++) {
-        const rlt_dblock *k = &L->blk[b];
-        const float *lc = L->lc + 3 * (size_t)k->lum;
-        if (lc[0] == 0.0f && lc[1] == 0.0f && lc[2] == 0.0f)
-            continue;
-        float s0 = lc[0] * k->scale, s1 = lc[1] * k->scale, s2 = lc[2] * k->scale;
-        uint32_t x0 = (k->tile % bx) * RLT_TILE, y0 = (k->tile / bx) * RLT_TILE;
-        uint32_t nx = x0 + RLT_TILE <= w ? RLT_TILE : w - x0;
-        for (uint32_t py = 0; py < RLT_TILE && y0 + py < h; py++) {
-            float *o = L->lin + 3 * ((size_t)(y0 + py) * w + x0);
-            const uint16_t *vp = k->v + py * RLT_TILE;
-            for (uint32_t i = 0; i < nx; i++) {
-                float f = from_half(vp[i]);
-                o[3 * i] += f * s0;
-                o[3 * i + 1] += f * s1;
-                o[3 * i + 2] += f * s2;
+    rnd_ctx *r = L->r;
+    uint32_t ts = L->ts, ns = ts / RLT_TILE, w = L->w, h = L->h;
+    uint32_t bx = (w + RLT_TILE - 1) / RLT_TILE, by = (h + RLT_TILE - 1) / RLT_TILE;
+    size_t tpx = (size_t)ts * ts, t = (size_t)TY * L->tx + TX;
+    float *a0 = acc, *a1 = acc + tpx, *a2 = acc + 2 * tpx;
+    memset(acc, 0, 3 * tpx * sizeof(float));
+    uint32_t off = L->btab[2 * t], n = L->btab[2 * t + 1];
+    for (uint32_t e = 0; e < n; e++) {
+        uint32_t c = L->bidx[off + e];
+        float v0 = E[c], v1 = nch == 3 ? E[ncaches + c] : v0;
+        float v2 = nch == 3 ? E[2 * (size_t)ncaches + c] : v0;
+        const uint16_t *wp = L->bw + (size_t)(off + e) * tpx;
+        for (size_t k = 0; k < tpx; k += RLT_TILE * RLT_TILE)
+            axpy64(a0 + k, a1 + k, a2 + k, wp + k, v0, v1, v2);
+    }
+    for (uint32_t sy = 0; sy < ns; sy++)
+        for (uint32_t sx = 0; sx < ns; sx++) {
+            uint32_t X8 = TX * ns + sx, Y8 = TY * ns + sy;
+            if (X8 >= bx || Y8 >= by)
+                continue;
+            size_t t8 = (size_t)Y8 * bx + X8, k = ((size_t)sy * ns + sx) * RLT_TILE * RLT_TILE;
+            for (uint32_t q = L->bstart[t8]; q < L->bstart[t8 + 1]; q++) {
+                const rlt_dblock *b = &L->blk[L->bord[q]];
+                const float *lc = L->lc + 3 * (size_t)b->lum;
+                if (lc[0] == 0.0f && lc[1] == 0.0f && lc[2] == 0.0f)
+                    continue;
+                axpy64(a0 + k, a1 + k, a2 + k, b->v, lc[0] * b->scale, lc[1] * b->scale,
+                       lc[2] * b->scale);
             }
         }
-    }
+    for (uint32_t py = 0; py < ts && TY * ts + py < h; py++)
+        for (uint32_t px = 0; px < ts && TX * ts + px < w; px++) {
+            size_t i = (size_t)(TY * ts + py) * w + TX * ts + px, k = sub_index(ts, px, py);
+            float *o = L->lin + 3 * i;
+            const float *q = L->rho + 3 * i;
+            o[0] = a0[k] * q[0], o[1] = a1[k] * q[1], o[2] = a2[k] * q[2];
+            r->mask[i] = L->mask[i];
+            r->lum[i] = L->mask[i] ? (float)tm_luminance(o) : 0.0f;
+        }
 }
 
 /* The frame from the cache: light, reflectance, luminance, tone mapping. */
@@ -494,16 +529,10 @@ static lux_status composite(rlt_ctx *L, const rnd_frame *f, lux_diag *d)
             lc[c] = (float)lv * (D->nch3 ? v->lum[j].color[c] : 1.0f);
     }
     size_t n = (size_t)L->w * L->h;
-    memset(L->lin, 0, 3 * n * sizeof(float));
-    add_bounced(L, f->E, v->nchannels, v->ncaches);
-    add_direct(L);
-    for (size_t i = 0; i < n; i++) {
-        float *o = L->lin + 3 * i;
-        const float *q = L->rho + 3 * i;
-        o[0] *= q[0], o[1] *= q[1], o[2] *= q[2];
-        r->mask[i] = L->mask[i];
-        r->lum[i] = L->mask[i] ? (float)tm_luminance(o) : 0.0f;
-    }
+    static float acc[3 * RLT_MAXTPX]; /* (not thread-safe, as the renderer) */
+    for (uint32_t ty = 0; ty < L->ty; ty++)
+        for (uint32_t tx = 0; tx < L->tx; tx++)
+            shade_tile(L, f->E, v->nchannels, v->ncaches, tx, ty, acc);
     r->w = L->w;
     r->h = L->h;
     r->tm.log_avg = tm_log_average(r->lum, n, 1, r->mask);

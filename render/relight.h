@@ -62,6 +62,8 @@ typedef struct rlt_ctx {
     uint16_t *bw;          /* fp16 weights: per tile entry, ts x ts pixels */
     rlt_dblock *blk;       /* f_j blocks */
     uint32_t nblk;
+    uint32_t *bord;        /* blocks in tile order */
+    uint32_t *bstart;      /* (size 8x8 tiles + 1) first of each tile's blocks in bord */
     /* the view held */
     int valid, failed, building;
     view_cam cam;

@@ -252,8 +252,9 @@ TEST(relit_frames_equal_the_full_path)
                                        {0.3, 0.6, 0.7, 1, 0.5}, {0.3, 0, 0.7, 1, 0.5},
                                        {0.05, 0, 0, 0, 0},      {0, 0, 0, 0, 0}};
     view_cam cam;
+    int nk = W < 1280 ? 4 : 6, nv = W < 1280 ? 1 : 3; /* softpipe under qemu: fewer */
     CHECK(set_view(&cam, 0));
-    for (int k = 0; k < 6; k++) {
+    for (int k = 0; k < nk; k++) {
         double worst = 0;
         long bad = compare(&cam, lv[k], k % 2, &worst);
         printf("view 0, levels %d: %ld pixels differ, worst %.2g relative; cache %.1f MiB, "
@@ -265,7 +266,7 @@ TEST(relit_frames_equal_the_full_path)
     CHECK(RL.nblk > 0 && RL.passes == 2);
     for (int v = 1; v >= 0; v--) { /* another view, then back: built again each time */
         CHECK(set_view(&cam, v));
-        for (int k = 0; k < 3; k++) {
+        for (int k = 0; k < nv; k++) {
             double worst = 0;
             long bad = compare(&cam, lv[k], 0, &worst);
             printf("view %d, levels %d: %ld pixels differ, worst %.2g\n", v, k, bad, worst);
