@@ -21,43 +21,7 @@
 #include "../render/relight.h"
 #include "../render/rnd.h"
 #include "harness.h"
-
-#if defined(__SANITIZE_ADDRESS__)
-#define HEAP_SKIP 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define HEAP_SKIP 1
-#endif
-#endif
-
-#ifndef HEAP_SKIP
-extern void *__libc_malloc(size_t n);
-extern void *__libc_calloc(size_t n, size_t size);
-extern void *__libc_realloc(void *p, size_t n);
-extern void __libc_free(void *p);
-static volatile int counting;
-static volatile long calls;
-void *malloc(size_t n)
-{
-    calls += counting;
-    return __libc_malloc(n);
-}
-void *calloc(size_t n, size_t size)
-{
-    calls += counting;
-    return __libc_calloc(n, size);
-}
-void *realloc(void *p, size_t n)
-{
-    calls += counting;
-    return __libc_realloc(p, n);
-}
-void free(void *p)
-{
-    calls += counting && p != NULL;
-    __libc_free(p);
-}
-#endif
+#include "heap_count.h"
 
 #define NLUM 5
 #define NC_FLOOR 256
@@ -302,7 +266,7 @@ TEST(a_cache_too_large_for_the_block_falls_back_to_the_full_path)
 
 TEST(relighting_makes_no_heap_call)
 {
-#ifdef HEAP_SKIP
+#ifdef HEAP_COUNT_SKIP
     SKIP("heap accounting is not meaningful under ASan");
 #else
     if (!open_all(L_bytes - rlt_fixed_bytes(W, H, NLUM)))
@@ -315,19 +279,19 @@ TEST(relighting_makes_no_heap_call)
     size_t before = mallinfo2().uordblks;
     for (int v = 0; v < 2; v++) {
         CHECK(frame(&cam[v], lv, 0) && R.relit);
-        counting = 1;
+        heap_counting = 1;
         for (int k = 0; k < 8; k++) { /* a fade on a fixed view */
             for (uint32_t j = 0; j < NLUM; j++)
                 lv[j] = 0.5 + 0.5 * cos(0.4 * k + j);
             frame(&cam[v], lv, k % 2);
         }
-        counting = 0;
+        heap_counting = 0;
         CHECK(R.relit);
     }
     size_t after = mallinfo2().uordblks;
     printf("heap calls while relighting: %ld; heap in use %zu before, %zu after two view "
-           "changes\n", calls, before, after);
-    CHECK_EQ_INT(calls, 0);
+           "changes\n", heap_calls, before, after);
+    CHECK_EQ_INT(heap_calls, 0);
     CHECK(after <= before + 4096);
     rlt_close(&RL);
 #endif
