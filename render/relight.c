@@ -81,7 +81,7 @@ static void pieces(uint32_t w, uint32_t h, uint32_t nlum, size_t sz[RLT_PIECES])
     sz[1] = 3 * px * sizeof(float);
     sz[2] = px;
     sz[3] = 4 * (size_t)w * RND_STRIP * sizeof(float);
-    sz[4] = 16; /* (unused) */
+    sz[4] = 3 * (size_t)RLT_MAXTPX * sizeof(float);
     sz[5] = 3 * (size_t)(nlum ? nlum : 1) * sizeof(float);
     sz[6] = t * sizeof(uint32_t);
     sz[7] = 2 * t * sizeof(uint32_t);
@@ -118,7 +118,7 @@ lux_status rlt_open(rlt_ctx *L, struct rnd_ctx *r, struct rdir_ctx *D, void *mem
             return lux_diag_set(d, LUX_ENOMEM, 0, NULL,
                                 "relight cache: needs %zu bytes besides its pool, has %zu",
                                 rlt_fixed_bytes(L->cap_w, L->cap_h, L->nlum), bytes);
-    L->rho = p[0], L->lin = p[1], L->mask = p[2], L->nrm = p[3];
+    L->rho = p[0], L->lin = p[1], L->mask = p[2], L->nrm = p[3], L->acc = p[4];
     L->lc = p[5], L->cursor = p[6], L->btab = p[7], L->bstart = p[8];
     L->pool = (unsigned char *)mem + a.used;
     L->pool = (unsigned char *)(((uintptr_t)L->pool + 15u) & ~(uintptr_t)15u);
@@ -529,10 +529,9 @@ static lux_status composite(rlt_ctx *L, const rnd_frame *f, lux_diag *d)
             lc[c] = (float)lv * (D->nch3 ? v->lum[j].color[c] : 1.0f);
     }
     size_t n = (size_t)L->w * L->h;
-    static float acc[3 * RLT_MAXTPX]; /* (not thread-safe, as the renderer) */
     for (uint32_t ty = 0; ty < L->ty; ty++)
         for (uint32_t tx = 0; tx < L->tx; tx++)
-            shade_tile(L, f->E, v->nchannels, v->ncaches, tx, ty, acc);
+            shade_tile(L, f->E, v->nchannels, v->ncaches, tx, ty, L->acc);
     r->w = L->w;
     r->h = L->h;
     r->tm.log_avg = tm_log_average(r->lum, n, 1, r->mask);

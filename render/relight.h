@@ -53,6 +53,7 @@ typedef struct rlt_ctx {
     float *lin;            /* (size 3 * pixels) the last relit frame, linear RGB cd/m^2 */
     uint8_t *mask;         /* (size pixels) 1 on a surface */
     float *nrm;            /* (size 4 * cap_w * RND_STRIP) build scratch: G-buffer normals */
+    float *acc;            /* (size 3 * 4096) one renderer tile's planar sums */
     float *lc;             /* (size 3 * nlum) this frame's level x colour */
     uint32_t *cursor;      /* (size renderer tiles) build scratch */
     uint32_t *btab;        /* (size 2 * renderer tiles) offset, count in bidx per tile */
