@@ -33,6 +33,8 @@
 #define RDIR_IES_NG 361      /* gamma 0..180 */
 #define RDIR_IES_NC 721      /* C 0..360 */
 #define RDIR_LIST_PER_TILE 64u /* tile list capacity per tile (beyond: no culling) */
+#define RDIR_IES_CUT 1e-3    /* ies light below this fraction of the table's peak, beyond
+                                the angle from the axis where all of it is, is dropped */
 
 struct rnd_ctx;
 
@@ -84,6 +86,12 @@ lux_status rdir_open(rdir_ctx *D, struct rnd_ctx *r, const double *levels, void 
  * pass): rho/pi E_direct into the output image. levels: this frame's levels; a luminaire
  * lit now but without a map is refused (LUX_EINVAL). */
 lux_status rdir_shade(rdir_ctx *D, const double *levels, lux_diag *d);
+
+/* For render/relight.c: luminaire lums[k]'s direct illuminance (lux, at level 1, white,
+ * no reflectance) into channel k of the output image, k < n <= 3, written over it (the
+ * other channels 0), with rdir_shade's culling on the renderer's last frame. Errors:
+ * LUX_EINVAL (n > 3, a luminaire without a map), LUX_EDEVICE. */
+lux_status rdir_shade_split(rdir_ctx *D, const uint32_t *lums, uint32_t n, lux_diag *d);
 
 /* 1 when luminaire j's map sees point x (normal n) from the luminaire (no map: 1). */
 int rdir_visible(const rdir_ctx *D, uint32_t j, const double x[3], const double n[3]);

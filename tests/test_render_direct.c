@@ -9,7 +9,13 @@
  *  - an asymmetric LM-63 file on a wall: the candela table (ies_candela at the angles
  *    computed here) within 2 %;
  *  - the CPU twin (rdir_point, lum.c photometry + CPU shadow lookup, as measure uses)
- *    equals the shader's pixel at the G-buffer point. */
+ *    equals the shader's pixel at the G-buffer point;
+ *  - a profile's table with a faint tail: no light past the angle (found from the table)
+ *    beyond which it stays below RDIR_IES_CUT of its peak, the table within 2 % inside,
+ *    the twin cutting the same.
+ * Every test runs twice: through the full per-pixel path, then with a relighting cache
+ * attached (render/relight.h: the frame composited on the CPU from the cache the first
+ * frame of the view builds), against the same closed forms. */
 #include <stdio.h>
 #include <stdlib.h>
 
@@ -17,6 +23,7 @@
 #include "../core/lum.h"
 #include "../core/view.h"
 #include "../render/direct.h"
+#include "../render/relight.h"
 #include "../render/rnd.h"
 #include "harness.h"
 
@@ -36,8 +43,10 @@ static uint32_t tris[3 * 6], tsurf[6];
 static float S[1];
 static rnd_ctx R;
 static rdir_ctx D;
-static void *R_mem, *D_mem;
-static size_t D_bytes;
+static void *R_mem, *D_mem, *L_mem;
+static size_t D_bytes, L_bytes;
+static rlt_ctx RL;
+static int RELIT; /* 1: frames through the relighting cache */
 static view_cam cam;
 static int ok_gl;
 
@@ -111,9 +120,17 @@ static int render_direct(const float eye[3], const float target[3])
         fprintf(stderr, "rdir_open: %s\n", d.msg);
         return 0;
     }
+    if (RELIT && rlt_open(&RL, &R, &D, L_mem, L_bytes, &d) != LUX_OK) {
+        fprintf(stderr, "rlt_open: %s\n", d.msg);
+        return 0;
+    }
     rnd_frame f = {.mode = RND_LIT, .E = E0, .fixed_exposure = 1, .ev = 6, .direct_levels = lv};
     if (rnd_render(&R, &cam, &f, &d) != LUX_OK) {
         fprintf(stderr, "rnd_render: %s\n", d.msg);
+        return 0;
+    }
+    if (RELIT && !R.relit) {
+        fprintf(stderr, "relight: the frame did not come from the cache (%s)\n", RL.why);
         return 0;
     }
     return 1;
@@ -146,6 +163,38 @@ static double spot_I(double peak, double beam, double field, double t)
         return 0;
     double p = log(log(10.0) / log(2.0)) / log(tf / tb);
     return peak * exp(-log(2.0) * pow(t / tb, p));
+}
+
+/* The CPU twin measure uses (rdir_point: lum.c photometry and the read-back maps) at the
+ * G-buffer point of sampled pixels of the last frame against the shader's luminance
+ * there: how many of the *n sampled differ by more than 2 %. */
+static size_t twin_differ(size_t *n)
+{
+    double lv[1] = {1.0};
+    size_t bad = 0;
+    *n = 0;
+    for (uint32_t y = 3; y < H; y += 7)
+        for (uint32_t x = 5; x < W; x += 11) {
+            float pp[3], pn[3];
+            if (!rnd_probe(&R, x, y, pp, pn))
+                continue;
+            double p[3] = {pp[0], pp[1], pp[2]}, nn[3] = {pn[0], pn[1], pn[2]}, e[3];
+            rdir_point(&D, lv, p, nn, e);
+            double L = RHO / PI * e[0], Lg = lum_at(x, y);
+            (*n)++;
+            bad += fabs(L - Lg) > 0.02 * fmax(L, Lg) + 1e-9;
+        }
+    return bad;
+}
+
+/* Load scenes/ies/NAME.ies of the repository (LUX_ROOT); 0 when it cannot be read. */
+static int load_ies(const char *name, lux_ies *t)
+{
+    const char *root = getenv("LUX_ROOT");
+    char path[1024];
+    lux_diag d = {0};
+    snprintf(path, sizeof path, "%s/scenes/ies/%s.ies", root ? root : ".", name);
+    return ies_load(path, t, &d) == LUX_OK;
 }
 
 TEST(spot_over_a_plane_matches_the_closed_form_and_its_edge)
@@ -246,19 +295,7 @@ TEST(cpu_twin_equals_the_shader)
     static const float eye[3] = {0.5f, -6, 8}, tg[3] = {0, 0, 0};
     if (!render_direct(eye, tg))
         SKIP("no GL context");
-    double lv[1] = {1.0};
-    size_t n = 0, bad = 0;
-    for (uint32_t y = 3; y < H; y += 7)
-        for (uint32_t x = 5; x < W; x += 11) {
-            float pp[3], pn[3];
-            if (!rnd_probe(&R, x, y, pp, pn))
-                continue;
-            double p[3] = {pp[0], pp[1], pp[2]}, nn[3] = {pn[0], pn[1], pn[2]}, e[3];
-            rdir_point(&D, lv, p, nn, e);
-            double L = RHO / PI * e[0], Lg = lum_at(x, y);
-            n++;
-            bad += fabs(L - Lg) > 0.02 * fmax(L, Lg) + 1e-9;
-        }
+    size_t n = 0, bad = twin_differ(&n);
     printf("twin: %zu pixels, %zu differ\n", n, bad);
     CHECK(n > 5000 * SCALE);
     CHECK(bad <= n / 500); /* texel-boundary pixels of the shadow outline */
@@ -266,12 +303,8 @@ TEST(cpu_twin_equals_the_shader)
 
 TEST(asymmetric_ies_on_a_wall_follows_its_table)
 {
-    const char *root = getenv("LUX_ROOT");
-    char path[1024];
-    snprintf(path, sizeof path, "%s/scenes/ies/cyc-flood-asym.ies", root ? root : ".");
     static lux_ies t;
-    lux_diag d = {0};
-    if (ies_load(path, &t, &d) != LUX_OK)
+    if (!load_ies("cyc-flood-asym", &t))
         SKIP("scenes/ies/cyc-flood-asym.ies not readable");
     lux_luminaire l = make_lum(LUX_LUM_IES, 0, 0, 0.5f, 0.3f, 1, 0.4f, 0);
     l.ies_table = 0;
@@ -316,6 +349,59 @@ TEST(asymmetric_ies_on_a_wall_follows_its_table)
     ies_free(&t);
 }
 
+/* An ies table with a faint tail (the profile's: a few cd out to 89.5 deg) is cut where
+ * the table stays below RDIR_IES_CUT of its peak: found here from the table itself, the
+ * floor beyond it gets no light, the tail dropped there is within that fraction of the
+ * peak, inside the beam the light follows the table, and the CPU twin cuts the same. */
+TEST(ies_tail_is_cut_below_a_fraction_of_the_peak)
+{
+    static lux_ies t;
+    if (!load_ies("profile-26deg", &t))
+        SKIP("scenes/ies/profile-26deg.ies not readable");
+    double peak = ies_peak(&t), cut = 0;
+    for (int iv = 0; iv < t.nv; iv++)
+        for (int ih = 0; ih < t.nh; ih++)
+            if (t.cd[(size_t)ih * (size_t)t.nv + (size_t)iv] > RDIR_IES_CUT * peak)
+                cut = iv + 1 < t.nv ? t.v[iv + 1] : t.v[iv];
+    CHECK(cut < 60); /* the tail itself reaches further */
+    lux_luminaire l = make_lum(LUX_LUM_IES, 0, 0, 4, 0, 0, -1, 0);
+    l.ies_table = 0;
+    scene(0, 0, &l);
+    V.nies = 1;
+    V.ies = &t;
+    static const float eye[3] = {0, -7, 7}, tg[3] = {0, 0, 0};
+    if (!render_direct(eye, tg)) {
+        ies_free(&t);
+        SKIP("no GL context");
+    }
+    size_t beyond = 0, inside = 0, bad = 0, tail = 0;
+    for (uint32_t y = 0; y < H; y++)
+        for (uint32_t x = 0; x < W; x++) {
+            double p[3];
+            if (!hit(x, y, 2, 0, p) || fabs(p[0]) > 9.5 || fabs(p[1]) > 9.5)
+                continue;
+            double dist = sqrt(p[0] * p[0] + p[1] * p[1] + 16), cg = 4 / dist;
+            double g = acos(cg) * 180 / PI, I = ies_candela(&t, g, 0), L = lum_at(x, y);
+            if (g > cut + 0.5) { /* well past the cut (1 px is < 0.5 deg here) */
+                beyond++;
+                bad += L != 0.0;
+                tail += I > 0 && I <= RDIR_IES_CUT * peak;
+                bad += I > RDIR_IES_CUT * peak;
+            } else if (g < cut - 0.5 && I >= 0.05 * peak) {
+                inside++;
+                double ref = RHO / PI * I * cg / (dist * dist);
+                bad += fabs(L - ref) > 0.02 * ref;
+            }
+        }
+    size_t n = 0, twin_bad = twin_differ(&n);
+    printf("ies cut at %.1f deg: %zu pixels beyond (%zu with a dropped tail), %zu inside, "
+           "twin %zu of %zu differ\n", cut, beyond, tail, inside, twin_bad, n);
+    CHECK(beyond > 100000 * SCALE && tail > 10000 * SCALE && inside > 5000 * SCALE);
+    CHECK_EQ_INT(bad, 0);
+    CHECK(n > 5000 * SCALE && twin_bad <= n / 500);
+    ies_free(&t);
+}
+
 int main(void)
 {
     size_t rb = rnd_workspace_bytes(W, H, 1);
@@ -332,10 +418,20 @@ int main(void)
     }
     if (!ok_gl)
         fprintf(stderr, "rnd_open: %s\n", d.msg);
-    RUN(spot_over_a_plane_matches_the_closed_form_and_its_edge);
-    RUN(occluder_shadow_is_the_analytic_projection);
-    RUN(cpu_twin_equals_the_shader);
-    RUN(asymmetric_ies_on_a_wall_follows_its_table);
+    L_bytes = rlt_fixed_bytes(W, H, 1) + ((size_t)8 << 20);
+    L_mem = malloc(L_bytes);
+    for (RELIT = 0; RELIT < 2; RELIT++) {
+        if (RELIT)
+            printf("through the relighting cache:\n");
+        RUN(spot_over_a_plane_matches_the_closed_form_and_its_edge);
+        RUN(occluder_shadow_is_the_analytic_projection);
+        RUN(cpu_twin_equals_the_shader);
+        RUN(asymmetric_ies_on_a_wall_follows_its_table);
+        RUN(ies_tail_is_cut_below_a_fraction_of_the_peak);
+        if (RELIT)
+            rlt_close(&RL);
+    }
+    free(L_mem);
     if (ok_gl)
         rnd_close(&R);
     free(R_mem);
