@@ -13,6 +13,7 @@
 
 #include "../core/arena.h"
 #include "../core/interp.h"
+#include "../core/parts.h"
 #include "../core/tonemap.h"
 #include "direct.h"
 #include "rnd.h"
@@ -202,18 +203,27 @@ static int tile_caches(rlt_ctx *L)
     return 1;
 }
 
-/* The tiled shader's weights at one pixel (position x, normal and owner nw) for the n
- * caches idx, normalised over the caches of its owner, else of any owner; into w. */
-static void pixel_weights(const lux_venue *v, const float x[4], const float nw[4],
-                          const uint32_t *idx, uint32_t n, float *w)
+/* The tiled shader's weights at one pixel (position x, eye-facing normal and part key nw)
+ * for the n caches idx, into w: fs_tiled's rule (interp_at_seen's), normalised over the
+ * caches of the pixel's part and side; else of any part on that side; else (a pixel seeing
+ * into a closed pocket through a crack) those in reach facing the eye, by their cosine to it. */
+static void pixel_weights(const lux_venue *v, const double eye[3], const float x[4],
+                          const float nw[4], const uint32_t *idx, uint32_t n, float *w)
 {
-    float own = 0, other = 0;
+    float sum[3] = {0, 0, 0};
+    uint8_t set[RLT_MAXE];
     const float sg = (float)INTERP_SIGMA;
+    float ve[3] = {(float)eye[0] - x[0], (float)eye[1] - x[1], (float)eye[2] - x[2]};
+    float vl = sqrtf(ve[0] * ve[0] + ve[1] * ve[1] + ve[2] * ve[2]);
+    for (int k = 0; k < 3; k++)
+        ve[k] = vl > 0.0f ? ve[k] / vl : 0.0f;
     for (uint32_t e = 0; e < n; e++) {
         const lux_cache *c = &v->caches[idx[e]];
         w[e] = 0;
+        set[e] = 3;
         float cs = c->n[0] * nw[0] + c->n[1] * nw[1] + c->n[2] * nw[2];
-        if (x[3] == 0.0f || cs <= 0.0f)
+        float ce = c->n[0] * ve[0] + c->n[1] * ve[1] + c->n[2] * ve[2];
+        if (x[3] == 0.0f || (cs <= 0.0f && ce <= 0.0f))
             continue;
         float dd[3] = {x[0] - c->p[0], x[1] - c->p[1], x[2] - c->p[2]};
         float dn = dd[0] * c->n[0] + dd[1] * c->n[1] + dd[2] * c->n[2], q2 = 0;
@@ -224,21 +234,20 @@ static void pixel_weights(const lux_venue *v, const float x[4], const float nw[4
         float tt = sqrtf(q2) / c->r;
         if (tt >= 1.0f)
             continue;
-        float wt = (2.0f * tt * tt * tt - 3.0f * tt * tt + 1.0f) * cs * cs;
-        if ((float)v->surfaces[c->surface].owner == nw[3]) {
-            own += wt;
-            w[e] = wt;
+        float kk = 2.0f * tt * tt * tt - 3.0f * tt * tt + 1.0f;
+        kk = kk > 0.0f ? kk : 0.0f; /* rounding near tt = 1; from_half takes values >= 0 */
+        if (cs <= 0.0f) {
+            set[e] = 2;
+            w[e] = kk * ce * ce;
         } else {
-            other += wt;
-            w[e] = -wt; /* marked: another owner's */
+            set[e] = (float)parts_cache_key(v, idx[e]) == nw[3] ? 0 : 1;
+            w[e] = kk * cs * cs;
         }
+        sum[set[e]] += w[e];
     }
-    int mine = own > 0.0f;
-    float sum = mine ? own : other;
-    for (uint32_t e = 0; e < n; e++) {
-        float we = (w[e] > 0.0f) == mine && w[e] != 0.0f ? fabsf(w[e]) : 0.0f;
-        w[e] = sum > 0.0f ? we / sum : 0.0f;
-    }
+    int use = sum[0] > 0.0f ? 0 : sum[1] > 0.0f ? 1 : 2;
+    for (uint32_t e = 0; e < n; e++)
+        w[e] = set[e] == use && sum[use] > 0.0f ? w[e] / sum[use] : 0.0f;
 }
 
 /* Where pixel (px, py) of a renderer tile of side ts sits in its accumulators and weights:
@@ -277,7 +286,7 @@ static int blend_weights(rlt_ctx *L)
                         int in = x < w && y >= y0 && y < y0 + k;
                         size_t i = (size_t)(y - y0) * w + x;
                         if (in)
-                            pixel_weights(v, r->strip + 4 * i, L->nrm + 4 * i, L->bidx + off,
+                            pixel_weights(v, L->cam.eye, r->strip + 4 * i, L->nrm + 4 * i, L->bidx + off,
                                           n, wt);
                         size_t sub = sub_index(ts, px, py);
                         for (uint32_t e = 0; e < n; e++)
