@@ -58,6 +58,11 @@ void bake_result_free(bake_result *r)
     grids_free(&r->gp);
     free(r->v.S_direct);
     free(r->v.ies);
+    free(r->lr.sd_ptr);
+    free(r->lr.sd_idx);
+    free(r->lr.sd_val);
+    free(r->lr.r.U);
+    free(r->lr.r.C);
     caches_free(&r->cs);
     import_free(&r->mesh);
     memset(r, 0, sizeof *r);
@@ -119,6 +124,40 @@ static lux_status merge_fixtures(bake_result *r, const cand_gen *gen, uint32_t n
     }
     v->nlum = base + nf;
     return LUX_OK;
+}
+
+/* [bake] transfer: auto is low-rank from BAKE_LOWRANK_FROM luminaires on, when no
+ * emissive fixtures need their patches merged (a dense-only step). */
+static int pick_transfer(int asked, uint32_t nlum, uint32_t nfix)
+{
+    if (asked == VCFG_XFER_DENSE || asked == VCFG_XFER_LOWRANK)
+        return asked;
+    return nlum >= BAKE_LOWRANK_FROM && nfix == 0 ? VCFG_XFER_LOWRANK : VCFG_XFER_DENSE;
+}
+
+/* Point the venue at the low-rank form transfer_bake left in r->lr. */
+static void set_lowrank(bake_result *r)
+{
+    lux_venue *v = &r->v;
+    v->ncaches = r->cs.n; /* set again with the rest below; the grids' expansion needs it */
+    v->s_form = LUX_S_LOWRANK;
+    v->sd_ptr = r->lr.sd_ptr;
+    v->sd_idx = r->lr.sd_idx;
+    v->sd_val = r->lr.sd_val;
+    v->s_rank = r->lr.r.k;
+    v->s_rank_error = r->lr.r.err;
+    v->sb_U = r->lr.r.U;
+    v->sb_C = r->lr.r.C;
+}
+
+/* S = Sd + U C of a low-rank venue, dense (heap), for the grids' gather; NULL: no memory. */
+static float *expand_lowrank(const lux_venue *v)
+{
+    const size_t m = (size_t)v->nchannels * v->ncaches;
+    float *S = malloc(m * v->nlum * sizeof *S + 1);
+    for (uint32_t j = 0; S != NULL && j < v->nlum; j++)
+        lowrank_column(v, j, &S[j * m]);
+    return S;
 }
 
 lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r, lux_diag *d)
@@ -190,7 +229,13 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     if (s == LUX_OK && (uint32_t)cfg.nlums + gen.n == 0)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no luminaires, candidates or emitters: "
                                                  "nothing to bake");
-    if (s == LUX_OK && gen.n > 0) {
+    const int form = pick_transfer(p->transfer ? p->transfer : cfg.transfer,
+                                   (uint32_t)cfg.nlums + gen.n, gen.emit.n);
+    if (s == LUX_OK && form == VCFG_XFER_LOWRANK && gen.emit.n > 0)
+        s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "[bake] transfer = lowrank: the venue has "
+                         "%u emissive fixtures, which only the dense transfer merges from "
+                         "their patches (use transfer = dense or auto)", gen.emit.n);
+    if (s == LUX_OK && gen.n > 0 && form == VCFG_XFER_DENSE) { /* dense S: its bytes */
         uint32_t ch = cand_channels(&r->mesh, gen.lum, gen.n);
         for (int j = 0; j < cfg.nlums && ch == 1; j++)
             ch = cand_channels(&r->mesh, &cfg.lums[j].l, 1);
@@ -296,7 +341,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     r->place_s = now_s() - tp;
     free(lights);
     free(sides);
-    if (s == LUX_OK && gen.n > 0) /* the same check with the caches placed, before S0 */
+    if (s == LUX_OK && gen.n > 0 && form == VCFG_XFER_DENSE) /* again with the caches placed */
         s = cand_check_budget(cand_channels(&r->mesh, r->v.lum, nl), r->cs.n, nl, gen.n,
                               cfg.memory, 0, d);
     if (s == LUX_OK) {
@@ -310,17 +355,29 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         xo.progress = p->progress;
         xo.progress_ctx = p->progress_ctx;
         xo.S_direct = &r->v.S_direct;
+        r->lr.target = p->rank_error;
+        if (form == VCFG_XFER_LOWRANK) {
+            xo.S_direct = NULL;
+            xo.lowrank = &r->lr;
+        }
         s = transfer_bake(&r->mesh, &rt, &r->cs, r->lm, r->v.lum, nl, &xo, &r->v.S,
                           &r->v.nchannels, &r->v.bake, &r->st, d);
+        if (s == LUX_OK && form == VCFG_XFER_LOWRANK)
+            set_lowrank(r);
         grid_opts go = {xo.rays, xo.threads, xo.seed, 0};
+        float *Sg = r->v.S; /* the grids gather the caches' total light */
+        if (s == LUX_OK && r->gp.n > 0 && Sg == NULL && (Sg = expand_lowrank(&r->v)) == NULL)
+            s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the grids' S");
         if (s == LUX_OK && r->gp.n > 0) {
             if (p->progress)
                 p->progress(p->progress_ctx, "grids", 0, r->gp.n);
-            s = grids_bake(&r->mesh, &rt, &r->cs, r->v.S, r->v.nchannels, r->lm, r->v.lum, nl,
+            s = grids_bake(&r->mesh, &rt, &r->cs, Sg, r->v.nchannels, r->lm, r->v.lum, nl,
                            &r->gp, &go, &r->v.G_direct, &r->v.G_bounced, &r->gst, d);
             if (p->progress)
                 p->progress(p->progress_ctx, "grids", r->gp.n, r->gp.n);
         }
+        if (Sg != r->v.S)
+            free(Sg);
     }
     rt_destroy(&rt);
     if (s == LUX_OK && gen.emit.n > 0)

@@ -24,6 +24,9 @@ typedef struct bake_params {
     const bake_log *log;
     void (*progress)(void *ctx, const char *stage, uint64_t done, uint64_t total);
     void *progress_ctx;
+    /* appended (issue 17): 0 venue.ini [bake] transfer, else VCFG_XFER_DENSE / _LOWRANK */
+    int transfer;
+    double rank_error;     /* relative error target of the low-rank bounced part (0: 1e-2) */
 } bake_params;
 
 typedef struct bake_result {
@@ -41,7 +44,14 @@ typedef struct bake_result {
     grid_points gp;
     grid_stats gst;
     int extent_warned;     /* 1: the model's extent is implausible for a venue (unit =?) */
+    /* appended (issue 17): the low-rank form when v.s_form is LUX_S_LOWRANK (v.sd_*, v.sb_*
+       point into it, heap-owned by the result) */
+    xfer_lowrank lr;
 } bake_result;
+
+/* The transfer form bake_venue picks for `[bake] transfer = auto`: low-rank from this
+ * many luminaires (candidates included) on, when the venue has no emissive fixtures. */
+#define BAKE_LOWRANK_FROM 200
 
 /* Bake the venue file at ini_path. r is filled (and must be freed) even on error. */
 lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r, lux_diag *d);

@@ -150,6 +150,14 @@ typedef struct tctx {
     /* bounce */
     const float *cur;
     float *nxt;
+    /* low-rank form (issue 17) */
+    int scalar;         /* 1: S0 is [i][j] (size nc*nlp), the sum before colour */
+    int nt;             /* threads */
+    uint32_t *tr_n;     /* (size nc) entries per row of T^T */
+    uint32_t **tr_c;    /* (size nc) into tr_cblk */
+    float **tr_v;       /* (size nc) into tr_vblk, nch values per entry */
+    uint32_t *tr_cblk;
+    float *tr_vblk;
 } tctx;
 
 static void direct_work(void *vctx, int tid, uint32_t b, uint32_t e)
@@ -182,6 +190,10 @@ static void direct_work(void *vctx, int tid, uint32_t b, uint32_t e)
             }
             unocc[j] += all;
             seen[j] += sum;
+            if (x->scalar) {
+                x->S0[(size_t)i * x->nlp + j] = (float)sum;
+                continue;
+            }
             for (uint32_t ch = 0; ch < x->nch; ch++)
                 x->S0[((size_t)ch * nc + i) * x->nlp + j] =
                     (float)(sum * (x->nch == 1 ? 1.0 : (double)x->desc[j].color[ch]));
@@ -427,6 +439,70 @@ static int needs_visibility(const bake_mesh *m, const lum_model *lm, uint32_t nl
     return 0;
 }
 
+/* The bounce operator T by gathering, into x->row_n/row_c/row_v (free_rows frees them).
+ * Returns 1 on success, 0 when out of memory. */
+static int gather_T(tctx *x, int nt, const xfer_opts *o, xfer_stats *st)
+{
+    const bake_mesh *m = x->m;
+    const cache_set *cs = x->cs;
+    const uint32_t nc = x->nc, nch = x->nch;
+    /* T by gathering */
+    x->tri_n = malloc((size_t)m->ntris * 3 * sizeof *x->tri_n);
+    x->row_n = calloc(nc, sizeof *x->row_n);
+    x->row_c = calloc(nc, sizeof *x->row_c);
+    x->row_v = calloc(nc, sizeof *x->row_v);
+    x->acc = calloc((size_t)nt, sizeof *x->acc);
+    x->touched = calloc((size_t)nt, sizeof *x->touched);
+    x->mark = calloc((size_t)nt, sizeof *x->mark);
+    float rmax = 0;
+    for (uint32_t i = 0; i < nc; i++)
+        rmax = fmaxf(rmax, cs->c[i].r);
+    int ok = x->tri_n && x->row_n && x->row_c && x->row_v && x->acc && x->touched && x->mark &&
+             cache_hash_init(&x->grid, 2 * rmax, nc) == LUX_OK;
+    for (int t = 0; ok && t < nt; t++) {
+        x->acc[t] = calloc((size_t)nc * nch, sizeof(float));
+        x->touched[t] = malloc((size_t)nc * sizeof(uint32_t));
+        x->mark[t] = calloc(nc, 1);
+        ok = x->acc[t] && x->touched[t] && x->mark[t];
+    }
+    if (ok) {
+        for (uint32_t t = 0; t < m->ntris; t++) {
+            const float *a = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
+            const float *b = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
+            const float *c = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
+            double n[3];
+            geom_tri_normal(a, b, c, n);
+            for (int k = 0; k < 3; k++)
+                x->tri_n[3 * (size_t)t + (size_t)k] = (float)n[k];
+        }
+        x->cellc = malloc((size_t)nc * 3 * sizeof *x->cellc);
+        ok = x->cellc != NULL;
+        for (uint32_t i = 0; ok && i < nc; i++) {
+            cache_hash_insert(&x->grid, i, cs->c[i].p);
+            cache_hash_cell(&x->grid, cs->c[i].p, &x->cellc[3 * (size_t)i]);
+        }
+        double t0 = now_s();
+        if (ok)
+            par_for(nt, nc, 8, gather_work, x, o, "gather");
+        st->gather_s = now_s() - t0;
+        st->gather_rays = atomic_load(&x->gather_rays);
+        st->lost_hits = atomic_load(&x->lost);
+        ok = ok && !atomic_load(&x->oom);
+    }
+    free(x->cellc);
+    for (int t = 0; x->acc && t < nt; t++) {
+        free(x->acc[t]);
+        free(x->touched[t]);
+        free(x->mark[t]);
+    }
+    free(x->acc);
+    free(x->touched);
+    free(x->mark);
+    free(x->tri_n);
+    cache_hash_free(&x->grid);
+    return ok;
+}
+
 static void free_rows(tctx *x)
 {
     if (x->row_c)
@@ -452,6 +528,267 @@ static void cat_reason(lux_bake_info *info, const char *s)
         k = sizeof info->reasons - 1 - n;
     memcpy(info->reasons + n, s, k);
     info->reasons[n + k] = '\0';
+}
+
+/* Warn about luminaires whose light reaches no cache; frees the direct sums. */
+static void warn_unlit(tctx *x, int nt, const xfer_opts *o)
+{
+    const uint32_t nlum = x->nlum;
+    for (uint32_t j = 0; j < nlum; j++) {
+        double all = 0, seen = 0;
+        for (int t = 0; t < nt; t++) {
+            all += x->unocc[(size_t)t * nlum + j];
+            seen += x->seen[(size_t)t * nlum + j];
+        }
+        if (!(all > 0))
+            bake_warn(o->log, "luminaire %s: its light reaches no cache (aimed away from "
+                              "every surface?)", x->desc[j].name);
+        else if (!(seen > 0))
+            bake_warn(o->log, "luminaire %s: its light is blocked at every cache",
+                      x->desc[j].name);
+    }
+    free(x->unocc);
+    free(x->seen);
+    x->unocc = x->seen = NULL;
+}
+
+/* The bounces line of info->reasons (and the cap's warning). */
+static void bounce_reason(lux_bake_info *info, const xfer_opts *o, int bounces, double last,
+                          int capped, double qmax)
+{
+    char why[192];
+    if (capped) {
+        bake_warn(o->log, "bounces: the cap of %d was reached with the last bounce still "
+                          "adding %.2g %% of the total; the rest of the series is "
+                          "extrapolated (ratio per bounce up to %.4f)",
+                  BOUNCE_CAP, 100 * last, qmax);
+        snprintf(why, sizeof why, "%d bounces: auto, stopped at the cap (last added %.2g %%), "
+                 "tail extrapolated with ratio %.4f", bounces, 100 * last, qmax);
+    } else if (o->bounces < 0) {
+        snprintf(why, sizeof why, "%d bounces: auto, the last added %.2g %% < 0.1 %%",
+                 bounces, 100 * last);
+    } else {
+        snprintf(why, sizeof why, "%d bounces: as requested (the last added %.2g %%)",
+                 bounces, 100 * last);
+    }
+    cat_reason(info, why);
+}
+
+/* ---- the low-rank form (issue 17, lowrank.h) ---- */
+
+/* T^T in the row form of T (tr_n, tr_c, tr_v): row c lists (i, T_ic per channel). */
+static int build_transpose(tctx *x)
+{
+    const uint32_t nc = x->nc, nch = x->nch;
+    size_t nnz = 0;
+    x->tr_n = calloc(nc, sizeof *x->tr_n);
+    x->tr_c = malloc(nc * sizeof *x->tr_c);
+    x->tr_v = malloc(nc * sizeof *x->tr_v);
+    size_t *off = calloc((size_t)nc + 1, sizeof *off);
+    if (!x->tr_n || !x->tr_c || !x->tr_v || !off) {
+        free(off);
+        return 0;
+    }
+    for (uint32_t i = 0; i < nc; i++)
+        for (uint32_t q = 0; q < x->row_n[i]; q++)
+            off[x->row_c[i][q] + 1]++;
+    for (uint32_t c = 0; c < nc; c++)
+        off[c + 1] += off[c];
+    nnz = off[nc];
+    x->tr_cblk = malloc((nnz + 1) * sizeof *x->tr_cblk);
+    x->tr_vblk = malloc((nnz * nch + 1) * sizeof *x->tr_vblk);
+    if (!x->tr_cblk || !x->tr_vblk) {
+        free(off);
+        return 0;
+    }
+    for (uint32_t c = 0; c < nc; c++) {
+        x->tr_c[c] = x->tr_cblk + off[c];
+        x->tr_v[c] = x->tr_vblk + off[c] * nch;
+    }
+    for (uint32_t i = 0; i < nc; i++)
+        for (uint32_t q = 0; q < x->row_n[i]; q++) {
+            const uint32_t c = x->row_c[i][q], t = x->tr_n[c]++;
+            x->tr_c[c][t] = i;
+            for (uint32_t ch = 0; ch < nch; ch++)
+                x->tr_v[c][(size_t)t * nch + ch] = x->row_v[i][(size_t)q * nch + ch];
+        }
+    free(off);
+    return 1;
+}
+
+static void free_transpose(tctx *x)
+{
+    free(x->tr_n);
+    free(x->tr_c);
+    free(x->tr_v);
+    free(x->tr_cblk);
+    free(x->tr_vblk);
+    x->tr_n = NULL;
+    x->tr_c = NULL;
+    x->tr_v = NULL;
+    x->tr_cblk = NULL;
+    x->tr_vblk = NULL;
+}
+
+/* lr_ops.apply: out = T in or T^T in, m x stride blocks, by the threads of the bounces. */
+static void lr_apply(void *ctx, const float *in, float *out, uint32_t stride, int transpose)
+{
+    tctx *x = ctx;
+    const uint32_t save = x->nlp, *rn = x->row_n;
+    uint32_t **rc = x->row_c;
+    float **rv = x->row_v;
+    if (transpose) {
+        x->row_n = x->tr_n;
+        x->row_c = x->tr_c;
+        x->row_v = x->tr_v;
+    }
+    x->nlp = stride;
+    x->cur = in;
+    x->nxt = out;
+    xfer_opts quiet;
+    memset(&quiet, 0, sizeof quiet);
+    par_for(x->nt, x->nc, 32, bounce_work, x, &quiet, "bounces");
+    x->nlp = save;
+    x->row_n = (uint32_t *)rn;
+    x->row_c = rc;
+    x->row_v = rv;
+}
+
+/* The direct part as sparse single-channel columns: S0 entries of [i][j] layout, those
+ * below 1e-9 of their column's peak dropped (float noise, as the dense path drops). */
+static lux_status sparse_direct(tctx *x, const float *S0, xfer_lowrank *lr)
+{
+    const uint32_t nc = x->nc, nlum = x->nlum, nlp = x->nlp;
+    float *mx = calloc(nlum, sizeof *mx);
+    lr->sd_ptr = malloc(((size_t)nlum + 1) * sizeof *lr->sd_ptr);
+    if (!mx || !lr->sd_ptr) {
+        free(mx);
+        return LUX_ENOMEM;
+    }
+    for (uint32_t i = 0; i < nc; i++)
+        for (uint32_t j = 0; j < nlum; j++)
+            mx[j] = fmaxf(mx[j], S0[(size_t)i * nlp + j]);
+    size_t nnz = 0;
+    for (uint32_t i = 0; i < nc; i++)
+        for (uint32_t j = 0; j < nlum; j++) {
+            float v = S0[(size_t)i * nlp + j];
+            nnz += v > 0 && !(v < 1e-9f * mx[j]);
+        }
+    if (nnz >= UINT32_MAX) {
+        free(mx);
+        return LUX_ERANGE;
+    }
+    lr->sd_idx = malloc((nnz + 1) * sizeof *lr->sd_idx);
+    lr->sd_val = malloc((nnz + 1) * sizeof *lr->sd_val);
+    if (!lr->sd_idx || !lr->sd_val) {
+        free(mx);
+        return LUX_ENOMEM;
+    }
+    uint32_t e = 0;
+    for (uint32_t j = 0; j < nlum; j++) {
+        lr->sd_ptr[j] = e;
+        for (uint32_t i = 0; i < nc; i++) {
+            float v = S0[(size_t)i * nlp + j];
+            if (v > 0 && !(v < 1e-9f * mx[j])) {
+                lr->sd_idx[e] = i;
+                lr->sd_val[e++] = v;
+            }
+        }
+    }
+    lr->sd_ptr[nlum] = e;
+    free(mx);
+    return LUX_OK;
+}
+
+static void lowrank_free(xfer_lowrank *lr)
+{
+    free(lr->sd_ptr);
+    free(lr->sd_idx);
+    free(lr->sd_val);
+    free(lr->r.U);
+    free(lr->r.C);
+    lr->sd_ptr = lr->sd_idx = NULL;
+    lr->sd_val = lr->r.U = lr->r.C = NULL;
+}
+
+/* transfer_bake for the low-rank form: S0 single-channel and sparse, T gathered as for the
+ * dense form, the bounced part by lowrank_bounced. */
+static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
+                                   lux_bake_info *info, xfer_stats *st, lux_diag *d)
+{
+    const uint32_t nc = x->nc, nlum = x->nlum, nch = x->nch;
+    const int nt = x->nt;
+    xfer_lowrank *lr = o->lowrank;
+    memset(&lr->r, 0, sizeof lr->r);
+    lr->sd_ptr = lr->sd_idx = NULL;
+    lr->sd_val = NULL;
+    x->scalar = 1;
+    float *S0 = calloc((size_t)nc * x->nlp, sizeof *S0);
+    x->unocc = calloc((size_t)nt * nlum, sizeof *x->unocc);
+    x->seen = calloc((size_t)nt * nlum, sizeof *x->seen);
+    if (S0 == NULL || x->unocc == NULL || x->seen == NULL) {
+        free(S0); free(x->unocc); free(x->seen);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
+    }
+    x->S0 = S0;
+    double t0 = now_s();
+    par_for(nt, nc, 16, direct_work, x, o, "direct");
+    st->direct_s = now_s() - t0;
+    st->occlusion_rays = atomic_load(&x->occl_rays);
+    warn_unlit(x, nt, o);
+    lux_status s = sparse_direct(x, S0, lr);
+    free(S0);
+    x->S0 = NULL;
+    if (s != LUX_OK) {
+        lowrank_free(lr);
+        return lux_diag_set(d, s, 0, NULL, "out of memory for the direct part");
+    }
+    lr_ops ops;
+    memset(&ops, 0, sizeof ops);
+    for (uint32_t j = 0; j < nlum; j++)
+        for (uint32_t e = lr->sd_ptr[j]; e < lr->sd_ptr[j + 1]; e++)
+            for (uint32_t ch = 0; ch < nch; ch++)
+                ops.total[ch] += (double)x->cs->area[lr->sd_idx[e]] * lr->sd_val[e] *
+                                 (nch == 1 ? 1.0 : (double)x->desc[j].color[ch]);
+    info->bounces = 0;
+    info->last_bounce_energy = 0;
+    if (black || o->bounces == 0) {
+        cat_reason(info, black ? "0 bounces: every surface is black" : "0 bounces: as requested");
+        cat_reason(info, "S low-rank: no bounced part (rank 0)");
+        return LUX_OK;
+    }
+    int ok = gather_T(x, nt, o, st) && build_transpose(x);
+    for (uint32_t i = 0; ok && i < nc; i++)
+        st->t_nnz += x->row_n[i];
+    ops.ctx = x;
+    ops.apply = lr_apply;
+    ops.nc = nc;
+    ops.nch = nch;
+    ops.nlum = nlum;
+    ops.area = x->cs->area;
+    ops.desc = x->desc;
+    ops.seed = x->seed;
+    ops.bounces = o->bounces;
+    ops.target = lr->target > 0 ? lr->target : 1e-2;
+    t0 = now_s();
+    s = ok ? lowrank_bounced(&ops, lr->sd_ptr, lr->sd_idx, lr->sd_val, &lr->r, d)
+           : lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
+    st->bounce_s = now_s() - t0;
+    free_rows(x);
+    free_transpose(x);
+    if (s != LUX_OK) {
+        lowrank_free(lr);
+        return s;
+    }
+    bounce_reason(info, o, lr->r.bounces, lr->r.last, lr->r.capped, lr->r.qmax);
+    char why[192];
+    snprintf(why, sizeof why, "S low-rank: rank %u, bounced part within %.2g %% on %u "
+             "columns bounced explicitly (target %.2g %%)", lr->r.k, 100.0 * lr->r.err,
+             lr->r.checked, 100.0 * ops.target);
+    cat_reason(info, why);
+    info->bounces = (uint32_t)lr->r.bounces;
+    info->last_bounce_energy = (float)lr->r.last;
+    return LUX_OK;
 }
 
 lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
@@ -509,6 +846,15 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
 
     const uint32_t nc = x.nc, nch = x.nch;
     x.nlp = (nlum + 7) / 8 * 8;
+    x.nt = nt;
+    if (o->lowrank != NULL) {
+        lux_status ls = transfer_lowrank(&x, black, o, info, st, d);
+        info->channels = x.nch;
+        info->rays = (uint32_t)o->rays;
+        info->seed = o->seed;
+        *nch_out = x.nch;
+        return ls;
+    }
     const uint32_t nlp = x.nlp;
     const size_t mS = (size_t)nch * nc * nlp; /* padded working layout */
     float *S0 = calloc(mS, sizeof *S0);
@@ -523,21 +869,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
     par_for(nt, nc, 16, direct_work, &x, o, "direct");
     st->direct_s = now_s() - t0;
     st->occlusion_rays = atomic_load(&x.occl_rays);
-    for (uint32_t j = 0; j < nlum; j++) {
-        double all = 0, seen = 0;
-        for (int t = 0; t < nt; t++) {
-            all += x.unocc[(size_t)t * nlum + j];
-            seen += x.seen[(size_t)t * nlum + j];
-        }
-        if (!(all > 0))
-            bake_warn(o->log, "luminaire %s: its light reaches no cache (aimed away from "
-                              "every surface?)", desc[j].name);
-        else if (!(seen > 0))
-            bake_warn(o->log, "luminaire %s: its light is blocked at every cache",
-                      desc[j].name);
-    }
-    free(x.unocc);
-    free(x.seen);
+    warn_unlit(&x, nt, o);
 
     /* the Neumann series in [ch][i][j] layout */
     float *Sacc = malloc(mS * sizeof *Sacc);
@@ -560,60 +892,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
     } else if (o->bounces == 0) {
         cat_reason(info, "0 bounces: as requested");
     } else {
-        /* T by gathering */
-        x.tri_n = malloc((size_t)m->ntris * 3 * sizeof *x.tri_n);
-        x.row_n = calloc(nc, sizeof *x.row_n);
-        x.row_c = calloc(nc, sizeof *x.row_c);
-        x.row_v = calloc(nc, sizeof *x.row_v);
-        x.acc = calloc((size_t)nt, sizeof *x.acc);
-        x.touched = calloc((size_t)nt, sizeof *x.touched);
-        x.mark = calloc((size_t)nt, sizeof *x.mark);
-        float rmax = 0;
-        for (uint32_t i = 0; i < nc; i++)
-            rmax = fmaxf(rmax, cs->c[i].r);
-        int ok = x.tri_n && x.row_n && x.row_c && x.row_v && x.acc && x.touched && x.mark &&
-                 cache_hash_init(&x.grid, 2 * rmax, nc) == LUX_OK;
-        for (int t = 0; ok && t < nt; t++) {
-            x.acc[t] = calloc((size_t)nc * nch, sizeof(float));
-            x.touched[t] = malloc((size_t)nc * sizeof(uint32_t));
-            x.mark[t] = calloc(nc, 1);
-            ok = x.acc[t] && x.touched[t] && x.mark[t];
-        }
-        if (ok) {
-            for (uint32_t t = 0; t < m->ntris; t++) {
-                const float *a = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
-                const float *b = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
-                const float *c = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
-                double n[3];
-                geom_tri_normal(a, b, c, n);
-                for (int k = 0; k < 3; k++)
-                    x.tri_n[3 * (size_t)t + (size_t)k] = (float)n[k];
-            }
-            x.cellc = malloc((size_t)nc * 3 * sizeof *x.cellc);
-            ok = x.cellc != NULL;
-            for (uint32_t i = 0; ok && i < nc; i++) {
-                cache_hash_insert(&x.grid, i, cs->c[i].p);
-                cache_hash_cell(&x.grid, cs->c[i].p, &x.cellc[3 * (size_t)i]);
-            }
-            t0 = now_s();
-            if (ok)
-                par_for(nt, nc, 8, gather_work, &x, o, "gather");
-            st->gather_s = now_s() - t0;
-            st->gather_rays = atomic_load(&x.gather_rays);
-            st->lost_hits = atomic_load(&x.lost);
-            ok = ok && !atomic_load(&x.oom);
-        }
-        free(x.cellc);
-        for (int t = 0; x.acc && t < nt; t++) {
-            free(x.acc[t]);
-            free(x.touched[t]);
-            free(x.mark[t]);
-        }
-        free(x.acc);
-        free(x.touched);
-        free(x.mark);
-        free(x.tri_n);
-        cache_hash_free(&x.grid);
+        int ok = gather_T(&x, nt, o, st);
         float *cur = ok ? malloc(mS * sizeof *cur) : NULL;
         float *nxt = ok ? malloc(mS * sizeof *nxt) : NULL;
         if (!ok || cur == NULL || nxt == NULL) {
@@ -694,22 +973,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
         free(cur);
         free(nxt);
         free_rows(&x);
-        char why[192];
-        if (capped) {
-            bake_warn(o->log, "bounces: the cap of %d was reached with the last bounce still "
-                              "adding %.2g %% of the total; the rest of the series is "
-                              "extrapolated (ratio per bounce up to %.4f)",
-                      BOUNCE_CAP, 100 * last, qmax);
-            snprintf(why, sizeof why, "%d bounces: auto, stopped at the cap (last added %.2g %%), "
-                     "tail extrapolated with ratio %.4f", bounces, 100 * last, qmax);
-        } else if (o->bounces < 0) {
-            snprintf(why, sizeof why, "%d bounces: auto, the last added %.2g %% < 0.1 %%",
-                     bounces, 100 * last);
-        } else {
-            snprintf(why, sizeof why, "%d bounces: as requested (the last added %.2g %%)",
-                     bounces, 100 * last);
-        }
-        cat_reason(info, why);
+        bounce_reason(info, o, bounces, last, capped, qmax);
     }
     /* to the venue layout: column-major, row = ch * nc + i */
     float *S = malloc((size_t)nch * nc * nlum * sizeof *S);

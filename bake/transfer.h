@@ -18,7 +18,18 @@
 #include "../core/venue.h"
 #include "caches.h"
 #include "import.h"
+#include "lowrank.h"
 #include "rt.h"
+
+/* The low-rank form (issue 17, lowrank.h): the direct part sparse and single-channel, the
+ * bounced part U C. */
+typedef struct xfer_lowrank {
+    double target;           /* in: relative error target of the bounced part (0: 1e-2) */
+    uint32_t *sd_ptr;        /* out (heap): (size nlum+1) */
+    uint32_t *sd_idx;        /* out (heap): cache of each entry, ascending per column */
+    float *sd_val;           /* out (heap): lux at level 1, before colour */
+    lr_result r;             /* out: U, C (heap; NULL when k = 0), rank, error, bounces */
+} xfer_lowrank;
 
 typedef struct xfer_opts {
     int rays;              /* gather rays per cache (>= 1) */
@@ -32,6 +43,8 @@ typedef struct xfer_opts {
     void *progress_ctx;
     float **S_direct;      /* not NULL: receives the direct part S0 (heap, laid out as S;
                               entries zeroed where S's are, so S - S0 >= 0) */
+    xfer_lowrank *lowrank; /* not NULL: bake the low-rank form into it; S is then NULL and
+                              S_direct is not filled */
 } xfer_opts;
 
 typedef struct xfer_stats {
@@ -45,7 +58,9 @@ typedef struct xfer_stats {
 
 /* Compute S (heap, column-major, nchannels*ncaches rows, nlum columns: see venue.h) for the
  * caches cs of mesh m, luminaires lm[0..nlum) described by desc (names, colours). Fills
- * info->channels, bounces, last_bounce_energy, reasons. Errors: LUX_ENOMEM, LUX_EINVAL. */
+ * info->channels, bounces, last_bounce_energy, reasons. With o->lowrank, *S is NULL and
+ * the form is in *o->lowrank (the caller frees its arrays).
+ * Errors: LUX_ENOMEM, LUX_EINVAL. */
 lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
                          const lum_model *lm, const lux_luminaire *desc, uint32_t nlum,
                          const xfer_opts *o, float **S, uint32_t *nchannels,

@@ -180,6 +180,17 @@ int main(int argc, char **argv)
     printf("gather_lost %llu\n", (unsigned long long)st->lost_hits);
     printf("t_entries %llu\n", (unsigned long long)st->t_nnz);
     printf("s_error %.3g\n", err);
+    /* the form of S (issue 17): dense, or sparse direct + low-rank bounced */
+    if (r.v.s_form == LUX_S_LOWRANK) {
+        printf("s_form lowrank\ns_rank %u\ns_rank_error %.3g\n", r.v.s_rank,
+               (double)r.v.s_rank_error);
+        printf("s_rank_checked %u\ns_range_error %.3g\n", r.lr.r.checked,
+               (double)r.lr.r.range_err);
+        printf("sd_entries %u\n", r.v.sd_ptr[r.v.nlum]);
+        printf("time_range_ms %.0f\n", 1000.0 * r.lr.r.range_s);
+    } else {
+        printf("s_form dense\n");
+    }
     printf("time_ms %.0f\n", 1000.0 * r.seconds);
     printf("time_place_ms %.0f\n", 1000.0 * r.place_s);
     printf("time_direct_ms %.0f\n", 1000.0 * st->direct_s);

@@ -391,6 +391,15 @@ static int key_bake(parser *p, const char *key, const char *val)
             c->bounces = (int)n;
         else
             return bad_value(p, key, "expected auto or a count in 0..200");
+    } else if (name_eq(key, "transfer")) {
+        if (name_eq(val, "auto"))
+            c->transfer = VCFG_XFER_AUTO;
+        else if (name_eq(val, "dense"))
+            c->transfer = VCFG_XFER_DENSE;
+        else if (name_eq(val, "lowrank"))
+            c->transfer = VCFG_XFER_LOWRANK;
+        else
+            return bad_value(p, key, "expected dense, lowrank or auto");
     } else {
         return fail(p, LUX_EINVAL, "unknown key '%s' in [bake]", key, NULL);
     }
@@ -834,6 +843,7 @@ static lux_status run(parser *p, ini_reader reader)
     c->spacing = 0.25;
     c->rays = 1000;
     c->bounces = -1;
+    c->transfer = VCFG_XFER_AUTO;
     int r = ini_parse_stream(reader, p, handler, p);
     if (p->st != LUX_OK)
         return p->st;

@@ -58,7 +58,11 @@ typedef struct venue_cfg {
                                      per_material: 2, off (default): 0 (VCFG_EMIT_*) */
     /* appended for calculation grids (config/grid_ini.h) */
     struct vcfg_grid *grids; int ngrids, grids_cap;       /* caller-owned (size grids_cap) */
+    /* appended (issue 17): [bake] transfer = dense | lowrank | auto (VCFG_XFER_*) */
+    int transfer;
 } venue_cfg;
+
+enum { VCFG_XFER_AUTO = 0, VCFG_XFER_DENSE = 1, VCFG_XFER_LOWRANK = 2 };
 
 enum { VCFG_EMIT_OFF = 0, VCFG_EMIT_PER_OBJECT = 1, VCFG_EMIT_PER_MATERIAL = 2 };
 

@@ -23,9 +23,11 @@
 #include "view.h"
 
 #define LPV_MAGIC "LUXPVEN"  /* 8 bytes with the NUL */
-#define LPV_NSECT 11
+#define LPV_NSECT 13
+#define LPV_NSECT_V2 11 /* version 2 files: the sections before the low-rank ones */
 #define LPV_NCOUNTS 9
-#define LPV_HEADER_BYTES (8 + 4 + 4 + LPV_NCOUNTS * 4 + 8 + LPV_NSECT * 32 + 4)
+#define LPV_HEADER_FOR(ns) ((size_t)(8 + 4 + 4 + LPV_NCOUNTS * 4 + 8 + (ns) * 32 + 4))
+#define LPV_HEADER_BYTES LPV_HEADER_FOR(LPV_NSECT)
 
 /* Bounds that keep every product below 2^62 and every index in uint32_t. */
 #define LPV_MAX_CACHES (1u << 24)
@@ -41,11 +43,16 @@
  * S_direct its direct part (no columns when there is no split), photometry the LM-63
  * tables of ies luminaires, grids the calculation grids with their rows. The loader sums
  * the two parts of S after both are read. */
+/* Version 3 (issue 17): a low-rank venue (lux_venue.s_form) stores S as S_direct_sparse
+ * (zstd of u32 ptr[nlum+1], u32 cache[nnz], f32 lux[nnz]) and S_lowrank (zstd of u32 k,
+ * f32 recorded error, f32 U[m*k], f32 C[k*nlum]), both lossless, with S and S_direct
+ * empty; a dense venue leaves those two empty. */
 enum { SEC_META, SEC_SURF, SEC_CACHE, SEC_LUM, SEC_VIEW, SEC_VERT, SEC_TRI, SEC_S, SEC_GRID,
-       SEC_SD, SEC_PHOT };
+       SEC_SD, SEC_PHOT, SEC_SDS, SEC_SLR };
 static const char *const sec_name[LPV_NSECT] = {"meta", "surfaces", "caches", "luminaires",
                                                 "views", "vertices", "triangles", "S",
-                                                "grids", "S_direct", "photometry"};
+                                                "grids", "S_direct", "photometry",
+                                                "S_direct_sparse", "S_lowrank"};
 
 /* --- record codec ------------------------------------------------------------------- */
 
@@ -339,6 +346,7 @@ typedef struct lpv_sect {
 
 typedef struct lpv_head {
     uint32_t version, header_bytes;
+    int nsect;                    /* sections in this version's table */
     uint32_t counts[LPV_NCOUNTS]; /* nsurfaces ncaches nlum nviews nverts ntris nchannels
                                      ngrids ngpoints */
     uint64_t memory_budget;
@@ -346,7 +354,7 @@ typedef struct lpv_head {
     uint32_t crc;
 } lpv_head;
 
-static void io_head(lpv_io *c, lpv_head *h)
+static void io_head(lpv_io *c, lpv_head *h, int nsect)
 {
     char magic[8];
     memcpy(magic, LPV_MAGIC, 8);
@@ -358,7 +366,7 @@ static void io_head(lpv_io *c, lpv_head *h)
     for (int i = 0; i < LPV_NCOUNTS; i++)
         io_u32(c, &h->counts[i]);
     io_u64(c, &h->memory_budget);
-    for (int i = 0; i < LPV_NSECT; i++) {
+    for (int i = 0; i < nsect; i++) {
         uint32_t id = (uint32_t)i;
         io_u32(c, &id);
         if (!c->writing && id != (uint32_t)i)
@@ -383,13 +391,29 @@ static uint32_t crc_of(const void *p, size_t n)
     return (uint32_t)c;
 }
 
-/* Bytes of the persistent venue arrays, in load order, for these counts: the eight
- * fixed ones, the grids' five, S_direct when split, and the photometry tables (their
- * loaded size). */
-#define LPV_NARRAYS 15
-static void array_sizes(const uint32_t *n, int split, uint64_t phot, size_t sz[LPV_NARRAYS])
+/* The low-rank sections' counts from their loaded sizes: entries of the sparse direct
+ * part and rank; 0 when the sizes cannot be (read_head refuses those). */
+static uint64_t lr_nnz(const lpv_head *h)
 {
-    size_t m = (size_t)n[6] * n[1];
+    uint64_t n = h->counts[2], ld = h->sect[SEC_SDS].loaded;
+    return ld >= 4 * (n + 1) && (ld - 4 * (n + 1)) % 8 == 0 ? (ld - 4 * (n + 1)) / 8 : 0;
+}
+
+static uint64_t lr_rank(const lpv_head *h)
+{
+    uint64_t mn = (uint64_t)h->counts[6] * h->counts[1] + h->counts[2], ld = h->sect[SEC_SLR].loaded;
+    return ld >= 8 && mn > 0 && (ld - 8) % (4 * mn) == 0 ? (ld - 8) / (4 * mn) : 0;
+}
+
+/* Bytes of the persistent venue arrays, in load order, for the header's counts: the eight
+ * fixed ones, the grids' five, S_direct when split, the photometry tables (their loaded
+ * size), and the low-rank form's five (sd_ptr, sd_idx, sd_val, U, C). */
+#define LPV_NARRAYS 20
+static void array_sizes(const lpv_head *h, size_t sz[LPV_NARRAYS])
+{
+    const uint32_t *n = h->counts;
+    const int lowrank = h->sect[SEC_SDS].loaded > 0, split = h->sect[SEC_SD].loaded > 0;
+    size_t m = (size_t)n[6] * n[1], nnz = (size_t)lr_nnz(h), k = (size_t)lr_rank(h);
     sz[0] = n[0] * sizeof(lux_surface);
     sz[1] = n[1] * sizeof(lux_cache);
     sz[2] = n[2] * sizeof(lux_luminaire);
@@ -397,12 +421,17 @@ static void array_sizes(const uint32_t *n, int split, uint64_t phot, size_t sz[L
     sz[4] = (size_t)n[4] * 3 * sizeof(float);
     sz[5] = (size_t)n[5] * 3 * sizeof(uint32_t);
     sz[6] = (size_t)n[5] * sizeof(uint32_t);
-    sz[7] = m * n[2] * sizeof(float);
+    sz[7] = lowrank ? 0 : m * n[2] * sizeof(float);
     sz[8] = n[7] * sizeof(lux_grid);
     sz[9] = sz[10] = (size_t)n[8] * 3 * sizeof(float);
     sz[11] = sz[12] = (size_t)n[6] * n[8] * n[2] * sizeof(float);
     sz[13] = split ? sz[7] : 0;
-    sz[14] = (size_t)phot;
+    sz[14] = (size_t)h->sect[SEC_PHOT].loaded;
+    sz[15] = lowrank ? ((size_t)n[2] + 1) * sizeof(uint32_t) : 0;
+    sz[16] = nnz * sizeof(uint32_t);
+    sz[17] = nnz * sizeof(float);
+    sz[18] = m * k * sizeof(float);
+    sz[19] = k * n[2] * sizeof(float);
 }
 
 /* Stored bytes of the grids section for these counts. */
@@ -423,7 +452,7 @@ static uint64_t persist_bytes(const lpv_head *h)
 {
     size_t sz[LPV_NARRAYS];
     uint64_t b = 0;
-    array_sizes(h->counts, h->sect[SEC_SD].loaded > 0, h->sect[SEC_PHOT].loaded, sz);
+    array_sizes(h, sz);
     for (int i = 0; i < LPV_NARRAYS; i++)
         b += arena_need(sz[i], 0);
     return b;
@@ -433,9 +462,41 @@ static uint64_t persist_bytes(const lpv_head *h)
 static uint64_t scratch_bytes(int sec, const lpv_sect *s)
 {
     uint64_t b = arena_need((size_t)s->stored, 0);
-    if (sec == SEC_S || sec == SEC_SD)
+    if (sec == SEC_S || sec == SEC_SD || sec == SEC_SDS || sec == SEC_SLR)
         b += arena_need((size_t)s->loaded, 0) + arena_need(ZSTD_estimateDCtxSize(), 64);
     return b;
+}
+
+/* The low-rank sections against the counts: both or neither, S and S_direct empty with
+ * them, sizes that give whole entries and a rank no larger than the matrix. */
+static lux_status check_lowrank_sizes(const lpv_head *h, lux_diag *d)
+{
+    const lpv_sect *sp = &h->sect[SEC_SDS], *lr = &h->sect[SEC_SLR];
+    const uint32_t *n = h->counts;
+    const uint64_t m = (uint64_t)n[6] * n[1];
+    if (sp->loaded == 0 && lr->loaded == 0)
+        return sp->stored == 0 && lr->stored == 0
+                   ? LUX_OK
+                   : lux_diag_set(d, LUX_EFORMAT, 0, sec_name[sp->stored ? SEC_SDS : SEC_SLR],
+                                  "data in an empty section");
+    if (sp->loaded == 0 || lr->loaded == 0)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[sp->loaded ? SEC_SLR : SEC_SDS],
+                            "a low-rank venue needs both S_direct_sparse and S_lowrank");
+    if (h->sect[SEC_S].stored || h->sect[SEC_S].loaded || h->sect[SEC_SD].stored ||
+        h->sect[SEC_SD].loaded)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[SEC_S],
+                            "a low-rank venue holds no dense S");
+    if ((lr_nnz(h) == 0 && sp->loaded != 4 * ((uint64_t)n[2] + 1)) ||
+        lr_nnz(h) > (uint64_t)n[1] * n[2])
+        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[SEC_SDS],
+                            "decoded size %llu does not fit %u luminaires of %u caches",
+                            (unsigned long long)sp->loaded, n[2], n[1]);
+    uint64_t k = lr_rank(h);
+    if ((k == 0 && lr->loaded != 8) || k > n[2] || k > m)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[SEC_SLR],
+                            "decoded size %llu is no rank of a %llu x %u matrix",
+                            (unsigned long long)lr->loaded, (unsigned long long)m, n[2]);
+    return LUX_OK;
 }
 
 static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *info,
@@ -443,31 +504,39 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
 {
     unsigned char buf[LPV_HEADER_BYTES];
     (void)path;
+    size_t hb = LPV_HEADER_BYTES;
     if (fseek(f, 0, SEEK_END) != 0)
         return lux_diag_set(d, LUX_EIO, 0, "header", "cannot seek: %s", strerror(errno));
     long fsz = ftell(f);
     if (fsz < 0 || fseek(f, 0, SEEK_SET) != 0)
         return lux_diag_set(d, LUX_EIO, 0, "header", "cannot tell size: %s", strerror(errno));
-    if ((size_t)fsz < sizeof buf || fread(buf, 1, sizeof buf, f) != sizeof buf)
+    /* the version decides the header's size: read the part every version shares first */
+    if ((size_t)fsz >= 16 && fread(buf, 1, 16, f) == 16) {
+        uint32_t ver = (uint32_t)buf[8] | (uint32_t)buf[9] << 8 | (uint32_t)buf[10] << 16 |
+                       (uint32_t)buf[11] << 24;
+        if (ver == 2)
+            hb = LPV_HEADER_FOR(LPV_NSECT_V2);
+    }
+    if ((size_t)fsz < hb || fseek(f, 0, SEEK_SET) != 0 || fread(buf, 1, hb, f) != hb)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header",
-                            "file is %ld bytes, shorter than the %d-byte header", fsz,
-                            LPV_HEADER_BYTES);
-    lpv_io c = {buf, sizeof buf, 0, 0, 0};
+                            "file is %ld bytes, shorter than the %zu-byte header", fsz, hb);
+    lpv_io c = {buf, hb, 0, 0, 0};
     memset(h, 0, sizeof *h);
-    io_head(&c, h);
+    h->nsect = hb == LPV_HEADER_BYTES ? LPV_NSECT : LPV_NSECT_V2;
+    io_head(&c, h, h->nsect);
     if (c.bad == 2)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header", "not a luxpaint venue file (bad magic)");
     io_u32(&c, &h->crc);
     if (c.bad)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header", "malformed header");
-    if (h->version != LPV_VERSION)
+    if (h->version != LPV_VERSION && h->version != 2)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header",
-                            "version %u, this luxpaint reads version %u: bake the venue again with luxbake",
+                            "version %u, this luxpaint reads versions 2 and %u: bake the venue again with luxbake",
                             h->version, LPV_VERSION);
-    if (h->header_bytes != LPV_HEADER_BYTES)
-        return lux_diag_set(d, LUX_EFORMAT, 0, "header", "header size %u, expected %d",
-                            h->header_bytes, LPV_HEADER_BYTES);
-    if (crc_of(buf, LPV_HEADER_BYTES - 4) != h->crc)
+    if (h->header_bytes != hb)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header", "header size %u, expected %zu",
+                            h->header_bytes, hb);
+    if (crc_of(buf, hb - 4) != h->crc)
         return lux_diag_set(d, LUX_ECRC, 0, "header", "header checksum mismatch");
 
     const uint32_t *n = h->counts;
@@ -491,11 +560,15 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
                             n[7], n[8]);
 
     /* Expected sizes: fixed-record sections must match count x record size exactly. */
-    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, -1, -1, -1};
-    uint64_t end = LPV_HEADER_BYTES, scratch = 0;
-    for (int i = 0; i < LPV_NSECT; i++) {
+    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, -1, -1, -1, -1, -1};
+    uint64_t end = hb, scratch = 0;
+    lux_status ls = check_lowrank_sizes(h, d);
+    if (ls != LUX_OK)
+        return ls;
+    const int lowrank = h->sect[SEC_SDS].loaded > 0;
+    for (int i = 0; i < h->nsect; i++) {
         const lpv_sect *s = &h->sect[i];
-        int coded = i == SEC_S || i == SEC_SD || i == SEC_PHOT; /* sizes not from counts */
+        int coded = i == SEC_S || i == SEC_SD || i == SEC_PHOT || i >= SEC_SDS;
         uint64_t want = (i == SEC_META)   ? rec_bytes(i)
                         : coded           ? 0
                         : (i == SEC_GRID) ? grid_section_bytes(n)
@@ -504,7 +577,7 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
             return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
                                 "stored size %llu, expected %llu for the counts in the header",
                                 (unsigned long long)s->stored, (unsigned long long)want);
-        if (i == SEC_S && s->loaded != (uint64_t)n[1] * n[6] * n[2] * 2)
+        if (i == SEC_S && !lowrank && s->loaded != (uint64_t)n[1] * n[6] * n[2] * 2)
             return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
                                 "decoded size %llu does not match %u x %u entries",
                                 (unsigned long long)s->loaded, n[1] * n[6], n[2]);
@@ -545,7 +618,8 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
         info->file_bytes = (uint64_t)fsz;
         info->persist_bytes = persist_bytes(h);
         info->load_bytes = info->persist_bytes + scratch;
-        info->s_stored_bytes = h->sect[SEC_S].stored;
+        info->s_stored_bytes = h->sect[SEC_S].stored + h->sect[SEC_SD].stored +
+                               h->sect[SEC_SDS].stored + h->sect[SEC_SLR].stored;
         info->ngrids = n[7];
         info->ngpoints = n[8];
     }
@@ -901,6 +975,85 @@ static lux_status decode_phot(lux_venue *v, void *mem, unsigned char *buf, size_
     return LUX_OK;
 }
 
+/* zstd frame buf[0..len) of exactly `loaded` bytes into arena scratch *out. */
+static lux_status unzstd(lux_arena *a, const char *sn, const unsigned char *buf, size_t len,
+                         uint64_t loaded, unsigned char **out, lux_diag *d)
+{
+    unsigned long long fcs = ZSTD_getFrameContentSize(buf, len);
+    if (fcs != (unsigned long long)loaded)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "compressed frame holds %llu bytes, "
+                            "expected %llu (truncated or corrupt)", fcs,
+                            (unsigned long long)loaded);
+    unsigned char *wk;
+    size_t wsz = ZSTD_estimateDCtxSize();
+    lux_status st = arena_alloc(a, (size_t)loaded, 0, (void **)out);
+    if (st == LUX_OK)
+        st = arena_alloc(a, wsz, 64, (void **)&wk);
+    if (st != LUX_OK)
+        return lux_diag_set(d, st, 0, sn, "no arena memory to decode the section");
+    ZSTD_DCtx *dc = ZSTD_initStaticDCtx(wk, wsz);
+    if (dc == NULL)
+        return lux_diag_set(d, LUX_ENOMEM, 0, sn, "zstd context does not fit");
+    size_t got = ZSTD_decompressDCtx(dc, *out, (size_t)loaded, buf, len);
+    if (ZSTD_isError(got) || got != loaded)
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "zstd: %s",
+                            ZSTD_isError(got) ? ZSTD_getErrorName(got) : "short frame");
+    return LUX_OK;
+}
+
+/* The low-rank sections (see the enum): every pointer, index and value checked. In a
+ * low-rank venue the dense S sections are empty (read_head checked their sizes). */
+static lux_status decode_lowrank(lux_venue *v, lux_arena *a, int sec, unsigned char *buf,
+                                 size_t len, uint64_t loaded, lux_diag *d)
+{
+    const char *sn = sec_name[sec];
+    if (sec != SEC_SDS && sec != SEC_SLR)
+        return len == 0 ? LUX_OK : lux_diag_set(d, LUX_EFORMAT, 0, sn, "data in an empty section");
+    if (loaded == 0)
+        return len == 0 ? LUX_OK : lux_diag_set(d, LUX_EFORMAT, 0, sn, "data in an empty section");
+    unsigned char *raw;
+    lux_status st = unzstd(a, sn, buf, len, loaded, &raw, d);
+    if (st != LUX_OK)
+        return st;
+    lpv_io c = {raw, (size_t)loaded, 0, 0, 0};
+    const size_t n = v->nlum, m = (size_t)v->nchannels * v->ncaches;
+    if (sec == SEC_SDS) {
+        const size_t nnz = ((size_t)loaded - 4 * (n + 1)) / 8;
+        for (size_t j = 0; j <= n; j++)
+            io_u32(&c, &v->sd_ptr[j]);
+        for (size_t j = 0; j < n; j++)
+            if (v->sd_ptr[j] > v->sd_ptr[j + 1])
+                return lux_diag_set(d, LUX_EFORMAT, 0, sn, "column %zu: bad extent", j);
+        if (v->sd_ptr[0] != 0 || v->sd_ptr[n] != nnz)
+            return lux_diag_set(d, LUX_EFORMAT, 0, sn, "columns hold %u of %zu entries",
+                                v->sd_ptr[n], nnz);
+        for (size_t e = 0; e < nnz; e++)
+            io_u32(&c, &v->sd_idx[e]);
+        for (size_t j = 0; j < n; j++)
+            for (uint32_t e = v->sd_ptr[j]; e < v->sd_ptr[j + 1]; e++)
+                if (v->sd_idx[e] >= v->ncaches || (e > v->sd_ptr[j] && v->sd_idx[e] <= v->sd_idx[e - 1]))
+                    return lux_diag_set(d, LUX_EFORMAT, 0, sn, "column %zu: cache index %u "
+                                        "out of range or out of order", j, v->sd_idx[e]);
+        for (size_t e = 0; e < nnz && !c.bad; e++) {
+            io_f32(&c, &v->sd_val[e]);
+            if (!(v->sd_val[e] >= 0))
+                c.bad = 1;
+        }
+        return c.bad ? lux_diag_set(d, LUX_EFORMAT, 0, sn, "bad or negative value") : LUX_OK;
+    }
+    uint32_t k = 0;
+    io_u32(&c, &k);
+    io_f32(&c, &v->s_rank_error);
+    if (c.bad || k != v->s_rank || !(v->s_rank_error >= 0))
+        return lux_diag_set(d, LUX_EFORMAT, 0, sn, "rank %u or error %g does not match the "
+                            "section's size", k, (double)v->s_rank_error);
+    for (size_t q = 0; q < m * k && !c.bad; q++)
+        io_f32(&c, &v->sb_U[q]);
+    for (size_t q = 0; q < (size_t)k * n && !c.bad; q++)
+        io_f32(&c, &v->sb_C[q]);
+    return c.bad ? lux_diag_set(d, LUX_EFORMAT, 0, sn, "non-finite value in U or C") : LUX_OK;
+}
+
 lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
 {
     FILE *f;
@@ -925,7 +1078,7 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
         v->ngpoints = n[8];
         void *p[LPV_NARRAYS];
         size_t sz[LPV_NARRAYS];
-        array_sizes(n, h.sect[SEC_SD].loaded > 0, h.sect[SEC_PHOT].loaded, sz);
+        array_sizes(&h, sz);
         for (int i = 0; i < LPV_NARRAYS && s == LUX_OK; i++)
             if ((s = arena_alloc(a, sz[i], 0, &p[i])) != LUX_OK)
                 lux_diag_set(d, s, 0, "header", "no arena memory for the venue arrays");
@@ -937,7 +1090,7 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
             v->verts = p[4];
             v->tris = p[5];
             v->tri_surface = p[6];
-            v->S = p[7];
+            v->S = sz[7] > 0 ? p[7] : NULL;
             v->grids = v->ngrids ? p[8] : NULL;
             v->gp_pos = v->ngrids ? p[9] : NULL;
             v->gp_nrm = v->ngrids ? p[10] : NULL;
@@ -945,13 +1098,24 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
             v->G_bounced = v->ngrids ? p[12] : NULL;
             v->S_direct = sz[13] > 0 ? p[13] : NULL;
             p9 = p[14];
+            if (sz[15] > 0) { /* the low-rank form (decode_lowrank fills it) */
+                v->s_form = LUX_S_LOWRANK;
+                v->sd_ptr = p[15];
+                v->sd_idx = p[16];
+                v->sd_val = p[17];
+                v->sb_U = p[18];
+                v->sb_C = p[19];
+                v->s_rank = (uint32_t)lr_rank(&h);
+            }
         }
     }
-    for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++) {
+    for (int i = 0; i < h.nsect && s == LUX_OK; i++) {
         size_t mark = arena_mark(a);
         unsigned char *buf = NULL;
         s = read_section(f, a, &h, i, &buf, d);
-        if (s == LUX_OK)
+        if (s == LUX_OK && (i == SEC_SDS || i == SEC_SLR || v->s_form == LUX_S_LOWRANK))
+            s = decode_lowrank(v, a, i, buf, (size_t)h.sect[i].stored, h.sect[i].loaded, d);
+        else if (s == LUX_OK)
             s = (i == SEC_S || i == SEC_SD)
                     ? decode_s(v, a, i, buf, (size_t)h.sect[i].stored, h.sect[i].loaded, d)
                 : i == SEC_PHOT
@@ -1110,6 +1274,55 @@ static lux_status encode_phot(const lux_venue *v, unsigned char **out, size_t *l
     return c.bad ? LUX_EINVAL : LUX_OK;
 }
 
+/* The low-rank sections of v into sec/len/loaded (see the enum); lossless. */
+static lux_status encode_lowrank(const lux_venue *v, const lpv_write_opts *o,
+                                 unsigned char **sec, size_t *len, uint64_t *loaded)
+{
+    const size_t n = v->nlum, m = (size_t)v->nchannels * v->ncaches, k = v->s_rank;
+    const size_t nnz = v->sd_ptr[n];
+    const size_t raw_len[2] = {4 * (n + 1) + 8 * nnz, 8 + 4 * k * (m + n)};
+    const int id[2] = {SEC_SDS, SEC_SLR};
+    int level = (o && o->zstd_level) ? o->zstd_level : 9;
+    for (int t = 0; t < 2; t++) {
+        unsigned char *raw = malloc(raw_len[t]);
+        size_t zcap = ZSTD_compressBound(raw_len[t]);
+        unsigned char *z = malloc(zcap);
+        if (!raw || !z) {
+            free(raw);
+            free(z);
+            return LUX_ENOMEM;
+        }
+        lpv_io c = {raw, raw_len[t], 0, 1, 0};
+        lux_venue w = *v; /* the codec takes non-const pointers; nothing is written through */
+        if (t == 0) {
+            for (size_t j = 0; j <= n; j++)
+                io_u32(&c, &w.sd_ptr[j]);
+            for (size_t e = 0; e < nnz; e++)
+                io_u32(&c, &w.sd_idx[e]);
+            for (size_t e = 0; e < nnz; e++)
+                io_f32(&c, &w.sd_val[e]);
+        } else {
+            uint32_t kk = (uint32_t)k;
+            io_u32(&c, &kk);
+            io_f32(&c, &w.s_rank_error);
+            for (size_t q = 0; q < m * k; q++)
+                io_f32(&c, &w.sb_U[q]);
+            for (size_t q = 0; q < k * n; q++)
+                io_f32(&c, &w.sb_C[q]);
+        }
+        size_t zl = c.bad ? 0 : ZSTD_compress(z, zcap, raw, raw_len[t], level);
+        free(raw);
+        if (c.bad || ZSTD_isError(zl)) {
+            free(z);
+            return c.bad ? LUX_EINVAL : LUX_EIO;
+        }
+        sec[id[t]] = z;
+        len[id[t]] = zl;
+        loaded[id[t]] = raw_len[t];
+    }
+    return LUX_OK;
+}
+
 /* The S and S_direct sections: with a split, S holds max(0, S - S_direct) and S_direct
  * the direct part; without one S is stored whole and S_direct is empty. *err: the
  * recorded compression error of the total (DESIGN.md). */
@@ -1118,6 +1331,10 @@ static lux_status encode_parts(const lux_venue *v, const lpv_write_opts *o,
                                double *err)
 {
     size_t m = (size_t)v->nchannels * v->ncaches, mn = m * v->nlum;
+    if (v->s_form == LUX_S_LOWRANK) {
+        *err = 0; /* stored as it is */
+        return encode_lowrank(v, o, sec, len, loaded);
+    }
     double *rowsum = calloc(m ? m : 1, sizeof *rowsum);
     double *rowerr = calloc(m ? m : 1, sizeof *rowerr);
     float *Sb = v->S_direct ? malloc((mn ? mn : 1) * sizeof *Sb) : NULL;
@@ -1148,6 +1365,12 @@ static lux_status encode_parts(const lux_venue *v, const lpv_write_opts *o,
 lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opts *opt,
                      double *out_error, lux_diag *d)
 {
+    return lpv_write_version(path, vin, opt, LPV_VERSION, out_error, d);
+}
+
+lux_status lpv_write_version(const char *path, const lux_venue *vin, const lpv_write_opts *opt,
+                             int version, double *out_error, lux_diag *d)
+{
     lux_venue v = *vin; /* a shallow copy: the codec needs non-const pointers; nothing is
                            written through them */
     if (v.nchannels != 1 && v.nchannels != 3)
@@ -1172,31 +1395,37 @@ lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opt
     v.bake.s_error = (float)err;
     v.bake.s_drop = opt ? (float)opt->drop : 0.0f;
     v.bake.channels = v.nchannels;
+    if (version != 2 && version != LPV_VERSION)
+        return lux_diag_set(d, LUX_EINVAL, 0, "header", "cannot write version %d", version);
+    const int nsect = version == 2 ? LPV_NSECT_V2 : LPV_NSECT;
+    const size_t hbytes = LPV_HEADER_FOR(nsect);
+    if (s == LUX_OK && nsect == LPV_NSECT_V2 && v.s_form != LUX_S_DENSE)
+        s = lux_diag_set(d, LUX_EINVAL, 0, "header", "version 2 holds no low-rank S");
     for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++)
-        if (i != SEC_S && i != SEC_SD && i != SEC_PHOT)
+        if (i <= SEC_PHOT && i != SEC_S && i != SEC_SD && i != SEC_PHOT)
             s = encode_records(&v, i, &sec[i], &len[i]);
 
     lpv_head h;
     memset(&h, 0, sizeof h);
-    h.version = LPV_VERSION;
-    h.header_bytes = LPV_HEADER_BYTES;
+    h.version = nsect == LPV_NSECT ? LPV_VERSION : 2;
+    h.header_bytes = (uint32_t)hbytes;
     uint32_t cn[LPV_NCOUNTS] = {v.nsurfaces, v.ncaches, v.nlum, v.nviews, v.nverts, v.ntris,
                                 v.nchannels, v.ngrids, v.ngpoints};
     memcpy(h.counts, cn, sizeof cn);
     h.memory_budget = v.memory_budget;
-    uint64_t off = LPV_HEADER_BYTES;
-    for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++) {
+    uint64_t off = hbytes;
+    for (int i = 0; i < nsect && s == LUX_OK; i++) {
         h.sect[i].offset = off;
         h.sect[i].stored = len[i];
         h.sect[i].loaded =
-            (i == SEC_S || i == SEC_SD || i == SEC_PHOT) ? loaded[i] : len[i];
+            (i == SEC_S || i == SEC_SD || i == SEC_PHOT || i >= SEC_SDS) ? loaded[i] : len[i];
         h.sect[i].crc = crc_of(sec[i], len[i]);
         off += len[i];
     }
     unsigned char hb[LPV_HEADER_BYTES];
-    lpv_io c = {hb, sizeof hb, 0, 1, 0};
-    io_head(&c, &h);
-    h.crc = crc_of(hb, LPV_HEADER_BYTES - 4);
+    lpv_io c = {hb, hbytes, 0, 1, 0};
+    io_head(&c, &h, nsect);
+    h.crc = crc_of(hb, hbytes - 4);
     io_u32(&c, &h.crc);
 
     char tmp[AFILE_TMP_MAX];
@@ -1209,8 +1438,8 @@ lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opt
         lux_diag_set(d, s, 0, NULL, "out of memory while encoding");
     }
     if (f != NULL) {
-        int ok = fwrite(hb, 1, sizeof hb, f) == sizeof hb;
-        for (int i = 0; i < LPV_NSECT && ok; i++)
+        int ok = fwrite(hb, 1, hbytes, f) == hbytes;
+        for (int i = 0; i < nsect && ok; i++)
             ok = len[i] == 0 || fwrite(sec[i], 1, len[i], f) == len[i]; /* empty S_direct */
         if (afile_commit(f, ok, tmp, path) != 0)
             s = lux_diag_set(d, LUX_EIO, 0, NULL, "write failed: %s", strerror(errno));

@@ -19,7 +19,9 @@
 /* 2: the grids section and its two header counts; import hygiene counts in the meta
  * record; S split into its bounced (section S) and direct (S_direct) parts; LM-63 tables;
  * DMX patch and photometry source in the luminaire record. */
-#define LPV_VERSION 2
+/* 3: S in low-rank form (issue 17): sections S_direct_sparse and S_lowrank; version 2
+ * files still load (their header has 11 sections). */
+#define LPV_VERSION 3
 
 typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t version;
@@ -57,5 +59,10 @@ typedef struct lpv_write_opts {
  * is returned in *out_error (may be NULL). Host side only: uses malloc. */
 lux_status lpv_write(const char *path, const lux_venue *v, const lpv_write_opts *opt,
                      double *out_error, lux_diag *d);
+
+/* lpv_write in the layout of an older version: 2 (dense venues only), for the tests that
+ * old files still load; LPV_VERSION is lpv_write. */
+lux_status lpv_write_version(const char *path, const lux_venue *v, const lpv_write_opts *opt,
+                             int version, double *out_error, lux_diag *d);
 
 #endif

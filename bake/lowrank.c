@@ -1,0 +1,497 @@
+/* The bounced part on a low-rank basis: see lowrank.h. Blocks are row-major m x stride
+ * (row r = ch * nc + i), the layout transfer.c's bounce operator works on. */
+#include "lowrank.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "rng.h"
+
+#define LR_KMAX 512u   /* cap on the rank */
+#define LR_BLOCK 32u   /* columns added per step of the range finder */
+#define LR_SMALL 64u   /* up to this many luminaires Omega = I: Q spans B1 exactly */
+#define LR_NGROW 16u   /* columns the range finder judges its error on */
+#define LR_NCHECK 32u  /* columns bounced explicitly for the recorded error */
+#define AUTO_STOP 1e-3 /* as transfer.c: bounces = auto */
+#define BOUNCE_CAP 200
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static uint32_t pad8(uint32_t n)
+{
+    return n == 0 ? 8 : (n + 7) / 8 * 8;
+}
+
+static double colour(const lr_ops *o, uint32_t j, uint32_t ch)
+{
+    return o->nch == 1 ? 1.0 : (double)o->desc[j].color[ch];
+}
+
+/* W (m x stride) = S0 Omega for Omega row-major n x w, or (om NULL) the columns cols[0..w)
+ * of S0. */
+static void s0_times(const lr_ops *o, const uint32_t *ptr, const uint32_t *idx,
+                     const float *val, const double *om, const uint32_t *cols, uint32_t w,
+                     float *W, uint32_t stride)
+{
+    const size_t m = (size_t)o->nch * o->nc;
+    memset(W, 0, m * stride * sizeof *W);
+    for (uint32_t t = 0; cols != NULL && t < w; t++) {
+        const uint32_t j = cols[t];
+        for (uint32_t e = ptr[j]; e < ptr[j + 1]; e++)
+            for (uint32_t ch = 0; ch < o->nch; ch++)
+                W[((size_t)ch * o->nc + idx[e]) * stride + t] =
+                    (float)(colour(o, j, ch) * val[e]);
+    }
+    for (uint32_t j = 0; cols == NULL && j < o->nlum; j++) {
+        const double *oj = &om[(size_t)j * w];
+        for (uint32_t e = ptr[j]; e < ptr[j + 1]; e++)
+            for (uint32_t ch = 0; ch < o->nch; ch++) {
+                float *row = &W[((size_t)ch * o->nc + idx[e]) * stride];
+                const double s = colour(o, j, ch) * val[e];
+                for (uint32_t q = 0; q < w; q++)
+                    row[q] += (float)(s * oj[q]);
+            }
+    }
+}
+
+/* cnt distinct columns of n, drawn from the stream (all of them when cnt == n). */
+static void draw_columns(uint32_t n, uint32_t cnt, uint32_t seed, uint64_t stream,
+                         uint32_t *perm, uint32_t *out)
+{
+    bake_rng g = rng_stream(seed, stream);
+    for (uint32_t j = 0; j < n; j++)
+        perm[j] = j;
+    for (uint32_t t = 0; t < cnt; t++) {
+        uint32_t u = t + (uint32_t)(rng_uniform(&g) * (double)(n - t));
+        if (u >= n)
+            u = n - 1;
+        uint32_t tmp = perm[t];
+        perm[t] = perm[u];
+        perm[u] = tmp;
+        out[t] = perm[t];
+    }
+}
+
+static void gaussian(bake_rng *g, double *v, size_t n)
+{
+    for (size_t i = 0; i < n; i += 2) {
+        double u1 = rng_uniform(g), u2 = rng_uniform(g);
+        double r = sqrt(-2.0 * log(1.0 - u1)), a = 6.283185307179586 * u2;
+        v[i] = r * cos(a);
+        if (i + 1 < n)
+            v[i + 1] = r * sin(a);
+    }
+}
+
+/* The working state of the range finder. */
+typedef struct rf {
+    size_t m;
+    uint32_t ldq, k;   /* Qd: m x ldq row-major, its first k columns orthonormal */
+    double *Qd;
+    double *H;         /* (size ldq * LR_BLOCK_MAX) projection coefficients */
+} rf;
+
+/* Y (m x p row-major) -= Q Q^T Y, twice (classical Gram-Schmidt with re-orthogonalisation
+ * against the accepted basis). */
+static void project_out(rf *f, double *Y, uint32_t p)
+{
+    const uint32_t k = f->k;
+    if (k == 0)
+        return;
+    for (int pass = 0; pass < 2; pass++) {
+        double *H = f->H;
+        memset(H, 0, (size_t)k * p * sizeof *H);
+        for (size_t r = 0; r < f->m; r++) {
+            const double *qr = &f->Qd[r * f->ldq], *yr = &Y[r * p];
+            for (uint32_t a = 0; a < k; a++) {
+                const double qa = qr[a];
+                double *ha = &H[(size_t)a * p];
+                for (uint32_t b = 0; b < p; b++)
+                    ha[b] += qa * yr[b];
+            }
+        }
+        for (size_t r = 0; r < f->m; r++) {
+            const double *qr = &f->Qd[r * f->ldq];
+            double *yr = &Y[r * p];
+            for (uint32_t a = 0; a < k; a++) {
+                const double qa = qr[a], *ha = &H[(size_t)a * p];
+                for (uint32_t b = 0; b < p; b++)
+                    yr[b] -= qa * ha[b];
+            }
+        }
+    }
+}
+
+/* Orthonormalise the block against itself column by column (two passes each) and append
+ * the columns that keep more than 1e-6 of their norm. Returns the count appended. */
+static uint32_t append_block(rf *f, double *Y, uint32_t p, const double *norm0)
+{
+    const uint32_t k0 = f->k;
+    for (uint32_t b = 0; b < p && f->k < f->ldq; b++) {
+        for (int pass = 0; pass < 2; pass++)
+            for (uint32_t a = k0; a < f->k; a++) {
+                double h = 0;
+                for (size_t r = 0; r < f->m; r++)
+                    h += f->Qd[r * f->ldq + a] * Y[r * p + b];
+                for (size_t r = 0; r < f->m; r++)
+                    Y[r * p + b] -= h * f->Qd[r * f->ldq + a];
+            }
+        double nn = 0;
+        for (size_t r = 0; r < f->m; r++)
+            nn += Y[r * p + b] * Y[r * p + b];
+        nn = sqrt(nn);
+        if (!(nn > 1e-6 * norm0[b]))
+            continue; /* in the span already */
+        for (size_t r = 0; r < f->m; r++)
+            f->Qd[r * f->ldq + f->k] = Y[r * p + b] / nn;
+        f->k++;
+    }
+    return f->k - k0;
+}
+
+/* Add ||Q_new^T b_t||^2 for the columns [k0, k) to proj2 (size g); B row-major m x g. */
+static void add_projection(const rf *f, uint32_t k0, const double *B, uint32_t g,
+                           double *proj2, double *P)
+{
+    const uint32_t w = f->k - k0;
+    memset(P, 0, (size_t)w * g * sizeof *P);
+    for (size_t r = 0; r < f->m; r++) {
+        const double *qr = &f->Qd[r * f->ldq + k0], *br = &B[r * g];
+        for (uint32_t a = 0; a < w; a++)
+            for (uint32_t t = 0; t < g; t++)
+                P[(size_t)a * g + t] += qr[a] * br[t];
+    }
+    for (uint32_t a = 0; a < w; a++)
+        for (uint32_t t = 0; t < g; t++)
+            proj2[t] += P[(size_t)a * g + t] * P[(size_t)a * g + t];
+}
+
+typedef struct lr_work {
+    uint32_t *perm, *grow, *chk;
+    double *om, *Yd, *Bg, *bn2, *proj2, *P, *norm0;
+    float *W, *Y;
+} lr_work;
+
+static void work_free(lr_work *w)
+{
+    free(w->perm); free(w->grow); free(w->chk); free(w->om); free(w->Yd); free(w->Bg);
+    free(w->bn2); free(w->proj2); free(w->P); free(w->norm0); free(w->W); free(w->Y);
+}
+
+/* Step 1: the range finder. On return f->k columns of f->Qd span B1 to the error it
+ * reports in *err (its growth sample, first bounce). */
+static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint32_t *idx,
+                               const float *val, rf *f, lr_work *w, double *err)
+{
+    const uint32_t n = o->nlum, g = n < LR_NGROW ? n : LR_NGROW;
+    const uint32_t pmax = n <= LR_SMALL ? n : 2 * LR_BLOCK, Lp = pad8(pmax);
+    const size_t m = f->m;
+    w->grow = malloc(g * sizeof *w->grow);
+    w->om = malloc((size_t)n * pmax * sizeof *w->om);
+    w->Yd = malloc(m * pmax * sizeof *w->Yd);
+    w->Bg = malloc(m * g * sizeof *w->Bg);
+    w->bn2 = calloc(g, sizeof *w->bn2);
+    w->proj2 = calloc(g, sizeof *w->proj2);
+    w->P = malloc((size_t)pmax * g * sizeof *w->P);
+    w->norm0 = malloc(pmax * sizeof *w->norm0);
+    w->W = malloc(m * Lp * sizeof *w->W);
+    w->Y = malloc(m * Lp * sizeof *w->Y);
+    f->H = malloc((size_t)f->ldq * pmax * sizeof *f->H);
+    if (!w->grow || !w->om || !w->Yd || !w->Bg || !w->bn2 || !w->proj2 || !w->P ||
+        !w->norm0 || !w->W || !w->Y || !f->H)
+        return LUX_ENOMEM;
+    /* the growth sample's first bounce, explicitly */
+    draw_columns(n, g, o->seed, 0x6c72677277ull, w->perm, w->grow);
+    s0_times(o, ptr, idx, val, NULL, w->grow, g, w->W, Lp);
+    o->apply(o->ctx, w->W, w->Y, Lp, 0);
+    for (size_t r = 0; r < m; r++)
+        for (uint32_t t = 0; t < g; t++) {
+            double y = w->Y[r * Lp + t];
+            w->Bg[r * g + t] = y;
+            w->bn2[t] += y * y;
+        }
+    bake_rng rng = rng_stream(o->seed, 0x6c726f6d656761ull);
+    uint32_t *all = w->perm; /* Omega = I: the columns in order */
+    for (;;) {
+        uint32_t p = pmax;
+        if (n > LR_SMALL && f->k > 0)
+            p = LR_BLOCK;
+        if (p > f->ldq - f->k)
+            p = f->ldq - f->k;
+        if (p == 0)
+            break;
+        if (n <= LR_SMALL) {
+            for (uint32_t j = 0; j < n; j++)
+                all[j] = j;
+            s0_times(o, ptr, idx, val, NULL, all, n, w->W, Lp);
+        } else {
+            gaussian(&rng, w->om, (size_t)n * p);
+            s0_times(o, ptr, idx, val, w->om, NULL, p, w->W, Lp);
+        }
+        o->apply(o->ctx, w->W, w->Y, Lp, 0);
+        for (uint32_t b = 0; b < p; b++)
+            w->norm0[b] = 0;
+        for (size_t r = 0; r < m; r++)
+            for (uint32_t b = 0; b < p; b++) {
+                double y = w->Y[r * Lp + b];
+                w->Yd[r * p + b] = y;
+                w->norm0[b] += y * y;
+            }
+        for (uint32_t b = 0; b < p; b++)
+            w->norm0[b] = sqrt(w->norm0[b]);
+        project_out(f, w->Yd, p);
+        const uint32_t k0 = f->k, added = append_block(f, w->Yd, p, w->norm0);
+        add_projection(f, k0, w->Bg, g, w->proj2, w->P);
+        *err = 0;
+        for (uint32_t t = 0; t < g; t++)
+            if (w->bn2[t] > 0) {
+                double e = sqrt(fmax(0.0, w->bn2[t] - w->proj2[t]) / w->bn2[t]);
+                *err = fmax(*err, e);
+            }
+        if (n <= LR_SMALL || added == 0 || *err <= 0.5 * o->target || f->k >= f->ldq)
+            break;
+    }
+    return LUX_OK;
+}
+
+/* Step 2: C (k x n column-major) = (T^T Q)^T S0. Qf: m x Lk row-major float. */
+static lux_status coefficients(const lr_ops *o, const uint32_t *ptr, const uint32_t *idx,
+                               const float *val, const float *Qf, uint32_t k, uint32_t Lk,
+                               float *C)
+{
+    const size_t m = (size_t)o->nch * o->nc;
+    float *Z = malloc(m * Lk * sizeof *Z);
+    double *acc = malloc((k ? k : 1) * sizeof *acc);
+    if (!Z || !acc) {
+        free(Z);
+        free(acc);
+        return LUX_ENOMEM;
+    }
+    o->apply(o->ctx, Qf, Z, Lk, 1);
+    for (uint32_t j = 0; j < o->nlum; j++) {
+        memset(acc, 0, k * sizeof *acc);
+        for (uint32_t e = ptr[j]; e < ptr[j + 1]; e++)
+            for (uint32_t ch = 0; ch < o->nch; ch++) {
+                const double s = colour(o, j, ch) * val[e];
+                const float *zr = &Z[((size_t)ch * o->nc + idx[e]) * Lk];
+                for (uint32_t q = 0; q < k; q++)
+                    acc[q] += s * zr[q];
+            }
+        for (uint32_t q = 0; q < k; q++)
+            C[(size_t)j * k + q] = (float)acc[q];
+    }
+    free(Z);
+    free(acc);
+    return LUX_OK;
+}
+
+/* Area-weighted energy per channel of the basis part of a block, all luminaires at full:
+ * sum_i area_i sum_q X(ch i, q) c1s_q. */
+static void block_energy(const lr_ops *o, const float *X, uint32_t L, uint32_t k,
+                         const double *c1s, double e[3])
+{
+    for (uint32_t ch = 0; ch < o->nch; ch++) {
+        double s = 0;
+        for (uint32_t i = 0; i < o->nc; i++) {
+            const float *xr = &X[((size_t)ch * o->nc + i) * L];
+            double rs = 0;
+            for (uint32_t q = 0; q < k; q++)
+                rs += xr[q] * c1s[q];
+            s += (double)o->area[i] * rs;
+        }
+        e[ch] = s;
+    }
+}
+
+/* Step 3: acc = sum_b T^b X (X = cur on entry: m x L), stopping as the dense bake does. */
+static lux_status series(const lr_ops *o, float *cur, float *acc, uint32_t L, uint32_t k,
+                         const double *c1s, lr_result *r)
+{
+    const size_t m = (size_t)o->nch * o->nc, mL = m * L;
+    float *nxt = malloc(mL * sizeof *nxt);
+    if (nxt == NULL)
+        return LUX_ENOMEM;
+    memcpy(acc, cur, mL * sizeof *acc);
+    double total[3] = {o->total[0], o->total[1], o->total[2]}, e[3] = {0, 0, 0};
+    double eprev[3] = {0, 0, 0};
+    const int cap = o->bounces < 0 ? BOUNCE_CAP : o->bounces;
+    int b = 0;
+    for (;;) {
+        if (b > 0) {
+            o->apply(o->ctx, cur, nxt, L, 0);
+            float *t = cur;
+            cur = nxt;
+            nxt = t;
+            for (size_t q = 0; q < mL; q++)
+                acc[q] += cur[q];
+        }
+        b++;
+        memcpy(eprev, e, sizeof e);
+        block_energy(o, cur, L, k, c1s, e);
+        int small = 1;
+        r->last = 0;
+        for (uint32_t ch = 0; ch < o->nch; ch++) {
+            total[ch] += e[ch];
+            double fr = total[ch] > 0 ? e[ch] / total[ch] : 0;
+            r->last = fmax(r->last, fr);
+            if (fr >= AUTO_STOP)
+                small = 0;
+        }
+        if (b >= cap || (o->bounces < 0 && small))
+            break;
+    }
+    r->bounces = b;
+    r->capped = o->bounces < 0 && r->last >= AUTO_STOP;
+    /* the tail past the cap, as transfer.c: the last bounce times q / (1 - q), q per
+       channel from the totals of all luminaires */
+    for (uint32_t ch = 0; r->capped && ch < o->nch; ch++) {
+        if (!(eprev[ch] > 0) || !(e[ch] > 0) || !(e[ch] < eprev[ch]))
+            continue;
+        double q = e[ch] / eprev[ch], fq = q / (1 - q);
+        r->qmax = fmax(r->qmax, q);
+        for (size_t i = (size_t)ch * o->nc * L; i < ((size_t)ch + 1) * o->nc * L; i++)
+            acc[i] += (float)(fq * cur[i]);
+    }
+    free(nxt);
+    return LUX_OK;
+}
+
+/* Step 4: max over the checked columns of ||Sb_j - U C_j|| / ||Sb_j||, the explicit Sb_j in
+ * acc's columns k.. */
+static double check_error(const lr_ops *o, const float *acc, uint32_t L, uint32_t k,
+                          const float *C, const uint32_t *chk, uint32_t nchk)
+{
+    const size_t m = (size_t)o->nch * o->nc;
+    double worst = 0;
+    for (uint32_t t = 0; t < nchk; t++) {
+        const float *cj = &C[(size_t)chk[t] * k];
+        double d2 = 0, n2 = 0;
+        for (size_t r = 0; r < m; r++) {
+            const float *ar = &acc[r * L];
+            double ap = 0;
+            for (uint32_t q = 0; q < k; q++)
+                ap += (double)ar[q] * cj[q];
+            double ex = ar[k + t];
+            d2 += (ex - ap) * (ex - ap);
+            n2 += ex * ex;
+        }
+        if (n2 > 0)
+            worst = fmax(worst, sqrt(d2 / n2));
+    }
+    return worst;
+}
+
+lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t *idx,
+                           const float *val, lr_result *r, lux_diag *d)
+{
+    memset(r, 0, sizeof *r);
+    const uint32_t n = o->nlum;
+    const size_t m = (size_t)o->nch * o->nc;
+    rf f = {m, n < LR_KMAX ? n : LR_KMAX, 0, NULL, NULL};
+    lr_work w;
+    memset(&w, 0, sizeof w);
+    float *Qf = NULL, *cur = NULL, *acc = NULL;
+    double *c1s = NULL, ferr = 0;
+    lux_status s = LUX_ENOMEM;
+    double t0 = now_s();
+    f.Qd = malloc(m * f.ldq * sizeof *f.Qd);
+    w.perm = malloc(n * sizeof *w.perm);
+    if (f.Qd == NULL || w.perm == NULL ||
+        range_finder(o, ptr, idx, val, &f, &w, &ferr) != LUX_OK)
+        goto out;
+    const uint32_t k = f.k, Lk = pad8(k);
+    r->range_err = (float)ferr;
+    Qf = malloc(m * Lk * sizeof *Qf);
+    r->C = malloc(((size_t)k * n + 1) * sizeof *r->C);
+    c1s = calloc(k ? k : 1, sizeof *c1s);
+    if (!Qf || !r->C || !c1s)
+        goto out;
+    for (size_t q = 0; q < m * Lk; q++)
+        Qf[q] = 0;
+    for (size_t row = 0; row < m; row++)
+        for (uint32_t q = 0; q < k; q++)
+            Qf[row * Lk + q] = (float)f.Qd[row * f.ldq + q];
+    free(f.Qd);
+    f.Qd = NULL;
+    if (coefficients(o, ptr, idx, val, Qf, k, Lk, r->C) != LUX_OK)
+        goto out;
+    for (uint32_t j = 0; j < n; j++)
+        for (uint32_t q = 0; q < k; q++)
+            c1s[q] += r->C[(size_t)j * k + q];
+    r->range_s = now_s() - t0;
+
+    /* the series on [Q | explicit first bounces of the check sample] */
+    t0 = now_s();
+    const uint32_t nchk = n < LR_NCHECK ? n : LR_NCHECK, L = pad8(k + nchk);
+    w.chk = malloc(nchk * sizeof *w.chk);
+    cur = malloc(m * L * sizeof *cur);
+    acc = malloc(m * L * sizeof *acc);
+    free(w.W);
+    w.W = malloc(m * L * sizeof *w.W);
+    if (!w.chk || !cur || !acc || !w.W)
+        goto out;
+    draw_columns(n, nchk, o->seed, 0x6c72636865636bull, w.perm, w.chk);
+    s0_times(o, ptr, idx, val, NULL, w.chk, nchk, w.W, L);
+    o->apply(o->ctx, w.W, cur, L, 0);
+    for (size_t row = 0; row < m; row++) {
+        float *cr = &cur[row * L];
+        memmove(cr + k, cr, nchk * sizeof *cr);
+        memcpy(cr, &Qf[row * Lk], k * sizeof *cr);
+        for (uint32_t q = k + nchk; q < L; q++)
+            cr[q] = 0;
+    }
+    free(Qf);
+    Qf = NULL;
+    if (series(o, cur, acc, L, k, c1s, r) != LUX_OK)
+        goto out;
+    r->err = (float)check_error(o, acc, L, k, r->C, w.chk, nchk);
+    r->checked = nchk;
+    r->U = malloc((m * k + 1) * sizeof *r->U);
+    if (r->U == NULL)
+        goto out;
+    for (uint32_t q = 0; q < k; q++)
+        for (size_t row = 0; row < m; row++)
+            r->U[(size_t)q * m + row] = acc[row * L + q];
+    r->k = k;
+    r->series_s = now_s() - t0;
+    s = LUX_OK;
+out:
+    free(f.Qd);
+    free(f.H);
+    free(Qf);
+    free(cur);
+    free(acc);
+    free(c1s);
+    work_free(&w);
+    if (s != LUX_OK) {
+        free(r->U);
+        free(r->C);
+        r->U = r->C = NULL;
+        return lux_diag_set(d, s, 0, NULL, "out of memory for the low-rank bounced part");
+    }
+    return LUX_OK;
+}
+
+void lowrank_column(const lux_venue *v, uint32_t j, float *col)
+{
+    const size_t nc = v->ncaches, m = (size_t)v->nchannels * nc;
+    const uint32_t k = v->s_rank;
+    for (size_t r = 0; r < m; r++)
+        col[r] = 0;
+    for (uint32_t q = 0; q < k; q++) {
+        const float c = v->sb_C[(size_t)j * k + q], *u = &v->sb_U[(size_t)q * m];
+        for (size_t r = 0; r < m; r++)
+            col[r] += u[r] * c;
+    }
+    for (uint32_t e = v->sd_ptr[j]; e < v->sd_ptr[j + 1]; e++)
+        for (uint32_t ch = 0; ch < v->nchannels; ch++)
+            col[(size_t)ch * nc + v->sd_idx[e]] +=
+                (float)(v->sd_val[e] * (v->nchannels == 1 ? 1.0 : (double)v->lum[j].color[ch]));
+}
