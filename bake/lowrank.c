@@ -13,7 +13,9 @@
 #define LR_BLOCK 32u   /* columns added per step of the range finder */
 #define LR_SMALL 64u   /* up to this many luminaires Omega = I: Q spans B1 exactly */
 #define LR_NGROW 16u   /* columns the range finder judges its error on */
-#define LR_NCHECK 32u  /* columns bounced explicitly for the recorded error */
+#define LR_NCHECK 64u  /* columns bounced explicitly for the recorded error (half random,
+                          half suspects) */
+#define LR_MARGIN 1.5   /* recorded error / measured, when not every column was checked */
 #define AUTO_STOP 1e-3 /* as transfer.c: bounces = auto */
 #define BOUNCE_CAP 200
 
@@ -58,6 +60,24 @@ static void s0_times(const lr_ops *o, const uint32_t *ptr, const uint32_t *idx,
                 for (uint32_t q = 0; q < w; q++)
                     row[q] += (float)(s * oj[q]);
             }
+    }
+}
+
+/* The flux column j reflects, sum_i area_i sum_ch rho_i,ch colour_j,ch s0_ij: the scale of
+ * its first bounce. */
+static void reflected_flux(const lr_ops *o, const uint32_t *ptr, const uint32_t *idx,
+                           const float *val, double *flux)
+{
+    for (uint32_t j = 0; j < o->nlum; j++) {
+        double f = 0;
+        for (uint32_t e = ptr[j]; e < ptr[j + 1]; e++) {
+            const lux_cache *c = &o->caches[idx[e]];
+            double rc = 0;
+            for (uint32_t ch = 0; ch < o->nch; ch++)
+                rc += (double)c->rho[o->nch == 1 ? 0 : ch] * colour(o, j, ch);
+            f += (double)o->area[idx[e]] * rc * val[e];
+        }
+        flux[j] = f;
     }
 }
 
@@ -175,13 +195,14 @@ static void add_projection(const rf *f, uint32_t k0, const double *B, uint32_t g
 
 typedef struct lr_work {
     uint32_t *perm, *grow, *chk;
+    double *flux;      /* (size n) reflected flux per column */
     double *om, *Yd, *Bg, *bn2, *proj2, *P, *norm0;
     float *W, *Y;
 } lr_work;
 
 static void work_free(lr_work *w)
 {
-    free(w->perm); free(w->grow); free(w->chk); free(w->om); free(w->Yd); free(w->Bg);
+    free(w->flux); free(w->perm); free(w->grow); free(w->chk); free(w->om); free(w->Yd); free(w->Bg);
     free(w->bn2); free(w->proj2); free(w->P); free(w->norm0); free(w->W); free(w->Y);
 }
 
@@ -233,6 +254,9 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
             s0_times(o, ptr, idx, val, NULL, all, n, w->W, Lp);
         } else {
             gaussian(&rng, w->om, (size_t)n * p);
+            for (uint32_t j = 0; j < n; j++) /* equilibrate: D Omega */
+                for (uint32_t q = 0; q < p; q++)
+                    w->om[(size_t)j * p + q] *= w->flux[j] > 0 ? 1.0 / w->flux[j] : 0.0;
             s0_times(o, ptr, idx, val, w->om, NULL, p, w->W, Lp);
         }
         o->apply(o->ctx, w->W, w->Y, Lp, 0);
@@ -315,7 +339,7 @@ static lux_status series(const lr_ops *o, float *cur, float *acc, uint32_t L, ui
                          const double *c1s, lr_result *r)
 {
     const size_t m = (size_t)o->nch * o->nc, mL = m * L;
-    float *nxt = malloc(mL * sizeof *nxt);
+    float *nxt = malloc(mL * sizeof *nxt), *mine = nxt; /* cur stays the caller's */
     if (nxt == NULL)
         return LUX_ENOMEM;
     memcpy(acc, cur, mL * sizeof *acc);
@@ -359,7 +383,7 @@ static lux_status series(const lr_ops *o, float *cur, float *acc, uint32_t L, ui
         for (size_t i = (size_t)ch * o->nc * L; i < ((size_t)ch + 1) * o->nc * L; i++)
             acc[i] += (float)(fq * cur[i]);
     }
-    free(nxt);
+    free(mine);
     return LUX_OK;
 }
 
@@ -388,6 +412,34 @@ static double check_error(const lr_ops *o, const float *acc, uint32_t L, uint32_
     return worst;
 }
 
+/* The columns to check: all when n <= cnt, else half at random and the rest the suspects,
+ * the largest flux / ||C_j|| (reflected light the basis holds least of) not drawn yet. */
+static void pick_checks(uint32_t n, uint32_t cnt, uint32_t seed, const float *C, uint32_t k,
+                        const double *flux, uint32_t *perm, uint32_t *out)
+{
+    const uint32_t nr = cnt == n ? cnt : cnt / 2;
+    draw_columns(n, nr, seed, 0x6c72636865636bull, perm, out);
+    for (uint32_t t = nr; t < cnt; t++) {
+        double best = -1;
+        uint32_t at = t;
+        for (uint32_t u = t; u < n; u++) { /* perm[t..n) are the columns not drawn */
+            const uint32_t j = perm[u];
+            double c2 = 0;
+            for (uint32_t q = 0; q < k; q++)
+                c2 += (double)C[(size_t)j * k + q] * C[(size_t)j * k + q];
+            double score = flux[j] > 0 ? flux[j] / (sqrt(c2) + 1e-300) : 0;
+            if (score > best) {
+                best = score;
+                at = u;
+            }
+        }
+        uint32_t tmp = perm[t];
+        perm[t] = perm[at];
+        perm[at] = tmp;
+        out[t] = perm[t];
+    }
+}
+
 lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t *idx,
                            const float *val, lr_result *r, lux_diag *d)
 {
@@ -403,7 +455,10 @@ lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t 
     double t0 = now_s();
     f.Qd = malloc(m * f.ldq * sizeof *f.Qd);
     w.perm = malloc(n * sizeof *w.perm);
-    if (f.Qd == NULL || w.perm == NULL ||
+    w.flux = malloc(n * sizeof *w.flux);
+    if (w.flux != NULL)
+        reflected_flux(o, ptr, idx, val, w.flux);
+    if (f.Qd == NULL || w.perm == NULL || w.flux == NULL ||
         range_finder(o, ptr, idx, val, &f, &w, &ferr) != LUX_OK)
         goto out;
     const uint32_t k = f.k, Lk = pad8(k);
@@ -437,7 +492,7 @@ lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t 
     w.W = malloc(m * L * sizeof *w.W);
     if (!w.chk || !cur || !acc || !w.W)
         goto out;
-    draw_columns(n, nchk, o->seed, 0x6c72636865636bull, w.perm, w.chk);
+    pick_checks(n, nchk, o->seed, r->C, k, w.flux, w.perm, w.chk);
     s0_times(o, ptr, idx, val, NULL, w.chk, nchk, w.W, L);
     o->apply(o->ctx, w.W, cur, L, 0);
     for (size_t row = 0; row < m; row++) {
@@ -451,7 +506,8 @@ lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t 
     Qf = NULL;
     if (series(o, cur, acc, L, k, c1s, r) != LUX_OK)
         goto out;
-    r->err = (float)check_error(o, acc, L, k, r->C, w.chk, nchk);
+    r->measured = (float)check_error(o, acc, L, k, r->C, w.chk, nchk);
+    r->err = nchk == n ? r->measured : (float)(LR_MARGIN * r->measured);
     r->checked = nchk;
     r->U = malloc((m * k + 1) * sizeof *r->U);
     if (r->U == NULL)

@@ -4,7 +4,9 @@
  * sparse) and T the bounce operator of transfer.h, the dense bake computes
  * S = S0 + T S0 + T^2 S0 + ..., so the bounced part is Sb = sum_{b>=0} T^b B1 with the first
  * bounce B1 = T S0. Here:
- *  1. a randomised range finder on B1: Y = T (S0 Omega) for a Gaussian Omega (n x l),
+ *  1. a randomised range finder on B1: Y = T (S0 D Omega) for a Gaussian Omega (n x l) and
+ *     D = diag(1 / flux column j reflects) (so a dim column counts as much as a bright one
+ *     in the relative error per column it is judged by),
  *     Q = orth(Y), grown by blocks until the first-bounce error ||B1_j - Q Q^T B1_j|| /
  *     ||B1_j|| is below half the target on a random sample of columns (or k reaches n or
  *     the cap); B1 is never formed column by column;
@@ -12,8 +14,11 @@
  *  3. U = sum_{b>=0} T^b Q, the series run on k columns instead of n, with the same stopping
  *     rule as the dense bake (bounces = auto: the bounce adds < 0.1 % of the area-weighted
  *     total in every channel, the totals of all luminaires at full taken as U C 1);
- *  4. Sb ~= U C, the recorded error max_j ||Sb_j - U C_j|| / ||Sb_j|| over another random
- *     sample of columns bounced explicitly alongside U (the whole set when n is small).
+ *  4. Sb ~= U C, the recorded error max_j ||Sb_j - U C_j|| / ||Sb_j|| over columns bounced
+ *     explicitly alongside U: half drawn at random, half the suspects (the smallest
+ *     ||C_j|| for the flux they reflect: the basis holds least of them); all of them when
+ *     n is small. The recorded error is that maximum, times a margin of 1.5 for the
+ *     columns not checked when there are more than 64.
  * Host side (luxbake); allocates with malloc. */
 #ifndef LUX_LOWRANK_H
 #define LUX_LOWRANK_H
@@ -31,6 +36,7 @@ typedef struct lr_ops {
     void (*apply)(void *ctx, const float *in, float *out, uint32_t stride, int transpose);
     uint32_t nc, nch, nlum;
     const float *area;              /* (size nc) cache areas, m^2: the energy weights */
+    const lux_cache *caches;        /* (size nc) their reflectance: reflected flux per column */
     const lux_luminaire *desc;      /* colours */
     uint32_t seed;
     int bounces;                    /* -1 auto, else a count >= 1 */
@@ -42,7 +48,9 @@ typedef struct lr_result {
     float *U;             /* (size m*k) column-major, heap */
     float *C;             /* (size k*nlum) column-major, heap */
     uint32_t k;
-    float err;            /* recorded relative error (max over checked columns) */
+    float err;            /* recorded relative error: measured, times 1.5 when some
+                             columns were not checked (a margin for those) */
+    float measured;       /* max over the checked columns of the bounced part's error */
     float range_err;      /* first-bounce error of the range finder on its sample */
     uint32_t checked;     /* columns bounced explicitly for err */
     int bounces;

@@ -766,6 +766,7 @@ static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
     ops.nch = nch;
     ops.nlum = nlum;
     ops.area = x->cs->area;
+    ops.caches = x->cs->c;
     ops.desc = x->desc;
     ops.seed = x->seed;
     ops.bounces = o->bounces;
@@ -782,9 +783,10 @@ static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
     }
     bounce_reason(info, o, lr->r.bounces, lr->r.last, lr->r.capped, lr->r.qmax);
     char why[192];
-    snprintf(why, sizeof why, "S low-rank: rank %u, bounced part within %.2g %% on %u "
-             "columns bounced explicitly (target %.2g %%)", lr->r.k, 100.0 * lr->r.err,
-             lr->r.checked, 100.0 * ops.target);
+    snprintf(why, sizeof why, "S low-rank: rank %u, bounced part within %.2g %% (%.2g %% "
+             "measured on %u of %u columns bounced explicitly; target %.2g %%)", lr->r.k,
+             100.0 * lr->r.err, 100.0 * lr->r.measured, lr->r.checked, nlum,
+             100.0 * ops.target);
     cat_reason(info, why);
     info->bounces = (uint32_t)lr->r.bounces;
     info->last_bounce_energy = (float)lr->r.last;

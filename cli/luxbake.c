@@ -184,8 +184,8 @@ int main(int argc, char **argv)
     if (r.v.s_form == LUX_S_LOWRANK) {
         printf("s_form lowrank\ns_rank %u\ns_rank_error %.3g\n", r.v.s_rank,
                (double)r.v.s_rank_error);
-        printf("s_rank_checked %u\ns_range_error %.3g\n", r.lr.r.checked,
-               (double)r.lr.r.range_err);
+        printf("s_rank_checked %u\ns_rank_error_measured %.3g\ns_range_error %.3g\n",
+               r.lr.r.checked, (double)r.lr.r.measured, (double)r.lr.r.range_err);
         printf("sd_entries %u\n", r.v.sd_ptr[r.v.nlum]);
         printf("time_range_ms %.0f\n", 1000.0 * r.lr.r.range_s);
     } else {

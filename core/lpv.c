@@ -1113,7 +1113,8 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
         size_t mark = arena_mark(a);
         unsigned char *buf = NULL;
         s = read_section(f, a, &h, i, &buf, d);
-        if (s == LUX_OK && (i == SEC_SDS || i == SEC_SLR || v->s_form == LUX_S_LOWRANK))
+        if (s == LUX_OK && (i == SEC_SDS || i == SEC_SLR ||
+                            (v->s_form == LUX_S_LOWRANK && (i == SEC_S || i == SEC_SD))))
             s = decode_lowrank(v, a, i, buf, (size_t)h.sect[i].stored, h.sect[i].loaded, d);
         else if (s == LUX_OK)
             s = (i == SEC_S || i == SEC_SD)
