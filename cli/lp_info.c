@@ -85,6 +85,12 @@ int lp_cmd_info(int argc, char **argv)
         printf("s_raw_bytes %zu\ns_stored_bytes %llu\ns_density %.6g\n", 4 * sn,
                (unsigned long long)e.info.s_stored_bytes, sn ? (double)nz / (double)sn : 0.0);
     }
+    /* the form of S in memory (issue 17): dense, or sparse direct + low-rank bounced */
+    printf("s_form %s\n", v->s_form == LUX_S_LOWRANK ? "lowrank" : "dense");
+    if (v->s_form == LUX_S_LOWRANK)
+        printf("s_rank %u\ns_rank_error %.6g\nsd_entries %u\n", v->s_rank,
+               (double)v->s_rank_error, v->sd_ptr[v->nlum]);
+    printf("s_bytes %zu\n", sop_bytes(v));
     double cond = 0;
     if (e.m >= e.n && e.A != NULL && /* a low-rank S is never formed whole */
         nnls_condest(e.ws, e.A, e.m, e.n, e.m, &cond) == LUX_OK)

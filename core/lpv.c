@@ -622,6 +622,7 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
                                h->sect[SEC_SDS].stored + h->sect[SEC_SLR].stored;
         info->ngrids = n[7];
         info->ngpoints = n[8];
+        info->s_form = lowrank ? LUX_S_LOWRANK : LUX_S_DENSE;
     }
     return LUX_OK;
 }
