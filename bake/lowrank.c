@@ -110,42 +110,82 @@ static void gaussian(bake_rng *g, double *v, size_t n)
     }
 }
 
+typedef void (*lr_fn)(void *arg, int tid, uint32_t b, uint32_t e);
+
+static void run_par(const lr_ops *o, uint32_t n, lr_fn fn, void *arg)
+{
+    if (o->par != NULL && o->threads > 1)
+        o->par(o->ctx, n, fn, arg);
+    else
+        fn(arg, 0, 0, n);
+}
+
 /* The working state of the range finder. */
 typedef struct rf {
     size_t m;
     uint32_t ldq, k;   /* Qd: m x ldq row-major, its first k columns orthonormal */
     double *Qd;
-    double *H;         /* (size ldq * LR_BLOCK_MAX) projection coefficients */
+    double *H;         /* (size threads * ldq * pmax) projection coefficients per thread */
+    const lr_ops *o;
 } rf;
 
+typedef struct po_ctx {
+    rf *f;
+    double *Y;
+    uint32_t p;
+} po_ctx;
+
+static void po_accum(void *arg, int tid, uint32_t b, uint32_t e)
+{
+    po_ctx *c = arg;
+    const rf *f = c->f;
+    const uint32_t k = f->k, p = c->p;
+    double *H = &f->H[(size_t)tid * f->ldq * p];
+    for (size_t r = b; r < e; r++) {
+        const double *qr = &f->Qd[r * f->ldq], *yr = &c->Y[r * p];
+        for (uint32_t a = 0; a < k; a++) {
+            const double qa = qr[a];
+            double *ha = &H[(size_t)a * p];
+            for (uint32_t q = 0; q < p; q++)
+                ha[q] += qa * yr[q];
+        }
+    }
+}
+
+static void po_update(void *arg, int tid, uint32_t b, uint32_t e)
+{
+    (void)tid;
+    po_ctx *c = arg;
+    const rf *f = c->f;
+    const uint32_t k = f->k, p = c->p;
+    for (size_t r = b; r < e; r++) {
+        const double *qr = &f->Qd[r * f->ldq];
+        double *yr = &c->Y[r * p];
+        for (uint32_t a = 0; a < k; a++) {
+            const double qa = qr[a], *ha = &f->H[(size_t)a * p];
+            for (uint32_t q = 0; q < p; q++)
+                yr[q] -= qa * ha[q];
+        }
+    }
+}
+
 /* Y (m x p row-major) -= Q Q^T Y, twice (classical Gram-Schmidt with re-orthogonalisation
- * against the accepted basis). */
+ * against the accepted basis), rows spread over the threads. */
 static void project_out(rf *f, double *Y, uint32_t p)
 {
     const uint32_t k = f->k;
+    const int nt = f->o->threads > 1 ? f->o->threads : 1;
     if (k == 0)
         return;
+    po_ctx c = {f, Y, p};
+    const size_t hs = (size_t)f->ldq * p;
     for (int pass = 0; pass < 2; pass++) {
-        double *H = f->H;
-        memset(H, 0, (size_t)k * p * sizeof *H);
-        for (size_t r = 0; r < f->m; r++) {
-            const double *qr = &f->Qd[r * f->ldq], *yr = &Y[r * p];
-            for (uint32_t a = 0; a < k; a++) {
-                const double qa = qr[a];
-                double *ha = &H[(size_t)a * p];
-                for (uint32_t b = 0; b < p; b++)
-                    ha[b] += qa * yr[b];
-            }
-        }
-        for (size_t r = 0; r < f->m; r++) {
-            const double *qr = &f->Qd[r * f->ldq];
-            double *yr = &Y[r * p];
-            for (uint32_t a = 0; a < k; a++) {
-                const double qa = qr[a], *ha = &H[(size_t)a * p];
-                for (uint32_t b = 0; b < p; b++)
-                    yr[b] -= qa * ha[b];
-            }
-        }
+        memset(f->H, 0, (size_t)nt * hs * sizeof *f->H);
+        run_par(f->o, (uint32_t)f->m, po_accum, &c);
+        for (int t = 1; t < nt; t++) /* the threads' sums into the first */
+            for (size_t q = 0; q < (size_t)k * p; q++)
+                f->H[q] += f->H[(size_t)t * hs + q];
+        run_par(f->o, (uint32_t)f->m, po_update, &c);
     }
 }
 
@@ -224,7 +264,7 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
     w->norm0 = malloc(pmax * sizeof *w->norm0);
     w->W = malloc(m * Lp * sizeof *w->W);
     w->Y = malloc(m * Lp * sizeof *w->Y);
-    f->H = malloc((size_t)f->ldq * pmax * sizeof *f->H);
+    f->H = malloc((size_t)(o->threads > 1 ? o->threads : 1) * f->ldq * pmax * sizeof *f->H);
     if (!w->grow || !w->om || !w->Yd || !w->Bg || !w->bn2 || !w->proj2 || !w->P ||
         !w->norm0 || !w->W || !w->Y || !f->H)
         return LUX_ENOMEM;
@@ -273,6 +313,8 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
         project_out(f, w->Yd, p);
         const uint32_t k0 = f->k, added = append_block(f, w->Yd, p, w->norm0);
         add_projection(f, k0, w->Bg, g, w->proj2, w->P);
+        if (o->progress)
+            o->progress(o->progress_ctx, "rank", f->k, 0);
         *err = 0;
         for (uint32_t t = 0; t < g; t++)
             if (w->bn2[t] > 0) {
@@ -285,32 +327,53 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
     return LUX_OK;
 }
 
-/* Step 2: C (k x n column-major) = (T^T Q)^T S0. Qf: m x Lk row-major float. */
+typedef struct co_ctx {
+    const lr_ops *o;
+    const uint32_t *ptr, *idx;
+    const float *val, *Z;
+    uint32_t k, Lk;
+    double *acc;       /* (size threads * k) */
+    float *C;
+} co_ctx;
+
+static void co_columns(void *arg, int tid, uint32_t b, uint32_t e)
+{
+    co_ctx *c = arg;
+    const lr_ops *o = c->o;
+    const uint32_t k = c->k;
+    double *acc = &c->acc[(size_t)tid * k];
+    for (uint32_t j = b; j < e; j++) {
+        memset(acc, 0, k * sizeof *acc);
+        for (uint32_t q = c->ptr[j]; q < c->ptr[j + 1]; q++)
+            for (uint32_t ch = 0; ch < o->nch; ch++) {
+                const double s = colour(o, j, ch) * c->val[q];
+                const float *zr = &c->Z[((size_t)ch * o->nc + c->idx[q]) * c->Lk];
+                for (uint32_t a = 0; a < k; a++)
+                    acc[a] += s * zr[a];
+            }
+        for (uint32_t a = 0; a < k; a++)
+            c->C[(size_t)j * k + a] = (float)acc[a];
+    }
+}
+
+/* Step 2: C (k x n column-major) = (T^T Q)^T S0, columns spread over the threads. Qf: m x Lk
+ * row-major float. */
 static lux_status coefficients(const lr_ops *o, const uint32_t *ptr, const uint32_t *idx,
                                const float *val, const float *Qf, uint32_t k, uint32_t Lk,
                                float *C)
 {
     const size_t m = (size_t)o->nch * o->nc;
+    const int nt = o->threads > 1 ? o->threads : 1;
     float *Z = malloc(m * Lk * sizeof *Z);
-    double *acc = malloc((k ? k : 1) * sizeof *acc);
+    double *acc = malloc(((size_t)nt * k + 1) * sizeof *acc);
     if (!Z || !acc) {
         free(Z);
         free(acc);
         return LUX_ENOMEM;
     }
     o->apply(o->ctx, Qf, Z, Lk, 1);
-    for (uint32_t j = 0; j < o->nlum; j++) {
-        memset(acc, 0, k * sizeof *acc);
-        for (uint32_t e = ptr[j]; e < ptr[j + 1]; e++)
-            for (uint32_t ch = 0; ch < o->nch; ch++) {
-                const double s = colour(o, j, ch) * val[e];
-                const float *zr = &Z[((size_t)ch * o->nc + idx[e]) * Lk];
-                for (uint32_t q = 0; q < k; q++)
-                    acc[q] += s * zr[q];
-            }
-        for (uint32_t q = 0; q < k; q++)
-            C[(size_t)j * k + q] = (float)acc[q];
-    }
+    co_ctx c = {o, ptr, idx, val, Z, k, Lk, acc, C};
+    run_par(o, o->nlum, co_columns, &c);
     free(Z);
     free(acc);
     return LUX_OK;
@@ -357,6 +420,8 @@ static lux_status series(const lr_ops *o, float *cur, float *acc, uint32_t L, ui
                 acc[q] += cur[q];
         }
         b++;
+        if (o->progress)
+            o->progress(o->progress_ctx, "bounce", (uint64_t)b, 0);
         memcpy(eprev, e, sizeof e);
         block_energy(o, cur, L, k, c1s, e);
         int small = 1;
@@ -387,18 +452,25 @@ static lux_status series(const lr_ops *o, float *cur, float *acc, uint32_t L, ui
     return LUX_OK;
 }
 
-/* Step 4: max over the checked columns of ||Sb_j - U C_j|| / ||Sb_j||, the explicit Sb_j in
- * acc's columns k.. */
-static double check_error(const lr_ops *o, const float *acc, uint32_t L, uint32_t k,
-                          const float *C, const uint32_t *chk, uint32_t nchk)
+typedef struct ce_ctx {
+    const lr_ops *o;
+    const float *acc, *C;
+    uint32_t L, k;
+    const uint32_t *chk;
+    double *err;       /* (size nchk) */
+} ce_ctx;
+
+static void ce_columns(void *arg, int tid, uint32_t b, uint32_t e)
 {
-    const size_t m = (size_t)o->nch * o->nc;
-    double worst = 0;
-    for (uint32_t t = 0; t < nchk; t++) {
-        const float *cj = &C[(size_t)chk[t] * k];
+    (void)tid;
+    ce_ctx *c = arg;
+    const size_t m = (size_t)c->o->nch * c->o->nc;
+    const uint32_t k = c->k;
+    for (uint32_t t = b; t < e; t++) {
+        const float *cj = &c->C[(size_t)c->chk[t] * k];
         double d2 = 0, n2 = 0;
         for (size_t r = 0; r < m; r++) {
-            const float *ar = &acc[r * L];
+            const float *ar = &c->acc[r * c->L];
             double ap = 0;
             for (uint32_t q = 0; q < k; q++)
                 ap += (double)ar[q] * cj[q];
@@ -406,9 +478,23 @@ static double check_error(const lr_ops *o, const float *acc, uint32_t L, uint32_
             d2 += (ex - ap) * (ex - ap);
             n2 += ex * ex;
         }
-        if (n2 > 0)
-            worst = fmax(worst, sqrt(d2 / n2));
+        c->err[t] = n2 > 0 ? sqrt(d2 / n2) : 0;
     }
+}
+
+/* Step 4: max over the checked columns of ||Sb_j - U C_j|| / ||Sb_j||, the explicit Sb_j in
+ * acc's columns k.. (one column per work item); -1 when out of memory. */
+static double check_error(const lr_ops *o, const float *acc, uint32_t L, uint32_t k,
+                          const float *C, const uint32_t *chk, uint32_t nchk)
+{
+    double *err = calloc(nchk + 1, sizeof *err), worst = 0;
+    if (err == NULL)
+        return -1;
+    ce_ctx c = {o, acc, C, L, k, chk, err};
+    run_par(o, nchk, ce_columns, &c);
+    for (uint32_t t = 0; t < nchk; t++)
+        worst = fmax(worst, err[t]);
+    free(err);
     return worst;
 }
 
@@ -446,7 +532,7 @@ lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t 
     memset(r, 0, sizeof *r);
     const uint32_t n = o->nlum;
     const size_t m = (size_t)o->nch * o->nc;
-    rf f = {m, n < LR_KMAX ? n : LR_KMAX, 0, NULL, NULL};
+    rf f = {m, n < LR_KMAX ? n : LR_KMAX, 0, NULL, NULL, o};
     lr_work w;
     memset(&w, 0, sizeof w);
     float *Qf = NULL, *cur = NULL, *acc = NULL;
@@ -506,7 +592,10 @@ lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t 
     Qf = NULL;
     if (series(o, cur, acc, L, k, c1s, r) != LUX_OK)
         goto out;
-    r->measured = (float)check_error(o, acc, L, k, r->C, w.chk, nchk);
+    const double measured = check_error(o, acc, L, k, r->C, w.chk, nchk);
+    if (measured < 0)
+        goto out;
+    r->measured = (float)measured;
     r->err = nchk == n ? r->measured : (float)(LR_MARGIN * r->measured);
     r->checked = nchk;
     r->U = malloc((m * k + 1) * sizeof *r->U);

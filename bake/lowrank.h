@@ -42,6 +42,13 @@ typedef struct lr_ops {
     int bounces;                    /* -1 auto, else a count >= 1 */
     double target;                  /* relative error target for the bounced part */
     double total[3];                /* area-weighted direct totals per channel */
+    /* progress (may be NULL): "rank" with k so far, "bounce" with the count (total 0) */
+    void (*progress)(void *ctx, const char *stage, uint64_t done, uint64_t total);
+    void *progress_ctx;
+    /* a parallel for over [0, n) on `threads` threads: fn(arg, tid, begin, end) */
+    int threads;
+    void (*par)(void *ctx, uint32_t n, void (*fn)(void *arg, int tid, uint32_t b, uint32_t e),
+                void *arg);
 } lr_ops;
 
 typedef struct lr_result {

@@ -654,6 +654,17 @@ static void lr_apply(void *ctx, const float *in, float *out, uint32_t stride, in
     x->row_v = rv;
 }
 
+/* lr_ops.par: the pool of the bounces, no progress. */
+static void lr_par(void *ctx, uint32_t n, void (*fn)(void *arg, int tid, uint32_t b, uint32_t e),
+                   void *arg)
+{
+    tctx *x = ctx;
+    xfer_opts quiet;
+    memset(&quiet, 0, sizeof quiet);
+    uint32_t chunk = n / (16u * (uint32_t)x->nt);
+    par_for(x->nt, n, chunk < 1 ? 1 : chunk > 256 ? 256 : chunk, fn, arg, &quiet, "rank");
+}
+
 /* The direct part as sparse single-channel columns: S0 entries of [i][j] layout, those
  * below 1e-9 of their column's peak dropped (float noise, as the dense path drops). */
 static lux_status sparse_direct(tctx *x, const float *S0, xfer_lowrank *lr)
@@ -767,6 +778,10 @@ static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
     ops.nlum = nlum;
     ops.area = x->cs->area;
     ops.caches = x->cs->c;
+    ops.threads = nt;
+    ops.par = lr_par;
+    ops.progress = o->progress;
+    ops.progress_ctx = o->progress_ctx;
     ops.desc = x->desc;
     ops.seed = x->seed;
     ops.bounces = o->bounces;
