@@ -355,7 +355,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         xo.progress = p->progress;
         xo.progress_ctx = p->progress_ctx;
         xo.S_direct = &r->v.S_direct;
-        r->lr.target = p->rank_error;
+        r->lr.target = p->rank_error > 0 ? p->rank_error : cfg.rank_error;
         if (form == VCFG_XFER_LOWRANK) {
             xo.S_direct = NULL;
             xo.lowrank = &r->lr;

@@ -26,7 +26,8 @@ typedef struct bake_params {
     void *progress_ctx;
     /* appended (issue 17): 0 venue.ini [bake] transfer, else VCFG_XFER_DENSE / _LOWRANK */
     int transfer;
-    double rank_error;     /* relative error target of the low-rank bounced part (0: 1e-2) */
+    double rank_error;     /* relative error target of the low-rank bounced part (0: venue.ini
+                              [bake] rank_error) */
 } bake_params;
 
 typedef struct bake_result {

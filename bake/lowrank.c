@@ -189,31 +189,45 @@ static void project_out(rf *f, double *Y, uint32_t p)
     }
 }
 
-/* Orthonormalise the block against itself column by column (two passes each) and append
- * the columns that keep more than 1e-6 of their norm. Returns the count appended. */
-static uint32_t append_block(rf *f, double *Y, uint32_t p, const double *norm0)
+/* Orthonormalise the block against itself column by column (two passes each, on a
+ * column-major copy Yc of m x p) and append the columns that keep more than 1e-6 of their
+ * norm. Returns the count appended. */
+static uint32_t append_block(rf *f, const double *Y, uint32_t p, const double *norm0,
+                             double *Yc)
 {
+    const size_t m = f->m;
     const uint32_t k0 = f->k;
-    for (uint32_t b = 0; b < p && f->k < f->ldq; b++) {
+    for (size_t r = 0; r < m; r++)
+        for (uint32_t b = 0; b < p; b++)
+            Yc[(size_t)b * m + r] = Y[r * p + b];
+    uint32_t acc = 0; /* accepted columns, compacted to the front of Yc */
+    for (uint32_t b = 0; b < p && k0 + acc < f->ldq; b++) {
+        double *y = &Yc[(size_t)b * m];
         for (int pass = 0; pass < 2; pass++)
-            for (uint32_t a = k0; a < f->k; a++) {
+            for (uint32_t a = 0; a < acc; a++) {
+                const double *q = &Yc[(size_t)a * m];
                 double h = 0;
-                for (size_t r = 0; r < f->m; r++)
-                    h += f->Qd[r * f->ldq + a] * Y[r * p + b];
-                for (size_t r = 0; r < f->m; r++)
-                    Y[r * p + b] -= h * f->Qd[r * f->ldq + a];
+                for (size_t r = 0; r < m; r++)
+                    h += q[r] * y[r];
+                for (size_t r = 0; r < m; r++)
+                    y[r] -= h * q[r];
             }
         double nn = 0;
-        for (size_t r = 0; r < f->m; r++)
-            nn += Y[r * p + b] * Y[r * p + b];
+        for (size_t r = 0; r < m; r++)
+            nn += y[r] * y[r];
         nn = sqrt(nn);
         if (!(nn > 1e-6 * norm0[b]))
             continue; /* in the span already */
-        for (size_t r = 0; r < f->m; r++)
-            f->Qd[r * f->ldq + f->k] = Y[r * p + b] / nn;
-        f->k++;
+        double *dst = &Yc[(size_t)acc * m];
+        for (size_t r = 0; r < m; r++)
+            dst[r] = y[r] / nn;
+        acc++;
     }
-    return f->k - k0;
+    for (size_t r = 0; r < m; r++)
+        for (uint32_t a = 0; a < acc; a++)
+            f->Qd[r * f->ldq + k0 + a] = Yc[(size_t)a * m + r];
+    f->k = k0 + acc;
+    return acc;
 }
 
 /* Add ||Q_new^T b_t||^2 for the columns [k0, k) to proj2 (size g); B row-major m x g. */
@@ -236,13 +250,13 @@ static void add_projection(const rf *f, uint32_t k0, const double *B, uint32_t g
 typedef struct lr_work {
     uint32_t *perm, *grow, *chk;
     double *flux;      /* (size n) reflected flux per column */
-    double *om, *Yd, *Bg, *bn2, *proj2, *P, *norm0;
+    double *om, *Yd, *Yc, *Bg, *bn2, *proj2, *P, *norm0;
     float *W, *Y;
 } lr_work;
 
 static void work_free(lr_work *w)
 {
-    free(w->flux); free(w->perm); free(w->grow); free(w->chk); free(w->om); free(w->Yd); free(w->Bg);
+    free(w->flux); free(w->perm); free(w->grow); free(w->chk); free(w->om); free(w->Yd); free(w->Yc); free(w->Bg);
     free(w->bn2); free(w->proj2); free(w->P); free(w->norm0); free(w->W); free(w->Y);
 }
 
@@ -257,6 +271,7 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
     w->grow = malloc(g * sizeof *w->grow);
     w->om = malloc((size_t)n * pmax * sizeof *w->om);
     w->Yd = malloc(m * pmax * sizeof *w->Yd);
+    w->Yc = malloc(m * pmax * sizeof *w->Yc);
     w->Bg = malloc(m * g * sizeof *w->Bg);
     w->bn2 = calloc(g, sizeof *w->bn2);
     w->proj2 = calloc(g, sizeof *w->proj2);
@@ -265,7 +280,7 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
     w->W = malloc(m * Lp * sizeof *w->W);
     w->Y = malloc(m * Lp * sizeof *w->Y);
     f->H = malloc((size_t)(o->threads > 1 ? o->threads : 1) * f->ldq * pmax * sizeof *f->H);
-    if (!w->grow || !w->om || !w->Yd || !w->Bg || !w->bn2 || !w->proj2 || !w->P ||
+    if (!w->grow || !w->om || !w->Yd || !w->Yc || !w->Bg || !w->bn2 || !w->proj2 || !w->P ||
         !w->norm0 || !w->W || !w->Y || !f->H)
         return LUX_ENOMEM;
     /* the growth sample's first bounce, explicitly */
@@ -311,7 +326,7 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
         for (uint32_t b = 0; b < p; b++)
             w->norm0[b] = sqrt(w->norm0[b]);
         project_out(f, w->Yd, p);
-        const uint32_t k0 = f->k, added = append_block(f, w->Yd, p, w->norm0);
+        const uint32_t k0 = f->k, added = append_block(f, w->Yd, p, w->norm0, w->Yc);
         add_projection(f, k0, w->Bg, g, w->proj2, w->P);
         if (o->progress)
             o->progress(o->progress_ctx, "rank", f->k, 0);

@@ -785,7 +785,7 @@ static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
     ops.desc = x->desc;
     ops.seed = x->seed;
     ops.bounces = o->bounces;
-    ops.target = lr->target > 0 ? lr->target : 1e-2;
+    ops.target = lr->target > 0 ? lr->target : 0.05;
     t0 = now_s();
     s = ok ? lowrank_bounced(&ops, lr->sd_ptr, lr->sd_idx, lr->sd_val, &lr->r, d)
            : lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");

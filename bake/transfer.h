@@ -24,7 +24,7 @@
 /* The low-rank form (issue 17, lowrank.h): the direct part sparse and single-channel, the
  * bounced part U C. */
 typedef struct xfer_lowrank {
-    double target;           /* in: relative error target of the bounced part (0: 1e-2) */
+    double target;           /* in: relative error target of the bounced part (0: 0.05) */
     uint32_t *sd_ptr;        /* out (heap): (size nlum+1) */
     uint32_t *sd_idx;        /* out (heap): cache of each entry, ascending per column */
     float *sd_val;           /* out (heap): lux at level 1, before colour */

@@ -400,6 +400,11 @@ static int key_bake(parser *p, const char *key, const char *val)
             c->transfer = VCFG_XFER_LOWRANK;
         else
             return bad_value(p, key, "expected dense, lowrank or auto");
+    } else if (name_eq(key, "rank_error")) {
+        if (!nonneg(p, key, val, &c->rank_error, 1))
+            return 0;
+        if (c->rank_error >= 1)
+            return bad_value(p, key, "expected a fraction in (0, 1), such as 0.05");
     } else {
         return fail(p, LUX_EINVAL, "unknown key '%s' in [bake]", key, NULL);
     }
@@ -844,6 +849,7 @@ static lux_status run(parser *p, ini_reader reader)
     c->rays = 1000;
     c->bounces = -1;
     c->transfer = VCFG_XFER_AUTO;
+    c->rank_error = 0.05;
     int r = ini_parse_stream(reader, p, handler, p);
     if (p->st != LUX_OK)
         return p->st;

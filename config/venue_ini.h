@@ -58,8 +58,10 @@ typedef struct venue_cfg {
                                      per_material: 2, off (default): 0 (VCFG_EMIT_*) */
     /* appended for calculation grids (config/grid_ini.h) */
     struct vcfg_grid *grids; int ngrids, grids_cap;       /* caller-owned (size grids_cap) */
-    /* appended (issue 17): [bake] transfer = dense | lowrank | auto (VCFG_XFER_*) */
+    /* appended (issue 17): [bake] transfer = dense | lowrank | auto (VCFG_XFER_*), and
+       rank_error = the relative error target of a low-rank bounced part (default 0.05) */
     int transfer;
+    double rank_error;
 } venue_cfg;
 
 enum { VCFG_XFER_AUTO = 0, VCFG_XFER_DENSE = 1, VCFG_XFER_LOWRANK = 2 };

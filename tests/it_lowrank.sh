@@ -32,7 +32,7 @@ bake_both() { # DIR NAME: DIR/NAME.ini baked to NAME-dense.lpv and NAME-lowrank.
   expect_grep "^s_form dense$" "$(cat "$1/$2-dense.out")"
 }
 
-compare() { # DIR NAME TARGETS GRID
+compare() { # DIR NAME TARGETS GRID [LEVELS]: LEVELS no skips the levels' check
   d=$1/$2-dense.lpv; l=$1/$2-lowrank.lpv
   expect_exit 0 $LUXPAINT info "$l"
   expect_grep "^s_form lowrank$" "$out"
@@ -42,8 +42,10 @@ compare() { # DIR NAME TARGETS GRID
     bad "$2: recorded error $err not in [0, 1 %]"
   expect_exit 0 $LUXPAINT solve "$d" --targets "$3" --state none -o "$1/$2-dense-look.ini"
   expect_exit 0 $LUXPAINT solve "$l" --targets "$3" --state none -o "$1/$2-lowrank-look.ini"
-  diffs=$(looks_agree "$1/$2-dense-look.ini" "$1/$2-lowrank-look.ini") && ok ||
-    bad "$2: solved levels differ by more than 0.5 %: $diffs"
+  if [ "${5:-yes}" = yes ]; then
+    diffs=$(looks_agree "$1/$2-dense-look.ini" "$1/$2-lowrank-look.ini") && ok ||
+      bad "$2: solved levels differ by more than 0.5 %: $diffs"
+  fi
   expect_exit 0 $LUXPAINT measure "$d" --look "$1/$2-dense-look.ini" --grid "$4"
   ed=$(fig em_lux "$out")
   expect_exit 0 $LUXPAINT measure "$l" --look "$1/$2-lowrank-look.ini" --grid "$4"
@@ -83,7 +85,14 @@ else
   } >"$T/office/office.ini"
   printf '[target desk]\nsurface = tafelbladwit\nilluminance = 500\n[target walls]\nsurface = wit\nilluminance = 120\nimportance = 0.2\n' \
     >"$T/office/targets.ini"
-  bake_both "$T/office" office && compare "$T/office" office "$T/office/targets.ini" desk
+  # at rank_error = 0.01 the levels agree too; at the default (0.05) neighbouring
+  # candidates 0.25 m apart trade levels by a few % of the largest (the solve among nearly
+  # equal columns is that sensitive) while the light they give agrees: light only there
+  sed 's/^\[bake\]/[bake]\nrank_error = 0.01/' "$T/office/office.ini" >"$T/office/tight.ini"
+  cp "$T/office/office.ini" "$T/office/default.ini"
+  bake_both "$T/office" tight && compare "$T/office" tight "$T/office/targets.ini" desk
+  bake_both "$T/office" default &&
+    compare "$T/office" default "$T/office/targets.ini" desk no
 fi
 
 # bad input: FILE:LINE and exit 2
