@@ -100,4 +100,7 @@ printf '[venue]\nmodel = x.obj\n[bake]\ntransfer = sparse\n' >"$T/bad.ini"
 expect_exit 2 "$LUXBAKE" "$T/bad.ini" -o "$T/bad.lpv"
 expect_grep "bad.ini:4: .*dense, lowrank or auto" "$out"
 [ ! -e "$T/bad.lpv" ] && ok || bad "a refused venue left bad.lpv"
+printf '[venue]\nmodel = x.obj\n[bake]\nrank_error = 1.5\n' >"$T/bad2.ini"
+expect_exit 2 "$LUXBAKE" "$T/bad2.ini" -o "$T/bad.lpv"
+expect_grep "bad2.ini:4: rank_error: expected a fraction" "$out"
 it_done
