@@ -19,7 +19,7 @@ if [ ! -x "$B/bench/bench_lowrank" ]; then
   echo "Skipped: $B/bench/bench_lowrank not built (make bench-progs)."; echo; exit 0
 fi
 key() { sed -n "s/^$1 //p" "$2" | head -n 1; }
-echo "Sibenik cathedral (bench/lowrank_venue.sh: spacing 0.8 m, 256 rays, bounces auto, 256 MiB"
+echo "Sibenik cathedral (bench/lowrank_venue.sh: spacing 1.0 m, 128 rays, bounces auto, 256 MiB"
 echo "budget), five bars of spots 8 m above the nave floor. Bake: \`nice luxbake\` with 2"
 echo "threads; memory: \`luxpaint info\` arena_bytes and s_bytes; solve: \`bench_lowrank\`"
 echo "(every third floor cache painted 300 lx, cold solve; one stroke of 40 caches at 450 lx,"

@@ -10,7 +10,7 @@ sp=$(awk "BEGIN { printf \"%.5f\", 32 / ($per - 1) }")
 {
   printf '[venue]\nname = Sibenik with %s candidates\nmodel = %s\nunit = m\nup = y\n' "$n" "$obj"
   printf 'memory = 256M\n'
-  printf '[bake]\nspacing = 0.5\nrays = 256\nbounces = auto\ntransfer = %s\n' "$form"
+  printf '[bake]\nspacing = 1.0\nrays = 128\nbounces = auto\ntransfer = %s\n' "$form"
   for z in -5 -2.5 0 2.5 5; do
     printf '[candidates bar%s]\nline = -16,-4,%s 16,-4,%s\nspacing = %s\n' "$z" "$z" "$z" "$sp"
     printf 'type = spot\naim = down\nintensity = 20000\nbeam = 30\nmax = 1000\n'
