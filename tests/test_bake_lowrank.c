@@ -108,7 +108,14 @@ TEST(gallery_agrees_with_dense) { shipped("gallery", 0.4); }
 
 /* office-renderpark (../shared) with a candidate grid of spots on the ceiling: more
  * columns than the range finder's first block, so Omega is random and the error sampled. */
+static int office_ini_cands(const char *path, double spacing, double cand_spacing);
+
 static int office_ini(const char *path, double spacing)
+{
+    return office_ini_cands(path, spacing, 0.05);
+}
+
+static int office_ini_cands(const char *path, double spacing, double cand_spacing)
 {
     const char *sh = th_shared();
     char cwd[512] = "", obj[1100];
@@ -124,9 +131,9 @@ static int office_ini(const char *path, double spacing)
              "[bake]\nspacing = %g\nrays = 128\nbounces = auto\n"
              "[luminaire warm]\ntype = lambertian\nintensity = 800\nposition = 2, 2.8, 2.6\n"
              "color = 1, 0.85, 0.7\nregister = 0\n"
-             "[candidates grid]\nline = 0.4,0.4,2.7 3.6,5.3,2.7\nspacing = 0.05\n"
+             "[candidates grid]\nline = 0.4,0.4,2.7 3.6,5.3,2.7\nspacing = %g\n"
              "type = spot\naim = down\nintensity = 3000\nbeam = 40\nmax = 400\n",
-             obj, spacing);
+             obj, spacing, cand_spacing);
     FILE *f = fopen(path, "w");
     if (f == NULL)
         return 0;
@@ -154,6 +161,27 @@ TEST(shared_interior_with_candidates_agrees_with_dense)
     }
     bake_result_free(&dn);
     bake_result_free(&lr);
+}
+
+/* transfer = auto (venue.ini's default): dense below BAKE_LOWRANK_FROM luminaires, low-rank
+ * from there on. */
+TEST(auto_picks_by_size)
+{
+    char ini[1024];
+    snprintf(ini, sizeof ini, "%s/auto.ini", dir);
+    if (!office_ini_cands(ini, 0.5, 0.05))
+        SKIP("office-renderpark not in ../shared/scenes (LUX_SHARED)");
+    bake_result a, b;
+    CHECK_EQ_INT(bake(ini, 0, 0, &a), LUX_OK);
+    CHECK(a.v.nlum < BAKE_LOWRANK_FROM);
+    CHECK_EQ_INT(a.v.s_form, LUX_S_DENSE);
+    CHECK(a.v.S != NULL);
+    office_ini_cands(ini, 0.5, 0.025);
+    CHECK_EQ_INT(bake(ini, 0, 0, &b), LUX_OK);
+    CHECK(b.v.nlum >= BAKE_LOWRANK_FROM);
+    CHECK_EQ_INT(b.v.s_form, LUX_S_LOWRANK);
+    bake_result_free(&a);
+    bake_result_free(&b);
 }
 
 /* The .lpv: the low-rank sections round trip bit for bit; a damaged file is refused with
@@ -272,6 +300,7 @@ int main(void)
     RUN(blackbox_agrees_with_dense);
     RUN(gallery_agrees_with_dense);
     RUN(shared_interior_with_candidates_agrees_with_dense);
+    RUN(auto_picks_by_size);
     RUN(lpv_round_trip_of_the_lowrank_sections);
     RUN(version_2_files_still_load);
     return TEST_DONE();
