@@ -45,7 +45,7 @@ static double compare(const bake_result *dn, const bake_result *lr, const char *
         b->s_form != LUX_S_LOWRANK || a->S_direct == NULL)
         return 1;
     const size_t nc = a->ncaches, m = (size_t)a->nchannels * nc;
-    float *col = malloc(m * sizeof *col), *dir_b = malloc(m * sizeof *dir_b);
+    float *dir_b = malloc(m * sizeof *dir_b);
     double worst = 0, worst_direct = 0;
     int bad = 0;
     for (uint32_t j = 0; j < a->nlum; j++) {
@@ -78,7 +78,6 @@ static double compare(const bake_result *dn, const bake_result *lr, const char *
     CHECK_EQ_INT(bad, 0);
     printf("# %s: %u luminaires, rank %u, recorded %.3g, worst column %.3g, direct %.2g\n",
            what, a->nlum, b->s_rank, (double)b->s_rank_error, worst, worst_direct);
-    free(col);
     free(dir_b);
     return worst;
 }
