@@ -235,12 +235,17 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "[bake] transfer = lowrank: the venue has "
                          "%u emissive fixtures, which only the dense transfer merges from "
                          "their patches (use transfer = dense or auto)", gen.emit.n);
-    if (s == LUX_OK && gen.n > 0 && form == VCFG_XFER_DENSE) { /* dense S: its bytes */
+    /* S's bytes against the budget: dense S, or for the low-rank form the largest U it can
+       take (rank up to LOWRANK_KMAX columns; the sparse direct part comes on top) */
+    const uint32_t ncols = form == VCFG_XFER_DENSE ? (uint32_t)cfg.nlums + gen.n
+                           : (uint32_t)cfg.nlums + gen.n < LOWRANK_KMAX ? (uint32_t)cfg.nlums + gen.n
+                                                                        : LOWRANK_KMAX;
+    if (s == LUX_OK && gen.n > 0) {
         uint32_t ch = cand_channels(&r->mesh, gen.lum, gen.n);
         for (int j = 0; j < cfg.nlums && ch == 1; j++)
             ch = cand_channels(&r->mesh, &cfg.lums[j].l, 1);
-        s = cand_check_budget(ch, cand_estimate_caches(&r->mesh, spacing),
-                              (uint32_t)cfg.nlums + gen.n, gen.n, cfg.memory, 1, d);
+        s = cand_check_budget(ch, cand_estimate_caches(&r->mesh, spacing), ncols, gen.n,
+                              cfg.memory, 1, d);
     }
     if (s != LUX_OK)
         goto out;
@@ -341,8 +346,8 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     r->place_s = now_s() - tp;
     free(lights);
     free(sides);
-    if (s == LUX_OK && gen.n > 0 && form == VCFG_XFER_DENSE) /* again with the caches placed */
-        s = cand_check_budget(cand_channels(&r->mesh, r->v.lum, nl), r->cs.n, nl, gen.n,
+    if (s == LUX_OK && gen.n > 0) /* again with the caches placed */
+        s = cand_check_budget(cand_channels(&r->mesh, r->v.lum, nl), r->cs.n, ncols, gen.n,
                               cfg.memory, 0, d);
     if (s == LUX_OK) {
         xfer_opts xo;

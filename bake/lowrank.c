@@ -9,7 +9,7 @@
 
 #include "rng.h"
 
-#define LR_KMAX 512u   /* cap on the rank */
+#define LR_KMAX LOWRANK_KMAX
 #define LR_BLOCK 32u   /* columns added per step of the range finder */
 #define LR_SMALL 64u   /* up to this many luminaires Omega = I: Q spans B1 exactly */
 #define LR_NGROW 16u   /* columns the range finder judges its error on */

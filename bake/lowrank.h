@@ -31,6 +31,8 @@
 /* The operator the series needs, given by transfer.c: out = T in (transpose 0) or T^T in
  * (transpose 1) on m x stride row-major blocks (row r = ch * nc + i, stride a multiple
  * of 8; per channel, as the bake's T). */
+#define LOWRANK_KMAX 512u /* the rank's cap */
+
 typedef struct lr_ops {
     void *ctx;
     void (*apply)(void *ctx, const float *in, float *out, uint32_t stride, int transpose);
