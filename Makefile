@@ -50,7 +50,7 @@ LDFLAGS := $(filter -fsanitize=%,$(OPT)) -pthread
 
 RT_LIBS := -lmodbus -linih -lzstd -lz -lm
 RENDER_LIBS := -lOSMesa -lpng
-SERVE_LIBS := -lwebsockets   # luxpaint serve (cli/lp_serve*.c)
+SERVE_LIBS := -lwebsockets -ljpeg  # luxpaint serve (cli/lp_serve*.c): HTTP/WebSocket, JPEG
 ifeq ($(MODE),arm)
   # libwebsockets-dev:arm64 cannot sit beside the amd64 one (lws_config.h differs): its
   # headers and link library come from build/sysroot-arm (tools/arm_sysroot.sh)
@@ -58,7 +58,8 @@ ifeq ($(MODE),arm)
   CPPFLAGS_SERVE := -I$(ARM_SYSROOT)/usr/include
   # the sysroot's libwebsockets.so points at a .so.17 that lives outside it (from
   # libwebsockets17:arm64), so link that by name rather than the static archive beside it
-  SERVE_LIBS := -l:libwebsockets.so.17 -Wl,-rpath-link,/usr/lib/aarch64-linux-gnu
+  # (libjpeg62-turbo-dev:arm64 is multi-arch: it sits beside the amd64 one, no sysroot)
+  SERVE_LIBS := -l:libwebsockets.so.17 -ljpeg -Wl,-rpath-link,/usr/lib/aarch64-linux-gnu
 endif
 BAKE_LIBS := -lembree3 -lassimp
 

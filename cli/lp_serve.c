@@ -37,8 +37,9 @@ static void usage(FILE *f)
     fprintf(f,
             "usage: luxpaint serve VENUE.lpv [--listen HOST:PORT] [--to URL] [--patch PATCH.ini]\n"
             "         [--targets TARGETS.ini] [--looks DIR] [--token-file FILE] [--look LOOK.ini]\n"
-            "         [--memory SIZE] [--max-size WxH]\n"
-            "Serves the painting page and its JSON API (/api/...) over HTTP.\n"
+            "         [--memory SIZE] [--max-size WxH] [--direct pixel|cache]\n"
+            "Serves the painting page, its JSON API (/api/...) over HTTP and a WebSocket\n"
+            "(/ws) that sends every client the new state after each change.\n"
             "  --listen HOST:PORT  where to listen (default 127.0.0.1:8080; 0.0.0.0:8080 for\n"
             "                      the venue network; port 0: any free port, printed)\n"
             "  --to URL            the racks (default: the venue's [output] to)\n"
@@ -53,17 +54,23 @@ static void usage(FILE *f)
             "  --max-size WxH      largest preview served: bigger views are scaled down to\n"
             "                      fit (default: each view at its own size); strokes and\n"
             "                      probes are in the served image's pixels\n"
+            "  --direct pixel|cache  lit frames: direct light per pixel (shadow maps, made at\n"
+            "                      start) or all light from the caches as the solve sees it\n"
+            "                      (default cache)\n"
+            "Frames: GET /api/frame?view=V&mode=M&format=jpeg|png (JPEG quality %d the default).\n"
             "Every request needs the token: ?token=, the lp_token cookie the page sets, or\n"
-            "Authorization: Bearer. Limits: %d requests in flight, bodies up to %d bytes,\n"
-            "%d frames held (PNG of the largest view), %d undo steps, brush radius up to %d\n"
-            "pixels, %d sockets. SIGTERM or SIGINT saves the look as autosave.ini and exits 0.\n",
-            100 * SERVE_WASH, SERVE_MAX_REQ, SERVE_BODY_MAX, SERVE_FRAMES, SERVE_UNDO - 1,
-            SERVE_MAX_RADIUS, SERVE_FD_LIMIT);
+            "Authorization: Bearer (the WebSocket handshake too). Limits: %d requests in\n"
+            "flight, bodies up to %d bytes, %d frames held (PNG or JPEG of the largest view),\n"
+            "%d undo steps, brush radius up to %d pixels, %d WebSocket clients sending\n"
+            "messages of up to %d bytes, %d sockets. SIGTERM or SIGINT tells the WebSocket\n"
+            "clients, saves the look as autosave.ini and exits 0.\n",
+            100 * SERVE_WASH, SERVE_JPEG_QUALITY, SERVE_MAX_REQ, SERVE_BODY_MAX, SERVE_FRAMES,
+            SERVE_UNDO - 1, SERVE_MAX_RADIUS, SERVE_WS_MAX, SERVE_WS_IN_MAX, SERVE_FD_LIMIT);
 }
 
 typedef struct serve_args {
     const char *venue, *listen, *to, *patch, *targets, *looks, *token_file, *look, *memory;
-    const char *max_size;
+    const char *max_size, *direct;
     char host[256];
     long port;
 } serve_args;
@@ -179,6 +186,11 @@ static int start_engine(serve *s, serve_args *a)
 {
     engine_opts opt = {.fail_at = -1, .extra = serve_extra_bytes, .extra_u = &s->lim};
     lux_diag d = {0};
+    if (a->direct != NULL && strcmp(a->direct, "pixel") != 0 && strcmp(a->direct, "cache") != 0) {
+        fprintf(stderr, "luxpaint serve: --direct takes pixel or cache, not '%s'\n", a->direct);
+        return LUX_EXIT_USAGE;
+    }
+    s->lim.direct = a->direct != NULL && strcmp(a->direct, "pixel") == 0;
     if (a->max_size != NULL &&
         view_parse_size(a->max_size, &s->lim.max_w, &s->lim.max_h, &d) != LUX_OK) {
         fprintf(stderr, "luxpaint serve: --max-size: %s\n", d.msg);
@@ -237,6 +249,31 @@ static struct lws_context *start_http(serve *s, serve_args *a, int *port)
     return ctx;
 }
 
+static lws_sorted_usec_list_t flush_sul;
+static int flush_over;
+
+static void on_flush_over(lws_sorted_usec_list_t *sul)
+{
+    (void)sul;
+    flush_over = 1;
+}
+
+/* SIGTERM: every WebSocket client is told (event "stop"), within SERVE_STOP_FLUSH_MS (a
+ * client that does not read is not waited for longer). */
+static void tell_stop(serve *s)
+{
+    if (serve_ws_count(s) == 0)
+        return;
+    serve_ws_broadcast(s, "stop");
+    flush_over = 0;
+    lws_sul_schedule(serve_ctx, 0, &flush_sul, on_flush_over,
+                     (lws_usec_t)SERVE_STOP_FLUSH_MS * 1000);
+    while (serve_ws_owed(s) && !flush_over)
+        if (lws_service(serve_ctx, 0) < 0)
+            break;
+    lws_sul_cancel(&flush_sul);
+}
+
 static void save_on_exit(serve *s)
 {
     char path[SERVE_PATH_MAX + 32];
@@ -258,7 +295,7 @@ int lp_cmd_serve(int argc, char **argv)
                            {"--patch", .value = &a.patch},    {"--targets", .value = &a.targets},
                            {"--looks", .value = &a.looks},    {"--token-file", .value = &a.token_file},
                            {"--look", .value = &a.look},      {"--memory", .value = &a.memory},
-                           {"--max-size", .value = &a.max_size}};
+                           {"--max-size", .value = &a.max_size}, {"--direct", .value = &a.direct}};
     int rc = lp_args("serve", argc, argv, opts, sizeof opts / sizeof opts[0], &a.venue, 1, usage);
     if (rc >= 0)
         return rc;
@@ -296,6 +333,7 @@ int lp_cmd_serve(int argc, char **argv)
         n = lws_service(serve_ctx, 0);
     /* the request in hand has been answered (one thread); a fade in flight ends at the
        frame it reached, which the racks hold */
+    tell_stop(s);
     save_on_exit(s);
     lws_context_destroy(serve_ctx);
     serve_ctx = NULL;

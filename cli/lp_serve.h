@@ -8,7 +8,9 @@
  * they drain).
  * Files: lp_serve.c (command, start-up, loop, signals), lp_serve_http.c (requests,
  * token, routing, sending), lp_serve_api.c (the JSON endpoints), lp_serve_state.c
- * (painting, undo, locks, solve, frames, push fades), lp_serve_page.c (the page). */
+ * (painting, undo, locks, solve, frames, push fades), lp_serve_ws.c (the WebSocket
+ * channel: a state message to every client after each change), lp_serve_jpeg.c (JPEG
+ * frames through libjpeg-turbo), lp_serve_page.c (the page). */
 #ifndef LUX_LP_SERVE_H
 #define LUX_LP_SERVE_H
 
@@ -23,6 +25,7 @@
 #include "../core/push.h"
 #include "../hal/clock.h"
 #include "../hal/mb.h"
+#include "../render/direct.h"
 #include "../render/rnd.h"
 #include "../render/rpaint.h"
 #include "lp_json.h"
@@ -30,7 +33,7 @@
 /* Limits (all stated in `luxpaint serve --help` and the README). */
 #define SERVE_MAX_REQ 16         /* requests in flight at once; more wait or get 503 */
 #define SERVE_BODY_MAX 4096      /* request body, bytes (413 beyond) */
-#define SERVE_FRAMES 2           /* encoded frames held at once (being sent or cached) */
+#define SERVE_FRAMES 4           /* encoded frames held at once (being sent or cached) */
 #define SERVE_UNDO 32            /* painter states kept: undo goes back 31 strokes */
 #define SERVE_MAX_RADIUS 64      /* brush radius, pixels */
 #define SERVE_FD_LIMIT 64        /* sockets libwebsockets may hold */
@@ -41,6 +44,13 @@
 #define SERVE_TICK_HZ 25.0       /* push frames per second while fading */
 #define SERVE_CHUNK 16384        /* bytes written to a socket per writable callback */
 #define SERVE_PATH_MAX 4096
+#define SERVE_WS_MAX 16          /* WebSocket clients at once (more: 503 at the handshake) */
+#define SERVE_WS_IN_MAX 256      /* bytes of one message a WebSocket client may send */
+#define SERVE_JPEG_QUALITY 90    /* libjpeg quality of JPEG frames (4:2:0) */
+#define SERVE_DIRECT_MAPS (16u << 20) /* --direct pixel: shadow-map bytes at most */
+#define SERVE_WS_PRE 64          /* bytes before a WebSocket message (>= LWS_PRE) */
+#define SERVE_STOP_FLUSH_MS 300
+#define SERVE_AHEAD_WAITS 20     /* ms rendering ahead waits for answers to be written */  /* SIGTERM: time the last WebSocket message may take */
 #define SERVE_XSTR(x) #x
 #define SERVE_STR(x) SERVE_XSTR(x)
 
@@ -51,20 +61,37 @@ typedef struct serve_snap {      /* the painter's state after some number of str
     float *col;                  /* (size 3*ncaches) colour of the latest stroke there */
 } serve_snap;
 
-typedef struct serve_frame {     /* one encoded PNG, shared by the requests sending it */
-    uint8_t *png;                /* (size cap) */
+typedef enum serve_fmt { SERVE_JPEG = 0, SERVE_PNG = 1 } serve_fmt;
+
+typedef struct serve_frame {     /* one encoded image, shared by the requests sending it */
+    uint8_t *data;               /* (size cap) */
     size_t cap, len;
     int refs;                    /* requests sending it */
-    int view, mode;              /* what it shows */
+    int view, mode, fmt;         /* what it shows, how it is encoded */
+    int fresh;                   /* 1: made by the last serve_frame_get, 0: found made */
+    double ms_render, ms_encode; /* wall clock of making it */
+    double cpu_render, cpu_encode; /* process CPU time of the same (all threads), ms */
+    double ms_gbuffer, ms_shade, ms_post; /* the renderer's own phases (rnd_ctx) */
     uint64_t gen;                /* the look generation it shows */
     uint64_t stamp;              /* last use, for reuse of the oldest */
 } serve_frame;
 
 typedef struct serve_limits {
     uint32_t max_w, max_h;       /* --max-size: largest image served (0: each view's own) */
+    int direct;                  /* --direct pixel: per-pixel direct light in lit frames */
 } serve_limits;
 
 struct lws;
+typedef struct serve_ws {        /* one WebSocket client */
+    int used;
+    struct lws *wsi;
+    int pending;                 /* a state message is owed (coalesced: the latest state) */
+    const char *event;           /* what changed last */
+    uint64_t sent;               /* messages sent to it */
+    char in[SERVE_WS_IN_MAX + 1]; /* the message it is sending us */
+    size_t in_len;
+} serve_ws;
+
 typedef struct serve_req {       /* one request in flight */
     int used;
     struct lws *wsi;
@@ -86,6 +113,8 @@ typedef struct serve_req {       /* one request in flight */
     int set_cookie;              /* the page: hand the token over as a cookie */
     int refused;                 /* answered from its headers (401, 413, ...): never run */
     int dispatched;              /* handed to the API once; a late body callback is ignored */
+    char timing[192];            /* frames: the Server-Timing header's value */
+    uint64_t frame_gen;          /* frames: the look generation shown */
 } serve_req;
 
 typedef struct serve {
@@ -93,7 +122,7 @@ typedef struct serve {
     lux_engine e;
     const char *venue_path;
     rnd_ctx rnd;
-    int rnd_open;
+    int rnd_open, jpeg_open;
     rpaint_ctx rp;
     paint_work work;
     interp_grid grid;
@@ -118,7 +147,8 @@ typedef struct serve {
     uint32_t cap_w, cap_h;       /* the largest view */
     double mu;
     engine_result res;           /* the latest solve's report */
-    double res_ms;
+    double res_ms, res_cpu_ms;   /* its wall clock and CPU time */
+    double stroke_ms, stroke_cpu_ms; /* the latest stroke's painting (before the solve) */
     int have_res;
     uint64_t gen, stamp;         /* look generation (frames cache on it), use counter */
     /* push */
@@ -137,8 +167,19 @@ typedef struct serve {
     int64_t fade_t0;
     push_result pr;
     hal_clock clk;
+    /* per-pixel direct light (--direct pixel) */
+    rdir_ctx D;
+    void *direct_mem;            /* (size direct_bytes) */
+    size_t direct_bytes;
+    int direct_on;
     /* server */
     serve_frame frames[SERVE_FRAMES];
+    serve_ws ws[SERVE_WS_MAX];
+    char *ws_out;                /* (size SERVE_WS_PRE + ws_cap) one state message */
+    size_t ws_cap;
+    uint64_t msgs;               /* state messages broadcast */
+    int hot_view;                /* the view last painted or fetched: rendered ahead */
+    int prerender_armed, prerender_waits;
     png_scratch png;
     serve_req reqs[SERVE_MAX_REQ];
     char token[129];
@@ -169,10 +210,17 @@ int serve_undo(serve *s);  /* 1 done, 0 nothing to undo */
 int serve_redo(serve *s);
 /* Replace the look (a loaded LOOK.ini): new start, strokes forgotten. */
 void serve_set_look(serve *s, const double *levels);
-/* Render view vi in mode into a frame (cached by view, mode and generation); NULL when
- * every frame buffer is being sent (503) or on a renderer error (d). The frame is held
- * (refs + 1) for the caller. *busy is set when every buffer is in use. */
-serve_frame *serve_frame_get(serve *s, int vi, rnd_mode mode, int *busy, lux_diag *d);
+/* Render view vi in mode into a frame encoded as fmt (cached by view, mode, format and
+ * generation); NULL when every frame buffer is being sent (503) or on a renderer or
+ * encoder error (d). The frame is held (refs + 1) for the caller (hold 0: not held, for
+ * rendering ahead). *busy is set when every buffer is in use. */
+serve_frame *serve_frame_get(serve *s, int vi, rnd_mode mode, serve_fmt fmt, int hold,
+                             int *busy, lux_diag *d);
+/* 1 when the lit JPEG frame of view vi for the current look is made already. */
+int serve_frame_ready(const serve *s, int vi);
+/* Wall clock and process CPU time (all threads), ms. */
+double serve_now_ms(void);
+double serve_cpu_ms(void);
 /* Luminance, illuminance, surface and position at pixel (x, y) of view vi. */
 typedef struct serve_probe {
     int hit;
@@ -189,7 +237,32 @@ void serve_push_start(serve *s, double fade_s);
  * (s->pr holds the last frame's result, verified). */
 int serve_push_tick(serve *s);
 
+/* ---- lp_serve_jpeg.c ---- */
+/* Bytes of the largest JPEG of a w x h image. */
+size_t jpeg_encoded_max(uint32_t w, uint32_t h);
+/* The compressor (once, at start-up: libjpeg allocates its own). Errors: LUX_EDEVICE. */
+lux_status serve_jpeg_open(lux_diag *d);
+void serve_jpeg_close(void);
+/* Encode w x h 8-bit RGB (row 0 at the top) into out (size cap); *len its size.
+ * Errors: LUX_ENOMEM (out too small), LUX_EDEVICE (libjpeg refused). */
+lux_status serve_jpeg_encode(uint32_t w, uint32_t h, const uint8_t *rgb, uint8_t *out,
+                             size_t cap, size_t *len, lux_diag *d);
+
+/* ---- lp_serve_ws.c ---- */
+/* A state message (event: what changed) owed to every WebSocket client; the lit frame of
+ * the hot view is rendered ahead on the next turn of the loop. */
+void serve_ws_broadcast(serve *s, const char *event);
+/* The WebSocket side of the one callback (reasons LWS_CALLBACK_ESTABLISHED ... CLOSED);
+ * slot is the connection's own pointer. */
+int serve_ws_callback(serve *s, struct lws *wsi, int reason, serve_ws **slot, void *in,
+                      size_t len);
+/* Clients connected; 1 while any message is still owed. */
+int serve_ws_count(const serve *s);
+int serve_ws_owed(const serve *s);
+
 /* ---- lp_serve_api.c ---- */
+/* levels, report, undo/redo, live, generation and mu as JSON members (no braces). */
+void serve_state_json(const serve *s, js_out *o);
 /* Answer the request (r->status, r->out filled, or r->frame / the page). */
 void serve_api(serve *s, serve_req *r);
 /* The JSON answer of a finished push, for the requests waiting on it. */
@@ -206,6 +279,8 @@ int serve_query(serve_req *r, const char *name, char *out, size_t cap);
 void serve_error(serve_req *r, int status, const char *msg);
 /* Constant-time comparison of a presented token with s->token: 1 when equal. */
 int serve_token_ok(const serve *s, const char *t, size_t n);
+/* 1 when the request on wsi presents the token (?token=, Authorization: Bearer, cookie). */
+int serve_token_presented(serve *s, struct lws *wsi);
 
 /* ---- lp_serve_page.c ---- */
 extern const char lp_serve_page[];     /* the page, NUL-terminated */

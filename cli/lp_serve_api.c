@@ -104,7 +104,7 @@ static void report_json(const serve *s, js_out *o)
 }
 
 /* What every state-changing answer carries. */
-static void state_json(const serve *s, js_out *o)
+void serve_state_json(const serve *s, js_out *o)
 {
     levels_json(s, o);
     jo_raw(o, ",");
@@ -156,7 +156,7 @@ static void api_venue(serve *s, serve_req *r)
     else
         jo_raw(&o, "null");
     jo_raw(&o, ",\"max_radius\":%d,\"caches\":%u,", SERVE_MAX_RADIUS, v->ncaches);
-    state_json(s, &o);
+    serve_state_json(s, &o);
     jo_raw(&o, "}\n");
     answer(r, &o);
 }
@@ -166,7 +166,7 @@ static void api_state(serve *s, serve_req *r, const char *extra)
     js_out o;
     jo_init(&o, r->out, r->out_cap);
     jo_raw(&o, "{%s", extra ? extra : "");
-    state_json(s, &o);
+    serve_state_json(s, &o);
     jo_raw(&o, "}\n");
     answer(r, &o);
 }
@@ -401,25 +401,41 @@ static void api_frame(serve *s, serve_req *r)
     uint32_t x, y;
     if (!query_view(s, r, 0, &vi, &x, &y))
         return;
-    char ms[32] = "lit";
+    char ms[32] = "lit", fs[16] = "jpeg";
     serve_query(r, "mode", ms, sizeof ms);
+    serve_query(r, "format", fs, sizeof fs);
     rnd_mode mode;
     lux_diag d = {0};
     if (strcmp(ms, "caches") == 0 || rnd_mode_parse(ms, &mode, &d) != LUX_OK) {
         serve_error(r, 400, "?mode= must be lit, error, importance or albedo");
         return;
     }
+    int png = strcmp(fs, "png") == 0;
+    if (!png && strcmp(fs, "jpeg") != 0) {
+        serve_error(r, 400, "?format= must be jpeg (the default) or png");
+        return;
+    }
     int busy = 0;
-    serve_frame *f = serve_frame_get(s, vi, mode, &busy, &d);
+    double t0 = serve_now_ms();
+    serve_frame *f = serve_frame_get(s, vi, mode, png ? SERVE_PNG : SERVE_JPEG, 1, &busy, &d);
     if (f == NULL) {
         serve_error(r, busy ? 503 : 500, d.msg);
         return;
     }
+    s->hot_view = vi;
     r->frame = f;
+    r->frame_gen = f->gen;
     r->status = 200;
-    r->ctype = "image/png";
-    r->send = f->png;
+    r->ctype = png ? "image/png" : "image/jpeg";
+    r->send = f->data;
     r->send_len = f->len;
+    /* made now or ahead (cached): the browser's developer tools and the bench read it */
+    snprintf(r->timing, sizeof r->timing,
+             "render;dur=%.1f, gbuffer;dur=%.1f, shade;dur=%.1f, post;dur=%.1f, "
+             "encode;dur=%.1f, render_cpu;dur=%.1f, encode_cpu;dur=%.1f, %s;dur=%.1f",
+             f->ms_render, f->ms_gbuffer, f->ms_shade, f->ms_post, f->ms_encode,
+             f->cpu_render, f->cpu_encode,
+             f->fresh ? "made" : "cached", serve_now_ms() - t0);
 }
 
 static void api_probe(serve *s, serve_req *r)
@@ -611,7 +627,7 @@ void serve_api_push_done(serve *s, serve_req *r)
                pe->target[i]);
     }
     jo_raw(&o, "],");
-    state_json(s, &o);
+    serve_state_json(s, &o);
     jo_raw(&o, "}\n");
     answer(r, &o);
 }

@@ -1,4 +1,5 @@
-/* serve's HTTP side over libwebsockets: one protocol, every path through one callback.
+/* serve's HTTP side over libwebsockets: every path through one callback (the WebSocket
+ * upgrade on /ws included: its token is checked here, its traffic is lp_serve_ws.c's).
  * A request takes one of SERVE_MAX_REQ slots (its body and answer buffers are the
  * arena's) from its headers to the last byte of its answer; the token is checked before
  * anything else; answers go out in SERVE_CHUNK pieces as the socket drains, so a slow
@@ -12,6 +13,7 @@
 
 typedef struct pss {
     serve_req *r;
+    serve_ws *w; /* a WebSocket connection's slot */
 } pss;
 
 static lws_sorted_usec_list_t tick_sul; /* the push fade's tick */
@@ -57,7 +59,7 @@ static void release(serve_req *r)
 }
 
 /* The token the request presents: ?token=, Authorization: Bearer, or the lp_token cookie. */
-static int token_presented(serve *s, struct lws *wsi)
+int serve_token_presented(serve *s, struct lws *wsi)
 {
     char buf[512];
     const char *t = lws_get_urlarg_by_name(wsi, "token=", buf, (int)sizeof buf);
@@ -111,6 +113,22 @@ static void ready(serve_req *r)
 
 static void arm_tick(serve *s);
 
+/* What a POST answered 200 changed, for the WebSocket message (NULL: nothing; a push
+ * tells when its last frame is confirmed). */
+static const char *changed(const serve_req *r)
+{
+    static const char *const ev[] = {"/api/stroke", "stroke", "/api/undo", "undo",
+                                     "/api/redo", "redo", "/api/lock", "lock",
+                                     "/api/mu", "mu", "/api/look/load", "look",
+                                     "/api/live", "live", NULL};
+    if (!r->post || r->status != 200)
+        return NULL;
+    for (int k = 0; ev[k] != NULL; k += 2)
+        if (strcmp(ev[k], r->path) == 0)
+            return ev[k + 1];
+    return NULL;
+}
+
 static void dispatch(serve *s, serve_req *r)
 {
     /* the work below (a solve, a frame) is ours, not the client's slowness: no
@@ -118,6 +136,9 @@ static void dispatch(serve *s, serve_req *r)
     lws_set_timeout(r->wsi, NO_PENDING_TIMEOUT, 0);
     r->dispatched = 1;
     serve_api(s, r);
+    const char *ev = changed(r);
+    if (ev != NULL)
+        serve_ws_broadcast(s, ev);
     if (s->fading)
         arm_tick(s);
     if (!r->waiting_push)
@@ -155,6 +176,7 @@ void serve_http_push_done(serve *s)
             ready(r);
         }
     }
+    serve_ws_broadcast(s, "push");
 }
 
 static int write_headers(struct lws *wsi, serve *s, serve_req *r)
@@ -180,6 +202,16 @@ static int write_headers(struct lws *wsi, serve *s, serve_req *r)
         lws_add_http_header_by_name(wsi, (const unsigned char *)"connection:",
                                     (const unsigned char *)"close", 5, &p, end))
         return -1;
+    if (r->frame != NULL) { /* which look it shows, and what making it took */
+        char g[32];
+        int n = snprintf(g, sizeof g, "%llu", (unsigned long long)r->frame_gen);
+        if (lws_add_http_header_by_name(wsi, (const unsigned char *)"x-lux-generation:",
+                                        (const unsigned char *)g, n, &p, end) ||
+            lws_add_http_header_by_name(wsi, (const unsigned char *)"server-timing:",
+                                        (const unsigned char *)r->timing,
+                                        (int)strlen(r->timing), &p, end))
+            return -1;
+    }
     return lws_finalize_write_http_header(wsi, start, &p, end) ? -1 : 0;
 }
 
@@ -238,7 +270,7 @@ static int on_http(struct lws *wsi, serve *s, pss *ps, const char *path)
         serve_error(r, 405, "only GET and POST are served");
     } else if (strlen(path) >= sizeof r->path) {
         serve_error(r, 404, "no such path");
-    } else if (!token_presented(s, wsi)) {
+    } else if (!serve_token_presented(s, wsi)) {
         serve_error(r, 401, "missing or wrong access token: open the URL serve printed at "
                             "start, or send ?token=, a cookie or Authorization: Bearer");
     } else if (r->post && len > SERVE_BODY_MAX) {
@@ -255,6 +287,26 @@ static int on_http(struct lws *wsi, serve *s, pss *ps, const char *path)
     return 0;
 }
 
+/* The WebSocket handshake: /ws only, the token exactly as for HTTP, a free slot. >0: refused
+ * with an HTTP answer sent (lws ends the connection). */
+static int confirm_upgrade(struct lws *wsi, serve *s)
+{
+    char path[16] = "";
+    lws_hdr_copy(wsi, path, (int)sizeof path, WSI_TOKEN_GET_URI);
+    int status = 0;
+    const char *msg = NULL;
+    if (strcmp(path, "/ws") != 0)
+        status = 404, msg = "WebSocket is served on /ws only";
+    else if (!serve_token_presented(s, wsi))
+        status = 401, msg = "missing or wrong access token";
+    else if (serve_ws_count(s) >= SERVE_WS_MAX)
+        status = 503, msg = "every WebSocket slot (" SERVE_STR(SERVE_WS_MAX) ") is taken";
+    if (status == 0)
+        return 0;
+    lws_return_http_status(wsi, (unsigned)status, msg);
+    return 1;
+}
+
 static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *user, void *in,
                     size_t len)
 {
@@ -262,6 +314,13 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
     struct lws_context *ctx = lws_get_context(wsi);
     serve *s = ctx ? lws_context_user(ctx) : NULL;
     switch (reason) {
+    case LWS_CALLBACK_HTTP_CONFIRM_UPGRADE:
+        return confirm_upgrade(wsi, s);
+    case LWS_CALLBACK_ESTABLISHED:
+    case LWS_CALLBACK_RECEIVE:
+    case LWS_CALLBACK_SERVER_WRITEABLE:
+    case LWS_CALLBACK_CLOSED:
+        return ps == NULL ? -1 : serve_ws_callback(s, wsi, (int)reason, &ps->w, in, len);
     case LWS_CALLBACK_HTTP:
         return on_http(wsi, s, ps, (const char *)in);
     case LWS_CALLBACK_HTTP_BODY: {
@@ -311,8 +370,11 @@ static int callback(struct lws *wsi, enum lws_callback_reasons reason, void *use
     return lws_callback_http_dummy(wsi, reason, user, in, len);
 }
 
+/* A WebSocket client may ask for the subprotocol "luxpaint" or none; both land here (a
+ * client's message is bounded by lp_serve_ws.c whatever the receive buffer). */
 static const struct lws_protocols protocols[] = {
     {"http", callback, sizeof(pss), 0, 0, NULL, 0},
+    {"luxpaint", callback, sizeof(pss), SERVE_WS_IN_MAX, 1, NULL, SERVE_CHUNK},
     {NULL, NULL, 0, 0, 0, NULL, 0},
 };
 

@@ -47,7 +47,8 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
     uint32_t w, h;
     cap_size(in, lim, &w, &h);
     size_t snap = 2 * n * sizeof(float) + n + 3 * n * sizeof(float);
-    size_t fr = png_encoded_max(w, h);
+    size_t fr = png_encoded_max(w, h), fj = jpeg_encoded_max(w, h);
+    fr = fr > fj ? fr : fj;
     size_t out = 16384 + L * 224 + (size_t)in->nsurfaces * 160 + (size_t)in->nviews * 96 +
                  SERVE_LOOKS_MAX * 80;
     int k = 0;
@@ -83,7 +84,12 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
     for (int u = 0; u < SERVE_UNDO; u++)
         P(s->snap_levels[u], L * sizeof(double));
     for (int q = 0; q < SERVE_FRAMES; q++)
-        P(f[q].png, fr);
+        P(f[q].data, fr);
+    P(s->ws_out, SERVE_WS_PRE + out); /* one WebSocket state message */
+    size_t db = lim != NULL && lim->direct ? rdir_fixed_bytes(in->nlum, w, h) +
+                                                 rdir_maps_bytes(in->nlum, SERVE_DIRECT_MAPS)
+                                           : 0;
+    P(s->direct_mem, db);
     for (int q = 0; q < SERVE_MAX_REQ; q++) {
         P(r[q].body, SERVE_BODY_MAX + 1);
         P(r[q].out, out);
@@ -94,11 +100,13 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
             f[q].cap = fr;
         for (int q = 0; q < SERVE_MAX_REQ; q++)
             r[q].out_cap = out;
+        s->ws_cap = out;
+        s->direct_bytes = db;
     }
     return k;
 }
 
-#define SERVE_PIECES (4 + 2 * SERVE_UNDO + 24 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
+#define SERVE_PIECES (4 + 2 * SERVE_UNDO + 26 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
 
 uint64_t serve_extra_bytes(const lpv_info *info, void *u)
 {
@@ -110,12 +118,16 @@ uint64_t serve_extra_bytes(const lpv_info *info, void *u)
     return total;
 }
 
-static double now_ms(void)
+static double clock_ms(clockid_t id)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(id, &ts);
     return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec / 1e6;
 }
+
+double serve_now_ms(void) { return clock_ms(CLOCK_MONOTONIC); }
+
+double serve_cpu_ms(void) { return clock_ms(CLOCK_PROCESS_CPUTIME_ID); }
 
 void serve_view_size(const serve *s, int vi, uint32_t *w, uint32_t *h)
 {
@@ -239,10 +251,11 @@ lux_status serve_solve(serve *s)
     for (int j = 0; j < e->n; j++) /* warm start: the current look, within the bounds */
         e->x0[j] = isnan(s->lock[j]) ? s->levels[j] : 0;
     int nl = substitute_locks(s, +1);
-    double t0 = now_ms();
+    double t0 = serve_now_ms(), c0 = serve_cpu_ms();
     engine_result r;
     lux_status st = engine_solve(e, s->mu, 0, 1, 1, &r);
-    s->res_ms = now_ms() - t0;
+    s->res_ms = serve_now_ms() - t0;
+    s->res_cpu_ms = serve_cpu_ms() - c0;
     if (nl > 0)
         substitute_locks(s, -1);
     if (!engine_filled(st))
@@ -262,6 +275,27 @@ lux_status serve_solve(serve *s)
     if (s->live && s->have_rack)
         serve_push_start(s, SERVE_LIVE_FADE);
     return st;
+}
+
+/* --direct pixel: shadow maps for every luminaire (levels change with each solve), made
+ * now through the renderer's context; without a direct part in the venue, or when the maps
+ * do not fit, frames take all their light from the caches (said once). */
+static void open_direct(serve *s)
+{
+    const lux_venue *v = &s->e.venue;
+    lux_diag d = {0};
+    if (v->S_direct == NULL) {
+        printf("direct cache (the venue has no direct part)\n");
+        return;
+    }
+    lux_status st = rdir_open(&s->D, &s->rnd, NULL, s->direct_mem, s->direct_bytes, &d);
+    if (st != LUX_OK) {
+        printf("direct cache (per-pixel direct light off: %s)\n", d.msg);
+        return;
+    }
+    s->direct_on = 1;
+    printf("direct pixel (%u luminaires, maps %u px, %.1f ms)\n", s->D.nlit, s->D.res,
+           s->D.setup_ms);
 }
 
 int serve_state_open(serve *s, const double *start)
@@ -307,10 +341,14 @@ int serve_state_open(serve *s, const double *start)
     if (st == LUX_OK)
         st = rpaint_init(&s->rp, &s->rnd, s->cap_w, paint_rows(), 0, pmem,
                          rpaint_bytes(s->cap_w, paint_rows(), 0), &d);
+    if (st == LUX_OK && (st = serve_jpeg_open(&d)) == LUX_OK)
+        s->jpeg_open = 1;
     if (st != LUX_OK) {
         fprintf(stderr, "luxpaint serve: renderer: %s\n", d.msg);
         return lux_exit_code(st);
     }
+    if (s->lim.direct)
+        open_direct(s);
     s->popts = paint_default_opts();
     s->popts.base_importance = TGT_V_DEFAULT; /* the thesis' v and delta, as solve uses */
     s->popts.history = TGT_DELTA_DEFAULT;
@@ -364,6 +402,12 @@ int serve_read_targets(serve *s, const char *path)
 
 void serve_state_close(serve *s)
 {
+    if (s->direct_on)
+        rdir_close(&s->D);
+    s->direct_on = 0;
+    if (s->jpeg_open)
+        serve_jpeg_close();
+    s->jpeg_open = 0;
     if (s->rnd_open)
         rnd_close(&s->rnd);
     s->rnd_open = 0;
@@ -375,6 +419,7 @@ lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
     lux_engine *e = &s->e;
     view_cam cam;
     uint32_t y0, rows;
+    double t0 = serve_now_ms(), c0 = serve_cpu_ms();
     lux_status st = serve_cam(s, vi, &cam, d);
     if (st != LUX_OK)
         return st;
@@ -408,6 +453,9 @@ lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
     s->nundo = s->nundo + 1 < SERVE_UNDO ? s->nundo + 1 : SERVE_UNDO - 1;
     s->nredo = 0;
     rebuild_targets(s);
+    s->stroke_ms = serve_now_ms() - t0;
+    s->stroke_cpu_ms = serve_cpu_ms() - c0;
+    s->hot_view = vi;
     st = serve_solve(s);
     return engine_filled(st) ? LUX_OK : st;
 }
@@ -481,6 +529,8 @@ static void frame_inputs(serve *s)
     const lux_venue *v = &e->venue;
     lprt_light(v, s->levels, s->E);
     uint32_t n = v->ncaches;
+    /* the miss is of all the light; the frame then takes only the bounced part from the
+       caches when the direct part comes per pixel */
     for (uint32_t c = 0; c < n; c++) {
         double m = 0, rho = 0;
         for (uint32_t k = 0; k < 3; k++)
@@ -492,6 +542,8 @@ static void frame_inputs(serve *s)
         s->err[c] = (float)(fabs(m) * rho / PI);
         s->imp[c] = (float)e->w[c];
     }
+    if (s->direct_on)
+        lprt_light_bounced(v, s->levels, s->E);
 }
 
 static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
@@ -502,20 +554,37 @@ static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
     if (st != LUX_OK)
         return st;
     frame_inputs(s);
+    int direct = s->direct_on && mode == RND_LIT;
+    if (s->direct_on && !direct)
+        lprt_light(&s->e.venue, s->levels, s->E); /* other modes: all from the caches */
     rnd_frame f = {.mode = mode, .E = s->E, .err = s->err, .importance = s->imp,
                    .levels = s->levels, .fixed_exposure = (int)view->has_exposure,
-                   .ev = view->exposure_ev};
+                   .ev = view->exposure_ev, .direct_levels = direct ? s->levels : NULL};
     return rnd_render(&s->rnd, &cam, &f, d);
 }
 
-serve_frame *serve_frame_get(serve *s, int vi, rnd_mode mode, int *busy, lux_diag *d)
+int serve_frame_ready(const serve *s, int vi)
+{
+    for (int q = 0; q < SERVE_FRAMES; q++) {
+        const serve_frame *f = &s->frames[q];
+        if (f->len > 0 && f->view == vi && f->mode == RND_LIT && f->fmt == SERVE_JPEG &&
+            f->gen == s->gen)
+            return 1;
+    }
+    return 0;
+}
+
+serve_frame *serve_frame_get(serve *s, int vi, rnd_mode mode, serve_fmt fmt, int hold,
+                             int *busy, lux_diag *d)
 {
     *busy = 0;
     serve_frame *best = NULL;
     for (int q = 0; q < SERVE_FRAMES; q++) {
         serve_frame *f = &s->frames[q];
-        if (f->len > 0 && f->view == vi && f->mode == (int)mode && f->gen == s->gen) {
-            f->refs++;
+        if (f->len > 0 && f->view == vi && f->mode == (int)mode && f->fmt == (int)fmt &&
+            f->gen == s->gen) {
+            f->refs += hold;
+            f->fresh = 0;
             f->stamp = ++s->stamp;
             return f;
         }
@@ -528,18 +597,29 @@ serve_frame *serve_frame_get(serve *s, int vi, rnd_mode mode, int *busy, lux_dia
         return NULL;
     }
     best->len = 0;
+    double t0 = serve_now_ms(), c0 = serve_cpu_ms();
     lux_status st = render(s, vi, mode, d);
-    if (st == LUX_OK)
-        st = png_encode_rgb(s->rnd.w, s->rnd.h, s->rnd.rgb, best->png, best->cap, &best->len,
-                            &s->rnd.png, d);
+    double t1 = serve_now_ms(), c1 = serve_cpu_ms();
+    if (st == LUX_OK && fmt == SERVE_JPEG)
+        st = serve_jpeg_encode(s->rnd.w, s->rnd.h, s->rnd.rgb, best->data, best->cap,
+                               &best->len, d);
+    else if (st == LUX_OK)
+        st = png_encode_rgb(s->rnd.w, s->rnd.h, s->rnd.rgb, best->data, best->cap,
+                            &best->len, &s->rnd.png, d);
     if (st != LUX_OK) {
         best->len = 0;
         return NULL;
     }
+    best->ms_render = t1 - t0, best->cpu_render = c1 - c0;
+    best->ms_gbuffer = s->rnd.ms_gbuffer, best->ms_shade = s->rnd.ms_shade;
+    best->ms_post = s->rnd.ms_post;
+    best->ms_encode = serve_now_ms() - t1, best->cpu_encode = serve_cpu_ms() - c1;
     best->view = vi;
     best->mode = (int)mode;
+    best->fmt = (int)fmt;
     best->gen = s->gen;
-    best->refs = 1;
+    best->refs = hold;
+    best->fresh = 1;
     best->stamp = ++s->stamp;
     return best;
 }

@@ -1,7 +1,9 @@
 """serve's page in a real browser: headless Chromium driven by Selenium. Opens the URL
 with the token, drags across #view, waits for the new frame, checks that the levels table
-changed and equals GET /api/venue, that undo restores the previous levels, and that push
-with the rack running confirms every register (read back with mbpoll). With --bench N it
+changed and equals GET /api/venue, that undo restores the previous levels, that push
+with the rack running confirms every register (read back with mbpoll), and that a stroke
+posted by a script over HTTP (not the page) reaches the page over the WebSocket: its
+#levels equal GET /api/venue's and its frame shows the new generation, with no HTTP poll. With --bench N it
 measures stroke-to-new-frame latency instead (pointer up to the new image decoded).
 Screenshots go to $SERVE_TMP/page-*.png."""
 import json, os, shutil, subprocess, sys, tempfile, time
@@ -81,6 +83,7 @@ def run_test(venue, rack_port):
                               "--looks", os.path.join(tmp, "looks-browser")] +
                  (["--max-size", "160x90"] if small else []), name="browser")
     d = browser()
+    sx = 160 / 1280.0 if small else 1.0
     try:
         d.get(S.url)
         idle(d)
@@ -126,15 +129,34 @@ def run_test(venue, rack_port):
         else:
             T.skip("mbpoll is not installed: registers not read back")
         d.save_screenshot(os.path.join(tmp, "page-pushed.png"))
+        # another client (a script, a second laptop) paints: the page follows over the WebSocket
+        wait(d, "return document.body.dataset.ws === 'open'", "the page's WebSocket")
+        gen = d.execute_script("return document.getElementById('view').dataset.generation")
+        st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 900 * sx, "y": 600 * sx, "r": 30 * sx,
+                                               "luminance": 9})
+        T.check(st == 200, "a script's stroke: %d" % st)
+        wait(d, "return document.getElementById('view').dataset.generation === '%d' && document.body.dataset.busy === '0'"
+             % j["generation"], "the script's stroke on the page")
+        st, v2 = S.json("GET", "/api/venue")
+        T.check(table(d) == v2["levels"] and v2["levels"] != levels,
+                "the page's levels follow a script's stroke: %r vs %r" % (table(d), v2["levels"]))
+        polls = d.execute_script("return document.body.dataset.polls || '0'")
+        T.check(polls == "0", "through the WebSocket, not by polling (%s polls)" % polls)
+        src = d.execute_script("return document.getElementById('view').src")
+        T.check(src.startswith("blob:"), "the frame is an image the page fetched: %r" % src[:20])
+        names = d.execute_script("return performance.getEntriesByType('resource').map(e => e.name)"
+                                 ".filter(n => n.indexOf('/api/frame') >= 0)")
+        T.check(names and all("format=jpeg" in n for n in names), "the page asks for JPEG frames: %r" % names[-1:])
     finally:
         d.quit()
         T.check(S.stop() == 0, "the server exits 0")
 
 
 def run_bench(venue, n, name):
-    S = L.Server(venue, tmp, ["--memory", "64M", "--looks", os.path.join(tmp, "looks-bench")], name="bench-" + name)
+    S = L.Server(venue, tmp, ["--memory", "64M", "--looks", os.path.join(tmp, "looks-bench")] +
+                 os.environ.get("SERVE_BENCH_ARGS", "").split(), name="bench-" + name)
     d = browser()
-    out = []
+    out, parts = [], []
     try:
         d.get(S.url)
         idle(d)
@@ -151,18 +173,41 @@ def run_bench(venue, n, name):
                 img, int(x * w / vw["width"] - w / 2), int(y * h / vw["height"] - h / 2)).click().perform()
             wait(d, "return document.getElementById('view').dataset.generation !== '%s' && document.body.dataset.busy === '0' && window.lastStrokeMs !== undefined" % gen, "frame")
             out.append(d.execute_script("const t = window.lastStrokeMs; window.lastStrokeMs = undefined; return t;"))
+            parts.append(d.execute_script("return window.lastStrokeParts"))
     finally:
         d.quit()
         S.stop()
-    return out
+    return out, parts
+
+
+def phases(parts):
+    """Median of each phase: the stroke request (pointer down to its answer: paint, solve,
+    the answer), the frame request (to its headers), body and decode, and the server's own
+    Server-Timing figures (render wall and CPU, the renderer's passes, encoding)."""
+    cols = {"stroke": [], "frame_req": [], "decode": []}
+    for p in parts:
+        if not p or not p.get("frame"):
+            continue
+        cols["stroke"].append(p["stroke_ms"])
+        cols["frame_req"].append(p["frame"]["request_ms"])
+        cols["decode"].append(p["frame"]["body_decode_ms"])
+        for item in (p["frame"]["server"] or "").split(","):
+            k, _, v = item.strip().partition(";dur=")
+            if k in ("render", "render_cpu", "gbuffer", "shade", "post", "encode", "encode_cpu"):
+                cols.setdefault(k, []).append(float(v))
+    return {k: sorted(v)[len(v) // 2] for k, v in cols.items() if v}
 
 
 if len(sys.argv) > 2 and sys.argv[1] == "--bench":
     n = int(sys.argv[2])
     for venue in sys.argv[3:]:
-        ms = sorted(run_bench(venue, n, os.path.basename(venue)))
+        ms, parts = run_bench(venue, n, os.path.basename(venue))
+        ms = sorted(ms)
         med, p95 = ms[len(ms) // 2], ms[min(len(ms) - 1, int(0.95 * len(ms)))]
         print("serve_latency %s strokes %d median_ms %.1f p95_ms %.1f" % (os.path.basename(venue), n, med, p95))
+        ph = phases(parts)
+        print("serve_phases %s %s" % (os.path.basename(venue),
+                                      " ".join("%s %.1f" % (k, ph[k]) for k in sorted(ph))))
     sys.exit(0)
 
 venue = os.path.join(tmp, "meeting.lpv")

@@ -2,8 +2,9 @@
 tests/shim_alloc.c preloaded, which counts the allocation calls (malloc, calloc, realloc,
 aligned allocs, fopen, opendir) made directly from the luxpaint executable's code. After a
 warm-up that takes every endpoint once (strokes, undo/redo, locks, mu, sweep, every frame
-mode, probes, looks, push with fades and live mode against the simulated rack, bad
-requests, a wrong token), the count is read (SIGUSR2); five more rounds of the same must
+mode as JPEG and PNG, probes, looks, push with fades and live mode against the simulated
+rack, bad requests, a wrong token, WebSocket clients connecting, reading state messages,
+sending a request, an oversized message, and a refused handshake), the count is read (SIGUSR2); five more rounds of the same must
 leave it unchanged. The count must also be at least 1: it sees the arena's one malloc at
 start-up, so the counter is known to work. Runs outside ASan (its own allocator) and not
 under qemu (the shim is a host library)."""
@@ -49,6 +50,19 @@ def rounds(k):
         S.json("GET", "/api/sweep")
         for m in ["lit", "error", "importance", "albedo"]:
             S.request("GET", "/api/frame?view=door&mode=" + m)
+            S.request("GET", "/api/frame?view=door&format=png&mode=" + m)
+        if L.have_ws():
+            import websocket
+            c = L.ws_connect(S.port, S.token)
+            c.recv()
+            c.send("{}")
+            c.recv()
+            c.send("{" + " " * 1000 + "}")  # closed with 1009
+            c.close()
+            try:
+                L.ws_connect(S.port, "0" * 32).close()
+            except websocket.WebSocketBadStatusException:
+                pass
         S.json("GET", "/api/probe?view=door&x=%d&y=500" % x)
         S.json("POST", "/api/look/save", {"name": "a%d" % (i % 2)})
         S.json("GET", "/api/looks")
@@ -74,6 +88,11 @@ def read_count(n):
     return int(open(countf).read().split()[n - 1])
 
 
+reader = None
+if L.have_ws():
+    reader = L.ws_connect(S.port, S.token)  # connected throughout, never read until the end
+else:
+    T.skip("python3-websocket is not installed: the WebSocket side is not exercised")
 rounds(2)
 a = read_count(1)
 rounds(5)

@@ -148,11 +148,29 @@ st, p1 = S.json("GET", "/api/probe?view=door&x=%d&y=%d" % (X, Y))
 T.check(abs(p1["luminance_cdm2"] - rend["after"]) <= 0.02 * rend["after"] + 1e-3,
         "probe %.4f agrees with render --look %.4f" % (p1["luminance_cdm2"], rend["after"]))
 T.check(p1["illuminance_lux"] > 0 and len(p1["position"]) == 3, "probe illuminance and position")
-st, h, png = S.request("GET", "/api/frame?view=door&mode=lit")
-T.check(st == 200 and png[:8] == b"\x89PNG\r\n\x1a\n" and h.get("content-type") == "image/png", "frame is a PNG")
-for mode in ["error", "importance", "albedo"]:
-    st, _, png = S.request("GET", "/api/frame?view=door&mode=" + mode)
-    T.check(st == 200 and png[:4] == b"\x89PNG", "frame mode %s: %d" % (mode, st))
+# ---- frames: JPEG (the default) and PNG of the same look, view and mode ----
+for mode in ["lit", "error", "importance", "albedo"]:
+    st, h, png = S.request("GET", "/api/frame?view=door&mode=%s&format=png" % mode)
+    T.check(st == 200 and png[:8] == b"\x89PNG\r\n\x1a\n" and h.get("content-type") == "image/png",
+            "format=png frame mode %s is a PNG: %d" % (mode, st))
+    st, hj, jpg = S.request("GET", "/api/frame?view=door&mode=" + mode)
+    T.check(st == 200 and jpg[:3] == b"\xff\xd8\xff" and hj.get("content-type") == "image/jpeg",
+            "default frame mode %s is a JPEG: %d %r" % (mode, st, hj.get("content-type")))
+    T.check(hj.get("x-lux-generation") == h.get("x-lux-generation") and "render;dur=" in hj.get("server-timing", ""),
+            "both frames show one generation, with their timing: %r" % hj)
+    if not L.have_pil():
+        T.skip("python3-pil is not installed (tools/deps.sh test): JPEG not decoded")
+        continue
+    a, b = L.decode(jpg), L.decode(png)
+    T.check(a.size == (W, H) and b.size == (W, H), "decoded sizes %r %r" % (a.size, b.size))
+    dif = L.channel_diffs(a, b)
+    T.check(all(m <= L.JPEG_MEAN_TOL and p <= L.JPEG_P99_TOL for m, p in dif),
+            "JPEG within (mean %g, p99 %d) of the PNG per channel, mode %s: %r" %
+            (L.JPEG_MEAN_TOL, L.JPEG_P99_TOL, mode, dif))
+    T.check(len(jpg) < len(png) or mode != "lit", "the lit JPEG is smaller than the PNG: %d %d" % (len(jpg), len(png)))
+for q in ["format=gif", "format=", "format=JPEG"]:
+    st, j = S.json("GET", "/api/frame?view=door&" + q)
+    T.check(st == 400 and j and "format" in j["error"], "bad %s: %d %r" % (q, st, j))
 
 # ---- a slow or vanished client stalls no one else ----
 import socket
@@ -283,7 +301,9 @@ T.check(s2.token == "my-own-token-0123456789", "--token-file token printed")
 st, j = s2.json("GET", "/api/venue")
 T.check(st == 200, "--token-file token accepted")
 T.check(j["views"][0]["width"] == 320 and j["views"][0]["height"] == 180, "--max-size 320x200 serves 320x180: %r" % j["views"])
-st, _, png = s2.request("GET", "/api/frame?view=door")
+st, _, png = s2.request("GET", "/api/frame?view=door&format=png")
 T.check(st == 200 and struct.unpack(">II", png[16:24]) == (320, 180), "a --max-size frame is 320x180")
+st, _, jpg = s2.request("GET", "/api/frame?view=door")
+T.check(st == 200 and (not L.have_pil() or L.decode(jpg).size == (320, 180)), "a --max-size JPEG is 320x180")
 T.check(s2.stop() == 0, "second server stops cleanly")
 T.done()

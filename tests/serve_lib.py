@@ -151,3 +151,80 @@ def register(port, unit, reg):
                          timeout=30).stdout
     m = re.search(r"^\[%d\]:\s*(\d+)" % reg, out, re.M)
     return int(m.group(1)) if m else None
+
+
+# JPEG frames against PNG frames of the same view and mode: what the 8-bit levels may move
+# by (per channel, over the whole image) at serve's quality 90 with 4:2:0 chroma. Measured
+# on the three shipped venues in all four modes: means 0.02-0.8, 99th percentiles 1-7.
+JPEG_MEAN_TOL = 1.5
+JPEG_P99_TOL = 10
+
+
+def have_pil():
+    try:
+        import PIL.Image  # noqa: F401  (Debian python3-pil, tools/deps.sh test set)
+        return True
+    except ImportError:
+        return False
+
+
+def decode(data):
+    """Decode a PNG or JPEG with PIL (python3-pil): an RGB PIL image."""
+    import io
+    from PIL import Image
+    im = Image.open(io.BytesIO(data))
+    im.load()
+    return im.convert("RGB")
+
+
+def channel_diffs(a, b):
+    """Per channel (mean, 99th percentile) of |a - b| over two RGB images of one size,
+    from the histogram of PIL's absolute difference."""
+    from PIL import ImageChops
+    h = ImageChops.difference(a, b).histogram()
+    n = a.size[0] * a.size[1]
+    out = []
+    for c in range(3):
+        hc = h[256 * c:256 * (c + 1)]
+        mean = sum(k * hc[k] for k in range(256)) / float(n)
+        acc, p99 = 0, 255
+        for k in range(256):
+            acc += hc[k]
+            if acc >= 0.99 * n:
+                p99 = k
+                break
+        out.append((mean, p99))
+    return out
+
+
+def jpeg_size(data):
+    """(width, height) from a baseline JPEG's SOF0 segment, walking the markers; None when
+    data is not a well-formed JPEG up to its frame header."""
+    if data[:2] != b"\xff\xd8":
+        return None
+    k = 2
+    while k + 4 <= len(data):
+        if data[k] != 0xFF:
+            return None
+        marker, seg = data[k + 1], struct.unpack(">H", data[k + 2:k + 4])[0]
+        if marker in (0xC0, 0xC1, 0xC2):
+            h, w = struct.unpack(">HH", data[k + 5:k + 9])
+            return w, h
+        k += 2 + seg
+    return None
+
+
+def ws_connect(port, token=None, path="/ws", headers=None, timeout=60):
+    """A WebSocket client (Debian python3-websocket) on serve's /ws; token as ?token=."""
+    import websocket
+    q = "?token=" + token if token is not None else ""
+    return websocket.create_connection("ws://127.0.0.1:%d%s%s" % (port, path, q), timeout=timeout,
+                                       header=headers or [], subprotocols=["luxpaint"])
+
+
+def have_ws():
+    try:
+        import websocket  # noqa: F401
+        return True
+    except ImportError:
+        return False

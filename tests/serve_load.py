@@ -1,7 +1,10 @@
 """Load: 8 concurrent clients, 1,000 mixed requests (venue, frames, probes, strokes, undo,
-looks, bad JSON, wrong token) against one luxpaint serve (under ASan in make test-asan).
-Every answer must be well formed: the status expected for its kind, a JSON object with
-the right keys, or a PNG of the view's size; the server must not crash; its resident
+looks, bad JSON, wrong token) against one luxpaint serve (under ASan in make test-asan),
+with 8 WebSocket clients connected throughout. Every answer must be well formed: the
+status expected for its kind, a JSON object with the right keys, or a JPEG / PNG of the
+view's size; every WebSocket message a JSON state message, message numbers rising, and
+once the load is over each client's last message shows the state GET /api/venue
+answers (levels and generation); the server must not crash; its resident
 memory must stay flat after warm-up (within 4 MiB over the last 400 requests, after
 600 requests that let libwebsockets, Mesa and malloc reach their working sizes)."""
 import json, os, random, struct, sys, threading
@@ -34,9 +37,12 @@ def one(rng):
         st, j = S.json("GET", "/api/venue")
         return st == 200 and j is not None and len(j["luminaires"]) == 6
     if k == 1:
-        st, h, b = S.request("GET", "/api/frame?view=door&mode=" + rng.choice(["lit", "error", "importance", "albedo"]))
+        fmt = rng.choice(["jpeg", "png"])
+        st, h, b = S.request("GET", "/api/frame?view=door&format=%s&mode=%s" % (fmt, rng.choice(["lit", "error", "importance", "albedo"])))
         if st == 503:  # every frame buffer busy: a stated, well-formed answer
             return b.startswith(b"{")
+        if fmt == "jpeg":
+            return st == 200 and L.jpeg_size(b) == (W, H) and b[-2:] == b"\xff\xd9"
         return st == 200 and b[:8] == b"\x89PNG\r\n\x1a\n" and struct.unpack(">II", b[16:24]) == (W, H)
     if k == 2:
         st, j = S.json("GET", "/api/probe?view=door&x=%d&y=%d" % (rng.randrange(W), rng.randrange(H)))
@@ -80,12 +86,60 @@ def run(total, seed0):
     for t in th:
         t.join()
 
+class WsClient(threading.Thread):
+    """Reads every state message until told to stop; keeps the last and any fault."""
+    def __init__(self):
+        threading.Thread.__init__(self)
+        self.ws = L.ws_connect(S.port, S.token)
+        self.last, self.count, self.faults, self.stop = None, 0, [], False
+
+    def run(self):
+        import websocket
+        prev = -1
+        self.ws.settimeout(1)
+        while not self.stop:
+            try:
+                m = json.loads(self.ws.recv())
+            except websocket.WebSocketTimeoutException:
+                continue
+            except Exception as e:
+                self.faults.append(repr(e))
+                return
+            if not ("levels" in m and "generation" in m and m["message"] >= prev):
+                self.faults.append("malformed or out of order: %r" % (m,))
+            prev = m["message"]
+            self.last, self.count = m, self.count + 1
+
+
+wsc = []
+if L.have_ws():
+    wsc = [WsClient() for _ in range(8)]
+    for c in wsc:
+        c.start()
+else:
+    T.skip("python3-websocket is not installed (tools/deps.sh test): no WebSocket clients")
 run(200, 100)  # warm-up: every path once, lws's pools, Mesa's caches
 rss = [S.rss_kib()]
 for k in range(4):
     run(200, 200 + 10 * k)
     rss.append(S.rss_kib())
 rss0, rss1 = rss[2], rss[-1]  # the second half of the run
+if wsc:
+    import time
+    st, v = S.json("GET", "/api/venue")
+    t0 = time.time()
+    while time.time() - t0 < 60 and any(c.last is None or c.last["generation"] != v["generation"] for c in wsc):
+        time.sleep(0.1)
+    for c in wsc:
+        c.stop = True
+    for c in wsc:
+        c.join()
+        c.ws.close()
+    T.check(all(not c.faults for c in wsc), "WebSocket faults: %r" % [c.faults for c in wsc if c.faults])
+    T.check(all(c.last is not None and c.last["levels"] == v["levels"] and
+                c.last["generation"] == v["generation"] for c in wsc),
+            "each WebSocket client's last message is the final state (generation %d)" % v["generation"])
+    print("ws_messages " + " ".join(str(c.count) for c in wsc), file=sys.stderr)
 T.check(not bad, "%d of 1000 answers were not well formed" % len(bad))
 T.check(S.proc.poll() is None, "the server is still running")
 T.check(rss1 - rss0 <= 4096, "resident memory after warm-up: %d KiB -> %d KiB" % (rss0, rss1))

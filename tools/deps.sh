@@ -7,15 +7,18 @@ set -eu
 what=${1:-all}
 
 host_pkgs="build-essential pkg-config libembree-dev libassimp-dev libosmesa6-dev libmodbus-dev \
-libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll libwebsockets-dev python3 g++ ola libola-dev curl"
-# mbpoll: tests/it_rack.sh reads the rack; libwebsockets-dev: luxpaint serve; ola: olad for
+libinih-dev libpng-dev libzstd-dev zlib1g-dev mbpoll libwebsockets-dev python3 g++ ola libola-dev curl \
+libjpeg62-turbo-dev"
+# mbpoll: tests/it_rack.sh reads the rack; libwebsockets-dev, libjpeg62-turbo-dev: luxpaint
+# serve (HTTP/WebSocket, JPEG frames); ola: olad for
 # tests/it_ola.sh, curl reads it back
 # the browser that tests serve's page (tests/browser_serve.py) and the report
 # (tests/it_report.sh), and times serve (bench)
-browser_pkgs="chromium chromium-driver python3-selenium"
+browser_pkgs="chromium chromium-driver python3-selenium python3-pil python3-websocket"
+# python3-pil decodes serve's JPEG frames, python3-websocket is the tests' WebSocket client
 arm_pkgs="gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user libmodbus-dev:arm64 \
 libinih-dev:arm64 libpng-dev:arm64 libzstd-dev:arm64 zlib1g-dev:arm64 libosmesa6-dev:arm64 \
-libc6:arm64 libwebsockets17:arm64 g++-aarch64-linux-gnu"   # libwebsockets-dev:arm64 and
+libc6:arm64 libwebsockets17:arm64 g++-aarch64-linux-gnu libjpeg62-turbo-dev:arm64"   # libwebsockets-dev:arm64 and
 # libola-dev:arm64 cannot sit beside their amd64 twins: tools/arm_sysroot.sh unpacks them
 # (the Makefile's arm path)
 bench_pkgs="python3-scipy python3-numpy gnuplot-nox mbpoll"

@@ -1,0 +1,223 @@
+"""luxpaint serve's WebSocket channel (/ws) against the real server on loopback, with a
+real WebSocket client (Debian python3-websocket). Independent truths: the token rules are
+those of HTTP (tests/serve_api_test.py), checked at the handshake; every state message's
+levels and generation against GET /api/venue asked separately over HTTP; one message per
+change, named for it, for every state-changing endpoint; push and live with the simulated
+rack; the frame the message announces is the one GET /api/frame answers (its
+x-lux-generation); bad client messages closed with the RFC 6455 codes for them (1009 too
+large, 1003 binary, 1007 not JSON) while the others stay served; a client that never
+reads stalls no one; the WebSocket client limit answers 503; SIGTERM sends "stop"."""
+import json, os, signal, socket, struct, sys, time
+sys.path.insert(0, os.path.dirname(__file__))
+import serve_lib as L
+
+T = L.Counter("serve_ws")
+tmp = os.environ["SERVE_TMP"]
+if not L.have_ws():
+    T.skip("python3-websocket is not installed (tools/deps.sh test)")
+    T.done()
+import websocket
+
+venue = os.path.join(tmp, "meeting.lpv")
+if not os.path.exists(venue) and not L.bake("meeting", venue):
+    T.skip("luxbake could not bake the meeting room")
+    T.done()
+small = os.environ.get("MODE", "host") == "arm"
+W, H = (320, 180) if small else (1280, 720)
+F = W / 1280.0
+rack, rport = L.start_rack(tmp)
+S = L.Server(venue, tmp, ["--memory", "64M", "--to", "tcp://127.0.0.1:%d" % rport,
+                          "--looks", os.path.join(tmp, "looks-ws")] +
+             (["--max-size", "%dx%d" % (W, H)] if small else []), name="ws")
+
+
+def status_of(fn):
+    """The HTTP status a refused handshake answered (0: accepted)."""
+    try:
+        c = fn()
+    except websocket.WebSocketBadStatusException as e:
+        return e.status_code
+    c.close()
+    return 0
+
+
+def recv(c, timeout=60):
+    c.settimeout(timeout)
+    return json.loads(c.recv())
+
+
+def venue_now():
+    return S.json("GET", "/api/venue")[1]
+
+
+# ---- the handshake: the token exactly as HTTP takes it ----
+wrong = ("0" if S.token[0] != "0" else "1") + S.token[1:]
+T.check(status_of(lambda: L.ws_connect(S.port)) == 401, "no token: 401 at the handshake")
+for tok in [wrong, S.token[:-1], S.token + "0", ""]:
+    T.check(status_of(lambda: L.ws_connect(S.port, tok)) == 401, "token %r: 401 at the handshake" % tok)
+T.check(status_of(lambda: L.ws_connect(S.port, S.token)) == 0, "?token= accepted")
+T.check(status_of(lambda: L.ws_connect(S.port, headers=["Authorization: Bearer " + S.token])) == 0,
+        "Authorization: Bearer accepted")
+T.check(status_of(lambda: L.ws_connect(S.port, headers=["Authorization: Bearer " + wrong])) == 401,
+        "a wrong Bearer: 401")
+T.check(status_of(lambda: L.ws_connect(S.port, headers=["Cookie: a=b; lp_token=" + S.token])) == 0,
+        "the page's cookie accepted")
+T.check(status_of(lambda: L.ws_connect(S.port, wrong, headers=["Cookie: lp_token=" + S.token])) == 401,
+        "a wrong ?token= is not rescued by the cookie")
+T.check(status_of(lambda: L.ws_connect(S.port, S.token, path="/api/venue")) == 404,
+        "WebSocket on another path: 404")
+nosub = websocket.create_connection("ws://127.0.0.1:%d/ws?token=%s" % (S.port, S.token), timeout=60)
+T.check(recv(nosub)["event"] == "hello", "without the subprotocol too")
+nosub.close()
+
+# ---- two clients; a stroke by HTTP reaches both with the levels GET /api/venue gives ----
+a, b = L.ws_connect(S.port, S.token), L.ws_connect(S.port, S.token)
+ha, hb = recv(a), recv(b)
+v0 = venue_now()
+T.check(ha["event"] == "hello" and ha["levels"] == v0["levels"] and hb["generation"] == v0["generation"],
+        "on connecting, the current state: %r" % ha)
+st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 640 * F, "y": 560 * F, "r": 30 * F, "luminance": 4})
+T.check(st == 200, "stroke: %d" % st)
+ma, mb = recv(a), recv(b)
+v1 = venue_now()
+T.check(ma["event"] == "stroke" and mb["event"] == "stroke", "both told of the stroke: %r %r" % (ma["event"], mb["event"]))
+T.check(ma["levels"] == v1["levels"] == mb["levels"] and ma["levels"] != v0["levels"],
+        "the message's levels are GET /api/venue's: %r vs %r" % (ma["levels"], v1["levels"]))
+T.check(ma["generation"] == v1["generation"] == j["generation"] and ma["frames"]["door"] == v1["generation"],
+        "generation and the view's frame number: %r" % ma["frames"])
+T.check(ma["report"] == v1["report"] and ma["report"]["iterations"] >= 0, "the solve report comes along")
+T.check(ma["timing"]["solve_ms"] >= 0 and ma["timing"]["stroke_cpu_ms"] >= 0, "timing: %r" % ma["timing"])
+st, h, img = S.request("GET", "/api/frame?view=door")
+T.check(st == 200 and h.get("x-lux-generation") == str(ma["frames"]["door"]),
+        "the announced frame is served: generation %r" % h.get("x-lux-generation"))
+
+# ---- one message per change, named for it ----
+changes = [("/api/undo", {}, "undo"), ("/api/redo", {}, "redo"),
+           ("/api/lock", {"luminaire": "PANEL2", "level": 0.3}, "lock"),
+           ("/api/lock", {"luminaire": "PANEL2", "level": None}, "lock"),
+           ("/api/mu", {"mu": 0.5}, "mu"), ("/api/look/save", {"name": "ws1"}, None),
+           ("/api/look/load", {"name": "ws1"}, "look"), ("/api/live", {"on": True}, "live"),
+           ("/api/live", {"on": False}, "live"), ("/api/push", {"fade": 0}, "push")]
+for path, body, ev in changes:
+    st, _ = S.json("POST", path, body)
+    T.check(st == 200, "%s: %d" % (path, st))
+    if ev is None:
+        continue
+    m, n = recv(a), recv(b)
+    v = venue_now()
+    T.check(m["event"] == ev and n["event"] == ev, "%s: message %r, expected %r" % (path, m["event"], ev))
+    T.check(m["levels"] == v["levels"] and m["generation"] == v["generation"] and m["live"] == v["live"],
+            "%s: the message is GET /api/venue's state" % path)
+st, _ = S.json("POST", "/api/stroke", {"view": "door", "x": 5000, "y": 1, "r": 3, "luminance": 1})
+T.check(st == 400, "a refused stroke: %d" % st)
+a.settimeout(1.0)
+try:
+    extra = a.recv()
+except websocket.WebSocketTimeoutException:
+    extra = None
+T.check(extra is None, "no message for a refused request or a save: %r" % (extra,))
+
+# ---- what a client may send: a small JSON object asks for the state again ----
+a.send(json.dumps({"resync": True}))
+T.check(recv(a)["event"] == "hello", "a JSON object asks for the state")
+
+
+def closed_with(c, code):
+    c.settimeout(60)
+    try:
+        while True:
+            op, data = c.recv_data(control_frame=True)
+            if op == websocket.ABNF.OPCODE_CLOSE:
+                got = struct.unpack(">H", data[:2])[0] if len(data) >= 2 else None
+                return got == code, got
+    except Exception as e:  # closed without a close frame
+        return False, repr(e)
+
+
+for what, send, code in [("too large", lambda c: c.send("{" + " " * 5000 + "}"), 1009),
+                         ("binary", lambda c: c.send_binary(b"\x00\x01\x02"), 1003),
+                         ("not JSON", lambda c: c.send("hello server"), 1007),
+                         ("fragments over the limit", lambda c: [c.send_frame(websocket.ABNF.create_frame("{" + " " * 200, websocket.ABNF.OPCODE_TEXT, 0)),
+                                                                 c.send_frame(websocket.ABNF.create_frame(" " * 200 + "}", websocket.ABNF.OPCODE_CONT, 1))], 1009)]:
+    c = L.ws_connect(S.port, S.token)
+    recv(c)
+    send(c)
+    ok, got = closed_with(c, code)
+    T.check(ok, "%s: closed with %d, got %r" % (what, code, got))
+    c.close()
+# garbage on the wire (not a WebSocket frame: the client's mask bit missing): closed, no crash
+g = socket.create_connection(("127.0.0.1", S.port))
+g.sendall(("GET /ws?token=%s HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+           "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n" % S.token).encode())
+g.settimeout(30)
+hs = g.recv(4096)
+T.check(hs.startswith(b"HTTP/1.1 101"), "raw handshake: %r" % hs[:40])
+g.sendall(b"\x81\x05hello" + b"\xff" * 64)  # unmasked text frame, then junk
+try:
+    while g.recv(4096):
+        pass
+    gone = True
+except (ConnectionResetError, socket.timeout):
+    gone = True
+T.check(gone, "garbage frames: the server closes the connection")
+g.close()
+st, _ = S.json("POST", "/api/mu", {"mu": 0})
+T.check(st == 200 and recv(a)["event"] == "mu" and recv(b)["event"] == "mu", "the others are still served")
+
+# ---- a client that never reads stalls no one ----
+slow = L.ws_connect(S.port, S.token)
+slow.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+t0 = time.time()
+for k in range(40):
+    st, j = S.json("POST", "/api/stroke", {"view": "door", "x": (300 + 15 * k) * F, "y": 600 * F, "r": 12 * F,
+                                           "luminance": 1 + k % 5})
+    last = recv(a)
+    while last["generation"] < j["generation"]:
+        last = recv(a)
+T.check(last["levels"] == venue_now()["levels"] and time.time() - t0 < (600 if small else 120),
+        "40 strokes reach a reading client while another never reads (%.1f s)" % (time.time() - t0))
+slow.settimeout(30)
+got, m = 0, None
+try:
+    while True:
+        m = json.loads(slow.recv())
+        got += 1
+        if m["generation"] == last["generation"]:
+            break
+except websocket.WebSocketTimeoutException:
+    pass
+T.check(m is not None and m["generation"] == last["generation"],
+        "the slow client catches up with the latest state (%d messages for 41 changes)" % got)
+slow.close()
+
+# ---- at most 16 clients: the 17th is refused at the handshake ----
+more = []
+for k in range(16):
+    try:
+        more.append(L.ws_connect(S.port, S.token))
+    except websocket.WebSocketBadStatusException as e:
+        more.append(e.status_code)
+n_ok = sum(1 for c in more if not isinstance(c, int))
+T.check(n_ok == 14 and more[-1] == 503 and more[-2] == 503, "16 clients at most (a, b + 14): %d, then %r" %
+        (n_ok, [c for c in more if isinstance(c, int)]))
+for c in more:
+    if not isinstance(c, int):
+        c.close()
+time.sleep(0.5)
+T.check(status_of(lambda: L.ws_connect(S.port, S.token)) == 0, "a slot is free again once they close")
+
+# ---- SIGTERM: every client is told ----
+rc = S.stop(signal.SIGTERM)
+T.check(rc == 0, "SIGTERM exit status %d" % rc)
+m = None
+try:
+    while True:
+        m = recv(a, 10)
+        if m["event"] == "stop":
+            break
+except Exception:
+    pass
+T.check(m is not None and m["event"] == "stop", "the stop message: %r" % (m and m["event"]))
+rack.terminate()
+rack.wait()
+T.done()
