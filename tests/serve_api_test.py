@@ -306,4 +306,24 @@ T.check(st == 200 and struct.unpack(">II", png[16:24]) == (320, 180), "a --max-s
 st, _, jpg = s2.request("GET", "/api/frame?view=door")
 T.check(st == 200 and (not L.have_pil() or L.decode(jpg).size == (320, 180)), "a --max-size JPEG is 320x180")
 T.check(s2.stop() == 0, "second server stops cleanly")
+
+# ---- --direct pixel: lit frames with per-pixel direct light, as render --direct pixel ----
+r = subprocess.run(L.LUXPAINT + ["serve", venue, "--direct", "bogus"], capture_output=True, text=True, timeout=60)
+T.check(r.returncode == 1 and "--direct" in r.stderr, "bad --direct: exit %d %r" % (r.returncode, r.stderr))
+s3 = L.Server(venue, tmp, ["--direct", "pixel", "--memory", "64M", "--looks", looks] + size, name="serve3")
+T.check("direct pixel" in open(s3.log).read(), "--direct pixel made its shadow maps")
+st, _ = s3.json("POST", "/api/look/load", {"name": "after"})
+st2, p3 = s3.json("GET", "/api/probe?view=door&x=%d&y=%d" % (X, Y))
+out = os.path.join(tmp, "after-pixel.pfm")
+r = subprocess.run(L.LUXPAINT + ["render", venue, "--look", os.path.join(looks, "after.ini"), "--view", "door",
+                                 "--size", "%dx%d" % (W, H), "--direct", "pixel", "-o", out],
+                   capture_output=True, text=True)
+T.check(st == 200 and st2 == 200 and r.returncode == 0, "look, probe and render --direct pixel: %d %d %s" % (st, st2, r.stderr))
+if r.returncode == 0 and st2 == 200:
+    ref = L.pfm_at(L.pfm_read(out), X, Y)
+    T.check(abs(p3["luminance_cdm2"] - ref) <= 0.03 * ref + 1e-3,
+            "serve --direct pixel probe %.4f vs render --direct pixel %.4f cd/m2" % (p3["luminance_cdm2"], ref))
+st, h, jpg = s3.request("GET", "/api/frame?view=door")
+T.check(st == 200 and L.jpeg_size(jpg) == (W, H), "--direct pixel lit frame: %d" % st)
+T.check(s3.stop() == 0, "the --direct pixel server stops cleanly")
 T.done()
