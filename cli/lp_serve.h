@@ -180,6 +180,7 @@ typedef struct serve {
     uint64_t msgs;               /* state messages broadcast */
     int hot_view;                /* the view last painted or fetched: rendered ahead */
     int prerender_armed, prerender_waits;
+    int more_coming;             /* the stroke said another dab follows: no frame ahead */
     png_scratch png;
     serve_req reqs[SERVE_MAX_REQ];
     char token[129];

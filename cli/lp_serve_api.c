@@ -217,7 +217,7 @@ static int num(serve_req *r, const js_obj *ob, const char *key, double lo, doubl
 static void api_stroke(serve *s, serve_req *r)
 {
     static const char *const keys[] = {"view", "x", "y", "r", "luminance", "illuminance",
-                                       "color", NULL};
+                                       "color", "more", NULL};
     js_obj ob;
     if (!body(r, &ob, keys))
         return;
@@ -251,9 +251,15 @@ static void api_stroke(serve *s, serve_req *r)
             return;
         }
     }
+    const js_field *fm = js_get(&ob, "more");
+    if (fm != NULL && fm->type != JS_BOOL) {
+        serve_error(r, 400, "'more' must be true (another dab follows at once) or false");
+        return;
+    }
     paint_stroke st = {(float)x, (float)y, (float)rad, (float)val};
     lux_diag d = {0};
     lux_status e = serve_stroke(s, vi, &st, has_e, fc ? col : NULL, &d);
+    s->more_coming = fm != NULL && fm->b; /* no frame ahead: the next dab is on its way */
     if (e != LUX_OK) {
         serve_error(r, e == LUX_EINVAL || e == LUX_ERANGE ? 400 : 500,
                     d.msg[0] ? d.msg : lux_strerror(e));

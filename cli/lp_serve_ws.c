@@ -16,7 +16,8 @@
  * again (event "hello"); a longer message is closed with 1009, binary with 1003, text
  * that is not a JSON object with 1007.
  * Rendering ahead: after a change the lit JPEG frame of the view last painted or fetched
- * is made on the next turn of the loop, so the page's request for it finds it made. */
+ * is made on the next turn of the loop, so the page's request for it finds it made (not
+ * after a stroke that says "more": true, the page's dab with another queued behind it). */
 #include "lp_serve.h"
 
 #include <libwebsockets.h>
@@ -50,7 +51,9 @@ static int writes_owed(const serve *s)
     for (int q = 0; q < SERVE_MAX_REQ; q++) {
         const serve_req *r = &s->reqs[q];
         if (r->used && r->dispatched && !r->waiting_push && r->frame == NULL)
-            return 1;
+            return 1; /* an answer to write */
+        if (r->used && !r->dispatched && !r->refused)
+            return 1; /* a request arriving (the next dab): serve it first */
     }
     return serve_ws_owed(s);
 }
@@ -84,7 +87,9 @@ void serve_ws_broadcast(serve *s, const char *event)
         w->event = event;
         lws_callback_on_writable(w->wsi);
     }
-    if (strcmp(event, "stop") != 0 && !s->prerender_armed && s->lws_ctx != NULL) {
+    int ahead = strcmp(event, "stop") != 0 && !s->more_coming;
+    s->more_coming = 0;
+    if (ahead && !s->prerender_armed && s->lws_ctx != NULL) {
         ahead_serve = s;
         s->prerender_armed = 1;
         /* 1 ms: the answers and messages go out first */
