@@ -178,7 +178,8 @@ typedef struct serve {
     char *ws_out;                /* (size SERVE_WS_PRE + ws_cap) one state message */
     size_t ws_cap;
     uint64_t msgs;               /* state messages broadcast */
-    int hot_view;                /* the view last painted or fetched: rendered ahead */
+    int hot_view, hot_mode;      /* the view last painted or fetched and the mode it was
+                                    last fetched in (JPEG): rendered ahead */
     int prerender_armed, prerender_waits;
     int more_coming;             /* the stroke said another dab follows: no frame ahead */
     png_scratch png;
@@ -217,8 +218,8 @@ void serve_set_look(serve *s, const double *levels);
  * rendering ahead). *busy is set when every buffer is in use. */
 serve_frame *serve_frame_get(serve *s, int vi, rnd_mode mode, serve_fmt fmt, int hold,
                              int *busy, lux_diag *d);
-/* 1 when the lit JPEG frame of view vi for the current look is made already. */
-int serve_frame_ready(const serve *s, int vi);
+/* 1 when the JPEG frame of view vi in mode for the current look is made already. */
+int serve_frame_ready(const serve *s, int vi, rnd_mode mode);
 /* Wall clock and process CPU time (all threads), ms. */
 double serve_now_ms(void);
 double serve_cpu_ms(void);

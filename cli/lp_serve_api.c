@@ -429,6 +429,8 @@ static void api_frame(serve *s, serve_req *r)
         return;
     }
     s->hot_view = vi;
+    if (!png)
+        s->hot_mode = (int)mode; /* what the page shows: rendered ahead after a change */
     r->frame = f;
     r->frame_gen = f->gen;
     r->status = 200;

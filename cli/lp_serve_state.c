@@ -563,11 +563,11 @@ static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
     return rnd_render(&s->rnd, &cam, &f, d);
 }
 
-int serve_frame_ready(const serve *s, int vi)
+int serve_frame_ready(const serve *s, int vi, rnd_mode mode)
 {
     for (int q = 0; q < SERVE_FRAMES; q++) {
         const serve_frame *f = &s->frames[q];
-        if (f->len > 0 && f->view == vi && f->mode == RND_LIT && f->fmt == SERVE_JPEG &&
+        if (f->len > 0 && f->view == vi && f->mode == (int)mode && f->fmt == SERVE_JPEG &&
             f->gen == s->gen)
             return 1;
     }

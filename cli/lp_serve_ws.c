@@ -15,8 +15,8 @@
  * Client to server: a JSON object of at most SERVE_WS_IN_MAX bytes asks for the state
  * again (event "hello"); a longer message is closed with 1009, binary with 1003, text
  * that is not a JSON object with 1007.
- * Rendering ahead: after a change the lit JPEG frame of the view last painted or fetched
- * is made on the next turn of the loop, so the page's request for it finds it made (not
+ * Rendering ahead: after a change the JPEG frame of the view last painted or fetched, in
+ * the mode last fetched (lit at first), is made on the next turn of the loop, so the page's request for it finds it made (not
  * after a stroke that says "more": true, the page's dab with another queued behind it). */
 #include "lp_serve.h"
 
@@ -68,12 +68,13 @@ static void render_ahead(lws_sorted_usec_list_t *sul)
     }
     s->prerender_armed = 0;
     s->prerender_waits = 0;
-    if (*s->stop || serve_frame_ready(s, s->hot_view))
+    rnd_mode mode = (rnd_mode)s->hot_mode;
+    if (*s->stop || serve_frame_ready(s, s->hot_view, mode))
         return;
     int busy = 0;
     lux_diag d = {0};
     /* not held: cached for the request that comes; an error shows when it is asked for */
-    serve_frame_get(s, s->hot_view, RND_LIT, SERVE_JPEG, 0, &busy, &d);
+    serve_frame_get(s, s->hot_view, mode, SERVE_JPEG, 0, &busy, &d);
 }
 
 void serve_ws_broadcast(serve *s, const char *event)

@@ -92,19 +92,21 @@ T.check(st == 200 and h.get("x-lux-generation") == str(ma["frames"]["door"]),
         "the announced frame is served: generation %r" % h.get("x-lux-generation"))
 
 # ---- rendering ahead: the lit frame of the painted view is made before anyone asks ----
-def frame_timing():
-    st, h, _ = S.request("GET", "/api/frame?view=door")
+def frame_timing(mode):
+    st, h, _ = S.request("GET", "/api/frame?view=door&mode=" + mode)
     return st, h.get("server-timing", "")
 
 
-for more, made in [(False, "cached"), (True, "made")]:
+for more, mode, made in [(False, "lit", "cached"), (True, "lit", "made"), (False, "error", "cached"),
+                         (False, "lit", "cached")]:
+    frame_timing(mode)  # the page shows this mode
     st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 600 * F, "y": 580 * F, "r": 10 * F,
                                            "luminance": 3, "more": more})
     recv(a), recv(b)
     time.sleep(3 if not small else 30)  # the frame ahead is made by then
-    st2, tm = frame_timing()
+    st2, tm = frame_timing(mode)
     T.check(st == 200 and st2 == 200 and made + ";dur=" in tm,
-            "stroke with more=%r: the next frame request finds it %s: %r" % (more, made, tm))
+            "stroke with more=%r: the next %s frame request finds it %s: %r" % (more, mode, made, tm))
 st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 600 * F, "y": 580 * F, "r": 10 * F,
                                        "luminance": 3, "more": 1})
 T.check(st == 400 and "more" in j["error"], "'more' must be a boolean: %d" % st)
