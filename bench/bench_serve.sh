@@ -37,7 +37,7 @@ echo
 echo "Medians per phase, ms (stroke: pointer down to the stroke's answer; frame_req: the frame"
 echo "request to its headers; decode: its body and decoding; render, render_cpu: the server's"
 echo "wall clock and process CPU time of the frame; gbuffer, shade, post: the renderer's passes;"
-echo "encode, encode_cpu: JPEG):"
+echo "encode, encode_cpu: JPEG; paint, paint_cpu, solve, solve_cpu: the stroke in the server):"
 echo
 sed -n 's/^serve_phases \([a-z]*\)\.lpv \(.*\)$/- \1: \2/p' "$tmp/out.txt"
 echo

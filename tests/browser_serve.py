@@ -183,7 +183,8 @@ def run_bench(venue, n, name):
 def phases(parts):
     """Median of each phase: the stroke request (pointer down to its answer: paint, solve,
     the answer), the frame request (to its headers), body and decode, and the server's own
-    Server-Timing figures (render wall and CPU, the renderer's passes, encoding)."""
+    Server-Timing figures (render wall and CPU, the renderer's passes, encoding) and the
+    WebSocket message's (paint and solve, wall and CPU)."""
     cols = {"stroke": [], "frame_req": [], "decode": []}
     for p in parts:
         if not p or not p.get("frame"):
@@ -191,6 +192,8 @@ def phases(parts):
         cols["stroke"].append(p["stroke_ms"])
         cols["frame_req"].append(p["frame"]["request_ms"])
         cols["decode"].append(p["frame"]["body_decode_ms"])
+        for k, v in (p.get("server") or {}).items():  # the WebSocket message's: paint and solve
+            cols.setdefault(k.replace("_ms", "").replace("stroke", "paint"), []).append(v)
         for item in (p["frame"]["server"] or "").split(","):
             k, _, v = item.strip().partition(";dur=")
             if k in ("render", "render_cpu", "gbuffer", "shade", "post", "encode", "encode_cpu"):
