@@ -155,6 +155,12 @@ static void api_venue(serve *s, serve_req *r)
         jo_str(&o, s->to);
     else
         jo_raw(&o, "null");
+    static const char *const modes[] = {"lit", "error", "importance", "caches", "albedo", "isolux"};
+    jo_raw(&o, ",\"ahead\":{\"view\":"); /* rendering ahead: what, and whether it is done */
+    jo_str(&o, v->views[s->hot_view].name);
+    jo_raw(&o, ",\"mode\":\"%s\",\"armed\":%s,\"made\":%s}", modes[s->hot_mode],
+           s->prerender_armed ? "true" : "false",
+           serve_frame_ready(s, s->hot_view, (rnd_mode)s->hot_mode) ? "true" : "false");
     jo_raw(&o, ",\"max_radius\":%d,\"caches\":%u,", SERVE_MAX_RADIUS, v->ncaches);
     serve_state_json(s, &o);
     jo_raw(&o, "}\n");

@@ -103,7 +103,13 @@ for more, mode, made in [(False, "lit", "cached"), (True, "lit", "made"), (False
     st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 600 * F, "y": 580 * F, "r": 10 * F,
                                            "luminance": 3, "more": more})
     recv(a), recv(b)
-    time.sleep(3 if not small else 30)  # the frame ahead is made by then
+    ah = venue_now()["ahead"]
+    T.check(ah["mode"] == mode and (ah["armed"] or ah["made"]) != more,
+            "after a stroke with more=%r the %s frame ahead is %s: %r" % (more, mode, "skipped" if more else "armed", ah))
+    t0 = time.time()
+    while not more and not ah["made"] and time.time() - t0 < 300:
+        time.sleep(0.2)
+        ah = venue_now()["ahead"]
     st2, tm = frame_timing(mode)
     T.check(st == 200 and st2 == 200 and made + ";dur=" in tm,
             "stroke with more=%r: the next %s frame request finds it %s: %r" % (more, mode, made, tm))
