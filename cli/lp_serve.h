@@ -182,6 +182,8 @@ typedef struct serve {
                                     last fetched in (JPEG): rendered ahead */
     int prerender_armed, prerender_waits;
     int more_coming;             /* the stroke said another dab follows: no frame ahead */
+    int shown_ok, shown_view, shown_mode; /* the image the renderer holds (rnd.rgb, lum) */
+    uint64_t shown_gen;
     png_scratch png;
     serve_req reqs[SERVE_MAX_REQ];
     char token[129];

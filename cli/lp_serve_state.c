@@ -546,8 +546,15 @@ static void frame_inputs(serve *s)
         lprt_light_bounced(v, s->levels, s->E);
 }
 
+/* The renderer's image of view vi in mode for the current look: the one it holds when it
+ * is that already (a PNG after a JPEG of the same frame, a probe after a frame: never the
+ * same frame rendered twice). */
 static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
 {
+    if (s->shown_ok && s->shown_view == vi && s->shown_mode == (int)mode &&
+        s->shown_gen == s->gen)
+        return LUX_OK;
+    s->shown_ok = 0;
     const lux_view *view = &s->e.venue.views[vi];
     view_cam cam;
     lux_status st = serve_cam(s, vi, &cam, d);
@@ -560,7 +567,10 @@ static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
     rnd_frame f = {.mode = mode, .E = s->E, .err = s->err, .importance = s->imp,
                    .levels = s->levels, .fixed_exposure = (int)view->has_exposure,
                    .ev = view->exposure_ev, .direct_levels = direct ? s->levels : NULL};
-    return rnd_render(&s->rnd, &cam, &f, d);
+    st = rnd_render(&s->rnd, &cam, &f, d);
+    s->shown_ok = st == LUX_OK;
+    s->shown_view = vi, s->shown_mode = (int)mode, s->shown_gen = s->gen;
+    return st;
 }
 
 int serve_frame_ready(const serve *s, int vi, rnd_mode mode)

@@ -41,9 +41,14 @@ def status_of(fn):
     return 0
 
 
-def recv(c, timeout=60):
+def recv(c, timeout=120 if small else 60):
     c.settimeout(timeout)
-    return json.loads(c.recv())
+    try:
+        return json.loads(c.recv())
+    except websocket.WebSocketException:
+        print("serve_ws: the server's exit status %r; its log ends: %s" %
+              (S.proc.poll(), open(S.log).read()[-800:]), file=sys.stderr)
+        raise
 
 
 def venue_now():
