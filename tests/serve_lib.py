@@ -89,9 +89,11 @@ class Server:
         self.port, self.token = int(m.group(1)), m.group(2)
         self.url = "http://127.0.0.1:%d/?token=%s" % (self.port, self.token)
 
-    def request(self, method, path, body=None, token=True, headers=None, raw=None, timeout=120):
+    def request(self, method, path, body=None, token=True, headers=None, raw=None, timeout=None):
         """(status, headers dict, body bytes). token: True = Bearer, a string = that Bearer,
         False = none."""
+        if timeout is None:  # under qemu's softpipe on a loaded machine a frame takes minutes
+            timeout = max(WAIT, 120)
         c = http.client.HTTPConnection("127.0.0.1", self.port, timeout=timeout)
         h = dict(headers or {})
         if token is True:
@@ -214,7 +216,12 @@ def jpeg_size(data):
     return None
 
 
-def ws_connect(port, token=None, path="/ws", headers=None, timeout=60):
+# how long a test waits on one answer: under qemu's softpipe on a loaded machine a frame
+# (which the loop runs to its end) takes minutes
+WAIT = 900 if os.environ.get("MODE", "host") == "arm" else 60
+
+
+def ws_connect(port, token=None, path="/ws", headers=None, timeout=WAIT):
     """A WebSocket client (Debian python3-websocket) on serve's /ws; token as ?token=."""
     import websocket
     q = "?token=" + token if token is not None else ""
