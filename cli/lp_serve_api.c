@@ -161,6 +161,7 @@ static void api_venue(serve *s, serve_req *r)
     jo_raw(&o, ",\"mode\":\"%s\",\"armed\":%s,\"made\":%s}", modes[s->hot_mode],
            s->prerender_armed ? "true" : "false",
            serve_frame_ready(s, s->hot_view, (rnd_mode)s->hot_mode) ? "true" : "false");
+    jo_raw(&o, ",\"ws_clients\":%d,\"ws_max\":%d", serve_ws_count(s), SERVE_WS_MAX);
     jo_raw(&o, ",\"max_radius\":%d,\"caches\":%u,", SERVE_MAX_RADIUS, v->ncaches);
     serve_state_json(s, &o);
     jo_raw(&o, "}\n");

@@ -223,6 +223,17 @@ T.check(m is not None and m["generation"] == last["generation"],
 slow.close()
 
 # ---- at most 16 clients: the 17th is refused at the handshake ----
+for c in (a, b):  # both still connected and served
+    c.send("{}")
+    m = recv(c)
+    while m["event"] != "hello":
+        m = recv(c)
+t0 = time.time()
+v = venue_now()
+while v["ws_clients"] > 2 and time.time() - t0 < L.WAIT:  # the closed ones are gone
+    time.sleep(0.2)
+    v = venue_now()
+T.check(v["ws_clients"] == 2 and v["ws_max"] == 16, "clients connected: %r of %r" % (v["ws_clients"], v["ws_max"]))
 more = []
 for k in range(16):
     try:
@@ -235,7 +246,9 @@ T.check(n_ok == 14 and more[-1] == 503 and more[-2] == 503, "16 clients at most 
 for c in more:
     if not isinstance(c, int):
         c.close()
-time.sleep(0.5)
+t0 = time.time()
+while venue_now()["ws_clients"] > 2 and time.time() - t0 < L.WAIT:
+    time.sleep(0.2)
 T.check(status_of(lambda: L.ws_connect(S.port, S.token)) == 0, "a slot is free again once they close")
 
 # ---- SIGTERM: every client is told ----
