@@ -157,9 +157,10 @@ def register(port, unit, reg):
 
 # JPEG frames against PNG frames of the same view and mode: what the 8-bit levels may move
 # by (per channel, over the whole image) at serve's quality 90 with 4:2:0 chroma. Measured
-# on the three shipped venues in all four modes: means 0.02-0.8, 99th percentiles 1-7.
+# on the three shipped venues in all four modes at 1280x720: means 0.02-0.8, 99th
+# percentiles 1-7; at 320x180 (the qemu runs: edges are more of the pixels) up to 13.
 JPEG_MEAN_TOL = 1.5
-JPEG_P99_TOL = 10
+JPEG_P99_TOL = 10 if os.environ.get("MODE", "host") != "arm" else 16
 
 
 def have_pil():
