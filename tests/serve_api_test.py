@@ -264,8 +264,12 @@ else:
 st, j = S.json("POST", "/api/live", {"on": True})
 T.check(st == 200 and j["live"], "live on")
 st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 900 * F, "y": 500 * F, "r": max(2.0, 25 * F), "luminance": 3.0})
-time.sleep(1.5)  # the live fade is 0.5 s
+time.sleep(1.5)  # the live fade is 0.5 s, its ticks wait while a frame is rendered ahead
 m = regs_match(j["levels"])
+t0 = time.time()
+while m is False and time.time() - t0 < L.WAIT:  # under qemu that frame takes a minute
+    time.sleep(1)
+    m = regs_match(j["levels"])
 if m is not None:
     T.check(m, "live: the new solve reached the rack")
 S.json("POST", "/api/live", {"on": False})
