@@ -104,7 +104,7 @@ static void report_json(const serve *s, js_out *o)
 }
 
 /* What every state-changing answer carries. */
-static void state_json(const serve *s, js_out *o)
+void serve_state_json(const serve *s, js_out *o)
 {
     levels_json(s, o);
     jo_raw(o, ",");
@@ -155,8 +155,15 @@ static void api_venue(serve *s, serve_req *r)
         jo_str(&o, s->to);
     else
         jo_raw(&o, "null");
+    static const char *const modes[] = {"lit", "error", "importance", "caches", "albedo", "isolux"};
+    jo_raw(&o, ",\"ahead\":{\"view\":"); /* rendering ahead: what, and whether it is done */
+    jo_str(&o, v->views[s->hot_view].name);
+    jo_raw(&o, ",\"mode\":\"%s\",\"armed\":%s,\"made\":%s}", modes[s->hot_mode],
+           s->prerender_armed ? "true" : "false",
+           serve_frame_ready(s, s->hot_view, (rnd_mode)s->hot_mode) ? "true" : "false");
+    jo_raw(&o, ",\"ws_clients\":%d,\"ws_max\":%d", serve_ws_count(s), SERVE_WS_MAX);
     jo_raw(&o, ",\"max_radius\":%d,\"caches\":%u,", SERVE_MAX_RADIUS, v->ncaches);
-    state_json(s, &o);
+    serve_state_json(s, &o);
     jo_raw(&o, "}\n");
     answer(r, &o);
 }
@@ -166,7 +173,7 @@ static void api_state(serve *s, serve_req *r, const char *extra)
     js_out o;
     jo_init(&o, r->out, r->out_cap);
     jo_raw(&o, "{%s", extra ? extra : "");
-    state_json(s, &o);
+    serve_state_json(s, &o);
     jo_raw(&o, "}\n");
     answer(r, &o);
 }
@@ -217,7 +224,7 @@ static int num(serve_req *r, const js_obj *ob, const char *key, double lo, doubl
 static void api_stroke(serve *s, serve_req *r)
 {
     static const char *const keys[] = {"view", "x", "y", "r", "luminance", "illuminance",
-                                       "color", NULL};
+                                       "color", "more", NULL};
     js_obj ob;
     if (!body(r, &ob, keys))
         return;
@@ -251,9 +258,15 @@ static void api_stroke(serve *s, serve_req *r)
             return;
         }
     }
+    const js_field *fm = js_get(&ob, "more");
+    if (fm != NULL && fm->type != JS_BOOL) {
+        serve_error(r, 400, "'more' must be true (another dab follows at once) or false");
+        return;
+    }
     paint_stroke st = {(float)x, (float)y, (float)rad, (float)val};
     lux_diag d = {0};
     lux_status e = serve_stroke(s, vi, &st, has_e, fc ? col : NULL, &d);
+    s->more_coming = fm != NULL && fm->b; /* no frame ahead: the next dab is on its way */
     if (e != LUX_OK) {
         serve_error(r, e == LUX_EINVAL || e == LUX_ERANGE ? 400 : 500,
                     d.msg[0] ? d.msg : lux_strerror(e));
@@ -401,25 +414,43 @@ static void api_frame(serve *s, serve_req *r)
     uint32_t x, y;
     if (!query_view(s, r, 0, &vi, &x, &y))
         return;
-    char ms[32] = "lit";
+    char ms[32] = "lit", fs[16] = "jpeg";
     serve_query(r, "mode", ms, sizeof ms);
+    serve_query(r, "format", fs, sizeof fs);
     rnd_mode mode;
     lux_diag d = {0};
     if (strcmp(ms, "caches") == 0 || rnd_mode_parse(ms, &mode, &d) != LUX_OK) {
         serve_error(r, 400, "?mode= must be lit, error, importance or albedo");
         return;
     }
+    int png = strcmp(fs, "png") == 0;
+    if (!png && strcmp(fs, "jpeg") != 0) {
+        serve_error(r, 400, "?format= must be jpeg (the default) or png");
+        return;
+    }
     int busy = 0;
-    serve_frame *f = serve_frame_get(s, vi, mode, &busy, &d);
+    double t0 = serve_now_ms();
+    serve_frame *f = serve_frame_get(s, vi, mode, png ? SERVE_PNG : SERVE_JPEG, 1, &busy, &d);
     if (f == NULL) {
         serve_error(r, busy ? 503 : 500, d.msg);
         return;
     }
+    s->hot_view = vi;
+    if (!png)
+        s->hot_mode = (int)mode; /* what the page shows: rendered ahead after a change */
     r->frame = f;
+    r->frame_gen = f->gen;
     r->status = 200;
-    r->ctype = "image/png";
-    r->send = f->png;
+    r->ctype = png ? "image/png" : "image/jpeg";
+    r->send = f->data;
     r->send_len = f->len;
+    /* made now or ahead (cached): the browser's developer tools and the bench read it */
+    snprintf(r->timing, sizeof r->timing,
+             "render;dur=%.1f, gbuffer;dur=%.1f, shade;dur=%.1f, post;dur=%.1f, "
+             "encode;dur=%.1f, render_cpu;dur=%.1f, encode_cpu;dur=%.1f, %s;dur=%.1f",
+             f->ms_render, f->ms_gbuffer, f->ms_shade, f->ms_post, f->ms_encode,
+             f->cpu_render, f->cpu_encode,
+             f->fresh ? "made" : "cached", serve_now_ms() - t0);
 }
 
 static void api_probe(serve *s, serve_req *r)
@@ -611,7 +642,7 @@ void serve_api_push_done(serve *s, serve_req *r)
                pe->target[i]);
     }
     jo_raw(&o, "],");
-    state_json(s, &o);
+    serve_state_json(s, &o);
     jo_raw(&o, "}\n");
     answer(r, &o);
 }

@@ -148,11 +148,29 @@ st, p1 = S.json("GET", "/api/probe?view=door&x=%d&y=%d" % (X, Y))
 T.check(abs(p1["luminance_cdm2"] - rend["after"]) <= 0.02 * rend["after"] + 1e-3,
         "probe %.4f agrees with render --look %.4f" % (p1["luminance_cdm2"], rend["after"]))
 T.check(p1["illuminance_lux"] > 0 and len(p1["position"]) == 3, "probe illuminance and position")
-st, h, png = S.request("GET", "/api/frame?view=door&mode=lit")
-T.check(st == 200 and png[:8] == b"\x89PNG\r\n\x1a\n" and h.get("content-type") == "image/png", "frame is a PNG")
-for mode in ["error", "importance", "albedo"]:
-    st, _, png = S.request("GET", "/api/frame?view=door&mode=" + mode)
-    T.check(st == 200 and png[:4] == b"\x89PNG", "frame mode %s: %d" % (mode, st))
+# ---- frames: JPEG (the default) and PNG of the same look, view and mode ----
+for mode in ["lit", "error", "importance", "albedo"]:
+    st, h, png = S.request("GET", "/api/frame?view=door&mode=%s&format=png" % mode)
+    T.check(st == 200 and png[:8] == b"\x89PNG\r\n\x1a\n" and h.get("content-type") == "image/png",
+            "format=png frame mode %s is a PNG: %d" % (mode, st))
+    st, hj, jpg = S.request("GET", "/api/frame?view=door&mode=" + mode)
+    T.check(st == 200 and jpg[:3] == b"\xff\xd8\xff" and hj.get("content-type") == "image/jpeg",
+            "default frame mode %s is a JPEG: %d %r" % (mode, st, hj.get("content-type")))
+    T.check(hj.get("x-lux-generation") == h.get("x-lux-generation") and "render;dur=" in hj.get("server-timing", ""),
+            "both frames show one generation, with their timing: %r" % hj)
+    if not L.have_pil():
+        T.skip("python3-pil is not installed (tools/deps.sh test): JPEG not decoded")
+        continue
+    a, b = L.decode(jpg), L.decode(png)
+    T.check(a.size == (W, H) and b.size == (W, H), "decoded sizes %r %r" % (a.size, b.size))
+    dif = L.channel_diffs(a, b)
+    T.check(all(m <= L.JPEG_MEAN_TOL and p <= L.JPEG_P99_TOL for m, p in dif),
+            "JPEG within (mean %g, p99 %d) of the PNG per channel, mode %s: %r" %
+            (L.JPEG_MEAN_TOL, L.JPEG_P99_TOL, mode, dif))
+    T.check(len(jpg) < len(png) or mode != "lit", "the lit JPEG is smaller than the PNG: %d %d" % (len(jpg), len(png)))
+for q in ["format=gif", "format=", "format=JPEG"]:
+    st, j = S.json("GET", "/api/frame?view=door&" + q)
+    T.check(st == 400 and j and "format" in j["error"], "bad %s: %d %r" % (q, st, j))
 
 # ---- a slow or vanished client stalls no one else ----
 import socket
@@ -246,8 +264,12 @@ else:
 st, j = S.json("POST", "/api/live", {"on": True})
 T.check(st == 200 and j["live"], "live on")
 st, j = S.json("POST", "/api/stroke", {"view": "door", "x": 900 * F, "y": 500 * F, "r": max(2.0, 25 * F), "luminance": 3.0})
-time.sleep(1.5)  # the live fade is 0.5 s
+time.sleep(1.5)  # the live fade is 0.5 s, its ticks wait while a frame is rendered ahead
 m = regs_match(j["levels"])
+t0 = time.time()
+while m is False and time.time() - t0 < L.WAIT:  # under qemu that frame takes a minute
+    time.sleep(1)
+    m = regs_match(j["levels"])
 if m is not None:
     T.check(m, "live: the new solve reached the rack")
 S.json("POST", "/api/live", {"on": False})
@@ -283,7 +305,29 @@ T.check(s2.token == "my-own-token-0123456789", "--token-file token printed")
 st, j = s2.json("GET", "/api/venue")
 T.check(st == 200, "--token-file token accepted")
 T.check(j["views"][0]["width"] == 320 and j["views"][0]["height"] == 180, "--max-size 320x200 serves 320x180: %r" % j["views"])
-st, _, png = s2.request("GET", "/api/frame?view=door")
+st, _, png = s2.request("GET", "/api/frame?view=door&format=png")
 T.check(st == 200 and struct.unpack(">II", png[16:24]) == (320, 180), "a --max-size frame is 320x180")
+st, _, jpg = s2.request("GET", "/api/frame?view=door")
+T.check(st == 200 and (not L.have_pil() or L.decode(jpg).size == (320, 180)), "a --max-size JPEG is 320x180")
 T.check(s2.stop() == 0, "second server stops cleanly")
+
+# ---- --direct pixel: lit frames with per-pixel direct light, as render --direct pixel ----
+r = subprocess.run(L.LUXPAINT + ["serve", venue, "--direct", "bogus"], capture_output=True, text=True, timeout=60)
+T.check(r.returncode == 1 and "--direct" in r.stderr, "bad --direct: exit %d %r" % (r.returncode, r.stderr))
+s3 = L.Server(venue, tmp, ["--direct", "pixel", "--memory", "64M", "--looks", looks] + size, name="serve3")
+T.check("direct pixel" in open(s3.log).read(), "--direct pixel made its shadow maps")
+st, _ = s3.json("POST", "/api/look/load", {"name": "after"})
+st2, p3 = s3.json("GET", "/api/probe?view=door&x=%d&y=%d" % (X, Y))
+out = os.path.join(tmp, "after-pixel.pfm")
+r = subprocess.run(L.LUXPAINT + ["render", venue, "--look", os.path.join(looks, "after.ini"), "--view", "door",
+                                 "--size", "%dx%d" % (W, H), "--direct", "pixel", "-o", out],
+                   capture_output=True, text=True)
+T.check(st == 200 and st2 == 200 and r.returncode == 0, "look, probe and render --direct pixel: %d %d %s" % (st, st2, r.stderr))
+if r.returncode == 0 and st2 == 200:
+    ref = L.pfm_at(L.pfm_read(out), X, Y)
+    T.check(abs(p3["luminance_cdm2"] - ref) <= 0.03 * ref + 1e-3,
+            "serve --direct pixel probe %.4f vs render --direct pixel %.4f cd/m2" % (p3["luminance_cdm2"], ref))
+st, h, jpg = s3.request("GET", "/api/frame?view=door")
+T.check(st == 200 and L.jpeg_size(jpg) == (W, H), "--direct pixel lit frame: %d" % st)
+T.check(s3.stop() == 0, "the --direct pixel server stops cleanly")
 T.done()
