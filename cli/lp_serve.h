@@ -26,6 +26,7 @@
 #include "../hal/clock.h"
 #include "../hal/mb.h"
 #include "../render/direct.h"
+#include "../render/relight.h"
 #include "../render/rnd.h"
 #include "../render/rpaint.h"
 #include "lp_json.h"
@@ -48,6 +49,8 @@
 #define SERVE_WS_IN_MAX 256      /* bytes of one message a WebSocket client may send */
 #define SERVE_JPEG_QUALITY 90    /* libjpeg quality of JPEG frames (4:2:0) */
 #define SERVE_DIRECT_MAPS (16u << 20) /* --direct pixel: shadow-map bytes at most */
+#define SERVE_RELIGHT_PX 96u /* --direct pixel: relighting cache bytes per pixel of the largest
+                                frame (the black box with 40 lit needs about 77) */
 #define SERVE_WS_PRE 64          /* bytes before a WebSocket message (>= LWS_PRE) */
 #define SERVE_STOP_FLUSH_MS 300
 #define SERVE_AHEAD_WAITS 20     /* ms rendering ahead waits for answers to be written */  /* SIGTERM: time the last WebSocket message may take */
@@ -172,6 +175,10 @@ typedef struct serve {
     void *direct_mem;            /* (size direct_bytes) */
     size_t direct_bytes;
     int direct_on;
+    rlt_ctx RL;                  /* the relighting cache over D (render/relight.h) */
+    void *relight_mem;
+    size_t relight_bytes;
+    int relight_on;
     /* server */
     serve_frame frames[SERVE_FRAMES];
     serve_ws ws[SERVE_WS_MAX];

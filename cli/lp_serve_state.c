@@ -90,6 +90,10 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
                                                  rdir_maps_bytes(in->nlum, SERVE_DIRECT_MAPS)
                                            : 0;
     P(s->direct_mem, db);
+    size_t rb2 = lim != NULL && lim->direct
+                     ? rlt_fixed_bytes(w, h, in->nlum) + (size_t)w * h * SERVE_RELIGHT_PX
+                     : 0;
+    P(s->relight_mem, rb2);
     for (int q = 0; q < SERVE_MAX_REQ; q++) {
         P(r[q].body, SERVE_BODY_MAX + 1);
         P(r[q].out, out);
@@ -102,11 +106,12 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
             r[q].out_cap = out;
         s->ws_cap = out;
         s->direct_bytes = db;
+        s->relight_bytes = rb2;
     }
     return k;
 }
 
-#define SERVE_PIECES (4 + 2 * SERVE_UNDO + 26 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
+#define SERVE_PIECES (4 + 2 * SERVE_UNDO + 27 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
 
 uint64_t serve_extra_bytes(const lpv_info *info, void *u)
 {
@@ -294,8 +299,12 @@ static void open_direct(serve *s)
         return;
     }
     s->direct_on = 1;
-    printf("direct pixel (%u luminaires, maps %u px, %.1f ms)\n", s->D.nlit, s->D.res,
-           s->D.setup_ms);
+    lux_diag dr = {0};
+    s->relight_on = rlt_open(&s->RL, &s->rnd, &s->D, s->relight_mem, s->relight_bytes, &dr) ==
+                    LUX_OK;
+    printf("direct pixel (%u luminaires, maps %u px, %.1f ms), relighting cache %s%s\n",
+           s->D.nlit, s->D.res, s->D.setup_ms, s->relight_on ? "on" : "off: ",
+           s->relight_on ? "" : dr.msg);
 }
 
 int serve_state_open(serve *s, const double *start)
@@ -404,6 +413,9 @@ int serve_read_targets(serve *s, const char *path)
 
 void serve_state_close(serve *s)
 {
+    if (s->relight_on)
+        rlt_close(&s->RL);
+    s->relight_on = 0;
     if (s->direct_on)
         rdir_close(&s->D);
     s->direct_on = 0;
@@ -571,6 +583,9 @@ static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
                    .levels = s->levels, .fixed_exposure = (int)view->has_exposure,
                    .ev = view->exposure_ev, .direct_levels = direct ? s->levels : NULL};
     st = rnd_render(&s->rnd, &cam, &f, d);
+    const char *why = s->relight_on && direct ? rlt_fallback(&s->RL) : NULL;
+    if (why != NULL)
+        fprintf(stderr, "luxpaint serve: %s\n", why);
     s->shown_ok = st == LUX_OK;
     s->shown_view = vi, s->shown_mode = (int)mode, s->shown_gen = s->gen;
     return st;
