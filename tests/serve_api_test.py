@@ -314,8 +314,10 @@ T.check(s2.stop() == 0, "second server stops cleanly")
 # ---- --direct pixel: lit frames with per-pixel direct light, as render --direct pixel ----
 r = subprocess.run(L.LUXPAINT + ["serve", venue, "--direct", "bogus"], capture_output=True, text=True, timeout=60)
 T.check(r.returncode == 1 and "--direct" in r.stderr, "bad --direct: exit %d %r" % (r.returncode, r.stderr))
-s3 = L.Server(venue, tmp, ["--direct", "pixel", "--memory", "64M", "--looks", looks] + size, name="serve3")
+# the relighting cache takes about 100 bytes a pixel of the largest frame beside the maps
+s3 = L.Server(venue, tmp, ["--direct", "pixel", "--memory", "256M", "--looks", looks] + size, name="serve3")
 T.check("direct pixel" in open(s3.log).read(), "--direct pixel made its shadow maps")
+T.check("relighting cache on" in open(s3.log).read(), "--direct pixel relights from its cache")
 st, _ = s3.json("POST", "/api/look/load", {"name": "after"})
 st2, p3 = s3.json("GET", "/api/probe?view=door&x=%d&y=%d" % (X, Y))
 out = os.path.join(tmp, "after-pixel.pfm")
