@@ -9,6 +9,7 @@
  * Each step is this same program run as a child with the documented command line, so the
  * demo exercises exactly the commands DESIGN.md promises. */
 #include <errno.h>
+#include <fcntl.h>
 #include <modbus.h>
 #include <signal.h>
 #include <spawn.h>
@@ -83,6 +84,43 @@ static int wait_for_rack(const char *host, int port)
     return -1;
 }
 
+/* Start `luxpaint rack` on 127.0.0.1:*port. Port 0: the kernel picks one; the rack's output
+ * then goes to log and its "listening on tcp://127.0.0.1:PORT" line gives the port. */
+static int start_rack(const char *exe, long *port, const char *log, pid_t *pid)
+{
+    char listen[64], regs[16];
+    snprintf(listen, sizeof listen, "127.0.0.1:%ld", *port);
+    snprintf(regs, sizeof regs, "%u", 64u);
+    const char *rack_argv[] = {"luxpaint", "rack", "--listen", listen, "--registers", regs, NULL};
+    posix_spawn_file_actions_t fa;
+    if (posix_spawn_file_actions_init(&fa) != 0)
+        return -1;
+    int st = *port != 0 ? 0
+                        : posix_spawn_file_actions_addopen(&fa, 1, log, O_WRONLY | O_CREAT | O_TRUNC,
+                                                           0666);
+    if (st == 0)
+        st = posix_spawn(pid, exe, &fa, NULL, (char *const *)rack_argv, environ);
+    posix_spawn_file_actions_destroy(&fa);
+    if (st != 0)
+        return -1;
+    for (int i = 0; *port == 0 && i < 200; i++) {
+        char line[256] = "";
+        FILE *f = fopen(log, "r");
+        while (f != NULL && fgets(line, sizeof line, f) != NULL)
+            if (sscanf(line, "listening on tcp://127.0.0.1:%ld", port) == 1)
+                break;
+        if (f != NULL)
+            fclose(f);
+        if (*port == 0)
+            sleep_ms(50);
+    }
+    if (*port != 0 && wait_for_rack("127.0.0.1", (int)*port) == 0)
+        return 0;
+    kill(*pid, SIGTERM);
+    waitpid(*pid, NULL, 0);
+    return -1;
+}
+
 static int copy_file(const char *from, const char *to)
 {
     FILE *a = fopen(from, "rb"), *b = a ? fopen(to, "wb") : NULL;
@@ -153,7 +191,8 @@ static void usage(FILE *f)
 {
     fprintf(f, "usage: luxpaint demo VENUE.lpv [--targets TARGETS.ini] [--out DIR] [--port N]\n"
                "  [--stroke X,Y,R,L ...] [--view NAME] [--fade SECONDS] [--ola ola://HOST:PORT/U]\n"
-               "Starts a simulated rack on 127.0.0.1:PORT (default 1502), paints the strokes "
+               "Starts a simulated rack on 127.0.0.1:PORT (default 1502; 0: a free port the "
+               "kernel picks, the rack's log then in DIR/demo-rack.log), paints the strokes "
                "into a copy of the targets, solves, renders before/after/error PNGs into DIR "
                "(default: the folder of VENUE.lpv), pushes the look and reads it back.\n"
                "Defaults: the targets are targets.ini beside VENUE.lpv when there is one, "
@@ -176,7 +215,7 @@ int lp_cmd_demo(int argc, char **argv)
         return rc;
     if (venue == NULL)
         return lp_usage_error(usage);
-    if (port_s != NULL && parse_long(port_s, 1, 65535, &port) != LUX_OK) {
+    if (port_s != NULL && parse_long(port_s, 0, 65535, &port) != LUX_OK) {
         fprintf(stderr, "luxpaint demo: --port: '%s' is not a port number\n", port_s);
         return LUX_EXIT_USAGE;
     }
@@ -208,7 +247,8 @@ int lp_cmd_demo(int argc, char **argv)
         return LUX_EXIT_DEVICE;
     }
     char t_copy[2300], look[2300], before[2300], after[2300], err[2300], wash[2300], to[64],
-        listen[64], dpatch[2300];
+        listen[64], dpatch[2300], racklog[2300];
+    snprintf(racklog, sizeof racklog, "%s/demo-rack.log", dir);
     snprintf(dpatch, sizeof dpatch, "%s/demo-patch.ini", dir);
     snprintf(t_copy, sizeof t_copy, "%s/demo-targets.ini", dir);
     snprintf(look, sizeof look, "%s/demo-look.ini", dir);
@@ -216,8 +256,6 @@ int lp_cmd_demo(int argc, char **argv)
     snprintf(before, sizeof before, "%s/before.png", dir);
     snprintf(after, sizeof after, "%s/after.png", dir);
     snprintf(err, sizeof err, "%s/error.png", dir);
-    snprintf(to, sizeof to, "tcp://127.0.0.1:%ld", port);
-    snprintf(listen, sizeof listen, "127.0.0.1:%ld", port);
 
     /* the venue itself, for its views and the patch table at the end */
     lprt rt;
@@ -273,17 +311,16 @@ int lp_cmd_demo(int argc, char **argv)
     printf("demo: view %s; targets %s; %d stroke%s\n", view,
            targets ? targets : "none (the strokes only)", nstrokes, nstrokes == 1 ? "" : "s");
 
-    char regs[16];
-    snprintf(regs, sizeof regs, "%u", 64u);
-    const char *rack_argv[] = {"luxpaint", "rack", "--listen", listen, "--registers", regs, NULL};
     pid_t rack;
-    if (posix_spawn(&rack, self, NULL, NULL, (char *const *)rack_argv, environ) != 0 ||
-        wait_for_rack("127.0.0.1", (int)port) != 0) {
-        fprintf(stderr, "luxpaint demo: the simulated rack did not start on %s\n", listen);
+    if (start_rack(self, &port, racklog, &rack) != 0) {
+        fprintf(stderr, "luxpaint demo: the simulated rack did not start on 127.0.0.1:%ld\n",
+                port);
         free(levels);
         lprt_close(&rt);
         return LUX_EXIT_DEVICE;
     }
+    snprintf(to, sizeof to, "tcp://127.0.0.1:%ld", port);
+    snprintf(listen, sizeof listen, "127.0.0.1:%ld", port);
     printf("demo: simulated rack listening on %s (pid %ld)\n", listen, (long)rack);
 
     rc = 0;

@@ -466,7 +466,12 @@ int lp_cmd_push(int argc, char **argv)
     signal(SIGPIPE, SIG_IGN);
     a.o.stop = &push_stop;
 
-    hal_clock clk = hal_clock_monotonic();
+    /* LUX_PUSH_CLOCK=virtual (tests): frames paced by a virtual clock whose sleep advances
+       its time, so no frame is ever late and every planned frame is sent, under any load */
+    int64_t vt = 0;
+    const char *ck = getenv("LUX_PUSH_CLOCK");
+    hal_clock clk = ck != NULL && strcmp(ck, "virtual") == 0 ? hal_clock_virtual(&vt)
+                                                                : hal_clock_monotonic();
     push_dmx_opts dopt;
     push_dmx_opts_default(&dopt);
     dopt.fade_s = a.o.fade_s;

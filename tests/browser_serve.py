@@ -167,7 +167,7 @@ if len(sys.argv) > 2 and sys.argv[1] == "--bench":
 
 venue = os.path.join(tmp, "meeting.lpv")
 if not os.path.exists(venue) and not L.bake("meeting", venue):
-    T.skip("luxbake could not bake the meeting room")
+    T.check(False, "luxbake could not bake the meeting room")
     T.done()
 rack, rport = L.start_rack(tmp)
 try:

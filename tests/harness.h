@@ -60,6 +60,16 @@ static const char *th_name;
         }                                                                            \
     } while (0)
 
+/* Fail the current test with a reason (a set-up step that should have worked: an arena,
+ * a rack, a file) and return from it. Skips are only for what the machine cannot do. */
+#define FAIL(reason)                                                                 \
+    do {                                                                             \
+        th_failed_checks++;                                                          \
+        fprintf(stderr, "%s:%d: %s: failed: %s\n", __FILE__, __LINE__, th_name,      \
+                reason);                                                             \
+        return;                                                                      \
+    } while (0)
+
 /* Skip the current test with a reason (e.g. ../shared absent); returns from the test. */
 #define SKIP(reason)                                                                 \
     do {                                                                             \

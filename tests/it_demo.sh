@@ -19,9 +19,9 @@ if ! "$LUXBAKE" "$LUX_ROOT/scenes/blackbox/venue.ini" -o "$venue" --rays 64 >"$T
   it_done
   exit $?
 fi
-port=$((20000 + $$ % 20000))
+# --port 0: the rack listens where the kernel puts it (no port picked here can collide)
 expect_exit 0 $LUXPAINT demo "$venue" --targets "$LUX_ROOT/scenes/blackbox/targets.ini" \
-  --out "$T" --view stage --stroke 640,520,60,70 --fade 0.3 --port "$port"
+  --out "$T" --view stage --stroke 640,520,60,70 --fade 0.3 --port 0
 log=$out
 for p in before after error; do
   [ -s "$T/$p.png" ] && ok || bad "no $T/$p.png"
@@ -76,8 +76,7 @@ D=$T/bare
 rm -rf "$D"
 mkdir -p "$D"
 cp "$venue" "$D/venue.lpv"
-port2=$((port + 1))
-expect_exit 0 $LUXPAINT demo "$D/venue.lpv" --port "$port2" --fade 0.2
+expect_exit 0 $LUXPAINT demo "$D/venue.lpv" --port 0 --fade 0.2
 log2=$out
 expect_grep '^demo: view stage; targets none \(the strokes only\); 1 stroke$' "$log2"
 expect_grep '^confirmed 40$' "$log2"
@@ -97,7 +96,7 @@ printf '%s %s\n' "$spot" "$spot0" | awk '{exit !($1 > $2 + (80 - $2) / 3)}' && o
   bad "the painted spot ($spot cd/m2) did not move towards 80 from the wash ($spot0)"
 # and with targets.ini beside the venue, the demo takes it
 cp "$LUX_ROOT/scenes/blackbox/targets.ini" "$D/targets.ini"
-expect_exit 0 $LUXPAINT demo "$D/venue.lpv" --port "$((port + 2))" --fade 0.2
+expect_exit 0 $LUXPAINT demo "$D/venue.lpv" --port 0 --fade 0.2
 expect_grep "^demo: view stage; targets $D/targets.ini; 0 strokes$" "$out"
 [ -s "$D/error.png" ] && ok || bad "no error view with targets beside the venue"
 it_done

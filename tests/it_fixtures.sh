@@ -26,9 +26,6 @@ if ! "$LUXBAKE" "$d/venue.ini" -o "$d/venue.lpv" >"$d/bake.out" 2>&1; then
   bad "bake failed: $(cat "$d/bake.out")"; it_done; exit
 fi
 printf '[target floor]\nsurface = floor\nilluminance = 150\nimportance = 1\n' >"$d/t0.ini"
-if $LUXPAINT solve --help 2>&1 | grep -q 'not available in this build'; then
-  skip solve "this build has no luxpaint solve"; it_done; exit
-fi
 expect_exit 0 $LUXPAINT solve "$d/venue.lpv" --targets "$d/t0.ini" -o "$d/l0.ini" --state none
 used0=$(printf '%s\n' "$out" | awk '$1 == "fixtures_used" { print $2 }')
 [ "${used0:-0}" -gt 2 ] && ok || bad "uncapped solve uses only ${used0:-?} fixtures: nothing to cap"

@@ -67,9 +67,6 @@ printf '%s\n' "$rows" | awk -F, '$1 == "boom.001" && $4 == "2.500" { f = 1 } END
 # the plan view: a PNG with one marker per used fixture, inside the image
 rm -f "$d/plan.png"
 out=$($LUXPAINT plan "$d/venue.lpv" --look "$d/look.ini" -o "$d/plan2.csv" --png "$d/plan.png" 2>&1); rc=$?
-if [ $rc -eq 1 ] && printf '%s\n' "$out" | grep -q 'not available in this build'; then
-  skip plan_png "this build has no renderer"
-else
 [ $rc -eq 0 ] && ok || bad "plan --png exited $rc: $out"
 [ "$(head -c 4 "$d/plan.png" | od -An -c | tr -d ' ')" = "211PNG" ] && ok || bad "no PNG written"
 w=$(printf '%s\n' "$out" | awk '$1 == "png_width" { print $2 }')
@@ -83,7 +80,6 @@ printf '%s\n' "$out" | awk '$1 == "marker" { x[$3] = $4; y[$3] = $5 }
   END { bx = x["boom.001"] - x["boom.002"]; by = y["boom.001"] - y["boom.002"];
         if (bx < 0) bx = -bx; if (by < 0) by = -by; exit !(bx < 1.5 || by < 1.5) }' \
   && ok || bad "boom markers not aligned: $out"
-fi
 # a look naming a candidate the venue does not have is bad input, and nothing is written
 printf '[look]\ngrid.999 = 1\n' >"$d/bad.ini"
 rm -f "$d/bad.csv"

@@ -10,7 +10,7 @@ if ! command -v mbpoll >/dev/null 2>&1; then
   skip it_push "mbpoll is not installed (tools/deps.sh host installs it)"; it_done; exit $?
 fi
 if ! "$LUXBAKE" "$LUX_ROOT/scenes/meeting/venue.ini" -o "$T/meeting.lpv" > "$T/bake.log" 2>&1; then
-  skip it_push "luxbake could not bake the meeting room: $(tail -n 1 "$T/bake.log")"; it_done; exit $?
+  bad "luxbake could not bake the meeting room: $(tail -n 1 "$T/bake.log")"; it_done; exit $?
 fi
 
 start_rack() {

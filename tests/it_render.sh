@@ -1,14 +1,13 @@
-# render, paint and measure on a shipped venue baked by luxbake (skipped while luxbake
-# cannot bake): exit statuses for bad input, a preview of every mode, and the paint ->
-# solve -> measure loop (the painted spot's luminance moves to the painted value; skipped
-# when this build has no solve). The fixture-based checks against closed forms are in
+# render, paint and measure on a shipped venue baked by luxbake (a failed bake is a
+# failure): exit statuses for bad input, a preview of every mode, and the paint ->
+# solve -> measure loop (the painted spot's luminance moves to the painted value). The fixture-based checks against closed forms are in
 # tests/test_render_cli.c.
 . "$LUX_ROOT/tests/lib.sh"
 T=$LUX_TMP/it_render
 mkdir -p "$T"
 venue=$T/meeting.lpv
 if ! "$LUXBAKE" "$LUX_ROOT/scenes/meeting/venue.ini" -o "$venue" --rays 64 >"$T/bake.out" 2>&1; then
-  skip it_render "luxbake cannot bake the meeting room yet: $(tail -n 1 "$T/bake.out")"
+  bad "luxbake could not bake the meeting room: $(tail -n 1 "$T/bake.out")"
   it_done
   exit $?
 fi
@@ -61,9 +60,7 @@ else
   $LUXPAINT solve "$venue" --targets "$T/targets.ini" --look "$T/dim.ini" -o "$T/look.ini" \
     >"$T/solve.out" 2>&1
   rc=$?
-  if grep -q "not available in this build" "$T/solve.out"; then
-    skip it_render_solve "luxpaint solve is not in this build"
-  elif [ "$rc" -ne 0 ] && [ "$rc" -ne 4 ]; then
+  if [ "$rc" -ne 0 ] && [ "$rc" -ne 4 ]; then
     bad "solve exited $rc: $(tail -n 2 "$T/solve.out")"
   else
     expect_exit 0 $LUXPAINT measure "$venue" --look "$T/look.ini" --at "$pt" --normal "$nm"

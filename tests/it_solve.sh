@@ -9,7 +9,7 @@ fixture="$(dirname "$(dirname "$bin")")/tests/test_solve"
 d="$LUX_TMP/it_solve"
 rm -rf "$d"; mkdir -p "$d"
 if [ ! -x "$fixture" ] || ! $RUNNER "$fixture" --fixture "$d"; then
-  skip it_solve "cannot write the fixture venues ($fixture)"
+  bad "test_solve --fixture could not write the fixture venues ($fixture)"
   it_done; exit $?
 fi
 cd "$d" || exit 1
@@ -112,18 +112,12 @@ expect_exit 2 $LUXPAINT solve venue.lpv --targets stage.ini --look other.ini -o 
 expect_grep '^other.ini:[0-9]+: ' "$out"
 [ ! -e bad.ini ] && ok || bad "a failed solve wrote bad.ini"
 # strokes painted by `luxpaint paint` ([paint] sections) are relit and solved for
-if $LUXPAINT paint --help >/dev/null 2>&1; then
-  printf '[target cyc]\nsurface = cyc\nilluminance = 50\n' >painted.ini
-  expect_exit 0 $LUXPAINT paint venue.lpv --view front --stroke 640,500,120,20 --targets painted.ini
-  expect_exit 0 $LUXPAINT solve venue.lpv --targets painted.ini -o painted_look.ini --memory 256M
-  expect_grep '^importance_history painter$' "$out"
-  n=$(printf '%s\n' "$out" | sed -n 's/^targeted_caches //p')
-  [ "${n:-0}" -gt 12 ] && ok || bad "painting added no targets to the 12 cyc caches ($n)"
-else
-  skip it_solve "no painting in this build: [paint] solve check skipped"
-  expect_exit 2 $LUXPAINT solve venue.lpv --targets bad5.ini -o bad.ini
-  expect_grep '^bad5.ini:1: .*not supported in this build' "$out"
-fi
+printf '[target cyc]\nsurface = cyc\nilluminance = 50\n' >painted.ini
+expect_exit 0 $LUXPAINT paint venue.lpv --view front --stroke 640,500,120,20 --targets painted.ini
+expect_exit 0 $LUXPAINT solve venue.lpv --targets painted.ini -o painted_look.ini --memory 256M
+expect_grep '^importance_history painter$' "$out"
+n=$(printf '%s\n' "$out" | sed -n 's/^targeted_caches //p')
+[ "${n:-0}" -gt 12 ] && ok || bad "painting added no targets to the 12 cyc caches ($n)"
 # a look for this venue is accepted as the starting light
 expect_exit 0 $LUXPAINT solve venue.lpv --targets stage.ini --look look1.ini -o start.ini --state none
 
@@ -136,22 +130,18 @@ expect_grep 'budget is 0.000977 MiB' "$out"
 expect_exit 0 $LUXPAINT solve small_budget.lpv --targets roundtrip.ini -o big.ini --memory 64M --state none
 
 # the shipped sample venues: their targets files parse against their own bakes and solve
-if [ -x "$LUXBAKE" ] && [ -d "$LUX_ROOT/scenes" ]; then
-  for sc in meeting gallery; do
-    ini="$LUX_ROOT/scenes/$sc/venue.ini"
-    [ -f "$ini" ] || continue
-    if "$LUXBAKE" "$ini" -o "$sc.lpv" --rays 64 --threads 2 >/dev/null 2>&1; then
-      cp "$LUX_ROOT/scenes/$sc/targets.ini" "$sc-targets.ini"
-      expect_exit 0 $LUXPAINT solve "$sc.lpv" --targets "$sc-targets.ini" -o "$sc-look.ini"
-      expect_grep '^luminaires_used [1-9]' "$out"
-      expect_grep '^targeted_caches [1-9]' "$out"
-    else
-      bad "luxbake could not bake scenes/$sc"
-    fi
-  done
-else
-  skip it_solve "no luxbake or no scenes/: sample venues not solved"
-fi
+# (luxbake is built for the host in every suite: test-arm builds MODE=host first)
+for sc in meeting gallery; do
+  ini="$LUX_ROOT/scenes/$sc/venue.ini"
+  if "$LUXBAKE" "$ini" -o "$sc.lpv" --rays 64 --threads 2 >/dev/null 2>&1; then
+    cp "$LUX_ROOT/scenes/$sc/targets.ini" "$sc-targets.ini"
+    expect_exit 0 $LUXPAINT solve "$sc.lpv" --targets "$sc-targets.ini" -o "$sc-look.ini"
+    expect_grep '^luminaires_used [1-9]' "$out"
+    expect_grep '^targeted_caches [1-9]' "$out"
+  else
+    bad "luxbake could not bake scenes/$sc"
+  fi
+done
 
 # usage
 expect_exit 1 $LUXPAINT solve venue.lpv -o x.ini

@@ -23,7 +23,7 @@ if not os.path.exists(shim):
     T.done()
 venue = os.path.join(tmp, "meeting.lpv")
 if not os.path.exists(venue) and not L.bake("meeting", venue):
-    T.skip("luxbake could not bake the meeting room")
+    T.check(False, "luxbake could not bake the meeting room")
     T.done()
 rack, rport = L.start_rack(tmp)
 countf = os.path.join(tmp, "alloc.count")

@@ -12,7 +12,7 @@ T = L.Counter("it_serve")
 tmp = os.environ["SERVE_TMP"]
 venue = os.path.join(tmp, "meeting.lpv")
 if not L.bake("meeting", venue):
-    T.skip("luxbake could not bake the meeting room")
+    T.check(False, "luxbake could not bake the meeting room")
     T.done()
 have_mbpoll = subprocess.call(["sh", "-c", "command -v mbpoll"], stdout=subprocess.DEVNULL) == 0
 # under qemu (softpipe) a 1280x720 frame takes minutes: serve and render small there

@@ -12,7 +12,7 @@ T = L.Counter("serve_load")
 tmp = os.environ["SERVE_TMP"]
 venue = os.path.join(tmp, "meeting.lpv")
 if not os.path.exists(venue) and not L.bake("meeting", venue):
-    T.skip("luxbake could not bake the meeting room")
+    T.check(False, "luxbake could not bake the meeting room")
     T.done()
 env = {}
 if "ASAN_OPTIONS" in os.environ:  # keep freed blocks from counting as growth

@@ -104,7 +104,7 @@ static double pool_mean(const double *xv, double cx, double cy, double R)
 TEST(pool_picks_candidates_above_it)
 {
     if (!setup())
-        SKIP("workspace does not fit");
+        FAIL("workspace does not fit");
     const double cx = 4.2, cy = 4.2, R = 1.0;
     pool(cx, cy, R);
     nnls_problem p = problem(0);
@@ -129,7 +129,7 @@ TEST(pool_picks_candidates_above_it)
 TEST(three_fixtures_recovered)
 {
     if (!setup())
-        SKIP("workspace does not fit");
+        FAIL("workspace does not fit");
     double truth[N] = {0};
     truth[12] = 0.3;
     truth[57] = 0.8;
@@ -157,7 +157,7 @@ TEST(three_fixtures_recovered)
 TEST(cap_of_four_reports_the_loss)
 {
     if (!setup())
-        SKIP("workspace does not fit");
+        FAIL("workspace does not fit");
     const double cx = 6.0, cy = 5.4, R = 2.6; /* a big pool: many fixtures uncapped */
     pool(cx, cy, R);
     const double mu = 1e-3;
@@ -209,7 +209,7 @@ TEST(cap_of_four_reports_the_loss)
 TEST(cost_per_fixture)
 {
     if (!setup())
-        SKIP("workspace does not fit");
+        FAIL("workspace does not fit");
     const double cx = 6.0, cy = 5.4, R = 2.6;
     pool(cx, cy, R);
     nnls_problem p = problem(0);
@@ -233,7 +233,7 @@ TEST(cost_per_fixture)
 TEST(bad_arguments)
 {
     if (!setup())
-        SKIP("workspace does not fit");
+        FAIL("workspace does not fit");
     nnls_problem p = problem(0);
     fix_options o = {-1, 0, 0, NULL};
     fix_result r;

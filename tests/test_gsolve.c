@@ -195,7 +195,7 @@ static double kkt_min(double mu, double emin)
 TEST(min_300_binds)
 {
     if (!setup(1))
-        SKIP("arena");
+        FAIL("arena");
     char text[512];
     lux_diag d;
     double level = 100;
@@ -250,7 +250,7 @@ TEST(min_300_binds)
 TEST(max_binds)
 {
     if (!setup(1))
-        SKIP("arena");
+        FAIL("arena");
     char text[512];
     lux_diag d;
     floor_text_level(300, text, sizeof text, "");
@@ -275,7 +275,7 @@ TEST(max_binds)
 TEST(uniformity_binds)
 {
     if (!setup(1))
-        SKIP("arena");
+        FAIL("arena");
     char text[512];
     lux_diag d;
     /* light only the stage half: the work plane is uneven */
@@ -303,7 +303,7 @@ TEST(uniformity_binds)
 TEST(infeasible_reports_least_miss)
 {
     if (!setup(1))
-        SKIP("arena");
+        FAIL("arena");
     lux_diag d;
     CHECK(parse("[target floor]\nsurface = floor\nilluminance = 50\n"
                 "[target dark]\ngrid = spot\nmin = 1000000\n", &d) == LUX_OK);
@@ -331,7 +331,7 @@ TEST(infeasible_reports_least_miss)
 TEST(infeasible_min_and_max)
 {
     if (!setup(1))
-        SKIP("arena");
+        FAIL("arena");
     lux_diag d;
     CHECK(parse("[target floor]\nsurface = floor\nilluminance = 200\n"
                 "[target lo]\ngrid = work\nmin = 400\n"
@@ -351,7 +351,7 @@ TEST(infeasible_min_and_max)
 TEST(three_channels_photometric)
 {
     if (!setup(3))
-        SKIP("arena");
+        FAIL("arena");
     lux_diag d;
     CHECK(parse("[target floor]\nsurface = floor\nilluminance = 150\n"
                 "[target work]\ngrid = work\nmin = 280\n", &d) == LUX_OK);
@@ -368,7 +368,7 @@ TEST(three_channels_photometric)
 TEST(level_target_is_least_squares)
 {
     if (!setup(1))
-        SKIP("arena");
+        FAIL("arena");
     lux_diag d;
     CHECK(parse("[target floor]\nsurface = floor\nilluminance = 120\nimportance = 0.5\n"
                 "[target work]\ngrid = work\nilluminance = 260\nimportance = 2\n", &d) == LUX_OK);
@@ -410,7 +410,7 @@ static void bad(const char *text, int line, const char *what)
 TEST(parse_grid_targets)
 {
     if (!setup(1))
-        SKIP("arena");
+        FAIL("arena");
     lux_diag d;
     CHECK(parse("[target a]\ngrid = work\nmin = 300\nmax = 500\nuniformity = 0.6\n"
                 "[target b]\ngrid = spot\nilluminance = 80\nimportance = 3\n", &d) == LUX_OK);
@@ -435,7 +435,7 @@ TEST(parse_grid_targets)
 TEST(bytes_cover_init)
 {
     if (!setup(3))
-        SKIP("arena");
+        FAIL("arena");
     size_t need = gsolve_bytes(3, NGP, NLUM);
     lux_arena a;
     static unsigned char blk[8 << 20];
@@ -461,7 +461,7 @@ TEST(bytes_cover_init)
 TEST(engine_solve_with_grid_targets)
 {
     if (!setup(1))
-        SKIP("arena");
+        FAIL("arena");
     const char *path = fx_tmp("gs.lpv");
     lux_diag d;
     memset(&d, 0, sizeof d);

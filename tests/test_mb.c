@@ -69,7 +69,7 @@ TEST(write_read_units)
 {
     fixture f;
     if (fx_start(&f, fx_config(300)) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     hal_mb m;
     hal_mb_lm st;
     CHECK(open_link(&m, &st, f.port, 2000) == LUX_OK);
@@ -114,7 +114,7 @@ TEST(exceptions_for_a_range)
     c.f.exc_hi = 12;
     fixture f;
     if (fx_start(&f, c) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     hal_mb m;
     hal_mb_lm st;
     CHECK(open_link(&m, &st, f.port, 2000) == LUX_OK);
@@ -139,7 +139,7 @@ TEST(timeout_then_fresh_connection)
     c.f.delay_first = 1;
     fixture f;
     if (fx_start(&f, c) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     hal_mb m, m2;
     hal_mb_lm st, st2;
     CHECK(open_link(&m, &st, f.port, 100) == LUX_OK);
@@ -165,7 +165,7 @@ TEST(refused_and_dropped)
     int s;
     int port = fx_refusing_port(&s);
     if (port == 0)
-        SKIP("cannot bind on 127.0.0.1");
+        FAIL("could not bind on 127.0.0.1");
     hal_mb m;
     hal_mb_lm st;
     CHECK(open_link(&m, &st, port, 500) == LUX_OK);
@@ -180,7 +180,7 @@ TEST(refused_and_dropped)
     c.f.drop_after = 2;
     fixture f;
     if (fx_start(&f, c) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     CHECK(open_link(&m, &st, f.port, 2000) == LUX_OK);
     CHECK(hal_mb_connect(&m) == LUX_OK);
     CHECK(hal_mb_write(&m, 1, 0, 1, &v) == LUX_OK);
@@ -198,7 +198,7 @@ TEST(fault_wrapper_counts_calls)
 {
     fixture f;
     if (fx_start(&f, fx_config(16)) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     hal_mb inner, m;
     hal_mb_lm st;
     hal_mb_fault fl;

@@ -90,7 +90,7 @@ TEST(rtu_push_and_read_back)
     snprintf(cmd, sizeof cmd, "exec %s %s --relay %d %d", runner ? runner : "", self_path, m1, m2);
     pid_t rp = fx_spawn(cmd);
     if (rp < 0)
-        SKIP("cannot spawn the relay");
+        FAIL("could not spawn the relay");
 
     char a1[200], a2[200], rargs[400];
     snprintf(a1, sizeof a1, "%s?baud=19200&parity=E", dev1);

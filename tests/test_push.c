@@ -157,7 +157,7 @@ TEST(cut_every_law_and_scale)
     fixture f;
     session s;
     if (start(&f, &s, fx_config(512), 2000, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     CHECK(session_push(&s, lev_a, &clk) == LUX_OK);
@@ -228,7 +228,7 @@ TEST(fade_from_rack_levels)
     fixture f;
     session s;
     if (start(&f, &s, fx_config(512), 2000, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     CHECK(session_push(&s, lev_a, &clk) == LUX_OK);
@@ -266,7 +266,7 @@ TEST(fade_from_last_sent_when_reads_fail)
     fixture f;
     session s;
     if (start(&f, &s, fx_config(512), 2000, 1) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     CHECK(session_push(&s, lev_a, &clk) == LUX_OK);
@@ -343,7 +343,7 @@ TEST(drop_mid_fade)
     fixture f;
     session s;
     if (start(&f, &s, c, 2000, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     s.o.fade_s = 0.4;
@@ -363,7 +363,7 @@ TEST(exception_range_is_named)
     fixture f;
     session s;
     if (start(&f, &s, c, 2000, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     CHECK(session_push(&s, lev_a, &clk) == LUX_EDEVICE);
@@ -395,7 +395,7 @@ TEST(busy_then_success)
     fixture f;
     session s;
     if (start(&f, &s, c, 2000, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     CHECK(session_push(&s, lev_a, &clk) == LUX_OK);
@@ -416,7 +416,7 @@ TEST(slow_slave)
     fixture f;
     session s;
     if (start(&f, &s, c, 100, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     hal_clock clk = hal_clock_monotonic();
     s.o.retries = 10;
     CHECK(session_push(&s, lev_a, &clk) == LUX_OK);
@@ -430,7 +430,7 @@ TEST(slow_slave)
     c.f.delay_ms = 5;
     c.f.delay_first = 0;
     if (start(&f, &s, c, 5000, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     CHECK(session_push(&s, lev_b, &clk) == LUX_OK);
     CHECK_EQ_INT(s.r.retries, 0);
     rack_holds(&f, lev_b);
@@ -443,7 +443,7 @@ TEST(connection_refused)
     int sk;
     int port = fx_refusing_port(&sk);
     if (port == 0)
-        SKIP("cannot bind on 127.0.0.1");
+        FAIL("could not bind on 127.0.0.1");
     session s;
     CHECK(session_open(&s, port, 500, 0) == 0);
     int64_t t = 0;
@@ -467,7 +467,7 @@ TEST(refused_first_connections)
     fixture f;
     session s;
     if (start(&f, &s, c, 2000, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     CHECK(session_push(&s, lev_a, &clk) == LUX_OK);
@@ -486,7 +486,7 @@ TEST(rebooting_rack)
     fixture f;
     session s;
     if (start(&f, &s, c, 1000, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     hal_clock clk = hal_clock_monotonic();
     s.o.retries = 10; /* 20+40+...+200 ms caps: far more than the 300 ms away */
     s.o.fade_s = 0.2;
@@ -525,7 +525,7 @@ TEST(stop_finishes_the_frame)
     fixture f;
     session s;
     if (start(&f, &s, fx_config(512), 2000, 0) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     volatile sig_atomic_t stop = 0;
     stop_clock sc = {0, 0, 4, &stop};
     hal_clock clk = {&sc_ops, &sc};
@@ -553,7 +553,7 @@ TEST(verify_reads_back)
     fixture f;
     session s;
     if (start(&f, &s, fx_config(512), 2000, 1) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     s.o.verify = 1;
@@ -576,7 +576,7 @@ TEST(fault_sweep)
 {
     fixture f;
     if (fx_start(&f, fx_config(512)) != 0)
-        SKIP("cannot start a rack on 127.0.0.1");
+        FAIL("could not start a rack on 127.0.0.1");
     int64_t t = 0;
     hal_clock clk = hal_clock_virtual(&t);
     for (long k = 0; k < 4 * REQS_PER_FRAME + 8; k += 5) {

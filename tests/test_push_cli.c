@@ -164,11 +164,11 @@ static int rack_stop(rackp *r)
 static int status_of(int st) { return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st); }
 
 /* luxpaint push LOOK --venue venue.lpv ARGS; stdout in out, stderr in err. */
-static int push(const char *look, const char *args)
+static int push_env(const char *env, const char *look, const char *args)
 {
     char cmd[2048];
-    snprintf(cmd, sizeof cmd, "%s push %s/%s --venue %s/venue.lpv %s > %s/out 2> %s/err", LP, dir,
-             look, dir, args, dir, dir);
+    snprintf(cmd, sizeof cmd, "%s %s push %s/%s --venue %s/venue.lpv %s > %s/out 2> %s/err", env,
+             LP, dir, look, dir, args, dir, dir);
     int st = system(cmd);
     char p[512];
     snprintf(p, sizeof p, "%s/out", dir);
@@ -177,6 +177,8 @@ static int push(const char *look, const char *args)
     slurp(p, err, sizeof err);
     return status_of(st);
 }
+
+static int push(const char *look, const char *args) { return push_env("", look, args); }
 
 /* Register value of rig entry i read back from the rack (-1 when unreadable). */
 static long read_back(const rackp *r, unsigned unit, unsigned reg)
@@ -222,7 +224,7 @@ TEST(cut_to_the_venue_address)
 {
     rackp r;
     if (rack_start(&r, "") != 0)
-        SKIP("cannot start luxpaint rack");
+        FAIL("could not start luxpaint rack");
     for (int i = 0; i < 6; i++)
         CHECK_EQ_INT(want_of(i, level_of(i)), by_hand[i]); /* the two truths agree */
     CHECK_EQ_INT(push("look.ini", "--verify"), 0);          /* no --to: the venue's */
@@ -267,7 +269,7 @@ TEST(fade_monotonic_to_target)
 {
     rackp r;
     if (rack_start(&r, "") != 0)
-        SKIP("cannot start luxpaint rack");
+        FAIL("could not start luxpaint rack");
     write_look("dim.ini", 0.2);
     char to[64];
     snprintf(to, sizeof to, "--to tcp://127.0.0.1:%d", r.port);
@@ -276,12 +278,25 @@ TEST(fade_monotonic_to_target)
     size_t mark = r.loglen;
     char args[128];
     snprintf(args, sizeof args, "%s --fade 0.3 --tick 25", to);
-    CHECK_EQ_INT(push("look.ini", args), 0);
+    /* paced by the virtual clock: no frame can be late, however loaded the machine, so
+       every planned frame is sent (on the wall clock a stall skips late frames) */
+    CHECK_EQ_INT(push_env("LUX_PUSH_CLOCK=virtual", "look.ini", args), 0);
     CHECK(has(out, "frames 8\n") && has(out, "frames_planned 8\n")); /* ceil(0.3 * 25) */
+    CHECK(has(out, "frames_skipped 0\n"));
     CHECK(has(out, "start_read 7\n"));
     check_rig_at(&r, 1.0);
+    fx_sync(&r);
+    check_fade(r.log + mark, 0.2, 1.0, 8);
+    /* on the wall clock: the same plan, each frame sent or skipped as late, on target */
+    CHECK_EQ_INT(push("dim.ini", args), 0);
+    unsigned sent = 0, skipped = 0;
+    const char *fs = strstr(out, "frames "), *fk = strstr(out, "frames_skipped ");
+    CHECK(fs != NULL && fk != NULL && sscanf(fs, "frames %u", &sent) == 1 &&
+          sscanf(fk, "frames_skipped %u", &skipped) == 1);
+    CHECK(has(out, "frames_planned 8\n"));
+    CHECK_EQ_INT(sent + skipped, 8);
+    check_rig_at(&r, 0.2);
     rack_stop(&r);
-    check_fade(rlog + mark, 0.2, 1.0, 8);
 }
 
 TEST(refused_names_every_register)
@@ -289,7 +304,7 @@ TEST(refused_names_every_register)
     int sk;
     int port = fx_refusing_port(&sk);
     if (port == 0 || write_venue(port) != 0)
-        SKIP("cannot bind on 127.0.0.1");
+        FAIL("could not bind on 127.0.0.1");
     CHECK_EQ_INT(push("look.ini", "--retries 2 --timeout 300"), 3);
     CHECK(has(out, "unconfirmed 7\n") && has(out, "retries 2\n"));
     for (int i = 0; i < NL - 1; i++) {
@@ -306,7 +321,7 @@ TEST(exception_range_named)
 {
     rackp r;
     if (rack_start(&r, "--exception illegal --exception-range 1-2") != 0)
-        SKIP("cannot start luxpaint rack");
+        FAIL("could not start luxpaint rack");
     CHECK_EQ_INT(push("look.ini", ""), 3);
     CHECK(has(out, "unconfirmed 2\n") && has(out, "retries 0\n"));
     CHECK(has(err, "not confirmed: FOH2 unit 1 register 1 (wanted 5000, refused by the rack)"));
@@ -338,7 +353,7 @@ TEST(faults_retried_to_success)
     for (size_t k = 0; k < sizeof cases / sizeof *cases; k++) {
         rackp r;
         if (rack_start(&r, cases[k].rack) != 0)
-            SKIP("cannot start luxpaint rack");
+            FAIL("could not start luxpaint rack");
         int rc = push("look.ini", cases[k].push);
         if (rc != 0)
             fprintf(stderr, "case %s: exit %d\n%s%s", cases[k].rack, rc, out, err);
@@ -358,7 +373,7 @@ TEST(interrupt_stops_between_frames)
 {
     rackp r;
     if (rack_start(&r, "") != 0)
-        SKIP("cannot start luxpaint rack");
+        FAIL("could not start luxpaint rack");
     char cmd[2048];
     snprintf(cmd, sizeof cmd,
              "exec %s push %s/look.ini --venue %s/venue.lpv --fade 3 > %s/out 2> %s/err", LP,
@@ -398,7 +413,7 @@ TEST(patch_overrides_and_conflicts)
 {
     rackp r;
     if (rack_start(&r, "") != 0)
-        SKIP("cannot start luxpaint rack");
+        FAIL("could not start luxpaint rack");
     write_file("patch.ini", "; move FOH1 to the other rack\n[luminaire FOH1]\nunit_id = 2\n"
                             "register = 30\ncurve = square\nscale = 1000\n");
     char args[600];

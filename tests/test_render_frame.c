@@ -136,7 +136,7 @@ static void lit_check(int force_splat)
 TEST(lit_matches_cpu_interpolation_and_closed_form)
 {
     if (!R_ok)
-        SKIP("no OSMesa context");
+        FAIL("no OSMesa context");
     lit_check(0);
     size_t n = (size_t)W * H;
     float *tiled = malloc(n * sizeof(float));
@@ -182,7 +182,7 @@ TEST(lit_matches_cpu_interpolation_and_closed_form)
 TEST(tile_culling_keeps_every_cache_that_gives_weight)
 {
     if (!R_ok)
-        SKIP("no OSMesa context");
+        FAIL("no OSMesa context");
     lux_venue V2 = V;
     lux_cache *cs = malloc(V.ncaches * sizeof *cs);
     for (uint32_t i = 0; i < V.ncaches; i++) {
@@ -231,7 +231,7 @@ TEST(tile_culling_keeps_every_cache_that_gives_weight)
 TEST(colour_venue_shades_each_channel)
 {
     if (!R_ok)
-        SKIP("no OSMesa context");
+        FAIL("no OSMesa context");
     static const float col[3] = {1.3f, 0.9f, 0.4f};
     lux_venue v3 = V;
     v3.nchannels = 3;
@@ -305,7 +305,7 @@ TEST(colour_venue_shades_each_channel)
 TEST(gbuffer_holds_the_surface_point_of_each_pixel)
 {
     if (!R_ok)
-        SKIP("no OSMesa context");
+        FAIL("no OSMesa context");
     view_cam cam;
     CHECK_EQ_INT(cam_of(&cam), LUX_OK);
     size_t n = (size_t)W * H;
@@ -346,7 +346,7 @@ TEST(gbuffer_holds_the_surface_point_of_each_pixel)
 TEST(tone_mapping_follows_reinhard_and_fixed_exposure)
 {
     if (!R_ok)
-        SKIP("no OSMesa context");
+        FAIL("no OSMesa context");
     view_cam cam;
     CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
     size_t n = (size_t)W * H;
@@ -388,7 +388,7 @@ TEST(tone_mapping_follows_reinhard_and_fixed_exposure)
 TEST(every_mode_renders_without_gl_error)
 {
     if (!R_ok)
-        SKIP("no OSMesa context");
+        FAIL("no OSMesa context");
     view_cam cam;
     CHECK_EQ_INT(cam_of(&cam), LUX_OK);
     float *err = calloc(V.ncaches, sizeof(float)), *imp = calloc(V.ncaches, sizeof(float));
@@ -470,7 +470,7 @@ static int error_check(const view_cam *cam, const float *err, int force_splat)
 TEST(error_mode_shows_interpolated_miss_in_cdm2)
 {
     if (!R_ok)
-        SKIP("no OSMesa context");
+        FAIL("no OSMesa context");
     view_cam cam;
     CHECK_EQ_INT(cam_of(&cam), LUX_OK);
     float *err = calloc(V.ncaches, sizeof(float));
@@ -507,7 +507,7 @@ TEST(error_mode_shows_interpolated_miss_in_cdm2)
 TEST(pfm_and_png_read_back_what_was_rendered)
 {
     if (!R_ok)
-        SKIP("no OSMesa context");
+        FAIL("no OSMesa context");
     view_cam cam;
     CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
     char p1[512], p2[512];
@@ -542,7 +542,7 @@ TEST(frames_do_not_grow_the_heap)
     SKIP("heap accounting is not meaningful under ASan");
 #else
     if (!R_ok)
-        SKIP("no OSMesa context");
+        FAIL("no OSMesa context");
     view_cam cam;
     for (int i = 0; i < 2; i++)
         CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
