@@ -17,6 +17,7 @@
 #include "../bake/rng.h"
 #include "../bake/rt.h"
 #include "../core/arena.h"
+#include "../hal/fs.h"
 #include "../core/interp.h"
 #include "../core/lpv.h"
 
@@ -216,6 +217,8 @@ static double cube_error(const char *ini, double spacing, int rays, int bounces,
 
 int main(int argc, char **argv)
 {
+    hal_fs_fault unused; /* outputs through POSIX (LUX_FS_FAULT applies here too) */
+    hal_fs_install(&unused);
     if (argc != 3) {
         fprintf(stderr, "usage: bench_bake OFFICE.ini OUTDIR\n");
         return 1;

@@ -22,6 +22,7 @@
 #include <unistd.h>
 
 #include "../config/look.h"
+#include "../core/afile.h"
 #include "../config/parse.h"
 #include "../core/lpv.h"
 #include "../core/push_dmx.h"
@@ -123,16 +124,18 @@ static int start_rack(const char *exe, long *port, const char *log, pid_t *pid)
 
 static int copy_file(const char *from, const char *to)
 {
-    FILE *a = fopen(from, "rb"), *b = a ? fopen(to, "wb") : NULL;
+    char tmp[AFILE_TMP_MAX];
+    FILE *a = fopen(from, "rb"), *b = a ? afile_open(to, tmp) : NULL;
     int ok = a != NULL && b != NULL;
     char buf[8192];
     size_t n;
     while (ok && (n = fread(buf, 1, sizeof buf, a)) > 0)
         ok = fwrite(buf, 1, n, b) == n;
+    ok = ok && !ferror(a);
     if (a)
         fclose(a);
     if (b)
-        ok = (fclose(b) == 0) && ok;
+        ok = (afile_commit(b, ok, tmp, to) == 0) && ok;
     return ok ? 0 : -1;
 }
 
@@ -140,7 +143,8 @@ static int copy_file(const char *from, const char *to)
  * them as a 16-bit pair, in a PATCH.ini at path. */
 static int write_dmx_patch(const char *path, const lux_venue *v, const hal_dmx_addr *a)
 {
-    FILE *f = fopen(path, "w");
+    char tmp[AFILE_TMP_MAX];
+    FILE *f = afile_open(path, tmp);
     if (f == NULL)
         return -1;
     uint32_t slot = 1;
@@ -151,7 +155,7 @@ static int write_dmx_patch(const char *path, const lux_venue *v, const hal_dmx_a
             fprintf(f, "address_fine = %u\n", ++slot);
         slot++;
     }
-    return fclose(f) == 0 ? 0 : -1;
+    return afile_commit(f, !ferror(f), tmp, path);
 }
 
 /* Read the DMX luminaires back from olad and print them beside the dimmer law's value. */

@@ -10,6 +10,7 @@
 #include "../config/parse.h"
 #include "../core/lpv.h"
 #include "../core/status.h"
+#include "prog_fs.h"
 
 static void usage(FILE *f)
 {
@@ -70,7 +71,7 @@ static int bad_flag(const char *flag, const char *val)
     return LUX_EXIT_USAGE;
 }
 
-int main(int argc, char **argv)
+static int run_main(int argc, char **argv)
 {
     if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
         usage(stdout);
@@ -202,3 +203,5 @@ int main(int argc, char **argv)
     bake_result_free(&r);
     return LUX_EXIT_OK;
 }
+
+int main(int argc, char **argv) { return prog_fs_main("luxbake", argc, argv, run_main); }

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "../core/status.h"
+#include "prog_fs.h"
 
 typedef int (*lp_cmd_fn)(int argc, char **argv);
 
@@ -64,7 +65,7 @@ static void usage(FILE *f)
                "3 device or I/O failure, 4 out of budget or not converged\n");
 }
 
-int main(int argc, char **argv)
+static int run_main(int argc, char **argv)
 {
     if (argc < 2) {
         usage(stderr);
@@ -90,3 +91,5 @@ int main(int argc, char **argv)
     fprintf(stderr, "luxpaint: unknown command '%s' (try luxpaint --help)\n", argv[1]);
     return LUX_EXIT_USAGE;
 }
+
+int main(int argc, char **argv) { return prog_fs_main("luxpaint", argc, argv, run_main); }

@@ -12,6 +12,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "../core/afile.h"
 #include "parse.h"
 
 typedef struct look_ctx {
@@ -59,9 +60,41 @@ static int on_entry(void *user, const char *section, const char *name, const cha
     return 1;
 }
 
-/* The text of one look file, in static storage: reading and writing a look makes no heap
- * allocation (glibc's fopen would), so commands may do it after start-up. */
-static char look_text[LOOK_MAX_BYTES];
+/* An inih reader over a file descriptor with a buffer on the caller's stack: reading a
+ * look makes no heap allocation (glibc's fopen would) and holds no file-level state. */
+typedef struct fd_lines {
+    int fd;
+    size_t pos, len;
+    int err; /* errno of a failed read */
+    int nul; /* the file holds a NUL byte: not text */
+    char buf[4096];
+} fd_lines;
+
+static char *fd_gets(char *str, int num, void *stream)
+{
+    fd_lines *r = stream;
+    int n = 0;
+    while (n < num - 1) {
+        if (r->pos == r->len) {
+            ssize_t k = read(r->fd, r->buf, sizeof r->buf);
+            if (k < 0 && errno == EINTR)
+                continue;
+            if (k < 0)
+                r->err = errno;
+            if (k <= 0)
+                break;
+            r->pos = 0;
+            r->len = (size_t)k;
+        }
+        char ch = r->buf[r->pos++];
+        r->nul |= ch == '\0';
+        str[n++] = ch;
+        if (ch == '\n')
+            break;
+    }
+    str[n] = '\0';
+    return n > 0 && !r->nul && !r->err ? str : NULL;
+}
 
 lux_status look_read(const char *path, const lux_venue *v, double *levels, lux_diag *d)
 {
@@ -72,32 +105,19 @@ lux_status look_read(const char *path, const lux_venue *v, double *levels, lux_d
     for (uint32_t j = 0; j < v->nlum; j++)
         levels[j] = 0.0;
     look_ctx c = {v, levels, seen, (int)sizeof seen, 0, ""};
-    int fd = open(path, O_RDONLY);
-    if (fd < 0)
+    fd_lines r;
+    r.fd = open(path, O_RDONLY);
+    r.pos = r.len = 0;
+    r.err = r.nul = 0;
+    if (r.fd < 0)
         return lux_diag_set(d, errno == ENOENT ? LUX_ENOENT : LUX_EIO, 0, NULL,
                             "cannot open: %s", strerror(errno));
-    size_t n = 0;
-    for (;;) {
-        ssize_t k = read(fd, look_text + n, sizeof look_text - 1 - n);
-        if (k < 0 && errno == EINTR)
-            continue;
-        if (k < 0) {
-            close(fd);
-            return lux_diag_set(d, LUX_EIO, 0, NULL, "read failed: %s", strerror(errno));
-        }
-        if (k == 0)
-            break;
-        n += (size_t)k;
-        if (n == sizeof look_text - 1) {
-            close(fd);
-            return lux_diag_set(d, LUX_ERANGE, 0, NULL, "larger than %d bytes", LOOK_MAX_BYTES - 1);
-        }
-    }
-    close(fd);
-    look_text[n] = '\0';
-    if (memchr(look_text, '\0', n) != NULL)
+    int line = ini_parse_stream(fd_gets, &r, on_entry, &c);
+    close(r.fd);
+    if (r.err)
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "read failed: %s", strerror(r.err));
+    if (r.nul)
         return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "not a text file (NUL byte)");
-    int line = ini_parse_string(look_text, on_entry, &c);
     if (line != 0)
         return lux_diag_set(d, LUX_EFORMAT, line, NULL, "%s",
                             c.msg[0] ? c.msg : "not an INI line");
@@ -123,37 +143,19 @@ lux_status look_write(const char *path, const lux_venue *v, const double *levels
         if (!(levels[j] >= 0 && levels[j] <= 1))
             return lux_diag_set(d, LUX_EINVAL, 0, NULL, "level %g of '%s' outside [0, 1]",
                                 levels[j], v->lum[j].name);
-    size_t n = 0, cap = sizeof look_text;
-    int k = snprintf(look_text, cap, "[meta]\nvenue = %s\n\n[look]\n", v->name);
-    n = (size_t)k;
-    for (uint32_t j = 0; j < v->nlum && n < cap; j++) {
+    afile a;
+    if (afile_begin(&a, path) != 0)
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot create %s: %s", a.tmp, strerror(errno));
+    char line[LUX_NAME_MAX + 64];
+    int k = snprintf(line, sizeof line, "[meta]\nvenue = %s\n\n[look]\n", v->name);
+    afile_put(&a, line, (size_t)k);
+    for (uint32_t j = 0; j < v->nlum; j++) {
         char num[40];
         fmt_level(num, sizeof num, levels[j]);
-        k = snprintf(look_text + n, cap - n, "%s = %s\n", v->lum[j].name, num);
-        n += (size_t)k;
+        k = snprintf(line, sizeof line, "%s = %s\n", v->lum[j].name, num);
+        afile_put(&a, line, (size_t)k);
     }
-    if (n >= cap)
-        return lux_diag_set(d, LUX_ERANGE, 0, NULL, "look larger than %d bytes", LOOK_MAX_BYTES);
-    char tmp[4096];
-    snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0)
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot create %s: %s", tmp, strerror(errno));
-    size_t off = 0;
-    while (off < n) {
-        ssize_t w = write(fd, look_text + off, n - off);
-        if (w < 0 && errno == EINTR)
-            continue;
-        if (w <= 0)
-            break;
-        off += (size_t)w;
-    }
-    int ok = off == n && fsync(fd) == 0;
-    ok = (close(fd) == 0) && ok;
-    if (!ok || rename(tmp, path) != 0) {
-        int e = errno;
-        unlink(tmp);
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot write: %s", strerror(e));
-    }
+    if (afile_end(&a, 1, path) != 0)
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot write: %s", strerror(errno));
     return LUX_OK;
 }

@@ -2,16 +2,14 @@
  * fraction); an optional "[meta] venue = NAME" is checked against the venue.
  * Reading matches names against the venue's luminaires: an unknown name, a level outside
  * [0, 1], NaN, a duplicate, or a venue mismatch is LUX_EFORMAT with the line in the diag.
- * Luminaires the look does not name get level 0. No heap allocation (POSIX I/O through
- * one static buffer of LOOK_MAX_BYTES), so commands may read and write looks after
- * start-up; not reentrant. */
+ * Luminaires the look does not name get level 0. No heap allocation and no file-level
+ * state (reading streams the file through a buffer on the stack, writing goes through
+ * core/afile's stream-free path), so commands may read and write looks after start-up. */
 #ifndef LUX_LOOK_H
 #define LUX_LOOK_H
 
 #include "../core/status.h"
 #include "../core/venue.h"
-
-#define LOOK_MAX_BYTES (4 << 20) /* a look file: 65536 luminaires of 64 bytes */
 
 /* Read path into levels (size v->nlum). Errors: LUX_ENOENT, LUX_EFORMAT (diag.line set). */
 lux_status look_read(const char *path, const lux_venue *v, double *levels, lux_diag *d);

@@ -10,6 +10,8 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include "afile.h"
+
 #define STATE_MAGIC "LPIH"
 #define STATE_VERSION 1u
 #define TGT_PI 3.14159265358979323846
@@ -263,21 +265,6 @@ static lux_status read_all(int fd, void *buf, size_t n)
     return LUX_OK;
 }
 
-static lux_status write_all(int fd, const void *buf, size_t n)
-{
-    const unsigned char *p = buf;
-    while (n > 0) {
-        ssize_t k = write(fd, p, n);
-        if (k < 0 && errno == EINTR)
-            continue;
-        if (k <= 0)
-            return LUX_EIO;
-        p += k;
-        n -= (size_t)k;
-    }
-    return LUX_OK;
-}
-
 lux_status tgt_history_read(const char *path, const char *venue_name, tgt_history *h,
                             lux_diag *d)
 {
@@ -337,9 +324,6 @@ lux_status tgt_history_read(const char *path, const char *venue_name, tgt_histor
 lux_status tgt_history_write(const char *path, const char *venue_name,
                              const tgt_history *h, lux_diag *d)
 {
-    char tmp[4096];
-    if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof tmp)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "path too long");
     state_header hd;
     memset(&hd, 0, sizeof hd);
     memcpy(hd.magic, STATE_MAGIC, 4);
@@ -355,26 +339,17 @@ lux_status tgt_history_write(const char *path, const char *venue_name,
     crc = crc32(crc, (const Bytef *)h->last_imp, (uInt)(h->ncaches * sizeof(float)));
     crc = crc32(crc, (const Bytef *)h->last_lux, (uInt)(m * sizeof(float)));
     uint32_t crc32v = (uint32_t)crc;
-    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (fd < 0)
-        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot create %s: %s", tmp, strerror(errno));
-    lux_status s = write_all(fd, &hd, sizeof hd);
-    if (s == LUX_OK)
-        s = write_all(fd, h->h, h->ncaches * sizeof(float));
-    if (s == LUX_OK)
-        s = write_all(fd, h->last_imp, h->ncaches * sizeof(float));
-    if (s == LUX_OK)
-        s = write_all(fd, h->last_lux, m * sizeof(float));
-    if (s == LUX_OK)
-        s = write_all(fd, &crc32v, sizeof crc32v);
-    if (close(fd) != 0)
-        s = LUX_EIO;
-    if (s == LUX_OK && rename(tmp, path) != 0)
-        s = LUX_EIO;
-    if (s != LUX_OK) {
-        unlink(tmp);
-        return lux_diag_set(d, s, 0, NULL, "cannot write the state file: %s", strerror(errno));
-    }
+    afile a;
+    if (afile_begin(&a, path) != 0)
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot create %s: %s", a.tmp, strerror(errno));
+    afile_put(&a, &hd, sizeof hd);
+    afile_put(&a, h->h, h->ncaches * sizeof(float));
+    afile_put(&a, h->last_imp, h->ncaches * sizeof(float));
+    afile_put(&a, h->last_lux, m * sizeof(float));
+    afile_put(&a, &crc32v, sizeof crc32v);
+    if (afile_end(&a, 1, path) != 0)
+        return lux_diag_set(d, LUX_EIO, 0, NULL, "cannot write the state file: %s",
+                            strerror(errno));
     return LUX_OK;
 }
 

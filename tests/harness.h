@@ -10,6 +10,17 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/afile.h"
+#include "../hal/fs.h"
+
+/* Every output goes through core/afile: the tests write theirs through POSIX, installed
+ * before main as a program installs it at start-up (test_afile swaps in the fault layer). */
+__attribute__((constructor)) static void th_install_fs(void)
+{
+    afile_fs fs = hal_fs_posix();
+    afile_use(&fs);
+}
+
 static int th_failed_checks; /* checks failed in the current test */
 static int th_skipped;       /* current test asked to be skipped */
 static int th_pass, th_fail, th_skip;

@@ -1,5 +1,5 @@
 /* LD_PRELOAD heap-call counter for luxpaint serve (tests/serve_alloc_test.py): counts the
- * malloc, calloc, realloc, posix_memalign, aligned_alloc, fopen and opendir calls made
+ * malloc, calloc, realloc, posix_memalign, aligned_alloc, fopen, fopencookie and opendir calls made
  * directly from the luxpaint executable's own code (the caller's return address lies in
  * the executable's text), so the libraries' own allocations (libwebsockets, Mesa,
  * libmodbus) stay out of the count as DESIGN.md allows. SIGUSR2 writes the count so far
@@ -134,6 +134,18 @@ FILE *fopen(const char *path, const char *mode)
     if (real == NULL)
         real = (FILE * (*)(const char *, const char *)) dlsym(RTLD_NEXT, "fopen");
     return real(path, mode);
+}
+
+/* core/afile's stdio streams (a FILE allocated like fopen's) */
+FILE *fopencookie(void *cookie, const char *mode, cookie_io_functions_t io)
+{
+    static FILE *(*real)(void *, const char *, cookie_io_functions_t);
+    if (OURS(__builtin_return_address(0)))
+        count++;
+    if (real == NULL)
+        real = (FILE * (*)(void *, const char *, cookie_io_functions_t)) dlsym(RTLD_NEXT,
+                                                                               "fopencookie");
+    return real(cookie, mode, io);
 }
 
 DIR *opendir(const char *path)
