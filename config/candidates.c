@@ -23,26 +23,26 @@ static int bad(char *why, size_t cap, const char *key, const char *what)
     return -1;
 }
 
-/* "x,y,z; x,y,z; ..." into c->pts. */
+/* "x,y,z; x,y,z; ..." into c->pts: one line of any length, or continued on indented
+ * lines (joined by '\n', which separates points as ';' does). */
 static int parse_points(vcfg_candidates *c, const char *val, char *why, size_t cap)
 {
-    char buf[LUX_TEXT_MAX];
-    if (parse_name(val, buf, sizeof buf) != LUX_OK)
-        return bad(why, cap, "points", "too long");
     c->npoints = 0;
-    char *s = buf;
-    for (;;) {
-        char *semi = strchr(s, ';');
-        if (semi)
-            *semi = '\0';
+    for (const char *s = val;;) {
+        size_t n = strcspn(s, ";\n");
+        char one[96];
+        if (n >= sizeof one)
+            return bad(why, cap, "points", "expected points x, y, z separated by ';'");
+        memcpy(one, s, n);
+        one[n] = '\0';
         if (c->npoints >= CAND_MAX_POINTS)
-            return bad(why, cap, "points", "more than 64 points");
-        if (parse_vec(s, 3, c->pts[c->npoints]) != LUX_OK)
+            return bad(why, cap, "points", "more than " LUX_CAND_POINTS_MAX_TEXT " points");
+        if (parse_vec(one, 3, c->pts[c->npoints]) != LUX_OK)
             return bad(why, cap, "points", "expected points x, y, z separated by ';'");
         c->npoints++;
-        if (semi == NULL)
+        if (s[n] == '\0')
             break;
-        s = semi + 1;
+        s += n + 1;
     }
     return 1;
 }
@@ -88,7 +88,7 @@ int cand_key(vcfg_candidates *c, const char *key, const char *val, char *why, si
     if (strcmp(key, "surface") == 0) {
         if (set_place(c, CAND_SURFACE, why, cap) < 0)
             return -1;
-        if (parse_name(val, c->surfaces, sizeof c->surfaces) != LUX_OK || !c->surfaces[0])
+        if (parse_list(val, c->surfaces, sizeof c->surfaces) != LUX_OK || !c->surfaces[0])
             return bad(why, cap, key, "expected material or group names");
         return 1;
     }

@@ -10,9 +10,10 @@
 #ifndef LUX_CANDIDATES_H
 #define LUX_CANDIDATES_H
 
+#include "../core/limits.h"
 #include "venue_ini.h"
 
-#define CAND_MAX_POINTS 64  /* explicit points per set */
+#define CAND_MAX_POINTS LUX_CAND_POINTS_MAX /* explicit points per set (core/limits.h) */
 
 typedef enum cand_place {
     CAND_NONE = 0,
@@ -31,7 +32,7 @@ typedef struct vcfg_candidates {
     char name[LUX_NAME_MAX];
     int line;                       /* line of the section header */
     int place;                      /* cand_place */
-    char surfaces[LUX_TEXT_MAX];    /* surface = ..., comma-separated names as written */
+    char surfaces[LUX_LIST_MAX];    /* surface = ..., comma-separated names as written */
     int npoints;
     double pts[CAND_MAX_POINTS][3]; /* points, or the two ends of the line; m */
     double spacing;                 /* m; 0 when not given */

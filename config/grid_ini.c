@@ -103,7 +103,7 @@ int grid_key(vcfg_grid *g, const char *key, const char *val, char *why, size_t c
     if (strcmp(key, "surface") == 0) {
         if (set_kind(g, LUX_GRID_SURFACE, why, cap, key) < 0)
             return -1;
-        if (parse_name(val, g->surfaces, sizeof g->surfaces) != LUX_OK || !g->surfaces[0])
+        if (parse_list(val, g->surfaces, sizeof g->surfaces) != LUX_OK || !g->surfaces[0])
             return bad(why, cap, key, "expected surface (material or group) names");
         return 1;
     }

@@ -16,6 +16,7 @@
 
 #include <stddef.h>
 
+#include "../core/limits.h"
 #include "venue_ini.h"
 
 typedef struct vcfg_grid {
@@ -26,7 +27,7 @@ typedef struct vcfg_grid {
     double h0, h1;                  /* plane: h0; vertical: h0..h1; m */
     int absolute;                   /* heights are levels along up, not above the floor */
     int has_height;
-    char surfaces[LUX_TEXT_MAX];    /* surface = ..., comma-separated names as written */
+    char surfaces[LUX_LIST_MAX];    /* surface = ..., comma-separated names as written */
     int facing;                     /* vertical: 0 not given, 1 a point, 2 normal */
     double facing_pt[3];
     double spacing;                 /* m; 0: the default from the size */

@@ -147,3 +147,12 @@ lux_status parse_name(const char *s, char *out, size_t cap)
     out[n] = '\0';
     return LUX_OK;
 }
+
+lux_status parse_list(const char *s, char *out, size_t cap)
+{
+    lux_status st = parse_name(s, out, cap);
+    for (char *q = out; st == LUX_OK && *q; q++)
+        if (*q == '\n')
+            *q = ',';
+    return st;
+}

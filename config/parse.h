@@ -29,4 +29,9 @@ lux_status parse_size(const char *s, uint32_t *w, uint32_t *h);
 /* Copy at most cap-1 bytes of s trimmed of surrounding blanks; LUX_ERANGE if too long. */
 lux_status parse_name(const char *s, char *out, size_t cap);
 
+/* A value listing names ("a, b, c"; on one line, or continued on indented lines, whose
+ * breaks config/ini_long.h turns into '\n') into out (size cap) as parse_name, each break
+ * turned into ','. */
+lux_status parse_list(const char *s, char *out, size_t cap);
+
 #endif

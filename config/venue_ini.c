@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "ini_long.h"
 #include "candidates.h"
 #include "grid_ini.h"
 #include "parse.h"
@@ -51,6 +52,7 @@ typedef struct parser {
     /* reader state */
     FILE *f;
     const char *text;
+    ini_long il;                  /* logical lines of any length (continuations joined) */
 } parser;
 
 static int fail(parser *p, lux_status s, const char *fmt, const char *a, const char *b)
@@ -116,26 +118,21 @@ static char *note_chunk(parser *p, char *s)
     return s;
 }
 
-static char *read_file(char *str, int num, void *stream)
+static int get_file(void *src) { return fgetc((FILE *)src); }
+
+static int get_text(void *src)
 {
-    parser *p = stream;
-    return note_chunk(p, fgets(str, num, p->f));
+    const char **t = src;
+    return **t != '\0' ? (unsigned char)*(*t)++ : -1;
 }
 
-static char *read_text(char *str, int num, void *stream)
+static char *read_lines(char *str, int num, void *stream)
 {
     parser *p = stream;
-    if (*p->text == '\0' || num < 2)
-        return NULL;
-    int i = 0;
-    while (i < num - 1 && p->text[0] != '\0') {
-        char c = *p->text++;
-        str[i++] = c;
-        if (c == '\n')
-            break;
-    }
-    str[i] = '\0';
-    return note_chunk(p, str);
+    char *s = ini_long_gets(&p->il, str, num);
+    if (p->il.too_long && !p->too_long)
+        p->too_long = p->il.too_long;
+    return note_chunk(p, s);
 }
 
 static int name_eq(const char *a, const char *b) { return strcmp(a, b) == 0; }
@@ -549,7 +546,8 @@ static int handler(void *user, const char *section, const char *key, const char 
     if (p->st != LUX_OK)
         return 0;
     if (p->too_long)
-        return fail(p, LUX_EFORMAT, "line longer than %s bytes", "199", NULL);
+        return fail(p, LUX_EFORMAT, "value longer than %s bytes", INI_LONG_MAX_TEXT, NULL);
+    val = ini_long_value(&p->il, val);
     if (section[0] == '\0')
         return fail(p, LUX_EINVAL, "key '%s' before any section", key, NULL);
     if (p->header_pending || p->nkeys == 0 || strcmp(section, p->section) != 0) {
@@ -838,7 +836,7 @@ static lux_status run(parser *p, ini_reader reader)
     if (p->st != LUX_OK)
         return p->st;
     if (p->too_long)
-        return lux_diag_set(p->d, LUX_EFORMAT, p->too_long, NULL, "line longer than 199 bytes");
+        return lux_diag_set(p->d, LUX_EFORMAT, p->too_long, NULL, "value longer than " INI_LONG_MAX_TEXT " bytes");
     if (r != 0) /* inih's own syntax error: no ']' or no '=' */
         return lux_diag_set(p->d, LUX_EFORMAT, r, NULL,
                             "not a [section] header or a key = value line");
@@ -854,7 +852,11 @@ static lux_status parse_with(venue_cfg *cfg, lux_diag *d, FILE *f, const char *t
     p.at_line_start = 1;
     p.f = f;
     p.text = text;
-    return run(&p, f ? read_file : read_text);
+    if (f != NULL)
+        ini_long_init(&p.il, get_file, f);
+    else
+        ini_long_init(&p.il, get_text, &p.text);
+    return run(&p, read_lines);
 }
 
 lux_status venue_ini_parse(const char *text, venue_cfg *cfg, lux_diag *d)
