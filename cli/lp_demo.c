@@ -219,10 +219,11 @@ int lp_cmd_demo(int argc, char **argv)
         return rc;
     if (venue == NULL)
         return lp_usage_error(usage);
-    if (port_s != NULL && parse_long(port_s, 0, 65535, &port) != LUX_OK) {
-        fprintf(stderr, "luxpaint demo: --port: '%s' is not a port number\n", port_s);
-        return LUX_EXIT_USAGE;
-    }
+    if (port_s != NULL && parse_long(port_s, 0, 65535, &port) != LUX_OK)
+        return lp_bad_flag("demo", "--port", port_s, "a port number (0: any free)");
+    double fade_s;
+    if (parse_double(fade, &fade_s) != LUX_OK || fade_s < 0 || fade_s > 3600)
+        return lp_bad_flag("demo", "--fade", fade, "a time in [0, 3600] seconds");
     hal_dmx_addr dmx;
     lux_diag dd = {0};
     if (ola != NULL && hal_dmx_parse_addr(ola, &dmx, &dd) != LUX_OK) {

@@ -147,14 +147,10 @@ int lp_cmd_nnls(int argc, char **argv)
         fputs("luxpaint nnls: need A.mtx, b.mtx and -o x.mtx\n" USAGE, stderr);
         return LUX_EXIT_USAGE;
     }
-    if (mu_s != NULL && (parse_double(mu_s, &mu) != LUX_OK || mu < 0)) {
-        fprintf(stderr, "luxpaint nnls: --mu '%s': expected a finite number >= 0\n", mu_s);
-        return LUX_EXIT_INPUT;
-    }
-    if (iter_s != NULL && parse_long(iter_s, 1, 1000000000L, &max_iter) != LUX_OK) {
-        fprintf(stderr, "luxpaint nnls: --max-iter '%s': expected a positive integer\n", iter_s);
-        return LUX_EXIT_INPUT;
-    }
+    if (mu_s != NULL && (parse_double(mu_s, &mu) != LUX_OK || mu < 0))
+        return lp_bad_flag("nnls", "--mu", mu_s, "a finite number >= 0");
+    if (iter_s != NULL && parse_long(iter_s, 1, 1000000000L, &max_iter) != LUX_OK)
+        return lp_bad_flag("nnls", "--max-iter", iter_s, "a positive integer");
 
     input in[4] = {{0}};
     const char *paths[4] = {pos[0], pos[1], wpath, upath};

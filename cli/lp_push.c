@@ -60,8 +60,7 @@ static void usage(FILE *f)
 /* "FILE:LINE: msg", "FILE: section S: msg" or "FILE: msg"; returns the exit status. */
 static int bad_value(const char *flag, const char *v)
 {
-    fprintf(stderr, "luxpaint push: bad value '%s' for %s\n", v, flag);
-    return LUX_EXIT_USAGE;
+    return lp_bad_flag("push", flag, v, "a number in its range (see luxpaint push --help)");
 }
 
 #define MAX_OUTPUTS 8

@@ -7,6 +7,7 @@
 
 #include "../config/parse.h"
 #include "../hal/rack.h"
+#include "lp_util.h"
 
 static volatile sig_atomic_t rack_stop;
 
@@ -46,8 +47,7 @@ static void usage(FILE *f)
 
 static int bad(const char *flag, const char *val)
 {
-    fprintf(stderr, "luxpaint rack: bad value '%s' for %s\n", val ? val : "", flag);
-    return LUX_EXIT_USAGE;
+    return lp_bad_flag("rack", flag, val, "a value in its range (see luxpaint rack --help)");
 }
 
 static int parse_units(const char *s, rack_config *c)

@@ -222,10 +222,8 @@ int lp_cmd_render(int argc, char **argv)
         }
         if (a.fov != NULL) {
             fov = strtof(a.fov, &end);
-            if (end == a.fov || *end != '\0') {
-                fprintf(stderr, "luxpaint render: --fov '%s' is not a number\n", a.fov);
-                return LUX_EXIT_INPUT;
-            }
+            if (end == a.fov || *end != '\0' || !(fov > 0 && fov < 180))
+                return lp_bad_flag("render", "--fov", a.fov, "an angle in (0, 180) degrees");
         }
     }
 

@@ -93,14 +93,10 @@ int lp_cmd_solve(int argc, char **argv)
     if (venue == NULL || targets == NULL || out == NULL)
         return lp_usage_error(usage);
     int has_mu = mu_s != NULL;
-    if (has_mu && (parse_double(mu_s, &mu) != LUX_OK || mu < 0)) {
-        fprintf(stderr, "luxpaint solve: --mu must be a finite number >= 0\n");
-        return LUX_EXIT_USAGE;
-    }
-    if (memory != NULL && (parse_bytes(memory, &opt.budget) != LUX_OK || opt.budget == 0)) {
-        fprintf(stderr, "luxpaint solve: --memory wants a size like 64M\n");
-        return LUX_EXIT_USAGE;
-    }
+    if (has_mu && (parse_double(mu_s, &mu) != LUX_OK || mu < 0))
+        return lp_bad_flag("solve", "--mu", mu_s, "a finite number >= 0");
+    if (memory != NULL && (parse_bytes(memory, &opt.budget) != LUX_OK || opt.budget == 0))
+        return lp_bad_flag("solve", "--memory", memory, "a size like 64M");
     char state_buf[4096];
     if (state == NULL) {
         snprintf(state_buf, sizeof state_buf, "%s.state", targets);

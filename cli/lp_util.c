@@ -77,3 +77,9 @@ int lp_usage_error(void (*usage)(FILE *))
     usage(stderr);
     return LUX_EXIT_USAGE;
 }
+
+int lp_bad_flag(const char *cmd, const char *flag, const char *value, const char *what)
+{
+    fprintf(stderr, "luxpaint %s: %s: '%s' is not %s\n", cmd, flag, value ? value : "", what);
+    return LUX_EXIT_INPUT;
+}

@@ -33,4 +33,8 @@ int lp_args(const char *cmd, int argc, char **argv, const lp_opt *opts, size_t n
 /* Usage on stderr; returns LUX_EXIT_USAGE (a required argument is missing). */
 int lp_usage_error(void (*usage)(FILE *));
 
+/* The one rule for a bad flag value (not a number, not finite, out of range, malformed):
+ * "luxpaint CMD: FLAG: 'VALUE' is not WHAT" on stderr; returns LUX_EXIT_INPUT (2). */
+int lp_bad_flag(const char *cmd, const char *flag, const char *value, const char *what);
+
 #endif

@@ -65,10 +65,12 @@ static void report_error(const char *file, const lux_diag *d, lux_status s)
         fprintf(stderr, "%s: %s\n", file, d->msg[0] ? d->msg : lux_strerror(s));
 }
 
+/* The rule luxpaint's commands follow (cli/lp_util.h lp_bad_flag): exit 2, the flag named. */
 static int bad_flag(const char *flag, const char *val)
 {
-    fprintf(stderr, "luxbake: %s: bad value '%s'\n", flag, val ? val : "");
-    return LUX_EXIT_USAGE;
+    fprintf(stderr, "luxbake: %s: '%s' is not a value in its range (see luxbake --help)\n", flag,
+            val ? val : "");
+    return LUX_EXIT_INPUT;
 }
 
 static int run_main(int argc, char **argv)

@@ -108,7 +108,7 @@ printf 'IESNA:LM-63-2002\nTILT=NONE\n1 1000 1 3 1 1 2 0.1 0.1 0\n1 1 100\n0 45\n
 good | sed 's/^type = spot/type = ies/; s/^intensity = 2000/ies = trunc.ies/; /^beam/d' >"$d/ies.ini"
 bad_case ies "trunc.ies:[0-9]+: "
 
-# usage errors are exit 1
+# usage errors are exit 1, a bad flag value exit 2 (the flag named)
 expect_exit 1 "$LUXBAKE" "$d/good.ini"
-expect_exit 1 "$LUXBAKE" "$d/good.ini" -o "$d/x.lpv" --rays zero
+expect_exit 2 "$LUXBAKE" "$d/good.ini" -o "$d/x.lpv" --rays zero
 it_done

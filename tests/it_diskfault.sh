@@ -10,38 +10,7 @@
 T=$LUX_TMP/it_diskfault
 rm -rf "$T"; mkdir -p "$T/out"
 . "$LUX_ROOT/tests/room.sh"
-write_room "$T" 4 3 3 0.4 0.6
-cat >"$T/venue.ini" <<'INI'
-[venue]
-name = Fault room
-model = room.obj
-[material floor]
-reflectance = 0.4
-[material ceiling]
-reflectance = 0.6
-[luminaire A]
-type = lambertian
-position = 1, 2.9, 1.5
-aim = 1, 0, 1.5
-intensity = 600
-register = 0
-[luminaire B]
-type = spot
-position = 3, 2.9, 1.5
-aim = 3, 0, 1.5
-intensity = 3000
-beam = 40
-register = 1
-[grid desk]
-plane = 0.5,0.5 3.5,2.5
-height = 0.75
-spacing = 0.5
-[view door]
-eye = 3.8, 1.6, 2.8
-target = 0.5, 0.8, 0.5
-fov = 70
-size = 96x54
-INI
+write_small_venue "$T"
 expect_exit 0 "$LUXBAKE" "$T/venue.ini" -o "$T/venue.lpv" --rays 16 --spacing 0.5
 [ -s "$T/venue.lpv" ] || { bad "the fault room did not bake: $out"; it_done; exit $?; }
 printf '[target floor]\nsurface = floor\nilluminance = 120\n' >"$T/targets.ini"

@@ -84,7 +84,7 @@ bad_case 'unan.mtx:4: .*NaN' "$d/A.mtx" "$d/b.mtx" --upper "$d/unan.mtx"
 printf '%s\n3 1\n1\n2\n' "$H" >"$d/u3.mtx"
 bad_case 'u3.mtx:2: is 3 x 1, expected 2 x 1' "$d/A.mtx" "$d/b.mtx" --upper "$d/u3.mtx"
 bad_case 'missing.mtx: cannot open' "$d/missing.mtx" "$d/b.mtx"
-bad_case "--mu '-1'" "$d/A.mtx" "$d/b.mtx" --mu -1
+bad_case "--mu: '-1'" "$d/A.mtx" "$d/b.mtx" --mu -1
 
 # An output that cannot be written is an I/O failure: exit 3.
 expect_exit 3 $LUXPAINT nnls "$d/A.mtx" "$d/b.mtx" -o "$d/no/such/dir/x.mtx"

@@ -8,10 +8,10 @@ mkdir -p "$T"
 expect_exit 0 $LUXPAINT rack --help
 expect_grep 'exception-range' "$out"
 expect_exit 1 $LUXPAINT rack --frobnicate 1
-expect_exit 1 $LUXPAINT rack --registers 0
+expect_exit 2 $LUXPAINT rack --registers 0
 expect_exit 1 $LUXPAINT rack --listen 127.0.0.1:99999
-expect_exit 1 $LUXPAINT rack --unit 0
-expect_exit 1 $LUXPAINT rack --exception-range 5-2
+expect_exit 2 $LUXPAINT rack --unit 0
+expect_exit 2 $LUXPAINT rack --exception-range 5-2
 
 # start_rack LOG ARGS...: background rack on a free port; sets $pid and $port.
 start_rack() {

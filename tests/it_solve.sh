@@ -145,6 +145,7 @@ done
 
 # usage
 expect_exit 1 $LUXPAINT solve venue.lpv -o x.ini
-expect_exit 1 $LUXPAINT solve venue.lpv --targets stage.ini -o x.ini --mu -1
-expect_exit 1 $LUXPAINT solve venue.lpv --targets stage.ini -o x.ini --memory lots
+expect_exit 2 $LUXPAINT solve venue.lpv --targets stage.ini -o x.ini --mu -1
+expect_grep "--mu" "$out"
+expect_exit 2 $LUXPAINT solve venue.lpv --targets stage.ini -o x.ini --memory lots
 it_done

@@ -13,3 +13,41 @@ write_room() {
     printf 'f 5 6 7\nf 5 7 8\n'
   } >"$1/room.obj"
 }
+
+# write_small_venue DIR: DIR/venue.ini in a 4 x 3 x 3 m room (write_room): two luminaires
+# (A lambertian, B spot, registers 0 and 1), a work-plane grid "desk" and a small view
+# "door"; quick to bake (tests of the commands' plumbing rather than of the light).
+write_small_venue() {
+  write_room "$1" 4 3 3 0.4 0.6
+  cat >"$1/venue.ini" <<'INI'
+[venue]
+name = Fault room
+model = room.obj
+[material floor]
+reflectance = 0.4
+[material ceiling]
+reflectance = 0.6
+[luminaire A]
+type = lambertian
+position = 1, 2.9, 1.5
+aim = 1, 0, 1.5
+intensity = 600
+register = 0
+[luminaire B]
+type = spot
+position = 3, 2.9, 1.5
+aim = 3, 0, 1.5
+intensity = 3000
+beam = 40
+register = 1
+[grid desk]
+plane = 0.5,0.5 3.5,2.5
+height = 0.75
+spacing = 0.5
+[view door]
+eye = 3.8, 1.6, 2.8
+target = 0.5, 0.8, 0.5
+fov = 70
+size = 96x54
+INI
+}

@@ -448,10 +448,11 @@ TEST(patch_overrides_and_conflicts)
 
 TEST(usage_and_bad_input)
 {
-    CHECK_EQ_INT(push("look.ini", "--fade -1"), 1);
+    CHECK_EQ_INT(push("look.ini", "--fade -1"), 2); /* a bad flag value: exit 2 */
+    CHECK(has(err, "--fade"));
     CHECK_EQ_INT(push("look.ini", "--to udp://1.2.3.4:5"), 1);
     CHECK(has(err, "--to"));
-    CHECK_EQ_INT(push("look.ini", "--tick 0"), 1);
+    CHECK_EQ_INT(push("look.ini", "--tick 0"), 2);
     CHECK_EQ_INT(push("look.ini", "--bogus 1"), 1);
     write_file("bad.ini", "[look]\nFOH1 = 0.5\nNOPE = 0.1\n");
     CHECK_EQ_INT(push("bad.ini", ""), 2);
