@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "../config/parse.h"
-#include "../hal/rack.h"
+#include "lp_rack_sim.h"
 #include "lp_util.h"
 
 static volatile sig_atomic_t rack_stop;

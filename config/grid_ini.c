@@ -15,12 +15,6 @@ void venue_cfg_set_grids(venue_cfg *cfg, vcfg_grid *grids, int cap)
     cfg->ngrids = 0;
 }
 
-void grid_plan_axes(unsigned up, unsigned ax[2])
-{
-    ax[0] = up == 0 ? 1u : 0u;
-    ax[1] = up == 2 ? 1u : 2u;
-}
-
 static int bad(char *why, size_t cap, const char *key, const char *what)
 {
     snprintf(why, cap, "%s: %s", key, what);

@@ -16,6 +16,7 @@
 
 #include <stddef.h>
 
+#include "../core/gridlux.h"
 #include "../core/limits.h"
 #include "venue_ini.h"
 
@@ -43,8 +44,5 @@ int grid_key(vcfg_grid *g, const char *key, const char *val, char *why, size_t c
 /* Whole-section checks: exactly one place key, the keys it needs (height for plane and
  * vertical, facing for vertical), none that do not apply. LUX_EINVAL with the header line. */
 lux_status grid_finish(vcfg_grid *g, lux_diag *d);
-
-/* The two plan axes for up (0 x, 1 y, 2 z): ax[0], ax[1]. */
-void grid_plan_axes(unsigned up, unsigned ax[2]);
 
 #endif

@@ -26,4 +26,11 @@ void gridlux_light(const lux_venue *v, const lux_grid *g, const double *levels, 
 /* Figures of e[0..n) (the total illuminance of each point). */
 void gridlux_figures(const double *e, uint32_t n, gridlux_stats *st);
 
+/* The two plan axes for up (0 x, 1 y, 2 z): ax[0], ax[1]. */
+static inline void grid_plan_axes(unsigned up, unsigned ax[2])
+{
+    ax[0] = up == 0 ? 1u : 0u;
+    ax[1] = up == 2 ? 1u : 2u;
+}
+
 #endif

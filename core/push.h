@@ -16,8 +16,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../hal/clock.h"
-#include "../hal/mb.h"
+#include "clock_ops.h"
+#include "mb_ops.h"
 #include "arena.h"
 #include "status.h"
 

@@ -18,8 +18,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../hal/clock.h"
-#include "../hal/dmx.h"
+#include "clock_ops.h"
+#include "dmx_ops.h"
 #include "arena.h"
 #include "status.h"
 

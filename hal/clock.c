@@ -47,8 +47,3 @@ hal_clock hal_clock_virtual(int64_t *t_ns)
     hal_clock c = {&virt_ops, t_ns};
     return c;
 }
-
-int hal_clock_sleep_ms(const hal_clock *c, uint32_t ms)
-{
-    return hal_clock_sleep_until(c, hal_clock_now(c) + (int64_t)ms * 1000000);
-}

@@ -13,7 +13,7 @@
 
 #include <modbus.h>
 
-#include "../config/parse.h"
+#include "../core/parse.h"
 
 /* ---- addresses ---------------------------------------------------------------------- */
 

@@ -1,5 +1,4 @@
-/* The Modbus link: a const ops table (connect, write holding registers with function 16,
- * read them with function 3, close) over a backend. Backends: libmodbus TCP and RTU (the
+/* The Modbus link's backends, behind the ops table core/mb_ops.h declares: libmodbus TCP and RTU (the
  * real thing), and a fault-injection wrapper for what a real slave cannot be made to do
  * on cue (fail exactly the k-th call, fail only reads). A link is created at start-up;
  * connect/close may be repeated without allocating. Library code: never prints.
@@ -12,18 +11,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../core/status.h"
-
-#define HAL_MB_MAX_WRITE 123 /* registers per function-16 request (protocol limit) */
-#define HAL_MB_MAX_READ 125  /* registers per function-3 request (protocol limit) */
-
-/* Modbus exception codes the engine tells apart. */
-#define HAL_MB_EXC_ILLEGAL_FUNCTION 1
-#define HAL_MB_EXC_ILLEGAL_ADDRESS 2
-#define HAL_MB_EXC_ILLEGAL_VALUE 3
-#define HAL_MB_EXC_SLAVE_FAILURE 4
-#define HAL_MB_EXC_BUSY 6
-#define HAL_MB_EXC_GATEWAY_TARGET 11
+#include "../core/mb_ops.h"
 
 typedef enum hal_mb_kind { HAL_MB_TCP = 0, HAL_MB_RTU = 1 } hal_mb_kind;
 
@@ -45,24 +33,6 @@ lux_status hal_mb_parse_addr(const char *s, hal_mb_addr *a, lux_diag *d);
 /* The address back as text (for messages). */
 void hal_mb_format_addr(const hal_mb_addr *a, char *buf, size_t cap);
 
-typedef struct hal_mb hal_mb;
-
-typedef struct hal_mb_ops {
-    lux_status (*connect)(hal_mb *m);
-    void (*close)(hal_mb *m); /* idempotent */
-    /* Function 16: write n (1..HAL_MB_MAX_WRITE) registers from addr on unit. */
-    lux_status (*write_regs)(hal_mb *m, int unit, int addr, int n, const uint16_t *src);
-    /* Function 3: read n (1..HAL_MB_MAX_READ) registers from addr on unit into dst. */
-    lux_status (*read_regs)(hal_mb *m, int unit, int addr, int n, uint16_t *dst);
-    void (*destroy)(hal_mb *m); /* frees what open made; idempotent */
-} hal_mb_ops;
-
-struct hal_mb {
-    const hal_mb_ops *ops;
-    void *self;        /* backend state (caller-owned storage) */
-    int exception;     /* Modbus exception code of the last failed call, 0 if none */
-    char what[160];    /* the last error in words */
-};
 
 typedef struct hal_mb_timeouts {
     uint32_t response_ms; /* connect and whole-reply timeout (default 500) */
@@ -105,20 +75,4 @@ typedef struct hal_mb_fault {
 void hal_mb_fault_wrap(hal_mb *m, hal_mb_fault *f, hal_mb *inner);
 
 /* Short forms. */
-static inline lux_status hal_mb_connect(hal_mb *m) { return m->ops->connect(m); }
-static inline void hal_mb_close(hal_mb *m) { m->ops->close(m); }
-static inline lux_status hal_mb_write(hal_mb *m, int unit, int addr, int n, const uint16_t *v)
-{
-    return m->ops->write_regs(m, unit, addr, n, v);
-}
-static inline lux_status hal_mb_read(hal_mb *m, int unit, int addr, int n, uint16_t *v)
-{
-    return m->ops->read_regs(m, unit, addr, n, v);
-}
-static inline void hal_mb_destroy(hal_mb *m)
-{
-    if (m->ops != NULL)
-        m->ops->destroy(m);
-}
-
 #endif

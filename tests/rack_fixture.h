@@ -22,7 +22,7 @@
 
 #include <modbus.h>
 
-#include "../hal/rack.h"
+#include "../cli/lp_rack_sim.h"
 
 #define FX_LOG_MAX (1 << 20)
 

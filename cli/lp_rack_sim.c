@@ -1,7 +1,7 @@
-/* The simulated rack: see rack.h. One client at a time: a select() loop with a 100 ms
+/* The simulated rack: see lp_rack_sim.h. One client at a time: a select() loop with a 100 ms
  * tick on the listening socket or the client, so the stop flag and the idle timer are
  * seen promptly; libmodbus parses and answers each request. */
-#include "rack.h"
+#include "lp_rack_sim.h"
 
 #include <errno.h>
 #include <stdarg.h>

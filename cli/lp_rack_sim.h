@@ -5,14 +5,14 @@
  * answer slowly, answer an exception for a register range, refuse the first K
  * connections, or go away for a while like a rebooting rack (registers cleared).
  * Requests are counted from 1 over the whole run. Library code: never prints. */
-#ifndef LUX_HAL_RACK_H
-#define LUX_HAL_RACK_H
+#ifndef LUX_CLI_RACK_SIM_H
+#define LUX_CLI_RACK_SIM_H
 
 #include <signal.h>
 #include <stdint.h>
 
 #include "../core/status.h"
-#include "mb.h"
+#include "../hal/mb.h"
 
 #define RACK_MAX_UNITS 16
 
