@@ -14,6 +14,7 @@
 #include "rt.h"
 
 enum { MAX_MATS = 1024, MAX_LUMS = 4096, MAX_VIEWS = 256, MAX_SETS = 256, MAX_GRIDS = 256 };
+_Static_assert(MAX_LUMS + CAND_MAX_TOTAL <= LUX_LUM_MAX, "hung and generated luminaires fit");
 
 static double now_s(void)
 {

@@ -14,11 +14,11 @@
 #include "caches.h"
 #include "geom.h"
 #include "rng.h"
+#include "../core/photo.h"
 
 #define OVERSAMPLE 8.0        /* random points per spacing^2 of area */
 #define MAX_DRAWS 4000000u    /* random points per set */
 #define CACHE_AREA 1.2        /* spacing^2 of one-sided area per cache (estimate) */
-#define PI 3.14159265358979323846
 #define EMIT_LIFT 0.002       /* m: emitter patches off their surface (clears it for the
                                  occlusion rays, biases the light by less than 0.2 %) */
 
@@ -472,7 +472,7 @@ static lux_status gen_emitters(gen *G, const bake_mesh *m, const lux_rt *rt, int
             if (e[0] == e[1] && e[1] == e[2])
                 l.color[0] = l.color[1] = l.color[2] = 1.0f;
             l.peak_cd = (float)(L * share[i]);       /* I0 = L a: flux pi L a */
-            l.flux_lm = (float)(PI * L * share[i]);
+            l.flux_lm = (float)(LUX_PI * L * share[i]);
             l.unit_id = 1;
             l.reg = *reg;
             l.scale = 10000;

@@ -26,8 +26,7 @@
 #include "../core/venue.h"
 #include "emit.h"
 #include "import.h"
-
-#define CAND_MAX_TOTAL 60000u /* generated luminaires per bake (the .lpv holds 65536) */
+#include "../core/limits.h"
 
 typedef struct cand_gen {
     uint32_t n;

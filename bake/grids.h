@@ -20,8 +20,7 @@
 #include "caches.h"
 #include "import.h"
 #include "rt.h"
-
-#define GRID_MAX_POINTS 1000000u  /* all grids of a venue together */
+#include "../core/limits.h"
 
 typedef struct grid_points {
     uint32_t ngrids;  lux_grid *grids;  /* (size ngrids) heap */

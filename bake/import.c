@@ -4,6 +4,7 @@
 #include "hygiene.h"
 
 #include "geom.h"
+#include "../core/photo.h"
 
 #include <assimp/cimport.h>
 #include <assimp/material.h>
@@ -87,7 +88,7 @@ static uint32_t surface_of(builder *b, const char *mat, const char *group, const
     float *e = &m->emit_rgb[3 * (size_t)m->nsurfaces];
     for (int k = 0; k < 3; k++)
         e[k] = isfinite(ke[k]) && ke[k] > 0 ? ke[k] : 0.0f;
-    s->emit = 0.2126f * e[0] + 0.7152f * e[1] + 0.0722f * e[2]; /* Rec. 709 luminance */
+    s->emit = (float)lux_luma_f(e); /* Rec. 709 luminance */
     return m->nsurfaces++;
 }
 

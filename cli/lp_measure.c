@@ -21,6 +21,7 @@
 #include "../render/rnd.h"
 #include "lp_rt.h"
 #include "lp_util.h"
+#include "../core/photo.h"
 
 static void usage(FILE *f)
 {
@@ -156,9 +157,7 @@ int lp_cmd_measure(int argc, char **argv)
         for (uint32_t c = 0; c < ch; c++) {
             o[c] = E[(size_t)c * nc + i];
             o[ch + c] = ch == 3 ? v->caches[i].rho[c]
-                                : (float)(0.2126 * v->caches[i].rho[0] +
-                                          0.7152 * v->caches[i].rho[1] +
-                                          0.0722 * v->caches[i].rho[2]);
+                                : (float)lux_luma_f(v->caches[i].rho);
         }
     }
     if (!interp_covered(&g, x)) {
@@ -181,7 +180,7 @@ int lp_cmd_measure(int argc, char **argv)
         return LUX_EXIT_INPUT;
     }
     (void)d;
-    static const double luma[3] = {0.2126, 0.7152, 0.0722};
+    static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
     double Ey = 0, L = 0, Eb = 0, Edy = 0, tot[3];
     if (ch == 3) {
         for (int c = 0; c < 3; c++) {
@@ -189,14 +188,14 @@ int lp_cmd_measure(int argc, char **argv)
             Ey += luma[c] * tot[c];
             Eb += luma[c] * out[c];
             Edy += luma[c] * Ed[c];
-            L += luma[c] * out[3 + c] * tot[c] / 3.14159265358979323846;
+            L += luma[c] * out[3 + c] * tot[c] / LUX_PI;
         }
     } else {
         tot[0] = out[0] + Ed[0];
         Ey = tot[0];
         Eb = out[0];
         Edy = Ed[0];
-        L = out[1] * tot[0] / 3.14159265358979323846;
+        L = out[1] * tot[0] / LUX_PI;
     }
     printf("illuminance_lux %.6g\nluminance_cdm2 %.6g\n", Ey, L);
     if (ch == 3)

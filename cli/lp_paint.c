@@ -21,8 +21,7 @@
 #include "../render/rpaint.h"
 #include "lp_rt.h"
 #include "lp_util.h"
-
-#define LP_PAINT_MAX_STROKES 64
+#include "../core/limits.h"
 
 static void usage(FILE *f)
 {

@@ -9,6 +9,7 @@
 #include "../core/view.h"
 #include "../render/rnd.h"
 #include "lp_rt.h"
+#include "../core/photo.h"
 
 #define FOV_DEG 20.0f
 
@@ -136,7 +137,7 @@ int lp_plan_png(const lux_venue *v, const double *levels, const uint32_t *order,
         h = (uint32_t)fmax(64, round(PLAN_PNG_MAX * ey / ex));
     else
         w = (uint32_t)fmax(64, round(PLAN_PNG_MAX * ex / ey));
-    const double th = tan(0.5 * FOV_DEG * 3.14159265358979323846 / 180.0);
+    const double th = tan(0.5 * FOV_DEG * LUX_PI / 180.0);
     const double dist = 1.08 * fmax(0.5 * ey / th, 0.5 * ex / (th * (double)w / h));
     eye[u] = (float)(cut + dist);
     target[u] = (float)cut;

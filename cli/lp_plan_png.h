@@ -13,8 +13,7 @@
 #include <stdint.h>
 
 #include "../core/venue.h"
-
-#define PLAN_PNG_MAX 1024u /* longest image side, pixels */
+#include "../core/limits.h"
 
 /* Bytes the plan view needs for a venue of these counts (the .lpv header's): renderer
  * workspace, the look's light and the cut geometry. */

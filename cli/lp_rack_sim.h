@@ -13,8 +13,7 @@
 
 #include "../core/status.h"
 #include "../hal/mb.h"
-
-#define RACK_MAX_UNITS 16
+#include "../core/limits.h"
 
 typedef struct rack_faults {
     long drop_after;    /* close the connection instead of answering request N, once (0: off) */

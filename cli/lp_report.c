@@ -22,6 +22,7 @@
 #include "lp_isolux.h"
 #include "lp_rt.h"
 #include "lp_util.h"
+#include "../core/photo.h"
 
 #define REPORT_W 960u   /* iso-lux views */
 #define REPORT_H 540u
@@ -29,7 +30,6 @@
 #define PLAN_H 400u
 #define REPORT_VIEWS 8  /* views shown at most */
 #define SOLVE_LINE 512
-#define REPORT_PI 3.14159265358979323846
 #define LEVEL_TOL 0.01  /* a level (illuminance =) is met within 1 % of it */
 
 static void usage(FILE *f)
@@ -440,8 +440,8 @@ static int surface_target_rows(FILE *f, report *rp, int *nrows)
             const float *rho = v->caches[c].rho;
             sum[0] += photometric(v, rp->t.lux, c, NULL);
             sum[1] += photometric(v, rp->le, c, NULL);
-            sum[2] += photometric(v, rp->t.lux, c, rho) / REPORT_PI;
-            sum[3] += photometric(v, rp->le, c, rho) / REPORT_PI;
+            sum[2] += photometric(v, rp->t.lux, c, rho) / LUX_PI;
+            sum[3] += photometric(v, rp->le, c, rho) / LUX_PI;
             nc++;
         }
         if (nc == 0)

@@ -8,6 +8,7 @@
 #include "../core/paint.h"
 #include "../render/rnd.h"
 #include "../render/rpaint.h"
+#include "../core/photo.h"
 
 
 int lp_solve_targets_paint(const char *path, lp_paint_scan *sc)
@@ -136,7 +137,7 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
         return lux_exit_code(s);
     }
     /* the painter starts from the current light (photometric), importance v everywhere */
-    static const double luma[3] = {0.2126, 0.7152, 0.0722};
+    static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
     for (uint32_t c = 0; c < n; c++) {
         double y = 0;
         for (uint32_t k = 0; use_base && k < v->nchannels; k++)

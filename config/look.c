@@ -98,8 +98,8 @@ static char *fd_gets(char *str, int num, void *stream)
 
 lux_status look_read(const char *path, const lux_venue *v, double *levels, lux_diag *d)
 {
-    unsigned char seen[(65536 + 7) / 8];
-    if (v->nlum > 65536)
+    unsigned char seen[(LUX_LUM_MAX + 7) / 8];
+    if (v->nlum > LUX_LUM_MAX)
         return lux_diag_set(d, LUX_ERANGE, 0, NULL, "too many luminaires");
     memset(seen, 0, (v->nlum + 7) / 8);
     for (uint32_t j = 0; j < v->nlum; j++)

@@ -32,8 +32,7 @@
 #include "../core/status.h"
 #include "../core/targets.h"
 #include "../core/venue.h"
-
-#define CFG_PAINT_STROKES_MAX 64  /* strokes per [paint] section */
+#include "../core/limits.h"
 
 typedef struct cfg_solve {
     int has_mu;

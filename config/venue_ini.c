@@ -14,6 +14,7 @@
 #include "grid_ini.h"
 #include "parse.h"
 #include "../core/dimmer.h"
+#include "../core/photo.h"
 
 enum { SEC_NONE, SEC_VENUE, SEC_BAKE, SEC_MATERIAL, SEC_LUMINAIRE, SEC_OUTPUT, SEC_VIEW,
        SEC_CANDIDATES, SEC_GRID };
@@ -28,7 +29,6 @@ enum {
 };
 
 #define MAX_KEYS 32
-#define LUX_PI 3.14159265358979323846
 
 typedef struct parser {
     venue_cfg *cfg;
@@ -736,7 +736,7 @@ static lux_status finish_luminaire(parser *p, vcfg_luminaire *v)
     if (!(g & K_ACROSS))
         l->across[0] = l->across[1] = l->across[2] = 0.0f;
     /* colour: linear RGB normalised to luminance 1 (Rec. 709 weights) */
-    double y = 0.2126 * l->color[0] + 0.7152 * l->color[1] + 0.0722 * l->color[2];
+    double y = lux_luma_f(l->color);
     if (!(y > 0))
         return at_line(p, ln, "luminaire %s: color has no luminance%s", nm, "");
     if (l->color[0] == l->color[1] && l->color[1] == l->color[2]) {

@@ -11,8 +11,7 @@
 
 #include <stddef.h>
 #include <stdio.h>
-
-#define AFILE_TMP_MAX 4096 /* room for a temporary name */
+#include "limits.h"
 
 typedef struct afile_ops {
     /* Create (or truncate) path for writing: a handle >= 0, or -1 with errno set. */

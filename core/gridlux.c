@@ -1,5 +1,6 @@
 /* Grid light and figures: see gridlux.h. */
 #include "gridlux.h"
+#include "photo.h"
 
 #include <string.h>
 
@@ -14,7 +15,7 @@ int gridlux_find(const lux_venue *v, const char *name)
 void gridlux_light(const lux_venue *v, const lux_grid *g, const double *levels, double *ed,
                    double *eb)
 {
-    static const double luma[3] = {0.2126, 0.7152, 0.0722};
+    static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
     const uint32_t nch = v->nchannels, np = v->ngpoints;
     const size_t mg = (size_t)nch * np;
     for (uint32_t k = 0; k < g->npoints; k++)

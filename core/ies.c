@@ -5,14 +5,13 @@
  * linearly back to plane 0 at 360); cd[] holds nv*nh finite values >= 0, scaled. */
 #include "ies.h"
 #include "ldt.h"
+#include "photo.h"
 
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-
-#define PI 3.14159265358979323846
 
 /* Index i with a[i] <= x <= a[i+1] (n >= 2, a increasing, a[0] <= x <= a[n-1]). */
 static int bracket(const double *a, int n, double x)
@@ -71,15 +70,15 @@ static double fold_c(const lux_ies *ies, double c)
 /* Types B and A: bilinear in (v, h), 0 outside the table; h mirrored when it starts at 0. */
 static double candela_ab(const lux_ies *ies, double gamma_deg, double c_deg)
 {
-    double g = gamma_deg * PI / 180.0, c = c_deg * PI / 180.0;
+    double g = gamma_deg * LUX_PI / 180.0, c = c_deg * LUX_PI / 180.0;
     double x = sin(g) * cos(c), y = sin(g) * sin(c), z = cos(g); /* C0, C90, beam axis */
     double v, h;
     if (ies->ptype == IES_TYPE_B) { /* pole along C0 */
-        v = atan2(y, z) * 180.0 / PI;
-        h = asin(x < -1 ? -1 : x > 1 ? 1 : x) * 180.0 / PI;
+        v = atan2(y, z) * 180.0 / LUX_PI;
+        h = asin(x < -1 ? -1 : x > 1 ? 1 : x) * 180.0 / LUX_PI;
     } else { /* type A: pole along C90 */
-        v = asin(y < -1 ? -1 : y > 1 ? 1 : y) * 180.0 / PI;
-        h = atan2(x, z) * 180.0 / PI;
+        v = asin(y < -1 ? -1 : y > 1 ? 1 : y) * 180.0 / LUX_PI;
+        h = atan2(x, z) * 180.0 / LUX_PI;
     }
     int nv = ies->nv, nh = ies->nh;
     if (ies->h[0] == 0.0 && h < 0.0)
@@ -142,7 +141,7 @@ static double ring(const lux_ies *ies, int iv)
     int nv = ies->nv, nh = ies->nh;
     const double *cd = ies->cd;
     if (nh == 1)
-        return 2.0 * PI * cd[iv];
+        return 2.0 * LUX_PI * cd[iv];
     double s = 0.0;
     for (int j = 0; j + 1 < nh; j++)
         s += 0.5 * (cd[(size_t)j * (size_t)nv + (size_t)iv] +
@@ -155,7 +154,7 @@ static double ring(const lux_ies *ies, int iv)
         s *= 4.0;
     else if (last < 360.0) /* 0-x: the wrapping segment back to plane 0 */
         s += 0.5 * (cd[(size_t)(nh - 1) * (size_t)nv + (size_t)iv] + cd[iv]) * (360.0 - last);
-    return s * PI / 180.0;
+    return s * LUX_PI / 180.0;
 }
 
 /* Types B and A: zones in the angle e from the polar plane (B: h, A: v), each ring the
@@ -172,10 +171,10 @@ static double flux_ab(const lux_ies *ies)
         for (int k = 0; k + 1 < np; k++) {
             size_t i0 = b ? (size_t)i * (size_t)nv + (size_t)k : (size_t)k * (size_t)nv + (size_t)i;
             size_t i1 = b ? i0 + 1 : i0 + (size_t)nv;
-            r += 0.5 * (ies->cd[i0] + ies->cd[i1]) * (pa[k + 1] - pa[k]) * PI / 180.0;
+            r += 0.5 * (ies->cd[i0] + ies->cd[i1]) * (pa[k + 1] - pa[k]) * LUX_PI / 180.0;
         }
         if (i > 0)
-            flux += (sin(e[i] * PI / 180.0) - sin(e[i - 1] * PI / 180.0)) * 0.5 * (prev + r);
+            flux += (sin(e[i] * LUX_PI / 180.0) - sin(e[i - 1] * LUX_PI / 180.0)) * 0.5 * (prev + r);
         prev = r;
     }
     return ies->h[0] == 0.0 && nh > 1 ? 2.0 * flux : flux;
@@ -188,7 +187,7 @@ double ies_flux(const lux_ies *ies)
     double flux = 0.0, prev = ring(ies, 0);
     for (int i = 0; i + 1 < ies->nv; i++) {
         double next = ring(ies, i + 1);
-        double zone = cos(ies->v[i] * PI / 180.0) - cos(ies->v[i + 1] * PI / 180.0);
+        double zone = cos(ies->v[i] * LUX_PI / 180.0) - cos(ies->v[i + 1] * LUX_PI / 180.0);
         flux += zone * 0.5 * (prev + next);
         prev = next;
     }

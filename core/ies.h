@@ -18,8 +18,7 @@
 #include <stddef.h>
 
 #include "status.h"
-
-#define IES_MAX_ANGLES 721
+#include "limits.h"
 
 typedef struct lux_ies {
     int nv, nh;                    /* vertical (gamma) and horizontal (C) angle counts */

@@ -9,9 +9,9 @@
 #include <string.h>
 
 #include "vec3.h"
+#include "photo.h"
 
-#define PI 3.14159265358979323846
-#define DEG (PI / 180.0)
+#define DEG (LUX_PI / 180.0)
 #define SPOT_STEPS 2048 /* Simpson intervals for the spot's flux integral */
 #define UP_MIN_SIN 0.01      /* aim within 0.57 deg of up/down counts as facing up/down */
 #define ACROSS_MIN_SIN 1e-3  /* across within 0.06 deg of the aim counts as parallel */
@@ -70,7 +70,7 @@ static double spot_solid_angle(const lum_model *m)
         double w = (i == 0 || i == SPOT_STEPS) ? 1.0 : (i % 2 ? 4.0 : 2.0);
         s += w * spot_shape(m, t) * sin(t);
     }
-    return 2.0 * PI * s * h / 3.0;
+    return 2.0 * LUX_PI * s * h / 3.0;
 }
 
 static int finite3(const float v[3])
@@ -104,13 +104,13 @@ lux_status lum_model_init_up(lum_model *m, lux_luminaire *l, const lux_ies *ies,
     switch (m->type) {
     case LUX_LUM_ISOTROPIC:
         if (peak <= 0)
-            peak = flux / (4.0 * PI);
-        flux = 4.0 * PI * peak;
+            peak = flux / (4.0 * LUX_PI);
+        flux = 4.0 * LUX_PI * peak;
         break;
     case LUX_LUM_LAMBERTIAN:
         if (peak <= 0)
-            peak = flux / PI;
-        flux = PI * peak;
+            peak = flux / LUX_PI;
+        flux = LUX_PI * peak;
         break;
     case LUX_LUM_SPOT: {
         double beam = l->beam_deg, field = l->field_deg > 0 ? l->field_deg : 1.5 * beam;
@@ -136,9 +136,9 @@ lux_status lum_model_init_up(lum_model *m, lux_luminaire *l, const lux_ies *ies,
         m->width = w;
         m->height = h;
         /* peak_cd carries the far-field peak L*A; flux = pi L A */
-        m->luminance = peak > 0 ? peak / (w * h) : flux / (PI * w * h);
+        m->luminance = peak > 0 ? peak / (w * h) : flux / (LUX_PI * w * h);
         peak = m->luminance * w * h;
-        flux = PI * peak;
+        flux = LUX_PI * peak;
         break;
     }
     case LUX_LUM_IES:

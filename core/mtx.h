@@ -9,6 +9,7 @@
 #include <stdio.h>
 
 #include "status.h"
+#include "limits.h"
 
 typedef struct mtx_info {
     int rows, cols;  /* from the size line (>= 1) */
@@ -21,8 +22,6 @@ enum {
     MTX_NONNEG = 1,    /* negative values are bad input */
     MTX_ALLOW_INF = 2  /* +inf is a valid value (still not NaN, not -inf) */
 };
-
-#define MTX_LINE_MAX 1024 /* longest line accepted, newline included */
 
 /* Read the banner, comment lines and the size line. Errors: LUX_EFORMAT (not Matrix
  * Market, unsupported kind, bad size line), LUX_ERANGE (sizes beyond int or 0). */

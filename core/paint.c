@@ -9,8 +9,8 @@
 #include "arena.h"
 #include "tonemap.h"
 #include "view.h"
+#include "photo.h"
 
-#define PAINT_PI 3.14159265358979323846
 #define PAINT_ROUNDS 20 /* active-set rounds */
 
 paint_opts paint_default_opts(void)
@@ -59,7 +59,7 @@ lux_status paint_work_init(paint_work *wk, uint32_t ncaches, uint32_t max_sample
 
 static double rho_lum(const float rgb[3])
 {
-    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+    return lux_luma_f(rgb);
 }
 
 /* Which pixels a stroke or an image paints, and with what target. */
@@ -99,7 +99,7 @@ static int painted_at(const painter *p, const paint_gbuf *gb, uint32_t x, uint32
         const uint8_t *c = p->rgba + 4 * i;
         if (c[3] < 128)
             return 0;
-        double g = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        double g = LUX_LUMA_R * c[0] + LUX_LUMA_G * c[1] + LUX_LUMA_B * c[2];
         *t = (float)tm_grey_to_luminance(p->ev, (unsigned)(g + 0.5));
     }
     return gb->pos[4 * j + 3] == 1.0f && rho_lum(gb->rho + 4 * j) > 0;
@@ -127,7 +127,7 @@ static uint32_t gather(paint_work *wk, const painter *p, const paint_gbuf *gb, u
                 size_t i = held(gb, x, y);
                 wk->spix[n] = (uint32_t)i;
                 wk->st[n] = t;
-                wk->srho[n] = (float)(rho_lum(gb->rho + 4 * i) / PAINT_PI);
+                wk->srho[n] = (float)(rho_lum(gb->rho + 4 * i) / LUX_PI);
                 n++;
             }
         if (n < max || stride > 4096)
@@ -372,7 +372,7 @@ static lux_status relight(paint_work *wk, const interp_grid *g, const paint_gbuf
         double *reg = wk->vec + 7 * (size_t)nc, *pold = reg + nc, *x = pold + nc;
         for (uint32_t c = 0; c < nc; c++) {
             const lux_cache *cc = &g->caches[wk->cols[c]];
-            double dc = rho_lum(cc->rho) / PAINT_PI;
+            double dc = rho_lum(cc->rho) / LUX_PI;
             reg[c] = o.lambda * dc * dc + 1e-12;
             pold[c] = st->E[wk->cols[c]];
         }

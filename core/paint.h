@@ -29,9 +29,7 @@
 #include "interp.h"
 #include "status.h"
 #include "venue.h"
-
-#define PAINT_MAX_SAMPLES 4096u /* painted pixels used per stroke (evenly thinned beyond) */
-#define PAINT_MAX_REACH 64u     /* caches that may reach one surface point */
+#include "limits.h"
 
 typedef struct paint_stroke {   /* one dab of the brush in a view */
     float x, y;                 /* disc centre, pixels (origin top-left, y down) */

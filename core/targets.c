@@ -11,10 +11,10 @@
 #include <zlib.h>
 
 #include "afile.h"
+#include "photo.h"
 
 #define STATE_MAGIC "LPIH"
 #define STATE_VERSION 1u
-#define TGT_PI 3.14159265358979323846
 
 size_t tgt_text_bytes(uint32_t ncaches)
 {
@@ -108,7 +108,7 @@ lux_status tgt_set_grid(tgt_set *t, const tgt_grid_req *r)
 
 double tgt_luminance(const double rgb[3])
 {
-    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+    return lux_luma(rgb);
 }
 
 /* Colour normalised to luminance 1 (white when col is NULL). */
@@ -172,13 +172,13 @@ lux_status tgt_set_cache_luminance(tgt_set *t, const lux_venue *v, uint32_t c, d
         double g = tgt_luminance(r);
         if (l > 0 && !(g > 0))
             return LUX_EINVAL;
-        t->lux[c] = l > 0 ? TGT_PI * l / g : 0;
+        t->lux[c] = l > 0 ? LUX_PI * l / g : 0;
     } else {
         for (uint32_t k = 0; k < 3; k++) {
             double lk = l * u[k];
             if (lk > 0 && !(rho[k] > 0))
                 return LUX_EINVAL;
-            t->lux[(size_t)k * t->ncaches + c] = lk > 0 ? TGT_PI * lk / rho[k] : 0;
+            t->lux[(size_t)k * t->ncaches + c] = lk > 0 ? LUX_PI * lk / rho[k] : 0;
         }
     }
     mark(t, c, imp);

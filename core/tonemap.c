@@ -1,11 +1,12 @@
 /* Tone mapping: Reinhard global (log-average key) or fixed exposure; see tonemap.h. */
 #include "tonemap.h"
+#include "photo.h"
 
 #include <math.h>
 
 double tm_luminance(const float rgb[3])
 {
-    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+    return lux_luma_f(rgb);
 }
 
 double tm_log_average(const float *L, size_t n, size_t stride, const uint8_t *mask)

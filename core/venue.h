@@ -11,8 +11,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#define LUX_NAME_MAX 64   /* names incl. terminating NUL */
-#define LUX_TEXT_MAX 256  /* free text: output address, reasons */
+#include "limits.h"
 
 typedef enum lux_lum_type {
     LUX_LUM_ISOTROPIC = 0,

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "vec3.h"
+#include "photo.h"
 
 
 lux_status view_setup(view_cam *c, const float eye[3], const float target[3], float fov_deg,
@@ -40,7 +41,7 @@ lux_status view_setup(view_cam *c, const float eye[3], const float target[3], fl
     }
     cross3(c->right, c->fwd, c->up);
     unit3(c->up);
-    c->tan_half = tan((double)fov_deg * 3.14159265358979323846 / 360.0);
+    c->tan_half = tan((double)fov_deg * LUX_PI / 360.0);
     c->w = w;
     c->h = h;
     c->aspect = (double)w / (double)h;

@@ -9,10 +9,10 @@
 
 #include "status.h"
 #include "venue.h"
+#include "limits.h"
 
 #define VIEW_DEFAULT_W 1280u
 #define VIEW_DEFAULT_H 720u
-#define VIEW_MAX_SIDE 16384u /* largest image side accepted */
 
 typedef struct view_cam {
     double eye[3];

@@ -12,8 +12,8 @@
 #include <stdint.h>
 
 #include "../core/dmx_ops.h"
+#include "../core/limits.h"
 
-#define HAL_DMX_MAX_UNIVERSES 32  /* universes one output address may list */
 #define HAL_OLA_DEFAULT_PORT 9010 /* olad's RPC port */
 
 typedef struct hal_dmx_addr {

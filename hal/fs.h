@@ -5,14 +5,12 @@
 #define LUX_HAL_FS_H
 
 #include "../core/afile.h"
+#include "../core/limits.h"
 
 /* open(O_CREAT|O_TRUNC), write, fsync, close, rename, unlink. */
 afile_fs hal_fs_posix(void);
 
 enum { HAL_FS_CREATE, HAL_FS_WRITE, HAL_FS_SYNC, HAL_FS_CLOSE, HAL_FS_RENAME, HAL_FS_NOPS };
-
-#define HAL_FS_PATH_MAX 1024
-#define HAL_FS_OPEN_MAX 16 /* files open at once that the fault layer can name */
 
 /* One fault: the at-th call (from 1) of op fails: create with EACCES, write short (half
  * the bytes; every later write to that file ENOSPC), sync and close with EIO (close still

@@ -19,6 +19,7 @@
 
 #include "../core/dimmer.h"
 #include "../core/push.h"
+#include "../hal/clock.h"
 #include "laws.h"
 #include "rack_fixture.h"
 

@@ -7,6 +7,7 @@
 #include "harness.h"
 
 #include "../core/push.h"
+#include "../hal/clock.h"
 #include "rack_fixture.h"
 
 #if defined(__SANITIZE_ADDRESS__)
