@@ -111,7 +111,8 @@ int lp_cmd_solve(int argc, char **argv)
         opt.extra = lp_solve_paint_bytes;
         opt.extra_u = &scan;
     }
-    lp_solve_fix_reserve(&opt); /* [solve] max_fixtures / fixture_cost */
+    lp_solve_fix_res fixres;
+    lp_solve_fix_reserve(&opt, &fixres); /* [solve] max_fixtures / fixture_cost */
     solve_paint *painter = NULL;
     cfg_paint_hook hook = {NULL, NULL};
 
@@ -198,7 +199,7 @@ int lp_cmd_solve(int argc, char **argv)
     double t1 = now_ms();
     s = engine_solve(&e, mu, use_history, use_base, use_base, &r);
     if (engine_filled(s)) { /* fixture cap and cost */
-        lux_status sf = lp_solve_fix_apply(&e, mu, use_history, use_base,
+        lux_status sf = lp_solve_fix_apply(&fixres, &e, mu, use_history, use_base,
                                            tr.solve.has_max_fixtures ? tr.solve.max_fixtures : 0,
                                            tr.solve.has_fixture_cost ? tr.solve.fixture_cost : 0,
                                            &r);

@@ -6,48 +6,42 @@
 
 #include "../core/fixtures.h"
 
-/* The chained reservation: the previous user's bytes first, ours after them. */
-static struct {
-    uint64_t (*prev)(const lpv_info *info, void *u);
-    void *prev_u;
-    uint64_t offset;   /* where our part starts in e->extra */
-    uint64_t bytes;    /* our part */
-} res;
-
 static uint64_t fix_extra(const lpv_info *info, void *u)
 {
-    (void)u;
-    uint64_t before = res.prev ? res.prev(info, res.prev_u) : 0;
-    res.offset = (before + 63) & ~(uint64_t)63;
+    lp_solve_fix_res *res = u;
+    uint64_t before = res->prev ? res->prev(info, res->prev_u) : 0;
+    res->offset = (before + 63) & ~(uint64_t)63;
     uint64_t m = (uint64_t)info->nchannels * info->ncaches, n = info->nlum;
-    res.bytes = 0;
+    res->bytes = 0;
     if (m >= 1 && n >= 1 && m < (1u << 30) && n < (1u << 30))
-        res.bytes = fix_workspace_bytes((int)m, (int)n) + arena_need(n * sizeof(double), 16) +
-                    arena_need(n * sizeof(int), 16) + 64;
-    return res.offset + res.bytes;
+        res->bytes = fix_workspace_bytes((int)m, (int)n) + arena_need(n * sizeof(double), 16) +
+                     arena_need(n * sizeof(int), 16) + 64;
+    return res->offset + res->bytes;
 }
 
-void lp_solve_fix_reserve(engine_opts *opt)
+void lp_solve_fix_reserve(engine_opts *opt, lp_solve_fix_res *res)
 {
-    res.prev = opt->extra;
-    res.prev_u = opt->extra_u;
+    res->prev = opt->extra;
+    res->prev_u = opt->extra_u;
+    res->offset = res->bytes = 0;
     opt->extra = fix_extra;
-    opt->extra_u = NULL;
+    opt->extra_u = res;
 }
 
-lux_status lp_solve_fix_apply(lux_engine *e, double mu, int use_history, int use_base,
-                              long max_fixtures, double cost, engine_result *r)
+lux_status lp_solve_fix_apply(const lp_solve_fix_res *res, lux_engine *e, double mu,
+                              int use_history, int use_base, long max_fixtures, double cost,
+                              engine_result *r)
 {
     if (max_fixtures <= 0 && !(cost > 0)) {
         printf("fixtures_used %u\n", r->used);
         return LUX_OK;
     }
-    if (e->extra == NULL || res.bytes == 0 || res.offset + res.bytes > e->extra_bytes) {
+    if (e->extra == NULL || res->bytes == 0 || res->offset + res->bytes > e->extra_bytes) {
         fprintf(stderr, "luxpaint solve: no room was reserved for fixture selection\n");
         return LUX_EINVAL;
     }
     lux_arena a;
-    arena_init(&a, (unsigned char *)e->extra + res.offset, (size_t)res.bytes, 0);
+    arena_init(&a, (unsigned char *)e->extra + res->offset, (size_t)res->bytes, 0);
     fix_workspace *ws;
     double *x, *inc;
     int *removed;

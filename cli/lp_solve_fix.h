@@ -9,15 +9,25 @@
 
 #include "../core/engine.h"
 
+/* The chained reservation (caller-owned, alive while the engine is): the previous user's
+ * bytes first, ours after them. */
+typedef struct lp_solve_fix_res {
+    uint64_t (*prev)(const lpv_info *info, void *u);
+    void *prev_u;
+    uint64_t offset; /* where our part starts in e->extra */
+    uint64_t bytes;  /* our part */
+} lp_solve_fix_res;
+
 /* Chain the reservation into opt (call after any other use of opt->extra). */
-void lp_solve_fix_reserve(engine_opts *opt);
+void lp_solve_fix_reserve(engine_opts *opt, lp_solve_fix_res *res);
 
 /* After engine_solve(e, mu, ...) filled r: cap at max_fixtures (0: none) with cost per
  * fixture (0: none), re-solve, print `fixtures_used`, `fixtures_cap`, `fixture_cost`,
  * `fixtures_uncapped`, `objective_uncapped` and one `removed NAME objective_increase`
  * line per removed fixture. r is refilled. Returns the engine_solve status (LUX_ENOCONV
  * passes through). Without a cap or cost it only prints fixtures_used. */
-lux_status lp_solve_fix_apply(lux_engine *e, double mu, int use_history, int use_base,
-                              long max_fixtures, double cost, engine_result *r);
+lux_status lp_solve_fix_apply(const lp_solve_fix_res *res, lux_engine *e, double mu,
+                              int use_history, int use_base, long max_fixtures, double cost,
+                              engine_result *r);
 
 #endif

@@ -62,8 +62,6 @@ struct solve_paint {
     char dir[4096];
 };
 
-static solve_paint the_painter; /* one per process: solve paints one targets file */
-
 int lp_solve_can_paint(void) { return 1; }
 
 /* The grid has at most 4 n + 64 cells (core/interp.h): start (cells + 1) and items (n). */
@@ -80,7 +78,8 @@ uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
 {
     const lp_paint_scan *sc = u;
     uint64_t n = info->ncaches;
-    return arena_need(rnd_gbuffer_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H,
+    return arena_need(sizeof(solve_paint), 16) +
+           arena_need(rnd_gbuffer_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H,
                                                   info->ncaches), 16) +
            arena_need(rpaint_bytes(ENGINE_RENDER_W, rows_for(sc), sc->image), 16) +
            arena_need((size_t)grid_bound(info->ncaches), 16) +
@@ -91,9 +90,7 @@ uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
 int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *sc,
                         int use_base, const char *targets_path, cfg_paint_hook *hook)
 {
-    solve_paint *sp = &the_painter;
-    memset(sp, 0, sizeof *sp);
-    *out = sp;
+    *out = NULL;
     const lux_venue *v = &e->venue;
     uint32_t n = v->ncaches, rows = rows_for(sc);
     lux_diag d;
@@ -102,8 +99,17 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
         fprintf(stderr, "luxpaint solve: painting memory was not reserved\n");
         return LUX_EXIT_BUDGET;
     }
+    /* the painter itself is the first block of the engine's reserved part */
     lux_arena a;
     arena_init(&a, e->extra, e->extra_bytes, 0);
+    void *spmem;
+    if (arena_alloc(&a, sizeof(solve_paint), 16, &spmem) != LUX_OK) {
+        fprintf(stderr, "luxpaint solve: painting memory was not reserved\n");
+        return LUX_EXIT_BUDGET;
+    }
+    solve_paint *sp = spmem;
+    memset(sp, 0, sizeof *sp);
+    *out = sp;
     size_t gb = interp_grid_bytes(v->caches, n), wb = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
     size_t pb = rpaint_bytes(ENGINE_RENDER_W, rows, sc->image);
     size_t rb = rnd_gbuffer_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, n);

@@ -11,7 +11,7 @@
 #include "../config/targets.h"
 #include "../core/engine.h"
 
-typedef struct solve_paint solve_paint; /* opaque; lives in static storage */
+typedef struct solve_paint solve_paint; /* opaque; lives in the engine's arena */
 
 /* Non-zero when this build can paint (render/ linked). */
 int lp_solve_can_paint(void);
