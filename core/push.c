@@ -293,6 +293,13 @@ static void verify(push_engine *e, hal_mb *mb, const hal_clock *clk, const push_
     }
 }
 
+uint32_t push_fade_frames(double fade_s, double tick_hz)
+{
+    double tick = tick_hz > 0 ? tick_hz : 25.0;
+    double nfd = fade_s > 0 ? ceil(fade_s * tick - 1e-9) : 1.0;
+    return nfd < 1 ? 1u : (nfd > 1e6 ? 1000000u : (uint32_t)nfd);
+}
+
 lux_status push_run(push_engine *e, const double *levels, hal_mb *mb, const hal_clock *clk,
                      const push_opts *o, push_result *r)
 {
@@ -304,9 +311,7 @@ lux_status push_run(push_engine *e, const double *levels, hal_mb *mb, const hal_
         const push_chan *c = &e->ch[i];
         e->target[i] = dimmer_register(c->curve, c->scale, levels[c->lum]);
     }
-    double tick = o->tick_hz > 0 ? o->tick_hz : 25.0;
-    double nfd = o->fade_s > 0 ? ceil(o->fade_s * tick - 1e-9) : 1.0;
-    uint32_t nf = nfd < 1 ? 1u : (nfd > 1e6 ? 1000000u : (uint32_t)nfd);
+    uint32_t nf = push_fade_frames(o->fade_s, o->tick_hz);
     r->frames_planned = nf;
     int64_t period = (int64_t)(o->fade_s > 0 ? o->fade_s * 1e9 / (double)nf : 0);
 

@@ -85,6 +85,10 @@ size_t push_bytes(uint32_t n);
  * channels' lum indices), LUX_ENOMEM / LUX_ESEALED from the arena. */
 lux_status push_init(push_engine *e, lux_arena *a, const push_chan *ch, uint32_t n, lux_diag *d);
 
+/* The frames of a fade of fade_s seconds at tick_hz (default 25): ceil(fade_s * tick),
+ * 1 for a cut, at most 10^6. The Modbus and the DMX push plan their fades alike. */
+uint32_t push_fade_frames(double fade_s, double tick_hz);
+
 /* Push levels (indexed by push_chan.lum, light output in [0, 1]) over link mb with clock
  * clk. Fills r; e->confirmed[i] tells which channels (in e->ch order) reached the target.
  * Returns r->status: LUX_OK, LUX_EINTR (stopped), or the link's LUX_EDEVICE/LUX_ETIMEOUT

@@ -2,6 +2,7 @@
  * e->u (ch_u indexes it); no two channels share a slot of a universe; slots[] rows hold a
  * whole universe each, so a frame is nu sends of 512 bytes. */
 #include "push_dmx.h"
+#include "push.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -183,12 +184,7 @@ static int wait_until(const hal_clock *clk, int64_t t, const push_dmx_opts *o)
     return stopped(o);
 }
 
-uint32_t push_dmx_frames(const push_dmx_opts *o)
-{
-    double tick = o->tick_hz > 0 ? o->tick_hz : 25.0;
-    double nfd = o->fade_s > 0 ? ceil(o->fade_s * tick - 1e-9) : 1.0;
-    return nfd < 1 ? 1u : (nfd > 1e6 ? 1000000u : (uint32_t)nfd);
-}
+uint32_t push_dmx_frames(const push_dmx_opts *o) { return push_fade_frames(o->fade_s, o->tick_hz); }
 
 lux_status push_dmx_start(push_dmx_engine *e, const double *levels, hal_dmx *x,
                           const push_dmx_opts *o, uint32_t nf, push_dmx_result *r)

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 
 #include "../core/afile.h"
 #include "../hal/fs.h"
@@ -122,6 +123,37 @@ static inline const char *th_shared(void)
         return NULL;
     fclose(f);
     return s;
+}
+
+/* dir/name under ../shared (e.g. "photometry", "3.IES") into buf when it is readable,
+ * else NULL (the caller skips: the shared interiors are absent). */
+static inline const char *th_shared_file(const char *dir, const char *name, char *buf,
+                                         size_t n)
+{
+    const char *sh = th_shared();
+    if (sh == NULL)
+        return NULL;
+    snprintf(buf, n, "%s/%s/%s", sh, dir, name);
+    FILE *f = fopen(buf, "rb");
+    if (f == NULL)
+        return NULL;
+    fclose(f);
+    return buf;
+}
+
+/* Run "PROGRAM ARGS 2>&1" (PROGRAM as $LUXPAINT gives it: it may carry a qemu prefix),
+ * its output into buf (size cap); the exit status, -1 when it could not run. */
+static inline int th_run(const char *program, char *buf, size_t cap, const char *args)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "%s %s 2>&1", program, args);
+    FILE *p = popen(cmd, "r");
+    if (p == NULL)
+        return -1;
+    size_t n = fread(buf, 1, cap - 1, p);
+    buf[n] = '\0';
+    int st = pclose(p);
+    return st != -1 && WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
 /* A fresh scratch folder under $LUX_TMP (or /tmp) named PREFIXXXXXXX, into dir. */

@@ -28,15 +28,7 @@ static lux_status parse(const char *text, lux_ies *t, lux_diag *d)
 
 static const char *shared_file(const char *name, char *buf, size_t n)
 {
-    const char *sh = th_shared();
-    if (sh == NULL)
-        return NULL;
-    snprintf(buf, n, "%s/photometry/%s", sh, name);
-    FILE *f = fopen(buf, "rb");
-    if (f == NULL)
-        return NULL;
-    fclose(f);
-    return buf;
+    return th_shared_file("photometry", name, buf, n);
 }
 
 /* The numbers of ../shared/photometry/SOURCE.md. */

@@ -15,15 +15,7 @@ static double cdbuf[8192];
 
 static const char *shared_file(const char *name, char *buf, size_t n)
 {
-    const char *sh = th_shared();
-    if (sh == NULL)
-        return NULL;
-    snprintf(buf, n, "%s/photometry/%s", sh, name);
-    FILE *f = fopen(buf, "rb");
-    if (f == NULL)
-        return NULL;
-    fclose(f);
-    return buf;
+    return th_shared_file("photometry", name, buf, n);
 }
 
 /* Downward share of the flux: the zonal rule over gamma <= 90 only, by a copy of the table

@@ -29,19 +29,12 @@ static const float LPOS[6] = {2.0f, 2.6f, 2.4f, 2.6f, 3.2f, 1.6f};
 static int run(char *buf, size_t cap, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
 static int run(char *buf, size_t cap, const char *fmt, ...)
 {
-    char args[2048], cmd[4096];
+    char args[2048];
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(args, sizeof args, fmt, ap);
     va_end(ap);
-    snprintf(cmd, sizeof cmd, "%s %s 2>&1", LP, args);
-    FILE *p = popen(cmd, "r");
-    if (p == NULL)
-        return -1;
-    size_t n = fread(buf, 1, cap - 1, p);
-    buf[n] = '\0';
-    int st = pclose(p);
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return th_run(LP, buf, cap, args);
 }
 
 static double value_of(const char *out, const char *key)
