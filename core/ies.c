@@ -255,6 +255,35 @@ static int valid_number(const char *s, size_t n)
 }
 
 /* The next number, described as `what` in errors. */
+static lux_status next_number(cursor *c, double *out, lux_diag *d, const char *what);
+
+/* ies_next_fn over an LM-63 cursor. */
+static lux_status lm63_next(void *cur, double *v, const char *what, int *line, lux_diag *d)
+{
+    cursor *c = cur;
+    lux_status s = next_number(c, v, d, what);
+    *line = c->line;
+    return s;
+}
+
+lux_status ies_read_candela(lux_ies *ies, size_t n, double scale, const char *noun,
+                            ies_next_fn next, void *cur, lux_diag *d)
+{
+    char what[64];
+    for (size_t i = 0; i < n; i++) {
+        snprintf(what, sizeof what, "%s %zu of %zu", noun, i + 1, n);
+        double v;
+        int line = 0;
+        lux_status s = next(cur, &v, what, &line, d);
+        if (s != LUX_OK)
+            return s;
+        if (v < 0)
+            return lux_diag_set(d, LUX_EFORMAT, line, NULL, "%s is negative (%g)", what, v);
+        ies->cd[i] = v * scale;
+    }
+    return LUX_OK;
+}
+
 static lux_status next_number(cursor *c, double *out, lux_diag *d, const char *what)
 {
     skip_space(c);
@@ -550,16 +579,8 @@ lux_status ies_parse(const char *text, size_t len, lux_ies *ies, lux_diag *d)
         return lux_diag_set(d, LUX_EFORMAT, hline, NULL, "horizontal angles start at %g: type "
                             "B needs %g (full) or 0 (mirrored)", ies->h[0], hlo);
     double scale = hd.mult * hd.ballast * (hd.v2019 ? 1.0 : hd.blf);
-    char what[64];
-    for (size_t i = 0; i < ncd; i++) {
-        snprintf(what, sizeof what, "candela value %zu of %zu", i + 1, ncd);
-        double v;
-        if ((s = next_number(&c, &v, d, what)) != LUX_OK)
-            return s;
-        if (v < 0)
-            return lux_diag_set(d, LUX_EFORMAT, c.line, NULL, "%s is negative (%g)", what, v);
-        ies->cd[i] = v * scale;
-    }
+    if ((s = ies_read_candela(ies, ncd, scale, "candela value", lm63_next, &c, d)) != LUX_OK)
+        return s;
     ies->warning[0] = '\0';
     ies->warning_line = 0;
     if ((s = check_trailing(&c, ies, &hd, d)) != LUX_OK)

@@ -64,6 +64,16 @@ const char *ies_format_name(int format);
  * metres (units type 1 = feet). */
 lux_status ies_parse(const char *text, size_t len, lux_ies *ies, lux_diag *d);
 
+/* The next number of a photometric file's table: its value and the line it is on. */
+typedef lux_status (*ies_next_fn)(void *cur, double *v, const char *what, int *line,
+                                  lux_diag *d);
+
+/* Read the n values of the candela table into ies->cd, each times scale, through next
+ * (LM-63 and EULUMDAT alike); a negative one is LUX_EFORMAT naming "NOUN i of n" and its
+ * line. */
+lux_status ies_read_candela(lux_ies *ies, size_t n, double scale, const char *noun,
+                            ies_next_fn next, void *cur, lux_diag *d);
+
 /* The number of candela values (nv * nh) the file's header declares, for sizing cd
  * before ies_parse; the same errors as ies_parse for everything up to the counts. */
 lux_status ies_table_size(const char *text, size_t len, size_t *ncd, lux_diag *d);

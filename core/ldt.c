@@ -118,6 +118,15 @@ static lux_status next_token(lcur *c, double *v, const char *what, lux_diag *d)
     return LUX_OK;
 }
 
+/* ies_next_fn over a EULUMDAT cursor. */
+static lux_status ldt_next(void *cur, double *v, const char *what, int *line, lux_diag *d)
+{
+    lcur *c = cur;
+    lux_status s = next_token(c, v, what, d);
+    *line = c->line;
+    return s;
+}
+
 typedef struct ldt_head {
     int ityp, isym, mc, ng, nsets, first, nstored; /* first stored plane, planes stored */
     double dc, dg, len_mm, wid_mm, hgt_mm, dff, lorl, cfli, flux1, watts1;
@@ -278,16 +287,8 @@ lux_status ldt_parse(const char *text, size_t len, lux_ies *ies, lux_diag *d)
         return lux_diag_set(d, LUX_EFORMAT, cline, NULL, "C angles: Isym %d stores planes "
                             "%g..%g, which is not the range it means", h.isym, ies->h[0], last);
     double scale = h.flux1 / 1000.0 * h.cfli;
-    char what[64];
-    for (size_t i = 0; i < ncd; i++) {
-        snprintf(what, sizeof what, "intensity %zu of %zu", i + 1, ncd);
-        double v;
-        if ((s = next_token(&c, &v, what, d)) != LUX_OK)
-            return s;
-        if (v < 0)
-            return lux_diag_set(d, LUX_EFORMAT, c.line, NULL, "%s is negative (%g)", what, v);
-        ies->cd[i] = v * scale;
-    }
+    if ((s = ies_read_candela(ies, ncd, scale, "intensity", ldt_next, &c, d)) != LUX_OK)
+        return s;
     ies->warning[0] = '\0';
     ies->warning_line = 0;
     ies->nv = h.ng;
