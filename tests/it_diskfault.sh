@@ -3,9 +3,10 @@
 # EACCES; write: a short write, then the disk is full; sync, close, rename: EIO). A clean
 # run with LUX_FS_FAULT=count gives the calls each command makes; then every create,
 # sync, close and rename call, and the first, second, middle and last two writes, fail in
-# turn. Each time: exit 3, a message naming the output the fault hit (the fault layer
-# names it on its own fs_fault line, outside the command's messages), that file still
-# holding its previous contents, and no temporary left beside it.
+# turn (under qemu, each op's last call only). Each time: exit 3, a message naming the
+# output the fault hit (the fault layer names it on its own fs_fault line, outside the
+# command's messages), that file still holding its previous contents, and no temporary
+# left beside it.
 . "$LUX_ROOT/tests/lib.sh"
 T=$LUX_TMP/it_diskfault
 rm -rf "$T"; mkdir -p "$T/out"
@@ -48,7 +49,11 @@ sweep() {
   runs=0
   for op in create write sync close rename; do
     n=$(printf '%s\n' "$calls" | awk -v op="$op" '{ for (i = 1; i < NF; i++) if ($i == op) print $(i + 1) }')
-    if [ "$op" = write ] && [ "$n" -gt 6 ]; then
+    if [ "$MODE" = arm ] && [ "$n" -gt 0 ]; then
+      # under qemu a command that draws a PNG (softpipe) takes about a minute: there each
+      # op fails at its last call only (the last output); the host and ASan suites sweep all
+      steps=$n
+    elif [ "$op" = write ] && [ "$n" -gt 6 ]; then
       steps="1 2 $((n / 2)) $((n - 1)) $n"
     else
       steps=$(seq 1 "$n")
