@@ -93,14 +93,10 @@ int lp_cmd_solve(int argc, char **argv)
     if (venue == NULL || targets == NULL || out == NULL)
         return lp_usage_error(usage);
     int has_mu = mu_s != NULL;
-    if (has_mu && (parse_double(mu_s, &mu) != LUX_OK || mu < 0)) {
-        fprintf(stderr, "luxpaint solve: --mu must be a finite number >= 0\n");
-        return LUX_EXIT_USAGE;
-    }
-    if (memory != NULL && (parse_bytes(memory, &opt.budget) != LUX_OK || opt.budget == 0)) {
-        fprintf(stderr, "luxpaint solve: --memory wants a size like 64M\n");
-        return LUX_EXIT_USAGE;
-    }
+    if (has_mu && (parse_double(mu_s, &mu) != LUX_OK || mu < 0))
+        return lp_bad_flag("solve", "--mu", mu_s, "a finite number >= 0");
+    if (memory != NULL && (parse_bytes(memory, &opt.budget) != LUX_OK || opt.budget == 0))
+        return lp_bad_flag("solve", "--memory", memory, "a size like 64M");
     char state_buf[4096];
     if (state == NULL) {
         snprintf(state_buf, sizeof state_buf, "%s.state", targets);
@@ -115,7 +111,8 @@ int lp_cmd_solve(int argc, char **argv)
         opt.extra = lp_solve_paint_bytes;
         opt.extra_u = &scan;
     }
-    lp_solve_fix_reserve(&opt); /* [solve] max_fixtures / fixture_cost */
+    lp_solve_fix_res fixres;
+    lp_solve_fix_reserve(&opt, &fixres); /* [solve] max_fixtures / fixture_cost */
     solve_paint *painter = NULL;
     cfg_paint_hook hook = {NULL, NULL};
 
@@ -202,7 +199,7 @@ int lp_cmd_solve(int argc, char **argv)
     double t1 = now_ms();
     s = engine_solve(&e, mu, use_history, use_base, use_base, &r);
     if (engine_filled(s)) { /* fixture cap and cost */
-        lux_status sf = lp_solve_fix_apply(&e, mu, use_history, use_base,
+        lux_status sf = lp_solve_fix_apply(&fixres, &e, mu, use_history, use_base,
                                            tr.solve.has_max_fixtures ? tr.solve.max_fixtures : 0,
                                            tr.solve.has_fixture_cost ? tr.solve.fixture_cost : 0,
                                            &r);

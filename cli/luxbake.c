@@ -10,6 +10,7 @@
 #include "../config/parse.h"
 #include "../core/lpv.h"
 #include "../core/status.h"
+#include "prog_fs.h"
 
 static void usage(FILE *f)
 {
@@ -64,13 +65,15 @@ static void report_error(const char *file, const lux_diag *d, lux_status s)
         fprintf(stderr, "%s: %s\n", file, d->msg[0] ? d->msg : lux_strerror(s));
 }
 
+/* The rule luxpaint's commands follow (cli/lp_util.h lp_bad_flag): exit 2, the flag named. */
 static int bad_flag(const char *flag, const char *val)
 {
-    fprintf(stderr, "luxbake: %s: bad value '%s'\n", flag, val ? val : "");
-    return LUX_EXIT_USAGE;
+    fprintf(stderr, "luxbake: %s: '%s' is not a value in its range (see luxbake --help)\n", flag,
+            val ? val : "");
+    return LUX_EXIT_INPUT;
 }
 
-int main(int argc, char **argv)
+static int run_main(int argc, char **argv)
 {
     if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
         usage(stdout);
@@ -214,3 +217,5 @@ int main(int argc, char **argv)
     bake_result_free(&r);
     return LUX_EXIT_OK;
 }
+
+int main(int argc, char **argv) { return prog_fs_main("luxbake", argc, argv, run_main); }

@@ -15,12 +15,6 @@ void venue_cfg_set_grids(venue_cfg *cfg, vcfg_grid *grids, int cap)
     cfg->ngrids = 0;
 }
 
-void grid_plan_axes(unsigned up, unsigned ax[2])
-{
-    ax[0] = up == 0 ? 1u : 0u;
-    ax[1] = up == 2 ? 1u : 2u;
-}
-
 static int bad(char *why, size_t cap, const char *key, const char *what)
 {
     snprintf(why, cap, "%s: %s", key, what);
@@ -103,7 +97,7 @@ int grid_key(vcfg_grid *g, const char *key, const char *val, char *why, size_t c
     if (strcmp(key, "surface") == 0) {
         if (set_kind(g, LUX_GRID_SURFACE, why, cap, key) < 0)
             return -1;
-        if (parse_name(val, g->surfaces, sizeof g->surfaces) != LUX_OK || !g->surfaces[0])
+        if (parse_list(val, g->surfaces, sizeof g->surfaces) != LUX_OK || !g->surfaces[0])
             return bad(why, cap, key, "expected surface (material or group) names");
         return 1;
     }

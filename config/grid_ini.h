@@ -16,6 +16,8 @@
 
 #include <stddef.h>
 
+#include "../core/gridlux.h"
+#include "../core/limits.h"
 #include "venue_ini.h"
 
 typedef struct vcfg_grid {
@@ -26,7 +28,7 @@ typedef struct vcfg_grid {
     double h0, h1;                  /* plane: h0; vertical: h0..h1; m */
     int absolute;                   /* heights are levels along up, not above the floor */
     int has_height;
-    char surfaces[LUX_TEXT_MAX];    /* surface = ..., comma-separated names as written */
+    char surfaces[LUX_LIST_MAX];    /* surface = ..., comma-separated names as written */
     int facing;                     /* vertical: 0 not given, 1 a point, 2 normal */
     double facing_pt[3];
     double spacing;                 /* m; 0: the default from the size */
@@ -42,8 +44,5 @@ int grid_key(vcfg_grid *g, const char *key, const char *val, char *why, size_t c
 /* Whole-section checks: exactly one place key, the keys it needs (height for plane and
  * vertical, facing for vertical), none that do not apply. LUX_EINVAL with the header line. */
 lux_status grid_finish(vcfg_grid *g, lux_diag *d);
-
-/* The two plan axes for up (0 x, 1 y, 2 z): ax[0], ax[1]. */
-void grid_plan_axes(unsigned up, unsigned ax[2]);
 
 #endif

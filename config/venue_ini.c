@@ -9,10 +9,12 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "ini_long.h"
 #include "candidates.h"
 #include "grid_ini.h"
 #include "parse.h"
 #include "../core/dimmer.h"
+#include "../core/photo.h"
 
 enum { SEC_NONE, SEC_VENUE, SEC_BAKE, SEC_MATERIAL, SEC_LUMINAIRE, SEC_OUTPUT, SEC_VIEW,
        SEC_CANDIDATES, SEC_GRID };
@@ -27,7 +29,6 @@ enum {
 };
 
 #define MAX_KEYS 32
-#define LUX_PI 3.14159265358979323846
 
 typedef struct parser {
     venue_cfg *cfg;
@@ -51,6 +52,7 @@ typedef struct parser {
     /* reader state */
     FILE *f;
     const char *text;
+    ini_long il;                  /* logical lines of any length (continuations joined) */
 } parser;
 
 static int fail(parser *p, lux_status s, const char *fmt, const char *a, const char *b)
@@ -116,26 +118,21 @@ static char *note_chunk(parser *p, char *s)
     return s;
 }
 
-static char *read_file(char *str, int num, void *stream)
+static int get_file(void *src) { return fgetc((FILE *)src); }
+
+static int get_text(void *src)
 {
-    parser *p = stream;
-    return note_chunk(p, fgets(str, num, p->f));
+    const char **t = src;
+    return **t != '\0' ? (unsigned char)*(*t)++ : -1;
 }
 
-static char *read_text(char *str, int num, void *stream)
+static char *read_lines(char *str, int num, void *stream)
 {
     parser *p = stream;
-    if (*p->text == '\0' || num < 2)
-        return NULL;
-    int i = 0;
-    while (i < num - 1 && p->text[0] != '\0') {
-        char c = *p->text++;
-        str[i++] = c;
-        if (c == '\n')
-            break;
-    }
-    str[i] = '\0';
-    return note_chunk(p, str);
+    char *s = ini_long_gets(&p->il, str, num);
+    if (p->il.too_long && !p->too_long)
+        p->too_long = p->il.too_long;
+    return note_chunk(p, s);
 }
 
 static int name_eq(const char *a, const char *b) { return strcmp(a, b) == 0; }
@@ -563,7 +560,8 @@ static int handler(void *user, const char *section, const char *key, const char 
     if (p->st != LUX_OK)
         return 0;
     if (p->too_long)
-        return fail(p, LUX_EFORMAT, "line longer than %s bytes", "199", NULL);
+        return fail(p, LUX_EFORMAT, "value longer than %s bytes", INI_LONG_MAX_TEXT, NULL);
+    val = ini_long_value(&p->il, val);
     if (section[0] == '\0')
         return fail(p, LUX_EINVAL, "key '%s' before any section", key, NULL);
     if (p->header_pending || p->nkeys == 0 || strcmp(section, p->section) != 0) {
@@ -752,7 +750,7 @@ static lux_status finish_luminaire(parser *p, vcfg_luminaire *v)
     if (!(g & K_ACROSS))
         l->across[0] = l->across[1] = l->across[2] = 0.0f;
     /* colour: linear RGB normalised to luminance 1 (Rec. 709 weights) */
-    double y = 0.2126 * l->color[0] + 0.7152 * l->color[1] + 0.0722 * l->color[2];
+    double y = lux_luma_f(l->color);
     if (!(y > 0))
         return at_line(p, ln, "luminaire %s: color has no luminance%s", nm, "");
     if (l->color[0] == l->color[1] && l->color[1] == l->color[2]) {
@@ -854,7 +852,7 @@ static lux_status run(parser *p, ini_reader reader)
     if (p->st != LUX_OK)
         return p->st;
     if (p->too_long)
-        return lux_diag_set(p->d, LUX_EFORMAT, p->too_long, NULL, "line longer than 199 bytes");
+        return lux_diag_set(p->d, LUX_EFORMAT, p->too_long, NULL, "value longer than " INI_LONG_MAX_TEXT " bytes");
     if (r != 0) /* inih's own syntax error: no ']' or no '=' */
         return lux_diag_set(p->d, LUX_EFORMAT, r, NULL,
                             "not a [section] header or a key = value line");
@@ -870,7 +868,11 @@ static lux_status parse_with(venue_cfg *cfg, lux_diag *d, FILE *f, const char *t
     p.at_line_start = 1;
     p.f = f;
     p.text = text;
-    return run(&p, f ? read_file : read_text);
+    if (f != NULL)
+        ini_long_init(&p.il, get_file, f);
+    else
+        ini_long_init(&p.il, get_text, &p.text);
+    return run(&p, read_lines);
 }
 
 lux_status venue_ini_parse(const char *text, venue_cfg *cfg, lux_diag *d)

@@ -9,6 +9,18 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
+
+#include "../core/afile.h"
+#include "../hal/fs.h"
+
+/* Every output goes through core/afile: the tests write theirs through POSIX, installed
+ * before main as a program installs it at start-up (test_afile swaps in the fault layer). */
+__attribute__((constructor)) static void th_install_fs(void)
+{
+    afile_fs fs = hal_fs_posix();
+    afile_use(&fs);
+}
 
 static int th_failed_checks; /* checks failed in the current test */
 static int th_skipped;       /* current test asked to be skipped */
@@ -60,6 +72,16 @@ static const char *th_name;
         }                                                                            \
     } while (0)
 
+/* Fail the current test with a reason (a set-up step that should have worked: an arena,
+ * a rack, a file) and return from it. Skips are only for what the machine cannot do. */
+#define FAIL(reason)                                                                 \
+    do {                                                                             \
+        th_failed_checks++;                                                          \
+        fprintf(stderr, "%s:%d: %s: failed: %s\n", __FILE__, __LINE__, th_name,      \
+                reason);                                                             \
+        return;                                                                      \
+    } while (0)
+
 /* Skip the current test with a reason (e.g. ../shared absent); returns from the test. */
 #define SKIP(reason)                                                                 \
     do {                                                                             \
@@ -101,6 +123,37 @@ static inline const char *th_shared(void)
         return NULL;
     fclose(f);
     return s;
+}
+
+/* dir/name under ../shared (e.g. "photometry", "3.IES") into buf when it is readable,
+ * else NULL (the caller skips: the shared interiors are absent). */
+static inline const char *th_shared_file(const char *dir, const char *name, char *buf,
+                                         size_t n)
+{
+    const char *sh = th_shared();
+    if (sh == NULL)
+        return NULL;
+    snprintf(buf, n, "%s/%s/%s", sh, dir, name);
+    FILE *f = fopen(buf, "rb");
+    if (f == NULL)
+        return NULL;
+    fclose(f);
+    return buf;
+}
+
+/* Run "PROGRAM ARGS 2>&1" (PROGRAM as $LUXPAINT gives it: it may carry a qemu prefix),
+ * its output into buf (size cap); the exit status, -1 when it could not run. */
+static inline int th_run(const char *program, char *buf, size_t cap, const char *args)
+{
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd, "%s %s 2>&1", program, args);
+    FILE *p = popen(cmd, "r");
+    if (p == NULL)
+        return -1;
+    size_t n = fread(buf, 1, cap - 1, p);
+    buf[n] = '\0';
+    int st = pclose(p);
+    return st != -1 && WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
 /* A fresh scratch folder under $LUX_TMP (or /tmp) named PREFIXXXXXXX, into dir. */

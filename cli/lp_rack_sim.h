@@ -5,16 +5,15 @@
  * answer slowly, answer an exception for a register range, refuse the first K
  * connections, or go away for a while like a rebooting rack (registers cleared).
  * Requests are counted from 1 over the whole run. Library code: never prints. */
-#ifndef LUX_HAL_RACK_H
-#define LUX_HAL_RACK_H
+#ifndef LUX_CLI_RACK_SIM_H
+#define LUX_CLI_RACK_SIM_H
 
 #include <signal.h>
 #include <stdint.h>
 
 #include "../core/status.h"
-#include "mb.h"
-
-#define RACK_MAX_UNITS 16
+#include "../hal/mb.h"
+#include "../core/limits.h"
 
 typedef struct rack_faults {
     long drop_after;    /* close the connection instead of answering request N, once (0: off) */
