@@ -18,9 +18,11 @@ browser_pkgs="chromium chromium-driver python3-selenium python3-pil python3-webs
 # python3-pil decodes serve's JPEG frames, python3-websocket is the tests' WebSocket client
 arm_pkgs="gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user libmodbus-dev:arm64 \
 libinih-dev:arm64 libpng-dev:arm64 libzstd-dev:arm64 zlib1g-dev:arm64 libosmesa6-dev:arm64 \
-libc6:arm64 libwebsockets17:arm64 g++-aarch64-linux-gnu libjpeg62-turbo-dev:arm64"   # libwebsockets-dev:arm64 and
+libc6:arm64 libwebsockets17:arm64 g++-aarch64-linux-gnu libjpeg62-turbo-dev:arm64 \
+libssl-dev:arm64"   # libwebsockets-dev:arm64 and
 # libola-dev:arm64 cannot sit beside their amd64 twins: tools/arm_sysroot.sh unpacks them
-# (the Makefile's arm path)
+# (the Makefile's arm path); the arm64 libwebsockets.h includes OpenSSL's headers, whose
+# opensslconf.h is per architecture: libssl-dev:arm64 (multi-arch) sits beside the amd64 one
 bench_pkgs="python3-scipy python3-numpy gnuplot-nox mbpoll"
 demo_pkgs="mbpoll ola curl"
 
