@@ -418,6 +418,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     v->tri_surface = r->mesh.tri_surface;
     v->tri_part = r->mesh.tri_part; /* owned by mesh and cs, as the arrays above */
     v->cache_part = r->cs.part;
+    v->cache_reach = r->cs.reach;
     v->ngrids = r->gp.ngrids;
     v->grids = r->gp.grids;
     v->ngpoints = r->gp.n;

@@ -496,11 +496,41 @@ lux_status caches_mesh_parts(bake_mesh *m)
     return s;
 }
 
+/* The caches' reach (core/interp.h): LUX_REACH_DIRS rays a cache in its tangent plane,
+ * from its centre lifted by the cover height along its normal (clear of the surface and
+ * of a rug or poster lying on it, which the covered test handles), out to its radius. */
+static lux_status reach_probes(const lux_rt *rt, cache_set *out, double lift)
+{
+    out->reach = malloc((size_t)(out->n ? out->n : 1) * LUX_REACH_DIRS);
+    if (out->reach == NULL)
+        return LUX_ENOMEM;
+    const double step = 2.0 * 3.14159265358979323846 / LUX_REACH_DIRS;
+    for (uint32_t i = 0; i < out->n; i++) {
+        const lux_cache *c = &out->c[i];
+        double t1[3], t2[3];
+        interp_reach_frame(c->n, t1, t2);
+        float org[3];
+        for (int k = 0; k < 3; k++)
+            org[k] = (float)((double)c->p[k] + lift * c->n[k]);
+        for (int j = 0; j < LUX_REACH_DIRS; j++) {
+            float dir[3], t = 0;
+            uint32_t tri;
+            for (int k = 0; k < 3; k++)
+                dir[k] = (float)(cos(j * step) * t1[k] + sin(j * step) * t2[k]);
+            int hit = rt_intersect(rt, org, dir, c->r, &t, &tri);
+            out->reach[(size_t)i * LUX_REACH_DIRS + (size_t)j] =
+                interp_reach_code(hit ? (double)t : INFINITY, (double)c->r);
+        }
+    }
+    return LUX_OK;
+}
+
 void caches_free(cache_set *s)
 {
     free(s->c);
     free(s->area);
     free(s->part);
+    free(s->reach);
     memset(s, 0, sizeof *s);
 }
 
@@ -749,6 +779,13 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
     if (st != LUX_OK) {
         caches_free(out);
         return lux_diag_set(d, st, 0, NULL, "out of memory for the caches' parts");
+    }
+    t0 = wall_s();
+    st = reach_probes(rt, out, cover_height(sp));
+    out->reach_s = wall_s() - t0;
+    if (st != LUX_OK) {
+        caches_free(out);
+        return lux_diag_set(d, st, 0, NULL, "out of memory for the caches' reach");
     }
     return LUX_OK;
 }

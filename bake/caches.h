@@ -75,6 +75,9 @@ typedef struct cache_set {
                                  issue 15's decisions cost) */
     uint32_t *part;           /* (size n) the part each cache lies on (core/parts.h), as
                                  the runtime finds it when it loads the venue */
+    uint8_t *reach;           /* (size n * LUX_REACH_DIRS) how far each cache reaches along
+                                 its surface (core/interp.h), stored in the .lpv */
+    double reach_s;           /* wall clock of the reach probes */
 } cache_set;
 
 #define CACHE_COVER_FRAC 0.25 /* covering surface nearer than this x spacing (<= 0.1 m) */

@@ -551,6 +551,7 @@ lux_status grids_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
         s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the grid rows");
     if (s == LUX_OK && gmem && interp_grid_build(&ig, cs->c, cs->n, gmem, gb) != LUX_OK)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "grids: cannot index the caches");
+    ig.reach = cs->reach; /* a grid point's gather hits blend caches by their reach too */
     if (s == LUX_OK) {
         for (uint32_t t = 0; t < m->ntris; t++) {
             double n[3];

@@ -240,9 +240,10 @@ static double around_hit(const tctx *x, const float hx[3], const float hn[3], ui
                     float nd = cj->n[0] * hn[0] + cj->n[1] * hn[1] + cj->n[2] * hn[2];
                     if (!(nd > 0))
                         continue;
-                    double w = !(ex * ex + ey * ey + ez * ez < cj->r * cj->r) ? 0.0
-                               : key == UINT32_MAX ? interp_weight(cj, hx, hn)
-                                                   : interp_weight_on(cj, x->cs->part[j], key, hx, hn);
+                    const uint8_t *rj = x->cs->reach ? x->cs->reach + (size_t)j * LUX_REACH_DIRS : NULL;
+                    double w = !(ex * ex + ey * ey + ez * ez < cj->r * cj->r)
+                                   ? 0.0
+                                   : interp_weight_reach(cj, rj, x->cs->part[j], key, hx, hn);
                     if (w > 0 && nw < 256) {
                         wi[nw] = (uint32_t)j;
                         wv[nw++] = w;

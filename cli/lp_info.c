@@ -6,6 +6,7 @@
 #include "../core/engine.h"
 #include "../core/sop.h"
 #include "../core/hygiene.h"
+#include "../core/interp.h"
 #include "lp_util.h"
 
 /* One line per luminaire that has a photometry file: name, file, format, the flux the file
@@ -64,6 +65,16 @@ int lp_cmd_info(int argc, char **argv)
     printf("spacing %.6g\n", (double)b->spacing);
     printf("rays %u\n", b->rays);
     printf("s_error %.6g\n", (double)b->s_error);
+    /* the caches' reach along their surfaces (core/interp.h): how many of their probes
+       met geometry within the radius (a wall, a leg) */
+    uint64_t probes = (uint64_t)v->ncaches * LUX_REACH_DIRS, blocked = 0;
+    for (uint64_t k = 0; v->cache_reach != NULL && k < probes; k++)
+        blocked += v->cache_reach[k] != LUX_REACH_CLEAR;
+    if (v->cache_reach != NULL)
+        printf("reach_dirs %d\nreach_blocked %.4g\n", LUX_REACH_DIRS,
+               probes ? (double)blocked / (double)probes : 0.0);
+    else
+        printf("reach_dirs 0\n");
     printf("grids %u\ngrid_points %u\n", v->ngrids, v->ngpoints);
     printf("file_bytes %llu\n", (unsigned long long)e.info.file_bytes);
     printf("load_bytes %llu\n", (unsigned long long)e.info.load_bytes);

@@ -202,6 +202,8 @@ static int run_main(int argc, char **argv)
     /* issue 15's decisions: sides from the geometry, covered and enclosed points, coverage,
        duplicates, parts */
     printf("time_venue_ms %.0f\n", 1000.0 * (r.cs.decide_s + r.mesh.hygiene_s + r.mesh.parts_s));
+    /* the caches' reach along their surfaces (LUX_REACH_DIRS probes a cache) */
+    printf("time_reach_ms %.0f\n", 1000.0 * r.cs.reach_s);
     printf("reasons %s\n", r.v.bake.reasons);
     if (r.v.ngrids > 0) { /* calculation grids (bake/grids.h) */
         printf("grids %u\ngrid_points %u\n", r.v.ngrids, r.v.ngpoints);

@@ -35,6 +35,78 @@ double interp_weight_on(const lux_cache *c, uint32_t ckey, uint32_t key, const f
     return ckey == key ? interp_weight(c, x, nx) : 0.0;
 }
 
+void interp_reach_frame(const float n[3], double t1[3], double t2[3])
+{
+    double a[3] = {fabs(n[0]) < 0.9f ? 1.0 : 0.0, fabs(n[0]) < 0.9f ? 0.0 : 1.0, 0.0};
+    t1[0] = (double)n[1] * a[2] - (double)n[2] * a[1];
+    t1[1] = (double)n[2] * a[0] - (double)n[0] * a[2];
+    t1[2] = (double)n[0] * a[1] - (double)n[1] * a[0];
+    double l = sqrt(t1[0] * t1[0] + t1[1] * t1[1] + t1[2] * t1[2]);
+    for (int k = 0; k < 3; k++)
+        t1[k] = l > 0.0 ? t1[k] / l : 0.0;
+    t2[0] = (double)n[1] * t1[2] - (double)n[2] * t1[1];
+    t2[1] = (double)n[2] * t1[0] - (double)n[0] * t1[2];
+    t2[2] = (double)n[0] * t1[1] - (double)n[1] * t1[0];
+}
+
+uint8_t interp_reach_code(double t, double r)
+{
+    if (!(t < r) || !(r > 0.0))
+        return (uint8_t)LUX_REACH_CLEAR;
+    double b = floor((t > 0.0 ? t : 0.0) / r * 255.0);
+    return (uint8_t)(b > 254.0 ? 254.0 : b);
+}
+
+/* 1 / reach of code b for radius r (0: clear). */
+static double inv_reach(uint8_t b, double r)
+{
+    return b == LUX_REACH_CLEAR ? 0.0 : 255.0 / (((double)b + 0.5) * r);
+}
+
+double interp_reach(const lux_cache *c, const uint8_t *reach, const float x[3])
+{
+    if (reach == NULL)
+        return 1.0;
+    double t1[3], t2[3], a = 0.0, b = 0.0;
+    interp_reach_frame(c->n, t1, t2);
+    for (int k = 0; k < 3; k++) {
+        double d = (double)x[k] - (double)c->p[k];
+        a += d * t1[k];
+        b += d * t2[k];
+    }
+    double len = sqrt(a * a + b * b), r = (double)c->r;
+    if (!(len > 1e-9 * r))
+        return 1.0;
+    const double step = 2.0 * 3.14159265358979323846 / LUX_REACH_DIRS;
+    double th = atan2(b, a);
+    if (th < 0.0)
+        th += 2.0 * 3.14159265358979323846;
+    int k0 = (int)(th / step);
+    k0 = k0 < 0 ? 0 : k0 >= LUX_REACH_DIRS ? LUX_REACH_DIRS - 1 : k0;
+    int k1 = (k0 + 1) % LUX_REACH_DIRS;
+    /* (a, b) = al u0 + be u1, u_k the unit direction at angle k step */
+    double c0 = cos(k0 * step), s0 = sin(k0 * step), c1 = cos((k0 + 1) * step),
+           s1 = sin((k0 + 1) * step), den = sin(step);
+    double al = (a * s1 - b * c1) / den, be = (b * c0 - a * s0) / den;
+    al = al > 0.0 ? al : 0.0;
+    be = be > 0.0 ? be : 0.0;
+    double rho = al * inv_reach(reach[k0], r) + be * inv_reach(reach[k1], r);
+    if (!(rho > 1.0))
+        return 1.0;
+    double e = len * (1.0 - 1.0 / rho) / (INTERP_REACH_SOFT * r);
+    double g = e >= 1.0 ? 0.0 : 1.0 - (3.0 - 2.0 * e) * e * e;
+    return INTERP_REACH_FLOOR + (1.0 - INTERP_REACH_FLOOR) * g;
+}
+
+double interp_weight_reach(const lux_cache *c, const uint8_t *reach, uint32_t ckey,
+                           uint32_t key, const float x[3], const float nx[3])
+{
+    if (key != UINT32_MAX && ckey != key)
+        return 0.0;
+    double w = interp_weight(c, x, nx);
+    return w > 0.0 ? w * interp_reach(c, reach, x) : 0.0;
+}
+
 /* Grid layout shared by interp_grid_bytes and interp_grid_build. */
 typedef struct grid_layout {
     float lo[3];
@@ -148,6 +220,7 @@ lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t n
     g->ncaches = ncaches;
     g->surfaces = NULL;
     g->cache_part = NULL;
+    g->reach = NULL;
 
     /* Counting sort by cell: counts, exclusive prefix, scatter (start[k] ends up at the
      * end of cell k), then shift right by one so start[k] is its beginning again. */
@@ -221,9 +294,8 @@ static double at(const interp_grid *g, uint32_t key, const float x[3], const flo
             uint32_t row = (iz * g->dim[1] + iy) * g->dim[0];
             for (uint32_t j = g->start[row + lo[0]]; j < g->start[row + hi[0] + 1]; j++) {
                 uint32_t i = g->items[j];
-                double w = key == UINT32_MAX
-                               ? interp_weight(&g->caches[i], x, nx)
-                               : interp_weight_on(&g->caches[i], interp_cache_key(g, i), key, x, nx);
+                double w = interp_weight_reach(&g->caches[i], interp_cache_reach(g, i),
+                                               interp_cache_key(g, i), key, x, nx);
                 if (w <= 0.0)
                     continue;
                 wsum += w;
@@ -242,6 +314,7 @@ lux_status interp_grid_owners(interp_grid *g, const lux_venue *v)
 {
     g->surfaces = v->surfaces;
     g->cache_part = v->cache_part;
+    g->reach = v->cache_reach;
     return LUX_OK;
 }
 
@@ -406,7 +479,9 @@ uint32_t interp_weights(const interp_grid *g, const float x[3], const float nx[3
         for (uint32_t iy = lo[1]; iy <= hi[1]; iy++) {
             uint32_t row = (iz * g->dim[1] + iy) * g->dim[0];
             for (uint32_t j = g->start[row + lo[0]]; j < g->start[row + hi[0] + 1]; j++) {
-                double wt = interp_weight(&g->caches[g->items[j]], x, nx);
+                uint32_t i = g->items[j];
+                double wt = interp_weight_reach(&g->caches[i], interp_cache_reach(g, i), 0, UINT32_MAX,
+                                                x, nx);
                 if (wt <= 0.0)
                     continue;
                 if (n < cap) {

@@ -14,6 +14,31 @@
 
 #define INTERP_SIGMA 2.0
 
+/* Reach (issue 15: "reachable without crossing geometry"). The bake casts LUX_REACH_DIRS
+ * rays from each cache, in its tangent plane (interp_reach_frame) at angles 2 pi k / K,
+ * lifted off the surface (bake/caches.c), out to its radius, and keeps one byte per
+ * direction: b < 255 the ray met geometry at (b + 0.5) / 255 of the radius, 255 nothing
+ * within it. The reach polygon joins the hit points of neighbouring directions (exact for
+ * a straight wall: 1/reach is linear in the direction); a point past its edge by e gets
+ * the cache's weight times 1 - smoothstep(0, INTERP_REACH_SOFT r, e), never below
+ * INTERP_REACH_FLOOR, so a point every cache is cut from still takes light (their plain
+ * blend) and a dark side is never lit by a cache behind a wall it can reach. */
+#define LUX_REACH_DIRS 12
+#define LUX_REACH_CLEAR 255u
+#define INTERP_REACH_SOFT 0.1
+#define INTERP_REACH_FLOOR 1e-6
+
+/* The tangent frame of normal n the reach directions use (the renderer's GLSL and the
+ * splat shader use the same): t1 = unit(n x (|n_x| < 0.9 ? x : y)), t2 = n x t1. */
+void interp_reach_frame(const float n[3], double t1[3], double t2[3]);
+
+/* The byte for a probe that met geometry at distance t (INFINITY: none) of radius r. */
+uint8_t interp_reach_code(double t, double r);
+
+/* The reach factor of cache c (reach: its LUX_REACH_DIRS bytes; NULL: 1) at point x, in
+ * [INTERP_REACH_FLOOR, 1]: 1 inside the reach polygon. */
+double interp_reach(const lux_cache *c, const uint8_t *reach, const float x[3]);
+
 /* The weight of cache c at point x with unit normal nx (0 when out of reach). */
 double interp_weight(const lux_cache *c, const float x[3], const float nx[3]);
 
@@ -27,6 +52,11 @@ double interp_weight(const lux_cache *c, const float x[3], const float nx[3]);
  * under it, nor a desk's the chair pushed against it. The winding plays no part. */
 double interp_weight_on(const lux_cache *c, uint32_t ckey, uint32_t key, const float x[3],
                         const float nx[3]);
+
+/* interp_weight times interp_reach: the weight of cache c (its reach bytes, NULL: none)
+ * with the reach rule; for key UINT32_MAX any part, else only part key (as above). */
+double interp_weight_reach(const lux_cache *c, const uint8_t *reach, uint32_t ckey,
+                           uint32_t key, const float x[3], const float nx[3]);
 
 /* The owner of surface s (s itself when surfaces is NULL). */
 static inline uint32_t interp_owner(const lux_surface *surfaces, uint32_t s)
@@ -45,7 +75,15 @@ typedef struct interp_grid {
     const lux_surface *surfaces; /* owners for interp_at_on (NULL after build: each surface
                                     its own; callers set v->surfaces) */
     const uint32_t *cache_part;  /* the caches' parts (lux_venue.cache_part; NULL: owners) */
+    const uint8_t *reach;        /* the caches' reach (lux_venue.cache_reach, LUX_REACH_DIRS
+                                    bytes each; NULL: no reach rule) */
 } interp_grid;
+
+/* The reach bytes of cache i of g (NULL when g has none). */
+static inline const uint8_t *interp_cache_reach(const interp_grid *g, uint32_t i)
+{
+    return g->reach != NULL ? g->reach + (size_t)i * LUX_REACH_DIRS : NULL;
+}
 
 /* The part key of cache i of g, as interp_weight_on compares it. */
 static inline uint32_t interp_cache_key(const interp_grid *g, uint32_t i)
@@ -65,7 +103,9 @@ lux_status interp_grid_build(interp_grid *g, const lux_cache *caches, uint32_t n
                              void *mem, size_t bytes);
 
 /* Give g the venue's surfaces and parts (v->cache_part, may be NULL), whose keys
- * interp_at_on compares (LUX_OK; chains in start-up expressions). */
+ * interp_at_on compares, and its caches' reach (v->cache_reach, may be NULL), which
+ * interp_at, interp_at_on, interp_at_seen and interp_weights apply (LUX_OK; chains in
+ * start-up expressions). */
 lux_status interp_grid_owners(interp_grid *g, const lux_venue *v);
 
 /* Interpolate values (value of cache i, channel k at values[i*stride + k], k < nvals) at

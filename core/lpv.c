@@ -19,12 +19,13 @@
 #include <zstd.h>
 
 #include "afile.h"
+#include "interp.h"
 #include "ies.h"
 #include "parts.h"
 #include "view.h"
 
 #define LPV_MAGIC "LUXPVEN"  /* 8 bytes with the NUL */
-#define LPV_NSECT 13
+#define LPV_NSECT 14
 #define LPV_NSECT_V2 11 /* version 2 files: the sections before the low-rank ones */
 #define LPV_NCOUNTS 9
 #define LPV_HEADER_FOR(ns) ((size_t)(8 + 4 + 4 + LPV_NCOUNTS * 4 + 8 + (ns) * 32 + 4))
@@ -49,11 +50,11 @@
  * f32 recorded error, f32 U[m*k], f32 C[k*nlum]), both lossless, with S and S_direct
  * empty; a dense venue leaves those two empty. */
 enum { SEC_META, SEC_SURF, SEC_CACHE, SEC_LUM, SEC_VIEW, SEC_VERT, SEC_TRI, SEC_S, SEC_GRID,
-       SEC_SD, SEC_PHOT, SEC_SDS, SEC_SLR };
+       SEC_SD, SEC_PHOT, SEC_SDS, SEC_SLR, SEC_REACH };
 static const char *const sec_name[LPV_NSECT] = {"meta", "surfaces", "caches", "luminaires",
                                                 "views", "vertices", "triangles", "S",
                                                 "grids", "S_direct", "photometry",
-                                                "S_direct_sparse", "S_lowrank"};
+                                                "S_direct_sparse", "S_lowrank", "reach"};
 
 /* --- record codec ------------------------------------------------------------------- */
 
@@ -293,6 +294,7 @@ static size_t rec_bytes(int sec)
     case SEC_VERT: io_f32v(&c, f, 3); break;
     case SEC_TRI: io_tri(&c, t, &t[3]); break;
     case SEC_GRID: io_grid(&c, &g); break;
+    case SEC_REACH: io_bytes(&c, t, LUX_REACH_DIRS <= sizeof t ? LUX_REACH_DIRS : 0); break;
     default: break;
     }
     return c.pos;
@@ -409,7 +411,7 @@ static uint64_t lr_rank(const lpv_head *h)
 /* Bytes of the persistent venue arrays, in load order, for the header's counts: the eight
  * fixed ones, the grids' five, S_direct when split, the photometry tables (their loaded
  * size), and the low-rank form's five (sd_ptr, sd_idx, sd_val, U, C). */
-#define LPV_NARRAYS 20
+#define LPV_NARRAYS 21
 static void array_sizes(const lpv_head *h, size_t sz[LPV_NARRAYS])
 {
     const uint32_t *n = h->counts;
@@ -433,6 +435,7 @@ static void array_sizes(const lpv_head *h, size_t sz[LPV_NARRAYS])
     sz[17] = nnz * sizeof(float);
     sz[18] = m * k * sizeof(float);
     sz[19] = k * n[2] * sizeof(float);
+    sz[20] = (size_t)h->sect[SEC_REACH].stored; /* the caches' reach, raw */
 }
 
 /* Stored bytes of the grids section for these counts. */
@@ -515,24 +518,29 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
     if ((size_t)fsz >= 16 && fread(buf, 1, 16, f) == 16) {
         uint32_t ver = (uint32_t)buf[8] | (uint32_t)buf[9] << 8 | (uint32_t)buf[10] << 16 |
                        (uint32_t)buf[11] << 24;
-        if (ver == 2)
-            hb = LPV_HEADER_FOR(LPV_NSECT_V2);
+        if (memcmp(buf, LPV_MAGIC, 8) == 0 && ver != LPV_VERSION)
+            return lux_diag_set(d, LUX_EFORMAT, 0, "header",
+                                "version %u, this luxpaint reads version %u only (caches now "
+                                "carry their reach along the surface): bake the venue again "
+                                "with luxbake",
+                                ver, LPV_VERSION);
     }
     if ((size_t)fsz < hb || fseek(f, 0, SEEK_SET) != 0 || fread(buf, 1, hb, f) != hb)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header",
                             "file is %ld bytes, shorter than the %zu-byte header", fsz, hb);
     lpv_io c = {buf, hb, 0, 0, 0};
     memset(h, 0, sizeof *h);
-    h->nsect = hb == LPV_HEADER_BYTES ? LPV_NSECT : LPV_NSECT_V2;
+    h->nsect = LPV_NSECT;
     io_head(&c, h, h->nsect);
     if (c.bad == 2)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header", "not a luxpaint venue file (bad magic)");
     io_u32(&c, &h->crc);
     if (c.bad)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header", "malformed header");
-    if (h->version != LPV_VERSION && h->version != 2)
+    if (h->version != LPV_VERSION)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header",
-                            "version %u, this luxpaint reads versions 2 and %u: bake the venue again with luxbake",
+                            "version %u, this luxpaint reads version %u only: bake the venue "
+                            "again with luxbake",
                             h->version, LPV_VERSION);
     if (h->header_bytes != hb)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header", "header size %u, expected %zu",
@@ -561,7 +569,7 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
                             n[7], n[8]);
 
     /* Expected sizes: fixed-record sections must match count x record size exactly. */
-    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, -1, -1, -1, -1, -1};
+    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, -1, -1, -1, -1, -1, 1};
     uint64_t end = hb, scratch = 0;
     lux_status ls = check_lowrank_sizes(h, d);
     if (ls != LUX_OK)
@@ -574,6 +582,8 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
                         : coded           ? 0
                         : (i == SEC_GRID) ? grid_section_bytes(n)
                                           : (uint64_t)n[cidx[i]] * rec_bytes(i);
+        if (i == SEC_REACH && s->stored == 0)
+            want = 0; /* a venue without reach (made by hand) */
         if (!coded && s->stored != want)
             return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
                                 "stored size %llu, expected %llu for the counts in the header",
@@ -863,6 +873,10 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
             return st;
         break;
     }
+    case SEC_REACH:
+        if (v->cache_reach != NULL)
+            io_bytes(&c, v->cache_reach, (size_t)v->ncaches * LUX_REACH_DIRS);
+        break;
     default: break;
     }
     if (c.bad || c.pos != len)
@@ -1125,6 +1139,7 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
             v->G_direct = v->ngrids ? p[11] : NULL;
             v->G_bounced = v->ngrids ? p[12] : NULL;
             v->S_direct = sz[13] > 0 ? p[13] : NULL;
+            v->cache_reach = sz[20] > 0 ? p[20] : NULL;
             p9 = p[14];
             if (sz[15] > 0) { /* the low-rank form (decode_lowrank fills it) */
                 v->s_form = LUX_S_LOWRANK;
@@ -1237,10 +1252,10 @@ done:
 /* Encode the fixed-record section i of v into a malloc'd buffer. */
 static lux_status encode_records(lux_venue *v, int i, unsigned char **out, size_t *len)
 {
-    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, 6, -1, -1};
+    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, 6, -1, -1, -1, -1, 1};
     uint32_t counts[7] = {v->nsurfaces, v->ncaches, v->nlum, v->nviews, v->nverts, v->ntris,
                           v->ngrids};
-    size_t cnt = i == SEC_META ? 1 : counts[cidx[i]];
+    size_t cnt = i == SEC_META ? 1 : i == SEC_REACH && v->cache_reach == NULL ? 0 : counts[cidx[i]];
     size_t n = cnt * rec_bytes(i);
     if (i == SEC_GRID)
         n += (size_t)v->ngpoints * 24 + (size_t)v->nchannels * v->ngpoints * v->nlum * 8;
@@ -1258,6 +1273,7 @@ static lux_status encode_records(lux_venue *v, int i, unsigned char **out, size_
         case SEC_VERT: io_f32v(&c, &v->verts[3 * k], 3); break;
         case SEC_TRI: io_tri(&c, &v->tris[3 * k], &v->tri_surface[k]); break;
         case SEC_GRID: io_grid(&c, &v->grids[k]); break;
+        case SEC_REACH: io_bytes(&c, &v->cache_reach[k * LUX_REACH_DIRS], LUX_REACH_DIRS); break;
         default: break;
         }
     }
@@ -1433,7 +1449,8 @@ lux_status lpv_write_version(const char *path, const lux_venue *vin, const lpv_w
     if (s == LUX_OK && nsect == LPV_NSECT_V2 && v.s_form != LUX_S_DENSE)
         s = lux_diag_set(d, LUX_EINVAL, 0, "header", "version 2 holds no low-rank S");
     for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++)
-        if (i <= SEC_PHOT && i != SEC_S && i != SEC_SD && i != SEC_PHOT)
+        if ((i <= SEC_PHOT && i != SEC_S && i != SEC_SD && i != SEC_PHOT) ||
+            (i == SEC_REACH && nsect == LPV_NSECT))
             s = encode_records(&v, i, &sec[i], &len[i]);
 
     lpv_head h;

@@ -19,9 +19,11 @@
 /* 2: the grids section and its two header counts; import hygiene counts in the meta
  * record; S split into its bounced (section S) and direct (S_direct) parts; LM-63 tables;
  * DMX patch and photometry source in the luminaire record. */
-/* 3: S in low-rank form (issue 17): sections S_direct_sparse and S_lowrank; version 2
- * files still load (their header has 11 sections). */
-#define LPV_VERSION 3
+/* 3: S in low-rank form (issue 17): sections S_direct_sparse and S_lowrank. */
+/* 4: section reach (issue 15), LUX_REACH_DIRS bytes a cache (core/interp.h; empty: a venue
+ * without reach). Older files are refused with a message to bake the venue again: their
+ * caches would blend across walls. */
+#define LPV_VERSION 4
 
 typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t version;

@@ -163,8 +163,8 @@ static uint32_t reach_on(const interp_grid *g, uint32_t surface, const float x[3
             uint32_t row = (iz * g->dim[1] + iy) * g->dim[0];
             for (uint32_t j = g->start[row + lo[0]]; j < g->start[row + hi[0] + 1]; j++) {
                 uint32_t c = g->items[j];
-                double wc = surface == UINT32_MAX ? interp_weight(&g->caches[c], x, nx)
-                                                  : interp_weight_on(&g->caches[c], interp_cache_key(g, c), surface, x, nx);
+                double wc = interp_weight_reach(&g->caches[c], interp_cache_reach(g, c),
+                                                interp_cache_key(g, c), surface, x, nx);
                 if (wc <= 0.0)
                     continue;
                 if (n == PAINT_MAX_REACH)

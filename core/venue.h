@@ -166,6 +166,9 @@ typedef struct lux_venue {
        lux_surface.owner. */
     uint32_t *tri_part;                            /* (size ntris) lowest triangle of the part */
     uint32_t *cache_part;                          /* (size ncaches) part the cache lies on */
+    /* appended (.lpv 4): how far each cache reaches along its surface before geometry
+       blocks it, LUX_REACH_DIRS bytes a cache (core/interp.h); NULL: no reach rule */
+    uint8_t *cache_reach;                          /* (size LUX_REACH_DIRS * ncaches) */
 } lux_venue;
 
 typedef enum lux_s_form {

@@ -204,7 +204,8 @@ static int tile_caches(rlt_ctx *L)
 }
 
 /* The tiled shader's weights at one pixel (position x, eye-facing normal and part key nw)
- * for the n caches idx, into w: fs_tiled's rule (interp_at_seen's), normalised over the
+ * for the n caches idx, into w: fs_tiled's rule (interp_at_seen's, with the caches'
+ * reach), normalised over the
  * caches of the pixel's part and side; else of any part on that side; else (a pixel seeing
  * into a closed pocket through a crack) those in reach facing the eye, by their cosine to it. */
 static void pixel_weights(const lux_venue *v, const double eye[3], const float x[4],
@@ -236,6 +237,9 @@ static void pixel_weights(const lux_venue *v, const double eye[3], const float x
             continue;
         float kk = 2.0f * tt * tt * tt - 3.0f * tt * tt + 1.0f;
         kk = kk > 0.0f ? kk : 0.0f; /* rounding near tt = 1; from_half takes values >= 0 */
+        /* the reach rule (interp_reach, which fs_tiled mirrors) */
+        kk *= (float)interp_reach(c, v->cache_reach ? v->cache_reach + (size_t)idx[e] * LUX_REACH_DIRS
+                                                    : NULL, x);
         if (cs <= 0.0f) {
             set[e] = 2;
             w[e] = kk * ce * ce;

@@ -20,6 +20,8 @@
 
 #define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
 #define RND_TRI_FLOATS 30u   /* 3 vertices x (position, normal, reflectance, surface) */
+#define RND_INST_FLOATS 12u  /* a cache's instance: centre, radius, normal, part, reach */
+#define RND_ENTRY_TEXELS 4u  /* a tile list entry: 4 RGBA32F texels (fs_tiled) */
 #define RND_STRANGER 1e-12   /* splatting: weight factor of another owner's cache, its
                                 square that of a cache facing the eye only (the
                                 tiled path sums those apart: interp_at_seen's steps; the
@@ -27,6 +29,43 @@
 #define RND_PI 3.14159265358979323846
 
 enum { RESOLVE_LIT = 0, RESOLVE_RAW = 1, RESOLVE_ALBEDO = 2, RESOLVE_NORMALS = 3 };
+
+#define RND_STR(a) #a
+#define RND_XSTR(a) RND_STR(a)
+_Static_assert(LUX_REACH_DIRS == 12, "the shaders pack 12 reach bytes, 3 a float, into a vec4");
+/* interp_reach (core/interp.h) in GLSL: rb holds the cache's 12 reach bytes, 3 a float
+ * (rnd_reach_pack), rb.x < 0 when the venue has none. */
+#define RND_REACH_GLSL \
+    "float reach_f(vec3 p, float r, vec3 n, vec4 rb, vec3 x) {\n" \
+    "  if (rb.x < 0.0) return 1.0;\n" \
+    "  vec3 t1 = normalize(cross(n, abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));\n" \
+    "  vec3 t2 = cross(n, t1), d = x - p; float a = dot(d, t1), b = dot(d, t2);\n" \
+    "  float len = sqrt(a * a + b * b);\n" \
+    "  if (!(len > 1e-9 * r)) return 1.0;\n" \
+    "  const int K = " RND_XSTR(LUX_REACH_DIRS) "; const float st = 6.283185307179586 / float(K);\n" \
+    "  float th = atan(b, a); if (th < 0.0) th += 6.283185307179586;\n" \
+    "  int k0 = clamp(int(th / st), 0, K - 1), k1 = (k0 + 1) % K;\n" \
+    "  float f0 = float(k0) * st, f1 = float(k0 + 1) * st, den = sin(st);\n" \
+    "  float al = max(0.0, (a * sin(f1) - b * cos(f1)) / den);\n" \
+    "  float be = max(0.0, (b * cos(f0) - a * sin(f0)) / den);\n" \
+    "  uint b0 = (uint(rb[k0 / 3]) >> (8u * uint(k0 % 3))) & 255u;\n" \
+    "  uint b1 = (uint(rb[k1 / 3]) >> (8u * uint(k1 % 3))) & 255u;\n" \
+    "  float i0 = b0 == 255u ? 0.0 : 255.0 / ((float(b0) + 0.5) * r);\n" \
+    "  float i1 = b1 == 255u ? 0.0 : 255.0 / ((float(b1) + 0.5) * r);\n" \
+    "  float rho = al * i0 + be * i1;\n" \
+    "  if (!(rho > 1.0)) return 1.0;\n" \
+    "  float e = len * (1.0 - 1.0 / rho) / (" RND_XSTR(INTERP_REACH_SOFT) " * r);\n" \
+    "  float g = e >= 1.0 ? 0.0 : 1.0 - (3.0 - 2.0 * e) * e * e;\n" \
+    "  return " RND_XSTR(INTERP_REACH_FLOOR) " + (1.0 - " RND_XSTR(INTERP_REACH_FLOOR) ") * g;\n" \
+    "}\n"
+
+void rnd_reach_pack(const uint8_t *b, float o[4])
+{
+    for (int j = 0; j < 4; j++)
+        o[j] = b == NULL ? -1.0f
+                         : (float)((uint32_t)b[3 * j] | (uint32_t)b[3 * j + 1] << 8 |
+                                   (uint32_t)b[3 * j + 2] << 16);
+}
 
 static const char *vs_g =
     "#version 330 core\n"
@@ -55,10 +94,11 @@ static const char *vs_splat =
     "#version 330 core\n"
     "layout(location=0) in vec3 a_corner; layout(location=1) in vec4 a_pr;\n"
     "layout(location=2) in vec4 a_n; layout(location=3) in vec4 a_val;\n"
+    "layout(location=4) in vec4 a_rb;\n"
     "uniform mat4 u_vp; uniform float u_sigma;\n"
-    "flat out vec4 v_pr; flat out vec4 v_n; flat out vec3 v_val;\n"
+    "flat out vec4 v_pr; flat out vec4 v_n; flat out vec3 v_val; flat out vec4 v_rb;\n"
     "void main() {\n"
-    "  v_pr = a_pr; v_n = a_n; v_val = a_val.rgb;\n"
+    "  v_pr = a_pr; v_n = a_n; v_val = a_val.rgb; v_rb = a_rb;\n"
     "  vec3 n = a_n.xyz; float r = a_pr.w;\n"
     "  vec3 t1 = normalize(cross(n, abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));\n"
     "  vec3 t2 = cross(n, t1);\n"
@@ -67,10 +107,10 @@ static const char *vs_splat =
     "  gl_Position = u_vp * vec4(p, 1.0);\n"
     "}\n";
 static const char *fs_splat =
-    "#version 330 core\n"
+    "#version 330 core\n" RND_REACH_GLSL
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform float u_sigma;\n"
     "uniform float u_stranger; uniform vec3 u_eye;\n"
-    "flat in vec4 v_pr; flat in vec4 v_n; flat in vec3 v_val;\n"
+    "flat in vec4 v_pr; flat in vec4 v_n; flat in vec3 v_val; flat in vec4 v_rb;\n"
     "out vec4 o;\n"
     "void main() {\n"
     "  ivec2 ij = ivec2(gl_FragCoord.xy);\n"
@@ -85,19 +125,21 @@ static const char *fs_splat =
     "  float ce = max(0.0, dot(v_n.xyz, normalize(u_eye - x.xyz)));\n"
     "  float w = c > 0.0 ? kk * c * c : kk * ce * ce * u_stranger * u_stranger;\n"
     "  if (c > 0.0 && v_n.w != nx.w) w *= u_stranger;\n"
+    "  w *= reach_f(v_pr.xyz, v_pr.w, v_n.xyz, v_rb, x.xyz);\n"
     "  if (w <= 0.0) discard;\n"
     "  o = vec4(w * v_val, w);\n"
     "}\n";
 /* Tiled shading: the weights of the caches binned to this pixel's tile, normalised, then
- * the resolve of fs_resolve. Each list entry is 3 texels: centre and radius; normal and
+ * the resolve of fs_resolve. Each list entry is 4 texels: centre and radius; normal and
  * value 0; values 1 and 2 (u_stride 3), (u_err) the cache's miss, interpolated with the
  * same weights into the second output, so error mode shades once, and the cache's
- * surface's owner. interp_at_seen's rule: the caches of the pixel's owner (G-buffer normal
+ * surface's owner; its reach bytes (rnd_reach_pack). Every weight is scaled by the
+ * cache's reach (reach_f, interp_reach's mirror): no light across a wall on one mesh. interp_at_seen's rule: the caches of the pixel's owner (G-buffer normal
  * w) and side (the normal faces the eye); else those of any surface on that side; else
  * (a pixel seeing into a closed pocket through a crack between faces) those in reach that
  * face the eye, weighted by their cosine to it. */
 static const char *fs_tiled =
-    "#version 330 core\n"
+    "#version 330 core\n" RND_REACH_GLSL
     "uniform sampler2D u_pos; uniform sampler2D u_nrm; uniform sampler2D u_rho;\n"
     "uniform usamplerBuffer u_tiles; uniform samplerBuffer u_list;\n"
     "uniform int u_tiles_x; uniform int u_tile; uniform int u_kind; uniform int u_stride;\n"
@@ -111,8 +153,8 @@ static const char *fs_tiled =
     "  uvec2 oc = texelFetch(u_tiles, (ij.y / u_tile) * u_tiles_x + ij.x / u_tile).xy;\n"
     "  vec4 acc = vec4(0.0), acc2 = vec4(0.0), acc3 = vec4(0.0);\n"
     "  float eacc = 0.0, eacc2 = 0.0, eacc3 = 0.0; vec3 ve = normalize(u_eye - x.xyz);\n"
-    "  int base = 3 * int(oc.x), end = base + 3 * int(oc.y);\n"
-    "  for (; base < end; base += 3) {\n"
+    "  int base = 4 * int(oc.x), end = base + 4 * int(oc.y);\n"
+    "  for (; base < end; base += 4) {\n"
     "    vec4 b = texelFetch(u_list, base + 1);\n"
     "    float cs = dot(b.xyz, nx), ce = dot(b.xyz, ve);\n"
     "    if (cs <= 0.0 && ce <= 0.0) continue;\n"
@@ -121,7 +163,9 @@ static const char *fs_tiled =
     "    vec3 q = dd + u_sigma * dot(dd, b.xyz) * b.xyz;\n"
     "    float tt = length(q) / a.w;\n"
     "    if (tt >= 1.0) continue;\n"
-    "    float kk = 2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0, w = kk * cs * cs;\n"
+    "    float kk = 2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0;\n"
+    "    kk *= reach_f(a.xyz, a.w, b.xyz, texelFetch(u_list, base + 3), x.xyz);\n"
+    "    float w = kk * cs * cs;\n"
     "    vec4 c = texelFetch(u_list, base + 2);\n"
     "    vec3 v = u_stride == 3 ? vec3(b.w, c.xy) : vec3(b.w);\n"
     "    if (cs <= 0.0) { w = kk * ce * ce; acc3 += vec4(w * v, w); eacc3 += w * c.z; }\n"
@@ -213,7 +257,7 @@ lux_status rnd_mode_parse(const char *s, rnd_mode *m, lux_diag *d)
 
 static size_t stage_floats_for(uint32_t ncaches)
 {
-    size_t a = (size_t)RND_STAGE_TRIS * RND_TRI_FLOATS, b = (size_t)ncaches * 8;
+    size_t a = (size_t)RND_STAGE_TRIS * RND_TRI_FLOATS, b = (size_t)ncaches * RND_INST_FLOATS;
     return a > b ? a : b;
 }
 
@@ -459,13 +503,15 @@ static lux_status make_geometry(rnd_ctx *r, lux_diag *d)
     glEnableVertexAttribArray(0);
     glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 0, NULL);
     glBindBuffer(GL_ARRAY_BUFFER, r->vbo_inst);
-    glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)r->ncaches_cap * 8 * sizeof(float) + 32),
+    glBufferData(GL_ARRAY_BUFFER,
+                 (GLsizeiptr)((size_t)r->ncaches_cap * RND_INST_FLOATS * sizeof(float) + 48),
                  NULL, GL_STATIC_DRAW);
-    for (GLuint k = 1; k <= 2; k++) {
-        glEnableVertexAttribArray(k);
-        glVertexAttribPointer(k, 4, GL_FLOAT, GL_FALSE, 8 * sizeof(float),
-                              (const void *)(uintptr_t)((k - 1) * 4 * sizeof(float)));
-        glVertexAttribDivisor(k, 1);
+    static const GLuint inst_loc[3] = {1, 2, 4}; /* centre and radius, normal, reach */
+    for (GLuint k = 0; k < 3; k++) {
+        glEnableVertexAttribArray(inst_loc[k]);
+        glVertexAttribPointer(inst_loc[k], 4, GL_FLOAT, GL_FALSE, RND_INST_FLOATS * sizeof(float),
+                              (const void *)(uintptr_t)(k * 4 * sizeof(float)));
+        glVertexAttribDivisor(inst_loc[k], 1);
     }
     glBindBuffer(GL_ARRAY_BUFFER, r->vbo_val);
     glBufferData(GL_ARRAY_BUFFER, (GLsizeiptr)((size_t)r->ncaches_cap * 4 * sizeof(float) + 16),
@@ -485,8 +531,8 @@ static lux_status make_geometry(rnd_ctx *r, lux_diag *d)
     const char *ren = (const char *)glGetString(GL_RENDERER);
     if (ren != NULL && strstr(ren, "softpipe") != NULL && maxtb > 32768)
         maxtb = 32768;
-    if ((size_t)r->list_cap * 3 > (size_t)maxtb)
-        r->list_cap = (uint32_t)(maxtb / 3);
+    if ((size_t)r->list_cap * RND_ENTRY_TEXELS > (size_t)maxtb)
+        r->list_cap = (uint32_t)maxtb / RND_ENTRY_TEXELS;
     /* Small tiles shade fewer candidates per pixel but need longer lists: with a small
        texel limit, double the tile side (a quarter of the tiles, about a third of the
        entries). */
@@ -501,7 +547,8 @@ static lux_status make_geometry(rnd_ctx *r, lux_diag *d)
     glTexBuffer(GL_TEXTURE_BUFFER, GL_RG32UI, r->buf_tiles);
     glGenBuffers(1, &r->buf_list);
     glBindBuffer(GL_TEXTURE_BUFFER, r->buf_list);
-    glBufferData(GL_TEXTURE_BUFFER, (GLsizeiptr)((size_t)r->list_cap * 12 * sizeof(float) + 64),
+    glBufferData(GL_TEXTURE_BUFFER,
+                 (GLsizeiptr)((size_t)r->list_cap * RND_ENTRY_TEXELS * 4 * sizeof(float) + 64),
                  NULL, GL_STREAM_DRAW);
     glGenTextures(1, &r->tex_list);
     glBindTexture(GL_TEXTURE_BUFFER, r->tex_list);
@@ -714,10 +761,11 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
                         (GLsizeiptr)(fill * sizeof(float)), r->stage);
     r->ntri_verts = 3 * kept;
 
-    /* Caches: centre and radius, normal and surface. */
+    /* Caches: centre and radius, normal and surface, reach. */
     for (uint32_t i = 0; i < v->ncaches; i++) {
         const lux_cache *c = &v->caches[i];
-        float *o = r->stage + 8 * (size_t)i;
+        float *o = r->stage + RND_INST_FLOATS * (size_t)i;
+        rnd_reach_pack(v->cache_reach ? v->cache_reach + (size_t)i * LUX_REACH_DIRS : NULL, o + 8);
         o[0] = c->p[0];
         o[1] = c->p[1];
         o[2] = c->p[2];
@@ -730,8 +778,8 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
     }
     glBindBuffer(GL_ARRAY_BUFFER, r->vbo_inst);
     if (v->ncaches > 0)
-        glBufferSubData(GL_ARRAY_BUFFER, 0, (GLsizeiptr)((size_t)v->ncaches * 8 * sizeof(float)),
-                        r->stage);
+        glBufferSubData(GL_ARRAY_BUFFER, 0,
+                        (GLsizeiptr)((size_t)v->ncaches * RND_INST_FLOATS * sizeof(float)), r->stage);
     r->ncaches = v->ncaches;
     if (!(r->lo[0] <= r->hi[0])) {
         for (int k = 0; k < 3; k++) {
@@ -1073,8 +1121,9 @@ static int bin_caches(rnd_ctx *r, const view_cam *cam, double near)
 /* Write the list entries with the staged values: stride texels of 4 floats each. */
 static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
 {
-    size_t bytes = (size_t)r->list_used * 12 * sizeof(float);
-    (void)stride; /* every entry is 3 texels: the third holds the cache's surface */
+    size_t bytes = (size_t)r->list_used * RND_ENTRY_TEXELS * 4 * sizeof(float);
+    (void)stride; /* every entry is 4 texels: the third holds the cache's part, the fourth
+                     its reach */
     if (bytes == 0)
         return LUX_OK;
     glBindBuffer(GL_TEXTURE_BUFFER, r->buf_list);
@@ -1096,11 +1145,13 @@ static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
         const float *v = r->stage + 4 * (size_t)c;
         for (uint32_t j = 0; j < r->ccount[c]; j++) {
             uint32_t *e = tab + 2 * (size_t)r->list[k++];
-            float *o = m + (size_t)(e[0] + e[1]++) * 12;
+            float *o = m + (size_t)(e[0] + e[1]++) * RND_ENTRY_TEXELS * 4;
             o[0] = cs[c].p[0], o[1] = cs[c].p[1], o[2] = cs[c].p[2], o[3] = cs[c].r;
             o[4] = cs[c].n[0], o[5] = cs[c].n[1], o[6] = cs[c].n[2], o[7] = v[0];
             o[8] = v[1], o[9] = v[2], o[10] = v[3];
             o[11] = (float)parts_cache_key(r->venue, c);
+            const uint8_t *rb = r->venue->cache_reach;
+            rnd_reach_pack(rb ? rb + (size_t)c * LUX_REACH_DIRS : NULL, o + 12);
         }
     }
     glUnmapBuffer(GL_TEXTURE_BUFFER);

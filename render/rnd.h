@@ -118,6 +118,10 @@ typedef struct rnd_ctx {
 lux_status rnd_gl_program(const char *vs, const char *fs, unsigned *out, lux_diag *d);
 lux_status rnd_gl_check(const char *pass, lux_diag *d);
 
+/* A cache's LUX_REACH_DIRS reach bytes (NULL: none) as the shaders read them: 3 bytes an
+ * integer-valued float (exact in float), all -1 for none. */
+void rnd_reach_pack(const uint8_t *b, float o[4]);
+
 /* Bytes of the block rnd_open needs for a w x h image and up to ncaches caches. */
 size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches);
 

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include "../bake/bake.h"
+#include "../core/interp.h"
 #include "../core/lpv.h"
 
 static char dir[512];
@@ -225,6 +226,10 @@ TEST(lpv_round_trip_of_the_lowrank_sections)
         CHECK(memcmp(v.sb_U, lr.v.sb_U, m * v.s_rank * 4) == 0);
         CHECK(memcmp(v.sb_C, lr.v.sb_C, (size_t)v.s_rank * v.nlum * 4) == 0);
     }
+    /* the caches' reach (version 4) round trips too */
+    CHECK(v.cache_reach != NULL && lr.v.cache_reach != NULL);
+    if (v.cache_reach && lr.v.cache_reach)
+        CHECK(memcmp(v.cache_reach, lr.v.cache_reach, (size_t)v.ncaches * LUX_REACH_DIRS) == 0);
     free(mem);
     /* truncated: cut the last bytes (the S_lowrank section is near the end) */
     FILE *f = fopen(path, "rb");
@@ -243,8 +248,9 @@ TEST(lpv_round_trip_of_the_lowrank_sections)
     CHECK(strstr(d.msg, "section") != NULL || d.section[0] != 0);
     printf("# truncated: %s: %s\n", d.section, d.msg);
     free(mem);
-    /* a flipped byte inside the last section: its checksum names it */
-    buf[sz - 3] ^= 0x5a;
+    /* a flipped byte inside S_lowrank (before the reach section, the last): its checksum
+       names it */
+    buf[sz - 3 - (long)lr.v.ncaches * LUX_REACH_DIRS] ^= 0x5a;
     f = fopen(bad, "wb");
     fwrite(buf, 1, (size_t)sz, f);
     fclose(f);
@@ -257,7 +263,9 @@ TEST(lpv_round_trip_of_the_lowrank_sections)
     bake_result_free(&lr);
 }
 
-TEST(version_2_files_still_load)
+/* A file of an older version (2: dense, 3: no reach) is refused with a message to bake
+ * again: its caches carry no reach, so they would blend across walls. */
+TEST(older_versions_are_refused)
 {
     bake_result dn;
     if (access("scenes/meeting/venue.ini", R_OK) != 0)
@@ -271,17 +279,24 @@ TEST(version_2_files_still_load)
     CHECK_EQ_INT(lpv_write_version(p2, &dn.v, NULL, 2, NULL, &d), LUX_OK);
     CHECK_EQ_INT(lpv_write(p3, &dn.v, NULL, NULL, &d), LUX_OK);
     lpv_info i2;
-    CHECK_EQ_INT(lpv_probe(p2, &i2, &d), LUX_OK);
-    CHECK_EQ_INT(i2.version, 2);
+    CHECK_EQ_INT(lpv_probe(p2, &i2, &d), LUX_EFORMAT);
+    CHECK(strstr(d.msg, "version 2") != NULL && strstr(d.msg, "bake the venue again") != NULL);
+    printf("# %s: %s\n", d.section, d.msg);
     void *m2 = NULL, *m3 = NULL;
     lux_venue a, b;
-    CHECK_EQ_INT(load(p2, &m2, &a, &d), LUX_OK);
+    CHECK_EQ_INT(load(p2, &m2, &a, &d), LUX_EFORMAT);
     CHECK_EQ_INT(load(p3, &m3, &b, &d), LUX_OK);
-    size_t mn = (size_t)a.nchannels * a.ncaches * a.nlum;
-    CHECK_EQ_INT(a.s_form, LUX_S_DENSE);
-    CHECK(a.S != NULL && b.S != NULL && a.ncaches == b.ncaches);
-    if (a.S && b.S && a.ncaches == b.ncaches)
-        CHECK(memcmp(a.S, b.S, mn * sizeof(float)) == 0);
+    CHECK(b.cache_reach != NULL && b.S != NULL);
+    /* the current file with its version field set to 3 */
+    FILE *f = fopen(p3, "r+b");
+    CHECK(f != NULL);
+    if (f != NULL) {
+        unsigned char three[4] = {3, 0, 0, 0};
+        CHECK(fseek(f, 8, SEEK_SET) == 0 && fwrite(three, 1, 4, f) == 4);
+        fclose(f);
+        CHECK_EQ_INT(lpv_probe(p3, &i2, &d), LUX_EFORMAT);
+        CHECK(strstr(d.msg, "version 3") != NULL && strstr(d.msg, "bake") != NULL);
+    }
     /* a low-rank venue cannot be written as version 2 */
     bake_result lr;
     CHECK_EQ_INT(bake("scenes/meeting/venue.ini", VCFG_XFER_LOWRANK, 0.5, &lr), LUX_OK);
@@ -301,6 +316,6 @@ int main(void)
     RUN(shared_interior_with_candidates_agrees_with_dense);
     RUN(auto_picks_by_size);
     RUN(lpv_round_trip_of_the_lowrank_sections);
-    RUN(version_2_files_still_load);
+    RUN(older_versions_are_refused);
     return TEST_DONE();
 }

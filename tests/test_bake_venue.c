@@ -16,6 +16,7 @@
 
 #include "../bake/bake.h"
 #include "../bake/hygiene.h"
+#include "../core/interp.h"
 #include "../core/lpv.h"
 #include "../core/view.h"
 
@@ -757,12 +758,174 @@ TEST(flipped_shared_interior_renders_lit_and_measures_the_same)
     bake_result_free(&flip);
 }
 
+
+/* ---- no light across a wall standing on one floor mesh ---- */
+
+/* An open-topped 4 x 2.5 x 3 m box (y up, black walls, no ceiling) whose grey floor is one
+ * mesh of two triangles running on under a black full-height partition (x 1.99..2.01, all
+ * of z): the floor is one connected part and one plane on both sides of it. A Lambertian
+ * source over each half, the west one 20 times the east's; bounces = 0, so each half's
+ * floor is I cos cos / d^2 of its own source only (the partition hides the other), up to
+ * the wall's foot. The same bake written without the caches' reach is the control: there
+ * the caches of one side are blended into the other within a cache radius of the wall. */
+static const double WSRC[3] = {1.0, 2.3, 1.5}, ESRC[3] = {3.0, 2.3, 1.5};
+static const double WI0 = 1000.0, EI0 = 50.0;
+#define WALL_X0 1.99
+#define WALL_X1 2.01
+
+static void write_partition(void)
+{
+    put("part.obj", "mtllib part.mtl\n"
+                    "v 0 0 0\nv 4 0 0\nv 4 0 3\nv 0 0 3\n"
+                    "v 0 2.5 0\nv 4 2.5 0\nv 4 2.5 3\nv 0 2.5 3\n"
+                    "usemtl floor\nf 1 3 2\nf 1 4 3\n"
+                    "usemtl black\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\n"
+                    "f 4 1 5\nf 4 5 8\n"
+                    "v 1.99 0 0\nv 2.01 0 0\nv 2.01 0 3\nv 1.99 0 3\n"
+                    "v 1.99 2.5 0\nv 2.01 2.5 0\nv 2.01 2.5 3\nv 1.99 2.5 3\n"
+                    "usemtl partition\n"
+                    "f 9 13 16\nf 9 16 12\nf 10 11 15\nf 10 15 14\nf 13 14 15\nf 13 15 16\n");
+    put("part.mtl", "newmtl floor\nKd 0.5 0.5 0.5\nnewmtl black\nKd 0 0 0\n"
+                    "newmtl partition\nKd 0 0 0\n");
+    char ini[2048];
+    snprintf(ini, sizeof ini,
+             "[venue]\nmodel = part.obj\n[bake]\nbounces = 0\n"
+             "[luminaire W]\ntype = lambertian\nposition = %g, %g, %g\nintensity = %g\n"
+             "[luminaire E]\ntype = lambertian\nposition = %g, %g, %g\nintensity = %g\n"
+             "[view top]\neye = 2, 4, 1.5\ntarget = 2, 0, 1.5\nfov = 40\nsize = 240x180\n",
+             WSRC[0], WSRC[1], WSRC[2], WI0, ESRC[0], ESRC[1], ESRC[2], EI0);
+    put("part.ini", ini);
+}
+
+/* The floor pixels of the top view (240 x 180) against each half's closed form: the worst
+ * relative error within one cache radius of the partition's foot (from 3 cm off it) and
+ * farther than that (from 3 cm off the room's walls), per side; the darkest-to-brightest
+ * step toward the wall on the dim side is what a leak shows. */
+typedef struct side_err {
+    double near_w, far_w, near_e, far_e; /* worst relative error: west/east, near/far */
+    int n_near, n_far;
+} side_err;
+
+static side_err partition_errors(const view_cam *cam, const float *L, double radius)
+{
+    side_err e = {0, 0, 0, 0, 0, 0};
+    static const double rc[4] = {-1, -1, -1, -1}, up[3] = {0, 1, 0};
+    for (uint32_t y = 0; y < cam->h; y++)
+        for (uint32_t x = 0; x < cam->w; x++) {
+            plane_px q;
+            if (!on_plane(cam, x, y, 1, 0.0, rc, &q))
+                continue;
+            double px = q.p[0], pz = q.p[2];
+            if (px < 0.03 || px > 3.97 || pz < 0.03 || pz > 2.97)
+                continue; /* the room's own corners */
+            int west = px < WALL_X0;
+            double dw = west ? WALL_X0 - px : px - WALL_X1;
+            if (dw < 0.03)
+                continue; /* the foot itself (and the partition seen from above) */
+            double cf = RHO * (west ? lamb_lux(WSRC, WI0, q.p, up) : lamb_lux(ESRC, EI0, q.p, up)) /
+                        M_PI;
+            double rel = fabs(L[(size_t)y * cam->w + x] - cf) / cf;
+            int near = dw < radius;
+            double *slot = west ? (near ? &e.near_w : &e.far_w) : (near ? &e.near_e : &e.far_e);
+            *slot = fmax(*slot, rel);
+            if (near)
+                e.n_near++;
+            else
+                e.n_far++;
+        }
+    return e;
+}
+
+TEST(a_wall_on_one_floor_mesh_lets_no_light_across)
+{
+    if (LP == NULL)
+        SKIP("LUXPAINT not set");
+    write_partition();
+    put("both.ini", "[look]\nW = 1\nE = 1\n");
+    bake_result r;
+    lux_status st = bake("part.ini", "part.lpv", SPACING, 16, &r, NULL);
+    CHECK_EQ_INT(st, LUX_OK);
+    if (st != LUX_OK)
+        return;
+    CHECK(r.v.cache_reach != NULL);
+    /* the floor is one part on both sides of the partition */
+    uint32_t fpart = UINT32_MAX, parts_w = 0, parts_e = 0, blocked = 0;
+    for (uint32_t i = 0; i < r.v.ncaches; i++) {
+        const lux_cache *c = &r.v.caches[i];
+        if (strcmp(r.v.surfaces[c->surface].material, "floor") != 0)
+            continue;
+        if (fpart == UINT32_MAX)
+            fpart = r.v.cache_part[i];
+        if (r.v.cache_part[i] == fpart)
+            *(c->p[0] < 2 ? &parts_w : &parts_e) += 1;
+        for (int k = 0; k < LUX_REACH_DIRS; k++)
+            blocked += fabsf(c->p[0] - 2.0f) < c->r &&
+                       r.v.cache_reach[(size_t)i * LUX_REACH_DIRS + (size_t)k] != LUX_REACH_CLEAR;
+    }
+    fprintf(stderr, "partition room: %u caches, floor caches on the floor's part: %u west, %u "
+                    "east; %u reach probes near the wall blocked\n",
+            r.v.ncaches, parts_w, parts_e, blocked);
+    CHECK(parts_w > 100 && parts_e > 100);
+    CHECK(blocked > 50);
+    const double radius = r.v.caches[0].r;
+    /* the control: the same venue without the caches' reach */
+    char p[1024];
+    snprintf(p, sizeof p, "%s/part_noreach.lpv", dir);
+    lux_venue nr = r.v;
+    nr.cache_reach = NULL;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    CHECK_EQ_INT(lpv_write(p, &nr, NULL, NULL, &d), LUX_OK);
+    bake_result_free(&r);
+    put("all.ini", "[look]\nW = 1\nE = 1\n");
+    const uint32_t w = 240, h = 180;
+    float *A = malloc((size_t)w * h * sizeof *A), *B = malloc((size_t)w * h * sizeof *B);
+    view_cam cam;
+    lux_view vw = {.name = "top", .eye = {2, 4, 1.5f}, .target = {2, 0, 1.5f}, .fov_deg = 40,
+                   .width = w, .height = h};
+    lux_venue vv;
+    memset(&vv, 0, sizeof vv);
+    vv.up = 1;
+    CHECK(view_of(&cam, &vv, &vw, 0, 0, NULL) == LUX_OK);
+    /* the cache path (all light from the caches, as the solve sees it) is where a leak
+       would show with bounces = 0; tolerances as the rug's: 6 % inside, 12 % at rims */
+    if (render_pfm("part.lpv", "top", "cache", A, w, h) &&
+        render_pfm("part_noreach.lpv", "top", "cache", B, w, h)) {
+        side_err a = partition_errors(&cam, A, radius), b = partition_errors(&cam, B, radius);
+        fprintf(stderr, "with reach: within %.2f m of the wall: west %.3f east %.3f; farther: "
+                        "west %.3f east %.3f (%d / %d pixels)\n",
+                radius, a.near_w, a.near_e, a.far_w, a.far_e, a.n_near, a.n_far);
+        fprintf(stderr, "without (control): within: west %.3f east %.3f; farther: west %.3f "
+                        "east %.3f\n", b.near_w, b.near_e, b.far_w, b.far_e);
+        CHECK(a.n_near > 1000 && a.n_far > 10000);
+        CHECK(a.near_w <= 0.12 && a.near_e <= 0.12);
+        CHECK(a.far_w <= 0.12 && a.far_e <= 0.12);
+        /* the control leaks: the dim side steps up toward the wall, the bright one darkens */
+        CHECK(b.near_e > 0.5 && b.near_w > 0.12);
+    } else {
+        CHECK(0);
+    }
+    /* per pixel the direct light is exact at every pixel; the caches add S - S_direct, 0
+       here: both sides hold to the compression error whether or not the reach is there */
+    if (render_pfm("part.lpv", "top", "pixel", A, w, h)) {
+        side_err a = partition_errors(&cam, A, radius);
+        fprintf(stderr, "per pixel: within: west %.4f east %.4f; farther: west %.4f east %.4f\n",
+                a.near_w, a.near_e, a.far_w, a.far_e);
+        CHECK(a.near_w <= 0.01 && a.near_e <= 0.01 && a.far_w <= 0.01 && a.far_e <= 0.01);
+    } else {
+        CHECK(0);
+    }
+    free(A);
+    free(B);
+}
+
 int main(void)
 {
     LP = getenv("LUXPAINT");
     th_scratch(dir, sizeof dir, "bakevenue");
     RUN(rug_and_poster_show_no_blotch_and_leave_the_floor_alone);
     RUN(touching_objects_and_a_partition_of_one_material_do_not_blend);
+    RUN(a_wall_on_one_floor_mesh_lets_no_light_across);
     RUN(duplicates_degenerates_and_millimetres_change_nothing);
     RUN(flipped_shared_interior_renders_lit_and_measures_the_same);
     return TEST_DONE();

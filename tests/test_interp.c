@@ -4,7 +4,12 @@
 #include "harness.h"
 #include "../core/interp.h"
 
+#include <math.h>
 #include <stdint.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
 
 static lux_cache mk(float px, float py, float pz, float nx, float ny, float nz, float r)
 {
@@ -362,6 +367,101 @@ TEST(grid_size_is_capped_and_errors)
     CHECK(interp_nearest(&g, x, NULL) == UINT32_MAX);
 }
 
+
+/* The reach bytes of cache c against the wall x = xw (the plane, both ways along z up to
+ * nothing else), from the geometry directly: the probe along u_k meets it at
+ * (xw - c.x) / u_k.x when that is positive and below r. */
+static void wall_reach(const lux_cache *c, double xw, uint8_t out[LUX_REACH_DIRS])
+{
+    double t1[3], t2[3];
+    interp_reach_frame(c->n, t1, t2);
+    for (int k = 0; k < LUX_REACH_DIRS; k++) {
+        double f = 2 * M_PI * k / LUX_REACH_DIRS;
+        double ux = cos(f) * t1[0] + sin(f) * t2[0];
+        double t = ux > 1e-12 ? (xw - c->p[0]) / ux : INFINITY;
+        out[k] = interp_reach_code(t > 0 ? t : INFINITY, c->r);
+    }
+}
+
+/* Reach (issue 15): a wall x = 0.4 standing on a floor (normal +y) that runs on under it.
+ * A cache at the origin keeps its full weight up to the wall, in every direction (the
+ * polygon through the probes' hits is exact for a straight wall), loses it within
+ * INTERP_REACH_SOFT r past it (monotonically), and keeps only the floor factor beyond;
+ * a point on the far side takes the far cache's value alone, where without reach it
+ * blended both; a point every cache is cut from still gets their plain blend. */
+TEST(reach_stops_at_a_wall)
+{
+    const float r = 1.0f;
+    lux_cache c[2] = {mk(0, 0, 0, 0, 1, 0, r), mk(0.9f, 0, 0, 0, 1, 0, r)};
+    uint8_t reach[2 * LUX_REACH_DIRS];
+    wall_reach(&c[0], 0.4, reach);
+    for (int k = 0; k < LUX_REACH_DIRS; k++) /* the far cache faces the wall at -x */
+        reach[LUX_REACH_DIRS + k] = 255;
+    {
+        double t1[3], t2[3];
+        interp_reach_frame(c[1].n, t1, t2);
+        for (int k = 0; k < LUX_REACH_DIRS; k++) {
+            double f = 2 * M_PI * k / LUX_REACH_DIRS;
+            double ux = cos(f) * t1[0] + sin(f) * t2[0];
+            double t = ux < -1e-12 ? (0.4 - 0.9) / ux : INFINITY;
+            reach[LUX_REACH_DIRS + k] = interp_reach_code(t, r);
+        }
+    }
+    const double q = 0.5 / 255 * r; /* quantisation of a reach byte */
+    int inside = 0, beyond = 0, mono = 1;
+    for (int a = 0; a < 360; a += 3) {
+        double ca = cos(a * M_PI / 180), sa = sin(a * M_PI / 180), last = 2;
+        for (double d = 0.01; d < 0.99; d += 0.01) {
+            float x[3] = {(float)(d * ca), 0, (float)(d * sa)};
+            double f = interp_reach(&c[0], reach, x);
+            CHECK(f >= INTERP_REACH_FLOOR && f <= 1.0);
+            if (x[0] < 0.4 - q - 1e-6) {
+                CHECK(f == 1.0);
+                inside++;
+            } else if (x[0] > 0.4 + INTERP_REACH_SOFT * r + q + 1e-6) {
+                CHECK_NEAR(f, INTERP_REACH_FLOOR, 1e-12);
+                beyond++;
+            }
+            mono &= f <= last + 1e-12;
+            last = f;
+        }
+    }
+    CHECK(inside > 1000 && beyond > 100);
+    CHECK(mono);
+    CHECK(interp_reach(&c[0], NULL, (float[3]){0.9f, 0, 0}) == 1.0);
+
+    /* two caches, one each side, values 10 and 1: a point just past the wall */
+    void *mem;
+    interp_grid g;
+    CHECK((mem = grid_for(&g, c, 2)) != NULL);
+    float up[3] = {0, 1, 0}, vals[2] = {10, 1}, x[3] = {0.55f, 0, 0.05f};
+    double out, plain;
+    interp_at(&g, x, up, vals, 1, 1, &plain); /* no reach: both */
+    CHECK(plain > 1.5);
+    g.reach = reach;
+    CHECK(interp_at(&g, x, up, vals, 1, 1, &out) > 0);
+    CHECK_NEAR(out, 1.0, 1e-4);
+    /* and the near side, farther than the falloff from the wall: its own cache alone */
+    float y[3] = {0.25f, 0, 0.05f};
+    g.reach = NULL;
+    interp_at(&g, y, up, vals, 1, 1, &plain);
+    CHECK(plain < 9.5);
+    g.reach = reach;
+    CHECK(interp_at(&g, y, up, vals, 1, 1, &out) > 0);
+    CHECK_NEAR(out, 10.0, 1e-4);
+    /* a hole: both caches cut off (the far one's reach shortened to nothing), the point
+       still gets light: their plain blend */
+    g.reach = reach;
+    for (int k = 0; k < LUX_REACH_DIRS; k++)
+        reach[LUX_REACH_DIRS + k] = 0;
+    double w = interp_at(&g, x, up, vals, 1, 1, &out);
+    g.reach = NULL;
+    interp_at(&g, x, up, vals, 1, 1, &plain);
+    CHECK(w > 0);
+    CHECK_NEAR(out, plain, 1e-9);
+    free(mem);
+}
+
 int main(void)
 {
     RUN(weight_by_hand);
@@ -370,5 +470,6 @@ int main(void)
     RUN(partition_of_unity_and_reach);
     RUN(seen_through_a_crack);
     RUN(grid_size_is_capped_and_errors);
+    RUN(reach_stops_at_a_wall);
     return TEST_DONE();
 }

@@ -348,9 +348,9 @@ TEST(hostile_counts_with_valid_header_crc)
     for (int i = 0; i < 4; i++)
         orig[20 + i] = (unsigned char)(huge >> (8 * i)); /* counts[1] = ncaches at offset 20 */
     uLong c = crc32(0L, Z_NULL, 0);
-    c = crc32(c, orig, 8 + 4 + 4 + 36 + 8 + 13 * 32); /* version 3: 13 sections */
+    c = crc32(c, orig, 8 + 4 + 4 + 36 + 8 + 14 * 32); /* version 4: 14 sections */
     for (int i = 0; i < 4; i++)
-        orig[8 + 4 + 4 + 36 + 8 + 13 * 32 + i] = (unsigned char)(c >> (8 * i));
+        orig[8 + 4 + 4 + 36 + 8 + 14 * 32 + i] = (unsigned char)(c >> (8 * i));
     put_file(path, orig, n);
     lux_arena a;
     CHECK(load(path, &w, &d, &a) == LUX_ERANGE);
