@@ -18,6 +18,7 @@
 #include "../core/ies.h"
 #include "../core/view.h"
 #include "../render/direct.h"
+#include "../core/interp.h"
 #include "../render/relight.h"
 #include "../render/rnd.h"
 #include "harness.h"
@@ -119,6 +120,20 @@ static void scene(void)
         lum[4].beam_deg = 20, lum[4].field_deg = 35;
     V.nsurfaces = 3, V.surfaces = surf, V.ncaches = NCACHE, V.caches = cache;
     V.nlum = NLUM, V.lum = lum, V.nchannels = 3, V.S = S, V.up = 2;
+    /* the floor caches' reach against a wall standing at x = 0.3 (data only: no geometry
+       there), so relit frames follow the shaders' reach rule too (interp_reach) */
+    static uint8_t reach[NCACHE * LUX_REACH_DIRS];
+    for (uint32_t i = 0; i < NCACHE; i++) {
+        double t1[3], t2[3];
+        interp_reach_frame(cache[i].n, t1, t2);
+        for (int k = 0; k < LUX_REACH_DIRS; k++) {
+            double f = 2 * 3.14159265358979323846 * k / LUX_REACH_DIRS;
+            double ux = cos(f) * t1[0] + sin(f) * t2[0], t = (0.3 - cache[i].p[0]) / ux;
+            reach[i * LUX_REACH_DIRS + (uint32_t)k] =
+                interp_reach_code(i < NC_FLOOR && t > 0 ? t : INFINITY, cache[i].r);
+        }
+    }
+    V.cache_reach = reach;
     if (have_ies)
         V.nies = 1, V.ies = &ies;
 }
