@@ -26,19 +26,22 @@ key() { sed -n "s/^$1 //p" "$2"; }
 median3() { printf '%s\n%s\n%s\n' "$1" "$2" "$3" | sort -n | sed -n 2p; }
 rows=""
 for v in office flipped; do
-  t=""; tv=""; tp=""
+  t=""; tv=""; tp=""; tr=""
   for i in 1 2 3; do
     "$B/bin/luxbake" "$out/$v.ini" -o "$out/$v.lpv" >"$out/$v.$i.txt" 2>/dev/null
     t="$t $(key time_ms "$out/$v.$i.txt")"
     tv="$tv $(key time_venue_ms "$out/$v.$i.txt")"
     tp="$tp $(key time_place_ms "$out/$v.$i.txt")"
+    tr="$tr $(key time_reach_ms "$out/$v.$i.txt")"
   done
   set -- $t; mt=$(median3 "$@")
   set -- $tv; mv=$(median3 "$@")
   set -- $tp; mp=$(median3 "$@")
+  set -- $tr; mr=$(median3 "$@")
   f=$out/$v.1.txt
   pct=$(awk "BEGIN{printf \"%.1f\", 100 * $mv / $mt}")
-  rows="$rows| $v | $(key caches "$f") | $(key faces_flipped "$f") | $(key faces_two_sided "$f") | $(key covered_dropped "$f") | $(key coplanar_overlaps "$f") | $mt | $mp | $mv | $pct % |
+  pr=$(awk "BEGIN{printf \"%.1f\", 100 * $mr / $mt}")
+  rows="$rows| $v | $(key caches "$f") | $(key faces_flipped "$f") | $(key faces_two_sided "$f") | $(key covered_dropped "$f") | $(key coplanar_overlaps "$f") | $mt | $mp | $mv | $pct % | $mr | $pr % |
 "
 done
 echo "## luxbake: cost of the venue decisions (office-renderpark, 741 triangles)"
@@ -49,9 +52,12 @@ echo "\`time_venue_ms\` (luxbake's own clock around"
 echo "those stages) against \`time_ms\` (the whole bake), median of 3 runs each, 50"
 echo "luminaires, spacing 0.178 m, 1000 rays. The flipped copy has every face's winding"
 echo "reversed; its caches are the clean model's (same count, same side decisions)."
+echo "\`time_reach_ms\`: the caches' reach along their surfaces (12 Embree rays a cache in"
+echo "its tangent plane, out to its radius: how far it may blend before a wall stops it),"
+echo "part of placement, not of the decisions column."
 echo
-echo "| model | caches | faces flipped | two-sided | covered dropped | coplanar | bake ms | placement ms | decisions ms | share |"
-echo "|---|---|---|---|---|---|---|---|---|---|"
+echo "| model | caches | faces flipped | two-sided | covered dropped | coplanar | bake ms | placement ms | decisions ms | share | reach ms | share |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
 printf '%s' "$rows"
 echo
 echo "Command: \`sh bench/bench_venue.sh build/host\` (part of \`make bench\`)."
