@@ -63,9 +63,39 @@ static double inv_reach(uint8_t b, double r)
     return b == LUX_REACH_CLEAR ? 0.0 : 255.0 / (((double)b + 0.5) * r);
 }
 
+/* cos and sin of the reach directions' angles, 2 pi k / 12, k = 0..12 */
+static const double REACH_COS[LUX_REACH_DIRS + 1] = {
+    1, 0.86602540378443865, 0.5, 0, -0.5, -0.86602540378443865, -1, -0.86602540378443865,
+    -0.5, 0, 0.5, 0.86602540378443865, 1};
+static const double REACH_SIN[LUX_REACH_DIRS + 1] = {
+    0, 0.5, 0.86602540378443865, 1, 0.86602540378443865, 0.5, 0, -0.5,
+    -0.86602540378443865, -1, -0.86602540378443865, -0.5, 0};
+_Static_assert(LUX_REACH_DIRS == 12, "REACH_COS / REACH_SIN hold 12 directions");
+
+/* rho <= (al + be) max(1/reach), and al + be <= |q| / cos(15 deg) <= |x - c| / cos(15
+ * deg) for q between two directions 30 degrees apart: rho <= 1 within the shortest reach
+ * times cos(15 deg). */
+double interp_reach_safe(const lux_cache *c, const uint8_t *reach)
+{
+    uint8_t bmin = (uint8_t)LUX_REACH_CLEAR;
+    for (int k = 0; reach != NULL && k < LUX_REACH_DIRS; k++)
+        bmin = reach[k] < bmin ? reach[k] : bmin;
+    if (bmin == LUX_REACH_CLEAR)
+        return INFINITY;
+    return 0.96592582628906829 / inv_reach(bmin, (double)c->r);
+}
+
 double interp_reach(const lux_cache *c, const uint8_t *reach, const float x[3])
 {
     if (reach == NULL)
+        return 1.0;
+    /* Fast paths: nothing in reach (most caches), or x nearer than every hit */
+    double safe = interp_reach_safe(c, reach), r = (double)c->r, d2 = 0.0;
+    if (safe == INFINITY)
+        return 1.0;
+    for (int k = 0; k < 3; k++)
+        d2 += ((double)x[k] - (double)c->p[k]) * ((double)x[k] - (double)c->p[k]);
+    if (d2 <= safe * safe)
         return 1.0;
     double t1[3], t2[3], a = 0.0, b = 0.0;
     interp_reach_frame(c->n, t1, t2);
@@ -74,7 +104,7 @@ double interp_reach(const lux_cache *c, const uint8_t *reach, const float x[3])
         a += d * t1[k];
         b += d * t2[k];
     }
-    double len = sqrt(a * a + b * b), r = (double)c->r;
+    double len = sqrt(a * a + b * b);
     if (!(len > 1e-9 * r))
         return 1.0;
     const double step = 2.0 * 3.14159265358979323846 / LUX_REACH_DIRS;
@@ -85,8 +115,8 @@ double interp_reach(const lux_cache *c, const uint8_t *reach, const float x[3])
     k0 = k0 < 0 ? 0 : k0 >= LUX_REACH_DIRS ? LUX_REACH_DIRS - 1 : k0;
     int k1 = (k0 + 1) % LUX_REACH_DIRS;
     /* (a, b) = al u0 + be u1, u_k the unit direction at angle k step */
-    double c0 = cos(k0 * step), s0 = sin(k0 * step), c1 = cos((k0 + 1) * step),
-           s1 = sin((k0 + 1) * step), den = sin(step);
+    double c0 = REACH_COS[k0], s0 = REACH_SIN[k0], c1 = REACH_COS[k0 + 1],
+           s1 = REACH_SIN[k0 + 1], den = REACH_SIN[1];
     double al = (a * s1 - b * c1) / den, be = (b * c0 - a * s0) / den;
     al = al > 0.0 ? al : 0.0;
     be = be > 0.0 ? be : 0.0;

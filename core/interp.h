@@ -35,6 +35,11 @@ void interp_reach_frame(const float n[3], double t1[3], double t2[3]);
 /* The byte for a probe that met geometry at distance t (INFINITY: none) of radius r. */
 uint8_t interp_reach_code(double t, double r);
 
+/* The distance from cache c within which interp_reach is 1 whatever the direction
+ * (INFINITY when nothing stops it, or reach is NULL): the shortest reach times cos(15 deg),
+ * the polygon's inner radius. The renderer skips the rule for tiles wholly inside it. */
+double interp_reach_safe(const lux_cache *c, const uint8_t *reach);
+
 /* The reach factor of cache c (reach: its LUX_REACH_DIRS bytes; NULL: 1) at point x, in
  * [INTERP_REACH_FLOOR, 1]: 1 inside the reach polygon. */
 double interp_reach(const lux_cache *c, const uint8_t *reach, const float x[3]);

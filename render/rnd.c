@@ -34,7 +34,7 @@ enum { RESOLVE_LIT = 0, RESOLVE_RAW = 1, RESOLVE_ALBEDO = 2, RESOLVE_NORMALS = 3
 #define RND_XSTR(a) RND_STR(a)
 _Static_assert(LUX_REACH_DIRS == 12, "the shaders pack 12 reach bytes, 3 a float, into a vec4");
 /* interp_reach (core/interp.h) in GLSL: rb holds the cache's 12 reach bytes, 3 a float
- * (rnd_reach_pack), rb.x < 0 when the venue has none. */
+ * (rnd_reach_pack), rb.x < 0 when the venue has none or nothing stops the cache. */
 #define RND_REACH_GLSL \
     "float reach_f(vec3 p, float r, vec3 n, vec4 rb, vec3 x) {\n" \
     "  if (rb.x < 0.0) return 1.0;\n" \
@@ -43,11 +43,15 @@ _Static_assert(LUX_REACH_DIRS == 12, "the shaders pack 12 reach bytes, 3 a float
     "  float len = sqrt(a * a + b * b);\n" \
     "  if (!(len > 1e-9 * r)) return 1.0;\n" \
     "  const int K = " RND_XSTR(LUX_REACH_DIRS) "; const float st = 6.283185307179586 / float(K);\n" \
+    "  const vec2 U[13] = vec2[13](vec2(1.0, 0.0), vec2(0.8660254, 0.5), vec2(0.5, 0.8660254),\n" \
+    "    vec2(0.0, 1.0), vec2(-0.5, 0.8660254), vec2(-0.8660254, 0.5), vec2(-1.0, 0.0),\n" \
+    "    vec2(-0.8660254, -0.5), vec2(-0.5, -0.8660254), vec2(0.0, -1.0), vec2(0.5, -0.8660254),\n" \
+    "    vec2(0.8660254, -0.5), vec2(1.0, 0.0));\n" \
     "  float th = atan(b, a); if (th < 0.0) th += 6.283185307179586;\n" \
     "  int k0 = clamp(int(th / st), 0, K - 1), k1 = (k0 + 1) % K;\n" \
-    "  float f0 = float(k0) * st, f1 = float(k0 + 1) * st, den = sin(st);\n" \
-    "  float al = max(0.0, (a * sin(f1) - b * cos(f1)) / den);\n" \
-    "  float be = max(0.0, (b * cos(f0) - a * sin(f0)) / den);\n" \
+    "  vec2 u0 = U[k0], u1 = U[k0 + 1];\n" \
+    "  float al = max(0.0, (a * u1.y - b * u1.x) * 2.0);\n" \
+    "  float be = max(0.0, (b * u0.x - a * u0.y) * 2.0);\n" \
     "  uint b0 = (uint(rb[k0 / 3]) >> (8u * uint(k0 % 3))) & 255u;\n" \
     "  uint b1 = (uint(rb[k1 / 3]) >> (8u * uint(k1 % 3))) & 255u;\n" \
     "  float i0 = b0 == 255u ? 0.0 : 255.0 / ((float(b0) + 0.5) * r);\n" \
@@ -61,10 +65,13 @@ _Static_assert(LUX_REACH_DIRS == 12, "the shaders pack 12 reach bytes, 3 a float
 
 void rnd_reach_pack(const uint8_t *b, float o[4])
 {
+    int clear = 1; /* a cache nothing stops reads as one without reach: no work per pixel */
+    for (int k = 0; b != NULL && k < LUX_REACH_DIRS; k++)
+        clear &= b[k] == LUX_REACH_CLEAR;
     for (int j = 0; j < 4; j++)
-        o[j] = b == NULL ? -1.0f
-                         : (float)((uint32_t)b[3 * j] | (uint32_t)b[3 * j + 1] << 8 |
-                                   (uint32_t)b[3 * j + 2] << 16);
+        o[j] = clear ? -1.0f
+                     : (float)((uint32_t)b[3 * j] | (uint32_t)b[3 * j + 1] << 8 |
+                               (uint32_t)b[3 * j + 2] << 16);
 }
 
 static const char *vs_g =
@@ -133,8 +140,9 @@ static const char *fs_splat =
  * the resolve of fs_resolve. Each list entry is 4 texels: centre and radius; normal and
  * value 0; values 1 and 2 (u_stride 3), (u_err) the cache's miss, interpolated with the
  * same weights into the second output, so error mode shades once, and the cache's
- * surface's owner; its reach bytes (rnd_reach_pack). Every weight is scaled by the
- * cache's reach (reach_f, interp_reach's mirror): no light across a wall on one mesh. interp_at_seen's rule: the caches of the pixel's owner (G-buffer normal
+ * surface's owner; its reach bytes (rnd_reach_pack), read only when the radius is stored
+ * negative (the tile is not wholly within the cache's safe reach). Every weight is scaled
+ * by the cache's reach (reach_f, interp_reach's mirror): no light across a wall on one mesh. interp_at_seen's rule: the caches of the pixel's owner (G-buffer normal
  * w) and side (the normal faces the eye); else those of any surface on that side; else
  * (a pixel seeing into a closed pocket through a crack between faces) those in reach that
  * face the eye, weighted by their cosine to it. */
@@ -161,10 +169,10 @@ static const char *fs_tiled =
     "    vec4 a = texelFetch(u_list, base);\n"
     "    vec3 dd = x.xyz - a.xyz;\n"
     "    vec3 q = dd + u_sigma * dot(dd, b.xyz) * b.xyz;\n"
-    "    float tt = length(q) / a.w;\n"
+    "    float tt = length(q) / abs(a.w);\n"
     "    if (tt >= 1.0) continue;\n"
     "    float kk = 2.0 * tt * tt * tt - 3.0 * tt * tt + 1.0;\n"
-    "    kk *= reach_f(a.xyz, a.w, b.xyz, texelFetch(u_list, base + 3), x.xyz);\n"
+    "    if (a.w < 0.0) kk *= reach_f(a.xyz, -a.w, b.xyz, texelFetch(u_list, base + 3), x.xyz);\n"
     "    float w = kk * cs * cs;\n"
     "    vec4 c = texelFetch(u_list, base + 2);\n"
     "    vec3 v = u_stride == 3 ? vec3(b.w, c.xy) : vec3(b.w);\n"
@@ -281,7 +289,7 @@ static uint32_t strip_rows(uint32_t h)
 
 /* The pieces of the workspace, in carving order; a G-buffer-only context (for painting)
  * keeps no frame buffers. */
-#define RND_PIECES 10
+#define RND_PIECES 11
 static void pieces(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only,
                    size_t sz[RND_PIECES])
 {
@@ -296,6 +304,7 @@ static void pieces(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only,
     sz[7] = f * list_cap_for(w, h, ncaches) * sizeof(uint32_t); /* tile lists */
     sz[8] = f * (size_t)ncaches * sizeof(uint32_t) + 16;        /* tiles per cache */
     sz[9] = f * 12 * tiles_for(w, h) * sizeof(float);           /* tile bounds */
+    sz[10] = f * (size_t)ncaches * sizeof(double);              /* caches' safe reach */
 }
 
 static size_t pieces_bytes(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only)
@@ -595,6 +604,7 @@ static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches,
     r->list = p[7];
     r->ccount = p[8];
     r->bounds = p[9];
+    r->reach_safe = gbuffer_only ? NULL : p[10];
     r->list_cap = (uint32_t)list_cap;
     r->w = r->cap_w = w;
     r->h = r->cap_h = h;
@@ -765,7 +775,10 @@ lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d)
     for (uint32_t i = 0; i < v->ncaches; i++) {
         const lux_cache *c = &v->caches[i];
         float *o = r->stage + RND_INST_FLOATS * (size_t)i;
-        rnd_reach_pack(v->cache_reach ? v->cache_reach + (size_t)i * LUX_REACH_DIRS : NULL, o + 8);
+        const uint8_t *rb = v->cache_reach ? v->cache_reach + (size_t)i * LUX_REACH_DIRS : NULL;
+        rnd_reach_pack(rb, o + 8);
+        if (r->reach_safe != NULL)
+            r->reach_safe[i] = interp_reach_safe(c, rb);
         o[0] = c->p[0];
         o[1] = c->p[1];
         o[2] = c->p[2];
@@ -1118,6 +1131,18 @@ static int bin_caches(rnd_ctx *r, const view_cam *cam, double near)
     return 0;
 }
 
+/* The farthest point of tile t's world box (r->bounds, nt tiles) from p, squared. */
+static double tile_far2(const float *b, size_t nt, size_t t, const float p[3])
+{
+    const float *lo = b + 4 * t, *hi = b + 4 * (nt + t);
+    double s = 0;
+    for (int k = 0; k < 3; k++) {
+        double e = fmax(fabs((double)lo[k] - p[k]), fabs((double)hi[k] - p[k]));
+        s += e * e;
+    }
+    return s;
+}
+
 /* Write the list entries with the staged values: stride texels of 4 floats each. */
 static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
 {
@@ -1141,6 +1166,7 @@ static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
     for (size_t t = 0; t < ntiles; t++)
         tab[2 * t + 1] = 0;
     const lux_cache *cs = r->venue->caches;
+    double *safe = r->reach_safe;
     for (uint32_t c = 0; c < r->ncaches; c++) {
         const float *v = r->stage + 4 * (size_t)c;
         for (uint32_t j = 0; j < r->ccount[c]; j++) {
@@ -1150,8 +1176,15 @@ static lux_status write_entries(rnd_ctx *r, int stride, lux_diag *d)
             o[4] = cs[c].n[0], o[5] = cs[c].n[1], o[6] = cs[c].n[2], o[7] = v[0];
             o[8] = v[1], o[9] = v[2], o[10] = v[3];
             o[11] = (float)parts_cache_key(r->venue, c);
+            /* a tile wholly within the cache's safe reach needs no rule (factor 1) */
             const uint8_t *rb = r->venue->cache_reach;
-            rnd_reach_pack(rb ? rb + (size_t)c * LUX_REACH_DIRS : NULL, o + 12);
+            rb = rb ? rb + (size_t)c * LUX_REACH_DIRS : NULL;
+            if (rb != NULL && tile_far2(r->bounds, ntiles, r->list[k - 1], cs[c].p) <=
+                                  safe[c] * safe[c])
+                rb = NULL;
+            rnd_reach_pack(rb, o + 12);
+            if (rb != NULL && o[12] >= 0.0f)
+                o[3] = -o[3]; /* the radius' sign: this entry needs the rule (4th texel) */
         }
     }
     glUnmapBuffer(GL_TEXTURE_BUFFER);

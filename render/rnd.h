@@ -97,6 +97,8 @@ typedef struct rnd_ctx {
        those points from the front. */
     unsigned prog_bounds, fbo_bounds, tex_bounds[3];
     float *bounds;            /* (size 12*tiles) lo[4 t], hi[4 t], cone[4 t] read back */
+    double *reach_safe;       /* (size ncaches) interp_reach_safe of each cache; NULL in a
+                                 G-buffer-only context */
     uint32_t list_raw;        /* list entries the last frame before culling by tile bounds */
     int force_splat;          /* tests: always take the splatting path */
     int last_tiled;           /* 1 when the last frame was shaded by tiles */
@@ -119,7 +121,7 @@ lux_status rnd_gl_program(const char *vs, const char *fs, unsigned *out, lux_dia
 lux_status rnd_gl_check(const char *pass, lux_diag *d);
 
 /* A cache's LUX_REACH_DIRS reach bytes (NULL: none) as the shaders read them: 3 bytes an
- * integer-valued float (exact in float), all -1 for none. */
+ * integer-valued float (exact in float), all -1 for none or all clear (factor 1). */
 void rnd_reach_pack(const uint8_t *b, float o[4]);
 
 /* Bytes of the block rnd_open needs for a w x h image and up to ncaches caches. */
