@@ -37,6 +37,23 @@ static void setup(void)
     G_mem = malloc(gb);
     if (interp_grid_build(&G, V.caches, V.ncaches, G_mem, gb) != LUX_OK)
         fprintf(stderr, "interp grid build failed\n");
+    /* the caches' reach against a wall standing at x = 1.7 (data only, no geometry): both
+       shading paths must apply the reach rule as interp_at does */
+    static uint8_t reach[4096 * LUX_REACH_DIRS];
+    if (V.ncaches <= 4096) {
+        for (uint32_t i = 0; i < V.ncaches; i++) {
+            double t1[3], t2[3];
+            interp_reach_frame(V.caches[i].n, t1, t2);
+            for (int k = 0; k < LUX_REACH_DIRS; k++) {
+                double f = 2 * PI * k / LUX_REACH_DIRS;
+                double ux = cos(f) * t1[0] + sin(f) * t2[0], t = (1.7 - V.caches[i].p[0]) / ux;
+                reach[i * LUX_REACH_DIRS + (uint32_t)k] =
+                    interp_reach_code(t > 0 ? t : INFINITY, V.caches[i].r);
+            }
+        }
+        V.cache_reach = reach;
+        G.reach = reach;
+    }
     size_t rb = rnd_workspace_bytes(W, H, V.ncaches);
     R_mem = malloc(rb);
     lux_diag d = {0};
@@ -116,7 +133,9 @@ static void lit_check(int force_splat)
             double rel = fabs(R.lum[i] - Lcpu) / Lcpu;
             worst = fmax(worst, rel);
             compared++;
-            if (mind > 0.6) { /* well inside a face: caches dense on every side */
+            /* well inside a face: caches dense on every side; and off the virtual wall's
+               band, where each side blends its own caches only */
+            if (mind > 0.6 && fabsf(hit[0] - 1.7f) > V.caches[0].r) {
                 double Ec = fx_closed_E(&V.lum[0], hit, n) + 0.5 * fx_closed_E(&V.lum[1], hit, n);
                 double Lc = fx_faces[f].rho * Ec / PI;
                 worst_closed = fmax(worst_closed, fabs(R.lum[i] - Lc) / Lc);
