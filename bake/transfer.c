@@ -243,7 +243,8 @@ static double around_hit(const tctx *x, const float hx[3], const float hn[3], ui
                     const uint8_t *rj = x->cs->reach ? x->cs->reach + (size_t)j * LUX_REACH_DIRS : NULL;
                     double w = !(ex * ex + ey * ey + ez * ez < cj->r * cj->r)
                                    ? 0.0
-                                   : interp_weight_reach(cj, rj, x->cs->part[j], key, hx, hn);
+                                   : interp_weight_reach(cj, rj, key == UINT32_MAX ? 0 : x->cs->part[j],
+                                                         key, hx, hn);
                     if (w > 0 && nw < 256) {
                         wi[nw] = (uint32_t)j;
                         wv[nw++] = w;
