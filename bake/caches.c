@@ -6,6 +6,8 @@
 #include "caches.h"
 
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -182,6 +184,339 @@ static int trace_side(const bake_mesh *m, const lux_rt *rt, const float org[3],
     return 1;
 }
 
+/* The side test's question, "does some luminaire point lie in front of this probe point
+ * (more than eps along the side's normal) with a clear line to it?", asked of every light
+ * in turn: the reference, and what costs the time at thousands of candidates (every
+ * probe of an unlit side tries every light). */
+static int sees_light_brute(const lux_rt *rt, const cache_opts *o, const float p[3],
+                            const double n[3], double sg, double eps)
+{
+    for (uint32_t i = 0; i < o->nlights; i++) {
+        const float *q = &o->lights[3 * (size_t)i];
+        double dd = sg * ((q[0] - p[0]) * n[0] + (q[1] - p[1]) * n[1] + (q[2] - p[2]) * n[2]);
+        if (dd > eps && !rt_occluded(rt, p, q))
+            return 1;
+    }
+    return 0;
+}
+
+/* The same answer from a tree of boxes over the lights (spatial-median splits, leaves of
+ * at most LT_LEAF lights). A box is skipped whole when no corner of it lies in front of
+ * the probe (the front test is linear, so no light in it does) or when the rays to all
+ * its corners stop at one and the same triangle T before the corner: the cone from the
+ * probe through T, beyond T's plane, is convex and holds the corners, so it holds the
+ * box, and the segment to every light in the box crosses T (each crosses T's plane at a
+ * fraction of its length at most the largest of the corners'). Only the lights of boxes
+ * neither test settles are traced one by one, so the answer is the reference's, light
+ * for light, and the cost follows how much of the bars the probe sees, not how many
+ * spots they hold. */
+#define LT_LEAF 8u
+
+typedef struct lt_node {
+    float lo[3], hi[3];
+    uint32_t first, count; /* its lights: idx[first .. first + count) */
+    int32_t kid[2];        /* -1: a leaf */
+} lt_node;
+
+typedef struct light_tree {
+    lt_node *node;
+    uint32_t *idx;
+    uint32_t nnode;
+} light_tree;
+
+static void lt_free(light_tree *t)
+{
+    free(t->node);
+    free(t->idx);
+    memset(t, 0, sizeof *t);
+}
+
+static int32_t lt_build_node(light_tree *t, const float *lights, uint32_t first,
+                             uint32_t count)
+{
+    const int32_t me = (int32_t)t->nnode++;
+    lt_node *nd = &t->node[me];
+    nd->first = first;
+    nd->count = count;
+    nd->kid[0] = nd->kid[1] = -1;
+    for (int k = 0; k < 3; k++) {
+        nd->lo[k] = INFINITY;
+        nd->hi[k] = -INFINITY;
+    }
+    for (uint32_t i = first; i < first + count; i++)
+        for (int k = 0; k < 3; k++) {
+            const float v = lights[3 * (size_t)t->idx[i] + (size_t)k];
+            nd->lo[k] = fminf(nd->lo[k], v);
+            nd->hi[k] = fmaxf(nd->hi[k], v);
+        }
+    if (count <= LT_LEAF)
+        return me;
+    int ax = 0;
+    for (int k = 1; k < 3; k++)
+        if (nd->hi[k] - nd->lo[k] > nd->hi[ax] - nd->lo[ax])
+            ax = k;
+    const float mid = 0.5f * (nd->lo[ax] + nd->hi[ax]);
+    uint32_t a = first, b = first + count; /* partition: [first, a) below mid */
+    while (a < b) {
+        if (lights[3 * (size_t)t->idx[a] + (size_t)ax] < mid) {
+            a++;
+        } else {
+            uint32_t tmp = t->idx[a];
+            t->idx[a] = t->idx[--b];
+            t->idx[b] = tmp;
+        }
+    }
+    if (a == first || a == first + count)
+        return me; /* all at one point along the longest axis: a (large) leaf */
+    const int32_t k0 = lt_build_node(t, lights, first, a - first);
+    const int32_t k1 = lt_build_node(t, lights, a, first + count - a);
+    t->node[me].kid[0] = k0; /* t->node is not moved: sized for the worst case */
+    t->node[me].kid[1] = k1;
+    return me;
+}
+
+static lux_status lt_build(light_tree *t, const float *lights, uint32_t n)
+{
+    memset(t, 0, sizeof *t);
+    t->node = malloc((2 * (size_t)n + 1) * sizeof *t->node);
+    t->idx = malloc(((size_t)n + 1) * sizeof *t->idx);
+    if (t->node == NULL || t->idx == NULL) {
+        lt_free(t);
+        return LUX_ENOMEM;
+    }
+    for (uint32_t i = 0; i < n; i++)
+        t->idx[i] = i;
+    if (n > 0)
+        lt_build_node(t, lights, 0, n);
+    return LUX_OK;
+}
+
+/* A few triangles that stopped recent rays (one per thread): a segment that crosses one
+ * of them well inside (segment-triangle test with margins on the barycentrics and the
+ * ends, stricter than the tracer's) is occluded without a trace. */
+#define OCC_N 4
+
+typedef struct occ_cache {
+    uint32_t tri[OCC_N];
+    uint32_t n;
+} occ_cache;
+
+/* 1 when the segment p -> q crosses triangle t of m strictly inside, short of q by more
+ * than the margin rt_occluded leaves at a segment's end. */
+static int seg_crosses(const bake_mesh *m, uint32_t t, const float p[3], const float q[3])
+{
+    const float *a = &m->verts[3 * (size_t)m->tris[3 * (size_t)t]];
+    const float *b = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 1]];
+    const float *c = &m->verts[3 * (size_t)m->tris[3 * (size_t)t + 2]];
+    double e1[3], e2[3], d[3], sv[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = (double)b[k] - a[k];
+        e2[k] = (double)c[k] - a[k];
+        d[k] = (double)q[k] - p[k];
+        sv[k] = (double)p[k] - a[k];
+    }
+    double h[3] = {d[1] * e2[2] - d[2] * e2[1], d[2] * e2[0] - d[0] * e2[2],
+                   d[0] * e2[1] - d[1] * e2[0]};
+    const double det = dot3(e1, h);
+    const double scale = sqrt(dot3(e1, e1) * dot3(e2, e2) * dot3(d, d));
+    if (!(fabs(det) > 1e-9 * scale))
+        return 0; /* (nearly) parallel */
+    const double u = dot3(sv, h) / det;
+    if (!(u > 1e-6 && u < 1 - 1e-6))
+        return 0;
+    double qv[3] = {sv[1] * e1[2] - sv[2] * e1[1], sv[2] * e1[0] - sv[0] * e1[2],
+                    sv[0] * e1[1] - sv[1] * e1[0]};
+    const double v = dot3(d, qv) / det;
+    if (!(v > 1e-6 && u + v < 1 - 1e-6))
+        return 0;
+    const double f = dot3(e2, qv) / det; /* the crossing as a fraction of p -> q */
+    return f > 1e-6 && f < 1 - 1e-3;
+}
+
+static int occ_hit(const occ_cache *oc, const bake_mesh *m, const float p[3], const float q[3])
+{
+    for (uint32_t i = 0; i < oc->n; i++)
+        if (seg_crosses(m, oc->tri[i], p, q))
+            return 1;
+    return 0;
+}
+
+static void occ_add(occ_cache *oc, uint32_t tri)
+{
+    for (uint32_t i = 0; i < oc->n; i++)
+        if (oc->tri[i] == tri)
+            return;
+    if (oc->n < OCC_N)
+        oc->n++;
+    memmove(&oc->tri[1], &oc->tri[0], (oc->n - 1) * sizeof oc->tri[0]);
+    oc->tri[0] = tri;
+}
+
+/* Learn the triangle that stops p -> q (known to be occluded). */
+static void occ_learn(occ_cache *oc, const lux_rt *rt, const float p[3], const float q[3])
+{
+    double d[3] = {(double)q[0] - p[0], (double)q[1] - p[1], (double)q[2] - p[2]};
+    const double len = sqrt(dot3(d, d));
+    if (!(len > 1e-6))
+        return;
+    float dir[3] = {(float)(d[0] / len), (float)(d[1] / len), (float)(d[2] / len)}, th;
+    uint32_t tri;
+    if (rt_intersect(rt, p, dir, (float)len, &th, &tri))
+        occ_add(oc, tri);
+}
+
+/* The corner of box nd numbered c (bit k: hi along k); 0 when it repeats a lower one. */
+static int lt_corner(const lt_node *nd, int c, float q[3])
+{
+    for (int k = 0; k < 3; k++) {
+        const int up = (c >> k) & 1;
+        if (up && nd->hi[k] == nd->lo[k])
+            return 0;
+        q[k] = up ? nd->hi[k] : nd->lo[k];
+    }
+    return 1;
+}
+
+/* 1 when one triangle of the cache stops the segments to every corner of box nd. */
+static int lt_cached_shadow(const occ_cache *oc, const bake_mesh *m, const lt_node *nd,
+                            const float p[3])
+{
+    for (uint32_t i = 0; i < oc->n; i++) {
+        int all = 1;
+        for (int c = 0; c < 8 && all; c++) {
+            float q[3];
+            if (lt_corner(nd, c, q) && !seg_crosses(m, oc->tri[i], p, q))
+                all = 0;
+        }
+        if (all)
+            return 1;
+    }
+    return 0;
+}
+
+/* 1 when the rays from p to every corner of box nd stop at one triangle, short of the
+ * corner by more than the margin rt_occluded leaves at a segment's end. */
+static int lt_shadowed(const lux_rt *rt, const lt_node *nd, const float p[3], occ_cache *oc)
+{
+    uint32_t tri0 = UINT32_MAX;
+    for (int c = 0; c < 8; c++) {
+        float q[3], dir[3];
+        if (!lt_corner(nd, c, q))
+            continue;
+        double d[3] = {(double)q[0] - p[0], (double)q[1] - p[1], (double)q[2] - p[2]};
+        const double len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        if (!(len > 1e-6))
+            return 0;
+        for (int k = 0; k < 3; k++)
+            dir[k] = (float)(d[k] / len);
+        float th;
+        uint32_t tri;
+        if (!rt_intersect(rt, p, dir, (float)(len * (1.0 - 1e-3)), &th, &tri))
+            return 0;
+        if (tri0 == UINT32_MAX)
+            occ_add(oc, tri);
+        else if (tri != tri0)
+            return 0;
+        tri0 = tri;
+    }
+    return 1;
+}
+
+static int sees_light(const lux_rt *rt, const bake_mesh *m, const cache_opts *o,
+                      const light_tree *t, int32_t *stack, occ_cache *oc, const float p[3],
+                      const double n[3], double sg, double eps)
+{
+    if (t->nnode == 0)
+        return 0;
+    uint32_t sn = 0;
+    stack[sn++] = 0;
+    while (sn > 0) {
+        const lt_node *nd = &t->node[stack[--sn]];
+        double front = -INFINITY; /* the largest front distance over the box's corners */
+        for (int c = 0; c < 8; c++) {
+            double dd = 0;
+            for (int k = 0; k < 3; k++)
+                dd += ((double)(((c >> k) & 1) ? nd->hi[k] : nd->lo[k]) - p[k]) * n[k];
+            front = fmax(front, sg * dd);
+        }
+        if (!(front > eps * (1.0 - 1e-9)))
+            continue; /* no light of it in front: the reference skips them all */
+        if (lt_cached_shadow(oc, m, nd, p))
+            continue;
+        if (nd->kid[0] < 0) {
+            for (uint32_t i = nd->first; i < nd->first + nd->count; i++) {
+                const float *q = &o->lights[3 * (size_t)t->idx[i]];
+                double dd = sg * ((q[0] - p[0]) * n[0] + (q[1] - p[1]) * n[1] +
+                                  (q[2] - p[2]) * n[2]);
+                if (!(dd > eps) || occ_hit(oc, m, p, q))
+                    continue;
+                if (!rt_occluded(rt, p, q))
+                    return 1;
+                occ_learn(oc, rt, p, q);
+            }
+            continue;
+        }
+        if (lt_shadowed(rt, nd, p, oc))
+            continue;
+        stack[sn++] = nd->kid[1];
+        stack[sn++] = nd->kid[0];
+    }
+    return 0;
+}
+
+/* The seed test over the sides, shared by the threads: side s is lit from probe
+ * lit[s] - 1 (0: from none). The probe points are drawn before (probe[8 s + pr], the
+ * centroid first), so the answer does not depend on the threads' order or number. */
+typedef struct seed_job {
+    const bake_mesh *m;
+    const lux_rt *rt;
+    const cache_opts *o;
+    const light_tree *lt;
+    const float *probe;
+    uint8_t *lit;
+    double eps;
+    _Atomic uint32_t next;
+    _Atomic int oom;
+} seed_job;
+
+#define SEED_CHUNK 64u
+#define SEED_TREE_MIN 256u /* lights: below, the side test asks each in turn */
+
+static void *seed_worker(void *arg)
+{
+    seed_job *j = arg;
+    const uint32_t nside = 2 * j->m->ntris;
+    int32_t *stack = malloc((2 * (size_t)j->o->nlights + 2) * sizeof *stack);
+    if (stack == NULL) {
+        atomic_store(&j->oom, 1);
+        return NULL;
+    }
+    occ_cache oc;
+    memset(&oc, 0, sizeof oc);
+    for (;;) {
+        const uint32_t s0 = atomic_fetch_add(&j->next, SEED_CHUNK);
+        if (s0 >= nside)
+            break;
+        for (uint32_t s = s0; s < s0 + SEED_CHUNK && s < nside; s++) {
+            const float *v0, *v1, *v2;
+            double n[3], area;
+            tri_geom(j->m, s / 2, &v0, &v1, &v2, n, &area);
+            const double sg = (s & 1) ? -1.0 : 1.0;
+            j->lit[s] = 0;
+            for (int pr = 0; pr < SIDE_PROBES; pr++) {
+                const float *p = &j->probe[3 * (SIDE_PROBES * (size_t)s + (size_t)pr)];
+                if (j->lt == NULL ? sees_light_brute(j->rt, j->o, p, n, sg, j->eps)
+                                      : sees_light(j->rt, j->m, j->o, j->lt, stack, &oc, p, n, sg, j->eps)) {
+                    j->lit[s] = (uint8_t)(pr + 1);
+                    break;
+                }
+            }
+        }
+    }
+    free(stack);
+    return NULL;
+}
+
 /* Which triangle sides can light reach? Seeds: sides with a luminaire point in front of
  * them and a clear line from one of a few probe points on them. Then a flood: probe rays
  * from every reached side mark the side they hit (the one facing the ray). Sides never
@@ -197,42 +532,68 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
     const uint32_t nside = 2 * m->ntris;
     uint32_t *queue = malloc((size_t)nside * sizeof *queue);
     float *entry = malloc((size_t)nside * 3 * sizeof *entry);
-    if (queue == NULL || entry == NULL) {
+    float *probe = malloc((size_t)nside * SIDE_PROBES * 3 * sizeof *probe);
+    uint8_t *lit = malloc(nside ? nside : 1);
+    light_tree lt;
+    memset(&lt, 0, sizeof lt);
+    if (queue == NULL || entry == NULL || probe == NULL || lit == NULL ||
+        lt_build(&lt, o->lights, o->nlights) != LUX_OK) {
         free(queue);
         free(entry);
+        free(probe);
+        free(lit);
         return LUX_ENOMEM;
     }
-    uint32_t qn = 0;
-    const double sp2 = o->spacing * o->spacing;
-    for (uint32_t s = 0; s < nside; s++) {
+    for (uint32_t s = 0; s < nside; s++) { /* the probe points, in one stream */
         const float *v0, *v1, *v2;
         double n[3], area;
         tri_geom(m, s / 2, &v0, &v1, &v2, n, &area);
         const double sg = (s & 1) ? -1.0 : 1.0;
-        int lit = 0;
-        for (int pr = 0; pr < SIDE_PROBES && !lit; pr++) {
-            float p[3];
+        for (int pr = 0; pr < SIDE_PROBES; pr++) {
+            float *p = &probe[3 * (SIDE_PROBES * (size_t)s + (size_t)pr)];
             if (pr == 0)
                 tri_point(v0, v1, v2, 4.0 / 9.0, 0.5, p); /* the centroid */
             else
                 tri_point(v0, v1, v2, rng_uniform(rng), rng_uniform(rng), p);
             for (int k = 0; k < 3; k++)
                 p[k] = (float)(p[k] + sg * eps * n[k]);
-            for (uint32_t i = 0; i < o->nlights && !lit; i++) {
-                const float *q = &o->lights[3 * (size_t)i];
-                double dd = sg * ((q[0] - p[0]) * n[0] + (q[1] - p[1]) * n[1] +
-                                  (q[2] - p[2]) * n[2]);
-                if (dd > eps && !rt_occluded(rt, p, q))
-                    lit = 1;
-            }
-            if (lit)
-                memcpy(&entry[3 * (size_t)s], p, sizeof p);
         }
-        if (lit) {
+    }
+    /* a few lights: asking each is cheaper than the tree's corner rays */
+    const int brute = o->brute_seeds || o->nlights <= SEED_TREE_MIN;
+    seed_job job = {m, rt, o, brute ? NULL : &lt, probe, lit, eps, 0, 0};
+    atomic_init(&job.next, 0);
+    atomic_init(&job.oom, 0);
+    enum { MAXT = 64 };
+    pthread_t thr[MAXT];
+    int nt = o->threads < 1 ? 1 : o->threads > MAXT ? MAXT : o->threads, started = 0;
+    for (int t = 0; t < nt; t++, started++)
+        if (pthread_create(&thr[t], NULL, seed_worker, &job) != 0)
+            break;
+    if (started == 0)
+        seed_worker(&job);
+    for (int t = 0; t < started; t++)
+        pthread_join(thr[t], NULL);
+    lt_free(&lt);
+    if (atomic_load(&job.oom)) {
+        free(queue);
+        free(entry);
+        free(probe);
+        free(lit);
+        return LUX_ENOMEM;
+    }
+    uint32_t qn = 0;
+    for (uint32_t s = 0; s < nside; s++)
+        if (lit[s]) {
+            memcpy(&entry[3 * (size_t)s],
+                   &probe[3 * (SIDE_PROBES * (size_t)s + (size_t)(lit[s] - 1))],
+                   3 * sizeof *entry);
             kept[s] = 2; /* 2: a luminaire sees it; 1: reached by the flood */
             queue[qn++] = s;
         }
-    }
+    free(probe);
+    free(lit);
+    const double sp2 = o->spacing * o->spacing;
     for (uint32_t qi = 0; qi < qn; qi++) {
         const uint32_t s = queue[qi];
         const float *v0, *v1, *v2;

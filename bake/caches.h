@@ -56,6 +56,10 @@ typedef struct cache_opts {
        the one a luminaire sees, else the one the flood reached, else the winding's
        front), 2 (both); NULL: all auto */
     const uint8_t *sides;  /* (size nsurfaces) */
+    /* appended: 1 asks every light in turn whether it sees a side's probe point (the
+       reference the tests hold the light tree to; slow at thousands of candidates) */
+    int brute_seeds;
+    int threads;           /* for the side test (0: 1); the answer does not depend on it */
 } cache_opts;
 
 typedef struct cache_set {
