@@ -6,8 +6,6 @@
 #include "caches.h"
 
 #include <math.h>
-#include <pthread.h>
-#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -211,6 +209,7 @@ static int sees_light_brute(const lux_rt *rt, const cache_opts *o, const float p
  * for light, and the cost follows how much of the bars the probe sees, not how many
  * spots they hold. */
 #define LT_LEAF 8u
+#define SEED_TREE_MIN 256u /* lights: at most this many, the side test asks each in turn */
 
 typedef struct lt_node {
     float lo[3], hi[3];
@@ -464,59 +463,6 @@ static int sees_light(const lux_rt *rt, const bake_mesh *m, const cache_opts *o,
     return 0;
 }
 
-/* The seed test over the sides, shared by the threads: side s is lit from probe
- * lit[s] - 1 (0: from none). The probe points are drawn before (probe[8 s + pr], the
- * centroid first), so the answer does not depend on the threads' order or number. */
-typedef struct seed_job {
-    const bake_mesh *m;
-    const lux_rt *rt;
-    const cache_opts *o;
-    const light_tree *lt;
-    const float *probe;
-    uint8_t *lit;
-    double eps;
-    _Atomic uint32_t next;
-    _Atomic int oom;
-} seed_job;
-
-#define SEED_CHUNK 64u
-#define SEED_TREE_MIN 256u /* lights: below, the side test asks each in turn */
-
-static void *seed_worker(void *arg)
-{
-    seed_job *j = arg;
-    const uint32_t nside = 2 * j->m->ntris;
-    int32_t *stack = malloc((2 * (size_t)j->o->nlights + 2) * sizeof *stack);
-    if (stack == NULL) {
-        atomic_store(&j->oom, 1);
-        return NULL;
-    }
-    occ_cache oc;
-    memset(&oc, 0, sizeof oc);
-    for (;;) {
-        const uint32_t s0 = atomic_fetch_add(&j->next, SEED_CHUNK);
-        if (s0 >= nside)
-            break;
-        for (uint32_t s = s0; s < s0 + SEED_CHUNK && s < nside; s++) {
-            const float *v0, *v1, *v2;
-            double n[3], area;
-            tri_geom(j->m, s / 2, &v0, &v1, &v2, n, &area);
-            const double sg = (s & 1) ? -1.0 : 1.0;
-            j->lit[s] = 0;
-            for (int pr = 0; pr < SIDE_PROBES; pr++) {
-                const float *p = &j->probe[3 * (SIDE_PROBES * (size_t)s + (size_t)pr)];
-                if (j->lt == NULL ? sees_light_brute(j->rt, j->o, p, n, sg, j->eps)
-                                      : sees_light(j->rt, j->m, j->o, j->lt, stack, &oc, p, n, sg, j->eps)) {
-                    j->lit[s] = (uint8_t)(pr + 1);
-                    break;
-                }
-            }
-        }
-    }
-    free(stack);
-    return NULL;
-}
-
 /* Which triangle sides can light reach? Seeds: sides with a luminaire point in front of
  * them and a clear line from one of a few probe points on them. Then a flood: probe rays
  * from every reached side mark the side they hit (the one facing the ray). Sides never
@@ -532,67 +478,47 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
     const uint32_t nside = 2 * m->ntris;
     uint32_t *queue = malloc((size_t)nside * sizeof *queue);
     float *entry = malloc((size_t)nside * 3 * sizeof *entry);
-    float *probe = malloc((size_t)nside * SIDE_PROBES * 3 * sizeof *probe);
-    uint8_t *lit = malloc(nside ? nside : 1);
+    /* a few lights: asking each is cheaper than the tree's corner rays */
+    const int brute = o->brute_seeds || o->nlights <= SEED_TREE_MIN;
+    int32_t *stack = malloc((2 * (size_t)o->nlights + 2) * sizeof *stack);
     light_tree lt;
     memset(&lt, 0, sizeof lt);
-    if (queue == NULL || entry == NULL || probe == NULL || lit == NULL ||
-        lt_build(&lt, o->lights, o->nlights) != LUX_OK) {
+    if (queue == NULL || entry == NULL || stack == NULL ||
+        (!brute && lt_build(&lt, o->lights, o->nlights) != LUX_OK)) {
         free(queue);
         free(entry);
-        free(probe);
-        free(lit);
+        free(stack);
         return LUX_ENOMEM;
     }
-    for (uint32_t s = 0; s < nside; s++) { /* the probe points, in one stream */
+    occ_cache oc;
+    memset(&oc, 0, sizeof oc);
+    uint32_t qn = 0;
+    for (uint32_t s = 0; s < nside; s++) {
         const float *v0, *v1, *v2;
         double n[3], area;
         tri_geom(m, s / 2, &v0, &v1, &v2, n, &area);
         const double sg = (s & 1) ? -1.0 : 1.0;
-        for (int pr = 0; pr < SIDE_PROBES; pr++) {
-            float *p = &probe[3 * (SIDE_PROBES * (size_t)s + (size_t)pr)];
+        int lit = 0;
+        for (int pr = 0; pr < SIDE_PROBES && !lit; pr++) {
+            float p[3];
             if (pr == 0)
                 tri_point(v0, v1, v2, 4.0 / 9.0, 0.5, p); /* the centroid */
             else
                 tri_point(v0, v1, v2, rng_uniform(rng), rng_uniform(rng), p);
             for (int k = 0; k < 3; k++)
                 p[k] = (float)(p[k] + sg * eps * n[k]);
+            lit = brute ? sees_light_brute(rt, o, p, n, sg, eps)
+                        : sees_light(rt, m, o, &lt, stack, &oc, p, n, sg, eps);
+            if (lit)
+                memcpy(&entry[3 * (size_t)s], p, sizeof p);
         }
-    }
-    /* a few lights: asking each is cheaper than the tree's corner rays */
-    const int brute = o->brute_seeds || o->nlights <= SEED_TREE_MIN;
-    seed_job job = {m, rt, o, brute ? NULL : &lt, probe, lit, eps, 0, 0};
-    atomic_init(&job.next, 0);
-    atomic_init(&job.oom, 0);
-    enum { MAXT = 64 };
-    pthread_t thr[MAXT];
-    int nt = o->threads < 1 ? 1 : o->threads > MAXT ? MAXT : o->threads, started = 0;
-    for (int t = 0; t < nt; t++, started++)
-        if (pthread_create(&thr[t], NULL, seed_worker, &job) != 0)
-            break;
-    if (started == 0)
-        seed_worker(&job);
-    for (int t = 0; t < started; t++)
-        pthread_join(thr[t], NULL);
-    lt_free(&lt);
-    if (atomic_load(&job.oom)) {
-        free(queue);
-        free(entry);
-        free(probe);
-        free(lit);
-        return LUX_ENOMEM;
-    }
-    uint32_t qn = 0;
-    for (uint32_t s = 0; s < nside; s++)
-        if (lit[s]) {
-            memcpy(&entry[3 * (size_t)s],
-                   &probe[3 * (SIDE_PROBES * (size_t)s + (size_t)(lit[s] - 1))],
-                   3 * sizeof *entry);
+        if (lit) {
             kept[s] = 2; /* 2: a luminaire sees it; 1: reached by the flood */
             queue[qn++] = s;
         }
-    free(probe);
-    free(lit);
+    }
+    free(stack);
+    lt_free(&lt);
     const double sp2 = o->spacing * o->spacing;
     for (uint32_t qi = 0; qi < qn; qi++) {
         const uint32_t s = queue[qi];

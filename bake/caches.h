@@ -59,7 +59,6 @@ typedef struct cache_opts {
     /* appended: 1 asks every light in turn whether it sees a side's probe point (the
        reference the tests hold the light tree to; slow at thousands of candidates) */
     int brute_seeds;
-    int threads;           /* for the side test (0: 1); the answer does not depend on it */
 } cache_opts;
 
 typedef struct cache_set {

@@ -1,6 +1,6 @@
 /* Cache placement's side test with many luminaires: the light tree (bake/caches.c) must
  * give the reference's answer, light for light, so the caches are the same, bit for bit,
- * as when every light is asked in turn; and the threads must not change them. The scene
+ * as when every light is asked in turn. The scene
  * is written here: a closed room with a closed box, a pillar and a free-standing
  * partition in it, three bars of spots under the ceiling (some behind the partition) and
  * a bar above the roof outside (the roof's outer face is lit by those only). */
@@ -34,7 +34,7 @@ static size_t put_box(char *o, size_t n, size_t cap, int *nv, const double lo[3]
 }
 
 static int place(const bake_mesh *m, const lux_rt *rt, const float *lights, uint32_t nl,
-                 int brute, int threads, cache_set *cs)
+                 int brute, cache_set *cs)
 {
     cache_opts o;
     memset(&o, 0, sizeof o);
@@ -43,7 +43,6 @@ static int place(const bake_mesh *m, const lux_rt *rt, const float *lights, uint
     o.lights = lights;
     o.nlights = nl;
     o.brute_seeds = brute;
-    o.threads = threads;
     lux_diag d;
     memset(&d, 0, sizeof d);
     return caches_place(m, rt, &o, cs, &d) == LUX_OK;
@@ -106,13 +105,11 @@ TEST(light_tree_places_the_reference_caches)
             q[2] = 4.0f;
         }
     }
-    cache_set ref, tree, one;
+    cache_set ref, tree;
     memset(&ref, 0, sizeof ref);
     memset(&tree, 0, sizeof tree);
-    memset(&one, 0, sizeof one);
-    CHECK(place(&m, &rt, lights, NL, 1, 2, &ref));
-    CHECK(place(&m, &rt, lights, NL, 0, 2, &tree));
-    CHECK(place(&m, &rt, lights, NL, 0, 1, &one));
+    CHECK(place(&m, &rt, lights, NL, 1, &ref));
+    CHECK(place(&m, &rt, lights, NL, 0, &tree));
     /* the scene decides something: the closed box's and pillar's insides and the room's
      * outer walls get nothing, the roof's outer face (lit from above) does */
     CHECK(ref.sides_dropped > 0 && ref.sides_kept > 0 && ref.n > 100);
@@ -121,12 +118,10 @@ TEST(light_tree_places_the_reference_caches)
         roof += ref.c[i].p[1] > 3.99f && ref.c[i].n[1] > 0.99f;
     CHECK(roof > 0);
     CHECK(same_caches(&ref, &tree));
-    CHECK(same_caches(&tree, &one));
     printf("  %u caches, %u sides kept, %u dropped, %d on the roof\n", ref.n, ref.sides_kept,
            ref.sides_dropped, roof);
     caches_free(&ref);
     caches_free(&tree);
-    caches_free(&one);
     rt_destroy(&rt);
     import_free(&m);
 }
