@@ -140,8 +140,9 @@ $(B)/tests/test_bake%: $(B)/obj/tests/test_bake%.o $(BAKE_OBJ) $(B)/lib/libluxrt
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(BAKE_LIBS) $(RT_LIBS)
 
-# The shadow-map visibility test compares the renderer with the baker: it links both.
-$(B)/tests/test_bake_direct: $(B)/obj/tests/test_bake_direct.o $(RENDER_OBJ) $(BAKE_OBJ) $(B)/lib/libluxrt.a
+# The shadow-map visibility test compares the renderer with the baker, and the painting
+# test paints on shipped venues it bakes: they link both.
+$(B)/tests/test_bake_direct $(B)/tests/test_bake_rpaint: $(B)/tests/%: $(B)/obj/tests/%.o $(RENDER_OBJ) $(BAKE_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(BAKE_LIBS) $(RT_LIBS)
 

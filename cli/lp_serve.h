@@ -152,6 +152,7 @@ typedef struct serve {
     engine_result res;           /* the latest solve's report */
     double res_ms, res_cpu_ms;   /* its wall clock and CPU time */
     double stroke_ms, stroke_cpu_ms; /* the latest stroke's painting (before the solve) */
+    int stroke_relit;            /* 1: it read the relighting cache, not a G-buffer pass */
     int have_res;
     uint64_t gen, stamp;         /* look generation (frames cache on it), use counter */
     /* push */

@@ -440,11 +440,16 @@ lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
     paint_stroke_rows(ps, cam.h, &y0, &rows);
     if (rows > s->rp.cap_rows) /* cannot happen: radius is bounded by SERVE_MAX_RADIUS */
         return lux_diag_set(d, LUX_ERANGE, 0, NULL, "the stroke spans too many rows");
-    st = rnd_gbuffer(&s->rnd, &cam, y0, rows, s->rp.pos, s->rp.nrm, s->rp.rho, d);
+    paint_gbuf gb = {cam.w, cam.h, s->rp.pos, s->rp.nrm, s->rp.rho, y0, rows,
+                     {(float)cam.eye[0], (float)cam.eye[1], (float)cam.eye[2]}, 1, NULL};
+    /* the view's relighting cache holds its blend weights: no G-buffer pass */
+    s->stroke_relit = s->relight_on && rlt_holds(&s->RL, &cam);
+    if (s->stroke_relit)
+        st = rpaint_relit(&s->rp, &s->RL, y0, rows, &gb, d);
+    else
+        st = rnd_gbuffer(&s->rnd, &cam, y0, rows, s->rp.pos, s->rp.nrm, s->rp.rho, d);
     if (st != LUX_OK)
         return st;
-    paint_gbuf gb = {cam.w, cam.h, s->rp.pos, s->rp.nrm, s->rp.rho, y0, rows,
-                     {(float)cam.eye[0], (float)cam.eye[1], (float)cam.eye[2]}, 1};
     int next = (s->cur + 1) % SERVE_UNDO;
     snap_copy(s, next, s->cur);
     serve_snap *a = &s->snap[next];

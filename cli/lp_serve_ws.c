@@ -6,7 +6,8 @@
  * push, live, stop) every client is owed one text message, a JSON object:
  *   {"event": "stroke", "message": N, "levels": {...}, "report": {...}, "undo": U,
  *    "redo": R, "live": B, "generation": G, "mu": M, "frames": {"VIEW": G, ...},
- *    "timing": {"stroke_ms": ..., "stroke_cpu_ms": ..., "solve_ms": ..., "solve_cpu_ms": ...}}
+ *    "timing": {"stroke_ms": ..., "stroke_cpu_ms": ..., "solve_ms": ..., "solve_cpu_ms": ...,
+ *               "stroke_relit": 0|1 (the stroke read the relighting cache, no GL pass)}}
  * frames gives each view's frame sequence number: GET /api/frame?view=VIEW answers the
  * frame of that generation (x-lux-generation). The message is made when the client's
  * socket can take it, from the state at that moment, so a slow client's owed messages
@@ -117,8 +118,8 @@ static size_t compose(serve *s, serve_ws *w)
     jo_raw(&o, "},\"hot_view\":");
     jo_str(&o, v->views[s->hot_view].name);
     jo_raw(&o, ",\"timing\":{\"stroke_ms\":%.2f,\"stroke_cpu_ms\":%.2f,\"solve_ms\":%.2f,"
-               "\"solve_cpu_ms\":%.2f}}",
-           s->stroke_ms, s->stroke_cpu_ms, s->res_ms, s->res_cpu_ms);
+               "\"solve_cpu_ms\":%.2f,\"stroke_relit\":%d}}",
+           s->stroke_ms, s->stroke_cpu_ms, s->res_ms, s->res_cpu_ms, s->stroke_relit);
     if (o.over) { /* cannot happen: sized as the largest API answer */
         jo_init(&o, buf, s->ws_cap);
         jo_raw(&o, "{\"event\":\"error\",\"error\":\"state message larger than its buffer\"}");

@@ -201,6 +201,15 @@ static uint32_t reach(const interp_grid *g, const float x[3], const float nx[4],
     return reach_on(g, UINT32_MAX, x, ve, idx, w);
 }
 
+uint32_t paint_reach(const interp_grid *g, const paint_gbuf *gb, uint32_t x, uint32_t y,
+                     uint32_t *idx, double *w)
+{
+    if (gb->reach != NULL)
+        return gb->reach->at(gb->reach->ctx, x, y, idx, w);
+    size_t i = held(gb, x, y);
+    return reach(g, gb->pos + 4 * i, gb->nrm + 4 * i, gb->has_eye ? gb->eye : NULL, idx, w);
+}
+
 /* y = M v = phi^T (phi v) + diag(reg) v over free columns (fixed ones give 0). */
 static void apply_M(const paint_work *wk, uint32_t ns, uint32_t nc, const double *reg,
                     const double *v, double *y, double *tmp)
@@ -352,8 +361,8 @@ static lux_status relight(paint_work *wk, const interp_grid *g, const paint_gbuf
     wk->rowp[0] = 0;
     for (uint32_t s = 0; s < ns0; s++) {
         size_t i = wk->spix[s];
-        uint32_t n = reach(g, gb->pos + 4 * i, gb->nrm + 4 * i, gb->has_eye ? gb->eye : NULL,
-                           idx, w);
+        uint32_t n = paint_reach(g, gb, (uint32_t)(i % gb->w),
+                                 (uint32_t)(i / gb->w) + first_row(gb), idx, w);
         if (n > PAINT_MAX_REACH) {
             status = lux_diag_set(d, LUX_ERANGE, 0, NULL,
                                   "more than %u caches reach the point painted at pixel "

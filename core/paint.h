@@ -50,7 +50,25 @@ typedef struct paint_gbuf {     /* rows [y0, y0 + rows) of a view's G-buffer, ro
        cache of its side reaches takes the caches facing the eye */
     float eye[3];
     uint32_t has_eye;           /* 0: no third step */
+    /* appended: where each pixel's blend of the caches is known already (a relighting
+       cache of the view, render/relight.h), reach gives it and pos/nrm are not read for
+       the weights (pos .w and rho still say which pixels are painted, and with what rho) */
+    struct paint_reach_src *reach; /* NULL: from pos and nrm through the grid */
 } paint_gbuf;
+
+/* The caches reaching pixel (x, y) (row 0 at the top) and their weights (any positive
+ * scale: they are normalised per pixel): their count, or PAINT_MAX_REACH + 1 when more
+ * reach it. idx and w have room for PAINT_MAX_REACH. */
+typedef struct paint_reach_src {
+    uint32_t (*at)(const void *ctx, uint32_t x, uint32_t y, uint32_t *idx, double *w);
+    const void *ctx;
+} paint_reach_src;
+
+/* The caches and weights that paint_stroke_apply uses at held pixel (x, y) of gb: gb->reach
+ * when given, else the grid's three steps from the G-buffer. Returns their count, or
+ * PAINT_MAX_REACH + 1 when more reach it (idx, w: room for PAINT_MAX_REACH). */
+uint32_t paint_reach(const interp_grid *g, const paint_gbuf *gb, uint32_t x, uint32_t y,
+                     uint32_t *idx, double *w);
 
 typedef struct paint_opts {
     double lambda;              /* similarity weight (default 1) */

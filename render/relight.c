@@ -549,6 +549,32 @@ static lux_status composite(rlt_ctx *L, const rnd_frame *f, lux_diag *d)
     return LUX_OK;
 }
 
+int rlt_holds(const rlt_ctx *L, const view_cam *cam)
+{
+    return L->valid && memcmp(&L->cam, cam, sizeof *cam) == 0 &&
+           L->venue == (const void *)L->r->venue && L->maps_epoch == L->D->setup_ms;
+}
+
+uint32_t rlt_weights_at(const rlt_ctx *L, uint32_t x, uint32_t y, uint32_t max, uint32_t *idx,
+                        double *w)
+{
+    uint32_t ts = L->ts, k = 0;
+    size_t tpx = (size_t)ts * ts, t = (size_t)(y / ts) * L->tx + x / ts;
+    size_t sub = sub_index(ts, x % ts, y % ts);
+    uint32_t off = L->btab[2 * t], n = L->btab[2 * t + 1];
+    for (uint32_t e = 0; e < n; e++) {
+        uint16_t h = L->bw[(size_t)(off + e) * tpx + sub];
+        if (h == 0)
+            continue;
+        if (k == max)
+            return max + 1;
+        idx[k] = L->bidx[off + e];
+        w[k] = (double)from_half(h);
+        k++;
+    }
+    return k;
+}
+
 lux_status rlt_frame(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, int *done,
                      lux_diag *d)
 {

@@ -98,6 +98,16 @@ lux_status rlt_frame(rlt_ctx *L, const view_cam *cam, const struct rnd_frame *f,
 /* The last relit frame at (x, y), as rnd_pixel. */
 int rlt_pixel(const rlt_ctx *L, uint32_t x, uint32_t y, float rgba[4]);
 
+/* 1 when the cache holds view cam as built (same venue and shadow maps): its per-pixel
+ * blend weights, rho/pi and mask stand for the view's G-buffer (painting reads them). */
+int rlt_holds(const rlt_ctx *L, const view_cam *cam);
+
+/* The caches whose blend weight at pixel (x, y) of the view held is not 0, and their
+ * weights (normalised per pixel as the renderer blends, fp16-rounded: 2^-11 relative):
+ * their count, or max + 1 when more than max have one. (x, y) must be in the view. */
+uint32_t rlt_weights_at(const rlt_ctx *L, uint32_t x, uint32_t y, uint32_t max, uint32_t *idx,
+                        double *w);
+
 /* Drop the view held (the next lit frame builds again). */
 void rlt_invalidate(rlt_ctx *L);
 

@@ -64,6 +64,48 @@ lux_status rpaint_gbuf(void *ctx, const lux_venue *v, const lux_view *view, uint
     for (int k = 0; k < 3; k++) /* the renderer's third step sees from here */
         out->eye[k] = (float)cam.eye[k];
     out->has_eye = 1;
+    out->reach = NULL;
+    return LUX_OK;
+}
+
+static uint32_t relit_at(const void *ctx, uint32_t x, uint32_t y, uint32_t *idx, double *w)
+{
+    return rlt_weights_at(ctx, x, y, PAINT_MAX_REACH, idx, w);
+}
+
+lux_status rpaint_relit(rpaint_ctx *p, const rlt_ctx *L, uint32_t y0, uint32_t rows,
+                        paint_gbuf *out, lux_diag *d)
+{
+    if (!L->valid)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "the relighting cache holds no view");
+    uint32_t w = L->w, h = L->h;
+    if (rows == 0)
+        y0 = 0, rows = h;
+    if (w > p->cap_w || rows > p->cap_rows || y0 >= h || rows > h - y0)
+        return lux_diag_set(d, LUX_ERANGE, 0, NULL,
+                            "painting needs rows %u..%u of %u pixels, it was sized for %u of %u",
+                            y0, y0 + rows, w, p->cap_rows, p->cap_w);
+    size_t n = (size_t)w * rows, base = (size_t)y0 * w;
+    for (size_t i = 0; i < n; i++) {
+        float *q = p->pos + 4 * i, *c = p->rho + 4 * i;
+        const float *rp = L->rho + 3 * (base + i);
+        q[0] = q[1] = q[2] = 0.0f;
+        q[3] = L->mask[base + i] ? 1.0f : 0.0f;
+        for (int k = 0; k < 3; k++) /* the cache keeps rho / pi */
+            c[k] = rp[k] * 3.14159265358979323846f;
+        c[3] = 0.0f;
+    }
+    p->src.at = relit_at;
+    p->src.ctx = L;
+    memset(out, 0, sizeof *out);
+    out->w = w;
+    out->h = h;
+    out->pos = p->pos;
+    out->nrm = p->nrm;
+    out->rho = p->rho;
+    out->y0 = y0;
+    out->rows = rows;
+    out->reach = &p->src;
     return LUX_OK;
 }
 

@@ -5,6 +5,7 @@
 #define LUX_RPAINT_H
 
 #include "../core/paint.h"
+#include "relight.h"
 #include "rnd.h"
 
 typedef struct rpaint_ctx {
@@ -13,6 +14,7 @@ typedef struct rpaint_ctx {
     int image;                 /* 1 when sized for painted images (4*cap_w*cap_rows bytes) */
     float *pos, *nrm, *rho;    /* (size 4*cap_w*cap_rows each) the last G-buffer rows */
     uint8_t *rgba;             /* (size 4*cap_w*cap_rows, when image) the painted image */
+    paint_reach_src src;       /* rpaint_relit's: the relighting cache's weights */
 } rpaint_ctx;
 
 /* Bytes rpaint_init needs for views up to w wide, holding up to rows G-buffer rows (a
@@ -29,6 +31,14 @@ lux_status rpaint_init(rpaint_ctx *p, rnd_ctx *rnd, uint32_t w, uint32_t rows, i
  * ctx is an rpaint_ctx. Errors: LUX_ERANGE when more rows are asked than it holds. */
 lux_status rpaint_gbuf(void *ctx, const lux_venue *v, const lux_view *view, uint32_t y0,
                        uint32_t rows, paint_gbuf *out, lux_diag *d);
+
+/* Rows [y0, y0+rows) of the view the relighting cache L holds (rlt_holds), without a GL
+ * pass: pos .w (1 on a surface; pos xyz and nrm are not filled) and rho from the cache,
+ * and out->reach its per-pixel blend weights, the renderer's own (within fp16 rounding of
+ * the G-buffer path's weights). Errors: LUX_ERANGE (more rows than held), LUX_EINVAL (L
+ * holds no view). */
+lux_status rpaint_relit(rpaint_ctx *p, const rlt_ctx *L, uint32_t y0, uint32_t rows,
+                        paint_gbuf *out, lux_diag *d);
 
 /* paint_image_fn: read the PNG at path, which must be w x h (LUX_EFORMAT otherwise). */
 lux_status rpaint_image(void *ctx, const char *path, uint32_t w, uint32_t h,
