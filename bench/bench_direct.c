@@ -102,7 +102,7 @@ static void relit(rnd_ctx *R, rlt_ctx *L, const lux_venue *v, const view_cam *ca
     double build = now() - t0;
     const char *why = rlt_fallback(L);
     int n = 4 * frames;
-    double comp = 0, c0 = cpu_seconds();
+    double comp = 0, ph[3] = {0, 0, 0}, c0 = cpu_seconds();
     t0 = now();
     for (int k = 1; k <= n; k++) {
         double s = 0.55 + 0.45 * cos(k / 4.0);
@@ -112,7 +112,10 @@ static void relit(rnd_ctx *R, rlt_ctx *L, const lux_venue *v, const view_cam *ca
         double q0 = thread_ms();
         rnd_render(R, cam, &f, NULL);
         comp += thread_ms() - q0;
+        ph[0] += L->ms_sum, ph[1] += L->ms_logavg, ph[2] += L->ms_map;
     }
+    fprintf(stderr, "%s %s: relit frame phases, ms wall: sums %.1f, log-average %.1f, tone map %.1f\n",
+            v->name, vname, ph[0] / n, ph[1] / n, ph[2] / n);
     double fw = n / (now() - t0), fc = n / (cpu_seconds() - c0);
     uint32_t lit = 0;
     for (uint32_t j = 0; j < v->nlum; j++)

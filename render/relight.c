@@ -538,14 +538,19 @@ static lux_status composite(rlt_ctx *L, const rnd_frame *f, lux_diag *d)
             lc[c] = (float)lv * (D->nch3 ? v->lum[j].color[c] : 1.0f);
     }
     size_t n = (size_t)L->w * L->h;
+    double t0 = now_ms();
     for (uint32_t ty = 0; ty < L->ty; ty++)
         for (uint32_t tx = 0; tx < L->tx; tx++)
             shade_tile(L, f->E, v->nchannels, v->ncaches, tx, ty, L->acc);
     r->w = L->w;
     r->h = L->h;
+    double t1 = now_ms();
     r->tm.log_avg = tm_log_average(r->lum, n, 1, r->mask);
+    double t2 = now_ms();
     static const uint8_t bg[3] = {20, 20, 24};
     tm_map(&r->tm, L->lin, 3, r->mask, n, bg, r->rgb);
+    double t3 = now_ms();
+    L->ms_sum = t1 - t0, L->ms_logavg = t2 - t1, L->ms_map = t3 - t2;
     return LUX_OK;
 }
 
@@ -595,7 +600,8 @@ lux_status rlt_frame(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, int *d
     if (st != LUX_OK)
         return st;
     L->r->ms_gbuffer = 0;
-    L->r->ms_shade = now_ms() - t0;
+    L->r->ms_shade = L->ms_sum; /* the sums; post: the tone mapping */
+    L->r->ms_post = now_ms() - t0 - L->ms_sum;
     L->r->relit = 1;
     *done = 1;
     return LUX_OK;

@@ -76,6 +76,7 @@ typedef struct rlt_ctx {
     size_t view_bytes;     /* pool bytes the view needs (also when it did not fit) */
     uint32_t passes;       /* direct passes of the last build */
     uint32_t builds;       /* views built since rlt_open */
+    double ms_sum, ms_logavg, ms_map; /* the last frame's sums, log-average, tone map (wall) */
     char why[200];         /* why the last view fell back to the full path */
     int why_new;           /* why not yet reported by rlt_fallback */
 } rlt_ctx;
