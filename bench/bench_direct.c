@@ -55,14 +55,6 @@ static void light(const lux_venue *v, const double *lv, int bounced, float *E)
     }
 }
 
-/* CPU milliseconds of this thread. */
-static double thread_ms(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-    return (double)t.tv_sec * 1e3 + 1e-6 * (double)t.tv_nsec;
-}
-
 /* The bounced part per cache, column by column as a caller does each frame (lp_rt's
  * lprt_light_bounced): E = max(0, (S - S_direct) x). */
 static void light_cols(const lux_venue *v, const double *lv, float *E)
@@ -109,21 +101,19 @@ static void relit(rnd_ctx *R, rlt_ctx *L, const lux_venue *v, const view_cam *ca
         for (uint32_t j = 0; j < v->nlum; j++)
             lv[j] = look[j] * s;
         light_cols(v, lv, Eb);
-        double q0 = thread_ms();
+        double q0 = cpu_seconds();
         rnd_render(R, cam, &f, NULL);
-        comp += thread_ms() - q0;
+        comp += 1e3 * (cpu_seconds() - q0);
         ph[0] += L->ms_sum, ph[1] += L->ms_logavg, ph[2] += L->ms_map;
     }
-    fprintf(stderr, "%s %s: relit frame phases, ms wall: sums %.1f, log-average %.1f, tone map %.1f\n",
-            v->name, vname, ph[0] / n, ph[1] / n, ph[2] / n);
     double fw = n / (now() - t0), fc = n / (cpu_seconds() - c0);
     uint32_t lit = 0;
     for (uint32_t j = 0; j < v->nlum; j++)
         lit += look[j] > 0;
-    printf("| %s | %s | %u of %u | %s | %.0f | %.1f + %.1f | %u | %.1f | %.2f (%.1f) |\n",
+    printf("| %s | %s | %u of %u | %s | %.0f | %.1f + %.1f | %u | %.1f | %.1f + %.1f | %.2f (%.1f) |\n",
            v->name, vname, lit, v->nlum, why ? "no: full path" : "yes", 1e3 * build,
-           (double)fixed / 1048576.0, (double)L->view_bytes / 1048576.0, L->nblk, comp / n, fw,
-           fc);
+           (double)fixed / 1048576.0, (double)L->view_bytes / 1048576.0, L->nblk, comp / n,
+           (ph[0] + ph[1]) / n, ph[2] / n, fw, fc);
     if (why)
         fprintf(stderr, "%s\n", why);
 }

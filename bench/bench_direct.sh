@@ -53,15 +53,16 @@ echo "Command per venue: \`LP_NUM_THREADS=2 $prog --frames 5 --relight 160 [--lo
 echo "A fade of the look on a fixed view: frame k at the look's levels x (0.55 + 0.45 cos(k/4)),"
 echo "the caches' bounced part (S - S_direct) x recomputed each frame, then rnd_render (the"
 echo "renderer's lit-frame call, per-pixel direct light on) from the cache; 20 frames after the"
-echo "first. fps: wall clock, in brackets 1 / (CPU seconds per frame) (relit frames run on one"
-echo "thread, no GL pass). Build: the first frame of the view (one cache-only frame, the blend"
+echo "first. fps: wall clock, in brackets 1 / (CPU seconds per frame, both threads: the sums and"
+echo "the tone mapping are split over the caller and one helper thread, no GL pass). Build: the first frame of the view (one cache-only frame, the blend"
 echo "weights, three luminaires per direct pass, read back). Cache: fixed part (rho, the linear"
 echo "frame, mask, scratch; 1280x720) + this view's part (weights, direct blocks), MiB."
-echo "Frame CPU ms: CPU time of the calling thread in rnd_render per relit frame (the sums, tone"
+echo "Frame CPU ms: process CPU time (both threads) in rnd_render per relit frame (the sums, tone"
 echo "mapping and markers; nothing else runs for it), the figure least disturbed by other load."
+echo "Phases: wall ms of the sums (with the log sums) + the tone mapping, each over both threads."
 echo
-echo "| venue | view | lit | relit | build ms | cache MiB | blocks | frame CPU ms | fade fps |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| venue | view | lit | relit | build ms | cache MiB | blocks | frame CPU ms | phases ms | fade fps |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
 while IFS='|' read -r name lpv look; do
   # shellcheck disable=SC2086
   "$prog" --frames 5 --relight 160 $look "$lpv" 2>>"$tmp/err"

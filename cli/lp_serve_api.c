@@ -275,9 +275,9 @@ static void api_stroke(serve *s, serve_req *r)
     char extra[200];
     snprintf(extra, sizeof extra,
              "\"stroke\":{\"samples\":%u,\"caches\":%u,\"rms_before_cdm2\":%.6g,"
-             "\"rms_after_cdm2\":%.6g},",
+             "\"rms_after_cdm2\":%.6g,\"relit\":%s},",
              s->stroke_res.samples, s->stroke_res.caches, s->stroke_res.rms_before,
-             s->stroke_res.rms_after);
+             s->stroke_res.rms_after, s->stroke_relit ? "true" : "false");
     api_state(s, r, extra);
 }
 

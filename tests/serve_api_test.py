@@ -130,6 +130,7 @@ T.check(st == 200, "save before: %d" % st)
 st, j = S.json("POST", "/api/stroke", {"view": "door", "x": X, "y": Y, "r": max(2.0, 20 * F), "luminance": want})
 T.check(st == 200 and j["report"] and j["stroke"]["caches"] > 0, "stroke: %d %r" % (st, j))
 after_levels = j["levels"]
+after_caches = j["stroke"]["caches"]
 T.check(j["undo"] == 1 and j["report"]["iterations"] >= 0 and "worst_miss_position" in j["report"], "report fields")
 st, _ = S.json("POST", "/api/look/save", {"name": "after"})
 rend = {}
@@ -331,5 +332,17 @@ if r.returncode == 0 and st2 == 200:
             "serve --direct pixel probe %.4f vs render --direct pixel %.4f cd/m2" % (p3["luminance_cdm2"], ref))
 st, h, jpg = s3.request("GET", "/api/frame?view=door")
 T.check(st == 200 and L.jpeg_size(jpg) == (W, H), "--direct pixel lit frame: %d" % st)
+# the same stroke from the same look: painted from the view's relighting cache (no G-buffer
+# pass) it gives the levels the first server's G-buffer path gave
+st, _ = s3.json("POST", "/api/look/load", {"name": "before"})
+st2, h, jpg = s3.request("GET", "/api/frame?view=door")  # the view's cache holds it
+st3, j3 = s3.json("POST", "/api/stroke", {"view": "door", "x": X, "y": Y, "r": max(2.0, 20 * F), "luminance": want})
+T.check(st == 200 and st2 == 200 and st3 == 200 and j3["stroke"]["relit"] is True,
+        "a stroke on the cached view paints from the relighting cache: %d %d %d %r" % (st, st2, st3, j3 and j3.get("stroke")))
+if st3 == 200:
+    worst = max(abs(j3["levels"][k] - after_levels[k]) for k in after_levels)
+    T.check(worst <= 2e-3 and j3["stroke"]["caches"] == after_caches,
+            "relit stroke's levels vs the G-buffer path's: worst %.2g, caches %d vs %d"
+            % (worst, j3["stroke"]["caches"], after_caches))
 T.check(s3.stop() == 0, "the --direct pixel server stops cleanly")
 T.done()
