@@ -53,7 +53,7 @@ typedef struct paint_gbuf {     /* rows [y0, y0 + rows) of a view's G-buffer, ro
     /* appended: where each pixel's blend of the caches is known already (a relighting
        cache of the view, render/relight.h), reach gives it and pos/nrm are not read for
        the weights (pos .w and rho still say which pixels are painted, and with what rho) */
-    struct paint_reach_src *reach; /* NULL: from pos and nrm through the grid */
+    const struct paint_reach_src *reach; /* NULL: from pos and nrm through the grid */
 } paint_gbuf;
 
 /* The caches reaching pixel (x, y) (row 0 at the top) and their weights (any positive
