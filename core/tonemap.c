@@ -14,7 +14,7 @@ double tm_luminance(const float rgb[3])
  * factor's binary exponent is summed as an integer and its mantissa in [1, 2) multiplied
  * in double, the product renormalised every 256 factors (it stays below 2^256). One
  * rounding of 2^-53 per factor: the mean of the logs is as exact as summing them. */
-double tm_log_sum(const float *L, size_t n, size_t stride, const uint8_t *mask, size_t *count_out)
+double tm_log_average(const float *L, size_t n, size_t stride, const uint8_t *mask)
 {
     const uint64_t frac = 0x000fffffffffffffull, one = 0x3ff0000000000000ull;
     int64_t e = 0;
@@ -42,17 +42,10 @@ double tm_log_sum(const float *L, size_t n, size_t stride, const uint8_t *mask, 
             run = 0;
         }
     }
-    *count_out = count;
     if (inf)
         return INFINITY;
-    return count ? log(prod) + (double)e * 0.69314718055994530942 : 0.0;
-}
-
-double tm_log_average(const float *L, size_t n, size_t stride, const uint8_t *mask)
-{
-    size_t count;
-    double sum = tm_log_sum(L, n, stride, mask, &count);
-    return count ? exp(sum / (double)count) : TM_DELTA;
+    return count ? exp((log(prod) + (double)e * 0.69314718055994530942) / (double)count)
+                 : TM_DELTA;
 }
 
 double tm_ev_saturation(double ev)

@@ -34,10 +34,6 @@ double tm_luminance(const float rgb[3]);
  * NULL: all). L has stride floats between pixels. Returns TM_DELTA when no pixel counts. */
 double tm_log_average(const float *L, size_t n, size_t stride, const uint8_t *mask);
 
-/* The sum of ln(TM_DELTA + L_i) over the same pixels, and their count in *count: parts of
- * a frame summed apart give its log-average as exp(sum of sums / sum of counts). */
-double tm_log_sum(const float *L, size_t n, size_t stride, const uint8_t *mask, size_t *count);
-
 /* The display value in [0, 1] of luminance L under p (p->log_avg set for Reinhard). */
 double tm_display(const tm_params *p, double L);
 

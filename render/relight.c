@@ -74,10 +74,9 @@ static size_t rtiles(uint32_t w, uint32_t h)
     return (size_t)((w + RND_TILE - 1) / RND_TILE) * ((h + RND_TILE - 1) / RND_TILE) + 1;
 }
 
-#define RLT_PIECES 10
+#define RLT_PIECES 9
 static void pieces(uint32_t w, uint32_t h, uint32_t nlum, size_t sz[RLT_PIECES])
 {
-    sz[9] = 3 * (size_t)RLT_MAXTPX * sizeof(float);
     size_t px = (size_t)w * h, t = rtiles(w, h);
     sz[0] = 3 * px * sizeof(float);
     sz[1] = 3 * px * sizeof(float);
@@ -89,8 +88,6 @@ static void pieces(uint32_t w, uint32_t h, uint32_t nlum, size_t sz[RLT_PIECES])
     sz[7] = 2 * t * sizeof(uint32_t);
     sz[8] = (t + 1) * sizeof(uint32_t);
 }
-
-static void start_helper(rlt_ctx *L);
 
 size_t rlt_fixed_bytes(uint32_t w, uint32_t h, uint32_t nlum)
 {
@@ -123,13 +120,12 @@ lux_status rlt_open(rlt_ctx *L, struct rnd_ctx *r, struct rdir_ctx *D, void *mem
                                 "relight cache: needs %zu bytes besides its pool, has %zu",
                                 rlt_fixed_bytes(L->cap_w, L->cap_h, L->nlum), bytes);
     L->rho = p[0], L->lin = p[1], L->mask = p[2], L->nrm = p[3], L->acc = p[4];
-    L->lc = p[5], L->cursor = p[6], L->btab = p[7], L->bstart = p[8], L->acc2 = p[9];
+    L->lc = p[5], L->cursor = p[6], L->btab = p[7], L->bstart = p[8];
     L->pool = (unsigned char *)mem + a.used;
     L->pool = (unsigned char *)(((uintptr_t)L->pool + 15u) & ~(uintptr_t)15u);
     size_t off = (size_t)(L->pool - (unsigned char *)mem);
     L->pool_bytes = bytes > off ? bytes - off : 0;
     r->relight = L;
-    start_helper(L);
     return LUX_OK;
 }
 
@@ -149,17 +145,6 @@ const char *rlt_fallback(rlt_ctx *L)
 
 void rlt_close(rlt_ctx *L)
 {
-    if (L->helper) {
-        pthread_mutex_lock(&L->mu);
-        L->quit = 1;
-        pthread_cond_signal(&L->go);
-        pthread_mutex_unlock(&L->mu);
-        pthread_join(L->th, NULL);
-        pthread_cond_destroy(&L->go);
-        pthread_cond_destroy(&L->done);
-        pthread_mutex_destroy(&L->mu);
-        L->helper = 0;
-    }
     if (L->r != NULL && L->r->relight == L) {
         L->r->relight = NULL;
         L->r->relit = 0;
@@ -534,105 +519,6 @@ static void shade_tile(rlt_ctx *L, const float *E, uint32_t nch, uint32_t ncache
         }
 }
 
-/* Half part (0 upper, 1 lower) of the tile rows: [*t0, *t1), and its pixels [*p0, *p1). */
-static void half(const rlt_ctx *L, int part, uint32_t *t0, uint32_t *t1, size_t *p0, size_t *p1)
-{
-    uint32_t mid = L->ty / 2;
-    *t0 = part ? mid : 0;
-    *t1 = part ? L->ty : mid;
-    uint32_t y0 = *t0 * L->ts, y1 = *t1 * L->ts;
-    y0 = y0 < L->h ? y0 : L->h;
-    y1 = y1 < L->h ? y1 : L->h;
-    *p0 = (size_t)y0 * L->w;
-    *p1 = (size_t)y1 * L->w;
-}
-
-/* One half of the posted stage: 1, its tiles' sums and their pixels' sum of logs; 2, the
- * tone mapping of its pixels. */
-static void run_half(rlt_ctx *L, int stage, int part)
-{
-    rnd_ctx *r = L->r;
-    uint32_t t0, t1;
-    size_t p0, p1;
-    half(L, part, &t0, &t1, &p0, &p1);
-    if (stage == 1) {
-        float *acc = part ? L->acc2 : L->acc;
-        for (uint32_t ty = t0; ty < t1; ty++)
-            for (uint32_t tx = 0; tx < L->tx; tx++)
-                shade_tile(L, L->jE, L->jnch, L->jnc, tx, ty, acc);
-        L->lsum[part] = tm_log_sum(r->lum + p0, p1 - p0, 1, r->mask + p0, &L->lcount[part]);
-    } else {
-        static const uint8_t bg[3] = {20, 20, 24};
-        tm_map(&r->tm, L->lin + 3 * p0, 3, r->mask + p0, p1 - p0, bg, r->rgb + 3 * p0);
-    }
-}
-
-static void *helper_main(void *arg)
-{
-    rlt_ctx *L = arg;
-    pthread_mutex_lock(&L->mu);
-    for (;;) {
-        while (L->job == L->job_done && !L->quit)
-            pthread_cond_wait(&L->go, &L->mu);
-        if (L->quit)
-            break;
-        int stage = L->stage;
-        pthread_mutex_unlock(&L->mu);
-        run_half(L, stage, 1);
-        pthread_mutex_lock(&L->mu);
-        L->job_done = L->job;
-        pthread_cond_signal(&L->done);
-    }
-    pthread_mutex_unlock(&L->mu);
-    return NULL;
-}
-
-/* The helper thread, once at start-up; without it the caller runs both halves. */
-static void start_helper(rlt_ctx *L)
-{
-    L->helper = 0;
-    if (pthread_mutex_init(&L->mu, NULL) != 0)
-        return;
-    if (pthread_cond_init(&L->go, NULL) != 0) {
-        pthread_mutex_destroy(&L->mu);
-        return;
-    }
-    if (pthread_cond_init(&L->done, NULL) != 0) {
-        pthread_cond_destroy(&L->go);
-        pthread_mutex_destroy(&L->mu);
-        return;
-    }
-    L->job = L->job_done = 0;
-    L->quit = 0;
-    if (pthread_create(&L->th, NULL, helper_main, L) != 0) {
-        pthread_cond_destroy(&L->done);
-        pthread_cond_destroy(&L->go);
-        pthread_mutex_destroy(&L->mu);
-        return;
-    }
-    L->helper = 1;
-}
-
-/* Stage on both halves: the lower on the helper, the upper here, then wait for it. */
-static void run_stage(rlt_ctx *L, int stage)
-{
-    if (!L->helper) {
-        run_half(L, stage, 0);
-        run_half(L, stage, 1);
-        return;
-    }
-    pthread_mutex_lock(&L->mu);
-    L->stage = stage;
-    L->job++;
-    pthread_cond_signal(&L->go);
-    pthread_mutex_unlock(&L->mu);
-    run_half(L, stage, 0);
-    pthread_mutex_lock(&L->mu);
-    while (L->job_done != L->job)
-        pthread_cond_wait(&L->done, &L->mu);
-    pthread_mutex_unlock(&L->mu);
-}
-
 /* The frame from the cache: light, reflectance, luminance, tone mapping. */
 static lux_status composite(rlt_ctx *L, const rnd_frame *f, lux_diag *d)
 {
@@ -651,16 +537,18 @@ static lux_status composite(rlt_ctx *L, const rnd_frame *f, lux_diag *d)
         for (int c = 0; c < 3; c++)
             lc[c] = (float)lv * (D->nch3 ? v->lum[j].color[c] : 1.0f);
     }
+    size_t n = (size_t)L->w * L->h;
     double t0 = now_ms();
+    for (uint32_t ty = 0; ty < L->ty; ty++)
+        for (uint32_t tx = 0; tx < L->tx; tx++)
+            shade_tile(L, f->E, v->nchannels, v->ncaches, tx, ty, L->acc);
     r->w = L->w;
     r->h = L->h;
-    L->jE = f->E, L->jnch = v->nchannels, L->jnc = v->ncaches;
-    run_stage(L, 1);
     double t1 = now_ms();
-    size_t cnt = L->lcount[0] + L->lcount[1];
-    r->tm.log_avg = cnt ? exp((L->lsum[0] + L->lsum[1]) / (double)cnt) : TM_DELTA;
+    r->tm.log_avg = tm_log_average(r->lum, n, 1, r->mask);
     double t2 = now_ms();
-    run_stage(L, 2);
+    static const uint8_t bg[3] = {20, 20, 24};
+    tm_map(&r->tm, L->lin, 3, r->mask, n, bg, r->rgb);
     double t3 = now_ms();
     L->ms_sum = t1 - t0, L->ms_logavg = t2 - t1, L->ms_map = t3 - t2;
     return LUX_OK;

@@ -16,12 +16,8 @@
  *           Weights and f_j are stored as fp16 (f_j relative to its tile's largest value:
  *           rounding 2^-12 relative), rho/pi and the mask per pixel as read.
  *   frame   (every lit frame with per-pixel direct light on a view the cache holds) the
- *           sums above on the CPU, then the renderer's tone mapping (core/tonemap.h) and
- *           markers: no GL pass at all. The sums and the tone mapping are split in two by
- *           rows of tiles: the lower half on a helper thread that rlt_open starts once and
- *           rlt_close joins (its tile sums in the block too), the upper half on the caller's;
- *           the log-average adds the two halves' sums. Without the helper (it could not be
- *           started) the caller does both halves.
+ *           sums above in single-threaded loops on the CPU, then the renderer's tone mapping
+ *           (core/tonemap.h) and markers: no GL pass at all.
  * Everything lives in the block given to rlt_open: nothing is allocated after it. A view
  * whose cache does not fit the block is rendered by the full path instead, and
  * rlt_fallback says why once. rnd_render uses the cache by itself once rlt_open attached
@@ -29,7 +25,6 @@
 #ifndef LUX_RELIGHT_H
 #define LUX_RELIGHT_H
 
-#include <pthread.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -59,7 +54,6 @@ typedef struct rlt_ctx {
     uint8_t *mask;         /* (size pixels) 1 on a surface */
     float *nrm;            /* (size 4 * cap_w * RND_STRIP) build scratch: G-buffer normals */
     float *acc;            /* (size 3 * 4096) one renderer tile's planar sums */
-    float *acc2;           /* (size 3 * 4096) the same for the helper thread */
     float *lc;             /* (size 3 * nlum) this frame's level x colour */
     uint32_t *cursor;      /* (size renderer tiles) build scratch */
     uint32_t *btab;        /* (size 2 * renderer tiles) offset, count in bidx per tile */
@@ -82,19 +76,7 @@ typedef struct rlt_ctx {
     size_t view_bytes;     /* pool bytes the view needs (also when it did not fit) */
     uint32_t passes;       /* direct passes of the last build */
     uint32_t builds;       /* views built since rlt_open */
-    double ms_sum, ms_logavg, ms_map; /* the last frame's sums (+ log sums), log-average,
-                                           tone map (wall) */
-    /* the helper thread: takes the lower half of each stage of a frame */
-    int helper;            /* 1 while it runs */
-    pthread_t th;
-    pthread_mutex_t mu;
-    pthread_cond_t go, done;
-    uint64_t job, job_done; /* stages posted, finished (under mu) */
-    int stage, quit;       /* what the posted stage is: 1 sums, 2 tone map; quit: exit */
-    const float *jE;       /* the stage's frame: E, channels, caches */
-    uint32_t jnch, jnc;
-    double lsum[2];        /* each half's sum of logs and its pixel count */
-    size_t lcount[2];
+    double ms_sum, ms_logavg, ms_map; /* the last frame's sums, log-average, tone map (wall) */
     char why[200];         /* why the last view fell back to the full path */
     int why_new;           /* why not yet reported by rlt_fallback */
 } rlt_ctx;
