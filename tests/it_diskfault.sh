@@ -3,7 +3,7 @@
 # EACCES; write: a short write, then the disk is full; sync, close, rename: EIO). A clean
 # run with LUX_FS_FAULT=count gives the calls each command makes; then every create,
 # sync, close and rename call, and the first, second, middle and last two writes, fail in
-# turn (under qemu, each op's last call only). Each time: exit 3, a message naming the
+# turn (under qemu, each op's last call only; a command that draws, its last rename only). Each time: exit 3, a message naming the
 # output the fault hit (the fault layer names it on its own fs_fault line, outside the
 # command's messages), that file still holding its previous contents, and no temporary
 # left beside it.
@@ -42,6 +42,7 @@ prepare() {
 # sweep NAME PROGRAM ARGS...: the command's outputs are in $outputs
 sweep() {
   name=$1; shift
+  case $name in render_* | paint | plan | report) draws=1 ;; *) draws=0 ;; esac
   prepare; fault=count; call "$@"
   if [ "$rc" -ne 0 ]; then bad "$name: the clean run exited $rc: $err"; return; fi
   calls=$(printf '%s\n' "$err" | sed -n 's/^fs_calls //p')
@@ -50,8 +51,10 @@ sweep() {
   for op in create write sync close rename; do
     n=$(printf '%s\n' "$calls" | awk -v op="$op" '{ for (i = 1; i < NF; i++) if ($i == op) print $(i + 1) }')
     if [ "$MODE" = arm ] && [ "$n" -gt 0 ]; then
-      # under qemu a command that draws a PNG (softpipe) takes about a minute: there each
-      # op fails at its last call only (the last output); the host and ASan suites sweep all
+      # under qemu a command that draws through softpipe takes about a minute: there each
+      # op fails at its last call only (the last output), and a drawing command ($draws)
+      # only at its last rename; the host and ASan suites sweep every call of every op
+      [ "$draws" = 1 ] && [ "$op" != rename ] && continue
       steps=$n
     elif [ "$op" = write ] && [ "$n" -gt 6 ]; then
       steps="1 2 $((n / 2)) $((n - 1)) $n"
