@@ -791,7 +791,6 @@ static lux_status reach_probes(const lux_rt *rt, cache_set *out, double lift)
     out->reach = malloc((size_t)(out->n ? out->n : 1) * LUX_REACH_DIRS);
     if (out->reach == NULL)
         return LUX_ENOMEM;
-    const double step = 2.0 * 3.14159265358979323846 / LUX_REACH_DIRS;
     for (uint32_t i = 0; i < out->n; i++) {
         const lux_cache *c = &out->c[i];
         double t1[3], t2[3];
@@ -802,8 +801,10 @@ static lux_status reach_probes(const lux_rt *rt, cache_set *out, double lift)
         for (int j = 0; j < LUX_REACH_DIRS; j++) {
             float dir[3], t = 0;
             uint32_t tri;
+            double dj[3];
+            interp_reach_dir(t1, t2, j, dj);
             for (int k = 0; k < 3; k++)
-                dir[k] = (float)(cos(j * step) * t1[k] + sin(j * step) * t2[k]);
+                dir[k] = (float)dj[k];
             int hit = rt_intersect(rt, org, dir, c->r, &t, &tri);
             out->reach[(size_t)i * LUX_REACH_DIRS + (size_t)j] =
                 interp_reach_code(hit ? (double)t : INFINITY, (double)c->r);

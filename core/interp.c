@@ -7,6 +7,8 @@
 #include <math.h>
 #include <stdint.h>
 
+#include "photo.h"
+
 double interp_weight(const lux_cache *c, const float x[3], const float nx[3])
 {
     double nd = (double)c->n[0] * nx[0] + (double)c->n[1] * nx[1] + (double)c->n[2] * nx[2];
@@ -85,6 +87,12 @@ double interp_reach_safe(const lux_cache *c, const uint8_t *reach)
     return 0.96592582628906829 / inv_reach(bmin, (double)c->r);
 }
 
+void interp_reach_dir(const double t1[3], const double t2[3], int k, double dir[3])
+{
+    for (int q = 0; q < 3; q++)
+        dir[q] = REACH_COS[k] * t1[q] + REACH_SIN[k] * t2[q];
+}
+
 double interp_reach(const lux_cache *c, const uint8_t *reach, const float x[3])
 {
     if (reach == NULL)
@@ -107,10 +115,10 @@ double interp_reach(const lux_cache *c, const uint8_t *reach, const float x[3])
     double len = sqrt(a * a + b * b);
     if (!(len > 1e-9 * r))
         return 1.0;
-    const double step = 2.0 * 3.14159265358979323846 / LUX_REACH_DIRS;
+    const double step = 2.0 * LUX_PI / LUX_REACH_DIRS;
     double th = atan2(b, a);
     if (th < 0.0)
-        th += 2.0 * 3.14159265358979323846;
+        th += 2.0 * LUX_PI;
     int k0 = (int)(th / step);
     k0 = k0 < 0 ? 0 : k0 >= LUX_REACH_DIRS ? LUX_REACH_DIRS - 1 : k0;
     int k1 = (k0 + 1) % LUX_REACH_DIRS;

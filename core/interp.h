@@ -32,6 +32,10 @@
  * splat shader use the same): t1 = unit(n x (|n_x| < 0.9 ? x : y)), t2 = n x t1. */
 void interp_reach_frame(const float n[3], double t1[3], double t2[3]);
 
+/* Reach direction k (0..LUX_REACH_DIRS-1) in the frame t1, t2 of interp_reach_frame:
+ * cos(2 pi k / K) t1 + sin(2 pi k / K) t2, from the same table interp_reach reads. */
+void interp_reach_dir(const double t1[3], const double t2[3], int k, double dir[3]);
+
 /* The byte for a probe that met geometry at distance t (INFINITY: none) of radius r. */
 uint8_t interp_reach_code(double t, double r);
 

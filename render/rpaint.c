@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "../core/arena.h"
+#include "../core/photo.h"
 
 size_t rpaint_bytes(uint32_t w, uint32_t rows, int image)
 {
@@ -92,7 +93,7 @@ lux_status rpaint_relit(rpaint_ctx *p, const rlt_ctx *L, uint32_t y0, uint32_t r
         q[0] = q[1] = q[2] = 0.0f;
         q[3] = L->mask[base + i] ? 1.0f : 0.0f;
         for (int k = 0; k < 3; k++) /* the cache keeps rho / pi */
-            c[k] = rp[k] * 3.14159265358979323846f;
+            c[k] = rp[k] * (float)LUX_PI;
         c[3] = 0.0f;
     }
     p->src.at = relit_at;
