@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/photo.h"
 #include "../core/tonemap.h"
 #include "../core/view.h"
 #include "../render/direct.h"
@@ -160,15 +161,14 @@ static int read_targets(lprt *r, const char *path, const float *E, float *err, f
     tgt_build_rows(&t, NULL, base, b, w);
     uint32_t n = v->ncaches;
     for (uint32_t c = 0; c < n; c++) {
-        double e = 0, rho = 0.2126 * v->caches[c].rho[0] + 0.7152 * v->caches[c].rho[1] +
-                            0.0722 * v->caches[c].rho[2];
-        static const double luma[3] = {0.2126, 0.7152, 0.0722};
+        double e = 0, rho = lux_luma_f(v->caches[c].rho);
+        static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
         for (uint32_t k = 0; k < v->nchannels; k++) {
             size_t row = (size_t)k * n + c;
             double miss = w[row] * ((double)E[row] - b[row]);
             e += (v->nchannels == 3 ? luma[k] : 1.0) * miss;
         }
-        err[c] = (float)(e < 0 ? -e : e) * (float)(rho / 3.14159265358979323846);
+        err[c] = (float)(e < 0 ? -e : e) * (float)(rho / LUX_PI);
         imp[c] = (float)w[c];
     }
     arena_reset_to(a, mark);

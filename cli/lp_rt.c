@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "../config/look.h"
+#include "../core/photo.h"
 #include "../core/sop.h"
 #include "../render/direct.h"
 #include "../render/rnd.h"
@@ -154,6 +155,6 @@ void lprt_photometric(const lux_venue *v, const float *E, float *Ey)
     uint32_t n = v->ncaches;
     for (uint32_t i = 0; i < n; i++)
         Ey[i] = v->nchannels == 3
-                    ? (float)(0.2126 * E[i] + 0.7152 * E[n + i] + 0.0722 * E[2 * (size_t)n + i])
+                    ? (float)(LUX_LUMA_R * E[i] + LUX_LUMA_G * E[n + i] + LUX_LUMA_B * E[2 * (size_t)n + i])
                     : E[i];
 }

@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "../config/look.h"
+#include "../core/photo.h"
 
 #define LOOK_NAME_MAX 64
 
@@ -253,7 +254,7 @@ static void api_stroke(serve *s, serve_req *r)
         int ok = fc->type == JS_ARR && fc->narr == 3;
         for (int k = 0; ok && k < 3; k++)
             ok = fc->arr[k] >= 0 && fc->arr[k] <= 1e3, col[k] = ok ? fc->arr[k] : 0;
-        if (!ok || !(0.2126 * col[0] + 0.7152 * col[1] + 0.0722 * col[2] > 0)) {
+        if (!ok || !(lux_luma(col) > 0)) {
             serve_error(r, 400, "'color' must be [r, g, b], linear, >= 0, not black");
             return;
         }

@@ -10,11 +10,12 @@
 #include <time.h>
 
 #include "../config/targets.h"
+#include "../core/photo.h"
 #include "lp_rt.h"
 #include "lp_util.h"
 
-static const double LUMA[3] = {0.2126, 0.7152, 0.0722};
-static const double PI = 3.14159265358979323846;
+static const double LUMA[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
+static const double PI = LUX_PI;
 
 /* The grid has at most 4 n + 64 cells (core/interp.h): start (cells + 1) and items (n). */
 static uint64_t grid_bound(uint32_t n) { return 4ull * (4ull * n + 65) + 4ull * n + 64; }

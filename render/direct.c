@@ -14,11 +14,11 @@
 
 #include "../core/arena.h"
 #include "../core/ies.h"
+#include "../core/photo.h"
 #include "../core/vec3.h"
 #include "rnd.h"
 
-#define PI 3.14159265358979323846
-#define FRUSTUM_MAX (70.0 * PI / 180.0) /* light within this of the axis: one frustum */
+#define FRUSTUM_MAX (70.0 * LUX_PI / 180.0) /* light within this of the axis: one frustum */
 #define SLOT_VEC4 6
 
 static const double face_f[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
@@ -211,7 +211,7 @@ static double ies_reach(const lux_ies *t, double frac)
             g = t->v[iv + 1];
             break;
         }
-    return g * PI / 180.0;
+    return g * LUX_PI / 180.0;
 }
 
 /* The view-projection of a map layer with forward F, up U, half angle tan th. */
@@ -261,13 +261,13 @@ static lux_status plan_slots(rdir_ctx *D, const double *levels, lux_diag *d)
             light = ies_reach(m->ies, 0);
             reach = ies_reach(m->ies, RDIR_IES_CUT);
         } else if (m->type == LUX_LUM_LAMBERTIAN)
-            reach = light = PI / 2;
+            reach = light = LUX_PI / 2;
         int frustum = (m->type == LUX_LUM_SPOT || m->type == LUX_LUM_IES) && light <= FRUSTUM_MAX;
         D->slot[j] = (int32_t)s;
         D->lum_of[s] = j;
         D->cube[s] = (uint8_t)!frustum;
-        D->reach[s] = (float)(reach > PI / 2 ? 4.0 : reach);
-        D->tanh_[s] = (float)(frustum ? tan(light + 2.0 * PI / 180.0) : 1.0);
+        D->reach[s] = (float)(reach > LUX_PI / 2 ? 4.0 : reach);
+        D->tanh_[s] = (float)(frustum ? tan(light + 2.0 * LUX_PI / 180.0) : 1.0);
         D->layer[s] = D->nlayers;
         D->nlayers += frustum ? 1 : m->type == LUX_LUM_AREA ? 24 : 6; /* area: a cube per quadrant */
     }
@@ -546,7 +546,7 @@ static void bin_slots(rdir_ctx *D, const uint32_t *act, uint32_t nact, uint32_t 
     int grp[RDIR_MAX_LIT];
     for (uint32_t i = 0; i < nact; i++) {
         double a = D->reach[act[i]];
-        rc[i] = a > PI / 2 + 1e-9 ? -2.0 : cos(a);
+        rc[i] = a > LUX_PI / 2 + 1e-9 ? -2.0 : cos(a);
         rs[i] = sin(a);
         grp[i] = group_of(&D->lm[D->lum_of[act[i]]]);
     }
@@ -608,7 +608,7 @@ static void bin_slots(rdir_ctx *D, const uint32_t *act, uint32_t nact, uint32_t 
 /* The angle from the axis (deg) beyond which slot s's ies light is dropped (> 180: none). */
 static float ies_cut_deg(const rdir_ctx *D, uint32_t s)
 {
-    return D->reach[s] > PI ? 360.0f : (float)((double)D->reach[s] * 180.0 / PI);
+    return D->reach[s] > LUX_PI ? 360.0f : (float)((double)D->reach[s] * 180.0 / LUX_PI);
 }
 
 /* Slot data of luminaire j (slot s) for the shader into entry k of the block: its light
@@ -784,7 +784,7 @@ static int beyond_cut(const rdir_ctx *D, uint32_t s, const lum_model *m, const d
     if (!(r > 0))
         return 0;
     double c = fmax(-1.0, fmin(1.0, dot3(dv, m->axis) / r));
-    return acos(c) * 180.0 / PI > (double)ies_cut_deg(D, s);
+    return acos(c) * 180.0 / LUX_PI > (double)ies_cut_deg(D, s);
 }
 
 void rdir_point(const rdir_ctx *D, const double *levels, const double x[3], const double n[3],

@@ -26,7 +26,6 @@
                                 square that of a cache facing the eye only (the
                                 tiled path sums those apart: interp_at_seen's steps; the
                                 factor makes splatting agree with it to ~1e-6) */
-#define RND_PI 3.14159265358979323846
 
 enum { RESOLVE_LIT = 0, RESOLVE_RAW = 1, RESOLVE_ALBEDO = 2, RESOLVE_NORMALS = 3 };
 
