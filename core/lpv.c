@@ -1,13 +1,14 @@
-/* The .lpv venue file: see lpv.h for the contract.
+/* The .lpv venue file, loader side (the runtime's): see lpv.h for the contract, lpv_fmt.h
+ * for the layout and the codec it shares with the writer (lpv_write.c, host side).
  * Layout (little-endian): a fixed header (magic, version, counts, memory budget, a table
  * of LPV_NSECT sections with offset, stored size, loaded size and CRC-32, then the CRC-32
- * of the header itself), followed by the sections in table order. Every record is coded
- * by one function used both to write and to read (lpv_io), so the two cannot drift apart.
+ * of the header itself), followed by the sections in table order.
  * Loading takes all persistent arrays from the arena first, then uses the top of the
  * arena as scratch for each section (raw bytes, and for S the zstd context and the
  * decompressed codes) and gives it back, so load_bytes = persistent + largest scratch. */
 #define ZSTD_STATIC_LINKING_ONLY
 #include "lpv.h"
+#include "lpv_fmt.h"
 
 #include <errno.h>
 #include <math.h>
@@ -18,381 +19,10 @@
 #include <zlib.h>
 #include <zstd.h>
 
-#include "afile.h"
 #include "interp.h"
 #include "ies.h"
 #include "parts.h"
 #include "view.h"
-
-#define LPV_MAGIC "LUXPVEN"  /* 8 bytes with the NUL */
-#define LPV_NSECT 14
-#define LPV_NSECT_V2 11 /* version 2 files: the sections before the low-rank ones */
-#define LPV_NCOUNTS 9
-#define LPV_HEADER_FOR(ns) ((size_t)(8 + 4 + 4 + LPV_NCOUNTS * 4 + 8 + (ns) * 32 + 4))
-#define LPV_HEADER_BYTES LPV_HEADER_FOR(LPV_NSECT)
-
-/* Bounds that keep every product below 2^62 and every index in uint32_t. */
-#define LPV_MAX_CACHES (1u << 24)
-#define LPV_MAX_LUM (1u << 16)
-#define LPV_MAX_SURF (1u << 20)
-#define LPV_MAX_VIEWS 1024u
-#define LPV_MAX_VERTS (1u << 26)
-#define LPV_MAX_TRIS (1u << 26)
-#define LPV_MAX_GRIDS 4096u
-#define LPV_MAX_GPOINTS (1u << 22)
-
-/* S holds the bounced part of the transfer (the whole of it when the venue has no split),
- * S_direct its direct part (no columns when there is no split), photometry the LM-63
- * tables of ies luminaires, grids the calculation grids with their rows. The loader sums
- * the two parts of S after both are read. */
-/* Version 3 (issue 17): a low-rank venue (lux_venue.s_form) stores S as S_direct_sparse
- * (zstd of u32 ptr[nlum+1], u32 cache[nnz], f32 lux[nnz]) and S_lowrank (zstd of u32 k,
- * f32 recorded error, f32 U[m*k], f32 C[k*nlum]), both lossless, with S and S_direct
- * empty; a dense venue leaves those two empty. */
-enum { SEC_META, SEC_SURF, SEC_CACHE, SEC_LUM, SEC_VIEW, SEC_VERT, SEC_TRI, SEC_S, SEC_GRID,
-       SEC_SD, SEC_PHOT, SEC_SDS, SEC_SLR, SEC_REACH };
-static const char *const sec_name[LPV_NSECT] = {"meta", "surfaces", "caches", "luminaires",
-                                                "views", "vertices", "triangles", "S",
-                                                "grids", "S_direct", "photometry",
-                                                "S_direct_sparse", "S_lowrank", "reach"};
-
-/* --- record codec ------------------------------------------------------------------- */
-
-typedef struct lpv_io {
-    unsigned char *p; /* buffer (NULL when only measuring) */
-    size_t len, pos;  /* capacity and cursor */
-    int writing;      /* 1: encode into p, 0: decode from p */
-    int bad;          /* set on overrun or a non-finite / unterminated value */
-} lpv_io;
-
-static void io_bytes(lpv_io *c, void *v, size_t n)
-{
-    if (c->bad || n > c->len - c->pos) {
-        c->bad = 1;
-        return;
-    }
-    if (c->p != NULL) {
-        if (c->writing)
-            memcpy(c->p + c->pos, v, n);
-        else
-            memcpy(v, c->p + c->pos, n);
-    }
-    c->pos += n;
-}
-
-static void io_u32(lpv_io *c, uint32_t *v)
-{
-    unsigned char b[4];
-    if (c->writing)
-        for (int i = 0; i < 4; i++)
-            b[i] = (unsigned char)(*v >> (8 * i));
-    io_bytes(c, b, 4);
-    if (!c->writing && !c->bad && c->p != NULL)
-        *v = (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
-}
-
-static void io_u64(lpv_io *c, uint64_t *v)
-{
-    uint32_t lo = (uint32_t)*v, hi = (uint32_t)(*v >> 32);
-    io_u32(c, &lo);
-    io_u32(c, &hi);
-    if (!c->writing)
-        *v = (uint64_t)hi << 32 | lo;
-}
-
-static void io_f32(lpv_io *c, float *v)
-{
-    uint32_t u;
-    memcpy(&u, v, 4);
-    io_u32(c, &u);
-    if (!c->writing) {
-        memcpy(v, &u, 4);
-        if (!isfinite(*v))
-            c->bad = 1;
-    }
-}
-
-static void io_f32v(lpv_io *c, float *v, int n)
-{
-    for (int i = 0; i < n; i++)
-        io_f32(c, &v[i]);
-}
-
-static void io_str(lpv_io *c, char *s, size_t n)
-{
-    io_bytes(c, s, n);
-    if (!c->writing && !c->bad && c->p != NULL && memchr(s, '\0', n) == NULL)
-        c->bad = 1;
-}
-
-static void io_meta(lpv_io *c, lux_venue *v)
-{
-    lux_bake_info *b = &v->bake;
-    io_str(c, v->name, sizeof v->name);
-    io_str(c, v->output_to, sizeof v->output_to);
-    io_u32(c, &v->up);
-    io_u32(c, &b->channels);
-    io_u32(c, &b->bounces);
-    io_f32(c, &b->last_bounce_energy);
-    io_f32(c, &b->spacing);
-    io_u32(c, &b->rays);
-    io_u32(c, &b->seed);
-    io_f32(c, &b->s_error);
-    io_f32(c, &b->s_drop);
-    io_f32(c, &b->bake_seconds);
-    io_str(c, b->reasons, sizeof b->reasons);
-    io_u32(c, &b->degenerate); /* version 2: import hygiene */
-    io_u32(c, &b->duplicates);
-    io_u32(c, &b->coplanar);
-    io_u32(c, &b->flipped);
-    io_u32(c, &b->two_sided);
-    io_u32(c, &b->covered);
-}
-
-static void io_surface(lpv_io *c, lux_surface *s)
-{
-    io_str(c, s->material, sizeof s->material);
-    io_str(c, s->group, sizeof s->group);
-    io_f32v(c, s->rho, 3);
-    io_f32(c, &s->area);
-    io_f32(c, &s->emit);
-    io_u32(c, &s->owner); /* version 2 */
-}
-
-static void io_cache(lpv_io *c, lux_cache *k)
-{
-    io_f32v(c, k->p, 3);
-    io_f32v(c, k->n, 3);
-    io_f32(c, &k->r);
-    io_f32v(c, k->rho, 3);
-    io_u32(c, &k->surface);
-}
-
-static void io_lum(lpv_io *c, lux_luminaire *l)
-{
-    uint32_t cs = (uint32_t)l->candidate_set;
-    io_str(c, l->name, sizeof l->name);
-    io_u32(c, &l->type);
-    io_f32v(c, l->pos, 3);
-    io_f32v(c, l->aim, 3);
-    io_f32v(c, l->across, 3);
-    io_f32v(c, l->color, 3);
-    io_f32(c, &l->peak_cd);
-    io_f32(c, &l->flux_lm);
-    io_f32(c, &l->watts);
-    io_f32(c, &l->beam_deg);
-    io_f32(c, &l->field_deg);
-    io_f32v(c, l->size, 2);
-    io_u32(c, &l->unit_id);
-    io_u32(c, &l->reg);
-    io_u32(c, &l->curve);
-    io_u32(c, &l->scale);
-    io_u32(c, &cs);
-    l->candidate_set = (int32_t)cs;
-    io_u32(c, &l->universe); /* appended (issue 18) */
-    io_u32(c, &l->address);
-    io_u32(c, &l->address_fine);
-    io_str(c, l->phot_file, sizeof l->phot_file);
-    io_u32(c, &l->phot_format);
-    io_f32(c, &l->phot_stated_lm);
-    io_u32(c, &l->ies_table);
-}
-
-/* One LM-63 table: counts, summary, angles, candela (cd NULL: measure or skip the arrays). */
-static void io_ies(lpv_io *c, lux_ies *t)
-{
-    uint32_t nv = (uint32_t)t->nv, nh = (uint32_t)t->nh;
-    float f[5] = {(float)t->lumens_lamp, (float)t->watts, (float)t->width, (float)t->length,
-                  (float)t->height};
-    io_u32(c, &nv);
-    io_u32(c, &nh);
-    io_f32v(c, f, 5);
-    if (!c->writing) {
-        if (nv < 2 || nv > IES_MAX_ANGLES || nh < 1 || nh > IES_MAX_ANGLES)
-            c->bad = 1;
-        if (c->bad)
-            return;
-        t->nv = (int)nv, t->nh = (int)nh;
-        t->lumens_lamp = f[0], t->watts = f[1], t->width = f[2], t->length = f[3];
-        t->height = f[4];
-    }
-    double *arr[3] = {t->v, t->h, t->cd};
-    size_t len[3] = {nv, nh, (size_t)nv * nh};
-    for (int a = 0; a < 3 && !c->bad; a++) {
-        if (arr[a] == NULL) { /* skip: the loader's sizing pass */
-            if (len[a] * 4 > c->len - c->pos)
-                c->bad = 1;
-            else
-                c->pos += len[a] * 4;
-            continue;
-        }
-        for (size_t k = 0; k < len[a]; k++) {
-            float x = (float)arr[a][k];
-            io_f32(c, &x);
-            arr[a][k] = x;
-        }
-    }
-}
-
-static void io_view(lpv_io *c, lux_view *w)
-{
-    io_str(c, w->name, sizeof w->name);
-    io_f32v(c, w->eye, 3);
-    io_f32v(c, w->target, 3);
-    io_f32(c, &w->fov_deg);
-    io_u32(c, &w->width);
-    io_u32(c, &w->height);
-    io_f32(c, &w->exposure_ev);
-    io_u32(c, &w->has_exposure);
-}
-
-/* One calculation grid; the grids section holds ngrids of these, then ngpoints (position,
- * normal) pairs, then G_direct and G_bounced as plain little-endian floats (exact: grid
- * rows are few, and their numbers are the ones a designer signs off). */
-static void io_grid(lpv_io *c, lux_grid *g)
-{
-    io_str(c, g->name, sizeof g->name);
-    io_u32(c, &g->kind);
-    io_u32(c, &g->first);
-    io_u32(c, &g->npoints);
-    io_f32(c, &g->spacing);
-}
-
-static void io_tri(lpv_io *c, uint32_t *idx, uint32_t *surface)
-{
-    for (int i = 0; i < 3; i++)
-        io_u32(c, &idx[i]);
-    io_u32(c, surface);
-}
-
-/* Stored bytes of one record of each kind, measured by running its codec. */
-static size_t rec_bytes(int sec)
-{
-    lpv_io c = {NULL, SIZE_MAX, 0, 1, 0};
-    lux_venue v;
-    lux_surface s;
-    lux_cache k;
-    lux_luminaire l;
-    lux_view w;
-    lux_grid g;
-    uint32_t t[4];
-    float f[3];
-    memset(&v, 0, sizeof v);
-    memset(&s, 0, sizeof s);
-    memset(&k, 0, sizeof k);
-    memset(&l, 0, sizeof l);
-    memset(&w, 0, sizeof w);
-    memset(&g, 0, sizeof g);
-    memset(t, 0, sizeof t);
-    memset(f, 0, sizeof f);
-    switch (sec) {
-    case SEC_META: io_meta(&c, &v); break;
-    case SEC_SURF: io_surface(&c, &s); break;
-    case SEC_CACHE: io_cache(&c, &k); break;
-    case SEC_LUM: io_lum(&c, &l); break;
-    case SEC_VIEW: io_view(&c, &w); break;
-    case SEC_VERT: io_f32v(&c, f, 3); break;
-    case SEC_TRI: io_tri(&c, t, &t[3]); break;
-    case SEC_GRID: io_grid(&c, &g); break;
-    case SEC_REACH: io_bytes(&c, t, LUX_REACH_DIRS <= sizeof t ? LUX_REACH_DIRS : 0); break;
-    default: break;
-    }
-    return c.pos;
-}
-
-/* --- S codes: per-column scale, then a 16-bit small float per entry ------------------
- * An entry s of a column with maximum smax is stored as 0 when s < drop * smax (or s <=
- * 0), else as a code with 5 exponent bits e (s/smax in [2^-(e+1), 2^-e)) and `mbits`
- * mantissa bits: relative error <= 2^-(mbits+1), independent of the entry's magnitude. */
-
-#define S_EBITS 5
-
-static uint32_t s_encode(double v, int mbits)
-{
-    if (!(v > 0))
-        return 0;
-    int e = 0;
-    double f = frexp(v, &e); /* v = f 2^e, f in [0.5, 1) */
-    int ex = -e;             /* v in [2^-(ex+1), 2^-ex) */
-    if (v >= 1.0)
-        return ((uint32_t)1 << mbits) - 1; /* the maximum itself: ex 0, mantissa all ones */
-    if (ex >= (1 << S_EBITS) - 1)
-        return 0;
-    double frac = f * 2.0 - 1.0; /* [0, 1) */
-    uint32_t m = (uint32_t)lround(frac * (double)(1u << mbits));
-    if (m == (1u << mbits)) { /* rounding carried into the next binade */
-        m = 0;
-        ex -= 1;
-        if (ex < 0)
-            return ((uint32_t)1 << mbits) - 1;
-    }
-    return (uint32_t)(ex + 1) << mbits | m;
-}
-
-static double s_decode(uint32_t code, int mbits)
-{
-    if (code == 0)
-        return 0.0;
-    uint32_t ex1 = code >> mbits, m = code & ((1u << mbits) - 1);
-    if (ex1 == 0) /* codes below 1<<mbits other than 0: the column maximum */
-        return 1.0;
-    double f = 0.5 * (1.0 + (double)m / (double)(1u << mbits));
-    return ldexp(f, -(int)(ex1 - 1));
-}
-
-/* --- header ------------------------------------------------------------------------- */
-
-typedef struct lpv_sect {
-    uint32_t crc;
-    uint64_t offset, stored, loaded;
-} lpv_sect;
-
-typedef struct lpv_head {
-    uint32_t version, header_bytes;
-    int nsect;                    /* sections in this version's table */
-    uint32_t counts[LPV_NCOUNTS]; /* nsurfaces ncaches nlum nviews nverts ntris nchannels
-                                     ngrids ngpoints */
-    uint64_t memory_budget;
-    lpv_sect sect[LPV_NSECT];
-    uint32_t crc;
-} lpv_head;
-
-static void io_head(lpv_io *c, lpv_head *h, int nsect)
-{
-    char magic[8];
-    memcpy(magic, LPV_MAGIC, 8);
-    io_bytes(c, magic, 8);
-    if (!c->writing && memcmp(magic, LPV_MAGIC, 8) != 0)
-        c->bad = 2;
-    io_u32(c, &h->version);
-    io_u32(c, &h->header_bytes);
-    for (int i = 0; i < LPV_NCOUNTS; i++)
-        io_u32(c, &h->counts[i]);
-    io_u64(c, &h->memory_budget);
-    for (int i = 0; i < nsect; i++) {
-        uint32_t id = (uint32_t)i;
-        io_u32(c, &id);
-        if (!c->writing && id != (uint32_t)i)
-            c->bad = 1;
-        io_u32(c, &h->sect[i].crc);
-        io_u64(c, &h->sect[i].offset);
-        io_u64(c, &h->sect[i].stored);
-        io_u64(c, &h->sect[i].loaded);
-    }
-}
-
-static uint32_t crc_of(const void *p, size_t n)
-{
-    uLong c = crc32(0L, Z_NULL, 0);
-    const unsigned char *b = p;
-    while (n > 0) { /* zlib takes uInt lengths */
-        uInt k = n > (1u << 30) ? (1u << 30) : (uInt)n;
-        c = crc32(c, b, k);
-        b += k;
-        n -= k;
-    }
-    return (uint32_t)c;
-}
 
 /* The low-rank sections' counts from their loaded sizes: entries of the sparse direct
  * part and rank; 0 when the sizes cannot be (read_head refuses those). */
@@ -441,15 +71,8 @@ static void array_sizes(const lpv_head *h, size_t sz[LPV_NARRAYS])
 /* Stored bytes of the grids section for these counts. */
 static uint64_t grid_section_bytes(const uint32_t *n)
 {
-    return (uint64_t)n[7] * rec_bytes(SEC_GRID) + (uint64_t)n[8] * 24 +
+    return (uint64_t)n[7] * lpv_rec_bytes(SEC_GRID) + (uint64_t)n[8] * 24 +
            (uint64_t)n[6] * n[8] * n[2] * 8;
-}
-
-/* Arena bytes of ntables LM-63 tables holding ncd candela values in all. */
-static uint64_t phot_bytes(uint64_t ntables, uint64_t ncd)
-{
-    return arena_need((size_t)ntables * sizeof(lux_ies), 16) +
-           arena_need((size_t)ncd * sizeof(double), 16);
 }
 
 static uint64_t persist_bytes(const lpv_head *h)
@@ -481,23 +104,23 @@ static lux_status check_lowrank_sizes(const lpv_head *h, lux_diag *d)
     if (sp->loaded == 0 && lr->loaded == 0)
         return sp->stored == 0 && lr->stored == 0
                    ? LUX_OK
-                   : lux_diag_set(d, LUX_EFORMAT, 0, sec_name[sp->stored ? SEC_SDS : SEC_SLR],
+                   : lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[sp->stored ? SEC_SDS : SEC_SLR],
                                   "data in an empty section");
     if (sp->loaded == 0 || lr->loaded == 0)
-        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[sp->loaded ? SEC_SLR : SEC_SDS],
+        return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[sp->loaded ? SEC_SLR : SEC_SDS],
                             "a low-rank venue needs both S_direct_sparse and S_lowrank");
     if (h->sect[SEC_S].stored || h->sect[SEC_S].loaded || h->sect[SEC_SD].stored ||
         h->sect[SEC_SD].loaded)
-        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[SEC_S],
+        return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[SEC_S],
                             "a low-rank venue holds no dense S");
     if ((lr_nnz(h) == 0 && sp->loaded != 4 * ((uint64_t)n[2] + 1)) ||
         lr_nnz(h) > (uint64_t)n[1] * n[2])
-        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[SEC_SDS],
+        return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[SEC_SDS],
                             "decoded size %llu does not fit %u luminaires of %u caches",
                             (unsigned long long)sp->loaded, n[2], n[1]);
     uint64_t k = lr_rank(h);
     if ((k == 0 && lr->loaded != 8) || k > n[2] || k > m)
-        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[SEC_SLR],
+        return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[SEC_SLR],
                             "decoded size %llu is no rank of a %llu x %u matrix",
                             (unsigned long long)lr->loaded, (unsigned long long)m, n[2]);
     return LUX_OK;
@@ -531,7 +154,7 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
     lpv_io c = {buf, hb, 0, 0, 0};
     memset(h, 0, sizeof *h);
     h->nsect = LPV_NSECT;
-    io_head(&c, h, h->nsect);
+    lpv_io_head(&c, h, h->nsect);
     if (c.bad == 2)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header", "not a luxpaint venue file (bad magic)");
     io_u32(&c, &h->crc);
@@ -545,7 +168,7 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
     if (h->header_bytes != hb)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header", "header size %u, expected %zu",
                             h->header_bytes, hb);
-    if (crc_of(buf, hb - 4) != h->crc)
+    if (lpv_crc(buf, hb - 4) != h->crc)
         return lux_diag_set(d, LUX_ECRC, 0, "header", "header checksum mismatch");
 
     const uint32_t *n = h->counts;
@@ -578,31 +201,31 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
     for (int i = 0; i < h->nsect; i++) {
         const lpv_sect *s = &h->sect[i];
         int coded = i == SEC_S || i == SEC_SD || i == SEC_PHOT || i >= SEC_SDS;
-        uint64_t want = (i == SEC_META)   ? rec_bytes(i)
+        uint64_t want = (i == SEC_META)   ? lpv_rec_bytes(i)
                         : coded           ? 0
                         : (i == SEC_GRID) ? grid_section_bytes(n)
-                                          : (uint64_t)n[cidx[i]] * rec_bytes(i);
+                                          : (uint64_t)n[cidx[i]] * lpv_rec_bytes(i);
         if (i == SEC_REACH && s->stored == 0)
             want = 0; /* a venue without reach (made by hand) */
         if (!coded && s->stored != want)
-            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+            return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[i],
                                 "stored size %llu, expected %llu for the counts in the header",
                                 (unsigned long long)s->stored, (unsigned long long)want);
         if (i == SEC_S && !lowrank && s->loaded != (uint64_t)n[1] * n[6] * n[2] * 2)
-            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+            return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[i],
                                 "decoded size %llu does not match %u x %u entries",
                                 (unsigned long long)s->loaded, n[1] * n[6], n[2]);
         if (i == SEC_SD && s->loaded != 0 && s->loaded != (uint64_t)n[1] * n[6] * n[2] * 2)
-            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+            return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[i],
                                 "decoded size %llu does not match %u x %u entries",
                                 (unsigned long long)s->loaded, n[1] * n[6], n[2]);
         /* a table of nv x nh takes at least 28 + 4 (nv + nh + nv nh) stored bytes */
-        if (i == SEC_PHOT && s->loaded > phot_bytes(s->stored / 28 + 1, s->stored / 4))
-            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+        if (i == SEC_PHOT && s->loaded > lpv_phot_bytes(s->stored / 28 + 1, s->stored / 4))
+            return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[i],
                                 "loaded size %llu is impossible for %llu stored bytes",
                                 (unsigned long long)s->loaded, (unsigned long long)s->stored);
         if (s->offset != end || s->stored > (uint64_t)fsz - end)
-            return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[i],
+            return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[i],
                                 "section at %llu + %llu bytes lies outside the %ld-byte file",
                                 (unsigned long long)s->offset, (unsigned long long)s->stored,
                                 fsz);
@@ -677,21 +300,21 @@ static lux_status open_file(const char *path, FILE **f, lux_diag *d)
 static lux_status probe_views(FILE *f, const lpv_head *h, lpv_info *info, lux_diag *d)
 {
     const lpv_sect *s = &h->sect[SEC_VIEW];
-    const size_t rec = rec_bytes(SEC_VIEW);
+    const size_t rec = lpv_rec_bytes(SEC_VIEW);
     unsigned char buf[512];
     if (rec > sizeof buf)
-        return lux_diag_set(d, LUX_EFORMAT, 0, sec_name[SEC_VIEW], "view record too large");
+        return lux_diag_set(d, LUX_EFORMAT, 0, lpv_sec_name[SEC_VIEW], "view record too large");
     if (fseek(f, (long)s->offset, SEEK_SET) != 0)
-        return lux_diag_set(d, LUX_EIO, 0, sec_name[SEC_VIEW], "cannot seek");
+        return lux_diag_set(d, LUX_EIO, 0, lpv_sec_name[SEC_VIEW], "cannot seek");
     uLong crc = crc32(0L, Z_NULL, 0);
     for (uint32_t k = 0; k < h->counts[3]; k++) {
         if (fread(buf, 1, rec, f) != rec)
-            return lux_diag_set(d, LUX_EIO, 0, sec_name[SEC_VIEW], "read failed");
+            return lux_diag_set(d, LUX_EIO, 0, lpv_sec_name[SEC_VIEW], "read failed");
         crc = crc32(crc, buf, (uInt)rec);
         lpv_io c = {buf, rec, 0, 0, 0};
         lux_view w;
         memset(&w, 0, sizeof w);
-        io_view(&c, &w);
+        lpv_io_view(&c, &w);
         uint32_t vw, vh;
         view_size(&w, &vw, &vh);
         if (vw <= VIEW_MAX_SIDE && vh <= VIEW_MAX_SIDE) { /* others: refused by the load */
@@ -700,7 +323,7 @@ static lux_status probe_views(FILE *f, const lpv_head *h, lpv_info *info, lux_di
         }
     }
     if ((uint32_t)crc != s->crc)
-        return lux_diag_set(d, LUX_ECRC, 0, sec_name[SEC_VIEW], "checksum mismatch (file corrupt)");
+        return lux_diag_set(d, LUX_ECRC, 0, lpv_sec_name[SEC_VIEW], "checksum mismatch (file corrupt)");
     return LUX_OK;
 }
 
@@ -727,13 +350,13 @@ static lux_status read_section(FILE *f, lux_arena *a, const lpv_head *h, int i,
     const lpv_sect *s = &h->sect[i];
     lux_status st = arena_alloc(a, (size_t)s->stored, 0, (void **)buf);
     if (st != LUX_OK)
-        return lux_diag_set(d, st, 0, sec_name[i], "no arena memory for %llu bytes",
+        return lux_diag_set(d, st, 0, lpv_sec_name[i], "no arena memory for %llu bytes",
                             (unsigned long long)s->stored);
     if (fseek(f, (long)s->offset, SEEK_SET) != 0 ||
         fread(*buf, 1, (size_t)s->stored, f) != (size_t)s->stored)
-        return lux_diag_set(d, LUX_EIO, 0, sec_name[i], "read failed");
-    if (crc_of(*buf, (size_t)s->stored) != s->crc)
-        return lux_diag_set(d, LUX_ECRC, 0, sec_name[i], "checksum mismatch (file corrupt)");
+        return lux_diag_set(d, LUX_EIO, 0, lpv_sec_name[i], "read failed");
+    if (lpv_crc(*buf, (size_t)s->stored) != s->crc)
+        return lux_diag_set(d, LUX_ECRC, 0, lpv_sec_name[i], "checksum mismatch (file corrupt)");
     return LUX_OK;
 }
 
@@ -746,14 +369,14 @@ static lux_status check_unit(const float *n, const char *sec, uint32_t i, lux_di
     return LUX_OK;
 }
 
-/* The grids section (see io_grid): records checked to tile the points in order, unit
+/* The grids section (see lpv_io_grid): records checked to tile the points in order, unit
  * normals, finite non-negative rows. */
 static lux_status decode_grids(lux_venue *v, lpv_io *c, const char *sn, lux_diag *d)
 {
     uint32_t next = 0;
     for (uint32_t k = 0; k < v->ngrids && !c->bad; k++) {
         lux_grid *g = &v->grids[k];
-        io_grid(c, g);
+        lpv_io_grid(c, g);
         if (c->bad)
             break;
         if (g->kind > LUX_GRID_VERTICAL || g->first != next || g->npoints == 0 ||
@@ -786,10 +409,10 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
                                  lux_diag *d)
 {
     lpv_io c = {buf, len, 0, 0, 0};
-    const char *sn = sec_name[i];
+    const char *sn = lpv_sec_name[i];
     switch (i) {
     case SEC_META:
-        io_meta(&c, v);
+        lpv_io_meta(&c, v);
         if (!c.bad && v->up > 2)
             return lux_diag_set(d, LUX_ERANGE, 0, sn, "up axis %u (must be 0, 1 or 2)", v->up);
         if (!c.bad && v->bake.channels != v->nchannels)
@@ -798,7 +421,7 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
         break;
     case SEC_SURF:
         for (uint32_t k = 0; k < v->nsurfaces && !c.bad; k++) {
-            io_surface(&c, &v->surfaces[k]);
+            lpv_io_surface(&c, &v->surfaces[k]);
             for (int j = 0; j < 3 && !c.bad; j++)
                 if (v->surfaces[k].rho[j] < 0 || v->surfaces[k].rho[j] > 1)
                     return lux_diag_set(d, LUX_ERANGE, 0, sn, "surface %u: reflectance %g", k,
@@ -808,7 +431,7 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
     case SEC_CACHE:
         for (uint32_t k = 0; k < v->ncaches && !c.bad; k++) {
             lux_cache *ca = &v->caches[k];
-            io_cache(&c, ca);
+            lpv_io_cache(&c, ca);
             if (c.bad)
                 break;
             if (ca->surface >= v->nsurfaces)
@@ -825,7 +448,7 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
     case SEC_LUM:
         for (uint32_t k = 0; k < v->nlum && !c.bad; k++) {
             lux_luminaire *l = &v->lum[k];
-            io_lum(&c, l);
+            lpv_io_lum(&c, l);
             if (c.bad)
                 break;
             if (l->type > LUX_LUM_IES)
@@ -845,7 +468,7 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
         break;
     case SEC_VIEW:
         for (uint32_t k = 0; k < v->nviews && !c.bad; k++) {
-            io_view(&c, &v->views[k]);
+            lpv_io_view(&c, &v->views[k]);
             if (!c.bad && !(v->views[k].fov_deg > 0 && v->views[k].fov_deg < 180))
                 return lux_diag_set(d, LUX_ERANGE, 0, sn, "view %u: fov %g", k,
                                     (double)v->views[k].fov_deg);
@@ -857,7 +480,7 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
     case SEC_TRI:
         for (uint32_t k = 0; k < v->ntris && !c.bad; k++) {
             uint32_t *t = &v->tris[3 * k];
-            io_tri(&c, t, &v->tri_surface[k]);
+            lpv_io_tri(&c, t, &v->tri_surface[k]);
             if (c.bad)
                 break;
             if (t[0] >= v->nverts || t[1] >= v->nverts || t[2] >= v->nverts ||
@@ -891,7 +514,7 @@ static lux_status decode_records(lux_venue *v, int i, unsigned char *buf, size_t
 static lux_status decode_s(lux_venue *v, lux_arena *a, int sec, unsigned char *buf,
                            size_t len, uint64_t loaded, lux_diag *d)
 {
-    const char *sn = sec_name[sec];
+    const char *sn = lpv_sec_name[sec];
     size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum;
     float *S = sec == SEC_SD ? v->S_direct : v->S;
     if (sec == SEC_SD && loaded == 0)
@@ -941,7 +564,7 @@ static lux_status decode_s(lux_venue *v, lux_arena *a, int sec, unsigned char *b
             uint32_t code = (uint32_t)codes[k] | (uint32_t)codes[mn + k] << 8;
             if ((code >> mbits) >= (1u << S_EBITS))
                 return lux_diag_set(d, LUX_EFORMAT, 0, sn, "entry (%zu, %zu): bad code", i, j);
-            S[k] = (float)(s_decode(code, (int)mbits) * scale);
+            S[k] = (float)(lpv_s_decode(code, (int)mbits) * scale);
         }
     }
     if (sec == SEC_SD) /* S was read as the bounced part: make it the total */
@@ -950,13 +573,13 @@ static lux_status decode_s(lux_venue *v, lux_arena *a, int sec, unsigned char *b
     return LUX_OK;
 }
 
-/* Photometry section: u32 ntables, then each table (io_ies). A sizing pass finds the
+/* Photometry section: u32 ntables, then each table (lpv_io_ies). A sizing pass finds the
  * tables and candela counts, which must give the header's loaded size exactly; then the
  * tables are read into the arena and every ies luminaire's table index is checked. */
 static lux_status decode_phot(lux_venue *v, void *mem, unsigned char *buf, size_t len,
                               uint64_t loaded, lux_diag *d)
 {
-    const char *sn = sec_name[SEC_PHOT];
+    const char *sn = lpv_sec_name[SEC_PHOT];
     lpv_io c = {buf, len, 0, 0, 0};
     uint32_t nt = 0;
     uint64_t ncd = 0;
@@ -977,11 +600,11 @@ static lux_status decode_phot(lux_venue *v, void *mem, unsigned char *buf, size_
         c.pos += (size_t)need;
         ncd += (uint64_t)cnt[0] * cnt[1];
     }
-    if (c.pos != len || phot_bytes(nt, ncd) != loaded)
+    if (c.pos != len || lpv_phot_bytes(nt, ncd) != loaded)
         return lux_diag_set(d, LUX_EFORMAT, 0, sn, "tables do not match the header's size");
     lux_ies *tabs = NULL;
     double *cd = NULL;
-    lux_arena sub; /* the block lpv_load set aside: phot_bytes(nt, ncd) */
+    lux_arena sub; /* the block lpv_load set aside: lpv_phot_bytes(nt, ncd) */
     arena_init(&sub, mem, (size_t)loaded, 0);
     lux_status st = arena_alloc(&sub, nt * sizeof(lux_ies), 16, (void **)&tabs);
     if (st == LUX_OK)
@@ -992,7 +615,7 @@ static lux_status decode_phot(lux_venue *v, void *mem, unsigned char *buf, size_
     for (uint32_t k = 0; k < nt && !c.bad; k++) {
         memset(&tabs[k], 0, sizeof tabs[k]);
         tabs[k].cd = cd;
-        io_ies(&c, &tabs[k]);
+        lpv_io_ies(&c, &tabs[k]);
         tabs[k].cd_cap = (size_t)tabs[k].nv * (size_t)tabs[k].nh;
         for (int i = 0; i < tabs[k].nv * tabs[k].nh && !c.bad; i++)
             if (cd[i] < 0)
@@ -1048,7 +671,7 @@ static lux_status unzstd(lux_arena *a, const char *sn, const unsigned char *buf,
 static lux_status decode_lowrank(lux_venue *v, lux_arena *a, int sec, unsigned char *buf,
                                  size_t len, uint64_t loaded, lux_diag *d)
 {
-    const char *sn = sec_name[sec];
+    const char *sn = lpv_sec_name[sec];
     if (sec != SEC_SDS && sec != SEC_SLR)
         return len == 0 ? LUX_OK : lux_diag_set(d, LUX_EFORMAT, 0, sn, "data in an empty section");
     if (loaded == 0)
@@ -1172,329 +795,5 @@ lux_status lpv_load(const char *path, lux_arena *a, lux_venue *v, lux_diag *d)
         s = load_parts(v, a, d);
     if (s != LUX_OK)
         memset(v, 0, sizeof *v);
-    return s;
-}
-
-/* --- write -------------------------------------------------------------------------- */
-
-/* Encode the matrix S (laid out as venue S) into a malloc'd section; returns its size in
- * *len and adds each row's sum and absolute coding error into rowsum and rowerr (size m),
- * so that the error of S = Sd + Sb is measured over both parts. */
-static lux_status encode_s(const lux_venue *v, const float *S, const lpv_write_opts *o,
-                           unsigned char **out, size_t *len, uint64_t *loaded, double *rowsum,
-                           double *rowerr)
-{
-    size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum, mn = m * n;
-    int bits = (o && o->quant_bits) ? o->quant_bits : 16;
-    int mbits = bits - S_EBITS;
-    if (mbits < 3)
-        mbits = 3;
-    if (mbits > 11)
-        mbits = 11;
-    double drop = o ? o->drop : 0.0;
-    int level = (o && o->zstd_level) ? o->zstd_level : 9;
-    size_t codes_len = 2 * mn;
-    unsigned char *codes = malloc(codes_len ? codes_len : 1);
-    float *scale = malloc((n ? n : 1) * sizeof *scale);
-    size_t zcap = ZSTD_compressBound(codes_len);
-    size_t head = 12 + 4 * n;
-    unsigned char *sec = malloc(head + zcap);
-    lux_status st = LUX_OK;
-    if (!codes || !scale || !sec) {
-        st = LUX_ENOMEM;
-        goto done;
-    }
-    for (size_t j = 0; j < n; j++) {
-        const float *col = S + j * m;
-        double smax = 0;
-        for (size_t i = 0; i < m; i++) {
-            if (!isfinite(col[i]) || col[i] < 0) {
-                st = LUX_EINVAL;
-                goto done;
-            }
-            if (col[i] > smax)
-                smax = col[i];
-        }
-        scale[j] = (float)smax;
-        for (size_t i = 0; i < m; i++) {
-            double x = col[i];
-            uint32_t code = (smax > 0 && x >= drop * smax) ? s_encode(x / (double)scale[j], mbits) : 0;
-            double back = s_decode(code, mbits) * (double)scale[j];
-            rowsum[i] += x;
-            rowerr[i] += fabs(back - x);
-            codes[j * m + i] = (unsigned char)(code & 0xff);
-            codes[mn + j * m + i] = (unsigned char)(code >> 8);
-        }
-    }
-    lpv_io c = {sec, head, 0, 1, 0};
-    uint32_t u = (uint32_t)mbits, r = (uint32_t)m, k = (uint32_t)n;
-    io_u32(&c, &u);
-    io_u32(&c, &r);
-    io_u32(&c, &k);
-    for (size_t j = 0; j < n; j++)
-        io_f32(&c, &scale[j]);
-    size_t zl = ZSTD_compress(sec + head, zcap, codes, codes_len, level);
-    if (ZSTD_isError(zl)) {
-        st = LUX_EIO;
-        goto done;
-    }
-    *out = sec;
-    sec = NULL;
-    *len = head + zl;
-    *loaded = codes_len;
-done:
-    free(codes);
-    free(scale);
-    free(sec);
-    return st;
-}
-
-/* Encode the fixed-record section i of v into a malloc'd buffer. */
-static lux_status encode_records(lux_venue *v, int i, unsigned char **out, size_t *len)
-{
-    static const int cidx[LPV_NSECT] = {-1, 0, 1, 2, 3, 4, 5, -1, 6, -1, -1, -1, -1, 1};
-    uint32_t counts[7] = {v->nsurfaces, v->ncaches, v->nlum, v->nviews, v->nverts, v->ntris,
-                          v->ngrids};
-    size_t cnt = i == SEC_META ? 1 : i == SEC_REACH && v->cache_reach == NULL ? 0 : counts[cidx[i]];
-    size_t n = cnt * rec_bytes(i);
-    if (i == SEC_GRID)
-        n += (size_t)v->ngpoints * 24 + (size_t)v->nchannels * v->ngpoints * v->nlum * 8;
-    unsigned char *b = malloc(n ? n : 1);
-    if (b == NULL)
-        return LUX_ENOMEM;
-    lpv_io c = {b, n, 0, 1, 0};
-    for (size_t k = 0; k < cnt; k++) {
-        switch (i) {
-        case SEC_META: io_meta(&c, v); break;
-        case SEC_SURF: io_surface(&c, &v->surfaces[k]); break;
-        case SEC_CACHE: io_cache(&c, &v->caches[k]); break;
-        case SEC_LUM: io_lum(&c, &v->lum[k]); break;
-        case SEC_VIEW: io_view(&c, &v->views[k]); break;
-        case SEC_VERT: io_f32v(&c, &v->verts[3 * k], 3); break;
-        case SEC_TRI: io_tri(&c, &v->tris[3 * k], &v->tri_surface[k]); break;
-        case SEC_GRID: io_grid(&c, &v->grids[k]); break;
-        case SEC_REACH: io_bytes(&c, &v->cache_reach[k * LUX_REACH_DIRS], LUX_REACH_DIRS); break;
-        default: break;
-        }
-    }
-    if (i == SEC_GRID) {
-        size_t ng = (size_t)v->nchannels * v->ngpoints * v->nlum;
-        for (size_t k = 0; k < v->ngpoints; k++) {
-            io_f32v(&c, &v->gp_pos[3 * k], 3);
-            io_f32v(&c, &v->gp_nrm[3 * k], 3);
-        }
-        for (size_t k = 0; k < ng; k++)
-            io_f32(&c, &v->G_direct[k]);
-        for (size_t k = 0; k < ng; k++)
-            io_f32(&c, &v->G_bounced[k]);
-    }
-    *out = b;
-    *len = n;
-    return LUX_OK;
-}
-
-/* Encode the photometry tables; *loaded = the arena bytes they take when loaded. */
-static lux_status encode_phot(const lux_venue *v, unsigned char **out, size_t *len,
-                              uint64_t *loaded)
-{
-    size_t n = 4;
-    uint64_t ncd = 0;
-    for (uint32_t k = 0; k < v->nies; k++) {
-        const lux_ies *t = &v->ies[k];
-        size_t c = (size_t)t->nv * (size_t)t->nh;
-        n += 4 * (7 + (size_t)t->nv + (size_t)t->nh + c);
-        ncd += c;
-    }
-    unsigned char *b = malloc(n);
-    if (b == NULL)
-        return LUX_ENOMEM;
-    lpv_io c = {b, n, 0, 1, 0};
-    uint32_t nt = v->nies;
-    io_u32(&c, &nt);
-    for (uint32_t k = 0; k < v->nies; k++) {
-        lux_ies t = v->ies[k]; /* the codec takes non-const tables; writing reads only */
-        io_ies(&c, &t);
-    }
-    *out = b;
-    *len = n;
-    *loaded = phot_bytes(nt, ncd);
-    return c.bad ? LUX_EINVAL : LUX_OK;
-}
-
-/* The low-rank sections of v into sec/len/loaded (see the enum); lossless. */
-static lux_status encode_lowrank(const lux_venue *v, const lpv_write_opts *o,
-                                 unsigned char **sec, size_t *len, uint64_t *loaded)
-{
-    const size_t n = v->nlum, m = (size_t)v->nchannels * v->ncaches, k = v->s_rank;
-    const size_t nnz = v->sd_ptr[n];
-    const size_t raw_len[2] = {4 * (n + 1) + 8 * nnz, 8 + 4 * k * (m + n)};
-    const int id[2] = {SEC_SDS, SEC_SLR};
-    int level = (o && o->zstd_level) ? o->zstd_level : 9;
-    for (int t = 0; t < 2; t++) {
-        unsigned char *raw = malloc(raw_len[t]);
-        size_t zcap = ZSTD_compressBound(raw_len[t]);
-        unsigned char *z = malloc(zcap);
-        if (!raw || !z) {
-            free(raw);
-            free(z);
-            return LUX_ENOMEM;
-        }
-        lpv_io c = {raw, raw_len[t], 0, 1, 0};
-        lux_venue w = *v; /* the codec takes non-const pointers; nothing is written through */
-        if (t == 0) {
-            for (size_t j = 0; j <= n; j++)
-                io_u32(&c, &w.sd_ptr[j]);
-            for (size_t e = 0; e < nnz; e++)
-                io_u32(&c, &w.sd_idx[e]);
-            for (size_t e = 0; e < nnz; e++)
-                io_f32(&c, &w.sd_val[e]);
-        } else {
-            uint32_t kk = (uint32_t)k;
-            io_u32(&c, &kk);
-            io_f32(&c, &w.s_rank_error);
-            for (size_t q = 0; q < m * k; q++)
-                io_f32(&c, &w.sb_U[q]);
-            for (size_t q = 0; q < k * n; q++)
-                io_f32(&c, &w.sb_C[q]);
-        }
-        size_t zl = c.bad ? 0 : ZSTD_compress(z, zcap, raw, raw_len[t], level);
-        free(raw);
-        if (c.bad || ZSTD_isError(zl)) {
-            free(z);
-            return c.bad ? LUX_EINVAL : LUX_EIO;
-        }
-        sec[id[t]] = z;
-        len[id[t]] = zl;
-        loaded[id[t]] = raw_len[t];
-    }
-    return LUX_OK;
-}
-
-/* The S and S_direct sections: with a split, S holds max(0, S - S_direct) and S_direct
- * the direct part; without one S is stored whole and S_direct is empty. *err: the
- * recorded compression error of the total (DESIGN.md). */
-static lux_status encode_parts(const lux_venue *v, const lpv_write_opts *o,
-                               unsigned char **sec, size_t *len, uint64_t *loaded,
-                               double *err)
-{
-    size_t m = (size_t)v->nchannels * v->ncaches, mn = m * v->nlum;
-    if (v->s_form == LUX_S_LOWRANK) {
-        *err = 0; /* stored as it is */
-        return encode_lowrank(v, o, sec, len, loaded);
-    }
-    double *rowsum = calloc(m ? m : 1, sizeof *rowsum);
-    double *rowerr = calloc(m ? m : 1, sizeof *rowerr);
-    float *Sb = v->S_direct ? malloc((mn ? mn : 1) * sizeof *Sb) : NULL;
-    lux_status st = LUX_OK;
-    if (!rowsum || !rowerr || (v->S_direct && !Sb))
-        st = LUX_ENOMEM;
-    for (size_t k = 0; st == LUX_OK && Sb && k < mn; k++) {
-        float b = v->S[k] - v->S_direct[k];
-        Sb[k] = b > 0 ? b : 0.0f;
-    }
-    if (st == LUX_OK)
-        st = encode_s(v, Sb ? Sb : v->S, o, &sec[SEC_S], &len[SEC_S], &loaded[SEC_S], rowsum,
-                      rowerr);
-    if (st == LUX_OK && v->S_direct)
-        st = encode_s(v, v->S_direct, o, &sec[SEC_SD], &len[SEC_SD], &loaded[SEC_SD], rowsum,
-                      rowerr);
-    double worst = 0;
-    for (size_t i = 0; st == LUX_OK && i < m; i++)
-        if (rowsum[i] > 0 && rowerr[i] / rowsum[i] > worst)
-            worst = rowerr[i] / rowsum[i];
-    *err = worst;
-    free(rowsum);
-    free(rowerr);
-    free(Sb);
-    return st;
-}
-
-lux_status lpv_write(const char *path, const lux_venue *vin, const lpv_write_opts *opt,
-                     double *out_error, lux_diag *d)
-{
-    return lpv_write_version(path, vin, opt, LPV_VERSION, out_error, d);
-}
-
-lux_status lpv_write_version(const char *path, const lux_venue *vin, const lpv_write_opts *opt,
-                             int version, double *out_error, lux_diag *d)
-{
-    lux_venue v = *vin; /* a shallow copy: the codec needs non-const pointers; nothing is
-                           written through them */
-    if (v.nchannels != 1 && v.nchannels != 3)
-        return lux_diag_set(d, LUX_EINVAL, 0, "header", "channel count %u", v.nchannels);
-    if (v.ncaches > LPV_MAX_CACHES || v.nlum > LPV_MAX_LUM || v.nsurfaces > LPV_MAX_SURF ||
-        v.nviews > LPV_MAX_VIEWS || v.nverts > LPV_MAX_VERTS || v.ntris > LPV_MAX_TRIS ||
-        v.ngrids > LPV_MAX_GRIDS || v.ngpoints > LPV_MAX_GPOINTS ||
-        (v.ngrids == 0) != (v.ngpoints == 0))
-        return lux_diag_set(d, LUX_ERANGE, 0, "header", "a count exceeds the format's limits");
-    unsigned char *sec[LPV_NSECT] = {0};
-    size_t len[LPV_NSECT] = {0};
-    uint64_t loaded[LPV_NSECT] = {0};
-    double err = 0;
-    lux_status s = encode_parts(&v, opt, sec, len, loaded, &err);
-    if (s == LUX_EINVAL)
-        lux_diag_set(d, s, 0, "S", "S holds a negative or non-finite entry");
-    if (s == LUX_OK) {
-        s = encode_phot(&v, &sec[SEC_PHOT], &len[SEC_PHOT], &loaded[SEC_PHOT]);
-        if (s == LUX_EINVAL)
-            lux_diag_set(d, s, 0, "photometry", "a table holds a non-finite value");
-    }
-    v.bake.s_error = (float)err;
-    v.bake.s_drop = opt ? (float)opt->drop : 0.0f;
-    v.bake.channels = v.nchannels;
-    if (version != 2 && version != LPV_VERSION)
-        return lux_diag_set(d, LUX_EINVAL, 0, "header", "cannot write version %d", version);
-    const int nsect = version == 2 ? LPV_NSECT_V2 : LPV_NSECT;
-    const size_t hbytes = LPV_HEADER_FOR(nsect);
-    if (s == LUX_OK && nsect == LPV_NSECT_V2 && v.s_form != LUX_S_DENSE)
-        s = lux_diag_set(d, LUX_EINVAL, 0, "header", "version 2 holds no low-rank S");
-    for (int i = 0; i < LPV_NSECT && s == LUX_OK; i++)
-        if ((i <= SEC_PHOT && i != SEC_S && i != SEC_SD && i != SEC_PHOT) ||
-            (i == SEC_REACH && nsect == LPV_NSECT))
-            s = encode_records(&v, i, &sec[i], &len[i]);
-
-    lpv_head h;
-    memset(&h, 0, sizeof h);
-    h.version = nsect == LPV_NSECT ? LPV_VERSION : 2;
-    h.header_bytes = (uint32_t)hbytes;
-    uint32_t cn[LPV_NCOUNTS] = {v.nsurfaces, v.ncaches, v.nlum, v.nviews, v.nverts, v.ntris,
-                                v.nchannels, v.ngrids, v.ngpoints};
-    memcpy(h.counts, cn, sizeof cn);
-    h.memory_budget = v.memory_budget;
-    uint64_t off = hbytes;
-    for (int i = 0; i < nsect && s == LUX_OK; i++) {
-        h.sect[i].offset = off;
-        h.sect[i].stored = len[i];
-        h.sect[i].loaded =
-            (i == SEC_S || i == SEC_SD || i == SEC_PHOT || i >= SEC_SDS) ? loaded[i] : len[i];
-        h.sect[i].crc = crc_of(sec[i], len[i]);
-        off += len[i];
-    }
-    unsigned char hb[LPV_HEADER_BYTES];
-    lpv_io c = {hb, hbytes, 0, 1, 0};
-    io_head(&c, &h, nsect);
-    h.crc = crc_of(hb, hbytes - 4);
-    io_u32(&c, &h.crc);
-
-    char tmp[AFILE_TMP_MAX];
-    FILE *f = NULL;
-    if (s == LUX_OK) {
-        f = afile_open(path, tmp);
-        if (f == NULL)
-            s = lux_diag_set(d, LUX_EIO, 0, NULL, "cannot create %s: %s", tmp, strerror(errno));
-    } else if (s == LUX_ENOMEM) {
-        lux_diag_set(d, s, 0, NULL, "out of memory while encoding");
-    }
-    if (f != NULL) {
-        int ok = fwrite(hb, 1, hbytes, f) == hbytes;
-        for (int i = 0; i < nsect && ok; i++)
-            ok = len[i] == 0 || fwrite(sec[i], 1, len[i], f) == len[i]; /* empty S_direct */
-        if (afile_commit(f, ok, tmp, path) != 0)
-            s = lux_diag_set(d, LUX_EIO, 0, NULL, "write failed: %s", strerror(errno));
-    }
-    for (int i = 0; i < LPV_NSECT; i++)
-        free(sec[i]);
-    if (s == LUX_OK && out_error != NULL)
-        *out_error = err;
     return s;
 }
