@@ -239,7 +239,7 @@ static int begin_section(parser *p, const char *section)
         *seen = 1;
         return 1;
     }
-    char name[LUX_NAME_MAX];
+    char name[LUX_NAME_MAX] = {0}; /* zeros past the NUL: the bytes reach the .lpv */
     if (parse_name(arg, name, sizeof name) != LUX_OK || name[0] == '\0')
         return fail(p, LUX_EINVAL, "[%s]: name empty or longer than 63 bytes", section, NULL);
     if (p->kind == SEC_MATERIAL) {
