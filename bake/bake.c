@@ -13,8 +13,8 @@
 #include "hygiene.h"
 #include "rt.h"
 
-enum { MAX_MATS = 1024, MAX_LUMS = 4096, MAX_VIEWS = 256, MAX_SETS = 256, MAX_GRIDS = 256 };
-_Static_assert(MAX_LUMS + CAND_MAX_TOTAL <= LUX_LUM_MAX, "hung and generated luminaires fit");
+enum { MAX_MATS = BAKE_MAX_MATS, MAX_LUMS = BAKE_MAX_LUMS, MAX_VIEWS = BAKE_MAX_VIEWS,
+       MAX_SETS = BAKE_MAX_SETS, MAX_GRIDS = BAKE_MAX_GRIDS }; /* core/limits.h */
 
 static double now_s(void)
 {

@@ -15,7 +15,7 @@
 #include "geom.h"
 #include "rng.h"
 
-#define MAX_CANDIDATES 20000000u
+#define MAX_CANDIDATES BAKE_MAX_CANDIDATES /* core/limits.h */
 #define SIDE_PROBES 8
 
 /* How close a covering surface must lie: a quarter of the spacing, at most 10 cm. */

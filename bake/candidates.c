@@ -17,7 +17,7 @@
 #include "../core/photo.h"
 
 #define OVERSAMPLE 8.0        /* random points per spacing^2 of area */
-#define MAX_DRAWS 4000000u    /* random points per set */
+#define MAX_DRAWS BAKE_MAX_DRAWS /* random points per set (core/limits.h) */
 #define CACHE_AREA 1.2        /* spacing^2 of one-sided area per cache (estimate) */
 #define EMIT_LIFT 0.002       /* m: emitter patches off their surface (clears it for the
                                  occlusion rays, biases the light by less than 0.2 %) */

@@ -17,7 +17,7 @@
                           half suspects) */
 #define LR_MARGIN 1.5   /* recorded error / measured, when not every column was checked */
 #define AUTO_STOP 1e-3 /* as transfer.c: bounces = auto */
-#define BOUNCE_CAP 200
+#define BOUNCE_CAP LUX_BOUNCES_MAX
 
 static double now_s(void)
 {

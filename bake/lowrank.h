@@ -31,7 +31,7 @@
 /* The operator the series needs, given by transfer.c: out = T in (transpose 0) or T^T in
  * (transpose 1) on m x stride row-major blocks (row r = ch * nc + i, stride a multiple
  * of 8; per channel, as the bake's T). */
-#define LOWRANK_KMAX 512u /* the rank's cap */
+/* LOWRANK_KMAX, the rank's cap: core/limits.h */
 
 typedef struct lr_ops {
     void *ctx;

@@ -21,7 +21,7 @@
 #include "rng.h"
 
 #define AUTO_STOP 1e-3
-#define BOUNCE_CAP 200
+#define BOUNCE_CAP LUX_BOUNCES_MAX
 
 static double now_s(void)
 {

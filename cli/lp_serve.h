@@ -31,22 +31,14 @@
 #include "../render/rpaint.h"
 #include "lp_json.h"
 
-/* Limits (all stated in `luxpaint serve --help` and the README). */
-#define SERVE_MAX_REQ 16         /* requests in flight at once; more wait or get 503 */
-#define SERVE_BODY_MAX 4096      /* request body, bytes (413 beyond) */
-#define SERVE_FRAMES 4           /* encoded frames held at once (being sent or cached) */
-#define SERVE_UNDO 32            /* painter states kept: undo goes back 31 strokes */
-#define SERVE_MAX_RADIUS 64      /* brush radius, pixels */
-#define SERVE_FD_LIMIT 64        /* sockets libwebsockets may hold */
+/* Limits (all stated in `luxpaint serve --help` and the README): SERVE_MAX_REQ,
+ * SERVE_BODY_MAX, SERVE_FRAMES, SERVE_UNDO, SERVE_MAX_RADIUS, SERVE_FD_LIMIT,
+ * SERVE_LOOKS_MAX, SERVE_PATH_MAX, SERVE_WS_MAX, SERVE_WS_IN_MAX are in core/limits.h. */
 #define SERVE_SWEEP 21           /* points of GET /api/sweep */
-#define SERVE_LOOKS_MAX 256      /* looks GET /api/looks lists */
 #define SERVE_WASH 0.15          /* start look without --look: every luminaire at 15 % */
 #define SERVE_LIVE_FADE 0.5      /* s: live mode's fade onto the racks */
 #define SERVE_TICK_HZ 25.0       /* push frames per second while fading */
 #define SERVE_CHUNK 16384        /* bytes written to a socket per writable callback */
-#define SERVE_PATH_MAX 4096
-#define SERVE_WS_MAX 16          /* WebSocket clients at once (more: 503 at the handshake) */
-#define SERVE_WS_IN_MAX 256      /* bytes of one message a WebSocket client may send */
 #define SERVE_JPEG_QUALITY 90    /* libjpeg quality of JPEG frames (4:2:0) */
 #define SERVE_DIRECT_MAPS (16u << 20) /* --direct pixel: shadow-map bytes at most */
 #define SERVE_RELIGHT_PX 96u /* --direct pixel: relighting cache bytes per pixel of the largest

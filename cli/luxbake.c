@@ -115,7 +115,7 @@ static int run_main(int argc, char **argv)
         } else if (strcmp(a, "--bounces") == 0) {
             if (strcmp(v, "auto") == 0)
                 bp.bounces = -1;
-            else if (parse_long(v, 0, 200, &n) == LUX_OK)
+            else if (parse_long(v, 0, LUX_BOUNCES_MAX, &n) == LUX_OK)
                 bp.bounces = (int)n;
             else
                 return bad_flag(a, v);

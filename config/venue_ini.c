@@ -384,10 +384,10 @@ static int key_bake(parser *p, const char *key, const char *val)
     } else if (name_eq(key, "bounces")) {
         if (name_eq(val, "auto"))
             c->bounces = -1;
-        else if (parse_long(val, 0, 200, &n) == LUX_OK)
+        else if (parse_long(val, 0, LUX_BOUNCES_MAX, &n) == LUX_OK)
             c->bounces = (int)n;
         else
-            return bad_value(p, key, "expected auto or a count in 0..200");
+            return bad_value(p, key, "expected auto or a count in 0.." LUX_BOUNCES_MAX_TEXT);
     } else if (name_eq(key, "transfer")) {
         if (name_eq(val, "auto"))
             c->transfer = VCFG_XFER_AUTO;

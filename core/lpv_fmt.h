@@ -20,15 +20,7 @@
 #define LPV_HEADER_FOR(ns) ((size_t)(8 + 4 + 4 + LPV_NCOUNTS * 4 + 8 + (ns) * 32 + 4))
 #define LPV_HEADER_BYTES LPV_HEADER_FOR(LPV_NSECT)
 
-/* Bounds that keep every product below 2^62 and every index in uint32_t. */
-#define LPV_MAX_CACHES (1u << 24)
-#define LPV_MAX_LUM (1u << 16)
-#define LPV_MAX_SURF (1u << 20)
-#define LPV_MAX_VIEWS 1024u
-#define LPV_MAX_VERTS (1u << 26)
-#define LPV_MAX_TRIS (1u << 26)
-#define LPV_MAX_GRIDS 4096u
-#define LPV_MAX_GPOINTS (1u << 22)
+/* The counts' bounds, LPV_MAX_*, are in limits.h (through venue.h). */
 
 /* S holds the bounced part of the transfer (the whole of it when the venue has no split),
  * S_direct its direct part (no columns when there is no split), photometry the LM-63

@@ -38,6 +38,7 @@
 #include <stddef.h>
 
 #include "arena.h"
+#include "limits.h"
 #include "status.h"
 
 #define LSI_FEAS_TOL 1e-9        /* relative constraint tolerance */
@@ -45,7 +46,7 @@
 #define LSI_RANK_TOL 1e-9        /* |R_jj| below this times max|R_jj|: singular */
 #define LSI_MU_FLOOR 1e-8        /* floor regularisation, relative to max|R_jj| */
 #define LSI_PHASE1_WEIGHT 1e12   /* phase 1 weight on t^2, in units of ||f||^2 / max|d|^2 */
-#define LSI_BLOCKS_MAX 4         /* objective row blocks */
+/* LSI_BLOCKS_MAX (objective row blocks): limits.h */
 
 typedef struct lsi_block {
     int m;               /* rows (>= 0) */

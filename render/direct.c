@@ -19,7 +19,9 @@
 #include "rnd.h"
 
 #define FRUSTUM_MAX (70.0 * LUX_PI / 180.0) /* light within this of the axis: one frustum */
-#define SLOT_VEC4 6
+#define SLOT_VEC4 6 /* vec4s of one lit slot in the shader's block */
+#define RDIR_XSTR(x) #x
+#define RDIR_STR(x) RDIR_XSTR(x) /* a limit in the shaders' text */
 
 static const double face_f[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0},
                                     {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
@@ -47,7 +49,7 @@ static const char *fs_direct =
     "uniform sampler2DArray u_shadow; uniform sampler2DArray u_ies;\n"
     "uniform usamplerBuffer u_tiles; uniform usamplerBuffer u_list;\n"
     "uniform int u_tiles_x; uniform int u_tile; uniform int u_res; uniform int u_raw;\n"
-    "layout(std140) uniform Lums { vec4 L[6 * 256]; };\n"
+    "layout(std140) uniform Lums { vec4 L[" RDIR_STR(SLOT_VEC4) "u * " RDIR_STR(RDIR_MAX_LIT) "]; };\n"
     "out vec4 o;\n"
 
     "float visible(int s, int sub, vec3 d, float dist, float cr) {\n"

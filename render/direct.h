@@ -25,14 +25,11 @@
 #include "../core/status.h"
 #include "../core/venue.h"
 
-#define RDIR_RES_MAX 1024u   /* side of a shadow map at most, texels */
-#define RDIR_RES_MIN 64u     /* below this the maps do not fit: rdir_open refuses */
-#define RDIR_MAX_LIT 256u    /* luminaires with maps (the shader's uniform block) */
+/* RDIR_RES_MAX, RDIR_RES_MIN, RDIR_MAX_LIT, RDIR_LIST_PER_TILE: core/limits.h */
 #define RDIR_AREA_SIDE 4     /* area sources: RDIR_AREA_SIDE^2 samples */
 #define RDIR_IES_STEP 0.5    /* degrees between resampled ies angles */
 #define RDIR_IES_NG 361      /* gamma 0..180 */
 #define RDIR_IES_NC 721      /* C 0..360 */
-#define RDIR_LIST_PER_TILE 64u /* tile list capacity per tile (beyond: no culling) */
 #define RDIR_IES_CUT 1e-3    /* ies light below this fraction of the table's peak, beyond
                                 the angle from the axis where all of it is, is dropped */
 

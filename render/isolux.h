@@ -12,7 +12,7 @@
 #include "../core/venue.h"
 #include "../core/view.h"
 
-#define ISO_MAX_BANDS 12
+/* ISO_MAX_BANDS: core/limits.h */
 
 /* Bands [k step, (k + 1) step) for k < nbands - 1; the last band is every value from
  * (nbands - 1) step up. step is 1, 2, 2.5 or 5 times a power of ten. */
