@@ -78,6 +78,9 @@ RT_OBJ := $(call obj,$(RT_SRC))
 OLA_OBJ := $(patsubst %.cc,$(B)/obj/%.o,$(wildcard hal/*.cc))
 RENDER_OBJ := $(call obj,$(RENDER_SRC))
 BAKE_OBJ := $(call obj,$(BAKE_SRC))
+# venue.ini -> bake (cli/lb_venue.c): luxbake's glue over config/ and bake/, which the bake
+# tests and benchmarks call too (bake/ itself never includes config/: tests/it_deps.sh)
+BAKE_GLUE := $(call obj,cli/lb_venue.c)
 TESTS := $(patsubst tests/%.c,$(B)/tests/%,$(TEST_SRC))
 
 BENCH_SRC := $(wildcard bench/bench_*.c)
@@ -136,13 +139,13 @@ $(B)/tests/test_render%: $(B)/obj/tests/test_render%.o $(RENDER_OBJ) $(B)/lib/li
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(RT_LIBS)
 
-$(B)/tests/test_bake%: $(B)/obj/tests/test_bake%.o $(BAKE_OBJ) $(B)/lib/libluxrt.a
+$(B)/tests/test_bake%: $(B)/obj/tests/test_bake%.o $(BAKE_GLUE) $(BAKE_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(BAKE_LIBS) $(RT_LIBS)
 
 # The shadow-map visibility test compares the renderer with the baker, and the painting
 # test paints on shipped venues it bakes: they link both.
-$(B)/tests/test_bake_direct $(B)/tests/test_bake_rpaint: $(B)/tests/%: $(B)/obj/tests/%.o $(RENDER_OBJ) $(BAKE_OBJ) $(B)/lib/libluxrt.a
+$(B)/tests/test_bake_direct $(B)/tests/test_bake_rpaint: $(B)/tests/%: $(B)/obj/tests/%.o $(RENDER_OBJ) $(BAKE_GLUE) $(BAKE_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(BAKE_LIBS) $(RT_LIBS)
 
@@ -151,7 +154,7 @@ $(B)/tests/%: $(B)/obj/tests/%.o $(B)/lib/libluxrt.a
 	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)
 
 # Benchmark programs (host only) may use every part of the code.
-$(B)/bench/%: $(B)/obj/bench/%.o $(RENDER_OBJ) $(BAKE_OBJ) $(B)/lib/libluxrt.a
+$(B)/bench/%: $(B)/obj/bench/%.o $(RENDER_OBJ) $(BAKE_GLUE) $(BAKE_OBJ) $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(BAKE_LIBS) $(RT_LIBS)
 

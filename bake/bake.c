@@ -13,9 +13,6 @@
 #include "hygiene.h"
 #include "rt.h"
 
-enum { MAX_MATS = BAKE_MAX_MATS, MAX_LUMS = BAKE_MAX_LUMS, MAX_VIEWS = BAKE_MAX_VIEWS,
-       MAX_SETS = BAKE_MAX_SETS, MAX_GRIDS = BAKE_MAX_GRIDS }; /* core/limits.h */
-
 static double now_s(void)
 {
     struct timespec ts;
@@ -161,56 +158,44 @@ static float *expand_lowrank(const lux_venue *v)
     return S;
 }
 
-lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r, lux_diag *d)
+lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_params *p,
+                     bake_result *r, lux_diag *d)
 {
     memset(r, 0, sizeof *r);
     double t0 = now_s();
     snprintf(r->errfile, sizeof r->errfile, "%s", ini_path);
-    venue_cfg cfg;
-    vcfg_material *mats = calloc(MAX_MATS, sizeof *mats);
-    vcfg_luminaire *lums = calloc(MAX_LUMS, sizeof *lums);
-    lux_view *views = calloc(MAX_VIEWS, sizeof *views);
-    vcfg_candidates *sets = calloc(MAX_SETS, sizeof *sets);
-    vcfg_grid *grids = calloc(MAX_GRIDS, sizeof *grids);
     cand_gen gen;
     memset(&gen, 0, sizeof gen);
     lux_rt rt;
     memset(&rt, 0, sizeof rt);
-    if (mats == NULL || lums == NULL || views == NULL || sets == NULL || grids == NULL) {
-        free(mats); free(lums); free(views); free(sets); free(grids);
-        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-    }
-    venue_cfg_init(&cfg, mats, MAX_MATS, lums, MAX_LUMS, views, MAX_VIEWS);
-    venue_cfg_set_candidates(&cfg, sets, MAX_SETS);
-    venue_cfg_set_grids(&cfg, grids, MAX_GRIDS);
-    r->v.views = views;
-    lux_status s = venue_ini_load(ini_path, &cfg, d);
-    if (s == LUX_OK && cfg.nlums == 0 && cfg.ncands == 0 && !cfg.emissive)
+    r->v.views = cfg->views;
+    lux_status s = LUX_OK;
+    if (cfg->nlums == 0 && cfg->ncands == 0 && !cfg->emissive)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no [luminaire] sections: nothing to bake");
     if (s != LUX_OK)
         goto out;
-    r->v.nviews = (uint32_t)cfg.nviews;
+    r->v.nviews = (uint32_t)cfg->nviews;
 
     /* the model */
     char path[1024];
-    join_path(path, sizeof path, ini_path, cfg.model);
-    s = import_model(path, cfg.unit_m, &r->mesh, d);
+    join_path(path, sizeof path, ini_path, cfg->model);
+    s = import_model(path, cfg->unit_m, &r->mesh, d);
     if (s == LUX_ENOENT || s == LUX_EIO) { /* point at the line that names it */
         char why[sizeof d->msg];
         snprintf(why, sizeof why, "%s", d ? d->msg : "");
-        s = lux_diag_set(d, s, cfg.model_line, NULL, "model %.60s: %.150s", cfg.model, why);
+        s = lux_diag_set(d, s, cfg->model_line, NULL, "model %.60s: %.150s", cfg->model, why);
         goto out;
     }
     if (s != LUX_OK) {
         snprintf(r->errfile, sizeof r->errfile, "%s", path);
         goto out;
     }
-    s = import_materials(&r->mesh, &cfg, p->log, d);
+    s = import_materials(&r->mesh, cfg, p->log, d);
     if (s == LUX_OK) /* grid points now: a bad [grid] is reported before any ray */
-        s = grids_layout(&r->mesh, &cfg, &r->gp, d);
+        s = grids_layout(&r->mesh, cfg, &r->gp, d);
     if (s != LUX_OK)
         goto out;
-    r->extent_warned = hyg_check_extent(&r->mesh, unit_name(cfg.unit_m), p->log);
+    r->extent_warned = hyg_check_extent(&r->mesh, unit_name(cfg->unit_m), p->log);
     for (uint32_t q = 0; q < r->mesh.nsurfaces; q++) { /* owner: first surface of its material */
         lux_surface *su = &r->mesh.surfaces[q];
         su->owner = q;
@@ -229,34 +214,34 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         goto out;
 
     /* candidate sets and emitters, and the memory they will take, before the bake's rays */
-    const double spacing = p->spacing > 0 ? p->spacing : cfg.spacing;
-    s = cand_generate(&r->mesh, &rt, &cfg, spacing, p->seed, (uint32_t)cfg.nlums, &gen, d);
-    if (s == LUX_OK && (uint32_t)cfg.nlums + gen.n == 0)
+    const double spacing = p->spacing > 0 ? p->spacing : cfg->spacing;
+    s = cand_generate(&r->mesh, &rt, cfg, spacing, p->seed, (uint32_t)cfg->nlums, &gen, d);
+    if (s == LUX_OK && (uint32_t)cfg->nlums + gen.n == 0)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no luminaires, candidates or emitters: "
                                                  "nothing to bake");
-    const int form = pick_transfer(p->transfer ? p->transfer : cfg.transfer,
-                                   (uint32_t)cfg.nlums + gen.n, gen.emit.n);
+    const int form = pick_transfer(p->transfer ? p->transfer : cfg->transfer,
+                                   (uint32_t)cfg->nlums + gen.n, gen.emit.n);
     if (s == LUX_OK && form == VCFG_XFER_LOWRANK && gen.emit.n > 0)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "[bake] transfer = lowrank: the venue has "
                          "%u emissive fixtures, which only the dense transfer merges from "
                          "their patches (use transfer = dense or auto)", gen.emit.n);
     /* S's bytes against the budget: dense S, or for the low-rank form the largest U it can
        take (rank up to LOWRANK_KMAX columns; the sparse direct part comes on top) */
-    const uint32_t ncols = form == VCFG_XFER_DENSE ? (uint32_t)cfg.nlums + gen.n
-                           : (uint32_t)cfg.nlums + gen.n < LOWRANK_KMAX ? (uint32_t)cfg.nlums + gen.n
+    const uint32_t ncols = form == VCFG_XFER_DENSE ? (uint32_t)cfg->nlums + gen.n
+                           : (uint32_t)cfg->nlums + gen.n < LOWRANK_KMAX ? (uint32_t)cfg->nlums + gen.n
                                                                         : LOWRANK_KMAX;
     if (s == LUX_OK && gen.n > 0) {
         uint32_t ch = cand_channels(&r->mesh, gen.lum, gen.n);
-        for (int j = 0; j < cfg.nlums && ch == 1; j++)
-            ch = cand_channels(&r->mesh, &cfg.lums[j].l, 1);
+        for (int j = 0; j < cfg->nlums && ch == 1; j++)
+            ch = cand_channels(&r->mesh, &cfg->lums[j].l, 1);
         s = cand_check_budget(ch, cand_estimate_caches(&r->mesh, spacing), ncols, gen.n,
-                              cfg.memory, 1, d);
+                              cfg->memory, 1, d);
     }
     if (s != LUX_OK)
         goto out;
 
     /* luminaires */
-    const uint32_t nl = (uint32_t)cfg.nlums + gen.n;
+    const uint32_t nl = (uint32_t)cfg->nlums + gen.n;
     r->v.lum = calloc(nl, sizeof *r->v.lum);
     r->lm = calloc(nl, sizeof *r->lm);
     r->ies = calloc(nl, sizeof *r->ies);
@@ -274,10 +259,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     for (uint32_t j = 0; j < nl; j++) {
         lux_luminaire *l = &r->v.lum[j];
         /* hung luminaires, then generated ones (their set gives the photometry source) */
-        const int32_t set = j < (uint32_t)cfg.nlums ? -1 : gen.set[j - (uint32_t)cfg.nlums];
-        const vcfg_luminaire *src = j < (uint32_t)cfg.nlums ? &cfg.lums[j]
-                                    : set >= 0 ? &cfg.cands[set].proto : NULL;
-        *l = j < (uint32_t)cfg.nlums ? cfg.lums[j].l : gen.lum[j - (uint32_t)cfg.nlums];
+        const int32_t set = j < (uint32_t)cfg->nlums ? -1 : gen.set[j - (uint32_t)cfg->nlums];
+        const vcfg_luminaire *src = j < (uint32_t)cfg->nlums ? &cfg->lums[j]
+                                    : set >= 0 ? &cfg->cands[set].proto : NULL;
+        *l = j < (uint32_t)cfg->nlums ? cfg->lums[j].l : gen.lum[j - (uint32_t)cfg->nlums];
         if (set != last_set) { /* a set's members are contiguous */
             last_set = set;
             set_first = j;
@@ -313,7 +298,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
             l->phot_format = 0;
             l->phot_stated_lm = -1.0f;
         }
-        s = lum_model_init_up(&r->lm[j], l, tab, cfg.up);
+        s = lum_model_init_up(&r->lm[j], l, tab, cfg->up);
         if (s != LUX_OK) {
             s = lux_diag_set(d, LUX_EINVAL, src ? src->line : 0, NULL,
                              "luminaire %s: photometry refused (%s)", l->name,
@@ -340,10 +325,10 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
         goto out;
     }
-    for (int i = 0; i < cfg.nmats; i++)
+    for (int i = 0; i < cfg->nmats; i++)
         for (uint32_t q = 0; q < r->mesh.nsurfaces; q++)
-            if (strcmp(r->mesh.surfaces[q].material, cfg.mats[i].name) == 0)
-                sides[q] = (uint8_t)cfg.mats[i].sides;
+            if (strcmp(r->mesh.surfaces[q].material, cfg->mats[i].name) == 0)
+                sides[q] = (uint8_t)cfg->mats[i].sides;
     cache_opts co = {spacing, 0, 0, p->seed, lights, nlights, sides, 0};
     double tp = now_s();
     r->import_s = tp - t0;
@@ -353,19 +338,19 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     free(sides);
     if (s == LUX_OK && gen.n > 0) /* again with the caches placed */
         s = cand_check_budget(cand_channels(&r->mesh, r->v.lum, nl), r->cs.n, ncols, gen.n,
-                              cfg.memory, 0, d);
+                              cfg->memory, 0, d);
     if (s == LUX_OK) {
         xfer_opts xo;
         memset(&xo, 0, sizeof xo);
-        xo.rays = p->rays > 0 ? p->rays : cfg.rays;
-        xo.bounces = p->bounces >= -1 ? p->bounces : cfg.bounces;
+        xo.rays = p->rays > 0 ? p->rays : cfg->rays;
+        xo.bounces = p->bounces >= -1 ? p->bounces : cfg->bounces;
         xo.threads = p->threads > 0 ? p->threads : 2;
         xo.seed = p->seed;
         xo.log = p->log;
         xo.progress = p->progress;
         xo.progress_ctx = p->progress_ctx;
         xo.S_direct = &r->v.S_direct;
-        r->lr.target = p->rank_error > 0 ? p->rank_error : cfg.rank_error;
+        r->lr.target = p->rank_error > 0 ? p->rank_error : cfg->rank_error;
         if (form == VCFG_XFER_LOWRANK) {
             xo.S_direct = NULL;
             xo.lowrank = &r->lr;
@@ -391,22 +376,22 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     }
     rt_destroy(&rt);
     if (s == LUX_OK && gen.emit.n > 0)
-        s = merge_fixtures(r, &gen, (uint32_t)cfg.nlums, cfg.up, d);
+        s = merge_fixtures(r, &gen, (uint32_t)cfg->nlums, cfg->up, d);
     if (s != LUX_OK)
         goto out;
 
     lux_venue *v = &r->v;
-    if (cfg.name[0])
-        memcpy(v->name, cfg.name, sizeof v->name);
+    if (cfg->name[0])
+        memcpy(v->name, cfg->name, sizeof v->name);
     else {
         const char *b = strrchr(ini_path, '/');
         b = b ? b + 1 : ini_path;
         size_t n = strcspn(b, ".");
         snprintf(v->name, sizeof v->name, "%.*s", (int)(n < 63 ? n : 63), b);
     }
-    memcpy(v->output_to, cfg.output_to, sizeof v->output_to);
-    v->memory_budget = cfg.memory;
-    v->up = cfg.up;
+    memcpy(v->output_to, cfg->output_to, sizeof v->output_to);
+    v->memory_budget = cfg->memory;
+    v->up = cfg->up;
     v->nsurfaces = r->mesh.nsurfaces;
     v->surfaces = r->mesh.surfaces;
     v->ncaches = r->cs.n;
@@ -435,10 +420,6 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     v->bake.bake_seconds = (float)r->seconds;
 out:
     rt_destroy(&rt);
-    free(mats);
-    free(lums);
-    free(sets);
-    free(grids);
     cand_gen_free(&gen);
     return s;
 }

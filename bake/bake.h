@@ -1,4 +1,4 @@
-/* The whole bake as one call: venue.ini -> import -> caches -> S0, T, S -> a lux_venue in
+/* The whole bake as one call: a parsed venue.ini (core/venue_spec.h) -> import -> caches -> S0, T, S -> a lux_venue in
  * heap memory, ready for lpv_write. Errors name the file they come from (the venue file,
  * the model or an IES file) in bake_result.errfile, with the line in the diag. */
 #ifndef LUX_BAKE_H
@@ -6,7 +6,7 @@
 
 #include <stdint.h>
 
-#include "../config/venue_ini.h"
+#include "../core/venue_spec.h"
 #include "../core/lum.h"
 #include "../core/status.h"
 #include "../core/venue.h"
@@ -50,12 +50,16 @@ typedef struct bake_result {
     xfer_lowrank lr;
 } bake_result;
 
-/* The transfer form bake_venue picks for `[bake] transfer = auto`: low-rank from this
+/* The transfer form bake_spec picks for `[bake] transfer = auto`: low-rank from this
  * many luminaires (candidates included) on, when the venue has no emissive fixtures. */
 #define BAKE_LOWRANK_FROM 200
 
-/* Bake the venue file at ini_path. r is filled (and must be freed) even on error. */
-lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r, lux_diag *d);
+/* Bake the venue cfg read from ini_path (config/venue_ini.h reads it; bake_venue in
+ * cli/lb_venue.h does both). Paths in cfg (model, ies) are relative to ini_path, and
+ * errors name it. r takes cfg->views, which must be heap memory (bake_result_free frees
+ * it); the other arrays stay the caller's. r is filled (and must be freed) even on error. */
+lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_params *p,
+                     bake_result *r, lux_diag *d);
 void bake_result_free(bake_result *r);
 
 #endif

@@ -21,7 +21,7 @@
 
 #include <stdint.h>
 
-#include "../config/candidates.h"
+#include "../core/venue_spec.h"
 #include "../core/status.h"
 #include "../core/venue.h"
 #include "emit.h"

@@ -13,7 +13,8 @@
 
 #include <stdint.h>
 
-#include "../config/grid_ini.h"
+#include "../core/gridlux.h"
+#include "../core/venue_spec.h"
 #include "../core/lum.h"
 #include "../core/status.h"
 #include "../core/venue.h"

@@ -8,7 +8,7 @@
 
 #include <stdint.h>
 
-#include "../config/venue_ini.h"
+#include "../core/venue_spec.h"
 #include "../core/status.h"
 #include "../core/venue.h"
 

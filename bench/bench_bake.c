@@ -13,7 +13,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "../bake/bake.h"
+#include "../cli/lb_venue.h" /* bake_venue: venue.ini -> bake */
 #include "../bake/rng.h"
 #include "../bake/rt.h"
 #include "../core/arena.h"

@@ -5,7 +5,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "../bake/bake.h"
+#include "lb_venue.h" /* bake_venue: venue.ini -> bake */
 #include "../core/hygiene.h"
 #include "../config/parse.h"
 #include "../core/lpv.h"

@@ -11,36 +11,8 @@
 #define LUX_CANDIDATES_H
 
 #include "../core/limits.h"
+#include "../core/venue_spec.h" /* vcfg_candidates, CAND_MAX_POINTS */
 #include "venue_ini.h"
-
-#define CAND_MAX_POINTS LUX_CAND_POINTS_MAX /* explicit points per set (core/limits.h) */
-
-typedef enum cand_place {
-    CAND_NONE = 0,
-    CAND_SURFACE = 1,       /* on surfaces by material or group name */
-    CAND_POINTS = 2,        /* at the given points */
-    CAND_LINE = 3           /* along a bar from pts[0] to pts[1] */
-} cand_place;
-
-typedef enum cand_aim {
-    CAND_AIM_DOWN = 0,      /* along -up (default) */
-    CAND_AIM_NORMAL = 1,    /* along the surface normal (surface sets; else down) */
-    CAND_AIM_POINT = 2      /* towards aim_pt */
-} cand_aim;
-
-typedef struct vcfg_candidates {
-    char name[LUX_NAME_MAX];
-    int line;                       /* line of the section header */
-    int place;                      /* cand_place */
-    char surfaces[LUX_LIST_MAX];    /* surface = ..., comma-separated names as written */
-    int npoints;
-    double pts[CAND_MAX_POINTS][3]; /* points, or the two ends of the line; m */
-    double spacing;                 /* m; 0 when not given */
-    int aim;                        /* cand_aim */
-    double aim_pt[3];
-    long max;                       /* refuse to generate more than this; 0: no limit */
-    vcfg_luminaire proto;           /* type and photometry (pos and aim set per candidate) */
-} vcfg_candidates;
 
 /* Give cfg room for cap [candidates] sections (after venue_cfg_init). Without it a
  * [candidates] section is LUX_ERANGE ("too many"). */

@@ -18,21 +18,8 @@
 
 #include "../core/gridlux.h"
 #include "../core/limits.h"
+#include "../core/venue_spec.h" /* vcfg_grid */
 #include "venue_ini.h"
-
-typedef struct vcfg_grid {
-    char name[LUX_NAME_MAX];
-    int line;                       /* line of the section header */
-    int kind;                       /* lux_grid_kind, -1 until a place key is given */
-    double a[2], b[2];              /* plane corners / vertical line ends, plan m */
-    double h0, h1;                  /* plane: h0; vertical: h0..h1; m */
-    int absolute;                   /* heights are levels along up, not above the floor */
-    int has_height;
-    char surfaces[LUX_LIST_MAX];    /* surface = ..., comma-separated names as written */
-    int facing;                     /* vertical: 0 not given, 1 a point, 2 normal */
-    double facing_pt[3];
-    double spacing;                 /* m; 0: the default from the size */
-} vcfg_grid;
 
 /* Give cfg room for cap [grid] sections (after venue_cfg_init). Without it a [grid]
  * section is refused. */

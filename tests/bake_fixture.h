@@ -6,7 +6,7 @@
 
 #include "harness.h"
 
-#include "../bake/bake.h"
+#include "../cli/lb_venue.h" /* bake_venue: venue.ini -> bake */
 
 static void put(const char *name, const char *text) { th_put(dir, name, text); }
 

@@ -11,9 +11,9 @@ allowed() {
     hal) echo "core" ;;
     config) echo "core" ;;
     render) echo "core" ;;
-    # the baker consumes the parsed venue.ini (config/venue_ini.h, candidates.h, grid_ini.h):
-    # an edge the rule does not have yet, left for the engine refactor (issue 13)
-    bake) echo "core config" ;;
+    # the baker reads the parsed venue.ini as core/venue_spec.h; config/ fills it and
+    # cli/lb_venue.c hands it over
+    bake) echo "core" ;;
     cli) echo "core hal config render bake" ;;
   esac
 }
@@ -43,4 +43,24 @@ for dir in core hal config render bake cli; do
   done
 done
 rm -f "$LUX_TMP/deps.$$"
+# The same rule on the objects, which an include check alone would miss (a folder that
+# declares a sibling's function itself): every symbol a folder's objects use from the
+# code must be defined in the folder or one it may reach.
+obj="$LUX_ROOT/build/${MODE:-host}/obj"
+nm_defined() { for o in "$obj/$1"/*.o; do [ -f "$o" ] && nm -g --defined-only "$o"; done |
+  awk 'NF >= 3 { print $3 }' | sort -u; }
+for dir in core hal config render bake; do
+  [ -n "$(ls "$obj/$dir"/*.o 2>/dev/null)" ] || {
+    [ "$dir" = bake ] && [ "${MODE:-host}" = arm ] && continue  # the baker is host only
+    bad "no objects in $obj/$dir (build first)"; continue; }
+  nm -g --undefined-only "$obj/$dir"/*.o | awk 'NF >= 2 && $1 == "U" { print $2 }' |
+    sort -u >"$LUX_TMP/deps_u.$$"
+  for other in core hal config render bake cli; do
+    [ "$other" = "$dir" ] && continue
+    case " $(allowed "$dir") " in *" $other "*) continue ;; esac
+    hit=$(nm_defined "$other" | comm -12 - "$LUX_TMP/deps_u.$$" | tr '\n' ' ')
+    if [ -z "$hit" ]; then ok; else bad "$dir/ calls $other/ against the rule: $hit"; fi
+  done
+done
+rm -f "$LUX_TMP/deps_u.$$"
 it_done

@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <unistd.h>
 
-#include "../bake/bake.h"
+#include "../cli/lb_venue.h" /* bake_venue: venue.ini -> bake */
 #include "../bake/rt.h"
 #include "../render/direct.h"
 #include "../render/rnd.h"

@@ -11,7 +11,7 @@
 #define M_PI 3.14159265358979323846
 #endif
 
-#include "../bake/bake.h"
+#include "../cli/lb_venue.h" /* bake_venue: venue.ini -> bake */
 
 static char dir[512]; /* the scratch folder (bake_fixture.h) */
 

@@ -5,7 +5,8 @@
 
 #include <unistd.h>
 
-#include "../bake/bake.h"
+#include "../cli/lb_venue.h" /* bake_venue: venue.ini -> bake */
+#include "../config/venue_ini.h"
 
 static char dir[512];
 

@@ -7,7 +7,7 @@
 
 #include <unistd.h>
 
-#include "../bake/bake.h"
+#include "../cli/lb_venue.h" /* bake_venue: venue.ini -> bake */
 #include "../core/interp.h"
 #include "../core/lpv.h"
 
