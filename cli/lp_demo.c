@@ -33,14 +33,13 @@
 
 extern char **environ;
 
-static char self[4096];
-
 #define DEMO_WASH 0.15/* level of every luminaire in the before look */
 #define DEMO_STROKE_CDM2 80.0 /* the default stroke's luminance when no targets are given */
 #define DEMO_EV "6"   /* exposure of the before and after pictures */
 
-/* Run this program with args (NULL-terminated, without argv[0]); return its exit status. */
-static int run(const char *const *args)
+/* Run this program (self) with args (NULL-terminated, without argv[0]); return its exit
+ * status. */
+static int run(const char *self, const char *const *args)
 {
     const char *argv[32];
     int n = 0;
@@ -204,212 +203,262 @@ static void usage(FILE *f)
                "the venue's first.\n", DEMO_STROKE_CDM2);
 }
 
-int lp_cmd_demo(int argc, char **argv)
+typedef struct demo_args { /* the command line, and storage for the defaults it leaves */
+    const char *venue, *targets, *out, *view, *fade, *ola;
+    const char *strokes[8];
+    int nstrokes;
+    long port;
+    hal_dmx_addr dmx;  /* --ola, parsed */
+    char self[4096];   /* this program, run for each step */
+    char beside[2300]; /* targets.ini beside the venue, when that is the default */
+    char stroke_buf[96]; /* the default stroke */
+} demo_args;
+
+typedef struct demo_files { /* what the demo writes into its folder */
+    char dir[2048], t_copy[2300], look[2300], before[2300], after[2300], err[2300],
+        wash[2300], dpatch[2300], racklog[2300];
+} demo_files;
+
+/* Flags and their values; -1: go on, else the exit status. */
+static int demo_parse(int argc, char **argv, demo_args *a)
 {
-    const char *venue = NULL, *targets = NULL, *out = NULL, *view = NULL, *fade = "2";
-    const char *strokes[8], *port_s = NULL, *ola = NULL;
-    int nstrokes = 0;
-    long port = 1502;
-    const lp_opt opts[] = {{"--targets", .value = &targets}, {"--out", .value = &out},
-                           {"--view", .value = &view},       {"--fade", .value = &fade},
-                           {"--port", .value = &port_s},     {"--ola", .value = &ola},
-                           {"--stroke", .list = strokes, .cap = 8, .count = &nstrokes}};
-    int rc = lp_args("demo", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
+    const char *port_s = NULL;
+    a->fade = "2";
+    a->port = 1502;
+    const lp_opt opts[] = {{"--targets", .value = &a->targets}, {"--out", .value = &a->out},
+                           {"--view", .value = &a->view},       {"--fade", .value = &a->fade},
+                           {"--port", .value = &port_s},        {"--ola", .value = &a->ola},
+                           {"--stroke", .list = a->strokes, .cap = 8, .count = &a->nstrokes}};
+    int rc = lp_args("demo", argc, argv, opts, sizeof opts / sizeof opts[0], &a->venue, 1, usage);
     if (rc >= 0)
         return rc;
-    if (venue == NULL)
+    if (a->venue == NULL)
         return lp_usage_error(usage);
-    if (port_s != NULL && parse_long(port_s, 0, 65535, &port) != LUX_OK)
+    if (port_s != NULL && parse_long(port_s, 0, 65535, &a->port) != LUX_OK)
         return lp_bad_flag("demo", "--port", port_s, "a port number (0: any free)");
     double fade_s;
-    if (parse_double(fade, &fade_s) != LUX_OK || fade_s < 0 || fade_s > 3600)
-        return lp_bad_flag("demo", "--fade", fade, "a time in [0, 3600] seconds");
-    hal_dmx_addr dmx;
+    if (parse_double(a->fade, &fade_s) != LUX_OK || fade_s < 0 || fade_s > 3600)
+        return lp_bad_flag("demo", "--fade", a->fade, "a time in [0, 3600] seconds");
     lux_diag dd = {0};
-    if (ola != NULL && hal_dmx_parse_addr(ola, &dmx, &dd) != LUX_OK) {
+    if (a->ola != NULL && hal_dmx_parse_addr(a->ola, &a->dmx, &dd) != LUX_OK) {
         fprintf(stderr, "luxpaint demo: --ola: %s\n", dd.msg);
         return LUX_EXIT_USAGE;
     }
-    ssize_t sn = readlink("/proc/self/exe", self, sizeof self - 1);
+    ssize_t sn = readlink("/proc/self/exe", a->self, sizeof a->self - 1);
     if (sn <= 0) {
         fprintf(stderr, "luxpaint demo: cannot find its own executable\n");
         return LUX_EXIT_DEVICE;
     }
-    self[sn] = '\0';
-    char dir[2048];
+    a->self[sn] = '\0';
+    return -1;
+}
+
+/* The output folder (--out, default the venue's), made, and the names of the files in it. */
+static int demo_files_make(demo_files *f, const char *venue, const char *out)
+{
     if (out != NULL) {
-        snprintf(dir, sizeof dir, "%s", out);
+        snprintf(f->dir, sizeof f->dir, "%s", out);
     } else {
-        snprintf(dir, sizeof dir, "%s", venue);
-        char *slash = strrchr(dir, '/');
+        snprintf(f->dir, sizeof f->dir, "%s", venue);
+        char *slash = strrchr(f->dir, '/');
         if (slash)
             *slash = '\0';
         else
-            snprintf(dir, sizeof dir, ".");
+            snprintf(f->dir, sizeof f->dir, ".");
     }
-    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
-        fprintf(stderr, "luxpaint demo: cannot create %s: %s\n", dir, strerror(errno));
+    if (mkdir(f->dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "luxpaint demo: cannot create %s: %s\n", f->dir, strerror(errno));
         return LUX_EXIT_DEVICE;
     }
-    char t_copy[2300], look[2300], before[2300], after[2300], err[2300], wash[2300], to[64],
-        listen[64], dpatch[2300], racklog[2300];
-    snprintf(racklog, sizeof racklog, "%s/demo-rack.log", dir);
-    snprintf(dpatch, sizeof dpatch, "%s/demo-patch.ini", dir);
-    snprintf(t_copy, sizeof t_copy, "%s/demo-targets.ini", dir);
-    snprintf(look, sizeof look, "%s/demo-look.ini", dir);
-    snprintf(wash, sizeof wash, "%s/demo-before.ini", dir);
-    snprintf(before, sizeof before, "%s/before.png", dir);
-    snprintf(after, sizeof after, "%s/after.png", dir);
-    snprintf(err, sizeof err, "%s/error.png", dir);
+    snprintf(f->racklog, sizeof f->racklog, "%s/demo-rack.log", f->dir);
+    snprintf(f->dpatch, sizeof f->dpatch, "%s/demo-patch.ini", f->dir);
+    snprintf(f->t_copy, sizeof f->t_copy, "%s/demo-targets.ini", f->dir);
+    snprintf(f->look, sizeof f->look, "%s/demo-look.ini", f->dir);
+    snprintf(f->wash, sizeof f->wash, "%s/demo-before.ini", f->dir);
+    snprintf(f->before, sizeof f->before, "%s/before.png", f->dir);
+    snprintf(f->after, sizeof f->after, "%s/after.png", f->dir);
+    snprintf(f->err, sizeof f->err, "%s/error.png", f->dir);
+    return 0;
+}
 
-    /* the venue itself, for its views and the patch table at the end */
-    lprt rt;
-    if ((rc = lprt_open(&rt, venue, NULL, NULL)) != 0)
-        return rc;
-    const lux_venue v = rt.v;
-    lux_diag d = {0};
-    lux_status s;
-    double *levels = calloc(v.nlum ? v.nlum : 1, sizeof *levels);
-    for (uint32_t j = 0; levels != NULL && j < v.nlum; j++)
-        levels[j] = DEMO_WASH;
-    if (levels == NULL || look_write(wash, &v, levels, &d) != LUX_OK) {
-        fprintf(stderr, "luxpaint demo: cannot write %s\n", wash);
-        free(levels);
-        lprt_close(&rt);
-        return LUX_EXIT_DEVICE;
-    }
-    /* the view (default: the venue's first) and the targets (default: targets.ini beside
-       the venue, else only a stroke in the middle of the view) */
-    char beside[2300], stroke_buf[96];
-    if (view == NULL && v.nviews > 0)
-        view = v.views[0].name;
-    if (view == NULL) {
+/* The view (default: the venue's first) and the targets (default: targets.ini beside
+   the venue, else only a stroke in the middle of the view), copied into the folder. */
+static int demo_pick(demo_args *a, const lux_venue *v, const demo_files *f)
+{
+    if (a->view == NULL && v->nviews > 0)
+        a->view = v->views[0].name;
+    if (a->view == NULL) {
         fprintf(stderr, "%s: the venue has no views: give one with [view NAME] in its "
-                        "venue.ini\n", venue);
-        free(levels);
-        lprt_close(&rt);
+                        "venue.ini\n", a->venue);
         return LUX_EXIT_INPUT;
     }
-    if (targets == NULL) {
-        const char *slash = strrchr(venue, '/');
-        snprintf(beside, sizeof beside, "%.*stargets.ini", slash ? (int)(slash - venue + 1) : 0,
-                 venue);
-        if (access(beside, R_OK) == 0)
-            targets = beside;
+    if (a->targets == NULL) {
+        const char *slash = strrchr(a->venue, '/');
+        snprintf(a->beside, sizeof a->beside, "%.*stargets.ini",
+                 slash ? (int)(slash - a->venue + 1) : 0, a->venue);
+        if (access(a->beside, R_OK) == 0)
+            a->targets = a->beside;
     }
-    int copied = targets != NULL ? copy_file(targets, t_copy) : copy_file("/dev/null", t_copy);
+    int copied = a->targets != NULL ? copy_file(a->targets, f->t_copy)
+                                    : copy_file("/dev/null", f->t_copy);
     if (copied != 0) {
-        fprintf(stderr, "%s: cannot copy to %s\n", targets ? targets : "(no targets)", t_copy);
-        free(levels);
-        lprt_close(&rt);
+        fprintf(stderr, "%s: cannot copy to %s\n", a->targets ? a->targets : "(no targets)",
+                f->t_copy);
         return LUX_EXIT_INPUT;
     }
-    if (targets == NULL && nstrokes == 0) {
+    if (a->targets == NULL && a->nstrokes == 0) {
         uint32_t vw = 0, vh = 0;
-        for (uint32_t k = 0; k < v.nviews; k++)
-            if (strcmp(v.views[k].name, view) == 0)
-                view_size(&v.views[k], &vw, &vh);
-        snprintf(stroke_buf, sizeof stroke_buf, "%u,%u,%u,%g", vw / 2, vh * 3 / 5,
+        for (uint32_t k = 0; k < v->nviews; k++)
+            if (strcmp(v->views[k].name, a->view) == 0)
+                view_size(&v->views[k], &vw, &vh);
+        snprintf(a->stroke_buf, sizeof a->stroke_buf, "%u,%u,%u,%g", vw / 2, vh * 3 / 5,
                  vh / 12 > 0 ? vh / 12 : 1, DEMO_STROKE_CDM2);
-        strokes[nstrokes++] = stroke_buf;
+        a->strokes[a->nstrokes++] = a->stroke_buf;
     }
-    printf("demo: view %s; targets %s; %d stroke%s\n", view,
-           targets ? targets : "none (the strokes only)", nstrokes, nstrokes == 1 ? "" : "s");
+    printf("demo: view %s; targets %s; %d stroke%s\n", a->view,
+           a->targets ? a->targets : "none (the strokes only)", a->nstrokes,
+           a->nstrokes == 1 ? "" : "s");
+    return 0;
+}
 
-    pid_t rack;
-    if (start_rack(self, &port, racklog, &rack) != 0) {
-        fprintf(stderr, "luxpaint demo: the simulated rack did not start on 127.0.0.1:%ld\n",
-                port);
-        free(levels);
-        lprt_close(&rt);
-        return LUX_EXIT_DEVICE;
-    }
-    snprintf(to, sizeof to, "tcp://127.0.0.1:%ld", port);
-    snprintf(listen, sizeof listen, "127.0.0.1:%ld", port);
-    printf("demo: simulated rack listening on %s (pid %ld)\n", listen, (long)rack);
-
-    rc = 0;
-    for (int k = 0; k < nstrokes && rc == 0; k++) {
-        const char *a[] = {"paint", venue, "--view", view, "--stroke", strokes[k], "--targets",
-                           t_copy, "--look", wash, NULL};
-        rc = run(a);
+/* The commands, in order: paint each stroke, solve, render before / after / error, push
+   (to the rack at `to`, and to olad with --ola). */
+static int demo_steps(const demo_args *a, const lux_venue *v, const demo_files *f,
+                      const char *to)
+{
+    int rc = 0;
+    for (int k = 0; k < a->nstrokes && rc == 0; k++) {
+        const char *c[] = {"paint", a->venue, "--view", a->view, "--stroke", a->strokes[k],
+                           "--targets", f->t_copy, "--look", f->wash, NULL};
+        rc = run(a->self, c);
     }
     if (rc == 0) {
-        const char *a[] = {"solve", venue, "--targets", t_copy, "-o", look, NULL};
-        rc = run(a);
+        const char *c[] = {"solve", a->venue, "--targets", f->t_copy, "-o", f->look, NULL};
+        rc = run(a->self, c);
         if (rc == 4) /* best result written and said so: carry on with it */
             rc = 0;
     }
     /* before and after through one fixed exposure, so that they compare (EV 6: 76.8 cd/m^2
        is white; the 800 lx pool on the 0.25 stage floor is 64 cd/m^2) */
-    const char *r1[] = {"render", venue, "--look", wash, "--view", view, "--exposure", DEMO_EV,
-                        "-o", before, NULL};
-    const char *r2[] = {"render", venue, "--look", look, "--view", view, "--exposure", DEMO_EV,
-                        "-o", after, NULL};
-    const char *r3[] = {"render",   venue, "--look", look, "--targets", t_copy, "--view",
-                        view,       "--mode", "error", "-o", err, NULL};
-    const char *p[] = {"push", look, "--venue", venue, "--to", to, "--fade", fade, NULL,
-                       NULL, NULL, NULL, NULL};
-    if (ola != NULL) { /* the same push to the rack and to olad */
-        if (write_dmx_patch(dpatch, &v, &dmx) != 0) {
-            fprintf(stderr, "luxpaint demo: cannot write %s\n", dpatch);
+    const char *r1[] = {"render", a->venue, "--look", f->wash, "--view", a->view,
+                        "--exposure", DEMO_EV, "-o", f->before, NULL};
+    const char *r2[] = {"render", a->venue, "--look", f->look, "--view", a->view,
+                        "--exposure", DEMO_EV, "-o", f->after, NULL};
+    const char *r3[] = {"render", a->venue, "--look", f->look, "--targets", f->t_copy,
+                        "--view", a->view, "--mode", "error", "-o", f->err, NULL};
+    const char *p[] = {"push", f->look, "--venue", a->venue, "--to", to, "--fade", a->fade,
+                       NULL, NULL, NULL, NULL, NULL};
+    if (a->ola != NULL) { /* the same push to the rack and to olad */
+        if (write_dmx_patch(f->dpatch, v, &a->dmx) != 0) {
+            fprintf(stderr, "luxpaint demo: cannot write %s\n", f->dpatch);
             rc = LUX_EXIT_DEVICE;
         }
-        p[8] = "--to", p[9] = ola, p[10] = "--patch", p[11] = dpatch;
+        p[8] = "--to", p[9] = a->ola, p[10] = "--patch", p[11] = f->dpatch;
     }
     if (rc == 0)
-        rc = run(r1);
+        rc = run(a->self, r1);
     if (rc == 0)
-        rc = run(r2);
-    if (rc == 0 && targets != NULL) /* the error view shows the [target] parts */
-        rc = run(r3);
+        rc = run(a->self, r2);
+    if (rc == 0 && a->targets != NULL) /* the error view shows the [target] parts */
+        rc = run(a->self, r3);
     if (rc == 0)
-        rc = run(p);
+        rc = run(a->self, p);
+    return rc;
+}
 
-    /* read back every patched register and print the table */
-    if (rc == 0 && (s = look_read(look, &v, levels, &d)) != LUX_OK) {
+/* Read back every patched register (and with --ola the universe from olad) and print the
+   table of luminaire, level, unit, register, value. */
+static int demo_readback(const demo_args *a, const lux_venue *v, double *levels,
+                         const char *look)
+{
+    lux_diag d = {0};
+    lux_status s = look_read(look, v, levels, &d);
+    if (s != LUX_OK) {
         fprintf(stderr, "%s:%d: %s\n", look, d.line, d.msg);
-        rc = lux_exit_code(s);
+        return lux_exit_code(s);
     }
-    if (rc == 0) {
-        modbus_t *c = modbus_new_tcp("127.0.0.1", (int)port);
-        if (c == NULL || modbus_connect(c) != 0) {
-            fprintf(stderr, "luxpaint demo: cannot reconnect to the rack: %s\n",
-                    modbus_strerror(errno));
-            rc = LUX_EXIT_DEVICE;
-        } else {
-            modbus_set_response_timeout(c, 1, 0);
-            printf("\n%-12s %8s %5s %9s %10s\n", "luminaire", "level", "unit", "register",
-                   "read_back");
-            for (uint32_t j = 0; j < v.nlum; j++) {
-                if (ola != NULL && j % 2 == 1)
-                    continue; /* on DMX: read back from olad below */
-                uint16_t val = 0;
-                modbus_set_slave(c, (int)v.lum[j].unit_id);
-                int ok = modbus_read_registers(c, (int)v.lum[j].reg, 1, &val) == 1;
-                char back[16];
-                snprintf(back, sizeof back, ok ? "%u" : "unread", (unsigned)val);
-                printf("%-12s %8.4f %5u %9u %10s\n", v.lum[j].name, levels[j], v.lum[j].unit_id,
-                       v.lum[j].reg, back);
-                if (!ok)
-                    rc = LUX_EXIT_DEVICE;
-            }
-            modbus_close(c);
+    int rc = 0;
+    modbus_t *c = modbus_new_tcp("127.0.0.1", (int)a->port);
+    if (c == NULL || modbus_connect(c) != 0) {
+        fprintf(stderr, "luxpaint demo: cannot reconnect to the rack: %s\n",
+                modbus_strerror(errno));
+        rc = LUX_EXIT_DEVICE;
+    } else {
+        modbus_set_response_timeout(c, 1, 0);
+        printf("\n%-12s %8s %5s %9s %10s\n", "luminaire", "level", "unit", "register",
+               "read_back");
+        for (uint32_t j = 0; j < v->nlum; j++) {
+            if (a->ola != NULL && j % 2 == 1)
+                continue; /* on DMX: read back from olad below */
+            uint16_t val = 0;
+            modbus_set_slave(c, (int)v->lum[j].unit_id);
+            int ok = modbus_read_registers(c, (int)v->lum[j].reg, 1, &val) == 1;
+            char back[16];
+            snprintf(back, sizeof back, ok ? "%u" : "unread", (unsigned)val);
+            printf("%-12s %8.4f %5u %9u %10s\n", v->lum[j].name, levels[j], v->lum[j].unit_id,
+                   v->lum[j].reg, back);
+            if (!ok)
+                rc = LUX_EXIT_DEVICE;
         }
-        if (c)
-            modbus_free(c);
+        modbus_close(c);
     }
-    if (rc == 0 && ola != NULL)
-        rc = dmx_readback(&v, levels, &dmx);
-    kill(rack, SIGTERM);
-    waitpid(rack, NULL, 0);
+    if (c)
+        modbus_free(c);
+    if (rc == 0 && a->ola != NULL)
+        rc = dmx_readback(v, levels, &a->dmx);
+    return rc;
+}
+
+int lp_cmd_demo(int argc, char **argv)
+{
+    demo_args a;
+    memset(&a, 0, sizeof a);
+    int rc = demo_parse(argc, argv, &a);
+    if (rc >= 0)
+        return rc;
+    demo_files f;
+    if ((rc = demo_files_make(&f, a.venue, a.out)) != 0)
+        return rc;
+
+    /* the venue itself, for its views and the patch table at the end */
+    lprt rt;
+    if ((rc = lprt_open(&rt, a.venue, NULL, NULL)) != 0)
+        return rc;
+    const lux_venue v = rt.v;
+    lux_diag d = {0};
+    double *levels = calloc(v.nlum ? v.nlum : 1, sizeof *levels);
+    for (uint32_t j = 0; levels != NULL && j < v.nlum; j++)
+        levels[j] = DEMO_WASH;
+    if (levels == NULL || look_write(f.wash, &v, levels, &d) != LUX_OK) {
+        fprintf(stderr, "luxpaint demo: cannot write %s\n", f.wash);
+        rc = LUX_EXIT_DEVICE;
+    }
     if (rc == 0)
-        printf("\ndemo: pictures: %s (before: every luminaire at %.0f %%), %s (after), %s%s; "
-               "before and after at exposure EV %s\n",
-               before, 100 * DEMO_WASH, after, targets != NULL ? err : "no error view",
-               targets != NULL ? " (error view)" : " (no targets file)", DEMO_EV);
-    else
-        fprintf(stderr, "luxpaint demo: a step failed (exit %d); see the messages above\n", rc);
+        rc = demo_pick(&a, &v, &f);
+    pid_t rack = 0;
+    if (rc == 0 && start_rack(a.self, &a.port, f.racklog, &rack) != 0) {
+        fprintf(stderr, "luxpaint demo: the simulated rack did not start on 127.0.0.1:%ld\n",
+                a.port);
+        rc = LUX_EXIT_DEVICE;
+    } else if (rc == 0) {
+        char to[64], listen[64];
+        snprintf(to, sizeof to, "tcp://127.0.0.1:%ld", a.port);
+        snprintf(listen, sizeof listen, "127.0.0.1:%ld", a.port);
+        printf("demo: simulated rack listening on %s (pid %ld)\n", listen, (long)rack);
+        rc = demo_steps(&a, &v, &f, to);
+        if (rc == 0)
+            rc = demo_readback(&a, &v, levels, f.look);
+        kill(rack, SIGTERM);
+        waitpid(rack, NULL, 0);
+        if (rc == 0)
+            printf("\ndemo: pictures: %s (before: every luminaire at %.0f %%), %s (after), "
+                   "%s%s; before and after at exposure EV %s\n",
+                   f.before, 100 * DEMO_WASH, f.after, a.targets != NULL ? f.err : "no error view",
+                   a.targets != NULL ? " (error view)" : " (no targets file)", DEMO_EV);
+        else
+            fprintf(stderr, "luxpaint demo: a step failed (exit %d); see the messages above\n",
+                    rc);
+    }
     free(levels);
     lprt_close(&rt);
     return rc;
