@@ -175,91 +175,161 @@ static int read_targets(lprt *r, const char *path, const float *E, float *err, f
     return 0;
 }
 
+typedef struct render_opts { /* the flags' values, checked */
+    rnd_mode mode;
+    uint32_t w, h;      /* --size (0: the view's) */
+    double ev;          /* --exposure, or the view's */
+    int fixed;          /* 1: a fixed exposure (ev) */
+    long probe[2];      /* --probe X,Y */
+    float eye[3], target[3], fov;
+} render_opts;
+
+/* Check the flags' values into o; -1: go on, else the exit status. */
+static int render_flags(const render_args *a, render_opts *o)
+{
+    lux_diag d = {0};
+    o->mode = RND_LIT;
+    if (a->mode != NULL && rnd_mode_parse(a->mode, &o->mode, &d) != LUX_OK) {
+        fprintf(stderr, "luxpaint render: %s\n", d.msg);
+        return LUX_EXIT_USAGE;
+    }
+    if ((o->mode == RND_ERROR || o->mode == RND_IMPORTANCE) && a->targets == NULL) {
+        fprintf(stderr, "luxpaint render: --mode %s needs --targets\n", a->mode);
+        return LUX_EXIT_USAGE;
+    }
+    o->w = 0, o->h = 0;
+    if (a->size != NULL && view_parse_size(a->size, &o->w, &o->h, &d) != LUX_OK) {
+        fprintf(stderr, "luxpaint render: --size: %s\n", d.msg);
+        return LUX_EXIT_INPUT;
+    }
+    char *end;
+    o->ev = 0;
+    o->fixed = a->exposure != NULL;
+    if (a->exposure != NULL) {
+        o->ev = strtod(a->exposure, &end);
+        if (end == a->exposure || *end != '\0' || !(o->ev > -60 && o->ev < 60)) {
+            fprintf(stderr, "luxpaint render: --exposure '%s' is not an EV in (-60, 60)\n",
+                    a->exposure);
+            return LUX_EXIT_INPUT;
+        }
+    }
+    o->probe[0] = o->probe[1] = -1;
+    if (a->probe != NULL) {
+        if (sscanf(a->probe, "%ld,%ld", &o->probe[0], &o->probe[1]) != 2 || o->probe[0] < 0 ||
+            o->probe[1] < 0) {
+            fprintf(stderr, "luxpaint render: --probe '%s' is not X,Y pixels\n", a->probe);
+            return LUX_EXIT_INPUT;
+        }
+    }
+    o->fov = 50.0f;
+    if (a->eye != NULL) {
+        if (lprt_vec3(a->eye, o->eye) != 0 || lprt_vec3(a->target, o->target) != 0) {
+            fprintf(stderr, "luxpaint render: --eye and --target take X,Y,Z\n");
+            return LUX_EXIT_INPUT;
+        }
+        if (a->fov != NULL) {
+            o->fov = strtof(a->fov, &end);
+            if (end == a->fov || *end != '\0' || !(o->fov > 0 && o->fov < 180))
+                return lp_bad_flag("render", "--fov", a->fov, "an angle in (0, 180) degrees");
+        }
+    }
+    return -1;
+}
+
+/* The camera: --eye/--target, else --view, else the venue's first view (whose stored
+   exposure holds unless --exposure was given). */
+static lux_status render_camera(const lux_venue *v, const render_args *a, render_opts *o,
+                                view_cam *cam, lux_diag *d)
+{
+    if (a->eye != NULL) {
+        uint32_t w = o->w, h = o->h;
+        if (w == 0)
+            w = VIEW_DEFAULT_W, h = VIEW_DEFAULT_H;
+        return view_setup(cam, o->eye, o->target, o->fov, v->up, w, h, d);
+    }
+    const lux_view *view = NULL;
+    lux_status s;
+    if (a->view != NULL)
+        s = view_find(v, a->view, &view, d);
+    else if (v->nviews > 0) {
+        view = &v->views[0];
+        s = LUX_OK;
+    } else
+        s = lux_diag_set(d, LUX_EINVAL, 0, NULL,
+                         "the venue has no views: give --view or --eye/--target");
+    if (s == LUX_OK)
+        s = view_of(cam, v, view, o->w, o->h, d);
+    if (s == LUX_OK && !o->fixed && view->has_exposure) {
+        o->fixed = 1;
+        o->ev = view->exposure_ev;
+    }
+    return s;
+}
+
+/* The figures of a written frame on stdout, and --probe's point; 0 or the exit status. */
+static int render_report(rnd_ctx *R, const rdir_ctx *D, const view_cam *cam,
+                         const render_args *a, const render_opts *o, int direct)
+{
+    size_t lit = 0;
+    for (size_t i = 0; i < (size_t)cam->w * cam->h; i++)
+        lit += R->mask[i];
+    printf("width %u\nheight %u\nmode %s\nsurface_pixels %zu\n", cam->w, cam->h,
+           a->mode ? a->mode : "lit", lit);
+    if (o->mode == RND_LIT || o->mode == RND_ERROR) {
+        if (R->tm.op == TM_FIXED)
+            printf("exposure_ev %g\n", R->tm.ev);
+        else
+            printf("log_average_cdm2 %.6g\n", R->tm.log_avg);
+    }
+    printf("renderer %s\n", R->gl_version);
+    if (o->mode == RND_LIT)
+        printf("direct %s\n", direct ? "pixel" : "cache");
+    if (direct)
+        printf("shadow_maps %u\nshadow_res %u\nshadow_mib %.2f\nshadow_setup_ms %.1f\n",
+               D->nlayers, D->res, (double)D->maps_bytes / 1048576.0, D->setup_ms);
+    if (a->probe == NULL)
+        return 0;
+    float pp[3], pn[3];
+    uint32_t px = (uint32_t)o->probe[0], py = (uint32_t)o->probe[1];
+    if (px >= cam->w || py >= cam->h) {
+        fprintf(stderr, "luxpaint render: --probe %s is outside the %ux%u image\n", a->probe,
+                cam->w, cam->h);
+        return LUX_EXIT_INPUT;
+    }
+    if (rnd_probe(R, px, py, pp, pn))
+        printf("probe_point %.7g,%.7g,%.7g\nprobe_normal %.7g,%.7g,%.7g\n%s %.6g\n",
+               (double)pp[0], (double)pp[1], (double)pp[2], (double)pn[0], (double)pn[1],
+               (double)pn[2],
+               o->mode == RND_ISOLUX ? "probe_illuminance_lux" : "probe_luminance_cdm2",
+               (double)R->lum[(size_t)py * cam->w + px]);
+    else
+        printf("probe_point none\n");
+    return 0;
+}
+
 int lp_cmd_render(int argc, char **argv)
 {
     render_args a;
     int pa = parse_args(argc, argv, &a);
     if (pa >= 0)
         return pa;
-    lux_diag d = {0};
-    rnd_mode mode = RND_LIT;
-    if (a.mode != NULL && rnd_mode_parse(a.mode, &mode, &d) != LUX_OK) {
-        fprintf(stderr, "luxpaint render: %s\n", d.msg);
-        return LUX_EXIT_USAGE;
-    }
-    if ((mode == RND_ERROR || mode == RND_IMPORTANCE) && a.targets == NULL) {
-        fprintf(stderr, "luxpaint render: --mode %s needs --targets\n", a.mode);
-        return LUX_EXIT_USAGE;
-    }
-    uint32_t w = 0, h = 0;
-    if (a.size != NULL && view_parse_size(a.size, &w, &h, &d) != LUX_OK) {
-        fprintf(stderr, "luxpaint render: --size: %s\n", d.msg);
-        return LUX_EXIT_INPUT;
-    }
-    char *end;
-    double ev = 0;
-    if (a.exposure != NULL) {
-        ev = strtod(a.exposure, &end);
-        if (end == a.exposure || *end != '\0' || !(ev > -60 && ev < 60)) {
-            fprintf(stderr, "luxpaint render: --exposure '%s' is not an EV in (-60, 60)\n",
-                    a.exposure);
-            return LUX_EXIT_INPUT;
-        }
-    }
-    long probe[2] = {-1, -1};
-    if (a.probe != NULL) {
-        if (sscanf(a.probe, "%ld,%ld", &probe[0], &probe[1]) != 2 || probe[0] < 0 ||
-            probe[1] < 0) {
-            fprintf(stderr, "luxpaint render: --probe '%s' is not X,Y pixels\n", a.probe);
-            return LUX_EXIT_INPUT;
-        }
-    }
-    float eye[3], target[3], fov = 50.0f;
-    if (a.eye != NULL) {
-        if (lprt_vec3(a.eye, eye) != 0 || lprt_vec3(a.target, target) != 0) {
-            fprintf(stderr, "luxpaint render: --eye and --target take X,Y,Z\n");
-            return LUX_EXIT_INPUT;
-        }
-        if (a.fov != NULL) {
-            fov = strtof(a.fov, &end);
-            if (end == a.fov || *end != '\0' || !(fov > 0 && fov < 180))
-                return lp_bad_flag("render", "--fov", a.fov, "an angle in (0, 180) degrees");
-        }
-    }
+    render_opts o;
+    if ((pa = render_flags(&a, &o)) >= 0)
+        return pa;
+    const rnd_mode mode = o.mode;
 
     /* start-up, in one arena sized from the file before loading: the venue, then the
        camera (now that views are known), the renderer, the targets */
     lprt r;
+    lux_diag d = {0};
     int direct = mode == RND_LIT && (a.direct == NULL || strcmp(a.direct, "pixel") == 0);
-    render_need need = {w, h, a.targets != NULL, direct, 0};
+    render_need need = {o.w, o.h, a.targets != NULL, direct, 0};
     int rc = lprt_open(&r, a.venue, render_extra, &need);
     if (rc != 0)
         return rc;
     const lux_venue *v = &r.v;
     view_cam cam;
-    lux_status s;
-    int fixed = a.exposure != NULL;
-    if (a.eye != NULL) {
-        if (w == 0)
-            w = VIEW_DEFAULT_W, h = VIEW_DEFAULT_H;
-        s = view_setup(&cam, eye, target, fov, v->up, w, h, &d);
-    } else {
-        const lux_view *view = NULL;
-        if (a.view != NULL)
-            s = view_find(v, a.view, &view, &d);
-        else if (v->nviews > 0) {
-            view = &v->views[0];
-            s = LUX_OK;
-        } else
-            s = lux_diag_set(&d, LUX_EINVAL, 0, NULL,
-                             "the venue has no views: give --view or --eye/--target");
-        if (s == LUX_OK)
-            s = view_of(&cam, v, view, w, h, &d);
-        if (s == LUX_OK && !fixed && view->has_exposure) {
-            fixed = 1;
-            ev = view->exposure_ev;
-        }
-    }
+    lux_status s = render_camera(v, &a, &o, &cam, &d);
     if (s != LUX_OK) {
         lprt_close(&r);
         return lprt_fail(a.venue, &d, s);
@@ -297,9 +367,7 @@ int lp_cmd_render(int argc, char **argv)
     rdir_ctx D;
     memset(&D, 0, sizeof D);
     if (rc == 0 && direct)
-        direct = lprt_direct_open(&r, &R, levels,
-                                  need.direct_bytes,
-                                  &D) == 0;
+        direct = lprt_direct_open(&r, &R, levels, need.direct_bytes, &D) == 0;
     if (rc == 0 && direct)
         lprt_light_bounced(v, levels, E); /* the direct part comes per pixel */
     else if (rc == 0)
@@ -311,7 +379,7 @@ int lp_cmd_render(int argc, char **argv)
     arena_seal(&r.a); /* start-up is over */
     if (rc == 0) {
         rnd_frame f = {.mode = mode, .E = E, .err = err, .importance = imp, .levels = levels,
-                       .fixed_exposure = fixed, .ev = ev, .illum = imp,
+                       .fixed_exposure = o.fixed, .ev = o.ev, .illum = imp,
                        .direct_levels = direct ? levels : NULL};
         if (mode == RND_ISOLUX)
             f.levels = NULL; /* markers would hide the colours they sit on */
@@ -324,41 +392,7 @@ int lp_cmd_render(int argc, char **argv)
             fprintf(stderr, "luxpaint render: %s\n", d.msg);
             rc = lux_exit_code(s);
         } else {
-            size_t lit = 0;
-            for (size_t i = 0; i < (size_t)cam.w * cam.h; i++)
-                lit += R.mask[i];
-            printf("width %u\nheight %u\nmode %s\nsurface_pixels %zu\n", cam.w, cam.h,
-                   a.mode ? a.mode : "lit", lit);
-            if (mode == RND_LIT || mode == RND_ERROR) {
-                if (R.tm.op == TM_FIXED)
-                    printf("exposure_ev %g\n", R.tm.ev);
-                else
-                    printf("log_average_cdm2 %.6g\n", R.tm.log_avg);
-            }
-            printf("renderer %s\n", R.gl_version);
-            if (mode == RND_LIT)
-                printf("direct %s\n", direct ? "pixel" : "cache");
-            if (direct)
-                printf("shadow_maps %u\nshadow_res %u\nshadow_mib %.2f\nshadow_setup_ms %.1f\n",
-                       D.nlayers, D.res, (double)D.maps_bytes / 1048576.0, D.setup_ms);
-            float pp[3], pn[3];
-            if (a.probe != NULL) {
-                uint32_t px = (uint32_t)probe[0], py = (uint32_t)probe[1];
-                if (px >= cam.w || py >= cam.h) {
-                    fprintf(stderr, "luxpaint render: --probe %s is outside the %ux%u image\n",
-                            a.probe, cam.w, cam.h);
-                    rc = LUX_EXIT_INPUT;
-                } else if (rnd_probe(&R, px, py, pp, pn)) {
-                    printf("probe_point %.7g,%.7g,%.7g\nprobe_normal %.7g,%.7g,%.7g\n"
-                           "%s %.6g\n",
-                           (double)pp[0], (double)pp[1], (double)pp[2], (double)pn[0],
-                           (double)pn[1], (double)pn[2],
-                           mode == RND_ISOLUX ? "probe_illuminance_lux" : "probe_luminance_cdm2",
-                           (double)R.lum[(size_t)py * cam.w + px]);
-                } else {
-                    printf("probe_point none\n");
-                }
-            }
+            rc = render_report(&R, &D, &cam, &a, &o, direct);
         }
     }
     rdir_close(&D);
