@@ -76,37 +76,136 @@ static void print_quality(const lux_engine *e, const engine_result *r, double ms
     printf("mu %.9g\n", r->mu);
 }
 
+typedef struct solve_run { /* one solve: the flags, and where its choices came from */
+    const char *venue, *targets, *out, *state, *look;
+    double mu;
+    int has_mu, use_history, use_base, stroke;
+    const char *mu_from, *history_from;
+} solve_run;
+
+/* The importance history from --state (reset when the file does not exist), updated with
+   the targets just read; 0 or the exit status. */
+static int solve_history(solve_run *q, lux_engine *e, lux_diag *d)
+{
+    lux_status s = tgt_history_read(q->state, e->venue.name, &e->history, d);
+    if (s == LUX_ENOENT) {
+        tgt_history_reset(&e->history, e->targets.v);
+    } else if (s != LUX_OK) {
+        lp_report_diag(q->state, d, s);
+        fprintf(stderr, "luxpaint solve: remove it or pass --state none\n");
+        return lux_exit_code(s);
+    }
+    q->stroke = tgt_history_update(&e->history, &e->targets, TGT_DELTA_DEFAULT);
+    return 0;
+}
+
+/* --mu-sweep: residual and norm over SWEEP_POINTS values of mu, and the knee, which is
+   the solve's mu unless one was given; 0 or the exit status. */
+static int solve_sweep(solve_run *q, lux_engine *e)
+{
+    engine_sweep_row rows[SWEEP_POINTS];
+    double scale = engine_mu_scale(e, q->use_history);
+    int knee = -1;
+    if (!(scale > 0)) {
+        fprintf(stderr, "luxpaint solve: the targets weigh no light at all; no sweep\n");
+        return 0;
+    }
+    lux_status s = engine_mu_sweep(e, scale * 1e-9, scale * 10, SWEEP_POINTS, q->use_history,
+                                   q->use_base, rows, &knee);
+    if (s != LUX_OK && s != LUX_ENOCONV) {
+        fprintf(stderr, "luxpaint solve: sweep failed: %s\n", lux_strerror(s));
+        return lux_exit_code(s);
+    }
+    printf("# mu residual_weighted solution_norm\n");
+    for (int i = 0; i < SWEEP_POINTS; i++)
+        printf("sweep %.6g %.9g %.9g%s\n", rows[i].mu, rows[i].residual_weighted,
+               rows[i].solution_norm, i == knee ? " knee" : "");
+    if (knee >= 0)
+        printf("knee_mu %.6g\n", rows[knee].mu);
+    else
+        printf("knee_mu n/a\n");
+    if (!q->has_mu && knee >= 0) {
+        q->mu = rows[knee].mu;
+        q->mu_from = "knee of the sweep";
+    }
+    return 0;
+}
+
+/* After a solve that filled levels (status s): write the look, print the figures, keep
+   the history, and say what a partial result means; 0 or the exit status. */
+static int solve_finish(const solve_run *q, lux_engine *e, engine_result *r, double ms,
+                        const cfg_targets_result *tr, lux_status s, lux_diag *d)
+{
+    lux_status sw = look_write(q->out, &e->venue, e->xq, d);
+    if (sw != LUX_OK) {
+        lp_report_diag(q->out, d, sw);
+        return lux_exit_code(sw);
+    }
+    print_quality(e, r, ms);
+    lp_solve_grid_print(e, r);
+    printf("mu_source %s\n", q->mu_from);
+    printf("targeted_caches %u\n", e->targets.npainted);
+    printf("importance_history %s\n", q->history_from);
+    if (q->use_history)
+        printf("strokes %u\n", e->history.strokes);
+    if (tr->solve.has_max_fixtures)
+        printf("# max_fixtures %ld is read but not applied yet (fixture caps: a later issue)\n",
+               tr->solve.max_fixtures);
+    if (q->use_history && q->stroke) {
+        lux_status sh = tgt_history_write(q->state, e->venue.name, &e->history, d);
+        if (sh != LUX_OK) {
+            lp_report_diag(q->state, d, sh);
+            fprintf(stderr, "luxpaint solve: %s is written; the importance history is not "
+                            "(pass --state FILE or --state none)\n", q->out);
+            return lux_exit_code(sh);
+        }
+    }
+    int rc = LUX_EXIT_OK;
+    if (s == LUX_EINFEAS) {
+        fprintf(stderr, "luxpaint solve: the grid constraints cannot all hold; %s is the look "
+                        "that misses them by the least (constraint_missed lines say where)\n",
+                q->out);
+        rc = LUX_EXIT_BUDGET;
+    }
+    if (s == LUX_ENOCONV) {
+        fprintf(stderr, "luxpaint solve: the solver hit its iteration cap; the best levels "
+                        "found are written to %s\n", q->out);
+        rc = LUX_EXIT_BUDGET;
+    }
+    return rc;
+}
+
 int lp_cmd_solve(int argc, char **argv)
 {
-    const char *venue = NULL, *targets = NULL, *out = NULL, *state = NULL, *look = NULL;
+    solve_run q;
+    memset(&q, 0, sizeof q);
     const char *mu_s = NULL, *memory = NULL;
-    double mu = 0;
     int sweep = 0;
     engine_opts opt = {.fail_at = -1};
-    const lp_opt opts[] = {{"--targets", .value = &targets}, {"-o", .value = &out},
-                           {"--state", .value = &state},     {"--look", .value = &look},
-                           {"--mu", .value = &mu_s},         {"--memory", .value = &memory},
+    const lp_opt opts[] = {{"--targets", .value = &q.targets}, {"-o", .value = &q.out},
+                           {"--state", .value = &q.state},     {"--look", .value = &q.look},
+                           {"--mu", .value = &mu_s},           {"--memory", .value = &memory},
                            {"--mu-sweep", .flag = &sweep}};
-    int rc = lp_args("solve", argc, argv, opts, sizeof opts / sizeof opts[0], &venue, 1, usage);
+    int rc = lp_args("solve", argc, argv, opts, sizeof opts / sizeof opts[0], &q.venue, 1, usage);
     if (rc >= 0)
         return rc;
-    if (venue == NULL || targets == NULL || out == NULL)
+    if (q.venue == NULL || q.targets == NULL || q.out == NULL)
         return lp_usage_error(usage);
-    int has_mu = mu_s != NULL;
-    if (has_mu && (parse_double(mu_s, &mu) != LUX_OK || mu < 0))
+    q.has_mu = mu_s != NULL;
+    if (q.has_mu && (parse_double(mu_s, &q.mu) != LUX_OK || q.mu < 0))
         return lp_bad_flag("solve", "--mu", mu_s, "a finite number >= 0");
     if (memory != NULL && (parse_bytes(memory, &opt.budget) != LUX_OK || opt.budget == 0))
         return lp_bad_flag("solve", "--memory", memory, "a size like 64M");
     char state_buf[4096];
-    if (state == NULL) {
-        snprintf(state_buf, sizeof state_buf, "%s.state", targets);
-        state = state_buf;
+    if (q.state == NULL) {
+        snprintf(state_buf, sizeof state_buf, "%s.state", q.targets);
+        q.state = state_buf;
     }
-    int use_history = strcmp(state, "none") != 0;
+    q.use_history = strcmp(q.state, "none") != 0;
 
     /* painting needs its buffers reserved with everything else, before loading */
     lp_paint_scan scan;
-    int want_paint = lp_solve_can_paint() && lp_solve_targets_paint(targets, &scan) > 0;
+    int want_paint = lp_solve_can_paint() && lp_solve_targets_paint(q.targets, &scan) > 0;
     if (want_paint) {
         opt.extra = lp_solve_paint_bytes;
         opt.extra_u = &scan;
@@ -119,87 +218,49 @@ int lp_cmd_solve(int argc, char **argv)
     lux_engine e;
     lux_diag d;
     memset(&d, 0, sizeof d);
-    lux_status s = engine_start(&e, venue, &opt, &d);
+    lux_status s = engine_start(&e, q.venue, &opt, &d);
     if (s != LUX_OK) {
-        lp_report_diag(venue, &d, s);
+        lp_report_diag(q.venue, &d, s);
         return lux_exit_code(s);
     }
     rc = LUX_EXIT_OK;
-    int use_base = 0;
-    if (look != NULL) {
-        if ((s = look_read(look, &e.venue, e.x0, &d)) != LUX_OK) {
-            lp_report_diag(look, &d, s);
+    if (q.look != NULL) {
+        if ((s = look_read(q.look, &e.venue, e.x0, &d)) != LUX_OK) {
+            lp_report_diag(q.look, &d, s);
             rc = lux_exit_code(s);
             goto done;
         }
         engine_light(&e, e.x0, e.base);
-        use_base = 1;
+        q.use_base = 1;
     }
-    if (want_paint && (rc = lp_solve_paint_open(&painter, &e, &scan, use_base, targets, &hook)) != 0)
+    if (want_paint &&
+        (rc = lp_solve_paint_open(&painter, &e, &scan, q.use_base, q.targets, &hook)) != 0)
         goto done;
     cfg_targets_result tr;
-    if ((s = cfg_targets_read_paint(targets, &e.venue, &e.targets, &tr, e.text, e.text_cap,
+    if ((s = cfg_targets_read_paint(q.targets, &e.venue, &e.targets, &tr, e.text, e.text_cap,
                                     want_paint ? &hook : NULL, &d)) != LUX_OK) {
-        lp_report_diag(targets, &d, s);
+        lp_report_diag(q.targets, &d, s);
         rc = lux_exit_code(s);
         goto done;
     }
     /* painted strokes carry their own importance history (once per stroke, in file order);
      * the state file serves files of [target] and [caches] targets */
-    const char *history_from = !use_history ? "off" : tr.npaint > 0 ? "painter" : "state";
+    q.history_from = !q.use_history ? "off" : tr.npaint > 0 ? "painter" : "state";
     if (tr.npaint > 0)
-        use_history = 0;
-    int stroke = 0;
-    if (use_history) {
-        s = tgt_history_read(state, e.venue.name, &e.history, &d);
-        if (s == LUX_ENOENT) {
-            tgt_history_reset(&e.history, e.targets.v);
-        } else if (s != LUX_OK) {
-            lp_report_diag(state, &d, s);
-            fprintf(stderr, "luxpaint solve: remove it or pass --state none\n");
-            rc = lux_exit_code(s);
-            goto done;
-        }
-        stroke = tgt_history_update(&e.history, &e.targets, TGT_DELTA_DEFAULT);
+        q.use_history = 0;
+    if (q.use_history && (rc = solve_history(&q, &e, &d)) != 0)
+        goto done;
+    if (!q.has_mu && tr.solve.has_mu) {
+        q.mu = tr.solve.mu;
     }
-    if (!has_mu && tr.solve.has_mu) {
-        mu = tr.solve.mu;
-    }
-    const char *mu_from = has_mu ? "command line" : tr.solve.has_mu ? "targets file" : "default";
-
-    if (sweep) {
-        engine_sweep_row rows[SWEEP_POINTS];
-        double scale = engine_mu_scale(&e, use_history);
-        int knee = -1;
-        if (!(scale > 0)) {
-            fprintf(stderr, "luxpaint solve: the targets weigh no light at all; no sweep\n");
-        } else {
-            s = engine_mu_sweep(&e, scale * 1e-9, scale * 10, SWEEP_POINTS, use_history,
-                                use_base, rows, &knee);
-            if (s != LUX_OK && s != LUX_ENOCONV) {
-                fprintf(stderr, "luxpaint solve: sweep failed: %s\n", lux_strerror(s));
-                rc = lux_exit_code(s);
-                goto done;
-            }
-            printf("# mu residual_weighted solution_norm\n");
-            for (int i = 0; i < SWEEP_POINTS; i++)
-                printf("sweep %.6g %.9g %.9g%s\n", rows[i].mu, rows[i].residual_weighted,
-                       rows[i].solution_norm, i == knee ? " knee" : "");
-            if (knee >= 0)
-                printf("knee_mu %.6g\n", rows[knee].mu);
-            else
-                printf("knee_mu n/a\n");
-            if (!has_mu && knee >= 0) {
-                mu = rows[knee].mu;
-                mu_from = "knee of the sweep";
-            }
-        }
-    }
+    q.mu_from = q.has_mu ? "command line" : tr.solve.has_mu ? "targets file" : "default";
+    if (sweep && (rc = solve_sweep(&q, &e)) != 0)
+        goto done;
     engine_result r;
     double t1 = now_ms();
-    s = engine_solve(&e, mu, use_history, use_base, use_base, &r);
+    s = engine_solve(&e, q.mu, q.use_history, q.use_base, q.use_base, &r);
     if (engine_filled(s)) { /* fixture cap and cost */
-        lux_status sf = lp_solve_fix_apply(&fixres, &e, mu, use_history, use_base,
+        lux_status sf = lp_solve_fix_apply(&fixres, &e, q.mu, q.use_history, q.use_base,
                                            tr.solve.has_max_fixtures ? tr.solve.max_fixtures : 0,
                                            tr.solve.has_fixture_cost ? tr.solve.fixture_cost : 0,
                                            &r);
@@ -209,48 +270,12 @@ int lp_cmd_solve(int argc, char **argv)
     if (!engine_filled(s)) {
         if (s == LUX_EINVAL && e.targets.ngrid > 0 && !e.has_grid)
             fprintf(stderr, "luxpaint solve: %s: grid targets, but %s carries no grid rows "
-                            "(bake it with [grid] sections)\n", targets, venue);
+                            "(bake it with [grid] sections)\n", q.targets, q.venue);
         fprintf(stderr, "luxpaint solve: solver failed: %s\n", lux_strerror(s));
         rc = lux_exit_code(s);
         goto done;
     }
-    lux_status sw = look_write(out, &e.venue, e.xq, &d);
-    if (sw != LUX_OK) {
-        lp_report_diag(out, &d, sw);
-        rc = lux_exit_code(sw);
-        goto done;
-    }
-    print_quality(&e, &r, ms);
-    lp_solve_grid_print(&e, &r);
-    printf("mu_source %s\n", mu_from);
-    printf("targeted_caches %u\n", e.targets.npainted);
-    printf("importance_history %s\n", history_from);
-    if (use_history)
-        printf("strokes %u\n", e.history.strokes);
-    if (tr.solve.has_max_fixtures)
-        printf("# max_fixtures %ld is read but not applied yet (fixture caps: a later issue)\n",
-               tr.solve.max_fixtures);
-    if (use_history && stroke) {
-        lux_status sh = tgt_history_write(state, e.venue.name, &e.history, &d);
-        if (sh != LUX_OK) {
-            lp_report_diag(state, &d, sh);
-            fprintf(stderr, "luxpaint solve: %s is written; the importance history is not "
-                            "(pass --state FILE or --state none)\n", out);
-            rc = lux_exit_code(sh);
-            goto done;
-        }
-    }
-    if (s == LUX_EINFEAS) {
-        fprintf(stderr, "luxpaint solve: the grid constraints cannot all hold; %s is the look "
-                        "that misses them by the least (constraint_missed lines say where)\n",
-                out);
-        rc = LUX_EXIT_BUDGET;
-    }
-    if (s == LUX_ENOCONV) {
-        fprintf(stderr, "luxpaint solve: the solver hit its iteration cap; the best levels "
-                        "found are written to %s\n", out);
-        rc = LUX_EXIT_BUDGET;
-    }
+    rc = solve_finish(&q, &e, &r, ms, &tr, s, &d);
 done:
     lp_solve_paint_close(painter);
     engine_stop(&e);
