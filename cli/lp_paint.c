@@ -125,113 +125,195 @@ static int append_section(const char *path, const char *name, const char *view,
     return 0;
 }
 
-int lp_cmd_paint(int argc, char **argv)
-{
-    const char *venue = NULL, *viewn = NULL, *targets = NULL, *look = NULL, *png = NULL,
-               *name = NULL;
+typedef struct paint_args { /* the command line, checked */
+    const char *venue, *viewn, *targets, *look, *png, *name;
     const char *strokes_txt[LP_PAINT_MAX_STROKES];
-    int nstrokes = 0;
-    const lp_opt opts[] = {{"--view", .value = &viewn}, {"--targets", .value = &targets},
-                           {"--look", .value = &look},  {"--png", .value = &png},
-                           {"--name", .value = &name},
-                           {"--stroke", .list = strokes_txt, .cap = LP_PAINT_MAX_STROKES,
-                            .count = &nstrokes}};
-    /* strokes also as plain words after the first (--stroke A B C, as DESIGN.md writes it) */
+    int nstrokes;
+    paint_stroke strokes[LP_PAINT_MAX_STROKES];
+    char png_abs[PATH_MAX]; /* --png, made absolute for the targets file */
+} paint_args;
+
+/* Flags, strokes (also as plain words after the first: --stroke A B C, as DESIGN.md writes
+   it), --name and --png; -1: go on, else the exit status. */
+static int paint_flags(int argc, char **argv, paint_args *a)
+{
+    const lp_opt opts[] = {{"--view", .value = &a->viewn}, {"--targets", .value = &a->targets},
+                           {"--look", .value = &a->look},  {"--png", .value = &a->png},
+                           {"--name", .value = &a->name},
+                           {"--stroke", .list = a->strokes_txt, .cap = LP_PAINT_MAX_STROKES,
+                            .count = &a->nstrokes}};
     const char *pos[1 + LP_PAINT_MAX_STROKES];
     int rc = lp_args("paint", argc, argv, opts, sizeof opts / sizeof opts[0], pos,
                      1 + LP_PAINT_MAX_STROKES, usage);
     if (rc >= 0)
         return rc;
-    venue = pos[0];
+    a->venue = pos[0];
     for (int k = 1; k <= LP_PAINT_MAX_STROKES && pos[k] != NULL; k++) {
-        if (nstrokes == LP_PAINT_MAX_STROKES) {
+        if (a->nstrokes == LP_PAINT_MAX_STROKES) {
             fprintf(stderr, "luxpaint paint: at most %d strokes per call\n",
                     LP_PAINT_MAX_STROKES);
             return LUX_EXIT_USAGE;
         }
-        strokes_txt[nstrokes++] = pos[k];
+        a->strokes_txt[a->nstrokes++] = pos[k];
     }
-    if (venue == NULL || viewn == NULL || targets == NULL || (nstrokes == 0) == (png == NULL))
+    if (a->venue == NULL || a->viewn == NULL || a->targets == NULL ||
+        (a->nstrokes == 0) == (a->png == NULL))
         return lp_usage_error(usage);
-    paint_stroke strokes[LP_PAINT_MAX_STROKES];
     lux_diag d = {0};
-    for (int i = 0; i < nstrokes; i++) {
-        if (paint_parse_stroke(strokes_txt[i], &strokes[i], &d) != LUX_OK) {
+    for (int i = 0; i < a->nstrokes; i++) {
+        if (paint_parse_stroke(a->strokes_txt[i], &a->strokes[i], &d) != LUX_OK) {
             fprintf(stderr, "luxpaint paint: --stroke: %s\n", d.msg);
             return LUX_EXIT_INPUT;
         }
     }
+    const char *name = a->name;
     if (name != NULL && (strchr(name, ']') || strchr(name, '\n') || !name[0])) {
         fprintf(stderr, "luxpaint paint: --name '%s' cannot be a section name\n", name);
         return LUX_EXIT_INPUT;
     }
-    char png_abs[PATH_MAX];
-    if (png != NULL) {
-        if (realpath(png, png_abs) == NULL) {
-            fprintf(stderr, "%s: cannot open: %s\n", png, strerror(errno));
+    if (a->png != NULL) {
+        if (realpath(a->png, a->png_abs) == NULL) {
+            fprintf(stderr, "%s: cannot open: %s\n", a->png, strerror(errno));
             return LUX_EXIT_INPUT;
         }
     }
+    return -1;
+}
 
+typedef struct paint_bufs { /* the arena's arrays for one painting */
+    double *levels;
+    float *E, *Ey, *imp;
+    uint8_t *painted;
+    interp_grid g;
+    paint_work work;
+} paint_bufs;
+
+/* The arrays, the caches' lookup grid and the painter's workspace from the arena; 0 or
+   the exit status. */
+static int paint_bufs_take(lprt *r, const char *venue, paint_bufs *b)
+{
+    const lux_venue *v = &r->v;
+    const uint32_t n = v->ncaches;
+    void *gmem, *wmem;
+    size_t gbytes = interp_grid_bytes(v->caches, n);
+    size_t wbytes = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
+    if (arena_array(&r->a, v->nlum ? v->nlum : 1, sizeof *b->levels, (void **)&b->levels) !=
+            LUX_OK ||
+        arena_array(&r->a, (size_t)v->nchannels * n + 1, sizeof *b->E, (void **)&b->E) !=
+            LUX_OK ||
+        arena_array(&r->a, n + 1, sizeof *b->Ey, (void **)&b->Ey) != LUX_OK ||
+        arena_array(&r->a, n + 1, sizeof *b->imp, (void **)&b->imp) != LUX_OK ||
+        arena_array(&r->a, n + 1, 1, (void **)&b->painted) != LUX_OK || gbytes == 0 ||
+        arena_alloc(&r->a, gbytes, 16, &gmem) != LUX_OK ||
+        interp_grid_build(&b->g, v->caches, n, gmem, gbytes) != LUX_OK ||
+        interp_grid_owners(&b->g, v) != LUX_OK ||
+        arena_alloc(&r->a, wbytes, 16, &wmem) != LUX_OK ||
+        paint_work_init(&b->work, n, PAINT_MAX_SAMPLES, wmem, wbytes) != LUX_OK) {
+        fprintf(stderr, "%s: arena too small for painting\n", venue);
+        return LUX_EXIT_BUDGET;
+    }
+    return 0;
+}
+
+/* Paint the strokes (or the image) over the look, then append the [paint] section to the
+   targets file and print what it touched; 0 or the exit status. */
+static int paint_run(lprt *r, paint_args *a, paint_bufs *b, rpaint_ctx *P)
+{
+    const lux_venue *v = &r->v;
+    const uint32_t n = v->ncaches;
+    int rc = lprt_levels(r, a->look, 0.0, b->levels);
+    if (rc != 0)
+        return rc;
+    lux_diag d = {0};
+    lprt_light(v, b->levels, b->E);
+    lprt_photometric(v, b->E, b->Ey);
+    paint_opts o = paint_default_opts();
+    for (uint32_t i = 0; i < n; i++) {
+        b->imp[i] = (float)o.base_importance;
+        b->painted[i] = 0;
+    }
+    paint_state st = {n, b->Ey, b->imp, b->painted};
+    paint_env env = rpaint_env(P, &b->work, &b->g, &o);
+    paint_section sec = {.view = a->viewn, .strokes = a->strokes,
+                         .nstrokes = (uint32_t)a->nstrokes,
+                         .image = a->png ? a->png_abs : NULL};
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    lux_status s = paint_apply(&env, v, &sec, &st, &d);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    if (s != LUX_OK) {
+        fprintf(stderr, "luxpaint paint: view %s: %s\n", a->viewn, d.msg);
+        return lux_exit_code(s);
+    }
+    uint32_t touched = 0;
+    for (uint32_t i = 0; i < n; i++)
+        touched += b->painted[i];
+    char auto_name[LUX_NAME_MAX + 16];
+    const char *name = a->name;
+    if (name == NULL) {
+        snprintf(auto_name, sizeof auto_name, "%s.%03d", a->viewn,
+                 count_paint_sections(a->targets) + 1);
+        name = auto_name;
+    }
+    rc = append_section(a->targets, name, a->viewn, a->strokes_txt, a->nstrokes,
+                        a->png ? a->png_abs : NULL);
+    if (rc == 0)
+        printf("section %s\nstrokes %d\ncaches %u\ntime_ms %.1f\n", name,
+               a->png ? 1 : a->nstrokes, touched,
+               (double)(t1.tv_sec - t0.tv_sec) * 1e3 + (double)(t1.tv_nsec - t0.tv_nsec) / 1e6);
+    return rc;
+}
+
+int lp_cmd_paint(int argc, char **argv)
+{
+    paint_args a;
+    memset(&a, 0, sizeof a);
+    int rc = paint_flags(argc, argv, &a);
+    if (rc >= 0)
+        return rc;
+    lux_diag d = {0};
     lprt r;
-    paint_need need = {0, png != NULL, 0, 0};
-    for (int i = 0; i < nstrokes; i++)
-        need.rmax = strokes[i].r > need.rmax ? strokes[i].r : need.rmax;
-    if (png != NULL) { /* its size first: memory is sized by it, and a wrong size is bad
-                          input whatever the budget */
+    paint_need need = {0, a.png != NULL, 0, 0};
+    for (int i = 0; i < a.nstrokes; i++)
+        need.rmax = a.strokes[i].r > need.rmax ? a.strokes[i].r : need.rmax;
+    if (a.png != NULL) { /* its size first: memory is sized by it, and a wrong size is bad
+                            input whatever the budget */
         size_t sb = png_scratch_bytes(VIEW_MAX_SIDE);
         png_scratch sc = {malloc(sb), sb, 0};
         lux_status ps =
-            sc.base ? png_read_size(png_abs, &need.iw, &need.ih, &sc, &d) : LUX_ENOMEM;
+            sc.base ? png_read_size(a.png_abs, &need.iw, &need.ih, &sc, &d) : LUX_ENOMEM;
         free(sc.base);
         if (ps != LUX_OK) {
             fprintf(stderr, "luxpaint paint: %s\n", d.msg);
             return lux_exit_code(ps);
         }
     }
-    rc = lprt_open(&r, venue, paint_extra, &need);
+    rc = lprt_open(&r, a.venue, paint_extra, &need);
     if (rc != 0)
         return rc;
     const lux_venue *v = &r.v;
     const lux_view *view;
-    lux_status s = view_find(v, viewn, &view, &d);
+    lux_status s = view_find(v, a.viewn, &view, &d);
     if (s != LUX_OK) {
         lprt_close(&r);
-        return lprt_fail(venue, &d, s);
+        return lprt_fail(a.venue, &d, s);
     }
     uint32_t w, h, n = v->ncaches;
     view_size(view, &w, &h);
-    if (png != NULL && (need.iw != w || need.ih != h)) {
-        fprintf(stderr, "luxpaint paint: %s: image is %ux%u, view %s is %ux%u\n", png,
-                need.iw, need.ih, viewn, w, h);
+    if (a.png != NULL && (need.iw != w || need.ih != h)) {
+        fprintf(stderr, "luxpaint paint: %s: image is %ux%u, view %s is %ux%u\n", a.png,
+                need.iw, need.ih, a.viewn, w, h);
         lprt_close(&r);
         return LUX_EXIT_INPUT;
     }
-    double *levels;
-    float *E, *Ey, *imp;
-    uint8_t *painted;
-    void *gmem, *wmem;
-    size_t gbytes = interp_grid_bytes(v->caches, n);
-    size_t wbytes = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
-    interp_grid g;
-    paint_work work;
-    if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
-        arena_array(&r.a, (size_t)v->nchannels * n + 1, sizeof *E, (void **)&E) != LUX_OK ||
-        arena_array(&r.a, n + 1, sizeof *Ey, (void **)&Ey) != LUX_OK ||
-        arena_array(&r.a, n + 1, sizeof *imp, (void **)&imp) != LUX_OK ||
-        arena_array(&r.a, n + 1, 1, (void **)&painted) != LUX_OK || gbytes == 0 ||
-        arena_alloc(&r.a, gbytes, 16, &gmem) != LUX_OK ||
-        interp_grid_build(&g, v->caches, n, gmem, gbytes) != LUX_OK ||
-        interp_grid_owners(&g, v) != LUX_OK ||
-        arena_alloc(&r.a, wbytes, 16, &wmem) != LUX_OK ||
-        paint_work_init(&work, n, PAINT_MAX_SAMPLES, wmem, wbytes) != LUX_OK) {
+    paint_bufs b;
+    if ((rc = paint_bufs_take(&r, a.venue, &b)) != 0) {
         lprt_close(&r);
-        fprintf(stderr, "%s: arena too small for painting\n", venue);
-        return LUX_EXIT_BUDGET;
+        return rc;
     }
     uint32_t rows = held_rows(&need, h);
     size_t rbytes = rnd_gbuffer_workspace_bytes(w, h, n);
-    size_t pbytes = rpaint_bytes(w, rows, png != NULL);
+    size_t pbytes = rpaint_bytes(w, rows, a.png != NULL);
     void *rmem;
     if ((rc = lprt_block(&r, rbytes + pbytes, &rmem)) != 0) {
         lprt_close(&r);
@@ -242,52 +324,14 @@ int lp_cmd_paint(int argc, char **argv)
     rpaint_ctx P;
     s = rnd_open_gbuffer(&R, w, h, n, rmem, rbytes, &d);
     if (s == LUX_OK)
-        s = rpaint_init(&P, &R, w, rows, png != NULL, (char *)rmem + rbytes, pbytes, &d);
+        s = rpaint_init(&P, &R, w, rows, a.png != NULL, (char *)rmem + rbytes, pbytes, &d);
     if (s != LUX_OK) {
         fprintf(stderr, "luxpaint paint: %s\n", d.msg);
         rnd_close(&R);
         lprt_close(&r);
         return lux_exit_code(s);
     }
-    rc = lprt_levels(&r, look, 0.0, levels);
-    if (rc == 0) {
-        lprt_light(v, levels, E);
-        lprt_photometric(v, E, Ey);
-        paint_opts o = paint_default_opts();
-        for (uint32_t i = 0; i < n; i++) {
-            imp[i] = (float)o.base_importance;
-            painted[i] = 0;
-        }
-        paint_state st = {n, Ey, imp, painted};
-        paint_env env = rpaint_env(&P, &work, &g, &o);
-        paint_section sec = {.view = viewn, .strokes = strokes, .nstrokes = (uint32_t)nstrokes,
-                             .image = png ? png_abs : NULL};
-        struct timespec t0, t1;
-        clock_gettime(CLOCK_MONOTONIC, &t0);
-        s = paint_apply(&env, v, &sec, &st, &d);
-        clock_gettime(CLOCK_MONOTONIC, &t1);
-        if (s != LUX_OK) {
-            fprintf(stderr, "luxpaint paint: view %s: %s\n", viewn, d.msg);
-            rc = lux_exit_code(s);
-        } else {
-            uint32_t touched = 0;
-            for (uint32_t i = 0; i < n; i++)
-                touched += painted[i];
-            char auto_name[LUX_NAME_MAX + 16];
-            if (name == NULL) {
-                snprintf(auto_name, sizeof auto_name, "%s.%03d", viewn,
-                         count_paint_sections(targets) + 1);
-                name = auto_name;
-            }
-            rc = append_section(targets, name, viewn, strokes_txt, nstrokes,
-                                png ? png_abs : NULL);
-            if (rc == 0)
-                printf("section %s\nstrokes %d\ncaches %u\ntime_ms %.1f\n", name,
-                       png ? 1 : nstrokes, touched,
-                       (double)(t1.tv_sec - t0.tv_sec) * 1e3 +
-                           (double)(t1.tv_nsec - t0.tv_nsec) / 1e6);
-        }
-    }
+    rc = paint_run(&r, &a, &b, &P);
     rnd_close(&R);
     lprt_close(&r);
     return rc;
