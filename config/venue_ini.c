@@ -45,10 +45,11 @@ typedef struct parser {
     int seen_venue, seen_bake, seen_output;
     int last_header;              /* line of the last [section] header read */
     int header_pending;           /* a header was read since the last key */
-    int view_line[256];           /* header line of each [view] (0 past 256) */
+    int view_line[VCFG_LINES_MAX]; /* header line of each [view] (0 past the cap) */
     int finishing_set;            /* finish_luminaire runs on a [candidates] prototype */
-    int cand_hdr[256], ncand_hdr; /* header lines of [candidates] (empty ones get no keys) */
-    int grid_hdr[256], ngrid_hdr; /* header lines of [grid] (likewise) */
+    int cand_hdr[VCFG_LINES_MAX], ncand_hdr; /* header lines of [candidates] (empty ones
+                                                get no keys) */
+    int grid_hdr[VCFG_LINES_MAX], ngrid_hdr; /* header lines of [grid] (likewise) */
     /* reader state */
     FILE *f;
     const char *text;
@@ -76,9 +77,9 @@ static void check_header(parser *p, const char *h)
     size_t n = strcspn(h, " \t]");
     for (size_t i = 0; i < sizeof kinds / sizeof kinds[0]; i++)
         if (strlen(kinds[i]) == n && strncmp(h, kinds[i], n) == 0) {
-            if (i == 6 && p->ncand_hdr < 256)
+            if (i == 6 && p->ncand_hdr < VCFG_LINES_MAX)
                 p->cand_hdr[p->ncand_hdr++] = p->line;
-            if (i == 7 && p->ngrid_hdr < 256)
+            if (i == 7 && p->ngrid_hdr < VCFG_LINES_MAX)
                 p->grid_hdr[p->ngrid_hdr++] = p->line;
             return;
         }
@@ -276,7 +277,7 @@ static int begin_section(parser *p, const char *section)
         memset(v, 0, sizeof *v);
         memcpy(v->name, name, sizeof name);
         v->fov_deg = -1.0f; /* eye, target required; fov defaults below */
-        if (c->nviews < 256)
+        if (c->nviews < VCFG_LINES_MAX)
             p->view_line[c->nviews] = p->header_line;
         v->eye[0] = NAN;
         v->target[0] = NAN;
@@ -814,7 +815,7 @@ static lux_status finish(parser *p)
     for (int i = 0; i < c->nviews; i++) {
         lux_view *v = &c->views[i];
         if (isnan(v->eye[0]) || isnan(v->target[0]))
-            return lux_diag_set(p->d, LUX_EINVAL, i < 256 ? p->view_line[i] : 0, NULL,
+            return lux_diag_set(p->d, LUX_EINVAL, i < VCFG_LINES_MAX ? p->view_line[i] : 0, NULL,
                                 "view %s: needs eye and target", v->name);
         if (v->fov_deg < 0)
             v->fov_deg = 50.0f;

@@ -17,6 +17,8 @@
 #define LUX_CAND_POINTS_MAX 1024   /* explicit points = of one [candidates] set */
 #define LUX_CAND_POINTS_MAX_TEXT "1024"
 #define CFG_PAINT_STROKES_MAX 64   /* strokes per [paint] section (config/targets.h) */
+#define VCFG_LINES_MAX 256         /* [view], [candidates], [grid] sections whose header line
+                                      venue_ini.c keeps for its messages */
 #define MTX_LINE_MAX 1024          /* a Matrix Market line, newline included (core/mtx.h) */
 
 /* a venue as the .lpv holds it (core/lpv.c checks a file against these, lpv_write.c a
@@ -109,6 +111,9 @@ LUX_STATIC_ASSERT((unsigned long long)LPV_MAX_CACHES * 3 <= 0xffffffffull &&
 LUX_STATIC_ASSERT(BAKE_MAX_LUMS + CAND_MAX_TOTAL <= LPV_MAX_LUM,
                   "hung and generated luminaires fit in the .lpv");
 LUX_STATIC_ASSERT(BAKE_MAX_VIEWS <= LPV_MAX_VIEWS, "a venue.ini's views fit in the .lpv");
+LUX_STATIC_ASSERT(BAKE_MAX_VIEWS <= VCFG_LINES_MAX && BAKE_MAX_SETS <= VCFG_LINES_MAX &&
+                      BAKE_MAX_GRIDS <= VCFG_LINES_MAX,
+                  "every section the baker takes has its line for messages");
 LUX_STATIC_ASSERT(BAKE_MAX_GRIDS <= LPV_MAX_GRIDS, "a venue.ini's grids fit in the .lpv");
 LUX_STATIC_ASSERT(LOWRANK_KMAX <= LPV_MAX_LUM, "a rank is at most the luminaires");
 LUX_STATIC_ASSERT(RDIR_RES_MIN <= RDIR_RES_MAX, "the smallest shadow map is no larger");
