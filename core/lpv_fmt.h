@@ -43,7 +43,7 @@ typedef struct lpv_io {
     int bad;          /* set on overrun or a non-finite / unterminated value */
 } lpv_io;
 
-/* The primitives, inline: the loader runs them once a stored number. */
+/* The primitives, inline: the loader runs them once per stored number. */
 static inline void io_bytes(lpv_io *c, void *v, size_t n)
 {
     if (c->bad || n > c->len - c->pos) {
@@ -61,7 +61,7 @@ static inline void io_bytes(lpv_io *c, void *v, size_t n)
 
 static inline void io_u32(lpv_io *c, uint32_t *v)
 {
-    unsigned char b[4] = {0};
+    unsigned char b[4] = {0}; /* zeroed: inlined, gcc cannot see io_bytes fill it */
     if (c->writing)
         for (int i = 0; i < 4; i++)
             b[i] = (unsigned char)(*v >> (8 * i));
