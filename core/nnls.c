@@ -413,6 +413,29 @@ void nnls_apply_history(const nnls_workspace *ws, double *P, size_t ldp, int nc)
     }
 }
 
+/* Columns cols[0..c) of At into P (stride ldp): one pass of the operator's columns when it
+ * has one, else nnls_stacked_column each. */
+void nnls_stacked_columns(const nnls_workspace *ws, const int *cols, int c, double *P,
+                          size_t ldp)
+{
+    if (!(ws->op && ws->op->columns)) {
+        for (int s = 0; s < c; s++)
+            nnls_stacked_column(ws, cols[s], P + (size_t)s * ldp);
+        return;
+    }
+    ws->op->columns(ws->op->ctx, cols, c, P, ldp);
+    for (int s = 0; s < c; s++) {
+        double *out = P + (size_t)s * ldp;
+        if (ws->w)
+            for (int i = 0; i < ws->m; i++)
+                out[i] *= ws->w[i];
+        if (ws->M > ws->m) {
+            memset(out + ws->m, 0, (size_t)ws->n * sizeof(double));
+            out[ws->m + cols[s]] = ws->smu;
+        }
+    }
+}
+
 /* out (M) = column j of At = [W A; sqrt(mu) I]. */
 void nnls_stacked_column(const nnls_workspace *ws, int j, double *out)
 {
@@ -445,8 +468,7 @@ int nnls_add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
     if (ws->nslot_used + c > ws->nslots || ws->nops + c > ws->opcap ||
         (ws->k > 0 && ws->nops > 2 * ws->k + 32))
         refactorize(ws);
-    for (int s = 0; s < c; s++)
-        nnls_stacked_column(ws, cols[s], ws->panel + (size_t)s * ldp);
+    nnls_stacked_columns(ws, cols, c, ws->panel, ldp);
     nnls_apply_history(ws, ws->panel, ldp, c);
     int nacc = 0;
     for (int s = 0; s < c; s++) {
@@ -629,10 +651,11 @@ void nnls_gradient(nnls_workspace *ws, const double *x)
         ws->g[j] = nnls_dot(ws->A + (size_t)j * (size_t)ws->lda, s, m) - ws->mu * x[j];
 }
 
-/* y (M) = Qᵀ r with r = bt - At x recomputed from x and A. */
-static void fresh_qtr(nnls_workspace *ws, const double *x, double *y)
+/* y (M) = Qᵀ r with r = bt - At x recomputed from x and A (have_r: ws->r already is). */
+static void fresh_qtr(nnls_workspace *ws, const double *x, double *y, int have_r)
 {
-    nnls_residual(ws, x);
+    if (!have_r)
+        nnls_residual(ws, x);
     memcpy(y, ws->r, (size_t)ws->M * sizeof(double));
     nnls_apply_history(ws, y, (size_t)ws->M, 1);
 }
@@ -697,7 +720,7 @@ static double step_ratio(double xj, double zj, double uj)
  * that reach a bound out, until the solution is strictly feasible. Qᵀ r is recomputed
  * from x on entry and then carried along exactly (the step changes its top k rows by
  * -R dx, a removal rotates it). Returns 1 if stopped by the iteration cap (x feasible). */
-int nnls_inner_loop(nnls_workspace *ws, int cap, int *iter)
+int nnls_inner_loop(nnls_workspace *ws, int cap, int *iter, int have_r)
 {
     double *x = ws->x, *y = ws->vec, *dx = ws->g;
     int fresh = 1;
@@ -706,8 +729,8 @@ int nnls_inner_loop(nnls_workspace *ws, int cap, int *iter)
         if (k == 0)
             return 0;
         if (fresh)
-            fresh_qtr(ws, x, y);
-        fresh = 0;
+            fresh_qtr(ws, x, y, have_r);
+        fresh = have_r = 0;
         solve_free(ws, x, y);
         double alpha = 1.0;
         int qmin = -1;
@@ -849,7 +872,7 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
             /* The free part is off its least-squares point by more than rounding: one more
              * correction from a freshly computed Qᵀ r (once per step, so it cannot spin). */
             refined = 1;
-            if (nnls_inner_loop(ws, cap, iter))
+            if (nnls_inner_loop(ws, cap, iter, 1))
                 return 1;
             continue;
         }
@@ -883,6 +906,7 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
             ws->score[best] = ts;
             ws->cand[best] = tj;
         }
+        int refacts = ws->refacts; /* a rebuild may zero a dependent column's x */
         int nacc = nnls_add_columns(ws, ws->cand, c, dep);
         *iter += nacc;
         for (int s = 0; s < c; s++) {
@@ -896,7 +920,7 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
             current = 1;
             continue;
         }
-        if (nnls_inner_loop(ws, cap, iter))
+        if (nnls_inner_loop(ws, cap, iter, ws->refacts == refacts))
             return 1;
         int surv = 0;
         for (int s = 0; s < c; s++) {
@@ -1001,7 +1025,7 @@ static int warm_start(nnls_workspace *ws, const nnls_options *opt, double *x, in
             if (!ws->acc[s])
                 x[ws->cand[off + s]] = 0;
     }
-    return ws->k > 0 ? nnls_inner_loop(ws, cap + ws->k, &iter) : 0;
+    return ws->k > 0 ? nnls_inner_loop(ws, cap + ws->k, &iter, 0) : 0;
 }
 
 static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,

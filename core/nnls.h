@@ -89,6 +89,9 @@ typedef struct nnls_operator {
     void (*column)(const void *ctx, int j, double *col);          /* col (m) = A e_j */
     int (*colnorms)(const void *ctx, const double *w, double *c, double *scratch,
                     size_t len);
+    /* (may be NULL) cols + s * ld = A e_{js[s]} for s < c: what c calls of column give,
+     * for an operator that forms several columns for the price of one pass */
+    void (*columns)(const void *ctx, const int *js, int c, double *cols, size_t ld);
 } nnls_operator;
 
 typedef struct nnls_problem {

@@ -90,11 +90,14 @@ void nnls_hh_apply(const double *restrict v, int len, double tau, double *P, siz
                    int nc);
 void nnls_apply_history(const nnls_workspace *ws, double *P, size_t ldp, int nc);
 void nnls_stacked_column(const nnls_workspace *ws, int j, double *out);
+void nnls_stacked_columns(const nnls_workspace *ws, const int *cols, int c, double *P,
+                          size_t ldp);
 int nnls_add_columns(nnls_workspace *ws, const int *cols, int c, double dep);
 void nnls_residual(nnls_workspace *ws, const double *x);
 void nnls_residual_acc(nnls_workspace *ws, const double *x);
 void nnls_gradient(nnls_workspace *ws, const double *x);
-int nnls_inner_loop(nnls_workspace *ws, int cap, int *iter);
+/* have_r: ws->r is the residual of the current x (it is not recomputed on entry). */
+int nnls_inner_loop(nnls_workspace *ws, int cap, int *iter, int have_r);
 double nnls_kkt_scale(const nnls_workspace *ws, double bnorm, double afro);
 int nnls_finite_all(const double *v, int len);
 /* The polish pass (nnls.h): whether it can change anything after the main pass, and

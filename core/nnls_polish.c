@@ -29,12 +29,25 @@ void nnls_residual_acc(nnls_workspace *ws, const double *x)
     double *r = ws->r, *c = ws->s;
     memcpy(r, ws->b, (size_t)m * sizeof(double));
     memset(c, 0, (size_t)m * sizeof(double));
+    int *nz = ws->tmpi, cnt = 0, at = 0; /* an operator's columns: a panel at a time */
     for (int j = 0; j < n; j++) {
         if (x[j] == 0)
             continue;
-        const double *a = ws->A ? ws->A + (size_t)j * (size_t)ws->lda : ws->panel;
-        if (ws->op) /* the formed column (the panel is free between additions) */
-            ws->op->column(ws->op->ctx, j, ws->panel);
+        const double *a = ws->A ? ws->A + (size_t)j * (size_t)ws->lda : NULL;
+        if (ws->op) { /* the formed column (the panel is free between additions) */
+            if (at == cnt) {
+                cnt = at = 0;
+                for (int t = j; t < n && cnt < ws->blk; t++)
+                    if (x[t] != 0)
+                        nz[cnt++] = t;
+                if (ws->op->columns)
+                    ws->op->columns(ws->op->ctx, nz, cnt, ws->panel, (size_t)ws->M);
+                else
+                    for (int t = 0; t < cnt; t++)
+                        ws->op->column(ws->op->ctx, nz[t], ws->panel + (size_t)t * (size_t)ws->M);
+            }
+            a = ws->panel + (size_t)at++ * (size_t)ws->M;
+        }
         double t = 134217729.0 * x[j], xh = t - (t - x[j]), xl = x[j] - xh;
         int i = 0;
         for (; i + 2 <= m; i += 2) {
@@ -116,8 +129,7 @@ static int polish_pick(nnls_workspace *ws, double tol)
             ws->cand[nc++] = j;
     for (int off = 0; off < nc; off += ws->blk) {
         int c = nc - off < ws->blk ? nc - off : ws->blk;
-        for (int s = 0; s < c; s++)
-            nnls_stacked_column(ws, ws->cand[off + s], ws->panel + (size_t)s * (size_t)M);
+        nnls_stacked_columns(ws, ws->cand + off, c, ws->panel, (size_t)M);
         nnls_apply_history(ws, ws->panel, (size_t)M, c);
         for (int s = 0; s < c; s++) {
             const double *q = ws->panel + (size_t)s * (size_t)M + k;
@@ -165,9 +177,10 @@ int nnls_polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *ite
             ws->free_capped = 1;
             break;
         }
+        int refacts = ws->refacts;
         nnls_add_columns(ws, &j, 1, 0.0);
         (*iter)++;
-        if (nnls_inner_loop(ws, pcap, iter)) {
+        if (nnls_inner_loop(ws, pcap, iter, ws->refacts == refacts)) {
             capped = 1;
             break;
         }

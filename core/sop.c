@@ -99,20 +99,53 @@ static void sd_light_t(const lux_venue *v, const double *r, double *g)
     }
 }
 
+/* The rank-k products stream U once, in blocks of SOP_ROWS rows, with the k-vector they
+ * need (C x, or U^T r so far) in a stack chunk of SOP_KCH basis columns: each entry of U
+ * is read once per product, from cache, and C row by row (its columns are contiguous). */
+enum { SOP_ROWS = 512, SOP_KCH = 128, SOP_BATCH = 8 };
+
+static size_t min_z(size_t a, size_t b) { return a < b ? a : b; }
+
+/* e[0..rn) += sum_q t[q] u_q[0..rn) for the pc basis columns u_q = u0 + q * m. */
+static void sb_axpy_block(const float *u0, size_t m, const double *t, uint32_t pc, size_t rn,
+                          double *e)
+{
+    uint32_t q = 0;
+    for (; q + 4 <= pc; q += 4) {
+        const float *a = u0 + (size_t)q * m, *b = a + m, *c = b + m, *d = c + m;
+        double ta = t[q], tb = t[q + 1], tc = t[q + 2], td = t[q + 3];
+        for (size_t i = 0; i < rn; i++)
+            e[i] += (ta * (double)a[i] + tb * (double)b[i]) +
+                    (tc * (double)c[i] + td * (double)d[i]);
+    }
+    for (; q < pc; q++) {
+        const float *a = u0 + (size_t)q * m;
+        double ta = t[q];
+        for (size_t i = 0; i < rn; i++)
+            e[i] += ta * (double)a[i];
+    }
+}
+
 /* Rows [i0, i1) of E += U (C x) (E indexed from i0). */
 static void sb_light(const lux_venue *v, const double *x, size_t i0, size_t i1, double *E)
 {
     size_t m = sop_m(v);
     uint32_t k = v->s_rank;
-    for (uint32_t p = 0; p < k; p++) {
-        double t = 0;
-        for (uint32_t j = 0; j < v->nlum; j++)
-            t += (double)v->sb_C[(size_t)j * k + p] * x[j];
-        if (t == 0)
-            continue;
-        const float *u = v->sb_U + (size_t)p * m + i0;
-        for (size_t i = 0; i < i1 - i0; i++)
-            E[i] += t * (double)u[i];
+    double t[SOP_KCH];
+    for (uint32_t p0 = 0; p0 < k; p0 += SOP_KCH) {
+        uint32_t pc = k - p0 < SOP_KCH ? k - p0 : SOP_KCH;
+        memset(t, 0, pc * sizeof *t);
+        for (uint32_t j = 0; j < v->nlum; j++) {
+            if (x[j] == 0)
+                continue;
+            const float *c = v->sb_C + (size_t)j * k + p0;
+            double xj = x[j];
+            for (uint32_t q = 0; q < pc; q++)
+                t[q] += (double)c[q] * xj;
+        }
+        for (size_t r0 = i0; r0 < i1; r0 += SOP_ROWS)
+            sb_axpy_block(v->sb_U + (size_t)p0 * m + r0, m, t, pc, min_z(SOP_ROWS, i1 - r0),
+                          E + (r0 - i0));
     }
 }
 
@@ -120,35 +153,75 @@ static void sb_light_t(const lux_venue *v, const double *r, double *g)
 {
     size_t m = sop_m(v);
     uint32_t k = v->s_rank;
-    for (uint32_t p = 0; p < k; p++) {
-        const float *u = v->sb_U + (size_t)p * m;
-        double w = 0;
-        for (size_t i = 0; i < m; i++)
-            w += (double)u[i] * r[i];
-        for (uint32_t j = 0; j < v->nlum; j++)
-            g[j] += (double)v->sb_C[(size_t)j * k + p] * w;
+    double w[SOP_KCH];
+    for (uint32_t p0 = 0; p0 < k; p0 += SOP_KCH) {
+        uint32_t pc = k - p0 < SOP_KCH ? k - p0 : SOP_KCH;
+        memset(w, 0, pc * sizeof *w);
+        for (size_t r0 = 0; r0 < m; r0 += SOP_ROWS) { /* w = U^T r, a block of rows at a time */
+            size_t rn = min_z(SOP_ROWS, m - r0);
+            const double *rr = r + r0;
+            uint32_t q = 0;
+            for (; q + 4 <= pc; q += 4) {
+                const float *a = v->sb_U + (size_t)(p0 + q) * m + r0, *b = a + m, *c = b + m,
+                            *d = c + m;
+                double sa = 0, sb = 0, sc = 0, sd = 0;
+                for (size_t i = 0; i < rn; i++) {
+                    sa += (double)a[i] * rr[i];
+                    sb += (double)b[i] * rr[i];
+                    sc += (double)c[i] * rr[i];
+                    sd += (double)d[i] * rr[i];
+                }
+                w[q] += sa, w[q + 1] += sb, w[q + 2] += sc, w[q + 3] += sd;
+            }
+            for (; q < pc; q++) {
+                const float *a = v->sb_U + (size_t)(p0 + q) * m + r0;
+                double sa = 0;
+                for (size_t i = 0; i < rn; i++)
+                    sa += (double)a[i] * rr[i];
+                w[q] += sa;
+            }
+        }
+        for (uint32_t j = 0; j < v->nlum; j++) { /* g += C^T w */
+            const float *c = v->sb_C + (size_t)j * k + p0;
+            double s = 0;
+            for (uint32_t q = 0; q < pc; q++)
+                s += (double)c[q] * w[q];
+            g[j] += s;
+        }
     }
 }
 
-/* col += U c_j, four basis columns per pass over col (the solver forms a column for
- * every luminaire entering its free set). */
-static void sb_column(const lux_venue *v, uint32_t j, double *col)
+/* cols[s] += U c_{js[s]} for s < cnt (<= SOP_BATCH), a block of rows at a time so that the
+ * block of U is read from cache by every column of the batch. */
+static void sb_columns(const lux_venue *v, const uint32_t *js, uint32_t cnt, double *cols,
+                       size_t ld)
 {
     size_t m = sop_m(v);
-    uint32_t k = v->s_rank, p = 0;
-    const float *c = v->sb_C + (size_t)j * k;
-    for (; p + 4 <= k; p += 4) {
-        const float *u0 = v->sb_U + (size_t)p * m, *u1 = u0 + m, *u2 = u1 + m, *u3 = u2 + m;
-        double t0 = c[p], t1 = c[p + 1], t2 = c[p + 2], t3 = c[p + 3];
-        for (size_t i = 0; i < m; i++)
-            col[i] += (t0 * (double)u0[i] + t1 * (double)u1[i]) +
-                      (t2 * (double)u2[i] + t3 * (double)u3[i]);
+    uint32_t k = v->s_rank;
+    for (size_t r0 = 0; r0 < m; r0 += SOP_ROWS) {
+        size_t rn = min_z(SOP_ROWS, m - r0);
+        for (uint32_t p0 = 0; p0 < k; p0 += SOP_KCH) {
+            uint32_t pc = k - p0 < SOP_KCH ? k - p0 : SOP_KCH;
+            for (uint32_t s = 0; s < cnt; s++) {
+                double t[SOP_KCH];
+                const float *c = v->sb_C + (size_t)js[s] * k + p0;
+                for (uint32_t q = 0; q < pc; q++)
+                    t[q] = c[q];
+                sb_axpy_block(v->sb_U + (size_t)p0 * m + r0, m, t, pc, rn,
+                              cols + s * ld + r0);
+            }
+        }
     }
-    for (; p < k; p++) {
-        const float *u = v->sb_U + (size_t)p * m;
-        double t = c[p];
-        for (size_t i = 0; i < m; i++)
-            col[i] += t * (double)u[i];
+}
+
+/* The direct part of column j into col (+=). */
+static void sd_column(const lux_venue *v, uint32_t j, double *col)
+{
+    for (uint32_t c = 0; c < v->nchannels; c++) {
+        double t = sop_tint(v, j, c);
+        double *cc = col + (size_t)c * v->ncaches;
+        for (uint32_t p = v->sd_ptr[j]; p < v->sd_ptr[j + 1]; p++)
+            cc[v->sd_idx[p]] += t * (double)v->sd_val[p];
     }
 }
 
@@ -218,27 +291,34 @@ void sop_light_t(const lux_venue *v, sop_part part, const double *r, double *g)
 
 void sop_column(const lux_venue *v, sop_part part, uint32_t j, double *col)
 {
+    sop_columns(v, part, &j, 1, col, sop_m(v));
+}
+
+void sop_columns(const lux_venue *v, sop_part part, const uint32_t *js, uint32_t cnt,
+                 double *cols, size_t ld)
+{
     size_t m = sop_m(v);
-    memset(col, 0, m * sizeof *col);
+    for (uint32_t s = 0; s < cnt; s++)
+        memset(cols + s * ld, 0, m * sizeof *cols);
     if (v->s_form == LUX_S_LOWRANK) {
-        if (part != SOP_BOUNCED)
-            for (uint32_t c = 0; c < v->nchannels; c++) {
-                double t = sop_tint(v, j, c);
-                double *cc = col + (size_t)c * v->ncaches;
-                for (uint32_t p = v->sd_ptr[j]; p < v->sd_ptr[j + 1]; p++)
-                    cc[v->sd_idx[p]] += t * (double)v->sd_val[p];
-            }
-        if (part != SOP_DIRECT)
-            sb_column(v, j, col);
+        for (uint32_t s = 0; s < cnt && part != SOP_BOUNCED; s++)
+            sd_column(v, js[s], cols + s * ld);
+        for (uint32_t s0 = 0; s0 < cnt && part != SOP_DIRECT && v->s_rank > 0; s0 += SOP_BATCH)
+            sb_columns(v, js + s0, cnt - s0 < SOP_BATCH ? cnt - s0 : SOP_BATCH,
+                       cols + s0 * ld, ld);
         return;
     }
     const float *S = part == SOP_DIRECT ? v->S_direct : v->S;
     if (S == NULL)
         return;
-    const float *s = S + (size_t)j * m;
-    const float *d = part == SOP_BOUNCED && v->S_direct ? v->S_direct + (size_t)j * m : NULL;
-    for (size_t i = 0; i < m; i++)
-        col[i] = (double)s[i] - (d ? (double)d[i] : 0.0);
+    for (uint32_t t = 0; t < cnt; t++) {
+        const float *s = S + (size_t)js[t] * m;
+        const float *d =
+            part == SOP_BOUNCED && v->S_direct ? v->S_direct + (size_t)js[t] * m : NULL;
+        double *col = cols + t * ld;
+        for (size_t i = 0; i < m; i++)
+            col[i] = (double)s[i] - (d ? (double)d[i] : 0.0);
+    }
 }
 
 size_t sop_bytes(const lux_venue *v)

@@ -18,6 +18,7 @@
  *     the bounced part (max over checked columns of ||Sb_j - U C_j|| / ||Sb_j||).
  *
  * Every E = S x in the runtime goes through these functions; none of them allocates.
+ * The rank-k products read U once per product, a block of rows at a time.
  * Outputs are double; callers that upload float convert. */
 #ifndef LUX_SOP_H
 #define LUX_SOP_H
@@ -41,6 +42,11 @@ void sop_light_f(const lux_venue *v, sop_part part, const double *x, float *E);
 void sop_light_t(const lux_venue *v, sop_part part, const double *r, double *g);
 /* col (size m) = column j of the part of S. */
 void sop_column(const lux_venue *v, sop_part part, uint32_t j, double *col);
+/* cols + s * ld (size m each, ld >= m) = column js[s] of the part of S, s < cnt: the same
+ * as cnt sop_column calls, the low-rank form reading each block of U once for several
+ * columns (the solver forms its entering columns a panel at a time). */
+void sop_columns(const lux_venue *v, sop_part part, const uint32_t *js, uint32_t cnt,
+                 double *cols, size_t ld);
 /* Bytes the venue's S occupies in memory (all arrays of its form). */
 size_t sop_bytes(const lux_venue *v);
 

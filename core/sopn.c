@@ -20,6 +20,17 @@ static void op_column(const void *ctx, int j, double *col)
     sop_column(ctx, SOP_ALL, (uint32_t)j, col);
 }
 
+static void op_columns(const void *ctx, const int *js, int c, double *cols, size_t ld)
+{
+    uint32_t u[64];
+    for (int s0 = 0; s0 < c; s0 += 64) {
+        int cnt = c - s0 < 64 ? c - s0 : 64;
+        for (int s = 0; s < cnt; s++)
+            u[s] = (uint32_t)js[s0 + s];
+        sop_columns(ctx, SOP_ALL, u, (uint32_t)cnt, cols + (size_t)s0 * ld, ld);
+    }
+}
+
 static int op_colnorms(const void *ctx, const double *w, double *c, double *scratch,
                        size_t len)
 {
@@ -33,6 +44,7 @@ void sopn_operator(const lux_venue *v, nnls_operator *op)
     op->apply_t = op_apply_t;
     op->column = op_column;
     op->colnorms = op_colnorms;
+    op->columns = op_columns;
 }
 
 /* K = Uᵀ W² U (k x k, both triangles). */
