@@ -47,8 +47,12 @@ static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint
     sz->solver = nnls_workspace_bytes_free((int)m, (int)n, (int)sz->nfree_max);
     if (sz->solver == 0)
         return LUX_ERANGE;
-    sz->problem = (lr ? 0 : need(m * n * sizeof(double))) + 6 * need(m * sizeof(double)) +
-                  6 * need(n * sizeof(double));
+    /* a low-rank venue: Uᵀ U and a k x k scratch (before e->scr) for the column norms */
+    uint64_t kk = lr ? (uint64_t)info->s_rank * info->s_rank : 0;
+    if (kk > (1ull << 32))
+        return LUX_ERANGE;
+    sz->problem = (lr ? 2 * need(kk * sizeof(double)) : need(m * n * sizeof(double))) +
+                  6 * need(m * sizeof(double)) + 6 * need(n * sizeof(double));
     sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
                   tgt_history_bytes(info->ncaches, info->nchannels) +
                   need(tgt_text_bytes(info->ncaches));
@@ -143,10 +147,17 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
                             "counts in the header do not match the loaded venue");
     size_t m = (size_t)e->m, n = (size_t)e->n;
     e->lowrank = v->s_form == LUX_S_LOWRANK;
-    if (e->lowrank)
-        sopn_operator(v, &e->op);
-    else if ((s = take(&e->arena, m * n, sizeof(double), &e->A)) != LUX_OK)
+    size_t kk = e->lowrank ? (size_t)v->s_rank * v->s_rank : 0;
+    if (e->lowrank && v->s_rank != e->info.s_rank && e->info.s_rank != 0)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header",
+                            "rank in the header does not match the loaded venue");
+    if (e->lowrank) {
+        if ((s = take(&e->arena, kk, sizeof(double), &e->gu)) != LUX_OK)
+            goto oom;
+        sopn_operator_gram(&e->opctx, v, e->gu, &e->op);
+    } else if ((s = take(&e->arena, m * n, sizeof(double), &e->A)) != LUX_OK) {
         goto oom;
+    }
     if ((s = take(&e->arena, m, sizeof(double), &e->b)) != LUX_OK ||
         (s = take(&e->arena, m, sizeof(double), &e->w)) != LUX_OK ||
         (s = take(&e->arena, m, sizeof(double), &e->light)) != LUX_OK ||
@@ -155,13 +166,16 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
         (s = take(&e->arena, n, sizeof(double), &e->x)) != LUX_OK ||
         (s = take(&e->arena, n, sizeof(double), &e->xq)) != LUX_OK ||
         (s = take(&e->arena, n, sizeof(double), &e->x0)) != LUX_OK ||
-        (s = take(&e->arena, m, sizeof(double), &e->scr)) != LUX_OK ||
+        (s = take(&e->arena, kk + m, sizeof(double), &e->kscr)) != LUX_OK ||
         (s = take(&e->arena, n, sizeof(double), &e->dx)) != LUX_OK ||
         (s = take(&e->arena, m, sizeof(double), &e->w_prev)) != LUX_OK ||
         (s = take(&e->arena, n, sizeof(double), &e->u_prev)) != LUX_OK)
         goto oom;
+    e->scr = e->kscr + kk;
     for (size_t i = 0; e->A != NULL && i < m * n; i++)
         e->A[i] = (double)v->S[i];
+    if (e->lowrank) /* the m k² / 2 part of every solve's column norms, once */
+        sopn_gram(v, e->gu, e->scr, m);
     for (size_t j = 0; j < n; j++)
         e->u[j] = 1.0;
     if ((s = nnls_workspace_init_free(&e->ws, &e->arena, e->m, e->n,
@@ -261,6 +275,7 @@ lux_status engine_start_venue(lux_engine *e, const lux_venue *v, const engine_op
     in->nchannels = v->nchannels;
     in->memory_budget = v->memory_budget;
     in->s_form = v->s_form;
+    in->s_rank = v->s_form == LUX_S_LOWRANK ? v->s_rank : 0;
     return start_sized(e, NULL, opt, d);
 }
 
@@ -293,7 +308,8 @@ double engine_mu_scale(const lux_engine *e, int use_history)
     size_t m = (size_t)e->m;
     double f = 0;
     if (e->lowrank) { /* ||W s_j|| from the factors, or formed column by column */
-        if (sopn_colnorms(&e->venue, e->w, e->dx, e->scr, m)) {
+        size_t kk = (size_t)e->venue.s_rank * e->venue.s_rank;
+        if (sopn_colnorms_gram(&e->venue, e->gu, e->w, e->dx, e->kscr, kk + m)) {
             for (size_t j = 0; j < (size_t)e->n; j++)
                 f += e->dx[j] * e->dx[j];
             return f / e->n;

@@ -15,6 +15,7 @@
 #include "gsolve.h"
 #include "lpv.h"
 #include "nnls.h"
+#include "sopn.h"
 #include "status.h"
 #include "targets.h"
 #include "venue.h"
@@ -96,11 +97,16 @@ typedef struct lux_engine {
        A is then NULL and never formed. */
     int lowrank;
     nnls_operator op;      /* S through core/sop.h (low-rank venues) */
-    double *scr;           /* (size m) scratch: the light of a level change, the Gram of U */
+    double *scr;           /* (size m) scratch: the light of a level change */
     double *dx;            /* (size n) scratch: a level change */
     double *w_prev, *u_prev; /* (size m, n) weights and bounds of the last solve */
     double mu_prev;
     int solved;            /* the last solve left levels a re-solve may start from */
+    /* appended: a low-rank venue keeps Uᵀ U (start-up), so column norms cost the painted
+       rows, not all m (core/sopn.h sopn_colnorms_gram) */
+    double *gu;            /* (size k*k) Uᵀ U, lower triangle; NULL for a dense venue */
+    double *kscr;          /* (size k*k + m) scratch for the norms; scr is its last m */
+    sopn_ctx opctx;        /* op's context: the venue and gu */
 } lux_engine;
 
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE

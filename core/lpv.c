@@ -638,6 +638,7 @@ static lux_status read_head(FILE *f, const char *path, lpv_head *h, lpv_info *in
         info->ngrids = n[7];
         info->ngpoints = n[8];
         info->s_form = lowrank ? LUX_S_LOWRANK : LUX_S_DENSE;
+        info->s_rank = lowrank ? (uint32_t)lr_rank(h) : 0;
     }
     return LUX_OK;
 }

@@ -42,6 +42,8 @@ typedef struct lpv_info {       /* what the header says, before loading */
     uint32_t s_form;            /* appended (issue 17): lux_s_form of the S sections, so
                                    the engine sizes its solver before loading (lpv_probe
                                    fills it; 0 = dense) */
+    uint32_t s_rank;            /* appended: the low-rank form's k (0 when dense), so the
+                                   engine sizes the Gram of U before loading */
 } lpv_info;
 
 /* Read and check the header, and the views section for their image sizes (so that a

@@ -5,6 +5,8 @@
 
 #include <string.h>
 
+#include "simd.h"
+
 static size_t sop_m(const lux_venue *v) { return (size_t)v->nchannels * v->ncaches; }
 
 /* Colour weight of luminaire j on channel c for the single-channel direct part. */
@@ -107,23 +109,61 @@ enum { SOP_ROWS = 512, SOP_KCH = 128, SOP_BATCH = 8 };
 static size_t min_z(size_t a, size_t b) { return a < b ? a : b; }
 
 /* e[0..rn) += sum_q t[q] u_q[0..rn) for the pc basis columns u_q = u0 + q * m. */
-static void sb_axpy_block(const float *u0, size_t m, const double *t, uint32_t pc, size_t rn,
-                          double *e)
+LUX_CLONES static void sb_axpy_block(const float *u0, size_t m, const double *t, uint32_t pc,
+                                     size_t rn, double *e)
 {
     uint32_t q = 0;
     for (; q + 4 <= pc; q += 4) {
         const float *a = u0 + (size_t)q * m, *b = a + m, *c = b + m, *d = c + m;
         double ta = t[q], tb = t[q + 1], tc = t[q + 2], td = t[q + 3];
-        for (size_t i = 0; i < rn; i++)
+        lux_v4d va = lux_set4(ta), vb = lux_set4(tb), vc = lux_set4(tc), vd = lux_set4(td);
+        size_t i = 0;
+        for (; i + 4 <= rn; i += 4)
+            lux_st4(e + i, lux_ld4(e + i) + ((va * lux_ld4f(a + i) + vb * lux_ld4f(b + i)) +
+                                             (vc * lux_ld4f(c + i) + vd * lux_ld4f(d + i))));
+        for (; i < rn; i++)
             e[i] += (ta * (double)a[i] + tb * (double)b[i]) +
                     (tc * (double)c[i] + td * (double)d[i]);
     }
     for (; q < pc; q++) {
         const float *a = u0 + (size_t)q * m;
         double ta = t[q];
-        for (size_t i = 0; i < rn; i++)
+        lux_v4d va = lux_set4(ta);
+        size_t i = 0;
+        for (; i + 4 <= rn; i += 4)
+            lux_st4(e + i, lux_ld4(e + i) + va * lux_ld4f(a + i));
+        for (; i < rn; i++)
             e[i] += ta * (double)a[i];
     }
+}
+
+/* w[0..pc) += u_q[0..rn) . r for the pc basis columns u_q = u0 + q * m. */
+LUX_CLONES static void sb_dot_block(const float *u0, size_t m, const double *r, uint32_t pc,
+                                    size_t rn, double *w)
+{
+    uint32_t q = 0;
+    for (; q + 4 <= pc; q += 4) {
+        const float *a = u0 + (size_t)q * m, *b = a + m, *c = b + m, *d = c + m;
+        lux_v4d sa = lux_set4(0), sb = sa, sc = sa, sd = sa;
+        size_t i = 0;
+        for (; i + 4 <= rn; i += 4) {
+            lux_v4d ri = lux_ld4(r + i);
+            sa += lux_ld4f(a + i) * ri;
+            sb += lux_ld4f(b + i) * ri;
+            sc += lux_ld4f(c + i) * ri;
+            sd += lux_ld4f(d + i) * ri;
+        }
+        double ta = lux_hsum4(sa), tb = lux_hsum4(sb), tc = lux_hsum4(sc), td = lux_hsum4(sd);
+        for (; i < rn; i++) {
+            ta += (double)a[i] * r[i];
+            tb += (double)b[i] * r[i];
+            tc += (double)c[i] * r[i];
+            td += (double)d[i] * r[i];
+        }
+        w[q] += ta, w[q + 1] += tb, w[q + 2] += tc, w[q + 3] += td;
+    }
+    for (; q < pc; q++)
+        w[q] += lux_dot_fd(u0 + (size_t)q * m, r, rn);
 }
 
 /* Rows [i0, i1) of E += U (C x) (E indexed from i0). */
@@ -157,30 +197,9 @@ static void sb_light_t(const lux_venue *v, const double *r, double *g)
     for (uint32_t p0 = 0; p0 < k; p0 += SOP_KCH) {
         uint32_t pc = k - p0 < SOP_KCH ? k - p0 : SOP_KCH;
         memset(w, 0, pc * sizeof *w);
-        for (size_t r0 = 0; r0 < m; r0 += SOP_ROWS) { /* w = U^T r, a block of rows at a time */
-            size_t rn = min_z(SOP_ROWS, m - r0);
-            const double *rr = r + r0;
-            uint32_t q = 0;
-            for (; q + 4 <= pc; q += 4) {
-                const float *a = v->sb_U + (size_t)(p0 + q) * m + r0, *b = a + m, *c = b + m,
-                            *d = c + m;
-                double sa = 0, sb = 0, sc = 0, sd = 0;
-                for (size_t i = 0; i < rn; i++) {
-                    sa += (double)a[i] * rr[i];
-                    sb += (double)b[i] * rr[i];
-                    sc += (double)c[i] * rr[i];
-                    sd += (double)d[i] * rr[i];
-                }
-                w[q] += sa, w[q + 1] += sb, w[q + 2] += sc, w[q + 3] += sd;
-            }
-            for (; q < pc; q++) {
-                const float *a = v->sb_U + (size_t)(p0 + q) * m + r0;
-                double sa = 0;
-                for (size_t i = 0; i < rn; i++)
-                    sa += (double)a[i] * rr[i];
-                w[q] += sa;
-            }
-        }
+        for (size_t r0 = 0; r0 < m; r0 += SOP_ROWS) /* w = U^T r, a block of rows at a time */
+            sb_dot_block(v->sb_U + (size_t)p0 * m + r0, m, r + r0, pc, min_z(SOP_ROWS, m - r0),
+                         w);
         for (uint32_t j = 0; j < v->nlum; j++) { /* g += C^T w */
             const float *c = v->sb_C + (size_t)j * k + p0;
             double s = 0;

@@ -2,7 +2,9 @@
 #include "sopn.h"
 
 #include <math.h>
+#include <string.h>
 
+#include "simd.h"
 #include "sop.h"
 
 static void op_apply(const void *ctx, const double *x, double *y)
@@ -47,66 +49,211 @@ void sopn_operator(const lux_venue *v, nnls_operator *op)
     op->columns = op_columns;
 }
 
-/* K = Uᵀ W² U (k x k, both triangles). */
-static void gram(const lux_venue *v, const double *w, double *K)
+/* The same operator over a sopn_ctx: the products of its venue, the norms with its gu. */
+static const lux_venue *ctx_v(const void *ctx) { return ((const sopn_ctx *)ctx)->v; }
+static void gop_apply(const void *ctx, const double *x, double *y)
 {
-    size_t m = (size_t)v->nchannels * v->ncaches;
-    uint32_t k = v->s_rank;
-    for (uint32_t p = 0; p < k; p++)
-        for (uint32_t q = 0; q <= p; q++) {
-            const float *up = v->sb_U + (size_t)p * m, *uq = v->sb_U + (size_t)q * m;
-            double s = 0;
-            if (w)
-                for (size_t i = 0; i < m; i++)
-                    s += w[i] * w[i] * (double)up[i] * (double)uq[i];
-            else
-                for (size_t i = 0; i < m; i++)
-                    s += (double)up[i] * (double)uq[i];
-            K[(size_t)p * k + q] = K[(size_t)q * k + p] = s;
-        }
+    op_apply(ctx_v(ctx), x, y);
+}
+static void gop_apply_t(const void *ctx, const double *r, double *g)
+{
+    op_apply_t(ctx_v(ctx), r, g);
+}
+static void gop_column(const void *ctx, int j, double *col) { op_column(ctx_v(ctx), j, col); }
+static void gop_columns(const void *ctx, const int *js, int c, double *cols, size_t ld)
+{
+    op_columns(ctx_v(ctx), js, c, cols, ld);
+}
+static int gop_colnorms(const void *ctx, const double *w, double *c, double *scratch,
+                        size_t len)
+{
+    const sopn_ctx *g = ctx;
+    return sopn_colnorms_gram(g->v, g->gu, w, c, scratch, len);
 }
 
-/* ||W Sd_j||², and c_jᵀ Uᵀ W² Sd_j in *cross, for column j. */
-static double direct_terms(const lux_venue *v, const double *w, uint32_t j, double *cross)
+void sopn_operator_gram(sopn_ctx *ctx, const lux_venue *v, const double *gu,
+                        nnls_operator *op)
 {
-    size_t m = (size_t)v->nchannels * v->ncaches;
-    uint32_t k = v->s_rank, nc = v->ncaches;
-    const float *cj = v->sb_C + (size_t)j * k;
-    double dd = 0, cr = 0;
-    for (uint32_t ch = 0; ch < v->nchannels; ch++) {
-        double t = v->nchannels == 1 ? 1.0 : (double)v->lum[j].color[ch];
-        for (uint32_t p = v->sd_ptr[j]; p < v->sd_ptr[j + 1]; p++) {
-            size_t i = (size_t)ch * nc + v->sd_idx[p];
-            double wi = w ? w[i] : 1.0, a = wi * wi * t * (double)v->sd_val[p];
-            dd += a * t * (double)v->sd_val[p];
-            double uc = 0;
-            for (uint32_t q = 0; q < k; q++)
-                uc += (double)v->sb_U[(size_t)q * m + i] * (double)cj[q];
-            cr += a * uc;
+    ctx->v = v;
+    ctx->gu = gu;
+    op->ctx = ctx;
+    op->apply = gop_apply;
+    op->apply_t = gop_apply_t;
+    op->column = gop_column;
+    op->colnorms = gop_colnorms;
+    op->columns = gop_columns;
+}
+
+/* The weight most rows share (w NULL: 1), from a few probes: K is then w0² G plus the
+ * rows that differ. */
+static double common_weight(const double *w, size_t m)
+{
+    if (w == NULL)
+        return 1.0;
+    double best = w[0];
+    size_t most = 0;
+    for (int t = 0; t < 5; t++) {
+        double c = w[(m - 1) * (size_t)t / 4];
+        size_t cnt = 0;
+        for (size_t i = 0; i < m; i++)
+            cnt += w[i] == c;
+        if (cnt > most)
+            most = cnt, best = c;
+    }
+    return best;
+}
+
+/* K (lower triangle, row p at K + p k) += sum over rows i with d_i != 0 of d_i u_i u_iᵀ,
+ * d_i = w_i² - w0² (w NULL: 1 - w0²), the rows gathered rows_per at a time into B
+ * (row-major, rows_per x k) so that each column of U is read once per gather. */
+LUX_CLONES static void gram_rows(const lux_venue *v, const double *w, double w0, double *K,
+                                 double *B, size_t rows_per)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, k = v->s_rank;
+    size_t i = 0;
+    double d[64];
+    uint32_t rows[64];
+    if (rows_per > 64)
+        rows_per = 64;
+    if (rows_per == 0) /* no scratch beyond K: B is the caller's one row of k */
+        rows_per = 1;
+    while (i < m) {
+        size_t nr = 0;
+        for (; i < m && nr < rows_per; i++) {
+            double wi = w ? w[i] : 1.0, di = wi * wi - w0 * w0;
+            if (di != 0)
+                d[nr] = di, rows[nr++] = (uint32_t)i;
+        }
+        for (size_t q = 0; q < k; q++) {
+            const float *uq = v->sb_U + q * m;
+            for (size_t r = 0; r < nr; r++)
+                B[r * k + q] = (double)uq[rows[r]];
+        }
+        for (size_t r = 0; r < nr; r++) {
+            const double *b = B + r * k;
+            for (size_t p = 0; p < k; p++) {
+                double a = d[r] * b[p];
+                double *Kp = K + p * k;
+                lux_v4d va = lux_set4(a);
+                size_t q = 0;
+                for (; q + 4 <= p + 1; q += 4)
+                    lux_st4(Kp + q, lux_ld4(Kp + q) + va * lux_ld4(b + q));
+                for (; q <= p; q++)
+                    Kp[q] += a * b[q];
+            }
         }
     }
-    *cross = cr;
-    return dd;
+}
+
+/* cᵀ K c from K's lower triangle. */
+LUX_CLONES static double quad_lower(const double *K, size_t k, const float *c)
+{
+    double s = 0;
+    for (size_t p = 0; p < k; p++) {
+        const double *Kp = K + p * k;
+        double t = lux_dot_fd(c, Kp, p);
+        s += (double)c[p] * (2.0 * t + Kp[p] * (double)c[p]);
+    }
+    return s;
+}
+
+void sopn_gram(const lux_venue *v, double *gu, double *scratch, size_t len)
+{
+    size_t k = v->s_rank;
+    memset(gu, 0, k * k * sizeof *gu);
+    if (k > 0 && len >= k)
+        gram_rows(v, NULL, 0.0, gu, scratch, len / k);
+}
+
+/* ||W Sd_j||² (dd) and the cross term 2 c_jᵀ Uᵀ W² Sd_j for columns [j0, j1), whose
+ * direct entries (times channels) fit acc: the bounced part at each direct entry,
+ * (U c_j)_i, summed one column of U at a time (the column stays in cache while every
+ * entry of the chunk reads it). */
+static void direct_chunk(const lux_venue *v, const double *w, uint32_t j0, uint32_t j1,
+                         double *acc, double *c2)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, nc = v->ncaches, k = v->s_rank;
+    uint32_t nch = v->nchannels, e0 = v->sd_ptr[j0], ne = v->sd_ptr[j1] - e0;
+    memset(acc, 0, (size_t)ne * nch * sizeof *acc);
+    for (size_t q = 0; q < k; q++) {
+        const float *uq = v->sb_U + q * m;
+        for (uint32_t j = j0; j < j1; j++) {
+            double cq = (double)v->sb_C[(size_t)j * k + q];
+            for (uint32_t e = v->sd_ptr[j]; e < v->sd_ptr[j + 1]; e++)
+                for (uint32_t ch = 0; ch < nch; ch++)
+                    acc[(size_t)(e - e0) * nch + ch] +=
+                        (double)uq[(size_t)ch * nc + v->sd_idx[e]] * cq;
+        }
+    }
+    for (uint32_t j = j0; j < j1; j++) {
+        double dd = 0, cr = 0;
+        for (uint32_t ch = 0; ch < nch; ch++) {
+            double t = nch == 1 ? 1.0 : (double)v->lum[j].color[ch];
+            for (uint32_t e = v->sd_ptr[j]; e < v->sd_ptr[j + 1]; e++) {
+                size_t i = (size_t)ch * nc + v->sd_idx[e];
+                double wi = w ? w[i] : 1.0, a = wi * wi * t * (double)v->sd_val[e];
+                dd += a * t * (double)v->sd_val[e];
+                cr += a * acc[(size_t)(e - e0) * nch + ch];
+            }
+        }
+        c2[j] += dd + 2 * cr;
+    }
 }
 
 int sopn_colnorms(const lux_venue *v, const double *w, double *c, double *scratch,
                   size_t len)
 {
-    uint32_t k = v->s_rank;
-    if (v->s_form != LUX_S_LOWRANK || (size_t)k * k > len)
+    return sopn_colnorms_gram(v, NULL, w, c, scratch, len);
+}
+
+int sopn_colnorms_gram(const lux_venue *v, const double *gu, const double *w, double *c,
+                       double *scratch, size_t len)
+{
+    size_t k = v->s_rank, m = (size_t)v->nchannels * v->ncaches;
+    enum { ROW_STACK = 512 };
+    if (v->s_form != LUX_S_LOWRANK || k * k > len || (len - k * k < k && k > ROW_STACK))
         return 0;
-    gram(v, w, scratch);
-    for (uint32_t j = 0; j < v->nlum; j++) {
-        const float *cj = v->sb_C + (size_t)j * k;
-        double cross, dd = direct_terms(v, w, j, &cross), bb = 0;
-        for (uint32_t p = 0; p < k; p++) {
-            double s = 0;
-            for (uint32_t q = 0; q < k; q++)
-                s += scratch[(size_t)p * k + q] * (double)cj[q];
-            bb += (double)cj[p] * s;
+    double *K = scratch, *rest = scratch + k * k, row[ROW_STACK];
+    size_t nrest = len - k * k;
+    /* K = Uᵀ W² U (lower triangle): from the kept G = Uᵀ U and the rows whose weight is not
+     * the common one, or from every row */
+    double w0 = gu ? common_weight(w, m) : 0.0;
+    if (gu)
+        for (size_t i = 0; i < k * k; i++)
+            K[i] = w0 * w0 * gu[i];
+    else
+        memset(K, 0, k * k * sizeof *K);
+    gram_rows(v, w, w0, K, nrest >= k ? rest : row, nrest / k);
+    for (uint32_t j = 0; j < v->nlum; j++)
+        c[j] = quad_lower(K, k, v->sb_C + (size_t)j * k);
+    /* the direct part and its cross term, as many columns at a time as rest holds */
+    uint32_t nch = v->nchannels;
+    for (uint32_t j0 = 0; j0 < v->nlum;) {
+        uint32_t j1 = j0;
+        while (j1 < v->nlum && (size_t)(v->sd_ptr[j1 + 1] - v->sd_ptr[j0]) * nch <= nrest)
+            j1++;
+        if (j1 == j0) { /* one column's entries do not fit: one entry's acc at a time */
+            double cr = 0, dd = 0;
+            const float *cj = v->sb_C + (size_t)j0 * k;
+            for (uint32_t ch = 0; ch < nch; ch++) {
+                double t = nch == 1 ? 1.0 : (double)v->lum[j0].color[ch];
+                for (uint32_t e = v->sd_ptr[j0]; e < v->sd_ptr[j0 + 1]; e++) {
+                    size_t i = (size_t)ch * v->ncaches + v->sd_idx[e];
+                    double wi = w ? w[i] : 1.0, a = wi * wi * t * (double)v->sd_val[e], uc = 0;
+                    dd += a * t * (double)v->sd_val[e];
+                    for (size_t q = 0; q < k; q++)
+                        uc += (double)v->sb_U[q * m + i] * (double)cj[q];
+                    cr += a * uc;
+                }
+            }
+            c[j0] += dd + 2 * cr;
+            j1 = j0 + 1;
+        } else {
+            direct_chunk(v, w, j0, j1, rest, c);
         }
-        double t = dd + 2 * cross + bb;
-        c[j] = t > 0 ? sqrt(t) : 0.0;
+        j0 = j1;
     }
+    for (uint32_t j = 0; j < v->nlum; j++)
+        c[j] = c[j] > 0 ? sqrt(c[j]) : 0.0;
     return 1;
 }
