@@ -79,6 +79,7 @@ int main(int argc, char **argv)
     double cold = (1e3 * now()) - t0;
     printf("painted %u\ncold_status %d\ncold_ms %.1f\ncold_iterations %d\ncold_used %u\n"
            "cold_mean_lux %.6g\n", np, (int)s, cold, r.nn.iterations, r.used, mean_painted(&e));
+    printf("cold_free %d\ncold_refactorizations %d\n", r.nn.nfree, r.nn.refactorizations);
     /* one stroke: a small patch of the painted floor asks for more */
     memcpy(e.x0, e.x, (size_t)e.n * sizeof(double));
     uint32_t ns = paint_up(&e, 3 * np / 2, 40, 1, 450.0);

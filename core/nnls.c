@@ -464,9 +464,11 @@ int nnls_add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
     const int M = ws->M;
     const size_t ldp = (size_t)M;
     /* Rebuild when the buffer is full, or when churn has left the history holding far more
-     * reflections than free columns (every later column and residual pays for its length). */
+     * reflections than free columns (every later column and residual pays for its length).
+     * An operator's rebuild forms every free column again (m k each for a low-rank S, where
+     * a dense A copies them), so it tolerates four times the churn. */
     if (ws->nslot_used + c > ws->nslots || ws->nops + c > ws->opcap ||
-        (ws->k > 0 && ws->nops > 2 * ws->k + 32))
+        (ws->k > 0 && ws->nops > (ws->op ? 8 : 2) * ws->k + 32))
         refactorize(ws);
     nnls_stacked_columns(ws, cols, c, ws->panel, ldp);
     nnls_apply_history(ws, ws->panel, ldp, c);

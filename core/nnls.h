@@ -13,7 +13,8 @@
  * the stored reflections (and the Givens rotations of earlier removals) applied and one
  * new reflection; a column leaving is deleted from R by Givens rotations. The QR is only
  * rebuilt from A when the stored history fills its buffer or, after much churn, holds
- * more than 2k + 32 entries for k free columns. Several columns may enter at
+ * more than 2k + 32 entries for k free columns (8k + 32 for an operator, whose columns
+ * cost a product each to form again). Several columns may enter at
  * once (the largest scaled gradients); a failed batch falls back to one column, which is
  * Lawson-Hanson's step with its monotone decrease. Never forms AᵀA.
  * The residual r = bt - At x and the gradient g = Atᵀ r are recomputed from x and A at
