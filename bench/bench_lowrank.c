@@ -36,6 +36,13 @@ static uint32_t paint_up(lux_engine *e, uint32_t from, uint32_t count, uint32_t 
     return done;
 }
 
+static double cpu_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return 1e3 * (double)ts.tv_sec + 1e-6 * (double)ts.tv_nsec;
+}
+
 static double mean_painted(const lux_engine *e)
 {
     const tgt_set *t = &e->targets;
@@ -75,19 +82,23 @@ int main(int argc, char **argv)
     double mu = 1e-6 * engine_mu_scale(&e, 0);
     engine_result r;
     t0 = (1e3 * now());
+    double c0 = cpu_ms();
     s = engine_solve(&e, mu, 0, 0, 0, &r);
-    double cold = (1e3 * now()) - t0;
+    double cold = (1e3 * now()) - t0, cold_cpu = cpu_ms() - c0;
     printf("painted %u\ncold_status %d\ncold_ms %.1f\ncold_iterations %d\ncold_used %u\n"
            "cold_mean_lux %.6g\n", np, (int)s, cold, r.nn.iterations, r.used, mean_painted(&e));
-    printf("cold_free %d\ncold_refactorizations %d\n", r.nn.nfree, r.nn.refactorizations);
+    printf("cold_free %d\ncold_refactorizations %d\ncold_cpu_ms %.1f\n", r.nn.nfree,
+           r.nn.refactorizations, cold_cpu);
     /* one stroke: a small patch of the painted floor asks for more */
     memcpy(e.x0, e.x, (size_t)e.n * sizeof(double));
     uint32_t ns = paint_up(&e, 3 * np / 2, 40, 1, 450.0);
     t0 = (1e3 * now());
+    c0 = cpu_ms();
     s = engine_solve(&e, mu, 0, 0, 1, &r);
-    double warm = (1e3 * now()) - t0;
+    double warm = (1e3 * now()) - t0, warm_cpu = cpu_ms() - c0;
     printf("stroke %u\nwarm_status %d\nwarm_ms %.1f\nwarm_iterations %d\nwarm_used %u\n"
-           "warm_mean_lux %.6g\n", ns, (int)s, warm, r.nn.iterations, r.used, mean_painted(&e));
+           "warm_mean_lux %.6g\nwarm_cpu_ms %.1f\n", ns, (int)s, warm, r.nn.iterations, r.used,
+           mean_painted(&e), warm_cpu);
     engine_stop(&e);
     return 0;
 }

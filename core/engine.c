@@ -31,6 +31,12 @@ uint64_t engine_render_bytes(const lpv_info *info)
 
 static int info_lowrank(const lpv_info *info) { return info->s_form == LUX_S_LOWRANK; }
 
+/* Columns the cold guess's normal equations take. */
+static uint32_t guess_cols(const lpv_info *info)
+{
+    return info->nlum < ENGINE_GUESS_MAX ? info->nlum : ENGINE_GUESS_MAX;
+}
+
 /* The sizes with a free-set bound of kmax (a low-rank venue; a dense one is unbounded). */
 static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint32_t kmax,
                           engine_sizes *sz)
@@ -53,6 +59,14 @@ static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint
         return LUX_ERANGE;
     sz->problem = (lr ? 2 * need(kk * sizeof(double)) : need(m * n * sizeof(double))) +
                   6 * need(m * sizeof(double)) + 6 * need(n * sizeof(double));
+    if (lr && info->s_rank > 0) { /* the cold start's guess (cold_guess) */
+        uint64_t g = guess_cols(info), k = info->s_rank;
+        size_t gw = nnls_workspace_bytes((int)g, (int)g);
+        if (gw == 0)
+            return LUX_ERANGE;
+        sz->problem += 3 * need(g * g * sizeof(double)) + need(2 * k * g * sizeof(double)) +
+                       3 * need(g * sizeof(double)) + need(g * sizeof(int)) + gw;
+    }
     sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
                   tgt_history_bytes(info->ncaches, info->nchannels) +
                   need(tgt_text_bytes(info->ncaches));
@@ -148,7 +162,7 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
     size_t m = (size_t)e->m, n = (size_t)e->n;
     e->lowrank = v->s_form == LUX_S_LOWRANK;
     size_t kk = e->lowrank ? (size_t)v->s_rank * v->s_rank : 0;
-    if (e->lowrank && v->s_rank != e->info.s_rank && e->info.s_rank != 0)
+    if (e->lowrank && v->s_rank != e->info.s_rank)
         return lux_diag_set(d, LUX_EFORMAT, 0, "header",
                             "rank in the header does not match the loaded venue");
     if (e->lowrank) {
@@ -181,6 +195,20 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
     if ((s = nnls_workspace_init_free(&e->ws, &e->arena, e->m, e->n,
                                       (int)e->need.nfree_max)) != LUX_OK)
         goto oom;
+    if (e->lowrank && v->s_rank > 0) {
+        size_t g = guess_cols(&e->info);
+        e->gn = (int)g;
+        if ((s = take(&e->arena, g * g, sizeof(double), &e->gG)) != LUX_OK ||
+            (s = take(&e->arena, g * g, sizeof(double), &e->gK)) != LUX_OK ||
+            (s = take(&e->arena, g * g, sizeof(double), &e->gA)) != LUX_OK ||
+            (s = take(&e->arena, 2 * v->s_rank * g, sizeof(double), &e->gscr)) != LUX_OK ||
+            (s = take(&e->arena, g, sizeof(double), &e->gb)) != LUX_OK ||
+            (s = take(&e->arena, g, sizeof(double), &e->gx)) != LUX_OK ||
+            (s = take(&e->arena, g, sizeof(double), &e->gup)) != LUX_OK ||
+            (s = take(&e->arena, g, sizeof(int), &e->gj)) != LUX_OK ||
+            (s = nnls_workspace_init(&e->gws, &e->arena, (int)g, (int)g)) != LUX_OK)
+            goto oom;
+    }
     if ((s = tgt_set_init(&e->targets, &e->arena, v->ncaches, v->nchannels)) != LUX_OK ||
         (s = tgt_history_init(&e->history, &e->arena, v->ncaches, v->nchannels)) != LUX_OK)
         goto oom;
@@ -354,6 +382,143 @@ static lux_status solve_grid(lux_engine *e, double mu, engine_result *r)
     return s;
 }
 
+/* Entry (i, j) of a column-major matrix with g rows. */
+static size_t at(int i, int j, int g) { return (size_t)j * (size_t)g + (size_t)i; }
+
+/* In-place Cholesky of the g x g column-major G + ridge I (lower triangle, L Lᵀ); 0 when
+ * a pivot is not positive. */
+static int cholesky(double *G, int g, double ridge)
+{
+    for (int j = 0; j < g; j++) {
+        double *Gj = G + (size_t)j * (size_t)g;
+        double d = Gj[j] + ridge;
+        for (int p = 0; p < j; p++) {
+            double l = G[at(j, p, g)];
+            d -= l * l;
+        }
+        if (!(d > 0))
+            return 0;
+        d = sqrt(d);
+        Gj[j] = d;
+        for (int i = j + 1; i < g; i++) {
+            double t = Gj[i];
+            for (int p = 0; p < j; p++)
+                t -= G[at(i, p, g)] * G[at(j, p, g)];
+            Gj[i] = t / d;
+        }
+    }
+    return 1;
+}
+
+/* Into e->gj[ns..g): the columns with the largest score sc_j > 0 not already among
+ * e->gj[0..ns), kept sorted by score; returns the new count. */
+static int guess_pick(lux_engine *e, const double *sc, int ns)
+{
+    int g = e->gn, base = ns;
+    for (int j = 0; j < e->n; j++) {
+        double gj = sc[j];
+        if (!(gj > 0) || e->u[j] == 0 || (ns == g && gj <= sc[e->gj[ns - 1]]))
+            continue;
+        int dup = 0;
+        for (int t = 0; t < base && !dup; t++)
+            dup = e->gj[t] == j;
+        if (dup)
+            continue;
+        int p = ns < g ? ns++ : g - 1;
+        while (p > base && sc[e->gj[p - 1]] < gj) {
+            e->gj[p] = e->gj[p - 1];
+            p--;
+        }
+        e->gj[p] = j;
+    }
+    return ns;
+}
+
+/* The bounded NNLS of the columns e->gj[0..ns) on their normal equations G = S_Jᵀ W² S_J +
+ * mu I (from the factors, core/sopn.h), written as ||Lᵀ x - L⁻¹ S_Jᵀ W² b|| with G = L Lᵀ
+ * (a small ridge when G is singular to rounding); e->gx gets x. sjb (size n) = Sᵀ W² b. */
+static int guess_solve(lux_engine *e, double mu, const double *sjb, int ns, int nold)
+{
+    const lux_venue *v = &e->venue;
+    size_t k = v->s_rank, g = (size_t)e->gn;
+    if (!sopn_gram_cols(v, e->kscr, e->w, e->gj, ns, nold, e->gK, g, e->gscr, 2 * k * g))
+        return 0;
+    double dmax = 0;
+    for (int a = 0; a < ns; a++) {
+        dmax = fmax(dmax, e->gK[at(a, a, (int)g)] + mu);
+        e->gb[a] = sjb[e->gj[a]];
+        e->gup[a] = e->u[e->gj[a]];
+    }
+    double ridge = 1e-12 * dmax;
+    int ok = 0;
+    for (int t = 0; t < 4 && !ok; t++, ridge *= 100) {
+        for (int b = 0; b < ns; b++)
+            memcpy(e->gG + at(0, b, ns), e->gK + at(0, b, (int)g), (size_t)ns * sizeof *e->gG);
+        ok = cholesky(e->gG, ns, mu + ridge);
+    }
+    if (!ok)
+        return 0;
+    for (int a = 0; a < ns; a++) { /* gb = L⁻¹ gb; gA = Lᵀ (upper) */
+        double t = e->gb[a];
+        for (int p = 0; p < a; p++)
+            t -= e->gG[at(a, p, ns)] * e->gb[p];
+        e->gb[a] = t / e->gG[at(a, a, ns)];
+        for (int i = 0; i < ns; i++)
+            e->gA[at(i, a, ns)] = i <= a ? e->gG[at(a, i, ns)] : 0;
+    }
+    nnls_problem p = {ns, ns, e->gA, ns, e->gb, NULL, e->gup, 0.0};
+    lux_status st = nnls_solve(e->gws, &p, NULL, e->gx, NULL);
+    return st == LUX_OK || st == LUX_ENOCONV;
+}
+
+/* A start for a cold low-rank solve, into e->dx: the small problem of guess_solve on the
+ * columns with the largest gradient at 0, then GUESS_ROUNDS times on its own non-zero
+ * columns and the largest gradients at its answer (one product each way on the factors).
+ * The exact solve starts from it (its free set entered at once, not a batch at a time)
+ * and corrects it, so a poor guess costs time, never accuracy. 0: no guess (start at 0). */
+static int cold_guess(lux_engine *e, double mu)
+{
+    enum { GUESS_ROUNDS = 8 };
+    const lux_venue *v = &e->venue;
+    size_t m = (size_t)e->m;
+    int n = e->n, ns = 0;
+    double *sjb = e->x, *grad = e->xq; /* both free until the solve writes them */
+    if (e->gn < 1)
+        return 0;
+    for (size_t i = 0; i < m; i++)
+        e->scr[i] = e->w[i] * e->w[i] * e->b[i];
+    sop_light_t(v, SOP_ALL, e->scr, sjb);
+    sopn_weighted_gram(v, e->gu, e->w, e->kscr, e->scr, m);
+    sopn_mirror(e->kscr, v->s_rank);
+    if ((ns = guess_pick(e, sjb, 0)) == 0 || !guess_solve(e, mu, sjb, ns, 0))
+        return 0;
+    for (int round = 0;; round++) {
+        memset(e->dx, 0, (size_t)n * sizeof *e->dx);
+        int keep = 0, *from = (int *)e->gb; /* gb is free between solves; g ints fit */
+        for (int a = 0; a < ns; a++) {
+            e->dx[e->gj[a]] = e->gx[a];
+            if (e->gx[a] > 0) {
+                from[keep] = a;
+                e->gj[keep++] = e->gj[a];
+            }
+        }
+        sopn_gram_cols_keep(from, keep, v->s_rank, e->gK, (size_t)e->gn, e->gscr,
+                            2 * v->s_rank * (size_t)e->gn);
+        if (round == GUESS_ROUNDS || keep == e->gn)
+            return 1;
+        sop_light(v, SOP_ALL, e->dx, e->scr); /* the gradient at the guess */
+        for (size_t i = 0; i < m; i++)
+            e->scr[i] = e->w[i] * e->w[i] * (e->b[i] - e->scr[i]);
+        sop_light_t(v, SOP_ALL, e->scr, grad);
+        for (int j = 0; j < n; j++)
+            grad[j] = e->dx[j] > 0 ? 0 : grad[j] - mu * e->dx[j];
+        int before = keep;
+        ns = guess_pick(e, grad, keep);
+        if (ns == before || !guess_solve(e, mu, sjb, ns, before))
+            return 1; /* nothing to add, or no better guess: keep this one */
+    }
+}
+
 /* The solve without grid targets: from the last solve's free set when only b changed
  * (a low-rank venue: nnls_resolve), else from e->x0 (warm) or cold. */
 static lux_status solve_plain(lux_engine *e, double mu, int warm, engine_result *r)
@@ -361,6 +526,8 @@ static lux_status solve_plain(lux_engine *e, double mu, int warm, engine_result 
     size_t m = (size_t)e->m, n = (size_t)e->n;
     nnls_problem p = {e->m, e->n, e->A, e->m, e->b, e->w, e->u, mu};
     nnls_options o = {0, warm ? e->x0 : NULL};
+    if (e->lowrank && !warm && cold_guess(e, mu))
+        o.x0 = e->dx;
     int resume = e->lowrank && warm && e->solved && mu == e->mu_prev &&
                  memcmp(e->w, e->w_prev, m * sizeof *e->w) == 0 &&
                  memcmp(e->u, e->u_prev, n * sizeof *e->u) == 0 &&

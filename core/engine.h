@@ -60,6 +60,7 @@ typedef struct engine_sizes { /* arena bytes of each part, alignment included */
                               ENGINE_FREE_MIN and ENGINE_FREE_MAX */
 } engine_sizes;
 
+#define ENGINE_GUESS_MAX 256u /* columns in a low-rank cold solve's start guess */
 #define ENGINE_FREE_MIN 16u /* a low-rank venue needs room for at least this many free
                                luminaires, else it is over budget */
 #define ENGINE_FREE_MAX 192u /* and gets room for at most this many: a look holds a few
@@ -107,6 +108,15 @@ typedef struct lux_engine {
     double *gu;            /* (size k*k) Uᵀ U, lower triangle; NULL for a dense venue */
     double *kscr;          /* (size k*k + m) scratch for the norms; scr is its last m */
     sopn_ctx opctx;        /* op's context: the venue and gu */
+    /* the cold solve's start guess (low-rank venues, engine.c cold_guess): the normal
+       equations of the gn columns with the largest gradient at 0 */
+    int gn;                /* guess columns (min(n, ENGINE_GUESS_MAX)), 0: no guess */
+    double *gK;            /* (size gn*gn) their Gram, kept across the guess's rounds */
+    double *gG, *gA;       /* (size gn*gn) its Cholesky factor, and Lᵀ */
+    double *gscr;          /* (size 2*k*gn) sopn_gram_cols' scratch */
+    double *gb, *gx, *gup; /* (size gn) right-hand side, levels, bounds */
+    int *gj;               /* (size gn) the columns */
+    nnls_workspace *gws;   /* the small solve's workspace (gn x gn) */
 } lux_engine;
 
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE

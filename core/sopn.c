@@ -200,6 +200,23 @@ static void direct_chunk(const lux_venue *v, const double *w, uint32_t j0, uint3
     }
 }
 
+void sopn_weighted_gram(const lux_venue *v, const double *gu, const double *w, double *K,
+                        double *scratch, size_t len)
+{
+    enum { ROW_STACK = 512 };
+    size_t k = v->s_rank, m = (size_t)v->nchannels * v->ncaches;
+    double row[ROW_STACK];
+    /* from the kept G = Uᵀ U and the rows whose weight is not the common one, or from
+     * every row */
+    double w0 = gu ? common_weight(w, m) : 0.0;
+    if (gu)
+        for (size_t i = 0; i < k * k; i++)
+            K[i] = w0 * w0 * gu[i];
+    else
+        memset(K, 0, k * k * sizeof *K);
+    gram_rows(v, w, w0, K, len >= k ? scratch : row, len / k);
+}
+
 int sopn_colnorms(const lux_venue *v, const double *w, double *c, double *scratch,
                   size_t len)
 {
@@ -213,17 +230,9 @@ int sopn_colnorms_gram(const lux_venue *v, const double *gu, const double *w, do
     enum { ROW_STACK = 512 };
     if (v->s_form != LUX_S_LOWRANK || k * k > len || (len - k * k < k && k > ROW_STACK))
         return 0;
-    double *K = scratch, *rest = scratch + k * k, row[ROW_STACK];
+    double *K = scratch, *rest = scratch + k * k;
     size_t nrest = len - k * k;
-    /* K = Uᵀ W² U (lower triangle): from the kept G = Uᵀ U and the rows whose weight is not
-     * the common one, or from every row */
-    double w0 = gu ? common_weight(w, m) : 0.0;
-    if (gu)
-        for (size_t i = 0; i < k * k; i++)
-            K[i] = w0 * w0 * gu[i];
-    else
-        memset(K, 0, k * k * sizeof *K);
-    gram_rows(v, w, w0, K, nrest >= k ? rest : row, nrest / k);
+    sopn_weighted_gram(v, gu, w, K, rest, nrest);
     for (uint32_t j = 0; j < v->nlum; j++)
         c[j] = quad_lower(K, k, v->sb_C + (size_t)j * k);
     /* the direct part and its cross term, as many columns at a time as rest holds */
@@ -256,4 +265,93 @@ int sopn_colnorms_gram(const lux_venue *v, const double *gu, const double *w, do
     for (uint32_t j = 0; j < v->nlum; j++)
         c[j] = c[j] > 0 ? sqrt(c[j]) : 0.0;
     return 1;
+}
+
+/* Dot of the direct parts of columns a and b weighted by W² (their sorted entries merged). */
+static double direct_dot(const lux_venue *v, const double *w, uint32_t a, uint32_t b)
+{
+    uint32_t nch = v->nchannels, nc = v->ncaches;
+    double s = 0;
+    for (uint32_t ch = 0; ch < nch; ch++) {
+        double ta = nch == 1 ? 1.0 : (double)v->lum[a].color[ch];
+        double tb = nch == 1 ? 1.0 : (double)v->lum[b].color[ch], sc = 0;
+        uint32_t p = v->sd_ptr[a], q = v->sd_ptr[b];
+        while (p < v->sd_ptr[a + 1] && q < v->sd_ptr[b + 1]) {
+            uint32_t ip = v->sd_idx[p], iq = v->sd_idx[q];
+            if (ip < iq) {
+                p++;
+            } else if (iq < ip) {
+                q++;
+            } else {
+                double wi = w ? w[(size_t)ch * nc + ip] : 1.0;
+                sc += wi * wi * (double)v->sd_val[p] * (double)v->sd_val[q];
+                p++, q++;
+            }
+        }
+        s += ta * tb * sc;
+    }
+    return s;
+}
+
+void sopn_mirror(double *K, size_t k)
+{
+    for (size_t p = 0; p < k; p++)
+        for (size_t q = 0; q < p; q++)
+            K[q * k + p] = K[p * k + q];
+}
+
+LUX_CLONES int sopn_gram_cols(const lux_venue *v, const double *K, const double *w,
+                              const int *js, int ns, int nold, double *G, size_t ldg,
+                              double *scratch, size_t len)
+{
+    size_t k = v->s_rank, m = (size_t)v->nchannels * v->ncaches, nc = v->ncaches;
+    size_t nn = (size_t)ns, n0 = nold > 0 ? (size_t)nold : 0;
+    if (v->s_form != LUX_S_LOWRANK || ns < 1 || n0 > nn || 2 * k * nn > len || ldg < nn)
+        return 0;
+    double *KC = scratch, *H = scratch + len / 2; /* K c_b and Uᵀ W² Sd_b, k each */
+    uint32_t nch = v->nchannels;
+    memset(H + n0 * k, 0, k * (nn - n0) * sizeof *H);
+    for (size_t q = 0; q < k; q++) { /* H of the new columns, one column of U at a time */
+        const float *uq = v->sb_U + q * m;
+        for (size_t b = n0; b < nn; b++) {
+            uint32_t j = (uint32_t)js[b];
+            double h = 0;
+            for (uint32_t ch = 0; ch < nch; ch++) {
+                double t = nch == 1 ? 1.0 : (double)v->lum[j].color[ch], hc = 0;
+                for (uint32_t e = v->sd_ptr[j]; e < v->sd_ptr[j + 1]; e++) {
+                    size_t i = (size_t)ch * nc + v->sd_idx[e];
+                    double wi = w ? w[i] : 1.0;
+                    hc += wi * wi * (double)v->sd_val[e] * (double)uq[i];
+                }
+                h += t * hc;
+            }
+            H[b * k + q] = h;
+        }
+    }
+    for (size_t b = n0; b < nn; b++) { /* K c_b, K whole (sopn_mirror) */
+        const float *cb = v->sb_C + (size_t)js[b] * k;
+        for (size_t p = 0; p < k; p++)
+            KC[b * k + p] = lux_dot_fd(cb, K + p * k, k);
+    }
+    for (size_t b = n0; b < nn; b++)
+        for (size_t a = 0; a <= b; a++) {
+            const float *ca = v->sb_C + (size_t)js[a] * k, *cb = v->sb_C + (size_t)js[b] * k;
+            double g = lux_dot_fd(ca, KC + b * k, k) + lux_dot_fd(ca, H + b * k, k) +
+                       lux_dot_fd(cb, H + a * k, k) +
+                       direct_dot(v, w, (uint32_t)js[a], (uint32_t)js[b]);
+            G[b * ldg + a] = G[a * ldg + b] = g;
+        }
+    return 1;
+}
+
+void sopn_gram_cols_keep(const int *from, int keep, size_t k, double *G, size_t ldg,
+                         double *scratch, size_t len)
+{
+    for (int b = 0; b < keep; b++) {
+        size_t fb = (size_t)from[b], nb = (size_t)b; /* from[] ascends: fb >= nb */
+        for (int a = 0; a < keep; a++)
+            G[nb * ldg + (size_t)a] = G[fb * ldg + (size_t)from[a]];
+        memmove(scratch + nb * k, scratch + fb * k, k * sizeof *scratch);
+        memmove(scratch + len / 2 + nb * k, scratch + len / 2 + fb * k, k * sizeof *scratch);
+    }
 }

@@ -26,6 +26,28 @@ int sopn_colnorms(const lux_venue *v, const double *w, double *c, double *scratc
 int sopn_colnorms_gram(const lux_venue *v, const double *gu, const double *w, double *c,
                        double *scratch, size_t len);
 
+/* K (k x k, lower triangle) = Uᵀ W² U from gu as sopn_colnorms_gram does (gu NULL: from
+ * every row), scratch of len doubles gathering rows of U. */
+void sopn_weighted_gram(const lux_venue *v, const double *gu, const double *w, double *K,
+                        double *scratch, size_t len);
+
+/* K's upper triangle from its lower one (k x k). */
+void sopn_mirror(double *K, size_t k);
+
+/* G (ns x ns, full, column-major, leading dimension ldg >= ns) = S_Jᵀ W² S_J for the
+ * columns js[0..ns) of S, given K from sopn_weighted_gram for the same w, both triangles
+ * (sopn_mirror); scratch of len >= 2 k ns doubles keeps K c_b at scratch + b k and
+ * Uᵀ W² Sd_b at scratch + len / 2 + b k. The first nold columns are the last call's (same
+ * w, K, G and scratch): only the new ones are computed. The normal equations of a subset,
+ * O(ns² k + ns k² + nnz_J k): the solver's start guess (engine.c), never its answer.
+ * Returns 0 (nothing written) when dense or the sizes do not fit. */
+int sopn_gram_cols(const lux_venue *v, const double *K, const double *w, const int *js,
+                   int ns, int nold, double *G, size_t ldg, double *scratch, size_t len);
+/* Keep the columns at positions from[0..keep) (ascending) of the last sopn_gram_cols as
+ * positions 0..keep: G's block and the scratch's columns move with them. */
+void sopn_gram_cols_keep(const int *from, int keep, size_t k, double *G, size_t ldg,
+                         double *scratch, size_t len);
+
 /* gu (k x k, lower triangle) = Uᵀ U, using scratch of len >= k doubles (else gu = 0): the
  * O(m k² / 2) part of every column norm, done once (engine start-up). */
 void sopn_gram(const lux_venue *v, double *gu, double *scratch, size_t len);

@@ -159,6 +159,7 @@ TEST(memory_of_the_issue_venue)
     lpv_info in = {0};
     in.ncaches = (uint32_t)nc, in.nchannels = (uint32_t)ch, in.nlum = (uint32_t)n;
     in.s_form = LUX_S_LOWRANK;
+    in.s_rank = (uint32_t)k; /* sizes the Gram of U and the cold guess */
     in.persist_bytes = s_bytes + nc * sizeof(lux_cache) + n * sizeof(lux_luminaire);
     in.load_bytes = in.persist_bytes + s_bytes; /* a loader's scratch, given back */
     in.memory_budget = 256ull << 20;
