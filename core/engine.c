@@ -471,30 +471,49 @@ static int guess_solve(lux_engine *e, double mu, const double *sjb, int ns, int 
     return st == LUX_OK || st == LUX_ENOCONV;
 }
 
-/* A start for a cold low-rank solve, into e->dx: the small problem of guess_solve on the
- * columns with the largest gradient at 0, then GUESS_ROUNDS times on its own non-zero
- * columns and the largest gradients at its answer (one product each way on the factors).
- * The exact solve starts from it (its free set entered at once, not a batch at a time)
- * and corrects it, so a poor guess costs time, never accuracy. 0: no guess (start at 0). */
-static int cold_guess(lux_engine *e, double mu)
+/* A start for a low-rank solve, into e->dx: the small problem of guess_solve on the
+ * columns with the largest gradient at the seed (NULL: at 0; else the seed's lit columns
+ * are kept), then up to GUESS_ROUNDS more on the guess's own non-zero columns and the
+ * largest gradients at its answer (one product each way on the factors). The exact solve
+ * starts from it (its free set entered at once, not a batch at a time) and checks and
+ * corrects it, so a poor guess costs time, never accuracy. 0: no guess. */
+static int guess(lux_engine *e, double mu, const double *seed)
 {
     enum { GUESS_ROUNDS = 8 };
     const lux_venue *v = &e->venue;
-    size_t m = (size_t)e->m;
-    int n = e->n, ns = 0;
+    size_t m = (size_t)e->m, k = v->s_rank, g = (size_t)e->gn;
+    int n = e->n, keep = 0, nold = 0;
     double *sjb = e->x, *grad = e->xq; /* both free until the solve writes them */
-    if (e->gn < 1)
+    if (g < 1)
         return 0;
     for (size_t i = 0; i < m; i++)
         e->scr[i] = e->w[i] * e->w[i] * e->b[i];
     sop_light_t(v, SOP_ALL, e->scr, sjb);
     sopn_weighted_gram(v, e->gu, e->w, e->kscr, e->scr, m);
-    sopn_mirror(e->kscr, v->s_rank);
-    if ((ns = guess_pick(e, sjb, 0)) == 0 || !guess_solve(e, mu, sjb, ns, 0))
-        return 0;
+    sopn_mirror(e->kscr, k);
+    memset(e->dx, 0, (size_t)n * sizeof *e->dx);
+    for (int j = 0; seed != NULL && j < n; j++)
+        if (seed[j] > 0 && (size_t)keep < g) {
+            e->gj[keep++] = j;
+            e->dx[j] = seed[j];
+        }
     for (int round = 0;; round++) {
+        const double *sc = sjb; /* the gradient at 0 */
+        if (keep > 0) {         /* at the guess */
+            sop_light(v, SOP_ALL, e->dx, e->scr);
+            for (size_t i = 0; i < m; i++)
+                e->scr[i] = e->w[i] * e->w[i] * (e->b[i] - e->scr[i]);
+            sop_light_t(v, SOP_ALL, e->scr, grad);
+            for (int j = 0; j < n; j++)
+                grad[j] = e->dx[j] > 0 ? 0 : grad[j] - mu * e->dx[j];
+            sc = grad;
+        }
+        int ns = guess_pick(e, sc, keep);
+        if (ns == 0 || (ns == keep && round > 0) || !guess_solve(e, mu, sjb, ns, nold))
+            return round > 0; /* nothing to add, or no better guess: keep the last one */
         memset(e->dx, 0, (size_t)n * sizeof *e->dx);
-        int keep = 0, *from = (int *)e->gb; /* gb is free between solves; g ints fit */
+        int *from = (int *)e->gb; /* gb is free between solves; g ints fit */
+        keep = 0;
         for (int a = 0; a < ns; a++) {
             e->dx[e->gj[a]] = e->gx[a];
             if (e->gx[a] > 0) {
@@ -502,20 +521,10 @@ static int cold_guess(lux_engine *e, double mu)
                 e->gj[keep++] = e->gj[a];
             }
         }
-        sopn_gram_cols_keep(from, keep, v->s_rank, e->gK, (size_t)e->gn, e->gscr,
-                            2 * v->s_rank * (size_t)e->gn);
-        if (round == GUESS_ROUNDS || keep == e->gn)
+        sopn_gram_cols_keep(from, keep, k, e->gK, g, e->gscr, 2 * k * g);
+        nold = keep;
+        if (round == GUESS_ROUNDS || (size_t)keep == g)
             return 1;
-        sop_light(v, SOP_ALL, e->dx, e->scr); /* the gradient at the guess */
-        for (size_t i = 0; i < m; i++)
-            e->scr[i] = e->w[i] * e->w[i] * (e->b[i] - e->scr[i]);
-        sop_light_t(v, SOP_ALL, e->scr, grad);
-        for (int j = 0; j < n; j++)
-            grad[j] = e->dx[j] > 0 ? 0 : grad[j] - mu * e->dx[j];
-        int before = keep;
-        ns = guess_pick(e, grad, keep);
-        if (ns == before || !guess_solve(e, mu, sjb, ns, before))
-            return 1; /* nothing to add, or no better guess: keep this one */
     }
 }
 
@@ -526,16 +535,17 @@ static lux_status solve_plain(lux_engine *e, double mu, int warm, engine_result 
     size_t m = (size_t)e->m, n = (size_t)e->n;
     nnls_problem p = {e->m, e->n, e->A, e->m, e->b, e->w, e->u, mu};
     nnls_options o = {0, warm ? e->x0 : NULL};
-    if (e->lowrank && !warm && cold_guess(e, mu))
-        o.x0 = e->dx;
     int resume = e->lowrank && warm && e->solved && mu == e->mu_prev &&
                  memcmp(e->w, e->w_prev, m * sizeof *e->w) == 0 &&
                  memcmp(e->u, e->u_prev, n * sizeof *e->u) == 0 &&
                  memcmp(e->x0, e->x, n * sizeof *e->x) == 0;
     lux_status s = resume ? nnls_resolve(e->ws, &p, &e->op, &o, e->x, &r->nn) : LUX_EINVAL;
-    if (!resume || s == LUX_EINVAL)
+    if (!resume || s == LUX_EINVAL) {
+        if (e->lowrank && guess(e, mu, warm ? e->x0 : NULL))
+            o.x0 = e->dx; /* the start (warm: from the given levels) */
         s = e->lowrank ? nnls_solve_op(e->ws, &p, &e->op, &o, e->x, &r->nn)
                        : nnls_solve(e->ws, &p, &o, e->x, &r->nn);
+    }
     e->solved = s == LUX_OK || s == LUX_ENOCONV;
     memcpy(e->w_prev, e->w, m * sizeof *e->w);
     memcpy(e->u_prev, e->u, n * sizeof *e->u);

@@ -143,6 +143,14 @@ TEST(engine_factored_equals_dense)
         CHECK_EQ_INT(engine_solve(es[t], 1e-3, 0, 0, 1, &r[t]), LUX_OK);
     }
     compare(&lo, &de, &r[0], &r[1]);
+    /* a stroke on caches not painted before: new weights, so the low-rank engine starts
+     * from its guess seeded with the last levels (engine.c guess), not from its QR */
+    for (int t = 0; t < 2; t++) {
+        memcpy(es[t]->x0, es[t]->x, (size_t)es[t]->n * sizeof(double));
+        paint(es[t], 300, 30, 200.0);
+        CHECK_EQ_INT(engine_solve(es[t], 1e-3, 0, 0, 1, &r[t]), LUX_OK);
+    }
+    compare(&lo, &de, &r[0], &r[1]);
     engine_stop(&lo);
     engine_stop(&de);
     free(f.lo.caches);
