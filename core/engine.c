@@ -513,17 +513,20 @@ static int guess(lux_engine *e, double mu, const double *seed)
             return round > 0; /* nothing to add, or no better guess: keep the last one */
         memset(e->dx, 0, (size_t)n * sizeof *e->dx);
         int *from = (int *)e->gb; /* gb is free between solves; g ints fit */
+        int before = keep, entered = 0;
         keep = 0;
         for (int a = 0; a < ns; a++) {
             e->dx[e->gj[a]] = e->gx[a];
             if (e->gx[a] > 0) {
                 from[keep] = a;
                 e->gj[keep++] = e->gj[a];
+                entered += a >= before;
             }
         }
         sopn_gram_cols_keep(from, keep, k, e->gK, g, e->gscr, 2 * k * g);
         nold = keep;
-        if (round == GUESS_ROUNDS || (size_t)keep == g)
+        /* settled: none of the largest gradients at the last guess lights up */
+        if (round == GUESS_ROUNDS || (size_t)keep == g || (round > 0 && entered == 0))
             return 1;
     }
 }
