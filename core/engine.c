@@ -471,13 +471,35 @@ static int guess_solve(lux_engine *e, double mu, const double *sjb, int ns, int 
     return st == LUX_OK || st == LUX_ENOCONV;
 }
 
+static int guess_rounds(lux_engine *e, double mu, const double *seed);
+
+/* A guess with more lit luminaires than the solver's free-set bound keeps the brightest
+ * nfree_max (the solve could not enter more, and would take them in index order). */
+static int guess(lux_engine *e, double mu, const double *seed)
+{
+    if (!guess_rounds(e, mu, seed))
+        return 0;
+    int lit = 0, cap = (int)e->need.nfree_max;
+    for (int j = 0; j < e->n; j++)
+        lit += e->dx[j] > 0;
+    while (lit > cap) { /* rare (a look beyond the bound): drop the dimmest, one at a time */
+        int jmin = -1;
+        for (int j = 0; j < e->n; j++)
+            if (e->dx[j] > 0 && (jmin < 0 || e->dx[j] < e->dx[jmin]))
+                jmin = j;
+        e->dx[jmin] = 0;
+        lit--;
+    }
+    return 1;
+}
+
 /* A start for a low-rank solve, into e->dx: the small problem of guess_solve on the
  * columns with the largest gradient at the seed (NULL: at 0; else the seed's lit columns
  * are kept), then up to GUESS_ROUNDS more on the guess's own non-zero columns and the
  * largest gradients at its answer (one product each way on the factors). The exact solve
  * starts from it (its free set entered at once, not a batch at a time) and checks and
  * corrects it, so a poor guess costs time, never accuracy. 0: no guess. */
-static int guess(lux_engine *e, double mu, const double *seed)
+static int guess_rounds(lux_engine *e, double mu, const double *seed)
 {
     enum { GUESS_ROUNDS = 8 };
     const lux_venue *v = &e->venue;
