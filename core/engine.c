@@ -65,7 +65,7 @@ static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint
         if (gw == 0)
             return LUX_ERANGE;
         sz->problem += 3 * need(g * g * sizeof(double)) + need(2 * k * g * sizeof(double)) +
-                       3 * need(g * sizeof(double)) + need(g * sizeof(int)) + gw;
+                       3 * need(g * sizeof(double)) + 2 * need(g * sizeof(int)) + gw;
     }
     sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
                   tgt_history_bytes(info->ncaches, info->nchannels) +
@@ -206,6 +206,7 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
             (s = take(&e->arena, g, sizeof(double), &e->gx)) != LUX_OK ||
             (s = take(&e->arena, g, sizeof(double), &e->gup)) != LUX_OK ||
             (s = take(&e->arena, g, sizeof(int), &e->gj)) != LUX_OK ||
+            (s = take(&e->arena, g, sizeof(int), &e->gfrom)) != LUX_OK ||
             (s = nnls_workspace_init(&e->gws, &e->arena, (int)g, (int)g)) != LUX_OK)
             goto oom;
     }
@@ -534,7 +535,7 @@ static int guess_rounds(lux_engine *e, double mu, const double *seed)
         if (ns == 0 || (ns == keep && round > 0) || !guess_solve(e, mu, sjb, ns, nold))
             return round > 0; /* nothing to add, or no better guess: keep the last one */
         memset(e->dx, 0, (size_t)n * sizeof *e->dx);
-        int *from = (int *)e->gb; /* gb is free between solves; g ints fit */
+        int *from = e->gfrom;
         int before = keep, entered = 0;
         keep = 0;
         for (int a = 0; a < ns; a++) {

@@ -116,6 +116,7 @@ typedef struct lux_engine {
     double *gscr;          /* (size 2*k*gn) sopn_gram_cols' scratch */
     double *gb, *gx, *gup; /* (size gn) right-hand side, levels, bounds */
     int *gj;               /* (size gn) the columns */
+    int *gfrom;            /* (size gn) positions of the columns a round keeps */
     nnls_workspace *gws;   /* the small solve's workspace (gn x gn) */
 } lux_engine;
 
