@@ -15,6 +15,7 @@
 #include "gsolve.h"
 #include "lpv.h"
 #include "nnls.h"
+#include "sopn.h"
 #include "status.h"
 #include "targets.h"
 #include "venue.h"
@@ -59,6 +60,7 @@ typedef struct engine_sizes { /* arena bytes of each part, alignment included */
                               ENGINE_FREE_MIN and ENGINE_FREE_MAX */
 } engine_sizes;
 
+#define ENGINE_GUESS_MAX 256u /* columns in a low-rank cold solve's start guess */
 #define ENGINE_FREE_MIN 16u /* a low-rank venue needs room for at least this many free
                                luminaires, else it is over budget */
 #define ENGINE_FREE_MAX 192u /* and gets room for at most this many: a look holds a few
@@ -96,11 +98,26 @@ typedef struct lux_engine {
        A is then NULL and never formed. */
     int lowrank;
     nnls_operator op;      /* S through core/sop.h (low-rank venues) */
-    double *scr;           /* (size m) scratch: the light of a level change, the Gram of U */
+    double *scr;           /* (size m) scratch: the light of a level change */
     double *dx;            /* (size n) scratch: a level change */
     double *w_prev, *u_prev; /* (size m, n) weights and bounds of the last solve */
     double mu_prev;
     int solved;            /* the last solve left levels a re-solve may start from */
+    /* appended: a low-rank venue keeps Uᵀ U (start-up), so column norms cost the painted
+       rows, not all m (core/sopn.h sopn_colnorms_gram) */
+    double *gu;            /* (size k*k) Uᵀ U, lower triangle; NULL for a dense venue */
+    double *kscr;          /* (size k*k + m) scratch for the norms; scr is its last m */
+    sopn_ctx opctx;        /* op's context: the venue and gu */
+    /* the cold solve's start guess (low-rank venues, engine.c cold_guess): the normal
+       equations of the gn columns with the largest gradient at 0 */
+    int gn;                /* guess columns (min(n, ENGINE_GUESS_MAX)), 0: no guess */
+    double *gK;            /* (size gn*gn) their Gram, kept across the guess's rounds */
+    double *gG, *gA;       /* (size gn*gn) its Cholesky factor, and Lᵀ */
+    double *gscr;          /* (size 2*k*gn) sopn_gram_cols' scratch */
+    double *gb, *gx, *gup; /* (size gn) right-hand side, levels, bounds */
+    int *gj;               /* (size gn) the columns */
+    int *gfrom;            /* (size gn) positions of the columns a round keeps */
+    nnls_workspace *gws;   /* the small solve's workspace (gn x gn) */
 } lux_engine;
 
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE

@@ -13,7 +13,8 @@
  * the stored reflections (and the Givens rotations of earlier removals) applied and one
  * new reflection; a column leaving is deleted from R by Givens rotations. The QR is only
  * rebuilt from A when the stored history fills its buffer or, after much churn, holds
- * more than 2k + 32 entries for k free columns. Several columns may enter at
+ * more than 2k + 32 entries for k free columns (8k + 32 for an operator, whose columns
+ * cost a product each to form again). Several columns may enter at
  * once (the largest scaled gradients); a failed batch falls back to one column, which is
  * Lawson-Hanson's step with its monotone decrease. Never forms AᵀA.
  * The residual r = bt - At x and the gradient g = Atᵀ r are recomputed from x and A at
@@ -89,6 +90,9 @@ typedef struct nnls_operator {
     void (*column)(const void *ctx, int j, double *col);          /* col (m) = A e_j */
     int (*colnorms)(const void *ctx, const double *w, double *c, double *scratch,
                     size_t len);
+    /* (may be NULL) cols + s * ld = A e_{js[s]} for s < c: what c calls of column give,
+     * for an operator that forms several columns for the price of one pass */
+    void (*columns)(const void *ctx, const int *js, int c, double *cols, size_t ld);
 } nnls_operator;
 
 typedef struct nnls_problem {

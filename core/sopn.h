@@ -3,7 +3,8 @@
  * Column norms of W S for the low-rank form come from the factors: with K = Uᵀ W² U
  * (k x k, in the solver's scratch),
  *     ||W s_j||² = ||W Sd_j||² + 2 c_jᵀ Uᵀ W² Sd_j + c_jᵀ K c_j,
- * O(m k² + nnz(Sd) k) for all columns instead of O(m k n) forming them. */
+ * O(m k² + nnz(Sd) k) for all columns instead of O(m k n) forming them, and with Uᵀ U
+ * kept (sopn_gram) O(p k² + n k² + nnz(Sd) k) for p rows off the common weight. */
 #ifndef LUX_SOPN_H
 #define LUX_SOPN_H
 #include "nnls.h"
@@ -13,9 +14,51 @@
 void sopn_operator(const lux_venue *v, nnls_operator *op);
 
 /* c (size n) = ||W s_j|| for every column (w NULL: all 1), scratch of len doubles (k²
- * needed for the low-rank form). Returns 0 (nothing written) when the venue is dense or
- * scratch is too small. */
+ * needed for the low-rank form, and k more when k > 512; more scratch gathers more rows of
+ * U at a time and sums the direct part's cross term one column of U at a time). Returns 0
+ * (nothing written) when the venue is dense or scratch is too small. */
 int sopn_colnorms(const lux_venue *v, const double *w, double *c, double *scratch,
                   size_t len);
+
+/* The same with gu = Uᵀ U (k x k, lower triangle used; NULL: none) kept by the caller:
+ * K = Uᵀ W² U is then w0² gu plus only the rows whose weight is not the common one w0
+ * (painted caches), O(rows k² / 2) instead of O(m k² / 2). */
+int sopn_colnorms_gram(const lux_venue *v, const double *gu, const double *w, double *c,
+                       double *scratch, size_t len);
+
+/* K (k x k, lower triangle) = Uᵀ W² U from gu as sopn_colnorms_gram does (gu NULL: from
+ * every row), scratch of len doubles gathering rows of U. */
+void sopn_weighted_gram(const lux_venue *v, const double *gu, const double *w, double *K,
+                        double *scratch, size_t len);
+
+/* K's upper triangle from its lower one (k x k). */
+void sopn_mirror(double *K, size_t k);
+
+/* G (ns x ns, full, column-major, leading dimension ldg >= ns) = S_Jᵀ W² S_J for the
+ * columns js[0..ns) of S, given K from sopn_weighted_gram for the same w, both triangles
+ * (sopn_mirror); scratch of len >= 2 k ns doubles keeps K c_b at scratch + b k and
+ * Uᵀ W² Sd_b at scratch + len / 2 + b k. The first nold columns are the last call's (same
+ * w, K, G and scratch): only the new ones are computed. The normal equations of a subset,
+ * O(ns² k + ns k² + nnz_J k): the solver's start guess (engine.c), never its answer.
+ * Returns 0 (nothing written) when dense or the sizes do not fit. */
+int sopn_gram_cols(const lux_venue *v, const double *K, const double *w, const int *js,
+                   int ns, int nold, double *G, size_t ldg, double *scratch, size_t len);
+/* Keep the columns at positions from[0..keep) (ascending) of the last sopn_gram_cols as
+ * positions 0..keep: G's block and the scratch's columns move with them. */
+void sopn_gram_cols_keep(const int *from, int keep, size_t k, double *G, size_t ldg,
+                         double *scratch, size_t len);
+
+/* gu (k x k, lower triangle) = Uᵀ U, using scratch of len >= k doubles (else gu = 0): the
+ * O(m k² / 2) part of every column norm, done once (engine start-up). */
+void sopn_gram(const lux_venue *v, double *gu, double *scratch, size_t len);
+
+/* An operator whose column norms use gu (as sopn_colnorms_gram): ctx holds v and gu and
+ * must outlive op. */
+typedef struct sopn_ctx {
+    const lux_venue *v;
+    const double *gu;      /* (k*k) Uᵀ U, or NULL */
+} sopn_ctx;
+void sopn_operator_gram(sopn_ctx *ctx, const lux_venue *v, const double *gu,
+                        nnls_operator *op);
 
 #endif

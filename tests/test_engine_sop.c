@@ -143,6 +143,14 @@ TEST(engine_factored_equals_dense)
         CHECK_EQ_INT(engine_solve(es[t], 1e-3, 0, 0, 1, &r[t]), LUX_OK);
     }
     compare(&lo, &de, &r[0], &r[1]);
+    /* a stroke on caches not painted before: new weights, so the low-rank engine starts
+     * from its guess seeded with the last levels (engine.c guess), not from its QR */
+    for (int t = 0; t < 2; t++) {
+        memcpy(es[t]->x0, es[t]->x, (size_t)es[t]->n * sizeof(double));
+        paint(es[t], 300, 30, 200.0);
+        CHECK_EQ_INT(engine_solve(es[t], 1e-3, 0, 0, 1, &r[t]), LUX_OK);
+    }
+    compare(&lo, &de, &r[0], &r[1]);
     engine_stop(&lo);
     engine_stop(&de);
     free(f.lo.caches);
@@ -159,6 +167,7 @@ TEST(memory_of_the_issue_venue)
     lpv_info in = {0};
     in.ncaches = (uint32_t)nc, in.nchannels = (uint32_t)ch, in.nlum = (uint32_t)n;
     in.s_form = LUX_S_LOWRANK;
+    in.s_rank = (uint32_t)k; /* sizes the Gram of U and the cold guess */
     in.persist_bytes = s_bytes + nc * sizeof(lux_cache) + n * sizeof(lux_luminaire);
     in.load_bytes = in.persist_bytes + s_bytes; /* a loader's scratch, given back */
     in.memory_budget = 256ull << 20;
