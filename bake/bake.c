@@ -344,7 +344,8 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
         for (uint32_t q = 0; q < r->mesh.nsurfaces; q++)
             if (strcmp(r->mesh.surfaces[q].material, cfg.mats[i].name) == 0)
                 sides[q] = (uint8_t)cfg.mats[i].sides;
-    cache_opts co = {spacing, 0, 0, p->seed, lights, nlights, sides, 0};
+    cache_opts co = {spacing, 0, 0, p->seed, lights, nlights, sides, 0,
+                     p->threads > 0 ? p->threads : 2};
     double tp = now_s();
     r->import_s = tp - t0;
     s = caches_place(&r->mesh, &rt, &co, &r->cs, d);

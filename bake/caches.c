@@ -6,6 +6,8 @@
 #include "caches.h"
 
 #include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -463,13 +465,84 @@ static int sees_light(const lux_rt *rt, const bake_mesh *m, const cache_opts *o,
     return 0;
 }
 
+#define SEED_CHUNK 64u /* sides per work item of the side test */
+
+/* The side test over the sides, shared by its threads. Each side draws its probe points
+ * from a stream of its own and each work item starts with an empty occluder cache (which
+ * only saves traces: the answer is the reference's either way), so which thread tests a
+ * side changes nothing: the result is the same for any thread count. */
+typedef struct seed_ctx {
+    const bake_mesh *m;
+    const lux_rt *rt;
+    const cache_opts *o;
+    const light_tree *lt;
+    int brute;
+    double eps;
+    uint32_t nside;
+    uint8_t *kept;
+    float *entry;
+    atomic_uint next;
+    atomic_int oom;
+} seed_ctx;
+
+static void seed_chunk(seed_ctx *c, uint32_t b, uint32_t e, int32_t *stack)
+{
+    const bake_mesh *m = c->m;
+    const double eps = c->eps;
+    occ_cache oc;
+    memset(&oc, 0, sizeof oc);
+    for (uint32_t s = b; s < e; s++) {
+        const float *v0, *v1, *v2;
+        double n[3], area;
+        tri_geom(m, s / 2, &v0, &v1, &v2, n, &area);
+        const double sg = (s & 1) ? -1.0 : 1.0;
+        bake_rng rng = rng_stream(c->o->seed, (0x5153ull << 32) | s); /* this side's */
+        int lit = 0;
+        for (int pr = 0; pr < SIDE_PROBES && !lit; pr++) {
+            float p[3];
+            if (pr == 0) {
+                tri_point(v0, v1, v2, 4.0 / 9.0, 0.5, p); /* the centroid */
+            } else {
+                const double u = rng_uniform(&rng);
+                tri_point(v0, v1, v2, u, rng_uniform(&rng), p);
+            }
+            for (int k = 0; k < 3; k++)
+                p[k] = (float)(p[k] + sg * eps * n[k]);
+            lit = c->brute ? sees_light_brute(c->rt, c->o, p, n, sg, eps)
+                           : sees_light(c->rt, m, c->o, c->lt, stack, &oc, p, n, sg, eps);
+            if (lit)
+                memcpy(&c->entry[3 * (size_t)s], p, sizeof p);
+        }
+        if (lit)
+            c->kept[s] = 2; /* 2: a luminaire sees it; 1: reached by the flood */
+    }
+}
+
+static void *seed_thread(void *arg)
+{
+    seed_ctx *c = arg;
+    int32_t *stack = malloc((2 * (size_t)c->o->nlights + 2) * sizeof *stack);
+    if (stack == NULL) {
+        atomic_store(&c->oom, 1);
+        return NULL;
+    }
+    for (;;) {
+        const uint32_t b = atomic_fetch_add(&c->next, SEED_CHUNK);
+        if (b >= c->nside)
+            break;
+        seed_chunk(c, b, b + SEED_CHUNK < c->nside ? b + SEED_CHUNK : c->nside, stack);
+    }
+    free(stack);
+    return NULL;
+}
+
 /* Which triangle sides can light reach? Seeds: sides with a luminaire point in front of
- * them and a clear line from one of a few probe points on them. Then a flood: probe rays
- * from every reached side mark the side they hit (the one facing the ray). Sides never
- * reached (outer faces of a closed room, the inside of a closed slab) get no caches. A
- * side is entered at one point (the probe point that saw a luminaire, the point a flood
- * ray hit) and floods only from the points of it reachable from there without crossing
- * geometry: a ray slipping through a slot onto the part of a face that sticks out of a
+ * them and a clear line from one of a few probe points on them (tested on o->threads
+ * threads). Then a flood: probe rays from every reached side mark the side they hit (the
+ * one facing the ray). Sides never reached (outer faces of a closed room, the inside of a
+ * closed slab) get no caches. A side is entered at one point (the probe point that saw a
+ * luminaire, the point a flood ray hit) and floods only from the points of it reachable
+ * from there without crossing geometry: a ray slipping through a slot onto the part of a face that sticks out of a
  * closed box (office-renderpark's window sill) opens the outside of that part, not the
  * inside of the box. */
 static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
@@ -480,45 +553,49 @@ static lux_status reach_sides(const bake_mesh *m, const lux_rt *rt, const cache_
     float *entry = malloc((size_t)nside * 3 * sizeof *entry);
     /* a few lights: asking each is cheaper than the tree's corner rays */
     const int brute = o->brute_seeds || o->nlights <= SEED_TREE_MIN;
-    int32_t *stack = malloc((2 * (size_t)o->nlights + 2) * sizeof *stack);
     light_tree lt;
     memset(&lt, 0, sizeof lt);
-    if (queue == NULL || entry == NULL || stack == NULL ||
+    if (queue == NULL || entry == NULL ||
         (!brute && lt_build(&lt, o->lights, o->nlights) != LUX_OK)) {
         free(queue);
         free(entry);
-        free(stack);
         return LUX_ENOMEM;
     }
-    occ_cache oc;
-    memset(&oc, 0, sizeof oc);
-    uint32_t qn = 0;
-    for (uint32_t s = 0; s < nside; s++) {
-        const float *v0, *v1, *v2;
-        double n[3], area;
-        tri_geom(m, s / 2, &v0, &v1, &v2, n, &area);
-        const double sg = (s & 1) ? -1.0 : 1.0;
-        int lit = 0;
-        for (int pr = 0; pr < SIDE_PROBES && !lit; pr++) {
-            float p[3];
-            if (pr == 0)
-                tri_point(v0, v1, v2, 4.0 / 9.0, 0.5, p); /* the centroid */
-            else
-                tri_point(v0, v1, v2, rng_uniform(rng), rng_uniform(rng), p);
-            for (int k = 0; k < 3; k++)
-                p[k] = (float)(p[k] + sg * eps * n[k]);
-            lit = brute ? sees_light_brute(rt, o, p, n, sg, eps)
-                        : sees_light(rt, m, o, &lt, stack, &oc, p, n, sg, eps);
-            if (lit)
-                memcpy(&entry[3 * (size_t)s], p, sizeof p);
-        }
-        if (lit) {
-            kept[s] = 2; /* 2: a luminaire sees it; 1: reached by the flood */
-            queue[qn++] = s;
-        }
+    seed_ctx sc;
+    memset(&sc, 0, sizeof sc);
+    sc.m = m;
+    sc.rt = rt;
+    sc.o = o;
+    sc.lt = &lt;
+    sc.brute = brute;
+    sc.eps = eps;
+    sc.nside = nside;
+    sc.kept = kept;
+    sc.entry = entry;
+    atomic_init(&sc.next, 0);
+    atomic_init(&sc.oom, 0);
+    enum { MAXT = 64 };
+    pthread_t tid[MAXT];
+    const int nt = o->threads < 1 ? 1 : o->threads > MAXT ? MAXT : o->threads;
+    int started = 0;
+    for (int t = 1; t < nt; t++) { /* this thread is the first */
+        if (pthread_create(&tid[started], NULL, seed_thread, &sc) != 0)
+            break;
+        started++;
     }
-    free(stack);
+    seed_thread(&sc);
+    for (int t = 0; t < started; t++)
+        pthread_join(tid[t], NULL);
     lt_free(&lt);
+    if (atomic_load(&sc.oom)) {
+        free(queue);
+        free(entry);
+        return LUX_ENOMEM;
+    }
+    uint32_t qn = 0;
+    for (uint32_t s = 0; s < nside; s++) /* the seeds in side order, as one thread has them */
+        if (kept[s] == 2)
+            queue[qn++] = s;
     const double sp2 = o->spacing * o->spacing;
     for (uint32_t qi = 0; qi < qn; qi++) {
         const uint32_t s = queue[qi];

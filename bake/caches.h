@@ -59,6 +59,8 @@ typedef struct cache_opts {
     /* appended: 1 asks every light in turn whether it sees a side's probe point (the
        reference the tests hold the light tree to; slow at thousands of candidates) */
     int brute_seeds;
+    /* appended: threads for the side test (0: 1); the caches do not depend on it */
+    int threads;
 } cache_opts;
 
 typedef struct cache_set {

@@ -1,6 +1,7 @@
 /* Cache placement's side test with many luminaires: the light tree (bake/caches.c) must
  * give the reference's answer, light for light, so the caches are the same, bit for bit,
- * as when every light is asked in turn. The scene
+ * as when every light is asked in turn, and the same for any thread count of the side
+ * test. The scene
  * is written here: a closed room with a closed box, a pillar and a free-standing
  * partition in it, three bars of spots under the ceiling (some behind the partition) and
  * a bar above the roof outside (the roof's outer face is lit by those only). */
@@ -34,7 +35,7 @@ static size_t put_box(char *o, size_t n, size_t cap, int *nv, const double lo[3]
 }
 
 static int place(const bake_mesh *m, const lux_rt *rt, const float *lights, uint32_t nl,
-                 int brute, cache_set *cs)
+                 int brute, int threads, cache_set *cs)
 {
     cache_opts o;
     memset(&o, 0, sizeof o);
@@ -43,6 +44,7 @@ static int place(const bake_mesh *m, const lux_rt *rt, const float *lights, uint
     o.lights = lights;
     o.nlights = nl;
     o.brute_seeds = brute;
+    o.threads = threads;
     lux_diag d;
     memset(&d, 0, sizeof d);
     return caches_place(m, rt, &o, cs, &d) == LUX_OK;
@@ -67,10 +69,20 @@ TEST(light_tree_places_the_reference_caches)
     n = put_box(obj, n, sizeof obj, &nv, room_lo, room_hi);
     n = put_box(obj, n, sizeof obj, &nv, box_lo, box_hi);
     n = put_box(obj, n, sizeof obj, &nv, pil_lo, pil_hi);
-    /* the partition: one thin quad from the floor to 3 m, x = 9, z 1..7 */
-    n += (size_t)snprintf(obj + n, sizeof obj - n,
-                          "v 9 0 1\nv 9 0 7\nv 9 3 7\nv 9 3 1\nf %d %d %d\nf %d %d %d\n",
-                          nv + 1, nv + 2, nv + 3, nv + 1, nv + 3, nv + 4);
+    /* the partition: a thin sheet from the floor to 3 m, x = 9, z 1..7, in 8 x 8 quads
+     * (so the side test has several work items for its threads) */
+    enum { PQ = 8 };
+    for (int a = 0; a <= PQ; a++)
+        for (int b = 0; b <= PQ; b++)
+            n += (size_t)snprintf(obj + n, sizeof obj - n, "v 9 %g %g\n", 3.0 * a / PQ,
+                                  1.0 + 6.0 * b / PQ);
+    for (int a = 0; a < PQ; a++)
+        for (int b = 0; b < PQ; b++) {
+            const int v00 = nv + 1 + a * (PQ + 1) + b, v10 = v00 + PQ + 1;
+            n += (size_t)snprintf(obj + n, sizeof obj - n, "f %d %d %d\nf %d %d %d\n", v00,
+                                  v00 + 1, v10 + 1, v00, v10 + 1, v10);
+        }
+    nv += (PQ + 1) * (PQ + 1);
     th_put(dir, "room.obj", obj);
     char path[1024];
     snprintf(path, sizeof path, "%s/room.obj", dir);
@@ -105,11 +117,16 @@ TEST(light_tree_places_the_reference_caches)
             q[2] = 4.0f;
         }
     }
-    cache_set ref, tree;
+    cache_set ref, tree, tree3, ref2;
     memset(&ref, 0, sizeof ref);
     memset(&tree, 0, sizeof tree);
-    CHECK(place(&m, &rt, lights, NL, 1, &ref));
-    CHECK(place(&m, &rt, lights, NL, 0, &tree));
+    memset(&tree3, 0, sizeof tree3);
+    memset(&ref2, 0, sizeof ref2);
+    CHECK(place(&m, &rt, lights, NL, 1, 1, &ref));
+    CHECK(place(&m, &rt, lights, NL, 0, 1, &tree));
+    /* the side test on threads: the same caches whatever their count */
+    CHECK(place(&m, &rt, lights, NL, 0, 3, &tree3));
+    CHECK(place(&m, &rt, lights, NL, 1, 2, &ref2));
     /* the scene decides something: the closed box's and pillar's insides and the room's
      * outer walls get nothing, the roof's outer face (lit from above) does */
     CHECK(ref.sides_dropped > 0 && ref.sides_kept > 0 && ref.n > 100);
@@ -118,10 +135,14 @@ TEST(light_tree_places_the_reference_caches)
         roof += ref.c[i].p[1] > 3.99f && ref.c[i].n[1] > 0.99f;
     CHECK(roof > 0);
     CHECK(same_caches(&ref, &tree));
+    CHECK(same_caches(&ref, &tree3));
+    CHECK(same_caches(&ref, &ref2));
     printf("  %u caches, %u sides kept, %u dropped, %d on the roof\n", ref.n, ref.sides_kept,
            ref.sides_dropped, roof);
     caches_free(&ref);
     caches_free(&tree);
+    caches_free(&tree3);
+    caches_free(&ref2);
     rt_destroy(&rt);
     import_free(&m);
 }
