@@ -12,6 +12,7 @@
 #define LR_KMAX LOWRANK_KMAX
 #define LR_BLOCK 32u   /* columns added per step of the range finder */
 #define LR_SMALL 64u   /* up to this many luminaires Omega = I: Q spans B1 exactly */
+#define LR_PMAX (LR_SMALL > 2 * LR_BLOCK ? LR_SMALL : 2 * LR_BLOCK) /* block width, at most */
 #define LR_NGROW 16u   /* columns the range finder judges its error on */
 #define LR_NCHECK 64u  /* columns bounced explicitly for the recorded error (half random,
                           half suspects) */
@@ -110,6 +111,15 @@ static void gaussian(bake_rng *g, double *v, size_t n)
     }
 }
 
+/* CPU seconds of the process, all threads: beside the wall clock, what a phase costs on a
+ * machine others share. */
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 typedef void (*lr_fn)(void *arg, int tid, uint32_t b, uint32_t e);
 
 static void run_par(const lr_ops *o, uint32_t n, lr_fn fn, void *arg)
@@ -169,9 +179,12 @@ static void po_update(void *arg, int tid, uint32_t b, uint32_t e)
     }
 }
 
-/* Y (m x p row-major) -= Q Q^T Y, twice (classical Gram-Schmidt with re-orthogonalisation
- * against the accepted basis), rows spread over the threads. */
-static void project_out(rf *f, double *Y, uint32_t p)
+/* Y (m x p row-major) -= Q Q^T Y (classical Gram-Schmidt against the accepted basis, rows
+ * spread over the threads), a second time only when some column kept less than
+ * LR_REORTH of its norm norm0 (size p): one pass leaves it orthogonal to Q within about
+ * 1e-16 / (the share it kept), 1e-13 at most, where the basis is stored as float. */
+#define LR_REORTH 1e-3
+static void project_out(rf *f, double *Y, uint32_t p, const double *norm0)
 {
     const uint32_t k = f->k;
     const int nt = f->o->threads > 1 ? f->o->threads : 1;
@@ -186,6 +199,16 @@ static void project_out(rf *f, double *Y, uint32_t p)
             for (size_t q = 0; q < (size_t)k * p; q++)
                 f->H[q] += f->H[(size_t)t * hs + q];
         run_par(f->o, (uint32_t)f->m, po_update, &c);
+        double nn[LR_PMAX];
+        memset(nn, 0, sizeof nn);
+        for (size_t r = 0; r < f->m; r++)
+            for (uint32_t b = 0; b < p; b++)
+                nn[b] += Y[r * p + b] * Y[r * p + b];
+        int again = 0;
+        for (uint32_t b = 0; b < p; b++)
+            again |= sqrt(nn[b]) < LR_REORTH * norm0[b];
+        if (!again)
+            break;
     }
 }
 
@@ -325,7 +348,7 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
             }
         for (uint32_t b = 0; b < p; b++)
             w->norm0[b] = sqrt(w->norm0[b]);
-        project_out(f, w->Yd, p);
+        project_out(f, w->Yd, p, w->norm0);
         const uint32_t k0 = f->k, added = append_block(f, w->Yd, p, w->norm0, w->Yc);
         add_projection(f, k0, w->Bg, g, w->proj2, w->P);
         if (o->progress)
@@ -336,7 +359,10 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
                 double e = sqrt(fmax(0.0, w->bn2[t] - w->proj2[t]) / w->bn2[t]);
                 *err = fmax(*err, e);
             }
-        if (n <= LR_SMALL || added == 0 || *err <= 0.5 * o->target || f->k >= f->ldq)
+        /* the bounced part's error is at most about the first bounce's (the later bounces
+           smooth the residual more than the light), and the recorded error is the
+           measured one times LR_MARGIN: stop where that lands within the target */
+        if (n <= LR_SMALL || added == 0 || *err <= o->target / LR_MARGIN || f->k >= f->ldq)
             break;
     }
     return LUX_OK;
@@ -553,7 +579,7 @@ lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t 
     float *Qf = NULL, *cur = NULL, *acc = NULL;
     double *c1s = NULL, ferr = 0;
     lux_status s = LUX_ENOMEM;
-    double t0 = now_s();
+    double t0 = now_s(), c0 = cpu_s();
     f.Qd = malloc(m * f.ldq * sizeof *f.Qd);
     w.perm = malloc(n * sizeof *w.perm);
     w.flux = malloc(n * sizeof *w.flux);
@@ -582,9 +608,11 @@ lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t 
         for (uint32_t q = 0; q < k; q++)
             c1s[q] += r->C[(size_t)j * k + q];
     r->range_s = now_s() - t0;
+    r->range_cpu = cpu_s() - c0;
 
     /* the series on [Q | explicit first bounces of the check sample] */
     t0 = now_s();
+    c0 = cpu_s();
     const uint32_t nchk = n < LR_NCHECK ? n : LR_NCHECK, L = pad8(k + nchk);
     w.chk = malloc(nchk * sizeof *w.chk);
     cur = malloc(m * L * sizeof *cur);
@@ -621,6 +649,7 @@ lux_status lowrank_bounced(const lr_ops *o, const uint32_t *ptr, const uint32_t 
             r->U[(size_t)q * m + row] = acc[row * L + q];
     r->k = k;
     r->series_s = now_s() - t0;
+    r->series_cpu = cpu_s() - c0;
     s = LUX_OK;
 out:
     free(f.Qd);

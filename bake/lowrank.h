@@ -8,8 +8,8 @@
  *     D = diag(1 / flux column j reflects) (so a dim column counts as much as a bright one
  *     in the relative error per column it is judged by),
  *     Q = orth(Y), grown by blocks until the first-bounce error ||B1_j - Q Q^T B1_j|| /
- *     ||B1_j|| is below half the target on a random sample of columns (or k reaches n or
- *     the cap); B1 is never formed column by column;
+ *     ||B1_j|| is below the target / 1.5 (the recorded error's margin, step 4) on a random
+ *     sample of columns (or k reaches n or the cap); B1 is never formed column by column;
  *  2. C = Q^T B1 = (T^T Q)^T S0 (k x n);
  *  3. U = sum_{b>=0} T^b Q, the series run on k columns instead of n, with the same stopping
  *     rule as the dense bake (bounces = auto: the bounce adds < 0.1 % of the area-weighted
@@ -67,6 +67,7 @@ typedef struct lr_result {
     int capped;           /* auto reached the cap: tail extrapolated */
     double qmax;          /* the ratio used for that tail */
     double range_s, series_s; /* wall-clock seconds of steps 1-2 and 3-4 */
+    double range_cpu, series_cpu; /* their CPU seconds, all threads */
 } lr_result;
 
 /* Steps 1-4 for the direct part given as sparse columns (sd_ptr/sd_idx/sd_val, cache
