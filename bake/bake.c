@@ -16,6 +16,15 @@
 enum { MAX_MATS = 1024, MAX_LUMS = 4096, MAX_VIEWS = 256, MAX_SETS = 256, MAX_GRIDS = 256 };
 _Static_assert(MAX_LUMS + CAND_MAX_TOTAL <= LUX_LUM_MAX, "hung and generated luminaires fit");
 
+/* CPU seconds of the process, all threads: beside the wall clock, what a phase costs on a
+ * machine others share. */
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static double now_s(void)
 {
     struct timespec ts;
@@ -164,7 +173,7 @@ static float *expand_lowrank(const lux_venue *v)
 lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r, lux_diag *d)
 {
     memset(r, 0, sizeof *r);
-    double t0 = now_s();
+    double t0 = now_s(), c0 = cpu_s();
     snprintf(r->errfile, sizeof r->errfile, "%s", ini_path);
     venue_cfg cfg;
     vcfg_material *mats = calloc(MAX_MATS, sizeof *mats);
@@ -346,10 +355,11 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
                 sides[q] = (uint8_t)cfg.mats[i].sides;
     cache_opts co = {spacing, 0, 0, p->seed, lights, nlights, sides, 0,
                      p->threads > 0 ? p->threads : 2};
-    double tp = now_s();
+    double tp = now_s(), cp = cpu_s();
     r->import_s = tp - t0;
     s = caches_place(&r->mesh, &rt, &co, &r->cs, d);
     r->place_s = now_s() - tp;
+    r->place_cpu = cpu_s() - cp;
     free(lights);
     free(sides);
     if (s == LUX_OK && gen.n > 0) /* again with the caches placed */
@@ -433,6 +443,7 @@ lux_status bake_venue(const char *ini_path, const bake_params *p, bake_result *r
     v->bake.two_sided = r->cs.faces_two_sided;
     v->bake.covered = r->cs.covered;
     r->seconds = now_s() - t0;
+    r->cpu = cpu_s() - c0;
     v->bake.bake_seconds = (float)r->seconds;
 out:
     rt_destroy(&rt);

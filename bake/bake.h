@@ -48,6 +48,7 @@ typedef struct bake_result {
     /* appended (issue 17): the low-rank form when v.s_form is LUX_S_LOWRANK (v.sd_*, v.sb_*
        point into it, heap-owned by the result) */
     xfer_lowrank lr;
+    double cpu, place_cpu;  /* appended: CPU seconds (all threads) of the bake, placement */
 } bake_result;
 
 /* The transfer form bake_venue picks for `[bake] transfer = auto`: low-rank from this

@@ -30,6 +30,15 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* CPU seconds of the process, all threads: beside the wall clock, what a phase costs on a
+ * machine others share. */
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 /* ---- a parallel for over [0, n) in chunks, with progress from the calling thread ---- */
 
 typedef void (*work_fn)(void *ctx, int tid, uint32_t begin, uint32_t end);
@@ -481,10 +490,11 @@ static int gather_T(tctx *x, int nt, const xfer_opts *o, xfer_stats *st)
             cache_hash_insert(&x->grid, i, cs->c[i].p);
             cache_hash_cell(&x->grid, cs->c[i].p, &x->cellc[3 * (size_t)i]);
         }
-        double t0 = now_s();
+        double t0 = now_s(), c0 = cpu_s();
         if (ok)
             par_for(nt, nc, 8, gather_work, x, o, "gather");
         st->gather_s = now_s() - t0;
+        st->gather_cpu = cpu_s() - c0;
         st->gather_rays = atomic_load(&x->gather_rays);
         st->lost_hits = atomic_load(&x->lost);
         ok = ok && !atomic_load(&x->oom);
@@ -742,9 +752,10 @@ static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
     }
     x->S0 = S0;
-    double t0 = now_s();
+    double t0 = now_s(), c0 = cpu_s();
     par_for(nt, nc, 16, direct_work, x, o, "direct");
     st->direct_s = now_s() - t0;
+    st->direct_cpu = cpu_s() - c0;
     st->occlusion_rays = atomic_load(&x->occl_rays);
     warn_unlit(x, nt, o);
     lux_status s = sparse_direct(x, S0, lr);
@@ -787,9 +798,11 @@ static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
     ops.bounces = o->bounces;
     ops.target = lr->target > 0 ? lr->target : 0.05;
     t0 = now_s();
+    c0 = cpu_s();
     s = ok ? lowrank_bounced(&ops, lr->sd_ptr, lr->sd_idx, lr->sd_val, &lr->r, d)
            : lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
     st->bounce_s = now_s() - t0;
+    st->bounce_cpu = cpu_s() - c0;
     free_rows(x);
     free_transpose(x);
     if (s != LUX_OK) {
@@ -882,9 +895,10 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
     }
     x.S0 = S0;
-    double t0 = now_s();
+    double t0 = now_s(), c0 = cpu_s();
     par_for(nt, nc, 16, direct_work, &x, o, "direct");
     st->direct_s = now_s() - t0;
+    st->direct_cpu = cpu_s() - c0;
     st->occlusion_rays = atomic_load(&x.occl_rays);
     warn_unlit(&x, nt, o);
 
@@ -929,6 +943,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
         }
         double *eprev = ecol + (size_t)nch * nlum;
         t0 = now_s();
+        c0 = cpu_s();
         for (int k = 0; k < cap; k++) {
             x.cur = cur;
             x.nxt = nxt;
@@ -987,6 +1002,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
             }
         free(ecol);
         st->bounce_s = now_s() - t0;
+        st->bounce_cpu = cpu_s() - c0;
         free(cur);
         free(nxt);
         free_rows(&x);

@@ -53,6 +53,7 @@ typedef struct xfer_stats {
     uint64_t lost_hits;          /* gather hits no cache could interpolate */
     uint64_t t_nnz;              /* stored entries of T */
     double direct_s, gather_s, bounce_s; /* wall-clock seconds per stage */
+    double direct_cpu, gather_cpu, bounce_cpu; /* CPU seconds per stage, all threads */
     int visibility;              /* 1 when occlusion rays were traced */
 } xfer_stats;
 

@@ -191,6 +191,8 @@ static int run_main(int argc, char **argv)
                r.lr.r.checked, (double)r.lr.r.measured, (double)r.lr.r.range_err);
         printf("sd_entries %u\n", r.v.sd_ptr[r.v.nlum]);
         printf("time_range_ms %.0f\n", 1000.0 * r.lr.r.range_s);
+        printf("cpu_range_ms %.0f\ncpu_series_ms %.0f\n", 1000.0 * r.lr.r.range_cpu,
+               1000.0 * r.lr.r.series_cpu);
     } else {
         printf("s_form dense\n");
     }
@@ -199,6 +201,10 @@ static int run_main(int argc, char **argv)
     printf("time_direct_ms %.0f\n", 1000.0 * st->direct_s);
     printf("time_gather_ms %.0f\n", 1000.0 * st->gather_s);
     printf("time_bounces_ms %.0f\n", 1000.0 * st->bounce_s);
+    /* CPU seconds of all threads per phase: what compares on a shared machine */
+    printf("cpu_ms %.0f\ncpu_place_ms %.0f\ncpu_direct_ms %.0f\ncpu_gather_ms %.0f\n"
+           "cpu_bounces_ms %.0f\n", 1000.0 * r.cpu, 1000.0 * r.place_cpu,
+           1000.0 * st->direct_cpu, 1000.0 * st->gather_cpu, 1000.0 * st->bounce_cpu);
     /* issue 15's decisions: sides from the geometry, covered and enclosed points, coverage,
        duplicates, parts */
     printf("time_venue_ms %.0f\n", 1000.0 * (r.cs.decide_s + r.mesh.hygiene_s + r.mesh.parts_s));
