@@ -21,21 +21,22 @@ fi
 key() { sed -n "s/^$1 //p" "$2" | head -n 1; }
 echo "Sibenik cathedral (bench/lowrank_venue.sh: spacing 1.0 m, 128 rays, bounces auto, 256 MiB"
 echo "budget), five bars of spots 8 m above the nave floor. Bake: \`nice luxbake\` with 2"
-echo "threads; memory: \`luxpaint info\` arena_bytes and s_bytes; solve: \`bench_lowrank\`"
+echo "threads (bake CPU s: all threads, luxbake's cpu_ms); memory: \`luxpaint info\`"
+echo "arena_bytes and s_bytes; solve: \`bench_lowrank\`"
 echo "(every third floor cache painted 300 lx, cold solve; one stroke of 40 caches at 450 lx,"
 echo "warm re-solve). Accuracy: the low-rank bake's recorded error of the bounced part, and"
 echo "the painted region's mean illuminance of the solved look against the dense one."
 echo "Load (uptime) at the start: $(uptime | sed 's/.*load average: //')."
 echo
-echo "| candidates | form | caches | bake s | bounces s | rank | recorded error | arena MiB | S MiB | cold solve ms | warm ms | mean lux (vs dense) | load |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| candidates | form | caches | bake s | bake CPU s | bounces s | rank | recorded error | arena MiB | S MiB | cold solve ms | warm ms | mean lux (vs dense) | load |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for n in $counts; do
   for form in dense lowrank; do
     ini=$out/s$n-$form.ini lpv=$out/s$n-$form.lpv
     sh bench/lowrank_venue.sh "$shared" "$n" "$form" "$ini"
     t0=$(date +%s%N)
     if ! timeout 1800 nice "$B/bin/luxbake" "$ini" -o "$lpv" >"$out/s$n-$form.bake" 2>"$out/s$n-$form.err"; then
-      echo "| $n | $form | | bake failed: $(tail -c 160 "$out/s$n-$form.err" | tr '\r\n|' '   ') | | | | | | | | | |"
+      echo "| $n | $form | | bake failed: $(tail -c 160 "$out/s$n-$form.err" | tr '\r\n|' '   ') | | | | | | | | | | |"
       continue
     fi
     t1=$(date +%s%N)
@@ -52,7 +53,7 @@ for n in $counts; do
       rel=" ($(awk -v a="$mean" -v b="$dmean" 'BEGIN { printf "%+.2g %%", 100 * (a - b) / b }'))"
     cold=$(key cold_ms "$r"); warm=$(key warm_ms "$r")
     [ -z "$cold" ] && cold="refused: $(head -n 1 "$r" | cut -c 1-80)"
-    echo "| $n | $form | $(key caches "$b") | $(awk "BEGIN { printf \"%.1f\", ($t1 - $t0) / 1e9 }") | $(awk -v m="$(key time_bounces_ms "$b")" 'BEGIN { printf "%.1f", m / 1000 }') | $(key s_rank "$b") | $(key s_rank_error "$b") | $(awk -v a="$(key arena_bytes "$i")" 'BEGIN { printf "%.1f", a / 1048576 }') | $(awk -v a="$(key s_bytes "$i")" 'BEGIN { printf "%.1f", a / 1048576 }') | $cold | $warm | $mean$rel | $ld |"
+    echo "| $n | $form | $(key caches "$b") | $(awk "BEGIN { printf \"%.1f\", ($t1 - $t0) / 1e9 }") | $(awk -v m="$(key cpu_ms "$b")" 'BEGIN { printf "%.1f", m / 1000 }') | $(awk -v m="$(key time_bounces_ms "$b")" 'BEGIN { printf "%.1f", m / 1000 }') | $(key s_rank "$b") | $(key s_rank_error "$b") | $(awk -v a="$(key arena_bytes "$i")" 'BEGIN { printf "%.1f", a / 1048576 }') | $(awk -v a="$(key s_bytes "$i")" 'BEGIN { printf "%.1f", a / 1048576 }') | $cold | $warm | $mean$rel | $ld |"
   done
 done
 echo
