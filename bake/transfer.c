@@ -167,6 +167,16 @@ typedef struct tctx {
     float **tr_v;       /* (size nc) into tr_vblk, nch values per entry */
     uint32_t *tr_cblk;
     float *tr_vblk;
+    /* the low-rank form's T and T^T with the caches in a spatial order (sp_perm: position
+       -> cache), so the rows one row of T reads lie near each other in memory */
+    uint32_t *sp_perm;
+    uint32_t *sp_n[2], **sp_c[2], *sp_cblk[2];
+    float **sp_v[2];
+    float *sp_in, *sp_out; /* scratch blocks, m x stride for strides up to sp_cap */
+    uint32_t sp_cap;
+    const float *sp_src;   /* copy_rows: from */
+    float *sp_dst;         /* to */
+    int sp_dir;            /* 1: dst row p = src row perm[p]; 0: dst row perm[p] = src row p */
 } tctx;
 
 static void direct_work(void *vctx, int tid, uint32_t b, uint32_t e)
@@ -640,24 +650,172 @@ static void free_transpose(tctx *x)
     x->tr_vblk = NULL;
 }
 
-/* lr_ops.apply: out = T in or T^T in, m x stride blocks, by the threads of the bounces. */
+/* ---- the bounce in a spatial order ----
+ * The caches are numbered in the order placement accepted them, which is random in space,
+ * so a row of T reads rows of the block (stride floats each) from all over it. In the
+ * order of a Morton curve through the caches' positions the rows a row of T reads lie near
+ * each other and near those of the rows before it. lr_apply copies the block into that
+ * order, bounces it there and copies it back: each entry is the same sum of the same terms
+ * in the same order, so the result is bit for bit the one in the caches' own order. */
+
+typedef struct sp_key {
+    uint32_t code, cache;
+} sp_key;
+
+static int sp_cmp(const void *a, const void *b)
+{
+    const sp_key *p = a, *q = b;
+    if (p->code != q->code)
+        return p->code < q->code ? -1 : 1;
+    return p->cache < q->cache ? -1 : p->cache > q->cache;
+}
+
+static uint32_t spread10(uint32_t v) /* bits 0..9 of v to every third bit */
+{
+    v &= 0x3ffu;
+    v = (v | (v << 16)) & 0x030000ffu;
+    v = (v | (v << 8)) & 0x0300f00fu;
+    v = (v | (v << 4)) & 0x030c30c3u;
+    v = (v | (v << 2)) & 0x09249249u;
+    return v;
+}
+
+static void free_spatial(tctx *x)
+{
+    for (int t = 0; t < 2; t++) {
+        free(x->sp_n[t]);
+        free(x->sp_c[t]);
+        free(x->sp_v[t]);
+        free(x->sp_cblk[t]);
+        x->sp_n[t] = x->sp_cblk[t] = NULL;
+        x->sp_c[t] = NULL;
+        x->sp_v[t] = NULL;
+    }
+    free(x->sp_perm);
+    free(x->sp_in);
+    free(x->sp_out);
+    x->sp_perm = NULL;
+    x->sp_in = x->sp_out = NULL;
+    x->sp_cap = 0;
+}
+
+/* sp_* from the rows of T and T^T; on failure (memory) none, and lr_apply bounces in the
+ * caches' own order. */
+static void build_spatial(tctx *x)
+{
+    const uint32_t nc = x->nc;
+    const lux_cache *c = x->cs->c;
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (uint32_t i = 0; i < nc; i++)
+        for (int k = 0; k < 3; k++) {
+            lo[k] = fminf(lo[k], c[i].p[k]);
+            hi[k] = fmaxf(hi[k], c[i].p[k]);
+        }
+    sp_key *key = malloc((size_t)nc * sizeof *key);
+    uint32_t *inv = malloc((size_t)nc * sizeof *inv);
+    x->sp_perm = malloc((size_t)nc * sizeof *x->sp_perm);
+    int ok = key && inv && x->sp_perm;
+    for (uint32_t i = 0; ok && i < nc; i++) {
+        uint32_t q[3];
+        for (int k = 0; k < 3; k++) {
+            const float ext = hi[k] - lo[k];
+            const double f = ext > 0 ? (double)(c[i].p[k] - lo[k]) / ext : 0.0;
+            q[k] = (uint32_t)fmin(1023.0, fmax(0.0, f * 1024.0));
+        }
+        key[i].code = spread10(q[0]) | spread10(q[1]) << 1 | spread10(q[2]) << 2;
+        key[i].cache = i;
+    }
+    if (ok) {
+        qsort(key, nc, sizeof *key, sp_cmp);
+        for (uint32_t p = 0; p < nc; p++) {
+            x->sp_perm[p] = key[p].cache;
+            inv[key[p].cache] = p;
+        }
+    }
+    for (int t = 0; ok && t < 2; t++) {
+        const uint32_t *rn = t ? x->tr_n : x->row_n;
+        uint32_t *const *rc = t ? x->tr_c : x->row_c;
+        float *const *rv = t ? x->tr_v : x->row_v;
+        size_t nnz = 0;
+        for (uint32_t i = 0; i < nc; i++)
+            nnz += rn[i];
+        x->sp_n[t] = malloc((size_t)nc * sizeof *x->sp_n[t]);
+        x->sp_c[t] = malloc((size_t)nc * sizeof *x->sp_c[t]);
+        x->sp_v[t] = malloc((size_t)nc * sizeof *x->sp_v[t]);
+        x->sp_cblk[t] = malloc((nnz + 1) * sizeof *x->sp_cblk[t]);
+        ok = x->sp_n[t] && x->sp_c[t] && x->sp_v[t] && x->sp_cblk[t];
+        size_t at = 0;
+        for (uint32_t p = 0; ok && p < nc; p++) {
+            const uint32_t i = x->sp_perm[p];
+            x->sp_n[t][p] = rn[i];
+            x->sp_v[t][p] = rv[i];
+            x->sp_c[t][p] = x->sp_cblk[t] + at;
+            for (uint32_t e = 0; e < rn[i]; e++)
+                x->sp_cblk[t][at++] = inv[rc[i][e]];
+        }
+    }
+    free(key);
+    free(inv);
+    if (!ok)
+        free_spatial(x);
+}
+
+static void copy_rows(void *vctx, int tid, uint32_t b, uint32_t e)
+{
+    (void)tid;
+    tctx *x = vctx;
+    const size_t nc = x->nc, st = x->nlp;
+    for (uint32_t r = b; r < e; r++) { /* r = ch * nc + position */
+        const size_t ch = r / nc, p = r % nc, i = ch * nc + x->sp_perm[p];
+        const size_t from = x->sp_dir ? i : r, to = x->sp_dir ? r : i;
+        memcpy(&x->sp_dst[to * st], &x->sp_src[from * st], st * sizeof *x->sp_dst);
+    }
+}
+
+/* lr_ops.apply: out = T in or T^T in, m x stride blocks, by the threads of the bounces (in
+ * the spatial order when there is one). */
 static void lr_apply(void *ctx, const float *in, float *out, uint32_t stride, int transpose)
 {
     tctx *x = ctx;
     const uint32_t save = x->nlp, *rn = x->row_n;
     uint32_t **rc = x->row_c;
     float **rv = x->row_v;
-    if (transpose) {
+    const size_t m = (size_t)x->nch * x->nc;
+    xfer_opts quiet;
+    memset(&quiet, 0, sizeof quiet);
+    if (x->sp_perm != NULL && stride > x->sp_cap) {
+        free(x->sp_in);
+        free(x->sp_out);
+        x->sp_in = malloc(m * stride * sizeof *x->sp_in);
+        x->sp_out = malloc(m * stride * sizeof *x->sp_out);
+        x->sp_cap = stride;
+        if (x->sp_in == NULL || x->sp_out == NULL)
+            free_spatial(x);
+    }
+    const int sp = x->sp_perm != NULL;
+    x->nlp = stride;
+    if (sp) {
+        x->row_n = x->sp_n[transpose ? 1 : 0];
+        x->row_c = x->sp_c[transpose ? 1 : 0];
+        x->row_v = x->sp_v[transpose ? 1 : 0];
+        x->sp_src = in;
+        x->sp_dst = x->sp_in;
+        x->sp_dir = 1;
+        par_for(x->nt, (uint32_t)m, 256, copy_rows, x, &quiet, "bounces");
+    } else if (transpose) {
         x->row_n = x->tr_n;
         x->row_c = x->tr_c;
         x->row_v = x->tr_v;
     }
-    x->nlp = stride;
-    x->cur = in;
-    x->nxt = out;
-    xfer_opts quiet;
-    memset(&quiet, 0, sizeof quiet);
+    x->cur = sp ? x->sp_in : in;
+    x->nxt = sp ? x->sp_out : out;
     par_for(x->nt, x->nc, 32, bounce_work, x, &quiet, "bounces");
+    if (sp) {
+        x->sp_src = x->sp_out;
+        x->sp_dst = out;
+        x->sp_dir = 0;
+        par_for(x->nt, (uint32_t)m, 256, copy_rows, x, &quiet, "bounces");
+    }
     x->nlp = save;
     x->row_n = (uint32_t *)rn;
     x->row_c = rc;
@@ -780,6 +938,8 @@ static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
         return LUX_OK;
     }
     int ok = gather_T(x, nt, o, st) && build_transpose(x);
+    if (ok)
+        build_spatial(x);
     for (uint32_t i = 0; ok && i < nc; i++)
         st->t_nnz += x->row_n[i];
     ops.ctx = x;
@@ -805,6 +965,7 @@ static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
     st->bounce_cpu = cpu_s() - c0;
     free_rows(x);
     free_transpose(x);
+    free_spatial(x);
     if (s != LUX_OK) {
         lowrank_free(lr);
         return s;
