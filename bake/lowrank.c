@@ -13,6 +13,7 @@
 #define LR_BLOCK 32u   /* columns added per step of the range finder */
 #define LR_SMALL 64u   /* up to this many luminaires Omega = I: Q spans B1 exactly */
 #define LR_PMAX (LR_SMALL > 2 * LR_BLOCK ? LR_SMALL : 2 * LR_BLOCK) /* block width, at most */
+#define LR_PBLOCKS 32u /* fixed blocks of rows for Q^T Y: the same sums on any thread count */
 #define LR_NGROW 16u   /* columns the range finder judges its error on */
 #define LR_NCHECK 64u  /* columns bounced explicitly for the recorded error (half random,
                           half suspects) */
@@ -135,7 +136,8 @@ typedef struct rf {
     size_t m;
     uint32_t ldq, k;   /* Qd: m x ldq row-major, its first k columns orthonormal */
     double *Qd;
-    double *H;         /* (size threads * ldq * pmax) projection coefficients per thread */
+    double *H;         /* (size LR_PBLOCKS * ldq * pmax) projection coefficients per block
+                          of rows */
     const lr_ops *o;
 } rf;
 
@@ -145,19 +147,26 @@ typedef struct po_ctx {
     uint32_t p;
 } po_ctx;
 
+/* Q^T Y over the rows of blocks [b, e) of LR_PBLOCKS fixed blocks, each block's sum into
+ * its own part of H: which thread does a block changes nothing. */
 static void po_accum(void *arg, int tid, uint32_t b, uint32_t e)
 {
+    (void)tid;
     po_ctx *c = arg;
     const rf *f = c->f;
     const uint32_t k = f->k, p = c->p;
-    double *H = &f->H[(size_t)tid * f->ldq * p];
-    for (size_t r = b; r < e; r++) {
-        const double *qr = &f->Qd[r * f->ldq], *yr = &c->Y[r * p];
-        for (uint32_t a = 0; a < k; a++) {
-            const double qa = qr[a];
-            double *ha = &H[(size_t)a * p];
-            for (uint32_t q = 0; q < p; q++)
-                ha[q] += qa * yr[q];
+    const size_t rows = (f->m + LR_PBLOCKS - 1) / LR_PBLOCKS;
+    for (uint32_t bl = b; bl < e; bl++) {
+        double *H = &f->H[(size_t)bl * f->ldq * p];
+        const size_t r1 = (bl + 1) * rows < f->m ? (bl + 1) * rows : f->m;
+        for (size_t r = bl * rows; r < r1; r++) {
+            const double *qr = &f->Qd[r * f->ldq], *yr = &c->Y[r * p];
+            for (uint32_t a = 0; a < k; a++) {
+                const double qa = qr[a];
+                double *ha = &H[(size_t)a * p];
+                for (uint32_t q = 0; q < p; q++)
+                    ha[q] += qa * yr[q];
+            }
         }
     }
 }
@@ -187,15 +196,14 @@ static void po_update(void *arg, int tid, uint32_t b, uint32_t e)
 static void project_out(rf *f, double *Y, uint32_t p, const double *norm0)
 {
     const uint32_t k = f->k;
-    const int nt = f->o->threads > 1 ? f->o->threads : 1;
     if (k == 0)
         return;
     po_ctx c = {f, Y, p};
     const size_t hs = (size_t)f->ldq * p;
     for (int pass = 0; pass < 2; pass++) {
-        memset(f->H, 0, (size_t)nt * hs * sizeof *f->H);
-        run_par(f->o, (uint32_t)f->m, po_accum, &c);
-        for (int t = 1; t < nt; t++) /* the threads' sums into the first */
+        memset(f->H, 0, LR_PBLOCKS * hs * sizeof *f->H);
+        run_par(f->o, LR_PBLOCKS, po_accum, &c);
+        for (uint32_t t = 1; t < LR_PBLOCKS; t++) /* the blocks' sums into the first, in order */
             for (size_t q = 0; q < (size_t)k * p; q++)
                 f->H[q] += f->H[(size_t)t * hs + q];
         run_par(f->o, (uint32_t)f->m, po_update, &c);
@@ -302,7 +310,7 @@ static lux_status range_finder(const lr_ops *o, const uint32_t *ptr, const uint3
     w->norm0 = malloc(pmax * sizeof *w->norm0);
     w->W = malloc(m * Lp * sizeof *w->W);
     w->Y = malloc(m * Lp * sizeof *w->Y);
-    f->H = malloc((size_t)(o->threads > 1 ? o->threads : 1) * f->ldq * pmax * sizeof *f->H);
+    f->H = malloc((size_t)LR_PBLOCKS * f->ldq * pmax * sizeof *f->H);
     if (!w->grow || !w->om || !w->Yd || !w->Yc || !w->Bg || !w->bn2 || !w->proj2 || !w->P ||
         !w->norm0 || !w->W || !w->Y || !f->H)
         return LUX_ENOMEM;

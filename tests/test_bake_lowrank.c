@@ -12,6 +12,8 @@
 #include "../core/lpv.h"
 
 static char dir[512];
+static int threads = 2;         /* bake()'s thread count */
+static double rank_error = 0;   /* and its rank_error (0: the venue's) */
 
 static lux_status bake(const char *ini, int form, double spacing, bake_result *r)
 {
@@ -20,7 +22,8 @@ static lux_status bake(const char *ini, int form, double spacing, bake_result *r
     bp.spacing = spacing;
     bp.rays = 128;
     bp.bounces = -2; /* venue.ini's */
-    bp.threads = 2;
+    bp.threads = threads;
+    bp.rank_error = rank_error;
     bp.seed = 5;
     bp.transfer = form;
     lux_diag d;
@@ -142,11 +145,17 @@ static int office_ini_cands(const char *path, double spacing, double cand_spacin
     return 1;
 }
 
+/* office.ini with the bars at 0.3 m in the scratch directory; 0 when the scene is absent. */
+static int office_at(char *ini, size_t n)
+{
+    snprintf(ini, n, "%s/office.ini", dir);
+    return office_ini(ini, 0.3);
+}
+
 TEST(shared_interior_with_candidates_agrees_with_dense)
 {
     char ini[1024];
-    snprintf(ini, sizeof ini, "%s/office.ini", dir);
-    if (!office_ini(ini, 0.3))
+    if (!office_at(ini, sizeof ini))
         SKIP("office-renderpark not in ../shared/scenes (LUX_SHARED)");
     bake_result dn, lr;
     lux_status a = bake(ini, VCFG_XFER_DENSE, 0, &dn);
@@ -165,6 +174,43 @@ TEST(shared_interior_with_candidates_agrees_with_dense)
 
 /* transfer = auto (venue.ini's default): dense below BAKE_LOWRANK_FROM luminaires, low-rank
  * from there on. */
+/* The randomised low-rank path on 1 and 3 threads: the same factors bit for bit (the range
+ * finder's sums go by fixed blocks of rows, the bounces by cache). A guard: on this small
+ * venue the per-thread sums of the build before rounded to the same floats too; on
+ * Sibenik with 300 candidates two bakes on 2 threads differed before and are equal now. */
+TEST(lowrank_bake_does_not_depend_on_threads)
+{
+    char ini[1024];
+    if (!office_at(ini, sizeof ini))
+        SKIP("office-renderpark not in ../shared/scenes (LUX_SHARED)");
+    bake_result a, b;
+    rank_error = 0.004; /* the range finder grows past its first block, k < n */
+    threads = 1;
+    lux_status sa = bake(ini, VCFG_XFER_LOWRANK, 0, &a);
+    threads = 3;
+    lux_status sb = bake(ini, VCFG_XFER_LOWRANK, 0, &b);
+    threads = 2;
+    rank_error = 0;
+    CHECK_EQ_INT(sa, LUX_OK);
+    CHECK_EQ_INT(sb, LUX_OK);
+    if (sa == LUX_OK && sb == LUX_OK) {
+        CHECK(a.v.nlum > 64 && a.v.s_rank > 64); /* the randomised path, grown */
+        CHECK_EQ_INT(a.v.ncaches, b.v.ncaches);
+        CHECK_EQ_INT(a.v.s_rank, b.v.s_rank);
+        CHECK(a.v.s_rank_error == b.v.s_rank_error);
+        const size_t m = (size_t)a.v.nchannels * a.v.ncaches;
+        if (a.v.ncaches == b.v.ncaches && a.v.s_rank == b.v.s_rank && a.v.s_rank > 0) {
+            CHECK(memcmp(a.v.sb_U, b.v.sb_U, m * a.v.s_rank * sizeof *a.v.sb_U) == 0);
+            CHECK(memcmp(a.v.sb_C, b.v.sb_C, (size_t)a.v.s_rank * a.v.nlum * sizeof *a.v.sb_C) == 0);
+        }
+        CHECK(a.v.sd_ptr[a.v.nlum] == b.v.sd_ptr[b.v.nlum]);
+        printf("# 1 and 3 threads: rank %u, recorded %.3g, factors equal\n", a.v.s_rank,
+               (double)a.v.s_rank_error);
+    }
+    bake_result_free(&a);
+    bake_result_free(&b);
+}
+
 TEST(auto_picks_by_size)
 {
     char ini[1024];
@@ -314,6 +360,7 @@ int main(void)
     RUN(blackbox_agrees_with_dense);
     RUN(gallery_agrees_with_dense);
     RUN(shared_interior_with_candidates_agrees_with_dense);
+    RUN(lowrank_bake_does_not_depend_on_threads);
     RUN(auto_picks_by_size);
     RUN(lpv_round_trip_of_the_lowrank_sections);
     RUN(older_versions_are_refused);
