@@ -13,6 +13,15 @@
 #include "hygiene.h"
 #include "rt.h"
 
+/* CPU seconds of the process, all threads: beside the wall clock, what a phase costs on a
+ * machine others share. */
+static double cpu_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static double now_s(void)
 {
     struct timespec ts;
@@ -162,7 +171,7 @@ lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_para
                      bake_result *r, lux_diag *d)
 {
     memset(r, 0, sizeof *r);
-    double t0 = now_s();
+    double t0 = now_s(), c0 = cpu_s();
     snprintf(r->errfile, sizeof r->errfile, "%s", ini_path);
     cand_gen gen;
     memset(&gen, 0, sizeof gen);
@@ -329,11 +338,13 @@ lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_para
         for (uint32_t q = 0; q < r->mesh.nsurfaces; q++)
             if (strcmp(r->mesh.surfaces[q].material, cfg->mats[i].name) == 0)
                 sides[q] = (uint8_t)cfg->mats[i].sides;
-    cache_opts co = {spacing, 0, 0, p->seed, lights, nlights, sides, 0};
-    double tp = now_s();
+    cache_opts co = {spacing, 0, 0, p->seed, lights, nlights, sides, 0,
+                     p->threads > 0 ? p->threads : 2};
+    double tp = now_s(), cp = cpu_s();
     r->import_s = tp - t0;
     s = caches_place(&r->mesh, &rt, &co, &r->cs, d);
     r->place_s = now_s() - tp;
+    r->place_cpu = cpu_s() - cp;
     free(lights);
     free(sides);
     if (s == LUX_OK && gen.n > 0) /* again with the caches placed */
@@ -417,6 +428,7 @@ lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_para
     v->bake.two_sided = r->cs.faces_two_sided;
     v->bake.covered = r->cs.covered;
     r->seconds = now_s() - t0;
+    r->cpu = cpu_s() - c0;
     v->bake.bake_seconds = (float)r->seconds;
 out:
     rt_destroy(&rt);
