@@ -157,6 +157,10 @@ static size_t tiles_for(uint32_t w, uint32_t h)
     return (size_t)((w + RND_TILE - 1) / RND_TILE) * ((h + RND_TILE - 1) / RND_TILE) + 1;
 }
 
+/* The last maps' generation handed out (rdir_ctx.generation); contexts are opened at
+ * start-up, one thread. */
+static uint64_t rdir_generations;
+
 size_t rdir_maps_bytes(uint32_t nlum, size_t cap)
 {
     size_t half = RDIR_RES_MAX / 2, want = (size_t)nlum * 6 * half * half * sizeof(float);
@@ -488,6 +492,7 @@ lux_status rdir_open(rdir_ctx *D, struct rnd_ctx *r, const double *levels, void 
         return st;
     r->direct = D;
     D->setup_ms = now_ms() - t0;
+    D->generation = ++rdir_generations;
     return LUX_OK;
 }
 

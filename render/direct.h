@@ -63,6 +63,9 @@ typedef struct rdir_ctx {
     unsigned buf_tiles, tex_tiles, buf_list, tex_list;
     int nch3;              /* venue has three channels: colours apply */
     double setup_ms;       /* wall clock of rdir_open: maps rendered and read back */
+    uint64_t generation;   /* which set-up of the maps this is: a new value at each
+                              rdir_open (never reused in the process), so that what was
+                              built on one set of maps can tell it still holds them */
     size_t maps_bytes;     /* arena bytes of the map copies */
     uint64_t pairs_kept, pairs_total; /* last frame: tile-luminaire pairs after culling */
 } rdir_ctx;

@@ -413,7 +413,7 @@ static lux_status build(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, lux
     L->view_bytes = 0;
     L->cam = *cam;
     L->venue = r->venue;
-    L->maps_epoch = L->D->setup_ms;
+    L->maps_gen = L->D->generation;
     /* the cache-only frame: G-buffer, tile bounds and lists for this view */
     rnd_frame fc = *f;
     fc.direct_levels = NULL;
@@ -561,7 +561,7 @@ static lux_status composite(rlt_ctx *L, const rnd_frame *f, lux_diag *d)
 int rlt_holds(const rlt_ctx *L, const view_cam *cam)
 {
     return L->valid && memcmp(&L->cam, cam, sizeof *cam) == 0 &&
-           L->venue == (const void *)L->r->venue && L->maps_epoch == L->D->setup_ms;
+           L->venue == (const void *)L->r->venue && L->maps_gen == L->D->generation;
 }
 
 uint32_t rlt_weights_at(const rlt_ctx *L, uint32_t x, uint32_t y, uint32_t max, uint32_t *idx,
@@ -591,7 +591,7 @@ lux_status rlt_frame(rlt_ctx *L, const view_cam *cam, const rnd_frame *f, int *d
     if (L->building)
         return LUX_OK;
     int same = (L->valid || L->failed) && memcmp(&L->cam, cam, sizeof *cam) == 0 &&
-               L->venue == (const void *)L->r->venue && L->maps_epoch == L->D->setup_ms;
+               L->venue == (const void *)L->r->venue && L->maps_gen == L->D->generation;
     if (!same) {
         lux_status st = build(L, cam, f, d);
         if (st != LUX_OK)

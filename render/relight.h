@@ -69,7 +69,7 @@ typedef struct rlt_ctx {
     int valid, failed, building;
     view_cam cam;
     const void *venue;
-    double maps_epoch;     /* the shadow maps' set-up stamp the cache was built with */
+    uint64_t maps_gen;     /* the shadow maps' generation the cache was built with */
     uint32_t w, h, ts, tx, ty;
     /* figures */
     double build_ms;       /* wall clock of the last build */

@@ -279,6 +279,34 @@ TEST(a_cache_too_large_for_the_block_falls_back_to_the_full_path)
     rlt_close(&RL);
 }
 
+/* Shadow maps set up again (rdir_open on the same context and memory, here for fewer lit
+ * luminaires: fewer layers, finer maps) are a new generation: the view held no longer stands
+ * for them, the next frame builds again and equals the full path on the new maps. */
+TEST(new_shadow_maps_rebuild_the_view)
+{
+    if (!open_all(L_bytes - rlt_fixed_bytes(W, H, NLUM)))
+        SKIP("no GL context");
+    static const double lv[NLUM] = {1, 0, 0.6, 0, 0.8};
+    view_cam cam;
+    CHECK(set_view(&cam, 0));
+    CHECK(frame(&cam, lv, 0) && R.relit && rlt_holds(&RL, &cam));
+    uint32_t res0 = D.res, builds0 = RL.builds;
+    uint64_t gen0 = D.generation;
+    lux_diag d = {0};
+    rdir_close(&D);
+    CHECK(rdir_open(&D, &R, lv, D_mem, D_bytes, &d) == LUX_OK);
+    CHECK(D.generation != gen0);
+    CHECK(!rlt_holds(&RL, &cam));
+    double worst = 0;
+    long bad = compare(&cam, lv, 0, &worst);
+    printf("maps %u -> %u px: %ld pixels differ from the full path, worst %.2g\n", res0, D.res,
+           bad, worst);
+    CHECK_EQ_INT(bad, 0);
+    CHECK_EQ_INT(RL.builds, builds0 + 1);
+    CHECK(rlt_holds(&RL, &cam));
+    rlt_close(&RL);
+}
+
 TEST(relighting_makes_no_heap_call)
 {
 #ifdef HEAP_COUNT_SKIP
@@ -342,6 +370,7 @@ int main(void)
     scene();
     RUN(relit_frames_equal_the_full_path);
     RUN(a_cache_too_large_for_the_block_falls_back_to_the_full_path);
+    RUN(new_shadow_maps_rebuild_the_view);
     RUN(relighting_makes_no_heap_call);
     if (ok_gl)
         rnd_close(&R);
