@@ -5,7 +5,8 @@
 # stroke request, the frame request, body + decode in the page; the server's render wall
 # and CPU time, the renderer's passes, JPEG encoding, from its Server-Timing header).
 # Prints a REPORT.md section, with the machine's load beside the figures.
-# Usage: bench/bench_serve.sh BUILD_DIR [STROKES] [SERVE ARGS...]   (e.g. --direct pixel)
+# Usage: bench/bench_serve.sh BUILD_DIR [STROKES] [SERVE ARGS...]   (none: serve's defaults;
+# e.g. --direct cache --memory 64M for frames from the caches)
 set -eu
 B=$1
 N=${2:-30}
@@ -26,9 +27,17 @@ echo
 echo "One click on #view = one stroke: POST /api/stroke (paint, solve), the WebSocket message and"
 echo "GET /api/frame (JPEG, rendered ahead right after the solve), the image decoded; timed in"
 echo "the page from pointer down to the new image's load event. $N strokes per venue at random"
-echo "points of its first view (1280x720), headless Chromium, serve ${*:-(frames from the caches)}."
+echo "points of its first view (1280x720), headless Chromium, serve ${*:-with its defaults (the venue's memory =)}."
 echo "Command: \`bench/bench_serve.sh build/host $N${*:+ $*}\`. Goal: median <= 150 ms."
 echo "Load average (1, 5, 15 min) before: $load0, after: $load1 (2 cores, shared)."
+echo
+echo "How serve started (its own lines):"
+echo
+for s in blackbox gallery meeting; do
+  if [ -f "$tmp/bench-$s.lpv.log" ]; then
+    sed -n -e "s/^memory /- $s: memory /p" -e "s/^direct /- $s: direct /p" "$tmp/bench-$s.lpv.log"
+  fi
+done
 echo
 echo "| venue | strokes | median ms | p95 ms |"
 echo "|---|---|---|---|"

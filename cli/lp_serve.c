@@ -54,9 +54,10 @@ static void usage(FILE *f)
             "  --max-size WxH      largest preview served: bigger views are scaled down to\n"
             "                      fit (default: each view at its own size); strokes and\n"
             "                      probes are in the served image's pixels\n"
-            "  --direct pixel|cache  lit frames: direct light per pixel (shadow maps, made at\n"
-            "                      start) or all light from the caches as the solve sees it\n"
-            "                      (default cache)\n"
+            "  --direct pixel|cache  lit frames: direct light per pixel (shadow maps made at\n"
+            "                      start, frames relit from a cache of the view) or all light\n"
+            "                      from the caches as the solve sees it (default: pixel when\n"
+            "                      the maps and the cache fit the budget, else cache, said)\n"
             "Frames: GET /api/frame?view=V&mode=M&format=jpeg|png (JPEG quality %d the default).\n"
             "Every request needs the token: ?token=, the lp_token cookie the page sets, or\n"
             "Authorization: Bearer (the WebSocket handshake too). Limits: %d requests in\n"
@@ -80,8 +81,7 @@ static int parse_listen(serve_args *a)
     const char *c = strrchr(a->listen, ':');
     if (c == NULL || c == a->listen || (size_t)(c - a->listen) >= sizeof a->host ||
         parse_long(c + 1, 0, 65535, &a->port) != LUX_OK) {
-        fprintf(stderr, "luxpaint serve: --listen wants HOST:PORT, got '%s'\n", a->listen);
-        return LUX_EXIT_USAGE;
+        return lp_bad_flag("serve", "--listen", a->listen, "HOST:PORT");
     }
     snprintf(a->host, sizeof a->host, "%.*s", (int)(c - a->listen), a->listen);
     return 0;
@@ -182,31 +182,47 @@ static int open_push(serve *s, const serve_args *a)
     return 0;
 }
 
-static int start_engine(serve *s, serve_args *a)
+/* Flag values, checked before anything is made or written: exit 2 naming the flag, as
+ * every command. */
+static int check_flags(serve *s, const serve_args *a, uint64_t *budget)
 {
-    engine_opts opt = {.fail_at = -1, .extra = serve_extra_bytes, .extra_u = &s->lim};
     lux_diag d = {0};
-    if (a->direct != NULL && strcmp(a->direct, "pixel") != 0 && strcmp(a->direct, "cache") != 0) {
-        fprintf(stderr, "luxpaint serve: --direct takes pixel or cache, not '%s'\n", a->direct);
-        return LUX_EXIT_USAGE;
-    }
-    s->lim.direct = a->direct != NULL && strcmp(a->direct, "pixel") == 0;
+    if (a->direct != NULL && strcmp(a->direct, "pixel") != 0 && strcmp(a->direct, "cache") != 0)
+        return lp_bad_flag("serve", "--direct", a->direct, "pixel or cache");
+    s->lim.direct = a->direct == NULL || strcmp(a->direct, "pixel") == 0;
     if (a->max_size != NULL &&
         view_parse_size(a->max_size, &s->lim.max_w, &s->lim.max_h, &d) != LUX_OK) {
         fprintf(stderr, "luxpaint serve: --max-size: %s\n", d.msg);
-        return LUX_EXIT_USAGE;
+        return LUX_EXIT_INPUT;
     }
-    if (a->memory != NULL && (parse_bytes(a->memory, &opt.budget) != LUX_OK || opt.budget == 0)) {
-        fprintf(stderr, "luxpaint serve: --memory wants a size like 64M\n");
-        return LUX_EXIT_USAGE;
-    }
+    if (a->memory != NULL && (parse_bytes(a->memory, budget) != LUX_OK || *budget == 0))
+        return lp_bad_flag("serve", "--memory", a->memory, "a size like 64M");
+    return 0;
+}
+
+/* The engine with serve's reservation. Without --direct, lit frames take per-pixel direct
+ * light through the relighting cache when its reservation (shadow maps + the cache of the
+ * largest frame) fits the budget, else the caches' direct part, saying why. */
+static int start_engine(serve *s, serve_args *a, uint64_t budget)
+{
+    engine_opts opt = {.fail_at = -1, .budget = budget, .extra = serve_extra_bytes,
+                       .extra_u = &s->lim};
+    lux_diag d = {0};
     lux_status st = engine_start(&s->e, a->venue, &opt, &d);
+    if (st == LUX_EBUDGET && a->direct == NULL) {
+        printf("direct cache (per-pixel direct light with its relighting cache: %s)\n", d.msg);
+        s->lim.direct = 0;
+        memset(&d, 0, sizeof d);
+        st = engine_start(&s->e, a->venue, &opt, &d);
+    } else if (st == LUX_OK && !s->lim.direct) {
+        printf("direct cache (--direct cache)\n");
+    }
     if (st != LUX_OK)
         return lp_report_diag(a->venue, &d, st);
-    char need[32], budget[32];
+    char need[32], have[32];
     engine_fmt_mib(s->e.need.total, need, sizeof need);
-    engine_fmt_mib(s->e.budget, budget, sizeof budget);
-    printf("memory %s MiB of a %s MiB budget (serve's own part %.1f MiB)\n", need, budget,
+    engine_fmt_mib(s->e.budget, have, sizeof have);
+    printf("memory %s MiB of a %s MiB budget (serve's own part %.1f MiB)\n", need, have,
            (double)s->e.need.extra / 1048576.0);
     if (s->e.venue.nviews == 0) {
         fprintf(stderr, "%s: the venue has no views to paint on: give it a [view NAME]\n",
@@ -305,11 +321,12 @@ int lp_cmd_serve(int argc, char **argv)
     memset(s, 0, sizeof *s);
     s->venue_path = a.venue;
     s->stop = &serve_stop;
-    if ((rc = parse_listen(&a)) != 0 || (rc = make_token(s, a.token_file)) != 0 ||
-        (rc = looks_dir(s, &a)) != 0)
+    uint64_t budget = 0;
+    if ((rc = parse_listen(&a)) != 0 || (rc = check_flags(s, &a, &budget)) != 0 ||
+        (rc = make_token(s, a.token_file)) != 0 || (rc = looks_dir(s, &a)) != 0)
         return rc;
     int port = 0;
-    if ((rc = start_engine(s, &a)) == 0 && (serve_ctx = start_http(s, &a, &port)) == NULL)
+    if ((rc = start_engine(s, &a, budget)) == 0 && (serve_ctx = start_http(s, &a, &port)) == NULL)
         rc = LUX_EXIT_DEVICE;
     if (rc != 0) {
         if (s->have_rack)

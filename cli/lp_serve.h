@@ -48,7 +48,10 @@
 #define SERVE_WS_MAX 16          /* WebSocket clients at once (more: 503 at the handshake) */
 #define SERVE_WS_IN_MAX 256      /* bytes of one message a WebSocket client may send */
 #define SERVE_JPEG_QUALITY 90    /* libjpeg quality of JPEG frames (4:2:0) */
-#define SERVE_DIRECT_MAPS (16u << 20) /* --direct pixel: shadow-map bytes at most */
+#define SERVE_DIRECT_MAPS (64u << 20) /* per-pixel direct light: shadow-map bytes at most,
+                                         rdir_maps_bytes's own cap, so that the maps (and
+                                         frames) are render --direct pixel's at a budget
+                                         that gives render that room */
 #define SERVE_RELIGHT_PX 96u /* --direct pixel: relighting cache bytes per pixel of the largest
                                 frame (the black box with 40 lit needs about 77) */
 #define SERVE_WS_PRE 64          /* bytes before a WebSocket message (>= LWS_PRE) */

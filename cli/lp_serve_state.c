@@ -302,9 +302,13 @@ static void open_direct(serve *s)
     lux_diag dr = {0};
     s->relight_on = rlt_open(&s->RL, &s->rnd, &s->D, s->relight_mem, s->relight_bytes, &dr) ==
                     LUX_OK;
-    printf("direct pixel (%u luminaires, maps %u px, %.1f ms), relighting cache %s%s\n",
-           s->D.nlit, s->D.res, s->D.setup_ms, s->relight_on ? "on" : "off: ",
-           s->relight_on ? "" : dr.msg);
+    printf("direct pixel (%u luminaires, maps %u px %.1f MiB, %.1f ms), relighting cache ",
+           s->D.nlit, s->D.res, (double)s->D.maps_bytes / 1048576.0, s->D.setup_ms);
+    if (s->relight_on)
+        printf("on (%.1f MiB for frames up to %ux%u)\n", (double)s->relight_bytes / 1048576.0,
+               s->RL.cap_w, s->RL.cap_h);
+    else
+        printf("off: %s\n", dr.msg);
 }
 
 int serve_state_open(serve *s, const double *start)

@@ -79,9 +79,11 @@ def drag(d, x0, y0, x1, y1):
 
 def run_test(venue, rack_port):
     small = os.environ.get("MODE", "host") == "arm"  # qemu's softpipe: small frames
-    S = L.Server(venue, tmp, ["--memory", "64M", "--to", "tcp://127.0.0.1:%d" % rack_port,
+    # serve's defaults on the host (per-pixel direct light, relit frames); under qemu the
+    # frames come from the caches (no shadow maps through softpipe) and are small
+    S = L.Server(venue, tmp, ["--to", "tcp://127.0.0.1:%d" % rack_port,
                               "--looks", os.path.join(tmp, "looks-browser")] +
-                 (["--max-size", "160x90"] if small else []), name="browser")
+                 (["--max-size", "160x90", "--direct", "cache"] if small else []), name="browser")
     d = browser()
     sx = 160 / 1280.0 if small else 1.0
     try:
@@ -153,7 +155,8 @@ def run_test(venue, rack_port):
 
 
 def run_bench(venue, n, name):
-    S = L.Server(venue, tmp, ["--memory", "64M", "--looks", os.path.join(tmp, "looks-bench")] +
+    # serve as a user starts it: the venue's own budget, plus what bench_serve.sh was given
+    S = L.Server(venue, tmp, ["--looks", os.path.join(tmp, "looks-bench")] +
                  os.environ.get("SERVE_BENCH_ARGS", "").split(), name="bench-" + name)
     d = browser()
     out, parts = [], []

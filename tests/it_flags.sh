@@ -54,6 +54,12 @@ sweep push --tick "0 -5" luxpaint $P
 sweep push --hold "-1" luxpaint $P
 sweep push --timeout "0 -1 2.5" luxpaint $P
 sweep push --retries "-1 2.5" luxpaint $P
+# serve checks its flags before it makes the looks folder or listens
+Q="serve $V --listen 127.0.0.1:0 --looks $T/out.looks"
+sweep serve --memory "0 -5 64Q" luxpaint $Q
+sweep serve --max-size "0x10 10 -4x4 99999x10" luxpaint $Q
+sweep serve --direct "pixels cached" luxpaint $Q
+sweep serve --listen "nowhere :80 host:99999" luxpaint serve $V --looks $T/out.looks
 K="rack --listen 127.0.0.1:0 --exit-after-idle 1"
 for f in --registers --max-clients --unit --delay --delay-first --drop-after --down \
          --reboot-after --exception-times --refuse; do

@@ -20,9 +20,9 @@ expect_exit 1 $LUXPAINT render "$venue" --view door --mode error -o "$T/x.png"
 [ ! -e "$T/x.png" ] && ok || bad "a failed render left $T/x.png"
 
 # the renderer lives in the venue's one arena, sized before loading: a size whose buffers
-# exceed the meeting room's 32 MiB budget is refused up front (exit 4), nothing written
-expect_exit 4 $LUXPAINT render "$venue" --view door --size 4000x3000 -o "$T/big.png"
-expect_grep "needs [0-9.]+ MiB, budget is 32.0 MiB" "$out"
+# exceed the meeting room's 256 MiB budget is refused up front (exit 4), nothing written
+expect_exit 4 $LUXPAINT render "$venue" --view door --size 16000x9000 -o "$T/big.png"
+expect_grep "needs [0-9.]+ MiB, budget is 256.0 MiB" "$out"
 [ ! -e "$T/big.png" ] && ok || bad "an over-budget render left $T/big.png"
 
 # every mode that needs no targets, small

@@ -30,9 +30,11 @@ rack, rport = L.start_rack(tmp)
 countf = os.path.join(tmp, "alloc.count")
 if os.path.exists(countf):
     os.unlink(countf)
-S = L.Server(venue, tmp, ["--memory", "64M", "--to", "tcp://127.0.0.1:%d" % rport,
+# serve's defaults (per-pixel direct light, relit frames): what a user runs
+S = L.Server(venue, tmp, ["--to", "tcp://127.0.0.1:%d" % rport,
                           "--looks", os.path.join(tmp, "looks-alloc")],
              env={"LD_PRELOAD": shim, "LUX_ALLOC_COUNT": countf}, name="alloc")
+T.check("relighting cache on" in open(S.log).read(), "the default path relights frames: %s" % open(S.log).read())
 
 
 def rounds(k):

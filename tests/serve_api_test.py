@@ -4,7 +4,7 @@ this). Independent truths: the token rules by construction; a stroke's effect ch
 process and code path from the server's frames); undo against the levels seen before;
 locks against the level set; push and live against the simulated rack's registers read
 back with mbpoll; SIGTERM's autosave against the last levels answered."""
-import http.client, json, os, signal, struct, subprocess, sys, time
+import http.client, json, os, re, signal, struct, subprocess, sys, time
 sys.path.insert(0, os.path.dirname(__file__))
 import serve_lib as L
 
@@ -22,8 +22,10 @@ F = W / 1280.0
 size = ["--max-size", "%dx%d" % (W, H)] if small else []
 rack, rport = L.start_rack(tmp)
 looks = os.path.join(tmp, "looks")
+# frames from the caches (pinned): the stroke below is checked against render --direct cache,
+# the light the solve sees; the default (per-pixel) path is checked at the end
 srv = L.Server(venue, tmp, ["--to", "tcp://127.0.0.1:%d" % rport, "--looks", looks,
-                            "--memory", "64M"] + size)
+                            "--memory", "64M", "--direct", "cache"] + size)
 S = srv
 
 # ---- access: every path needs the token, compared whole ----
@@ -291,14 +293,36 @@ rack.terminate()
 rack.wait()
 
 # ---- start-up errors ----
-r = subprocess.run(L.LUXPAINT + ["serve", venue, "--listen", "127.0.0.1:0"], capture_output=True, text=True, timeout=60)
-T.check(r.returncode == 4 and "needs" in r.stderr and "budget is 32" in r.stderr, "over budget: exit 4 with both sizes: %r" % r.stderr)
+# without --direct, a budget too small for the per-pixel path falls back to the caches'
+# and says why; too small for that too: exit 4 with both sizes
+r = subprocess.run(L.LUXPAINT + ["serve", venue, "--listen", "127.0.0.1:0", "--memory", "8M"] + size,
+                   capture_output=True, text=True, timeout=60)
+m_pix = re.search(r"^direct cache \(per-pixel direct light with its relighting cache: needs ([0-9.]+) MiB, "
+                  r"budget is 8(?:\.0)? MiB", r.stdout, re.M)
+m_cache = re.search(r"needs ([0-9.]+) MiB, budget is 8(?:\.0)? MiB", r.stderr)
+T.check(r.returncode == 4 and m_pix is not None and m_cache is not None,
+        "over budget: exit 4 with both sizes: %d %r %r" % (r.returncode, r.stdout, r.stderr))
+if m_pix and m_cache and float(m_cache.group(1)) < float(m_pix.group(1)):
+    # a budget between the two needs: serve starts on the caches, with the reason printed
+    mid = "%dK" % int(512 * (float(m_pix.group(1)) + float(m_cache.group(1))))
+    sf = L.Server(venue, tmp, ["--memory", mid, "--looks", looks] + size, name="serve-fallback")
+    logf = open(sf.log).read()
+    T.check("direct cache (per-pixel direct light with its relighting cache: needs" in logf and
+            "direct pixel" not in logf, "--memory %s: the caches' path, said why: %r" % (mid, logf))
+    T.check(sf.stop() == 0, "the fallback server stops cleanly")
+r = subprocess.run(L.LUXPAINT + ["serve", venue, "--listen", "127.0.0.1:0", "--memory", "64M", "--direct", "pixel"],
+                   capture_output=True, text=True, timeout=60)
+T.check(r.returncode == 4 and re.search(r"budget is 64(\.0)? MiB", r.stderr), "--direct pixel over budget: exit 4, no fallback: %d %r"
+        % (r.returncode, r.stderr))
+# bad flag values: exit 2 naming the flag, before anything starts (tests/it_flags.sh sweeps more)
+for flag, val in [("--memory", "lots"), ("--memory", "0"), ("--max-size", "0x10"), ("--max-size", "big"),
+                  ("--direct", "bogus"), ("--listen", "nowhere")]:
+    r = subprocess.run(L.LUXPAINT + ["serve", venue, flag, val], capture_output=True, text=True, timeout=60)
+    T.check(r.returncode == 2 and flag in r.stderr, "serve %s %s: exit %d %r" % (flag, val, r.returncode, r.stderr))
 tf = os.path.join(tmp, "token")
 open(tf, "w").write("short\n")
 r = subprocess.run(L.LUXPAINT + ["serve", venue, "--token-file", tf, "--memory", "64M"] + size, capture_output=True, text=True, timeout=60)
 T.check(r.returncode == 2 and tf + ":1:" in r.stderr, "a short token file: %r" % r.stderr)
-r = subprocess.run(L.LUXPAINT + ["serve", venue, "--listen", "nowhere"], capture_output=True, text=True, timeout=60)
-T.check(r.returncode == 1, "bad --listen: exit %d" % r.returncode)
 open(tf, "w").write("my-own-token-0123456789\n")
 s2 = L.Server(venue, tmp, ["--token-file", tf, "--memory", "64M", "--looks", looks, "--max-size", "320x200"],
               name="serve2")
@@ -312,26 +336,58 @@ st, _, jpg = s2.request("GET", "/api/frame?view=door")
 T.check(st == 200 and (not L.have_pil() or L.decode(jpg).size == (320, 180)), "a --max-size JPEG is 320x180")
 T.check(s2.stop() == 0, "second server stops cleanly")
 
-# ---- --direct pixel: lit frames with per-pixel direct light, as render --direct pixel ----
-r = subprocess.run(L.LUXPAINT + ["serve", venue, "--direct", "bogus"], capture_output=True, text=True, timeout=60)
-T.check(r.returncode == 1 and "--direct" in r.stderr, "bad --direct: exit %d %r" % (r.returncode, r.stderr))
-# the relighting cache takes about 100 bytes a pixel of the largest frame beside the maps
-s3 = L.Server(venue, tmp, ["--direct", "pixel", "--memory", "256M", "--looks", looks] + size, name="serve3")
-T.check("direct pixel" in open(s3.log).read(), "--direct pixel made its shadow maps")
-T.check("relighting cache on" in open(s3.log).read(), "--direct pixel relights from its cache")
-st, _ = s3.json("POST", "/api/look/load", {"name": "after"})
-st2, p3 = s3.json("GET", "/api/probe?view=door&x=%d&y=%d" % (X, Y))
-out = os.path.join(tmp, "after-pixel.pfm")
-r = subprocess.run(L.LUXPAINT + ["render", venue, "--look", os.path.join(looks, "after.ini"), "--view", "door",
+# ---- the default: per-pixel direct light, frames relit from the view's cache ----
+# serve's defaults (no --direct, the venue's own memory =): the shadow maps and the relighting
+# cache fit the meeting room's budget, so lit frames are render --direct pixel's. After a
+# stroke the frame (its linear luminance, read by probes) must equal render --look of the saved
+# look with --direct pixel, a separate process on the full GL path, within
+# test_render_relight's tolerance (1e-3 relative + 1e-6 of the brightest pixel). Under qemu
+# the frame is small (--max-size) and the grid coarse.
+s3 = L.Server(venue, tmp, ["--looks", looks] + size, name="serve3")
+log3 = open(s3.log).read()
+T.check(re.search(r"^direct pixel \(\d+ luminaires, maps \d+ px [0-9.]+ MiB", log3, re.M) is not None,
+        "a default serve makes its shadow maps and says so: %r" % log3)
+T.check(re.search(r"relighting cache on \([0-9.]+ MiB for frames up to %dx%d\)" % (W, H), log3) is not None,
+        "a default serve relights from its cache and says its bytes: %r" % log3)
+st, _ = s3.json("POST", "/api/look/load", {"name": "before"})
+st2, j2 = s3.json("POST", "/api/stroke", {"view": "door", "x": X, "y": Y, "r": max(2.0, 20 * F), "luminance": want})
+st3, _ = s3.json("POST", "/api/look/save", {"name": "after-default"})
+# The same shadow maps on both sides (a texel apart moves shadow edges by percents): serve
+# sets aside what render takes when its budget leaves room (SERVE_DIRECT_MAPS), checked.
+out = os.path.join(tmp, "after-default.pfm")
+r = subprocess.run(L.LUXPAINT + ["render", venue, "--look", os.path.join(looks, "after-default.ini"), "--view", "door",
                                  "--size", "%dx%d" % (W, H), "--direct", "pixel", "-o", out],
                    capture_output=True, text=True)
-T.check(st == 200 and st2 == 200 and r.returncode == 0, "look, probe and render --direct pixel: %d %d %s" % (st, st2, r.stderr))
+T.check(st == 200 and st2 == 200 and st3 == 200 and r.returncode == 0,
+        "look, stroke, save and render --direct pixel: %d %d %d %s" % (st, st2, st3, r.stderr))
+mm = re.search(r"maps (\d+) px", log3)
+mr = re.search(r"^shadow_res (\d+)$", r.stdout, re.M)
+T.check(mm is not None and mr is not None and mr.group(1) == mm.group(1),
+        "serve's shadow maps are render's: %s vs %s px" % (mm and mm.group(1), mr and mr.group(1)))
 if r.returncode == 0 and st2 == 200:
-    ref = L.pfm_at(L.pfm_read(out), X, Y)
-    T.check(abs(p3["luminance_cdm2"] - ref) <= 0.03 * ref + 1e-3,
-            "serve --direct pixel probe %.4f vs render --direct pixel %.4f cd/m2" % (p3["luminance_cdm2"], ref))
+    img = L.pfm_read(out)
+    top = max(img[2])
+    grid = 3 if small else 6
+    pts = [(X, Y)] + [(gx * W // (grid + 1), gy * H // (grid + 1))
+                      for gy in range(1, grid + 1) for gx in range(1, grid + 1)]
+    bad, worst, lit = [], 0.0, 0
+    for x, y in pts:
+        stp, p3 = s3.json("GET", "/api/probe?view=door&x=%d&y=%d" % (x, y))
+        ref = L.pfm_at(img, x, y)
+        got = p3["luminance_cdm2"] if stp == 200 and p3.get("surface") is not None else 0.0
+        err = abs(got - ref)
+        worst = max(worst, err / (ref + 1e-6 * top) if ref > 0 else err)
+        lit += ref > 0
+        if stp != 200 or err > 1e-3 * ref + 1e-6 * top:
+            bad.append((x, y, stp, got, ref))
+    T.check(not bad and lit >= len(pts) // 2, "default serve's frame after a stroke vs render --direct pixel at %d "
+            "pixels (%d lit): worst %.2g relative, off: %r" % (len(pts), lit, worst, bad))
+    print("default_vs_render_pixel worst %.2g relative at %d pixels" % (worst, len(pts)), file=sys.stderr)
+    miss0 = abs(rend["before"] - want)
+    T.check(abs(L.pfm_at(img, X, Y) - want) < 0.6 * miss0, "the default path's stroke moves the painted pixel: "
+            "%.3f -> %.3f cd/m2, painted %.3f" % (rend["before"], L.pfm_at(img, X, Y), want))
 st, h, jpg = s3.request("GET", "/api/frame?view=door")
-T.check(st == 200 and L.jpeg_size(jpg) == (W, H), "--direct pixel lit frame: %d" % st)
+T.check(st == 200 and L.jpeg_size(jpg) == (W, H), "default lit frame: %d" % st)
 # the same stroke from the same look: painted from the view's relighting cache (no G-buffer
 # pass) it gives the levels the first server's G-buffer path gave
 st, _ = s3.json("POST", "/api/look/load", {"name": "before"})
@@ -344,5 +400,5 @@ if st3 == 200:
     T.check(worst <= 2e-3 and j3["stroke"]["caches"] == after_caches,
             "relit stroke's levels vs the G-buffer path's: worst %.2g, caches %d vs %d"
             % (worst, j3["stroke"]["caches"], after_caches))
-T.check(s3.stop() == 0, "the --direct pixel server stops cleanly")
+T.check(s3.stop() == 0, "the default server stops cleanly")
 T.done()

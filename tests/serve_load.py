@@ -26,7 +26,8 @@ if os.environ.get("MODE", "host") == "arm":
     T.done()
 small = False
 W, H = (160, 90) if small else (1280, 720)
-S = L.Server(venue, tmp, ["--memory", "64M", "--looks", os.path.join(tmp, "looks-load")] +
+# frames from the caches (pinned, as before the per-pixel default): 1,000 requests under ASan
+S = L.Server(venue, tmp, ["--memory", "64M", "--direct", "cache", "--looks", os.path.join(tmp, "looks-load")] +
              (["--max-size", "%dx%d" % (W, H)] if small else []), env=env, name="load")
 lock = threading.Lock()
 bad = []

@@ -34,7 +34,9 @@ if small:
 W, H = (320, 180) if small else (1280, 720)
 F = W / 1280.0
 rack, rport = L.start_rack(tmp)
-S = L.Server(venue, tmp, ["--memory", "64M", "--to", "tcp://127.0.0.1:%d" % rport,
+# frames from the caches (pinned): the channel does not depend on how frames are lit, and
+# under qemu shadow maps through softpipe would cost minutes (serve_api_test checks the default)
+S = L.Server(venue, tmp, ["--memory", "64M", "--direct", "cache", "--to", "tcp://127.0.0.1:%d" % rport,
                           "--looks", os.path.join(tmp, "looks-ws")] +
              (["--max-size", "%dx%d" % (W, H)] if small else []), name="ws")
 
