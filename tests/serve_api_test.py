@@ -188,8 +188,9 @@ gone.sendall((req % ("lit", S.token)).encode())
 gone.close()  # vanished before its answer
 time.sleep(0.5)
 t0 = time.time()
-st, j = S.json("GET", "/api/venue", timeout=30)
-st2, _, png = S.request("GET", "/api/frame?view=door&mode=lit", timeout=30)
+late = 120 if small else 30  # the bound checked below: under qemu one softpipe frame can take a minute
+st, j = S.json("GET", "/api/venue", timeout=late)
+st2, _, png = S.request("GET", "/api/frame?view=door&mode=lit", timeout=late)
 T.check(st == 200 and st2 in (200, 503) and time.time() - t0 < (120 if small else 20),
         "others are served while one client stalls and one never reads: %d %d in %.1f s" % (st, st2, time.time() - t0))
 stall.close()
