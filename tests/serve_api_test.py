@@ -303,7 +303,7 @@ m_pix = re.search(r"^direct cache \(per-pixel direct light with its relighting c
 m_cache = re.search(r"needs ([0-9.]+) MiB, budget is 8(?:\.0)? MiB", r.stderr)
 T.check(r.returncode == 4 and m_pix is not None and m_cache is not None,
         "over budget: exit 4 with both sizes: %d %r %r" % (r.returncode, r.stdout, r.stderr))
-if m_pix and m_cache and float(m_cache.group(1)) < float(m_pix.group(1)):
+if m_pix and m_cache and float(m_cache.group(1)) < float(m_pix.group(1)) and not small:  # (a start under qemu: host and ASan only)
     # a budget between the two needs: serve starts on the caches, with the reason printed
     mid = "%dK" % int(512 * (float(m_pix.group(1)) + float(m_cache.group(1))))
     sf = L.Server(venue, tmp, ["--memory", mid, "--looks", looks] + size, name="serve-fallback")
@@ -368,7 +368,7 @@ T.check(mm is not None and mr is not None and mr.group(1) == mm.group(1),
 if r.returncode == 0 and st2 == 200:
     img = L.pfm_read(out)
     top = max(img[2])
-    grid = 3 if small else 6
+    grid = 2 if small else 6  # a probe is a G-buffer row: seconds each through qemu
     pts = [(X, Y)] + [(gx * W // (grid + 1), gy * H // (grid + 1))
                       for gy in range(1, grid + 1) for gx in range(1, grid + 1)]
     bad, worst, lit = [], 0.0, 0
