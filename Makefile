@@ -149,6 +149,16 @@ $(B)/tests/test_bake_direct $(B)/tests/test_bake_rpaint: $(B)/tests/%: $(B)/obj/
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(BAKE_LIBS) $(RT_LIBS)
 
+# The targets parser without the painter: the runtime library less core/paint.o, so a
+# call from config/ into painting fails to link.
+$(B)/lib/libluxrt_nopaint.a: $(filter-out $(B)/obj/core/paint.o,$(RT_OBJ))
+	@mkdir -p $(dir $@)
+	rm -f $@ && ar rcs $@ $^
+
+$(B)/tests/test_targets_plain: $(B)/obj/tests/test_targets_plain.o $(B)/lib/libluxrt_nopaint.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)
+
 $(B)/tests/%: $(B)/obj/tests/%.o $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)

@@ -176,6 +176,11 @@ static int paint_flags(int argc, char **argv, paint_args *a)
             fprintf(stderr, "%s: cannot open: %s\n", a->png, strerror(errno));
             return LUX_EXIT_INPUT;
         }
+        if (strlen(a->png_abs) >= LUX_TEXT_MAX) { /* png = FILE of a targets file */
+            fprintf(stderr, "luxpaint paint: --png: %s is longer than the %d bytes a "
+                            "[paint] section holds\n", a->png_abs, LUX_TEXT_MAX - 1);
+            return LUX_EXIT_INPUT;
+        }
     }
     return -1;
 }
@@ -234,9 +239,10 @@ static int paint_run(lprt *r, paint_args *a, paint_bufs *b, rpaint_ctx *P)
     }
     paint_state st = {n, b->Ey, b->imp, b->painted};
     paint_env env = rpaint_env(P, &b->work, &b->g, &o);
-    paint_section sec = {.view = a->viewn, .strokes = a->strokes,
-                         .nstrokes = (uint32_t)a->nstrokes,
-                         .image = a->png ? a->png_abs : NULL};
+    paint_section sec = {.strokes = a->strokes, .nstrokes = (uint32_t)a->nstrokes};
+    snprintf(sec.view, sizeof sec.view, "%s", a->viewn);
+    if (a->png != NULL)
+        snprintf(sec.image, sizeof sec.image, "%s", a->png_abs);
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     lux_status s = paint_apply(&env, v, &sec, &st, &d);

@@ -115,13 +115,6 @@ static size_t render_extra(const lpv_info *in, void *u)
     return b + arena_need(q->direct_bytes, 16);
 }
 
-static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
-                             lux_diag *d)
-{
-    (void)ctx, (void)v, (void)p, (void)t, (void)d;
-    return LUX_OK;
-}
-
 /* Per-cache error (weighted miss as luminance) and importance from a targets file. */
 
 static int read_targets(lprt *r, const char *path, const float *E, float *err, float *imp)
@@ -150,7 +143,7 @@ static int read_targets(lprt *r, const char *path, const float *E, float *err, f
     /* [paint] strokes are relit by solve from the light at the time they were painted;
      * the error and importance views show the [target] and [caches] parts */
     cfg_targets_result res;
-    cfg_paint_hook skip = {skip_paint, NULL};
+    paint_list skip = {0}; /* no arrays: sections checked and counted, not kept */
     s = cfg_targets_read_paint(path, v, &t, &res, buf, tb, &skip, &d);
     if (s != LUX_OK) {
         arena_reset_to(a, mark);

@@ -125,6 +125,7 @@ typedef struct serve {
     paint_work work;
     interp_grid grid;
     paint_opts popts;
+    void *plist_mem;             /* (size paint_list_bytes) the --targets file's [paint] */
     serve_snap snap[SERVE_UNDO]; /* a ring: cur is the live state, undo/redo walk it */
     int cur, nundo, nredo;
     double *snap_levels[SERVE_UNDO]; /* (size nlum each) the look solved for that state */

@@ -60,6 +60,7 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
     P(s->rp.pos, rpaint_bytes(w, paint_rows(), 0));         /* G-buffer rows of a stroke */
     P(s->grid.start, (size_t)grid_bound(in->ncaches));
     P(s->work.local, paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES));
+    P(s->plist_mem, paint_list_bytes(in->ncaches)); /* --targets' [paint] sections */
     for (int u = 0; u < SERVE_UNDO; u++)
         P(s->snap[u].E, snap);
     P(s->file_lux, m * sizeof(double));
@@ -112,7 +113,7 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
     return k;
 }
 
-#define SERVE_PIECES (4 + 2 * SERVE_UNDO + 27 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
+#define SERVE_PIECES (5 + 2 * SERVE_UNDO + 27 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
 
 uint64_t serve_extra_bytes(const lpv_info *info, void *u)
 {
@@ -365,9 +366,7 @@ int serve_state_open(serve *s, const double *start)
     }
     if (s->lim.direct)
         open_direct(s);
-    s->popts = paint_default_opts();
-    s->popts.base_importance = TGT_V_DEFAULT; /* the thesis' v and delta, as solve uses */
-    s->popts.history = TGT_DELTA_DEFAULT;
+    s->popts = paint_default_opts(); /* the thesis' v and delta (core/targets.h) */
     for (int j = 0; j < e->n; j++) {
         s->lock[j] = NAN;
         s->levels[j] = engine_quantise(&v->lum[j], start[j], NULL);
@@ -389,11 +388,15 @@ int serve_read_targets(serve *s, const char *path)
     if (path != NULL) {
         paint_env env = rpaint_env(&s->rp, &s->work, &s->grid, &s->popts);
         paint_state ps = {e->venue.ncaches, s->snap[0].E, s->snap[0].imp, s->snap[0].painted};
-        cfg_paint_glue glue = {&env, &ps, ""};
-        cfg_paint_hook hook = {cfg_paint_env_apply, &glue};
+        paint_list pl;
         cfg_targets_result tr;
-        st = cfg_targets_read_paint(path, &e->venue, &e->targets, &tr, e->text, e->text_cap,
-                                    &hook, &d);
+        st = paint_list_init(&pl, e->venue.ncaches, s->plist_mem,
+                             paint_list_bytes(e->venue.ncaches));
+        if (st == LUX_OK)
+            st = cfg_targets_read_paint(path, &e->venue, &e->targets, &tr, e->text,
+                                        e->text_cap, &pl, &d);
+        if (st == LUX_OK) /* the strokes relight from the start look */
+            st = paint_targets(&env, &e->venue, &pl, &ps, &e->targets, &d);
         if (st != LUX_OK)
             return lp_report_diag(path, &d, st);
         if (tr.solve.has_mu)

@@ -213,7 +213,7 @@ int lp_cmd_solve(int argc, char **argv)
     lp_solve_fix_res fixres;
     lp_solve_fix_reserve(&opt, &fixres); /* [solve] max_fixtures / fixture_cost */
     solve_paint *painter = NULL;
-    cfg_paint_hook hook = {NULL, NULL};
+    paint_list *plist = NULL; /* the painter's: [paint] sections as parsed */
 
     lux_engine e;
     lux_diag d;
@@ -234,15 +234,17 @@ int lp_cmd_solve(int argc, char **argv)
         q.use_base = 1;
     }
     if (want_paint &&
-        (rc = lp_solve_paint_open(&painter, &e, &scan, q.use_base, q.targets, &hook)) != 0)
+        (rc = lp_solve_paint_open(&painter, &e, &scan, q.use_base, q.targets, &plist)) != 0)
         goto done;
     cfg_targets_result tr;
     if ((s = cfg_targets_read_paint(q.targets, &e.venue, &e.targets, &tr, e.text, e.text_cap,
-                                    want_paint ? &hook : NULL, &d)) != LUX_OK) {
+                                    plist, &d)) != LUX_OK) {
         lp_report_diag(q.targets, &d, s);
         rc = lux_exit_code(s);
         goto done;
     }
+    if ((rc = lp_solve_paint_run(painter, &e, q.targets)) != 0) /* relight the strokes */
+        goto done;
     /* painted strokes carry their own importance history (once per stroke, in file order);
      * the state file serves files of [target] and [caches] targets */
     q.history_from = !q.use_history ? "off" : tr.npaint > 0 ? "painter" : "state";

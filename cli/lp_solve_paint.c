@@ -9,6 +9,7 @@
 #include "../render/rnd.h"
 #include "../render/rpaint.h"
 #include "../core/photo.h"
+#include "lp_util.h"
 
 
 int lp_solve_targets_paint(const char *path, lp_paint_scan *sc)
@@ -58,7 +59,7 @@ struct solve_paint {
     paint_opts opts;
     paint_state st;
     paint_env env;
-    cfg_paint_glue glue;
+    paint_list list;
     char dir[4096];
 };
 
@@ -84,13 +85,15 @@ uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
            arena_need(rpaint_bytes(ENGINE_RENDER_W, rows_for(sc), sc->image), 16) +
            arena_need((size_t)grid_bound(info->ncaches), 16) +
            arena_need(paint_workspace_bytes(info->ncaches, PAINT_MAX_SAMPLES), 16) +
-           2 * arena_need((size_t)n * sizeof(float), 16) + arena_need((size_t)n, 16);
+           2 * arena_need((size_t)n * sizeof(float), 16) + arena_need((size_t)n, 16) +
+           arena_need(paint_list_bytes(info->ncaches), 16);
 }
 
 int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *sc,
-                        int use_base, const char *targets_path, cfg_paint_hook *hook)
+                        int use_base, const char *targets_path, paint_list **list)
 {
     *out = NULL;
+    *list = NULL;
     const lux_venue *v = &e->venue;
     uint32_t n = v->ncaches, rows = rows_for(sc);
     lux_diag d;
@@ -113,7 +116,8 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
     size_t gb = interp_grid_bytes(v->caches, n), wb = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
     size_t pb = rpaint_bytes(ENGINE_RENDER_W, rows, sc->image);
     size_t rb = rnd_gbuffer_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, n);
-    void *gmem, *wmem, *pmem, *rmem;
+    size_t lb = paint_list_bytes(n);
+    void *gmem, *wmem, *pmem, *rmem, *lmem;
     lux_status s = LUX_OK;
     if (gb == 0 || gb > grid_bound(n))
         s = LUX_ERANGE;
@@ -125,8 +129,10 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
         (s = paint_work_init(&sp->work, n, PAINT_MAX_SAMPLES, wmem, wb)) == LUX_OK &&
         (s = arena_alloc(&a, pb, 16, &pmem)) == LUX_OK &&
         (s = arena_array(&a, n, sizeof(float), (void **)&sp->st.E)) == LUX_OK &&
-        (s = arena_array(&a, n, sizeof(float), (void **)&sp->st.importance)) == LUX_OK)
-        s = arena_array(&a, n, 1, (void **)&sp->st.painted);
+        (s = arena_array(&a, n, sizeof(float), (void **)&sp->st.importance)) == LUX_OK &&
+        (s = arena_array(&a, n, 1, (void **)&sp->st.painted)) == LUX_OK &&
+        (s = arena_alloc(&a, lb, 16, &lmem)) == LUX_OK)
+        s = paint_list_init(&sp->list, n, lmem, lb);
     if (s != LUX_OK) {
         fprintf(stderr, "luxpaint solve: painting buffers: %s\n", lux_strerror(s));
         return lux_exit_code(s);
@@ -153,9 +159,7 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
         sp->st.painted[c] = 0;
     }
     sp->st.ncaches = n;
-    sp->opts = paint_default_opts();
-    sp->opts.base_importance = TGT_V_DEFAULT; /* the thesis' v and delta, as solve uses */
-    sp->opts.history = TGT_DELTA_DEFAULT;
+    sp->opts = paint_default_opts(); /* the thesis' v and delta (core/targets.h) */
     sp->env = rpaint_env(&sp->rp, &sp->work, &sp->grid, &sp->opts);
     snprintf(sp->dir, sizeof sp->dir, "%s", targets_path);
     char *slash = strrchr(sp->dir, '/');
@@ -163,8 +167,20 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
         *slash = '\0';
     else
         sp->dir[0] = '\0';
-    sp->glue = (cfg_paint_glue){&sp->env, &sp->st, sp->dir};
-    *hook = (cfg_paint_hook){cfg_paint_env_apply, &sp->glue};
+    sp->env.dir = sp->dir; /* png = paths start at the targets file's folder */
+    *list = &sp->list;
+    return 0;
+}
+
+int lp_solve_paint_run(solve_paint *sp, lux_engine *e, const char *targets_path)
+{
+    if (sp == NULL || sp->list.nsec == 0)
+        return 0;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    lux_status s = paint_targets(&sp->env, &e->venue, &sp->list, &sp->st, &e->targets, &d);
+    if (s != LUX_OK)
+        return lp_report_diag(targets_path, &d, s);
     return 0;
 }
 

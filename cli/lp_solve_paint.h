@@ -29,12 +29,17 @@ int lp_solve_targets_paint(const char *targets_path, lp_paint_scan *sc);
 /* engine_opts.extra for painting; u is the lp_paint_scan. */
 uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u);
 
-/* After engine_start with that reservation: open the renderer, build the grid and the
- * painter's state (current light: e->base when use_base, else dark). *hook gets the
- * cfg_paint_hook to hand to cfg_targets_read_paint. Prints errors; returns an exit
- * status (0 ok). */
+/* After engine_start with that reservation: open the renderer, build the grid, the
+ * painter's state (current light: e->base when use_base, else dark) and the arrays the
+ * targets parser keeps [paint] sections in: *list, to hand to cfg_targets_read_paint.
+ * Prints errors; returns an exit status (0 ok). */
 int lp_solve_paint_open(solve_paint **sp, lux_engine *e, const lp_paint_scan *sc,
-                        int use_base, const char *targets_path, cfg_paint_hook *hook);
+                        int use_base, const char *targets_path, paint_list **list);
+
+/* After the parse: the painter (core/paint.h's paint_targets) relights the kept sections
+ * and adds their caches to e->targets. Prints errors as FILE:LINE: ...; returns an exit
+ * status (0 ok, also when sp is NULL or nothing was painted). */
+int lp_solve_paint_run(solve_paint *sp, lux_engine *e, const char *targets_path);
 
 void lp_solve_paint_close(solve_paint *sp);
 

@@ -15,7 +15,6 @@
 #include "parse.h"
 
 #include "../core/gridlux.h"
-#include "../core/paint.h"
 
 
 #define NAMES_MAX 16  /* surface names per [target] section */
@@ -39,7 +38,7 @@ typedef struct parser {
     const lux_venue *v;
     tgt_set *t;
     cfg_targets_result *res;
-    const cfg_paint_hook *paint_hook;
+    paint_list *list;    /* the caller's [paint] arrays, or NULL: refused */
     lux_diag *d;
     lux_status err;      /* first error; parsing stops there */
     const char *pos;     /* reader position in the text */
@@ -48,7 +47,7 @@ typedef struct parser {
     char sec_name[LUX_NAME_MAX];
     int sec_line;
     target_sec tg;
-    cfg_paint paint;
+    paint_section paint; /* the [paint] section being read; its strokes go to the list */
 } parser;
 
 static int fail(parser *p, lux_status s, int line, const char *fmt, ...)
@@ -175,6 +174,8 @@ static void finish_section(parser *p)
                      p->sec_name, p->v->surfaces[ca->surface].material);
                 return;
             }
+            if (p->list != NULL && p->list->later != NULL)
+                p->list->later[c] = 1;
             hit++;
         }
         if (hit == 0) {
@@ -184,24 +185,23 @@ static void finish_section(parser *p)
         }
         p->res->ntargets++;
     } else if (p->kind == SEC_PAINT) {
-        cfg_paint *pa = &p->paint;
+        paint_section *pa = &p->paint;
+        paint_list *l = p->list;
         if (pa->view[0] == '\0') {
             fail(p, LUX_EFORMAT, p->sec_line, "paint '%s': no view =", p->sec_name);
             return;
         }
-        if ((pa->nstrokes == 0) == (pa->png[0] == '\0')) {
+        if ((pa->nstrokes == 0) == (pa->image[0] == '\0')) {
             fail(p, LUX_EFORMAT, p->sec_line,
                  "paint '%s': needs either stroke(s) = or png =, not both", p->sec_name);
             return;
         }
-        lux_diag pd;
-        memset(&pd, 0, sizeof pd);
-        lux_status s = p->paint_hook->apply(p->paint_hook->ctx, p->v, pa, p->t, &pd);
-        if (s != LUX_OK) {
-            fail(p, s, pd.line > 0 ? pd.line : p->sec_line, "paint '%s': %s", p->sec_name,
-                 pd.msg[0] != '\0' ? pd.msg : lux_strerror(s));
-            return;
+        if (l->sec != NULL) {
+            l->sec[l->nsec] = *pa;
+            if (l->later != NULL) /* the last [paint] so far: nothing set after it yet */
+                memset(l->later, 0, l->ncaches);
         }
+        l->nsec++;
         p->res->npaint++;
     }
 }
@@ -236,11 +236,16 @@ static void begin_section(parser *p, const char *text, int line)
         memset(&p->paint, 0, sizeof p->paint);
         snprintf(p->paint.name, sizeof p->paint.name, "%s", p->sec_name);
         p->paint.line = line;
-        if (p->paint_hook == NULL || p->paint_hook->apply == NULL)
+        if (p->list == NULL)
             fail(p, LUX_EINVAL, line,
                  "[paint %s]: painted targets are not supported in this build (use "
                  "[target] or [caches])",
                  p->sec_name);
+        else if (p->list->sec != NULL && p->list->nsec >= p->list->sec_cap)
+            fail(p, LUX_ERANGE, line, "[paint %s]: more than %u [paint] sections in one "
+                 "targets file", p->sec_name, p->list->sec_cap);
+        else if (p->list->sec != NULL)
+            p->paint.strokes = p->list->strokes + p->list->nstrokes;
     } else if (strcmp(kind, "caches") == 0 && !named) {
         p->kind = SEC_CACHES;
     } else if (strcmp(kind, "solve") == 0 && !named) {
@@ -413,20 +418,23 @@ static int on_caches(parser *p, const char *name, const char *value)
     if (x[0] < 0 || x[1] < 0)
         return bad_number(p, "a cache target", "zero or positive");
     tgt_set_cache(p->t, (uint32_t)idx, x[0], NULL, x[1]);
+    if (p->list != NULL && p->list->later != NULL)
+        p->list->later[idx] = 1;
     p->res->ncache_lines++;
     return 1;
 }
 
 static int on_paint(parser *p, const char *name, const char *value)
 {
-    cfg_paint *pa = &p->paint;
+    paint_section *pa = &p->paint;
+    paint_list *l = p->list;
     if (strcmp(name, "view") == 0) {
         if (parse_name(value, pa->view, sizeof pa->view) != LUX_OK || pa->view[0] == '\0')
             return fail(p, LUX_EINVAL, p->line, "bad view name");
         return 1;
     }
     if (strcmp(name, "png") == 0) {
-        if (parse_name(value, pa->png, sizeof pa->png) != LUX_OK || pa->png[0] == '\0')
+        if (parse_name(value, pa->image, sizeof pa->image) != LUX_OK || pa->image[0] == '\0')
             return fail(p, LUX_EINVAL, p->line, "bad png file name");
         return 1;
     }
@@ -450,8 +458,16 @@ static int on_paint(parser *p, const char *name, const char *value)
             if (parse_vec(one, 4, x) != LUX_OK || x[2] <= 0 || x[3] < 0)
                 return bad_number(p, name, "X, Y, R, L with R > 0 and L >= 0");
             if (pa->nstrokes == CFG_PAINT_STROKES_MAX)
-                return fail(p, LUX_ERANGE, p->line, "more than 64 strokes in one [paint]");
-            pa->strokes[pa->nstrokes++] = (cfg_stroke){x[0], x[1], x[2], x[3]};
+                return fail(p, LUX_ERANGE, p->line, "more than %d strokes in one [paint]",
+                            CFG_PAINT_STROKES_MAX);
+            if (l->sec != NULL) {
+                if (l->nstrokes >= l->stroke_cap)
+                    return fail(p, LUX_ERANGE, p->line, "more than %u strokes in the [paint] "
+                                "sections of one targets file", l->stroke_cap);
+                l->strokes[l->nstrokes++] =
+                    (paint_stroke){(float)x[0], (float)x[1], (float)x[2], (float)x[3]};
+            }
+            pa->nstrokes++;
             if (semi == NULL)
                 break;
             s = semi + 1;
@@ -516,8 +532,7 @@ static int handler(void *user, const char *section, const char *name, const char
 }
 
 lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
-                             cfg_targets_result *res, const cfg_paint_hook *paint,
-                             lux_diag *d)
+                             cfg_targets_result *res, paint_list *paint, lux_diag *d)
 {
     parser p;
     memset(&p, 0, sizeof p);
@@ -527,7 +542,9 @@ lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
     p.res = res;
     p.d = d;
     p.pos = text;
-    p.paint_hook = paint;
+    p.list = paint;
+    if (paint != NULL)
+        paint_list_clear(paint);
     tgt_set_clear(t, TGT_V_DEFAULT);
     int rc = ini_parse_stream(reader, &p, handler, &p);
     finish_section(&p);
@@ -536,7 +553,7 @@ lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
     if (rc != 0)
         return lux_diag_set(d, LUX_EFORMAT, rc > 0 ? rc : p.line, NULL,
                             "not an INI line (expected [section] or key = value)");
-    if (t->npainted == 0 && t->ngrid == 0)
+    if (t->npainted == 0 && t->ngrid == 0 && res->npaint == 0)
         return lux_diag_set(d, LUX_EINVAL, p.line > 0 ? p.line : 1, NULL,
                             "no targets: give a [target NAME] section or [caches] lines");
     return LUX_OK;
@@ -550,7 +567,7 @@ lux_status cfg_targets_read(const char *path, const lux_venue *v, tgt_set *t,
 
 lux_status cfg_targets_read_paint(const char *path, const lux_venue *v, tgt_set *t,
                                   cfg_targets_result *res, char *buf, size_t cap,
-                                  const cfg_paint_hook *paint, lux_diag *d)
+                                  paint_list *paint, lux_diag *d)
 {
     int fd = open(path, O_RDONLY);
     if (fd < 0)
@@ -583,36 +600,4 @@ lux_status cfg_targets_read_paint(const char *path, const lux_venue *v, tgt_set 
     if (memchr(buf, '\0', n) != NULL)
         return lux_diag_set(d, LUX_EFORMAT, 0, NULL, "not a text file (NUL byte)");
     return cfg_targets_parse(buf, v, t, res, paint, d);
-}
-
-lux_status cfg_paint_env_apply(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
-                               lux_diag *d)
-{
-    const cfg_paint_glue *g = ctx;
-    paint_stroke strokes[CFG_PAINT_STROKES_MAX];
-    for (uint32_t k = 0; k < p->nstrokes; k++)
-        strokes[k] = (paint_stroke){(float)p->strokes[k].x, (float)p->strokes[k].y,
-                                    (float)p->strokes[k].r, (float)p->strokes[k].l};
-    char image[2 * LUX_TEXT_MAX + 2];
-    const char *img = NULL;
-    if (p->png[0] != '\0') {
-        if (p->png[0] == '/' || g->dir == NULL || g->dir[0] == '\0')
-            snprintf(image, sizeof image, "%s", p->png);
-        else
-            snprintf(image, sizeof image, "%s/%s", g->dir, p->png);
-        img = image;
-    }
-    paint_section sec = {.view = p->view, .strokes = strokes, .nstrokes = p->nstrokes,
-                         .image = img, .has_exposure = p->has_exposure,
-                         .exposure_ev = p->exposure_ev};
-    lux_status s = paint_apply(g->env, v, &sec, g->state, d);
-    if (s != LUX_OK)
-        return s;
-    const paint_state *st = g->state;
-    for (uint32_t c = 0; c < st->ncaches && c < t->ncaches; c++)
-        if (st->painted[c] &&
-            (s = tgt_set_cache(t, c, (double)st->E[c], NULL, (double)st->importance[c])) !=
-                LUX_OK)
-            return lux_diag_set(d, s, 0, NULL, "painting gave cache %u a bad value", c);
-    return LUX_OK;
 }

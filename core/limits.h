@@ -67,6 +67,8 @@
 #define PAINT_MAX_SAMPLES 4096u    /* painted pixels used per stroke (evenly thinned beyond) */
 #define PAINT_MAX_REACH 64u        /* caches that may reach one surface point */
 #define LP_PAINT_MAX_STROKES CFG_PAINT_STROKES_MAX /* --stroke values of luxpaint paint */
+#define PAINT_SECTIONS_MAX 256u    /* [paint] sections one targets file may hold (core/stroke.h) */
+#define PAINT_STROKES_MAX 4096u    /* strokes of all its [paint] sections together */
 
 /* outputs and devices (cli/, hal/) */
 #define PLAN_PNG_MAX 1024u         /* longest side of the plan view, pixels */
@@ -100,6 +102,7 @@ LUX_STATIC_ASSERT(CAND_MAX_TOTAL <= LUX_LUM_MAX, "generated luminaires fit in th
 LUX_STATIC_ASSERT(GRID_MAX_POINTS <= LUX_GPOINTS_MAX, "baked grid points fit in the .lpv");
 LUX_STATIC_ASSERT(PLAN_PNG_MAX <= VIEW_MAX_SIDE, "the plan view is an image luxpaint draws");
 LUX_STATIC_ASSERT(LUX_NAME_MAX + 32 <= LUX_TEXT_MAX, "a reason can quote a name");
+LUX_STATIC_ASSERT(CFG_PAINT_STROKES_MAX <= PAINT_STROKES_MAX, "one full [paint] section fits");
 LUX_STATIC_ASSERT(RACK_MAX_UNITS <= 247, "Modbus unit ids are 1..247");
 LUX_STATIC_ASSERT((unsigned long long)LPV_MAX_CACHES * 3 * LPV_MAX_LUM * 4 < (1ull << 62),
                   "S (3 channels of float) has fewer than 2^62 bytes");

@@ -3,6 +3,7 @@
 #include "paint.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -15,7 +16,8 @@
 
 paint_opts paint_default_opts(void)
 {
-    paint_opts o = {.lambda = 1.0, .base_importance = 0.1, .history = 0.5, .max_samples = 0};
+    paint_opts o = {.lambda = 1.0, .base_importance = TGT_V_DEFAULT,
+                    .history = TGT_DELTA_DEFAULT, .max_samples = 0};
     return o;
 }
 
@@ -490,7 +492,7 @@ lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_sec
     if (e != LUX_OK)
         return e;
     double ev = sec->has_exposure ? sec->exposure_ev : view->exposure_ev;
-    if (sec->image != NULL && !sec->has_exposure && !view->has_exposure)
+    if (sec->image[0] != '\0' && !sec->has_exposure && !view->has_exposure)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL,
                             "a painted image needs a fixed exposure: give exposure = EV in "
                             "the section or the view '%s'",
@@ -510,15 +512,46 @@ lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_sec
         if (e != LUX_OK)
             return e;
     }
-    if (sec->image != NULL) {
+    if (sec->image[0] != '\0') {
         const uint8_t *rgba;
+        char path[AFILE_TMP_MAX + LUX_TEXT_MAX];
+        if (sec->image[0] == '/' || env->dir == NULL || env->dir[0] == '\0')
+            snprintf(path, sizeof path, "%s", sec->image);
+        else
+            snprintf(path, sizeof path, "%s/%s", env->dir, sec->image);
         e = env->gbuf(env->ctx, v, view, 0, vh, &gb, d);
         if (e == LUX_OK)
-            e = env->image(env->ctx, sec->image, gb.w, gb.h, &rgba, d);
+            e = env->image(env->ctx, path, gb.w, gb.h, &rgba, d);
         if (e == LUX_OK)
             e = paint_image_apply(env->work, env->grid, &gb, rgba, ev, &env->opts, st, NULL, d);
     }
     return e;
+}
+
+lux_status paint_targets(const paint_env *env, const lux_venue *v, const paint_list *l,
+                         paint_state *st, tgt_set *t, lux_diag *d)
+{
+    if (l->sec == NULL || l->nsec == 0) /* nothing kept: nothing to paint */
+        return LUX_OK;
+    for (uint32_t k = 0; k < l->nsec; k++) {
+        const paint_section *sec = &l->sec[k];
+        lux_diag pd;
+        memset(&pd, 0, sizeof pd);
+        lux_status s = paint_apply(env, v, sec, st, &pd);
+        if (s != LUX_OK)
+            return lux_diag_set(d, s, pd.line > 0 ? pd.line : sec->line, NULL,
+                                "paint '%s': %s", sec->name,
+                                pd.msg[0] != '\0' ? pd.msg : lux_strerror(s));
+    }
+    for (uint32_t c = 0; c < st->ncaches && c < t->ncaches; c++) {
+        if (!st->painted[c] || (l->later != NULL && c < l->ncaches && l->later[c]))
+            continue;
+        lux_status s = tgt_set_cache(t, c, (double)st->E[c], NULL, (double)st->importance[c]);
+        if (s != LUX_OK)
+            return lux_diag_set(d, s, l->sec[l->nsec - 1].line, NULL,
+                                "painting gave cache %u a bad value", c);
+    }
+    return LUX_OK;
 }
 
 lux_status paint_parse_stroke(const char *s, paint_stroke *out, lux_diag *d)

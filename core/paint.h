@@ -14,7 +14,8 @@
  * p_old is the current light (state->E, from the look the painter starts from, then from
  * earlier strokes); the solution replaces it for the caches in C, which also get
  * importance 1; every other cache's importance decays as w := (1 - delta) v + delta w
- * (the thesis' importance history, once per stroke).
+ * (the thesis' importance history, 3.4.5, once per stroke; v and delta default to
+ * table 5.1's 0.05 and 0.9, core/targets.h).
  * Illuminance here is photometric (lux): in a three-channel venue the caller passes the
  * luminance of the channels (0.2126 R + 0.7152 G + 0.0722 B) and rho is the luminance of
  * the reflectance. The solve is a Jacobi-preconditioned conjugate gradient on the normal
@@ -30,12 +31,8 @@
 #include "status.h"
 #include "venue.h"
 #include "limits.h"
-
-typedef struct paint_stroke {   /* one dab of the brush in a view */
-    float x, y;                 /* disc centre, pixels (origin top-left, y down) */
-    float r;                    /* radius, pixels: pixels whose centre lies within r */
-    float L;                    /* target luminance, cd/m^2 (>= 0) */
-} paint_stroke;
+#include "stroke.h"
+#include "targets.h"
 
 typedef struct paint_gbuf {     /* rows [y0, y0 + rows) of a view's G-buffer, row 0 at the top */
     uint32_t w, h;              /* the view's size, pixels */
@@ -72,12 +69,14 @@ uint32_t paint_reach(const interp_grid *g, const paint_gbuf *gb, uint32_t x, uin
 
 typedef struct paint_opts {
     double lambda;              /* similarity weight (default 1) */
-    double base_importance;     /* v: importance of never-painted caches (default 0.1) */
-    double history;             /* delta in [0, 1] (default 0.5; 1 = no decay) */
+    double base_importance;     /* v: importance of never-painted caches (default
+                                   TGT_V_DEFAULT, 0.05: core/targets.h, thesis table 5.1) */
+    double history;             /* delta in [0, 1] (default TGT_DELTA_DEFAULT, 0.9; 1 = no
+                                   decay) */
     uint32_t max_samples;       /* 0: PAINT_MAX_SAMPLES; at most what the work was sized for */
 } paint_opts;
 
-/* Defaults above. */
+/* Defaults above: v and delta are the thesis' (core/targets.h, the one place they live). */
 paint_opts paint_default_opts(void);
 
 typedef struct paint_state {    /* the painter's running state, caller-owned */
@@ -136,11 +135,12 @@ lux_status paint_image_apply(paint_work *wk, const interp_grid *g, const paint_g
                              const uint8_t *rgba, double ev, const paint_opts *o,
                              paint_state *st, paint_result *res, lux_diag *d);
 
-/* ---- For the targets parser (config/targets.c): one [paint NAME] section. ----
- * The parser collects the section into a paint_section and calls paint_apply with an
- * environment the command supplies: the G-buffer and PNG reading live in render/ (which
- * the runtime library does not link), so they come in as callbacks. render/rpaint.h
- * provides both (rpaint_env()). Importance history advances once per stroke. */
+/* ---- Painting a section: its strokes, or its image, on a view of the venue. ----
+ * The caller (solve's [paint] sections, `luxpaint paint`, serve's --targets file) parses,
+ * then calls paint_apply / paint_targets with an environment: the G-buffer and PNG reading
+ * live in render/ (which core cannot include), so they come in as callbacks.
+ * render/rpaint.h provides both (rpaint_env()). Importance history advances once per
+ * stroke. */
 typedef lux_status (*paint_gbuf_fn)(void *ctx, const lux_venue *v, const lux_view *view,
                                     uint32_t y0, uint32_t rows, paint_gbuf *out,
                                     lux_diag *d);
@@ -155,16 +155,9 @@ typedef struct paint_env {
     paint_work *work;
     const interp_grid *grid;    /* over v->caches */
     paint_opts opts;
+    const char *dir;            /* where a relative image path starts (NULL or "": as
+                                   written) */
 } paint_env;
-
-typedef struct paint_section {
-    const char *view;           /* [paint] view = NAME */
-    const paint_stroke *strokes;/* (size nstrokes) stroke = X, Y, R, L lines, in order */
-    uint32_t nstrokes;
-    const char *image;          /* image = PATH (already resolved), or NULL */
-    int has_exposure;           /* exposure = EV in the section (else the view's) */
-    double exposure_ev;
-} paint_section;
 
 /* Apply a section's strokes (each with the G-buffer rows its disc spans), then its image
  * (all rows). Errors: LUX_EINVAL (unknown view, a painted
@@ -172,6 +165,15 @@ typedef struct paint_section {
  * the wrong size or unreadable), and the callbacks' errors. */
 lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_section *sec,
                        paint_state *st, lux_diag *d);
+
+/* The painter for a parsed targets file: every section of l in file order through
+ * paint_apply (from the light and importance in st), then every painted cache becomes a
+ * white target of its new illuminance with its importance from st, in t, except where
+ * l->later says a later [target] or [caches] line set it. Errors: paint_apply's, with
+ * d->line the section's header line (when the painter names none) and the message
+ * "paint 'NAME': ...". */
+lux_status paint_targets(const paint_env *env, const lux_venue *v, const paint_list *l,
+                         paint_state *st, tgt_set *t, lux_diag *d);
 
 /* Parse "X,Y,R,L" into a stroke. Errors: LUX_EINVAL (malformed, non-finite, R <= 0,
  * L < 0). */

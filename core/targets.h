@@ -17,6 +17,10 @@
 #include "status.h"
 #include "venue.h"
 
+/* The thesis' importance settings, the one place they live (the painter's defaults,
+ * paint_default_opts, the solve's history and serve use these): section 3.4.5 defines v
+ * and delta, table 5.1 ("the global settings used for all the test scenes") gives
+ * "not painted importance v 0.05" and "importance history delta 0.9". */
 #define TGT_V_DEFAULT 0.05     /* importance of caches no target names (thesis table 5.1) */
 #define TGT_DELTA_DEFAULT 0.9  /* importance history fade per stroke (thesis table 5.1) */
 #define TGT_SNR_MIN_IMPORTANCE 0.5 /* E_SNR counts rows above this importance (thesis 5.1) */

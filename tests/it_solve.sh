@@ -103,6 +103,13 @@ expect_exit 2 $LUXPAINT solve venue.lpv --targets bad3.ini -o bad.ini
 expect_grep '^bad3.ini:3: illuminance must be a finite number' "$out"
 expect_exit 2 $LUXPAINT solve venue.lpv --targets bad4.ini -o bad.ini
 expect_grep '^bad4.ini:1: no targets' "$out"
+# bad [paint] input: the parser's line, and the painter's errors at the section's line
+printf '[target a]\nsurface = cyc\nilluminance = 10\n[paint p]\nview = front\nstroke = 1, 2, 0, 4\n' >bad6.ini
+printf '[target a]\nsurface = cyc\nilluminance = 10\n\n[paint p]\nview = nowhere\nstroke = 1, 2, 3, 4\n' >bad7.ini
+expect_exit 2 $LUXPAINT solve venue.lpv --targets bad6.ini -o bad.ini --memory 256M
+expect_grep '^bad6.ini:6: stroke must be X, Y, R, L' "$out"
+expect_exit 2 $LUXPAINT solve venue.lpv --targets bad7.ini -o bad.ini --memory 256M
+expect_grep "^bad7.ini:5: paint 'p': .*nowhere" "$out"
 [ ! -e bad.ini ] && ok || bad "a failed solve wrote bad.ini"
 [ ! -e bad1.ini.state ] && ok || bad "a failed solve wrote a state file"
 

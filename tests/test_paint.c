@@ -111,7 +111,7 @@ static double lum_at_pixel(const float *E, uint32_t x, uint32_t y)
 TEST(stroke_changes_exactly_the_caches_under_it)
 {
     pstate p;
-    state_init(&p, 0.1f);
+    state_init(&p, (float)TGT_V_DEFAULT); /* the default v (thesis table 5.1) */
     paint_stroke s = {70.0f, 50.0f, 14.0f, 60.0f};
     uint8_t under[4 * 144];
     int npix;
@@ -130,7 +130,7 @@ TEST(stroke_changes_exactly_the_caches_under_it)
         if (under[c])
             CHECK_NEAR(p.imp[c], 1.0, 0);
         else /* (1 - delta) v + delta w with w = v stays v */
-            CHECK_NEAR(p.imp[c], 0.1, 1e-7);
+            CHECK_NEAR(p.imp[c], TGT_V_DEFAULT, 1e-7);
     }
     CHECK(nunder >= 4);
     CHECK_EQ_INT(res.caches, nunder);
@@ -388,12 +388,12 @@ TEST(paint_apply_runs_a_section_and_refuses_bad_ones)
     for (uint32_t c = 0; c < V.ncaches; c++)
         differ += p.E[c] != q.E[c] || p.imp[c] != q.imp[c] || p.painted[c] != q.painted[c];
     CHECK_EQ_INT(differ, 0);
-    sec.view = "balcony";
+    snprintf(sec.view, sizeof sec.view, "balcony");
     CHECK_EQ_INT(paint_apply(&env, &V, &sec, &p.st, &d), LUX_EINVAL);
     CHECK(strstr(d.msg, "balcony") != NULL);
     paint_section img = {.view = "front", .image = "x.png"};
     CHECK_EQ_INT(paint_apply(&env, &V, &img, &p.st, &d), LUX_EINVAL); /* no exposure */
-    img.view = "lit";
+    snprintf(img.view, sizeof img.view, "lit");
     CHECK_EQ_INT(paint_apply(&env, &V, &img, &p.st, &d), LUX_EFORMAT);
     paint_stroke off = {500, 50, 5, 10};
     CHECK_EQ_INT(paint_stroke_apply(&WK, &G, &GB, &off, NULL, &p.st, NULL, &d), LUX_EINVAL);

@@ -1,11 +1,10 @@
-/* [paint] sections through the real painter (core/paint's paint_apply) into targets:
- * the glue cfg_paint_env_apply. The G-buffer comes from geometry instead of the GPU: the
+/* [paint] sections through the real painter into targets: the parser keeps them
+ * (config/targets.c), the painter (core/paint's paint_targets) relights them. The G-buffer comes from geometry instead of the GPU: the
  * fixture's floor seen straight from above, pixel (x, y) at world (4 (x + .5) / 64,
  * 4 (y + .5) / 64, 0). Truths: the painted caches lie under the stroke where it was put
  * (x and y not swapped or scaled), are fresh (importance 1) and carry the painter's new
  * light as their targets; a relative png path starts at the targets file's folder; the
- * painter's errors come back naming the section's line. Skips in builds without
- * core/paint.h. */
+ * painter's errors come back naming the section's line. */
 #include "harness.h"
 #include "venue_fixture.h"
 #include "../config/targets.h"
@@ -52,6 +51,15 @@ static lux_status grey_image(void *ctx, const char *path, uint32_t w, uint32_t h
     return LUX_OK;
 }
 
+/* What solve and serve do with a targets file: parse, then paint. */
+static lux_status paint_file(const paint_env *env, const char *text, const lux_venue *v,
+                             tgt_set *t, cfg_targets_result *res, paint_list *l,
+                             paint_state *st, lux_diag *d)
+{
+    lux_status s = cfg_targets_parse(text, v, t, res, l, d);
+    return s != LUX_OK ? s : paint_targets(env, v, l, st, t, d);
+}
+
 TEST(paint_sections_become_targets)
 {
     static fx_venue f;
@@ -76,19 +84,21 @@ TEST(paint_sections_become_targets)
         E[c] = 0, imp[c] = (float)TGT_V_DEFAULT, painted[c] = 0;
     paint_state st = {n, E, imp, painted};
     paint_opts o = paint_default_opts();
-    o.base_importance = TGT_V_DEFAULT;
-    o.history = TGT_DELTA_DEFAULT;
+    CHECK(o.base_importance == TGT_V_DEFAULT && o.history == TGT_DELTA_DEFAULT);
     o.max_samples = 1024;
-    paint_env env = {top_down_gbuf, grey_image, NULL, &work, &grid, o};
-    cfg_paint_glue glue = {&env, &st, "/some/dir"};
-    cfg_paint_hook hook = {cfg_paint_env_apply, &glue};
+    paint_env env = {top_down_gbuf, grey_image, NULL, &work, &grid, o, "/some/dir"};
+    size_t lb = paint_list_bytes(n);
+    void *lmem;
+    paint_list l;
+    CHECK(arena_alloc(&a, lb, 16, &lmem) == LUX_OK);
+    CHECK(paint_list_init(&l, n, lmem, lb) == LUX_OK);
     cfg_targets_result res;
     lux_diag d;
     memset(&d, 0, sizeof d);
 
     /* a stroke at pixel (12, 48), radius 6: world (0.78, 3.03), radius 0.375 m */
-    lux_status s = cfg_targets_parse("[paint a]\nview = front\nstroke = 12, 48, 6, 20\n",
-                                     &f.v, &t, &res, &hook, &d);
+    lux_status s = paint_file(&env, "[paint a]\nview = front\nstroke = 12, 48, 6, 20\n",
+                              &f.v, &t, &res, &l, &st, &d);
     CHECK(s == LUX_OK);
     if (s != LUX_OK)
         fprintf(stderr, "line %d: %s\n", d.line, d.msg);
@@ -112,17 +122,17 @@ TEST(paint_sections_become_targets)
     CHECK(near_centre > 0);
 
     /* an image: its relative path starts at the targets' folder; it needs an exposure */
-    s = cfg_targets_parse("[target s]\nsurface = cyc\nilluminance = 1\n"
-                          "[paint b]\nview = front\npng = p.png\n",
-                          &f.v, &t, &res, &hook, &d);
+    s = paint_file(&env, "[target s]\nsurface = cyc\nilluminance = 1\n"
+                   "[paint b]\nview = front\npng = p.png\n",
+                   &f.v, &t, &res, &l, &st, &d);
     CHECK(s == LUX_EINVAL && d.line == 4 && strstr(d.msg, "exposure") != NULL);
-    s = cfg_targets_parse("[paint b]\nview = front\npng = p.png\nexposure = 0\n", &f.v, &t,
-                          &res, &hook, &d);
+    s = paint_file(&env, "[paint b]\nview = front\npng = p.png\nexposure = 0\n", &f.v, &t,
+                   &res, &l, &st, &d);
     CHECK(strcmp(last_image, "/some/dir/p.png") == 0);
     CHECK(s == LUX_OK);
     /* an unknown view is the painter's error, at the section */
-    s = cfg_targets_parse("\n[paint c]\nview = nowhere\nstroke = 1, 1, 2, 3\n", &f.v, &t, &res,
-                          &hook, &d);
+    s = paint_file(&env, "\n[paint c]\nview = nowhere\nstroke = 1, 1, 2, 3\n", &f.v, &t, &res,
+                   &l, &st, &d);
     CHECK(s != LUX_OK && d.line == 2);
     fx_free(&f);
 }

@@ -184,70 +184,64 @@ TEST(errors_name_their_line)
     }
 }
 
-/* The paint hook receives each [paint] section as parsed; what it sets becomes targets,
- * and its errors come back with the section's line. (The real hook, paint_apply, needs
- * the renderer; this one records the section and can fail on request.) */
-typedef struct hook_log {
-    int calls;
-    cfg_paint last;
-    lux_status fail_with;
-} hook_log;
-
-static lux_status record_hook(void *user, const lux_venue *v, const cfg_paint *p, tgt_set *t,
-                              lux_diag *d)
-{
-    hook_log *h = user;
-    (void)v;
-    h->calls++;
-    h->last = *p;
-    if (h->fail_with != LUX_OK)
-        return lux_diag_set(d, h->fail_with, 0, NULL, "stroke outside the view");
-    return tgt_set_cache(t, 7, 42, NULL, 1);
-}
-
-TEST(paint_sections_reach_the_hook)
+/* [paint] sections are kept as parsed in the caller's arrays, with the line of their
+ * header for the painter's messages; a [target] after the last [paint] is marked to
+ * override the painted light (later[]); a bad section's error names its line and keeps
+ * nothing. (The painter, paint_targets, needs a G-buffer: test_solve_paint.) */
+TEST(paint_sections_are_kept_in_the_callers_arrays)
 {
     setup(1);
-    hook_log log;
-    memset(&log, 0, sizeof log);
-    cfg_paint_hook hook = {record_hook, &log};
+    static unsigned char lmem[1 << 18];
+    paint_list l;
+    CHECK(paint_list_bytes(C.f.v.ncaches) <= sizeof lmem);
+    CHECK(paint_list_init(&l, C.f.v.ncaches, lmem, sizeof lmem) == LUX_OK);
     const char *text = "[paint front.001]\nview = front\nstroke = 640, 360, 120, 45\n"
                        "stroke = 10,20,5,0; 11,21,6,1.5\nexposure = -1.5\n";
     memset(&C.d, 0, sizeof C.d);
-    CHECK(cfg_targets_parse(text, &C.f.v, &C.t, &C.res, &hook, &C.d) == LUX_OK);
-    CHECK_EQ_INT(log.calls, 1);
-    CHECK(strcmp(log.last.name, "front.001") == 0 && strcmp(log.last.view, "front") == 0);
-    CHECK_EQ_INT(log.last.nstrokes, 3);
-    CHECK(log.last.strokes[0].x == 640 && log.last.strokes[0].r == 120 &&
-          log.last.strokes[0].l == 45);
-    CHECK(log.last.strokes[2].y == 21 && log.last.strokes[2].l == 1.5);
-    CHECK(log.last.has_exposure && log.last.exposure_ev == -1.5);
-    CHECK(log.last.png[0] == '\0');
-    CHECK(C.t.painted[7] && C.t.lux[7] == 42 && C.res.npaint == 1);
-    /* a png instead; a later [target] overrides what the paint set */
+    CHECK(cfg_targets_parse(text, &C.f.v, &C.t, &C.res, &l, &C.d) == LUX_OK);
+    CHECK_EQ_INT(l.nsec, 1);
+    const paint_section *last = &l.sec[0];
+    CHECK(strcmp(last->name, "front.001") == 0 && strcmp(last->view, "front") == 0);
+    CHECK_EQ_INT(last->line, 1);
+    CHECK_EQ_INT(last->nstrokes, 3);
+    CHECK(last->strokes == l.strokes && l.nstrokes == 3);
+    CHECK(last->strokes[0].x == 640 && last->strokes[0].r == 120 &&
+          last->strokes[0].L == 45);
+    CHECK(last->strokes[2].y == 21 && last->strokes[2].L == 1.5f);
+    CHECK(last->has_exposure && last->exposure_ev == -1.5);
+    CHECK(last->image[0] == '\0');
+    CHECK(C.t.npainted == 0 && C.res.npaint == 1); /* the painter makes the targets */
+    /* a png instead; a later [target] overrides what the paint sets */
     CHECK(cfg_targets_parse("[paint p]\nview = front\npng = p.png\n[target s]\n"
                             "surface = floor\nilluminance = 5\n",
-                            &C.f.v, &C.t, &C.res, &hook, &C.d) == LUX_OK);
-    CHECK(strcmp(log.last.png, "p.png") == 0 && log.last.nstrokes == 0);
+                            &C.f.v, &C.t, &C.res, &l, &C.d) == LUX_OK);
+    CHECK(l.nsec == 1 && strcmp(l.sec[0].image, "p.png") == 0 && l.sec[0].nstrokes == 0);
     CHECK(C.t.lux[7] == 5);
-    /* the hook's error names the section's line */
-    log.fail_with = LUX_EINVAL;
-    CHECK(cfg_targets_parse("[target s]\nsurface = cyc\nilluminance = 1\n[paint p]\n"
+    int marked = 0;
+    for (uint32_t c = 0; c < C.f.v.ncaches; c++) {
+        CHECK_EQ_INT(l.later[c], C.t.painted[c]);
+        marked += l.later[c];
+    }
+    CHECK(marked > 0 && l.later[7] == 1);
+    /* a [target] before the last [paint] is painted over: not marked */
+    CHECK(cfg_targets_parse("[target s]\nsurface = floor\nilluminance = 5\n[paint p]\n"
                             "view = front\nstroke = 1, 2, 3, 4\n",
-                            &C.f.v, &C.t, &C.res, &hook, &C.d) == LUX_EINVAL);
-    CHECK_EQ_INT(C.d.line, 4);
-    CHECK(strstr(C.d.msg, "stroke outside the view") != NULL);
-    /* both strokes and a png, or neither, or no view: refused before the hook */
-    log.fail_with = LUX_OK;
-    log.calls = 0;
+                            &C.f.v, &C.t, &C.res, &l, &C.d) == LUX_OK);
+    CHECK(l.nsec == 1 && l.sec[0].line == 4 && l.later[7] == 0 && C.t.lux[7] == 5);
+    /* both strokes and a png, or neither, or no view: refused, naming the line */
     CHECK(cfg_targets_parse("[paint p]\nview = front\npng = a.png\nstroke = 1,2,3,4\n",
-                            &C.f.v, &C.t, &C.res, &hook, &C.d) == LUX_EFORMAT);
-    CHECK(cfg_targets_parse("[paint p]\nstroke = 1,2,3,4\n", &C.f.v, &C.t, &C.res, &hook,
+                            &C.f.v, &C.t, &C.res, &l, &C.d) == LUX_EFORMAT);
+    CHECK_EQ_INT(l.nsec, 0);
+    CHECK(cfg_targets_parse("[paint p]\nstroke = 1,2,3,4\n", &C.f.v, &C.t, &C.res, &l,
                             &C.d) == LUX_EFORMAT);
     CHECK(cfg_targets_parse("[paint p]\nview = front\nstroke = 1,2,0,4\n", &C.f.v, &C.t,
-                            &C.res, &hook, &C.d) == LUX_EINVAL);
+                            &C.res, &l, &C.d) == LUX_EINVAL);
     CHECK_EQ_INT(C.d.line, 3);
-    CHECK_EQ_INT(log.calls, 0);
+    CHECK_EQ_INT(l.nsec, 0);
+    /* a list without arrays checks and counts sections, keeping nothing */
+    paint_list count = {0};
+    CHECK(cfg_targets_parse(text, &C.f.v, &C.t, &C.res, &count, &C.d) == LUX_OK);
+    CHECK(count.nsec == 1 && count.nstrokes == 0 && C.res.npaint == 1);
 }
 
 TEST(read_from_file_and_size_limit)
@@ -373,7 +367,7 @@ int main(void)
     RUN(colour_targets_per_channel);
     RUN(solve_and_meta_sections);
     RUN(errors_name_their_line);
-    RUN(paint_sections_reach_the_hook);
+    RUN(paint_sections_are_kept_in_the_callers_arrays);
     RUN(read_from_file_and_size_limit);
     RUN(history_follows_the_thesis_recurrence);
     RUN(state_file_round_trip_and_corruption);
