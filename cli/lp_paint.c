@@ -241,8 +241,9 @@ static int paint_run(lprt *r, paint_args *a, paint_bufs *b, rpaint_ctx *P)
     paint_env env = rpaint_env(P, &b->work, &b->g, &o);
     paint_section sec = {.strokes = a->strokes, .nstrokes = (uint32_t)a->nstrokes};
     snprintf(sec.view, sizeof sec.view, "%s", a->viewn);
-    if (a->png != NULL)
-        snprintf(sec.image, sizeof sec.image, "%s", a->png_abs);
+    size_t pn = a->png != NULL ? strlen(a->png_abs) : 0;
+    if (pn > 0 && pn < sizeof sec.image) /* paint_flags refused longer ones */
+        memcpy(sec.image, a->png_abs, pn + 1);
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     lux_status s = paint_apply(&env, v, &sec, &st, &d);
