@@ -125,6 +125,20 @@ expect_exit 0 $LUXPAINT solve venue.lpv --targets painted.ini -o painted_look.in
 expect_grep '^importance_history painter$' "$out"
 n=$(printf '%s\n' "$out" | sed -n 's/^targeted_caches //p')
 [ "${n:-0}" -gt 12 ] && ok || bad "painting added no targets to the 12 cyc caches ($n)"
+# serve --targets: the same parse and painter at start-up; a bad [paint] section stops it
+# before it listens, naming the line; a good one starts it (one start: cheap under qemu)
+expect_exit 2 $LUXPAINT serve venue.lpv --listen 127.0.0.1:0 --targets bad7.ini --memory 256M
+expect_grep "^bad7.ini:5: paint 'p': .*nowhere" "$out"
+printf '[target cyc]\nsurface = cyc\nilluminance = 50\n[paint a]\nview = front\nstroke = 640,500,40,20\n' >served.ini
+: >serve.log
+$LUXPAINT serve venue.lpv --listen 127.0.0.1:0 --targets served.ini --memory 256M >serve.log 2>&1 &
+spid=$!
+i=0
+while [ $i -lt 1200 ] && ! grep -q '^open http' serve.log && kill -0 $spid 2>/dev/null; do
+  sleep 0.5; i=$((i + 1))
+done
+grep -q '^open http' serve.log && ok || bad "serve --targets with a [paint] section: $(cat serve.log)"
+kill $spid 2>/dev/null; wait $spid 2>/dev/null
 # a look for this venue is accepted as the starting light
 expect_exit 0 $LUXPAINT solve venue.lpv --targets stage.ini --look look1.ini -o start.ini --state none
 
