@@ -15,6 +15,7 @@
 
 #include "../core/afile.h"
 #include "../core/interp.h"
+#include "../config/targets.h"
 #include "../core/paint.h"
 #include "../core/view.h"
 #include "../render/rnd.h"
@@ -67,22 +68,14 @@ static size_t paint_extra(const lpv_info *in, void *u)
                       16);
 }
 
+/* [paint] sections already in the targets file (the parser's scan; 0 when it does not
+   exist yet, a count up to the first error otherwise). */
 static int count_paint_sections(const char *path)
 {
-    FILE *f = fopen(path, "r");
-    if (f == NULL)
-        return 0;
-    char line[512];
-    int n = 0;
-    while (fgets(line, sizeof line, f) != NULL) {
-        const char *p = line;
-        while (*p == ' ' || *p == '\t')
-            p++;
-        if (strncmp(p, "[paint ", 7) == 0)
-            n++;
-    }
-    fclose(f);
-    return n;
+    paint_list count = {0};
+    lux_diag d = {0};
+    (void)cfg_targets_scan(path, &count, &d);
+    return (int)count.nsec;
 }
 
 /* Copy path (if it exists) to a temporary file, append the section, rename over path. */

@@ -15,38 +15,16 @@
 int lp_solve_targets_paint(const char *path, lp_paint_scan *sc)
 {
     memset(sc, 0, sizeof *sc);
-    FILE *f = fopen(path, "r");
-    if (f == NULL)
-        return 0;
-    char line[1024];
-    int in_paint = 0;
-    while (fgets(line, sizeof line, f) != NULL) {
-        const char *s = line;
-        while (*s == ' ' || *s == '\t')
-            s++;
-        if (*s == '[') {
-            in_paint = strncmp(s, "[paint", 6) == 0;
-            sc->sections += in_paint;
-            continue;
-        }
-        if (!in_paint)
-            continue;
-        if (strncmp(s, "png", 3) == 0) {
-            sc->image = 1;
-        } else if (strncmp(s, "stroke", 6) == 0 && (s = strchr(s, '=')) != NULL) {
-            /* X, Y, R, L groups separated by ';': the third number is the radius */
-            for (s++; *s != '\0';) {
-                double x, y, r;
-                if (sscanf(s, " %lf , %lf , %lf", &x, &y, &r) == 3 && r > sc->max_radius)
-                    sc->max_radius = r;
-                const char *semi = strchr(s, ';');
-                if (semi == NULL)
-                    break;
-                s = semi + 1;
-            }
-        }
-    }
-    fclose(f);
+    paint_list count = {0};
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    /* errors are the parse's to report, after start-up, in file order with the venue's
+       checks; a section counted up to one still reserves the painter, so the parse
+       reaches it with the arrays it needs */
+    (void)cfg_targets_scan(path, &count, &d);
+    sc->sections = (int)count.nsec;
+    sc->max_radius = count.max_radius;
+    sc->image = count.nimages > 0;
     return sc->sections;
 }
 

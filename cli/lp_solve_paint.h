@@ -3,8 +3,8 @@
  * build has the renderer (every luxpaint build does). Memory: the G-buffer renderer, the rows of G-buffer the widest
  * stroke spans (the whole view for a painted PNG), the painter's workspace, the cache
  * grid and the painter's state are one reservation in the engine's arena
- * (engine_opts.extra), sized from the header and a scan of the targets file before
- * anything is loaded. Views are painted up to ENGINE_RENDER_W x ENGINE_RENDER_H. */
+ * (engine_opts.extra), sized from the header and the parser's scan of the targets file
+ * (cfg_targets_scan) before anything is loaded. Views are painted up to ENGINE_RENDER_W x ENGINE_RENDER_H. */
 #ifndef LUX_LP_SOLVE_PAINT_H
 #define LUX_LP_SOLVE_PAINT_H
 
@@ -22,8 +22,9 @@ typedef struct lp_paint_scan {
     int image;           /* some section paints a PNG */
 } lp_paint_scan;
 
-/* What the targets file will paint (a plain scan before start-up; the parser checks the
- * values later). Returns sc->sections. */
+/* What the targets file will paint, to size the painter before start-up: the targets
+ * parser's scan (cfg_targets_scan, [paint] sections only, no venue); the parse after
+ * start-up checks everything and reports errors. Returns sc->sections. */
 int lp_solve_targets_paint(const char *targets_path, lp_paint_scan *sc);
 
 /* engine_opts.extra for painting; u is the lp_paint_scan. */

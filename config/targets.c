@@ -41,7 +41,8 @@ typedef struct parser {
     paint_list *list;    /* the caller's [paint] arrays, or NULL: refused */
     lux_diag *d;
     lux_status err;      /* first error; parsing stops there */
-    const char *pos;     /* reader position in the text */
+    const char *pos;     /* reader position in the text, or */
+    FILE *f;             /* the file (cfg_targets_scan) */
     int line;            /* line last handed to inih */
     sec_kind kind;
     char sec_name[LUX_NAME_MAX];
@@ -135,7 +136,7 @@ static void finish_grid_target(parser *p)
 /* Check and apply the section that just ended. */
 static void finish_section(parser *p)
 {
-    if (p->err != LUX_OK)
+    if (p->err != LUX_OK || (p->v == NULL && p->kind != SEC_PAINT)) /* a scan: paint only */
         return;
     if (p->kind == SEC_TARGET && p->tg.has_grid) {
         finish_grid_target(p);
@@ -197,11 +198,11 @@ static void finish_section(parser *p)
             return;
         }
         if (l->sec != NULL) {
-            l->sec[l->nsec] = *pa;
+            l->sec[l->nsec++] = *pa;
             if (l->later != NULL) /* the last [paint] so far: nothing set after it yet */
                 memset(l->later, 0, l->ncaches);
         }
-        l->nsec++;
+        l->nimages += pa->image[0] != '\0';
         p->res->npaint++;
     }
 }
@@ -246,6 +247,8 @@ static void begin_section(parser *p, const char *text, int line)
                  "targets file", p->sec_name, p->list->sec_cap);
         else if (p->list->sec != NULL)
             p->paint.strokes = p->list->strokes + p->list->nstrokes;
+        else
+            p->list->nsec++; /* counting: a section from its header on */
     } else if (strcmp(kind, "caches") == 0 && !named) {
         p->kind = SEC_CACHES;
     } else if (strcmp(kind, "solve") == 0 && !named) {
@@ -261,22 +264,50 @@ static void begin_section(parser *p, const char *text, int line)
 }
 
 /* fgets-style reader over the text: counts lines, sees headers before inih does. */
+/* The next line into str (room for num - 3 characters, newline included, as inih's
+ * buffer allows): 1, 0 at the end, -1 when the line is longer. */
+static int next_line(parser *p, char *str, int num)
+{
+    if (num < 4)
+        return -1;
+    if (p->f != NULL) {
+        if (fgets(str, num - 2, p->f) == NULL)
+            return 0;
+        size_t n = strlen(str);
+        if (n > 0 && str[n - 1] == '\n')
+            return 1;
+        int c = getc(p->f);
+        if (c == EOF)
+            return 1;
+        ungetc(c, p->f);
+        return -1;
+    }
+    if (*p->pos == '\0')
+        return 0;
+    const char *end = strchr(p->pos, '\n');
+    size_t n = end != NULL ? (size_t)(end - p->pos) + 1 : strlen(p->pos);
+    if (n > (size_t)num - 3)
+        return -1;
+    memcpy(str, p->pos, n);
+    str[n] = '\0';
+    p->pos += n;
+    return 1;
+}
+
 static char *reader(char *str, int num, void *stream)
 {
     parser *p = stream;
-    if (p->err != LUX_OK || *p->pos == '\0')
+    if (p->err != LUX_OK)
         return NULL;
-    const char *end = strchr(p->pos, '\n');
-    size_t n = end != NULL ? (size_t)(end - p->pos) + 1 : strlen(p->pos);
+    int got = next_line(p, str, num);
+    if (got == 0)
+        return NULL;
     p->line++;
-    if (num < 4 || n > (size_t)num - 3) {
+    if (got < 0) {
         fail(p, LUX_EFORMAT, p->line, "line longer than %d characters (repeat the key)",
              num - 3);
         return NULL;
     }
-    memcpy(str, p->pos, n);
-    str[n] = '\0';
-    p->pos += n;
     /* A section header: "[...]" after blanks, ignoring what follows the bracket. */
     const char *s = str;
     while (*s == ' ' || *s == '\t')
@@ -460,6 +491,8 @@ static int on_paint(parser *p, const char *name, const char *value)
             if (pa->nstrokes == CFG_PAINT_STROKES_MAX)
                 return fail(p, LUX_ERANGE, p->line, "more than %d strokes in one [paint]",
                             CFG_PAINT_STROKES_MAX);
+            if (x[2] > l->max_radius)
+                l->max_radius = x[2];
             if (l->sec != NULL) {
                 if (l->nstrokes >= l->stroke_cap)
                     return fail(p, LUX_ERANGE, p->line, "more than %u strokes in the [paint] "
@@ -483,6 +516,8 @@ static int handler(void *user, const char *section, const char *name, const char
     (void)section; /* the reader has seen the header and set p->kind */
     if (p->err != LUX_OK)
         return 0;
+    if (p->v == NULL && p->kind != SEC_PAINT && p->kind != SEC_NONE)
+        return 1; /* a scan checks [paint] only; the parse with the venue does the rest */
     switch (p->kind) {
     case SEC_NONE:
         return fail(p, LUX_EFORMAT, p->line, "'%s =' before any section", name);
@@ -531,32 +566,64 @@ static int handler(void *user, const char *section, const char *name, const char
     return 0;
 }
 
+/* inih over the reader, then the last section and the file-wide checks (p->t NULL: a
+ * scan, which asks for no targets). */
+static lux_status run(parser *p)
+{
+    int rc = ini_parse_stream(reader, p, handler, p);
+    finish_section(p);
+    if (p->err != LUX_OK)
+        return p->err;
+    if (rc != 0)
+        return lux_diag_set(p->d, LUX_EFORMAT, rc > 0 ? rc : p->line, NULL,
+                            "not an INI line (expected [section] or key = value)");
+    if (p->t != NULL && p->t->npainted == 0 && p->t->ngrid == 0 && p->res->npaint == 0)
+        return lux_diag_set(p->d, LUX_EINVAL, p->line > 0 ? p->line : 1, NULL,
+                            "no targets: give a [target NAME] section or [caches] lines");
+    return LUX_OK;
+}
+
+static void parser_init(parser *p, const lux_venue *v, tgt_set *t, cfg_targets_result *res,
+                        paint_list *paint, lux_diag *d)
+{
+    memset(p, 0, sizeof *p);
+    memset(res, 0, sizeof *res);
+    p->v = v;
+    p->t = t;
+    p->res = res;
+    p->d = d;
+    p->list = paint;
+    if (paint != NULL)
+        paint_list_clear(paint);
+    if (t != NULL)
+        tgt_set_clear(t, TGT_V_DEFAULT);
+}
+
 lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
                              cfg_targets_result *res, paint_list *paint, lux_diag *d)
 {
     parser p;
-    memset(&p, 0, sizeof p);
-    memset(res, 0, sizeof *res);
-    p.v = v;
-    p.t = t;
-    p.res = res;
-    p.d = d;
+    parser_init(&p, v, t, res, paint, d);
     p.pos = text;
-    p.list = paint;
-    if (paint != NULL)
-        paint_list_clear(paint);
-    tgt_set_clear(t, TGT_V_DEFAULT);
-    int rc = ini_parse_stream(reader, &p, handler, &p);
-    finish_section(&p);
-    if (p.err != LUX_OK)
-        return p.err;
-    if (rc != 0)
-        return lux_diag_set(d, LUX_EFORMAT, rc > 0 ? rc : p.line, NULL,
-                            "not an INI line (expected [section] or key = value)");
-    if (t->npainted == 0 && t->ngrid == 0 && res->npaint == 0)
-        return lux_diag_set(d, LUX_EINVAL, p.line > 0 ? p.line : 1, NULL,
-                            "no targets: give a [target NAME] section or [caches] lines");
-    return LUX_OK;
+    return run(&p);
+}
+
+lux_status cfg_targets_scan(const char *path, paint_list *paint, lux_diag *d)
+{
+    paint->sec = NULL; /* counting only */
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return lux_diag_set(d, errno == ENOENT ? LUX_ENOENT : LUX_EIO, 0, NULL,
+                            "cannot open: %s", strerror(errno));
+    parser p;
+    cfg_targets_result res;
+    parser_init(&p, NULL, NULL, &res, paint, d);
+    p.f = f;
+    lux_status s = run(&p);
+    if (s == LUX_OK && ferror(f))
+        s = lux_diag_set(d, LUX_EIO, 0, NULL, "read failed");
+    fclose(f);
+    return s;
 }
 
 lux_status cfg_targets_read(const char *path, const lux_venue *v, tgt_set *t,

@@ -64,6 +64,13 @@ lux_status cfg_targets_read_paint(const char *path, const lux_venue *v, tgt_set 
                                   cfg_targets_result *res, char *buf, size_t cap,
                                   paint_list *paint, lux_diag *d);
 
+/* Before start-up, to size the painter: the same parser over the file at path without a
+ * venue, checking [paint] sections only (the rest is checked by the parse with the venue)
+ * and counting them into paint, whose arrays it does not use (sec is set NULL): nsec
+ * (from each header on, so a count up to an error), max_radius, nimages.
+ * Errors: LUX_ENOENT, LUX_EIO, and the parser's for bad [paint] input or lines. */
+lux_status cfg_targets_scan(const char *path, paint_list *paint, lux_diag *d);
+
 /* The same on text already in memory. */
 lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
                              cfg_targets_result *res, paint_list *paint, lux_diag *d);

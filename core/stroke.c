@@ -36,6 +36,8 @@ void paint_list_clear(paint_list *l)
 {
     l->nsec = 0;
     l->nstrokes = 0;
+    l->max_radius = 0;
+    l->nimages = 0;
     if (l->later != NULL)
         memset(l->later, 0, l->ncaches);
 }

@@ -32,10 +32,13 @@ typedef struct paint_section {  /* one [paint NAME] section, or one paint comman
 /* The [paint] sections of one targets file, in file order, in caller-owned arrays. */
 typedef struct paint_list {
     paint_section *sec;         /* (size sec_cap) NULL: sections are checked and counted
-                                   in nsec but not kept (a reader that ignores painting) */
+                                   in nsec (from their header on) but not kept: a reader
+                                   that ignores painting, or one sizing the painter */
     uint32_t nsec, sec_cap;
     paint_stroke *strokes;      /* (size stroke_cap) every section's strokes, in order */
     uint32_t nstrokes, stroke_cap;
+    double max_radius;          /* the widest stroke's radius, pixels (0: none) */
+    uint32_t nimages;           /* sections that paint a png = */
     uint32_t ncaches;
     uint8_t *later;             /* (size ncaches, when sec) 1 where a [target] section or
                                    [caches] line after the last [paint] section set the

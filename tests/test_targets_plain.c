@@ -140,12 +140,41 @@ TEST(bad_paint_input_names_the_files_line)
     remove(path);
 }
 
+/* The scan before start-up (no venue): the same parser counts [paint] sections, the
+ * widest stroke and the images; other sections are left to the parse with the venue (an
+ * unknown surface passes), bad [paint] input is refused at its line, and a count stops
+ * there. */
+TEST(the_scan_sizes_painting_without_a_venue)
+{
+    const char *path = fx_tmp("scan.ini");
+    CHECK(fx_write_text(path, "[target t]\nsurface = nowhere_in_any_venue\nilluminance = 1\n"
+                              "[caches]\n999999 = 5\n"
+                              "[paint a]\nview = v\nstroke = 1,1,12.5,1; 2,2,40,3\n"
+                              "[paint b]\nview = v\npng = b.png\n"
+                              "[paint c]\nview = v\nstroke = 5,5,7,1\n") == 0);
+    paint_list l;
+    CHECK(paint_list_init(&l, F.v.ncaches, lmem, sizeof lmem) == LUX_OK);
+    lux_diag d = {0};
+    CHECK(cfg_targets_scan(path, &l, &d) == LUX_OK);
+    CHECK(l.sec == NULL && l.nsec == 3 && l.nimages == 1 && l.max_radius == 40);
+    CHECK(fx_write_text(path, "[paint a]\nview = v\nstroke = 1,1,9,1\n\n[paint b]\n"
+                              "view = v\nstroke = 1,1,-2,1\n") == 0);
+    paint_list c = {0};
+    CHECK(cfg_targets_scan(path, &c, &d) == LUX_EINVAL);
+    CHECK_EQ_INT(d.line, 7);
+    CHECK(c.nsec == 2 && c.max_radius == 9);
+    paint_list none = {0};
+    CHECK(cfg_targets_scan(fx_tmp("no_such.ini"), &none, &d) == LUX_ENOENT && none.nsec == 0);
+    remove(path);
+}
+
 int main(void)
 {
     setup();
     RUN(sections_and_strokes_fill_the_callers_arrays_in_file_order);
     RUN(full_arrays_are_refused_at_the_line_that_overflows);
     RUN(bad_paint_input_names_the_files_line);
+    RUN(the_scan_sizes_painting_without_a_venue);
     fx_free(&F);
     return TEST_DONE();
 }
