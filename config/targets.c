@@ -263,7 +263,6 @@ static void begin_section(parser *p, const char *text, int line)
     }
 }
 
-/* fgets-style reader over the text: counts lines, sees headers before inih does. */
 /* The next line into str (room for num - 3 characters, newline included, as inih's
  * buffer allows): 1, 0 at the end, -1 when the line is longer. */
 static int next_line(parser *p, char *str, int num)
@@ -294,6 +293,8 @@ static int next_line(parser *p, char *str, int num)
     return 1;
 }
 
+/* fgets-style reader over the text or file: counts lines, sees headers before inih
+ * does. */
 static char *reader(char *str, int num, void *stream)
 {
     parser *p = stream;
