@@ -167,44 +167,49 @@ static float *expand_lowrank(const lux_venue *v)
     return S;
 }
 
-lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_params *p,
-                     bake_result *r, lux_diag *d)
-{
-    memset(r, 0, sizeof *r);
-    double t0 = now_s(), c0 = cpu_s();
-    snprintf(r->errfile, sizeof r->errfile, "%s", ini_path);
-    cand_gen gen;
-    memset(&gen, 0, sizeof gen);
+/* What bake_spec's steps share: its arguments, the scene and candidates it owns, and what
+ * one step works out for the next. */
+typedef struct {
+    const char *ini_path;
+    const venue_cfg *cfg;
+    const bake_params *p;
+    bake_result *r;
+    lux_diag *d;
     lux_rt rt;
-    memset(&rt, 0, sizeof rt);
-    r->v.views = cfg->views;
-    lux_status s = LUX_OK;
-    if (cfg->nlums == 0 && cfg->ncands == 0 && !cfg->emissive)
-        s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no [luminaire] sections: nothing to bake");
-    if (s != LUX_OK)
-        goto out;
-    r->v.nviews = (uint32_t)cfg->nviews;
+    cand_gen gen;
+    double spacing;
+    int form;        /* VCFG_XFER_DENSE or VCFG_XFER_LOWRANK */
+    uint32_t ncols;  /* columns of S (or of U) counted against the budget */
+    uint32_t nl;     /* luminaires: hung, then generated */
+    float *lights;   /* 3 floats per light point the caches are placed around */
+    uint32_t nlights;
+    double t0, c0;
+} bake_job;
 
-    /* the model */
+/* The model, its materials, its grid points, the surfaces' owners and parts. */
+static lux_status load_model(bake_job *b)
+{
+    const venue_cfg *cfg = b->cfg;
+    bake_result *r = b->r;
+    lux_diag *d = b->d;
     char path[1024];
-    join_path(path, sizeof path, ini_path, cfg->model);
-    s = import_model(path, cfg->unit_m, &r->mesh, d);
+    join_path(path, sizeof path, b->ini_path, cfg->model);
+    lux_status s = import_model(path, cfg->unit_m, &r->mesh, d);
     if (s == LUX_ENOENT || s == LUX_EIO) { /* point at the line that names it */
         char why[sizeof d->msg];
         snprintf(why, sizeof why, "%s", d ? d->msg : "");
-        s = lux_diag_set(d, s, cfg->model_line, NULL, "model %.60s: %.150s", cfg->model, why);
-        goto out;
+        return lux_diag_set(d, s, cfg->model_line, NULL, "model %.60s: %.150s", cfg->model, why);
     }
     if (s != LUX_OK) {
         snprintf(r->errfile, sizeof r->errfile, "%s", path);
-        goto out;
+        return s;
     }
-    s = import_materials(&r->mesh, cfg, p->log, d);
+    s = import_materials(&r->mesh, cfg, b->p->log, d);
     if (s == LUX_OK) /* grid points now: a bad [grid] is reported before any ray */
         s = grids_layout(&r->mesh, cfg, &r->gp, d);
     if (s != LUX_OK)
-        goto out;
-    r->extent_warned = hyg_check_extent(&r->mesh, unit_name(cfg->unit_m), p->log);
+        return s;
+    r->extent_warned = hyg_check_extent(&r->mesh, unit_name(cfg->unit_m), b->p->log);
     for (uint32_t q = 0; q < r->mesh.nsurfaces; q++) { /* owner: first surface of its material */
         lux_surface *su = &r->mesh.surfaces[q];
         su->owner = q;
@@ -212,109 +217,123 @@ lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_para
             if (strcmp(r->mesh.surfaces[k].material, su->material) == 0)
                 su->owner = k;
     }
-    if ((s = caches_mesh_parts(&r->mesh)) != LUX_OK) { /* parts need the owners */
+    if ((s = caches_mesh_parts(&r->mesh)) != LUX_OK) /* parts need the owners */
         lux_diag_set(d, s, 0, NULL, "out of memory for the model's parts");
-        goto out;
-    }
+    return s;
+}
 
-    /* the scene (emitters and emissive candidates pick their open side with it) */
-    s = rt_embree_create(r->mesh.verts, r->mesh.nverts, r->mesh.tris, r->mesh.ntris, &rt, d);
-    if (s != LUX_OK)
-        goto out;
-
-    /* candidate sets and emitters, and the memory they will take, before the bake's rays */
-    const double spacing = p->spacing > 0 ? p->spacing : cfg->spacing;
-    s = cand_generate(&r->mesh, &rt, cfg, spacing, p->seed, (uint32_t)cfg->nlums, &gen, d);
-    if (s == LUX_OK && (uint32_t)cfg->nlums + gen.n == 0)
+/* Candidate sets and emitters, the transfer form, and the memory they will take, before
+ * the bake's rays. */
+static lux_status plan_candidates(bake_job *b)
+{
+    const venue_cfg *cfg = b->cfg;
+    const bake_params *p = b->p;
+    bake_result *r = b->r;
+    lux_diag *d = b->d;
+    cand_gen *gen = &b->gen;
+    b->spacing = p->spacing > 0 ? p->spacing : cfg->spacing;
+    lux_status s = cand_generate(&r->mesh, &b->rt, cfg, b->spacing, p->seed,
+                                 (uint32_t)cfg->nlums, gen, d);
+    if (s == LUX_OK && (uint32_t)cfg->nlums + gen->n == 0)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no luminaires, candidates or emitters: "
                                                  "nothing to bake");
-    const int form = pick_transfer(p->transfer ? p->transfer : cfg->transfer,
-                                   (uint32_t)cfg->nlums + gen.n, gen.emit.n);
-    if (s == LUX_OK && form == VCFG_XFER_LOWRANK && gen.emit.n > 0)
+    b->form = pick_transfer(p->transfer ? p->transfer : cfg->transfer,
+                            (uint32_t)cfg->nlums + gen->n, gen->emit.n);
+    if (s == LUX_OK && b->form == VCFG_XFER_LOWRANK && gen->emit.n > 0)
         s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "[bake] transfer = lowrank: the venue has "
                          "%u emissive fixtures, which only the dense transfer merges from "
-                         "their patches (use transfer = dense or auto)", gen.emit.n);
+                         "their patches (use transfer = dense or auto)", gen->emit.n);
     /* S's bytes against the budget: dense S, or for the low-rank form the largest U it can
        take (rank up to LOWRANK_KMAX columns; the sparse direct part comes on top) */
-    const uint32_t ncols = form == VCFG_XFER_DENSE ? (uint32_t)cfg->nlums + gen.n
-                           : (uint32_t)cfg->nlums + gen.n < LOWRANK_KMAX ? (uint32_t)cfg->nlums + gen.n
-                                                                        : LOWRANK_KMAX;
-    if (s == LUX_OK && gen.n > 0) {
-        uint32_t ch = cand_channels(&r->mesh, gen.lum, gen.n);
+    const uint32_t all = (uint32_t)cfg->nlums + gen->n;
+    b->ncols = b->form == VCFG_XFER_DENSE ? all : all < LOWRANK_KMAX ? all : LOWRANK_KMAX;
+    if (s == LUX_OK && gen->n > 0) {
+        uint32_t ch = cand_channels(&r->mesh, gen->lum, gen->n);
         for (int j = 0; j < cfg->nlums && ch == 1; j++)
             ch = cand_channels(&r->mesh, &cfg->lums[j].l, 1);
-        s = cand_check_budget(ch, cand_estimate_caches(&r->mesh, spacing), ncols, gen.n,
+        s = cand_check_budget(ch, cand_estimate_caches(&r->mesh, b->spacing), b->ncols, gen->n,
                               cfg->memory, 1, d);
     }
-    if (s != LUX_OK)
-        goto out;
+    return s;
+}
 
-    /* luminaires */
-    const uint32_t nl = (uint32_t)cfg->nlums + gen.n;
+/* Luminaire j's photometry: its IES table (a candidate set shares its first member's),
+ * the record's photometry fields and its emission model. */
+static lux_status lum_photometry(bake_job *b, uint32_t j, int32_t set, uint32_t set_first,
+                                 const vcfg_luminaire *src)
+{
+    bake_result *r = b->r;
+    lux_luminaire *l = &r->v.lum[j];
+    const lux_ies *tab = NULL;
+    if (l->type == LUX_LUM_IES) {
+        const uint32_t first = set >= 0 ? set_first : j;
+        char path[1024];
+        if (first == j) {
+            join_path(path, sizeof path, b->ini_path, src->ies);
+            lux_status s = ies_load(path, &r->ies[j], b->d);
+            if (s != LUX_OK) {
+                snprintf(r->errfile, sizeof r->errfile, "%s", path);
+                return s;
+            }
+            r->v.ies[r->v.nies++] = r->ies[j];
+        }
+        tab = &r->ies[first];
+        if (first == j && tab->warning[0] != '\0')
+            bake_warn(b->p->log, "%s:%d: warning: %s", path, tab->warning_line, tab->warning);
+        const char *base = strrchr(src->ies, '/');
+        base = base ? base + 1 : src->ies;
+        size_t bn = strlen(base) < sizeof l->phot_file - 1 ? strlen(base)
+                                                            : sizeof l->phot_file - 1;
+        memcpy(l->phot_file, base, bn); /* a long name is cut: it is for display */
+        l->phot_file[bn] = '\0';
+        l->phot_format = (uint32_t)tab->format;
+        l->phot_stated_lm = (float)tab->stated_lm;
+        l->ies_table = r->v.nies - 1; /* a set's members follow its first */
+    } else {
+        l->phot_file[0] = '\0';
+        l->phot_format = 0;
+        l->phot_stated_lm = -1.0f;
+    }
+    lux_status s = lum_model_init_up(&r->lm[j], l, tab, b->cfg->up);
+    if (s != LUX_OK)
+        s = lux_diag_set(b->d, LUX_EINVAL, src ? src->line : 0, NULL,
+                         "luminaire %s: photometry refused (%s)", l->name, lux_strerror(s));
+    return s;
+}
+
+/* The venue's luminaires (hung, then generated ones), their models, and the light points
+ * (one per luminaire, five per area source) the caches are placed around. */
+static lux_status build_luminaires(bake_job *b)
+{
+    const venue_cfg *cfg = b->cfg;
+    bake_result *r = b->r;
+    const uint32_t nl = (uint32_t)cfg->nlums + b->gen.n, nhung = (uint32_t)cfg->nlums;
+    b->nl = nl;
     r->v.lum = calloc(nl, sizeof *r->v.lum);
     r->lm = calloc(nl, sizeof *r->lm);
     r->ies = calloc(nl, sizeof *r->ies);
     r->v.ies = calloc(nl ? nl : 1, sizeof *r->v.ies); /* shallow copies of r->ies' tables */
-    float *lights = calloc((size_t)nl * 5 * 3, sizeof *lights);
+    float *lights = b->lights = calloc((size_t)nl * 5 * 3, sizeof *lights);
     if (r->v.lum == NULL || r->lm == NULL || r->ies == NULL || r->v.ies == NULL ||
-        lights == NULL) {
-        free(lights);
-        s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-        goto out;
-    }
+        lights == NULL)
+        return lux_diag_set(b->d, LUX_ENOMEM, 0, NULL, "out of memory");
     r->v.nlum = nl;
     uint32_t nlights = 0, set_first = 0;
     int32_t last_set = -2;
     for (uint32_t j = 0; j < nl; j++) {
         lux_luminaire *l = &r->v.lum[j];
         /* hung luminaires, then generated ones (their set gives the photometry source) */
-        const int32_t set = j < (uint32_t)cfg->nlums ? -1 : gen.set[j - (uint32_t)cfg->nlums];
-        const vcfg_luminaire *src = j < (uint32_t)cfg->nlums ? &cfg->lums[j]
+        const int32_t set = j < nhung ? -1 : b->gen.set[j - nhung];
+        const vcfg_luminaire *src = j < nhung ? &cfg->lums[j]
                                     : set >= 0 ? &cfg->cands[set].proto : NULL;
-        *l = j < (uint32_t)cfg->nlums ? cfg->lums[j].l : gen.lum[j - (uint32_t)cfg->nlums];
+        *l = j < nhung ? cfg->lums[j].l : b->gen.lum[j - nhung];
         if (set != last_set) { /* a set's members are contiguous */
             last_set = set;
             set_first = j;
         }
-        const lux_ies *tab = NULL;
-        if (l->type == LUX_LUM_IES) {
-            /* a candidate set shares the table of its first member */
-            const uint32_t first = set >= 0 ? set_first : j;
-            if (first == j) {
-                join_path(path, sizeof path, ini_path, src->ies);
-                s = ies_load(path, &r->ies[j], d);
-                if (s != LUX_OK) {
-                    snprintf(r->errfile, sizeof r->errfile, "%s", path);
-                    free(lights);
-                    goto out;
-                }
-                r->v.ies[r->v.nies++] = r->ies[j];
-            }
-            tab = &r->ies[first];
-            if (first == j && tab->warning[0] != '\0')
-                bake_warn(p->log, "%s:%d: warning: %s", path, tab->warning_line, tab->warning);
-            const char *base = strrchr(src->ies, '/');
-            base = base ? base + 1 : src->ies;
-            size_t bn = strlen(base) < sizeof l->phot_file - 1 ? strlen(base)
-                                                                : sizeof l->phot_file - 1;
-            memcpy(l->phot_file, base, bn); /* a long name is cut: it is for display */
-            l->phot_file[bn] = '\0';
-            l->phot_format = (uint32_t)tab->format;
-            l->phot_stated_lm = (float)tab->stated_lm;
-            l->ies_table = r->v.nies - 1; /* a set's members follow its first */
-        } else {
-            l->phot_file[0] = '\0';
-            l->phot_format = 0;
-            l->phot_stated_lm = -1.0f;
-        }
-        s = lum_model_init_up(&r->lm[j], l, tab, cfg->up);
-        if (s != LUX_OK) {
-            s = lux_diag_set(d, LUX_EINVAL, src ? src->line : 0, NULL,
-                             "luminaire %s: photometry refused (%s)", l->name,
-                             lux_strerror(s));
-            free(lights);
-            goto out;
-        }
+        lux_status s = lum_photometry(b, j, set, set_first, src);
+        if (s != LUX_OK)
+            return s;
         const lum_model *m = &r->lm[j];
         for (int k = 0; k < 3; k++)
             lights[3 * nlights + (uint32_t)k] = (float)m->pos[k];
@@ -326,79 +345,97 @@ lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_para
                         (float)(m->pos[k] + ((q & 1) ? 0.5 : -0.5) * m->width * m->c0[k] +
                                 ((q & 2) ? 0.5 : -0.5) * m->height * m->c90[k]);
     }
+    b->nlights = nlights;
+    return LUX_OK;
+}
 
-    /* caches, light transport */
+/* The irradiance caches around the light points (each surface's sides from its material),
+ * then the budget checked again with their number known. */
+static lux_status place_caches(bake_job *b)
+{
+    const venue_cfg *cfg = b->cfg;
+    const bake_params *p = b->p;
+    bake_result *r = b->r;
     uint8_t *sides = calloc(r->mesh.nsurfaces ? r->mesh.nsurfaces : 1, 1);
-    if (sides == NULL) {
-        free(lights);
-        s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-        goto out;
-    }
+    if (sides == NULL)
+        return lux_diag_set(b->d, LUX_ENOMEM, 0, NULL, "out of memory");
     for (int i = 0; i < cfg->nmats; i++)
         for (uint32_t q = 0; q < r->mesh.nsurfaces; q++)
             if (strcmp(r->mesh.surfaces[q].material, cfg->mats[i].name) == 0)
                 sides[q] = (uint8_t)cfg->mats[i].sides;
-    cache_opts co = {spacing, 0, 0, p->seed, lights, nlights, sides, 0,
+    cache_opts co = {b->spacing, 0, 0, p->seed, b->lights, b->nlights, sides, 0,
                      p->threads > 0 ? p->threads : 2};
     double tp = now_s(), cp = cpu_s();
-    r->import_s = tp - t0;
-    s = caches_place(&r->mesh, &rt, &co, &r->cs, d);
+    r->import_s = tp - b->t0;
+    lux_status s = caches_place(&r->mesh, &b->rt, &co, &r->cs, b->d);
     r->place_s = now_s() - tp;
     r->place_cpu = cpu_s() - cp;
-    free(lights);
+    free(b->lights);
+    b->lights = NULL;
     free(sides);
-    if (s == LUX_OK && gen.n > 0) /* again with the caches placed */
-        s = cand_check_budget(cand_channels(&r->mesh, r->v.lum, nl), r->cs.n, ncols, gen.n,
-                              cfg->memory, 0, d);
-    if (s == LUX_OK) {
-        xfer_opts xo;
-        memset(&xo, 0, sizeof xo);
-        xo.rays = p->rays > 0 ? p->rays : cfg->rays;
-        xo.bounces = p->bounces >= -1 ? p->bounces : cfg->bounces;
-        xo.threads = p->threads > 0 ? p->threads : 2;
-        xo.seed = p->seed;
-        xo.log = p->log;
-        xo.progress = p->progress;
-        xo.progress_ctx = p->progress_ctx;
-        xo.S_direct = &r->v.S_direct;
-        r->lr.target = p->rank_error > 0 ? p->rank_error : cfg->rank_error;
-        if (form == VCFG_XFER_LOWRANK) {
-            xo.S_direct = NULL;
-            xo.lowrank = &r->lr;
-        }
-        s = transfer_bake(&r->mesh, &rt, &r->cs, r->lm, r->v.lum, nl, &xo, &r->v.S,
-                          &r->v.nchannels, &r->v.bake, &r->st, d);
-        if (s == LUX_OK && form == VCFG_XFER_LOWRANK)
-            set_lowrank(r);
-        grid_opts go = {xo.rays, xo.threads, xo.seed, 0};
-        float *Sg = r->v.S; /* the grids gather the caches' total light */
-        if (s == LUX_OK && r->gp.n > 0 && Sg == NULL && (Sg = expand_lowrank(&r->v)) == NULL)
-            s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the grids' S");
-        if (s == LUX_OK && r->gp.n > 0) {
-            if (p->progress)
-                p->progress(p->progress_ctx, "grids", 0, r->gp.n);
-            s = grids_bake(&r->mesh, &rt, &r->cs, Sg, r->v.nchannels, r->lm, r->v.lum, nl,
-                           &r->gp, &go, &r->v.G_direct, &r->v.G_bounced, &r->gst, d);
-            if (p->progress)
-                p->progress(p->progress_ctx, "grids", r->gp.n, r->gp.n);
-        }
-        if (Sg != r->v.S)
-            free(Sg);
-    }
-    rt_destroy(&rt);
-    if (s == LUX_OK && gen.emit.n > 0)
-        s = merge_fixtures(r, &gen, (uint32_t)cfg->nlums, cfg->up, d);
-    if (s != LUX_OK)
-        goto out;
+    if (s == LUX_OK && b->gen.n > 0) /* again with the caches placed */
+        s = cand_check_budget(cand_channels(&r->mesh, r->v.lum, b->nl), r->cs.n, b->ncols,
+                              b->gen.n, cfg->memory, 0, b->d);
+    return s;
+}
 
+/* Light transport: S (dense, or low-rank with its sparse direct part), then the grids,
+ * which gather the caches' total light. */
+static lux_status bake_transport(bake_job *b)
+{
+    const bake_params *p = b->p;
+    bake_result *r = b->r;
+    lux_diag *d = b->d;
+    xfer_opts xo;
+    memset(&xo, 0, sizeof xo);
+    xo.rays = p->rays > 0 ? p->rays : b->cfg->rays;
+    xo.bounces = p->bounces >= -1 ? p->bounces : b->cfg->bounces;
+    xo.threads = p->threads > 0 ? p->threads : 2;
+    xo.seed = p->seed;
+    xo.log = p->log;
+    xo.progress = p->progress;
+    xo.progress_ctx = p->progress_ctx;
+    xo.S_direct = &r->v.S_direct;
+    r->lr.target = p->rank_error > 0 ? p->rank_error : b->cfg->rank_error;
+    if (b->form == VCFG_XFER_LOWRANK) {
+        xo.S_direct = NULL;
+        xo.lowrank = &r->lr;
+    }
+    lux_status s = transfer_bake(&r->mesh, &b->rt, &r->cs, r->lm, r->v.lum, b->nl, &xo,
+                                 &r->v.S, &r->v.nchannels, &r->v.bake, &r->st, d);
+    if (s == LUX_OK && b->form == VCFG_XFER_LOWRANK)
+        set_lowrank(r);
+    grid_opts go = {xo.rays, xo.threads, xo.seed, 0};
+    float *Sg = r->v.S; /* the grids gather the caches' total light */
+    if (s == LUX_OK && r->gp.n > 0 && Sg == NULL && (Sg = expand_lowrank(&r->v)) == NULL)
+        s = lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the grids' S");
+    if (s == LUX_OK && r->gp.n > 0) {
+        if (p->progress)
+            p->progress(p->progress_ctx, "grids", 0, r->gp.n);
+        s = grids_bake(&r->mesh, &b->rt, &r->cs, Sg, r->v.nchannels, r->lm, r->v.lum, b->nl,
+                       &r->gp, &go, &r->v.G_direct, &r->v.G_bounced, &r->gst, d);
+        if (p->progress)
+            p->progress(p->progress_ctx, "grids", r->gp.n, r->gp.n);
+    }
+    if (Sg != r->v.S)
+        free(Sg);
+    return s;
+}
+
+/* The venue record: its name (venue.ini's file name without the suffix when it gives
+ * none), budget and axes, and the mesh's, caches' and grids' arrays, which it borrows. */
+static void fill_venue(bake_job *b)
+{
+    const venue_cfg *cfg = b->cfg;
+    bake_result *r = b->r;
     lux_venue *v = &r->v;
     if (cfg->name[0])
         memcpy(v->name, cfg->name, sizeof v->name);
     else {
-        const char *b = strrchr(ini_path, '/');
-        b = b ? b + 1 : ini_path;
-        size_t n = strcspn(b, ".");
-        snprintf(v->name, sizeof v->name, "%.*s", (int)(n < 63 ? n : 63), b);
+        const char *base = strrchr(b->ini_path, '/');
+        base = base ? base + 1 : b->ini_path;
+        size_t n = strcspn(base, ".");
+        snprintf(v->name, sizeof v->name, "%.*s", (int)(n < 63 ? n : 63), base);
     }
     memcpy(v->output_to, cfg->output_to, sizeof v->output_to);
     v->memory_budget = cfg->memory;
@@ -420,18 +457,57 @@ lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_para
     v->ngpoints = r->gp.n;
     v->gp_pos = r->gp.pos;
     v->gp_nrm = r->gp.nrm;
-    v->bake.spacing = (float)spacing;
+    v->bake.spacing = (float)b->spacing;
     v->bake.degenerate = r->mesh.n_degenerate;
     v->bake.duplicates = r->mesh.n_duplicate;
     v->bake.coplanar = r->cs.coplanar_tris;
     v->bake.flipped = r->cs.faces_flipped;
     v->bake.two_sided = r->cs.faces_two_sided;
     v->bake.covered = r->cs.covered;
-    r->seconds = now_s() - t0;
-    r->cpu = cpu_s() - c0;
-    v->bake.bake_seconds = (float)r->seconds;
+}
+
+lux_status bake_spec(const char *ini_path, const venue_cfg *cfg, const bake_params *p,
+                     bake_result *r, lux_diag *d)
+{
+    memset(r, 0, sizeof *r);
+    bake_job b;
+    memset(&b, 0, sizeof b);
+    b.ini_path = ini_path;
+    b.cfg = cfg;
+    b.p = p;
+    b.r = r;
+    b.d = d;
+    b.t0 = now_s();
+    b.c0 = cpu_s();
+    snprintf(r->errfile, sizeof r->errfile, "%s", ini_path);
+    r->v.views = cfg->views;
+    lux_status s = LUX_OK;
+    if (cfg->nlums == 0 && cfg->ncands == 0 && !cfg->emissive)
+        s = lux_diag_set(d, LUX_EINVAL, 0, NULL, "no [luminaire] sections: nothing to bake");
+    if (s != LUX_OK)
+        goto out;
+    r->v.nviews = (uint32_t)cfg->nviews;
+    /* the scene after the model: emitters and emissive candidates pick their open side
+       with it */
+    if ((s = load_model(&b)) != LUX_OK ||
+        (s = rt_embree_create(r->mesh.verts, r->mesh.nverts, r->mesh.tris, r->mesh.ntris,
+                              &b.rt, d)) != LUX_OK ||
+        (s = plan_candidates(&b)) != LUX_OK || (s = build_luminaires(&b)) != LUX_OK ||
+        (s = place_caches(&b)) != LUX_OK)
+        goto out;
+    s = bake_transport(&b);
+    rt_destroy(&b.rt);
+    if (s == LUX_OK && b.gen.emit.n > 0)
+        s = merge_fixtures(r, &b.gen, (uint32_t)cfg->nlums, cfg->up, d);
+    if (s != LUX_OK)
+        goto out;
+    fill_venue(&b);
+    r->seconds = now_s() - b.t0;
+    r->cpu = cpu_s() - b.c0;
+    r->v.bake.bake_seconds = (float)r->seconds;
 out:
-    rt_destroy(&rt);
-    cand_gen_free(&gen);
+    free(b.lights);
+    rt_destroy(&b.rt);
+    cand_gen_free(&b.gen);
     return s;
 }
