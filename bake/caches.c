@@ -33,82 +33,6 @@ static double wall_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-lux_status cache_hash_init(cache_hash *h, float cell, uint32_t cap)
-{
-    memset(h, 0, sizeof *h);
-    uint32_t nb = 1024;
-    while (nb < 2 * cap && nb < (1u << 26))
-        nb *= 2;
-    h->cell = cell;
-    h->mask = nb - 1;
-    h->cap = cap;
-    h->head = malloc((size_t)nb * sizeof *h->head);
-    h->next = malloc((size_t)(cap ? cap : 1) * sizeof *h->next);
-    if (h->head == NULL || h->next == NULL) {
-        cache_hash_free(h);
-        return LUX_ENOMEM;
-    }
-    memset(h->head, 0xff, (size_t)nb * sizeof *h->head);
-    return LUX_OK;
-}
-
-void cache_hash_free(cache_hash *h)
-{
-    free(h->head);
-    free(h->next);
-    memset(h, 0, sizeof *h);
-}
-
-void cache_hash_cell(const cache_hash *h, const float p[3], int32_t c[3])
-{
-    for (int k = 0; k < 3; k++)
-        c[k] = (int32_t)floorf(p[k] / h->cell);
-}
-
-static uint32_t bucket(const cache_hash *h, const int32_t c[3])
-{
-    uint32_t x = (uint32_t)c[0] * 73856093u ^ (uint32_t)c[1] * 19349663u ^
-                 (uint32_t)c[2] * 83492791u;
-    return x & h->mask;
-}
-
-void cache_hash_insert(cache_hash *h, uint32_t i, const float p[3])
-{
-    int32_t c[3];
-    cache_hash_cell(h, p, c);
-    uint32_t b = bucket(h, c);
-    h->next[i] = h->head[b];
-    h->head[b] = (int32_t)i;
-}
-
-int32_t cache_hash_first(const cache_hash *h, const int32_t c[3])
-{
-    return h->head[bucket(h, c)];
-}
-
-/* dist(x, c) of eq. 2.18 with the squash factor of interp.h. */
-static double squash_dist(const float x[3], const float c[3], const float nc[3])
-{
-    double v[3] = {(double)x[0] - c[0], (double)x[1] - c[1], (double)x[2] - c[2]};
-    double dn = v[0] * nc[0] + v[1] * nc[1] + v[2] * nc[2];
-    double s = 0;
-    for (int k = 0; k < 3; k++) {
-        double w = v[k] + INTERP_SIGMA * dn * nc[k];
-        s += w * w;
-    }
-    return sqrt(s);
-}
-
-double cache_sym_dist(const float p[3], const float np[3], const float q[3],
-                      const float nq[3])
-{
-    double cs = (double)np[0] * nq[0] + (double)np[1] * nq[1] + (double)np[2] * nq[2];
-    if (!(cs > 0))
-        return INFINITY;
-    double a = squash_dist(p, q, nq), b = squash_dist(q, p, np);
-    return (a < b ? a : b) / (cs * cs);
-}
-
 typedef struct cand {
     float p[3], n[3];
     uint32_t tri;
@@ -899,35 +823,55 @@ void caches_free(cache_set *s)
     memset(s, 0, sizeof *s);
 }
 
-lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
-                        cache_set *out, lux_diag *d)
-{
-    memset(out, 0, sizeof *out);
-    if (!(o->spacing > 0))
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "cache spacing must be positive");
-    const double sp = o->spacing;
-    const double rf = o->radius_factor > 0 ? o->radius_factor : 1.5;
-    const double over = o->oversample > 0 ? o->oversample : 8.0;
-    double diag = 0;
-    for (int k = 0; k < 3; k++)
-        diag += ((double)m->hi[k] - m->lo[k]) * ((double)m->hi[k] - m->lo[k]);
-    const double eps = fmax(1e-5, 1e-4 * sqrt(diag)); /* as transfer.c */
+/* What caches_place's steps share: the scratch arrays (freed by placer_free) and what
+ * one step hands the next. */
+typedef struct {
+    const bake_mesh *m;
+    const lux_rt *rt;
+    const cache_opts *o;
+    double sp, rf, eps;
+    uint32_t nside;   /* two sides per triangle */
+    uint8_t *kept;    /* per side: it gets caches */
+    double *cdf;      /* cumulative area over kept sides */
+    double total;     /* kept area */
+    cand *cs;         /* candidate points */
+    uint32_t nc, nc_all;
+    lux_cache *c;     /* the caches, cap of them */
+    float *area;
+    uint32_t *cpart;  /* each cache's part while placing */
+    uint8_t *has;     /* per surface: it has a cache */
+    uint32_t n, cap;
+    cache_hash h;
+} placer;
 
-    /* 1. which sides of which triangles get caches; cumulative area over kept sides */
-    const uint32_t nside = 2 * m->ntris;
-    double *cdf = malloc((size_t)nside * sizeof *cdf);
-    if (cdf == NULL)
+static void placer_free(placer *pl)
+{
+    free(pl->kept);
+    free(pl->cdf);
+    free(pl->cs);
+    free(pl->c);
+    free(pl->area);
+    free(pl->cpart);
+    free(pl->has);
+    cache_hash_free(&pl->h);
+    memset(pl, 0, sizeof *pl);
+}
+
+/* 1. which sides of which triangles get caches; cumulative area over kept sides */
+static lux_status choose_sides(placer *pl, cache_set *out, lux_diag *d)
+{
+    const bake_mesh *m = pl->m;
+    const uint32_t nside = pl->nside;
+    pl->cdf = malloc((size_t)nside * sizeof *pl->cdf);
+    if (pl->cdf == NULL)
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-    bake_rng rng = rng_stream(o->seed, 0x5151), rng_reach = rng_stream(o->seed, 0x5152);
+    bake_rng rng_reach = rng_stream(pl->o->seed, 0x5152);
     double t0 = wall_s();
-    uint8_t *kept = calloc(nside, 1);
+    uint8_t *kept = pl->kept = calloc(nside, 1);
     if (kept == NULL ||
-        reach_sides(m, rt, o, eps, cover_height(sp), &rng_reach, kept) != LUX_OK) {
-        free(kept);
-        free(cdf);
+        reach_sides(m, pl->rt, pl->o, pl->eps, cover_height(pl->sp), &rng_reach, kept) != LUX_OK)
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-    }
-    apply_sides(m, o->sides, kept);
+    apply_sides(m, pl->o->sides, kept);
     out->decide_s += wall_s() - t0;
     for (uint32_t t = 0; t < m->ntris; t++) {
         const int front = winding_is_side0(m, t) ? 0 : 1; /* the winding's side */
@@ -945,33 +889,36 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         } else {
             out->sides_dropped++;
         }
-        cdf[s] = total;
+        pl->cdf[s] = total;
     }
-    if (!(total > 0)) {
-        free(kept);
-        free(cdf);
+    pl->total = total;
+    if (!(total > 0))
         return lux_diag_set(d, LUX_EINVAL, 0, NULL,
                             "no surface can receive light: no luminaire in front of any "
                             "triangle and nothing to reflect from");
-    }
+    return LUX_OK;
+}
 
-    /* 2. candidates, area-proportional (stratified in the cdf) */
-    double want = ceil(over * total / (sp * sp));
+/* 2. candidates, area-proportional (stratified in the cdf), then shuffled */
+static lux_status draw_candidates(placer *pl, double over, lux_diag *d)
+{
+    const bake_mesh *m = pl->m;
+    const double total = pl->total;
+    bake_rng rng = rng_stream(pl->o->seed, 0x5151);
+    double want = ceil(over * total / (pl->sp * pl->sp));
     uint32_t nc = want > MAX_CANDIDATES ? MAX_CANDIDATES : (uint32_t)want;
     if (nc < 64)
         nc = 64;
-    cand *cs = malloc((size_t)nc * sizeof *cs);
-    if (cs == NULL) {
-        free(kept);
-        free(cdf);
+    cand *cs = pl->cs = malloc((size_t)nc * sizeof *cs);
+    if (cs == NULL)
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for %u candidates", nc);
-    }
+    pl->nc = nc;
     for (uint32_t i = 0; i < nc; i++) {
         double target = (i + rng_uniform(&rng)) / nc * total;
-        uint32_t lo = 0, hi = nside - 1;
+        uint32_t lo = 0, hi = pl->nside - 1;
         while (lo < hi) {
             uint32_t mid = lo + (hi - lo) / 2;
-            if (cdf[mid] > target)
+            if (pl->cdf[mid] > target)
                 hi = mid;
             else
                 lo = mid + 1;
@@ -992,43 +939,29 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         cs[i] = cs[j];
         cs[j] = t;
     }
+    return LUX_OK;
+}
 
-    /* 2b. drop covered candidates (under a rug, behind a poster) */
-    const uint32_t nc_all = nc; /* each candidate stands for total / nc_all of the area */
-    t0 = wall_s();
-    if (drop_covered(m, rt, kept, cs, &nc, eps, cover_height(sp), out) != LUX_OK) {
-        free(kept);
-        free(cdf);
-        free(cs);
-        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-    }
-    out->decide_s += wall_s() - t0;
-
-    /* 3. dart throwing under D among the caches of one surface; at most nc caches plus
-     * one per surface */
-    uint32_t cap = nc + m->nsurfaces + 4 * nside;
-    lux_cache *c = calloc(cap, sizeof *c);
-    float *area = calloc(cap, sizeof *area);
-    uint32_t *cpart = calloc(cap, sizeof *cpart); /* each cache's part while placing */
-    cache_hash h;
-    lux_status st = cache_hash_init(&h, (float)sp, cap);
-    if (c == NULL || area == NULL || cpart == NULL || st != LUX_OK) {
-        free(kept); free(cdf); free(cs); free(c); free(area); free(cpart); cache_hash_free(&h);
-        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-    }
+/* 3. dart throwing under D among the caches of one surface; at most nc caches plus
+ * one per surface */
+static void throw_darts(placer *pl)
+{
+    const bake_mesh *m = pl->m;
+    const cand *cs = pl->cs;
+    lux_cache *c = pl->c;
+    cache_hash *h = &pl->h;
     uint32_t n = 0;
-    uint8_t *has = calloc(m->nsurfaces ? m->nsurfaces : 1, 1);
-    for (uint32_t i = 0; i < nc && has; i++) {
+    for (uint32_t i = 0; i < pl->nc && pl->has; i++) {
         int32_t cc[3];
-        cache_hash_cell(&h, cs[i].p, cc);
+        cache_hash_cell(h, cs[i].p, cc);
         int ok = 1;
         for (int dz = -1; dz <= 1 && ok; dz++)
             for (int dy = -1; dy <= 1 && ok; dy++)
                 for (int dx = -1; dx <= 1 && ok; dx++) {
                     int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz};
-                    for (int32_t j = cache_hash_first(&h, q); j >= 0; j = h.next[j])
-                        if (cpart[j] == m->tri_part[cs[i].tri / 2] &&
-                            cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n) < sp) {
+                    for (int32_t j = cache_hash_first(h, q); j >= 0; j = h->next[j])
+                        if (pl->cpart[j] == m->tri_part[cs[i].tri / 2] &&
+                            cache_sym_dist(c[j].p, c[j].n, cs[i].p, cs[i].n) < pl->sp) {
                             ok = 0;
                             break;
                         }
@@ -1039,23 +972,30 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         memcpy(c[n].p, cs[i].p, sizeof c[n].p);
         memcpy(c[n].n, cs[i].n, sizeof c[n].n);
         c[n].surface = surf;
-        cpart[n] = m->tri_part[tri];
-        has[surf] = 1;
-        cache_hash_insert(&h, n, c[n].p);
+        pl->cpart[n] = m->tri_part[tri];
+        pl->has[surf] = 1;
+        cache_hash_insert(h, n, c[n].p);
         n++;
     }
-    /* 4. every surface with area above a small threshold gets one cache: at the centroid
-     * of its largest kept triangle side */
-    const double min_area = fmin(1e-4, 1e-2 * sp * sp);
-    for (uint32_t s = 0; s < m->nsurfaces && has; s++) {
-        if (has[s] || !(m->surfaces[s].area > min_area))
+    pl->n = n;
+}
+
+/* 4. every surface with area above a small threshold gets one cache: at the centroid
+ * of its largest kept triangle side */
+static void force_surfaces(placer *pl, cache_set *out)
+{
+    const bake_mesh *m = pl->m;
+    lux_cache *c = pl->c;
+    const double min_area = fmin(1e-4, 1e-2 * pl->sp * pl->sp);
+    for (uint32_t s = 0; s < m->nsurfaces && pl->has; s++) {
+        if (pl->has[s] || !(m->surfaces[s].area > min_area))
             continue;
         double best = 0;
         uint32_t bs = UINT32_MAX;
-        for (uint32_t side = 0; side < nside; side++) {
+        for (uint32_t side = 0; side < pl->nside; side++) {
             if (m->tri_surface[side / 2] != s)
                 continue;
-            double a = cdf[side] - (side ? cdf[side - 1] : 0);
+            double a = pl->cdf[side] - (side ? pl->cdf[side - 1] : 0);
             if (a > best) {
                 best = a;
                 bs = side;
@@ -1067,50 +1007,38 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         double nn[3], ar;
         tri_geom(m, bs / 2, &v0, &v1, &v2, nn, &ar);
         double sg = (bs & 1) ? -1.0 : 1.0;
+        const uint32_t n = pl->n;
         for (int k = 0; k < 3; k++) {
             c[n].p[k] = (v0[k] + v1[k] + v2[k]) / 3.0f;
             c[n].n[k] = (float)(sg * nn[k]);
         }
         c[n].surface = s;
-        cpart[n] = m->tri_part[bs / 2];
-        cache_hash_insert(&h, n, c[n].p);
-        n++;
+        pl->cpart[n] = m->tri_part[bs / 2];
+        cache_hash_insert(&pl->h, n, c[n].p);
+        pl->n++;
         out->forced++;
     }
-    t0 = wall_s();
-    out->forced += cover_sides(m, rt, kept, cdf, c, cpart, &n, cap, &h, sp, rf * sp, eps);
-    out->decide_s += wall_s() - t0;
-    free(kept);
-    free(cdf);
-    free(has);
-    free(cpart);
-    for (uint32_t i = 0; i < n; i++) {
-        c[i].r = (float)(rf * sp);
-        for (int k = 0; k < 3; k++)
-            c[i].rho[k] = m->surfaces[c[i].surface].rho[k];
-    }
-    /* 5. each candidate's area to the cache that interpolates it most (nearest under D
-     * when no kernel reaches it) */
-    cache_hash_free(&h);
-    st = cache_hash_init(&h, (float)(rf * sp), n);
-    if (st != LUX_OK) {
-        free(cs); free(c); free(area);
-        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
-    }
-    for (uint32_t i = 0; i < n; i++)
-        cache_hash_insert(&h, i, c[i].p);
-    const double per = total / nc_all;
-    for (uint32_t i = 0; i < nc; i++) {
+}
+
+/* 5. each candidate's area to the cache that interpolates it most (nearest under D
+ * when no kernel reaches it); pl->h holds the caches in cells of their radius */
+static void assign_areas(placer *pl)
+{
+    const cand *cs = pl->cs;
+    const lux_cache *c = pl->c;
+    const cache_hash *h = &pl->h;
+    const double per = pl->total / pl->nc_all;
+    for (uint32_t i = 0; i < pl->nc; i++) {
         int32_t cc[3];
-        cache_hash_cell(&h, cs[i].p, cc);
+        cache_hash_cell(h, cs[i].p, cc);
         double bw = 0, bd = INFINITY;
         int32_t bi = -1, bdi = -1;
         for (int dz = -1; dz <= 1; dz++)
             for (int dy = -1; dy <= 1; dy++)
                 for (int dx = -1; dx <= 1; dx++) {
                     int32_t q[3] = {cc[0] + dx, cc[1] + dy, cc[2] + dz}, qc[3];
-                    for (int32_t j = cache_hash_first(&h, q); j >= 0; j = h.next[j]) {
-                        cache_hash_cell(&h, c[j].p, qc);
+                    for (int32_t j = cache_hash_first(h, q); j >= 0; j = h->next[j]) {
+                        cache_hash_cell(h, c[j].p, qc);
                         if (qc[0] != q[0] || qc[1] != q[1] || qc[2] != q[2])
                             continue;
                         double w = interp_weight(&c[j], cs[i].p, cs[i].n);
@@ -1128,17 +1056,18 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         if (bi < 0)
             bi = bdi;
         if (bi >= 0)
-            area[bi] += (float)per;
+            pl->area[bi] += (float)per;
     }
-    cache_hash_free(&h);
-    free(cs);
-    out->n = n;
-    out->c = c;
-    out->area = area;
-    t0 = wall_s();
+}
+
+/* The caches' parts and reach, once out holds them (freed here on failure). */
+static lux_status finish_caches(const bake_mesh *m, const lux_rt *rt, double sp,
+                                cache_set *out, lux_diag *d)
+{
+    double t0 = wall_s();
     uint32_t *tp = malloc((m->ntris ? m->ntris : 1) * sizeof *tp);
-    out->part = malloc((n ? n : 1) * sizeof *out->part);
-    st = tp && out->part ? mesh_parts(m, c, n, tp, out->part) : LUX_ENOMEM;
+    out->part = malloc((out->n ? out->n : 1) * sizeof *out->part);
+    lux_status st = tp && out->part ? mesh_parts(m, out->c, out->n, tp, out->part) : LUX_ENOMEM;
     free(tp);
     out->decide_s += wall_s() - t0;
     if (st != LUX_OK) {
@@ -1153,4 +1082,80 @@ lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *
         return lux_diag_set(d, st, 0, NULL, "out of memory for the caches' reach");
     }
     return LUX_OK;
+}
+
+lux_status caches_place(const bake_mesh *m, const lux_rt *rt, const cache_opts *o,
+                        cache_set *out, lux_diag *d)
+{
+    memset(out, 0, sizeof *out);
+    if (!(o->spacing > 0))
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "cache spacing must be positive");
+    placer pl;
+    memset(&pl, 0, sizeof pl);
+    pl.m = m;
+    pl.rt = rt;
+    pl.o = o;
+    pl.sp = o->spacing;
+    pl.rf = o->radius_factor > 0 ? o->radius_factor : 1.5;
+    const double over = o->oversample > 0 ? o->oversample : 8.0;
+    double diag = 0;
+    for (int k = 0; k < 3; k++)
+        diag += ((double)m->hi[k] - m->lo[k]) * ((double)m->hi[k] - m->lo[k]);
+    pl.eps = fmax(1e-5, 1e-4 * sqrt(diag)); /* as transfer.c */
+    pl.nside = 2 * m->ntris;
+    const double sp = pl.sp, rf = pl.rf;
+    lux_status st = choose_sides(&pl, out, d);
+    if (st == LUX_OK)
+        st = draw_candidates(&pl, over, d);
+    if (st != LUX_OK) {
+        placer_free(&pl);
+        return st;
+    }
+
+    /* 2b. drop covered candidates (under a rug, behind a poster) */
+    pl.nc_all = pl.nc; /* each candidate stands for total / nc_all of the area */
+    double t0 = wall_s();
+    if (drop_covered(m, rt, pl.kept, pl.cs, &pl.nc, pl.eps, cover_height(sp), out) != LUX_OK) {
+        placer_free(&pl);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    out->decide_s += wall_s() - t0;
+
+    pl.cap = pl.nc + m->nsurfaces + 4 * pl.nside;
+    pl.c = calloc(pl.cap, sizeof *pl.c);
+    pl.area = calloc(pl.cap, sizeof *pl.area);
+    pl.cpart = calloc(pl.cap, sizeof *pl.cpart);
+    st = cache_hash_init(&pl.h, (float)sp, pl.cap);
+    if (pl.c == NULL || pl.area == NULL || pl.cpart == NULL || st != LUX_OK) {
+        placer_free(&pl);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    pl.has = calloc(m->nsurfaces ? m->nsurfaces : 1, 1);
+    throw_darts(&pl);
+    force_surfaces(&pl, out);
+    t0 = wall_s();
+    out->forced += cover_sides(m, rt, pl.kept, pl.cdf, pl.c, pl.cpart, &pl.n, pl.cap, &pl.h, sp,
+                               rf * sp, pl.eps);
+    out->decide_s += wall_s() - t0;
+    for (uint32_t i = 0; i < pl.n; i++) {
+        pl.c[i].r = (float)(rf * sp);
+        for (int k = 0; k < 3; k++)
+            pl.c[i].rho[k] = m->surfaces[pl.c[i].surface].rho[k];
+    }
+    cache_hash_free(&pl.h);
+    st = cache_hash_init(&pl.h, (float)(rf * sp), pl.n);
+    if (st != LUX_OK) {
+        placer_free(&pl);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory");
+    }
+    for (uint32_t i = 0; i < pl.n; i++)
+        cache_hash_insert(&pl.h, i, pl.c[i].p);
+    assign_areas(&pl);
+    out->n = pl.n;
+    out->c = pl.c;
+    out->area = pl.area;
+    pl.c = NULL; /* out owns them now */
+    pl.area = NULL;
+    placer_free(&pl);
+    return finish_caches(m, rt, sp, out, d);
 }
