@@ -18,6 +18,7 @@
 
 #include "../core/interp.h"
 #include "geom.h"
+#include "par.h"
 #include "rng.h"
 
 #define AUTO_STOP 1e-3
@@ -39,93 +40,14 @@ static double cpu_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* ---- a parallel for over [0, n) in chunks, with progress from the calling thread ---- */
+/* ---- bake/par.c's parallel for, with the transfer's progress callback ---- */
 
-typedef void (*work_fn)(void *ctx, int tid, uint32_t begin, uint32_t end);
-
-typedef struct pool {
-    work_fn fn;
-    void *ctx;
-    uint32_t n, chunk;
-    atomic_uint next;
-    atomic_uint done;
-    pthread_mutex_t mu;   /* with cv: wakes the caller when the last item is done */
-    pthread_cond_t cv;
-} pool;
-
-typedef struct worker {
-    pool *p;
-    int tid;
-} worker;
-
-static void *work_loop(void *arg)
-{
-    worker *w = arg;
-    pool *p = w->p;
-    for (;;) {
-        uint32_t b = atomic_fetch_add(&p->next, p->chunk);
-        if (b >= p->n)
-            break;
-        uint32_t e = b + p->chunk < p->n ? b + p->chunk : p->n;
-        p->fn(p->ctx, w->tid, b, e);
-        if (atomic_fetch_add(&p->done, e - b) + (e - b) >= p->n) {
-            pthread_mutex_lock(&p->mu);
-            pthread_cond_signal(&p->cv);
-            pthread_mutex_unlock(&p->mu);
-        }
-    }
-    return NULL;
-}
+typedef bake_work_fn work_fn;
 
 static void par_for(int nthreads, uint32_t n, uint32_t chunk, work_fn fn, void *ctx,
                     const xfer_opts *o, const char *stage)
 {
-    pool p;
-    p.fn = fn;
-    p.ctx = ctx;
-    p.n = n;
-    p.chunk = chunk ? chunk : 1;
-    atomic_init(&p.next, 0);
-    atomic_init(&p.done, 0);
-    pthread_mutex_init(&p.mu, NULL);
-    pthread_cond_init(&p.cv, NULL);
-    enum { MAXT = 256 };
-    pthread_t th[MAXT];
-    worker w[MAXT];
-    int nt = nthreads < 1 ? 1 : nthreads > MAXT ? MAXT : nthreads;
-    int started = 0;
-    for (int t = 0; t < nt; t++) {
-        w[t].p = &p;
-        w[t].tid = t;
-        if (pthread_create(&th[t], NULL, work_loop, &w[t]) != 0)
-            break;
-        started++;
-    }
-    if (started == 0) { /* no threads available: do it here */
-        w[0].p = &p;
-        w[0].tid = 0;
-        work_loop(&w[0]);
-    }
-    pthread_mutex_lock(&p.mu);
-    while (started > 0 && atomic_load(&p.done) < n) {
-        struct timespec ts;
-        clock_gettime(CLOCK_REALTIME, &ts);
-        ts.tv_nsec += 100 * 1000 * 1000;
-        if (ts.tv_nsec >= 1000000000L) {
-            ts.tv_sec++;
-            ts.tv_nsec -= 1000000000L;
-        }
-        pthread_cond_timedwait(&p.cv, &p.mu, &ts);
-        if (o->progress && atomic_load(&p.done) < n)
-            o->progress(o->progress_ctx, stage, atomic_load(&p.done), n);
-    }
-    pthread_mutex_unlock(&p.mu);
-    for (int t = 0; t < started; t++)
-        pthread_join(th[t], NULL);
-    pthread_mutex_destroy(&p.mu);
-    pthread_cond_destroy(&p.cv);
-    if (o->progress)
-        o->progress(o->progress_ctx, stage, n, n);
+    bake_par_for(nthreads, n, chunk, fn, ctx, o->progress, o->progress_ctx, stage);
 }
 
 /* ---- shared state ---- */
@@ -982,6 +904,192 @@ static lux_status transfer_lowrank(tctx *x, int black, const xfer_opts *o,
     return LUX_OK;
 }
 
+/* What the scene calls for: one channel when every material and luminaire is grey,
+ * visibility rays unless the geometry cannot occlude; the reasons go to info. Returns 1
+ * when every surface is black (no bounce to gather). */
+static int scene_needs(tctx *x, double diag, lux_bake_info *info, xfer_stats *st)
+{
+    const bake_mesh *m = x->m;
+    int grey = 1, black = 1;
+    for (uint32_t s = 0; s < m->nsurfaces; s++) {
+        const float *r = m->surfaces[s].rho;
+        if (r[0] != r[1] || r[1] != r[2])
+            grey = 0;
+        if (r[0] > 0 || r[1] > 0 || r[2] > 0)
+            black = 0;
+    }
+    int grey_lum = 1;
+    for (uint32_t j = 0; j < x->nlum; j++)
+        if (x->desc[j].color[0] != x->desc[j].color[1] || x->desc[j].color[1] != x->desc[j].color[2])
+            grey_lum = 0;
+    x->nch = grey && grey_lum ? 1 : 3;
+    cat_reason(info, x->nch == 1 ? "1 channel: all materials and luminaires grey"
+                     : !grey ? "3 channels: coloured materials"
+                             : "3 channels: coloured luminaires");
+    x->vis = needs_visibility(m, x->lm, x->nlum, 1e-6 * diag + 1e-7);
+    cat_reason(info, x->vis ? "visibility traced: geometry can occlude"
+                            : "no visibility rays: convex shell with every luminaire inside");
+    st->visibility = x->vis;
+    return black;
+}
+
+/* One bounce nxt added to Sacc and to total[] (area-weighted, per channel); ecol gets the
+ * bounce's energy per (channel, luminaire), eprev the one before. *last: the largest
+ * share of its channel's total the bounce added. Returns 1 when that is below AUTO_STOP
+ * in every channel. */
+static int add_bounce(const tctx *x, const float *nxt, float *Sacc, double total[3],
+                      double *ecol, double *eprev, double *last)
+{
+    const uint32_t nc = x->nc, nch = x->nch, nlum = x->nlum, nlp = x->nlp;
+    const float *area = x->cs->area;
+    double add[3] = {0, 0, 0};
+    memcpy(eprev, ecol, (size_t)nch * nlum * sizeof *ecol);
+    memset(ecol, 0, (size_t)nch * nlum * sizeof *ecol);
+    for (uint32_t ch = 0; ch < nch; ch++)
+        for (uint32_t i = 0; i < nc; i++) {
+            const float *row = &nxt[((size_t)ch * nc + i) * nlp];
+            float *acc = &Sacc[((size_t)ch * nc + i) * nlp];
+            double s = 0;
+            for (uint32_t j = 0; j < nlum; j++) {
+                s += row[j];
+                acc[j] += row[j];
+                ecol[(size_t)ch * nlum + j] += (double)area[i] * row[j];
+            }
+            add[ch] += (double)area[i] * s;
+        }
+    int small = 1;
+    *last = 0;
+    for (uint32_t ch = 0; ch < nch; ch++) {
+        total[ch] += add[ch];
+        double f = total[ch] > 0 ? add[ch] / total[ch] : 0;
+        *last = fmax(*last, f);
+        if (f >= AUTO_STOP)
+            small = 0;
+    }
+    return small;
+}
+
+/* At the cap (very bright closed rooms: rho 0.99 needs ~230 bounces) the series is a
+ * power iteration that has settled: each further bounce is the last one (cur) scaled by
+ * q = e_K / e_(K-1), so the rest of the series is that bounce times q / (1 - q), added to
+ * Sacc. Returns the largest q. */
+static double add_tail(const tctx *x, const float *cur, float *Sacc, const double *ecol,
+                       const double *eprev)
+{
+    const uint32_t nc = x->nc, nch = x->nch, nlum = x->nlum, nlp = x->nlp;
+    double qmax = 0;
+    for (uint32_t ch = 0; ch < nch; ch++)
+        for (uint32_t j = 0; j < nlum; j++) {
+            double e1 = ecol[(size_t)ch * nlum + j], e0 = eprev[(size_t)ch * nlum + j];
+            if (!(e0 > 0) || !(e1 > 0) || !(e1 < e0))
+                continue;
+            double q = e1 / e0, f = q / (1 - q);
+            qmax = fmax(qmax, q);
+            for (uint32_t i = 0; i < nc; i++) {
+                size_t at = ((size_t)ch * nc + i) * nlp + j;
+                Sacc[at] += (float)(f * cur[at]);
+            }
+        }
+    return qmax;
+}
+
+/* The Neumann series in [ch][i][j] layout: T gathered, then bounces of S0 added to Sacc
+ * (which starts as S0; total[] its area-weighted energy) until o->bounces or, for auto,
+ * until a bounce adds under AUTO_STOP, with the tail estimated at the cap. */
+static lux_status neumann_series(tctx *x, const xfer_opts *o, const float *S0, float *Sacc,
+                                 double total[3], int *bounces, double *last,
+                                 lux_bake_info *info, xfer_stats *st, lux_diag *d)
+{
+    const int nt = x->nt;
+    const uint32_t nc = x->nc, nch = x->nch, nlum = x->nlum;
+    const size_t mS = (size_t)nch * nc * x->nlp;
+    int ok = gather_T(x, nt, o, st);
+    float *cur = ok ? malloc(mS * sizeof *cur) : NULL;
+    float *nxt = ok ? malloc(mS * sizeof *nxt) : NULL;
+    if (!ok || cur == NULL || nxt == NULL) {
+        free(cur); free(nxt); free_rows(x);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
+    }
+    for (uint32_t i = 0; i < nc; i++)
+        st->t_nnz += x->row_n[i];
+    memcpy(cur, S0, mS * sizeof *cur);
+    const int cap = o->bounces < 0 ? BOUNCE_CAP : o->bounces;
+    /* area-weighted energy of the last two bounces per (channel, luminaire), for the
+     * tail estimate when auto reaches the cap */
+    double *ecol = calloc((size_t)2 * nch * nlum, sizeof *ecol);
+    if (ecol == NULL) {
+        free(cur); free(nxt); free_rows(x);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
+    }
+    double *eprev = ecol + (size_t)nch * nlum;
+    double t0 = now_s(), c0 = cpu_s();
+    for (int k = 0; k < cap; k++) {
+        x->cur = cur;
+        x->nxt = nxt;
+        xfer_opts quiet = *o;
+        quiet.progress = NULL;
+        par_for(nt, nc, 32, bounce_work, x, &quiet, "bounces");
+        const int small = add_bounce(x, nxt, Sacc, total, ecol, eprev, last);
+        (*bounces)++;
+        float *tmp = cur;
+        cur = nxt;
+        nxt = tmp;
+        if (o->progress) /* total 0: a count, the end is not known in advance */
+            o->progress(o->progress_ctx, "bounce", (uint64_t)*bounces, 0);
+        if (o->bounces < 0 && small)
+            break;
+    }
+    const int capped = o->bounces < 0 && *last >= AUTO_STOP;
+    const double qmax = capped ? add_tail(x, cur, Sacc, ecol, eprev) : 0;
+    free(ecol);
+    st->bounce_s = now_s() - t0;
+    st->bounce_cpu = cpu_s() - c0;
+    free(cur);
+    free(nxt);
+    free_rows(x);
+    bounce_reason(info, o, *bounces, *last, capped, qmax);
+    return LUX_OK;
+}
+
+/* Sacc (and S0 as the direct part when o->S_direct asks for it) to the venue layout:
+ * column-major, row = ch * nc + i. Entries below 1e-9 of their column's peak are float
+ * noise of the series (light leaking through a crack at 1e-12 lux); they are zeroed so no
+ * cache's row consists only of values the .lpv cannot represent, which would make its
+ * recorded error meaningless. */
+static lux_status to_venue_layout(const tctx *x, const xfer_opts *o, const float *S0,
+                                  const float *Sacc, float **S_out, lux_diag *d)
+{
+    const uint32_t nlum = x->nlum, nlp = x->nlp;
+    const size_t m_rows = (size_t)x->nch * x->nc;
+    float *S = malloc(m_rows * nlum * sizeof *S);
+    float *Sd = o->S_direct ? malloc(m_rows * nlum * sizeof *Sd) : NULL;
+    if (S == NULL || (o->S_direct && Sd == NULL)) {
+        free(S); free(Sd);
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
+    }
+    for (size_t r = 0; r < m_rows; r++)
+        for (uint32_t j = 0; j < nlum; j++) {
+            S[(size_t)j * m_rows + r] = Sacc[r * nlp + j];
+            if (Sd)
+                Sd[(size_t)j * m_rows + r] = S0[r * nlp + j];
+        }
+    for (uint32_t j = 0; j < nlum; j++) {
+        float *col = &S[(size_t)j * m_rows], mx = 0;
+        for (size_t r = 0; r < m_rows; r++)
+            mx = fmaxf(mx, col[r]);
+        for (size_t r = 0; r < m_rows; r++)
+            if (col[r] < 1e-9f * mx) {
+                col[r] = 0;
+                if (Sd)
+                    Sd[(size_t)j * m_rows + r] = 0;
+            }
+    }
+    if (Sd)
+        *o->S_direct = Sd;
+    *S_out = S;
+    return LUX_OK;
+}
+
 lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *cs,
                          const lum_model *lm, const lux_luminaire *desc, uint32_t nlum,
                          const xfer_opts *o, float **S_out, uint32_t *nch_out,
@@ -1012,28 +1120,7 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
     diag = sqrt(diag);
     x.eps = (float)fmax(1e-5, 1e-4 * diag);
     info->reasons[0] = '\0';
-
-    /* what the scene calls for */
-    int grey = 1, black = 1;
-    for (uint32_t s = 0; s < m->nsurfaces; s++) {
-        const float *r = m->surfaces[s].rho;
-        if (r[0] != r[1] || r[1] != r[2])
-            grey = 0;
-        if (r[0] > 0 || r[1] > 0 || r[2] > 0)
-            black = 0;
-    }
-    int grey_lum = 1;
-    for (uint32_t j = 0; j < nlum; j++)
-        if (desc[j].color[0] != desc[j].color[1] || desc[j].color[1] != desc[j].color[2])
-            grey_lum = 0;
-    x.nch = grey && grey_lum ? 1 : 3;
-    cat_reason(info, x.nch == 1 ? "1 channel: all materials and luminaires grey"
-                     : !grey ? "3 channels: coloured materials"
-                             : "3 channels: coloured luminaires");
-    x.vis = needs_visibility(m, lm, nlum, 1e-6 * diag + 1e-7);
-    cat_reason(info, x.vis ? "visibility traced: geometry can occlude"
-                           : "no visibility rays: convex shell with every luminaire inside");
-    st->visibility = x.vis;
+    const int black = scene_needs(&x, diag, info, st);
 
     const uint32_t nc = x.nc, nch = x.nch;
     x.nlp = (nlum + 7) / 8 * 8;
@@ -1063,150 +1150,37 @@ lux_status transfer_bake(const bake_mesh *m, const lux_rt *rt, const cache_set *
     st->occlusion_rays = atomic_load(&x.occl_rays);
     warn_unlit(&x, nt, o);
 
-    /* the Neumann series in [ch][i][j] layout */
     float *Sacc = malloc(mS * sizeof *Sacc);
     if (Sacc == NULL) {
         free(S0);
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
     }
     memcpy(Sacc, S0, mS * sizeof *Sacc);
-    const float *area = cs->area;
     double total[3] = {0, 0, 0};
     for (uint32_t ch = 0; ch < nch; ch++)
         for (uint32_t i = 0; i < nc; i++)
             for (uint32_t j = 0; j < nlum; j++)
-                total[ch] += (double)area[i] * Sacc[((size_t)ch * nc + i) * nlp + j];
+                total[ch] += (double)cs->area[i] * Sacc[((size_t)ch * nc + i) * nlp + j];
     int bounces = 0;
     double last = 0;
     lux_status rc = LUX_OK;
-    if (black) {
+    if (black)
         cat_reason(info, "0 bounces: every surface is black");
-    } else if (o->bounces == 0) {
+    else if (o->bounces == 0)
         cat_reason(info, "0 bounces: as requested");
-    } else {
-        int ok = gather_T(&x, nt, o, st);
-        float *cur = ok ? malloc(mS * sizeof *cur) : NULL;
-        float *nxt = ok ? malloc(mS * sizeof *nxt) : NULL;
-        if (!ok || cur == NULL || nxt == NULL) {
-            free(cur); free(nxt); free_rows(&x); free(S0); free(Sacc);
-            return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
-        }
-        for (uint32_t i = 0; i < nc; i++)
-            st->t_nnz += x.row_n[i];
-        memcpy(cur, S0, mS * sizeof *cur);
-        const int cap = o->bounces < 0 ? BOUNCE_CAP : o->bounces;
-        /* area-weighted energy of the last two bounces per (channel, luminaire), for the
-         * tail estimate when auto reaches the cap */
-        double *ecol = calloc((size_t)2 * nch * nlum, sizeof *ecol);
-        if (ecol == NULL) {
-            free(cur); free(nxt); free_rows(&x); free(S0); free(Sacc);
-            return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for the transfer");
-        }
-        double *eprev = ecol + (size_t)nch * nlum;
-        t0 = now_s();
-        c0 = cpu_s();
-        for (int k = 0; k < cap; k++) {
-            x.cur = cur;
-            x.nxt = nxt;
-            xfer_opts quiet = *o;
-            quiet.progress = NULL;
-            par_for(nt, nc, 32, bounce_work, &x, &quiet, "bounces");
-            double add[3] = {0, 0, 0};
-            memcpy(eprev, ecol, (size_t)nch * nlum * sizeof *ecol);
-            memset(ecol, 0, (size_t)nch * nlum * sizeof *ecol);
-            for (uint32_t ch = 0; ch < nch; ch++)
-                for (uint32_t i = 0; i < nc; i++) {
-                    const float *row = &nxt[((size_t)ch * nc + i) * nlp];
-                    float *acc = &Sacc[((size_t)ch * nc + i) * nlp];
-                    double s = 0;
-                    for (uint32_t j = 0; j < nlum; j++) {
-                        s += row[j];
-                        acc[j] += row[j];
-                        ecol[(size_t)ch * nlum + j] += (double)area[i] * row[j];
-                    }
-                    add[ch] += (double)area[i] * s;
-                }
-            bounces++;
-            int small = 1;
-            last = 0;
-            for (uint32_t ch = 0; ch < nch; ch++) {
-                total[ch] += add[ch];
-                double f = total[ch] > 0 ? add[ch] / total[ch] : 0;
-                last = fmax(last, f);
-                if (f >= AUTO_STOP)
-                    small = 0;
-            }
-            float *tmp = cur;
-            cur = nxt;
-            nxt = tmp;
-            if (o->progress) /* total 0: a count, the end is not known in advance */
-                o->progress(o->progress_ctx, "bounce", (uint64_t)bounces, 0);
-            if (o->bounces < 0 && small)
-                break;
-        }
-        /* At the cap (very bright closed rooms: rho 0.99 needs ~230 bounces) the series is
-         * a power iteration that has settled: each further bounce is the last one scaled by
-         * q = e_K / e_(K-1), so the rest of the series is that bounce times q / (1 - q). */
-        double qmax = 0;
-        const int capped = o->bounces < 0 && last >= AUTO_STOP;
-        for (uint32_t ch = 0; capped && ch < nch; ch++)
-            for (uint32_t j = 0; j < nlum; j++) {
-                double e1 = ecol[(size_t)ch * nlum + j], e0 = eprev[(size_t)ch * nlum + j];
-                if (!(e0 > 0) || !(e1 > 0) || !(e1 < e0))
-                    continue;
-                double q = e1 / e0, f = q / (1 - q);
-                qmax = fmax(qmax, q);
-                for (uint32_t i = 0; i < nc; i++) {
-                    size_t at = ((size_t)ch * nc + i) * nlp + j;
-                    Sacc[at] += (float)(f * cur[at]);
-                }
-            }
-        free(ecol);
-        st->bounce_s = now_s() - t0;
-        st->bounce_cpu = cpu_s() - c0;
-        free(cur);
-        free(nxt);
-        free_rows(&x);
-        bounce_reason(info, o, bounces, last, capped, qmax);
-    }
-    /* to the venue layout: column-major, row = ch * nc + i */
-    float *S = malloc((size_t)nch * nc * nlum * sizeof *S);
-    float *Sd = o->S_direct ? malloc((size_t)nch * nc * nlum * sizeof *Sd) : NULL;
-    if (S == NULL || (o->S_direct && Sd == NULL)) {
-        free(S); free(Sd); free(S0); free(Sacc);
-        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "out of memory for S");
-    }
-    const size_t m_rows = (size_t)nch * nc;
-    for (size_t r = 0; r < m_rows; r++)
-        for (uint32_t j = 0; j < nlum; j++) {
-            S[(size_t)j * m_rows + r] = Sacc[r * nlp + j];
-            if (Sd)
-                Sd[(size_t)j * m_rows + r] = S0[r * nlp + j];
-        }
+    else
+        rc = neumann_series(&x, o, S0, Sacc, total, &bounces, &last, info, st, d);
+    if (rc == LUX_OK)
+        rc = to_venue_layout(&x, o, S0, Sacc, S_out, d);
     free(S0);
-    /* Entries below 1e-9 of their column's peak are float noise of the series (light
-     * leaking through a crack at 1e-12 lux); zero them so no cache's row consists only of
-     * values the .lpv cannot represent, which would make its recorded error meaningless. */
-    for (uint32_t j = 0; j < nlum; j++) {
-        float *col = &S[(size_t)j * m_rows], mx = 0;
-        for (size_t r = 0; r < m_rows; r++)
-            mx = fmaxf(mx, col[r]);
-        for (size_t r = 0; r < m_rows; r++)
-            if (col[r] < 1e-9f * mx) {
-                col[r] = 0;
-                if (Sd)
-                    Sd[(size_t)j * m_rows + r] = 0;
-            }
-    }
-    if (Sd)
-        *o->S_direct = Sd;
     free(Sacc);
+    if (rc != LUX_OK)
+        return rc;
     info->channels = nch;
     info->bounces = (uint32_t)bounces;
     info->last_bounce_energy = (float)last;
     info->rays = (uint32_t)o->rays;
     info->seed = o->seed;
-    *S_out = S;
     *nch_out = nch;
-    return rc;
+    return LUX_OK;
 }
