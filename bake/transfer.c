@@ -919,9 +919,11 @@ static int scene_needs(tctx *x, double diag, lux_bake_info *info, xfer_stats *st
             black = 0;
     }
     int grey_lum = 1;
-    for (uint32_t j = 0; j < x->nlum; j++)
-        if (x->desc[j].color[0] != x->desc[j].color[1] || x->desc[j].color[1] != x->desc[j].color[2])
+    for (uint32_t j = 0; j < x->nlum; j++) {
+        const float *c = x->desc[j].color;
+        if (c[0] != c[1] || c[1] != c[2])
             grey_lum = 0;
+    }
     x->nch = grey && grey_lum ? 1 : 3;
     cat_reason(info, x->nch == 1 ? "1 channel: all materials and luminaires grey"
                      : !grey ? "3 channels: coloured materials"
