@@ -63,6 +63,93 @@ static double luma(const float *rho)
     return 0.2126 * rho[0] + 0.7152 * rho[1] + 0.0722 * rho[2];
 }
 
+/* What one venue's strokes found: counts of disagreements and the worst differences. */
+typedef struct tally {
+    long pixels, mask_bad, rho_bad, w_bad, e_bad, strokes;
+    double w_worst, e_worst;
+} tally;
+
+/* The state both solves start from and the columns the first one touched. */
+typedef struct solve_bufs {
+    float *Ea, *Eb, *Ia, *Ib;
+    uint8_t *Pa, *Pb;
+    uint32_t *cola;
+} solve_bufs;
+
+/* Every pixel under the stroke: the same mask, reflectance and normalised cache weights
+ * in ga (G-buffer pass) and gr (relighting cache), rows y0.. of width W. */
+static void compare_pixels(const interp_grid *grid, const paint_gbuf *ga, const paint_gbuf *gr,
+                           const paint_stroke *s, uint32_t W, uint32_t y0, uint32_t rows,
+                           tally *t)
+{
+    for (uint32_t y = y0; y < y0 + rows; y++)
+        for (uint32_t x = 0; x < W; x++) {
+            double dx = x + 0.5 - s->x, dy = y + 0.5 - s->y;
+            if (dx * dx + dy * dy > (double)s->r * s->r)
+                continue;
+            size_t i = (size_t)(y - y0) * W + x;
+            int ma = ga->pos[4 * i + 3] == 1.0f, mb = gr->pos[4 * i + 3] == 1.0f;
+            t->mask_bad += ma != mb;
+            if (!ma || !mb)
+                continue;
+            double ra = luma(ga->rho + 4 * i), rr = luma(gr->rho + 4 * i);
+            t->rho_bad += fabs(ra - rr) > 1e-6 * fmax(ra, rr) + 1e-9;
+            uint32_t ia[PAINT_MAX_REACH], ib[PAINT_MAX_REACH];
+            double wa[PAINT_MAX_REACH], wr[PAINT_MAX_REACH];
+            uint32_t na = weights(grid, ga, x, y, ia, wa);
+            uint32_t nb = weights(grid, gr, x, y, ib, wr);
+            t->pixels++;
+            if (na > PAINT_MAX_REACH || nb > PAINT_MAX_REACH) {
+                t->w_bad += na != nb;
+                continue;
+            }
+            double worst = 0;
+            for (uint32_t q = 0; q < na; q++)
+                worst = fmax(worst, fabs(wa[q] - weight_of(ia[q], ib, wr, nb)));
+            for (uint32_t q = 0; q < nb; q++)
+                worst = fmax(worst, fabs(wr[q] - weight_of(ib[q], ia, wa, na)));
+            t->w_bad += worst > 1e-3;
+            t->w_worst = fmax(t->w_worst, worst);
+        }
+}
+
+/* The stroke's solve both ways, from the same state of n caches: the same caches painted,
+ * the same new illuminance and RMS. */
+static void compare_solve(paint_work *wk, const interp_grid *grid, const paint_gbuf *ga,
+                          const paint_gbuf *gr, const paint_stroke *s, uint32_t n,
+                          const solve_bufs *b, tally *t)
+{
+    for (uint32_t c = 0; c < n; c++) {
+        b->Ea[c] = b->Eb[c] = 5.0f + (float)(c % 7);
+        b->Ia[c] = b->Ib[c] = 0.1f;
+        b->Pa[c] = b->Pb[c] = 0;
+    }
+    paint_state sa = {n, b->Ea, b->Ia, b->Pa}, sb = {n, b->Eb, b->Ib, b->Pb};
+    paint_result pa2, pb2;
+    paint_opts o = paint_default_opts();
+    lux_diag d = {0};
+    lux_status ka = paint_stroke_apply(wk, grid, ga, s, &o, &sa, &pa2, &d);
+    uint32_t nca = pa2.caches;
+    if (ka == LUX_OK)
+        memcpy(b->cola, wk->cols, nca * sizeof(uint32_t));
+    lux_status kb = paint_stroke_apply(wk, grid, gr, s, &o, &sb, &pb2, &d);
+    CHECK_EQ_INT(kb, ka);
+    if (ka != LUX_OK || kb != LUX_OK)
+        return; /* a stroke on the background: refused the same way by both */
+    t->strokes++;
+    CHECK_EQ_INT(pb2.samples, pa2.samples);
+    CHECK_EQ_INT(pb2.caches, nca);
+    for (uint32_t q = 0; q < nca; q++)
+        CHECK(b->Pb[b->cola[q]] == 1);
+    for (uint32_t c = 0; c < n; c++) {
+        double e = fabs((double)b->Ea[c] - b->Eb[c]);
+        t->e_bad += e > 5e-3 * fmax(fabs(b->Ea[c]), fabs(b->Eb[c])) + 1e-3;
+        if (b->Ea[c] > 1e-3f)
+            t->e_worst = fmax(t->e_worst, e / b->Ea[c]);
+    }
+    CHECK_NEAR(pb2.rms_after, pa2.rms_after, 1e-2 * pa2.rms_before + 1e-6);
+}
+
 static void one_venue(const char *name)
 {
     const char *root = getenv("LUX_ROOT");
@@ -134,8 +221,8 @@ static void one_venue(const char *name)
             fprintf(stderr, "%s: %s\n", name, L.why);
     }
     uint32_t seed = 12345u;
-    long pixels = 0, mask_bad = 0, rho_bad = 0, w_bad = 0, e_bad = 0, strokes = 0;
-    double w_worst = 0, e_worst = 0;
+    tally t = {0};
+    const solve_bufs sb = {Ea, Eb, Ia, Ib, Pa, Pb, cola};
     for (int k = 0; ok && rlt_holds(&L, &cam) && k < NSTROKE; k++) {
         paint_stroke s = {(float)(lcg(&seed) % (W - 60) + 30), (float)(lcg(&seed) % (H - 60) + 30),
                           RADIUS, 20.0f + (float)(lcg(&seed) % 80)};
@@ -149,77 +236,21 @@ static void one_venue(const char *name)
             break;
         }
         gr.eye[0] = ga.eye[0], gr.eye[1] = ga.eye[1], gr.eye[2] = ga.eye[2], gr.has_eye = 1;
-        for (uint32_t y = y0; y < y0 + rows; y++)
-            for (uint32_t x = 0; x < W; x++) {
-                double dx = x + 0.5 - s.x, dy = y + 0.5 - s.y;
-                if (dx * dx + dy * dy > (double)s.r * s.r)
-                    continue;
-                size_t i = (size_t)(y - y0) * W + x;
-                int ma = ga.pos[4 * i + 3] == 1.0f, mb = gr.pos[4 * i + 3] == 1.0f;
-                mask_bad += ma != mb;
-                if (!ma || !mb)
-                    continue;
-                double ra = luma(ga.rho + 4 * i), rr = luma(gr.rho + 4 * i);
-                rho_bad += fabs(ra - rr) > 1e-6 * fmax(ra, rr) + 1e-9;
-                uint32_t ia[PAINT_MAX_REACH], ib[PAINT_MAX_REACH];
-                double wa[PAINT_MAX_REACH], wr[PAINT_MAX_REACH];
-                uint32_t na = weights(&grid, &ga, x, y, ia, wa);
-                uint32_t nb = weights(&grid, &gr, x, y, ib, wr);
-                pixels++;
-                if (na > PAINT_MAX_REACH || nb > PAINT_MAX_REACH) {
-                    w_bad += na != nb;
-                    continue;
-                }
-                double worst = 0;
-                for (uint32_t q = 0; q < na; q++)
-                    worst = fmax(worst, fabs(wa[q] - weight_of(ia[q], ib, wr, nb)));
-                for (uint32_t q = 0; q < nb; q++)
-                    worst = fmax(worst, fabs(wr[q] - weight_of(ib[q], ia, wa, na)));
-                w_bad += worst > 1e-3;
-                w_worst = fmax(w_worst, worst);
-            }
-        /* the stroke's solve both ways, from the same state */
-        for (uint32_t c = 0; c < n; c++) {
-            Ea[c] = Eb[c] = 5.0f + (float)(c % 7);
-            Ia[c] = Ib[c] = 0.1f;
-            Pa[c] = Pb[c] = 0;
-        }
-        paint_state sa = {n, Ea, Ia, Pa}, sb = {n, Eb, Ib, Pb};
-        paint_result pa2, pb2;
-        paint_opts o = paint_default_opts();
-        lux_status ka = paint_stroke_apply(&wk, &grid, &ga, &s, &o, &sa, &pa2, &d);
-        uint32_t nca = pa2.caches;
-        if (ka == LUX_OK)
-            memcpy(cola, wk.cols, nca * sizeof(uint32_t));
-        lux_status kb = paint_stroke_apply(&wk, &grid, &gr, &s, &o, &sb, &pb2, &d);
-        CHECK_EQ_INT(kb, ka);
-        if (ka != LUX_OK || kb != LUX_OK)
-            continue; /* a stroke on the background: refused the same way by both */
-        strokes++;
-        CHECK_EQ_INT(pb2.samples, pa2.samples);
-        CHECK_EQ_INT(pb2.caches, nca);
-        for (uint32_t q = 0; q < nca; q++)
-            CHECK(Pb[cola[q]] == 1);
-        for (uint32_t c = 0; c < n; c++) {
-            double e = fabs((double)Ea[c] - Eb[c]);
-            e_bad += e > 5e-3 * fmax(fabs(Ea[c]), fabs(Eb[c])) + 1e-3;
-            if (Ea[c] > 1e-3f)
-                e_worst = fmax(e_worst, e / Ea[c]);
-        }
-        CHECK_NEAR(pb2.rms_after, pa2.rms_after, 1e-2 * pa2.rms_before + 1e-6);
+        compare_pixels(&grid, &ga, &gr, &s, W, y0, rows, &t);
+        compare_solve(&wk, &grid, &ga, &gr, &s, n, &sb, &t);
     }
     printf("%s (view %s, %ux%u, %u caches): %ld strokes solved, %ld painted pixels; mask "
            "differs at %ld, rho at %ld, weights beyond 1e-3 at %ld (worst %.2g); new "
            "illuminance beyond 0.5 %% at %ld caches (worst %.2g relative); cache %.1f MiB\n",
-           name, view->name, W, H, n, strokes, pixels, mask_bad, rho_bad, w_bad, w_worst,
-           e_bad, e_worst, (double)L.view_bytes / 1048576.0);
+           name, view->name, W, H, n, t.strokes, t.pixels, t.mask_bad, t.rho_bad, t.w_bad,
+           t.w_worst, t.e_bad, t.e_worst, (double)L.view_bytes / 1048576.0);
     if (ok) {
-        CHECK(strokes >= NSTROKE / 2);
-        CHECK(pixels > 0);
-        CHECK_EQ_INT(mask_bad, 0);
-        CHECK_EQ_INT(rho_bad, 0);
-        CHECK_EQ_INT(w_bad, 0);
-        CHECK_EQ_INT(e_bad, 0);
+        CHECK(t.strokes >= NSTROKE / 2);
+        CHECK(t.pixels > 0);
+        CHECK_EQ_INT(t.mask_bad, 0);
+        CHECK_EQ_INT(t.rho_bad, 0);
+        CHECK_EQ_INT(t.w_bad, 0);
+        CHECK_EQ_INT(t.e_bad, 0);
         rlt_close(&L);
         rdir_close(&D);
     }
