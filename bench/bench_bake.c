@@ -21,6 +21,9 @@
 #include "../core/interp.h"
 #include "../core/lpv.h"
 
+/* the spacing sweep's reference: finer caches, same rays and bounce rule */
+#define FINE_SPACING 0.11
+
 static double now_s(void)
 {
     struct timespec ts;
@@ -215,94 +218,99 @@ static double cube_error(const char *ini, double spacing, int rays, int bounces,
     return fabs(s / a - want) / want;
 }
 
-int main(int argc, char **argv)
+/* The office bake's stages and its ray rates beside Embree's raw ones. */
+static void office_speed(const bake_result *b, double tbase)
 {
-    hal_fs_fault unused; /* outputs through POSIX (LUX_FS_FAULT applies here too) */
-    hal_fs_install(&unused);
-    if (argc != 3) {
-        fprintf(stderr, "usage: bench_bake OFFICE.ini OUTDIR\n");
-        return 1;
-    }
-    const char *ini = argv[1], *outdir = argv[2];
-    bake_result base, ref;
-    double t0 = now_s();
-    if (!run(ini, 0, 0, -2, &base))
-        return 1;
-    double tbase = now_s() - t0;
-    const xfer_stats *st = &base.st;
+    const xfer_stats *st = &b->st;
     double rays = (double)(st->occlusion_rays + st->gather_rays);
     double ray_s = st->direct_s + st->gather_s;
-    printf("## luxbake: office-renderpark (%u triangles)\n\n", base.v.ntris);
+    printf("## luxbake: office-renderpark (%u triangles)\n\n", b->v.ntris);
     printf("Command: `make bench` (bench/bench_bake.sh: venue from bench/office_venue.sh, "
            "2 threads, seed 1).\n\n");
     printf("| caches | luminaires | channels | rays/cache | bounces | total s | direct s | "
            "gather s | bounces s | T entries |\n|---|---|---|---|---|---|---|---|---|---|\n");
-    printf("| %u | %u | %u | %u | %u | %.2f | %.2f | %.2f | %.2f | %llu |\n\n", base.v.ncaches,
-           base.v.nlum, base.v.nchannels, base.v.bake.rays, base.v.bake.bounces, tbase,
+    printf("| %u | %u | %u | %u | %u | %.2f | %.2f | %.2f | %.2f | %llu |\n\n", b->v.ncaches,
+           b->v.nlum, b->v.nchannels, b->v.bake.rays, b->v.bake.bounces, tbase,
            st->direct_s, st->gather_s, st->bounce_s, (unsigned long long)st->t_nnz);
     printf("Bake %s the 10 s budget. Reasons: %s.\n\n", tbase <= 10 ? "meets" : "MISSES",
-           base.v.bake.reasons);
-    double occ = raw_rate(&base, 1), isect = raw_rate(&base, 0);
+           b->v.bake.reasons);
+    double occ = raw_rate(b, 1), isect = raw_rate(b, 0);
     printf("| rays per second (2 threads) | Mrays/s |\n|---|---|\n");
     printf("| bake: %.0f occlusion + gather rays over direct + gather time | %.2f |\n",
            rays, rays / ray_s / 1e6);
     printf("| Embree raw rtcOccluded1, cache to cache, same scene | %.2f |\n", occ / 1e6);
     printf("| Embree raw rtcIntersect1, cache hemisphere, same scene | %.2f |\n\n", isect / 1e6);
+}
 
-    /* the reference: same caches (same spacing and seed), 4x the rays, bounces to 1e-3 */
-    if (!run(ini, 0, 4000, -1, &ref))
-        return 1;
-    printf("Reference: %u rays per cache, %u bounces (auto), same caches.\n\n",
-           ref.v.bake.rays, ref.v.bake.bounces);
+/* Rays per cache against the reference; 0 when a bake fails. */
+static int sweep_rays(const char *ini, const bake_result *ref)
+{
     printf("| varied | value | time s | error all | error per lum |\n|---|---|---|---|---|\n");
     static const int rayset[] = {64, 128, 256, 512, 1000, 2000};
     for (size_t k = 0; k < sizeof rayset / sizeof rayset[0]; k++) {
         bake_result r;
-        t0 = now_s();
+        double t0 = now_s();
         if (!run(ini, 0, rayset[k], -2, &r))
-            return 1;
+            return 0;
         double t = now_s() - t0, ea, ep;
-        error_vs(&ref, &r.v, r.v.S, &ea, &ep);
+        error_vs(ref, &r.v, r.v.S, &ea, &ep);
         printf("| rays | %d | %.2f | %.4f | %.4f |\n", rayset[k], t, ea, ep);
         bake_result_free(&r);
     }
-    /* spacing needs its own reference: finer caches (same rays and bounce rule) */
+    return 1;
+}
+
+/* Spacing against its own, finer reference; 0 when a bake fails. */
+static int sweep_spacing(const char *ini)
+{
     bake_result fine;
-    const double fine_sp = 0.11;
-    t0 = now_s();
-    if (!run(ini, fine_sp, 0, -2, &fine))
-        return 1;
+    double t0 = now_s();
+    if (!run(ini, FINE_SPACING, 0, -2, &fine))
+        return 0;
     double tfine = now_s() - t0;
     static const double spset[] = {0.35, 0.25, 0.2, 0.178, 0.14};
     for (size_t k = 0; k < sizeof spset / sizeof spset[0]; k++) {
         bake_result r;
         t0 = now_s();
         if (!run(ini, spset[k], 0, -2, &r))
-            return 1;
+            return 0;
         double t = now_s() - t0, ea, ep;
         error_vs(&fine, &r.v, r.v.S, &ea, &ep);
         printf("| spacing m (%u caches) * | %g | %.2f | %.4f | %.4f |\n", r.v.ncaches, spset[k],
                t, ea, ep);
         bake_result_free(&r);
     }
-    printf("| spacing reference * | %g (%u caches) | %.2f | 0 | 0 |\n", fine_sp, fine.v.ncaches,
-           tfine);
+    printf("| spacing reference * | %g (%u caches) | %.2f | 0 | 0 |\n", FINE_SPACING,
+           fine.v.ncaches, tfine);
     bake_result_free(&fine);
+    return 1;
+}
+
+/* Bounces against the reference; 0 when a bake fails. */
+static int sweep_bounces(const char *ini, const bake_result *ref)
+{
     static const int bset[] = {0, 1, 2, 4, 8, -1};
     for (size_t k = 0; k < sizeof bset / sizeof bset[0]; k++) {
         bake_result r;
-        t0 = now_s();
+        double t0 = now_s();
         if (!run(ini, 0, 0, bset[k], &r))
-            return 1;
+            return 0;
         double t = now_s() - t0, ea, ep;
-        error_vs(&ref, &r.v, r.v.S, &ea, &ep);
+        error_vs(ref, &r.v, r.v.S, &ea, &ep);
         if (bset[k] < 0)
             printf("| bounces | auto (%u) | %.2f | %.4f | %.4f |\n", r.v.bake.bounces, t, ea, ep);
         else
             printf("| bounces | %d | %.2f | %.4f | %.4f |\n", bset[k], t, ea, ep);
         bake_result_free(&r);
     }
-    /* S compression: write, load back, compare with the uncompressed base bake */
+    return 1;
+}
+
+/* S compression: written, loaded back and compared with the uncompressed base bake
+ * and the reference; 0 when a file cannot be written or read. */
+static int sweep_compression(const bake_result *base, const bake_result *ref,
+                             const char *outdir)
+{
     static const struct { double drop; int bits; } cset[] = {
         {0, 16}, {1e-4, 16}, {1e-3, 16}, {1e-2, 16}, {0, 12}, {0, 8}};
     for (size_t k = 0; k < sizeof cset / sizeof cset[0]; k++) {
@@ -311,10 +319,10 @@ int main(int argc, char **argv)
         lpv_write_opts wo = {cset[k].drop, cset[k].bits, 9};
         double rec = 0;
         lux_diag d;
-        t0 = now_s();
-        if (lpv_write(path, &base.v, &wo, &rec, &d) != LUX_OK) {
+        double t0 = now_s();
+        if (lpv_write(path, &base->v, &wo, &rec, &d) != LUX_OK) {
             fprintf(stderr, "bench_bake: %s: %s\n", path, d.msg);
-            return 1;
+            return 0;
         }
         lpv_info info;
         lpv_probe(path, &info, &d);
@@ -324,25 +332,22 @@ int main(int argc, char **argv)
         lux_venue lv;
         if (lpv_load(path, &a, &lv, &d) != LUX_OK) {
             fprintf(stderr, "bench_bake: load %s: %s\n", path, d.msg);
-            return 1;
+            return 0;
         }
         double t = now_s() - t0, ea, ep, ba, bpl;
-        error_vs(&base, &lv, lv.S, &ea, &ep);   /* against the uncompressed S */
-        error_vs(&ref, &lv, lv.S, &ba, &bpl);   /* against the reference */
+        error_vs(base, &lv, lv.S, &ea, &ep);   /* against the uncompressed S */
+        error_vs(ref, &lv, lv.S, &ba, &bpl);   /* against the reference */
         printf("| S drop/bits (%.0f KiB, recorded %.2g) | %g / %d | %.2f | %.4f (vs ref %.4f) | "
                "%.4f (vs ref %.4f) |\n", (double)info.s_stored_bytes / 1024, rec, cset[k].drop,
                cset[k].bits, t, ea, ba, ep, bpl);
         free(block);
     }
-    printf("\n\\* spacing rows are measured against the finer reference bake at %g m, the "
-           "others against the same caches with 4000 rays. Compression rows: time is write + "
-           "load; the first error is against the same bake uncompressed; 'recorded' is the "
-           ".lpv's worst-cache error max_i sum_j |dS_ij| / sum_j S_ij, which is 1 as soon as "
-           "dropping empties a dim cache's row.\n\n", fine_sp);
-    bake_result_free(&ref);
-    bake_result_free(&base);
+    return 1;
+}
 
-    /* the closed form: grey cube, isotropic source, area mean 208.33 lx */
+/* The closed form: grey cube, isotropic source, area mean 208.33 lx. */
+static void closed_form(const char *outdir)
+{
     cube_files(outdir);
     char cube[1024];
     snprintf(cube, sizeof cube, "%s/cube.ini", outdir);
@@ -367,5 +372,37 @@ int main(int argc, char **argv)
             printf("| bounces | %d | %.2f | %.4f |\n", cb[k], t, e);
     }
     printf("\n");
+}
+
+int main(int argc, char **argv)
+{
+    hal_fs_fault unused; /* outputs through POSIX (LUX_FS_FAULT applies here too) */
+    hal_fs_install(&unused);
+    if (argc != 3) {
+        fprintf(stderr, "usage: bench_bake OFFICE.ini OUTDIR\n");
+        return 1;
+    }
+    const char *ini = argv[1], *outdir = argv[2];
+    bake_result base, ref;
+    double t0 = now_s();
+    if (!run(ini, 0, 0, -2, &base))
+        return 1;
+    office_speed(&base, now_s() - t0);
+    /* the reference: same caches (same spacing and seed), 4x the rays, bounces to 1e-3 */
+    if (!run(ini, 0, 4000, -1, &ref))
+        return 1;
+    printf("Reference: %u rays per cache, %u bounces (auto), same caches.\n\n",
+           ref.v.bake.rays, ref.v.bake.bounces);
+    if (!sweep_rays(ini, &ref) || !sweep_spacing(ini) || !sweep_bounces(ini, &ref) ||
+        !sweep_compression(&base, &ref, outdir))
+        return 1;
+    printf("\n\\* spacing rows are measured against the finer reference bake at %g m, the "
+           "others against the same caches with 4000 rays. Compression rows: time is write + "
+           "load; the first error is against the same bake uncompressed; 'recorded' is the "
+           ".lpv's worst-cache error max_i sum_j |dS_ij| / sum_j S_ij, which is 1 as soon as "
+           "dropping empties a dim cache's row.\n\n", FINE_SPACING);
+    bake_result_free(&ref);
+    bake_result_free(&base);
+    closed_form(outdir);
     return 0;
 }
