@@ -7,6 +7,7 @@
 #include "../core/sop.h"
 #include "../core/hygiene.h"
 #include "../core/interp.h"
+#include "../render/rnd.h"
 #include "lp_util.h"
 
 /* One line per luminaire that has a photometry file: name, file, format, the flux the file
@@ -45,7 +46,7 @@ int lp_cmd_info(int argc, char **argv)
     lux_diag d;
     memset(&d, 0, sizeof d);
     /* load even when over budget: info is where the designer finds out */
-    engine_opts opt = {.over_budget_ok = 1, .fail_at = -1};
+    engine_opts opt = {.over_budget_ok = 1};
     lux_status s = engine_start(&e, path, &opt, &d);
     if (s != LUX_OK) {
         lp_report_diag(path, &d, s);
@@ -79,7 +80,10 @@ int lp_cmd_info(int argc, char **argv)
     printf("file_bytes %llu\n", (unsigned long long)e.info.file_bytes);
     printf("load_bytes %llu\n", (unsigned long long)e.info.load_bytes);
     printf("arena_bytes %llu\n", (unsigned long long)e.need.total);
-    printf("render_bytes %llu\n", (unsigned long long)engine_render_bytes(&e.info));
+    /* the renderer at the largest preview a painting command draws */
+    printf("render_bytes %llu\n",
+           (unsigned long long)arena_need(rnd_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H,
+                                                              e.info.ncaches), 16));
     printf("memory_budget %llu\n", (unsigned long long)e.budget);
     printf("budget_ok %s\n", e.need.total <= e.budget ? "yes" : "no");
     printf("reasons %s\n", b->reasons[0] != '\0' ? b->reasons : "(none recorded)");

@@ -18,9 +18,10 @@
 #include "../core/interp.h"
 #include "../core/parts.h"
 #include "lp_grid.h"
-#include "../render/direct.h"
+#include "../core/looks.h"
+#include "../core/parse.h"
+#include "../render/direct_start.h"
 #include "../render/rnd.h"
-#include "lp_rt.h"
 #include "lp_util.h"
 #include "../core/photo.h"
 
@@ -37,44 +38,49 @@ static void usage(FILE *f)
 
 #define MEASURE_SIDE 16 /* the GL context's own frame: the shadow maps need no image */
 
-/* measure_extra stores what it reserved for the direct light in *(size_t *)u. */
-static size_t measure_extra(const lpv_info *in, void *u)
+/* Measure's blocks: levels, light, per-cache values, the cache grid, a small G-buffer
+ * renderer and the per-pixel direct light's maps. */
+static int measure_reserve(const lpv_info *in, engine_resv *r, void *u)
 {
+    (void)u;
     size_t n = in->ncaches, m = (size_t)in->nchannels * n;
-    size_t b = arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
-               arena_need(n * 6 * sizeof(float), 16) + arena_need((5 * n + 65) * 4, 16) +
-               arena_need(rnd_gbuffer_workspace_bytes(MEASURE_SIDE, MEASURE_SIDE, in->ncaches),
-                          16);
-    *(size_t *)u = lprt_direct_bytes(in, MEASURE_SIDE, MEASURE_SIDE, b);
-    return b + arena_need(*(size_t *)u, 16);
+    r[0] = (engine_resv){"levels", (in->nlum + 1) * sizeof(double), NULL};
+    r[1] = (engine_resv){"light", (m + 1) * sizeof(float), NULL};
+    r[2] = (engine_resv){"values", (n * 6 + 1) * sizeof(float), NULL};
+    r[3] = (engine_resv){"cache grid", (5 * n + 65) * 4, NULL};
+    r[4] = (engine_resv){"renderer", rnd_gbuffer_workspace_bytes(MEASURE_SIDE, MEASURE_SIDE,
+                                                                 in->ncaches), NULL};
+    size_t used = 0;
+    for (int k = 0; k < 5; k++)
+        used += arena_need((size_t)r[k].bytes, 16);
+    r[5] = (engine_resv){"direct", rdir_start_bytes(in, MEASURE_SIDE, MEASURE_SIDE, used), NULL};
+    return 6;
 }
 
 /* The direct part at x: shadow maps for the lit luminaires through a small G-buffer
  * context, then rdir_point. 0 with rgb set; 1 when the venue has no split or the maps do
  * not fit (rgb zero: all light from the caches); else an exit status. */
-static int direct_at(lprt *r, size_t db, const double *levels, const float x[3],
-                     const float n[3], double rgb[3])
+static int direct_at(const lux_engine *e, const char *path, const double *levels,
+                     const float x[3], const float n[3], double rgb[3])
 {
     rgb[0] = rgb[1] = rgb[2] = 0;
-    if (!lprt_has_split(&r->v))
+    const lux_venue *v = &e->venue;
+    if (!looks_has_split(v))
         return 1;
-    void *rmem;
-    size_t rb = rnd_gbuffer_workspace_bytes(MEASURE_SIDE, MEASURE_SIDE, r->v.ncaches);
-    int rc = lprt_block(r, rb, &rmem);
-    if (rc != 0)
-        return rc;
     rnd_ctx R;
     rdir_ctx D;
     lux_diag d = {0};
-    lux_status s = rnd_open_gbuffer(&R, MEASURE_SIDE, MEASURE_SIDE, r->v.ncaches, rmem, rb, &d);
+    size_t rb, db;
+    void *rmem = engine_block(e, "renderer", &rb), *dmem = engine_block(e, "direct", &db);
+    lux_status s = rnd_open_gbuffer(&R, MEASURE_SIDE, MEASURE_SIDE, v->ncaches, rmem, rb, &d);
     if (s == LUX_OK)
-        s = rnd_set_venue(&R, &r->v, &d);
+        s = rnd_set_venue(&R, v, &d);
     if (s != LUX_OK) {
         rnd_close(&R);
         fprintf(stderr, "luxpaint measure: %s\n", d.msg);
         return lux_exit_code(s);
     }
-    rc = lprt_direct_open(r, &R, levels, db, &D);
+    int rc = rdir_start(&D, &R, v, path, levels, dmem, db);
     if (rc == 0) {
         double p[3] = {x[0], x[1], x[2]}, nn[3] = {n[0], n[1], n[2]};
         rdir_point(&D, levels, p, nn, rgb);
@@ -99,11 +105,11 @@ int lp_cmd_measure(int argc, char **argv)
     if (venue == NULL || look == NULL || at == NULL || normal == NULL || grid || csv)
         return lp_usage_error(usage);
     float x[3], n[3];
-    if (lprt_vec3(at, x) != 0) {
+    if (parse_vec3f(at, x) != LUX_OK) {
         fprintf(stderr, "luxpaint measure: --at '%s' is not X,Y,Z\n", at);
         return LUX_EXIT_INPUT;
     }
-    if (lprt_vec3(normal, n) != 0) {
+    if (parse_vec3f(normal, n) != LUX_OK) {
         fprintf(stderr, "luxpaint measure: --normal '%s' is not NX,NY,NZ\n", normal);
         return LUX_EXIT_INPUT;
     }
@@ -115,43 +121,38 @@ int lp_cmd_measure(int argc, char **argv)
     for (int k = 0; k < 3; k++)
         n[k] = (float)(n[k] / len);
 
-    lprt r;
-    size_t direct_bytes = 0;
-    rc = lprt_open(&r, venue, measure_extra, &direct_bytes);
-    if (rc != 0)
+    lux_engine e;
+    engine_opts eo = {.no_solver = 1, .reserve = measure_reserve};
+    if ((rc = lp_start(&e, venue, &eo)) != 0)
         return rc;
-    const lux_venue *v = &r.v;
+    const lux_venue *v = &e.venue;
     uint32_t nc = v->ncaches, ch = v->nchannels;
-    double *levels;
-    float *E, *vals;
+    double *levels = engine_block(&e, "levels", NULL);
+    float *E = engine_block(&e, "light", NULL), *vals = engine_block(&e, "values", NULL);
     size_t gbytes = interp_grid_bytes(v->caches, nc);
-    void *gmem;
+    size_t gcap;
+    void *gmem = engine_block(&e, "cache grid", &gcap);
     interp_grid g;
-    lux_diag d = {0};
-    if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
-        arena_array(&r.a, (size_t)ch * nc + 1, sizeof *E, (void **)&E) != LUX_OK ||
-        arena_array(&r.a, (size_t)nc * 2 * ch + 1, sizeof *vals, (void **)&vals) != LUX_OK ||
-        gbytes == 0 || arena_alloc(&r.a, gbytes, 16, &gmem) != LUX_OK ||
+    if (gbytes == 0 || gbytes > gcap ||
         interp_grid_build(&g, v->caches, nc, gmem, gbytes) != LUX_OK) {
         fprintf(stderr, "%s: no memory for the cache grid\n", venue);
-        lprt_close(&r);
+        engine_stop(&e);
         return LUX_EXIT_BUDGET;
     }
-    if ((rc = lprt_levels(&r, look, 0.0, levels)) != 0) {
-        lprt_close(&r);
+    if ((rc = lp_levels(v, look, 0.0, levels)) != 0) {
+        engine_stop(&e);
         return rc;
     }
     double Ed[3];
-    int split = direct_at(&r, direct_bytes, levels, x, n, Ed);
+    int split = direct_at(&e, venue, levels, x, n, Ed);
     if (split > 1) {
-        lprt_close(&r);
+        engine_stop(&e);
         return split;
     }
-    arena_seal(&r.a);
     if (split == 0)
-        lprt_light_bounced(v, levels, E);
+        looks_light_bounced(v, levels, E);
     else
-        lprt_light(v, levels, E);
+        looks_light(v, levels, E);
     /* per cache: E of each channel, then reflectance of each channel */
     for (uint32_t i = 0; i < nc; i++) {
         float *o = vals + (size_t)i * 2 * ch;
@@ -165,7 +166,7 @@ int lp_cmd_measure(int argc, char **argv)
         fprintf(stderr, "luxpaint measure: point %g,%g,%g is farther than one cache radius "
                         "from every cache\n",
                 (double)x[0], (double)x[1], (double)x[2]);
-        lprt_close(&r);
+        engine_stop(&e);
         return LUX_EXIT_INPUT;
     }
     double out[6] = {0};
@@ -178,10 +179,9 @@ int lp_cmd_measure(int argc, char **argv)
         fprintf(stderr, "luxpaint measure: no cache near %g,%g,%g faces the normal %g,%g,%g\n",
                 (double)x[0], (double)x[1], (double)x[2], (double)n[0], (double)n[1],
                 (double)n[2]);
-        lprt_close(&r);
+        engine_stop(&e);
         return LUX_EXIT_INPUT;
     }
-    (void)d;
     static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
     double Ey = 0, L = 0, Eb = 0, Edy = 0, tot[3];
     if (ch == 3) {
@@ -203,6 +203,6 @@ int lp_cmd_measure(int argc, char **argv)
     if (ch == 3)
         printf("illuminance_rgb %.6g %.6g %.6g\n", tot[0], tot[1], tot[2]);
     printf("direct_lux %.6g\nbounced_lux %.6g\n", Edy, Eb);
-    lprt_close(&r);
+    engine_stop(&e);
     return 0;
 }

@@ -181,7 +181,7 @@ int lp_cmd_solve(int argc, char **argv)
     memset(&q, 0, sizeof q);
     const char *mu_s = NULL, *memory = NULL;
     int sweep = 0;
-    engine_opts opt = {.fail_at = -1};
+    engine_opts opt = {0};
     const lp_opt opts[] = {{"--targets", .value = &q.targets}, {"-o", .value = &q.out},
                            {"--state", .value = &q.state},     {"--look", .value = &q.look},
                            {"--mu", .value = &mu_s},           {"--memory", .value = &memory},

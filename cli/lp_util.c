@@ -2,7 +2,11 @@
 #include "lp_util.h"
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+
+#include "../config/look.h"
+#include "../core/parse.h"
 
 int lp_report_diag(const char *file, const lux_diag *d, lux_status s)
 {
@@ -14,6 +18,33 @@ int lp_report_diag(const char *file, const lux_diag *d, lux_status s)
     else
         fprintf(stderr, "%s: %s\n", file, msg);
     return lux_exit_code(s);
+}
+
+void lp_start_faults(engine_opts *o)
+{
+    long k;
+    const char *f = getenv("LUX_ARENA_FAIL_AT");
+    if (f != NULL && parse_long(f, 1, 1L << 30, &k) == LUX_OK)
+        o->fail_at = k;
+}
+
+int lp_start(lux_engine *e, const char *venue, engine_opts *o)
+{
+    lp_start_faults(o);
+    lux_diag d = {0};
+    lux_status s = engine_start(e, venue, o, &d);
+    return s == LUX_OK ? 0 : lp_report_diag(venue, &d, s);
+}
+
+int lp_levels(const lux_venue *v, const char *look, double fallback, double *levels)
+{
+    for (uint32_t j = 0; j < v->nlum; j++)
+        levels[j] = fallback;
+    if (look == NULL)
+        return 0;
+    lux_diag d = {0};
+    lux_status s = look_read(look, v, levels, &d);
+    return s == LUX_OK ? 0 : lp_report_diag(look, &d, s);
 }
 
 static const lp_opt *find_opt(const lp_opt *opts, size_t n, const char *name)

@@ -5,11 +5,25 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "../core/engine.h"
 #include "../core/status.h"
 
 /* Print d for file on stderr as "FILE:LINE: msg", "FILE: section S: msg" or "FILE: msg"
  * (the status' description when d has no message). */
 int lp_report_diag(const char *file, const lux_diag *d, lux_status s);
+
+/* Every command's start-up: engine_start of venue with o (LUX_ARENA_FAIL_AT=k in the
+ * environment fails the k-th arena allocation, for tests/it_startup.sh), errors printed as
+ * lp_report_diag does. Returns 0, or the exit status (nothing left allocated). */
+int lp_start(lux_engine *e, const char *venue, engine_opts *o);
+
+/* The test knob of lp_start alone (a command that starts the engine itself, e.g. serve's
+ * second try). */
+void lp_start_faults(engine_opts *o);
+
+/* Levels from LOOK.ini (look NULL: every luminaire at fallback). Prints errors; returns
+ * an exit status. levels has v->nlum entries. */
+int lp_levels(const lux_venue *v, const char *look, double fallback, double *levels);
 
 /* One command-line option. "NAME VALUE" stores VALUE in *value (the last one given wins)
  * or, for a repeatable option, appends it to list (at most cap values, counted in

@@ -11,22 +11,11 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The renderer fills this hook when render/ is linked (see engine.h). */
-size_t rnd_workspace_bytes(uint32_t width, uint32_t height, uint32_t ncaches)
-    __attribute__((weak));
-
 static uint64_t need(uint64_t bytes) { return bytes + 15; } /* arena_need at align 16 */
 
 lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz)
 {
     return engine_sizes_with(info, 0, 0, sz);
-}
-
-uint64_t engine_render_bytes(const lpv_info *info)
-{
-    if (rnd_workspace_bytes == NULL)
-        return 0;
-    return need(rnd_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, info->ncaches));
 }
 
 static int info_lowrank(const lpv_info *info) { return info->s_form == LUX_S_LOWRANK; }
@@ -38,7 +27,7 @@ static uint32_t guess_cols(const lpv_info *info)
 }
 
 /* The sizes with a free-set bound of kmax (a low-rank venue; a dense one is unbounded). */
-static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint32_t kmax,
+static lux_status sizes_k(const lpv_info *info, int no_solver, uint64_t extra, uint32_t kmax,
                           engine_sizes *sz)
 {
     memset(sz, 0, sizeof *sz);
@@ -49,6 +38,15 @@ static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint
     int lr = info_lowrank(info);
     sz->nfree_max = lr && kmax < n ? kmax : (uint32_t)n;
     sz->load = info->load_bytes;
+    if (extra > (1ull << 40))
+        return LUX_ERANGE;
+    sz->extra = extra; /* alignment included (the caller's need()) */
+    if (no_solver) { /* the venue and the command's own blocks only */
+        sz->nfree_max = 0;
+        uint64_t after = info->persist_bytes + sz->extra;
+        sz->total = after > sz->load ? after : sz->load;
+        return sz->total > (uint64_t)SIZE_MAX / 2 ? LUX_ERANGE : LUX_OK;
+    }
     /* a low-rank venue: no A (S stays in its factors), the solver's QR bounded */
     sz->solver = nnls_workspace_bytes_free((int)m, (int)n, (int)sz->nfree_max);
     if (sz->solver == 0)
@@ -70,11 +68,6 @@ static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint
     sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
                   tgt_history_bytes(info->ncaches, info->nchannels) +
                   need(tgt_text_bytes(info->ncaches));
-    if (render)
-        sz->render = engine_render_bytes(info);
-    if (extra > (1ull << 40))
-        return LUX_ERANGE;
-    sz->extra = extra > 0 ? need(extra) : 0;
     if (info->ngpoints > 0 && !lr) { /* core/gsolve works on a dense A */
         sz->grid = gsolve_bytes(info->nchannels, info->ngpoints, info->nlum);
         if (sz->grid == 0)
@@ -82,7 +75,7 @@ static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint
     }
     /* lpv_load gives its scratch back, so what follows it reuses that space: the peak
      * is the larger of loading and of the venue plus everything else */
-    uint64_t rest = sz->solver + sz->problem + sz->targets + sz->render + sz->extra + sz->grid;
+    uint64_t rest = sz->solver + sz->problem + sz->targets + sz->extra + sz->grid;
     uint64_t after = info->persist_bytes + rest;
     sz->total = after > sz->load ? after : sz->load;
     if (sz->total > (uint64_t)SIZE_MAX / 2)
@@ -93,26 +86,27 @@ static lux_status sizes_k(const lpv_info *info, int render, uint64_t extra, uint
 /* Sizes for a budget: a low-rank venue gets the largest free-set bound (up to min(m, n,
  * ENGINE_FREE_MAX)) whose total fits, at least ENGINE_FREE_MIN (then it may not fit: the
  * caller says so). */
-static lux_status sizes_fit(const lpv_info *info, int render, uint64_t extra,
+static lux_status sizes_fit(const lpv_info *info, int no_solver, uint64_t extra,
                             uint64_t budget, engine_sizes *sz)
 {
     uint32_t m = info->nchannels * info->ncaches, hi = info->nlum < m ? info->nlum : m;
     if (info_lowrank(info) && hi > ENGINE_FREE_MAX)
         hi = ENGINE_FREE_MAX;
-    lux_status s = sizes_k(info, render, extra, hi, sz);
-    if (s != LUX_OK || !info_lowrank(info) || sz->total <= budget || hi <= ENGINE_FREE_MIN)
+    lux_status s = sizes_k(info, no_solver, extra, hi, sz);
+    if (s != LUX_OK || no_solver || !info_lowrank(info) || sz->total <= budget ||
+        hi <= ENGINE_FREE_MIN)
         return s;
     uint32_t lo = ENGINE_FREE_MIN; /* lo fits or is the floor; hi does not fit */
     while (hi - lo > 1) {
         uint32_t mid = lo + (hi - lo) / 2;
-        if ((s = sizes_k(info, render, extra, mid, sz)) != LUX_OK)
+        if ((s = sizes_k(info, no_solver, extra, mid, sz)) != LUX_OK)
             return s;
         if (sz->total <= budget)
             lo = mid;
         else
             hi = mid;
     }
-    return sizes_k(info, render, extra, lo, sz);
+    return sizes_k(info, no_solver, extra, lo, sz);
 }
 
 static uint64_t info_budget(const lpv_info *info)
@@ -120,10 +114,25 @@ static uint64_t info_budget(const lpv_info *info)
     return info->memory_budget != 0 ? info->memory_budget : ENGINE_BUDGET_DEFAULT;
 }
 
-lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
+uint64_t engine_budget_of(const lpv_info *info) { return info_budget(info); }
+
+lux_status engine_sizes_with(const lpv_info *info, int no_solver, uint64_t extra,
                              engine_sizes *sz)
 {
-    return sizes_fit(info, render, extra, info_budget(info), sz);
+    return sizes_fit(info, no_solver, extra > 0 ? need(extra) : 0, info_budget(info), sz);
+}
+
+void *engine_block(const lux_engine *e, const char *name, size_t *bytes)
+{
+    for (int i = 0; i < e->nresv; i++)
+        if (strcmp(e->resv[i].name, name) == 0) {
+            if (bytes != NULL)
+                *bytes = (size_t)e->resv[i].bytes;
+            return e->resv[i].p;
+        }
+    if (bytes != NULL)
+        *bytes = 0;
+    return NULL;
 }
 
 void engine_fmt_mib(uint64_t bytes, char *buf, size_t cap)
@@ -147,30 +156,20 @@ static int s_present(const lux_venue *v, uint32_t form)
     return v->sd_ptr != NULL && (v->s_rank == 0 || (v->sb_U != NULL && v->sb_C != NULL));
 }
 
-/* Everything after the block exists: load (path NULL: e->venue is the caller's),
- * workspaces, seal. */
-static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
+/* The solver's parts: A (or the low-rank operator), the problem arrays, the workspaces,
+ * the cold guess, the targets, the grid solve. */
+static lux_status take_solver(lux_engine *e, lux_diag *d)
 {
-    lux_status s = path ? lpv_load(path, &e->arena, &e->venue, d) : LUX_OK;
-    if (s != LUX_OK)
-        return s;
+    lux_status s;
     lux_venue *v = &e->venue;
-    if (v->ncaches != e->info.ncaches || v->nlum != e->info.nlum ||
-        v->nchannels != e->info.nchannels || !s_present(v, e->info.s_form))
-        return lux_diag_set(d, LUX_EFORMAT, 0, "header",
-                            "counts in the header do not match the loaded venue");
     size_t m = (size_t)e->m, n = (size_t)e->n;
-    e->lowrank = v->s_form == LUX_S_LOWRANK;
     size_t kk = e->lowrank ? (size_t)v->s_rank * v->s_rank : 0;
-    if (e->lowrank && v->s_rank != e->info.s_rank)
-        return lux_diag_set(d, LUX_EFORMAT, 0, "header",
-                            "rank in the header does not match the loaded venue");
     if (e->lowrank) {
         if ((s = take(&e->arena, kk, sizeof(double), &e->gu)) != LUX_OK)
-            goto oom;
+            return s;
         sopn_operator_gram(&e->opctx, v, e->gu, &e->op);
     } else if ((s = take(&e->arena, m * n, sizeof(double), &e->A)) != LUX_OK) {
-        goto oom;
+        return s;
     }
     if ((s = take(&e->arena, m, sizeof(double), &e->b)) != LUX_OK ||
         (s = take(&e->arena, m, sizeof(double), &e->w)) != LUX_OK ||
@@ -184,7 +183,7 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
         (s = take(&e->arena, n, sizeof(double), &e->dx)) != LUX_OK ||
         (s = take(&e->arena, m, sizeof(double), &e->w_prev)) != LUX_OK ||
         (s = take(&e->arena, n, sizeof(double), &e->u_prev)) != LUX_OK)
-        goto oom;
+        return s;
     e->scr = e->kscr + kk;
     for (size_t i = 0; e->A != NULL && i < m * n; i++)
         e->A[i] = (double)v->S[i];
@@ -194,7 +193,7 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
         e->u[j] = 1.0;
     if ((s = nnls_workspace_init_free(&e->ws, &e->arena, e->m, e->n,
                                       (int)e->need.nfree_max)) != LUX_OK)
-        goto oom;
+        return s;
     if (e->lowrank && v->s_rank > 0) {
         size_t g = guess_cols(&e->info);
         e->gn = (int)g;
@@ -208,36 +207,119 @@ static lux_status start_in_block(lux_engine *e, const char *path, lux_diag *d)
             (s = take(&e->arena, g, sizeof(int), &e->gj)) != LUX_OK ||
             (s = take(&e->arena, g, sizeof(int), &e->gfrom)) != LUX_OK ||
             (s = nnls_workspace_init(&e->gws, &e->arena, (int)g, (int)g)) != LUX_OK)
-            goto oom;
+            return s;
     }
     if ((s = tgt_set_init(&e->targets, &e->arena, v->ncaches, v->nchannels)) != LUX_OK ||
         (s = tgt_history_init(&e->history, &e->arena, v->ncaches, v->nchannels)) != LUX_OK)
-        goto oom;
+        return s;
     e->text_cap = tgt_text_bytes(v->ncaches);
     if ((s = take(&e->arena, e->text_cap, 1, &e->text)) != LUX_OK)
-        goto oom;
-    if (e->need.render > 0) {
-        e->render_bytes = (size_t)e->need.render - 15;
-        if ((s = arena_alloc(&e->arena, e->render_bytes, 16, &e->render_ws)) != LUX_OK)
-            goto oom;
-    }
-    if (e->need.extra > 0) {
-        e->extra_bytes = (size_t)e->need.extra - 15;
-        if ((s = arena_alloc(&e->arena, e->extra_bytes, 16, &e->extra)) != LUX_OK)
-            goto oom;
-    }
+        return s;
     if (e->need.grid > 0 && v->ngpoints > 0 && !e->lowrank) {
         if (v->ngpoints != e->info.ngpoints)
             return lux_diag_set(d, LUX_EFORMAT, 0, "header",
                                 "grid points in the header do not match the loaded venue");
         if ((s = gsolve_init(&e->grid, &e->arena, v)) != LUX_OK)
-            goto oom;
+            return s;
         e->has_grid = 1;
     }
+    return LUX_OK;
+}
+
+/* Everything after the block exists: load (path NULL: e->venue is the caller's), the
+ * solver's parts (unless no_solver), the command's blocks, seal. */
+static lux_status start_in_block(lux_engine *e, const char *path, int no_solver, lux_diag *d)
+{
+    lux_status s = path ? lpv_load(path, &e->arena, &e->venue, d) : LUX_OK;
+    if (s != LUX_OK)
+        return s;
+    lux_venue *v = &e->venue;
+    if (v->ncaches != e->info.ncaches || v->nlum != e->info.nlum ||
+        v->nchannels != e->info.nchannels || !s_present(v, e->info.s_form))
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header",
+                            "counts in the header do not match the loaded venue");
+    e->lowrank = v->s_form == LUX_S_LOWRANK;
+    if (e->lowrank && v->s_rank != e->info.s_rank)
+        return lux_diag_set(d, LUX_EFORMAT, 0, "header",
+                            "rank in the header does not match the loaded venue");
+    if (!no_solver && (s = take_solver(e, d)) != LUX_OK)
+        return s == LUX_EFORMAT ? s : lux_diag_set(d, s, 0, NULL, "arena exhausted during "
+                                                   "start-up (%s)", lux_strerror(s));
+    if (e->extra_bytes > 0 &&
+        (s = arena_alloc(&e->arena, e->extra_bytes, 16, &e->extra)) != LUX_OK)
+        goto oom;
+    for (int i = 0; i < e->nresv; i++)
+        if ((s = arena_alloc(&e->arena, (size_t)(e->resv[i].bytes ? e->resv[i].bytes : 1), 16,
+                             &e->resv[i].p)) != LUX_OK)
+            goto oom;
     arena_seal(&e->arena);
     return LUX_OK;
 oom:
     return lux_diag_set(d, s, 0, NULL, "arena exhausted during start-up (%s)", lux_strerror(s));
+}
+
+/* MiB in the budget message: one decimal from 1 MiB up ("256.0"), three significant
+ * digits below ("0.000977"). */
+static int fmt_part(char *buf, size_t cap, const char *name, uint64_t bytes)
+{
+    double mib = (double)bytes / (1024.0 * 1024.0);
+    return snprintf(buf, cap, mib >= 1 ? "%s%.1f MiB" : "%s%.3g MiB", name, mib);
+}
+
+/* "needs X MiB, budget is Y MiB (venue A MiB, solver B MiB, NAME C MiB, ...; raise ...)" */
+static lux_status over_budget(const lux_engine *e, int no_solver, lux_diag *d)
+{
+    char msg[512], *p = msg;
+    size_t cap = sizeof msg;
+    int k;
+#define PART(name, bytes)                                                                  \
+    do {                                                                                   \
+        k = fmt_part(p, cap, name, bytes);                                                 \
+        if (k < 0 || (size_t)k >= cap)                                                     \
+            goto done;                                                                     \
+        p += k, cap -= (size_t)k;                                                          \
+    } while (0)
+    PART("needs ", e->need.total);
+    PART(", budget is ", e->budget);
+    PART(" (venue ", e->need.load);
+    if (!no_solver)
+        PART(", solver ", e->need.solver + e->need.problem + e->need.targets + e->need.grid);
+    if (e->need.extra > 0)
+        PART(", command ", e->need.extra);
+    for (int i = 0; i < e->nresv; i++) {
+        char name[64];
+        snprintf(name, sizeof name, ", %s ", e->resv[i].name);
+        PART(name, need(e->resv[i].bytes));
+    }
+#undef PART
+    snprintf(p, cap, no_solver ? "; raise memory = in venue.ini)"
+                               : "; raise memory = in venue.ini or pass --memory)");
+done:
+    return lux_diag_set(d, LUX_EBUDGET, 0, NULL, "%s", msg);
+}
+
+/* The command's named blocks from opt->reserve into e->resv; their sum (alignment
+ * included) in *bytes. */
+static lux_status ask_reservations(lux_engine *e, const engine_opts *opt, uint64_t *bytes,
+                                   lux_diag *d)
+{
+    *bytes = 0;
+    if (opt == NULL || opt->reserve == NULL)
+        return LUX_OK;
+    int n = opt->reserve(&e->info, e->resv, opt->reserve_u);
+    if (n < 0 || n > ENGINE_RESV_MAX)
+        return lux_diag_set(d, LUX_ERANGE, 0, "header", "venue too large for this command "
+                            "(%u caches x %u channels x %u luminaires)",
+                            e->info.ncaches, e->info.nchannels, e->info.nlum);
+    e->nresv = n;
+    for (int i = 0; i < n; i++) {
+        if (e->resv[i].bytes > (1ull << 40))
+            return lux_diag_set(d, LUX_ERANGE, 0, "header", "%s: %llu bytes is too large",
+                                e->resv[i].name, (unsigned long long)e->resv[i].bytes);
+        e->resv[i].p = NULL;
+        *bytes += need(e->resv[i].bytes ? e->resv[i].bytes : 1);
+    }
+    return LUX_OK;
 }
 
 /* Size for e->info within the budget, check, allocate, start (path NULL: e->venue is
@@ -245,35 +327,36 @@ oom:
 static lux_status start_sized(lux_engine *e, const char *lpv_path, const engine_opts *opt,
                               lux_diag *d)
 {
+    static const engine_opts none; /* a zero-initialised struct is valid */
+    if (opt == NULL)
+        opt = &none;
     lux_status s;
-    uint64_t extra = opt != NULL && opt->extra != NULL ? opt->extra(&e->info, opt->extra_u) : 0;
-    int render = opt != NULL && opt->render;
-    e->budget = opt != NULL && opt->budget != 0 ? opt->budget : info_budget(&e->info);
-    if ((s = sizes_fit(&e->info, render, extra, e->budget, &e->need)) != LUX_OK)
+    uint64_t extra = opt->extra != NULL ? opt->extra(&e->info, opt->extra_u) : 0, resv;
+    if (extra > (1ull << 40))
+        return lux_diag_set(d, LUX_ERANGE, 0, "header", "the command's %llu bytes are too "
+                            "large", (unsigned long long)extra);
+    if ((s = ask_reservations(e, opt, &resv, d)) != LUX_OK)
+        return s;
+    uint64_t ex = extra > 0 ? need(extra) : 0;
+    e->budget = opt->budget != 0 ? opt->budget : info_budget(&e->info);
+    if ((s = sizes_fit(&e->info, opt->no_solver, ex + resv, e->budget, &e->need)) != LUX_OK)
         return lux_diag_set(d, s, 0, "header", "venue too large for this runtime (%u caches x "
                             "%u channels x %u luminaires)",
                             e->info.ncaches, e->info.nchannels, e->info.nlum);
+    e->need.extra = ex, e->need.resv = resv;
+    e->extra_bytes = (size_t)extra;
     e->m = (int)(e->info.nchannels * e->info.ncaches);
     e->n = (int)e->info.nlum;
-    if (e->need.total > e->budget && !(opt != NULL && opt->over_budget_ok)) {
-        char a[32], b[32], lv[32], sv[32];
-        engine_fmt_mib(e->need.total, a, sizeof a);
-        engine_fmt_mib(e->budget, b, sizeof b);
-        engine_fmt_mib(e->need.load, lv, sizeof lv);
-        engine_fmt_mib(e->need.solver, sv, sizeof sv);
-        return lux_diag_set(d, LUX_EBUDGET, 0, NULL,
-                            "needs %s MiB, budget is %s MiB (venue %s MiB, solver %s MiB; "
-                            "raise memory = in venue.ini or pass --memory)",
-                            a, b, lv, sv);
-    }
+    if (e->need.total > e->budget && !opt->over_budget_ok)
+        return over_budget(e, opt->no_solver, d);
     e->block = malloc((size_t)e->need.total);
     if (e->block == NULL)
         return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "cannot allocate the %llu-byte arena",
                             (unsigned long long)e->need.total);
     arena_init(&e->arena, e->block, (size_t)e->need.total, 0);
-    if (opt != NULL && opt->fail_at >= 0)
-        arena_fail_at(&e->arena, opt->fail_at);
-    s = start_in_block(e, lpv_path, d);
+    if (opt->fail_at > 0)
+        arena_fail_at(&e->arena, opt->fail_at - 1);
+    s = start_in_block(e, lpv_path, opt->no_solver, d);
     if (s != LUX_OK) {
         engine_stop(e);
         return s;

@@ -1,8 +1,10 @@
 /* The runtime engine: everything luxpaint holds for one venue, in one struct over one
- * arena. Start-up reads the .lpv header, sizes the arena (venue + solver workspace +
- * problem arrays + targets + renderer workspace), checks that against the memory budget
- * BEFORE loading anything, takes one block with malloc, loads the venue into it, takes
- * every workspace, and seals the arena: after engine_start returns, nothing allocates.
+ * arena; every command starts through it. Start-up reads the .lpv header, sizes the arena
+ * (venue + solver workspace + problem arrays + targets + the command's named reservations:
+ * renderer, push state, server buffers, its own arrays), checks that against the memory
+ * budget BEFORE loading anything, takes one block with malloc, loads the venue into it,
+ * takes every workspace, and seals the arena: after engine_start returns, nothing
+ * allocates.
  * The solve: minimise ||W (A x - b)||^2 + mu ||x||^2 with 0 <= x <= 1, A = S (all
  * channels stacked as rows), b and W from the targets (core/targets.h). */
 #ifndef LUX_ENGINE_H
@@ -22,24 +24,40 @@
 
 #define ENGINE_BUDGET_DEFAULT (64ull << 20) /* when neither venue.ini nor --memory says */
 
-/* Renderer hook. When the linked program defines
- *     size_t rnd_workspace_bytes(uint32_t width, uint32_t height, uint32_t ncaches);
- * (render/), a command that renders (engine_opts.render) gets that many arena bytes at
- * e->render_ws for a preview of ENGINE_RENDER_W x ENGINE_RENDER_H (the header does not
- * carry view sizes, and the budget is checked before the views are read). Commands that
- * do not render, and programs without the renderer, reserve nothing. */
+/* The largest preview a painting command draws (the header does not carry view sizes,
+ * and the budget is checked before the views are read). */
 #define ENGINE_RENDER_W 1280u
 #define ENGINE_RENDER_H 720u
 
+/* One named block a command asks for at start-up (its arrays, the renderer's workspace at
+ * the largest size it will draw, push state, server buffers), sized from the header by the
+ * command: core knows nothing of what it holds. p is set by engine_start, 16-aligned and
+ * zero-filled, inside the one block. */
+#define ENGINE_RESV_MAX 12
+typedef struct engine_resv {
+    const char *name;      /* for the budget message: "renderer", "levels", ... */
+    uint64_t bytes;
+    void *p;
+} engine_resv;
+
+/* A zero-initialised struct is valid: the venue's budget (or the default), the solver on,
+ * no reservations, no fault. */
 typedef struct engine_opts {
     uint64_t budget;       /* bytes (--memory); 0: the venue's memory =, else the default */
     int over_budget_ok;    /* load even when over budget (luxpaint info reports it) */
-    int render;            /* reserve the renderer's workspace (when render/ is linked) */
-    long fail_at;          /* test mode: fail the k-th arena allocation (-1: off) */
+    int no_solver;         /* a command that only lights and shows looks: no solver, problem
+                              arrays, targets or grid solve are reserved (e->ws is NULL) */
+    long fail_at;          /* test mode: fail the k-th arena allocation of start-up,
+                              counted from 1; 0 or negative: off */
     /* more arena for the command (e.g. painting's buffers), sized from the header and
      * counted in the budget; reserved at e->extra. NULL: none. */
     uint64_t (*extra)(const lpv_info *info, void *u);
     void *extra_u;
+    /* the command's named blocks: fills r[0..count) (names and bytes) from the header and
+     * returns count (at most ENGINE_RESV_MAX), or -1 when it cannot size them (the
+     * header's counts too large). NULL: none. */
+    int (*reserve)(const lpv_info *info, engine_resv *r, void *u);
+    void *reserve_u;
 } engine_opts;
 
 typedef struct engine_sizes { /* arena bytes of each part, alignment included */
@@ -47,9 +65,9 @@ typedef struct engine_sizes { /* arena bytes of each part, alignment included */
     uint64_t solver;       /* nnls workspace */
     uint64_t problem;      /* A as double, b, w, light, bounds, levels */
     uint64_t targets;      /* target set, history, targets-file text */
-    uint64_t render;       /* renderer workspace (0 without render/ or not asked for) */
+    uint64_t resv;         /* the command's named blocks (engine_opts.reserve) */
     uint64_t extra;        /* the command's own (engine_opts.extra) */
-    uint64_t total;        /* max(load, persist + solver + problem + targets + render +
+    uint64_t total;        /* max(load, persist + solver + problem + targets + resv +
                               extra + grid) */
     uint64_t grid;         /* grid rows, constraints and the LSI workspace (core/gsolve),
                               0 for a venue without grid points */
@@ -88,8 +106,8 @@ typedef struct lux_engine {
     tgt_history history;
     char *text;            /* (size text_cap) targets-file text */
     size_t text_cap;
-    void *render_ws;       /* (size render_bytes) for the renderer, or NULL */
-    size_t render_bytes;
+    engine_resv resv[ENGINE_RESV_MAX]; /* the command's named blocks */
+    int nresv;
     void *extra;           /* (size extra_bytes) the command's reservation, or NULL */
     size_t extra_bytes;
     gsolve grid;           /* the solve with grid targets (when the venue has grid points) */
@@ -123,16 +141,21 @@ typedef struct lux_engine {
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE
  * (counts too large for the solver's int sizes or for size_t). */
 lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz);
-/* The same with the renderer's workspace (when render is non-zero and render/ is linked)
- * and the command's extra bytes. */
-lux_status engine_sizes_with(const lpv_info *info, int render, uint64_t extra,
+/* The same without the solver's parts (no_solver non-zero) and with extra more bytes. */
+lux_status engine_sizes_with(const lpv_info *info, int no_solver, uint64_t extra,
                              engine_sizes *sz);
 
-/* Bytes of the renderer's workspace for this venue, 0 without render/. */
-uint64_t engine_render_bytes(const lpv_info *info);
+/* The budget in force without --memory: the venue's memory =, else the default. */
+uint64_t engine_budget_of(const lpv_info *info);
 
-/* Start: probe, size, check the budget ("needs X MiB, budget is Y MiB": LUX_EBUDGET,
- * before anything is loaded), allocate, load, take workspaces, seal. On failure nothing
+/* The block of the reservation called name (NULL when there is none); *bytes (may be
+ * NULL) gets its size. */
+void *engine_block(const lux_engine *e, const char *name, size_t *bytes);
+
+/* Start: probe, ask the command for its reservations, size, check the whole against the
+ * budget ("needs X MiB, budget is Y MiB (venue .., solver .., each reservation ..)":
+ * LUX_EBUDGET, before anything is loaded), allocate, load, take workspaces and hand out
+ * the reservations, seal: after it returns nothing allocates. On failure nothing
  * is left allocated. Errors: lpv's, LUX_EBUDGET, LUX_ENOMEM, LUX_ERANGE. */
 lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *opt,
                         lux_diag *d);

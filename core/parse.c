@@ -75,6 +75,16 @@ lux_status parse_vec(const char *s, int n, double *out)
     return *s == '\0' ? LUX_OK : LUX_EINVAL;
 }
 
+lux_status parse_vec3f(const char *s, float out[3])
+{
+    double d[3];
+    if (parse_vec(s, 3, d) != LUX_OK)
+        return LUX_EINVAL;
+    for (int k = 0; k < 3; k++)
+        out[k] = (float)d[k];
+    return LUX_OK;
+}
+
 lux_status parse_rgb(const char *s, double out[3])
 {
     if (parse_vec(s, 3, out) == LUX_OK)

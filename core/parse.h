@@ -17,6 +17,9 @@ lux_status parse_long(const char *s, long lo, long hi, long *out);
 /* n comma-separated finite numbers ("1, 2.5, -3"); exactly n of them. */
 lux_status parse_vec(const char *s, int n, double *out);
 
+/* "X,Y,Z" (parse_vec's rule) as floats. */
+lux_status parse_vec3f(const char *s, float out[3]);
+
 /* 1 or 3 comma-separated numbers: a grey value is repeated to r = g = b. */
 lux_status parse_rgb(const char *s, double out[3]);
 

@@ -1,6 +1,6 @@
 /* core/engine: start-up sizes the arena from the header, refuses an over-budget venue
  * before reading anything past the header, survives every arena failure during start-up
- * (fail the k-th allocation, k = 0, 1, ... until start-up succeeds), seals the arena;
+ * (fail the k-th allocation, k = 1, 2, ... until start-up succeeds), seals the arena;
  * quantisation to dimmer registers against exact binary fractions; the L-curve knee on
  * a curve whose maximum curvature is known in closed form. */
 #include "harness.h"
@@ -47,7 +47,7 @@ TEST(start_loads_converts_and_seals)
     CHECK_EQ_INT(e.m, 51);
     CHECK_EQ_INT(e.n, 5);
     CHECK(e.budget == ENGINE_BUDGET_DEFAULT);
-    uint64_t rest = e.need.solver + e.need.problem + e.need.targets + e.need.render +
+    uint64_t rest = e.need.solver + e.need.problem + e.need.targets + e.need.resv +
                     e.need.extra;
     CHECK(e.need.total == (e.info.persist_bytes + rest > e.need.load
                                ? e.info.persist_bytes + rest : e.need.load));
@@ -163,6 +163,53 @@ TEST(extra_reservation_counts_in_the_budget)
     CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET);
 }
 
+/* Two named blocks sized from the header (the way a command lists its arrays). */
+static int ask_blocks(const lpv_info *info, engine_resv *r, void *u)
+{
+    (void)u;
+    r[0] = (engine_resv){"levels", info->nlum * sizeof(double), NULL};
+    r[1] = (engine_resv){"renderer", 3u << 20, NULL};
+    return 2;
+}
+
+TEST(zero_options_and_named_reservations)
+{
+    const char *p = write_fixture("e7.lpv", 6, 5, 1, 0, NULL);
+    lux_engine e;
+    lux_diag d;
+    engine_opts zero; /* all zero: the default budget, the solver, no fault, nothing more */
+    memset(&zero, 0, sizeof zero);
+    CHECK(engine_start(&e, p, &zero, &d) == LUX_OK);
+    CHECK(e.ws != NULL && e.nresv == 0 && e.arena.sealed);
+    uint64_t plain = e.need.total;
+    engine_stop(&e);
+    CHECK(engine_start(&e, p, NULL, &d) == LUX_OK && e.need.total == plain);
+    engine_stop(&e);
+    /* reservations: each block inside the arena, apart, counted in the total */
+    engine_opts o = {.reserve = ask_blocks};
+    CHECK(engine_start(&e, p, &o, &d) == LUX_OK);
+    unsigned char *lv = engine_block(&e, "levels", NULL), *rw = engine_block(&e, "renderer", NULL);
+    CHECK(lv != NULL && rw != NULL && engine_block(&e, "none", NULL) == NULL);
+    CHECK(e.need.resv >= 5 * sizeof(double) + (3u << 20) && e.need.total >= plain + e.need.resv);
+    CHECK(lv + 5 * sizeof(double) <= rw || rw + (3u << 20) <= lv);
+    CHECK(rw + (3u << 20) <= e.arena.base + e.arena.cap && lv >= e.arena.base);
+    CHECK(((uintptr_t)rw & 15u) == 0);
+    uint64_t with = e.need.total;
+    engine_stop(&e);
+    /* without the solver: the venue and the blocks only, no solver parts */
+    o.no_solver = 1;
+    CHECK(engine_start(&e, p, &o, &d) == LUX_OK);
+    CHECK(e.ws == NULL && e.A == NULL && e.need.solver == 0 && e.need.total < with);
+    CHECK(engine_block(&e, "renderer", NULL) != NULL && e.arena.sealed);
+    uint64_t light = e.need.total;
+    engine_stop(&e);
+    /* the budget message names every part */
+    o.budget = light - 1;
+    CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET && e.block == NULL);
+    CHECK(strstr(d.msg, "needs ") && strstr(d.msg, "venue ") && strstr(d.msg, "levels ") &&
+          strstr(d.msg, "renderer 3.0 MiB") && strstr(d.msg, "solver") == NULL);
+}
+
 TEST(arena_failure_sweep_over_start_up)
 {
     const char *p = write_fixture("e5.lpv", 6, 5, 3, 0, NULL);
@@ -171,7 +218,7 @@ TEST(arena_failure_sweep_over_start_up)
     long k = 0;
     lux_status s = LUX_ENOMEM;
     for (; k < 10000; k++) {
-        engine_opts o = {.fail_at = k, .extra = ask_extra};
+        engine_opts o = {.fail_at = k + 1, .extra = ask_extra}; /* 1-based */
         memset(&d, 0, sizeof d);
         s = engine_start(&e, p, &o, &d);
         if (s == LUX_OK)
@@ -268,6 +315,7 @@ TEST(mib_format)
 int main(void)
 {
     RUN(start_loads_converts_and_seals);
+    RUN(zero_options_and_named_reservations);
     RUN(over_budget_refused_before_loading);
     RUN(memory_override_and_exact_budget);
     RUN(extra_reservation_counts_in_the_budget);
