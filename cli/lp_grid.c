@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "../core/afile.h"
+#include "lp_util.h"
 
 size_t lp_grid_extra(const lpv_info *in)
 {
@@ -12,10 +13,13 @@ size_t lp_grid_extra(const lpv_info *in)
            arena_need(3 * ((size_t)in->ngpoints + 1) * sizeof(double), 16);
 }
 
-static size_t grid_extra(const lpv_info *in, void *u)
+/* measure --grid's blocks: the levels and three doubles per grid point. */
+static int grid_reserve(const lpv_info *in, engine_resv *r, void *u)
 {
     (void)u;
-    return lp_grid_extra(in);
+    r[0] = (engine_resv){"levels", ((size_t)in->nlum + 1) * sizeof(double), NULL};
+    r[1] = (engine_resv){"grid light", 3 * ((size_t)in->ngpoints + 1) * sizeof(double), NULL};
+    return 2;
 }
 
 void lp_grid_print(FILE *f, const char *name, const gridlux_stats *st)
@@ -50,22 +54,15 @@ int lp_grid_csv(const char *path, const lux_venue *v, const lux_grid *g, const d
 
 int lp_measure_grids(const char *venue, const char *look, const char *name, const char *out)
 {
-    lprt r;
-    int rc = lprt_open(&r, venue, grid_extra, NULL);
+    lux_engine en;
+    engine_opts o = {.no_solver = 1, .reserve = grid_reserve};
+    int rc = lp_start(&en, venue, &o);
     if (rc != 0)
         return rc;
-    const lux_venue *v = &r.v;
-    double *levels, *ed, *eb, *e;
+    const lux_venue *v = &en.venue;
+    double *levels = engine_block(&en, "levels", NULL), *ed = engine_block(&en, "grid light", NULL);
     size_t np = (size_t)v->ngpoints + 1;
-    if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
-        arena_array(&r.a, 3 * np, sizeof *ed, (void **)&ed) != LUX_OK) {
-        fprintf(stderr, "%s: no memory for the grid points\n", venue);
-        lprt_close(&r);
-        return LUX_EXIT_BUDGET;
-    }
-    eb = ed + np;
-    e = eb + np;
-    arena_seal(&r.a);
+    double *eb = ed + np, *e = eb + np;
     int one = -1;
     if (v->ngrids == 0) {
         fprintf(stderr, "%s: the venue has no [grid] sections (add one to venue.ini and "
@@ -83,7 +80,7 @@ int lp_measure_grids(const char *venue, const char *look, const char *name, cons
         rc = LUX_EXIT_USAGE;
     }
     if (rc == 0)
-        rc = lprt_levels(&r, look, 0.0, levels);
+        rc = lp_levels(v, look, 0.0, levels);
     for (uint32_t k = 0; k < v->ngrids && rc == 0; k++) {
         if (one >= 0 && (uint32_t)one != k)
             continue;
@@ -98,6 +95,6 @@ int lp_measure_grids(const char *venue, const char *look, const char *name, cons
         if (rc == 0)
             lp_grid_print(stdout, g->name, &st);
     }
-    lprt_close(&r);
+    engine_stop(&en);
     return rc;
 }

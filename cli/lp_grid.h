@@ -6,7 +6,7 @@
 #include <stdio.h>
 
 #include "../core/gridlux.h"
-#include "lp_rt.h"
+#include "../core/lpv.h"
 
 /* luxpaint measure VENUE.lpv --look LOOK.ini [--grid NAME] [-o GRID.csv]: the figures of
  * one grid, or of every grid when name is NULL; the CSV of its points when out is given

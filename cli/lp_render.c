@@ -10,11 +10,12 @@
 #include "../core/photo.h"
 #include "../core/tonemap.h"
 #include "../core/view.h"
-#include "../render/direct.h"
+#include "../core/looks.h"
+#include "../core/parse.h"
+#include "../render/direct_start.h"
 #include "../render/rnd.h"
 #include "lp_grid.h"
 #include "lp_isolux.h"
-#include "lp_rt.h"
 #include "lp_util.h"
 
 #include "../config/targets.h"
@@ -85,7 +86,6 @@ typedef struct render_need {
     uint32_t w, h;         /* --size, or 0: the largest view or the default, whichever larger */
     int targets;           /* --targets given */
     int direct;            /* per-pixel direct light wanted */
-    size_t direct_bytes;   /* set by render_extra: what it reserved for the direct light */
 } render_need;
 
 /* Arena bytes read_targets takes for a while (given back when it returns). */
@@ -96,9 +96,9 @@ static size_t targets_bytes(uint32_t ncaches, uint32_t nch)
            3 * arena_need(m * sizeof(double), 16) + 256;
 }
 
-/* Everything render takes beyond the venue, in the same arena: levels, E, error and
- * importance, the renderer at the largest image this call can ask for, the targets. */
-static size_t render_extra(const lpv_info *in, void *u)
+/* Render's blocks: levels, E, error and importance, the isolux view's grid points, the
+ * renderer at the largest image this call can ask for, the targets, per-pixel direct. */
+static int render_reserve(const lpv_info *in, engine_resv *r, void *u)
 {
     render_need *q = u;
     uint32_t w = q->w, h = q->h;
@@ -106,13 +106,21 @@ static size_t render_extra(const lpv_info *in, void *u)
         w = in->view_w > VIEW_DEFAULT_W ? in->view_w : VIEW_DEFAULT_W;
         h = in->view_h > VIEW_DEFAULT_H ? in->view_h : VIEW_DEFAULT_H;
     }
-    size_t m = (size_t)in->nchannels * in->ncaches;
-    size_t b = arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
-               2 * arena_need((in->ncaches + 1) * sizeof(float), 16) +
-               arena_need(rnd_workspace_bytes(w, h, in->ncaches), 16) +
-               (q->targets ? targets_bytes(in->ncaches, in->nchannels) : 0) + lp_grid_extra(in);
-    q->direct_bytes = q->direct ? lprt_direct_bytes(in, w, h, b) : 0;
-    return b + arena_need(q->direct_bytes, 16);
+    size_t m = (size_t)in->nchannels * in->ncaches, used = 0;
+    int k = 0;
+    r[k++] = (engine_resv){"levels", ((size_t)in->nlum + 1) * sizeof(double), NULL};
+    r[k++] = (engine_resv){"light", (m + 1) * sizeof(float), NULL};
+    r[k++] = (engine_resv){"error", ((size_t)in->ncaches + 1) * sizeof(float), NULL};
+    r[k++] = (engine_resv){"importance", ((size_t)in->ncaches + 1) * sizeof(float), NULL};
+    r[k++] = (engine_resv){"grid points", 2 * ((size_t)in->ngpoints + 1) * sizeof(double), NULL};
+    r[k++] = (engine_resv){"renderer", rnd_workspace_bytes(w, h, in->ncaches), NULL};
+    if (q->targets)
+        r[k++] = (engine_resv){"targets", targets_bytes(in->ncaches, in->nchannels), NULL};
+    for (int i = 0; i < k; i++)
+        used += arena_need((size_t)r[i].bytes, 16);
+    if (q->direct)
+        r[k++] = (engine_resv){"direct", rdir_start_bytes(in, w, h, used), NULL};
+    return k;
 }
 
 static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, tgt_set *t,
@@ -124,11 +132,14 @@ static lux_status skip_paint(void *ctx, const lux_venue *v, const cfg_paint *p, 
 
 /* Per-cache error (weighted miss as luminance) and importance from a targets file. */
 
-static int read_targets(lprt *r, const char *path, const float *E, float *err, float *imp)
+static int read_targets(const lux_engine *e, const char *path, const float *E, float *err,
+                        float *imp)
 {
-    const lux_venue *v = &r->v;
-    size_t m = (size_t)v->nchannels * v->ncaches, tb = tgt_text_bytes(v->ncaches);
-    lux_arena *a = &r->a;
+    const lux_venue *v = &e->venue;
+    size_t m = (size_t)v->nchannels * v->ncaches, tb = tgt_text_bytes(v->ncaches), bytes;
+    void *mem = engine_block(e, "targets", &bytes);
+    lux_arena arena, *a = &arena;
+    arena_init(a, mem, bytes, 0);
     const size_t mark = arena_mark(a);
     tgt_set t;
     char *buf;
@@ -145,7 +156,7 @@ static int read_targets(lprt *r, const char *path, const float *E, float *err, f
         s = arena_array(a, m, sizeof(double), (void **)&w);
     if (s != LUX_OK) {
         arena_reset_to(a, mark);
-        return lprt_fail(path, NULL, s);
+        return lp_report_diag(path, NULL, s);
     }
     /* [paint] strokes are relit by solve from the light at the time they were painted;
      * the error and importance views show the [target] and [caches] parts */
@@ -154,23 +165,12 @@ static int read_targets(lprt *r, const char *path, const float *E, float *err, f
     s = cfg_targets_read_paint(path, v, &t, &res, buf, tb, &skip, &d);
     if (s != LUX_OK) {
         arena_reset_to(a, mark);
-        return lprt_fail(path, &d, s);
+        return lp_report_diag(path, &d, s);
     }
     for (size_t i = 0; i < m; i++)
         base[i] = E[i];
     tgt_build_rows(&t, NULL, base, b, w);
-    uint32_t n = v->ncaches;
-    for (uint32_t c = 0; c < n; c++) {
-        double e = 0, rho = lux_luma_f(v->caches[c].rho);
-        static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
-        for (uint32_t k = 0; k < v->nchannels; k++) {
-            size_t row = (size_t)k * n + c;
-            double miss = w[row] * ((double)E[row] - b[row]);
-            e += (v->nchannels == 3 ? luma[k] : 1.0) * miss;
-        }
-        err[c] = (float)(e < 0 ? -e : e) * (float)(rho / LUX_PI);
-        imp[c] = (float)w[c];
-    }
+    looks_error_map(v, E, b, w, err, imp);
     arena_reset_to(a, mark);
     return 0;
 }
@@ -223,7 +223,7 @@ static int render_flags(const render_args *a, render_opts *o)
     }
     o->fov = 50.0f;
     if (a->eye != NULL) {
-        if (lprt_vec3(a->eye, o->eye) != 0 || lprt_vec3(a->target, o->target) != 0) {
+        if (parse_vec3f(a->eye, o->eye) != LUX_OK || parse_vec3f(a->target, o->target) != LUX_OK) {
             fprintf(stderr, "luxpaint render: --eye and --target take X,Y,Z\n");
             return LUX_EXIT_INPUT;
         }
@@ -320,38 +320,31 @@ int lp_cmd_render(int argc, char **argv)
 
     /* start-up, in one arena sized from the file before loading: the venue, then the
        camera (now that views are known), the renderer, the targets */
-    lprt r;
+    lux_engine e;
     lux_diag d = {0};
     int direct = mode == RND_LIT && (a.direct == NULL || strcmp(a.direct, "pixel") == 0);
-    render_need need = {o.w, o.h, a.targets != NULL, direct, 0};
-    int rc = lprt_open(&r, a.venue, render_extra, &need);
+    render_need need = {o.w, o.h, a.targets != NULL, direct};
+    engine_opts eo = {.no_solver = 1, .reserve = render_reserve, .reserve_u = &need};
+    int rc = lp_start(&e, a.venue, &eo);
     if (rc != 0)
         return rc;
-    const lux_venue *v = &r.v;
+    const lux_venue *v = &e.venue;
     view_cam cam;
     lux_status s = render_camera(v, &a, &o, &cam, &d);
     if (s != LUX_OK) {
-        lprt_close(&r);
-        return lprt_fail(a.venue, &d, s);
+        engine_stop(&e);
+        return lp_report_diag(a.venue, &d, s);
     }
-    double *levels;
-    float *E, *err, *imp;
-    double *gbuf;
-    size_t m = (size_t)v->nchannels * v->ncaches;
-    if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof *levels, (void **)&levels) != LUX_OK ||
-        arena_array(&r.a, m ? m : 1, sizeof *E, (void **)&E) != LUX_OK ||
-        arena_array(&r.a, v->ncaches + 1, sizeof *err, (void **)&err) != LUX_OK ||
-        arena_array(&r.a, v->ncaches + 1, sizeof *imp, (void **)&imp) != LUX_OK ||
-        arena_array(&r.a, 2 * ((size_t)v->ngpoints + 1), sizeof *gbuf, (void **)&gbuf) != LUX_OK) {
-        lprt_close(&r);
-        fprintf(stderr, "%s: arena too small\n", a.venue);
+    double *levels = engine_block(&e, "levels", NULL), *gbuf = engine_block(&e, "grid points", NULL);
+    float *E = engine_block(&e, "light", NULL), *err = engine_block(&e, "error", NULL),
+          *imp = engine_block(&e, "importance", NULL);
+    size_t rbytes = rnd_workspace_bytes(cam.w, cam.h, v->ncaches), rcap, dbytes;
+    void *rmem = engine_block(&e, "renderer", &rcap), *dmem = engine_block(&e, "direct", &dbytes);
+    if (rbytes > rcap) { /* a view larger than the header said */
+        fprintf(stderr, "%s: the start-up arena has no room for %zu more bytes\n", a.venue,
+                rbytes);
+        engine_stop(&e);
         return LUX_EXIT_BUDGET;
-    }
-    void *rmem;
-    size_t rbytes = rnd_workspace_bytes(cam.w, cam.h, v->ncaches);
-    if ((rc = lprt_block(&r, rbytes, &rmem)) != 0) {
-        lprt_close(&r);
-        return rc;
     }
     rnd_ctx R;
     s = rnd_open(&R, cam.w, cam.h, v->ncaches, rmem, rbytes, &d);
@@ -359,24 +352,23 @@ int lp_cmd_render(int argc, char **argv)
         s = rnd_set_venue(&R, v, &d);
     if (s != LUX_OK) {
         rnd_close(&R);
-        lprt_close(&r);
+        engine_stop(&e);
         fprintf(stderr, "luxpaint render: %s\n", d.msg);
         return lux_exit_code(s);
     }
-    rc = lprt_levels(&r, a.look, 1.0, levels);
+    rc = lp_levels(v, a.look, 1.0, levels);
     rdir_ctx D;
     memset(&D, 0, sizeof D);
     if (rc == 0 && direct)
-        direct = lprt_direct_open(&r, &R, levels, need.direct_bytes, &D) == 0;
+        direct = rdir_start(&D, &R, v, a.venue, levels, dmem, dbytes) == 0;
     if (rc == 0 && direct)
-        lprt_light_bounced(v, levels, E); /* the direct part comes per pixel */
+        looks_light_bounced(v, levels, E); /* the direct part comes per pixel */
     else if (rc == 0)
-        lprt_light(v, levels, E);
+        looks_light(v, levels, E);
     if (rc == 0 && a.targets != NULL && mode != RND_ISOLUX)
-        rc = read_targets(&r, a.targets, E, err, imp);
+        rc = read_targets(&e, a.targets, E, err, imp);
     if (rc == 0 && mode == RND_ISOLUX)
-        lprt_photometric(v, E, imp); /* lux per cache, interpolated as is */
-    arena_seal(&r.a); /* start-up is over */
+        looks_photometric(v, E, imp); /* lux per cache, interpolated as is */
     if (rc == 0) {
         rnd_frame f = {.mode = mode, .E = E, .err = err, .importance = imp, .levels = levels,
                        .fixed_exposure = o.fixed, .ev = o.ev, .illum = imp,
@@ -397,6 +389,6 @@ int lp_cmd_render(int argc, char **argv)
     }
     rdir_close(&D);
     rnd_close(&R);
-    lprt_close(&r);
+    engine_stop(&e);
     return rc;
 }

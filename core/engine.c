@@ -258,12 +258,17 @@ oom:
     return lux_diag_set(d, s, 0, NULL, "arena exhausted during start-up (%s)", lux_strerror(s));
 }
 
-/* MiB in the budget message: one decimal from 1 MiB up ("256.0"), three significant
- * digits below ("0.000977"). */
-static int fmt_part(char *buf, size_t cap, const char *name, uint64_t bytes)
+/* The budget message's figures: the total and the budget in MiB, one decimal from 1 MiB
+ * up ("256.0"), three significant digits below ("0.000977"); a part (total 0) from 1 MiB
+ * up as MiB, below as KiB or bytes. */
+static int fmt_part(char *buf, size_t cap, const char *name, uint64_t bytes, int total)
 {
     double mib = (double)bytes / (1024.0 * 1024.0);
-    return snprintf(buf, cap, mib >= 1 ? "%s%.1f MiB" : "%s%.3g MiB", name, mib);
+    if (total || mib >= 1)
+        return snprintf(buf, cap, mib >= 1 ? "%s%.1f MiB" : "%s%.3g MiB", name, mib);
+    if (bytes >= 1024)
+        return snprintf(buf, cap, "%s%.1f KiB", name, (double)bytes / 1024.0);
+    return snprintf(buf, cap, "%s%llu B", name, (unsigned long long)bytes);
 }
 
 /* "needs X MiB, budget is Y MiB (venue A MiB, solver B MiB, NAME C MiB, ...; raise ...)" */
@@ -272,24 +277,24 @@ static lux_status over_budget(const lux_engine *e, int no_solver, lux_diag *d)
     char msg[512], *p = msg;
     size_t cap = sizeof msg;
     int k;
-#define PART(name, bytes)                                                                  \
+#define PART(name, bytes, total)                                                           \
     do {                                                                                   \
-        k = fmt_part(p, cap, name, bytes);                                                 \
+        k = fmt_part(p, cap, name, bytes, total);                                          \
         if (k < 0 || (size_t)k >= cap)                                                     \
             goto done;                                                                     \
         p += k, cap -= (size_t)k;                                                          \
     } while (0)
-    PART("needs ", e->need.total);
-    PART(", budget is ", e->budget);
-    PART(" (venue ", e->need.load);
+    PART("needs ", e->need.total, 1);
+    PART(", budget is ", e->budget, 1);
+    PART(" (venue ", e->need.load, 0);
     if (!no_solver)
-        PART(", solver ", e->need.solver + e->need.problem + e->need.targets + e->need.grid);
+        PART(", solver ", e->need.solver + e->need.problem + e->need.targets + e->need.grid, 0);
     if (e->need.extra > 0)
-        PART(", command ", e->need.extra);
+        PART(", command ", e->need.extra, 0);
     for (int i = 0; i < e->nresv; i++) {
         char name[64];
         snprintf(name, sizeof name, ", %s ", e->resv[i].name);
-        PART(name, need(e->resv[i].bytes));
+        PART(name, need(e->resv[i].bytes), 0);
     }
 #undef PART
     snprintf(p, cap, no_solver ? "; raise memory = in venue.ini)"

@@ -30,3 +30,20 @@ void looks_photometric(const lux_venue *v, const float *E, float *Ey)
                                             LUX_LUMA_B * E[2 * (size_t)n + i])
                                   : E[i];
 }
+
+void looks_error_map(const lux_venue *v, const float *E, const double *b, const double *w,
+                     float *err, float *imp)
+{
+    static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
+    uint32_t n = v->ncaches;
+    for (uint32_t c = 0; c < n; c++) {
+        double e = 0, rho = lux_luma_f(v->caches[c].rho);
+        for (uint32_t k = 0; k < v->nchannels; k++) {
+            size_t row = (size_t)k * n + c;
+            double miss = w[row] * ((double)E[row] - b[row]);
+            e += (v->nchannels == 3 ? luma[k] : 1.0) * miss;
+        }
+        err[c] = (float)(e < 0 ? -e : e) * (float)(rho / LUX_PI);
+        imp[c] = (float)w[c];
+    }
+}

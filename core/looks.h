@@ -21,4 +21,10 @@ int looks_has_split(const lux_venue *v);
 /* Photometric illuminance per cache from E (one channel: itself; three: Rec. 709 luma). */
 void looks_photometric(const lux_venue *v, const float *E, float *Ey);
 
+/* The error and importance maps of a look against solve's rows b and w (core/targets.h
+ * tgt_build_rows): per cache, err = |sum over channels of luma_k w (E - b)| rho / pi (the
+ * weighted miss as luminance, cd/m2; one channel: weight 1) and imp = w of its first row. */
+void looks_error_map(const lux_venue *v, const float *E, const double *b, const double *w,
+                     float *err, float *imp);
+
 #endif
