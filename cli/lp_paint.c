@@ -19,7 +19,7 @@
 #include "../core/view.h"
 #include "../render/rnd.h"
 #include "../render/rpaint.h"
-#include "lp_rt.h"
+#include "../core/looks.h"
 #include "lp_util.h"
 #include "../core/limits.h"
 
@@ -52,19 +52,23 @@ static uint32_t held_rows(const paint_need *q, uint32_t h)
     return 2 * q->rmax + 3 < (double)h ? (uint32_t)(2 * q->rmax + 3) : h;
 }
 
-/* Everything paint takes beyond the venue, in the same arena; the G-buffer at the size of
- * the painted image, or of the largest view of the venue. */
-static size_t paint_extra(const lpv_info *in, void *u)
+/* Paint's blocks: its arrays, the caches' grid and the painter's workspace ("painter"),
+ * and the G-buffer at the size of the painted image, or of the largest view of the venue,
+ * with the painter's rows ("renderer"). */
+static int paint_reserve(const lpv_info *in, engine_resv *r, void *u)
 {
     const paint_need *q = u;
     uint32_t w = q->image ? q->iw : in->view_w, h = q->image ? q->ih : in->view_h;
     size_t n = in->ncaches, m = (size_t)in->nchannels * n;
-    return arena_need(in->nlum * sizeof(double), 16) + arena_need(m * sizeof(float), 16) +
-           3 * arena_need(n * sizeof(float), 16) + arena_need((5 * n + 65) * 4, 16) +
-           paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES) + 64 +
-           arena_need(rnd_gbuffer_workspace_bytes(w, h, in->ncaches) +
-                          rpaint_bytes(w, held_rows(q, h), q->image),
-                      16);
+    r[0] = (engine_resv){"painter", arena_need(in->nlum * sizeof(double), 16) +
+                                        arena_need(m * sizeof(float), 16) +
+                                        4 * arena_need((n + 1) * sizeof(float), 16) +
+                                        arena_need((5 * n + 65) * 4, 16) +
+                                        paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES) +
+                                        64, NULL};
+    r[1] = (engine_resv){"renderer", rnd_gbuffer_workspace_bytes(w, h, in->ncaches) +
+                                         rpaint_bytes(w, held_rows(q, h), q->image), NULL};
+    return 2;
 }
 
 static int count_paint_sections(const char *path)
@@ -190,24 +194,28 @@ typedef struct paint_bufs { /* the arena's arrays for one painting */
 
 /* The arrays, the caches' lookup grid and the painter's workspace from the arena; 0 or
    the exit status. */
-static int paint_bufs_take(lprt *r, const char *venue, paint_bufs *b)
+static int paint_bufs_take(const lux_engine *e, const char *venue, paint_bufs *b)
 {
-    const lux_venue *v = &r->v;
+    const lux_venue *v = &e->venue;
     const uint32_t n = v->ncaches;
+    size_t bytes;
+    void *mem = engine_block(e, "painter", &bytes);
+    lux_arena arena, *a = &arena;
+    arena_init(a, mem, bytes, 0);
     void *gmem, *wmem;
     size_t gbytes = interp_grid_bytes(v->caches, n);
     size_t wbytes = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
-    if (arena_array(&r->a, v->nlum ? v->nlum : 1, sizeof *b->levels, (void **)&b->levels) !=
+    if (arena_array(a, v->nlum ? v->nlum : 1, sizeof *b->levels, (void **)&b->levels) !=
             LUX_OK ||
-        arena_array(&r->a, (size_t)v->nchannels * n + 1, sizeof *b->E, (void **)&b->E) !=
+        arena_array(a, (size_t)v->nchannels * n + 1, sizeof *b->E, (void **)&b->E) !=
             LUX_OK ||
-        arena_array(&r->a, n + 1, sizeof *b->Ey, (void **)&b->Ey) != LUX_OK ||
-        arena_array(&r->a, n + 1, sizeof *b->imp, (void **)&b->imp) != LUX_OK ||
-        arena_array(&r->a, n + 1, 1, (void **)&b->painted) != LUX_OK || gbytes == 0 ||
-        arena_alloc(&r->a, gbytes, 16, &gmem) != LUX_OK ||
+        arena_array(a, n + 1, sizeof *b->Ey, (void **)&b->Ey) != LUX_OK ||
+        arena_array(a, n + 1, sizeof *b->imp, (void **)&b->imp) != LUX_OK ||
+        arena_array(a, n + 1, 1, (void **)&b->painted) != LUX_OK || gbytes == 0 ||
+        arena_alloc(a, gbytes, 16, &gmem) != LUX_OK ||
         interp_grid_build(&b->g, v->caches, n, gmem, gbytes) != LUX_OK ||
         interp_grid_owners(&b->g, v) != LUX_OK ||
-        arena_alloc(&r->a, wbytes, 16, &wmem) != LUX_OK ||
+        arena_alloc(a, wbytes, 16, &wmem) != LUX_OK ||
         paint_work_init(&b->work, n, PAINT_MAX_SAMPLES, wmem, wbytes) != LUX_OK) {
         fprintf(stderr, "%s: arena too small for painting\n", venue);
         return LUX_EXIT_BUDGET;
@@ -217,16 +225,15 @@ static int paint_bufs_take(lprt *r, const char *venue, paint_bufs *b)
 
 /* Paint the strokes (or the image) over the look, then append the [paint] section to the
    targets file and print what it touched; 0 or the exit status. */
-static int paint_run(lprt *r, paint_args *a, paint_bufs *b, rpaint_ctx *P)
+static int paint_run(const lux_venue *v, paint_args *a, paint_bufs *b, rpaint_ctx *P)
 {
-    const lux_venue *v = &r->v;
     const uint32_t n = v->ncaches;
-    int rc = lprt_levels(r, a->look, 0.0, b->levels);
+    int rc = lp_levels(v, a->look, 0.0, b->levels);
     if (rc != 0)
         return rc;
     lux_diag d = {0};
-    lprt_light(v, b->levels, b->E);
-    lprt_photometric(v, b->E, b->Ey);
+    looks_light(v, b->levels, b->E);
+    looks_photometric(v, b->E, b->Ey);
     paint_opts o = paint_default_opts();
     for (uint32_t i = 0; i < n; i++) {
         b->imp[i] = (float)o.base_importance;
@@ -272,7 +279,7 @@ int lp_cmd_paint(int argc, char **argv)
     if (rc >= 0)
         return rc;
     lux_diag d = {0};
-    lprt r;
+    lux_engine e;
     paint_need need = {0, a.png != NULL, 0, 0};
     for (int i = 0; i < a.nstrokes; i++)
         need.rmax = a.strokes[i].r > need.rmax ? a.strokes[i].r : need.rmax;
@@ -288,38 +295,40 @@ int lp_cmd_paint(int argc, char **argv)
             return lux_exit_code(ps);
         }
     }
-    rc = lprt_open(&r, a.venue, paint_extra, &need);
-    if (rc != 0)
+    engine_opts eo = {.no_solver = 1, .reserve = paint_reserve, .reserve_u = &need};
+    if ((rc = lp_start(&e, a.venue, &eo)) != 0)
         return rc;
-    const lux_venue *v = &r.v;
+    const lux_venue *v = &e.venue;
     const lux_view *view;
     lux_status s = view_find(v, a.viewn, &view, &d);
     if (s != LUX_OK) {
-        lprt_close(&r);
-        return lprt_fail(a.venue, &d, s);
+        engine_stop(&e);
+        return lp_report_diag(a.venue, &d, s);
     }
     uint32_t w, h, n = v->ncaches;
     view_size(view, &w, &h);
     if (a.png != NULL && (need.iw != w || need.ih != h)) {
         fprintf(stderr, "luxpaint paint: %s: image is %ux%u, view %s is %ux%u\n", a.png,
                 need.iw, need.ih, a.viewn, w, h);
-        lprt_close(&r);
+        engine_stop(&e);
         return LUX_EXIT_INPUT;
     }
     paint_bufs b;
-    if ((rc = paint_bufs_take(&r, a.venue, &b)) != 0) {
-        lprt_close(&r);
+    if ((rc = paint_bufs_take(&e, a.venue, &b)) != 0) {
+        engine_stop(&e);
         return rc;
     }
     uint32_t rows = held_rows(&need, h);
     size_t rbytes = rnd_gbuffer_workspace_bytes(w, h, n);
     size_t pbytes = rpaint_bytes(w, rows, a.png != NULL);
-    void *rmem;
-    if ((rc = lprt_block(&r, rbytes + pbytes, &rmem)) != 0) {
-        lprt_close(&r);
-        return rc;
+    size_t rcap;
+    void *rmem = engine_block(&e, "renderer", &rcap);
+    if (rbytes + pbytes > rcap) { /* a view larger than the header said */
+        fprintf(stderr, "%s: the start-up arena has no room for %zu more bytes\n", a.venue,
+                rbytes + pbytes);
+        engine_stop(&e);
+        return LUX_EXIT_BUDGET;
     }
-    arena_seal(&r.a); /* start-up is over */
     rnd_ctx R;
     rpaint_ctx P;
     s = rnd_open_gbuffer(&R, w, h, n, rmem, rbytes, &d);
@@ -328,11 +337,11 @@ int lp_cmd_paint(int argc, char **argv)
     if (s != LUX_OK) {
         fprintf(stderr, "luxpaint paint: %s\n", d.msg);
         rnd_close(&R);
-        lprt_close(&r);
+        engine_stop(&e);
         return lux_exit_code(s);
     }
-    rc = paint_run(&r, &a, &b, &P);
+    rc = paint_run(v, &a, &b, &P);
     rnd_close(&R);
-    lprt_close(&r);
+    engine_stop(&e);
     return rc;
 }
