@@ -14,7 +14,6 @@
 #include "../config/look.h"
 #include "../core/afile.h"
 #include "../core/lpv.h"
-#include "lp_rt.h"
 #include "lp_util.h"
 #include "lp_plan_png.h"
 
@@ -60,13 +59,17 @@ static void usage(FILE *f)
                "level, output (lm), power (W, when the venue gives watts), by hanging position.\n");
 }
 
-/* What plan takes beyond the venue: levels, the order, the plan view (u: int, 1 with it). */
-static size_t plan_extra(const lpv_info *in, void *u)
+/* Plan's blocks: levels, the order, the plan view (u: int, 1 with it). */
+static int plan_reserve(const lpv_info *in, engine_resv *r, void *u)
 {
-    size_t n = in->nlum ? in->nlum : 1, png = 0;
-    if (*(const int *)u)
-        png = arena_need(lp_plan_png_bytes(in->nchannels, in->ncaches, in->ntris), 16);
-    return arena_need(n * sizeof(double), 16) + arena_need(n * sizeof(uint32_t), 16) + png;
+    size_t n = in->nlum ? in->nlum : 1;
+    r[0] = (engine_resv){"levels", n * sizeof(double), NULL};
+    r[1] = (engine_resv){"order", n * sizeof(uint32_t), NULL};
+    if (!*(const int *)u)
+        return 2;
+    r[2] = (engine_resv){"plan view", lp_plan_png_bytes(in->nchannels, in->ncaches, in->ntris),
+                         NULL};
+    return 3;
 }
 
 int lp_cmd_plan(int argc, char **argv)
@@ -80,26 +83,20 @@ int lp_cmd_plan(int argc, char **argv)
     if (venue == NULL || lookp == NULL || out == NULL)
         return lp_usage_error(usage);
     /* start-up: the venue, the plan's arrays and its picture, in one arena */
-    lprt r;
+    lux_engine e;
     int with_png = png != NULL;
-    if ((rc = lprt_open(&r, venue, plan_extra, &with_png)) != 0)
+    engine_opts eo = {.no_solver = 1, .reserve = plan_reserve, .reserve_u = &with_png};
+    if ((rc = lp_start(&e, venue, &eo)) != 0)
         return rc;
-    const lux_venue v = r.v;
+    const lux_venue v = e.venue;
     lux_diag d = {0};
     lux_status s;
-    double *levels = NULL;
-    uint32_t *order = NULL;
-    const size_t png_bytes = png ? lp_plan_png_bytes(v.nchannels, v.ncaches, v.ntris) : 0;
-    void *png_mem = NULL; /* the plan view's block, taken at start-up too */
-    if ((rc = lprt_block(&r, (v.nlum ? v.nlum : 1) * sizeof *levels, (void **)&levels)) != 0 ||
-        (rc = lprt_block(&r, (v.nlum ? v.nlum : 1) * sizeof *order, (void **)&order)) != 0 ||
-        (png != NULL && (rc = lprt_block(&r, png_bytes, &png_mem)) != 0)) {
-        lprt_close(&r);
-        return rc;
-    }
-    arena_seal(&r.a);
+    double *levels = engine_block(&e, "levels", NULL);
+    uint32_t *order = engine_block(&e, "order", NULL);
+    size_t png_bytes;
+    void *png_mem = engine_block(&e, "plan view", &png_bytes);
     if ((s = look_read(lookp, &v, levels, &d)) != LUX_OK) {
-        lprt_close(&r);
+        engine_stop(&e);
         return lp_report_diag(lookp, &d, s);
     }
     uint32_t used = 0;
@@ -111,7 +108,7 @@ int lp_cmd_plan(int argc, char **argv)
     if (png != NULL) { /* the picture first: a failed render leaves no plan behind */
         rc = lp_plan_png(&v, levels, order, used, png, png_mem, png_bytes);
         if (rc != 0) {
-            lprt_close(&r);
+            engine_stop(&e);
             return rc;
         }
     }
@@ -120,7 +117,7 @@ int lp_cmd_plan(int argc, char **argv)
     FILE *f = afile_open(out, tmp);
     if (f == NULL) {
         fprintf(stderr, "%s: cannot create: %s\n", tmp, strerror(errno));
-        lprt_close(&r);
+        engine_stop(&e);
         return LUX_EXIT_DEVICE;
     }
     double total_lm = 0, total_w = 0;
@@ -149,7 +146,7 @@ int lp_cmd_plan(int argc, char **argv)
     }
     if (afile_commit(f, ok, tmp, out) != 0) {
         fprintf(stderr, "%s: cannot write: %s\n", out, strerror(errno));
-        lprt_close(&r);
+        engine_stop(&e);
         return LUX_EXIT_DEVICE;
     }
     printf("\nfixtures_used %u\nfixtures_total %u\noutput_lm %.1f\n", used, v.nlum, total_lm);
@@ -170,6 +167,6 @@ int lp_cmd_plan(int argc, char **argv)
         set_name(&v.lum[first], set);
         printf("candidate_set %s %u of %u\n", set, chosen, offered);
     }
-    lprt_close(&r);
+    engine_stop(&e);
     return 0;
 }

@@ -8,7 +8,7 @@
 #include "../core/arena.h"
 #include "../core/view.h"
 #include "../render/rnd.h"
-#include "lp_rt.h"
+#include "../core/looks.h"
 #include "../core/photo.h"
 
 #define FOV_DEG 20.0f
@@ -150,7 +150,7 @@ int lp_plan_png(const lux_venue *v, const double *levels, const uint32_t *order,
     if (s == LUX_OK)
         s = rnd_set_venue(&R, &cutv, &d);
     if (s == LUX_OK) {
-        lprt_light(v, levels, E);
+        looks_light(v, levels, E);
         rnd_frame f = {.mode = RND_LIT, .E = E};
         s = rnd_render(&R, &cam, &f, &d);
     }
