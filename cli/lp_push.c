@@ -24,7 +24,6 @@
 #include "../hal/dmx.h"
 #include "../hal/mb.h"
 #include "../hal/ola.h"
-#include "lp_rt.h"
 #include "lp_util.h"
 
 static volatile sig_atomic_t push_stop;
@@ -139,15 +138,17 @@ static const char *why(const push_engine *e, uint32_t i, char *buf, size_t cap)
 /* What pushing takes beyond the venue: levels, the patch, the channels, the Modbus
  * engine, and for each possible DMX output its channels and engine (sized for the most
  * universes an output may list: the outputs are known only once the venue is read). */
-static size_t push_extra(const lpv_info *in, void *u)
+static int push_reserve(const lpv_info *in, engine_resv *r, void *u)
 {
     (void)u;
     size_t n = in->nlum ? in->nlum : 1;
-    return arena_need(n * sizeof(double), 16) + arena_need(n * sizeof(patch_slot), 16) +
+    r[0] = (engine_resv){"push state", 0, NULL};
+    r[0].bytes = arena_need(n * sizeof(double), 16) + arena_need(n * sizeof(patch_slot), 16) +
            arena_need(n * sizeof(push_chan), 16) + push_bytes(in->nlum) +
            arena_need(n * sizeof(push_dmx_chan), 16) +
            MAX_OUTPUTS * (arena_need(n * sizeof(push_dmx_chan), 16) +
                           push_dmx_bytes(in->nlum, HAL_DMX_MAX_UNIVERSES));
+    return 1;
 }
 
 typedef struct dmx_out {    /* one ola: output */
@@ -389,14 +390,18 @@ int lp_cmd_push(int argc, char **argv)
         return rc < 0 ? LUX_EXIT_OK : rc;
 
     /* start-up: the venue and everything pushing takes, in one arena sized from the header */
-    lprt rt;
-    if ((rc = lprt_open(&rt, a.venue, push_extra, NULL)) != 0)
+    lux_engine en;
+    engine_opts eo = {.no_solver = 1, .reserve = push_reserve};
+    if ((rc = lp_start(&en, a.venue, &eo)) != 0)
         return rc;
     lux_diag d;
     memset(&d, 0, sizeof d);
     lux_status s;
-    const lux_venue v = rt.v;
-    lux_arena *arena = &rt.a;
+    const lux_venue v = en.venue;
+    size_t pbytes;
+    void *pmem = engine_block(&en, "push state", &pbytes);
+    lux_arena pa, *arena = &pa; /* the push state's block, carved once here */
+    arena_init(arena, pmem, pbytes, 0);
     size_t n = v.nlum ? v.nlum : 1;
     double *levels = NULL;
     patch_slot *slots = NULL;
@@ -509,7 +514,7 @@ done:
     hal_mb_destroy(&link);
     for (int k = 0; k < out.ndmx; k++)
         hal_dmx_destroy(&out.dmx[k].link);
-    lprt_close(&rt);
+    engine_stop(&en);
     return rc;
 #undef FAIL
 }
