@@ -28,7 +28,6 @@
 #include "../core/push_dmx.h"
 #include "../core/view.h"
 #include "../hal/ola.h"
-#include "lp_rt.h"
 #include "lp_util.h"
 
 extern char **environ;
@@ -409,6 +408,15 @@ static int demo_readback(const demo_args *a, const lux_venue *v, double *levels,
     return rc;
 }
 
+/* Demo's block: the wash look's levels (the steps are the other commands, each its own
+ * start-up). */
+static int demo_reserve(const lpv_info *in, engine_resv *r, void *u)
+{
+    (void)u;
+    r[0] = (engine_resv){"levels", ((size_t)in->nlum + 1) * sizeof(double), NULL};
+    return 1;
+}
+
 int lp_cmd_demo(int argc, char **argv)
 {
     demo_args a;
@@ -421,15 +429,16 @@ int lp_cmd_demo(int argc, char **argv)
         return rc;
 
     /* the venue itself, for its views and the patch table at the end */
-    lprt rt;
-    if ((rc = lprt_open(&rt, a.venue, NULL, NULL)) != 0)
+    lux_engine e;
+    engine_opts eo = {.no_solver = 1, .reserve = demo_reserve};
+    if ((rc = lp_start(&e, a.venue, &eo)) != 0)
         return rc;
-    const lux_venue v = rt.v;
+    const lux_venue v = e.venue;
     lux_diag d = {0};
-    double *levels = calloc(v.nlum ? v.nlum : 1, sizeof *levels);
-    for (uint32_t j = 0; levels != NULL && j < v.nlum; j++)
+    double *levels = engine_block(&e, "levels", NULL);
+    for (uint32_t j = 0; j < v.nlum; j++)
         levels[j] = DEMO_WASH;
-    if (levels == NULL || look_write(f.wash, &v, levels, &d) != LUX_OK) {
+    if (look_write(f.wash, &v, levels, &d) != LUX_OK) {
         fprintf(stderr, "luxpaint demo: cannot write %s\n", f.wash);
         rc = LUX_EXIT_DEVICE;
     }
@@ -459,7 +468,6 @@ int lp_cmd_demo(int argc, char **argv)
             fprintf(stderr, "luxpaint demo: a step failed (exit %d); see the messages above\n",
                     rc);
     }
-    free(levels);
-    lprt_close(&rt);
+    engine_stop(&e);
     return rc;
 }

@@ -20,7 +20,7 @@
 #include "../render/rnd.h"
 #include "lp_grid.h"
 #include "lp_isolux.h"
-#include "lp_rt.h"
+#include "../core/looks.h"
 #include "lp_util.h"
 #include "../core/photo.h"
 
@@ -51,20 +51,29 @@ static void usage(FILE *f)
                "                    output\n");
 }
 
-static size_t report_extra(const lpv_info *in, void *u)
+/* Report's blocks: the targets and their grid solve (with --targets), the look's levels
+ * and light, the grids' light, the renderer for the views, the plans' pictures and the
+ * PNG writer's scratch. */
+static int report_reserve(const lpv_info *in, engine_resv *r, void *u)
 {
     const int *want_targets = u;
-    size_t m = (size_t)in->nchannels * in->ncaches, tb = 0;
+    size_t m = (size_t)in->nchannels * in->ncaches;
+    int k = 0;
     if (*want_targets)
-        tb = arena_need(tgt_set_bytes(in->ncaches, in->nchannels), 64) +
-             arena_need(tgt_text_bytes(in->ncaches), 16) + 3 * arena_need(m * sizeof(double), 16) +
-             arena_need((in->nlum + 1u) * sizeof(double), 16) +
-             gsolve_bytes(in->nchannels, in->ngpoints, in->nlum) + 256;
-    return tb + lp_grid_extra(in) + arena_need(m * sizeof(float), 16) +
-           arena_need((in->ncaches + 1) * sizeof(float), 16) +
-           arena_need(rnd_workspace_bytes(REPORT_W, REPORT_H, in->ncaches), 16) +
-           arena_need((size_t)PLAN_W * PLAN_H * 8, 16) +
-           arena_need(png_scratch_bytes(PLAN_W) + 64, 16);
+        r[k++] = (engine_resv){"targets", arena_need(tgt_set_bytes(in->ncaches, in->nchannels), 64) +
+                                              arena_need(tgt_text_bytes(in->ncaches), 16) +
+                                              3 * arena_need(m * sizeof(double), 16) +
+                                              arena_need((in->nlum + 1u) * sizeof(double), 16) +
+                                              gsolve_bytes(in->nchannels, in->ngpoints, in->nlum) +
+                                              256, NULL};
+    r[k++] = (engine_resv){"levels", ((size_t)in->nlum + 1) * sizeof(double), NULL};
+    r[k++] = (engine_resv){"grid light", 3 * ((size_t)in->ngpoints + 1) * sizeof(double), NULL};
+    r[k++] = (engine_resv){"light", (m + 1) * sizeof(float), NULL};
+    r[k++] = (engine_resv){"illuminance", ((size_t)in->ncaches + 1) * sizeof(float), NULL};
+    r[k++] = (engine_resv){"renderer", rnd_workspace_bytes(REPORT_W, REPORT_H, in->ncaches), NULL};
+    r[k++] = (engine_resv){"plans", (size_t)PLAN_W * PLAN_H * 8, NULL};
+    r[k++] = (engine_resv){"png scratch", png_scratch_bytes(PLAN_W) + 64, NULL};
+    return k;
 }
 
 /* Text with HTML's five special characters escaped. */
@@ -114,7 +123,8 @@ static void patch_text(FILE *f, const lux_luminaire *l)
 }
 
 typedef struct report {
-    lprt *r;
+    const lux_engine *en;  /* the venue and its blocks */
+    const char *path;      /* the venue's file */
     const char *dir, *look, *solve_out, *targets;
     int want_targets;
     tgt_set t;             /* TARGETS.ini applied (--targets) */
@@ -159,12 +169,12 @@ static void kv(FILE *f, const char *label, const char *key, const char *val)
 
 static void venue_section(FILE *f, const report *rp)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     char b[64];
     fprintf(f, "<h1 id=\"venue\">");
     esc(f, v->name);
     fprintf(f, "</h1>\n<p>Venue file <code>");
-    esc(f, rp->r->path);
+    esc(f, rp->path);
     fprintf(f, "</code>, look <code>");
     esc(f, rp->look);
     fprintf(f, "</code>; luxpaint %s. Illuminance in lux (lm/m&sup2;), lengths in metres."
@@ -193,7 +203,7 @@ static void venue_section(FILE *f, const report *rp)
 
 static void schedule_section(FILE *f, const report *rp)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     double watts = 0, watts_used = 0;
     uint32_t used = 0;
     fprintf(f, "<h2 id=\"schedule\">Luminaire schedule</h2>\n<table id=\"schedule-table\">\n"
@@ -247,7 +257,7 @@ static void schedule_section(FILE *f, const report *rp)
 /* Figures of grid k for the look into rp->ed/eb/e; returns them in st. */
 static void grid_light(report *rp, uint32_t k, gridlux_stats *st)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     const lux_grid *g = &v->grids[k];
     gridlux_light(v, g, rp->levels, rp->ed, rp->eb);
     for (uint32_t q = 0; q < g->npoints; q++)
@@ -257,7 +267,7 @@ static void grid_light(report *rp, uint32_t k, gridlux_stats *st)
 
 static int grids_section(FILE *f, report *rp)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     static const char *kinds[] = {"horizontal plane", "surface", "vertical"};
     fprintf(f, "<h2 id=\"grids\">Calculation grids</h2>\n");
     if (v->ngrids == 0)
@@ -296,7 +306,7 @@ static int grids_section(FILE *f, report *rp)
         lux_diag d = {0};
         lux_status ps = png_write_rgb(path, PLAN_W, PLAN_H, rp->rgb, &rp->png, &d);
         if (ps != LUX_OK)
-            return lprt_fail(path, &d, ps);
+            return lp_report_diag(path, &d, ps);
         fprintf(f, "<figure><img src=\"%s\" alt=\"iso-lux plan of grid ", png);
         esc(f, g->name);
         fprintf(f, "\" data-png=\"%s\"><figcaption>Iso-lux plan (%s; bands of %g lx)"
@@ -332,7 +342,7 @@ static void target_row(FILE *f, const char *name, const char *on, const char *ki
  * missed by more than tol_lux, the worst miss (lux) in *worst. */
 static int range_missed(report *rp, const tgt_grid_req *rq, int k, double tol_lux, double *worst)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     static tgt_set one; /* big (TGT_GRID_REQ_MAX requests): off the stack */
     one = rp->t;
     one.ngrid = 1;
@@ -352,7 +362,7 @@ static int range_missed(report *rp, const tgt_grid_req *rq, int k, double tol_lu
  * dimmer's rounding (core/dimmer) can have moved it from the solver's level. */
 static void half_steps(report *rp)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     for (uint32_t j = 0; j < v->nlum; j++) {
         const lux_luminaire *l = &v->lum[j];
         uint32_t scale = l->scale != 0 ? l->scale : DIMMER_DEFAULT_SCALE;
@@ -372,7 +382,7 @@ static void half_steps(report *rp)
 /* Rows of grid target q; returns how many of them are missed (*nrows gets the rows). */
 static int grid_target_rows(FILE *f, report *rp, uint32_t q, int *nrows)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     const tgt_grid_req *rq = &rp->t.grid[q];
     gridlux_stats st;
     grid_light(rp, rq->grid, &st);
@@ -429,7 +439,7 @@ static double photometric(const lux_venue *v, const double *r, uint32_t c, const
  * and luminance (cd/m^2, rho E / pi). */
 static int surface_target_rows(FILE *f, report *rp, int *nrows)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     int missed = 0;
     for (uint32_t s = 0; s < v->nsurfaces; s++) {
         double sum[4] = {0, 0, 0, 0};
@@ -469,7 +479,7 @@ static int surface_target_rows(FILE *f, report *rp, int *nrows)
 /* The look against every target of TARGETS.ini (--targets). */
 static void targets_eval(FILE *f, report *rp)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     fprintf(f, "<p>The look against every target of <code>");
     esc(f, rp->targets);
     fprintf(f, "</code>: grid ranges with the constraint rows <code>luxpaint solve</code> "
@@ -482,7 +492,7 @@ static void targets_eval(FILE *f, report *rp)
     half_steps(rp);
     for (uint32_t q = 0; q < rp->t.ngrid; q++)
         missed += grid_target_rows(f, rp, q, &rows);
-    lprt_light(v, rp->levels, rp->E);
+    looks_light(v, rp->levels, rp->E);
     size_t m = (size_t)v->nchannels * v->ncaches;
     for (size_t i = 0; i < m; i++)
         rp->le[i] = (double)rp->E[i];
@@ -587,11 +597,11 @@ static void bake_section(FILE *f, const lux_venue *v)
 /* An iso-lux picture of each view (up to REPORT_VIEWS). */
 static int view_pngs(report *rp)
 {
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     if (!rp->have_gl)
         return 0;
-    lprt_light(v, rp->levels, rp->E);
-    lprt_photometric(v, rp->E, rp->illum);
+    looks_light(v, rp->levels, rp->E);
+    looks_photometric(v, rp->E, rp->illum);
     for (uint32_t k = 0; k < v->nviews && k < REPORT_VIEWS; k++) {
         view_cam cam;
         lux_diag d = {0};
@@ -609,7 +619,7 @@ static int view_pngs(report *rp)
         snprintf(path, sizeof path, "%s/%s", rp->dir, rp->views[rp->nviews]);
         s = rnd_write(&rp->R, path, &d);
         if (s != LUX_OK)
-            return lprt_fail(path, &d, s);
+            return lp_report_diag(path, &d, s);
         rp->nviews++;
     }
     return 0;
@@ -627,7 +637,7 @@ static int write_page(report *rp)
         fprintf(stderr, "%s: cannot create: %s\n", path, strerror(errno));
         return LUX_EXIT_DEVICE;
     }
-    const lux_venue *v = &rp->r->v;
+    const lux_venue *v = &rp->en->venue;
     head(f, v);
     venue_section(f, rp);
     schedule_section(f, rp);
@@ -655,8 +665,11 @@ static int write_page(report *rp)
 /* The arrays --targets needs, from the arena at start-up. */
 static int targets_reserve(report *rp)
 {
-    lux_arena *a = &rp->r->a;
-    const lux_venue *v = &rp->r->v;
+    size_t bytes;
+    void *mem = engine_block(rp->en, "targets", &bytes);
+    lux_arena arena, *a = &arena;
+    arena_init(a, mem, bytes, 0);
+    const lux_venue *v = &rp->en->venue;
     size_t m = (size_t)v->nchannels * v->ncaches;
     rp->text_cap = tgt_text_bytes(v->ncaches);
     if (tgt_set_init(&rp->t, a, v->ncaches, v->nchannels) != LUX_OK ||
@@ -704,25 +717,24 @@ int lp_cmd_report(int argc, char **argv)
         return LUX_EXIT_DEVICE;
     }
     rp.dir = dir;
-    lprt r;
+    lux_engine e;
     rp.want_targets = rp.targets != NULL;
-    if ((rc = lprt_open(&r, venue, report_extra, &rp.want_targets)) != 0)
+    engine_opts eo = {.no_solver = 1, .reserve = report_reserve, .reserve_u = &rp.want_targets};
+    if ((rc = lp_start(&e, venue, &eo)) != 0)
         return rc;
-    rp.r = &r;
-    const lux_venue *v = &r.v;
-    size_t np = (size_t)v->ngpoints + 1, m = (size_t)v->nchannels * v->ncaches;
-    void *rmem = NULL, *pmem = NULL;
-    size_t rb = rnd_workspace_bytes(REPORT_W, REPORT_H, v->ncaches);
-    size_t pb = png_scratch_bytes(PLAN_W) + 64;
-    if (arena_array(&r.a, v->nlum ? v->nlum : 1, sizeof(double), (void **)&rp.levels) != LUX_OK ||
-        arena_array(&r.a, 3 * np, sizeof(double), (void **)&rp.ed) != LUX_OK ||
-        arena_array(&r.a, m ? m : 1, sizeof(float), (void **)&rp.E) != LUX_OK ||
-        arena_array(&r.a, v->ncaches + 1, sizeof(float), (void **)&rp.illum) != LUX_OK ||
-        arena_array(&r.a, (size_t)PLAN_W * PLAN_H, 8, (void **)&rp.lux) != LUX_OK ||
-        lprt_block(&r, pb, &pmem) != 0 || (v->nviews > 0 && lprt_block(&r, rb, &rmem) != 0) ||
-        (rp.targets != NULL && targets_reserve(&rp) != 0)) {
+    rp.en = &e;
+    rp.path = venue;
+    const lux_venue *v = &e.venue;
+    size_t np = (size_t)v->ngpoints + 1, rb, pb;
+    void *rmem = engine_block(&e, "renderer", &rb), *pmem = engine_block(&e, "png scratch", &pb);
+    rp.levels = engine_block(&e, "levels", NULL);
+    rp.ed = engine_block(&e, "grid light", NULL);
+    rp.E = engine_block(&e, "light", NULL);
+    rp.illum = engine_block(&e, "illuminance", NULL);
+    rp.lux = engine_block(&e, "plans", NULL);
+    if (rp.targets != NULL && targets_reserve(&rp) != 0) {
         fprintf(stderr, "%s: the arena has no room for the report\n", venue);
-        lprt_close(&r);
+        engine_stop(&e);
         return LUX_EXIT_BUDGET;
     }
     rp.eb = rp.ed + np;
@@ -739,14 +751,13 @@ int lp_cmd_report(int argc, char **argv)
             s = rnd_set_venue(&rp.R, v, &d);
         if (s != LUX_OK) {
             rnd_close(&rp.R);
-            lprt_close(&r);
+            engine_stop(&e);
             fprintf(stderr, "luxpaint report: %s\n", d.msg);
             return lux_exit_code(s);
         }
         rp.have_gl = 1;
     }
-    rc = lprt_levels(&r, rp.look, 0.0, rp.levels);
-    arena_seal(&r.a); /* start-up is over */
+    rc = lp_levels(v, rp.look, 0.0, rp.levels);
     if (rc == 0 && rp.targets != NULL) { /* bad targets are found before any picture */
         cfg_targets_result tr;
         lux_status s = cfg_targets_read(rp.targets, v, &rp.t, &tr, rp.text, rp.text_cap, &d);
@@ -757,6 +768,6 @@ int lp_cmd_report(int argc, char **argv)
         rc = write_page(&rp);
     if (rp.have_gl)
         rnd_close(&rp.R);
-    lprt_close(&r);
+    engine_stop(&e);
     return rc;
 }
