@@ -56,7 +56,7 @@ static void light(const lux_venue *v, const double *lv, int bounced, float *E)
 }
 
 /* The bounced part per cache, column by column as a caller does each frame (lp_rt's
- * lprt_light_bounced): E = max(0, (S - S_direct) x). */
+ * looks_light_bounced): E = max(0, (S - S_direct) x). */
 static void light_cols(const lux_venue *v, const double *lv, float *E)
 {
     size_t m = (size_t)v->nchannels * v->ncaches;

@@ -43,15 +43,11 @@ int lp_cmd_info(int argc, char **argv)
     }
     const char *path = argv[1];
     lux_engine e;
-    lux_diag d;
-    memset(&d, 0, sizeof d);
     /* load even when over budget: info is where the designer finds out */
     engine_opts opt = {.over_budget_ok = 1};
-    lux_status s = engine_start(&e, path, &opt, &d);
-    if (s != LUX_OK) {
-        lp_report_diag(path, &d, s);
-        return lux_exit_code(s);
-    }
+    int rc = lp_start(&e, path, &opt);
+    if (rc != 0)
+        return rc;
     const lux_venue *v = &e.venue;
     const lux_bake_info *b = &v->bake;
     printf("name %s\n", v->name);

@@ -712,16 +712,18 @@ int lp_cmd_report(int argc, char **argv)
     snprintf(dir, sizeof dir, "%s", out);
     for (size_t n = strlen(dir); n > 1 && dir[n - 1] == '/'; n--)
         dir[n - 1] = '\0';
-    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
-        fprintf(stderr, "%s: cannot create the folder: %s\n", dir, strerror(errno));
-        return LUX_EXIT_DEVICE;
-    }
     rp.dir = dir;
     lux_engine e;
     rp.want_targets = rp.targets != NULL;
     engine_opts eo = {.no_solver = 1, .reserve = report_reserve, .reserve_u = &rp.want_targets};
     if ((rc = lp_start(&e, venue, &eo)) != 0)
         return rc;
+    /* the folder once start-up has succeeded: a venue over budget leaves nothing behind */
+    if (mkdir(dir, 0777) != 0 && errno != EEXIST) {
+        fprintf(stderr, "%s: cannot create the folder: %s\n", dir, strerror(errno));
+        engine_stop(&e);
+        return LUX_EXIT_DEVICE;
+    }
     rp.en = &e;
     rp.path = venue;
     const lux_venue *v = &e.venue;

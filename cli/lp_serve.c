@@ -205,8 +205,8 @@ static int check_flags(serve *s, const serve_args *a, uint64_t *budget)
  * largest frame) fits the budget, else the caches' direct part, saying why. */
 static int start_engine(serve *s, serve_args *a, uint64_t budget)
 {
-    engine_opts opt = {.fail_at = -1, .budget = budget, .extra = serve_extra_bytes,
-                       .extra_u = &s->lim};
+    engine_opts opt = {.budget = budget, .extra = serve_extra_bytes, .extra_u = &s->lim};
+    lp_start_faults(&opt);
     lux_diag d = {0};
     lux_status st = engine_start(&s->e, a->venue, &opt, &d);
     if (st == LUX_EBUDGET && a->direct == NULL) {
@@ -219,6 +219,7 @@ static int start_engine(serve *s, serve_args *a, uint64_t budget)
     }
     if (st != LUX_OK)
         return lp_report_diag(a->venue, &d, st);
+    lp_start_sweep_end(&s->e);
     char need[32], have[32];
     engine_fmt_mib(s->e.need.total, need, sizeof need);
     engine_fmt_mib(s->e.budget, have, sizeof have);

@@ -11,7 +11,7 @@
 
 #include "../config/targets.h"
 #include "../core/photo.h"
-#include "lp_rt.h"
+#include "../core/looks.h"
 #include "lp_util.h"
 
 static const double LUMA[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
@@ -552,7 +552,7 @@ static void frame_inputs(serve *s)
 {
     lux_engine *e = &s->e;
     const lux_venue *v = &e->venue;
-    lprt_light(v, s->levels, s->E);
+    looks_light(v, s->levels, s->E);
     uint32_t n = v->ncaches;
     /* the miss is of all the light; the frame then takes only the bounced part from the
        caches when the direct part comes per pixel */
@@ -568,7 +568,7 @@ static void frame_inputs(serve *s)
         s->imp[c] = (float)e->w[c];
     }
     if (s->direct_on)
-        lprt_light_bounced(v, s->levels, s->E);
+        looks_light_bounced(v, s->levels, s->E);
 }
 
 /* The renderer's image of view vi in mode for the current look: the one it holds when it
@@ -588,7 +588,7 @@ static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
     frame_inputs(s);
     int direct = s->direct_on && mode == RND_LIT;
     if (s->direct_on && !direct)
-        lprt_light(&s->e.venue, s->levels, s->E); /* other modes: all from the caches */
+        looks_light(&s->e.venue, s->levels, s->E); /* other modes: all from the caches */
     rnd_frame f = {.mode = mode, .E = s->E, .err = s->err, .importance = s->imp,
                    .levels = s->levels, .fixed_exposure = (int)view->has_exposure,
                    .ev = view->exposure_ev, .direct_levels = direct ? s->levels : NULL};

@@ -216,13 +216,11 @@ int lp_cmd_solve(int argc, char **argv)
     cfg_paint_hook hook = {NULL, NULL};
 
     lux_engine e;
+    if ((rc = lp_start(&e, q.venue, &opt)) != 0)
+        return rc;
     lux_diag d;
     memset(&d, 0, sizeof d);
-    lux_status s = engine_start(&e, q.venue, &opt, &d);
-    if (s != LUX_OK) {
-        lp_report_diag(q.venue, &d, s);
-        return lux_exit_code(s);
-    }
+    lux_status s;
     rc = LUX_EXIT_OK;
     if (q.look != NULL) {
         if ((s = look_read(q.look, &e.venue, e.x0, &d)) != LUX_OK) {

@@ -28,12 +28,25 @@ void lp_start_faults(engine_opts *o)
         o->fail_at = k;
 }
 
+void lp_start_sweep_end(lux_engine *e)
+{
+    if (getenv("LUX_ARENA_FAIL_AT") == NULL)
+        return;
+    printf("startup_allocs %zu\n", e->arena.count);
+    fflush(stdout);
+    engine_stop(e);
+    exit(0);
+}
+
 int lp_start(lux_engine *e, const char *venue, engine_opts *o)
 {
     lp_start_faults(o);
     lux_diag d = {0};
     lux_status s = engine_start(e, venue, o, &d);
-    return s == LUX_OK ? 0 : lp_report_diag(venue, &d, s);
+    if (s != LUX_OK)
+        return lp_report_diag(venue, &d, s);
+    lp_start_sweep_end(e);
+    return 0;
 }
 
 int lp_levels(const lux_venue *v, const char *look, double fallback, double *levels)

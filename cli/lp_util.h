@@ -12,14 +12,17 @@
  * (the status' description when d has no message). */
 int lp_report_diag(const char *file, const lux_diag *d, lux_status s);
 
-/* Every command's start-up: engine_start of venue with o (LUX_ARENA_FAIL_AT=k in the
- * environment fails the k-th arena allocation, for tests/it_startup.sh), errors printed as
- * lp_report_diag does. Returns 0, or the exit status (nothing left allocated). */
+/* Every command's start-up: engine_start of venue with o, errors printed as
+ * lp_report_diag does. Returns 0, or the exit status (nothing left allocated).
+ * Test mode (tests/it_startup.sh): LUX_ARENA_FAIL_AT=k in the environment fails the k-th
+ * arena allocation of start-up; a start-up that succeeds then prints "startup_allocs N"
+ * (the allocations it made) and the program exits 0 there, before doing anything. */
 int lp_start(lux_engine *e, const char *venue, engine_opts *o);
 
-/* The test knob of lp_start alone (a command that starts the engine itself, e.g. serve's
- * second try). */
+/* The two halves of the test mode, for a command that calls engine_start itself (serve):
+ * the knob into o, and the end after a successful start-up. */
 void lp_start_faults(engine_opts *o);
+void lp_start_sweep_end(lux_engine *e);
 
 /* Levels from LOOK.ini (look NULL: every luminaire at fallback). Prints errors; returns
  * an exit status. levels has v->nlum entries. */

@@ -282,7 +282,8 @@ static lux_status load_parts(lux_venue *v, lux_arena *a, lux_diag *d)
         s = parts_build(v, tp, cp, mem, pb);
     arena_reset_to(a, mark);
     if (s != LUX_OK)
-        return lux_diag_set(d, s, 0, "caches", "cannot find the surfaces' parts");
+        return lux_diag_set(d, s, 0, "caches", s == LUX_ENOMEM ? "no arena memory to find the "
+                            "surfaces' parts" : "cannot find the surfaces' parts");
     v->tri_part = tp;
     v->cache_part = cp;
     return LUX_OK;
