@@ -153,56 +153,18 @@ int lp_cmd_measure(int argc, char **argv)
         looks_light_bounced(v, levels, E);
     else
         looks_light(v, levels, E);
-    /* per cache: E of each channel, then reflectance of each channel */
-    for (uint32_t i = 0; i < nc; i++) {
-        float *o = vals + (size_t)i * 2 * ch;
-        for (uint32_t c = 0; c < ch; c++) {
-            o[c] = E[(size_t)c * nc + i];
-            o[ch + c] = ch == 3 ? v->caches[i].rho[c]
-                                : (float)lux_luma_f(v->caches[i].rho);
-        }
-    }
-    if (!interp_covered(&g, x)) {
-        fprintf(stderr, "luxpaint measure: point %g,%g,%g is farther than one cache radius "
-                        "from every cache\n",
-                (double)x[0], (double)x[1], (double)x[2]);
-        engine_stop(&e);
-        return LUX_EXIT_INPUT;
-    }
-    double out[6] = {0};
-    /* the surface under the point, lit from the side the normal names (interp.h's rule) */
-    uint32_t tri = interp_tri_at(v, x, n, NULL);
+    looks_point pt;
+    lux_diag d = {0};
     interp_grid_owners(&g, v);
-    double ws = interp_at_on(&g, tri == UINT32_MAX ? UINT32_MAX : parts_tri_key(v, tri), x, n,
-                             vals, (int)(2 * ch), (int)(2 * ch), out);
-    if (!(ws > 0)) {
-        fprintf(stderr, "luxpaint measure: no cache near %g,%g,%g faces the normal %g,%g,%g\n",
-                (double)x[0], (double)x[1], (double)x[2], (double)n[0], (double)n[1],
-                (double)n[2]);
+    if (looks_at(v, &g, E, vals, x, n, Ed, &pt, &d) != LUX_OK) {
+        fprintf(stderr, "luxpaint measure: %s\n", d.msg);
         engine_stop(&e);
         return LUX_EXIT_INPUT;
     }
-    static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
-    double Ey = 0, L = 0, Eb = 0, Edy = 0, tot[3];
-    if (ch == 3) {
-        for (int c = 0; c < 3; c++) {
-            tot[c] = out[c] + Ed[c];
-            Ey += luma[c] * tot[c];
-            Eb += luma[c] * out[c];
-            Edy += luma[c] * Ed[c];
-            L += luma[c] * out[3 + c] * tot[c] / LUX_PI;
-        }
-    } else {
-        tot[0] = out[0] + Ed[0];
-        Ey = tot[0];
-        Eb = out[0];
-        Edy = Ed[0];
-        L = out[1] * tot[0] / LUX_PI;
-    }
-    printf("illuminance_lux %.6g\nluminance_cdm2 %.6g\n", Ey, L);
+    printf("illuminance_lux %.6g\nluminance_cdm2 %.6g\n", pt.illuminance, pt.luminance);
     if (ch == 3)
-        printf("illuminance_rgb %.6g %.6g %.6g\n", tot[0], tot[1], tot[2]);
-    printf("direct_lux %.6g\nbounced_lux %.6g\n", Edy, Eb);
+        printf("illuminance_rgb %.6g %.6g %.6g\n", pt.rgb[0], pt.rgb[1], pt.rgb[2]);
+    printf("direct_lux %.6g\nbounced_lux %.6g\n", pt.direct, pt.bounced);
     engine_stop(&e);
     return 0;
 }

@@ -1,6 +1,7 @@
 /* The light of a look; see looks.h. */
 #include "looks.h"
 
+#include "parts.h"
 #include "photo.h"
 #include "sop.h"
 
@@ -46,4 +47,50 @@ void looks_error_map(const lux_venue *v, const float *E, const double *b, const 
         err[c] = (float)(e < 0 ? -e : e) * (float)(rho / LUX_PI);
         imp[c] = (float)w[c];
     }
+}
+
+lux_status looks_at(const lux_venue *v, const interp_grid *g, const float *E, float *vals,
+                    const float x[3], const float nrm[3], const double Ed[3], looks_point *out,
+                    lux_diag *d)
+{
+    uint32_t nc = v->ncaches, ch = v->nchannels;
+    /* per cache: E of each channel, then reflectance of each channel */
+    for (uint32_t i = 0; i < nc; i++) {
+        float *o = vals + (size_t)i * 2 * ch;
+        for (uint32_t c = 0; c < ch; c++) {
+            o[c] = E[(size_t)c * nc + i];
+            o[ch + c] = ch == 3 ? v->caches[i].rho[c] : (float)lux_luma_f(v->caches[i].rho);
+        }
+    }
+    if (!interp_covered(g, x))
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "point %g,%g,%g is farther than one "
+                            "cache radius from every cache", (double)x[0], (double)x[1],
+                            (double)x[2]);
+    double in[6] = {0};
+    /* the surface under the point, lit from the side the normal names (interp.h's rule) */
+    uint32_t tri = interp_tri_at(v, x, nrm, NULL);
+    double ws = interp_at_on(g, tri == UINT32_MAX ? UINT32_MAX : parts_tri_key(v, tri), x, nrm,
+                             vals, (int)(2 * ch), (int)(2 * ch), in);
+    if (!(ws > 0))
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "no cache near %g,%g,%g faces the normal "
+                            "%g,%g,%g", (double)x[0], (double)x[1], (double)x[2],
+                            (double)nrm[0], (double)nrm[1], (double)nrm[2]);
+    static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
+    *out = (looks_point){0};
+    if (ch == 3) {
+        for (int c = 0; c < 3; c++) {
+            out->rgb[c] = in[c] + Ed[c];
+            out->illuminance += luma[c] * out->rgb[c];
+            out->bounced += luma[c] * in[c];
+            out->direct += luma[c] * Ed[c];
+            out->luminance += luma[c] * in[3 + c] * out->rgb[c] / LUX_PI;
+        }
+    } else {
+        out->rgb[0] = in[0] + Ed[0];
+        out->illuminance = out->rgb[0];
+        out->bounced = in[0];
+        out->direct = Ed[0];
+        out->luminance = in[1] * out->rgb[0] / LUX_PI;
+    }
+    return LUX_OK;
 }

@@ -5,6 +5,8 @@
 #ifndef LUX_LOOKS_H
 #define LUX_LOOKS_H
 
+#include "interp.h"
+#include "status.h"
 #include "venue.h"
 
 /* E (size nchannels*ncaches, rows as S) = S * levels. */
@@ -26,5 +28,23 @@ void looks_photometric(const lux_venue *v, const float *E, float *Ey);
  * weighted miss as luminance, cd/m2; one channel: weight 1) and imp = w of its first row. */
 void looks_error_map(const lux_venue *v, const float *E, const double *b, const double *w,
                      float *err, float *imp);
+
+/* The light of a look at a surface point x with unit normal nrm, interpolated from the
+ * caches' E (rows as S) with the thesis' weights on the surface under the point
+ * (core/interp.h, as the preview shows it), plus the direct part Ed (per channel, 0 when
+ * the caches hold all the light). */
+typedef struct looks_point {
+    double illuminance;    /* photometric, lux (bounced + direct) */
+    double luminance;      /* rho E / pi with the interpolated reflectance, cd/m2 */
+    double rgb[3];         /* illuminance per channel (three-channel venues) */
+    double direct, bounced; /* photometric parts, lux */
+} looks_point;
+
+/* g: the caches' grid (interp_grid_build, interp_grid_owners done); vals (size
+ * 2 * nchannels * ncaches) scratch. LUX_EINVAL with the reason in d when no cache is
+ * within one radius of x, or none near it faces nrm. */
+lux_status looks_at(const lux_venue *v, const interp_grid *g, const float *E, float *vals,
+                    const float x[3], const float nrm[3], const double Ed[3], looks_point *out,
+                    lux_diag *d);
 
 #endif
