@@ -155,6 +155,7 @@ TEST(one_engine_many_cycles)
     tgt_set_clear(&cold.targets, 0.05);
     double mu = 0;
     long before = 0, worst_calls = 0;
+    (void)worst_calls; /* counted outside ASan only */
     double worst_dx = 0;
     int regs_ok = 1, solved = 0, frames = 0;
     int64_t t = 0;
