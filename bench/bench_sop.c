@@ -135,7 +135,7 @@ int main(int argc, char **argv)
     }
     lux_engine e;
     lux_diag d = {0};
-    engine_opts o = {budget, 0, 0, -1, NULL, NULL};
+    engine_opts o = {.budget = budget};
     double t0 = now();
     lux_status st = engine_start_venue(&e, &v, &o, &d);
     double t_start = now() - t0;

@@ -206,7 +206,7 @@ TEST(engine_at_the_free_set_bound)
     dyadic_venue(&f, 300, 60, 4, 51);
     lux_engine e, de;
     lux_diag d = {0};
-    engine_opts o = {0, 0, 0, -1, NULL, NULL};
+    engine_opts o = {0};
     lux_status st = LUX_EBUDGET;
     for (o.budget = 64u << 10; st == LUX_EBUDGET && o.budget < (64u << 20); o.budget += 8u << 10)
         st = engine_start_venue(&e, &f.lo, &o, &d);
