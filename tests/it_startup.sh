@@ -8,7 +8,7 @@
 # succeeds. Under qemu five k per command (the first two, the middle, the last two).
 # Under ASan every run also checks that nothing is left allocated (LeakSanitizer at
 # exit). A clean run of each command (no knob) then does its work, so the sweep's command
-# lines are known to be good ones.
+# lines are known to be good ones (under qemu only for the commands that do not draw).
 . "$LUX_ROOT/tests/lib.sh"
 T=$LUX_TMP/it_startup
 rm -rf "$T"; mkdir -p "$T/out"
@@ -72,6 +72,9 @@ sweep() {
   rm -rf "$T/out"; mkdir -p "$T/out"
   fails "$name" "$T/venue.lpv" "$@"
   rm -rf "$T/out"; mkdir -p "$T/out"
+  # under qemu a command that draws through softpipe takes about a minute: its clean run
+  # is left to the command's own script there (it_render, it_direct, it_plan, it_report)
+  case $name in render_* | paint | plan | report | measure) [ "$MODE" = arm ] && return ;; esac
   env "$@" >"$T/stdout" 2>"$T/stderr"; rc=$?
   [ "$rc" -eq 0 ] && ok || bad "$name: the clean run exited $rc: $(cat "$T/stderr")"
   for f in $outs; do
@@ -93,9 +96,11 @@ sweep render_isolux "$O/iso.png" $LUXPAINT render "$V" --look "$T/look.ini" --vi
 cp "$T/targets.ini" "$T/paint.ini"
 sweep paint "" $LUXPAINT paint "$V" --view door --stroke 48,40,8,30 --targets "$T/paint.ini" \
   --look "$T/look.ini"
-grep -q '^\[paint ' "$T/paint.ini" && ok || bad "paint: the clean run added no [paint] section"
-[ "$(grep -c '^\[paint ' "$T/paint.ini")" -eq 1 ] && ok ||
-  bad "paint: a failed start-up appended to the targets file"
+# a failed start-up never appends: one [paint] section after the clean run (none under
+# qemu, which skips it)
+want=1; [ "$MODE" = arm ] && want=0
+[ "$(grep -c '^\[paint ' "$T/paint.ini")" -eq "$want" ] && ok ||
+  bad "paint: $(grep -c '^\[paint ' "$T/paint.ini") [paint] sections, expected $want"
 sweep measure "" $LUXPAINT measure "$V" --look "$T/look.ini" --at 2,0,1.5 --normal 0,1,0
 sweep grid "$O/grid.csv" $LUXPAINT measure "$V" --look "$T/look.ini" --grid desk -o "$O/grid.csv"
 sweep plan "$O/plan.csv $O/plan.png" $LUXPAINT plan "$V" --look "$T/look.ini" -o "$O/plan.csv" \
