@@ -6,7 +6,13 @@
  * takes every workspace, and seals the arena: after engine_start returns, nothing
  * allocates.
  * The solve: minimise ||W (A x - b)||^2 + mu ||x||^2 with 0 <= x <= 1, A = S (all
- * channels stacked as rows), b and W from the targets (core/targets.h). */
+ * channels stacked as rows), b and W from the targets (core/targets.h).
+ * The operations on a started engine, any number of times and without allocating: set
+ * targets (e->targets, core/targets.h; strokes through core/paint.h), engine_solve (warm
+ * from e->x0), engine_light (E = S x, double; core/looks.h looks_light is its float form
+ * for the renderer), engine_quantise, the error map and the light at a point
+ * (core/looks.h), a frame (render/, in a block the command reserved), a push
+ * (core/push.h, in its block). tests/test_render_cycles.c drives one engine through them. */
 #ifndef LUX_ENGINE_H
 #define LUX_ENGINE_H
 
@@ -49,8 +55,9 @@ typedef struct engine_opts {
                               arrays, targets or grid solve are reserved (e->ws is NULL) */
     long fail_at;          /* test mode: fail the k-th arena allocation of start-up,
                               counted from 1; 0 or negative: off */
-    /* more arena for the command (e.g. painting's buffers), sized from the header and
-     * counted in the budget; reserved at e->extra. NULL: none. */
+    /* one more block for the command, sized from the header and counted in the budget,
+     * at e->extra (solve's painter and fixture caps, serve's buffers carve it themselves;
+     * a new command lists named blocks with reserve instead). NULL: none. */
     uint64_t (*extra)(const lpv_info *info, void *u);
     void *extra_u;
     /* the command's named blocks: fills r[0..count) (names and bytes) from the header and
