@@ -181,7 +181,7 @@ int lp_cmd_solve(int argc, char **argv)
     memset(&q, 0, sizeof q);
     const char *mu_s = NULL, *memory = NULL;
     int sweep = 0;
-    engine_opts opt = {.fail_at = -1};
+    engine_opts opt = {0};
     const lp_opt opts[] = {{"--targets", .value = &q.targets}, {"-o", .value = &q.out},
                            {"--state", .value = &q.state},     {"--look", .value = &q.look},
                            {"--mu", .value = &mu_s},           {"--memory", .value = &memory},
@@ -216,13 +216,11 @@ int lp_cmd_solve(int argc, char **argv)
     paint_list *plist = NULL; /* the painter's: [paint] sections as parsed */
 
     lux_engine e;
+    if ((rc = lp_start(&e, q.venue, &opt)) != 0)
+        return rc;
     lux_diag d;
     memset(&d, 0, sizeof d);
-    lux_status s = engine_start(&e, q.venue, &opt, &d);
-    if (s != LUX_OK) {
-        lp_report_diag(q.venue, &d, s);
-        return lux_exit_code(s);
-    }
+    lux_status s;
     rc = LUX_EXIT_OK;
     if (q.look != NULL) {
         if ((s = look_read(q.look, &e.venue, e.x0, &d)) != LUX_OK) {
