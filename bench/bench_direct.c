@@ -150,15 +150,15 @@ static void bench_venue(const char *path, uint32_t w, uint32_t h, int frames, co
         lit += lv[j] > 0;
     light(&v, lv, 1, Eb);
     light(&v, lv, 0, Ea);
-    rnd_ctx R;
+    rnd_ctx *R = NULL;
     rdir_ctx D;
     rlt_ctx L;
     size_t lb = rlt_fixed_bytes(w, h, v.nlum) + relight_pool;
     void *lm = malloc(lb);
     double *look0 = malloc((v.nlum + 1) * sizeof *look0);
     memcpy(look0, lv, v.nlum * sizeof *lv);
-    if (rnd_open(&R, w, h, v.ncaches, rm, rb, &d) != LUX_OK || rnd_set_venue(&R, &v, &d) != LUX_OK ||
-        rdir_open(&D, &R, lv, dm, db, &d) != LUX_OK) {
+    if (rnd_open(&R, w, h, v.ncaches, rm, rb, &d) != LUX_OK || rnd_set_venue(R, &v, &d) != LUX_OK ||
+        rdir_open(&D, R, lv, dm, db, &d) != LUX_OK) {
         fprintf(stderr, "%s: %s\n", path, d.msg);
     } else {
         for (uint32_t k = 0; k < v.nviews; k++) {
@@ -168,8 +168,8 @@ static void bench_venue(const char *path, uint32_t w, uint32_t h, int frames, co
             rnd_frame fd = {.mode = RND_LIT, .E = Eb, .direct_levels = lv};
             rnd_frame fc = {.mode = RND_LIT, .E = Ea};
             if (relight_only) {
-                if (lm != NULL && rlt_open(&L, &R, &D, lm, lb, &d) == LUX_OK) {
-                    relit(&R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name,
+                if (lm != NULL && rlt_open(&L, R, &D, lm, lb, &d) == LUX_OK) {
+                    relit(R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name,
                           rlt_fixed_bytes(w, h, v.nlum));
                     rlt_close(&L);
                 }
@@ -177,23 +177,23 @@ static void bench_venue(const char *path, uint32_t w, uint32_t h, int frames, co
                 light(&v, lv, 1, Eb);
                 continue;
             }
-            double f1 = fps(&R, &cam, &fd, frames), c1 = last_cpu;
+            double f1 = fps(R, &cam, &fd, frames), c1 = last_cpu;
             double kept = D.pairs_total ? (double)D.pairs_kept / (double)D.pairs_total : 1.0;
-            double f0 = fps(&R, &cam, &fc, frames), c0 = last_cpu;
+            double f0 = fps(R, &cam, &fc, frames), c0 = last_cpu;
             if (relight_only == 0)
                 printf("| %s | %s | %u of %u | %u x %u px | %.1f | %.0f | %.2f (%.1f) | %.2f (%.1f) "
                        "| %.0f %% |\n",
                        v.name, v.views[k].name, lit, v.nlum, D.nlayers, D.res,
                        (double)D.maps_bytes / 1048576.0, D.setup_ms, f1, 2.0 / c1, f0, 2.0 / c0,
                        100.0 * kept);
-            else if (lm != NULL && rlt_open(&L, &R, &D, lm, lb, &d) == LUX_OK) {
-                relit(&R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name,
+            else if (lm != NULL && rlt_open(&L, R, &D, lm, lb, &d) == LUX_OK) {
+                relit(R, &L, &v, &cam, look0, lv, Eb, frames, v.views[k].name,
                           rlt_fixed_bytes(w, h, v.nlum));
                 rlt_close(&L);
             }
         }
         rdir_close(&D);
-        rnd_close(&R);
+        rnd_close(R);
     }
     free(rm);
     free(dm);

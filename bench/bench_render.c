@@ -86,10 +86,10 @@ static void bench_venue(const char *label, const lux_venue *v, const view_cam *c
     }
     size_t rb = rnd_workspace_bytes(maxw, maxh, v->ncaches);
     void *rm = malloc(rb);
-    rnd_ctx R;
+    rnd_ctx *R = NULL;
     lux_diag d = {0};
     if (rnd_open(&R, maxw, maxh, v->ncaches, rm, rb, &d) != LUX_OK ||
-        rnd_set_venue(&R, v, &d) != LUX_OK) {
+        rnd_set_venue(R, v, &d) != LUX_OK) {
         fprintf(stderr, "bench_render: %s: %s\n", label, d.msg);
         free(rm);
         return;
@@ -110,16 +110,16 @@ static void bench_venue(const char *label, const lux_venue *v, const view_cam *c
     paint_work wk;
     paint_work_init(&wk, v->ncaches, PAINT_MAX_SAMPLES, wm, wb);
     for (int c = 0; c < ncams; c++) {
-        double lit = fps(&R, &cams[c], RND_LIT, E, x, frames);
+        double lit = fps(R, &cams[c], RND_LIT, E, x, frames);
         double lit_cpu = last_cpu_per_frame;
+        rnd_stats rs = rnd_stats_of(R);
         fprintf(stderr, "%s view %d: %s, %u list entries (%u before culling by tile bounds) for %u "
                 "tiles of %u px; last frame: G-buffer "
                 "%.1f ms, shading %.1f ms, tone mapping %.1f ms\n", label, c,
-                R.last_tiled ? "tiled" : "splatted", R.list_used, R.list_raw,
-                R.tiles_x * R.tiles_y, R.frame_tile,
-                R.ms_gbuffer, R.ms_shade, R.ms_post);
-        double alb = fps(&R, &cams[c], RND_ALBEDO, E, x, frames);
-        double err = fps(&R, &cams[c], RND_ERROR, E, x, frames / 2 > 0 ? frames / 2 : 1);
+                rs.tiled ? "tiled" : "splatted", rs.list_used, rs.list_raw,
+                rs.tiles_x * rs.tiles_y, rs.frame_tile, rs.ms_gbuffer, rs.ms_shade, rs.ms_post);
+        double alb = fps(R, &cams[c], RND_ALBEDO, E, x, frames);
+        double err = fps(R, &cams[c], RND_ERROR, E, x, frames / 2 > 0 ? frames / 2 : 1);
         printf("| %s view %d | %ux%u | %u | %.1f | %.0f ms (%.1f fps on 2 idle cores) | "
                "%.1f | %.1f |\n",
                label, c, cams[c].w, cams[c].h, v->ncaches, lit, lit_cpu * 1e3,
@@ -129,7 +129,7 @@ static void bench_venue(const char *label, const lux_venue *v, const view_cam *c
         static const float radii[3] = {10, 40, 120};
         for (int k = 0; k < 3; k++) {
             unsigned nc = 0, ns = 0;
-            double ms = stroke_ms(&R, &cams[0], v, &g, &wk, radii[k], 5, &nc, &ns);
+            double ms = stroke_ms(R, &cams[0], v, &g, &wk, radii[k], 5, &nc, &ns);
             fprintf(stderr, "stroke r=%g: %u samples, %u caches, %.1f ms\n", (double)radii[k],
                     ns, nc, ms);
             printf("STROKE| %s | %ux%u | %.0f px | %u | %u | %.1f |\n", label, cams[0].w,
@@ -137,7 +137,7 @@ static void bench_venue(const char *label, const lux_venue *v, const view_cam *c
         }
     }
     free(E), free(x), free(gm), free(wm);
-    rnd_close(&R);
+    rnd_close(R);
     free(rm);
 }
 

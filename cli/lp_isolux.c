@@ -28,10 +28,14 @@ void lp_isolux_paint(rnd_ctx *r, const view_cam *cam, const lux_venue *v,
                      const double *levels, double *gbuf, FILE *info)
 {
     double emax = 0;
-    const size_t n = (size_t)r->w * r->h;
+    const uint32_t w = rnd_width(r), h = rnd_height(r);
+    const size_t n = (size_t)w * h;
+    const float *lum = rnd_lum(r);
+    const uint8_t *mask = rnd_mask(r);
+    uint8_t *rgb = rnd_rgb(r);
     for (size_t i = 0; i < n; i++)
-        if (r->mask[i] && r->lum[i] > emax)
-            emax = r->lum[i];
+        if (mask[i] && lum[i] > emax)
+            emax = lum[i];
     double *ed = gbuf, *eb = gbuf + v->ngpoints + 1;
     for (uint32_t k = 0; k < v->ngrids; k++) { /* the scale covers the grids too */
         gridlux_light(v, &v->grids[k], levels, ed, eb);
@@ -40,7 +44,7 @@ void lp_isolux_paint(rnd_ctx *r, const view_cam *cam, const lux_venue *v,
     }
     iso_scale s;
     iso_scale_auto(&s, emax);
-    iso_paint(r->rgb, r->w, r->h, r->lum, r->mask, &s);
+    iso_paint(rgb, w, h, lum, mask, &s);
     uint32_t dots = 0;
     vis_ctx vc = {r, cam};
     for (uint32_t k = 0; k < v->ngrids; k++) {
@@ -48,9 +52,9 @@ void lp_isolux_paint(rnd_ctx *r, const view_cam *cam, const lux_venue *v,
         gridlux_light(v, g, levels, ed, eb);
         for (uint32_t q = 0; q < g->npoints; q++)
             ed[q] += eb[q];
-        dots += iso_points(r->rgb, cam, v, g, ed, &s, visible, &vc);
+        dots += iso_points(rgb, cam, v, g, ed, &s, visible, &vc);
     }
-    iso_legend(r->rgb, r->w, r->h, &s, "illuminance, lx");
+    iso_legend(rgb, w, h, &s, "illuminance, lx");
     if (info != NULL)
         fprintf(info, "isolux_step_lux %g\nisolux_bands %d\nisolux_max_lux %.6g\ngrid_dots %u\n", s.step,
            s.nbands, emax, dots);

@@ -63,24 +63,24 @@ static int direct_at(lprt *r, size_t db, const double *levels, const float x[3],
     int rc = lprt_block(r, rb, &rmem);
     if (rc != 0)
         return rc;
-    rnd_ctx R;
+    rnd_ctx *R = NULL;
     rdir_ctx D;
     lux_diag d = {0};
     lux_status s = rnd_open_gbuffer(&R, MEASURE_SIDE, MEASURE_SIDE, r->v.ncaches, rmem, rb, &d);
     if (s == LUX_OK)
-        s = rnd_set_venue(&R, &r->v, &d);
+        s = rnd_set_venue(R, &r->v, &d);
     if (s != LUX_OK) {
-        rnd_close(&R);
+        rnd_close(R);
         fprintf(stderr, "luxpaint measure: %s\n", d.msg);
         return lux_exit_code(s);
     }
-    rc = lprt_direct_open(r, &R, levels, db, &D);
+    rc = lprt_direct_open(r, R, levels, db, &D);
     if (rc == 0) {
         double p[3] = {x[0], x[1], x[2]}, nn[3] = {n[0], n[1], n[2]};
         rdir_point(&D, levels, p, nn, rgb);
         rdir_close(&D);
     }
-    rnd_close(&R);
+    rnd_close(R);
     return rc;
 }
 

@@ -320,19 +320,19 @@ int lp_cmd_paint(int argc, char **argv)
         return rc;
     }
     arena_seal(&r.a); /* start-up is over */
-    rnd_ctx R;
+    rnd_ctx *R = NULL;
     rpaint_ctx P;
     s = rnd_open_gbuffer(&R, w, h, n, rmem, rbytes, &d);
     if (s == LUX_OK)
-        s = rpaint_init(&P, &R, w, rows, a.png != NULL, (char *)rmem + rbytes, pbytes, &d);
+        s = rpaint_init(&P, R, w, rows, a.png != NULL, (char *)rmem + rbytes, pbytes, &d);
     if (s != LUX_OK) {
         fprintf(stderr, "luxpaint paint: %s\n", d.msg);
-        rnd_close(&R);
+        rnd_close(R);
         lprt_close(&r);
         return lux_exit_code(s);
     }
     rc = paint_run(&r, &a, &b, &P);
-    rnd_close(&R);
+    rnd_close(R);
     lprt_close(&r);
     return rc;
 }

@@ -26,14 +26,14 @@ static const uint8_t digit[10][5] = {
     {7, 5, 5, 5, 7}, {2, 6, 2, 2, 7}, {7, 1, 7, 4, 7}, {7, 1, 7, 1, 7}, {5, 5, 7, 1, 1},
     {7, 4, 7, 1, 7}, {7, 4, 7, 5, 7}, {7, 1, 1, 1, 1}, {7, 5, 7, 5, 7}, {7, 5, 7, 1, 7}};
 
-static void put(const rnd_ctx *R, int x, int y, const uint8_t c[3])
+static void put(rnd_ctx *R, int x, int y, const uint8_t c[3])
 {
-    if (x < 0 || y < 0 || x >= (int)R->w || y >= (int)R->h)
+    if (x < 0 || y < 0 || x >= (int)rnd_width(R) || y >= (int)rnd_height(R))
         return;
-    memcpy(R->rgb + 3 * ((size_t)y * R->w + (size_t)x), c, 3);
+    memcpy(rnd_rgb(R) + 3 * ((size_t)y * rnd_width(R) + (size_t)x), c, 3);
 }
 
-static void disc(const rnd_ctx *R, double cx, double cy, int rad, const uint8_t c[3],
+static void disc(rnd_ctx *R, double cx, double cy, int rad, const uint8_t c[3],
                  int outline)
 {
     int x0 = (int)floor(cx), y0 = (int)floor(cy);
@@ -49,7 +49,7 @@ static void disc(const rnd_ctx *R, double cx, double cy, int rad, const uint8_t 
 }
 
 /* The number n at (x, y) (top-left), digits 3 x 5 scaled by 2, white on a black box. */
-static void label(const rnd_ctx *R, int x, int y, unsigned n)
+static void label(rnd_ctx *R, int x, int y, unsigned n)
 {
     char s[16];
     int len = snprintf(s, sizeof s, "%u", n);
@@ -143,16 +143,15 @@ int lp_plan_png(const lux_venue *v, const double *levels, const uint32_t *order,
     target[u] = (float)cut;
     if (s == LUX_OK)
         s = view_setup(&cam, eye, target, FOV_DEG, v->up, w, h, &d);
-    rnd_ctx R;
-    memset(&R, 0, sizeof R);
+    rnd_ctx *R = NULL;
     if (s == LUX_OK)
         s = rnd_open(&R, PLAN_PNG_MAX, PLAN_PNG_MAX, v->ncaches, rmem, rbytes, &d);
     if (s == LUX_OK)
-        s = rnd_set_venue(&R, &cutv, &d);
+        s = rnd_set_venue(R, &cutv, &d);
     if (s == LUX_OK) {
         lprt_light(v, levels, E);
         rnd_frame f = {.mode = RND_LIT, .E = E};
-        s = rnd_render(&R, &cam, &f, &d);
+        s = rnd_render(R, &cam, &f, &d);
     }
     if (s == LUX_OK) {
         static const uint8_t grey[3] = {150, 150, 150};
@@ -161,7 +160,7 @@ int lp_plan_png(const lux_venue *v, const double *levels, const uint32_t *order,
             p[u] = cut; /* in plan: where it hangs, without parallax */
             if (v->lum[j].candidate_set >= 0 && !(levels[j] > 0) &&
                 view_project(&cam, p, &px, &py, &z))
-                disc(&R, px, py, 2, grey, 0);
+                disc(R, px, py, 2, grey, 0);
         }
         printf("png_width %u\npng_height %u\n", cam.w, cam.h);
         for (uint32_t k = 0; k < used; k++) {
@@ -172,14 +171,14 @@ int lp_plan_png(const lux_venue *v, const double *levels, const uint32_t *order,
             uint8_t c[3] = {(uint8_t)(60 + 195 * t), (uint8_t)(60 + 170 * t),
                             (uint8_t)(160 - 120 * t)};
             if (view_project(&cam, p, &px, &py, &z)) {
-                disc(&R, px, py, 6, c, 1);
-                label(&R, (int)px + 9, (int)py - 5, k + 1);
+                disc(R, px, py, 6, c, 1);
+                label(R, (int)px + 9, (int)py - 5, k + 1);
             }
             printf("marker %u %s %.1f %.1f\n", k + 1, l->name, px, py);
         }
-        s = rnd_write(&R, path, &d);
+        s = rnd_write(R, path, &d);
     }
-    rnd_close(&R);
+    rnd_close(R);
     if (s != LUX_OK) {
         fprintf(stderr, "%s: plan view: %s\n", path, d.msg[0] ? d.msg : lux_strerror(s));
         return lux_exit_code(s);

@@ -272,16 +272,16 @@ static int render_report(rnd_ctx *R, const rdir_ctx *D, const view_cam *cam,
 {
     size_t lit = 0;
     for (size_t i = 0; i < (size_t)cam->w * cam->h; i++)
-        lit += R->mask[i];
+        lit += rnd_mask(R)[i];
     printf("width %u\nheight %u\nmode %s\nsurface_pixels %zu\n", cam->w, cam->h,
            a->mode ? a->mode : "lit", lit);
     if (o->mode == RND_LIT || o->mode == RND_ERROR) {
-        if (R->tm.op == TM_FIXED)
-            printf("exposure_ev %g\n", R->tm.ev);
+        if (rnd_tonemap(R)->op == TM_FIXED)
+            printf("exposure_ev %g\n", rnd_tonemap(R)->ev);
         else
-            printf("log_average_cdm2 %.6g\n", R->tm.log_avg);
+            printf("log_average_cdm2 %.6g\n", rnd_tonemap(R)->log_avg);
     }
-    printf("renderer %s\n", R->gl_version);
+    printf("renderer %s\n", rnd_gl_version(R));
     if (o->mode == RND_LIT)
         printf("direct %s\n", direct ? "pixel" : "cache");
     if (direct)
@@ -301,7 +301,7 @@ static int render_report(rnd_ctx *R, const rdir_ctx *D, const view_cam *cam,
                (double)pp[0], (double)pp[1], (double)pp[2], (double)pn[0], (double)pn[1],
                (double)pn[2],
                o->mode == RND_ISOLUX ? "probe_illuminance_lux" : "probe_luminance_cdm2",
-               (double)R->lum[(size_t)py * cam->w + px]);
+               (double)rnd_lum(R)[(size_t)py * cam->w + px]);
     else
         printf("probe_point none\n");
     return 0;
@@ -353,12 +353,12 @@ int lp_cmd_render(int argc, char **argv)
         lprt_close(&r);
         return rc;
     }
-    rnd_ctx R;
+    rnd_ctx *R = NULL;
     s = rnd_open(&R, cam.w, cam.h, v->ncaches, rmem, rbytes, &d);
     if (s == LUX_OK)
-        s = rnd_set_venue(&R, v, &d);
+        s = rnd_set_venue(R, v, &d);
     if (s != LUX_OK) {
-        rnd_close(&R);
+        rnd_close(R);
         lprt_close(&r);
         fprintf(stderr, "luxpaint render: %s\n", d.msg);
         return lux_exit_code(s);
@@ -367,7 +367,7 @@ int lp_cmd_render(int argc, char **argv)
     rdir_ctx D;
     memset(&D, 0, sizeof D);
     if (rc == 0 && direct)
-        direct = lprt_direct_open(&r, &R, levels, need.direct_bytes, &D) == 0;
+        direct = lprt_direct_open(&r, R, levels, need.direct_bytes, &D) == 0;
     if (rc == 0 && direct)
         lprt_light_bounced(v, levels, E); /* the direct part comes per pixel */
     else if (rc == 0)
@@ -383,20 +383,20 @@ int lp_cmd_render(int argc, char **argv)
                        .direct_levels = direct ? levels : NULL};
         if (mode == RND_ISOLUX)
             f.levels = NULL; /* markers would hide the colours they sit on */
-        s = rnd_render(&R, &cam, &f, &d);
+        s = rnd_render(R, &cam, &f, &d);
         if (s == LUX_OK && mode == RND_ISOLUX)
-            lp_isolux_paint(&R, &cam, v, levels, gbuf, stdout);
+            lp_isolux_paint(R, &cam, v, levels, gbuf, stdout);
         if (s == LUX_OK)
-            s = rnd_write(&R, a.out, &d);
+            s = rnd_write(R, a.out, &d);
         if (s != LUX_OK) {
             fprintf(stderr, "luxpaint render: %s\n", d.msg);
             rc = lux_exit_code(s);
         } else {
-            rc = render_report(&R, &D, &cam, &a, &o, direct);
+            rc = render_report(R, &D, &cam, &a, &o, direct);
         }
     }
     rdir_close(&D);
-    rnd_close(&R);
+    rnd_close(R);
     lprt_close(&r);
     return rc;
 }

@@ -129,7 +129,7 @@ typedef struct report {
     uint8_t *rgb, *mask;
     float *lux;
     png_scratch png;
-    rnd_ctx R;
+    rnd_ctx *R;
     int have_gl;
     char views[REPORT_VIEWS][96];
     int nviews;
@@ -598,16 +598,16 @@ static int view_pngs(report *rp)
         lux_status s = view_of(&cam, v, &v->views[k], REPORT_W, REPORT_H, &d);
         rnd_frame fr = {.mode = RND_ISOLUX, .illum = rp->illum};
         if (s == LUX_OK)
-            s = rnd_render(&rp->R, &cam, &fr, &d);
+            s = rnd_render(rp->R, &cam, &fr, &d);
         if (s != LUX_OK) {
             fprintf(stderr, "luxpaint report: view %s: %s\n", v->views[k].name, d.msg);
             return lux_exit_code(s);
         }
-        lp_isolux_paint(&rp->R, &cam, v, rp->levels, rp->ed, NULL);
+        lp_isolux_paint(rp->R, &cam, v, rp->levels, rp->ed, NULL);
         char path[1200];
         safe_name(rp->views[rp->nviews], sizeof rp->views[0], "view", k + 1, v->views[k].name);
         snprintf(path, sizeof path, "%s/%s", rp->dir, rp->views[rp->nviews]);
-        s = rnd_write(&rp->R, path, &d);
+        s = rnd_write(rp->R, path, &d);
         if (s != LUX_OK)
             return lprt_fail(path, &d, s);
         rp->nviews++;
@@ -736,9 +736,9 @@ int lp_cmd_report(int argc, char **argv)
     if (v->nviews > 0) {
         lux_status s = rnd_open(&rp.R, REPORT_W, REPORT_H, v->ncaches, rmem, rb, &d);
         if (s == LUX_OK)
-            s = rnd_set_venue(&rp.R, v, &d);
+            s = rnd_set_venue(rp.R, v, &d);
         if (s != LUX_OK) {
-            rnd_close(&rp.R);
+            rnd_close(rp.R);
             lprt_close(&r);
             fprintf(stderr, "luxpaint report: %s\n", d.msg);
             return lux_exit_code(s);
@@ -756,7 +756,7 @@ int lp_cmd_report(int argc, char **argv)
     if (rc == 0)
         rc = write_page(&rp);
     if (rp.have_gl)
-        rnd_close(&rp.R);
+        rnd_close(rp.R);
     lprt_close(&r);
     return rc;
 }

@@ -119,7 +119,7 @@ typedef struct serve {
     serve_limits lim;            /* set before start-up: the sizing reads it */
     lux_engine e;
     const char *venue_path;
-    rnd_ctx rnd;
+    rnd_ctx *rnd;
     int rnd_open, jpeg_open;
     rpaint_ctx rp;
     paint_work work;

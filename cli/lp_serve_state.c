@@ -56,7 +56,7 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
     serve_req *r = s ? s->reqs : NULL;
     serve_frame *f = s ? s->frames : NULL;
 #define P(field, b) p[k++] = (piece){s ? (void **)&(field) : NULL, (b)}
-    P(s->rnd.strip, rnd_workspace_bytes(w, h, in->ncaches)); /* the renderer's block */
+    P(s->rnd, rnd_workspace_bytes(w, h, in->ncaches)); /* the renderer's block */
     P(s->rp.pos, rpaint_bytes(w, paint_rows(), 0));         /* G-buffer rows of a stroke */
     P(s->grid.start, (size_t)grid_bound(in->ncaches));
     P(s->work.local, paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES));
@@ -294,14 +294,14 @@ static void open_direct(serve *s)
         printf("direct cache (the venue has no direct part)\n");
         return;
     }
-    lux_status st = rdir_open(&s->D, &s->rnd, NULL, s->direct_mem, s->direct_bytes, &d);
+    lux_status st = rdir_open(&s->D, s->rnd, NULL, s->direct_mem, s->direct_bytes, &d);
     if (st != LUX_OK) {
         printf("direct cache (per-pixel direct light off: %s)\n", d.msg);
         return;
     }
     s->direct_on = 1;
     lux_diag dr = {0};
-    s->relight_on = rlt_open(&s->RL, &s->rnd, &s->D, s->relight_mem, s->relight_bytes, &dr) ==
+    s->relight_on = rlt_open(&s->RL, s->rnd, &s->D, s->relight_mem, s->relight_bytes, &dr) ==
                     LUX_OK;
     printf("direct pixel (%u luminaires, maps %u px %.1f MiB, %.1f ms), relighting cache ",
            s->D.nlit, s->D.res, (double)s->D.maps_bytes / 1048576.0, s->D.setup_ms);
@@ -334,8 +334,8 @@ int serve_state_open(serve *s, const double *start)
     }
     cap_size(&e->info, &s->lim, &s->cap_w, &s->cap_h);
     lux_diag d = {0};
-    void *rmem = s->rnd.strip, *pmem = s->rp.pos, *gmem = s->grid.start, *wmem = s->work.local;
-    memset(&s->rnd, 0, sizeof s->rnd);
+    void *rmem = s->rnd, *pmem = s->rp.pos, *gmem = s->grid.start, *wmem = s->work.local;
+    s->rnd = NULL;
     size_t gb = interp_grid_bytes(v->caches, v->ncaches);
     lux_status st = gb == 0 || gb > grid_bound(v->ncaches) ? LUX_ERANGE : LUX_OK;
     if (st == LUX_OK)
@@ -353,9 +353,9 @@ int serve_state_open(serve *s, const double *start)
     st = rnd_open(&s->rnd, s->cap_w, s->cap_h, v->ncaches, rmem, rb, &d);
     s->rnd_open = st == LUX_OK;
     if (st == LUX_OK)
-        st = rnd_set_venue(&s->rnd, v, &d);
+        st = rnd_set_venue(s->rnd, v, &d);
     if (st == LUX_OK)
-        st = rpaint_init(&s->rp, &s->rnd, s->cap_w, paint_rows(), 0, pmem,
+        st = rpaint_init(&s->rp, s->rnd, s->cap_w, paint_rows(), 0, pmem,
                          rpaint_bytes(s->cap_w, paint_rows(), 0), &d);
     if (st == LUX_OK && (st = serve_jpeg_open(&d)) == LUX_OK)
         s->jpeg_open = 1;
@@ -428,7 +428,7 @@ void serve_state_close(serve *s)
         serve_jpeg_close();
     s->jpeg_open = 0;
     if (s->rnd_open)
-        rnd_close(&s->rnd);
+        rnd_close(s->rnd);
     s->rnd_open = 0;
 }
 
@@ -452,7 +452,7 @@ lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
     if (s->stroke_relit)
         st = rpaint_relit(&s->rp, &s->RL, y0, rows, &gb, d);
     else
-        st = rnd_gbuffer(&s->rnd, &cam, y0, rows, s->rp.pos, s->rp.nrm, s->rp.rho, d);
+        st = rnd_gbuffer(s->rnd, &cam, y0, rows, s->rp.pos, s->rp.nrm, s->rp.rho, d);
     if (st != LUX_OK)
         return st;
     int next = (s->cur + 1) % SERVE_UNDO;
@@ -592,7 +592,7 @@ static lux_status render(serve *s, int vi, rnd_mode mode, lux_diag *d)
     rnd_frame f = {.mode = mode, .E = s->E, .err = s->err, .importance = s->imp,
                    .levels = s->levels, .fixed_exposure = (int)view->has_exposure,
                    .ev = view->exposure_ev, .direct_levels = direct ? s->levels : NULL};
-    st = rnd_render(&s->rnd, &cam, &f, d);
+    st = rnd_render(s->rnd, &cam, &f, d);
     const char *why = s->relight_on && direct ? rlt_fallback(&s->RL) : NULL;
     if (why != NULL)
         fprintf(stderr, "luxpaint serve: %s\n", why);
@@ -639,18 +639,19 @@ serve_frame *serve_frame_get(serve *s, int vi, rnd_mode mode, serve_fmt fmt, int
     lux_status st = render(s, vi, mode, d);
     double t1 = serve_now_ms(), c1 = serve_cpu_ms();
     if (st == LUX_OK && fmt == SERVE_JPEG)
-        st = serve_jpeg_encode(s->rnd.w, s->rnd.h, s->rnd.rgb, best->data, best->cap,
-                               &best->len, d);
+        st = serve_jpeg_encode(rnd_width(s->rnd), rnd_height(s->rnd), rnd_rgb(s->rnd),
+                               best->data, best->cap, &best->len, d);
     else if (st == LUX_OK)
-        st = png_encode_rgb(s->rnd.w, s->rnd.h, s->rnd.rgb, best->data, best->cap,
-                            &best->len, &s->rnd.png, d);
+        st = png_encode_rgb(rnd_width(s->rnd), rnd_height(s->rnd), rnd_rgb(s->rnd), best->data,
+                            best->cap, &best->len, rnd_png(s->rnd), d);
     if (st != LUX_OK) {
         best->len = 0;
         return NULL;
     }
     best->ms_render = t1 - t0, best->cpu_render = c1 - c0;
-    best->ms_gbuffer = s->rnd.ms_gbuffer, best->ms_shade = s->rnd.ms_shade;
-    best->ms_post = s->rnd.ms_post;
+    rnd_stats rs = rnd_stats_of(s->rnd);
+    best->ms_gbuffer = rs.ms_gbuffer, best->ms_shade = rs.ms_shade;
+    best->ms_post = rs.ms_post;
     best->ms_encode = serve_now_ms() - t1, best->cpu_encode = serve_cpu_ms() - c1;
     best->view = vi;
     best->mode = (int)mode;
@@ -669,7 +670,7 @@ lux_status serve_probe_at(serve *s, int vi, uint32_t x, uint32_t y, serve_probe 
     view_cam cam;
     lux_status st = serve_cam(s, vi, &cam, d);
     if (st == LUX_OK)
-        st = rnd_gbuffer(&s->rnd, &cam, y, 1, NULL, NULL, s->row, d);
+        st = rnd_gbuffer(s->rnd, &cam, y, 1, NULL, NULL, s->row, d);
     if (st != LUX_OK)
         return st;
     double rho = 0;
@@ -678,10 +679,10 @@ lux_status serve_probe_at(serve *s, int vi, uint32_t x, uint32_t y, serve_probe 
     if ((st = render(s, vi, RND_LIT, d)) != LUX_OK)
         return st;
     float pos[3], nrm[3];
-    if (!rnd_probe(&s->rnd, x, y, pos, nrm))
+    if (!rnd_probe(s->rnd, x, y, pos, nrm))
         return LUX_OK;
     p->hit = 1;
-    p->L = s->rnd.lum[(size_t)y * s->rnd.w + x];
+    p->L = rnd_lum(s->rnd)[(size_t)y * rnd_width(s->rnd) + x];
     for (int k = 0; k < 3; k++)
         p->pos[k] = pos[k], p->nrm[k] = nrm[k];
     double dist;

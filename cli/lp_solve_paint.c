@@ -50,7 +50,7 @@ int lp_solve_targets_paint(const char *path, lp_paint_scan *sc)
 }
 
 struct solve_paint {
-    rnd_ctx rnd;
+    rnd_ctx *rnd;
     int rnd_open;
     rpaint_ctx rp;
     paint_work work;
@@ -137,7 +137,7 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
         return lux_exit_code(s);
     }
     sp->rnd_open = 1;
-    if ((s = rpaint_init(&sp->rp, &sp->rnd, ENGINE_RENDER_W, rows, sc->image, pmem, pb, &d)) !=
+    if ((s = rpaint_init(&sp->rp, sp->rnd, ENGINE_RENDER_W, rows, sc->image, pmem, pb, &d)) !=
         LUX_OK) {
         fprintf(stderr, "luxpaint solve: cannot paint: %s\n", d.msg);
         return lux_exit_code(s);
@@ -171,7 +171,7 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
 void lp_solve_paint_close(solve_paint *sp)
 {
     if (sp != NULL && sp->rnd_open) {
-        rnd_close(&sp->rnd);
+        rnd_close(sp->rnd);
         sp->rnd_open = 0;
     }
 }

@@ -16,7 +16,7 @@
 #include "../core/ies.h"
 #include "../core/photo.h"
 #include "../core/vec3.h"
-#include "rnd.h"
+#include "rnd_int.h"
 
 #define FRUSTUM_MAX (70.0 * LUX_PI / 180.0) /* light within this of the axis: one frustum */
 #define SLOT_VEC4 6 /* vec4s of one lit slot in the shader's block */

@@ -16,7 +16,7 @@
 #include "../core/parts.h"
 #include "../core/tonemap.h"
 #include "direct.h"
-#include "rnd.h"
+#include "rnd_int.h"
 
 #define INV_PI 0.31830988618379067f
 #define RLT_MAXE 1024u  /* caches in one renderer tile's list at most */

@@ -1,7 +1,7 @@
 /* Deferred cache splatting through OSMesa; see rnd.h for the passes. GL state is set fully
  * by each pass, so passes can run in any order. */
 #define GL_GLEXT_PROTOTYPES 1
-#include "rnd.h"
+#include "rnd_int.h"
 
 #include <GL/osmesa.h>
 #include <GL/gl.h>
@@ -286,24 +286,25 @@ static uint32_t strip_rows(uint32_t h)
     return h < RND_STRIP ? h : RND_STRIP;
 }
 
-/* The pieces of the workspace, in carving order; a G-buffer-only context (for painting)
- * keeps no frame buffers. */
-#define RND_PIECES 11
+/* The pieces of the workspace, in carving order, the context first; a G-buffer-only
+ * context (for painting) keeps no frame buffers. */
+#define RND_PIECES 12
 static void pieces(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only,
                    size_t sz[RND_PIECES])
 {
     size_t px = (size_t)w * h, f = gbuffer_only ? 0 : 1;
-    sz[0] = f * (size_t)w * strip_rows(h) * 4 * sizeof(float); /* strip */
-    sz[1] = f * px * sizeof(float);                             /* lum */
-    sz[2] = f * px;                                             /* mask */
-    sz[3] = f * px * 3;                                         /* rgb */
-    sz[4] = stage_floats_for(ncaches) * sizeof(float);          /* stage */
-    sz[5] = png_scratch_bytes(w);                               /* png */
-    sz[6] = f * 2 * tiles_for(w, h) * sizeof(uint32_t);         /* tile table */
-    sz[7] = f * list_cap_for(w, h, ncaches) * sizeof(uint32_t); /* tile lists */
-    sz[8] = f * (size_t)ncaches * sizeof(uint32_t) + 16;        /* tiles per cache */
-    sz[9] = f * 12 * tiles_for(w, h) * sizeof(float);           /* tile bounds */
-    sz[10] = f * (size_t)ncaches * sizeof(double);              /* caches' safe reach */
+    sz[0] = sizeof(struct rnd_ctx);                             /* the context */
+    sz[1] = f * (size_t)w * strip_rows(h) * 4 * sizeof(float); /* strip */
+    sz[2] = f * px * sizeof(float);                             /* lum */
+    sz[3] = f * px;                                             /* mask */
+    sz[4] = f * px * 3;                                         /* rgb */
+    sz[5] = stage_floats_for(ncaches) * sizeof(float);          /* stage */
+    sz[6] = png_scratch_bytes(w);                               /* png */
+    sz[7] = f * 2 * tiles_for(w, h) * sizeof(uint32_t);         /* tile table */
+    sz[8] = f * list_cap_for(w, h, ncaches) * sizeof(uint32_t); /* tile lists */
+    sz[9] = f * (size_t)ncaches * sizeof(uint32_t) + 16;        /* tiles per cache */
+    sz[10] = f * 12 * tiles_for(w, h) * sizeof(float);          /* tile bounds */
+    sz[11] = f * (size_t)ncaches * sizeof(double);              /* caches' safe reach */
 }
 
 static size_t pieces_bytes(uint32_t w, uint32_t h, uint32_t ncaches, int gbuffer_only)
@@ -571,16 +572,15 @@ static void set_sampler(GLuint prog, const char *name, GLint unit)
     glUniform1i(glGetUniformLocation(prog, name), unit);
 }
 
-static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
-                           size_t bytes, int gbuffer_only, lux_diag *d)
+static lux_status open_ctx(rnd_ctx **out, uint32_t w, uint32_t h, uint32_t ncaches,
+                           void *mem, size_t bytes, int gbuffer_only, lux_diag *d)
 {
-    memset(r, 0, sizeof *r);
+    *out = NULL;
     if (w == 0 || h == 0 || w > VIEW_MAX_SIDE || h > VIEW_MAX_SIDE)
         return lux_diag_set(d, LUX_EINVAL, 0, NULL, "image size %ux%u must be 1..%u per side",
                             w, h, VIEW_MAX_SIDE);
     lux_arena a;
     arena_init(&a, mem, bytes, 0);
-    r->stage_floats = stage_floats_for(ncaches);
     void *p[RND_PIECES];
     size_t sz[RND_PIECES];
     pieces(w, h, ncaches, gbuffer_only, sz);
@@ -591,19 +591,22 @@ static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches,
                                 "render workspace: %zu bytes given, %zu needed", bytes,
                                 pieces_bytes(w, h, ncaches, gbuffer_only));
     }
+    rnd_ctx *r = p[0];
+    memset(r, 0, sizeof *r);
+    r->stage_floats = stage_floats_for(ncaches);
     r->gbuffer_only = gbuffer_only;
-    r->strip = p[0];
-    r->lum = p[1];
-    r->mask = p[2];
-    r->rgb = p[3];
-    r->stage = p[4];
-    r->png.base = p[5];
-    r->png.cap = sz[5];
-    r->tile_tab = p[6];
-    r->list = p[7];
-    r->ccount = p[8];
-    r->bounds = p[9];
-    r->reach_safe = gbuffer_only ? NULL : p[10];
+    r->strip = p[1];
+    r->lum = p[2];
+    r->mask = p[3];
+    r->rgb = p[4];
+    r->stage = p[5];
+    r->png.base = p[6];
+    r->png.cap = sz[6];
+    r->tile_tab = p[7];
+    r->list = p[8];
+    r->ccount = p[9];
+    r->bounds = p[10];
+    r->reach_safe = gbuffer_only ? NULL : p[11];
     r->list_cap = (uint32_t)list_cap;
     r->w = r->cap_w = w;
     r->h = r->cap_h = h;
@@ -680,26 +683,30 @@ static lux_status open_ctx(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches,
     set_sampler(r->prog_bounds, "u_nrm", 1);
     glUseProgram(0);
     st = gl_check("program set-up", d);
-    if (st != LUX_OK)
+    if (st != LUX_OK) {
         rnd_close(r);
-    return st;
+        return st;
+    }
+    r->list_cap_max = r->list_cap;
+    *out = r;
+    return LUX_OK;
 }
 
-lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
+lux_status rnd_open(rnd_ctx **out, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
                     size_t bytes, lux_diag *d)
 {
-    return open_ctx(r, w, h, ncaches, mem, bytes, 0, d);
+    return open_ctx(out, w, h, ncaches, mem, bytes, 0, d);
 }
 
-lux_status rnd_open_gbuffer(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
-                            size_t bytes, lux_diag *d)
+lux_status rnd_open_gbuffer(rnd_ctx **out, uint32_t w, uint32_t h, uint32_t ncaches,
+                            void *mem, size_t bytes, lux_diag *d)
 {
-    return open_ctx(r, w, h, ncaches, mem, bytes, 1, d);
+    return open_ctx(out, w, h, ncaches, mem, bytes, 1, d);
 }
 
 void rnd_close(rnd_ctx *r)
 {
-    if (r->gl != NULL) {
+    if (r != NULL && r->gl != NULL) {
         OSMesaDestroyContext((OSMesaContext)r->gl);
         r->gl = NULL;
     }
@@ -1525,4 +1532,78 @@ lux_status rnd_write(rnd_ctx *r, const char *path, lux_diag *d)
     if (len >= 4 && strcmp(path + len - 4, ".pfm") == 0)
         return pfm_write(path, r->w, r->h, r->lum, d);
     return png_write_rgb(path, r->w, r->h, r->rgb, &r->png, d);
+}
+
+uint32_t rnd_width(const rnd_ctx *r)
+{
+    return r->w;
+}
+
+uint32_t rnd_height(const rnd_ctx *r)
+{
+    return r->h;
+}
+
+const float *rnd_lum(const rnd_ctx *r)
+{
+    return r->gbuffer_only ? NULL : r->lum;
+}
+
+const uint8_t *rnd_mask(const rnd_ctx *r)
+{
+    return r->gbuffer_only ? NULL : r->mask;
+}
+
+uint8_t *rnd_rgb(rnd_ctx *r)
+{
+    return r->gbuffer_only ? NULL : r->rgb;
+}
+
+const tm_params *rnd_tonemap(const rnd_ctx *r)
+{
+    return &r->tm;
+}
+
+const char *rnd_gl_version(const rnd_ctx *r)
+{
+    return r->gl_version;
+}
+
+const lux_venue *rnd_venue(const rnd_ctx *r)
+{
+    return r->venue;
+}
+
+png_scratch *rnd_png(rnd_ctx *r)
+{
+    return &r->png;
+}
+
+int rnd_relit(const rnd_ctx *r)
+{
+    return r->relit;
+}
+
+rnd_stats rnd_stats_of(const rnd_ctx *r)
+{
+    rnd_stats s = {.tiled = r->last_tiled, .tile = r->tile, .frame_tile = r->frame_tile,
+                   .tiles_x = r->tiles_x, .tiles_y = r->tiles_y, .list_cap = r->list_cap,
+                   .list_used = r->list_used, .list_raw = r->list_raw,
+                   .ms_gbuffer = r->ms_gbuffer, .ms_shade = r->ms_shade, .ms_post = r->ms_post};
+    return s;
+}
+
+void rnd_force_splat(rnd_ctx *r, int on)
+{
+    r->force_splat = on;
+}
+
+void rnd_set_list_cap(rnd_ctx *r, uint32_t cap)
+{
+    r->list_cap = cap < r->list_cap_max ? cap : r->list_cap_max;
+}
+
+void rnd_set_relight(rnd_ctx *r, struct rlt_ctx *L)
+{
+    r->relight = L;
 }

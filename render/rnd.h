@@ -57,72 +57,10 @@ typedef struct rnd_frame {
                                     bounced part only. NULL: E is all the light */
 } rnd_frame;
 
-typedef struct rnd_ctx {
-    void *gl;                 /* OSMesaContext */
-    uint32_t w, h, ncaches_cap;
-    char gl_version[96];      /* GL_VERSION and GL_RENDERER, for info lines */
-    /* GL objects */
-    unsigned fbo_g, tex_pos, tex_nrm, tex_rho, rb_depth;
-    unsigned fbo_acc, tex_acc, fbo_out, tex_out;
-    unsigned prog_g, prog_splat, prog_resolve, prog_dots;
-    unsigned vao_tri, vbo_tri, vao_splat, vbo_quad, vbo_inst, vbo_val, vao_empty;
-    uint32_t ntri_verts, ncaches;
-    const lux_venue *venue;   /* set by rnd_set_venue, not owned */
-    double lo[3], hi[3];      /* bounding box of triangles and caches, m */
-    /* our buffers (carved from the caller's block) */
-    float *strip;             /* (size 4*w*RND_STRIP) read-back rows of the output image:
-                                 lit/error linear RGB cd/m^2, other modes display values in
-                                 [0,1]; alpha 1 where a surface is (rnd_pixel reads one) */
-    float *lum;               /* (size w*h) luminance of out (lit/error), 0 off-surface */
-    uint8_t *mask;            /* (size w*h) 1 where a surface is */
-    uint8_t *rgb;             /* (size 3*w*h) the tone-mapped 8-bit image */
-    float *stage;             /* (size stage_floats) upload staging */
-    size_t stage_floats;
-    png_scratch png;          /* libpng/zlib memory */
-    tm_params tm;             /* tone mapping the last frame used */
-    unsigned char osbuf[64];  /* OSMesa's own (unused) colour buffer, 1x1 */
-    uint32_t cap_w, cap_h;    /* largest frame: the size rnd_open was given; w, h above
-                                 are the last frame's (a view may be smaller) */
-    /* Tiled shading (the fast path): caches binned per RND_TILE x RND_TILE screen tile by
-       the projection of their support box, each pixel sums the weights of its tile's list.
-       When the lists overflow list_cap, the frame falls back to splatting (pass 2). */
-    unsigned prog_tiled, buf_tiles, tex_tiles, buf_list, tex_list;
-    uint32_t tiles_x, tiles_y, list_cap, list_used;
-    uint32_t *tile_tab;       /* (size 2*tiles) offset and count of each tile's list */
-    uint32_t *list;           /* (size list_cap) tiles each cache reaches, cache by cache */
-    uint32_t *ccount;         /* (size ncaches) how many of list each cache has */
-    /* Tile bounds, from a reduction pass over the G-buffer: per tile the world box of its
-       surface points (lo.w = covered pixels) and the cone of its normals (axis, cosine of
-       the half-angle); a cache joins a tile's list only when its support can reach one of
-       those points from the front. */
-    unsigned prog_bounds, fbo_bounds, tex_bounds[3];
-    float *bounds;            /* (size 12*tiles) lo[4 t], hi[4 t], cone[4 t] read back */
-    double *reach_safe;       /* (size ncaches) interp_reach_safe of each cache; NULL in a
-                                 G-buffer-only context */
-    uint32_t list_raw;        /* list entries the last frame before culling by tile bounds */
-    int force_splat;          /* tests: always take the splatting path */
-    int last_tiled;           /* 1 when the last frame was shaded by tiles */
-    unsigned out_att;         /* colour attachment of fbo_out holding the last image: 0, or
-                                 1 (tex_acc) for error mode shaded by tiles */
-    uint32_t tile;            /* tile side in use: RND_TILE, or 2 RND_TILE when the driver's
-                                 buffer textures are small */
-    int gbuffer_only;         /* opened by rnd_open_gbuffer */
-    uint32_t frame_tile;      /* tile side the last frame was binned with (tile, 2x, 4x) */
-    double ms_gbuffer, ms_shade, ms_post; /* last frame: pass 1; passes 2-3 with read-back;
-                                             tone mapping and markers (wall clock) */
-    struct rdir_ctx *direct;  /* per-pixel direct light (rdir_open attaches), or NULL */
-    struct rlt_ctx *relight;  /* relighting cache for a fixed view (render/relight.h:
-                                 rlt_open attaches), or NULL */
-    int relit;                /* 1 when the last frame came from the relighting cache */
-} rnd_ctx;
+/* The renderer: private (render/rnd_int.h); rnd_open places it at the front of the
+ * caller's block, so rnd_workspace_bytes counts it. */
+typedef struct rnd_ctx rnd_ctx;
 
-/* For render/direct.c: build a GL program, and check glGetError after a pass. */
-lux_status rnd_gl_program(const char *vs, const char *fs, unsigned *out, lux_diag *d);
-lux_status rnd_gl_check(const char *pass, lux_diag *d);
-
-/* A cache's LUX_REACH_DIRS reach bytes (NULL: none) as the shaders read them: 3 bytes an
- * integer-valued float (exact in float), all -1 for none or all clear (factor 1). */
-void rnd_reach_pack(const uint8_t *b, float o[4]);
 
 /* Bytes of the block rnd_open needs for a w x h image and up to ncaches caches. */
 size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches);
@@ -130,22 +68,23 @@ size_t rnd_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches);
 /* Bytes of the block rnd_open_gbuffer needs (no frame buffers: for painting). */
 size_t rnd_gbuffer_workspace_bytes(uint32_t w, uint32_t h, uint32_t ncaches);
 
-/* Create the GL context (3.3 core, RGBA32F colour targets checked) and the buffers.
+/* Create the GL context (3.3 core, RGBA32F colour targets checked) and the buffers, the
+ * context itself at the front of mem; *out is the renderer, NULL on failure.
  * Errors: LUX_EDEVICE (no suitable GL: the diag says what is missing), LUX_ENOMEM (block
  * too small), LUX_EINVAL (zero or too large a size). */
-lux_status rnd_open(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
+lux_status rnd_open(rnd_ctx **out, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
                     size_t bytes, lux_diag *d);
 
 /* The same for G-buffer read-back only (rnd_gbuffer, rnd_probe; rnd_render refuses). */
-lux_status rnd_open_gbuffer(rnd_ctx *r, uint32_t w, uint32_t h, uint32_t ncaches, void *mem,
-                            size_t bytes, lux_diag *d);
+lux_status rnd_open_gbuffer(rnd_ctx **out, uint32_t w, uint32_t h, uint32_t ncaches,
+                            void *mem, size_t bytes, lux_diag *d);
 
 /* Upload v's preview triangles and caches (v must outlive the context's use of it).
  * Errors: LUX_ERANGE (more caches than rnd_open was sized for), LUX_EDEVICE (GL error). */
 lux_status rnd_set_venue(rnd_ctx *r, const lux_venue *v, lux_diag *d);
 
-/* Render one frame from cam (at most the size rnd_open was given) into r->out, r->lum, r->mask
- * and r->rgb. glGetError is checked after every pass. Errors: LUX_EINVAL (missing input
+/* Render one frame from cam (at most the size rnd_open was given): the output image (see
+ * rnd_pixel), its luminance, coverage and 8-bit image (rnd_lum, rnd_mask, rnd_rgb). glGetError is checked after every pass. Errors: LUX_EINVAL (missing input
  * array for the mode, size mismatch), LUX_EDEVICE (a GL error, pass named in the diag). */
 lux_status rnd_render(rnd_ctx *r, const view_cam *cam, const rnd_frame *f, lux_diag *d);
 
@@ -164,11 +103,62 @@ int rnd_pixel(rnd_ctx *r, uint32_t x, uint32_t y, float rgba[4]);
  * normal. Returns 1 when a surface is there, 0 when not (or out of the image). */
 int rnd_probe(rnd_ctx *r, uint32_t x, uint32_t y, float pos[3], float nrm[3]);
 
-/* Write the last frame: a PNG of r->rgb, or, when path ends in ".pfm", r->lum as linear
+/* Write the last frame: a PNG of rnd_rgb, or, when path ends in ".pfm", rnd_lum as linear
  * luminance in cd/m^2. Atomic. Errors: LUX_EIO. */
 lux_status rnd_write(rnd_ctx *r, const char *path, lux_diag *d);
 
-/* Destroy the GL context. The block stays the caller's. */
+/* Destroy the GL context (r NULL: nothing). The block stays the caller's. */
 void rnd_close(rnd_ctx *r);
+
+/* The last frame (or G-buffer pass): its size, and, after rnd_render, per pixel (row 0 the
+ * top) its luminance (lit and error modes: cd/m^2; importance, isolux: the value; 0 off a
+ * surface), coverage (1 on a surface) and tone-mapped 8-bit RGB, which overlays may draw
+ * on before rnd_write (a G-buffer-only renderer has none: NULL). */
+uint32_t rnd_width(const rnd_ctx *r);
+uint32_t rnd_height(const rnd_ctx *r);
+const float *rnd_lum(const rnd_ctx *r);
+const uint8_t *rnd_mask(const rnd_ctx *r);
+uint8_t *rnd_rgb(rnd_ctx *r);
+
+/* The tone mapping the last frame used (op, ev, log_avg). */
+const tm_params *rnd_tonemap(const rnd_ctx *r);
+
+/* GL_VERSION and GL_RENDERER, for info lines. */
+const char *rnd_gl_version(const rnd_ctx *r);
+
+/* The venue rnd_set_venue was given (NULL before). */
+const lux_venue *rnd_venue(const rnd_ctx *r);
+
+/* The renderer's libpng/zlib memory, for PNG reads and encodes beside rnd_write. */
+png_scratch *rnd_png(rnd_ctx *r);
+
+/* 1 when the last frame came from the relighting cache (render/relight.h). */
+int rnd_relit(const rnd_ctx *r);
+
+/* How the last frame was made: shaded by tiles or splatted, the tile lists, wall-clock
+ * phases (pass 1; passes 2-3 with read-back; tone mapping and markers). */
+typedef struct rnd_stats {
+    int tiled;                /* 1 when the last frame was shaded by tiles */
+    uint32_t tile;            /* tile side the context bins with (RND_TILE or 2 RND_TILE) */
+    uint32_t frame_tile;      /* tile side the last frame was binned with (tile, 2x, 4x) */
+    uint32_t tiles_x, tiles_y;
+    uint32_t list_cap;        /* list entries room (after the driver's limit) */
+    uint32_t list_used;       /* entries the last frame's lists held */
+    uint32_t list_raw;        /* entries before culling by tile bounds */
+    double ms_gbuffer, ms_shade, ms_post;
+} rnd_stats;
+rnd_stats rnd_stats_of(const rnd_ctx *r);
+
+/* Tests and benchmarks: always take the splatting path (on 1), or tile whenever the lists
+ * fit (0, the default). */
+void rnd_force_splat(rnd_ctx *r, int on);
+
+/* Tests: room for the tile lists, at most what rnd_open gave (larger is clamped). */
+void rnd_set_list_cap(rnd_ctx *r, uint32_t cap);
+
+/* Attach a relighting cache (render/relight.h; rlt_open does) or detach it (NULL: every
+ * frame the full way). */
+struct rlt_ctx;
+void rnd_set_relight(rnd_ctx *r, struct rlt_ctx *L);
 
 #endif

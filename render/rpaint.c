@@ -50,7 +50,7 @@ lux_status rpaint_gbuf(void *ctx, const lux_venue *v, const lux_view *view, uint
         return lux_diag_set(d, LUX_ERANGE, 0, NULL,
                             "view '%s': painting needs %u rows of %u pixels, it was sized for "
                             "%u of %u", view->name, rows, cam.w, p->cap_rows, p->cap_w);
-    if (p->rnd->venue != v && (st = rnd_set_venue(p->rnd, v, d)) != LUX_OK)
+    if (rnd_venue(p->rnd) != v && (st = rnd_set_venue(p->rnd, v, d)) != LUX_OK)
         return st;
     st = rnd_gbuffer(p->rnd, &cam, y0, rows, p->pos, p->nrm, p->rho, d);
     if (st != LUX_OK)
@@ -117,7 +117,7 @@ lux_status rpaint_image(void *ctx, const char *path, uint32_t w, uint32_t h,
     if (!p->image || w > p->cap_w || h > p->cap_rows)
         return lux_diag_set(d, LUX_ERANGE, 0, NULL, "painting was not sized for a %ux%u image",
                             w, h);
-    lux_status st = png_read_rgba(path, w, h, p->rgba, &p->rnd->png, d);
+    lux_status st = png_read_rgba(path, w, h, p->rgba, rnd_png(p->rnd), d);
     if (st == LUX_OK)
         *rgba = p->rgba;
     return st;

@@ -53,12 +53,12 @@ TEST(shadow_maps_agree_with_embree_at_the_caches)
     size_t rb = rnd_gbuffer_workspace_bytes(16, 16, v->ncaches);
     size_t db = rdir_fixed_bytes(v->nlum, 16, 16) + (size_t)7 * 1024 * 1024 * 4;
     void *rm = malloc(rb), *dm = malloc(db);
-    rnd_ctx R;
+    rnd_ctx *R = NULL;
     rdir_ctx D;
     lux_rt rt;
     memset(&rt, 0, sizeof rt);
     int gl = rm && dm && rnd_open_gbuffer(&R, 16, 16, v->ncaches, rm, rb, &d) == LUX_OK;
-    if (gl && rnd_set_venue(&R, v, &d) == LUX_OK && rdir_open(&D, &R, NULL, dm, db, &d) == LUX_OK &&
+    if (gl && rnd_set_venue(R, v, &d) == LUX_OK && rdir_open(&D, R, NULL, dm, db, &d) == LUX_OK &&
         rt_embree_create(res.mesh.verts, res.mesh.nverts, res.mesh.tris, res.mesh.ntris, &rt,
                          &d) == LUX_OK) {
         size_t pairs = 0, agree = 0, shadowed = 0;
@@ -93,7 +93,7 @@ TEST(shadow_maps_agree_with_embree_at_the_caches)
     }
     rt_destroy(&rt);
     if (gl)
-        rnd_close(&R);
+        rnd_close(R);
     free(rm);
     free(dm);
     bake_result_free(&res);

@@ -98,7 +98,7 @@ static void one_venue(const char *name)
     uint8_t *Pa = calloc(n, 1), *Pb = calloc(n, 1);
     uint32_t *cola = calloc(n, sizeof(uint32_t));
     double *lv = calloc(v->nlum ? v->nlum : 1, sizeof(double));
-    static rnd_ctx R;
+    static rnd_ctx *R;
     static rdir_ctx D;
     static rlt_ctx L;
     static rpaint_ctx A, B;
@@ -110,11 +110,11 @@ static void one_venue(const char *name)
         gl = rnd_open(&R, W, H, n, rm, rb, &d) == LUX_OK;
     if (ok && !gl)
         fprintf(stderr, "rnd_open: %s\n", d.msg);
-    ok = ok && gl && rnd_set_venue(&R, v, &d) == LUX_OK &&
-         rdir_open(&D, &R, NULL, dm, db, &d) == LUX_OK &&
-         rlt_open(&L, &R, &D, lm, lb, &d) == LUX_OK &&
-         rpaint_init(&A, &R, W, ROWS, 0, pa, pb, &d) == LUX_OK &&
-         rpaint_init(&B, &R, W, ROWS, 0, pm, pb, &d) == LUX_OK &&
+    ok = ok && gl && rnd_set_venue(R, v, &d) == LUX_OK &&
+         rdir_open(&D, R, NULL, dm, db, &d) == LUX_OK &&
+         rlt_open(&L, R, &D, lm, lb, &d) == LUX_OK &&
+         rpaint_init(&A, R, W, ROWS, 0, pa, pb, &d) == LUX_OK &&
+         rpaint_init(&B, R, W, ROWS, 0, pm, pb, &d) == LUX_OK &&
          interp_grid_build(&grid, v->caches, n, gm, gb) == LUX_OK &&
          interp_grid_owners(&grid, v) == LUX_OK &&
          paint_work_init(&wk, n, PAINT_MAX_SAMPLES, wm, wb) == LUX_OK;
@@ -128,8 +128,8 @@ static void one_venue(const char *name)
         for (size_t i = 0; i < 3 * (size_t)n; i++)
             E[i] = 10.0f;
         rnd_frame f = {.mode = RND_LIT, .E = E, .direct_levels = lv};
-        CHECK_EQ_INT(rnd_render(&R, &cam, &f, &d), LUX_OK); /* builds the view's cache */
-        CHECK(R.relit && rlt_holds(&L, &cam));
+        CHECK_EQ_INT(rnd_render(R, &cam, &f, &d), LUX_OK); /* builds the view's cache */
+        CHECK(rnd_relit(R) && rlt_holds(&L, &cam));
         if (!rlt_holds(&L, &cam))
             fprintf(stderr, "%s: %s\n", name, L.why);
     }
@@ -224,7 +224,7 @@ static void one_venue(const char *name)
         rdir_close(&D);
     }
     if (gl)
-        rnd_close(&R);
+        rnd_close(R);
     free(rm), free(dm), free(lm), free(pa), free(pm), free(gm), free(wm);
     free(E), free(Ea), free(Eb), free(Ia), free(Ib), free(Pa), free(Pb), free(cola), free(lv);
     bake_result_free(&br);

@@ -41,7 +41,7 @@ static lux_luminaire lum[1];
 static float verts[3 * 12];
 static uint32_t tris[3 * 6], tsurf[6];
 static float S[1];
-static rnd_ctx R;
+static rnd_ctx *R;
 static rdir_ctx D;
 static void *R_mem, *D_mem, *L_mem;
 static size_t D_bytes, L_bytes;
@@ -112,24 +112,24 @@ static int render_direct(const float eye[3], const float target[3])
     double lv[1] = {1.0};
     if (!ok_gl)
         return 0;
-    if (rnd_set_venue(&R, &V, &d) != LUX_OK || view_setup(&cam, eye, target, 60.0f, 2, W, H, &d) != LUX_OK) {
+    if (rnd_set_venue(R, &V, &d) != LUX_OK || view_setup(&cam, eye, target, 60.0f, 2, W, H, &d) != LUX_OK) {
         fprintf(stderr, "set-up: %s\n", d.msg);
         return 0;
     }
-    if (rdir_open(&D, &R, lv, D_mem, D_bytes, &d) != LUX_OK) {
+    if (rdir_open(&D, R, lv, D_mem, D_bytes, &d) != LUX_OK) {
         fprintf(stderr, "rdir_open: %s\n", d.msg);
         return 0;
     }
-    if (RELIT && rlt_open(&RL, &R, &D, L_mem, L_bytes, &d) != LUX_OK) {
+    if (RELIT && rlt_open(&RL, R, &D, L_mem, L_bytes, &d) != LUX_OK) {
         fprintf(stderr, "rlt_open: %s\n", d.msg);
         return 0;
     }
     rnd_frame f = {.mode = RND_LIT, .E = E0, .fixed_exposure = 1, .ev = 6, .direct_levels = lv};
-    if (rnd_render(&R, &cam, &f, &d) != LUX_OK) {
+    if (rnd_render(R, &cam, &f, &d) != LUX_OK) {
         fprintf(stderr, "rnd_render: %s\n", d.msg);
         return 0;
     }
-    if (RELIT && !R.relit) {
+    if (RELIT && !rnd_relit(R)) {
         fprintf(stderr, "relight: the frame did not come from the cache (%s)\n", RL.why);
         return 0;
     }
@@ -152,7 +152,7 @@ static int hit(double x, double y, int k, double c, double p[3])
 
 static double lum_at(uint32_t x, uint32_t y)
 {
-    return R.lum[(size_t)y * W + x];
+    return rnd_lum(R)[(size_t)y * W + x];
 }
 
 /* DESIGN.md's spot: I = peak exp(-ln2 (t / tb)^p), p = ln(ln 10 / ln 2) / ln(tf / tb). */
@@ -176,7 +176,7 @@ static size_t twin_differ(size_t *n)
     for (uint32_t y = 3; y < H; y += 7)
         for (uint32_t x = 5; x < W; x += 11) {
             float pp[3], pn[3];
-            if (!rnd_probe(&R, x, y, pp, pn))
+            if (!rnd_probe(R, x, y, pp, pn))
                 continue;
             double p[3] = {pp[0], pp[1], pp[2]}, nn[3] = {pn[0], pn[1], pn[2]}, e[3];
             rdir_point(&D, lv, p, nn, e);
@@ -410,8 +410,8 @@ int main(void)
     D_mem = malloc(D_bytes);
     lux_diag d = {0};
     ok_gl = R_mem && D_mem && rnd_open(&R, W, H, 1, R_mem, rb, &d) == LUX_OK;
-    if (ok_gl && strstr(R.gl_version, "softpipe") != NULL) {
-        rnd_close(&R);
+    if (ok_gl && strstr(rnd_gl_version(R), "softpipe") != NULL) {
+        rnd_close(R);
         W = 320, H = 180, SCALE = (double)W * H / (1280.0 * 720.0);
         ok_gl = rnd_open(&R, W, H, 1, R_mem, rb, &d) == LUX_OK;
         printf("softpipe: %ux%u\n", W, H);
@@ -433,7 +433,7 @@ int main(void)
     }
     free(L_mem);
     if (ok_gl)
-        rnd_close(&R);
+        rnd_close(R);
     free(R_mem);
     free(D_mem);
     return TEST_DONE();

@@ -18,7 +18,7 @@
 #define PI 3.14159265358979323846
 
 static lux_venue V;
-static rnd_ctx R;
+static rnd_ctx *R;
 static void *R_mem;
 static int R_ok;
 static float *E;
@@ -59,7 +59,7 @@ static void setup(void)
     lux_diag d = {0};
     lux_status st = rnd_open(&R, W, H, V.ncaches, R_mem, rb, &d);
     if (st == LUX_OK)
-        st = rnd_set_venue(&R, &V, &d);
+        st = rnd_set_venue(R, &V, &d);
     if (st != LUX_OK)
         fprintf(stderr, "renderer: %s: %s\n", lux_strerror(st), d.msg);
     R_ok = st == LUX_OK;
@@ -78,7 +78,7 @@ static lux_status render_lit(view_cam *cam, int fixed, double ev)
     lux_diag d = {0};
     lux_status st = cam_of(cam);
     if (st == LUX_OK)
-        st = rnd_render(&R, cam, &f, &d);
+        st = rnd_render(R, cam, &f, &d);
     if (st != LUX_OK)
         fprintf(stderr, "render: %s\n", d.msg);
     return st;
@@ -88,14 +88,14 @@ static lux_status render_lit(view_cam *cam, int fixed, double ev)
 static void lit_check(int force_splat)
 {
     view_cam cam;
-    R.force_splat = force_splat;
+    rnd_force_splat(R, force_splat);
     CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
-    CHECK_EQ_INT(R.last_tiled, !force_splat);
+    CHECK_EQ_INT(rnd_stats_of(R).tiled, !force_splat);
     /* the tile bounds cull entries (caches on the far walls of a corner tile, behind a
        tile's surface): the comparisons below then also check the culling is safe */
     if (!force_splat)
-        CHECK(R.list_used < R.list_raw);
-    R.force_splat = 0;
+        CHECK(rnd_stats_of(R).list_used < rnd_stats_of(R).list_raw);
+    rnd_force_splat(R, 0);
     int compared = 0, closed = 0, edge = 0;
     double worst = 0, worst_closed = 0;
     for (uint32_t y = 1; y < H; y += 3) {
@@ -107,7 +107,7 @@ static void lit_check(int force_splat)
             int f = fx_raycast(cam.eye, dir, &t, hit);
             size_t i = (size_t)y * W + x;
             if (f < 0) {
-                CHECK(R.mask[i] == 0);
+                CHECK(rnd_mask(R)[i] == 0);
                 continue;
             }
             float n[3];
@@ -124,13 +124,13 @@ static void lit_check(int force_splat)
                 edge++;
                 continue;
             }
-            CHECK(R.mask[i] == 1);
+            CHECK(rnd_mask(R)[i] == 1);
             double e = 0;
             double wsum = interp_at(&G, hit, n, E, 1, 1, &e);
             if (!(wsum > 0))
                 continue;
             double Lcpu = fx_faces[f].rho * e / PI;
-            double rel = fabs(R.lum[i] - Lcpu) / Lcpu;
+            double rel = fabs(rnd_lum(R)[i] - Lcpu) / Lcpu;
             worst = fmax(worst, rel);
             compared++;
             /* well inside a face: caches dense on every side; and off the virtual wall's
@@ -138,7 +138,7 @@ static void lit_check(int force_splat)
             if (mind > 0.6 && fabsf(hit[0] - 1.7f) > V.caches[0].r) {
                 double Ec = fx_closed_E(&V.lum[0], hit, n) + 0.5 * fx_closed_E(&V.lum[1], hit, n);
                 double Lc = fx_faces[f].rho * Ec / PI;
-                worst_closed = fmax(worst_closed, fabs(R.lum[i] - Lc) / Lc);
+                worst_closed = fmax(worst_closed, fabs(rnd_lum(R)[i] - Lc) / Lc);
                 closed++;
             }
         }
@@ -159,32 +159,32 @@ TEST(lit_matches_cpu_interpolation_and_closed_form)
     lit_check(0);
     size_t n = (size_t)W * H;
     float *tiled = malloc(n * sizeof(float));
-    memcpy(tiled, R.lum, n * sizeof(float));
+    memcpy(tiled, rnd_lum(R), n * sizeof(float));
     lit_check(1);
     /* the two GPU paths agree on every pixel */
     double worst = 0;
     size_t wi = 0;
     for (size_t i = 0; i < n; i++) {
-        double a = tiled[i], b = R.lum[i];
+        double a = tiled[i], b = rnd_lum(R)[i];
         double rel = fabs(a - b) / fmax(fabs(b), 1e-6);
         if (rel > worst)
             worst = rel, wi = i;
     }
     if (worst > 1e-4)
         fprintf(stderr, "tiled vs splatted: worst %.3g at pixel %zu,%zu (%g vs %g)\n", worst,
-                wi % W, wi / W, (double)tiled[wi], (double)R.lum[wi]);
+                wi % W, wi / W, (double)tiled[wi], (double)rnd_lum(R)[wi]);
     CHECK(worst <= 1e-4);
     /* lists that overflow at the base tile side are binned with larger tiles: same image */
-    uint32_t cap = R.list_cap;
+    uint32_t cap = rnd_stats_of(R).list_cap;
     view_cam cam;
     CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
-    R.list_cap = R.list_used * 2 / 3;
+    rnd_set_list_cap(R, rnd_stats_of(R).list_used * 2 / 3);
     CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
-    CHECK(R.last_tiled && R.frame_tile > R.tile);
-    R.list_cap = cap;
+    CHECK(rnd_stats_of(R).tiled && rnd_stats_of(R).frame_tile > rnd_stats_of(R).tile);
+    rnd_set_list_cap(R, cap);
     worst = 0;
     for (size_t i = 0; i < n; i++) { /* (an fmax reduction here crashes aarch64 gcc 12) */
-        double rel = fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6);
+        double rel = fabs(tiled[i] - rnd_lum(R)[i]) / fmax(fabs(rnd_lum(R)[i]), 1e-6);
         if (rel > worst)
             worst = rel, wi = i;
     }
@@ -219,30 +219,30 @@ TEST(tile_culling_keeps_every_cache_that_gives_weight)
     }
     V2.caches = cs;
     lux_diag d = {0};
-    CHECK_EQ_INT(rnd_set_venue(&R, &V2, &d), LUX_OK);
+    CHECK_EQ_INT(rnd_set_venue(R, &V2, &d), LUX_OK);
     size_t n = (size_t)W * H;
     float *tiled = malloc(n * sizeof(float));
     view_cam cam;
     CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
-    CHECK(R.last_tiled && R.list_used < R.list_raw);
-    memcpy(tiled, R.lum, n * sizeof(float));
-    R.force_splat = 1;
+    CHECK(rnd_stats_of(R).tiled && rnd_stats_of(R).list_used < rnd_stats_of(R).list_raw);
+    memcpy(tiled, rnd_lum(R), n * sizeof(float));
+    rnd_force_splat(R, 1);
     CHECK_EQ_INT(render_lit(&cam, 0, 0), LUX_OK);
-    R.force_splat = 0;
+    rnd_force_splat(R, 0);
     double worst = 0;
     size_t lit = 0;
     for (size_t i = 0; i < n; i++) {
-        double rel = fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6);
+        double rel = fabs(tiled[i] - rnd_lum(R)[i]) / fmax(fabs(rnd_lum(R)[i]), 1e-6);
         if (rel > worst)
             worst = rel;
-        lit += R.lum[i] > 0;
+        lit += rnd_lum(R)[i] > 0;
     }
     fprintf(stderr, "off-surface caches: %u of %u list entries kept, %zu lit pixels, "
                     "tiled vs splatted worst rel %.2e\n",
-            R.list_used, R.list_raw, lit, worst);
+            rnd_stats_of(R).list_used, rnd_stats_of(R).list_raw, lit, worst);
     CHECK(lit > n / 2);
     CHECK(worst <= 1e-4);
-    CHECK_EQ_INT(rnd_set_venue(&R, &V, &d), LUX_OK);
+    CHECK_EQ_INT(rnd_set_venue(R, &V, &d), LUX_OK);
     free(tiled);
     free(cs);
 }
@@ -258,12 +258,12 @@ TEST(colour_venue_shades_each_channel)
     for (int c = 0; c < 3; c++)
         for (uint32_t i = 0; i < V.ncaches; i++)
             E3[(size_t)c * V.ncaches + i] = col[c] * E[i] * (1.0f + 0.1f * (float)c * V.caches[i].p[0]);
-    CHECK_EQ_INT(rnd_set_venue(&R, &v3, NULL), LUX_OK);
+    CHECK_EQ_INT(rnd_set_venue(R, &v3, NULL), LUX_OK);
     view_cam cam;
     CHECK_EQ_INT(cam_of(&cam), LUX_OK);
     rnd_frame f = {.mode = RND_LIT, .E = E3};
-    CHECK_EQ_INT(rnd_render(&R, &cam, &f, NULL), LUX_OK);
-    CHECK_EQ_INT(R.last_tiled, 1);
+    CHECK_EQ_INT(rnd_render(R, &cam, &f, NULL), LUX_OK);
+    CHECK_EQ_INT(rnd_stats_of(R).tiled, 1);
     int compared = 0;
     double worst = 0;
     for (uint32_t y = 3; y < H; y += 5)
@@ -273,11 +273,11 @@ TEST(colour_venue_shades_each_channel)
             view_ray(&cam, x + 0.5, y + 0.5, dir);
             int fc = fx_raycast(cam.eye, dir, &t, hit);
             size_t i = (size_t)y * W + x;
-            if (fc < 0 || !R.mask[i])
+            if (fc < 0 || !rnd_mask(R)[i])
                 continue;
             fx_normal(&fx_faces[fc], n);
             float px4[4];
-            int ok = rnd_pixel(&R, x, y, px4);
+            int ok = rnd_pixel(R, x, y, px4);
             for (int c = 0; c < 3 && ok; c++) {
                 ok = interp_at(&G, hit, n, E3 + (size_t)c * V.ncaches, 1, 1, &e[c]) > 0;
                 double Lc = fx_faces[fc].rho * e[c] / PI;
@@ -301,23 +301,23 @@ TEST(colour_venue_shades_each_channel)
     for (uint32_t i = 0; i < V.ncaches; i++)
         err[i] = 0.5f + V.caches[i].p[1];
     rnd_frame fe = {.mode = RND_ERROR, .E = E3, .err = err};
-    CHECK_EQ_INT(rnd_render(&R, &cam, &fe, NULL), LUX_OK);
-    CHECK_EQ_INT(R.last_tiled, 1);
-    double key = R.tm.log_avg;
-    memcpy(tiled, R.lum, W * H * sizeof(float));
-    R.force_splat = 1;
-    CHECK_EQ_INT(rnd_render(&R, &cam, &fe, NULL), LUX_OK);
-    R.force_splat = 0;
-    CHECK_NEAR(R.tm.log_avg, key, 1e-5 * key);
+    CHECK_EQ_INT(rnd_render(R, &cam, &fe, NULL), LUX_OK);
+    CHECK_EQ_INT(rnd_stats_of(R).tiled, 1);
+    double key = rnd_tonemap(R)->log_avg;
+    memcpy(tiled, rnd_lum(R), W * H * sizeof(float));
+    rnd_force_splat(R, 1);
+    CHECK_EQ_INT(rnd_render(R, &cam, &fe, NULL), LUX_OK);
+    rnd_force_splat(R, 0);
+    CHECK_NEAR(rnd_tonemap(R)->log_avg, key, 1e-5 * key);
     worst = 0;
     for (size_t i = 0; i < (size_t)W * H; i++) {
-        double rel = fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6);
+        double rel = fabs(tiled[i] - rnd_lum(R)[i]) / fmax(fabs(rnd_lum(R)[i]), 1e-6);
         worst = rel > worst ? rel : worst;
     }
     CHECK(worst <= 1e-4);
     free(err);
     free(tiled);
-    CHECK_EQ_INT(rnd_set_venue(&R, &V, NULL), LUX_OK);
+    CHECK_EQ_INT(rnd_set_venue(R, &V, NULL), LUX_OK);
     free(E3);
 }
 
@@ -330,7 +330,7 @@ TEST(gbuffer_holds_the_surface_point_of_each_pixel)
     size_t n = (size_t)W * H;
     float *pos = malloc(n * 4 * sizeof(float)), *nrm = malloc(n * 4 * sizeof(float)),
           *rho = malloc(n * 4 * sizeof(float));
-    CHECK_EQ_INT(rnd_gbuffer(&R, &cam, 0, 0, pos, nrm, rho, NULL), LUX_OK);
+    CHECK_EQ_INT(rnd_gbuffer(R, &cam, 0, 0, pos, nrm, rho, NULL), LUX_OK);
     /* each cache centre in view lands on the pixel whose G-buffer point is nearest it */
     int checked = 0;
     for (uint32_t c = 0; c < V.ncaches; c += 7) {
@@ -372,21 +372,21 @@ TEST(tone_mapping_follows_reinhard_and_fixed_exposure)
     double s = 0;
     size_t cnt = 0;
     for (size_t i = 0; i < n; i++) {
-        if (R.mask[i]) {
-            s += log(1e-4 + R.lum[i]);
+        if (rnd_mask(R)[i]) {
+            s += log(1e-4 + rnd_lum(R)[i]);
             cnt++;
         }
     }
     double lavg = exp(s / (double)cnt);
-    CHECK_REL(R.tm.log_avg, lavg, 1e-9);
+    CHECK_REL(rnd_tonemap(R)->log_avg, lavg, 1e-9);
     int bad = 0;
     for (size_t i = 0; i < n; i += 5) {
-        if (!R.mask[i])
+        if (!rnd_mask(R)[i])
             continue;
-        double Ls = 0.18 * R.lum[i] / lavg, Ld = Ls / (1 + Ls); /* grey surfaces */
+        double Ls = 0.18 * rnd_lum(R)[i] / lavg, Ld = Ls / (1 + Ls); /* grey surfaces */
         double enc = Ld <= 0.0031308 ? 12.92 * Ld : 1.055 * pow(Ld, 1 / 2.4) - 0.055;
         int want = (int)floor(enc * 255 + 0.5);
-        if (abs((int)R.rgb[3 * i + 1] - want) > 1)
+        if (abs((int)rnd_rgb(R)[3 * i + 1] - want) > 1)
             bad++;
     }
     CHECK_EQ_INT(bad, 0);
@@ -394,11 +394,11 @@ TEST(tone_mapping_follows_reinhard_and_fixed_exposure)
     CHECK_EQ_INT(render_lit(&cam, 1, 3.0), LUX_OK);
     bad = 0;
     for (size_t i = 0; i < n; i += 5) {
-        if (!R.mask[i])
+        if (!rnd_mask(R)[i])
             continue;
-        double Ld = fmin(1.0, R.lum[i] / (1.2 * 8.0));
+        double Ld = fmin(1.0, rnd_lum(R)[i] / (1.2 * 8.0));
         double enc = Ld <= 0.0031308 ? 12.92 * Ld : 1.055 * pow(Ld, 1 / 2.4) - 0.055;
-        if (abs((int)R.rgb[3 * i] - (int)floor(enc * 255 + 0.5)) > 1)
+        if (abs((int)rnd_rgb(R)[3 * i] - (int)floor(enc * 255 + 0.5)) > 1)
             bad++;
     }
     CHECK_EQ_INT(bad, 0);
@@ -420,29 +420,29 @@ TEST(every_mode_renders_without_gl_error)
         rnd_frame f = {.mode = (rnd_mode)m, .E = E, .err = err, .importance = imp,
                        .levels = levels};
         lux_diag d = {0};
-        lux_status st = rnd_render(&R, &cam, &f, &d);
+        lux_status st = rnd_render(R, &cam, &f, &d);
         if (st != LUX_OK)
             fprintf(stderr, "mode %d: %s\n", m, d.msg);
         CHECK_EQ_INT(st, LUX_OK);
         size_t lit = 0;
         for (size_t i = 0; i < (size_t)W * H; i++)
-            lit += R.mask[i];
+            lit += rnd_mask(R)[i];
         CHECK(lit > (size_t)W * H / 2);
         if (m == RND_ALBEDO) { /* the back wall (rho 0.7) is at the centre of the view */
             float px4[4];
-            CHECK(rnd_pixel(&R, W / 2, H / 2, px4));
+            CHECK(rnd_pixel(R, W / 2, H / 2, px4));
             CHECK_NEAR(px4[0], 0.7, 1e-6);
         }
         if (m == RND_LIT) { /* luminaire P1 (level 1) marker at its projected pixel */
             double p[3] = {LPOS[0], LPOS[1], LPOS[2]}, px, py, z;
             CHECK(view_project(&cam, p, &px, &py, &z));
             size_t c = (size_t)py * W + (size_t)px;
-            CHECK_EQ_INT(R.rgb[3 * c], 255);
-            CHECK_EQ_INT(R.rgb[3 * c + 2], 40);
+            CHECK_EQ_INT(rnd_rgb(R)[3 * c], 255);
+            CHECK_EQ_INT(rnd_rgb(R)[3 * c + 2], 40);
         }
     }
     rnd_frame bad = {.mode = RND_ERROR, .E = E};
-    CHECK_EQ_INT(rnd_render(&R, &cam, &bad, NULL), LUX_EINVAL);
+    CHECK_EQ_INT(rnd_render(R, &cam, &bad, NULL), LUX_EINVAL);
     free(err);
     free(imp);
 }
@@ -452,10 +452,10 @@ TEST(every_mode_renders_without_gl_error)
 static int error_check(const view_cam *cam, const float *err, int force_splat)
 {
     rnd_frame f = {.mode = RND_ERROR, .E = E, .err = err};
-    R.force_splat = force_splat;
-    CHECK_EQ_INT(rnd_render(&R, cam, &f, NULL), LUX_OK);
-    R.force_splat = 0;
-    CHECK_EQ_INT(R.last_tiled, !force_splat);
+    rnd_force_splat(R, force_splat);
+    CHECK_EQ_INT(rnd_render(R, cam, &f, NULL), LUX_OK);
+    rnd_force_splat(R, 0);
+    CHECK_EQ_INT(rnd_stats_of(R).tiled, !force_splat);
     int compared = 0;
     double worst = 0;
     for (uint32_t y = 2; y < H; y += 5) {
@@ -465,14 +465,14 @@ static int error_check(const view_cam *cam, const float *err, int force_splat)
             view_ray(cam, x + 0.5, y + 0.5, dir);
             int fc = fx_raycast(cam->eye, dir, &t, hit);
             size_t i = (size_t)y * W + x;
-            if (fc < 0 || !R.mask[i])
+            if (fc < 0 || !rnd_mask(R)[i])
                 continue;
             fx_normal(&fx_faces[fc], n);
             double e = 0;
             if (!(interp_at(&G, hit, n, err, 1, 1, &e) > 0))
                 continue;
             double lcpu = e; /* grey: luminance of (e, e, e) is e */
-            double rel = fabs(R.lum[i] - lcpu) / lcpu;
+            double rel = fabs(rnd_lum(R)[i] - lcpu) / lcpu;
             if (rel > 0.05)
                 continue; /* an edge pixel won by the other face */
             worst = fmax(worst, rel);
@@ -499,21 +499,21 @@ TEST(error_mode_shows_interpolated_miss_in_cdm2)
     float *tiled = malloc(n * sizeof(float));
     uint8_t *trgb = malloc(3 * n);
     error_check(&cam, err, 0);
-    double key_tiled = R.tm.log_avg;
+    double key_tiled = rnd_tonemap(R)->log_avg;
     float px[4];
-    CHECK(rnd_pixel(&R, W / 2, H / 2, px)); /* the pixel read is the miss image's */
-    CHECK_NEAR(px[0], R.lum[(size_t)(H / 2) * W + W / 2], 1e-5 * fabs(px[0]) + 1e-9);
-    memcpy(tiled, R.lum, n * sizeof(float));
-    memcpy(trgb, R.rgb, 3 * n);
+    CHECK(rnd_pixel(R, W / 2, H / 2, px)); /* the pixel read is the miss image's */
+    CHECK_NEAR(px[0], rnd_lum(R)[(size_t)(H / 2) * W + W / 2], 1e-5 * fabs(px[0]) + 1e-9);
+    memcpy(tiled, rnd_lum(R), n * sizeof(float));
+    memcpy(trgb, rnd_rgb(R), 3 * n);
     error_check(&cam, err, 1);
-    CHECK_NEAR(R.tm.log_avg, key_tiled, 1e-5 * key_tiled); /* the key comes from the light */
+    CHECK_NEAR(rnd_tonemap(R)->log_avg, key_tiled, 1e-5 * key_tiled); /* the key comes from the light */
     double worst = 0;
     int rgb_off = 0;
     for (size_t i = 0; i < n; i++) {
-        double rel = fabs(tiled[i] - R.lum[i]) / fmax(fabs(R.lum[i]), 1e-6);
+        double rel = fabs(tiled[i] - rnd_lum(R)[i]) / fmax(fabs(rnd_lum(R)[i]), 1e-6);
         worst = rel > worst ? rel : worst;
         for (int k = 0; k < 3; k++)
-            rgb_off += abs((int)trgb[3 * i + (size_t)k] - (int)R.rgb[3 * i + (size_t)k]) > 1;
+            rgb_off += abs((int)trgb[3 * i + (size_t)k] - (int)rnd_rgb(R)[3 * i + (size_t)k]) > 1;
     }
     fprintf(stderr, "error mode: tiled (one pass) vs splatted (two), worst rel %.2e\n", worst);
     CHECK(worst <= 1e-4);
@@ -532,20 +532,20 @@ TEST(pfm_and_png_read_back_what_was_rendered)
     char p1[512], p2[512];
     snprintf(p1, sizeof p1, "%s/test_render.pfm", tmpdir);
     snprintf(p2, sizeof p2, "%s/test_render.png", tmpdir);
-    CHECK_EQ_INT(rnd_write(&R, p1, NULL), LUX_OK);
-    CHECK_EQ_INT(rnd_write(&R, p2, NULL), LUX_OK);
+    CHECK_EQ_INT(rnd_write(R, p1, NULL), LUX_OK);
+    CHECK_EQ_INT(rnd_write(R, p2, NULL), LUX_OK);
     size_t n = (size_t)W * H;
     float *v = malloc(n * sizeof(float));
     uint8_t *rgba = malloc(n * 4);
     CHECK_EQ_INT(pfm_read(p1, W, H, v, NULL), LUX_OK);
-    CHECK(memcmp(v, R.lum, n * sizeof(float)) == 0);
+    CHECK(memcmp(v, rnd_lum(R), n * sizeof(float)) == 0);
     unsigned char *scratch = malloc(png_scratch_bytes(W));
     png_scratch s = {scratch, png_scratch_bytes(W), 0};
     CHECK_EQ_INT(png_read_rgba(p2, W, H, rgba, &s, NULL), LUX_OK);
     int diff = 0;
     for (size_t i = 0; i < n; i++)
         for (int k = 0; k < 3; k++)
-            diff += rgba[4 * i + (size_t)k] != R.rgb[3 * i + (size_t)k];
+            diff += rgba[4 * i + (size_t)k] != rnd_rgb(R)[3 * i + (size_t)k];
     CHECK_EQ_INT(diff, 0);
     lux_diag d = {0};
     CHECK_EQ_INT(png_read_rgba(p2, W + 1, H, rgba, &s, &d), LUX_EFORMAT);
@@ -586,7 +586,7 @@ int main(void)
     RUN(error_mode_shows_interpolated_miss_in_cdm2);
     RUN(pfm_and_png_read_back_what_was_rendered);
     RUN(frames_do_not_grow_the_heap);
-    rnd_close(&R);
+    rnd_close(R);
     free(R_mem);
     free(G_mem);
     free(E);

@@ -50,30 +50,30 @@ TEST(render_bands_match_closed_form)
         illum[i] = V.S[i] + 0.5f * V.S[V.ncaches + i];
     size_t rb = rnd_workspace_bytes(W, H, V.ncaches);
     void *mem = malloc(rb);
-    rnd_ctx R;
+    rnd_ctx *R = NULL;
     lux_diag d = {0};
     lux_status st = rnd_open(&R, W, H, V.ncaches, mem, rb, &d);
     if (st == LUX_OK)
-        st = rnd_set_venue(&R, &V, &d);
+        st = rnd_set_venue(R, &V, &d);
     view_cam cam;
     static const float eye[3] = {2.0f, 2.2f, 7.0f}, target[3] = {1.8f, 1.2f, 0.5f};
     if (st == LUX_OK)
         st = view_setup(&cam, eye, target, 55.0f, 1, W, H, &d);
     rnd_frame f = {.mode = RND_ISOLUX, .illum = illum};
     if (st == LUX_OK)
-        st = rnd_render(&R, &cam, &f, &d);
+        st = rnd_render(R, &cam, &f, &d);
     CHECK_EQ_INT(st, LUX_OK);
     if (st != LUX_OK) {
         fprintf(stderr, "render: %s\n", d.msg);
     } else {
         double emax = 0;
         for (size_t i = 0; i < (size_t)W * H; i++)
-            emax = R.mask[i] && R.lum[i] > emax ? R.lum[i] : emax;
+            emax = rnd_mask(R)[i] && rnd_lum(R)[i] > emax ? rnd_lum(R)[i] : emax;
         iso_scale s;
         iso_scale_auto(&s, emax);
         CHECK(s.nbands >= 4);
-        iso_paint(R.rgb, W, H, R.lum, R.mask, &s);
-        iso_legend(R.rgb, W, H, &s, "illuminance, lx");
+        iso_paint(rnd_rgb(R), W, H, rnd_lum(R), rnd_mask(R), &s);
+        iso_legend(rnd_rgb(R), W, H, &s, "illuminance, lx");
         int checked = 0, lines = 0, wrong = 0;
         for (uint32_t y = 2; y < H - 2; y += 2)
             for (uint32_t x = 2; x < W - 2; x += 2) {
@@ -111,11 +111,11 @@ TEST(render_bands_match_closed_form)
                     unsure |= iso_band(&s, 0.97 * en) != iso_band(&s, e) ||
                               iso_band(&s, 1.03 * en) != iso_band(&s, e);
                 }
-                const uint8_t *px = R.rgb + 3 * ((size_t)y * W + x);
+                const uint8_t *px = rnd_rgb(R) + 3 * ((size_t)y * W + x);
                 lines += px[0] == 12 && px[1] == 12 && px[2] == 12;
                 if (unsure)
                     continue;
-                CHECK_REL(R.lum[(size_t)y * W + x], e, 0.03);
+                CHECK_REL(rnd_lum(R)[(size_t)y * W + x], e, 0.03);
                 int b = iso_rgb_band(px, s.nbands);
                 if (b != iso_band(&s, e) && wrong++ < 5)
                     fprintf(stderr, "pixel %u,%u: colour %d,%d,%d is band %d, closed form "
@@ -133,16 +133,16 @@ TEST(render_bands_match_closed_form)
             int found = 0;
             for (uint32_t y = H / 3; y < H && !found; y++)
                 for (uint32_t x = W / 2; x < W && !found; x++)
-                    found = memcmp(R.rgb + 3 * ((size_t)y * W + x), c, 3) == 0;
+                    found = memcmp(rnd_rgb(R) + 3 * ((size_t)y * W + x), c, 3) == 0;
             CHECK(found);
         }
         if (getenv("ISO_PNG")) {
             lux_diag d2 = {0};
-            rnd_write(&R, getenv("ISO_PNG"), &d2);
+            rnd_write(R, getenv("ISO_PNG"), &d2);
         }
         fprintf(stderr, "isolux: %d pixels in the right band of %g lx steps\n", checked, s.step);
     }
-    rnd_close(&R);
+    rnd_close(R);
     free(mem);
     free(illum);
     fx_free(&V);

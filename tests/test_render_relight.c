@@ -38,7 +38,7 @@ static lux_ies ies;
 static float verts[3 * 12];
 static uint32_t tris[3 * 6], tsurf[6];
 static float S[1], E[3 * NCACHE];
-static rnd_ctx R;
+static rnd_ctx *R;
 static rdir_ctx D;
 static rlt_ctx RL;
 static void *R_mem, *D_mem, *L_mem;
@@ -163,7 +163,7 @@ static int frame(const view_cam *cam, const double *lv, int fixed)
     bounced(lv);
     rnd_frame f = {.mode = RND_LIT, .E = E, .fixed_exposure = fixed, .ev = 3,
                    .direct_levels = lv};
-    if (rnd_render(&R, cam, &f, &d) != LUX_OK) {
+    if (rnd_render(R, cam, &f, &d) != LUX_OK) {
         fprintf(stderr, "rnd_render: %s\n", d.msg);
         return 0;
     }
@@ -175,34 +175,34 @@ static int frame(const view_cam *cam, const double *lv, int fixed)
 static long compare(const view_cam *cam, const double *lv, int fixed, double *worst)
 {
     size_t n = (size_t)W * H;
-    if (!frame(cam, lv, fixed) || !R.relit)
+    if (!frame(cam, lv, fixed) || !rnd_relit(R))
         return -1;
     memcpy(lin_a, RL.lin, 3 * n * sizeof(float));
-    memcpy(lum_a, R.lum, n * sizeof(float));
-    memcpy(rgb_a, R.rgb, 3 * n);
-    R.relight = NULL; /* the full path */
+    memcpy(lum_a, rnd_lum(R), n * sizeof(float));
+    memcpy(rgb_a, rnd_rgb(R), 3 * n);
+    rnd_set_relight(R, NULL); /* the full path */
     int ok = frame(cam, lv, fixed);
-    R.relight = &RL;
-    if (!ok || R.relit)
+    rnd_set_relight(R, &RL);
+    if (!ok || rnd_relit(R))
         return -1;
     double top = 0;
     for (size_t i = 0; i < n; i++)
-        top = R.lum[i] > top ? R.lum[i] : top;
+        top = rnd_lum(R)[i] > top ? rnd_lum(R)[i] : top;
     long bad = 0;
     *worst = 0;
     for (size_t i = 0; i < n; i++) {
-        double a = lum_a[i], b = R.lum[i], e = fabs(a - b);
+        double a = lum_a[i], b = rnd_lum(R)[i], e = fabs(a - b);
         double rel = e / (fmax(a, b) + 1e-30);
         if (e > 1e-6 * top && rel > *worst)
             *worst = rel;
         bad += e > 1e-3 * fmax(a, b) + 1e-6 * top;
         for (int c = 0; c < 3; c++)
-            bad += abs((int)rgb_a[3 * i + (size_t)c] - (int)R.rgb[3 * i + (size_t)c]) > 1;
+            bad += abs((int)rgb_a[3 * i + (size_t)c] - (int)rnd_rgb(R)[3 * i + (size_t)c]) > 1;
     }
     for (uint32_t y = 1; y < H; y += 13) /* linear RGB at sampled pixels */
         for (uint32_t x = 2; x < W; x += 17) {
             float o[4];
-            int on = rnd_pixel(&R, x, y, o);
+            int on = rnd_pixel(R, x, y, o);
             const float *q = lin_a + 3 * ((size_t)y * W + x);
             for (int c = 0; c < 3 && on; c++)
                 bad += fabs(q[c] - o[c]) > 1e-3 * fmax(q[c], o[c]) + 1e-6 * top;
@@ -215,8 +215,8 @@ static int open_all(size_t pool)
     lux_diag d = {0};
     if (!ok_gl)
         return 0;
-    if (rnd_set_venue(&R, &V, &d) != LUX_OK || rdir_open(&D, &R, NULL, D_mem, D_bytes, &d) != LUX_OK ||
-        rlt_open(&RL, &R, &D, L_mem, rlt_fixed_bytes(W, H, NLUM) + pool, &d) != LUX_OK) {
+    if (rnd_set_venue(R, &V, &d) != LUX_OK || rdir_open(&D, R, NULL, D_mem, D_bytes, &d) != LUX_OK ||
+        rlt_open(&RL, R, &D, L_mem, rlt_fixed_bytes(W, H, NLUM) + pool, &d) != LUX_OK) {
         fprintf(stderr, "set-up: %s\n", d.msg);
         return 0;
     }
@@ -264,17 +264,17 @@ TEST(a_cache_too_large_for_the_block_falls_back_to_the_full_path)
     view_cam cam;
     CHECK(set_view(&cam, 0));
     CHECK(frame(&cam, lv, 0));
-    CHECK(!R.relit);
+    CHECK(!rnd_relit(R));
     const char *why = rlt_fallback(&RL);
     CHECK(why != NULL && strstr(why, "MiB") != NULL);
     if (why)
         printf("fallback: %s\n", why);
-    memcpy(lum_a, R.lum, (size_t)W * H * sizeof(float));
-    R.relight = NULL;
+    memcpy(lum_a, rnd_lum(R), (size_t)W * H * sizeof(float));
+    rnd_set_relight(R, NULL);
     CHECK(frame(&cam, lv, 0));
-    R.relight = &RL;
-    CHECK(memcmp(lum_a, R.lum, (size_t)W * H * sizeof(float)) == 0);
-    CHECK(frame(&cam, lv, 0) && !R.relit);
+    rnd_set_relight(R, &RL);
+    CHECK(memcmp(lum_a, rnd_lum(R), (size_t)W * H * sizeof(float)) == 0);
+    CHECK(frame(&cam, lv, 0) && !rnd_relit(R));
     CHECK(rlt_fallback(&RL) == NULL); /* said once */
     rlt_close(&RL);
 }
@@ -289,12 +289,12 @@ TEST(new_shadow_maps_rebuild_the_view)
     static const double lv[NLUM] = {1, 0, 0.6, 0, 0.8};
     view_cam cam;
     CHECK(set_view(&cam, 0));
-    CHECK(frame(&cam, lv, 0) && R.relit && rlt_holds(&RL, &cam));
+    CHECK(frame(&cam, lv, 0) && rnd_relit(R) && rlt_holds(&RL, &cam));
     uint32_t res0 = D.res, builds0 = RL.builds;
     uint64_t gen0 = D.generation;
     lux_diag d = {0};
     rdir_close(&D);
-    CHECK(rdir_open(&D, &R, lv, D_mem, D_bytes, &d) == LUX_OK);
+    CHECK(rdir_open(&D, R, lv, D_mem, D_bytes, &d) == LUX_OK);
     CHECK(D.generation != gen0);
     CHECK(!rlt_holds(&RL, &cam));
     double worst = 0;
@@ -321,7 +321,7 @@ TEST(relighting_makes_no_heap_call)
         CHECK(frame(&cam[v], lv, 0));
     size_t before = mallinfo2().uordblks;
     for (int v = 0; v < 2; v++) {
-        CHECK(frame(&cam[v], lv, 0) && R.relit);
+        CHECK(frame(&cam[v], lv, 0) && rnd_relit(R));
         heap_counting = 1;
         for (int k = 0; k < 8; k++) { /* a fade on a fixed view */
             for (uint32_t j = 0; j < NLUM; j++)
@@ -329,7 +329,7 @@ TEST(relighting_makes_no_heap_call)
             frame(&cam[v], lv, k % 2);
         }
         heap_counting = 0;
-        CHECK(R.relit);
+        CHECK(rnd_relit(R));
     }
     size_t after = mallinfo2().uordblks;
     printf("heap calls while relighting: %ld; heap in use %zu before, %zu after two view "
@@ -354,8 +354,8 @@ int main(void)
     R_mem = malloc(rb);
     D_mem = malloc(D_bytes);
     ok_gl = R_mem && D_mem && rnd_open(&R, W, H, NCACHE, R_mem, rb, &d) == LUX_OK;
-    if (ok_gl && strstr(R.gl_version, "softpipe") != NULL) {
-        rnd_close(&R);
+    if (ok_gl && strstr(rnd_gl_version(R), "softpipe") != NULL) {
+        rnd_close(R);
         W = 320, H = 180;
         ok_gl = rnd_open(&R, W, H, NCACHE, R_mem, rb, &d) == LUX_OK;
         printf("softpipe: %ux%u\n", W, H);
@@ -373,7 +373,7 @@ int main(void)
     RUN(new_shadow_maps_rebuild_the_view);
     RUN(relighting_makes_no_heap_call);
     if (ok_gl)
-        rnd_close(&R);
+        rnd_close(R);
     if (have_ies)
         ies_free(&ies);
     free(R_mem);
