@@ -21,50 +21,6 @@ size_t lp_plan_png_bytes(uint32_t nchannels, uint32_t ncaches, uint32_t ntris)
            arena_need(rnd_workspace_bytes(PLAN_PNG_MAX, PLAN_PNG_MAX, ncaches), 64);
 }
 
-/* 3 x 5 digits, one row of three bits per entry, top row first. */
-static const uint8_t digit[10][5] = {
-    {7, 5, 5, 5, 7}, {2, 6, 2, 2, 7}, {7, 1, 7, 4, 7}, {7, 1, 7, 1, 7}, {5, 5, 7, 1, 1},
-    {7, 4, 7, 1, 7}, {7, 4, 7, 5, 7}, {7, 1, 1, 1, 1}, {7, 5, 7, 5, 7}, {7, 5, 7, 1, 7}};
-
-static void put(rnd_ctx *R, int x, int y, const uint8_t c[3])
-{
-    if (x < 0 || y < 0 || x >= (int)rnd_width(R) || y >= (int)rnd_height(R))
-        return;
-    memcpy(rnd_rgb(R) + 3 * ((size_t)y * rnd_width(R) + (size_t)x), c, 3);
-}
-
-static void disc(rnd_ctx *R, double cx, double cy, int rad, const uint8_t c[3],
-                 int outline)
-{
-    int x0 = (int)floor(cx), y0 = (int)floor(cy);
-    static const uint8_t black[3] = {0, 0, 0};
-    for (int dy = -rad - 1; dy <= rad + 1; dy++)
-        for (int dx = -rad - 1; dx <= rad + 1; dx++) {
-            double dd = sqrt((double)(dx * dx + dy * dy));
-            if (dd <= rad)
-                put(R, x0 + dx, y0 + dy, c);
-            else if (outline && dd <= rad + 1)
-                put(R, x0 + dx, y0 + dy, black);
-        }
-}
-
-/* The number n at (x, y) (top-left), digits 3 x 5 scaled by 2, white on a black box. */
-static void label(rnd_ctx *R, int x, int y, unsigned n)
-{
-    char s[16];
-    int len = snprintf(s, sizeof s, "%u", n);
-    static const uint8_t white[3] = {255, 255, 255}, black[3] = {0, 0, 0};
-    for (int yy = -1; yy < 11; yy++)
-        for (int xx = -1; xx < 8 * len; xx++)
-            put(R, x + xx, y + yy, black);
-    for (int k = 0; k < len; k++)
-        for (int row = 0; row < 5; row++)
-            for (int col = 0; col < 3; col++)
-                if (digit[s[k] - '0'][row] & (4 >> col))
-                    for (int q = 0; q < 4; q++)
-                        put(R, x + 8 * k + 2 * col + (q & 1), y + 2 * row + (q >> 1), white);
-}
-
 int lp_plan_png(const lux_venue *v, const double *levels, const uint32_t *order,
                 uint32_t used, const char *path, void *mem, size_t bytes)
 {
@@ -160,7 +116,7 @@ int lp_plan_png(const lux_venue *v, const double *levels, const uint32_t *order,
             p[u] = cut; /* in plan: where it hangs, without parallax */
             if (v->lum[j].candidate_set >= 0 && !(levels[j] > 0) &&
                 view_project(&cam, p, &px, &py, &z))
-                disc(R, px, py, 2, grey, 0);
+                rnd_disc(R, px, py, 2, grey, 0);
         }
         printf("png_width %u\npng_height %u\n", cam.w, cam.h);
         for (uint32_t k = 0; k < used; k++) {
@@ -171,8 +127,8 @@ int lp_plan_png(const lux_venue *v, const double *levels, const uint32_t *order,
             uint8_t c[3] = {(uint8_t)(60 + 195 * t), (uint8_t)(60 + 170 * t),
                             (uint8_t)(160 - 120 * t)};
             if (view_project(&cam, p, &px, &py, &z)) {
-                disc(R, px, py, 6, c, 1);
-                label(R, (int)px + 9, (int)py - 5, k + 1);
+                rnd_disc(R, px, py, 6, c, 1);
+                rnd_label(R, (int)px + 9, (int)py - 5, k + 1);
             }
             printf("marker %u %s %.1f %.1f\n", k + 1, l->name, px, py);
         }

@@ -120,6 +120,13 @@ const float *rnd_lum(const rnd_ctx *r);
 const uint8_t *rnd_mask(const rnd_ctx *r);
 uint8_t *rnd_rgb(rnd_ctx *r);
 
+/* Overlays on the last frame's 8-bit image (pixels outside it are skipped): a disc of
+ * radius rad pixels around (cx, cy) in colour c, with a black ring of one pixel when
+ * outline; the number n, digits 3 x 5 scaled by 2, white on a black box whose top left is
+ * (x, y). The renderer draws its luminaire markers so; the plan view its fixtures. */
+void rnd_disc(rnd_ctx *r, double cx, double cy, int rad, const uint8_t c[3], int outline);
+void rnd_label(rnd_ctx *r, int x, int y, unsigned n);
+
 /* The tone mapping the last frame used (op, ev, log_avg). */
 const tm_params *rnd_tonemap(const rnd_ctx *r);
 

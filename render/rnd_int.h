@@ -1,9 +1,27 @@
 /* The renderer's private parts, for the files of render/ only (callers use render/rnd.h's
- * functions): the context, and the GL helpers and reach packing the passes share. */
+ * functions): the context, and what its files share. They split along its seams:
+ *   rnd_gl.c       the OSMesa context, targets, buffers, programs, venue upload, read-back,
+ *                  the workspace and the accessors
+ *   rnd_glsl.c     the GLSL sources, as data
+ *   rnd_bin.c      tile binning of the caches, without GL (rnd_bin.h; tests/test_rnd_bin.c)
+ *   rnd_frame.c    a frame's passes, tile list upload, luminance and tone mapping
+ *   rnd_overlay.c  markers, discs and numbers on the 8-bit image (the plan view's too) */
 #ifndef LUX_RND_INT_H
 #define LUX_RND_INT_H
 
 #include "rnd.h"
+#include "rnd_bin.h"
+
+#define RND_STAGE_TRIS 4096u /* triangles uploaded per chunk */
+#define RND_TRI_FLOATS 30u   /* 3 vertices x (position, normal, reflectance, surface) */
+#define RND_INST_FLOATS 12u  /* a cache's instance: centre, radius, normal, part, reach */
+#define RND_STRANGER 1e-12   /* splatting: weight factor of another owner's cache, its
+                                square that of a cache facing the eye only (the
+                                tiled path sums those apart: interp_at_seen's steps; the
+                                factor makes splatting agree with it to ~1e-6) */
+
+/* What the resolve and tiled passes output (u_kind). */
+enum { RESOLVE_LIT = 0, RESOLVE_RAW = 1, RESOLVE_ALBEDO = 2, RESOLVE_NORMALS = 3 };
 
 struct rnd_ctx {
     void *gl;                 /* OSMesaContext */
@@ -65,13 +83,28 @@ struct rnd_ctx {
     int relit;                /* 1 when the last frame came from the relighting cache */
 };
 
-/* Build a GL program, and check glGetError after a pass. */
+/* The programs' sources (rnd_glsl.c). */
+extern const char *const rnd_vs_g, *const rnd_fs_g;           /* pass 1, G-buffer */
+extern const char *const rnd_vs_splat, *const rnd_fs_splat;   /* pass 2, splatting */
+extern const char *const rnd_fs_tiled, *const rnd_fs_bounds;  /* tiled shading, tile bounds */
+extern const char *const rnd_vs_full, *const rnd_fs_resolve;  /* full screen; pass 3 */
+extern const char *const rnd_vs_dots, *const rnd_fs_dots;     /* cache centres */
+
+/* Build a GL program, and check glGetError after a pass (rnd_gl.c; render/direct.c's too). */
 lux_status rnd_gl_program(const char *vs, const char *fs, unsigned *out, lux_diag *d);
 lux_status rnd_gl_check(const char *pass, lux_diag *d);
 
-/* A cache's LUX_REACH_DIRS reach bytes (NULL: none) as the shaders read them: 3 bytes an
- * integer-valued float (exact in float), all -1 for none or all clear (factor 1). */
-void rnd_reach_pack(const uint8_t *b, float o[4]);
+/* Rows read back at a time: the float image is never held whole. */
+uint32_t rnd_strip_rows(uint32_t h);
+
+/* Read rows [y0, y0 + rows) of framebuffer fbo's colour attachment (a GLenum) into dst
+ * (4 floats a pixel); read rows [y0, y0 + n) of the output image into r->strip. */
+lux_status rnd_read_rows(rnd_ctx *r, unsigned fbo, unsigned attachment, uint32_t y0,
+                         uint32_t rows, float *dst, lux_diag *d);
+void rnd_read_strip(rnd_ctx *r, uint32_t y0, uint32_t n);
+
+/* Each luminaire's marker coloured by its level (f->levels NULL: none; rnd_overlay.c). */
+void rnd_markers(rnd_ctx *r, const view_cam *cam, const rnd_frame *f);
 
 
 #endif
