@@ -52,7 +52,7 @@ double interp_reach(const lux_cache *c, const uint8_t *reach, const float x[3]);
 double interp_weight(const lux_cache *c, const float x[3], const float nx[3]);
 
 /* The one rule for "does cache c belong to this surface point seen from this side", shared
- * by the bake's gather (bake/transfer.c), the renderer (its GLSL mirrors it: render/rnd.c),
+ * by the bake's gather (bake/transfer.c), the renderer (its GLSL mirrors it: render/rnd_glsl.c),
  * painting (core/paint.c) and measure: c (its part key ckey) belongs to point x (key key)
  * seen from the side of unit normal nx (the side facing the eye, or the side measure
  * names) when both lie on one part (core/parts.h: edge-connected triangles of one

@@ -1,6 +1,6 @@
 /* Direct light per pixel (issue 16): each lit luminaire's illuminance evaluated exactly at
  * every surface point the G-buffer holds, with visibility from shadow maps, added to the
- * bounced light the caches give (rnd.c passes 2-3): L = rho/pi (E_direct + E_bounced).
+ * bounced light the caches give (rnd_frame.c passes 2-3): L = rho/pi (E_direct + E_bounced).
  *   set-up  (rdir_open, once) one distance map per luminaire that can be lit, rendered
  *           through the renderer's OSMesa context: a frustum along the beam for spots and
  *           ies tables whose light stays within 70 deg of the axis, six cube faces for the
