@@ -149,6 +149,11 @@ $(B)/tests/test_bake_direct $(B)/tests/test_bake_rpaint: $(B)/tests/%: $(B)/obj/
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RENDER_LIBS) $(BAKE_LIBS) $(RT_LIBS)
 
+# Tile binning has no GL: its test links render/rnd_bin.o and the runtime alone.
+$(B)/tests/test_rnd_bin: $(B)/obj/tests/test_rnd_bin.o $(B)/obj/render/rnd_bin.o $(B)/lib/libluxrt.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)
+
 $(B)/tests/%: $(B)/obj/tests/%.o $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)

@@ -63,4 +63,16 @@ for dir in core hal config render bake; do
   done
 done
 rm -f "$LUX_TMP/deps_u.$$"
+# The renderer's context is private (issue 13): render/rnd_int.h is included by render/
+# alone, and tile binning (render/rnd_bin.c) calls no GL, so its test links without it.
+priv=$(grep -ln '#[[:space:]]*include[[:space:]]*"[./a-z]*rnd_int\.h"' cli/*.c cli/*.h core/* hal/* \
+  config/* bake/* tests/*.c bench/*.c 2>/dev/null | tr '\n' ' ')
+if [ -z "$priv" ]; then ok; else bad "render/rnd_int.h included outside render/: $priv"; fi
+if [ -f "$obj/render/rnd_bin.o" ]; then
+  gl=$(nm -g --undefined-only "$obj/render/rnd_bin.o" | awk '$1 == "U" && $2 ~ /^(gl|OSMesa)/ { print $2 }' |
+    tr '\n' ' ')
+  if [ -z "$gl" ]; then ok; else bad "render/rnd_bin.o calls GL: $gl"; fi
+else
+  bad "no $obj/render/rnd_bin.o (build first)"
+fi
 it_done
