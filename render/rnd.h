@@ -10,9 +10,10 @@
  *   pass 3  normalise: lit L = rho * E / pi (cd/m^2, per RGB channel), error and importance
  *           value / w, albedo rho, caches normals (+ cache centres as dots, depth-tested).
  * Then read back, tone map (core/tonemap.h), luminaire markers coloured by level.
- * The OSMesa context is created once by rnd_open and kept (Mesa allocates internally); all
- * of our buffers come from the caller's block of rnd_workspace_bytes(). Image rows: row 0
- * is the top (core/view.h conventions). Not thread-safe: one rnd_ctx per thread. */
+ * The OSMesa context is created once by rnd_open and kept (Mesa allocates internally); the
+ * renderer's context and all of our buffers come from the caller's block of
+ * rnd_workspace_bytes(). Image rows: row 0 is the top (core/view.h conventions). Not
+ * thread-safe: one rnd_ctx per thread. The files: render/rnd_int.h. */
 #ifndef LUX_RND_H
 #define LUX_RND_H
 
@@ -35,7 +36,7 @@ typedef enum rnd_mode {
     RND_CACHES = 3,     /* surface normals as colour, cache centres as dots: yellow on
                            the side facing the eye, cyan on the far side */
     RND_ALBEDO = 4,     /* reflectance */
-    RND_ISOLUX = 5      /* per-cache illuminance interpolated: r->lum holds lux (untone-
+    RND_ISOLUX = 5      /* per-cache illuminance interpolated: rnd_lum holds lux (untone-
                            mapped); render/isolux.h paints the false colour */
 } rnd_mode;
 
@@ -52,9 +53,10 @@ typedef struct rnd_frame {
     int fixed_exposure;      /* 1: exposure ev; 0: Reinhard log-average key */
     double ev;
     const float *illum;      /* (size ncaches) isolux mode: photometric illuminance, lux */
-    const double *direct_levels; /* lit mode with rnd_ctx.direct: levels whose direct light
-                                    is added per pixel (render/direct.h); E then holds the
-                                    bounced part only. NULL: E is all the light */
+    const double *direct_levels; /* lit mode with direct light attached (rdir_open): levels
+                                    whose direct light is added per pixel (render/direct.h);
+                                    E then holds the bounced part only. NULL: E is all the
+                                    light */
 } rnd_frame;
 
 /* The renderer: private (render/rnd_int.h); rnd_open places it at the front of the
