@@ -159,6 +159,11 @@ $(B)/tests/test_targets_plain: $(B)/obj/tests/test_targets_plain.o $(B)/lib/libl
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)
 
+# Tile binning has no GL: its test links render/rnd_bin.o and the runtime alone.
+$(B)/tests/test_rnd_bin: $(B)/obj/tests/test_rnd_bin.o $(B)/obj/render/rnd_bin.o $(B)/lib/libluxrt.a
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)
+
 $(B)/tests/%: $(B)/obj/tests/%.o $(B)/lib/libluxrt.a
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) -o $@ $^ $(RT_LIBS)

@@ -67,26 +67,26 @@ static int direct_at(const lux_engine *e, const char *path, const double *levels
     const lux_venue *v = &e->venue;
     if (!looks_has_split(v))
         return 1;
-    rnd_ctx R;
+    rnd_ctx *R = NULL;
     rdir_ctx D;
     lux_diag d = {0};
     size_t rb, db;
     void *rmem = engine_block(e, "renderer", &rb), *dmem = engine_block(e, "direct", &db);
     lux_status s = rnd_open_gbuffer(&R, MEASURE_SIDE, MEASURE_SIDE, v->ncaches, rmem, rb, &d);
     if (s == LUX_OK)
-        s = rnd_set_venue(&R, v, &d);
+        s = rnd_set_venue(R, v, &d);
     if (s != LUX_OK) {
-        rnd_close(&R);
+        rnd_close(R);
         fprintf(stderr, "luxpaint measure: %s\n", d.msg);
         return lux_exit_code(s);
     }
-    int rc = rdir_start(&D, &R, v, path, levels, dmem, db);
+    int rc = rdir_start(&D, R, v, path, levels, dmem, db);
     if (rc == 0) {
         double p[3] = {x[0], x[1], x[2]}, nn[3] = {n[0], n[1], n[2]};
         rdir_point(&D, levels, p, nn, rgb);
         rdir_close(&D);
     }
-    rnd_close(&R);
+    rnd_close(R);
     return rc;
 }
 

@@ -329,19 +329,19 @@ int lp_cmd_paint(int argc, char **argv)
         engine_stop(&e);
         return LUX_EXIT_BUDGET;
     }
-    rnd_ctx R;
+    rnd_ctx *R = NULL;
     rpaint_ctx P;
     s = rnd_open_gbuffer(&R, w, h, n, rmem, rbytes, &d);
     if (s == LUX_OK)
-        s = rpaint_init(&P, &R, w, rows, a.png != NULL, (char *)rmem + rbytes, pbytes, &d);
+        s = rpaint_init(&P, R, w, rows, a.png != NULL, (char *)rmem + rbytes, pbytes, &d);
     if (s != LUX_OK) {
         fprintf(stderr, "luxpaint paint: %s\n", d.msg);
-        rnd_close(&R);
+        rnd_close(R);
         engine_stop(&e);
         return lux_exit_code(s);
     }
     rc = paint_run(v, &a, &b, &P);
-    rnd_close(&R);
+    rnd_close(R);
     engine_stop(&e);
     return rc;
 }

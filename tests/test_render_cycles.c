@@ -131,8 +131,7 @@ TEST(one_engine_many_cycles)
     lux_arena pa;
     arena_init(&pa, pmem, pb, 0);
     push_engine pe;
-    rnd_ctx R;
-    memset(&R, 0, sizeof R);
+    rnd_ctx *R = NULL;
     view_cam cam;
     const float eye[3] = {2.0f, 2.0f, 3.9f}, at[3] = {2.0f, 0.8f, 0.0f};
     char addr[64];
@@ -145,7 +144,7 @@ TEST(one_engine_many_cycles)
              hal_mb_parse_addr(addr, &ad, &d) == LUX_OK &&
              hal_mb_open(&link, &lm, &ad, NULL, &d) == LUX_OK &&
              rnd_open(&R, FW, FH, V.ncaches, rmem, rb, &d) == LUX_OK &&
-             rnd_set_venue(&R, &e.venue, &d) == LUX_OK &&
+             rnd_set_venue(R, &e.venue, &d) == LUX_OK &&
              view_setup(&cam, eye, at, 70.0f, V.up, FW, FH, &d) == LUX_OK;
     arena_seal(&pa);
     if (!up)
@@ -183,7 +182,7 @@ TEST(one_engine_many_cycles)
 #ifndef HEAP_COUNT_SKIP
         heap_counting = 0; /* the GL driver's own allocations (see the top) */
 #endif
-        s = rnd_render(&R, &cam, &fr, &d);
+        s = rnd_render(R, &cam, &fr, &d);
 #ifndef HEAP_COUNT_SKIP
         heap_counting = 1;
 #endif
@@ -237,7 +236,7 @@ TEST(one_engine_many_cycles)
     free(p);
     CHECK(heap_calls == before + 1);
 #endif
-    rnd_close(&R);
+    rnd_close(R);
     hal_mb_destroy(&link);
     engine_stop(&cold);
     engine_stop(&e);
