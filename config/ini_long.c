@@ -1,6 +1,7 @@
 /* Logical INI lines of any length; see ini_long.h. */
 #include "ini_long.h"
 
+#include <stdio.h>
 #include <string.h>
 
 #define HANDED_OVER "\x01"
@@ -12,6 +13,14 @@ void ini_long_init(ini_long *r, int (*get)(void *src), void *src)
     r->src = src;
     r->back = -1;
     r->buf[0] = '\0';
+}
+
+int ini_long_from_file(void *src) { return fgetc((FILE *)src); }
+
+int ini_long_from_text(void *src)
+{
+    const char **t = src;
+    return **t != '\0' ? (unsigned char)*(*t)++ : -1;
 }
 
 static int next(ini_long *r)

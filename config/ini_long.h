@@ -16,6 +16,7 @@
 
 #define INI_LONG_MAX LUX_VALUE_MAX           /* one logical value, continuations joined */
 #define INI_LONG_MAX_TEXT LUX_VALUE_MAX_TEXT
+#define INI_LONG_TOO_LONG "value longer than " INI_LONG_MAX_TEXT " bytes" /* the message */
 
 typedef struct ini_long {
     int (*get)(void *src); /* next byte of the source, or -1 at its end */
@@ -30,6 +31,11 @@ typedef struct ini_long {
 
 /* Start reading from get/src. */
 void ini_long_init(ini_long *r, int (*get)(void *src), void *src);
+
+/* Sources for ini_long_init: a FILE * (src), or a text whose position is a const char *
+ * that src points to (advanced as bytes are read; the text ends at its NUL). */
+int ini_long_from_file(void *src);
+int ini_long_from_text(void *src);
 
 /* The ini_reader (fgets-like) over r: the next line for inih, NULL at the end. */
 char *ini_long_gets(ini_long *r, char *str, int num);

@@ -1,6 +1,8 @@
-/* TARGETS.ini parser: see targets.h. inih reads lines through a reader over our buffer,
- * which also counts lines and sees section headers first, so every message names its
- * line and each section is checked and applied when the next one starts. */
+/* TARGETS.ini parser: see targets.h. inih reads logical lines through config/ini_long.h
+ * (a key's indented continuation lines joined, values up to INI_LONG_MAX bytes) by a
+ * reader that also counts lines (one per line handed to inih: the file's) and sees
+ * section headers first, so every message names its line (a key's: the line of the key)
+ * and each section is checked and applied when the next one starts. */
 #include "targets.h"
 
 #include <errno.h>
@@ -12,18 +14,16 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "ini_long.h"
 #include "parse.h"
 
 #include "../core/gridlux.h"
 
 
-#define NAMES_MAX 16  /* surface names per [target] section */
-
 typedef enum { SEC_NONE, SEC_TARGET, SEC_CACHES, SEC_SOLVE, SEC_PAINT, SEC_META } sec_kind;
 
 typedef struct target_sec {
-    char names[NAMES_MAX][LUX_NAME_MAX];
-    int nnames;
+    uint32_t nnames;     /* surface names given; the caches they name: t->selected */
     int kind;            /* 0 none yet, 1 illuminance, 2 luminance */
     double value;
     int value_line;
@@ -41,14 +41,14 @@ typedef struct parser {
     paint_list *list;    /* the caller's [paint] arrays, or NULL: refused */
     lux_diag *d;
     lux_status err;      /* first error; parsing stops there */
-    const char *pos;     /* reader position in the text, or */
-    FILE *f;             /* the file (cfg_targets_scan) */
+    const char *pos;     /* reader position in the text (cfg_targets_parse) */
     int line;            /* line last handed to inih */
     sec_kind kind;
     char sec_name[LUX_NAME_MAX];
     int sec_line;
     target_sec tg;
     paint_section paint; /* the [paint] section being read; its strokes go to the list */
+    ini_long il;         /* the logical lines, from the text or the file */
 } parser;
 
 static int fail(parser *p, lux_status s, int line, const char *fmt, ...)
@@ -80,13 +80,15 @@ static int surface_exists(const lux_venue *v, const char *name)
     return 0;
 }
 
-static int surface_selected(const target_sec *tg, const lux_surface *s)
+/* Mark in t->selected the caches on surfaces whose material or group is name. */
+static void select_caches(const lux_venue *v, tgt_set *t, const char *name)
 {
-    for (int i = 0; i < tg->nnames; i++)
-        if (strcmp(s->material, tg->names[i]) == 0 ||
-            (s->group[0] != '\0' && strcmp(s->group, tg->names[i]) == 0))
-            return 1;
-    return 0;
+    for (uint32_t c = 0; c < v->ncaches; c++) {
+        const lux_surface *s = &v->surfaces[v->caches[c].surface];
+        if (strcmp(s->material, name) == 0 ||
+            (s->group[0] != '\0' && strcmp(s->group, name) == 0))
+            t->selected[c] = 1;
+    }
 }
 
 /* A [target] with grid = NAME: its level and ranges, checked, into the set. */
@@ -161,7 +163,7 @@ static void finish_section(parser *p)
         uint32_t hit = 0;
         for (uint32_t c = 0; c < p->v->ncaches; c++) {
             const lux_cache *ca = &p->v->caches[c];
-            if (!surface_selected(tg, &p->v->surfaces[ca->surface]))
+            if (!p->t->selected[c])
                 continue;
             const double *col = tg->has_color ? tg->color : NULL;
             lux_status s = tg->kind == 1
@@ -232,6 +234,8 @@ static void begin_section(parser *p, const char *text, int line)
         p->kind = SEC_TARGET;
         memset(&p->tg, 0, sizeof p->tg);
         p->tg.importance = 1;
+        if (p->t != NULL)
+            memset(p->t->selected, 0, p->t->ncaches);
     } else if (strcmp(kind, "paint") == 0 && named) {
         p->kind = SEC_PAINT;
         memset(&p->paint, 0, sizeof p->paint);
@@ -263,50 +267,15 @@ static void begin_section(parser *p, const char *text, int line)
     }
 }
 
-/* The next line into str (room for num - 3 characters, newline included, as inih's
- * buffer allows): 1, 0 at the end, -1 when the line is longer. */
-static int next_line(parser *p, char *str, int num)
-{
-    if (num < 4)
-        return -1;
-    if (p->f != NULL) {
-        if (fgets(str, num - 2, p->f) == NULL)
-            return 0;
-        size_t n = strlen(str);
-        if (n > 0 && str[n - 1] == '\n')
-            return 1;
-        int c = getc(p->f);
-        if (c == EOF)
-            return 1;
-        ungetc(c, p->f);
-        return -1;
-    }
-    if (*p->pos == '\0')
-        return 0;
-    const char *end = strchr(p->pos, '\n');
-    size_t n = end != NULL ? (size_t)(end - p->pos) + 1 : strlen(p->pos);
-    if (n > (size_t)num - 3)
-        return -1;
-    memcpy(str, p->pos, n);
-    str[n] = '\0';
-    p->pos += n;
-    return 1;
-}
-
-/* fgets-style reader over the text or file: counts lines, sees headers before inih
- * does. */
+/* fgets-style reader over ini_long: counts lines, sees headers before inih does. */
 static char *reader(char *str, int num, void *stream)
 {
     parser *p = stream;
-    if (p->err != LUX_OK)
-        return NULL;
-    int got = next_line(p, str, num);
-    if (got == 0)
+    if (p->err != LUX_OK || ini_long_gets(&p->il, str, num) == NULL)
         return NULL;
     p->line++;
-    if (got < 0) {
-        fail(p, LUX_EFORMAT, p->line, "line longer than %d characters (repeat the key)",
-             num - 3);
+    if (p->il.too_long) {
+        fail(p, LUX_EFORMAT, p->line, INI_LONG_TOO_LONG);
         return NULL;
     }
     /* A section header: "[...]" after blanks, ignoring what follows the bracket. */
@@ -344,9 +313,8 @@ static int on_target(parser *p, const char *name, const char *value)
     target_sec *tg = &p->tg;
     if (strcmp(name, "surface") == 0 || strcmp(name, "surfaces") == 0) {
         const char *s = value;
-        while (1) {
-            const char *comma = strchr(s, ',');
-            size_t n = comma != NULL ? (size_t)(comma - s) : strlen(s);
+        while (1) { /* names split at commas and at continuation lines' breaks */
+            size_t n = strcspn(s, ",\n");
             char raw[LUX_NAME_MAX + 1], one[LUX_NAME_MAX];
             if (n >= sizeof raw || parse_name((memcpy(raw, s, n), raw[n] = '\0', raw), one,
                                               sizeof one) != LUX_OK)
@@ -358,12 +326,11 @@ static int on_target(parser *p, const char *name, const char *value)
                             "unknown surface '%s' (no material or group of that name in "
                             "venue '%s')",
                             one, p->v->name);
-            if (tg->nnames == NAMES_MAX)
-                return fail(p, LUX_ERANGE, p->line, "more than 16 surfaces in one target");
-            memcpy(tg->names[tg->nnames++], one, sizeof one);
-            if (comma == NULL)
+            select_caches(p->v, p->t, one);
+            tg->nnames++;
+            if (s[n] == '\0')
                 break;
-            s = comma + 1;
+            s += n + 1;
         }
         return 1;
     }
@@ -478,9 +445,8 @@ static int on_paint(parser *p, const char *name, const char *value)
     }
     if (strcmp(name, "stroke") == 0 || strcmp(name, "strokes") == 0) {
         const char *s = value;
-        while (1) {
-            const char *semi = strchr(s, ';');
-            size_t n = semi != NULL ? (size_t)(semi - s) : strlen(s);
+        while (1) { /* strokes split at ';' and at continuation lines' breaks */
+            size_t n = strcspn(s, ";\n");
             char one[128];
             double x[4];
             if (n >= sizeof one)
@@ -502,9 +468,9 @@ static int on_paint(parser *p, const char *name, const char *value)
                     (paint_stroke){(float)x[0], (float)x[1], (float)x[2], (float)x[3]};
             }
             pa->nstrokes++;
-            if (semi == NULL)
+            if (s[n] == '\0')
                 break;
-            s = semi + 1;
+            s += n + 1;
         }
         return 1;
     }
@@ -517,6 +483,7 @@ static int handler(void *user, const char *section, const char *name, const char
     (void)section; /* the reader has seen the header and set p->kind */
     if (p->err != LUX_OK)
         return 0;
+    value = ini_long_value(&p->il, value);
     if (p->v == NULL && p->kind != SEC_PAINT && p->kind != SEC_NONE)
         return 1; /* a scan checks [paint] only; the parse with the venue does the rest */
     switch (p->kind) {
@@ -606,6 +573,7 @@ lux_status cfg_targets_parse(const char *text, const lux_venue *v, tgt_set *t,
     parser p;
     parser_init(&p, v, t, res, paint, d);
     p.pos = text;
+    ini_long_init(&p.il, ini_long_from_text, &p.pos);
     return run(&p);
 }
 
@@ -619,7 +587,7 @@ lux_status cfg_targets_scan(const char *path, paint_list *paint, lux_diag *d)
     parser p;
     cfg_targets_result res;
     parser_init(&p, NULL, NULL, &res, paint, d);
-    p.f = f;
+    ini_long_init(&p.il, ini_long_from_file, f);
     lux_status s = run(&p);
     if (s == LUX_OK && ferror(f))
         s = lux_diag_set(d, LUX_EIO, 0, NULL, "read failed");

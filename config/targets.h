@@ -1,6 +1,6 @@
 /* TARGETS.ini: what the designer asks for.
- *   [target NAME]   surface = names (materials or groups, comma-separated; the key may
- *                   repeat); illuminance = lux | luminance = cd/m^2; importance = w
+ *   [target NAME]   surface = names (materials or groups, comma-separated, any number;
+ *                   the key may repeat); illuminance = lux | luminance = cd/m^2; importance = w
  *                   (default 1); color = r, g, b (optional, linear RGB)
  *   [target NAME]   grid = NAME (a calculation grid of the venue) with illuminance = lux
  *                   (least-squares rows, importance = w), min = / max = lux (every
@@ -20,9 +20,14 @@
  * or [caches] line set after the last [paint] section); [caches] lines override [target]
  * sections. Every error names the line: unknown sections, keys or surface names,
  * negative, NaN or Inf values, a target with no value or no surface, an empty target set.
+ * Values of any length up to INI_LONG_MAX (64 KiB), on one line or continued on
+ * indented lines (config/ini_long.h, as venue.ini): a list of surfaces breaks at commas
+ * and at line breaks, strokes at ';' and line breaks; a longer value is refused at its
+ * key's line. A [target] names any number of surfaces (the caches they select are marked
+ * in the set's selected[]).
  * No allocation: the file is read into a caller-owned buffer (arena at start-up) and
- * parsed with inih's stack-buffer reader (lines up to inih's INI_MAX_LINE, 200 bytes:
- * long lists go on repeated keys). */
+ * parsed through inih's stack-buffer reader over ini_long (its value buffer on the
+ * stack too). */
 #ifndef LUX_CFG_TARGETS_H
 #define LUX_CFG_TARGETS_H
 

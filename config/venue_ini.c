@@ -119,14 +119,6 @@ static char *note_chunk(parser *p, char *s)
     return s;
 }
 
-static int get_file(void *src) { return fgetc((FILE *)src); }
-
-static int get_text(void *src)
-{
-    const char **t = src;
-    return **t != '\0' ? (unsigned char)*(*t)++ : -1;
-}
-
 static char *read_lines(char *str, int num, void *stream)
 {
     parser *p = stream;
@@ -561,7 +553,7 @@ static int handler(void *user, const char *section, const char *key, const char 
     if (p->st != LUX_OK)
         return 0;
     if (p->too_long)
-        return fail(p, LUX_EFORMAT, "value longer than %s bytes", INI_LONG_MAX_TEXT, NULL);
+        return fail(p, LUX_EFORMAT, INI_LONG_TOO_LONG, NULL, NULL);
     val = ini_long_value(&p->il, val);
     if (section[0] == '\0')
         return fail(p, LUX_EINVAL, "key '%s' before any section", key, NULL);
@@ -853,7 +845,7 @@ static lux_status run(parser *p, ini_reader reader)
     if (p->st != LUX_OK)
         return p->st;
     if (p->too_long)
-        return lux_diag_set(p->d, LUX_EFORMAT, p->too_long, NULL, "value longer than " INI_LONG_MAX_TEXT " bytes");
+        return lux_diag_set(p->d, LUX_EFORMAT, p->too_long, NULL, "%s", INI_LONG_TOO_LONG);
     if (r != 0) /* inih's own syntax error: no ']' or no '=' */
         return lux_diag_set(p->d, LUX_EFORMAT, r, NULL,
                             "not a [section] header or a key = value line");
@@ -870,9 +862,9 @@ static lux_status parse_with(venue_cfg *cfg, lux_diag *d, FILE *f, const char *t
     p.f = f;
     p.text = text;
     if (f != NULL)
-        ini_long_init(&p.il, get_file, f);
+        ini_long_init(&p.il, ini_long_from_file, f);
     else
-        ini_long_init(&p.il, get_text, &p.text);
+        ini_long_init(&p.il, ini_long_from_text, &p.text);
     return run(&p, read_lines);
 }
 

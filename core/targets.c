@@ -25,7 +25,7 @@ size_t tgt_set_bytes(uint32_t ncaches, uint32_t nchannels)
 {
     size_t m = (size_t)ncaches * nchannels;
     return arena_need(m * sizeof(double), 16) + arena_need(ncaches * sizeof(double), 16) +
-           arena_need(ncaches, 16);
+           2 * arena_need(ncaches, 16);
 }
 
 size_t tgt_history_bytes(uint32_t ncaches, uint32_t nchannels)
@@ -40,17 +40,20 @@ lux_status tgt_set_init(tgt_set *t, lux_arena *a, uint32_t ncaches, uint32_t nch
     if (ncaches == 0 || (nchannels != 1 && nchannels != 3))
         return LUX_EINVAL;
     size_t m = (size_t)ncaches * nchannels;
-    void *p1, *p2, *p3;
+    void *p1, *p2, *p3, *p4;
     lux_status s;
     if ((s = arena_array(a, m, sizeof(double), &p1)) != LUX_OK ||
         (s = arena_array(a, ncaches, sizeof(double), &p2)) != LUX_OK ||
-        (s = arena_array(a, ncaches, 1, &p3)) != LUX_OK)
+        (s = arena_array(a, ncaches, 1, &p3)) != LUX_OK ||
+        (s = arena_array(a, ncaches, 1, &p4)) != LUX_OK)
         return s;
     t->ncaches = ncaches;
     t->nchannels = nchannels;
     t->lux = p1;
     t->importance = p2;
     t->painted = p3;
+    t->selected = p4;
+    memset(t->selected, 0, ncaches);
     tgt_set_clear(t, TGT_V_DEFAULT);
     return LUX_OK;
 }

@@ -47,6 +47,9 @@ typedef struct tgt_set {
     double *lux;          /* (size nchannels*ncaches) target per row, lux */
     double *importance;   /* (size ncaches) importance the targets file gives, >= 0 */
     uint8_t *painted;     /* (size ncaches) 1 when a target names the cache */
+    uint8_t *selected;    /* (size ncaches) the targets parser's scratch: the caches the
+                             [target] being read names (config/targets.c), so a target
+                             may name any number of surfaces */
     uint32_t npainted;    /* caches with painted = 1 */
     double v;             /* importance of caches no target names */
     uint32_t ngrid;       /* grid targets in grid[] */

@@ -4,6 +4,7 @@
  * corruption. */
 #include "harness.h"
 #include "venue_fixture.h"
+#include "../config/ini_long.h"
 #include "../config/targets.h"
 #include "../core/arena.h"
 #include "../core/targets.h"
@@ -139,11 +140,12 @@ typedef struct bad_case {
 TEST(errors_name_their_line)
 {
     setup(1);
-    static char longline[400];
-    memset(longline, 0, sizeof longline);
-    strcpy(longline, "[target a]\nsurface = cyc\nilluminance = 5 ;");
-    memset(longline + strlen(longline), 'x', 250);
-    strcat(longline, "\n");
+    /* a value over ini_long's cap (64 KiB): refused at its key's line */
+    static char overcap[INI_LONG_MAX + 200];
+    strcpy(overcap, "[target a]\nsurface = cyc");
+    while (strlen(overcap) < INI_LONG_MAX + 100)
+        strcat(overcap, ", cyc");
+    strcat(overcap, "\nilluminance = 5\n");
     const bad_case cases[] = {
         {"[target a]\nsurface = nosuch\nilluminance = 1\n", 2, "unknown surface 'nosuch'"},
         {"[target a]\nsurface = cyc, nope\nilluminance = 1\n", 2, "unknown surface 'nope'"},
@@ -171,7 +173,7 @@ TEST(errors_name_their_line)
         {"[target a]\nsurface = cyc\nilluminance = 5\ncolor = 0, 0, 0\n", 4, "color"},
         {"[target a\n", 1, "']'"},
         {"[target a]\nsurface = cyc\nilluminance = 5\njunk line\n", 4, "INI"},
-        {longline, 3, "longer than"},
+        {overcap, 2, "value longer than " INI_LONG_MAX_TEXT " bytes"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         lux_status s = parse(cases[i].text);
@@ -182,6 +184,64 @@ TEST(errors_name_their_line)
         }
         CHECK(lux_exit_code(s) == LUX_EXIT_INPUT);
     }
+}
+
+/* A [target] names any number of surfaces, on one line of any length or continued on
+ * indented lines (blank and comment lines among them): the caches selected are exactly
+ * those on the named surfaces, counted here from the fixture's own surface table, and
+ * the three spellings give the same set; a bad name deep in a continued list names the
+ * key's line, and the lines after a continued list keep the file's numbering. */
+TEST(long_surface_lists)
+{
+    setup(1);
+    static char one[1024], cont[2048];
+    strcpy(one, "[target many]\nsurface = cyc");
+    strcpy(cont, "[target many]\nsurface = cyc,\n");
+    for (int i = 0; i < 30; i++) { /* 61 names, past the old 16 and the old 196 bytes */
+        strcat(one, ", masking, cyc");
+        strcat(cont, i % 2 ? "  masking, cyc,\n" : "\t masking\n\n  ; a comment\n    cyc\n");
+    }
+    strcat(one, "\nilluminance = 10\n");
+    strcat(cont, "  masking\nilluminance = 10\n");
+    CHECK(strlen(one) > 250);
+    uint32_t want = 0;
+    for (uint32_t c = 0; c < C.f.v.ncaches; c++) {
+        const char *m = C.f.v.surfaces[surface_of(c)].material;
+        want += strcmp(m, "cyc") == 0 || strcmp(m, "masking") == 0;
+    }
+    CHECK(want > 0 && want < C.f.v.ncaches);
+    static double lux[3][64];
+    static uint8_t painted[3][64];
+    const char *texts[3] = {one, cont,
+                            "[target many]\nsurface = cyc\nsurface = masking\nilluminance = 10\n"};
+    CHECK(C.f.v.ncaches <= 64);
+    for (int k = 0; k < 3; k++) {
+        CHECK(parse(texts[k]) == LUX_OK);
+        CHECK_EQ_INT(C.t.npainted, want);
+        for (uint32_t c = 0; c < C.f.v.ncaches; c++) {
+            const char *m = C.f.v.surfaces[surface_of(c)].material;
+            int on = strcmp(m, "cyc") == 0 || strcmp(m, "masking") == 0;
+            CHECK_EQ_INT(C.t.painted[c], on);
+            lux[k][c] = C.t.lux[c];
+            painted[k][c] = C.t.painted[c];
+        }
+        CHECK(memcmp(lux[k], lux[0], sizeof lux[0]) == 0);
+        CHECK(memcmp(painted[k], painted[0], sizeof painted[0]) == 0);
+    }
+    /* the continued list's physical lines: 2 + 30 pieces (4 or 1 lines each) + 1 */
+    int lines = 1;
+    for (const char *q = cont; *q; q++)
+        lines += *q == '\n';
+    static char bad[2200];
+    snprintf(bad, sizeof bad, "%sfoo = 1\n", cont);
+    CHECK(parse(bad) == LUX_EFORMAT);
+    CHECK_EQ_INT(C.d.line, lines);
+    CHECK(strstr(C.d.msg, "unknown key 'foo'") != NULL);
+    snprintf(bad, sizeof bad, "[target many]\nsurface = cyc,\n  masking,\n\n  cyc, nosuch,\n"
+                              "  masking\nilluminance = 10\n");
+    CHECK(parse(bad) == LUX_EINVAL);
+    CHECK_EQ_INT(C.d.line, 2);
+    CHECK(strstr(C.d.msg, "unknown surface 'nosuch'") != NULL);
 }
 
 /* [paint] sections are kept as parsed in the caller's arrays, with the line of their
@@ -367,6 +427,7 @@ int main(void)
     RUN(colour_targets_per_channel);
     RUN(solve_and_meta_sections);
     RUN(errors_name_their_line);
+    RUN(long_surface_lists);
     RUN(paint_sections_are_kept_in_the_callers_arrays);
     RUN(read_from_file_and_size_limit);
     RUN(history_follows_the_thesis_recurrence);
