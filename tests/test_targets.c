@@ -142,10 +142,10 @@ TEST(errors_name_their_line)
     setup(1);
     /* a value over ini_long's cap (64 KiB): refused at its key's line */
     static char overcap[INI_LONG_MAX + 200];
-    strcpy(overcap, "[target a]\nsurface = cyc");
-    while (strlen(overcap) < INI_LONG_MAX + 100)
-        strcat(overcap, ", cyc");
-    strcat(overcap, "\nilluminance = 5\n");
+    size_t at = (size_t)snprintf(overcap, sizeof overcap, "[target a]\nsurface = cyc");
+    while (at < INI_LONG_MAX + 100) /* appended at the end, not strcat's rescans (qemu) */
+        at += (size_t)snprintf(overcap + at, sizeof overcap - at, ", cyc");
+    snprintf(overcap + at, sizeof overcap - at, "\nilluminance = 5\n");
     const bad_case cases[] = {
         {"[target a]\nsurface = nosuch\nilluminance = 1\n", 2, "unknown surface 'nosuch'"},
         {"[target a]\nsurface = cyc, nope\nilluminance = 1\n", 2, "unknown surface 'nope'"},
