@@ -240,6 +240,8 @@ static lux_status solve_plain(lux_engine *e, double mu, int warm, engine_result 
     size_t m = (size_t)e->m, n = (size_t)e->n;
     nnls_problem p = {e->m, e->n, e->A, e->m, e->b, e->w, e->u, mu};
     nnls_options o = {0, warm ? e->x0 : NULL};
+    if (e->lowrank) /* S never changes: its formed columns serve every solve */
+        nnls_keep_columns(e->ws, 1);
     int resume = e->lowrank && warm && e->solved && mu == e->mu_prev &&
                  memcmp(e->w, e->w_prev, m * sizeof *e->w) == 0 &&
                  memcmp(e->u, e->u_prev, n * sizeof *e->u) == 0 &&

@@ -16,7 +16,7 @@
 enum {
     F_SELF, F_VBUF, F_TAU, F_R, F_PANEL, F_GC, F_GS, F_OPS, F_R_, F_S, F_G, F_Z, F_CNORM,
     F_SCORE, F_VEC, F_XKEEP, F_STATE, F_PERM, F_CAND, F_TMPI, F_OUTL, F_BANNED, F_ISNEW,
-    F_ACC, F_COUNT
+    F_ACC, F_CSLOT, F_CCOL, F_COUNT
 };
 
 /* Panel width for a bound of kk free columns out of n: the plain workspace's NNLS_BLOCK,
@@ -54,6 +54,8 @@ static int ws_sizes(int m, int n, int kmax, size_t sz[F_COUNT])
     sz[F_STATE] = sz[F_PERM] = sz[F_CAND] = sz[F_TMPI] = sz[F_OUTL] = nn * sizeof(int);
     sz[F_BANNED] = sz[F_ISNEW] = nn;
     sz[F_ACC] = NNLS_BLOCK;
+    sz[F_CSLOT] = nn * sizeof(int);
+    sz[F_CCOL] = slots_max * sizeof(int);
     return 1;
 }
 
@@ -113,6 +115,11 @@ lux_status nnls_workspace_init_free(nnls_workspace **out, lux_arena *a, int m, i
     ws->banned = p[F_BANNED];
     ws->isnew = p[F_ISNEW];
     ws->acc = p[F_ACC];
+    ws->cslot = p[F_CSLOT];
+    ws->ccol = p[F_CCOL];
+    ws->nslots = 0;
+    ws->keep = 0;
+    nnls_cols_clear(ws);
     *out = ws;
     return LUX_OK;
 }
@@ -413,17 +420,103 @@ void nnls_apply_history(const nnls_workspace *ws, double *P, size_t ldp, int nc)
     }
 }
 
-/* Columns cols[0..c) of At into P (stride ldp): one pass of the operator's columns when it
- * has one, else nnls_stacked_column each. */
-void nnls_stacked_columns(const nnls_workspace *ws, const int *cols, int c, double *P,
-                          size_t ldp)
+/* ---------- kept columns of an operator ---------- */
+
+void nnls_cols_clear(nnls_workspace *ws)
 {
-    if (!(ws->op && ws->op->columns)) {
+    for (int j = 0; j < ws->ncap; j++)
+        ws->cslot[j] = -1;
+    for (int s = 0; s < ws->slots_max; s++)
+        ws->ccol[s] = -1;
+    ws->ctop = ws->nslots;
+    ws->cM = 0;
+    ws->cop = NULL;
+    ws->cctx = NULL;
+}
+
+void nnls_keep_columns(nnls_workspace *ws, int on)
+{
+    ws->keep = on != 0;
+    if (!ws->keep)
+        nnls_cols_clear(ws);
+}
+
+/* The next reflection's slot: evict the kept columns up to it. */
+static int claim_slot(nnls_workspace *ws)
+{
+    int slot = ws->nslot_used++;
+    for (; ws->ctop <= slot && ws->ctop < ws->nslots; ws->ctop++) {
+        int j = ws->ccol[ws->ctop];
+        if (j >= 0)
+            ws->cslot[j] = -1;
+        ws->ccol[ws->ctop] = -1;
+    }
+    if (ws->ctop <= slot)
+        ws->ctop = slot + 1;
+    return slot;
+}
+
+/* Keep column j (m doubles at col) in the slot below the kept ones, if that leaves room
+ * for `reserve` more reflections. */
+static void keep_column(nnls_workspace *ws, int j, const double *col, int reserve)
+{
+    int slot = ws->ctop - 1;
+    if (ws->cslot[j] >= 0 || slot < ws->nslot_used + reserve)
+        return;
+    memcpy(vcol(ws, slot), col, (size_t)ws->m * sizeof(double));
+    ws->ccol[slot] = j;
+    ws->cslot[j] = slot;
+    ws->ctop = slot;
+}
+
+void nnls_op_columns(nnls_workspace *ws, const int *cols, int c, double *P, size_t ldp)
+{
+    const size_t mb = (size_t)ws->m * sizeof(double);
+    for (int c0 = 0; c0 < c; c0 += NNLS_BLOCK) {
+        int cn = c - c0 < NNLS_BLOCK ? c - c0 : NNLS_BLOCK, form[NNLS_BLOCK], nf = 0;
+        const int *js = cols + c0;
+        double *Pc = P + (size_t)c0 * ldp;
+        for (int s = 0; s < cn; s++)
+            if (ws->cslot[js[s]] < 0)
+                form[nf++] = js[s];
+        /* the columns to form, packed at the front, then moved to their places (from
+         * the back: a packed column never lies beyond its place) */
+        if (nf > 0 && ws->op->columns) {
+            ws->op->columns(ws->op->ctx, form, nf, Pc, ldp);
+        } else {
+            for (int t = 0; t < nf; t++)
+                ws->op->column(ws->op->ctx, form[t], Pc + (size_t)t * ldp);
+        }
+        for (int s = cn - 1, t = nf - 1; s >= 0; s--) {
+            int slot = ws->cslot[js[s]];
+            double *dst = Pc + (size_t)s * ldp;
+            if (slot < 0) {
+                if (t != s)
+                    memmove(dst, Pc + (size_t)t * ldp, mb);
+                t--;
+            }
+        }
+        for (int s = 0; s < cn; s++) {
+            int slot = ws->cslot[js[s]];
+            double *dst = Pc + (size_t)s * ldp;
+            if (slot >= 0)
+                memcpy(dst, vcol(ws, slot), mb);
+            else
+                keep_column(ws, js[s], dst, c);
+        }
+    }
+}
+
+/* Columns cols[0..c) of At into P (stride ldp): the operator's (kept or formed), else
+ * nnls_stacked_column each. */
+void nnls_stacked_columns(nnls_workspace *ws, const int *cols, int c, double *P, size_t ldp)
+{
+    if (!ws->op) {
         for (int s = 0; s < c; s++)
             nnls_stacked_column(ws, cols[s], P + (size_t)s * ldp);
         return;
     }
-    ws->op->columns(ws->op->ctx, cols, c, P, ldp);
+    nnls_op_columns(ws, cols, c, P, ldp);
     for (int s = 0; s < c; s++) {
         double *out = P + (size_t)s * ldp;
         if (ws->w)
@@ -437,17 +530,18 @@ void nnls_stacked_columns(const nnls_workspace *ws, const int *cols, int c, doub
 }
 
 /* out (M) = column j of At = [W A; sqrt(mu) I]. */
-void nnls_stacked_column(const nnls_workspace *ws, int j, double *out)
+void nnls_stacked_column(nnls_workspace *ws, int j, double *out)
 {
-    const double *a = ws->A ? ws->A + (size_t)j * (size_t)ws->lda : out;
-    if (ws->op)
-        ws->op->column(ws->op->ctx, j, out);
+    if (ws->op) {
+        nnls_stacked_columns(ws, &j, 1, out, (size_t)ws->M);
+        return;
+    }
+    const double *a = ws->A + (size_t)j * (size_t)ws->lda;
     if (ws->w) {
         for (int i = 0; i < ws->m; i++)
             out[i] = ws->w[i] * a[i];
     } else {
-        if (a != out)
-            memcpy(out, a, (size_t)ws->m * sizeof(double));
+        memcpy(out, a, (size_t)ws->m * sizeof(double));
     }
     if (ws->M > ws->m) {
         memset(out + ws->m, 0, (size_t)ws->n * sizeof(double));
@@ -487,7 +581,7 @@ int nnls_add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
         double nrm = hypot(P[p], tail);
         if (!(nrm > dep * ws->cnorm[j]) || nrm == 0)
             continue;
-        int slot = ws->nslot_used++;
+        int slot = claim_slot(ws);
         double *v = vcol(ws, slot), tau;
         double beta = hh_make(P + p, M - p, tail, v + p, &tau);
         ws->tau[slot] = tau;
@@ -1061,6 +1155,13 @@ static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
     ws->refacts = ws->precise = 0;
     if (!resume) /* else the free set, its QR and x carry over from the last solve */
         ws->k = ws->nops = ws->nslot_used = ws->ng = 0;
+    if (!op || ws->cM != ws->M || ws->cop != op || ws->cctx != op->ctx ||
+        (!ws->keep && !resume) || ws->ctop > ws->nslots) {
+        nnls_cols_clear(ws); /* no kept columns, or not of this operator's matrix */
+        ws->cM = ws->M;
+        ws->cop = op;
+        ws->cctx = op ? op->ctx : NULL;
+    }
     ws->x = x;
     int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * n + 10;
     if (!resume && (st = column_norms(ws)) != LUX_OK)

@@ -158,6 +158,13 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
 lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
                         const nnls_options *opt, double *x, nnls_result *res);
 
+/* on = 1: the operator of every nnls_solve_op / nnls_resolve on ws is the same matrix (the
+ * same op and ctx, whose columns do not change) until this is called with 0. The columns
+ * a solve forms are then kept for the next solves in the spare room of the QR's history
+ * (no more memory), so a re-solve after a stroke forms only columns it has not formed
+ * before. Within one solve they are always kept. The answer is the same either way. */
+void nnls_keep_columns(nnls_workspace *ws, int on);
+
 /* Test-only fault injection: cap the stored history at `slots` reflections (at least
  * n + 1) and `rotations` Givens rotations (0 = the normal capacity), so tests
  * can force the QR to be rebuilt. */

@@ -81,6 +81,8 @@ lux_status nnls_condest(nnls_workspace *ws, const double *A, int m, int n, int l
     ws->k = ws->nops = ws->nslot_used = ws->ng = ws->refacts = 0;
     size_t ns = ws->vlen / (size_t)m;
     ws->nslots = ns > (size_t)ws->slots_max ? ws->slots_max : (int)ns;
+    ws->resumable = 0;
+    nnls_cols_clear(ws); /* the slots are this estimate's now */
     for (int j = 0; j < n; j++)
         ws->cnorm[j] = 1;
     for (int j = 0; j < n; j++)

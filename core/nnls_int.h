@@ -61,6 +61,17 @@ struct nnls_workspace {
     int precise;                 /* residual() compensated (the polish pass) */
     double afro;                 /* ||At||_F of the last full solve */
     int resumable;               /* the free set and QR match x (nnls_resolve may start) */
+    /* Formed columns of an operator (A e_j, m doubles, before weighting) kept in the history
+     * slots the QR is not using, the top ones [ctop, nslots) while the reflections fill
+     * from the bottom: a column is formed once, not again for the polish, a rebuild or (with
+     * nnls_keep_columns) the next solve. A reflection claiming a slot evicts its column. */
+    int *cslot;                  /* (ncap) slot holding column j, or -1 */
+    int *ccol;                   /* (slots_max) column a slot holds, or -1 */
+    int ctop;                    /* lowest slot holding a column (nslots: none) */
+    int cM;                      /* slot stride the columns were kept with (0: none kept) */
+    const nnls_operator *cop;    /* the operator they are columns of */
+    const void *cctx;            /* and its context */
+    int keep;                    /* nnls_keep_columns: they stay valid across solves */
 };
 
 typedef double v2d __attribute__((vector_size(16)));
@@ -89,9 +100,13 @@ double nnls_dot(const double *restrict a, const double *restrict b, int len);
 void nnls_hh_apply(const double *restrict v, int len, double tau, double *P, size_t ldp,
                    int nc);
 void nnls_apply_history(const nnls_workspace *ws, double *P, size_t ldp, int nc);
-void nnls_stacked_column(const nnls_workspace *ws, int j, double *out);
-void nnls_stacked_columns(const nnls_workspace *ws, const int *cols, int c, double *P,
-                          size_t ldp);
+void nnls_stacked_column(nnls_workspace *ws, int j, double *out);
+void nnls_stacked_columns(nnls_workspace *ws, const int *cols, int c, double *P, size_t ldp);
+/* Columns cols[0..c) of the operator (A e_j, m rows, unweighted) into P (stride ldp), from
+ * the kept ones where it can, forming (and keeping, room allowing) the others. */
+void nnls_op_columns(nnls_workspace *ws, const int *cols, int c, double *P, size_t ldp);
+/* Forget every kept column (the slots are about to be used otherwise). */
+void nnls_cols_clear(nnls_workspace *ws);
 int nnls_add_columns(nnls_workspace *ws, const int *cols, int c, double dep);
 void nnls_residual(nnls_workspace *ws, const double *x);
 void nnls_residual_acc(nnls_workspace *ws, const double *x);

@@ -40,11 +40,7 @@ void nnls_residual_acc(nnls_workspace *ws, const double *x)
                 for (int t = j; t < n && cnt < ws->blk; t++)
                     if (x[t] != 0)
                         nz[cnt++] = t;
-                if (ws->op->columns)
-                    ws->op->columns(ws->op->ctx, nz, cnt, ws->panel, (size_t)ws->M);
-                else
-                    for (int t = 0; t < cnt; t++)
-                        ws->op->column(ws->op->ctx, nz[t], ws->panel + (size_t)t * (size_t)ws->M);
+                nnls_op_columns(ws, nz, cnt, ws->panel, (size_t)ws->M);
             }
             a = ws->panel + (size_t)at++ * (size_t)ws->M;
         }

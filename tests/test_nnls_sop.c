@@ -350,6 +350,89 @@ TEST(resolve_after_retargeting)
     sopf_free(&f);
 }
 
+/* An operator over sopn's that counts the columns it forms. */
+typedef struct counting_op {
+    nnls_operator in;
+    long formed;
+} counting_op;
+static counting_op *g_count;
+static void cnt_apply(const void *ctx, const double *x, double *y)
+{
+    g_count->in.apply(ctx, x, y);
+}
+static void cnt_apply_t(const void *ctx, const double *r, double *g)
+{
+    g_count->in.apply_t(ctx, r, g);
+}
+static void cnt_column(const void *ctx, int j, double *col)
+{
+    g_count->formed++;
+    g_count->in.column(ctx, j, col);
+}
+static void cnt_columns(const void *ctx, const int *js, int c, double *cols, size_t ld)
+{
+    g_count->formed += c;
+    g_count->in.columns(ctx, js, c, cols, ld);
+}
+
+/* nnls_keep_columns: a sequence of solves on one workspace (targets and weights changing,
+ * weights up and down, a row's weight to 0; the history capped so that the QR's
+ * reflections evict kept columns and the QR is rebuilt) gives bit for bit the levels
+ * of each problem solved on a fresh workspace, while forming fewer columns. */
+TEST(kept_columns_across_solves)
+{
+    sopf f;
+    sopf_make(&f, 150, 3, 40, 5, 0.3, 13);
+    lux_venue *v = &f.lo;
+    int m = 450, n = 40;
+    double x0[40], u[40], *b = calloc((size_t)m, sizeof *b), *w = calloc((size_t)m, sizeof *w);
+    double *xk = calloc((size_t)n, sizeof *xk), *xf = calloc((size_t)n, sizeof *xf);
+    for (int j = 0; j < n; j++)
+        x0[j] = j % 2 == 0 ? 0.6 * sopf_u01(&f.rng) : 0.0, u[j] = 1.0;
+    sop_light(v, SOP_ALL, x0, b);
+    for (int i = 0; i < m; i++)
+        w[i] = i < 120 ? 1.0 : 0.05;
+    counting_op ck, cf;
+    sopn_operator(v, &ck.in);
+    sopn_operator(v, &cf.in);
+    nnls_operator opk = {ck.in.ctx, cnt_apply, cnt_apply_t, cnt_column, ck.in.colnorms,
+                         cnt_columns};
+    nnls_operator opf = opk;
+    ck.formed = cf.formed = 0;
+    long fresh_total = 0;
+    lux_arena a;
+    arena_init(&a, gblock, gblock_size, 0);
+    nnls_workspace *wk, *wf;
+    CHECK_EQ_INT(nnls_workspace_init(&wk, &a, m, n), LUX_OK);
+    nnls_keep_columns(wk, 1);
+    for (int round = 0; round < 5; round++) {
+        for (int i = 30 * round; i < 30 * round + 25; i++) /* a stroke */
+            b[i] *= round % 2 ? 0.4 : 1.7, w[i] = round == 2 ? 0.01 : 1.0 + 0.5 * round;
+        w[200 + round] = 0.0; /* a row that no longer counts */
+        w[300 + round] = 3.0; /* and one that counts more */
+        nnls_problem p = {m, n, NULL, m, b, w, u, round == 3 ? 0.0 : 1e-5};
+        nnls_result rk, rf;
+        nnls_debug_limit_history(wk, n + 3 + round, 0);
+        g_count = &ck;
+        CHECK_EQ_INT(nnls_solve_op(wk, &p, &opk, NULL, xk, &rk), LUX_OK);
+        arena_init(&a, gblock + (16u << 20), gblock_size - (16u << 20), 0);
+        CHECK_EQ_INT(nnls_workspace_init(&wf, &a, m, n), LUX_OK);
+        nnls_debug_limit_history(wf, n + 3 + round, 0);
+        g_count = &cf;
+        cf.formed = 0;
+        CHECK_EQ_INT(nnls_solve_op(wf, &p, &opf, NULL, xf, &rf), LUX_OK);
+        fresh_total += cf.formed;
+        CHECK(memcmp(xk, xf, (size_t)n * sizeof *xk) == 0);
+        CHECK_EQ_INT(rk.iterations, rf.iterations);
+        CHECK(rk.nfree > 3);
+        CHECK(rk.kkt_max <= 1.0);
+    }
+    printf("# columns formed: %ld kept across solves, %ld on fresh workspaces\n", ck.formed, fresh_total);
+    CHECK(ck.formed < fresh_total);
+    free(b), free(w), free(xk), free(xf);
+    sopf_free(&f);
+}
+
 /* Column norms from the factors (Gram of U) equal the formed columns' norms. */
 TEST(colnorms_from_factors)
 {
@@ -380,6 +463,7 @@ int main(void)
     RUN(factored_duplicates);
     RUN(free_set_bound);
     RUN(resolve_after_retargeting);
+    RUN(kept_columns_across_solves);
     free(gblock);
     return TEST_DONE();
 }
