@@ -157,6 +157,70 @@ TEST(engine_factored_equals_dense)
     sopf_free(&f);
 }
 
+/* One step of the stroke sequence below on engine e. */
+static void stroke(lux_engine *e, int step)
+{
+    tgt_set *t = &e->targets;
+    switch (step) {
+    case 0: /* the first look */
+        paint(e, 10, 60, 300.0);
+        break;
+    case 1: /* caches not painted before: their weights go up */
+        paint(e, 300, 30, 200.0);
+        break;
+    case 2: /* importance down on some painted caches, up on others */
+        for (uint32_t c = 10; c < 30; c++)
+            t->importance[c] = 0.3;
+        for (uint32_t c = 40; c < 50; c++)
+            t->importance[c] = 3.0;
+        break;
+    case 3: /* caches unpainted */
+        for (uint32_t c = 60; c < 66; c++) {
+            t->npainted -= t->painted[c];
+            t->painted[c] = 0;
+        }
+        break;
+    case 4: /* painted caches retargeted (their importance back to 1) */
+        paint(e, 20, 6, 450.0);
+        break;
+    default: /* only targets change: the solver resumes from its QR */
+        paint(e, 300, 10, 260.0);
+        break;
+    }
+}
+
+/* A sequence of strokes solved warm on one low-rank engine (each from the last levels,
+ * the solver's kept columns and free set) equals each state of the targets solved cold
+ * on a second engine: the same state of every luminaire, objective within 1e-9
+ * relative, KKT within tolerance, the same levels and looks. */
+TEST(warm_strokes_equal_cold)
+{
+    sopf f;
+    dyadic_venue(&f, 400, 40, 5, 37);
+    lux_engine wa, co;
+    lux_diag d = {0};
+    CHECK_EQ_INT(engine_start_venue(&wa, &f.lo, NULL, &d), LUX_OK);
+    CHECK_EQ_INT(engine_start_venue(&co, &f.lo, NULL, &d), LUX_OK);
+    engine_result rw, rc;
+    for (int step = 0; step < 6; step++) {
+        stroke(&wa, step);
+        stroke(&co, step);
+        memcpy(wa.x0, wa.x, (size_t)wa.n * sizeof(double));
+        CHECK_EQ_INT(engine_solve(&wa, 1e-3, 0, 0, step > 0, &rw), LUX_OK);
+        CHECK_EQ_INT(engine_solve(&co, 1e-3, 0, 0, 0, &rc), LUX_OK);
+        int diff = 0;
+        for (int j = 0; j < wa.n; j++)
+            diff += (wa.x[j] == 0) != (co.x[j] == 0) || (wa.x[j] == 1) != (co.x[j] == 1);
+        CHECK_EQ_INT(diff, 0);
+        compare(&wa, &co, &rw, &rc);
+        CHECK(rw.nn.nfree > 3);
+    }
+    engine_stop(&wa);
+    engine_stop(&co);
+    free(f.lo.caches);
+    sopf_free(&f);
+}
+
 /* The issue's venue, sized (not allocated): direct part on 2 % of the caches per
  * luminaire, rank 64, the venue's other arrays counted in persist_bytes. */
 TEST(memory_of_the_issue_venue)
@@ -280,6 +344,7 @@ TEST(no_heap_after_start_up)
 int main(void)
 {
     RUN(engine_factored_equals_dense);
+    RUN(warm_strokes_equal_cold);
     RUN(memory_of_the_issue_venue);
     RUN(engine_at_the_free_set_bound);
     RUN(no_heap_after_start_up);
