@@ -16,7 +16,7 @@
 enum {
     F_SELF, F_VBUF, F_TAU, F_R, F_PANEL, F_GC, F_GS, F_OPS, F_R_, F_S, F_G, F_Z, F_CNORM,
     F_SCORE, F_VEC, F_XKEEP, F_STATE, F_PERM, F_CAND, F_TMPI, F_OUTL, F_BANNED, F_ISNEW,
-    F_ACC, F_CSLOT, F_CCOL, F_COUNT
+    F_ACC, F_CSLOT, F_CCOL, F_WKEEP, F_C2KEEP, F_COUNT
 };
 
 /* Panel width for a bound of kk free columns out of n: the plain workspace's NNLS_BLOCK,
@@ -56,6 +56,8 @@ static int ws_sizes(int m, int n, int kmax, size_t sz[F_COUNT])
     sz[F_ACC] = NNLS_BLOCK;
     sz[F_CSLOT] = nn * sizeof(int);
     sz[F_CCOL] = slots_max * sizeof(int);
+    sz[F_WKEEP] = mm * d;
+    sz[F_C2KEEP] = nn * d;
     return 1;
 }
 
@@ -117,6 +119,8 @@ lux_status nnls_workspace_init_free(nnls_workspace **out, lux_arena *a, int m, i
     ws->acc = p[F_ACC];
     ws->cslot = p[F_CSLOT];
     ws->ccol = p[F_CCOL];
+    ws->wkeep = p[F_WKEEP];
+    ws->c2keep = p[F_C2KEEP];
     ws->nslots = 0;
     ws->keep = 0;
     nnls_cols_clear(ws);
@@ -432,6 +436,7 @@ void nnls_cols_clear(nnls_workspace *ws)
     ws->cM = 0;
     ws->cop = NULL;
     ws->cctx = NULL;
+    ws->nvalid = 0;
 }
 
 void nnls_keep_columns(nnls_workspace *ws, int on)
@@ -1075,22 +1080,79 @@ lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_op
     return solve_main(ws, p, op, opt, x, res, 1);
 }
 
+/* With kept columns: the squared norms ||W a_j||² of the last solve (for weights wkeep)
+ * updated by the rows whose weight changed, d_i = w_i² - wkeep_i² times a_ij², the rows
+ * from the operator a panel at a time. 0 (nothing changed) when there are no kept
+ * norms, too many rows changed (more than NORM_ROWS_MAX, or an eighth of them: forming
+ * them costs more than the norms), after NORM_UPDATES_MAX updates (rounding adds up), or
+ * when a norm loses most of itself (cancellation). */
+static int update_norms(nnls_workspace *ws)
+{
+    enum { NORM_ROWS_MAX = 1024, NORM_UPDATES_MAX = 32 };
+    const int m = ws->m, n = ws->n;
+    if (!ws->keep || !ws->nvalid || !ws->op->rows || ws->nupd >= NORM_UPDATES_MAX)
+        return 0;
+    int nch = 0;
+    for (int i = 0; i < m && nch <= NORM_ROWS_MAX; i++)
+        nch += (ws->w ? ws->w[i] : 1.0) != ws->wkeep[i];
+    if (nch > NORM_ROWS_MAX || nch > m / 8)
+        return 0;
+    double *c2 = ws->score; /* the new norms, into c2keep once all are good */
+    memcpy(c2, ws->c2keep, (size_t)n * sizeof *c2);
+    int per = (int)((size_t)ws->M * (size_t)ws->blk / (size_t)n), is[64], cnt = 0;
+    per = per > 64 ? 64 : per;
+    if (per < 1)
+        return 0;
+    for (int i = 0; i <= m; i++) {
+        if (i < m && (ws->w ? ws->w[i] : 1.0) != ws->wkeep[i])
+            is[cnt++] = i;
+        if (cnt == per || (i == m && cnt > 0)) {
+            ws->op->rows(ws->op->ctx, is, cnt, ws->panel, (size_t)n);
+            for (int s = 0; s < cnt; s++) {
+                double wn = ws->w ? ws->w[is[s]] : 1.0, wo = ws->wkeep[is[s]];
+                double d = (wn - wo) * (wn + wo);
+                const double *row = ws->panel + (size_t)s * (size_t)n;
+                for (int j = 0; j < n; j++)
+                    c2[j] += d * row[j] * row[j];
+            }
+            cnt = 0;
+        }
+    }
+    for (int j = 0; j < n; j++)
+        if (!(c2[j] >= 1e-3 * ws->c2keep[j]) || !(c2[j] < INFINITY))
+            return 0; /* most of the norm cancelled, or NaN/Inf: compute it afresh */
+    memcpy(ws->c2keep, c2, (size_t)n * sizeof *c2);
+    ws->nupd++;
+    return 1;
+}
+
 /* Column norms of At and ||At||_F (ws->afro); LUX_EINVAL on NaN or Inf. */
 static lux_status column_norms(nnls_workspace *ws)
 {
     double afro2 = 0;
     size_t plen = (size_t)ws->M * (size_t)ws->blk;
-    int have = ws->op && ws->op->colnorms &&
-               ws->op->colnorms(ws->op->ctx, ws->w, ws->cnorm, ws->panel, plen);
+    int upd = ws->op && update_norms(ws);
+    int have = upd || (ws->op && ws->op->colnorms &&
+                       ws->op->colnorms(ws->op->ctx, ws->w, ws->cnorm, ws->panel, plen));
     for (int j = 0; j < ws->n; j++) {
-        if (!have) {
+        if (upd) {
+            ws->cnorm[j] = sqrt(ws->c2keep[j]);
+        } else if (!have) {
             nnls_stacked_column(ws, j, ws->vec);
             ws->cnorm[j] = nnls_norm2(ws->vec, ws->m);
         }
+        if (ws->keep && !upd)
+            ws->c2keep[j] = ws->cnorm[j] * ws->cnorm[j];
         ws->cnorm[j] = hypot(ws->cnorm[j], ws->smu);
         afro2 += ws->cnorm[j] * ws->cnorm[j];
     }
     ws->afro = sqrt(afro2);
+    if (ws->keep && ws->op) { /* the norms' weights, for the next solve's update */
+        for (int i = 0; i < ws->m; i++)
+            ws->wkeep[i] = ws->w ? ws->w[i] : 1.0;
+        ws->nvalid = ws->afro < INFINITY;
+        ws->nupd = upd ? ws->nupd : 0;
+    }
     return ws->afro < INFINITY ? LUX_OK : LUX_EINVAL; /* NaN or Inf in an operator's columns */
 }
 

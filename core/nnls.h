@@ -93,6 +93,10 @@ typedef struct nnls_operator {
     /* (may be NULL) cols + s * ld = A e_{js[s]} for s < c: what c calls of column give,
      * for an operator that forms several columns for the price of one pass */
     void (*columns)(const void *ctx, const int *js, int c, double *cols, size_t ld);
+    /* (may be NULL) rows + s * ld (n each) = row is[s] of A for s < c: with
+     * nnls_keep_columns, the column norms of a solve whose weights differ from the last
+     * one's in a few rows are updated from those rows instead of computed again */
+    void (*rows)(const void *ctx, const int *is, int c, double *rows, size_t ld);
 } nnls_operator;
 
 typedef struct nnls_problem {

@@ -72,6 +72,12 @@ struct nnls_workspace {
     const nnls_operator *cop;    /* the operator they are columns of */
     const void *cctx;            /* and its context */
     int keep;                    /* nnls_keep_columns: they stay valid across solves */
+    /* with keep: the column norms of the last solve and the weights they are for, so the
+     * next solve updates them from the rows whose weight changed (operator's rows) */
+    double *wkeep;               /* (mcap) weights of c2keep */
+    double *c2keep;              /* (ncap) ||W a_j||² */
+    int nvalid;                  /* wkeep and c2keep are the kept operator's (with keep) */
+    int nupd;                    /* updates since they were computed afresh */
 };
 
 typedef double v2d __attribute__((vector_size(16)));

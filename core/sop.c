@@ -340,6 +340,35 @@ void sop_columns(const lux_venue *v, sop_part part, const uint32_t *js, uint32_t
     }
 }
 
+void sop_rows(const lux_venue *v, const uint32_t *is, uint32_t cnt, double *R, size_t ld)
+{
+    size_t m = sop_m(v), nc = v->ncaches, k = v->s_rank;
+    for (uint32_t s = 0; s < cnt; s++) {
+        size_t i = is[s], c = i % nc;
+        uint32_t ch = (uint32_t)(i / nc);
+        double *row = R + s * ld;
+        if (v->s_form != LUX_S_LOWRANK) {
+            for (uint32_t j = 0; j < v->nlum; j++)
+                row[j] = v->S ? (double)v->S[(size_t)j * m + i] : 0.0;
+            continue;
+        }
+        double u[SOP_KCH];
+        for (uint32_t j = 0; j < v->nlum; j++) {
+            uint32_t e = sd_from(v, j, c);
+            row[j] = e < v->sd_ptr[j + 1] && v->sd_idx[e] == c
+                         ? sop_tint(v, j, ch) * (double)v->sd_val[e]
+                         : 0.0;
+        }
+        for (size_t p0 = 0; p0 < k; p0 += SOP_KCH) {
+            size_t pc = min_z(SOP_KCH, k - p0);
+            for (size_t q = 0; q < pc; q++)
+                u[q] = (double)v->sb_U[(p0 + q) * m + i];
+            for (uint32_t j = 0; j < v->nlum; j++)
+                row[j] += lux_dot_fd(v->sb_C + (size_t)j * k + p0, u, pc);
+        }
+    }
+}
+
 size_t sop_bytes(const lux_venue *v)
 {
     size_t m = sop_m(v), n = v->nlum;

@@ -47,6 +47,10 @@ void sop_column(const lux_venue *v, sop_part part, uint32_t j, double *col);
  * columns (the solver forms its entering columns a panel at a time). */
 void sop_columns(const lux_venue *v, sop_part part, const uint32_t *js, uint32_t cnt,
                  double *cols, size_t ld);
+/* R + s * ld (size n each, ld >= n) = row is[s] of S (all parts), s < cnt: the direct
+ * entry found in each column's sorted indices, the bounced one as u_iᵀ c_j. For the
+ * solver's column norms after a few rows' weights change. */
+void sop_rows(const lux_venue *v, const uint32_t *is, uint32_t cnt, double *R, size_t ld);
 /* Bytes the venue's S occupies in memory (all arrays of its form). */
 size_t sop_bytes(const lux_venue *v);
 

@@ -22,15 +22,27 @@ static void op_column(const void *ctx, int j, double *col)
     sop_column(ctx, SOP_ALL, (uint32_t)j, col);
 }
 
+/* js[s0 .. s0 + 64) (or to c) as the unsigned indices sop.h takes; returns how many. */
+static uint32_t chunk_u32(const int *js, int s0, int c, uint32_t u[64])
+{
+    int cnt = c - s0 < 64 ? c - s0 : 64;
+    for (int s = 0; s < cnt; s++)
+        u[s] = (uint32_t)js[s0 + s];
+    return (uint32_t)cnt;
+}
+
 static void op_columns(const void *ctx, const int *js, int c, double *cols, size_t ld)
 {
     uint32_t u[64];
-    for (int s0 = 0; s0 < c; s0 += 64) {
-        int cnt = c - s0 < 64 ? c - s0 : 64;
-        for (int s = 0; s < cnt; s++)
-            u[s] = (uint32_t)js[s0 + s];
-        sop_columns(ctx, SOP_ALL, u, (uint32_t)cnt, cols + (size_t)s0 * ld, ld);
-    }
+    for (int s0 = 0; s0 < c; s0 += 64)
+        sop_columns(ctx, SOP_ALL, u, chunk_u32(js, s0, c, u), cols + (size_t)s0 * ld, ld);
+}
+
+static void op_rows(const void *ctx, const int *is, int c, double *rows, size_t ld)
+{
+    uint32_t u[64];
+    for (int s0 = 0; s0 < c; s0 += 64)
+        sop_rows(ctx, u, chunk_u32(is, s0, c, u), rows + (size_t)s0 * ld, ld);
 }
 
 static int op_colnorms(const void *ctx, const double *w, double *c, double *scratch,
@@ -47,6 +59,7 @@ void sopn_operator(const lux_venue *v, nnls_operator *op)
     op->column = op_column;
     op->colnorms = op_colnorms;
     op->columns = op_columns;
+    op->rows = op_rows;
 }
 
 /* The same operator over a sopn_ctx: the products of its venue, the norms with its gu. */
@@ -63,6 +76,10 @@ static void gop_column(const void *ctx, int j, double *col) { op_column(ctx_v(ct
 static void gop_columns(const void *ctx, const int *js, int c, double *cols, size_t ld)
 {
     op_columns(ctx_v(ctx), js, c, cols, ld);
+}
+static void gop_rows(const void *ctx, const int *is, int c, double *rows, size_t ld)
+{
+    op_rows(ctx_v(ctx), is, c, rows, ld);
 }
 static int gop_colnorms(const void *ctx, const double *w, double *c, double *scratch,
                         size_t len)
@@ -82,6 +99,7 @@ void sopn_operator_gram(sopn_ctx *ctx, const lux_venue *v, const double *gu,
     op->column = gop_column;
     op->colnorms = gop_colnorms;
     op->columns = gop_columns;
+    op->rows = gop_rows;
 }
 
 /* The weight most rows share (w NULL: 1), from a few probes: K is then w0² G plus the

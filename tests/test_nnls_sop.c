@@ -374,6 +374,10 @@ static void cnt_columns(const void *ctx, const int *js, int c, double *cols, siz
     g_count->formed += c;
     g_count->in.columns(ctx, js, c, cols, ld);
 }
+static void cnt_rows(const void *ctx, const int *is, int c, double *rows, size_t ld)
+{
+    g_count->in.rows(ctx, is, c, rows, ld);
+}
 
 /* nnls_keep_columns: a sequence of solves on one workspace (targets and weights changing,
  * weights up and down, a row's weight to 0; the history capped so that the QR's
@@ -396,7 +400,7 @@ TEST(kept_columns_across_solves)
     sopn_operator(v, &ck.in);
     sopn_operator(v, &cf.in);
     nnls_operator opk = {ck.in.ctx, cnt_apply, cnt_apply_t, cnt_column, ck.in.colnorms,
-                         cnt_columns};
+                         cnt_columns, cnt_rows};
     nnls_operator opf = opk;
     ck.formed = cf.formed = 0;
     long fresh_total = 0;

@@ -57,6 +57,24 @@ static void check_form(const sopf *f, const lux_venue *v, sop_part part)
     free(x), free(E), free(r), free(g), free(col);
 }
 
+/* sop_rows: every row of S equals the formed columns' entries in that row. */
+static void check_rows(const sopf *f, const lux_venue *v)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum;
+    double *cols = calloc(m * n, sizeof *cols), *rows = calloc(m * (n + 1), sizeof *rows);
+    uint32_t *is = calloc(m, sizeof *is);
+    for (uint32_t j = 0; j < n; j++)
+        sop_column(v, SOP_ALL, j, cols + j * m);
+    for (size_t i = 0; i < m; i++)
+        is[i] = (uint32_t)(m - 1 - i); /* any order */
+    sop_rows(v, is, (uint32_t)m, rows, n + 1);
+    for (size_t s = 0; s < m; s++)
+        for (size_t j = 0; j < n; j++)
+            CHECK_NEAR(rows[s * (n + 1) + j], cols[j * m + is[s]],
+                       1e-12 * mag(f, is[s], (uint32_t)j) + 1e-14);
+    free(cols), free(rows), free(is);
+}
+
 static void check_all(uint32_t nch, uint32_t k, double fill, uint64_t seed)
 {
     sopf f;
@@ -65,6 +83,8 @@ static void check_all(uint32_t nch, uint32_t k, double fill, uint64_t seed)
         check_form(&f, &f.lo, (sop_part)p);
         check_form(&f, &f.de, (sop_part)p);
     }
+    check_rows(&f, &f.lo);
+    check_rows(&f, &f.de);
     sopf_free(&f);
 }
 
