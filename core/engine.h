@@ -118,6 +118,11 @@ typedef struct lux_engine {
     int *gj;               /* (size gn) the columns */
     int *gfrom;            /* (size gn) positions of the columns a round keeps */
     nnls_workspace *gws;   /* the small solve's workspace (gn x gn) */
+    /* appended (issue 17, warm re-solve): the last guess's columns gj[0..gkeep) with their
+       Gram (gK), Uᵀ W² Sd (gscr) and K = Uᵀ W² U (kscr), for the weights w_prev, so that a
+       warm guess updates them by the rows whose weight changed */
+    int gvalid;            /* 1: they are the last solve's (engine_solve.c guess_rounds) */
+    int gkeep;
 } lux_engine;
 
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE

@@ -153,6 +153,26 @@ static int guess_solve(lux_engine *e, double mu, const double *sjb, int ns, int 
 
 static int guess_rounds(lux_engine *e, double mu, const double *seed);
 
+/* A warm guess may start from the last one's columns when its K, Gram and scratch are
+ * those of the last solve's weights (e->w_prev) and few rows changed since: they are
+ * updated by those rows (sopn_gram_reweight). 0: compute them afresh. */
+static int guess_reuse(lux_engine *e)
+{
+    enum { REUSE_ROWS = 256 };
+    int rows[REUSE_ROWS], nr = 0;
+    if (!e->gvalid || !e->solved)
+        return 0;
+    for (int i = 0; i < e->m; i++)
+        if (e->w[i] != e->w_prev[i]) {
+            if (nr == REUSE_ROWS)
+                return 0;
+            rows[nr++] = i;
+        }
+    size_t k = e->venue.s_rank, g = (size_t)e->gn;
+    return sopn_gram_reweight(&e->venue, e->w, e->w_prev, rows, nr, e->gj, e->gkeep, e->gK, g,
+                              e->gscr, 2 * k * g);
+}
+
 /* A guess with more lit luminaires than the solver's free-set bound keeps the brightest
  * nfree_max (the solve could not enter more, and would take them in index order). */
 static int guess(lux_engine *e, double mu, const double *seed)
@@ -191,11 +211,17 @@ static int guess_rounds(lux_engine *e, double mu, const double *seed)
     for (size_t i = 0; i < m; i++)
         e->scr[i] = e->w[i] * e->w[i] * e->b[i];
     sop_light_t(v, SOP_ALL, e->scr, sjb);
-    sopn_weighted_gram(v, e->gu, e->w, e->kscr, e->scr, m);
-    sopn_mirror(e->kscr, k);
     memset(e->dx, 0, (size_t)n * sizeof *e->dx);
+    if (seed != NULL && guess_reuse(e)) { /* the last guess's columns, updated */
+        keep = nold = e->gkeep;
+        for (int a = 0; a < keep; a++)
+            e->dx[e->gj[a]] = seed[e->gj[a]];
+    }
+    e->gvalid = 0; /* until this guess settles */
+    sopn_weighted_gram(v, e->gu, e->w, e->kscr, e->scr, m); /* scr: free until the rounds */
+    sopn_mirror(e->kscr, k);
     for (int j = 0; seed != NULL && j < n; j++)
-        if (seed[j] > 0 && (size_t)keep < g) {
+        if (seed[j] > 0 && (size_t)keep < g && e->dx[j] == 0) {
             e->gj[keep++] = j;
             e->dx[j] = seed[j];
         }
@@ -227,6 +253,7 @@ static int guess_rounds(lux_engine *e, double mu, const double *seed)
         }
         sopn_gram_cols_keep(from, keep, k, e->gK, g, e->gscr, 2 * k * g);
         nold = keep;
+        e->gvalid = 1, e->gkeep = keep; /* K, gK and gscr are those of gj[0..keep) */
         /* settled: none of the largest gradients at the last guess lights up */
         if (round == GUESS_ROUNDS || (size_t)keep == g || (round > 0 && entered == 0))
             return 1;

@@ -47,8 +47,7 @@ static void dense_light_t(const float *A, size_t m, uint32_t n, double sign, con
 
 /* ---- low-rank form ---- */
 
-/* First entry of column j's direct part at cache >= c0 (the indices ascend). */
-static uint32_t sd_from(const lux_venue *v, uint32_t j, size_t c0)
+uint32_t sop_direct_from(const lux_venue *v, uint32_t j, size_t c0)
 {
     uint32_t lo = v->sd_ptr[j], hi = v->sd_ptr[j + 1];
     while (lo < hi) {
@@ -76,7 +75,7 @@ static void sd_light(const lux_venue *v, const double *x, size_t i0, size_t i1, 
             double a = x[j] * sop_tint(v, j, c);
             if (a == 0)
                 continue;
-            for (uint32_t p = whole ? v->sd_ptr[j] : sd_from(v, j, lo);
+            for (uint32_t p = whole ? v->sd_ptr[j] : sop_direct_from(v, j, lo);
                  p < v->sd_ptr[j + 1] && v->sd_idx[p] < hi; p++)
                 E[off + (v->sd_idx[p] - lo)] += a * (double)v->sd_val[p];
         }
@@ -354,7 +353,7 @@ void sop_rows(const lux_venue *v, const uint32_t *is, uint32_t cnt, double *R, s
         }
         double u[SOP_KCH];
         for (uint32_t j = 0; j < v->nlum; j++) {
-            uint32_t e = sd_from(v, j, c);
+            uint32_t e = sop_direct_from(v, j, c);
             row[j] = e < v->sd_ptr[j + 1] && v->sd_idx[e] == c
                          ? sop_tint(v, j, ch) * (double)v->sd_val[e]
                          : 0.0;

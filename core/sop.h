@@ -47,6 +47,9 @@ void sop_column(const lux_venue *v, sop_part part, uint32_t j, double *col);
  * columns (the solver forms its entering columns a panel at a time). */
 void sop_columns(const lux_venue *v, sop_part part, const uint32_t *js, uint32_t cnt,
                  double *cols, size_t ld);
+/* A low-rank venue's first entry of column j's direct part at cache >= c0 (its indices
+ * ascend): sd_ptr[j + 1] when there is none. */
+uint32_t sop_direct_from(const lux_venue *v, uint32_t j, size_t c0);
 /* R + s * ld (size n each, ld >= n) = row is[s] of S (all parts), s < cnt: the direct
  * entry found in each column's sorted indices, the bounced one as u_iᵀ c_j. For the
  * solver's column norms after a few rows' weights change. */

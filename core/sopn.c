@@ -362,6 +362,48 @@ LUX_CLONES int sopn_gram_cols(const lux_venue *v, const double *K, const double 
     return 1;
 }
 
+/* Column j's direct entry in row i (channel ch of cache c), 0 if none (indices ascend). */
+static double direct_at(const lux_venue *v, uint32_t j, uint32_t c, uint32_t ch)
+{
+    uint32_t lo = sop_direct_from(v, j, c);
+    if (lo == v->sd_ptr[j + 1] || v->sd_idx[lo] != c)
+        return 0.0;
+    return (v->nchannels == 1 ? 1.0 : (double)v->lum[j].color[ch]) * (double)v->sd_val[lo];
+}
+
+int sopn_gram_reweight(const lux_venue *v, const double *w, const double *w_old,
+                       const int *is, int nis, const int *js, int ns, double *G, size_t ldg,
+                       double *scratch, size_t len)
+{
+    enum { GS_MAX = 1024 };
+    size_t k = v->s_rank, m = (size_t)v->nchannels * v->ncaches, nn = (size_t)ns;
+    if (v->s_form != LUX_S_LOWRANK || ns < 0 || nn > GS_MAX || 2 * k * nn > len || ldg < nn ||
+        k > 512)
+        return 0;
+    double *H = scratch + len / 2, u[512], sd[GS_MAX], sa[GS_MAX];
+    for (int r = 0; r < nis; r++) {
+        size_t i = (size_t)is[r];
+        uint32_t c = (uint32_t)(i % v->ncaches), ch = (uint32_t)(i / v->ncaches);
+        double wn = w ? w[i] : 1.0, wo = w_old ? w_old[i] : 1.0, d = (wn - wo) * (wn + wo);
+        if (d == 0)
+            continue;
+        for (size_t q = 0; q < k; q++)
+            u[q] = (double)v->sb_U[q * m + i];
+        for (size_t b = 0; b < nn; b++) {
+            uint32_t j = (uint32_t)js[b];
+            sd[b] = direct_at(v, j, c, ch);
+            sa[b] = sd[b] + lux_dot_fd(v->sb_C + (size_t)j * k, u, k);
+            if (sd[b] != 0)
+                for (size_t q = 0; q < k; q++)
+                    H[b * k + q] += d * sd[b] * u[q];
+        }
+        for (size_t b = 0; b < nn; b++)
+            for (size_t a = 0; a < nn; a++)
+                G[b * ldg + a] += d * sa[a] * sa[b];
+    }
+    return 1;
+}
+
 void sopn_gram_cols_keep(const int *from, int keep, size_t k, double *G, size_t ldg,
                          double *scratch, size_t len)
 {

@@ -48,6 +48,15 @@ int sopn_gram_cols(const lux_venue *v, const double *K, const double *w, const i
 void sopn_gram_cols_keep(const int *from, int keep, size_t k, double *G, size_t ldg,
                          double *scratch, size_t len);
 
+/* After the weights w_old became w in rows is[0..nis) (the last sopn_gram_cols' G and
+ * scratch for columns js[0..ns)): G_ab += sum d_i s_ia s_ib and Uᵀ W² Sd_b += sum d_i Sd_ib
+ * u_i, d_i = w_i² - w_old_i², so that with K of the new weights sopn_gram_cols may go on
+ * with nold = ns. O(nis ns (k + ns)). Returns 0 (nothing written) when dense or the sizes
+ * do not fit (ns <= 1024, k <= 512). */
+int sopn_gram_reweight(const lux_venue *v, const double *w, const double *w_old,
+                       const int *is, int nis, const int *js, int ns, double *G, size_t ldg,
+                       double *scratch, size_t len);
+
 /* gu (k x k, lower triangle) = Uᵀ U, using scratch of len >= k doubles (else gu = 0): the
  * O(m k² / 2) part of every column norm, done once (engine start-up). */
 void sopn_gram(const lux_venue *v, double *gu, double *scratch, size_t len);

@@ -437,6 +437,40 @@ TEST(kept_columns_across_solves)
     sopf_free(&f);
 }
 
+/* sopn_gram_reweight: the Gram of some columns for one set of weights, updated by the rows
+ * whose weight changed (up, down, to 0), equals the Gram computed for the new weights;
+ * and sopn_gram_cols going on from it with new columns equals it too. */
+TEST(gram_reweight_equals_fresh)
+{
+    sopf f;
+    sopf_make(&f, 60, 3, 14, 4, 0.4, 21);
+    const lux_venue *v = &f.lo;
+    int m = 180, js[10] = {0, 3, 4, 7, 8, 9, 11, 12, 13, 2}, rows[9];
+    double w0[180], w1[180], K0[16], K1[16], G0[100], G1[100], s0[80], s1[80], kscr[64];
+    for (int i = 0; i < m; i++)
+        w0[i] = w1[i] = 0.1 + sopf_u01(&f.rng);
+    for (int r = 0; r < 9; r++) {
+        rows[r] = 7 + 19 * r;
+        w1[rows[r]] = r % 3 == 0 ? 0.0 : (r % 3 == 1 ? 3.0 * w0[rows[r]] : 0.5 * w0[rows[r]]);
+    }
+    sopn_weighted_gram(v, NULL, w0, K0, kscr, 64);
+    sopn_mirror(K0, 4);
+    sopn_weighted_gram(v, NULL, w1, K1, kscr, 64);
+    sopn_mirror(K1, 4);
+    CHECK_EQ_INT(sopn_gram_cols(v, K0, w0, js, 6, 0, G0, 10, s0, 80), 1);
+    CHECK_EQ_INT(sopn_gram_reweight(v, w1, w0, rows, 9, js, 6, G0, 10, s0, 80), 1);
+    CHECK_EQ_INT(sopn_gram_cols(v, K1, w1, js, 10, 6, G0, 10, s0, 80), 1); /* 4 more */
+    CHECK_EQ_INT(sopn_gram_cols(v, K1, w1, js, 10, 0, G1, 10, s1, 80), 1);
+    double gmax = 0;
+    for (int t = 0; t < 100; t++)
+        gmax = fmax(gmax, fabs(G1[t]));
+    for (int b = 0; b < 10; b++)
+        for (int a = 0; a < 10; a++)
+            CHECK_NEAR(G0[b * 10 + a], G1[b * 10 + a], 1e-12 * gmax);
+    CHECK_EQ_INT(sopn_gram_reweight(&f.de, w1, w0, rows, 9, js, 6, G0, 10, s0, 80), 0);
+    sopf_free(&f);
+}
+
 /* Column norms from the factors (Gram of U) equal the formed columns' norms. */
 TEST(colnorms_from_factors)
 {
@@ -468,6 +502,7 @@ int main(void)
     RUN(free_set_bound);
     RUN(resolve_after_retargeting);
     RUN(kept_columns_across_solves);
+    RUN(gram_reweight_equals_fresh);
     free(gblock);
     return TEST_DONE();
 }
