@@ -97,8 +97,8 @@ int main(int argc, char **argv)
     s = engine_solve(&e, mu, 0, 0, 1, &r);
     double warm = (1e3 * now()) - t0, warm_cpu = cpu_ms() - c0;
     printf("stroke %u\nwarm_status %d\nwarm_ms %.1f\nwarm_iterations %d\nwarm_used %u\n"
-           "warm_mean_lux %.6g\nwarm_cpu_ms %.1f\n", ns, (int)s, warm, r.nn.iterations, r.used,
-           mean_painted(&e), warm_cpu);
+           "warm_mean_lux %.6g\nwarm_cpu_ms %.1f\nwarm_fast %d\nwarm_kkt %.3g\n", ns, (int)s,
+           warm, r.nn.iterations, r.used, mean_painted(&e), warm_cpu, r.nn.fast, r.nn.kkt_max);
     engine_stop(&e);
     return 0;
 }

@@ -269,12 +269,17 @@ static lux_status solve_plain(lux_engine *e, double mu, int warm, engine_result 
     nnls_options o = {0, warm ? e->x0 : NULL};
     if (e->lowrank) /* S never changes: its formed columns serve every solve */
         nnls_keep_columns(e->ws, 1);
-    int resume = e->lowrank && warm && e->solved && mu == e->mu_prev &&
-                 memcmp(e->w, e->w_prev, m * sizeof *e->w) == 0 &&
-                 memcmp(e->u, e->u_prev, n * sizeof *e->u) == 0 &&
-                 memcmp(e->x0, e->x, n * sizeof *e->x) == 0;
+    int same = e->lowrank && warm && e->solved && mu == e->mu_prev &&
+               memcmp(e->u, e->u_prev, n * sizeof *e->u) == 0 &&
+               memcmp(e->x0, e->x, n * sizeof *e->x) == 0;
+    int resume = same && memcmp(e->w, e->w_prev, m * sizeof *e->w) == 0;
     lux_status s = resume ? nnls_resolve(e->ws, &p, &e->op, &o, e->x, &r->nn) : LUX_EINVAL;
-    if (!resume || s == LUX_EINVAL) {
+    if (same && s == LUX_EINVAL) { /* a stroke: the last free set, its Gram reweighted */
+        s = nnls_reweight(e->ws, &p, &e->op, &o, e->x, &r->nn);
+        if (s == LUX_OK)
+            e->gvalid = 0; /* the guess's Gram is for older weights than w_prev will be */
+    }
+    if (s == LUX_EINVAL) {
         if (e->lowrank && guess(e, mu, warm ? e->x0 : NULL))
             o.x0 = e->dx; /* the start (warm: from the given levels) */
         s = e->lowrank ? nnls_solve_op(e->ws, &p, &e->op, &o, e->x, &r->nn)

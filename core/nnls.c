@@ -1114,6 +1114,11 @@ static int update_norms(nnls_workspace *ws)
                 const double *row = ws->panel + (size_t)s * (size_t)n;
                 for (int j = 0; j < n; j++)
                     c2[j] += d * row[j] * row[j];
+                for (int q = 0; ws->gram_upd && q < ws->k; q++) { /* G += d a_F a_Fᵀ */
+                    double *Rq = rcol(ws, q), aq = d * row[ws->perm[q]];
+                    for (int t = 0; t <= q; t++)
+                        Rq[t] += aq * row[ws->perm[t]];
+                }
             }
             cnt = 0;
         }
@@ -1186,15 +1191,12 @@ static int warm_start(nnls_workspace *ws, const nnls_options *opt, double *x, in
     return ws->k > 0 ? nnls_inner_loop(ws, cap + ws->k, &iter, 0) : 0;
 }
 
-static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
-                             const nnls_operator *op, const nnls_options *opt, double *x,
-                             nnls_result *res, int resume)
+/* The per-solve fields of ws for p (resume: the free set, its QR and x carry over). */
+static void prepare(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                    double *x, int resume)
 {
-    lux_status st = check_problem(ws, p, op, opt, x);
-    if (st != LUX_OK)
-        return st;
     const int n = p->n;
-    ws->resumable = 0;
+    ws->resumable = ws->gram = 0;
     ws->A = p->A;
     ws->op = op;
     ws->free_capped = 0;
@@ -1215,7 +1217,7 @@ static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
     if (ws->gcap_limit > 0 && ws->gcap_limit < ws->gcap)
         ws->gcap = ws->gcap_limit;
     ws->refacts = ws->precise = 0;
-    if (!resume) /* else the free set, its QR and x carry over from the last solve */
+    if (!resume)
         ws->k = ws->nops = ws->nslot_used = ws->ng = 0;
     if (!op || ws->cM != ws->M || ws->cop != op || ws->cctx != op->ctx ||
         (!ws->keep && !resume) || ws->ctop > ws->nslots) {
@@ -1225,17 +1227,65 @@ static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
         ws->cctx = op ? op->ctx : NULL;
     }
     ws->x = x;
+}
+
+/* ||W b|| (ws->vec receives W b). */
+static double weighted_bnorm(nnls_workspace *ws)
+{
+    if (ws->w) {
+        for (int i = 0; i < ws->m; i++)
+            ws->vec[i] = ws->w[i] * ws->b[i];
+    } else {
+        memcpy(ws->vec, ws->b, (size_t)ws->m * sizeof(double));
+    }
+    return nnls_norm2(ws->vec, ws->m);
+}
+
+/* The final figures of x from ws->r and ws->g (those of x) into res; the worst KKT
+ * violation / tau_j is returned. */
+static double finish(nnls_workspace *ws, const double *x, double bnorm, int iter,
+                     nnls_result *res)
+{
+    const int n = ws->n;
+    double sc = nnls_kkt_scale(ws, bnorm, ws->afro), kmax = 0;
+    int nfree = 0, nup = 0;
+    for (int j = 0; j < n; j++) {
+        double v = violation(ws, j), t = sc * ws->cnorm[j];
+        double rel = v == 0 ? 0 : (t > 0 ? v / t : INFINITY);
+        if (rel > kmax)
+            kmax = rel;
+        nfree += ws->state[j] == ST_FREE;
+        nup += ws->state[j] == ST_UPPER && upper(ws, j) > 0;
+    }
+    double rn = nnls_norm2(ws->r, ws->m), xn = nnls_norm2(x, n);
+    if (res) {
+        res->iterations = iter;
+        res->refactorizations = ws->refacts;
+        res->residual_norm = rn;
+        res->objective = rn * rn + ws->mu * xn * xn;
+        res->kkt_max = kmax;
+        res->nfree = nfree;
+        res->nupper = nup;
+        res->free_capped = ws->free_capped;
+        res->fast = 0;
+    }
+    return kmax;
+}
+
+static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
+                             const nnls_operator *op, const nnls_options *opt, double *x,
+                             nnls_result *res, int resume)
+{
+    lux_status st = check_problem(ws, p, op, opt, x);
+    if (st != LUX_OK)
+        return st;
+    const int n = p->n;
+    prepare(ws, p, op, x, resume);
     int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * n + 10;
     if (!resume && (st = column_norms(ws)) != LUX_OK)
         return st;
     double afro = ws->afro;
-    if (ws->w) {
-        for (int i = 0; i < ws->m; i++)
-            ws->vec[i] = ws->w[i] * p->b[i];
-    } else {
-        memcpy(ws->vec, p->b, (size_t)ws->m * sizeof(double));
-    }
-    double bnorm = nnls_norm2(ws->vec, ws->m);
+    double bnorm = weighted_bnorm(ws);
     memset(ws->banned, 0, (size_t)n);
     memset(ws->isnew, 0, (size_t)n);
     int iter = 0; /* a warm start's settling does not count against the cap */
@@ -1252,36 +1302,163 @@ static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
         capped = nnls_polish(ws, bnorm, afro, cap, &iter);
         fresh = !capped;
     }
+    /* R is the free set's: RᵀR its Gram for these weights (nnls_reweight's start) */
+    ws->gram = ws->resumable && ws->keep && op != NULL;
 
     /* Final figures, from r and g recomputed from x. */
     if (!fresh) {
         nnls_residual(ws, x);
         nnls_gradient(ws, x);
     }
-    double sc = nnls_kkt_scale(ws, bnorm, afro), kmax = 0, r2 = 0;
-    int nfree = 0, nup = 0;
-    for (int j = 0; j < n; j++) {
-        double v = violation(ws, j), t = sc * ws->cnorm[j];
-        double rel = v == 0 ? 0 : (t > 0 ? v / t : INFINITY);
-        if (rel > kmax)
-            kmax = rel;
-        nfree += ws->state[j] == ST_FREE;
-        nup += ws->state[j] == ST_UPPER && upper(ws, j) > 0;
-    }
-    double rn = nnls_norm2(ws->r, ws->m);
-    r2 = rn * rn;
-    if (res) {
-        res->iterations = iter;
-        res->refactorizations = ws->refacts;
-        res->residual_norm = rn;
-        res->objective = r2 + p->mu * nnls_norm2(x, n) * nnls_norm2(x, n);
-        res->kkt_max = kmax;
-        res->nfree = nfree;
-        res->nupper = nup;
-        res->free_capped = ws->free_capped;
-    }
+    double kmax = finish(ws, x, bnorm, iter, res);
     if (capped && kmax > 1)
         return LUX_ENOCONV;
+    return LUX_OK;
+}
+
+/* In place: the upper triangle T in R (positions [0, k)) becomes G = TᵀT, column by column
+ * from the last (G_qp needs T's columns q <= p and rows <= q only, not yet overwritten). */
+static void gram_from_r(nnls_workspace *ws)
+{
+    for (int p = ws->k - 1; p >= 0; p--) {
+        double *Rp = rcol(ws, p);
+        for (int q = p; q >= 0; q--)
+            Rp[q] = nnls_dot(rcol(ws, q), Rp, q + 1);
+    }
+}
+
+/* In place: G (upper, in R) = UᵀU, U upper with a positive diagonal. 0 when a pivot is
+ * not positive, below the dependence cut, or the diagonal's ratio exceeds 1e5 (the
+ * Gram's condition then at least 1e10: the semi-normal equations lose too much). */
+static int gram_cholesky(nnls_workspace *ws)
+{
+    double dmin = INFINITY, dmax = 0;
+    for (int p = 0; p < ws->k; p++) {
+        double *Rp = rcol(ws, p);
+        for (int q = 0; q < p; q++)
+            Rp[q] = (Rp[q] - nnls_dot(rcol(ws, q), Rp, q)) / rcol(ws, q)[q];
+        double d2 = Rp[p] - nnls_dot(Rp, Rp, p);
+        double cut = NNLS_DEP_TOL * DBL_EPSILON * ws->cnorm[ws->perm[p]];
+        if (!(d2 > cut * cut) || !(d2 < INFINITY))
+            return 0;
+        Rp[p] = sqrt(d2);
+        dmin = Rp[p] < dmin ? Rp[p] : dmin;
+        dmax = Rp[p] > dmax ? Rp[p] : dmax;
+    }
+    return ws->k == 0 || dmax <= 1e5 * dmin;
+}
+
+/* z (positions) = (UᵀU)⁻¹ z in place, U upper in R. */
+static void gram_solve(const nnls_workspace *ws, double *z)
+{
+    const int k = ws->k;
+    for (int p = 0; p < k; p++) { /* Uᵀ y = z */
+        const double *Rp = rcol(ws, p);
+        z[p] = (z[p] - nnls_dot(Rp, z, p)) / Rp[p];
+    }
+    for (int p = k - 1; p >= 0; p--) { /* U z = y */
+        const double *Rp = rcol(ws, p);
+        z[p] /= Rp[p];
+        for (int q = 0; q < p; q++)
+            z[q] -= Rp[q] * z[p];
+    }
+}
+
+/* The states match x and the bounds u of p: 0 at ST_LOWER, u_j at ST_UPPER, strictly
+ * inside at ST_FREE (at the positions perm). */
+static int states_match(const nnls_workspace *ws, const nnls_problem *p, const double *x)
+{
+    int nf = 0;
+    for (int j = 0; j < p->n; j++) {
+        double uj = p->u ? p->u[j] : INFINITY;
+        switch (ws->state[j]) {
+        case ST_FREE:
+            nf++;
+            if (!(x[j] > 0 && x[j] < uj))
+                return 0;
+            break;
+        case ST_UPPER:
+            if (x[j] != uj)
+                return 0;
+            break;
+        default:
+            if (x[j] != 0)
+                return 0;
+        }
+    }
+    for (int q = 0; q < ws->k; q++)
+        if (ws->state[ws->perm[q]] != ST_FREE)
+            return 0;
+    return nf == ws->k;
+}
+
+enum { FAST_STEPS = 3 }; /* corrections before the fast path gives up */
+
+/* The fast path's corrections and checks; 1 when x is the optimum. */
+static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result *res)
+{
+    const int k = ws->k;
+    for (int step = 0;; step++) {
+        nnls_residual(ws, x);
+        nnls_gradient(ws, x);
+        double sc = nnls_kkt_scale(ws, bnorm, ws->afro);
+        int inside = 1, settled = 1; /* x_F in the box; the free gradients within tau */
+        for (int q = 0; q < k; q++) {
+            int j = ws->perm[q];
+            inside = inside && x[j] > 0 && x[j] < upper(ws, j);
+            settled = settled && fabs(ws->g[j]) <= sc * ws->cnorm[j];
+        }
+        if (inside && finish(ws, x, bnorm, 0, res) <= 1)
+            return !nnls_polish_worthwhile(ws, bnorm, ws->afro);
+        if (step == FAST_STEPS || settled)
+            return 0; /* not converging, or x_F is the free set's optimum: the set changes */
+        for (int q = 0; q < k; q++)
+            ws->z[q] = ws->g[ws->perm[q]];
+        gram_solve(ws, ws->z);
+        for (int q = 0; q < k; q++)
+            x[ws->perm[q]] += ws->z[q];
+    }
+}
+
+lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                         const nnls_options *opt, double *x, nnls_result *res)
+{
+    lux_status st = check_problem(ws, p, op, opt, x);
+    if (st != LUX_OK)
+        return st;
+    if (!ws->gram || !op || !op->rows || ws->op != op || ws->cop != op ||
+        ws->cctx != op->ctx || !ws->keep || !ws->nvalid || ws->m != p->m ||
+        ws->n != p->n || ws->mu != p->mu || ws->x != x || !states_match(ws, p, x))
+        return LUX_EINVAL;
+    memcpy(ws->xkeep, x, (size_t)p->n * sizeof *x);
+    gram_from_r(ws);
+    prepare(ws, p, op, x, 1);
+    ws->gram_upd = 1;
+    int upd = update_norms(ws);
+    ws->gram_upd = 0;
+    if (!upd) /* the Gram was not updated: nnls_solve_op computes the norms afresh */
+        return LUX_EINVAL;
+    double afro2 = 0;
+    for (int j = 0; j < ws->n; j++) {
+        ws->cnorm[j] = hypot(sqrt(ws->c2keep[j]), ws->smu);
+        afro2 += ws->cnorm[j] * ws->cnorm[j];
+    }
+    ws->afro = sqrt(afro2);
+    for (int i = 0; i < ws->m; i++)
+        ws->wkeep[i] = ws->w ? ws->w[i] : 1.0;
+    if (!(ws->afro < INFINITY))
+        return LUX_EINVAL;
+    double bnorm = weighted_bnorm(ws);
+    int chol = gram_cholesky(ws);
+    if (!chol && res)
+        res->fast = -1; /* the Cholesky or its conditioning guard refused */
+    if (!chol || !fast_refine(ws, x, bnorm, res)) {
+        memcpy(x, ws->xkeep, (size_t)p->n * sizeof *x);
+        return LUX_EINVAL;
+    }
+    ws->gram = 1; /* R = U, UᵀU the Gram for these weights; the history is stale */
+    if (res)
+        res->fast = 1;
     return LUX_OK;
 }
 

@@ -123,6 +123,8 @@ typedef struct nnls_result {
     int nfree;           /* columns strictly between their bounds */
     int nupper;          /* columns at their upper bound (u_j > 0) */
     int free_capped;     /* 1: the workspace's free-set bound stopped a column entering */
+    int fast;            /* 1: nnls_reweight's fast path gave x (no QR, no active-set step);
+                            -1: its Cholesky or conditioning guard refused (nothing else set) */
 } nnls_result;
 
 typedef struct nnls_workspace nnls_workspace; /* opaque, lives in the arena */
@@ -161,6 +163,23 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
  * when ws holds no such solve (then call nnls_solve_op). */
 lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
                         const nnls_options *opt, double *x, nnls_result *res);
+
+/* Re-solve after the weights and/or b changed in a few rows (a stroke), everything else as
+ * in the last solve on ws (the same op, kept columns with nnls_keep_columns, u, mu, x the
+ * same array holding its answer), trying the free set of that solve first: its Gram
+ * At_Fᵀ At_F (from R, RᵀR) updated by the changed rows, (w'_i² - w_i²) a_i a_iᵀ (rows from
+ * op->rows), is factored by Cholesky and x_F corrected from the residual by semi-normal
+ * refinement (x_F += G⁻¹ At_Fᵀ r with r recomputed from x). x is kept only when every
+ * free level is strictly inside its bounds, every column meets its KKT condition (the
+ * gradient of all n columns recomputed from x, tolerances as nnls_solve's) and the polish
+ * pass could change nothing: the optimum nnls_solve would give (res->fast = 1). Else
+ * (also: Cholesky fails, its diagonal's ratio exceeds 1e5 or a pivot falls below the
+ * dependence cut, more rows changed than the column-norm update takes) it returns
+ * LUX_EINVAL with x unchanged and the QR no longer resumable: call nnls_solve_op. Never
+ * allocates. The QR it leaves stale is rebuilt by the next nnls_solve_op; a further
+ * nnls_reweight may start from its factor. */
+lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                         const nnls_options *opt, double *x, nnls_result *res);
 
 /* on = 1: the operator of every nnls_solve_op / nnls_resolve on ws is the same matrix (the
  * same op and ctx, whose columns do not change) until this is called with 0. The columns

@@ -78,6 +78,11 @@ struct nnls_workspace {
     double *c2keep;              /* (ncap) ||W a_j||² */
     int nvalid;                  /* wkeep and c2keep are the kept operator's (with keep) */
     int nupd;                    /* updates since they were computed afresh */
+    /* nnls_reweight: R (positions [0, k)) holds a triangle T with TᵀT the Gram At_Fᵀ At_F of
+     * the free set for the weights wkeep (a QR's R, or the last fast path's Cholesky factor;
+     * the history then no longer matches it and resumable is 0) */
+    int gram;
+    int gram_upd;                /* update_norms also adds d_i a_i a_iᵀ (free part) to R */
 };
 
 typedef double v2d __attribute__((vector_size(16)));

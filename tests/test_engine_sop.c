@@ -183,8 +183,19 @@ static void stroke(lux_engine *e, int step)
     case 4: /* painted caches retargeted (their importance back to 1) */
         paint(e, 20, 6, 450.0);
         break;
-    default: /* only targets change: the solver resumes from its QR */
+    case 5: /* only targets change: the solver resumes from its QR */
         paint(e, 300, 10, 260.0);
+        break;
+    case 6: /* importance a little up on a few painted caches: the same active set */
+        for (uint32_t c = 40; c < 44; c++)
+            t->importance[c] = 3.002;
+        break;
+    case 7: /* then only targets (a little): the QR is stale, the reweighted Gram serves */
+        for (uint32_t ch = 0; ch < t->nchannels; ch++)
+            t->lux[(size_t)ch * t->ncaches + 305] = 260.5;
+        break;
+    default: /* caches not painted before, again: the active set changes */
+        paint(e, 120, 30, 350.0);
         break;
     }
 }
@@ -202,7 +213,7 @@ TEST(warm_strokes_equal_cold)
     CHECK_EQ_INT(engine_start_venue(&wa, &f.lo, NULL, &d), LUX_OK);
     CHECK_EQ_INT(engine_start_venue(&co, &f.lo, NULL, &d), LUX_OK);
     engine_result rw, rc;
-    for (int step = 0; step < 6; step++) {
+    for (int step = 0; step < 9; step++) {
         stroke(&wa, step);
         stroke(&co, step);
         memcpy(wa.x0, wa.x, (size_t)wa.n * sizeof(double));
@@ -214,6 +225,9 @@ TEST(warm_strokes_equal_cold)
         CHECK_EQ_INT(diff, 0);
         compare(&wa, &co, &rw, &rc);
         CHECK(rw.nn.nfree > 3);
+        /* the reweighted Gram's fast path where the active set stays, else today's path */
+        if (step >= 6)
+            CHECK_EQ_INT(rw.nn.fast, step < 8);
     }
     engine_stop(&wa);
     engine_stop(&co);

@@ -437,6 +437,82 @@ TEST(kept_columns_across_solves)
     sopf_free(&f);
 }
 
+/* nnls_reweight after a few rows' weights change a little: on a well-conditioned free set
+ * the fast path (the reweighted Gram) gives what a fresh workspace gives (the same states,
+ * objective 1e-9 relative, KKT); with two near-twin free columns (the Gram's condition
+ * about 1e12) its guard refuses, x stays as it was, and nnls_solve_op then solves it. */
+TEST(reweight_fast_path_and_guard)
+{
+    for (int twin = 0; twin < 2; twin++) {
+        sopf f;
+        sopf_make(&f, 50, 3, 12, 3, 0.0, 500);
+        lux_venue *v = &f.lo;
+        uint32_t nz = 0, k = v->s_rank;
+        for (uint32_t j = 0; j < 12; j++) { /* twin: column 3 is column 2 but for 1e-6 of S_b */
+            v->sd_ptr[j] = nz;
+            uint32_t src = twin && j == 3 ? 2 : j;
+            for (uint32_t i = 0; i < 50; i++)
+                if ((i * 7 + src * 13) % 5 == 0) {
+                    v->sd_idx[nz] = i;
+                    v->sd_val[nz++] = (float)(20.0 + (double)((i + 3 * src) % 11));
+                }
+        }
+        v->sd_ptr[12] = nz;
+        if (twin) {
+            v->lum[3] = v->lum[2];
+            for (uint32_t q = 0; q < k; q++)
+                v->sb_C[3 * k + q] = v->sb_C[2 * k + q] * (float)(1.0 + 1.0 / 1024 / 1024);
+        }
+        int m = 150, n = 12;
+        double x0[12], u[12], b[150], w[150], x[12], xf[12], xs[12];
+        for (int j = 0; j < n; j++)
+            x0[j] = j % 3 == 1 ? 0.0 : 0.2 + 0.03 * j, u[j] = 1.0;
+        sop_light(v, SOP_ALL, x0, b);
+        for (int i = 0; i < m; i++)
+            b[i] *= 1.0 + (twin ? 0.0 : 0.01 * sopf_u01(&f.rng)), w[i] = 1.0 + (i % 3);
+        lux_arena a;
+        arena_init(&a, gblock, gblock_size, 0);
+        nnls_workspace *ws, *wf;
+        CHECK_EQ_INT(nnls_workspace_init(&ws, &a, m, n), LUX_OK);
+        CHECK_EQ_INT(nnls_workspace_init(&wf, &a, m, n), LUX_OK);
+        nnls_keep_columns(ws, 1);
+        nnls_operator op;
+        sopn_operator(v, &op);
+        nnls_problem p = {m, n, NULL, m, b, w, u, twin ? 0.0 : 1e-6};
+        nnls_result r, rf;
+        CHECK_EQ_INT(nnls_solve_op(ws, &p, &op, NULL, x, &r), LUX_OK);
+        CHECK(r.nfree > 3 && r.fast == 0);
+        CHECK(!twin || (x[2] > 0 && x[3] > 0)); /* both twins free */
+        for (int i = 40; i < 44; i++) /* a stroke: four rows count a little more */
+            w[i] *= 1.001;
+        memcpy(xs, x, sizeof x);
+        lux_status st = nnls_reweight(ws, &p, &op, NULL, x, &r);
+        CHECK_EQ_INT(nnls_solve_op(wf, &p, &op, NULL, xf, &rf), LUX_OK);
+        if (twin) {
+            CHECK_EQ_INT(st, LUX_EINVAL);
+            CHECK_EQ_INT(r.fast, -1); /* the guard, not the checks, refused */
+            CHECK(memcmp(x, xs, sizeof x) == 0);
+            CHECK_EQ_INT(nnls_reweight(ws, &p, &op, NULL, x, &r), LUX_EINVAL); /* R spent */
+            CHECK_EQ_INT(nnls_solve_op(ws, &p, &op, NULL, x, &r), LUX_OK);
+            CHECK_EQ_INT(r.fast, 0);
+        } else {
+            CHECK_EQ_INT(st, LUX_OK);
+            CHECK_EQ_INT(r.fast, 1);
+        }
+        for (int j = 0; j < n; j++)
+            CHECK_EQ_INT(state_of(x[j], u[j]), state_of(xf[j], u[j]));
+        CHECK_REL(r.objective, rf.objective, 1e-9);
+        double *A = calloc((size_t)m * (size_t)n, sizeof *A);
+        for (int j = 0; j < n; j++)
+            sop_column(v, SOP_ALL, (uint32_t)j, A + (size_t)j * (size_t)m);
+        nnls_problem pd = p;
+        pd.A = A;
+        CHECK(r.kkt_max <= 1.0 && kkt_ld(&pd, x) <= 1.0);
+        free(A);
+        sopf_free(&f);
+    }
+}
+
 /* sopn_gram_reweight: the Gram of some columns for one set of weights, updated by the rows
  * whose weight changed (up, down, to 0), equals the Gram computed for the new weights;
  * and sopn_gram_cols going on from it with new columns equals it too. */
@@ -502,6 +578,7 @@ int main(void)
     RUN(free_set_bound);
     RUN(resolve_after_retargeting);
     RUN(kept_columns_across_solves);
+    RUN(reweight_fast_path_and_guard);
     RUN(gram_reweight_equals_fresh);
     free(gblock);
     return TEST_DONE();
