@@ -99,6 +99,20 @@ int main(int argc, char **argv)
     printf("stroke %u\nwarm_status %d\nwarm_ms %.1f\nwarm_iterations %d\nwarm_used %u\n"
            "warm_mean_lux %.6g\nwarm_cpu_ms %.1f\nwarm_fast %d\nwarm_kkt %.3g\n", ns, (int)s,
            warm, r.nn.iterations, r.used, mean_painted(&e), warm_cpu, r.nn.fast, r.nn.kkt_max);
+    /* a gentler stroke: the importance of those 40 caches a little up (the same lit set
+     * as a rule: nnls_reweight's fast path, warm_fast 1 above says whether it served) */
+    memcpy(e.x0, e.x, (size_t)e.n * sizeof(double));
+    uint32_t nn = paint_up(&e, 3 * np / 2, 40, 1, 450.0);
+    for (uint32_t c = 0, seen = 0, done = 0; c < e.targets.ncaches && done < nn; c++)
+        if (e.venue.caches[c].n[e.venue.up] > 0.9f && seen++ >= 3 * np / 2)
+            e.targets.importance[c] = 1.001, done++;
+    t0 = (1e3 * now());
+    c0 = cpu_ms();
+    s = engine_solve(&e, mu, 0, 0, 1, &r);
+    double nudge = (1e3 * now()) - t0, nudge_cpu = cpu_ms() - c0;
+    printf("nudge_status %d\nnudge_ms %.1f\nnudge_cpu_ms %.1f\nnudge_fast %d\nnudge_kkt %.3g\n"
+           "nudge_iterations %d\n", (int)s, nudge, nudge_cpu, r.nn.fast, r.nn.kkt_max,
+           r.nn.iterations);
     engine_stop(&e);
     return 0;
 }

@@ -1272,6 +1272,9 @@ static double finish(nnls_workspace *ws, const double *x, double bnorm, int iter
     return kmax;
 }
 
+static lux_status main_and_polish(nnls_workspace *ws, double *x, double bnorm, int cap,
+                                  int iter, int capped, nnls_result *res);
+
 static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
                              const nnls_operator *op, const nnls_options *opt, double *x,
                              nnls_result *res, int resume)
@@ -1284,13 +1287,21 @@ static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
     int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * n + 10;
     if (!resume && (st = column_norms(ws)) != LUX_OK)
         return st;
-    double afro = ws->afro;
     double bnorm = weighted_bnorm(ws);
     memset(ws->banned, 0, (size_t)n);
     memset(ws->isnew, 0, (size_t)n);
     int iter = 0; /* a warm start's settling does not count against the cap */
     int capped = resume ? 0 : warm_start(ws, opt, x, cap);
+    return main_and_polish(ws, x, bnorm, cap, iter, capped, res);
+}
 
+/* From the free set and QR in ws: the main pass (unless capped), the polish, the final
+ * figures. */
+static lux_status main_and_polish(nnls_workspace *ws, double *x, double bnorm, int cap,
+                                  int iter, int capped, nnls_result *res)
+{
+    const nnls_operator *op = ws->op;
+    double afro = ws->afro;
     int fresh = 0; /* ws->r and ws->g belong to the final x */
     if (!capped) {
         capped = active_set(ws, bnorm, afro, cap, &iter);
@@ -1394,7 +1405,8 @@ static int states_match(const nnls_workspace *ws, const nnls_problem *p, const d
 
 enum { FAST_STEPS = 3 }; /* corrections before the fast path gives up */
 
-/* The fast path's corrections and checks; 1 when x is the optimum. */
+/* The fast path's corrections and checks: 1 when x is the optimum, 2 when it is the main
+ * pass's but the polish pass could still change it, 0 when neither. */
 static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result *res)
 {
     const int k = ws->k;
@@ -1409,7 +1421,7 @@ static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result 
             settled = settled && fabs(ws->g[j]) <= sc * ws->cnorm[j];
         }
         if (inside && finish(ws, x, bnorm, 0, res) <= 1)
-            return !nnls_polish_worthwhile(ws, bnorm, ws->afro);
+            return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;
         if (step == FAST_STEPS || settled)
             return 0; /* not converging, or x_F is the free set's optimum: the set changes */
         for (int q = 0; q < k; q++)
@@ -1449,12 +1461,23 @@ lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_o
     if (!(ws->afro < INFINITY))
         return LUX_EINVAL;
     double bnorm = weighted_bnorm(ws);
-    int chol = gram_cholesky(ws);
+    int chol = gram_cholesky(ws), fr = chol ? fast_refine(ws, x, bnorm, res) : 0;
     if (!chol && res)
         res->fast = -1; /* the Cholesky or its conditioning guard refused */
-    if (!chol || !fast_refine(ws, x, bnorm, res)) {
+    if (!fr) {
         memcpy(x, ws->xkeep, (size_t)p->n * sizeof *x);
         return LUX_EINVAL;
+    }
+    if (fr == 2) { /* the polish needs the QR: rebuilt from the kept columns, then as
+                      nnls_solve_op from its main pass on */
+        int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * p->n + 10;
+        memset(ws->banned, 0, (size_t)p->n);
+        memset(ws->isnew, 0, (size_t)p->n);
+        refactorize(ws);
+        st = main_and_polish(ws, x, bnorm, cap, 0, 0, res);
+        if (res)
+            res->fast = 2;
+        return st;
     }
     ws->gram = 1; /* R = U, UᵀU the Gram for these weights; the history is stale */
     if (res)

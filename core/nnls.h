@@ -124,7 +124,9 @@ typedef struct nnls_result {
     int nupper;          /* columns at their upper bound (u_j > 0) */
     int free_capped;     /* 1: the workspace's free-set bound stopped a column entering */
     int fast;            /* 1: nnls_reweight's fast path gave x (no QR, no active-set step);
-                            -1: its Cholesky or conditioning guard refused (nothing else set) */
+                            2: it gave the main pass's x, the polish ran on a QR rebuilt from
+                            the kept columns; -1: its Cholesky or guard refused (nothing else
+                            set); 0: nnls_solve_op's path */
 } nnls_result;
 
 typedef struct nnls_workspace nnls_workspace; /* opaque, lives in the arena */
@@ -172,7 +174,9 @@ lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_op
  * refinement (x_F += G⁻¹ At_Fᵀ r with r recomputed from x). x is kept only when every
  * free level is strictly inside its bounds, every column meets its KKT condition (the
  * gradient of all n columns recomputed from x, tolerances as nnls_solve's) and the polish
- * pass could change nothing: the optimum nnls_solve would give (res->fast = 1). Else
+ * pass could change nothing: the optimum nnls_solve would give (res->fast = 1). When only
+ * the polish could still change it, the free set's QR is rebuilt from the kept columns and
+ * the solve goes on as nnls_solve_op's from its main pass (res->fast = 2). Else
  * (also: Cholesky fails, its diagonal's ratio exceeds 1e5 or a pivot falls below the
  * dependence cut, more rows changed than the column-norm update takes) it returns
  * LUX_EINVAL with x unchanged and the QR no longer resumable: call nnls_solve_op. Never

@@ -439,11 +439,14 @@ TEST(kept_columns_across_solves)
 
 /* nnls_reweight after a few rows' weights change a little: on a well-conditioned free set
  * the fast path (the reweighted Gram) gives what a fresh workspace gives (the same states,
- * objective 1e-9 relative, KKT); with two near-twin free columns (the Gram's condition
- * about 1e12) its guard refuses, x stays as it was, and nnls_solve_op then solves it. */
+ * objective 1e-9 relative, KKT); on a consistent b (every column at a bound has gradient
+ * ~0, so the polish might enter one) it goes on with the polish on a rebuilt QR, the same
+ * answer; with two near-twin free columns (the Gram's condition about 1e12) its guard
+ * refuses, x stays as it was, and nnls_solve_op then solves it. */
 TEST(reweight_fast_path_and_guard)
 {
-    for (int twin = 0; twin < 2; twin++) {
+    for (int kind = 0; kind < 3; kind++) {
+        int twin = kind == 2;
         sopf f;
         sopf_make(&f, 50, 3, 12, 3, 0.0, 500);
         lux_venue *v = &f.lo;
@@ -469,7 +472,7 @@ TEST(reweight_fast_path_and_guard)
             x0[j] = j % 3 == 1 ? 0.0 : 0.2 + 0.03 * j, u[j] = 1.0;
         sop_light(v, SOP_ALL, x0, b);
         for (int i = 0; i < m; i++)
-            b[i] *= 1.0 + (twin ? 0.0 : 0.01 * sopf_u01(&f.rng)), w[i] = 1.0 + (i % 3);
+            b[i] *= 1.0 + (kind ? 0.0 : 0.01 * sopf_u01(&f.rng)), w[i] = 1.0 + (i % 3);
         lux_arena a;
         arena_init(&a, gblock, gblock_size, 0);
         nnls_workspace *ws, *wf;
@@ -478,7 +481,7 @@ TEST(reweight_fast_path_and_guard)
         nnls_keep_columns(ws, 1);
         nnls_operator op;
         sopn_operator(v, &op);
-        nnls_problem p = {m, n, NULL, m, b, w, u, twin ? 0.0 : 1e-6};
+        nnls_problem p = {m, n, NULL, m, b, w, u, kind ? 0.0 : 1e-6};
         nnls_result r, rf;
         CHECK_EQ_INT(nnls_solve_op(ws, &p, &op, NULL, x, &r), LUX_OK);
         CHECK(r.nfree > 3 && r.fast == 0);
@@ -497,11 +500,14 @@ TEST(reweight_fast_path_and_guard)
             CHECK_EQ_INT(r.fast, 0);
         } else {
             CHECK_EQ_INT(st, LUX_OK);
-            CHECK_EQ_INT(r.fast, 1);
+            CHECK_EQ_INT(r.fast, kind == 0 ? 1 : 2);
         }
         for (int j = 0; j < n; j++)
             CHECK_EQ_INT(state_of(x[j], u[j]), state_of(xf[j], u[j]));
-        CHECK_REL(r.objective, rf.objective, 1e-9);
+        double bb = 0, fl = NNLS_KKT_TOL * DBL_EPSILON; /* consistent b: rounding's floor */
+        for (int i = 0; i < m; i++)
+            bb += w[i] * w[i] * b[i] * b[i];
+        CHECK_NEAR(r.objective, rf.objective, 1e-9 * rf.objective + fl * fl * bb);
         double *A = calloc((size_t)m * (size_t)n, sizeof *A);
         for (int j = 0; j < n; j++)
             sop_column(v, SOP_ALL, (uint32_t)j, A + (size_t)j * (size_t)m);
