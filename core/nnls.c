@@ -16,7 +16,7 @@
 enum {
     F_SELF, F_VBUF, F_TAU, F_R, F_PANEL, F_GC, F_GS, F_OPS, F_R_, F_S, F_G, F_Z, F_CNORM,
     F_SCORE, F_VEC, F_XKEEP, F_STATE, F_PERM, F_CAND, F_TMPI, F_OUTL, F_BANNED, F_ISNEW,
-    F_ACC, F_COUNT
+    F_ACC, F_CSLOT, F_CCOL, F_WKEEP, F_C2KEEP, F_COUNT
 };
 
 /* Panel width for a bound of kk free columns out of n: the plain workspace's NNLS_BLOCK,
@@ -54,6 +54,10 @@ static int ws_sizes(int m, int n, int kmax, size_t sz[F_COUNT])
     sz[F_STATE] = sz[F_PERM] = sz[F_CAND] = sz[F_TMPI] = sz[F_OUTL] = nn * sizeof(int);
     sz[F_BANNED] = sz[F_ISNEW] = nn;
     sz[F_ACC] = NNLS_BLOCK;
+    sz[F_CSLOT] = nn * sizeof(int);
+    sz[F_CCOL] = slots_max * sizeof(int);
+    sz[F_WKEEP] = mm * d;
+    sz[F_C2KEEP] = nn * d;
     return 1;
 }
 
@@ -113,6 +117,13 @@ lux_status nnls_workspace_init_free(nnls_workspace **out, lux_arena *a, int m, i
     ws->banned = p[F_BANNED];
     ws->isnew = p[F_ISNEW];
     ws->acc = p[F_ACC];
+    ws->cslot = p[F_CSLOT];
+    ws->ccol = p[F_CCOL];
+    ws->wkeep = p[F_WKEEP];
+    ws->c2keep = p[F_C2KEEP];
+    ws->nslots = 0;
+    ws->keep = 0;
+    nnls_cols_clear(ws);
     *out = ws;
     return LUX_OK;
 }
@@ -413,17 +424,104 @@ void nnls_apply_history(const nnls_workspace *ws, double *P, size_t ldp, int nc)
     }
 }
 
-/* Columns cols[0..c) of At into P (stride ldp): one pass of the operator's columns when it
- * has one, else nnls_stacked_column each. */
-void nnls_stacked_columns(const nnls_workspace *ws, const int *cols, int c, double *P,
-                          size_t ldp)
+/* ---------- kept columns of an operator ---------- */
+
+void nnls_cols_clear(nnls_workspace *ws)
 {
-    if (!(ws->op && ws->op->columns)) {
+    for (int j = 0; j < ws->ncap; j++)
+        ws->cslot[j] = -1;
+    for (int s = 0; s < ws->slots_max; s++)
+        ws->ccol[s] = -1;
+    ws->ctop = ws->nslots;
+    ws->cM = 0;
+    ws->cop = NULL;
+    ws->cctx = NULL;
+    ws->nvalid = 0;
+}
+
+void nnls_keep_columns(nnls_workspace *ws, int on)
+{
+    ws->keep = on != 0;
+    if (!ws->keep)
+        nnls_cols_clear(ws);
+}
+
+/* The next reflection's slot: evict the kept columns up to it. */
+static int claim_slot(nnls_workspace *ws)
+{
+    int slot = ws->nslot_used++;
+    for (; ws->ctop <= slot && ws->ctop < ws->nslots; ws->ctop++) {
+        int j = ws->ccol[ws->ctop];
+        if (j >= 0)
+            ws->cslot[j] = -1;
+        ws->ccol[ws->ctop] = -1;
+    }
+    if (ws->ctop <= slot)
+        ws->ctop = slot + 1;
+    return slot;
+}
+
+/* Keep column j (m doubles at col) in the slot below the kept ones, if that leaves room
+ * for `reserve` more reflections. */
+static void keep_column(nnls_workspace *ws, int j, const double *col, int reserve)
+{
+    int slot = ws->ctop - 1;
+    if (ws->cslot[j] >= 0 || slot < ws->nslot_used + reserve)
+        return;
+    memcpy(vcol(ws, slot), col, (size_t)ws->m * sizeof(double));
+    ws->ccol[slot] = j;
+    ws->cslot[j] = slot;
+    ws->ctop = slot;
+}
+
+void nnls_op_columns(nnls_workspace *ws, const int *cols, int c, double *P, size_t ldp)
+{
+    const size_t mb = (size_t)ws->m * sizeof(double);
+    for (int c0 = 0; c0 < c; c0 += NNLS_BLOCK) {
+        int cn = c - c0 < NNLS_BLOCK ? c - c0 : NNLS_BLOCK, form[NNLS_BLOCK], nf = 0;
+        const int *js = cols + c0;
+        double *Pc = P + (size_t)c0 * ldp;
+        for (int s = 0; s < cn; s++)
+            if (ws->cslot[js[s]] < 0)
+                form[nf++] = js[s];
+        /* the columns to form, packed at the front, then moved to their places (from
+         * the back: a packed column never lies beyond its place) */
+        if (nf > 0 && ws->op->columns) {
+            ws->op->columns(ws->op->ctx, form, nf, Pc, ldp);
+        } else {
+            for (int t = 0; t < nf; t++)
+                ws->op->column(ws->op->ctx, form[t], Pc + (size_t)t * ldp);
+        }
+        for (int s = cn - 1, t = nf - 1; s >= 0; s--) {
+            int slot = ws->cslot[js[s]];
+            double *dst = Pc + (size_t)s * ldp;
+            if (slot < 0) {
+                if (t != s)
+                    memmove(dst, Pc + (size_t)t * ldp, mb);
+                t--;
+            }
+        }
+        for (int s = 0; s < cn; s++) {
+            int slot = ws->cslot[js[s]];
+            double *dst = Pc + (size_t)s * ldp;
+            if (slot >= 0)
+                memcpy(dst, vcol(ws, slot), mb);
+            else
+                keep_column(ws, js[s], dst, c);
+        }
+    }
+}
+
+/* Columns cols[0..c) of At into P (stride ldp): the operator's (kept or formed), else
+ * nnls_stacked_column each. */
+void nnls_stacked_columns(nnls_workspace *ws, const int *cols, int c, double *P, size_t ldp)
+{
+    if (!ws->op) {
         for (int s = 0; s < c; s++)
             nnls_stacked_column(ws, cols[s], P + (size_t)s * ldp);
         return;
     }
-    ws->op->columns(ws->op->ctx, cols, c, P, ldp);
+    nnls_op_columns(ws, cols, c, P, ldp);
     for (int s = 0; s < c; s++) {
         double *out = P + (size_t)s * ldp;
         if (ws->w)
@@ -437,17 +535,18 @@ void nnls_stacked_columns(const nnls_workspace *ws, const int *cols, int c, doub
 }
 
 /* out (M) = column j of At = [W A; sqrt(mu) I]. */
-void nnls_stacked_column(const nnls_workspace *ws, int j, double *out)
+void nnls_stacked_column(nnls_workspace *ws, int j, double *out)
 {
-    const double *a = ws->A ? ws->A + (size_t)j * (size_t)ws->lda : out;
-    if (ws->op)
-        ws->op->column(ws->op->ctx, j, out);
+    if (ws->op) {
+        nnls_stacked_columns(ws, &j, 1, out, (size_t)ws->M);
+        return;
+    }
+    const double *a = ws->A + (size_t)j * (size_t)ws->lda;
     if (ws->w) {
         for (int i = 0; i < ws->m; i++)
             out[i] = ws->w[i] * a[i];
     } else {
-        if (a != out)
-            memcpy(out, a, (size_t)ws->m * sizeof(double));
+        memcpy(out, a, (size_t)ws->m * sizeof(double));
     }
     if (ws->M > ws->m) {
         memset(out + ws->m, 0, (size_t)ws->n * sizeof(double));
@@ -487,7 +586,7 @@ int nnls_add_columns(nnls_workspace *ws, const int *cols, int c, double dep)
         double nrm = hypot(P[p], tail);
         if (!(nrm > dep * ws->cnorm[j]) || nrm == 0)
             continue;
-        int slot = ws->nslot_used++;
+        int slot = claim_slot(ws);
         double *v = vcol(ws, slot), tau;
         double beta = hh_make(P + p, M - p, tail, v + p, &tau);
         ws->tau[slot] = tau;
@@ -981,22 +1080,84 @@ lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_op
     return solve_main(ws, p, op, opt, x, res, 1);
 }
 
+/* With kept columns: the squared norms ||W a_j||² of the last solve (for weights wkeep)
+ * updated by the rows whose weight changed, d_i = w_i² - wkeep_i² times a_ij², the rows
+ * from the operator a panel at a time. 0 (nothing changed) when there are no kept
+ * norms, too many rows changed (more than NORM_ROWS_MAX, or an eighth of them: forming
+ * them costs more than the norms), after NORM_UPDATES_MAX updates (rounding adds up), or
+ * when a norm loses most of itself (cancellation). */
+static int update_norms(nnls_workspace *ws)
+{
+    enum { NORM_ROWS_MAX = 1024, NORM_UPDATES_MAX = 32 };
+    const int m = ws->m, n = ws->n;
+    if (!ws->keep || !ws->nvalid || !ws->op->rows || ws->nupd >= NORM_UPDATES_MAX)
+        return 0;
+    int nch = 0;
+    for (int i = 0; i < m && nch <= NORM_ROWS_MAX; i++)
+        nch += (ws->w ? ws->w[i] : 1.0) != ws->wkeep[i];
+    if (nch > NORM_ROWS_MAX || nch > m / 8)
+        return 0;
+    double *c2 = ws->score; /* the new norms, into c2keep once all are good */
+    memcpy(c2, ws->c2keep, (size_t)n * sizeof *c2);
+    int per = (int)((size_t)ws->M * (size_t)ws->blk / (size_t)n), is[64], cnt = 0;
+    per = per > 64 ? 64 : per;
+    if (per < 1)
+        return 0;
+    for (int i = 0; i <= m; i++) {
+        if (i < m && (ws->w ? ws->w[i] : 1.0) != ws->wkeep[i])
+            is[cnt++] = i;
+        if (cnt == per || (i == m && cnt > 0)) {
+            ws->op->rows(ws->op->ctx, is, cnt, ws->panel, (size_t)n);
+            for (int s = 0; s < cnt; s++) {
+                double wn = ws->w ? ws->w[is[s]] : 1.0, wo = ws->wkeep[is[s]];
+                double d = (wn - wo) * (wn + wo);
+                const double *row = ws->panel + (size_t)s * (size_t)n;
+                for (int j = 0; j < n; j++)
+                    c2[j] += d * row[j] * row[j];
+                for (int q = 0; ws->gram_upd && q < ws->k; q++) { /* G += d a_F a_Fᵀ */
+                    double *Rq = rcol(ws, q), aq = d * row[ws->perm[q]];
+                    for (int t = 0; t <= q; t++)
+                        Rq[t] += aq * row[ws->perm[t]];
+                }
+            }
+            cnt = 0;
+        }
+    }
+    for (int j = 0; j < n; j++)
+        if (!(c2[j] >= 1e-3 * ws->c2keep[j]) || !(c2[j] < INFINITY))
+            return 0; /* most of the norm cancelled, or NaN/Inf: compute it afresh */
+    memcpy(ws->c2keep, c2, (size_t)n * sizeof *c2);
+    ws->nupd++;
+    return 1;
+}
+
 /* Column norms of At and ||At||_F (ws->afro); LUX_EINVAL on NaN or Inf. */
 static lux_status column_norms(nnls_workspace *ws)
 {
     double afro2 = 0;
     size_t plen = (size_t)ws->M * (size_t)ws->blk;
-    int have = ws->op && ws->op->colnorms &&
-               ws->op->colnorms(ws->op->ctx, ws->w, ws->cnorm, ws->panel, plen);
+    int upd = ws->op && update_norms(ws);
+    int have = upd || (ws->op && ws->op->colnorms &&
+                       ws->op->colnorms(ws->op->ctx, ws->w, ws->cnorm, ws->panel, plen));
     for (int j = 0; j < ws->n; j++) {
-        if (!have) {
+        if (upd) {
+            ws->cnorm[j] = sqrt(ws->c2keep[j]);
+        } else if (!have) {
             nnls_stacked_column(ws, j, ws->vec);
             ws->cnorm[j] = nnls_norm2(ws->vec, ws->m);
         }
+        if (ws->keep && !upd)
+            ws->c2keep[j] = ws->cnorm[j] * ws->cnorm[j];
         ws->cnorm[j] = hypot(ws->cnorm[j], ws->smu);
         afro2 += ws->cnorm[j] * ws->cnorm[j];
     }
     ws->afro = sqrt(afro2);
+    if (ws->keep && ws->op) { /* the norms' weights, for the next solve's update */
+        for (int i = 0; i < ws->m; i++)
+            ws->wkeep[i] = ws->w ? ws->w[i] : 1.0;
+        ws->nvalid = ws->afro < INFINITY;
+        ws->nupd = upd ? ws->nupd : 0;
+    }
     return ws->afro < INFINITY ? LUX_OK : LUX_EINVAL; /* NaN or Inf in an operator's columns */
 }
 
@@ -1030,15 +1191,12 @@ static int warm_start(nnls_workspace *ws, const nnls_options *opt, double *x, in
     return ws->k > 0 ? nnls_inner_loop(ws, cap + ws->k, &iter, 0) : 0;
 }
 
-static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
-                             const nnls_operator *op, const nnls_options *opt, double *x,
-                             nnls_result *res, int resume)
+/* The per-solve fields of ws for p (resume: the free set, its QR and x carry over). */
+static void prepare(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                    double *x, int resume)
 {
-    lux_status st = check_problem(ws, p, op, opt, x);
-    if (st != LUX_OK)
-        return st;
     const int n = p->n;
-    ws->resumable = 0;
+    ws->resumable = ws->gram = 0;
     ws->A = p->A;
     ws->op = op;
     ws->free_capped = 0;
@@ -1059,25 +1217,91 @@ static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
     if (ws->gcap_limit > 0 && ws->gcap_limit < ws->gcap)
         ws->gcap = ws->gcap_limit;
     ws->refacts = ws->precise = 0;
-    if (!resume) /* else the free set, its QR and x carry over from the last solve */
+    if (!resume)
         ws->k = ws->nops = ws->nslot_used = ws->ng = 0;
+    if (!op || ws->cM != ws->M || ws->cop != op || ws->cctx != op->ctx ||
+        (!ws->keep && !resume) || ws->ctop > ws->nslots) {
+        nnls_cols_clear(ws); /* no kept columns, or not of this operator's matrix */
+        ws->cM = ws->M;
+        ws->cop = op;
+        ws->cctx = op ? op->ctx : NULL;
+    }
     ws->x = x;
+}
+
+/* ||W b|| (ws->vec receives W b). */
+static double weighted_bnorm(nnls_workspace *ws)
+{
+    if (ws->w) {
+        for (int i = 0; i < ws->m; i++)
+            ws->vec[i] = ws->w[i] * ws->b[i];
+    } else {
+        memcpy(ws->vec, ws->b, (size_t)ws->m * sizeof(double));
+    }
+    return nnls_norm2(ws->vec, ws->m);
+}
+
+/* The final figures of x from ws->r and ws->g (those of x) into res; the worst KKT
+ * violation / tau_j is returned. */
+static double finish(nnls_workspace *ws, const double *x, double bnorm, int iter,
+                     nnls_result *res)
+{
+    const int n = ws->n;
+    double sc = nnls_kkt_scale(ws, bnorm, ws->afro), kmax = 0;
+    int nfree = 0, nup = 0;
+    for (int j = 0; j < n; j++) {
+        double v = violation(ws, j), t = sc * ws->cnorm[j];
+        double rel = v == 0 ? 0 : (t > 0 ? v / t : INFINITY);
+        if (rel > kmax)
+            kmax = rel;
+        nfree += ws->state[j] == ST_FREE;
+        nup += ws->state[j] == ST_UPPER && upper(ws, j) > 0;
+    }
+    double rn = nnls_norm2(ws->r, ws->m), xn = nnls_norm2(x, n);
+    if (res) {
+        res->iterations = iter;
+        res->refactorizations = ws->refacts;
+        res->residual_norm = rn;
+        res->objective = rn * rn + ws->mu * xn * xn;
+        res->kkt_max = kmax;
+        res->nfree = nfree;
+        res->nupper = nup;
+        res->free_capped = ws->free_capped;
+        res->fast = 0;
+    }
+    return kmax;
+}
+
+static lux_status main_and_polish(nnls_workspace *ws, double *x, double bnorm, int cap,
+                                  int iter, int capped, nnls_result *res);
+
+static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
+                             const nnls_operator *op, const nnls_options *opt, double *x,
+                             nnls_result *res, int resume)
+{
+    lux_status st = check_problem(ws, p, op, opt, x);
+    if (st != LUX_OK)
+        return st;
+    const int n = p->n;
+    prepare(ws, p, op, x, resume);
     int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * n + 10;
     if (!resume && (st = column_norms(ws)) != LUX_OK)
         return st;
-    double afro = ws->afro;
-    if (ws->w) {
-        for (int i = 0; i < ws->m; i++)
-            ws->vec[i] = ws->w[i] * p->b[i];
-    } else {
-        memcpy(ws->vec, p->b, (size_t)ws->m * sizeof(double));
-    }
-    double bnorm = nnls_norm2(ws->vec, ws->m);
+    double bnorm = weighted_bnorm(ws);
     memset(ws->banned, 0, (size_t)n);
     memset(ws->isnew, 0, (size_t)n);
     int iter = 0; /* a warm start's settling does not count against the cap */
     int capped = resume ? 0 : warm_start(ws, opt, x, cap);
+    return main_and_polish(ws, x, bnorm, cap, iter, capped, res);
+}
 
+/* From the free set and QR in ws: the main pass (unless capped), the polish, the final
+ * figures. */
+static lux_status main_and_polish(nnls_workspace *ws, double *x, double bnorm, int cap,
+                                  int iter, int capped, nnls_result *res)
+{
+    const nnls_operator *op = ws->op;
+    double afro = ws->afro;
     int fresh = 0; /* ws->r and ws->g belong to the final x */
     if (!capped) {
         capped = active_set(ws, bnorm, afro, cap, &iter);
@@ -1089,36 +1313,175 @@ static lux_status solve_main(nnls_workspace *ws, const nnls_problem *p,
         capped = nnls_polish(ws, bnorm, afro, cap, &iter);
         fresh = !capped;
     }
+    /* R is the free set's: RᵀR its Gram for these weights (nnls_reweight's start) */
+    ws->gram = ws->resumable && ws->keep && op != NULL;
 
     /* Final figures, from r and g recomputed from x. */
     if (!fresh) {
         nnls_residual(ws, x);
         nnls_gradient(ws, x);
     }
-    double sc = nnls_kkt_scale(ws, bnorm, afro), kmax = 0, r2 = 0;
-    int nfree = 0, nup = 0;
-    for (int j = 0; j < n; j++) {
-        double v = violation(ws, j), t = sc * ws->cnorm[j];
-        double rel = v == 0 ? 0 : (t > 0 ? v / t : INFINITY);
-        if (rel > kmax)
-            kmax = rel;
-        nfree += ws->state[j] == ST_FREE;
-        nup += ws->state[j] == ST_UPPER && upper(ws, j) > 0;
-    }
-    double rn = nnls_norm2(ws->r, ws->m);
-    r2 = rn * rn;
-    if (res) {
-        res->iterations = iter;
-        res->refactorizations = ws->refacts;
-        res->residual_norm = rn;
-        res->objective = r2 + p->mu * nnls_norm2(x, n) * nnls_norm2(x, n);
-        res->kkt_max = kmax;
-        res->nfree = nfree;
-        res->nupper = nup;
-        res->free_capped = ws->free_capped;
-    }
+    double kmax = finish(ws, x, bnorm, iter, res);
     if (capped && kmax > 1)
         return LUX_ENOCONV;
+    return LUX_OK;
+}
+
+/* In place: the upper triangle T in R (positions [0, k)) becomes G = TᵀT, column by column
+ * from the last (G_qp needs T's columns q <= p and rows <= q only, not yet overwritten). */
+static void gram_from_r(nnls_workspace *ws)
+{
+    for (int p = ws->k - 1; p >= 0; p--) {
+        double *Rp = rcol(ws, p);
+        for (int q = p; q >= 0; q--)
+            Rp[q] = nnls_dot(rcol(ws, q), Rp, q + 1);
+    }
+}
+
+/* In place: G (upper, in R) = UᵀU, U upper with a positive diagonal. 0 when a pivot is
+ * not positive, below the dependence cut, or the diagonal's ratio exceeds 1e5 (the
+ * Gram's condition then at least 1e10: the semi-normal equations lose too much). */
+static int gram_cholesky(nnls_workspace *ws)
+{
+    double dmin = INFINITY, dmax = 0;
+    for (int p = 0; p < ws->k; p++) {
+        double *Rp = rcol(ws, p);
+        for (int q = 0; q < p; q++)
+            Rp[q] = (Rp[q] - nnls_dot(rcol(ws, q), Rp, q)) / rcol(ws, q)[q];
+        double d2 = Rp[p] - nnls_dot(Rp, Rp, p);
+        double cut = NNLS_DEP_TOL * DBL_EPSILON * ws->cnorm[ws->perm[p]];
+        if (!(d2 > cut * cut) || !(d2 < INFINITY))
+            return 0;
+        Rp[p] = sqrt(d2);
+        dmin = Rp[p] < dmin ? Rp[p] : dmin;
+        dmax = Rp[p] > dmax ? Rp[p] : dmax;
+    }
+    return ws->k == 0 || dmax <= 1e5 * dmin;
+}
+
+/* z (positions) = (UᵀU)⁻¹ z in place, U upper in R. */
+static void gram_solve(const nnls_workspace *ws, double *z)
+{
+    const int k = ws->k;
+    for (int p = 0; p < k; p++) { /* Uᵀ y = z */
+        const double *Rp = rcol(ws, p);
+        z[p] = (z[p] - nnls_dot(Rp, z, p)) / Rp[p];
+    }
+    for (int p = k - 1; p >= 0; p--) { /* U z = y */
+        const double *Rp = rcol(ws, p);
+        z[p] /= Rp[p];
+        for (int q = 0; q < p; q++)
+            z[q] -= Rp[q] * z[p];
+    }
+}
+
+/* The states match x and the bounds u of p: 0 at ST_LOWER, u_j at ST_UPPER, strictly
+ * inside at ST_FREE (at the positions perm). */
+static int states_match(const nnls_workspace *ws, const nnls_problem *p, const double *x)
+{
+    int nf = 0;
+    for (int j = 0; j < p->n; j++) {
+        double uj = p->u ? p->u[j] : INFINITY;
+        switch (ws->state[j]) {
+        case ST_FREE:
+            nf++;
+            if (!(x[j] > 0 && x[j] < uj))
+                return 0;
+            break;
+        case ST_UPPER:
+            if (x[j] != uj)
+                return 0;
+            break;
+        default:
+            if (x[j] != 0)
+                return 0;
+        }
+    }
+    for (int q = 0; q < ws->k; q++)
+        if (ws->state[ws->perm[q]] != ST_FREE)
+            return 0;
+    return nf == ws->k;
+}
+
+enum { FAST_STEPS = 3 }; /* corrections before the fast path gives up */
+
+/* The fast path's corrections and checks: 1 when x is the optimum, 2 when it is the main
+ * pass's but the polish pass could still change it, 0 when neither. */
+static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result *res)
+{
+    const int k = ws->k;
+    for (int step = 0;; step++) {
+        nnls_residual(ws, x);
+        nnls_gradient(ws, x);
+        double sc = nnls_kkt_scale(ws, bnorm, ws->afro);
+        int inside = 1, settled = 1; /* x_F in the box; the free gradients within tau */
+        for (int q = 0; q < k; q++) {
+            int j = ws->perm[q];
+            inside = inside && x[j] > 0 && x[j] < upper(ws, j);
+            settled = settled && fabs(ws->g[j]) <= sc * ws->cnorm[j];
+        }
+        if (inside && finish(ws, x, bnorm, 0, res) <= 1)
+            return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;
+        if (step == FAST_STEPS || settled)
+            return 0; /* not converging, or x_F is the free set's optimum: the set changes */
+        for (int q = 0; q < k; q++)
+            ws->z[q] = ws->g[ws->perm[q]];
+        gram_solve(ws, ws->z);
+        for (int q = 0; q < k; q++)
+            x[ws->perm[q]] += ws->z[q];
+    }
+}
+
+lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                         const nnls_options *opt, double *x, nnls_result *res)
+{
+    lux_status st = check_problem(ws, p, op, opt, x);
+    if (st != LUX_OK)
+        return st;
+    if (!ws->gram || !op || !op->rows || ws->op != op || ws->cop != op ||
+        ws->cctx != op->ctx || !ws->keep || !ws->nvalid || ws->m != p->m ||
+        ws->n != p->n || ws->mu != p->mu || ws->x != x || !states_match(ws, p, x))
+        return LUX_EINVAL;
+    memcpy(ws->xkeep, x, (size_t)p->n * sizeof *x);
+    gram_from_r(ws);
+    prepare(ws, p, op, x, 1);
+    ws->gram_upd = 1;
+    int upd = update_norms(ws);
+    ws->gram_upd = 0;
+    if (!upd) /* the Gram was not updated: nnls_solve_op computes the norms afresh */
+        return LUX_EINVAL;
+    double afro2 = 0;
+    for (int j = 0; j < ws->n; j++) {
+        ws->cnorm[j] = hypot(sqrt(ws->c2keep[j]), ws->smu);
+        afro2 += ws->cnorm[j] * ws->cnorm[j];
+    }
+    ws->afro = sqrt(afro2);
+    for (int i = 0; i < ws->m; i++)
+        ws->wkeep[i] = ws->w ? ws->w[i] : 1.0;
+    if (!(ws->afro < INFINITY))
+        return LUX_EINVAL;
+    double bnorm = weighted_bnorm(ws);
+    int chol = gram_cholesky(ws), fr = chol ? fast_refine(ws, x, bnorm, res) : 0;
+    if (!chol && res)
+        res->fast = -1; /* the Cholesky or its conditioning guard refused */
+    if (!fr) {
+        memcpy(x, ws->xkeep, (size_t)p->n * sizeof *x);
+        return LUX_EINVAL;
+    }
+    if (fr == 2) { /* the polish needs the QR: rebuilt from the kept columns, then as
+                      nnls_solve_op from its main pass on */
+        int cap = (opt && opt->max_iter > 0) ? opt->max_iter : 10 * p->n + 10;
+        memset(ws->banned, 0, (size_t)p->n);
+        memset(ws->isnew, 0, (size_t)p->n);
+        refactorize(ws);
+        st = main_and_polish(ws, x, bnorm, cap, 0, 0, res);
+        if (res)
+            res->fast = 2;
+        return st;
+    }
+    ws->gram = 1; /* R = U, UᵀU the Gram for these weights; the history is stale */
+    if (res)
+        res->fast = 1;
     return LUX_OK;
 }
 

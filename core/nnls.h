@@ -93,6 +93,10 @@ typedef struct nnls_operator {
     /* (may be NULL) cols + s * ld = A e_{js[s]} for s < c: what c calls of column give,
      * for an operator that forms several columns for the price of one pass */
     void (*columns)(const void *ctx, const int *js, int c, double *cols, size_t ld);
+    /* (may be NULL) rows + s * ld (n each) = row is[s] of A for s < c: with
+     * nnls_keep_columns, the column norms of a solve whose weights differ from the last
+     * one's in a few rows are updated from those rows instead of computed again */
+    void (*rows)(const void *ctx, const int *is, int c, double *rows, size_t ld);
 } nnls_operator;
 
 typedef struct nnls_problem {
@@ -119,6 +123,10 @@ typedef struct nnls_result {
     int nfree;           /* columns strictly between their bounds */
     int nupper;          /* columns at their upper bound (u_j > 0) */
     int free_capped;     /* 1: the workspace's free-set bound stopped a column entering */
+    int fast;            /* 1: nnls_reweight's fast path gave x (no QR, no active-set step);
+                            2: it gave the main pass's x, the polish ran on a QR rebuilt from
+                            the kept columns; -1: its Cholesky or guard refused (nothing else
+                            set); 0: nnls_solve_op's path */
 } nnls_result;
 
 typedef struct nnls_workspace nnls_workspace; /* opaque, lives in the arena */
@@ -157,6 +165,32 @@ lux_status nnls_solve_op(nnls_workspace *ws, const nnls_problem *p, const nnls_o
  * when ws holds no such solve (then call nnls_solve_op). */
 lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
                         const nnls_options *opt, double *x, nnls_result *res);
+
+/* Re-solve after the weights and/or b changed in a few rows (a stroke), everything else as
+ * in the last solve on ws (the same op, kept columns with nnls_keep_columns, u, mu, x the
+ * same array holding its answer), trying the free set of that solve first: its Gram
+ * At_Fᵀ At_F (from R, RᵀR) updated by the changed rows, (w'_i² - w_i²) a_i a_iᵀ (rows from
+ * op->rows), is factored by Cholesky and x_F corrected from the residual by semi-normal
+ * refinement (x_F += G⁻¹ At_Fᵀ r with r recomputed from x). x is kept only when every
+ * free level is strictly inside its bounds, every column meets its KKT condition (the
+ * gradient of all n columns recomputed from x, tolerances as nnls_solve's) and the polish
+ * pass could change nothing: the optimum nnls_solve would give (res->fast = 1). When only
+ * the polish could still change it, the free set's QR is rebuilt from the kept columns and
+ * the solve goes on as nnls_solve_op's from its main pass (res->fast = 2). Else
+ * (also: Cholesky fails, its diagonal's ratio exceeds 1e5 or a pivot falls below the
+ * dependence cut, more rows changed than the column-norm update takes) it returns
+ * LUX_EINVAL with x unchanged and the QR no longer resumable: call nnls_solve_op. Never
+ * allocates. The QR it leaves stale is rebuilt by the next nnls_solve_op; a further
+ * nnls_reweight may start from its factor. */
+lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_operator *op,
+                         const nnls_options *opt, double *x, nnls_result *res);
+
+/* on = 1: the operator of every nnls_solve_op / nnls_resolve on ws is the same matrix (the
+ * same op and ctx, whose columns do not change) until this is called with 0. The columns
+ * a solve forms are then kept for the next solves in the spare room of the QR's history
+ * (no more memory), so a re-solve after a stroke forms only columns it has not formed
+ * before. Within one solve they are always kept. The answer is the same either way. */
+void nnls_keep_columns(nnls_workspace *ws, int on);
 
 /* Test-only fault injection: cap the stored history at `slots` reflections (at least
  * n + 1) and `rotations` Givens rotations (0 = the normal capacity), so tests

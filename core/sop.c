@@ -47,8 +47,7 @@ static void dense_light_t(const float *A, size_t m, uint32_t n, double sign, con
 
 /* ---- low-rank form ---- */
 
-/* First entry of column j's direct part at cache >= c0 (the indices ascend). */
-static uint32_t sd_from(const lux_venue *v, uint32_t j, size_t c0)
+uint32_t sop_direct_from(const lux_venue *v, uint32_t j, size_t c0)
 {
     uint32_t lo = v->sd_ptr[j], hi = v->sd_ptr[j + 1];
     while (lo < hi) {
@@ -76,7 +75,7 @@ static void sd_light(const lux_venue *v, const double *x, size_t i0, size_t i1, 
             double a = x[j] * sop_tint(v, j, c);
             if (a == 0)
                 continue;
-            for (uint32_t p = whole ? v->sd_ptr[j] : sd_from(v, j, lo);
+            for (uint32_t p = whole ? v->sd_ptr[j] : sop_direct_from(v, j, lo);
                  p < v->sd_ptr[j + 1] && v->sd_idx[p] < hi; p++)
                 E[off + (v->sd_idx[p] - lo)] += a * (double)v->sd_val[p];
         }
@@ -337,6 +336,35 @@ void sop_columns(const lux_venue *v, sop_part part, const uint32_t *js, uint32_t
         double *col = cols + t * ld;
         for (size_t i = 0; i < m; i++)
             col[i] = (double)s[i] - (d ? (double)d[i] : 0.0);
+    }
+}
+
+void sop_rows(const lux_venue *v, const uint32_t *is, uint32_t cnt, double *R, size_t ld)
+{
+    size_t m = sop_m(v), nc = v->ncaches, k = v->s_rank;
+    for (uint32_t s = 0; s < cnt; s++) {
+        size_t i = is[s], c = i % nc;
+        uint32_t ch = (uint32_t)(i / nc);
+        double *row = R + s * ld;
+        if (v->s_form != LUX_S_LOWRANK) {
+            for (uint32_t j = 0; j < v->nlum; j++)
+                row[j] = v->S ? (double)v->S[(size_t)j * m + i] : 0.0;
+            continue;
+        }
+        double u[SOP_KCH];
+        for (uint32_t j = 0; j < v->nlum; j++) {
+            uint32_t e = sop_direct_from(v, j, c);
+            row[j] = e < v->sd_ptr[j + 1] && v->sd_idx[e] == c
+                         ? sop_tint(v, j, ch) * (double)v->sd_val[e]
+                         : 0.0;
+        }
+        for (size_t p0 = 0; p0 < k; p0 += SOP_KCH) {
+            size_t pc = min_z(SOP_KCH, k - p0);
+            for (size_t q = 0; q < pc; q++)
+                u[q] = (double)v->sb_U[(p0 + q) * m + i];
+            for (uint32_t j = 0; j < v->nlum; j++)
+                row[j] += lux_dot_fd(v->sb_C + (size_t)j * k + p0, u, pc);
+        }
     }
 }
 

@@ -22,15 +22,27 @@ static void op_column(const void *ctx, int j, double *col)
     sop_column(ctx, SOP_ALL, (uint32_t)j, col);
 }
 
+/* js[s0 .. s0 + 64) (or to c) as the unsigned indices sop.h takes; returns how many. */
+static uint32_t chunk_u32(const int *js, int s0, int c, uint32_t u[64])
+{
+    int cnt = c - s0 < 64 ? c - s0 : 64;
+    for (int s = 0; s < cnt; s++)
+        u[s] = (uint32_t)js[s0 + s];
+    return (uint32_t)cnt;
+}
+
 static void op_columns(const void *ctx, const int *js, int c, double *cols, size_t ld)
 {
     uint32_t u[64];
-    for (int s0 = 0; s0 < c; s0 += 64) {
-        int cnt = c - s0 < 64 ? c - s0 : 64;
-        for (int s = 0; s < cnt; s++)
-            u[s] = (uint32_t)js[s0 + s];
-        sop_columns(ctx, SOP_ALL, u, (uint32_t)cnt, cols + (size_t)s0 * ld, ld);
-    }
+    for (int s0 = 0; s0 < c; s0 += 64)
+        sop_columns(ctx, SOP_ALL, u, chunk_u32(js, s0, c, u), cols + (size_t)s0 * ld, ld);
+}
+
+static void op_rows(const void *ctx, const int *is, int c, double *rows, size_t ld)
+{
+    uint32_t u[64];
+    for (int s0 = 0; s0 < c; s0 += 64)
+        sop_rows(ctx, u, chunk_u32(is, s0, c, u), rows + (size_t)s0 * ld, ld);
 }
 
 static int op_colnorms(const void *ctx, const double *w, double *c, double *scratch,
@@ -47,6 +59,7 @@ void sopn_operator(const lux_venue *v, nnls_operator *op)
     op->column = op_column;
     op->colnorms = op_colnorms;
     op->columns = op_columns;
+    op->rows = op_rows;
 }
 
 /* The same operator over a sopn_ctx: the products of its venue, the norms with its gu. */
@@ -63,6 +76,10 @@ static void gop_column(const void *ctx, int j, double *col) { op_column(ctx_v(ct
 static void gop_columns(const void *ctx, const int *js, int c, double *cols, size_t ld)
 {
     op_columns(ctx_v(ctx), js, c, cols, ld);
+}
+static void gop_rows(const void *ctx, const int *is, int c, double *rows, size_t ld)
+{
+    op_rows(ctx_v(ctx), is, c, rows, ld);
 }
 static int gop_colnorms(const void *ctx, const double *w, double *c, double *scratch,
                         size_t len)
@@ -82,6 +99,7 @@ void sopn_operator_gram(sopn_ctx *ctx, const lux_venue *v, const double *gu,
     op->column = gop_column;
     op->colnorms = gop_colnorms;
     op->columns = gop_columns;
+    op->rows = gop_rows;
 }
 
 /* The weight most rows share (w NULL: 1), from a few probes: K is then w0² G plus the
@@ -341,6 +359,48 @@ LUX_CLONES int sopn_gram_cols(const lux_venue *v, const double *K, const double 
                        direct_dot(v, w, (uint32_t)js[a], (uint32_t)js[b]);
             G[b * ldg + a] = G[a * ldg + b] = g;
         }
+    return 1;
+}
+
+/* Column j's direct entry in row i (channel ch of cache c), 0 if none (indices ascend). */
+static double direct_at(const lux_venue *v, uint32_t j, uint32_t c, uint32_t ch)
+{
+    uint32_t lo = sop_direct_from(v, j, c);
+    if (lo == v->sd_ptr[j + 1] || v->sd_idx[lo] != c)
+        return 0.0;
+    return (v->nchannels == 1 ? 1.0 : (double)v->lum[j].color[ch]) * (double)v->sd_val[lo];
+}
+
+int sopn_gram_reweight(const lux_venue *v, const double *w, const double *w_old,
+                       const int *is, int nis, const int *js, int ns, double *G, size_t ldg,
+                       double *scratch, size_t len)
+{
+    enum { GS_MAX = 1024 };
+    size_t k = v->s_rank, m = (size_t)v->nchannels * v->ncaches, nn = (size_t)ns;
+    if (v->s_form != LUX_S_LOWRANK || ns < 0 || nn > GS_MAX || 2 * k * nn > len || ldg < nn ||
+        k > 512)
+        return 0;
+    double *H = scratch + len / 2, u[512], sd[GS_MAX], sa[GS_MAX];
+    for (int r = 0; r < nis; r++) {
+        size_t i = (size_t)is[r];
+        uint32_t c = (uint32_t)(i % v->ncaches), ch = (uint32_t)(i / v->ncaches);
+        double wn = w ? w[i] : 1.0, wo = w_old ? w_old[i] : 1.0, d = (wn - wo) * (wn + wo);
+        if (d == 0)
+            continue;
+        for (size_t q = 0; q < k; q++)
+            u[q] = (double)v->sb_U[q * m + i];
+        for (size_t b = 0; b < nn; b++) {
+            uint32_t j = (uint32_t)js[b];
+            sd[b] = direct_at(v, j, c, ch);
+            sa[b] = sd[b] + lux_dot_fd(v->sb_C + (size_t)j * k, u, k);
+            if (sd[b] != 0)
+                for (size_t q = 0; q < k; q++)
+                    H[b * k + q] += d * sd[b] * u[q];
+        }
+        for (size_t b = 0; b < nn; b++)
+            for (size_t a = 0; a < nn; a++)
+                G[b * ldg + a] += d * sa[a] * sa[b];
+    }
     return 1;
 }
 

@@ -350,6 +350,209 @@ TEST(resolve_after_retargeting)
     sopf_free(&f);
 }
 
+/* An operator over sopn's that counts the columns it forms. */
+typedef struct counting_op {
+    nnls_operator in;
+    long formed;
+} counting_op;
+static counting_op *g_count;
+static void cnt_apply(const void *ctx, const double *x, double *y)
+{
+    g_count->in.apply(ctx, x, y);
+}
+static void cnt_apply_t(const void *ctx, const double *r, double *g)
+{
+    g_count->in.apply_t(ctx, r, g);
+}
+static void cnt_column(const void *ctx, int j, double *col)
+{
+    g_count->formed++;
+    g_count->in.column(ctx, j, col);
+}
+static void cnt_columns(const void *ctx, const int *js, int c, double *cols, size_t ld)
+{
+    g_count->formed += c;
+    g_count->in.columns(ctx, js, c, cols, ld);
+}
+static void cnt_rows(const void *ctx, const int *is, int c, double *rows, size_t ld)
+{
+    g_count->in.rows(ctx, is, c, rows, ld);
+}
+
+/* nnls_keep_columns: a sequence of solves on one workspace (targets and weights changing,
+ * weights up and down, a row's weight to 0; the history capped so that the QR's
+ * reflections evict kept columns and the QR is rebuilt) gives bit for bit the levels
+ * of each problem solved on a fresh workspace, while forming fewer columns. */
+TEST(kept_columns_across_solves)
+{
+    sopf f;
+    sopf_make(&f, 150, 3, 40, 5, 0.3, 13);
+    lux_venue *v = &f.lo;
+    int m = 450, n = 40;
+    double x0[40], u[40], *b = calloc((size_t)m, sizeof *b), *w = calloc((size_t)m, sizeof *w);
+    double *xk = calloc((size_t)n, sizeof *xk), *xf = calloc((size_t)n, sizeof *xf);
+    for (int j = 0; j < n; j++)
+        x0[j] = j % 2 == 0 ? 0.6 * sopf_u01(&f.rng) : 0.0, u[j] = 1.0;
+    sop_light(v, SOP_ALL, x0, b);
+    for (int i = 0; i < m; i++)
+        w[i] = i < 120 ? 1.0 : 0.05;
+    counting_op ck, cf;
+    sopn_operator(v, &ck.in);
+    sopn_operator(v, &cf.in);
+    nnls_operator opk = {ck.in.ctx, cnt_apply, cnt_apply_t, cnt_column, ck.in.colnorms,
+                         cnt_columns, cnt_rows};
+    nnls_operator opf = opk;
+    ck.formed = cf.formed = 0;
+    long fresh_total = 0;
+    lux_arena a;
+    arena_init(&a, gblock, gblock_size, 0);
+    nnls_workspace *wk, *wf;
+    CHECK_EQ_INT(nnls_workspace_init(&wk, &a, m, n), LUX_OK);
+    nnls_keep_columns(wk, 1);
+    for (int round = 0; round < 5; round++) {
+        for (int i = 30 * round; i < 30 * round + 25; i++) /* a stroke */
+            b[i] *= round % 2 ? 0.4 : 1.7, w[i] = round == 2 ? 0.01 : 1.0 + 0.5 * round;
+        w[200 + round] = 0.0; /* a row that no longer counts */
+        w[300 + round] = 3.0; /* and one that counts more */
+        nnls_problem p = {m, n, NULL, m, b, w, u, round == 3 ? 0.0 : 1e-5};
+        nnls_result rk, rf;
+        nnls_debug_limit_history(wk, n + 3 + round, 0);
+        g_count = &ck;
+        CHECK_EQ_INT(nnls_solve_op(wk, &p, &opk, NULL, xk, &rk), LUX_OK);
+        arena_init(&a, gblock + (16u << 20), gblock_size - (16u << 20), 0);
+        CHECK_EQ_INT(nnls_workspace_init(&wf, &a, m, n), LUX_OK);
+        nnls_debug_limit_history(wf, n + 3 + round, 0);
+        g_count = &cf;
+        cf.formed = 0;
+        CHECK_EQ_INT(nnls_solve_op(wf, &p, &opf, NULL, xf, &rf), LUX_OK);
+        fresh_total += cf.formed;
+        CHECK(memcmp(xk, xf, (size_t)n * sizeof *xk) == 0);
+        CHECK_EQ_INT(rk.iterations, rf.iterations);
+        CHECK(rk.nfree > 3);
+        CHECK(rk.kkt_max <= 1.0);
+    }
+    printf("# columns formed: %ld kept across solves, %ld on fresh workspaces\n", ck.formed, fresh_total);
+    CHECK(ck.formed < fresh_total);
+    free(b), free(w), free(xk), free(xf);
+    sopf_free(&f);
+}
+
+/* nnls_reweight after a few rows' weights change a little: on a well-conditioned free set
+ * the fast path (the reweighted Gram) gives what a fresh workspace gives (the same states,
+ * objective 1e-9 relative, KKT); on a consistent b (every column at a bound has gradient
+ * ~0, so the polish might enter one) it goes on with the polish on a rebuilt QR, the same
+ * answer; with two near-twin free columns (the Gram's condition about 1e12) its guard
+ * refuses, x stays as it was, and nnls_solve_op then solves it. */
+TEST(reweight_fast_path_and_guard)
+{
+    for (int kind = 0; kind < 3; kind++) {
+        int twin = kind == 2;
+        sopf f;
+        sopf_make(&f, 50, 3, 12, 3, 0.0, 500);
+        lux_venue *v = &f.lo;
+        uint32_t nz = 0, k = v->s_rank;
+        for (uint32_t j = 0; j < 12; j++) { /* twin: column 3 is column 2 but for 1e-6 of S_b */
+            v->sd_ptr[j] = nz;
+            uint32_t src = twin && j == 3 ? 2 : j;
+            for (uint32_t i = 0; i < 50; i++)
+                if ((i * 7 + src * 13) % 5 == 0) {
+                    v->sd_idx[nz] = i;
+                    v->sd_val[nz++] = (float)(20.0 + (double)((i + 3 * src) % 11));
+                }
+        }
+        v->sd_ptr[12] = nz;
+        if (twin) {
+            v->lum[3] = v->lum[2];
+            for (uint32_t q = 0; q < k; q++)
+                v->sb_C[3 * k + q] = v->sb_C[2 * k + q] * (float)(1.0 + 1.0 / 1024 / 1024);
+        }
+        int m = 150, n = 12;
+        double x0[12], u[12], b[150], w[150], x[12], xf[12], xs[12];
+        for (int j = 0; j < n; j++)
+            x0[j] = j % 3 == 1 ? 0.0 : 0.2 + 0.03 * j, u[j] = 1.0;
+        sop_light(v, SOP_ALL, x0, b);
+        for (int i = 0; i < m; i++)
+            b[i] *= 1.0 + (kind ? 0.0 : 0.01 * sopf_u01(&f.rng)), w[i] = 1.0 + (i % 3);
+        lux_arena a;
+        arena_init(&a, gblock, gblock_size, 0);
+        nnls_workspace *ws, *wf;
+        CHECK_EQ_INT(nnls_workspace_init(&ws, &a, m, n), LUX_OK);
+        CHECK_EQ_INT(nnls_workspace_init(&wf, &a, m, n), LUX_OK);
+        nnls_keep_columns(ws, 1);
+        nnls_operator op;
+        sopn_operator(v, &op);
+        nnls_problem p = {m, n, NULL, m, b, w, u, kind ? 0.0 : 1e-6};
+        nnls_result r, rf;
+        CHECK_EQ_INT(nnls_solve_op(ws, &p, &op, NULL, x, &r), LUX_OK);
+        CHECK(r.nfree > 3 && r.fast == 0);
+        CHECK(!twin || (x[2] > 0 && x[3] > 0)); /* both twins free */
+        for (int i = 40; i < 44; i++) /* a stroke: four rows count a little more */
+            w[i] *= 1.001;
+        memcpy(xs, x, sizeof x);
+        lux_status st = nnls_reweight(ws, &p, &op, NULL, x, &r);
+        CHECK_EQ_INT(nnls_solve_op(wf, &p, &op, NULL, xf, &rf), LUX_OK);
+        if (twin) {
+            CHECK_EQ_INT(st, LUX_EINVAL);
+            CHECK_EQ_INT(r.fast, -1); /* the guard, not the checks, refused */
+            CHECK(memcmp(x, xs, sizeof x) == 0);
+            CHECK_EQ_INT(nnls_reweight(ws, &p, &op, NULL, x, &r), LUX_EINVAL); /* R spent */
+            CHECK_EQ_INT(nnls_solve_op(ws, &p, &op, NULL, x, &r), LUX_OK);
+            CHECK_EQ_INT(r.fast, 0);
+        } else {
+            CHECK_EQ_INT(st, LUX_OK);
+            CHECK_EQ_INT(r.fast, kind == 0 ? 1 : 2);
+        }
+        for (int j = 0; j < n; j++)
+            CHECK_EQ_INT(state_of(x[j], u[j]), state_of(xf[j], u[j]));
+        double bb = 0, fl = NNLS_KKT_TOL * DBL_EPSILON; /* consistent b: rounding's floor */
+        for (int i = 0; i < m; i++)
+            bb += w[i] * w[i] * b[i] * b[i];
+        CHECK_NEAR(r.objective, rf.objective, 1e-9 * rf.objective + fl * fl * bb);
+        double *A = calloc((size_t)m * (size_t)n, sizeof *A);
+        for (int j = 0; j < n; j++)
+            sop_column(v, SOP_ALL, (uint32_t)j, A + (size_t)j * (size_t)m);
+        nnls_problem pd = p;
+        pd.A = A;
+        CHECK(r.kkt_max <= 1.0 && kkt_ld(&pd, x) <= 1.0);
+        free(A);
+        sopf_free(&f);
+    }
+}
+
+/* sopn_gram_reweight: the Gram of some columns for one set of weights, updated by the rows
+ * whose weight changed (up, down, to 0), equals the Gram computed for the new weights;
+ * and sopn_gram_cols going on from it with new columns equals it too. */
+TEST(gram_reweight_equals_fresh)
+{
+    sopf f;
+    sopf_make(&f, 60, 3, 14, 4, 0.4, 21);
+    const lux_venue *v = &f.lo;
+    int m = 180, js[10] = {0, 3, 4, 7, 8, 9, 11, 12, 13, 2}, rows[9];
+    double w0[180], w1[180], K0[16], K1[16], G0[100], G1[100], s0[80], s1[80], kscr[64];
+    for (int i = 0; i < m; i++)
+        w0[i] = w1[i] = 0.1 + sopf_u01(&f.rng);
+    for (int r = 0; r < 9; r++) {
+        rows[r] = 7 + 19 * r;
+        w1[rows[r]] = r % 3 == 0 ? 0.0 : (r % 3 == 1 ? 3.0 * w0[rows[r]] : 0.5 * w0[rows[r]]);
+    }
+    sopn_weighted_gram(v, NULL, w0, K0, kscr, 64);
+    sopn_mirror(K0, 4);
+    sopn_weighted_gram(v, NULL, w1, K1, kscr, 64);
+    sopn_mirror(K1, 4);
+    CHECK_EQ_INT(sopn_gram_cols(v, K0, w0, js, 6, 0, G0, 10, s0, 80), 1);
+    CHECK_EQ_INT(sopn_gram_reweight(v, w1, w0, rows, 9, js, 6, G0, 10, s0, 80), 1);
+    CHECK_EQ_INT(sopn_gram_cols(v, K1, w1, js, 10, 6, G0, 10, s0, 80), 1); /* 4 more */
+    CHECK_EQ_INT(sopn_gram_cols(v, K1, w1, js, 10, 0, G1, 10, s1, 80), 1);
+    double gmax = 0;
+    for (int t = 0; t < 100; t++)
+        gmax = fmax(gmax, fabs(G1[t]));
+    for (int b = 0; b < 10; b++)
+        for (int a = 0; a < 10; a++)
+            CHECK_NEAR(G0[b * 10 + a], G1[b * 10 + a], 1e-12 * gmax);
+    CHECK_EQ_INT(sopn_gram_reweight(&f.de, w1, w0, rows, 9, js, 6, G0, 10, s0, 80), 0);
+    sopf_free(&f);
+}
+
 /* Column norms from the factors (Gram of U) equal the formed columns' norms. */
 TEST(colnorms_from_factors)
 {
@@ -380,6 +583,9 @@ int main(void)
     RUN(factored_duplicates);
     RUN(free_set_bound);
     RUN(resolve_after_retargeting);
+    RUN(kept_columns_across_solves);
+    RUN(reweight_fast_path_and_guard);
+    RUN(gram_reweight_equals_fresh);
     free(gblock);
     return TEST_DONE();
 }
