@@ -119,6 +119,10 @@ void nnls_op_columns(nnls_workspace *ws, const int *cols, int c, double *P, size
 /* Forget every kept column (the slots are about to be used otherwise). */
 void nnls_cols_clear(nnls_workspace *ws);
 int nnls_add_columns(nnls_workspace *ws, const int *cols, int c, double dep);
+/* The QR of the free columns again from their stacked columns (history too long). */
+void nnls_refactorize(nnls_workspace *ws);
+/* Drop free position q (its column goes to a bound), restoring the triangle. */
+void nnls_remove_position(nnls_workspace *ws, int q);
 void nnls_residual(nnls_workspace *ws, const double *x);
 void nnls_residual_acc(nnls_workspace *ws, const double *x);
 void nnls_gradient(nnls_workspace *ws, const double *x);
