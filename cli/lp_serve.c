@@ -205,7 +205,7 @@ static int check_flags(serve *s, const serve_args *a, uint64_t *budget)
  * largest frame) fits the budget, else the caches' direct part, saying why. */
 static int start_engine(serve *s, serve_args *a, uint64_t budget)
 {
-    engine_opts opt = {.budget = budget, .extra = serve_extra_bytes, .extra_u = &s->lim};
+    engine_opts opt = {.budget = budget, .reserve = serve_reserve, .reserve_u = &s->lim};
     lp_start_faults(&opt);
     lux_diag d = {0};
     lux_status st = engine_start(&s->e, a->venue, &opt, &d);
@@ -224,7 +224,7 @@ static int start_engine(serve *s, serve_args *a, uint64_t budget)
     engine_fmt_mib(s->e.need.total, need, sizeof need);
     engine_fmt_mib(s->e.budget, have, sizeof have);
     printf("memory %s MiB of a %s MiB budget (serve's own part %.1f MiB)\n", need, have,
-           (double)s->e.need.extra / 1048576.0);
+           (double)s->e.need.resv / 1048576.0);
     if (s->e.venue.nviews == 0) {
         fprintf(stderr, "%s: the venue has no views to paint on: give it a [view NAME]\n",
                 a->venue);

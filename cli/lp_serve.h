@@ -198,9 +198,10 @@ typedef struct serve {
 } serve;
 
 /* ---- lp_serve_state.c ---- */
-/* Arena bytes of everything serve takes beyond the engine (engine_opts.extra; u is the
- * serve_limits, may be NULL). */
-uint64_t serve_extra_bytes(const lpv_info *info, void *u);
+/* engine_opts.reserve for serve: one block, SERVE_BLOCK, of everything serve takes beyond
+ * the engine (u is the serve_limits, may be NULL). Returns 1. */
+#define SERVE_BLOCK "server"
+int serve_reserve(const lpv_info *info, engine_resv *r, void *u);
 /* Carve the reservation, open the renderer and painter. Returns 0 or an exit status
  * (message printed). */
 int serve_state_open(serve *s, const double *start_levels);

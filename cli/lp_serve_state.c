@@ -1,7 +1,7 @@
 /* serve's engine side: the painter and its undo ring, locks, mu, the solve, frames and
  * probes, and push fades ticked by the event loop. Every array is carved at start-up from
- * the engine's extra reservation (serve_extra_bytes sizes it from the header); nothing
- * here allocates afterwards. */
+ * the engine's "server" block (serve_reserve sizes it from the header); nothing here
+ * allocates afterwards. */
 #include "lp_serve.h"
 
 #include <math.h>
@@ -115,14 +115,15 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
 
 #define SERVE_PIECES (5 + 2 * SERVE_UNDO + 27 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
 
-uint64_t serve_extra_bytes(const lpv_info *info, void *u)
+int serve_reserve(const lpv_info *info, engine_resv *r, void *u)
 {
     piece p[SERVE_PIECES];
     int k = pieces(NULL, info, u, p);
     uint64_t total = 0;
     for (int i = 0; i < k; i++)
         total += arena_need(p[i].bytes, 16);
-    return total;
+    r[0] = (engine_resv){SERVE_BLOCK, total, NULL};
+    return 1;
 }
 
 static double clock_ms(clockid_t id)
@@ -319,8 +320,10 @@ int serve_state_open(serve *s, const double *start)
     const lux_venue *v = &e->venue;
     piece p[SERVE_PIECES];
     int k = pieces(s, &e->info, &s->lim, p);
+    size_t bytes;
+    void *blk = engine_block(e, SERVE_BLOCK, &bytes);
     lux_arena a;
-    arena_init(&a, e->extra, e->extra_bytes, 0);
+    arena_init(&a, blk, blk != NULL ? bytes : 0, 0);
     for (int i = 0; i < k; i++)
         if (arena_alloc(&a, p[i].bytes, 16, p[i].out) != LUX_OK) {
             fprintf(stderr, "luxpaint serve: the reservation is short (piece %d)\n", i);

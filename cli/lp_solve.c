@@ -175,6 +175,17 @@ static int solve_finish(const solve_run *q, lux_engine *e, engine_result *r, dou
     return rc;
 }
 
+/* solve's named blocks: the painter when the targets file paints (u: its scan, else
+ * NULL), and fixture selection's ([solve] max_fixtures / fixture_cost). */
+static int solve_reserve(const lpv_info *info, engine_resv *r, void *u)
+{
+    int k = 0;
+    if (u != NULL)
+        r[k++] = lp_solve_paint_resv(info, u);
+    r[k++] = lp_solve_fix_resv(info);
+    return k;
+}
+
 int lp_cmd_solve(int argc, char **argv)
 {
     solve_run q;
@@ -206,12 +217,8 @@ int lp_cmd_solve(int argc, char **argv)
     /* painting needs its buffers reserved with everything else, before loading */
     lp_paint_scan scan;
     int want_paint = lp_solve_can_paint() && lp_solve_targets_paint(q.targets, &scan) > 0;
-    if (want_paint) {
-        opt.extra = lp_solve_paint_bytes;
-        opt.extra_u = &scan;
-    }
-    lp_solve_fix_res fixres;
-    lp_solve_fix_reserve(&opt, &fixres); /* [solve] max_fixtures / fixture_cost */
+    opt.reserve = solve_reserve;
+    opt.reserve_u = want_paint ? &scan : NULL;
     solve_paint *painter = NULL;
     paint_list *plist = NULL; /* the painter's: [paint] sections as parsed */
 
@@ -260,7 +267,7 @@ int lp_cmd_solve(int argc, char **argv)
     double t1 = now_ms();
     s = engine_solve(&e, q.mu, q.use_history, q.use_base, q.use_base, &r);
     if (engine_filled(s)) { /* fixture cap and cost */
-        lux_status sf = lp_solve_fix_apply(&fixres, &e, q.mu, q.use_history, q.use_base,
+        lux_status sf = lp_solve_fix_apply(&e, q.mu, q.use_history, q.use_base,
                                            tr.solve.has_max_fixtures ? tr.solve.max_fixtures : 0,
                                            tr.solve.has_fixture_cost ? tr.solve.fixture_cost : 0,
                                            &r);

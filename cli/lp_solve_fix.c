@@ -6,29 +6,16 @@
 
 #include "../core/fixtures.h"
 
-static uint64_t fix_extra(const lpv_info *info, void *u)
+engine_resv lp_solve_fix_resv(const lpv_info *info)
 {
-    lp_solve_fix_res *res = u;
-    uint64_t before = res->prev ? res->prev(info, res->prev_u) : 0;
-    res->offset = (before + 63) & ~(uint64_t)63;
-    uint64_t m = (uint64_t)info->nchannels * info->ncaches, n = info->nlum;
-    res->bytes = 0;
+    uint64_t m = (uint64_t)info->nchannels * info->ncaches, n = info->nlum, bytes = 0;
     if (m >= 1 && n >= 1 && m < (1u << 30) && n < (1u << 30))
-        res->bytes = fix_workspace_bytes((int)m, (int)n) + arena_need(n * sizeof(double), 16) +
-                     arena_need(n * sizeof(int), 16) + 64;
-    return res->offset + res->bytes;
+        bytes = fix_workspace_bytes((int)m, (int)n) + arena_need(n * sizeof(double), 16) +
+                arena_need(n * sizeof(int), 16) + 64;
+    return (engine_resv){LP_SOLVE_FIX_BLOCK, bytes, NULL};
 }
 
-void lp_solve_fix_reserve(engine_opts *opt, lp_solve_fix_res *res)
-{
-    res->prev = opt->extra;
-    res->prev_u = opt->extra_u;
-    res->offset = res->bytes = 0;
-    opt->extra = fix_extra;
-    opt->extra_u = res;
-}
-
-lux_status lp_solve_fix_apply(const lp_solve_fix_res *res, lux_engine *e, double mu,
+lux_status lp_solve_fix_apply(lux_engine *e, double mu,
                               int use_history, int use_base, long max_fixtures, double cost,
                               engine_result *r)
 {
@@ -36,7 +23,9 @@ lux_status lp_solve_fix_apply(const lp_solve_fix_res *res, lux_engine *e, double
         printf("fixtures_used %u\n", r->used);
         return LUX_OK;
     }
-    if (e->extra == NULL || res->bytes == 0 || res->offset + res->bytes > e->extra_bytes) {
+    size_t bytes;
+    void *blk = engine_block(e, LP_SOLVE_FIX_BLOCK, &bytes);
+    if (blk == NULL || bytes < 64) {
         fprintf(stderr, "luxpaint solve: no room was reserved for fixture selection\n");
         return LUX_EINVAL;
     }
@@ -46,7 +35,7 @@ lux_status lp_solve_fix_apply(const lp_solve_fix_res *res, lux_engine *e, double
         return LUX_EINVAL;
     }
     lux_arena a;
-    arena_init(&a, (unsigned char *)e->extra + res->offset, (size_t)res->bytes, 0);
+    arena_init(&a, blk, bytes, 0);
     fix_workspace *ws;
     double *x, *inc;
     int *removed;

@@ -53,11 +53,10 @@ static uint32_t rows_for(const lp_paint_scan *sc)
     return sc->image || !(rows < ENGINE_RENDER_H) ? ENGINE_RENDER_H : (uint32_t)rows;
 }
 
-uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
+engine_resv lp_solve_paint_resv(const lpv_info *info, const lp_paint_scan *sc)
 {
-    const lp_paint_scan *sc = u;
     uint64_t n = info->ncaches;
-    return arena_need(sizeof(solve_paint), 16) +
+    uint64_t bytes = arena_need(sizeof(solve_paint), 16) +
            arena_need(rnd_gbuffer_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H,
                                                   info->ncaches), 16) +
            arena_need(rpaint_bytes(ENGINE_RENDER_W, rows_for(sc), sc->image), 16) +
@@ -65,6 +64,7 @@ uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u)
            arena_need(paint_workspace_bytes(info->ncaches, PAINT_MAX_SAMPLES), 16) +
            2 * arena_need((size_t)n * sizeof(float), 16) + arena_need((size_t)n, 16) +
            arena_need(paint_list_bytes(info->ncaches), 16);
+    return (engine_resv){LP_SOLVE_PAINT_BLOCK, bytes, NULL};
 }
 
 int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *sc,
@@ -76,13 +76,15 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
     uint32_t n = v->ncaches, rows = rows_for(sc);
     lux_diag d;
     memset(&d, 0, sizeof d);
-    if (e->extra == NULL) {
+    size_t bytes;
+    void *blk = engine_block(e, LP_SOLVE_PAINT_BLOCK, &bytes);
+    if (blk == NULL) {
         fprintf(stderr, "luxpaint solve: painting memory was not reserved\n");
         return LUX_EXIT_BUDGET;
     }
-    /* the painter itself is the first block of the engine's reserved part */
+    /* the painter itself is the first part of its block */
     lux_arena a;
-    arena_init(&a, e->extra, e->extra_bytes, 0);
+    arena_init(&a, blk, bytes, 0);
     void *spmem;
     if (arena_alloc(&a, sizeof(solve_paint), 16, &spmem) != LUX_OK) {
         fprintf(stderr, "luxpaint solve: painting memory was not reserved\n");

@@ -2,8 +2,8 @@
  * renderer's G-buffer (render/rpaint.h) and core/paint's stroke relighting, when this
  * build has the renderer (every luxpaint build does). Memory: the G-buffer renderer, the rows of G-buffer the widest
  * stroke spans (the whole view for a painted PNG), the painter's workspace, the cache
- * grid and the painter's state are one reservation in the engine's arena
- * (engine_opts.extra), sized from the header and the parser's scan of the targets file
+ * grid and the painter's state are one named block in the engine's arena
+ * (LP_SOLVE_PAINT_BLOCK), sized from the header and the parser's scan of the targets file
  * (cfg_targets_scan) before anything is loaded. Views are painted up to ENGINE_RENDER_W x ENGINE_RENDER_H. */
 #ifndef LUX_LP_SOLVE_PAINT_H
 #define LUX_LP_SOLVE_PAINT_H
@@ -27,8 +27,10 @@ typedef struct lp_paint_scan {
  * start-up checks everything and reports errors. Returns sc->sections. */
 int lp_solve_targets_paint(const char *targets_path, lp_paint_scan *sc);
 
-/* engine_opts.extra for painting; u is the lp_paint_scan. */
-uint64_t lp_solve_paint_bytes(const lpv_info *info, void *u);
+#define LP_SOLVE_PAINT_BLOCK "painter"
+
+/* The named block painting needs (for engine_opts.reserve), from the header and the scan. */
+engine_resv lp_solve_paint_resv(const lpv_info *info, const lp_paint_scan *sc);
 
 /* After engine_start with that reservation: open the renderer, build the grid, the
  * painter's state (current light: e->base when use_base, else dark) and the arrays the

@@ -27,7 +27,7 @@ static uint32_t guess_cols(const lpv_info *info)
 }
 
 /* The sizes with a free-set bound of kmax (a low-rank venue; a dense one is unbounded). */
-static lux_status sizes_k(const lpv_info *info, int no_solver, uint64_t extra, uint32_t kmax,
+static lux_status sizes_k(const lpv_info *info, int no_solver, uint64_t resv, uint32_t kmax,
                           engine_sizes *sz)
 {
     memset(sz, 0, sizeof *sz);
@@ -38,12 +38,12 @@ static lux_status sizes_k(const lpv_info *info, int no_solver, uint64_t extra, u
     int lr = info_lowrank(info);
     sz->nfree_max = lr && kmax < n ? kmax : (uint32_t)n;
     sz->load = info->load_bytes;
-    if (extra > (1ull << 40))
+    if (resv > (1ull << 40))
         return LUX_ERANGE;
-    sz->extra = extra; /* alignment included (the caller's need()) */
+    sz->resv = resv; /* alignment included (the caller's need()) */
     if (no_solver) { /* the venue and the command's own blocks only */
         sz->nfree_max = 0;
-        uint64_t after = info->persist_bytes + sz->extra;
+        uint64_t after = info->persist_bytes + sz->resv;
         sz->total = after > sz->load ? after : sz->load;
         return sz->total > (uint64_t)SIZE_MAX / 2 ? LUX_ERANGE : LUX_OK;
     }
@@ -75,7 +75,7 @@ static lux_status sizes_k(const lpv_info *info, int no_solver, uint64_t extra, u
     }
     /* lpv_load gives its scratch back, so what follows it reuses that space: the peak
      * is the larger of loading and of the venue plus everything else */
-    uint64_t rest = sz->solver + sz->problem + sz->targets + sz->extra + sz->grid;
+    uint64_t rest = sz->solver + sz->problem + sz->targets + sz->resv + sz->grid;
     uint64_t after = info->persist_bytes + rest;
     sz->total = after > sz->load ? after : sz->load;
     if (sz->total > (uint64_t)SIZE_MAX / 2)
@@ -86,27 +86,27 @@ static lux_status sizes_k(const lpv_info *info, int no_solver, uint64_t extra, u
 /* Sizes for a budget: a low-rank venue gets the largest free-set bound (up to min(m, n,
  * ENGINE_FREE_MAX)) whose total fits, at least ENGINE_FREE_MIN (then it may not fit: the
  * caller says so). */
-static lux_status sizes_fit(const lpv_info *info, int no_solver, uint64_t extra,
+static lux_status sizes_fit(const lpv_info *info, int no_solver, uint64_t resv,
                             uint64_t budget, engine_sizes *sz)
 {
     uint32_t m = info->nchannels * info->ncaches, hi = info->nlum < m ? info->nlum : m;
     if (info_lowrank(info) && hi > ENGINE_FREE_MAX)
         hi = ENGINE_FREE_MAX;
-    lux_status s = sizes_k(info, no_solver, extra, hi, sz);
+    lux_status s = sizes_k(info, no_solver, resv, hi, sz);
     if (s != LUX_OK || no_solver || !info_lowrank(info) || sz->total <= budget ||
         hi <= ENGINE_FREE_MIN)
         return s;
     uint32_t lo = ENGINE_FREE_MIN; /* lo fits or is the floor; hi does not fit */
     while (hi - lo > 1) {
         uint32_t mid = lo + (hi - lo) / 2;
-        if ((s = sizes_k(info, no_solver, extra, mid, sz)) != LUX_OK)
+        if ((s = sizes_k(info, no_solver, resv, mid, sz)) != LUX_OK)
             return s;
         if (sz->total <= budget)
             lo = mid;
         else
             hi = mid;
     }
-    return sizes_k(info, no_solver, extra, lo, sz);
+    return sizes_k(info, no_solver, resv, lo, sz);
 }
 
 static uint64_t info_budget(const lpv_info *info)
@@ -116,10 +116,10 @@ static uint64_t info_budget(const lpv_info *info)
 
 uint64_t engine_budget_of(const lpv_info *info) { return info_budget(info); }
 
-lux_status engine_sizes_with(const lpv_info *info, int no_solver, uint64_t extra,
+lux_status engine_sizes_with(const lpv_info *info, int no_solver, uint64_t resv,
                              engine_sizes *sz)
 {
-    return sizes_fit(info, no_solver, extra > 0 ? need(extra) : 0, info_budget(info), sz);
+    return sizes_fit(info, no_solver, resv > 0 ? need(resv) : 0, info_budget(info), sz);
 }
 
 void *engine_block(const lux_engine *e, const char *name, size_t *bytes)
@@ -245,9 +245,6 @@ static lux_status start_in_block(lux_engine *e, const char *path, int no_solver,
     if (!no_solver && (s = take_solver(e, d)) != LUX_OK)
         return s == LUX_EFORMAT ? s : lux_diag_set(d, s, 0, NULL, "arena exhausted during "
                                                    "start-up (%s)", lux_strerror(s));
-    if (e->extra_bytes > 0 &&
-        (s = arena_alloc(&e->arena, e->extra_bytes, 16, &e->extra)) != LUX_OK)
-        goto oom;
     for (int i = 0; i < e->nresv; i++)
         if ((s = arena_alloc(&e->arena, (size_t)(e->resv[i].bytes ? e->resv[i].bytes : 1), 16,
                              &e->resv[i].p)) != LUX_OK)
@@ -289,8 +286,6 @@ static lux_status over_budget(const lux_engine *e, int no_solver, lux_diag *d)
     PART(" (venue ", e->need.load, 0);
     if (!no_solver)
         PART(", solver ", e->need.solver + e->need.problem + e->need.targets + e->need.grid, 0);
-    if (e->need.extra > 0)
-        PART(", command ", e->need.extra, 0);
     for (int i = 0; i < e->nresv; i++) {
         char name[64];
         snprintf(name, sizeof name, ", %s ", e->resv[i].name);
@@ -336,20 +331,14 @@ static lux_status start_sized(lux_engine *e, const char *lpv_path, const engine_
     if (opt == NULL)
         opt = &none;
     lux_status s;
-    uint64_t extra = opt->extra != NULL ? opt->extra(&e->info, opt->extra_u) : 0, resv;
-    if (extra > (1ull << 40))
-        return lux_diag_set(d, LUX_ERANGE, 0, "header", "the command's %llu bytes are too "
-                            "large", (unsigned long long)extra);
+    uint64_t resv;
     if ((s = ask_reservations(e, opt, &resv, d)) != LUX_OK)
         return s;
-    uint64_t ex = extra > 0 ? need(extra) : 0;
     e->budget = opt->budget != 0 ? opt->budget : info_budget(&e->info);
-    if ((s = sizes_fit(&e->info, opt->no_solver, ex + resv, e->budget, &e->need)) != LUX_OK)
+    if ((s = sizes_fit(&e->info, opt->no_solver, resv, e->budget, &e->need)) != LUX_OK)
         return lux_diag_set(d, s, 0, "header", "venue too large for this runtime (%u caches x "
                             "%u channels x %u luminaires)",
                             e->info.ncaches, e->info.nchannels, e->info.nlum);
-    e->need.extra = ex, e->need.resv = resv;
-    e->extra_bytes = (size_t)extra;
     e->m = (int)(e->info.nchannels * e->info.ncaches);
     e->n = (int)e->info.nlum;
     if (e->need.total > e->budget && !opt->over_budget_ok)

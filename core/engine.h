@@ -1,18 +1,27 @@
 /* The runtime engine: everything luxpaint holds for one venue, in one struct over one
- * arena; every command starts through it. Start-up reads the .lpv header, sizes the arena
- * (venue + solver workspace + problem arrays + targets + the command's named reservations:
- * renderer, push state, server buffers, its own arrays), checks that against the memory
- * budget BEFORE loading anything, takes one block with malloc, loads the venue into it,
- * takes every workspace, and seals the arena: after engine_start returns, nothing
- * allocates.
+ * arena; every command starts through it (cli/lp_util.c lp_start, serve's start_engine).
+ * Start-up (engine_start) reads the .lpv header, sizes the arena (venue + solver workspace
+ * + problem arrays + targets + the command's named blocks, engine_opts.reserve: renderer,
+ * push state, solve's painter and fixture selection, serve's buffers, its own arrays),
+ * checks that against the memory budget BEFORE loading anything, takes one block with
+ * malloc, loads the venue into it, takes every workspace and block, and seals the arena:
+ * after engine_start returns, nothing allocates. A command finds its blocks with
+ * engine_block(e, name, &bytes).
  * The solve: minimise ||W (A x - b)||^2 + mu ||x||^2 with 0 <= x <= 1, A = S (all
  * channels stacked as rows), b and W from the targets (core/targets.h).
- * The operations on a started engine, any number of times and without allocating: set
- * targets (e->targets, core/targets.h; strokes through core/paint.h), engine_solve (warm
- * from e->x0), engine_light (E = S x, double; core/looks.h looks_light is its float form
- * for the renderer), engine_quantise, the error map and the light at a point
- * (core/looks.h), a frame (render/, in a block the command reserved), a push
- * (core/push.h, in its block). tests/test_render_cycles.c drives one engine through them. */
+ * The operations on a started engine, any number of times and without allocating:
+ *   - targets: e->targets (core/targets.h tgt_set_*; a targets file through
+ *     config/targets.c cfg_targets_read_paint into e->targets and e->text; strokes
+ *     through core/paint.h paint_targets, whose paint_env the caller builds from render/
+ *     in one of its blocks: core does not draw);
+ *   - engine_solve (warm from e->x0), engine_mu_sweep, engine_mu_scale;
+ *   - engine_light (E = S x, double; core/looks.h looks_light is its float form for the
+ *     renderer) and engine_quantise (the dimmer's register and level);
+ *   - the error map and the light at a point: core/looks.h looks_error_map, looks_at;
+ *   - a frame: render/ (rnd_open over a block the command reserved at the largest size it
+ *     draws); a push: core/push.h over its block.
+ * tests/test_render_cycles.c drives one engine through stroke -> solve -> render -> push
+ * (tests/it_cycle.sh compares its levels with `luxpaint solve`'s). */
 #ifndef LUX_ENGINE_H
 #define LUX_ENGINE_H
 
@@ -55,11 +64,6 @@ typedef struct engine_opts {
                               arrays, targets or grid solve are reserved (e->ws is NULL) */
     long fail_at;          /* test mode: fail the k-th arena allocation of start-up,
                               counted from 1; 0 or negative: off */
-    /* one more block for the command, sized from the header and counted in the budget,
-     * at e->extra (solve's painter and fixture caps, serve's buffers carve it themselves;
-     * a new command lists named blocks with reserve instead). NULL: none. */
-    uint64_t (*extra)(const lpv_info *info, void *u);
-    void *extra_u;
     /* the command's named blocks: fills r[0..count) (names and bytes) from the header and
      * returns count (at most ENGINE_RESV_MAX), or -1 when it cannot size them (the
      * header's counts too large). NULL: none. */
@@ -73,9 +77,8 @@ typedef struct engine_sizes { /* arena bytes of each part, alignment included */
     uint64_t problem;      /* A as double, b, w, light, bounds, levels */
     uint64_t targets;      /* target set, history, targets-file text */
     uint64_t resv;         /* the command's named blocks (engine_opts.reserve) */
-    uint64_t extra;        /* the command's own (engine_opts.extra) */
     uint64_t total;        /* max(load, persist + solver + problem + targets + resv +
-                              extra + grid) */
+                              grid) */
     uint64_t grid;         /* grid rows, constraints and the LSI workspace (core/gsolve),
                               0 for a venue without grid points */
     /* appended (issue 17) */
@@ -115,8 +118,6 @@ typedef struct lux_engine {
     size_t text_cap;
     engine_resv resv[ENGINE_RESV_MAX]; /* the command's named blocks */
     int nresv;
-    void *extra;           /* (size extra_bytes) the command's reservation, or NULL */
-    size_t extra_bytes;
     gsolve grid;           /* the solve with grid targets (when the venue has grid points) */
     int has_grid;
     /* appended (issue 17): a low-rank venue is solved on S as an operator (core/sopn.h);
@@ -153,8 +154,9 @@ typedef struct lux_engine {
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE
  * (counts too large for the solver's int sizes or for size_t). */
 lux_status engine_sizes_for(const lpv_info *info, engine_sizes *sz);
-/* The same without the solver's parts (no_solver non-zero) and with extra more bytes. */
-lux_status engine_sizes_with(const lpv_info *info, int no_solver, uint64_t extra,
+/* The same without the solver's parts (no_solver non-zero) and with resv more bytes of
+ * named blocks. */
+lux_status engine_sizes_with(const lpv_info *info, int no_solver, uint64_t resv,
                              engine_sizes *sz);
 
 /* The budget in force without --memory: the venue's memory =, else the default. */

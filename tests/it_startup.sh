@@ -74,7 +74,7 @@ sweep() {
   rm -rf "$T/out"; mkdir -p "$T/out"
   # under qemu a command that draws through softpipe takes about a minute: its clean run
   # is left to the command's own script there (it_render, it_direct, it_plan, it_report)
-  case $name in render_* | paint | plan | report | measure) [ "$MODE" = arm ] && return ;; esac
+  case $name in render_* | paint | solve_paint | plan | report | measure) [ "$MODE" = arm ] && return ;; esac
   env "$@" >"$T/stdout" 2>"$T/stderr"; rc=$?
   [ "$rc" -eq 0 ] && ok || bad "$name: the clean run exited $rc: $(cat "$T/stderr")"
   for f in $outs; do
@@ -88,6 +88,12 @@ O=$T/out
 sweep info "" $LUXPAINT info "$V"
 sweep solve "$O/look.ini" $LUXPAINT solve "$V" --targets "$T/targets.ini" -o "$O/look.ini" \
   --state none
+# solve with a [paint] section reserves the painter's block beside the fixtures' (a clean
+# run draws the G-buffer: under qemu it is it_solve's)
+{ cat "$T/targets.ini"; printf '[paint s]\nview = door\nstroke = 48,40,8,30\n'; } \
+  >"$T/targets_paint.ini"
+sweep solve_paint "$O/look.ini" $LUXPAINT solve "$V" --targets "$T/targets_paint.ini" \
+  -o "$O/look.ini" --state none --memory 256M
 sweep render_lit "$O/lit.png" $LUXPAINT render "$V" --look "$T/look.ini" --view door -o "$O/lit.png"
 sweep render_error "$O/err.png" $LUXPAINT render "$V" --look "$T/look.ini" --view door \
   --mode error --targets "$T/targets.ini" -o "$O/err.png"

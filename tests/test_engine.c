@@ -47,8 +47,7 @@ TEST(start_loads_converts_and_seals)
     CHECK_EQ_INT(e.m, 51);
     CHECK_EQ_INT(e.n, 5);
     CHECK(e.budget == ENGINE_BUDGET_DEFAULT);
-    uint64_t rest = e.need.solver + e.need.problem + e.need.targets + e.need.resv +
-                    e.need.extra;
+    uint64_t rest = e.need.solver + e.need.problem + e.need.targets + e.need.resv;
     CHECK(e.need.total == (e.info.persist_bytes + rest > e.need.load
                                ? e.info.persist_bytes + rest : e.need.load));
     CHECK(e.info.persist_bytes <= e.need.load);
@@ -138,10 +137,12 @@ TEST(memory_override_and_exact_budget)
     engine_stop(&e);
 }
 
-static uint64_t ask_extra(const lpv_info *info, void *u)
+/* One block sized from the header (the way solve and serve reserve theirs). */
+static int ask_extra(const lpv_info *info, engine_resv *r, void *u)
 {
     (void)u;
-    return (1u << 20) + info->ncaches; /* large enough to decide the total */
+    r[0] = (engine_resv){"command", (1u << 20) + info->ncaches, NULL}; /* decides the total */
+    return 1;
 }
 
 TEST(extra_reservation_counts_in_the_budget)
@@ -149,15 +150,18 @@ TEST(extra_reservation_counts_in_the_budget)
     const char *p = write_fixture("e6.lpv", 6, 5, 1, 0, NULL);
     lux_engine e;
     lux_diag d;
-    engine_opts o = {.fail_at = -1, .extra = ask_extra};
+    engine_opts o = {.fail_at = -1, .reserve = ask_extra};
     CHECK(engine_start(&e, p, &o, &d) == LUX_OK);
-    CHECK(e.extra != NULL && e.extra_bytes == (1u << 20) + 51);
-    CHECK((unsigned char *)e.extra + e.extra_bytes <= e.arena.base + e.arena.cap);
+    size_t eb = 0;
+    unsigned char *ex = engine_block(&e, "command", &eb);
+    CHECK(ex != NULL && eb == (1u << 20) + 51);
+    CHECK(ex + eb <= e.arena.base + e.arena.cap);
     uint64_t need = e.need.total;
     engine_stop(&e);
     engine_opts plain = {.fail_at = -1};
     CHECK(engine_start(&e, p, &plain, &d) == LUX_OK);
-    CHECK(e.extra == NULL && e.need.extra == 0 && e.need.total < need);
+    CHECK(engine_block(&e, "command", NULL) == NULL && e.need.resv == 0 &&
+          e.need.total < need);
     engine_stop(&e);
     o.budget = need - 1;
     CHECK(engine_start(&e, p, &o, &d) == LUX_EBUDGET);
@@ -218,7 +222,7 @@ TEST(arena_failure_sweep_over_start_up)
     long k = 0;
     lux_status s = LUX_ENOMEM;
     for (; k < 10000; k++) {
-        engine_opts o = {.fail_at = k + 1, .extra = ask_extra}; /* 1-based */
+        engine_opts o = {.fail_at = k + 1, .reserve = ask_extra}; /* 1-based */
         memset(&d, 0, sizeof d);
         s = engine_start(&e, p, &o, &d);
         if (s == LUX_OK)
