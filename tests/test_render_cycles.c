@@ -12,6 +12,10 @@
  *   - the levels equal those of a second engine started from cold on the same venue and
  *     solving the same targets from nothing each cycle (the problem is strictly convex at
  *     mu > 0, so both reach its one minimiser), within 1e-6 of full output;
+ *   - and those the commands give: with --commands DIR the test leaves the venue (the
+ *     .lpv both engines start from), the targets after the last stroke as a targets file
+ *     ([caches] lines, [solve] mu) and the engine's levels in DIR, and tests/it_cycle.sh
+ *     runs `luxpaint solve` on them and compares its look;
  *   - what the rack holds equals the registers engine_quantise gives for the levels, read
  *     back with a plain libmodbus client every tenth cycle and at the end (the push link
  *     is closed and opened again around the read, uncounted: the rack serves one client
@@ -20,9 +24,12 @@
  * smaller frame. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "../core/engine.h"
+#include "../core/lpv.h"
 #include "../core/looks.h"
 #include "../core/push.h"
 #include "../core/view.h"
@@ -75,6 +82,43 @@ static void stroke(tgt_set *t, const lux_venue *v, int k)
     }
 }
 
+static const char *commands_dir; /* --commands DIR */
+
+/* The engine's targets as a targets file for `luxpaint solve`: one [caches] line per
+ * painted cache (lux and importance read back exactly: %.17g), mu in [solve]. */
+static int write_targets(const char *path, const lux_engine *e, double mu)
+{
+    FILE *f = fopen(path, "w");
+    if (f == NULL)
+        return -1;
+    fprintf(f, "[solve]\nmu = %.17g\n\n[caches]\n", mu);
+    for (uint32_t c = 0; c < e->targets.ncaches; c++)
+        if (e->targets.painted[c])
+            fprintf(f, "%u = %.17g, %.17g\n", c, e->targets.lux[c],
+                    e->targets.importance[c]);
+    return fclose(f);
+}
+
+/* One line per luminaire: its name, the solver's level, its quantised level (what the
+ * look `luxpaint solve` writes holds) and the quantised levels of x - 1e-6 and x + 1e-6
+ * (clamped to [0, 1]): the command's cold solve agrees with this engine's to the 1e-6
+ * the cold engine is held to, so where those differ from the middle one (x within 1e-6 of
+ * a register's rounding boundary) the command's register may be the neighbour. */
+static int write_levels(const char *path, const lux_engine *e)
+{
+    FILE *f = fopen(path, "w");
+    if (f == NULL)
+        return -1;
+    for (int j = 0; j < e->n; j++) {
+        const lux_luminaire *l = &e->venue.lum[j];
+        double lo = fmax(0.0, e->x[j] - 1e-6), hi = fmin(1.0, e->x[j] + 1e-6);
+        fprintf(f, "%s %.17g %.17g %.17g %.17g\n", l->name, e->x[j],
+                engine_quantise(l, e->x[j], NULL), engine_quantise(l, lo, NULL),
+                engine_quantise(l, hi, NULL));
+    }
+    return fclose(f);
+}
+
 /* The same targets in the cold engine. */
 static void copy_targets(tgt_set *to, const tgt_set *from)
 {
@@ -108,6 +152,22 @@ TEST(one_engine_many_cycles)
 {
     static lux_venue V;
     fx_build(&V, 8, 1.6f, NLUM, LPOS, 300.0f);
+    /* both engines start from the venue as a file, as the commands do */
+    char lpv[600];
+    const char *tmp = getenv("LUX_TMP");
+    if (commands_dir != NULL)
+        snprintf(lpv, sizeof lpv, "%s/venue.lpv", commands_dir);
+    else
+        snprintf(lpv, sizeof lpv, "%s/cycles%ld.lpv", tmp ? tmp : "/tmp", (long)getpid());
+    lpv_write_opts wo = {0, 24, 3};
+    double werr = 0;
+    lux_diag wd = {0};
+    if (lpv_write(lpv, &V, &wo, &werr, &wd) != LUX_OK) {
+        fprintf(stderr, "lpv_write %s: %s\n", lpv, wd.msg);
+        CHECK(0);
+        fx_free(&V);
+        return;
+    }
     fixture f;
     rack_config rc = fx_config(64);
     if (fx_start(&f, rc) != 0) {
@@ -119,8 +179,8 @@ TEST(one_engine_many_cycles)
     lux_diag d = {0};
     engine_opts o = {.reserve = cycle_reserve};
     engine_opts oc = {0};
-    CHECK_EQ_INT(engine_start_venue(&e, &V, &o, &d), LUX_OK);
-    CHECK_EQ_INT(engine_start_venue(&cold, &V, &oc, &d), LUX_OK);
+    CHECK_EQ_INT(engine_start(&e, lpv, &o, &d), LUX_OK);
+    CHECK_EQ_INT(engine_start(&cold, lpv, &oc, &d), LUX_OK);
     /* start-up of what the cycles use: renderer, push engine, the rack link */
     size_t rb, pb;
     void *rmem = engine_block(&e, "renderer", &rb), *pmem = engine_block(&e, "push state", &pb);
@@ -226,6 +286,14 @@ TEST(one_engine_many_cycles)
     CHECK(worst_dx < 1e-6);
     CHECK(sum > 0.1); /* the strokes lit something */
     CHECK(regs_ok);
+    if (commands_dir != NULL) {
+        char tp[600], lp[600];
+        snprintf(tp, sizeof tp, "%s/targets.ini", commands_dir);
+        snprintf(lp, sizeof lp, "%s/levels.txt", commands_dir);
+        CHECK(write_targets(tp, &e, mu) == 0 && write_levels(lp, &e) == 0);
+    } else {
+        unlink(lpv);
+    }
 #ifndef HEAP_COUNT_SKIP
     CHECK_EQ_INT(worst_calls, 0);
     CHECK_EQ_INT(before, 0);
@@ -244,8 +312,10 @@ TEST(one_engine_many_cycles)
     fx_free(&V);
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
+    if (argc == 3 && strcmp(argv[1], "--commands") == 0)
+        commands_dir = argv[2];
     RUN(one_engine_many_cycles);
     return TEST_DONE();
 }
