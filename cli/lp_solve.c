@@ -219,6 +219,7 @@ int lp_cmd_solve(int argc, char **argv)
     int want_paint = lp_solve_can_paint() && lp_solve_targets_paint(q.targets, &scan) > 0;
     opt.reserve = solve_reserve;
     opt.reserve_u = want_paint ? &scan : NULL;
+    opt.painter = want_paint;
     solve_paint *painter = NULL;
     paint_list *plist = NULL; /* the painter's: [paint] sections as parsed */
 

@@ -28,23 +28,15 @@ int lp_solve_targets_paint(const char *path, lp_paint_scan *sc)
     return sc->sections;
 }
 
-struct solve_paint {
+struct solve_paint { /* the render side; the core side is the engine's painter */
     rnd_ctx *rnd;
     int rnd_open;
     rpaint_ctx rp;
-    paint_work work;
-    interp_grid grid;
-    paint_opts opts;
-    paint_state st;
     paint_env env;
-    paint_list list;
     char dir[4096];
 };
 
 int lp_solve_can_paint(void) { return 1; }
-
-/* The grid has at most 4 n + 64 cells (core/interp.h): start (cells + 1) and items (n). */
-static uint64_t grid_bound(uint32_t n) { return 4ull * (4ull * n + 65) + 4ull * n + 64; }
 
 /* G-buffer rows held at once: the widest stroke's span, the whole view for an image. */
 static uint32_t rows_for(const lp_paint_scan *sc)
@@ -55,15 +47,10 @@ static uint32_t rows_for(const lp_paint_scan *sc)
 
 engine_resv lp_solve_paint_resv(const lpv_info *info, const lp_paint_scan *sc)
 {
-    uint64_t n = info->ncaches;
     uint64_t bytes = arena_need(sizeof(solve_paint), 16) +
            arena_need(rnd_gbuffer_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H,
                                                   info->ncaches), 16) +
-           arena_need(rpaint_bytes(ENGINE_RENDER_W, rows_for(sc), sc->image), 16) +
-           arena_need((size_t)grid_bound(info->ncaches), 16) +
-           arena_need(paint_workspace_bytes(info->ncaches, PAINT_MAX_SAMPLES), 16) +
-           2 * arena_need((size_t)n * sizeof(float), 16) + arena_need((size_t)n, 16) +
-           arena_need(paint_list_bytes(info->ncaches), 16);
+           arena_need(rpaint_bytes(ENGINE_RENDER_W, rows_for(sc), sc->image), 16);
     return (engine_resv){LP_SOLVE_PAINT_BLOCK, bytes, NULL};
 }
 
@@ -93,26 +80,13 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
     solve_paint *sp = spmem;
     memset(sp, 0, sizeof *sp);
     *out = sp;
-    size_t gb = interp_grid_bytes(v->caches, n), wb = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
+    lux_painter *pt = engine_painter(e);
     size_t pb = rpaint_bytes(ENGINE_RENDER_W, rows, sc->image);
     size_t rb = rnd_gbuffer_workspace_bytes(ENGINE_RENDER_W, ENGINE_RENDER_H, n);
-    size_t lb = paint_list_bytes(n);
-    void *gmem, *wmem, *pmem, *rmem, *lmem;
-    lux_status s = LUX_OK;
-    if (gb == 0 || gb > grid_bound(n))
-        s = LUX_ERANGE;
-    if (s == LUX_OK && (s = arena_alloc(&a, rb, 16, &rmem)) == LUX_OK &&
-        (s = arena_alloc(&a, gb, 16, &gmem)) == LUX_OK &&
-        (s = interp_grid_build(&sp->grid, v->caches, n, gmem, gb)) == LUX_OK &&
-        (s = interp_grid_owners(&sp->grid, v)) == LUX_OK &&
-        (s = arena_alloc(&a, wb, 16, &wmem)) == LUX_OK &&
-        (s = paint_work_init(&sp->work, n, PAINT_MAX_SAMPLES, wmem, wb)) == LUX_OK &&
-        (s = arena_alloc(&a, pb, 16, &pmem)) == LUX_OK &&
-        (s = arena_array(&a, n, sizeof(float), (void **)&sp->st.E)) == LUX_OK &&
-        (s = arena_array(&a, n, sizeof(float), (void **)&sp->st.importance)) == LUX_OK &&
-        (s = arena_array(&a, n, 1, (void **)&sp->st.painted)) == LUX_OK &&
-        (s = arena_alloc(&a, lb, 16, &lmem)) == LUX_OK)
-        s = paint_list_init(&sp->list, n, lmem, lb);
+    void *pmem, *rmem;
+    lux_status s = pt == NULL ? LUX_EINVAL : LUX_OK;
+    if (s == LUX_OK && (s = arena_alloc(&a, rb, 16, &rmem)) == LUX_OK)
+        s = arena_alloc(&a, pb, 16, &pmem);
     if (s != LUX_OK) {
         fprintf(stderr, "luxpaint solve: painting buffers: %s\n", lux_strerror(s));
         return lux_exit_code(s);
@@ -128,19 +102,10 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
         fprintf(stderr, "luxpaint solve: cannot paint: %s\n", d.msg);
         return lux_exit_code(s);
     }
-    /* the painter starts from the current light (photometric), importance v everywhere */
-    static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
-    for (uint32_t c = 0; c < n; c++) {
-        double y = 0;
-        for (uint32_t k = 0; use_base && k < v->nchannels; k++)
-            y += (v->nchannels == 3 ? luma[k] : 1.0) * e->base[(size_t)k * n + c];
-        sp->st.E[c] = (float)y;
-        sp->st.importance[c] = (float)TGT_V_DEFAULT;
-        sp->st.painted[c] = 0;
-    }
-    sp->st.ncaches = n;
-    sp->opts = paint_default_opts(); /* the thesis' v and delta (core/targets.h) */
-    sp->env = rpaint_env(&sp->rp, &sp->work, &sp->grid, &sp->opts);
+    /* the painter starts from the current light (photometric), importance v everywhere;
+       the thesis' v and delta (core/targets.h) */
+    painter_reset(pt, v, use_base ? e->base : NULL);
+    sp->env = rpaint_env(&sp->rp, &pt->work, &pt->grid, NULL);
     snprintf(sp->dir, sizeof sp->dir, "%s", targets_path);
     char *slash = strrchr(sp->dir, '/');
     if (slash != NULL)
@@ -148,17 +113,17 @@ int lp_solve_paint_open(solve_paint **out, lux_engine *e, const lp_paint_scan *s
     else
         sp->dir[0] = '\0';
     sp->env.dir = sp->dir; /* png = paths start at the targets file's folder */
-    *list = &sp->list;
+    *list = &pt->list;
     return 0;
 }
 
 int lp_solve_paint_run(solve_paint *sp, lux_engine *e, const char *targets_path)
 {
-    if (sp == NULL || sp->list.nsec == 0)
+    if (sp == NULL || engine_painter(e) == NULL || engine_painter(e)->list.nsec == 0)
         return 0;
     lux_diag d;
     memset(&d, 0, sizeof d);
-    lux_status s = paint_targets(&sp->env, &e->venue, &sp->list, &sp->st, &e->targets, &d);
+    lux_status s = engine_paint(e, &sp->env, &d);
     if (s != LUX_OK)
         return lp_report_diag(targets_path, &d, s);
     return 0;

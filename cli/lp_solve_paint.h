@@ -1,8 +1,9 @@
 /* Painting for luxpaint solve: [paint] sections in TARGETS.ini are relit through the
- * renderer's G-buffer (render/rpaint.h) and core/paint's stroke relighting, when this
- * build has the renderer (every luxpaint build does). Memory: the G-buffer renderer, the rows of G-buffer the widest
- * stroke spans (the whole view for a painted PNG), the painter's workspace, the cache
- * grid and the painter's state are one named block in the engine's arena
+ * renderer's G-buffer (render/rpaint.h) and the engine's painter (core/engine.h
+ * engine_paint), when this build has the renderer (every luxpaint build does). Memory:
+ * the engine's painter block (engine_opts.painter: the grid, workspace, state and the
+ * parsed sections) and, here, the G-buffer renderer and the rows of G-buffer the widest
+ * stroke spans (the whole view for a painted PNG), one named block in the engine's arena
  * (LP_SOLVE_PAINT_BLOCK), sized from the header and the parser's scan of the targets file
  * (cfg_targets_scan) before anything is loaded. Views are painted up to ENGINE_RENDER_W x ENGINE_RENDER_H. */
 #ifndef LUX_LP_SOLVE_PAINT_H
@@ -27,7 +28,7 @@ typedef struct lp_paint_scan {
  * start-up checks everything and reports errors. Returns sc->sections. */
 int lp_solve_targets_paint(const char *targets_path, lp_paint_scan *sc);
 
-#define LP_SOLVE_PAINT_BLOCK "painter"
+#define LP_SOLVE_PAINT_BLOCK "paint renderer"
 
 /* The named block painting needs (for engine_opts.reserve), from the header and the scan. */
 engine_resv lp_solve_paint_resv(const lpv_info *info, const lp_paint_scan *sc);

@@ -135,6 +135,22 @@ void *engine_block(const lux_engine *e, const char *name, size_t *bytes)
     return NULL;
 }
 
+lux_painter *engine_painter(const lux_engine *e)
+{
+    return engine_block(e, ENGINE_PAINTER, NULL); /* painter_init put it first */
+}
+
+lux_status engine_paint(lux_engine *e, const paint_env *env, lux_diag *d)
+{
+    lux_painter *p = engine_painter(e);
+    if (p == NULL)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "no painter was reserved");
+    paint_env pe = *env;
+    pe.work = &p->work;
+    pe.grid = &p->grid;
+    return paint_targets(&pe, &e->venue, &p->list, &p->st, &e->targets, d);
+}
+
 void engine_fmt_mib(uint64_t bytes, char *buf, size_t cap)
 {
     double mib = (double)bytes / (1024.0 * 1024.0);
@@ -228,7 +244,8 @@ static lux_status take_solver(lux_engine *e, lux_diag *d)
 
 /* Everything after the block exists: load (path NULL: e->venue is the caller's), the
  * solver's parts (unless no_solver), the command's blocks, seal. */
-static lux_status start_in_block(lux_engine *e, const char *path, int no_solver, lux_diag *d)
+static lux_status start_in_block(lux_engine *e, const char *path, int no_solver, int paint,
+                                 lux_diag *d)
 {
     lux_status s = path ? lpv_load(path, &e->arena, &e->venue, d) : LUX_OK;
     if (s != LUX_OK)
@@ -249,6 +266,11 @@ static lux_status start_in_block(lux_engine *e, const char *path, int no_solver,
         if ((s = arena_alloc(&e->arena, (size_t)(e->resv[i].bytes ? e->resv[i].bytes : 1), 16,
                              &e->resv[i].p)) != LUX_OK)
             goto oom;
+    size_t pb;
+    void *pm = paint ? engine_block(e, ENGINE_PAINTER, &pb) : NULL;
+    lux_painter *pt;
+    if (pm != NULL && (s = painter_init(&pt, v, pm, pb)) != LUX_OK)
+        return lux_diag_set(d, s, 0, NULL, "the painter: %s", lux_strerror(s));
     arena_seal(&e->arena);
     return LUX_OK;
 oom:
@@ -304,14 +326,21 @@ static lux_status ask_reservations(lux_engine *e, const engine_opts *opt, uint64
                                    lux_diag *d)
 {
     *bytes = 0;
-    if (opt == NULL || opt->reserve == NULL)
+    if (opt == NULL)
         return LUX_OK;
-    int n = opt->reserve(&e->info, e->resv, opt->reserve_u);
+    int n = opt->reserve != NULL ? opt->reserve(&e->info, e->resv, opt->reserve_u) : 0;
     if (n < 0 || n > ENGINE_RESV_MAX)
         return lux_diag_set(d, LUX_ERANGE, 0, "header", "venue too large for this command "
                             "(%u caches x %u channels x %u luminaires)",
                             e->info.ncaches, e->info.nchannels, e->info.nlum);
     e->nresv = n;
+    if (opt->painter) {
+        if (n >= ENGINE_RESV_MAX)
+            return lux_diag_set(d, LUX_ERANGE, 0, NULL, "too many reservations");
+        e->resv[e->nresv++] = (engine_resv){ENGINE_PAINTER, painter_bytes(e->info.ncaches),
+                                            NULL};
+        n = e->nresv;
+    }
     for (int i = 0; i < n; i++) {
         if (e->resv[i].bytes > (1ull << 40))
             return lux_diag_set(d, LUX_ERANGE, 0, "header", "%s: %llu bytes is too large",
@@ -350,7 +379,7 @@ static lux_status start_sized(lux_engine *e, const char *lpv_path, const engine_
     arena_init(&e->arena, e->block, (size_t)e->need.total, 0);
     if (opt->fail_at > 0)
         arena_fail_at(&e->arena, opt->fail_at - 1);
-    s = start_in_block(e, lpv_path, opt->no_solver, d);
+    s = start_in_block(e, lpv_path, opt->no_solver, opt->painter, d);
     if (s != LUX_OK) {
         engine_stop(e);
         return s;

@@ -11,9 +11,11 @@
  * channels stacked as rows), b and W from the targets (core/targets.h).
  * The operations on a started engine, any number of times and without allocating:
  *   - targets: e->targets (core/targets.h tgt_set_*; a targets file through
- *     config/targets.c cfg_targets_read_paint into e->targets and e->text; strokes
- *     through core/paint.h paint_targets, whose paint_env the caller builds from render/
- *     in one of its blocks: core does not draw);
+ *     config/targets.c cfg_targets_read_paint into e->targets and e->text, its [paint]
+ *     sections into the painter's list, engine_painter; engine_paint relights them into
+ *     e->targets with the caller's G-buffer callbacks, render/rpaint.h: core does not
+ *     draw). solve paints this way; serve and `luxpaint paint` still hold their own
+ *     painter arrays;
  *   - engine_solve (warm from e->x0), engine_mu_sweep, engine_mu_scale;
  *   - engine_light (E = S x, double; core/looks.h looks_light is its float form for the
  *     renderer) and engine_quantise (the dimmer's register and level);
@@ -32,6 +34,7 @@
 #include "gsolve.h"
 #include "lpv.h"
 #include "nnls.h"
+#include "paint.h"
 #include "sopn.h"
 #include "status.h"
 #include "targets.h"
@@ -48,7 +51,7 @@
  * the largest size it will draw, push state, server buffers), sized from the header by the
  * command: core knows nothing of what it holds. p is set by engine_start, 16-aligned and
  * zero-filled, inside the one block. */
-#define ENGINE_RESV_MAX 12
+#define ENGINE_RESV_MAX 12 /* the command's, and the engine's painter */
 typedef struct engine_resv {
     const char *name;      /* for the budget message: "renderer", "levels", ... */
     uint64_t bytes;
@@ -69,7 +72,11 @@ typedef struct engine_opts {
      * header's counts too large). NULL: none. */
     int (*reserve)(const lpv_info *info, engine_resv *r, void *u);
     void *reserve_u;
+    int painter;           /* reserve the painter's core side (core/paint.h lux_painter, the
+                              block ENGINE_PAINTER): engine_painter, engine_paint */
 } engine_opts;
+
+#define ENGINE_PAINTER "painter core" /* a command's own block must not take this name */
 
 typedef struct engine_sizes { /* arena bytes of each part, alignment included */
     uint64_t load;         /* lpv_load's peak (from the header; it keeps persist_bytes) */
@@ -165,6 +172,16 @@ uint64_t engine_budget_of(const lpv_info *info);
 /* The block of the reservation called name (NULL when there is none); *bytes (may be
  * NULL) gets its size. */
 void *engine_block(const lux_engine *e, const char *name, size_t *bytes);
+
+/* The painter engine_start built (engine_opts.painter), or NULL. */
+lux_painter *engine_painter(const lux_engine *e);
+
+/* Paint: every [paint] section of the painter's list (a targets file's, parsed into
+ * engine_painter(e)->list) in file order from its light and importance, into e->targets
+ * (core/paint.h paint_targets). env holds the caller's G-buffer and image callbacks
+ * (render/rpaint.h rpaint_env); its work and grid are set to the painter's. Errors:
+ * LUX_EINVAL without a painter, and paint_targets'. Never allocates. */
+lux_status engine_paint(lux_engine *e, const paint_env *env, lux_diag *d);
 
 /* Start: probe, ask the command for its reservations, size, check the whole against the
  * budget ("needs X MiB, budget is Y MiB (venue .., solver .., each reservation ..)":

@@ -584,3 +584,63 @@ lux_status paint_parse_stroke(const char *s, paint_stroke *out, lux_diag *d)
     out->L = v[3];
     return LUX_OK;
 }
+
+/* The grid has at most 4 n + 64 cells (core/interp.h): start (cells + 1) and items (n). */
+static uint64_t grid_bound(uint32_t n) { return 4ull * (4ull * n + 65) + 4ull * n + 64; }
+
+uint64_t painter_bytes(uint32_t ncaches)
+{
+    uint64_t n = ncaches;
+    return arena_need(sizeof(lux_painter), 16) + arena_need((size_t)grid_bound(ncaches), 16) +
+           arena_need(paint_workspace_bytes(ncaches, PAINT_MAX_SAMPLES), 16) +
+           2 * arena_need((size_t)n * sizeof(float), 16) + arena_need((size_t)n, 16) +
+           arena_need(paint_list_bytes(ncaches), 16);
+}
+
+lux_status painter_init(lux_painter **out, const lux_venue *v, void *mem, size_t bytes)
+{
+    *out = NULL;
+    uint32_t n = v->ncaches;
+    lux_arena a;
+    arena_init(&a, mem, bytes, 0);
+    void *pm, *gmem, *wmem, *lmem;
+    size_t gb = interp_grid_bytes(v->caches, n), wb = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
+    size_t lb = paint_list_bytes(n);
+    lux_status s = arena_alloc(&a, sizeof(lux_painter), 16, &pm);
+    if (s != LUX_OK)
+        return s;
+    lux_painter *p = pm;
+    memset(p, 0, sizeof *p);
+    if (gb == 0 || gb > grid_bound(n))
+        return LUX_ERANGE;
+    if ((s = arena_alloc(&a, gb, 16, &gmem)) != LUX_OK ||
+        (s = interp_grid_build(&p->grid, v->caches, n, gmem, gb)) != LUX_OK ||
+        (s = interp_grid_owners(&p->grid, v)) != LUX_OK || /* the renderer's rule */
+        (s = arena_alloc(&a, wb, 16, &wmem)) != LUX_OK ||
+        (s = paint_work_init(&p->work, n, PAINT_MAX_SAMPLES, wmem, wb)) != LUX_OK ||
+        (s = arena_array(&a, n, sizeof(float), (void **)&p->st.E)) != LUX_OK ||
+        (s = arena_array(&a, n, sizeof(float), (void **)&p->st.importance)) != LUX_OK ||
+        (s = arena_array(&a, n, 1, (void **)&p->st.painted)) != LUX_OK ||
+        (s = arena_alloc(&a, lb, 16, &lmem)) != LUX_OK ||
+        (s = paint_list_init(&p->list, n, lmem, lb)) != LUX_OK)
+        return s;
+    p->st.ncaches = n;
+    painter_reset(p, v, NULL);
+    *out = p;
+    return LUX_OK;
+}
+
+void painter_reset(lux_painter *p, const lux_venue *v, const double *rows)
+{
+    static const double luma[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
+    uint32_t n = v->ncaches;
+    for (uint32_t c = 0; c < n; c++) {
+        double y = 0;
+        for (uint32_t k = 0; rows != NULL && k < v->nchannels; k++)
+            y += (v->nchannels == 3 ? luma[k] : 1.0) * rows[(size_t)k * n + c];
+        p->st.E[c] = (float)y;
+        p->st.importance[c] = (float)TGT_V_DEFAULT;
+        p->st.painted[c] = 0;
+    }
+    paint_list_clear(&p->list);
+}

@@ -175,6 +175,31 @@ lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_sec
 lux_status paint_targets(const paint_env *env, const lux_venue *v, const paint_list *l,
                          paint_state *st, tgt_set *t, lux_diag *d);
 
+/* ---- The painter: its core side in one block (the engine reserves it when
+ * engine_opts.painter is set, core/engine.h engine_painter): the cache grid with its
+ * owners, the relighting workspace, the light and importance it paints from, and the
+ * [paint] sections a targets file holds. The G-buffer and PNG reading (paint_env's
+ * callbacks, render/rpaint.h rpaint_env over p->work and p->grid) stay the caller's. */
+typedef struct lux_painter {
+    interp_grid grid;
+    paint_work work;
+    paint_state st;
+    paint_list list;
+} lux_painter;
+
+/* Bytes of the block painter_init needs for ncaches caches (the struct included). */
+uint64_t painter_bytes(uint32_t ncaches);
+
+/* Carve the painter from mem (bytes from painter_bytes(v->ncaches)), build the grid over
+ * v's caches and start it dark (painter_reset). Errors: LUX_ENOMEM (block too small),
+ * LUX_ERANGE (a cache position the grid cannot hold). */
+lux_status painter_init(lux_painter **out, const lux_venue *v, void *mem, size_t bytes);
+
+/* Start over: the light is the photometric illuminance of rows (size nchannels *
+ * ncaches, lux per channel; NULL: dark), importance v (TGT_V_DEFAULT) everywhere, nothing
+ * painted, no sections. */
+void painter_reset(lux_painter *p, const lux_venue *v, const double *rows);
+
 /* Parse "X,Y,R,L" into a stroke. Errors: LUX_EINVAL (malformed, non-finite, R <= 0,
  * L < 0). */
 lux_status paint_parse_stroke(const char *s, paint_stroke *out, lux_diag *d);

@@ -9,6 +9,7 @@
 #include "venue_fixture.h"
 #include "../config/targets.h"
 #include "../core/arena.h"
+#include "../core/engine.h"
 #include "../core/targets.h"
 
 #include "../core/interp.h"
@@ -137,8 +138,74 @@ TEST(paint_sections_become_targets)
     fx_free(&f);
 }
 
+/* The engine's painter (engine_opts.painter, engine_paint: what luxpaint solve calls) on
+ * a targets file's sections gives exactly the targets of core/paint's paint_targets over
+ * a grid, workspace and state built by hand the same way (grid owners, the default
+ * sample cap and options): the same arithmetic, so equal bit for bit. */
+TEST(engine_paint_is_the_painter)
+{
+    static fx_venue f;
+    fx_build(&f, 8, 6, 1);
+    uint32_t n = f.v.ncaches;
+    lux_engine e;
+    lux_diag d = {0};
+    engine_opts eo = {.painter = 1};
+    CHECK_EQ_INT(engine_start_venue(&e, &f.v, &eo, &d), LUX_OK);
+    lux_painter *pt = engine_painter(&e);
+    CHECK(pt != NULL && e.arena.sealed);
+    engine_opts none = {0};
+    lux_engine e0;
+    CHECK_EQ_INT(engine_start_venue(&e0, &f.v, &none, &d), LUX_OK);
+    CHECK(engine_painter(&e0) == NULL && e0.need.total < e.need.total);
+    const char *text = "[target s]\nsurface = cyc\nilluminance = 3\n"
+                       "[paint a]\nview = front\nstroke = 12, 48, 6, 20\nstroke = 40, 20, 5, 8\n"
+                       "[paint b]\nview = front\nstroke = 30, 30, 9, 12\n";
+    cfg_targets_result res;
+    paint_env env = {top_down_gbuf, grey_image, NULL, NULL, NULL, paint_default_opts(), ""};
+    lux_status s = cfg_targets_parse(text, &e.venue, &e.targets, &res, &pt->list, &d);
+    if (s == LUX_OK)
+        s = engine_paint(&e, &env, &d);
+    CHECK_EQ_INT(s, LUX_OK);
+    CHECK(res.npaint == 2 && e.targets.npainted > 0);
+    /* the second method: the painter's parts by hand */
+    static unsigned char block[1 << 22];
+    lux_arena a;
+    arena_init(&a, block, sizeof block, 0);
+    tgt_set t;
+    CHECK(tgt_set_init(&t, &a, n, 1) == LUX_OK);
+    size_t gb = interp_grid_bytes(f.caches, n), wb = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
+    size_t lb = paint_list_bytes(n);
+    void *gmem, *wmem, *lmem;
+    interp_grid grid;
+    paint_work work;
+    paint_list l;
+    CHECK(arena_alloc(&a, gb, 16, &gmem) == LUX_OK && arena_alloc(&a, wb, 16, &wmem) == LUX_OK &&
+          arena_alloc(&a, lb, 16, &lmem) == LUX_OK);
+    CHECK(interp_grid_build(&grid, f.caches, n, gmem, gb) == LUX_OK &&
+          interp_grid_owners(&grid, &f.v) == LUX_OK &&
+          paint_work_init(&work, n, PAINT_MAX_SAMPLES, wmem, wb) == LUX_OK &&
+          paint_list_init(&l, n, lmem, lb) == LUX_OK);
+    static float E[FX_MAX_CACHES], imp[FX_MAX_CACHES];
+    static uint8_t painted[FX_MAX_CACHES];
+    for (uint32_t c = 0; c < n; c++)
+        E[c] = 0, imp[c] = (float)TGT_V_DEFAULT, painted[c] = 0;
+    paint_state st = {n, E, imp, painted};
+    paint_env env2 = env;
+    env2.work = &work, env2.grid = &grid;
+    CHECK_EQ_INT(paint_file(&env2, text, &f.v, &t, &res, &l, &st, &d), LUX_OK);
+    int same = t.npainted == e.targets.npainted;
+    for (uint32_t c = 0; c < n; c++)
+        same &= t.painted[c] == e.targets.painted[c] && t.lux[c] == e.targets.lux[c] &&
+                t.importance[c] == e.targets.importance[c] && E[c] == pt->st.E[c];
+    CHECK(same);
+    engine_stop(&e0);
+    engine_stop(&e);
+    fx_free(&f);
+}
+
 int main(void)
 {
     RUN(paint_sections_become_targets);
+    RUN(engine_paint_is_the_painter);
     return TEST_DONE();
 }
