@@ -205,7 +205,8 @@ static int check_flags(serve *s, const serve_args *a, uint64_t *budget)
  * largest frame) fits the budget, else the caches' direct part, saying why. */
 static int start_engine(serve *s, serve_args *a, uint64_t budget)
 {
-    engine_opts opt = {.budget = budget, .reserve = serve_reserve, .reserve_u = &s->lim};
+    engine_opts opt = {.budget = budget, .reserve = serve_reserve, .reserve_u = &s->lim,
+                       .painter = 1};
     lp_start_faults(&opt);
     lux_diag d = {0};
     lux_status st = engine_start(&s->e, a->venue, &opt, &d);

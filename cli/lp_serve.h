@@ -122,10 +122,10 @@ typedef struct serve {
     rnd_ctx *rnd;
     int rnd_open, jpeg_open;
     rpaint_ctx rp;
-    paint_work work;
-    interp_grid grid;
+    lux_painter *pt;             /* the engine's painter (engine_opts.painter): the cache
+                                    grid, the relighting workspace, the --targets file's
+                                    [paint] sections */
     paint_opts popts;
-    void *plist_mem;             /* (size paint_list_bytes) the --targets file's [paint] */
     serve_snap snap[SERVE_UNDO]; /* a ring: cur is the live state, undo/redo walk it */
     int cur, nundo, nredo;
     double *snap_levels[SERVE_UNDO]; /* (size nlum each) the look solved for that state */

@@ -17,9 +17,6 @@
 static const double LUMA[3] = {LUX_LUMA_R, LUX_LUMA_G, LUX_LUMA_B};
 static const double PI = LUX_PI;
 
-/* The grid has at most 4 n + 64 cells (core/interp.h): start (cells + 1) and items (n). */
-static uint64_t grid_bound(uint32_t n) { return 4ull * (4ull * n + 65) + 4ull * n + 64; }
-
 static uint32_t paint_rows(void) { return 2u * SERVE_MAX_RADIUS + 3u; }
 
 static uint32_t side(uint32_t s) { return s ? s : 1; }
@@ -58,9 +55,6 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
 #define P(field, b) p[k++] = (piece){s ? (void **)&(field) : NULL, (b)}
     P(s->rnd, rnd_workspace_bytes(w, h, in->ncaches)); /* the renderer's block */
     P(s->rp.pos, rpaint_bytes(w, paint_rows(), 0));         /* G-buffer rows of a stroke */
-    P(s->grid.start, (size_t)grid_bound(in->ncaches));
-    P(s->work.local, paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES));
-    P(s->plist_mem, paint_list_bytes(in->ncaches)); /* --targets' [paint] sections */
     for (int u = 0; u < SERVE_UNDO; u++)
         P(s->snap[u].E, snap);
     P(s->file_lux, m * sizeof(double));
@@ -113,7 +107,7 @@ static int pieces(serve *s, const lpv_info *in, const serve_limits *lim, piece *
     return k;
 }
 
-#define SERVE_PIECES (5 + 2 * SERVE_UNDO + 27 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
+#define SERVE_PIECES (2 + 2 * SERVE_UNDO + 27 + SERVE_FRAMES + 2 * SERVE_MAX_REQ)
 
 int serve_reserve(const lpv_info *info, engine_resv *r, void *u)
 {
@@ -338,21 +332,14 @@ int serve_state_open(serve *s, const double *start)
     }
     cap_size(&e->info, &s->lim, &s->cap_w, &s->cap_h);
     lux_diag d = {0};
-    void *rmem = s->rnd, *pmem = s->rp.pos, *gmem = s->grid.start, *wmem = s->work.local;
+    void *rmem = s->rnd, *pmem = s->rp.pos;
     s->rnd = NULL;
-    size_t gb = interp_grid_bytes(v->caches, v->ncaches);
-    lux_status st = gb == 0 || gb > grid_bound(v->ncaches) ? LUX_ERANGE : LUX_OK;
-    if (st == LUX_OK)
-        st = interp_grid_build(&s->grid, v->caches, v->ncaches, gmem, gb);
-    if (st == LUX_OK) /* the renderer's rule: the caches of the pixel's part */
-        st = interp_grid_owners(&s->grid, v);
-    if (st == LUX_OK)
-        st = paint_work_init(&s->work, v->ncaches, PAINT_MAX_SAMPLES, wmem,
-                             paint_workspace_bytes(v->ncaches, PAINT_MAX_SAMPLES));
-    if (st != LUX_OK) {
-        fprintf(stderr, "luxpaint serve: painting buffers: %s\n", lux_strerror(st));
-        return lux_exit_code(st);
+    s->pt = engine_painter(e); /* its grid has the renderer's owners (core/paint.h) */
+    if (s->pt == NULL) {
+        fprintf(stderr, "luxpaint serve: the painter was not reserved\n");
+        return LUX_EXIT_BUDGET;
     }
+    lux_status st;
     size_t rb = rnd_workspace_bytes(s->cap_w, s->cap_h, v->ncaches);
     st = rnd_open(&s->rnd, s->cap_w, s->cap_h, v->ncaches, rmem, rb, &d);
     s->rnd_open = st == LUX_OK;
@@ -389,17 +376,20 @@ int serve_read_targets(serve *s, const char *path)
     lux_diag d = {0};
     lux_status st = LUX_OK;
     if (path != NULL) {
-        paint_env env = rpaint_env(&s->rp, &s->work, &s->grid, &s->popts);
-        paint_state ps = {e->venue.ncaches, s->snap[0].E, s->snap[0].imp, s->snap[0].painted};
-        paint_list pl;
+        paint_env env = rpaint_env(&s->rp, &s->pt->work, &s->pt->grid, &s->popts);
+        paint_state *ps = &s->pt->st; /* from the start look: the live state's */
+        size_t n = e->venue.ncaches;
+        memcpy(ps->E, s->snap[0].E, n * sizeof *ps->E);
+        memcpy(ps->importance, s->snap[0].imp, n * sizeof *ps->importance);
+        memcpy(ps->painted, s->snap[0].painted, n);
         cfg_targets_result tr;
-        st = paint_list_init(&pl, e->venue.ncaches, s->plist_mem,
-                             paint_list_bytes(e->venue.ncaches));
-        if (st == LUX_OK)
-            st = cfg_targets_read_paint(path, &e->venue, &e->targets, &tr, e->text,
-                                        e->text_cap, &pl, &d);
+        paint_list_clear(&s->pt->list);
+        st = cfg_targets_read_paint(path, &e->venue, &e->targets, &tr, e->text, e->text_cap,
+                                    &s->pt->list, &d);
         if (st == LUX_OK) /* the strokes relight from the start look */
-            st = paint_targets(&env, &e->venue, &pl, &ps, &e->targets, &d);
+            st = engine_paint(e, &env, &d);
+        memcpy(s->snap[0].E, ps->E, n * sizeof *ps->E);
+        memcpy(s->snap[0].imp, ps->importance, n * sizeof *ps->importance);
         if (st != LUX_OK)
             return lp_report_diag(path, &d, st);
         if (tr.solve.has_mu)
@@ -469,11 +459,11 @@ lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
     if (illum)
         one.L = 0; /* the caches under the disc get the illuminance itself, below */
     paint_result pr;
-    st = paint_stroke_apply(&s->work, &s->grid, &gb, &one, &s->popts, &pst, &pr, d);
+    st = paint_stroke_apply(&s->pt->work, &s->pt->grid, &gb, &one, &s->popts, &pst, &pr, d);
     if (st != LUX_OK)
         return st;
     for (uint32_t k = 0; k < pr.caches; k++) {
-        uint32_t c = s->work.cols[k];
+        uint32_t c = s->pt->work.cols[k];
         if (illum)
             a->E[c] = ps->L;
         for (uint32_t q = 0; q < 3; q++)
@@ -692,7 +682,7 @@ lux_status serve_probe_at(serve *s, int vi, uint32_t x, uint32_t y, serve_probe 
     for (int k = 0; k < 3; k++)
         p->pos[k] = pos[k], p->nrm[k] = nrm[k];
     double dist;
-    p->cache = interp_nearest(&s->grid, pos, &dist);
+    p->cache = interp_nearest(&s->pt->grid, pos, &dist);
     if (rho > 0) {
         p->E = PI * p->L / rho; /* L = rho E / pi at the pixel */
     } else { /* a black surface still has an illuminance: interpolate the caches' */
@@ -704,7 +694,7 @@ lux_status serve_probe_at(serve *s, int vi, uint32_t x, uint32_t y, serve_probe 
             s->ey[c] = (float)yv;
         }
         double out = 0;
-        interp_at(&s->grid, pos, nrm, s->ey, 1, 1, &out);
+        interp_at(&s->pt->grid, pos, nrm, s->ey, 1, 1, &out);
         p->E = out;
     }
     return LUX_OK;
