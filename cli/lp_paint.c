@@ -53,20 +53,18 @@ static uint32_t held_rows(const paint_need *q, uint32_t h)
     return 2 * q->rmax + 3 < (double)h ? (uint32_t)(2 * q->rmax + 3) : h;
 }
 
-/* Paint's blocks: its arrays, the caches' grid and the painter's workspace ("painter"),
- * and the G-buffer at the size of the painted image, or of the largest view of the venue,
- * with the painter's rows ("renderer"). */
+/* Paint's blocks: the look's levels and light ("paint arrays"), and the G-buffer at the
+ * size of the painted image, or of the largest view of the venue, with the painter's rows
+ * ("renderer"); the caches' grid, the painter's workspace and state are the engine's
+ * painter (engine_opts.painter). */
 static int paint_reserve(const lpv_info *in, engine_resv *r, void *u)
 {
     const paint_need *q = u;
     uint32_t w = q->image ? q->iw : in->view_w, h = q->image ? q->ih : in->view_h;
     size_t n = in->ncaches, m = (size_t)in->nchannels * n;
-    r[0] = (engine_resv){"painter", arena_need(in->nlum * sizeof(double), 16) +
-                                        arena_need(m * sizeof(float), 16) +
-                                        4 * arena_need((n + 1) * sizeof(float), 16) +
-                                        arena_need((5 * n + 65) * 4, 16) +
-                                        paint_workspace_bytes(in->ncaches, PAINT_MAX_SAMPLES) +
-                                        64, NULL};
+    r[0] = (engine_resv){"paint arrays", arena_need(in->nlum * sizeof(double), 16) +
+                                             arena_need((m + 1) * sizeof(float), 16) + 64,
+                         NULL};
     r[1] = (engine_resv){"renderer", rnd_gbuffer_workspace_bytes(w, h, in->ncaches) +
                                          rpaint_bytes(w, held_rows(q, h), q->image), NULL};
     return 2;
@@ -184,10 +182,8 @@ static int paint_flags(int argc, char **argv, paint_args *a)
 
 typedef struct paint_bufs { /* the arena's arrays for one painting */
     double *levels;
-    float *E, *Ey, *imp;
-    uint8_t *painted;
-    interp_grid g;
-    paint_work work;
+    float *E;
+    lux_painter *pt; /* the engine's: grid, workspace, state */
 } paint_bufs;
 
 /* The arrays, the caches' lookup grid and the painter's workspace from the arena; 0 or
@@ -197,24 +193,14 @@ static int paint_bufs_take(const lux_engine *e, const char *venue, paint_bufs *b
     const lux_venue *v = &e->venue;
     const uint32_t n = v->ncaches;
     size_t bytes;
-    void *mem = engine_block(e, "painter", &bytes);
+    void *mem = engine_block(e, "paint arrays", &bytes);
     lux_arena arena, *a = &arena;
     arena_init(a, mem, bytes, 0);
-    void *gmem, *wmem;
-    size_t gbytes = interp_grid_bytes(v->caches, n);
-    size_t wbytes = paint_workspace_bytes(n, PAINT_MAX_SAMPLES);
     if (arena_array(a, v->nlum ? v->nlum : 1, sizeof *b->levels, (void **)&b->levels) !=
             LUX_OK ||
         arena_array(a, (size_t)v->nchannels * n + 1, sizeof *b->E, (void **)&b->E) !=
             LUX_OK ||
-        arena_array(a, n + 1, sizeof *b->Ey, (void **)&b->Ey) != LUX_OK ||
-        arena_array(a, n + 1, sizeof *b->imp, (void **)&b->imp) != LUX_OK ||
-        arena_array(a, n + 1, 1, (void **)&b->painted) != LUX_OK || gbytes == 0 ||
-        arena_alloc(a, gbytes, 16, &gmem) != LUX_OK ||
-        interp_grid_build(&b->g, v->caches, n, gmem, gbytes) != LUX_OK ||
-        interp_grid_owners(&b->g, v) != LUX_OK ||
-        arena_alloc(a, wbytes, 16, &wmem) != LUX_OK ||
-        paint_work_init(&b->work, n, PAINT_MAX_SAMPLES, wmem, wbytes) != LUX_OK) {
+        (b->pt = engine_painter(e)) == NULL) {
         fprintf(stderr, "%s: arena too small for painting\n", venue);
         return LUX_EXIT_BUDGET;
     }
@@ -231,14 +217,10 @@ static int paint_run(const lux_venue *v, paint_args *a, paint_bufs *b, rpaint_ct
         return rc;
     lux_diag d = {0};
     looks_light(v, b->levels, b->E);
-    looks_photometric(v, b->E, b->Ey);
-    paint_opts o = paint_default_opts();
-    for (uint32_t i = 0; i < n; i++) {
-        b->imp[i] = (float)o.base_importance;
-        b->painted[i] = 0;
-    }
-    paint_state st = {n, b->Ey, b->imp, b->painted};
-    paint_env env = rpaint_env(P, &b->work, &b->g, &o);
+    painter_reset(b->pt, v, NULL); /* importance v everywhere, nothing painted */
+    looks_photometric(v, b->E, b->pt->st.E); /* from the look's light */
+    paint_state st = b->pt->st;
+    paint_env env = rpaint_env(P, &b->pt->work, &b->pt->grid, NULL);
     paint_section sec = {.strokes = a->strokes, .nstrokes = (uint32_t)a->nstrokes};
     snprintf(sec.view, sizeof sec.view, "%s", a->viewn);
     size_t pn = a->png != NULL ? strlen(a->png_abs) : 0;
@@ -254,7 +236,7 @@ static int paint_run(const lux_venue *v, paint_args *a, paint_bufs *b, rpaint_ct
     }
     uint32_t touched = 0;
     for (uint32_t i = 0; i < n; i++)
-        touched += b->painted[i];
+        touched += st.painted[i];
     char auto_name[LUX_NAME_MAX + 16];
     const char *name = a->name;
     if (name == NULL) {
@@ -295,7 +277,8 @@ int lp_cmd_paint(int argc, char **argv)
             return lux_exit_code(ps);
         }
     }
-    engine_opts eo = {.no_solver = 1, .reserve = paint_reserve, .reserve_u = &need};
+    engine_opts eo = {.no_solver = 1, .reserve = paint_reserve, .reserve_u = &need,
+                      .painter = 1};
     if ((rc = lp_start(&e, a.venue, &eo)) != 0)
         return rc;
     const lux_venue *v = &e.venue;

@@ -14,8 +14,9 @@
  *     config/targets.c cfg_targets_read_paint into e->targets and e->text, its [paint]
  *     sections into the painter's list, engine_painter; engine_paint relights them into
  *     e->targets with the caller's G-buffer callbacks, render/rpaint.h: core does not
- *     draw). solve paints this way; serve and `luxpaint paint` still hold their own
- *     painter arrays;
+ *     draw). solve and serve paint a targets file this way; `luxpaint paint` and serve's
+ *     browser strokes relight one stroke at a time (core/paint.h paint_apply,
+ *     paint_stroke_apply) over the same painter's grid and workspace;
  *   - engine_solve (warm from e->x0), engine_mu_sweep, engine_mu_scale;
  *   - engine_light (E = S x, double; core/looks.h looks_light is its float form for the
  *     renderer) and engine_quantise (the dimmer's register and level);
