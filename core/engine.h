@@ -2,7 +2,8 @@
  * arena; every command starts through it (cli/lp_util.c lp_start, serve's start_engine).
  * Start-up (engine_start) reads the .lpv header, sizes the arena (venue + solver workspace
  * + problem arrays + targets + the command's named blocks, engine_opts.reserve: renderer,
- * push state, solve's painter and fixture selection, serve's buffers, its own arrays),
+ * push state, solve's paint renderer and fixture selection, serve's buffers, its own
+ * arrays; and with engine_opts.painter the painter's core side, core/paint.h lux_painter),
  * checks that against the memory budget BEFORE loading anything, takes one block with
  * malloc, loads the venue into it, takes every workspace and block, and seals the arena:
  * after engine_start returns, nothing allocates. A command finds its blocks with
