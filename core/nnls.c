@@ -277,7 +277,7 @@ static int to_bound(nnls_workspace *ws, int j, int st, double *y)
 
 /* Step ratio towards z for a free column: how far x_j may move before a bound, or 2 if z_j
  * is strictly inside. */
-static double step_ratio(double xj, double zj, double uj)
+double nnls_step_ratio(double xj, double zj, double uj)
 {
     if (zj <= 0)
         return xj - zj > 0 ? xj / (xj - zj) : 0.0;
@@ -306,7 +306,7 @@ int nnls_inner_loop(nnls_workspace *ws, int cap, int *iter, int have_r)
         int qmin = -1;
         for (int p = 0; p < k; p++) {
             int j = ws->perm[p];
-            double a = step_ratio(x[j], ws->z[p], upper(ws, j));
+            double a = nnls_step_ratio(x[j], ws->z[p], upper(ws, j));
             if (a <= 1.0 && (qmin < 0 || a < alpha)) {
                 alpha = a;
                 qmin = p;
@@ -324,7 +324,7 @@ int nnls_inner_loop(nnls_workspace *ws, int cap, int *iter, int have_r)
             double zj = ws->z[p], xj = x[j], uj = upper(ws, j);
             double xn = xj + alpha * (zj - xj);
             xn = xn < 0 ? 0 : (xn > uj ? uj : xn);
-            if (p == qmin || step_ratio(xj, zj, uj) <= alpha) {
+            if (p == qmin || nnls_step_ratio(xj, zj, uj) <= alpha) {
                 ws->outl[nout++] = zj <= 0 ? j : -1 - j;
                 xn = zj <= 0 ? 0.0 : uj;
             }
@@ -399,7 +399,7 @@ double nnls_kkt_scale(const nnls_workspace *ws, double bnorm, double afro)
 }
 
 /* KKT violation of column j given the gradient. */
-static double violation(const nnls_workspace *ws, int j)
+double nnls_violation(const nnls_workspace *ws, int j)
 {
     double g = ws->g[j];
     switch (ws->state[j]) {
@@ -427,12 +427,12 @@ static int active_set(nnls_workspace *ws, double bnorm, double afro, int cap, in
         int ncand = 0, loose = 0;
         for (int j = 0; j < n; j++) {
             if (ws->state[j] == ST_FREE) {
-                loose |= violation(ws, j) > sc * ws->cnorm[j];
+                loose |= nnls_violation(ws, j) > sc * ws->cnorm[j];
                 continue;
             }
             if (ws->banned[j] || ws->cnorm[j] == 0)
                 continue;
-            double v = violation(ws, j);
+            double v = nnls_violation(ws, j);
             if (v > sc * ws->cnorm[j]) {
                 ws->cand[ncand] = j;
                 ws->score[ncand++] = v / ws->cnorm[j];
@@ -712,14 +712,14 @@ static double weighted_bnorm(nnls_workspace *ws)
 
 /* The final figures of x from ws->r and ws->g (those of x) into res; the worst KKT
  * violation / tau_j is returned. */
-static double finish(nnls_workspace *ws, const double *x, double bnorm, int iter,
-                     nnls_result *res)
+double nnls_finish(nnls_workspace *ws, const double *x, double bnorm, int iter,
+                   nnls_result *res)
 {
     const int n = ws->n;
     double sc = nnls_kkt_scale(ws, bnorm, ws->afro), kmax = 0;
     int nfree = 0, nup = 0;
     for (int j = 0; j < n; j++) {
-        double v = violation(ws, j), t = sc * ws->cnorm[j];
+        double v = nnls_violation(ws, j), t = sc * ws->cnorm[j];
         double rel = v == 0 ? 0 : (t > 0 ? v / t : INFINITY);
         if (rel > kmax)
             kmax = rel;
@@ -790,7 +790,7 @@ static lux_status main_and_polish(nnls_workspace *ws, double *x, double bnorm, i
         nnls_residual(ws, x);
         nnls_gradient(ws, x);
     }
-    double kmax = finish(ws, x, bnorm, iter, res);
+    double kmax = nnls_finish(ws, x, bnorm, iter, res);
     if (capped && kmax > 1)
         return LUX_ENOCONV;
     return LUX_OK;
@@ -829,7 +829,7 @@ static int gram_cholesky(nnls_workspace *ws)
 }
 
 /* z (positions) = (UᵀU)⁻¹ z in place, U upper in R. */
-static void gram_solve(const nnls_workspace *ws, double *z)
+void nnls_gram_solve(const nnls_workspace *ws, double *z)
 {
     const int k = ws->k;
     for (int p = 0; p < k; p++) { /* Uᵀ y = z */
@@ -889,13 +889,13 @@ static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result 
             inside = inside && x[j] > 0 && x[j] < upper(ws, j);
             settled = settled && fabs(ws->g[j]) <= sc * ws->cnorm[j];
         }
-        if (inside && finish(ws, x, bnorm, 0, res) <= 1)
+        if (inside && nnls_finish(ws, x, bnorm, 0, res) <= 1)
             return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;
         if (step == FAST_STEPS || settled)
             return 0; /* not converging, or x_F is the free set's optimum: the set changes */
         for (int q = 0; q < k; q++)
             ws->z[q] = ws->g[ws->perm[q]];
-        gram_solve(ws, ws->z);
+        nnls_gram_solve(ws, ws->z);
         for (int q = 0; q < k; q++)
             x[ws->perm[q]] += ws->z[q];
     }
@@ -930,9 +930,14 @@ lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_o
     if (!(ws->afro < INFINITY))
         return LUX_EINVAL;
     double bnorm = weighted_bnorm(ws);
-    int chol = gram_cholesky(ws), fr = chol ? fast_refine(ws, x, bnorm, res) : 0;
+    int chol = gram_cholesky(ws), fr = chol ? fast_refine(ws, x, bnorm, res) : 0, act = 0;
     if (!chol && res)
         res->fast = -1; /* the Cholesky or its conditioning guard refused */
+    if (chol && !fr) { /* the free set changes: steps in the Gram space from the last x */
+        memcpy(x, ws->xkeep, (size_t)p->n * sizeof *x);
+        fr = nnls_gram_active(ws, x, bnorm, res);
+        act = fr != 0;
+    }
     if (!fr) {
         memcpy(x, ws->xkeep, (size_t)p->n * sizeof *x);
         return LUX_EINVAL;
@@ -945,12 +950,12 @@ lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_o
         nnls_refactorize(ws);
         st = main_and_polish(ws, x, bnorm, cap, 0, 0, res);
         if (res)
-            res->fast = 2;
+            res->fast = act ? 4 : 2;
         return st;
     }
     ws->gram = 1; /* R = U, UᵀU the Gram for these weights; the history is stale */
     if (res)
-        res->fast = 1;
+        res->fast = act ? 3 : 1;
     return LUX_OK;
 }
 

@@ -126,7 +126,10 @@ typedef struct nnls_result {
     int fast;            /* 1: nnls_reweight's fast path gave x (no QR, no active-set step);
                             2: it gave the main pass's x, the polish ran on a QR rebuilt from
                             the kept columns; -1: its Cholesky or guard refused (nothing else
-                            set); 0: nnls_solve_op's path */
+                            set); 3: its active-set steps in the Gram space gave x (the
+                            free set changed; no QR); 4: they gave the main pass's x, the
+                            polish ran on a QR rebuilt from the kept columns; 0: nnls_solve_op's
+                            path */
 } nnls_result;
 
 typedef struct nnls_workspace nnls_workspace; /* opaque, lives in the arena */
@@ -176,7 +179,14 @@ lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_op
  * gradient of all n columns recomputed from x, tolerances as nnls_solve's) and the polish
  * pass could change nothing: the optimum nnls_solve would give (res->fast = 1). When only
  * the polish could still change it, the free set's QR is rebuilt from the kept columns and
- * the solve goes on as nnls_solve_op's from its main pass (res->fast = 2). Else
+ * the solve goes on as nnls_solve_op's from its main pass (res->fast = 2). When the free
+ * set must change, Lawson-Hanson / BVLS steps on the normal equations follow from the last
+ * x (core/nnls_gram.c): the Cholesky factor of the free set's Gram gains a column by a
+ * bordered append (its Gram column from kept formed columns: only columns formed before
+ * may enter, forming one would cost what the QR does) and loses one by Givens rotations;
+ * each step is a correction x_F += G⁻¹ g_F of the gradient recomputed from x through the
+ * operator, at most 24 such passes; the same exact test then accepts x (res->fast = 3, or
+ * 4 when the polish could still change it, as for 2). Else
  * (also: Cholesky fails, its diagonal's ratio exceeds 1e5 or a pivot falls below the
  * dependence cut, more rows changed than the column-norm update takes) it returns
  * LUX_EINVAL with x unchanged and the QR no longer resumable: call nnls_solve_op. Never

@@ -1,6 +1,7 @@
 /* Internals of the NNLS solver shared by its files (core/nnls.c: workspace, kernels,
- * the active-set pass; core/nnls_polish.c: the polish pass; core/nnls_cond.c: the
- * condition estimate). Not an API: only those three include it. */
+ * the active-set pass; core/nnls_qr.c: the QR; core/nnls_polish.c: the polish pass;
+ * core/nnls_cond.c: the condition estimate; core/nnls_gram.c: the reweight's steps in
+ * the Gram space). Not an API: only those include it. */
 #ifndef LUX_NNLS_INT_H
 #define LUX_NNLS_INT_H
 
@@ -134,5 +135,18 @@ int nnls_finite_all(const double *v, int len);
  * the pass itself (1 if stopped by the cap; on 0, ws->r and ws->g are those of x). */
 int nnls_polish_worthwhile(nnls_workspace *ws, double bnorm, double afro);
 int nnls_polish(nnls_workspace *ws, double bnorm, double afro, int cap, int *iter);
+/* How far x_j may move towards zj before a bound (2: zj strictly inside). */
+double nnls_step_ratio(double xj, double zj, double uj);
+/* KKT violation of column j given ws->g. */
+double nnls_violation(const nnls_workspace *ws, int j);
+/* res's figures of x from ws->r and ws->g (those of x); the worst violation / tau_j. */
+double nnls_finish(nnls_workspace *ws, const double *x, double bnorm, int iter,
+                   nnls_result *res);
+/* z (positions) = (UᵀU)⁻¹ z in place, U the upper triangle in R (nnls_reweight). */
+void nnls_gram_solve(const nnls_workspace *ws, double *z);
+/* nnls_reweight's active-set steps in the Gram space (core/nnls_gram.c): from x (its
+ * states and free set, R = U with UᵀU their Gram for the new weights) to the optimum:
+ * 1 (the polish could change nothing), 2 (it could), 0 (gave up: x, states, R changed). */
+int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *res);
 
 #endif

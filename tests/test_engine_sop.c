@@ -183,7 +183,7 @@ static void stroke(lux_engine *e, int step)
     case 4: /* painted caches retargeted (their importance back to 1) */
         paint(e, 20, 6, 450.0);
         break;
-    case 5: /* only targets change: the solver resumes from its QR */
+    case 5: /* only targets change (the QR is stale after the Gram-space steps) */
         paint(e, 300, 10, 260.0);
         break;
     case 6: /* importance a little up on a few painted caches: the same active set */
@@ -194,8 +194,14 @@ static void stroke(lux_engine *e, int step)
         for (uint32_t ch = 0; ch < t->nchannels; ch++)
             t->lux[(size_t)ch * t->ncaches + 305] = 260.5;
         break;
-    default: /* caches not painted before, again: the active set changes */
+    case 8: /* caches not painted before, again: the active set changes */
         paint(e, 120, 30, 350.0);
+        break;
+    case 9: /* a dark patch: levels go to zero, the active set changes */
+        paint(e, 150, 40, 5.0);
+        break;
+    default: /* much brighter: levels reach full, others enter */
+        paint(e, 200, 60, 2000.0);
         break;
     }
 }
@@ -213,7 +219,7 @@ TEST(warm_strokes_equal_cold)
     CHECK_EQ_INT(engine_start_venue(&wa, &f.lo, NULL, &d), LUX_OK);
     CHECK_EQ_INT(engine_start_venue(&co, &f.lo, NULL, &d), LUX_OK);
     engine_result rw, rc;
-    for (int step = 0; step < 9; step++) {
+    for (int step = 0; step < 11; step++) {
         stroke(&wa, step);
         stroke(&co, step);
         memcpy(wa.x0, wa.x, (size_t)wa.n * sizeof(double));
@@ -225,9 +231,15 @@ TEST(warm_strokes_equal_cold)
         CHECK_EQ_INT(diff, 0);
         compare(&wa, &co, &rw, &rc);
         CHECK(rw.nn.nfree > 3);
-        /* the reweighted Gram's fast path where the active set stays, else today's path */
-        if (step >= 6)
-            CHECK_EQ_INT(rw.nn.fast, step < 8);
+        /* the path each stroke takes: the reweighted Gram's fast path where the active set
+         * stays (6, 7); its steps in the Gram space where it changes and every column that
+         * enters was formed by an earlier solve (2-5, 8, 9: they change it, iterations > 0);
+         * today's path where a column never formed must enter (1, 10: most levels go to
+         * full) */
+        static const int path[11] = {0, 0, 3, 3, 3, 3, 1, 1, 3, 3, 0};
+        CHECK_EQ_INT(rw.nn.fast, path[step]);
+        if (path[step] == 3)
+            CHECK(rw.nn.iterations > 0);
     }
     engine_stop(&wa);
     engine_stop(&co);
