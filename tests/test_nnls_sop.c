@@ -442,11 +442,13 @@ TEST(kept_columns_across_solves)
  * objective 1e-9 relative, KKT); on a consistent b (every column at a bound has gradient
  * ~0, so the polish might enter one) it goes on with the polish on a rebuilt QR, the same
  * answer; with two near-twin free columns (the Gram's condition about 1e12) its guard
- * refuses, x stays as it was, and nnls_solve_op then solves it. */
+ * refuses, x stays as it was, and nnls_solve_op then solves it; a dark patch on 15 rows
+ * that count 30 times more changes the free set (11 -> 5 free), which the steps in the
+ * Gram space reach from the kept columns (fast = 3), the same answer again. */
 TEST(reweight_fast_path_and_guard)
 {
-    for (int kind = 0; kind < 3; kind++) {
-        int twin = kind == 2;
+    for (int kind = 0; kind < 4; kind++) {
+        int twin = kind == 2, dark = kind == 3;
         sopf f;
         sopf_make(&f, 50, 3, 12, 3, 0.0, 500);
         lux_venue *v = &f.lo;
@@ -488,6 +490,8 @@ TEST(reweight_fast_path_and_guard)
         CHECK(!twin || (x[2] > 0 && x[3] > 0)); /* both twins free */
         for (int i = 40; i < 44; i++) /* a stroke: four rows count a little more */
             w[i] *= 1.001;
+        for (int i = 30; dark && i < 45; i++) /* or a dark patch that counts much more */
+            b[i] = 0.0, w[i] *= 30.0;
         memcpy(xs, x, sizeof x);
         lux_status st = nnls_reweight(ws, &p, &op, NULL, x, &r);
         CHECK_EQ_INT(nnls_solve_op(wf, &p, &op, NULL, xf, &rf), LUX_OK);
@@ -500,7 +504,8 @@ TEST(reweight_fast_path_and_guard)
             CHECK_EQ_INT(r.fast, 0);
         } else {
             CHECK_EQ_INT(st, LUX_OK);
-            CHECK_EQ_INT(r.fast, kind == 0 ? 1 : 2);
+            CHECK_EQ_INT(r.fast, kind == 0 ? 1 : (kind == 1 ? 2 : 3));
+            CHECK(!dark || r.iterations > 0); /* the dark patch: levels leave the free set */
         }
         for (int j = 0; j < n; j++)
             CHECK_EQ_INT(state_of(x[j], u[j]), state_of(xf[j], u[j]));
