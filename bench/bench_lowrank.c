@@ -58,8 +58,9 @@ static double mean_painted(const lux_engine *e)
 
 int main(int argc, char **argv)
 {
-    if (argc != 2) {
-        fprintf(stderr, "usage: bench_lowrank VENUE.lpv\n");
+    int hook = argc == 3 && strcmp(argv[2], "gram-cols") == 0;
+    if (argc != 2 && !hook) {
+        fprintf(stderr, "usage: bench_lowrank VENUE.lpv [gram-cols]\n");
         return 2;
     }
     lux_engine e;
@@ -72,6 +73,7 @@ int main(int argc, char **argv)
         return 1;
     }
     double t_start = (1e3 * now()) - t0;
+    nnls_gram_from_factors(e.ws, hook); /* gram-cols: entering columns' Gram from S's factors */
     const lux_venue *v = &e.venue;
     printf("form %s\nrank %u\nrank_error %.3g\n", v->s_form == LUX_S_LOWRANK ? "lowrank" : "dense",
            v->s_rank, (double)v->s_rank_error);

@@ -124,6 +124,7 @@ lux_status nnls_workspace_init_free(nnls_workspace **out, lux_arena *a, int m, i
     ws->c2keep = p[F_C2KEEP];
     ws->nslots = 0;
     ws->keep = 0;
+    ws->use_hook = 0;
     nnls_cols_clear(ws);
     *out = ws;
     return LUX_OK;

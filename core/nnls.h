@@ -97,6 +97,14 @@ typedef struct nnls_operator {
      * nnls_keep_columns, the column norms of a solve whose weights differ from the last
      * one's in a few rows are updated from those rows instead of computed again */
     void (*rows)(const void *ctx, const int *is, int c, double *rows, size_t ld);
+    /* (may be NULL) Gram columns of c entering columns without forming them (nnls_reweight's
+     * steps): js[0..nf) the free columns, js[nf..nf+c) the entering ones; G + s * ldg holds
+     * at [t], t <= nf + s, a_{js[t]}ᵀ W² a_{js[nf+s]} (W = diag(w), w NULL: 1; no mu), with
+     * scratch of len doubles; fresh 0: scratch is as the last call (same w, len) left it,
+     * what it kept for w may serve again. Returns 0 when it cannot (scratch or form): G is
+     * then unused. */
+    int (*gram_cols)(const void *ctx, const double *w, const int *js, int nf, int c, double *G,
+                     size_t ldg, double *scratch, size_t len, int fresh);
 } nnls_operator;
 
 typedef struct nnls_problem {
@@ -201,6 +209,14 @@ lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_o
  * (no more memory), so a re-solve after a stroke forms only columns it has not formed
  * before. Within one solve they are always kept. The answer is the same either way. */
 void nnls_keep_columns(nnls_workspace *ws, int on);
+
+/* on = 1: nnls_reweight's steps in the Gram space take an entering column's Gram column
+ * from the operator's gram_cols hook (when it has one) instead of kept formed columns, so a
+ * column never formed may enter too (without the hook such a stroke gives up, LUX_EINVAL).
+ * Off by default: on Sibenik 2,000's bench stroke the steps then reach the main pass's
+ * answer (fast = 4) but its QR rebuild forms those columns after all, slower than the
+ * fallback (bench/REPORT.md). The answer is the same either way (the same exact test). */
+void nnls_gram_from_factors(nnls_workspace *ws, int on);
 
 /* Test-only fault injection: cap the stored history at `slots` reflections (at least
  * n + 1) and `rotations` Givens rotations (0 = the normal capacity), so tests

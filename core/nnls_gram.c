@@ -98,13 +98,44 @@ static int pick_entering(nnls_workspace *ws, double sc, int most)
     return c;
 }
 
-/* Columns cand[0..c) into the factor, their Gram columns from the kept columns of the
- * free set and the formed new ones (panel): G_pj = Σ w_i² a_ip a_ij (+ mu at p = j).
- * 0 when a free column is not kept or one is refused. */
+/* enter through the operator's gram_cols hook (nothing formed): G in vec, its scratch
+ * the panel. -1: off, no hook or it cannot (nothing changed); else as enter. */
+static int enter_factors(nnls_workspace *ws, int c)
+{
+    const int k0 = ws->k;
+    const size_t ldg = (size_t)(k0 + c), vlen = (size_t)ws->mcap + (size_t)ws->ncap;
+    const nnls_operator *op = ws->op;
+    if (!ws->use_hook || op == NULL || op->gram_cols == NULL || (size_t)c * ldg > vlen)
+        return -1;
+    int *js = ws->tmpi;
+    memcpy(js, ws->perm, (size_t)k0 * sizeof *js);
+    memcpy(js + k0, ws->cand, (size_t)c * sizeof *js);
+    double *G = ws->vec;
+    size_t plen = ((size_t)ws->mcap + (size_t)ws->ncap) * (size_t)ws->blk;
+    if (!op->gram_cols(op->ctx, ws->w, js, k0, c, G, ldg, ws->panel, plen, !ws->hook_kept))
+        return -1;
+    ws->hook_kept = 1; /* nothing else writes the panel until nnls_gram_active returns */
+    for (int s = 0; s < c; s++) {
+        double *gcol = G + (size_t)s * ldg;
+        gcol[k0 + s] += ws->mu;
+        if (!chol_append(ws, ws->cand[s], gcol))
+            return 0;
+    }
+    return 1;
+}
+
+/* Columns cand[0..c) into the factor, their Gram columns G_pj = Σ w_i² a_ip a_ij (+ mu at
+ * p = j) from the operator's hook (nnls_gram_from_factors), else from the kept columns of
+ * the free set and the formed new ones (panel): 0 when a free column is not kept or one
+ * is refused. */
 static int enter(nnls_workspace *ws, int c)
 {
     const int m = ws->m, k0 = ws->k;
     const size_t ld = (size_t)ws->M;
+    int f = enter_factors(ws, c);
+    if (f >= 0)
+        return f;
+    ws->hook_kept = 0; /* the panel is about to hold formed columns */
     for (int q = 0; q < k0; q++)
         if (ws->cslot[ws->perm[q]] < 0)
             return 0;
@@ -187,6 +218,7 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
     memset(ws->isnew, 0, (size_t)ws->n);
     /* R holds U, the history no longer matches it: its slots may keep formed columns */
     ws->nops = ws->nslot_used = ws->ng = 0;
+    ws->hook_kept = 0;
     for (int outer = 0; outer < GRAM_OUTER; outer++) {
         nnls_residual(ws, x);
         nnls_gradient(ws, x);
@@ -211,3 +243,5 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
     }
     return 0;
 }
+
+void nnls_gram_from_factors(nnls_workspace *ws, int on) { ws->use_hook = on != 0; }

@@ -84,6 +84,8 @@ struct nnls_workspace {
      * the history then no longer matches it and resumable is 0) */
     int gram;
     int gram_upd;                /* update_norms also adds d_i a_i a_iᵀ (free part) to R */
+    int use_hook;                /* nnls_gram_from_factors */
+    int hook_kept;               /* the panel holds what op->gram_cols kept for these w */
 };
 
 typedef double v2d __attribute__((vector_size(16)));

@@ -60,6 +60,7 @@ void sopn_operator(const lux_venue *v, nnls_operator *op)
     op->colnorms = op_colnorms;
     op->columns = op_columns;
     op->rows = op_rows;
+    op->gram_cols = NULL; /* no Uᵀ U kept: K would cost m k² each time */
 }
 
 /* The same operator over a sopn_ctx: the products of its venue, the norms with its gu. */
@@ -88,6 +89,13 @@ static int gop_colnorms(const void *ctx, const double *w, double *c, double *scr
     return sopn_colnorms_gram(g->v, g->gu, w, c, scratch, len);
 }
 
+static int gop_gram_cols(const void *ctx, const double *w, const int *js, int nf, int c,
+                         double *G, size_t ldg, double *scratch, size_t len, int fresh)
+{
+    const sopn_ctx *g = ctx;
+    return sopn_gram_border(g->v, g->gu, w, js, nf, c, G, ldg, scratch, len, fresh);
+}
+
 void sopn_operator_gram(sopn_ctx *ctx, const lux_venue *v, const double *gu,
                         nnls_operator *op)
 {
@@ -100,6 +108,7 @@ void sopn_operator_gram(sopn_ctx *ctx, const lux_venue *v, const double *gu,
     op->colnorms = gop_colnorms;
     op->columns = gop_columns;
     op->rows = gop_rows;
+    op->gram_cols = gop_gram_cols;
 }
 
 /* The weight most rows share (w NULL: 1), from a few probes: K is then w0² G plus the
@@ -311,27 +320,15 @@ static double direct_dot(const lux_venue *v, const double *w, uint32_t a, uint32
     return s;
 }
 
-void sopn_mirror(double *K, size_t k)
-{
-    for (size_t p = 0; p < k; p++)
-        for (size_t q = 0; q < p; q++)
-            K[q * k + p] = K[p * k + q];
-}
-
-LUX_CLONES int sopn_gram_cols(const lux_venue *v, const double *K, const double *w,
-                              const int *js, int ns, int nold, double *G, size_t ldg,
-                              double *scratch, size_t len)
+/* H + b k (k each) = Uᵀ W² Sd_{js[b]} for b in [b0, b1), one column of U at a time. */
+static void direct_uh(const lux_venue *v, const double *w, const int *js, size_t b0,
+                      size_t b1, double *H)
 {
     size_t k = v->s_rank, m = (size_t)v->nchannels * v->ncaches, nc = v->ncaches;
-    size_t nn = (size_t)ns, n0 = nold > 0 ? (size_t)nold : 0;
-    if (v->s_form != LUX_S_LOWRANK || ns < 1 || n0 > nn || 2 * k * nn > len || ldg < nn)
-        return 0;
-    double *KC = scratch, *H = scratch + len / 2; /* K c_b and Uᵀ W² Sd_b, k each */
     uint32_t nch = v->nchannels;
-    memset(H + n0 * k, 0, k * (nn - n0) * sizeof *H);
-    for (size_t q = 0; q < k; q++) { /* H of the new columns, one column of U at a time */
+    for (size_t q = 0; q < k; q++) {
         const float *uq = v->sb_U + q * m;
-        for (size_t b = n0; b < nn; b++) {
+        for (size_t b = b0; b < b1; b++) {
             uint32_t j = (uint32_t)js[b];
             double h = 0;
             for (uint32_t ch = 0; ch < nch; ch++) {
@@ -346,6 +343,55 @@ LUX_CLONES int sopn_gram_cols(const lux_venue *v, const double *K, const double 
             H[b * k + q] = h;
         }
     }
+}
+
+int sopn_gram_border(const lux_venue *v, const double *gu, const double *w, const int *js,
+                     int nf, int c, double *G, size_t ldg, double *scratch, size_t len,
+                     int fresh)
+{
+    size_t k = v->s_rank, nn = (size_t)nf + (size_t)c;
+    if (v->s_form != LUX_S_LOWRANK || nf < 0 || c < 1 || k * k + k * (nn + 1) > len ||
+        ldg < nn)
+        return 0;
+    double *K = scratch, *H = K + k * k, *KC = H + k * nn;
+    /* K's rows gathered in the room after KC (or on the stack: len / k rows at a time) */
+    if (fresh) {
+        sopn_weighted_gram(v, gu, w, K, KC + k, len - (k * k + k * (nn + 1)));
+        sopn_mirror(K, k);
+    }
+    direct_uh(v, w, js, 0, nn, H);
+    for (size_t s = 0; s < (size_t)c; s++) {
+        size_t b = (size_t)nf + s;
+        const float *cb = v->sb_C + (size_t)js[b] * k;
+        for (size_t p = 0; p < k; p++)
+            KC[p] = lux_dot_fd(cb, K + p * k, k) + H[b * k + p];
+        double *Gs = G + s * ldg;
+        for (size_t a = 0; a <= b; a++) {
+            const float *ca = v->sb_C + (size_t)js[a] * k;
+            Gs[a] = lux_dot_fd(ca, KC, k) + lux_dot_fd(cb, H + a * k, k) +
+                    direct_dot(v, w, (uint32_t)js[a], (uint32_t)js[b]);
+        }
+    }
+    return 1;
+}
+
+void sopn_mirror(double *K, size_t k)
+{
+    for (size_t p = 0; p < k; p++)
+        for (size_t q = 0; q < p; q++)
+            K[q * k + p] = K[p * k + q];
+}
+
+LUX_CLONES int sopn_gram_cols(const lux_venue *v, const double *K, const double *w,
+                              const int *js, int ns, int nold, double *G, size_t ldg,
+                              double *scratch, size_t len)
+{
+    size_t k = v->s_rank;
+    size_t nn = (size_t)ns, n0 = nold > 0 ? (size_t)nold : 0;
+    if (v->s_form != LUX_S_LOWRANK || ns < 1 || n0 > nn || 2 * k * nn > len || ldg < nn)
+        return 0;
+    double *KC = scratch, *H = scratch + len / 2; /* K c_b and Uᵀ W² Sd_b, k each */
+    direct_uh(v, w, js, n0, nn, H);
     for (size_t b = n0; b < nn; b++) { /* K c_b, K whole (sopn_mirror) */
         const float *cb = v->sb_C + (size_t)js[b] * k;
         for (size_t p = 0; p < k; p++)

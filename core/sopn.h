@@ -57,6 +57,17 @@ int sopn_gram_reweight(const lux_venue *v, const double *w, const double *w_old,
                        const int *is, int nis, const int *js, int ns, double *G, size_t ldg,
                        double *scratch, size_t len);
 
+/* The operator's gram_cols hook (nnls.h) on the factors, nothing formed: with K = Uᵀ W² U
+ * (from gu as sopn_weighted_gram, in scratch) and H_b = Uᵀ W² Sd_b for every listed column,
+ *     s_aᵀ W² s_b = Sd_aᵀ W² Sd_b + c_aᵀ H_b + c_bᵀ H_a + c_aᵀ K c_b,
+ * O(rows k² + (nf + c) nnz k + c (k² + (nf + c) k)) instead of forming c columns (m k each).
+ * scratch needs k² + k (nf + c + 1) doubles; K stays at its start, so with fresh 0 (the
+ * last call's w and scratch) it is not computed again. 0 (nothing written) when dense or
+ * too small. */
+int sopn_gram_border(const lux_venue *v, const double *gu, const double *w, const int *js,
+                     int nf, int c, double *G, size_t ldg, double *scratch, size_t len,
+                     int fresh);
+
 /* gu (k x k, lower triangle) = Uᵀ U, using scratch of len >= k doubles (else gu = 0): the
  * O(m k² / 2) part of every column norm, done once (engine start-up). */
 void sopn_gram(const lux_venue *v, double *gu, double *scratch, size_t len);

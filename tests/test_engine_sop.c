@@ -218,6 +218,7 @@ TEST(warm_strokes_equal_cold)
     lux_diag d = {0};
     CHECK_EQ_INT(engine_start_venue(&wa, &f.lo, NULL, &d), LUX_OK);
     CHECK_EQ_INT(engine_start_venue(&co, &f.lo, NULL, &d), LUX_OK);
+    nnls_gram_from_factors(wa.ws, 1); /* a column never formed may enter the Gram steps */
     engine_result rw, rc;
     for (int step = 0; step < 11; step++) {
         stroke(&wa, step);
@@ -232,15 +233,26 @@ TEST(warm_strokes_equal_cold)
         compare(&wa, &co, &rw, &rc);
         CHECK(rw.nn.nfree > 3);
         /* the path each stroke takes: the reweighted Gram's fast path where the active set
-         * stays (6, 7); its steps in the Gram space where it changes and every column that
-         * enters was formed by an earlier solve (2-5, 8, 9: they change it, iterations > 0);
-         * today's path where a column never formed must enter (1, 10: most levels go to
-         * full) */
-        static const int path[11] = {0, 0, 3, 3, 3, 3, 1, 1, 3, 3, 0};
+         * stays (6, 7); its steps in the Gram space where it changes (1-5, 8, 9: they change
+         * it, iterations > 0; 1 needs columns never formed, their Gram columns come from the
+         * factors, see below); today's path where more rows changed than the column-norm
+         * update takes (10: 180 of 1,200) */
+        static const int path[11] = {0, 3, 3, 3, 3, 3, 1, 1, 3, 3, 0};
         CHECK_EQ_INT(rw.nn.fast, path[step]);
         if (path[step] == 3)
             CHECK(rw.nn.iterations > 0);
     }
+    /* stroke 1 without the Gram columns from the factors (the default): a column never
+     * formed must enter, the steps give up (forming it would cost what the QR does) */
+    lux_engine nh;
+    CHECK_EQ_INT(engine_start_venue(&nh, &f.lo, NULL, &d), LUX_OK);
+    for (int step = 0; step < 2; step++) {
+        stroke(&nh, step);
+        memcpy(nh.x0, nh.x, (size_t)nh.n * sizeof(double));
+        CHECK_EQ_INT(engine_solve(&nh, 1e-3, 0, 0, step > 0, &rw), LUX_OK);
+        CHECK_EQ_INT(rw.nn.fast, 0);
+    }
+    engine_stop(&nh);
     engine_stop(&wa);
     engine_stop(&co);
     free(f.lo.caches);

@@ -400,7 +400,7 @@ TEST(kept_columns_across_solves)
     sopn_operator(v, &ck.in);
     sopn_operator(v, &cf.in);
     nnls_operator opk = {ck.in.ctx, cnt_apply, cnt_apply_t, cnt_column, ck.in.colnorms,
-                         cnt_columns, cnt_rows};
+                         cnt_columns, cnt_rows, NULL};
     nnls_operator opf = opk;
     ck.formed = cf.formed = 0;
     long fresh_total = 0;
@@ -579,6 +579,55 @@ TEST(colnorms_from_factors)
     sopf_free(&f);
 }
 
+/* The operator's Gram-column hook (sopn_gram_border through sopn_operator_gram): on a
+ * factored venue with a direct part and weights off the common one in some rows, its
+ * columns a_tᵀ W² a_j equal those of the formed columns (1e-12 relative), with Uᵀ U kept
+ * (sopn_gram) and with none, and again for other columns with the last call's K (fresh
+ * 0); it refuses a dense venue and a scratch too small. */
+TEST(gram_hook_equals_formed)
+{
+    sopf f;
+    sopf_make(&f, 60, 3, 14, 4, 0.4, 33);
+    const lux_venue *v = &f.lo;
+    enum { M = 180, NF = 5, C = 4, NN = NF + C };
+    int js[NN] = {1, 4, 6, 9, 12, 0, 3, 13, 7};
+    double w[M], gu[16], gs[16], G[C * NN], cols[NN * M], scratch[128];
+    for (int i = 0; i < M; i++)
+        w[i] = i % 7 == 3 ? 0.1 + 3.0 * sopf_u01(&f.rng) : 1.5; /* painted rows off 1.5 */
+    sopn_gram(v, gu, gs, 16);
+    for (int t = 0; t < NN; t++)
+        sop_column(v, SOP_ALL, (uint32_t)js[t], cols + (size_t)t * M);
+    sopn_ctx ctx;
+    nnls_operator op;
+    sopn_operator_gram(&ctx, v, gu, &op);
+    for (int call = 0; call < 3; call++) { /* Uᵀ U kept; none; K of the last call again */
+        ctx.gu = call == 0 ? gu : NULL;
+        if (call == 2) /* other columns in other places, fresh 0: K is the last call's */
+            for (int t = 0; t < NN; t++) {
+                js[t] = (js[t] + 5) % 14;
+                sop_column(v, SOP_ALL, (uint32_t)js[t], cols + (size_t)t * M);
+            }
+        memset(G, 0, sizeof G);
+        CHECK_EQ_INT(op.gram_cols(op.ctx, w, js, NF, C, G, NN, scratch, 128, call < 2), 1);
+        for (int s = 0; s < C; s++)
+            for (int t = 0; t <= NF + s; t++) {
+                double g = 0, ga = 0;
+                for (int i = 0; i < M; i++) {
+                    const double *at = cols + (size_t)t * M, *aj = cols + (size_t)(NF + s) * M;
+                    double e = w[i] * w[i] * at[i] * aj[i];
+                    g += e, ga += fabs(e);
+                }
+                CHECK_NEAR(G[s * NN + t], g, 1e-12 * ga);
+            }
+    }
+    CHECK_EQ_INT(op.gram_cols(op.ctx, w, js, NF, C, G, NN, scratch, 16 + 4 * 10 - 1, 1), 0);
+    CHECK_EQ_INT(sopn_gram_border(&f.de, gu, w, js, NF, C, G, NN, scratch, 128, 1), 0);
+    nnls_operator plain;
+    sopn_operator(v, &plain);
+    CHECK(plain.gram_cols == NULL);
+    sopf_free(&f);
+}
+
 int main(void)
 {
     gblock = malloc(gblock_size);
@@ -591,6 +640,7 @@ int main(void)
     RUN(kept_columns_across_solves);
     RUN(reweight_fast_path_and_guard);
     RUN(gram_reweight_equals_fresh);
+    RUN(gram_hook_equals_formed);
     free(gblock);
     return TEST_DONE();
 }
