@@ -184,12 +184,14 @@ typedef struct paint_bufs { /* the arena's arrays for one painting */
     double *levels;
     float *E;
     lux_painter *pt; /* the engine's: grid, workspace, state */
+    lux_engine *e;   /* engine_paint_section paints through it */
 } paint_bufs;
 
 /* The arrays, the caches' lookup grid and the painter's workspace from the arena; 0 or
    the exit status. */
-static int paint_bufs_take(const lux_engine *e, const char *venue, paint_bufs *b)
+static int paint_bufs_take(lux_engine *e, const char *venue, paint_bufs *b)
 {
+    b->e = e;
     const lux_venue *v = &e->venue;
     const uint32_t n = v->ncaches;
     size_t bytes;
@@ -228,7 +230,7 @@ static int paint_run(const lux_venue *v, paint_args *a, paint_bufs *b, rpaint_ct
         memcpy(sec.image, a->png_abs, pn + 1);
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
-    lux_status s = paint_apply(&env, v, &sec, &st, &d);
+    lux_status s = engine_paint_section(b->e, &env, &sec, &st, &d);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     if (s != LUX_OK) {
         fprintf(stderr, "luxpaint paint: view %s: %s\n", a->viewn, d.msg);

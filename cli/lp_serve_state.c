@@ -459,7 +459,7 @@ lux_status serve_stroke(serve *s, int vi, const paint_stroke *ps, int illum,
     if (illum)
         one.L = 0; /* the caches under the disc get the illuminance itself, below */
     paint_result pr;
-    st = paint_stroke_apply(&s->pt->work, &s->pt->grid, &gb, &one, &s->popts, &pst, &pr, d);
+    st = engine_stroke(e, &gb, &one, &s->popts, &pst, &pr, d);
     if (st != LUX_OK)
         return st;
     for (uint32_t k = 0; k < pr.caches; k++) {

@@ -140,15 +140,49 @@ lux_painter *engine_painter(const lux_engine *e)
     return engine_block(e, ENGINE_PAINTER, NULL); /* painter_init put it first */
 }
 
-lux_status engine_paint(lux_engine *e, const paint_env *env, lux_diag *d)
+/* env over the engine's painter (its workspace and grid); NULL without one. */
+static lux_painter *painter_env(const lux_engine *e, const paint_env *env, paint_env *pe,
+                                lux_diag *d)
 {
     lux_painter *p = engine_painter(e);
+    if (p == NULL) {
+        lux_diag_set(d, LUX_EINVAL, 0, NULL, "no painter was reserved");
+        return NULL;
+    }
+    if (env != NULL) {
+        *pe = *env;
+        pe->work = &p->work;
+        pe->grid = &p->grid;
+    }
+    return p;
+}
+
+lux_status engine_paint(lux_engine *e, const paint_env *env, lux_diag *d)
+{
+    paint_env pe;
+    lux_painter *p = painter_env(e, env, &pe, d);
     if (p == NULL)
-        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "no painter was reserved");
-    paint_env pe = *env;
-    pe.work = &p->work;
-    pe.grid = &p->grid;
+        return LUX_EINVAL;
     return paint_targets(&pe, &e->venue, &p->list, &p->st, &e->targets, d);
+}
+
+lux_status engine_paint_section(lux_engine *e, const paint_env *env, const paint_section *sec,
+                                paint_state *st, lux_diag *d)
+{
+    paint_env pe;
+    lux_painter *p = painter_env(e, env, &pe, d);
+    if (p == NULL)
+        return LUX_EINVAL;
+    return paint_apply(&pe, &e->venue, sec, st != NULL ? st : &p->st, d);
+}
+
+lux_status engine_stroke(lux_engine *e, const paint_gbuf *gb, const paint_stroke *s,
+                         const paint_opts *o, paint_state *st, paint_result *res, lux_diag *d)
+{
+    lux_painter *p = painter_env(e, NULL, NULL, d);
+    if (p == NULL)
+        return LUX_EINVAL;
+    return paint_stroke_apply(&p->work, &p->grid, gb, s, o, st != NULL ? st : &p->st, res, d);
 }
 
 void engine_fmt_mib(uint64_t bytes, char *buf, size_t cap)

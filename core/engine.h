@@ -16,8 +16,8 @@
  *     sections into the painter's list, engine_painter; engine_paint relights them into
  *     e->targets with the caller's G-buffer callbacks, render/rpaint.h: core does not
  *     draw). solve and serve paint a targets file this way; `luxpaint paint` and serve's
- *     browser strokes relight one stroke at a time (core/paint.h paint_apply,
- *     paint_stroke_apply) over the same painter's grid and workspace;
+ *     browser strokes relight one stroke at a time over the same painter's grid and
+ *     workspace (engine_paint_section, engine_stroke);
  *   - engine_solve (warm from e->x0), engine_mu_sweep, engine_mu_scale;
  *   - engine_light (E = S x, double; core/looks.h looks_light is its float form for the
  *     renderer) and engine_quantise (the dimmer's register and level);
@@ -184,6 +184,22 @@ lux_painter *engine_painter(const lux_engine *e);
  * (render/rpaint.h rpaint_env); its work and grid are set to the painter's. Errors:
  * LUX_EINVAL without a painter, and paint_targets'. Never allocates. */
 lux_status engine_paint(lux_engine *e, const paint_env *env, lux_diag *d);
+
+/* One section (its strokes, then its image) through the painter's workspace and grid
+ * (core/paint.h paint_apply) from st (NULL: the painter's own light and importance):
+ * `luxpaint paint` paints its strokes this way. Errors: LUX_EINVAL without a painter, and
+ * paint_apply's. Never allocates. */
+lux_status engine_paint_section(lux_engine *e, const paint_env *env, const paint_section *sec,
+                                paint_state *st, lux_diag *d);
+
+/* One stroke over G-buffer rows gb the caller drew (the rows paint_stroke_rows names), through
+ * the painter's workspace and grid (core/paint.h paint_stroke_apply) from st (NULL: the
+ * painter's): serve's browser strokes, and the same arithmetic paint_apply runs per stroke,
+ * so a stroke relit here equals the one a [paint] section holds. res and the painter's
+ * work.cols name the caches it touched. Errors: LUX_EINVAL without a painter, and
+ * paint_stroke_apply's. Never allocates. */
+lux_status engine_stroke(lux_engine *e, const paint_gbuf *gb, const paint_stroke *s,
+                         const paint_opts *o, paint_state *st, paint_result *res, lux_diag *d);
 
 /* Start: probe, ask the command for its reservations, size, check the whole against the
  * budget ("needs X MiB, budget is Y MiB (venue .., solver .., each reservation ..)":
