@@ -1,15 +1,23 @@
 # The cycle test's second method through the commands (issue 13: "the levels equal those
 # the separate commands produce for the same strokes"): `test_render_cycles --commands DIR`
-# drives one engine through its cycles of stroke -> solve -> render -> push and leaves in
-# DIR the venue both its engines started from, the targets after the last stroke as a
-# targets file ([caches] lines and [solve] mu, every figure %.17g) and its levels; then
-# `luxpaint solve DIR/venue.lpv --targets DIR/targets.ini --state none` must write a look
-# whose every level is the engine's level quantised to its dimmer (core/engine.c
-# engine_quantise), exactly: the command solves the same problem cold and the problem is
-# strictly convex (mu > 0), so its levels equal the engine's to rounding (the test holds
-# the cold engine to 1e-6 and measures about 1e-14). Only a level within 1e-6 of a
-# register's rounding boundary may land on the neighbouring register, and the levels file
-# says which two registers those are. Under qemu the test runs its 20 small cycles.
+# drives one engine through its cycles of stroke -> solve -> render -> push, each stroke a
+# real paint stroke (X, Y, R, L on the venue's view) relit through the engine's painter
+# (core/engine.h engine_paint_section over render/rpaint.c's G-buffer), and leaves in DIR the
+# venue both its engines started from, the strokes as [paint] sections of a targets file
+# (in cycle order, every figure a float written back exactly; [solve] mu %.17g) and its
+# levels; then `luxpaint solve DIR/venue.lpv --targets DIR/targets.ini --state none` must
+# write a look whose every level is the engine's level quantised to its dimmer
+# (core/engine.c engine_quantise), exactly. Why exactly: the command paints the same strokes
+# with the same painter code (core/paint.c paint_apply -> paint_stroke_apply), from the same
+# dark start (painter_reset with no light), in the same order, so the importance history
+# decays the same way, over the same G-buffer (the view's own size, the same renderer), and
+# ends as paint_targets does, painted caches white targets of their new illuminance and
+# importance: the targets are the engine's, bit for bit. It then solves that problem cold;
+# the problem is strictly convex (mu > 0), so its levels equal the engine's warm ones to
+# rounding (the test holds the cold engine to 1e-6 and measures about 1e-14). Only a level
+# within 1e-6 of a register's rounding boundary may land on the neighbouring register, and
+# the levels file says which two registers those are. Under qemu the test runs its 20 small
+# cycles.
 . "$LUX_ROOT/tests/lib.sh"
 
 bin=$(printf '%s\n' "$LUXPAINT" | awk '{print $NF}')
@@ -23,8 +31,9 @@ fi
 for f in venue.lpv targets.ini levels.txt; do
   [ -s "$d/$f" ] && ok || bad "test_render_cycles --commands did not write $f"
 done
-[ "$(grep -c ' = ' "$d/targets.ini")" -gt 10 ] && ok ||
-  bad "the strokes painted too few caches: $(cat "$d/targets.ini")"
+[ "$(grep -c '^stroke = ' "$d/targets.ini")" -ge 20 ] &&
+  [ "$(grep -c '^\[paint ' "$d/targets.ini")" -ge 1 ] && ok ||
+  bad "the test wrote too few strokes: $(cat "$d/targets.ini")"
 expect_exit 0 $LUXPAINT solve "$d/venue.lpv" --targets "$d/targets.ini" -o "$d/look.ini" \
   --state none
 expect_grep '^mu_source targets file$' "$out"

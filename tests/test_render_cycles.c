@@ -1,21 +1,24 @@
 /* One engine through many cycles of stroke -> solve -> render -> push, as a long-running
  * program (the server) drives it: started once with its reservations (the renderer at the
- * frame's size, the push state, the light of the look), then each cycle paints targets on
- * the caches near a point that moves around the box, re-solves warm from the last levels,
+ * frame's size, the push state, the light of the look, the painter and its G-buffer rows),
+ * then each cycle paints one real stroke (X, Y, R, L on the venue's view, a disc walking
+ * around the frame) through the engine's painter (engine_paint_section over render/rpaint.c's
+ * G-buffer: the painted caches become targets of their new illuminance, as `luxpaint solve`
+ * paints a [paint] section), re-solves warm from the last levels,
  * renders the look through OSMesa and pushes it to the simulated rack (`luxpaint rack` on
  * 127.0.0.1, tests/rack_fixture.h). Truths:
  *   - heap calls (tests/heap_count.h) do not move after start-up: every cycle's stroke,
  *     solve, light, quantisation and push (libmodbus included) allocate nothing. The
- *     rnd_render call itself is left out of the count: the GL driver (Mesa) allocates on
- *     its own, as serve_alloc_test's shim leaves libraries out; our renderer's side of a
- *     frame is its arena block;
+ *     rnd_render call and the stroke's G-buffer pass are left out of the count: the GL
+ *     driver (Mesa) allocates on its own, as serve_alloc_test's shim leaves libraries
+ *     out; our renderer's side of a frame is its arena block;
  *   - the levels equal those of a second engine started from cold on the same venue and
  *     solving the same targets from nothing each cycle (the problem is strictly convex at
  *     mu > 0, so both reach its one minimiser), within 1e-6 of full output;
  *   - and those the commands give: with --commands DIR the test leaves the venue (the
- *     .lpv both engines start from), the targets after the last stroke as a targets file
- *     ([caches] lines, [solve] mu) and the engine's levels in DIR, and tests/it_cycle.sh
- *     runs `luxpaint solve` on them and compares its look;
+ *     .lpv both engines start from), the strokes as [paint] sections of a targets file
+ *     ([solve] mu) and the engine's levels in DIR, and tests/it_cycle.sh runs `luxpaint
+ *     solve` on them and compares its look exactly (why it can: see there);
  *   - what the rack holds equals the registers engine_quantise gives for the levels, read
  *     back with a plain libmodbus client every tenth cycle and at the end (the push link
  *     is closed and opened again around the read, uncounted: the rack serves one client
@@ -35,6 +38,7 @@
 #include "../core/view.h"
 #include "../hal/clock.h"
 #include "../render/rnd.h"
+#include "../render/rpaint.h"
 #include "box_fixture.h"
 #include "harness.h"
 #include "heap_count.h"
@@ -64,38 +68,71 @@ static int cycle_reserve(const lpv_info *in, engine_resv *r, void *u)
     r[2] = (engine_resv){"channels", in->nlum * sizeof(push_chan), NULL};
     r[3] = (engine_resv){"light", ((size_t)in->nchannels * in->ncaches + 1) * sizeof(float),
                          NULL};
-    return 4;
+    r[4] = (engine_resv){"paint rows", rpaint_bytes(FW, FH, 0), NULL}; /* the whole view */
+    return 5;
 }
 
-/* Cycle k's stroke: the caches within 0.9 m of a point walking around the floor and the
- * back wall get a target of 40 to 160 lux, importance 1. */
-static void stroke(tgt_set *t, const lux_venue *v, int k)
+/* Cycle k's stroke on the view: a disc walking around the frame (radius a tenth of its
+ * width) asking for 5 to 20 cd/m2. Every figure is a float that %.9g writes back exactly,
+ * so the [paint] section the commands read holds the same stroke. */
+static paint_stroke cycle_stroke(int k)
 {
-    double a = 0.37 * k, px = 2.0 + 1.4 * cos(a), pz = 2.0 + 1.4 * sin(a);
-    double py = (k % 3 == 0) ? 1.5 : 0.0, lux = 40.0 + 120.0 * (0.5 + 0.5 * sin(1.3 * k));
-    static const double white[3] = {1, 1, 1};
-    for (uint32_t c = 0; c < v->ncaches; c++) {
-        const float *p = v->caches[c].p;
-        double dx = p[0] - px, dy = p[1] - py, dz = p[2] - (k % 3 == 0 ? 0.0 : pz);
-        if (dx * dx + dy * dy + dz * dz < 0.81)
-            tgt_set_cache(t, c, lux, white, 1.0);
-    }
+    double a = 0.37 * k;
+    paint_stroke ps = {(float)(0.5 * FW + 0.35 * FW * cos(a)),
+                       (float)(0.5 * FH + 0.35 * FH * sin(a)), (float)(FW / 10),
+                       (float)(5.0 + 15.0 * (0.5 + 0.5 * sin(1.3 * k)))};
+    return ps;
+}
+
+/* The G-buffer for a stroke through render/rpaint.c, with the heap counter off around it:
+ * the GL driver's own allocations, as for rnd_render (see the top). */
+static lux_status cycle_gbuf(void *ctx, const lux_venue *v, const lux_view *view, uint32_t y0,
+                             uint32_t rows, paint_gbuf *out, lux_diag *d)
+{
+#ifndef HEAP_COUNT_SKIP
+    int was = heap_counting;
+    heap_counting = 0;
+#endif
+    lux_status s = rpaint_gbuf(ctx, v, view, y0, rows, out, d);
+#ifndef HEAP_COUNT_SKIP
+    heap_counting = was;
+#endif
+    return s;
+}
+
+/* The stroke through the engine's painter, then every painted cache a white target of its
+ * new illuminance and importance, as core/paint.c paint_targets ends. */
+static lux_status stroke(lux_engine *e, const paint_env *env, const paint_stroke *ps,
+                         lux_diag *d)
+{
+    paint_section sec = {.strokes = ps, .nstrokes = 1};
+    snprintf(sec.view, sizeof sec.view, "%s", e->venue.views[0].name);
+    lux_status s = engine_paint_section(e, env, &sec, NULL, d);
+    const paint_state *st = &engine_painter(e)->st;
+    for (uint32_t c = 0; s == LUX_OK && c < st->ncaches; c++)
+        if (st->painted[c])
+            s = tgt_set_cache(&e->targets, c, (double)st->E[c], NULL, (double)st->importance[c]);
+    return s;
 }
 
 static const char *commands_dir; /* --commands DIR */
 
-/* The engine's targets as a targets file for `luxpaint solve`: one [caches] line per
- * painted cache (lux and importance read back exactly: %.17g), mu in [solve]. */
-static int write_targets(const char *path, const lux_engine *e, double mu)
+/* The strokes as a targets file for `luxpaint solve`: [paint] sections of the view, the
+ * strokes in cycle order (at most 50 a section: a section holds CFG_PAINT_STROKES_MAX),
+ * mu in [solve]. */
+static int write_targets(const char *path, const lux_engine *e, const paint_stroke *ps,
+                         int nstrokes, double mu)
 {
     FILE *f = fopen(path, "w");
     if (f == NULL)
         return -1;
-    fprintf(f, "[solve]\nmu = %.17g\n\n[caches]\n", mu);
-    for (uint32_t c = 0; c < e->targets.ncaches; c++)
-        if (e->targets.painted[c])
-            fprintf(f, "%u = %.17g, %.17g\n", c, e->targets.lux[c],
-                    e->targets.importance[c]);
+    fprintf(f, "[solve]\nmu = %.17g\n", mu);
+    for (int k = 0; k < nstrokes; k++) {
+        if (k % 50 == 0)
+            fprintf(f, "\n[paint cycles.%d]\nview = %s\n", k / 50, e->venue.views[0].name);
+        fprintf(f, "stroke = %.9g, %.9g, %.9g, %.9g\n", (double)ps[k].x, (double)ps[k].y,
+                (double)ps[k].r, (double)ps[k].L);
+    }
     return fclose(f);
 }
 
@@ -152,6 +189,15 @@ TEST(one_engine_many_cycles)
 {
     static lux_venue V;
     fx_build(&V, 8, 1.6f, NLUM, LPOS, 300.0f);
+    /* the view the strokes are painted on and the frames rendered from, at the frame's size */
+    V.nviews = 1;
+    V.views = calloc(1, sizeof *V.views);
+    if (V.views == NULL) {
+        CHECK(0);
+        fx_free(&V);
+        return;
+    }
+    V.views[0] = (lux_view){"cycle", {2.0f, 2.0f, 3.9f}, {2.0f, 0.8f, 0.0f}, 70.0f, FW, FH, 0, 0};
     /* both engines start from the venue as a file, as the commands do */
     char lpv[600];
     const char *tmp = getenv("LUX_TMP");
@@ -177,7 +223,7 @@ TEST(one_engine_many_cycles)
     }
     lux_engine e, cold;
     lux_diag d = {0};
-    engine_opts o = {.reserve = cycle_reserve};
+    engine_opts o = {.reserve = cycle_reserve, .painter = 1};
     engine_opts oc = {0};
     CHECK_EQ_INT(engine_start(&e, lpv, &o, &d), LUX_OK);
     CHECK_EQ_INT(engine_start(&cold, lpv, &oc, &d), LUX_OK);
@@ -186,6 +232,12 @@ TEST(one_engine_many_cycles)
     void *rmem = engine_block(&e, "renderer", &rb), *pmem = engine_block(&e, "push state", &pb);
     push_chan *ch = engine_block(&e, "channels", NULL);
     float *E = engine_block(&e, "light", NULL);
+    size_t qb;
+    void *qmem = engine_block(&e, "paint rows", &qb);
+    lux_painter *pt = engine_painter(&e);
+    rpaint_ctx P;
+    paint_env env = {0};
+    static paint_stroke strokes[CYCLES];
     for (uint32_t j = 0; j < NLUM; j++)
         ch[j] = (push_chan){j, 1, j, V.lum[j].curve, 10000};
     lux_arena pa;
@@ -193,7 +245,6 @@ TEST(one_engine_many_cycles)
     push_engine pe;
     rnd_ctx *R = NULL;
     view_cam cam;
-    const float eye[3] = {2.0f, 2.0f, 3.9f}, at[3] = {2.0f, 0.8f, 0.0f};
     char addr[64];
     snprintf(addr, sizeof addr, "tcp://127.0.0.1:%d", f.port);
     hal_mb_addr ad;
@@ -205,7 +256,13 @@ TEST(one_engine_many_cycles)
              hal_mb_open(&link, &lm, &ad, NULL, &d) == LUX_OK &&
              rnd_open(&R, FW, FH, V.ncaches, rmem, rb, &d) == LUX_OK &&
              rnd_set_venue(R, &e.venue, &d) == LUX_OK &&
-             view_setup(&cam, eye, at, 70.0f, V.up, FW, FH, &d) == LUX_OK;
+             view_of(&cam, &e.venue, &e.venue.views[0], 0, 0, &d) == LUX_OK && pt != NULL &&
+             rpaint_init(&P, R, FW, FH, 0, qmem, qb, &d) == LUX_OK;
+    if (up) { /* the painter starts dark, importance v everywhere, as solve's does */
+        painter_reset(pt, &e.venue, NULL);
+        env = rpaint_env(&P, &pt->work, &pt->grid, NULL);
+        env.gbuf = cycle_gbuf;
+    }
     arena_seal(&pa);
     if (!up)
         fprintf(stderr, "start-up: %s\n", d.msg);
@@ -228,13 +285,17 @@ TEST(one_engine_many_cycles)
     heap_counting = 1;
 #endif
     for (int k = 0; up && k < CYCLES; k++) {
-        stroke(&e.targets, &e.venue, k);
+        strokes[k] = cycle_stroke(k);
+        lux_status s = stroke(&e, &env, &strokes[k], &d);
+        if (s != LUX_OK)
+            fprintf(stderr, "stroke %d: %s\n", k, d.msg);
+        CHECK(s == LUX_OK);
         if (k == 0) {
             mu = 1e-4 * engine_mu_scale(&e, 0);
             CHECK(mu > 0);
         }
         engine_result r;
-        lux_status s = engine_solve(&e, mu, 0, 0, k > 0, &r);
+        s = engine_solve(&e, mu, 0, 0, k > 0, &r);
         solved += engine_filled(s);
         memcpy(e.x0, e.x, (size_t)e.n * sizeof *e.x); /* the next cycle starts here */
         looks_light(&e.venue, e.x, E);
@@ -290,7 +351,7 @@ TEST(one_engine_many_cycles)
         char tp[600], lp[600];
         snprintf(tp, sizeof tp, "%s/targets.ini", commands_dir);
         snprintf(lp, sizeof lp, "%s/levels.txt", commands_dir);
-        CHECK(write_targets(tp, &e, mu) == 0 && write_levels(lp, &e) == 0);
+        CHECK(write_targets(tp, &e, strokes, CYCLES, mu) == 0 && write_levels(lp, &e) == 0);
     } else {
         unlink(lpv);
     }
