@@ -17,7 +17,8 @@
 # rounding (the test holds the cold engine to 1e-6 and measures about 1e-14). Only a level
 # within 1e-6 of a register's rounding boundary may land on the neighbouring register, and
 # the levels file says which two registers those are. Under qemu the test runs its 20 small
-# cycles.
+# cycles. `luxpaint paint` writes the same sections from the strokes (each relit on the
+# view, so none covers nothing), and solve reads the file it wrote.
 . "$LUX_ROOT/tests/lib.sh"
 
 bin=$(printf '%s\n' "$LUXPAINT" | awk '{print $NF}')
@@ -34,7 +35,18 @@ done
 [ "$(grep -c '^stroke = ' "$d/targets.ini")" -ge 20 ] &&
   [ "$(grep -c '^\[paint ' "$d/targets.ini")" -ge 1 ] && ok ||
   bad "the test wrote too few strokes: $(cat "$d/targets.ini")"
-expect_exit 0 $LUXPAINT solve "$d/venue.lpv" --targets "$d/targets.ini" -o "$d/look.ini" \
+# `luxpaint paint` relights each section's strokes on the view and writes the same
+# sections: the file it builds is the test's to the byte
+sed -n '1,2p' "$d/targets.ini" >"$d/painted.ini"
+for sec in $(sed -n 's/^\[paint \(.*\)\]$/\1/p' "$d/targets.ini"); do
+  strokes=$(awk -v s="[paint $sec]" '$0 == s { on = 1; next } /^\[/ { on = 0 }
+    on && $1 == "stroke" { printf "%s ", $3 }' "$d/targets.ini")
+  expect_exit 0 $LUXPAINT paint "$d/venue.lpv" --view cycle --name "$sec" --stroke $strokes \
+    --targets "$d/painted.ini"
+done
+cmp -s "$d/painted.ini" "$d/targets.ini" && ok ||
+  bad "luxpaint paint wrote other sections: $(diff "$d/painted.ini" "$d/targets.ini" | head -5)"
+expect_exit 0 $LUXPAINT solve "$d/venue.lpv" --targets "$d/painted.ini" -o "$d/look.ini" \
   --state none
 expect_grep '^mu_source targets file$' "$out"
 # name = level lines of the look against the levels file, luminaire by luminaire

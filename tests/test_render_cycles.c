@@ -119,7 +119,8 @@ static const char *commands_dir; /* --commands DIR */
 
 /* The strokes as a targets file for `luxpaint solve`: [paint] sections of the view, the
  * strokes in cycle order (at most 50 a section: a section holds CFG_PAINT_STROKES_MAX),
- * mu in [solve]. */
+ * each as `luxpaint paint --stroke` takes it and writes it back (tests/it_cycle.sh has
+ * the command write the same sections), mu in [solve]. */
 static int write_targets(const char *path, const lux_engine *e, const paint_stroke *ps,
                          int nstrokes, double mu)
 {
@@ -130,7 +131,7 @@ static int write_targets(const char *path, const lux_engine *e, const paint_stro
     for (int k = 0; k < nstrokes; k++) {
         if (k % 50 == 0)
             fprintf(f, "\n[paint cycles.%d]\nview = %s\n", k / 50, e->venue.views[0].name);
-        fprintf(f, "stroke = %.9g, %.9g, %.9g, %.9g\n", (double)ps[k].x, (double)ps[k].y,
+        fprintf(f, "stroke = %.9g,%.9g,%.9g,%.9g\n", (double)ps[k].x, (double)ps[k].y,
                 (double)ps[k].r, (double)ps[k].L);
     }
     return fclose(f);
