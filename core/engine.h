@@ -24,8 +24,10 @@
  *   - the error map and the light at a point: core/looks.h looks_error_map, looks_at;
  *   - a frame: render/ (rnd_open over a block the command reserved at the largest size it
  *     draws); a push: core/push.h over its block.
- * tests/test_render_cycles.c drives one engine through stroke -> solve -> render -> push
- * (tests/it_cycle.sh compares its levels with `luxpaint solve`'s). */
+ * tests/test_render_cycles.c drives one engine through stroke -> solve -> render -> push,
+ * its strokes real paint strokes through engine_paint_section (tests/it_cycle.sh has
+ * `luxpaint paint` write them as [paint] sections and compares the levels with
+ * `luxpaint solve`'s of that file, exactly). */
 #ifndef LUX_ENGINE_H
 #define LUX_ENGINE_H
 
