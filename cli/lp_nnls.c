@@ -1,7 +1,7 @@
-/* luxpaint nnls: bounded weighted NNLS on Matrix Market files. All memory is one block
- * taken at start-up from the sizes in the file headers; the data are read into it after
- * the arena is sealed. x is written to a temporary name and renamed, so a failed run
- * leaves no partial output. */
+/* luxpaint nnls: bounded weighted NNLS on Matrix Market files. All memory is the engine's
+ * one block (engine_start_plain: named blocks sized from the file headers, sealed); the
+ * data are read into it after the arena is sealed. x is written to a temporary name and
+ * renamed, so a failed run leaves no partial output. */
 #include <errno.h>
 #include <math.h>
 #include <stdint.h>
@@ -13,6 +13,7 @@
 
 #include "../core/afile.h"
 #include "../core/arena.h"
+#include "../core/engine.h"
 #include "../core/mtx.h"
 #include "../core/nnls.h"
 #include "../config/parse.h"
@@ -120,6 +121,29 @@ static int finish_output(output *o, const double *x, int n)
     return 0;
 }
 
+/* The sizes the named blocks come from (engine_opts.reserve_u). */
+typedef struct nnls_sizes {
+    int m, n, weights, upper;
+} nnls_sizes;
+
+static int nnls_reserve(const lpv_info *info, engine_resv *r, void *u)
+{
+    (void)info; /* no venue */
+    const nnls_sizes *z = u;
+    uint64_t mm = (uint64_t)z->m, nn = (uint64_t)z->n, d = sizeof(double);
+    int k = 0;
+    r[k++] = (engine_resv){"A", mm * nn * d, NULL};
+    r[k++] = (engine_resv){"b", mm * d, NULL};
+    if (z->weights)
+        r[k++] = (engine_resv){"weights", mm * d, NULL};
+    if (z->upper)
+        r[k++] = (engine_resv){"upper", nn * d, NULL};
+    r[k++] = (engine_resv){"x", nn * d, NULL};
+    r[k++] = (engine_resv){"solver", nnls_workspace_bytes(z->m, z->n), NULL};
+    r[k++] = (engine_resv){"output buffer", OUT_BUF, NULL};
+    return k;
+}
+
 static void usage(FILE *f)
 {
     fputs(USAGE, f);
@@ -168,45 +192,52 @@ int lp_cmd_nnls(int argc, char **argv)
     if (rc == 0)
         rc = open_output(&ot, out);
 
-    /* Start-up: one block for the data and the solver, sized from the headers. */
-    void *block = NULL;
-    lux_arena arena;
+    /* Start-up: the engine's, without a venue (core/engine.h engine_start_plain): the
+     * data, the solver and the output buffer as named blocks sized from the headers. */
+    lux_engine eng = {0};
     double *A = NULL, *b = NULL, *w = NULL, *u = NULL, *x = NULL;
     nnls_workspace *ws = NULL;
     if (rc == 0) {
-        size_t mm = (size_t)m, nn = (size_t)n, d = sizeof(double), wsb = nnls_workspace_bytes(m, n);
-        size_t need = wsb;
-        int ok = wsb > 0 && mm <= SIZE_MAX / d / nn;
-        if (ok)
-            need += arena_need(mm * nn * d, 0) + 2 * arena_need(mm * d, 0) +
-                    2 * arena_need(nn * d, 0) + arena_need(OUT_BUF, 0);
-        block = ok ? malloc(need) : NULL;
-        if (block == NULL) {
+        nnls_sizes sz = {m, n, wpath != NULL, upath != NULL};
+        if (nnls_workspace_bytes(m, n) == 0 ||
+            (size_t)m > SIZE_MAX / sizeof(double) / (size_t)n) {
             fprintf(stderr, "luxpaint nnls: cannot allocate memory for a %d x %d problem\n", m, n);
             rc = LUX_EXIT_BUDGET;
-        } else {
-            arena_init(&arena, block, need, 0);
-            lux_status st = arena_array(&arena, mm * nn, d, (void **)&A);
-            if (st == LUX_OK)
-                st = arena_array(&arena, mm, d, (void **)&b);
-            if (st == LUX_OK && wpath)
-                st = arena_array(&arena, mm, d, (void **)&w);
-            if (st == LUX_OK && upath)
-                st = arena_array(&arena, nn, d, (void **)&u);
-            if (st == LUX_OK)
-                st = arena_array(&arena, nn, d, (void **)&x);
-            if (st == LUX_OK)
-                st = nnls_workspace_init(&ws, &arena, m, n);
-            void *obuf = NULL;
-            if (st == LUX_OK)
-                st = arena_alloc(&arena, OUT_BUF, 0, &obuf);
-            if (st == LUX_OK && setvbuf(ot.f, obuf, _IOFBF, OUT_BUF) != 0)
+        }
+        engine_opts eo = {.reserve = nnls_reserve, .reserve_u = &sz};
+        lp_start_faults(&eo);
+        lux_diag d = {0};
+        lux_status st = rc == 0 ? engine_start_plain(&eng, &eo, &d) : LUX_OK;
+        if (st == LUX_ERANGE) { /* a block over the engine's 1 TiB limit */
+            fprintf(stderr, "luxpaint nnls: cannot allocate memory for a %d x %d problem\n", m, n);
+            rc = LUX_EXIT_BUDGET;
+        } else if (st != LUX_OK) {
+            rc = lp_report_diag("luxpaint nnls", &d, st);
+        }
+        if (rc == 0) {
+            A = engine_block(&eng, "A", NULL), b = engine_block(&eng, "b", NULL);
+            w = engine_block(&eng, "weights", NULL), u = engine_block(&eng, "upper", NULL);
+            x = engine_block(&eng, "x", NULL);
+            size_t wsb, ob;
+            void *wsm = engine_block(&eng, "solver", &wsb);
+            void *obuf = engine_block(&eng, "output buffer", &ob);
+            lux_arena sa; /* the workspace's own layout inside its block */
+            arena_init(&sa, wsm, wsb, 0);
+            st = nnls_workspace_init(&ws, &sa, m, n);
+            arena_seal(&sa);
+            if (st == LUX_OK && setvbuf(ot.f, obuf, _IOFBF, ob) != 0)
                 st = LUX_EIO;
-            arena_seal(&arena);
             if (st != LUX_OK) {
                 fprintf(stderr, "luxpaint nnls: %s\n", lux_strerror(st));
                 rc = lux_exit_code(st);
             }
+        }
+        if (rc == 0 && getenv("LUX_ARENA_FAIL_AT") != NULL) {
+            discard_output(&ot); /* the sweep's start-up-only run writes nothing */
+            for (int k = 0; k < 4; k++)
+                if (in[k].f)
+                    fclose(in[k].f);
+            lp_start_sweep_end(&eng);
         }
     }
     if (rc == 0)
@@ -255,6 +286,6 @@ int lp_cmd_nnls(int argc, char **argv)
     }
     discard_output(&ot); /* any failure: no partial output */
     fflush(stdout);
-    free(block);
+    engine_stop(&eng);
     return rc;
 }

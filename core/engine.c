@@ -276,6 +276,16 @@ static lux_status take_solver(lux_engine *e, lux_diag *d)
     return LUX_OK;
 }
 
+/* The command's named blocks, in order, 16-aligned. */
+static lux_status take_resv(lux_engine *e)
+{
+    lux_status s = LUX_OK;
+    for (int i = 0; i < e->nresv && s == LUX_OK; i++)
+        s = arena_alloc(&e->arena, (size_t)(e->resv[i].bytes ? e->resv[i].bytes : 1), 16,
+                        &e->resv[i].p);
+    return s;
+}
+
 /* Everything after the block exists: load (path NULL: e->venue is the caller's), the
  * solver's parts (unless no_solver), the command's blocks, seal. */
 static lux_status start_in_block(lux_engine *e, const char *path, int no_solver, int paint,
@@ -296,10 +306,8 @@ static lux_status start_in_block(lux_engine *e, const char *path, int no_solver,
     if (!no_solver && (s = take_solver(e, d)) != LUX_OK)
         return s == LUX_EFORMAT ? s : lux_diag_set(d, s, 0, NULL, "arena exhausted during "
                                                    "start-up (%s)", lux_strerror(s));
-    for (int i = 0; i < e->nresv; i++)
-        if ((s = arena_alloc(&e->arena, (size_t)(e->resv[i].bytes ? e->resv[i].bytes : 1), 16,
-                             &e->resv[i].p)) != LUX_OK)
-            goto oom;
+    if ((s = take_resv(e)) != LUX_OK)
+        goto oom;
     size_t pb;
     void *pm = paint ? engine_block(e, ENGINE_PAINTER, &pb) : NULL;
     lux_painter *pt;
@@ -339,16 +347,21 @@ static lux_status over_budget(const lux_engine *e, int no_solver, lux_diag *d)
     } while (0)
     PART("needs ", e->need.total, 1);
     PART(", budget is ", e->budget, 1);
-    PART(" (venue ", e->need.load, 0);
+    const char *sep = " (";
+    if (e->need.load > 0) { /* engine_start_plain has no venue */
+        PART(" (venue ", e->need.load, 0);
+        sep = ", ";
+    }
     if (!no_solver)
         PART(", solver ", e->need.solver + e->need.problem + e->need.targets + e->need.grid, 0);
     for (int i = 0; i < e->nresv; i++) {
         char name[64];
-        snprintf(name, sizeof name, ", %s ", e->resv[i].name);
+        snprintf(name, sizeof name, "%s%s ", sep, e->resv[i].name);
         PART(name, need(e->resv[i].bytes), 0);
+        sep = ", ";
     }
 #undef PART
-    snprintf(p, cap, no_solver ? "; raise memory = in venue.ini)"
+    snprintf(p, cap, e->need.load == 0 ? ")" : no_solver ? "; raise memory = in venue.ini)"
                                : "; raise memory = in venue.ini or pass --memory)");
 done:
     return lux_diag_set(d, LUX_EBUDGET, 0, NULL, "%s", msg);
@@ -429,6 +442,37 @@ lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *
     if (s != LUX_OK)
         return s;
     return start_sized(e, lpv_path, opt, d);
+}
+
+lux_status engine_start_plain(lux_engine *e, const engine_opts *opt, lux_diag *d)
+{
+    static const engine_opts none;
+    memset(e, 0, sizeof *e);
+    if (opt == NULL)
+        opt = &none;
+    if (opt->painter)
+        return lux_diag_set(d, LUX_EINVAL, 0, NULL, "a painter needs a venue");
+    lux_status s;
+    uint64_t resv;
+    if ((s = ask_reservations(e, opt, &resv, d)) != LUX_OK)
+        return s;
+    e->need.resv = e->need.total = resv;
+    e->budget = opt->budget != 0 ? opt->budget : resv;
+    if (e->need.total > e->budget && !opt->over_budget_ok)
+        return over_budget(e, 1, d);
+    if ((e->block = malloc((size_t)resv)) == NULL)
+        return lux_diag_set(d, LUX_ENOMEM, 0, NULL, "cannot allocate the %llu-byte arena",
+                            (unsigned long long)resv);
+    arena_init(&e->arena, e->block, (size_t)resv, 0);
+    if (opt->fail_at > 0)
+        arena_fail_at(&e->arena, opt->fail_at - 1);
+    if ((s = take_resv(e)) != LUX_OK) {
+        engine_stop(e);
+        return lux_diag_set(d, s, 0, NULL, "arena exhausted during start-up (%s)",
+                            lux_strerror(s));
+    }
+    arena_seal(&e->arena);
+    return LUX_OK;
 }
 
 lux_status engine_start_venue(lux_engine *e, const lux_venue *v, const engine_opts *opt,

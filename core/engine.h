@@ -217,6 +217,14 @@ lux_status engine_start(lux_engine *e, const char *lpv_path, const engine_opts *
 lux_status engine_start_venue(lux_engine *e, const lux_venue *v, const engine_opts *opt,
                               lux_diag *d);
 
+/* Start without a venue (luxpaint nnls): only the command's named blocks (opt->reserve,
+ * called with a zeroed header: the command sizes them from its own data through
+ * reserve_u), in one block, sealed. The budget is opt->budget, 0: the blocks' own total
+ * (the problem's size; there is no venue.ini to set one). Over it: the budget message
+ * "needs X MiB, budget is Y MiB (NAME A MiB, ...)", LUX_EBUDGET, before allocating.
+ * opt->painter is refused (LUX_EINVAL). Errors: LUX_EBUDGET, LUX_ENOMEM, LUX_ERANGE. */
+lux_status engine_start_plain(lux_engine *e, const engine_opts *opt, lux_diag *d);
+
 /* Release the block (end of the program). Safe on a zeroed or stopped engine. */
 void engine_stop(lux_engine *e);
 
