@@ -112,6 +112,20 @@ sweep grid "$O/grid.csv" $LUXPAINT measure "$V" --look "$T/look.ini" --grid desk
 sweep plan "$O/plan.csv $O/plan.png" $LUXPAINT plan "$V" --look "$T/look.ini" -o "$O/plan.csv" \
   --png "$O/plan.png"
 sweep report "$O/rep/index.html" $LUXPAINT report "$V" --look "$T/look.ini" -o "$O/rep"
+# nnls has no venue: the engine's start-up without one (engine_start_plain), its named
+# blocks A, b, weights, upper, x, solver and output buffer; the messages name the command
+H='%%MatrixMarket matrix array real general'
+printf '%s\n3 2\n1\n0\n0\n0\n1\n0\n' "$H" >"$T/A.mtx"
+printf '%s\n3 1\n2\n-1\n5\n' "$H" >"$T/b.mtx"
+printf '%s\n3 1\n1\n2\n1\n' "$H" >"$T/w.mtx"
+printf '%s\n2 1\n1.5\ninf\n' "$H" >"$T/u.mtx"
+rm -rf "$T/out"; mkdir -p "$T/out"; outs="$O/x.mtx"
+fails nnls "luxpaint nnls" $LUXPAINT nnls "$T/A.mtx" "$T/b.mtx" --weights "$T/w.mtx" \
+  --upper "$T/u.mtx" -o "$O/x.mtx"
+[ "$n" -eq 7 ] && ok || bad "nnls: $n start-up allocations, expected 7 (one per block)"
+env $LUXPAINT nnls "$T/A.mtx" "$T/b.mtx" --weights "$T/w.mtx" --upper "$T/u.mtx" \
+  -o "$O/x.mtx" >"$T/stdout" 2>"$T/stderr" && [ -s "$O/x.mtx" ] && ok ||
+  bad "nnls: the clean run failed: $(cat "$T/stderr")"
 # push, serve and demo: start-up comes before any link, listener, rack or step; their
 # clean runs need a rack or a client, so these sweep start-up only (their clean runs are
 # it_push's, it_serve's and it_demo's); demo writes its files beside the venue
