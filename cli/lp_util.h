@@ -19,8 +19,8 @@ int lp_report_diag(const char *file, const lux_diag *d, lux_status s);
  * (the allocations it made) and the program exits 0 there, before doing anything. */
 int lp_start(lux_engine *e, const char *venue, engine_opts *o);
 
-/* The two halves of the test mode, for a command that calls engine_start itself (serve):
- * the knob into o, and the end after a successful start-up. */
+/* The two halves of the test mode, for a command that starts the engine itself (serve;
+ * nnls, through engine_start_plain): the knob into o, and the end after a successful start-up. */
 void lp_start_faults(engine_opts *o);
 void lp_start_sweep_end(lux_engine *e);
 
