@@ -105,6 +105,13 @@ typedef struct nnls_operator {
      * then unused. */
     int (*gram_cols)(const void *ctx, const double *w, const int *js, int nf, int c, double *G,
                      size_t ldg, double *scratch, size_t len, int fresh);
+    /* (may be NULL) g (n) = Aᵀ W² (b - A x) for every column (W = diag(w), w NULL: 1; no
+     * mu), from state the operator keeps for w (in its ctx), without a pass over A's rows:
+     * nnls_reweight's steps propose with it. fresh 0: w and b are those of the last call.
+     * Returns 0 when it cannot (g unused). Its rounding is not apply / apply_t's, so no answer
+     * is accepted on it: the exact test recomputes the residual and gradient through them. */
+    int (*gradient)(const void *ctx, const double *w, const double *b, const double *x,
+                    double *g, int fresh);
 } nnls_operator;
 
 typedef struct nnls_problem {

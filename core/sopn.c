@@ -61,6 +61,7 @@ void sopn_operator(const lux_venue *v, nnls_operator *op)
     op->columns = op_columns;
     op->rows = op_rows;
     op->gram_cols = NULL; /* no Uᵀ U kept: K would cost m k² each time */
+    op->gradient = NULL;
 }
 
 /* The same operator over a sopn_ctx: the products of its venue, the norms with its gu. */
@@ -109,6 +110,7 @@ void sopn_operator_gram(sopn_ctx *ctx, const lux_venue *v, const double *gu,
     op->columns = gop_columns;
     op->rows = gop_rows;
     op->gram_cols = gop_gram_cols;
+    op->gradient = NULL; /* not yet */
 }
 
 /* The weight most rows share (w NULL: 1), from a few probes: K is then w0² G plus the

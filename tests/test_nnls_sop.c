@@ -400,7 +400,7 @@ TEST(kept_columns_across_solves)
     sopn_operator(v, &ck.in);
     sopn_operator(v, &cf.in);
     nnls_operator opk = {ck.in.ctx, cnt_apply, cnt_apply_t, cnt_column, ck.in.colnorms,
-                         cnt_columns, cnt_rows, NULL};
+                         cnt_columns, cnt_rows, NULL, NULL};
     nnls_operator opf = opk;
     ck.formed = cf.formed = 0;
     long fresh_total = 0;
