@@ -102,6 +102,7 @@ void sopn_operator_gram(sopn_ctx *ctx, const lux_venue *v, const double *gu,
 {
     ctx->v = v;
     ctx->gu = gu;
+    ctx->st = NULL;
     op->ctx = ctx;
     op->apply = gop_apply;
     op->apply_t = gop_apply_t;
@@ -462,4 +463,249 @@ void sopn_gram_cols_keep(const int *from, int keep, size_t k, double *G, size_t 
         memmove(scratch + nb * k, scratch + fb * k, k * sizeof *scratch);
         memmove(scratch + len / 2 + nb * k, scratch + len / 2 + fb * k, k * sizeof *scratch);
     }
+}
+
+/* ---- the factored Gram kept for the current weights (sopn_state) ---- */
+
+enum { ST_ALIGN = 64, ST_ROWS = 64, ST_UPDATE_ROWS = 1024, ST_UPDATES_MAX = 32 };
+
+static size_t st_need(size_t bytes) { return (bytes + ST_ALIGN - 1) / ST_ALIGN * ST_ALIGN; }
+
+size_t sopn_state_bytes(size_t m, size_t n, size_t k)
+{
+    size_t d = sizeof(double);
+    return st_need(k * k * d) + 2 * st_need(k * n * d) + 2 * st_need(m * d) + st_need(n * d) +
+           st_need(3 * k * d) + st_need(ST_ROWS * k * d);
+}
+
+void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum, k = v->s_rank, d = sizeof(double);
+    unsigned char *p = mem;
+    memset(st, 0, sizeof *st);
+    st->K = (double *)p, p += st_need(k * k * d);
+    st->H = (double *)p, p += st_need(k * n * d);
+    st->P = (double *)p, p += st_need(k * n * d);
+    st->wg = (double *)p, p += st_need(m * d);
+    st->ym = (double *)p, p += st_need(m * d);
+    st->atb = (double *)p, p += st_need(n * d);
+    st->yk = (double *)p, p += st_need(3 * k * d);
+    st->B = (double *)p;
+    if (v->s_form != LUX_S_LOWRANK || k == 0)
+        return;
+    /* P_j = Uᵀ Sd_j: direct_uh with all weights 1, every column */
+    for (uint32_t j0 = 0; j0 < n; j0 += 256) {
+        int js[256];
+        uint32_t cnt = n - j0 < 256 ? (uint32_t)n - j0 : 256;
+        for (uint32_t s = 0; s < cnt; s++)
+            js[s] = (int)(j0 + s);
+        direct_uh(v, NULL, js, 0, cnt, st->P + (size_t)j0 * k);
+    }
+}
+
+/* K (lower triangle) += d_r B_r B_rᵀ and H_j += d_r Sd_{i_r j} B_r for the nr rows rows[]
+ * of one channel ch with ascending caches, B (row-major nr x k) their rows of U: each
+ * column's direct entries are merged with the rows' caches from a binary search on. */
+static void st_rows_apply(const lux_venue *v, const uint32_t *rows, const double *d,
+                          size_t nr, uint32_t ch, const double *B, double *K, double *H)
+{
+    size_t k = v->s_rank, nc = v->ncaches;
+    for (size_t r = 0; r < nr; r++) {
+        const double *b = B + r * k;
+        for (size_t p = 0; p < k; p++) {
+            double a = d[r] * b[p];
+            double *Kp = K + p * k;
+            for (size_t q = 0; q <= p; q++)
+                Kp[q] += a * b[q];
+        }
+    }
+    uint32_t c_lo = (uint32_t)(rows[0] % nc), c_hi = (uint32_t)(rows[nr - 1] % nc);
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        uint32_t e = sop_direct_from(v, j, c_lo), end = v->sd_ptr[j + 1];
+        size_t r = 0;
+        double t = v->nchannels == 1 ? 1.0 : (double)v->lum[j].color[ch];
+        double *Hj = H + (size_t)j * k;
+        while (e < end && v->sd_idx[e] <= c_hi && r < nr) {
+            uint32_t ce = v->sd_idx[e], cr = (uint32_t)(rows[r] % nc);
+            if (ce < cr) {
+                e++;
+            } else if (cr < ce) {
+                r++;
+            } else {
+                double a = d[r] * t * (double)v->sd_val[e];
+                const double *b = B + r * k;
+                for (size_t q = 0; q < k; q++)
+                    Hj[q] += a * b[q];
+                e++, r++;
+            }
+        }
+    }
+}
+
+/* K and H += the rows with w_i² != ref_i² (ref NULL: w0 for every row), d = their
+ * difference, in blocks of ST_ROWS rows of one channel gathered from U once. Returns how
+ * many rows. */
+LUX_CLONES static size_t st_rows(const lux_venue *v, const double *w, const double *ref,
+                                 double w0, double *K, double *H, double *Bp)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, k = v->s_rank, nc = v->ncaches, total = 0;
+    double d[ST_ROWS];
+    uint32_t rows[ST_ROWS];
+    size_t per = ST_ROWS;
+    size_t i = 0;
+    while (i < m) {
+        size_t nr = 0;
+        uint32_t ch = (uint32_t)(i / nc);
+        for (; i < m && nr < per && (uint32_t)(i / nc) == ch; i++) {
+            double wi = w ? w[i] : 1.0, ri = ref ? ref[i] : w0, di = wi * wi - ri * ri;
+            if (di != 0)
+                d[nr] = di, rows[nr++] = (uint32_t)i;
+        }
+        if (nr == 0)
+            continue;
+        for (size_t q = 0; q < k; q++) {
+            const float *uq = v->sb_U + q * m;
+            for (size_t r = 0; r < nr; r++)
+                Bp[r * k + q] = (double)uq[rows[r]];
+        }
+        st_rows_apply(v, rows, d, nr, ch, Bp, K, H);
+        total += nr;
+    }
+    return total;
+}
+
+int sopn_state_update(sopn_state *st, const lux_venue *v, const double *gu, const double *w)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum, k = v->s_rank;
+    if (v->s_form != LUX_S_LOWRANK || k == 0)
+        return 0;
+    if (st->valid) {
+        size_t nd = 0;
+        for (size_t i = 0; i < m; i++)
+            nd += (w ? w[i] : 1.0) != st->wg[i];
+        if (nd == 0)
+            return 1;
+        if (nd <= ST_UPDATE_ROWS && st->updates < ST_UPDATES_MAX) {
+            for (size_t p = 0; p < k; p++) /* the lower triangle takes the rows */
+                for (size_t q = p + 1; q < k; q++)
+                    st->K[p * k + q] = 0;
+            st_rows(v, w, st->wg, 0.0, st->K, st->H, st->B);
+            sopn_mirror(st->K, k);
+            for (size_t i = 0; i < m; i++)
+                st->wg[i] = w ? w[i] : 1.0;
+            st->updates++, st->update_count++, st->atb_valid = 0;
+            return 2;
+        }
+    }
+    double w0 = gu ? common_weight(w, m) : 0.0;
+    for (size_t i = 0; i < k * k; i++)
+        st->K[i] = gu ? w0 * w0 * gu[i] : 0.0;
+    for (size_t i = 0; i < k * n; i++)
+        st->H[i] = w0 * w0 * st->P[i];
+    st_rows(v, w, NULL, w0, st->K, st->H, st->B); /* no gu: w0 = 0, every row */
+    sopn_mirror(st->K, k);
+    for (size_t i = 0; i < m; i++)
+        st->wg[i] = w ? w[i] : 1.0;
+    st->valid = 1, st->updates = 0, st->fresh_count++, st->atb_valid = 0;
+    return 3;
+}
+
+int sopn_state_gram_cols(sopn_state *st, const lux_venue *v, const double *gu,
+                         const double *w, const int *js, int nf, int c, double *G, size_t ldg,
+                         double *scratch, size_t len, int fresh)
+{
+    size_t k = v->s_rank, nn = (size_t)nf + (size_t)c;
+    if (v->s_form != LUX_S_LOWRANK || k == 0 || nf < 0 || c < 1 || len < k ||
+        ldg < nn)
+        return 0;
+    if (fresh || !st->valid)
+        sopn_state_update(st, v, gu, w);
+    double *KC = scratch;
+    for (size_t s = 0; s < (size_t)c; s++) {
+        size_t b = (size_t)nf + s;
+        const float *cb = v->sb_C + (size_t)js[b] * k;
+        const double *Hb = st->H + (size_t)js[b] * k;
+        for (size_t p = 0; p < k; p++)
+            KC[p] = lux_dot_fd(cb, st->K + p * k, k) + Hb[p];
+        double *Gs = G + s * ldg;
+        for (size_t a = 0; a <= b; a++) {
+            const float *ca = v->sb_C + (size_t)js[a] * k;
+            Gs[a] = lux_dot_fd(ca, KC, k) + lux_dot_fd(cb, st->H + (size_t)js[a] * k, k) +
+                    direct_dot(v, w, (uint32_t)js[a], (uint32_t)js[b]);
+        }
+    }
+    return 1;
+}
+
+LUX_CLONES int sopn_state_gradient(sopn_state *st, const lux_venue *v, const double *gu,
+                                   const double *w, const double *b, const double *x,
+                                   double *g, int fresh)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum, k = v->s_rank;
+    if (v->s_form != LUX_S_LOWRANK || k == 0)
+        return 0;
+    if (fresh || !st->valid)
+        sopn_state_update(st, v, gu, w);
+    if (fresh || !st->atb_valid) { /* Sᵀ W² b, one pass */
+        for (size_t i = 0; i < m; i++)
+            st->ym[i] = (w ? w[i] * w[i] : 1.0) * b[i];
+        sop_light_t(v, SOP_ALL, st->ym, st->atb);
+        st->atb_valid = 1;
+    }
+    double *cx = st->yk, *hx = cx + k, *kcx = hx + k;
+    memset(cx, 0, 2 * k * sizeof *cx);
+    for (size_t j = 0; j < n; j++) {
+        if (x[j] == 0)
+            continue;
+        const float *cj = v->sb_C + j * k;
+        const double *Hj = st->H + j * k;
+        for (size_t q = 0; q < k; q++) {
+            cx[q] += x[j] * (double)cj[q];
+            hx[q] += x[j] * Hj[q];
+        }
+    }
+    for (size_t p = 0; p < k; p++) {
+        double s = 0;
+        const double *Kp = st->K + p * k;
+        for (size_t q = 0; q < k; q++)
+            s += Kp[q] * cx[q];
+        kcx[p] = s + hx[p]; /* K C x + H x: what every c_j meets */
+    }
+    /* the direct part: Sdᵀ W² Sd x */
+    sop_light(v, SOP_DIRECT, x, st->ym);
+    for (size_t i = 0; i < m; i++)
+        st->ym[i] *= w ? w[i] * w[i] : 1.0;
+    sop_light_t(v, SOP_DIRECT, st->ym, g);
+    for (size_t j = 0; j < n; j++) {
+        const float *cj = v->sb_C + j * k;
+        const double *Hj = st->H + j * k;
+        double s = lux_dot_fd(cj, kcx, k);
+        for (size_t q = 0; q < k; q++)
+            s += Hj[q] * cx[q];
+        g[j] = st->atb[j] - g[j] - s;
+    }
+    return 1;
+}
+
+static int sop_gram_cols(const void *ctx, const double *w, const int *js, int nf, int c,
+                         double *G, size_t ldg, double *scratch, size_t len, int fresh)
+{
+    const sopn_ctx *g = ctx;
+    return sopn_state_gram_cols(g->st, g->v, g->gu, w, js, nf, c, G, ldg, scratch, len, fresh);
+}
+
+static int sop_gradient(const void *ctx, const double *w, const double *b, const double *x,
+                        double *gr, int fresh)
+{
+    const sopn_ctx *g = ctx;
+    return sopn_state_gradient(g->st, g->v, g->gu, w, b, x, gr, fresh);
+}
+
+void sopn_operator_state(sopn_ctx *ctx, const lux_venue *v, const double *gu,
+                         sopn_state *st, nnls_operator *op)
+{
+    sopn_operator_gram(ctx, v, gu, op);
+    ctx->st = st;
+    op->gram_cols = sop_gram_cols;
+    op->gradient = sop_gradient;
 }

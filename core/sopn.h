@@ -72,13 +72,60 @@ int sopn_gram_border(const lux_venue *v, const double *gu, const double *w, cons
  * O(m k² / 2) part of every column norm, done once (engine start-up). */
 void sopn_gram(const lux_venue *v, double *gu, double *scratch, size_t len);
 
+/* The factored Gram kept for the current weights wg (issue 17, the warm re-solve), in
+ * memory the caller reserves (sopn_state_bytes, at start-up):
+ *     K = Uᵀ W² U (k x k, both triangles), H = Uᵀ W² Sd (k x n, column j at H + j k),
+ * and P = Uᵀ Sd (k x n, unweighted, sopn_state_init once), so that a fresh H is
+ * w0² P plus the rows off the common weight w0, and a fresh K is w0² Uᵀ U plus the same
+ * rows. sopn_state_update brings K and H to new weights by the rows whose weight changed
+ * (K += d_i u_i u_iᵀ, H_j += d_i Sd_ij u_i, d_i = w_i² - wg_i²) when they are few, else
+ * afresh. With it the Gram entries of any columns and the gradient of all of them cost
+ * O(k² + k n + nnz) instead of a pass over U's m x k. */
+typedef struct sopn_state {
+    double *K, *H, *P;   /* (k*k), (k*n), (k*n) */
+    double *wg;          /* (m) the weights K and H are for */
+    double *atb;         /* (n) Aᵀ W² b for wg and the last gradient call's b */
+    double *ym;          /* (m) scratch: W² Sd x */
+    double *yk;          /* (3 k) scratch: C x, H x, K C x */
+    double *B;           /* (64 k) scratch: rows of U gathered for an update */
+    int valid;           /* K and H are for wg */
+    int updates;         /* updates by rows since the last fresh K and H */
+    int atb_valid;
+    unsigned long fresh_count, update_count; /* how K and H were brought up to date */
+} sopn_state;
+
+/* Bytes sopn_state_take carves (alignment to 64 bytes included) for venue sizes m, n, k. */
+size_t sopn_state_bytes(size_t m, size_t n, size_t k);
+/* Lay the state's arrays out in mem (sopn_state_bytes(m, n, k) bytes, 64-byte aligned),
+ * and compute P = Uᵀ Sd (O(nnz(Sd) k)); the state starts invalid. */
+void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem);
+/* Bring K and H to the weights w (NULL: all 1; a dense venue or k = 0: nothing, 0), with gu = Uᵀ U (lower triangle) for a
+ * fresh K: returns 1 when they were already for w, 2 when updated by rows, 3 afresh. */
+int sopn_state_update(sopn_state *st, const lux_venue *v, const double *gu, const double *w);
+
+/* sopn_gram_border's contract from the state (brought to w when fresh, as the last call
+ * left it otherwise): scratch needs k doubles. O(c (k² + (nf + c) k) + direct dots). */
+int sopn_state_gram_cols(sopn_state *st, const lux_venue *v, const double *gu,
+                         const double *w, const int *js, int nf, int c, double *G, size_t ldg,
+                         double *scratch, size_t len, int fresh);
+/* g (n) = Sᵀ W² (b - S x) from the state (brought to w and Sᵀ W² b recomputed when fresh):
+ * Sᵀ W² S x = Sdᵀ W² Sd x + Hᵀ C x + Cᵀ H x + Cᵀ K C x, O(k n + k² + nnz). */
+int sopn_state_gradient(sopn_state *st, const lux_venue *v, const double *gu,
+                        const double *w, const double *b, const double *x, double *g,
+                        int fresh);
+
 /* An operator whose column norms use gu (as sopn_colnorms_gram): ctx holds v and gu and
- * must outlive op. */
+ * must outlive op. With st (may be NULL) its gram_cols and gradient hooks come from the
+ * state (sopn_state_gram_cols, sopn_state_gradient). */
 typedef struct sopn_ctx {
     const lux_venue *v;
     const double *gu;      /* (k*k) Uᵀ U, or NULL */
+    sopn_state *st;        /* the factored Gram kept across solves, or NULL */
 } sopn_ctx;
 void sopn_operator_gram(sopn_ctx *ctx, const lux_venue *v, const double *gu,
                         nnls_operator *op);
+/* The same with the state st (sopn_state_init'ed; must outlive op). */
+void sopn_operator_state(sopn_ctx *ctx, const lux_venue *v, const double *gu,
+                         sopn_state *st, nnls_operator *op);
 
 #endif

@@ -1,0 +1,208 @@
+/* The factored Gram kept for the current weights (core/sopn.h sopn_state) against the
+ * venue's dense expansion (tests/sop_fixture.h, built entry by entry from the contract)
+ * and against apply / apply_t (sop_light, sop_light_t, which test_sop checks): the
+ * gradient hook g = Sᵀ W² (b - S x) and the Gram columns of the gram_cols hook, with a
+ * direct part, 1 and 3 channels, weights off the common one, after updates by rows and
+ * afresh; an updated state equals a fresh one to rounding. No heap call in the state's
+ * work after its memory is handed over (tests/heap_count.h). */
+#include "harness.h"
+#include "heap_count.h"
+#include "sop_fixture.h"
+#include "../core/sop.h"
+#include "../core/sopn.h"
+
+#include <math.h>
+
+typedef struct fx {
+    sopf f;
+    size_t m, n, k;
+    double *gu, *w, *b, *x, *g, *r, *gt, *G, *scr;
+    void *mem;
+    sopn_state st;
+} fx;
+
+static void fx_make(fx *t, uint32_t nc, uint32_t nch, uint32_t n, uint32_t k, uint64_t seed)
+{
+    memset(t, 0, sizeof *t);
+    sopf_make(&t->f, nc, nch, n, k, 0.3, seed);
+    t->m = (size_t)nc * nch, t->n = n, t->k = k;
+    size_t m = t->m;
+    t->gu = calloc(k * k + 1, sizeof(double));
+    t->w = calloc(m, sizeof(double)), t->b = calloc(m, sizeof(double));
+    t->r = calloc(m, sizeof(double));
+    t->x = calloc(n, sizeof(double)), t->g = calloc(n, sizeof(double));
+    t->gt = calloc(n, sizeof(double));
+    t->G = calloc((size_t)n * n, sizeof(double));
+    t->scr = calloc(m + k + 1, sizeof(double));
+    t->mem = aligned_alloc(64, sopn_state_bytes(m, n, k));
+    sopn_gram(&t->f.lo, t->gu, t->scr, m);
+    sopn_state_init(&t->st, &t->f.lo, t->mem);
+    for (size_t i = 0; i < m; i++) {
+        t->w[i] = 1.5; /* the common weight */
+        t->b[i] = 100.0 * sopf_u01(&t->f.rng);
+    }
+    for (size_t j = 0; j < n; j++) /* about a third at zero */
+        t->x[j] = sopf_u01(&t->f.rng) < 0.35 ? 0.0 : sopf_u01(&t->f.rng);
+}
+
+static void fx_free(fx *t)
+{
+    sopf_free(&t->f);
+    free(t->gu), free(t->w), free(t->b), free(t->r), free(t->x), free(t->g), free(t->gt);
+    free(t->G), free(t->scr), free(t->mem);
+}
+
+/* Weight rows [i0, i0 + cnt) off the common one (0, 0.3, 4 in turn). */
+static void paint(fx *t, size_t i0, size_t cnt, double scale)
+{
+    static const double ws[3] = {0.0, 0.3, 4.0};
+    for (size_t i = i0; i < i0 + cnt && i < t->m; i++)
+        t->w[i] = scale * ws[i % 3];
+}
+
+/* ||W a_j|| from the dense expansion, and ||W b||, ||W A||_F. */
+static double wcol(const fx *t, size_t j)
+{
+    double s = 0;
+    for (size_t i = 0; i < t->m; i++) {
+        double a = t->w[i] * (t->f.xd[j * t->m + i] + t->f.xb[j * t->m + i]);
+        s += a * a;
+    }
+    return sqrt(s);
+}
+
+/* The hook's gradient against sop_light / sop_light_t: relative 1e-10 of
+ * ||W a_j|| (||W b|| + ||W A|| ||x||). */
+static void check_gradient(fx *t, int fresh)
+{
+    const lux_venue *v = &t->f.lo;
+    heap_calls = 0, heap_counting = 1;
+    int ok = sopn_state_gradient(&t->st, v, t->gu, t->w, t->b, t->x, t->g, fresh);
+    heap_counting = 0;
+    CHECK(ok == 1);
+    CHECK_EQ_INT((int)heap_calls, 0);
+    sop_light(v, SOP_ALL, t->x, t->r);
+    double wb = 0, wa = 0, xx = 0;
+    for (size_t i = 0; i < t->m; i++) {
+        wb += t->w[i] * t->w[i] * t->b[i] * t->b[i];
+        t->r[i] = t->w[i] * t->w[i] * (t->b[i] - t->r[i]);
+    }
+    sop_light_t(v, SOP_ALL, t->r, t->gt);
+    for (size_t j = 0; j < t->n; j++) {
+        double c = wcol(t, j);
+        wa += c * c, xx += t->x[j] * t->x[j];
+    }
+    for (size_t j = 0; j < t->n; j++)
+        CHECK_NEAR(t->g[j], t->gt[j], 1e-10 * wcol(t, j) * (sqrt(wb) + sqrt(wa * xx)) + 1e-300);
+}
+
+/* The Gram columns of js[nf .. nf + c) against the expansion's s_aᵀ W² s_b. */
+static void check_gram(fx *t, const int *js, int nf, int c, int fresh)
+{
+    const lux_venue *v = &t->f.lo;
+    size_t ld = (size_t)(nf + c);
+    heap_calls = 0, heap_counting = 1;
+    int ok = sopn_state_gram_cols(&t->st, v, t->gu, t->w, js, nf, c, t->G, ld, t->scr, t->k,
+                                  fresh);
+    heap_counting = 0;
+    CHECK(ok == 1);
+    CHECK_EQ_INT((int)heap_calls, 0);
+    for (int s = 0; s < c; s++)
+        for (int a = 0; a <= nf + s; a++) {
+            size_t ja = (size_t)js[a], jb = (size_t)js[nf + s];
+            long double e = 0;
+            for (size_t i = 0; i < t->m; i++)
+                e += (long double)t->w[i] * t->w[i] *
+                     (t->f.xd[ja * t->m + i] + t->f.xb[ja * t->m + i]) *
+                     (t->f.xd[jb * t->m + i] + t->f.xb[jb * t->m + i]);
+            CHECK_NEAR(t->G[(size_t)s * ld + (size_t)a], (double)e,
+                       1e-12 * wcol(t, ja) * wcol(t, jb) + 1e-300);
+        }
+}
+
+/* K and H of two states for the same weights agree to rounding. */
+static void check_same(const fx *t, const sopn_state *a, const sopn_state *b)
+{
+    double km = 0, hm = 0;
+    for (size_t i = 0; i < t->k * t->k; i++)
+        km = fmax(km, fabs(b->K[i]));
+    for (size_t i = 0; i < t->k * t->n; i++)
+        hm = fmax(hm, fabs(b->H[i]));
+    for (size_t i = 0; i < t->k * t->k; i++)
+        CHECK_NEAR(a->K[i], b->K[i], 1e-12 * km);
+    for (size_t i = 0; i < t->k * t->n; i++)
+        CHECK_NEAR(a->H[i], b->H[i], 1e-12 * hm + 1e-300);
+}
+
+static void run_family(uint32_t nc, uint32_t nch, uint32_t n, uint32_t k, uint64_t seed)
+{
+    fx t;
+    fx_make(&t, nc, nch, n, k, seed);
+    const lux_venue *v = &t.f.lo;
+    paint(&t, t.m / 5, t.m / 7, 1.0);
+    /* afresh: K and H from P and gu plus the painted rows */
+    CHECK_EQ_INT(sopn_state_update(&t.st, v, t.gu, t.w), 3);
+    CHECK_EQ_INT(sopn_state_update(&t.st, v, t.gu, t.w), 1); /* nothing changed */
+    check_gradient(&t, 1);
+    check_gradient(&t, 0); /* the kept Sᵀ W² b */
+    int js[64], nj = 0;
+    for (size_t j = 0; j < t.n && nj < 64; j += 2)
+        js[nj++] = (int)j;
+    for (size_t j = 1; j < t.n && nj < 64; j += 2)
+        js[nj++] = (int)j;
+    check_gram(&t, js, nj / 2, nj - nj / 2, 1);
+    check_gram(&t, js, 0, nj, 0);
+    /* strokes: a few rows change (some back to the common weight), K and H updated */
+    void *mem2 = aligned_alloc(64, sopn_state_bytes(t.m, t.n, t.k));
+    sopn_state fresh;
+    sopn_state_init(&fresh, v, mem2);
+    for (int stroke = 0; stroke < 3; stroke++) {
+        paint(&t, (size_t)(stroke * 11 + 3) % t.m, 9, 0.5 + stroke);
+        t.w[t.m / 5 + (size_t)stroke] = 1.5;
+        for (size_t j = 0; j < t.n; j++)
+            t.x[j] = t.x[j] > 0 ? t.x[j] * 1.1 : 0.0;
+        t.b[(size_t)stroke * 7 % t.m] += 50.0;
+        check_gradient(&t, 1);
+        CHECK_EQ_INT((int)t.st.update_count, stroke + 1);
+        check_gram(&t, js, nj - 3, 3, 1);
+        fresh.valid = 0;
+        CHECK_EQ_INT(sopn_state_update(&fresh, v, t.gu, t.w), 3);
+        check_same(&t, &t.st, &fresh);
+    }
+    /* past the update count: afresh again */
+    t.st.updates = 32;
+    paint(&t, 0, 3, 2.0);
+    CHECK_EQ_INT(sopn_state_update(&t.st, v, t.gu, t.w), 3);
+    check_gradient(&t, 0);
+    /* no Uᵀ U: every row */
+    t.st.valid = 0;
+    CHECK_EQ_INT(sopn_state_update(&t.st, v, NULL, t.w), 3);
+    check_gradient(&t, 1);
+    free(mem2);
+    fx_free(&t);
+}
+
+TEST(three_channels_rank_seven) { run_family(150, 3, 13, 7, 1); }
+TEST(one_channel_rank_thirteen) { run_family(200, 1, 9, 13, 2); }
+TEST(rank_past_a_row_block) { run_family(90, 3, 17, 70, 3); }
+
+/* A dense venue or rank 0: the hooks decline. */
+TEST(declines_without_factors)
+{
+    fx t;
+    fx_make(&t, 40, 3, 5, 3, 4);
+    CHECK_EQ_INT(sopn_state_gradient(&t.st, &t.f.de, t.gu, t.w, t.b, t.x, t.g, 1), 0);
+    int js[2] = {0, 1};
+    CHECK_EQ_INT(sopn_state_gram_cols(&t.st, &t.f.de, t.gu, t.w, js, 1, 1, t.G, 2, t.scr, 3, 1),
+                 0);
+    fx_free(&t);
+}
+
+int main(void)
+{
+    RUN(three_channels_rank_seven);
+    RUN(one_channel_rank_thirteen);
+    RUN(rank_past_a_row_block);
+    RUN(declines_without_factors);
+    return TEST_DONE();
+}
