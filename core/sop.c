@@ -103,7 +103,8 @@ static void sd_light_t(const lux_venue *v, const double *r, double *g)
 /* The rank-k products stream U once, in blocks of SOP_ROWS rows, with the k-vector they
  * need (C x, or U^T r so far) in a stack chunk of SOP_KCH basis columns: each entry of U
  * is read once per product, from cache, and C row by row (its columns are contiguous). */
-enum { SOP_ROWS = 512, SOP_KCH = 128, SOP_BATCH = 8, SOP_RGROUP = 16 };
+enum { SOP_ROWS = 512, SOP_KCH = 128, SOP_BATCH = 8, SOP_RGROUP = 32,
+       SOP_RKCH = 64 };
 
 static size_t min_z(size_t a, size_t b) { return a < b ? a : b; }
 
@@ -339,55 +340,50 @@ void sop_columns(const lux_venue *v, sop_part part, const uint32_t *js, uint32_t
     }
 }
 
-/* Rows rb[0..nr) (nr <= 4, each pc doubles, zero-padded to 4 rows) times columns j0 and j1
- * of C from basis column p0 on (pc of them): R[r * ld + j] += u_rᵀ C_j. A 4 x 2 register
- * block, so each float of C read converts once for four rows. */
-static inline void rows_kernel(const double *ub, size_t ldu, const float *c0, const float *c1,
-                               size_t pc, double out[4][2])
-{
-    lux_v4d a00 = lux_set4(0), a01 = a00, a10 = a00, a11 = a00, a20 = a00, a21 = a00,
-            a30 = a00, a31 = a00;
-    size_t q = 0;
-    for (; q + 4 <= pc; q += 4) {
-        lux_v4d x0 = lux_ld4f(c0 + q), x1 = lux_ld4f(c1 + q), u;
-        u = lux_ld4(ub + q), a00 += u * x0, a01 += u * x1;
-        u = lux_ld4(ub + ldu + q), a10 += u * x0, a11 += u * x1;
-        u = lux_ld4(ub + 2 * ldu + q), a20 += u * x0, a21 += u * x1;
-        u = lux_ld4(ub + 3 * ldu + q), a30 += u * x0, a31 += u * x1;
-    }
-    out[0][0] = lux_hsum4(a00), out[0][1] = lux_hsum4(a01);
-    out[1][0] = lux_hsum4(a10), out[1][1] = lux_hsum4(a11);
-    out[2][0] = lux_hsum4(a20), out[2][1] = lux_hsum4(a21);
-    out[3][0] = lux_hsum4(a30), out[3][1] = lux_hsum4(a31);
-    for (; q < pc; q++)
-        for (int r = 0; r < 4; r++) {
-            out[r][0] += ub[(size_t)r * ldu + q] * (double)c0[q];
-            out[r][1] += ub[(size_t)r * ldu + q] * (double)c1[q];
-        }
-}
-
 /* R's rows s0 .. s0 + nr (nr <= SOP_RGROUP) += their bounced part U_rows C, the rows of U
- * gathered SOP_KCH basis columns at a time, then every pair of columns of C (in L1 while
- * the group's row quads read it) through rows_kernel. */
+ * gathered SOP_RKCH basis columns at a time (zero-padded to whole quads), then every pair
+ * of columns of C (in L1 while the group's row quads read it) times each quad of rows:
+ * C streams from memory once per group of rows. */
 LUX_CLONES static void rows_bounced(const lux_venue *v, const uint32_t *is, uint32_t nr,
                                     double *R, size_t ld)
 {
     size_t m = sop_m(v), k = v->s_rank, n = v->nlum;
-    double ub[SOP_RGROUP * SOP_KCH];
-    for (size_t p0 = 0; p0 < k; p0 += SOP_KCH) {
-        size_t pc = min_z(SOP_KCH, k - p0), nq = (nr + 3) / 4;
+    double ub[SOP_RGROUP * SOP_RKCH];
+    for (size_t p0 = 0; p0 < k; p0 += SOP_RKCH) {
+        size_t pc = min_z(SOP_RKCH, k - p0), nq = (nr + 3) / 4;
         memset(ub, 0, sizeof ub);
         for (size_t q = 0; q < pc; q++) {
             const float *uq = v->sb_U + (p0 + q) * m;
             for (uint32_t r = 0; r < nr; r++)
-                ub[r * SOP_KCH + q] = (double)uq[is[r]];
+                ub[r * SOP_RKCH + q] = (double)uq[is[r]];
         }
         for (size_t j = 0; j < n; j += 2) {
             size_t j1 = j + 1 < n ? j + 1 : j;
             const float *c0 = v->sb_C + j * k + p0, *c1 = v->sb_C + j1 * k + p0;
             for (size_t g = 0; g < nq; g++) {
-                double out[4][2];
-                rows_kernel(ub + g * 4 * SOP_KCH, SOP_KCH, c0, c1, pc, out);
+                /* a 4 x 2 register block over the chunk: each float of C read converts
+                   once for four rows (written out here, so it is compiled for the clone) */
+                const double *u0 = ub + g * 4 * SOP_RKCH, *u1 = u0 + SOP_RKCH,
+                             *u2 = u1 + SOP_RKCH, *u3 = u2 + SOP_RKCH;
+                lux_v4d a00 = lux_set4(0), a01 = a00, a10 = a00, a11 = a00, a20 = a00,
+                        a21 = a00, a30 = a00, a31 = a00;
+                size_t q = 0;
+                for (; q + 4 <= pc; q += 4) {
+                    lux_v4d x0 = lux_ld4f(c0 + q), x1 = lux_ld4f(c1 + q), u;
+                    u = lux_ld4(u0 + q), a00 += u * x0, a01 += u * x1;
+                    u = lux_ld4(u1 + q), a10 += u * x0, a11 += u * x1;
+                    u = lux_ld4(u2 + q), a20 += u * x0, a21 += u * x1;
+                    u = lux_ld4(u3 + q), a30 += u * x0, a31 += u * x1;
+                }
+                double out[4][2] = {{lux_hsum4(a00), lux_hsum4(a01)},
+                                    {lux_hsum4(a10), lux_hsum4(a11)},
+                                    {lux_hsum4(a20), lux_hsum4(a21)},
+                                    {lux_hsum4(a30), lux_hsum4(a31)}};
+                for (; q < pc; q++)
+                    for (size_t r = 0; r < 4; r++) {
+                        out[r][0] += u0[r * SOP_RKCH + q] * (double)c0[q];
+                        out[r][1] += u0[r * SOP_RKCH + q] * (double)c1[q];
+                    }
                 for (size_t r = g * 4; r < g * 4 + 4 && r < nr; r++) {
                     R[r * ld + j] += out[r - g * 4][0];
                     if (j1 != j)

@@ -506,8 +506,9 @@ void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem)
 /* K (lower triangle) += d_r B_r B_rᵀ and H_j += d_r Sd_{i_r j} B_r for the nr rows rows[]
  * of one channel ch with ascending caches, B (row-major nr x k) their rows of U: each
  * column's direct entries are merged with the rows' caches from a binary search on. */
-static void st_rows_apply(const lux_venue *v, const uint32_t *rows, const double *d,
-                          size_t nr, uint32_t ch, const double *B, double *K, double *H)
+LUX_CLONES static void st_rows_apply(const lux_venue *v, const uint32_t *rows,
+                                     const double *d, size_t nr, uint32_t ch, const double *B,
+                                     double *K, double *H)
 {
     size_t k = v->s_rank, nc = v->ncaches;
     for (size_t r = 0; r < nr; r++) {
@@ -545,8 +546,8 @@ static void st_rows_apply(const lux_venue *v, const uint32_t *rows, const double
 /* K and H += the rows with w_i² != ref_i² (ref NULL: w0 for every row), d = their
  * difference, in blocks of ST_ROWS rows of one channel gathered from U once. Returns how
  * many rows. */
-LUX_CLONES static size_t st_rows(const lux_venue *v, const double *w, const double *ref,
-                                 double w0, double *K, double *H, double *Bp)
+static size_t st_rows(const lux_venue *v, const double *w, const double *ref, double w0,
+                      double *K, double *H, double *Bp)
 {
     size_t m = (size_t)v->nchannels * v->ncaches, k = v->s_rank, nc = v->ncaches, total = 0;
     double d[ST_ROWS];

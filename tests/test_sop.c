@@ -92,8 +92,8 @@ TEST(lowrank_three_channels) { check_all(3, 4, 0.3, 1); }
 TEST(lowrank_one_channel) { check_all(1, 3, 0.5, 2); }
 TEST(lowrank_rank_zero_and_empty_columns) { check_all(3, 0, 0.0, 3); }
 TEST(lowrank_full_direct) { check_all(3, 6, 1.0, 4); }
-/* sop_rows' register blocks: k past one stack chunk (128) and not a multiple of 4, rows
- * past one group (16) and not a multiple of 4, an odd number of columns (11) */
+/* sop_rows' register blocks: k past two stack chunks (64) and not a multiple of 4, rows
+ * past three groups (32) and not a multiple of 4, an odd number of columns (11) */
 TEST(lowrank_rows_blocked) { check_all(3, 131, 0.2, 5); }
 
 /* A dense venue without a split: DIRECT is 0, BOUNCED is all of S. */
