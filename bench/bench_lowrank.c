@@ -5,11 +5,13 @@
  * look gives on the painted region (to compare the forms). */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
 #include "../core/engine.h"
 #include "../core/sop.h"
+#include "../core/sopn.h"
 #include "clock.h"
 
 /* Paint caches whose normal points up (floors), every `step`th from the first `from`, at
@@ -54,6 +56,81 @@ static double mean_painted(const lux_engine *e)
             n++;
         }
     return n ? s / n : 0;
+}
+
+/* The pieces of a warm re-solve on the factored Gram (core/sopn.h sopn_state), each timed
+ * alone after the solves above: the 120 rows of a 40-cache stroke (sop_rows, for nnls's
+ * column-norm update), the state brought to weights changed in those rows, the gradient
+ * hook (kept Sᵀ W² b, and fresh), one exact residual + gradient pass through apply /
+ * apply_t for comparison, and one batch of 64 entering columns' Gram (gram_cols); the
+ * repeatable ones as the best of 5 (the machine is shared). */
+static void phases(lux_engine *e)
+{
+    const lux_venue *v = &e->venue;
+    size_t m = (size_t)e->m, n = (size_t)e->n;
+    enum { NR = 120, NE = 64 };
+    uint32_t rows[NR];
+    uint32_t nr = 0;
+    for (size_t i = 0; i < m && nr < NR; i++) /* painted rows first, then any */
+        if (e->w[i] != e->gst.wg[i] || e->targets.painted[i % v->ncaches])
+            rows[nr++] = (uint32_t)i;
+    for (size_t i = 0; nr < NR && i < m; i++)
+        rows[nr++] = (uint32_t)i;
+    double *R = malloc(NR * n * sizeof *R), *g = malloc(n * sizeof *g);
+    double *G = malloc((n + NE) * NE * sizeof *G), *scr = malloc((m + n) * sizeof *scr);
+    double t0, t_rows = 1e30;
+    for (int rep = 0; rep < 5; rep++) { /* the best of 5: the machine is shared */
+        t0 = 1e3 * now();
+        sop_rows(v, rows, nr, R, n);
+        double t = 1e3 * now() - t0;
+        t_rows = t < t_rows ? t : t_rows;
+    }
+    sopn_state_update(&e->gst, v, e->gu, e->w);
+    for (uint32_t r = 0; r < nr; r++) /* a stroke's weights */
+        e->w[rows[r]] *= 1.25;
+    unsigned long upd = e->gst.update_count;
+    t0 = 1e3 * now();
+    sopn_state_update(&e->gst, v, e->gu, e->w);
+    double t_upd = 1e3 * now() - t0;
+    t0 = 1e3 * now();
+    sopn_state_gradient(&e->gst, v, e->gu, e->w, e->b, e->x, g, 1);
+    double t_gfresh = 1e3 * now() - t0;
+    double t_grad = 1e30;
+    for (int rep = 0; rep < 5; rep++) {
+        t0 = 1e3 * now();
+        sopn_state_gradient(&e->gst, v, e->gu, e->w, e->b, e->x, g, 0);
+        double t = 1e3 * now() - t0;
+        t_grad = t < t_grad ? t : t_grad;
+    }
+    t0 = 1e3 * now();
+    sop_light(v, SOP_ALL, e->x, scr);
+    for (size_t i = 0; i < m; i++)
+        scr[i] = e->w[i] * e->w[i] * (e->b[i] - scr[i]);
+    sop_light_t(v, SOP_ALL, scr, g);
+    double t_pass = 1e3 * now() - t0;
+    int js[512], nf = 0;
+    for (size_t j = 0; j < n && nf < 448; j++)
+        if (e->x[j] > 0)
+            js[nf++] = (int)j;
+    int c = 0;
+    for (size_t j = 0; j < n && c < NE; j++)
+        if (e->x[j] == 0)
+            js[nf + c++] = (int)j;
+    double t_gram = 1e30;
+    int ok = 0;
+    for (int rep = 0; rep < 5; rep++) {
+        t0 = 1e3 * now();
+        ok = e->op.gram_cols(e->op.ctx, e->w, js, nf, c, G, (size_t)(nf + c), scr, m, 0);
+        double t = 1e3 * now() - t0;
+        t_gram = t < t_gram ? t : t_gram;
+    }
+    printf("phase_rows_ms %.2f (%u rows)\nphase_state_update_ms %.2f (by rows: %d)\n"
+           "phase_gradient_fresh_ms %.2f\nphase_gradient_ms %.2f\nphase_exact_pass_ms %.2f\n"
+           "phase_gram_cols_ms %.2f (%d free, %d entering, ok %d)\n",
+           t_rows, nr, t_upd, (int)(e->gst.update_count - upd), t_gfresh, t_grad, t_pass,
+           t_gram, nf, c, ok);
+    printf("state_fresh %lu\nstate_updates %lu\n", e->gst.fresh_count, e->gst.update_count);
+    free(R), free(g), free(G), free(scr);
 }
 
 int main(int argc, char **argv)
@@ -115,6 +192,8 @@ int main(int argc, char **argv)
     printf("nudge_status %d\nnudge_ms %.1f\nnudge_cpu_ms %.1f\nnudge_fast %d\nnudge_kkt %.3g\n"
            "nudge_iterations %d\n", (int)s, nudge, nudge_cpu, r.nn.fast, r.nn.kkt_max,
            r.nn.iterations);
+    if (e.gst_mem != NULL)
+        phases(&e);
     engine_stop(&e);
     return 0;
 }

@@ -64,6 +64,8 @@ static lux_status sizes_k(const lpv_info *info, int no_solver, uint64_t resv, ui
             return LUX_ERANGE;
         sz->problem += 3 * need(g * g * sizeof(double)) + need(2 * k * g * sizeof(double)) +
                        3 * need(g * sizeof(double)) + 2 * need(g * sizeof(int)) + gw;
+        /* the factored Gram kept across solves (sopn_state), 64-aligned */
+        sz->problem += sopn_state_bytes((size_t)m, (size_t)n, (size_t)k) + 63;
     }
     sz->targets = tgt_set_bytes(info->ncaches, info->nchannels) +
                   tgt_history_bytes(info->ncaches, info->nchannels) +
@@ -218,6 +220,14 @@ static lux_status take_solver(lux_engine *e, lux_diag *d)
         if ((s = take(&e->arena, kk, sizeof(double), &e->gu)) != LUX_OK)
             return s;
         sopn_operator_gram(&e->opctx, v, e->gu, &e->op);
+        if (v->s_rank > 0) { /* the factored Gram the hooks and the guess keep up to date */
+            void *mem;
+            if ((s = arena_alloc(&e->arena, sopn_state_bytes(m, n, v->s_rank), 64, &mem)) !=
+                LUX_OK)
+                return s;
+            e->gst_mem = mem;
+            sopn_operator_state(&e->opctx, v, e->gu, &e->gst, &e->op);
+        }
     } else if ((s = take(&e->arena, m * n, sizeof(double), &e->A)) != LUX_OK) {
         return s;
     }
@@ -239,6 +249,8 @@ static lux_status take_solver(lux_engine *e, lux_diag *d)
         e->A[i] = (double)v->S[i];
     if (e->lowrank) /* the m k² / 2 part of every solve's column norms, once */
         sopn_gram(v, e->gu, e->scr, m);
+    if (e->gst_mem != NULL) /* P = Uᵀ Sd, once */
+        sopn_state_init(&e->gst, v, e->gst_mem);
     for (size_t j = 0; j < n; j++)
         e->u[j] = 1.0;
     if ((s = nnls_workspace_init_free(&e->ws, &e->arena, e->m, e->n,

@@ -156,10 +156,15 @@ typedef struct lux_engine {
     int *gfrom;            /* (size gn) positions of the columns a round keeps */
     nnls_workspace *gws;   /* the small solve's workspace (gn x gn) */
     /* appended (issue 17, warm re-solve): the last guess's columns gj[0..gkeep) with their
-       Gram (gK), Uᵀ W² Sd (gscr) and K = Uᵀ W² U (kscr), for the weights w_prev, so that a
+       Gram (gK) and Uᵀ W² Sd (gscr), for the weights w_prev (K: gst below), so that a
        warm guess updates them by the rows whose weight changed */
     int gvalid;            /* 1: they are the last solve's (engine_solve.c guess_rounds) */
     int gkeep;
+    /* appended (issue 17, warm re-solve): the factored Gram K = Uᵀ W² U, H = Uᵀ W² Sd kept
+       for the last weights (core/sopn.h sopn_state; low-rank venues with k > 0), which the
+       operator's gram_cols and gradient hooks and the cold guess bring up to date */
+    sopn_state gst;
+    void *gst_mem;         /* its arena block, NULL: none */
 } lux_engine;
 
 /* Arena bytes engine_start needs for the venue this header describes. Errors: LUX_ERANGE

@@ -116,12 +116,14 @@ static int guess_pick(lux_engine *e, const double *sc, int ns)
 
 /* The bounded NNLS of the columns e->gj[0..ns) on their normal equations G = S_Jᵀ W² S_J +
  * mu I (from the factors, core/sopn.h), written as ||Lᵀ x - L⁻¹ S_Jᵀ W² b|| with G = L Lᵀ
- * (a small ridge when G is singular to rounding); e->gx gets x. sjb (size n) = Sᵀ W² b. */
-static int guess_solve(lux_engine *e, double mu, const double *sjb, int ns, int nold)
+ * (a small ridge when G is singular to rounding), K = Uᵀ W² U (both triangles) for e->w;
+ * e->gx gets x. sjb (size n) = Sᵀ W² b. */
+static int guess_solve(lux_engine *e, const double *K, double mu, const double *sjb, int ns,
+                       int nold)
 {
     const lux_venue *v = &e->venue;
     size_t k = v->s_rank, g = (size_t)e->gn;
-    if (!sopn_gram_cols(v, e->kscr, e->w, e->gj, ns, nold, e->gK, g, e->gscr, 2 * k * g))
+    if (!sopn_gram_cols(v, K, e->w, e->gj, ns, nold, e->gK, g, e->gscr, 2 * k * g))
         return 0;
     double dmax = 0;
     for (int a = 0; a < ns; a++) {
@@ -218,8 +220,15 @@ static int guess_rounds(lux_engine *e, double mu, const double *seed)
             e->dx[e->gj[a]] = seed[e->gj[a]];
     }
     e->gvalid = 0; /* until this guess settles */
-    sopn_weighted_gram(v, e->gu, e->w, e->kscr, e->scr, m); /* scr: free until the rounds */
-    sopn_mirror(e->kscr, k);
+    /* K = Uᵀ W² U: the kept factored Gram brought to w (by the changed rows, or afresh),
+       so the solve's hooks find it done; without one, computed into kscr */
+    const double *K = e->kscr;
+    if (e->gst_mem != NULL && sopn_state_update(&e->gst, v, e->gu, e->w) != 0) {
+        K = e->gst.K;
+    } else {
+        sopn_weighted_gram(v, e->gu, e->w, e->kscr, e->scr, m); /* scr: free until the rounds */
+        sopn_mirror(e->kscr, k);
+    }
     for (int j = 0; seed != NULL && j < n; j++)
         if (seed[j] > 0 && (size_t)keep < g && e->dx[j] == 0) {
             e->gj[keep++] = j;
@@ -237,7 +246,7 @@ static int guess_rounds(lux_engine *e, double mu, const double *seed)
             sc = grad;
         }
         int ns = guess_pick(e, sc, keep);
-        if (ns == 0 || (ns == keep && round > 0) || !guess_solve(e, mu, sjb, ns, nold))
+        if (ns == 0 || (ns == keep && round > 0) || !guess_solve(e, K, mu, sjb, ns, nold))
             return round > 0; /* nothing to add, or no better guess: keep the last one */
         memset(e->dx, 0, (size_t)n * sizeof *e->dx);
         int *from = e->gfrom;
