@@ -58,6 +58,81 @@ static double mean_painted(const lux_engine *e)
     return n ? s / n : 0;
 }
 
+/* Every call the solver makes to the operator's hooks, timed (the wrappers call the
+ * engine's own): where a solve's time goes, without timers in the solver. */
+enum { H_APPLY, H_APPLY_T, H_COLUMN, H_COLNORMS, H_COLUMNS, H_ROWS, H_GRAM, H_GRAD, H_N };
+static const char *const hook_name[H_N] = {"apply",   "apply_t", "column",    "colnorms",
+                                           "columns", "rows",    "gram_cols", "gradient"};
+static nnls_operator orig;
+static double hook_ms[H_N];
+static int hook_calls[H_N];
+#define TIMED(h, call)                                                                     \
+    do {                                                                                   \
+        double t_ = 1e3 * now();                                                           \
+        call;                                                                              \
+        hook_ms[h] += 1e3 * now() - t_, hook_calls[h]++;                                   \
+    } while (0)
+static void w_apply(const void *c, const double *x, double *y)
+{
+    TIMED(H_APPLY, orig.apply(c, x, y));
+}
+static void w_apply_t(const void *c, const double *r, double *g)
+{
+    TIMED(H_APPLY_T, orig.apply_t(c, r, g));
+}
+static void w_column(const void *c, int j, double *col) { TIMED(H_COLUMN, orig.column(c, j, col)); }
+static int w_colnorms(const void *c, const double *w, double *cn, double *s, size_t len)
+{
+    int r = 0;
+    TIMED(H_COLNORMS, r = orig.colnorms(c, w, cn, s, len));
+    return r;
+}
+static void w_columns(const void *c, const int *js, int n, double *cols, size_t ld)
+{
+    TIMED(H_COLUMNS, orig.columns(c, js, n, cols, ld));
+}
+static void w_rows(const void *c, const int *is, int n, double *rows, size_t ld)
+{
+    TIMED(H_ROWS, orig.rows(c, is, n, rows, ld));
+}
+static int w_gram(const void *c, const double *w, const int *js, int nf, int n, double *G,
+                  size_t ldg, double *s, size_t len, int fresh)
+{
+    int r = 0;
+    TIMED(H_GRAM, r = orig.gram_cols(c, w, js, nf, n, G, ldg, s, len, fresh));
+    return r;
+}
+static int w_grad(const void *c, const double *w, const double *b, const double *x, double *g,
+                  int fresh)
+{
+    int r = 0;
+    TIMED(H_GRAD, r = orig.gradient(c, w, b, x, g, fresh));
+    return r;
+}
+
+static void hooks_wrap(nnls_operator *op)
+{
+    orig = *op;
+    op->apply = w_apply, op->apply_t = w_apply_t, op->column = w_column;
+    op->colnorms = orig.colnorms ? w_colnorms : NULL;
+    op->columns = orig.columns ? w_columns : NULL;
+    op->rows = orig.rows ? w_rows : NULL;
+    op->gram_cols = orig.gram_cols ? w_gram : NULL;
+    op->gradient = orig.gradient ? w_grad : NULL;
+}
+
+/* "hooks_<solve> <name>:<calls>:<ms> ..." for the hooks called since the last report. */
+static void hooks_report(const char *solve)
+{
+    printf("hooks_%s", solve);
+    for (int h = 0; h < H_N; h++)
+        if (hook_calls[h] > 0)
+            printf(" %s:%d:%.1f", hook_name[h], hook_calls[h], hook_ms[h]);
+    printf("\n");
+    memset(hook_ms, 0, sizeof hook_ms);
+    memset(hook_calls, 0, sizeof hook_calls);
+}
+
 /* The pieces of a warm re-solve on the factored Gram (core/sopn.h sopn_state), each timed
  * alone after the solves above: the 120 rows of a 40-cache stroke (sop_rows, for nnls's
  * column-norm update), the state brought to weights changed in those rows, the gradient
@@ -89,9 +164,15 @@ static void phases(lux_engine *e)
     for (uint32_t r = 0; r < nr; r++) /* a stroke's weights */
         e->w[rows[r]] *= 1.25;
     unsigned long upd = e->gst.update_count;
-    t0 = 1e3 * now();
-    sopn_state_update(&e->gst, v, e->gu, e->w);
-    double t_upd = 1e3 * now() - t0;
+    double t_upd = 1e30;
+    for (int rep = 0; rep < 5; rep++) { /* the stroke's rows up, down, up, ... */
+        for (uint32_t r = 0; rep > 0 && r < nr; r++)
+            e->w[rows[r]] *= rep % 2 ? 0.8 : 1.25;
+        t0 = 1e3 * now();
+        sopn_state_update(&e->gst, v, e->gu, e->w);
+        double t = 1e3 * now() - t0;
+        t_upd = t < t_upd ? t : t_upd;
+    }
     t0 = 1e3 * now();
     sopn_state_gradient(&e->gst, v, e->gu, e->w, e->b, e->x, g, 1);
     double t_gfresh = 1e3 * now() - t0;
@@ -124,7 +205,7 @@ static void phases(lux_engine *e)
         double t = 1e3 * now() - t0;
         t_gram = t < t_gram ? t : t_gram;
     }
-    printf("phase_rows_ms %.2f (%u rows)\nphase_state_update_ms %.2f (by rows: %d)\n"
+    printf("phase_rows_ms %.2f (%u rows)\nphase_state_update_ms %.2f (by rows: %d of 5)\n"
            "phase_gradient_fresh_ms %.2f\nphase_gradient_ms %.2f\nphase_exact_pass_ms %.2f\n"
            "phase_gram_cols_ms %.2f (%d free, %d entering, ok %d)\n",
            t_rows, nr, t_upd, (int)(e->gst.update_count - upd), t_gfresh, t_grad, t_pass,
@@ -151,6 +232,7 @@ int main(int argc, char **argv)
     }
     double t_start = (1e3 * now()) - t0;
     nnls_gram_from_factors(e.ws, hook); /* gram-cols: entering columns' Gram from S's factors */
+    hooks_wrap(&e.op);
     const lux_venue *v = &e.venue;
     printf("form %s\nrank %u\nrank_error %.3g\n", v->s_form == LUX_S_LOWRANK ? "lowrank" : "dense",
            v->s_rank, (double)v->s_rank_error);
@@ -168,6 +250,7 @@ int main(int argc, char **argv)
            "cold_mean_lux %.6g\n", np, (int)s, cold, r.nn.iterations, r.used, mean_painted(&e));
     printf("cold_free %d\ncold_refactorizations %d\ncold_cpu_ms %.1f\n", r.nn.nfree,
            r.nn.refactorizations, cold_cpu);
+    hooks_report("cold");
     /* one stroke: a small patch of the painted floor asks for more */
     memcpy(e.x0, e.x, (size_t)e.n * sizeof(double));
     uint32_t ns = paint_up(&e, 3 * np / 2, 40, 1, 450.0);
@@ -178,6 +261,7 @@ int main(int argc, char **argv)
     printf("stroke %u\nwarm_status %d\nwarm_ms %.1f\nwarm_iterations %d\nwarm_used %u\n"
            "warm_mean_lux %.6g\nwarm_cpu_ms %.1f\nwarm_fast %d\nwarm_kkt %.3g\n", ns, (int)s,
            warm, r.nn.iterations, r.used, mean_painted(&e), warm_cpu, r.nn.fast, r.nn.kkt_max);
+    hooks_report("warm");
     /* a gentler stroke: the importance of those 40 caches a little up (the same lit set
      * as a rule: nnls_reweight's fast path, warm_fast 1 above says whether it served) */
     memcpy(e.x0, e.x, (size_t)e.n * sizeof(double));
@@ -192,6 +276,7 @@ int main(int argc, char **argv)
     printf("nudge_status %d\nnudge_ms %.1f\nnudge_cpu_ms %.1f\nnudge_fast %d\nnudge_kkt %.3g\n"
            "nudge_iterations %d\n", (int)s, nudge, nudge_cpu, r.nn.fast, r.nn.kkt_max,
            r.nn.iterations);
+    hooks_report("nudge");
     if (e.gst_mem != NULL)
         phases(&e);
     engine_stop(&e);

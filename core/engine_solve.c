@@ -116,14 +116,14 @@ static int guess_pick(lux_engine *e, const double *sc, int ns)
 
 /* The bounded NNLS of the columns e->gj[0..ns) on their normal equations G = S_Jᵀ W² S_J +
  * mu I (from the factors, core/sopn.h), written as ||Lᵀ x - L⁻¹ S_Jᵀ W² b|| with G = L Lᵀ
- * (a small ridge when G is singular to rounding), K = Uᵀ W² U (both triangles) for e->w;
- * e->gx gets x. sjb (size n) = Sᵀ W² b. */
-static int guess_solve(lux_engine *e, const double *K, double mu, const double *sjb, int ns,
-                       int nold)
+ * (a small ridge when G is singular to rounding), K = Uᵀ W² U (both triangles) for e->w
+ * and H its Uᵀ W² Sd (k x n, NULL: computed for the columns); e->gx gets x. sjb (size n) = Sᵀ W² b. */
+static int guess_solve(lux_engine *e, const double *K, const double *H, double mu,
+                       const double *sjb, int ns, int nold)
 {
     const lux_venue *v = &e->venue;
     size_t k = v->s_rank, g = (size_t)e->gn;
-    if (!sopn_gram_cols(v, K, e->w, e->gj, ns, nold, e->gK, g, e->gscr, 2 * k * g))
+    if (!sopn_gram_cols_h(v, K, H, e->w, e->gj, ns, nold, e->gK, g, e->gscr, 2 * k * g))
         return 0;
     double dmax = 0;
     for (int a = 0; a < ns; a++) {
@@ -210,25 +210,28 @@ static int guess_rounds(lux_engine *e, double mu, const double *seed)
     double *sjb = e->x, *grad = e->xq; /* both free until the solve writes them */
     if (g < 1)
         return 0;
-    for (size_t i = 0; i < m; i++)
-        e->scr[i] = e->w[i] * e->w[i] * e->b[i];
-    sop_light_t(v, SOP_ALL, e->scr, sjb);
     memset(e->dx, 0, (size_t)n * sizeof *e->dx);
+    /* K = Uᵀ W² U: the kept factored Gram brought to w (by the changed rows, or afresh),
+       so the solve's hooks find it done, and Sᵀ W² b its gradient at 0; without one, K
+       computed into kscr and Sᵀ W² b in one pass */
+    const double *K = e->kscr, *H = NULL;
+    int kept = e->gst_mem != NULL &&
+               sopn_state_gradient(&e->gst, v, e->gu, e->w, e->b, e->dx, sjb, 1);
+    if (kept) {
+        K = e->gst.K, H = e->gst.H;
+    } else {
+        for (size_t i = 0; i < m; i++)
+            e->scr[i] = e->w[i] * e->w[i] * e->b[i];
+        sop_light_t(v, SOP_ALL, e->scr, sjb);
+        sopn_weighted_gram(v, e->gu, e->w, e->kscr, e->scr, m); /* scr: free until the rounds */
+        sopn_mirror(e->kscr, k);
+    }
     if (seed != NULL && guess_reuse(e)) { /* the last guess's columns, updated */
         keep = nold = e->gkeep;
         for (int a = 0; a < keep; a++)
             e->dx[e->gj[a]] = seed[e->gj[a]];
     }
     e->gvalid = 0; /* until this guess settles */
-    /* K = Uᵀ W² U: the kept factored Gram brought to w (by the changed rows, or afresh),
-       so the solve's hooks find it done; without one, computed into kscr */
-    const double *K = e->kscr;
-    if (e->gst_mem != NULL && sopn_state_update(&e->gst, v, e->gu, e->w) != 0) {
-        K = e->gst.K;
-    } else {
-        sopn_weighted_gram(v, e->gu, e->w, e->kscr, e->scr, m); /* scr: free until the rounds */
-        sopn_mirror(e->kscr, k);
-    }
     for (int j = 0; seed != NULL && j < n; j++)
         if (seed[j] > 0 && (size_t)keep < g && e->dx[j] == 0) {
             e->gj[keep++] = j;
@@ -236,17 +239,19 @@ static int guess_rounds(lux_engine *e, double mu, const double *seed)
         }
     for (int round = 0;; round++) {
         const double *sc = sjb; /* the gradient at 0 */
-        if (keep > 0) {         /* at the guess */
-            sop_light(v, SOP_ALL, e->dx, e->scr);
-            for (size_t i = 0; i < m; i++)
-                e->scr[i] = e->w[i] * e->w[i] * (e->b[i] - e->scr[i]);
-            sop_light_t(v, SOP_ALL, e->scr, grad);
+        if (keep > 0) {         /* at the guess: from the kept Gram, or one pass each way */
+            if (!kept || !sopn_state_gradient(&e->gst, v, e->gu, e->w, e->b, e->dx, grad, 0)) {
+                sop_light(v, SOP_ALL, e->dx, e->scr);
+                for (size_t i = 0; i < m; i++)
+                    e->scr[i] = e->w[i] * e->w[i] * (e->b[i] - e->scr[i]);
+                sop_light_t(v, SOP_ALL, e->scr, grad);
+            }
             for (int j = 0; j < n; j++)
                 grad[j] = e->dx[j] > 0 ? 0 : grad[j] - mu * e->dx[j];
             sc = grad;
         }
         int ns = guess_pick(e, sc, keep);
-        if (ns == 0 || (ns == keep && round > 0) || !guess_solve(e, K, mu, sjb, ns, nold))
+        if (ns == 0 || (ns == keep && round > 0) || !guess_solve(e, K, H, mu, sjb, ns, nold))
             return round > 0; /* nothing to add, or no better guess: keep the last one */
         memset(e->dx, 0, (size_t)n * sizeof *e->dx);
         int *from = e->gfrom;

@@ -385,16 +385,26 @@ void sopn_mirror(double *K, size_t k)
             K[q * k + p] = K[p * k + q];
 }
 
-LUX_CLONES int sopn_gram_cols(const lux_venue *v, const double *K, const double *w,
-                              const int *js, int ns, int nold, double *G, size_t ldg,
-                              double *scratch, size_t len)
+int sopn_gram_cols(const lux_venue *v, const double *K, const double *w, const int *js,
+                   int ns, int nold, double *G, size_t ldg, double *scratch, size_t len)
+{
+    return sopn_gram_cols_h(v, K, NULL, w, js, ns, nold, G, ldg, scratch, len);
+}
+
+LUX_CLONES int sopn_gram_cols_h(const lux_venue *v, const double *K, const double *Hw,
+                                const double *w, const int *js, int ns, int nold, double *G,
+                                size_t ldg, double *scratch, size_t len)
 {
     size_t k = v->s_rank;
     size_t nn = (size_t)ns, n0 = nold > 0 ? (size_t)nold : 0;
     if (v->s_form != LUX_S_LOWRANK || ns < 1 || n0 > nn || 2 * k * nn > len || ldg < nn)
         return 0;
     double *KC = scratch, *H = scratch + len / 2; /* K c_b and Uᵀ W² Sd_b, k each */
-    direct_uh(v, w, js, n0, nn, H);
+    if (Hw != NULL) /* the kept factored Gram's */
+        for (size_t b = n0; b < nn; b++)
+            memcpy(H + b * k, Hw + (size_t)js[b] * k, k * sizeof *H);
+    else
+        direct_uh(v, w, js, n0, nn, H);
     for (size_t b = n0; b < nn; b++) { /* K c_b, K whole (sopn_mirror) */
         const float *cb = v->sb_C + (size_t)js[b] * k;
         for (size_t p = 0; p < k; p++)
@@ -611,9 +621,9 @@ int sopn_state_update(sopn_state *st, const lux_venue *v, const double *gu, cons
     return 3;
 }
 
-int sopn_state_gram_cols(sopn_state *st, const lux_venue *v, const double *gu,
-                         const double *w, const int *js, int nf, int c, double *G, size_t ldg,
-                         double *scratch, size_t len, int fresh)
+LUX_CLONES int sopn_state_gram_cols(sopn_state *st, const lux_venue *v, const double *gu,
+                                    const double *w, const int *js, int nf, int c, double *G,
+                                    size_t ldg, double *scratch, size_t len, int fresh)
 {
     size_t k = v->s_rank, nn = (size_t)nf + (size_t)c;
     if (v->s_form != LUX_S_LOWRANK || k == 0 || nf < 0 || c < 1 || len < k ||
@@ -688,6 +698,39 @@ LUX_CLONES int sopn_state_gradient(sopn_state *st, const lux_venue *v, const dou
     return 1;
 }
 
+int sopn_state_colnorms(sopn_state *st, const lux_venue *v, const double *gu, const double *w,
+                        double *c)
+{
+    size_t k = v->s_rank, nc = v->ncaches;
+    uint32_t nch = v->nchannels;
+    if (sopn_state_update(st, v, gu, w) == 0)
+        return 0;
+    for (uint32_t j = 0; j < v->nlum; j++) {
+        const float *cj = v->sb_C + (size_t)j * k;
+        double dd = 0;
+        for (uint32_t ch = 0; ch < nch; ch++) {
+            double t = nch == 1 ? 1.0 : (double)v->lum[j].color[ch], s = 0;
+            for (uint32_t e = v->sd_ptr[j]; e < v->sd_ptr[j + 1]; e++) {
+                double wi = w ? w[(size_t)ch * nc + v->sd_idx[e]] : 1.0,
+                       a = wi * (double)v->sd_val[e];
+                s += a * a;
+            }
+            dd += t * t * s;
+        }
+        double q = quad_lower(st->K, k, cj) + 2.0 * lux_dot_fd(cj, st->H + (size_t)j * k, k);
+        c[j] = dd + q > 0 ? sqrt(dd + q) : 0.0;
+    }
+    return 1;
+}
+
+static int sop_colnorms(const void *ctx, const double *w, double *c, double *scratch,
+                        size_t len)
+{
+    const sopn_ctx *g = ctx;
+    (void)scratch, (void)len;
+    return sopn_state_colnorms(g->st, g->v, g->gu, w, c);
+}
+
 static int sop_gram_cols(const void *ctx, const double *w, const int *js, int nf, int c,
                          double *G, size_t ldg, double *scratch, size_t len, int fresh)
 {
@@ -707,6 +750,7 @@ void sopn_operator_state(sopn_ctx *ctx, const lux_venue *v, const double *gu,
 {
     sopn_operator_gram(ctx, v, gu, op);
     ctx->st = st;
+    op->colnorms = sop_colnorms;
     op->gram_cols = sop_gram_cols;
     op->gradient = sop_gradient;
 }

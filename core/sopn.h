@@ -43,6 +43,11 @@ void sopn_mirror(double *K, size_t k);
  * Returns 0 (nothing written) when dense or the sizes do not fit. */
 int sopn_gram_cols(const lux_venue *v, const double *K, const double *w, const int *js,
                    int ns, int nold, double *G, size_t ldg, double *scratch, size_t len);
+/* The same with Hw (k x n, column j at Hw + j k: Uᵀ W² Sd_j for w, e.g. sopn_state's H;
+ * NULL: computed as sopn_gram_cols does) copied instead of computed. */
+int sopn_gram_cols_h(const lux_venue *v, const double *K, const double *Hw, const double *w,
+                     const int *js, int ns, int nold, double *G, size_t ldg, double *scratch,
+                     size_t len);
 /* Keep the columns at positions from[0..keep) (ascending) of the last sopn_gram_cols as
  * positions 0..keep: G's block and the scratch's columns move with them. */
 void sopn_gram_cols_keep(const int *from, int keep, size_t k, double *G, size_t ldg,
@@ -114,9 +119,15 @@ int sopn_state_gradient(sopn_state *st, const lux_venue *v, const double *gu,
                         const double *w, const double *b, const double *x, double *g,
                         int fresh);
 
+/* c (n) = ||W s_j|| for every column from the state (brought to w):
+ * ||W Sd_j||² + 2 c_jᵀ H_j + c_jᵀ K c_j, O(n k² / 2 + nnz), no K computed again. Returns 0
+ * (nothing written) when dense or k = 0. */
+int sopn_state_colnorms(sopn_state *st, const lux_venue *v, const double *gu, const double *w,
+                        double *c);
+
 /* An operator whose column norms use gu (as sopn_colnorms_gram): ctx holds v and gu and
- * must outlive op. With st (may be NULL) its gram_cols and gradient hooks come from the
- * state (sopn_state_gram_cols, sopn_state_gradient). */
+ * must outlive op. With st (may be NULL) its colnorms, gram_cols and gradient hooks come
+ * from the state (sopn_state_colnorms, sopn_state_gram_cols, sopn_state_gradient). */
 typedef struct sopn_ctx {
     const lux_venue *v;
     const double *gu;      /* (k*k) Uᵀ U, or NULL */

@@ -120,6 +120,26 @@ static void check_gram(fx *t, const int *js, int nf, int c, int fresh)
         }
 }
 
+/* The column norms from the state against sopn_colnorms (K afresh from every row) and
+ * the expansion. */
+static void check_colnorms(fx *t)
+{
+    double *c = calloc(t->n, sizeof *c), *c2 = calloc(t->n, sizeof *c2);
+    size_t len = t->k * t->k + t->m + t->k;
+    double *s = calloc(len, sizeof *s);
+    heap_calls = 0, heap_counting = 1;
+    int ok = sopn_state_colnorms(&t->st, &t->f.lo, t->gu, t->w, c);
+    heap_counting = 0;
+    CHECK(ok == 1);
+    CHECK_EQ_INT((int)heap_calls, 0);
+    CHECK(sopn_colnorms(&t->f.lo, t->w, c2, s, len) == 1);
+    for (size_t j = 0; j < t->n; j++) {
+        CHECK_NEAR(c[j], wcol(t, j), 1e-10 * wcol(t, j) + 1e-300);
+        CHECK_NEAR(c[j], c2[j], 1e-10 * c2[j] + 1e-300);
+    }
+    free(c), free(c2), free(s);
+}
+
 /* K and H of two states for the same weights agree to rounding. */
 static void check_same(const fx *t, const sopn_state *a, const sopn_state *b)
 {
@@ -152,6 +172,7 @@ static void run_family(uint32_t nc, uint32_t nch, uint32_t n, uint32_t k, uint64
         js[nj++] = (int)j;
     check_gram(&t, js, nj / 2, nj - nj / 2, 1);
     check_gram(&t, js, 0, nj, 0);
+    check_colnorms(&t);
     /* strokes: a few rows change (some back to the common weight), K and H updated */
     void *mem2 = aligned_alloc(64, sopn_state_bytes(t.m, t.n, t.k));
     sopn_state fresh;
@@ -168,6 +189,7 @@ static void run_family(uint32_t nc, uint32_t nch, uint32_t n, uint32_t k, uint64
         fresh.valid = 0;
         CHECK_EQ_INT(sopn_state_update(&fresh, v, t.gu, t.w), 3);
         check_same(&t, &t.st, &fresh);
+        check_colnorms(&t);
     }
     /* past the update count: afresh again */
     t.st.updates = 32;
