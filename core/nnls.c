@@ -17,7 +17,7 @@
 enum {
     F_SELF, F_VBUF, F_TAU, F_R, F_PANEL, F_GC, F_GS, F_OPS, F_R_, F_S, F_G, F_Z, F_CNORM,
     F_SCORE, F_VEC, F_XKEEP, F_STATE, F_PERM, F_CAND, F_TMPI, F_OUTL, F_BANNED, F_ISNEW,
-    F_ACC, F_CSLOT, F_CCOL, F_WKEEP, F_C2KEEP, F_COUNT
+    F_ACC, F_CSLOT, F_CCOL, F_WKEEP, F_C2KEEP, F_WZERO, F_COUNT
 };
 
 /* Panel width for a bound of kk free columns out of n: the plain workspace's NNLS_BLOCK,
@@ -59,6 +59,7 @@ static int ws_sizes(int m, int n, int kmax, size_t sz[F_COUNT])
     sz[F_CCOL] = slots_max * sizeof(int);
     sz[F_WKEEP] = mm * d;
     sz[F_C2KEEP] = nn * d;
+    sz[F_WZERO] = nn;
     return 1;
 }
 
@@ -122,9 +123,11 @@ lux_status nnls_workspace_init_free(nnls_workspace **out, lux_arena *a, int m, i
     ws->ccol = p[F_CCOL];
     ws->wkeep = p[F_WKEEP];
     ws->c2keep = p[F_C2KEEP];
+    ws->wzero = p[F_WZERO];
     ws->nslots = 0;
     ws->keep = 0;
     ws->use_hook = 0;
+    ws->zero_rule_off = 0;
     nnls_cols_clear(ws);
     *out = ws;
     return LUX_OK;
@@ -618,6 +621,7 @@ static lux_status column_norms(nnls_workspace *ws)
         }
         if (ws->keep && !upd)
             ws->c2keep[j] = ws->cnorm[j] * ws->cnorm[j];
+        ws->wzero[j] = ws->cnorm[j] == 0; /* W a_j = 0: the polish pre-check's rule */
         ws->cnorm[j] = hypot(ws->cnorm[j], ws->smu);
         afro2 += ws->cnorm[j] * ws->cnorm[j];
     }
@@ -922,6 +926,7 @@ lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_o
         return LUX_EINVAL;
     double afro2 = 0;
     for (int j = 0; j < ws->n; j++) {
+        ws->wzero[j] = ws->c2keep[j] == 0;
         ws->cnorm[j] = hypot(sqrt(ws->c2keep[j]), ws->smu);
         afro2 += ws->cnorm[j] * ws->cnorm[j];
     }
@@ -964,4 +969,12 @@ void nnls_debug_limit_history(nnls_workspace *ws, int slots, int rotations)
 {
     ws->slots_limit = slots;
     ws->gcap_limit = rotations;
+}
+
+void nnls_debug_zero_rule(nnls_workspace *ws, int on) { ws->zero_rule_off = on == 0; }
+
+int nnls_debug_polish_check(nnls_workspace *ws)
+{
+    double bnorm = weighted_bnorm(ws);
+    return nnls_polish_worthwhile(ws, bnorm, ws->afro);
 }

@@ -54,6 +54,14 @@
  * something: some column at a bound with g_j + ||at_j|| ||(Qᵀ r)[0:k]|| > -tau_j
  * (otherwise p_j <= 0 for all of them), so problems whose columns at a bound all point
  * firmly into it pay one k x k triangular solve, and problems with none at a bound nothing.
+ * A column whose W part is exactly zero (W a_j = 0: a luminaire that lights no weighted
+ * row; its norm computed as 0 where the column norms are, before sqrt(mu) is added) is
+ * left out of that test at its lower bound: at_j = sqrt(mu) e_{m+j}, no free column has
+ * an entry in row m + j, so q_j = at_j and p_j = at_jᵀ r = -mu x_j = 0, never above
+ * tau'_j (exactly so in floating point while the QR's reflections pivot in rows below m,
+ * as they do whenever k <= m), and the polish could pick nothing in it. With mu = 0 it
+ * is a zero column, never judged. At its upper bound it is judged as any other (there
+ * p_j = mu u_j).
  *
  * A as an operator (nnls_solve_op, nnls_problem.A NULL): the solver never holds A. Residuals and
  * gradients come from op->apply / op->apply_t; a column is formed (op->column) only to
@@ -229,6 +237,16 @@ void nnls_gram_from_factors(nnls_workspace *ws, int on);
  * n + 1) and `rotations` Givens rotations (0 = the normal capacity), so tests
  * can force the QR to be rebuilt. */
 void nnls_debug_limit_history(nnls_workspace *ws, int slots, int rotations);
+
+/* Test-only: on = 0 switches the polish pre-check's zero-column rule off (a column whose W
+ * part is exactly zero, at its lower bound, is then judged like any other); 1 (the
+ * default) back on. */
+void nnls_debug_zero_rule(nnls_workspace *ws, int on);
+
+/* Test-only: the polish pre-check (could the polish change anything?) evaluated on the
+ * state the last nnls_solve_op / nnls_resolve on ws left, right after it returned LUX_OK:
+ * its x, free set and QR, residual and gradient. */
+int nnls_debug_polish_check(nnls_workspace *ws);
 
 /* Hager-Higham estimate of the 1-norm condition number ||A||_1 ||A⁺||_1 of A (m x n,
  * m >= n, within the workspace's sizes), with A⁺ = R⁻¹Qᵀ from a Householder QR in the

@@ -86,6 +86,10 @@ struct nnls_workspace {
     int gram_upd;                /* update_norms also adds d_i a_i a_iᵀ (free part) to R */
     int use_hook;                /* nnls_gram_from_factors */
     int hook_kept;               /* the panel holds what op->gram_cols kept for these w */
+    /* (ncap) 1: the column's W part is exactly zero (its norm computed as 0 before the
+     * hypot with sqrt(mu)): at its lower bound the polish can pick nothing in it (nnls.h) */
+    unsigned char *wzero;
+    int zero_rule_off;           /* test-only: nnls_debug_zero_rule */
 };
 
 typedef double v2d __attribute__((vector_size(16)));

@@ -94,11 +94,17 @@ static double qtr_top(nnls_workspace *ws)
  * (At_F = Q [R; 0]) costs k^2 / 2 here; rounding can only make it larger, never skip. */
 int nnls_polish_worthwhile(nnls_workspace *ws, double bnorm, double afro)
 {
+    /* A column whose W part is exactly zero, at its lower bound, is out of it too: at_j =
+     * sqrt(mu) e_{m+j}, and the free columns' span has no entry in row m + j (j is not
+     * among them), so q_j = at_j and p_j = at_jᵀ r = -mu x_j = 0, never > tau'_j. In
+     * floating point too when the QR's reflections touch no row m + j (their support is
+     * rows [0, m) and m + F while every pivot row is below m); else its p_j is rounding
+     * of zero. Such columns are luminaires that light no weighted row. */
     double sc = nnls_kkt_scale(ws, bnorm, afro), top = -1, *t = ws->z;
     for (int j = 0; j < ws->n; j++) {
         double v = off_bound(ws, j, ws->g[j]);
-        if (v == -INFINITY)
-            continue;
+        if (v == -INFINITY || (ws->wzero[j] && ws->state[j] == ST_LOWER && !ws->zero_rule_off))
+            continue; /* a zero W part at 0: p_j = -mu x_j = 0 (nnls.h) */
         for (int p = 0; top < 0 && p < ws->k; p++) {
             const double *Rp = rcol(ws, p);
             t[p] = (ws->g[ws->perm[p]] - nnls_dot(Rp, t, p)) / Rp[p];

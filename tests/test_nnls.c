@@ -1231,6 +1231,65 @@ TEST(cluster_large)
         }
 }
 
+/* The polish pre-check's zero-column rule (nnls.h): columns whose W part is exactly zero
+ * (luminaires lighting no weighted row), mu > 0, on a problem that decouples by column
+ * (each column its own block of rows, so the optimum is the closed form x_j = clip(a_jᵀ
+ * W² b / (||W a_j||² + mu), 0, u_j)): free columns, one at its upper bound and two at 0
+ * pointing firmly into them. With the rule the pre-check says 0; without it 1 (the zero
+ * columns' g_j = 0 is no firm push), and the polish that then runs changes nothing, bit
+ * for bit. A zero column held at its upper bound (u tiny, so mu u stays within tau) is not
+ * skipped: the same problem's pre-check then says 1. */
+TEST(zero_columns_polish_rule)
+{
+    enum { M = 40, N = 10, B = 4 };
+    double A[M * N], b[M], w[M], u[N], x0[N], x[N], xoff[N];
+    memset(A, 0, sizeof A);
+    for (int i = 0; i < M; i++)
+        w[i] = 0.5 + rnd(), b[i] = i >= B * 7 ? rndn() : 0.0; /* rows no column lights */
+    for (int j = 0; j < 7; j++) { /* 0..3 free, 4 at u, 5 and 6 at 0; 7..9 zero columns */
+        double t = j < 4 ? 0.5 : (j == 4 ? 3.0 : -1.0);
+        for (int i = B * j; i < B * j + B; i++) {
+            A[(size_t)j * M + (size_t)i] = 0.2 + rnd();
+            b[i] = t * A[(size_t)j * M + (size_t)i];
+        }
+    }
+    for (int upper_zero = 0; upper_zero < 2; upper_zero++) {
+        for (int j = 0; j < N; j++)
+            u[j] = 1.0, x0[j] = 0.0;
+        if (upper_zero)
+            u[9] = 1e-12, x0[9] = 1.0; /* warm start at its bound, where it stays */
+        nnls_problem p = {M, N, A, M, b, w, u, 1e-3};
+        nnls_result r, roff;
+        nnls_workspace *ws = workspace();
+        CHECK_EQ_INT(solve(&p, x0, x, &r), LUX_OK);
+        int check = nnls_debug_polish_check(ws);
+        for (int j = 0; j < N - upper_zero; j++) { /* (9 at u: within tau of its 0) */
+            double c = p.mu, h = 0;
+            for (int i = 0; i < M; i++) {
+                double a = A[(size_t)j * M + (size_t)i];
+                c += w[i] * w[i] * a * a, h += w[i] * w[i] * a * b[i];
+            }
+            double xj = h / c < 0 ? 0 : (h / c > u[j] ? u[j] : h / c);
+            CHECK_NEAR(x[j], xj, 1e-14 * (xj > 1e-300 ? xj : 1.0));
+        }
+        CHECK(x[4] == 1.0 && x[5] == 0.0 && x[6] == 0.0 && x[7] == 0.0 && x[8] == 0.0);
+        CHECK(r.kkt_max <= 1.0 && kkt_ratio(&p, x) <= 1.0);
+        if (upper_zero) {
+            CHECK(x[9] == u[9]);
+            CHECK_EQ_INT(check, 1); /* at its upper bound the zero column is judged */
+            continue;
+        }
+        CHECK_EQ_INT(check, 0);
+        nnls_debug_zero_rule(ws, 0);
+        CHECK_EQ_INT(solve(&p, x0, xoff, &roff), LUX_OK);
+        CHECK_EQ_INT(nnls_debug_polish_check(ws), 1); /* so the polish ran */
+        nnls_debug_zero_rule(ws, 1);
+        CHECK(memcmp(x, xoff, sizeof x) == 0);
+        CHECK_EQ_INT(r.iterations, roff.iterations);
+        CHECK(r.objective == roff.objective);
+    }
+}
+
 int main(void)
 {
     if (workspace() == NULL) {
@@ -1263,5 +1322,6 @@ int main(void)
     RUN(cluster_brute_force);
     RUN(cluster_bounded);
     RUN(cluster_large);
+    RUN(zero_columns_polish_rule);
     return TEST_DONE();
 }
