@@ -192,6 +192,7 @@ void nnls_gradient(nnls_workspace *ws, const double *x)
             ws->s[i] = ws->w[i] * ws->r[i];
         s = ws->s;
     }
+    ws->npass++;
     if (ws->op) {
         ws->op->apply_t(ws->op->ctx, s, ws->g);
         for (int j = 0; j < ws->n; j++)
@@ -691,6 +692,7 @@ static void prepare(nnls_workspace *ws, const nnls_problem *p, const nnls_operat
     if (ws->gcap_limit > 0 && ws->gcap_limit < ws->gcap)
         ws->gcap = ws->gcap_limit;
     ws->refacts = ws->precise = 0;
+    ws->npass = ws->nhook = ws->hook_grad = 0;
     if (!resume)
         ws->k = ws->nops = ws->nslot_used = ws->ng = 0;
     if (!op || ws->cM != ws->M || ws->cop != op || ws->cctx != op->ctx ||
@@ -742,6 +744,8 @@ double nnls_finish(nnls_workspace *ws, const double *x, double bnorm, int iter,
         res->nupper = nup;
         res->free_capped = ws->free_capped;
         res->fast = 0;
+        res->exact_passes = ws->npass;
+        res->hook_passes = ws->nhook;
     }
     return kmax;
 }
@@ -877,16 +881,50 @@ static int states_match(const nnls_workspace *ws, const nnls_problem *p, const d
     return nf == ws->k;
 }
 
+int nnls_hook_gradient(nnls_workspace *ws, const double *x)
+{
+    const nnls_operator *op = ws->op;
+    if (!ws->hook_grad || op == NULL || op->gradient == NULL)
+        return 0;
+    if (!op->gradient(op->ctx, ws->w, ws->b, x, ws->g, ws->hook_fresh)) {
+        ws->hook_grad = 0;
+        return 0;
+    }
+    ws->hook_fresh = 0;
+    ws->nhook++;
+    for (int j = 0; j < ws->n; j++)
+        ws->g[j] -= ws->mu * x[j];
+    return 1;
+}
+
+void nnls_exact_pass(nnls_workspace *ws, const double *x)
+{
+    nnls_residual(ws, x);
+    nnls_gradient(ws, x);
+}
+
+int nnls_kkt_holds(const nnls_workspace *ws, double sc)
+{
+    for (int j = 0; j < ws->n; j++)
+        if (nnls_violation(ws, j) > sc * ws->cnorm[j])
+            return 0;
+    return 1;
+}
+
 enum { FAST_STEPS = 3 }; /* corrections before the fast path gives up */
 
 /* The fast path's corrections and checks: 1 when x is the optimum, 2 when it is the main
- * pass's but the polish pass could still change it, 0 when neither. */
+ * pass's but the polish pass could still change it, 0 when neither. With the operator's
+ * gradient hook the corrections and the "settled" test use its gradient; when it says x
+ * is the optimum one exact pass decides, and if that refutes it the hook is off for the
+ * rest of the reweight and the corrections go on from the exact gradient, as without it. */
 static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result *res)
 {
     const int k = ws->k;
     for (int step = 0;; step++) {
-        nnls_residual(ws, x);
-        nnls_gradient(ws, x);
+        int hook = nnls_hook_gradient(ws, x);
+        if (!hook)
+            nnls_exact_pass(ws, x);
         double sc = nnls_kkt_scale(ws, bnorm, ws->afro);
         int inside = 1, settled = 1; /* x_F in the box; the free gradients within tau */
         for (int q = 0; q < k; q++) {
@@ -894,7 +932,15 @@ static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result 
             inside = inside && x[j] > 0 && x[j] < upper(ws, j);
             settled = settled && fabs(ws->g[j]) <= sc * ws->cnorm[j];
         }
-        if (inside && nnls_finish(ws, x, bnorm, 0, res) <= 1)
+        if (hook && ((inside && nnls_kkt_holds(ws, sc)) || step == FAST_STEPS)) {
+            nnls_exact_pass(ws, x); /* the hook says optimal (or is not converging) */
+            ws->hook_grad = hook = 0;
+            step = 0; /* the exact corrections get today's budget */
+            settled = 1;
+            for (int q = 0; q < k; q++)
+                settled = settled && fabs(ws->g[ws->perm[q]]) <= sc * ws->cnorm[ws->perm[q]];
+        }
+        if (!hook && inside && nnls_finish(ws, x, bnorm, 0, res) <= 1)
             return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;
         if (step == FAST_STEPS || settled)
             return 0; /* not converging, or x_F is the free set's optimum: the set changes */
@@ -936,6 +982,7 @@ lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_o
     if (!(ws->afro < INFINITY))
         return LUX_EINVAL;
     double bnorm = weighted_bnorm(ws);
+    ws->hook_grad = ws->hook_fresh = 1; /* propose with op->gradient when it has one */
     int chol = gram_cholesky(ws), fr = chol ? fast_refine(ws, x, bnorm, res) : 0, act = 0;
     if (!chol && res)
         res->fast = -1; /* the Cholesky or its conditioning guard refused */

@@ -153,6 +153,9 @@ typedef struct nnls_result {
                             free set changed; no QR); 4: they gave the main pass's x, the
                             polish ran on a QR rebuilt from the kept columns; 0: nnls_solve_op's
                             path */
+    int exact_passes;    /* gradient passes of all n columns through apply_t (or A), each
+                            after a residual through apply, this call made */
+    int hook_passes;     /* gradients from op->gradient this call used (nnls_reweight) */
 } nnls_result;
 
 typedef struct nnls_workspace nnls_workspace; /* opaque, lives in the arena */
@@ -209,7 +212,14 @@ lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_op
  * may enter, forming one would cost what the QR does) and loses one by Givens rotations;
  * each step is a correction x_F += G⁻¹ g_F of the gradient recomputed from x through the
  * operator, at most 24 such passes; the same exact test then accepts x (res->fast = 3, or
- * 4 when the polish could still change it, as for 2). Else
+ * 4 when the polish could still change it, as for 2). When the operator has a gradient
+ * hook (op->gradient), the corrections of both, their entering picks and their "settled"
+ * test take its gradient (minus mu x; fresh 1 at the reweight's first call) instead of a
+ * pass through apply / apply_t; only when it says every free gradient is within tau and
+ * every column meets its KKT condition (or it does not settle) does one exact pass
+ * (residual and gradient through apply / apply_t) go to the exact test above. If the
+ * exact test refutes it, the rest of the reweight makes exact passes as without the hook.
+ * res->exact_passes and res->hook_passes count both kinds. Else
  * (also: Cholesky fails, its diagonal's ratio exceeds 1e5 or a pivot falls below the
  * dependence cut, more rows changed than the column-norm update takes) it returns
  * LUX_EINVAL with x unchanged and the QR no longer resumable: call nnls_solve_op. Never

@@ -5,7 +5,10 @@
  * reflections to apply) and leaves by Givens rotations of U (k² flops). Every outer step
  * starts from the residual and gradient recomputed from x through the operator, so each
  * subproblem is a semi-normal correction x_F += G⁻¹ g_F of the true gradient; x stays in
- * the box throughout. The answer is only accepted by the caller's exact test: every free
+ * the box throughout. With the operator's gradient hook (op->gradient) the steps take
+ * that gradient instead (no pass over the operator's rows) until it says x is the optimum
+ * or stays unsettled for HOOK_UNSETTLED steps; one exact pass then decides, and if it
+ * refutes the hook, exact passes as without it for the rest. The answer is only accepted by the caller's exact test: every free
  * level strictly inside, every column meeting its KKT condition at nnls_solve's
  * tolerance, the polish judged as in nnls_solve; anything else gives up (0). */
 #include <float.h>
@@ -14,6 +17,17 @@
 
 enum { GRAM_OUTER = 24 };   /* gradient passes before giving up */
 #define GRAM_GUARD 1e5      /* most ratio of U's diagonal (the Gram's condition >= its square) */
+
+enum { HOOK_UNSETTLED = 3 }; /* outer steps the hook's gradient may stay unsettled */
+
+/* The free columns' gradients (ws->g) within tau at the scale sc. */
+static int free_settled(const nnls_workspace *ws, double sc)
+{
+    int settled = 1;
+    for (int q = 0; q < ws->k; q++)
+        settled = settled && fabs(ws->g[ws->perm[q]]) <= sc * ws->cnorm[ws->perm[q]];
+    return settled;
+}
 
 /* U's diagonal within GRAM_GUARD of itself. */
 static int guard_ok(const nnls_workspace *ws)
@@ -219,14 +233,21 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
     /* R holds U, the history no longer matches it: its slots may keep formed columns */
     ws->nops = ws->nslot_used = ws->ng = 0;
     ws->hook_kept = 0;
-    for (int outer = 0; outer < GRAM_OUTER; outer++) {
-        nnls_residual(ws, x);
-        nnls_gradient(ws, x);
+    for (int outer = 0, unsettled = 0; outer < GRAM_OUTER; outer++) {
+        int hook = nnls_hook_gradient(ws, x);
+        if (!hook)
+            nnls_exact_pass(ws, x);
         double sc = nnls_kkt_scale(ws, bnorm, ws->afro);
-        int settled = 1;
-        for (int q = 0; q < ws->k; q++)
-            settled = settled && fabs(ws->g[ws->perm[q]]) <= sc * ws->cnorm[ws->perm[q]];
-        if (settled && nnls_finish(ws, x, bnorm, changes, res) <= 1)
+        int settled = free_settled(ws, sc);
+        unsettled = settled ? 0 : unsettled + 1;
+        if (hook && ((settled && nnls_kkt_holds(ws, sc)) || unsettled > HOOK_UNSETTLED)) {
+            /* the hook says optimal (or does not settle): the exact pass decides, and if it
+             * refutes that, exact passes from here on, as without the hook */
+            nnls_exact_pass(ws, x);
+            ws->hook_grad = hook = 0;
+            settled = free_settled(ws, sc);
+        }
+        if (!hook && settled && nnls_finish(ws, x, bnorm, changes, res) <= 1)
             return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;
         if (settled) {
             int c = pick_entering(ws, sc, ws->kcap - ws->k < most ? ws->kcap - ws->k : most);

@@ -90,6 +90,10 @@ struct nnls_workspace {
      * hypot with sqrt(mu)): at its lower bound the polish can pick nothing in it (nnls.h) */
     unsigned char *wzero;
     int zero_rule_off;           /* test-only: nnls_debug_zero_rule */
+    /* nnls_reweight: propose with op->gradient (cleared when it cannot, or when the exact
+     * test refuted what it said); hook_fresh: its next call is the first for these w, b */
+    int hook_grad, hook_fresh;
+    int npass, nhook;            /* exact gradient passes and hook calls since prepare */
 };
 
 typedef double v2d __attribute__((vector_size(16)));
@@ -148,6 +152,13 @@ double nnls_violation(const nnls_workspace *ws, int j);
 /* res's figures of x from ws->r and ws->g (those of x); the worst violation / tau_j. */
 double nnls_finish(nnls_workspace *ws, const double *x, double bnorm, int iter,
                    nnls_result *res);
+/* ws->g from op->gradient (minus mu x) while ws->hook_grad holds: 1; else 0 (nothing
+ * written, and the hook is off for the rest of the reweight when it refused). */
+int nnls_hook_gradient(nnls_workspace *ws, const double *x);
+/* The exact pass: ws->r and ws->g of x through apply / apply_t (or A). */
+void nnls_exact_pass(nnls_workspace *ws, const double *x);
+/* Every column meets its KKT condition on ws->g at the scale sc (nnls_kkt_scale). */
+int nnls_kkt_holds(const nnls_workspace *ws, double sc);
 /* z (positions) = (UᵀU)⁻¹ z in place, U the upper triangle in R (nnls_reweight). */
 void nnls_gram_solve(const nnls_workspace *ws, double *z);
 /* nnls_reweight's active-set steps in the Gram space (core/nnls_gram.c): from x (its

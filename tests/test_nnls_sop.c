@@ -437,6 +437,17 @@ TEST(kept_columns_across_solves)
     sopf_free(&f);
 }
 
+/* Two workspaces for m x n from gblock: ws keeping its columns (for nnls_reweight), wf
+ * plain (the cold solve to compare with). */
+static void reweight_pair(int m, int n, nnls_workspace **ws, nnls_workspace **wf)
+{
+    lux_arena a;
+    arena_init(&a, gblock, gblock_size, 0);
+    CHECK_EQ_INT(nnls_workspace_init(ws, &a, m, n), LUX_OK);
+    CHECK_EQ_INT(nnls_workspace_init(wf, &a, m, n), LUX_OK);
+    nnls_keep_columns(*ws, 1);
+}
+
 /* nnls_reweight after a few rows' weights change a little: on a well-conditioned free set
  * the fast path (the reweighted Gram) gives what a fresh workspace gives (the same states,
  * objective 1e-9 relative, KKT); on a consistent b (every column at a bound has gradient
@@ -475,12 +486,8 @@ TEST(reweight_fast_path_and_guard)
         sop_light(v, SOP_ALL, x0, b);
         for (int i = 0; i < m; i++)
             b[i] *= 1.0 + (kind ? 0.0 : 0.01 * sopf_u01(&f.rng)), w[i] = 1.0 + (i % 3);
-        lux_arena a;
-        arena_init(&a, gblock, gblock_size, 0);
         nnls_workspace *ws, *wf;
-        CHECK_EQ_INT(nnls_workspace_init(&ws, &a, m, n), LUX_OK);
-        CHECK_EQ_INT(nnls_workspace_init(&wf, &a, m, n), LUX_OK);
-        nnls_keep_columns(ws, 1);
+        reweight_pair(m, n, &ws, &wf);
         nnls_operator op;
         sopn_operator(v, &op);
         nnls_problem p = {m, n, NULL, m, b, w, u, kind ? 0.0 : 1e-6};
@@ -628,6 +635,138 @@ TEST(gram_hook_equals_formed)
     sopf_free(&f);
 }
 
+/* A dense operator (columns of a matrix held here) with a gradient hook: g = Ah_ᵀ W² (b -
+ * Ah x) from Ah, the matrix itself (exact) or a copy with relative 1e-9 noise in every
+ * entry (a hook whose state is slightly off: its own optimum is not the problem's). */
+typedef struct dense_op {
+    int m, n;
+    const double *A, *Ah;
+} dense_op;
+static void dop_apply(const void *ctx, const double *x, double *y)
+{
+    const dense_op *d = ctx;
+    for (int i = 0; i < d->m; i++)
+        y[i] = 0;
+    for (int j = 0; j < d->n; j++)
+        for (int i = 0; i < d->m; i++)
+            y[i] += d->A[(size_t)j * (size_t)d->m + (size_t)i] * x[j];
+}
+static void dop_apply_t(const void *ctx, const double *r, double *g)
+{
+    const dense_op *d = ctx;
+    for (int j = 0; j < d->n; j++) {
+        g[j] = 0;
+        for (int i = 0; i < d->m; i++)
+            g[j] += d->A[(size_t)j * (size_t)d->m + (size_t)i] * r[i];
+    }
+}
+static void dop_column(const void *ctx, int j, double *col)
+{
+    const dense_op *d = ctx;
+    memcpy(col, d->A + (size_t)j * (size_t)d->m, (size_t)d->m * sizeof *col);
+}
+static void dop_rows(const void *ctx, const int *is, int c, double *rows, size_t ld)
+{
+    const dense_op *d = ctx;
+    for (int s = 0; s < c; s++)
+        for (int j = 0; j < d->n; j++)
+            rows[(size_t)s * ld + (size_t)j] = d->A[(size_t)j * (size_t)d->m + (size_t)is[s]];
+}
+static int g_hook_calls;
+static int dop_gradient(const void *ctx, const double *w, const double *b, const double *x,
+                        double *g, int fresh)
+{
+    const dense_op *d = ctx;
+    static double r[512];
+    (void)fresh;
+    g_hook_calls++;
+    for (int i = 0; i < d->m; i++) {
+        double s = b[i], wi = w ? w[i] : 1.0;
+        for (int j = 0; j < d->n; j++)
+            s -= d->Ah[(size_t)j * (size_t)d->m + (size_t)i] * x[j];
+        r[i] = wi * wi * s;
+    }
+    for (int j = 0; j < d->n; j++) {
+        g[j] = 0;
+        for (int i = 0; i < d->m; i++)
+            g[j] += d->Ah[(size_t)j * (size_t)d->m + (size_t)i] * r[i];
+    }
+    return 1;
+}
+
+/* nnls_reweight proposing with the operator's gradient hook (nnls.h): for a stroke the
+ * free set survives (fast = 1) and one that changes it (a dark patch, fast = 3), on a dense
+ * operator without the hook, with an exact hook and with a perturbed one, the answer is
+ * the cold solve's (fresh workspace, no hook): the same states, objective 1e-9 relative,
+ * KKT (also in long double on the matrix). The exact hook takes one exact pass (the
+ * acceptance) where the operator alone takes more; the perturbed hook is refuted by the
+ * exact test and more exact passes follow, with the same path and answer. */
+TEST(reweight_gradient_hook)
+{
+    for (int dark = 0; dark < 2; dark++) {
+        sopf f;
+        sopf_make(&f, 50, 3, 12, 3, 0.3, 700);
+        lux_venue *v = &f.lo;
+        enum { M = 150, N = 12 };
+        double *A = calloc((size_t)M * N, sizeof *A), *An = calloc((size_t)M * N, sizeof *An);
+        for (int j = 0; j < N; j++)
+            sop_column(v, SOP_ALL, (uint32_t)j, A + (size_t)j * M);
+        for (size_t t = 0; t < (size_t)M * N; t++)
+            An[t] = A[t] * (1.0 + 1e-9 * (2.0 * sopf_u01(&f.rng) - 1.0));
+        double x0[N], u[N], b0[M], w0[M];
+        for (int j = 0; j < N; j++)
+            x0[j] = j % 3 == 1 ? 0.0 : 0.2 + 0.03 * j, u[j] = 1.0;
+        sop_light(v, SOP_ALL, x0, b0);
+        for (int i = 0; i < M; i++)
+            b0[i] *= 1.0 + 0.01 * sopf_u01(&f.rng), w0[i] = 1.0 + (i % 3);
+        int passes[3], hooks[3], fast[3];
+        for (int kind = 0; kind < 3; kind++) { /* no hook, exact hook, perturbed hook */
+            double b[M], w[M], x[N], xc[N];
+            memcpy(b, b0, sizeof b), memcpy(w, w0, sizeof w);
+            dense_op d = {M, N, A, kind == 2 ? An : A};
+            nnls_operator op = {&d, dop_apply, dop_apply_t, dop_column, NULL, NULL, dop_rows,
+                                NULL, kind ? dop_gradient : NULL};
+            nnls_operator plain = op;
+            plain.gradient = NULL;
+            nnls_workspace *ws, *wc;
+            reweight_pair(M, N, &ws, &wc);
+            nnls_problem p = {M, N, NULL, M, b, w, u, 1e-6};
+            nnls_result r, rc;
+            CHECK_EQ_INT(nnls_solve_op(ws, &p, &op, NULL, x, &r), LUX_OK);
+            CHECK(r.nfree > 3 && r.hook_passes == 0);
+            for (int i = 40; i < 44; i++) /* a stroke: four rows count a little more */
+                w[i] *= 1.001;
+            for (int i = 30; dark && i < 45; i++) /* or a dark patch that counts much more */
+                b[i] = 0.0, w[i] *= 30.0;
+            g_hook_calls = 0;
+            CHECK_EQ_INT(nnls_reweight(ws, &p, &op, NULL, x, &r), LUX_OK);
+            CHECK_EQ_INT(nnls_solve_op(wc, &p, &plain, NULL, xc, &rc), LUX_OK);
+            passes[kind] = r.exact_passes, hooks[kind] = r.hook_passes, fast[kind] = r.fast;
+            CHECK_EQ_INT(r.hook_passes, g_hook_calls);
+            for (int j = 0; j < N; j++)
+                CHECK_EQ_INT(state_of(x[j], u[j]), state_of(xc[j], u[j]));
+            CHECK_REL(r.objective, rc.objective, 1e-9);
+            nnls_problem pd = p;
+            pd.A = A;
+            CHECK(r.kkt_max <= 1.0 && kkt_ld(&pd, x) <= 1.0);
+        }
+        printf("# gradient hook, %s stroke: exact passes %d / %d / %d (hook calls %d / %d), "
+               "fast %d / %d / %d (no hook / exact hook / perturbed)\n",
+               dark ? "dark" : "mild", passes[0], passes[1], passes[2], hooks[1], hooks[2],
+               fast[0], fast[1], fast[2]);
+        CHECK_EQ_INT(fast[0], dark ? 3 : 1);
+        CHECK_EQ_INT(fast[1], fast[0]);
+        CHECK_EQ_INT(fast[2], fast[0]);
+        CHECK_EQ_INT(hooks[0], 0);
+        CHECK(hooks[1] > 0 && hooks[2] > 0);
+        CHECK_EQ_INT(passes[1], 1);
+        CHECK(passes[0] > passes[1]);
+        CHECK(passes[2] > passes[1]);
+        free(A), free(An);
+        sopf_free(&f);
+    }
+}
+
 int main(void)
 {
     gblock = malloc(gblock_size);
@@ -641,6 +780,7 @@ int main(void)
     RUN(reweight_fast_path_and_guard);
     RUN(gram_reweight_equals_fresh);
     RUN(gram_hook_equals_formed);
+    RUN(reweight_gradient_hook);
     free(gblock);
     return TEST_DONE();
 }
