@@ -126,7 +126,7 @@ lux_status nnls_workspace_init_free(nnls_workspace **out, lux_arena *a, int m, i
     ws->wzero = p[F_WZERO];
     ws->nslots = 0;
     ws->keep = 0;
-    ws->use_hook = 0;
+    ws->use_hook = 1; /* nnls_gram_from_factors: on by default */
     ws->zero_rule_off = 0;
     nnls_cols_clear(ws);
     *out = ws;

@@ -238,9 +238,9 @@ void nnls_keep_columns(nnls_workspace *ws, int on);
 /* on = 1: nnls_reweight's steps in the Gram space take an entering column's Gram column
  * from the operator's gram_cols hook (when it has one) instead of kept formed columns, so a
  * column never formed may enter too (without the hook such a stroke gives up, LUX_EINVAL).
- * Off by default: on Sibenik 2,000's bench stroke the steps then reach the main pass's
- * answer (fast = 4) but its QR rebuild forms those columns after all, slower than the
- * fallback (bench/REPORT.md). The answer is the same either way (the same exact test). */
+ * On by default (a new workspace), whenever the operator provides the hook; 0 takes the
+ * entering columns' Gram columns from kept formed columns only (the comparison the bench
+ * and tests make). The answer is the same either way (the same exact test). */
 void nnls_gram_from_factors(nnls_workspace *ws, int on);
 
 /* Test-only fault injection: cap the stored history at `slots` reflections (at least

@@ -218,7 +218,8 @@ TEST(warm_strokes_equal_cold)
     lux_diag d = {0};
     CHECK_EQ_INT(engine_start_venue(&wa, &f.lo, NULL, &d), LUX_OK);
     CHECK_EQ_INT(engine_start_venue(&co, &f.lo, NULL, &d), LUX_OK);
-    nnls_gram_from_factors(wa.ws, 1); /* a column never formed may enter the Gram steps */
+    /* (the default: nnls_gram_from_factors on, a column never formed may enter the Gram
+     * steps through the operator's gram_cols hook) */
     engine_result rw, rc;
     for (int step = 0; step < 11; step++) {
         stroke(&wa, step);
@@ -242,10 +243,11 @@ TEST(warm_strokes_equal_cold)
         if (path[step] == 3)
             CHECK(rw.nn.iterations > 0);
     }
-    /* stroke 1 without the Gram columns from the factors (the default): a column never
+    /* stroke 1 without the Gram columns from the factors (switched off): a column never
      * formed must enter, the steps give up (forming it would cost what the QR does) */
     lux_engine nh;
     CHECK_EQ_INT(engine_start_venue(&nh, &f.lo, NULL, &d), LUX_OK);
+    nnls_gram_from_factors(nh.ws, 0);
     for (int step = 0; step < 2; step++) {
         stroke(&nh, step);
         memcpy(nh.x0, nh.x, (size_t)nh.n * sizeof(double));
