@@ -455,11 +455,14 @@ static void reweight_pair(int m, int n, nnls_workspace **ws, nnls_workspace **wf
  * answer; with two near-twin free columns (the Gram's condition about 1e12) its guard
  * refuses, x stays as it was, and nnls_solve_op then solves it; a dark patch on 15 rows
  * that count 30 times more changes the free set (11 -> 5 free), which the steps in the
- * Gram space reach from the kept columns (fast = 3), the same answer again. */
+ * Gram space reach from the kept columns (fast = 3), the same answer again; and with two
+ * luminaires lighting nothing (zero columns, mu > 0) the fast path still serves (fast = 1)
+ * where, with the polish pre-check's zero-column rule off, it goes on to the polish on a
+ * rebuilt QR (fast = 2) for the same answer. */
 TEST(reweight_fast_path_and_guard)
 {
-    for (int kind = 0; kind < 4; kind++) {
-        int twin = kind == 2, dark = kind == 3;
+    for (int kind = 0; kind < 5; kind++) {
+        int twin = kind == 2, dark = kind == 3, zero = kind == 4;
         sopf f;
         sopf_make(&f, 50, 3, 12, 3, 0.0, 500);
         lux_venue *v = &f.lo;
@@ -467,7 +470,7 @@ TEST(reweight_fast_path_and_guard)
         for (uint32_t j = 0; j < 12; j++) { /* twin: column 3 is column 2 but for 1e-6 of S_b */
             v->sd_ptr[j] = nz;
             uint32_t src = twin && j == 3 ? 2 : j;
-            for (uint32_t i = 0; i < 50; i++)
+            for (uint32_t i = 0; i < 50 && !(zero && j >= 10); i++)
                 if ((i * 7 + src * 13) % 5 == 0) {
                     v->sd_idx[nz] = i;
                     v->sd_val[nz++] = (float)(20.0 + (double)((i + 3 * src) % 11));
@@ -479,21 +482,30 @@ TEST(reweight_fast_path_and_guard)
             for (uint32_t q = 0; q < k; q++)
                 v->sb_C[3 * k + q] = v->sb_C[2 * k + q] * (float)(1.0 + 1.0 / 1024 / 1024);
         }
+        for (uint32_t q = 0; zero && q < 2 * k; q++) /* 10 and 11 light nothing */
+            v->sb_C[10 * k + q] = 0.0f;
         int m = 150, n = 12;
         double x0[12], u[12], b[150], w[150], x[12], xf[12], xs[12];
         for (int j = 0; j < n; j++)
             x0[j] = j % 3 == 1 ? 0.0 : 0.2 + 0.03 * j, u[j] = 1.0;
         sop_light(v, SOP_ALL, x0, b);
         for (int i = 0; i < m; i++)
-            b[i] *= 1.0 + (kind ? 0.0 : 0.01 * sopf_u01(&f.rng)), w[i] = 1.0 + (i % 3);
+            b[i] *= 1.0 + (kind % 4 ? 0.0 : 0.01 * sopf_u01(&f.rng)), w[i] = 1.0 + (i % 3);
         nnls_workspace *ws, *wf;
         reweight_pair(m, n, &ws, &wf);
         nnls_operator op;
         sopn_operator(v, &op);
-        nnls_problem p = {m, n, NULL, m, b, w, u, kind ? 0.0 : 1e-6};
-        nnls_result r, rf;
+        nnls_problem p = {m, n, NULL, m, b, w, u, kind % 4 ? 0.0 : 1e-6};
+        nnls_result r, rf, rz;
         CHECK_EQ_INT(nnls_solve_op(ws, &p, &op, NULL, x, &r), LUX_OK);
         CHECK(r.nfree > 3 && r.fast == 0);
+        double xz[12];
+        if (zero) { /* the same on a workspace without the rule */
+            nnls_debug_zero_rule(wf, 0);
+            nnls_keep_columns(wf, 1);
+            CHECK_EQ_INT(nnls_solve_op(wf, &p, &op, NULL, xz, &rz), LUX_OK);
+            CHECK(x[10] == 0 && x[11] == 0);
+        }
         CHECK(!twin || (x[2] > 0 && x[3] > 0)); /* both twins free */
         for (int i = 40; i < 44; i++) /* a stroke: four rows count a little more */
             w[i] *= 1.001;
@@ -501,6 +513,15 @@ TEST(reweight_fast_path_and_guard)
             b[i] = 0.0, w[i] *= 30.0;
         memcpy(xs, x, sizeof x);
         lux_status st = nnls_reweight(ws, &p, &op, NULL, x, &r);
+        if (zero) {
+            CHECK_EQ_INT(nnls_reweight(wf, &p, &op, NULL, xz, &rz), LUX_OK);
+            CHECK_EQ_INT(rz.fast, 2); /* without the rule the polish looks worthwhile */
+            for (int j = 0; j < n; j++)
+                CHECK_EQ_INT(state_of(xz[j], u[j]), state_of(x[j], u[j]));
+            CHECK_REL(rz.objective, r.objective, 1e-12);
+            nnls_debug_zero_rule(wf, 1);
+            nnls_keep_columns(wf, 0);
+        }
         CHECK_EQ_INT(nnls_solve_op(wf, &p, &op, NULL, xf, &rf), LUX_OK);
         if (twin) {
             CHECK_EQ_INT(st, LUX_EINVAL);
@@ -511,7 +532,7 @@ TEST(reweight_fast_path_and_guard)
             CHECK_EQ_INT(r.fast, 0);
         } else {
             CHECK_EQ_INT(st, LUX_OK);
-            CHECK_EQ_INT(r.fast, kind == 0 ? 1 : (kind == 1 ? 2 : 3));
+            CHECK_EQ_INT(r.fast, kind % 4 == 0 ? 1 : (kind == 1 ? 2 : 3));
             CHECK(!dark || r.iterations > 0); /* the dark patch: levels leave the free set */
         }
         for (int j = 0; j < n; j++)
