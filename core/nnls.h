@@ -54,6 +54,14 @@
  * something: some column at a bound with g_j + ||at_j|| ||(Qᵀ r)[0:k]|| > -tau_j
  * (otherwise p_j <= 0 for all of them), so problems whose columns at a bound all point
  * firmly into it pay one k x k triangular solve, and problems with none at a bound nothing.
+ * A column whose W part is exactly zero (W a_j = 0: a luminaire that lights no weighted
+ * row; its norm computed as 0 where the column norms are, before sqrt(mu) is added) is
+ * left out of that test at its lower bound: at_j = sqrt(mu) e_{m+j}, no free column has
+ * an entry in row m + j, so q_j = at_j and p_j = at_jᵀ r = -mu x_j = 0, never above
+ * tau'_j (exactly so in floating point while the QR's reflections pivot in rows below m,
+ * as they do whenever k <= m), and the polish could pick nothing in it. With mu = 0 it
+ * is a zero column, never judged. At its upper bound it is judged as any other (there
+ * p_j = mu u_j).
  *
  * A as an operator (nnls_solve_op, nnls_problem.A NULL): the solver never holds A. Residuals and
  * gradients come from op->apply / op->apply_t; a column is formed (op->column) only to
@@ -145,6 +153,9 @@ typedef struct nnls_result {
                             free set changed; no QR); 4: they gave the main pass's x, the
                             polish ran on a QR rebuilt from the kept columns; 0: nnls_solve_op's
                             path */
+    int exact_passes;    /* gradient passes of all n columns through apply_t (or A), each
+                            after a residual through apply, this call made */
+    int hook_passes;     /* gradients from op->gradient this call used (nnls_reweight) */
 } nnls_result;
 
 typedef struct nnls_workspace nnls_workspace; /* opaque, lives in the arena */
@@ -201,7 +212,14 @@ lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_op
  * may enter, forming one would cost what the QR does) and loses one by Givens rotations;
  * each step is a correction x_F += G⁻¹ g_F of the gradient recomputed from x through the
  * operator, at most 24 such passes; the same exact test then accepts x (res->fast = 3, or
- * 4 when the polish could still change it, as for 2). Else
+ * 4 when the polish could still change it, as for 2). When the operator has a gradient
+ * hook (op->gradient), the corrections of both, their entering picks and their "settled"
+ * test take its gradient (minus mu x; fresh 1 at the reweight's first call) instead of a
+ * pass through apply / apply_t; only when it says every free gradient is within tau and
+ * every column meets its KKT condition (or it does not settle) does one exact pass
+ * (residual and gradient through apply / apply_t) go to the exact test above. If the
+ * exact test refutes it, the rest of the reweight makes exact passes as without the hook.
+ * res->exact_passes and res->hook_passes count both kinds. Else
  * (also: Cholesky fails, its diagonal's ratio exceeds 1e5 or a pivot falls below the
  * dependence cut, more rows changed than the column-norm update takes) it returns
  * LUX_EINVAL with x unchanged and the QR no longer resumable: call nnls_solve_op. Never
@@ -220,15 +238,25 @@ void nnls_keep_columns(nnls_workspace *ws, int on);
 /* on = 1: nnls_reweight's steps in the Gram space take an entering column's Gram column
  * from the operator's gram_cols hook (when it has one) instead of kept formed columns, so a
  * column never formed may enter too (without the hook such a stroke gives up, LUX_EINVAL).
- * Off by default: on Sibenik 2,000's bench stroke the steps then reach the main pass's
- * answer (fast = 4) but its QR rebuild forms those columns after all, slower than the
- * fallback (bench/REPORT.md). The answer is the same either way (the same exact test). */
+ * On by default (a new workspace), whenever the operator provides the hook; 0 takes the
+ * entering columns' Gram columns from kept formed columns only (the comparison the bench
+ * and tests make). The answer is the same either way (the same exact test). */
 void nnls_gram_from_factors(nnls_workspace *ws, int on);
 
 /* Test-only fault injection: cap the stored history at `slots` reflections (at least
  * n + 1) and `rotations` Givens rotations (0 = the normal capacity), so tests
  * can force the QR to be rebuilt. */
 void nnls_debug_limit_history(nnls_workspace *ws, int slots, int rotations);
+
+/* Test-only: on = 0 switches the polish pre-check's zero-column rule off (a column whose W
+ * part is exactly zero, at its lower bound, is then judged like any other); 1 (the
+ * default) back on. */
+void nnls_debug_zero_rule(nnls_workspace *ws, int on);
+
+/* Test-only: the polish pre-check (could the polish change anything?) evaluated on the
+ * state the last nnls_solve_op / nnls_resolve on ws left, right after it returned LUX_OK:
+ * its x, free set and QR, residual and gradient. */
+int nnls_debug_polish_check(nnls_workspace *ws);
 
 /* Hager-Higham estimate of the 1-norm condition number ||A||_1 ||A⁺||_1 of A (m x n,
  * m >= n, within the workspace's sizes), with A⁺ = R⁻¹Qᵀ from a Householder QR in the
