@@ -40,7 +40,7 @@ engine_resv lp_solve_paint_resv(const lpv_info *info, const lp_paint_scan *sc);
 int lp_solve_paint_open(solve_paint **sp, lux_engine *e, const lp_paint_scan *sc,
                         int use_base, const char *targets_path, paint_list **list);
 
-/* After the parse: the painter (core/paint.h's paint_targets) relights the kept sections
+/* After the parse: the painter (core/engine.h engine_paint) relights the kept sections
  * and adds their caches to e->targets. Prints errors as FILE:LINE: ...; returns an exit
  * status (0 ok, also when sp is NULL or nothing was painted). */
 int lp_solve_paint_run(solve_paint *sp, lux_engine *e, const char *targets_path);

@@ -14,7 +14,7 @@
  *                   caller's paint_list (core/stroke.h), refused when the caller has none
  *   [meta]          venue = NAME (checked against the venue)
  * This parser knows nothing of painting: it checks a [paint] section's syntax and keeps
- * it; the caller then hands the list to the painter (core/paint.h's paint_targets), which
+ * it; the caller then hands the list to the painter (core/engine.h engine_paint), which
  * relights the caches under the strokes and makes them targets. Later sections override
  * earlier ones on the caches they share (the list's later[] marks the caches a [target]
  * or [caches] line set after the last [paint] section); [caches] lines override [target]

@@ -157,15 +157,6 @@ static lux_painter *painter_env(const lux_engine *e, const paint_env *env, paint
     return p;
 }
 
-lux_status engine_paint(lux_engine *e, const paint_env *env, lux_diag *d)
-{
-    paint_env pe;
-    lux_painter *p = painter_env(e, env, &pe, d);
-    if (p == NULL)
-        return LUX_EINVAL;
-    return paint_targets(&pe, &e->venue, &p->list, &p->st, &e->targets, d);
-}
-
 lux_status engine_paint_section(lux_engine *e, const paint_env *env, const paint_section *sec,
                                 paint_state *st, lux_diag *d)
 {
@@ -174,6 +165,27 @@ lux_status engine_paint_section(lux_engine *e, const paint_env *env, const paint
     if (p == NULL)
         return LUX_EINVAL;
     return paint_apply(&pe, &e->venue, sec, st != NULL ? st : &p->st, d);
+}
+
+lux_status engine_paint(lux_engine *e, const paint_env *env, lux_diag *d)
+{
+    lux_painter *p = painter_env(e, NULL, NULL, d);
+    if (p == NULL)
+        return LUX_EINVAL;
+    const paint_list *l = &p->list;
+    if (l->sec == NULL || l->nsec == 0) /* nothing kept: nothing to paint */
+        return LUX_OK;
+    for (uint32_t k = 0; k < l->nsec; k++) { /* in file order, as every section paints */
+        const paint_section *sec = &l->sec[k];
+        lux_diag pd;
+        memset(&pd, 0, sizeof pd);
+        lux_status s = engine_paint_section(e, env, sec, NULL, &pd);
+        if (s != LUX_OK)
+            return lux_diag_set(d, s, pd.line > 0 ? pd.line : sec->line, NULL,
+                                "paint '%s': %s", sec->name,
+                                pd.msg[0] != '\0' ? pd.msg : lux_strerror(s));
+    }
+    return paint_commit(&p->st, l, &e->targets, d);
 }
 
 lux_status engine_stroke(lux_engine *e, const paint_gbuf *gb, const paint_stroke *s,

@@ -181,16 +181,19 @@ void *engine_block(const lux_engine *e, const char *name, size_t *bytes);
 lux_painter *engine_painter(const lux_engine *e);
 
 /* Paint: every [paint] section of the painter's list (a targets file's, parsed into
- * engine_painter(e)->list) in file order from its light and importance, into e->targets
- * (core/paint.h paint_targets). env holds the caller's G-buffer and image callbacks
- * (render/rpaint.h rpaint_env); its work and grid are set to the painter's. Errors:
- * LUX_EINVAL without a painter, and paint_targets'. Never allocates. */
+ * engine_painter(e)->list) in file order through engine_paint_section from the painter's
+ * light and importance, then its painted caches into e->targets (core/paint.h
+ * paint_commit); nothing when the list keeps no section. env holds the caller's G-buffer
+ * and image callbacks (render/rpaint.h rpaint_env); its work and grid are set to the
+ * painter's. Errors: LUX_EINVAL without a painter; engine_paint_section's with d->line
+ * the section's header line (when the painter names none) and the message
+ * "paint 'NAME': ..."; paint_commit's. Never allocates. */
 lux_status engine_paint(lux_engine *e, const paint_env *env, lux_diag *d);
 
 /* One section (its strokes, then its image) through the painter's workspace and grid
- * (core/paint.h paint_apply) from st (NULL: the painter's own light and importance):
- * `luxpaint paint` paints its strokes this way. Errors: LUX_EINVAL without a painter, and
- * paint_apply's. Never allocates. */
+ * (core/paint.h paint_apply) from st (NULL: the painter's own light and importance): the
+ * one way a section enters the painter (engine_paint's, and `luxpaint paint`'s strokes).
+ * Errors: LUX_EINVAL without a painter, and paint_apply's. Never allocates. */
 lux_status engine_paint_section(lux_engine *e, const paint_env *env, const paint_section *sec,
                                 paint_state *st, lux_diag *d);
 

@@ -528,28 +528,15 @@ lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_sec
     return e;
 }
 
-lux_status paint_targets(const paint_env *env, const lux_venue *v, const paint_list *l,
-                         paint_state *st, tgt_set *t, lux_diag *d)
+lux_status paint_commit(const paint_state *st, const paint_list *l, tgt_set *t, lux_diag *d)
 {
-    if (l->sec == NULL || l->nsec == 0) /* nothing kept: nothing to paint */
-        return LUX_OK;
-    for (uint32_t k = 0; k < l->nsec; k++) {
-        const paint_section *sec = &l->sec[k];
-        lux_diag pd;
-        memset(&pd, 0, sizeof pd);
-        lux_status s = paint_apply(env, v, sec, st, &pd);
-        if (s != LUX_OK)
-            return lux_diag_set(d, s, pd.line > 0 ? pd.line : sec->line, NULL,
-                                "paint '%s': %s", sec->name,
-                                pd.msg[0] != '\0' ? pd.msg : lux_strerror(s));
-    }
+    int line = l != NULL && l->sec != NULL && l->nsec > 0 ? l->sec[l->nsec - 1].line : 0;
     for (uint32_t c = 0; c < st->ncaches && c < t->ncaches; c++) {
-        if (!st->painted[c] || (l->later != NULL && c < l->ncaches && l->later[c]))
+        if (!st->painted[c] || (l != NULL && l->later != NULL && c < l->ncaches && l->later[c]))
             continue;
         lux_status s = tgt_set_cache(t, c, (double)st->E[c], NULL, (double)st->importance[c]);
         if (s != LUX_OK)
-            return lux_diag_set(d, s, l->sec[l->nsec - 1].line, NULL,
-                                "painting gave cache %u a bad value", c);
+            return lux_diag_set(d, s, line, NULL, "painting gave cache %u a bad value", c);
     }
     return LUX_OK;
 }

@@ -137,10 +137,11 @@ lux_status paint_image_apply(paint_work *wk, const interp_grid *g, const paint_g
 
 /* ---- Painting a section: its strokes, or its image, on a view of the venue. ----
  * The caller (solve's [paint] sections, `luxpaint paint`, serve's --targets file) parses,
- * then calls paint_apply / paint_targets with an environment: the G-buffer and PNG reading
- * live in render/ (which core cannot include), so they come in as callbacks.
- * render/rpaint.h provides both (rpaint_env()). Importance history advances once per
- * stroke. */
+ * then paints through the engine (core/engine.h engine_paint: each section through
+ * engine_paint_section -> paint_apply, then paint_commit) with an environment: the
+ * G-buffer and PNG reading live in render/ (which core cannot include), so they come in
+ * as callbacks: render/rpaint.h provides both (rpaint_env()). Importance history advances
+ * once per stroke. */
 typedef lux_status (*paint_gbuf_fn)(void *ctx, const lux_venue *v, const lux_view *view,
                                     uint32_t y0, uint32_t rows, paint_gbuf *out,
                                     lux_diag *d);
@@ -166,14 +167,13 @@ typedef struct paint_env {
 lux_status paint_apply(const paint_env *env, const lux_venue *v, const paint_section *sec,
                        paint_state *st, lux_diag *d);
 
-/* The painter for a parsed targets file: every section of l in file order through
- * paint_apply (from the light and importance in st), then every painted cache becomes a
- * white target of its new illuminance with its importance from st, in t, except where
- * l->later says a later [target] or [caches] line set it. Errors: paint_apply's, with
- * d->line the section's header line (when the painter names none) and the message
- * "paint 'NAME': ...". */
-lux_status paint_targets(const paint_env *env, const lux_venue *v, const paint_list *l,
-                         paint_state *st, tgt_set *t, lux_diag *d);
+/* After a targets file's sections are painted (core/engine.h engine_paint, each through
+ * engine_paint_section): every painted cache of st becomes a white target of its new
+ * illuminance with its importance from st, in t, except where l->later says a later
+ * [target] or [caches] line set it (l NULL: none did). Errors: tgt_set_cache's, with
+ * d->line the last section's header line and the message "painting gave cache C a bad
+ * value". */
+lux_status paint_commit(const paint_state *st, const paint_list *l, tgt_set *t, lux_diag *d);
 
 /* ---- The painter: its core side in one block (the engine reserves it when
  * engine_opts.painter is set, core/engine.h engine_painter): the cache grid with its

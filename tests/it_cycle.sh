@@ -8,11 +8,12 @@
 # levels; then `luxpaint solve DIR/venue.lpv --targets DIR/targets.ini --state none` must
 # write a look whose every level is the engine's level quantised to its dimmer
 # (core/engine.c engine_quantise), exactly. Why exactly: the command paints the same strokes
-# with the same painter code (core/paint.c paint_apply -> paint_stroke_apply), from the same
+# through the same entry (core/engine.c engine_paint runs each section through
+# engine_paint_section -> core/paint.c paint_apply -> paint_stroke_apply), from the same
 # dark start (painter_reset with no light), in the same order, so the importance history
 # decays the same way, over the same G-buffer (the view's own size, the same renderer), and
-# ends as paint_targets does, painted caches white targets of their new illuminance and
-# importance: the targets are the engine's, bit for bit. It then solves that problem cold;
+# ends as the test's strokes do (core/paint.c paint_commit), painted caches white targets
+# of their new illuminance and importance: the targets are the engine's, bit for bit. It then solves that problem cold;
 # the problem is strictly convex (mu > 0), so its levels equal the engine's warm ones to
 # rounding (the test holds the cold engine to 1e-6 and measures about 1e-14). Only a level
 # within 1e-6 of a register's rounding boundary may land on the neighbouring register, and

@@ -101,18 +101,14 @@ static lux_status cycle_gbuf(void *ctx, const lux_venue *v, const lux_view *view
 }
 
 /* The stroke through the engine's painter, then every painted cache a white target of its
- * new illuminance and importance, as core/paint.c paint_targets ends. */
+ * new illuminance and importance (core/paint.h paint_commit), as engine_paint ends. */
 static lux_status stroke(lux_engine *e, const paint_env *env, const paint_stroke *ps,
                          lux_diag *d)
 {
     paint_section sec = {.strokes = ps, .nstrokes = 1};
     snprintf(sec.view, sizeof sec.view, "%s", e->venue.views[0].name);
     lux_status s = engine_paint_section(e, env, &sec, NULL, d);
-    const paint_state *st = &engine_painter(e)->st;
-    for (uint32_t c = 0; s == LUX_OK && c < st->ncaches; c++)
-        if (st->painted[c])
-            s = tgt_set_cache(&e->targets, c, (double)st->E[c], NULL, (double)st->importance[c]);
-    return s;
+    return s != LUX_OK ? s : paint_commit(&engine_painter(e)->st, NULL, &e->targets, d);
 }
 
 static const char *commands_dir; /* --commands DIR */

@@ -1,5 +1,7 @@
 /* [paint] sections through the real painter into targets: the parser keeps them
- * (config/targets.c), the painter (core/paint's paint_targets) relights them. The G-buffer comes from geometry instead of the GPU: the
+ * (config/targets.c), the engine's painter (core/engine.h engine_paint, each section
+ * through engine_paint_section) relights them. The G-buffer comes from geometry instead
+ * of the GPU: the
  * fixture's floor seen straight from above, pixel (x, y) at world (4 (x + .5) / 64,
  * 4 (y + .5) / 64, 0). Truths: the painted caches lie under the stroke where it was put
  * (x and y not swapped or scaled), are fresh (importance 1) and carry the painter's new
@@ -52,13 +54,27 @@ static lux_status grey_image(void *ctx, const char *path, uint32_t w, uint32_t h
     return LUX_OK;
 }
 
-/* What solve and serve do with a targets file: parse, then paint. */
-static lux_status paint_file(const paint_env *env, const char *text, const lux_venue *v,
-                             tgt_set *t, cfg_targets_result *res, paint_list *l,
-                             paint_state *st, lux_diag *d)
+/* What solve and serve do with a targets file: parse into the engine's painter, then
+ * paint. */
+static lux_status paint_file(lux_engine *e, const paint_env *env, const char *text,
+                             cfg_targets_result *res, lux_diag *d)
+{
+    lux_status s = cfg_targets_parse(text, &e->venue, &e->targets, res,
+                                     &engine_painter(e)->list, d);
+    return s != LUX_OK ? s : engine_paint(e, env, d);
+}
+
+/* The second method: core/paint's parts by hand, over a grid, workspace and state the
+ * caller built: parse, every section through paint_apply in file order, then
+ * paint_commit. */
+static lux_status paint_by_hand(const paint_env *env, const char *text, const lux_venue *v,
+                                tgt_set *t, cfg_targets_result *res, paint_list *l,
+                                paint_state *st, lux_diag *d)
 {
     lux_status s = cfg_targets_parse(text, v, t, res, l, d);
-    return s != LUX_OK ? s : paint_targets(env, v, l, st, t, d);
+    for (uint32_t k = 0; s == LUX_OK && k < l->nsec; k++)
+        s = paint_apply(env, v, &l->sec[k], st, d);
+    return s != LUX_OK ? s : paint_commit(st, l, t, d);
 }
 
 TEST(paint_sections_become_targets)
@@ -66,82 +82,67 @@ TEST(paint_sections_become_targets)
     static fx_venue f;
     fx_build(&f, 8, 6, 1);
     uint32_t n = f.v.ncaches;
-    static unsigned char block[1 << 22];
-    lux_arena a;
-    arena_init(&a, block, sizeof block, 0);
-    tgt_set t;
-    CHECK(tgt_set_init(&t, &a, n, 1) == LUX_OK);
-    size_t gb = interp_grid_bytes(f.caches, n), wb = paint_workspace_bytes(n, 1024);
-    void *gmem, *wmem;
-    interp_grid grid;
-    paint_work work;
-    CHECK(arena_alloc(&a, gb, 16, &gmem) == LUX_OK);
-    CHECK(interp_grid_build(&grid, f.caches, n, gmem, gb) == LUX_OK);
-    CHECK(arena_alloc(&a, wb, 16, &wmem) == LUX_OK);
-    CHECK(paint_work_init(&work, n, 1024, wmem, wb) == LUX_OK);
-    static float E[FX_MAX_CACHES], imp[FX_MAX_CACHES];
-    static uint8_t painted[FX_MAX_CACHES];
-    for (uint32_t c = 0; c < n; c++)
-        E[c] = 0, imp[c] = (float)TGT_V_DEFAULT, painted[c] = 0;
-    paint_state st = {n, E, imp, painted};
+    lux_engine e;
+    lux_diag d;
+    memset(&d, 0, sizeof d);
+    engine_opts eo = {.painter = 1};
+    CHECK_EQ_INT(engine_start_venue(&e, &f.v, &eo, &d), LUX_OK);
+    lux_painter *pt = engine_painter(&e);
+    CHECK(pt != NULL);
+    const tgt_set *t = &e.targets;
+    const float *E = pt->st.E; /* dark, importance v, nothing painted (painter_reset) */
     paint_opts o = paint_default_opts();
     CHECK(o.base_importance == TGT_V_DEFAULT && o.history == TGT_DELTA_DEFAULT);
     o.max_samples = 1024;
-    paint_env env = {top_down_gbuf, grey_image, NULL, &work, &grid, o, "/some/dir"};
-    size_t lb = paint_list_bytes(n);
-    void *lmem;
-    paint_list l;
-    CHECK(arena_alloc(&a, lb, 16, &lmem) == LUX_OK);
-    CHECK(paint_list_init(&l, n, lmem, lb) == LUX_OK);
+    paint_env env = {top_down_gbuf, grey_image, NULL, NULL, NULL, o, "/some/dir"};
     cfg_targets_result res;
-    lux_diag d;
-    memset(&d, 0, sizeof d);
 
     /* a stroke at pixel (12, 48), radius 6: world (0.78, 3.03), radius 0.375 m */
-    lux_status s = paint_file(&env, "[paint a]\nview = front\nstroke = 12, 48, 6, 20\n",
-                              &f.v, &t, &res, &l, &st, &d);
+    lux_status s = paint_file(&e, &env, "[paint a]\nview = front\nstroke = 12, 48, 6, 20\n",
+                              &res, &d);
     CHECK(s == LUX_OK);
     if (s != LUX_OK)
         fprintf(stderr, "line %d: %s\n", d.line, d.msg);
-    CHECK(res.npaint == 1 && t.npainted > 0);
+    CHECK(res.npaint == 1 && t->npainted > 0);
     double cx = 4.0 * 12.5 / GW, cy = 4.0 * 48.5 / GW, rw = 4.0 * 6 / GW;
     int near_centre = 0;
     for (uint32_t c = 0; c < n; c++) {
-        if (!t.painted[c])
+        if (!t->painted[c])
             continue;
         const lux_cache *ca = &f.caches[c];
         double dist = hypot(ca->p[0] - cx, ca->p[1] - cy);
         CHECK(ca->p[2] == 0 && dist <= rw + ca->r + 1e-6); /* reaches the stroke */
-        CHECK_NEAR(t.importance[c], 1, 1e-6);                /* fresh */
-        CHECK_NEAR(t.lux[c], E[c], 1e-3);                    /* the painter's new light */
+        CHECK_NEAR(t->importance[c], 1, 1e-6);                /* fresh */
+        CHECK_NEAR(t->lux[c], E[c], 1e-3);                    /* the painter's new light */
         if (dist < 0.3) {
             near_centre++;
-            double lum = ca->rho[0] * t.lux[c] / 3.14159265358979;
+            double lum = ca->rho[0] * t->lux[c] / 3.14159265358979;
             CHECK(lum > 0 && lum <= 20 * 1.01); /* towards 20 cd/m2, held by similarity */
         }
     }
     CHECK(near_centre > 0);
 
     /* an image: its relative path starts at the targets' folder; it needs an exposure */
-    s = paint_file(&env, "[target s]\nsurface = cyc\nilluminance = 1\n"
+    s = paint_file(&e, &env, "[target s]\nsurface = cyc\nilluminance = 1\n"
                    "[paint b]\nview = front\npng = p.png\n",
-                   &f.v, &t, &res, &l, &st, &d);
+                   &res, &d);
     CHECK(s == LUX_EINVAL && d.line == 4 && strstr(d.msg, "exposure") != NULL);
-    s = paint_file(&env, "[paint b]\nview = front\npng = p.png\nexposure = 0\n", &f.v, &t,
-                   &res, &l, &st, &d);
+    s = paint_file(&e, &env, "[paint b]\nview = front\npng = p.png\nexposure = 0\n", &res,
+                   &d);
     CHECK(strcmp(last_image, "/some/dir/p.png") == 0);
     CHECK(s == LUX_OK);
     /* an unknown view is the painter's error, at the section */
-    s = paint_file(&env, "\n[paint c]\nview = nowhere\nstroke = 1, 1, 2, 3\n", &f.v, &t, &res,
-                   &l, &st, &d);
+    s = paint_file(&e, &env, "\n[paint c]\nview = nowhere\nstroke = 1, 1, 2, 3\n", &res, &d);
     CHECK(s != LUX_OK && d.line == 2);
+    engine_stop(&e);
     fx_free(&f);
 }
 
 /* The engine's painter (engine_opts.painter, engine_paint: what luxpaint solve calls) on
- * a targets file's sections gives exactly the targets of core/paint's paint_targets over
- * a grid, workspace and state built by hand the same way (grid owners, the default
- * sample cap and options): the same arithmetic, so equal bit for bit. */
+ * a targets file's sections gives exactly the targets of core/paint's paint_apply over
+ * each section then paint_commit, over a grid, workspace and state built by hand the same
+ * way (grid owners, the default sample cap and options): the same arithmetic, so equal
+ * bit for bit. */
 TEST(engine_paint_is_the_painter)
 {
     static fx_venue f;
@@ -192,7 +193,7 @@ TEST(engine_paint_is_the_painter)
     paint_state st = {n, E, imp, painted};
     paint_env env2 = env;
     env2.work = &work, env2.grid = &grid;
-    CHECK_EQ_INT(paint_file(&env2, text, &f.v, &t, &res, &l, &st, &d), LUX_OK);
+    CHECK_EQ_INT(paint_by_hand(&env2, text, &f.v, &t, &res, &l, &st, &d), LUX_OK);
     int same = t.npainted == e.targets.npainted;
     for (uint32_t c = 0; c < n; c++)
         same &= t.painted[c] == e.targets.painted[c] && t.lux[c] == e.targets.lux[c] &&

@@ -247,7 +247,7 @@ TEST(long_surface_lists)
 /* [paint] sections are kept as parsed in the caller's arrays, with the line of their
  * header for the painter's messages; a [target] after the last [paint] is marked to
  * override the painted light (later[]); a bad section's error names its line and keeps
- * nothing. (The painter, paint_targets, needs a G-buffer: test_solve_paint.) */
+ * nothing. (The painter, engine_paint, needs a G-buffer: test_solve_paint.) */
 TEST(paint_sections_are_kept_in_the_callers_arrays)
 {
     setup(1);
