@@ -903,6 +903,14 @@ void nnls_exact_pass(nnls_workspace *ws, const double *x)
     nnls_gradient(ws, x);
 }
 
+int nnls_free_settled(const nnls_workspace *ws, double sc)
+{
+    for (int q = 0; q < ws->k; q++)
+        if (!(fabs(ws->g[ws->perm[q]]) <= sc * ws->cnorm[ws->perm[q]]))
+            return 0;
+    return 1;
+}
+
 int nnls_kkt_holds(const nnls_workspace *ws, double sc)
 {
     for (int j = 0; j < ws->n; j++)
@@ -926,19 +934,14 @@ static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result 
         if (!hook)
             nnls_exact_pass(ws, x);
         double sc = nnls_kkt_scale(ws, bnorm, ws->afro);
-        int inside = 1, settled = 1; /* x_F in the box; the free gradients within tau */
-        for (int q = 0; q < k; q++) {
-            int j = ws->perm[q];
-            inside = inside && x[j] > 0 && x[j] < upper(ws, j);
-            settled = settled && fabs(ws->g[j]) <= sc * ws->cnorm[j];
-        }
+        int inside = 1, settled = nnls_free_settled(ws, sc); /* x_F in the box */
+        for (int q = 0; q < k; q++)
+            inside = inside && x[ws->perm[q]] > 0 && x[ws->perm[q]] < upper(ws, ws->perm[q]);
         if (hook && ((inside && nnls_kkt_holds(ws, sc)) || step == FAST_STEPS)) {
             nnls_exact_pass(ws, x); /* the hook says optimal (or is not converging) */
             ws->hook_grad = hook = 0;
             step = 0; /* the exact corrections get today's budget */
-            settled = 1;
-            for (int q = 0; q < k; q++)
-                settled = settled && fabs(ws->g[ws->perm[q]]) <= sc * ws->cnorm[ws->perm[q]];
+            settled = nnls_free_settled(ws, sc);
         }
         if (!hook && inside && nnls_finish(ws, x, bnorm, 0, res) <= 1)
             return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;

@@ -20,15 +20,6 @@ enum { GRAM_OUTER = 24 };   /* gradient passes before giving up */
 
 enum { HOOK_UNSETTLED = 3 }; /* outer steps the hook's gradient may stay unsettled */
 
-/* The free columns' gradients (ws->g) within tau at the scale sc. */
-static int free_settled(const nnls_workspace *ws, double sc)
-{
-    int settled = 1;
-    for (int q = 0; q < ws->k; q++)
-        settled = settled && fabs(ws->g[ws->perm[q]]) <= sc * ws->cnorm[ws->perm[q]];
-    return settled;
-}
-
 /* U's diagonal within GRAM_GUARD of itself. */
 static int guard_ok(const nnls_workspace *ws)
 {
@@ -238,14 +229,14 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
         if (!hook)
             nnls_exact_pass(ws, x);
         double sc = nnls_kkt_scale(ws, bnorm, ws->afro);
-        int settled = free_settled(ws, sc);
+        int settled = nnls_free_settled(ws, sc);
         unsettled = settled ? 0 : unsettled + 1;
         if (hook && ((settled && nnls_kkt_holds(ws, sc)) || unsettled > HOOK_UNSETTLED)) {
             /* the hook says optimal (or does not settle): the exact pass decides, and if it
              * refutes that, exact passes from here on, as without the hook */
             nnls_exact_pass(ws, x);
             ws->hook_grad = hook = 0;
-            settled = free_settled(ws, sc);
+            settled = nnls_free_settled(ws, sc);
         }
         if (!hook && settled && nnls_finish(ws, x, bnorm, changes, res) <= 1)
             return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;

@@ -157,7 +157,9 @@ double nnls_finish(nnls_workspace *ws, const double *x, double bnorm, int iter,
 int nnls_hook_gradient(nnls_workspace *ws, const double *x);
 /* The exact pass: ws->r and ws->g of x through apply / apply_t (or A). */
 void nnls_exact_pass(nnls_workspace *ws, const double *x);
-/* Every column meets its KKT condition on ws->g at the scale sc (nnls_kkt_scale). */
+/* The free columns' gradients (ws->g) within tau at the scale sc (nnls_kkt_scale). */
+int nnls_free_settled(const nnls_workspace *ws, double sc);
+/* Every column meets its KKT condition on ws->g at the scale sc. */
 int nnls_kkt_holds(const nnls_workspace *ws, double sc);
 /* z (positions) = (UᵀU)⁻¹ z in place, U the upper triangle in R (nnls_reweight). */
 void nnls_gram_solve(const nnls_workspace *ws, double *z);
