@@ -206,18 +206,48 @@ static void stroke(lux_engine *e, int step)
     }
 }
 
+/* A gradient hook for an engine's operator (nnls_operator.gradient) written here: g = Aᵀ
+ * W² (b - A x) through the operator's own apply / apply_t (g_hop, its copy without the
+ * hook), in the exact pass's arithmetic, so it says what an exact pass would. */
+static nnls_operator g_hop;
+static int g_hop_m;
+static double *g_hr;
+static int test_gradient(const void *ctx, const double *w, const double *b, const double *x,
+                         double *g, int fresh)
+{
+    (void)fresh;
+    g_hop.apply(ctx, x, g_hr);
+    for (int i = 0; i < g_hop_m; i++) {
+        double wi = w ? w[i] : 1.0;
+        g_hr[i] = wi * (wi * (b[i] - g_hr[i]));
+    }
+    g_hop.apply_t(ctx, g_hr, g);
+    return 1;
+}
+
 /* A sequence of strokes solved warm on one low-rank engine (each from the last levels,
  * the solver's kept columns and free set) equals each state of the targets solved cold
  * on a second engine: the same state of every luminaire, objective within 1e-9
- * relative, KKT within tolerance, the same levels and looks. */
+ * relative, KKT within tolerance, the same levels and looks; and so does a third engine
+ * whose operator has a gradient hook (written here, through its own apply / apply_t),
+ * taking the same path at every stroke with one exact pass per reweight, fewer in all
+ * than the engine without it. */
 TEST(warm_strokes_equal_cold)
 {
     sopf f;
     dyadic_venue(&f, 400, 40, 5, 37);
-    lux_engine wa, co;
+    lux_engine wa, co, wh;
     lux_diag d = {0};
     CHECK_EQ_INT(engine_start_venue(&wa, &f.lo, NULL, &d), LUX_OK);
     CHECK_EQ_INT(engine_start_venue(&co, &f.lo, NULL, &d), LUX_OK);
+    CHECK_EQ_INT(engine_start_venue(&wh, &f.lo, NULL, &d), LUX_OK);
+    wa.op.gradient = NULL; /* its passes through apply / apply_t */
+    g_hop = wh.op; /* wh: the same strokes proposing with the hook above */
+    g_hop.gradient = NULL;
+    g_hop_m = wh.m;
+    g_hr = calloc((size_t)wh.m, sizeof *g_hr);
+    wh.op.gradient = test_gradient;
+    int exact_wa = 0, exact_wh = 0, hook_wh = 0;
     /* (the default: nnls_gram_from_factors on, a column never formed may enter the Gram
      * steps through the operator's gram_cols hook) */
     engine_result rw, rc;
@@ -242,7 +272,25 @@ TEST(warm_strokes_equal_cold)
         CHECK_EQ_INT(rw.nn.fast, path[step]);
         if (path[step] == 3)
             CHECK(rw.nn.iterations > 0);
+        engine_result rh;
+        stroke(&wh, step);
+        memcpy(wh.x0, wh.x, (size_t)wh.n * sizeof(double));
+        CHECK_EQ_INT(engine_solve(&wh, 1e-3, 0, 0, step > 0, &rh), LUX_OK);
+        compare(&wh, &co, &rh, &rc);
+        CHECK_EQ_INT(rh.nn.fast, path[step]);
+        if (path[step] > 0) { /* the reweight's own passes (a fallback counts its solve's) */
+            exact_wa += rw.nn.exact_passes;
+            exact_wh += rh.nn.exact_passes;
+            hook_wh += rh.nn.hook_passes;
+            CHECK_EQ_INT(rw.nn.hook_passes, 0);
+            CHECK(rh.nn.exact_passes >= 1); /* every answer through the exact test */
+        }
     }
+    printf("# warm strokes: %d exact passes through the operator; with a gradient hook %d "
+           "(and %d hook calls)\n", exact_wa, exact_wh, hook_wh);
+    CHECK(exact_wh < exact_wa && hook_wh > 0);
+    engine_stop(&wh);
+    free(g_hr);
     /* stroke 1 without the Gram columns from the factors (switched off): a column never
      * formed must enter, the steps give up (forming it would cost what the QR does) */
     lux_engine nh;
