@@ -693,13 +693,15 @@ static void dop_rows(const void *ctx, const int *is, int c, double *rows, size_t
         for (int j = 0; j < d->n; j++)
             rows[(size_t)s * ld + (size_t)j] = d->A[(size_t)j * (size_t)d->m + (size_t)is[s]];
 }
-static int g_hook_calls;
+static int g_hook_calls, g_hook_refuse;
 static int dop_gradient(const void *ctx, const double *w, const double *b, const double *x,
                         double *g, int fresh)
 {
     const dense_op *d = ctx;
     static double r[512];
     (void)fresh;
+    if (g_hook_refuse)
+        return 0; /* a hook that cannot (its state not there): the solver goes on without */
     g_hook_calls++;
     for (int i = 0; i < d->m; i++) {
         double s = b[i], wi = w ? w[i] : 1.0;
@@ -721,7 +723,8 @@ static int dop_gradient(const void *ctx, const double *w, const double *b, const
  * the cold solve's (fresh workspace, no hook): the same states, objective 1e-9 relative,
  * KKT (also in long double on the matrix). The exact hook takes one exact pass (the
  * acceptance) where the operator alone takes more; the perturbed hook is refuted by the
- * exact test and more exact passes follow, with the same path and answer. */
+ * exact test and more exact passes follow, with the same path and answer; a hook that
+ * refuses leaves the operator's passes as they are without one. */
 TEST(reweight_gradient_hook)
 {
     for (int dark = 0; dark < 2; dark++) {
@@ -740,8 +743,8 @@ TEST(reweight_gradient_hook)
         sop_light(v, SOP_ALL, x0, b0);
         for (int i = 0; i < M; i++)
             b0[i] *= 1.0 + 0.01 * sopf_u01(&f.rng), w0[i] = 1.0 + (i % 3);
-        int passes[3], hooks[3], fast[3];
-        for (int kind = 0; kind < 3; kind++) { /* no hook, exact hook, perturbed hook */
+        int passes[4], hooks[4], fast[4];
+        for (int kind = 0; kind < 4; kind++) { /* no hook, exact, perturbed, refusing */
             double b[M], w[M], x[N], xc[N];
             memcpy(b, b0, sizeof b), memcpy(w, w0, sizeof w);
             dense_op d = {M, N, A, kind == 2 ? An : A};
@@ -760,7 +763,9 @@ TEST(reweight_gradient_hook)
             for (int i = 30; dark && i < 45; i++) /* or a dark patch that counts much more */
                 b[i] = 0.0, w[i] *= 30.0;
             g_hook_calls = 0;
+            g_hook_refuse = kind == 3;
             CHECK_EQ_INT(nnls_reweight(ws, &p, &op, NULL, x, &r), LUX_OK);
+            g_hook_refuse = 0;
             CHECK_EQ_INT(nnls_solve_op(wc, &p, &plain, NULL, xc, &rc), LUX_OK);
             passes[kind] = r.exact_passes, hooks[kind] = r.hook_passes, fast[kind] = r.fast;
             CHECK_EQ_INT(r.hook_passes, g_hook_calls);
@@ -778,6 +783,9 @@ TEST(reweight_gradient_hook)
         CHECK_EQ_INT(fast[0], dark ? 3 : 1);
         CHECK_EQ_INT(fast[1], fast[0]);
         CHECK_EQ_INT(fast[2], fast[0]);
+        CHECK_EQ_INT(fast[3], fast[0]);
+        CHECK_EQ_INT(passes[3], passes[0]); /* refused: exactly the path without a hook */
+        CHECK_EQ_INT(hooks[3], 0);
         CHECK_EQ_INT(hooks[0], 0);
         CHECK(hooks[1] > 0 && hooks[2] > 0);
         CHECK_EQ_INT(passes[1], 1);
