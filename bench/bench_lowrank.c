@@ -210,7 +210,11 @@ static void phases(lux_engine *e)
            "phase_gram_cols_ms %.2f (%d free, %d entering, ok %d)\n",
            t_rows, nr, t_upd, (int)(e->gst.update_count - upd), t_gfresh, t_grad, t_pass,
            t_gram, nf, c, ok);
-    printf("state_fresh %lu\nstate_updates %lu\n", e->gst.fresh_count, e->gst.update_count);
+    size_t nzb = 0;
+    for (size_t i = 0; i < m; i++)
+        nzb += e->w[i] * e->b[i] != 0;
+    printf("state_fresh %lu\nstate_updates %lu\nrows_wb_nonzero %zu of %zu\n",
+           e->gst.fresh_count, e->gst.update_count, nzb, m);
     free(R), free(g), free(G), free(scr);
 }
 

@@ -133,6 +133,26 @@ static double common_weight(const double *w, size_t m)
     return best;
 }
 
+/* K (lower triangle, row p at K + p k) += sum_r d[r] b_r b_rᵀ for the nr rows b_r = B + r k
+ * (cloned itself: called once per block of rows). */
+LUX_CLONES static void lower_update(double *K, size_t k, const double *B, const double *d,
+                                    size_t nr)
+{
+    for (size_t r = 0; r < nr; r++) {
+        const double *b = B + r * k;
+        for (size_t p = 0; p < k; p++) {
+            double a = d[r] * b[p];
+            double *Kp = K + p * k;
+            lux_v4d va = lux_set4(a);
+            size_t q = 0;
+            for (; q + 4 <= p + 1; q += 4)
+                lux_st4(Kp + q, lux_ld4(Kp + q) + va * lux_ld4(b + q));
+            for (; q <= p; q++)
+                Kp[q] += a * b[q];
+        }
+    }
+}
+
 /* K (lower triangle, row p at K + p k) += sum over rows i with d_i != 0 of d_i u_i u_iᵀ,
  * d_i = w_i² - w0² (w NULL: 1 - w0²), the rows gathered rows_per at a time into B
  * (row-major, rows_per x k) so that each column of U is read once per gather. */
@@ -159,19 +179,7 @@ LUX_CLONES static void gram_rows(const lux_venue *v, const double *w, double w0,
             for (size_t r = 0; r < nr; r++)
                 B[r * k + q] = (double)uq[rows[r]];
         }
-        for (size_t r = 0; r < nr; r++) {
-            const double *b = B + r * k;
-            for (size_t p = 0; p < k; p++) {
-                double a = d[r] * b[p];
-                double *Kp = K + p * k;
-                lux_v4d va = lux_set4(a);
-                size_t q = 0;
-                for (; q + 4 <= p + 1; q += 4)
-                    lux_st4(Kp + q, lux_ld4(Kp + q) + va * lux_ld4(b + q));
-                for (; q <= p; q++)
-                    Kp[q] += a * b[q];
-            }
-        }
+        lower_update(K, k, B, d, nr);
     }
 }
 
@@ -521,15 +529,7 @@ LUX_CLONES static void st_rows_apply(const lux_venue *v, const uint32_t *rows,
                                      double *K, double *H)
 {
     size_t k = v->s_rank, nc = v->ncaches;
-    for (size_t r = 0; r < nr; r++) {
-        const double *b = B + r * k;
-        for (size_t p = 0; p < k; p++) {
-            double a = d[r] * b[p];
-            double *Kp = K + p * k;
-            for (size_t q = 0; q <= p; q++)
-                Kp[q] += a * b[q];
-        }
-    }
+    lower_update(K, k, B, d, nr);
     uint32_t c_lo = (uint32_t)(rows[0] % nc), c_hi = (uint32_t)(rows[nr - 1] % nc);
     for (uint32_t j = 0; j < v->nlum; j++) {
         uint32_t e = sop_direct_from(v, j, c_lo), end = v->sd_ptr[j + 1];
@@ -648,6 +648,28 @@ LUX_CLONES int sopn_state_gram_cols(sopn_state *st, const lux_venue *v, const do
     return 1;
 }
 
+/* y (k) = Uᵀ r over the rows with r_i != 0 only (a target's few painted rows), ST_ROWS
+ * rows at a time, each column of U read at those rows once per block. */
+LUX_CLONES static void ut_rows(const lux_venue *v, const double *r, double *y)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, k = v->s_rank, i = 0;
+    uint32_t rows[ST_ROWS];
+    memset(y, 0, k * sizeof *y);
+    while (i < m) {
+        size_t nr = 0;
+        for (; i < m && nr < ST_ROWS; i++)
+            if (r[i] != 0)
+                rows[nr++] = (uint32_t)i;
+        for (size_t q = 0; q < k && nr > 0; q++) {
+            const float *uq = v->sb_U + q * m;
+            double s = 0;
+            for (size_t t = 0; t < nr; t++)
+                s += (double)uq[rows[t]] * r[rows[t]];
+            y[q] += s;
+        }
+    }
+}
+
 LUX_CLONES int sopn_state_gradient(sopn_state *st, const lux_venue *v, const double *gu,
                                    const double *w, const double *b, const double *x,
                                    double *g, int fresh)
@@ -657,13 +679,23 @@ LUX_CLONES int sopn_state_gradient(sopn_state *st, const lux_venue *v, const dou
         return 0;
     if (fresh || !st->valid)
         sopn_state_update(st, v, gu, w);
-    if (fresh || !st->atb_valid) { /* Sᵀ W² b, one pass */
-        for (size_t i = 0; i < m; i++)
+    double *cx = st->yk, *hx = cx + k, *kcx = hx + k;
+    if (fresh || !st->atb_valid) { /* Sᵀ W² b = Sdᵀ W² b + Cᵀ (Uᵀ W² b) */
+        size_t nz = 0;
+        for (size_t i = 0; i < m; i++) {
             st->ym[i] = (w ? w[i] * w[i] : 1.0) * b[i];
-        sop_light_t(v, SOP_ALL, st->ym, st->atb);
+            nz += st->ym[i] != 0;
+        }
+        if (nz > m / 8) { /* most rows: one streaming pass over U */
+            sop_light_t(v, SOP_ALL, st->ym, st->atb);
+        } else {          /* a few painted rows: U read at those rows only */
+            sop_light_t(v, SOP_DIRECT, st->ym, st->atb);
+            ut_rows(v, st->ym, cx);
+            for (size_t j = 0; j < n; j++)
+                st->atb[j] += lux_dot_fd(v->sb_C + j * k, cx, k);
+        }
         st->atb_valid = 1;
     }
-    double *cx = st->yk, *hx = cx + k, *kcx = hx + k;
     memset(cx, 0, 2 * k * sizeof *cx);
     for (size_t j = 0; j < n; j++) {
         if (x[j] == 0)

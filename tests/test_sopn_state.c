@@ -13,6 +13,15 @@
 
 #include <math.h>
 
+/* The state's work makes no heap call (not counted under ASan, which owns malloc). */
+#ifndef HEAP_COUNT_SKIP
+#define HEAP_START() do { heap_calls = 0; heap_counting = 1; } while (0)
+#define HEAP_NONE() do { heap_counting = 0; CHECK_EQ_INT((int)heap_calls, 0); } while (0)
+#else
+#define HEAP_START() do { } while (0)
+#define HEAP_NONE() do { } while (0)
+#endif
+
 typedef struct fx {
     sopf f;
     size_t m, n, k;
@@ -39,7 +48,7 @@ static void fx_make(fx *t, uint32_t nc, uint32_t nch, uint32_t n, uint32_t k, ui
     sopn_state_init(&t->st, &t->f.lo, t->mem);
     for (size_t i = 0; i < m; i++) {
         t->w[i] = 1.5; /* the common weight */
-        t->b[i] = 100.0 * sopf_u01(&t->f.rng);
+        t->b[i] = i % 4 == 1 ? 0.0 : 100.0 * sopf_u01(&t->f.rng); /* unpainted rows: 0 */
     }
     for (size_t j = 0; j < n; j++) /* about a third at zero */
         t->x[j] = sopf_u01(&t->f.rng) < 0.35 ? 0.0 : sopf_u01(&t->f.rng);
@@ -76,11 +85,10 @@ static double wcol(const fx *t, size_t j)
 static void check_gradient(fx *t, int fresh)
 {
     const lux_venue *v = &t->f.lo;
-    heap_calls = 0, heap_counting = 1;
+    HEAP_START();
     int ok = sopn_state_gradient(&t->st, v, t->gu, t->w, t->b, t->x, t->g, fresh);
-    heap_counting = 0;
     CHECK(ok == 1);
-    CHECK_EQ_INT((int)heap_calls, 0);
+    HEAP_NONE();
     sop_light(v, SOP_ALL, t->x, t->r);
     double wb = 0, wa = 0, xx = 0;
     for (size_t i = 0; i < t->m; i++) {
@@ -101,12 +109,11 @@ static void check_gram(fx *t, const int *js, int nf, int c, int fresh)
 {
     const lux_venue *v = &t->f.lo;
     size_t ld = (size_t)(nf + c);
-    heap_calls = 0, heap_counting = 1;
+    HEAP_START();
     int ok = sopn_state_gram_cols(&t->st, v, t->gu, t->w, js, nf, c, t->G, ld, t->scr, t->k,
                                   fresh);
-    heap_counting = 0;
     CHECK(ok == 1);
-    CHECK_EQ_INT((int)heap_calls, 0);
+    HEAP_NONE();
     for (int s = 0; s < c; s++)
         for (int a = 0; a <= nf + s; a++) {
             size_t ja = (size_t)js[a], jb = (size_t)js[nf + s];
@@ -127,11 +134,10 @@ static void check_colnorms(fx *t)
     double *c = calloc(t->n, sizeof *c), *c2 = calloc(t->n, sizeof *c2);
     size_t len = t->k * t->k + t->m + t->k;
     double *s = calloc(len, sizeof *s);
-    heap_calls = 0, heap_counting = 1;
+    HEAP_START();
     int ok = sopn_state_colnorms(&t->st, &t->f.lo, t->gu, t->w, c);
-    heap_counting = 0;
     CHECK(ok == 1);
-    CHECK_EQ_INT((int)heap_calls, 0);
+    HEAP_NONE();
     CHECK(sopn_colnorms(&t->f.lo, t->w, c2, s, len) == 1);
     for (size_t j = 0; j < t->n; j++) {
         CHECK_NEAR(c[j], wcol(t, j), 1e-10 * wcol(t, j) + 1e-300);
@@ -191,6 +197,13 @@ static void run_family(uint32_t nc, uint32_t nch, uint32_t n, uint32_t k, uint64
         check_same(&t, &t.st, &fresh);
         check_colnorms(&t);
     }
+    /* targets on a few rows only (Sᵀ W² b from those rows of U), and on most */
+    for (size_t i = 0; i < t.m; i++)
+        t.b[i] = i % 10 == 3 ? 80.0 + (double)i : 0.0;
+    check_gradient(&t, 1);
+    for (size_t i = 0; i < t.m; i++)
+        t.b[i] = i % 10 == 3 ? 0.0 : 30.0 + (double)(i % 7);
+    check_gradient(&t, 1);
     /* past the update count: afresh again */
     t.st.updates = 32;
     paint(&t, 0, 3, 2.0);
