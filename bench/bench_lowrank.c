@@ -160,6 +160,19 @@ static void phases(lux_engine *e)
         double t = 1e3 * now() - t0;
         t_rows = t < t_rows ? t : t_rows;
     }
+    double t_cols[2] = {1e30, 1e30}; /* 8 and 64 columns formed (the QR's panels) */
+    double *F = malloc(64 * m * sizeof *F);
+    for (int rep = 0; rep < 6; rep++) {
+        uint32_t cj[64], cnt = rep % 2 ? 64 : 8;
+        for (uint32_t s = 0; s < cnt; s++)
+            cj[s] = (uint32_t)((s * 31 + (uint32_t)rep) % n);
+        t0 = 1e3 * now();
+        sop_columns(v, SOP_ALL, cj, cnt, F, m);
+        double t = 1e3 * now() - t0;
+        t_cols[rep % 2] = t < t_cols[rep % 2] ? t : t_cols[rep % 2];
+    }
+    free(F);
+    printf("phase_columns_ms %.2f (8) %.2f (64)\n", t_cols[0], t_cols[1]);
     sopn_state_update(&e->gst, v, e->gu, e->w);
     for (uint32_t r = 0; r < nr; r++) /* a stroke's weights */
         e->w[rows[r]] *= 1.25;

@@ -103,7 +103,7 @@ static void sd_light_t(const lux_venue *v, const double *r, double *g)
 /* The rank-k products stream U once, in blocks of SOP_ROWS rows, with the k-vector they
  * need (C x, or U^T r so far) in a stack chunk of SOP_KCH basis columns: each entry of U
  * is read once per product, from cache, and C row by row (its columns are contiguous). */
-enum { SOP_ROWS = 512, SOP_KCH = 128, SOP_BATCH = 8, SOP_RGROUP = 32,
+enum { SOP_ROWS = 512, SOP_KCH = 128, SOP_BATCH = 32, SOP_BLOCKED = 16, SOP_RGROUP = 32,
        SOP_RKCH = 64 };
 
 static size_t min_z(size_t a, size_t b) { return a < b ? a : b; }
@@ -211,24 +211,60 @@ static void sb_light_t(const lux_venue *v, const double *r, double *g)
 }
 
 /* cols[s] += U c_{js[s]} for s < cnt (<= SOP_BATCH), a block of rows at a time so that the
- * block of U is read from cache by every column of the batch. */
-static void sb_columns(const lux_venue *v, const uint32_t *js, uint32_t cnt, double *cols,
-                       size_t ld)
+ * block of U is read from cache by every column of the batch. A batch of at least
+ * SOP_BLOCKED columns goes four at a time against eight rows (a register block of 2 x 4
+ * accumulators over the chunk of basis columns: each float of U converts once per four
+ * columns, each output entry is loaded and stored once per chunk); a smaller one column
+ * by column, which streams U's columns in order (faster for few columns: Sibenik 2,000,
+ * 8 columns 24 ms that way, 33 ms blocked; 64 columns 195 ms that way, 130 ms blocked). */
+LUX_CLONES static void sb_columns(const lux_venue *v, const uint32_t *js, uint32_t cnt,
+                                  double *cols, size_t ld)
 {
     size_t m = sop_m(v);
     uint32_t k = v->s_rank;
+    double t[SOP_BATCH][SOP_KCH];
     for (size_t r0 = 0; r0 < m; r0 += SOP_ROWS) {
         size_t rn = min_z(SOP_ROWS, m - r0);
         for (uint32_t p0 = 0; p0 < k; p0 += SOP_KCH) {
             uint32_t pc = k - p0 < SOP_KCH ? k - p0 : SOP_KCH;
             for (uint32_t s = 0; s < cnt; s++) {
-                double t[SOP_KCH];
                 const float *c = v->sb_C + (size_t)js[s] * k + p0;
                 for (uint32_t q = 0; q < pc; q++)
-                    t[q] = c[q];
-                sb_axpy_block(v->sb_U + (size_t)p0 * m + r0, m, t, pc, rn,
-                              cols + s * ld + r0);
+                    t[s][q] = c[q];
             }
+            const float *u0 = v->sb_U + (size_t)p0 * m + r0;
+            uint32_t s = 0;
+            for (; cnt >= SOP_BLOCKED && s + 4 <= cnt; s += 4) {
+                double *e0 = cols + s * ld + r0, *e1 = e0 + ld, *e2 = e1 + ld, *e3 = e2 + ld;
+                const double *t0 = t[s], *t1 = t[s + 1], *t2 = t[s + 2], *t3 = t[s + 3];
+                size_t i = 0;
+                for (; i + 8 <= rn; i += 8) {
+                    lux_v4d a0 = lux_set4(0), b0 = a0, a1 = a0, b1 = a0, a2 = a0, b2 = a0,
+                            a3 = a0, b3 = a0;
+                    for (uint32_t q = 0; q < pc; q++) {
+                        const float *uq = u0 + (size_t)q * m + i;
+                        lux_v4d ua = lux_ld4f(uq), ub = lux_ld4f(uq + 4), x;
+                        x = lux_set4(t0[q]), a0 += x * ua, b0 += x * ub;
+                        x = lux_set4(t1[q]), a1 += x * ua, b1 += x * ub;
+                        x = lux_set4(t2[q]), a2 += x * ua, b2 += x * ub;
+                        x = lux_set4(t3[q]), a3 += x * ua, b3 += x * ub;
+                    }
+                    lux_st4(e0 + i, lux_ld4(e0 + i) + a0), lux_st4(e0 + i + 4, lux_ld4(e0 + i + 4) + b0);
+                    lux_st4(e1 + i, lux_ld4(e1 + i) + a1), lux_st4(e1 + i + 4, lux_ld4(e1 + i + 4) + b1);
+                    lux_st4(e2 + i, lux_ld4(e2 + i) + a2), lux_st4(e2 + i + 4, lux_ld4(e2 + i + 4) + b2);
+                    lux_st4(e3 + i, lux_ld4(e3 + i) + a3), lux_st4(e3 + i + 4, lux_ld4(e3 + i + 4) + b3);
+                }
+                for (; i < rn; i++) { /* the block's last rows */
+                    double x0 = 0, x1 = 0, x2 = 0, x3 = 0;
+                    for (uint32_t q = 0; q < pc; q++) {
+                        double u = (double)u0[(size_t)q * m + i];
+                        x0 += t0[q] * u, x1 += t1[q] * u, x2 += t2[q] * u, x3 += t3[q] * u;
+                    }
+                    e0[i] += x0, e1[i] += x1, e2[i] += x2, e3[i] += x3;
+                }
+            }
+            for (; s < cnt; s++) /* the batch's last columns, one at a time */
+                sb_axpy_block(u0, m, t[s], pc, rn, cols + s * ld + r0);
         }
     }
 }

@@ -75,6 +75,26 @@ static void check_rows(const sopf *f, const lux_venue *v)
     free(cols), free(rows), free(is);
 }
 
+/* sop_columns: every batch size 1 .. n (columns in any order, one repeated) equals
+ * sop_column column by column. */
+static void check_columns(const sopf *f, const lux_venue *v)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum, ld = m + 3;
+    double *one = calloc(m, sizeof *one), *cols = calloc(ld * (n + 1), sizeof *cols);
+    uint32_t *js = calloc(n + 1, sizeof *js);
+    for (size_t cnt = 1; cnt <= n + 1; cnt++) {
+        for (size_t s = 0; s < cnt; s++)
+            js[s] = (uint32_t)((s * 7 + cnt) % n); /* any order; cnt = n + 1 repeats one */
+        sop_columns(v, SOP_ALL, js, (uint32_t)cnt, cols, ld);
+        for (size_t s = 0; s < cnt; s++) {
+            sop_column(v, SOP_ALL, js[s], one);
+            for (size_t i = 0; i < m; i++)
+                CHECK_NEAR(cols[s * ld + i], one[i], 1e-12 * mag(f, i, js[s]) + 1e-14);
+        }
+    }
+    free(one), free(cols), free(js);
+}
+
 static void check_all(uint32_t nch, uint32_t k, double fill, uint64_t seed)
 {
     sopf f;
@@ -85,6 +105,7 @@ static void check_all(uint32_t nch, uint32_t k, double fill, uint64_t seed)
     }
     check_rows(&f, &f.lo);
     check_rows(&f, &f.de);
+    check_columns(&f, &f.lo);
     sopf_free(&f);
 }
 
@@ -95,6 +116,15 @@ TEST(lowrank_full_direct) { check_all(3, 6, 1.0, 4); }
 /* sop_rows' register blocks: k past two stack chunks (64) and not a multiple of 4, rows
  * past three groups (32) and not a multiple of 4, an odd number of columns (11) */
 TEST(lowrank_rows_blocked) { check_all(3, 131, 0.2, 5); }
+/* sop_columns' register blocks: batches of 16 .. 22 columns (4 at a time, then the rest),
+ * k past one chunk (128), rows not a multiple of 8 */
+TEST(lowrank_columns_blocked)
+{
+    sopf f;
+    sopf_make(&f, 37, 3, 21, 131, 0.2, 6);
+    check_columns(&f, &f.lo);
+    sopf_free(&f);
+}
 
 /* A dense venue without a split: DIRECT is 0, BOUNCED is all of S. */
 TEST(dense_without_split)
@@ -173,6 +203,7 @@ int main(void)
     RUN(lowrank_rank_zero_and_empty_columns);
     RUN(lowrank_full_direct);
     RUN(lowrank_rows_blocked);
+    RUN(lowrank_columns_blocked);
     RUN(dense_without_split);
     RUN(float_output_in_chunks);
     RUN(bytes_are_the_arrays);
