@@ -492,7 +492,7 @@ static size_t st_need(size_t bytes) { return (bytes + ST_ALIGN - 1) / ST_ALIGN *
 size_t sopn_state_bytes(size_t m, size_t n, size_t k)
 {
     size_t d = sizeof(double);
-    return st_need(k * k * d) + 2 * st_need(k * n * d) + 2 * st_need(m * d) + st_need(n * d) +
+    return st_need(k * k * d) + 2 * st_need(k * n * d) + 3 * st_need(m * d) + st_need(n * d) +
            st_need(3 * k * d) + st_need(ST_ROWS * k * d);
 }
 
@@ -506,6 +506,7 @@ void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem)
     st->P = (double *)p, p += st_need(k * n * d);
     st->wg = (double *)p, p += st_need(m * d);
     st->ym = (double *)p, p += st_need(m * d);
+    st->wb = (double *)p, p += st_need(m * d);
     st->atb = (double *)p, p += st_need(n * d);
     st->yk = (double *)p, p += st_need(3 * k * d);
     st->B = (double *)p;
@@ -680,10 +681,13 @@ LUX_CLONES int sopn_state_gradient(sopn_state *st, const lux_venue *v, const dou
     if (fresh || !st->valid)
         sopn_state_update(st, v, gu, w);
     double *cx = st->yk, *hx = cx + k, *kcx = hx + k;
-    if (fresh || !st->atb_valid) { /* Sᵀ W² b = Sdᵀ W² b + Cᵀ (Uᵀ W² b) */
+    int same = st->atb_valid; /* fresh: W² b as the kept Sᵀ W² b's, row by row? */
+    for (size_t i = 0; fresh && same && i < m; i++)
+        same = (w ? w[i] * w[i] : 1.0) * b[i] == st->wb[i];
+    if (!same) { /* Sᵀ W² b = Sdᵀ W² b + Cᵀ (Uᵀ W² b) */
         size_t nz = 0;
         for (size_t i = 0; i < m; i++) {
-            st->ym[i] = (w ? w[i] * w[i] : 1.0) * b[i];
+            st->wb[i] = st->ym[i] = (w ? w[i] * w[i] : 1.0) * b[i];
             nz += st->ym[i] != 0;
         }
         if (nz > m / 8) { /* most rows: one streaming pass over U */

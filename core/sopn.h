@@ -91,6 +91,7 @@ typedef struct sopn_state {
     double *wg;          /* (m) the weights K and H are for */
     double *atb;         /* (n) Aᵀ W² b for wg and the last gradient call's b */
     double *ym;          /* (m) scratch: W² Sd x */
+    double *wb;          /* (m) W² b of the kept Sᵀ W² b (a fresh call with the same keeps it) */
     double *yk;          /* (3 k) scratch: C x, H x, K C x */
     double *B;           /* (64 k) scratch: rows of U gathered for an update */
     int valid;           /* K and H are for wg */
@@ -113,7 +114,8 @@ int sopn_state_update(sopn_state *st, const lux_venue *v, const double *gu, cons
 int sopn_state_gram_cols(sopn_state *st, const lux_venue *v, const double *gu,
                          const double *w, const int *js, int nf, int c, double *G, size_t ldg,
                          double *scratch, size_t len, int fresh);
-/* g (n) = Sᵀ W² (b - S x) from the state (brought to w and Sᵀ W² b recomputed when fresh):
+/* g (n) = Sᵀ W² (b - S x) from the state (when fresh: brought to w, and Sᵀ W² b recomputed
+ * unless W² b equals the kept one's in every row, m compares):
  * Sᵀ W² S x = Sdᵀ W² Sd x + Hᵀ C x + Cᵀ H x + Cᵀ K C x, O(k n + k² + nnz). */
 int sopn_state_gradient(sopn_state *st, const lux_venue *v, const double *gu,
                         const double *w, const double *b, const double *x, double *g,

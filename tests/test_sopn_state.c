@@ -171,6 +171,9 @@ static void run_family(uint32_t nc, uint32_t nch, uint32_t n, uint32_t k, uint64
     CHECK_EQ_INT(sopn_state_update(&t.st, v, t.gu, t.w), 1); /* nothing changed */
     check_gradient(&t, 1);
     check_gradient(&t, 0); /* the kept Sᵀ W² b */
+    check_gradient(&t, 1); /* the same W² b: kept */
+    t.b[t.m / 2] += 25.0;  /* one row of b: the same weights, Sᵀ W² b again */
+    check_gradient(&t, 1);
     int js[64], nj = 0;
     for (size_t j = 0; j < t.n && nj < 64; j += 2)
         js[nj++] = (int)j;
