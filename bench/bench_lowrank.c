@@ -233,9 +233,11 @@ static void phases(lux_engine *e)
 
 int main(int argc, char **argv)
 {
-    int hook = argc == 3 && strcmp(argv[2], "gram-cols") == 0;
-    if (argc != 2 && !hook) {
-        fprintf(stderr, "usage: bench_lowrank VENUE.lpv [gram-cols]\n");
+    /* the Gram columns from S's factors are the solver's default; no-gram-cols measures
+     * the steps without them (only columns formed before may enter) */
+    int off = argc == 3 && strcmp(argv[2], "no-gram-cols") == 0;
+    if (argc != 2 && !off) {
+        fprintf(stderr, "usage: bench_lowrank VENUE.lpv [no-gram-cols]\n");
         return 2;
     }
     lux_engine e;
@@ -248,7 +250,8 @@ int main(int argc, char **argv)
         return 1;
     }
     double t_start = (1e3 * now()) - t0;
-    nnls_gram_from_factors(e.ws, hook); /* gram-cols: entering columns' Gram from S's factors */
+    if (off)
+        nnls_gram_from_factors(e.ws, 0);
     hooks_wrap(&e.op);
     const lux_venue *v = &e.venue;
     printf("form %s\nrank %u\nrank_error %.3g\n", v->s_form == LUX_S_LOWRANK ? "lowrank" : "dense",
@@ -278,6 +281,7 @@ int main(int argc, char **argv)
     printf("stroke %u\nwarm_status %d\nwarm_ms %.1f\nwarm_iterations %d\nwarm_used %u\n"
            "warm_mean_lux %.6g\nwarm_cpu_ms %.1f\nwarm_fast %d\nwarm_kkt %.3g\n", ns, (int)s,
            warm, r.nn.iterations, r.used, mean_painted(&e), warm_cpu, r.nn.fast, r.nn.kkt_max);
+    printf("warm_exact_passes %d\nwarm_hook_passes %d\n", r.nn.exact_passes, r.nn.hook_passes);
     hooks_report("warm");
     /* a gentler stroke: the importance of those 40 caches a little up (the same lit set
      * as a rule: nnls_reweight's fast path, warm_fast 1 above says whether it served) */
@@ -293,6 +297,7 @@ int main(int argc, char **argv)
     printf("nudge_status %d\nnudge_ms %.1f\nnudge_cpu_ms %.1f\nnudge_fast %d\nnudge_kkt %.3g\n"
            "nudge_iterations %d\n", (int)s, nudge, nudge_cpu, r.nn.fast, r.nn.kkt_max,
            r.nn.iterations);
+    printf("nudge_exact_passes %d\nnudge_hook_passes %d\n", r.nn.exact_passes, r.nn.hook_passes);
     hooks_report("nudge");
     if (e.gst_mem != NULL)
         phases(&e);
