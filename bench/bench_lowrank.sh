@@ -28,15 +28,15 @@ echo "warm re-solve). Accuracy: the low-rank bake's recorded error of the bounce
 echo "the painted region's mean illuminance of the solved look against the dense one."
 echo "Load (uptime) at the start: $(uptime | sed 's/.*load average: //')."
 echo
-echo "| candidates | form | caches | bake s | bake CPU s | bounces s | rank | recorded error | arena MiB | S MiB | cold solve ms | warm ms | mean lux (vs dense) | load |"
-echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+echo "| candidates | form | caches | bake s | bake CPU s | bounces s | rank | recorded error | arena MiB | S MiB | cold solve ms | warm ms | warm CPU ms | warm path | mean lux (vs dense) | load |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for n in $counts; do
   for form in dense lowrank; do
     ini=$out/s$n-$form.ini lpv=$out/s$n-$form.lpv
     sh bench/lowrank_venue.sh "$shared" "$n" "$form" "$ini"
     t0=$(date +%s%N)
     if ! timeout 1800 nice "$B/bin/luxbake" "$ini" -o "$lpv" >"$out/s$n-$form.bake" 2>"$out/s$n-$form.err"; then
-      echo "| $n | $form | | bake failed: $(tail -c 160 "$out/s$n-$form.err" | tr '\r\n|' '   ') | | | | | | | | | | |"
+      echo "| $n | $form | | bake failed: $(tail -c 160 "$out/s$n-$form.err" | tr '\r\n|' '   ') | | | | | | | | | | | | |"
       continue
     fi
     t1=$(date +%s%N)
@@ -51,9 +51,14 @@ for n in $counts; do
     rel=""
     [ "$form" = lowrank ] && [ -n "${dmean:-}" ] && [ -n "$mean" ] &&
       rel=" ($(awk -v a="$mean" -v b="$dmean" 'BEGIN { printf "%+.2g %%", 100 * (a - b) / b }'))"
-    cold=$(key cold_ms "$r"); warm=$(key warm_ms "$r")
+    cold=$(key cold_ms "$r"); warm=$(key warm_ms "$r"); wcpu=$(key warm_cpu_ms "$r")
+    case "$(key warm_fast "$r")" in
+      1) path="fast (free set kept)" ;; 2) path="fast, polish on a QR" ;;
+      3) path="Gram steps" ;; 4) path="Gram steps, polish on a QR" ;;
+      0) path="QR active set" ;; "") path="" ;; *) path="refused, QR" ;;
+    esac
     [ -z "$cold" ] && cold="refused: $(head -n 1 "$r" | cut -c 1-80)"
-    echo "| $n | $form | $(key caches "$b") | $(awk "BEGIN { printf \"%.1f\", ($t1 - $t0) / 1e9 }") | $(awk -v m="$(key cpu_ms "$b")" 'BEGIN { printf "%.1f", m / 1000 }') | $(awk -v m="$(key time_bounces_ms "$b")" 'BEGIN { printf "%.1f", m / 1000 }') | $(key s_rank "$b") | $(key s_rank_error "$b") | $(awk -v a="$(key arena_bytes "$i")" 'BEGIN { printf "%.1f", a / 1048576 }') | $(awk -v a="$(key s_bytes "$i")" 'BEGIN { printf "%.1f", a / 1048576 }') | $cold | $warm | $mean$rel | $ld |"
+    echo "| $n | $form | $(key caches "$b") | $(awk "BEGIN { printf \"%.1f\", ($t1 - $t0) / 1e9 }") | $(awk -v m="$(key cpu_ms "$b")" 'BEGIN { printf "%.1f", m / 1000 }') | $(awk -v m="$(key time_bounces_ms "$b")" 'BEGIN { printf "%.1f", m / 1000 }') | $(key s_rank "$b") | $(key s_rank_error "$b") | $(awk -v a="$(key arena_bytes "$i")" 'BEGIN { printf "%.1f", a / 1048576 }') | $(awk -v a="$(key s_bytes "$i")" 'BEGIN { printf "%.1f", a / 1048576 }') | $cold | $warm | $wcpu | $path | $mean$rel | $ld |"
   done
 done
 echo
