@@ -853,6 +853,30 @@ void nnls_gram_solve(const nnls_workspace *ws, double *z)
     }
 }
 
+double nnls_free_top(const nnls_workspace *ws, double *t)
+{
+    for (int p = 0; p < ws->k; p++) {
+        const double *Rp = rcol(ws, p);
+        t[p] = (ws->g[ws->perm[p]] - nnls_dot(Rp, t, p)) / Rp[p];
+    }
+    return nnls_norm2(t, ws->k);
+}
+
+int nnls_bound_stuck(nnls_workspace *ws, double sc, double margin)
+{
+    double top = -1;
+    for (int j = 0; j < ws->n; j++) {
+        double v = ws->state[j] == ST_FREE ? 0 : nnls_violation(ws, j);
+        if (!(v > margin * sc * ws->cnorm[j]))
+            continue; /* not even violating by the margin: no correction needed to keep it */
+        if (top < 0)
+            top = nnls_free_top(ws, ws->z);
+        if (v - ws->cnorm[j] * top > margin * sc * ws->cnorm[j])
+            return 1;
+    }
+    return 0;
+}
+
 /* The states match x and the bounds u of p: 0 at ST_LOWER, u_j at ST_UPPER, strictly
  * inside at ST_FREE (at the positions perm). */
 static int states_match(const nnls_workspace *ws, const nnls_problem *p, const double *x)
@@ -945,11 +969,24 @@ static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result 
         }
         if (!hook && inside && nnls_finish(ws, x, bnorm, 0, res) <= 1)
             return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;
+        if (inside && !ws->early_off && nnls_bound_stuck(ws, sc, hook ? 2.0 : 1.0)) {
+            ws->g_have = hook ? 1 : 2; /* no correction of x_F fixes it: the Gram steps */
+            return 0;                  /* start from this x and its gradient */
+        }
         if (step == FAST_STEPS || settled)
             return 0; /* not converging, or x_F is the free set's optimum: the set changes */
         for (int q = 0; q < k; q++)
             ws->z[q] = ws->g[ws->perm[q]];
         nnls_gram_solve(ws, ws->z);
+        int out = 0;
+        for (int q = 0; q < k && !out; q++) {
+            int j = ws->perm[q];
+            out = nnls_step_ratio(x[j], x[j] + ws->z[q], upper(ws, j)) <= 1.0;
+        }
+        if (out && inside && !ws->early_off) { /* x_F's optimum leaves the box: a free */
+            ws->g_have = hook ? 1 : 2;         /* column must go to a bound; x and its */
+            return 0;                          /* gradient go to the Gram steps */
+        }
         for (int q = 0; q < k; q++)
             x[ws->perm[q]] += ws->z[q];
     }
@@ -986,11 +1023,14 @@ lux_status nnls_reweight(nnls_workspace *ws, const nnls_problem *p, const nnls_o
         return LUX_EINVAL;
     double bnorm = weighted_bnorm(ws);
     ws->hook_grad = ws->hook_fresh = 1; /* propose with op->gradient when it has one */
+    ws->g_have = 0;
     int chol = gram_cholesky(ws), fr = chol ? fast_refine(ws, x, bnorm, res) : 0, act = 0;
     if (!chol && res)
         res->fast = -1; /* the Cholesky or its conditioning guard refused */
-    if (chol && !fr) { /* the free set changes: steps in the Gram space from the last x */
-        memcpy(x, ws->xkeep, (size_t)p->n * sizeof *x);
+    if (chol && !fr) { /* the free set changes: steps in the Gram space from the last x
+                          (fast_refine's own when it kept its gradient, else the start) */
+        if (!ws->g_have)
+            memcpy(x, ws->xkeep, (size_t)p->n * sizeof *x);
         fr = nnls_gram_active(ws, x, bnorm, res);
         act = fr != 0;
     }
@@ -1022,6 +1062,8 @@ void nnls_debug_limit_history(nnls_workspace *ws, int slots, int rotations)
 }
 
 void nnls_debug_zero_rule(nnls_workspace *ws, int on) { ws->zero_rule_off = on == 0; }
+
+void nnls_debug_early_exit(nnls_workspace *ws, int on) { ws->early_off = on == 0; }
 
 int nnls_debug_polish_check(nnls_workspace *ws)
 {

@@ -207,7 +207,12 @@ lux_status nnls_resolve(nnls_workspace *ws, const nnls_problem *p, const nnls_op
  * the polish could still change it, the free set's QR is rebuilt from the kept columns and
  * the solve goes on as nnls_solve_op's from its main pass (res->fast = 2). When the free
  * set must change, Lawson-Hanson / BVLS steps on the normal equations follow from the last
- * x (core/nnls_gram.c): the Cholesky factor of the free set's Gram gains a column by a
+ * x (core/nnls_gram.c). The corrections stop as soon as a gradient shows that they cannot
+ * succeed, before computing another: when the next correction would take a free level to
+ * or past a bound, or a column at a bound violates by more than cnorm_j ||U⁻ᵀ g_F|| + tau_j
+ * (2 tau_j on the hook's gradient), the most any correction of x_F can move its gradient
+ * (U the Cholesky factor); the steps then start from that x with that gradient instead
+ * of recomputing it. The steps: the Cholesky factor of the free set's Gram gains a column by a
  * bordered append (its Gram column from kept formed columns: only columns formed before
  * may enter, forming one would cost what the QR does) and loses one by Givens rotations;
  * each step is a correction x_F += G⁻¹ g_F of the gradient recomputed from x through the
@@ -252,6 +257,12 @@ void nnls_debug_limit_history(nnls_workspace *ws, int slots, int rotations);
  * part is exactly zero, at its lower bound, is then judged like any other); 1 (the
  * default) back on. */
 void nnls_debug_zero_rule(nnls_workspace *ws, int on);
+
+/* Test-only: on = 0 switches nnls_reweight's early exit from its corrections off (when a
+ * column at a bound violates by more than any correction of x_F can move it, or the free
+ * set's optimum leaves the box, it goes to the Gram steps at once with the gradient it
+ * has); 1 (the default) back on. */
+void nnls_debug_early_exit(nnls_workspace *ws, int on);
 
 /* Test-only: the polish pre-check (could the polish change anything?) evaluated on the
  * state the last nnls_solve_op / nnls_resolve on ws left, right after it returned LUX_OK:

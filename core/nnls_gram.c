@@ -225,9 +225,10 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
     ws->nops = ws->nslot_used = ws->ng = 0;
     ws->hook_kept = 0;
     for (int outer = 0, unsettled = 0; outer < GRAM_OUTER; outer++) {
-        int hook = nnls_hook_gradient(ws, x);
-        if (!hook)
+        int hook = ws->g_have == 1; /* fast_refine's gradient of this x, when it kept it */
+        if (!ws->g_have && !(hook = nnls_hook_gradient(ws, x)))
             nnls_exact_pass(ws, x);
+        ws->g_have = 0;
         double sc = nnls_kkt_scale(ws, bnorm, ws->afro);
         int settled = nnls_free_settled(ws, sc);
         unsettled = settled ? 0 : unsettled + 1;

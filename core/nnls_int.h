@@ -94,6 +94,10 @@ struct nnls_workspace {
      * test refuted what it said); hook_fresh: its next call is the first for these w, b */
     int hook_grad, hook_fresh;
     int npass, nhook;            /* exact gradient passes and hook calls since prepare */
+    /* fast_refine gave up with ws->g the gradient of x (1: the hook's, 2: exact, r too):
+     * nnls_gram_active's first step takes it instead of computing it again */
+    int g_have;
+    int early_off;               /* test-only: nnls_debug_early_exit */
 };
 
 typedef double v2d __attribute__((vector_size(16)));
@@ -161,6 +165,15 @@ void nnls_exact_pass(nnls_workspace *ws, const double *x);
 int nnls_free_settled(const nnls_workspace *ws, double sc);
 /* Every column meets its KKT condition on ws->g at the scale sc. */
 int nnls_kkt_holds(const nnls_workspace *ws, double sc);
+/* ||T⁻ᵀ g_F|| (T the triangle in R, g_F = ws->g at the free positions; t: k doubles of
+ * scratch): with At_F = Q [T; 0] it is ||Q_Fᵀ r||, the most that any correction of x_F
+ * (to the free set's least squares) moves the residual, so g_j moves by at most
+ * ||at_j|| times it. */
+double nnls_free_top(const nnls_workspace *ws, double *t);
+/* Some column at a bound violates its condition by more than cnorm_j * top + margin *
+ * tau_j (tau_j = sc cnorm_j): no correction of x_F can fix it, the free set must change.
+ * Uses ws->z as scratch. */
+int nnls_bound_stuck(nnls_workspace *ws, double sc, double margin);
 /* z (positions) = (UᵀU)⁻¹ z in place, U the upper triangle in R (nnls_reweight). */
 void nnls_gram_solve(const nnls_workspace *ws, double *z);
 /* nnls_reweight's active-set steps in the Gram space (core/nnls_gram.c): from x (its

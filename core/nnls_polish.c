@@ -100,17 +100,13 @@ int nnls_polish_worthwhile(nnls_workspace *ws, double bnorm, double afro)
      * floating point too when the QR's reflections touch no row m + j (their support is
      * rows [0, m) and m + F while every pivot row is below m); else its p_j is rounding
      * of zero. Such columns are luminaires that light no weighted row. */
-    double sc = nnls_kkt_scale(ws, bnorm, afro), top = -1, *t = ws->z;
+    double sc = nnls_kkt_scale(ws, bnorm, afro), top = -1;
     for (int j = 0; j < ws->n; j++) {
         double v = off_bound(ws, j, ws->g[j]);
         if (v == -INFINITY || (ws->wzero[j] && ws->state[j] == ST_LOWER && !ws->zero_rule_off))
             continue; /* a zero W part at 0: p_j = -mu x_j = 0 (nnls.h) */
-        for (int p = 0; top < 0 && p < ws->k; p++) {
-            const double *Rp = rcol(ws, p);
-            t[p] = (ws->g[ws->perm[p]] - nnls_dot(Rp, t, p)) / Rp[p];
-        }
         if (top < 0)
-            top = nnls_norm2(t, ws->k);
+            top = nnls_free_top(ws, ws->z);
         if (!(v + ws->cnorm[j] * top <= -sc * ws->cnorm[j]))
             return 1;
     }

@@ -717,6 +717,66 @@ static int dop_gradient(const void *ctx, const double *w, const double *b, const
     return 1;
 }
 
+enum { HM = 150, HN = 12 }; /* the dense hook problems' sizes */
+
+/* The dense hook problem of f: A's columns (HM x HN, allocated), An (if not NULL) A with
+ * relative 1e-9 noise, u, b0 (x0's light with 1% noise) and w0. Returns A. */
+static double *hook_problem(sopf *f, double *An, double *u, double *b0, double *w0)
+{
+    double *A = calloc((size_t)HM * HN, sizeof *A), x0[HN];
+    for (int j = 0; j < HN; j++)
+        sop_column(&f->lo, SOP_ALL, (uint32_t)j, A + (size_t)j * HM);
+    for (size_t t = 0; An && t < (size_t)HM * HN; t++)
+        An[t] = A[t] * (1.0 + 1e-9 * (2.0 * sopf_u01(&f->rng) - 1.0));
+    for (int j = 0; j < HN; j++)
+        x0[j] = j % 3 == 1 ? 0.0 : 0.2 + 0.03 * j, u[j] = 1.0;
+    sop_light(&f->lo, SOP_ALL, x0, b0);
+    for (int i = 0; i < HM; i++)
+        b0[i] *= 1.0 + 0.01 * sopf_u01(&f->rng), w0[i] = 1.0 + (i % 3);
+    return A;
+}
+
+/* Solve the hook problem on the operator over A (its gradient hook over Ah when hook),
+ * a stroke (four rows count a little more; dark: a patch of 15 rows goes dark and counts
+ * 30 times more), nnls_reweight into x, r, checked against the cold solve on a fresh
+ * workspace without the hook: the same states, objective 1e-9 relative, KKT (also in
+ * long double on A). refuse: the hook refuses; early: nnls_debug_early_exit. */
+static void hook_reweight(const double *A, const double *Ah, const double *b0,
+                          const double *w0, const double *u, int dark, int hook, int refuse,
+                          int early, double *x, nnls_result *r)
+{
+    double b[HM], w[HM], xc[HN];
+    memcpy(b, b0, sizeof b), memcpy(w, w0, sizeof w);
+    dense_op d = {HM, HN, A, Ah};
+    nnls_operator op = {&d, dop_apply, dop_apply_t, dop_column, NULL, NULL, dop_rows,
+                        NULL, hook ? dop_gradient : NULL};
+    nnls_operator plain = op;
+    plain.gradient = NULL;
+    nnls_workspace *ws, *wc;
+    reweight_pair(HM, HN, &ws, &wc);
+    nnls_debug_early_exit(ws, early);
+    nnls_problem p = {HM, HN, NULL, HM, b, w, u, 1e-6};
+    nnls_result rc;
+    CHECK_EQ_INT(nnls_solve_op(ws, &p, &op, NULL, x, r), LUX_OK);
+    CHECK(r->nfree > 3 && r->hook_passes == 0);
+    for (int i = 40; i < 44; i++) /* a stroke: four rows count a little more */
+        w[i] *= 1.001;
+    for (int i = 30; dark && i < 45; i++) /* or a dark patch that counts much more */
+        b[i] = 0.0, w[i] *= 30.0;
+    g_hook_calls = 0;
+    g_hook_refuse = refuse;
+    CHECK_EQ_INT(nnls_reweight(ws, &p, &op, NULL, x, r), LUX_OK);
+    g_hook_refuse = 0;
+    CHECK_EQ_INT(nnls_solve_op(wc, &p, &plain, NULL, xc, &rc), LUX_OK);
+    CHECK_EQ_INT(r->hook_passes, g_hook_calls);
+    for (int j = 0; j < HN; j++)
+        CHECK_EQ_INT(state_of(x[j], u[j]), state_of(xc[j], u[j]));
+    CHECK_REL(r->objective, rc.objective, 1e-9);
+    nnls_problem pd = p;
+    pd.A = A;
+    CHECK(r->kkt_max <= 1.0 && kkt_ld(&pd, x) <= 1.0);
+}
+
 /* nnls_reweight proposing with the operator's gradient hook (nnls.h): for a stroke the
  * free set survives (fast = 1) and one that changes it (a dark patch, fast = 3), on a dense
  * operator without the hook, with an exact hook and with a perturbed one, the answer is
@@ -730,51 +790,15 @@ TEST(reweight_gradient_hook)
     for (int dark = 0; dark < 2; dark++) {
         sopf f;
         sopf_make(&f, 50, 3, 12, 3, 0.3, 700);
-        lux_venue *v = &f.lo;
-        enum { M = 150, N = 12 };
-        double *A = calloc((size_t)M * N, sizeof *A), *An = calloc((size_t)M * N, sizeof *An);
-        for (int j = 0; j < N; j++)
-            sop_column(v, SOP_ALL, (uint32_t)j, A + (size_t)j * M);
-        for (size_t t = 0; t < (size_t)M * N; t++)
-            An[t] = A[t] * (1.0 + 1e-9 * (2.0 * sopf_u01(&f.rng) - 1.0));
-        double x0[N], u[N], b0[M], w0[M];
-        for (int j = 0; j < N; j++)
-            x0[j] = j % 3 == 1 ? 0.0 : 0.2 + 0.03 * j, u[j] = 1.0;
-        sop_light(v, SOP_ALL, x0, b0);
-        for (int i = 0; i < M; i++)
-            b0[i] *= 1.0 + 0.01 * sopf_u01(&f.rng), w0[i] = 1.0 + (i % 3);
+        double *An = calloc((size_t)HM * HN, sizeof *An), u[HN], b0[HM], w0[HM];
+        double *A = hook_problem(&f, An, u, b0, w0);
         int passes[4], hooks[4], fast[4];
         for (int kind = 0; kind < 4; kind++) { /* no hook, exact, perturbed, refusing */
-            double b[M], w[M], x[N], xc[N];
-            memcpy(b, b0, sizeof b), memcpy(w, w0, sizeof w);
-            dense_op d = {M, N, A, kind == 2 ? An : A};
-            nnls_operator op = {&d, dop_apply, dop_apply_t, dop_column, NULL, NULL, dop_rows,
-                                NULL, kind ? dop_gradient : NULL};
-            nnls_operator plain = op;
-            plain.gradient = NULL;
-            nnls_workspace *ws, *wc;
-            reweight_pair(M, N, &ws, &wc);
-            nnls_problem p = {M, N, NULL, M, b, w, u, 1e-6};
-            nnls_result r, rc;
-            CHECK_EQ_INT(nnls_solve_op(ws, &p, &op, NULL, x, &r), LUX_OK);
-            CHECK(r.nfree > 3 && r.hook_passes == 0);
-            for (int i = 40; i < 44; i++) /* a stroke: four rows count a little more */
-                w[i] *= 1.001;
-            for (int i = 30; dark && i < 45; i++) /* or a dark patch that counts much more */
-                b[i] = 0.0, w[i] *= 30.0;
-            g_hook_calls = 0;
-            g_hook_refuse = kind == 3;
-            CHECK_EQ_INT(nnls_reweight(ws, &p, &op, NULL, x, &r), LUX_OK);
-            g_hook_refuse = 0;
-            CHECK_EQ_INT(nnls_solve_op(wc, &p, &plain, NULL, xc, &rc), LUX_OK);
+            double x[HN];
+            nnls_result r;
+            hook_reweight(A, kind == 2 ? An : A, b0, w0, u, dark, kind != 0, kind == 3, 1, x,
+                          &r);
             passes[kind] = r.exact_passes, hooks[kind] = r.hook_passes, fast[kind] = r.fast;
-            CHECK_EQ_INT(r.hook_passes, g_hook_calls);
-            for (int j = 0; j < N; j++)
-                CHECK_EQ_INT(state_of(x[j], u[j]), state_of(xc[j], u[j]));
-            CHECK_REL(r.objective, rc.objective, 1e-9);
-            nnls_problem pd = p;
-            pd.A = A;
-            CHECK(r.kkt_max <= 1.0 && kkt_ld(&pd, x) <= 1.0);
         }
         printf("# gradient hook, %s stroke: exact passes %d / %d / %d (hook calls %d / %d), "
                "fast %d / %d / %d (no hook / exact hook / perturbed)\n",
@@ -796,6 +820,47 @@ TEST(reweight_gradient_hook)
     }
 }
 
+/* nnls_reweight's early exit from its corrections (nnls.h, nnls_debug_early_exit): when
+ * the stroke changes the free set (a dark patch), the corrections stop at the first
+ * gradient that shows it (the free set's optimum leaves the box, or a column at a bound
+ * violates by more than any correction can move it) and the Gram steps start from that
+ * x and its gradient: fewer passes (exact + hook) than with the exit off, on the operator
+ * alone and with an exact gradient hook, and the same answer as the cold solve and as
+ * with the exit off (states, objective 1e-9 relative, KKT, also in long double). For a
+ * mild stroke (the free set stays) the exit is not taken: the corrections run as with it
+ * off, the same passes and bit for bit the same levels. */
+TEST(reweight_early_exit)
+{
+    for (int dark = 0; dark < 2; dark++) {
+        sopf f;
+        sopf_make(&f, 50, 3, 12, 3, 0.3, 700);
+        double u[HN], b0[HM], w0[HM], *A = hook_problem(&f, NULL, u, b0, w0);
+        for (int hook = 0; hook < 2; hook++) {
+            int total[2], fast[2];
+            double xs[2][HN];
+            for (int on = 0; on < 2; on++) {
+                nnls_result r;
+                hook_reweight(A, A, b0, w0, u, dark, hook, 0, on, xs[on], &r);
+                total[on] = r.exact_passes + r.hook_passes, fast[on] = r.fast;
+            }
+            printf("# early exit, %s stroke, %s: passes %d (exit off) -> %d, fast %d\n",
+                   dark ? "dark" : "mild", hook ? "exact hook" : "no hook", total[0], total[1],
+                   fast[1]);
+            CHECK_EQ_INT(fast[0], dark ? 3 : 1);
+            CHECK_EQ_INT(fast[1], fast[0]);
+            if (dark) {
+                CHECK(total[1] < total[0]);
+            } else {
+                CHECK_EQ_INT(total[1], total[0]);
+                CHECK(total[1] > 1); /* the corrections ran: more than the acceptance pass */
+                CHECK(memcmp(xs[0], xs[1], sizeof xs[0]) == 0);
+            }
+        }
+        free(A);
+        sopf_free(&f);
+    }
+}
+
 int main(void)
 {
     gblock = malloc(gblock_size);
@@ -810,6 +875,7 @@ int main(void)
     RUN(gram_reweight_equals_fresh);
     RUN(gram_hook_equals_formed);
     RUN(reweight_gradient_hook);
+    RUN(reweight_early_exit);
     free(gblock);
     return TEST_DONE();
 }
