@@ -241,8 +241,9 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
         }
         if (!hook && settled && nnls_finish(ws, x, bnorm, changes, res) <= 1)
             return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;
+        int c = 0;
         if (settled) {
-            int c = pick_entering(ws, sc, ws->kcap - ws->k < most ? ws->kcap - ws->k : most);
+            c = pick_entering(ws, sc, ws->kcap - ws->k < most ? ws->kcap - ws->k : most);
             if (c == 0 || !enter(ws, c))
                 return 0;
             changes += c;
@@ -250,8 +251,9 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
         double *gF = ws->score;
         for (int q = 0; q < ws->k; q++)
             gF[q] = ws->g[ws->perm[q]];
-        /* a batch one of whose columns fell straight back: one at a time next */
-        most = inner(ws, x, gF, &changes) ? 1 : ws->blk;
+        /* a batch one of whose columns fell straight back: half as many next (down to one
+         * at a time while they keep falling back), a whole block again after one that held */
+        most = inner(ws, x, gF, &changes) ? (c / 2 > 1 ? c / 2 : 1) : ws->blk;
         memset(ws->isnew, 0, (size_t)ws->n);
     }
     return 0;
