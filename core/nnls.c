@@ -969,12 +969,15 @@ static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result 
         }
         if (!hook && inside && nnls_finish(ws, x, bnorm, 0, res) <= 1)
             return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;
-        if (inside && !ws->early_off && nnls_bound_stuck(ws, sc, hook ? 2.0 : 1.0)) {
-            ws->g_have = hook ? 1 : 2; /* no correction of x_F fixes it: the Gram steps */
-            return 0;                  /* start from this x and its gradient */
+        /* giving up with x in the box, the Gram steps start from it and its gradient
+         * (hook's or exact, with r) instead of recomputing them (nnls_debug_early_exit) */
+        int keep = inside && !ws->early_off;
+        if ((keep && nnls_bound_stuck(ws, sc, hook ? 2.0 : 1.0)) || step == FAST_STEPS ||
+            settled) { /* no correction of x_F fixes a bound column, not converging, or x_F
+                          is the free set's optimum: the set changes */
+            ws->g_have = keep ? (hook ? 1 : 2) : 0;
+            return 0;
         }
-        if (step == FAST_STEPS || settled)
-            return 0; /* not converging, or x_F is the free set's optimum: the set changes */
         for (int q = 0; q < k; q++)
             ws->z[q] = ws->g[ws->perm[q]];
         nnls_gram_solve(ws, ws->z);
@@ -983,9 +986,9 @@ static int fast_refine(nnls_workspace *ws, double *x, double bnorm, nnls_result 
             int j = ws->perm[q];
             out = nnls_step_ratio(x[j], x[j] + ws->z[q], upper(ws, j)) <= 1.0;
         }
-        if (out && inside && !ws->early_off) { /* x_F's optimum leaves the box: a free */
-            ws->g_have = hook ? 1 : 2;         /* column must go to a bound; x and its */
-            return 0;                          /* gradient go to the Gram steps */
+        if (out && keep) { /* x_F's optimum leaves the box: a free column must go to a bound */
+            ws->g_have = hook ? 1 : 2;
+            return 0;
         }
         for (int q = 0; q < k; q++)
             x[ws->perm[q]] += ws->z[q];

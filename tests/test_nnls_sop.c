@@ -737,10 +737,11 @@ static double *hook_problem(sopf *f, double *An, double *u, double *b0, double *
 }
 
 /* Solve the hook problem on the operator over A (its gradient hook over Ah when hook),
- * a stroke (four rows count a little more; dark: a patch of 15 rows goes dark and counts
- * 30 times more), nnls_reweight into x, r, checked against the cold solve on a fresh
- * workspace without the hook: the same states, objective 1e-9 relative, KKT (also in
- * long double on A). refuse: the hook refuses; early: nnls_debug_early_exit. */
+ * a stroke (four rows count a little more; dark 1: a patch of 15 rows goes dark and counts
+ * 30 times more; 2: the last 30 rows are asked for 1), nnls_reweight into x, r, checked
+ * against the cold solve on a fresh workspace without the hook: the same states,
+ * objective 1e-9 relative, KKT (also in long double on A). refuse: the hook refuses;
+ * early: nnls_debug_early_exit. */
 static void hook_reweight(const double *A, const double *Ah, const double *b0,
                           const double *w0, const double *u, int dark, int hook, int refuse,
                           int early, double *x, nnls_result *r)
@@ -761,8 +762,10 @@ static void hook_reweight(const double *A, const double *Ah, const double *b0,
     CHECK(r->nfree > 3 && r->hook_passes == 0);
     for (int i = 40; i < 44; i++) /* a stroke: four rows count a little more */
         w[i] *= 1.001;
-    for (int i = 30; dark && i < 45; i++) /* or a dark patch that counts much more */
+    for (int i = 30; dark == 1 && i < 45; i++) /* or a dark patch that counts much more */
         b[i] = 0.0, w[i] *= 30.0;
+    for (int i = 120; dark == 2 && i < HM; i++) /* or a bright patch on the last 30 rows */
+        b[i] = 1.0;
     g_hook_calls = 0;
     g_hook_refuse = refuse;
     CHECK_EQ_INT(nnls_reweight(ws, &p, &op, NULL, x, r), LUX_OK);
@@ -861,6 +864,47 @@ TEST(reweight_early_exit)
     }
 }
 
+/* The other early exit: columns 10 and 11 light only the last 30 rows, which no free column
+ * reaches, and sit at 0 (those rows ask for -0.1); a stroke asks those rows for 1 while four
+ * others count a little more. The free set's gradients move a little (||U⁻ᵀ g_F|| small)
+ * while columns 10 and 11 violate by far more than any correction of x_F can change: the
+ * corrections stop at the first gradient (not one correction later, when x_F settles).
+ * The cold solve's answer; fewer passes than with the exit off, without the hook and with
+ * an exact one. */
+TEST(reweight_early_exit_bound)
+{
+    double *A = calloc((size_t)HM * HN, sizeof *A), u[HN], x0[HN], b0[HM], w0[HM];
+    uint64_t st = 99;
+    for (int j = 0; j < HN; j++) {
+        for (int i = j < 10 ? 0 : 120; i < (j < 10 ? 120 : HM); i++) {
+            st = st * 6364136223846793005ull + 1442695040888963407ull;
+            A[(size_t)j * HM + (size_t)i] = 0.1 + (double)(st >> 40) / (double)(1u << 24);
+        }
+        x0[j] = j < 10 ? 0.2 + 0.05 * j : 0.0, u[j] = 1.0;
+    }
+    for (int i = 0; i < HM; i++) {
+        b0[i] = i < 120 ? 0.0 : -0.1, w0[i] = 1.0 + (i % 3);
+        for (int j = 0; j < 10; j++)
+            b0[i] += A[(size_t)j * HM + (size_t)i] * x0[j] * (1.0 + 0.01 * ((i * 7 + j) % 5));
+    }
+    for (int hook = 0; hook < 2; hook++) {
+        int total[2], fast[2];
+        for (int on = 0; on < 2; on++) {
+            double x[HN];
+            nnls_result r;
+            hook_reweight(A, A, b0, w0, u, 2, hook, 0, on, x, &r);
+            total[on] = r.exact_passes + r.hook_passes, fast[on] = r.fast;
+            CHECK(x[10] > 0 && x[11] > 0); /* they entered */
+        }
+        printf("# early exit (bound column), %s: passes %d (exit off) -> %d, fast %d / %d\n",
+               hook ? "exact hook" : "no hook", total[0], total[1], fast[0], fast[1]);
+        CHECK_EQ_INT(fast[1], fast[0]);
+        CHECK(fast[1] == 3 || fast[1] == 4);
+        CHECK(total[1] < total[0]);
+    }
+    free(A);
+}
+
 int main(void)
 {
     gblock = malloc(gblock_size);
@@ -876,6 +920,7 @@ int main(void)
     RUN(gram_hook_equals_formed);
     RUN(reweight_gradient_hook);
     RUN(reweight_early_exit);
+    RUN(reweight_early_exit_bound);
     free(gblock);
     return TEST_DONE();
 }
