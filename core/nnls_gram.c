@@ -3,7 +3,8 @@
  * G = At_Fᵀ At_F held as its Cholesky factor U (upper, in R). A column enters by a
  * bordered append (its Gram column from the kept formed columns: m |F| flops, no
  * reflections to apply) and leaves by Givens rotations of U (k² flops). Every outer step
- * starts from the residual and gradient recomputed from x through the operator, so each
+ * starts from the residual and gradient recomputed from x through the operator (the
+ * first may take the one fast_refine computed at this x: ws->g_have), so each
  * subproblem is a semi-normal correction x_F += G⁻¹ g_F of the true gradient; x stays in
  * the box throughout. With the operator's gradient hook (op->gradient) the steps take
  * that gradient instead (no pass over the operator's rows) until it says x is the optimum
