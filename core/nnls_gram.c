@@ -3,7 +3,8 @@
  * G = At_Fᵀ At_F held as its Cholesky factor U (upper, in R). A column enters by a
  * bordered append (its Gram column from the kept formed columns: m |F| flops, no
  * reflections to apply) and leaves by Givens rotations of U (k² flops). Every outer step
- * starts from the residual and gradient recomputed from x through the operator, so each
+ * starts from the residual and gradient recomputed from x through the operator (the
+ * first may take the one fast_refine computed at this x: ws->g_have), so each
  * subproblem is a semi-normal correction x_F += G⁻¹ g_F of the true gradient; x stays in
  * the box throughout. With the operator's gradient hook (op->gradient) the steps take
  * that gradient instead (no pass over the operator's rows) until it says x is the optimum
@@ -225,9 +226,10 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
     ws->nops = ws->nslot_used = ws->ng = 0;
     ws->hook_kept = 0;
     for (int outer = 0, unsettled = 0; outer < GRAM_OUTER; outer++) {
-        int hook = nnls_hook_gradient(ws, x);
-        if (!hook)
+        int hook = ws->g_have == 1; /* fast_refine's gradient of this x, when it kept it */
+        if (!ws->g_have && !(hook = nnls_hook_gradient(ws, x)))
             nnls_exact_pass(ws, x);
+        ws->g_have = 0;
         double sc = nnls_kkt_scale(ws, bnorm, ws->afro);
         int settled = nnls_free_settled(ws, sc);
         unsettled = settled ? 0 : unsettled + 1;
@@ -240,8 +242,9 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
         }
         if (!hook && settled && nnls_finish(ws, x, bnorm, changes, res) <= 1)
             return nnls_polish_worthwhile(ws, bnorm, ws->afro) ? 2 : 1;
+        int c = 0;
         if (settled) {
-            int c = pick_entering(ws, sc, ws->kcap - ws->k < most ? ws->kcap - ws->k : most);
+            c = pick_entering(ws, sc, ws->kcap - ws->k < most ? ws->kcap - ws->k : most);
             if (c == 0 || !enter(ws, c))
                 return 0;
             changes += c;
@@ -249,8 +252,9 @@ int nnls_gram_active(nnls_workspace *ws, double *x, double bnorm, nnls_result *r
         double *gF = ws->score;
         for (int q = 0; q < ws->k; q++)
             gF[q] = ws->g[ws->perm[q]];
-        /* a batch one of whose columns fell straight back: one at a time next */
-        most = inner(ws, x, gF, &changes) ? 1 : ws->blk;
+        /* a batch one of whose columns fell straight back: half as many next (down to one
+         * at a time while they keep falling back), a whole block again after one that held */
+        most = inner(ws, x, gF, &changes) ? (c / 2 > 1 ? c / 2 : 1) : ws->blk;
         memset(ws->isnew, 0, (size_t)ws->n);
     }
     return 0;
