@@ -282,6 +282,9 @@ int main(int argc, char **argv)
            "warm_mean_lux %.6g\nwarm_cpu_ms %.1f\nwarm_fast %d\nwarm_kkt %.3g\n", ns, (int)s,
            warm, r.nn.iterations, r.used, mean_painted(&e), warm_cpu, r.nn.fast, r.nn.kkt_max);
     printf("warm_exact_passes %d\nwarm_hook_passes %d\n", r.nn.exact_passes, r.nn.hook_passes);
+    /* the post-solve light of x came from the solver's last apply (sopn_state_light) */
+    printf("warm_light_kept %d\n",
+           e.gst_mem != NULL && sopn_state_light(&e.gst, v, e.x, e.scr));
     hooks_report("warm");
     /* a gentler stroke: the importance of those 40 caches a little up (the same lit set
      * as a rule: nnls_reweight's fast path, warm_fast 1 above says whether it served) */

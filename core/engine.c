@@ -525,6 +525,9 @@ void engine_stop(lux_engine *e)
 
 void engine_light(const lux_engine *e, const double *x, double *out)
 {
+    /* the solver's last apply was often of this very x (its exact pass): its light kept */
+    if (e->gst_mem != NULL && sopn_state_light(&e->gst, &e->venue, x, out))
+        return;
     sop_light(&e->venue, SOP_ALL, x, out);
 }
 

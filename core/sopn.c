@@ -492,8 +492,8 @@ static size_t st_need(size_t bytes) { return (bytes + ST_ALIGN - 1) / ST_ALIGN *
 size_t sopn_state_bytes(size_t m, size_t n, size_t k)
 {
     size_t d = sizeof(double);
-    return st_need(k * k * d) + 2 * st_need(k * n * d) + 3 * st_need(m * d) + st_need(n * d) +
-           st_need(3 * k * d) + st_need(ST_ROWS * k * d);
+    return st_need(k * k * d) + 2 * st_need(k * n * d) + 4 * st_need(m * d) +
+           2 * st_need(n * d) + st_need(3 * k * d) + st_need(ST_ROWS * k * d);
 }
 
 void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem)
@@ -509,7 +509,9 @@ void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem)
     st->wb = (double *)p, p += st_need(m * d);
     st->atb = (double *)p, p += st_need(n * d);
     st->yk = (double *)p, p += st_need(3 * k * d);
-    st->B = (double *)p;
+    st->B = (double *)p, p += st_need(ST_ROWS * k * d);
+    st->ax = (double *)p, p += st_need(n * d);
+    st->ay = (double *)p;
     if (v->s_form != LUX_S_LOWRANK || k == 0)
         return;
     /* P_j = Uᵀ Sd_j: direct_uh with all weights 1, every column */
@@ -781,11 +783,33 @@ static int sop_gradient(const void *ctx, const double *w, const double *b, const
     return sopn_state_gradient(g->st, g->v, g->gu, w, b, x, gr, fresh);
 }
 
+/* apply through the state: the pair (x, S x) is kept for sopn_state_light */
+static void sop_apply(const void *ctx, const double *x, double *y)
+{
+    const sopn_ctx *g = ctx;
+    sopn_state *st = g->st;
+    size_t m = (size_t)g->v->nchannels * g->v->ncaches, n = g->v->nlum;
+    op_apply(g->v, x, y);
+    memcpy(st->ax, x, n * sizeof *x);
+    memcpy(st->ay, y, m * sizeof *y);
+    st->ay_valid = 1;
+}
+
+int sopn_state_light(const sopn_state *st, const lux_venue *v, const double *x, double *y)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, n = v->nlum;
+    if (!st->ay_valid || memcmp(st->ax, x, n * sizeof *x) != 0)
+        return 0;
+    memcpy(y, st->ay, m * sizeof *y);
+    return 1;
+}
+
 void sopn_operator_state(sopn_ctx *ctx, const lux_venue *v, const double *gu,
                          sopn_state *st, nnls_operator *op)
 {
     sopn_operator_gram(ctx, v, gu, op);
     ctx->st = st;
+    op->apply = sop_apply;
     op->colnorms = sop_colnorms;
     op->gram_cols = sop_gram_cols;
     op->gradient = sop_gradient;

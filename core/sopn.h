@@ -94,6 +94,8 @@ typedef struct sopn_state {
     double *wb;          /* (m) W² b of the kept Sᵀ W² b (a fresh call with the same keeps it) */
     double *yk;          /* (3 k) scratch: C x, H x, K C x */
     double *B;           /* (64 k) scratch: rows of U gathered for an update */
+    double *ax, *ay;     /* (n), (m) the last apply's x and its light S x (sopn_state_light) */
+    int ay_valid;        /* ax and ay hold a pair */
     int valid;           /* K and H are for wg */
     int updates;         /* updates by rows since the last fresh K and H */
     int atb_valid;
@@ -108,6 +110,12 @@ void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem);
 /* Bring K and H to the weights w (NULL: all 1; a dense venue or k = 0: nothing, 0), with gu = Uᵀ U (lower triangle) for a
  * fresh K: returns 1 when they were already for w, 2 when updated by rows, 3 afresh. */
 int sopn_state_update(sopn_state *st, const lux_venue *v, const double *gu, const double *w);
+
+/* The light S x of the state operator's last apply (sopn_operator_state) when x is
+ * bit-identical to that call's x (n compares): copied into y (m) and 1; else 0, y untouched.
+ * The same sop_light produced it, so it equals sop_light(v, SOP_ALL, x, y) exactly: the
+ * engine's post-solve light of the solver's answer costs no pass over U. */
+int sopn_state_light(const sopn_state *st, const lux_venue *v, const double *x, double *y);
 
 /* sopn_gram_border's contract from the state (brought to w when fresh, as the last call
  * left it otherwise): scratch needs k doubles. O(c (k² + (nf + c) k) + direct dots). */

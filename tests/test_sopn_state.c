@@ -224,6 +224,46 @@ TEST(three_channels_rank_seven) { run_family(150, 3, 13, 7, 1); }
 TEST(one_channel_rank_thirteen) { run_family(200, 1, 9, 13, 2); }
 TEST(rank_past_a_row_block) { run_family(90, 3, 17, 70, 3); }
 
+/* The state operator's apply keeps (x, S x): sopn_state_light gives it back bit for bit
+ * for the same x (== sop_light exactly), and declines for any other x, however close. */
+static void run_light(uint32_t nc, uint32_t nch, uint32_t n, uint32_t k, uint64_t seed)
+{
+    fx t;
+    fx_make(&t, nc, nch, n, k, seed);
+    const lux_venue *v = &t.f.lo;
+    sopn_ctx ctx;
+    nnls_operator op;
+    sopn_operator_state(&ctx, v, t.gu, &t.st, &op);
+    double *y = calloc(t.m, sizeof(double)), *ref = calloc(t.m, sizeof(double));
+    CHECK_EQ_INT(sopn_state_light(&t.st, v, t.x, y), 0); /* nothing kept yet */
+    HEAP_START();
+    op.apply(op.ctx, t.x, t.r);
+    for (size_t i = 0; i < t.m; i++)
+        y[i] = -1.0;
+    int hit = sopn_state_light(&t.st, v, t.x, y);
+    HEAP_NONE();
+    CHECK_EQ_INT(hit, 1);
+    sop_light(v, SOP_ALL, t.x, ref);
+    CHECK(memcmp(y, ref, t.m * sizeof *y) == 0);
+    CHECK(memcmp(t.r, ref, t.m * sizeof *y) == 0);
+    /* one entry changed by one ulp: not the kept x */
+    size_t j = t.n / 2;
+    t.x[j] = nextafter(t.x[j], 2.0);
+    for (size_t i = 0; i < t.m; i++)
+        y[i] = -1.0;
+    CHECK_EQ_INT(sopn_state_light(&t.st, v, t.x, y), 0);
+    CHECK(y[0] == -1.0 && y[t.m - 1] == -1.0); /* untouched */
+    op.apply(op.ctx, t.x, t.r); /* the new x is kept */
+    CHECK_EQ_INT(sopn_state_light(&t.st, v, t.x, y), 1);
+    sop_light(v, SOP_ALL, t.x, ref);
+    CHECK(memcmp(y, ref, t.m * sizeof *y) == 0);
+    free(y), free(ref);
+    fx_free(&t);
+}
+
+TEST(kept_light_three_channels) { run_light(150, 3, 13, 7, 5); }
+TEST(kept_light_one_channel) { run_light(200, 1, 9, 13, 6); }
+
 /* A dense venue or rank 0: the hooks decline. */
 TEST(declines_without_factors)
 {
@@ -242,5 +282,7 @@ int main(void)
     RUN(one_channel_rank_thirteen);
     RUN(rank_past_a_row_block);
     RUN(declines_without_factors);
+    RUN(kept_light_three_channels);
+    RUN(kept_light_one_channel);
     return TEST_DONE();
 }
