@@ -139,6 +139,16 @@ static void hooks_report(const char *solve)
  * hook (kept Sᵀ W² b, and fresh), one exact residual + gradient pass through apply /
  * apply_t for comparison, and one batch of 64 entering columns' Gram (gram_cols); the
  * repeatable ones as the best of 5 (the machine is shared). */
+/* FNV-1a of the levels' bytes: the same answer bit for bit across builds */
+static uint64_t x_hash(const double *x, size_t n)
+{
+    uint64_t h = 1469598103934665603ull;
+    const unsigned char *p = (const unsigned char *)x;
+    for (size_t i = 0; i < n * sizeof *x; i++)
+        h = (h ^ p[i]) * 1099511628211ull;
+    return h;
+}
+
 static void phases(lux_engine *e)
 {
     const lux_venue *v = &e->venue;
@@ -228,6 +238,8 @@ static void phases(lux_engine *e)
         nzb += e->w[i] * e->b[i] != 0;
     printf("state_fresh %lu\nstate_updates %lu\nrows_wb_nonzero %zu of %zu\n",
            e->gst.fresh_count, e->gst.update_count, nzb, m);
+    printf("atb_fresh %lu\natb_updates %lu\n", e->gst.atb_fresh_count,
+           e->gst.atb_update_count);
     free(R), free(g), free(G), free(scr);
 }
 
@@ -282,6 +294,7 @@ int main(int argc, char **argv)
            "warm_mean_lux %.6g\nwarm_cpu_ms %.1f\nwarm_fast %d\nwarm_kkt %.3g\n", ns, (int)s,
            warm, r.nn.iterations, r.used, mean_painted(&e), warm_cpu, r.nn.fast, r.nn.kkt_max);
     printf("warm_exact_passes %d\nwarm_hook_passes %d\n", r.nn.exact_passes, r.nn.hook_passes);
+    printf("warm_x_hash %016llx\n", (unsigned long long)x_hash(e.x, (size_t)e.n));
     /* the post-solve light of x came from the solver's last apply (sopn_state_light) */
     printf("warm_light_kept %d\n",
            e.gst_mem != NULL && sopn_state_light(&e.gst, v, e.x, e.scr));

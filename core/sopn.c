@@ -493,7 +493,8 @@ size_t sopn_state_bytes(size_t m, size_t n, size_t k)
 {
     size_t d = sizeof(double);
     return st_need(k * k * d) + 2 * st_need(k * n * d) + 4 * st_need(m * d) +
-           2 * st_need(n * d) + st_need(3 * k * d) + st_need(ST_ROWS * k * d);
+           3 * st_need(n * d) + st_need(3 * k * d) + st_need(k * d) +
+           st_need(ST_ROWS * k * d);
 }
 
 void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem)
@@ -511,7 +512,9 @@ void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem)
     st->yk = (double *)p, p += st_need(3 * k * d);
     st->B = (double *)p, p += st_need(ST_ROWS * k * d);
     st->ax = (double *)p, p += st_need(n * d);
-    st->ay = (double *)p;
+    st->ay = (double *)p, p += st_need(m * d);
+    st->atd = (double *)p, p += st_need(n * d);
+    st->yb = (double *)p;
     if (v->s_form != LUX_S_LOWRANK || k == 0)
         return;
     /* P_j = Uᵀ Sd_j: direct_uh with all weights 1, every column */
@@ -526,19 +529,21 @@ void sopn_state_init(sopn_state *st, const lux_venue *v, void *mem)
 
 /* K (lower triangle) += d_r B_r B_rᵀ and H_j += d_r Sd_{i_r j} B_r for the nr rows rows[]
  * of one channel ch with ascending caches, B (row-major nr x k) their rows of U: each
- * column's direct entries are merged with the rows' caches from a binary search on. */
+ * column's direct entries are merged with the rows' caches from a binary search on.
+ * K and B NULL: H (n) += Sdᵀ of d at those rows. */
 LUX_CLONES static void st_rows_apply(const lux_venue *v, const uint32_t *rows,
                                      const double *d, size_t nr, uint32_t ch, const double *B,
                                      double *K, double *H)
 {
     size_t k = v->s_rank, nc = v->ncaches;
-    lower_update(K, k, B, d, nr);
+    if (K != NULL)
+        lower_update(K, k, B, d, nr);
     uint32_t c_lo = (uint32_t)(rows[0] % nc), c_hi = (uint32_t)(rows[nr - 1] % nc);
     for (uint32_t j = 0; j < v->nlum; j++) {
         uint32_t e = sop_direct_from(v, j, c_lo), end = v->sd_ptr[j + 1];
         size_t r = 0;
         double t = v->nchannels == 1 ? 1.0 : (double)v->lum[j].color[ch];
-        double *Hj = H + (size_t)j * k;
+        double *Hj = B == NULL ? H : H + (size_t)j * k;
         while (e < end && v->sd_idx[e] <= c_hi && r < nr) {
             uint32_t ce = v->sd_idx[e], cr = (uint32_t)(rows[r] % nc);
             if (ce < cr) {
@@ -547,9 +552,13 @@ LUX_CLONES static void st_rows_apply(const lux_venue *v, const uint32_t *rows,
                 r++;
             } else {
                 double a = d[r] * t * (double)v->sd_val[e];
-                const double *b = B + r * k;
-                for (size_t q = 0; q < k; q++)
-                    Hj[q] += a * b[q];
+                if (B == NULL) {
+                    H[j] += a;
+                } else {
+                    const double *b = B + r * k;
+                    for (size_t q = 0; q < k; q++)
+                        Hj[q] += a * b[q];
+                }
                 e++, r++;
             }
         }
@@ -673,6 +682,35 @@ LUX_CLONES static void ut_rows(const lux_venue *v, const double *r, double *y)
     }
 }
 
+/* atd (n) and yb (k) from the kept wb to W² b by the rows that differ, in blocks of ST_ROWS
+ * rows of one channel: yb += d_i u_i, atd_j += d_i Sd_ij (the luminaires lighting cache i
+ * directly), d_i = w_i² b_i - wb_i; wb then holds W² b. */
+static void atb_rows(sopn_state *st, const lux_venue *v, const double *w, const double *b)
+{
+    size_t m = (size_t)v->nchannels * v->ncaches, k = v->s_rank, nc = v->ncaches, i = 0;
+    double d[ST_ROWS];
+    uint32_t rows[ST_ROWS];
+    while (i < m) {
+        size_t nr = 0;
+        uint32_t ch = (uint32_t)(i / nc);
+        for (; i < m && nr < ST_ROWS && (uint32_t)(i / nc) == ch; i++) {
+            double wbi = (w ? w[i] * w[i] : 1.0) * b[i];
+            if (wbi != st->wb[i])
+                d[nr] = wbi - st->wb[i], rows[nr++] = (uint32_t)i, st->wb[i] = wbi;
+        }
+        if (nr == 0)
+            continue;
+        for (size_t q = 0; q < k; q++) {
+            const float *uq = v->sb_U + q * m;
+            double s = 0;
+            for (size_t r = 0; r < nr; r++)
+                s += (double)uq[rows[r]] * d[r];
+            st->yb[q] += s;
+        }
+        st_rows_apply(v, rows, d, nr, ch, NULL, NULL, st->atd);
+    }
+}
+
 LUX_CLONES int sopn_state_gradient(sopn_state *st, const lux_venue *v, const double *gu,
                                    const double *w, const double *b, const double *x,
                                    double *g, int fresh)
@@ -684,24 +722,35 @@ LUX_CLONES int sopn_state_gradient(sopn_state *st, const lux_venue *v, const dou
         sopn_state_update(st, v, gu, w);
     double *cx = st->yk, *hx = cx + k, *kcx = hx + k;
     int same = st->atb_valid; /* fresh: W² b as the kept Sᵀ W² b's, row by row? */
+    size_t nd = 0, nz = 0;
     for (size_t i = 0; fresh && same && i < m; i++)
         same = (w ? w[i] * w[i] : 1.0) * b[i] == st->wb[i];
-    if (!same) { /* Sᵀ W² b = Sdᵀ W² b + Cᵀ (Uᵀ W² b) */
-        size_t nz = 0;
-        for (size_t i = 0; i < m; i++) {
-            st->wb[i] = st->ym[i] = (w ? w[i] * w[i] : 1.0) * b[i];
-            nz += st->ym[i] != 0;
-        }
-        if (nz > m / 8) { /* most rows: one streaming pass over U */
-            sop_light_t(v, SOP_ALL, st->ym, st->atb);
-        } else {          /* a few painted rows: U read at those rows only */
-            sop_light_t(v, SOP_DIRECT, st->ym, st->atb);
-            ut_rows(v, st->ym, cx);
-            for (size_t j = 0; j < n; j++)
-                st->atb[j] += lux_dot_fd(v->sb_C + j * k, cx, k);
-        }
-        st->atb_valid = 1;
+    for (size_t i = 0; !same && i < m; i++) {
+        double wbi = (w ? w[i] * w[i] : 1.0) * b[i];
+        nd += wbi != st->wb[i], nz += wbi != 0;
     }
+    if (!same && nd == 0 && st->wb_kept) {
+        same = 1; /* new weights, but W² b as kept (the weights changed where b is 0) */
+    } else if (!same && st->yb_valid && nd <= ST_UPDATE_ROWS && nd <= m / 8 &&
+        st->yb_updates < ST_UPDATES_MAX) { /* a few rows of W² b changed: by those rows */
+        atb_rows(st, v, w, b);
+        st->yb_updates++, st->atb_update_count++;
+    } else if (!same) { /* Sᵀ W² b = Sdᵀ W² b + Cᵀ (Uᵀ W² b) */
+        for (size_t i = 0; i < m; i++)
+            st->wb[i] = st->ym[i] = (w ? w[i] * w[i] : 1.0) * b[i];
+        st->yb_valid = nz <= m / 8, st->yb_updates = 0, st->atb_fresh_count++;
+        st->wb_kept = 1;
+        if (!st->yb_valid) { /* most rows: one streaming pass over U */
+            sop_light_t(v, SOP_ALL, st->ym, st->atb);
+        } else {            /* a few painted rows: U read at those rows only */
+            sop_light_t(v, SOP_DIRECT, st->ym, st->atd);
+            ut_rows(v, st->ym, st->yb);
+        }
+    }
+    if (!same && st->yb_valid)
+        for (size_t j = 0; j < n; j++)
+            st->atb[j] = st->atd[j] + lux_dot_fd(v->sb_C + j * k, st->yb, k);
+    st->atb_valid = 1;
     memset(cx, 0, 2 * k * sizeof *cx);
     for (size_t j = 0; j < n; j++) {
         if (x[j] == 0)

@@ -95,10 +95,15 @@ typedef struct sopn_state {
     double *yk;          /* (3 k) scratch: C x, H x, K C x */
     double *B;           /* (64 k) scratch: rows of U gathered for an update */
     double *ax, *ay;     /* (n), (m) the last apply's x and its light S x (sopn_state_light) */
+    double *atd, *yb;    /* (n), (k) Sdᵀ wb and Uᵀ wb (wb = W² b kept), atb = atd + Cᵀ yb */
+    int yb_valid;        /* atd and yb are for wb (kept across weight updates: Sᵀ wb) */
+    int yb_updates;      /* updates of atd and yb by rows since they were computed afresh */
+    unsigned long atb_fresh_count, atb_update_count; /* how Sᵀ W² b was brought up to date */
     int ay_valid;        /* ax and ay hold a pair */
     int valid;           /* K and H are for wg */
     int updates;         /* updates by rows since the last fresh K and H */
-    int atb_valid;
+    int atb_valid;       /* atb is Sᵀ wb (0 after the weights changed: W² b compared again) */
+    int wb_kept;         /* wb holds a W² b that atb was computed for */
     unsigned long fresh_count, update_count; /* how K and H were brought up to date */
 } sopn_state;
 
@@ -122,8 +127,10 @@ int sopn_state_light(const sopn_state *st, const lux_venue *v, const double *x, 
 int sopn_state_gram_cols(sopn_state *st, const lux_venue *v, const double *gu,
                          const double *w, const int *js, int nf, int c, double *G, size_t ldg,
                          double *scratch, size_t len, int fresh);
-/* g (n) = Sᵀ W² (b - S x) from the state (when fresh: brought to w, and Sᵀ W² b recomputed
- * unless W² b equals the kept one's in every row, m compares):
+/* g (n) = Sᵀ W² (b - S x) from the state (when fresh: brought to w, and Sᵀ W² b brought to
+ * W² b: kept when it equals the kept one's in every row, m compares; when few rows differ,
+ * Sdᵀ W² b and Uᵀ W² b updated from those rows (their rows of U, the luminaires lighting
+ * them directly) and Sᵀ W² b = Sdᵀ W² b + Cᵀ (Uᵀ W² b), O(rows k + n k); else afresh):
  * Sᵀ W² S x = Sdᵀ W² Sd x + Hᵀ C x + Cᵀ H x + Cᵀ K C x, O(k n + k² + nnz). */
 int sopn_state_gradient(sopn_state *st, const lux_venue *v, const double *gu,
                         const double *w, const double *b, const double *x, double *g,

@@ -204,6 +204,26 @@ static void run_family(uint32_t nc, uint32_t nch, uint32_t n, uint32_t k, uint64
     for (size_t i = 0; i < t.m; i++)
         t.b[i] = i % 10 == 3 ? 80.0 + (double)i : 0.0;
     check_gradient(&t, 1);
+    /* strokes on those: a row of b to 0, a new one, a weight where b is not 0: Sᵀ W² b
+     * updated from those rows, equal to afresh (a second state) to rounding */
+    unsigned long au = t.st.atb_update_count;
+    for (size_t s2 = 0; s2 < 3; s2++) {
+        t.b[(s2 * 10 + 3) % t.m] = 0.0;
+        t.b[(s2 * 10 + 5) % t.m] = 40.0 + (double)s2;
+        t.w[(s2 * 10 + 13) % t.m] *= 1.5;
+        check_gradient(&t, 1);
+    }
+    CHECK_EQ_INT((int)(t.st.atb_update_count - au), 3);
+    fresh.valid = 0, fresh.atb_valid = 0, fresh.yb_valid = 0;
+    unsigned long af = fresh.atb_fresh_count;
+    CHECK_EQ_INT(sopn_state_gradient(&fresh, v, t.gu, t.w, t.b, t.x, t.g, 1), 1);
+    CHECK_EQ_INT((int)(fresh.atb_fresh_count - af), 1);
+    CHECK_EQ_INT(fresh.yb_valid, 1); /* the few-rows afresh: Sdᵀ and Uᵀ apart */
+    double am = 0;
+    for (size_t j = 0; j < t.n; j++)
+        am = fmax(am, fabs(fresh.atb[j]));
+    for (size_t j = 0; j < t.n; j++)
+        CHECK_NEAR(t.st.atb[j], fresh.atb[j], 1e-12 * am + 1e-300);
     for (size_t i = 0; i < t.m; i++)
         t.b[i] = i % 10 == 3 ? 0.0 : 30.0 + (double)(i % 7);
     check_gradient(&t, 1);
