@@ -430,10 +430,46 @@ LUX_CLONES static void rows_bounced(const lux_venue *v, const uint32_t *is, uint
     }
 }
 
+/* The direct part of rows is[0..cnt) (ascending) of a low-rank S into R: per column one
+ * binary search per run of rows in one channel, then its entries merged with the rows'
+ * caches (not a search per row and column). */
+static void rows_direct_merged(const lux_venue *v, const uint32_t *is, uint32_t cnt,
+                               double *R, size_t ld)
+{
+    size_t nc = v->ncaches;
+    for (uint32_t s = 0; s < cnt; s++)
+        memset(R + s * ld, 0, v->nlum * sizeof *R);
+    for (uint32_t s0 = 0, s1; s0 < cnt; s0 = s1) {
+        uint32_t ch = (uint32_t)(is[s0] / nc);
+        for (s1 = s0 + 1; s1 < cnt && is[s1] / nc == ch; s1++)
+            ;
+        uint32_t c_lo = (uint32_t)(is[s0] % nc), c_hi = (uint32_t)(is[s1 - 1] % nc);
+        for (uint32_t j = 0; j < v->nlum; j++) {
+            uint32_t e = sop_direct_from(v, j, c_lo), end = v->sd_ptr[j + 1], s = s0;
+            while (e < end && v->sd_idx[e] <= c_hi && s < s1) {
+                uint32_t ce = v->sd_idx[e], cr = (uint32_t)(is[s] % nc);
+                if (ce < cr) {
+                    e++;
+                } else if (cr < ce) {
+                    s++;
+                } else {
+                    R[s * ld + j] = sop_tint(v, j, ch) * (double)v->sd_val[e];
+                    e++, s++;
+                }
+            }
+        }
+    }
+}
+
 void sop_rows(const lux_venue *v, const uint32_t *is, uint32_t cnt, double *R, size_t ld)
 {
     size_t m = sop_m(v), nc = v->ncaches;
-    for (uint32_t s = 0; s < cnt; s++) {
+    int ascending = v->s_form == LUX_S_LOWRANK;
+    for (uint32_t s = 1; ascending && s < cnt; s++)
+        ascending = is[s] > is[s - 1];
+    if (ascending)
+        rows_direct_merged(v, is, cnt, R, ld);
+    for (uint32_t s = 0; !ascending && s < cnt; s++) {
         size_t i = is[s], c = i % nc;
         uint32_t ch = (uint32_t)(i / nc);
         double *row = R + s * ld;

@@ -72,7 +72,18 @@ static void check_rows(const sopf *f, const lux_venue *v)
         for (size_t j = 0; j < n; j++)
             CHECK_NEAR(rows[s * (n + 1) + j], cols[j * m + is[s]],
                        1e-12 * mag(f, is[s], (uint32_t)j) + 1e-14);
-    free(cols), free(rows), free(is);
+    /* ascending rows (the direct entries merged per column, not searched per row): two of
+     * every three rows across the channels, bit for bit the rows above */
+    double *asc = calloc(m * n + 1, sizeof *asc);
+    uint32_t na = 0;
+    for (size_t i = 0; i < m; i++)
+        if (i % 3 != 1)
+            is[na++] = (uint32_t)i;
+    sop_rows(v, is, na, asc, n);
+    for (uint32_t s = 0; s < na; s++)
+        for (size_t j = 0; j < n; j++)
+            CHECK(asc[s * n + j] == rows[(m - 1 - is[s]) * (n + 1) + j]);
+    free(cols), free(rows), free(is), free(asc);
 }
 
 /* sop_columns: every batch size 1 .. n (columns in any order, one repeated) equals
